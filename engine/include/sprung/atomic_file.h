@@ -1,0 +1,20 @@
+// Atomic file writing: a reader never sees a half-written file.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <iosfwd>
+#include <string_view>
+
+namespace sprung {
+
+/// Writes `content` to `path` atomically: the data goes to `path.tmp.<pid>`,
+/// is flushed and fsync'ed, then renamed over `path`. Creates parent folders.
+/// Throws InputError if the folder cannot be created or the file written.
+void WriteFileAtomic(const std::filesystem::path& path, std::string_view content);
+
+/// Same, with a callback that streams into the temporary file.
+void WriteFileAtomic(const std::filesystem::path& path,
+                     const std::function<void(std::ostream&)>& writer);
+
+}  // namespace sprung

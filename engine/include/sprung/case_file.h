@@ -1,0 +1,129 @@
+// Case files: human-edited TOML with explicit units, read with checks.
+//
+// A CaseFile owns a parsed TOML document. CaseNode is a cheap handle to one
+// table inside it; every getter converts to SI, checks the dimension, and
+// records the key as used so that CheckAllKeysUsed() can report unknown keys.
+// All errors are InputError with the message
+//   "<file>:<line>: <dotted.key> = <value>: <what was expected>"
+// (line omitted where the parser gives none).
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace sprung {
+
+class CaseFile;
+
+class CaseNode {
+ public:
+  /// Dotted path of this table in the document ("" for the root, "spring[2]").
+  const std::string& path() const { return path_; }
+  /// File the document was read from (for messages and relative paths).
+  const std::filesystem::path& file() const;
+
+  bool Has(std::string_view key) const;
+  std::vector<std::string> Keys() const;
+
+  /// Quantity with the dimension of `unit` (a unit expression such as "N/m"),
+  /// returned in SI. A bare number is accepted only if `unit` is dimensionless.
+  double Scalar(std::string_view key, std::string_view unit) const;
+  double Scalar(std::string_view key, std::string_view unit, double default_si) const;
+  /// Same, and checks min_si <= value <= max_si (inclusive), naming the range.
+  double ScalarInRange(std::string_view key, std::string_view unit, double min_si,
+                       double max_si) const;
+  double ScalarInRange(std::string_view key, std::string_view unit, double min_si,
+                       double max_si, double default_si) const;
+  /// 3-vector quantity "[x, y, z] mm", returned in SI.
+  Eigen::Vector3d Vector3(std::string_view key, std::string_view unit) const;
+  Eigen::Vector3d Vector3(std::string_view key, std::string_view unit,
+                          const Eigen::Vector3d& default_si) const;
+  /// 3x3 matrix quantity "[[..],[..],[..]] kg m^2", returned in SI.
+  Eigen::Matrix3d Matrix3(std::string_view key, std::string_view unit) const;
+  /// Vector of any length, in SI.
+  std::vector<double> Vector(std::string_view key, std::string_view unit) const;
+
+  /// Integer in [min, max].
+  long Integer(std::string_view key, long min, long max) const;
+  long Integer(std::string_view key, long min, long max, long default_value) const;
+  bool Bool(std::string_view key) const;
+  bool Bool(std::string_view key, bool default_value) const;
+  std::string String(std::string_view key) const;
+  std::string String(std::string_view key, const std::string& default_value) const;
+  /// One of `choices`; the error lists them.
+  std::string Choice(std::string_view key, const std::vector<std::string>& choices) const;
+  std::string Choice(std::string_view key, const std::vector<std::string>& choices,
+                     const std::string& default_value) const;
+  /// A file path, resolved relative to the case file's folder; must exist.
+  std::filesystem::path Path(std::string_view key) const;
+
+  /// Sub-table (required / optional).
+  CaseNode Table(std::string_view key) const;
+  std::optional<CaseNode> OptionalTable(std::string_view key) const;
+  /// Array of tables ([[key]]); a single table counts as one element; absent -> empty.
+  std::vector<CaseNode> Tables(std::string_view key) const;
+
+  /// Throws the standard message for `key` of this table with `what` expected.
+  [[noreturn]] void Fail(std::string_view key, std::string_view what) const;
+  /// Throws if this table holds a key no getter asked for ("unknown key
+  /// 'stifness' in [spring_law.axial]; did you mean 'stiffness'?").
+  /// Recurses into sub-tables that were visited.
+  void CheckAllKeysUsed() const;
+
+ private:
+  friend class CaseFile;
+  CaseNode(const CaseFile* file, const void* table, std::string path)
+      : file_(file), table_(table), path_(std::move(path)) {}
+  const CaseFile* file_ = nullptr;
+  const void* table_ = nullptr;  // toml::table*, opaque here
+  std::string path_;
+};
+
+class CaseFile {
+ public:
+  /// Reads and parses a TOML case file. Throws InputError with file and line.
+  static CaseFile Load(const std::filesystem::path& path);
+  /// Parses text; `virtual_path` names it in messages and anchors relative paths.
+  static CaseFile Parse(std::string_view text, const std::filesystem::path& virtual_path);
+
+  CaseFile(const CaseFile&);             // deep copy (for a DoE run)
+  CaseFile& operator=(const CaseFile&);
+  CaseFile(CaseFile&&) noexcept;
+  CaseFile& operator=(CaseFile&&) noexcept;
+  ~CaseFile();
+
+  CaseNode Root() const;
+  const std::filesystem::path& path() const;
+
+  /// Sets a value by dotted path, creating nothing that does not exist unless
+  /// `create` is true. Paths: "spring_law.axial.k", "spring[1].point" (0-based
+  /// index into an array of tables), "spring[*].axial.k" (every element).
+  /// `toml_value` is a TOML literal: "\"5 N/mm\"", "true", "3", "\"kloss\"".
+  /// Throws InputError naming the path if it does not exist.
+  void Set(std::string_view dotted_path, std::string_view toml_value, bool create = false);
+  /// Convenience: sets a quantity string "<value> <unit>".
+  void SetQuantity(std::string_view dotted_path, double value, std::string_view unit,
+                   bool create = false);
+  /// True if the dotted path exists.
+  bool Exists(std::string_view dotted_path) const;
+  /// Current value at the path rendered as text (quantity string or literal).
+  std::string Get(std::string_view dotted_path) const;
+
+  /// The document as TOML text (for writing a calibrated case).
+  std::string ToToml() const;
+
+  // Used by CaseNode.
+  struct Impl;
+  Impl& impl() const { return *impl_; }
+
+ private:
+  CaseFile();
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sprung

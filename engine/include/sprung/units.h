@@ -1,0 +1,61 @@
+// Physical units: parsing quantity strings such as "6 N/mm" into SI values.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace sprung {
+
+/// Exponents of the SI base dimensions. Angles are dimensionless (rad = 1).
+struct Dimension {
+  int m = 0;   ///< length
+  int kg = 0;  ///< mass
+  int s = 0;   ///< time
+  int K = 0;   ///< temperature
+  int A = 0;   ///< electric current
+  bool operator==(const Dimension&) const = default;
+};
+
+/// A unit: value_SI = factor * value + offset (offset only for degC/degF).
+struct Unit {
+  double factor = 1.0;
+  double offset = 0.0;
+  Dimension dim;
+};
+
+/// Parses a unit expression: products and quotients of units with SI prefixes
+/// and integer powers, e.g. "N/mm", "kg m^2", "kg*m^2", "N m s/rad", "1/s",
+/// "bar", "rpm", "deg", "cm3", "g mm", "m/s^2", "degC", "%".
+/// An empty string or "1" is dimensionless with factor 1.
+/// Throws InputError naming the unknown token.
+Unit ParseUnit(std::string_view text);
+
+/// "kg m^2 s^-2" style rendering of a dimension ("1" if dimensionless).
+std::string FormatDimension(const Dimension& d);
+
+/// A parsed quantity string: numbers (scalar, vector or matrix) and a unit.
+/// Accepted forms: "5 N/mm", "-40 mm", "[60, 55, -85] mm", "(60, 55, -85) mm",
+/// "[[0.011, 0, 0.0005], [0, 0.013, 0], [0.0005, 0, 0.01]] kg m^2", "2.5e-3",
+/// "180 deg". Values are stored row-major in SI after conversion.
+struct Quantity {
+  std::vector<double> si_values;  ///< converted to SI, row-major
+  int rows = 1;                   ///< 1 for scalars and vectors
+  int cols = 1;                   ///< number of entries per row
+  Unit unit;                      ///< the unit as written
+  std::string unit_text;          ///< the unit as written, trimmed
+};
+
+/// Parses a quantity string (see Quantity) and checks that its unit has the
+/// dimension of `expected_unit` (itself a unit expression, e.g. "N/m").
+/// Throws InputError: "expected a quantity in N/m (kg s^-2), got '5 N' (kg m s^-2)".
+/// Non-finite numbers (nan, inf) are refused.
+Quantity ParseQuantity(std::string_view text, std::string_view expected_unit);
+
+/// Converts an SI value to the unit `unit` (e.g. 0.005 m -> 5 for "mm").
+double FromSi(double si_value, std::string_view unit);
+
+/// Converts a value in `unit` to SI.
+double ToSi(double value, std::string_view unit);
+
+}  // namespace sprung
