@@ -44,8 +44,10 @@ set(SPRUNG_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH "shared
 set(SPRUNG_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 
 # --- Modules: engine <- doe, optim, validate <- app; tests last ---------------
+set(SPRUNG_MODULES "doe;optim;validate;app" CACHE STRING
+    "Modules to build besides engine (a development aid; the default builds all)")
 add_subdirectory(engine)
-foreach(module doe optim validate app)
+foreach(module ${SPRUNG_MODULES})
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
     add_subdirectory(${module})
   endif()

@@ -42,6 +42,7 @@ struct Quantity {
   std::vector<double> si_values;  ///< converted to SI, row-major
   int rows = 1;                   ///< 1 for scalars and vectors
   int cols = 1;                   ///< number of entries per row
+  int rank = 0;                   ///< 0 scalar "5 mm", 1 list "[..] mm", 2 nested "[[..]] mm"
   Unit unit;                      ///< the unit as written
   std::string unit_text;          ///< the unit as written, trimmed
 };
@@ -52,8 +53,8 @@ struct Quantity {
 /// Non-finite numbers (nan, inf) are refused.
 Quantity ParseQuantity(std::string_view text, std::string_view expected_unit);
 
-/// Converts an SI value to the unit `unit` (e.g. 0.005 m -> 5 for "mm").
-double FromSi(double si_value, std::string_view unit);
+/// Converts an SI value `value_si` to the unit `unit` (e.g. 0.005 m -> 5 for "mm").
+double FromSi(double value_si, std::string_view unit);
 
 /// Converts a value in `unit` to SI.
 double ToSi(double value, std::string_view unit);

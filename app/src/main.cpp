@@ -1,0 +1,61 @@
+// The `sprung` command line. Exit codes: 0 success, 2 bad input (file, key,
+// value), 3 a simulation or some runs of a study failed, 4 internal error.
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+
+#include "commands.h"
+#include "sprung/errors.h"
+#include "sprung/force_element.h"
+
+namespace sprung::app {
+std::string Version() { return "0.1.0"; }
+}  // namespace sprung::app
+
+int main(int argc, char** argv) {
+  using namespace sprung::app;
+  CLI::App cli{"sprung: start/stop dynamics of hermetic compressor suspensions.\n"
+               "SI units inside; case files carry explicit units. See README.md."};
+  cli.set_version_flag("--version", Version());
+  cli.require_subcommand(1);
+  GlobalOptions global;
+  cli.add_flag("-v,--verbose", global.verbose, "More detail on errors and progress");
+  cli.add_flag("-q,--quiet", global.quiet, "No progress on stderr");
+
+  SimulateArgs sim;
+  auto* simulate = cli.add_subcommand(
+      "simulate", "Simulate one start/stop event; writes results/<case>/ with the report");
+  simulate->add_option("case", sim.case_path, "Case file (.toml) or folder with case.toml")
+      ->required();
+  simulate->add_option("-o,--out", sim.out_dir, "Output folder (default results/<case>)");
+  simulate->add_option("--method", sim.method, "Integrator: dp5 (default), adams, bdf");
+  simulate->add_option("--rtol", sim.rtol, "Relative tolerance (default 1e-6)");
+  simulate->add_option("--output-rate", sim.output_rate_hz, "Time-series sample rate, Hz");
+  simulate->add_flag("--no-report", sim.no_report, "Skip the HTML report");
+
+  auto* effects = cli.add_subcommand("effects", "List the force elements and effects a case can use");
+
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = cli.exit(e);
+    return code == 0 ? kExitOk : kExitBadInput;
+  }
+
+  try {
+    if (*simulate) return RunSimulate(sim, global);
+    if (*effects) {
+      for (const auto& e : sprung::ElementRegistry::Builtin().entries())
+        std::cout << e.section << ": " << e.description << "\n";
+      return kExitOk;
+    }
+  } catch (const sprung::InputError& e) {
+    std::cerr << "sprung: error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "sprung: internal error: " << e.what()
+              << (global.verbose ? "" : " (run with --verbose for detail)") << "\n";
+    return kExitInternal;
+  }
+  return kExitInternal;
+}

@@ -1,0 +1,563 @@
+// Results tables: row formatting, streaming file recovery, shards, merging.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <set>
+#include <sstream>
+
+#include "sprung/atomic_file.h"
+#include "sprung/errors.h"
+#include "sweep_internal.h"
+
+namespace sprung::doe {
+
+using namespace internal;
+
+std::string ColumnName(std::string_view name, std::string_view unit) {
+  std::string s(name);
+  std::string u;
+  for (char c : unit) {
+    if (c == '/') u += "_per_";
+    else if (c == ' ' || c == '*' || c == '.') u += '_';
+    else if (c == '^') continue;
+    else u += c;
+  }
+  if (!u.empty()) s += "_" + u;
+  return s;
+}
+
+std::vector<std::string> TableHeader(const ValueDesign& design,
+                                     const std::vector<std::string>& response_names) {
+  std::vector<std::string> h{"run_id"};
+  for (std::size_t i = 0; i < design.names.size(); ++i) {
+    h.push_back(ColumnName(design.names[i], i < design.units.size() ? design.units[i] : ""));
+  }
+  for (const auto& r : response_names) h.push_back(r);
+  h.push_back("status");
+  h.push_back("message");
+  return h;
+}
+
+void RunnerOptions::Validate() const {
+  if (table_path.empty()) throw InputError("runner: table_path is empty");
+  if (response_names.empty()) {
+    throw InputError("runner: response_names is empty; list the responses the callback returns");
+  }
+  std::set<std::string> seen;
+  for (const auto& r : response_names) {
+    if (r.empty() || r.find_first_of(",\"\r\n") != std::string::npos) {
+      throw InputError("runner: bad response name '" + r +
+                       "'; expected a non-empty name without ',', '\"' or newline");
+    }
+    if (r == "run_id" || r == "status" || r == "message") {
+      throw InputError("runner: response name '" + r + "' is reserved");
+    }
+    if (!seen.insert(r).second) throw InputError("runner: duplicate response name '" + r + "'");
+  }
+  if (!(progress_interval_s >= 0)) throw InputError("runner: progress_interval_s must be >= 0");
+  if (mpi_chunk == 0) throw InputError("runner: mpi_chunk must be >= 1");
+  if (!stream_path.empty() && std::filesystem::absolute(stream_path) ==
+                                  std::filesystem::absolute(table_path)) {
+    throw InputError("runner: stream_path and table_path must differ ('" + table_path.string() +
+                     "')");
+  }
+}
+
+Shard ParseShard(std::string_view text) {
+  const auto slash = text.find('/');
+  Shard s;
+  auto bad = [&] {
+    return InputError("--shard '" + std::string(text) +
+                      "': expected i/N with 0 <= i < N, e.g. 0/4 .. 3/4");
+  };
+  if (slash == std::string_view::npos) throw bad();
+  double i = 0, n = 0;
+  if (!ParseNumber(text.substr(0, slash), false, &i) ||
+      !ParseNumber(text.substr(slash + 1), false, &n) || i != std::floor(i) ||
+      n != std::floor(n) || i < 0 || n < 1 || i >= n || n > 1e9) {
+    throw bad();
+  }
+  s.index = static_cast<std::size_t>(i);
+  s.count = static_cast<std::size_t>(n);
+  return s;
+}
+
+std::vector<std::size_t> ShardRunIds(const std::vector<std::size_t>& run_ids, Shard shard,
+                                     ShardMode mode) {
+  if (shard.count == 0 || shard.index >= shard.count) {
+    throw InputError("shard " + std::to_string(shard.index) + "/" + std::to_string(shard.count) +
+                     ": expected 0 <= i < N");
+  }
+  std::vector<std::size_t> out;
+  const std::size_t n = run_ids.size();
+  if (mode == ShardMode::kStrided) {
+    for (std::size_t p = shard.index; p < n; p += shard.count) out.push_back(run_ids[p]);
+  } else {
+    const std::size_t b = shard.index * n / shard.count, e = (shard.index + 1) * n / shard.count;
+    for (std::size_t p = b; p < e; ++p) out.push_back(run_ids[p]);
+  }
+  return out;
+}
+
+namespace internal {
+
+std::string CsvField(std::string_view s) {
+  if (s.find_first_of(",\"") == std::string_view::npos) return std::string(s);
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"') q += '"';
+    q += c;
+  }
+  q += '"';
+  return q;
+}
+
+std::string JoinLine(const std::vector<std::string>& fields) {
+  std::string line;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    if (i) line += ',';
+    line += CsvField(fields[i]);
+  }
+  return line;
+}
+
+std::vector<std::string> SplitTableLine(std::string_view line) {
+  std::vector<std::string> out;
+  std::string cur;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"') {
+        if (i + 1 < line.size() && line[i + 1] == '"') {
+          cur += '"';
+          ++i;
+        } else {
+          quoted = false;
+        }
+      } else {
+        cur += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.push_back(std::move(cur));
+      cur.clear();
+    } else if (c != '\r') {
+      cur += c;
+    }
+  }
+  out.push_back(std::move(cur));
+  return out;
+}
+
+namespace {
+std::string OneLine(std::string s) {
+  for (auto& c : s) {
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+  }
+  return s;
+}
+}  // namespace
+
+std::string FormatRow(std::size_t run_id, const std::vector<FactorValue>& values,
+                      const RunResult& result, const std::vector<std::string>& response_names,
+                      bool* failed) {
+  std::string status = result.status;
+  std::string message = result.message;
+  bool ok = status == "ok";
+  if (!ok && status != "failed") {
+    message = "callback returned unknown status '" + status + "' (expected ok or failed)" +
+              (message.empty() ? "" : ": " + message);
+    status = "failed";
+  }
+  if (ok) {
+    if (result.responses.size() != response_names.size()) {
+      ok = false;
+      message = "callback returned " + std::to_string(result.responses.size()) +
+                " responses, expected " + std::to_string(response_names.size());
+    } else {
+      for (std::size_t i = 0; i < response_names.size(); ++i) {
+        if (result.responses[i].first != response_names[i]) {
+          ok = false;
+          message = "callback returned response '" + result.responses[i].first +
+                    "' at position " + std::to_string(i) + ", expected '" + response_names[i] +
+                    "'";
+          break;
+        }
+      }
+    }
+    if (!ok) status = "failed";
+  }
+  std::vector<std::string> f;
+  f.reserve(values.size() + response_names.size() + 3);
+  f.push_back(std::to_string(run_id));
+  for (const auto& v : values) f.push_back(v.text);
+  for (std::size_t i = 0; i < response_names.size(); ++i) {
+    f.push_back(ok ? FormatNumber(result.responses[i].second) : "");
+  }
+  f.push_back(status);
+  f.push_back(OneLine(message));
+  *failed = !ok;
+  return JoinLine(f);
+}
+
+RunResult SafeEvaluate(const EvaluateFn& evaluate, std::size_t run_id,
+                       const std::vector<FactorValue>& values) {
+  try {
+    return evaluate(run_id, values);
+  } catch (const std::exception& e) {
+    RunResult r;
+    r.status = "failed";
+    r.message = e.what();
+    if (r.message.empty()) r.message = "exception without message";
+    return r;
+  } catch (...) {
+    RunResult r;
+    r.status = "failed";
+    r.message = "unknown exception";
+    return r;
+  }
+}
+
+TableText ReadTableText(const std::filesystem::path& path) {
+  TableText t;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return t;
+  t.exists = true;
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  const std::string s = ss.str();
+  std::size_t pos = 0;
+  while (pos < s.size()) {
+    const std::size_t nl = s.find('\n', pos);
+    if (nl == std::string::npos) {
+      t.partial_dropped = true;
+      break;
+    }
+    std::string line = s.substr(pos, nl - pos);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    t.lines.push_back(std::move(line));
+    pos = nl + 1;
+  }
+  return t;
+}
+
+void CheckHeader(const std::vector<std::string>& got, const std::vector<std::string>& expected,
+                 const std::filesystem::path& file) {
+  const std::size_t n = std::min(got.size(), expected.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (got[i] != expected[i]) {
+      throw InputError(file.string() + ": header column " + std::to_string(i + 1) + " is '" +
+                       got[i] + "' but this sweep writes '" + expected[i] +
+                       "'; the table belongs to another sweep (use another results file)");
+    }
+  }
+  if (got.size() != expected.size()) {
+    throw InputError(file.string() + ": the header has " + std::to_string(got.size()) +
+                     " columns but this sweep writes " + std::to_string(expected.size()) +
+                     (got.size() > expected.size() ? " (extra column '" + got[n] + "')"
+                                                   : " (missing column '" + expected[n] + "')"));
+  }
+}
+
+bool RowFailed(const std::vector<std::string>& fields) {
+  return fields.size() < 2 || fields[fields.size() - 2] != "ok";
+}
+
+namespace {
+bool ParseRunId(const std::string& s, std::size_t* id) {
+  if (s.empty() || s.size() > 18) return false;
+  std::size_t v = 0;
+  for (char c : s) {
+    if (c < '0' || c > '9') return false;
+    v = v * 10 + static_cast<std::size_t>(c - '0');
+  }
+  *id = v;
+  return true;
+}
+}  // namespace
+
+std::filesystem::path StreamPath(const RunnerOptions& o) {
+  if (!o.stream_path.empty()) return o.stream_path;
+  std::filesystem::path p = o.table_path;
+  const std::string ext = p.extension().string();
+  p.replace_filename(p.stem().string() + ".partial" + (ext.empty() ? ".csv" : ext));
+  return p;
+}
+
+void CheckDesign(const ValueDesign& d) {
+  if (d.rows.empty()) throw InputError("runner: the design has no runs");
+  if (d.run_ids.size() != d.rows.size()) {
+    throw InputError("runner: the design has " + std::to_string(d.rows.size()) + " rows but " +
+                     std::to_string(d.run_ids.size()) + " run ids");
+  }
+  std::set<std::size_t> ids;
+  for (std::size_t i = 0; i < d.rows.size(); ++i) {
+    if (d.rows[i].size() != d.names.size()) {
+      throw InputError("runner: design row " + std::to_string(i) + " has " +
+                       std::to_string(d.rows[i].size()) + " values for " +
+                       std::to_string(d.names.size()) + " factors");
+    }
+    if (!ids.insert(d.run_ids[i]).second) {
+      throw InputError("runner: duplicate run id " + std::to_string(d.run_ids[i]));
+    }
+  }
+}
+
+std::vector<std::size_t> SelectRuns(const ValueDesign& d, const RunnerOptions& o) {
+  std::vector<std::size_t> pos;
+  if (o.run_ids.empty()) {
+    pos.resize(d.rows.size());
+    for (std::size_t i = 0; i < pos.size(); ++i) pos[i] = i;
+    return pos;
+  }
+  std::map<std::size_t, std::size_t> where;
+  for (std::size_t i = 0; i < d.run_ids.size(); ++i) where[d.run_ids[i]] = i;
+  std::set<std::size_t> seen;
+  for (std::size_t id : o.run_ids) {
+    auto it = where.find(id);
+    if (it == where.end()) {
+      throw InputError("runner: run id " + std::to_string(id) + " is not in the design");
+    }
+    if (seen.insert(id).second) pos.push_back(it->second);
+  }
+  std::sort(pos.begin(), pos.end());
+  return pos;
+}
+
+StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& design,
+                         const std::vector<std::size_t>& selected, const RunnerOptions& options)
+    : path_(path), sync_(options.sync) {
+  const std::vector<std::string> header = TableHeader(design, options.response_names);
+  header_line_ = JoinLine(header);
+  std::map<std::size_t, std::size_t> pos_of;  // run id -> position, selected only
+  for (std::size_t p : selected) pos_of[design.run_ids[p]] = p;
+
+  TableText text = ReadTableText(path);
+  bool rewrite = !text.exists || text.lines.empty() || text.partial_dropped;
+  std::vector<std::string> kept;
+  if (!text.lines.empty()) {
+    CheckHeader(SplitTableLine(text.lines[0]), header, path);
+    for (std::size_t l = 1; l < text.lines.size(); ++l) {
+      const std::string& line = text.lines[l];
+      const std::string place = path.string() + ":" + std::to_string(l + 1);
+      if (line.empty()) {
+        rewrite = true;
+        continue;
+      }
+      const std::vector<std::string> f = SplitTableLine(line);
+      std::size_t id = 0;
+      if (f.size() != header.size() || !ParseRunId(f[0], &id)) {
+        throw InputError(place + ": corrupt row (" + std::to_string(f.size()) + " fields, " +
+                         std::to_string(header.size()) +
+                         " expected); the file was edited by hand? remove the line or the file");
+      }
+      auto it = pos_of.find(id);
+      if (it == pos_of.end()) {
+        throw InputError(place + ": run_id " + std::to_string(id) +
+                         " is not part of this sweep (another design or shard?); use another "
+                         "results file");
+      }
+      const auto& values = design.rows[it->second];
+      for (std::size_t c = 0; c < values.size(); ++c) {
+        if (f[1 + c] != values[c].text) {
+          throw InputError(place + ": run " + std::to_string(id) + " column '" + header[1 + c] +
+                           "' is " + f[1 + c] + " in the file but " + values[c].text +
+                           " in the design; the design changed (use another results file)");
+        }
+      }
+      if (rows_.count(id) != 0) {  // duplicate: keep the first
+        rewrite = true;
+        continue;
+      }
+      const bool failed = RowFailed(f);
+      if (failed && options.retry_failed) {
+        rewrite = true;
+        continue;
+      }
+      failed_ += failed ? 1 : 0;
+      rows_[id] = line;
+      kept.push_back(line);
+    }
+  }
+  if (rewrite) {
+    std::string content = header_line_ + "\n";
+    for (const auto& line : kept) content += line + "\n";
+    WriteFileAtomic(path, content);
+  }
+  fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd_ < 0) {
+    throw InputError(path.string() + ": cannot open for appending: " + std::strerror(errno));
+  }
+  for (std::size_t p : selected) {
+    if (rows_.count(design.run_ids[p]) == 0) todo_.push_back(p);
+  }
+}
+
+StreamTable::~StreamTable() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void StreamTable::Append(std::size_t run_id, const std::string& line, bool failed) {
+  std::string buf = line + "\n";
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::size_t off = 0;
+  while (off < buf.size()) {
+    const ssize_t n = ::write(fd_, buf.data() + off, buf.size() - off);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw InputError(path_.string() + ": write failed: " + std::strerror(errno));
+    }
+    off += static_cast<std::size_t>(n);
+  }
+  if (sync_) ::fdatasync(fd_);
+  rows_[run_id] = line;
+  ++appended_;
+  failed_ += failed ? 1 : 0;
+}
+
+void StreamTable::WriteFinal(const std::filesystem::path& path, std::size_t* ok,
+                             std::size_t* failed) const {
+  *ok = rows_.size() - failed_;
+  *failed = failed_;
+  WriteFileAtomic(path, [&](std::ostream& out) {
+    out << header_line_ << '\n';
+    for (const auto& [id, line] : rows_) out << line << '\n';
+  });
+}
+
+ProgressReporter::ProgressReporter(const RunnerOptions& options, std::size_t total,
+                                   std::size_t resumed, std::size_t resumed_failed)
+    : options_(options) {
+  p_.total = total;
+  p_.done = resumed;
+  p_.resumed = resumed;
+  p_.failed = resumed_failed;
+  start_ = last_ = std::chrono::steady_clock::now();
+}
+
+double ProgressReporter::Elapsed() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void ProgressReporter::RunDone(bool failed) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++p_.done;
+  p_.failed += failed ? 1 : 0;
+  const auto now = std::chrono::steady_clock::now();
+  if (std::chrono::duration<double>(now - last_).count() >= options_.progress_interval_s) {
+    last_ = now;
+    Emit(false);
+  }
+}
+
+void ProgressReporter::Finish() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Emit(true);
+}
+
+void ProgressReporter::Emit(bool final) {
+  p_.elapsed_s = Elapsed();
+  const std::size_t now_done = p_.done - p_.resumed;
+  p_.rate_runs_per_s = p_.elapsed_s > 0 ? static_cast<double>(now_done) / p_.elapsed_s : 0;
+  p_.eta_s = p_.rate_runs_per_s > 0
+                 ? static_cast<double>(p_.total - p_.done) / p_.rate_runs_per_s
+                 : 0;
+  if (options_.progress) {
+    options_.progress(p_);
+  } else if (options_.progress_to_stderr) {
+    char buf[256];
+    const long eta = std::lround(p_.eta_s);
+    std::snprintf(buf, sizeof(buf),
+                  "sprung doe: %zu/%zu runs done (%zu failed, %zu resumed), %.3g runs/s, %s "
+                  "%ld:%02ld:%02ld\n",
+                  p_.done, p_.total, p_.failed, p_.resumed, p_.rate_runs_per_s,
+                  final ? "elapsed" : "ETA",
+                  final ? std::lround(p_.elapsed_s) / 3600 : eta / 3600,
+                  final ? (std::lround(p_.elapsed_s) / 60) % 60 : (eta / 60) % 60,
+                  final ? std::lround(p_.elapsed_s) % 60 : eta % 60);
+    std::cerr << buf << std::flush;
+  }
+}
+
+}  // namespace internal
+
+MergeReport MergeTables(const std::vector<std::filesystem::path>& parts,
+                        const std::filesystem::path& out,
+                        const std::vector<std::size_t>& expected_run_ids) {
+  if (parts.empty()) throw InputError("merge: no part files given");
+  MergeReport rep;
+  std::vector<std::string> header;
+  std::string header_line;
+  std::filesystem::path header_file;
+  std::map<std::size_t, std::pair<std::string, bool>> rows;  // id -> (line, failed)
+  std::set<std::size_t> conflicts;
+  for (const auto& part : parts) {
+    TableText t = ReadTableText(part);
+    if (!t.exists) throw InputError(part.string() + ": cannot open the part file");
+    if (t.lines.empty()) throw InputError(part.string() + ": no header line");
+    rep.partial_lines_dropped += t.partial_dropped ? 1 : 0;
+    const std::vector<std::string> h = SplitTableLine(t.lines[0]);
+    if (header.empty()) {
+      header = h;
+      header_line = t.lines[0];
+      header_file = part;
+      if (header.size() < 3 || header[0] != "run_id" || header[header.size() - 2] != "status" ||
+          header.back() != "message") {
+        throw InputError(part.string() +
+                         ": not a sprung results table (expected run_id ... status,message)");
+      }
+    } else {
+      try {
+        CheckHeader(h, header, part);
+      } catch (const InputError& e) {
+        throw InputError(std::string(e.what()) + " (compared with " + header_file.string() + ")");
+      }
+    }
+    for (std::size_t l = 1; l < t.lines.size(); ++l) {
+      const std::string& line = t.lines[l];
+      if (line.empty()) continue;
+      const std::vector<std::string> f = SplitTableLine(line);
+      std::size_t id = 0;
+      bool good = f.size() == header.size() && !f[0].empty();
+      if (good) {
+        for (char c : f[0]) good = good && c >= '0' && c <= '9';
+        if (good) id = std::stoull(f[0]);
+      }
+      if (!good) {
+        throw InputError(part.string() + ":" + std::to_string(l + 1) + ": corrupt row");
+      }
+      const bool failed = RowFailed(f);
+      auto it = rows.find(id);
+      if (it == rows.end()) {
+        rows[id] = {line, failed};
+      } else if (it->second.first == line) {
+        ++rep.duplicates;
+      } else {
+        conflicts.insert(id);
+        if (it->second.second && !failed) it->second = {line, failed};
+      }
+    }
+  }
+  rep.conflicts.assign(conflicts.begin(), conflicts.end());
+  for (std::size_t id : expected_run_ids) {
+    if (rows.count(id) == 0) rep.missing.push_back(id);
+  }
+  std::sort(rep.missing.begin(), rep.missing.end());
+  rep.rows = rows.size();
+  WriteFileAtomic(out, [&](std::ostream& os) {
+    os << header_line << '\n';
+    for (const auto& [id, row] : rows) os << row.first << '\n';
+  });
+  return rep;
+}
+
+}  // namespace sprung::doe

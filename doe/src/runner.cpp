@@ -1,0 +1,57 @@
+// Thread-parallel sweep runner (TBB).
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "sprung/errors.h"
+#include "sweep_internal.h"
+
+namespace sprung::doe {
+
+using namespace internal;
+
+RunSummary RunSweep(const ValueDesign& design, const EvaluateFn& evaluate,
+                    const RunnerOptions& options) {
+  options.Validate();
+  CheckDesign(design);
+  if (!evaluate) throw InputError("runner: no evaluation callback");
+  const std::vector<std::size_t> selected = SelectRuns(design, options);
+  RunSummary summary;
+  summary.table_path = options.table_path;
+  summary.stream_path = StreamPath(options);
+  summary.total = selected.size();
+
+  StreamTable table(summary.stream_path, design, selected, options);
+  summary.resumed = table.resumed();
+  ProgressReporter progress(options, selected.size(), table.resumed(), table.failed());
+  const std::vector<std::size_t>& todo = table.todo();
+
+  auto run_one = [&](std::size_t k) {
+    const std::size_t p = todo[k];
+    const std::size_t id = design.run_ids[p];
+    const RunResult r = SafeEvaluate(evaluate, id, design.rows[p]);
+    bool failed = false;
+    const std::string line = FormatRow(id, design.rows[p], r, options.response_names, &failed);
+    table.Append(id, line, failed);
+    progress.RunDone(failed);
+  };
+  if (!todo.empty()) {
+    tbb::task_arena arena(options.threads == 0 ? tbb::task_arena::automatic
+                                               : static_cast<int>(options.threads));
+    arena.execute([&] {
+      tbb::parallel_for(
+          tbb::blocked_range<std::size_t>(0, todo.size(), 1),
+          [&](const tbb::blocked_range<std::size_t>& range) {
+            for (std::size_t k = range.begin(); k != range.end(); ++k) run_one(k);
+          },
+          tbb::simple_partitioner());
+    });
+  }
+  summary.evaluated = todo.size();
+  table.WriteFinal(options.table_path, &summary.ok, &summary.failed);
+  progress.Finish();
+  summary.elapsed_s = progress.Elapsed();
+  return summary;
+}
+
+}  // namespace sprung::doe

@@ -1,0 +1,74 @@
+// Equations of motion M(q) du/dt = Q(q, u, t) - h(q, u) (model.md section 3),
+// derived by projected Newton-Euler (Kane) for the three parts.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Cholesky>
+#include <vector>
+
+#include "sprung/force_element.h"
+#include "sprung/kinematics.h"
+#include "sprung/model.h"
+
+namespace sprung {
+
+using Matrix7d = Eigen::Matrix<double, 7, 7>;
+using Vector7d = Eigen::Matrix<double, 7, 1>;
+
+/// Per-run scratch space for evaluating the dynamics of one Model. Not shared
+/// between threads; the Model it refers to is.
+class DynamicsWorkspace {
+ public:
+  explicit DynamicsWorkspace(const Model& model);
+  const Model& model() const { return model_; }
+
+  /// Full right-hand side dy/dt of the state vector (state.h) at time t (s).
+  void Rhs(double t, const double* y, double* ydot);
+
+  /// Mass matrix M (7x7, SI) and velocity terms h (7) at a state.
+  void MassMatrixAndBias(const Kinematics& k, Matrix7d& M, Vector7d& h) const;
+  /// Generalised forces of all elements; also fills the element state
+  /// derivatives into xdot_all (size NumStates() - 15) when non-null.
+  void GeneralisedForces(const Kinematics& k, const double* y, ForceAccumulator& f,
+                         double* xdot_elements) const;
+
+  /// Kinetic energy 1/2 u^T M u of a state, J.
+  double KineticEnergy(double t, const double* y);
+  /// Potential energy of all elements (springs, gravity, ...), J.
+  double PotentialEnergy(double t, const double* y);
+  /// Linear momentum (S, kg m/s) and angular momentum about the system CG
+  /// (S, kg m^2/s) of the three parts.
+  void Momentum(double t, const double* y, Eigen::Vector3d& linear, Eigen::Vector3d& angular);
+  /// Position of the system CG in S, m.
+  Eigen::Vector3d SystemCg(double t, const double* y);
+
+  /// Last kinematics and generalised accelerations du/dt computed by Rhs().
+  const Kinematics& kinematics() const { return k_; }
+  const Vector7d& accelerations() const { return udot_; }
+  const ForceAccumulator& forces() const { return forces_; }
+
+  /// Number of Rhs() calls so far.
+  long rhs_count() const { return rhs_count_; }
+
+ private:
+  const Model& model_;
+  Kinematics k_;
+  Matrix7d M_;
+  Vector7d h_;
+  Vector7d udot_;
+  ForceAccumulator forces_;
+  Eigen::LLT<Matrix7d> llt_;
+  long rhs_count_ = 0;
+};
+
+/// Straightforward sum over the parts of m J^T J and J^T c (the derivation in
+/// dynamics.cpp); kept as the reference the fast form is tested against.
+void MassMatrixAndBiasReference(const Model& model, const Kinematics& k, Matrix7d& M,
+                                Vector7d& h);
+
+/// Acceleration (S, m/s^2) of block point b (B, m) given the state kinematics
+/// and the generalised accelerations udot = (dv/dt, domega/dt, dOmega/dt).
+Eigen::Vector3d PointAcceleration(const Kinematics& k, const Vector7d& udot,
+                                  const Eigen::Vector3d& b);
+
+}  // namespace sprung

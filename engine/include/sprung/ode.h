@@ -1,0 +1,79 @@
+// The integrator's view of a model: an ODE dy/dt = f(t, y) and nothing else.
+// The adapters (CVODES Adams/BDF, ARKODE explicit Dormand-Prince) know no
+// physics, as Chrono's ChIntegrable.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace sprung {
+
+/// An ODE system of fixed size.
+class OdeSystem {
+ public:
+  virtual ~OdeSystem() = default;
+  virtual int Size() const = 0;
+  /// dy/dt at (t, y). May throw; the adapter catches, stops, and reports.
+  virtual void Rhs(double t, const double* y, double* ydot) = 0;
+  /// Typical magnitude of each component (> 0): absolute tolerance of
+  /// component i is options.atol_scale * scale[i].
+  virtual void TypicalScale(double* scale) const = 0;
+};
+
+struct IntegratorOptions {
+  enum class Method {
+    kCvodeAdams,  ///< CVODES variable-order Adams-Moulton, fixed-point iteration (non-stiff)
+    kCvodeBdf,    ///< CVODES BDF with Newton and dense linear solver (stiff)
+    kArkodeDp5,   ///< ARKODE ERKStep Dormand-Prince 5(4) (non-stiff, explicit)
+  };
+  /// Default: Dormand-Prince 5(4). The start/stop problem is not stiff; on the
+  /// household case DP5 needs ~40 % fewer instructions than CVODES Adams at the
+  /// same accuracy (bench/README.md), and rtol = 1e-6 meets the convergence
+  /// criterion of model.md section 8.6 (peaks change < 0.1 % at 1e-7).
+  Method method = Method::kArkodeDp5;
+  double rtol = 1e-6;        ///< relative tolerance
+  double atol_scale = 1e-6;  ///< absolute tolerance factor on OdeSystem::TypicalScale
+  double max_step = 0.0;     ///< s, 0 = no limit
+  double initial_step = 0.0; ///< s, 0 = integrator's choice
+  long max_num_steps = 2000000;  ///< over the whole run
+  int max_order = 0;             ///< 0 = method default (Adams 12, BDF 5)
+  void Validate() const;
+};
+
+/// Parses "adams", "bdf", "dp5" (throws InputError otherwise).
+IntegratorOptions::Method ParseIntegratorMethod(const std::string& name);
+std::string ToString(IntegratorOptions::Method m);
+
+struct IntegrationStats {
+  long steps = 0;
+  long rhs_evals = 0;        ///< by the integrator (incl. fixed-point/Newton iterations)
+  long error_test_fails = 0;
+  long nonlinear_fails = 0;
+  long restarts = 0;         ///< restarts at discontinuities
+};
+
+struct IntegrationResult {
+  bool ok = false;
+  std::string message;       ///< empty when ok
+  double t_reached = 0.0;
+  IntegrationStats stats;
+};
+
+/// Called after every accepted internal step with (t, y). Return false to stop.
+using StepCallback = std::function<bool(double t, const double* y)>;
+/// Called at each requested output time with the interpolated state (no extra
+/// right-hand side evaluation).
+using OutputCallback = std::function<void(double t, const double* y)>;
+
+/// Integrates from t0 to t_end. `y` holds y(t0) on entry and y(t_reached) on
+/// return. The integrator restarts at each time in `breakpoints` (where f is
+/// discontinuous in t) without stepping across it. `output_times` (sorted,
+/// within [t0, t_end]) receive interpolated states through `on_output`.
+IntegrationResult Integrate(OdeSystem& system, double t0, double t_end, std::vector<double>& y,
+                            const std::vector<double>& breakpoints,
+                            const IntegratorOptions& options, const StepCallback& on_step,
+                            const std::vector<double>& output_times = {},
+                            const OutputCallback& on_output = {});
+
+}  // namespace sprung

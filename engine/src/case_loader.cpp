@@ -1,0 +1,219 @@
+#include "sprung/case_loader.h"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <numbers>
+#include <set>
+
+#include "sprung/errors.h"
+
+namespace sprung {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// Sections handled by the loader itself (everything else must be an element).
+const std::set<std::string> kCoreSections = {"case",      "block",    "crank",  "slider_crank",
+                                             "simulation", "responses", "sensor", "solver",
+                                             "spring_law", "meshes",   "optimisation", "doe"};
+
+void CheckInertia(const CaseNode& node, const std::string& key, const Eigen::Matrix3d& J) {
+  if ((J - J.transpose()).cwiseAbs().maxCoeff() > 1e-12 * (1.0 + J.cwiseAbs().maxCoeff()))
+    node.Fail(key, "a symmetric inertia matrix");
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(J);
+  const Eigen::Vector3d ev = es.eigenvalues();
+  if (!(ev.minCoeff() > 0)) node.Fail(key, "a positive-definite inertia matrix (eigenvalues > 0)");
+  // Triangle inequality of principal moments (physically realisable body).
+  if (ev(0) + ev(1) < ev(2) * (1 - 1e-9))
+    node.Fail(key, "principal moments satisfying the triangle inequality J1 + J2 >= J3");
+}
+
+Parts ReadParts(const CaseNode& root) {
+  Parts parts;
+  {
+    const CaseNode b = root.Table("block");
+    parts.block.mass = b.ScalarInRange("mass", "kg", 1e-6, 1e4);
+    parts.block.cg = b.Vector3("cg", "m");
+    parts.block.inertia = b.Matrix3("inertia", "kg m^2");
+    CheckInertia(b, "inertia", parts.block.inertia);
+  }
+  {
+    const CaseNode c = root.Table("crank");
+    CrankPart& k = parts.crank;
+    k.axis_point = c.Vector3("axis_point", "m", Eigen::Vector3d::Zero());
+    k.mass = c.ScalarInRange("mass", "kg", 1e-6, 1e3);
+    k.cg_height = c.ScalarInRange("cg_height", "m", -1.0, 1.0);
+    k.unbalance = c.ScalarInRange("unbalance", "kg m", 0.0, 10.0, 0.0);
+    k.unbalance_angle = c.Scalar("unbalance_angle", "rad", kPi);
+    k.inertia_transverse = c.ScalarInRange("inertia_transverse", "kg m^2", 1e-12, 100.0);
+    k.inertia_polar = c.ScalarInRange("inertia_polar", "kg m^2", 1e-12, 100.0);
+    if (k.inertia_polar > 2.0 * k.inertia_transverse * (1 + 1e-9))
+      c.Fail("inertia_polar", "I_cp <= 2 I_ct (triangle inequality of the crank's inertia)");
+  }
+  {
+    const CaseNode s = root.Table("slider_crank");
+    SliderCrankGeometry& g = parts.slider_crank;
+    g.eccentricity = s.ScalarInRange("eccentricity", "m", 1e-5, 1.0);
+    g.rod_length = s.ScalarInRange("rod_length", "m", 1e-5, 10.0);
+    g.pin_offset = s.ScalarInRange("pin_offset", "m", -1.0, 1.0, 0.0);
+    g.pin_height = s.ScalarInRange("pin_height", "m", -1.0, 1.0, 0.0);
+    g.bore = s.ScalarInRange("bore", "m", 1e-4, 1.0);
+    parts.reciprocating_mass = s.ScalarInRange("reciprocating_mass", "kg", 0.0, 100.0);
+    if (!(g.rod_length > g.eccentricity + std::abs(g.pin_offset)))
+      s.Fail("rod_length", "a rod longer than the crank radius plus the pin offset (L > e + |delta| = " +
+                               std::to_string((g.eccentricity + std::abs(g.pin_offset)) * 1e3) + " mm)");
+  }
+  return parts;
+}
+
+}  // namespace
+
+std::filesystem::path ResolveCasePath(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    const auto p = path / "case.toml";
+    if (!std::filesystem::exists(p))
+      throw InputError("case folder '" + path.string() + "' has no case.toml");
+    return p;
+  }
+  if (!std::filesystem::exists(path, ec))
+    throw InputError("case '" + path.string() + "' does not exist");
+  return path;
+}
+
+std::shared_ptr<const Model> BuildModel(const CaseFile& file, CaseSolverSettings* solver) {
+  const CaseNode root = file.Root();
+  std::string name = file.path().parent_path().filename().string();
+  if (name.empty()) name = file.path().stem().string();
+  if (auto c = root.OptionalTable("case")) {
+    name = c->String("name", name);
+    c->String("description", "");
+    c->CheckAllKeysUsed();
+  }
+  Parts parts = ReadParts(root);
+
+  SimulationSettings sim;
+  if (auto s = root.OptionalTable("simulation")) {
+    sim.t_end = s->ScalarInRange("t_end", "s", 1e-3, 1e4);
+    sim.theta0 = s->Scalar("theta0", "rad", -kPi);
+  } else {
+    root.Fail("simulation", "a [simulation] table with t_end");
+  }
+  if (auto m = root.OptionalTable("motor")) {
+    sim.t_on = m->ScalarInRange("t_on", "s", 0.0, sim.t_end, 0.0);
+    sim.t_off = m->ScalarInRange("t_off", "s", 0.0, 1e4, sim.t_end);
+    if (sim.t_off <= sim.t_on) m->Fail("t_off", "t_off > t_on");
+  } else {
+    sim.t_on = 0.0;
+    sim.t_off = sim.t_end;
+  }
+
+  if (root.Has("gravity")) {
+    const CaseNode g = root.Table("gravity");
+    sim.gravity = g.Bool("enabled", true) ? g.Vector3("g", "m/s^2", sim.gravity)
+                                          : Eigen::Vector3d::Zero().eval();
+  }
+
+  SensorSettings sensor;
+  if (auto s = root.OptionalTable("sensor")) {
+    sensor.point = s->Vector3("point", "m");
+    sensor.highpass_hz = s->ScalarInRange("highpass", "Hz", 0.0, 1e3, 0.5);
+    sensor.sample_rate_hz = s->ScalarInRange("sample_rate", "Hz", 1.0, 1e7, 5000.0);
+    s->CheckAllKeysUsed();
+  }
+
+  ResponseSettings responses;
+  if (auto r = root.OptionalTable("responses")) {
+    responses.start_window = r->ScalarInRange("start_window", "s", 1e-3, 1e3, 0.5);
+    responses.steady_window = r->ScalarInRange("steady_window", "s", 1e-3, 1e3, 0.2);
+    responses.output_rate = r->ScalarInRange("output_rate", "Hz", 10.0, 1e6, 5000.0);
+    for (const CaseNode& p : r->Tables("point")) {
+      NamedPoint np;
+      np.name = p.String("name");
+      np.b = p.Vector3("position", "m");
+      p.CheckAllKeysUsed();
+      responses.points.push_back(np);
+    }
+    r->CheckAllKeysUsed();
+  }
+  if (root.OptionalTable("sensor")) {
+    bool have = false;
+    for (const auto& p : responses.points) have |= p.name == "sensor";
+    if (!have) responses.points.insert(responses.points.begin(), {"sensor", sensor.point});
+  }
+  if (responses.steady_window > sim.t_off - sim.t_on)
+    root.Fail("responses", "a steady_window shorter than the powered time t_off - t_on");
+
+  if (solver) {
+    if (auto s = root.OptionalTable("solver")) {
+      solver->integrator.method = ParseIntegratorMethod(s->Choice("method", {"adams", "bdf", "dp5"}, ToString(solver->integrator.method)));
+      solver->integrator.rtol = s->ScalarInRange("rtol", "1", 1e-13, 1e-2, solver->integrator.rtol);
+      solver->integrator.atol_scale =
+          s->ScalarInRange("atol_scale", "1", 1e-15, 1e-2, solver->integrator.atol_scale);
+      solver->integrator.max_step = s->ScalarInRange("max_step", "s", 0.0, 10.0, 0.0);
+      s->CheckAllKeysUsed();
+    }
+  } else if (auto s = root.OptionalTable("solver")) {
+    s->Choice("method", {"adams", "bdf", "dp5"}, "adams");
+    s->Scalar("rtol", "1", 0.0);
+    s->Scalar("atol_scale", "1", 0.0);
+    s->Scalar("max_step", "s", 0.0);
+    s->CheckAllKeysUsed();
+  }
+  if (auto sl = root.OptionalTable("spring_law")) {
+    static const std::set<std::string> allowed = {"axial", "lateral", "axial_damping",
+                                                  "lateral_damping", "wire_diameter",
+                                                  "coil_diameter"};
+    for (const auto& k : sl->Keys())
+      if (!allowed.count(k))
+        sl->Fail(k, "one of axial, lateral, axial_damping, lateral_damping, wire_diameter, "
+                    "coil_diameter (unknown key)");
+  }
+
+  // Force elements: every other top-level table must be a registered element.
+  const ElementRegistry& registry = ElementRegistry::Builtin();
+  std::vector<std::unique_ptr<ForceElement>> elements;
+  const ElementBuildContext ctx{parts, sim, root};
+  bool have_gravity = false;
+  std::vector<std::string> keys = root.Keys();
+  // Build in registry order so that element order does not depend on the file.
+  for (const auto& entry : registry.entries()) {
+    if (!root.Has(entry.section)) continue;
+    const std::vector<CaseNode> nodes = root.Tables(entry.section);
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      if (!nodes[i].Bool("enabled", true)) {
+        continue;
+      }
+      elements.push_back(entry.factory(nodes[i], static_cast<int>(i), ctx));
+    }
+    if (entry.section == "gravity") have_gravity = true;
+  }
+  for (const auto& key : keys) {
+    if (kCoreSections.count(key) || registry.Find(key)) continue;
+    std::string known;
+    for (const auto& e : registry.entries()) known += (known.empty() ? "" : ", ") + e.section;
+    root.Fail(key, "a known section (core: block, crank, slider_crank, simulation, sensor, "
+                   "responses, solver, spring_law; elements: " + known + ")");
+  }
+  if (!have_gravity) {
+    // Gravity is on unless the case switches it off explicitly.
+    const auto* g = registry.Find("gravity");
+    const CaseFile empty = CaseFile::Parse("", file.path());
+    elements.insert(elements.begin(), g->factory(empty.Root(), 0, ctx));
+  }
+  // Unused keys anywhere under the visited tables.
+  for (const char* core : {"block", "crank", "slider_crank", "simulation"})
+    if (auto t = root.OptionalTable(core)) t->CheckAllKeysUsed();
+
+  return std::make_shared<const Model>(name, file.path(), std::move(parts), sim,
+                                       std::move(responses), sensor, std::move(elements));
+}
+
+std::shared_ptr<const Model> LoadModel(const std::filesystem::path& path,
+                                       CaseSolverSettings* solver) {
+  const CaseFile file = CaseFile::Load(ResolveCasePath(path));
+  return BuildModel(file, solver);
+}
+
+}  // namespace sprung

@@ -1,0 +1,246 @@
+// Projected Newton-Euler (Kane) form of the equations of motion.
+//
+// Generalised speeds u = (v [S], omega [B], Omega). For a part k with CG at
+// p_k(theta) in B, its CG velocity in B components is
+//   A^T v_k = J_k u,   J_k = [A^T, -[p_k]x, dp_k/dtheta]
+// and its acceleration A^T a_k = J_k du/dt + c_k with
+//   c_k = omega x (omega x p_k) + 2 Omega omega x dp_k + Omega^2 ddp_k.
+// Angular velocities (B): block omega, crank omega + Omega e_z, piston none.
+// The crank inertia diag(I_ct, I_ct, I_cp) is axisymmetric about z_B, so it
+// is constant in B axes and Euler's equation may be written in B:
+//   I_c (domega/dt + dOmega/dt e_z) + omega x (I_c (omega + Omega e_z)).
+// Then M = sum m_k J_k^T J_k + J_wk^T I_k J_wk and
+//      h = sum m_k J_k^T c_k + J_wk^T (omega x I_k omega_k).
+#include "sprung/dynamics.h"
+
+#include <cmath>
+
+#include "sprung/errors.h"
+#include "sprung/state.h"
+
+namespace sprung {
+
+namespace {
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& p) {
+  Eigen::Matrix3d s;
+  s << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+  return s;
+}
+
+// Adds a point mass m at p(theta) (B) to M and h.
+void AddPointMass(const Kinematics& k, double m, const Eigen::Vector3d& p,
+                  const Eigen::Vector3d& dp, const Eigen::Vector3d& ddp, Matrix7d& M,
+                  Vector7d& h) {
+  if (m == 0.0) return;
+  Eigen::Matrix<double, 3, 7> J;
+  J.block<3, 3>(0, 0) = k.A.transpose();
+  J.block<3, 3>(0, 3) = -Skew(p);
+  J.col(6) = dp;
+  const Eigen::Vector3d& w = k.omega;
+  const Eigen::Vector3d c = w.cross(w.cross(p)) + 2.0 * k.Omega * w.cross(dp) +
+                            k.Omega * k.Omega * ddp;
+  M.noalias() += m * J.transpose() * J;
+  h.noalias() += m * J.transpose() * c;
+}
+
+}  // namespace
+
+Eigen::Vector3d PointAcceleration(const Kinematics& k, const Vector7d& udot,
+                                  const Eigen::Vector3d& b) {
+  const Eigen::Vector3d dw = udot.segment<3>(3);
+  const Eigen::Vector3d& w = k.omega;
+  return udot.head<3>() + k.A * (dw.cross(b) + w.cross(w.cross(b)));
+}
+
+DynamicsWorkspace::DynamicsWorkspace(const Model& model) : model_(model) {}
+
+void DynamicsWorkspace::MassMatrixAndBias(const Kinematics& k, Matrix7d& M, Vector7d& h) const {
+  // Same result as MassMatrixAndBiasReference, from the parts' mass moments:
+  // M_vv = m I, M_vw = -A [S]x, M_vO = A D, M_ww = sum m (|p|^2 I - p p^T) + J,
+  // M_wO = sum m p x dp + I_cp e_z, M_OO = sum m |dp|^2 + I_cp, with S = sum m p,
+  // D = sum m dp; h = (A sum m c, sum m p x c + gyro, sum m dp.c + gyro_z).
+  const Parts& parts = model_.parts();
+  const double mb = parts.block.mass, mc = parts.crank.mass, mr = parts.reciprocating_mass;
+  const Eigen::Vector3d& pb = parts.block.cg;
+  const Eigen::Vector3d& pc = k.p_crank;
+  const Eigen::Vector3d& pr = k.p_piston;
+  const Eigen::Vector3d& w = k.omega;
+  const double W = k.Omega;
+  const Eigen::Vector3d S = mb * pb + mc * pc + mr * pr;
+  const Eigen::Vector3d D = mc * k.dp_crank + mr * k.dp_piston;
+  const double It = parts.crank.inertia_transverse, Ip = parts.crank.inertia_polar;
+
+  Eigen::Matrix3d Jw = parts.block.inertia;
+  Jw(0, 0) += It;
+  Jw(1, 1) += It;
+  Jw(2, 2) += Ip;
+  auto add_second_moment = [&](double m, const Eigen::Vector3d& p) {
+    const double pp = p.squaredNorm();
+    Jw.noalias() -= m * p * p.transpose();
+    Jw(0, 0) += m * pp;
+    Jw(1, 1) += m * pp;
+    Jw(2, 2) += m * pp;
+  };
+  add_second_moment(mb, pb);
+  add_second_moment(mc, pc);
+  add_second_moment(mr, pr);
+
+  M.topLeftCorner<3, 3>() = (mb + mc + mr) * Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d AS = -k.A * Skew(S);
+  M.block<3, 3>(0, 3) = AS;
+  M.block<3, 3>(3, 0) = AS.transpose();
+  const Eigen::Vector3d AD = k.A * D;
+  M.block<3, 1>(0, 6) = AD;
+  M.block<1, 3>(6, 0) = AD.transpose();
+  M.block<3, 3>(3, 3) = Jw;
+  Eigen::Vector3d mwO = mc * pc.cross(k.dp_crank) + mr * pr.cross(k.dp_piston);
+  mwO.z() += Ip;
+  M.block<3, 1>(3, 6) = mwO;
+  M.block<1, 3>(6, 3) = mwO.transpose();
+  M(6, 6) = mc * k.dp_crank.squaredNorm() + mr * k.dp_piston.squaredNorm() + Ip;
+
+  // Velocity terms.
+  const Eigen::Vector3d cb = w.cross(w.cross(pb));
+  const Eigen::Vector3d cc = w.cross(w.cross(pc)) + 2.0 * W * w.cross(k.dp_crank) + W * W * k.ddp_crank;
+  const Eigen::Vector3d cr = w.cross(w.cross(pr)) + 2.0 * W * w.cross(k.dp_piston) + W * W * k.ddp_piston;
+  h.head<3>() = k.A * (mb * cb + mc * cc + mr * cr);
+  const Eigen::Vector3d wc(w.x(), w.y(), w.z() + W);
+  const Eigen::Vector3d gyro = w.cross(Eigen::Vector3d(It * wc.x(), It * wc.y(), Ip * wc.z()));
+  h.segment<3>(3) = mb * pb.cross(cb) + mc * pc.cross(cc) + mr * pr.cross(cr) +
+                    w.cross(parts.block.inertia * w) + gyro;
+  h(6) = mc * k.dp_crank.dot(cc) + mr * k.dp_piston.dot(cr) + gyro.z();
+}
+
+void MassMatrixAndBiasReference(const Model& model, const Kinematics& k, Matrix7d& M,
+                                 Vector7d& h) {
+  const Parts& parts = model.parts();
+  M.setZero();
+  h.setZero();
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  // Translational parts.
+  AddPointMass(k, parts.block.mass, parts.block.cg, zero, zero, M, h);
+  AddPointMass(k, parts.crank.mass, k.p_crank, k.dp_crank, k.ddp_crank, M, h);
+  AddPointMass(k, parts.reciprocating_mass, k.p_piston, k.dp_piston, k.ddp_piston, M, h);
+  // Block rotation.
+  const Eigen::Vector3d& w = k.omega;
+  const Eigen::Matrix3d& Jb = parts.block.inertia;
+  M.block<3, 3>(3, 3) += Jb;
+  h.segment<3>(3) += w.cross(Jb * w);
+  // Crank rotation (axisymmetric, constant in B).
+  const double It = parts.crank.inertia_transverse, Ip = parts.crank.inertia_polar;
+  const Eigen::Vector3d Ic_diag(It, It, Ip);
+  M(3, 3) += It;
+  M(4, 4) += It;
+  M(5, 5) += Ip;
+  M(5, 6) += Ip;
+  M(6, 5) += Ip;
+  M(6, 6) += Ip;
+  const Eigen::Vector3d wc(w.x(), w.y(), w.z() + k.Omega);
+  const Eigen::Vector3d gyro = w.cross(Ic_diag.cwiseProduct(wc));
+  h.segment<3>(3) += gyro;
+  h(6) += gyro.z();
+}
+
+void DynamicsWorkspace::GeneralisedForces(const Kinematics& k, const double* y,
+                                          ForceAccumulator& f, double* xdot_elements) const {
+  f.Reset();
+  const ElementContext ctx{model_, k};
+  const auto& elements = model_.elements();
+  for (std::size_t i = 0; i < elements.size(); ++i) {
+    const int n = elements[i]->NumStates();
+    const int off = model_.StateOffset(i);
+    std::span<const double> x(y + off, static_cast<std::size_t>(n));
+    std::span<double> xdot;
+    if (xdot_elements != nullptr && n > 0)
+      xdot = std::span<double>(xdot_elements + (off - state::kNumMechanical),
+                               static_cast<std::size_t>(n));
+    elements[i]->AddForces(ctx, x, f, xdot);
+  }
+}
+
+void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
+  using namespace state;
+  ++rhs_count_;
+  ComputeKinematics(model_, t, y, k_);
+  MassMatrixAndBias(k_, M_, h_);
+  const int n_extra = model_.NumStates() - kNumMechanical;
+  GeneralisedForces(k_, y, forces_, n_extra > 0 ? ydot + kNumMechanical : nullptr);
+  llt_.compute(M_);
+  SPRUNG_ASSERT(llt_.info() == Eigen::Success);
+  udot_ = llt_.solve(forces_.Q() - h_);
+
+  // Kinematic equations.
+  ydot[kR] = y[kV];
+  ydot[kR + 1] = y[kV + 1];
+  ydot[kR + 2] = y[kV + 2];
+  // dq/dt = 1/2 q (x) (0, omega), omega in B. Uses the stored (not normalised)
+  // q so that |q| is preserved to integrator accuracy.
+  const double qw = y[kQuat], qx = y[kQuat + 1], qy = y[kQuat + 2], qz = y[kQuat + 3];
+  const double wx = y[kOmegaBlock], wy = y[kOmegaBlock + 1], wz = y[kOmegaBlock + 2];
+  ydot[kQuat] = 0.5 * (-qx * wx - qy * wy - qz * wz);
+  ydot[kQuat + 1] = 0.5 * (qw * wx + qy * wz - qz * wy);
+  ydot[kQuat + 2] = 0.5 * (qw * wy + qz * wx - qx * wz);
+  ydot[kQuat + 3] = 0.5 * (qw * wz + qx * wy - qy * wx);
+  ydot[kTheta] = y[kOmegaCrank];
+  for (int i = 0; i < kNumSpeeds; ++i) ydot[kV + i] = udot_(i);
+}
+
+double DynamicsWorkspace::KineticEnergy(double t, const double* y) {
+  ComputeKinematics(model_, t, y, k_);
+  MassMatrixAndBias(k_, M_, h_);
+  Vector7d u;
+  for (int i = 0; i < state::kNumSpeeds; ++i) u(i) = y[state::kV + i];
+  return 0.5 * u.dot(M_ * u);
+}
+
+double DynamicsWorkspace::PotentialEnergy(double t, const double* y) {
+  ComputeKinematics(model_, t, y, k_);
+  const ElementContext ctx{model_, k_};
+  double e = 0.0;
+  const auto& elements = model_.elements();
+  for (std::size_t i = 0; i < elements.size(); ++i) {
+    std::span<const double> x(y + model_.StateOffset(i),
+                              static_cast<std::size_t>(elements[i]->NumStates()));
+    e += elements[i]->PotentialEnergy(ctx, x);
+  }
+  return e;
+}
+
+Eigen::Vector3d DynamicsWorkspace::SystemCg(double t, const double* y) {
+  ComputeKinematics(model_, t, y, k_);
+  const Parts& p = model_.parts();
+  const Eigen::Vector3d c = p.block.mass * k_.PointPosition(p.block.cg) +
+                            p.crank.mass * k_.PointPosition(k_.p_crank) +
+                            p.reciprocating_mass * k_.PointPosition(k_.p_piston);
+  return c / model_.TotalMass();
+}
+
+void DynamicsWorkspace::Momentum(double t, const double* y, Eigen::Vector3d& linear,
+                                 Eigen::Vector3d& angular) {
+  const Eigen::Vector3d cg = SystemCg(t, y);  // also computes k_
+  const Parts& p = model_.parts();
+  const auto vel = [&](const Eigen::Vector3d& pk, const Eigen::Vector3d& dpk) {
+    return Eigen::Vector3d(k_.v + k_.A * (k_.omega.cross(pk) + dpk * k_.Omega));
+  };
+  struct PartState {
+    double m;
+    Eigen::Vector3d x, v;
+  };
+  const PartState parts[3] = {
+      {p.block.mass, k_.PointPosition(p.block.cg), vel(p.block.cg, Eigen::Vector3d::Zero())},
+      {p.crank.mass, k_.PointPosition(k_.p_crank), vel(k_.p_crank, k_.dp_crank)},
+      {p.reciprocating_mass, k_.PointPosition(k_.p_piston), vel(k_.p_piston, k_.dp_piston)}};
+  linear.setZero();
+  angular.setZero();
+  for (const auto& ps : parts) {
+    linear += ps.m * ps.v;
+    angular += (ps.x - cg).cross(ps.m * ps.v);
+  }
+  angular += k_.A * (p.block.inertia * k_.omega);
+  const double It = p.crank.inertia_transverse, Ip = p.crank.inertia_polar;
+  const Eigen::Vector3d wc(k_.omega.x(), k_.omega.y(), k_.omega.z() + k_.Omega);
+  angular += k_.A * Eigen::Vector3d(It * wc.x(), It * wc.y(), Ip * wc.z());
+}
+
+}  // namespace sprung

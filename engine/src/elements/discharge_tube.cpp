@@ -1,0 +1,78 @@
+// Discharge tube (model.md section 4): block port b_t,
+//   force  -K_t d_t - C_t dd_t/dt   at b_t (K_t, C_t diagonal in S),
+//   moment -K_r phi - C_r omega_S   (phi rotation vector of A, omega_S in S).
+// The rotational potential 1/2 phi^T K_r phi is exact for isotropic K_r.
+#include <sstream>
+
+#include "elements/registry.h"
+#include "sprung/case_file.h"
+
+namespace sprung {
+namespace {
+
+class DischargeTube final : public ForceElement {
+ public:
+  struct Params {
+    Eigen::Vector3d b, kt, ct, kr, cr;
+  };
+  explicit DischargeTube(Params p) : ForceElement("discharge_tube", "discharge_tube"), p_(p) {
+    DeclareOutput("tube.force_x", "N", OutputRole::kTubeForce);
+    DeclareOutput("tube.force_y", "N", OutputRole::kTubeForce);
+    DeclareOutput("tube.force_z", "N", OutputRole::kTubeForce);
+  }
+
+ private:
+  Eigen::Vector3d Force(const Kinematics& k) const {
+    const Eigen::Vector3d d = k.PointDisplacement(p_.b);
+    const Eigen::Vector3d dd = k.PointVelocity(p_.b);
+    return -(p_.kt.cwiseProduct(d) + p_.ct.cwiseProduct(dd));
+  }
+  void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
+                   std::span<double>) const override {
+    const Kinematics& k = ctx.k;
+    f.AddForceAtBlockPoint(k, p_.b, Force(k), true);
+    const Eigen::Vector3d phi = k.RotationVector();
+    const Eigen::Vector3d m = -(p_.kr.cwiseProduct(phi) + p_.cr.cwiseProduct(k.OmegaInShell()));
+    f.AddBlockMoment(k, m, true);
+  }
+  void DoOutputs(const ElementContext& ctx, std::span<const double>,
+                 std::span<double> out) const override {
+    const Eigen::Vector3d F = Force(ctx.k);
+    out[0] = F.x();
+    out[1] = F.y();
+    out[2] = F.z();
+  }
+  double DoPotentialEnergy(const ElementContext& ctx, std::span<const double>) const override {
+    const Eigen::Vector3d d = ctx.k.PointDisplacement(p_.b);
+    const Eigen::Vector3d phi = ctx.k.RotationVector();
+    return 0.5 * d.dot(p_.kt.cwiseProduct(d)) + 0.5 * phi.dot(p_.kr.cwiseProduct(phi));
+  }
+  std::string DoDescribe() const override {
+    std::ostringstream os;
+    os << "discharge tube at (" << p_.b.transpose() * 1e3 << ") mm, K_t = ("
+       << p_.kt.transpose() << ") N/m, K_r = (" << p_.kr.transpose() << ") N m/rad";
+    return os.str();
+  }
+  Params p_;
+};
+
+Eigen::Vector3d NonNegative(const CaseNode& node, const char* key, const char* unit) {
+  const Eigen::Vector3d v = node.Vector3(key, unit, Eigen::Vector3d::Zero());
+  if ((v.array() < 0).any()) node.Fail(key, "non-negative entries");
+  return v;
+}
+
+std::unique_ptr<ForceElement> MakeTube(const CaseNode& node, int, const ElementBuildContext&) {
+  DischargeTube::Params p;
+  p.b = node.Vector3("point", "m");
+  p.kt = NonNegative(node, "k_translational", "N/m");
+  p.ct = NonNegative(node, "c_translational", "N s/m");
+  p.kr = NonNegative(node, "k_rotational", "N m/rad");
+  p.cr = NonNegative(node, "c_rotational", "N m s/rad");
+  node.CheckAllKeysUsed();
+  return std::make_unique<DischargeTube>(p);
+}
+
+}  // namespace
+SPRUNG_ELEMENT_FACTORY(discharge_tube, MakeTube)
+}  // namespace sprung

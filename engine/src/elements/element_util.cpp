@@ -1,0 +1,68 @@
+#include "elements/element_util.h"
+
+#include "sprung/errors.h"
+#include "sprung/units.h"
+
+namespace sprung::detail {
+
+namespace {
+std::string ListColumns(const CsvTable& t) {
+  std::string s;
+  for (const auto& c : t.columns) s += (s.empty() ? "" : ", ") + c;
+  return s;
+}
+}  // namespace
+
+bool HasColumnBase(const CsvTable& table, const std::string& base) {
+  for (const auto& c : table.columns)
+    if (c.rfind(base + "_", 0) == 0) return true;
+  return false;
+}
+
+std::vector<double> ColumnInSi(const CsvTable& table, const std::string& base,
+                               const std::string& si_unit, std::string* found_name) {
+  for (std::size_t i = 0; i < table.columns.size(); ++i) {
+    const std::string& c = table.columns[i];
+    if (c.rfind(base + "_", 0) != 0) continue;
+    std::string unit = c.substr(base.size() + 1);
+    // Column-name units use '_' for '/' only in the common spellings.
+    if (unit == "rpm" || unit == "deg" || unit == "rad" || unit == "mm" || unit == "m" ||
+        unit == "N" || unit == "Nm" || unit == "bar" || unit == "pa" || unit == "Pa" ||
+        unit == "kPa" || unit == "s" || unit == "ms" || unit == "rad_s" || unit == "1" ||
+        unit == "percent") {
+      if (unit == "Nm") unit = "N m";
+      if (unit == "pa") unit = "Pa";
+      if (unit == "rad_s") unit = "rad/s";
+      if (unit == "percent") unit = "%";
+    }
+    Unit u;
+    try {
+      u = ParseUnit(unit);
+    } catch (const InputError& e) {
+      throw InputError(table.path.string() + ": column '" + c + "': unknown unit suffix '" +
+                       unit + "' (" + e.what() + ")");
+    }
+    const Unit expected = ParseUnit(si_unit);
+    if (!(u.dim == expected.dim)) {
+      throw InputError(table.path.string() + ": column '" + c + "': unit '" + unit +
+                       "' is not a " + FormatDimension(expected.dim) + " unit (expected e.g. " +
+                       base + "_" + si_unit + ")");
+    }
+    std::vector<double> out = table.data[i];
+    for (double& v : out) v = u.factor * v + u.offset;
+    if (found_name) *found_name = c;
+    return out;
+  }
+  throw InputError(table.path.string() + ": no column '" + base + "_<unit>' (e.g. '" + base +
+                   "_" + si_unit + "'); the file has: " + ListColumns(table));
+}
+
+Eigen::Vector3d UnitAxis(const CaseNode& node, const std::string& key,
+                         const Eigen::Vector3d& default_axis) {
+  const Eigen::Vector3d a = node.Has(key) ? node.Vector3(key, "1") : default_axis;
+  const double n = a.norm();
+  if (!(n > 1e-9)) node.Fail(key, "an axis of non-zero length");
+  return a / n;
+}
+
+}  // namespace sprung::detail

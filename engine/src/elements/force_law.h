@@ -1,0 +1,33 @@
+// Force-deflection laws of the helical springs (model.md section 4).
+#pragma once
+
+#include <string>
+
+#include "sprung/case_file.h"
+#include "sprung/table1d.h"
+
+namespace sprung::detail {
+
+/// f(x) for a deflection x (m), in N, and the deflection-dependent damping.
+struct ForceLaw {
+  enum class Type { kLinear, kExponential, kTable };
+  Type type = Type::kLinear;
+  double k = 0.0;                 ///< linear stiffness, N/m
+  double k0 = 0.0, kB = 0.0;      ///< exponential: stiffness at 0 and at xB, N/m
+  double xB = 1.0;                ///< exponential: reference deflection, m
+  double d0 = -1.0, dB = -1.0;    ///< exponential damping at 0 and xB, N s/m (<0: constant)
+  Table1D table;                  ///< force (N) against deflection (m)
+
+  /// Force, N (odd in x for linear/exponential; the table as given).
+  double Force(double x) const;
+  /// Damping coefficient at deflection x, N s/m; `constant` if the law has none.
+  double Damping(double x, double constant) const;
+  /// Stored energy integral of Force from 0 to x, J.
+  double Energy(double x) const;
+  std::string Describe() const;
+};
+
+/// Reads a law from an inline table { type = "linear", k = "5 N/mm" } etc.
+ForceLaw ReadForceLaw(const CaseNode& node);
+
+}  // namespace sprung::detail

@@ -1,0 +1,172 @@
+// Cylinder pressure on the piston (model.md sections 3 and 6).
+//   Q_theta += -(p_cyl - p_case) A_p ds/dtheta
+// Modes:
+//   prescribed: p_cyl(t) from a time series (linear, held beyond its ends);
+//   map: p_map(theta) periodic over one revolution with a start-up ramp
+//        p = p_case + (p_b - p_case) min(1, N / n_ramp), N = max(0, theta - theta0)/2pi,
+//        p_b = w p_map(-|phi|) + (1 - w) p_map(|phi|), w = (1 + tanh(u / 0.01 m/s))/2,
+//        phi = theta wrapped to [-pi, pi), u = ds/dtheta Omega (piston speed towards
+//        the head). With a pin offset (delta != 0) the branches are taken at the same
+//        cylinder volume: p_b = w P_c(s) + (1 - w) P_e(s), P_c / P_e the map on the
+//        compression (s rising) and expansion (s falling) half-revolutions.
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "elements/element_util.h"
+#include "elements/registry.h"
+#include "sprung/case_file.h"
+#include "sprung/csv.h"
+#include "sprung/errors.h"
+#include "sprung/table1d.h"
+
+namespace sprung {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+double WrapPi(double theta) {
+  double phi = std::fmod(theta + kPi, 2.0 * kPi);
+  if (phi < 0) phi += 2.0 * kPi;
+  return phi - kPi;
+}
+
+class GasPressure final : public ForceElement {
+ public:
+  struct Params {
+    bool map = true;
+    double p_case = 0.0, n_ramp = 0.0, theta0 = -kPi, area = 0.0;
+    bool offset = false;
+    Table1D p_map;                  // Pa against crank angle (rad), periodic
+    Table1D p_comp, p_exp;          // Pa against s (m), for a pin offset
+    Table1D p_time;                 // Pa against time (s)
+    SliderCrankGeometry sc;
+  };
+  explicit GasPressure(Params p) : ForceElement("gas", "gas"), p_(std::move(p)) {
+    DeclareOutput("gas.p_cyl", "Pa", OutputRole::kCylinderPressure);
+    DeclareOutput("gas.torque", "N m");
+  }
+
+  double Pressure(const Kinematics& k) const {
+    if (!p_.map) return p_.p_time(k.t);
+    const double u = k.sc.ds * k.Omega;
+    const double w = 0.5 * (1.0 + std::tanh(u / 0.01));
+    double pb;
+    if (!p_.offset) {
+      const double aphi = std::abs(WrapPi(k.theta));
+      pb = w * p_.p_map(-aphi) + (1.0 - w) * p_.p_map(aphi);
+    } else {
+      pb = w * p_.p_comp(k.sc.s) + (1.0 - w) * p_.p_exp(k.sc.s);
+    }
+    const double N = std::max(0.0, k.theta - p_.theta0) / (2.0 * kPi);
+    const double ramp = p_.n_ramp > 0 ? std::min(1.0, N / p_.n_ramp) : 1.0;
+    return p_.p_case + (pb - p_.p_case) * ramp;
+  }
+
+ private:
+  void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
+                   std::span<double>) const override {
+    f.AddCrankTorque(-(Pressure(ctx.k) - p_.p_case) * p_.area * ctx.k.sc.ds);
+  }
+  void DoOutputs(const ElementContext& ctx, std::span<const double>,
+                 std::span<double> out) const override {
+    const double p = Pressure(ctx.k);
+    out[0] = p;
+    out[1] = -(p - p_.p_case) * p_.area * ctx.k.sc.ds;
+  }
+  std::string DoDescribe() const override {
+    std::ostringstream os;
+    os << "cylinder pressure, " << (p_.map ? "map" : "prescribed") << " mode, p_case = "
+       << p_.p_case << " Pa";
+    if (p_.map) os << ", ramp over " << p_.n_ramp << " revolutions";
+    return os.str();
+  }
+  Params p_;
+};
+
+// Branch tables of the map against piston position, for a pin offset.
+void BuildOffsetBranches(GasPressure::Params& p) {
+  const int n = 7200;
+  double s_min = 1e300, s_max = -1e300, th_min = 0, th_max = 0;
+  for (int i = 0; i < n; ++i) {
+    const double th = -kPi + 2.0 * kPi * i / n;
+    const double s = EvalSliderCrank(p.sc, th).s;
+    if (s < s_min) { s_min = s; th_min = th; }
+    if (s > s_max) { s_max = s; th_max = th; }
+  }
+  // Compression: theta from BDC (s_min) up to TDC (s_max), s increasing.
+  double th_end = th_max;
+  while (th_end <= th_min) th_end += 2.0 * kPi;
+  std::vector<double> sc, pc, se, pe;
+  const int m = 1440;
+  for (int i = 0; i <= m; ++i) {
+    const double th = th_min + (th_end - th_min) * i / m;
+    const double s = EvalSliderCrank(p.sc, th).s;
+    if (!sc.empty() && s <= sc.back()) continue;
+    sc.push_back(s);
+    pc.push_back(p.p_map(WrapPi(th)));
+  }
+  double th_e = th_min;
+  while (th_e <= th_max) th_e += 2.0 * kPi;
+  for (int i = 0; i <= m; ++i) {
+    const double th = th_e - (th_e - th_max) * i / m;  // from BDC back to TDC: s increasing
+    const double s = EvalSliderCrank(p.sc, th).s;
+    if (!se.empty() && s <= se.back()) continue;
+    se.push_back(s);
+    pe.push_back(p.p_map(WrapPi(th)));
+  }
+  p.p_comp = Table1D(sc, pc, Table1D::Extrapolation::kClamp, "compression branch");
+  p.p_exp = Table1D(se, pe, Table1D::Extrapolation::kClamp, "expansion branch");
+}
+
+std::unique_ptr<ForceElement> MakeGas(const CaseNode& node, int, const ElementBuildContext& ctx) {
+  GasPressure::Params p;
+  const std::string mode = node.Choice("mode", {"map", "prescribed", "thermo"});
+  if (mode == "thermo")
+    node.Fail("mode", "'map' or 'prescribed' (the thermo mode is not available yet)");
+  p.p_case = node.ScalarInRange("p_case", "Pa", 0.0, 1e8);
+  p.theta0 = ctx.simulation.theta0;
+  p.area = ctx.parts.slider_crank.PistonArea();
+  p.sc = ctx.parts.slider_crank;
+  // Descriptive keys of how a map was made (kept for the report).
+  for (const char* key : {"p_suction", "p_discharge"}) node.Scalar(key, "Pa", 0.0);
+  node.Scalar("polytropic_exponent", "1", 1.0);
+  node.Scalar("clearance_fraction", "1", 0.0);
+  if (mode == "map") {
+    p.map = true;
+    p.n_ramp = node.ScalarInRange("n_ramp", "1", 0.0, 1000.0, 0.0);
+    const auto path = node.Path("map");
+    const CsvTable t = ReadCsv(path);
+    std::vector<double> angle = detail::ColumnInSi(t, "crank_angle", "rad");
+    std::vector<double> pressure = detail::ColumnInSi(t, "pressure", "Pa");
+    const double span = angle.back() - angle.front();
+    if (std::abs(span - 2.0 * kPi) > 1e-6)
+      throw InputError(path.string() + ": the pressure map must cover one revolution " +
+                       "(-180..180 deg), it covers " + std::to_string(span * 180 / kPi) + " deg");
+    if (std::abs(angle.front() + kPi) > 1e-6)
+      throw InputError(path.string() + ": the pressure map must start at -180 deg");
+    for (std::size_t i = 0; i < pressure.size(); ++i)
+      if (!(pressure[i] > 0))
+        throw InputError(path.string() + ":" + std::to_string(t.line_of_row[i]) +
+                         ": pressure must be positive (absolute), got " +
+                         std::to_string(pressure[i]) + " Pa");
+    p.p_map = Table1D(std::move(angle), std::move(pressure), Table1D::Extrapolation::kPeriodic,
+                      path.string() + " (crank_angle)");
+    p.offset = std::abs(p.sc.pin_offset) > 0.0;
+    if (p.offset) BuildOffsetBranches(p);
+  } else {
+    p.map = false;
+    const auto path = node.Path("file");
+    const CsvTable t = ReadCsv(path);
+    std::vector<double> time = detail::ColumnInSi(t, "time", "s");
+    std::vector<double> pressure = detail::ColumnInSi(t, "pressure", "Pa");
+    p.p_time = Table1D(std::move(time), std::move(pressure), Table1D::Extrapolation::kClamp,
+                       path.string() + " (time)");
+  }
+  node.CheckAllKeysUsed();
+  return std::make_unique<GasPressure>(std::move(p));
+}
+
+}  // namespace
+SPRUNG_ELEMENT_FACTORY(gas, MakeGas)
+}  // namespace sprung

@@ -1,0 +1,44 @@
+// Gravity on the block, the crank assembly and the reciprocating mass.
+#include "elements/registry.h"
+#include "sprung/case_file.h"
+
+namespace sprung {
+namespace {
+
+class Gravity final : public ForceElement {
+ public:
+  explicit Gravity(const Eigen::Vector3d& g) : ForceElement("gravity", "gravity"), g_(g) {}
+
+ private:
+  void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
+                   std::span<double>) const override {
+    const Parts& p = ctx.model.parts();
+    const Kinematics& k = ctx.k;
+    f.AddForceAtBlockPoint(k, p.block.cg, p.block.mass * g_, false);
+    f.AddForceAtCrankPoint(k, k.p_crank, k.dp_crank, p.crank.mass * g_);
+    f.AddForceAtCrankPoint(k, k.p_piston, k.dp_piston, p.reciprocating_mass * g_);
+  }
+  double DoPotentialEnergy(const ElementContext& ctx, std::span<const double>) const override {
+    const Parts& p = ctx.model.parts();
+    const Kinematics& k = ctx.k;
+    return -g_.dot(p.block.mass * k.PointPosition(p.block.cg) +
+                   p.crank.mass * k.PointPosition(k.p_crank) +
+                   p.reciprocating_mass * k.PointPosition(k.p_piston));
+  }
+  std::string DoDescribe() const override {
+    return "gravity g = (" + std::to_string(g_.x()) + ", " + std::to_string(g_.y()) + ", " +
+           std::to_string(g_.z()) + ") m/s^2";
+  }
+  Eigen::Vector3d g_;
+};
+
+std::unique_ptr<ForceElement> MakeGravity(const CaseNode& node, int, const ElementBuildContext&) {
+  const Eigen::Vector3d g = node.Vector3("g", "m/s^2", Eigen::Vector3d(0, 0, -9.81));
+  if (g.norm() > 100.0) node.Fail("g", "a gravity vector below 100 m/s^2");
+  node.CheckAllKeysUsed();
+  return std::make_unique<Gravity>(g);
+}
+
+}  // namespace
+SPRUNG_ELEMENT_FACTORY(gravity, MakeGravity)
+}  // namespace sprung

@@ -1,0 +1,36 @@
+// The built-in element registry. To add an effect: write
+// engine/src/elements/<effect>.cpp ending with SPRUNG_ELEMENT_FACTORY(<id>, Make...)
+// and add ONE line X(<id>, "<case section>", "<description>") below.
+#include "elements/registry.h"
+
+namespace sprung {
+
+// clang-format off
+#define SPRUNG_ELEMENT_LIST(X)                                                                 \
+  X(gravity,        "gravity",        "gravity on the three parts; g vector (default 9.81 m/s^2 down)") \
+  X(spring,         "spring",         "helical suspension spring [[spring]]: axial and lateral laws (linear, exponential, table), damping, stress") \
+  X(discharge_tube, "discharge_tube", "discharge tube: translational and rotational stiffness and damping at a block port") \
+  X(stopper,        "stopper",        "stopper [[stopper]]: radial or planar clearance, Hunt-Crossley contact") \
+  X(motor,          "motor",          "induction motor: Kloss or tabulated torque-speed curve, on/off times, scale factors") \
+  X(friction,       "friction",       "bearing friction: viscous and regularised Coulomb torque on the crank") \
+  X(gas,            "gas",            "cylinder pressure on the piston: prescribed time series or indicator-diagram map")
+// clang-format on
+
+#define SPRUNG_DECLARE_FACTORY(id, section, description)                          \
+  std::unique_ptr<ForceElement> ElementFactory_##id(const CaseNode&, int,         \
+                                                    const ElementBuildContext&);
+SPRUNG_ELEMENT_LIST(SPRUNG_DECLARE_FACTORY)
+#undef SPRUNG_DECLARE_FACTORY
+
+const ElementRegistry& ElementRegistry::Builtin() {
+  static const ElementRegistry registry = [] {
+    ElementRegistry r;
+#define SPRUNG_REGISTER(id, section, description) r.Register({section, description, &ElementFactory_##id});
+    SPRUNG_ELEMENT_LIST(SPRUNG_REGISTER)
+#undef SPRUNG_REGISTER
+    return r;
+  }();
+  return registry;
+}
+
+}  // namespace sprung

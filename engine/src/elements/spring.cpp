@@ -1,0 +1,157 @@
+// Helical suspension spring (model.md section 4).
+//
+// Block point b, axis n (unit, in S), installed compression c0.
+//   d = r + A b - b,  c = c0 - n.d  (axial compression)
+//   axial force on the block  +f_a(c) n - c_a(c) (n.dd/dt) n
+//   lateral  d_l = d - (n.d) n,  force -f_l(|d_l|) d_l/|d_l| - c_l dd_l/dt
+// Shear stress (Wahl): tau = 8 F D K_W / (pi d^3), K_W = (4C-1)/(4C-4) + 0.615/C,
+// C = D/d, with F the axial spring force (compression), when the coil
+// geometry (mean coil diameter D, wire diameter d) is given.
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "elements/element_util.h"
+#include "elements/force_law.h"
+#include "elements/registry.h"
+#include "sprung/case_file.h"
+#include "sprung/model.h"
+
+namespace sprung {
+namespace {
+
+using detail::ForceLaw;
+
+class Spring final : public ForceElement {
+ public:
+  struct Params {
+    Eigen::Vector3d b, n;
+    double c0 = 0.0;
+    ForceLaw axial, lateral;
+    double c_axial = 0.0, c_lateral = 0.0;  // N s/m
+    double coil_d = 0.0, wire_d = 0.0;      // m; 0 = no stress output
+  };
+
+  Spring(std::string name, Params p) : ForceElement("spring", name), p_(std::move(p)) {
+    DeclareOutput(this->name() + ".compression", "m");
+    DeclareOutput(this->name() + ".force_axial", "N");
+    DeclareOutput(this->name() + ".force_lateral", "N");
+    DeclareOutput(this->name() + ".force", "N", OutputRole::kSpringForce);
+    if (p_.wire_d > 0) DeclareOutput(this->name() + ".stress", "Pa", OutputRole::kSpringStress);
+    if (p_.wire_d > 0) {
+      const double C = p_.coil_d / p_.wire_d;
+      wahl_ = (4 * C - 1) / (4 * C - 4) + 0.615 / C;
+    }
+  }
+
+ private:
+  struct Eval {
+    double c, fa_el, fl_el;
+    Eigen::Vector3d force;  // total on the block, S
+  };
+
+  Eval Evaluate(const Kinematics& k) const {
+    const Eigen::Vector3d d = k.PointDisplacement(p_.b);
+    const Eigen::Vector3d dd = k.PointVelocity(p_.b);
+    const double dn = p_.n.dot(d);
+    const double c = p_.c0 - dn;
+    const double fa = p_.axial.Force(c);
+    const double ca = p_.axial.Damping(c, p_.c_axial);
+    Eigen::Vector3d force = (fa - ca * p_.n.dot(dd)) * p_.n;
+    const Eigen::Vector3d dl = d - dn * p_.n;
+    const Eigen::Vector3d ddl = dd - p_.n.dot(dd) * p_.n;
+    const double xl = dl.norm();
+    double fl = 0.0;
+    if (xl > 0.0) {
+      fl = p_.lateral.Force(xl);
+      force -= (fl / xl) * dl;
+    }
+    force -= p_.lateral.Damping(xl, p_.c_lateral) * ddl;
+    return {c, fa, fl, force};
+  }
+
+  void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
+                   std::span<double>) const override {
+    const Eval e = Evaluate(ctx.k);
+    f.AddForceAtBlockPoint(ctx.k, p_.b, e.force, true);
+  }
+
+  void DoOutputs(const ElementContext& ctx, std::span<const double>,
+                 std::span<double> out) const override {
+    const Eval e = Evaluate(ctx.k);
+    out[0] = e.c;
+    out[1] = e.fa_el;
+    out[2] = e.fl_el;
+    out[3] = e.force.norm();
+    if (p_.wire_d > 0) {
+      out[4] = 8.0 * std::abs(e.fa_el) * p_.coil_d * wahl_ /
+               (std::numbers::pi * p_.wire_d * p_.wire_d * p_.wire_d);
+    }
+  }
+
+  double DoPotentialEnergy(const ElementContext& ctx, std::span<const double>) const override {
+    const Eigen::Vector3d d = ctx.k.PointDisplacement(p_.b);
+    const double dn = p_.n.dot(d);
+    const double xl = (d - dn * p_.n).norm();
+    // Axial: force +f_a(c) n with c = c0 - n.d derives from V = E_a(c).
+    return p_.axial.Energy(p_.c0 - dn) + p_.lateral.Energy(xl);
+  }
+
+  std::string DoDescribe() const override {
+    std::ostringstream os;
+    os << "spring '" << name() << "' at (" << p_.b.transpose() * 1e3 << ") mm, axial "
+       << p_.axial.Describe() << ", lateral " << p_.lateral.Describe();
+    return os.str();
+  }
+
+  Params p_;
+  double wahl_ = 1.0;
+};
+
+// Reads `key` from the spring's own table, else from [spring_law].
+const CaseNode* Pick(const CaseNode& own, const std::optional<CaseNode>& defaults,
+                     const std::string& key) {
+  if (own.Has(key)) return &own;
+  if (defaults && defaults->Has(key)) return &*defaults;
+  return nullptr;
+}
+
+std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
+                                         const ElementBuildContext& ctx) {
+  Spring::Params p;
+  const std::optional<CaseNode> defaults = ctx.root.OptionalTable("spring_law");
+  const std::string name = node.String("name", "spring" + std::to_string(index + 1));
+  p.b = node.Vector3("point", "m");
+  p.n = detail::UnitAxis(node, "axis", Eigen::Vector3d::UnitZ());
+  p.c0 = node.ScalarInRange("installed_compression", "m", -1.0, 1.0, 0.0);
+
+  auto law = [&](const std::string& key) {
+    const CaseNode* src = Pick(node, defaults, key);
+    if (!src) node.Fail(key, "a force law table, here or in [spring_law]");
+    return detail::ReadForceLaw(src->Table(key));
+  };
+  p.axial = law("axial");
+  p.lateral = law("lateral");
+  auto scalar = [&](const std::string& key, const std::string& unit, double lo, double hi,
+                    double def) {
+    const CaseNode* src = Pick(node, defaults, key);
+    return src ? src->ScalarInRange(key, unit, lo, hi) : def;
+  };
+  p.c_axial = scalar("axial_damping", "N s/m", 0.0, 1e6, 0.0);
+  p.c_lateral = scalar("lateral_damping", "N s/m", 0.0, 1e6, 0.0);
+  p.wire_d = scalar("wire_diameter", "m", 1e-5, 0.1, 0.0);
+  p.coil_d = scalar("coil_diameter", "m", 1e-4, 1.0, 0.0);
+  if ((p.wire_d > 0) != (p.coil_d > 0))
+    node.Fail("wire_diameter", "both wire_diameter and coil_diameter (or neither)");
+  if (p.wire_d > 0 && p.coil_d <= p.wire_d)
+    node.Fail("coil_diameter", "a mean coil diameter larger than the wire diameter");
+  node.CheckAllKeysUsed();
+  if (defaults) defaults->CheckAllKeysUsed();
+  return std::make_unique<Spring>(name, std::move(p));
+}
+
+}  // namespace
+
+SPRUNG_ELEMENT_FACTORY(spring, MakeSpring)
+
+}  // namespace sprung

@@ -1,0 +1,1120 @@
+// Case files: TOML with explicit units. See sprung/case_file.h.
+//
+// The document is a toml::table owned by CaseFile::Impl; CaseNode keeps an
+// opaque pointer to one of its tables. Usage is tracked per node pointer
+// (`used`) and the keys every table was asked for (`requested`, also the
+// absent ones) feed the "did you mean" suggestions of CheckAllKeysUsed().
+#include "sprung/case_file.h"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <unordered_map>
+#include <unordered_set>
+#include <utility>
+
+#include "io/io_internal.h"
+#include "sprung/errors.h"
+#include "sprung/units.h"
+
+namespace sprung {
+
+struct CaseFile::Impl {
+  std::filesystem::path path;
+  std::string path_string;  // as given to the TOML parser (source path of nodes)
+  std::string text;         // the original text, re-parsed on copy
+  toml::table doc;
+  struct SetOp {
+    std::string path, literal;
+    bool create;
+  };
+  std::vector<SetOp> sets;  // replayed on copy
+
+  std::mutex mutex;  // guards the two members below (getters are const)
+  std::unordered_set<const toml::node*> used;
+  std::unordered_map<const toml::node*, std::vector<std::string>> requested;
+
+  void MarkUsed(const toml::node* n) {
+    std::lock_guard lock(mutex);
+    used.insert(n);
+  }
+  bool IsUsed(const toml::node* n) {
+    std::lock_guard lock(mutex);
+    return used.count(n) > 0;
+  }
+  void Request(const toml::node* table, std::string_view key) {
+    std::lock_guard lock(mutex);
+    auto& keys = requested[table];
+    if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.emplace_back(key);
+  }
+  std::vector<std::string> Requested(const toml::node* table) {
+    std::lock_guard lock(mutex);
+    const auto it = requested.find(table);
+    return it == requested.end() ? std::vector<std::string>{} : it->second;
+  }
+  // Forgets a node about to be replaced, and everything below it.
+  void Forget(const toml::node* n) {
+    std::lock_guard lock(mutex);
+    ForgetLocked(n);
+  }
+  void ForgetLocked(const toml::node* n) {
+    used.erase(n);
+    requested.erase(n);
+    if (const auto* t = n->as_table()) {
+      for (auto&& [k, v] : *t) ForgetLocked(&v);
+    } else if (const auto* a = n->as_array()) {
+      for (const auto& v : *a) ForgetLocked(&v);
+    }
+  }
+};
+
+namespace {
+
+using detail::FormatDouble;
+using detail::QuoteForMessage;
+
+bool IsBareKey(std::string_view k) {
+  if (k.empty()) return false;
+  for (char c : k) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+std::string TomlString(std::string_view s) {
+  // A TOML basic string with the escapes TOML requires.
+  std::string out = "\"";
+  for (char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    switch (ch) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      case '\b':
+        out += "\\b";
+        break;
+      case '\f':
+        out += "\\f";
+        break;
+      default:
+        if (c < 0x20 || c == 0x7f) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += ch;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string RenderKey(std::string_view k) { return IsBareKey(k) ? std::string(k) : TomlString(k); }
+
+std::string RenderFloat(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  std::string s = FormatDouble(v);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // stay a float
+  return s;
+}
+
+const char* TypeName(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::date:
+      return "a date";
+    case toml::node_type::time:
+      return "a time";
+    case toml::node_type::date_time:
+      return "a date-time";
+    default:
+      return "nothing";
+  }
+}
+
+// One-line TOML rendering of a value (inline tables and arrays included).
+std::string RenderInline(const toml::node& n) {
+  if (const auto* s = n.as_string()) return TomlString(s->get());
+  if (const auto* f = n.as_floating_point()) return RenderFloat(f->get());
+  if (const auto* i = n.as_integer()) return std::to_string(i->get());
+  if (const auto* b = n.as_boolean()) return b->get() ? "true" : "false";
+  if (const auto* a = n.as_array()) {
+    std::string out = "[";
+    for (std::size_t k = 0; k < a->size(); ++k) {
+      out += k ? ", " : "";
+      out += RenderInline(*a->get(k));
+    }
+    return out + "]";
+  }
+  if (const auto* t = n.as_table()) {
+    std::string out = "{";
+    bool first = true;
+    for (auto&& [key, value] : *t) {
+      out += first ? " " : ", ";
+      first = false;
+      out += RenderKey(key.str()) + " = " + RenderInline(value);
+    }
+    return out + (first ? "}" : " }");
+  }
+  std::ostringstream os;  // dates and times
+  n.visit([&](auto&& x) { os << x; });
+  return os.str();
+}
+
+// Keys of a table in document order (nodes without a source line last).
+std::vector<std::pair<std::string, const toml::node*>> OrderedEntries(const toml::table& t) {
+  std::vector<std::pair<std::string, const toml::node*>> e;
+  for (auto&& [key, value] : t) e.emplace_back(std::string(key.str()), &value);
+  std::stable_sort(e.begin(), e.end(), [](const auto& a, const auto& b) {
+    const auto la = a.second->source().begin.line, lb = b.second->source().begin.line;
+    const auto ka = la == 0 ? std::numeric_limits<toml::source_index>::max() : la;
+    const auto kb = lb == 0 ? std::numeric_limits<toml::source_index>::max() : lb;
+    if (ka != kb) return ka < kb;
+    const auto ca = a.second->source().begin.column, cb = b.second->source().begin.column;
+    if (ca != cb) return ca < cb;
+    return a.first < b.first;
+  });
+  return e;
+}
+
+bool IsArrayOfTables(const toml::node& n) {
+  const auto* a = n.as_array();
+  return a && !a->empty() && a->is_array_of_tables();
+}
+
+void EmitTable(const toml::table& t, const std::string& prefix, std::string* out) {
+  const auto entries = OrderedEntries(t);
+  for (const auto& [key, node] : entries) {
+    if ((node->is_table() && !node->as_table()->is_inline()) || IsArrayOfTables(*node)) continue;
+    *out += RenderKey(key) + " = " + RenderInline(*node) + "\n";
+  }
+  for (const auto& [key, node] : entries) {
+    const std::string path = prefix.empty() ? RenderKey(key) : prefix + "." + RenderKey(key);
+    if (node->is_table() && !node->as_table()->is_inline()) {
+      *out += "\n[" + path + "]\n";
+      EmitTable(*node->as_table(), path, out);
+    } else if (IsArrayOfTables(*node)) {
+      for (const auto& elem : *node->as_array()) {
+        *out += "\n[[" + path + "]]\n";
+        EmitTable(*elem.as_table(), path, out);
+      }
+    }
+  }
+}
+
+std::string NumberForMessage(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+// ---------------------------------------------------------------------------
+// Dotted paths: a.b[2].c, spring[*].axial.k, "quoted key".x
+
+struct Segment {
+  std::string key;
+  std::vector<long> indices;  // -1 = '*'
+};
+
+std::vector<Segment> ParsePath(std::string_view p) {
+  const auto fail = [&](const std::string& what) -> void {
+    throw InputError("path " + QuoteForMessage(p) + ": " + what);
+  };
+  std::vector<Segment> segs;
+  std::size_t i = 0;
+  if (detail::Trim(p).empty()) fail("empty path");
+  for (;;) {
+    Segment s;
+    if (i < p.size() && p[i] == '"') {
+      const std::size_t end = p.find('"', i + 1);
+      if (end == std::string_view::npos) fail("unterminated quoted key");
+      s.key = std::string(p.substr(i + 1, end - i - 1));
+      i = end + 1;
+    } else {
+      const std::size_t start = i;
+      while (i < p.size() && p[i] != '.' && p[i] != '[') ++i;
+      s.key = std::string(p.substr(start, i - start));
+      if (!IsBareKey(s.key)) {
+        fail(s.key.empty() ? "empty key" : "bad key " + QuoteForMessage(s.key));
+      }
+    }
+    while (i < p.size() && p[i] == '[') {
+      const std::size_t end = p.find(']', i);
+      if (end == std::string_view::npos) fail("missing ']'");
+      const std::string_view idx = p.substr(i + 1, end - i - 1);
+      if (idx == "*") {
+        s.indices.push_back(-1);
+      } else {
+        if (idx.empty() || idx.size() > 9 ||
+            !std::all_of(idx.begin(), idx.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+          fail("index " + QuoteForMessage(idx) + " must be a number >= 0 or '*'");
+        }
+        s.indices.push_back(std::stol(std::string(idx)));
+      }
+      i = end + 1;
+    }
+    segs.push_back(std::move(s));
+    if (i == p.size()) break;
+    if (p[i] != '.') fail("unexpected " + QuoteForMessage(p.substr(i, 1)));
+    ++i;
+    if (i == p.size()) fail("ends with '.'");
+  }
+  return segs;
+}
+
+struct Ref {
+  toml::node* node;
+  std::string path;
+};
+
+std::vector<std::string> TableKeys(const toml::table& t) {
+  std::vector<std::string> keys;
+  for (auto&& [k, v] : t) keys.emplace_back(k.str());
+  return keys;
+}
+
+// Applies one index to each ref: arrays are indexed, a single table counts
+// as a one-element array.
+std::vector<Ref> ApplyIndex(const std::vector<Ref>& in, long index, std::string_view full) {
+  std::vector<Ref> out;
+  for (const auto& r : in) {
+    if (auto* a = r.node->as_array()) {
+      if (index < 0) {
+        for (std::size_t k = 0; k < a->size(); ++k) {
+          out.push_back({a->get(k), r.path + "[" + std::to_string(k) + "]"});
+        }
+      } else {
+        if (static_cast<std::size_t>(index) >= a->size()) {
+          throw InputError("path " + QuoteForMessage(full) + ": index " + std::to_string(index) +
+                           " out of range, " + r.path + " has " + std::to_string(a->size()) +
+                           " elements (indices start at 0)");
+        }
+        out.push_back(
+            {a->get(static_cast<std::size_t>(index)), r.path + "[" + std::to_string(index) + "]"});
+      }
+    } else if (r.node->is_table() && index <= 0) {
+      out.push_back({r.node, r.path + (index < 0 ? "[*]" : "[0]")});
+    } else {
+      throw InputError("path " + QuoteForMessage(full) + ": " + r.path + " is " +
+                       TypeName(*r.node) + ", not an array");
+    }
+  }
+  return out;
+}
+
+// Resolves every segment but the last (creating tables if asked); returns the
+// parent tables of the final key.
+std::vector<Ref> ResolveParents(toml::table& doc, const std::vector<Segment>& segs,
+                                std::string_view full, bool create) {
+  std::vector<Ref> refs{{&doc, ""}};
+  for (std::size_t s = 0; s + 1 < segs.size(); ++s) {
+    std::vector<Ref> next;
+    for (const auto& r : refs) {
+      auto* t = r.node->as_table();
+      if (!t) {
+        throw InputError("path " + QuoteForMessage(full) + ": " + r.path + " is " +
+                         TypeName(*r.node) + ", not a table");
+      }
+      const std::string child_path = r.path.empty() ? segs[s].key : r.path + "." + segs[s].key;
+      toml::node* child = t->get(segs[s].key);
+      if (!child) {
+        if (!create || !segs[s].indices.empty()) {
+          std::string msg =
+              "path " + QuoteForMessage(full) + ": no key '" + segs[s].key + "' " +
+              (r.path.empty() ? std::string("at the top level") : "in [" + r.path + "]");
+          const std::string near = detail::NearestWord(segs[s].key, TableKeys(*t));
+          if (!near.empty()) msg += " (did you mean '" + near + "'?)";
+          throw InputError(msg);
+        }
+        child = &t->insert_or_assign(segs[s].key, toml::table{}).first->second;
+      }
+      std::vector<Ref> step{{child, child_path}};
+      for (long idx : segs[s].indices) step = ApplyIndex(step, idx, full);
+      next.insert(next.end(), step.begin(), step.end());
+    }
+    refs = std::move(next);
+  }
+  for (const auto& r : refs) {
+    if (!r.node->is_table()) {
+      throw InputError("path " + QuoteForMessage(full) + ": " +
+                       (r.path.empty() ? std::string("the top level") : r.path) + " is " +
+                       TypeName(*r.node) + ", not a table");
+    }
+  }
+  return refs;
+}
+
+// Resolves a full path to the nodes it names (no creation).
+std::vector<Ref> ResolveAll(const toml::table& doc, std::string_view full) {
+  const auto segs = ParsePath(full);
+  auto& mdoc = const_cast<toml::table&>(doc);  // not modified: create = false
+  const auto parents = ResolveParents(mdoc, segs, full, false);
+  std::vector<Ref> out;
+  const Segment& last = segs.back();
+  for (const auto& r : parents) {
+    auto* t = r.node->as_table();
+    toml::node* n = t->get(last.key);
+    const std::string p = r.path.empty() ? last.key : r.path + "." + last.key;
+    if (!n) {
+      std::string msg = "path " + QuoteForMessage(full) + ": no key '" + last.key + "' " +
+                        (r.path.empty() ? std::string("at the top level") : "in [" + r.path + "]");
+      const std::string near = detail::NearestWord(last.key, TableKeys(*t));
+      if (!near.empty()) msg += " (did you mean '" + near + "'?)";
+      throw InputError(msg);
+    }
+    std::vector<Ref> step{{n, p}};
+    for (long idx : last.indices) step = ApplyIndex(step, idx, full);
+    out.insert(out.end(), step.begin(), step.end());
+  }
+  return out;
+}
+
+toml::table ParseDocument(std::string_view text, const std::string& source) {
+  try {
+    return toml::parse(text, std::string_view(source));
+  } catch (const toml::parse_error& e) {
+    const auto& b = e.source().begin;
+    std::string where = source;
+    if (b.line > 0) where += ":" + std::to_string(b.line) + ":" + std::to_string(b.column);
+    throw InputError(where + ": TOML syntax error: " + std::string(e.description()));
+  }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// CaseNode
+
+namespace {
+
+// A value as written, on one line (control characters escaped, shortened).
+std::string Shown(const toml::node& n) {
+  std::string q = detail::QuoteForMessage(RenderInline(n), 100);
+  return q.substr(1, q.size() - 2);
+}
+
+// The context of a CaseNode, for the helpers below.
+struct Ctx {
+  const CaseFile* file;
+  const toml::table* table;
+  const std::string& path;
+
+  CaseFile::Impl& impl() const { return file->impl(); }
+  std::string KeyPath(std::string_view key) const {
+    return path.empty() ? std::string(key) : path + "." + std::string(key);
+  }
+  std::string TableName() const {
+    return path.empty() ? std::string("at the top level") : "in [" + path + "]";
+  }
+  // "<file>:<line>: " for a node read from the file, "<file>: " otherwise.
+  std::string Where(const toml::node* n) const {
+    const auto& impl = file->impl();
+    std::string s = impl.path_string;
+    if (n) {
+      const auto& src = n->source();
+      if (src.begin.line > 0 && src.path && *src.path == impl.path_string) {
+        s += ":" + std::to_string(src.begin.line);
+      } else if (n != &impl.doc) {
+        s += " (value set by an override)";
+      }
+    }
+    return s + ": ";
+  }
+  const toml::node* Lookup(std::string_view key) const {
+    impl().Request(table, key);
+    return table->get(key);
+  }
+  const toml::node* Use(std::string_view key) const {
+    const toml::node* n = Lookup(key);
+    if (n) impl().MarkUsed(n);
+    return n;
+  }
+  [[noreturn]] void FailAt(std::string_view key, const toml::node* n, std::string_view what) const {
+    std::string msg = Where(n) + KeyPath(key);
+    if (n) msg += " = " + Shown(*n);
+    throw InputError(msg + ": " + std::string(what));
+  }
+  [[noreturn]] void FailMissing(std::string_view key, std::string_view what) const {
+    std::string msg = Where(table->source().begin.line > 0 && !path.empty() ? table : nullptr) +
+                      "missing key '" + std::string(key) + "' " + TableName() + ": " +
+                      std::string(what);
+    std::vector<std::string> present;
+    for (auto&& [k, v] : *table) {
+      if (!file->impl().IsUsed(&v)) present.emplace_back(k.str());
+    }
+    const std::string near = detail::NearestWord(key, present);
+    if (!near.empty()) msg += " (found '" + near + "': misspelt?)";
+    throw InputError(msg);
+  }
+};
+
+bool PlainRatio(const detail::UnitInfo& u) {
+  return u.unit.dim == Dimension{} && !u.has_angle && !u.is_offset && u.unit.factor == 1.0;
+}
+
+std::string UnitLabel(std::string_view unit) {
+  const std::string_view t = detail::Trim(unit);
+  return t.empty() ? std::string("1") : std::string(t);
+}
+
+std::string Expectation(std::string_view unit) {
+  const detail::UnitInfo u = detail::ParseUnitInfo(unit);
+  return "expected a quantity in " + UnitLabel(unit) + " (" + FormatDimension(u.unit.dim) + ")";
+}
+
+// A scalar from a string or a number node.
+double ScalarOf(const Ctx& c, std::string_view key, const toml::node* n, std::string_view unit) {
+  const detail::UnitInfo expected = detail::ParseUnitInfo(unit);
+  if (const auto* s = n->as_string()) {
+    Quantity q;
+    try {
+      q = ParseQuantity(s->get(), unit);
+    } catch (const InputError& e) {
+      c.FailAt(key, n, e.what());
+    }
+    if (q.rank != 0) {
+      c.FailAt(key, n,
+               "expected a single value in " + UnitLabel(unit) + ", got a list of " +
+                   std::to_string(q.si_values.size()));
+    }
+    return q.si_values[0];
+  }
+  if (n->is_integer() || n->is_floating_point()) {
+    const double v = n->is_integer() ? static_cast<double>(n->as_integer()->get())
+                                     : n->as_floating_point()->get();
+    if (!PlainRatio(expected)) {
+      const std::string num = RenderInline(*n);
+      c.FailAt(key, n,
+               Expectation(unit) + "; units are required: write " + std::string(key) + " = \"" +
+                   num + " " + UnitLabel(unit) + "\"");
+    }
+    if (!std::isfinite(v)) c.FailAt(key, n, "not a finite number");
+    return v;
+  }
+  c.FailAt(key, n,
+           Expectation(unit) + " written as a string such as \"1.5 " + UnitLabel(unit) +
+               "\", got " + TypeName(*n));
+}
+
+std::vector<double> VectorOf(const Ctx& c, std::string_view key, const toml::node* n,
+                             std::string_view unit) {
+  if (const auto* s = n->as_string()) {
+    Quantity q;
+    try {
+      q = ParseQuantity(s->get(), unit);
+    } catch (const InputError& e) {
+      c.FailAt(key, n, e.what());
+    }
+    if (q.rank != 1) {
+      c.FailAt(key, n,
+               "expected a list \"[a, b, ...] " + UnitLabel(unit) + "\", got " +
+                   (q.rank == 0 ? "a single value" : "a matrix"));
+    }
+    return q.si_values;
+  }
+  if (const auto* a = n->as_array()) {
+    std::vector<double> out;
+    for (std::size_t k = 0; k < a->size(); ++k) {
+      const toml::node* e = a->get(k);
+      const std::string ek = std::string(key) + "[" + std::to_string(k) + "]";
+      if (e->is_array() || e->is_table()) {
+        c.FailAt(key, n,
+                 "element " + std::to_string(k) + " is " + TypeName(*e) +
+                     "; expected a list of quantities such as [\"60 mm\", \"55 mm\"]");
+      }
+      out.push_back(ScalarOf(c, ek, e, unit));
+    }
+    return out;
+  }
+  c.FailAt(key, n,
+           Expectation(unit) + ": expected a list \"[a, b, ...] " + UnitLabel(unit) + "\", got " +
+               TypeName(*n));
+}
+
+}  // namespace
+
+const std::filesystem::path& CaseNode::file() const { return file_->path(); }
+
+namespace {
+const toml::table* AsTable(const void* p) { return static_cast<const toml::table*>(p); }
+}  // namespace
+
+bool CaseNode::Has(std::string_view key) const {
+  Ctx c{file_, AsTable(table_), path_};
+  return c.Lookup(key) != nullptr;
+}
+
+std::vector<std::string> CaseNode::Keys() const {
+  std::vector<std::string> keys;
+  for (const auto& [k, n] : OrderedEntries(*AsTable(table_))) keys.push_back(k);
+  return keys;
+}
+
+double CaseNode::Scalar(std::string_view key, std::string_view unit) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  if (!n) {
+    c.FailMissing(key, Expectation(unit) + ", e.g. " + std::string(key) + " = \"1.5 " +
+                           UnitLabel(unit) + "\"");
+  }
+  return ScalarOf(c, key, n, unit);
+}
+
+double CaseNode::Scalar(std::string_view key, std::string_view unit, double default_si) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  return n ? ScalarOf(c, key, n, unit) : default_si;
+}
+
+namespace {
+void CheckRange(const Ctx& c, std::string_view key, const toml::node* n, std::string_view unit,
+                double v, double min_si, double max_si) {
+  if (v >= min_si && v <= max_si) return;
+  const std::string u = UnitLabel(unit);
+  auto shown = [&](double si) { return NumberForMessage(FromSi(si, unit)) + " " + u; };
+  std::string range;
+  if (std::isinf(min_si) && std::isinf(max_si)) {
+    range = "a finite value";
+  } else if (std::isinf(max_si) || max_si == std::numeric_limits<double>::max()) {
+    range = "at least " + shown(min_si);
+  } else if (std::isinf(min_si) || min_si == std::numeric_limits<double>::lowest()) {
+    range = "at most " + shown(max_si);
+  } else {
+    range = "between " + NumberForMessage(FromSi(min_si, unit)) + " and " + shown(max_si);
+  }
+  c.FailAt(key, n, "expected " + range + ", got " + shown(v));
+}
+}  // namespace
+
+double CaseNode::ScalarInRange(std::string_view key, std::string_view unit, double min_si,
+                               double max_si) const {
+  const double v = Scalar(key, unit);
+  Ctx c{file_, AsTable(table_), path_};
+  CheckRange(c, key, AsTable(table_)->get(key), unit, v, min_si, max_si);
+  return v;
+}
+
+double CaseNode::ScalarInRange(std::string_view key, std::string_view unit, double min_si,
+                               double max_si, double default_si) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  if (!n) return default_si;
+  const double v = ScalarOf(c, key, n, unit);
+  CheckRange(c, key, n, unit, v, min_si, max_si);
+  return v;
+}
+
+Eigen::Vector3d CaseNode::Vector3(std::string_view key, std::string_view unit) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  if (!n) {
+    c.FailMissing(key, Expectation(unit) + ", 3 values, e.g. " + std::string(key) +
+                           " = \"[0, 0, 1] " + UnitLabel(unit) + "\"");
+  }
+  const std::vector<double> v = VectorOf(c, key, n, unit);
+  if (v.size() != 3) {
+    c.FailAt(key, n, "expected 3 values (x, y, z), got " + std::to_string(v.size()));
+  }
+  return {v[0], v[1], v[2]};
+}
+
+Eigen::Vector3d CaseNode::Vector3(std::string_view key, std::string_view unit,
+                                  const Eigen::Vector3d& default_si) const {
+  if (!AsTable(table_)->contains(key)) {
+    Ctx c{file_, AsTable(table_), path_};
+    c.Lookup(key);
+    return default_si;
+  }
+  return Vector3(key, unit);
+}
+
+Eigen::Matrix3d CaseNode::Matrix3(std::string_view key, std::string_view unit) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  const std::string example = "\"[[a, b, c], [d, e, f], [g, h, i]] " + UnitLabel(unit) + "\"";
+  if (!n) c.FailMissing(key, Expectation(unit) + ", a 3x3 matrix, e.g. " + example);
+  Eigen::Matrix3d m;
+  if (const auto* s = n->as_string()) {
+    Quantity q;
+    try {
+      q = ParseQuantity(s->get(), unit);
+    } catch (const InputError& e) {
+      c.FailAt(key, n, e.what());
+    }
+    if (q.rank != 2 || q.rows != 3 || q.cols != 3) {
+      c.FailAt(key, n,
+               "expected a 3x3 matrix " + example + ", got " +
+                   (q.rank == 2 ? std::to_string(q.rows) + "x" + std::to_string(q.cols)
+                                : std::to_string(q.si_values.size()) + " values"));
+    }
+    for (int r = 0; r < 3; ++r) {
+      for (int k = 0; k < 3; ++k) m(r, k) = q.si_values[static_cast<std::size_t>(r * 3 + k)];
+    }
+    return m;
+  }
+  if (const auto* a = n->as_array()) {
+    if (a->size() != 3) {
+      c.FailAt(key, n, "expected 3 rows, got " + std::to_string(a->size()));
+    }
+    for (std::size_t r = 0; r < 3; ++r) {
+      const std::vector<double> row =
+          VectorOf(c, std::string(key) + "[" + std::to_string(r) + "]", a->get(r), unit);
+      if (row.size() != 3) {
+        c.FailAt(key, n,
+                 "row " + std::to_string(r) + " has " + std::to_string(row.size()) +
+                     " values, expected 3");
+      }
+      for (int k = 0; k < 3; ++k) m(static_cast<int>(r), k) = row[static_cast<std::size_t>(k)];
+    }
+    return m;
+  }
+  c.FailAt(key, n,
+           Expectation(unit) + ": expected a 3x3 matrix " + example + ", got " + TypeName(*n));
+}
+
+std::vector<double> CaseNode::Vector(std::string_view key, std::string_view unit) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  if (!n) {
+    c.FailMissing(key, Expectation(unit) + ", a list, e.g. " + std::string(key) +
+                           " = \"[1, 2, 3] " + UnitLabel(unit) + "\"");
+  }
+  return VectorOf(c, key, n, unit);
+}
+
+long CaseNode::Integer(std::string_view key, long min, long max) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  const std::string range = "an integer from " + std::to_string(min) + " to " + std::to_string(max);
+  if (!n) c.FailMissing(key, "expected " + range);
+  const auto* i = n->as_integer();
+  if (!i) c.FailAt(key, n, "expected " + range + " (written without quotes or decimals)");
+  const std::int64_t v = i->get();
+  if (v < min || v > max) c.FailAt(key, n, "expected " + range);
+  return static_cast<long>(v);
+}
+
+long CaseNode::Integer(std::string_view key, long min, long max, long default_value) const {
+  if (!AsTable(table_)->contains(key)) {
+    Ctx c{file_, AsTable(table_), path_};
+    c.Lookup(key);
+    return default_value;
+  }
+  return Integer(key, min, max);
+}
+
+bool CaseNode::Bool(std::string_view key) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  if (!n) c.FailMissing(key, "expected true or false");
+  const auto* b = n->as_boolean();
+  if (!b) c.FailAt(key, n, "expected true or false (without quotes)");
+  return b->get();
+}
+
+bool CaseNode::Bool(std::string_view key, bool default_value) const {
+  if (!AsTable(table_)->contains(key)) {
+    Ctx c{file_, AsTable(table_), path_};
+    c.Lookup(key);
+    return default_value;
+  }
+  return Bool(key);
+}
+
+std::string CaseNode::String(std::string_view key) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  if (!n) c.FailMissing(key, "expected a string");
+  const auto* s = n->as_string();
+  if (!s) c.FailAt(key, n, std::string("expected a string in quotes, got ") + TypeName(*n));
+  return s->get();
+}
+
+std::string CaseNode::String(std::string_view key, const std::string& default_value) const {
+  if (!AsTable(table_)->contains(key)) {
+    Ctx c{file_, AsTable(table_), path_};
+    c.Lookup(key);
+    return default_value;
+  }
+  return String(key);
+}
+
+namespace {
+std::string ChoiceList(const std::vector<std::string>& choices) {
+  std::string out;
+  for (std::size_t i = 0; i < choices.size(); ++i) {
+    out += (i ? ", '" : "'") + choices[i] + "'";
+  }
+  return out;
+}
+}  // namespace
+
+std::string CaseNode::Choice(std::string_view key, const std::vector<std::string>& choices) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  if (!n) c.FailMissing(key, "expected one of " + ChoiceList(choices));
+  const auto* s = n->as_string();
+  if (!s) c.FailAt(key, n, "expected one of " + ChoiceList(choices) + " (in quotes)");
+  const std::string v = s->get();
+  if (std::find(choices.begin(), choices.end(), v) == choices.end()) {
+    std::string msg = "expected one of " + ChoiceList(choices);
+    const std::string near = detail::NearestWord(v, choices);
+    if (!near.empty()) msg += "; did you mean '" + near + "'?";
+    c.FailAt(key, n, msg);
+  }
+  return v;
+}
+
+std::string CaseNode::Choice(std::string_view key, const std::vector<std::string>& choices,
+                             const std::string& default_value) const {
+  if (!AsTable(table_)->contains(key)) {
+    Ctx c{file_, AsTable(table_), path_};
+    c.Lookup(key);
+    return default_value;
+  }
+  return Choice(key, choices);
+}
+
+std::filesystem::path CaseNode::Path(std::string_view key) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  if (!n) c.FailMissing(key, "expected a file path (relative to the case file's folder)");
+  const auto* s = n->as_string();
+  if (!s) c.FailAt(key, n, std::string("expected a file path in quotes, got ") + TypeName(*n));
+  if (s->get().empty()) c.FailAt(key, n, "expected a file path, got an empty string");
+  std::filesystem::path p(s->get());
+  if (p.is_relative()) p = file().parent_path() / p;
+  p = p.lexically_normal();
+  std::error_code ec;
+  if (!std::filesystem::exists(p, ec)) {
+    c.FailAt(key, n,
+             "file not found: " + p.string() +
+                 (std::filesystem::path(s->get()).is_relative()
+                      ? " (relative paths start at the case file's folder)"
+                      : ""));
+  }
+  return p;
+}
+
+CaseNode CaseNode::Table(std::string_view key) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  if (!n) c.FailMissing(key, "expected a table [" + c.KeyPath(key) + "]");
+  const auto* t = n->as_table();
+  if (!t) c.FailAt(key, n, "expected a table [" + c.KeyPath(key) + "], got " + TypeName(*n));
+  return CaseNode(file_, t, c.KeyPath(key));
+}
+
+std::optional<CaseNode> CaseNode::OptionalTable(std::string_view key) const {
+  if (!AsTable(table_)->contains(key)) {
+    Ctx c{file_, AsTable(table_), path_};
+    c.Lookup(key);
+    return std::nullopt;
+  }
+  return Table(key);
+}
+
+std::vector<CaseNode> CaseNode::Tables(std::string_view key) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Use(key);
+  std::vector<CaseNode> out;
+  if (!n) return out;
+  if (const auto* t = n->as_table()) {
+    out.push_back(CaseNode(file_, t, c.KeyPath(key)));
+    return out;
+  }
+  const auto* a = n->as_array();
+  if (!a) {
+    c.FailAt(key, n, "expected tables [[" + c.KeyPath(key) + "]], got " + TypeName(*n));
+  }
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const auto* t = a->get(i)->as_table();
+    if (!t) {
+      c.FailAt(key, n,
+               "element " + std::to_string(i) + " is " + TypeName(*a->get(i)) +
+                   ", expected tables [[" + c.KeyPath(key) + "]]");
+    }
+    file_->impl().MarkUsed(t);
+    out.push_back(CaseNode(file_, t, c.KeyPath(key) + "[" + std::to_string(i) + "]"));
+  }
+  return out;
+}
+
+void CaseNode::Fail(std::string_view key, std::string_view what) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = AsTable(table_)->get(key);
+  c.FailAt(key, n, what);
+}
+
+namespace {
+
+struct Unknown {
+  std::size_t line;
+  std::string text;  // "'key' in [table]" (+ suggestion)
+  std::string where;
+};
+
+void CollectUnknown(const CaseFile* file, const toml::table* t, const std::string& path,
+                    std::vector<Unknown>* out) {
+  auto& impl = file->impl();
+  const Ctx c{file, t, path};
+  const std::vector<std::string> requested = impl.Requested(t);
+  for (const auto& [key, node] : OrderedEntries(*t)) {
+    const std::string child = c.KeyPath(key);
+    if (!impl.IsUsed(node)) {
+      std::string text = "unknown key '" + key + "' " + c.TableName();
+      const std::string near = detail::NearestWord(key, requested);
+      if (!near.empty()) text += "; did you mean '" + near + "'?";
+      out->push_back({node->source().begin.line, text, c.Where(node)});
+      continue;
+    }
+    if (const auto* sub = node->as_table()) {
+      CollectUnknown(file, sub, child, out);
+    } else if (const auto* a = node->as_array()) {
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        const auto* et = a->get(i)->as_table();
+        if (et && impl.IsUsed(et)) {
+          CollectUnknown(file, et, child + "[" + std::to_string(i) + "]", out);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void CaseNode::CheckAllKeysUsed() const {
+  std::vector<Unknown> unknown;
+  CollectUnknown(file_, AsTable(table_), path_, &unknown);
+  if (unknown.empty()) return;
+  std::stable_sort(unknown.begin(), unknown.end(),
+                   [](const Unknown& a, const Unknown& b) { return a.line < b.line; });
+  std::string msg = unknown[0].where + unknown[0].text;
+  if (unknown.size() > 1) {
+    msg += " (and " + std::to_string(unknown.size() - 1) + " more unknown key" +
+           (unknown.size() > 2 ? "s" : "") + ":";
+    for (std::size_t i = 1; i < unknown.size() && i < 6; ++i) {
+      const std::string& t = unknown[i].text;
+      const auto q1 = t.find('\'');
+      const auto q2 = t.find('\'', q1 + 1);
+      msg += std::string(i > 1 ? "," : "") + " " + t.substr(q1, q2 - q1 + 1);
+      if (unknown[i].line > 0) msg += " line " + std::to_string(unknown[i].line);
+    }
+    if (unknown.size() > 6) msg += ", ...";
+    msg += ")";
+  }
+  throw InputError(msg);
+}
+
+// ---------------------------------------------------------------------------
+// CaseFile
+
+CaseFile::CaseFile() : impl_(std::make_unique<Impl>()) {}
+CaseFile::~CaseFile() = default;
+CaseFile::CaseFile(CaseFile&&) noexcept = default;
+CaseFile& CaseFile::operator=(CaseFile&&) noexcept = default;
+
+CaseFile::CaseFile(const CaseFile& other) : impl_(std::make_unique<Impl>()) {
+  // toml++ does not copy source positions, so re-parse the text and replay
+  // the overrides: the copy keeps its line numbers.
+  impl_->path = other.impl_->path;
+  impl_->path_string = other.impl_->path_string;
+  impl_->text = other.impl_->text;
+  impl_->doc = ParseDocument(impl_->text, impl_->path_string);
+  for (const auto& s : other.impl_->sets) Set(s.path, s.literal, s.create);
+}
+
+CaseFile& CaseFile::operator=(const CaseFile& other) {
+  if (this != &other) {
+    CaseFile copy(other);
+    *this = std::move(copy);
+  }
+  return *this;
+}
+
+CaseFile CaseFile::Parse(std::string_view text, const std::filesystem::path& virtual_path) {
+  CaseFile f;
+  f.impl_->path = virtual_path;
+  f.impl_->path_string = virtual_path.string();
+  f.impl_->text = std::string(text);
+  f.impl_->doc = ParseDocument(f.impl_->text, f.impl_->path_string);
+  return f;
+}
+
+CaseFile CaseFile::Load(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw InputError(path.string() + ": is a folder, expected a case file (.toml)");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    const int err = errno;
+    throw InputError("cannot open case file '" + path.string() + "': " +
+                     (std::filesystem::exists(path, ec) ? std::strerror(err) : "no such file"));
+  }
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) throw InputError("cannot read case file '" + path.string() + "'");
+  return Parse(buffer.str(), path);
+}
+
+CaseNode CaseFile::Root() const { return CaseNode(this, &impl_->doc, ""); }
+
+const std::filesystem::path& CaseFile::path() const { return impl_->path; }
+
+void CaseFile::Set(std::string_view dotted_path, std::string_view toml_value, bool create) {
+  const auto segs = ParsePath(dotted_path);
+  // Parse the literal as the value of a one-key document.
+  toml::table lit;
+  try {
+    lit = toml::parse("v = " + std::string(toml_value) + "\n", std::string_view("<override>"));
+  } catch (const toml::parse_error& e) {
+    throw InputError("setting " + std::string(dotted_path) + ": " + QuoteForMessage(toml_value) +
+                     " is not a TOML value (" + std::string(e.description()) +
+                     "); strings need quotes, e.g. \"\\\"5 N/mm\\\"\"");
+  }
+  if (lit.size() != 1 || !lit.contains("v")) {
+    throw InputError("setting " + std::string(dotted_path) + ": " + QuoteForMessage(toml_value) +
+                     " is not a single TOML value");
+  }
+  const toml::node& value = *lit.get("v");
+
+  const auto parents = ResolveParents(impl_->doc, segs, dotted_path, create);
+  const Segment& last = segs.back();
+  if (parents.empty()) {
+    throw InputError("setting " + std::string(dotted_path) + ": the path matches nothing");
+  }
+  // Check everything first so that a failing Set changes nothing.
+  for (const auto& r : parents) {
+    const auto* t = r.node->as_table();
+    if (!t->contains(last.key) && (!create || !last.indices.empty())) {
+      ResolveAll(impl_->doc, dotted_path);  // throws the "no key" message
+    }
+  }
+  if (!last.indices.empty()) ResolveAll(impl_->doc, dotted_path);  // index errors
+  for (const auto& r : parents) {
+    auto* t = r.node->as_table();
+    if (last.indices.empty()) {
+      if (const toml::node* old = t->get(last.key)) impl_->Forget(old);
+      value.visit([&](auto&& v) { t->insert_or_assign(last.key, v); });
+    } else {
+      const std::string p = r.path.empty() ? last.key : r.path + "." + last.key;
+      std::vector<Ref> step{{t->get(last.key), p}};
+      for (std::size_t k = 0; k + 1 < last.indices.size(); ++k) {
+        step = ApplyIndex(step, last.indices[k], dotted_path);
+      }
+      const long idx = last.indices.back();
+      for (const auto& s : step) {
+        auto* a = s.node->as_array();
+        if (!a) {
+          // A single table indexed [0] or [*]: replace the table itself.
+          if (s.node->is_table() && idx <= 0 && s.node == t->get(last.key)) {
+            impl_->Forget(s.node);
+            value.visit([&](auto&& v) { t->insert_or_assign(last.key, v); });
+            continue;
+          }
+          throw InputError("setting " + std::string(dotted_path) + ": " + s.path + " is " +
+                           TypeName(*s.node) + ", not an array");
+        }
+        const std::size_t begin = idx < 0 ? 0 : static_cast<std::size_t>(idx);
+        const std::size_t end = idx < 0 ? a->size() : begin + 1;
+        for (std::size_t k = begin; k < end; ++k) {
+          impl_->Forget(a->get(k));
+          value.visit(
+              [&](auto&& v) { a->replace(a->cbegin() + static_cast<std::ptrdiff_t>(k), v); });
+        }
+      }
+    }
+  }
+  impl_->sets.push_back({std::string(dotted_path), std::string(toml_value), create});
+}
+
+void CaseFile::SetQuantity(std::string_view dotted_path, double value, std::string_view unit,
+                           bool create) {
+  if (!std::isfinite(value)) {
+    throw InputError("setting " + std::string(dotted_path) + ": value " + FormatDouble(value) +
+                     " is not a finite number");
+  }
+  (void)ParseUnit(unit);  // a bad unit fails here, naming it
+  const std::string u(detail::Trim(unit));
+  Set(dotted_path, TomlString(u.empty() ? FormatDouble(value) : FormatDouble(value) + " " + u),
+      create);
+}
+
+bool CaseFile::Exists(std::string_view dotted_path) const {
+  try {
+    return !ResolveAll(impl_->doc, dotted_path).empty();
+  } catch (const InputError&) {
+    return false;
+  }
+}
+
+std::string CaseFile::Get(std::string_view dotted_path) const {
+  const auto refs = ResolveAll(impl_->doc, dotted_path);
+  auto text = [](const toml::node* n) {
+    if (const auto* s = n->as_string()) return s->get();
+    if (const auto* t = n->as_table(); t && !t->is_inline()) {
+      std::string out;
+      EmitTable(*t, "", &out);
+      return out;
+    }
+    return RenderInline(*n);
+  };
+  if (refs.empty()) {
+    throw InputError("path " + QuoteForMessage(dotted_path) + ": matches no value");
+  }
+  const std::string first = text(refs[0].node);
+  for (std::size_t i = 1; i < refs.size(); ++i) {
+    if (text(refs[i].node) != first) {
+      throw InputError("path " + QuoteForMessage(dotted_path) + " matches " +
+                       std::to_string(refs.size()) + " different values (" + refs[0].path + ", " +
+                       refs[i].path + ", ...); give an index instead of [*]");
+    }
+  }
+  return first;
+}
+
+std::string CaseFile::ToToml() const {
+  std::string out;
+  EmitTable(impl_->doc, "", &out);
+  // Drop the blank line before a leading table header.
+  if (!out.empty() && out[0] == '\n') out.erase(0, 1);
+  return out;
+}
+
+}  // namespace sprung

@@ -1,0 +1,60 @@
+#include "sprung/kinematics.h"
+
+#include <cmath>
+
+#include "sprung/model.h"
+#include "sprung/state.h"
+
+namespace sprung {
+
+Eigen::Vector3d QuaternionToRotationVector(const Eigen::Quaterniond& q_in) {
+  Eigen::Quaterniond q = q_in;
+  if (q.w() < 0) q.coeffs() = -q.coeffs();  // shortest rotation
+  const Eigen::Vector3d v = q.vec();
+  const double sn = v.norm();
+  if (sn < 1e-12) return 2.0 * v;  // first order, exact to O(angle^3)
+  const double angle = 2.0 * std::atan2(sn, q.w());
+  return v * (angle / sn);
+}
+
+Eigen::Quaterniond RotationVectorToQuaternion(const Eigen::Vector3d& phi) {
+  const double angle = phi.norm();
+  if (angle < 1e-12) {
+    Eigen::Quaterniond q(1.0, 0.5 * phi.x(), 0.5 * phi.y(), 0.5 * phi.z());
+    return q.normalized();
+  }
+  return Eigen::Quaterniond(Eigen::AngleAxisd(angle, phi / angle));
+}
+
+Eigen::Vector3d Kinematics::RotationVector() const { return QuaternionToRotationVector(q); }
+
+void ComputeKinematics(const Model& model, double t, const double* y, Kinematics& k) {
+  using namespace state;
+  k.t = t;
+  k.r = Eigen::Vector3d(y[kR], y[kR + 1], y[kR + 2]);
+  k.q = Eigen::Quaterniond(y[kQuat], y[kQuat + 1], y[kQuat + 2], y[kQuat + 3]);
+  k.q.normalize();
+  k.A = k.q.toRotationMatrix();
+  k.theta = y[kTheta];
+  k.v = Eigen::Vector3d(y[kV], y[kV + 1], y[kV + 2]);
+  k.omega = Eigen::Vector3d(y[kOmegaBlock], y[kOmegaBlock + 1], y[kOmegaBlock + 2]);
+  k.Omega = y[kOmegaCrank];
+
+  const Parts& parts = model.parts();
+  const CrankPart& c = parts.crank;
+  k.sc = EvalSliderCrank(parts.slider_crank, k.theta);
+
+  const double ecc = c.mass > 0 ? c.unbalance / c.mass : 0.0;
+  const double ang = k.theta + c.unbalance_angle;
+  const double ca = std::cos(ang), sa = std::sin(ang);
+  k.p_crank = c.axis_point + Eigen::Vector3d(ecc * ca, ecc * sa, c.cg_height);
+  k.dp_crank = Eigen::Vector3d(-ecc * sa, ecc * ca, 0.0);
+  k.ddp_crank = Eigen::Vector3d(-ecc * ca, -ecc * sa, 0.0);
+
+  const SliderCrankGeometry& g = parts.slider_crank;
+  k.p_piston = c.axis_point + Eigen::Vector3d(k.sc.s, g.pin_offset, g.pin_height);
+  k.dp_piston = Eigen::Vector3d(k.sc.ds, 0.0, 0.0);
+  k.ddp_piston = Eigen::Vector3d(k.sc.dds, 0.0, 0.0);
+}
+
+}  // namespace sprung

@@ -1,0 +1,55 @@
+#include "sprung/model.h"
+
+#include <algorithm>
+
+#include "sprung/state.h"
+
+namespace sprung {
+
+Model::Model(std::string name, std::filesystem::path source, Parts parts, SimulationSettings sim,
+             ResponseSettings responses, SensorSettings sensor,
+             std::vector<std::unique_ptr<ForceElement>> elements)
+    : name_(std::move(name)),
+      source_(std::move(source)),
+      parts_(std::move(parts)),
+      simulation_(sim),
+      responses_(std::move(responses)),
+      sensor_(sensor),
+      elements_(std::move(elements)) {
+  int offset = state::kNumMechanical;
+  for (const auto& e : elements_) {
+    state_offsets_.push_back(offset);
+    offset += e->NumStates();
+  }
+  num_states_ = offset;
+}
+
+const ForceElement* Model::FindElementByType(std::string_view type) const {
+  for (const auto& e : elements_)
+    if (e->type() == type) return e.get();
+  return nullptr;
+}
+
+const ForceElement* Model::FindElement(std::string_view name) const {
+  for (const auto& e : elements_)
+    if (e->name() == name) return e.get();
+  return nullptr;
+}
+
+double Model::TotalMass() const {
+  return parts_.block.mass + parts_.crank.mass + parts_.reciprocating_mass;
+}
+
+std::vector<double> Model::DiscontinuityTimes() const {
+  std::vector<double> times;
+  for (const auto& e : elements_)
+    for (double t : e->DiscontinuityTimes())
+      if (t > 0.0 && t < simulation_.t_end) times.push_back(t);
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end(),
+                          [](double a, double b) { return std::abs(a - b) < 1e-12; }),
+              times.end());
+  return times;
+}
+
+}  // namespace sprung

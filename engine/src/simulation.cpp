@@ -1,0 +1,489 @@
+#include "sprung/simulation.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "sprung/dynamics.h"
+#include "sprung/errors.h"
+#include "sprung/state.h"
+
+namespace sprung {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+struct MinMax {
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -std::numeric_limits<double>::infinity();
+  double max_abs_dev = 0.0;
+  void Add(double v, double ref) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+    max_abs_dev = std::max(max_abs_dev, std::abs(v - ref));
+  }
+  double pp() const { return hi >= lo ? hi - lo : std::numeric_limits<double>::quiet_NaN(); }
+  double dev() const { return hi >= lo ? max_abs_dev : std::numeric_limits<double>::quiet_NaN(); }
+};
+
+enum Window { kStart = 0, kSteady = 1, kStop = 2 };
+constexpr const char* kWindowNames[3] = {"start", "steady", "stop"};
+
+// Scalar responses of model.md section 7, accumulated at accepted steps.
+class ResponseRecorder {
+ public:
+  ResponseRecorder(const Model& model, const Equilibrium& eq)
+      : model_(model), ws_(model), points_(model.responses().points) {
+    const auto& sim = model.simulation();
+    win_[kStart] = {sim.t_on, std::min(sim.t_off, sim.t_on + model.responses().start_window)};
+    win_[kSteady] = {sim.t_off - model.responses().steady_window, sim.t_off};
+    win_[kStop] = {sim.t_off, sim.t_end};
+    Kinematics k;
+    ComputeKinematics(model, 0.0, eq.y.data(), k);
+    for (const auto& p : points_) d_eq_.push_back(k.PointDisplacement(p.b));
+    phi_eq_ = k.RotationVector();
+    disp_.resize(points_.size());
+    // Element output channels with roles.
+    const auto& el = model.elements();
+    for (std::size_t i = 0; i < el.size(); ++i) {
+      bool any = false;
+      for (const auto& o : el[i]->OutputChannels()) any |= o.role != OutputRole::kNone;
+      if (any) with_roles_.push_back(i);
+    }
+  }
+
+  // Extremum of the cubic Hermite interpolant on [t0, t1] of a signal with
+  // values x0, x1 and rates v0, v1, when the rate changes sign inside: peaks
+  // between accepted steps are found to O(h^4) without extra evaluations.
+  static bool HermiteExtremum(double t0, double t1, double x0, double x1, double v0, double v1,
+                              double* x_ext, double* t_ext) {
+    if (!(v0 * v1 < 0.0)) return false;
+    const double h = t1 - t0;
+    if (!(h > 0)) return false;
+    // x(s) = h00 x0 + h10 h v0 + h01 x1 + h11 h v1, s in [0,1]; x'(s)/h is quadratic.
+    const double a = 6 * x0 + 3 * h * v0 - 6 * x1 + 3 * h * v1;  // coefficient of s^2 in dx/ds
+    const double b = -6 * x0 - 4 * h * v0 + 6 * x1 - 2 * h * v1;
+    const double c = h * v0;
+    double s;
+    if (std::abs(a) < 1e-300) {
+      s = -c / b;
+    } else {
+      const double disc = b * b - 4 * a * c;
+      if (disc < 0) return false;
+      const double sq = std::sqrt(disc);
+      const double q = -0.5 * (b + (b >= 0 ? sq : -sq));
+      const double r1 = q / a, r2 = q != 0 ? c / q : -1.0;
+      s = (r1 >= 0 && r1 <= 1) ? r1 : r2;
+    }
+    if (!(s >= 0 && s <= 1)) return false;
+    const double s2 = s * s, s3 = s2 * s;
+    *x_ext = (2 * s3 - 3 * s2 + 1) * x0 + (s3 - 2 * s2 + s) * h * v0 + (-2 * s3 + 3 * s2) * x1 +
+             (s3 - s2) * h * v1;
+    *t_ext = t0 + s * h;
+    return true;
+  }
+
+  void AddSample(double t, int p, int a, double x, double ref) {
+    for (int w = 0; w < 3; ++w)
+      if (t >= win_[w].first && t <= win_[w].second) {
+        if (p >= 0) disp_[p][w][a].Add(x, ref);
+        else rot_[w][a].Add(x, ref);
+      }
+    if (p < 0) rot_all_[a].Add(x, ref);
+  }
+
+  void OnStep(double t, const double* y) {
+    Kinematics& k = k_;
+    ComputeKinematics(model_, t, y, k);
+    const Eigen::Vector3d phi = k.RotationVector();
+    const Eigen::Vector3d phi_rate = k.OmegaInShell();  // d(phi)/dt to first order in phi
+    const std::size_t np = points_.size();
+    cur_d_.resize(np);
+    cur_v_.resize(np);
+    for (std::size_t p = 0; p < np; ++p) {
+      cur_d_[p] = k.PointDisplacement(points_[p].b);
+      cur_v_[p] = k.PointVelocity(points_[p].b);
+      for (int a = 0; a < 3; ++a) {
+        double xe, te;
+        if (have_prev_ && HermiteExtremum(t_prev_, t, prev_d_[p](a), cur_d_[p](a), prev_v_[p](a),
+                                          cur_v_[p](a), &xe, &te))
+          AddSample(te, static_cast<int>(p), a, xe, d_eq_[p](a));
+        AddSample(t, static_cast<int>(p), a, cur_d_[p](a), d_eq_[p](a));
+      }
+    }
+    for (int a = 0; a < 3; ++a) {
+      double xe, te;
+      if (have_prev_ &&
+          HermiteExtremum(t_prev_, t, prev_phi_(a), phi(a), prev_phi_rate_(a), phi_rate(a), &xe, &te))
+        AddSample(te, -1, a, xe, phi_eq_(a));
+      AddSample(t, -1, a, phi(a), phi_eq_(a));
+    }
+    prev_d_.swap(cur_d_);
+    prev_v_.swap(cur_v_);
+    prev_phi_ = phi;
+    prev_phi_rate_ = phi_rate;
+    t_prev_ = t;
+    have_prev_ = true;
+    // Element outputs with roles.
+    const ElementContext ctx{model_, k};
+    const auto& el = model_.elements();
+    for (std::size_t i : with_roles_) {
+      const auto& ch = el[i]->OutputChannels();
+      out_.resize(ch.size());
+      std::span<const double> x(y + model_.StateOffset(i), el[i]->NumStates());
+      el[i]->Outputs(ctx, x, out_);
+      for (std::size_t c = 0; c < ch.size(); ++c) {
+        const double v = out_[c];
+        switch (ch[c].role) {
+          case OutputRole::kSpringForce: spring_force_ = std::max(spring_force_, v); break;
+          case OutputRole::kSpringStress: spring_stress_ = std::max(spring_stress_, v); have_stress_ = true; break;
+          case OutputRole::kStopperForce: stopper_force_ = std::max(stopper_force_, v); break;
+          case OutputRole::kCylinderPressure: p_max_ = std::max(p_max_, v); break;
+          case OutputRole::kMotorTorque: torque_max_ = std::max(torque_max_, v); break;
+          default: break;
+        }
+      }
+    }
+    crank_t_.push_back(t);
+    crank_w_.push_back(k.Omega);
+    crank_th_.push_back(k.theta);
+    if (t >= win_[kSteady].first && t <= win_[kSteady].second) {
+      ForceAccumulator f;
+      ws_.GeneralisedForces(k, y, f, nullptr);
+      steady_t_.push_back(t);
+      steady_th_.push_back(k.theta);
+      steady_f_.push_back(f.SuspensionForce());
+    }
+    if (t >= win_[kStop].first) min_speed_after_stop_ = std::min(min_speed_after_stop_, k.Omega);
+  }
+
+  std::vector<Response> Finish() const {
+    std::vector<Response> r;
+    auto add = [&](std::string name, double v, std::string desc) {
+      r.push_back({std::move(name), v, std::move(desc)});
+    };
+    const char axes[3] = {'x', 'y', 'z'};
+    for (std::size_t p = 0; p < points_.size(); ++p) {
+      const std::string& pn = points_[p].name;
+      for (int w = 0; w < 3; ++w)
+        for (int a = 0; a < 3; ++a) {
+          add(pn + "_" + kWindowNames[w] + "_pp_" + axes[a] + "_mm", disp_[p][w][a].pp() * 1e3,
+              "peak-to-peak displacement of " + pn + " along " + axes[a] + " in the " +
+                  kWindowNames[w] + " window, mm");
+          add(pn + "_" + kWindowNames[w] + "_max_" + axes[a] + "_mm",
+              disp_[p][w][a].dev() * 1e3,
+              "maximum |displacement from static equilibrium| of " + pn + " along " + axes[a] +
+                  " in the " + kWindowNames[w] + " window, mm");
+        }
+      for (int a = 0; a < 3; ++a)
+        add(pn + "_start_steady_ratio_" + axes[a],
+            disp_[p][kStart][a].pp() / disp_[p][kSteady][a].pp(),
+            "start/steady peak-to-peak amplitude ratio of " + pn + " along " + axes[a]);
+    }
+    const char* rn[3] = {"roll", "pitch", "yaw"};
+    for (int w = 0; w < 3; ++w)
+      for (int a = 0; a < 3; ++a)
+        add(std::string("rot_") + kWindowNames[w] + "_pp_" + rn[a] + "_mrad",
+            rot_[w][a].pp() * 1e3,
+            std::string("peak-to-peak ") + rn[a] + " rotation in the " + kWindowNames[w] +
+                " window, mrad");
+    for (int a = 0; a < 3; ++a)
+      add(std::string("rot_max_") + rn[a] + "_mrad", rot_all_[a].dev() * 1e3,
+          std::string("peak |") + rn[a] + " rotation from equilibrium| over the event, mrad");
+    add("spring_force_max_N", spring_force_, "peak spring force over all springs, N");
+    add("spring_stress_max_MPa", have_stress_ ? spring_stress_ * 1e-6 : std::nan(""),
+        "peak spring shear stress (Wahl), MPa");
+    add("stopper_force_max_N", stopper_force_, "peak stopper contact force, N");
+    add("p_cyl_max_bar", p_max_ * 1e-5, "peak cylinder pressure, bar");
+    add("motor_torque_max_Nm", torque_max_, "peak motor torque, N m");
+
+    // Crank speed: steady mean, time to 95 %, backward rocking.
+    double steady_speed = std::nan("");
+    {
+      double num = 0, den = 0;
+      for (std::size_t i = 1; i < crank_t_.size(); ++i) {
+        const double t0 = crank_t_[i - 1], t1 = crank_t_[i];
+        if (t0 < win_[kSteady].first || t1 > win_[kSteady].second) continue;
+        num += 0.5 * (crank_w_[i] + crank_w_[i - 1]) * (t1 - t0);
+        den += t1 - t0;
+      }
+      if (den > 0) steady_speed = num / den;
+    }
+    double t95 = std::nan("");
+    for (std::size_t i = 0; i < crank_t_.size(); ++i)
+      if (crank_t_[i] >= win_[kStart].first && crank_w_[i] >= 0.95 * steady_speed) {
+        t95 = crank_t_[i] - win_[kStart].first;
+        if (i > 0 && crank_w_[i] != crank_w_[i - 1]) {  // interpolate within the step
+          const double f = (0.95 * steady_speed - crank_w_[i - 1]) / (crank_w_[i] - crank_w_[i - 1]);
+          t95 = crank_t_[i - 1] + f * (crank_t_[i] - crank_t_[i - 1]) - win_[kStart].first;
+        }
+        break;
+      }
+    add("crank_speed_steady_rpm", steady_speed * 30 / kPi, "mean crank speed in the steady window, rpm");
+    add("t95_s", t95, "time from motor on to 95 % of the steady crank speed, s");
+    add("crank_speed_min_after_stop_rpm",
+        std::isfinite(min_speed_after_stop_) ? min_speed_after_stop_ * 30 / kPi : std::nan(""),
+        "lowest crank speed after the stop (negative: the crank rocks backwards), rpm");
+
+    // Force transmitted to the shell: RMS of its fluctuation over the last
+    // whole revolutions before the stop.
+    Eigen::Vector3d rms = Eigen::Vector3d::Constant(std::nan(""));
+    double rms_total = std::nan("");
+    if (steady_t_.size() > 2) {
+      const double th_end = steady_th_.back();
+      const double revs = std::floor((th_end - steady_th_.front()) / (2 * kPi));
+      std::size_t i0 = 0;
+      if (revs >= 1) {
+        const double th_start = th_end - revs * 2 * kPi;
+        while (i0 + 1 < steady_th_.size() && steady_th_[i0] < th_start) ++i0;
+      }
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      double T = 0;
+      for (std::size_t i = i0 + 1; i < steady_t_.size(); ++i) {
+        const double dt = steady_t_[i] - steady_t_[i - 1];
+        mean += 0.5 * (steady_f_[i] + steady_f_[i - 1]) * dt;
+        T += dt;
+      }
+      if (T > 0) {
+        mean /= T;
+        Eigen::Vector3d acc = Eigen::Vector3d::Zero();
+        for (std::size_t i = i0 + 1; i < steady_t_.size(); ++i) {
+          const double dt = steady_t_[i] - steady_t_[i - 1];
+          const Eigen::Vector3d a = steady_f_[i] - mean, b = steady_f_[i - 1] - mean;
+          acc += 0.5 * (a.cwiseProduct(a) + b.cwiseProduct(b)) * dt;
+        }
+        rms = (acc / T).cwiseSqrt();
+        rms_total = std::sqrt((acc / T).sum());
+      }
+    }
+    add("shell_force_rms_N", rms_total,
+        "RMS of the fluctuating force transmitted to the shell, last whole revolutions before the stop, N");
+    add("shell_force_rms_x_N", rms.x(), "same, x component, N");
+    add("shell_force_rms_y_N", rms.y(), "same, y component, N");
+    add("shell_force_rms_z_N", rms.z(), "same, z component, N");
+    return r;
+  }
+
+ private:
+  const Model& model_;
+  DynamicsWorkspace ws_;
+  Kinematics k_;
+  std::vector<NamedPoint> points_;
+  std::pair<double, double> win_[3];
+  std::vector<Eigen::Vector3d> d_eq_;
+  Eigen::Vector3d phi_eq_;
+  std::vector<std::array<std::array<MinMax, 3>, 3>> disp_;  // [point][window][axis]
+  MinMax rot_[3][3];
+  MinMax rot_all_[3];
+  bool have_prev_ = false;
+  double t_prev_ = 0.0;
+  std::vector<Eigen::Vector3d> prev_d_, prev_v_, cur_d_, cur_v_;
+  Eigen::Vector3d prev_phi_, prev_phi_rate_;
+  std::vector<std::size_t> with_roles_;
+  std::vector<double> out_;
+  double spring_force_ = 0, spring_stress_ = 0, stopper_force_ = 0, p_max_ = 0, torque_max_ = 0;
+  bool have_stress_ = false;
+  double min_speed_after_stop_ = std::numeric_limits<double>::infinity();
+  std::vector<double> crank_t_, crank_w_, crank_th_;
+  std::vector<double> steady_t_, steady_th_;
+  std::vector<Eigen::Vector3d> steady_f_;
+};
+
+// Time-series columns of model.md section 7.
+class SeriesRecorder {
+ public:
+  SeriesRecorder(const Model& model, TimeSeries& ts) : model_(model), ws_(model), ts_(ts) {
+    auto col = [&](std::string n) { ts_.names.push_back(std::move(n)); };
+    col("t_s");
+    col("theta_deg");
+    col("crank_speed_rpm");
+    for (const char* c : {"r_x_mm", "r_y_mm", "r_z_mm", "rot_roll_mrad", "rot_pitch_mrad",
+                          "rot_yaw_mrad"})
+      col(c);
+    for (const auto& p : model.responses().points)
+      for (const char* q : {"d", "v", "a"})
+        for (char ax : {'x', 'y', 'z'}) {
+          const std::string unit = q[0] == 'd' ? "mm" : q[0] == 'v' ? "m_s" : "m_s2";
+          col(p.name + "_" + q + "_" + ax + "_" + unit);
+        }
+    for (char ax : {'x', 'y', 'z'}) col(std::string("sensor_sf_") + ax + "_m_s2");
+    for (char ax : {'x', 'y', 'z'}) col(std::string("shell_force_") + ax + "_N");
+    for (const auto& e : model.elements())
+      for (const auto& o : e->OutputChannels()) {
+        std::string unit = o.unit == "N m" ? "Nm" : o.unit;
+        if (unit == "Pa") {
+          col(o.name + "_bar");
+          scale_.push_back(1e-5);
+        } else if (unit == "m") {
+          col(o.name + "_mm");
+          scale_.push_back(1e3);
+        } else if (unit == "1") {
+          col(o.name);
+          scale_.push_back(1.0);
+        } else {
+          col(o.name + "_" + (unit == "Pa" ? "bar" : unit));
+          scale_.push_back(1.0);
+        }
+      }
+    ts_.columns.assign(ts_.names.size(), {});
+    ydot_.resize(model.NumStates());
+  }
+
+  void OnOutput(double t, const double* y) {
+    ws_.Rhs(t, y, ydot_.data());
+    const Kinematics& k = ws_.kinematics();
+    const Vector7d& udot = ws_.accelerations();
+    std::size_t c = 0;
+    auto put = [&](double v) { ts_.columns[c++].push_back(v); };
+    put(t);
+    put(k.theta * 180 / kPi);
+    put(k.Omega * 30 / kPi);
+    for (int i = 0; i < 3; ++i) put(k.r(i) * 1e3);
+    const Eigen::Vector3d phi = k.RotationVector();
+    for (int i = 0; i < 3; ++i) put(phi(i) * 1e3);
+    for (const auto& p : model_.responses().points) {
+      const Eigen::Vector3d d = k.PointDisplacement(p.b), v = k.PointVelocity(p.b),
+                            a = PointAcceleration(k, udot, p.b);
+      for (int i = 0; i < 3; ++i) put(d(i) * 1e3);
+      for (int i = 0; i < 3; ++i) put(v(i));
+      for (int i = 0; i < 3; ++i) put(a(i));
+    }
+    const Eigen::Vector3d sf =
+        SpecificForce(k, udot, model_.sensor().point, model_.simulation().gravity);
+    for (int i = 0; i < 3; ++i) put(sf(i));
+    const Eigen::Vector3d fs = -ws_.forces().SuspensionForce();
+    for (int i = 0; i < 3; ++i) put(fs(i));
+    const ElementContext ctx{model_, k};
+    std::size_t s = 0;
+    const auto& el = model_.elements();
+    for (std::size_t i = 0; i < el.size(); ++i) {
+      out_.resize(el[i]->OutputChannels().size());
+      if (out_.empty()) continue;
+      el[i]->Outputs(ctx, std::span<const double>(y + model_.StateOffset(i), el[i]->NumStates()),
+                     out_);
+      for (double v : out_) put(v * scale_[s++]);
+    }
+  }
+  long rhs() const { return ws_.rhs_count(); }
+
+ private:
+  const Model& model_;
+  DynamicsWorkspace ws_;
+  TimeSeries& ts_;
+  std::vector<double> scale_;
+  std::vector<double> ydot_, out_;
+};
+
+}  // namespace
+
+int ModelOde::Size() const { return model_.NumStates(); }
+void ModelOde::Rhs(double t, const double* y, double* ydot) { ws_.Rhs(t, y, ydot); }
+void ModelOde::TypicalScale(double* s) const {
+  using namespace state;
+  for (int i = 0; i < model_.NumStates(); ++i) s[i] = 1.0;
+  for (int i = 0; i < 3; ++i) s[kR + i] = 1e-3;     // mm-scale motion
+  for (int i = 0; i < 4; ++i) s[kQuat + i] = 1e-3;  // mrad-scale rotation
+  s[kTheta] = 1.0;
+  for (int i = 0; i < 3; ++i) s[kV + i] = 1e-2;
+  for (int i = 0; i < 3; ++i) s[kOmegaBlock + i] = 1e-1;
+  s[kOmegaCrank] = 10.0;
+}
+
+void SimulationOptions::Validate() const {
+  integrator.Validate();
+  if (output_rate_hz < 0) throw InputError("output_rate_hz must be >= 0 Hz");
+}
+
+const std::vector<double>& TimeSeries::operator[](std::string_view name) const {
+  const int i = Find(name);
+  if (i < 0) throw std::out_of_range("no time-series column '" + std::string(name) + "'");
+  return columns[i];
+}
+
+int TimeSeries::Find(std::string_view name) const {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+double SimulationResult::Get(std::string_view name) const {
+  for (const auto& r : responses)
+    if (r.name == name) return r.value;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+Eigen::Vector3d SpecificForce(const Kinematics& k, const Eigen::Matrix<double, 7, 1>& udot,
+                              const Eigen::Vector3d& b, const Eigen::Vector3d& g) {
+  return k.A.transpose() * (PointAcceleration(k, udot, b) - g);
+}
+
+SimulationResult Simulate(const Model& model, const SimulationOptions& options) {
+  options.Validate();
+  const auto wall0 = std::chrono::steady_clock::now();
+  SimulationResult result;
+  result.equilibrium = SolveEquilibrium(model);
+  if (!result.equilibrium.ok) {
+    result.message = result.equilibrium.message;
+    return result;
+  }
+  DynamicsWorkspace ws(model);
+  ModelOde ode(model, ws);
+  std::vector<double> y = result.equilibrium.y;
+  ResponseRecorder responses(model, result.equilibrium);
+  const double t_end = model.simulation().t_end;
+
+  std::vector<double> out_times;
+  std::unique_ptr<SeriesRecorder> series;
+  if (options.time_series) {
+    const double rate =
+        options.output_rate_hz > 0 ? options.output_rate_hz : model.responses().output_rate;
+    const long n = static_cast<long>(std::floor(t_end * rate + 1e-9));
+    for (long i = 0; i <= n; ++i) out_times.push_back(i / rate);
+    series = std::make_unique<SeriesRecorder>(model, result.series);
+  }
+  auto last_report = wall0;
+  responses.OnStep(0.0, y.data());
+  if (options.record_poses) {
+    Kinematics k;
+    ComputeKinematics(model, 0.0, y.data(), k);
+    result.poses.push_back({0.0, k.A, k.r});
+  }
+  const StepCallback on_step = [&](double t, const double* yy) {
+    responses.OnStep(t, yy);
+    if (options.record_poses) {
+      Kinematics k;
+      ComputeKinematics(model, t, yy, k);
+      result.poses.push_back({t, k.A, k.r});
+    }
+    if (options.progress) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last_report > std::chrono::milliseconds(500)) {
+        options.progress(t, t_end);
+        last_report = now;
+      }
+    }
+    return true;
+  };
+  OutputCallback on_output;
+  if (series) on_output = [&](double t, const double* yy) { series->OnOutput(t, yy); };
+
+  const IntegrationResult ir = Integrate(ode, 0.0, t_end, y, model.DiscontinuityTimes(),
+                                         options.integrator, on_step, out_times, on_output);
+  result.stats = ir.stats;
+  result.rhs_evals_total = ws.rhs_count() + (series ? series->rhs() : 0);
+  if (options.progress) options.progress(ir.t_reached, t_end);
+  if (!ir.ok) {
+    result.message = ir.message;
+  } else {
+    result.ok = true;
+    result.status = "ok";
+    result.responses = responses.Finish();
+  }
+  result.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return result;
+}
+
+}  // namespace sprung

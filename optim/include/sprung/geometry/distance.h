@@ -1,0 +1,45 @@
+// Exact point-to-mesh distance with a bounding volume hierarchy (own code, no
+// CGAL), signed with angle-weighted pseudo-normals (Baerentzen & Aanaes 2005):
+// exact for closed, consistently oriented manifold meshes.
+#pragma once
+
+#include <memory>
+
+#include <Eigen/Core>
+
+#include "sprung/geometry/mesh.h"
+
+namespace sprung::geometry {
+
+/// Result of a distance query.
+struct ClosestPoint {
+  double distance = 0.0;        ///< m; signed: > 0 outside the mesh, < 0 inside
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< closest point on the surface, m
+  int face = -1;                ///< face of the closest point, -1 if none within cutoff
+};
+
+/// Immutable distance structure over a mesh; thread-safe queries.
+class MeshDistance {
+ public:
+  MeshDistance() = default;
+  /// Builds the hierarchy (O(n log n)); the mesh is copied.
+  explicit MeshDistance(const TriMesh& mesh);
+
+  /// Signed distance of `p` (m) to the surface: > 0 outside, < 0 inside.
+  ClosestPoint Signed(const Eigen::Vector3d& p) const;
+  /// Unsigned distance if it is < cutoff (face >= 0, point set); otherwise
+  /// face = -1 and distance = cutoff, a lower bound of the true distance.
+  ClosestPoint UnsignedWithin(const Eigen::Vector3d& p, double cutoff) const;
+  /// Signed distance if |distance| < cutoff; otherwise face = -1 and
+  /// distance = +-cutoff is not set (0): the caller knows |d| >= cutoff only.
+  ClosestPoint SignedWithin(const Eigen::Vector3d& p, double cutoff) const;
+
+  const TriMesh& mesh() const;
+  bool empty() const { return impl_ == nullptr; }
+
+ private:
+  struct Impl;
+  std::shared_ptr<const Impl> impl_;
+};
+
+}  // namespace sprung::geometry

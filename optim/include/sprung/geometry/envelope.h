@@ -1,0 +1,63 @@
+// Movement envelope: the union of the pump unit over all poses, as a closed
+// mesh in the shell frame, optionally offset by a safety margin.
+//
+// Method: (1) pose reduction: a greedy pass keeps a representative pose set P'
+// such that every pose is within `pose_tolerance_m` of a representative for
+// every pump point (bound of PoseDisplacementBound with the pump's bounding
+// radius), so union(all poses) is inside union(P') offset by the tolerance;
+// (2) the moved pump meshes of P' are wrapped with CGAL::alpha_wrap_3 with
+// offset = margin + achieved tolerance. The wrap is closed, 2-manifold and
+// encloses union(P') offset by (roughly) that amount; the wrap surface lies
+// between (offset - sagitta) and (offset + alpha-scale error) from the union,
+// see EnvelopeResult for the measured deviation.
+#pragma once
+
+#include <vector>
+
+#include "sprung/geometry/gap.h"
+#include "sprung/geometry/mesh.h"
+
+namespace sprung::geometry {
+
+struct EnvelopeOptions {
+  double alpha_m = 4e-3;             ///< alpha-wrap ball size (detail), m, > 0
+  double margin_m = 0.0;             ///< safety margin added outward, m, >= 0
+  double pose_tolerance_m = 0.3e-3;  ///< pose reduction tolerance, m, > 0
+  /// Minimum wrap offset, m (alpha wrap needs offset > 0).
+  double min_offset_m = 0.2e-3;
+  int max_representatives = 400;     ///< cap on the representative set (tolerance grows if hit)
+  void Validate() const;
+};
+
+struct EnvelopeResult {
+  TriMesh mesh;                        ///< closed envelope in S, m
+  std::vector<int> representatives;    ///< indices of the representative poses
+  double pose_tolerance_m = 0.0;       ///< achieved reduction bound, m
+  double offset_m = 0.0;               ///< alpha-wrap offset used, m
+  /// Measured signed distance of the envelope vertices to union(P') (m):
+  /// the envelope surface is this far outside the swept pump unit.
+  double min_vertex_offset_m = 0.0;
+  double max_vertex_offset_m = 0.0;
+};
+
+/// Greedy representative poses: every pose k has a representative j with
+/// PoseDisplacementBound(k, j, centre, radius) <= tolerance. Deterministic.
+/// @param achieved_m set to the achieved bound (<= tolerance unless capped)
+std::vector<int> ReducePoses(const std::vector<Pose>& poses, const Eigen::Vector3d& centre,
+                             double radius, double tolerance_m, int max_count,
+                             double* achieved_m);
+
+/// Computes the envelope of `pump` (B frame, m) over `poses`.
+/// The gap of the envelope to the shell is ComputeGap(envelope, shell,
+/// {identity pose}); it is approximately min gap - offset (see README).
+EnvelopeResult ComputeEnvelope(const TriMesh& pump, const std::vector<Pose>& poses,
+                               const EnvelopeOptions& options = {});
+
+/// Union of the moved pump meshes (triangle soup, not closed as a whole).
+TriMesh MovedSoup(const TriMesh& pump, const std::vector<Pose>& poses,
+                  const std::vector<int>& which);
+
+/// Moves a mesh by a pose (x_S = R x + t).
+TriMesh Transformed(const TriMesh& mesh, const Pose& pose);
+
+}  // namespace sprung::geometry

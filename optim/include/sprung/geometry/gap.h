@@ -1,0 +1,106 @@
+// Minimum gap between a moving pump unit and the compressor shell.
+//
+// Frames: shell frame S (inertial, z up); block frame B fixed to the pump
+// unit, coinciding with S in the reference configuration. A pose maps B to S:
+// x_S = R x_B + t.
+//
+// Gap of a pump vertex at a pose: signed distance of the moved vertex to the
+// shell surface, positive inside the shell, negative = penetration depth.
+// Gap of a shell vertex at a pose: signed distance of R^T (v - t) to the pump
+// surface in B, positive outside the pump unit, negative = penetration.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sprung/geometry/mesh.h"
+
+namespace sprung::geometry {
+
+/// Rigid pose of the pump unit: x_S = rotation * x_B + translation.
+struct Pose {
+  double time_s = 0.0;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();  ///< m
+};
+
+struct GapOptions {
+  /// true: pose-tree bound (fast path); false: every pose, every vertex.
+  bool fast = true;
+  /// Fast path only: per-vertex results are certified lower bounds within
+  /// `tolerance_m` of the exact minimum (never optimistic). The global
+  /// minimum is always refined to the exact value. m, >= 0.
+  double tolerance_m = 1e-6;
+  /// Critical region threshold: vertices with min gap <= global min +
+  /// region_margin_m form the critical regions. m, > 0.
+  double region_margin_m = 1e-3;
+  /// Maximum number of critical regions returned per mesh.
+  int max_regions = 10;
+  /// Compute the shell-vertex side (distance of shell vertices to the pump).
+  bool shell_side = true;
+  void Validate() const;
+};
+
+/// A connected set of vertices (on one mesh) whose min gap is critical.
+struct GapRegion {
+  std::string name;           ///< part label and/or location, e.g. "cylinder head (az 0 deg, z 12 mm)"
+  double min_gap_m = 0.0;
+  int vertex = -1;            ///< vertex with the smallest gap
+  int pose = -1;              ///< pose index of that minimum
+  double time_s = 0.0;
+  int vertex_count = 0;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< m, in the mesh's own frame
+};
+
+/// Per-vertex minima of one mesh.
+struct VertexGaps {
+  std::vector<double> min_gap_m;   ///< per vertex, m (lower bound within tolerance on the fast path)
+  std::vector<int> pose;           ///< pose index where the best evaluated value occurs
+  std::vector<double> time_s;      ///< time of that pose, s
+  std::vector<GapRegion> regions;  ///< ranked by min gap, smallest first
+};
+
+struct GapResult {
+  VertexGaps pump;    ///< per pump-unit vertex (distance of moved vertex to the shell)
+  VertexGaps shell;   ///< per shell vertex (distance to the moved pump surface); empty if !shell_side
+  double min_gap_m = 0.0;           ///< global minimum (exact), m; < 0: penetration depth
+  int min_pose = -1;                ///< pose index of the global minimum
+  double min_time_s = 0.0;
+  Eigen::Vector3d min_point_shell = Eigen::Vector3d::Zero();  ///< on the shell, S frame, m
+  Eigen::Vector3d min_point_pump = Eigen::Vector3d::Zero();   ///< on the moved pump, S frame, m
+  Eigen::Vector3d min_point_pump_b = Eigen::Vector3d::Zero(); ///< same point in B, m
+  bool penetration = false;         ///< min_gap_m < 0
+  long long distance_queries = 0;   ///< work done (for benchmarks)
+};
+
+/// Computes per-vertex and global minimum gaps over all poses.
+/// `pump` in B (m), `shell` in S (m), both closed and outward oriented.
+/// Deterministic for any thread count (TBB over vertices).
+/// Throws InputError if poses is empty or options are invalid.
+GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell,
+                     const std::vector<Pose>& poses, const GapOptions& options = {});
+
+/// Bound on the displacement of any point at distance <= radius (m) from
+/// `centre` (B frame) between poses a and b: |dT| + ||Ra - Rb||_2 * radius.
+double PoseDisplacementBound(const Pose& a, const Pose& b, const Eigen::Vector3d& centre,
+                             double radius);
+
+/// Synthetic start/stop event for tests and benchmarks: `count` poses over
+/// `duration_s`, a damped 6-DOF oscillation (translation amplitude
+/// `amplitude_m`, rotation amplitude `amplitude_rad`, about 25 Hz rocking)
+/// plus a seeded random walk. Deterministic for a seed.
+std::vector<Pose> SyntheticEventPoses(int count, double duration_s, double amplitude_m,
+                                      double amplitude_rad, unsigned long long seed);
+
+/// Labels connected regions of `selected` vertices (edge-connected on the
+/// mesh); returns a region id per vertex (-1 unselected) and the count.
+std::vector<int> ConnectedVertexRegions(const TriMesh& mesh, const std::vector<char>& selected,
+                                        int* count);
+
+/// Location name in the shell frame, e.g. "side +x (az 5 deg, z -40 mm)",
+/// "top", "bottom". Point in m.
+std::string LocationName(const Eigen::Vector3d& p, const Box3& box);
+
+}  // namespace sprung::geometry

@@ -1,0 +1,255 @@
+// Bounding volume hierarchy for exact point-to-triangle-mesh distance.
+#include "sprung/geometry/distance.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+
+namespace sprung::geometry {
+
+struct MeshDistance::Impl {
+  struct Node {
+    double lo[3], hi[3];
+    int first = 0;   // leaf: first triangle; inner: left child (right = left + 1)
+    int count = 0;   // leaf: triangle count; inner: 0
+  };
+  struct Tri {
+    Eigen::Vector3d a, b, c;
+    int face;
+  };
+  TriMesh mesh;
+  std::vector<Node> nodes;
+  std::vector<Tri> tris;
+  std::vector<Eigen::Vector3d> face_normal;     // unit
+  std::vector<Eigen::Vector3d> vertex_normal;   // angle weighted
+  std::vector<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
+
+  void Build(std::vector<int>& idx, const std::vector<Eigen::Vector3d>& centroid, int begin,
+             int end, int node) {
+    Node& n = nodes[node];
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+    Eigen::Vector3d clo = lo, chi = hi;
+    for (int i = begin; i < end; ++i) {
+      const auto& f = mesh.faces[idx[i]];
+      for (int k = 0; k < 3; ++k) {
+        lo = lo.cwiseMin(mesh.vertices[f[k]]);
+        hi = hi.cwiseMax(mesh.vertices[f[k]]);
+      }
+      clo = clo.cwiseMin(centroid[idx[i]]);
+      chi = chi.cwiseMax(centroid[idx[i]]);
+    }
+    for (int k = 0; k < 3; ++k) {
+      n.lo[k] = lo[k];
+      n.hi[k] = hi[k];
+    }
+    if (end - begin <= 4) {
+      n.first = begin;
+      n.count = end - begin;
+      return;
+    }
+    int axis = 0;
+    (chi - clo).maxCoeff(&axis);
+    int mid = (begin + end) / 2;
+    std::nth_element(idx.begin() + begin, idx.begin() + mid, idx.begin() + end,
+                     [&](int a, int b) { return centroid[a][axis] < centroid[b][axis]; });
+    int left = static_cast<int>(nodes.size());
+    nodes.emplace_back();
+    nodes.emplace_back();
+    nodes[node].first = left;
+    nodes[node].count = 0;
+    Build(idx, centroid, begin, mid, left);
+    Build(idx, centroid, mid, end, left + 1);
+  }
+
+  static double BoxDist2(const Node& n, const Eigen::Vector3d& p) {
+    double d2 = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      double e = std::max({n.lo[k] - p[k], 0.0, p[k] - n.hi[k]});
+      d2 += e * e;
+    }
+    return d2;
+  }
+
+  // Ericson, Real-Time Collision Detection 5.1.5. region: 0 interior,
+  // 1,2,3 vertex a,b,c; 4 edge ab, 5 edge bc, 6 edge ca.
+  static Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                           const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                                           int* region) {
+    const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+    if (d1 <= 0 && d2 <= 0) { *region = 1; return a; }
+    const Eigen::Vector3d bp = p - b;
+    const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+    if (d3 >= 0 && d4 <= d3) { *region = 2; return b; }
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+      *region = 4;
+      return a + (d1 / (d1 - d3)) * ab;
+    }
+    const Eigen::Vector3d cp = p - c;
+    const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+    if (d6 >= 0 && d5 <= d6) { *region = 3; return c; }
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+      *region = 6;
+      return a + (d2 / (d2 - d6)) * ac;
+    }
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+      *region = 5;
+      return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+    }
+    const double denom = 1.0 / (va + vb + vc);
+    *region = 0;
+    return a + ab * (vb * denom) + ac * (vc * denom);
+  }
+
+  // Nearest triangle with squared distance < best2; returns false if none.
+  bool Nearest(const Eigen::Vector3d& p, double best2, Eigen::Vector3d* q, int* tri,
+               int* region) const {
+    if (nodes.empty()) return false;
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    bool found = false;
+    while (top > 0) {
+      const Node& n = nodes[stack[--top]];
+      if (BoxDist2(n, p) >= best2) continue;
+      if (n.count > 0) {
+        for (int i = n.first; i < n.first + n.count; ++i) {
+          int r;
+          Eigen::Vector3d c = ClosestOnTriangle(p, tris[i].a, tris[i].b, tris[i].c, &r);
+          double d2 = (c - p).squaredNorm();
+          if (d2 < best2) {
+            best2 = d2;
+            *q = c;
+            *tri = i;
+            *region = r;
+            found = true;
+          }
+        }
+        continue;
+      }
+      const int l = n.first, r = n.first + 1;
+      const double dl = BoxDist2(nodes[l], p), dr = BoxDist2(nodes[r], p);
+      // Push the farther child first so the nearer one is processed first.
+      if (dl < dr) {
+        if (dr < best2) stack[top++] = r;
+        if (dl < best2) stack[top++] = l;
+      } else {
+        if (dl < best2) stack[top++] = l;
+        if (dr < best2) stack[top++] = r;
+      }
+    }
+    return found;
+  }
+
+  double Sign(const Eigen::Vector3d& p, const Eigen::Vector3d& q, int tri, int region) const {
+    const int f = tris[tri].face;
+    const auto& fv = mesh.faces[f];
+    Eigen::Vector3d n;
+    switch (region) {
+      case 0: n = face_normal[f]; break;
+      case 1: n = vertex_normal[fv[0]]; break;
+      case 2: n = vertex_normal[fv[1]]; break;
+      case 3: n = vertex_normal[fv[2]]; break;
+      case 4: n = edge_normal[f][0]; break;
+      case 5: n = edge_normal[f][1]; break;
+      default: n = edge_normal[f][2]; break;
+    }
+    return (p - q).dot(n) >= 0.0 ? 1.0 : -1.0;
+  }
+};
+
+MeshDistance::MeshDistance(const TriMesh& mesh) {
+  auto impl = std::make_shared<Impl>();
+  impl->mesh = mesh;
+  const auto& V = impl->mesh.vertices;
+  const auto& F = impl->mesh.faces;
+  const int nf = static_cast<int>(F.size());
+  impl->face_normal.resize(nf);
+  impl->vertex_normal.assign(V.size(), Eigen::Vector3d::Zero());
+  impl->edge_normal.resize(nf);
+  std::map<std::pair<int, int>, Eigen::Vector3d> edge_sum;
+  std::vector<Eigen::Vector3d> centroid(nf);
+  for (int i = 0; i < nf; ++i) {
+    const auto& f = F[i];
+    Eigen::Vector3d n = (V[f[1]] - V[f[0]]).cross(V[f[2]] - V[f[0]]);
+    double len = n.norm();
+    n = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+    impl->face_normal[i] = n;
+    centroid[i] = (V[f[0]] + V[f[1]] + V[f[2]]) / 3.0;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d e1 = V[f[(k + 1) % 3]] - V[f[k]], e2 = V[f[(k + 2) % 3]] - V[f[k]];
+      double c = e1.dot(e2) / std::max(e1.norm() * e2.norm(), 1e-300);
+      double angle = std::acos(std::clamp(c, -1.0, 1.0));
+      impl->vertex_normal[f[k]] += angle * n;
+      int a = f[k], b = f[(k + 1) % 3];
+      auto key = std::make_pair(std::min(a, b), std::max(a, b));
+      auto [it, inserted] = edge_sum.emplace(key, n);
+      if (!inserted) it->second += n;
+    }
+  }
+  for (int i = 0; i < nf; ++i) {
+    const auto& f = F[i];
+    for (int k = 0; k < 3; ++k) {
+      int a = f[k], b = f[(k + 1) % 3];
+      impl->edge_normal[i][k] = edge_sum[std::make_pair(std::min(a, b), std::max(a, b))];
+    }
+  }
+  if (nf > 0) {
+    std::vector<int> idx(nf);
+    std::iota(idx.begin(), idx.end(), 0);
+    impl->nodes.reserve(2 * nf);
+    impl->nodes.emplace_back();
+    impl->Build(idx, centroid, 0, nf, 0);
+    impl->tris.resize(nf);
+    for (int i = 0; i < nf; ++i) {
+      const auto& f = F[idx[i]];
+      impl->tris[i] = {V[f[0]], V[f[1]], V[f[2]], idx[i]};
+    }
+  }
+  impl_ = impl;
+}
+
+ClosestPoint MeshDistance::Signed(const Eigen::Vector3d& p) const {
+  return SignedWithin(p, std::numeric_limits<double>::infinity());
+}
+
+ClosestPoint MeshDistance::SignedWithin(const Eigen::Vector3d& p, double cutoff) const {
+  ClosestPoint out;
+  Eigen::Vector3d q;
+  int tri = -1, region = 0;
+  const double best2 = std::isinf(cutoff) ? cutoff : cutoff * cutoff;
+  if (!impl_ || !impl_->Nearest(p, best2, &q, &tri, &region)) {
+    out.distance = 0.0;
+    return out;
+  }
+  out.point = q;
+  out.face = impl_->tris[tri].face;
+  out.distance = impl_->Sign(p, q, tri, region) * (p - q).norm();
+  return out;
+}
+
+ClosestPoint MeshDistance::UnsignedWithin(const Eigen::Vector3d& p, double cutoff) const {
+  ClosestPoint out;
+  Eigen::Vector3d q;
+  int tri = -1, region = 0;
+  if (!impl_ || !impl_->Nearest(p, cutoff * cutoff, &q, &tri, &region)) {
+    out.distance = cutoff;
+    return out;
+  }
+  out.point = q;
+  out.face = impl_->tris[tri].face;
+  out.distance = (p - q).norm();
+  return out;
+}
+
+const TriMesh& MeshDistance::mesh() const {
+  static const TriMesh kEmpty;
+  return impl_ ? impl_->mesh : kEmpty;
+}
+
+}  // namespace sprung::geometry

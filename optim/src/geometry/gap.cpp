@@ -1,0 +1,452 @@
+// Minimum gap over a pose sequence: brute force and pose-tree fast path.
+//
+// Fast path (see README-geometry.md): poses are organised in a binary tree
+// over time; node n covers poses [lo, hi] and stores the reference pose m and
+// the bounds A_n = max_k |T_k - T_m| (T = R c + t, c a fixed centre) and
+// B_n = max_k ||R_k - R_m||_2 (bounded by min(Frobenius, sqrt(||.||_1 ||.||_inf))).
+// A point at distance r from c moves by at most rho = A_n + B_n r between the
+// reference pose and any pose of the node. The signed distance is 1-Lipschitz,
+// so gap_k >= gap_m - rho for every pose k of the node: the node is skipped
+// when gap_m - rho >= best - tolerance, and gap_m - rho enters the reported
+// lower bound. Hence: reported <= exact (never optimistic) and
+// reported >= exact - tolerance.
+#include "sprung/geometry/gap.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numeric>
+
+#include <Eigen/Geometry>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "sprung/errors.h"
+#include "sprung/geometry/distance.h"
+
+namespace sprung::geometry {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double MatrixNormBound(const Eigen::Matrix3d& m) {
+  const double fro = m.norm();
+  const double n1 = m.cwiseAbs().colwise().sum().maxCoeff();
+  const double ninf = m.cwiseAbs().rowwise().sum().maxCoeff();
+  return std::min(fro, std::sqrt(n1 * ninf));
+}
+
+// Point motion p_k = R_k (x - c) + T_k.
+struct Motion {
+  std::vector<Eigen::Matrix3d> rot;
+  std::vector<Eigen::Vector3d> trans;  // T_k
+  Eigen::Vector3d centre;
+  Eigen::Vector3d Apply(int k, const Eigen::Vector3d& x) const {
+    return rot[k] * (x - centre) + trans[k];
+  }
+};
+
+struct PoseNode {
+  int lo, hi, ref;
+  double a, b;
+  int left = -1, right = -1;
+};
+
+class PoseTree {
+ public:
+  explicit PoseTree(const Motion& m) : m_(m) {
+    if (!m.rot.empty()) Build(0, static_cast<int>(m.rot.size()) - 1);
+  }
+  const std::vector<PoseNode>& nodes() const { return nodes_; }
+
+ private:
+  int Build(int lo, int hi) {
+    const int id = static_cast<int>(nodes_.size());
+    nodes_.push_back({lo, hi, lo + (hi - lo) / 2, 0.0, 0.0});
+    const int ref = nodes_[id].ref;
+    double a = 0.0, b = 0.0;
+    for (int k = lo; k <= hi; ++k) {
+      a = std::max(a, (m_.trans[k] - m_.trans[ref]).norm());
+      b = std::max(b, MatrixNormBound(m_.rot[k] - m_.rot[ref]));
+    }
+    // Safety factor for rounding in the bound itself.
+    nodes_[id].a = a * (1.0 + 1e-12) + 1e-15;
+    nodes_[id].b = b * (1.0 + 1e-12);
+    if (lo <= ref - 1) {
+      int l = Build(lo, ref - 1);
+      nodes_[id].left = l;
+    }
+    if (ref + 1 <= hi) {
+      int r = Build(ref + 1, hi);
+      nodes_[id].right = r;
+    }
+    return id;
+  }
+  const Motion& m_;
+  std::vector<PoseNode> nodes_;
+};
+
+struct VertexResult {
+  double lower = kInf;  // reported (certified lower bound)
+  double best = kInf;   // best exact evaluated value
+  int pose = -1;
+  long long queries = 0;
+};
+
+// Gap of point p: sign = +1 for "positive outside the target mesh" (shell
+// vertices vs pump), -1 for "positive inside" (pump vertices vs shell).
+struct GapFunction {
+  const MeshDistance* dist;
+  double sign;
+  double Exact(const Eigen::Vector3d& p) const { return sign * dist->Signed(p).distance; }
+};
+
+VertexResult BruteVertex(const Motion& m, const GapFunction& g, const Eigen::Vector3d& x) {
+  VertexResult r;
+  for (int k = 0; k < static_cast<int>(m.rot.size()); ++k) {
+    const double v = g.Exact(m.Apply(k, x));
+    ++r.queries;
+    if (v < r.best) {
+      r.best = v;
+      r.pose = k;
+    }
+  }
+  r.lower = r.best;
+  return r;
+}
+
+VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction& g,
+                        const Eigen::Vector3d& x, double tol) {
+  VertexResult r;
+  const auto& nodes = tree.nodes();
+  const double radius = (x - m.centre).norm();
+  // Root: exact signed evaluation decides whether the sign can ever change.
+  const PoseNode& root = nodes[0];
+  const double g_root = g.Exact(m.Apply(root.ref, x));
+  ++r.queries;
+  r.best = g_root;
+  r.pose = root.ref;
+  const bool certified = g_root > root.a + root.b * radius;  // never crosses the surface
+  int stack[128];
+  int top = 0;
+  if (g_root - (root.a + root.b * radius) >= r.best - tol) {
+    r.lower = std::min(r.best, g_root - (root.a + root.b * radius));
+    return r;
+  }
+  if (root.right >= 0) stack[top++] = root.right;
+  if (root.left >= 0) stack[top++] = root.left;
+  while (top > 0) {
+    const PoseNode& n = nodes[stack[--top]];
+    const double rho = n.a + n.b * radius;
+    const Eigen::Vector3d p = m.Apply(n.ref, x);
+    double v;
+    ++r.queries;
+    if (certified) {
+      // |gap| = unsigned distance; only needed if it is < best + rho.
+      ClosestPoint c = g.dist->UnsignedWithin(p, r.best + rho);
+      if (c.face < 0) continue;  // gap >= best + rho: whole node >= best
+      v = c.distance;
+    } else {
+      v = g.Exact(p);
+    }
+    if (v < r.best) {
+      r.best = v;
+      r.pose = n.ref;
+    }
+    if (v - rho >= r.best - tol) {
+      r.lower = std::min(r.lower, v - rho);
+      continue;
+    }
+    if (n.right >= 0) stack[top++] = n.right;
+    if (n.left >= 0) stack[top++] = n.left;
+  }
+  r.lower = std::min(r.lower, r.best);
+  return r;
+}
+
+struct SideResult {
+  std::vector<VertexResult> v;
+};
+
+SideResult RunSide(const Motion& m, const GapFunction& g, const std::vector<Eigen::Vector3d>& pts,
+                   const GapOptions& opt) {
+  SideResult out;
+  out.v.resize(pts.size());
+  PoseTree tree(m);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, pts.size(), 64),
+                    [&](const tbb::blocked_range<size_t>& range) {
+                      for (size_t i = range.begin(); i < range.end(); ++i) {
+                        out.v[i] = opt.fast ? FastVertex(m, tree, g, pts[i], opt.tolerance_m)
+                                            : BruteVertex(m, g, pts[i]);
+                      }
+                    });
+  return out;
+}
+
+void FillVertexGaps(const SideResult& s, const std::vector<Pose>& poses, VertexGaps* out) {
+  const size_t n = s.v.size();
+  out->min_gap_m.resize(n);
+  out->pose.resize(n);
+  out->time_s.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    out->min_gap_m[i] = s.v[i].lower;
+    out->pose[i] = s.v[i].pose;
+    out->time_s[i] = s.v[i].pose >= 0 ? poses[s.v[i].pose].time_s : 0.0;
+  }
+}
+
+void FindRegions(const TriMesh& mesh, VertexGaps* gaps, const std::vector<Pose>& poses,
+                 double threshold, int max_regions) {
+  std::vector<char> sel(mesh.vertices.size());
+  for (size_t i = 0; i < sel.size(); ++i) sel[i] = gaps->min_gap_m[i] <= threshold;
+  int count = 0;
+  std::vector<int> id = ConnectedVertexRegions(mesh, sel, &count);
+  std::vector<GapRegion> regions(count);
+  std::vector<std::vector<int>> label_votes(count, std::vector<int>(mesh.label_names.size(), 0));
+  for (size_t i = 0; i < id.size(); ++i) {
+    if (id[i] < 0) continue;
+    GapRegion& r = regions[id[i]];
+    if (r.vertex < 0 || gaps->min_gap_m[i] < r.min_gap_m) {
+      r.vertex = static_cast<int>(i);
+      r.min_gap_m = gaps->min_gap_m[i];
+    }
+    ++r.vertex_count;
+    r.centroid += mesh.vertices[i];
+    if (mesh.HasLabels() && mesh.vertex_labels[i] >= 0 &&
+        mesh.vertex_labels[i] < static_cast<int>(mesh.label_names.size())) {
+      ++label_votes[id[i]][mesh.vertex_labels[i]];
+    }
+  }
+  const Box3 box = BoundingBox(mesh);
+  for (int k = 0; k < count; ++k) {
+    GapRegion& r = regions[k];
+    r.centroid /= std::max(r.vertex_count, 1);
+    r.pose = gaps->pose[r.vertex];
+    r.time_s = gaps->time_s[r.vertex];
+    std::string loc = LocationName(mesh.vertices[r.vertex], box);
+    if (mesh.HasLabels()) {
+      const auto& votes = label_votes[k];
+      auto it = std::max_element(votes.begin(), votes.end());
+      if (it != votes.end() && *it > 0) {
+        r.name = mesh.label_names[it - votes.begin()] + " (" + loc + ")";
+        continue;
+      }
+    }
+    r.name = loc;
+  }
+  std::stable_sort(regions.begin(), regions.end(), [](const GapRegion& a, const GapRegion& b) {
+    return a.min_gap_m < b.min_gap_m || (a.min_gap_m == b.min_gap_m && a.vertex < b.vertex);
+  });
+  if (static_cast<int>(regions.size()) > max_regions) regions.resize(max_regions);
+  gaps->regions = std::move(regions);
+}
+
+}  // namespace
+
+void GapOptions::Validate() const {
+  if (!(tolerance_m >= 0.0) || tolerance_m > 1e-3) {
+    throw InputError("gap options: tolerance_m = " + std::to_string(tolerance_m) +
+                     " m must be in [0, 1e-3]");
+  }
+  if (!(region_margin_m > 0.0)) {
+    throw InputError("gap options: region_margin_m = " + std::to_string(region_margin_m) +
+                     " m must be > 0");
+  }
+  if (max_regions < 1) throw InputError("gap options: max_regions must be >= 1");
+}
+
+double PoseDisplacementBound(const Pose& a, const Pose& b, const Eigen::Vector3d& centre,
+                             double radius) {
+  const Eigen::Vector3d ta = a.rotation * centre + a.translation;
+  const Eigen::Vector3d tb = b.rotation * centre + b.translation;
+  return (ta - tb).norm() + MatrixNormBound(a.rotation - b.rotation) * radius;
+}
+
+std::vector<Pose> SyntheticEventPoses(int count, double duration_s, double amplitude_m,
+                                      double amplitude_rad, unsigned long long seed) {
+  unsigned long long state = seed;
+  auto uniform = [&]() {  // SplitMix64 -> [-1, 1)
+    unsigned long long z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return 2.0 * static_cast<double>(z >> 11) * 0x1.0p-53 - 1.0;
+  };
+  double phase[6], freq[6];
+  for (int d = 0; d < 6; ++d) {
+    phase[d] = M_PI * uniform();
+    freq[d] = 2.0 * M_PI * (18.0 + 8.0 * uniform());
+  }
+  Eigen::Matrix<double, 6, 1> walk = Eigen::Matrix<double, 6, 1>::Zero();
+  std::vector<Pose> poses(std::max(count, 0));
+  for (int k = 0; k < count; ++k) {
+    const double t = count > 1 ? duration_s * k / (count - 1) : 0.0;
+    const double env = std::exp(-3.0 * t / std::max(duration_s, 1e-12)) * std::min(1.0, 20.0 * t / std::max(duration_s, 1e-12));
+    Eigen::Matrix<double, 6, 1> q;
+    for (int d = 0; d < 6; ++d) {
+      walk[d] += 0.02 * uniform();
+      walk[d] *= 0.995;
+      q[d] = env * std::sin(freq[d] * t + phase[d]) + 0.1 * walk[d];
+    }
+    poses[k].time_s = t;
+    poses[k].translation = amplitude_m * q.head<3>();
+    const Eigen::Vector3d w = amplitude_rad * q.tail<3>();
+    poses[k].rotation = w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
+                                     : Eigen::Matrix3d::Identity();
+  }
+  return poses;
+}
+
+std::vector<int> ConnectedVertexRegions(const TriMesh& mesh, const std::vector<char>& selected,
+                                        int* count) {
+  const int n = static_cast<int>(mesh.vertices.size());
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const auto& f : mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      int a = f[k], b = f[(k + 1) % 3];
+      if (!selected[a] || !selected[b]) continue;
+      int ra = find(a), rb = find(b);
+      if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+    }
+  }
+  std::vector<int> id(n, -1), root_id(n, -1);
+  int c = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!selected[i]) continue;
+    int r = find(i);
+    if (root_id[r] < 0) root_id[r] = c++;
+    id[i] = root_id[r];
+  }
+  if (count) *count = c;
+  return id;
+}
+
+std::string LocationName(const Eigen::Vector3d& p, const Box3& box) {
+  const double az = std::atan2(p.y(), p.x()) * 180.0 / M_PI;
+  const double h = box.max.z() - box.min.z();
+  std::string where;
+  if (p.z() > box.max.z() - 0.15 * h) where = "top";
+  else if (p.z() < box.min.z() + 0.15 * h) where = "bottom";
+  else if (az >= -45 && az < 45) where = "side +x";
+  else if (az >= 45 && az < 135) where = "side +y";
+  else if (az >= -135 && az < -45) where = "side -y";
+  else where = "side -x";
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "%s, az %.0f deg, z %.0f mm", where.c_str(), az, p.z() * 1e3);
+  return buf;
+}
+
+GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vector<Pose>& poses,
+                     const GapOptions& options) {
+  options.Validate();
+  if (poses.empty()) throw InputError("gap: the pose sequence is empty (need at least one pose)");
+  for (size_t k = 0; k < poses.size(); ++k) {
+    const auto& p = poses[k];
+    if (!p.rotation.allFinite() || !p.translation.allFinite() ||
+        (p.rotation.transpose() * p.rotation - Eigen::Matrix3d::Identity()).norm() > 1e-6) {
+      throw InputError("gap: pose " + std::to_string(k) + " (t = " + std::to_string(p.time_s) +
+                       " s) has a non-finite value or a rotation that is not orthonormal (1e-6)");
+    }
+  }
+  GapResult res;
+  const MeshDistance shell_dist(shell);
+  const MeshDistance pump_dist(pump);
+  // Pump side: p_k = R_k x + t_k, centre = pump centroid (B).
+  Motion pm;
+  pm.centre = Eigen::Vector3d::Zero();
+  for (const auto& v : pump.vertices) pm.centre += v;
+  pm.centre /= std::max<size_t>(pump.vertices.size(), 1);
+  for (const auto& p : poses) {
+    pm.rot.push_back(p.rotation);
+    pm.trans.push_back(p.rotation * pm.centre + p.translation);
+  }
+  const GapFunction pump_gap{&shell_dist, -1.0};
+  SideResult ps = RunSide(pm, pump_gap, pump.vertices, options);
+  // Shell side: q_k = R_k^T (v - t_k), centre = shell centroid (S).
+  Motion sm;
+  SideResult ss;
+  const GapFunction shell_gap{&pump_dist, +1.0};
+  if (options.shell_side) {
+    sm.centre = Eigen::Vector3d::Zero();
+    for (const auto& v : shell.vertices) sm.centre += v;
+    sm.centre /= std::max<size_t>(shell.vertices.size(), 1);
+    for (const auto& p : poses) {
+      const Eigen::Matrix3d rt = p.rotation.transpose();
+      sm.rot.push_back(rt);
+      sm.trans.push_back(rt * (sm.centre - p.translation));
+    }
+    ss = RunSide(sm, shell_gap, shell.vertices, options);
+  }
+  // Global minimum: refine every vertex whose lower bound is below the best
+  // exact value found anywhere, with tolerance 0 (exact).
+  double g_up = kInf;
+  for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
+  for (const auto& r : ss.v) g_up = std::min(g_up, r.best);
+  if (options.fast) {
+    GapOptions exact = options;
+    exact.tolerance_m = 0.0;
+    PoseTree ptree(pm);
+    for (size_t i = 0; i < ps.v.size(); ++i) {
+      if (ps.v[i].lower < g_up && ps.v[i].lower < ps.v[i].best) {
+        long long q = ps.v[i].queries;
+        ps.v[i] = FastVertex(pm, ptree, pump_gap, pump.vertices[i], 0.0);
+        ps.v[i].queries += q;
+      }
+    }
+    if (options.shell_side) {
+      PoseTree stree(sm);
+      for (size_t i = 0; i < ss.v.size(); ++i) {
+        if (ss.v[i].lower < g_up && ss.v[i].lower < ss.v[i].best) {
+          long long q = ss.v[i].queries;
+          ss.v[i] = FastVertex(sm, stree, shell_gap, shell.vertices[i], 0.0);
+          ss.v[i].queries += q;
+        }
+      }
+    }
+  }
+  FillVertexGaps(ps, poses, &res.pump);
+  if (options.shell_side) FillVertexGaps(ss, poses, &res.shell);
+  for (const auto& r : ps.v) res.distance_queries += r.queries;
+  for (const auto& r : ss.v) res.distance_queries += r.queries;
+  // Global minimum in a fixed order: pump vertices, then shell vertices.
+  int best_side = -1, best_i = -1;
+  double best = kInf;
+  for (size_t i = 0; i < ps.v.size(); ++i) {
+    if (ps.v[i].best < best) { best = ps.v[i].best; best_side = 0; best_i = static_cast<int>(i); }
+  }
+  for (size_t i = 0; i < ss.v.size(); ++i) {
+    if (ss.v[i].best < best) { best = ss.v[i].best; best_side = 1; best_i = static_cast<int>(i); }
+  }
+  if (best_side >= 0) {
+    res.min_gap_m = best;
+    res.penetration = best < 0.0;
+    if (best_side == 0) {
+      res.min_pose = ps.v[best_i].pose;
+      const Pose& p = poses[res.min_pose];
+      res.min_point_pump_b = pump.vertices[best_i];
+      res.min_point_pump = p.rotation * pump.vertices[best_i] + p.translation;
+      res.min_point_shell = shell_dist.Signed(res.min_point_pump).point;
+    } else {
+      res.min_pose = ss.v[best_i].pose;
+      const Pose& p = poses[res.min_pose];
+      res.min_point_shell = shell.vertices[best_i];
+      const Eigen::Vector3d q = p.rotation.transpose() * (shell.vertices[best_i] - p.translation);
+      res.min_point_pump_b = pump_dist.Signed(q).point;
+      res.min_point_pump = p.rotation * res.min_point_pump_b + p.translation;
+    }
+    res.min_time_s = poses[res.min_pose].time_s;
+  }
+  const double threshold = res.min_gap_m + options.region_margin_m;
+  FindRegions(pump, &res.pump, poses, threshold, options.max_regions);
+  if (options.shell_side) FindRegions(shell, &res.shell, poses, threshold, options.max_regions);
+  return res;
+}
+
+}  // namespace sprung::geometry

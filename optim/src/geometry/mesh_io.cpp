@@ -1,0 +1,483 @@
+// Mesh storage helpers, readers (STL, OFF, OBJ, PLY) and writers.
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include "sprung/atomic_file.h"
+#include "sprung/errors.h"
+#include "sprung/geometry/mesh.h"
+
+namespace sprung::geometry {
+
+void TriMesh::Append(const TriMesh& other) {
+  const int offset = static_cast<int>(vertices.size());
+  const bool labelled = HasLabels() || other.HasLabels();
+  if (labelled && vertex_labels.size() != vertices.size()) vertex_labels.resize(vertices.size(), -1);
+  vertices.insert(vertices.end(), other.vertices.begin(), other.vertices.end());
+  for (const auto& f : other.faces) faces.push_back({f[0] + offset, f[1] + offset, f[2] + offset});
+  if (!labelled) return;
+  std::vector<int> map(other.label_names.size(), -1);
+  for (size_t i = 0; i < other.label_names.size(); ++i) {
+    auto it = std::find(label_names.begin(), label_names.end(), other.label_names[i]);
+    if (it == label_names.end()) {
+      label_names.push_back(other.label_names[i]);
+      map[i] = static_cast<int>(label_names.size()) - 1;
+    } else {
+      map[i] = static_cast<int>(it - label_names.begin());
+    }
+  }
+  for (size_t i = 0; i < other.vertices.size(); ++i) {
+    int l = i < other.vertex_labels.size() ? other.vertex_labels[i] : -1;
+    vertex_labels.push_back(l >= 0 && l < static_cast<int>(map.size()) ? map[l] : -1);
+  }
+}
+
+Box3 BoundingBox(const TriMesh& mesh) {
+  Box3 b;
+  for (const auto& v : mesh.vertices) {
+    b.min = b.min.cwiseMin(v);
+    b.max = b.max.cwiseMax(v);
+  }
+  return b;
+}
+
+double SignedVolume(const TriMesh& mesh) {
+  double v = 0.0;
+  const int n = static_cast<int>(mesh.vertices.size());
+  for (const auto& f : mesh.faces) {
+    if (f[0] < 0 || f[1] < 0 || f[2] < 0 || f[0] >= n || f[1] >= n || f[2] >= n) continue;
+    v += mesh.vertices[f[0]].dot(mesh.vertices[f[1]].cross(mesh.vertices[f[2]]));
+  }
+  return v / 6.0;
+}
+
+double SurfaceArea(const TriMesh& mesh) {
+  double a = 0.0;
+  for (const auto& f : mesh.faces) {
+    a += 0.5 * (mesh.vertices[f[1]] - mesh.vertices[f[0]])
+                   .cross(mesh.vertices[f[2]] - mesh.vertices[f[0]])
+                   .norm();
+  }
+  return a;
+}
+
+namespace {
+
+std::string Lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s;
+}
+
+[[noreturn]] void Fail(const std::filesystem::path& path, const std::string& what) {
+  throw InputError("mesh '" + path.string() + "': " + what);
+}
+
+std::string ReadAll(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) Fail(path, "cannot open file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void AddPolygon(const std::filesystem::path& path, int line, const std::vector<int>& poly,
+                TriMesh* mesh) {
+  if (poly.size() < 3) Fail(path, "line " + std::to_string(line) + ": face with fewer than 3 vertices");
+  for (int idx : poly) {
+    if (idx < 0 || idx >= static_cast<int>(mesh->vertices.size())) {
+      Fail(path, "line " + std::to_string(line) + ": vertex index " + std::to_string(idx) +
+                     " out of range (0.." + std::to_string(mesh->vertices.size()) + ")");
+    }
+  }
+  for (size_t k = 1; k + 1 < poly.size(); ++k) mesh->faces.push_back({poly[0], poly[k], poly[k + 1]});
+}
+
+// Line-by-line tokenizer that skips comments and blank lines.
+class LineReader {
+ public:
+  explicit LineReader(const std::string& text) : in_(text) {}
+  bool Next(std::istringstream* out) {
+    std::string line;
+    while (std::getline(in_, line)) {
+      ++line_no_;
+      auto hash = line.find('#');
+      if (hash != std::string::npos) line.resize(hash);
+      if (line.find_first_not_of(" \t\r\n") == std::string::npos) continue;
+      out->clear();
+      out->str(line);
+      return true;
+    }
+    return false;
+  }
+  int line() const { return line_no_; }
+
+ private:
+  std::istringstream in_;
+  int line_no_ = 0;
+};
+
+TriMesh ReadOff(const std::filesystem::path& path, const std::string& text, double scale) {
+  LineReader reader(text);
+  std::istringstream ls;
+  if (!reader.Next(&ls)) Fail(path, "empty file");
+  std::string magic;
+  ls >> magic;
+  if (magic != "OFF") Fail(path, "line " + std::to_string(reader.line()) + ": expected 'OFF', got '" + magic + "'");
+  long nv = -1, nf = -1;
+  if (!(ls >> nv)) {
+    if (!reader.Next(&ls)) Fail(path, "missing counts line");
+    ls >> nv;
+  }
+  if (!(ls >> nf) || nv < 0 || nf < 0) Fail(path, "line " + std::to_string(reader.line()) + ": expected 'nv nf ne' counts");
+  TriMesh mesh;
+  mesh.vertices.reserve(nv);
+  for (long i = 0; i < nv; ++i) {
+    if (!reader.Next(&ls)) Fail(path, "file ends after " + std::to_string(i) + " of " + std::to_string(nv) + " vertices");
+    double x, y, z;
+    if (!(ls >> x >> y >> z)) Fail(path, "line " + std::to_string(reader.line()) + ": expected 3 vertex coordinates");
+    mesh.vertices.emplace_back(x * scale, y * scale, z * scale);
+  }
+  for (long i = 0; i < nf; ++i) {
+    if (!reader.Next(&ls)) Fail(path, "file ends after " + std::to_string(i) + " of " + std::to_string(nf) + " faces");
+    int n = 0;
+    if (!(ls >> n) || n < 3) Fail(path, "line " + std::to_string(reader.line()) + ": expected a face 'n i j k ...' with n >= 3");
+    std::vector<int> poly(n);
+    for (int k = 0; k < n; ++k) {
+      if (!(ls >> poly[k])) Fail(path, "line " + std::to_string(reader.line()) + ": face has fewer than " + std::to_string(n) + " indices");
+    }
+    AddPolygon(path, reader.line(), poly, &mesh);
+  }
+  return mesh;
+}
+
+TriMesh ReadObj(const std::filesystem::path& path, const std::string& text, double scale) {
+  LineReader reader(text);
+  std::istringstream ls;
+  TriMesh mesh;
+  while (reader.Next(&ls)) {
+    std::string tag;
+    ls >> tag;
+    if (tag == "v") {
+      double x, y, z;
+      if (!(ls >> x >> y >> z)) Fail(path, "line " + std::to_string(reader.line()) + ": expected 'v x y z'");
+      mesh.vertices.emplace_back(x * scale, y * scale, z * scale);
+    } else if (tag == "f") {
+      std::vector<int> poly;
+      std::string tok;
+      while (ls >> tok) {
+        int idx = 0;
+        try {
+          idx = std::stoi(tok.substr(0, tok.find('/')));
+        } catch (const std::exception&) {
+          Fail(path, "line " + std::to_string(reader.line()) + ": bad face index '" + tok + "'");
+        }
+        poly.push_back(idx > 0 ? idx - 1 : static_cast<int>(mesh.vertices.size()) + idx);
+      }
+      AddPolygon(path, reader.line(), poly, &mesh);
+    }
+  }
+  return mesh;
+}
+
+TriMesh ReadStl(const std::filesystem::path& path, const std::string& data, double scale) {
+  TriMesh mesh;
+  std::map<std::array<double, 3>, int> index;
+  auto add = [&](double x, double y, double z) {
+    std::array<double, 3> key{x, y, z};
+    auto [it, inserted] = index.emplace(key, static_cast<int>(mesh.vertices.size()));
+    if (inserted) mesh.vertices.emplace_back(x * scale, y * scale, z * scale);
+    return it->second;
+  };
+  bool binary = false;
+  uint32_t count = 0;
+  if (data.size() >= 84) {
+    std::memcpy(&count, data.data() + 80, 4);
+    if (data.size() == 84 + 50ull * count) binary = true;
+  }
+  if (binary) {
+    for (uint32_t i = 0; i < count; ++i) {
+      const char* rec = data.data() + 84 + 50ull * i;
+      std::array<int, 3> f{};
+      for (int k = 0; k < 3; ++k) {
+        float xyz[3];
+        std::memcpy(xyz, rec + 12 + 12 * k, 12);
+        if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2])) {
+          Fail(path, "facet " + std::to_string(i) + ": non-finite coordinate");
+        }
+        f[k] = add(xyz[0], xyz[1], xyz[2]);
+      }
+      mesh.faces.push_back(f);
+    }
+    return mesh;
+  }
+  if (Lower(data.substr(0, 5)) != "solid") {
+    Fail(path, "neither binary STL (size " + std::to_string(data.size()) +
+                   " bytes does not match 84 + 50 * facets) nor ascii STL (no 'solid')");
+  }
+  LineReader reader(data);
+  std::istringstream ls;
+  std::vector<int> corner;
+  while (reader.Next(&ls)) {
+    std::string tag;
+    ls >> tag;
+    tag = Lower(tag);
+    if (tag == "vertex") {
+      double x, y, z;
+      if (!(ls >> x >> y >> z)) Fail(path, "line " + std::to_string(reader.line()) + ": expected 'vertex x y z'");
+      corner.push_back(add(x, y, z));
+    } else if (tag == "endloop") {
+      if (corner.size() < 3) Fail(path, "line " + std::to_string(reader.line()) + ": facet with fewer than 3 vertices");
+      AddPolygon(path, reader.line(), corner, &mesh);
+      corner.clear();
+    }
+  }
+  return mesh;
+}
+
+// PLY ------------------------------------------------------------------------
+struct PlyProperty {
+  std::string name, type, count_type;  // count_type non-empty for lists
+};
+struct PlyElement {
+  std::string name;
+  long count = 0;
+  std::vector<PlyProperty> props;
+};
+
+int PlySize(const std::string& t) {
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
+  if (t == "double" || t == "float64") return 8;
+  return 0;
+}
+
+class PlyBinary {
+ public:
+  PlyBinary(const std::filesystem::path& path, const std::string& d, size_t pos, bool big)
+      : path_(path), d_(d), pos_(pos), swap_(big != (std::endian::native == std::endian::big)) {}
+  double Read(const std::string& t) {
+    int n = PlySize(t);
+    if (pos_ + n > d_.size()) Fail(path_, "binary PLY data ends early (byte " + std::to_string(pos_) + ")");
+    unsigned char b[8];
+    std::memcpy(b, d_.data() + pos_, n);
+    pos_ += n;
+    if (swap_) std::reverse(b, b + n);
+    if (t == "char" || t == "int8") return static_cast<int8_t>(b[0]);
+    if (t == "uchar" || t == "uint8") return b[0];
+    if (t == "short" || t == "int16") { int16_t v; std::memcpy(&v, b, 2); return v; }
+    if (t == "ushort" || t == "uint16") { uint16_t v; std::memcpy(&v, b, 2); return v; }
+    if (t == "int" || t == "int32") { int32_t v; std::memcpy(&v, b, 4); return v; }
+    if (t == "uint" || t == "uint32") { uint32_t v; std::memcpy(&v, b, 4); return v; }
+    if (t == "float" || t == "float32") { float v; std::memcpy(&v, b, 4); return v; }
+    double v;
+    std::memcpy(&v, b, 8);
+    return v;
+  }
+
+ private:
+  const std::filesystem::path& path_;
+  const std::string& d_;
+  size_t pos_;
+  bool swap_;
+};
+
+TriMesh ReadPly(const std::filesystem::path& path, const std::string& data, double scale) {
+  size_t end = data.find("end_header");
+  if (data.compare(0, 3, "ply") != 0 || end == std::string::npos) Fail(path, "not a PLY file (missing 'ply' or 'end_header')");
+  size_t body = data.find('\n', end);
+  body = body == std::string::npos ? data.size() : body + 1;
+  std::istringstream header(data.substr(0, end));
+  std::string line, format;
+  std::vector<PlyElement> elements;
+  int line_no = 0;
+  while (std::getline(header, line)) {
+    ++line_no;
+    std::istringstream ls(line);
+    std::string tag;
+    ls >> tag;
+    if (tag == "format") {
+      ls >> format;
+    } else if (tag == "element") {
+      PlyElement e;
+      ls >> e.name >> e.count;
+      elements.push_back(e);
+    } else if (tag == "property") {
+      if (elements.empty()) Fail(path, "header line " + std::to_string(line_no) + ": property before element");
+      PlyProperty p;
+      std::string t;
+      ls >> t;
+      if (t == "list") {
+        ls >> p.count_type >> p.type >> p.name;
+      } else {
+        p.type = t;
+        ls >> p.name;
+      }
+      if (PlySize(p.type) == 0 || (!p.count_type.empty() && PlySize(p.count_type) == 0)) {
+        Fail(path, "header line " + std::to_string(line_no) + ": unknown property type in '" + line + "'");
+      }
+      elements.back().props.push_back(p);
+    }
+  }
+  if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian") {
+    Fail(path, "unsupported PLY format '" + format + "' (expected ascii or binary_little/big_endian)");
+  }
+  TriMesh mesh;
+  bool labelled = false;
+  std::istringstream ascii(format == "ascii" ? data.substr(body) : std::string());
+  PlyBinary bin(path, data, body, format == "binary_big_endian");
+  auto read = [&](const std::string& type) -> double {
+    if (format != "ascii") return bin.Read(type);
+    double v;
+    if (!(ascii >> v)) Fail(path, "ascii PLY data ends early or has a non-number");
+    return v;
+  };
+  for (const auto& e : elements) {
+    for (long i = 0; i < e.count; ++i) {
+      Eigen::Vector3d p = Eigen::Vector3d::Zero();
+      int label = -1;
+      std::vector<int> poly;
+      for (const auto& prop : e.props) {
+        if (!prop.count_type.empty()) {
+          int n = static_cast<int>(read(prop.count_type));
+          std::vector<int> idx(std::max(n, 0));
+          for (int k = 0; k < n; ++k) idx[k] = static_cast<int>(read(prop.type));
+          if (e.name == "face" && (prop.name == "vertex_indices" || prop.name == "vertex_index")) poly = idx;
+        } else {
+          double v = read(prop.type);
+          if (e.name == "vertex") {
+            if (prop.name == "x") p.x() = v;
+            else if (prop.name == "y") p.y() = v;
+            else if (prop.name == "z") p.z() = v;
+            else if (prop.name == "label") { label = static_cast<int>(v); labelled = true; }
+          }
+        }
+      }
+      if (e.name == "vertex") {
+        mesh.vertices.push_back(p * scale);
+        mesh.vertex_labels.push_back(label);
+      } else if (e.name == "face") {
+        AddPolygon(path, static_cast<int>(i), poly, &mesh);
+      }
+    }
+  }
+  if (!labelled) {
+    mesh.vertex_labels.clear();
+  } else {
+    // Label names are stored as "comment label <id> <name>" header lines.
+    std::istringstream h2(data.substr(0, end));
+    while (std::getline(h2, line)) {
+      std::istringstream ls(line);
+      std::string c, l;
+      int id;
+      if ((ls >> c >> l >> id) && c == "comment" && l == "label" && id >= 0) {
+        std::string name;
+        std::getline(ls, name);
+        name.erase(0, name.find_first_not_of(' '));
+        if (static_cast<int>(mesh.label_names.size()) <= id) mesh.label_names.resize(id + 1);
+        mesh.label_names[id] = name;
+      }
+    }
+  }
+  return mesh;
+}
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+}  // namespace
+
+TriMesh ReadMesh(const std::filesystem::path& path, double scale) {
+  if (!(scale > 0.0) || !std::isfinite(scale)) {
+    Fail(path, "scale " + Num(scale) + " must be a positive number (metres per file unit, 1e-3 for mm)");
+  }
+  if (!std::filesystem::exists(path)) Fail(path, "file does not exist");
+  const std::string ext = Lower(path.extension().string());
+  const std::string data = ReadAll(path);
+  TriMesh mesh;
+  if (ext == ".stl") mesh = ReadStl(path, data, scale);
+  else if (ext == ".off") mesh = ReadOff(path, data, scale);
+  else if (ext == ".obj") mesh = ReadObj(path, data, scale);
+  else if (ext == ".ply") mesh = ReadPly(path, data, scale);
+  else Fail(path, "unknown mesh format '" + ext + "' (expected .stl, .off, .obj or .ply)");
+  if (mesh.faces.empty()) Fail(path, "no faces");
+  for (const auto& v : mesh.vertices) {
+    if (!v.allFinite()) Fail(path, "non-finite vertex coordinate");
+  }
+  return mesh;
+}
+
+void WriteMesh(const std::filesystem::path& path, const TriMesh& mesh, double scale) {
+  const std::string ext = Lower(path.extension().string());
+  if (ext != ".stl" && ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".vtk") {
+    throw InputError("mesh '" + path.string() + "': unknown output format '" + ext +
+                     "' (expected .stl, .off, .obj, .ply or .vtk)");
+  }
+  if (ext == ".stl") {
+    std::string out(84 + 50 * mesh.faces.size(), '\0');
+    std::string head = "sprung binary STL";
+    std::memcpy(out.data(), head.data(), head.size());
+    uint32_t n = static_cast<uint32_t>(mesh.faces.size());
+    std::memcpy(out.data() + 80, &n, 4);
+    for (size_t i = 0; i < mesh.faces.size(); ++i) {
+      const auto& f = mesh.faces[i];
+      Eigen::Vector3d nrm = (mesh.vertices[f[1]] - mesh.vertices[f[0]])
+                                .cross(mesh.vertices[f[2]] - mesh.vertices[f[0]])
+                                .normalized();
+      float buf[12];
+      for (int k = 0; k < 3; ++k) buf[k] = static_cast<float>(nrm[k]);
+      for (int c = 0; c < 3; ++c) {
+        for (int k = 0; k < 3; ++k) buf[3 + 3 * c + k] = static_cast<float>(mesh.vertices[f[c]][k] * scale);
+      }
+      std::memcpy(out.data() + 84 + 50 * i, buf, 48);
+    }
+    WriteFileAtomic(path, out);
+    return;
+  }
+  WriteFileAtomic(path, [&](std::ostream& os) {
+    if (ext == ".off") {
+      os << "OFF\n" << mesh.vertices.size() << ' ' << mesh.faces.size() << " 0\n";
+      for (const auto& v : mesh.vertices) os << Num(v.x() * scale) << ' ' << Num(v.y() * scale) << ' ' << Num(v.z() * scale) << '\n';
+      for (const auto& f : mesh.faces) os << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
+    } else if (ext == ".obj") {
+      for (const auto& v : mesh.vertices) os << "v " << Num(v.x() * scale) << ' ' << Num(v.y() * scale) << ' ' << Num(v.z() * scale) << '\n';
+      for (const auto& f : mesh.faces) os << "f " << f[0] + 1 << ' ' << f[1] + 1 << ' ' << f[2] + 1 << '\n';
+    } else if (ext == ".ply") {
+      const bool labelled = mesh.HasLabels();
+      os << "ply\nformat ascii 1.0\ncomment sprung mesh, units: " << Num(1.0 / scale) << " m per unit\n";
+      if (labelled) {
+        for (size_t i = 0; i < mesh.label_names.size(); ++i) os << "comment label " << i << ' ' << mesh.label_names[i] << '\n';
+      }
+      os << "element vertex " << mesh.vertices.size() << "\nproperty double x\nproperty double y\nproperty double z\n";
+      if (labelled) os << "property int label\n";
+      os << "element face " << mesh.faces.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
+      for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+        const auto& v = mesh.vertices[i];
+        os << Num(v.x() * scale) << ' ' << Num(v.y() * scale) << ' ' << Num(v.z() * scale);
+        if (labelled) os << ' ' << mesh.vertex_labels[i];
+        os << '\n';
+      }
+      for (const auto& f : mesh.faces) os << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
+    } else if (ext == ".vtk") {
+      os << "# vtk DataFile Version 3.0\nsprung mesh\nASCII\nDATASET POLYDATA\nPOINTS " << mesh.vertices.size() << " double\n";
+      for (const auto& v : mesh.vertices) os << Num(v.x() * scale) << ' ' << Num(v.y() * scale) << ' ' << Num(v.z() * scale) << '\n';
+      os << "POLYGONS " << mesh.faces.size() << ' ' << 4 * mesh.faces.size() << '\n';
+      for (const auto& f : mesh.faces) os << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
+    } else {
+      throw InputError("mesh '" + path.string() + "': unknown output format '" + ext +
+                       "' (expected .stl, .off, .obj, .ply or .vtk)");
+    }
+  });
+}
+
+}  // namespace sprung::geometry

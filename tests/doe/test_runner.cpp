@@ -1,0 +1,310 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "sprung/doe/factors.h"
+#include "sprung/doe/runner.h"
+#include "sprung/doe/samplers.h"
+#include "sprung/errors.h"
+
+namespace sprung::doe {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  const fs::path p = fs::path(::testing::TempDir()) /
+                     ("sprung_doe_run_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<Factor> Factors() {
+  Factor k;
+  k.name = "k_axial";
+  k.key = "spring[*].axial.k";
+  k.low = 4;
+  k.high = 8;
+  k.unit = "N/mm";
+  Factor c;
+  c.name = "c";
+  c.key = "spring_law.axial.c";
+  c.distribution = Distribution::kLogUniform;
+  c.low = 0.1;
+  c.high = 10;
+  c.unit = "N s/m";
+  Factor curve;
+  curve.name = "curve";
+  curve.key = "motor.curve";
+  curve.distribution = Distribution::kDiscrete;
+  curve.levels = {"nominal", "hot, dry", "cold"};  // a comma: quoted in the CSV
+  return {k, c, curve};
+}
+
+ValueDesign Design(std::size_t n) {
+  LhsOptions o;
+  o.runs = n;
+  o.dims = 3;
+  o.seed = 99;
+  o.criterion = LhsOptions::Criterion::kRandom;
+  return MapDesign(Factors(), LatinHypercube(o));
+}
+
+const std::vector<std::string> kResponses = {"max_disp_mm", "energy_J"};
+
+// Analytic "simulation": fails for run ids = 3 mod 7 (by throwing) and for
+// the "cold" curve with k > 7 (by status).
+RunResult Evaluate(std::size_t id, const std::vector<FactorValue>& v) {
+  if (id % 7 == 3) throw std::runtime_error("solver diverged at t = 0.12 s, run " + std::to_string(id));
+  RunResult r;
+  if (v[2].text == "cold" && v[0].value > 7) {
+    r.status = "failed";
+    r.message = "gap closed,\nshell contact";
+    return r;
+  }
+  const double curve = v[2].text == "nominal" ? 1.0 : 1.3;
+  r.responses = {{"max_disp_mm", 10.0 / v[0].value * curve + std::sin(v[1].value)},
+                 {"energy_J", v[0].value * v[1].value / 3.0}};
+  return r;
+}
+
+RunnerOptions Options(const fs::path& dir, const std::string& name, std::size_t threads) {
+  RunnerOptions o;
+  o.table_path = dir / (name + ".csv");
+  o.response_names = kResponses;
+  o.threads = threads;
+  o.progress_to_stderr = false;
+  o.sync = false;  // tmpfs in tests; the code path with fdatasync is the same
+  return o;
+}
+
+TEST(Runner, ColumnNamesAndHeader) {
+  EXPECT_EQ(ColumnName("k_axial", "N/mm"), "k_axial_N_per_mm");
+  EXPECT_EQ(ColumnName("J", "kg m^2"), "J_kg_m2");
+  EXPECT_EQ(ColumnName("scale", ""), "scale");
+  const auto h = TableHeader(Design(3), kResponses);
+  EXPECT_EQ(h, (std::vector<std::string>{"run_id", "k_axial_N_per_mm", "c_N_s_per_m", "curve",
+                                         "max_disp_mm", "energy_J", "status", "message"}));
+}
+
+TEST(Runner, TablesIdenticalForAnyThreadCount) {
+  const fs::path dir = TempDir("threads");
+  const ValueDesign d = Design(97);
+  std::string first;
+  for (std::size_t threads : {1u, 2u, 4u}) {
+    const auto s = RunSweep(d, Evaluate, Options(dir, "t" + std::to_string(threads), threads));
+    EXPECT_EQ(s.total, 97u);
+    EXPECT_EQ(s.evaluated, 97u);
+    const std::string table = Slurp(s.table_path);
+    if (first.empty()) first = table;
+    EXPECT_EQ(table, first) << threads << " threads";
+  }
+  // 1 header + 97 rows, sorted by run id.
+  std::istringstream in(first);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "run_id,k_axial_N_per_mm,c_N_s_per_m,curve,max_disp_mm,energy_J,status,message");
+  std::size_t expect = 0, rows = 0;
+  while (std::getline(in, line)) {
+    EXPECT_EQ(line.substr(0, line.find(',')), std::to_string(expect++));
+    ++rows;
+  }
+  EXPECT_EQ(rows, 97u);
+}
+
+TEST(Runner, FailuresAreRecordedAndTheSweepGoesOn) {
+  const fs::path dir = TempDir("failures");
+  const ValueDesign d = Design(40);
+  std::size_t expected_failed = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    expected_failed += (i % 7 == 3) || (d.rows[i][2].text == "cold" && d.rows[i][0].value > 7);
+  }
+  const auto s = RunSweep(d, Evaluate, Options(dir, "f", 2));
+  EXPECT_EQ(s.failed, expected_failed);
+  EXPECT_EQ(s.ok, 40u - expected_failed);
+  const std::string t = Slurp(s.table_path);
+  EXPECT_NE(t.find("\n3,"), std::string::npos);
+  EXPECT_NE(t.find(",,,failed,\"solver diverged at t = 0.12 s, run 3\"\n"), std::string::npos) << t;
+  EXPECT_NE(t.find("\"hot, dry\""), std::string::npos);
+  if (t.find("cold") != std::string::npos && expected_failed > 6) {
+    EXPECT_NE(t.find("\"gap closed, shell contact\""), std::string::npos);
+  }
+  // Wrong response names are a failed row, not a crash.
+  auto wrong = [](std::size_t, const std::vector<FactorValue>&) {
+    RunResult r;
+    r.responses = {{"energy_J", 1.0}, {"max_disp_mm", 2.0}};
+    return r;
+  };
+  const auto w = RunSweep(d, wrong, Options(dir, "wrong", 1));
+  EXPECT_EQ(w.failed, 40u);
+  EXPECT_NE(Slurp(w.table_path).find("returned response 'energy_J' at position 0, expected "
+                                     "'max_disp_mm'"),
+            std::string::npos);
+}
+
+TEST(Runner, ResumeAfterCrashMidLineEqualsUninterrupted) {
+  const fs::path dir = TempDir("resume");
+  const ValueDesign d = Design(60);
+  const auto full = RunSweep(d, Evaluate, Options(dir, "full", 2));
+  const std::string reference = Slurp(full.table_path);
+
+  // Interrupted sweep: the streaming file holds the header, 25 rows and half
+  // of a 26th row (kill -9 during write).
+  RunnerOptions o = Options(dir, "crash", 3);
+  RunSweep(d, Evaluate, o);
+  const fs::path stream = dir / "crash.partial.csv";
+  ASSERT_TRUE(fs::exists(stream));
+  std::string text = Slurp(stream);
+  std::size_t pos = 0;
+  for (int l = 0; l < 26; ++l) pos = text.find('\n', pos) + 1;
+  const std::size_t next = text.find('\n', pos);
+  text = text.substr(0, pos + (next - pos) / 2);
+  std::ofstream(stream, std::ios::binary | std::ios::trunc) << text;
+  fs::remove(o.table_path);
+
+  std::atomic<int> calls{0};
+  auto counting = [&](std::size_t id, const std::vector<FactorValue>& v) {
+    ++calls;
+    return Evaluate(id, v);
+  };
+  const auto s = RunSweep(d, counting, o);
+  EXPECT_EQ(s.resumed, 25u);
+  EXPECT_EQ(s.evaluated, 35u);
+  EXPECT_EQ(calls.load(), 35);
+  EXPECT_EQ(Slurp(o.table_path), reference);
+  // The streaming file is whole again: every line complete.
+  const std::string healed = Slurp(stream);
+  EXPECT_EQ(healed.back(), '\n');
+  EXPECT_EQ(std::count(healed.begin(), healed.end(), '\n'), 61);
+
+  // A second rerun evaluates nothing.
+  calls = 0;
+  const auto again = RunSweep(d, counting, o);
+  EXPECT_EQ(again.resumed, 60u);
+  EXPECT_EQ(calls.load(), 0);
+  EXPECT_EQ(Slurp(o.table_path), reference);
+
+  // retry_failed re-evaluates exactly the failed rows, same final table.
+  o.retry_failed = true;
+  const auto retry = RunSweep(d, counting, o);
+  EXPECT_EQ(static_cast<std::size_t>(calls.load()), full.failed);
+  EXPECT_EQ(retry.evaluated, full.failed);
+  EXPECT_EQ(Slurp(o.table_path), reference);
+}
+
+TEST(Runner, HeaderMismatchAndChangedDesignAreInputErrors) {
+  const fs::path dir = TempDir("mismatch");
+  const ValueDesign d = Design(10);
+  RunnerOptions o = Options(dir, "m", 1);
+  RunSweep(d, Evaluate, o);
+  RunnerOptions other = o;
+  other.response_names = {"max_disp_mm", "energy_kJ"};
+  try {
+    RunSweep(d, Evaluate, other);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("m.partial.csv"), std::string::npos) << m;
+    EXPECT_NE(m.find("column 6 is 'energy_J'"), std::string::npos) << m;
+    EXPECT_NE(m.find("'energy_kJ'"), std::string::npos) << m;
+  }
+  ValueDesign changed = d;
+  changed.rows[4][0].value += 1;
+  changed.rows[4][0].text = FormatNumber(changed.rows[4][0].value);
+  try {
+    RunSweep(changed, Evaluate, o);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("run 4 column 'k_axial_N_per_mm'"), std::string::npos) << m;
+    EXPECT_NE(m.find("design changed"), std::string::npos) << m;
+  }
+  RunnerOptions bad = o;
+  bad.response_names = {"a", "a"};
+  EXPECT_THROW(RunSweep(d, Evaluate, bad), InputError);
+  bad.response_names = {};
+  EXPECT_THROW(RunSweep(d, Evaluate, bad), InputError);
+}
+
+TEST(Runner, ShardsMergeToTheFullTable) {
+  const fs::path dir = TempDir("shards");
+  const ValueDesign d = Design(50);
+  const std::string reference = Slurp(RunSweep(d, Evaluate, Options(dir, "full", 2)).table_path);
+  EXPECT_THROW(ParseShard("3/3"), InputError);
+  EXPECT_THROW(ParseShard("1"), InputError);
+  EXPECT_EQ(ParseShard("2/3").index, 2u);
+  for (ShardMode mode : {ShardMode::kStrided, ShardMode::kContiguous}) {
+    std::vector<fs::path> parts;
+    std::size_t total = 0;
+    for (std::size_t i = 0; i < 3; ++i) {
+      RunnerOptions o =
+          Options(dir, (mode == ShardMode::kStrided ? "strided" : "contig") + std::to_string(i), 1);
+      o.run_ids = ShardRunIds(d.run_ids, ParseShard(std::to_string(i) + "/3"), mode);
+      total += o.run_ids.size();
+      if (mode == ShardMode::kStrided) {
+        EXPECT_EQ(o.run_ids[1], i + 3);
+      }
+      const auto s = RunSweep(d, Evaluate, o);
+      EXPECT_EQ(s.total, o.run_ids.size());
+      parts.push_back(s.table_path);
+    }
+    EXPECT_EQ(total, 50u);
+    const auto rep = MergeTables(parts, dir / "merged.csv", d.run_ids);
+    EXPECT_EQ(rep.rows, 50u);
+    EXPECT_TRUE(rep.missing.empty());
+    EXPECT_EQ(rep.duplicates, 0u);
+    EXPECT_EQ(Slurp(dir / "merged.csv"), reference);
+    // Missing shard and duplicate part.
+    const auto rep2 = MergeTables({parts[0], parts[0], parts[2]}, dir / "m2.csv", d.run_ids);
+    EXPECT_EQ(rep2.missing.size(), ShardRunIds(d.run_ids, {1, 3}, mode).size());
+    EXPECT_EQ(rep2.duplicates, ShardRunIds(d.run_ids, {0, 3}, mode).size());
+  }
+  // A part of another sweep is refused, naming the column.
+  RunnerOptions o = Options(dir, "alien", 1);
+  o.response_names = {"max_disp_mm", "energy_kJ"};
+  const auto alien = RunSweep(d, Evaluate, o);
+  try {
+    MergeTables({dir / "full.csv", alien.table_path}, dir / "m3.csv");
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("alien.csv: header column 6"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Runner, ProgressCallbackReportsTheEnd) {
+  const fs::path dir = TempDir("progress");
+  const ValueDesign d = Design(20);
+  RunnerOptions o = Options(dir, "p", 2);
+  Progress last;
+  int calls = 0;
+  o.progress_interval_s = 0;  // report every run
+  o.progress = [&](const Progress& p) {
+    ++calls;
+    EXPECT_LE(p.done, p.total);
+    last = p;
+  };
+  RunSweep(d, Evaluate, o);
+  EXPECT_EQ(calls, 21);  // 20 runs + final
+  EXPECT_EQ(last.done, 20u);
+  EXPECT_EQ(last.total, 20u);
+  EXPECT_GE(last.rate_runs_per_s, 0.0);
+  EXPECT_EQ(last.eta_s, 0.0);
+}
+
+}  // namespace
+}  // namespace sprung::doe

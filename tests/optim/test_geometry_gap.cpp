@@ -1,0 +1,291 @@
+// Minimum gap: exact cases, fast path vs brute force, regions, exports.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <unistd.h>
+
+#include <Eigen/Geometry>
+#include <tbb/global_control.h>
+
+#include "sprung/errors.h"
+#include "sprung/geometry/distance.h"
+#include "sprung/geometry/export.h"
+#include "sprung/geometry/gap.h"
+#include "sprung/geometry/meshgen.h"
+
+namespace sg = sprung::geometry;
+using Eigen::Vector3d;
+
+namespace {
+
+sg::Pose MakePose(double t, const Vector3d& trans, const Vector3d& rotvec) {
+  sg::Pose p;
+  p.time_s = t;
+  p.translation = trans;
+  if (rotvec.norm() > 0) p.rotation = Eigen::AngleAxisd(rotvec.norm(), rotvec.normalized()).toRotationMatrix();
+  return p;
+}
+
+// Inside distance to a convex polyhedron: min over face planes (exact).
+double ConvexInsideDistance(const sg::TriMesh& m, const Vector3d& p) {
+  double d = 1e9;
+  for (const auto& f : m.faces) {
+    Vector3d n = (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).normalized();
+    d = std::min(d, n.dot(m.vertices[f[0]] - p));
+  }
+  return d;
+}
+
+std::vector<sg::Pose> RandomWalk(int n, double step_m, double step_rad, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<sg::Pose> poses;
+  Vector3d t = Vector3d::Zero(), w = Vector3d::Zero();
+  for (int k = 0; k < n; ++k) {
+    poses.push_back(MakePose(1e-3 * k, t, w));
+    t += step_m * Vector3d(u(rng), u(rng), u(rng));
+    w += step_rad * Vector3d(u(rng), u(rng), u(rng));
+    t *= 0.998;
+    w *= 0.998;
+  }
+  return poses;
+}
+
+}  // namespace
+
+TEST(GeometryGap, BoxTranslatingInsideBoxIsExact) {
+  const sg::TriMesh pump = sg::MakeBox(Vector3d(-0.1, -0.05, -0.05), Vector3d(0.1, 0.05, 0.05), 0.02);
+  const sg::TriMesh shell = sg::MakeBox(Vector3d(-0.2, -0.2, -0.2), Vector3d(0.2, 0.2, 0.2), 0.05);
+  std::vector<sg::Pose> poses;
+  const int n = 1001;
+  for (int k = 0; k < n; ++k) {
+    poses.push_back(MakePose(0.001 * k, Vector3d(0.05 * std::sin(M_PI * k / (n - 1)), 0, 0), Vector3d::Zero()));
+  }
+  for (bool fast : {true, false}) {
+    sg::GapOptions opt;
+    opt.fast = fast;
+    sg::GapResult r = sg::ComputeGap(pump, shell, poses, opt);
+    EXPECT_NEAR(r.min_gap_m, 0.05, 1e-12);
+    EXPECT_EQ(r.min_pose, 500);
+    EXPECT_NEAR(r.min_time_s, 0.5, 1e-12);
+    EXPECT_NEAR(r.min_point_shell.x(), 0.2, 1e-12);
+    EXPECT_NEAR(r.min_point_pump.x(), 0.15, 1e-12);
+    EXPECT_FALSE(r.penetration);
+    for (size_t i = 0; i < pump.vertices.size(); ++i) {
+      const Vector3d& v = pump.vertices[i];
+      // Exact per-vertex minimum: min over the poses of the box-interior distance.
+      double expect = 1e9;
+      for (const auto& p : poses) expect = std::min(expect, ConvexInsideDistance(shell, v + p.translation));
+      ASSERT_NEAR(r.pump.min_gap_m[i], expect, fast ? opt.tolerance_m : 1e-12) << i;
+      ASSERT_LE(r.pump.min_gap_m[i], expect + 1e-12);
+    }
+    ASSERT_FALSE(r.pump.regions.empty());
+    EXPECT_NEAR(r.pump.regions[0].min_gap_m, 0.05, 1e-12);
+    EXPECT_NE(r.pump.regions[0].name.find("side +x"), std::string::npos) << r.pump.regions[0].name;
+    EXPECT_EQ(r.pump.regions.size(), 1u);  // only the +x face is within 1 mm
+    EXPECT_EQ(r.pump.regions[0].vertex_count, 36);  // 6 x 6 grid on the +x face
+  }
+}
+
+TEST(GeometryGap, RotatingBoxInsideFacetedCylinderMatchesClosedForm) {
+  // Cylinder: 64-gon prism, apothem R cos(pi/64); box rotating about z.
+  const double R = 0.1, hx = 0.06, hy = 0.03;
+  const int segs = 64;
+  const sg::TriMesh shell = sg::MakeCylinder(Vector3d(0, 0, -0.1), 2, R, 0.2, segs, 0.02);
+  const sg::TriMesh pump = sg::MakeBox(Vector3d(-hx, -hy, -0.02), Vector3d(hx, hy, 0.02), 0.01);
+  std::vector<sg::Pose> poses;
+  for (int k = 0; k <= 400; ++k) poses.push_back(MakePose(0.01 * k, Vector3d::Zero(), Vector3d(0, 0, 1.2 * k / 400.0)));
+  sg::GapResult fast = sg::ComputeGap(pump, shell, poses);
+  sg::GapOptions bopt;
+  bopt.fast = false;
+  sg::GapResult brute = sg::ComputeGap(pump, shell, poses, bopt);
+  // Closed form: a corner at radius rc = |(hx, hy)|, angle a, against the
+  // side plane with normal angle b = 2 pi j / segs + pi / segs: gap = apothem - rc cos(a - b).
+  const double apothem = R * std::cos(M_PI / segs), rc = std::hypot(hx, hy);
+  double expect = 1e9;
+  int expect_pose = -1;
+  for (int k = 0; k <= 400; ++k) {
+    const double th = 1.2 * k / 400.0;
+    for (double a0 : {std::atan2(hy, hx), std::atan2(-hy, hx), std::atan2(hy, -hx), std::atan2(-hy, -hx)}) {
+      for (int j = 0; j < segs; ++j) {
+        const double b = 2 * M_PI * j / segs + M_PI / segs;
+        const double g = apothem - rc * std::cos(a0 + th - b);
+        if (g < expect - 1e-15) { expect = g; expect_pose = k; }
+      }
+    }
+  }
+  EXPECT_NEAR(brute.min_gap_m, expect, 1e-12 * R);
+  EXPECT_NEAR(fast.min_gap_m, expect, 1e-12 * R);
+  EXPECT_GE(fast.min_pose, 0);
+  (void)expect_pose;
+  for (size_t i = 0; i < pump.vertices.size(); ++i) {
+    ASSERT_LE(fast.pump.min_gap_m[i], brute.pump.min_gap_m[i] + 1e-12);
+    ASSERT_GE(fast.pump.min_gap_m[i], brute.pump.min_gap_m[i] - 1e-6);
+  }
+  for (size_t i = 0; i < shell.vertices.size(); ++i) {
+    ASSERT_LE(fast.shell.min_gap_m[i], brute.shell.min_gap_m[i] + 1e-12);
+    ASSERT_GE(fast.shell.min_gap_m[i], brute.shell.min_gap_m[i] - 1e-6);
+  }
+}
+
+TEST(GeometryGap, SphereOnCircularPathInsideSphere) {
+  // Pump: icosphere r = 30 mm moving on a circle of radius 40 mm inside an
+  // icosphere shell R = 100 mm. Exact per-vertex value: convex-shell plane
+  // distance of the moved vertices.
+  const sg::TriMesh pump = sg::MakeIcosphere(Vector3d::Zero(), 0.03, 2);
+  const sg::TriMesh shell = sg::MakeIcosphere(Vector3d::Zero(), 0.1, 3);
+  std::vector<sg::Pose> poses;
+  for (int k = 0; k < 720; ++k) {
+    const double a = 2 * M_PI * k / 720;
+    poses.push_back(MakePose(k * 1e-3, Vector3d(0.04 * std::cos(a), 0.04 * std::sin(a), 0.01), Vector3d(0, 0, a)));
+  }
+  sg::GapResult r = sg::ComputeGap(pump, shell, poses);
+  double expect = 1e9;
+  for (size_t i = 0; i < pump.vertices.size(); ++i) {
+    double vi = 1e9;
+    for (const auto& p : poses) vi = std::min(vi, ConvexInsideDistance(shell, p.rotation * pump.vertices[i] + p.translation));
+    ASSERT_LE(r.pump.min_gap_m[i], vi + 1e-12);
+    ASSERT_GE(r.pump.min_gap_m[i], vi - 1e-6);
+    expect = std::min(expect, vi);
+  }
+  EXPECT_NEAR(r.min_gap_m, expect, 1e-12);
+  // Facets cost at most the sagitta: gap between the smooth spheres is 30 mm - 0.1 mm.
+  EXPECT_GT(r.min_gap_m, 0.1 - 0.03 - std::hypot(0.04, 0.01) - 1e-3);
+  EXPECT_LT(r.min_gap_m, 0.1 - 0.03 - std::hypot(0.04, 0.01) + 1e-3);
+}
+
+TEST(GeometryGap, PenetrationGivesNegativeGap) {
+  const sg::TriMesh pump = sg::MakeBox(Vector3d(-0.1, -0.05, -0.05), Vector3d(0.1, 0.05, 0.05), 0.02);
+  const sg::TriMesh shell = sg::MakeBox(Vector3d(-0.2, -0.2, -0.2), Vector3d(0.2, 0.2, 0.2), 0.05);
+  std::vector<sg::Pose> poses;
+  for (int k = 0; k <= 100; ++k) poses.push_back(MakePose(k * 0.01, Vector3d(0.102 * k / 100.0, 0, 0), Vector3d::Zero()));
+  for (bool fast : {true, false}) {
+    sg::GapOptions opt;
+    opt.fast = fast;
+    sg::GapResult r = sg::ComputeGap(pump, shell, poses, opt);
+    EXPECT_TRUE(r.penetration);
+    EXPECT_NEAR(r.min_gap_m, -0.002, 1e-12);
+    EXPECT_EQ(r.min_pose, 100);
+  }
+}
+
+TEST(GeometryGap, FastPathMatchesBruteForceOnHouseholdMeshes) {
+  sg::PumpUnitParams pp;
+  pp.resolution_m = 0.008;
+  sg::ShellParams sp;
+  sp.n_azimuth = 72;
+  sp.n_lower = 18;
+  sp.n_upper = 18;
+  const sg::TriMesh pump = sg::GeneratePumpUnit(pp);
+  const sg::TriMesh shell = sg::GenerateShell(sp);
+  // Random walk: ~0.05 mm and 0.05 mrad per step, a few mm / mrad overall.
+  const std::vector<sg::Pose> poses = RandomWalk(300, 5e-5 * 4, 5e-5 * 4, 42);
+  double max_t = 0.0;
+  for (const auto& p : poses) max_t = std::max(max_t, p.translation.norm());
+  EXPECT_GT(max_t, 1e-3);
+  sg::GapOptions fopt;
+  fopt.tolerance_m = 1e-5;  // 0.01 mm
+  sg::GapResult fast = sg::ComputeGap(pump, shell, poses, fopt);
+  sg::GapOptions bopt;
+  bopt.fast = false;
+  sg::GapResult brute = sg::ComputeGap(pump, shell, poses, bopt);
+  EXPECT_NEAR(fast.min_gap_m, brute.min_gap_m, 1e-12);
+  EXPECT_EQ(fast.min_pose, brute.min_pose);
+  double worst_low = 0.0;
+  for (size_t i = 0; i < pump.vertices.size(); ++i) {
+    ASSERT_LE(fast.pump.min_gap_m[i], brute.pump.min_gap_m[i] + 1e-9) << "optimistic at pump vertex " << i;
+    worst_low = std::max(worst_low, brute.pump.min_gap_m[i] - fast.pump.min_gap_m[i]);
+  }
+  for (size_t i = 0; i < shell.vertices.size(); ++i) {
+    ASSERT_LE(fast.shell.min_gap_m[i], brute.shell.min_gap_m[i] + 1e-9) << "optimistic at shell vertex " << i;
+    worst_low = std::max(worst_low, brute.shell.min_gap_m[i] - fast.shell.min_gap_m[i]);
+  }
+  EXPECT_LE(worst_low, 1e-5);
+  EXPECT_LT(fast.distance_queries, brute.distance_queries / 3);
+  ASSERT_FALSE(fast.pump.regions.empty());
+  EXPECT_NEAR(fast.pump.regions[0].min_gap_m, fast.min_gap_m, 1e-9);
+  EXPECT_NE(fast.pump.regions[0].name.find("("), std::string::npos);  // label (location)
+}
+
+TEST(GeometryGap, DeterministicForAnyThreadCount) {
+  sg::PumpUnitParams pp;
+  pp.resolution_m = 0.01;
+  const sg::TriMesh pump = sg::GeneratePumpUnit(pp);
+  sg::ShellParams sp;
+  sp.n_azimuth = 60;
+  const sg::TriMesh shell = sg::GenerateShell(sp);
+  const auto poses = sg::SyntheticEventPoses(500, 1.0, 3e-3, 3e-3, 7);
+  sg::GapResult a, b;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    a = sg::ComputeGap(pump, shell, poses);
+  }
+  {
+    tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
+    b = sg::ComputeGap(pump, shell, poses);
+  }
+  EXPECT_EQ(a.pump.min_gap_m, b.pump.min_gap_m);
+  EXPECT_EQ(a.shell.min_gap_m, b.shell.min_gap_m);
+  EXPECT_EQ(a.pump.pose, b.pump.pose);
+  EXPECT_EQ(a.min_gap_m, b.min_gap_m);
+  EXPECT_EQ(a.distance_queries, b.distance_queries);
+}
+
+TEST(GeometryGap, DisplacementBoundIsConservative) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Vector3d c(0.01, -0.02, 0.03);
+  for (int trial = 0; trial < 2000; ++trial) {
+    sg::Pose a = MakePose(0, 0.01 * Vector3d(u(rng), u(rng), u(rng)), 0.05 * Vector3d(u(rng), u(rng), u(rng)));
+    sg::Pose b = MakePose(0, 0.01 * Vector3d(u(rng), u(rng), u(rng)), 0.05 * Vector3d(u(rng), u(rng), u(rng)));
+    Vector3d x = c + 0.1 * Vector3d(u(rng), u(rng), u(rng));
+    const double r = (x - c).norm();
+    const double actual = ((a.rotation * x + a.translation) - (b.rotation * x + b.translation)).norm();
+    ASSERT_LE(actual, sg::PoseDisplacementBound(a, b, c, r) + 1e-15);
+  }
+}
+
+TEST(GeometryGap, InvalidInputThrows) {
+  const sg::TriMesh box = sg::MakeBox(Vector3d(-0.1, -0.1, -0.1), Vector3d(0.1, 0.1, 0.1), 0.1);
+  EXPECT_THROW(sg::ComputeGap(box, box, {}), sprung::InputError);
+  sg::Pose bad;
+  bad.rotation(0, 0) = 2.0;
+  EXPECT_THROW(sg::ComputeGap(box, box, {bad}), sprung::InputError);
+  sg::GapOptions opt;
+  opt.tolerance_m = -1;
+  EXPECT_THROW(opt.Validate(), sprung::InputError);
+}
+
+TEST(GeometryExport, VtkAndGapMap) {
+  // Cylinder shell with gap = vertex height: the map must reproduce z in mm.
+  const sg::TriMesh shell = sg::MakeCylinder(Vector3d(0, 0, -0.05), 2, 0.08, 0.1, 72, 0.01);
+  std::vector<double> g;
+  for (const auto& v : shell.vertices) g.push_back(v.z());
+  sg::GapMap map = sg::ShellGapMap(shell, g, 90, 20);
+  ASSERT_EQ(map.gap_mm.size(), 90u * 20u);
+  for (size_t j = 0; j < map.height_mm.size(); ++j) {
+    for (size_t i = 0; i < map.azimuth_deg.size(); ++i) {
+      const double v = map.gap_mm[j * 90 + i];
+      ASSERT_FALSE(std::isnan(v)) << i << ' ' << j;
+      ASSERT_NEAR(v, map.height_mm[j], 1e-9);
+    }
+  }
+  const auto dir = std::filesystem::temp_directory_path() / ("sprung_geometry_vtk_" + std::to_string(::getpid()));
+  sg::VertexGaps vg;
+  vg.min_gap_m = g;
+  vg.time_s.assign(g.size(), 0.5);
+  sg::WriteGapVtk(dir / "shell_gap.vtk", shell, vg);
+  sg::WriteGapMapCsv(dir / "gap_map.csv", map);
+  std::ifstream in(dir / "shell_gap.vtk");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  EXPECT_EQ(text.rfind("# vtk DataFile Version 3.0", 0), 0u);
+  EXPECT_NE(text.find("POINTS " + std::to_string(shell.vertices.size()) + " double"), std::string::npos);
+  EXPECT_NE(text.find("SCALARS min_gap_mm double 1"), std::string::npos);
+  EXPECT_NE(text.find("SCALARS time_of_min_gap_s double 1"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "gap_map.csv"));
+}

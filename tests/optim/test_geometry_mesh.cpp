@@ -1,0 +1,224 @@
+// Mesh IO, checks, distance and the mesh generator.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <unistd.h>
+
+#include "sprung/errors.h"
+#include "sprung/geometry/distance.h"
+#include "sprung/geometry/mesh.h"
+#include "sprung/geometry/meshgen.h"
+
+namespace sg = sprung::geometry;
+using Eigen::Vector3d;
+
+namespace {
+
+std::filesystem::path TmpDir() {
+  auto d = std::filesystem::temp_directory_path() / ("sprung_geometry_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+sg::TriMesh UnitBox() { return sg::MakeBox(Vector3d(0, 0, 0), Vector3d(0.1, 0.2, 0.3), 0.05); }
+
+std::string ThrownMessage(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const sprung::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(GeometryMesh, BoxIsValidWithExactVolume) {
+  sg::TriMesh box = UnitBox();
+  sg::MeshCheck c = sg::CheckMesh(box, "box");
+  EXPECT_TRUE(c.ok()) << (c.problems.empty() ? "" : c.problems[0]);
+  EXPECT_EQ(c.self_intersections, 0);
+  EXPECT_NEAR(c.volume_m3, 0.1 * 0.2 * 0.3, 1e-15);
+  EXPECT_NEAR(sg::SurfaceArea(box), 2 * (0.02 + 0.03 + 0.06), 1e-14);
+}
+
+TEST(GeometryMesh, RoundTripAllFormatsInMillimetres) {
+  const sg::TriMesh box = UnitBox();
+  const auto dir = TmpDir();
+  for (const char* ext : {".off", ".stl", ".obj", ".ply"}) {
+    const auto path = dir / (std::string("box") + ext);
+    sg::WriteMesh(path, box, 1e3);
+    sg::TriMesh back = sg::ReadMesh(path, 1e-3);
+    EXPECT_EQ(back.faces.size(), box.faces.size()) << ext;
+    EXPECT_EQ(back.vertices.size(), box.vertices.size()) << ext;  // STL corners merged
+    EXPECT_NEAR(sg::SignedVolume(back), 6e-3, 1e-9) << ext;        // float STL: ~1e-7 rel
+    EXPECT_TRUE(sg::CheckMesh(back, ext).ok()) << ext;
+  }
+}
+
+TEST(GeometryMesh, ReadsBinaryPlyBigEndianAndAsciiStl) {
+  const auto dir = TmpDir();
+  // Tetrahedron, binary big endian, float coordinates (mm), uchar/int list.
+  const float pts[4][3] = {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {0, 0, 10}};
+  const int tris[4][3] = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  std::string data = "ply\nformat binary_big_endian 1.0\nelement vertex 4\nproperty float x\n"
+                     "property float y\nproperty float z\nelement face 4\n"
+                     "property list uchar int vertex_indices\nend_header\n";
+  auto put_be = [&](const void* p, int n) {
+    const char* c = static_cast<const char*>(p);
+    for (int i = n - 1; i >= 0; --i) data.push_back(c[i]);
+  };
+  for (auto& p : pts) for (float v : p) put_be(&v, 4);
+  for (auto& t : tris) {
+    data.push_back(3);
+    for (int v : t) put_be(&v, 4);
+  }
+  { std::ofstream(dir / "tet.ply", std::ios::binary) << data; }
+  sg::TriMesh tet = sg::ReadMesh(dir / "tet.ply", 1e-3);
+  ASSERT_EQ(tet.vertices.size(), 4u);
+  EXPECT_NEAR(sg::SignedVolume(tet), 1e-6 / 6.0, 1e-18);
+  EXPECT_TRUE(sg::CheckMesh(tet, "tet").ok());
+  {
+    std::ofstream os(dir / "tri.stl");
+    os << "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+          "endloop\nendfacet\nendsolid t\n";
+  }
+  sg::TriMesh tri = sg::ReadMesh(dir / "tri.stl", 1.0);
+  EXPECT_EQ(tri.faces.size(), 1u);
+  EXPECT_EQ(sg::CheckMesh(tri, "tri").border_edges, 3);
+}
+
+TEST(GeometryMesh, ReadErrorsNameTheFileAndProblem) {
+  const auto dir = TmpDir();
+  EXPECT_NE(ThrownMessage([&] { sg::ReadMesh(dir / "missing.off", 1e-3); }).find("missing.off': file does not exist"),
+            std::string::npos);
+  { std::ofstream(dir / "bad.off") << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"; }
+  std::string msg = ThrownMessage([&] { sg::ReadMesh(dir / "bad.off", 1e-3); });
+  EXPECT_NE(msg.find("bad.off"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("line 6: vertex index 7 out of range"), std::string::npos) << msg;
+  { std::ofstream(dir / "x.xyz") << "1 2 3\n"; }
+  EXPECT_NE(ThrownMessage([&] { sg::ReadMesh(dir / "x.xyz", 1.0); }).find("unknown mesh format"), std::string::npos);
+  EXPECT_NE(ThrownMessage([&] { sg::ReadMesh(dir / "bad.off", -1.0); }).find("scale"), std::string::npos);
+}
+
+TEST(GeometryMesh, ChecksCatchOpenFlippedSelfIntersectingNonManifold) {
+  sg::TriMesh open = UnitBox();
+  open.faces.pop_back();
+  sg::MeshCheck c = sg::CheckMesh(open, "open.stl");
+  EXPECT_EQ(c.border_edges, 3);
+  EXPECT_FALSE(c.ok());
+  EXPECT_EQ(ThrownMessage([&] { sg::RequireValid(open, "open.stl"); }), "mesh 'open.stl': 3 border edges: not closed");
+
+  sg::TriMesh flipped = UnitBox();
+  std::swap(flipped.faces[5][1], flipped.faces[5][2]);
+  c = sg::CheckMesh(flipped, "flipped");
+  EXPECT_EQ(c.inconsistent_edges, 3);
+  EXPECT_NE(ThrownMessage([&] { sg::RequireValid(flipped, "flipped"); }).find("flipped faces"), std::string::npos);
+
+  sg::TriMesh inward = UnitBox();
+  for (auto& f : inward.faces) std::swap(f[1], f[2]);
+  c = sg::CheckMesh(inward, "inward");
+  EXPECT_FALSE(c.outward);
+  EXPECT_NE(ThrownMessage([&] { sg::RequireValid(inward, "inward"); }).find("oriented inward"), std::string::npos);
+
+  sg::TriMesh two = UnitBox();
+  two.Append(sg::MakeBox(Vector3d(0.05, 0.05, 0.05), Vector3d(0.2, 0.3, 0.4), 0.05));
+  c = sg::CheckMesh(two, "two");
+  EXPECT_GT(c.self_intersections, 0);
+  EXPECT_NE(ThrownMessage([&] { sg::RequireValid(two, "two"); }).find("self-intersecting"), std::string::npos);
+  EXPECT_NO_THROW(sg::RequireValid(two, "two", /*allow_component_overlap=*/true));
+
+  // Two tetrahedra sharing one vertex: non-manifold vertex.
+  sg::TriMesh bow;
+  bow.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {-1, 0, 0}, {0, -1, 0}, {0, 0, -1}};
+  bow.faces = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}, {0, 5, 4}, {0, 4, 6}, {0, 6, 5}, {4, 5, 6}};
+  c = sg::CheckMesh(bow, "bow");
+  EXPECT_EQ(c.non_manifold_vertices, 1);
+  EXPECT_EQ(c.border_edges, 0);
+
+  sg::TriMesh degenerate = UnitBox();
+  degenerate.faces.push_back({0, 0, 1});
+  EXPECT_GE(sg::CheckMesh(degenerate, "deg").degenerate_faces, 1);
+}
+
+TEST(GeometryMesh, PumpOutsideShellIsReported) {
+  const sg::TriMesh shell = sg::MakeIcosphere(Vector3d::Zero(), 0.1, 3);
+  const sg::TriMesh inside = sg::MakeBox(Vector3d(-0.03, -0.03, -0.03), Vector3d(0.03, 0.03, 0.03), 0.01);
+  EXPECT_NO_THROW(sg::RequirePumpInsideShell(inside, "pump.off", shell, "shell.off"));
+  const sg::TriMesh outside = sg::MakeBox(Vector3d(0.05, -0.03, -0.03), Vector3d(0.12, 0.03, 0.03), 0.01);
+  std::string msg = ThrownMessage([&] { sg::RequirePumpInsideShell(outside, "pump.off", shell, "shell.off"); });
+  EXPECT_NE(msg.find("pump unit 'pump.off' is not inside shell 'shell.off'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("vertices outside"), std::string::npos) << msg;
+  // A non-convex shell (two overlapping boxes unioned) with a pump whose
+  // vertices are all inside but whose faces cross the re-entrant corner.
+  sg::TriMesh l_shell;
+  ASSERT_TRUE(sg::MeshUnion(sg::MakeBox(Vector3d(0, 0, 0), Vector3d(0.2, 0.1, 0.1), 0.2),
+                            sg::MakeBox(Vector3d(-0.01, -0.01, -0.01), Vector3d(0.1, 0.2, 0.11), 0.2),
+                            &l_shell));
+  ASSERT_TRUE(sg::CheckMesh(l_shell, "l").ok());
+  sg::TriMesh bar;  // tetrahedron spanning from one arm to the other
+  bar.vertices = {{0.18, 0.05, 0.05}, {0.05, 0.18, 0.05}, {0.02, 0.02, 0.02}, {0.03, 0.03, 0.08}};
+  bar.faces = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  if (sg::SignedVolume(bar) < 0) for (auto& f : bar.faces) std::swap(f[1], f[2]);
+  msg = ThrownMessage([&] { sg::RequirePumpInsideShell(bar, "bar", l_shell, "l"); });
+  EXPECT_NE(msg.find("surfaces intersect"), std::string::npos) << msg;
+}
+
+TEST(GeometryDistance, ExactOnBoxAndFacetedSphere) {
+  const sg::TriMesh box = sg::MakeBox(Vector3d(0, 0, 0), Vector3d(1, 1, 1), 0.3);
+  sg::MeshDistance d(box);
+  EXPECT_NEAR(d.Signed(Vector3d(2, 0.5, 0.5)).distance, 1.0, 1e-15);
+  EXPECT_NEAR(d.Signed(Vector3d(2, 2, 0.5)).distance, std::sqrt(2.0), 1e-15);  // edge region
+  EXPECT_NEAR(d.Signed(Vector3d(2, 2, 2)).distance, std::sqrt(3.0), 1e-15);    // vertex region
+  EXPECT_NEAR(d.Signed(Vector3d(0.5, 0.5, 0.2)).distance, -0.2, 1e-15);
+  EXPECT_NEAR(d.Signed(Vector3d(0.9, 0.95, 0.5)).distance, -0.05, 1e-15);
+  EXPECT_EQ(d.UnsignedWithin(Vector3d(2, 0.5, 0.5), 0.5).face, -1);
+  EXPECT_NEAR(d.UnsignedWithin(Vector3d(2, 0.5, 0.5), 1.5).distance, 1.0, 1e-15);
+  // Faceted sphere: inside distance = min over face planes (convex polyhedron).
+  const sg::TriMesh ico = sg::MakeIcosphere(Vector3d(0.01, 0, 0), 0.1, 3);
+  sg::MeshDistance ds(ico);
+  for (const Vector3d p : {Vector3d(0.01, 0, 0), Vector3d(0.05, 0.02, -0.03), Vector3d(-0.06, 0.05, 0.02)}) {
+    double planes = 1e9;
+    for (const auto& f : ico.faces) {
+      Vector3d n = (ico.vertices[f[1]] - ico.vertices[f[0]]).cross(ico.vertices[f[2]] - ico.vertices[f[0]]).normalized();
+      planes = std::min(planes, n.dot(ico.vertices[f[0]] - p));
+    }
+    EXPECT_NEAR(ds.Signed(p).distance, -planes, 1e-15);
+  }
+}
+
+TEST(GeometryMeshgen, HouseholdMeshesAreValidWithTypicalGaps) {
+  sg::PumpUnitParams pp;
+  bool unioned = false;
+  const sg::TriMesh pump = sg::GeneratePumpUnit(pp, true, &unioned);
+  const sg::TriMesh shell = sg::GenerateShell(sg::ShellParams{});
+  EXPECT_TRUE(unioned);
+  sg::MeshCheck pc = sg::CheckMesh(pump, "pump");
+  EXPECT_TRUE(pc.ok()) << (pc.problems.empty() ? "" : pc.problems[0]);
+  EXPECT_TRUE(sg::CheckMesh(shell, "shell").ok());
+  EXPECT_NO_THROW(sg::RequirePumpInsideShell(pump, "pump", shell, "shell"));
+  EXPECT_TRUE(pump.HasLabels());
+  EXPECT_EQ(pump.vertex_labels.size(), pump.vertices.size());
+  EXPECT_GT(pump.faces.size(), 5000u);
+  EXPECT_LT(pump.faces.size(), 40000u);
+  EXPECT_GT(shell.faces.size(), 5000u);
+  const sg::Box3 b = sg::BoundingBox(pump);
+  EXPECT_NEAR((b.max.x() - b.min.x()) * 1e3, 145.0, 1e-6);
+  EXPECT_NEAR((b.max.z() - b.min.z()) * 1e3, 130.0, 1e-6);
+  // Gaps in the reference configuration: radial 6..10 mm, top 15..25 mm.
+  sg::MeshDistance sd(shell);
+  double radial = 1e9, top = 1e9;
+  for (const auto& v : pump.vertices) {
+    const double g = -sd.Signed(v).distance;
+    if (v.z() > 0.030) top = std::min(top, g);
+    else radial = std::min(radial, g);
+  }
+  EXPECT_GE(radial * 1e3, 6.0);
+  EXPECT_LE(radial * 1e3, 10.0);
+  EXPECT_GE(top * 1e3, 15.0);
+  EXPECT_LE(top * 1e3, 25.0);
+}

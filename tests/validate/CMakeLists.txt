@@ -1,0 +1,2 @@
+file(GLOB VALIDATE_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
+sprung_add_test(NAME validate_tests SOURCES ${VALIDATE_TEST_SOURCES} LIBS sprung_validate)

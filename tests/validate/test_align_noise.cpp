@@ -1,0 +1,116 @@
+// Time alignment by cross-correlation; noise and effective sample size.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "sprung/validate/align.h"
+#include "sprung/validate/noise.h"
+#include "sprung/validate/random.h"
+#include "test_helpers.h"
+
+namespace sprung::validate {
+namespace {
+
+using testing::Grid;
+
+// A crank-speed-like run-up: smooth, non-periodic.
+double RunUp(double t) { return 300.0 * (1.0 + std::tanh((t - 0.6) / 0.15)) + 20.0 * std::sin(9.0 * t); }
+
+TEST(Align, RecoversKnownFractionalShift) {
+  const double fs = 1000.0;
+  const auto t = Grid(0.0, fs, 2000);
+  for (double shift_samples : {0.0, 3.37, -12.81, 40.5}) {
+    const double d = shift_samples / fs;
+    std::vector<double> ref(t.size()), sig(t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      ref[i] = RunUp(t[i]);
+      sig[i] = RunUp(t[i] - d);  // the signal is late by d
+    }
+    const auto a = EstimateOffset(ref, sig, fs, {.max_shift_s = 0.1});
+    ASSERT_TRUE(a.ok) << a.message;
+    EXPECT_NEAR(a.offset_samples, shift_samples, 0.1) << a.message;
+    EXPECT_NEAR(a.offset_s, d, 0.1 / fs);
+    EXPECT_GT(a.peak_correlation, 0.999);
+    EXPECT_FALSE(a.at_search_limit);
+  }
+}
+
+TEST(Align, NoisyAndWithNanStillWithinTenthOfSample) {
+  const double fs = 1000.0, d = 0.02537;
+  const auto t = Grid(0.0, fs, 2000);
+  Rng rng(11);
+  std::vector<double> ref(t.size()), sig(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    ref[i] = RunUp(t[i]);
+    sig[i] = RunUp(t[i] - d) + 0.5 * rng.Normal();
+  }
+  sig[500] = sig[900] = std::nan("");
+  const auto a = EstimateOffset(ref, sig, fs, {.max_shift_s = 0.2});
+  ASSERT_TRUE(a.ok);
+  EXPECT_NEAR(a.offset_samples, d * fs, 0.1);
+  const auto shifted = ShiftTime({1.0, 2.0}, a.offset_s);
+  EXPECT_NEAR(shifted[0], 1.0 - a.offset_s, 1e-15);
+}
+
+TEST(Align, SearchLimitFlaggedAndConstantRefused) {
+  const double fs = 1000.0;
+  const auto t = Grid(0.0, fs, 2000);
+  std::vector<double> ref(t.size()), sig(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    ref[i] = RunUp(t[i]);
+    sig[i] = RunUp(t[i] - 0.05);
+  }
+  const auto a = EstimateOffset(ref, sig, fs, {.max_shift_s = 0.01});
+  EXPECT_TRUE(a.ok);
+  EXPECT_TRUE(a.at_search_limit);
+  const auto b = EstimateOffset(std::vector<double>(100, 1.0), std::vector<double>(100, 1.0), fs);
+  EXPECT_FALSE(b.ok);
+}
+
+TEST(Noise, WhiteNoiseSdAndFullEffectiveSize) {
+  const double fs = 1000.0;
+  const auto t = Grid(-20.0, fs, 30000);  // 20000 samples before t = 0
+  Rng rng(5);
+  std::vector<double> x(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    x[i] = 0.3 * rng.Normal() + 0.01 * t[i] + (t[i] >= 0 ? 50.0 : 0.0);  // drift removed
+  }
+  const auto n = EstimateNoise(t, x);
+  ASSERT_TRUE(n.ok) << n.message;
+  EXPECT_EQ(n.n, 20000u);
+  EXPECT_NEAR(n.sd, 0.3, 0.3 * 0.02);  // sd of sd = 0.3/sqrt(2n) = 0.5 %
+  EXPECT_NEAR(n.rho1, 0.0, 0.03);
+  EXPECT_NEAR(n.n_eff_ar1, 20000, 0.1 * 20000);
+  EXPECT_NEAR(n.tau_int, 1.0, 0.15);
+}
+
+TEST(Noise, Ar1NoiseEffectiveSampleSize) {
+  // x_k = phi x_{k-1} + e_k: rho1 = phi, tau_int = (1+phi)/(1-phi) = 9.
+  const double fs = 1000.0, phi = 0.8;
+  const auto t = Grid(-50.0, fs, 50000);
+  Rng rng(9);
+  std::vector<double> x(t.size());
+  double s = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    s = phi * s + rng.Normal();
+    x[i] = s;
+  }
+  const auto n = EstimateNoise(t, x, {.detrend_degree = 0});
+  ASSERT_TRUE(n.ok);
+  EXPECT_NEAR(n.rho1, phi, 0.02);
+  EXPECT_NEAR(n.sd, 1.0 / std::sqrt(1 - phi * phi), 0.05 / std::sqrt(1 - phi * phi));
+  EXPECT_NEAR(n.n_eff_ar1, 50000.0 / 9.0, 0.15 * 50000.0 / 9.0);
+  EXPECT_NEAR(n.tau_int, 9.0, 0.15 * 9.0);
+  EXPECT_NEAR(EffectiveSampleSizeAr1(1000, 0.5), 1000.0 / 3.0, 1e-9);
+}
+
+TEST(Noise, TooFewSamplesIsAStatusNotAnException) {
+  const auto t = Grid(0.0, 100.0, 100);  // nothing before t = 0
+  const auto n = EstimateNoise(t, std::vector<double>(100, 0.0));
+  EXPECT_FALSE(n.ok);
+  EXPECT_NE(n.message.find("finite samples"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sprung::validate

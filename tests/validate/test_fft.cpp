@@ -1,0 +1,81 @@
+// FFT against a direct DFT, and the PRNG's determinism.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <vector>
+
+#include "sprung/validate/random.h"
+#include "sprung/validate/spectrum.h"
+
+namespace sprung::validate {
+namespace {
+
+std::vector<std::complex<double>> Dft(const std::vector<std::complex<double>>& x, bool inverse) {
+  const std::size_t n = x.size();
+  std::vector<std::complex<double>> out(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const double a = (inverse ? 2.0 : -2.0) * std::numbers::pi * static_cast<double>(k * j % n) /
+                       static_cast<double>(n);
+      out[k] += x[j] * std::polar(1.0, a);
+    }
+  }
+  return out;
+}
+
+TEST(Fft, MatchesDirectDftForPowerOfTwoAndOtherLengths) {
+  Rng rng(7);
+  for (std::size_t n : {1u, 2u, 8u, 64u, 3u, 5u, 12u, 97u, 100u, 243u}) {
+    std::vector<std::complex<double>> x(n);
+    for (auto& v : x) v = {rng.Normal(), rng.Normal()};
+    for (bool inverse : {false, true}) {
+      const auto a = Fft(x, inverse);
+      const auto b = Dft(x, inverse);
+      double err = 0, scale = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        err = std::max(err, std::abs(a[k] - b[k]));
+        scale = std::max(scale, std::abs(b[k]));
+      }
+      EXPECT_LT(err, 1e-12 * std::max(1.0, scale) * std::sqrt(static_cast<double>(n)))
+          << "n = " << n;
+    }
+  }
+}
+
+TEST(Fft, RoundTripDividedByN) {
+  std::vector<std::complex<double>> x(1000);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::sin(0.1 * static_cast<double>(i * i));
+  auto y = Fft(Fft(x), true);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    EXPECT_NEAR(y[i].real() / 1000.0, x[i].real(), 1e-12);
+    EXPECT_NEAR(y[i].imag() / 1000.0, 0.0, 1e-12);
+  }
+}
+
+TEST(Rng, DeterministicAndNormalMoments) {
+  Rng a(42), b(42), c(43);
+  for (int i = 0; i < 10; ++i) {
+    const auto va = a.Next();
+    EXPECT_EQ(va, b.Next());
+    EXPECT_NE(va, c.Next());
+  }
+  // SplitMix64 reference value for state 0 (Vigna's splitmix64.c): 0xE220A8397B1DCDAF.
+  std::uint64_t s = 0;
+  EXPECT_EQ(SplitMix64(&s), 0xE220A8397B1DCDAFULL);
+  Rng r(1);
+  const int n = 200000;
+  double sum = 0, sum2 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double z = r.Normal();
+    sum += z;
+    sum2 += z * z;
+  }
+  // Mean sd 1/sqrt(n) = 0.0022, variance sd sqrt(2/n) = 0.0032: 5-sigma bounds.
+  EXPECT_NEAR(sum / n, 0.0, 0.011);
+  EXPECT_NEAR(sum2 / n, 1.0, 0.016);
+}
+
+}  // namespace
+}  // namespace sprung::validate

@@ -1,0 +1,109 @@
+// Test-bench measurement files (docs: /work/shared/spec/model.md section 9):
+// CSV with '#' comment lines first ('# key: value' header keys
+// accelerometer_position_mm "x, y, z", accelerometer_highpass_hz (default
+// 0.5), sample_rate_hz), then a header line of column names in any order:
+// time_s (required), crank_angle_deg, crank_speed_rpm, cylinder_pressure_bar,
+// acc_x_ms2, acc_y_ms2, acc_z_ms2 (each optional).
+//
+// Values are converted to SI on reading (deg -> rad, rpm -> rad/s, bar -> Pa,
+// m/s^2 unchanged) and keep their column name. Nothing is resampled or filled
+// unless the caller asks; everything unusual is reported in `notes`, and what
+// cannot be used is refused with an InputError naming file, line and value.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace sprung::validate {
+
+/// A column of the section 9 format.
+struct ColumnInfo {
+  std::string_view name;       ///< column name, e.g. "crank_speed_rpm"
+  std::string_view file_unit;  ///< unit in the file, e.g. "rpm"
+  std::string_view si_unit;    ///< unit in memory, e.g. "rad/s"
+  double to_si = 1.0;          ///< SI value = file value * to_si
+  std::string_view meaning;
+};
+
+/// The seven known columns, time_s first, in canonical order.
+const std::vector<ColumnInfo>& KnownColumns();
+/// The known column of that name, or nullptr.
+const ColumnInfo* FindKnownColumn(std::string_view name);
+
+/// A measurement in memory (SI units).
+struct Measurement {
+  std::filesystem::path source;  ///< file it was read from (empty if synthetic)
+  std::vector<double> t;         ///< time_s: time from motor on, s, strictly increasing
+  /// Known channels present in the file, keyed by their column name
+  /// ("crank_speed_rpm", ...) but holding SI values (rad, rad/s, Pa, m/s^2;
+  /// see KnownColumns()). NaN where the file had an empty/NaN cell.
+  std::map<std::string, std::vector<double>> channels_si;
+  /// Unrecognised columns, values as read (no unit known, no conversion).
+  std::map<std::string, std::vector<double>> unknown_columns;
+  /// accelerometer_position_mm converted to m, block frame B.
+  std::optional<std::array<double, 3>> accelerometer_position_m;
+  /// IEPE first-order high-pass corner, Hz (0 = DC coupled).
+  double accelerometer_highpass_hz = 0.5;
+  bool highpass_from_header = false;  ///< false: the default 0.5 Hz was used
+  std::optional<double> header_sample_rate_hz;  ///< sample_rate_hz key, Hz
+  double sample_rate_hz = 0;  ///< from the time column: 1 / median(dt), Hz
+  double nominal_dt_s = 0;    ///< median(dt), s
+  std::map<std::string, std::string> header;  ///< all '# key: value' entries, raw
+  std::vector<int> line_of_sample;  ///< 1-based source line per sample, 0 if inserted
+  std::vector<std::uint8_t> filled; ///< 1 where a sample was inserted by gap filling
+  std::size_t missing_samples = 0;  ///< samples missing in time gaps (before any filling)
+  std::vector<std::string> notes;   ///< everything unusual, in reading order
+
+  std::size_t size() const { return t.size(); }
+  bool Has(std::string_view name) const;
+  /// The SI values of a known channel; throws InputError naming the file and
+  /// listing the channels present if it is absent.
+  const std::vector<double>& Channel(std::string_view name) const;
+  /// The unit of a channel in memory ("m/s^2"), "" if unknown.
+  static std::string_view SiUnit(std::string_view name);
+};
+
+struct MeasurementReadOptions {
+  /// Fill time gaps (steps > gap_factor * nominal dt) with samples on the
+  /// nominal grid, linearly interpolated; a note says how many. Off by default.
+  bool fill_gaps = false;
+  double gap_factor = 1.5;  ///< > 1
+  /// Implausible values for a column's unit (e.g. a pressure median of 63000
+  /// "bar") are errors (true, default) or only notes (false).
+  bool unit_checks_are_errors = true;
+  void Validate() const;  ///< throws InputError
+};
+
+/// Reads a section 9 file. Throws InputError for: no time_s column (the
+/// message lists the columns present), a column with a wrong unit suffix
+/// (e.g. crank_speed_rads: expected crank_speed_rpm), non-numeric cells,
+/// NaN or non-increasing time (names the line), bad header values, and
+/// implausible units (see MeasurementReadOptions). Notes: columns present and
+/// absent, NaN cells per column, time gaps (where, how many samples),
+/// disagreeing sample_rate_hz, unknown columns and header keys.
+Measurement ReadMeasurement(const std::filesystem::path& path,
+                            const MeasurementReadOptions& options = {});
+
+/// Same from text; `virtual_path` names the source in messages.
+Measurement ParseMeasurement(std::string_view text, const std::filesystem::path& virtual_path,
+                             const MeasurementReadOptions& options = {});
+
+/// Renders a measurement in the section 9 format: header keys
+/// (sample_rate_hz if > 0, accelerometer_highpass_hz, accelerometer_position_mm
+/// if set, then the other `header` entries), then time_s, the known channels
+/// in canonical order converted back to file units, the unknown columns.
+/// NaN is written as "nan". @param significant_digits 6..17.
+std::string FormatMeasurement(const Measurement& m, int significant_digits = 10);
+
+/// Writes FormatMeasurement atomically (tmp file + rename).
+void WriteMeasurement(const std::filesystem::path& path, const Measurement& m,
+                      int significant_digits = 10);
+
+}  // namespace sprung::validate
