@@ -49,7 +49,7 @@ std::uint64_t MinSquaredDistance(const std::vector<std::vector<std::size_t>>& le
 
 namespace {
 
-constexpr std::size_t kCriticalMaxRuns = 500;
+constexpr std::size_t kCriticalMaxRuns = 200;
 
 // One simulated-annealing chain on phi_p. cols[c][i] = level of run i.
 struct MaximinChain {
@@ -59,7 +59,10 @@ struct MaximinChain {
   std::vector<double> d2;  // n x n squared distances
   double s = 0;            // sum_{i<j} d2^-p/2
 
-  double Term(double x) const { return std::pow(x, -half_p); }
+  double Term(double x) const {
+    if (half_p == 2.5) return 1.0 / (x * x * std::sqrt(x));  // default p = 5, fast path
+    return std::pow(x, -half_p);
+  }
 
   void Init() {
     d2.assign(n * n, 0.0);
@@ -163,10 +166,11 @@ std::vector<std::vector<std::size_t>> LatinHypercubeLevels(const LhsOptions& o) 
   }
   std::size_t iterations = o.iterations;
   if (iterations == 0) {
-    iterations = std::max<std::size_t>(20000, std::min<std::size_t>(200 * n * d, 200000000 / n));
+    iterations = std::max<std::size_t>(20000, std::min<std::size_t>(100 * n * d, 20000000 / n));
   }
   std::vector<std::vector<std::size_t>> best_cols;
   double best_log_s = std::numeric_limits<double>::infinity();
+  double best_min = -1;
   for (std::size_t chain = 0; chain < o.restarts; ++chain) {
     Xoshiro256 rng(Mix64(o.seed ^ (0x1a7e5ULL + 0x9e3779b97f4a7c15ULL * chain)));
     MaximinChain m{n, d, o.p / 2.0, random_cols(rng), {}, 0};
@@ -200,7 +204,14 @@ std::vector<std::vector<std::size_t>> LatinHypercubeLevels(const LhsOptions& o) 
     const double cool = std::pow(t_end / t0, 1.0 / static_cast<double>(iterations));
     double temp = t0;
     double log_s = std::log(m.s);
-    double chain_best = log_s;
+    // Best state of the chain: for n <= kCriticalMaxRuns by the exact maximin
+    // criterion (largest minimum distance, then smallest phi_p), else by phi_p.
+    auto better = [&](double mind2_a, double log_a, double mind2_b, double log_b) {
+      if (critical && mind2_a != mind2_b) return mind2_a > mind2_b;
+      return log_a < log_b - 1e-12;
+    };
+    auto current_min = [&] { return critical ? m.d2[m.ci * n + m.cj] : 0.0; };
+    double chain_best = log_s, chain_best_min = current_min();
     std::vector<std::vector<std::size_t>> chain_best_cols = m.cols;
     for (std::size_t it = 0; it < iterations; ++it, temp *= cool) {
       std::size_t c, i1, i2;
@@ -212,19 +223,18 @@ std::vector<std::vector<std::size_t>> LatinHypercubeLevels(const LhsOptions& o) 
         m.Swap(c, i1, i2);
         if (critical) m.UpdateClosest(i1, i2);
         m.s = ns;
-        if ((it & 1023u) == 0) m.Recompute();
+        if ((it & 1023u) == 0) m.Recompute();  // limit round-off drift
         log_s = std::log(m.s);
-        if (log_s < chain_best - 1e-12) {
-          m.Recompute();
-          log_s = std::log(m.s);
-          if (log_s < chain_best - 1e-12) {
-            chain_best = log_s;
-            chain_best_cols = m.cols;
-          }
+        // s is updated incrementally (re-summed every 1024 iterations).
+        if (better(current_min(), log_s, chain_best_min, chain_best)) {
+          chain_best = log_s;
+          chain_best_min = current_min();
+          chain_best_cols = m.cols;
         }
       }
     }
-    if (chain_best < best_log_s) {
+    if (better(chain_best_min, chain_best, best_min, best_log_s)) {
+      best_min = chain_best_min;
       best_log_s = chain_best;
       best_cols = chain_best_cols;
     }

@@ -40,6 +40,12 @@ class ResponseRecorder {
     win_[kStart] = {sim.t_on, std::min(sim.t_off, sim.t_on + model.responses().start_window)};
     win_[kSteady] = {sim.t_off - model.responses().steady_window, sim.t_off};
     win_[kStop] = {sim.t_off, sim.t_end};
+    // Window edges get interpolated samples, so that a signal's value at an
+    // edge does not depend on where the integrator happened to step.
+    for (const auto& w : win_) {
+      edges_.push_back(w.first);
+      edges_.push_back(w.second);
+    }
     Kinematics k;
     ComputeKinematics(model, 0.0, eq.y.data(), k);
     for (const auto& p : points_) d_eq_.push_back(k.PointDisplacement(p.b));
@@ -85,6 +91,14 @@ class ResponseRecorder {
     return true;
   }
 
+  // Cubic Hermite interpolant at time tq in [t0, t1].
+  static double Hermite(double t0, double t1, double x0, double x1, double v0, double v1,
+                        double tq) {
+    const double h = t1 - t0, s = (tq - t0) / h, s2 = s * s, s3 = s2 * s;
+    return (2 * s3 - 3 * s2 + 1) * x0 + (s3 - 2 * s2 + s) * h * v0 + (-2 * s3 + 3 * s2) * x1 +
+           (s3 - s2) * h * v1;
+  }
+
   void AddSample(double t, int p, int a, double x, double ref) {
     for (int w = 0; w < 3; ++w)
       if (t >= win_[w].first && t <= win_[w].second) {
@@ -98,7 +112,9 @@ class ResponseRecorder {
     Kinematics& k = k_;
     ComputeKinematics(model_, t, y, k);
     const Eigen::Vector3d phi = k.RotationVector();
-    const Eigen::Vector3d phi_rate = k.OmegaInShell();  // d(phi)/dt to first order in phi
+    // d(phi)/dt = J_l^-1(phi) omega_S, to second order in |phi| (mrad here).
+    const Eigen::Vector3d wS = k.OmegaInShell();
+    const Eigen::Vector3d phi_rate = wS - 0.5 * phi.cross(wS) + phi.cross(phi.cross(wS)) / 12.0;
     const std::size_t np = points_.size();
     cur_d_.resize(np);
     cur_v_.resize(np);
@@ -107,17 +123,32 @@ class ResponseRecorder {
       cur_v_[p] = k.PointVelocity(points_[p].b);
       for (int a = 0; a < 3; ++a) {
         double xe, te;
-        if (have_prev_ && HermiteExtremum(t_prev_, t, prev_d_[p](a), cur_d_[p](a), prev_v_[p](a),
-                                          cur_v_[p](a), &xe, &te))
-          AddSample(te, static_cast<int>(p), a, xe, d_eq_[p](a));
+        if (have_prev_) {
+          if (HermiteExtremum(t_prev_, t, prev_d_[p](a), cur_d_[p](a), prev_v_[p](a),
+                              cur_v_[p](a), &xe, &te))
+            AddSample(te, static_cast<int>(p), a, xe, d_eq_[p](a));
+          for (double tb : edges_)
+            if (tb > t_prev_ && tb < t)
+              AddSample(tb, static_cast<int>(p), a,
+                        Hermite(t_prev_, t, prev_d_[p](a), cur_d_[p](a), prev_v_[p](a),
+                                cur_v_[p](a), tb),
+                        d_eq_[p](a));
+        }
         AddSample(t, static_cast<int>(p), a, cur_d_[p](a), d_eq_[p](a));
       }
     }
     for (int a = 0; a < 3; ++a) {
       double xe, te;
-      if (have_prev_ &&
-          HermiteExtremum(t_prev_, t, prev_phi_(a), phi(a), prev_phi_rate_(a), phi_rate(a), &xe, &te))
-        AddSample(te, -1, a, xe, phi_eq_(a));
+      if (have_prev_) {
+        if (HermiteExtremum(t_prev_, t, prev_phi_(a), phi(a), prev_phi_rate_(a), phi_rate(a), &xe,
+                            &te))
+          AddSample(te, -1, a, xe, phi_eq_(a));
+        for (double tb : edges_)
+          if (tb > t_prev_ && tb < t)
+            AddSample(tb, -1, a,
+                      Hermite(t_prev_, t, prev_phi_(a), phi(a), prev_phi_rate_(a), phi_rate(a), tb),
+                      phi_eq_(a));
+      }
       AddSample(t, -1, a, phi(a), phi_eq_(a));
     }
     prev_d_.swap(cur_d_);
@@ -272,6 +303,7 @@ class ResponseRecorder {
   Kinematics k_;
   std::vector<NamedPoint> points_;
   std::pair<double, double> win_[3];
+  std::vector<double> edges_;
   std::vector<Eigen::Vector3d> d_eq_;
   Eigen::Vector3d phi_eq_;
   std::vector<std::array<std::array<MinMax, 3>, 3>> disp_;  // [point][window][axis]
@@ -472,6 +504,7 @@ SimulationResult Simulate(const Model& model, const SimulationOptions& options) 
   const IntegrationResult ir = Integrate(ode, 0.0, t_end, y, model.DiscontinuityTimes(),
                                          options.integrator, on_step, out_times, on_output);
   result.stats = ir.stats;
+  result.final_state = y;
   result.rhs_evals_total = ws.rhs_count() + (series ? series->rhs() : 0);
   if (options.progress) options.progress(ir.t_reached, t_end);
   if (!ir.ok) {

@@ -1,4 +1,5 @@
 // Tests of the report toolkit: gnuplot SVG plots and HTML reports.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,8 +10,6 @@
 #include <future>
 #include <sstream>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "sprung/errors.h"
 #include "sprung/report/html_report.h"
@@ -72,7 +71,7 @@ TEST(Decimate, KeepsPeaksAndOrder) {
     x[i] = static_cast<double>(i);
     y[i] = std::sin(i * 0.001);
   }
-  y[54321] = 10.0;   // a single-sample spike
+  y[54321] = 10.0;  // a single-sample spike
   y[77777] = -7.0;
   y[30000] = std::nan("");  // a gap
   std::vector<double> xd, yd;
@@ -188,11 +187,12 @@ TEST(Plot, HeatMapUniformAndNonUniform) {
   m.y_label = "height (mm)";
   m.cb_label = "gap (mm)";
   m.palette = HeatMap::kRedToGreen;
-  for (int i = 0; i < 36; ++i) m.x.push_back(i * 10.0);
-  for (int j = 0; j < 12; ++j) m.y.push_back(j * 5.0);
-  for (int j = 0; j < 12; ++j) {
-    for (int i = 0; i < 36; ++i) {
-      m.z.push_back(j == 3 && i == 3 ? std::nan("") : 3.0 + std::cos(i * 0.1745) * (1 + j * 0.1));
+  // 120 x 50 cells: large and uniform, drawn as one embedded bitmap.
+  for (int i = 0; i < 120; ++i) m.x.push_back(i * 3.0);
+  for (int j = 0; j < 50; ++j) m.y.push_back(j * 2.0);
+  for (int j = 0; j < 50; ++j) {
+    for (int i = 0; i < 120; ++i) {
+      m.z.push_back(j == 3 && i == 3 ? std::nan("") : 3.0 + std::cos(i * 0.05) * (1 + j * 0.01));
     }
   }
   RenderInfo info;
@@ -201,7 +201,8 @@ TEST(Plot, HeatMapUniformAndNonUniform) {
   EXPECT_TRUE(Contains(svg, "Gap to the shell"));
   EXPECT_TRUE(Contains(svg, "gap (mm)"));
   EXPECT_TRUE(Contains(svg, "<image"));  // uniform grid: a bitmap
-  m.y[11] = 80.0;                        // non-uniform: rectangles
+  EXPECT_EQ(info.points_drawn, 120u * 50u - 1u);
+  m.y[49] = 150.0;  // non-uniform: rectangles
   m.palette = HeatMap::kCoolWarm;
   svg = RenderSvg(m, {}, &info);
   ASSERT_TRUE(info.ok) << info.message;

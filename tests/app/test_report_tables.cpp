@@ -1,4 +1,5 @@
 // Tests of the report toolkit: CSV, XLSX, streaming CSV and JSON output.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <charconv>
@@ -9,8 +10,6 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "sprung/csv.h"
 #include "sprung/errors.h"
@@ -29,9 +28,8 @@ class TempFolder {
  public:
   TempFolder() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("sprung-report-test-" + std::to_string(::getpid()) + "-" + info->test_suite_name() +
-             "-" + info->name());
+    path_ = fs::temp_directory_path() / ("sprung-report-test-" + std::to_string(::getpid()) + "-" +
+                                         info->test_suite_name() + "-" + info->name());
     fs::remove_all(path_);
     fs::create_directories(path_);
   }
@@ -61,8 +59,14 @@ void Spit(const fs::path& p, const std::string& text) {
 }  // namespace
 
 TEST(FormatDouble, RoundTripsExactly) {
-  const double values[] = {0.1,     1.0 / 3.0, -2.5e-300, 6.02214076e23, 123456789.0,
-                           1e-9,    -0.0,      std::numeric_limits<double>::max(),
+  const double values[] = {0.1,
+                           1.0 / 3.0,
+                           -2.5e-300,
+                           6.02214076e23,
+                           123456789.0,
+                           1e-9,
+                           -0.0,
+                           std::numeric_limits<double>::max(),
                            std::numeric_limits<double>::denorm_min()};
   for (double v : values) {
     const std::string s = FormatDoubleRoundTrip(v);
@@ -193,8 +197,9 @@ TEST(CsvStreamWriter, CreatesAppendsAndResumes) {
     w.Append({1LL, 1600.0, std::nan(""), std::string("diverged, step 3")});
     EXPECT_EQ(w.rows_appended(), 2u);
   }
-  EXPECT_EQ(Slurp(file),
-            "run_id,k_N_per_m,gap_min_mm,status\n0,1500,2.25,ok\n1,1600,nan,\"diverged, step 3\"\n");
+  EXPECT_EQ(
+      Slurp(file),
+      "run_id,k_N_per_m,gap_min_mm,status\n0,1500,2.25,ok\n1,1600,nan,\"diverged, step 3\"\n");
   // Simulate a kill -9 in the middle of a line, then resume.
   {
     std::ofstream out(file, std::ios::app | std::ios::binary);

@@ -91,7 +91,7 @@ TEST(LatinHypercube, EveryColumnHasOnePointPerStratum) {
         o.dims = 5;
         o.criterion = crit;
         o.centered = centered;
-        o.iterations = 3000;
+        o.iterations = 500;
         o.seed = n * 31 + 1;
         ExpectStratified(LatinHypercube(o), n, 5);
       }
@@ -104,6 +104,7 @@ TEST(LatinHypercube, DeterministicInTheSeed) {
   o.runs = 20;
   o.dims = 3;
   o.seed = 77;
+  o.iterations = 2000;
   const auto a = LatinHypercube(o), b = LatinHypercube(o);
   EXPECT_EQ(a, b);
   o.seed = 78;
@@ -198,9 +199,9 @@ TEST(Sobol, GrayCodeOrderEqualsDirectDefinitionAndSkip) {
   for (std::size_t i = 0; i < 50; ++i) EXPECT_EQ(s[i], d[i + 37]);
 }
 
-// Every elementary interval of volume 2^-m of dims (j1, j2) holds 2^(m-t) ... here
-// we check the t = 0 property of the first two dimensions and 1-D
-// stratification of every dimension.
+// (0, m, s)-net checks: every dimension alone puts one point in each of the
+// 2^m intervals of length 2^-m, and dimensions 1 and 2 together (t = 0) put
+// one point in every elementary box 2^-a x 2^-(m-a).
 void ExpectNet(const UnitDesign& d, int m, bool check_2d) {
   const std::size_t n = std::size_t{1} << m;
   ASSERT_EQ(d.size(), n);

@@ -39,8 +39,8 @@ TEST(SobolIndices, IshigamiAnalyticValues) {
   // Variance of Ishigami: a^2/8 + b pi^4/5 + b^2 pi^8/18 + 1/2 = 13.8446.
   EXPECT_NEAR(r.variance, 13.8446, 0.15);
   for (int i = 0; i < 3; ++i) {
-    EXPECT_NEAR(r.s1[i], s1_ref[i], 0.02) << "S" << i + 1;
-    EXPECT_NEAR(r.st[i], st_ref[i], 0.02) << "ST" << i + 1;
+    EXPECT_NEAR(r.s1[i], s1_ref[i], 0.01) << "S" << i + 1;
+    EXPECT_NEAR(r.st[i], st_ref[i], 0.01) << "ST" << i + 1;
     EXPECT_LE(r.s1_low[i], r.s1[i]);
     EXPECT_GE(r.s1_high[i], r.s1[i]);
     EXPECT_LE(r.st_low[i], r.st[i]);

@@ -147,6 +147,21 @@ TEST(Csv, Errors) {
   EXPECT_TRUE(Contains(ErrorOf([] { ParseCsv("a,b\n1,1e999\n", "o.csv"); }), "out of range"));
 }
 
+TEST(Csv, HugeLinesAndSeparatorOnlyHeader) {
+  EXPECT_TRUE(Contains(ErrorOf([] { ParseCsv(std::string(1 << 20, ',') + "\n1\n", "h.csv"); }),
+                       "no column names"));
+  std::string wide = "a";
+  std::string row = "1";
+  for (int i = 1; i < 20000; ++i) {
+    wide += ",c" + std::to_string(i);
+    row += ",2.5";
+  }
+  const CsvTable t = ParseCsv(wide + "\n" + row + "\n", "wide.csv");
+  EXPECT_EQ(t.columns.size(), 20000u);
+  EXPECT_DOUBLE_EQ(t.data[19999][0], 2.5);
+  EXPECT_THROW(ParseCsv("a\n" + std::string(1 << 20, '9') + "\n", "long.csv"), InputError);
+}
+
 TEST(Csv, RequiredColumnsAndColumnLookup) {
   CsvReadOptions opt;
   opt.required_columns = {"time_s", "crank_speed_rpm"};

@@ -169,6 +169,16 @@ TEST(Quantity, Scalar) {
   EXPECT_EQ(ParseQuantity("1e-400 m", "m").si_values[0], 0.0);
 }
 
+TEST(Quantity, HertzIsNotAnAngularSpeed) {
+  // Both are s^-1 in SI, but 50 Hz is 314 rad/s: refuse the silent mix-up.
+  EXPECT_THROW(ParseQuantity("50 Hz", "rad/s"), InputError);
+  EXPECT_THROW(ParseQuantity("3000 rpm", "Hz"), InputError);
+  EXPECT_NO_THROW(ParseQuantity("1 rad/s", "1/min"));  // no Hz involved
+  EXPECT_NEAR(ParseQuantity("3000 1/min", "Hz").si_values[0], 50.0, 1e-12);
+  EXPECT_NEAR(ParseQuantity("2 kHz", "Hz").si_values[0], 2000.0, 1e-12);
+  EXPECT_NEAR(ParseQuantity("60 rpm", "rad/s").si_values[0], 2 * kPi, 1e-12);
+}
+
 TEST(Quantity, VectorAndMatrix) {
   const Quantity v = ParseQuantity("[60, 55, -85] mm", "m");
   ASSERT_EQ(v.si_values.size(), 3u);

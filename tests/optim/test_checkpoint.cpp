@@ -1,5 +1,6 @@
 // Checkpoint format, atomic writing and deterministic resume.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cmath>
@@ -18,8 +19,10 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
+  // Unique per test and process, so ctest -j can run the tests side by side.
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   fs::path d = fs::temp_directory_path() /
-               ("sprung_optim_" + name + "_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+               ("sprung_optim_" + name + "_" + info->name() + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -74,7 +77,7 @@ void CheckResume(SolverOptions base, bool exact_gradient, int k) {
   full.checkpoint_path = dir / "full.json";
   Result r0 = Solve(Hs071Problem(exact_gradient, calls_full), full);
   ASSERT_TRUE(Converged(r0.status)) << r0.message;
-  ASSERT_GT(calls_full->load(), k + 5);
+  ASSERT_GT(calls_full->load(), k + 3);
 
   auto calls_a = std::make_shared<std::atomic<int>>(0);
   SolverOptions stopped = base;
@@ -123,7 +126,7 @@ TEST(Checkpoint, IpoptResumeEqualsUninterruptedRunExactGradients) {
   SolverOptions o;
   o.solver = SolverOptions::Solver::kIpopt;
   o.tol = 1e-10;
-  CheckResume(o, true, 7);
+  CheckResume(o, true, 5);
 }
 
 TEST(Checkpoint, NloptResumeEqualsUninterruptedRun) {

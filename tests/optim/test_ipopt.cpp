@@ -169,6 +169,22 @@ TEST(Ipopt, LogLinesAreWritten) {
   EXPECT_NE(lines[2].find("violation"), std::string::npos) << lines[2];
 }
 
+TEST(Ipopt, HookExceptionIsRethrownAfterTheSolve) {
+  SolverOptions o = IpoptOptions();
+  int calls = 0;
+  o.should_stop = [&calls](const Progress& p) -> bool {
+    if (++calls == 4) throw std::logic_error("progress hook broke at call 4");
+    return false;
+  };
+  try {
+    Solve(Hs071Problem(true), o);
+    FAIL() << "expected the hook's exception";
+  } catch (const std::logic_error& e) {
+    EXPECT_STREQ(e.what(), "progress hook broke at call 4");
+  }
+  EXPECT_EQ(calls, 4);  // the run stopped at the failing hook
+}
+
 TEST(Ipopt, BadOptionsThrowInputError) {
   SolverOptions o;
   o.tol = -1;

@@ -89,8 +89,7 @@ TEST(Nlopt, BoundOnlyAlgorithm) {
     Solve(Hs071Problem(false), NloptOptions("LN_BOBYQA"));
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("LN_BOBYQA cannot handle"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("LN_BOBYQA cannot handle"), std::string::npos) << e.what();
   }
 }
 
@@ -152,6 +151,16 @@ TEST(Nlopt, RepeatedFailuresForceStop) {
   EXPECT_NE(r.message.find("5 evaluations failed in a row"), std::string::npos) << r.message;
   EXPECT_DOUBLE_EQ(r.x[0], 0.5);  // the only successful design
   EXPECT_DOUBLE_EQ(r.f, 1.0);
+}
+
+TEST(Nlopt, HookExceptionIsRethrownAfterTheSolve) {
+  SolverOptions o = NloptOptions("LD_SLSQP");
+  int lines = 0;
+  o.log = [&lines](const std::string&) {
+    if (++lines == 3) throw std::runtime_error("log sink closed");
+  };
+  EXPECT_THROW(Solve(Hs071Problem(true), o), std::runtime_error);
+  EXPECT_EQ(lines, 3);
 }
 
 TEST(Nlopt, UnknownAlgorithmIsInputError) {

@@ -44,7 +44,10 @@ TEST(NonDominated, TiesNanAndMaximize) {
   };
   auto f = NonDominated(pts, {Sense::kMinimize, Sense::kMinimize});
   EXPECT_EQ(f, (std::vector<std::size_t>{0, 1, 5, 6}));
-  auto g = NonDominated(pts, {Sense::kMinimize, Sense::kMinimize, });
+  auto g = NonDominated(pts, {
+                                 Sense::kMinimize,
+                                 Sense::kMinimize,
+                             });
   EXPECT_EQ(g, f);
   // Maximise the second: points with larger f2 win.
   auto h = NonDominated(pts, {Sense::kMinimize, Sense::kMaximize});

@@ -193,3 +193,37 @@ TEST(DoubleIntegrate, RefusesNan) {
 
 }  // namespace
 }  // namespace sprung::validate
+
+namespace sprung::validate {
+namespace {
+
+TEST(ProcessingChain, SameChainSameLabelAndRemovesDrift) {
+  const double fs = 1000.0;
+  const auto t = testing::Grid(0.0, fs, 4000);
+  std::vector<double> x(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    x[i] = 0.5 + 0.2 * t[i] + std::cos(2 * std::numbers::pi * 20 * t[i]) +
+           0.3 * std::cos(2 * std::numbers::pi * 400 * t[i]);
+  }
+  ProcessingChain chain;
+  chain.detrend_degree = 1;
+  chain.highpass_hz = 2.0;
+  chain.lowpass_hz = 100.0;
+  const auto p = ApplyProcessing(chain, t, x);
+  EXPECT_EQ(p.label,
+            "detrended (degree 1), HP 2 Hz 2nd-order Butterworth filtfilt, LP 100 Hz 4th-order "
+            "Butterworth filtfilt");
+  // 20 Hz passes with |H_HP|^2 |H_LP|^2 (both ~1), 400 Hz is attenuated by > 1e4.
+  const auto a = testing::FitTone(t, p.values, 20.0, 1000, 3000);
+  EXPECT_NEAR(std::abs(a), 1.0, 1e-3);
+  const auto b = testing::FitTone(t, p.values, 400.0, 1000, 3000);
+  EXPECT_LT(std::abs(b), 0.3e-4);
+  EXPECT_EQ(ApplyProcessing({}, t, x).label, "unprocessed");
+  ProcessingChain bad;
+  bad.highpass_hz = 50;
+  bad.lowpass_hz = 10;
+  EXPECT_THROW(ApplyProcessing(bad, t, x), InputError);
+}
+
+}  // namespace
+}  // namespace sprung::validate

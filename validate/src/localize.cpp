@@ -235,17 +235,22 @@ Localization LocalizeResiduals(const std::vector<double>& t,
     f.top_order_share = c->top_order_share;
     std::string s = "residual in " + c->channel + " ";
     const bool tonal = std::isfinite(c->peak_frequency_hz) && c->peak_band_share >= 0.5;
+    const std::string near_text =
+        std::abs(options.peak_band_ratio - 1.122462048309373) < 1e-9
+            ? std::string("within a third octave of the peak")
+            : "within a factor " + Fmt(options.peak_band_ratio, 4) + " of the peak";
     if (tonal) {
       s += "is concentrated near " + FreqText(c->peak_frequency_hz) + " in the " + c->window +
-           " window (" + Percent(c->peak_band_share) + " of its energy there; the " + c->window +
-           " window holds " + Percent(c->share_of_channel) + " of the channel's residual energy)";
+           " window (" + Percent(c->peak_band_share) + " of the window's residual energy " +
+           near_text + "; the window holds " + Percent(c->share_of_channel) +
+           " of the channel's residual energy)";
     } else {
       std::size_t best = 0;
       for (std::size_t i = 1; i < c->band_share.size(); ++i) {
         if (c->band_share[i] > c->band_share[best]) best = i;
       }
-      s += "is broadband in the " + c->window + " window (" + Percent(c->share_of_channel) +
-           " of the channel's residual energy";
+      s += "is broadband in the " + c->window + " window (the window holds " +
+           Percent(c->share_of_channel) + " of the channel's residual energy";
       if (!c->band_share.empty()) {
         s += "; largest band " + result.bands[best].name + " with " +
              Percent(c->band_share[best]);
@@ -256,7 +261,7 @@ Localization LocalizeResiduals(const std::vector<double>& t,
       }
       s += ")";
     }
-    if (!modes.empty() && std::isfinite(c->peak_frequency_hz)) {
+    if (!modes.empty() && tonal) {
       const ModelMode* nearest = &modes[0];
       for (const ModelMode& m : modes) {
         if (std::abs(std::log(m.frequency_hz / c->peak_frequency_hz)) <
@@ -267,9 +272,14 @@ Localization LocalizeResiduals(const std::vector<double>& t,
       f.nearest_mode = nearest->name;
       f.nearest_mode_hz = nearest->frequency_hz;
       const double rel = (c->peak_frequency_hz - nearest->frequency_hz) / nearest->frequency_hz;
-      s += "; the nearest model mode is " + nearest->name + " at " +
-           FreqText(nearest->frequency_hz) + " (the peak is " + Percent(std::abs(rel)) +
-           (rel >= 0 ? " above" : " below") + " it)";
+      if (std::abs(rel) <= 0.5) {
+        s += "; the nearest model mode is " + nearest->name + " at " +
+             FreqText(nearest->frequency_hz) + " (the peak is " + Percent(std::abs(rel)) +
+             (rel >= 0 ? " above" : " below") + " it)";
+      } else {
+        s += "; no model mode within 50 % of it (nearest: " + nearest->name + " at " +
+             FreqText(nearest->frequency_hz) + ")";
+      }
     }
     if (c->orders_available && c->top_order > 0 && c->top_order_share >= 0.25) {
       s += "; " + Percent(c->top_order_share) + " of it is at crank order " +

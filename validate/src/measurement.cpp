@@ -266,8 +266,8 @@ void FillGaps(Measurement* m, const std::vector<std::pair<std::size_t, std::size
   m->channels_si = std::move(ch);
   m->unknown_columns = std::move(unk);
   m->notes.push_back("filled " + std::to_string(inserted) + " missing samples in " +
-                     std::to_string(gaps.size()) +
-                     " time gaps by linear interpolation on the nominal grid (dt " + Fmt(dt) +
+                     std::to_string(gaps.size()) + (gaps.size() == 1 ? " time gap" : " time gaps") +
+                     " by linear interpolation on the nominal grid (dt " + Fmt(dt) +
                      " s), as requested (fill_gaps); they are flagged in `filled`");
 }
 
@@ -431,8 +431,9 @@ Measurement ParseMeasurement(std::string_view text, const std::filesystem::path&
   }
   if (!gaps.empty()) {
     m.notes.push_back("time gaps (step > " + Fmt(options.gap_factor) + " x nominal dt " +
-                      Fmt(m.nominal_dt_s) + " s): " + std::to_string(gaps.size()) + " gaps, " +
-                      std::to_string(m.missing_samples) + " samples missing: " + gap_list +
+                      Fmt(m.nominal_dt_s) + " s): " + std::to_string(gaps.size()) + (gaps.size() == 1 ? " gap, " : " gaps, ") +
+                      std::to_string(m.missing_samples) +
+                      (m.missing_samples == 1 ? " sample missing: " : " samples missing: ") + gap_list +
                       (gaps.size() > 10 ? "; ..." : "") +
                       (options.fill_gaps ? "" : "; not filled (fill_gaps is off)"));
   }

@@ -393,4 +393,17 @@ ChannelMetrics CompareChannel(const std::string& channel, const std::vector<doub
   return r;
 }
 
+std::vector<ChannelMetrics> CompareChannelWindows(const std::string& channel,
+                                                  const std::vector<double>& t,
+                                                  const std::vector<double>& model,
+                                                  const std::vector<double>& measured,
+                                                  const std::vector<TimeWindow>& windows,
+                                                  const MetricOptions& options) {
+  std::vector<ChannelMetrics> out;
+  for (const TimeWindow& w : windows) {
+    out.push_back(CompareChannel(channel, t, model, measured, w, options));
+  }
+  return out;
+}
+
 }  // namespace sprung::validate

@@ -401,7 +401,7 @@ ProcessedSignal DoubleIntegrate(const std::vector<double>& t, const std::vector<
   }
   RequireNoNan(acc_ms2, "DoubleIntegrate");
   ProcessedSignal out;
-  out.unit = "m";
+  out.unit = std::string(1, 'm');  // (not = "m": GCC 12 -Wrestrict false positive)
   if (options.correction == DriftCorrection::kHighPassEachStage) {
     const double fs = SampleRateFromTime(t);
     auto hp = [&](const std::vector<double>& v) {
@@ -425,6 +425,65 @@ ProcessedSignal DoubleIntegrate(const std::vector<double>& t, const std::vector<
                 "over [" +
                 Fmt(t.front()) + ", " + Fmt(t.back()) + "] s";
   }
+  return out;
+}
+
+void ProcessingChain::Validate() const {
+  if (detrend_degree < -1 || detrend_degree > 6) {
+    throw InputError("ProcessingChain.detrend_degree = " + std::to_string(detrend_degree) +
+                     "; expected -1 (none) .. 6");
+  }
+  if (highpass_hz < 0 || lowpass_hz < 0 || !std::isfinite(highpass_hz) ||
+      !std::isfinite(lowpass_hz)) {
+    throw InputError("ProcessingChain: highpass_hz = " + Fmt(highpass_hz) + ", lowpass_hz = " +
+                     Fmt(lowpass_hz) + "; expected finite values >= 0 (0 = off)");
+  }
+  if (highpass_hz > 0 && lowpass_hz > 0 && !(lowpass_hz > highpass_hz)) {
+    throw InputError("ProcessingChain: lowpass_hz = " + Fmt(lowpass_hz) +
+                     " Hz must exceed highpass_hz = " + Fmt(highpass_hz) + " Hz");
+  }
+  if (highpass_order < 1 || highpass_order > 8 || lowpass_order < 1 || lowpass_order > 8) {
+    throw InputError("ProcessingChain: orders " + std::to_string(highpass_order) + ", " +
+                     std::to_string(lowpass_order) + "; expected 1..8");
+  }
+}
+
+ProcessedSignal ApplyProcessing(const ProcessingChain& chain, const std::vector<double>& t,
+                                const std::vector<double>& x) {
+  chain.Validate();
+  if (t.size() != x.size()) {
+    throw InputError("ApplyProcessing: " + std::to_string(t.size()) + " times but " +
+                     std::to_string(x.size()) + " values; expected equal lengths");
+  }
+  ProcessedSignal out;
+  out.values = x;
+  std::vector<std::string> steps;
+  if (chain.fill_nan) {
+    std::size_t n = 0;
+    out.values = FillNanLinear(t, out.values, &n);
+    if (n > 0) steps.push_back(std::to_string(n) + " NaN filled linearly");
+  }
+  if (chain.detrend_degree >= 0) {
+    out.values = Detrend(t, out.values, chain.detrend_degree);
+    steps.push_back(chain.detrend_degree == 0
+                        ? std::string("mean removed")
+                        : "detrended (degree " + std::to_string(chain.detrend_degree) + ")");
+  }
+  if (chain.highpass_hz > 0 || chain.lowpass_hz > 0) {
+    const double fs = SampleRateFromTime(t);
+    if (chain.highpass_hz > 0) {
+      auto r = HighPassButterworthZeroPhase(out.values, fs, chain.highpass_hz, chain.highpass_order);
+      out.values = std::move(r.values);
+      steps.push_back(r.label);
+    }
+    if (chain.lowpass_hz > 0) {
+      auto r = LowPassButterworthZeroPhase(out.values, fs, chain.lowpass_hz, chain.lowpass_order);
+      out.values = std::move(r.values);
+      steps.push_back(r.label);
+    }
+  }
+  for (const auto& s : steps) out.label += (out.label.empty() ? "" : ", ") + s;
+  if (out.label.empty()) out.label = "unprocessed";
   return out;
 }
 

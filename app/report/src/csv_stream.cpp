@@ -136,8 +136,7 @@ RecoveredCsv CsvStreamWriter::RecoverCsv(const std::filesystem::path& path) {
 }
 
 CsvStreamWriter::CsvStreamWriter(const std::filesystem::path& path,
-                                 std::vector<std::string> columns,
-                                 const CsvStreamOptions& options)
+                                 std::vector<std::string> columns, const CsvStreamOptions& options)
     : path_(path), columns_(std::move(columns)), options_(options) {
   options_.Validate();
   if (columns_.empty()) {
@@ -158,8 +157,7 @@ CsvStreamWriter::CsvStreamWriter(const std::filesystem::path& path,
       fresh = false;
       if (rec.columns != columns_) {
         throw InputError("results file '" + path_.string() + "' has columns [" +
-                         JoinNames(rec.columns) + "] but this run writes [" +
-                         JoinNames(columns_) +
+                         JoinNames(rec.columns) + "] but this run writes [" + JoinNames(columns_) +
                          "]; use another output file or remove the old one");
       }
       existing_rows_ = std::move(rec.rows);
@@ -205,14 +203,14 @@ void CsvStreamWriter::WriteAll(const std::string& text) {
     const ssize_t n = ::write(fd_, text.data() + done, text.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
-      throw InputError("cannot write to results file '" + path_.string() + "': " +
-                       ErrnoText(errno));
+      throw InputError("cannot write to results file '" + path_.string() +
+                       "': " + ErrnoText(errno));
     }
     done += static_cast<std::size_t>(n);
   }
   if (options_.sync_each_row && ::fdatasync(fd_) != 0) {
-    throw InputError("cannot flush results file '" + path_.string() + "' to disk: " +
-                     ErrnoText(errno));
+    throw InputError("cannot flush results file '" + path_.string() +
+                     "' to disk: " + ErrnoText(errno));
   }
 }
 

@@ -93,12 +93,23 @@ std::string HtmlEscape(const std::string& text) {
   out.reserve(text.size() + text.size() / 8);
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -129,8 +140,8 @@ std::string InlineSvg(const std::string& svg, const std::string& id_prefix) {
     const bool def = s.compare(i, 3, "id=") == 0 && i > 0 &&
                      std::isspace(static_cast<unsigned char>(s[i - 1])) && i + 3 < s.size() &&
                      (s[i + 3] == '\'' || s[i + 3] == '"');
-    const bool ref = s[i] == '#' && i > 0 && (s[i - 1] == '\'' || s[i - 1] == '"' ||
-                                              s[i - 1] == '(');
+    const bool ref =
+        s[i] == '#' && i > 0 && (s[i - 1] == '\'' || s[i - 1] == '"' || s[i - 1] == '(');
     if (def || ref) {
       const std::size_t name_start = def ? i + 4 : i + 1;
       std::size_t name_end = name_start;
@@ -157,8 +168,8 @@ void TableFormat::Validate() const {
   }
   for (std::size_t i = 0; i < column_digits.size(); ++i) {
     if (column_digits[i] < 0 || column_digits[i] > 17) {
-      throw InputError("table format: column_digits[" + std::to_string(i) + "] = " +
-                       std::to_string(column_digits[i]) + ", expected 0 (default) to 17");
+      throw InputError("table format: column_digits[" + std::to_string(i) +
+                       "] = " + std::to_string(column_digits[i]) + ", expected 0 (default) to 17");
     }
   }
 }
@@ -192,8 +203,8 @@ void HtmlReport::AddParagraph(const std::string& text) {
 void HtmlReport::AddKeyValues(const std::vector<std::pair<std::string, Cell>>& items,
                               const std::string& caption, int significant_digits) {
   if (significant_digits < 1 || significant_digits > 17) {
-    throw InputError("key-value table: significant_digits = " +
-                     std::to_string(significant_digits) + ", expected 1 to 17");
+    throw InputError("key-value table: significant_digits = " + std::to_string(significant_digits) +
+                     ", expected 1 to 17");
   }
   std::ostringstream s;
   s << "<div class=\"tablewrap\"><table class=\"kv\">\n";
@@ -221,9 +232,8 @@ void HtmlReport::AddTable(const Table& table, const TableFormat& format) {
     s << "<th>" << HtmlEscape(table.columns[c]) << "</th>";
   }
   s << "</tr></thead>\n<tbody>\n";
-  const std::size_t shown = format.max_rows == 0
-                                ? table.rows.size()
-                                : std::min(format.max_rows, table.rows.size());
+  const std::size_t shown =
+      format.max_rows == 0 ? table.rows.size() : std::min(format.max_rows, table.rows.size());
   for (std::size_t r = 0; r < shown; ++r) {
     s << "<tr>";
     for (std::size_t c = 0; c < table.columns.size(); ++c) {
@@ -239,8 +249,9 @@ void HtmlReport::AddTable(const Table& table, const TableFormat& format) {
   }
   s << "</tbody></table>\n";
   if (shown < table.rows.size()) {
-    s << "<p class=\"more\">" << table.rows.size() - shown << " more rows not shown (" << shown
-      << " of " << table.rows.size() << ").</p>\n";
+    const std::size_t hidden = table.rows.size() - shown;
+    s << "<p class=\"more\">" << hidden << (hidden == 1 ? " more row" : " more rows")
+      << " not shown (" << shown << " of " << table.rows.size() << " shown).</p>\n";
   }
   s << "</div>\n";
   blocks_.push_back(s.str());

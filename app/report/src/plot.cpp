@@ -57,12 +57,23 @@ std::string XmlEscape(const std::string& s) {
   out.reserve(s.size());
   for (char c : s) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -173,8 +184,8 @@ ProcessResult RunProcess(const std::vector<std::string>& argv, const fs::path& o
   const int rc = ::posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   if (rc != 0) {
-    r.error = "cannot start '" + argv[0] + "': " +
-              std::error_code(rc, std::generic_category()).message();
+    r.error =
+        "cannot start '" + argv[0] + "': " + std::error_code(rc, std::generic_category()).message();
     return r;
   }
   r.started = true;
@@ -259,8 +270,8 @@ std::string RunGnuplot(const TempDir& dir, const std::string& script, const std:
   if (message.empty()) {
     svg = ReadText(svg_path);
     if (svg.find("</svg>") == std::string::npos) {
-      message = "gnuplot wrote no complete SVG: " +
-                LastLines(ReadText(dir.path() / "stderr.txt"), 600);
+      message =
+          "gnuplot wrote no complete SVG: " + LastLines(ReadText(dir.path() / "stderr.txt"), 600);
     }
   }
   if (!message.empty()) {
@@ -269,6 +280,12 @@ std::string RunGnuplot(const TempDir& dir, const std::string& script, const std:
       info->message = message;
     }
     return ErrorSvg(title, message, std::min(width, 900), 140);
+  }
+  // gnuplot's "<title>gnuplot_plot_N</title>" would show as a meaningless tooltip.
+  for (std::size_t pos = 0; (pos = svg.find("<title>gnuplot_plot_", pos)) != std::string::npos;) {
+    const std::size_t end = svg.find("</title>", pos);
+    if (end == std::string::npos) break;
+    svg.erase(pos, end + 8 - pos);
   }
   // Embedded bitmaps (heat maps) must stay crisp when the browser scales them.
   for (std::size_t pos = 0; (pos = svg.find("<image ", pos)) != std::string::npos; pos += 7) {
@@ -337,8 +354,8 @@ void MarkerCommands(std::ostringstream& s, const std::vector<Marker>& vertical,
   }
   for (const auto& m : horizontal) {
     if (!Finite(m.value)) continue;
-    s << "set arrow from graph 0, first " << Num(m.value) << " to graph 1, first "
-      << Num(m.value) << " nohead lc rgb '#606060' dt 2 lw 1 front\n";
+    s << "set arrow from graph 0, first " << Num(m.value) << " to graph 1, first " << Num(m.value)
+      << " nohead lc rgb '#606060' dt 2 lw 1 front\n";
     if (!m.label.empty()) {
       s << "set label " << Quote(m.label) << " at graph 0.01, first " << Num(m.value)
         << " left offset 0,0.6 textcolor rgb '#404040' boxed front\n";
@@ -375,8 +392,8 @@ Bins ComputeBins(const std::vector<double>& values, int bins,
   int n_bins = bins;
   if (n_bins <= 0) {
     const double n = static_cast<double>(v.size());
-    const double iqr = v[static_cast<std::size_t>(0.75 * (n - 1))] -
-                       v[static_cast<std::size_t>(0.25 * (n - 1))];
+    const double iqr =
+        v[static_cast<std::size_t>(0.75 * (n - 1))] - v[static_cast<std::size_t>(0.25 * (n - 1))];
     if (iqr > 0.0) {
       const double h = 2.0 * iqr / std::cbrt(n);
       n_bins = static_cast<int>(std::ceil((hi - lo) / h));
@@ -404,12 +421,17 @@ Bins ComputeBins(const std::vector<double>& values, int bins,
 
 std::string WithStyle(Series::Style style) {
   switch (style) {
-    case Series::kPoints: return "with points pt 7 ps 0.5";
-    case Series::kLinesPoints: return "with linespoints pt 7 ps 0.5";
-    case Series::kImpulses: return "with impulses";
-    case Series::kSteps: return "with steps";
+    case Series::kPoints:
+      return "with points pt 7 ps 0.5";
+    case Series::kLinesPoints:
+      return "with linespoints pt 7 ps 0.5";
+    case Series::kImpulses:
+      return "with impulses";
+    case Series::kSteps:
+      return "with steps";
     case Series::kLines:
-    default: return "with lines";
+    default:
+      return "with lines";
   }
 }
 
@@ -447,13 +469,12 @@ std::string ErrorSvg(const std::string& title, const std::string& message, int w
     << "\" fill=\"#fff8f0\" stroke=\"#d08030\" stroke-width=\"2\"/>\n";
   s << "<text x=\"12\" y=\"26\" font-family=\"Arial,sans-serif\" font-size=\"15\" "
        "font-weight=\"bold\" fill=\"#803000\">"
-    << XmlEscape("Plot not drawn" + (title.empty() ? std::string() : ": " + title))
-    << "</text>\n";
+    << XmlEscape("Plot not drawn" + (title.empty() ? std::string() : ": " + title)) << "</text>\n";
   int y = 50;
   for (const auto& line : lines) {
     s << "<text x=\"12\" y=\"" << y
-      << "\" font-family=\"Arial,sans-serif\" font-size=\"12\" fill=\"#402000\">"
-      << XmlEscape(line) << "</text>\n";
+      << "\" font-family=\"Arial,sans-serif\" font-size=\"12\" fill=\"#402000\">" << XmlEscape(line)
+      << "</text>\n";
     y += 16;
   }
   s << "</svg>\n";
@@ -463,8 +484,8 @@ std::string ErrorSvg(const std::string& title, const std::string& message, int w
 bool GnuplotAvailable(const RenderOptions& options) {
   try {
     TempDir dir;
-    ProcessResult r = RunProcess({GnuplotExecutable(options), "--version"},
-                                 dir.path() / "out.txt", dir.path() / "err.txt", 30.0);
+    ProcessResult r = RunProcess({GnuplotExecutable(options), "--version"}, dir.path() / "out.txt",
+                                 dir.path() / "err.txt", 30.0);
     return r.started && !r.timed_out && r.exit_code == 0;
   } catch (const std::exception&) {
     return false;
@@ -529,102 +550,105 @@ void DecimateMinMax(const std::vector<double>& x, const std::vector<double>& y,
 // ---------------------------------------------------------------------------
 
 std::string RenderSvg(const Plot& plot, const RenderOptions& options, RenderInfo* info) {
-  return Render(plot.title, plot.width_px, plot.height_px, options, info,
-                [&](const fs::path& dir, RenderInfo* out) {
-    CheckRange(plot.x_range, "x_range");
-    CheckRange(plot.y_range, "y_range");
-    CheckRange(plot.y2_range, "y2_range");
-    std::ostringstream s;
-    s << "set title " << Quote(plot.title) << "\n";
-    s << "set xlabel " << Quote(plot.x_label) << "\n";
-    s << "set ylabel " << Quote(plot.y_label) << "\n";
-    s << "set grid xtics ytics ls 100\n";
-    if (plot.legend_position == "off") {
-      s << "set key off\n";
-    } else {
-      // Only letters and spaces: a position, never arbitrary gnuplot code.
-      std::string pos;
-      for (char c : plot.legend_position) {
-        if (std::isalpha(static_cast<unsigned char>(c)) || c == ' ') pos += c;
-      }
-      s << "set key " << (pos.empty() ? "top right" : pos) << "\n";
-    }
-    if (plot.log_x) s << "set logscale x\n";
-    if (plot.log_y) s << "set logscale y" << "\n";
-    if (plot.x_range) s << "set xrange " << RangeText(*plot.x_range) << "\n";
-    if (plot.y_range) s << "set yrange " << RangeText(*plot.y_range) << "\n";
-    // Data extent per y axis, to leave a margin so that lines at the extremes
-    // do not disappear into the border.
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    if (plot.equal_axes) s << "set size ratio -1\n";
-    const bool y2 = std::any_of(plot.series.begin(), plot.series.end(),
-                                [](const Series& se) { return se.axis == 2; });
-    if (y2) {
-      s << "set ytics nomirror\nset y2tics\n";
-      s << "set y2label " << Quote(plot.y2_label) << "\n";
-      if (plot.log_y) s << "set logscale y2\n";
-      if (plot.y2_range) s << "set y2range " << RangeText(*plot.y2_range) << "\n";
-    }
-    MarkerCommands(s, plot.vertical_markers, plot.horizontal_markers);
-
-    std::vector<std::string> parts;
-    std::vector<double> xd, yd;
-    for (std::size_t k = 0; k < plot.series.size(); ++k) {
-      const Series& se = plot.series[k];
-      if (se.x.size() != se.y.size()) {
-        throw InputError("series '" + se.label + "' has " + std::to_string(se.x.size()) +
-                         " x values but " + std::to_string(se.y.size()) + " y values");
-      }
-      if (se.axis != 1 && se.axis != 2) {
-        throw InputError("series '" + se.label + "': axis = " + std::to_string(se.axis) +
-                         ", expected 1 (left) or 2 (right)");
-      }
-      DecimateMinMax(se.x, se.y, options.max_points, &xd, &yd);
-      std::string data;
-      data.reserve(xd.size() * 24);
-      std::size_t finite = 0;
-      bool last_blank = true;
-      for (std::size_t i = 0; i < xd.size(); ++i) {
-        if (Finite(xd[i]) && Finite(yd[i])) {
-          if (se.axis == 1 || se.axis == 2) {
-            lo[se.axis] = std::min(lo[se.axis], yd[i]);
-            hi[se.axis] = std::max(hi[se.axis], yd[i]);
+  return Render(
+      plot.title, plot.width_px, plot.height_px, options, info,
+      [&](const fs::path& dir, RenderInfo* out) {
+        CheckRange(plot.x_range, "x_range");
+        CheckRange(plot.y_range, "y_range");
+        CheckRange(plot.y2_range, "y2_range");
+        std::ostringstream s;
+        s << "set title " << Quote(plot.title) << "\n";
+        s << "set xlabel " << Quote(plot.x_label) << "\n";
+        s << "set ylabel " << Quote(plot.y_label) << "\n";
+        s << "set grid xtics ytics ls 100\n";
+        if (plot.legend_position == "off") {
+          s << "set key off\n";
+        } else {
+          // Only letters and spaces: a position, never arbitrary gnuplot code.
+          std::string pos;
+          for (char c : plot.legend_position) {
+            if (std::isalpha(static_cast<unsigned char>(c)) || c == ' ') pos += c;
           }
-          data += Num(xd[i]);
-          data += ' ';
-          data += Num(yd[i]);
-          data += '\n';
-          ++finite;
-          last_blank = false;
-        } else if (!last_blank) {
-          data += '\n';  // one blank line: a break in the line
-          last_blank = true;
+          s << "set key " << (pos.empty() ? "top right" : pos) << "\n";
         }
-      }
-      if (finite == 0) continue;  // gnuplot fails on a file with no points
-      out->points_drawn += finite;
-      const fs::path file = dir / ("series" + std::to_string(k) + ".dat");
-      WriteText(file, data);
-      std::ostringstream p;
-      p << Quote(file.string()) << " using 1:2 axes x1y" << se.axis << " " << WithStyle(se.style)
-        << " lw " << Num(se.line_width) << " lc rgb " << Quote(AutoColor(se.color, k)) << " "
-        << TitleOrNot(se.label);
-      parts.push_back(p.str());
-    }
-    if (parts.empty()) throw InputError("no data to plot (all series empty or non-finite)");
-    for (int axis = 1; axis <= 2; ++axis) {
-      const bool given = axis == 1 ? plot.y_range.has_value() : plot.y2_range.has_value();
-      if (given || plot.log_y || !(lo[axis] <= hi[axis])) continue;
-      double pad = 0.04 * (hi[axis] - lo[axis]);
-      if (pad == 0.0) pad = lo[axis] == 0.0 ? 0.5 : 0.05 * std::abs(lo[axis]);
-      s << "set " << (axis == 1 ? "yrange [" : "y2range [") << Num(lo[axis] - pad) << ":"
-        << Num(hi[axis] + pad) << "]\n";
-    }
-    s << "plot ";
-    for (std::size_t i = 0; i < parts.size(); ++i) s << (i ? ", \\\n     " : "") << parts[i];
-    s << "\n";
-    return s.str();
-  });
+        if (plot.log_x) s << "set logscale x\n";
+        if (plot.log_y)
+          s << "set logscale y"
+            << "\n";
+        if (plot.x_range) s << "set xrange " << RangeText(*plot.x_range) << "\n";
+        if (plot.y_range) s << "set yrange " << RangeText(*plot.y_range) << "\n";
+        // Data extent per y axis, to leave a margin so that lines at the extremes
+        // do not disappear into the border.
+        double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+        if (plot.equal_axes) s << "set size ratio -1\n";
+        const bool y2 = std::any_of(plot.series.begin(), plot.series.end(),
+                                    [](const Series& se) { return se.axis == 2; });
+        if (y2) {
+          s << "set ytics nomirror\nset y2tics\n";
+          s << "set y2label " << Quote(plot.y2_label) << "\n";
+          if (plot.log_y) s << "set logscale y2\n";
+          if (plot.y2_range) s << "set y2range " << RangeText(*plot.y2_range) << "\n";
+        }
+        MarkerCommands(s, plot.vertical_markers, plot.horizontal_markers);
+
+        std::vector<std::string> parts;
+        std::vector<double> xd, yd;
+        for (std::size_t k = 0; k < plot.series.size(); ++k) {
+          const Series& se = plot.series[k];
+          if (se.x.size() != se.y.size()) {
+            throw InputError("series '" + se.label + "' has " + std::to_string(se.x.size()) +
+                             " x values but " + std::to_string(se.y.size()) + " y values");
+          }
+          if (se.axis != 1 && se.axis != 2) {
+            throw InputError("series '" + se.label + "': axis = " + std::to_string(se.axis) +
+                             ", expected 1 (left) or 2 (right)");
+          }
+          DecimateMinMax(se.x, se.y, options.max_points, &xd, &yd);
+          std::string data;
+          data.reserve(xd.size() * 24);
+          std::size_t finite = 0;
+          bool last_blank = true;
+          for (std::size_t i = 0; i < xd.size(); ++i) {
+            if (Finite(xd[i]) && Finite(yd[i])) {
+              if (se.axis == 1 || se.axis == 2) {
+                lo[se.axis] = std::min(lo[se.axis], yd[i]);
+                hi[se.axis] = std::max(hi[se.axis], yd[i]);
+              }
+              data += Num(xd[i]);
+              data += ' ';
+              data += Num(yd[i]);
+              data += '\n';
+              ++finite;
+              last_blank = false;
+            } else if (!last_blank) {
+              data += '\n';  // one blank line: a break in the line
+              last_blank = true;
+            }
+          }
+          if (finite == 0) continue;  // gnuplot fails on a file with no points
+          out->points_drawn += finite;
+          const fs::path file = dir / ("series" + std::to_string(k) + ".dat");
+          WriteText(file, data);
+          std::ostringstream p;
+          p << Quote(file.string()) << " using 1:2 axes x1y" << se.axis << " "
+            << WithStyle(se.style) << " lw " << Num(se.line_width) << " lc rgb "
+            << Quote(AutoColor(se.color, k)) << " " << TitleOrNot(se.label);
+          parts.push_back(p.str());
+        }
+        if (parts.empty()) throw InputError("no data to plot (all series empty or non-finite)");
+        for (int axis = 1; axis <= 2; ++axis) {
+          const bool given = axis == 1 ? plot.y_range.has_value() : plot.y2_range.has_value();
+          if (given || plot.log_y || !(lo[axis] <= hi[axis])) continue;
+          double pad = 0.04 * (hi[axis] - lo[axis]);
+          if (pad == 0.0) pad = lo[axis] == 0.0 ? 0.5 : 0.05 * std::abs(lo[axis]);
+          s << "set " << (axis == 1 ? "yrange [" : "y2range [") << Num(lo[axis] - pad) << ":"
+            << Num(hi[axis] + pad) << "]\n";
+        }
+        s << "plot ";
+        for (std::size_t i = 0; i < parts.size(); ++i) s << (i ? ", \\\n     " : "") << parts[i];
+        s << "\n";
+        return s.str();
+      });
 }
 
 // ---------------------------------------------------------------------------
@@ -632,100 +656,101 @@ std::string RenderSvg(const Plot& plot, const RenderOptions& options, RenderInfo
 // ---------------------------------------------------------------------------
 
 std::string RenderSvg(const BarChart& chart, const RenderOptions& options, RenderInfo* info) {
-  return Render(chart.title, chart.width_px, chart.height_px, options, info,
-                [&](const fs::path& dir, RenderInfo* out) {
-    CheckRange(chart.y_range, "y_range");
-    const std::size_t nc = chart.categories.size();
-    const std::size_t ng = chart.groups.size();
-    if (nc == 0 || ng == 0) throw InputError("bar chart has no categories or no groups");
-    double vmin = 0.0, vmax = 0.0;
-    for (const auto& g : chart.groups) {
-      if (g.values.size() != nc) {
-        throw InputError("bar group '" + g.name + "' has " + std::to_string(g.values.size()) +
-                         " values, expected one per category (" + std::to_string(nc) + ")");
-      }
-      if (g.low.size() != g.high.size() || (!g.low.empty() && g.low.size() != nc)) {
-        throw InputError("bar group '" + g.name + "': error bars need low and high with " +
-                         std::to_string(nc) + " values each (or both empty)");
-      }
-      for (double v : g.values) {
-        if (Finite(v)) {
-          vmin = std::min(vmin, v);
-          vmax = std::max(vmax, v);
+  return Render(
+      chart.title, chart.width_px, chart.height_px, options, info,
+      [&](const fs::path& dir, RenderInfo* out) {
+        CheckRange(chart.y_range, "y_range");
+        const std::size_t nc = chart.categories.size();
+        const std::size_t ng = chart.groups.size();
+        if (nc == 0 || ng == 0) throw InputError("bar chart has no categories or no groups");
+        double vmin = 0.0, vmax = 0.0;
+        for (const auto& g : chart.groups) {
+          if (g.values.size() != nc) {
+            throw InputError("bar group '" + g.name + "' has " + std::to_string(g.values.size()) +
+                             " values, expected one per category (" + std::to_string(nc) + ")");
+          }
+          if (g.low.size() != g.high.size() || (!g.low.empty() && g.low.size() != nc)) {
+            throw InputError("bar group '" + g.name + "': error bars need low and high with " +
+                             std::to_string(nc) + " values each (or both empty)");
+          }
+          for (double v : g.values) {
+            if (Finite(v)) {
+              vmin = std::min(vmin, v);
+              vmax = std::max(vmax, v);
+            }
+          }
         }
-      }
-    }
-    std::ostringstream s;
-    s << "set title " << Quote(chart.title) << "\n";
-    s << "set ylabel " << Quote(chart.y_label) << "\n";
-    s << "set grid ytics ls 100\n";
-    s << "set xzeroaxis lt 1 lc rgb '#404040' lw 1\n";
-    s << "set style fill solid 0.85 border lc rgb '#303030'\n";
-    s << "set key top right\n";
-    s << "set xrange [-0.6:" << Num(static_cast<double>(nc) - 0.4) << "]\n";
-    for (const auto& g : chart.groups) {  // error bar ends count for the range
-      for (std::size_t i = 0; i < g.low.size(); ++i) {
-        if (Finite(g.low[i]) && Finite(g.high[i])) {
-          vmin = std::min({vmin, g.low[i], g.high[i]});
-          vmax = std::max({vmax, g.low[i], g.high[i]});
+        std::ostringstream s;
+        s << "set title " << Quote(chart.title) << "\n";
+        s << "set ylabel " << Quote(chart.y_label) << "\n";
+        s << "set grid ytics ls 100\n";
+        s << "set xzeroaxis lt 1 lc rgb '#404040' lw 1\n";
+        s << "set style fill solid 0.85 border lc rgb '#303030'\n";
+        s << "set key top right\n";
+        s << "set xrange [-0.6:" << Num(static_cast<double>(nc) - 0.4) << "]\n";
+        for (const auto& g : chart.groups) {  // error bar ends count for the range
+          for (std::size_t i = 0; i < g.low.size(); ++i) {
+            if (Finite(g.low[i]) && Finite(g.high[i])) {
+              vmin = std::min({vmin, g.low[i], g.high[i]});
+              vmax = std::max({vmax, g.low[i], g.high[i]});
+            }
+          }
         }
-      }
-    }
-    if (chart.y_range) {
-      s << "set yrange " << RangeText(*chart.y_range) << "\n";
-    } else {
-      if (vmin == vmax) vmax = 1.0;  // all zero
-      const double pad = 0.06 * (vmax - vmin);
-      s << "set yrange [" << Num(vmin < 0.0 ? vmin - pad : 0.0) << ":"
-        << Num(vmax > 0.0 ? vmax + pad : 0.0) << "]\n";
-    }
-    std::size_t label_chars = 0;
-    for (const auto& c : chart.categories) label_chars += c.size() + 2;
-    const bool rotate = label_chars * 7 > static_cast<std::size_t>(chart.width_px) * 8 / 10;
-    s << "set xtics scale 0 " << (rotate ? "rotate by 30 right " : "") << "(";
-    for (std::size_t i = 0; i < nc; ++i) {
-      s << (i ? ", " : "") << Quote(chart.categories[i]) << " " << i;
-    }
-    s << ")\n";
-    const double w = 0.8 / static_cast<double>(ng);
-    std::vector<std::string> parts;
-    for (std::size_t g = 0; g < ng; ++g) {
-      const auto& grp = chart.groups[g];
-      std::string bars, errs;
-      for (std::size_t i = 0; i < nc; ++i) {
-        const double x = static_cast<double>(i) - 0.4 + w * (static_cast<double>(g) + 0.5);
-        if (Finite(grp.values[i])) {
-          bars += Num(x) + " " + Num(grp.values[i]) + " " + Num(w) + "\n";
-          ++out->points_drawn;
+        if (chart.y_range) {
+          s << "set yrange " << RangeText(*chart.y_range) << "\n";
+        } else {
+          if (vmin == vmax) vmax = 1.0;  // all zero
+          const double pad = 0.06 * (vmax - vmin);
+          s << "set yrange [" << Num(vmin < 0.0 ? vmin - pad : 0.0) << ":"
+            << Num(vmax > 0.0 ? vmax + pad : 0.0) << "]\n";
         }
-        if (!grp.low.empty() && Finite(grp.low[i]) && Finite(grp.high[i])) {
-          // Drawn as three segments (x0 y0 dx dy): the bar and its two whiskers.
-          const double lo = grp.low[i], hi = grp.high[i], ww = 0.15 * w;
-          errs += Num(x) + " " + Num(lo) + " 0 " + Num(hi - lo) + "\n";
-          errs += Num(x - ww) + " " + Num(lo) + " " + Num(2 * ww) + " 0\n";
-          errs += Num(x - ww) + " " + Num(hi) + " " + Num(2 * ww) + " 0\n";
+        std::size_t label_chars = 0;
+        for (const auto& c : chart.categories) label_chars += c.size() + 2;
+        const bool rotate = label_chars * 7 > static_cast<std::size_t>(chart.width_px) * 8 / 10;
+        s << "set xtics scale 0 " << (rotate ? "rotate by 30 right " : "") << "(";
+        for (std::size_t i = 0; i < nc; ++i) {
+          s << (i ? ", " : "") << Quote(chart.categories[i]) << " " << i;
         }
-      }
-      const std::string color = AutoColor(grp.color, g);
-      if (!bars.empty()) {
-        const fs::path f = dir / ("bars" + std::to_string(g) + ".dat");
-        WriteText(f, bars);
-        parts.push_back(Quote(f.string()) + " using 1:2:3 with boxes lc rgb " + Quote(color) +
-                        " " + TitleOrNot(grp.name));
-      }
-      if (!errs.empty()) {
-        const fs::path f = dir / ("errors" + std::to_string(g) + ".dat");
-        WriteText(f, errs);
-        parts.push_back(Quote(f.string()) +
-                        " using 1:2:3:4 with vectors nohead lc rgb '#000000' lw 1.2 notitle");
-      }
-    }
-    if (parts.empty()) throw InputError("no data to plot (all bar values non-finite)");
-    s << "plot ";
-    for (std::size_t i = 0; i < parts.size(); ++i) s << (i ? ", \\\n     " : "") << parts[i];
-    s << "\n";
-    return s.str();
-  });
+        s << ")\n";
+        const double w = 0.8 / static_cast<double>(ng);
+        std::vector<std::string> parts;
+        for (std::size_t g = 0; g < ng; ++g) {
+          const auto& grp = chart.groups[g];
+          std::string bars, errs;
+          for (std::size_t i = 0; i < nc; ++i) {
+            const double x = static_cast<double>(i) - 0.4 + w * (static_cast<double>(g) + 0.5);
+            if (Finite(grp.values[i])) {
+              bars += Num(x) + " " + Num(grp.values[i]) + " " + Num(w) + "\n";
+              ++out->points_drawn;
+            }
+            if (!grp.low.empty() && Finite(grp.low[i]) && Finite(grp.high[i])) {
+              // Drawn as three segments (x0 y0 dx dy): the bar and its two whiskers.
+              const double lo = grp.low[i], hi = grp.high[i], ww = 0.15 * w;
+              errs += Num(x) + " " + Num(lo) + " 0 " + Num(hi - lo) + "\n";
+              errs += Num(x - ww) + " " + Num(lo) + " " + Num(2 * ww) + " 0\n";
+              errs += Num(x - ww) + " " + Num(hi) + " " + Num(2 * ww) + " 0\n";
+            }
+          }
+          const std::string color = AutoColor(grp.color, g);
+          if (!bars.empty()) {
+            const fs::path f = dir / ("bars" + std::to_string(g) + ".dat");
+            WriteText(f, bars);
+            parts.push_back(Quote(f.string()) + " using 1:2:3 with boxes lc rgb " + Quote(color) +
+                            " " + TitleOrNot(grp.name));
+          }
+          if (!errs.empty()) {
+            const fs::path f = dir / ("errors" + std::to_string(g) + ".dat");
+            WriteText(f, errs);
+            parts.push_back(Quote(f.string()) +
+                            " using 1:2:3:4 with vectors nohead lc rgb '#000000' lw 1.2 notitle");
+          }
+        }
+        if (parts.empty()) throw InputError("no data to plot (all bar values non-finite)");
+        s << "plot ";
+        for (std::size_t i = 0; i < parts.size(); ++i) s << (i ? ", \\\n     " : "") << parts[i];
+        s << "\n";
+        return s.str();
+      });
 }
 
 // ---------------------------------------------------------------------------
@@ -733,41 +758,42 @@ std::string RenderSvg(const BarChart& chart, const RenderOptions& options, Rende
 // ---------------------------------------------------------------------------
 
 std::string RenderSvg(const Histogram& h, const RenderOptions& options, RenderInfo* info) {
-  return Render(h.title, h.width_px, h.height_px, options, info,
-                [&](const fs::path& dir, RenderInfo* out) {
-    CheckRange(h.range, "range");
-    if (h.bins < 0 || h.bins > 100000) {
-      throw InputError("histogram bins = " + std::to_string(h.bins) +
-                       ", expected 0 (automatic) to 100000");
-    }
-    const Bins b = ComputeBins(h.values, h.bins, h.range, h.normalize);
-    if (b.center.empty()) throw InputError("no data to plot (no finite values)");
-    std::string data;
-    for (std::size_t k = 0; k < b.center.size(); ++k) {
-      data += Num(b.center[k]) + " " + Num(b.count[k]) + " " + Num(b.width[k]) + "\n";
-    }
-    out->points_drawn = b.used;
-    const fs::path f = dir / "hist.dat";
-    WriteText(f, data);
-    std::string title = h.title;
-    title += (title.empty() ? "" : " ") + std::string("(n = ") + std::to_string(b.used);
-    if (b.skipped) title += ", " + std::to_string(b.skipped) + " non-finite skipped";
-    const std::size_t outside = h.values.size() - b.skipped - b.used;
-    if (outside) title += ", " + std::to_string(outside) + " outside the range";
-    title += ")";
-    std::ostringstream s;
-    s << "set title " << Quote(title) << "\n";
-    s << "set xlabel " << Quote(h.x_label) << "\n";
-    s << "set ylabel " << Quote(h.normalize ? "probability density (1/x unit)" : "count") << "\n";
-    s << "set grid xtics ytics ls 100\n";
-    s << "set key off\n";
-    s << "set yrange [0:*]\n";
-    s << "set style fill solid 0.75 border lc rgb '#303030'\n";
-    MarkerCommands(s, h.vertical_markers, {});
-    s << "plot " << Quote(f.string()) << " using 1:2:3 with boxes lc rgb "
-      << Quote(h.color.empty() ? std::string(kColors[0]) : h.color) << " notitle\n";
-    return s.str();
-  });
+  return Render(
+      h.title, h.width_px, h.height_px, options, info, [&](const fs::path& dir, RenderInfo* out) {
+        CheckRange(h.range, "range");
+        if (h.bins < 0 || h.bins > 100000) {
+          throw InputError("histogram bins = " + std::to_string(h.bins) +
+                           ", expected 0 (automatic) to 100000");
+        }
+        const Bins b = ComputeBins(h.values, h.bins, h.range, h.normalize);
+        if (b.center.empty()) throw InputError("no data to plot (no finite values)");
+        std::string data;
+        for (std::size_t k = 0; k < b.center.size(); ++k) {
+          data += Num(b.center[k]) + " " + Num(b.count[k]) + " " + Num(b.width[k]) + "\n";
+        }
+        out->points_drawn = b.used;
+        const fs::path f = dir / "hist.dat";
+        WriteText(f, data);
+        std::string title = h.title;
+        title += (title.empty() ? "" : " ") + std::string("(n = ") + std::to_string(b.used);
+        if (b.skipped) title += ", " + std::to_string(b.skipped) + " non-finite skipped";
+        const std::size_t outside = h.values.size() - b.skipped - b.used;
+        if (outside) title += ", " + std::to_string(outside) + " outside the range";
+        title += ")";
+        std::ostringstream s;
+        s << "set title " << Quote(title) << "\n";
+        s << "set xlabel " << Quote(h.x_label) << "\n";
+        s << "set ylabel " << Quote(h.normalize ? "probability density (1/x unit)" : "count")
+          << "\n";
+        s << "set grid xtics ytics ls 100\n";
+        s << "set key off\n";
+        s << "set yrange [0:*]\n";
+        s << "set style fill solid 0.75 border lc rgb '#303030'\n";
+        MarkerCommands(s, h.vertical_markers, {});
+        s << "plot " << Quote(f.string()) << " using 1:2:3 with boxes lc rgb "
+          << Quote(h.color.empty() ? std::string(kColors[0]) : h.color) << " notitle\n";
+        return s.str();
+      });
 }
 
 // ---------------------------------------------------------------------------
@@ -805,8 +831,8 @@ void CheckAxis(const std::vector<double>& c, const char* name) {
   if (c.empty()) throw InputError(std::string("heat map: no ") + name + " values");
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (!Finite(c[i]) || (i > 0 && !(c[i] > c[i - 1]))) {
-      throw InputError(std::string("heat map: ") + name + "[" + std::to_string(i) + "] = " +
-                       Num(c[i]) + ", expected finite, strictly increasing values");
+      throw InputError(std::string("heat map: ") + name + "[" + std::to_string(i) +
+                       "] = " + Num(c[i]) + ", expected finite, strictly increasing values");
     }
   }
 }
@@ -814,89 +840,89 @@ void CheckAxis(const std::vector<double>& c, const char* name) {
 }  // namespace
 
 std::string RenderSvg(const HeatMap& m, const RenderOptions& options, RenderInfo* info) {
-  return Render(m.title, m.width_px, m.height_px, options, info,
-                [&](const fs::path& dir, RenderInfo* out) {
-    CheckAxis(m.x, "x");
-    CheckAxis(m.y, "y");
-    CheckRange(m.z_range, "z_range");
-    const std::size_t nx = m.x.size(), ny = m.y.size();
-    if (m.z.size() != nx * ny) {
-      throw InputError("heat map: z has " + std::to_string(m.z.size()) + " values, expected " +
-                       std::to_string(ny) + " x " + std::to_string(nx) + " = " +
-                       std::to_string(nx * ny) + " (ny rows of nx, row-major)");
-    }
-    double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
-    for (double z : m.z) {
-      if (Finite(z)) {
-        zmin = std::min(zmin, z);
-        zmax = std::max(zmax, z);
-      }
-    }
-    if (!(zmin <= zmax)) throw InputError("no data to plot (all z values non-finite)");
-    const std::vector<double> ex = CellEdges(m.x), ey = CellEdges(m.y);
-    // Small or non-uniform grids: one rectangle per cell (crisp in every SVG
-    // viewer). Large uniform grids: one embedded bitmap (compact).
-    const bool image = nx * ny > kMaxHeatMapRectangles && Uniform(m.x) && Uniform(m.y);
-    std::string data;
-    data.reserve(nx * ny * 40);
-    for (std::size_t j = 0; j < ny; ++j) {
-      for (std::size_t i = 0; i < nx; ++i) {
-        const double z = m.z[j * nx + i];
-        if (image) {
-          data += Num(m.x[i]) + " " + Num(m.y[j]) + " " + (Finite(z) ? Num(z) : "NaN") + "\n";
-        } else if (Finite(z)) {
-          data += Num(m.x[i]) + " " + Num(m.y[j]) + " " + Num(ex[i]) + " " + Num(ex[i + 1]) + " " +
-                  Num(ey[j]) + " " + Num(ey[j + 1]) + " " + Num(z) + "\n";
+  return Render(
+      m.title, m.width_px, m.height_px, options, info, [&](const fs::path& dir, RenderInfo* out) {
+        CheckAxis(m.x, "x");
+        CheckAxis(m.y, "y");
+        CheckRange(m.z_range, "z_range");
+        const std::size_t nx = m.x.size(), ny = m.y.size();
+        if (m.z.size() != nx * ny) {
+          throw InputError("heat map: z has " + std::to_string(m.z.size()) + " values, expected " +
+                           std::to_string(ny) + " x " + std::to_string(nx) + " = " +
+                           std::to_string(nx * ny) + " (ny rows of nx, row-major)");
         }
-        out->points_drawn += Finite(z);
-      }
-      if (image) data += "\n";
-    }
-    const fs::path f = dir / "map.dat";
-    WriteText(f, data);
-    std::ostringstream s;
-    s << "set title " << Quote(m.title) << "\n";
-    s << "set xlabel " << Quote(m.x_label) << "\n";
-    s << "set ylabel " << Quote(m.y_label) << "\n";
-    s << "set cblabel " << Quote(m.cb_label) << "\n";
-    s << "set key off\nset tics out\nset border front\n";
-    s << "set xrange [" << Num(ex.front()) << ":" << Num(ex.back()) << "]\n";
-    s << "set yrange [" << Num(ey.front()) << ":" << Num(ey.back()) << "]\n";
-    switch (m.palette) {
-      case HeatMap::kGray:
-        s << "set palette gray\n";
-        break;
-      case HeatMap::kCoolWarm:
-        s << "set palette defined (0 '#3b4cc0', 0.5 '#f2f2f2', 1 '#b40426')\n";
-        break;
-      case HeatMap::kRedToGreen:
-        s << "set palette defined (0 '#d73027', 0.5 '#fee08b', 1 '#1a9850')\n";
-        break;
-      case HeatMap::kViridis:
-      default:
-        s << "set palette defined (0 '#440154', 0.25 '#3b528b', 0.5 '#21918c', "
-             "0.75 '#5ec962', 1 '#fde725')\n";
-    }
-    if (m.z_range) {
-      s << "set cbrange " << RangeText(*m.z_range) << "\n";
-    } else if (m.palette == HeatMap::kCoolWarm) {
-      const double a = std::max({std::abs(zmin), std::abs(zmax), 1e-300});
-      s << "set cbrange [" << Num(-a) << ":" << Num(a) << "]\n";
-    } else if (zmin == zmax) {
-      const double half = zmin == 0.0 ? 0.5 : 0.05 * std::abs(zmin);
-      s << "set cbrange [" << Num(zmin - half) << ":" << Num(zmax + half) << "]\n";
-    } else {
-      s << "set cbrange [" << Num(zmin) << ":" << Num(zmax) << "]\n";
-    }
-    if (image) {
-      s << "plot " << Quote(f.string()) << " using 1:2:3 with image notitle\n";
-    } else {
-      s << "set style fill solid 1.0 noborder\n";
-      s << "plot " << Quote(f.string())
-        << " using 1:2:3:4:5:6:7 with boxxyerror fc palette notitle\n";
-    }
-    return s.str();
-  });
+        double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
+        for (double z : m.z) {
+          if (Finite(z)) {
+            zmin = std::min(zmin, z);
+            zmax = std::max(zmax, z);
+          }
+        }
+        if (!(zmin <= zmax)) throw InputError("no data to plot (all z values non-finite)");
+        const std::vector<double> ex = CellEdges(m.x), ey = CellEdges(m.y);
+        // Small or non-uniform grids: one rectangle per cell (crisp in every SVG
+        // viewer). Large uniform grids: one embedded bitmap (compact).
+        const bool image = nx * ny > kMaxHeatMapRectangles && Uniform(m.x) && Uniform(m.y);
+        std::string data;
+        data.reserve(nx * ny * 40);
+        for (std::size_t j = 0; j < ny; ++j) {
+          for (std::size_t i = 0; i < nx; ++i) {
+            const double z = m.z[j * nx + i];
+            if (image) {
+              data += Num(m.x[i]) + " " + Num(m.y[j]) + " " + (Finite(z) ? Num(z) : "NaN") + "\n";
+            } else if (Finite(z)) {
+              data += Num(m.x[i]) + " " + Num(m.y[j]) + " " + Num(ex[i]) + " " + Num(ex[i + 1]) +
+                      " " + Num(ey[j]) + " " + Num(ey[j + 1]) + " " + Num(z) + "\n";
+            }
+            out->points_drawn += Finite(z);
+          }
+          if (image) data += "\n";
+        }
+        const fs::path f = dir / "map.dat";
+        WriteText(f, data);
+        std::ostringstream s;
+        s << "set title " << Quote(m.title) << "\n";
+        s << "set xlabel " << Quote(m.x_label) << "\n";
+        s << "set ylabel " << Quote(m.y_label) << "\n";
+        s << "set cblabel " << Quote(m.cb_label) << "\n";
+        s << "set key off\nset tics out\nset border front\n";
+        s << "set xrange [" << Num(ex.front()) << ":" << Num(ex.back()) << "]\n";
+        s << "set yrange [" << Num(ey.front()) << ":" << Num(ey.back()) << "]\n";
+        switch (m.palette) {
+          case HeatMap::kGray:
+            s << "set palette gray\n";
+            break;
+          case HeatMap::kCoolWarm:
+            s << "set palette defined (0 '#3b4cc0', 0.5 '#f2f2f2', 1 '#b40426')\n";
+            break;
+          case HeatMap::kRedToGreen:
+            s << "set palette defined (0 '#d73027', 0.5 '#fee08b', 1 '#1a9850')\n";
+            break;
+          case HeatMap::kViridis:
+          default:
+            s << "set palette defined (0 '#440154', 0.25 '#3b528b', 0.5 '#21918c', "
+                 "0.75 '#5ec962', 1 '#fde725')\n";
+        }
+        if (m.z_range) {
+          s << "set cbrange " << RangeText(*m.z_range) << "\n";
+        } else if (m.palette == HeatMap::kCoolWarm) {
+          const double a = std::max({std::abs(zmin), std::abs(zmax), 1e-300});
+          s << "set cbrange [" << Num(-a) << ":" << Num(a) << "]\n";
+        } else if (zmin == zmax) {
+          const double half = zmin == 0.0 ? 0.5 : 0.05 * std::abs(zmin);
+          s << "set cbrange [" << Num(zmin - half) << ":" << Num(zmax + half) << "]\n";
+        } else {
+          s << "set cbrange [" << Num(zmin) << ":" << Num(zmax) << "]\n";
+        }
+        if (image) {
+          s << "plot " << Quote(f.string()) << " using 1:2:3 with image notitle\n";
+        } else {
+          s << "set style fill solid 1.0 noborder\n";
+          s << "plot " << Quote(f.string())
+            << " using 1:2:3:4:5:6:7 with boxxyerror fc palette notitle\n";
+        }
+        return s.str();
+      });
 }
 
 // ---------------------------------------------------------------------------
@@ -907,122 +933,123 @@ std::string RenderSvg(const ScatterMatrix& sm, const RenderOptions& options, Ren
   const int nv = static_cast<int>(sm.columns.size());
   const int cell = std::clamp(sm.cell_px, 60, 1000);
   const int size = std::clamp(nv * cell + 90, 200, 4000);
-  return Render(sm.title, size, size + 30, options, info,
-                [&](const fs::path& dir, RenderInfo* out) {
-    if (nv == 0) throw InputError("scatter matrix has no variables");
-    if (sm.names.size() != sm.columns.size()) {
-      throw InputError("scatter matrix: " + std::to_string(sm.names.size()) + " names but " +
-                       std::to_string(nv) + " columns");
-    }
-    const std::size_t n = sm.columns[0].size();
-    for (int v = 0; v < nv; ++v) {
-      if (sm.columns[v].size() != n) {
-        throw InputError("scatter matrix: column '" + sm.names[v] + "' has " +
-                         std::to_string(sm.columns[v].size()) + " values, expected " +
-                         std::to_string(n));
-      }
-    }
-    for (std::size_t h : sm.highlight) {
-      if (h >= n) {
-        throw InputError("scatter matrix: highlight index " + std::to_string(h) +
-                         " is beyond the " + std::to_string(n) + " rows");
-      }
-    }
-    // Axis range per variable, padded by 5 %.
-    std::vector<std::pair<double, double>> range(nv);
-    for (int v = 0; v < nv; ++v) {
-      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-      for (double d : sm.columns[v]) {
-        if (Finite(d)) {
-          lo = std::min(lo, d);
-          hi = std::max(hi, d);
+  return Render(
+      sm.title, size, size + 30, options, info, [&](const fs::path& dir, RenderInfo* out) {
+        if (nv == 0) throw InputError("scatter matrix has no variables");
+        if (sm.names.size() != sm.columns.size()) {
+          throw InputError("scatter matrix: " + std::to_string(sm.names.size()) + " names but " +
+                           std::to_string(nv) + " columns");
         }
-      }
-      if (!(lo <= hi)) {
-        lo = 0.0;
-        hi = 1.0;
-      } else if (lo == hi) {
-        const double half = lo == 0.0 ? 0.5 : 0.05 * std::abs(lo);
-        lo -= half;
-        hi += half;
-      } else {
-        const double pad = 0.05 * (hi - lo);
-        lo -= pad;
-        hi += pad;
-      }
-      range[v] = {lo, hi};
-    }
-    auto row_text = [&](std::size_t r) {
-      std::string line;
-      for (int v = 0; v < nv; ++v) {
-        const double d = sm.columns[v][r];
-        line += (v ? " " : "") + (Finite(d) ? Num(d) : std::string("NaN"));
-      }
-      return line + "\n";
-    };
-    std::string data, hl;
-    for (std::size_t r = 0; r < n; ++r) data += row_text(r);
-    for (std::size_t h : sm.highlight) hl += row_text(h);
-    out->points_drawn = n;
-    const fs::path fdata = dir / "points.dat";
-    const fs::path fhl = dir / "highlight.dat";
-    WriteText(fdata, data);
-    if (!hl.empty()) WriteText(fhl, hl);
+        const std::size_t n = sm.columns[0].size();
+        for (int v = 0; v < nv; ++v) {
+          if (sm.columns[v].size() != n) {
+            throw InputError("scatter matrix: column '" + sm.names[v] + "' has " +
+                             std::to_string(sm.columns[v].size()) + " values, expected " +
+                             std::to_string(n));
+          }
+        }
+        for (std::size_t h : sm.highlight) {
+          if (h >= n) {
+            throw InputError("scatter matrix: highlight index " + std::to_string(h) +
+                             " is beyond the " + std::to_string(n) + " rows");
+          }
+        }
+        // Axis range per variable, padded by 5 %.
+        std::vector<std::pair<double, double>> range(nv);
+        for (int v = 0; v < nv; ++v) {
+          double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+          for (double d : sm.columns[v]) {
+            if (Finite(d)) {
+              lo = std::min(lo, d);
+              hi = std::max(hi, d);
+            }
+          }
+          if (!(lo <= hi)) {
+            lo = 0.0;
+            hi = 1.0;
+          } else if (lo == hi) {
+            const double half = lo == 0.0 ? 0.5 : 0.05 * std::abs(lo);
+            lo -= half;
+            hi += half;
+          } else {
+            const double pad = 0.05 * (hi - lo);
+            lo -= pad;
+            hi += pad;
+          }
+          range[v] = {lo, hi};
+        }
+        auto row_text = [&](std::size_t r) {
+          std::string line;
+          for (int v = 0; v < nv; ++v) {
+            const double d = sm.columns[v][r];
+            if (v) line += ' ';
+            line += Finite(d) ? Num(d) : std::string("NaN");
+          }
+          line += '\n';
+          return line;
+        };
+        std::string data, hl;
+        for (std::size_t r = 0; r < n; ++r) data += row_text(r);
+        for (std::size_t h : sm.highlight) hl += row_text(h);
+        out->points_drawn = n;
+        const fs::path fdata = dir / "points.dat";
+        const fs::path fhl = dir / "highlight.dat";
+        WriteText(fdata, data);
+        if (!hl.empty()) WriteText(fhl, hl);
 
-    std::ostringstream s;
-    std::string title = sm.title;
-    if (!sm.highlight.empty()) {
-      title += (title.empty() ? "" : "  ") + std::string("(red: ") + sm.highlight_label + ")";
-    }
-    s << "set key off\n";
-    s << "set grid xtics ytics ls 100\n";
-    s << "set tics font ',9' scale 0.5\n";
-    s << "set xtics rotate by 30 right\n";
-    s << "set style fill solid 0.75 border lc rgb '#303030'\n";
-    s << "set datafile missing 'NaN'\n";
-    const double left = 0.10, right = nv > 1 ? 0.93 : 0.98, bottom = 0.10, top = 0.94;
-    s << "set multiplot layout " << nv << "," << nv << " title " << Quote(title)
-      << " margins " << left << "," << right << "," << bottom << "," << top
-      << " spacing 0.012,0.012\n";
-    for (int i = 0; i < nv; ++i) {      // row: y variable
-      for (int j = 0; j < nv; ++j) {    // column: x variable
-        s << "set xlabel " << Quote(i == nv - 1 ? sm.names[j] : "") << " font ',10'\n";
-        s << "set ylabel " << Quote(j == 0 ? sm.names[i] : "") << " font ',10'\n";
-        s << "set format x " << (i == nv - 1 ? "'%g'" : "''") << "\n";
-        s << "set xrange " << RangeText(range[j]) << "\n";
-        if (i == j) {
-          const Bins b = ComputeBins(sm.columns[i], 0, range[i], false);
-          std::string hd;
-          for (std::size_t k = 0; k < b.center.size(); ++k) {
-            hd += Num(b.center[k]) + " " + Num(b.count[k]) + " " + Num(b.width[k]) + "\n";
-          }
-          if (hd.empty()) hd = Num(range[i].first) + " 0 1\n";
-          const fs::path fh = dir / ("hist" + std::to_string(i) + ".dat");
-          WriteText(fh, hd);
-          s << "set format y ''\nset yrange [0:*]\n";
-          s << "plot " << Quote(fh.string()) << " using 1:2:3 with boxes lc rgb '" << kColors[0]
-            << "' notitle\n";
-        } else {
-          s << "set format y " << (j == 0 ? "'%g'" : "''") << "\n";
-          s << "set yrange " << RangeText(range[i]) << "\n";
-          if (i == 0 && j == nv - 1) {
-            // Row 0 starts with a histogram: show its y scale on the right.
-            s << "set y2range " << RangeText(range[0]) << "\nset y2tics\nset format y2 '%g'\n";
-          }
-          s << "plot " << Quote(fdata.string()) << " using " << j + 1 << ":" << i + 1
-            << " with points pt 7 ps 0.35 lc rgb '" << kColors[0] << "' notitle";
-          if (!hl.empty()) {
-            s << ", " << Quote(fhl.string()) << " using " << j + 1 << ":" << i + 1
-              << " with points pt 7 ps 0.7 lc rgb '#d62728' notitle";
-          }
-          s << "\n";
-          if (i == 0 && j == nv - 1) s << "unset y2tics\n";
+        std::ostringstream s;
+        std::string title = sm.title;
+        if (!sm.highlight.empty()) {
+          title += (title.empty() ? "" : "  ") + std::string("(red: ") + sm.highlight_label + ")";
         }
-      }
-    }
-    s << "unset multiplot\n";
-    return s.str();
-  });
+        s << "set key off\n";
+        s << "set grid xtics ytics ls 100\n";
+        s << "set tics font ',9' scale 0.5\n";
+        s << "set xtics rotate by 30 right\n";
+        s << "set style fill solid 0.75 border lc rgb '#303030'\n";
+        s << "set datafile missing 'NaN'\n";
+        const double left = 0.10, right = nv > 1 ? 0.93 : 0.98, bottom = 0.10, top = 0.94;
+        s << "set multiplot layout " << nv << "," << nv << " title " << Quote(title) << " margins "
+          << left << "," << right << "," << bottom << "," << top << " spacing 0.012,0.012\n";
+        for (int i = 0; i < nv; ++i) {    // row: y variable
+          for (int j = 0; j < nv; ++j) {  // column: x variable
+            s << "set xlabel " << Quote(i == nv - 1 ? sm.names[j] : "") << " font ',10'\n";
+            s << "set ylabel " << Quote(j == 0 ? sm.names[i] : "") << " font ',10'\n";
+            s << "set format x " << (i == nv - 1 ? "'%g'" : "''") << "\n";
+            s << "set xrange " << RangeText(range[j]) << "\n";
+            if (i == j) {
+              const Bins b = ComputeBins(sm.columns[i], 0, range[i], false);
+              std::string hd;
+              for (std::size_t k = 0; k < b.center.size(); ++k) {
+                hd += Num(b.center[k]) + " " + Num(b.count[k]) + " " + Num(b.width[k]) + "\n";
+              }
+              if (hd.empty()) hd = Num(range[i].first) + " 0 1\n";
+              const fs::path fh = dir / ("hist" + std::to_string(i) + ".dat");
+              WriteText(fh, hd);
+              s << "set format y ''\nset yrange [0:*]\n";
+              s << "plot " << Quote(fh.string()) << " using 1:2:3 with boxes lc rgb '" << kColors[0]
+                << "' notitle\n";
+            } else {
+              s << "set format y " << (j == 0 ? "'%g'" : "''") << "\n";
+              s << "set yrange " << RangeText(range[i]) << "\n";
+              if (i == 0 && j == nv - 1) {
+                // Row 0 starts with a histogram: show its y scale on the right.
+                s << "set y2range " << RangeText(range[0]) << "\nset y2tics\nset format y2 '%g'\n";
+              }
+              s << "plot " << Quote(fdata.string()) << " using " << j + 1 << ":" << i + 1
+                << " with points pt 7 ps 0.35 lc rgb '" << kColors[0] << "' notitle";
+              if (!hl.empty()) {
+                s << ", " << Quote(fhl.string()) << " using " << j + 1 << ":" << i + 1
+                  << " with points pt 7 ps 0.7 lc rgb '#d62728' notitle";
+              }
+              s << "\n";
+              if (i == 0 && j == nv - 1) s << "unset y2tics\n";
+            }
+          }
+        }
+        s << "unset multiplot\n";
+        return s.str();
+      });
 }
 
 }  // namespace sprung::report

@@ -215,8 +215,8 @@ void WriteXlsx(const std::filesystem::path& path, const std::vector<NamedTable>&
       throw InputError("cannot write '" + path.string() + "', sheet '" + s.name + "': " + e.what());
     }
     if (s.table.rows.size() + 1 > kXlsxMaxRows || s.table.columns.size() > kXlsxMaxCols) {
-      throw InputError("cannot write '" + path.string() + "', sheet '" + s.name + "': " +
-                       std::to_string(s.table.rows.size()) + " rows x " +
+      throw InputError("cannot write '" + path.string() + "', sheet '" + s.name +
+                       "': " + std::to_string(s.table.rows.size()) + " rows x " +
                        std::to_string(s.table.columns.size()) +
                        " columns exceed the Excel limits (1048575 data rows, 16384 columns); "
                        "write CSV instead");
@@ -247,9 +247,8 @@ void WriteXlsx(const std::filesystem::path& path, const std::vector<NamedTable>&
     std::set<std::string> used;  // case-insensitive, as Excel compares names
     for (std::size_t si = 0; si < sheets.size(); ++si) {
       const Table& t = sheets[si].table;
-      std::string base = SanitizeSheetName(sheets[si].name.empty()
-                                               ? "Sheet" + std::to_string(si + 1)
-                                               : sheets[si].name);
+      std::string base = SanitizeSheetName(
+          sheets[si].name.empty() ? "Sheet" + std::to_string(si + 1) : sheets[si].name);
       std::string name = base;
       for (int k = 2; used.count(Lower(name)); ++k) {
         const std::string suffix = " (" + std::to_string(k) + ")";
@@ -257,7 +256,8 @@ void WriteXlsx(const std::filesystem::path& path, const std::vector<NamedTable>&
       }
       used.insert(Lower(name));
       lxw_worksheet* ws = workbook_add_worksheet(wb, name.c_str());
-      if (!ws) throw InputError("cannot write '" + path.string() + "': bad sheet name '" + name + "'");
+      if (!ws)
+        throw InputError("cannot write '" + path.string() + "': bad sheet name '" + name + "'");
 
       std::vector<std::size_t> width(t.columns.size(), 8);
       for (std::size_t c = 0; c < t.columns.size(); ++c) {
@@ -295,8 +295,8 @@ void WriteXlsx(const std::filesystem::path& path, const std::vector<NamedTable>&
             }
           }
           Check(err, path,
-                "sheet '" + name + "' row " + std::to_string(r + 1) + " column '" +
-                    t.columns[c] + "'");
+                "sheet '" + name + "' row " + std::to_string(r + 1) + " column '" + t.columns[c] +
+                    "'");
           width[c] = std::max(width[c], len + 1);
         }
       }

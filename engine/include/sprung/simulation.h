@@ -58,6 +58,7 @@ struct SimulationResult {
   std::vector<Response> responses;   ///< empty if !ok
   TimeSeries series;                 ///< when options.time_series
   std::vector<Pose> poses;           ///< when options.record_poses
+  std::vector<double> final_state;  ///< state vector at the last time reached
   IntegrationStats stats;
   long rhs_evals_total = 0;          ///< incl. output evaluations
   double wall_time_s = 0.0;

@@ -44,8 +44,12 @@ std::string JoinNames(const std::vector<std::string>& names) {
 
 std::string Where(const std::filesystem::path& path, std::size_t line) {
   std::string s = path.string();
-  if (line > 0) s += ":" + std::to_string(line);
-  return s + ": ";
+  if (line > 0) {
+    s += ':';
+    s += std::to_string(line);
+  }
+  s += ": ";
+  return s;
 }
 
 bool IsMissingMarker(std::string_view cell) {
@@ -53,13 +57,6 @@ bool IsMissingMarker(std::string_view cell) {
   if (cell.size() != 3) return false;
   const auto lo = [](char c) { return c >= 'A' && c <= 'Z' ? char(c - 'A' + 'a') : c; };
   return lo(cell[0]) == 'n' && lo(cell[1]) == 'a' && lo(cell[2]) == 'n';
-}
-
-bool AllBlank(const std::vector<std::string>& cells) {
-  for (const auto& c : cells) {
-    if (!detail::Trim(c).empty()) return false;
-  }
-  return true;
 }
 
 // Counts `sep` outside double quotes.
@@ -192,6 +189,9 @@ CsvTable ParseCsv(std::string_view text, const std::filesystem::path& virtual_pa
   std::size_t header_line = 0;
   std::size_t line_no = 0;
   std::size_t pos = 0;
+  std::vector<std::string_view> views;  // cells of the current line
+  std::vector<std::string> quoted;      // storage for unquoted cells
+  std::string scratch;                  // a cell with its decimal comma replaced
 
   while (pos < text.size()) {
     // Next line: ends at \n, \r\n or a lone \r.
@@ -249,6 +249,11 @@ CsvTable ParseCsv(std::string_view text, const std::filesystem::path& virtual_pa
       }
       for (auto& n : names) n = std::string(detail::Trim(n));
       while (!names.empty() && names.back().empty()) names.pop_back();
+      if (names.empty()) {
+        throw InputError(Where(virtual_path, line_no) +
+                         "the header line has no column names (expected e.g. "
+                         "'time_s,pressure_pa')");
+      }
       std::size_t numeric = 0;
       for (std::size_t c = 0; c < names.size(); ++c) {
         if (names[c].empty()) {
@@ -267,7 +272,7 @@ CsvTable ParseCsv(std::string_view text, const std::filesystem::path& virtual_pa
         if (decimal_comma && cell.find(',') != std::string::npos) cell[cell.find(',')] = '.';
         if (detail::ParseStrictNumber(cell, &v, nullptr)) ++numeric;
       }
-      if (!names.empty() && numeric == names.size()) {
+      if (numeric == names.size()) {
         throw InputError(Where(virtual_path, line_no) +
                          "the first line looks like numbers; expected a header line of column "
                          "names (e.g. 'time_s,pressure_pa')");
@@ -289,52 +294,76 @@ CsvTable ParseCsv(std::string_view text, const std::filesystem::path& virtual_pa
       continue;
     }
 
-    std::vector<std::string> cells;
-    try {
-      cells = SplitCsvLine(line, sep);
-    } catch (const InputError& e) {
-      throw InputError(Where(virtual_path, line_no) + e.what());
+    // Fast path without quotes: views into the text, no allocation per cell.
+    views.clear();
+    if (line.find('"') == std::string_view::npos) {
+      std::size_t start = 0;
+      for (;;) {
+        const std::size_t k = line.find(sep, start);
+        if (k == std::string_view::npos) {
+          views.push_back(line.substr(start));
+          break;
+        }
+        views.push_back(line.substr(start, k - start));
+        start = k + 1;
+      }
+    } else {
+      try {
+        quoted = SplitCsvLine(line, sep);
+      } catch (const InputError& e) {
+        throw InputError(Where(virtual_path, line_no) + e.what());
+      }
+      for (const auto& q : quoted) views.emplace_back(q);
     }
-    if (AllBlank(cells)) continue;  // e.g. ",,," left by a spreadsheet
-    std::size_t count = cells.size();
-    while (count > ncols && detail::Trim(cells[count - 1]).empty()) --count;
+    bool blank = true;
+    for (const auto& v : views) blank = blank && detail::Trim(v).empty();
+    if (blank) continue;  // e.g. ",,," left by a spreadsheet
+    std::size_t count = views.size();
+    while (count > ncols && detail::Trim(views[count - 1]).empty()) --count;
     if (count != ncols) {
-      throw InputError(Where(virtual_path, line_no) + std::to_string(count) + " cells, expected " +
-                       std::to_string(ncols) + " as in the header (line " +
-                       std::to_string(header_line) + ": " + JoinNames(table.columns) +
-                       "; separator " + SeparatorName(sep) + ")");
+      std::string msg = Where(virtual_path, line_no) + std::to_string(count) +
+                        (count == 1 ? " cell" : " cells") + ", expected " + std::to_string(ncols) +
+                        " as in the header (line " + std::to_string(header_line) + ": " +
+                        JoinNames(table.columns) + "; separator " + SeparatorName(sep) + ")";
+      if (count == 1 && detail::Trim(views[0]).find_first_of(" \t;,") != std::string_view::npos) {
+        msg += "; is this line separated differently from the header?";
+      }
+      throw InputError(msg);
     }
     for (std::size_t c = 0; c < ncols; ++c) {
-      std::string cell(detail::Trim(cells[c]));
+      std::string_view cell = detail::Trim(views[c]);
       double v = 0.0;
       if (IsMissingMarker(cell)) {
         if (!options.allow_missing) {
-          throw InputError(Where(virtual_path, line_no) + "column '" + table.columns[c] +
-                           "': " + (cell.empty() ? std::string("empty cell") : "'" + cell + "'") +
-                           ", a number is required");
+          throw InputError(
+              Where(virtual_path, line_no) + "column '" + table.columns[c] +
+              "': " + (cell.empty() ? std::string("empty cell") : "'" + std::string(cell) + "'") +
+              ", a number is required");
         }
         v = std::numeric_limits<double>::quiet_NaN();
       } else {
         std::string why;
-        const std::size_t comma = cell.find(',');
         bool ok = true;
-        if (decimal_comma && comma != std::string::npos) {
-          if (cell.find('.') != std::string::npos) {
+        const std::size_t comma = cell.find(',');
+        if (decimal_comma && comma != std::string_view::npos) {
+          if (cell.find('.') != std::string_view::npos) {
             ok = false;
             why = "not a number (both '.' and ',' in it)";
           } else {
-            cell[comma] = '.';
+            scratch.assign(cell);
+            scratch[comma] = '.';
+            cell = scratch;
           }
         }
         if (ok) ok = detail::ParseStrictNumber(cell, &v, &why);
         if (!ok) {
+          const std::string_view raw = detail::Trim(views[c]);
           std::string msg = Where(virtual_path, line_no) + "column '" + table.columns[c] +
-                            "': " + detail::QuoteForMessage(detail::Trim(cells[c]), 40) + " is " +
-                            why;
+                            "': " + detail::QuoteForMessage(raw, 40) + " is " + why;
           if (why.find("comma") != std::string::npos && sep == ',') {
             msg += " (the separator is ','; write decimals with a point or use ';' as separator)";
-          } else if (cell.find(' ') != std::string::npos ||
-                     (sep != '\t' && cell.find('\t') != std::string::npos)) {
+          } else if (raw.find(' ') != std::string_view::npos ||
+                     (sep != '\t' && raw.find('\t') != std::string_view::npos)) {
             msg += " (values must be separated by " + SeparatorName(sep) + ")";
           }
           throw InputError(msg);

@@ -16,6 +16,7 @@ struct UnitInfo {
   Unit unit;
   bool has_angle = false;  ///< contains rad, deg, rev, rpm... (angles are dimensionless)
   bool is_offset = false;  ///< degC / degF (an offset unit, only valid alone)
+  bool has_hertz = false;  ///< contains Hz (cycles, not radians, per second)
 };
 
 /// ParseUnit with the extra flags. Throws InputError naming the token.

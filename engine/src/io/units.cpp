@@ -386,6 +386,7 @@ struct Acc {
   long long dim[5] = {0, 0, 0, 0, 0};
   bool angle = false;
   bool offset_unit = false;
+  bool hertz = false;
   double offset = 0.0;
   int factors = 0;  // number of unit factors combined (for degC checks)
 };
@@ -418,6 +419,7 @@ class UnitParser {
                               static_cast<int>(acc.dim[4])};
     info.has_angle = acc.angle;
     info.is_offset = acc.offset_unit;
+    info.has_hertz = acc.hertz;
     return info;
   }
 
@@ -459,6 +461,7 @@ class UnitParser {
       if (r.dim[k] > kMaxExponent || r.dim[k] < -kMaxExponent) Fail("power too large");
     }
     r.angle = a.angle || b.angle;
+    r.hertz = a.hertz || b.hertz;
     r.offset_unit = a.offset_unit || b.offset_unit;
     r.offset = a.offset_unit ? a.offset : b.offset;
     r.factors = a.factors + b.factors;
@@ -627,6 +630,7 @@ class UnitParser {
       acc.dim[3] = u->dim.K;
       acc.dim[4] = u->dim.A;
       acc.angle = u->angle;
+      acc.hertz = u->dim == kFrequency && !u->angle;
       acc.offset_unit = u->is_offset;
       acc.offset = u->offset;
       acc.factors = 1;
@@ -804,10 +808,14 @@ class QuantityParser {
     }
     SkipSpaces();
     if (!(i_ < t_.size() && t_[i_] == close)) {
-      if (i_ < t_.size() && ScanNumber(t_.substr(i_)) > 0) {
-        Fail("separate the values with commas");
+      if (i_ < t_.size() && (ScanNumber(t_.substr(i_)) > 0 || t_[i_] == ';')) {
+        Fail("separate the values with commas (',')");
       }
-      Fail(std::string("missing '") + close + "'");
+      if (i_ < t_.size()) {
+        Fail(std::string("expected ',' or '") + close + "' at position " + std::to_string(i_ + 1) +
+             ", got " + QuoteForMessage(t_.substr(i_, 1)));
+      }
+      Fail(std::string("missing '") + close + "' at the end");
     }
     ++i_;
     return n;
@@ -876,6 +884,18 @@ Quantity ParseQuantity(std::string_view text, std::string_view expected_unit) {
                      FormatDimension(expected.unit.dim) + "), got " +
                      detail::QuoteForMessage(trimmed) + " (" + FormatDimension(given.unit.dim) +
                      ")");
+  }
+  // Hz counts cycles, rad/s and rpm count radians: both are s^-1 in SI, but
+  // taking one for the other is off by 2 pi. Refuse the mix.
+  const bool given_cycles = given.has_hertz && !given.has_angle;
+  const bool given_radians = given.has_angle && !given.has_hertz;
+  const bool want_cycles = expected.has_hertz && !expected.has_angle;
+  const bool want_radians = expected.has_angle && !expected.has_hertz;
+  if ((want_radians && given_cycles) || (want_cycles && given_radians)) {
+    throw InputError("value " + detail::QuoteForMessage(trimmed) + ": expected " +
+                     (want_radians ? "an angular quantity in " : "a frequency in ") + exp_name +
+                     ", got " + (given_cycles ? "cycles per second (Hz)" : "an angular speed") +
+                     "; 1 Hz = 2 pi rad/s = 60 rpm, write the value in " + exp_name);
   }
   q.si_values.reserve(raw.size());
   for (double v : raw) {

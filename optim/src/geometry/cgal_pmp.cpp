@@ -1,5 +1,6 @@
 // CGAL Polygon Mesh Processing: self-intersection, surface intersection,
 // corefinement union. Kept in one translation unit (CGAL headers are heavy).
+#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/intersection.h>
@@ -20,25 +21,28 @@ using Point = Kernel::Point_3;
 using SurfaceMesh = CGAL::Surface_mesh<Point>;
 namespace PMP = CGAL::Polygon_mesh_processing;
 
-bool BuildSurfaceMesh(const TriMesh& in, SurfaceMesh* out) {
-  std::vector<SurfaceMesh::Vertex_index> v;
+template <class Mesh>
+bool BuildSurfaceMesh(const TriMesh& in, Mesh* out) {
+  using P = typename Mesh::Point;
+  std::vector<typename Mesh::Vertex_index> v;
   v.reserve(in.vertices.size());
-  for (const auto& p : in.vertices) v.push_back(out->add_vertex(Point(p.x(), p.y(), p.z())));
+  for (const auto& p : in.vertices) v.push_back(out->add_vertex(P(p.x(), p.y(), p.z())));
   for (const auto& f : in.faces) {
     for (int k = 0; k < 3; ++k) {
       if (f[k] < 0 || f[k] >= static_cast<int>(v.size())) return false;
     }
     if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) return false;
-    if (out->add_face(v[f[0]], v[f[1]], v[f[2]]) == SurfaceMesh::null_face()) return false;
+    if (out->add_face(v[f[0]], v[f[1]], v[f[2]]) == Mesh::null_face()) return false;
   }
   return true;
 }
 
-TriMesh ToTriMesh(const SurfaceMesh& sm) {
+template <class Mesh>
+TriMesh ToTriMesh(const Mesh& sm) {
   TriMesh out;
-  std::map<SurfaceMesh::Vertex_index, int> index;
+  std::map<typename Mesh::Vertex_index, int> index;
   for (auto v : sm.vertices()) {
-    const Point& p = sm.point(v);
+    const auto& p = sm.point(v);
     index[v] = static_cast<int>(out.vertices.size());
     out.vertices.emplace_back(CGAL::to_double(p.x()), CGAL::to_double(p.y()),
                               CGAL::to_double(p.z()));
@@ -72,7 +76,11 @@ int SurfacesIntersect(const TriMesh& a, const TriMesh& b) {
 }
 
 bool CgalUnion(const TriMesh& a, const TriMesh& b, TriMesh* out) {
-  SurfaceMesh sa, sb, result;
+  // Exact constructions: intersection points are exact until the final
+  // rounding to double, which avoids the slivers/self-intersections that
+  // rounded constructions (Epick) produce on the pump-unit unions.
+  using ExactMesh = CGAL::Surface_mesh<CGAL::Exact_predicates_exact_constructions_kernel::Point_3>;
+  ExactMesh sa, sb, result;
   if (!BuildSurfaceMesh(a, &sa) || !BuildSurfaceMesh(b, &sb)) return false;
   bool ok = false;
   try {

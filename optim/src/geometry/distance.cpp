@@ -1,6 +1,7 @@
 // Bounding volume hierarchy for exact point-to-triangle-mesh distance.
 #include "sprung/geometry/distance.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>

@@ -1,6 +1,7 @@
 // Movement envelope: pose reduction + alpha wrap with offset.
 #include "sprung/geometry/envelope.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 

@@ -1,6 +1,7 @@
 // VTK legacy PolyData export and the (azimuth, height) shell gap map.
 #include "sprung/geometry/export.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

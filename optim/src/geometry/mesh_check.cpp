@@ -1,4 +1,5 @@
 // Mesh validity checks.
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

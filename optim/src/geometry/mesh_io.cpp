@@ -1,4 +1,5 @@
 // Mesh storage helpers, readers (STL, OFF, OBJ, PLY) and writers.
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <bit>

@@ -1,6 +1,7 @@
 // Parametric pump-unit and shell meshes, test primitives.
 #include "sprung/geometry/meshgen.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -216,7 +217,8 @@ void ShellParams::Validate() const {
     if (!ok) throw InputError("shell parameters: " + what);
   };
   need(a_m > 0 && b_m > 0 && c_lower_m > 0 && c_upper_m > 0, "semi-axes must be > 0");
-  need(exponent_xy >= 2.0 && exponent_z >= 2.0, "exponents must be >= 2 (convex shell)");
+  need(exponent_xy >= 2.0 && exponent_z_lower >= 2.0 && exponent_z_upper >= 2.0,
+       "exponents must be >= 2 (convex shell)");
   need(n_azimuth >= 8 && n_lower >= 2 && n_upper >= 2, "n_azimuth >= 8, n_lower, n_upper >= 2");
 }
 
@@ -289,10 +291,11 @@ TriMesh GenerateShell(const ShellParams& s) {
   s.Validate();
   Builder bld;
   const int na = s.n_azimuth;
-  const double ez = 2.0 / s.exponent_z, exy = 2.0 / s.exponent_xy;
+  const double exy = 2.0 / s.exponent_xy;
   auto point = [&](double phi, int k) {
     const double th = 2.0 * M_PI * k / na;
     const double c = phi < 0 ? s.c_lower_m : s.c_upper_m;
+    const double ez = 2.0 / (phi < 0 ? s.exponent_z_lower : s.exponent_z_upper);
     const double cp = SignedPow(std::cos(phi), ez);
     return Eigen::Vector3d(s.centre_m.x() + s.a_m * cp * SignedPow(std::cos(th), exy),
                            s.centre_m.y() + s.b_m * cp * SignedPow(std::sin(th), exy),
@@ -352,7 +355,7 @@ std::string ParamsToToml(const PumpUnitParams& p, const ShellParams& s) {
      << "\nresolution_mm = " << mm(p.resolution_m) << "\n\n[shell]\ncentre_mm = " << v3(s.centre_m)
      << "\na_mm = " << mm(s.a_m) << "\nb_mm = " << mm(s.b_m) << "\nc_lower_mm = " << mm(s.c_lower_m)
      << "\nc_upper_mm = " << mm(s.c_upper_m) << "\nexponent_xy = " << s.exponent_xy
-     << "\nexponent_z = " << s.exponent_z << "\nn_azimuth = " << s.n_azimuth
+     << "\nexponent_z_lower = " << s.exponent_z_lower << "\nexponent_z_upper = " << s.exponent_z_upper << "\nn_azimuth = " << s.n_azimuth
      << "\nn_lower = " << s.n_lower << "\nn_upper = " << s.n_upper << "\n";
   return os.str();
 }

@@ -2,6 +2,10 @@
 //
 //   sprung_meshgen --out DIR [--resolution-mm 4] [--n-azimuth 144]
 //                  [--n-lower 36] [--n-upper 36] [--no-union]
+//                  [--shell-a-mm A] [--shell-b-mm B] [--shell-c-lower-mm C]
+//                  [--shell-c-upper-mm C] [--shell-centre-x-mm X]
+//                  [--shell-centre-z-mm Z] [--shell-n-xy N]
+//                  [--shell-m-lower M] [--shell-m-upper M]
 //
 // Writes DIR/pump_unit.off, DIR/pump_unit.ply (with part labels),
 // DIR/shell.off (all in mm) and DIR/meshes.toml (scale and parameters),
@@ -38,6 +42,15 @@ int main(int argc, char** argv) {
       else if (a == "--n-lower") shell.n_lower = std::stoi(value());
       else if (a == "--n-upper") shell.n_upper = std::stoi(value());
       else if (a == "--no-union") do_union = false;
+      else if (a == "--shell-a-mm") shell.a_m = std::stod(value()) * 1e-3;
+      else if (a == "--shell-b-mm") shell.b_m = std::stod(value()) * 1e-3;
+      else if (a == "--shell-c-lower-mm") shell.c_lower_m = std::stod(value()) * 1e-3;
+      else if (a == "--shell-c-upper-mm") shell.c_upper_m = std::stod(value()) * 1e-3;
+      else if (a == "--shell-centre-x-mm") shell.centre_m.x() = std::stod(value()) * 1e-3;
+      else if (a == "--shell-centre-z-mm") shell.centre_m.z() = std::stod(value()) * 1e-3;
+      else if (a == "--shell-n-xy") shell.exponent_xy = std::stod(value());
+      else if (a == "--shell-m-lower") shell.exponent_z_lower = std::stod(value());
+      else if (a == "--shell-m-upper") shell.exponent_z_upper = std::stod(value());
       else throw sprung::InputError("sprung_meshgen: unknown argument '" + a + "' (see the source header for usage)");
     }
     if (out.empty()) throw sprung::InputError("sprung_meshgen: --out DIR is required");

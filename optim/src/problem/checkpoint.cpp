@@ -259,8 +259,8 @@ Checkpoint ReadCheckpoint(const std::filesystem::path& path) {
   return CheckpointFromJson(s.str(), path);
 }
 
-void CheckCheckpointMatches(const Checkpoint& cp, const Problem& problem,
-                            const std::string& solver, const std::filesystem::path& path) {
+void CheckCheckpointMatches(const Checkpoint& cp, const Problem& problem, const std::string& solver,
+                            const std::filesystem::path& path) {
   const std::string head = "checkpoint " + path.string() + " was written for a different run: ";
   const std::string tail = "; delete the file or choose another checkpoint_path";
   if (cp.solver != solver) {
@@ -304,8 +304,8 @@ void CheckCheckpointMatches(const Checkpoint& cp, const Problem& problem,
     const Constraint& a = cp.constraints[k];
     const Constraint& b = problem.constraints()[k];
     if (a.name != b.name) {
-      throw InputError(head + "constraint " + std::to_string(k) + " is '" + a.name +
-                       "' there, '" + b.name + "' here" + tail);
+      throw InputError(head + "constraint " + std::to_string(k) + " is '" + a.name + "' there, '" +
+                       b.name + "' here" + tail);
     }
     if (!same(a.lower, b.lower) || !same(a.upper, b.upper)) {
       throw InputError(head + "constraint '" + b.name + "' has bounds [" + Text(a.lower) + ", " +

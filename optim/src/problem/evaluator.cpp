@@ -81,8 +81,8 @@ void Evaluator::Record(const std::vector<double>& x, const Evaluation& e, bool r
     ++n_failed_;
     ++consecutive_failures_;
     if (failure_messages_.size() < kMaxFailureMessages) {
-      failure_messages_.push_back("evaluation " + std::to_string(entries_.size()) + " at x = " +
-                                  PointText(x) + " failed: " + e.message);
+      failure_messages_.push_back("evaluation " + std::to_string(entries_.size()) +
+                                  " at x = " + PointText(x) + " failed: " + e.message);
     }
     return;
   }
@@ -184,8 +184,8 @@ bool Evaluator::Gradient(const std::vector<double>& x, std::vector<double>& grad
       if (!cg->ok) {
         ++n_failed_;
         if (failure_messages_.size() < kMaxFailureMessages) {
-          failure_messages_.push_back("gradient at x = " + PointText(x) + " failed: " +
-                                      cg->message);
+          failure_messages_.push_back("gradient at x = " + PointText(x) +
+                                      " failed: " + cg->message);
         }
       }
       if (fresh) NotifyNew();

@@ -3,7 +3,6 @@
 // IO exceptions are stored and rethrown after OptimizeTNLP returns.
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <exception>
@@ -29,7 +28,9 @@ double ToIpoptBound(double b) {
 class SprungTnlp : public Ipopt::TNLP {
  public:
   explicit SprungTnlp(RunContext& ctx)
-      : ctx_(ctx), n_(ctx.problem().n()), m_(ctx.problem().m()),
+      : ctx_(ctx),
+        n_(ctx.problem().n()),
+        m_(ctx.problem().m()),
         last_x_(ctx.problem().InitialPoint()) {}
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
@@ -130,10 +131,10 @@ class SprungTnlp : public Ipopt::TNLP {
     }
   }
 
-  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number obj_value,
-                             Number inf_pr, Number inf_du, Number mu, Number d_norm,
-                             Number regularization_size, Number alpha_du, Number alpha_pr,
-                             Index ls_trials, const Ipopt::IpoptData* ip_data,
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number obj_value, Number inf_pr,
+                             Number inf_du, Number mu, Number d_norm, Number regularization_size,
+                             Number alpha_du, Number alpha_pr, Index ls_trials,
+                             const Ipopt::IpoptData* ip_data,
                              Ipopt::IpoptCalculatedQuantities* ip_cq) override {
     try {
       Evaluation e;
@@ -150,9 +151,9 @@ class SprungTnlp : public Ipopt::TNLP {
     }
   }
 
-  void finalize_solution(Ipopt::SolverReturn status, Index n, const Number* y,
-                         const Number* z_l, const Number* z_u, Index m, const Number* g,
-                         const Number* lambda, Number obj_value, const Ipopt::IpoptData* ip_data,
+  void finalize_solution(Ipopt::SolverReturn status, Index n, const Number* y, const Number* z_l,
+                         const Number* z_u, Index m, const Number* g, const Number* lambda,
+                         Number obj_value, const Ipopt::IpoptData* ip_data,
                          Ipopt::IpoptCalculatedQuantities* ip_cq) override {
     finalized_ = true;
     x_final_ = ctx_.ToUser(y);
@@ -208,8 +209,9 @@ Status MapStatus(Ipopt::ApplicationReturnStatus s, std::string* message) {
       *message = "Ipopt: feasible point found (square problem)";
       return Status::kSuccess;
     case Ipopt::Infeasible_Problem_Detected:
-      *message = "Ipopt: converged to a point of local infeasibility; the constraints may be "
-                 "inconsistent";
+      *message =
+          "Ipopt: converged to a point of local infeasibility; the constraints may be "
+          "inconsistent";
       return Status::kInfeasible;
     case Ipopt::Search_Direction_Becomes_Too_Small:
       *message = "Ipopt: search direction became too small";
@@ -262,9 +264,9 @@ Result SolveIpopt(const Problem& problem, const SolverOptions& options) {
     ctx.StoreException(std::current_exception());
   }
   if (!e0.ok || ctx.stopping()) {
-    Result r = ctx.Finish(Status::kEvaluationFailed,
-                          "the evaluation at the initial point failed: " + e0.message, x0, {}, {},
-                          {});
+    Result r =
+        ctx.Finish(Status::kEvaluationFailed,
+                   "the evaluation at the initial point failed: " + e0.message, x0, {}, {}, {});
     ctx.RethrowIfAny();
     return r;
   }
@@ -296,15 +298,16 @@ Result SolveIpopt(const Problem& problem, const SolverOptions& options) {
   ok = ok && opts->SetNumericValue("bound_relax_factor",
                                    std::min(1e-8, 0.1 * options.constraint_tol / max_bound));
   if (!ok) {
-    throw InputError("Ipopt rejected an option derived from SolverOptions (tol, constraint_tol, "
-                     "max_iterations, max_cpu_time_s, hessian_approximation, print_level)");
+    throw InputError(
+        "Ipopt rejected an option derived from SolverOptions (tol, constraint_tol, "
+        "max_iterations, max_cpu_time_s, hessian_approximation, print_level)");
   }
   Ipopt::ApplicationReturnStatus init = app->Initialize("");
   if (init != Ipopt::Solve_Succeeded) {
-    return ctx.Finish(Status::kSolverFailed,
-                      "Ipopt failed to initialise (code " + std::to_string(static_cast<int>(init)) +
-                          ")",
-                      x0, {}, {}, {});
+    return ctx.Finish(
+        Status::kSolverFailed,
+        "Ipopt failed to initialise (code " + std::to_string(static_cast<int>(init)) + ")", x0, {},
+        {}, {});
   }
   Ipopt::ApplicationReturnStatus s = app->OptimizeTNLP(tnlp);
   std::string message;

@@ -6,6 +6,7 @@
 // row the run is stopped.
 #include <nlopt.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -20,7 +21,7 @@ namespace {
 
 struct Row {
   std::size_t j;
-  double sign;   // +1: g - upper <= 0 (or g - target = 0); -1: lower - g <= 0
+  double sign;  // +1: g - upper <= 0 (or g - target = 0); -1: lower - g <= 0
   double bound;
 };
 
@@ -32,6 +33,7 @@ struct Data {
   int iteration = 0;
   std::vector<double> grad;
   std::vector<double> jac;
+  std::vector<double> last_objective_y;  // an "iteration" is an objective call at a new point
 };
 
 nlopt_algorithm AlgorithmFromName(const std::string& name) {
@@ -75,9 +77,13 @@ double Objective(unsigned n, const double* y, double* grad, void* data) {
     if (grad) {
       for (unsigned i = 0; i < n; ++i) grad[i] = d->grad[i] * d->ctx->scale()[i];
     }
-    ++d->iteration;
-    if (!d->ctx->OnIteration(d->iteration, d->ctx->ToUser(y), e.f, d->ctx->problem().Violation(e.g))) {
-      nlopt_force_stop(d->opt);
+    if (d->last_objective_y.size() != n || !std::equal(y, y + n, d->last_objective_y.begin())) {
+      d->last_objective_y.assign(y, y + n);
+      ++d->iteration;
+      if (!d->ctx->OnIteration(d->iteration, d->ctx->ToUser(y), e.f,
+                               d->ctx->problem().Violation(e.g))) {
+        nlopt_force_stop(d->opt);
+      }
     }
     return e.f;
   } catch (...) {
@@ -120,8 +126,7 @@ void Inequalities(unsigned m, double* result, unsigned n, const double* y, doubl
   Constraints(d->ineq, m, result, n, y, grad, d);
 }
 
-void Equalities(unsigned m, double* result, unsigned n, const double* y, double* grad,
-                void* data) {
+void Equalities(unsigned m, double* result, unsigned n, const double* y, double* grad, void* data) {
   auto* d = static_cast<Data*>(data);
   Constraints(d->eq, m, result, n, y, grad, d);
 }
@@ -181,8 +186,8 @@ bool IsNloptAlgorithm(const std::string& name) {
 Result SolveNlopt(const Problem& problem, const SolverOptions& options) {
   const std::size_t n = problem.n();
   const std::string name = options.algorithm;
-  const std::string solver_name = NeedsLocal(name) ? "nlopt:" + name + "+" + options.local_algorithm
-                                                   : "nlopt:" + name;
+  const std::string solver_name =
+      NeedsLocal(name) ? "nlopt:" + name + "+" + options.local_algorithm : "nlopt:" + name;
   const nlopt_algorithm alg = AlgorithmFromName(name);
   const bool global = name.size() > 1 && name[0] == 'G';
   if (global) {
@@ -222,7 +227,8 @@ Result SolveNlopt(const Problem& problem, const SolverOptions& options) {
   if (NeedsLocal(name)) {
     OptGuard local;
     local.opt = nlopt_create(AlgorithmFromName(options.local_algorithm), static_cast<unsigned>(n));
-    if (!local.opt) throw InputError("NLopt could not create local algorithm " + options.local_algorithm);
+    if (!local.opt)
+      throw InputError("NLopt could not create local algorithm " + options.local_algorithm);
     nlopt_set_xtol_rel(local.opt, options.tol);
     nlopt_set_ftol_rel(local.opt, options.tol);
     nlopt_set_local_optimizer(d.opt, local.opt);
@@ -268,9 +274,9 @@ Result SolveNlopt(const Problem& problem, const SolverOptions& options) {
     ctx.StoreException(std::current_exception());
   }
   if (!e0.ok || ctx.stopping()) {
-    Result r = ctx.Finish(Status::kEvaluationFailed,
-                          "the evaluation at the initial point failed: " + e0.message, x0, {}, {},
-                          {});
+    Result r =
+        ctx.Finish(Status::kEvaluationFailed,
+                   "the evaluation at the initial point failed: " + e0.message, x0, {}, {}, {});
     ctx.RethrowIfAny();
     return r;
   }

@@ -104,10 +104,10 @@ void EpsilonSweepOptions::Validate(const Problem& problem) const {
       throw InputError("epsilon sweep: eps_values[" + std::to_string(k) + "] is not finite");
     }
     if ((upper && eps < c.lower) || (!upper && eps > c.upper)) {
-      throw InputError("epsilon sweep: eps_values[" + std::to_string(k) + "] = " +
-                       std::to_string(eps) + " " + c.unit + " lies beyond the other bound of '" +
-                       c.name + "' [" + std::to_string(c.lower) + ", " + std::to_string(c.upper) +
-                       "]");
+      throw InputError("epsilon sweep: eps_values[" + std::to_string(k) +
+                       "] = " + std::to_string(eps) + " " + c.unit +
+                       " lies beyond the other bound of '" + c.name + "' [" +
+                       std::to_string(c.lower) + ", " + std::to_string(c.upper) + "]");
     }
   }
   solver.Validate();
@@ -137,8 +137,8 @@ EpsilonSweepResult EpsilonConstraintSweep(const Problem& problem,
     point.eps = eps;
     point.result = Solve(p, so);
     const Result& r = point.result;
-    point.objectives = {r.f, r.g.size() > options.constraint ? r.g[options.constraint]
-                                                             : std::nan("")};
+    point.objectives = {r.f,
+                        r.g.size() > options.constraint ? r.g[options.constraint] : std::nan("")};
     if (options.warm_start && r.x.size() == p.n() &&
         std::all_of(r.x.begin(), r.x.end(), [](double v) { return std::isfinite(v); })) {
       p.SetInitial(r.x);

@@ -31,8 +31,8 @@ void CheckConstraintBounds(const std::string& problem, const std::string& name, 
                      "': both bounds are infinite; give at least one finite bound");
   }
   if (lower == kInf || upper == -kInf) {
-    throw InputError("problem '" + problem + "', constraint '" + name +
-                     "': bounds [" + Num(lower) + ", " + Num(upper) + "] cannot be satisfied");
+    throw InputError("problem '" + problem + "', constraint '" + name + "': bounds [" + Num(lower) +
+                     ", " + Num(upper) + "] cannot be satisfied");
   }
 }
 
@@ -59,9 +59,8 @@ std::size_t Problem::AddVariable(const Variable& v) {
                      "' is used twice; variable names must be unique");
   }
   if (std::isnan(v.lower) || std::isnan(v.upper) || v.lower > v.upper) {
-    throw InputError("problem '" + name_ + "', variable '" + v.name + "': bounds [" +
-                     Num(v.lower) + ", " + Num(v.upper) + "] " + v.unit +
-                     " are invalid; expected lower <= upper");
+    throw InputError("problem '" + name_ + "', variable '" + v.name + "': bounds [" + Num(v.lower) +
+                     ", " + Num(v.upper) + "] " + v.unit + " are invalid; expected lower <= upper");
   }
   if (!std::isfinite(v.initial) || v.initial < v.lower || v.initial > v.upper) {
     throw InputError("problem '" + name_ + "', variable '" + v.name + "': initial value " +
@@ -69,8 +68,8 @@ std::size_t Problem::AddVariable(const Variable& v) {
                      ", " + Num(v.upper) + "]");
   }
   if (!(v.scale > 0.0) || !std::isfinite(v.scale)) {
-    throw InputError("problem '" + name_ + "', variable '" + v.name + "': scale " +
-                     Num(v.scale) + " must be a positive finite typical magnitude");
+    throw InputError("problem '" + name_ + "', variable '" + v.name + "': scale " + Num(v.scale) +
+                     " must be a positive finite typical magnitude");
   }
   variables_.push_back(v);
   return variables_.size() - 1;

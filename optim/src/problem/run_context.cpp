@@ -49,9 +49,9 @@ RunContext::RunContext(const Problem& problem, const SolverOptions& options,
     CheckCheckpointMatches(cp, problem, solver_name_, options.checkpoint_path);
     if (options.log) {
       options.log("[" + solver_name_ + "] resuming from checkpoint " +
-                  options.checkpoint_path.string() + ": " +
-                  std::to_string(cp.evaluations.size()) + " cached evaluations, iteration " +
-                  std::to_string(cp.iteration) + " reached before");
+                  options.checkpoint_path.string() + ": " + std::to_string(cp.evaluations.size()) +
+                  " cached evaluations, iteration " + std::to_string(cp.iteration) +
+                  " reached before");
     }
     evaluator_.Preload(std::move(cp.evaluations), std::move(cp.gradients));
   }
@@ -146,10 +146,9 @@ bool RunContext::OnIteration(int iteration, const std::vector<double>& x, double
   history_.push_back({iteration, evaluator_.n_evaluations(), f, violation, elapsed});
   if (options_.log && options_.log_every > 0 && iteration % options_.log_every == 0) {
     std::ostringstream line;
-    line << "[" << solver_name_ << "] iter " << iteration << ": "
-         << problem_.objective_name() << " = " << WithUnit(f, problem_.objective_unit())
-         << ", violation " << Fmt(violation, 3) << ", evaluations "
-         << evaluator_.n_evaluations();
+    line << "[" << solver_name_ << "] iter " << iteration << ": " << problem_.objective_name()
+         << " = " << WithUnit(f, problem_.objective_unit()) << ", violation " << Fmt(violation, 3)
+         << ", evaluations " << evaluator_.n_evaluations();
     if (evaluator_.n_replayed() > 0) line << " (" << evaluator_.n_replayed() << " replayed)";
     if (evaluator_.n_failed() > 0) line << ", failed " << evaluator_.n_failed();
     line << ", elapsed " << Fmt(elapsed, 3) << " s";
@@ -184,13 +183,13 @@ Result RunContext::Finish(Status status, std::string message, const std::vector<
   switch (stop_reason_) {
     case StopReason::kTimeBudget:
       status = Status::kTimeBudgetReached;
-      message = "time budget reached: " + Fmt(options_.time_budget_s, 4) + " s budget, stopped after " +
-                Fmt(Elapsed(), 4) + " s";
+      message = "time budget reached: " + Fmt(options_.time_budget_s, 4) +
+                " s budget, stopped after " + Fmt(Elapsed(), 4) + " s";
       break;
     case StopReason::kRequest:
       status = Status::kStoppedByRequest;
-      message = "stopped on request after " + std::to_string(evaluator_.n_evaluations()) +
-                " evaluations";
+      message =
+          "stopped on request after " + std::to_string(evaluator_.n_evaluations()) + " evaluations";
       break;
     case StopReason::kFailures:
       status = Status::kEvaluationFailed;
@@ -349,17 +348,17 @@ Result RunContext::Finish(Status status, std::string message, const std::vector<
           << " at its target " << WithUnit(ac.bound, c.unit) << ")";
         if (have_mult) {
           s << "; multiplier " << Fmt(lam, 3) << " means raising the target by one "
-            << UnitOr(c.unit, "unit") << " changes the objective by about " << Fmt(-lam, 3)
-            << " " << obj_unit;
+            << UnitOr(c.unit, "unit") << " changes the objective by about " << Fmt(-lam, 3) << " "
+            << obj_unit;
         }
       } else {
         s << "constraint '" << c.name << "' is active (g = " << WithUnit(ac.value, c.unit)
-          << " at its " << (a.lower ? "lower" : "upper") << " bound "
-          << WithUnit(ac.bound, c.unit) << ")";
+          << " at its " << (a.lower ? "lower" : "upper") << " bound " << WithUnit(ac.bound, c.unit)
+          << ")";
         if (have_mult) {
-          s << "; multiplier " << Fmt(ac.multiplier, 3)
-            << " means relaxing it by one " << UnitOr(c.unit, "unit")
-            << " lowers the objective by about " << Fmt(ac.multiplier, 3) << " " << obj_unit;
+          s << "; multiplier " << Fmt(ac.multiplier, 3) << " means relaxing it by one "
+            << UnitOr(c.unit, "unit") << " lowers the objective by about " << Fmt(ac.multiplier, 3)
+            << " " << obj_unit;
         }
       }
     }
@@ -374,8 +373,8 @@ Result RunContext::Finish(Status status, std::string message, const std::vector<
   r.n_failed_evaluations = evaluator_.n_failed();
   r.failures = evaluator_.failure_messages();
   if (r.n_failed_evaluations > 0 && !r.failures.empty()) {
-    message += "; " + std::to_string(r.n_failed_evaluations) + " evaluation(s) failed, first: " +
-               r.failures.front();
+    message += "; " + std::to_string(r.n_failed_evaluations) +
+               " evaluation(s) failed, first: " + r.failures.front();
   }
   r.n_iterations = iterations_;
   r.history = history_;

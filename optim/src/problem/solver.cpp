@@ -49,7 +49,8 @@ void SolverOptions::Validate() const {
     bad("constraint_tol", Num(constraint_tol), "a positive tolerance in constraint units");
   }
   if (max_iterations < 1) bad("max_iterations", std::to_string(max_iterations), "at least 1");
-  if (max_evaluations < 0) bad("max_evaluations", std::to_string(max_evaluations), ">= 0 (0: unlimited)");
+  if (max_evaluations < 0)
+    bad("max_evaluations", std::to_string(max_evaluations), ">= 0 (0: unlimited)");
   if (!(max_cpu_time_s > 0.0)) bad("max_cpu_time_s", Num(max_cpu_time_s), "a positive time in s");
   if (!(time_budget_s >= 0.0) || !std::isfinite(time_budget_s)) {
     bad("time_budget_s", Num(time_budget_s), "a time in s >= 0 (0: no budget)");
@@ -67,7 +68,8 @@ void SolverOptions::Validate() const {
   if (!(failure_penalty > 0.0)) {
     bad("failure_penalty", Num(failure_penalty), "a large positive value, e.g. 1e30 or HUGE_VAL");
   }
-  if (!(active_tol > 0.0) || !(active_tol < 1.0)) bad("active_tol", Num(active_tol), "0 < active_tol < 1");
+  if (!(active_tol > 0.0) || !(active_tol < 1.0))
+    bad("active_tol", Num(active_tol), "0 < active_tol < 1");
   if (log_every < 1) bad("log_every", std::to_string(log_every), "at least 1");
   if (solver == Solver::kNlopt) {
     if (!internal::IsNloptAlgorithm(algorithm)) {
@@ -76,7 +78,8 @@ void SolverOptions::Validate() const {
           "GN_DIRECT_L, AUGLAG");
     }
     if (!internal::IsNloptAlgorithm(local_algorithm)) {
-      bad("local_algorithm", "'" + local_algorithm + "'", "an NLopt algorithm name such as LD_SLSQP");
+      bad("local_algorithm", "'" + local_algorithm + "'",
+          "an NLopt algorithm name such as LD_SLSQP");
     }
   }
 }
@@ -84,7 +87,8 @@ void SolverOptions::Validate() const {
 Result Solve(const Problem& problem, const SolverOptions& options) {
   problem.Validate();
   options.Validate();
-  if (options.solver == SolverOptions::Solver::kIpopt) return internal::SolveIpopt(problem, options);
+  if (options.solver == SolverOptions::Solver::kIpopt)
+    return internal::SolveIpopt(problem, options);
   return internal::SolveNlopt(problem, options);
 }
 

@@ -21,18 +21,21 @@ struct LhsOptions {
   std::uint64_t seed = 1;
   /// kRandom: independent random permutations. kMaximin: the permutations are
   /// optimised by simulated annealing on column-wise swaps (Morris & Mitchell
-  /// 1995) minimising phi_p = (sum_{i<j} dist_ij^-p)^(1/p) on the integer
-  /// levels, with `restarts` independent chains; the best design by phi_p is
-  /// kept (for large p this is the maximin design with the fewest pairs at the
-  /// minimum distance).
+  /// 1995): the chain minimises phi_p = (sum_{i<j} dist_ij^-p)^(1/p) on the
+  /// integer levels; half of the moves involve a point of the closest pair
+  /// ("critical points"). The best state visited is kept by the exact maximin
+  /// criterion (largest minimum distance, then smallest phi_p) for n <= 200,
+  /// by phi_p above. `restarts` independent chains; the best chain wins.
+  /// A small p (default 5) gives a smoother landscape; the exact selection
+  /// keeps the maximin goal.
   enum class Criterion { kRandom, kMaximin } criterion = Criterion::kMaximin;
   /// true: points at stratum centres (i + 0.5)/n; false: uniform jitter in
   /// each stratum (i + U)/n.
   bool centered = false;
-  std::size_t iterations = 0;  ///< swaps per chain; 0 = auto max(20000, min(200 n d, 2e8 / n))
+  std::size_t iterations = 0;  ///< swaps per chain; 0 = auto max(2e4, min(100 n d, 2e7 / n))
   std::size_t restarts = 4;    ///< chains (>= 1)
-  double p = 50.0;             ///< exponent of phi_p (> 0)
-  std::size_t max_runs_maximin = 5000;  ///< kMaximin refused above (O(n^2) memory)
+  double p = 5.0;              ///< exponent of phi_p (> 0)
+  std::size_t max_runs_maximin = 2000;  ///< kMaximin refused above (n^2 doubles of memory)
   void Validate() const;
 };
 

@@ -36,8 +36,8 @@ struct PumpUnitParams {
 };
 
 /// Shell: two drawn halves joined at z = seam, superquadric
-/// (|x/a|^n + |y/b|^n)^(m/n) + |z/c|^m = 1 around `centre`, with c = c_lower
-/// below the seam and c_upper above.
+/// (|x/a|^n + |y/b|^n)^(m/n) + |z/c|^m = 1 around `centre`, with c, m =
+/// c_lower, m_lower below the seam and c_upper, m_upper above.
 struct ShellParams {
   Eigen::Vector3d centre_m{0.0, 0.0, -0.025};  ///< seam height = centre z
   double a_m = 0.090;
@@ -45,7 +45,8 @@ struct ShellParams {
   double c_lower_m = 0.084;
   double c_upper_m = 0.085;
   double exponent_xy = 2.6;          ///< n >= 2 (2: ellipse, larger: boxier)
-  double exponent_z = 3.0;           ///< m >= 2
+  double exponent_z_lower = 3.0;     ///< m >= 2 (larger: flatter bottom)
+  double exponent_z_upper = 3.0;     ///< m >= 2
   int n_azimuth = 144;               ///< segments around
   int n_lower = 36;                  ///< rings on the lower half
   int n_upper = 36;                  ///< rings on the upper half

@@ -28,7 +28,7 @@ namespace sprung::optim {
 
 struct Checkpoint {
   std::string problem_name;
-  std::string solver;  ///< "ipopt", "nlopt:LD_SLSQP", ...
+  std::string solver;                   ///< "ipopt", "nlopt:LD_SLSQP", ...
   std::vector<Variable> variables;      ///< name, bounds, initial, scale (no unit needed)
   std::vector<Constraint> constraints;  ///< name, bounds
   int iteration = 0;
@@ -58,7 +58,7 @@ Checkpoint ReadCheckpoint(const std::filesystem::path& path);
 /// Throws InputError if `cp` was written for another problem definition or
 /// solver (names, bounds, initial point, scales, solver string), saying what
 /// differs and what to do (delete the file or choose another path).
-void CheckCheckpointMatches(const Checkpoint& cp, const Problem& problem,
-                            const std::string& solver, const std::filesystem::path& path);
+void CheckCheckpointMatches(const Checkpoint& cp, const Problem& problem, const std::string& solver,
+                            const std::filesystem::path& path);
 
 }  // namespace sprung::optim

@@ -52,6 +52,7 @@ struct EpsilonSweepResult {
 /// each eps in turn. The front keeps converged feasible points that are not
 /// dominated (f1 min; g_eps min when `upper`, else max). Each point has its
 /// own Result (status, message). Throws only InputError for bad input.
-EpsilonSweepResult EpsilonConstraintSweep(const Problem& problem, const EpsilonSweepOptions& options);
+EpsilonSweepResult EpsilonConstraintSweep(const Problem& problem,
+                                          const EpsilonSweepOptions& options);
 
 }  // namespace sprung::optim

@@ -21,8 +21,8 @@ inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// One design variable.
 struct Variable {
-  std::string name;     ///< unique, used in reports and checkpoints
-  std::string unit;     ///< for reports only, e.g. "m", "N/m"
+  std::string name;      ///< unique, used in reports and checkpoints
+  std::string unit;      ///< for reports only, e.g. "m", "N/m"
   double lower = -kInf;  ///< lower bound, in `unit`
   double upper = kInf;   ///< upper bound, in `unit` (lower == upper fixes the variable)
   double initial = 0.0;  ///< start value, in `unit`, lower <= initial <= upper

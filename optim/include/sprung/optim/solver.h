@@ -15,15 +15,15 @@
 namespace sprung::optim {
 
 enum class Status {
-  kSuccess,             ///< converged to the requested tolerances
-  kAcceptable,          ///< converged to a looser ("acceptable") level
-  kMaxIterations,       ///< iteration limit reached
-  kMaxEvaluations,      ///< evaluation limit reached
-  kTimeBudgetReached,   ///< wall-time budget reached; x is the best feasible so far
-  kStoppedByRequest,    ///< SolverOptions::should_stop returned true
-  kInfeasible,          ///< no feasible point found / solver converged to an infeasible point
-  kEvaluationFailed,    ///< the model failed at the start or too often in a row
-  kSolverFailed,        ///< the solver gave up (restoration failure, tiny steps, ...)
+  kSuccess,            ///< converged to the requested tolerances
+  kAcceptable,         ///< converged to a looser ("acceptable") level
+  kMaxIterations,      ///< iteration limit reached
+  kMaxEvaluations,     ///< evaluation limit reached
+  kTimeBudgetReached,  ///< wall-time budget reached; x is the best feasible so far
+  kStoppedByRequest,   ///< SolverOptions::should_stop returned true
+  kInfeasible,         ///< no feasible point found / solver converged to an infeasible point
+  kEvaluationFailed,   ///< the model failed at the start or too often in a row
+  kSolverFailed,       ///< the solver gave up (restoration failure, tiny steps, ...)
 };
 
 /// "success", "time budget reached", ...
@@ -76,8 +76,8 @@ struct SolverOptions {
   /// constr_viol_tol, NLopt constraint tolerances, and the feasibility test
   /// of the result / best-feasible tracking.
   double constraint_tol = 1e-7;
-  int max_iterations = 3000;   ///< Ipopt max_iter
-  int max_evaluations = 0;     ///< NLopt maxeval; 0: unlimited (NLopt), not used by Ipopt
+  int max_iterations = 3000;    ///< Ipopt max_iter
+  int max_evaluations = 0;      ///< NLopt maxeval; 0: unlimited (NLopt), not used by Ipopt
   double max_cpu_time_s = 1e6;  ///< Ipopt max_cpu_time, s
   /// Wall-time budget of this run, s (0: none). When reached the run stops
   /// cleanly with status kTimeBudgetReached and the best feasible design.
@@ -113,12 +113,12 @@ struct SolverOptions {
 
 struct Result {
   Status status = Status::kSolverFailed;
-  std::string message;      ///< the status in words, incl. solver and failure details
-  std::vector<double> x;    ///< the design returned (variable units)
-  double f = 0.0;           ///< objective at x
-  std::vector<double> g;    ///< constraints at x
-  double violation = 0.0;   ///< max constraint violation at x
-  bool feasible = false;    ///< violation <= constraint_tol
+  std::string message;              ///< the status in words, incl. solver and failure details
+  std::vector<double> x;            ///< the design returned (variable units)
+  double f = 0.0;                   ///< objective at x
+  std::vector<double> g;            ///< constraints at x
+  double violation = 0.0;           ///< max constraint violation at x
+  bool feasible = false;            ///< violation <= constraint_tol
   bool x_is_best_feasible = false;  ///< x is the best feasible design, not the last iterate
   /// Constraint multipliers, Ipopt convention: grad f + sum lambda_j grad g_j
   /// - z_lower + z_upper = 0; lambda_j > 0 at an upper bound, < 0 at a lower
@@ -127,9 +127,9 @@ struct Result {
   std::vector<double> lambda;
   std::vector<double> z_lower;  ///< bound multipliers (>= 0), objective units per variable unit
   std::vector<double> z_upper;
-  int n_evaluations = 0;   ///< distinct points evaluated (model calls + replayed)
-  int n_model_calls = 0;   ///< model calls in this run
-  int n_replayed = 0;      ///< evaluations taken from the checkpoint
+  int n_evaluations = 0;  ///< distinct points evaluated (model calls + replayed)
+  int n_model_calls = 0;  ///< model calls in this run
+  int n_replayed = 0;     ///< evaluations taken from the checkpoint
   int n_failed_evaluations = 0;
   std::vector<std::string> failures;  ///< first failure messages
   int n_iterations = 0;

@@ -141,4 +141,12 @@ ChannelMetrics CompareChannel(const std::string& channel, const std::vector<doub
                               const std::vector<double>& measured, const TimeWindow& window,
                               const MetricOptions& options = {});
 
+/// CompareChannel for each window in turn (same order as `windows`).
+std::vector<ChannelMetrics> CompareChannelWindows(const std::string& channel,
+                                                  const std::vector<double>& t,
+                                                  const std::vector<double>& model,
+                                                  const std::vector<double>& measured,
+                                                  const std::vector<TimeWindow>& windows,
+                                                  const MetricOptions& options = {});
+
 }  // namespace sprung::validate

@@ -172,6 +172,27 @@ struct DoubleIntegrateOptions {
 ProcessedSignal DoubleIntegrate(const std::vector<double>& t, const std::vector<double>& acc_ms2,
                                 const DoubleIntegrateOptions& options = {});
 
+/// A processing chain applied identically to the model and the measured
+/// signal before they are compared (the comparison is only fair if both went
+/// through the same steps). Steps run in this order: fill NaN (optional),
+/// trend removal, zero-phase Butterworth high-pass, zero-phase Butterworth
+/// low-pass. Each step is named in the label.
+struct ProcessingChain {
+  bool fill_nan = false;       ///< FillNanLinear first (else NaN makes filters throw)
+  int detrend_degree = -1;     ///< -1: none, 0: mean, 1: linear, ... 6
+  double highpass_hz = 0;      ///< 0: none; else Butterworth filtfilt corner, Hz
+  int highpass_order = 2;      ///< 1..8
+  double lowpass_hz = 0;       ///< 0: none; else Butterworth filtfilt corner, Hz
+  int lowpass_order = 4;       ///< 1..8
+  void Validate() const;       ///< throws InputError
+};
+
+/// Applies `chain` to x(t) (t uniform, s). Returns the values and a label such
+/// as "detrended (degree 1), HP 2 Hz 2nd-order Butterworth filtfilt, LP 200 Hz
+/// 4th-order Butterworth filtfilt"; "unprocessed" for an empty chain.
+ProcessedSignal ApplyProcessing(const ProcessingChain& chain, const std::vector<double>& t,
+                                const std::vector<double>& x);
+
 /// Median of the finite samples (NaN skipped); NaN if none.
 double FiniteMedian(std::vector<double> x);
 

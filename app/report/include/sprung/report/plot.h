@@ -28,7 +28,7 @@ struct Series {
   std::vector<double> x;  ///< abscissae, same length as y
   std::vector<double> y;  ///< ordinates; NaN or inf breaks the line there
   Style style = kLines;
-  std::string color;      ///< "#rrggbb" or a gnuplot colour name; "" = automatic
+  std::string color;        ///< "#rrggbb" or a gnuplot colour name; "" = automatic
   double line_width = 1.5;  ///< in gnuplot line-width units (about 1 px)
   int axis = 1;             ///< 1 = left y axis, 2 = right y axis (Plot::y2_label)
 
@@ -70,7 +70,7 @@ struct Plot {
   int height_px = 420;
   std::vector<Marker> vertical_markers;    ///< at x values (e.g. motor on/off times)
   std::vector<Marker> horizontal_markers;  ///< at y values (left axis), e.g. limits
-  bool equal_axes = false;  ///< same scale on x and y (orbits, x-y trajectories)
+  bool equal_axes = false;                 ///< same scale on x and y (orbits, x-y trajectories)
   /// Where the legend goes: a gnuplot `set key` position such as
   /// "top right", "bottom left", "outside right top", or "off".
   std::string legend_position = "top right";
@@ -127,15 +127,15 @@ struct Histogram {
 /// each value is drawn as a cell reaching halfway to its neighbours.
 struct HeatMap {
   enum Palette {
-    kViridis,   ///< perceptually uniform, dark blue (low) to yellow (high)
-    kGray,      ///< black to white
-    kCoolWarm,  ///< diverging blue-white-red, for signed values
+    kViridis,     ///< perceptually uniform, dark blue (low) to yellow (high)
+    kGray,        ///< black to white
+    kCoolWarm,    ///< diverging blue-white-red, for signed values
     kRedToGreen,  ///< red (low, e.g. small gap = danger) to green (high)
   };
   std::string title;
-  std::string x_label;   ///< with unit
-  std::string y_label;   ///< with unit
-  std::string cb_label;  ///< colour bar label, with unit
+  std::string x_label;    ///< with unit
+  std::string y_label;    ///< with unit
+  std::string cb_label;   ///< colour bar label, with unit
   std::vector<double> x;  ///< nx strictly increasing values
   std::vector<double> y;  ///< ny strictly increasing values
   std::vector<double> z;  ///< ny*nx values, row-major: z[j*nx + i] at (x[i], y[j]); NaN = blank
@@ -149,11 +149,11 @@ struct HeatMap {
 /// responses), with a histogram of each variable on the diagonal.
 struct ScatterMatrix {
   std::string title;
-  std::vector<std::string> names;             ///< one per variable, with unit
-  std::vector<std::vector<double>> columns;   ///< columns[v][i], all the same length
-  std::vector<std::size_t> highlight;         ///< row indices drawn in red on top
-  std::string highlight_label = "selected";   ///< legend text of the highlighted points
-  int cell_px = 200;                          ///< size of one cell of the matrix
+  std::vector<std::string> names;            ///< one per variable, with unit
+  std::vector<std::vector<double>> columns;  ///< columns[v][i], all the same length
+  std::vector<std::size_t> highlight;        ///< row indices drawn in red on top
+  std::string highlight_label = "selected";  ///< legend text of the highlighted points
+  int cell_px = 200;                         ///< size of one cell of the matrix
 };
 
 /// How plots are rendered.
@@ -166,16 +166,16 @@ struct RenderOptions {
   /// each bucket (so peaks stay visible); >= 100.
   std::size_t max_points = 20000;
   std::string font = "Arial,12";  ///< gnuplot font spec "name,size"
-  bool keep_files = false;  ///< keep the temporary folder (for debugging), path in RenderInfo
+  bool keep_files = false;        ///< keep the temporary folder (for debugging), path in RenderInfo
   /// Throws InputError for out-of-range values.
   void Validate() const;
 };
 
 /// What happened during rendering.
 struct RenderInfo {
-  bool ok = false;          ///< true if gnuplot produced the SVG
-  std::string message;      ///< error text if !ok (also drawn into the SVG)
-  std::string work_dir;     ///< temporary folder (kept only with keep_files)
+  bool ok = false;               ///< true if gnuplot produced the SVG
+  std::string message;           ///< error text if !ok (also drawn into the SVG)
+  std::string work_dir;          ///< temporary folder (kept only with keep_files)
   std::size_t points_drawn = 0;  ///< data points written after decimation
 };
 
@@ -207,7 +207,6 @@ bool GnuplotAvailable(const RenderOptions& options = {});
 /// Precondition: x.size() == y.size(), max_points >= 4. Returns the input
 /// unchanged if it has no more than max_points points.
 void DecimateMinMax(const std::vector<double>& x, const std::vector<double>& y,
-                    std::size_t max_points, std::vector<double>* x_out,
-                    std::vector<double>* y_out);
+                    std::size_t max_points, std::vector<double>* x_out, std::vector<double>* y_out);
 
 }  // namespace sprung::report

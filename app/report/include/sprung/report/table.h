@@ -18,7 +18,7 @@ using Cell = std::variant<std::monostate, double, long long, std::string>;
 
 /// A rectangular table: every row has columns.size() cells.
 struct Table {
-  std::vector<std::string> columns;   ///< header names, with unit suffixes
+  std::vector<std::string> columns;  ///< header names, with unit suffixes
   std::vector<std::vector<Cell>> rows;
 
   /// Throws InputError if a row has a different number of cells than there
@@ -71,10 +71,11 @@ void WriteCsv(const std::filesystem::path& path, const Table& table);
 /// Writes the tables as the sheets of one XLSX workbook (via libxlsxwriter),
 /// atomically (written to a temporary name in the same folder, then renamed).
 /// Each sheet: bold header row, frozen below the header, autofilter over the
-/// data, column widths from the content, numbers stored as numbers (full
-/// double precision; NaN and empty cells are left blank, +-inf written as
-/// text). Sheet names are sanitised and made unique ("Sheet1" if empty).
-/// Throws InputError if a table is not rectangular, exceeds the Excel limits
+/// data, column widths from the content, numbers stored as numbers (16
+/// significant digits as libxlsxwriter writes them; Excel itself keeps 15 --
+/// use WriteCsv for bit-exact data; NaN and empty cells are left blank, +-inf
+/// written as text; integers beyond 2^53 lose precision). Sheet names are sanitised and made unique
+/// ("Sheet1" if empty). Throws InputError if a table is not rectangular, exceeds the Excel limits
 /// (1048576 rows, 16384 columns), `sheets` is empty or the file cannot be
 /// written.
 void WriteXlsx(const std::filesystem::path& path, const std::vector<NamedTable>& sheets);

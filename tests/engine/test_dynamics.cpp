@@ -1,0 +1,185 @@
+// Equations of motion: mass matrix, energy (model.md 8.3), momentum (8.4),
+// and point accelerations.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <random>
+
+#include "rig.h"
+#include "sprung/dynamics.h"
+#include "sprung/equilibrium.h"
+#include "sprung/simulation.h"
+#include "sprung/state.h"
+
+namespace sprung {
+namespace {
+
+using test::ModelFromToml;
+using test::RigOptions;
+using test::RigToml;
+
+std::vector<double> RandomState(const Model& model, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<double> y(model.NumStates(), 0.0);
+  for (int i = 0; i < 3; ++i) y[state::kR + i] = 0.01 * u(rng);
+  Eigen::Quaterniond q(1.0, 0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng));
+  q.normalize();
+  y[state::kQuat] = q.w();
+  y[state::kQuat + 1] = q.x();
+  y[state::kQuat + 2] = q.y();
+  y[state::kQuat + 3] = q.z();
+  y[state::kTheta] = 4 * u(rng);
+  for (int i = 0; i < 3; ++i) y[state::kV + i] = 0.2 * u(rng);
+  for (int i = 0; i < 3; ++i) y[state::kOmegaBlock + i] = 3 * u(rng);
+  y[state::kOmegaCrank] = 300 * u(rng);
+  return y;
+}
+
+TEST(Dynamics, FastMassMatrixEqualsReferenceDerivation) {
+  RigOptions o;
+  o.unbalance = 2e-4;
+  o.pin_offset = 0.002;
+  const auto model = ModelFromToml(RigToml(o));
+  const auto household = LoadModel(test::HouseholdCase());
+  std::mt19937 rng(42);
+  for (const Model* m : {model.get(), household.get()}) {
+    DynamicsWorkspace ws(*m);
+    for (int trial = 0; trial < 50; ++trial) {
+      const std::vector<double> y = RandomState(*m, rng);
+      Kinematics k;
+      ComputeKinematics(*m, 0.0, y.data(), k);
+      Matrix7d M1, M2;
+      Vector7d h1, h2;
+      ws.MassMatrixAndBias(k, M1, h1);
+      MassMatrixAndBiasReference(*m, k, M2, h2);
+      EXPECT_LT((M1 - M2).cwiseAbs().maxCoeff(), 1e-14 * M2.cwiseAbs().maxCoeff());
+      EXPECT_LT((h1 - h2).cwiseAbs().maxCoeff(), 1e-12 * (1 + h2.cwiseAbs().maxCoeff()));
+      EXPECT_LT((M1 - M1.transpose()).cwiseAbs().maxCoeff(), 1e-15);
+      Eigen::SelfAdjointEigenSolver<Matrix7d> es(M1);
+      EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
+    }
+  }
+}
+
+// model.md 8.3: no damping, no motor, no gas, no friction; crank spinning
+// freely; block released off equilibrium: kinetic + spring + gravity energy
+// constant to better than 1e-6 relative over 2 s.
+TEST(Dynamics, EnergyIsConservedWithoutDissipation) {
+  RigOptions o;
+  o.unbalance = 2e-4;   // an unbalanced crank shakes the block
+  o.spring_z = -0.085;  // springs below the CG: couples tilt and translation
+  const auto model = ModelFromToml(RigToml(o));
+  Equilibrium eq = SolveEquilibrium(*model);
+  ASSERT_TRUE(eq.ok) << eq.message;
+  std::vector<double> y = eq.y;
+  y[state::kR + 0] += 0.002;
+  y[state::kR + 2] += 0.003;
+  const Eigen::Quaterniond q =
+      Eigen::Quaterniond(y[3], y[4], y[5], y[6]) * RotationVectorToQuaternion({0.01, -0.02, 0.03});
+  y[3] = q.w(), y[4] = q.x(), y[5] = q.y(), y[6] = q.z();
+  y[state::kOmegaCrank] = 300.0;
+  y[state::kOmegaBlock + 2] = 0.5;
+
+  DynamicsWorkspace ws(*model);
+  ModelOde ode(*model, ws);
+  const double e0 = ws.KineticEnergy(0, y.data()) + ws.PotentialEnergy(0, y.data());
+  const double scale = ws.KineticEnergy(0, y.data());
+  IntegratorOptions io;
+  io.method = IntegratorOptions::Method::kArkodeDp5;
+  io.rtol = 1e-11;
+  io.atol_scale = 1e-11;
+  double worst = 0.0;
+  DynamicsWorkspace probe(*model);
+  const auto r = Integrate(ode, 0.0, 2.0, y, {}, io, [&](double t, const double* yy) {
+    const double e = probe.KineticEnergy(t, yy) + probe.PotentialEnergy(t, yy);
+    worst = std::max(worst, std::abs(e - e0) / scale);
+    return true;
+  });
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_LT(worst, 1e-6) << "relative energy drift over 2 s";
+  // The block really moved and the crank really turned.
+  EXPECT_GT(y[state::kTheta] - eq.y[state::kTheta], 500.0);
+}
+
+// model.md 8.4: springs, tube and gravity off: linear momentum and angular
+// momentum about the system CG stay constant while the crank spins.
+TEST(Dynamics, MomentumIsConservedWithoutExternalForces) {
+  RigOptions o;
+  o.springs = false;
+  o.gravity = false;
+  o.unbalance = 3e-4;
+  o.pin_offset = 0.002;
+  o.motor = true;     // internal torques (motor, friction) do not change momentum
+  o.friction = true;
+  o.t_end = 0.5;
+  const auto model = ModelFromToml(RigToml(o));
+  DynamicsWorkspace ws(*model);
+  ModelOde ode(*model, ws);
+  std::vector<double> y(model->NumStates(), 0.0);
+  y[state::kQuat] = 1.0;
+  y[state::kTheta] = -3.0;
+  y[state::kOmegaCrank] = 100.0;
+  y[state::kV + 1] = 0.01;
+  y[state::kOmegaBlock + 0] = 0.2;
+  Eigen::Vector3d p0, l0;
+  ws.Momentum(0.0, y.data(), p0, l0);
+  IntegratorOptions io;
+  io.rtol = 1e-11;
+  io.atol_scale = 1e-11;
+  double dp = 0, dl = 0;
+  DynamicsWorkspace probe(*model);
+  const auto r = Integrate(ode, 0.0, 0.5, y, model->DiscontinuityTimes(), io,
+                           [&](double t, const double* yy) {
+                             Eigen::Vector3d p, l;
+                             probe.Momentum(t, yy, p, l);
+                             dp = std::max(dp, (p - p0).norm());
+                             dl = std::max(dl, (l - l0).norm());
+                             return true;
+                           });
+  ASSERT_TRUE(r.ok) << r.message;
+  // Scales: p ~ m_c u_c/m_c * Omega ~ 0.03 kg m/s; L ~ I_cp Omega ~ 0.025 kg m^2/s.
+  EXPECT_LT(dp, 1e-9);
+  EXPECT_LT(dl, 1e-9);
+  // The motor accelerated the crank (so something happened).
+  EXPECT_GT(y[state::kOmegaCrank], 150.0);
+}
+
+// The sensor point's acceleration against the second difference of its position.
+TEST(Dynamics, PointAccelerationMatchesSecondDifferenceOfPosition) {
+  CaseFile file = CaseFile::Load(test::HouseholdCase());
+  file.Set("simulation.t_end", "\"0.3 s\"");
+  file.Set("motor.t_off", "\"0.25 s\"");
+  file.Set("responses.steady_window", "\"0.05 s\"");
+  const auto model = BuildModel(file);
+  SimulationOptions opt;
+  opt.integrator.rtol = 1e-10;
+  opt.integrator.atol_scale = 1e-10;
+  opt.time_series = true;
+  opt.output_rate_hz = 10000.0;
+  const SimulationResult r = Simulate(*model, opt);
+  ASSERT_TRUE(r.ok) << r.message;
+  const double h = 1e-4;
+  for (char ax : {'x', 'y', 'z'}) {
+    const auto& d = r.series[std::string("sensor_d_") + ax + "_mm"];
+    const auto& a = r.series[std::string("sensor_a_") + ax + "_m_s2"];
+    double amax = 0, err = 0;
+    const auto& t = r.series["t_s"];
+    for (std::size_t i = 1; i + 1 < d.size(); ++i) {
+      // The motor switches at t_on and t_off: the acceleration jumps there.
+      bool near_jump = false;
+      for (double tj : {model->simulation().t_on, model->simulation().t_off})
+        near_jump |= std::abs(t[i] - tj) < 1.5 * h;
+      if (near_jump) continue;
+      const double fd = (d[i + 1] - 2 * d[i] + d[i - 1]) * 1e-3 / (h * h);
+      amax = std::max(amax, std::abs(a[i]));
+      err = std::max(err, std::abs(fd - a[i]));
+    }
+    // Truncation (h w)^2/12 of the highest crank harmonics: ~1 % of the peak.
+    EXPECT_LT(err, 0.02 * amax) << "axis " << ax << " peak " << amax;
+    EXPECT_GT(amax, 0.1);
+  }
+}
+
+}  // namespace
+}  // namespace sprung

@@ -1,0 +1,102 @@
+// The reference household case end to end: a start, a steady run, a stop that
+// ends at rest, and the convergence criterion of model.md section 8.6.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "rig.h"
+#include "sprung/simulation.h"
+#include "sprung/state.h"
+
+namespace sprung {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+TEST(Household, StartRunStop) {
+  const auto model = LoadModel(test::HouseholdCase());
+  SimulationOptions opt;
+  const SimulationResult r = Simulate(*model, opt);
+  ASSERT_TRUE(r.ok) << r.message;
+  // Steady speed below synchronous (3000 rpm) at the slip the load demands.
+  const double n = r.Get("crank_speed_steady_rpm");
+  EXPECT_GT(n, 2700.0);
+  EXPECT_LT(n, 3000.0);
+  // Kloss: the mean load torque (friction + gas) sets the slip:
+  // T = 2 T_b s s_b / (s^2 + s_b^2) with T_b = 1 N m, s_b = 0.3.
+  EXPECT_GT(r.Get("t95_s"), 0.01);
+  EXPECT_LT(r.Get("t95_s"), 0.5);
+  EXPECT_NEAR(r.Get("p_cyl_max_bar"), 7.6, 1e-6);  // the map's discharge plateau
+  // The start shakes the unit harder than steady running.
+  EXPECT_GT(r.Get("sensor_start_steady_ratio_x"), 1.5);
+  EXPECT_GT(r.Get("sensor_start_steady_ratio_y"), 1.5);
+  // The crank rocks backwards after the stop (gas re-expansion).
+  EXPECT_LT(r.Get("crank_speed_min_after_stop_rpm"), 0.0) << "the crank rocks backwards";
+  // Spring force about a quarter of the weight, plus dynamics.
+  EXPECT_GT(r.Get("spring_force_max_N"), 45.18 / 4);
+  EXPECT_LT(r.Get("spring_force_max_N"), 45.18);
+  EXPECT_GT(r.Get("shell_force_rms_N"), 0.0);
+  // Peak displacements of a household unit: below a few mm.
+  EXPECT_GT(r.Get("sensor_start_pp_y_mm"), 0.1);
+  EXPECT_LT(r.Get("sensor_start_pp_y_mm"), 5.0);
+}
+
+// A stop ends at rest: given time after the motor is switched off, the crank
+// stops and the block settles back to its static equilibrium.
+TEST(Household, StopEndsAtRest) {
+  CaseFile file = CaseFile::Load(test::HouseholdCase());
+  file.Set("simulation.t_end", "\"4.0 s\"");
+  const auto model = BuildModel(file);
+  const SimulationResult r = Simulate(*model, SimulationOptions{});
+  ASSERT_TRUE(r.ok) << r.message;
+  const auto& y = r.final_state;
+  // The regularised Coulomb friction (tanh, Omega_eps = 1 rad/s) lets the crank
+  // creep slowly under residual torques: "at rest" is below 0.1 rad/s (1 rpm).
+  EXPECT_LT(std::abs(y[state::kOmegaCrank]), 0.1) << "crank speed at t_end, rad/s";
+  // Block: velocities and the pose back at equilibrium, relative to the motion seen.
+  double v = 0;
+  for (int i = 0; i < 3; ++i) v = std::max(v, std::abs(y[state::kV + i]));
+  // Suspension damping ratios are 2-6 %: after 3 s the block's speed has decayed
+  // to a few per cent of the ~0.03 m/s seen at the stop.
+  EXPECT_LT(v, 1e-3) << "block speed at t_end, m/s";
+  const auto& eq = r.equilibrium.y;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(y[state::kR + i], eq[state::kR + i], 5e-5);
+}
+
+// model.md 8.6: peak displacements change by less than 0.1 % when the
+// tolerances are tightened tenfold (at the defaults).
+TEST(Household, PeaksConvergeWhenTolerancesAreTightened) {
+  const auto model = LoadModel(test::HouseholdCase());
+  SimulationOptions def;
+  SimulationOptions tight = def;
+  tight.integrator.rtol /= 10;
+  tight.integrator.atol_scale /= 10;
+  const SimulationResult a = Simulate(*model, def), b = Simulate(*model, tight);
+  ASSERT_TRUE(a.ok && b.ok);
+  int checked = 0;
+  for (const auto& x : b.responses) {
+    if (x.name.find("_pp_") == std::string::npos && x.name.find("_max_") == std::string::npos)
+      continue;
+    if (x.name.find("_mm") == std::string::npos && x.name.find("_mrad") == std::string::npos)
+      continue;
+    const double va = a.Get(x.name), vb = x.value;
+    EXPECT_LT(std::abs(va - vb), 1e-3 * std::abs(vb)) << x.name << ": " << va << " vs " << vb;
+    ++checked;
+  }
+  EXPECT_GT(checked, 50);
+}
+
+TEST(Household, SolversAgree) {
+  const auto model = LoadModel(test::HouseholdCase());
+  SimulationOptions dp5, adams;
+  adams.integrator.method = IntegratorOptions::Method::kCvodeAdams;
+  const SimulationResult a = Simulate(*model, dp5), b = Simulate(*model, adams);
+  ASSERT_TRUE(a.ok && b.ok);
+  for (const char* name : {"sensor_start_pp_x_mm", "sensor_steady_pp_z_mm", "sensor_stop_pp_y_mm",
+                           "head_start_pp_y_mm", "rot_start_pp_yaw_mrad"})
+    EXPECT_NEAR(a.Get(name), b.Get(name), 2e-3 * std::abs(b.Get(name))) << name;
+}
+
+}  // namespace
+}  // namespace sprung
