@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
                "SI units inside; case files carry explicit units. See README.md."};
   cli.set_version_flag("--version", Version());
   cli.require_subcommand(1);
+  cli.fallthrough();  // -v / -q also after the sub-command
   GlobalOptions global;
   cli.add_flag("-v,--verbose", global.verbose, "More detail on errors and progress");
   cli.add_flag("-q,--quiet", global.quiet, "No progress on stderr");

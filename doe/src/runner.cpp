@@ -1,7 +1,11 @@
 // Thread-parallel sweep runner (TBB).
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+
+#include <memory>
 
 #include "sprung/errors.h"
 #include "sweep_internal.h"
@@ -36,6 +40,13 @@ RunSummary RunSweep(const ValueDesign& design, const EvaluateFn& evaluate,
     progress.RunDone(failed);
   };
   if (!todo.empty()) {
+    // More threads than cores were asked for explicitly: lift TBB's global
+    // worker limit for the duration of the sweep (else TBB caps and warns).
+    std::unique_ptr<tbb::global_control> lift;
+    if (options.threads > static_cast<std::size_t>(tbb::info::default_concurrency())) {
+      lift = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                   options.threads);
+    }
     tbb::task_arena arena(options.threads == 0 ? tbb::task_arena::automatic
                                                : static_cast<int>(options.threads));
     arena.execute([&] {

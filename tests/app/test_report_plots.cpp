@@ -223,12 +223,39 @@ TEST(Plot, ScatterMatrix) {
     sm.columns[1].push_back(c);
     sm.columns[2].push_back(4.0 - k / 1000 + c / 50);
   }
+  sm.columns[1][5] = std::nan("");  // a failed run: skipped in its plots
   sm.highlight = {3, 17, 42};
   RenderInfo info;
   const std::string svg = RenderSvg(sm, {}, &info);
   ASSERT_TRUE(info.ok) << info.message;
   EXPECT_TRUE(Contains(svg, "DOE: factors and response"));
   EXPECT_TRUE(Contains(svg, "gap_min (mm)"));
+}
+
+TEST(Plot, LogAxesPointsAndImpulses) {
+  REQUIRE_GNUPLOT();
+  Plot p;
+  p.title = "Transmissibility";
+  p.x_label = "frequency (Hz)";
+  p.y_label = "|T| (-)";
+  p.log_x = true;
+  p.log_y = true;
+  std::vector<double> f, t;
+  for (int i = 1; i <= 200; ++i) {
+    f.push_back(i * 0.5);
+    const double r = i * 0.5 / 12.0;
+    t.push_back(std::sqrt((1 + 0.01 * r * r) / ((1 - r * r) * (1 - r * r) + 0.01 * r * r)));
+  }
+  p.series = {Series::Make("model", f, t), Series::Make("measured", {5, 10, 20}, {1.2, 3.0, 0.4},
+                                                        Series::kPoints)};
+  p.series[1].color = "black";
+  p.series.push_back(Series::Make("", {12, 24}, {5, 0.5}, Series::kImpulses));
+  p.legend_position = "bottom left";
+  RenderInfo info;
+  const std::string svg = RenderSvg(p, {}, &info);
+  ASSERT_TRUE(info.ok) << info.message;
+  EXPECT_TRUE(Contains(svg, "frequency (Hz)"));
+  EXPECT_TRUE(Contains(svg, "measured"));
 }
 
 TEST(Plot, BadDataGivesErrorSvgNotException) {

@@ -171,6 +171,11 @@ TEST(Measurement, WriterRoundTrips) {
   EXPECT_DOUBLE_EQ(r.accelerometer_highpass_hz, 0.4);
   EXPECT_NEAR((*r.accelerometer_position_m)[1], 0.055, 1e-15);
   EXPECT_EQ(r.header.at("source"), "unit test");
+  Measurement no_rate = m;
+  no_rate.sample_rate_hz = 0;  // taken from the time column
+  const auto r2 = ParseMeasurement(FormatMeasurement(no_rate), "rt2.csv");
+  ASSERT_TRUE(r2.header_sample_rate_hz.has_value());
+  EXPECT_NEAR(*r2.header_sample_rate_hz, 1000.0, 1e-6);
   const auto path = std::filesystem::temp_directory_path() / "sprung_validate_rt.csv";
   WriteMeasurement(path, m);
   const auto f = ReadMeasurement(path);

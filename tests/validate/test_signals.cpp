@@ -227,3 +227,26 @@ TEST(ProcessingChain, SameChainSameLabelAndRemovesDrift) {
 
 }  // namespace
 }  // namespace sprung::validate
+
+namespace sprung::validate {
+namespace {
+
+TEST(HighPassFirstOrderAt, NonUniformGridExactForRampAndMatchesUniform) {
+  // Ramp from rest on an irregular grid: y = (1 - exp(-wc t)) / wc at every sample.
+  const double fc = 0.5, wc = 2 * std::numbers::pi * fc;
+  std::vector<double> t = {0.0};
+  for (int i = 1; i < 3000; ++i) t.push_back(t.back() + (i % 3 == 0 ? 0.004 : 0.0013));
+  const auto y = HighPassFirstOrderAt(t, t, fc, FilterInit::kZero);
+  for (std::size_t i = 0; i < t.size(); i += 101) {
+    EXPECT_NEAR(y[i], -std::expm1(-wc * t[i]) / wc, 1e-12);
+  }
+  const auto tu = testing::Grid(0.0, 1000.0, 500);
+  std::vector<double> x(tu.size());
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::sin(37.0 * tu[i]) + 2.0;
+  const auto a = HighPassFirstOrderAt(tu, x, 3.0);
+  const auto b = HighPassFirstOrder(x, 1000.0, 3.0);
+  for (std::size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-12);
+}
+
+}  // namespace
+}  // namespace sprung::validate

@@ -78,6 +78,9 @@ TEST(EmulateBench, NoiseSensorHighPassAndPreStartNoise) {
   EXPECT_EQ(n.n, 900u);
   EXPECT_NEAR(n.sd, 0.05, 0.05 * 0.08);  // sd of sd 2.4 %: 3.3 sigma
   EXPECT_NEAR(n.mean, 0.0, 0.01);
+  const auto all = EstimateNoiseAll(m);
+  ASSERT_EQ(all.count("acc_z_ms2"), 1u);
+  EXPECT_DOUBLE_EQ(all.at("acc_z_ms2").sd, n.sd);
 }
 
 TEST(EmulateBench, QuantisationDriftAndClipping) {

@@ -468,7 +468,9 @@ std::string FormatMeasurement(const Measurement& m, int significant_digits) {
                      std::to_string(significant_digits) + "; expected 6..17");
   }
   std::ostringstream out;
-  out << "# " << kKeyRate << ": " << Fmt(m.sample_rate_hz > 0 ? m.sample_rate_hz : 0, 12) << "\n";
+  const double rate =
+      m.sample_rate_hz > 0 ? m.sample_rate_hz : (m.t.size() >= 2 ? SampleRateFromTime(m.t) : 0.0);
+  if (rate > 0) out << "# " << kKeyRate << ": " << Fmt(rate, 12) << "\n";
   out << "# " << kKeyHighpass << ": " << Fmt(m.accelerometer_highpass_hz, 12) << "\n";
   if (m.accelerometer_position_m) {
     const auto& p = *m.accelerometer_position_m;

@@ -98,4 +98,11 @@ NoiseEstimate EstimateNoise(const std::vector<double>& t, const std::vector<doub
   return r;
 }
 
+std::map<std::string, NoiseEstimate> EstimateNoiseAll(const Measurement& m,
+                                                      const NoiseOptions& options) {
+  std::map<std::string, NoiseEstimate> out;
+  for (const auto& [name, values] : m.channels_si) out[name] = EstimateNoise(m.t, values, options);
+  return out;
+}
+
 }  // namespace sprung::validate

@@ -97,6 +97,39 @@ std::vector<double> HighPassFirstOrder(const std::vector<double>& x, double fs_h
   return y;
 }
 
+std::vector<double> HighPassFirstOrderAt(const std::vector<double>& t,
+                                         const std::vector<double>& x, double fc_hz,
+                                         FilterInit init) {
+  if (t.size() != x.size()) {
+    throw InputError("HighPassFirstOrderAt: " + std::to_string(t.size()) + " times but " +
+                     std::to_string(x.size()) + " values; expected equal lengths");
+  }
+  if (fc_hz == 0.0) return x;
+  if (!(fc_hz > 0) || !std::isfinite(fc_hz)) {
+    throw InputError("HighPassFirstOrderAt: corner frequency " + Fmt(fc_hz) +
+                     " Hz; expected a finite value > 0");
+  }
+  RequireNoNan(x, "HighPassFirstOrderAt");
+  const double wc = 2.0 * std::numbers::pi * fc_hz;
+  std::vector<double> y(x.size());
+  if (x.empty()) return y;
+  double w = (init == FilterInit::kSteadyState) ? x[0] : 0.0;
+  y[0] = x[0] - w;
+  for (std::size_t i = 1; i < x.size(); ++i) {
+    const double h = t[i] - t[i - 1];
+    if (!(h > 0)) {
+      throw InputError("HighPassFirstOrderAt: times not strictly increasing at index " +
+                       std::to_string(i) + " (" + Fmt(t[i - 1], 12) + " s then " +
+                       Fmt(t[i], 12) + " s)");
+    }
+    const double a = std::exp(-wc * h);
+    const double g = -std::expm1(-wc * h) / (wc * h);
+    w = a * w + (1.0 - g) * x[i] + (g - a) * x[i - 1];
+    y[i] = x[i] - w;
+  }
+  return y;
+}
+
 std::vector<Biquad> DesignButterworth(int order, double fc_hz, double fs_hz, FilterType type) {
   if (order < 1 || order > 8) {
     throw InputError("DesignButterworth: order " + std::to_string(order) + "; expected 1..8");

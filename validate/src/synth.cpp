@@ -89,9 +89,8 @@ Measurement EmulateBench(const std::vector<double>& t_model,
     std::string what;
     if (is_acc && options.accelerometer_highpass_hz > 0) {
       // The sensor filters the continuous signal; the model grid is dense.
-      const double fs_model = SampleRateFromTime(t_model);
-      clean = HighPassFirstOrder(clean, fs_model, options.accelerometer_highpass_hz,
-                                 HighPassMethod::kFirstOrderHold, FilterInit::kSteadyState);
+      clean = HighPassFirstOrderAt(t_model, clean, options.accelerometer_highpass_hz,
+                                   FilterInit::kSteadyState);
       what += "IEPE high-pass " + Fmt(options.accelerometer_highpass_hz) + " Hz; ";
     }
     std::vector<double> x = InterpolateLinear(t_model, clean, t_true);

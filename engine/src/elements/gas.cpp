@@ -21,6 +21,10 @@
 #include "sprung/table1d.h"
 
 namespace sprung {
+
+// Thermo mode: ideal-gas cylinder with valves and a plenum (gas_thermo.cpp).
+std::unique_ptr<ForceElement> MakeGasThermo(const CaseNode& node, const ElementBuildContext& ctx);
+
 namespace {
 
 constexpr double kPi = std::numbers::pi;
@@ -122,8 +126,7 @@ void BuildOffsetBranches(GasPressure::Params& p) {
 std::unique_ptr<ForceElement> MakeGas(const CaseNode& node, int, const ElementBuildContext& ctx) {
   GasPressure::Params p;
   const std::string mode = node.Choice("mode", {"map", "prescribed", "thermo"});
-  if (mode == "thermo")
-    node.Fail("mode", "'map' or 'prescribed' (the thermo mode is not available yet)");
+  if (mode == "thermo") return MakeGasThermo(node, ctx);
   p.p_case = node.ScalarInRange("p_case", "Pa", 0.0, 1e8);
   p.theta0 = ctx.simulation.theta0;
   p.area = ctx.parts.slider_crank.PistonArea();

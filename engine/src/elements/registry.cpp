@@ -13,7 +13,8 @@ namespace sprung {
   X(stopper,        "stopper",        "stopper [[stopper]]: radial or planar clearance, Hunt-Crossley contact") \
   X(motor,          "motor",          "induction motor: Kloss or tabulated torque-speed curve, on/off times, scale factors") \
   X(friction,       "friction",       "bearing friction: viscous and regularised Coulomb torque on the crank") \
-  X(gas,            "gas",            "cylinder pressure on the piston: prescribed time series or indicator-diagram map")
+  X(gas,            "gas",            "cylinder pressure on the piston: prescribed time series or indicator-diagram map") \
+  X(oil_damping,    "oil_damping",    "viscous damping of the block by the oil sump (effect, off unless present)")
 // clang-format on
 
 #define SPRUNG_DECLARE_FACTORY(id, section, description)                          \

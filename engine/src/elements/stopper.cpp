@@ -10,6 +10,8 @@
 #include "elements/element_util.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
+#include "sprung/errors.h"
+#include "sprung/units.h"
 
 namespace sprung {
 namespace {
@@ -81,6 +83,39 @@ class Stopper final : public ForceElement {
   Params p_;
 };
 
+// Hunt-Crossley stiffness "<value> <force unit>/<length unit>^1.5" (a unit with
+// a half-integer power, which the general unit parser does not take).
+double ReadHuntCrossleyStiffness(const CaseNode& node, const char* key) {
+  const std::string text = node.String(key);
+  const auto bad = [&]() -> double {
+    node.Fail(key, "a Hunt-Crossley stiffness such as \"2e7 N/m^1.5\" or \"630 N/mm^1.5\"");
+  };
+  const auto sp = text.find_first_of(" \t");
+  const auto slash = text.find('/');
+  const auto pw = text.find("^1.5");
+  if (sp == std::string::npos || slash == std::string::npos || pw == std::string::npos ||
+      pw + 4 != text.size() || slash < sp)
+    return bad();
+  double value;
+  try {
+    std::size_t used = 0;
+    value = std::stod(text.substr(0, sp), &used);
+    if (used != sp) return bad();
+  } catch (...) {
+    return bad();
+  }
+  try {
+    const Unit force = ParseUnit(text.substr(sp + 1, slash - sp - 1));
+    const Unit length = ParseUnit(text.substr(slash + 1, pw - slash - 1));
+    if (!(force.dim == ParseUnit("N").dim) || !(length.dim == ParseUnit("m").dim)) return bad();
+    const double si = value * force.factor / std::pow(length.factor, 1.5);
+    if (!(si >= 0 && std::isfinite(si))) return bad();
+    return si;
+  } catch (const InputError&) {
+    return bad();
+  }
+}
+
 std::unique_ptr<ForceElement> MakeStopper(const CaseNode& node, int index,
                                           const ElementBuildContext&) {
   Stopper::Params p;
@@ -89,7 +124,7 @@ std::unique_ptr<ForceElement> MakeStopper(const CaseNode& node, int index,
   p.b = node.Vector3("point", "m");
   p.n = detail::UnitAxis(node, p.radial ? "axis" : "normal", Eigen::Vector3d::UnitZ());
   p.gap = node.ScalarInRange("clearance", "m", 0.0, 0.1);
-  p.k_h = node.ScalarInRange("stiffness", "N/m^1.5", 0.0, 1e12);
+  p.k_h = ReadHuntCrossleyStiffness(node, "stiffness");
   p.alpha_h = node.ScalarInRange("hunt_crossley_alpha", "s/m", 0.0, 100.0, 0.0);
   node.CheckAllKeysUsed();
   return std::make_unique<Stopper>(name, p);

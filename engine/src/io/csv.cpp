@@ -1,6 +1,7 @@
 // Reading numeric CSV tables. See sprung/csv.h.
 #include "sprung/csv.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -280,6 +281,15 @@ CsvTable ParseCsv(std::string_view text, const std::filesystem::path& virtual_pa
       table.columns = std::move(names);
       ncols = table.columns.size();
       table.data.assign(ncols, {});
+      {
+        // Reserve for the remaining lines (an upper bound on the rows) so that
+        // big files do not reallocate column by column.
+        const std::string_view rest = text.substr(pos);
+        const std::size_t lines = static_cast<std::size_t>(std::count(rest.begin(), rest.end(),
+                                                                      '\n')) + 1;
+        for (auto& col : table.data) col.reserve(lines);
+        table.line_of_row.reserve(lines);
+      }
       have_header = true;
       header_line = line_no;
       for (const auto& req : options.required_columns) {

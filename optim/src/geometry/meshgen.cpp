@@ -257,6 +257,8 @@ TriMesh GeneratePumpUnit(const PumpUnitParams& p, bool union_parts, bool* unione
       ok = MeshUnion(acc, parts[i].first, &next);
       acc = std::move(next);
     }
+    // The rounded union must itself be a valid closed manifold.
+    if (ok && !CheckMesh(acc, "pump unit union").ok()) ok = false;
     if (ok) {
       out = std::move(acc);
       // Labels: the part whose analytic surface is nearest to the vertex.

@@ -70,8 +70,8 @@ class SprungTnlp : public Ipopt::TNLP {
       if (ctx_.stopping()) return false;
       std::vector<double> x = ctx_.ToUser(y);
       Evaluation e = ctx_.evaluator().Evaluate(x);
-      last_x_ = std::move(x);
       if (!e.ok) return false;
+      last_x_ = std::move(x);  // the iterate Ipopt accepts was evaluated successfully
       obj_value = e.f;
       return true;
     } catch (...) {

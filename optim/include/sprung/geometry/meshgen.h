@@ -39,14 +39,14 @@ struct PumpUnitParams {
 /// (|x/a|^n + |y/b|^n)^(m/n) + |z/c|^m = 1 around `centre`, with c, m =
 /// c_lower, m_lower below the seam and c_upper, m_upper above.
 struct ShellParams {
-  Eigen::Vector3d centre_m{0.0, 0.0, -0.025};  ///< seam height = centre z
-  double a_m = 0.090;
-  double b_m = 0.074;
-  double c_lower_m = 0.084;
-  double c_upper_m = 0.085;
-  double exponent_xy = 2.6;          ///< n >= 2 (2: ellipse, larger: boxier)
-  double exponent_z_lower = 3.0;     ///< m >= 2 (larger: flatter bottom)
-  double exponent_z_upper = 3.0;     ///< m >= 2
+  Eigen::Vector3d centre_m{0.0005, 0.0, -0.038};  ///< seam height = centre z
+  double a_m = 0.092;
+  double b_m = 0.081;
+  double c_lower_m = 0.079;
+  double c_upper_m = 0.095;
+  double exponent_xy = 4.0;          ///< n >= 2 (2: ellipse, larger: boxier)
+  double exponent_z_lower = 6.0;     ///< m >= 2 (larger: flatter bottom)
+  double exponent_z_upper = 3.3;     ///< m >= 2
   int n_azimuth = 144;               ///< segments around
   int n_lower = 36;                  ///< rings on the lower half
   int n_upper = 36;                  ///< rings on the upper half

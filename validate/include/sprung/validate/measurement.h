@@ -96,7 +96,8 @@ Measurement ParseMeasurement(std::string_view text, const std::filesystem::path&
                              const MeasurementReadOptions& options = {});
 
 /// Renders a measurement in the section 9 format: header keys
-/// (sample_rate_hz if > 0, accelerometer_highpass_hz, accelerometer_position_mm
+/// (sample_rate_hz: m.sample_rate_hz, or 1/median dt if 0; accelerometer_highpass_hz;
+/// accelerometer_position_mm
 /// if set, then the other `header` entries), then time_s, the known channels
 /// in canonical order converted back to file units, the unknown columns.
 /// NaN is written as "nan". @param significant_digits 6..17.

@@ -6,8 +6,11 @@
 
 #include <cstddef>
 #include <limits>
+#include <map>
 #include <string>
 #include <vector>
+
+#include "sprung/validate/measurement.h"
 
 namespace sprung::validate {
 
@@ -41,6 +44,11 @@ struct NoiseEstimate {
 /// @param t s, increasing.  @param x channel values, SI unit.
 NoiseEstimate EstimateNoise(const std::vector<double>& t, const std::vector<double>& x,
                             const NoiseOptions& options = {});
+
+/// EstimateNoise for every channel of a measurement (same options), keyed by
+/// channel name; values in the channel's SI unit.
+std::map<std::string, NoiseEstimate> EstimateNoiseAll(const Measurement& m,
+                                                      const NoiseOptions& options = {});
 
 /// Effective sample size of a record of n samples whose noise has lag-1
 /// autocorrelation rho1 (AR(1) model): n (1 - rho1) / (1 + rho1), in [1, n].

@@ -64,6 +64,14 @@ std::vector<double> HighPassFirstOrder(const std::vector<double>& x, double fs_h
                                        FilterInit init = FilterInit::kSteadyState,
                                        bool zero_phase = false);
 
+/// First-order high-pass on a possibly non-uniform time grid (e.g. model
+/// output at solver steps): the first-order-hold recursion with the local
+/// step h_n = t[n] - t[n-1], exact for an input linear between samples.
+/// @param t strictly increasing, s.  @param x no NaN.  @param fc_hz > 0 (0 = off).
+std::vector<double> HighPassFirstOrderAt(const std::vector<double>& t,
+                                         const std::vector<double>& x, double fc_hz,
+                                         FilterInit init = FilterInit::kSteadyState);
+
 /// One second-order section, transposed direct form II:
 /// H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2).
 struct Biquad {

@@ -38,7 +38,7 @@ struct BenchOptions {
   std::size_t nan_cells = 0;        ///< interior cells (non-time) set to NaN
   std::uint64_t seed = 1;
   /// First-order IEPE high-pass applied to acc_*_ms2 on the fine grid
-  /// (HighPassFirstOrder, first-order hold, steady-state start) before
+  /// (HighPassFirstOrderAt: first-order hold on the model grid, steady-state start) before
   /// sampling; also written to the header. 0 = DC coupled.
   double accelerometer_highpass_hz = 0.5;
   std::optional<std::array<double, 3>> accelerometer_position_m;  ///< header, m in B
