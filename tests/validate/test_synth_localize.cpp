@@ -216,3 +216,22 @@ TEST(Localize, RefusesMismatchedInputs) {
 
 }  // namespace
 }  // namespace sprung::validate
+
+namespace sprung::validate {
+namespace {
+
+TEST(Localize, ConstantOffsetNamedAsOffset) {
+  const auto t = testing::Grid(0.0, 100.0, 1000);
+  ResidualChannel r{"cylinder_pressure_bar", std::vector<double>(t.size(), 2e4), 1e5};
+  for (std::size_t i = 0; i < t.size(); ++i) r.values[i] += 100.0 * std::sin(3.0 * t[i]);
+  const auto loc = LocalizeResiduals(t, {r}, {{"all", 0, 10}}, {}, nullptr);
+  ASSERT_EQ(loc.findings.size(), 1u);
+  EXPECT_NEAR(loc.cells[0].mean, 2e4, 50.0);
+  EXPECT_GT(loc.cells[0].offset_share, 0.99);
+  EXPECT_NE(loc.findings[0].sentence.find("is mostly a constant offset in the all window"),
+            std::string::npos)
+      << loc.findings[0].sentence;
+}
+
+}  // namespace
+}  // namespace sprung::validate

@@ -161,8 +161,15 @@ Localization LocalizeResiduals(const std::vector<double>& t,
         result.cells.push_back(cell);
         continue;
       }
-      for (double v : rw) cell.energy += v * v * dt;
+      double sum = 0;
+      for (double v : rw) {
+        cell.energy += v * v * dt;
+        sum += v;
+      }
       cell.mean_square = cell.energy / (static_cast<double>(cell.samples) * dt);
+      const double mean_scaled = sum / static_cast<double>(cell.samples);
+      cell.mean = mean_scaled * rc.scale;
+      cell.offset_share = cell.mean_square > 0 ? mean_scaled * mean_scaled / cell.mean_square : 0;
       channel_total += cell.energy;
       const DominantFrequency peak = FindDominantFrequency(rw, fs);
       std::vector<Band> bands = result.bands;
@@ -239,7 +246,12 @@ Localization LocalizeResiduals(const std::vector<double>& t,
         std::abs(options.peak_band_ratio - 1.122462048309373) < 1e-9
             ? std::string("within a third octave of the peak")
             : "within a factor " + Fmt(options.peak_band_ratio, 4) + " of the peak";
-    if (tonal) {
+    if (c->offset_share >= 0.5) {
+      s += "is mostly a constant offset in the " + c->window + " window (mean " +
+           Fmt(c->mean, 3) + " in the channel unit, " + Percent(c->offset_share) +
+           " of the window's residual energy; the window holds " + Percent(c->share_of_channel) +
+           " of the channel's residual energy)";
+    } else if (tonal) {
       s += "is concentrated near " + FreqText(c->peak_frequency_hz) + " in the " + c->window +
            " window (" + Percent(c->peak_band_share) + " of the window's residual energy " +
            near_text + "; the window holds " + Percent(c->share_of_channel) +
@@ -261,7 +273,7 @@ Localization LocalizeResiduals(const std::vector<double>& t,
       }
       s += ")";
     }
-    if (!modes.empty() && tonal) {
+    if (!modes.empty() && tonal && c->offset_share < 0.5) {
       const ModelMode* nearest = &modes[0];
       for (const ModelMode& m : modes) {
         if (std::abs(std::log(m.frequency_hz / c->peak_frequency_hz)) <
@@ -281,7 +293,8 @@ Localization LocalizeResiduals(const std::vector<double>& t,
              FreqText(nearest->frequency_hz) + ")";
       }
     }
-    if (c->orders_available && c->top_order > 0 && c->top_order_share >= 0.25) {
+    if (c->offset_share < 0.5 && c->orders_available && c->top_order > 0 &&
+        c->top_order_share >= 0.25) {
       s += "; " + Percent(c->top_order_share) + " of it is at crank order " +
            std::to_string(c->top_order);
     }

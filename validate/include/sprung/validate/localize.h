@@ -55,6 +55,8 @@ struct ResidualCell {
   double mean_square = 0;       ///< energy / duration
   double share_of_channel = 0;  ///< energy / sum over this channel's windows
   double share_of_all = 0;      ///< energy / sum over all cells
+  double mean = 0;              ///< mean residual in the window, channel unit (not scaled)
+  double offset_share = 0;      ///< (mean/scale)^2 / mean_square: energy share of the offset
   double peak_frequency_hz = 0; ///< dominant frequency of the residual in the window (NaN if none)
   double peak_band_share = 0;   ///< fraction of the window's residual power near the peak
   std::vector<double> band_share;  ///< per LocalizeOptions band (fraction of window power)
