@@ -1,7 +1,9 @@
 // bench_gap: envelope + minimum gap for one start/stop event on the
 // household meshes. Plain program that prints its figures.
 //
-//   bench_gap [poses=8000] [threads=1]
+//   bench_gap [poses=8000] [threads=1] [quick]
+//
+// "quick" stops after the fast-path gap timings.
 //
 // Prints: mesh sizes, gap (fast path) time on the requested thread count,
 // brute-force time on a pose subset (extrapolated), the envelope time, and
@@ -9,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 #include <tbb/global_control.h>
 
@@ -43,6 +46,7 @@ Meshes Make(double res_m, int n_az) {
 int main(int argc, char** argv) {
   const int n_poses = argc > 1 ? std::atoi(argv[1]) : 8000;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
+  const bool quick = argc > 3 && std::string(argv[3]) == "quick";
   tbb::global_control ctl(tbb::global_control::max_allowed_parallelism, threads);
   const auto poses = sg::SyntheticEventPoses(n_poses, 1.0, 3e-3, 3e-3, 2026);
   std::printf("bench_gap: %d poses (synthetic event, 3 mm / 3 mrad), %d thread(s)\n", n_poses, threads);
@@ -80,6 +84,8 @@ int main(int argc, char** argv) {
   std::printf("gap fast path, pump vertices only: %.3f s (min gap %.4f mm)\n", Seconds(t0),
               pump_only.min_gap_m * 1e3);
 
+  std::fflush(stdout);
+  if (quick) return 0;
   // Brute force on a subset of poses, extrapolated.
   {
     const int sub = std::min(n_poses, 200);
@@ -97,12 +103,13 @@ int main(int argc, char** argv) {
   sg::EnvelopeOptions eopt;
   eopt.alpha_m = 4e-3;
   eopt.margin_m = 2e-3;
+  eopt.pose_tolerance_m = 1e-3;
   sg::EnvelopeResult env = sg::ComputeEnvelope(m.pump, poses, eopt);
   const double t_env = Seconds(t0);
   t0 = std::chrono::steady_clock::now();
   sg::GapOptions gopt;
   sg::GapResult eg = sg::ComputeGap(env.mesh, m.shell, {sg::Pose{}}, gopt);
-  std::printf("envelope (alpha 4 mm, margin 2 mm): %.3f s, %zu representative poses (bound %.3f mm), "
+  std::printf("envelope (alpha 4 mm, margin 2 mm, pose tolerance 1 mm): %.3f s, %zu representative poses (bound %.3f mm), "
               "offset %.3f mm, %zu triangles, measured offset %.3f..%.3f mm; envelope gap %.4f mm "
               "(= min gap - %.3f mm) in %.3f s\n",
               t_env, env.representatives.size(), env.pose_tolerance_m * 1e3, env.offset_m * 1e3,

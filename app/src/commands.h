@@ -3,7 +3,9 @@
 #pragma once
 
 #include <filesystem>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace sprung::app {
 
@@ -29,6 +31,30 @@ struct SimulateArgs {
   bool no_report = false;
 };
 int RunSimulate(const SimulateArgs& args, const GlobalOptions& global);
+
+struct SweepArgs {
+  std::filesystem::path case_path;
+  std::filesystem::path factors;      ///< factor sheet (CSV/XLSX), or
+  std::filesystem::path design;       ///< explicit design sheet
+  std::string sheet;                  ///< XLSX worksheet name
+  std::string sampler = "maximin";    ///< lhs, maximin, sobol, factorial, ccd, saltelli, morris
+  std::size_t runs = 0;               ///< runs (lhs, sobol), base runs (saltelli), trajectories (morris)
+  std::size_t levels = 3;             ///< factorial levels per factor / morris grid levels
+  std::uint64_t seed = 1;
+  std::size_t threads = 0;
+  std::string shard;                  ///< "i/N"
+  std::filesystem::path out_dir;      ///< default results/<case>/sweep
+  std::vector<std::string> report_responses;  ///< responses analysed in the report
+  bool no_report = false;
+  bool retry_failed = false;
+};
+int RunSweep(const SweepArgs& args, const GlobalOptions& global);
+
+struct MergeArgs {
+  std::vector<std::filesystem::path> parts;
+  std::filesystem::path out;
+};
+int RunMerge(const MergeArgs& args, const GlobalOptions& global);
 
 /// Where a case's results go by default: results/<case name>.
 std::filesystem::path DefaultOutDir(const std::string& case_name);

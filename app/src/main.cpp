@@ -34,6 +34,31 @@ int main(int argc, char** argv) {
   simulate->add_option("--output-rate", sim.output_rate_hz, "Time-series sample rate, Hz");
   simulate->add_flag("--no-report", sim.no_report, "Skip the HTML report");
 
+  SweepArgs sw;
+  auto* sweep = cli.add_subcommand(
+      "sweep", "Design of experiments over case keys; writes results/<case>/sweep/");
+  sweep->add_option("case", sw.case_path, "Case file or folder")->required();
+  sweep->add_option("--factors", sw.factors, "Factor sheet (CSV or XLSX): name, key, low, high, distribution, unit");
+  sweep->add_option("--design", sw.design, "Explicit design sheet (one row per run, one column per case key)");
+  sweep->add_option("--sheet", sw.sheet, "XLSX worksheet name (default: the first)");
+  sweep->add_option("--sampler", sw.sampler,
+                    "lhs, maximin (default), sobol, factorial, ccd, saltelli, morris");
+  sweep->add_option("-n,--runs", sw.runs,
+                    "Runs (lhs, maximin, sobol), base runs N (saltelli: N(d+2) runs), trajectories (morris)");
+  sweep->add_option("--levels", sw.levels, "Levels per factor (factorial) or grid levels (morris)");
+  sweep->add_option("--seed", sw.seed, "Seed of the sampler (same seed, same design)");
+  sweep->add_option("-j,--threads", sw.threads, "Threads (default: all cores)");
+  sweep->add_option("--shard", sw.shard, "Run only shard i of N (\"i/N\", 1-based) for job arrays");
+  sweep->add_option("-o,--out", sw.out_dir, "Output folder (default results/<case>/sweep)");
+  sweep->add_option("--report-responses", sw.report_responses, "Responses analysed in the report");
+  sweep->add_flag("--retry-failed", sw.retry_failed, "On resume, run failed runs again");
+  sweep->add_flag("--no-report", sw.no_report, "Skip the HTML report");
+
+  MergeArgs mg;
+  auto* merge = cli.add_subcommand("merge", "Merge the part tables of a sharded sweep into one");
+  merge->add_option("parts", mg.parts, "Part tables (results.partIofN.csv)")->required();
+  merge->add_option("-o,--out", mg.out, "Merged table")->required();
+
   auto* effects = cli.add_subcommand("effects", "List the force elements and effects a case can use");
 
   try {
@@ -45,6 +70,8 @@ int main(int argc, char** argv) {
 
   try {
     if (*simulate) return RunSimulate(sim, global);
+    if (*sweep) return RunSweep(sw, global);
+    if (*merge) return RunMerge(mg, global);
     if (*effects) {
       for (const auto& e : sprung::ElementRegistry::Builtin().entries())
         std::cout << e.section << ": " << e.description << "\n";

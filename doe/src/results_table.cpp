@@ -560,4 +560,60 @@ MergeReport MergeTables(const std::vector<std::filesystem::path>& parts,
   return rep;
 }
 
+int ResultsTable::Find(std::string_view name) const {
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    if (columns[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+std::vector<double> ResultsTable::Numbers(std::string_view name) const {
+  const int c = Find(name);
+  if (c < 0) {
+    std::string list;
+    for (const auto& col : columns) list += (list.empty() ? "" : ", ") + col;
+    throw InputError(path.string() + ": no column '" + std::string(name) + "'; the table has " +
+                     list);
+  }
+  std::vector<double> out;
+  out.reserve(cells.size());
+  for (const auto& row : cells) {
+    double x = std::nan("");
+    if (!ParseNumber(row[static_cast<std::size_t>(c)], false, &x)) x = std::nan("");
+    out.push_back(x);
+  }
+  return out;
+}
+
+std::vector<bool> ResultsTable::Ok() const {
+  std::vector<bool> ok;
+  for (const auto& row : cells) ok.push_back(!RowFailed(row));
+  return ok;
+}
+
+ResultsTable ReadResultsTable(const std::filesystem::path& path) {
+  TableText t = ReadTableText(path);
+  if (!t.exists) throw InputError(path.string() + ": cannot open the results table");
+  if (t.lines.empty()) throw InputError(path.string() + ": empty results table");
+  ResultsTable r;
+  r.path = path;
+  r.columns = SplitTableLine(t.lines[0]);
+  if (r.columns.size() < 3 || r.columns[0] != "run_id" ||
+      r.columns[r.columns.size() - 2] != "status" || r.columns.back() != "message") {
+    throw InputError(path.string() +
+                     ": not a sprung results table (expected run_id ... status,message)");
+  }
+  for (std::size_t l = 1; l < t.lines.size(); ++l) {
+    if (t.lines[l].empty()) continue;
+    std::vector<std::string> f = SplitTableLine(t.lines[l]);
+    double id = -1;
+    if (f.size() != r.columns.size() || !ParseNumber(f[0], false, &id) || id < 0) {
+      throw InputError(path.string() + ":" + std::to_string(l + 1) + ": corrupt row");
+    }
+    r.run_ids.push_back(static_cast<std::size_t>(id));
+    r.cells.push_back(std::move(f));
+  }
+  return r;
+}
+
 }  // namespace sprung::doe

@@ -45,7 +45,7 @@ void ExpectInputError(F f, std::initializer_list<std::string> fragments) {
   }
 }
 
-TEST(MapUnit, UniformLogUniformDiscrete) {
+TEST(DoeMapUnit, UniformLogUniformDiscrete) {
   Factor f;
   f.name = "k";
   f.key = "spring.k";
@@ -74,7 +74,7 @@ TEST(MapUnit, UniformLogUniformDiscrete) {
   EXPECT_FALSE(MapUnit(f, 0.7).is_text());
 }
 
-TEST(MapUnit, TruncatedNormalInvertsItsCdf) {
+TEST(DoeMapUnit, TruncatedNormalInvertsItsCdf) {
   Factor f;
   f.name = "t";
   f.key = "motor.torque_scale";
@@ -98,7 +98,7 @@ TEST(MapUnit, TruncatedNormalInvertsItsCdf) {
   EXPECT_LT(x, 1.62);
 }
 
-TEST(FormatNumber, ShortestRoundTrip) {
+TEST(DoeFormatNumber, ShortestRoundTrip) {
   EXPECT_EQ(FormatNumber(0.1), "0.1");
   EXPECT_EQ(FormatNumber(5), "5");
   EXPECT_EQ(FormatNumber(-2.5e-7), "-2.5e-07");
@@ -114,7 +114,7 @@ TEST(FormatNumber, ShortestRoundTrip) {
   EXPECT_EQ(back, 3.0);
 }
 
-TEST(FactorSheet, CsvCommaDecimalPoint) {
+TEST(DoeFactorSheet, CsvCommaDecimalPoint) {
   const auto f = ReadFactorSheet(kData / "factors_comma.csv");
   ASSERT_EQ(f.size(), 5u);
   EXPECT_EQ(f[0].name, "k_axial");
@@ -132,7 +132,7 @@ TEST(FactorSheet, CsvCommaDecimalPoint) {
   EXPECT_EQ(f[4].levels, (std::vector<std::string>{"3", "4"}));
 }
 
-TEST(FactorSheet, CsvSemicolonDecimalCommaBomCrlf) {
+TEST(DoeFactorSheet, CsvSemicolonDecimalCommaBomCrlf) {
   const auto f = ReadFactorSheet(kData / "factors_semicolon.csv");
   ASSERT_EQ(f.size(), 2u);
   EXPECT_EQ(f[0].name, "k_axial");  // BOM stripped
@@ -144,7 +144,7 @@ TEST(FactorSheet, CsvSemicolonDecimalCommaBomCrlf) {
   EXPECT_EQ(f[1].unit, "kg");
 }
 
-TEST(FactorSheet, ErrorsNameFileRowAndColumn) {
+TEST(DoeFactorSheet, ErrorsNameFileRowAndColumn) {
   const fs::path dir = TempDir("sheet_errors");
   ExpectInputError([&] { ReadFactorSheet(kData / "factors_bad_distribution.csv"); },
                    {"factors_bad_distribution.csv:3", "column 'distribution' (C)", "weibull",
@@ -231,7 +231,7 @@ void WriteXlsx(const fs::path& path, bool constant_memory) {
   ASSERT_EQ(workbook_close(wb), LXW_NO_ERROR);
 }
 
-TEST(FactorSheet, XlsxSharedAndInlineStringsNamedSheet) {
+TEST(DoeFactorSheet, XlsxSharedAndInlineStringsNamedSheet) {
   const fs::path dir = TempDir("xlsx");
   for (bool cm : {false, true}) {
     const fs::path p = dir / (cm ? "inline.xlsx" : "shared.xlsx");
@@ -250,7 +250,7 @@ TEST(FactorSheet, XlsxSharedAndInlineStringsNamedSheet) {
   }
 }
 
-TEST(FactorSheet, XlsxValuesReadExactly) {
+TEST(DoeFactorSheet, XlsxValuesReadExactly) {
   const fs::path dir = TempDir("xlsx_values");
   const fs::path p = dir / "f.xlsx";
   lxw_workbook* wb = workbook_new(p.c_str());
@@ -283,7 +283,7 @@ TEST(FactorSheet, XlsxValuesReadExactly) {
   EXPECT_EQ(f[1].levels, (std::vector<std::string>{"3", "4"}));
 }
 
-TEST(DesignSheet, InlineUnitsRunIdsAndStrings) {
+TEST(DoeDesignSheet, InlineUnitsRunIdsAndStrings) {
   const auto d = ReadDesignSheet(kData / "design_inline_units.csv");
   ASSERT_EQ(d.size(), 3u);
   EXPECT_EQ(d.keys, (std::vector<std::string>{"spring[*].axial.k", "motor.curve",
@@ -296,7 +296,7 @@ TEST(DesignSheet, InlineUnitsRunIdsAndStrings) {
   EXPECT_EQ(d.rows[2][2].value, 1.1);
 }
 
-TEST(DesignSheet, UnitRowAndDecimalComma) {
+TEST(DoeDesignSheet, UnitRowAndDecimalComma) {
   const auto d = ReadDesignSheet(kData / "design_unit_row.csv");
   ASSERT_EQ(d.size(), 2u);
   EXPECT_EQ(d.units, (std::vector<std::string>{"N/mm", "kg", ""}));
@@ -306,7 +306,7 @@ TEST(DesignSheet, UnitRowAndDecimalComma) {
   EXPECT_EQ(d.rows[1][2].text, "hot");
 }
 
-TEST(DesignSheet, Errors) {
+TEST(DoeDesignSheet, Errors) {
   const fs::path dir = TempDir("design_errors");
   ExpectInputError(
       [&] { ReadDesignSheet(WriteText(dir, "dupid.csv", "run_id,a.k\n1,2\n1,3\n")); },

@@ -9,7 +9,7 @@
 namespace sprung::doe {
 namespace {
 
-TEST(Random, SplitMix64ReferenceOutputs) {
+TEST(DoeRandom, SplitMix64ReferenceOutputs) {
   // Reference outputs of SplitMix64 from state 0 (Vigna's splitmix64.c).
   std::uint64_t s = 0;
   EXPECT_EQ(SplitMix64(s), 0xe220a8397b1dcdafULL);
@@ -20,7 +20,7 @@ TEST(Random, SplitMix64ReferenceOutputs) {
   EXPECT_EQ(Mix64(2 * 0x9e3779b97f4a7c15ULL), 0x6e789e6aa1b965f4ULL);
 }
 
-TEST(Random, SameSeedSameStreamDifferentSeedDifferent) {
+TEST(DoeRandom, SameSeedSameStreamDifferentSeedDifferent) {
   Xoshiro256 a(42), b(42), c(43);
   int differ = 0;
   for (int i = 0; i < 100; ++i) {
@@ -31,7 +31,7 @@ TEST(Random, SameSeedSameStreamDifferentSeedDifferent) {
   EXPECT_GT(differ, 95);
 }
 
-TEST(Random, UniformMomentsAndRange) {
+TEST(DoeRandom, UniformMomentsAndRange) {
   Xoshiro256 r(7);
   const int n = 200000;
   double m = 0, m2 = 0;
@@ -49,7 +49,7 @@ TEST(Random, UniformMomentsAndRange) {
   EXPECT_NEAR(m2 - m * m, 1.0 / 12.0, 2e-3);
 }
 
-TEST(Random, BelowIsUnbiasedAndInRange) {
+TEST(DoeRandom, BelowIsUnbiasedAndInRange) {
   Xoshiro256 r(3);
   std::vector<int> counts(7, 0);
   const int n = 70000;
@@ -63,14 +63,14 @@ TEST(Random, BelowIsUnbiasedAndInRange) {
   EXPECT_EQ(r.Below(1), 0u);
 }
 
-TEST(Random, PermutationIsAPermutation) {
+TEST(DoeRandom, PermutationIsAPermutation) {
   Xoshiro256 r(5);
   auto p = r.Permutation(100);
   std::sort(p.begin(), p.end());
   for (std::size_t i = 0; i < p.size(); ++i) EXPECT_EQ(p[i], i);
 }
 
-TEST(Random, NormalQuantileAgainstTabulatedValues) {
+TEST(DoeRandom, NormalQuantileAgainstTabulatedValues) {
   // Phi^-1(0.975) = 1.959963984540054, Phi^-1(0.5) = 0, Phi^-1(1e-10) = -6.361340902404056.
   EXPECT_NEAR(NormalQuantile(0.975), 1.959963984540054, 1e-12);
   EXPECT_NEAR(NormalQuantile(0.5), 0.0, 1e-15);
@@ -83,7 +83,7 @@ TEST(Random, NormalQuantileAgainstTabulatedValues) {
   EXPECT_TRUE(std::isinf(NormalQuantile(1.0)));
 }
 
-TEST(Random, NormalMoments) {
+TEST(DoeRandom, NormalMoments) {
   Xoshiro256 r(11);
   const int n = 100000;
   double m = 0, m2 = 0;

@@ -92,7 +92,7 @@ RunnerOptions Options(const fs::path& dir, const std::string& name, std::size_t 
   return o;
 }
 
-TEST(Runner, ColumnNamesAndHeader) {
+TEST(DoeRunner, ColumnNamesAndHeader) {
   EXPECT_EQ(ColumnName("k_axial", "N/mm"), "k_axial_N_per_mm");
   EXPECT_EQ(ColumnName("J", "kg m^2"), "J_kg_m2");
   EXPECT_EQ(ColumnName("scale", ""), "scale");
@@ -101,7 +101,7 @@ TEST(Runner, ColumnNamesAndHeader) {
                                          "max_disp_mm", "energy_J", "status", "message"}));
 }
 
-TEST(Runner, TablesIdenticalForAnyThreadCount) {
+TEST(DoeRunner, TablesIdenticalForAnyThreadCount) {
   const fs::path dir = TempDir("threads");
   const ValueDesign d = Design(97);
   std::string first;
@@ -124,9 +124,23 @@ TEST(Runner, TablesIdenticalForAnyThreadCount) {
     ++rows;
   }
   EXPECT_EQ(rows, 97u);
+  // Read back: responses of failed runs are NaN, values round-trip exactly.
+  const ResultsTable rt = ReadResultsTable(dir / "t1.csv");
+  ASSERT_EQ(rt.run_ids.size(), 97u);
+  const auto k = rt.Numbers("k_axial_N_per_mm");
+  const auto e = rt.Numbers("energy_J");
+  const auto ok = rt.Ok();
+  for (std::size_t i = 0; i < 97; ++i) {
+    EXPECT_EQ(k[i], d.rows[i][0].value);
+    EXPECT_EQ(std::isnan(e[i]), !ok[i]);
+    if (ok[i]) {
+      EXPECT_EQ(e[i], d.rows[i][0].value * d.rows[i][1].value / 3.0);
+    }
+  }
+  EXPECT_THROW(rt.Numbers("nope"), InputError);
 }
 
-TEST(Runner, FailuresAreRecordedAndTheSweepGoesOn) {
+TEST(DoeRunner, FailuresAreRecordedAndTheSweepGoesOn) {
   const fs::path dir = TempDir("failures");
   const ValueDesign d = Design(40);
   std::size_t expected_failed = 0;
@@ -156,7 +170,7 @@ TEST(Runner, FailuresAreRecordedAndTheSweepGoesOn) {
             std::string::npos);
 }
 
-TEST(Runner, ResumeAfterCrashMidLineEqualsUninterrupted) {
+TEST(DoeRunner, ResumeAfterCrashMidLineEqualsUninterrupted) {
   const fs::path dir = TempDir("resume");
   const ValueDesign d = Design(60);
   const auto full = RunSweep(d, Evaluate, Options(dir, "full", 2));
@@ -206,7 +220,7 @@ TEST(Runner, ResumeAfterCrashMidLineEqualsUninterrupted) {
   EXPECT_EQ(Slurp(o.table_path), reference);
 }
 
-TEST(Runner, HeaderMismatchAndChangedDesignAreInputErrors) {
+TEST(DoeRunner, HeaderMismatchAndChangedDesignAreInputErrors) {
   const fs::path dir = TempDir("mismatch");
   const ValueDesign d = Design(10);
   RunnerOptions o = Options(dir, "m", 1);
@@ -240,7 +254,7 @@ TEST(Runner, HeaderMismatchAndChangedDesignAreInputErrors) {
   EXPECT_THROW(RunSweep(d, Evaluate, bad), InputError);
 }
 
-TEST(Runner, ShardsMergeToTheFullTable) {
+TEST(DoeRunner, ShardsMergeToTheFullTable) {
   const fs::path dir = TempDir("shards");
   const ValueDesign d = Design(50);
   const std::string reference = Slurp(RunSweep(d, Evaluate, Options(dir, "full", 2)).table_path);
@@ -286,7 +300,7 @@ TEST(Runner, ShardsMergeToTheFullTable) {
   }
 }
 
-TEST(Runner, ProgressCallbackReportsTheEnd) {
+TEST(DoeRunner, ProgressCallbackReportsTheEnd) {
   const fs::path dir = TempDir("progress");
   const ValueDesign d = Design(20);
   RunnerOptions o = Options(dir, "p", 2);

@@ -32,7 +32,7 @@ std::uint64_t ExhaustiveMaximin2D(std::size_t n) {
   return best;
 }
 
-TEST(LatinHypercube, ExhaustiveMaximinOptimaMatchPublishedValues) {
+TEST(DoeLatinHypercube, ExhaustiveMaximinOptimaMatchPublishedValues) {
   // Best minimum squared distance of 2-D LHS, n = 4..10 (e.g. van Dam et al.
   // 2007, "Maximin Latin hypercube designs in two dimensions").
   const std::uint64_t published[] = {5, 5, 5, 8, 8, 10, 10};
@@ -41,7 +41,7 @@ TEST(LatinHypercube, ExhaustiveMaximinOptimaMatchPublishedValues) {
   }
 }
 
-TEST(LatinHypercube, OptimisedDesignReachesExhaustiveOptimum) {
+TEST(DoeLatinHypercube, OptimisedDesignReachesExhaustiveOptimum) {
   for (std::size_t n = 4; n <= 10; ++n) {
     const std::uint64_t optimum = ExhaustiveMaximin2D(n);
     LhsOptions o;
@@ -53,7 +53,7 @@ TEST(LatinHypercube, OptimisedDesignReachesExhaustiveOptimum) {
   }
 }
 
-TEST(LatinHypercube, MaximinBeatsRandomOnLargerDesign) {
+TEST(DoeLatinHypercube, MaximinBeatsRandomOnLargerDesign) {
   LhsOptions o;
   o.runs = 30;
   o.dims = 4;
@@ -82,7 +82,7 @@ void ExpectStratified(const UnitDesign& d, std::size_t n, std::size_t dims) {
   }
 }
 
-TEST(LatinHypercube, EveryColumnHasOnePointPerStratum) {
+TEST(DoeLatinHypercube, EveryColumnHasOnePointPerStratum) {
   for (auto crit : {LhsOptions::Criterion::kRandom, LhsOptions::Criterion::kMaximin}) {
     for (bool centered : {false, true}) {
       for (std::size_t n : {1u, 2u, 7u, 64u, 101u}) {
@@ -99,7 +99,7 @@ TEST(LatinHypercube, EveryColumnHasOnePointPerStratum) {
   }
 }
 
-TEST(LatinHypercube, DeterministicInTheSeed) {
+TEST(DoeLatinHypercube, DeterministicInTheSeed) {
   LhsOptions o;
   o.runs = 20;
   o.dims = 3;
@@ -111,7 +111,7 @@ TEST(LatinHypercube, DeterministicInTheSeed) {
   EXPECT_NE(a, LatinHypercube(o));
 }
 
-TEST(LatinHypercube, OptionsValidated) {
+TEST(DoeLatinHypercube, OptionsValidated) {
   LhsOptions o;
   o.runs = 0;
   o.dims = 2;
@@ -122,7 +122,7 @@ TEST(LatinHypercube, OptionsValidated) {
   EXPECT_EQ(LatinHypercube(o).size(), 10000u);
 }
 
-TEST(Sobol, FirstPointsOfDimensionsOneAndTwo) {
+TEST(DoeSobol, FirstPointsOfDimensionsOneAndTwo) {
   SobolOptions o;
   o.runs = 8;
   o.dims = 3;
@@ -153,7 +153,7 @@ std::vector<std::uint32_t> ReferenceDirections(unsigned s, unsigned a, std::vect
   return v;
 }
 
-TEST(Sobol, DirectionNumbersMatchJoeKuoDefinition) {
+TEST(DoeSobol, DirectionNumbersMatchJoeKuoDefinition) {
   struct Row {
     std::size_t dim;  // 1-based
     unsigned s, a;
@@ -176,7 +176,7 @@ TEST(Sobol, DirectionNumbersMatchJoeKuoDefinition) {
   }
 }
 
-TEST(Sobol, GrayCodeOrderEqualsDirectDefinitionAndSkip) {
+TEST(DoeSobol, GrayCodeOrderEqualsDirectDefinitionAndSkip) {
   // x_i = XOR of v_k over the set bits k of gray(i) = i ^ (i >> 1).
   SobolOptions o;
   o.runs = 300;
@@ -223,7 +223,7 @@ void ExpectNet(const UnitDesign& d, int m, bool check_2d) {
   }
 }
 
-TEST(Sobol, NetPropertiesPlainAndScrambled) {
+TEST(DoeSobol, NetPropertiesPlainAndScrambled) {
   SobolOptions o;
   o.runs = 256;
   o.dims = 12;
@@ -238,7 +238,7 @@ TEST(Sobol, NetPropertiesPlainAndScrambled) {
   EXPECT_NE(s, Sobol(o));
 }
 
-TEST(Sobol, OptionsValidated) {
+TEST(DoeSobol, OptionsValidated) {
   SobolOptions o;
   o.runs = 4;
   o.dims = SobolMaxDims() + 1;
@@ -247,7 +247,7 @@ TEST(Sobol, OptionsValidated) {
   EXPECT_THROW(Sobol(o), InputError);
 }
 
-TEST(FullFactorial, AllCombinationsFirstFactorFastest) {
+TEST(DoeFullFactorial, AllCombinationsFirstFactorFastest) {
   const auto d = FullFactorial({3, 2, 1});
   ASSERT_EQ(d.size(), 6u);
   EXPECT_EQ(d[0], (std::vector<double>{0.0, 0.0, 0.5}));
@@ -258,7 +258,7 @@ TEST(FullFactorial, AllCombinationsFirstFactorFastest) {
   EXPECT_THROW(FullFactorial({2, 0}), InputError);
 }
 
-TEST(CentralComposite, FaceCentredAndCircumscribed) {
+TEST(DoeCentralComposite, FaceCentredAndCircumscribed) {
   CcdOptions o;
   o.dims = 3;
   o.center_points = 2;
@@ -279,7 +279,7 @@ TEST(CentralComposite, FaceCentredAndCircumscribed) {
   EXPECT_EQ(c[13][2], 1.0);
 }
 
-TEST(Saltelli, BlockLayout) {
+TEST(DoeSaltelli, BlockLayout) {
   SaltelliOptions o;
   o.dims = 3;
   o.base_runs = 16;
@@ -299,7 +299,7 @@ TEST(Saltelli, BlockLayout) {
   EXPECT_EQ(p[0], (std::vector<double>(3, 0.5)));
 }
 
-TEST(Morris, TrajectoriesMoveOneFactorByDelta) {
+TEST(DoeMorris, TrajectoriesMoveOneFactorByDelta) {
   MorrisOptions o;
   o.dims = 5;
   o.trajectories = 10;

@@ -20,7 +20,7 @@ double Ishigami(const std::vector<double>& u) {
          b * std::pow(x3, 4) * std::sin(x1);
 }
 
-TEST(SobolIndices, IshigamiAnalyticValues) {
+TEST(DoeSobolIndices, IshigamiAnalyticValues) {
   // Analytic indices for a = 7, b = 0.1 (Ishigami & Homma 1990; Saltelli et
   // al. 2008): S = (0.3139, 0.4424, 0), ST = (0.5576, 0.4424, 0.2437).
   const double s1_ref[] = {0.3139, 0.4424, 0.0};
@@ -56,7 +56,7 @@ TEST(SobolIndices, IshigamiAnalyticValues) {
   EXPECT_EQ(r.st_high, r2.st_high);
 }
 
-TEST(SobolIndices, FailedRunsAreDropped) {
+TEST(DoeSobolIndices, FailedRunsAreDropped) {
   SaltelliOptions o;
   o.dims = 3;
   o.base_runs = 1024;
@@ -72,7 +72,7 @@ TEST(SobolIndices, FailedRunsAreDropped) {
   EXPECT_THROW(SobolIndicesFromSaltelli(3, std::vector<double>(7, 1.0), so), InputError);
 }
 
-TEST(Regression, SrcOfLinearModelIsExact) {
+TEST(DoeRegression, SrcOfLinearModelIsExact) {
   LhsOptions o;
   o.runs = 50;
   o.dims = 3;
@@ -100,7 +100,7 @@ TEST(Regression, SrcOfLinearModelIsExact) {
   EXPECT_EQ(res.runs_used, 50u);
 }
 
-TEST(Regression, SrcSquaresSumToR2ForIndependentInputsWithNoise) {
+TEST(DoeRegression, SrcSquaresSumToR2ForIndependentInputsWithNoise) {
   LhsOptions o;
   o.runs = 400;
   o.dims = 2;
@@ -132,7 +132,7 @@ TEST(Regression, SrcSquaresSumToR2ForIndependentInputsWithNoise) {
               res.r2, 1e-10);
 }
 
-TEST(Prcc, MonotoneTransformOfOneFactor) {
+TEST(DoePrcc, MonotoneTransformOfOneFactor) {
   LhsOptions o;
   o.runs = 60;
   o.dims = 3;
@@ -147,7 +147,7 @@ TEST(Prcc, MonotoneTransformOfOneFactor) {
   EXPECT_EQ(p[2], 0.0);
 }
 
-TEST(Prcc, NoisyAdditiveModelRanksFactors) {
+TEST(DoePrcc, NoisyAdditiveModelRanksFactors) {
   LhsOptions o;
   o.runs = 300;
   o.dims = 3;
@@ -162,7 +162,7 @@ TEST(Prcc, NoisyAdditiveModelRanksFactors) {
   EXPECT_LT(std::abs(p[2]), 0.15);  // ~ N(0, 1/sqrt(300)): 2.6 sigma
 }
 
-TEST(MorrisIndices, LinearFunctionGivesExactEffects) {
+TEST(DoeMorrisIndices, LinearFunctionGivesExactEffects) {
   MorrisOptions o;
   o.dims = 4;
   o.trajectories = 12;
@@ -181,7 +181,7 @@ TEST(MorrisIndices, LinearFunctionGivesExactEffects) {
   }
 }
 
-TEST(MorrisIndices, InteractionShowsInSigma) {
+TEST(DoeMorrisIndices, InteractionShowsInSigma) {
   MorrisOptions o;
   o.dims = 3;
   o.trajectories = 40;

@@ -279,6 +279,9 @@ TEST(CaseFile, SetGetExistsWithWildcards) {
       << e;
   EXPECT_THROW(f.Set("spring[5].point", "\"[0,0,0] m\""), InputError);
   EXPECT_THROW(f.Set("gas.p_case", "\"1 bar\""), InputError);
+  // A failing Set with create leaves nothing behind.
+  EXPECT_THROW(f.Set("gas.sub[0].x", "1", true), InputError);
+  EXPECT_FALSE(f.Exists("gas"));
   f.Set("gas.p_case", "\"1 bar\"", true);
   EXPECT_NEAR(f.Root().Table("gas").Scalar("p_case", "Pa"), 1e5, 1e-9);
   // A literal that is not TOML, or is more than one value.

@@ -165,6 +165,10 @@ TEST(Quantity, Scalar) {
   EXPECT_NEAR(ParseQuantity(".5 m", "m").si_values[0], 0.5, 1e-15);
   EXPECT_NEAR(ParseQuantity("20 degC", "K").si_values[0], 293.15, 1e-12);
   EXPECT_NEAR(ParseQuantity("3000 rpm", "rad/s").si_values[0], 314.1592653589793, 1e-9);
+  // No-break space from a spreadsheet, a multi-line matrix from a TOML """ string.
+  EXPECT_NEAR(ParseQuantity("5\xC2\xA0mm", "m").si_values[0], 0.005, 1e-15);
+  EXPECT_NEAR(ParseQuantity("[[1, 0],\n [0, 2]]\n kg", "kg").si_values[3], 2.0, 1e-15);
+  EXPECT_EQ(ParseUnit("\xC2\xA0").dim, Dimension{});
   // Underflow becomes zero, not an error.
   EXPECT_EQ(ParseQuantity("1e-400 m", "m").si_values[0], 0.0);
 }

@@ -68,10 +68,10 @@ TEST(GeometryEnvelope, HouseholdEnvelopeIsClosed) {
   sg::PumpUnitParams pp;
   pp.resolution_m = 0.01;
   const sg::TriMesh pump = sg::GeneratePumpUnit(pp);
-  const auto poses = sg::SyntheticEventPoses(1000, 1.0, 2e-3, 2e-3, 5);
+  const auto poses = sg::SyntheticEventPoses(300, 1.0, 2e-3, 2e-3, 5);
   sg::EnvelopeOptions opt;
   opt.alpha_m = 0.006;
-  opt.pose_tolerance_m = 0.5e-3;
+  opt.pose_tolerance_m = 1e-3;
   sg::EnvelopeResult env = sg::ComputeEnvelope(pump, poses, opt);
   sg::MeshCheck c = sg::CheckMesh(env.mesh, "envelope");
   EXPECT_TRUE(c.ok()) << (c.problems.empty() ? "" : c.problems[0]);

@@ -1,6 +1,8 @@
 // Mesh IO, checks, distance and the mesh generator.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -181,7 +183,7 @@ TEST(GeometryDistance, ExactOnBoxAndFacetedSphere) {
   // Faceted sphere: inside distance = min over face planes (convex polyhedron).
   const sg::TriMesh ico = sg::MakeIcosphere(Vector3d(0.01, 0, 0), 0.1, 3);
   sg::MeshDistance ds(ico);
-  for (const Vector3d p : {Vector3d(0.01, 0, 0), Vector3d(0.05, 0.02, -0.03), Vector3d(-0.06, 0.05, 0.02)}) {
+  for (const Vector3d& p : {Vector3d(0.01, 0, 0), Vector3d(0.05, 0.02, -0.03), Vector3d(-0.06, 0.05, 0.02)}) {
     double planes = 1e9;
     for (const auto& f : ico.faces) {
       Vector3d n = (ico.vertices[f[1]] - ico.vertices[f[0]]).cross(ico.vertices[f[2]] - ico.vertices[f[0]]).normalized();
@@ -193,12 +195,17 @@ TEST(GeometryDistance, ExactOnBoxAndFacetedSphere) {
 
 TEST(GeometryMeshgen, HouseholdMeshesAreValidWithTypicalGaps) {
   sg::PumpUnitParams pp;
-  bool unioned = false;
-  const sg::TriMesh pump = sg::GeneratePumpUnit(pp, true, &unioned);
+  const sg::TriMesh pump = sg::GeneratePumpUnit(pp);
   const sg::TriMesh shell = sg::GenerateShell(sg::ShellParams{});
-  EXPECT_TRUE(unioned);
+  // Overlapping closed parts: valid per component, 13 parts.
+  EXPECT_NO_THROW(sg::RequireValid(pump, "pump", /*allow_component_overlap=*/true));
+  int parts = 0;
+  sg::FaceComponents(pump, &parts);
+  EXPECT_EQ(parts, 13);
   sg::MeshCheck pc = sg::CheckMesh(pump, "pump");
-  EXPECT_TRUE(pc.ok()) << (pc.problems.empty() ? "" : pc.problems[0]);
+  EXPECT_EQ(pc.border_edges, 0);
+  EXPECT_EQ(pc.inconsistent_edges, 0);
+  EXPECT_TRUE(pc.outward);
   EXPECT_TRUE(sg::CheckMesh(shell, "shell").ok());
   EXPECT_NO_THROW(sg::RequirePumpInsideShell(pump, "pump", shell, "shell"));
   EXPECT_TRUE(pump.HasLabels());

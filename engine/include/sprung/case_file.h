@@ -31,7 +31,10 @@ class CaseNode {
   std::vector<std::string> Keys() const;
 
   /// Quantity with the dimension of `unit` (a unit expression such as "N/m"),
-  /// returned in SI. A bare number is accepted only if `unit` is dimensionless.
+  /// returned in SI. The value is a string "5 N/mm" (see ParseQuantity). A bare
+  /// TOML number (integer or float) is accepted only if `unit` is a plain
+  /// ratio ("" or "1"): not for angles ("deg", "rad"), "%" or dimensional
+  /// units, where the message asks for the unit ("write k = \"5000 N/m\"").
   double Scalar(std::string_view key, std::string_view unit) const;
   double Scalar(std::string_view key, std::string_view unit, double default_si) const;
   /// Same, and checks min_si <= value <= max_si (inclusive), naming the range.
@@ -39,16 +42,19 @@ class CaseNode {
                        double max_si) const;
   double ScalarInRange(std::string_view key, std::string_view unit, double min_si,
                        double max_si, double default_si) const;
-  /// 3-vector quantity "[x, y, z] mm", returned in SI.
+  /// 3-vector quantity "[x, y, z] mm", or a TOML array of quantity strings
+  /// ["60 mm", "55 mm", "-85 mm"], or (plain ratio `unit` only) of numbers
+  /// [0, 0, 1]; returned in SI.
   Eigen::Vector3d Vector3(std::string_view key, std::string_view unit) const;
   Eigen::Vector3d Vector3(std::string_view key, std::string_view unit,
                           const Eigen::Vector3d& default_si) const;
-  /// 3x3 matrix quantity "[[..],[..],[..]] kg m^2", returned in SI.
+  /// 3x3 matrix quantity "[[..],[..],[..]] kg m^2" (row-major), or a TOML
+  /// array of 3 rows each written as for Vector3; returned in SI.
   Eigen::Matrix3d Matrix3(std::string_view key, std::string_view unit) const;
-  /// Vector of any length, in SI.
+  /// Vector of any length (forms as for Vector3), in SI.
   std::vector<double> Vector(std::string_view key, std::string_view unit) const;
 
-  /// Integer in [min, max].
+  /// Integer in [min, max]; a TOML integer (3.0 or "3" are refused).
   long Integer(std::string_view key, long min, long max) const;
   long Integer(std::string_view key, long min, long max, long default_value) const;
   bool Bool(std::string_view key) const;
@@ -91,7 +97,11 @@ class CaseFile {
   /// Parses text; `virtual_path` names it in messages and anchors relative paths.
   static CaseFile Parse(std::string_view text, const std::filesystem::path& virtual_path);
 
-  CaseFile(const CaseFile&);             // deep copy (for a DoE run)
+  /// Deep copy (for a DoE run): re-parses the text and replays the Set calls,
+  /// so line numbers survive; key-usage tracking starts afresh in the copy.
+  /// CaseNode handles refer to one CaseFile object: do not move a CaseFile
+  /// while handles into it are in use.
+  CaseFile(const CaseFile&);
   CaseFile& operator=(const CaseFile&);
   CaseFile(CaseFile&&) noexcept;
   CaseFile& operator=(CaseFile&&) noexcept;
@@ -101,20 +111,29 @@ class CaseFile {
   const std::filesystem::path& path() const;
 
   /// Sets a value by dotted path, creating nothing that does not exist unless
-  /// `create` is true. Paths: "spring_law.axial.k", "spring[1].point" (0-based
+  /// `create` is true (then missing tables on the way are created too). Paths: "spring_law.axial.k", "spring[1].point" (0-based
   /// index into an array of tables), "spring[*].axial.k" (every element).
   /// `toml_value` is a TOML literal: "\"5 N/mm\"", "true", "3", "\"kloss\"".
-  /// Throws InputError naming the path if it does not exist.
+  /// A single table (not an array) counts as a one-element array for [0]/[*].
+  /// Throws InputError naming the path (and the nearest existing key) if it
+  /// does not exist; a failed Set changes nothing. Invalidates CaseNode
+  /// handles into the replaced values. Messages about a value set here say
+  /// "(value set by an override)" instead of a line number.
   void Set(std::string_view dotted_path, std::string_view toml_value, bool create = false);
   /// Convenience: sets a quantity string "<value> <unit>".
   void SetQuantity(std::string_view dotted_path, double value, std::string_view unit,
                    bool create = false);
-  /// True if the dotted path exists.
+  /// True if the dotted path exists (with [*]: the array is not empty and
+  /// every element has it). A malformed path is false.
   bool Exists(std::string_view dotted_path) const;
-  /// Current value at the path rendered as text (quantity string or literal).
+  /// Current value at the path rendered as text: a string's content without
+  /// quotes ("6 N/mm"), otherwise the TOML literal ("3", "true", "[0, 0, 1]").
+  /// With [*] all matches must be equal, else InputError.
   std::string Get(std::string_view dotted_path) const;
 
-  /// The document as TOML text (for writing a calibrated case).
+  /// The document as TOML text (for writing a calibrated case): keys in
+  /// document order, floats in shortest round-trip form; comments are lost.
+  /// Parse(ToToml()) gives the same values.
   std::string ToToml() const;
 
   // Used by CaseNode.

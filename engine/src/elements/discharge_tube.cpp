@@ -6,6 +6,7 @@
 
 #include "elements/registry.h"
 #include "sprung/case_file.h"
+#include "sprung/errors.h"
 
 namespace sprung {
 namespace {
@@ -56,8 +57,15 @@ class DischargeTube final : public ForceElement {
   Params p_;
 };
 
+// A diagonal given as "[kx, ky, kz] N/m" or as one isotropic value "1500 N/m".
 Eigen::Vector3d NonNegative(const CaseNode& node, const char* key, const char* unit) {
-  const Eigen::Vector3d v = node.Vector3(key, unit, Eigen::Vector3d::Zero());
+  if (!node.Has(key)) return Eigen::Vector3d::Zero();
+  Eigen::Vector3d v;
+  try {
+    v.setConstant(node.Scalar(key, unit));  // one isotropic value
+  } catch (const InputError&) {
+    v = node.Vector3(key, unit);  // the diagonal; its message if neither fits
+  }
   if ((v.array() < 0).any()) node.Fail(key, "non-negative entries");
   return v;
 }

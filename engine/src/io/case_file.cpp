@@ -997,6 +997,64 @@ CaseNode CaseFile::Root() const { return CaseNode(this, &impl_->doc, ""); }
 
 const std::filesystem::path& CaseFile::path() const { return impl_->path; }
 
+namespace {
+
+// The mutation part of CaseFile::Set on `doc`; `forget` is told about every
+// node about to be replaced.
+template <class Forget>
+void ApplySet(toml::table& doc, const std::vector<Segment>& segs, std::string_view dotted_path,
+              const toml::node& value, bool create, Forget&& forget) {
+  const auto parents = ResolveParents(doc, segs, dotted_path, create);
+  const Segment& last = segs.back();
+  if (parents.empty()) {
+    throw InputError("setting " + std::string(dotted_path) + ": the path matches nothing");
+  }
+  // Check everything first so that a failing Set changes nothing.
+  for (const auto& r : parents) {
+    const auto* t = r.node->as_table();
+    if (!t->contains(last.key) && (!create || !last.indices.empty())) {
+      ResolveAll(doc, dotted_path);  // throws the "no key" message
+    }
+  }
+  if (!last.indices.empty()) ResolveAll(doc, dotted_path);  // index errors
+  for (const auto& r : parents) {
+    auto* t = r.node->as_table();
+    if (last.indices.empty()) {
+      if (const toml::node* old = t->get(last.key)) forget(old);
+      value.visit([&](auto&& v) { t->insert_or_assign(last.key, v); });
+    } else {
+      const std::string p = r.path.empty() ? last.key : r.path + "." + last.key;
+      std::vector<Ref> step{{t->get(last.key), p}};
+      for (std::size_t k = 0; k + 1 < last.indices.size(); ++k) {
+        step = ApplyIndex(step, last.indices[k], dotted_path);
+      }
+      const long idx = last.indices.back();
+      for (const auto& s : step) {
+        auto* a = s.node->as_array();
+        if (!a) {
+          // A single table indexed [0] or [*]: replace the table itself.
+          if (s.node->is_table() && idx <= 0 && s.node == t->get(last.key)) {
+            forget(s.node);
+            value.visit([&](auto&& v) { t->insert_or_assign(last.key, v); });
+            continue;
+          }
+          throw InputError("setting " + std::string(dotted_path) + ": " + s.path + " is " +
+                           TypeName(*s.node) + ", not an array");
+        }
+        const std::size_t begin = idx < 0 ? 0 : static_cast<std::size_t>(idx);
+        const std::size_t end = idx < 0 ? a->size() : begin + 1;
+        for (std::size_t k = begin; k < end; ++k) {
+          forget(a->get(k));
+          value.visit(
+              [&](auto&& v) { a->replace(a->cbegin() + static_cast<std::ptrdiff_t>(k), v); });
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void CaseFile::Set(std::string_view dotted_path, std::string_view toml_value, bool create) {
   const auto segs = ParsePath(dotted_path);
   // Parse the literal as the value of a one-key document.
@@ -1014,53 +1072,14 @@ void CaseFile::Set(std::string_view dotted_path, std::string_view toml_value, bo
   }
   const toml::node& value = *lit.get("v");
 
-  const auto parents = ResolveParents(impl_->doc, segs, dotted_path, create);
-  const Segment& last = segs.back();
-  if (parents.empty()) {
-    throw InputError("setting " + std::string(dotted_path) + ": the path matches nothing");
+  if (create) {
+    // Creating tables on the way could leave some behind if a later step
+    // fails: try on a scratch copy first so that a failing Set changes nothing.
+    toml::table scratch = impl_->doc;
+    ApplySet(scratch, segs, dotted_path, value, create, [](const toml::node*) {});
   }
-  // Check everything first so that a failing Set changes nothing.
-  for (const auto& r : parents) {
-    const auto* t = r.node->as_table();
-    if (!t->contains(last.key) && (!create || !last.indices.empty())) {
-      ResolveAll(impl_->doc, dotted_path);  // throws the "no key" message
-    }
-  }
-  if (!last.indices.empty()) ResolveAll(impl_->doc, dotted_path);  // index errors
-  for (const auto& r : parents) {
-    auto* t = r.node->as_table();
-    if (last.indices.empty()) {
-      if (const toml::node* old = t->get(last.key)) impl_->Forget(old);
-      value.visit([&](auto&& v) { t->insert_or_assign(last.key, v); });
-    } else {
-      const std::string p = r.path.empty() ? last.key : r.path + "." + last.key;
-      std::vector<Ref> step{{t->get(last.key), p}};
-      for (std::size_t k = 0; k + 1 < last.indices.size(); ++k) {
-        step = ApplyIndex(step, last.indices[k], dotted_path);
-      }
-      const long idx = last.indices.back();
-      for (const auto& s : step) {
-        auto* a = s.node->as_array();
-        if (!a) {
-          // A single table indexed [0] or [*]: replace the table itself.
-          if (s.node->is_table() && idx <= 0 && s.node == t->get(last.key)) {
-            impl_->Forget(s.node);
-            value.visit([&](auto&& v) { t->insert_or_assign(last.key, v); });
-            continue;
-          }
-          throw InputError("setting " + std::string(dotted_path) + ": " + s.path + " is " +
-                           TypeName(*s.node) + ", not an array");
-        }
-        const std::size_t begin = idx < 0 ? 0 : static_cast<std::size_t>(idx);
-        const std::size_t end = idx < 0 ? a->size() : begin + 1;
-        for (std::size_t k = begin; k < end; ++k) {
-          impl_->Forget(a->get(k));
-          value.visit(
-              [&](auto&& v) { a->replace(a->cbegin() + static_cast<std::ptrdiff_t>(k), v); });
-        }
-      }
-    }
-  }
+  ApplySet(impl_->doc, segs, dotted_path, value, create,
+           [this](const toml::node* n) { impl_->Forget(n); });
   impl_->sets.push_back({std::string(dotted_path), std::string(toml_value), create});
 }
 

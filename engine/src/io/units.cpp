@@ -381,6 +381,19 @@ std::size_t Superscript(std::string_view t, std::size_t i, char* ch) {
   return 0;
 }
 
+// Length of the white space character at i (ASCII blanks and line breaks,
+// and the no-break / thin spaces that spreadsheets and word processors put
+// between a number and its unit); 0 if none.
+std::size_t SpaceLength(std::string_view t, std::size_t i) {
+  if (i >= t.size()) return 0;
+  const char c = t[i];
+  if (c == ' ' || c == '\t' || c == '\r' || c == '\n') return 1;
+  if (t.substr(i, 2) == "\xC2\xA0") return 2;  // U+00A0 no-break space
+  if (t.substr(i, 3) == "\xE2\x80\xAF" || t.substr(i, 3) == "\xE2\x80\x89")
+    return 3;  // U+202F, U+2009
+  return 0;
+}
+
 struct Acc {
   double factor = 1.0;
   long long dim[5] = {0, 0, 0, 0, 0};
@@ -399,9 +412,9 @@ class UnitParser {
   explicit UnitParser(std::string_view text) : t_(text) {}
 
   UnitInfo Run() {
-    const std::string_view trimmed = Trim(t_);
     UnitInfo info;
-    if (trimmed.empty()) return info;
+    SkipSpaces();
+    if (i_ >= t_.size()) return info;  // empty: dimensionless
     Acc acc = Expr(0);
     SkipSpaces();
     if (i_ < t_.size()) {
@@ -429,7 +442,7 @@ class UnitParser {
   }
 
   void SkipSpaces() {
-    while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\t')) ++i_;
+    while (const std::size_t n = SpaceLength(t_, i_)) i_ += n;
   }
 
   // Explicit product operator at i_ ("*" but not "**", "·", "⋅", "."): its length.
@@ -743,7 +756,7 @@ class QuantityParser {
     throw InputError("value " + QuoteForMessage(t_) + ": " + what);
   }
   void SkipSpaces() {
-    while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\t')) ++i_;
+    while (const std::size_t n = SpaceLength(t_, i_)) i_ += n;
   }
 
   double Number() {

@@ -23,6 +23,7 @@ struct MeshDistance::Impl {
   TriMesh mesh;
   std::vector<Node> nodes;
   std::vector<Tri> tris;
+  std::vector<int> face_to_tri;
   std::vector<Eigen::Vector3d> face_normal;     // unit
   std::vector<Eigen::Vector3d> vertex_normal;   // angle weighted
   std::vector<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
@@ -109,12 +110,25 @@ struct MeshDistance::Impl {
 
   // Nearest triangle with squared distance < best2; returns false if none.
   bool Nearest(const Eigen::Vector3d& p, double best2, Eigen::Vector3d* q, int* tri,
-               int* region) const {
+               int* region, int hint_face = -1) const {
     if (nodes.empty()) return false;
     int stack[128];
     int top = 0;
     stack[top++] = 0;
     bool found = false;
+    if (hint_face >= 0 && hint_face < static_cast<int>(face_to_tri.size())) {
+      const int i = face_to_tri[hint_face];
+      int r;
+      Eigen::Vector3d c = ClosestOnTriangle(p, tris[i].a, tris[i].b, tris[i].c, &r);
+      const double d2 = (c - p).squaredNorm();
+      if (d2 < best2) {
+        best2 = d2;
+        *q = c;
+        *tri = i;
+        *region = r;
+        found = true;
+      }
+    }
     while (top > 0) {
       const Node& n = nodes[stack[--top]];
       if (BoxDist2(n, p) >= best2) continue;
@@ -207,9 +221,11 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     impl->nodes.emplace_back();
     impl->Build(idx, centroid, 0, nf, 0);
     impl->tris.resize(nf);
+    impl->face_to_tri.resize(nf);
     for (int i = 0; i < nf; ++i) {
       const auto& f = F[idx[i]];
       impl->tris[i] = {V[f[0]], V[f[1]], V[f[2]], idx[i]};
+      impl->face_to_tri[idx[i]] = i;
     }
   }
   impl_ = impl;
@@ -239,6 +255,34 @@ ClosestPoint MeshDistance::UnsignedWithin(const Eigen::Vector3d& p, double cutof
   Eigen::Vector3d q;
   int tri = -1, region = 0;
   if (!impl_ || !impl_->Nearest(p, cutoff * cutoff, &q, &tri, &region)) {
+    out.distance = cutoff;
+    return out;
+  }
+  out.point = q;
+  out.face = impl_->tris[tri].face;
+  out.distance = (p - q).norm();
+  return out;
+}
+
+ClosestPoint MeshDistance::SignedHint(const Eigen::Vector3d& p, int hint_face) const {
+  ClosestPoint out;
+  Eigen::Vector3d q;
+  int tri = -1, region = 0;
+  if (!impl_ || !impl_->Nearest(p, std::numeric_limits<double>::infinity(), &q, &tri, &region, hint_face)) {
+    return out;
+  }
+  out.point = q;
+  out.face = impl_->tris[tri].face;
+  out.distance = impl_->Sign(p, q, tri, region) * (p - q).norm();
+  return out;
+}
+
+ClosestPoint MeshDistance::UnsignedWithinHint(const Eigen::Vector3d& p, double cutoff,
+                                              int hint_face) const {
+  ClosestPoint out;
+  Eigen::Vector3d q;
+  int tri = -1, region = 0;
+  if (!impl_ || !impl_->Nearest(p, cutoff * cutoff, &q, &tri, &region, hint_face)) {
     out.distance = cutoff;
     return out;
   }

@@ -101,6 +101,11 @@ struct GapFunction {
   const MeshDistance* dist;
   double sign;
   double Exact(const Eigen::Vector3d& p) const { return sign * dist->Signed(p).distance; }
+  double Exact(const Eigen::Vector3d& p, int* hint) const {
+    ClosestPoint c = dist->SignedHint(p, *hint);
+    *hint = c.face;
+    return sign * c.distance;
+  }
 };
 
 VertexResult BruteVertex(const Motion& m, const GapFunction& g, const Eigen::Vector3d& x) {
@@ -124,7 +129,8 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   const double radius = (x - m.centre).norm();
   // Root: exact signed evaluation decides whether the sign can ever change.
   const PoseNode& root = nodes[0];
-  const double g_root = g.Exact(m.Apply(root.ref, x));
+  int hint = -1;
+  const double g_root = g.Exact(m.Apply(root.ref, x), &hint);
   ++r.queries;
   r.best = g_root;
   r.pose = root.ref;
@@ -145,11 +151,12 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
     ++r.queries;
     if (certified) {
       // |gap| = unsigned distance; only needed if it is < best + rho.
-      ClosestPoint c = g.dist->UnsignedWithin(p, r.best + rho);
+      ClosestPoint c = g.dist->UnsignedWithinHint(p, r.best + rho, hint);
       if (c.face < 0) continue;  // gap >= best + rho: whole node >= best
       v = c.distance;
+      hint = c.face;
     } else {
-      v = g.Exact(p);
+      v = g.Exact(p, &hint);
     }
     if (v < r.best) {
       r.best = v;
@@ -390,8 +397,6 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
   for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
   for (const auto& r : ss.v) g_up = std::min(g_up, r.best);
   if (options.fast) {
-    GapOptions exact = options;
-    exact.tolerance_m = 0.0;
     PoseTree ptree(pm);
     for (size_t i = 0; i < ps.v.size(); ++i) {
       if (ps.v[i].lower < g_up && ps.v[i].lower < ps.v[i].best) {

@@ -1,7 +1,7 @@
 // sprung_meshgen: writes the parametric household-compressor meshes.
 //
 //   sprung_meshgen --out DIR [--resolution-mm 4] [--n-azimuth 144]
-//                  [--n-lower 36] [--n-upper 36] [--no-union]
+//                  [--n-lower 36] [--n-upper 36] [--union]
 //                  [--shell-a-mm A] [--shell-b-mm B] [--shell-c-lower-mm C]
 //                  [--shell-c-upper-mm C] [--shell-centre-x-mm X]
 //                  [--shell-centre-z-mm Z] [--shell-n-xy N]
@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
     std::string out;
     PumpUnitParams pump;
     ShellParams shell;
-    bool do_union = true;
+    bool do_union = false;
     for (int i = 1; i < argc; ++i) {
       std::string a = argv[i];
       auto value = [&]() -> std::string {
@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
       else if (a == "--n-azimuth") shell.n_azimuth = std::stoi(value());
       else if (a == "--n-lower") shell.n_lower = std::stoi(value());
       else if (a == "--n-upper") shell.n_upper = std::stoi(value());
-      else if (a == "--no-union") do_union = false;
+      else if (a == "--union") do_union = true;
       else if (a == "--shell-a-mm") shell.a_m = std::stod(value()) * 1e-3;
       else if (a == "--shell-b-mm") shell.b_m = std::stod(value()) * 1e-3;
       else if (a == "--shell-c-lower-mm") shell.c_lower_m = std::stod(value()) * 1e-3;

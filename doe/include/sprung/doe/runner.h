@@ -156,4 +156,27 @@ MergeReport MergeTables(const std::vector<std::filesystem::path>& parts,
                         const std::filesystem::path& out,
                         const std::vector<std::size_t>& expected_run_ids = {});
 
+// ---------------------------------------------------------------------------
+// Reading a results table back (for sensitivity analysis, reports)
+
+/// A results table as written by the runner (final or streaming file).
+struct ResultsTable {
+  std::filesystem::path path;
+  std::vector<std::string> columns;      ///< header
+  std::vector<std::size_t> run_ids;      ///< one per row, file order
+  std::vector<std::vector<std::string>> cells;  ///< cells[row][column], as written
+  /// Index of a column or -1.
+  int Find(std::string_view name) const;
+  /// A numeric column (factor or response) by name; empty cells, failed
+  /// runs' responses and non-numbers are NaN. Throws InputError naming the
+  /// file and listing the columns if absent.
+  std::vector<double> Numbers(std::string_view name) const;
+  /// True for rows whose status is "ok".
+  std::vector<bool> Ok() const;
+};
+
+/// Reads a results table (an unterminated last line is ignored). Throws
+/// InputError if the file cannot be read or is not a sprung results table.
+ResultsTable ReadResultsTable(const std::filesystem::path& path);
+
 }  // namespace sprung::doe

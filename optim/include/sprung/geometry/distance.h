@@ -33,6 +33,11 @@ class MeshDistance {
   /// Signed distance if |distance| < cutoff; otherwise face = -1 and
   /// distance = +-cutoff is not set (0): the caller knows |d| >= cutoff only.
   ClosestPoint SignedWithin(const Eigen::Vector3d& p, double cutoff) const;
+  /// Same queries with a warm start: `hint_face` (e.g. the previous result's
+  /// face for a nearby point) is tested first, which tightens the search.
+  /// Results are identical to the queries without hint.
+  ClosestPoint SignedHint(const Eigen::Vector3d& p, int hint_face) const;
+  ClosestPoint UnsignedWithinHint(const Eigen::Vector3d& p, double cutoff, int hint_face) const;
 
   const TriMesh& mesh() const;
   bool empty() const { return impl_ == nullptr; }

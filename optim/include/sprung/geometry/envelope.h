@@ -22,7 +22,7 @@ namespace sprung::geometry {
 struct EnvelopeOptions {
   double alpha_m = 4e-3;             ///< alpha-wrap ball size (detail), m, > 0
   double margin_m = 0.0;             ///< safety margin added outward, m, >= 0
-  double pose_tolerance_m = 0.3e-3;  ///< pose reduction tolerance, m, > 0
+  double pose_tolerance_m = 0.5e-3;  ///< pose reduction tolerance, m, > 0
   /// Minimum wrap offset, m (alpha wrap needs offset > 0).
   double min_offset_m = 0.2e-3;
   int max_representatives = 400;     ///< cap on the representative set (tolerance grows if hit)

@@ -53,10 +53,16 @@ struct ShellParams {
   void Validate() const;
 };
 
-/// Pump unit: each part is a closed mesh; with `union_parts` they are merged
-/// into one closed 2-manifold with CGAL corefinement (falls back to separate
-/// components, `*unioned = false`, if the union fails). Labels per vertex.
-TriMesh GeneratePumpUnit(const PumpUnitParams& params, bool union_parts = true,
+/// Pump unit: each part is a closed 2-manifold mesh; the pump unit is the set
+/// of these overlapping closed components (default). Distances from points
+/// outside all parts to this set equal the distance to the solid union, so
+/// gaps are exact; self-intersection is checked per component
+/// (RequireValid(..., allow_component_overlap = true)). With `union_parts`
+/// the parts are merged with CGAL corefinement and the result is kept only if
+/// CheckMesh passes (otherwise `*unioned = false` and the components are
+/// returned: on the household parameters the rounded union has slivers).
+/// Labels per vertex.
+TriMesh GeneratePumpUnit(const PumpUnitParams& params, bool union_parts = false,
                          bool* unioned = nullptr);
 TriMesh GenerateShell(const ShellParams& params);
 

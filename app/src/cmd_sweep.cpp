@@ -1,0 +1,509 @@
+// `sprung sweep CASE --factors SHEET`: a design of experiments over case keys,
+// run in parallel (TBB) or distributed (MPI / shards), streamed to a results
+// table that survives a crash, analysed for sensitivity, reported in HTML/XLSX.
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <ctime>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <sstream>
+
+#include "commands.h"
+#include "study.h"
+#include "sprung/csv.h"
+#include "sprung/doe/factors.h"
+#include "sprung/doe/runner.h"
+#include "sprung/doe/samplers.h"
+#include "sprung/doe/sensitivity.h"
+#include "sprung/errors.h"
+#include "sprung/report/html_report.h"
+#include "sprung/report/json_output.h"
+#include "sprung/report/plot.h"
+#include "sprung/report/table.h"
+#include "sprung/units.h"
+
+namespace sprung::app {
+
+namespace {
+
+using report::Cell;
+
+// Responses analysed by default (issue 5's example study), when present.
+const std::vector<std::string> kDefaultReportResponses = {
+    "sensor_start_pp_x_mm", "sensor_start_pp_y_mm", "sensor_stop_pp_x_mm",
+    "sensor_stop_pp_y_mm",  "spring_stress_max_MPa", "shell_force_rms_N",
+    "gap_min_mm"};
+
+bool UnderMpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"}) {
+    const char* s = std::getenv(v);
+    if (s && std::atoi(s) > 1) return true;
+    if (s && std::string(v) == "PMIX_RANK") return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr;
+  }
+  return false;
+}
+
+doe::UnitDesign MakeUnitDesign(const SweepArgs& a, std::size_t dims) {
+  const std::string& s = a.sampler;
+  const std::size_t n = a.runs;
+  auto need_runs = [&] {
+    if (n == 0) throw InputError("--runs is required for sampler '" + s + "'");
+  };
+  if (s == "lhs" || s == "maximin") {
+    need_runs();
+    doe::LhsOptions o;
+    o.runs = n;
+    o.dims = dims;
+    o.seed = a.seed;
+    o.criterion = s == "lhs" ? doe::LhsOptions::Criterion::kRandom
+                             : doe::LhsOptions::Criterion::kMaximin;
+    if (o.criterion == doe::LhsOptions::Criterion::kMaximin && n > o.max_runs_maximin)
+      o.criterion = doe::LhsOptions::Criterion::kRandom;
+    return doe::LatinHypercube(o);
+  }
+  if (s == "sobol") {
+    need_runs();
+    doe::SobolOptions o;
+    o.runs = n;
+    o.dims = dims;
+    o.seed = a.seed;
+    o.scramble = doe::SobolOptions::Scramble::kLinearMatrixShift;
+    return doe::Sobol(o);
+  }
+  if (s == "factorial") return doe::FullFactorial(std::vector<std::size_t>(dims, a.levels));
+  if (s == "ccd") {
+    doe::CcdOptions o;
+    o.dims = dims;
+    return doe::CentralComposite(o);
+  }
+  if (s == "saltelli") {
+    need_runs();
+    doe::SaltelliOptions o;
+    o.dims = dims;
+    o.base_runs = n;
+    o.seed = a.seed;
+    return doe::Saltelli(o);
+  }
+  if (s == "morris") {
+    need_runs();
+    doe::MorrisOptions o;
+    o.dims = dims;
+    o.trajectories = n;
+    o.levels = a.levels % 2 == 0 ? a.levels : 4;
+    o.seed = a.seed;
+    return doe::Morris(o);
+  }
+  throw InputError("--sampler '" + s +
+                   "': expected one of lhs, maximin, sobol, factorial, ccd, saltelli, morris");
+}
+
+std::vector<KeyValue> ToKeyValues(const doe::ValueDesign& d, const std::vector<doe::FactorValue>& v) {
+  std::vector<KeyValue> out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    KeyValue kv;
+    kv.key = d.keys[i];
+    kv.unit = i < d.units.size() ? d.units[i] : "";
+    if (v[i].is_text()) kv.text = v[i].text;
+    else kv.value = v[i].value;
+    out.push_back(kv);
+  }
+  return out;
+}
+
+std::string Fmt(double v, int p = 4) {
+  std::ostringstream os;
+  os << std::setprecision(p) << v;
+  return os.str();
+}
+
+void WriteSweepReport(const std::filesystem::path& out, const std::string& case_name,
+                      const SweepArgs& args, const doe::ValueDesign& design,
+                      const doe::UnitDesign& unit_design, const CsvTable& table,
+                      const std::vector<std::string>& analysed, const doe::RunSummary& summary) {
+  report::HtmlReport html("sprung sweep: " + case_name);
+  html.SetProgramVersion("sprung " + Version());
+  html.AddSection("Study");
+  html.AddKeyValues({{"case", case_name},
+                     {"sampler", args.sampler},
+                     {"seed", static_cast<long long>(args.seed)},
+                     {"runs", static_cast<long long>(summary.total)},
+                     {"ok", static_cast<long long>(summary.ok)},
+                     {"failed", static_cast<long long>(summary.failed)},
+                     {"wall time (s)", summary.elapsed_s},
+                     {"results table", summary.table_path.string()}});
+  report::Table ft;
+  ft.columns = {"factor", "case key", "unit"};
+  for (std::size_t i = 0; i < design.names.size(); ++i)
+    ft.rows.push_back({design.names[i], design.keys[i], design.units[i]});
+  html.AddTable(ft, {"Factors"});
+
+  // Columns of the table.
+  const int status_col = table.Find("status");
+  std::vector<char> ok(table.rows(), 1);
+  (void)status_col;  // status is text; failed rows have NaN responses
+  std::vector<int> fcol;
+  for (std::size_t i = 0; i < design.names.size(); ++i)
+    fcol.push_back(table.Find(doe::ColumnName(design.names[i], design.units[i])));
+
+  auto column = [&](const std::string& name) -> std::vector<double> {
+    const int c = table.Find(name);
+    return c >= 0 ? table.data[c] : std::vector<double>{};
+  };
+
+  html.AddSection("Responses");
+  for (const auto& r : analysed) {
+    report::Histogram h;
+    h.title = r;
+    h.x_label = r;
+    h.values = column(r);
+    html.AddFigure(report::RenderSvg(h), "Distribution of " + r + " over the runs.");
+  }
+  {
+    report::ScatterMatrix sm;
+    for (std::size_t i = 0; i < fcol.size() && sm.names.size() < 4; ++i)
+      if (fcol[i] >= 0) {
+        sm.names.push_back(design.names[i]);
+        sm.columns.push_back(table.data[fcol[i]]);
+      }
+    for (const auto& r : analysed)
+      if (sm.names.size() < 7) {
+        sm.names.push_back(r);
+        sm.columns.push_back(column(r));
+      }
+    sm.title = "Scatter matrix of factors and responses";
+    html.AddFigure(report::RenderSvg(sm), "Pairwise scatter of factors and responses.");
+  }
+
+  html.AddSection("Main effects");
+  for (const auto& r : analysed) {
+    const auto y = column(r);
+    report::Plot p;
+    p.title = "Main effects on " + r;
+    p.x_label = "factor position in its range (0 = low, 1 = high)";
+    p.y_label = r;
+    for (std::size_t i = 0; i < fcol.size(); ++i) {
+      if (fcol[i] < 0) continue;
+      const auto& x = table.data[fcol[i]];
+      double lo = 1e300, hi = -1e300;
+      for (double v : x)
+        if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+      if (!(hi > lo)) continue;
+      // Binned means (5 bins over the factor's range).
+      const int nb = 5;
+      std::vector<double> sum(nb, 0), cnt(nb, 0), bx, by;
+      for (std::size_t k = 0; k < x.size() && k < y.size(); ++k) {
+        if (!std::isfinite(x[k]) || !std::isfinite(y[k])) continue;
+        const int b = std::min(nb - 1, static_cast<int>((x[k] - lo) / (hi - lo) * nb));
+        sum[b] += y[k];
+        cnt[b] += 1;
+      }
+      for (int b = 0; b < nb; ++b)
+        if (cnt[b] > 0) {
+          bx.push_back((b + 0.5) / nb);
+          by.push_back(sum[b] / cnt[b]);
+        }
+      p.series.push_back(report::Series::Make(design.names[i], bx, by, report::Series::kLinesPoints));
+    }
+    if (!p.series.empty())
+      html.AddFigure(report::RenderSvg(p), "Mean of " + r + " in five bins of each factor.");
+  }
+
+  // Sensitivity: SRC and PRCC from any design; Sobol' from Saltelli; Morris.
+  html.AddSection("Sensitivity");
+  std::vector<std::vector<double>> x;
+  for (std::size_t k = 0; k < table.rows(); ++k) {
+    std::vector<double> row;
+    for (int c : fcol) row.push_back(c >= 0 ? table.data[c][k] : NAN);
+    x.push_back(row);
+  }
+  report::Table st;
+  st.columns = {"response", "factor", "SRC", "PRCC", "R2_of_linear_fit"};
+  nlohmann::json sj = nlohmann::json::object();
+  for (const auto& r : analysed) {
+    std::vector<std::vector<double>> xs;
+    std::vector<double> ys;
+    const auto y = column(r);
+    for (std::size_t k = 0; k < y.size(); ++k) {
+      bool good = std::isfinite(y[k]);
+      for (double v : x[k]) good &= std::isfinite(v);
+      if (good) {
+        xs.push_back(x[k]);
+        ys.push_back(y[k]);
+      }
+    }
+    if (ys.size() < design.names.size() + 2) continue;
+    try {
+      const auto reg = doe::StandardizedRegression(xs, ys);
+      const auto prcc = doe::PartialRankCorrelation(xs, ys);
+      report::BarChart bc;
+      bc.title = "Sensitivity of " + r;
+      bc.y_label = "coefficient (-)";
+      bc.categories = design.names;
+      bc.groups.push_back(report::BarChart::Group::Make("SRC", reg.src));
+      bc.groups.push_back(report::BarChart::Group::Make("PRCC", prcc));
+      html.AddFigure(report::RenderSvg(bc), "Standardised regression (R^2 = " + Fmt(reg.r2, 3) +
+                                                ") and partial rank correlation coefficients of " +
+                                                r + ".");
+      for (std::size_t i = 0; i < design.names.size(); ++i) {
+        st.rows.push_back({r, design.names[i], reg.src[i], prcc[i], reg.r2});
+        sj[r][design.names[i]] = {{"src", reg.src[i]}, {"prcc", prcc[i]}};
+      }
+    } catch (const std::exception& e) {
+      html.AddNote("No regression for " + r + ": " + e.what());
+    }
+    if (args.sampler == "saltelli") {
+      try {
+        const auto si = doe::SobolIndicesFromSaltelli(design.names.size(), y);
+        report::BarChart bc;
+        bc.title = "Sobol' indices of " + r;
+        bc.y_label = "index (-)";
+        bc.categories = design.names;
+        bc.groups.push_back(report::BarChart::Group::Make("S1", si.s1, si.s1_low, si.s1_high));
+        bc.groups.push_back(report::BarChart::Group::Make("ST", si.st, si.st_low, si.st_high));
+        html.AddFigure(report::RenderSvg(bc),
+                       "First-order and total Sobol' indices with 95 % bootstrap intervals.");
+        for (std::size_t i = 0; i < design.names.size(); ++i)
+          sj[r][design.names[i]]["sobol_s1"] = si.s1[i], sj[r][design.names[i]]["sobol_st"] = si.st[i];
+      } catch (const std::exception& e) {
+        html.AddNote("No Sobol' indices for " + r + ": " + e.what());
+      }
+    }
+    if (args.sampler == "morris") {
+      try {
+        const auto mr = doe::MorrisIndices(unit_design, y, design.names.size());
+        report::BarChart bc;
+        bc.title = "Morris screening of " + r;
+        bc.y_label = r + " per factor range";
+        bc.categories = design.names;
+        bc.groups.push_back(report::BarChart::Group::Make("mu*", mr.mu_star));
+        bc.groups.push_back(report::BarChart::Group::Make("sigma", mr.sigma));
+        html.AddFigure(report::RenderSvg(bc), "Morris mu* and sigma.");
+        for (std::size_t i = 0; i < design.names.size(); ++i)
+          sj[r][design.names[i]]["morris_mu_star"] = mr.mu_star[i],
+          sj[r][design.names[i]]["morris_sigma"] = mr.sigma[i];
+      } catch (const std::exception& e) {
+        html.AddNote("No Morris indices for " + r + ": " + e.what());
+      }
+    }
+  }
+  html.AddTable(st, {"Standardised regression and partial rank correlation coefficients"});
+  report::WriteCsv(out / "sensitivity.csv", st);
+  report::WriteJson(out / "sensitivity.json", sj);
+
+  // Best and worst runs of the first analysed response.
+  if (!analysed.empty()) {
+    const auto y = column(analysed[0]);
+    std::vector<std::size_t> idx;
+    for (std::size_t k = 0; k < y.size(); ++k)
+      if (std::isfinite(y[k])) idx.push_back(k);
+    std::sort(idx.begin(), idx.end(), [&](auto a, auto b) { return y[a] < y[b]; });
+    html.AddSection("Best and worst runs (by " + analysed[0] + ")");
+    report::Table bw;
+    bw.columns = {"rank", "run_id"};
+    for (std::size_t i = 0; i < design.names.size(); ++i) bw.columns.push_back(design.names[i]);
+    for (const auto& r : analysed) bw.columns.push_back(r);
+    const int rid = table.Find("run_id");
+    auto add = [&](std::size_t k, const std::string& rank) {
+      std::vector<Cell> row = {rank, rid >= 0 ? Cell(table.data[rid][k]) : Cell()};
+      for (int c : fcol) row.push_back(c >= 0 ? Cell(table.data[c][k]) : Cell());
+      for (const auto& r : analysed) {
+        const auto col = column(r);
+        row.push_back(col.empty() ? Cell() : Cell(col[k]));
+      }
+      bw.rows.push_back(row);
+    };
+    for (std::size_t i = 0; i < std::min<std::size_t>(5, idx.size()); ++i)
+      add(idx[i], "best " + std::to_string(i + 1));
+    for (std::size_t i = 0; i < std::min<std::size_t>(5, idx.size()); ++i)
+      add(idx[idx.size() - 1 - i], "worst " + std::to_string(i + 1));
+    html.AddTable(bw);
+  }
+  html.Write(out / "report.html");
+}
+
+}  // namespace
+
+int RunSweep(const SweepArgs& args, const GlobalOptions& global) {
+  if (args.factors.empty() == args.design.empty())
+    throw InputError("sweep: give exactly one of --factors SHEET or --design SHEET");
+  const CaseStudy study(args.case_path);
+  const auto out = args.out_dir.empty() ? DefaultOutDir(study.case_name()) / "sweep" : args.out_dir;
+
+  doe::SheetOptions so;
+  so.sheet = args.sheet;
+  so.validate_unit = [](std::string_view u) { ParseUnit(u); };
+  so.validate_factor = [&](const doe::Factor& f) {
+    // The key must exist and both ends of the range must give a valid model.
+    for (double v : {f.low, f.high}) {
+      if (f.distribution == doe::Distribution::kDiscrete) break;
+      study.BuildWith({KeyValue{f.key, v, f.unit, ""}});
+    }
+    if (f.distribution == doe::Distribution::kDiscrete)
+      for (const auto& level : f.levels) {
+        double num;
+        KeyValue kv{f.key, 0.0, f.unit, ""};
+        if (doe::ParseNumber(level, false, &num)) kv.value = num;
+        else kv.text = level;
+        study.BuildWith({kv});
+      }
+  };
+
+  doe::ValueDesign design;
+  doe::UnitDesign unit_design;
+  std::vector<doe::Factor> factors;
+  if (!args.factors.empty()) {
+    factors = doe::ReadFactorSheet(args.factors, so);
+    unit_design = MakeUnitDesign(args, factors.size());
+    design = doe::MapDesign(factors, unit_design);
+  } else {
+    design = doe::ReadDesignSheet(args.design, so);
+  }
+
+  const SimulationOptions sim_options = study.options();
+  const doe::EvaluateFn evaluate = [&](std::size_t, const std::vector<doe::FactorValue>& values) {
+    doe::RunResult rr;
+    SimulationResult r;
+    try {
+      r = study.Run(ToKeyValues(design, values), sim_options);
+    } catch (const InputError& e) {
+      rr.status = "failed";
+      rr.message = std::string("invalid combination: ") + e.what();
+      for (const auto& n : study.response_names()) rr.responses.push_back({n, NAN});
+      return rr;
+    }
+    rr.status = r.ok ? "ok" : "failed";
+    rr.message = r.message;
+    for (const auto& n : study.response_names()) rr.responses.push_back({n, r.Get(n)});
+    return rr;
+  };
+
+  doe::RunnerOptions ro;
+  ro.table_path = out / "results.csv";
+  ro.response_names = study.response_names();
+  ro.threads = args.threads;
+  ro.retry_failed = args.retry_failed;
+  ro.progress_to_stderr = !global.quiet;
+  if (!args.shard.empty()) {
+    const doe::Shard shard = doe::ParseShard(args.shard);
+    ro.run_ids = doe::ShardRunIds(design.run_ids, shard);
+    ro.table_path = out / ("results.part" + std::to_string(shard.index + 1) + "of" +
+                           std::to_string(shard.count) + ".csv");
+  }
+  const bool mpi = UnderMpi() && doe::MpiAvailable();
+  std::filesystem::create_directories(out);
+  if (!mpi || true) {
+    // Record the design (for the report and for reproducibility).
+    report::Table dt;
+    dt.columns = {"run_id"};
+    for (std::size_t i = 0; i < design.names.size(); ++i)
+      dt.columns.push_back(doe::ColumnName(design.names[i], design.units[i]));
+    for (std::size_t k = 0; k < design.size(); ++k) {
+      std::vector<Cell> row = {static_cast<long long>(design.run_ids[k])};
+      for (const auto& v : design.rows[k])
+        row.push_back(v.is_text() ? Cell(v.text) : Cell(v.value));
+      dt.rows.push_back(row);
+    }
+    if (!mpi) report::WriteCsv(out / "design.csv", dt);
+  }
+  const doe::RunSummary summary = mpi ? doe::RunMpi(design, evaluate, ro)
+                                      : doe::RunSweep(design, evaluate, ro);
+  if (mpi) doe::MpiFinalize();
+  if (!summary.is_master) return kExitOk;
+
+  nlohmann::json meta;
+  meta["case"] = study.case_name();
+  meta["case_file"] = study.base().path().string();
+  meta["sprung_version"] = Version();
+  meta["sampler"] = args.design.empty() ? args.sampler : "design sheet";
+  meta["seed"] = args.seed;
+  meta["runs"] = summary.total;
+  meta["ok"] = summary.ok;
+  meta["failed"] = summary.failed;
+  meta["resumed"] = summary.resumed;
+  meta["elapsed_s"] = summary.elapsed_s;
+  meta["factors"] = nlohmann::json::array();
+  for (std::size_t i = 0; i < design.names.size(); ++i)
+    meta["factors"].push_back({{"name", design.names[i]}, {"key", design.keys[i]}, {"unit", design.units[i]}});
+  report::WriteJson(out / (args.shard.empty() ? "sweep.json" : "sweep." + std::to_string(doe::ParseShard(args.shard).index + 1) + ".json"), meta);
+
+  if (args.shard.empty()) {
+    CsvReadOptions co;
+    co.allow_missing = true;
+    // The table has text columns (status, message): read numerics via a filtered copy.
+    CsvTable table;
+    {
+      std::ifstream in(summary.table_path);
+      std::stringstream filtered;
+      std::string line;
+      std::getline(in, line);
+      auto cols = SplitCsvLine(line, ',');
+      const std::size_t keep = cols.size() >= 2 ? cols.size() - 2 : cols.size();
+      auto join = [&](const std::vector<std::string>& v) {
+        std::string s;
+        for (std::size_t i = 0; i < keep; ++i) s += (i ? "," : "") + v[i];
+        return s;
+      };
+      // Text factor levels become NaN.
+      filtered << join(cols) << "\n";
+      while (std::getline(in, line)) {
+        auto v = SplitCsvLine(line, ',');
+        if (v.size() < keep) continue;
+        for (std::size_t i = 0; i < keep; ++i) {
+          double d;
+          if (!doe::ParseNumber(v[i], false, &d)) v[i] = "nan";
+        }
+        filtered << join(v) << "\n";
+      }
+      table = ParseCsv(filtered.str(), summary.table_path, co);
+    }
+    // XLSX of the whole table for Excel users.
+    {
+      std::ifstream in(summary.table_path);
+      std::string line;
+      std::getline(in, line);
+      report::Table xt;
+      xt.columns = SplitCsvLine(line, ',');
+      while (std::getline(in, line)) {
+        auto v = SplitCsvLine(line, ',');
+        std::vector<Cell> row;
+        for (const auto& s : v) {
+          double d;
+          if (doe::ParseNumber(s, false, &d)) row.push_back(d);
+          else row.push_back(s);
+        }
+        row.resize(xt.columns.size());
+        xt.rows.push_back(row);
+      }
+      report::WriteXlsx(out / "results.xlsx", {{"results", xt}});
+    }
+    std::vector<std::string> analysed;
+    const auto& wanted = args.report_responses.empty() ? kDefaultReportResponses : args.report_responses;
+    for (const auto& r : wanted)
+      if (table.Find(r) >= 0) analysed.push_back(r);
+    if (!args.no_report)
+      WriteSweepReport(out, study.case_name(), args, design, unit_design, table, analysed, summary);
+  }
+  if (!global.quiet)
+    std::cerr << "sweep: " << summary.total << " runs (" << summary.ok << " ok, "
+              << summary.failed << " failed, " << summary.resumed << " resumed) in "
+              << Fmt(summary.elapsed_s, 3) << " s; wrote " << out.string() << "\n";
+  return summary.failed > 0 ? kExitRunFailed : kExitOk;
+}
+
+int RunMerge(const MergeArgs& args, const GlobalOptions& global) {
+  if (args.parts.empty()) throw InputError("merge: give the part tables to merge");
+  const doe::MergeReport r = doe::MergeTables(args.parts, args.out);
+  if (!global.quiet) {
+    std::cerr << "merge: " << r.rows << " rows written to " << args.out.string() << ", "
+              << r.duplicates << " duplicates, " << r.conflicts.size() << " conflicts, "
+              << r.missing.size() << " missing run ids\n";
+  }
+  return r.missing.empty() ? kExitOk : kExitRunFailed;
+}
+
+}  // namespace sprung::app

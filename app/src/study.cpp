@@ -1,0 +1,61 @@
+#include "study.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "sprung/case_loader.h"
+#include "sprung/errors.h"
+
+namespace sprung::app {
+
+namespace {
+std::string NumberText(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
+}  // namespace
+
+void ApplyKeyValue(CaseFile& file, const KeyValue& kv) {
+  if (!file.Exists(kv.key))
+    throw InputError(file.path().string() + ": key '" + kv.key +
+                     "' does not exist in the case (a factor or design variable must name an "
+                     "existing key, e.g. spring_law.axial.k or spring[*].point)");
+  if (!kv.text.empty()) {
+    file.Set(kv.key, "\"" + kv.text + "\"");
+  } else if (!std::isfinite(kv.value)) {
+    throw InputError("key '" + kv.key + "': value is not finite");
+  } else if (kv.unit.empty()) {
+    file.Set(kv.key, NumberText(kv.value));
+  } else {
+    file.SetQuantity(kv.key, kv.value, kv.unit);
+  }
+}
+
+CaseStudy::CaseStudy(const std::filesystem::path& case_path)
+    : base_(CaseFile::Load(ResolveCasePath(case_path))) {
+  CaseSolverSettings solver;
+  const auto model = BuildModel(base_, &solver);
+  case_name_ = model->name();
+  options_.integrator = solver.integrator;
+  baseline_ = Simulate(*model, options_);
+  if (!baseline_.ok)
+    throw InputError(base_.path().string() + ": the base case itself fails to simulate: " +
+                     baseline_.message);
+  for (const auto& r : baseline_.responses) response_names_.push_back(r.name);
+}
+
+std::shared_ptr<const Model> CaseStudy::BuildWith(const std::vector<KeyValue>& values) const {
+  CaseFile copy = base_;
+  for (const auto& kv : values) ApplyKeyValue(copy, kv);
+  return BuildModel(copy);
+}
+
+SimulationResult CaseStudy::Run(const std::vector<KeyValue>& values,
+                                const SimulationOptions& options) const {
+  const auto model = BuildWith(values);
+  return Simulate(*model, options);
+}
+
+}  // namespace sprung::app

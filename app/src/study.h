@@ -1,0 +1,61 @@
+// Binding between case keys and simulations: a study evaluates a case with
+// some of its keys set to given values (DoE runs, optimisation iterates,
+// calibration). The base CaseFile is read once and shared read-only; each
+// evaluation works on its own copy.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "sprung/case_file.h"
+#include "sprung/simulation.h"
+
+namespace sprung::app {
+
+/// One key assignment: case key path, value in `unit` (or a text level).
+struct KeyValue {
+  std::string key;
+  double value = 0.0;
+  std::string unit;   ///< "" = dimensionless number
+  std::string text;   ///< non-empty for a string level (e.g. a motor curve name)
+};
+
+/// Sets one key in a case document (quantity string "<value> <unit>", plain
+/// number, or string). Throws InputError naming the key if it does not exist.
+void ApplyKeyValue(CaseFile& file, const KeyValue& kv);
+
+class CaseStudy {
+ public:
+  /// Loads the base case (file or folder).
+  explicit CaseStudy(const std::filesystem::path& case_path);
+
+  const CaseFile& base() const { return base_; }
+  const std::string& case_name() const { return case_name_; }
+  /// Names of the scalar responses a run returns (from the base run).
+  const std::vector<std::string>& response_names() const { return response_names_; }
+  /// The base case's own result (computed once at construction).
+  const SimulationResult& baseline() const { return baseline_; }
+
+  /// Builds the model with the assignments applied. Throws InputError.
+  std::shared_ptr<const Model> BuildWith(const std::vector<KeyValue>& values) const;
+
+  /// Runs one event; never throws for numerical failure (status in the result),
+  /// throws InputError for an invalid combination of values.
+  SimulationResult Run(const std::vector<KeyValue>& values,
+                       const SimulationOptions& options = {}) const;
+
+  /// Solver options of the case ([solver] table).
+  const SimulationOptions& options() const { return options_; }
+
+ private:
+  CaseFile base_;
+  std::string case_name_;
+  std::vector<std::string> response_names_;
+  SimulationResult baseline_;
+  SimulationOptions options_;
+};
+
+}  // namespace sprung::app
