@@ -14,7 +14,7 @@ add_library(sprung_doe STATIC
   src/runner_mpi.cpp)
 target_include_directories(sprung_doe PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                       PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
-# sprung_engine only for errors.h / atomic_file.h (header + atomic_file.cpp).
+# sprung_engine only for errors.h, atomic_file.h and units.h (ParseUnit).
 target_link_libraries(sprung_doe
   PUBLIC sprung_engine
   PRIVATE TBB::tbb libzip::zip pugixml::pugixml Threads::Threads sprung_warnings)

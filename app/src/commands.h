@@ -50,6 +50,13 @@ struct SweepArgs {
 };
 int RunSweep(const SweepArgs& args, const GlobalOptions& global);
 
+struct GapArgs {
+  std::filesystem::path case_path;
+  std::filesystem::path out_dir;  ///< default results/<case>/gap
+  bool brute_force = false;       ///< every pose and vertex (reference), not the fast path
+};
+int RunGap(const GapArgs& args, const GlobalOptions& global);
+
 struct MergeArgs {
   std::vector<std::filesystem::path> parts;
   std::filesystem::path out;

@@ -54,6 +54,13 @@ int main(int argc, char** argv) {
   sweep->add_flag("--retry-failed", sw.retry_failed, "On resume, run failed runs again");
   sweep->add_flag("--no-report", sw.no_report, "Skip the HTML report");
 
+  GapArgs gp;
+  auto* gap = cli.add_subcommand(
+      "gap", "Simulate, then the movement envelope and the minimum gap to the shell (needs [meshes])");
+  gap->add_option("case", gp.case_path, "Case file or folder")->required();
+  gap->add_option("-o,--out", gp.out_dir, "Output folder (default results/<case>/gap)");
+  gap->add_flag("--brute-force", gp.brute_force, "Evaluate every pose and vertex (reference)");
+
   MergeArgs mg;
   auto* merge = cli.add_subcommand("merge", "Merge the part tables of a sharded sweep into one");
   merge->add_option("parts", mg.parts, "Part tables (results.partIofN.csv)")->required();
@@ -72,6 +79,7 @@ int main(int argc, char** argv) {
     if (*simulate) return RunSimulate(sim, global);
     if (*sweep) return RunSweep(sw, global);
     if (*merge) return RunMerge(mg, global);
+    if (*gap) return RunGap(gp, global);
     if (*effects) {
       for (const auto& e : sprung::ElementRegistry::Builtin().entries())
         std::cout << e.section << ": " << e.description << "\n";

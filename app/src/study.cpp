@@ -39,7 +39,8 @@ CaseStudy::CaseStudy(const std::filesystem::path& case_path)
   const auto model = BuildModel(base_, &solver);
   case_name_ = model->name();
   options_.integrator = solver.integrator;
-  baseline_ = Simulate(*model, options_);
+  meshes_ = LoadCaseMeshes(base_);
+  baseline_ = Run({}, options_);
   if (!baseline_.ok)
     throw InputError(base_.path().string() + ": the base case itself fails to simulate: " +
                      baseline_.message);
@@ -55,7 +56,19 @@ std::shared_ptr<const Model> CaseStudy::BuildWith(const std::vector<KeyValue>& v
 SimulationResult CaseStudy::Run(const std::vector<KeyValue>& values,
                                 const SimulationOptions& options) const {
   const auto model = BuildWith(values);
-  return Simulate(*model, options);
+  if (!meshes_) return Simulate(*model, options);
+  SimulationOptions o = options;
+  o.record_poses = true;
+  SimulationResult r = Simulate(*model, o);
+  if (r.ok) {
+    geometry::GapOptions go;
+    go.shell_side = false;  // the pump side gives the minimum gap and the per-part gaps
+    const geometry::GapResult gap =
+        geometry::ComputeGap(meshes_->pump, meshes_->shell, ToGeometryPoses(r.poses), go);
+    for (auto& resp : GapResponses(*meshes_, gap)) r.responses.push_back(std::move(resp));
+  }
+  if (!options.record_poses) r.poses.clear();
+  return r;
 }
 
 }  // namespace sprung::app

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "sprung/case_file.h"
+#include "gap_eval.h"
 #include "sprung/simulation.h"
 
 namespace sprung::app {
@@ -47,6 +48,10 @@ class CaseStudy {
   SimulationResult Run(const std::vector<KeyValue>& values,
                        const SimulationOptions& options = {}) const;
 
+  /// The case's meshes, if it has a [meshes] table: every run then also
+  /// returns the gap responses (gap_min_mm, gap_margin_mm, per part).
+  const std::optional<CaseMeshes>& meshes() const { return meshes_; }
+
   /// Solver options of the case ([solver] table).
   const SimulationOptions& options() const { return options_; }
 
@@ -56,6 +61,7 @@ class CaseStudy {
   std::vector<std::string> response_names_;
   SimulationResult baseline_;
   SimulationOptions options_;
+  std::optional<CaseMeshes> meshes_;
 };
 
 }  // namespace sprung::app

@@ -11,6 +11,7 @@
 #include "sheet_reader.h"
 #include "sprung/doe/random.h"
 #include "sprung/errors.h"
+#include "sprung/units.h"
 
 namespace sprung::doe {
 
@@ -18,10 +19,14 @@ using internal::SheetTable;
 
 std::string_view DistributionName(Distribution d) {
   switch (d) {
-    case Distribution::kUniform: return "uniform";
-    case Distribution::kLogUniform: return "loguniform";
-    case Distribution::kNormal: return "normal";
-    case Distribution::kDiscrete: return "discrete";
+    case Distribution::kUniform:
+      return "uniform";
+    case Distribution::kLogUniform:
+      return "loguniform";
+    case Distribution::kNormal:
+      return "normal";
+    case Distribution::kDiscrete:
+      return "discrete";
   }
   return "?";
 }
@@ -69,8 +74,8 @@ void Factor::Validate() const {
     throw InputError(who + ": low and high must be finite numbers");
   }
   if (low > high) {
-    throw InputError(who + ": low = " + FormatNumber(low) + " is greater than high = " +
-                     FormatNumber(high) + "; expected low <= high");
+    throw InputError(who + ": low = " + FormatNumber(low) +
+                     " is greater than high = " + FormatNumber(high) + "; expected low <= high");
   }
   if (distribution == Distribution::kLogUniform && !(low > 0)) {
     throw InputError(who + ": a log-uniform factor needs low > 0, got low = " + FormatNumber(low));
@@ -92,10 +97,11 @@ FactorValue MapUnit(const Factor& f, double u) {
       v.value = (u >= 1.0) ? f.high : f.low + u * (f.high - f.low);
       break;
     case Distribution::kLogUniform:
-      v.value = (u >= 1.0) ? f.high
-                           : (u <= 0.0 ? f.low
-                                       : std::exp(std::log(f.low) +
-                                                  u * (std::log(f.high) - std::log(f.low))));
+      v.value =
+          (u >= 1.0)
+              ? f.high
+              : (u <= 0.0 ? f.low
+                          : std::exp(std::log(f.low) + u * (std::log(f.high) - std::log(f.low))));
       break;
     case Distribution::kNormal: {
       if (f.low == f.high) {
@@ -171,13 +177,19 @@ std::string Lower(std::string_view s) {
 
 bool ParseDistribution(const std::string& text, Distribution* d) {
   std::string t = Lower(text);
-  t.erase(std::remove_if(t.begin(), t.end(), [](char c) { return c == '-' || c == '_' || c == ' '; }),
-          t.end());
-  if (t.empty() || t == "uniform") *d = Distribution::kUniform;
-  else if (t == "loguniform" || t == "log") *d = Distribution::kLogUniform;
-  else if (t == "normal" || t == "gaussian" || t == "truncatednormal") *d = Distribution::kNormal;
-  else if (t == "discrete" || t == "levels") *d = Distribution::kDiscrete;
-  else return false;
+  t.erase(
+      std::remove_if(t.begin(), t.end(), [](char c) { return c == '-' || c == '_' || c == ' '; }),
+      t.end());
+  if (t.empty() || t == "uniform")
+    *d = Distribution::kUniform;
+  else if (t == "loguniform" || t == "log")
+    *d = Distribution::kLogUniform;
+  else if (t == "normal" || t == "gaussian" || t == "truncatednormal")
+    *d = Distribution::kNormal;
+  else if (t == "discrete" || t == "levels")
+    *d = Distribution::kDiscrete;
+  else
+    return false;
   return true;
 }
 
@@ -197,11 +209,18 @@ std::vector<std::string> SplitLevels(const std::string& s) {
   return out;
 }
 
-const char* const kFactorColumns[] = {"name", "key", "distribution", "low", "high",
-                                      "unit", "levels", "mean", "sd"};
+const char* const kFactorColumns[] = {"name", "key",    "distribution", "low", "high",
+                                      "unit", "levels", "mean",         "sd"};
 const char* const kIgnoredColumns[] = {"comment", "comments", "description", "notes", "note"};
 
 std::string RethrowMessage(const std::exception& e) { return e.what(); }
+
+// The unit check in effect: the caller's, ParseUnit, or none.
+std::function<void(std::string_view)> UnitCheck(const SheetOptions& o) {
+  if (!o.check_units) return nullptr;
+  if (o.validate_unit) return o.validate_unit;
+  return [](std::string_view u) { (void)ParseUnit(u); };
+}
 
 }  // namespace
 
@@ -221,8 +240,7 @@ std::vector<Factor> ReadFactorSheet(const std::filesystem::path& path,
     bool ignored = false;
     for (const char* k : kIgnoredColumns) ignored = ignored || h == k;
     if (!known && !ignored) {
-      throw InputError(t.Place(0, c, t.rows[0][c].text) + ": unknown column '" +
-                       t.rows[0][c].text +
+      throw InputError(t.Place(0, c, t.rows[0][c].text) + ": unknown column '" + t.rows[0][c].text +
                        "'; expected name, key, distribution, low, high, unit, levels, mean, sd "
                        "(or comment)");
     }
@@ -243,6 +261,7 @@ std::vector<Factor> ReadFactorSheet(const std::filesystem::path& path,
   if (t.rows.size() < 2) throw InputError(t.Source() + ": no factor rows below the header");
   need("name", 0, "every factor");
   need("key", 0, "every factor");
+  const auto unit_check = UnitCheck(options);
 
   std::vector<Factor> factors;
   std::map<std::string, std::size_t> seen_name, seen_key;
@@ -260,13 +279,13 @@ std::vector<Factor> ReadFactorSheet(const std::filesystem::path& path,
                          t.Text(r, cd) + "'; expected uniform, loguniform, normal or discrete");
       }
     }
-    const std::string who = std::string(DistributionName(f.distribution)) + " factor '" +
-                            f.name + "'";
+    const std::string who =
+        std::string(DistributionName(f.distribution)) + " factor '" + f.name + "'";
     auto number = [&](const std::string& name, double* out) {
       const std::size_t c = need(name, r, who);
       if (!t.Number(r, c, out) || !std::isfinite(*out)) {
-        throw InputError(t.Place(r, c, name) + ": '" + t.Text(r, c) + "' is not a number (" +
-                         who + " needs " + name + ")");
+        throw InputError(t.Place(r, c, name) + ": '" + t.Text(r, c) + "' is not a number (" + who +
+                         " needs " + name + ")");
       }
     };
     if (f.distribution == Distribution::kDiscrete) {
@@ -286,8 +305,8 @@ std::vector<Factor> ReadFactorSheet(const std::filesystem::path& path,
       number("high", &f.high);
       if (f.low > f.high) {
         throw InputError(t.Place(r, col["low"], "low") + ": low = " + t.Text(r, col["low"]) +
-                         " is greater than high = " + t.Text(r, col["high"]) +
-                         " for factor '" + f.name + "'; expected low <= high");
+                         " is greater than high = " + t.Text(r, col["high"]) + " for factor '" +
+                         f.name + "'; expected low <= high");
       }
       if (f.distribution == Distribution::kLogUniform && !(f.low > 0)) {
         throw InputError(t.Place(r, col["low"], "low") + ": low = " + t.Text(r, col["low"]) +
@@ -305,9 +324,9 @@ std::vector<Factor> ReadFactorSheet(const std::filesystem::path& path,
     if (col.count("unit") != 0) {
       const std::size_t cu = col["unit"];
       f.unit = t.Text(r, cu);
-      if (!f.unit.empty() && options.validate_unit) {
+      if (!f.unit.empty() && unit_check) {
         try {
-          options.validate_unit(f.unit);
+          unit_check(f.unit);
         } catch (const std::exception& e) {
           throw InputError(t.Place(r, cu, "unit") + ": unknown unit '" + f.unit +
                            "': " + RethrowMessage(e));
@@ -333,8 +352,7 @@ std::vector<Factor> ReadFactorSheet(const std::filesystem::path& path,
       try {
         options.validate_factor(f);
       } catch (const std::exception& e) {
-        throw InputError(t.Place(r, ck, "key") + ": factor '" + f.name + "': " +
-                         RethrowMessage(e));
+        throw InputError(t.Place(r, ck, "key") + ": factor '" + f.name + "': " + RethrowMessage(e));
       }
     }
     factors.push_back(std::move(f));
@@ -404,11 +422,11 @@ ValueDesign ReadDesignSheet(const std::filesystem::path& path, const SheetOption
       first_data = 2;
     }
   }
-  if (options.validate_unit) {
+  if (const auto unit_check = UnitCheck(options)) {
     for (std::size_t i = 0; i < value_cols.size(); ++i) {
       if (d.units[i].empty()) continue;
       try {
-        options.validate_unit(d.units[i]);
+        unit_check(d.units[i]);
       } catch (const std::exception& e) {
         throw InputError(t.Place(first_data - 1, value_cols[i], d.names[i]) + ": unknown unit '" +
                          d.units[i] + "': " + e.what());

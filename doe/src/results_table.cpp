@@ -24,10 +24,14 @@ std::string ColumnName(std::string_view name, std::string_view unit) {
   std::string s(name);
   std::string u;
   for (char c : unit) {
-    if (c == '/') u += "_per_";
-    else if (c == ' ' || c == '*' || c == '.') u += '_';
-    else if (c == '^') continue;
-    else u += c;
+    if (c == '/')
+      u += "_per_";
+    else if (c == ' ' || c == '*' || c == '.')
+      u += '_';
+    else if (c == '^')
+      continue;
+    else
+      u += c;
   }
   if (!u.empty()) s += "_" + u;
   return s;
@@ -63,8 +67,8 @@ void RunnerOptions::Validate() const {
   }
   if (!(progress_interval_s >= 0)) throw InputError("runner: progress_interval_s must be >= 0");
   if (mpi_chunk == 0) throw InputError("runner: mpi_chunk must be >= 1");
-  if (!stream_path.empty() && std::filesystem::absolute(stream_path) ==
-                                  std::filesystem::absolute(table_path)) {
+  if (!stream_path.empty() &&
+      std::filesystem::absolute(stream_path) == std::filesystem::absolute(table_path)) {
     throw InputError("runner: stream_path and table_path must differ ('" + table_path.string() +
                      "')");
   }
@@ -80,8 +84,8 @@ Shard ParseShard(std::string_view text) {
   if (slash == std::string_view::npos) throw bad();
   double i = 0, n = 0;
   if (!ParseNumber(text.substr(0, slash), false, &i) ||
-      !ParseNumber(text.substr(slash + 1), false, &n) || i != std::floor(i) ||
-      n != std::floor(n) || i < 0 || n < 1 || i >= n || n > 1e9) {
+      !ParseNumber(text.substr(slash + 1), false, &n) || i != std::floor(i) || n != std::floor(n) ||
+      i < 0 || n < 1 || i >= n || n > 1e9) {
     throw bad();
   }
   s.index = static_cast<std::size_t>(i);
@@ -187,9 +191,8 @@ std::string FormatRow(std::size_t run_id, const std::vector<FactorValue>& values
       for (std::size_t i = 0; i < response_names.size(); ++i) {
         if (result.responses[i].first != response_names[i]) {
           ok = false;
-          message = "callback returned response '" + result.responses[i].first +
-                    "' at position " + std::to_string(i) + ", expected '" + response_names[i] +
-                    "'";
+          message = "callback returned response '" + result.responses[i].first + "' at position " +
+                    std::to_string(i) + ", expected '" + response_names[i] + "'";
           break;
         }
       }
@@ -408,20 +411,26 @@ StreamTable::~StreamTable() {
 
 void StreamTable::Append(std::size_t run_id, const std::string& line, bool failed) {
   std::string buf = line + "\n";
-  std::lock_guard<std::mutex> lock(mutex_);
-  std::size_t off = 0;
-  while (off < buf.size()) {
-    const ssize_t n = ::write(fd_, buf.data() + off, buf.size() - off);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw InputError(path_.string() + ": write failed: " + std::strerror(errno));
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::size_t off = 0;
+    while (off < buf.size()) {
+      const ssize_t n = ::write(fd_, buf.data() + off, buf.size() - off);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        throw InputError(path_.string() + ": write failed: " + std::strerror(errno));
+      }
+      off += static_cast<std::size_t>(n);
     }
-    off += static_cast<std::size_t>(n);
+    rows_[run_id] = line;
+    ++appended_;
+    failed_ += failed ? 1 : 0;
   }
-  if (sync_) ::fdatasync(fd_);
-  rows_[run_id] = line;
-  ++appended_;
-  failed_ += failed ? 1 : 0;
+  // Outside the lock: concurrent fdatasync calls of several threads are
+  // merged by the file system (group commit) instead of being serialised.
+  if (sync_ && ::fdatasync(fd_) != 0) {
+    throw InputError(path_.string() + ": fdatasync failed: " + std::strerror(errno));
+  }
 }
 
 void StreamTable::WriteFinal(const std::filesystem::path& path, std::size_t* ok,
@@ -468,9 +477,8 @@ void ProgressReporter::Emit(bool final) {
   p_.elapsed_s = Elapsed();
   const std::size_t now_done = p_.done - p_.resumed;
   p_.rate_runs_per_s = p_.elapsed_s > 0 ? static_cast<double>(now_done) / p_.elapsed_s : 0;
-  p_.eta_s = p_.rate_runs_per_s > 0
-                 ? static_cast<double>(p_.total - p_.done) / p_.rate_runs_per_s
-                 : 0;
+  p_.eta_s =
+      p_.rate_runs_per_s > 0 ? static_cast<double>(p_.total - p_.done) / p_.rate_runs_per_s : 0;
   if (options_.progress) {
     options_.progress(p_);
   } else if (options_.progress_to_stderr) {
@@ -480,8 +488,7 @@ void ProgressReporter::Emit(bool final) {
                   "sprung doe: %zu/%zu runs done (%zu failed, %zu resumed), %.3g runs/s, %s "
                   "%ld:%02ld:%02ld\n",
                   p_.done, p_.total, p_.failed, p_.resumed, p_.rate_runs_per_s,
-                  final ? "elapsed" : "ETA",
-                  final ? std::lround(p_.elapsed_s) / 3600 : eta / 3600,
+                  final ? "elapsed" : "ETA", final ? std::lround(p_.elapsed_s) / 3600 : eta / 3600,
                   final ? (std::lround(p_.elapsed_s) / 60) % 60 : (eta / 60) % 60,
                   final ? std::lround(p_.elapsed_s) % 60 : eta % 60);
     std::cerr << buf << std::flush;

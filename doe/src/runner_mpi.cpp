@@ -20,8 +20,9 @@ using namespace internal;
 bool MpiAvailable() { return false; }
 void MpiFinalize() {}
 RunSummary RunMpi(const ValueDesign&, const EvaluateFn&, const RunnerOptions&) {
-  throw InputError("RunMpi: sprung was built without MPI (SPRUNG_WITH_MPI=OFF or MPI not "
-                   "found); use RunSweep with threads or --shard i/N");
+  throw InputError(
+      "RunMpi: sprung was built without MPI (SPRUNG_WITH_MPI=OFF or MPI not "
+      "found); use RunSweep with threads or --shard i/N");
 }
 
 #else
@@ -58,8 +59,8 @@ std::string BroadcastString(std::string s) {
 
 // Result records: "<run id> <failed 0/1> <length>\n<line>" repeated.
 void AppendRecord(std::string* payload, std::size_t id, bool failed, const std::string& line) {
-  *payload += std::to_string(id) + " " + (failed ? "1" : "0") + " " +
-              std::to_string(line.size()) + "\n" + line;
+  *payload += std::to_string(id) + " " + (failed ? "1" : "0") + " " + std::to_string(line.size()) +
+              "\n" + line;
 }
 
 }  // namespace

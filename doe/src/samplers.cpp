@@ -283,8 +283,8 @@ UnitDesign FullFactorial(const std::vector<std::size_t>& levels) {
     for (std::size_t j = 0; j < levels.size(); ++j) {
       const std::size_t l = rest % levels[j];
       rest /= levels[j];
-      out[r][j] = levels[j] == 1 ? 0.5
-                                 : static_cast<double>(l) / static_cast<double>(levels[j] - 1);
+      out[r][j] =
+          levels[j] == 1 ? 0.5 : static_cast<double>(l) / static_cast<double>(levels[j] - 1);
     }
   }
   return out;
@@ -340,8 +340,8 @@ UnitDesign Saltelli(const SaltelliOptions& o) {
   so.runs = n;
   so.dims = 2 * d;
   so.seed = o.seed;
-  so.scramble = o.scrambled ? SobolOptions::Scramble::kLinearMatrixShift
-                            : SobolOptions::Scramble::kNone;
+  so.scramble =
+      o.scrambled ? SobolOptions::Scramble::kLinearMatrixShift : SobolOptions::Scramble::kNone;
   so.skip = o.scrambled ? 0 : 1;
   const UnitDesign base = Sobol(so);
   UnitDesign out(n * (d + 2), std::vector<double>(d));

@@ -32,9 +32,8 @@ void Usable(const std::vector<std::vector<double>>& x, const std::vector<double>
     if (ok) keep.push_back(r);
   }
   if (d == 0 || keep.size() < d + 2) {
-    throw InputError(std::string(what) + ": " + std::to_string(keep.size()) +
-                     " usable runs for " + std::to_string(d) + " factors; need at least " +
-                     std::to_string(d + 2));
+    throw InputError(std::string(what) + ": " + std::to_string(keep.size()) + " usable runs for " +
+                     std::to_string(d) + " factors; need at least " + std::to_string(d + 2));
   }
   xm->resize(static_cast<Eigen::Index>(keep.size()), static_cast<Eigen::Index>(d));
   ym->resize(static_cast<Eigen::Index>(keep.size()));
@@ -88,7 +87,8 @@ RegressionResult StandardizedRegression(const std::vector<std::vector<double>>& 
   }
   Eigen::MatrixXd z(n, static_cast<Eigen::Index>(cols.size()) + 1);
   z.col(0).setOnes();
-  for (std::size_t k = 0; k < cols.size(); ++k) z.col(static_cast<Eigen::Index>(k) + 1) = xm.col(cols[k]);
+  for (std::size_t k = 0; k < cols.size(); ++k)
+    z.col(static_cast<Eigen::Index>(k) + 1) = xm.col(cols[k]);
   const Eigen::VectorXd b = z.colPivHouseholderQr().solve(ym);
   const Eigen::VectorXd r = ym - z * b;
   const double ss_tot = (ym.array() - ym.mean()).square().sum();
@@ -120,7 +120,8 @@ std::vector<double> PartialRankCorrelation(const std::vector<std::vector<double>
     }
     Eigen::MatrixXd z(n, static_cast<Eigen::Index>(others.size()) + 1);
     z.col(0).setOnes();
-    for (std::size_t k = 0; k < others.size(); ++k) z.col(static_cast<Eigen::Index>(k) + 1) = rx.col(others[k]);
+    for (std::size_t k = 0; k < others.size(); ++k)
+      z.col(static_cast<Eigen::Index>(k) + 1) = rx.col(others[k]);
     const Eigen::VectorXd ex = Residual(z, rx.col(j));
     const Eigen::VectorXd ey = Residual(z, ry);
     // A variable fully explained by the others (residual at round-off level)
@@ -149,8 +150,8 @@ struct SaltelliBlocks {
   std::vector<std::vector<double>> fab;  // d x n
 };
 
-void Estimate(const SaltelliBlocks& b, const std::vector<std::size_t>* idx,
-              std::vector<double>* s1, std::vector<double>* st, double* var) {
+void Estimate(const SaltelliBlocks& b, const std::vector<std::size_t>* idx, std::vector<double>* s1,
+              std::vector<double>* st, double* var) {
   const std::size_t n = idx ? idx->size() : b.n;
   auto at = [&](std::size_t k) { return idx ? (*idx)[k] : k; };
   double mean = 0;
@@ -243,8 +244,7 @@ SobolIndices SobolIndicesFromSaltelli(std::size_t dims, const std::vector<double
 
 MorrisResult MorrisIndices(const std::vector<std::vector<double>>& design,
                            const std::vector<double>& y, std::size_t dims) {
-  if (dims == 0 || design.size() != y.size() || design.size() % (dims + 1) != 0 ||
-      design.empty()) {
+  if (dims == 0 || design.size() != y.size() || design.size() % (dims + 1) != 0 || design.empty()) {
     throw InputError("Morris indices: need r (d + 1) design rows and as many responses; got " +
                      std::to_string(design.size()) + " rows, " + std::to_string(y.size()) +
                      " responses, d = " + std::to_string(dims));
@@ -266,8 +266,8 @@ MorrisResult MorrisIndices(const std::vector<std::vector<double>>& design,
         }
       }
       if (count != 1) {
-        throw InputError("Morris indices: rows " + std::to_string(a) + " and " +
-                         std::to_string(b) + " differ in " + std::to_string(count) +
+        throw InputError("Morris indices: rows " + std::to_string(a) + " and " + std::to_string(b) +
+                         " differ in " + std::to_string(count) +
                          " factors; expected exactly one (not a Morris design?)");
       }
       if (!std::isfinite(y[a]) || !std::isfinite(y[b])) continue;

@@ -103,12 +103,11 @@ std::string SheetTable::RowPlace(std::size_t row) const {
   return Source() + " row " + std::to_string(r);
 }
 
-std::string SheetTable::Place(std::size_t row, std::size_t col,
-                              std::string_view col_name) const {
+std::string SheetTable::Place(std::size_t row, std::size_t col, std::string_view col_name) const {
   const std::size_t r = row < row_number.size() ? row_number[row] : 0;
   if (sheet.empty()) {
-    return path.string() + ":" + std::to_string(r) + ": column '" + std::string(col_name) +
-           "' (" + ColumnLetters(col) + ")";
+    return path.string() + ":" + std::to_string(r) + ": column '" + std::string(col_name) + "' (" +
+           ColumnLetters(col) + ")";
   }
   return Source() + " cell " + ColumnLetters(col) + std::to_string(r) + " (column '" +
          std::string(col_name) + "')";

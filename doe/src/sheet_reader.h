@@ -11,15 +11,15 @@
 namespace sprung::doe::internal {
 
 struct SheetCell {
-  std::string text;     ///< trimmed text (for XLSX numbers: the stored value)
-  bool numeric = false; ///< XLSX numeric cell
-  double number = 0.0;  ///< value of an XLSX numeric cell
+  std::string text;      ///< trimmed text (for XLSX numbers: the stored value)
+  bool numeric = false;  ///< XLSX numeric cell
+  double number = 0.0;   ///< value of an XLSX numeric cell
 };
 
 struct SheetTable {
   std::filesystem::path path;
-  std::string sheet;           ///< XLSX worksheet name, empty for CSV
-  bool decimal_comma = false;  ///< CSV with ';' or tab: "1,5" means 1.5
+  std::string sheet;                         ///< XLSX worksheet name, empty for CSV
+  bool decimal_comma = false;                ///< CSV with ';' or tab: "1,5" means 1.5
   std::vector<std::vector<SheetCell>> rows;  ///< non-empty rows, header first
   std::vector<std::size_t> row_number;       ///< 1-based line (CSV) / row (XLSX)
 

@@ -67,8 +67,7 @@ class ZipArchive {
     zip_stat_t st;
     zip_stat_init(&st);
     if (zip_stat(zip_, name.c_str(), 0, &st) != 0 || !(st.valid & ZIP_STAT_SIZE)) {
-      throw InputError(path_.string() + ": not a valid XLSX file: part '" + name +
-                       "' is missing");
+      throw InputError(path_.string() + ": not a valid XLSX file: part '" + name + "' is missing");
     }
     zip_file_t* f = zip_fopen(zip_, name.c_str(), 0);
     if (f == nullptr) {
@@ -143,8 +142,8 @@ SheetTable ReadXlsxSheet(const std::filesystem::path& path, const std::string& s
     if (chosen == names_ids.size()) {
       std::string list;
       for (const auto& [n, id] : names_ids) list += (list.empty() ? "'" : ", '") + n + "'";
-      throw InputError(path.string() + ": no worksheet named '" + sheet +
-                       "'; the workbook has " + list);
+      throw InputError(path.string() + ": no worksheet named '" + sheet + "'; the workbook has " +
+                       list);
     }
   }
 

@@ -77,8 +77,7 @@ int main(int argc, char** argv) {
       const bool same = Slurp(o.table_path) == Slurp(serial.table_path);
       std::cout << "doe_mpi_check: " << size << " ranks, " << s.evaluated << " runs evaluated, "
                 << s.failed << " failed; tables " << (same ? "identical" : "DIFFER")
-                << "; rerun resumed " << again.resumed << ", evaluated " << again.evaluated
-                << "\n";
+                << "; rerun resumed " << again.resumed << ", evaluated " << again.evaluated << "\n";
       if (!same || s.evaluated != 64 || s.failed != 6 || again.evaluated != 0 ||
           again.resumed != 64) {
         rc = 1;

@@ -18,8 +18,8 @@ namespace fs = std::filesystem;
 const fs::path kData = fs::path(SPRUNG_TEST_DATA_DIR) / "doe";
 
 fs::path TempDir(const std::string& name) {
-  const fs::path p = fs::path(::testing::TempDir()) /
-                     ("sprung_doe_" + name + "_" + std::to_string(::getpid()));
+  const fs::path p =
+      fs::path(::testing::TempDir()) / ("sprung_doe_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -157,34 +157,49 @@ TEST(DoeFactorSheet, ErrorsNameFileRowAndColumn) {
       [&] { ReadFactorSheet(WriteText(dir, "log.csv", head + "k,a.k,loguniform,0,4,N/mm\n")); },
       {"log.csv:2", "column 'low'", "low > 0"});
   ExpectInputError(
-      [&] { ReadFactorSheet(WriteText(dir, "miss.csv", "name,key,distribution,low\nk,a.k,uniform,1\n")); },
+      [&] {
+        ReadFactorSheet(WriteText(dir, "miss.csv", "name,key,distribution,low\nk,a.k,uniform,1\n"));
+      },
       {"miss.csv:2", "missing column 'high'", "name, key, distribution, low"});
-  ExpectInputError(
-      [&] { ReadFactorSheet(WriteText(dir, "nokey.csv", "name,low,high\nk,1,2\n")); },
-      {"nokey.csv", "missing column 'key'"});
+  ExpectInputError([&] { ReadFactorSheet(WriteText(dir, "nokey.csv", "name,low,high\nk,1,2\n")); },
+                   {"nokey.csv", "missing column 'key'"});
   ExpectInputError(
       [&] { ReadFactorSheet(WriteText(dir, "unk.csv", "name,key,lo,high\nk,a.k,1,2\n")); },
       {"unk.csv:1", "unknown column 'lo'", "(C)"});
   ExpectInputError(
       [&] {
-        ReadFactorSheet(WriteText(dir, "dup.csv", head + "k,a.k,uniform,1,2,\nk,b.k,uniform,1,2,\n"));
+        ReadFactorSheet(
+            WriteText(dir, "dup.csv", head + "k,a.k,uniform,1,2,\nk,b.k,uniform,1,2,\n"));
       },
       {"dup.csv:3", "column 'name' (A)", "duplicate factor 'k'", "dup.csv:2"});
   ExpectInputError(
       [&] {
-        ReadFactorSheet(WriteText(dir, "dupkey.csv", head + "k,a.k,uniform,1,2,\nj,a.k,uniform,1,2,\n"));
+        ReadFactorSheet(
+            WriteText(dir, "dupkey.csv", head + "k,a.k,uniform,1,2,\nj,a.k,uniform,1,2,\n"));
       },
       {"dupkey.csv:3", "duplicate case key 'a.k'"});
   ExpectInputError(
       [&] { ReadFactorSheet(WriteText(dir, "num.csv", head + "k,a.k,uniform,one,2,\n")); },
       {"num.csv:2", "column 'low' (D)", "'one' is not a number"});
+  // Default unit check: sprung::ParseUnit.
+  ExpectInputError(
+      [&] { ReadFactorSheet(WriteText(dir, "unit0.csv", head + "k,a.k,uniform,1,2,N/furlong\n")); },
+      {"unit0.csv:2", "column 'unit' (F)", "unknown unit 'N/furlong'"});
+  SheetOptions no_check;
+  no_check.check_units = false;
+  EXPECT_EQ(ReadFactorSheet(WriteText(dir, "unit1.csv", head + "k,a.k,uniform,1,2,N/furlong\n"),
+                            no_check)[0]
+                .unit,
+            "N/furlong");
   // Unit check by a caller-provided parser.
   SheetOptions opt;
   opt.validate_unit = [](std::string_view u) {
     if (u != "N/mm" && u != "kg") throw InputError("unknown unit token '" + std::string(u) + "'");
   };
   ExpectInputError(
-      [&] { ReadFactorSheet(WriteText(dir, "unit.csv", head + "k,a.k,uniform,1,2,N/furlong\n"), opt); },
+      [&] {
+        ReadFactorSheet(WriteText(dir, "unit.csv", head + "k,a.k,uniform,1,2,N/furlong\n"), opt);
+      },
       {"unit.csv:2", "column 'unit' (F)", "unknown unit 'N/furlong'"});
   // Case validation callback: rethrown with sheet, row and column.
   opt.validate_unit = nullptr;
@@ -211,7 +226,8 @@ void WriteXlsx(const fs::path& path, bool constant_memory) {
   worksheet_write_string(notes, 0, 0, "not the factors", nullptr);
   lxw_worksheet* ws = workbook_add_worksheet(wb, "Factors");
   const char* head[] = {"name", "key", "distribution", "low", "high", "unit", "levels"};
-  for (int c = 0; c < 7; ++c) worksheet_write_string(ws, 0, static_cast<lxw_col_t>(c), head[c], nullptr);
+  for (int c = 0; c < 7; ++c)
+    worksheet_write_string(ws, 0, static_cast<lxw_col_t>(c), head[c], nullptr);
   worksheet_write_string(ws, 1, 0, "k_axial", nullptr);
   worksheet_write_string(ws, 1, 1, "spring[*].axial.k", nullptr);
   worksheet_write_string(ws, 1, 2, "uniform", nullptr);
@@ -239,9 +255,8 @@ TEST(DoeFactorSheet, XlsxSharedAndInlineStringsNamedSheet) {
     SheetOptions opt;
     opt.sheet = "Factors";
     // Row 5 has low > high: the error names the sheet and the cell.
-    ExpectInputError([&] { ReadFactorSheet(p, opt); },
-                     {p.filename().string(), "[Factors] cell D5", "column 'low'",
-                      "greater than high"});
+    ExpectInputError([&] { ReadFactorSheet(p, opt); }, {p.filename().string(), "[Factors] cell D5",
+                                                        "column 'low'", "greater than high"});
     opt.validate_factor = [](const Factor& f) {};
     // First sheet is "Notes": not a factor sheet.
     ExpectInputError([&] { ReadFactorSheet(p); }, {"[Notes]", "unknown column 'not the factors'"});
@@ -256,7 +271,8 @@ TEST(DoeFactorSheet, XlsxValuesReadExactly) {
   lxw_workbook* wb = workbook_new(p.c_str());
   lxw_worksheet* ws = workbook_add_worksheet(wb, nullptr);
   const char* head[] = {"name", "key", "low", "high", "unit", "distribution", "levels"};
-  for (int c = 0; c < 7; ++c) worksheet_write_string(ws, 0, static_cast<lxw_col_t>(c), head[c], nullptr);
+  for (int c = 0; c < 7; ++c)
+    worksheet_write_string(ws, 0, static_cast<lxw_col_t>(c), head[c], nullptr);
   worksheet_write_string(ws, 1, 0, "k", nullptr);
   worksheet_write_string(ws, 1, 1, "spring.k", nullptr);
   worksheet_write_number(ws, 1, 2, 0.125, nullptr);
@@ -286,8 +302,8 @@ TEST(DoeFactorSheet, XlsxValuesReadExactly) {
 TEST(DoeDesignSheet, InlineUnitsRunIdsAndStrings) {
   const auto d = ReadDesignSheet(kData / "design_inline_units.csv");
   ASSERT_EQ(d.size(), 3u);
-  EXPECT_EQ(d.keys, (std::vector<std::string>{"spring[*].axial.k", "motor.curve",
-                                              "motor.torque_scale"}));
+  EXPECT_EQ(d.keys,
+            (std::vector<std::string>{"spring[*].axial.k", "motor.curve", "motor.torque_scale"}));
   EXPECT_EQ(d.units, (std::vector<std::string>{"N/mm", "", ""}));
   EXPECT_EQ(d.run_ids, (std::vector<std::size_t>{10, 11, 12}));
   EXPECT_EQ(d.rows[1][0].value, 6.25);
@@ -308,12 +324,10 @@ TEST(DoeDesignSheet, UnitRowAndDecimalComma) {
 
 TEST(DoeDesignSheet, Errors) {
   const fs::path dir = TempDir("design_errors");
-  ExpectInputError(
-      [&] { ReadDesignSheet(WriteText(dir, "dupid.csv", "run_id,a.k\n1,2\n1,3\n")); },
-      {"dupid.csv:3", "duplicate run_id 1"});
-  ExpectInputError(
-      [&] { ReadDesignSheet(WriteText(dir, "badid.csv", "run_id,a.k\n1.5,2\n")); },
-      {"badid.csv:2", "column 'run_id' (A)", "not a non-negative integer"});
+  ExpectInputError([&] { ReadDesignSheet(WriteText(dir, "dupid.csv", "run_id,a.k\n1,2\n1,3\n")); },
+                   {"dupid.csv:3", "duplicate run_id 1"});
+  ExpectInputError([&] { ReadDesignSheet(WriteText(dir, "badid.csv", "run_id,a.k\n1.5,2\n")); },
+                   {"badid.csv:2", "column 'run_id' (A)", "not a non-negative integer"});
   ExpectInputError([&] { ReadDesignSheet(WriteText(dir, "empty.csv", "run_id,a.k\n1,\n")); },
                    {"empty.csv:2", "column 'a.k' (B)", "empty cell"});
   ExpectInputError([&] { ReadDesignSheet(WriteText(dir, "dupk.csv", "a.k,a.k\n1,2\n")); },

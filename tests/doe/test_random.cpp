@@ -94,7 +94,7 @@ TEST(DoeRandom, NormalMoments) {
   }
   m /= n;
   m2 /= n;
-  EXPECT_NEAR(m, 0.0, 0.016);        // 5 / sqrt(n)
+  EXPECT_NEAR(m, 0.0, 0.016);           // 5 / sqrt(n)
   EXPECT_NEAR(m2 - m * m, 1.0, 0.023);  // 5 sqrt(2/n)
 }
 

@@ -69,7 +69,8 @@ const std::vector<std::string> kResponses = {"max_disp_mm", "energy_J"};
 // Analytic "simulation": fails for run ids = 3 mod 7 (by throwing) and for
 // the "cold" curve with k > 7 (by status).
 RunResult Evaluate(std::size_t id, const std::vector<FactorValue>& v) {
-  if (id % 7 == 3) throw std::runtime_error("solver diverged at t = 0.12 s, run " + std::to_string(id));
+  if (id % 7 == 3)
+    throw std::runtime_error("solver diverged at t = 0.12 s, run " + std::to_string(id));
   RunResult r;
   if (v[2].text == "cold" && v[0].value > 7) {
     r.status = "failed";
@@ -165,8 +166,9 @@ TEST(DoeRunner, FailuresAreRecordedAndTheSweepGoesOn) {
   };
   const auto w = RunSweep(d, wrong, Options(dir, "wrong", 1));
   EXPECT_EQ(w.failed, 40u);
-  EXPECT_NE(Slurp(w.table_path).find("returned response 'energy_J' at position 0, expected "
-                                     "'max_disp_mm'"),
+  EXPECT_NE(Slurp(w.table_path)
+                .find("returned response 'energy_J' at position 0, expected "
+                      "'max_disp_mm'"),
             std::string::npos);
 }
 

@@ -23,7 +23,8 @@ std::uint64_t ExhaustiveMaximin2D(std::size_t n) {
     for (std::size_t i = 0; i < n && m > best; ++i) {
       for (std::size_t j = i + 1; j < n; ++j) {
         const std::int64_t dx = static_cast<std::int64_t>(j - i);
-        const std::int64_t dy = static_cast<std::int64_t>(perm[i]) - static_cast<std::int64_t>(perm[j]);
+        const std::int64_t dy =
+            static_cast<std::int64_t>(perm[i]) - static_cast<std::int64_t>(perm[j]);
         m = std::min<std::uint64_t>(m, static_cast<std::uint64_t>(dx * dx + dy * dy));
       }
     }
@@ -78,7 +79,8 @@ void ExpectStratified(const UnitDesign& d, std::size_t n, std::size_t dims) {
       ASSERT_LT(row[c], 1.0);
       ++count[static_cast<std::size_t>(std::floor(row[c] * static_cast<double>(n)))];
     }
-    for (std::size_t k = 0; k < n; ++k) EXPECT_EQ(count[k], 1) << "column " << c << " stratum " << k;
+    for (std::size_t k = 0; k < n; ++k)
+      EXPECT_EQ(count[k], 1) << "column " << c << " stratum " << k;
   }
 }
 
@@ -172,7 +174,8 @@ TEST(DoeSobol, DirectionNumbersMatchJoeKuoDefinition) {
   for (const auto& r : rows) {
     const auto ref = ReferenceDirections(r.s, r.a, r.m);
     const auto got = SobolDirections(r.dim - 1);
-    for (unsigned k = 1; k <= 32; ++k) EXPECT_EQ(got[k - 1], ref[k]) << "dim " << r.dim << " k " << k;
+    for (unsigned k = 1; k <= 32; ++k)
+      EXPECT_EQ(got[k - 1], ref[k]) << "dim " << r.dim << " k " << k;
   }
 }
 

@@ -16,8 +16,7 @@ double Ishigami(const std::vector<double>& u) {
   const double a = 7.0, b = 0.1;
   const double x1 = -M_PI + 2 * M_PI * u[0], x2 = -M_PI + 2 * M_PI * u[1],
                x3 = -M_PI + 2 * M_PI * u[2];
-  return std::sin(x1) + a * std::sin(x2) * std::sin(x2) +
-         b * std::pow(x3, 4) * std::sin(x1);
+  return std::sin(x1) + a * std::sin(x2) * std::sin(x2) + b * std::pow(x3, 4) * std::sin(x1);
 }
 
 TEST(DoeSobolIndices, IshigamiAnalyticValues) {

@@ -270,6 +270,8 @@ TEST(CaseFile, SetGetExistsWithWildcards) {
   EXPECT_EQ(f.Get("spring[0].axis"), "[0, 0.1, 1]");
   f.SetQuantity("motor.sync_speed", 2900.5, "rpm");
   EXPECT_EQ(f.Get("motor.sync_speed"), "2900.5 rpm");
+  f.SetString("title", "a \"quoted\" title\\ with\ttab");
+  EXPECT_EQ(f.Root().String("title"), "a \"quoted\" title\\ with\ttab");
   f.Set("motor.enabled", "false");
   EXPECT_FALSE(f.Root().Table("motor").Bool("enabled"));
 

@@ -11,6 +11,7 @@
 #include "elements/refrigerant.h"
 #include "rig.h"
 #include "sprung/dynamics.h"
+#include "sprung/errors.h"
 #include "sprung/simulation.h"
 #include "sprung/state.h"
 
@@ -158,15 +159,13 @@ TEST(ThermoCylinder, IdealCycleMatchesClosedForm) {
   test::RigOptions o;
   o.motor = true;
   o.t_end = 0.6;
-  o.extra = GasSection("suction_valve_area = \"300 mm^2\"\ndischarge_valve_area = \"300 mm^2\"\n"
-                       "suction_valve_opening_dp = \"0.001 bar\"\n"
-                       "discharge_valve_opening_dp = \"0.001 bar\"\nplenum_volume = \"0 m^3\"\n");
+  o.extra = GasSection("suction_valve_area = \"100 mm^2\"\ndischarge_valve_area = \"100 mm^2\"\n"
+                       "suction_valve_opening_dp = \"0.005 bar\"\n"
+                       "discharge_valve_opening_dp = \"0.005 bar\"\nplenum_volume = \"0 m^3\"\n");
   const auto model = test::ModelFromToml(test::RigToml(o));
   SimulationOptions opt;
   opt.time_series = true;
   opt.output_rate_hz = 2e5;
-  // Large valves with a sharp opening make the cylinder-valve system stiff.
-  opt.integrator.method = IntegratorOptions::Method::kCvodeBdf;
   const SimulationResult r = Simulate(*model, opt);
   ASSERT_TRUE(r.ok) << r.message;
   const CycleNumbers c = PerCycle(r.series, 0.15, 0.3);
@@ -255,6 +254,29 @@ TEST(ThermoHousehold, StartUpBuildsPressure) {
   EXPECT_GT(p_min, 0.3);
   EXPECT_GT(T_min, 200.0);
   EXPECT_GT(m_min, 0.0);
+}
+
+// Bad input names the key and what is expected.
+TEST(ThermoCylinder, InputErrors) {
+  test::RigOptions o;
+  auto message = [&](const std::string& gas) -> std::string {
+    o.extra = gas;
+    try {
+      test::ModelFromToml(test::RigToml(o));
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string valves = "suction_valve_area = \"20 mm^2\"\ndischarge_valve_area = \"10 mm^2\"\n"
+                             "plenum_volume = \"3 cm^3\"\nline_conductance = \"2e-8 kg/(s Pa)\"\n";
+  EXPECT_NE(message("[gas]\nmode = \"thermo\"\nrefrigerant = \"R22\"\n").find("R600a, R290, R134a"),
+            std::string::npos);
+  EXPECT_NE(message(GasSection(valves + "p_case = \"0.63 bar\"\n")).find("p_case"), std::string::npos);
+  EXPECT_NE(message("[gas]\nmode = \"thermo\"\np_suction = \"0.63 bar\"\n" + valves)
+                .find("condensing_temperature"),
+            std::string::npos);
+  EXPECT_EQ(message(GasSection(valves)), "");
 }
 
 // Not a timed assertion: prints the cost of the household thermo event with

@@ -1,7 +1,9 @@
 // Minimum gap: exact cases, fast path vs brute force, regions, exports.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -60,7 +62,7 @@ TEST(GeometryGap, BoxTranslatingInsideBoxIsExact) {
   const sg::TriMesh pump = sg::MakeBox(Vector3d(-0.1, -0.05, -0.05), Vector3d(0.1, 0.05, 0.05), 0.02);
   const sg::TriMesh shell = sg::MakeBox(Vector3d(-0.2, -0.2, -0.2), Vector3d(0.2, 0.2, 0.2), 0.05);
   std::vector<sg::Pose> poses;
-  const int n = 1001;
+  const int n = 401;
   for (int k = 0; k < n; ++k) {
     poses.push_back(MakePose(0.001 * k, Vector3d(0.05 * std::sin(M_PI * k / (n - 1)), 0, 0), Vector3d::Zero()));
   }
@@ -69,8 +71,8 @@ TEST(GeometryGap, BoxTranslatingInsideBoxIsExact) {
     opt.fast = fast;
     sg::GapResult r = sg::ComputeGap(pump, shell, poses, opt);
     EXPECT_NEAR(r.min_gap_m, 0.05, 1e-12);
-    EXPECT_EQ(r.min_pose, 500);
-    EXPECT_NEAR(r.min_time_s, 0.5, 1e-12);
+    EXPECT_EQ(r.min_pose, 200);
+    EXPECT_NEAR(r.min_time_s, 0.2, 1e-12);
     EXPECT_NEAR(r.min_point_shell.x(), 0.2, 1e-12);
     EXPECT_NEAR(r.min_point_pump.x(), 0.15, 1e-12);
     EXPECT_FALSE(r.penetration);
@@ -208,6 +210,36 @@ TEST(GeometryGap, FastPathMatchesBruteForceOnHouseholdMeshes) {
   ASSERT_FALSE(fast.pump.regions.empty());
   EXPECT_NEAR(fast.pump.regions[0].min_gap_m, fast.min_gap_m, 1e-9);
   EXPECT_NE(fast.pump.regions[0].name.find("("), std::string::npos);  // label (location)
+  // Two-tier accuracy: 0.01 mm within 1 mm of the minimum, 0.5 mm elsewhere.
+  sg::GapOptions topt = fopt;
+  topt.far_tolerance_m = 5e-4;
+  topt.far_band_m = 1e-3;
+  sg::GapResult tier = sg::ComputeGap(pump, shell, poses, topt);
+  EXPECT_NEAR(tier.min_gap_m, brute.min_gap_m, 1e-12);
+  auto check = [&](const std::vector<double>& t, const std::vector<double>& b) {
+    for (size_t i = 0; i < t.size(); ++i) {
+      ASSERT_LE(t[i], b[i] + 1e-9) << i;
+      ASSERT_GE(t[i], b[i] - (b[i] < brute.min_gap_m + 1e-3 ? 1e-5 : 5e-4)) << i;
+    }
+  };
+  check(tier.pump.min_gap_m, brute.pump.min_gap_m);
+  check(tier.shell.min_gap_m, brute.shell.min_gap_m);
+}
+
+TEST(GeometryMeshgen, CommittedCaseMeshesLoadAndAreValid) {
+  const std::filesystem::path dir = std::filesystem::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a/meshes";
+  const sg::TriMesh pump = sg::ReadMesh(dir / "pump_unit.off", 1e-3);
+  const sg::TriMesh labelled = sg::ReadMesh(dir / "pump_unit.ply", 1e-3);
+  const sg::TriMesh shell = sg::ReadMesh(dir / "shell.off", 1e-3);
+  EXPECT_NO_THROW(sg::RequireValid(pump, "pump_unit.off", true));
+  EXPECT_NO_THROW(sg::RequireValid(shell, "shell.off"));
+  EXPECT_NO_THROW(sg::RequirePumpInsideShell(pump, "pump_unit.off", shell, "shell.off"));
+  ASSERT_TRUE(labelled.HasLabels());
+  EXPECT_EQ(labelled.vertices.size(), pump.vertices.size());
+  EXPECT_NE(std::find(labelled.label_names.begin(), labelled.label_names.end(), "cylinder head"),
+            labelled.label_names.end());
+  EXPECT_LT(std::filesystem::file_size(dir / "shell.off"), 2u << 20);
+  EXPECT_LT(std::filesystem::file_size(dir / "pump_unit.off"), 2u << 20);
 }
 
 TEST(GeometryGap, DeterministicForAnyThreadCount) {

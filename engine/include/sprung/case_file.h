@@ -123,6 +123,9 @@ class CaseFile {
   /// Convenience: sets a quantity string "<value> <unit>".
   void SetQuantity(std::string_view dotted_path, double value, std::string_view unit,
                    bool create = false);
+  /// Convenience: sets a string value (quoted and escaped here), e.g. a
+  /// quantity written by a user "7.5 N/mm" or a choice "kloss".
+  void SetString(std::string_view dotted_path, std::string_view text, bool create = false);
   /// True if the dotted path exists (with [*]: the array is not empty and
   /// every element has it). A malformed path is false.
   bool Exists(std::string_view dotted_path) const;

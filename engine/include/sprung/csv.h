@@ -42,12 +42,23 @@ struct CsvTable {
 /// names, then numbers. Throws InputError "<file>:<line>: column '<name>':
 /// '<cell>' is not a number" and the like. An empty file, a file with no data
 /// rows, duplicate column names and ragged rows are errors.
+/// Details: the separator is detected as the most frequent of tab, ';', ','
+/// on the header line (outside quotes); line ends LF, CRLF or lone CR; blank
+/// lines and lines of separators only are skipped; trailing empty columns (a
+/// trailing separator left by a spreadsheet) are dropped; with a decimal
+/// comma a cell may not contain both '.' and ','; a first line of numbers
+/// only, UTF-16 text and NUL bytes are refused; for a repeated "# key:" the
+/// last value wins. Linear in the text size; never reads past the text.
 CsvTable ReadCsv(const std::filesystem::path& path, const CsvReadOptions& options = {});
 /// Same, from text (virtual_path names it in messages).
 CsvTable ParseCsv(std::string_view text, const std::filesystem::path& virtual_path,
                   const CsvReadOptions& options = {});
 
 /// Splits one CSV line (handles double quotes) -- used by other readers.
+/// Unquoted cells are returned as written (not trimmed); quoted cells are
+/// unquoted ("" -> ") with blanks around the quotes dropped. Throws
+/// InputError (without file context) for an unterminated quote or text after
+/// a closing quote. An empty line gives one empty cell.
 std::vector<std::string> SplitCsvLine(std::string_view line, char separator);
 
 }  // namespace sprung

@@ -28,7 +28,15 @@ struct Unit {
 /// and integer powers, e.g. "N/mm", "kg m^2", "kg*m^2", "N m s/rad", "1/s",
 /// "bar", "rpm", "deg", "cm3", "g mm", "m/s^2", "degC", "%".
 /// An empty string or "1" is dimensionless with factor 1.
-/// Throws InputError naming the unknown token.
+/// Rules: juxtaposition (space), '*', '·' or '.' multiply and bind tighter than
+/// '/'; every '/' divides by the product after it, so "N m s/rad" =
+/// (N m s)/rad, "W/m K" = W/(m K), "kg/m/s" = kg/(m s); parentheses group.
+/// Powers: "m^2", "s^-1", "s^(-1)", "m**2", "cm3", "s-1", "m²", "s⁻¹".
+/// Prefixes p n u µ m c d h k M G on m g s Hz N Pa bar J W A V Ohm K rad L.
+/// Other units: t min h rpm psi degC degF deg ° rev cc % ppm in ft lbf lb.
+/// Units are case-sensitive. degC/degF only alone (never in a compound unit).
+/// Throws InputError naming the unknown token, with a suggestion ("Nmm":
+/// write 'N mm'; "Kg": did you mean 'kg'?).
 Unit ParseUnit(std::string_view text);
 
 /// "kg m^2 s^-2" style rendering of a dimension ("1" if dimensionless).
@@ -50,7 +58,12 @@ struct Quantity {
 /// Parses a quantity string (see Quantity) and checks that its unit has the
 /// dimension of `expected_unit` (itself a unit expression, e.g. "N/m").
 /// Throws InputError: "expected a quantity in N/m (kg s^-2), got '5 N' (kg m s^-2)".
-/// Non-finite numbers (nan, inf) are refused.
+/// Non-finite numbers (nan, inf) are refused, and so is a decimal comma.
+/// A number without a unit is accepted only if `expected_unit` is a plain
+/// ratio ("" or "1"), never for angles or "%", so that "180" is not silently
+/// 180 rad. Hz (cycles/s) and angular speeds (rad/s, rpm) have the same SI
+/// dimension but are not interchangeable: mixing them throws (1 Hz = 2 pi rad/s).
+/// Thread-safe, no global state.
 Quantity ParseQuantity(std::string_view text, std::string_view expected_unit);
 
 /// Converts an SI value `value_si` to the unit `unit` (e.g. 0.005 m -> 5 for "mm").

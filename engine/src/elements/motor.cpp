@@ -4,6 +4,16 @@
 //   table: T against speed (or slip) as measured, linear inside and beyond the ends.
 // Scale factors: T(Omega) = torque_scale * T0(Omega / speed_scale), i.e. the speed
 // axis (and Omega_sync) stretched by speed_scale. Powered on [t_on, t_off).
+//
+// Curves: the curve keys (type, breakdown_torque, breakdown_slip / file) sit in
+// [motor] itself, or [motor] curve = "<name>" picks [motor.curves.<name>] (a named
+// set, so that the curve is a DoE factor: motor.curve = "low_voltage").
+// Single-phase start (docs/thermo.md, "Motor"): start_curve = "<name>" is used
+// until the start winding is switched off, either at a time after t_on
+// (switch = "time", switch_time; a PTC) or by speed (switch = "speed",
+// switch_speed, switch_speed_band; a current relay, reversible):
+//   T = (1 - w) T_start + w T_run,  w = (1 + tanh((Omega - Omega_sw) / band)) / 2.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -20,12 +30,21 @@ namespace {
 
 class Motor final : public ForceElement {
  public:
-  struct Params {
+  struct Curve {
+    std::string name;         // "" for the inline curve
     bool kloss = true;
-    double omega_sync = 0.0;  // rad/s, before speed scaling
     double t_b = 0.0, s_b = 0.0;
     Table1D table;            // torque (N m) against slip (by_slip) or speed (rad/s)
     bool by_slip = false;
+  };
+  enum class Switch { kNone, kTime, kSpeed };
+  struct Params {
+    double omega_sync = 0.0;  // rad/s, before speed scaling
+    Curve run, start;
+    Switch sw = Switch::kNone;
+    double switch_time = 0.0;   // s after t_on
+    double switch_speed = 0.0;  // rad/s
+    double switch_band = 1.0;   // rad/s
     double torque_scale = 1.0, speed_scale = 1.0;
     double t_on = 0.0, t_off = 1.0;
   };
@@ -35,16 +54,27 @@ class Motor final : public ForceElement {
   }
 
   double Slip(double Omega) const { return 1.0 - Omega / (p_.speed_scale * p_.omega_sync); }
+  double CurveTorque(const Curve& c, double Omega) const {
+    if (c.kloss) {
+      const double s = Slip(Omega);
+      return 2.0 * c.t_b * s * c.s_b / (s * s + c.s_b * c.s_b);
+    }
+    if (c.by_slip) return c.table(Slip(Omega));
+    return c.table(Omega / p_.speed_scale);
+  }
   double TorqueAt(double t, double Omega) const {
     if (t < p_.t_on || t >= p_.t_off) return 0.0;
-    double T;
-    if (p_.kloss) {
-      const double s = Slip(Omega);
-      T = 2.0 * p_.t_b * s * p_.s_b / (s * s + p_.s_b * p_.s_b);
-    } else if (p_.by_slip) {
-      T = p_.table(Slip(Omega));
-    } else {
-      T = p_.table(Omega / p_.speed_scale);
+    double T = 0.0;
+    switch (p_.sw) {
+      case Switch::kNone: T = CurveTorque(p_.run, Omega); break;
+      case Switch::kTime:
+        T = t < p_.t_on + p_.switch_time ? CurveTorque(p_.start, Omega) : CurveTorque(p_.run, Omega);
+        break;
+      case Switch::kSpeed: {
+        const double w = 0.5 * (1.0 + std::tanh((Omega - p_.switch_speed) / p_.switch_band));
+        T = (1.0 - w) * CurveTorque(p_.start, Omega) + w * CurveTorque(p_.run, Omega);
+        break;
+      }
     }
     return p_.torque_scale * T;
   }
@@ -59,14 +89,27 @@ class Motor final : public ForceElement {
     out[0] = TorqueAt(ctx.k.t, ctx.k.Omega);
     out[1] = Slip(ctx.k.Omega);
   }
-  std::vector<double> DoDiscontinuityTimes() const override { return {p_.t_on, p_.t_off}; }
+  std::vector<double> DoDiscontinuityTimes() const override {
+    if (p_.sw == Switch::kTime) return {p_.t_on, p_.t_on + p_.switch_time, p_.t_off};
+    return {p_.t_on, p_.t_off};
+  }
   std::string DoDescribe() const override {
     std::ostringstream os;
-    if (p_.kloss)
-      os << "Kloss motor T_b = " << p_.t_b << " N m, s_b = " << p_.s_b;
-    else
-      os << "tabulated motor (" << p_.table.x().size() << " points, by "
-         << (p_.by_slip ? "slip" : "speed") << ")";
+    auto curve = [&](const Curve& c) {
+      if (!c.name.empty()) os << "curve '" << c.name << "': ";
+      if (c.kloss)
+        os << "Kloss motor T_b = " << c.t_b << " N m, s_b = " << c.s_b;
+      else
+        os << "tabulated motor (" << c.table.x().size() << " points, by "
+           << (c.by_slip ? "slip" : "speed") << ")";
+    };
+    curve(p_.run);
+    if (p_.sw != Switch::kNone) {
+      os << "; start ";
+      curve(p_.start);
+      if (p_.sw == Switch::kTime) os << " until " << p_.switch_time << " s after t_on";
+      else os << " below " << p_.switch_speed * 30 / std::numbers::pi << " rpm";
+    }
     os << ", synchronous " << p_.omega_sync * p_.speed_scale * 30 / std::numbers::pi
        << " rpm, torque x" << p_.torque_scale << ", on " << p_.t_on << " s, off " << p_.t_off
        << " s";
@@ -75,9 +118,41 @@ class Motor final : public ForceElement {
   Params p_;
 };
 
+// Reads one torque-speed curve from `node` ([motor] itself or [motor.curves.<name>]).
+void ReadCurve(const CaseNode& node, Motor::Curve& c) {
+  const std::string type = node.Choice("type", {"kloss", "table"});
+  if (type == "kloss") {
+    c.kloss = true;
+    c.t_b = node.ScalarInRange("breakdown_torque", "N m", 1e-6, 1e4);
+    c.s_b = node.ScalarInRange("breakdown_slip", "1", 1e-4, 1.0);
+    return;
+  }
+  c.kloss = false;
+  const auto path = node.Path("file");
+  const CsvTable t = ReadCsv(path);
+  std::vector<double> torque = detail::ColumnInSi(t, "torque", "N m");
+  if (t.Find("slip") >= 0) {
+    c.by_slip = true;
+    std::vector<double> slip = t.Column("slip");
+    // Tables are often written from s = 1 (standstill) down to 0: sort by slip.
+    std::vector<std::size_t> idx(slip.size());
+    for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+    std::sort(idx.begin(), idx.end(), [&](auto a, auto b) { return slip[a] < slip[b]; });
+    std::vector<double> xs, ys;
+    for (auto i : idx) {
+      xs.push_back(slip[i]);
+      ys.push_back(torque[i]);
+    }
+    c.table = Table1D(xs, ys, Table1D::Extrapolation::kLinear, path.string() + " (slip)");
+  } else {
+    std::vector<double> speed = detail::ColumnInSi(t, "speed", "rad/s");
+    c.table = Table1D(std::move(speed), std::move(torque), Table1D::Extrapolation::kLinear,
+                      path.string() + " (speed)");
+  }
+}
+
 std::unique_ptr<ForceElement> MakeMotor(const CaseNode& node, int, const ElementBuildContext& ctx) {
   Motor::Params p;
-  const std::string type = node.Choice("type", {"kloss", "table"});
   const double f_line = node.ScalarInRange("line_frequency", "Hz", 1.0, 1000.0);
   const long poles = node.Integer("pole_pairs", 1, 16);
   p.omega_sync = 2.0 * std::numbers::pi * f_line / static_cast<double>(poles);
@@ -87,33 +162,50 @@ std::unique_ptr<ForceElement> MakeMotor(const CaseNode& node, int, const Element
   node.Scalar("t_off", "s", 0.0);
   p.torque_scale = node.ScalarInRange("torque_scale", "1", 1e-3, 1e3, 1.0);
   p.speed_scale = node.ScalarInRange("speed_scale", "1", 1e-3, 1e3, 1.0);
-  if (type == "kloss") {
-    p.kloss = true;
-    p.t_b = node.ScalarInRange("breakdown_torque", "N m", 1e-6, 1e4);
-    p.s_b = node.ScalarInRange("breakdown_slip", "1", 1e-4, 1.0);
-  } else {
-    p.kloss = false;
-    const auto path = node.Path("file");
-    const CsvTable t = ReadCsv(path);
-    std::vector<double> torque = detail::ColumnInSi(t, "torque", "N m");
-    if (t.Find("slip") >= 0) {
-      p.by_slip = true;
-      std::vector<double> slip = t.Column("slip");
-      // Tables are often written from s = 1 (standstill) down to 0: sort by slip.
-      std::vector<std::size_t> idx(slip.size());
-      for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
-      std::sort(idx.begin(), idx.end(), [&](auto a, auto b) { return slip[a] < slip[b]; });
-      std::vector<double> xs, ys;
-      for (auto i : idx) {
-        xs.push_back(slip[i]);
-        ys.push_back(torque[i]);
-      }
-      p.table = Table1D(xs, ys, Table1D::Extrapolation::kLinear, path.string() + " (slip)");
-    } else {
-      std::vector<double> speed = detail::ColumnInSi(t, "speed", "rad/s");
-      p.table = Table1D(std::move(speed), std::move(torque), Table1D::Extrapolation::kLinear,
-                        path.string() + " (speed)");
+
+  // Named curves: every one is read (and checked), the selected ones are used.
+  std::vector<Motor::Curve> named;
+  std::vector<std::string> names;
+  if (auto curves = node.OptionalTable("curves")) {
+    for (const auto& key : curves->Keys()) {
+      Motor::Curve c;
+      c.name = key;
+      ReadCurve(curves->Table(key), c);
+      named.push_back(std::move(c));
+      names.push_back(key);
     }
+  }
+  auto pick = [&](const char* key) {
+    const std::string want = node.String(key);
+    for (const auto& c : named)
+      if (c.name == want) return c;
+    std::string known;
+    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+    node.Fail(key, known.empty() ? std::string("a curve defined in [motor.curves.<name>] (none defined)")
+                                 : "one of the curves in [motor.curves]: " + known);
+  };
+  if (node.Has("curve")) {
+    if (node.Has("type"))
+      node.Fail("type", "either inline curve keys (type, ...) or curve = \"<name>\", not both");
+    p.run = pick("curve");
+  } else {
+    ReadCurve(node, p.run);
+  }
+  if (node.Has("start_curve")) {
+    p.start = pick("start_curve");
+    const std::string sw = node.Choice("switch", {"time", "speed"});
+    if (sw == "time") {
+      p.sw = Motor::Switch::kTime;
+      p.switch_time = node.ScalarInRange("switch_time", "s", 0.0, 1e4);
+    } else {
+      p.sw = Motor::Switch::kSpeed;
+      const double sync = p.omega_sync * p.speed_scale;
+      p.switch_speed = node.ScalarInRange("switch_speed", "rad/s", 0.0, 2.0 * sync);
+      p.switch_band = node.ScalarInRange("switch_speed_band", "rad/s", 1e-3, sync, 0.005 * sync);
+    }
+  } else {
+    for (const char* key : {"switch", "switch_time", "switch_speed", "switch_speed_band"})
+      if (node.Has(key)) node.Fail(key, "a start_curve to switch from (single-phase start)");
   }
   node.CheckAllKeysUsed();
   return std::make_unique<Motor>(std::move(p));

@@ -13,7 +13,9 @@ namespace sprung {
   X(stopper,        "stopper",        "stopper [[stopper]]: radial or planar clearance, Hunt-Crossley contact") \
   X(motor,          "motor",          "induction motor: Kloss or tabulated torque-speed curve, on/off times, scale factors") \
   X(friction,       "friction",       "bearing friction: viscous and regularised Coulomb torque on the crank") \
-  X(gas,            "gas",            "cylinder pressure on the piston: prescribed time series or indicator-diagram map") \
+  X(gas,            "gas",            "cylinder pressure on the piston: prescribed time series, indicator-diagram map, or thermo (ideal-gas cylinder, valves, plenum)") \
+  X(motor_pulsation, "motor_pulsation", "effect: double-line-frequency pulsating torque of a single-phase motor, a T_m cos(4 pi f_line t + phase)") \
+  X(motor_buildup,  "motor_buildup",  "effect: electrical torque build-up at switch-on, T_m (1 - exp(-(t - t_on)/tau))") \
   X(oil_damping,    "oil_damping",    "viscous damping of the block by the oil sump (effect, off unless present)")
 // clang-format on
 

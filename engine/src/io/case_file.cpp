@@ -1095,6 +1095,10 @@ void CaseFile::SetQuantity(std::string_view dotted_path, double value, std::stri
       create);
 }
 
+void CaseFile::SetString(std::string_view dotted_path, std::string_view text, bool create) {
+  Set(dotted_path, TomlString(text), create);
+}
+
 bool CaseFile::Exists(std::string_view dotted_path) const {
   try {
     return !ResolveAll(impl_->doc, dotted_path).empty();

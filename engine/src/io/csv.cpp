@@ -285,8 +285,8 @@ CsvTable ParseCsv(std::string_view text, const std::filesystem::path& virtual_pa
         // Reserve for the remaining lines (an upper bound on the rows) so that
         // big files do not reallocate column by column.
         const std::string_view rest = text.substr(pos);
-        const std::size_t lines = static_cast<std::size_t>(std::count(rest.begin(), rest.end(),
-                                                                      '\n')) + 1;
+        const std::size_t lines =
+            static_cast<std::size_t>(std::count(rest.begin(), rest.end(), '\n')) + 1;
         for (auto& col : table.data) col.reserve(lines);
         table.line_of_row.reserve(lines);
       }

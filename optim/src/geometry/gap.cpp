@@ -177,6 +177,22 @@ struct SideResult {
   std::vector<VertexResult> v;
 };
 
+// Re-runs FastVertex with tolerance `tol` for the vertices with lower < limit.
+void RefineSide(const Motion& m, const GapFunction& g, const std::vector<Eigen::Vector3d>& pts,
+                double limit, double tol, SideResult* side) {
+  PoseTree tree(m);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, pts.size(), 64),
+                    [&](const tbb::blocked_range<size_t>& range) {
+                      for (size_t i = range.begin(); i < range.end(); ++i) {
+                        VertexResult& v = side->v[i];
+                        if (!(v.lower < limit) || !(v.lower < v.best)) continue;
+                        const long long q = v.queries;
+                        v = FastVertex(m, tree, g, pts[i], tol);
+                        v.queries += q;
+                      }
+                    });
+}
+
 SideResult RunSide(const Motion& m, const GapFunction& g, const std::vector<Eigen::Vector3d>& pts,
                    const GapOptions& opt) {
   SideResult out;
@@ -232,7 +248,7 @@ void FindRegions(const TriMesh& mesh, VertexGaps* gaps, const std::vector<Pose>&
     r.centroid /= std::max(r.vertex_count, 1);
     r.pose = gaps->pose[r.vertex];
     r.time_s = gaps->time_s[r.vertex];
-    std::string loc = LocationName(mesh.vertices[r.vertex], box);
+    std::string loc = LocationName(r.centroid, box);
     if (mesh.HasLabels()) {
       const auto& votes = label_votes[k];
       auto it = std::max_element(votes.begin(), votes.end());
@@ -262,6 +278,11 @@ void GapOptions::Validate() const {
                      " m must be > 0");
   }
   if (max_regions < 1) throw InputError("gap options: max_regions must be >= 1");
+  if (!(far_tolerance_m >= 0.0) || far_tolerance_m > 1e-3) {
+    throw InputError("gap options: far_tolerance_m = " + std::to_string(far_tolerance_m) +
+                     " m must be in [0, 1e-3]");
+  }
+  if (!(far_band_m > 0.0)) throw InputError("gap options: far_band_m must be > 0");
 }
 
 double PoseDisplacementBound(const Pose& a, const Pose& b, const Eigen::Vector3d& centre,
@@ -375,7 +396,10 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
     pm.trans.push_back(p.rotation * pm.centre + p.translation);
   }
   const GapFunction pump_gap{&shell_dist, -1.0};
-  SideResult ps = RunSide(pm, pump_gap, pump.vertices, options);
+  const bool two_tier = options.fast && options.far_tolerance_m > options.tolerance_m;
+  GapOptions first = options;
+  if (two_tier) first.tolerance_m = options.far_tolerance_m;
+  SideResult ps = RunSide(pm, pump_gap, pump.vertices, first);
   // Shell side: q_k = R_k^T (v - t_k), centre = shell centroid (S).
   Motion sm;
   SideResult ss;
@@ -389,7 +413,17 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
-    ss = RunSide(sm, shell_gap, shell.vertices, options);
+    ss = RunSide(sm, shell_gap, shell.vertices, first);
+  }
+  if (two_tier) {
+    // Every vertex whose exact minimum may lie within the band is refined.
+    double g0 = kInf;
+    for (const auto& r : ps.v) g0 = std::min(g0, r.best);
+    for (const auto& r : ss.v) g0 = std::min(g0, r.best);
+    RefineSide(pm, pump_gap, pump.vertices, g0 + options.far_band_m, options.tolerance_m, &ps);
+    if (options.shell_side) {
+      RefineSide(sm, shell_gap, shell.vertices, g0 + options.far_band_m, options.tolerance_m, &ss);
+    }
   }
   // Global minimum: refine every vertex whose lower bound is below the best
   // exact value found anywhere, with tolerance 0 (exact).

@@ -29,10 +29,10 @@ struct Factor {
   /// "motor.torque_scale", "motor.curve". Interpreted by the caller.
   std::string key;
   Distribution distribution = Distribution::kUniform;
-  double low = 0.0;   ///< lower bound, in `unit` (truncation bound for kNormal)
-  double high = 0.0;  ///< upper bound, in `unit`
-  double mean = 0.0;  ///< kNormal only, in `unit`
-  double sd = 0.0;    ///< kNormal only, in `unit`, > 0
+  double low = 0.0;                 ///< lower bound, in `unit` (truncation bound for kNormal)
+  double high = 0.0;                ///< upper bound, in `unit`
+  double mean = 0.0;                ///< kNormal only, in `unit`
+  double sd = 0.0;                  ///< kNormal only, in `unit`, > 0
   std::vector<std::string> levels;  ///< kDiscrete only: numbers or names
   /// The unit the values above are written in (e.g. "N/mm"); "" = dimensionless.
   /// Values produced by the design are in this unit too (convert with
@@ -73,11 +73,11 @@ bool ParseNumber(std::string_view text, bool allow_decimal_comma, double* out);
 
 /// A design in factor values: one row per run.
 struct ValueDesign {
-  std::vector<std::string> names;  ///< factor names (or case keys for sheets)
-  std::vector<std::string> keys;   ///< case keys (same as names for design sheets)
-  std::vector<std::string> units;  ///< unit of each column ("" dimensionless)
-  std::vector<std::size_t> run_ids;                ///< one per row, unique
-  std::vector<std::vector<FactorValue>> rows;      ///< rows[run][factor]
+  std::vector<std::string> names;              ///< factor names (or case keys for sheets)
+  std::vector<std::string> keys;               ///< case keys (same as names for design sheets)
+  std::vector<std::string> units;              ///< unit of each column ("" dimensionless)
+  std::vector<std::size_t> run_ids;            ///< one per row, unique
+  std::vector<std::vector<FactorValue>> rows;  ///< rows[run][factor]
   std::size_t size() const { return rows.size(); }
 };
 
@@ -91,8 +91,11 @@ ValueDesign MapDesign(const std::vector<Factor>& factors,
 struct SheetOptions {
   /// XLSX only: the worksheet to read; empty = the first sheet.
   std::string sheet;
-  /// Optional unit check called with every non-empty unit, e.g.
-  /// [](std::string_view u) { sprung::ParseUnit(u); }. Throws to refuse.
+  /// Check every non-empty unit. With no validate_unit callback the unit is
+  /// parsed by sprung::ParseUnit (engine/include/sprung/units.h).
+  bool check_units = true;
+  /// Optional unit check replacing ParseUnit (e.g. to require a dimension).
+  /// Throws to refuse.
   std::function<void(std::string_view unit)> validate_unit;
   /// Optional check of each factor against the case model (unknown key,
   /// physical range...). Throws (InputError or any std::exception) to refuse;

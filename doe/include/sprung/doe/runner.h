@@ -34,13 +34,13 @@ using EvaluateFn =
 
 /// Progress of a sweep.
 struct Progress {
-  std::size_t total = 0;    ///< runs in this sweep (or shard)
-  std::size_t done = 0;     ///< finished, including those recovered from the file
-  std::size_t failed = 0;   ///< of `done`, with status failed
-  std::size_t resumed = 0;  ///< recovered from an earlier (interrupted) sweep
-  double elapsed_s = 0;     ///< wall time of this session, s
+  std::size_t total = 0;       ///< runs in this sweep (or shard)
+  std::size_t done = 0;        ///< finished, including those recovered from the file
+  std::size_t failed = 0;      ///< of `done`, with status failed
+  std::size_t resumed = 0;     ///< recovered from an earlier (interrupted) sweep
+  double elapsed_s = 0;        ///< wall time of this session, s
   double rate_runs_per_s = 0;  ///< runs finished per second in this session
-  double eta_s = 0;         ///< estimated remaining time, s (0 if unknown)
+  double eta_s = 0;            ///< estimated remaining time, s (0 if unknown)
 };
 
 struct RunnerOptions {
@@ -82,7 +82,7 @@ struct RunSummary {
   std::size_t failed = 0;     ///< rows with status failed in the final table
   double elapsed_s = 0;       ///< wall time, s
   std::filesystem::path table_path, stream_path;
-  bool is_master = true;      ///< false on MPI worker ranks (no table written)
+  bool is_master = true;  ///< false on MPI worker ranks (no table written)
 };
 
 /// Column name of a factor value: "name" or "name_<unit>" with '/' written
@@ -140,10 +140,11 @@ std::vector<std::size_t> ShardRunIds(const std::vector<std::size_t>& run_ids, Sh
 
 /// Result of MergeTables.
 struct MergeReport {
-  std::size_t rows = 0;          ///< rows written
-  std::size_t duplicates = 0;    ///< identical rows seen more than once
-  std::vector<std::size_t> conflicts;  ///< run ids with differing rows (ok kept over failed, else first)
-  std::vector<std::size_t> missing;    ///< expected run ids absent from every part
+  std::size_t rows = 0;        ///< rows written
+  std::size_t duplicates = 0;  ///< identical rows seen more than once
+  std::vector<std::size_t>
+      conflicts;  ///< run ids with differing rows (ok kept over failed, else first)
+  std::vector<std::size_t> missing;       ///< expected run ids absent from every part
   std::size_t partial_lines_dropped = 0;  ///< unterminated last lines ignored
 };
 
@@ -162,8 +163,8 @@ MergeReport MergeTables(const std::vector<std::filesystem::path>& parts,
 /// A results table as written by the runner (final or streaming file).
 struct ResultsTable {
   std::filesystem::path path;
-  std::vector<std::string> columns;      ///< header
-  std::vector<std::size_t> run_ids;      ///< one per row, file order
+  std::vector<std::string> columns;             ///< header
+  std::vector<std::size_t> run_ids;             ///< one per row, file order
   std::vector<std::vector<std::string>> cells;  ///< cells[row][column], as written
   /// Index of a column or -1.
   int Find(std::string_view name) const;

@@ -59,9 +59,9 @@ SobolIndices SobolIndicesFromSaltelli(std::size_t dims, const std::vector<double
 
 /// Morris elementary-effects statistics, in units of y per unit-cube range.
 struct MorrisResult {
-  std::vector<double> mu;       ///< mean elementary effect
-  std::vector<double> mu_star;  ///< mean absolute elementary effect (Campolongo 2007)
-  std::vector<double> sigma;    ///< sample standard deviation of the effects
+  std::vector<double> mu;            ///< mean elementary effect
+  std::vector<double> mu_star;       ///< mean absolute elementary effect (Campolongo 2007)
+  std::vector<double> sigma;         ///< sample standard deviation of the effects
   std::vector<std::size_t> effects;  ///< number of effects used per factor
 };
 

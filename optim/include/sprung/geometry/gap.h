@@ -33,6 +33,12 @@ struct GapOptions {
   /// `tolerance_m` of the exact minimum (never optimistic). The global
   /// minimum is always refined to the exact value. m, >= 0.
   double tolerance_m = 1e-6;
+  /// Fast path only, optional two-tier accuracy (off when <= tolerance_m):
+  /// vertices whose min gap is more than `far_band_m` above the global minimum
+  /// are resolved to `far_tolerance_m` only (still never optimistic); all
+  /// vertices within the band keep `tolerance_m`. m, in [0, 1e-3].
+  double far_tolerance_m = 0.0;
+  double far_band_m = 3e-3;   ///< m, > 0
   /// Critical region threshold: vertices with min gap <= global min +
   /// region_margin_m form the critical regions. m, > 0.
   double region_margin_m = 1e-3;
@@ -45,7 +51,7 @@ struct GapOptions {
 
 /// A connected set of vertices (on one mesh) whose min gap is critical.
 struct GapRegion {
-  std::string name;           ///< part label and/or location, e.g. "cylinder head (az 0 deg, z 12 mm)"
+  std::string name;           ///< part label and/or location of the region centroid, e.g. "cylinder head (side +x, az 0 deg, z 12 mm)"
   double min_gap_m = 0.0;
   int vertex = -1;            ///< vertex with the smallest gap
   int pose = -1;              ///< pose index of that minimum

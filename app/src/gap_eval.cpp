@@ -1,0 +1,74 @@
+#include "gap_eval.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "sprung/errors.h"
+
+namespace sprung::app {
+
+namespace {
+std::string Slug(const std::string& s) {
+  std::string out;
+  for (char c : s) out += std::isalnum(static_cast<unsigned char>(c)) ? static_cast<char>(std::tolower(c)) : '_';
+  return out;
+}
+}  // namespace
+
+std::optional<CaseMeshes> LoadCaseMeshes(const CaseFile& file) {
+  const auto node = file.Root().OptionalTable("meshes");
+  if (!node) return std::nullopt;
+  CaseMeshes m;
+  m.pump_path = node->Path("pump_unit");
+  m.shell_path = node->Path("shell");
+  const double scale = node->Scalar("unit", "m", 1e-3);  // metres per file unit
+  m.safety_margin_m = node->ScalarInRange("safety_margin", "m", 0.0, 0.1, 0.0);
+  node->CheckAllKeysUsed();
+  m.pump = geometry::ReadMesh(m.pump_path, scale);
+  m.shell = geometry::ReadMesh(m.shell_path, scale);
+  geometry::RequireValid(m.pump, m.pump_path.string(), /*allow_component_overlap=*/true);
+  geometry::RequireValid(m.shell, m.shell_path.string());
+  geometry::RequirePumpInsideShell(m.pump, m.pump_path.string(), m.shell, m.shell_path.string());
+  return m;
+}
+
+std::vector<geometry::Pose> ToGeometryPoses(const std::vector<Pose>& poses) {
+  std::vector<geometry::Pose> out;
+  out.reserve(poses.size());
+  for (const auto& p : poses) {
+    geometry::Pose g;
+    g.time_s = p.t;
+    g.rotation = p.R;
+    g.translation = p.r;
+    out.push_back(g);
+  }
+  return out;
+}
+
+std::vector<std::string> GapResponseNames(const CaseMeshes& meshes) {
+  std::vector<std::string> names = {"gap_min_mm", "gap_margin_mm", "gap_min_time_s"};
+  for (const auto& l : meshes.pump.label_names) names.push_back("gap_" + Slug(l) + "_mm");
+  return names;
+}
+
+std::vector<Response> GapResponses(const CaseMeshes& meshes, const geometry::GapResult& gap) {
+  std::vector<Response> r;
+  r.push_back({"gap_min_mm", gap.min_gap_m * 1e3,
+               "minimum gap between the moving pump unit and the shell over the event, mm"});
+  r.push_back({"gap_margin_mm", (gap.min_gap_m - meshes.safety_margin_m) * 1e3,
+               "minimum gap minus the safety margin (negative: margin violated), mm"});
+  r.push_back({"gap_min_time_s", gap.min_time_s, "time of the minimum gap, s"});
+  const auto& pump = meshes.pump;
+  for (std::size_t l = 0; l < pump.label_names.size(); ++l) {
+    double g = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t v = 0; v < pump.vertex_labels.size() && v < gap.pump.min_gap_m.size(); ++v)
+      if (pump.vertex_labels[v] == static_cast<int>(l))
+        g = std::isnan(g) ? gap.pump.min_gap_m[v] : std::min(g, gap.pump.min_gap_m[v]);
+    r.push_back({"gap_" + Slug(pump.label_names[l]) + "_mm", g * 1e3,
+                 "minimum gap of the pump part '" + pump.label_names[l] + "' to the shell, mm"});
+  }
+  return r;
+}
+
+}  // namespace sprung::app

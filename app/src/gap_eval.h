@@ -1,0 +1,39 @@
+// Meshes of a case ([meshes] table) and the gap responses of a simulated event.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sprung/case_file.h"
+#include "sprung/geometry/gap.h"
+#include "sprung/geometry/mesh.h"
+#include "sprung/simulation.h"
+
+namespace sprung::app {
+
+/// [meshes] pump_unit = "meshes/pump_unit.ply", shell = "meshes/shell.off",
+/// unit = "mm" (length unit of the mesh files), safety_margin = "3 mm".
+struct CaseMeshes {
+  std::filesystem::path pump_path, shell_path;
+  geometry::TriMesh pump;   ///< block frame B, m
+  geometry::TriMesh shell;  ///< shell frame S, m
+  double safety_margin_m = 0.0;
+};
+
+/// Reads and checks the meshes of a case (closed, oriented, pump inside the
+/// shell). Returns nullopt if the case has no [meshes] table. Throws InputError.
+std::optional<CaseMeshes> LoadCaseMeshes(const CaseFile& file);
+
+/// Block poses of a simulation as geometry poses (x_S = R x_B + r).
+std::vector<geometry::Pose> ToGeometryPoses(const std::vector<Pose>& poses);
+
+/// Scalar gap responses: gap_min_mm, gap_margin_mm (= min gap - safety
+/// margin), gap_min_time_s and gap_<part>_mm for every labelled pump part.
+std::vector<Response> GapResponses(const CaseMeshes& meshes, const geometry::GapResult& gap);
+
+/// Names of GapResponses for these meshes (fixed for a case).
+std::vector<std::string> GapResponseNames(const CaseMeshes& meshes);
+
+}  // namespace sprung::app

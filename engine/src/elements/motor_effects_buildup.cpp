@@ -1,0 +1,57 @@
+// Effect [motor_buildup]: electrical torque build-up at switch-on (docs/thermo.md).
+// The air-gap torque reaches the curve value with a first-order response:
+//   T_eff = T_m(t, Omega) (1 - exp(-(t - t_on) / tau)),  t >= t_on,
+// implemented as the correction T_eff - T_m = -exp(-(t - t_on)/tau) T_m on the
+// crank (no extra state). T_m is the motor's curve torque (see
+// motor_effects_pulsation.cpp); the motor's own channel motor.torque stays the
+// curve value, motor_buildup.torque is the (negative) correction.
+#include <cmath>
+#include <sstream>
+
+#include "elements/registry.h"
+#include "sprung/case_file.h"
+
+namespace sprung {
+
+double MotorCurveTorqueForEffects(const ElementContext& ctx);  // motor_effects_pulsation.cpp
+
+namespace {
+
+class MotorBuildup final : public ForceElement {
+ public:
+  MotorBuildup(double tau, double t_on)
+      : ForceElement("motor_buildup", "motor_buildup"), tau_(tau), t_on_(t_on) {
+    DeclareOutput("motor_buildup.torque", "N m");
+  }
+
+ private:
+  double Torque(const ElementContext& ctx) const {
+    if (ctx.k.t < t_on_) return 0.0;
+    return -std::exp(-(ctx.k.t - t_on_) / tau_) * MotorCurveTorqueForEffects(ctx);
+  }
+  void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
+                   std::span<double>) const override {
+    f.AddCrankTorque(Torque(ctx));
+  }
+  void DoOutputs(const ElementContext& ctx, std::span<const double>,
+                 std::span<double> out) const override {
+    out[0] = Torque(ctx);
+  }
+  std::string DoDescribe() const override {
+    std::ostringstream os;
+    os << "motor torque build-up, time constant " << tau_ << " s from t_on = " << t_on_ << " s";
+    return os.str();
+  }
+  double tau_, t_on_;
+};
+
+std::unique_ptr<ForceElement> MakeMotorBuildup(const CaseNode& node, int,
+                                               const ElementBuildContext& ctx) {
+  const double tau = node.ScalarInRange("time_constant", "s", 1e-6, 10.0);
+  node.CheckAllKeysUsed();
+  return std::make_unique<MotorBuildup>(tau, ctx.simulation.t_on);
+}
+
+}  // namespace
+SPRUNG_ELEMENT_FACTORY(motor_buildup, MakeMotorBuildup)
+}  // namespace sprung
