@@ -7,7 +7,8 @@ add_executable(sprung
   src/cmd_sweep.cpp
   src/study.cpp
   src/gap_eval.cpp
-  src/cmd_gap.cpp)
+  src/cmd_gap.cpp
+  src/cmd_bench.cpp)
 target_include_directories(sprung PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
-target_link_libraries(sprung PRIVATE sprung_engine sprung_doe sprung_geometry sprung_report CLI11::CLI11
+target_link_libraries(sprung PRIVATE sprung_engine sprung_doe sprung_geometry sprung_validate sprung_report CLI11::CLI11
                       nlohmann_json::nlohmann_json sprung_warnings)

@@ -77,8 +77,15 @@ int main(int argc, char** argv) {
   t0 = std::chrono::steady_clock::now();
   sg::GapResult fast6 = sg::ComputeGap(m.pump, m.shell, poses, opt);
   std::printf("gap fast path (tol 0.001 mm): %.3f s, %lld queries\n", Seconds(t0), fast6.distance_queries);
-  opt.shell_side = false;
   opt.tolerance_m = 1e-5;
+  opt.far_tolerance_m = 5e-4;
+  opt.far_band_m = 3e-3;
+  t0 = std::chrono::steady_clock::now();
+  sg::GapResult tier = sg::ComputeGap(m.pump, m.shell, poses, opt);
+  std::printf("gap fast path two-tier (0.01 mm within 3 mm of the minimum, 0.5 mm elsewhere): %.3f s, "
+              "%lld queries, min gap %.4f mm\n", Seconds(t0), tier.distance_queries, tier.min_gap_m * 1e3);
+  opt.far_tolerance_m = 0.0;
+  opt.shell_side = false;
   t0 = std::chrono::steady_clock::now();
   sg::GapResult pump_only = sg::ComputeGap(m.pump, m.shell, poses, opt);
   std::printf("gap fast path, pump vertices only: %.3f s (min gap %.4f mm)\n", Seconds(t0),

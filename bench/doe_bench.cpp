@@ -29,7 +29,8 @@ double Ishigami(const std::vector<double>& u) {
 
 int main(int argc, char** argv) {
   const std::filesystem::path dir = argc > 1 ? argv[1] : "/tmp/sprung_doe_bench";
-  for (auto [n, d] : {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {
+  for (auto [n, d] :
+       {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {
     LhsOptions o;
     o.runs = n;
     o.dims = d;
@@ -42,9 +43,10 @@ int main(int argc, char** argv) {
       o.seed = s;
       best = std::max(best, MinSquaredDistance(LatinHypercubeLevels(o)));
     }
-    std::printf("maximin LHS n=%zu d=%zu: %.2f s, min squared distance %llu (best of 10 random %llu)\n",
-                n, d, t, static_cast<unsigned long long>(MinSquaredDistance(levels)),
-                static_cast<unsigned long long>(best));
+    std::printf(
+        "maximin LHS n=%zu d=%zu: %.2f s, min squared distance %llu (best of 10 random %llu)\n", n,
+        d, t, static_cast<unsigned long long>(MinSquaredDistance(levels)),
+        static_cast<unsigned long long>(best));
   }
   {
     SobolOptions so;
@@ -65,10 +67,11 @@ int main(int argc, char** argv) {
     const auto r = SobolIndicesFromSaltelli(3, y);
     const double s1[] = {0.3139, 0.4424, 0.0}, st[] = {0.5576, 0.4424, 0.2437};
     for (int i = 0; i < 3; ++i) {
-      std::printf("Ishigami N=2^14: S%d = %.4f [%.4f, %.4f] (exact %.4f), ST%d = %.4f [%.4f, %.4f] "
-                  "(exact %.4f)\n",
-                  i + 1, r.s1[i], r.s1_low[i], r.s1_high[i], s1[i], i + 1, r.st[i], r.st_low[i],
-                  r.st_high[i], st[i]);
+      std::printf(
+          "Ishigami N=2^14: S%d = %.4f [%.4f, %.4f] (exact %.4f), ST%d = %.4f [%.4f, %.4f] "
+          "(exact %.4f)\n",
+          i + 1, r.s1[i], r.s1_low[i], r.s1_high[i], s1[i], i + 1, r.st[i], r.st_low[i],
+          r.st_high[i], st[i]);
     }
   }
   {
@@ -96,8 +99,9 @@ int main(int argc, char** argv) {
             return r;
           },
           o);
-      std::printf("runner, 4096 trivial runs, fdatasync per row, threads=%zu: %.2f s (%.0f rows/s)\n",
-                  threads, s.elapsed_s, 4096 / s.elapsed_s);
+      std::printf(
+          "runner, 4096 trivial runs, fdatasync per row, threads=%zu: %.2f s (%.0f rows/s)\n",
+          threads, s.elapsed_s, 4096 / s.elapsed_s);
     }
   }
   return 0;

@@ -144,6 +144,29 @@ void WriteReport(const std::filesystem::path& path, const Model& model,
                 {{"crank_speed_rpm", "crank speed"}}, "Crank speed relative to the block.");
     AddTimePlot(html, model, ts, "Cylinder pressure", "pressure (bar)",
                 {{"gas.p_cyl_bar", "p_cyl"}}, "Absolute cylinder pressure.");
+    if (ts.Find("gas.volume_m3") >= 0) {
+      // p-V diagram of the last revolutions before the stop (thermo mode).
+      const auto& t = ts["t_s"];
+      const auto& V = ts["gas.volume_m3"];
+      const auto& pc = ts["gas.p_cyl_bar"];
+      std::vector<double> vx, py;
+      for (std::size_t i = 0; i < t.size(); ++i)
+        if (t[i] > model.simulation().t_off - 0.1 && t[i] <= model.simulation().t_off) {
+          vx.push_back(V[i] * 1e6);
+          py.push_back(pc[i]);
+        }
+      Plot p;
+      p.title = "p-V diagram (last 0.1 s before the stop)";
+      p.x_label = "cylinder volume (cm3)";
+      p.y_label = "cylinder pressure (bar)";
+      p.series.push_back(Series::Make("cycle", vx, py));
+      html.AddFigure(report::RenderSvg(p), "Indicator diagram of the thermo cylinder model.");
+      AddTimePlot(html, model, ts, "Valve mass flows", "mass flow (kg/s)",
+                  {{"gas.mdot_suction_kg_s", "suction"}, {"gas.mdot_discharge_kg_s", "discharge"}},
+                  "Mass flow through the suction and discharge valves.");
+      AddTimePlot(html, model, ts, "Plenum pressure", "pressure (bar)",
+                  {{"gas.p_plenum_bar", "plenum"}}, "Discharge plenum pressure.");
+    }
     AddTimePlot(html, model, ts, "Torques on the crank", "torque (N m)",
                 {{"motor.torque_Nm", "motor"}, {"gas.torque_Nm", "gas"},
                  {"friction.torque_Nm", "friction"}},

@@ -57,6 +57,26 @@ struct GapArgs {
 };
 int RunGap(const GapArgs& args, const GlobalOptions& global);
 
+struct SynthArgs {
+  std::filesystem::path case_path;
+  std::filesystem::path out;        ///< default results/<case>/synthetic_bench.csv
+  double sample_rate_hz = 0.0;      ///< default: the case's sensor rate
+  double trigger_offset_s = 0.0;
+  std::size_t dropped_samples = 0;
+  std::size_t nan_cells = 0;
+  double noise_scale = 1.0;         ///< multiplies the default noise levels
+  std::uint64_t seed = 1;
+};
+int RunSynth(const SynthArgs& args, const GlobalOptions& global);
+
+struct CompareArgs {
+  std::filesystem::path case_path;
+  std::filesystem::path measured;
+  std::filesystem::path out_dir;    ///< default results/<case>/compare
+  bool no_align = false;
+};
+int RunCompare(const CompareArgs& args, const GlobalOptions& global);
+
 struct MergeArgs {
   std::vector<std::filesystem::path> parts;
   std::filesystem::path out;

@@ -61,6 +61,28 @@ int main(int argc, char** argv) {
   gap->add_option("-o,--out", gp.out_dir, "Output folder (default results/<case>/gap)");
   gap->add_flag("--brute-force", gp.brute_force, "Evaluate every pose and vertex (reference)");
 
+  SynthArgs sy;
+  auto* synth = cli.add_subcommand(
+      "synth", "Write a test-bench file (model.md section 9) from the model: virtual sensor, noise, "
+               "quantisation, drift, trigger offset, dropped samples (seeded)");
+  synth->add_option("case", sy.case_path, "Case file or folder")->required();
+  synth->add_option("-o,--out", sy.out, "Output CSV (default results/<case>/synthetic_bench.csv)");
+  synth->add_option("--rate", sy.sample_rate_hz, "Sample rate, Hz (default: the case's sensor)");
+  synth->add_option("--trigger-offset", sy.trigger_offset_s, "Trigger offset, s");
+  synth->add_option("--drop", sy.dropped_samples, "Number of dropped samples");
+  synth->add_option("--nan", sy.nan_cells, "Number of blank cells");
+  synth->add_option("--noise-scale", sy.noise_scale, "Factor on the default noise levels");
+  synth->add_option("--seed", sy.seed, "Seed");
+
+  CompareArgs cp;
+  auto* compare = cli.add_subcommand(
+      "compare", "Compare the model with a test-bench measurement: metrics per channel and window, "
+                 "where the residual sits, overlays; keeps a history");
+  compare->add_option("case", cp.case_path, "Case file or folder")->required();
+  compare->add_option("--measured", cp.measured, "Test-bench CSV (model.md section 9)")->required();
+  compare->add_option("-o,--out", cp.out_dir, "Output folder (default results/<case>/compare)");
+  compare->add_flag("--no-align", cp.no_align, "Do not shift the measurement by the trigger offset found");
+
   MergeArgs mg;
   auto* merge = cli.add_subcommand("merge", "Merge the part tables of a sharded sweep into one");
   merge->add_option("parts", mg.parts, "Part tables (results.partIofN.csv)")->required();
@@ -80,11 +102,16 @@ int main(int argc, char** argv) {
     if (*sweep) return RunSweep(sw, global);
     if (*merge) return RunMerge(mg, global);
     if (*gap) return RunGap(gp, global);
+    if (*synth) return RunSynth(sy, global);
+    if (*compare) return RunCompare(cp, global);
     if (*effects) {
       for (const auto& e : sprung::ElementRegistry::Builtin().entries())
         std::cout << e.section << ": " << e.description << "\n";
       return kExitOk;
     }
+  } catch (const sprung::SolverError& e) {
+    std::cerr << "sprung: " << e.what() << "\n";
+    return kExitRunFailed;
   } catch (const sprung::InputError& e) {
     std::cerr << "sprung: error: " << e.what() << "\n";
     return kExitBadInput;

@@ -23,7 +23,7 @@ void ApplyKeyValue(CaseFile& file, const KeyValue& kv) {
                      "' does not exist in the case (a factor or design variable must name an "
                      "existing key, e.g. spring_law.axial.k or spring[*].point)");
   if (!kv.text.empty()) {
-    file.Set(kv.key, "\"" + kv.text + "\"");
+    file.SetString(kv.key, kv.text);
   } else if (!std::isfinite(kv.value)) {
     throw InputError("key '" + kv.key + "': value is not finite");
   } else if (kv.unit.empty()) {

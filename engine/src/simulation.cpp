@@ -355,7 +355,13 @@ class SeriesRecorder {
           col(o.name);
           scale_.push_back(1.0);
         } else {
-          col(o.name + "_" + (unit == "Pa" ? "bar" : unit));
+          // CSV-friendly unit suffix: "kg/s" -> "kg_s", "m^3" -> "m3", "N m" -> "Nm".
+          std::string u;
+          for (char ch : unit) {
+            if (ch == '/') u += '_';
+            else if (ch != '^' && ch != ' ' && ch != '*') u += ch;
+          }
+          col(o.name + "_" + u);
           scale_.push_back(1.0);
         }
       }

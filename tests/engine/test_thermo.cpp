@@ -295,6 +295,10 @@ TEST(ThermoHousehold, SolverCost) {
                 ToString(method).c_str(), r.stats.steps, r.stats.rhs_evals, r.stats.error_test_fails,
                 wall, 1.0 / wall, r.Get("p_cyl_max_bar"), r.Get("crank_speed_steady_rpm"));
   }
+  const SimulationResult m = Simulate(*LoadModel(test::HouseholdCase()), SimulationOptions{});
+  ASSERT_TRUE(m.ok) << m.message;
+  std::printf("household map case dp5 for comparison: %ld steps, %ld rhs, %ld error-test fails\n",
+              m.stats.steps, m.stats.rhs_evals, m.stats.error_test_fails);
 }
 
 }  // namespace

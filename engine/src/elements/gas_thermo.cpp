@@ -45,6 +45,7 @@ class GasThermo final : public ForceElement {
     double c_line = 0;                   // line conductance, kg/(s Pa)
     double dp_line = 0;                  // line regularisation, Pa
     bool loaded = false;                 // start with the plenum at p_d
+    double m0_ratio = 1.0;               // initial m / m_ref = V(theta0) / V_swept
     SliderCrankGeometry sc;
   };
 
@@ -98,8 +99,7 @@ class GasThermo final : public ForceElement {
  private:
   void DoInitialStates(const Model&, std::span<double> x0) const override {
     // Cylinder at the suction state at the start angle; plenum equalised or loaded.
-    // (The start angle enters through the first evaluation: mass from V(theta0).)
-    x0[0] = v0_ratio_;
+    x0[0] = p_.m0_ratio;
     x0[1] = 1.0;
     x0[2] = p_.loaded || p_.v_pl <= 0 ? 1.0 : p_.p_s / p_.p_d;
   }
@@ -141,10 +141,6 @@ class GasThermo final : public ForceElement {
        << " cm^3, start " << (p_.loaded ? "loaded" : "equalised");
     return os.str();
   }
-
- public:
-  // Set by the factory: m(theta0) / m_ref = V(theta0) / V_swept.
-  double v0_ratio_ = 1.0;
 
  private:
   Params p_;
@@ -216,9 +212,8 @@ std::unique_ptr<ForceElement> MakeGasThermo(const CaseNode& node, const ElementB
   node.CheckAllKeysUsed();
 
   const double s0 = EvalSliderCrank(p.sc, ctx.simulation.theta0).s;
-  auto el = std::make_unique<GasThermo>(p);
-  el->v0_ratio_ = el->Volume(s0) / p.v_swept;
-  return el;
+  p.m0_ratio = (p.v_clear + p.area * (p.s_max - s0)) / p.v_swept;
+  return std::make_unique<GasThermo>(std::move(p));
 }
 
 }  // namespace sprung

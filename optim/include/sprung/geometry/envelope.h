@@ -25,7 +25,10 @@ struct EnvelopeOptions {
   double pose_tolerance_m = 0.5e-3;  ///< pose reduction tolerance, m, > 0
   /// Minimum wrap offset, m (alpha wrap needs offset > 0).
   double min_offset_m = 0.2e-3;
-  int max_representatives = 400;     ///< cap on the representative set (tolerance grows if hit)
+  /// Cap on the representative set: if exceeded the tolerance grows by 1.5x
+  /// until it fits (the achieved bound is reported and added to the offset,
+  /// so containment still holds). Bounds the alpha-wrap input size/time.
+  int max_representatives = 64;
   void Validate() const;
 };
 

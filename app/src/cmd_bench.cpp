@@ -1,0 +1,375 @@
+// Test-bench commands: `sprung synth` (a section 9 file as a bench would write
+// it, from the model) and `sprung compare` (model against a measurement, per
+// channel and window, and where the residual sits).
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <fstream>
+#include <functional>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+
+#include "commands.h"
+#include "sprung/case_loader.h"
+#include "sprung/csv.h"
+#include "sprung/equilibrium.h"
+#include "sprung/errors.h"
+#include "sprung/report/html_report.h"
+#include "sprung/report/json_output.h"
+#include "sprung/report/plot.h"
+#include "sprung/report/table.h"
+#include "sprung/validate/align.h"
+#include "sprung/validate/localize.h"
+#include "sprung/validate/measurement.h"
+#include "sprung/validate/metrics.h"
+#include "sprung/validate/signals.h"
+#include "sprung/validate/spectrum.h"
+#include "sprung/validate/synth.h"
+
+namespace sprung::app {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+using report::Cell;
+
+std::string Fmt(double v, int p = 4) {
+  std::ostringstream os;
+  os << std::setprecision(p) << v;
+  return os.str();
+}
+
+// The model's view of the section 9 channels, SI, on the simulation's output
+// grid: crank angle (rad) and speed (rad/s) relative to the block, cylinder
+// pressure (Pa), and the accelerometer (specific force in B axes, m/s^2, with
+// the sensor's first-order AC-coupling high-pass applied).
+struct ModelChannels {
+  std::vector<double> t;
+  std::map<std::string, std::vector<double>> si;
+};
+
+ModelChannels SimulateChannels(const CaseFile& file, double output_rate_hz,
+                               SimulationResult* result_out = nullptr,
+                               std::shared_ptr<const Model>* model_out = nullptr) {
+  CaseSolverSettings solver;
+  const auto model = BuildModel(file, &solver);
+  SimulationOptions opt;
+  opt.integrator = solver.integrator;
+  opt.time_series = true;
+  opt.output_rate_hz = output_rate_hz;
+  SimulationResult r = Simulate(*model, opt);
+  if (!r.ok) throw SolverError("simulation failed: " + r.message);
+  ModelChannels c;
+  const TimeSeries& ts = r.series;
+  c.t = ts["t_s"];
+  auto scaled = [&](const std::string& col, double f) {
+    std::vector<double> v = ts[col];
+    for (double& x : v) x *= f;
+    return v;
+  };
+  c.si["crank_angle_deg"] = scaled("theta_deg", kPi / 180);
+  c.si["crank_speed_rpm"] = scaled("crank_speed_rpm", kPi / 30);
+  if (ts.Find("gas.p_cyl_bar") >= 0) c.si["cylinder_pressure_bar"] = scaled("gas.p_cyl_bar", 1e5);
+  const double hp = model->sensor().highpass_hz;
+  for (char ax : {'x', 'y', 'z'}) {
+    const auto& sf = ts[std::string("sensor_sf_") + ax + "_m_s2"];
+    c.si[std::string("acc_") + ax + "_ms2"] =
+        hp > 0 ? validate::HighPassFirstOrderAt(c.t, sf, hp) : sf;
+  }
+  if (result_out) *result_out = std::move(r);
+  if (model_out) *model_out = model;
+  return c;
+}
+
+std::string CaseRevision(const CaseFile& file) {
+  // A short content hash of the case text (FNV-1a), so that compare history
+  // rows say which model revision they belong to.
+  const std::string text = file.ToToml();
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char ch : text) h = (h ^ ch) * 1099511628211ull;
+  std::ostringstream os;
+  os << std::hex << std::setw(16) << std::setfill('0') << h;
+  return os.str().substr(0, 10);
+}
+
+std::string NowUtc() {
+  const std::time_t t = std::time(nullptr);
+  std::ostringstream os;
+  os << std::put_time(std::gmtime(&t), "%Y-%m-%dT%H:%M:%SZ");
+  return os.str();
+}
+
+}  // namespace
+
+int RunSynth(const SynthArgs& args, const GlobalOptions& global) {
+  CaseFile file = CaseFile::Load(ResolveCasePath(args.case_path));
+  const auto probe = BuildModel(file);
+  const double fs = args.sample_rate_hz > 0 ? args.sample_rate_hz : probe->sensor().sample_rate_hz;
+  // Fine model grid: 4x the bench rate (the emulator samples it).
+  const ModelChannels mc = SimulateChannels(file, 4 * fs);
+  validate::BenchOptions bo;
+  bo.sample_rate_hz = fs;
+  bo.t_start_s = 0.0;
+  bo.t_end_s = mc.t.back();
+  bo.trigger_offset_s = args.trigger_offset_s;
+  bo.dropped_samples = args.dropped_samples;
+  bo.nan_cells = args.nan_cells;
+  bo.seed = args.seed;
+  bo.accelerometer_highpass_hz = probe->sensor().highpass_hz;
+  const Eigen::Vector3d sp = probe->sensor().point;
+  bo.accelerometer_position_m = std::array<double, 3>{sp.x(), sp.y(), sp.z()};
+  std::vector<validate::BenchChannel> ch;
+  auto add = [&](const std::string& name, double noise, double lo, double hi, int bits,
+                 double drift) {
+    validate::BenchChannel c;
+    c.name = name;
+    c.values_si = mc.si.at(name);
+    c.noise_sd_si = noise * args.noise_scale;
+    c.adc_bits = bits;
+    c.adc_min_si = lo;
+    c.adc_max_si = hi;
+    c.drift_rate_si_per_s = drift * args.noise_scale;
+    ch.push_back(c);
+  };
+  add("crank_angle_deg", 0.001, -1e6, 1e6, 0, 0.0);       // encoder: ~0.06 deg
+  add("crank_speed_rpm", 0.5, -1e4, 1e4, 0, 0.0);          // ~5 rpm
+  if (mc.si.count("cylinder_pressure_bar")) add("cylinder_pressure_bar", 2000.0, 0, 2e6, 16, 50.0);
+  for (char ax : {'x', 'y', 'z'})  // IEPE accelerometer, 16-bit ADC over +-50 m/s^2
+    add(std::string("acc_") + ax + "_ms2", 0.05, -50, 50, 16, 0.0);
+  const validate::Measurement m = validate::EmulateBench(mc.t, ch, bo);
+  const auto out = args.out.empty() ? DefaultOutDir(probe->name()) / "synthetic_bench.csv" : args.out;
+  validate::WriteMeasurement(out, m);
+  if (!global.quiet) {
+    std::cerr << "synth: wrote " << out.string() << " (" << m.size() << " samples at " << fs
+              << " Hz, seed " << args.seed << ", trigger offset " << args.trigger_offset_s
+              << " s)\n";
+    for (const auto& n : m.notes) std::cerr << "synth: note: " << n << "\n";
+  }
+  return kExitOk;
+}
+
+int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
+  validate::MeasurementReadOptions ro;
+  const validate::Measurement meas = validate::ReadMeasurement(args.measured, ro);
+  CaseFile file = CaseFile::Load(ResolveCasePath(args.case_path));
+  // Compare like with like: the virtual accelerometer sits where the real one was.
+  if (meas.accelerometer_position_m) {
+    const auto& p = *meas.accelerometer_position_m;
+    std::ostringstream os;
+    os.precision(17);
+    os << "\"[" << p[0] << ", " << p[1] << ", " << p[2] << "] m\"";
+    if (file.Exists("sensor.point")) file.Set("sensor.point", os.str());
+  }
+  if (file.Exists("sensor.highpass")) {
+    std::ostringstream os;
+    os.precision(17);
+    os << "\"" << meas.accelerometer_highpass_hz << " Hz\"";
+    file.Set("sensor.highpass", os.str());
+  }
+  SimulationResult sim;
+  std::shared_ptr<const Model> model;
+  const double rate = std::max(10000.0, 4 * meas.sample_rate_hz);
+  const ModelChannels mc = SimulateChannels(file, rate, &sim, &model);
+  const auto out = args.out_dir.empty() ? DefaultOutDir(model->name()) / "compare" : args.out_dir;
+
+  // Trigger offset from the crank speed (or the first common channel).
+  std::string align_channel;
+  for (const char* c : {"crank_speed_rpm", "crank_angle_deg", "acc_y_ms2", "acc_x_ms2"})
+    if (meas.Has(c) && mc.si.count(c)) {
+      align_channel = c;
+      break;
+    }
+  if (align_channel.empty())
+    throw InputError(args.measured.string() +
+                     ": no channel in common with the model (crank_speed_rpm, crank_angle_deg, "
+                     "cylinder_pressure_bar, acc_x_ms2, acc_y_ms2, acc_z_ms2)");
+  validate::Alignment al;
+  std::vector<double> t_meas = meas.t;
+  {
+    const auto model_on_meas =
+        validate::ResampleLinear(mc.t, mc.si.at(align_channel), meas.t);
+    std::vector<double> a = model_on_meas, b = meas.Channel(align_channel);
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (!std::isfinite(a[i]) || !std::isfinite(b[i])) a[i] = b[i] = 0.0;
+    validate::AlignOptions ao;
+    al = validate::EstimateOffset(a, b, meas.sample_rate_hz, ao);
+    if (al.ok && !args.no_align) t_meas = validate::ShiftTime(meas.t, al.offset_s);
+  }
+
+  const auto& sim_settings = model->simulation();
+  const std::vector<validate::TimeWindow> windows = {
+      {"start", sim_settings.t_on, sim_settings.t_on + model->responses().start_window},
+      {"steady", sim_settings.t_off - model->responses().steady_window, sim_settings.t_off},
+      {"stop", sim_settings.t_off, sim_settings.t_end}};
+
+  report::HtmlReport html("sprung compare: " + model->name());
+  html.SetProgramVersion("sprung " + Version());
+  html.AddSection("Measurement");
+  html.AddKeyValues({{"file", meas.source.string()},
+                     {"samples", static_cast<long long>(meas.size())},
+                     {"sample rate (Hz)", meas.sample_rate_hz},
+                     {"accelerometer high-pass (Hz)", meas.accelerometer_highpass_hz},
+                     {"trigger offset found (s)", al.ok ? Cell(al.offset_s) : Cell(al.message)},
+                     {"aligned on", align_channel},
+                     {"model revision", CaseRevision(file)}});
+  for (const auto& n : meas.notes) html.AddNote(n);
+
+  std::vector<validate::ChannelMetrics> metrics;
+  std::vector<validate::ResidualChannel> residuals;
+  std::map<std::string, std::vector<double>> model_on_t;
+  html.AddSection("Overlays and residuals");
+  for (const auto& [name, values] : meas.channels_si) {
+    if (!mc.si.count(name)) continue;
+    // The crank angle is compared after removing its start value (encoders are zeroed).
+    std::vector<double> mod = validate::ResampleLinear(mc.t, mc.si.at(name), t_meas);
+    std::vector<double> mes = values;
+    model_on_t[name] = mod;
+    auto ms = validate::CompareChannelWindows(name, t_meas, mod, mes, windows);
+    metrics.insert(metrics.end(), ms.begin(), ms.end());
+    validate::ResidualChannel rc;
+    rc.name = name;
+    rc.values.resize(mod.size());
+    double lo = 1e300, hi = -1e300;
+    for (std::size_t i = 0; i < mod.size(); ++i) {
+      rc.values[i] = mod[i] - mes[i];
+      if (std::isfinite(mes[i])) lo = std::min(lo, mes[i]), hi = std::max(hi, mes[i]);
+    }
+    rc.scale = hi > lo ? hi - lo : 1.0;
+    if (name != "crank_angle_deg") residuals.push_back(rc);
+    const std::string unit(validate::Measurement::SiUnit(name));
+    report::Plot p;
+    p.title = name + ": model and measurement";
+    p.x_label = "time (s)";
+    p.y_label = name + " (" + unit + ")";
+    p.series.push_back(report::Series::Make("measured", t_meas, mes));
+    p.series.push_back(report::Series::Make("model", t_meas, mod));
+    p.vertical_markers = {{sim_settings.t_on, "motor on"}, {sim_settings.t_off, "motor off"}};
+    html.AddFigure(report::RenderSvg(p), "Model (virtual sensor, same axes and high-pass) and "
+                                         "measurement of " + name + ", SI units.");
+    report::Plot pr;
+    pr.title = name + ": residual (model - measured)";
+    pr.x_label = "time (s)";
+    pr.y_label = "residual (" + unit + ")";
+    pr.series.push_back(report::Series::Make("residual", t_meas, rc.values));
+    html.AddFigure(report::RenderSvg(pr), "Residual of " + name + ".");
+  }
+
+  // Where it fails.
+  const ModalResult modal = ModalAnalysis(*model, sim.equilibrium);
+  std::vector<validate::ModelMode> modes;
+  for (const auto& m : modal.modes) modes.push_back({m.label, m.frequency_hz});
+  std::vector<double> theta_on_t;
+  const std::vector<double>* theta = nullptr;
+  if (model_on_t.count("crank_angle_deg")) {
+    theta_on_t = model_on_t["crank_angle_deg"];
+    theta = &theta_on_t;
+  }
+  html.AddSection("Where the model fails");
+  nlohmann::json jloc = nlohmann::json::array();
+  if (!residuals.empty()) {
+    try {
+      const validate::Localization loc =
+          validate::LocalizeResiduals(t_meas, residuals, windows, modes, theta);
+      std::string text;
+      for (const auto& f : loc.findings) {
+        jloc.push_back({{"channel", f.channel}, {"window", f.window},
+                        {"frequency_hz", f.frequency_hz}, {"share_of_all", f.share_of_all},
+                        {"nearest_mode", f.nearest_mode}, {"nearest_mode_hz", f.nearest_mode_hz}});
+      }
+      html.AddPreformatted(loc.Summary());
+      for (const auto& n : loc.notes) html.AddNote(n);
+    } catch (const std::exception& e) {
+      html.AddNote(std::string("localisation not available: ") + e.what());
+    }
+  }
+
+  // Metrics table and files.
+  report::Table mt;
+  mt.columns = {"channel", "window", "nrmse_range", "peak_error_rel", "peak_time_error_s",
+                "dominant_model_Hz", "dominant_measured_Hz", "sprague_geers_M",
+                "sprague_geers_P", "sprague_geers_C", "iso18571_rating"};
+  nlohmann::json jm = nlohmann::json::array();
+  for (const auto& m : metrics) {
+    mt.rows.push_back({m.channel, m.window, m.nrmse_range, m.peak_error_rel, m.peak_time_error_s,
+                       m.dominant_model_hz, m.dominant_measured_hz, m.sprague_geers.magnitude,
+                       m.sprague_geers.phase, m.sprague_geers.combined, m.iso.overall});
+    jm.push_back({{"channel", m.channel}, {"window", m.window}, {"nrmse_range", m.nrmse_range},
+                  {"peak_error_rel", m.peak_error_rel}, {"peak_time_error_s", m.peak_time_error_s},
+                  {"dominant_error_hz", m.dominant_error_hz},
+                  {"sprague_geers_c", m.sprague_geers.combined}, {"iso_rating", m.iso.overall}});
+  }
+  html.AddSection("Metrics per channel and window");
+  html.AddTable(mt, {"NRMSE normalised by the measured range; ISO/TS 18571-style rating (1 = perfect)"});
+  report::WriteCsv(out / "metrics.csv", mt);
+
+  // History per case and measurement file: one row per compare run.
+  const auto history_path = out / "history.csv";
+  double mean_nrmse = 0;
+  int n = 0;
+  for (const auto& m : metrics)
+    if (std::isfinite(m.nrmse_range) && m.channel != "crank_angle_deg") mean_nrmse += m.nrmse_range, ++n;
+  if (n) mean_nrmse /= n;
+  {
+    std::string previous;
+    if (std::filesystem::exists(history_path)) {
+      std::ifstream in(history_path);
+      std::stringstream ss;
+      ss << in.rdbuf();
+      previous = ss.str();
+    }
+    std::ostringstream row;
+    row.precision(10);
+    if (previous.empty()) previous = "time_utc,model_revision,measurement,mean_nrmse_range\n";
+    row << NowUtc() << "," << CaseRevision(file) << "," << meas.source.filename().string() << ","
+        << mean_nrmse << "\n";
+    WriteFileAtomic(history_path, previous + row.str());
+  }
+  {
+    CsvReadOptions co;
+    co.allow_missing = true;
+    std::ifstream in(history_path);
+    std::vector<double> rev, err;
+    std::string line;
+    std::getline(in, line);
+    int k = 0;
+    while (std::getline(in, line)) {
+      auto f = SplitCsvLine(line, ',');
+      if (f.size() >= 4 && f[2] == meas.source.filename().string()) {
+        rev.push_back(++k);
+        err.push_back(std::atof(f[3].c_str()));
+      }
+    }
+    report::Plot hp;
+    hp.title = "Error over model revisions";
+    hp.x_label = "compare run";
+    hp.y_label = "mean NRMSE (-)";
+    hp.series.push_back(report::Series::Make("mean NRMSE", rev, err, report::Series::kLinesPoints));
+    html.AddSection("History");
+    html.AddFigure(report::RenderSvg(hp), "Mean NRMSE over all channels and windows, per compare "
+                                          "run of this case against " +
+                                              meas.source.filename().string() + ".");
+  }
+  nlohmann::json j;
+  j["case"] = model->name();
+  j["measurement"] = meas.source.string();
+  j["model_revision"] = CaseRevision(file);
+  j["trigger_offset_s"] = al.ok ? al.offset_s : NAN;
+  j["aligned_on"] = align_channel;
+  j["metrics"] = jm;
+  j["findings"] = jloc;
+  j["mean_nrmse_range"] = mean_nrmse;
+  j["notes"] = meas.notes;
+  report::WriteJson(out / "compare.json", j);
+  html.Write(out / "report.html");
+  if (!global.quiet)
+    std::cerr << "compare: mean NRMSE " << Fmt(mean_nrmse, 3) << ", trigger offset "
+              << (al.ok ? Fmt(al.offset_s * 1e3, 4) + " ms" : al.message) << "; wrote "
+              << out.string() << "\n";
+  return kExitOk;
+}
+
+}  // namespace sprung::app
