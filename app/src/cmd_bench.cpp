@@ -16,7 +16,9 @@
 #include "commands.h"
 #include "sprung/case_loader.h"
 #include "sprung/csv.h"
+#include "sprung/atomic_file.h"
 #include "sprung/equilibrium.h"
+#include "sprung/simulation.h"
 #include "sprung/errors.h"
 #include "sprung/report/html_report.h"
 #include "sprung/report/json_output.h"
@@ -65,10 +67,17 @@ ModelChannels SimulateChannels(const CaseFile& file, double output_rate_hz,
   if (!r.ok) throw SolverError("simulation failed: " + r.message);
   ModelChannels c;
   const TimeSeries& ts = r.series;
-  c.t = ts["t_s"];
+  // The unit is at rest in its static equilibrium before the motor is switched
+  // on: a pre-start segment of `pre_s` holds the t = 0 values (benches record
+  // a little before the trigger; the noise is estimated there).
+  const double pre_s = 0.2, dt = 1.0 / output_rate_hz;
+  const std::size_t n_pre = static_cast<std::size_t>(std::round(pre_s / dt));
+  for (std::size_t i = n_pre; i > 0; --i) c.t.push_back(-static_cast<double>(i) * dt);
+  for (double t : ts["t_s"]) c.t.push_back(t);
   auto scaled = [&](const std::string& col, double f) {
-    std::vector<double> v = ts[col];
-    for (double& x : v) x *= f;
+    const std::vector<double>& src = ts[col];
+    std::vector<double> v(n_pre, src.front() * f);
+    for (double x : src) v.push_back(x * f);
     return v;
   };
   c.si["crank_angle_deg"] = scaled("theta_deg", kPi / 180);
@@ -76,7 +85,7 @@ ModelChannels SimulateChannels(const CaseFile& file, double output_rate_hz,
   if (ts.Find("gas.p_cyl_bar") >= 0) c.si["cylinder_pressure_bar"] = scaled("gas.p_cyl_bar", 1e5);
   const double hp = model->sensor().highpass_hz;
   for (char ax : {'x', 'y', 'z'}) {
-    const auto& sf = ts[std::string("sensor_sf_") + ax + "_m_s2"];
+    const std::vector<double> sf = scaled(std::string("sensor_sf_") + ax + "_m_s2", 1.0);
     c.si[std::string("acc_") + ax + "_ms2"] =
         hp > 0 ? validate::HighPassFirstOrderAt(c.t, sf, hp) : sf;
   }
@@ -113,8 +122,10 @@ int RunSynth(const SynthArgs& args, const GlobalOptions& global) {
   const ModelChannels mc = SimulateChannels(file, 4 * fs);
   validate::BenchOptions bo;
   bo.sample_rate_hz = fs;
-  bo.t_start_s = 0.0;
-  bo.t_end_s = mc.t.back();
+  // File times t_file = t_true + offset; the file starts 0.1 s before the
+  // motor is switched on (pre-start samples at rest, for the noise estimate).
+  bo.t_start_s = -0.1 + std::max(0.0, args.trigger_offset_s);
+  bo.t_end_s = mc.t.back() + std::min(0.0, args.trigger_offset_s);
   bo.trigger_offset_s = args.trigger_offset_s;
   bo.dropped_samples = args.dropped_samples;
   bo.nan_cells = args.nan_cells;

@@ -6,7 +6,8 @@
 // B_n = max_k ||R_k - R_m||_2 (bounded by min(Frobenius, sqrt(||.||_1 ||.||_inf))).
 // A point at distance r from c moves by at most rho = A_n + B_n r between the
 // reference pose and any pose of the node. The signed distance is 1-Lipschitz,
-// so gap_k >= gap_m - rho for every pose k of the node: the node is skipped
+// so gap_k >= gap_m - rho for every pose k of the node. Nodes are expanded
+// best first (key = parent's gap - rho); the node is skipped
 // when gap_m - rho >= best - tolerance, and gap_m - rho enters the reported
 // lower bound. Hence: reported <= exact (never optimistic) and
 // reported >= exact - tolerance.
@@ -15,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <numeric>
 
@@ -135,16 +137,33 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   r.best = g_root;
   r.pose = root.ref;
   const bool certified = g_root > root.a + root.b * radius;  // never crosses the surface
-  int stack[128];
-  int top = 0;
-  if (g_root - (root.a + root.b * radius) >= r.best - tol) {
-    r.lower = std::min(r.best, g_root - (root.a + root.b * radius));
+  const double root_lb = g_root - (root.a + root.b * radius);
+  if (root_lb >= r.best - tol) {
+    r.lower = std::min(r.best, root_lb);
     return r;
   }
-  if (root.right >= 0) stack[top++] = root.right;
-  if (root.left >= 0) stack[top++] = root.left;
-  while (top > 0) {
-    const PoseNode& n = nodes[stack[--top]];
+  // Best-first branch and bound: nodes keyed by a lower bound of their
+  // subtree (the parent's value minus the parent's displacement bound).
+  using Entry = std::pair<double, int>;
+  std::vector<Entry> heap;
+  heap.reserve(64);
+  auto push = [&](double key, int node) {
+    if (node < 0) return;
+    heap.emplace_back(key, node);
+    std::push_heap(heap.begin(), heap.end(), std::greater<Entry>());
+  };
+  push(root_lb, root.left);
+  push(root_lb, root.right);
+  while (!heap.empty()) {
+    std::pop_heap(heap.begin(), heap.end(), std::greater<Entry>());
+    const Entry e = heap.back();
+    heap.pop_back();
+    if (e.first >= r.best - tol) {
+      // Every remaining node has key >= e.first: all pruned with this bound.
+      r.lower = std::min(r.lower, e.first);
+      break;
+    }
+    const PoseNode& n = nodes[e.second];
     const double rho = n.a + n.b * radius;
     const Eigen::Vector3d p = m.Apply(n.ref, x);
     double v;
@@ -162,12 +181,13 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       r.best = v;
       r.pose = n.ref;
     }
-    if (v - rho >= r.best - tol) {
-      r.lower = std::min(r.lower, v - rho);
+    const double lb = v - rho;
+    if (lb >= r.best - tol) {
+      r.lower = std::min(r.lower, lb);
       continue;
     }
-    if (n.right >= 0) stack[top++] = n.right;
-    if (n.left >= 0) stack[top++] = n.left;
+    push(lb, n.left);
+    push(lb, n.right);
   }
   r.lower = std::min(r.lower, r.best);
   return r;
