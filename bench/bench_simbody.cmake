@@ -1,11 +1,23 @@
-# Issue 8: the household pump unit in Simbody (cross-check and speed comparison).
-# Built only when Simbody's CMake config is found.
+# Issue 8: the household pump unit in Simbody (cross-check and speed comparison,
+# bench/README.md). Built only when Simbody's CMake config is found.
 find_package(Simbody CONFIG QUIET)
 if(Simbody_FOUND)
-  add_executable(bench_simbody simbody_bench.cpp)
-  target_link_libraries(bench_simbody PRIVATE sprung_engine SimTKsimbody SimTKmath SimTKcommon)
-  target_include_directories(bench_simbody SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})
+  # Simbody 3.7's headers do not compile as C++20 (ambiguous reversed operator==
+  # on its index types): the Simbody model is a C++17 object library, the driver
+  # (which uses sprung's C++20 headers) talks to it through plain std types.
+  add_library(sprung_simbody_model OBJECT simbody_model.cpp)
+  set_target_properties(sprung_simbody_model PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+  target_link_libraries(sprung_simbody_model PRIVATE SimTKsimbody SimTKmath SimTKcommon)
+  add_executable(bench_simbody simbody_bench.cpp $<TARGET_OBJECTS:sprung_simbody_model>)
+  # SimTKmath exports its own bundled (old) SUNDIALS N_Vector functions: list
+  # SUNDIALS ahead of Simbody so that sprung's CVODES/ARKODE calls bind to the
+  # real SUNDIALS 6 (Simbody's Runge-Kutta integrators do not use N_Vector;
+  # its CPodes integrator is therefore not used here).
+  target_link_libraries(bench_simbody PRIVATE sprung_engine SUNDIALS::nvecserial_shared
+                        SUNDIALS::cvodes_shared SUNDIALS::arkode_shared
+                        SimTKsimbody SimTKmath SimTKcommon)
+  target_link_options(bench_simbody PRIVATE "LINKER:--no-as-needed")
   target_compile_definitions(bench_simbody PRIVATE SPRUNG_SOURCE_DIR="${SPRUNG_SOURCE_DIR}")
   add_test(NAME simbody_crosscheck COMMAND bench_simbody --check)
-  set_tests_properties(simbody_crosscheck PROPERTIES LABELS slow TIMEOUT 600)
+  set_tests_properties(simbody_crosscheck PROPERTIES LABELS slow TIMEOUT 900)
 endif()

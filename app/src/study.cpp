@@ -63,6 +63,10 @@ SimulationResult CaseStudy::Run(const std::vector<KeyValue>& values,
   if (r.ok) {
     geometry::GapOptions go;
     go.shell_side = false;  // the pump side gives the minimum gap and the per-part gaps
+    // Study accuracy: 0.01 mm near the global minimum, 0.1 mm elsewhere (both
+    // never optimistic); the global minimum itself is exact.
+    go.tolerance_m = 1e-5;
+    go.far_tolerance_m = 1e-4;
     const geometry::GapResult gap =
         geometry::ComputeGap(meshes_->pump, meshes_->shell, ToGeometryPoses(r.poses), go);
     for (auto& resp : GapResponses(*meshes_, gap)) r.responses.push_back(std::move(resp));

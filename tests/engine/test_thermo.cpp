@@ -117,9 +117,9 @@ CycleNumbers PerCycle(const TimeSeries& s, double t0, double t1) {
   const auto& t = s["t_s"];
   const auto& th = s["theta_deg"];
   const auto& p = s["gas.p_cyl_bar"];
-  const auto& V = s["gas.volume_m^3"];
-  const auto& ms = s["gas.mdot_suction_kg/s"];
-  const auto& md = s["gas.mdot_discharge_kg/s"];
+  const auto& V = s["gas.volume_m3"];
+  const auto& ms = s["gas.mdot_suction_kg_s"];
+  const auto& md = s["gas.mdot_discharge_kg_s"];
   const auto& mass = s["gas.mass_kg"];
   std::vector<std::size_t> bdc;
   for (std::size_t i = 1; i < t.size(); ++i) {
