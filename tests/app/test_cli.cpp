@@ -1,0 +1,126 @@
+// End-to-end tests of the `sprung` command: exit codes and one-line messages
+// for bad input, the files a simulation writes, and sweeps that give the same
+// table whatever the thread count and after an interrupted run.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+struct CliRun {
+  int code = -1;
+  std::string err;
+};
+
+// Runs the CLI with arguments; captures stderr.
+CliRun Sprung(const std::string& args) {
+  const fs::path err = fs::temp_directory_path() / ("sprung_cli_err_" + std::to_string(::getpid()));
+  const std::string cmd = std::string(SPRUNG_CLI) + " " + args + " 2> " + err.string() + " > /dev/null";
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.err = ss.str();
+  return r;
+}
+
+std::string Read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+const std::string kSrc = SPRUNG_SOURCE_DIR;
+fs::path Tmp(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("sprung_cli_" + name);
+  fs::remove_all(p);
+  return p;
+}
+
+TEST(Cli, SimulateWritesResultsAndExitsZero) {
+  const fs::path out = Tmp("simulate");
+  const CliRun r = Sprung("simulate " + kSrc + "/cases/compact-3spring -q -o " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"timeseries.csv", "responses.json", "equilibrium.json", "report.html"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_THAT(Read(out / "report.html"), HasSubstr("<svg"));
+  EXPECT_THAT(Read(out / "timeseries.csv").substr(0, 40), HasSubstr("t_s,theta_deg,crank_speed_rpm"));
+}
+
+TEST(Cli, BadInputExitsTwoWithOneLineNamingTheFile) {
+  const fs::path dir = Tmp("bad");
+  fs::create_directories(dir);
+  std::string text = Read(kSrc + "/cases/compact-3spring/case.toml");
+  const std::string from = "mass = \"3.1 kg\"";
+  text.replace(text.find(from), from.size(), "mass = \"3.1 N\"");
+  { std::ofstream(dir / "case.toml") << text; }
+  fs::copy(kSrc + "/cases/compact-3spring/pmap.csv", dir / "pmap.csv");
+  fs::copy(kSrc + "/cases/compact-3spring/motor_curve.csv", dir / "motor_curve.csv");
+  const CliRun r = Sprung("simulate " + dir.string() + " -q -o " + (dir / "out").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("case.toml"));
+  EXPECT_THAT(r.err, HasSubstr("mass"));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out" / "responses.json"));
+}
+
+TEST(Cli, MissingCaseAndBadArgumentsExitTwo) {
+  EXPECT_EQ(Sprung("simulate /no/such/case -q").code, 2);
+  EXPECT_EQ(Sprung("simulate").code, 2);
+  EXPECT_EQ(Sprung("no-such-command").code, 2);
+  EXPECT_EQ(Sprung("--version").code, 0);
+}
+
+TEST(Cli, SweepIsIdenticalOnOneAndTwoThreadsAndAfterAnInterruption) {
+  const std::string base = "sweep " + kSrc + "/cases/compact-3spring --factors " + kSrc +
+                           "/tests/data/cli/factors_compact.csv -n 6 --seed 11 --no-report -q";
+  const fs::path a = Tmp("sweep1"), b = Tmp("sweep2");
+  ASSERT_EQ(Sprung(base + " -j 1 -o " + a.string()).code, 0);
+  ASSERT_EQ(Sprung(base + " -j 2 -o " + b.string()).code, 0);
+  const std::string ta = Read(a / "results.csv"), tb = Read(b / "results.csv");
+  EXPECT_EQ(ta, tb) << "thread count changed the table";
+  EXPECT_EQ(std::count(ta.begin(), ta.end(), '\n'), 7);  // header + 6 runs
+  // Interrupt: keep the header, two finished rows and half of a third line
+  // (what a kill -9 mid-write leaves), then rerun the same command.
+  const fs::path c = Tmp("sweep3");
+  fs::create_directories(c);
+  const std::string stream = Read(a / "results.partial.csv");
+  std::size_t cut = 0;
+  for (int lines = 0; lines < 3; ++lines) cut = stream.find('\n', cut) + 1;
+  { std::ofstream(c / "results.partial.csv") << stream.substr(0, cut + 25); }
+  const CliRun r = Sprung(base + " -j 2 -o " + c.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Read(c / "results.csv"), ta) << "resumed table differs";
+}
+
+TEST(Cli, SynthThenCompareRecoversTheTriggerOffset) {
+  const fs::path out = Tmp("compare");
+  fs::create_directories(out);
+  ASSERT_EQ(Sprung("synth " + kSrc + "/cases/compact-3spring -q --seed 5 --trigger-offset 0.0071 -o " +
+                   (out / "bench.csv").string()).code, 0);
+  const CliRun r = Sprung("compare " + kSrc + "/cases/compact-3spring --measured " +
+                       (out / "bench.csv").string() + " -o " + (out / "cmp").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string j = Read(out / "cmp" / "compare.json");
+  // The offset is found to a fraction of a sample (0.2 ms at 5 kHz).
+  const auto pos = j.find("\"trigger_offset_s\":");
+  ASSERT_NE(pos, std::string::npos);
+  const double offset = std::stod(j.substr(pos + 19));
+  EXPECT_NEAR(offset, 0.0071, 2e-5);
+  EXPECT_TRUE(fs::exists(out / "cmp" / "history.csv"));
+}
+
+}  // namespace
