@@ -6,7 +6,10 @@ if(Simbody_FOUND)
   # on its index types): the Simbody model is a C++17 object library, the driver
   # (which uses sprung's C++20 headers) talks to it through plain std types.
   add_library(sprung_simbody_model OBJECT simbody_model.cpp)
+  # The packaged Simbody 3.7 crashes (State copy) when its headers are compiled
+  # with NDEBUG while the library was not: keep NDEBUG off for this file.
   set_target_properties(sprung_simbody_model PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+  target_compile_options(sprung_simbody_model PRIVATE -UNDEBUG)
   target_link_libraries(sprung_simbody_model PRIVATE SimTKsimbody SimTKmath SimTKcommon)
   add_executable(bench_simbody simbody_bench.cpp $<TARGET_OBJECTS:sprung_simbody_model>)
   # SimTKmath exports its own bundled (old) SUNDIALS N_Vector functions: list

@@ -35,9 +35,10 @@
 // (C++17: Simbody 3.7's headers do not compile as C++20). Kept identical in both files.
 namespace sbx {
 constexpr double kPi = 3.14159265358979323846;
-// Sampled outputs: time (s), sensor displacement d = r + A b - b (m, S), crank speed (rpm).
+// Sampled outputs: time (s), sensor displacement d = r + A b - b (m, S) and its
+// rate (m/s, only in step mode), crank speed (rpm).
 struct Trace {
-  std::vector<double> t, dx, dy, dz, rpm;
+  std::vector<double> t, dx, dy, dz, vx, vy, vz, rpm;
 };
 enum class SbMethod { kRKM, kRKF, kRK3, kCPodes };
 struct SbRun {
@@ -47,7 +48,9 @@ struct SbRun {
   double wall_s = 0;
 };
 // One start/stop event of the household case in Simbody from sprung's
-// equilibrium state y_eq (r, quaternion w x y z, theta), sampled at rate_hz.
+// equilibrium state y_eq (r, quaternion w x y z, theta), sampled at rate_hz,
+// or, with rate_hz <= 0, at every accepted step and at the window edges
+// (with the sensor velocity, for Hermite peak detection as sprung does).
 SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, SbMethod method,
                  double accuracy, double rate_hz);
 }  // namespace sbx

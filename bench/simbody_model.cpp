@@ -34,9 +34,10 @@
 // (C++17: Simbody 3.7's headers do not compile as C++20). Kept identical in both files.
 namespace sbx {
 constexpr double kPi = 3.14159265358979323846;
-// Sampled outputs: time (s), sensor displacement d = r + A b - b (m, S), crank speed (rpm).
+// Sampled outputs: time (s), sensor displacement d = r + A b - b (m, S) and its
+// rate (m/s, only in step mode), crank speed (rpm).
 struct Trace {
-  std::vector<double> t, dx, dy, dz, rpm;
+  std::vector<double> t, dx, dy, dz, vx, vy, vz, rpm;
 };
 enum class SbMethod { kRKM, kRKF, kRK3, kCPodes };
 struct SbRun {
@@ -46,7 +47,9 @@ struct SbRun {
   double wall_s = 0;
 };
 // One start/stop event of the household case in Simbody from sprung's
-// equilibrium state y_eq (r, quaternion w x y z, theta), sampled at rate_hz.
+// equilibrium state y_eq (r, quaternion w x y z, theta), sampled at rate_hz,
+// or, with rate_hz <= 0, at every accepted step and at the window edges
+// (with the sensor velocity, for Hermite peak detection as sprung does).
 SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, SbMethod method,
                  double accuracy, double rate_hz);
 }  // namespace sbx
@@ -230,9 +233,7 @@ SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, Sb
     case SbMethod::kCPodes: integ = std::make_unique<CPodesIntegrator>(system); break;
   }
   SbRun run;
-  const double dt = 1.0 / rate_hz;
-  const long n_on = std::lround((p.t_off - p.t_on) / dt);
-  const long n_all = std::lround((p.t_end - p.t_on) / dt);
+  const bool step_mode = rate_hz <= 0;
   auto sample = [&](const State& s) {
     system.realize(s, Stage::Velocity);
     const Vec3 d = block.findStationLocationInGround(s, p.sensor) - p.sensor;
@@ -240,6 +241,12 @@ SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, Sb
     run.trace.dx.push_back(d[0]);
     run.trace.dy.push_back(d[1]);
     run.trace.dz.push_back(d[2]);
+    if (step_mode) {
+      const Vec3 v = block.findStationVelocityInGround(s, p.sensor);
+      run.trace.vx.push_back(v[0]);
+      run.trace.vy.push_back(v[1]);
+      run.trace.vz.push_back(v[2]);
+    }
     run.trace.rpm.push_back(crank.getOneU(s, 0) * 30 / kPi);
   };
   try {
@@ -250,18 +257,30 @@ SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, Sb
       impl->motor_on = seg == 0;
       integ->setAccuracy(acc);
       integ->setConstraintTolerance(acc);
-      integ->setAllowInterpolation(true);
+      integ->setAllowInterpolation(!step_mode);
+      integ->setReturnEveryInternalStep(step_mode);
       integ->initialize(cur);
       const double t_seg_end = seg == 0 ? p.t_off : p.t_end;
       if (seg == 0) sample(integ->getState());
-      const long i0 = seg == 0 ? 1 : n_on + 1, i1 = seg == 0 ? n_on : n_all;
-      for (long i = i0; i <= i1; ++i) {
-        const double tr = std::min(t_seg_end, p.t_on + i * dt);
+      std::vector<double> reports;
+      if (step_mode) {
+        // Window edges: start [t_on, t_on + 0.5], steady [t_off - 0.2, t_off], stop [t_off, t_end].
+        for (double te : {p.t_on + 0.5, p.t_off - 0.2, p.t_off, p.t_end})
+          if (te > integ->getTime() + 1e-12 && te <= t_seg_end + 1e-12) reports.push_back(te);
+      } else {
+        const double dt = 1.0 / rate_hz;
+        const long n_on = std::lround((p.t_off - p.t_on) / dt);
+        const long n_all = std::lround((p.t_end - p.t_on) / dt);
+        const long i0 = seg == 0 ? 1 : n_on + 1, i1 = seg == 0 ? n_on : n_all;
+        for (long i = i0; i <= i1; ++i) reports.push_back(std::min(t_seg_end, p.t_on + i * dt));
+      }
+      for (const double tr : reports) {
         while (integ->getTime() < tr - 1e-14) {
           const auto st = integ->stepTo(tr, t_seg_end);
           if (st == Integrator::EndOfSimulation) throw std::runtime_error("end of simulation");
+          if (step_mode && st != Integrator::ReachedStepLimit) sample(integ->getState());
         }
-        sample(integ->getState());
+        if (!step_mode) sample(integ->getState());
       }
       run.steps += integ->getNumStepsTaken();
       run.realizations += integ->getNumRealizations();

@@ -6,3 +6,12 @@ sprung_add_test(NAME report_tests SOURCES ${REPORT_TEST_SOURCES}
 sprung_add_test(NAME cli_tests SOURCES test_cli.cpp LIBS sprung_engine LABELS slow)
 target_compile_definitions(cli_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
 add_dependencies(cli_tests sprung)
+
+# The same sweep command under mpirun (dedicated master + 2 workers) writes the
+# same table, byte for byte, as the serial run.
+if(SPRUNG_WITH_MPI AND MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
+  set(_sw "$<TARGET_FILE:sprung> sweep ${SPRUNG_SOURCE_DIR}/cases/compact-3spring --factors ${SPRUNG_SOURCE_DIR}/tests/data/cli/factors_compact.csv -n 8 --seed 4 --no-report -q")
+  add_test(NAME cli_sweep_mpi_equals_serial
+           COMMAND bash -c "set -e; d=$(mktemp -d); ${_sw} -j 1 -o $d/serial; ${MPIEXEC_EXECUTABLE} -np 3 --allow-run-as-root --oversubscribe ${_sw} -o $d/mpi; cmp $d/serial/results.csv $d/mpi/results.csv; rm -rf $d")
+  set_tests_properties(cli_sweep_mpi_equals_serial PROPERTIES LABELS slow TIMEOUT 300)
+endif()
