@@ -45,7 +45,8 @@ struct SbRun {
   bool ok = false;
   Trace trace;
   long steps = 0, realizations = 0;
-  double wall_s = 0;
+  double wall_s = 0;   // whole run, s
+  double setup_s = 0;  // building the system and its initial state, s
 };
 // One start/stop event of the household case in Simbody from sprung's
 // equilibrium state y_eq (r, quaternion w x y z, theta), sampled at rate_hz,
@@ -72,25 +73,70 @@ struct Peaks {
   double rpm_steady = 0;
 };
 
+// Extremum of the cubic Hermite interpolant on [t0, t1] when the rate changes
+// sign inside (the same peak detection as sprung's responses).
+bool HermiteExtremum(double t0, double t1, double x0, double x1, double v0, double v1,
+                     double* x_ext) {
+  if (!(v0 * v1 < 0.0)) return false;
+  const double h = t1 - t0;
+  if (!(h > 0)) return false;
+  const double a = 6 * x0 + 3 * h * v0 - 6 * x1 + 3 * h * v1;
+  const double b = -6 * x0 - 4 * h * v0 + 6 * x1 - 2 * h * v1;
+  const double c = h * v0;
+  double s;
+  if (std::abs(a) < 1e-300) {
+    s = -c / b;
+  } else {
+    const double disc = b * b - 4 * a * c;
+    if (disc < 0) return false;
+    const double sq = std::sqrt(disc);
+    const double q = -0.5 * (b + (b >= 0 ? sq : -sq));
+    const double r1 = q / a, r2 = q != 0 ? c / q : -1.0;
+    s = (r1 >= 0 && r1 <= 1) ? r1 : r2;
+  }
+  if (!(s >= 0 && s <= 1)) return false;
+  const double s2 = s * s, s3 = s2 * s;
+  *x_ext = (2 * s3 - 3 * s2 + 1) * x0 + (s3 - 2 * s2 + s) * h * v0 + (-2 * s3 + 3 * s2) * x1 +
+           (s3 - s2) * h * v1;
+  return true;
+}
+
 Peaks PeaksOf(const Trace& tr, const Params& p) {
   Peaks out;
   const double w[3][2] = {{p.t_on, p.t_on + 0.5}, {p.t_off - 0.2, p.t_off}, {p.t_off, p.t_end}};
   const std::vector<double>* ax[3] = {&tr.dx, &tr.dy, &tr.dz};
-  double sum = 0;
-  int n = 0;
+  const std::vector<double>* vel[3] = {&tr.vx, &tr.vy, &tr.vz};
+  const bool hermite = tr.vx.size() == tr.t.size();
+  auto in = [&](int k, std::size_t i) {
+    return tr.t[i] >= w[k][0] - 1e-12 && tr.t[i] <= w[k][1] + 1e-12;
+  };
   for (int k = 0; k < 3; ++k)
     for (int a = 0; a < 3; ++a) {
       double lo = 1e300, hi = -1e300;
-      for (std::size_t i = 0; i < tr.t.size(); ++i)
-        if (tr.t[i] >= w[k][0] - 1e-12 && tr.t[i] <= w[k][1] + 1e-12) {
-          lo = std::min(lo, (*ax[a])[i]);
-          hi = std::max(hi, (*ax[a])[i]);
+      const auto& x = *ax[a];
+      for (std::size_t i = 0; i < tr.t.size(); ++i) {
+        if (!in(k, i)) continue;
+        lo = std::min(lo, x[i]);
+        hi = std::max(hi, x[i]);
+        double xe;
+        if (hermite && i > 0 && in(k, i - 1) &&
+            HermiteExtremum(tr.t[i - 1], tr.t[i], x[i - 1], x[i], (*vel[a])[i - 1], (*vel[a])[i],
+                            &xe)) {
+          lo = std::min(lo, xe);
+          hi = std::max(hi, xe);
         }
+      }
       out.v[k][a] = (hi - lo) * 1e3;
     }
-  for (std::size_t i = 0; i < tr.t.size(); ++i)
-    if (tr.t[i] >= w[1][0] && tr.t[i] <= w[1][1]) { sum += tr.rpm[i]; ++n; }
-  out.rpm_steady = n ? sum / n : 0;
+  // Time average of the crank speed over the steady window (trapezoidal rule).
+  double sum = 0, span = 0;
+  for (std::size_t i = 1; i < tr.t.size(); ++i)
+    if (in(1, i - 1) && in(1, i)) {
+      const double h = tr.t[i] - tr.t[i - 1];
+      sum += 0.5 * h * (tr.rpm[i] + tr.rpm[i - 1]);
+      span += h;
+    }
+  out.rpm_steady = span > 0 ? sum / span : 0;
   return out;
 }
 
@@ -207,11 +253,10 @@ int Check(const Params& p, const sprung::Model& model) {
 }
 
 int Bench(const Params& p, const sprung::Model& model) {
-  const double rate = 20000.0;  // Simbody sampling rate for the peaks
   // Reference solutions.
   const auto rs_ref = sprung::Simulate(model, SprungOpts(1e-11, false, 0));
   const auto& y_eq = rs_ref.equilibrium.y;
-  const SbRun sb_ref = RunSimbody(p.map_csv, y_eq, SbMethod::kRKM, 1e-10, rate);
+  const SbRun sb_ref = RunSimbody(p.map_csv, y_eq, SbMethod::kRKM, 1e-10, 0.0);
   if (!rs_ref.ok || !sb_ref.ok) return 1;
   const Peaks P_sp = SprungPeaks(rs_ref), P_sb = PeaksOf(sb_ref.trace, p);
   std::printf("references: sprung dp5 rtol 1e-11 (%.2f s), simbody RKM accuracy 1e-10 (%.2f s)\n",
@@ -243,10 +288,15 @@ int Bench(const Params& p, const sprung::Model& model) {
   for (SbMethod m : {SbMethod::kRKM, SbMethod::kRKF, SbMethod::kRK3}) {
     for (double acc : {1e-3, 1e-4, 1e-5, 1e-6, 1e-7}) {
       if (m == SbMethod::kRK3 && acc < 1e-6) continue;
-      const SbRun r = RunSimbody(p.map_csv, y_eq, m, acc, rate);
+      SbRun r;
+      double s = 0;
+      for (int i = 0; i < repeats; ++i) {
+        r = RunSimbody(p.map_csv, y_eq, m, acc, 0.0);  // step mode: peaks as sprung finds them
+        s += r.wall_s / repeats;
+      }
       if (!r.ok) continue;
       const Peaks pk = PeaksOf(r.trace, p);
-      rows.push_back({"simbody", Name(m), acc, 1.0 / r.wall_s, MaxRelDiff(pk, P_sb),
+      rows.push_back({"simbody", Name(m), acc, 1.0 / s, MaxRelDiff(pk, P_sb),
                       MaxRelDiff(pk, P_sp), r.steps});
     }
   }
@@ -275,8 +325,9 @@ int Bench(const Params& p, const sprung::Model& model) {
     else
       std::printf("error <= %.2g %%: not reached by both codes\n", 100 * level);
   }
-  std::printf("events/s per core (single thread); simbody timing includes building the system "
-              "and sampling the sensor at %.0f Hz.\n", rate);
+  std::printf("events/s per core (single thread). Both record the sensor at every accepted step "
+              "and find peaks between steps by cubic Hermite interpolation; simbody's time "
+              "includes building the system (%.2f ms of it).\n", 1e3 * sb_ref.setup_s);
   return 0;
 }
 

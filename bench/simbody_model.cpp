@@ -44,7 +44,8 @@ struct SbRun {
   bool ok = false;
   Trace trace;
   long steps = 0, realizations = 0;
-  double wall_s = 0;
+  double wall_s = 0;   // whole run, s
+  double setup_s = 0;  // building the system and its initial state, s
 };
 // One start/stop event of the household case in Simbody from sprung's
 // equilibrium state y_eq (r, quaternion w x y z, theta), sampled at rate_hz,
@@ -225,6 +226,7 @@ SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, Sb
   state.setTime(0);
   system.realize(state, Stage::Position);
 
+  const double setup_s = std::chrono::duration<double>(Clock::now() - t0).count();
   std::unique_ptr<Integrator> integ;
   switch (method) {
     case SbMethod::kRKM: integ = std::make_unique<RungeKuttaMersonIntegrator>(system); break;
@@ -233,6 +235,7 @@ SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, Sb
     case SbMethod::kCPodes: integ = std::make_unique<CPodesIntegrator>(system); break;
   }
   SbRun run;
+  run.setup_s = setup_s;
   const bool step_mode = rate_hz <= 0;
   auto sample = [&](const State& s) {
     system.realize(s, Stage::Velocity);

@@ -331,7 +331,7 @@ void WriteSweepReport(const std::filesystem::path& out, const std::string& case_
 int RunSweep(const SweepArgs& args, const GlobalOptions& global) {
   if (args.factors.empty() == args.design.empty())
     throw InputError("sweep: give exactly one of --factors SHEET or --design SHEET");
-  const CaseStudy study(args.case_path);
+  const CaseStudy study(args.case_path, !args.no_gap);
   const auto out = args.out_dir.empty() ? DefaultOutDir(study.case_name()) / "sweep" : args.out_dir;
 
   doe::SheetOptions so;

@@ -47,6 +47,7 @@ struct SweepArgs {
   std::vector<std::string> report_responses;  ///< responses analysed in the report
   bool no_report = false;
   bool retry_failed = false;
+  bool no_gap = false;                ///< skip the gap responses of a case with meshes
 };
 int RunSweep(const SweepArgs& args, const GlobalOptions& global);
 

@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   sweep->add_option("-o,--out", sw.out_dir, "Output folder (default results/<case>/sweep)");
   sweep->add_option("--report-responses", sw.report_responses, "Responses analysed in the report");
   sweep->add_flag("--retry-failed", sw.retry_failed, "On resume, run failed runs again");
+  sweep->add_flag("--no-gap", sw.no_gap, "Skip the gap responses of a case with [meshes] (faster)");
   sweep->add_flag("--no-report", sw.no_report, "Skip the HTML report");
 
   GapArgs gp;

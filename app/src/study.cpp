@@ -33,13 +33,13 @@ void ApplyKeyValue(CaseFile& file, const KeyValue& kv) {
   }
 }
 
-CaseStudy::CaseStudy(const std::filesystem::path& case_path)
+CaseStudy::CaseStudy(const std::filesystem::path& case_path, bool with_gap)
     : base_(CaseFile::Load(ResolveCasePath(case_path))) {
   CaseSolverSettings solver;
   const auto model = BuildModel(base_, &solver);
   case_name_ = model->name();
   options_.integrator = solver.integrator;
-  meshes_ = LoadCaseMeshes(base_);
+  if (with_gap) meshes_ = LoadCaseMeshes(base_);
   baseline_ = Run({}, options_);
   if (!baseline_.ok)
     throw InputError(base_.path().string() + ": the base case itself fails to simulate: " +

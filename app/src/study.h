@@ -30,8 +30,9 @@ void ApplyKeyValue(CaseFile& file, const KeyValue& kv);
 
 class CaseStudy {
  public:
-  /// Loads the base case (file or folder).
-  explicit CaseStudy(const std::filesystem::path& case_path);
+  /// Loads the base case (file or folder). `with_gap`: compute the gap
+  /// responses when the case has meshes (about 1 s per run for 20k triangles).
+  explicit CaseStudy(const std::filesystem::path& case_path, bool with_gap = true);
 
   const CaseFile& base() const { return base_; }
   const std::string& case_name() const { return case_name_; }
