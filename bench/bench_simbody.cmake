@@ -21,6 +21,7 @@ if(Simbody_FOUND)
                         SimTKsimbody SimTKmath SimTKcommon)
   target_link_options(bench_simbody PRIVATE "LINKER:--no-as-needed")
   target_compile_definitions(bench_simbody PRIVATE SPRUNG_SOURCE_DIR="${SPRUNG_SOURCE_DIR}")
+  # About 4 s (sprung dp5 1e-9 + Simbody RKM 1e-8, sampled at 20 kHz).
   add_test(NAME simbody_crosscheck COMMAND bench_simbody --check)
-  set_tests_properties(simbody_crosscheck PROPERTIES LABELS slow TIMEOUT 900)
+  set_tests_properties(simbody_crosscheck PROPERTIES LABELS fast TIMEOUT 300)
 endif()

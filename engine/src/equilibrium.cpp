@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "sprung/dynamics.h"
 #include "sprung/state.h"
@@ -176,7 +177,14 @@ ModalResult ModalAnalysis(const Model& model, const Equilibrium& eq) {
     for (int j = 1; j < 6; ++j)
       if (m.energy_share[j] > m.energy_share[dom]) dom = j;
     static const char* labels[6] = {"lateral x", "lateral y", "vertical z", "roll", "pitch", "yaw"};
+    // Coupled modes (the second coordinate carries at least 60 % of the
+    // dominant one's energy) are named by both, e.g. "pitch + roll".
+    int second = dom == 0 ? 1 : 0;
+    for (int j = 0; j < 6; ++j)
+      if (j != dom && m.energy_share[j] > m.energy_share[second]) second = j;
     m.label = labels[dom];
+    if (m.energy_share[second] >= 0.6 * m.energy_share[dom])
+      m.label += std::string(" + ") + labels[second];
     (void)names;
     // Damping ratio from the damped eigenvalue closest in |lambda|.
     const double w = std::sqrt(std::max(0.0, lam));
