@@ -54,6 +54,10 @@ struct SbRun {
 // (with the sensor velocity, for Hermite peak detection as sprung does).
 SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, SbMethod method,
                  double accuracy, double rate_hz);
+// Largest block acceleration (translational m/s^2 and angular rad/s^2 of the
+// Free mobilizer) at y_eq with zero speeds and the motor off: ~0 if y_eq is a
+// static equilibrium of the Simbody model too.
+double SimbodyStaticResidual(const std::string& map_csv, const std::vector<double>& y_eq);
 }  // namespace sbx
 
 namespace {
@@ -205,6 +209,11 @@ int Check(const Params& p, const sprung::Model& model) {
     std::printf("sprung failed: %s\n", rs.message.c_str());
     return 1;
   }
+  // sprung's equilibrium must be one of the Simbody model too (motor off).
+  const double res = SimbodyStaticResidual(p.map_csv, rs.equilibrium.y);
+  std::printf("Simbody block acceleration at sprung's equilibrium (motor off): %.2e (m/s^2, "
+              "rad/s^2)\n", res);
+  bool pass = res < 1e-6;
   const SbRun sb = RunSimbody(p.map_csv, rs.equilibrium.y, SbMethod::kRKM, 1e-8, rate);
   if (!sb.ok) return 1;
   const Trace ts = FromSprung(rs);
@@ -214,7 +223,6 @@ int Check(const Params& p, const sprung::Model& model) {
               "start z", "stdy x", "stdy y", "stdy z", "stop x", "stop y", "stop z", "rpm stdy");
   PrintPeaks("sprung dp5 1e-9", ps);
   PrintPeaks("simbody RKM 1e-8", pb);
-  bool pass = true;
   std::printf("%-22s", "rel. difference, %");
   for (int k = 0; k < 3; ++k)
     for (int j = 0; j < 3; ++j) {

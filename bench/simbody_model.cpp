@@ -53,6 +53,10 @@ struct SbRun {
 // (with the sensor velocity, for Hermite peak detection as sprung does).
 SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, SbMethod method,
                  double accuracy, double rate_hz);
+// Largest block acceleration (translational m/s^2 and angular rad/s^2 of the
+// Free mobilizer) at y_eq with zero speeds and the motor off: ~0 if y_eq is a
+// static equilibrium of the Simbody model too.
+double SimbodyStaticResidual(const std::string& map_csv, const std::vector<double>& y_eq);
 }  // namespace sbx
 
 namespace sbx {
@@ -184,8 +188,25 @@ class PumpForces : public SimTK::Force::Custom::Implementation {
 
 // One start/stop event in Simbody from sprung's equilibrium state y_eq,
 // sampled at `rate_hz`.
+namespace {
+double g_static_residual = 0;  // set by RunImpl in static mode
+SbRun RunImpl(const std::string& map_csv, const std::vector<double>& y_eq, SbMethod method,
+              double acc, double rate_hz, bool static_only);
+}  // namespace
+
 SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, SbMethod method,
                  double acc, double rate_hz) {
+  return RunImpl(map_csv, y_eq, method, acc, rate_hz, false);
+}
+
+double SimbodyStaticResidual(const std::string& map_csv, const std::vector<double>& y_eq) {
+  RunImpl(map_csv, y_eq, SbMethod::kRKM, 1e-8, 0.0, true);
+  return g_static_residual;
+}
+
+namespace {
+SbRun RunImpl(const std::string& map_csv, const std::vector<double>& y_eq, SbMethod method,
+              double acc, double rate_hz, bool static_only) {
   Params p;
   ReadMap(map_csv, p);
   using namespace SimTK;
@@ -227,6 +248,15 @@ SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, Sb
   system.realize(state, Stage::Position);
 
   const double setup_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (static_only) {
+    impl->motor_on = false;
+    system.realize(state, Stage::Acceleration);
+    const Vec6 udot = block.getUDotAsVector(state).getAs<Vec6>();
+    g_static_residual = 0;
+    for (int i = 0; i < 6; ++i)
+      g_static_residual = std::max(g_static_residual, std::abs(udot[i]));
+    return SbRun{};
+  }
   std::unique_ptr<Integrator> integ;
   switch (method) {
     case SbMethod::kRKM: integ = std::make_unique<RungeKuttaMersonIntegrator>(system); break;
@@ -297,4 +327,5 @@ SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, Sb
   return run;
 }
 
+}  // namespace
 }  // namespace sbx
