@@ -10,7 +10,7 @@ if(Simbody_FOUND)
   # with NDEBUG while the library was not: keep NDEBUG off for this file.
   set_target_properties(sprung_simbody_model PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
   target_compile_options(sprung_simbody_model PRIVATE -UNDEBUG)
-  target_link_libraries(sprung_simbody_model PRIVATE SimTKsimbody SimTKmath SimTKcommon)
+  target_link_libraries(sprung_simbody_model PRIVATE SimTKsimbody SimTKmath SimTKcommon sprung_warnings)
   add_executable(bench_simbody simbody_bench.cpp $<TARGET_OBJECTS:sprung_simbody_model>)
   # SimTKmath exports its own bundled (old) SUNDIALS N_Vector functions: list
   # SUNDIALS ahead of Simbody so that sprung's CVODES/ARKODE calls bind to the
@@ -18,7 +18,7 @@ if(Simbody_FOUND)
   # its CPodes integrator is therefore not used here).
   target_link_libraries(bench_simbody PRIVATE sprung_engine SUNDIALS::nvecserial_shared
                         SUNDIALS::cvodes_shared SUNDIALS::arkode_shared
-                        SimTKsimbody SimTKmath SimTKcommon)
+                        SimTKsimbody SimTKmath SimTKcommon sprung_warnings)
   target_link_options(bench_simbody PRIVATE "LINKER:--no-as-needed")
   target_compile_definitions(bench_simbody PRIVATE SPRUNG_SOURCE_DIR="${SPRUNG_SOURCE_DIR}")
   # About 4 s (sprung dp5 1e-9 + Simbody RKM 1e-8, sampled at 20 kHz).

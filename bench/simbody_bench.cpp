@@ -55,8 +55,8 @@ struct SbRun {
 SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, SbMethod method,
                  double accuracy, double rate_hz);
 // Largest block acceleration (translational m/s^2 and angular rad/s^2 of the
-// Free mobilizer) at y_eq with zero speeds and the motor off: ~0 if y_eq is a
-// static equilibrium of the Simbody model too.
+// Free mobilizer) at y_eq with zero speeds, the crank locked and the motor off:
+// ~0 if y_eq is a static equilibrium of the Simbody model too.
 double SimbodyStaticResidual(const std::string& map_csv, const std::vector<double>& y_eq);
 }  // namespace sbx
 
@@ -211,8 +211,9 @@ int Check(const Params& p, const sprung::Model& model) {
   }
   // sprung's equilibrium must be one of the Simbody model too (motor off).
   const double res = SimbodyStaticResidual(p.map_csv, rs.equilibrium.y);
-  std::printf("Simbody block acceleration at sprung's equilibrium (motor off): %.2e (m/s^2, "
-              "rad/s^2)\n", res);
+  std::printf("Simbody block acceleration at sprung's equilibrium (crank locked, motor off): %.2e (m/s^2, "
+              "rad/s^2); sprung's equilibrium residual %.2e N or N m after %d iterations\n", res,
+              rs.equilibrium.residual, rs.equilibrium.iterations);
   bool pass = res < 1e-6;
   const SbRun sb = RunSimbody(p.map_csv, rs.equilibrium.y, SbMethod::kRKM, 1e-8, rate);
   if (!sb.ok) return 1;
@@ -248,7 +249,7 @@ int Check(const Params& p, const sprung::Model& model) {
   }
   std::printf("trajectory max |diff| over %zu samples (grid offset %.1e s): x %.2e mm (%.3f %% of "
               "max |d|), y %.2e mm (%.3f %%), z %.2e mm (%.3f %%), crank speed %.3f rpm (%.4f %% "
-              "of max)\n",
+              "of its max %.1f rpm)\n",
               n, tmax, 1e3 * dmax[0], 100 * dmax[0] / amax[0], 1e3 * dmax[1],
               100 * dmax[1] / amax[1], 1e3 * dmax[2], 100 * dmax[2] / amax[2], rpm_d,
               100 * rpm_d / rpm_max, rpm_max);

@@ -24,6 +24,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
@@ -54,8 +55,8 @@ struct SbRun {
 SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, SbMethod method,
                  double accuracy, double rate_hz);
 // Largest block acceleration (translational m/s^2 and angular rad/s^2 of the
-// Free mobilizer) at y_eq with zero speeds and the motor off: ~0 if y_eq is a
-// static equilibrium of the Simbody model too.
+// Free mobilizer) at y_eq with zero speeds, the crank locked and the motor off:
+// ~0 if y_eq is a static equilibrium of the Simbody model too.
 double SimbodyStaticResidual(const std::string& map_csv, const std::vector<double>& y_eq);
 }  // namespace sbx
 
@@ -249,12 +250,19 @@ SbRun RunImpl(const std::string& map_csv, const std::vector<double>& y_eq, SbMet
 
   const double setup_s = std::chrono::duration<double>(Clock::now() - t0).count();
   if (static_only) {
+    // Crank locked (as sprung's equilibrium: Q_block = 0 at theta0), motor off.
     impl->motor_on = false;
-    system.realize(state, Stage::Acceleration);
-    const Vec6 udot = block.getUDotAsVector(state).getAs<Vec6>();
+    State locked = state;
+    crank.lock(locked, Motion::Velocity);
+    system.realize(locked, Stage::Acceleration);
+    const Vector udot = block.getUDotAsVector(locked);
     g_static_residual = 0;
-    for (int i = 0; i < 6; ++i)
+    for (int i = 0; i < udot.size(); ++i)
       g_static_residual = std::max(g_static_residual, std::abs(udot[i]));
+    if (std::getenv("SPRUNG_SIMBODY_VERBOSE")) {
+      for (int i = 0; i < udot.size(); ++i) std::printf(" %.3e", udot[i]);
+      std::printf("  (udot of the Free mobilizer: angular in G, then linear)\n");
+    }
     return SbRun{};
   }
   std::unique_ptr<Integrator> integ;
