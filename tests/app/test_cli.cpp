@@ -10,7 +10,12 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
 
 namespace {
 
@@ -104,6 +109,41 @@ TEST(Cli, SweepIsIdenticalOnOneAndTwoThreadsAndAfterAnInterruption) {
   const CliRun r = Sprung(base + " -j 2 -o " + c.string());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(Read(c / "results.csv"), ta) << "resumed table differs";
+}
+
+// A sweep killed with SIGKILL at some point, then rerun with the same command,
+// ends with the same table as an uninterrupted sweep; the final table is never
+// half-written (absent or complete after the kill).
+TEST(Cli, SweepKilledWithSigkillResumesToTheSameTable) {
+  const std::string args = kSrc + "/cases/compact-3spring --factors " + kSrc +
+                           "/tests/data/cli/factors_compact.csv -n 80 --seed 21 --no-report -q -j 2";
+  const fs::path ref = Tmp("kill_ref");
+  ASSERT_EQ(CliRun{Sprung("sweep " + args + " -o " + ref.string())}.code, 0);
+  const std::string expected = Read(ref / "results.csv");
+  int interrupted = 0;
+  for (int delay_ms : {120, 300, 500}) {
+    const fs::path out = Tmp("kill_" + std::to_string(delay_ms));
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const std::string o = out.string();
+      const std::string cmd = std::string(SPRUNG_CLI) + " sweep " + args + " -o " + o +
+                              " > /dev/null 2>&1";
+      execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    // Whatever was written is whole: the final table is absent or complete.
+    if (fs::exists(out / "results.csv")) EXPECT_EQ(Read(out / "results.csv"), expected);
+    else ++interrupted;
+    const CliRun r = Sprung("sweep " + args + " -o " + out.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(Read(out / "results.csv"), expected) << "killed after " << delay_ms << " ms";
+  }
+  EXPECT_GE(interrupted, 1) << "no kill landed before the sweep finished";
 }
 
 TEST(Cli, SynthThenCompareRecoversTheTriggerOffset) {
