@@ -15,3 +15,8 @@ if(SPRUNG_WITH_MPI AND MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
            COMMAND bash -c "set -e; d=$(mktemp -d); ${_sw} -j 1 -o $d/serial; ${MPIEXEC_EXECUTABLE} -np 3 --allow-run-as-root --oversubscribe ${_sw} -o $d/mpi; cmp $d/serial/results.csv $d/mpi/results.csv; rm -rf $d")
   set_tests_properties(cli_sweep_mpi_equals_serial PROPERTIES LABELS slow TIMEOUT 300)
 endif()
+
+# The bad-input catalogue: every file refused with exit code 2 and one line.
+sprung_add_test(NAME bad_input_tests SOURCES test_bad_inputs.cpp LIBS sprung_engine LABELS slow)
+target_compile_definitions(bad_input_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
+add_dependencies(bad_input_tests sprung)
