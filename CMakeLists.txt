@@ -14,6 +14,7 @@ option(SPRUNG_BUILD_TESTS "Build the test suite" ON)
 option(SPRUNG_BUILD_BENCH "Build the benchmarks" ON)
 option(SPRUNG_WITH_MPI "Build MPI support for distributed sweeps" ON)
 option(SPRUNG_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(SPRUNG_FUZZ "Build the libFuzzer targets (clang only), see tests/fuzz/CMakeLists.txt" OFF)
 
 if(SPRUNG_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

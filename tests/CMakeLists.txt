@@ -21,3 +21,9 @@ foreach(module engine ${SPRUNG_MODULES})
     add_subdirectory(${module})
   endif()
 endforeach()
+
+# Fuzz entry points (libFuzzer targets with SPRUNG_FUZZ=ON; their regression
+# driver always), when every reader's module is built.
+if(TARGET sprung_validate AND TARGET sprung_doe AND TARGET sprung_geometry)
+  add_subdirectory(fuzz)
+endif()
