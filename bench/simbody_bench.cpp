@@ -29,39 +29,14 @@
 #include <vector>
 
 #include "sprung/case_loader.h"
+#include "sprung/hermite.h"
 #include "sprung/simulation.h"
 
-// Interface shared by simbody_bench.cpp (C++20, sprung) and simbody_model.cpp
-// (C++17: Simbody 3.7's headers do not compile as C++20). Kept identical in both files.
-namespace sbx {
-constexpr double kPi = 3.14159265358979323846;
-// Sampled outputs: time (s), sensor displacement d = r + A b - b (m, S) and its
-// rate (m/s, only in step mode), crank speed (rpm).
-struct Trace {
-  std::vector<double> t, dx, dy, dz, vx, vy, vz, rpm;
-};
-enum class SbMethod { kRKM, kRKF, kRK3, kCPodes };
-struct SbRun {
-  bool ok = false;
-  Trace trace;
-  long steps = 0, realizations = 0;
-  double wall_s = 0;   // whole run, s
-  double setup_s = 0;  // building the system and its initial state, s
-};
-// One start/stop event of the household case in Simbody from sprung's
-// equilibrium state y_eq (r, quaternion w x y z, theta), sampled at rate_hz,
-// or, with rate_hz <= 0, at every accepted step and at the window edges
-// (with the sensor velocity, for Hermite peak detection as sprung does).
-SbRun RunSimbody(const std::string& map_csv, const std::vector<double>& y_eq, SbMethod method,
-                 double accuracy, double rate_hz);
-// Largest block acceleration (translational m/s^2 and angular rad/s^2 of the
-// Free mobilizer) at y_eq with zero speeds, the crank locked and the motor off:
-// ~0 if y_eq is a static equilibrium of the Simbody model too.
-double SimbodyStaticResidual(const std::string& map_csv, const std::vector<double>& y_eq);
-}  // namespace sbx
+#include "simbody_interface.h"
 
 namespace {
 using namespace sbx;
+using sprung::HermiteExtremum;
 using Clock = std::chrono::steady_clock;
 
 // Windows of the household case (start, steady, stop), s.
@@ -76,34 +51,6 @@ struct Peaks {
   double v[3][3] = {};  // [window][axis], mm
   double rpm_steady = 0;
 };
-
-// Extremum of the cubic Hermite interpolant on [t0, t1] when the rate changes
-// sign inside (the same peak detection as sprung's responses).
-bool HermiteExtremum(double t0, double t1, double x0, double x1, double v0, double v1,
-                     double* x_ext) {
-  if (!(v0 * v1 < 0.0)) return false;
-  const double h = t1 - t0;
-  if (!(h > 0)) return false;
-  const double a = 6 * x0 + 3 * h * v0 - 6 * x1 + 3 * h * v1;
-  const double b = -6 * x0 - 4 * h * v0 + 6 * x1 - 2 * h * v1;
-  const double c = h * v0;
-  double s;
-  if (std::abs(a) < 1e-300) {
-    s = -c / b;
-  } else {
-    const double disc = b * b - 4 * a * c;
-    if (disc < 0) return false;
-    const double sq = std::sqrt(disc);
-    const double q = -0.5 * (b + (b >= 0 ? sq : -sq));
-    const double r1 = q / a, r2 = q != 0 ? c / q : -1.0;
-    s = (r1 >= 0 && r1 <= 1) ? r1 : r2;
-  }
-  if (!(s >= 0 && s <= 1)) return false;
-  const double s2 = s * s, s3 = s2 * s;
-  *x_ext = (2 * s3 - 3 * s2 + 1) * x0 + (s3 - 2 * s2 + s) * h * v0 + (-2 * s3 + 3 * s2) * x1 +
-           (s3 - s2) * h * v1;
-  return true;
-}
 
 Peaks PeaksOf(const Trace& tr, const Params& p) {
   Peaks out;

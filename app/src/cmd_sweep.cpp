@@ -39,11 +39,12 @@ const std::vector<std::string> kDefaultReportResponses = {
     "sensor_stop_pp_y_mm",  "spring_stress_max_MPa", "shell_force_rms_N",
     "gap_min_mm"};
 
+// True when started by mpirun with more than one rank (Open MPI sets
+// OMPI_COMM_WORLD_SIZE, PMI-based launchers PMI_SIZE).
 bool UnderMpi() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"}) {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}) {
     const char* s = std::getenv(v);
     if (s && std::atoi(s) > 1) return true;
-    if (s && std::string(v) == "PMIX_RANK") return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr;
   }
   return false;
 }
@@ -123,7 +124,7 @@ std::string Fmt(double v, int p = 4) {
 
 void WriteSweepReport(const std::filesystem::path& out, const std::string& case_name,
                       const SweepArgs& args, const doe::ValueDesign& design,
-                      const doe::UnitDesign& unit_design, const CsvTable& table,
+                      const doe::UnitDesign& unit_design, const doe::ResultsTable& table,
                       const std::vector<std::string>& analysed, const doe::RunSummary& summary) {
   report::HtmlReport html("sprung sweep: " + case_name);
   html.SetProgramVersion("sprung " + Version());
@@ -142,18 +143,14 @@ void WriteSweepReport(const std::filesystem::path& out, const std::string& case_
     ft.rows.push_back({design.names[i], design.keys[i], design.units[i]});
   html.AddTable(ft, {"Factors"});
 
-  // Columns of the table.
-  const int status_col = table.Find("status");
-  std::vector<char> ok(table.rows(), 1);
-  (void)status_col;  // status is text; failed rows have NaN responses
-  std::vector<int> fcol;
-  for (std::size_t i = 0; i < design.names.size(); ++i)
-    fcol.push_back(table.Find(doe::ColumnName(design.names[i], design.units[i])));
-
+  // Numeric columns of the table (NaN for failed runs and text levels).
   auto column = [&](const std::string& name) -> std::vector<double> {
-    const int c = table.Find(name);
-    return c >= 0 ? table.data[c] : std::vector<double>{};
+    return table.Find(name) >= 0 ? table.Numbers(name) : std::vector<double>{};
   };
+  std::vector<std::vector<double>> fdata;  // one per factor; empty if absent
+  for (std::size_t i = 0; i < design.names.size(); ++i)
+    fdata.push_back(column(doe::ColumnName(design.names[i], design.units[i])));
+  const std::size_t n_rows = table.run_ids.size();
 
   html.AddSection("Responses");
   for (const auto& r : analysed) {
@@ -165,10 +162,10 @@ void WriteSweepReport(const std::filesystem::path& out, const std::string& case_
   }
   {
     report::ScatterMatrix sm;
-    for (std::size_t i = 0; i < fcol.size() && sm.names.size() < 4; ++i)
-      if (fcol[i] >= 0) {
+    for (std::size_t i = 0; i < fdata.size() && sm.names.size() < 4; ++i)
+      if (!fdata[i].empty()) {
         sm.names.push_back(design.names[i]);
-        sm.columns.push_back(table.data[fcol[i]]);
+        sm.columns.push_back(fdata[i]);
       }
     for (const auto& r : analysed)
       if (sm.names.size() < 7) {
@@ -186,9 +183,9 @@ void WriteSweepReport(const std::filesystem::path& out, const std::string& case_
     p.title = "Main effects on " + r;
     p.x_label = "factor position in its range (0 = low, 1 = high)";
     p.y_label = r;
-    for (std::size_t i = 0; i < fcol.size(); ++i) {
-      if (fcol[i] < 0) continue;
-      const auto& x = table.data[fcol[i]];
+    for (std::size_t i = 0; i < fdata.size(); ++i) {
+      if (fdata[i].empty()) continue;
+      const auto& x = fdata[i];
       double lo = 1e300, hi = -1e300;
       for (double v : x)
         if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
@@ -216,9 +213,9 @@ void WriteSweepReport(const std::filesystem::path& out, const std::string& case_
   // Sensitivity: SRC and PRCC from any design; Sobol' from Saltelli; Morris.
   html.AddSection("Sensitivity");
   std::vector<std::vector<double>> x;
-  for (std::size_t k = 0; k < table.rows(); ++k) {
+  for (std::size_t k = 0; k < n_rows; ++k) {
     std::vector<double> row;
-    for (int c : fcol) row.push_back(c >= 0 ? table.data[c][k] : NAN);
+    for (const auto& f : fdata) row.push_back(f.empty() ? NAN : f[k]);
     x.push_back(row);
   }
   report::Table st;
@@ -307,10 +304,9 @@ void WriteSweepReport(const std::filesystem::path& out, const std::string& case_
     bw.columns = {"rank", "run_id"};
     for (std::size_t i = 0; i < design.names.size(); ++i) bw.columns.push_back(design.names[i]);
     for (const auto& r : analysed) bw.columns.push_back(r);
-    const int rid = table.Find("run_id");
     auto add = [&](std::size_t k, const std::string& rank) {
-      std::vector<Cell> row = {rank, rid >= 0 ? Cell(table.data[rid][k]) : Cell()};
-      for (int c : fcol) row.push_back(c >= 0 ? Cell(table.data[c][k]) : Cell());
+      std::vector<Cell> row = {rank, static_cast<long long>(table.run_ids[k])};
+      for (const auto& f : fdata) row.push_back(f.empty() ? Cell() : Cell(f[k]));
       for (const auto& r : analysed) {
         const auto col = column(r);
         row.push_back(col.empty() ? Cell() : Cell(col[k]));
@@ -396,7 +392,7 @@ int RunSweep(const SweepArgs& args, const GlobalOptions& global) {
   }
   const bool mpi = UnderMpi() && doe::MpiAvailable();
   std::filesystem::create_directories(out);
-  if (!mpi || true) {
+  if (!mpi) {
     // Record the design (for the report and for reproducibility).
     report::Table dt;
     dt.columns = {"run_id"};
@@ -408,7 +404,7 @@ int RunSweep(const SweepArgs& args, const GlobalOptions& global) {
         row.push_back(v.is_text() ? Cell(v.text) : Cell(v.value));
       dt.rows.push_back(row);
     }
-    if (!mpi) report::WriteCsv(out / "design.csv", dt);
+    report::WriteCsv(out / "design.csv", dt);
   }
   const doe::RunSummary summary = mpi ? doe::RunMpi(design, evaluate, ro)
                                       : doe::RunSweep(design, evaluate, ro);
@@ -432,49 +428,17 @@ int RunSweep(const SweepArgs& args, const GlobalOptions& global) {
   report::WriteJson(out / (args.shard.empty() ? "sweep.json" : "sweep." + std::to_string(doe::ParseShard(args.shard).index + 1) + ".json"), meta);
 
   if (args.shard.empty()) {
-    CsvReadOptions co;
-    co.allow_missing = true;
-    // The table has text columns (status, message): read numerics via a filtered copy.
-    CsvTable table;
+    const doe::ResultsTable table = doe::ReadResultsTable(summary.table_path);
+    // XLSX of the whole table for Excel users (numbers as numbers).
     {
-      std::ifstream in(summary.table_path);
-      std::stringstream filtered;
-      std::string line;
-      std::getline(in, line);
-      auto cols = SplitCsvLine(line, ',');
-      const std::size_t keep = cols.size() >= 2 ? cols.size() - 2 : cols.size();
-      auto join = [&](const std::vector<std::string>& v) {
-        std::string s;
-        for (std::size_t i = 0; i < keep; ++i) s += (i ? "," : "") + v[i];
-        return s;
-      };
-      // Text factor levels become NaN.
-      filtered << join(cols) << "\n";
-      while (std::getline(in, line)) {
-        auto v = SplitCsvLine(line, ',');
-        if (v.size() < keep) continue;
-        for (std::size_t i = 0; i < keep; ++i) {
-          double d;
-          if (!doe::ParseNumber(v[i], false, &d)) v[i] = "nan";
-        }
-        filtered << join(v) << "\n";
-      }
-      table = ParseCsv(filtered.str(), summary.table_path, co);
-    }
-    // XLSX of the whole table for Excel users.
-    {
-      std::ifstream in(summary.table_path);
-      std::string line;
-      std::getline(in, line);
       report::Table xt;
-      xt.columns = SplitCsvLine(line, ',');
-      while (std::getline(in, line)) {
-        auto v = SplitCsvLine(line, ',');
+      xt.columns = table.columns;
+      for (const auto& cells : table.cells) {
         std::vector<Cell> row;
-        for (const auto& s : v) {
+        for (const auto& c : cells) {
           double d;
-          if (doe::ParseNumber(s, false, &d)) row.push_back(d);
-          else row.push_back(s);
+          if (doe::ParseNumber(c, false, &d)) row.push_back(d);
+          else row.push_back(c);
         }
         row.resize(xt.columns.size());
         xt.rows.push_back(row);

@@ -7,6 +7,7 @@
 
 #include "sprung/dynamics.h"
 #include "sprung/errors.h"
+#include "sprung/hermite.h"
 #include "sprung/state.h"
 
 namespace sprung {
@@ -60,45 +61,6 @@ class ResponseRecorder {
     }
   }
 
-  // Extremum of the cubic Hermite interpolant on [t0, t1] of a signal with
-  // values x0, x1 and rates v0, v1, when the rate changes sign inside: peaks
-  // between accepted steps are found to O(h^4) without extra evaluations.
-  static bool HermiteExtremum(double t0, double t1, double x0, double x1, double v0, double v1,
-                              double* x_ext, double* t_ext) {
-    if (!(v0 * v1 < 0.0)) return false;
-    const double h = t1 - t0;
-    if (!(h > 0)) return false;
-    // x(s) = h00 x0 + h10 h v0 + h01 x1 + h11 h v1, s in [0,1]; x'(s)/h is quadratic.
-    const double a = 6 * x0 + 3 * h * v0 - 6 * x1 + 3 * h * v1;  // coefficient of s^2 in dx/ds
-    const double b = -6 * x0 - 4 * h * v0 + 6 * x1 - 2 * h * v1;
-    const double c = h * v0;
-    double s;
-    if (std::abs(a) < 1e-300) {
-      s = -c / b;
-    } else {
-      const double disc = b * b - 4 * a * c;
-      if (disc < 0) return false;
-      const double sq = std::sqrt(disc);
-      const double q = -0.5 * (b + (b >= 0 ? sq : -sq));
-      const double r1 = q / a, r2 = q != 0 ? c / q : -1.0;
-      s = (r1 >= 0 && r1 <= 1) ? r1 : r2;
-    }
-    if (!(s >= 0 && s <= 1)) return false;
-    const double s2 = s * s, s3 = s2 * s;
-    *x_ext = (2 * s3 - 3 * s2 + 1) * x0 + (s3 - 2 * s2 + s) * h * v0 + (-2 * s3 + 3 * s2) * x1 +
-             (s3 - s2) * h * v1;
-    *t_ext = t0 + s * h;
-    return true;
-  }
-
-  // Cubic Hermite interpolant at time tq in [t0, t1].
-  static double Hermite(double t0, double t1, double x0, double x1, double v0, double v1,
-                        double tq) {
-    const double h = t1 - t0, s = (tq - t0) / h, s2 = s * s, s3 = s2 * s;
-    return (2 * s3 - 3 * s2 + 1) * x0 + (s3 - 2 * s2 + s) * h * v0 + (-2 * s3 + 3 * s2) * x1 +
-           (s3 - s2) * h * v1;
-  }
-
   void AddSample(double t, int p, int a, double x, double ref) {
     for (int w = 0; w < 3; ++w)
       if (t >= win_[w].first && t <= win_[w].second) {
@@ -130,7 +92,7 @@ class ResponseRecorder {
           for (double tb : edges_)
             if (tb > t_prev_ && tb < t)
               AddSample(tb, static_cast<int>(p), a,
-                        Hermite(t_prev_, t, prev_d_[p](a), cur_d_[p](a), prev_v_[p](a),
+                        HermiteValue(t_prev_, t, prev_d_[p](a), cur_d_[p](a), prev_v_[p](a),
                                 cur_v_[p](a), tb),
                         d_eq_[p](a));
         }
@@ -146,7 +108,7 @@ class ResponseRecorder {
         for (double tb : edges_)
           if (tb > t_prev_ && tb < t)
             AddSample(tb, -1, a,
-                      Hermite(t_prev_, t, prev_phi_(a), phi(a), prev_phi_rate_(a), phi_rate(a), tb),
+                      HermiteValue(t_prev_, t, prev_phi_(a), phi(a), prev_phi_rate_(a), phi_rate(a), tb),
                       phi_eq_(a));
       }
       AddSample(t, -1, a, phi(a), phi_eq_(a));

@@ -205,9 +205,10 @@ TEST(Csv, ReadFileAndSharedPressureMap) {
   std::filesystem::remove_all(dir);
   EXPECT_TRUE(Contains(ErrorOf([&] { ReadCsv(file); }), "no such file"));
 
+  // The household map (the case's copy of shared/spec/pmap_household.csv,
+  // present in every checkout).
   const std::filesystem::path pmap =
-      std::filesystem::path(SPRUNG_SHARED_DIR) / "spec" / "pmap_household.csv";
-  if (!std::filesystem::exists(pmap)) GTEST_SKIP() << "no " << pmap;
+      std::filesystem::path(SPRUNG_SOURCE_DIR) / "cases" / "household-r600a" / "pmap_household.csv";
   const CsvTable p = ReadCsv(pmap);
   ASSERT_EQ(p.columns.size(), 2u);
   EXPECT_EQ(p.columns[0], "crank_angle_deg");

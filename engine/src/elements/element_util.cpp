@@ -25,16 +25,11 @@ std::vector<double> ColumnInSi(const CsvTable& table, const std::string& base,
     const std::string& c = table.columns[i];
     if (c.rfind(base + "_", 0) != 0) continue;
     std::string unit = c.substr(base.size() + 1);
-    // Column-name units use '_' for '/' only in the common spellings.
-    if (unit == "rpm" || unit == "deg" || unit == "rad" || unit == "mm" || unit == "m" ||
-        unit == "N" || unit == "Nm" || unit == "bar" || unit == "pa" || unit == "Pa" ||
-        unit == "kPa" || unit == "s" || unit == "ms" || unit == "rad_s" || unit == "1" ||
-        unit == "percent") {
-      if (unit == "Nm") unit = "N m";
-      if (unit == "pa") unit = "Pa";
-      if (unit == "rad_s") unit = "rad/s";
-      if (unit == "percent") unit = "%";
-    }
+    // Spellings of units in column names that differ from unit syntax.
+    if (unit == "Nm") unit = "N m";
+    else if (unit == "pa") unit = "Pa";
+    else if (unit == "rad_s") unit = "rad/s";
+    else if (unit == "percent") unit = "%";
     Unit u;
     try {
       u = ParseUnit(unit);
