@@ -48,6 +48,8 @@ TEST(CaseErrors, UnknownKeyIsNamedWithASuggestion) {
   const std::string msg = ErrorOf(Replace(HouseholdText(), "mass = \"3.8 kg\"", "mas = \"3.8 kg\""));
   EXPECT_THAT(msg, HasSubstr("bad_case.toml"));
   EXPECT_THAT(msg, HasSubstr("mas"));
+  EXPECT_THAT(msg, HasSubstr("'mass'"));                     // the key it expected
+  EXPECT_THAT(msg, ::testing::ContainsRegex("toml:[0-9]+:"));  // and the line
 }
 
 TEST(CaseErrors, UnknownSectionIsNamed) {
