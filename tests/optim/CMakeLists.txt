@@ -13,3 +13,10 @@ endif()
 if(SPRUNG_WITH_GEOMETRY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/geometry_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/geometry_tests.cmake)
 endif()
+
+# SIGKILL at random points during an optimisation, then resume (issue 9).
+add_executable(optim_kill_driver kill_driver_main.cpp)
+target_link_libraries(optim_kill_driver PRIVATE sprung_optim sprung_engine sprung_warnings)
+sprung_add_test(NAME optim_kill_tests SOURCES test_kill_resume.cpp LIBS sprung_optim)
+target_compile_definitions(optim_kill_tests PRIVATE SPRUNG_KILL_DRIVER="$<TARGET_FILE:optim_kill_driver>")
+add_dependencies(optim_kill_tests optim_kill_driver)
