@@ -1,7 +1,13 @@
 // The `sprung` command line. Exit codes: 0 success, 2 bad input (file, key,
 // value), 3 a simulation or some runs of a study failed, 4 internal error.
 #include <CLI/CLI.hpp>
+#include <cxxabi.h>
+
+#include <cstdlib>
 #include <exception>
+#include <filesystem>
+#include <memory>
+#include <typeinfo>
 #include <iostream>
 
 #include "commands.h"
@@ -10,6 +16,46 @@
 
 namespace sprung::app {
 std::string Version() { return "0.1.0"; }
+
+namespace {
+
+std::string Demangle(const char* name) {
+  int status = 0;
+  std::unique_ptr<char, void (*)(void*)> p(abi::__cxa_demangle(name, nullptr, nullptr, &status),
+                                           std::free);
+  return status == 0 && p ? std::string(p.get()) : std::string(name);
+}
+
+// The chain of std::nested_exception causes of e, innermost last.
+void PrintCauses(const std::exception& e, int depth) {
+  try {
+    std::rethrow_if_nested(e);
+  } catch (const std::exception& inner) {
+    std::cerr << "sprung: detail: caused by (" << Demangle(typeid(inner).name()) << "): " << inner.what()
+              << "\n";
+    if (depth < 10) PrintCauses(inner, depth + 1);
+  } catch (...) {
+    std::cerr << "sprung: detail: caused by a non-standard exception\n";
+  }
+}
+
+// --verbose: what a person needs to report or reproduce the failure, after
+// the one-line message: the command, version, working folder, the error's
+// type, the chain of nested causes, and what the exit code means.
+void PrintErrorDetail(const std::exception& e, int argc, char** argv, int code) {
+  std::cerr << "sprung: detail: command:";
+  for (int i = 0; i < argc; ++i) std::cerr << ' ' << argv[i];
+  std::cerr << "\nsprung: detail: version " << Version() << ", working folder "
+            << std::filesystem::current_path().string() << "\n";
+  std::cerr << "sprung: detail: error type " << Demangle(typeid(e).name()) << "\n";
+  PrintCauses(e, 1);
+  const char* meaning = code == kExitBadInput    ? "bad input: fix the file, key or value named above"
+                        : code == kExitRunFailed ? "a simulation or some runs failed; see the results table"
+                                                 : "internal error: a bug in sprung; please report the lines above";
+  std::cerr << "sprung: detail: exit code " << code << " (" << meaning << ")\n";
+}
+
+}  // namespace
 }  // namespace sprung::app
 
 int main(int argc, char** argv) {
@@ -112,13 +158,16 @@ int main(int argc, char** argv) {
     }
   } catch (const sprung::SolverError& e) {
     std::cerr << "sprung: " << e.what() << "\n";
+    if (global.verbose) PrintErrorDetail(e, argc, argv, kExitRunFailed);
     return kExitRunFailed;
   } catch (const sprung::InputError& e) {
     std::cerr << "sprung: error: " << e.what() << "\n";
+    if (global.verbose) PrintErrorDetail(e, argc, argv, kExitBadInput);
     return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "sprung: internal error: " << e.what()
               << (global.verbose ? "" : " (run with --verbose for detail)") << "\n";
+    if (global.verbose) PrintErrorDetail(e, argc, argv, kExitInternal);
     return kExitInternal;
   }
   return kExitInternal;

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -53,6 +54,21 @@ fs::path Tmp(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / ("sprung_cli_" + name);
   fs::remove_all(p);
   return p;
+}
+
+// Without --verbose a bad input gives exactly one line; with it, the same
+// first line and then the command, the error type and what the code means.
+TEST(Cli, VerboseAddsDetailAfterTheOneLineError) {
+  const std::string bad = kSrc + "/tests/data/cli/does_not_exist.toml";
+  const CliRun quiet = Sprung("simulate " + bad);
+  EXPECT_EQ(quiet.code, 2);
+  EXPECT_EQ(std::count(quiet.err.begin(), quiet.err.end(), '\n'), 1) << quiet.err;
+  const CliRun loud = Sprung("simulate " + bad + " --verbose");
+  EXPECT_EQ(loud.code, 2);
+  EXPECT_EQ(loud.err.substr(0, loud.err.find('\n')), quiet.err.substr(0, quiet.err.find('\n')));
+  EXPECT_THAT(loud.err, HasSubstr("detail: command: "));
+  EXPECT_THAT(loud.err, HasSubstr("error type sprung::InputError"));
+  EXPECT_THAT(loud.err, HasSubstr("exit code 2 (bad input"));
 }
 
 TEST(Cli, SimulateWritesResultsAndExitsZero) {
