@@ -16,7 +16,8 @@ constexpr double kPi = std::numbers::pi;
 // Sections handled by the loader itself (everything else must be an element).
 const std::set<std::string> kCoreSections = {"case",      "block",    "crank",  "slider_crank",
                                              "simulation", "responses", "sensor", "solver",
-                                             "spring_law", "meshes",   "optimisation", "doe"};
+                                             "spring_law", "meshes",   "optimisation", "doe",
+                                             "crank_unbalance", "drive"};
 
 void CheckInertia(const CaseNode& node, const std::string& key, const Eigen::Matrix3d& J) {
   if ((J - J.transpose()).cwiseAbs().maxCoeff() > 1e-12 * (1.0 + J.cwiseAbs().maxCoeff()))
@@ -64,6 +65,29 @@ Parts ReadParts(const CaseNode& root) {
       s.Fail("rod_length", "a rod longer than the crank radius plus the pin offset (L > e + |delta| = " +
                                std::to_string((g.eccentricity + std::abs(g.pin_offset)) * 1e3) + " mm)");
   }
+  // Effect [crank_unbalance]: an extra static unbalance m e at angle `phase`
+  // from the crank pin, rigidly on the crank. It is a mass redistribution
+  // within the crank assembly (m_c and the inertia about the CG unchanged):
+  // the unbalance vectors add, u e^{i beta} = u_c e^{i beta_c} + m e e^{i phase},
+  // so the crank CG moves by (m e / m_c) towards `phase` and the mass matrix,
+  // the bias terms, gravity and the energy stay exact (model.md section 2).
+  if (auto u = root.OptionalTable("crank_unbalance")) {
+    if (u->Bool("enabled", true)) {
+      const double me = u->ScalarInRange("mass_radius", "kg m", 0.0, 1.0);
+      const double phase = u->Scalar("phase", "rad", 0.0);
+      CrankPart& k = parts.crank;
+      const double x = k.unbalance * std::cos(k.unbalance_angle) + me * std::cos(phase);
+      const double y = k.unbalance * std::sin(k.unbalance_angle) + me * std::sin(phase);
+      const double total = std::hypot(x, y);
+      if (total > 0.0) {
+        k.unbalance = total;
+        k.unbalance_angle = std::atan2(y, x);
+      }
+      if (k.unbalance / k.mass > 0.1)
+        u->Fail("mass_radius", "a resultant crank CG offset (unbalance / crank mass) below 100 mm");
+      u->CheckAllKeysUsed();
+    }
+  }
   return parts;
 }
 
@@ -107,6 +131,26 @@ std::shared_ptr<const Model> BuildModel(const CaseFile& file, CaseSolverSettings
   } else {
     sim.t_on = 0.0;
     sim.t_off = sim.t_end;
+  }
+
+  // [drive]: free crank (default) or a prescribed crank angle from a test-bench file.
+  std::shared_ptr<const PrescribedDrive> drive;
+  if (auto d = root.OptionalTable("drive")) {
+    const std::string mode = d->Choice("mode", {"free", "prescribed"}, "free");
+    if (mode == "prescribed") {
+      PrescribedDriveOptions o;
+      o.smoothing = d->ScalarInRange("smoothing", "s", 1e-5, 1.0, o.smoothing);
+      o.t_zero = sim.t_on + d->ScalarInRange("time_offset", "s", -1e4, 1e4, 0.0);
+      const std::filesystem::path path = d->Path("file");
+      drive = std::make_shared<const PrescribedDrive>(PrescribedDrive::FromFile(path, o));
+      sim.theta0 = drive->Eval(0.0).theta;  // the start angle is the measured one
+    } else {
+      // Free mode ignores the prescribed-mode keys (switching is one key).
+      if (d->Has("file")) d->String("file");
+      d->Scalar("smoothing", "s", 0.0);
+      d->Scalar("time_offset", "s", 0.0);
+    }
+    d->CheckAllKeysUsed();
   }
 
   if (root.Has("gravity")) {
@@ -194,7 +238,7 @@ std::shared_ptr<const Model> BuildModel(const CaseFile& file, CaseSolverSettings
     std::string known;
     for (const auto& e : registry.entries()) known += (known.empty() ? "" : ", ") + e.section;
     root.Fail(key, "a known section (core: block, crank, slider_crank, simulation, sensor, "
-                   "responses, solver, spring_law; elements: " + known + ")");
+                   "responses, solver, spring_law, crank_unbalance, drive; elements: " + known + ")");
   }
   if (!have_gravity) {
     // Gravity is on unless the case switches it off explicitly.
@@ -207,7 +251,8 @@ std::shared_ptr<const Model> BuildModel(const CaseFile& file, CaseSolverSettings
     if (auto t = root.OptionalTable(core)) t->CheckAllKeysUsed();
 
   return std::make_shared<const Model>(name, file.path(), std::move(parts), sim,
-                                       std::move(responses), sensor, std::move(elements));
+                                       std::move(responses), sensor, std::move(elements),
+                                       std::move(drive));
 }
 
 std::shared_ptr<const Model> LoadModel(const std::filesystem::path& path,

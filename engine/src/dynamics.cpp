@@ -166,9 +166,26 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
   MassMatrixAndBias(k_, M_, h_);
   const int n_extra = model_.NumStates() - kNumMechanical;
   GeneralisedForces(k_, y, forces_, n_extra > 0 ? ydot + kNumMechanical : nullptr);
-  llt_.compute(M_);
-  SPRUNG_ASSERT(llt_.info() == Eigen::Success);
-  udot_ = llt_.solve(forces_.Q() - h_);
+  if (const PrescribedDrive* drive = model_.drive()) {
+    // Prescribed crank: dOmega/dt = alpha(t) is given, the crank equation is
+    // dropped and the block's six equations are solved with the coupling
+    // M_b,theta alpha moved to the right-hand side:
+    //   M_bb du_b/dt = Q_b - h_b - M_b,theta alpha.
+    const double alpha = drive->Eval(t).alpha;
+    const Eigen::Matrix<double, 6, 1> rhs =
+        forces_.Q().head<6>() - h_.head<6>() - M_.block<6, 1>(0, 6) * alpha;
+    llt6_.compute(M_.topLeftCorner<6, 6>());
+    SPRUNG_ASSERT(llt6_.info() == Eigen::Success);
+    udot_.head<6>() = llt6_.solve(rhs);
+    udot_(6) = alpha;
+    // The torque the drive must add on the crank (relative to the block) to
+    // the elements' torques for this motion: the dropped crank equation's residual.
+    drive_torque_ = M_.row(6).dot(udot_) + h_(6) - forces_.Q()(6);
+  } else {
+    llt_.compute(M_);
+    SPRUNG_ASSERT(llt_.info() == Eigen::Success);
+    udot_ = llt_.solve(forces_.Q() - h_);
+  }
 
   // Kinematic equations.
   ydot[kR] = y[kV];
@@ -182,7 +199,9 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
   ydot[kQuat + 1] = 0.5 * (qw * wx + qy * wz - qz * wy);
   ydot[kQuat + 2] = 0.5 * (qw * wy + qz * wx - qx * wz);
   ydot[kQuat + 3] = 0.5 * (qw * wz + qx * wy - qy * wx);
-  ydot[kTheta] = y[kOmegaCrank];
+  // In prescribed mode k_.Omega is the given speed (ComputeKinematics), so the
+  // state's theta and Omega follow the prescribed functions.
+  ydot[kTheta] = k_.Omega;
   for (int i = 0; i < kNumSpeeds; ++i) ydot[kV + i] = udot_(i);
 }
 

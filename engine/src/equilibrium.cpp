@@ -18,6 +18,11 @@ std::vector<double> InitialStateVector(const Model& model) {
   std::vector<double> y(model.NumStates(), 0.0);
   y[state::kQuat] = 1.0;
   y[state::kTheta] = model.simulation().theta0;
+  if (const PrescribedDrive* drive = model.drive()) {  // the given motion at t = 0
+    const DriveSample d = drive->Eval(0.0);
+    y[state::kTheta] = d.theta;
+    y[state::kOmegaCrank] = d.omega;
+  }
   const auto& el = model.elements();
   for (std::size_t i = 0; i < el.size(); ++i) {
     const int n = el[i]->NumStates();

@@ -39,6 +39,12 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
   k.v = Eigen::Vector3d(y[kV], y[kV + 1], y[kV + 2]);
   k.omega = Eigen::Vector3d(y[kOmegaBlock], y[kOmegaBlock + 1], y[kOmegaBlock + 2]);
   k.Omega = y[kOmegaCrank];
+  if (const PrescribedDrive* drive = model.drive()) {
+    // Prescribed mode: the crank angle is the given function of time.
+    const DriveSample d = drive->Eval(t);
+    k.theta = d.theta;
+    k.Omega = d.omega;
+  }
 
   const Parts& parts = model.parts();
   const CrankPart& c = parts.crank;

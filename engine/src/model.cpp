@@ -8,14 +8,16 @@ namespace sprung {
 
 Model::Model(std::string name, std::filesystem::path source, Parts parts, SimulationSettings sim,
              ResponseSettings responses, SensorSettings sensor,
-             std::vector<std::unique_ptr<ForceElement>> elements)
+             std::vector<std::unique_ptr<ForceElement>> elements,
+             std::shared_ptr<const PrescribedDrive> drive)
     : name_(std::move(name)),
       source_(std::move(source)),
       parts_(std::move(parts)),
       simulation_(sim),
       responses_(std::move(responses)),
       sensor_(sensor),
-      elements_(std::move(elements)) {
+      elements_(std::move(elements)),
+      drive_(std::move(drive)) {
   int offset = state::kNumMechanical;
   for (const auto& e : elements_) {
     state_offsets_.push_back(offset);
@@ -44,6 +46,9 @@ std::vector<double> Model::DiscontinuityTimes() const {
   std::vector<double> times;
   for (const auto& e : elements_)
     for (double t : e->DiscontinuityTimes())
+      if (t > 0.0 && t < simulation_.t_end) times.push_back(t);
+  if (drive_)
+    for (double t : {drive_->t_first(), drive_->t_last()})
       if (t > 0.0 && t < simulation_.t_end) times.push_back(t);
   std::sort(times.begin(), times.end());
   times.erase(std::unique(times.begin(), times.end(),

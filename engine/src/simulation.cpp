@@ -304,6 +304,7 @@ class SeriesRecorder {
         }
     for (char ax : {'x', 'y', 'z'}) col(std::string("sensor_sf_") + ax + "_m_s2");
     for (char ax : {'x', 'y', 'z'}) col(std::string("shell_force_") + ax + "_N");
+    if (model.drive()) col("drive_torque_Nm");  // prescribed mode: torque the drive adds
     for (const auto& e : model.elements())
       for (const auto& o : e->OutputChannels()) {
         std::string unit = o.unit == "N m" ? "Nm" : o.unit;
@@ -355,6 +356,7 @@ class SeriesRecorder {
     for (int i = 0; i < 3; ++i) put(sf(i));
     const Eigen::Vector3d fs = -ws_.forces().SuspensionForce();
     for (int i = 0; i < 3; ++i) put(fs(i));
+    if (model_.drive()) put(ws_.drive_torque());
     const ElementContext ctx{model_, k};
     std::size_t s = 0;
     const auto& el = model_.elements();

@@ -47,6 +47,11 @@ class DynamicsWorkspace {
   const Vector7d& accelerations() const { return udot_; }
   const ForceAccumulator& forces() const { return forces_; }
 
+  /// Prescribed drive mode: torque on the crank relative to the block (N m)
+  /// that the drive adds to the elements' torques (motor, gas, friction) to
+  /// impose the prescribed motion, at the last Rhs(); 0 in free mode.
+  double drive_torque() const { return drive_torque_; }
+
   /// Number of Rhs() calls so far.
   long rhs_count() const { return rhs_count_; }
 
@@ -58,6 +63,8 @@ class DynamicsWorkspace {
   Vector7d udot_;
   ForceAccumulator forces_;
   Eigen::LLT<Matrix7d> llt_;
+  Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt6_;
+  double drive_torque_ = 0.0;
   long rhs_count_ = 0;
 };
 

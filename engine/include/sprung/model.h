@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "sprung/force_element.h"
+#include "sprung/prescribed_drive.h"
 #include "sprung/slider_crank.h"
 
 namespace sprung {
@@ -84,7 +85,8 @@ class Model {
  public:
   Model(std::string name, std::filesystem::path source, Parts parts, SimulationSettings sim,
         ResponseSettings responses, SensorSettings sensor,
-        std::vector<std::unique_ptr<ForceElement>> elements);
+        std::vector<std::unique_ptr<ForceElement>> elements,
+        std::shared_ptr<const PrescribedDrive> drive = nullptr);
 
   const std::string& name() const { return name_; }
   /// Case file the model was built from (empty if built in code).
@@ -95,6 +97,9 @@ class Model {
   const SensorSettings& sensor() const { return sensor_; }
 
   const std::vector<std::unique_ptr<ForceElement>>& elements() const { return elements_; }
+  /// The prescribed crank motion ([drive] mode = "prescribed"), or nullptr
+  /// when the crank is free (driven by the motor and the other torques).
+  const PrescribedDrive* drive() const { return drive_.get(); }
   /// First element of a registered type, or nullptr.
   const ForceElement* FindElementByType(std::string_view type) const;
   /// Element with this instance name, or nullptr.
@@ -107,7 +112,8 @@ class Model {
 
   /// Total mass m_b + m_c + m_r, kg.
   double TotalMass() const;
-  /// Sorted times in (0, t_end) where some element is discontinuous in time, s.
+  /// Sorted times in (0, t_end) where some element (or the prescribed drive's
+  /// held ends) is discontinuous in time, s.
   std::vector<double> DiscontinuityTimes() const;
 
  private:
@@ -118,6 +124,7 @@ class Model {
   ResponseSettings responses_;
   SensorSettings sensor_;
   std::vector<std::unique_ptr<ForceElement>> elements_;
+  std::shared_ptr<const PrescribedDrive> drive_;
   std::vector<int> state_offsets_;
   int num_states_ = 0;
 };

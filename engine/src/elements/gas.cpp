@@ -80,7 +80,7 @@ class GasPressure final : public ForceElement {
   }
   std::string DoDescribe() const override {
     std::ostringstream os;
-    os << "cylinder pressure, " << (p_.map ? "map" : "prescribed") << " mode, p_case = "
+    os << "cylinder pressure, " << (p_.map ? "map" : "time series") << " mode, p_case = "
        << p_.p_case << " Pa";
     if (p_.map) os << ", ramp over " << p_.n_ramp << " revolutions";
     return os.str();
@@ -125,7 +125,7 @@ void BuildOffsetBranches(GasPressure::Params& p) {
 
 std::unique_ptr<ForceElement> MakeGas(const CaseNode& node, int, const ElementBuildContext& ctx) {
   GasPressure::Params p;
-  const std::string mode = node.Choice("mode", {"map", "prescribed", "thermo"});
+  const std::string mode = node.Choice("mode", {"map", "prescribed", "thermo", "measured"});
   if (mode == "thermo") return MakeGasThermo(node, ctx);
   p.p_case = node.ScalarInRange("p_case", "Pa", 0.0, 1e8);
   p.theta0 = ctx.simulation.theta0;
@@ -157,6 +157,49 @@ std::unique_ptr<ForceElement> MakeGas(const CaseNode& node, int, const ElementBu
                       path.string() + " (crank_angle)");
     p.offset = std::abs(p.sc.pin_offset) > 0.0;
     if (p.offset) BuildOffsetBranches(p);
+  } else if (mode == "measured") {
+    // p_cyl(t) from a test-bench file (model.md section 9): the column
+    // cylinder_pressure_<unit> (e.g. _bar, absolute) against time_s from motor
+    // on, t = t_on + time_offset + time_s; rows with a missing value skipped.
+    // The file defaults to [drive] file (the prescribed drive's measurement).
+    p.map = false;
+    // The map mode's keys are ignored here, so that switching a case to the
+    // measured pressure is one key (mode).
+    if (node.Has("map")) node.String("map");
+    node.Scalar("n_ramp", "1", 0.0);
+    std::filesystem::path path;
+    double offset = 0.0;
+    if (node.Has("file")) {
+      path = node.Path("file");
+    } else if (auto d = ctx.root.OptionalTable("drive"); d && d->Has("file")) {
+      path = d->Path("file");
+      offset = d->Scalar("time_offset", "s", 0.0);
+    } else {
+      node.Fail("file", "a test-bench file with time_s and cylinder_pressure_bar (or a [drive] "
+                        "file to take it from)");
+    }
+    offset = node.ScalarInRange("time_offset", "s", -1e4, 1e4, offset);
+    CsvReadOptions ro;
+    ro.allow_missing = true;
+    ro.required_columns = {"time_s"};
+    const CsvTable t = ReadCsv(path, ro);
+    const std::vector<double>& time = t.Column("time_s");
+    const std::vector<double> pressure = detail::ColumnInSi(t, "cylinder_pressure", "Pa");
+    std::vector<double> tt, pp;
+    for (std::size_t i = 0; i < t.rows(); ++i) {
+      if (!std::isfinite(time[i]) || !std::isfinite(pressure[i])) continue;
+      if (!(pressure[i] > 0))
+        throw InputError(path.string() + ":" + std::to_string(t.line_of_row[i]) +
+                         ": cylinder pressure must be positive (absolute), got " +
+                         std::to_string(pressure[i]) + " Pa");
+      tt.push_back(ctx.simulation.t_on + offset + time[i]);
+      pp.push_back(pressure[i]);
+    }
+    if (tt.size() < 2)
+      throw InputError(path.string() + ": fewer than 2 samples with both time_s and a cylinder "
+                       "pressure");
+    p.p_time = Table1D(std::move(tt), std::move(pp), Table1D::Extrapolation::kClamp,
+                       path.string() + " (time_s)");
   } else {
     p.map = false;
     const auto path = node.Path("file");

@@ -16,7 +16,9 @@ namespace sprung {
   X(gas,            "gas",            "cylinder pressure on the piston: prescribed time series, indicator-diagram map, or thermo (ideal-gas cylinder, valves, plenum)") \
   X(motor_pulsation, "motor_pulsation", "effect: double-line-frequency pulsating torque of a single-phase motor, a T_m cos(4 pi f_line t + phase)") \
   X(motor_buildup,  "motor_buildup",  "effect: electrical torque build-up at switch-on, T_m (1 - exp(-(t - t_on)/tau))") \
-  X(oil_damping,    "oil_damping",    "viscous damping of the block by the oil sump (effect, off unless present)")
+  X(oil_damping,    "oil_damping",    "viscous damping of the block by the oil sump (effect, off unless present)") \
+  X(placebo_force,  "placebo_force",  "placebo (non-physical, for diagnose): seeded band-limited random force a s(t) on the block CG along a fixed direction") \
+  X(placebo_drift,  "placebo_drift",  "placebo (non-physical, for diagnose): force a t on the block CG growing linearly in time along a fixed direction")
 // clang-format on
 
 #define SPRUNG_DECLARE_FACTORY(id, section, description)                          \

@@ -1,0 +1,93 @@
+// Placebo candidate [placebo_force]: a deliberately NON-physical force for
+// the diagnosis of missing effects (a candidate that should never win; if it
+// competes with the winner, the evidence is too weak). It acts on the block at
+// its CG along a fixed direction n (unit, shell frame S):
+//   F(t) = a s(t) n,
+//   s(t) = r(t) / sqrt(10) sum_{i=1..20} sin(2 pi f_i t + phi_i),
+//   r(t) = 1 - exp(-(t / 50 ms)^2),
+// with f_i in [1, 40] Hz and phi_i in [0, 2 pi) drawn from SplitMix64(seed),
+// so s is smooth, deterministic, band-limited and of unit RMS over long times
+// (20 sines of amplitude 1/sqrt(10) each contribute 1/20 of the power). The
+// ramp r makes F(0) = dF/dt(0) = 0, so the static equilibrium is unchanged.
+// It is an external load, not a suspension load (not transmitted to the shell).
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <sstream>
+
+#include "elements/element_util.h"
+#include "elements/registry.h"
+#include "sprung/case_file.h"
+
+namespace sprung {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr int kNumSines = 20;
+
+std::uint64_t NextSplitMix64(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+// Uniform in [0, 1) from the top 53 bits.
+double Uniform01(std::uint64_t& state) {
+  return static_cast<double>(NextSplitMix64(state) >> 11) * 0x1.0p-53;
+}
+
+class PlaceboForce final : public ForceElement {
+ public:
+  PlaceboForce(double amplitude, const Eigen::Vector3d& direction, long seed)
+      : ForceElement("placebo_force", "placebo_force"), a_(amplitude), n_(direction), seed_(seed) {
+    std::uint64_t s = static_cast<std::uint64_t>(seed);
+    for (int i = 0; i < kNumSines; ++i) {
+      freq_[i] = 1.0 + 39.0 * Uniform01(s);
+      phase_[i] = 2.0 * kPi * Uniform01(s);
+    }
+    DeclareOutput("placebo_force.force", "N");
+  }
+
+  /// The unit-RMS signal s(t) (dimensionless), t in s.
+  double Signal(double t) const {
+    double sum = 0.0;
+    for (int i = 0; i < kNumSines; ++i) sum += std::sin(2.0 * kPi * freq_[i] * t + phase_[i]);
+    const double x = t / 0.05;
+    return (1.0 - std::exp(-x * x)) * sum / std::sqrt(0.5 * kNumSines);
+  }
+
+ private:
+  void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
+                   std::span<double>) const override {
+    f.AddForceAtBlockPoint(ctx.k, ctx.model.parts().block.cg, a_ * Signal(ctx.k.t) * n_,
+                           /*to_shell=*/false);
+  }
+  void DoOutputs(const ElementContext& ctx, std::span<const double>,
+                 std::span<double> out) const override {
+    out[0] = a_ * Signal(ctx.k.t);
+  }
+  std::string DoDescribe() const override {
+    std::ostringstream os;
+    os << "placebo (non-physical): random force " << a_ << " N RMS at the block CG along ("
+       << n_.x() << ", " << n_.y() << ", " << n_.z() << "), 20 sines in 1-40 Hz, seed " << seed_;
+    return os.str();
+  }
+  double a_;
+  Eigen::Vector3d n_;
+  long seed_;
+  std::array<double, kNumSines> freq_{}, phase_{};
+};
+
+std::unique_ptr<ForceElement> MakePlaceboForce(const CaseNode& node, int,
+                                               const ElementBuildContext&) {
+  const double a = node.ScalarInRange("amplitude", "N", -1e4, 1e4);
+  const Eigen::Vector3d n = detail::UnitAxis(node, "direction", Eigen::Vector3d(0, 1, 0));
+  const long seed = node.Integer("seed", 0, 2147483647L, 1);
+  node.CheckAllKeysUsed();
+  return std::make_unique<PlaceboForce>(a, n, seed);
+}
+
+}  // namespace
+SPRUNG_ELEMENT_FACTORY(placebo_force, MakePlaceboForce)
+}  // namespace sprung
