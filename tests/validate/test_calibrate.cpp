@@ -1,0 +1,165 @@
+// Bounded least squares (FitLeastSquares): convergence on a nonlinear model,
+// bounds, confidence-interval coverage with white and with autocorrelated
+// noise (the n / n_eff inflation), correlation matrix, quantiles.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "sprung/errors.h"
+#include "sprung/validate/calibrate.h"
+#include "sprung/validate/random.h"
+
+namespace sprung::validate {
+namespace {
+
+// y(t) = a exp(-b t) + c sin(7 t), t in [0, 2), n samples, weighted by 1/sigma.
+struct DecayProblem {
+  std::vector<double> t, y;
+  double sigma = 0.05;
+  static double Model(const std::vector<double>& x, double t) {
+    return x[0] * std::exp(-x[1] * t) + x[2] * std::sin(7 * t);
+  }
+  DecayProblem(const std::vector<double>& truth, std::size_t n, std::uint64_t seed, double phi) {
+    Rng rng(seed);
+    double e = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      t.push_back(2.0 * static_cast<double>(i) / static_cast<double>(n));
+      // AR(1) noise of unit variance: e_i = phi e_{i-1} + sqrt(1 - phi^2) w_i.
+      e = i == 0 ? rng.Normal() : phi * e + std::sqrt(1 - phi * phi) * rng.Normal();
+      y.push_back(Model(truth, t.back()) + sigma * e);
+    }
+  }
+  BatchResiduals Residuals(int* calls) const {
+    return [this, calls](const std::vector<std::vector<double>>& xs,
+                         std::vector<std::vector<double>>* rs, std::vector<char>* ok) {
+      for (std::size_t j = 0; j < xs.size(); ++j) {
+        if (calls) ++*calls;
+        (*rs)[j].resize(t.size());
+        for (std::size_t i = 0; i < t.size(); ++i)
+          (*rs)[j][i] = (Model(xs[j], t[i]) - y[i]) / sigma;
+        (*ok)[j] = 1;
+      }
+    };
+  }
+};
+
+const std::vector<double> kTruth = {1.3, 2.1, 0.4};
+
+std::vector<FitParameter> Params() {
+  return {{"a", "1", 1.0, 0.1, 5.0}, {"b", "1/s", 1.0, 0.1, 10.0}, {"c", "1", 0.0, -2.0, 2.0}};
+}
+
+TEST(Calibrate, ConvergesToTruthWithoutNoiseAndCountsEvaluations) {
+  DecayProblem p(kTruth, 400, 1, 0.0);
+  p.y.clear();
+  for (double t : p.t) p.y.push_back(DecayProblem::Model(kTruth, t));  // exact data
+  int calls = 0;
+  LeastSquaresOptions o;
+  o.max_evaluations = 200;
+  o.max_iterations = 50;
+  o.x_tolerance = 1e-9;
+  o.chi2_rtol = 0;
+  const auto r = FitLeastSquares(Params(), p.Residuals(&calls), o);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_EQ(calls, r.evaluations);
+  EXPECT_LE(r.evaluations, o.max_evaluations);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.x[i], kTruth[i], 1e-4 * (1 + std::abs(kTruth[i]))) << i;
+  EXPECT_LT(r.chi2, 1e-6 * r.chi2_initial);
+}
+
+TEST(Calibrate, RespectsBoundsAndFlagsThem) {
+  DecayProblem p(kTruth, 300, 2, 0.0);
+  auto params = Params();
+  params[0].upper = 1.0;  // truth 1.3 is outside: the estimate must sit on the bound
+  params[0].initial = 0.5;
+  const auto r = FitLeastSquares(params, p.Residuals(nullptr), {});
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_DOUBLE_EQ(r.x[0], 1.0);
+  EXPECT_TRUE(r.at_bound[0]);
+  EXPECT_FALSE(r.at_bound[1]);
+  EXPECT_THROW(FitLeastSquares({{"a", "", 2.0, 0.0, 1.0}}, p.Residuals(nullptr), {}), InputError);
+  EXPECT_THROW(FitLeastSquares({}, p.Residuals(nullptr), {}), InputError);
+}
+
+TEST(Calibrate, FailedStartIsAResultNotAnException) {
+  BatchResiduals bad = [](const std::vector<std::vector<double>>& xs,
+                          std::vector<std::vector<double>>*, std::vector<char>* ok) {
+    for (std::size_t j = 0; j < xs.size(); ++j) (*ok)[j] = 0;
+  };
+  const auto r = FitLeastSquares({{"a", "", 0.5, 0.0, 1.0}}, bad, {});
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.status, "failed");
+}
+
+// Coverage of the 95 % intervals over many noise realisations.
+double Coverage(double phi, double n_eff_ratio, int reps, double* mean_se_b) {
+  int covered = 0, total = 0;
+  double se_sum = 0;
+  for (int k = 0; k < reps; ++k) {
+    DecayProblem p(kTruth, 200, 1000 + static_cast<std::uint64_t>(k), phi);
+    LeastSquaresOptions o;
+    o.n_eff_ratio = n_eff_ratio;
+    const auto r = FitLeastSquares(Params(), p.Residuals(nullptr), o);
+    EXPECT_TRUE(r.ok) << r.message;
+    for (int i = 0; i < 3; ++i) {
+      covered += r.ci_low[i] <= kTruth[i] && kTruth[i] <= r.ci_high[i];
+      ++total;
+    }
+    se_sum += r.standard_error[1];
+  }
+  *mean_se_b = se_sum / reps;
+  return static_cast<double>(covered) / total;
+}
+
+TEST(Calibrate, ConfidenceIntervalsCoverTheTruthWithWhiteNoise) {
+  double se;
+  const double cov = Coverage(0.0, 1.0, 200, &se);
+  // 600 intervals at 95 %: binomial sd 0.9 %; accept 91..99 %.
+  EXPECT_GT(cov, 0.91);
+  EXPECT_LT(cov, 0.99);
+  std::cout << "[ calibrate ] 95 % CI coverage, white noise: " << cov << "\n";
+}
+
+TEST(Calibrate, EffectiveSampleSizeRestoresCoverageWithCorrelatedNoise) {
+  // AR(1), phi = 0.8: n_eff / n = (1 - phi) / (1 + phi) = 1/9.
+  const double phi = 0.8, ratio = (1 - phi) / (1 + phi);
+  double se_naive, se_corr;
+  const double naive = Coverage(phi, 1.0, 150, &se_naive);
+  const double corrected = Coverage(phi, ratio, 150, &se_corr);
+  std::cout << "[ calibrate ] 95 % CI coverage, AR(1) 0.8 noise: naive " << naive
+            << ", n_eff-corrected " << corrected << "\n";
+  EXPECT_LT(naive, 0.75);  // the raw count makes the intervals 3x too narrow
+  EXPECT_GT(corrected, 0.88);
+  EXPECT_LT(corrected, 0.995);
+  // sqrt(n / n_eff) = 3, times the dof correction of s^2 = chi2 / (n - p n / n_eff):
+  // sqrt((200 - 3) / (200 - 27)).
+  EXPECT_NEAR(se_corr / se_naive, 3.0 * std::sqrt(197.0 / 173.0), 1e-3);
+}
+
+TEST(Calibrate, CorrelationMatrixIsSymmetricUnitDiagonal) {
+  DecayProblem p(kTruth, 300, 5, 0.0);
+  const auto r = FitLeastSquares(Params(), p.Residuals(nullptr), {});
+  ASSERT_EQ(r.correlation.rows(), 3);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_DOUBLE_EQ(r.correlation(i, i), 1.0);
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(r.correlation(i, j), r.correlation(j, i), 1e-12);
+      EXPECT_LE(std::abs(r.correlation(i, j)), 1.0 + 1e-12);
+    }
+  }
+  // a and b of a decay are strongly positively correlated over [0, 2).
+  EXPECT_GT(r.correlation(0, 1), 0.3);
+}
+
+TEST(Calibrate, Quantiles) {
+  EXPECT_NEAR(NormalQuantile(0.975), 1.959963985, 1e-8);
+  EXPECT_NEAR(NormalQuantile(0.5), 0.0, 1e-12);
+  EXPECT_NEAR(NormalQuantile(0.001), -3.090232306, 1e-7);
+  EXPECT_NEAR(StudentTQuantile(0.975, 10), 2.228138852, 2e-3);
+  EXPECT_NEAR(StudentTQuantile(0.975, 30), 2.042272456, 1e-4);
+  EXPECT_NEAR(StudentTQuantile(0.975, 1e6), 1.959963985, 1e-5);
+}
+
+}  // namespace
+}  // namespace sprung::validate

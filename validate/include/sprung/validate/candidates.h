@@ -1,0 +1,70 @@
+// The library of candidate effects for `sprung diagnose`: each one is a case
+// section (or a key of an existing section) with one to three parameters,
+// bounds, a plausible range and the value that means "off", and it knows how
+// to write itself into a case document (CaseFile::Set). Placebos are
+// deliberately non-physical controls ([placebo_force], [placebo_drift]).
+//
+// All parameter values are SI. Key names: docs/case-file.md.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "sprung/case_file.h"
+
+namespace sprung::validate {
+
+/// One parameter of a candidate, SI.
+struct CandidateParameter {
+  std::string name;             ///< e.g. "c" or "k_translational"
+  std::string unit;             ///< unit used to write the case value ("N s/m", "mm", "1")
+  double start = 0;             ///< fit start value, SI ("off" where that is inside the bounds)
+  double lower = 0, upper = 1;  ///< fit bounds, SI
+  double plausible_low = 0, plausible_high = 1;  ///< physically plausible range, SI
+};
+
+struct Candidate {
+  std::string name;         ///< e.g. "oil_damping"
+  std::string description;  ///< one line
+  std::string section;      ///< case section it writes
+  bool placebo = false;     ///< non-physical control
+  bool refit = false;       ///< the section is already on in the case: its keys are re-fitted
+  std::vector<CandidateParameter> parameters;
+  /// Writes the candidate with parameter values x (SI, one per parameter) into `file`.
+  std::function<void(CaseFile& file, const std::vector<double>& x)> apply;
+  /// The TOML lines to add to the case to switch the effect on with values x.
+  std::function<std::string(const std::vector<double>& x)> snippet;
+  /// Derived quantities for the report (e.g. amplitude and phase from the
+  /// Cartesian pair), name -> text with unit. May be empty.
+  std::function<std::vector<std::pair<std::string, std::string>>(const std::vector<double>& x)>
+      derived;
+  /// Extra plausibility test on the vector (e.g. |(a cos, a sin)| <= a_max);
+  /// returns "" if plausible, else why not. May be empty.
+  std::function<std::string(const std::vector<double>& x)> joint_plausibility;
+};
+
+/// The built-in library for a case: discharge tube stiffness, spring lateral
+/// stiffness, spring stiffening (exponential axial law), stoppers, bearing
+/// friction (viscous + Coulomb), motor double-line-frequency pulsation, motor
+/// torque lag, crank unbalance, oil damping of the block, sensor position
+/// error, and three placebos. Candidates whose effect is already on in the
+/// case are re-fits of its keys (refit = true) or left out; `notes` (may be
+/// null) says which and why. `base` must already carry the sensor position
+/// the measurement was taken at.
+std::vector<Candidate> BuiltinCandidates(const CaseFile& base, std::vector<std::string>* notes);
+
+/// Keeps the candidates named in `names` (in library order); InputError
+/// listing the library for an unknown name. Empty `names`: all.
+std::vector<Candidate> SelectCandidates(const std::vector<Candidate>& library,
+                                        const std::vector<std::string>& names);
+
+/// "" if every value of x lies in its plausible range (and the joint test
+/// passes), else a phrase naming the first implausible value.
+std::string CheckPlausibility(const Candidate& candidate, const std::vector<double>& x);
+
+/// Formats an SI value in `unit` with its unit ("12.5 N s/m").
+std::string FormatInUnit(double value_si, const std::string& unit, int digits = 4);
+
+}  // namespace sprung::validate
