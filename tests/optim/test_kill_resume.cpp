@@ -56,17 +56,31 @@ void KillAndResume(const std::string& solver) {
   const std::string expected = Read(dir / "ref.txt");
   ASSERT_NE(expected.find("status success"), std::string::npos) << expected;
 
+  // Kill points by progress, not by wall time (so the test does not depend on
+  // the machine's speed): when the run's checkpoint holds k evaluations, at
+  // several fractions of the uninterrupted run's count.
+  const int total = static_cast<int>(ReadCheckpoint(dir / "ref.json").evaluations.size());
+  ASSERT_GT(total, 12);
   int landed = 0;
-  for (int kill_after_ms : {40, 110, 230}) {
-    const fs::path cp = dir / ("run" + std::to_string(kill_after_ms) + ".json");
-    const fs::path res = dir / ("run" + std::to_string(kill_after_ms) + ".txt");
-    // Kill twice in a row at the same delay: the second kill hits a resumed run.
+  for (int percent : {15, 50, 80}) {
+    const std::string tag = std::to_string(percent);
+    const fs::path cp = dir / ("run" + tag + ".json");
+    const fs::path res = dir / ("run" + tag + ".txt");
+    // Kill twice: the second kill hits a resumed run, further along.
     for (int round = 0; round < 2; ++round) {
+      const int k = total * (percent + 8 * round) / 100;
       const pid_t pid = Start(cp, res, solver, kDelayUs);
-      std::this_thread::sleep_for(std::chrono::milliseconds(kill_after_ms));
-      kill(pid, SIGKILL);
-      const int code = Wait(pid);
-      if (code == -SIGKILL) ++landed;
+      bool killed = false;
+      for (int waited = 0; waited < 20000 && !killed; waited += 1) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        int status = 0;
+        if (waitpid(pid, &status, WNOHANG) == pid) break;  // finished before k
+        if (fs::exists(cp) && static_cast<int>(ReadCheckpoint(cp).evaluations.size()) >= k) {
+          kill(pid, SIGKILL);
+          killed = Wait(pid) == -SIGKILL;
+        }
+      }
+      if (killed) ++landed;
       if (fs::exists(cp)) {
         EXPECT_NO_THROW(ReadCheckpoint(cp)) << "torn checkpoint " << cp;
       }
@@ -75,9 +89,9 @@ void KillAndResume(const std::string& solver) {
       }
     }
     ASSERT_EQ(Wait(Start(cp, res, solver, kDelayUs)), 0);
-    EXPECT_EQ(Read(res), expected) << solver << " killed after " << kill_after_ms << " ms";
+    EXPECT_EQ(Read(res), expected) << solver << " killed at " << percent << " % of the run";
   }
-  EXPECT_GE(landed, 3) << "too few kills landed before the run finished";
+  EXPECT_GE(landed, 5) << "too few kills landed before the run finished";
   fs::remove_all(dir);
 }
 
