@@ -51,6 +51,10 @@ std::vector<std::string> TableHeader(const ValueDesign& design,
 
 void RunnerOptions::Validate() const {
   if (table_path.empty()) throw InputError("runner: table_path is empty");
+  if (!(sync_interval_s >= 0.0) || !std::isfinite(sync_interval_s)) {
+    throw InputError("runner: sync_interval_s = " + std::to_string(sync_interval_s) +
+                     " s; expected a finite number >= 0");
+  }
   if (response_names.empty()) {
     throw InputError("runner: response_names is empty; list the responses the callback returns");
   }
@@ -338,7 +342,10 @@ std::vector<std::size_t> SelectRuns(const ValueDesign& d, const RunnerOptions& o
 
 StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& design,
                          const std::vector<std::size_t>& selected, const RunnerOptions& options)
-    : path_(path), sync_(options.sync) {
+    : path_(path),
+      sync_(options.sync),
+      sync_interval_s_(options.sync_interval_s),
+      last_sync_(std::chrono::steady_clock::now()) {
   const std::vector<std::string> header = TableHeader(design, options.response_names);
   header_line_ = JoinLine(header);
   std::map<std::size_t, std::size_t> pos_of;  // run id -> position, selected only
@@ -406,11 +413,28 @@ StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& d
 }
 
 StreamTable::~StreamTable() {
-  if (fd_ >= 0) ::close(fd_);
+  if (fd_ >= 0) {
+    if (sync_ && unsynced_ > 0) ::fdatasync(fd_);  // best effort (no throw here)
+    ::close(fd_);
+  }
+}
+
+void StreamTable::Sync() {
+  std::size_t pending;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pending = unsynced_;
+    unsynced_ = 0;
+    last_sync_ = std::chrono::steady_clock::now();
+  }
+  if (sync_ && pending > 0 && ::fdatasync(fd_) != 0) {
+    throw InputError(path_.string() + ": fdatasync failed: " + std::strerror(errno));
+  }
 }
 
 void StreamTable::Append(std::size_t run_id, const std::string& line, bool failed) {
   std::string buf = line + "\n";
+  bool due = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     std::size_t off = 0;
@@ -425,16 +449,27 @@ void StreamTable::Append(std::size_t run_id, const std::string& line, bool faile
     rows_[run_id] = line;
     ++appended_;
     failed_ += failed ? 1 : 0;
+    ++unsynced_;
+    if (sync_) {
+      const auto now = std::chrono::steady_clock::now();
+      if (std::chrono::duration<double>(now - last_sync_).count() >= sync_interval_s_) {
+        due = true;
+        unsynced_ = 0;
+        last_sync_ = now;
+      }
+    }
   }
-  // Outside the lock: concurrent fdatasync calls of several threads are
-  // merged by the file system (group commit) instead of being serialised.
-  if (sync_ && ::fdatasync(fd_) != 0) {
+  // Outside the lock: the write() above already made the row visible to a
+  // resumed sweep after a process kill; the interval fdatasync bounds what a
+  // power loss can take.
+  if (due && ::fdatasync(fd_) != 0) {
     throw InputError(path_.string() + ": fdatasync failed: " + std::strerror(errno));
   }
 }
 
 void StreamTable::WriteFinal(const std::filesystem::path& path, std::size_t* ok,
-                             std::size_t* failed) const {
+                             std::size_t* failed) {
+  Sync();
   *ok = rows_.size() - failed_;
   *failed = failed_;
   WriteFileAtomic(path, [&](std::ostream& out) {

@@ -49,7 +49,8 @@ void CheckHeader(const std::vector<std::string>& got, const std::vector<std::str
 bool RowFailed(const std::vector<std::string>& fields);
 
 /// The streaming table of a sweep: recovered on construction, appended with
-/// one write() (+ fdatasync) per row.
+/// one write() per row, fdatasync'ed at most every sync_interval_s and on
+/// destruction / WriteFinal.
 class StreamTable {
  public:
   /// Recovers or creates `path` for `design` restricted to `selected`
@@ -67,13 +68,18 @@ class StreamTable {
   std::size_t failed() const { return failed_; }
   /// Appends a finished row (thread-safe).
   void Append(std::size_t run_id, const std::string& line, bool failed);
+  /// fdatasync of the rows written so far (if sync is on and any are pending).
+  void Sync();
   /// Writes the sorted final table atomically; returns (ok, failed) counts.
-  void WriteFinal(const std::filesystem::path& path, std::size_t* ok, std::size_t* failed) const;
+  void WriteFinal(const std::filesystem::path& path, std::size_t* ok, std::size_t* failed);
 
  private:
   std::filesystem::path path_;
   std::string header_line_;
   bool sync_ = true;
+  double sync_interval_s_ = 1.0;
+  std::chrono::steady_clock::time_point last_sync_;
+  std::size_t unsynced_ = 0;  // rows written since the last fdatasync (under mutex_)
   int fd_ = -1;
   std::mutex mutex_;
   std::map<std::size_t, std::string> rows_;  // run id -> line

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -100,6 +101,36 @@ TEST(DoeRunner, ColumnNamesAndHeader) {
   const auto h = TableHeader(Design(3), kResponses);
   EXPECT_EQ(h, (std::vector<std::string>{"run_id", "k_axial_N_per_mm", "c_N_s_per_m", "curve",
                                          "max_disp_mm", "energy_J", "status", "message"}));
+}
+
+TEST(DoeRunner, RowsReachTheStreamingFileAsTheyCompleteWithIntervalSync) {
+  // With sync on and a long sync interval, every finished row must still be
+  // in the streaming file (one write() per row) before the next run starts:
+  // a killed process loses only the runs in flight.
+  const fs::path dir = TempDir("interval_sync");
+  const ValueDesign d = Design(12);
+  RunnerOptions o = Options(dir, "s", 1);
+  o.sync = true;
+  o.sync_interval_s = 1e6;
+  const fs::path stream = dir / "s.partial.csv";
+  std::vector<std::size_t> lines_seen;
+  const auto s = RunSweep(
+      d,
+      [&](std::size_t id, const std::vector<FactorValue>& v) {
+        const std::string text = Slurp(stream);
+        lines_seen.push_back(static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')));
+        RunResult r;
+        r.responses = {{"max_disp_mm", v[0].value}, {"energy_J", static_cast<double>(id)}};
+        return r;
+      },
+      o);
+  EXPECT_EQ(s.ok, 12u);
+  ASSERT_EQ(lines_seen.size(), 12u);
+  // Header plus one line per run finished before (one thread: in order).
+  for (std::size_t k = 0; k < lines_seen.size(); ++k) EXPECT_EQ(lines_seen[k], k + 1) << k;
+  RunnerOptions bad = Options(dir, "bad", 1);
+  bad.sync_interval_s = -1.0;
+  EXPECT_THROW(bad.Validate(), InputError);
 }
 
 TEST(DoeRunner, TablesIdenticalForAnyThreadCount) {

@@ -4,9 +4,14 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <tuple>
 #include <set>
 #include <sstream>
 #include <string>
@@ -395,12 +400,35 @@ CsvTable ParseCsv(std::string_view text, const std::filesystem::path& virtual_pa
   return table;
 }
 
-CsvTable ReadCsv(const std::filesystem::path& path, const CsvReadOptions& options) {
-  options.Validate();
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw InputError(path.string() + ": is a folder, expected a CSV file");
+namespace {
+
+// Process-wide cache of parsed CSV files (DoE sweeps rebuild the model of
+// every run, and with it the pressure map and curve tables): keyed by the
+// path as given, the read options, the file size and its modification time;
+// entries are immutable and shared, the caller gets a copy. Errors are never
+// cached (a bad file is re-read and reported every time).
+struct CsvCacheKey {
+  std::string path, options;
+  std::uintmax_t size;
+  std::filesystem::file_time_type mtime;
+  bool operator<(const CsvCacheKey& o) const {
+    return std::tie(path, options, size, mtime) < std::tie(o.path, o.options, o.size, o.mtime);
   }
+};
+
+std::string OptionsKey(const CsvReadOptions& o) {
+  std::string k{o.separator, o.allow_decimal_comma ? '1' : '0', o.comment, o.allow_missing ? '1' : '0'};
+  for (const auto& c : o.required_columns) k += '\x1f' + c;
+  return k;
+}
+
+std::mutex g_csv_cache_mutex;
+std::map<CsvCacheKey, std::shared_ptr<const CsvTable>> g_csv_cache;
+constexpr std::size_t kCsvCacheEntries = 64;
+constexpr std::uintmax_t kCsvCacheMaxBytes = 16u << 20;
+
+CsvTable ReadCsvUncached(const std::filesystem::path& path, const CsvReadOptions& options) {
+  std::error_code ec;
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     const int err = errno;
@@ -411,6 +439,33 @@ CsvTable ReadCsv(const std::filesystem::path& path, const CsvReadOptions& option
   buffer << in.rdbuf();
   if (in.bad()) throw InputError("cannot read CSV file '" + path.string() + "'");
   return ParseCsv(buffer.str(), path, options);
+}
+
+}  // namespace
+
+CsvTable ReadCsv(const std::filesystem::path& path, const CsvReadOptions& options) {
+  options.Validate();
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw InputError(path.string() + ": is a folder, expected a CSV file");
+  }
+  std::error_code ec_size, ec_time;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec_size);
+  const auto mtime = std::filesystem::last_write_time(path, ec_time);
+  if (ec_size || ec_time || size > kCsvCacheMaxBytes) return ReadCsvUncached(path, options);
+  const CsvCacheKey key{path.string(), OptionsKey(options), size, mtime};
+  {
+    std::lock_guard<std::mutex> lock(g_csv_cache_mutex);
+    auto it = g_csv_cache.find(key);
+    if (it != g_csv_cache.end()) return *it->second;
+  }
+  auto table = std::make_shared<const CsvTable>(ReadCsvUncached(path, options));
+  {
+    std::lock_guard<std::mutex> lock(g_csv_cache_mutex);
+    if (g_csv_cache.size() >= kCsvCacheEntries) g_csv_cache.clear();
+    g_csv_cache.emplace(key, table);
+  }
+  return *table;
 }
 
 }  // namespace sprung

@@ -60,8 +60,14 @@ struct RunnerOptions {
   std::vector<std::size_t> run_ids;
   /// Re-run runs recorded as failed in the streaming file.
   bool retry_failed = false;
-  /// fdatasync after every row (crash safety). Off only for scratch runs.
+  /// Durability of the streaming table. Every finished row is written with
+  /// one write() as it completes, so a killed process (kill -9, crash) loses
+  /// only the runs in flight. With `sync`, the file is also fdatasync'ed at
+  /// most every `sync_interval_s` and at the end, so a power loss or kernel
+  /// crash loses at most the rows of the last interval (0 = fdatasync after
+  /// every row). `sync = false` only for scratch runs.
   bool sync = true;
+  double sync_interval_s = 1.0;  ///< s, >= 0
   /// Progress: at most one report per interval (and one at the end).
   double progress_interval_s = 1.0;
   /// If no callback is given, print progress lines to stderr when true.
