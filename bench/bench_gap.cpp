@@ -1,20 +1,31 @@
 // bench_gap: envelope + minimum gap for one start/stop event on the
 // household meshes. Plain program that prints its figures.
 //
-//   bench_gap [poses=8000] [threads=1] [quick]
+//   bench_gap [poses=8000] [threads=1] [quick|household|household-gap|full]
 //
-// "quick" stops after the fast-path gap timings.
+// "quick" stops after the fast-path gap timings; "household" only runs the
+// simulated household event (cases/household-r600a, its meshes and poses),
+// "household-gap" only its fast-path gap timings;
+// otherwise the household event is run last.
 //
 // Prints: mesh sizes, gap (fast path) time on the requested thread count,
 // brute-force time on a pose subset (extrapolated), the envelope time, and
-// the scaling with mesh size and pose count.
+// the scaling with mesh size (about 5k, 20k and 80k triangles per mesh) and
+// pose count (2000, 8000, 32000). Wall and process CPU time are printed: on
+// a shared machine the CPU time is the figure to compare.
+#include <time.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 
 #include <tbb/global_control.h>
 
+#include "sprung/case_file.h"
+#include "sprung/case_loader.h"
+#include "sprung/simulation.h"
 #include "sprung/geometry/envelope.h"
 #include "sprung/geometry/gap.h"
 #include "sprung/geometry/meshgen.h"
@@ -25,6 +36,12 @@ namespace {
 
 double Seconds(const std::chrono::steady_clock::time_point& t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double CpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
 struct Meshes {
@@ -41,13 +58,81 @@ Meshes Make(double res_m, int n_az) {
   return {sg::GeneratePumpUnit(pp), sg::GenerateShell(sp)};
 }
 
+// The household event itself: simulate cases/household-r600a (recording the
+// poses) and compute the gap and the envelopes as `sprung gap` does, on the
+// case's own meshes.
+void HouseholdEvent(bool gap_only = false) {
+  const std::filesystem::path dir = std::filesystem::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
+  const sprung::CaseFile file = sprung::CaseFile::Load(dir / "case.toml");
+  sprung::CaseSolverSettings solver;
+  const auto model = sprung::BuildModel(file, &solver);
+  sprung::SimulationOptions so;
+  so.integrator = solver.integrator;
+  so.record_poses = true;
+  const sprung::SimulationResult sim = sprung::Simulate(*model, so);
+  std::vector<sg::Pose> poses;
+  for (const auto& p : sim.poses) {
+    sg::Pose g;
+    g.time_s = p.t;
+    g.rotation = p.R;
+    g.translation = p.r;
+    poses.push_back(g);
+  }
+  const sg::TriMesh pump = sg::ReadMesh(dir / "meshes/pump_unit.ply", 1e-3);
+  const sg::TriMesh shell = sg::ReadMesh(dir / "meshes/shell.off", 1e-3);
+  std::printf("household event (cases/household-r600a, simulated): %zu poses, pump %zu tri, shell %zu tri\n",
+              poses.size(), pump.faces.size(), shell.faces.size());
+  for (double tol : {1e-6, 1e-5}) {
+    for (bool both : {true, false}) {
+      sg::GapOptions o;
+      o.tolerance_m = tol;
+      o.shell_side = both;
+      auto t0 = std::chrono::steady_clock::now();
+      const double c0 = CpuSeconds();
+      const sg::GapResult r = sg::ComputeGap(pump, shell, poses, o);
+      std::printf("  gap, tol %.3f mm, %s: %.3f s wall, %.3f s CPU, %lld queries (%.1f per vertex), "
+                  "min gap %.4f mm at t = %.4f s\n",
+                  tol * 1e3, both ? "both sides" : "pump side", Seconds(t0), CpuSeconds() - c0,
+                  r.distance_queries,
+                  double(r.distance_queries) / double(pump.vertices.size() + (both ? shell.vertices.size() : 0)),
+                  r.min_gap_m * 1e3, r.min_time_s);
+    }
+  }
+  if (gap_only) return;
+  {
+    sg::GapOptions o;
+    o.fast = false;
+    auto t0 = std::chrono::steady_clock::now();
+    const double c0 = CpuSeconds();
+    const sg::GapResult r = sg::ComputeGap(pump, shell, poses, o);
+    std::printf("  gap brute force (every pose and vertex): %.3f s wall, %.3f s CPU, min gap %.4f mm\n",
+                Seconds(t0), CpuSeconds() - c0, r.min_gap_m * 1e3);
+  }
+  for (double margin : {0.0, 3e-3}) {
+    sg::EnvelopeOptions eo;
+    eo.margin_m = margin;
+    auto t0 = std::chrono::steady_clock::now();
+    const double c0 = CpuSeconds();
+    const sg::EnvelopeResult env = sg::ComputeEnvelope(pump, poses, eo);
+    std::printf("  envelope (default options, margin %.0f mm): %.3f s wall, %.3f s CPU, %zu representative "
+                "poses, %zu triangles\n",
+                margin * 1e3, Seconds(t0), CpuSeconds() - c0, env.representatives.size(), env.mesh.faces.size());
+  }
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const int n_poses = argc > 1 ? std::atoi(argv[1]) : 8000;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
   const bool quick = argc > 3 && std::string(argv[3]) == "quick";
+  const bool household = argc > 3 && std::string(argv[3]).rfind("household", 0) == 0;
   tbb::global_control ctl(tbb::global_control::max_allowed_parallelism, threads);
+  if (household) {
+    HouseholdEvent(std::string(argv[3]) == "household-gap");
+    return 0;
+  }
   const auto poses = sg::SyntheticEventPoses(n_poses, 1.0, 3e-3, 3e-3, 2026);
   std::printf("bench_gap: %d poses (synthetic event, 3 mm / 3 mrad), %d thread(s)\n", n_poses, threads);
 
@@ -56,13 +141,14 @@ int main(int argc, char** argv) {
               m.pump.vertices.size(), m.pump.faces.size(), m.shell.vertices.size(), m.shell.faces.size());
 
   auto t0 = std::chrono::steady_clock::now();
+  double c0 = CpuSeconds();
   sg::GapOptions opt;
   opt.tolerance_m = 1e-5;
   sg::GapResult fast = sg::ComputeGap(m.pump, m.shell, poses, opt);
-  const double t_fast = Seconds(t0);
-  std::printf("gap fast path (tol 0.01 mm): %.3f s, min gap %.4f mm at t = %.4f s, %lld distance queries "
+  const double t_fast = Seconds(t0), c_fast = CpuSeconds() - c0;
+  std::printf("gap fast path (tol 0.01 mm): %.3f s wall, %.3f s CPU, min gap %.4f mm at t = %.4f s, %lld distance queries "
               "(%.1f per vertex, brute force would need %lld)\n",
-              t_fast, fast.min_gap_m * 1e3, fast.min_time_s, fast.distance_queries,
+              t_fast, c_fast, fast.min_gap_m * 1e3, fast.min_time_s, fast.distance_queries,
               double(fast.distance_queries) / double(m.pump.vertices.size() + m.shell.vertices.size()),
               (long long)(m.pump.vertices.size() + m.shell.vertices.size()) * n_poses);
   if (!fast.pump.regions.empty()) {
@@ -75,21 +161,26 @@ int main(int argc, char** argv) {
   }
   opt.tolerance_m = 1e-6;
   t0 = std::chrono::steady_clock::now();
+  c0 = CpuSeconds();
   sg::GapResult fast6 = sg::ComputeGap(m.pump, m.shell, poses, opt);
-  std::printf("gap fast path (tol 0.001 mm): %.3f s, %lld queries\n", Seconds(t0), fast6.distance_queries);
+  std::printf("gap fast path (tol 0.001 mm): %.3f s wall, %.3f s CPU, %lld queries\n", Seconds(t0),
+              CpuSeconds() - c0, fast6.distance_queries);
   opt.tolerance_m = 1e-5;
   opt.far_tolerance_m = 5e-4;
   opt.far_band_m = 3e-3;
   t0 = std::chrono::steady_clock::now();
+  c0 = CpuSeconds();
   sg::GapResult tier = sg::ComputeGap(m.pump, m.shell, poses, opt);
-  std::printf("gap fast path two-tier (0.01 mm within 3 mm of the minimum, 0.5 mm elsewhere): %.3f s, "
-              "%lld queries, min gap %.4f mm\n", Seconds(t0), tier.distance_queries, tier.min_gap_m * 1e3);
+  std::printf("gap fast path two-tier (0.01 mm within 3 mm of the minimum, 0.5 mm elsewhere): %.3f s wall, "
+              "%.3f s CPU, %lld queries, min gap %.4f mm\n", Seconds(t0), CpuSeconds() - c0,
+              tier.distance_queries, tier.min_gap_m * 1e3);
   opt.far_tolerance_m = 0.0;
   opt.shell_side = false;
   t0 = std::chrono::steady_clock::now();
+  c0 = CpuSeconds();
   sg::GapResult pump_only = sg::ComputeGap(m.pump, m.shell, poses, opt);
-  std::printf("gap fast path, pump vertices only: %.3f s (min gap %.4f mm)\n", Seconds(t0),
-              pump_only.min_gap_m * 1e3);
+  std::printf("gap fast path, pump vertices only: %.3f s wall, %.3f s CPU (min gap %.4f mm)\n", Seconds(t0),
+              CpuSeconds() - c0, pump_only.min_gap_m * 1e3);
 
   std::fflush(stdout);
   if (quick) return 0;
@@ -107,43 +198,54 @@ int main(int argc, char** argv) {
   }
 
   t0 = std::chrono::steady_clock::now();
+  c0 = CpuSeconds();
   sg::EnvelopeOptions eopt;
   eopt.alpha_m = 4e-3;
   eopt.margin_m = 2e-3;
   eopt.pose_tolerance_m = 1e-3;
   sg::EnvelopeResult env = sg::ComputeEnvelope(m.pump, poses, eopt);
-  const double t_env = Seconds(t0);
+  const double t_env = Seconds(t0), c_env = CpuSeconds() - c0;
   t0 = std::chrono::steady_clock::now();
   sg::GapOptions gopt;
   sg::GapResult eg = sg::ComputeGap(env.mesh, m.shell, {sg::Pose{}}, gopt);
-  std::printf("envelope (alpha 4 mm, margin 2 mm, pose tolerance 1 mm): %.3f s, %zu representative poses (bound %.3f mm), "
+  std::printf("envelope (alpha 4 mm, margin 2 mm, pose tolerance 1 mm): %.3f s wall (%.3f s CPU), %zu representative poses (bound %.3f mm), "
               "offset %.3f mm, %zu triangles, measured offset %.3f..%.3f mm; envelope gap %.4f mm "
               "(= min gap - %.3f mm) in %.3f s\n",
-              t_env, env.representatives.size(), env.pose_tolerance_m * 1e3, env.offset_m * 1e3,
+              t_env, c_env, env.representatives.size(), env.pose_tolerance_m * 1e3, env.offset_m * 1e3,
               env.mesh.faces.size(), env.min_vertex_offset_m * 1e3, env.max_vertex_offset_m * 1e3,
               eg.min_gap_m * 1e3, (fast.min_gap_m - eg.min_gap_m) * 1e3, Seconds(t0));
-  std::printf("total envelope + gap: %.3f s\n", t_fast + t_env);
+  std::printf("total envelope + gap: %.3f s wall, %.3f s CPU\n", t_fast + t_env, c_fast + c_env);
 
   std::printf("\nscaling with mesh size (%d poses):\n", n_poses);
-  for (auto [res, naz] : {std::pair{0.008, 72}, std::pair{0.006, 100}, std::pair{0.004, 144}, std::pair{0.003, 200}}) {
+  for (auto [res, naz] : {std::pair{0.008, 72}, std::pair{0.004, 144}, std::pair{0.002, 288}}) {
     const Meshes mm = Make(res, naz);
     t0 = std::chrono::steady_clock::now();
+    c0 = CpuSeconds();
     sg::GapOptions o;
     o.tolerance_m = 1e-5;
     sg::GapResult r = sg::ComputeGap(mm.pump, mm.shell, poses, o);
-    std::printf("  pump %6zu tri, shell %6zu tri: %.3f s, %lld queries, min gap %.4f mm\n",
-                mm.pump.faces.size(), mm.shell.faces.size(), Seconds(t0), r.distance_queries,
-                r.min_gap_m * 1e3);
+    const double w = Seconds(t0), c = CpuSeconds() - c0;
+    o.shell_side = false;
+    t0 = std::chrono::steady_clock::now();
+    const double c1 = CpuSeconds();
+    sg::GapResult rp = sg::ComputeGap(mm.pump, mm.shell, poses, o);
+    std::printf("  pump %6zu tri, shell %6zu tri: both sides %.3f s wall / %.3f s CPU, %lld queries, "
+                "min gap %.4f mm; pump side only %.3f s wall / %.3f s CPU\n",
+                mm.pump.faces.size(), mm.shell.faces.size(), w, c, r.distance_queries,
+                r.min_gap_m * 1e3, Seconds(t0), CpuSeconds() - c1);
+    (void)rp;
   }
   std::printf("scaling with pose count (pump %zu tri, shell %zu tri):\n", m.pump.faces.size(), m.shell.faces.size());
-  for (int n : {2000, 8000, 20000}) {
+  for (int n : {2000, 8000, 32000}) {
     const auto p = sg::SyntheticEventPoses(n, 1.0, 3e-3, 3e-3, 2026);
     t0 = std::chrono::steady_clock::now();
+    c0 = CpuSeconds();
     sg::GapOptions o;
     o.tolerance_m = 1e-5;
     sg::GapResult r = sg::ComputeGap(m.pump, m.shell, p, o);
-    std::printf("  %6d poses: %.3f s, %lld queries, min gap %.4f mm\n", n, Seconds(t0), r.distance_queries,
-                r.min_gap_m * 1e3);
+    std::printf("  %6d poses: %.3f s wall / %.3f s CPU, %lld queries, min gap %.4f mm\n", n, Seconds(t0),
+                CpuSeconds() - c0, r.distance_queries, r.min_gap_m * 1e3);
   }
+  HouseholdEvent();
   return 0;
 }

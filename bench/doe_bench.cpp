@@ -3,11 +3,23 @@
 //   - Sobol' generation rate
 //   - Sobol' indices of the Ishigami function against the analytic values
 //   - runner throughput with fdatasync per row (1 thread and all threads)
+//   - the household case (no gap): a random LHS over cases/household-r600a/
+//     factors.csv, runs/s on 1 and 2 threads, parallel efficiency, and the
+//     sweep overhead per run = time per run in the runner (1 thread) minus the
+//     bare Simulate() time of the same runs (measured inside each run)
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
+//                  [household runs, default 2000; 0 = skip] [skip-micro]
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <mutex>
+#include <string>
+
+#include "study.h"
 
 #include "sprung/doe/factors.h"
 #include "sprung/doe/runner.h"
@@ -27,8 +39,124 @@ double Ishigami(const std::vector<double>& u) {
 }
 }  // namespace
 
+double CpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+std::vector<sprung::app::KeyValue> ToKeyValues(const ValueDesign& d,
+                                               const std::vector<FactorValue>& v) {
+  std::vector<sprung::app::KeyValue> out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    sprung::app::KeyValue kv;
+    kv.key = d.keys[i];
+    kv.unit = i < d.units.size() ? d.units[i] : "";
+    if (v[i].is_text()) kv.text = v[i].text;
+    else kv.value = v[i].value;
+    out.push_back(kv);
+  }
+  return out;
+}
+
+// The household sweep benchmark (issue 5): same evaluation as `sprung sweep`.
+void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs) {
+  namespace fs = std::filesystem;
+  const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
+  const sprung::app::CaseStudy study(case_dir, /*with_gap=*/false);
+  const std::vector<Factor> factors = ReadFactorSheet(case_dir / "factors.csv");
+  LhsOptions lo;
+  lo.runs = runs;
+  lo.dims = factors.size();
+  lo.seed = 1;
+  lo.criterion = LhsOptions::Criterion::kRandom;
+  const ValueDesign design = MapDesign(factors, LatinHypercube(lo));
+  const sprung::SimulationOptions sim = study.options();
+  std::printf("household-r600a LHS, %zu runs, %zu factors, no gap:\n", runs, factors.size());
+
+  // The evaluation of `sprung sweep` (CaseStudy::Run without gap = BuildWith
+  // + Simulate), with the bare Simulate() time of each run measured inside
+  // the same run (thread CPU time and wall time), so that the overhead
+  // (runner time per run - bare simulation time of the same runs) is not
+  // blurred by the load drifting between two separate passes.
+  struct Acc {
+    std::mutex m;
+    double sim_wall = 0, sim_cpu = 0, build_wall = 0, build_cpu = 0;
+  };
+  auto thread_cpu = [] {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+  };
+  Acc acc;
+  const EvaluateFn evaluate = [&](std::size_t, const std::vector<FactorValue>& values) {
+    RunResult rr;
+    const auto w0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu();
+    const auto model = study.BuildWith(ToKeyValues(design, values));
+    const auto w1 = std::chrono::steady_clock::now();
+    const double c1 = thread_cpu();
+    const sprung::SimulationResult r = sprung::Simulate(*model, sim);
+    const double c2 = thread_cpu();
+    const auto w2 = std::chrono::steady_clock::now();
+    {
+      std::lock_guard<std::mutex> lock(acc.m);
+      acc.build_wall += std::chrono::duration<double>(w1 - w0).count();
+      acc.build_cpu += c1 - c0;
+      acc.sim_wall += std::chrono::duration<double>(w2 - w1).count();
+      acc.sim_cpu += c2 - c1;
+    }
+    rr.status = r.ok ? "ok" : "failed";
+    rr.message = r.message;
+    for (const auto& n : study.response_names()) rr.responses.push_back({n, r.Get(n)});
+    return rr;
+  };
+  double rate[3] = {0, 0, 0};
+  struct Config {
+    std::size_t threads;
+    double sync_interval_s;
+    const char* what;
+  };
+  for (const Config& c : {Config{1, 0.0, "fdatasync every row (old default)"},
+                          Config{1, 1.0, "fdatasync every 1 s (default)"},
+                          Config{2, 1.0, "fdatasync every 1 s (default)"}}) {
+    fs::remove_all(dir);
+    RunnerOptions o;
+    o.table_path = dir / "household.csv";
+    o.response_names = study.response_names();
+    o.threads = c.threads;
+    o.sync_interval_s = c.sync_interval_s;
+    o.progress_to_stderr = false;
+    acc.sim_wall = acc.sim_cpu = acc.build_wall = acc.build_cpu = 0;
+    const double c0 = CpuSeconds();
+    const RunSummary s = RunSweep(design, evaluate, o);
+    const double cpu = CpuSeconds() - c0;
+    if (c.sync_interval_s > 0) rate[c.threads] = runs / s.elapsed_s;
+    std::printf("  runner, %zu thread(s), %s: %.3f s wall, %.3f s CPU, %.1f runs/s, %zu ok, %zu failed\n",
+                c.threads, c.what, s.elapsed_s, cpu, runs / s.elapsed_s, s.ok, s.failed);
+    if (c.threads == 1) {
+      const double n = static_cast<double>(runs);
+      const double run_wall = 1e3 * s.elapsed_s / n, run_cpu = 1e3 * cpu / n;
+      const double sim_wall = 1e3 * acc.sim_wall / n, sim_cpu = 1e3 * acc.sim_cpu / n;
+      std::printf("    per run: runner %.3f ms wall / %.3f ms CPU, bare Simulate() %.3f ms wall / %.3f ms "
+                  "CPU, of the difference model building (CaseStudy::BuildWith) %.3f ms wall / %.3f ms CPU\n",
+                  run_wall, run_cpu, sim_wall, sim_cpu, 1e3 * acc.build_wall / n, 1e3 * acc.build_cpu / n);
+      std::printf("    sweep overhead per run: %.3f ms wall = %.2f %% of the simulation, %.3f ms CPU = %.2f %%\n",
+                  run_wall - sim_wall, 100.0 * (run_wall - sim_wall) / sim_wall, run_cpu - sim_cpu,
+                  100.0 * (run_cpu - sim_cpu) / sim_cpu);
+    }
+  }
+  std::printf("  parallel efficiency on 2 threads: %.1f %% (rate(2) / (2 rate(1)))\n",
+              100.0 * rate[2] / (2.0 * rate[1]));
+  std::fflush(stdout);
+}
+
 int main(int argc, char** argv) {
   const std::filesystem::path dir = argc > 1 ? argv[1] : "/tmp/sprung_doe_bench";
+  const std::size_t household_runs = argc > 2 ? std::strtoul(argv[2], nullptr, 10) : 2000;
+  const bool micro = !(argc > 3 && std::string(argv[3]) == "skip-micro");
+  if (household_runs > 0) HouseholdSweep(dir, household_runs);
+  if (!micro) return 0;
   for (auto [n, d] :
        {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {
     LhsOptions o;

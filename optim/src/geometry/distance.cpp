@@ -161,6 +161,28 @@ struct MeshDistance::Impl {
     return found;
   }
 
+  void Within(const Eigen::Vector3d& p, double r2, std::vector<FaceDistance>* out) const {
+    if (nodes.empty()) return;
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& n = nodes[stack[--top]];
+      if (n.count > 0) {
+        for (int i = n.first; i < n.first + n.count; ++i) {
+          int r;
+          const Eigen::Vector3d c = ClosestOnTriangle(p, tris[i].a, tris[i].b, tris[i].c, &r);
+          const double d2 = (c - p).squaredNorm();
+          if (d2 < r2) out->push_back({std::sqrt(d2), c, tris[i].face});
+        }
+        continue;
+      }
+      const int l = n.first;
+      if (BoxDist2(nodes[l], p) < r2) stack[top++] = l;
+      if (BoxDist2(nodes[l + 1], p) < r2) stack[top++] = l + 1;
+    }
+  }
+
   double Sign(const Eigen::Vector3d& p, const Eigen::Vector3d& q, int tri, int region) const {
     const int f = tris[tri].face;
     const auto& fv = mesh.faces[f];
@@ -290,6 +312,20 @@ ClosestPoint MeshDistance::UnsignedWithinHint(const Eigen::Vector3d& p, double c
   out.face = impl_->tris[tri].face;
   out.distance = (p - q).norm();
   return out;
+}
+
+void MeshDistance::FacesWithin(const Eigen::Vector3d& p, double radius,
+                               std::vector<FaceDistance>* out) const {
+  out->clear();
+  if (!impl_ || !(radius > 0.0)) return;
+  impl_->Within(p, std::isinf(radius) ? radius : radius * radius, out);
+}
+
+FaceDistance MeshDistance::DistanceToFace(const Eigen::Vector3d& p, int face) const {
+  const auto& t = impl_->tris[impl_->face_to_tri[face]];
+  int r;
+  const Eigen::Vector3d c = Impl::ClosestOnTriangle(p, t.a, t.b, t.c, &r);
+  return {(c - p).norm(), c, face};
 }
 
 const TriMesh& MeshDistance::mesh() const {

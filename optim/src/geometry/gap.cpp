@@ -54,6 +54,14 @@ struct PoseNode {
   int lo, hi, ref;
   double a, b;
   int left = -1, right = -1;
+  // Quadratic motion model over the node (index parameter s = k - ref in
+  // [s_lo, s_hi]): T_k - T_ref = s t1 + s^2 t2 + e_k, R_k - R_ref = s r1 +
+  // s^2 r2 + E_k, |e_k| <= eps_t, ||E_k||_2 <= eps_r (exact maxima over the
+  // node's poses, so the bound is rigorous whatever the motion).
+  double s_lo = 0.0, s_hi = 0.0;
+  Eigen::Vector3d t1 = Eigen::Vector3d::Zero(), t2 = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d r1 = Eigen::Matrix3d::Zero(), r2 = Eigen::Matrix3d::Zero();
+  double eps_t = 0.0, eps_r = 0.0;
 };
 
 class PoseTree {
@@ -76,6 +84,35 @@ class PoseTree {
     // Safety factor for rounding in the bound itself.
     nodes_[id].a = a * (1.0 + 1e-12) + 1e-15;
     nodes_[id].b = b * (1.0 + 1e-12);
+    {
+      // Quadratic through the end poses and the reference pose.
+      PoseNode& n = nodes_[id];
+      n.s_lo = lo - ref;
+      n.s_hi = hi - ref;
+      const Eigen::Vector3d dt_lo = m_.trans[lo] - m_.trans[ref], dt_hi = m_.trans[hi] - m_.trans[ref];
+      const Eigen::Matrix3d dr_lo = m_.rot[lo] - m_.rot[ref], dr_hi = m_.rot[hi] - m_.rot[ref];
+      if (lo < ref && ref < hi) {
+        const double a = n.s_lo, b = n.s_hi, det = a * b * (b - a);
+        n.t1 = (dt_lo * b * b - dt_hi * a * a) / det;
+        n.t2 = (dt_hi * a - dt_lo * b) / det;
+        n.r1 = (dr_lo * b * b - dr_hi * a * a) / det;
+        n.r2 = (dr_hi * a - dr_lo * b) / det;
+      } else if (hi > ref) {
+        n.t1 = dt_hi / n.s_hi;
+        n.r1 = dr_hi / n.s_hi;
+      } else if (lo < ref) {
+        n.t1 = dt_lo / n.s_lo;
+        n.r1 = dr_lo / n.s_lo;
+      }
+      double et = 0.0, er = 0.0;
+      for (int k = lo; k <= hi; ++k) {
+        const double sk = k - ref, s2 = sk * sk;
+        et = std::max(et, (m_.trans[k] - m_.trans[ref] - sk * n.t1 - s2 * n.t2).norm());
+        er = std::max(er, MatrixNormBound(m_.rot[k] - m_.rot[ref] - sk * n.r1 - s2 * n.r2));
+      }
+      n.eps_t = et * (1.0 + 1e-12) + 1e-15;
+      n.eps_r = er * (1.0 + 1e-12) + 1e-15;
+    }
     if (lo <= ref - 1) {
       int l = Build(lo, ref - 1);
       nodes_[id].left = l;
@@ -124,8 +161,47 @@ VertexResult BruteVertex(const Motion& m, const GapFunction& g, const Eigen::Vec
   return r;
 }
 
+// Directional lower bound of a certified vertex (its gap never changes sign,
+// so gap = unsigned distance d = min_T d_T over the faces T). Each d_T is
+// convex, hence d_T(p_k) >= d_T(p_m) + n_T . (p_k - p_m), n_T the unit vector
+// from T's closest point to p_m, and with the node's quadratic motion model
+// p_k - p_m = s v1 + s^2 v2 + res (v1 = t1 + r1 y, v2 = t2 + r2 y,
+// |res| <= eps_t + eps_r |y|, s in [s_lo, s_hi]):
+// d_T(p_k) >= d_T + min_s (s n.v1 + s^2 n.v2) - eps. Near a local minimum of
+// the gap the vertex moves tangentially and curves away from the surface, so
+// this bound is much tighter than the Lipschitz one (d_T - rho), which is
+// also applied per face. Faces with d_T - rho >= best are >= best over the
+// node and are ignored. Returns +inf if no face can go below best.
+double DirectionalBound(const PoseNode& n, const Eigen::Vector3d& p, const Eigen::Vector3d& y,
+                        double radius, double rho, double best,
+                        const std::vector<FaceDistance>& faces) {
+  const Eigen::Vector3d v1 = n.t1 + n.r1 * y, v2 = n.t2 + n.r2 * y;
+  const double eps = n.eps_t + n.eps_r * radius;
+  double lb = kInf;
+  for (const FaceDistance& f : faces) {
+    if (f.distance - rho >= best) continue;
+    const Eigen::Vector3d u = (p - f.point) / f.distance;
+    const double b = u.dot(v1), c = u.dot(v2);
+    double q = std::min(n.s_lo * (b + n.s_lo * c), n.s_hi * (b + n.s_hi * c));
+    if (c > 0.0) {
+      const double s_star = -b / (2.0 * c);
+      if (s_star > n.s_lo && s_star < n.s_hi) q = std::min(q, -b * b / (4.0 * c));
+    }
+    lb = std::min(lb, std::max(f.distance + q - eps, f.distance - rho));
+  }
+  return lb;
+}
+
+// Range queries (directional bound) only for nodes with rho below this, m.
+constexpr double kDirectionalLimit = 3e-3;
+
+// Local candidate lists longer than this are not used (faces).
+constexpr std::size_t kLocalListLimit = 48;
+
 VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction& g,
                         const Eigen::Vector3d& x, double tol) {
+  thread_local std::vector<FaceDistance> faces;
+  const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
   const auto& nodes = tree.nodes();
   const double radius = (x - m.centre).norm();
@@ -138,6 +214,26 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   r.pose = root.ref;
   const bool certified = g_root > root.a + root.b * radius;  // never crosses the surface
   const double root_lb = g_root - (root.a + root.b * radius);
+  // Local candidate faces of a certified vertex: every face within
+  // g_root + 2 rho_root of the root point p_r, sorted by that distance. At any
+  // pose k, |p_k - p_r| <= rho_root, so the nearest face at p_k (distance <=
+  // g_root + rho_root) is in the list, and a face outside it is >= g_root +
+  // rho_root >= best at every pose: node evaluations scan this list (exact,
+  // same arithmetic as the hierarchy) instead of querying the hierarchy, and
+  // stop at the first face with d_r - |p_m - p_r| >= cutoff.
+  thread_local std::vector<FaceDistance> local;
+  local.clear();
+  const Eigen::Vector3d p_root = m.Apply(root.ref, x);
+  if (certified && !(root_lb >= r.best - tol)) {
+    const double rho_root = root.a + root.b * radius;
+    g.dist->FacesWithin(p_root, (g_root + 2.0 * rho_root) * (1.0 + 1e-12) + 1e-12, &local);
+    std::sort(local.begin(), local.end(), [](const FaceDistance& a, const FaceDistance& b) {
+      return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
+    });
+  }
+  // A long list (large motion or a vertex far from the surface) is slower to
+  // scan than the hierarchy: then range queries (FacesWithin) are used.
+  const bool use_local = local.size() <= kLocalListLimit;
   if (root_lb >= r.best - tol) {
     r.lower = std::min(r.best, root_lb);
     return r;
@@ -169,14 +265,59 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
     double v;
     ++r.queries;
     if (certified) {
-      // |gap| = unsigned distance; only needed if it is < best + rho.
-      ClosestPoint c = g.dist->UnsignedWithinHint(p, r.best + rho, hint);
-      if (c.face < 0) continue;  // gap >= best + rho: whole node >= best
-      v = c.distance;
-      hint = c.face;
-    } else {
-      v = g.Exact(p, &hint);
+      const double cutoff = r.best + rho;
+      const double delta = (p - p_root).norm() * (1.0 + 1e-12) + 1e-15;
+      if (use_local) {
+        faces.clear();
+        for (const FaceDistance& f : local) {
+          if (f.distance - delta >= cutoff) break;
+          FaceDistance e = g.dist->DistanceToFace(p, f.face);
+          if (e.distance < cutoff) faces.push_back(e);
+        }
+      } else if (rho <= kDirectionalLimit) {
+        g.dist->FacesWithin(p, cutoff, &faces);
+      } else {
+        // Large node: a range query would return many faces; the nearest
+        // face and the Lipschitz bound (v - rho) are cheaper.
+        ClosestPoint c = g.dist->UnsignedWithinHint(p, cutoff, hint);
+        if (c.face < 0) continue;  // gap >= best + rho: whole node >= best
+        v = c.distance;
+        hint = c.face;
+        if (v < r.best) {
+          r.best = v;
+          r.pose = n.ref;
+        }
+        const double lb = v - rho;
+        if (lb >= r.best - tol) {
+          r.lower = std::min(r.lower, lb);
+          continue;
+        }
+        push(lb, n.left);
+        push(lb, n.right);
+        continue;
+      }
+      if (faces.empty()) continue;  // gap >= best + rho: whole node >= best
+      int arg = 0;
+      for (int i = 1; i < static_cast<int>(faces.size()); ++i)
+        if (faces[i].distance < faces[arg].distance ||
+            (faces[i].distance == faces[arg].distance && faces[i].face < faces[arg].face))
+          arg = i;
+      v = faces[arg].distance;
+      hint = faces[arg].face;
+      if (v < r.best) {
+        r.best = v;
+        r.pose = n.ref;
+      }
+      const double lb = DirectionalBound(n, p, y, radius, rho, r.best, faces);
+      if (lb >= r.best - tol) {
+        r.lower = std::min(r.lower, lb);
+        continue;
+      }
+      push(lb, n.left);
+      push(lb, n.right);
+      continue;
     }
+    v = g.Exact(p, &hint);  // may cross the surface: signed query
     if (v < r.best) {
       r.best = v;
       r.pose = n.ref;
@@ -405,7 +546,8 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
   }
   GapResult res;
   const MeshDistance shell_dist(shell);
-  const MeshDistance pump_dist(pump);
+  // The pump hierarchy only serves the shell side.
+  const MeshDistance pump_dist = options.shell_side ? MeshDistance(pump) : MeshDistance();
   // Pump side: p_k = R_k x + t_k, centre = pump centroid (B).
   Motion pm;
   pm.centre = Eigen::Vector3d::Zero();

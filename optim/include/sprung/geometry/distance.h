@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -16,6 +17,13 @@ struct ClosestPoint {
   double distance = 0.0;        ///< m; signed: > 0 outside the mesh, < 0 inside
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< closest point on the surface, m
   int face = -1;                ///< face of the closest point, -1 if none within cutoff
+};
+
+/// One face near a query point (see MeshDistance::FacesWithin).
+struct FaceDistance {
+  double distance = 0.0;                            ///< unsigned, m
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< closest point on the face, m
+  int face = -1;
 };
 
 /// Immutable distance structure over a mesh; thread-safe queries.
@@ -38,6 +46,13 @@ class MeshDistance {
   /// Results are identical to the queries without hint.
   ClosestPoint SignedHint(const Eigen::Vector3d& p, int hint_face) const;
   ClosestPoint UnsignedWithinHint(const Eigen::Vector3d& p, double cutoff, int hint_face) const;
+
+  /// Every face whose unsigned distance to `p` is < `radius` (m), appended
+  /// to `out` (cleared first) in an unspecified but deterministic order.
+  void FacesWithin(const Eigen::Vector3d& p, double radius, std::vector<FaceDistance>* out) const;
+
+  /// Unsigned distance from `p` to face `face` (m) and the closest point.
+  FaceDistance DistanceToFace(const Eigen::Vector3d& p, int face) const;
 
   const TriMesh& mesh() const;
   bool empty() const { return impl_ == nullptr; }
