@@ -8,7 +8,12 @@ add_executable(sprung
   src/study.cpp
   src/gap_eval.cpp
   src/cmd_gap.cpp
-  src/cmd_bench.cpp)
+  src/cmd_bench.cpp
+  src/fit_case.cpp
+  src/cmd_calibrate.cpp
+  src/cmd_diagnose.cpp
+  src/cmd_optimize.cpp
+  src/optimize_problem.cpp)
 target_include_directories(sprung PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
-target_link_libraries(sprung PRIVATE sprung_engine sprung_doe sprung_geometry sprung_validate sprung_report CLI11::CLI11
-                      nlohmann_json::nlohmann_json sprung_warnings)
+target_link_libraries(sprung PRIVATE sprung_engine sprung_doe sprung_optim sprung_geometry sprung_validate sprung_report CLI11::CLI11
+                      nlohmann_json::nlohmann_json TBB::tbb sprung_warnings)

@@ -12,6 +12,7 @@ set(SPRUNG_GEOMETRY_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/envelope.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/export.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/meshgen.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/shell_model.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/cgal_pmp.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/cgal_wrap.cpp)
 add_library(sprung_geometry STATIC ${SPRUNG_GEOMETRY_SOURCES})

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "fit_case.h"
 #include "sprung/case_loader.h"
 #include "sprung/csv.h"
 #include "sprung/atomic_file.h"
@@ -57,40 +58,15 @@ struct ModelChannels {
 ModelChannels SimulateChannels(const CaseFile& file, double output_rate_hz,
                                SimulationResult* result_out = nullptr,
                                std::shared_ptr<const Model>* model_out = nullptr) {
+  // One implementation for compare, calibrate, diagnose (fit_case.cpp): the
+  // unit at rest before motor-on (pre-start samples), the sensor's high-pass.
   CaseSolverSettings solver;
-  const auto model = BuildModel(file, &solver);
-  SimulationOptions opt;
-  opt.integrator = solver.integrator;
-  opt.time_series = true;
-  opt.output_rate_hz = output_rate_hz;
-  SimulationResult r = Simulate(*model, opt);
-  if (!r.ok) throw SolverError("simulation failed: " + r.message);
+  (void)BuildModel(file, &solver);
+  BenchChannels b = SimulateBenchChannels(file, output_rate_hz, /*sensor_highpass=*/true,
+                                          solver.integrator.rtol, result_out, model_out);
   ModelChannels c;
-  const TimeSeries& ts = r.series;
-  // The unit is at rest in its static equilibrium before the motor is switched
-  // on: a pre-start segment of `pre_s` holds the t = 0 values (benches record
-  // a little before the trigger; the noise is estimated there).
-  const double pre_s = 0.2, dt = 1.0 / output_rate_hz;
-  const std::size_t n_pre = static_cast<std::size_t>(std::round(pre_s / dt));
-  for (std::size_t i = n_pre; i > 0; --i) c.t.push_back(-static_cast<double>(i) * dt);
-  for (double t : ts["t_s"]) c.t.push_back(t);
-  auto scaled = [&](const std::string& col, double f) {
-    const std::vector<double>& src = ts[col];
-    std::vector<double> v(n_pre, src.front() * f);
-    for (double x : src) v.push_back(x * f);
-    return v;
-  };
-  c.si["crank_angle_deg"] = scaled("theta_deg", kPi / 180);
-  c.si["crank_speed_rpm"] = scaled("crank_speed_rpm", kPi / 30);
-  if (ts.Find("gas.p_cyl_bar") >= 0) c.si["cylinder_pressure_bar"] = scaled("gas.p_cyl_bar", 1e5);
-  const double hp = model->sensor().highpass_hz;
-  for (char ax : {'x', 'y', 'z'}) {
-    const std::vector<double> sf = scaled(std::string("sensor_sf_") + ax + "_m_s2", 1.0);
-    c.si[std::string("acc_") + ax + "_ms2"] =
-        hp > 0 ? validate::HighPassFirstOrderAt(c.t, sf, hp) : sf;
-  }
-  if (result_out) *result_out = std::move(r);
-  if (model_out) *model_out = model;
+  c.t = std::move(b.t);
+  c.si = std::move(b.si);
   return c;
 }
 
@@ -118,8 +94,10 @@ int RunSynth(const SynthArgs& args, const GlobalOptions& global) {
   CaseFile file = CaseFile::Load(ResolveCasePath(args.case_path));
   const auto probe = BuildModel(file);
   const double fs = args.sample_rate_hz > 0 ? args.sample_rate_hz : probe->sensor().sample_rate_hz;
-  // Fine model grid: 4x the bench rate (the emulator samples it).
-  const ModelChannels mc = SimulateChannels(file, 4 * fs);
+  // Fine model grid: 4x the bench rate (the emulator samples it). The raw
+  // specific force goes in: EmulateBench applies the sensor high-pass itself
+  // (high-passing here too would filter twice).
+  const BenchChannels mc = SimulateBenchChannels(file, 4 * fs, /*sensor_highpass=*/false);
   validate::BenchOptions bo;
   bo.sample_rate_hz = fs;
   // File times t_file = t_true + offset; the file starts 0.1 s before the

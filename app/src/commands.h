@@ -78,11 +78,78 @@ struct CompareArgs {
 };
 int RunCompare(const CompareArgs& args, const GlobalOptions& global);
 
+struct CalibrateArgs {
+  std::filesystem::path case_path;
+  std::filesystem::path measured;
+  std::string keys;                 ///< "k1,k2[:low:high]" or a factor sheet (key, low, high, unit)
+  std::string channels;             ///< comma list; default acc_x/y/z_ms2, crank_speed_rpm
+  std::string windows;              ///< comma list of start, steady, stop; default all
+  std::string holdout = "none";     ///< none, blocks, or a window name
+  double rtol = 1e-7;               ///< integrator rtol of the fit (0 = the case's)
+  int max_evaluations = 80;
+  int max_iterations = 20;
+  bool no_align = false;
+  std::filesystem::path out_dir;    ///< default results/<case>/calibrate
+};
+int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global);
+
+struct DiagnoseArgs {
+  std::filesystem::path case_path;
+  std::filesystem::path measured;
+  std::string calibrate;            ///< calibration keys fitted jointly (as CalibrateArgs::keys)
+  std::string candidates;           ///< comma list of library names; default all
+  std::string channels;
+  std::string windows;
+  std::string holdout = "blocks";   ///< blocks, none, or a window name
+  double rtol = 1e-7;
+  int max_evaluations = 40;         ///< per candidate
+  int max_iterations = 25;
+  bool no_align = false;
+  std::filesystem::path out_dir;    ///< default results/<case>/diagnose
+};
+int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global);
+
 struct MergeArgs {
   std::vector<std::filesystem::path> parts;
   std::filesystem::path out;
 };
 int RunMerge(const MergeArgs& args, const GlobalOptions& global);
+
+struct OptimizeArgs {
+  std::filesystem::path case_path;
+  std::filesystem::path variables;     ///< variables sheet (CSV/XLSX): name, key, low, high, unit
+  std::filesystem::path shell;         ///< parametric shell TOML (default <case folder>/shell.toml)
+  std::filesystem::path out_dir;       ///< default results/<case>/optimize
+  std::filesystem::path checkpoint;    ///< default <out>/checkpoint.json
+  std::string objective = "volume";    ///< volume (L) or mass (kg)
+  std::string margin;                  ///< gap margin quantity, e.g. "3mm" (default: the case's)
+  std::string max_stress;              ///< MPa
+  std::string max_force;               ///< N
+  std::string freq_window;             ///< "lo:hi" Hz
+  bool no_stopper_contact = false;
+  bool gap_aggregate = false;          ///< one KS gap constraint instead of one per sector
+  std::string solver = "ipopt";        ///< ipopt or nlopt:<ALGORITHM>
+  double tol = 1e-6;
+  int max_iterations = 100;
+  int max_evaluations = 0;
+  double time_budget_s = 0.0;
+  double fd_step = 0.0;                ///< 0: automatic
+  double sim_rtol = 0.0;               ///< 0: automatic (1e-8 with suspension variables)
+  bool resume = false;
+  std::string pareto;                  ///< "", gap or force
+  int pareto_points = 5;
+  std::string pareto_range;            ///< "lo:hi" (mm for gap, N for force)
+  int select = 0;                      ///< design shown with its gap map (1-based; 0: middle of the front)
+  bool no_report = false;
+};
+int RunOptimize(const OptimizeArgs& args, const GlobalOptions& global);
+
+struct ParetoArgs {
+  std::filesystem::path table;         ///< DoE results table (results.csv)
+  std::string objectives;              ///< "a:min,b:max"
+  std::filesystem::path out_dir;       ///< default <table folder>/pareto
+};
+int RunPareto(const ParetoArgs& args, const GlobalOptions& global);
 
 /// Where a case's results go by default: results/<case name>.
 std::filesystem::path DefaultOutDir(const std::string& case_name);

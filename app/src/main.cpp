@@ -130,10 +130,83 @@ int main(int argc, char** argv) {
   compare->add_option("-o,--out", cp.out_dir, "Output folder (default results/<case>/compare)");
   compare->add_flag("--no-align", cp.no_align, "Do not shift the measurement by the trigger offset found");
 
+  CalibrateArgs cb;
+  auto* calibrate = cli.add_subcommand(
+      "calibrate", "Least-squares calibration of case keys against a test-bench measurement: "
+                   "estimates with confidence intervals, correlations, error before/after, the calibrated case");
+  calibrate->add_option("case", cb.case_path, "Case file or folder")->required();
+  calibrate->add_option("--measured", cb.measured, "Test-bench CSV (model.md section 9)")->required();
+  calibrate->add_option("--keys", cb.keys,
+                        "Case keys: k1,k2 (bounds half..twice the case value), k:low:high (case unit), "
+                        "or a factor sheet CSV/XLSX with key, low, high, unit")
+      ->required();
+  calibrate->add_option("--channels", cb.channels, "Channels, e.g. acc_x_ms2,acc_y_ms2 (default acc_x/y/z_ms2, crank_speed_rpm)");
+  calibrate->add_option("--windows", cb.windows, "Windows of start,steady,stop (default all)");
+  calibrate->add_option("--holdout", cb.holdout, "Held-out samples: none (default), blocks, or a window name");
+  calibrate->add_option("--rtol", cb.rtol, "Integrator rtol of the fit (default 1e-7; 0 = the case's)");
+  calibrate->add_option("--max-evaluations", cb.max_evaluations, "Simulations at most (default 80)");
+  calibrate->add_flag("--no-align", cb.no_align, "Do not shift the measurement by the trigger offset found");
+  calibrate->add_option("-o,--out", cb.out_dir, "Output folder (default results/<case>/calibrate)");
+
+  DiagnoseArgs dg;
+  auto* diagnose = cli.add_subcommand(
+      "diagnose", "Which effect is missing? Fits every candidate effect of the library (and placebos) "
+                  "to a measurement, ranks them (held-out error, AIC/BIC with n_eff) and gives a verdict");
+  diagnose->add_option("case", dg.case_path, "Case file or folder")->required();
+  diagnose->add_option("--measured", dg.measured, "Test-bench CSV (model.md section 9)")->required();
+  diagnose->add_option("--calibrate", dg.calibrate, "Calibration keys fitted jointly with each candidate (as calibrate --keys)");
+  diagnose->add_option("--candidates", dg.candidates, "Only these candidates (comma list; default the whole library)");
+  diagnose->add_option("--channels", dg.channels, "Channels (default acc_x/y/z_ms2, crank_speed_rpm)");
+  diagnose->add_option("--windows", dg.windows, "Windows of start,steady,stop (default all)");
+  diagnose->add_option("--holdout", dg.holdout, "Held-out samples: blocks (default: alternate 50 ms blocks), none, or a window name");
+  diagnose->add_option("--rtol", dg.rtol, "Integrator rtol of the fits (default 1e-7: the fits need smooth residuals)");
+  diagnose->add_option("--max-evaluations", dg.max_evaluations, "Simulations per candidate at most (default 40)");
+  diagnose->add_flag("--no-align", dg.no_align, "Do not shift the measurement by the trigger offset found");
+  diagnose->add_option("-o,--out", dg.out_dir, "Output folder (default results/<case>/diagnose)");
+
   MergeArgs mg;
   auto* merge = cli.add_subcommand("merge", "Merge the part tables of a sharded sweep into one");
   merge->add_option("parts", mg.parts, "Part tables (results.partIofN.csv)")->required();
   merge->add_option("-o,--out", mg.out, "Merged table")->required();
+
+  OptimizeArgs op;
+  auto* optimize = cli.add_subcommand(
+      "optimize", "Smallest parametric shell (volume or steel mass) and suspension design with a safe "
+                  "gap, stress, force, frequency and stopper constraints; Pareto sweeps");
+  optimize->add_option("case", op.case_path, "Case file or folder (needs [meshes])")->required();
+  optimize->add_option("--variables", op.variables,
+                       "Variables sheet (CSV/XLSX): name, key (case key or shell.<param>), low, high, unit")
+      ->required();
+  optimize->add_option("--shell", op.shell, "Parametric shell TOML (default <case folder>/shell.toml)");
+  optimize->add_option("--objective", op.objective, "volume (inner volume, L) or mass (steel, kg)");
+  optimize->add_option("--margin", op.margin, "Gap margin, e.g. 3mm (default: the case's safety_margin)");
+  optimize->add_option("--max-stress", op.max_stress, "Allowable peak spring shear stress, MPa");
+  optimize->add_option("--max-force", op.max_force, "Limit on the steady RMS force transmitted to the shell, N");
+  optimize->add_option("--freq-window", op.freq_window, "Suspension frequencies inside lo:hi, Hz");
+  optimize->add_flag("--no-stopper-contact", op.no_stopper_contact, "Require zero stopper force");
+  optimize->add_flag("--gap-aggregate", op.gap_aggregate, "One aggregate gap constraint instead of one per sector");
+  optimize->add_option("--solver", op.solver, "ipopt (default) or nlopt:<ALGORITHM>, e.g. nlopt:LN_COBYLA");
+  optimize->add_option("--tol", op.tol, "Convergence tolerance (default 1e-6)");
+  optimize->add_option("--max-iterations", op.max_iterations, "Iteration limit (default 100)");
+  optimize->add_option("--max-evaluations", op.max_evaluations, "NLopt evaluation limit (0: none)");
+  optimize->add_option("--time-budget", op.time_budget_s, "Wall-time budget, s: stops with the best feasible design");
+  optimize->add_option("--fd-step", op.fd_step, "Relative finite-difference step (default: automatic)");
+  optimize->add_option("--sim-rtol", op.sim_rtol, "Integrator rtol inside the loop (default 1e-8 with suspension variables)");
+  optimize->add_option("--checkpoint", op.checkpoint, "Checkpoint file (default <out>/checkpoint.json)");
+  optimize->add_flag("--resume", op.resume, "Resume from the checkpoint (same result as an uninterrupted run)");
+  optimize->add_option("--pareto", op.pareto, "Epsilon-constraint sweep: gap (margin vs size) or force (force vs size)");
+  optimize->add_option("--points", op.pareto_points, "Points of the Pareto sweep (default 5)");
+  optimize->add_option("--pareto-range", op.pareto_range, "lo:hi of the swept bound (mm or N)");
+  optimize->add_option("--select", op.select, "Sweep design shown with its gap map (1-based)");
+  optimize->add_option("-o,--out", op.out_dir, "Output folder (default results/<case>/optimize)");
+  optimize->add_flag("--no-report", op.no_report, "Skip the HTML report");
+
+  ParetoArgs pa;
+  auto* pareto = cli.add_subcommand("pareto", "Non-dominated set of a DoE results table");
+  pareto->add_option("table", pa.table, "Results table (results.csv of sprung sweep)")->required();
+  pareto->add_option("--objectives", pa.objectives, "Columns with sense, e.g. shell_force_rms_N:min,gap_min_mm:max")
+      ->required();
+  pareto->add_option("-o,--out", pa.out_dir, "Output folder (default <table folder>/pareto)");
 
   auto* effects = cli.add_subcommand("effects", "List the force elements and effects a case can use");
 
@@ -149,8 +222,12 @@ int main(int argc, char** argv) {
     if (*sweep) return RunSweep(sw, global);
     if (*merge) return RunMerge(mg, global);
     if (*gap) return RunGap(gp, global);
+    if (*optimize) return RunOptimize(op, global);
+    if (*pareto) return RunPareto(pa, global);
     if (*synth) return RunSynth(sy, global);
     if (*compare) return RunCompare(cp, global);
+    if (*calibrate) return RunCalibrate(cb, global);
+    if (*diagnose) return RunDiagnose(dg, global);
     if (*effects) {
       for (const auto& e : sprung::ElementRegistry::Builtin().entries())
         std::cout << e.section << ": " << e.description << "\n";

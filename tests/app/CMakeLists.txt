@@ -20,3 +20,22 @@ endif()
 sprung_add_test(NAME bad_input_tests SOURCES test_bad_inputs.cpp LIBS sprung_engine LABELS slow)
 target_compile_definitions(bad_input_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
 add_dependencies(bad_input_tests sprung)
+
+# `sprung optimize` / `sprung pareto`: the optimisation problem (app sources
+# linked in) against a brute-force grid, failed evaluations, CLI end to end, resume.
+if(TARGET sprung_optim AND TARGET sprung_geometry AND TARGET sprung_doe)
+  sprung_add_test(NAME optimize_tests
+                  SOURCES test_optimize.cpp ${SPRUNG_SOURCE_DIR}/app/src/optimize_problem.cpp
+                          ${SPRUNG_SOURCE_DIR}/app/src/study.cpp ${SPRUNG_SOURCE_DIR}/app/src/gap_eval.cpp
+                  LIBS sprung_engine sprung_doe sprung_optim sprung_geometry nlohmann_json::nlohmann_json)
+  target_include_directories(optimize_tests PRIVATE ${SPRUNG_SOURCE_DIR}/app/src)
+  target_compile_definitions(optimize_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
+  add_dependencies(optimize_tests sprung)
+endif()
+
+# Hidden-effect tests of `sprung diagnose` (synthetic bench data with an effect
+# switched on; the case without it) and the null case over five seeds.
+sprung_add_test(NAME hidden_effect_tests SOURCES test_hidden_effects.cpp
+                LIBS nlohmann_json::nlohmann_json LABELS slow)
+target_compile_definitions(hidden_effect_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
+add_dependencies(hidden_effect_tests sprung)

@@ -20,3 +20,9 @@ target_link_libraries(optim_kill_driver PRIVATE sprung_optim sprung_engine sprun
 sprung_add_test(NAME optim_kill_tests SOURCES test_kill_resume.cpp LIBS sprung_optim)
 target_compile_definitions(optim_kill_tests PRIVATE SPRUNG_KILL_DRIVER="$<TARGET_FILE:optim_kill_driver>")
 add_dependencies(optim_kill_tests optim_kill_driver)
+
+# Parametric shell: size, gradients and the smooth gap against the exact mesh gap.
+if(TARGET sprung_geometry)
+  file(GLOB SPRUNG_SHELL_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_shell*.cpp")
+  sprung_add_test(NAME shell_tests SOURCES ${SPRUNG_SHELL_TEST_SOURCES} LIBS sprung_geometry)
+endif()

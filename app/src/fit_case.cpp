@@ -1,0 +1,477 @@
+#include "fit_case.h"
+
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "sprung/case_loader.h"
+#include "sprung/doe/factors.h"
+#include "sprung/errors.h"
+#include "sprung/simulation.h"
+#include "sprung/units.h"
+#include "sprung/validate/align.h"
+#include "sprung/validate/signals.h"
+
+namespace sprung::app {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+std::string Num(double v, int p = 6) {
+  std::ostringstream os;
+  os.precision(p);
+  os << v;
+  return os.str();
+}
+
+std::string VecMm(const std::array<double, 3>& p) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "\"[" << p[0] * 1e3 << ", " << p[1] * 1e3 << ", " << p[2] * 1e3 << "] mm\"";
+  return os.str();
+}
+
+}  // namespace
+
+void FitSetupOptions::Validate() const {
+  for (const auto& w : windows)
+    if (w != "start" && w != "steady" && w != "stop")
+      throw InputError("--windows: '" + w + "' is not a window; expected start, steady, stop");
+  if (holdout != "blocks" && holdout != "none" && holdout != "start" && holdout != "steady" &&
+      holdout != "stop")
+    throw InputError("--holdout: '" + holdout + "'; expected blocks, none, start, steady or stop");
+  if (!(block_s > 0)) throw InputError("holdout block length must be > 0 s");
+  if (!(rtol >= 0 && rtol < 1e-2)) throw InputError("--rtol: expected 0 (case) or 1e-13..1e-2");
+  if (!(model_rate_factor >= 1)) throw InputError("model rate factor must be >= 1");
+}
+
+BenchChannels SimulateBenchChannels(const CaseFile& file, double rate_hz, bool sensor_highpass,
+                                    double rtol, SimulationResult* result_out,
+                                    std::shared_ptr<const Model>* model_out) {
+  CaseSolverSettings solver;
+  const auto model = BuildModel(file, &solver);
+  SimulationOptions opt;
+  opt.integrator = solver.integrator;
+  if (rtol > 0) opt.integrator.rtol = rtol;
+  opt.time_series = true;
+  opt.output_rate_hz = rate_hz;
+  SimulationResult r = Simulate(*model, opt);
+  if (!r.ok) throw SolverError("simulation failed: " + r.message);
+  BenchChannels c;
+  const TimeSeries& ts = r.series;
+  // At rest in the static equilibrium for 0.2 s before motor-on (as `compare`).
+  const double dt = 1.0 / rate_hz;
+  const std::size_t n_pre = static_cast<std::size_t>(std::round(0.2 / dt));
+  for (std::size_t i = n_pre; i > 0; --i) c.t.push_back(-static_cast<double>(i) * dt);
+  for (double t : ts["t_s"]) c.t.push_back(t);
+  auto scaled = [&](const std::string& col, double f) {
+    const std::vector<double>& src = ts[col];
+    std::vector<double> v(n_pre, src.front() * f);
+    for (double x : src) v.push_back(x * f);
+    return v;
+  };
+  c.si["crank_angle_deg"] = scaled("theta_deg", kPi / 180);
+  c.si["crank_speed_rpm"] = scaled("crank_speed_rpm", kPi / 30);
+  if (ts.Find("gas.p_cyl_bar") >= 0) c.si["cylinder_pressure_bar"] = scaled("gas.p_cyl_bar", 1e5);
+  // Before motor-on the accelerometer is at rest in the static equilibrium: it
+  // reads the specific force -g in block axes, R_eq^T (-g) (not the t = 0
+  // sample, which already holds the motor's reaction torque: the sensor sees
+  // that step at switch-on).
+  const Eigen::Vector3d phi = r.equilibrium.phi;
+  const double angle = phi.norm();
+  const Eigen::Matrix3d rot = angle > 0 ? Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix()
+                                        : Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d sf_rest = rot.transpose() * (-model->simulation().gravity);
+  const double hp = model->sensor().highpass_hz;
+  for (char ax : {'x', 'y', 'z'}) {
+    std::vector<double> sf = scaled(std::string("sensor_sf_") + ax + "_m_s2", 1.0);
+    if (r.equilibrium.ok)
+      std::fill(sf.begin(), sf.begin() + static_cast<long>(n_pre), sf_rest[ax - 'x']);
+    c.si[std::string("acc_") + ax + "_ms2"] =
+        sensor_highpass && hp > 0 ? validate::HighPassFirstOrderAt(c.t, sf, hp) : sf;
+  }
+  if (result_out) *result_out = std::move(r);
+  if (model_out) *model_out = model;
+  return c;
+}
+
+FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesystem::path& measured,
+                    const FitSetupOptions& o) {
+  o.Validate();
+  FitSetup s(ResolveCasePath(case_path));
+  s.measurement = validate::ReadMeasurement(measured);
+  const validate::Measurement& m = s.measurement;
+  // Compare like with like: the virtual accelerometer sits where the real one was.
+  if (m.accelerometer_position_m) {
+    s.base.Set("sensor.point", VecMm(*m.accelerometer_position_m), true);
+    s.notes.push_back("virtual sensor at the measurement's accelerometer_position_mm");
+  }
+  {
+    std::ostringstream os;
+    os.precision(17);
+    os << "\"" << m.accelerometer_highpass_hz << " Hz\"";
+    s.base.Set("sensor.highpass", os.str(), true);
+  }
+  const auto model = BuildModel(s.base);
+  s.case_name = model->name();
+  const auto& sim = model->simulation();
+  s.all_windows = {{"start", sim.t_on, sim.t_on + model->responses().start_window},
+                   {"steady", sim.t_off - model->responses().steady_window, sim.t_off},
+                   {"stop", sim.t_off, sim.t_end}};
+  const std::vector<std::string> wn =
+      o.windows.empty() ? std::vector<std::string>{"start", "steady", "stop"} : o.windows;
+  for (const auto& w : s.all_windows)
+    if (std::find(wn.begin(), wn.end(), w.name) != wn.end()) s.windows.push_back(w);
+  s.model_rate_hz = o.model_rate_factor * m.sample_rate_hz;
+  s.rtol = o.rtol;
+
+  // Channels.
+  if (o.channels.empty()) {
+    for (const char* c : {"acc_x_ms2", "acc_y_ms2", "acc_z_ms2", "crank_speed_rpm"})
+      if (m.Has(c)) s.channels.push_back(c);
+  } else {
+    for (const auto& c : o.channels) {
+      if (!validate::FindKnownColumn(c) || c == "time_s")
+        throw InputError("--channels: '" + c +
+                         "' is not a section 9 channel (crank_angle_deg, crank_speed_rpm, "
+                         "cylinder_pressure_bar, acc_x_ms2, acc_y_ms2, acc_z_ms2)");
+      (void)m.Channel(c);  // names the file and the channels present if absent
+      s.channels.push_back(c);
+    }
+  }
+  if (s.channels.empty())
+    throw InputError(measured.string() +
+                     ": none of acc_x_ms2, acc_y_ms2, acc_z_ms2, crank_speed_rpm "
+                     "is present; choose channels with --channels");
+
+  // Noise from the pre-start samples (t < 0).
+  const auto noise = validate::EstimateNoiseAll(m);
+  for (const auto& c : s.channels) {
+    const auto it = noise.find(c);
+    if (it == noise.end() || !it->second.ok || !(it->second.sd > 0))
+      throw InputError(measured.string() + ": cannot estimate the noise of " + c +
+                       " from the samples before motor-on (t < 0): " +
+                       (it == noise.end() ? std::string("no samples") : it->second.message) +
+                       "; the file needs at least 20 samples with t < 0 at rest");
+    s.noise[c] = it->second;
+  }
+
+  // Trigger offset on crank speed against the base model.
+  s.t = m.t;
+  const BenchChannels mc = SimulateBenchChannels(s.base, s.model_rate_hz, true, s.rtol);
+  if (o.align) {
+    std::string ch;
+    for (const char* c : {"crank_speed_rpm", "crank_angle_deg"})
+      if (m.Has(c)) {
+        ch = c;
+        break;
+      }
+    if (!ch.empty()) {
+      std::vector<double> a = validate::ResampleLinear(mc.t, mc.si.at(ch), m.t), b = m.Channel(ch);
+      for (std::size_t i = 0; i < a.size(); ++i)
+        if (!std::isfinite(a[i]) || !std::isfinite(b[i])) a[i] = b[i] = 0.0;
+      const validate::Alignment al = validate::EstimateOffset(a, b, m.sample_rate_hz);
+      if (al.ok) {
+        s.offset_s = al.offset_s;
+        s.t = validate::ShiftTime(m.t, al.offset_s);
+        s.alignment_note = "trigger offset " + Num(al.offset_s * 1e3, 4) + " ms found on " + ch +
+                           " (base model) and removed";
+      } else {
+        s.alignment_note = "no trigger offset applied: " + al.message;
+      }
+    }
+  } else {
+    s.alignment_note = "not aligned (--no-align)";
+  }
+
+  // Training / held-out samples per channel.
+  double n_over_tau = 0;
+  for (const auto& c : s.channels) {
+    const std::vector<double>& y = m.Channel(c);
+    std::vector<std::size_t> tr, ho;
+    for (const auto& w : s.windows) {
+      const auto [i0, i1] = validate::WindowIndices(s.t, w.t0_s, w.t1_s);
+      for (std::size_t i = i0; i < i1; ++i) {
+        if (!std::isfinite(y[i])) continue;
+        if (s.t[i] > sim.t_end - 1.0 / s.model_rate_hz || s.t[i] < -0.2)
+          continue;  // outside the model
+        // The switching instants themselves are ill-defined (the torque steps
+        // between two samples): one sample period either side is left out.
+        if (std::abs(s.t[i] - sim.t_on) < m.nominal_dt_s ||
+            std::abs(s.t[i] - sim.t_off) < m.nominal_dt_s)
+          continue;
+        bool hold = false;
+        if (o.holdout == "blocks")
+          hold = static_cast<long>(std::floor((s.t[i] - w.t0_s) / o.block_s)) % 2 == 1;
+        else if (o.holdout != "none")
+          hold = w.name == o.holdout;
+        (hold ? ho : tr).push_back(i);
+      }
+    }
+    // A sample in two overlapping windows counts once.
+    for (auto* v : {&tr, &ho}) {
+      std::sort(v->begin(), v->end());
+      v->erase(std::unique(v->begin(), v->end()), v->end());
+    }
+    std::vector<std::size_t> ho2;
+    std::set_difference(ho.begin(), ho.end(), tr.begin(), tr.end(), std::back_inserter(ho2));
+    s.n_train += tr.size();
+    s.n_holdout += ho2.size();
+    const auto& ne = s.noise.at(c);
+    n_over_tau += static_cast<double>(tr.size()) / std::max(1.0, ne.tau_int);
+    s.train.push_back(std::move(tr));
+    s.holdout.push_back(std::move(ho2));
+  }
+  if (s.n_train < 10)
+    throw InputError(measured.string() +
+                     ": fewer than 10 finite training samples in the chosen windows");
+  s.n_eff_ratio = std::clamp(n_over_tau / static_cast<double>(s.n_train), 1e-6, 1.0);
+  if (o.holdout == "none") s.notes.push_back("no held-out samples (--holdout none)");
+  s.notes.push_back(
+      "samples within one sample period of motor on and off are not fitted (the torque steps "
+      "there)");
+  return s;
+}
+
+Residuals EvaluateResiduals(const FitSetup& s, const CaseFile& file, bool keep_model) {
+  Residuals r;
+  try {
+    BenchChannels mc = SimulateBenchChannels(file, s.model_rate_hz, true, s.rtol);
+    for (std::size_t k = 0; k < s.channels.size(); ++k) {
+      const std::string& c = s.channels[k];
+      const auto it = mc.si.find(c);
+      if (it == mc.si.end()) {
+        r.message = "the model has no channel " + c;
+        return r;
+      }
+      const std::vector<double> mod = validate::InterpolateLinear(mc.t, it->second, s.t);
+      const std::vector<double>& y = s.measurement.Channel(c);
+      const double sd = s.noise.at(c).sd;
+      for (int part = 0; part < 2; ++part) {
+        const auto& idx = part == 0 ? s.train[k] : s.holdout[k];
+        auto& out = part == 0 ? r.train : r.holdout;
+        for (std::size_t i : idx) {
+          const double v = (mod[i] - y[i]) / sd;
+          if (!std::isfinite(v)) {
+            r.message = "the model does not cover t = " + Num(s.t[i]) + " s of " + c;
+            return r;
+          }
+          out.push_back(v);
+        }
+      }
+    }
+    if (keep_model) r.model = std::move(mc);
+    r.ok = true;
+  } catch (const std::exception& e) {
+    r.message = e.what();
+  }
+  return r;
+}
+
+std::vector<CalibrationKey> ParseCalibrationKeys(const std::string& spec, const CaseFile& base) {
+  std::vector<CalibrationKey> out;
+  auto current = [&](const std::string& key, std::string* unit) {
+    if (!base.Exists(key))
+      throw InputError(
+          base.path().string() + ": calibration key '" + key +
+          "' does not exist in the case (e.g. spring_law.axial.k, motor.torque_scale)");
+    const std::string text = base.Get(key);
+    Quantity q;
+    try {
+      q = ParseQuantity(text, "");  // dimensionless?
+      *unit = "";
+    } catch (const InputError&) {
+      // The unit as written in the case.
+      const auto sp = text.find_first_of(" \t");
+      if (sp == std::string::npos) throw;
+      *unit = text.substr(text.find_first_not_of(" \t", sp));
+      while (!unit->empty() && unit->front() == ']') unit->erase(0, 1);
+      q = ParseQuantity(text, *unit);
+    }
+    if (q.si_values.size() != 1)
+      throw InputError(base.path().string() + ": calibration key '" + key + "' = " + text +
+                       ": expected a scalar quantity (vectors cannot be calibrated as one key)");
+    return q.si_values[0];
+  };
+  const std::filesystem::path as_path(spec);
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(as_path, ec)) {
+    const auto factors = doe::ReadFactorSheet(as_path);
+    for (const auto& f : factors) {
+      CalibrationKey k;
+      k.key = f.key;
+      std::string case_unit;
+      const double v = current(f.key, &case_unit);
+      k.unit = f.unit.empty() ? case_unit : f.unit;
+      k.lower = f.unit.empty() ? f.low : ToSi(f.low, f.unit);
+      k.upper = f.unit.empty() ? f.high : ToSi(f.high, f.unit);
+      if (!(k.lower < k.upper))
+        throw InputError(as_path.string() + ": factor '" + f.name + "': low must be below high");
+      k.initial = std::clamp(v, k.lower, k.upper);
+      out.push_back(k);
+    }
+    return out;
+  }
+  std::stringstream ss(spec);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    item.erase(0, item.find_first_not_of(" \t"));
+    item.erase(item.find_last_not_of(" \t") + 1);
+    if (item.empty()) continue;
+    CalibrationKey k;
+    const auto c1 = item.find(':');
+    k.key = item.substr(0, c1);
+    const double v = current(k.key, &k.unit);
+    k.initial = v;
+    if (c1 == std::string::npos) {
+      if (!(v != 0))
+        throw InputError("--keys " + k.key +
+                         ": the case value is 0, so default bounds (half to "
+                         "twice the value) do not exist; write " +
+                         k.key + ":low:high");
+      k.lower = std::min(v / 2, 2 * v);
+      k.upper = std::max(v / 2, 2 * v);
+    } else {
+      const auto c2 = item.find(':', c1 + 1);
+      double lo, hi;
+      if (c2 == std::string::npos ||
+          !doe::ParseNumber(item.substr(c1 + 1, c2 - c1 - 1), false, &lo) ||
+          !doe::ParseNumber(item.substr(c2 + 1), false, &hi))
+        throw InputError("--keys '" + item + "': expected key:low:high with numbers in " +
+                         (k.unit.empty() ? std::string("the key's unit") : k.unit));
+      k.lower = k.unit.empty() ? lo : ToSi(lo, k.unit);
+      k.upper = k.unit.empty() ? hi : ToSi(hi, k.unit);
+      if (!(k.lower < k.upper)) throw InputError("--keys '" + item + "': low must be below high");
+      k.initial = std::clamp(v, k.lower, k.upper);
+    }
+    out.push_back(k);
+  }
+  if (out.empty()) throw InputError("--keys: no key given");
+  return out;
+}
+
+void ApplyCalibrationKeys(CaseFile& file, const std::vector<CalibrationKey>& keys,
+                          const std::vector<double>& x) {
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    std::ostringstream os;
+    os.precision(17);
+    if (keys[i].unit.empty()) {
+      os << x[i];
+      file.Set(keys[i].key, os.str());
+    } else {
+      file.SetQuantity(keys[i].key, FromSi(x[i], keys[i].unit), keys[i].unit);
+    }
+  }
+}
+
+FitOutcome FitCase(const FitSetup& s, const std::vector<validate::FitParameter>& params,
+                   const CaseEdit& edit, const validate::LeastSquaresOptions& options) {
+  FitOutcome out;
+  std::vector<std::string> failures;
+  validate::BatchResiduals batch = [&](const std::vector<std::vector<double>>& xs,
+                                       std::vector<std::vector<double>>* rs,
+                                       std::vector<char>* oks) {
+    std::vector<Residuals> res(xs.size());
+    tbb::parallel_for(std::size_t{0}, xs.size(), [&](std::size_t j) {
+      try {
+        CaseFile f = s.base;
+        edit(f, xs[j]);
+        res[j] = EvaluateResiduals(s, f);
+      } catch (const std::exception& e) {
+        res[j].ok = false;
+        res[j].message = e.what();
+      }
+    });
+    for (std::size_t j = 0; j < xs.size(); ++j) {
+      (*oks)[j] = res[j].ok;
+      (*rs)[j] = std::move(res[j].train);
+      if (!res[j].ok && failures.size() < 3) failures.push_back(res[j].message);
+    }
+  };
+  validate::LeastSquaresOptions lo = options;
+  lo.n_eff_ratio = s.n_eff_ratio;
+  out.fit = validate::FitLeastSquares(params, batch, lo);
+  // Held-out error and NRMSE at the start and at the optimum.
+  Residuals ends[2];
+  tbb::parallel_for(0, 2, [&](int k) {
+    try {
+      CaseFile f = s.base;
+      edit(f, k == 0 ? out.fit.x_initial : out.fit.x);
+      ends[k] = EvaluateResiduals(s, f, true);
+    } catch (const std::exception& e) {
+      ends[k].ok = false;
+      ends[k].message = e.what();
+    }
+  });
+  for (int k = 0; k < 2; ++k) {
+    const Residuals& r = ends[k];
+    double c2 = 0, nrmse = 0;
+    for (double v : r.holdout) c2 += v * v;
+    if (r.ok) {
+      int n = 0;
+      for (const auto& m : WindowMetrics(s, r.model))
+        if (std::isfinite(m.nrmse_range)) nrmse += m.nrmse_range, ++n;
+      if (n) nrmse /= n;
+    }
+    (k == 0 ? out.chi2_holdout_initial : out.chi2_holdout) = r.ok ? c2 : HUGE_VAL;
+    (k == 0 ? out.mean_nrmse_initial : out.mean_nrmse) = r.ok ? nrmse : NAN;
+  }
+  out.message = out.fit.message;
+  for (const auto& f : failures) out.message += "; failed evaluation: " + f;
+  return out;
+}
+
+std::vector<std::string> SplitCommaList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    item.erase(0, item.find_first_not_of(" \t"));
+    item.erase(item.find_last_not_of(" \t") + 1);
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+void AbsolutizeDataPaths(CaseFile& file, const std::filesystem::path& case_file) {
+  const auto dir = std::filesystem::absolute(case_file).parent_path();
+  std::vector<std::string> keys = {"gas.map",
+                                   "gas.file",
+                                   "motor.file",
+                                   "drive.file",
+                                   "meshes.pump_unit",
+                                   "meshes.shell",
+                                   "spring_law.axial.file",
+                                   "spring_law.lateral.file"};
+  for (int i = 0; i < 32; ++i) {
+    const std::string sp = "spring[" + std::to_string(i) + "]";
+    if (!file.Exists(sp + ".point")) break;
+    keys.push_back(sp + ".axial.file");
+    keys.push_back(sp + ".lateral.file");
+  }
+  for (const auto& k : keys) {
+    if (!file.Exists(k)) continue;
+    const std::filesystem::path p(file.Get(k));
+    if (p.is_relative()) file.SetString(k, (dir / p).lexically_normal().string());
+  }
+}
+
+std::vector<validate::ChannelMetrics> WindowMetrics(const FitSetup& s, const BenchChannels& model) {
+  std::vector<validate::ChannelMetrics> out;
+  validate::MetricOptions mo;
+  mo.iso_rating = false;  // the O(N^2) phase search is not needed here
+  for (const auto& c : s.channels) {
+    const auto mod = validate::InterpolateLinear(model.t, model.si.at(c), s.t);
+    auto ms =
+        validate::CompareChannelWindows(c, s.t, mod, s.measurement.Channel(c), s.all_windows, mo);
+    out.insert(out.end(), ms.begin(), ms.end());
+  }
+  return out;
+}
+
+}  // namespace sprung::app
