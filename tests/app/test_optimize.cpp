@@ -3,6 +3,11 @@
 // smooth gap against the exact mesh gap at the optimum, failed evaluations,
 // the CLI end to end and resume after an interrupted run.
 #include <gtest/gtest.h>
+#include <chrono>
+#include <thread>
+#include <unistd.h>
+#include <sys/wait.h>
+#include <signal.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -179,6 +184,48 @@ TEST(Optimize, CliEndToEndAndResume) {
     EXPECT_EQ(k["optimum"]["variables"][i]["value"].get<double>(),
               j["optimum"]["variables"][i]["value"].get<double>());
   EXPECT_EQ(k["objective"]["value"].get<double>(), j["objective"]["value"].get<double>());
+
+  // Killed with SIGKILL when its checkpoint holds 15, then 35 evaluations
+  // (progress points, independent of the machine's speed), resumed each time:
+  // the same optimum, bit for bit; no file is ever left half-written.
+  const fs::path kdir = dir / "killed";
+  const std::string kcmd = std::string(SPRUNG_CLI) + " optimize " + common + " --no-report -o " +
+                           kdir.string();
+  int landed = 0;
+  for (int k_eval : {15, 35}) {
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const std::string c = "exec " + kcmd + (k_eval == 15 ? "" : " --resume") + " > /dev/null 2>&1";
+      execl("/bin/sh", "sh", "-c", c.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    bool killed = false, finished = false;
+    for (int waited_ms = 0; waited_ms < 300000 && !killed && !finished; waited_ms += 5) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      int status = 0;
+      if (waitpid(pid, &status, WNOHANG) == pid) finished = true;
+      else if (fs::exists(kdir / "checkpoint.json") &&
+               ReadJson(kdir / "checkpoint.json")["evaluations"].size() >= static_cast<std::size_t>(k_eval)) {
+        kill(pid, SIGKILL);
+        waitpid(pid, &status, 0);
+        killed = WIFSIGNALED(status);
+      }
+    }
+    if (killed) ++landed;
+    EXPECT_NO_THROW(ReadJson(kdir / "checkpoint.json")) << "torn checkpoint";
+    if (fs::exists(kdir / "optimum.json")) {
+      EXPECT_NO_THROW(ReadJson(kdir / "optimum.json")) << "torn optimum.json";
+    }
+  }
+  EXPECT_EQ(landed, 2) << "the kills did not land before the run finished";
+  ASSERT_EQ(RunCli("optimize " + common + " --no-report --resume -o " + kdir.string()), 0);
+  const auto r = ReadJson(kdir / "optimum.json");
+  EXPECT_GT(r["counts"]["replayed"].get<int>(), 15);
+  for (int i = 0; i < 2; ++i)
+    EXPECT_EQ(r["optimum"]["variables"][i]["value"].get<double>(),
+              j["optimum"]["variables"][i]["value"].get<double>());
+  EXPECT_EQ(r["objective"]["value"].get<double>(), j["objective"]["value"].get<double>());
   fs::remove_all(dir);
 }
 
