@@ -16,5 +16,12 @@ if(MPI_C_FOUND AND TARGET sprung_doe)
              COMMAND ${MPIEXEC_EXECUTABLE} -np 2 --allow-run-as-root --oversubscribe
                      $<TARGET_FILE:doe_mpi_check> "${CMAKE_CURRENT_BINARY_DIR}/mpi_np2")
     set_tests_properties(doe_mpi_np2 PROPERTIES LABELS "fast" TIMEOUT 120)
+    if(SPRUNG_SANITIZE)
+      # OpenMPI's dlopen'ed MCA components leak at MPI_Finalize (frames in
+      # libmpi and "<unknown module>", none in sprung): leak checking off for
+      # this one test; address and UB errors are still fatal.
+      set_tests_properties(doe_mpi_np2 PROPERTIES ENVIRONMENT
+        "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+    endif()
   endif()
 endif()
