@@ -52,6 +52,14 @@ TEST_P(BadInput, IsRefusedWithOneLineNamingTheFile) {
   else if (e.command == "compare")
     args = "compare " + src + "/cases/compact-3spring --measured " + dir + e.file + " -q -o " + out.string();
   else if (e.command == "gap") args = "gap " + dir + e.file + " -q -o " + out.string();
+  else if (e.command == "optimize")
+    args = "optimize " + src + "/cases/household-r600a-optim --variables " + dir + e.file +
+           " --no-report -q -o " + out.string();
+  else if (e.command == "calibrate")
+    args = "calibrate " + src + "/cases/compact-3spring --measured " + dir + e.file +
+           " --keys spring_law.axial.k -q -o " + out.string();
+  else if (e.command == "diagnose")
+    args = "diagnose " + src + "/cases/compact-3spring --measured " + dir + e.file + " -q -o " + out.string();
   ASSERT_FALSE(args.empty()) << e.command;
   const fs::path err = out.string() + ".err";
   const std::string cmd =
@@ -72,7 +80,7 @@ TEST_P(BadInput, IsRefusedWithOneLineNamingTheFile) {
 
 INSTANTIATE_TEST_SUITE_P(Catalogue, BadInput, ::testing::ValuesIn(Catalogue()),
                          [](const ::testing::TestParamInfo<Entry>& info) {
-                           std::string n = info.param.file;
+                           std::string n = info.param.command + "_" + info.param.file;
                            for (char& c : n)
                              if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
                            return n;
