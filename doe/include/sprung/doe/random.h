@@ -7,6 +7,8 @@
 // seed gives the same stream on every platform.
 #pragma once
 
+#include "sprung/normal_distribution.h"
+
 #include <cstdint>
 #include <vector>
 
@@ -39,11 +41,8 @@ class Xoshiro256 {
   std::uint64_t s_[4];
 };
 
-/// Standard normal CDF Phi(x).
-double NormalCdf(double x);
-/// Inverse standard normal CDF for p in (0,1) (Acklam's rational approximation
-/// refined by one Halley step; relative error below 1e-13). p <= 0 gives
-/// -infinity, p >= 1 gives +infinity.
-double NormalQuantile(double p);
+/// Standard normal CDF and quantile (sprung/normal_distribution.h).
+using ::sprung::NormalCdf;
+using ::sprung::NormalQuantile;
 
 }  // namespace sprung::doe

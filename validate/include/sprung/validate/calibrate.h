@@ -10,6 +10,8 @@
 // covariance is inflated by n / n_eff (see FitLeastSquares).
 #pragma once
 
+#include "sprung/normal_distribution.h"
+
 #include <Eigen/Core>
 #include <cstddef>
 #include <functional>
@@ -100,7 +102,7 @@ void FillFitStatistics(const Eigen::MatrixXd& jacobian, const LeastSquaresOption
 /// Cornish-Fisher expansion about the normal quantile (error < 1e-3 for dof >= 3).
 double StudentTQuantile(double q, double dof);
 
-/// Standard normal quantile (Acklam's rational approximation, |error| < 1.2e-9).
-double NormalQuantile(double p);
+/// Standard normal quantile (sprung/normal_distribution.h).
+using ::sprung::NormalQuantile;
 
 }  // namespace sprung::validate
