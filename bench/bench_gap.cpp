@@ -26,6 +26,7 @@
 #include "sprung/case_file.h"
 #include "sprung/case_loader.h"
 #include "sprung/simulation.h"
+#include "sprung/geometry/distance.h"
 #include "sprung/geometry/envelope.h"
 #include "sprung/geometry/gap.h"
 #include "sprung/geometry/meshgen.h"
@@ -97,6 +98,74 @@ void HouseholdEvent(bool gap_only = false) {
                   double(r.distance_queries) / double(pump.vertices.size() + (both ? shell.vertices.size() : 0)),
                   r.min_gap_m * 1e3, r.min_time_s);
     }
+  }
+  double study_c = 0.0;
+  {
+    // What a study run computes (CaseStudy::Run): pump side, 0.01 mm within
+    // 3 mm of the minimum, 0.1 mm elsewhere, the global minimum exact.
+    sg::GapOptions o;
+    o.shell_side = false;
+    o.tolerance_m = 1e-5;
+    o.far_tolerance_m = 1e-4;
+    auto t0 = std::chrono::steady_clock::now();
+    const double c0 = CpuSeconds();
+    const sg::GapResult r = sg::ComputeGap(pump, shell, poses, o);
+    study_c = CpuSeconds() - c0;
+    std::printf("  gap as a study runs it (pump side, 0.01 mm within 3 mm of the minimum, 0.1 mm elsewhere): "
+                "%.3f s wall, %.3f s CPU, %lld queries, min gap %.4f mm\n",
+                Seconds(t0), CpuSeconds() - c0, r.distance_queries, r.min_gap_m * 1e3);
+  }
+  {
+    // Fast envelope (per-vertex extrusion), without and with the 3 mm margin,
+    // as `sprung gap` computes them; then its containment of the sweep,
+    // measured part by part (the pump mesh is a set of overlapping closed
+    // parts): signed distance of every moved vertex, every 4th pose, to its
+    // own part of the envelope (> 0: outside).
+    double total_c = 0.0;
+    sg::EnvelopeResult env;
+    for (double margin : {0.0, 3e-3}) {
+      sg::EnvelopeOptions eo;
+      eo.margin_m = margin;
+      auto t0 = std::chrono::steady_clock::now();
+      const double c0 = CpuSeconds();
+      sg::EnvelopeResult e = sg::ComputeEnvelope(pump, poses, eo);
+      const double c = CpuSeconds() - c0;
+      total_c += c;
+      std::printf("  envelope (extrude, margin %.0f mm): %.3f s wall, %.3f s CPU, %zu representative poses "
+                  "(bound %.4f mm), outward displacement %.3f..%.3f mm\n",
+                  margin * 1e3, Seconds(t0), c, e.representatives.size(), e.pose_tolerance_m * 1e3,
+                  e.min_vertex_offset_m * 1e3, e.max_vertex_offset_m * 1e3);
+      if (margin == 0.0) env = std::move(e);
+    }
+    std::vector<char> all(pump.vertices.size(), 1);
+    int parts = 0;
+    const std::vector<int> part = sg::ConnectedVertexRegions(pump, all, &parts);
+    double worst = -1e300;
+    long long outside = 0, checked = 0;
+    for (int c = 0; c < parts; ++c) {
+      sg::TriMesh sub;
+      std::vector<int> map(pump.vertices.size(), -1);
+      for (std::size_t i = 0; i < pump.vertices.size(); ++i)
+        if (part[i] == c) {
+          map[i] = static_cast<int>(sub.vertices.size());
+          sub.vertices.push_back(env.mesh.vertices[i]);
+        }
+      for (const auto& f : pump.faces)
+        if (part[f[0]] == c) sub.faces.push_back({map[f[0]], map[f[1]], map[f[2]]});
+      const sg::MeshDistance d(sub);
+      for (std::size_t k = 0; k < poses.size(); k += 4)
+        for (std::size_t i = 0; i < pump.vertices.size(); ++i) {
+          if (part[i] != c) continue;
+          const double s = d.Signed(poses[k].rotation * pump.vertices[i] + poses[k].translation).distance;
+          worst = std::max(worst, s);
+          outside += s > 1e-6;
+          ++checked;
+        }
+    }
+    std::printf("  envelope containment (%d parts, %lld moved vertices checked): largest excursion outside "
+                "%.4f mm, %lld vertices more than 0.001 mm outside\n",
+                parts, checked, worst * 1e3, outside);
+    std::printf("  study gap + both envelopes: %.3f s CPU\n", study_c + total_c);
   }
   if (gap_only) return;
   {

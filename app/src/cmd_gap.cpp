@@ -61,6 +61,8 @@ int RunGap(const GapArgs& args, const GlobalOptions& global) {
   const double t_gap = Since(t0);
   t0 = Clock::now();
   geometry::EnvelopeOptions eo;
+  eo.method = args.envelope == "wrap" ? geometry::EnvelopeMethod::kAlphaWrap
+                                      : geometry::EnvelopeMethod::kExtrude;
   const geometry::EnvelopeResult env = geometry::ComputeEnvelope(meshes->pump, poses, eo);
   eo.margin_m = meshes->safety_margin_m;
   const geometry::EnvelopeResult env_off =
@@ -95,7 +97,8 @@ int RunGap(const GapArgs& args, const GlobalOptions& global) {
     j["regions"].push_back({{"name", r.name}, {"min_gap_mm", r.min_gap_m * 1e3},
                             {"time_s", r.time_s}, {"vertices", r.vertex_count}});
   j["timing_s"] = {{"gap", t_gap}, {"envelopes", t_env}, {"simulation", sim.wall_time_s}};
-  j["envelope"] = {{"representative_poses", env.representatives.size()},
+  j["envelope"] = {{"method", args.envelope},
+                   {"representative_poses", env.representatives.size()},
                    {"pose_tolerance_mm", env.pose_tolerance_m * 1e3},
                    {"offset_mm", env.offset_m * 1e3}};
   report::WriteJson(out / "gap.json", j);

@@ -55,6 +55,7 @@ struct GapArgs {
   std::filesystem::path case_path;
   std::filesystem::path out_dir;  ///< default results/<case>/gap
   bool brute_force = false;       ///< every pose and vertex (reference), not the fast path
+  std::string envelope = "extrude";  ///< envelope method: "extrude" or "wrap" (CGAL alpha wrap)
 };
 int RunGap(const GapArgs& args, const GlobalOptions& global);
 

@@ -1,4 +1,5 @@
-// Movement envelope: pose reduction bound, alpha-wrap envelope and its gap.
+// Movement envelope: pose reduction bound, extruded and alpha-wrap envelopes,
+// their containment of the sweep and their gap.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -6,6 +7,7 @@
 
 #include <Eigen/Geometry>
 
+#include "sprung/errors.h"
 #include "sprung/geometry/distance.h"
 #include "sprung/geometry/envelope.h"
 #include "sprung/geometry/gap.h"
@@ -40,6 +42,7 @@ TEST(GeometryEnvelope, TranslatingBoxEnvelopeContainsSweepAndHasOffsetGap) {
     poses.push_back(p);
   }
   sg::EnvelopeOptions opt;
+  opt.method = sg::EnvelopeMethod::kAlphaWrap;
   opt.alpha_m = 0.004;
   opt.margin_m = 0.002;
   sg::EnvelopeResult env = sg::ComputeEnvelope(pump, poses, opt);
@@ -72,12 +75,13 @@ TEST(GeometryEnvelope, TranslatingBoxEnvelopeContainsSweepAndHasOffsetGap) {
   EXPECT_LE(env.min_vertex_offset_m, env.max_vertex_offset_m);
 }
 
-TEST(GeometryEnvelope, HouseholdEnvelopeIsClosed) {
+TEST(GeometryEnvelope, HouseholdAlphaWrapEnvelopeIsClosed) {
   sg::PumpUnitParams pp;
   pp.resolution_m = 0.01;
   const sg::TriMesh pump = sg::GeneratePumpUnit(pp);
   const auto poses = sg::SyntheticEventPoses(300, 1.0, 2e-3, 2e-3, 5);
   sg::EnvelopeOptions opt;
+  opt.method = sg::EnvelopeMethod::kAlphaWrap;
   opt.alpha_m = 0.006;
   opt.pose_tolerance_m = 1e-3;
   sg::EnvelopeResult env = sg::ComputeEnvelope(pump, poses, opt);
@@ -85,4 +89,124 @@ TEST(GeometryEnvelope, HouseholdEnvelopeIsClosed) {
   EXPECT_TRUE(c.ok()) << (c.problems.empty() ? "" : c.problems[0]);
   EXPECT_GT(c.volume_m3, sg::SignedVolume(pump));
   EXPECT_GE(env.min_vertex_offset_m, 0.0);
+}
+
+namespace {
+
+std::vector<sg::Pose> TranslatingPoses() {
+  std::vector<sg::Pose> poses;
+  for (int k = 0; k <= 200; ++k) {
+    sg::Pose p;
+    p.time_s = k * 1e-3;
+    p.translation = Vector3d(0.01 * k / 200.0, 0.002 * std::sin(0.05 * k), 0);
+    poses.push_back(p);
+  }
+  return poses;
+}
+
+// Largest signed distance (m, > 0 outside) of a moved pump vertex to its own
+// closed part of the envelope (the generated pump unit is a set of
+// overlapping closed parts; the extruded envelope has the same connectivity).
+double WorstExcursion(const sg::TriMesh& pump, const sg::TriMesh& env,
+                      const std::vector<sg::Pose>& poses) {
+  std::vector<char> all(pump.vertices.size(), 1);
+  int parts = 0;
+  const std::vector<int> part = sg::ConnectedVertexRegions(pump, all, &parts);
+  double worst = -1e300;
+  for (int c = 0; c < parts; ++c) {
+    sg::TriMesh sub;
+    std::vector<int> map(pump.vertices.size(), -1);
+    for (std::size_t i = 0; i < pump.vertices.size(); ++i) {
+      if (part[i] != c) continue;
+      map[i] = static_cast<int>(sub.vertices.size());
+      sub.vertices.push_back(env.vertices[i]);
+    }
+    for (const auto& f : pump.faces)
+      if (part[f[0]] == c) sub.faces.push_back({map[f[0]], map[f[1]], map[f[2]]});
+    const sg::MeshDistance d(sub);
+    for (const auto& p : poses)
+      for (std::size_t i = 0; i < pump.vertices.size(); ++i)
+        if (part[i] == c)
+          worst = std::max(worst, d.Signed(p.rotation * pump.vertices[i] + p.translation).distance);
+  }
+  return worst;
+}
+
+}  // namespace
+
+// A translating box: the extruded envelope is exactly the bounding box of the
+// sweep grown by margin + pose bound, and its gap is the swept gap minus that.
+TEST(GeometryEnvelope, ExtrudedEnvelopeOfTranslatingBoxIsItsSweepBox) {
+  const sg::TriMesh pump = sg::MakeBox(Vector3d(-0.05, -0.03, -0.03), Vector3d(0.05, 0.03, 0.03), 0.01);
+  const sg::TriMesh shell = sg::MakeBox(Vector3d(-0.1, -0.1, -0.1), Vector3d(0.1, 0.1, 0.1), 0.02);
+  const auto poses = TranslatingPoses();
+  double ymax = 0.0, ymin = 0.0;
+  for (const auto& p : poses) {
+    ymax = std::max(ymax, p.translation.y());
+    ymin = std::min(ymin, p.translation.y());
+  }
+  sg::EnvelopeOptions opt;
+  opt.margin_m = 0.002;
+  const sg::EnvelopeResult env = sg::ComputeEnvelope(pump, poses, opt);
+  EXPECT_EQ(env.mesh.faces, pump.faces);
+  EXPECT_LE(env.pose_tolerance_m, opt.extrude_pose_tolerance_m);
+  EXPECT_NEAR(env.offset_m, 0.002 + env.pose_tolerance_m, 1e-15);
+  const sg::MeshCheck c = sg::CheckMesh(env.mesh, "envelope");
+  EXPECT_TRUE(c.ok()) << (c.problems.empty() ? "" : c.problems[0]);
+  const double off = env.offset_m;
+  const sg::Box3 b = sg::BoundingBox(env.mesh);
+  EXPECT_NEAR(b.max.x(), 0.06 + off, 1e-12);
+  EXPECT_NEAR(b.min.x(), -0.05 - off, 1e-12);
+  EXPECT_NEAR(b.max.y(), 0.03 + ymax + off, 1e-12);
+  EXPECT_NEAR(b.min.y(), -0.03 + ymin - off, 1e-12);
+  EXPECT_NEAR(b.max.z(), 0.03 + off, 1e-12);
+  // The volume is that of the box: every vertex sits on the grown box.
+  const double vol = (0.11 + 2 * off) * (0.06 + ymax - ymin + 2 * off) * (0.06 + 2 * off);
+  EXPECT_NEAR(c.volume_m3, vol, 1e-12);
+  // Every swept vertex is inside by at least the offset.
+  EXPECT_LE(WorstExcursion(pump, env.mesh, poses), -off + 1e-12);
+  const sg::GapResult swept = sg::ComputeGap(pump, shell, poses);
+  const sg::GapResult eg = sg::ComputeGap(env.mesh, shell, {sg::Pose{}});
+  EXPECT_NEAR(swept.min_gap_m, 0.04, 1e-12);
+  EXPECT_NEAR(eg.min_gap_m, swept.min_gap_m - off, 1e-12);
+}
+
+// The generated household pump unit (cylinders, boxes, stoppers) rocking and
+// translating: every moved vertex of every pose lies inside its part of the
+// extruded envelope, without margin and with it (by the margin).
+TEST(GeometryEnvelope, ExtrudedHouseholdEnvelopeContainsTheSweep) {
+  sg::PumpUnitParams pp;
+  pp.resolution_m = 0.01;
+  const sg::TriMesh pump = sg::GeneratePumpUnit(pp);
+  const auto poses = sg::SyntheticEventPoses(300, 1.0, 2e-3, 3e-3, 5);
+  for (double margin : {0.0, 3e-3}) {
+    sg::EnvelopeOptions opt;
+    opt.margin_m = margin;
+    const sg::EnvelopeResult env = sg::ComputeEnvelope(pump, poses, opt);
+    const sg::MeshCheck c = sg::CheckMesh(env.mesh, "envelope");
+    EXPECT_EQ(c.border_edges, 0);
+    EXPECT_GT(sg::SignedVolume(env.mesh), sg::SignedVolume(pump));
+    const double worst = WorstExcursion(pump, env.mesh, poses);
+    std::printf("extruded envelope, margin %.0f mm: %zu representatives (bound %.4f mm), displacement "
+                "%.3f..%.3f mm, worst swept vertex %.4f mm inside\n",
+                margin * 1e3, env.representatives.size(), env.pose_tolerance_m * 1e3,
+                env.min_vertex_offset_m * 1e3, env.max_vertex_offset_m * 1e3, -worst * 1e3);
+    // Not a strict guarantee: the extruded faces tilt where neighbouring
+    // vertices move differently, a second-order effect of rotation x
+    // displacement (3 mrad x 3-8 mm ~ 0.01-0.025 mm here; measured 0.008 mm
+    // without margin, 0.015 mm with 3 mm). Allowed: 0.03 mm.
+    EXPECT_LE(worst, -margin + 3e-5);
+    EXPECT_GT(env.max_vertex_offset_m, margin + 1e-3);  // the unit does move
+  }
+}
+
+TEST(GeometryEnvelope, InvalidOptionsThrow) {
+  const sg::TriMesh pump = sg::MakeBox(Vector3d(-0.05, -0.03, -0.03), Vector3d(0.05, 0.03, 0.03), 0.01);
+  sg::EnvelopeOptions opt;
+  opt.crease_angle_deg = 95.0;
+  EXPECT_THROW(sg::ComputeEnvelope(pump, TranslatingPoses(), opt), sprung::InputError);
+  opt = {};
+  opt.margin_m = -1e-3;
+  EXPECT_THROW(sg::ComputeEnvelope(pump, TranslatingPoses(), opt), sprung::InputError);
+  EXPECT_THROW(sg::ComputeEnvelope(pump, {}, {}), sprung::InputError);
 }

@@ -1,9 +1,14 @@
-// Movement envelope: pose reduction + alpha wrap with offset.
+// Movement envelope: per-vertex extrusion, or pose reduction + alpha wrap
+// with offset (see envelope.h).
 #include "sprung/geometry/envelope.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+
+#include <Eigen/Dense>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include "cgal_ops.h"
 #include "sprung/errors.h"
@@ -17,7 +22,125 @@ void EnvelopeOptions::Validate() const {
   if (!(pose_tolerance_m > 0.0)) throw InputError("envelope options: pose_tolerance_m must be > 0");
   if (!(min_offset_m > 0.0)) throw InputError("envelope options: min_offset_m must be > 0");
   if (max_representatives < 1) throw InputError("envelope options: max_representatives must be >= 1");
+  if (!(crease_angle_deg > 0.0 && crease_angle_deg < 90.0))
+    throw InputError("envelope options: crease_angle_deg = " + std::to_string(crease_angle_deg) +
+                     " deg must be in (0, 90)");
+  if (!(extrude_pose_tolerance_m > 0.0))
+    throw InputError("envelope options: extrude_pose_tolerance_m must be > 0");
+  if (extrude_max_representatives < 1)
+    throw InputError("envelope options: extrude_max_representatives must be >= 1");
 }
+
+namespace {
+
+// Displacement D of one vertex with m_c . D = e_c for its normal directions
+// (least squares, minimum norm), then raised until every condition holds.
+Eigen::Vector3d SolveDisplacement(const std::vector<Eigen::Vector3d>& dirs,
+                                  const std::vector<double>& e) {
+  const int n = static_cast<int>(dirs.size());
+  if (n == 1) return e[0] * dirs[0];
+  Eigen::MatrixXd a(n, 3);
+  Eigen::VectorXd b(n);
+  double emax = 0.0;
+  for (int c = 0; c < n; ++c) {
+    a.row(c) = dirs[c].transpose();
+    b[c] = e[c];
+    emax = std::max(emax, std::abs(e[c]));
+  }
+  Eigen::Vector3d d = a.completeOrthogonalDecomposition().solve(b);
+  for (int it = 0; it < 8; ++it) {
+    bool ok = true;
+    for (int c = 0; c < n; ++c) {
+      const double viol = e[c] - dirs[c].dot(d);
+      if (viol > 1e-12 * (1.0 + emax)) {
+        d += viol * dirs[c];
+        ok = false;
+      }
+    }
+    if (ok) break;
+  }
+  // Thin features (nearly opposite normals) make the system ill-conditioned:
+  // cap the displacement at a few times the largest excursion.
+  if (!(d.norm() <= 4.0 * emax + 1e-12)) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& m : dirs) mean += m;
+    const Eigen::Vector3d dir = mean.norm() > 1e-6 ? mean.normalized() : dirs[0];
+    double ext = -1e300;
+    for (int c = 0; c < n; ++c) ext = std::max(ext, e[c]);
+    d = ext * dir;
+  }
+  return d;
+}
+
+TriMesh Extrude(const TriMesh& pump, const std::vector<Pose>& poses, const std::vector<int>& reps,
+                double add, double crease_cos, double* min_ext, double* max_ext) {
+  const int nv = static_cast<int>(pump.vertices.size());
+  // Vertex -> incident faces (CSR), face unit normals and areas.
+  std::vector<int> start(nv + 1, 0);
+  for (const auto& f : pump.faces)
+    for (int k = 0; k < 3; ++k) ++start[f[k] + 1];
+  for (int i = 0; i < nv; ++i) start[i + 1] += start[i];
+  std::vector<int> incident(start[nv]);
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  std::vector<Eigen::Vector3d> normal(pump.faces.size());
+  for (int fi = 0; fi < static_cast<int>(pump.faces.size()); ++fi) {
+    const auto& f = pump.faces[fi];
+    for (int k = 0; k < 3; ++k) incident[fill[f[k]]++] = fi;
+    normal[fi] = (pump.vertices[f[1]] - pump.vertices[f[0]])
+                     .cross(pump.vertices[f[2]] - pump.vertices[f[0]]);  // 2 x area x unit normal
+  }
+  std::vector<Eigen::Matrix3d> rot_minus_i;
+  std::vector<Eigen::Vector3d> trans;
+  for (int k : reps) {
+    rot_minus_i.push_back(poses[k].rotation - Eigen::Matrix3d::Identity());
+    trans.push_back(poses[k].translation);
+  }
+  TriMesh out = pump;
+  std::vector<double> ext(nv, 0.0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nv, 256), [&](const tbb::blocked_range<int>& range) {
+    std::vector<Eigen::Vector3d> dirs;
+    std::vector<double> e;
+    for (int v = range.begin(); v < range.end(); ++v) {
+      const Eigen::Vector3d& x = pump.vertices[v];
+      // Group the incident face normals (area weighted) by the crease angle.
+      dirs.clear();
+      for (int j = start[v]; j < start[v + 1]; ++j) {
+        const Eigen::Vector3d& n = normal[incident[j]];
+        const double len = n.norm();
+        if (!(len > 0.0)) continue;
+        bool merged = false;
+        for (auto& d : dirs) {
+          if (d.normalized().dot(n / len) >= crease_cos) {
+            d += n;
+            merged = true;
+            break;
+          }
+        }
+        if (!merged) dirs.push_back(n);
+      }
+      if (dirs.empty()) continue;  // isolated or degenerate vertex: unchanged
+      e.assign(dirs.size(), -1e300);
+      for (auto& d : dirs) d.normalize();
+      for (std::size_t j = 0; j < reps.size(); ++j) {
+        const Eigen::Vector3d disp = rot_minus_i[j] * x + trans[j];
+        for (std::size_t c = 0; c < dirs.size(); ++c) e[c] = std::max(e[c], dirs[c].dot(disp));
+      }
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (std::size_t c = 0; c < dirs.size(); ++c) {
+        e[c] += add;
+        mean += dirs[c];
+      }
+      const Eigen::Vector3d d = SolveDisplacement(dirs, e);
+      out.vertices[v] = x + d;
+      ext[v] = mean.norm() > 1e-9 ? d.dot(mean.normalized()) : d.norm();
+    }
+  });
+  *min_ext = nv > 0 ? *std::min_element(ext.begin(), ext.end()) : 0.0;
+  *max_ext = nv > 0 ? *std::max_element(ext.begin(), ext.end()) : 0.0;
+  return out;
+}
+
+}  // namespace
 
 TriMesh Transformed(const TriMesh& mesh, const Pose& pose) {
   TriMesh out = mesh;
@@ -80,6 +203,15 @@ EnvelopeResult ComputeEnvelope(const TriMesh& pump, const std::vector<Pose>& pos
   double radius = 0.0;
   for (const auto& v : pump.vertices) radius = std::max(radius, (v - centre).norm());
   EnvelopeResult res;
+  if (options.method == EnvelopeMethod::kExtrude) {
+    res.representatives = ReducePoses(poses, centre, radius, options.extrude_pose_tolerance_m,
+                                      options.extrude_max_representatives, &res.pose_tolerance_m);
+    res.offset_m = options.margin_m + res.pose_tolerance_m;
+    res.mesh = Extrude(pump, poses, res.representatives, res.offset_m,
+                       std::cos(options.crease_angle_deg * M_PI / 180.0), &res.min_vertex_offset_m,
+                       &res.max_vertex_offset_m);
+    return res;
+  }
   res.representatives = ReducePoses(poses, centre, radius, options.pose_tolerance_m,
                                     options.max_representatives, &res.pose_tolerance_m);
   const TriMesh soup = MovedSoup(pump, poses, res.representatives);

@@ -161,46 +161,37 @@ VertexResult BruteVertex(const Motion& m, const GapFunction& g, const Eigen::Vec
   return r;
 }
 
-// Directional lower bound of a certified vertex (its gap never changes sign,
-// so gap = unsigned distance d = min_T d_T over the faces T). Each d_T is
-// convex, hence d_T(p_k) >= d_T(p_m) + n_T . (p_k - p_m), n_T the unit vector
-// from T's closest point to p_m, and with the node's quadratic motion model
-// p_k - p_m = s v1 + s^2 v2 + res (v1 = t1 + r1 y, v2 = t2 + r2 y,
-// |res| <= eps_t + eps_r |y|, s in [s_lo, s_hi]):
-// d_T(p_k) >= d_T + min_s (s n.v1 + s^2 n.v2) - eps. Near a local minimum of
-// the gap the vertex moves tangentially and curves away from the surface, so
-// this bound is much tighter than the Lipschitz one (d_T - rho), which is
-// also applied per face. Faces with d_T - rho >= best are >= best over the
-// node and are ignored. Returns +inf if no face can go below best.
-double DirectionalBound(const PoseNode& n, const Eigen::Vector3d& p, const Eigen::Vector3d& y,
-                        double radius, double rho, double best,
-                        const std::vector<FaceDistance>& faces) {
-  const Eigen::Vector3d v1 = n.t1 + n.r1 * y, v2 = n.t2 + n.r2 * y;
-  const double eps = n.eps_t + n.eps_r * radius;
-  double lb = kInf;
-  for (const FaceDistance& f : faces) {
-    if (f.distance - rho >= best) continue;
-    const Eigen::Vector3d u = (p - f.point) / f.distance;
-    const double b = u.dot(v1), c = u.dot(v2);
-    double q = std::min(n.s_lo * (b + n.s_lo * c), n.s_hi * (b + n.s_hi * c));
-    if (c > 0.0) {
-      const double s_star = -b / (2.0 * c);
-      if (s_star > n.s_lo && s_star < n.s_hi) q = std::min(q, -b * b / (4.0 * c));
-    }
-    lb = std::min(lb, std::max(f.distance + q - eps, f.distance - rho));
+// Certified vertices (the gap never changes sign over the event, so gap =
+// unsigned distance d = min_T d_T over the faces T): each face distance d_T
+// is convex in the point, so its supporting hyperplane at the root point p_r,
+// l_T(p) = d_T(p_r) + u_T . (p - p_r) with u_T the unit vector from T's
+// closest point to p_r, is a global lower bound of d_T (for a face whose
+// closest point is interior, l_T is the signed distance to T's plane: exact
+// wherever T's plane is nearest, e.g. everywhere inside a convex shell).
+// Over a node with the quadratic motion model p_k - p_m = s v1 + s^2 v2 + res
+// (|res| <= eps): l_T(p_k) >= l_T(p_m) + min_s (s u.v1 + s^2 u.v2) - eps.
+// The node bound is min_T of that, each term also >= d_T(p_r) - |p_k - p_r|
+// (Lipschitz from the root). Evaluating a node costs a few dot products per
+// nearby face; the exact distance at the node's reference pose is computed
+// only for the faces whose hyperplane value is below the best value so far.
+struct LocalFace {
+  Eigen::Vector3d u;   // unit gradient of d_T at p_r
+  double alpha = 0.0;  // l_T(p) = alpha + u . p
+  double d_root = 0.0; // d_T(p_r), m
+  int face = -1;
+};
+
+double QuadraticMin(double s_lo, double s_hi, double b, double c) {
+  double q = std::min(s_lo * (b + s_lo * c), s_hi * (b + s_hi * c));
+  if (c > 0.0) {
+    const double s_star = -b / (2.0 * c);
+    if (s_star > s_lo && s_star < s_hi) q = std::min(q, -b * b / (4.0 * c));
   }
-  return lb;
+  return q;
 }
-
-// Range queries (directional bound) only for nodes with rho below this, m.
-constexpr double kDirectionalLimit = 3e-3;
-
-// Local candidate lists longer than this are not used (faces).
-constexpr std::size_t kLocalListLimit = 48;
 
 VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction& g,
                         const Eigen::Vector3d& x, double tol) {
-  thread_local std::vector<FaceDistance> faces;
   const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
   const auto& nodes = tree.nodes();
@@ -208,48 +199,56 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   // Root: exact signed evaluation decides whether the sign can ever change.
   const PoseNode& root = nodes[0];
   int hint = -1;
-  const double g_root = g.Exact(m.Apply(root.ref, x), &hint);
+  const Eigen::Vector3d p_root = m.Apply(root.ref, x);
+  const double g_root = g.Exact(p_root, &hint);
   ++r.queries;
   r.best = g_root;
   r.pose = root.ref;
-  const bool certified = g_root > root.a + root.b * radius;  // never crosses the surface
-  const double root_lb = g_root - (root.a + root.b * radius);
-  // Local candidate faces of a certified vertex: every face within
-  // g_root + 2 rho_root of the root point p_r, sorted by that distance. At any
-  // pose k, |p_k - p_r| <= rho_root, so the nearest face at p_k (distance <=
-  // g_root + rho_root) is in the list, and a face outside it is >= g_root +
-  // rho_root >= best at every pose: node evaluations scan this list (exact,
-  // same arithmetic as the hierarchy) instead of querying the hierarchy, and
-  // stop at the first face with d_r - |p_m - p_r| >= cutoff.
-  thread_local std::vector<FaceDistance> local;
-  local.clear();
-  const Eigen::Vector3d p_root = m.Apply(root.ref, x);
-  if (certified && !(root_lb >= r.best - tol)) {
-    const double rho_root = root.a + root.b * radius;
-    g.dist->FacesWithin(p_root, (g_root + 2.0 * rho_root) * (1.0 + 1e-12) + 1e-12, &local);
-    std::sort(local.begin(), local.end(), [](const FaceDistance& a, const FaceDistance& b) {
-      return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
-    });
-  }
-  // A long list (large motion or a vertex far from the surface) is slower to
-  // scan than the hierarchy: then range queries (FacesWithin) are used.
-  const bool use_local = local.size() <= kLocalListLimit;
+  const double rho_root = root.a + root.b * radius;
+  const bool certified = g_root > rho_root;  // never crosses the surface
+  const double root_lb = g_root - rho_root;
   if (root_lb >= r.best - tol) {
     r.lower = std::min(r.best, root_lb);
     return r;
   }
+  // Local candidate faces of a certified vertex: every face within
+  // g_root + 2 rho_root of p_r, sorted by d_T(p_r). At any pose k,
+  // |p_k - p_r| <= rho_root, so the nearest face at p_k (distance <= g_root +
+  // rho_root) is in the list, and a face outside it is >= g_root + rho_root
+  // >= best at every pose.
+  thread_local std::vector<FaceDistance> near;
+  thread_local std::vector<LocalFace> local;
+  local.clear();
+  if (certified) {
+    g.dist->FacesWithin(p_root, (g_root + 2.0 * rho_root) * (1.0 + 1e-12) + 1e-12, &near);
+    std::sort(near.begin(), near.end(), [](const FaceDistance& a, const FaceDistance& b) {
+      return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
+    });
+    local.resize(near.size());
+    for (std::size_t i = 0; i < near.size(); ++i) {
+      LocalFace& f = local[i];
+      f.u = (p_root - near[i].point) / near[i].distance;
+      f.alpha = near[i].distance - f.u.dot(p_root);
+      f.d_root = near[i].distance;
+      f.face = near[i].face;
+    }
+  }
   // Best-first branch and bound: nodes keyed by a lower bound of their
   // subtree (the parent's value minus the parent's displacement bound).
   using Entry = std::pair<double, int>;
-  std::vector<Entry> heap;
-  heap.reserve(64);
+  thread_local std::vector<Entry> heap;
+  heap.clear();
   auto push = [&](double key, int node) {
     if (node < 0) return;
     heap.emplace_back(key, node);
     std::push_heap(heap.begin(), heap.end(), std::greater<Entry>());
   };
-  push(root_lb, root.left);
-  push(root_lb, root.right);
+  if (certified) {
+    push(root_lb, 0);
+  } else {
+    push(root_lb, root.left);
+    push(root_lb, root.right);
+  }
   while (!heap.empty()) {
     std::pop_heap(heap.begin(), heap.end(), std::greater<Entry>());
     const Entry e = heap.back();
@@ -262,53 +261,37 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
     const PoseNode& n = nodes[e.second];
     const double rho = n.a + n.b * radius;
     const Eigen::Vector3d p = m.Apply(n.ref, x);
-    double v;
     ++r.queries;
     if (certified) {
-      const double cutoff = r.best + rho;
       const double delta = (p - p_root).norm() * (1.0 + 1e-12) + 1e-15;
-      if (use_local) {
-        faces.clear();
-        for (const FaceDistance& f : local) {
-          if (f.distance - delta >= cutoff) break;
-          FaceDistance e = g.dist->DistanceToFace(p, f.face);
-          if (e.distance < cutoff) faces.push_back(e);
+      const Eigen::Vector3d v1 = n.t1 + n.r1 * y, v2 = n.t2 + n.r2 * y;
+      const double eps = n.eps_t + n.eps_r * radius;
+      double lb = kInf;
+      for (const LocalFace& f : local) {
+        const double lip = f.d_root - delta - rho;  // d_T >= this over the node
+        if (lip >= r.best - tol) {
+          // Sorted by d_root: every further face is >= best - tol too.
+          lb = std::min(lb, lip);
+          break;
         }
-      } else if (rho <= kDirectionalLimit) {
-        g.dist->FacesWithin(p, cutoff, &faces);
-      } else {
-        // Large node: a range query would return many faces; the nearest
-        // face and the Lipschitz bound (v - rho) are cheaper.
-        ClosestPoint c = g.dist->UnsignedWithinHint(p, cutoff, hint);
-        if (c.face < 0) continue;  // gap >= best + rho: whole node >= best
-        v = c.distance;
-        hint = c.face;
-        if (v < r.best) {
-          r.best = v;
-          r.pose = n.ref;
+        const double lin = f.alpha + f.u.dot(p);  // <= d_T(p)
+        if (lin < r.best) {
+          const FaceDistance d = g.dist->DistanceToFace(p, f.face);
+          if (d.distance < r.best) {
+            r.best = d.distance;
+            r.pose = n.ref;
+          }
         }
-        const double lb = v - rho;
-        if (lb >= r.best - tol) {
-          r.lower = std::min(r.lower, lb);
+        // |p_k - p_m| <= rho: the cheap bound first, the motion model only
+        // when it does not already clear best - tol.
+        const double cheap = std::max(lin - rho, lip);
+        if (cheap >= r.best - tol) {
+          lb = std::min(lb, cheap);
           continue;
         }
-        push(lb, n.left);
-        push(lb, n.right);
-        continue;
+        const double q = QuadraticMin(n.s_lo, n.s_hi, f.u.dot(v1), f.u.dot(v2));
+        lb = std::min(lb, std::max(lin + q - eps, cheap));
       }
-      if (faces.empty()) continue;  // gap >= best + rho: whole node >= best
-      int arg = 0;
-      for (int i = 1; i < static_cast<int>(faces.size()); ++i)
-        if (faces[i].distance < faces[arg].distance ||
-            (faces[i].distance == faces[arg].distance && faces[i].face < faces[arg].face))
-          arg = i;
-      v = faces[arg].distance;
-      hint = faces[arg].face;
-      if (v < r.best) {
-        r.best = v;
-        r.pose = n.ref;
-      }
-      const double lb = DirectionalBound(n, p, y, radius, rho, r.best, faces);
       if (lb >= r.best - tol) {
         r.lower = std::min(r.lower, lb);
         continue;
@@ -317,7 +300,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       push(lb, n.right);
       continue;
     }
-    v = g.Exact(p, &hint);  // may cross the surface: signed query
+    const double v = g.Exact(p, &hint);  // may cross the surface: signed query
     if (v < r.best) {
       r.best = v;
       r.pose = n.ref;
@@ -341,7 +324,7 @@ struct SideResult {
 // Re-runs FastVertex with tolerance `tol` for the vertices with lower < limit.
 void RefineSide(const Motion& m, const GapFunction& g, const std::vector<Eigen::Vector3d>& pts,
                 double limit, double tol, SideResult* side) {
-  PoseTree tree(m);
+  const PoseTree tree(m);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pts.size(), 64),
                     [&](const tbb::blocked_range<size_t>& range) {
                       for (size_t i = range.begin(); i < range.end(); ++i) {
@@ -358,7 +341,7 @@ SideResult RunSide(const Motion& m, const GapFunction& g, const std::vector<Eige
                    const GapOptions& opt) {
   SideResult out;
   out.v.resize(pts.size());
-  PoseTree tree(m);
+  const PoseTree tree(m);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pts.size(), 64),
                     [&](const tbb::blocked_range<size_t>& range) {
                       for (size_t i = range.begin(); i < range.end(); ++i) {
@@ -593,7 +576,7 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
   for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
   for (const auto& r : ss.v) g_up = std::min(g_up, r.best);
   if (options.fast) {
-    PoseTree ptree(pm);
+    const PoseTree ptree(pm);
     for (size_t i = 0; i < ps.v.size(); ++i) {
       if (ps.v[i].lower < g_up && ps.v[i].lower < ps.v[i].best) {
         long long q = ps.v[i].queries;
@@ -602,7 +585,7 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
       }
     }
     if (options.shell_side) {
-      PoseTree stree(sm);
+      const PoseTree stree(sm);
       for (size_t i = 0; i < ss.v.size(); ++i) {
         if (ss.v[i].lower < g_up && ss.v[i].lower < ss.v[i].best) {
           long long q = ss.v[i].queries;

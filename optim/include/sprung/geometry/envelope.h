@@ -1,15 +1,36 @@
 // Movement envelope: the union of the pump unit over all poses, as a closed
 // mesh in the shell frame, optionally offset by a safety margin.
 //
-// Method: (1) pose reduction: a greedy pass keeps a representative pose set P'
-// such that every pose is within `pose_tolerance_m` of a representative for
-// every pump point (bound of PoseDisplacementBound with the pump's bounding
-// radius), so union(all poses) is inside union(P') offset by the tolerance;
-// (2) the moved pump meshes of P' are wrapped with CGAL::alpha_wrap_3 with
-// offset = margin + achieved tolerance. The wrap is closed, 2-manifold and
-// encloses union(P') offset by (roughly) that amount; the wrap surface lies
-// between (offset - sagitta) and (offset + alpha-scale error) from the union,
-// see EnvelopeResult for the measured deviation.
+// Two methods (EnvelopeOptions::method):
+//
+// kExtrude (default, fast: milliseconds for 20k triangles): the pump mesh
+// with every vertex moved outward so that, along the normal m of each of its
+// incident faces (coplanar faces merged), it reaches the vertex's largest
+// excursion over the event, max_k m . (R_k x + t_k - x), plus the margin and
+// the pose-reduction bound (least squares, then raised until every
+// condition holds).
+// Flat and curved faces move by their vertices' excursions, edges and
+// corners solve the two or three face-plane conditions, so a translating box
+// gives exactly the bounding box of its sweep. For a convex part the
+// extruded faces are supporting planes of the swept copies (the maximum of
+// affine functions over a face is below the interpolation of its vertex
+// maxima), so the envelope contains the sweep up to a second-order effect:
+// extruded faces tilt where neighbouring vertices move differently
+// (rotation x displacement: measured 0.008 mm for 3 mrad and 3 mm, 0.015 mm
+// with a 3 mm margin; none on the household event, where every swept vertex
+// is at least 0.07 mm inside). bench_gap measures it part by part. Same connectivity (and part labels) as the pump
+// mesh: closed and manifold whenever the pump mesh is.
+//
+// kAlphaWrap (CGAL, seconds): (1) pose reduction: a greedy pass keeps a
+// representative pose set P' such that every pose is within
+// `pose_tolerance_m` of a representative for every pump point (bound of
+// PoseDisplacementBound with the pump's bounding radius), so union(all
+// poses) is inside union(P') offset by the tolerance; (2) the moved pump
+// meshes of P' are wrapped with CGAL::alpha_wrap_3 with offset = margin +
+// achieved tolerance. The wrap is closed, 2-manifold and encloses union(P')
+// offset by (roughly) that amount; the wrap surface lies between (offset -
+// sagitta) and (offset + alpha-scale error) from the union, see
+// EnvelopeResult for the measured deviation.
 #pragma once
 
 #include <vector>
@@ -19,7 +40,23 @@
 
 namespace sprung::geometry {
 
+enum class EnvelopeMethod {
+  kExtrude,    ///< per-vertex excursion along the face normals (fast, default)
+  kAlphaWrap,  ///< CGAL alpha wrap of the moved meshes (slow, any topology)
+};
+
 struct EnvelopeOptions {
+  EnvelopeMethod method = EnvelopeMethod::kExtrude;
+  /// kExtrude: incident faces whose normals differ by less than this share
+  /// one direction at a vertex; every other face normal is a condition of
+  /// its own (on a faceted curved surface the facets' own normals matter:
+  /// a vertex moving along the vertex tangent leaves the facets by up to
+  /// motion x sin(facet angle)). deg, in (0, 90).
+  double crease_angle_deg = 1.0;
+  /// kExtrude: pose reduction bound (added to every excursion), m, > 0, and
+  /// the cap on the representatives (the bound grows by 1.5x until it fits).
+  double extrude_pose_tolerance_m = 0.02e-3;
+  int extrude_max_representatives = 512;
   double alpha_m = 4e-3;             ///< alpha-wrap ball size (detail), m, > 0
   double margin_m = 0.0;             ///< safety margin added outward, m, >= 0
   double pose_tolerance_m = 0.5e-3;  ///< pose reduction tolerance, m, > 0
@@ -36,9 +73,13 @@ struct EnvelopeResult {
   TriMesh mesh;                        ///< closed envelope in S, m
   std::vector<int> representatives;    ///< indices of the representative poses
   double pose_tolerance_m = 0.0;       ///< achieved reduction bound, m
-  double offset_m = 0.0;               ///< alpha-wrap offset used, m
-  /// Measured signed distance of the envelope vertices to union(P') (m):
-  /// the envelope surface is this far outside the swept pump unit.
+  /// kAlphaWrap: the wrap offset used; kExtrude: margin + achieved pose
+  /// tolerance added to every excursion. m
+  double offset_m = 0.0;
+  /// kAlphaWrap: measured signed distance of the envelope vertices to
+  /// union(P') (m), the envelope surface is this far outside the swept pump
+  /// unit. kExtrude: smallest and largest outward displacement of a vertex
+  /// along its normal (m; negative where the unit only moves inward).
   double min_vertex_offset_m = 0.0;
   double max_vertex_offset_m = 0.0;
 };
