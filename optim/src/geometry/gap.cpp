@@ -62,6 +62,12 @@ struct PoseNode {
   Eigen::Vector3d t1 = Eigen::Vector3d::Zero(), t2 = Eigen::Vector3d::Zero();
   Eigen::Matrix3d r1 = Eigen::Matrix3d::Zero(), r2 = Eigen::Matrix3d::Zero();
   double eps_t = 0.0, eps_r = 0.0;
+  // Box of the node's pose differences w_k = (T_k - T_ref, R_k - R_ref
+  // row-major): u . (p_k - p_ref) = u . dT + sum_ij u_i y_j dR_ij is linear
+  // in w_k, so its minimum over the node is >= its minimum over the box
+  // (exact, anisotropic: small where the node's motion is across u).
+  Eigen::Matrix<double, 12, 1> w_lo = Eigen::Matrix<double, 12, 1>::Zero();
+  Eigen::Matrix<double, 12, 1> w_hi = Eigen::Matrix<double, 12, 1>::Zero();
 };
 
 class PoseTree {
@@ -84,6 +90,21 @@ class PoseTree {
     // Safety factor for rounding in the bound itself.
     nodes_[id].a = a * (1.0 + 1e-12) + 1e-15;
     nodes_[id].b = b * (1.0 + 1e-12);
+    {
+      PoseNode& n = nodes_[id];
+      for (int k = lo; k <= hi; ++k) {
+        Eigen::Matrix<double, 12, 1> w;
+        w.head<3>() = m_.trans[k] - m_.trans[ref];
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) w[3 + 3 * i + j] = m_.rot[k](i, j) - m_.rot[ref](i, j);
+        n.w_lo = n.w_lo.cwiseMin(w);
+        n.w_hi = n.w_hi.cwiseMax(w);
+      }
+      // Rounding margin: the products below are evaluated in floating point.
+      const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
+      n.w_lo.array() -= pad;
+      n.w_hi.array() += pad;
+    }
     {
       // Quadratic through the end poses and the reference pose.
       PoseNode& n = nodes_[id];
@@ -190,17 +211,21 @@ double QuadraticMin(double s_lo, double s_hi, double b, double c) {
   return q;
 }
 
+// `face_hint` (in/out, may be null): a face near the vertex's root point,
+// e.g. the previous (neighbouring) vertex's nearest face; it speeds up the
+// root query and never changes a result.
 VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction& g,
-                        const Eigen::Vector3d& x, double tol) {
+                        const Eigen::Vector3d& x, double tol, int* face_hint = nullptr) {
   const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
   const auto& nodes = tree.nodes();
   const double radius = (x - m.centre).norm();
   // Root: exact signed evaluation decides whether the sign can ever change.
   const PoseNode& root = nodes[0];
-  int hint = -1;
+  int hint = face_hint ? *face_hint : -1;
   const Eigen::Vector3d p_root = m.Apply(root.ref, x);
   const double g_root = g.Exact(p_root, &hint);
+  if (face_hint) *face_hint = hint;
   ++r.queries;
   r.best = g_root;
   r.pose = root.ref;
@@ -266,6 +291,15 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       const double delta = (p - p_root).norm() * (1.0 + 1e-12) + 1e-15;
       const Eigen::Vector3d v1 = n.t1 + n.r1 * y, v2 = n.t2 + n.r2 * y;
       const double eps = n.eps_t + n.eps_r * radius;
+      // Interval box of p_k - p_ref over the node for this vertex:
+      // dT + dR y with dT, dR in the node's box (interval arithmetic).
+      Eigen::Vector3d d_lo = n.w_lo.head<3>(), d_hi = n.w_hi.head<3>();
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          const double a = y[j] * n.w_lo[3 + 3 * i + j], b = y[j] * n.w_hi[3 + 3 * i + j];
+          d_lo[i] += std::min(a, b);
+          d_hi[i] += std::max(a, b);
+        }
       double lb = kInf;
       for (const LocalFace& f : local) {
         const double lip = f.d_root - delta - rho;  // d_T >= this over the node
@@ -289,8 +323,17 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
           lb = std::min(lb, cheap);
           continue;
         }
+        // Box bound (exact over the node's poses, anisotropic).
+        const double box = f.u.x() * (f.u.x() >= 0 ? d_lo.x() : d_hi.x()) +
+                           f.u.y() * (f.u.y() >= 0 ? d_lo.y() : d_hi.y()) +
+                           f.u.z() * (f.u.z() >= 0 ? d_lo.z() : d_hi.z());
+        const double with_box = std::max(cheap, lin + box);
+        if (with_box >= r.best - tol) {
+          lb = std::min(lb, with_box);
+          continue;
+        }
         const double q = QuadraticMin(n.s_lo, n.s_hi, f.u.dot(v1), f.u.dot(v2));
-        lb = std::min(lb, std::max(lin + q - eps, cheap));
+        lb = std::min(lb, std::max(lin + q - eps, with_box));
       }
       if (lb >= r.best - tol) {
         r.lower = std::min(r.lower, lb);
@@ -327,11 +370,12 @@ void RefineSide(const Motion& m, const GapFunction& g, const std::vector<Eigen::
   const PoseTree tree(m);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pts.size(), 64),
                     [&](const tbb::blocked_range<size_t>& range) {
+                      int face_hint = -1;
                       for (size_t i = range.begin(); i < range.end(); ++i) {
                         VertexResult& v = side->v[i];
                         if (!(v.lower < limit) || !(v.lower < v.best)) continue;
                         const long long q = v.queries;
-                        v = FastVertex(m, tree, g, pts[i], tol);
+                        v = FastVertex(m, tree, g, pts[i], tol, &face_hint);
                         v.queries += q;
                       }
                     });
@@ -344,8 +388,9 @@ SideResult RunSide(const Motion& m, const GapFunction& g, const std::vector<Eige
   const PoseTree tree(m);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pts.size(), 64),
                     [&](const tbb::blocked_range<size_t>& range) {
+                      int face_hint = -1;
                       for (size_t i = range.begin(); i < range.end(); ++i) {
-                        out.v[i] = opt.fast ? FastVertex(m, tree, g, pts[i], opt.tolerance_m)
+                        out.v[i] = opt.fast ? FastVertex(m, tree, g, pts[i], opt.tolerance_m, &face_hint)
                                             : BruteVertex(m, g, pts[i]);
                       }
                     });
