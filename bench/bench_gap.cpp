@@ -266,24 +266,32 @@ int main(int argc, char** argv) {
                 t * n_poses / sub, n_poses);
   }
 
-  t0 = std::chrono::steady_clock::now();
-  c0 = CpuSeconds();
-  sg::EnvelopeOptions eopt;
-  eopt.alpha_m = 4e-3;
-  eopt.margin_m = 2e-3;
-  eopt.pose_tolerance_m = 1e-3;
-  sg::EnvelopeResult env = sg::ComputeEnvelope(m.pump, poses, eopt);
-  const double t_env = Seconds(t0), c_env = CpuSeconds() - c0;
-  t0 = std::chrono::steady_clock::now();
-  sg::GapOptions gopt;
-  sg::GapResult eg = sg::ComputeGap(env.mesh, m.shell, {sg::Pose{}}, gopt);
-  std::printf("envelope (alpha 4 mm, margin 2 mm, pose tolerance 1 mm): %.3f s wall (%.3f s CPU), %zu representative poses (bound %.3f mm), "
-              "offset %.3f mm, %zu triangles, measured offset %.3f..%.3f mm; envelope gap %.4f mm "
-              "(= min gap - %.3f mm) in %.3f s\n",
-              t_env, c_env, env.representatives.size(), env.pose_tolerance_m * 1e3, env.offset_m * 1e3,
-              env.mesh.faces.size(), env.min_vertex_offset_m * 1e3, env.max_vertex_offset_m * 1e3,
-              eg.min_gap_m * 1e3, (fast.min_gap_m - eg.min_gap_m) * 1e3, Seconds(t0));
-  std::printf("total envelope + gap: %.3f s wall, %.3f s CPU\n", t_fast + t_env, c_fast + c_env);
+  double c_env = 0.0;
+  for (const auto method : {sg::EnvelopeMethod::kExtrude, sg::EnvelopeMethod::kAlphaWrap}) {
+    const bool wrap = method == sg::EnvelopeMethod::kAlphaWrap;
+    t0 = std::chrono::steady_clock::now();
+    c0 = CpuSeconds();
+    sg::EnvelopeOptions eopt;
+    eopt.method = method;
+    eopt.alpha_m = 4e-3;
+    eopt.margin_m = 2e-3;
+    eopt.pose_tolerance_m = 1e-3;
+    sg::EnvelopeResult env = sg::ComputeEnvelope(m.pump, poses, eopt);
+    const double t_env = Seconds(t0), c = CpuSeconds() - c0;
+    if (!wrap) c_env = c;
+    t0 = std::chrono::steady_clock::now();
+    sg::GapOptions gopt;
+    sg::GapResult eg = sg::ComputeGap(env.mesh, m.shell, {sg::Pose{}}, gopt);
+    std::printf("envelope %s (margin 2 mm%s): %.3f s wall (%.3f s CPU), %zu representative poses (bound %.3f mm), "
+                "offset %.3f mm, %zu triangles, %s %.3f..%.3f mm; envelope gap %.4f mm "
+                "(= min gap - %.3f mm) in %.3f s\n",
+                wrap ? "alpha wrap" : "extrude", wrap ? ", alpha 4 mm, pose tolerance 1 mm" : "", t_env, c,
+                env.representatives.size(), env.pose_tolerance_m * 1e3, env.offset_m * 1e3,
+                env.mesh.faces.size(), wrap ? "measured offset" : "vertex displacement",
+                env.min_vertex_offset_m * 1e3, env.max_vertex_offset_m * 1e3, eg.min_gap_m * 1e3,
+                (fast.min_gap_m - eg.min_gap_m) * 1e3, Seconds(t0));
+  }
+  std::printf("total envelope (extrude) + gap: %.3f s CPU\n", c_fast + c_env);
 
   std::printf("\nscaling with mesh size (%d poses):\n", n_poses);
   for (auto [res, naz] : {std::pair{0.008, 72}, std::pair{0.004, 144}, std::pair{0.002, 288}}) {

@@ -81,6 +81,27 @@ TEST(Cli, SimulateWritesResultsAndExitsZero) {
   EXPECT_THAT(Read(out / "timeseries.csv").substr(0, 40), HasSubstr("t_s,theta_deg,crank_speed_rpm"));
 }
 
+// `sprung gap` on the household case: the minimum gap (fast path, exact for
+// the global minimum; 8.2162 mm at t = 1.336 s, equal to brute force in
+// bench_gap), the ParaView and report files, the extruded envelope by
+// default; an unknown envelope method is a usage error.
+TEST(Cli, GapWritesMinimumGapEnvelopesAndReport) {
+  const fs::path out = Tmp("gap");
+  const CliRun r = Sprung("gap " + kSrc + "/cases/household-r600a -q -o " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"gap.json", "report.html", "shell_gap.vtk", "pump_gap.vtk", "envelope.vtk",
+                        "envelope_offset.vtk", "gap_map.csv"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  const std::string j = Read(out / "gap.json");
+  EXPECT_THAT(j, HasSubstr("\"method\": \"extrude\""));
+  const auto at = j.find("\"min_gap_mm\":");
+  ASSERT_NE(at, std::string::npos);
+  const double min_gap = std::stod(j.substr(at + 13));
+  EXPECT_NEAR(min_gap, 8.2162, 1e-3);
+  EXPECT_THAT(Read(out / "pump_gap.vtk"), HasSubstr("min_gap_mm"));
+  EXPECT_EQ(Sprung("gap " + kSrc + "/cases/household-r600a -q --envelope hull -o " + out.string()).code, 2);
+}
+
 TEST(Cli, BadInputExitsTwoWithOneLineNamingTheFile) {
   const fs::path dir = Tmp("bad");
   fs::create_directories(dir);
