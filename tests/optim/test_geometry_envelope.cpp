@@ -191,11 +191,11 @@ TEST(GeometryEnvelope, ExtrudedHouseholdEnvelopeContainsTheSweep) {
                 "%.3f..%.3f mm, worst swept vertex %.4f mm inside\n",
                 margin * 1e3, env.representatives.size(), env.pose_tolerance_m * 1e3,
                 env.min_vertex_offset_m * 1e3, env.max_vertex_offset_m * 1e3, -worst * 1e3);
-    // Not a strict guarantee: the extruded faces tilt where neighbouring
-    // vertices move differently, a second-order effect of rotation x
-    // displacement (3 mrad x 3-8 mm ~ 0.01-0.025 mm here; measured 0.008 mm
-    // without margin, 0.015 mm with 3 mm). Allowed: 0.03 mm.
-    EXPECT_LE(worst, -margin + 3e-5);
+    // The extruded faces tilt against the moved ones (rotation x
+    // displacement, 3 mrad x 3-8 mm ~ 0.01-0.025 mm here): without the
+    // allowance beta |D| swept vertices were 0.008 mm outside (0.015 mm
+    // outside the margin); with it, all are inside.
+    EXPECT_LE(worst, -margin);
     EXPECT_GT(env.max_vertex_offset_m, margin + 1e-3);  // the unit does move
   }
 }

@@ -95,6 +95,8 @@ TriMesh Extrude(const TriMesh& pump, const std::vector<Pose>& poses, const std::
     rot_minus_i.push_back(poses[k].rotation - Eigen::Matrix3d::Identity());
     trans.push_back(poses[k].translation);
   }
+  double beta = 0.0;  // largest ||R_k - I||_F over the representatives
+  for (const auto& r : rot_minus_i) beta = std::max(beta, r.norm());
   TriMesh out = pump;
   std::vector<double> ext(nv, 0.0);
   tbb::parallel_for(tbb::blocked_range<int>(0, nv, 256), [&](const tbb::blocked_range<int>& range) {
@@ -130,7 +132,15 @@ TriMesh Extrude(const TriMesh& pump, const std::vector<Pose>& poses, const std::
         e[c] += add;
         mean += dirs[c];
       }
-      const Eigen::Vector3d d = SolveDisplacement(dirs, e);
+      Eigen::Vector3d d = SolveDisplacement(dirs, e);
+      // Second-order allowance: the moved faces tilt by up to beta (largest
+      // rotation of the event) against the extruded ones, which are offset
+      // by |d| from the pump: add beta |d| and solve again.
+      if (beta > 0.0) {
+        const double allowance = beta * d.norm();
+        for (double& ec : e) ec += allowance;
+        d = SolveDisplacement(dirs, e);
+      }
       out.vertices[v] = x + d;
       ext[v] = mean.norm() > 1e-9 ? d.dot(mean.normalized()) : d.norm();
     }

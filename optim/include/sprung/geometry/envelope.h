@@ -14,11 +14,11 @@
 // gives exactly the bounding box of its sweep. For a convex part the
 // extruded faces are supporting planes of the swept copies (the maximum of
 // affine functions over a face is below the interpolation of its vertex
-// maxima), so the envelope contains the sweep up to a second-order effect:
-// extruded faces tilt where neighbouring vertices move differently
-// (rotation x displacement: measured 0.008 mm for 3 mrad and 3 mm, 0.015 mm
-// with a 3 mm margin; none on the household event, where every swept vertex
-// is at least 0.07 mm inside). bench_gap measures it part by part. Same connectivity (and part labels) as the pump
+// maxima); the moved faces tilt against the extruded ones by up to the
+// event's largest rotation beta, a second-order effect covered by adding
+// beta |D| to every condition (without it, swept vertices were up to
+// 0.008 mm outside for 3 mrad and 3 mm). Measured, part by part: every
+// swept vertex inside (tests, bench_gap); not proven for arbitrary shapes. Same connectivity (and part labels) as the pump
 // mesh: closed and manifold whenever the pump mesh is.
 //
 // kAlphaWrap (CGAL, seconds): (1) pose reduction: a greedy pass keeps a
