@@ -16,6 +16,22 @@
 namespace sg = sprung::geometry;
 using Eigen::Vector3d;
 
+namespace {
+
+// 0.2 s of a box translating 10 mm along x while rocking 2 mm along y.
+std::vector<sg::Pose> TranslatingPoses() {
+  std::vector<sg::Pose> poses;
+  for (int k = 0; k <= 200; ++k) {
+    sg::Pose p;
+    p.time_s = k * 1e-3;
+    p.translation = Vector3d(0.01 * k / 200.0, 0.002 * std::sin(0.05 * k), 0);
+    poses.push_back(p);
+  }
+  return poses;
+}
+
+}  // namespace
+
 TEST(GeometryEnvelope, PoseReductionHonoursItsBound) {
   const auto poses = sg::SyntheticEventPoses(4000, 1.0, 3e-3, 3e-3, 11);
   const Vector3d c(0.0, 0.0, -0.03);
@@ -34,13 +50,7 @@ TEST(GeometryEnvelope, PoseReductionHonoursItsBound) {
 TEST(GeometryEnvelope, TranslatingBoxEnvelopeContainsSweepAndHasOffsetGap) {
   const sg::TriMesh pump = sg::MakeBox(Vector3d(-0.05, -0.03, -0.03), Vector3d(0.05, 0.03, 0.03), 0.01);
   const sg::TriMesh shell = sg::MakeBox(Vector3d(-0.1, -0.1, -0.1), Vector3d(0.1, 0.1, 0.1), 0.02);
-  std::vector<sg::Pose> poses;
-  for (int k = 0; k <= 200; ++k) {
-    sg::Pose p;
-    p.time_s = k * 1e-3;
-    p.translation = Vector3d(0.01 * k / 200.0, 0.002 * std::sin(0.05 * k), 0);
-    poses.push_back(p);
-  }
+  const std::vector<sg::Pose> poses = TranslatingPoses();
   sg::EnvelopeOptions opt;
   opt.method = sg::EnvelopeMethod::kAlphaWrap;
   opt.alpha_m = 0.004;
@@ -93,16 +103,6 @@ TEST(GeometryEnvelope, HouseholdAlphaWrapEnvelopeIsClosed) {
 
 namespace {
 
-std::vector<sg::Pose> TranslatingPoses() {
-  std::vector<sg::Pose> poses;
-  for (int k = 0; k <= 200; ++k) {
-    sg::Pose p;
-    p.time_s = k * 1e-3;
-    p.translation = Vector3d(0.01 * k / 200.0, 0.002 * std::sin(0.05 * k), 0);
-    poses.push_back(p);
-  }
-  return poses;
-}
 
 // Largest signed distance (m, > 0 outside) of a moved pump vertex to its own
 // closed part of the envelope (the generated pump unit is a set of
