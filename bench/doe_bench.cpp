@@ -8,9 +8,14 @@
 //     sweep overhead per run = time per run in the runner (1 thread) minus the
 //     bare Simulate() time of the same runs (measured inside each run)
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
-//                  [household runs, default 2000; 0 = skip] [skip-micro]
+//                  [household runs, default 2000; 0 = skip]
+//                  [skip-micro | default-only | build-only]
+//   skip-micro: no micro benchmarks; default-only: also only the default
+//   runner options (no fdatasync-per-row pass); build-only: only the split of
+//   the model building (10 passes over the design, for a profiler).
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +25,8 @@
 #include <string>
 
 #include "study.h"
+
+#include "sprung/case_loader.h"
 
 #include "sprung/doe/factors.h"
 #include "sprung/doe/runner.h"
@@ -59,8 +66,49 @@ std::vector<sprung::app::KeyValue> ToKeyValues(const ValueDesign& d,
   return out;
 }
 
+double ThreadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+// The split of CaseStudy::BuildWith over `design`'s runs (1 thread): CaseFile
+// copy, key assignments, BuildModel; ms per run, CPU time (the wall time of
+// each part scaled by the pass's CPU / wall ratio, so that time slices lost
+// to other processes do not count), the fastest of `repeat` passes.
+void BuildSplit(const sprung::app::CaseStudy& study, const ValueDesign& design, int repeat) {
+  double best[4] = {1e30, 1e30, 1e30, 1e30};
+  for (int pass = 0; pass < repeat; ++pass) {
+    double copy_s = 0, apply_s = 0, build_s = 0;
+    const double c0 = ThreadCpuSeconds();
+    const auto p0 = std::chrono::steady_clock::now();
+    for (const auto& values : design.rows) {
+      const auto t0 = std::chrono::steady_clock::now();
+      sprung::CaseFile copy = study.base();
+      const auto t1 = std::chrono::steady_clock::now();
+      for (const auto& kv : ToKeyValues(design, values)) sprung::app::ApplyKeyValue(copy, kv);
+      const auto t2 = std::chrono::steady_clock::now();
+      const auto model = sprung::BuildModel(copy);
+      const auto t3 = std::chrono::steady_clock::now();
+      copy_s += std::chrono::duration<double>(t1 - t0).count();
+      apply_s += std::chrono::duration<double>(t2 - t1).count();
+      build_s += std::chrono::duration<double>(t3 - t2).count();
+    }
+    const double wall = Seconds(p0), cpu = ThreadCpuSeconds() - c0;
+    const double k = 1e3 / static_cast<double>(design.size()) * std::min(1.0, cpu / wall);
+    const double parts[4] = {k * copy_s, k * apply_s, k * build_s, k * (copy_s + apply_s + build_s)};
+    if (parts[3] < best[3]) std::copy(parts, parts + 4, best);
+  }
+  std::printf("  model building per run (1 thread, CPU, best of %d passes over the design): "
+              "CaseFile copy %.4f ms, key assignments %.4f ms, BuildModel %.4f ms, total %.4f ms\n",
+              repeat, best[0], best[1], best[2], best[3]);
+}
+
 // The household sweep benchmark (issue 5): same evaluation as `sprung sweep`.
-void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs) {
+// `build_only`: only the model-building split, repeated (for a profiler).
+// `default_only`: only the runner with the default options (1 and 2 threads).
+void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool build_only,
+                    bool default_only) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const sprung::app::CaseStudy study(case_dir, /*with_gap=*/false);
@@ -73,6 +121,11 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs) {
   const ValueDesign design = MapDesign(factors, LatinHypercube(lo));
   const sprung::SimulationOptions sim = study.options();
   std::printf("household-r600a LHS, %zu runs, %zu factors, no gap:\n", runs, factors.size());
+  if (build_only) {
+    BuildSplit(study, design, 10);
+    return;
+  }
+  BuildSplit(study, design, 3);
 
   // The evaluation of `sprung sweep` (CaseStudy::Run without gap = BuildWith
   // + Simulate), with the bare Simulate() time of each run measured inside
@@ -81,7 +134,7 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs) {
   // blurred by the load drifting between two separate passes.
   struct Acc {
     std::mutex m;
-    double sim_wall = 0, sim_cpu = 0, build_wall = 0, build_cpu = 0;
+    double sim_wall = 0, sim_cpu = 0, build_wall = 0, build_cpu = 0, post_wall = 0, post_cpu = 0;
   };
   auto thread_cpu = [] {
     timespec ts;
@@ -91,24 +144,32 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs) {
   Acc acc;
   const EvaluateFn evaluate = [&](std::size_t, const std::vector<FactorValue>& values) {
     RunResult rr;
-    const auto w0 = std::chrono::steady_clock::now();
-    const double c0 = thread_cpu();
-    const auto model = study.BuildWith(ToKeyValues(design, values));
-    const auto w1 = std::chrono::steady_clock::now();
-    const double c1 = thread_cpu();
-    const sprung::SimulationResult r = sprung::Simulate(*model, sim);
-    const double c2 = thread_cpu();
-    const auto w2 = std::chrono::steady_clock::now();
+    std::chrono::steady_clock::time_point w0, w1, w2;
+    double c0, c1, c2;
+    {
+      w0 = std::chrono::steady_clock::now();
+      c0 = thread_cpu();
+      const auto model = study.BuildWith(ToKeyValues(design, values));
+      w1 = std::chrono::steady_clock::now();
+      c1 = thread_cpu();
+      const sprung::SimulationResult r = sprung::Simulate(*model, sim);
+      c2 = thread_cpu();
+      w2 = std::chrono::steady_clock::now();
+      rr.status = r.ok ? "ok" : "failed";
+      rr.message = r.message;
+      rr.responses = study.ResponseValues(r);
+    }  // the result and the model are freed here (counted as "post")
+    const double c3 = thread_cpu();
+    const auto w3 = std::chrono::steady_clock::now();
     {
       std::lock_guard<std::mutex> lock(acc.m);
       acc.build_wall += std::chrono::duration<double>(w1 - w0).count();
       acc.build_cpu += c1 - c0;
       acc.sim_wall += std::chrono::duration<double>(w2 - w1).count();
       acc.sim_cpu += c2 - c1;
+      acc.post_wall += std::chrono::duration<double>(w3 - w2).count();
+      acc.post_cpu += c3 - c2;
     }
-    rr.status = r.ok ? "ok" : "failed";
-    rr.message = r.message;
-    for (const auto& n : study.response_names()) rr.responses.push_back({n, r.Get(n)});
     return rr;
   };
   double rate[3] = {0, 0, 0};
@@ -120,6 +181,7 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs) {
   for (const Config& c : {Config{1, 0.0, "fdatasync every row (old default)"},
                           Config{1, 1.0, "fdatasync every 1 s (default)"},
                           Config{2, 1.0, "fdatasync every 1 s (default)"}}) {
+    if (default_only && c.sync_interval_s == 0) continue;
     fs::remove_all(dir);
     RunnerOptions o;
     o.table_path = dir / "household.csv";
@@ -127,23 +189,32 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs) {
     o.threads = c.threads;
     o.sync_interval_s = c.sync_interval_s;
     o.progress_to_stderr = false;
-    acc.sim_wall = acc.sim_cpu = acc.build_wall = acc.build_cpu = 0;
+    acc.sim_wall = acc.sim_cpu = acc.build_wall = acc.build_cpu = acc.post_wall = acc.post_cpu = 0;
     const double c0 = CpuSeconds();
     const RunSummary s = RunSweep(design, evaluate, o);
     const double cpu = CpuSeconds() - c0;
     if (c.sync_interval_s > 0) rate[c.threads] = runs / s.elapsed_s;
-    std::printf("  runner, %zu thread(s), %s: %.3f s wall, %.3f s CPU, %.1f runs/s, %zu ok, %zu failed\n",
-                c.threads, c.what, s.elapsed_s, cpu, runs / s.elapsed_s, s.ok, s.failed);
+    std::printf("  runner, %zu thread(s), %s: %.3f s wall, %.3f s CPU (%.3f ms CPU per run, of which "
+                "Simulate() %.3f ms), %.1f runs/s, %zu ok, %zu failed\n",
+                c.threads, c.what, s.elapsed_s, cpu, 1e3 * cpu / runs, 1e3 * acc.sim_cpu / runs,
+                runs / s.elapsed_s, s.ok, s.failed);
     if (c.threads == 1) {
       const double n = static_cast<double>(runs);
       const double run_wall = 1e3 * s.elapsed_s / n, run_cpu = 1e3 * cpu / n;
       const double sim_wall = 1e3 * acc.sim_wall / n, sim_cpu = 1e3 * acc.sim_cpu / n;
+      const double build_wall = 1e3 * acc.build_wall / n, build_cpu = 1e3 * acc.build_cpu / n;
+      const double post_wall = 1e3 * acc.post_wall / n, post_cpu = 1e3 * acc.post_cpu / n;
       std::printf("    per run: runner %.3f ms wall / %.3f ms CPU, bare Simulate() %.3f ms wall / %.3f ms "
-                  "CPU, of the difference model building (CaseStudy::BuildWith) %.3f ms wall / %.3f ms CPU\n",
-                  run_wall, run_cpu, sim_wall, sim_cpu, 1e3 * acc.build_wall / n, 1e3 * acc.build_cpu / n);
+                  "CPU\n",
+                  run_wall, run_cpu, sim_wall, sim_cpu);
       std::printf("    sweep overhead per run: %.3f ms wall = %.2f %% of the simulation, %.3f ms CPU = %.2f %%\n",
                   run_wall - sim_wall, 100.0 * (run_wall - sim_wall) / sim_wall, run_cpu - sim_cpu,
                   100.0 * (run_cpu - sim_cpu) / sim_cpu);
+      std::printf("      of which model building (CaseStudy::BuildWith) %.3f ms wall / %.3f ms CPU, "
+                  "responses and freeing the result and the model %.3f / %.3f ms, "
+                  "runner (scheduling, row formatting and writing, progress, final table) %.3f / %.3f ms\n",
+                  build_wall, build_cpu, post_wall, post_cpu,
+                  run_wall - sim_wall - build_wall - post_wall, run_cpu - sim_cpu - build_cpu - post_cpu);
     }
   }
   std::printf("  parallel efficiency on 2 threads: %.1f %% (rate(2) / (2 rate(1)))\n",
@@ -154,8 +225,10 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs) {
 int main(int argc, char** argv) {
   const std::filesystem::path dir = argc > 1 ? argv[1] : "/tmp/sprung_doe_bench";
   const std::size_t household_runs = argc > 2 ? std::strtoul(argv[2], nullptr, 10) : 2000;
-  const bool micro = !(argc > 3 && std::string(argv[3]) == "skip-micro");
-  if (household_runs > 0) HouseholdSweep(dir, household_runs);
+  const std::string mode = argc > 3 ? argv[3] : "";
+  const bool micro = mode.empty();
+  if (household_runs > 0)
+    HouseholdSweep(dir, household_runs, mode == "build-only", mode == "default-only");
   if (!micro) return 0;
   for (auto [n, d] :
        {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {

@@ -141,7 +141,7 @@ void WriteSweepReport(const std::filesystem::path& out, const std::string& case_
   ft.columns = {"factor", "case key", "unit"};
   for (std::size_t i = 0; i < design.names.size(); ++i)
     ft.rows.push_back({design.names[i], design.keys[i], design.units[i]});
-  html.AddTable(ft, {"Factors"});
+  html.AddTable(ft, "Factors");
 
   // Numeric columns of the table (NaN for failed runs and text levels).
   auto column = [&](const std::string& name) -> std::vector<double> {
@@ -288,7 +288,7 @@ void WriteSweepReport(const std::filesystem::path& out, const std::string& case_
       }
     }
   }
-  html.AddTable(st, {"Standardised regression and partial rank correlation coefficients"});
+  html.AddTable(st, "Standardised regression and partial rank correlation coefficients");
   report::WriteCsv(out / "sensitivity.csv", st);
   report::WriteJson(out / "sensitivity.json", sj);
 
@@ -374,7 +374,7 @@ int RunSweep(const SweepArgs& args, const GlobalOptions& global) {
     }
     rr.status = r.ok ? "ok" : "failed";
     rr.message = r.message;
-    for (const auto& n : study.response_names()) rr.responses.push_back({n, r.Get(n)});
+    rr.responses = study.ResponseValues(r);
     return rr;
   };
 

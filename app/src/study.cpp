@@ -53,6 +53,20 @@ std::shared_ptr<const Model> CaseStudy::BuildWith(const std::vector<KeyValue>& v
   return BuildModel(copy);
 }
 
+std::vector<std::pair<std::string, double>> CaseStudy::ResponseValues(
+    const SimulationResult& r) const {
+  std::vector<std::pair<std::string, double>> out;
+  out.reserve(response_names_.size());
+  for (std::size_t i = 0; i < response_names_.size(); ++i) {
+    // A run has the base run's responses in the same order (names unique):
+    // take them by position, by name only if not.
+    const std::string& n = response_names_[i];
+    const bool same = i < r.responses.size() && r.responses[i].name == n;
+    out.emplace_back(n, same ? r.responses[i].value : r.Get(n));
+  }
+  return out;
+}
+
 SimulationResult CaseStudy::Run(const std::vector<KeyValue>& values,
                                 const SimulationOptions& options) const {
   const auto model = BuildWith(values);

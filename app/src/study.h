@@ -53,6 +53,10 @@ class CaseStudy {
   /// returns the gap responses (gap_min_mm, gap_margin_mm, per part).
   const std::optional<CaseMeshes>& meshes() const { return meshes_; }
 
+  /// The values of response_names() in a run's result, in that order (NaN
+  /// for a response the run does not have), as a sweep row wants them.
+  std::vector<std::pair<std::string, double>> ResponseValues(const SimulationResult& r) const;
+
   /// Solver options of the case ([solver] table).
   const SimulationOptions& options() const { return options_; }
 

@@ -203,17 +203,27 @@ std::string FormatRow(std::size_t run_id, const std::vector<FactorValue>& values
     }
     if (!ok) status = "failed";
   }
-  std::vector<std::string> f;
-  f.reserve(values.size() + response_names.size() + 3);
-  f.push_back(std::to_string(run_id));
-  for (const auto& v : values) f.push_back(v.text);
+  // JoinLine of {run id, values, responses, status, message}, appended in
+  // place (a row per run, ~100 fields: no vector of field strings).
+  std::string line = std::to_string(run_id);
+  line.reserve(16 * (values.size() + response_names.size()) + message.size() + 16);
+  const auto field = [&line](std::string_view s) {
+    line += ',';
+    if (s.find_first_of(",\"") == std::string_view::npos) {
+      line += s;
+    } else {
+      line += CsvField(s);
+    }
+  };
+  for (const auto& v : values) field(v.text);
   for (std::size_t i = 0; i < response_names.size(); ++i) {
-    f.push_back(ok ? FormatNumber(result.responses[i].second) : "");
+    if (ok) field(FormatNumber(result.responses[i].second));
+    else line += ',';
   }
-  f.push_back(status);
-  f.push_back(OneLine(message));
+  field(status);
+  field(OneLine(message));
   *failed = !ok;
-  return JoinLine(f);
+  return line;
 }
 
 RunResult SafeEvaluate(const EvaluateFn& evaluate, std::size_t run_id,

@@ -5,6 +5,8 @@
 
 #include <fstream>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "rig.h"
 #include "sprung/errors.h"
@@ -144,6 +146,96 @@ TEST(CaseErrors, BadChoiceListsTheChoices) {
   EXPECT_THAT(msg, HasSubstr("klos"));
   EXPECT_THAT(msg, HasSubstr("kloss"));
   EXPECT_THAT(msg, HasSubstr("table"));
+}
+
+// A DoE run builds its model from a copy of the base case (CaseFile's copy
+// constructor copies the parsed document, no re-parse): the copy must build
+// the same model and report the same errors, with the same line numbers, as
+// the document it was copied from, and a Set on it must not touch the base.
+std::string BuildError(const CaseFile& f) {
+  try {
+    BuildModel(f);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void ExpectSameModel(const Model& a, const Model& b) {
+  EXPECT_EQ(a.name(), b.name());
+  EXPECT_EQ(a.NumStates(), b.NumStates());
+  EXPECT_EQ(a.TotalMass(), b.TotalMass());
+  EXPECT_EQ(a.parts().block.inertia, b.parts().block.inertia);
+  EXPECT_EQ(a.parts().crank.unbalance, b.parts().crank.unbalance);
+  EXPECT_EQ(a.simulation().t_end, b.simulation().t_end);
+  EXPECT_EQ(a.DiscontinuityTimes(), b.DiscontinuityTimes());
+  ASSERT_EQ(a.elements().size(), b.elements().size());
+  for (std::size_t i = 0; i < a.elements().size(); ++i) {
+    EXPECT_EQ(a.elements()[i]->type(), b.elements()[i]->type());
+    EXPECT_EQ(a.elements()[i]->name(), b.elements()[i]->name());
+    EXPECT_EQ(a.elements()[i]->Describe(), b.elements()[i]->Describe());
+  }
+}
+
+TEST(CaseErrors, CopyBuildsTheSameModelAndLeavesTheBaseAlone) {
+  const std::filesystem::path dir = std::filesystem::path(test::HouseholdCase()).parent_path();
+  const CaseFile base = CaseFile::Parse(HouseholdText(), dir / "case.toml");
+  const auto reference = BuildModel(CaseFile::Parse(HouseholdText(), dir / "case.toml"));
+  const CaseFile copy = base;
+  ExpectSameModel(*BuildModel(copy), *reference);
+  ExpectSameModel(*BuildModel(base), *reference);
+
+  CaseFile run = base;  // one DoE run
+  run.SetQuantity("block.mass", 4.5, "kg");
+  run.SetString("spring_law.axial.k", "6.5 N/mm");
+  EXPECT_EQ(BuildModel(run)->parts().block.mass, 4.5);
+  EXPECT_EQ(base.Get("block.mass"), "3.8 kg");
+  EXPECT_EQ(base.Get("spring_law.axial.k"), "5000 N/m");
+  ExpectSameModel(*BuildModel(base), *reference);
+  // The same run from a re-parse of the text with the same assignments.
+  CaseFile reparsed = CaseFile::Parse(HouseholdText(), dir / "case.toml");
+  reparsed.Set("block.mass", "\"4.5 kg\"");
+  reparsed.Set("spring_law.axial.k", "\"6.5 N/mm\"");
+  ExpectSameModel(*BuildModel(run), *BuildModel(reparsed));
+  // A copy of the run keeps its assignments; a Set on the base after the
+  // copy does not reach the copy.
+  CaseFile base2 = base;
+  const CaseFile run2 = run;
+  base2.SetQuantity("block.mass", 9.0, "kg");
+  EXPECT_EQ(BuildModel(run2)->parts().block.mass, 4.5);
+  ExpectSameModel(*BuildModel(run2), *BuildModel(run));
+}
+
+TEST(CaseErrors, CopyReportsTheSameErrorsWithTheSameLines) {
+  const std::filesystem::path dir = std::filesystem::path(test::HouseholdCase()).parent_path();
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"mass = \"3.8 kg\"", "mass = \"3.8 N\""},              // wrong dimension
+           {"mass = \"3.8 kg\"", "mas = \"3.8 kg\""},              // unknown key
+           {"bore = \"25 mm\"", "bore = \"25 mm\"\nbroe = 1"},   // two unknown keys
+           {"pole_pairs = 1", "pole_pairs = 1.5"},                  // type
+           {"rod_length = \"35 mm\"", "rod_length = \"5 mm\""},     // relation
+           {"map = \"pmap_household.csv\"", "map = \"no_such_map.csv\""}}) {
+    const std::string text = Replace(HouseholdText(), from, to);
+    const CaseFile f = CaseFile::Parse(text, dir / "bad_case.toml");
+    const std::string expected = ErrorOf(text);
+    ASSERT_NE(expected, "") << to;
+    const CaseFile copy = f;
+    EXPECT_EQ(BuildError(copy), expected);
+    const CaseFile copy_of_copy = copy;
+    EXPECT_EQ(BuildError(copy_of_copy), expected);
+    EXPECT_EQ(BuildError(f), expected);  // the original after its copies were used
+  }
+  // The message names a line (the key's line in the file).
+  const std::string text = Replace(HouseholdText(), "mass = \"3.8 kg\"", "mass = \"3.8 N\"");
+  const CaseFile copy = CaseFile::Parse(text, dir / "bad_case.toml");
+  const CaseFile g = copy;
+  EXPECT_THAT(BuildError(g), HasSubstr("bad_case.toml:15: block.mass = \"3.8 N\""));
+  // A bad value set on a copy names the override, also in a copy of the copy.
+  CaseFile run = CaseFile::Parse(HouseholdText(), dir / "case.toml");
+  run.SetString("block.mass", "3.8 N");
+  const CaseFile run_copy = run;
+  EXPECT_THAT(BuildError(run_copy), HasSubstr("case.toml (value set by an override): block.mass"));
+  EXPECT_EQ(BuildError(run_copy), BuildError(run));
 }
 
 TEST(CaseErrors, SyntaxErrorHasALine) {

@@ -314,6 +314,62 @@ TEST(CaseFile, CopyKeepsLinesAndOverrides) {
   EXPECT_THROW(g.Root().CheckAllKeysUsed(), InputError);
 }
 
+TEST(CaseFile, SetStringEqualsSetOfTheQuotedText) {
+  // SetString takes printable ASCII as it stands and sends other text through
+  // the TOML parser: the stored value is the same either way.
+  for (const std::string text : {"5.25 N/mm", "kloss", "", "a \"quoted\" \\ back", "5 \xc2\xb5m",
+                                 "tab\there", "line\nbreak"}) {
+    CaseFile a = CaseFile::Parse(kCase, "case.toml");
+    CaseFile b = CaseFile::Parse(kCase, "case.toml");
+    a.SetString("spring_law.axial.kind", text);
+    std::string quoted = "\"";
+    for (char c : text) {
+      if (c == '"' || c == '\\') quoted += '\\';
+      if (c == '\t') quoted += "\\t";
+      else if (c == '\n') quoted += "\\n";
+      else quoted += c;
+    }
+    b.Set("spring_law.axial.kind", quoted + "\"");
+    EXPECT_EQ(a.Root().Table("spring_law").Table("axial").String("kind"), text);
+    EXPECT_EQ(a.Get("spring_law.axial.kind"), b.Get("spring_law.axial.kind"));
+    EXPECT_EQ(a.ToToml(), b.ToToml());
+  }
+  // Invalid UTF-8 is refused as by Set; path errors come first, as by Set.
+  CaseFile f = CaseFile::Parse(kCase, "case.toml");
+  EXPECT_THROW(f.SetString("spring_law.axial.kind", "bad \xff byte"), InputError);
+  EXPECT_EQ(f.Get("spring_law.axial.kind"), "linear");
+  const std::string e = ErrorOf([&] { f.SetString("spring_law.axial.knd", "x"); });
+  EXPECT_TRUE(Contains(e, "no key 'knd' in [spring_law.axial] (did you mean 'kind'?)")) << e;
+  EXPECT_THROW(f.SetString("spring_law..kind", "x"), InputError);
+  // SetQuantity goes the same way: a number and its unit as a string.
+  f.SetQuantity("block.mass", 4.25, "kg");
+  EXPECT_EQ(f.Get("block.mass"), "4.25 kg");
+  f.SetQuantity("block.cg", 0.5, "\xc2\xb5m");  // non-ASCII unit: through the parser
+  EXPECT_EQ(f.Get("block.cg"), "0.5 \xc2\xb5m");
+}
+
+TEST(CaseFile, IsListTellsListsFromSingleValues) {
+  const CaseFile f = CaseFile::Parse(kCase, "case.toml");
+  const CaseNode root = f.Root();
+  EXPECT_TRUE(root.IsList("gravity"));                       // "[0, 0, -9.81] m/s^2"
+  EXPECT_TRUE(root.Table("block").IsList("cg"));             // TOML array of strings
+  EXPECT_TRUE(root.Table("block").IsList("inertia"));        // matrix string
+  EXPECT_FALSE(root.Table("block").IsList("mass"));          // "3.8 kg"
+  EXPECT_FALSE(root.Table("motor").IsList("pole_pairs"));    // integer
+  EXPECT_FALSE(root.Table("motor").IsList("no_such_key"));
+  EXPECT_FALSE(root.IsList("block"));                        // a table
+  // IsList does not count as reading the key.
+  const CaseNode motor = root.Table("motor");
+  motor.IsList("sync_speed");
+  motor.Scalar("line_frequency", "Hz");
+  motor.Integer("pole_pairs", 1, 8);
+  motor.Bool("enabled");
+  motor.Scalar("slip_ratio", "");
+  motor.Scalar("ramp", "1");
+  const std::string e = ErrorOf([&] { motor.CheckAllKeysUsed(); });
+  EXPECT_TRUE(Contains(e, "case.toml:26: unknown key 'sync_speed' in [motor]")) << e;
+}
+
 TEST(CaseFile, ToTomlRoundTrip) {
   CaseFile f = CaseFile::Parse(kCase, "case.toml");
   f.SetQuantity("block.mass", 0.1 + 0.2, "kg");

@@ -28,6 +28,10 @@ class CaseNode {
   const std::filesystem::path& file() const;
 
   bool Has(std::string_view key) const;
+  /// True if `key` holds a list: a TOML array, or a string written as a list
+  /// or matrix quantity ("[x, y, z] mm", "(a, b) N"). Scalar() refuses such a
+  /// value; Vector3() and the like take it. Does not mark the key as used.
+  bool IsList(std::string_view key) const;
   std::vector<std::string> Keys() const;
 
   /// Quantity with the dimension of `unit` (a unit expression such as "N/m"),
@@ -97,8 +101,10 @@ class CaseFile {
   /// Parses text; `virtual_path` names it in messages and anchors relative paths.
   static CaseFile Parse(std::string_view text, const std::filesystem::path& virtual_path);
 
-  /// Deep copy (for a DoE run): re-parses the text and replays the Set calls,
-  /// so line numbers survive; key-usage tracking starts afresh in the copy.
+  /// Deep copy (for a DoE run): copies the parsed document with the source
+  /// positions of its values (no re-parse), so messages name the same lines
+  /// and values set by an override stay marked as such; key-usage tracking
+  /// starts afresh in the copy.
   /// CaseNode handles refer to one CaseFile object: do not move a CaseFile
   /// while handles into it are in use.
   CaseFile(const CaseFile&);

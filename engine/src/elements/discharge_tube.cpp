@@ -61,10 +61,14 @@ class DischargeTube final : public ForceElement {
 Eigen::Vector3d NonNegative(const CaseNode& node, const char* key, const char* unit) {
   if (!node.Has(key)) return Eigen::Vector3d::Zero();
   Eigen::Vector3d v;
-  try {
-    v.setConstant(node.Scalar(key, unit));  // one isotropic value
-  } catch (const InputError&) {
-    v = node.Vector3(key, unit);  // the diagonal; its message if neither fits
+  if (node.IsList(key)) {
+    v = node.Vector3(key, unit);  // the diagonal (Scalar refuses a list)
+  } else {
+    try {
+      v.setConstant(node.Scalar(key, unit));  // one isotropic value
+    } catch (const InputError&) {
+      v = node.Vector3(key, unit);  // the diagonal; its message if neither fits
+    }
   }
   if ((v.array() < 0).any()) node.Fail(key, "non-negative entries");
   return v;

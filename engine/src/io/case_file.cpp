@@ -31,13 +31,7 @@ namespace sprung {
 struct CaseFile::Impl {
   std::filesystem::path path;
   std::string path_string;  // as given to the TOML parser (source path of nodes)
-  std::string text;         // the original text, re-parsed on copy
   toml::table doc;
-  struct SetOp {
-    std::string path, literal;
-    bool create;
-  };
-  std::vector<SetOp> sets;  // replayed on copy
 
   std::mutex mutex;  // guards the two members below (getters are const)
   std::unordered_set<const toml::node*> used;
@@ -81,6 +75,46 @@ namespace {
 
 using detail::FormatDouble;
 using detail::QuoteForMessage;
+
+// toml++ (3.3) does not copy a node's source region (file, line, column) when
+// it copies a node, and offers no setter: the parser, a friend, writes the
+// private member. NodeSource() is a pointer to that member, obtained through
+// an explicit template instantiation (where access checking does not apply,
+// [temp.spec.general]/6), so that a copied document can get the source
+// regions of the original (CopySources). A toml++ that renames the member
+// fails to compile here, it cannot go wrong silently.
+toml::source_region toml::node::*NodeSource();
+template <toml::source_region toml::node::*Member>
+struct NodeSourceAccess {
+  friend toml::source_region toml::node::*NodeSource() { return Member; }
+};
+template struct NodeSourceAccess<&toml::node::source_>;
+
+// Gives every node of `to`, a copy of `from` (same structure), the source
+// region of its original. Nodes read from the file share one path string per
+// document (`path`, of the copy, so that copies on other threads do not touch
+// the original's reference count); others (values set by an override) keep
+// their own.
+void CopySources(const toml::node& from, toml::node& to, const toml::source_path_ptr& from_path,
+                 const toml::source_path_ptr& path) {
+  static const auto member = NodeSource();
+  const toml::source_region& src = from.*member;
+  toml::source_region& dst = to.*member;
+  dst.begin = src.begin;
+  dst.end = src.end;
+  dst.path = src.path == from_path ? path : src.path;
+  if (const auto* t = from.as_table()) {
+    auto* u = to.as_table();
+    auto it = u->begin();
+    for (auto&& [k, v] : *t) {
+      CopySources(v, it->second, from_path, path);
+      ++it;
+    }
+  } else if (const auto* a = from.as_array()) {
+    auto* b = to.as_array();
+    for (std::size_t i = 0; i < a->size(); ++i) CopySources(*a->get(i), *b->get(i), from_path, path);
+  }
+}
 
 bool IsBareKey(std::string_view k) {
   if (k.empty()) return false;
@@ -579,6 +613,17 @@ bool CaseNode::Has(std::string_view key) const {
   return c.Lookup(key) != nullptr;
 }
 
+bool CaseNode::IsList(std::string_view key) const {
+  Ctx c{file_, AsTable(table_), path_};
+  const toml::node* n = c.Lookup(key);
+  if (!n) return false;
+  if (n->is_array()) return true;
+  const auto* s = n->as_string();
+  if (!s) return false;
+  const std::string_view t = detail::Trim(s->get());
+  return !t.empty() && (t[0] == '[' || t[0] == '(');
+}
+
 std::vector<std::string> CaseNode::Keys() const {
   std::vector<std::string> keys;
   for (const auto& [k, n] : OrderedEntries(*AsTable(table_))) keys.push_back(k);
@@ -916,9 +961,31 @@ void CollectUnknown(const CaseFile* file, const toml::table* t, const std::strin
   }
 }
 
+// True if every key of `t` was used, recursively as CollectUnknown goes (the
+// check of every run of a sweep; the messages are built only on failure).
+bool AllUsedLocked(const CaseFile::Impl& impl, const toml::table* t) {
+  for (auto&& [key, node] : *t) {
+    if (!impl.used.count(&node)) return false;
+    if (const auto* sub = node.as_table()) {
+      if (!AllUsedLocked(impl, sub)) return false;
+    } else if (const auto* a = node.as_array()) {
+      for (const auto& e : *a) {
+        const auto* et = e.as_table();
+        if (et && impl.used.count(et) && !AllUsedLocked(impl, et)) return false;
+      }
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 void CaseNode::CheckAllKeysUsed() const {
+  {
+    auto& impl = file_->impl();
+    std::lock_guard lock(impl.mutex);
+    if (AllUsedLocked(impl, AsTable(table_))) return;
+  }
   std::vector<Unknown> unknown;
   CollectUnknown(file_, AsTable(table_), path_, &unknown);
   if (unknown.empty()) return;
@@ -950,13 +1017,16 @@ CaseFile::CaseFile(CaseFile&&) noexcept = default;
 CaseFile& CaseFile::operator=(CaseFile&&) noexcept = default;
 
 CaseFile::CaseFile(const CaseFile& other) : impl_(std::make_unique<Impl>()) {
-  // toml++ does not copy source positions, so re-parse the text and replay
-  // the overrides: the copy keeps its line numbers.
+  // A deep copy of the parsed document (no re-parse), with the source regions
+  // of the original so that the copy's messages name the same lines; the
+  // copy's key-usage tracking starts empty.
   impl_->path = other.impl_->path;
   impl_->path_string = other.impl_->path_string;
-  impl_->text = other.impl_->text;
-  impl_->doc = ParseDocument(impl_->text, impl_->path_string);
-  for (const auto& s : other.impl_->sets) Set(s.path, s.literal, s.create);
+  impl_->doc = other.impl_->doc;
+  const toml::source_path_ptr& from_path = other.impl_->doc.source().path;
+  const toml::source_path_ptr path =
+      from_path ? std::make_shared<const std::string>(*from_path) : nullptr;
+  CopySources(other.impl_->doc, impl_->doc, from_path, path);
 }
 
 CaseFile& CaseFile::operator=(const CaseFile& other) {
@@ -971,8 +1041,7 @@ CaseFile CaseFile::Parse(std::string_view text, const std::filesystem::path& vir
   CaseFile f;
   f.impl_->path = virtual_path;
   f.impl_->path_string = virtual_path.string();
-  f.impl_->text = std::string(text);
-  f.impl_->doc = ParseDocument(f.impl_->text, f.impl_->path_string);
+  f.impl_->doc = ParseDocument(text, f.impl_->path_string);
   return f;
 }
 
@@ -1055,6 +1124,23 @@ void ApplySet(toml::table& doc, const std::vector<Segment>& segs, std::string_vi
 
 }  // namespace
 
+namespace {
+
+// Set with the value already parsed (or built).
+void SetValue(CaseFile::Impl& impl, const std::vector<Segment>& segs, std::string_view dotted_path,
+              const toml::node& value, bool create) {
+  if (create) {
+    // Creating tables on the way could leave some behind if a later step
+    // fails: try on a scratch copy first so that a failing Set changes nothing.
+    toml::table scratch = impl.doc;
+    ApplySet(scratch, segs, dotted_path, value, create, [](const toml::node*) {});
+  }
+  ApplySet(impl.doc, segs, dotted_path, value, create,
+           [&impl](const toml::node* n) { impl.Forget(n); });
+}
+
+}  // namespace
+
 void CaseFile::Set(std::string_view dotted_path, std::string_view toml_value, bool create) {
   const auto segs = ParsePath(dotted_path);
   // Parse the literal as the value of a one-key document.
@@ -1070,17 +1156,7 @@ void CaseFile::Set(std::string_view dotted_path, std::string_view toml_value, bo
     throw InputError("setting " + std::string(dotted_path) + ": " + QuoteForMessage(toml_value) +
                      " is not a single TOML value");
   }
-  const toml::node& value = *lit.get("v");
-
-  if (create) {
-    // Creating tables on the way could leave some behind if a later step
-    // fails: try on a scratch copy first so that a failing Set changes nothing.
-    toml::table scratch = impl_->doc;
-    ApplySet(scratch, segs, dotted_path, value, create, [](const toml::node*) {});
-  }
-  ApplySet(impl_->doc, segs, dotted_path, value, create,
-           [this](const toml::node* n) { impl_->Forget(n); });
-  impl_->sets.push_back({std::string(dotted_path), std::string(toml_value), create});
+  SetValue(*impl_, segs, dotted_path, *lit.get("v"), create);
 }
 
 void CaseFile::SetQuantity(std::string_view dotted_path, double value, std::string_view unit,
@@ -1091,12 +1167,21 @@ void CaseFile::SetQuantity(std::string_view dotted_path, double value, std::stri
   }
   (void)ParseUnit(unit);  // a bad unit fails here, naming it
   const std::string u(detail::Trim(unit));
-  Set(dotted_path, TomlString(u.empty() ? FormatDouble(value) : FormatDouble(value) + " " + u),
-      create);
+  SetString(dotted_path, u.empty() ? FormatDouble(value) : FormatDouble(value) + " " + u, create);
 }
 
 void CaseFile::SetString(std::string_view dotted_path, std::string_view text, bool create) {
-  Set(dotted_path, TomlString(text), create);
+  // Printable ASCII (the usual quantity "5.25 N/mm" or level "kloss") is a
+  // string value as it stands: no need to go through the TOML parser, which
+  // gives the same value (other text goes through it, e.g. for its UTF-8
+  // check).
+  const bool plain = std::all_of(text.begin(), text.end(), [](char c) { return c >= 0x20 && c < 0x7f; });
+  if (!plain) {
+    Set(dotted_path, TomlString(text), create);
+    return;
+  }
+  const auto segs = ParsePath(dotted_path);
+  SetValue(*impl_, segs, dotted_path, toml::value<std::string>(std::string(text)), create);
 }
 
 bool CaseFile::Exists(std::string_view dotted_path) const {

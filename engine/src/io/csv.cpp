@@ -1,6 +1,8 @@
 // Reading numeric CSV tables. See sprung/csv.h.
 #include "sprung/csv.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -410,9 +412,10 @@ namespace {
 struct CsvCacheKey {
   std::string path, options;
   std::uintmax_t size;
-  std::filesystem::file_time_type mtime;
+  std::int64_t mtime_s, mtime_ns;
   bool operator<(const CsvCacheKey& o) const {
-    return std::tie(path, options, size, mtime) < std::tie(o.path, o.options, o.size, o.mtime);
+    return std::tie(path, options, size, mtime_s, mtime_ns) <
+           std::tie(o.path, o.options, o.size, o.mtime_s, o.mtime_ns);
   }
 };
 
@@ -445,15 +448,16 @@ CsvTable ReadCsvUncached(const std::filesystem::path& path, const CsvReadOptions
 
 CsvTable ReadCsv(const std::filesystem::path& path, const CsvReadOptions& options) {
   options.Validate();
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw InputError(path.string() + ": is a folder, expected a CSV file");
-  }
-  std::error_code ec_size, ec_time;
-  const std::uintmax_t size = std::filesystem::file_size(path, ec_size);
-  const auto mtime = std::filesystem::last_write_time(path, ec_time);
-  if (ec_size || ec_time || size > kCsvCacheMaxBytes) return ReadCsvUncached(path, options);
-  const CsvCacheKey key{path.string(), OptionsKey(options), size, mtime};
+  // One stat() for the folder check and the cache key (a sweep reads the
+  // case's tables once per run).
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) return ReadCsvUncached(path, options);  // names the error
+  if (S_ISDIR(st.st_mode)) throw InputError(path.string() + ": is a folder, expected a CSV file");
+  const auto size = static_cast<std::uintmax_t>(st.st_size);
+  if (!S_ISREG(st.st_mode) || size > kCsvCacheMaxBytes) return ReadCsvUncached(path, options);
+  const CsvCacheKey key{path.string(), OptionsKey(options), size,
+                        static_cast<std::int64_t>(st.st_mtim.tv_sec),
+                        static_cast<std::int64_t>(st.st_mtim.tv_nsec)};
   {
     std::lock_guard<std::mutex> lock(g_csv_cache_mutex);
     auto it = g_csv_cache.find(key);

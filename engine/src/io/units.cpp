@@ -22,6 +22,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <unordered_map>
 #include <vector>
 
 #include "io/io_internal.h"
@@ -841,7 +842,25 @@ class QuantityParser {
 
 }  // namespace
 
-UnitInfo ParseUnitInfo(std::string_view text) { return UnitParser(text).Run(); }
+UnitInfo ParseUnitInfo(std::string_view text) {
+  // Case files name a few dozen distinct units, each parsed once per getter
+  // call (expected unit and the unit written in the value), and a DoE sweep
+  // reads the case once per run: remember the successful parses, per thread
+  // (no locking; the parse is a pure function of the text). Failures are
+  // never cached (each one throws its message again).
+  struct Hash {
+    using is_transparent = void;
+    std::size_t operator()(std::string_view s) const { return std::hash<std::string_view>{}(s); }
+  };
+  constexpr std::size_t kMaxEntries = 256, kMaxLength = 64;
+  thread_local std::unordered_map<std::string, UnitInfo, Hash, std::equal_to<>> cache;
+  if (text.size() > kMaxLength) return UnitParser(text).Run();
+  if (const auto it = cache.find(text); it != cache.end()) return it->second;
+  const UnitInfo info = UnitParser(text).Run();
+  if (cache.size() >= kMaxEntries) cache.clear();
+  cache.emplace(std::string(text), info);
+  return info;
+}
 
 }  // namespace detail
 
