@@ -292,7 +292,7 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
                   {"sprague_geers_c", m.sprague_geers.combined}, {"iso_rating", m.iso.overall}});
   }
   html.AddSection("Metrics per channel and window");
-  html.AddTable(mt, {"NRMSE normalised by the measured range; ISO/TS 18571-style rating (1 = perfect)"});
+  html.AddTable(mt, "NRMSE normalised by the measured range; ISO/TS 18571-style rating (1 = perfect)");
   report::WriteCsv(out / "metrics.csv", mt);
 
   // History per case and measurement file: one row per compare run.

@@ -130,18 +130,18 @@ int RunGap(const GapArgs& args, const GlobalOptions& global) {
   for (const auto& r : gap.pump.regions)
     rt.rows.push_back({static_cast<long long>(++rank), r.name, r.min_gap_m * 1e3, r.time_s,
                        static_cast<long long>(r.vertex_count)});
-  html.AddTable(rt, {"Regions of small gap on the pump unit, smallest first"});
+  html.AddTable(rt, "Regions of small gap on the pump unit, smallest first");
   report::Table rs;
   rs.columns = {"rank", "region (shell)", "min_gap_mm", "time_s", "vertices"};
   rank = 0;
   for (const auto& r : gap.shell.regions)
     rs.rows.push_back({static_cast<long long>(++rank), r.name, r.min_gap_m * 1e3, r.time_s,
                        static_cast<long long>(r.vertex_count)});
-  html.AddTable(rs, {"Regions of small gap on the shell, smallest first"});
+  html.AddTable(rs, "Regions of small gap on the shell, smallest first");
   report::Table pt;
   pt.columns = {"response", "value"};
   for (const auto& r : responses) pt.rows.push_back({r.name, r.value});
-  html.AddTable(pt, {"Gap responses"});
+  html.AddTable(pt, "Gap responses");
 
   html.AddSection("Gap map of the shell");
   report::HeatMap hm;

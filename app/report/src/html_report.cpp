@@ -218,6 +218,12 @@ void HtmlReport::AddKeyValues(const std::vector<std::pair<std::string, Cell>>& i
   blocks_.push_back(s.str());
 }
 
+void HtmlReport::AddTable(const Table& table, const std::string& caption) {
+  TableFormat format;
+  format.caption = caption;
+  AddTable(table, format);
+}
+
 void HtmlReport::AddTable(const Table& table, const TableFormat& format) {
   table.Validate();
   format.Validate();

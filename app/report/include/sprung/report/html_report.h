@@ -53,6 +53,8 @@ class HtmlReport {
   /// A data table; numbers are right-aligned. Throws InputError if the table
   /// is not rectangular or the format is invalid.
   void AddTable(const Table& table, const TableFormat& format = {});
+  /// Same, default format with a caption.
+  void AddTable(const Table& table, const std::string& caption);
   /// A figure from SVG text (e.g. RenderSvg output), numbered "Figure N",
   /// embedded inline (XML prologue dropped, ids made unique per figure).
   void AddFigure(const std::string& svg, const std::string& caption = "");
