@@ -24,15 +24,16 @@ double CurrentValue(const CaseFile& file, const std::string& key, const std::str
     throw InputError(file.path().string() + ": design variable key '" + key + "' holds '" + text +
                      "': " + why);
   };
+  Quantity q;
   try {
-    // A vector "[1500, 1500, 1500] N/m" gives its first component (a sheet's
-    // scalar sets all three components).
-    const Quantity q = ParseQuantity(text, unit.empty() ? "1" : unit);
-    if (q.si_values.empty()) return fail("expected a number");
-    return unit.empty() ? q.si_values[0] : FromSi(q.si_values[0], unit);
+    q = ParseQuantity(text, unit.empty() ? "1" : unit);
   } catch (const InputError& e) {
     return fail(std::string("cannot read it in the sheet's unit '") + unit + "': " + e.what());
   }
+  // A vector "[1500, 1500, 1500] N/m" gives its first component (a sheet's
+  // scalar sets all three components).
+  if (q.si_values.empty()) return fail("expected a number");
+  return unit.empty() ? q.si_values[0] : FromSi(q.si_values[0], unit);
 }
 
 std::string Num(double v) {
