@@ -3,16 +3,19 @@
 //   - Sobol' generation rate
 //   - Sobol' indices of the Ishigami function against the analytic values
 //   - runner throughput with fdatasync per row (1 thread and all threads)
-//   - the household case (no gap): a random LHS over cases/household-r600a/
+//   - the household case (no gap; with "gap" the gap responses too, as the
+//     shipped study computes them): a random LHS over cases/household-r600a/
 //     factors.csv, runs/s on 1 and 2 threads, parallel efficiency, and the
 //     sweep overhead per run = time per run in the runner (1 thread) minus the
 //     bare Simulate() time of the same runs (measured inside each run)
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
-//                  [skip-micro | default-only | build-only]
+//                  [skip-micro | default-only | build-only | gap]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); build-only: only the split of
-//   the model building (10 passes over the design, for a profiler).
+//   the model building (10 passes over the design, for a profiler); gap: as
+//   default-only, each run also computing its gap responses (pump side,
+//   CaseStudy::RunModel), the "simulation" being Simulate() plus the gap.
 #include <time.h>
 
 #include <algorithm>
@@ -107,11 +110,11 @@ void BuildSplit(const sprung::app::CaseStudy& study, const ValueDesign& design, 
 // The household sweep benchmark (issue 5): same evaluation as `sprung sweep`.
 // `build_only`: only the model-building split, repeated (for a profiler).
 // `default_only`: only the runner with the default options (1 and 2 threads).
-void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool build_only,
+void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool with_gap, bool build_only,
                     bool default_only) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
-  const sprung::app::CaseStudy study(case_dir, /*with_gap=*/false);
+  const sprung::app::CaseStudy study(case_dir, with_gap);
   const std::vector<Factor> factors = ReadFactorSheet(case_dir / "factors.csv");
   LhsOptions lo;
   lo.runs = runs;
@@ -120,7 +123,9 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool bui
   lo.criterion = LhsOptions::Criterion::kRandom;
   const ValueDesign design = MapDesign(factors, LatinHypercube(lo));
   const sprung::SimulationOptions sim = study.options();
-  std::printf("household-r600a LHS, %zu runs, %zu factors, no gap:\n", runs, factors.size());
+  std::printf("household-r600a LHS, %zu runs, %zu factors, %s:\n", runs, factors.size(),
+              with_gap ? "with the gap responses (Simulate() below = Simulate() + gap, CaseStudy::RunModel)"
+                       : "no gap");
   if (build_only) {
     BuildSplit(study, design, 10);
     return;
@@ -152,7 +157,7 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool bui
       const auto model = study.BuildWith(ToKeyValues(design, values));
       w1 = std::chrono::steady_clock::now();
       c1 = thread_cpu();
-      const sprung::SimulationResult r = sprung::Simulate(*model, sim);
+      const sprung::SimulationResult r = study.RunModel(*model, sim);
       c2 = thread_cpu();
       w2 = std::chrono::steady_clock::now();
       rr.status = r.ok ? "ok" : "failed";
@@ -228,7 +233,8 @@ int main(int argc, char** argv) {
   const std::string mode = argc > 3 ? argv[3] : "";
   const bool micro = mode.empty();
   if (household_runs > 0)
-    HouseholdSweep(dir, household_runs, mode == "build-only", mode == "default-only");
+    HouseholdSweep(dir, household_runs, mode == "gap", mode == "build-only",
+                   mode == "default-only" || mode == "gap");
   if (!micro) return 0;
   for (auto [n, d] :
        {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {

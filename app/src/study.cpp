@@ -69,11 +69,14 @@ std::vector<std::pair<std::string, double>> CaseStudy::ResponseValues(
 
 SimulationResult CaseStudy::Run(const std::vector<KeyValue>& values,
                                 const SimulationOptions& options) const {
-  const auto model = BuildWith(values);
-  if (!meshes_) return Simulate(*model, options);
+  return RunModel(*BuildWith(values), options);
+}
+
+SimulationResult CaseStudy::RunModel(const Model& model, const SimulationOptions& options) const {
+  if (!meshes_) return Simulate(model, options);
   SimulationOptions o = options;
   o.record_poses = true;
-  SimulationResult r = Simulate(*model, o);
+  SimulationResult r = Simulate(model, o);
   if (r.ok) {
     geometry::GapOptions go;
     go.shell_side = false;  // the pump side gives the minimum gap and the per-part gaps

@@ -48,6 +48,9 @@ class CaseStudy {
   /// throws InputError for an invalid combination of values.
   SimulationResult Run(const std::vector<KeyValue>& values,
                        const SimulationOptions& options = {}) const;
+  /// The event of a model built by BuildWith: Simulate, plus the gap
+  /// responses when the case has meshes (Run = RunModel(*BuildWith(values))).
+  SimulationResult RunModel(const Model& model, const SimulationOptions& options = {}) const;
 
   /// The case's meshes, if it has a [meshes] table: every run then also
   /// returns the gap responses (gap_min_mm, gap_margin_mm, per part).
