@@ -18,8 +18,12 @@
 // event's largest rotation beta, a second-order effect covered by adding
 // beta |D| to every condition (without it, swept vertices were up to
 // 0.008 mm outside for 3 mrad and 3 mm). Measured, part by part: every
-// swept vertex inside (tests, bench_gap); not proven for arbitrary shapes. Same connectivity (and part labels) as the pump
-// mesh: closed and manifold whenever the pump mesh is.
+// swept vertex inside (tests, bench_gap); not proven for arbitrary shapes.
+// Concave regions of a part are not covered by the argument (a vertex in a
+// concave crease can be overtaken by a neighbouring face sliding over it):
+// use kAlphaWrap for such meshes. Same connectivity (and part labels) as
+// the pump mesh: closed and manifold whenever the pump mesh is (it may
+// self-intersect where the displacement varies fast, e.g. at thin parts).
 //
 // kAlphaWrap (CGAL, seconds): (1) pose reduction: a greedy pass keeps a
 // representative pose set P' such that every pose is within
