@@ -26,7 +26,6 @@
 #include "sprung/case_file.h"
 #include "sprung/case_loader.h"
 #include "sprung/simulation.h"
-#include "sprung/geometry/distance.h"
 #include "sprung/geometry/envelope.h"
 #include "sprung/geometry/gap.h"
 #include "sprung/geometry/meshgen.h"
@@ -71,14 +70,7 @@ void HouseholdEvent(bool gap_only = false) {
   so.integrator = solver.integrator;
   so.record_poses = true;
   const sprung::SimulationResult sim = sprung::Simulate(*model, so);
-  std::vector<sg::Pose> poses;
-  for (const auto& p : sim.poses) {
-    sg::Pose g;
-    g.time_s = p.t;
-    g.rotation = p.R;
-    g.translation = p.r;
-    poses.push_back(g);
-  }
+  const std::vector<sg::Pose> poses = sg::ToGeometryPoses(sim.poses);
   const sg::TriMesh pump = sg::ReadMesh(dir / "meshes/pump_unit.ply", 1e-3);
   const sg::TriMesh shell = sg::ReadMesh(dir / "meshes/shell.off", 1e-3);
   std::printf("household event (cases/household-r600a, simulated): %zu poses, pump %zu tri, shell %zu tri\n",
@@ -139,32 +131,11 @@ void HouseholdEvent(bool gap_only = false) {
     }
     std::vector<char> all(pump.vertices.size(), 1);
     int parts = 0;
-    const std::vector<int> part = sg::ConnectedVertexRegions(pump, all, &parts);
-    double worst = -1e300;
-    long long outside = 0, checked = 0;
-    for (int c = 0; c < parts; ++c) {
-      sg::TriMesh sub;
-      std::vector<int> map(pump.vertices.size(), -1);
-      for (std::size_t i = 0; i < pump.vertices.size(); ++i)
-        if (part[i] == c) {
-          map[i] = static_cast<int>(sub.vertices.size());
-          sub.vertices.push_back(env.mesh.vertices[i]);
-        }
-      for (const auto& f : pump.faces)
-        if (part[f[0]] == c) sub.faces.push_back({map[f[0]], map[f[1]], map[f[2]]});
-      const sg::MeshDistance d(sub);
-      for (std::size_t k = 0; k < poses.size(); k += 4)
-        for (std::size_t i = 0; i < pump.vertices.size(); ++i) {
-          if (part[i] != c) continue;
-          const double s = d.Signed(poses[k].rotation * pump.vertices[i] + poses[k].translation).distance;
-          worst = std::max(worst, s);
-          outside += s > 1e-6;
-          ++checked;
-        }
-    }
-    std::printf("  envelope containment (%d parts, %lld moved vertices checked): largest excursion outside "
-                "%.4f mm, %lld vertices more than 0.001 mm outside\n",
-                parts, checked, worst * 1e3, outside);
+    sg::ConnectedVertexRegions(pump, all, &parts);
+    const double worst = sg::MaxSweptVertexExcursion(pump, env.mesh, poses, 4);
+    std::printf("  envelope containment (%d parts, every 4th pose, all vertices): largest excursion outside "
+                "%.4f mm\n",
+                parts, worst * 1e3);
     std::printf("  study gap + both envelopes: %.3f s CPU\n", study_c + total_c);
   }
   if (gap_only) return;

@@ -52,7 +52,7 @@ int RunGap(const GapArgs& args, const GlobalOptions& global) {
     std::cerr << "sprung: simulation failed: " << sim.message << "\n";
     return kExitRunFailed;
   }
-  const auto poses = ToGeometryPoses(sim.poses);
+  const auto poses = geometry::ToGeometryPoses(sim.poses);
 
   auto t0 = Clock::now();
   geometry::GapOptions go;

@@ -33,19 +33,6 @@ std::optional<CaseMeshes> LoadCaseMeshes(const CaseFile& file) {
   return m;
 }
 
-std::vector<geometry::Pose> ToGeometryPoses(const std::vector<Pose>& poses) {
-  std::vector<geometry::Pose> out;
-  out.reserve(poses.size());
-  for (const auto& p : poses) {
-    geometry::Pose g;
-    g.time_s = p.t;
-    g.rotation = p.R;
-    g.translation = p.r;
-    out.push_back(g);
-  }
-  return out;
-}
-
 std::vector<std::string> GapResponseNames(const CaseMeshes& meshes) {
   std::vector<std::string> names = {"gap_min_mm", "gap_margin_mm", "gap_min_time_s"};
   for (const auto& l : meshes.pump.label_names) names.push_back("gap_" + Slug(l) + "_mm");

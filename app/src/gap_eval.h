@@ -26,9 +26,6 @@ struct CaseMeshes {
 /// shell). Returns nullopt if the case has no [meshes] table. Throws InputError.
 std::optional<CaseMeshes> LoadCaseMeshes(const CaseFile& file);
 
-/// Block poses of a simulation as geometry poses (x_S = R x_B + r).
-std::vector<geometry::Pose> ToGeometryPoses(const std::vector<Pose>& poses);
-
 /// Scalar gap responses: gap_min_mm, gap_margin_mm (= min gap - safety
 /// margin), gap_min_time_s and gap_<part>_mm for every labelled pump part.
 std::vector<Response> GapResponses(const CaseMeshes& meshes, const geometry::GapResult& gap);

@@ -280,7 +280,7 @@ SuspensionData OptimizeModel::RunSimulation(const std::vector<KeyValue>& kv,
     }
     for (const auto& m : modal.modes) d.frequencies_hz.push_back(m.frequency_hz);
   }
-  auto poses = ToGeometryPoses(r.poses);
+  auto poses = geometry::ToGeometryPoses(r.poses);
   d.points = geometry::SelectEnvelopePoints(meshes_->pump, poses, base_shell_, settings_.points);
   if (with_poses) d.poses = std::move(poses);
   d.ok = true;

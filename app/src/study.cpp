@@ -85,7 +85,7 @@ SimulationResult CaseStudy::RunModel(const Model& model, const SimulationOptions
     go.tolerance_m = 1e-5;
     go.far_tolerance_m = 1e-4;
     const geometry::GapResult gap =
-        geometry::ComputeGap(meshes_->pump, meshes_->shell, ToGeometryPoses(r.poses), go);
+        geometry::ComputeGap(meshes_->pump, meshes_->shell, geometry::ToGeometryPoses(r.poses), go);
     for (auto& resp : GapResponses(*meshes_, gap)) r.responses.push_back(std::move(resp));
   }
   if (!options.record_poses) r.poses.clear();

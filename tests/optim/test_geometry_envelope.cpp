@@ -104,34 +104,6 @@ TEST(GeometryEnvelope, HouseholdAlphaWrapEnvelopeIsClosed) {
 namespace {
 
 
-// Largest signed distance (m, > 0 outside) of a moved pump vertex to its own
-// closed part of the envelope (the generated pump unit is a set of
-// overlapping closed parts; the extruded envelope has the same connectivity).
-double WorstExcursion(const sg::TriMesh& pump, const sg::TriMesh& env,
-                      const std::vector<sg::Pose>& poses) {
-  std::vector<char> all(pump.vertices.size(), 1);
-  int parts = 0;
-  const std::vector<int> part = sg::ConnectedVertexRegions(pump, all, &parts);
-  double worst = -1e300;
-  for (int c = 0; c < parts; ++c) {
-    sg::TriMesh sub;
-    std::vector<int> map(pump.vertices.size(), -1);
-    for (std::size_t i = 0; i < pump.vertices.size(); ++i) {
-      if (part[i] != c) continue;
-      map[i] = static_cast<int>(sub.vertices.size());
-      sub.vertices.push_back(env.vertices[i]);
-    }
-    for (const auto& f : pump.faces)
-      if (part[f[0]] == c) sub.faces.push_back({map[f[0]], map[f[1]], map[f[2]]});
-    const sg::MeshDistance d(sub);
-    for (const auto& p : poses)
-      for (std::size_t i = 0; i < pump.vertices.size(); ++i)
-        if (part[i] == c)
-          worst = std::max(worst, d.Signed(p.rotation * pump.vertices[i] + p.translation).distance);
-  }
-  return worst;
-}
-
 }  // namespace
 
 // A translating box: the extruded envelope is exactly the bounding box of the
@@ -164,7 +136,7 @@ TEST(GeometryEnvelope, ExtrudedEnvelopeOfTranslatingBoxIsItsSweepBox) {
   const double vol = (0.11 + 2 * off) * (0.06 + ymax - ymin + 2 * off) * (0.06 + 2 * off);
   EXPECT_NEAR(c.volume_m3, vol, 1e-12);
   // Every swept vertex is inside by at least the offset.
-  EXPECT_LE(WorstExcursion(pump, env.mesh, poses), -off + 1e-12);
+  EXPECT_LE(sg::MaxSweptVertexExcursion(pump, env.mesh, poses), -off + 1e-12);
   const sg::GapResult swept = sg::ComputeGap(pump, shell, poses);
   const sg::GapResult eg = sg::ComputeGap(env.mesh, shell, {sg::Pose{}});
   EXPECT_NEAR(swept.min_gap_m, 0.04, 1e-12);
@@ -186,7 +158,7 @@ TEST(GeometryEnvelope, ExtrudedHouseholdEnvelopeContainsTheSweep) {
     const sg::MeshCheck c = sg::CheckMesh(env.mesh, "envelope");
     EXPECT_EQ(c.border_edges, 0);
     EXPECT_GT(sg::SignedVolume(env.mesh), sg::SignedVolume(pump));
-    const double worst = WorstExcursion(pump, env.mesh, poses);
+    const double worst = sg::MaxSweptVertexExcursion(pump, env.mesh, poses);
     std::printf("extruded envelope, margin %.0f mm: %zu representatives (bound %.4f mm), displacement "
                 "%.3f..%.3f mm, worst swept vertex %.4f mm inside\n",
                 margin * 1e3, env.representatives.size(), env.pose_tolerance_m * 1e3,

@@ -12,7 +12,6 @@
 
 #include "sprung/case_file.h"
 #include "sprung/case_loader.h"
-#include "sprung/geometry/distance.h"
 #include "sprung/geometry/envelope.h"
 #include "sprung/geometry/gap.h"
 #include "sprung/geometry/mesh.h"
@@ -38,13 +37,8 @@ const Household& Event() {
     so.record_poses = true;
     const sprung::SimulationResult sim = sprung::Simulate(*model, so);
     Household out;
-    for (std::size_t k = 0; k < sim.poses.size(); k += 3) {
-      sg::Pose g;
-      g.time_s = sim.poses[k].t;
-      g.rotation = sim.poses[k].R;
-      g.translation = sim.poses[k].r;
-      out.poses.push_back(g);
-    }
+    const std::vector<sg::Pose> all = sg::ToGeometryPoses(sim.poses);
+    for (std::size_t k = 0; k < all.size(); k += 3) out.poses.push_back(all[k]);
     out.pump = sg::ReadMesh(dir / "meshes/pump_unit.ply", 1e-3);
     out.shell = sg::ReadMesh(dir / "meshes/shell.off", 1e-3);
     return out;
@@ -88,27 +82,7 @@ TEST(HouseholdGap, ExtrudedEnvelopeContainsEverySweptVertex) {
   const Household& h = Event();
   sg::EnvelopeOptions opt;
   const sg::EnvelopeResult env = sg::ComputeEnvelope(h.pump, h.poses, opt);
-  std::vector<char> all(h.pump.vertices.size(), 1);
-  int parts = 0;
-  const std::vector<int> part = sg::ConnectedVertexRegions(h.pump, all, &parts);
-  ASSERT_GT(parts, 5);
-  double worst = -1e300;
-  for (int c = 0; c < parts; ++c) {
-    sg::TriMesh sub;
-    std::vector<int> map(h.pump.vertices.size(), -1);
-    for (std::size_t i = 0; i < h.pump.vertices.size(); ++i) {
-      if (part[i] != c) continue;
-      map[i] = static_cast<int>(sub.vertices.size());
-      sub.vertices.push_back(env.mesh.vertices[i]);
-    }
-    for (const auto& f : h.pump.faces)
-      if (part[f[0]] == c) sub.faces.push_back({map[f[0]], map[f[1]], map[f[2]]});
-    const sg::MeshDistance d(sub);
-    for (std::size_t k = 0; k < h.poses.size(); k += 4)
-      for (std::size_t i = 0; i < h.pump.vertices.size(); ++i)
-        if (part[i] == c)
-          worst = std::max(worst, d.Signed(h.poses[k].rotation * h.pump.vertices[i] + h.poses[k].translation).distance);
-  }
+  const double worst = sg::MaxSweptVertexExcursion(h.pump, env.mesh, h.poses, 4);
   EXPECT_LT(worst, 0.0);
   // The envelope's gap to the shell is below the swept gap (it contains the sweep).
   const sg::GapResult swept = sg::ComputeGap(h.pump, h.shell, h.poses);

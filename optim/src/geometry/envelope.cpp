@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Dense>
 #include <tbb/blocked_range.h>
@@ -156,6 +157,35 @@ TriMesh Transformed(const TriMesh& mesh, const Pose& pose) {
   TriMesh out = mesh;
   for (auto& v : out.vertices) v = pose.rotation * v + pose.translation;
   return out;
+}
+
+double MaxSweptVertexExcursion(const TriMesh& pump, const TriMesh& envelope,
+                               const std::vector<Pose>& poses, std::size_t pose_stride) {
+  if (envelope.vertices.size() != pump.vertices.size() || envelope.faces != pump.faces)
+    throw InputError("envelope check: the envelope does not have the pump mesh's connectivity "
+                     "(only an extruded envelope can be checked part by part)");
+  if (pose_stride < 1) throw InputError("envelope check: pose_stride must be >= 1");
+  std::vector<char> all(pump.vertices.size(), 1);
+  int parts = 0;
+  const std::vector<int> part = ConnectedVertexRegions(pump, all, &parts);
+  double worst = -std::numeric_limits<double>::infinity();
+  for (int c = 0; c < parts; ++c) {
+    TriMesh sub;
+    std::vector<int> map(pump.vertices.size(), -1);
+    for (std::size_t i = 0; i < pump.vertices.size(); ++i) {
+      if (part[i] != c) continue;
+      map[i] = static_cast<int>(sub.vertices.size());
+      sub.vertices.push_back(envelope.vertices[i]);
+    }
+    for (const auto& f : pump.faces)
+      if (part[f[0]] == c) sub.faces.push_back({map[f[0]], map[f[1]], map[f[2]]});
+    const MeshDistance d(sub);
+    for (std::size_t k = 0; k < poses.size(); k += pose_stride)
+      for (std::size_t i = 0; i < pump.vertices.size(); ++i)
+        if (part[i] == c)
+          worst = std::max(worst, d.Signed(poses[k].rotation * pump.vertices[i] + poses[k].translation).distance);
+  }
+  return worst;
 }
 
 TriMesh MovedSoup(const TriMesh& pump, const std::vector<Pose>& poses, const std::vector<int>& which) {

@@ -474,6 +474,19 @@ void GapOptions::Validate() const {
   if (!(far_band_m > 0.0)) throw InputError("gap options: far_band_m must be > 0");
 }
 
+std::vector<Pose> ToGeometryPoses(const std::vector<::sprung::Pose>& poses) {
+  std::vector<Pose> out;
+  out.reserve(poses.size());
+  for (const auto& p : poses) {
+    Pose g;
+    g.time_s = p.t;
+    g.rotation = p.R;
+    g.translation = p.r;
+    out.push_back(g);
+  }
+  return out;
+}
+
 double PoseDisplacementBound(const Pose& a, const Pose& b, const Eigen::Vector3d& centre,
                              double radius) {
   const Eigen::Vector3d ta = a.rotation * centre + a.translation;

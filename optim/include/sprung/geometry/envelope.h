@@ -101,6 +101,15 @@ std::vector<int> ReducePoses(const std::vector<Pose>& poses, const Eigen::Vector
 EnvelopeResult ComputeEnvelope(const TriMesh& pump, const std::vector<Pose>& poses,
                                const EnvelopeOptions& options = {});
 
+/// Containment check of an envelope with the pump mesh's connectivity
+/// (EnvelopeMethod::kExtrude): the largest signed distance (m; > 0 outside,
+/// < 0 inside) of a moved pump vertex, over every `pose_stride`-th pose, to
+/// the envelope part made of the same connected component (the pump mesh may
+/// be a set of overlapping closed parts, so each is checked against its own).
+/// `pose_stride` >= 1. Cost: one signed distance query per vertex and pose.
+double MaxSweptVertexExcursion(const TriMesh& pump, const TriMesh& envelope,
+                               const std::vector<Pose>& poses, std::size_t pose_stride = 1);
+
 /// Union of the moved pump meshes (triangle soup, not closed as a whole).
 TriMesh MovedSoup(const TriMesh& pump, const std::vector<Pose>& poses,
                   const std::vector<int>& which);

@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 
 #include "sprung/geometry/mesh.h"
+#include "sprung/simulation.h"
 
 namespace sprung::geometry {
 
@@ -87,6 +88,10 @@ struct GapResult {
 /// Throws InputError if poses is empty or options are invalid.
 GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell,
                      const std::vector<Pose>& poses, const GapOptions& options = {});
+
+/// Block poses of a simulation (SimulationOptions::record_poses) as geometry
+/// poses: x_S = R x_B + r, time kept.
+std::vector<Pose> ToGeometryPoses(const std::vector<::sprung::Pose>& poses);
 
 /// Bound on the displacement of any point at distance <= radius (m) from
 /// `centre` (B frame) between poses a and b: |dT| + ||Ra - Rb||_2 * radius.
