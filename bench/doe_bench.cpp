@@ -55,19 +55,7 @@ double CpuSeconds() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-std::vector<sprung::app::KeyValue> ToKeyValues(const ValueDesign& d,
-                                               const std::vector<FactorValue>& v) {
-  std::vector<sprung::app::KeyValue> out;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    sprung::app::KeyValue kv;
-    kv.key = d.keys[i];
-    kv.unit = i < d.units.size() ? d.units[i] : "";
-    if (v[i].is_text()) kv.text = v[i].text;
-    else kv.value = v[i].value;
-    out.push_back(kv);
-  }
-  return out;
-}
+using sprung::app::ToKeyValues;
 
 double ThreadCpuSeconds() {
   timespec ts;

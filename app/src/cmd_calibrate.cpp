@@ -33,19 +33,11 @@ std::string Fmt(double v, int p = 4) {
   return os.str();
 }
 
-std::vector<std::string> SplitList(const std::string& s) { return SplitCommaList(s); }
-
 }  // namespace
 
 int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
   const auto t_start = std::chrono::steady_clock::now();
-  FitSetupOptions so;
-  so.channels = SplitList(args.channels);
-  so.windows = SplitList(args.windows);
-  so.holdout = args.holdout;
-  so.rtol = args.rtol;
-  so.align = !args.no_align;
-  const FitSetup setup = PrepareFit(args.case_path, args.measured, so);
+  const FitSetup setup = PrepareFit(args.case_path, args.measured, FitSetupOptionsFrom(args));
   const std::vector<CalibrationKey> keys = ParseCalibrationKeys(args.keys, setup.base);
   const auto out =
       args.out_dir.empty() ? DefaultOutDir(setup.case_name) / "calibrate" : args.out_dir;

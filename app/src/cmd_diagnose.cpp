@@ -56,13 +56,7 @@ struct CandidateRun {
 
 int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global) {
   const auto t_start = std::chrono::steady_clock::now();
-  FitSetupOptions so;
-  so.channels = SplitCommaList(args.channels);
-  so.windows = SplitCommaList(args.windows);
-  so.holdout = args.holdout;
-  so.rtol = args.rtol;
-  so.align = !args.no_align;
-  const FitSetup setup = PrepareFit(args.case_path, args.measured, so);
+  const FitSetup setup = PrepareFit(args.case_path, args.measured, FitSetupOptionsFrom(args));
   const auto out =
       args.out_dir.empty() ? DefaultOutDir(setup.case_name) / "diagnose" : args.out_dir;
   std::filesystem::create_directories(out);

@@ -103,19 +103,6 @@ doe::UnitDesign MakeUnitDesign(const SweepArgs& a, std::size_t dims) {
                    "': expected one of lhs, maximin, sobol, factorial, ccd, saltelli, morris");
 }
 
-std::vector<KeyValue> ToKeyValues(const doe::ValueDesign& d, const std::vector<doe::FactorValue>& v) {
-  std::vector<KeyValue> out;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    KeyValue kv;
-    kv.key = d.keys[i];
-    kv.unit = i < d.units.size() ? d.units[i] : "";
-    if (v[i].is_text()) kv.text = v[i].text;
-    else kv.value = v[i].value;
-    out.push_back(kv);
-  }
-  return out;
-}
-
 std::string Fmt(double v, int p = 4) {
   std::ostringstream os;
   os << std::setprecision(p) << v;

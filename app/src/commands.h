@@ -79,34 +79,39 @@ struct CompareArgs {
 };
 int RunCompare(const CompareArgs& args, const GlobalOptions& global);
 
-struct CalibrateArgs {
+/// Options shared by the commands that fit a case to a test-bench
+/// measurement (calibrate, diagnose).
+struct FitArgs {
   std::filesystem::path case_path;
   std::filesystem::path measured;
-  std::string keys;                 ///< "k1,k2[:low:high]" or a factor sheet (key, low, high, unit)
   std::string channels;             ///< comma list; default acc_x/y/z_ms2, crank_speed_rpm
   std::string windows;              ///< comma list of start, steady, stop; default all
-  std::string holdout = "none";     ///< none, blocks, or a window name
+  std::string holdout;              ///< none, blocks, or a window name
   double rtol = 1e-7;               ///< integrator rtol of the fit (0 = the case's)
-  int max_evaluations = 80;
-  int max_iterations = 20;
+  int max_evaluations = 0;          ///< simulations at most (per fit)
+  int max_iterations = 0;
   bool no_align = false;
-  std::filesystem::path out_dir;    ///< default results/<case>/calibrate
+  std::filesystem::path out_dir;    ///< default results/<case>/<command>
+};
+
+struct CalibrateArgs : FitArgs {
+  CalibrateArgs() {
+    holdout = "none";
+    max_evaluations = 80;
+    max_iterations = 20;
+  }
+  std::string keys;                 ///< "k1,k2[:low:high]" or a factor sheet (key, low, high, unit)
 };
 int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global);
 
-struct DiagnoseArgs {
-  std::filesystem::path case_path;
-  std::filesystem::path measured;
+struct DiagnoseArgs : FitArgs {
+  DiagnoseArgs() {
+    holdout = "blocks";
+    max_evaluations = 40;           // per candidate
+    max_iterations = 25;
+  }
   std::string calibrate;            ///< calibration keys fitted jointly (as CalibrateArgs::keys)
   std::string candidates;           ///< comma list of library names; default all
-  std::string channels;
-  std::string windows;
-  std::string holdout = "blocks";   ///< blocks, none, or a window name
-  double rtol = 1e-7;
-  int max_evaluations = 40;         ///< per candidate
-  int max_iterations = 25;
-  bool no_align = false;
-  std::filesystem::path out_dir;    ///< default results/<case>/diagnose
 };
 int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global);
 

@@ -38,6 +38,16 @@ std::string VecMm(const std::array<double, 3>& p) {
 
 }  // namespace
 
+FitSetupOptions FitSetupOptionsFrom(const FitArgs& args) {
+  FitSetupOptions so;
+  so.channels = SplitCommaList(args.channels);
+  so.windows = SplitCommaList(args.windows);
+  so.holdout = args.holdout;
+  so.rtol = args.rtol;
+  so.align = !args.no_align;
+  return so;
+}
+
 void FitSetupOptions::Validate() const {
   for (const auto& w : windows)
     if (w != "start" && w != "steady" && w != "stop")

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "commands.h"
 #include "sprung/case_file.h"
 #include "sprung/model.h"
 #include "sprung/ode.h"
@@ -56,6 +57,10 @@ struct FitSetupOptions {
   double model_rate_factor = 4.0;  ///< model output rate / measurement rate
   void Validate() const;           ///< throws InputError
 };
+
+/// The fit options of a command's arguments (channels, windows, holdout,
+/// rtol, alignment).
+FitSetupOptions FitSetupOptionsFrom(const FitArgs& args);
 
 /// Everything a fit needs, prepared once.
 struct FitSetup {

@@ -55,6 +55,27 @@ void PrintErrorDetail(const std::exception& e, int argc, char** argv, int code) 
   std::cerr << "sprung: detail: exit code " << code << " (" << meaning << ")\n";
 }
 
+// The case and measurement arguments of a fit command (calibrate, diagnose).
+void AddFitInputs(CLI::App* app, FitArgs& a) {
+  app->add_option("case", a.case_path, "Case file or folder")->required();
+  app->add_option("--measured", a.measured, "Test-bench CSV (model.md section 9)")->required();
+}
+
+// The fit controls shared by calibrate and diagnose; the help texts give
+// each command's defaults.
+void AddFitControls(CLI::App* app, FitArgs& a, const std::string& holdout_help,
+                    const std::string& rtol_help, const std::string& evaluations_help,
+                    const std::string& default_out) {
+  app->add_option("--channels", a.channels,
+                  "Channels, e.g. acc_x_ms2,acc_y_ms2 (default acc_x/y/z_ms2, crank_speed_rpm)");
+  app->add_option("--windows", a.windows, "Windows of start,steady,stop (default all)");
+  app->add_option("--holdout", a.holdout, holdout_help);
+  app->add_option("--rtol", a.rtol, rtol_help);
+  app->add_option("--max-evaluations", a.max_evaluations, evaluations_help);
+  app->add_flag("--no-align", a.no_align, "Do not shift the measurement by the trigger offset found");
+  app->add_option("-o,--out", a.out_dir, "Output folder (default " + default_out + ")");
+}
+
 }  // namespace
 }  // namespace sprung::app
 
@@ -138,35 +159,26 @@ int main(int argc, char** argv) {
   auto* calibrate = cli.add_subcommand(
       "calibrate", "Least-squares calibration of case keys against a test-bench measurement: "
                    "estimates with confidence intervals, correlations, error before/after, the calibrated case");
-  calibrate->add_option("case", cb.case_path, "Case file or folder")->required();
-  calibrate->add_option("--measured", cb.measured, "Test-bench CSV (model.md section 9)")->required();
+  AddFitInputs(calibrate, cb);
   calibrate->add_option("--keys", cb.keys,
                         "Case keys: k1,k2 (bounds half..twice the case value), k:low:high (case unit), "
                         "or a factor sheet CSV/XLSX with key, low, high, unit")
       ->required();
-  calibrate->add_option("--channels", cb.channels, "Channels, e.g. acc_x_ms2,acc_y_ms2 (default acc_x/y/z_ms2, crank_speed_rpm)");
-  calibrate->add_option("--windows", cb.windows, "Windows of start,steady,stop (default all)");
-  calibrate->add_option("--holdout", cb.holdout, "Held-out samples: none (default), blocks, or a window name");
-  calibrate->add_option("--rtol", cb.rtol, "Integrator rtol of the fit (default 1e-7; 0 = the case's)");
-  calibrate->add_option("--max-evaluations", cb.max_evaluations, "Simulations at most (default 80)");
-  calibrate->add_flag("--no-align", cb.no_align, "Do not shift the measurement by the trigger offset found");
-  calibrate->add_option("-o,--out", cb.out_dir, "Output folder (default results/<case>/calibrate)");
+  AddFitControls(calibrate, cb, "Held-out samples: none (default), blocks, or a window name",
+                 "Integrator rtol of the fit (default 1e-7; 0 = the case's)",
+                 "Simulations at most (default 80)", "results/<case>/calibrate");
 
   DiagnoseArgs dg;
   auto* diagnose = cli.add_subcommand(
       "diagnose", "Which effect is missing? Fits every candidate effect of the library (and placebos) "
                   "to a measurement, ranks them (held-out error, AIC/BIC with n_eff) and gives a verdict");
-  diagnose->add_option("case", dg.case_path, "Case file or folder")->required();
-  diagnose->add_option("--measured", dg.measured, "Test-bench CSV (model.md section 9)")->required();
+  AddFitInputs(diagnose, dg);
   diagnose->add_option("--calibrate", dg.calibrate, "Calibration keys fitted jointly with each candidate (as calibrate --keys)");
   diagnose->add_option("--candidates", dg.candidates, "Only these candidates (comma list; default the whole library)");
-  diagnose->add_option("--channels", dg.channels, "Channels (default acc_x/y/z_ms2, crank_speed_rpm)");
-  diagnose->add_option("--windows", dg.windows, "Windows of start,steady,stop (default all)");
-  diagnose->add_option("--holdout", dg.holdout, "Held-out samples: blocks (default: alternate 50 ms blocks), none, or a window name");
-  diagnose->add_option("--rtol", dg.rtol, "Integrator rtol of the fits (default 1e-7: the fits need smooth residuals)");
-  diagnose->add_option("--max-evaluations", dg.max_evaluations, "Simulations per candidate at most (default 40)");
-  diagnose->add_flag("--no-align", dg.no_align, "Do not shift the measurement by the trigger offset found");
-  diagnose->add_option("-o,--out", dg.out_dir, "Output folder (default results/<case>/diagnose)");
+  AddFitControls(diagnose, dg,
+                 "Held-out samples: blocks (default: alternate 50 ms blocks), none, or a window name",
+                 "Integrator rtol of the fits (default 1e-7: the fits need smooth residuals)",
+                 "Simulations per candidate at most (default 40)", "results/<case>/diagnose");
 
   MergeArgs mg;
   auto* merge = cli.add_subcommand("merge", "Merge the part tables of a sharded sweep into one");

@@ -17,6 +17,20 @@ std::string NumberText(double v) {
 }
 }  // namespace
 
+std::vector<KeyValue> ToKeyValues(const doe::ValueDesign& d, const std::vector<doe::FactorValue>& v) {
+  std::vector<KeyValue> out;
+  out.reserve(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    KeyValue kv;
+    kv.key = d.keys[i];
+    kv.unit = i < d.units.size() ? d.units[i] : "";
+    if (v[i].is_text()) kv.text = v[i].text;
+    else kv.value = v[i].value;
+    out.push_back(kv);
+  }
+  return out;
+}
+
 void ApplyKeyValue(CaseFile& file, const KeyValue& kv) {
   if (!file.Exists(kv.key))
     throw InputError(file.path().string() + ": key '" + kv.key +

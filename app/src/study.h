@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "sprung/case_file.h"
+#include "sprung/doe/factors.h"
 #include "gap_eval.h"
 #include "sprung/simulation.h"
 
@@ -23,6 +24,11 @@ struct KeyValue {
   std::string unit;   ///< "" = dimensionless number
   std::string text;   ///< non-empty for a string level (e.g. a motor curve name)
 };
+
+/// The key assignments of one design run: key i of `design` gets value i of
+/// `values` (in the design's unit for key i, or its text level).
+std::vector<KeyValue> ToKeyValues(const doe::ValueDesign& design,
+                                  const std::vector<doe::FactorValue>& values);
 
 /// Sets one key in a case document (quantity string "<value> <unit>", plain
 /// number, or string). Throws InputError naming the key if it does not exist.
