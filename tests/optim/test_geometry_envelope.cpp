@@ -181,4 +181,14 @@ TEST(GeometryEnvelope, InvalidOptionsThrow) {
   opt.margin_m = -1e-3;
   EXPECT_THROW(sg::ComputeEnvelope(pump, TranslatingPoses(), opt), sprung::InputError);
   EXPECT_THROW(sg::ComputeEnvelope(pump, {}, {}), sprung::InputError);
+  // The part-by-part containment check needs the pump's connectivity (an
+  // extruded envelope), not e.g. an alpha wrap.
+  const sg::TriMesh other = sg::MakeBox(Vector3d(-0.06, -0.04, -0.04), Vector3d(0.06, 0.04, 0.04), 0.02);
+  try {
+    sg::MaxSweptVertexExcursion(pump, other, TranslatingPoses());
+    ADD_FAILURE() << "no error for an envelope with other connectivity";
+  } catch (const sprung::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("connectivity"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(sg::MaxSweptVertexExcursion(pump, pump, TranslatingPoses(), 0), sprung::InputError);
 }
