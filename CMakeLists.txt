@@ -44,9 +44,15 @@ endif()
 set(SPRUNG_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH "shared/ folder with spec/")
 set(SPRUNG_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 
-# --- Modules: engine <- doe, optim, validate <- app; tests last ---------------
-set(SPRUNG_MODULES "doe;optim;validate;app" CACHE STRING
+# --- Modules: engine <- doe, optim, validate <- study <- app; tests last -------
+set(SPRUNG_MODULES "doe;optim;validate;study;app" CACHE STRING
     "Modules to build besides engine (a development aid; the default builds all)")
+# app needs study: a build folder configured before study existed has the old
+# list in its cache; insert study before app there.
+if("app" IN_LIST SPRUNG_MODULES AND NOT "study" IN_LIST SPRUNG_MODULES)
+  list(FIND SPRUNG_MODULES "app" _sprung_app_index)
+  list(INSERT SPRUNG_MODULES ${_sprung_app_index} "study")
+endif()
 add_subdirectory(engine)
 foreach(module ${SPRUNG_MODULES})
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")

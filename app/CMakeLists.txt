@@ -5,15 +5,11 @@ add_executable(sprung
   src/main.cpp
   src/cmd_simulate.cpp
   src/cmd_sweep.cpp
-  src/study.cpp
-  src/gap_eval.cpp
   src/cmd_gap.cpp
   src/cmd_bench.cpp
-  src/fit_case.cpp
   src/cmd_calibrate.cpp
   src/cmd_diagnose.cpp
-  src/cmd_optimize.cpp
-  src/optimize_problem.cpp)
+  src/cmd_optimize.cpp)
 target_include_directories(sprung PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
-target_link_libraries(sprung PRIVATE sprung_engine sprung_doe sprung_optim sprung_geometry sprung_validate sprung_report CLI11::CLI11
+target_link_libraries(sprung PRIVATE sprung_engine sprung_doe sprung_optim sprung_geometry sprung_validate sprung_study sprung_report CLI11::CLI11
                       nlohmann_json::nlohmann_json TBB::tbb sprung_warnings)

@@ -27,7 +27,7 @@
 #include <mutex>
 #include <string>
 
-#include "study.h"
+#include "sprung/study/study.h"
 
 #include "sprung/case_loader.h"
 
@@ -55,7 +55,7 @@ double CpuSeconds() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-using sprung::app::ToKeyValues;
+using sprung::study::ToKeyValues;
 
 double ThreadCpuSeconds() {
   timespec ts;
@@ -67,7 +67,7 @@ double ThreadCpuSeconds() {
 // copy, key assignments, BuildModel; ms per run, CPU time (the wall time of
 // each part scaled by the pass's CPU / wall ratio, so that time slices lost
 // to other processes do not count), the fastest of `repeat` passes.
-void BuildSplit(const sprung::app::CaseStudy& study, const ValueDesign& design, int repeat) {
+void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design, int repeat) {
   double best[4] = {1e30, 1e30, 1e30, 1e30};
   for (int pass = 0; pass < repeat; ++pass) {
     double copy_s = 0, apply_s = 0, build_s = 0;
@@ -77,7 +77,7 @@ void BuildSplit(const sprung::app::CaseStudy& study, const ValueDesign& design, 
       const auto t0 = std::chrono::steady_clock::now();
       sprung::CaseFile copy = study.base();
       const auto t1 = std::chrono::steady_clock::now();
-      for (const auto& kv : ToKeyValues(design, values)) sprung::app::ApplyKeyValue(copy, kv);
+      for (const auto& kv : ToKeyValues(design, values)) sprung::study::ApplyKeyValue(copy, kv);
       const auto t2 = std::chrono::steady_clock::now();
       const auto model = sprung::BuildModel(copy);
       const auto t3 = std::chrono::steady_clock::now();
@@ -102,7 +102,7 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
                     bool default_only) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
-  const sprung::app::CaseStudy study(case_dir, with_gap);
+  const sprung::study::CaseStudy study(case_dir, with_gap);
   const std::vector<Factor> factors = ReadFactorSheet(case_dir / "factors.csv");
   LhsOptions lo;
   lo.runs = runs;

@@ -14,7 +14,7 @@
 #include <sstream>
 
 #include "commands.h"
-#include "fit_case.h"
+#include "sprung/validate/fit.h"
 #include "sprung/case_loader.h"
 #include "sprung/csv.h"
 #include "sprung/atomic_file.h"
@@ -34,6 +34,9 @@
 #include "sprung/validate/synth.h"
 
 namespace sprung::app {
+
+using validate::BenchChannels;
+using validate::SimulateBenchChannels;
 
 namespace {
 
@@ -58,7 +61,7 @@ struct ModelChannels {
 ModelChannels SimulateChannels(const CaseFile& file, double output_rate_hz,
                                SimulationResult* result_out = nullptr,
                                std::shared_ptr<const Model>* model_out = nullptr) {
-  // One implementation for compare, calibrate, diagnose (fit_case.cpp): the
+  // One implementation for compare, calibrate, diagnose (validate/fit.h): the
   // unit at rest before motor-on (pre-start samples), the sensor's high-pass.
   CaseSolverSettings solver;
   (void)BuildModel(file, &solver);

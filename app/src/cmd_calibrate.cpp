@@ -10,7 +10,9 @@
 #include <sstream>
 
 #include "commands.h"
-#include "fit_case.h"
+#include "fit_args.h"
+#include "sprung/study/calibration_keys.h"
+#include "sprung/validate/fit.h"
 #include "sprung/atomic_file.h"
 #include "sprung/errors.h"
 #include "sprung/report/html_report.h"
@@ -20,6 +22,18 @@
 #include "sprung/units.h"
 
 namespace sprung::app {
+
+using study::ApplyCalibrationKeys;
+using study::CalibrationKey;
+using study::ParseCalibrationKeys;
+using validate::AbsolutizeDataPaths;
+using validate::EvaluateResiduals;
+using validate::FitCase;
+using validate::FitOutcome;
+using validate::FitSetup;
+using validate::PrepareFit;
+using validate::Residuals;
+using validate::WindowMetrics;
 
 namespace {
 

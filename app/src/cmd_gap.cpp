@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "commands.h"
-#include "gap_eval.h"
+#include "sprung/study/gap_eval.h"
 #include "sprung/case_loader.h"
 #include "sprung/errors.h"
 #include "sprung/geometry/envelope.h"
@@ -19,6 +19,9 @@
 #include "sprung/report/table.h"
 
 namespace sprung::app {
+
+using study::GapResponses;
+using study::LoadCaseMeshes;
 
 namespace {
 std::string Fmt(double v, int p = 4) {

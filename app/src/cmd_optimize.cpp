@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "commands.h"
-#include "optimize_problem.h"
+#include "sprung/study/optimize_problem.h"
 #include "sprung/atomic_file.h"
 #include "sprung/doe/runner.h"
 #include "sprung/errors.h"
@@ -28,6 +28,12 @@
 #include "sprung/units.h"
 
 namespace sprung::app {
+
+using study::ApplyKeyValue;
+using study::DesignReport;
+using study::OptimizeModel;
+using study::OptimizeSettings;
+using study::WriteShellFile;
 
 namespace {
 

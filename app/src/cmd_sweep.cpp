@@ -14,7 +14,7 @@
 #include <sstream>
 
 #include "commands.h"
-#include "study.h"
+#include "sprung/study/study.h"
 #include "sprung/csv.h"
 #include "sprung/doe/factors.h"
 #include "sprung/doe/runner.h"
@@ -28,6 +28,10 @@
 #include "sprung/units.h"
 
 namespace sprung::app {
+
+using study::CaseStudy;
+using study::KeyValue;
+using study::ToKeyValues;
 
 namespace {
 

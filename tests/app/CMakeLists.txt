@@ -21,14 +21,11 @@ sprung_add_test(NAME bad_input_tests SOURCES test_bad_inputs.cpp LIBS sprung_eng
 target_compile_definitions(bad_input_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
 add_dependencies(bad_input_tests sprung)
 
-# `sprung optimize` / `sprung pareto`: the optimisation problem (app sources
-# linked in) against a brute-force grid, failed evaluations, CLI end to end, resume.
-if(TARGET sprung_optim AND TARGET sprung_geometry AND TARGET sprung_doe)
-  sprung_add_test(NAME optimize_tests
-                  SOURCES test_optimize.cpp ${SPRUNG_SOURCE_DIR}/app/src/optimize_problem.cpp
-                          ${SPRUNG_SOURCE_DIR}/app/src/study.cpp ${SPRUNG_SOURCE_DIR}/app/src/gap_eval.cpp
-                  LIBS sprung_engine sprung_doe sprung_optim sprung_geometry nlohmann_json::nlohmann_json)
-  target_include_directories(optimize_tests PRIVATE ${SPRUNG_SOURCE_DIR}/app/src)
+# `sprung optimize` / `sprung pareto`: the optimisation problem (sprung_study)
+# against a brute-force grid, failed evaluations, CLI end to end, resume.
+if(TARGET sprung_study)
+  sprung_add_test(NAME optimize_tests SOURCES test_optimize.cpp
+                  LIBS sprung_study sprung_optim sprung_geometry nlohmann_json::nlohmann_json)
   target_compile_definitions(optimize_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
   add_dependencies(optimize_tests sprung)
 endif()

@@ -16,14 +16,14 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "optimize_problem.h"
+#include "sprung/study/optimize_problem.h"
 #include "sprung/geometry/gap.h"
 #include "sprung/geometry/meshgen.h"
 #include "sprung/optim/solver.h"
 
 namespace fs = std::filesystem;
 
-namespace sprung::app {
+namespace sprung::study {
 namespace {
 
 const fs::path kCase = fs::path(SPRUNG_SOURCE_DIR) / "cases" / "household-r600a-optim";
@@ -260,4 +260,4 @@ TEST(Optimize, ParetoOfAResultsTable) {
 }
 
 }  // namespace
-}  // namespace sprung::app
+}  // namespace sprung::study

@@ -12,10 +12,10 @@
 
 #include "sprung/case_file.h"
 #include "sprung/doe/factors.h"
-#include "gap_eval.h"
+#include "sprung/study/gap_eval.h"
 #include "sprung/simulation.h"
 
-namespace sprung::app {
+namespace sprung::study {
 
 /// One key assignment: case key path, value in `unit` (or a text level).
 struct KeyValue {
@@ -78,4 +78,4 @@ class CaseStudy {
   std::optional<CaseMeshes> meshes_;
 };
 
-}  // namespace sprung::app
+}  // namespace sprung::study

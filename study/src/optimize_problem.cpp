@@ -1,4 +1,4 @@
-#include "optimize_problem.h"
+#include "sprung/study/optimize_problem.h"
 
 #include <cmath>
 #include <cstdio>
@@ -10,7 +10,7 @@
 #include "sprung/errors.h"
 #include "sprung/units.h"
 
-namespace sprung::app {
+namespace sprung::study {
 
 namespace {
 
@@ -405,4 +405,4 @@ optim::Problem OptimizeModel::MakeProblem() const {
   return p;
 }
 
-}  // namespace sprung::app
+}  // namespace sprung::study

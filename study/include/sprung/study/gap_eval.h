@@ -11,7 +11,7 @@
 #include "sprung/geometry/mesh.h"
 #include "sprung/simulation.h"
 
-namespace sprung::app {
+namespace sprung::study {
 
 /// [meshes] pump_unit = "meshes/pump_unit.ply", shell = "meshes/shell.off",
 /// unit = "mm" (length unit of the mesh files), safety_margin = "3 mm".
@@ -33,4 +33,4 @@ std::vector<Response> GapResponses(const CaseMeshes& meshes, const geometry::Gap
 /// Names of GapResponses for these meshes (fixed for a case).
 std::vector<std::string> GapResponseNames(const CaseMeshes& meshes);
 
-}  // namespace sprung::app
+}  // namespace sprung::study

@@ -1,9 +1,10 @@
-// Shared plumbing of `sprung calibrate` and `sprung diagnose`: a case and a
+// The virtual bench and the fits of `sprung calibrate` and `sprung diagnose`: a case and a
 // measurement turned into weighted residual vectors (model minus measured,
 // divided by each channel's noise sigma from the pre-start samples), through
 // the virtual sensor exactly as `sprung compare` does, split into training
 // and held-out samples; case keys to fit; the fit itself (validate's
 // Levenberg-Marquardt with the Jacobian columns simulated in parallel).
+// The case keys to fit are parsed by sprung::study (calibration_keys.h).
 #pragma once
 
 #include <filesystem>
@@ -13,7 +14,6 @@
 #include <string>
 #include <vector>
 
-#include "commands.h"
 #include "sprung/case_file.h"
 #include "sprung/model.h"
 #include "sprung/ode.h"
@@ -23,7 +23,7 @@
 #include "sprung/validate/metrics.h"
 #include "sprung/validate/noise.h"
 
-namespace sprung::app {
+namespace sprung::validate {
 
 /// The model's section 9 channels (SI) on a uniform grid that starts 0.2 s
 /// before motor-on (the unit at rest in its equilibrium there).
@@ -57,10 +57,6 @@ struct FitSetupOptions {
   double model_rate_factor = 4.0;  ///< model output rate / measurement rate
   void Validate() const;           ///< throws InputError
 };
-
-/// The fit options of a command's arguments (channels, windows, holdout,
-/// rtol, alignment).
-FitSetupOptions FitSetupOptionsFrom(const FitArgs& args);
 
 /// Everything a fit needs, prepared once.
 struct FitSetup {
@@ -102,20 +98,6 @@ struct Residuals {
 };
 Residuals EvaluateResiduals(const FitSetup& setup, const CaseFile& file, bool keep_model = false);
 
-/// A case key to calibrate, SI.
-struct CalibrationKey {
-  std::string key;                           ///< dotted case path
-  std::string unit;                          ///< unit to write it in ("N/m"; "" dimensionless)
-  double initial = 0, lower = 0, upper = 0;  ///< SI
-};
-
-/// Parses --keys: a factor sheet (CSV/XLSX with key, low, high, unit; an
-/// existing file) or a comma list of "key" (bounds: half to twice the case
-/// value) or "key:low:high" (in the unit the case writes the key in).
-std::vector<CalibrationKey> ParseCalibrationKeys(const std::string& spec, const CaseFile& base);
-void ApplyCalibrationKeys(CaseFile& file, const std::vector<CalibrationKey>& keys,
-                          const std::vector<double>& x);
-
 /// Applies parameter vector x (SI) to a copy of the base case.
 using CaseEdit = std::function<void(CaseFile& file, const std::vector<double>& x)>;
 
@@ -137,11 +119,8 @@ FitOutcome FitCase(const FitSetup& setup, const std::vector<validate::FitParamet
 /// Makes data-file paths of a case absolute (so a copy written elsewhere still finds them).
 void AbsolutizeDataPaths(CaseFile& file, const std::filesystem::path& case_file);
 
-/// "a, b,c" -> {"a", "b", "c"} (blanks trimmed, empty items dropped).
-std::vector<std::string> SplitCommaList(const std::string& s);
-
 /// NRMSE per channel and window of a case against the measurement (all windows).
 std::vector<validate::ChannelMetrics> WindowMetrics(const FitSetup& setup,
                                                     const BenchChannels& model);
 
-}  // namespace sprung::app
+}  // namespace sprung::validate

@@ -17,12 +17,12 @@
 #include <string>
 #include <vector>
 
-#include "gap_eval.h"
+#include "sprung/study/gap_eval.h"
 #include "sprung/geometry/shell_model.h"
 #include "sprung/optim/problem.h"
-#include "study.h"
+#include "sprung/study/study.h"
 
-namespace sprung::app {
+namespace sprung::study {
 
 /// Settings of the constraints and of the smooth gap.
 struct OptimizeSettings {
@@ -158,4 +158,4 @@ void ReadShellFile(const std::filesystem::path& path, geometry::ShellParams* she
 void WriteShellFile(const std::filesystem::path& path, const geometry::ShellParams& shell,
                     const geometry::ShellWall& wall);
 
-}  // namespace sprung::app
+}  // namespace sprung::study

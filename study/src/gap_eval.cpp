@@ -1,4 +1,4 @@
-#include "gap_eval.h"
+#include "sprung/study/gap_eval.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include "sprung/errors.h"
 
-namespace sprung::app {
+namespace sprung::study {
 
 namespace {
 std::string Slug(const std::string& s) {
@@ -58,4 +58,4 @@ std::vector<Response> GapResponses(const CaseMeshes& meshes, const geometry::Gap
   return r;
 }
 
-}  // namespace sprung::app
+}  // namespace sprung::study

@@ -1,4 +1,4 @@
-#include "study.h"
+#include "sprung/study/study.h"
 
 #include <cmath>
 #include <sstream>
@@ -6,7 +6,7 @@
 #include "sprung/case_loader.h"
 #include "sprung/errors.h"
 
-namespace sprung::app {
+namespace sprung::study {
 
 namespace {
 std::string NumberText(double v) {
@@ -106,4 +106,4 @@ SimulationResult CaseStudy::RunModel(const Model& model, const SimulationOptions
   return r;
 }
 
-}  // namespace sprung::app
+}  // namespace sprung::study
