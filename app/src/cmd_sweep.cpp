@@ -15,6 +15,7 @@
 
 #include "commands.h"
 #include "sprung/study/study.h"
+#include "sprung/case_key.h"
 #include "sprung/csv.h"
 #include "sprung/doe/factors.h"
 #include "sprung/doe/runner.h"
@@ -325,7 +326,11 @@ int RunSweep(const SweepArgs& args, const GlobalOptions& global) {
   so.sheet = args.sheet;
   so.validate_unit = [](std::string_view u) { ParseUnit(u); };
   so.validate_factor = [&](const doe::Factor& f) {
-    // The key must exist and both ends of the range must give a valid model.
+    // The key must exist (in a form of sprung/case_key.h) and take the
+    // factor's unit, and both ends of the range must give a valid model.
+    const CaseKey key = ResolveCaseKey(study.base(), f.key);
+    if (f.distribution != doe::Distribution::kDiscrete || !f.unit.empty())
+      CheckCaseKeyUnit(key, f.unit);
     for (double v : {f.low, f.high}) {
       if (f.distribution == doe::Distribution::kDiscrete) break;
       study.BuildWith({KeyValue{f.key, v, f.unit, ""}});

@@ -10,41 +10,55 @@
 
 namespace sprung::study {
 
+namespace {
+
+// The key resolved in the case, numeric (a text or true/false key has no
+// value to fit).
+CaseKey Resolve(const CaseFile& base, const std::string& address, const std::string& where) {
+  CaseKey k = ResolveCaseKey(base, address);
+  if (k.kind == CaseKey::Kind::kText || k.kind == CaseKey::Kind::kBool)
+    throw InputError(where + ": " + k.address + " is " + k.Describe() +
+                     ": only numeric keys can be calibrated");
+  return k;
+}
+
+// A bound of --keys key:low:high in SI: a number in the key's unit, or a
+// quantity in any unit of its dimension.
+bool ParseBound(const std::string& text, const CaseKey& k, double* si) {
+  double x = 0;
+  if (doe::ParseNumber(text, false, &x)) {
+    *si = k.unit.empty() ? x : ToSi(x, k.unit);
+    return true;
+  }
+  try {
+    const Quantity q = ParseQuantity(text, k.unit.empty() ? "1" : k.unit);
+    if (q.si_values.size() != 1) return false;
+    *si = q.si_values[0];
+    return true;
+  } catch (const InputError&) {
+    return false;
+  }
+}
+
+}  // namespace
+
 std::vector<CalibrationKey> ParseCalibrationKeys(const std::string& spec, const CaseFile& base) {
   std::vector<CalibrationKey> out;
-  auto current = [&](const std::string& key, std::string* unit) {
-    if (!base.Exists(key))
-      throw InputError(
-          base.path().string() + ": calibration key '" + key +
-          "' does not exist in the case (e.g. spring_law.axial.k, motor.torque_scale)");
-    const std::string text = base.Get(key);
-    Quantity q;
-    try {
-      q = ParseQuantity(text, "");  // dimensionless?
-      *unit = "";
-    } catch (const InputError&) {
-      // The unit as written in the case.
-      const auto sp = text.find_first_of(" \t");
-      if (sp == std::string::npos) throw;
-      *unit = text.substr(text.find_first_not_of(" \t", sp));
-      while (!unit->empty() && unit->front() == ']') unit->erase(0, 1);
-      q = ParseQuantity(text, *unit);
-    }
-    if (q.si_values.size() != 1)
-      throw InputError(base.path().string() + ": calibration key '" + key + "' = " + text +
-                       ": expected a scalar quantity (vectors cannot be calibrated as one key)");
-    return q.si_values[0];
-  };
   const std::filesystem::path as_path(spec);
   std::error_code ec;
   if (std::filesystem::is_regular_file(as_path, ec)) {
-    const auto factors = doe::ReadFactorSheet(as_path);
+    doe::SheetOptions so;
+    so.validate_factor = [&](const doe::Factor& f) {
+      (void)Resolve(base, f.key, "calibration key");
+    };
+    const auto factors = doe::ReadFactorSheet(as_path, so);
     for (const auto& f : factors) {
       CalibrationKey k;
       k.key = f.key;
-      std::string case_unit;
-      const double v = current(f.key, &case_unit);
-      k.unit = f.unit.empty() ? case_unit : f.unit;
+      k.address = Resolve(base, f.key, as_path.string());
+      const double v = CaseKeyValue(base, k.address);
+      if (!f.unit.empty()) (void)CaseKeyValue(base, k.address, f.unit);  // the unit fits the key
+      k.unit = f.unit.empty() ? k.address.unit : f.unit;
       k.lower = f.unit.empty() ? f.low : ToSi(f.low, f.unit);
       k.upper = f.unit.empty() ? f.high : ToSi(f.high, f.unit);
       if (!(k.lower < k.upper))
@@ -63,7 +77,9 @@ std::vector<CalibrationKey> ParseCalibrationKeys(const std::string& spec, const 
     CalibrationKey k;
     const auto c1 = item.find(':');
     k.key = item.substr(0, c1);
-    const double v = current(k.key, &k.unit);
+    k.address = Resolve(base, k.key, "--keys");
+    k.unit = k.address.unit;
+    const double v = CaseKeyValue(base, k.address);
     k.initial = v;
     if (c1 == std::string::npos) {
       if (!(v != 0))
@@ -75,14 +91,12 @@ std::vector<CalibrationKey> ParseCalibrationKeys(const std::string& spec, const 
       k.upper = std::max(v / 2, 2 * v);
     } else {
       const auto c2 = item.find(':', c1 + 1);
-      double lo, hi;
       if (c2 == std::string::npos ||
-          !doe::ParseNumber(item.substr(c1 + 1, c2 - c1 - 1), false, &lo) ||
-          !doe::ParseNumber(item.substr(c2 + 1), false, &hi))
+          !ParseBound(item.substr(c1 + 1, c2 - c1 - 1), k.address, &k.lower) ||
+          !ParseBound(item.substr(c2 + 1), k.address, &k.upper))
         throw InputError("--keys '" + item + "': expected key:low:high with numbers in " +
-                         (k.unit.empty() ? std::string("the key's unit") : k.unit));
-      k.lower = k.unit.empty() ? lo : ToSi(lo, k.unit);
-      k.upper = k.unit.empty() ? hi : ToSi(hi, k.unit);
+                         (k.unit.empty() ? std::string("the key's unit")
+                                         : k.unit + " or quantities such as '1 " + k.unit + "'"));
       if (!(k.lower < k.upper)) throw InputError("--keys '" + item + "': low must be below high");
       k.initial = std::clamp(v, k.lower, k.upper);
     }
@@ -95,16 +109,9 @@ std::vector<CalibrationKey> ParseCalibrationKeys(const std::string& spec, const 
 void ApplyCalibrationKeys(CaseFile& file, const std::vector<CalibrationKey>& keys,
                           const std::vector<double>& x) {
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    std::ostringstream os;
-    os.precision(17);
-    if (keys[i].unit.empty()) {
-      os << x[i];
-      file.Set(keys[i].key, os.str());
-    } else {
-      file.SetQuantity(keys[i].key, FromSi(x[i], keys[i].unit), keys[i].unit);
-    }
+    const std::string& u = keys[i].unit;
+    SetCaseKey(file, keys[i].address, u.empty() ? x[i] : FromSi(x[i], u), u);
   }
 }
 
 }  // namespace sprung::study
-

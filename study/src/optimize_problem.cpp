@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "sprung/atomic_file.h"
+#include "sprung/case_key.h"
 #include "sprung/doe/factors.h"
 #include "sprung/equilibrium.h"
 #include "sprung/errors.h"
@@ -16,24 +17,11 @@ namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
-// Current value of a case key in `unit`: "5000 N/m", "[1500, 1500, 1500] N/m"
-// (first component: the sheet's scalar sets all three), or a plain number.
+// Current value of a case key (any form of sprung/case_key.h) in the sheet's
+// `unit` ("" plain number or SI): a vector addressed as a whole gives its
+// common value (the sheet's scalar sets all its components).
 double CurrentValue(const CaseFile& file, const std::string& key, const std::string& unit) {
-  const std::string text = file.Get(key);
-  auto fail = [&](const std::string& why) -> double {
-    throw InputError(file.path().string() + ": design variable key '" + key + "' holds '" + text +
-                     "': " + why);
-  };
-  Quantity q;
-  try {
-    q = ParseQuantity(text, unit.empty() ? "1" : unit);
-  } catch (const InputError& e) {
-    return fail(std::string("cannot read it in the sheet's unit '") + unit + "': " + e.what());
-  }
-  // A vector "[1500, 1500, 1500] N/m" gives its first component (a sheet's
-  // scalar sets all three components).
-  if (q.si_values.empty()) return fail("expected a number");
-  return unit.empty() ? q.si_values[0] : FromSi(q.si_values[0], unit);
+  return CaseKeyValue(file, ResolveCaseKey(file, key), unit);
 }
 
 std::string Num(double v) {
@@ -157,10 +145,11 @@ OptimizeModel::OptimizeModel(const std::filesystem::path& case_path,
         (void)ParseQuantity("1 " + f.unit, "m");
       else if (!f.unit.empty())
         throw InputError("shell exponent '" + f.key + "' is dimensionless: leave the unit empty");
-    } else if (!base.Exists(f.key)) {
-      throw InputError(
-          "key '" + f.key + "' does not exist in the case " + base.path().string() +
-          " (a design variable is a case key such as spring_law.axial.k, or shell.<param>)");
+    } else {
+      // The key exists, takes the sheet's unit and has one value to start from.
+      const CaseKey k = ResolveCaseKey(base, f.key);
+      CheckCaseKeyUnit(k, f.unit);
+      (void)CaseKeyValue(base, k, f.unit);
     }
   };
   const auto factors = doe::ReadFactorSheet(variables_path, so);

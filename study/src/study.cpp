@@ -1,21 +1,10 @@
 #include "sprung/study/study.h"
 
-#include <cmath>
-#include <sstream>
-
+#include "sprung/case_key.h"
 #include "sprung/case_loader.h"
 #include "sprung/errors.h"
 
 namespace sprung::study {
-
-namespace {
-std::string NumberText(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
-}
-}  // namespace
 
 std::vector<KeyValue> ToKeyValues(const doe::ValueDesign& d, const std::vector<doe::FactorValue>& v) {
   std::vector<KeyValue> out;
@@ -32,19 +21,9 @@ std::vector<KeyValue> ToKeyValues(const doe::ValueDesign& d, const std::vector<d
 }
 
 void ApplyKeyValue(CaseFile& file, const KeyValue& kv) {
-  if (!file.Exists(kv.key))
-    throw InputError(file.path().string() + ": key '" + kv.key +
-                     "' does not exist in the case (a factor or design variable must name an "
-                     "existing key, e.g. spring_law.axial.k or spring[*].point)");
-  if (!kv.text.empty()) {
-    file.SetString(kv.key, kv.text);
-  } else if (!std::isfinite(kv.value)) {
-    throw InputError("key '" + kv.key + "': value is not finite");
-  } else if (kv.unit.empty()) {
-    file.Set(kv.key, NumberText(kv.value));
-  } else {
-    file.SetQuantity(kv.key, kv.value, kv.unit);
-  }
+  const CaseKey key = ResolveCaseKey(file, kv.key);
+  if (!kv.text.empty()) SetCaseKeyText(file, key, kv.text);
+  else SetCaseKey(file, key, kv.value, kv.unit);
 }
 
 CaseStudy::CaseStudy(const std::filesystem::path& case_path, bool with_gap)

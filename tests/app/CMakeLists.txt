@@ -36,3 +36,10 @@ sprung_add_test(NAME hidden_effect_tests SOURCES test_hidden_effects.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS slow)
 target_compile_definitions(hidden_effect_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
 add_dependencies(hidden_effect_tests sprung)
+
+# Key addressing end to end (issue 19): calibrate the tube stiffness on a synth
+# file; every front end names the nearest keys for a misspelt one.
+sprung_add_test(NAME key_addressing_tests SOURCES test_key_addressing.cpp
+                LIBS nlohmann_json::nlohmann_json LABELS slow)
+target_compile_definitions(key_addressing_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
+add_dependencies(key_addressing_tests sprung)

@@ -140,6 +140,15 @@ class CaseFile {
   /// With [*] all matches must be equal, else InputError.
   std::string Get(std::string_view dotted_path) const;
 
+  /// What a dotted path holds (for key addressing, sprung/case_key.h).
+  enum class ValueKind { kTable, kTableArray, kString, kNumber, kBool, kArray, kOther };
+  /// The kind of the value at the path (with [*]: of the first match).
+  /// Throws InputError as Get does for a path that does not exist.
+  ValueKind KindAt(std::string_view dotted_path) const;
+  /// Dotted paths of every value that is not a table, tables in key order;
+  /// arrays of tables indexed ("spring[2].point"), other arrays as one value.
+  std::vector<std::string> ValuePaths() const;
+
   /// The document as TOML text (for writing a calibrated case): keys in
   /// document order, floats in shortest round-trip form; comments are lost.
   /// Parse(ToToml()) gives the same values.

@@ -1225,4 +1225,48 @@ std::string CaseFile::ToToml() const {
   return out;
 }
 
+// --- For key addressing (sprung/case_key.h) ---------------------------------
+
+CaseFile::ValueKind CaseFile::KindAt(std::string_view dotted_path) const {
+  const auto refs = ResolveAll(impl_->doc, dotted_path);
+  if (refs.empty()) {
+    throw InputError("path " + QuoteForMessage(dotted_path) + ": matches no value");
+  }
+  const toml::node& n = *refs[0].node;
+  if (n.is_table()) return ValueKind::kTable;
+  if (const auto* a = n.as_array()) {
+    return !a->empty() && a->is_array_of_tables() ? ValueKind::kTableArray : ValueKind::kArray;
+  }
+  if (n.is_string()) return ValueKind::kString;
+  if (n.is_number()) return ValueKind::kNumber;
+  if (n.is_boolean()) return ValueKind::kBool;
+  return ValueKind::kOther;
+}
+
+namespace {
+
+void CollectValuePaths(const toml::table& t, const std::string& prefix,
+                       std::vector<std::string>* out) {
+  for (auto&& [k, v] : t) {
+    const std::string p = prefix.empty() ? RenderKey(k.str()) : prefix + "." + RenderKey(k.str());
+    if (const auto* sub = v.as_table()) {
+      CollectValuePaths(*sub, p, out);
+    } else if (const auto* a = v.as_array(); a && !a->empty() && a->is_array_of_tables()) {
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        CollectValuePaths(*a->get(i)->as_table(), p + "[" + std::to_string(i) + "]", out);
+      }
+    } else {
+      out->push_back(p);
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> CaseFile::ValuePaths() const {
+  std::vector<std::string> out;
+  CollectValuePaths(impl_->doc, "", &out);
+  return out;
+}
+
 }  // namespace sprung

@@ -30,8 +30,11 @@ struct KeyValue {
 std::vector<KeyValue> ToKeyValues(const doe::ValueDesign& design,
                                   const std::vector<doe::FactorValue>& values);
 
-/// Sets one key in a case document (quantity string "<value> <unit>", plain
-/// number, or string). Throws InputError naming the key if it does not exist.
+/// Sets one key in a case document, in any form of sprung/case_key.h (a
+/// scalar; one value for every component of a vector; one component; every
+/// element [*] or one): the value in kv.unit ("" plain number), or the text
+/// level. Throws InputError (a key that does not exist, with the nearest
+/// keys; a form or unit that does not fit the key).
 void ApplyKeyValue(CaseFile& file, const KeyValue& kv);
 
 class CaseStudy {
