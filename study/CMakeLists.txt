@@ -2,8 +2,9 @@
 # the command line (engine <- doe, optim, validate <- study <- app). The study
 # run of a sweep (CaseStudy: key assignments, simulation, gap responses of a
 # case with meshes), the shell-and-suspension optimisation problem of
-# `sprung optimize` (engine + shell + optim::Problem) and the calibration keys
-# of `calibrate`/`diagnose` (a factor sheet or a key list).
+# `sprung optimize` (engine + shell + optim::Problem), the calibration keys
+# of `calibrate`/`diagnose` (a factor sheet or a key list) and the calibration
+# of `calibrate` (validate's fit over them).
 add_library(sprung_study STATIC
   src/study.cpp
   src/gap_eval.cpp
@@ -11,8 +12,9 @@ add_library(sprung_study STATIC
   src/calibration_keys.cpp)
 target_include_directories(sprung_study PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                         PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
-# Public headers use doe (factors.h), geometry (meshes, shell) and optim (Problem).
+# Public headers use doe (factors.h), geometry (meshes, shell), optim (Problem)
+# and validate (the fit of a calibration).
 target_link_libraries(sprung_study
-  PUBLIC sprung_engine sprung_doe sprung_optim sprung_geometry
+  PUBLIC sprung_engine sprung_doe sprung_optim sprung_geometry sprung_validate
   PRIVATE sprung_warnings)
 set_target_properties(sprung_study PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -23,17 +23,12 @@
 
 namespace sprung::app {
 
-using study::ApplyCalibrationKeys;
 using study::CalibrationKey;
 using study::ParseCalibrationKeys;
-using validate::AbsolutizeDataPaths;
-using validate::EvaluateResiduals;
-using validate::FitCase;
 using validate::FitOutcome;
 using validate::FitSetup;
 using validate::PrepareFit;
 using validate::Residuals;
-using validate::WindowMetrics;
 
 namespace {
 
@@ -57,8 +52,6 @@ int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
       args.out_dir.empty() ? DefaultOutDir(setup.case_name) / "calibrate" : args.out_dir;
   std::filesystem::create_directories(out);
 
-  std::vector<validate::FitParameter> params;
-  for (const auto& k : keys) params.push_back({k.key, k.unit, k.initial, k.lower, k.upper});
   validate::LeastSquaresOptions lo;
   lo.max_evaluations = args.max_evaluations;
   lo.max_iterations = args.max_iterations;
@@ -66,27 +59,15 @@ int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
     std::cerr << "calibrate: " << keys.size() << " keys, " << setup.n_train << " samples ("
               << setup.channels.size() << " channels), n_eff/n = " << Fmt(setup.n_eff_ratio, 3)
               << "; " << setup.alignment_note << "\n";
-  const FitOutcome fo = FitCase(
-      setup, params,
-      [&](CaseFile& f, const std::vector<double>& x) { ApplyCalibrationKeys(f, keys, x); }, lo);
+  const study::CalibrationRun run = study::Calibrate(setup, keys, lo);
+  const FitOutcome& fo = run.outcome;
   const validate::LeastSquaresResult& r = fo.fit;
+  const Residuals& rb = run.before;
+  const Residuals& ra = run.after;
+  const auto& mb = run.metrics_before;
+  const auto& ma = run.metrics_after;
+  const CaseFile& calibrated = run.calibrated;
 
-  // Before / after on every window.
-  CaseFile before = setup.base, after = setup.base;
-  ApplyCalibrationKeys(before, keys, r.x_initial);
-  ApplyCalibrationKeys(after, keys, r.x);
-  const Residuals rb = EvaluateResiduals(setup, before, true);
-  const Residuals ra = EvaluateResiduals(setup, after, true);
-  if (!rb.ok || !ra.ok)
-    throw SolverError("calibrate: the model could not be re-evaluated: " +
-                      (rb.ok ? ra.message : rb.message));
-  const auto mb = WindowMetrics(setup, rb.model);
-  const auto ma = WindowMetrics(setup, ra.model);
-
-  // The calibrated case: the original document with the keys set, data paths absolute.
-  CaseFile calibrated = setup.original;
-  ApplyCalibrationKeys(calibrated, keys, r.x);
-  AbsolutizeDataPaths(calibrated, setup.case_path);
   const auto case_out = out / (setup.case_name + "-calibrated.toml");
   std::ostringstream toml;
   toml << "# Calibrated by sprung calibrate against " << setup.measurement.source.string()

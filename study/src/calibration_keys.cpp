@@ -114,4 +114,33 @@ void ApplyCalibrationKeys(CaseFile& file, const std::vector<CalibrationKey>& key
   }
 }
 
+CalibrationRun Calibrate(const validate::FitSetup& setup, const std::vector<CalibrationKey>& keys,
+                         const validate::LeastSquaresOptions& options) {
+  std::vector<validate::FitParameter> params;
+  for (const auto& k : keys) params.push_back({k.key, k.unit, k.initial, k.lower, k.upper});
+  CalibrationRun run(setup.original);
+  run.outcome = validate::FitCase(
+      setup, params,
+      [&](CaseFile& f, const std::vector<double>& x) { ApplyCalibrationKeys(f, keys, x); },
+      options);
+  const validate::LeastSquaresResult& r = run.outcome.fit;
+
+  // Before / after on every window.
+  CaseFile before = setup.base, after = setup.base;
+  ApplyCalibrationKeys(before, keys, r.x_initial);
+  ApplyCalibrationKeys(after, keys, r.x);
+  run.before = validate::EvaluateResiduals(setup, before, true);
+  run.after = validate::EvaluateResiduals(setup, after, true);
+  if (!run.before.ok || !run.after.ok)
+    throw SolverError("calibrate: the model could not be re-evaluated: " +
+                      (run.before.ok ? run.after.message : run.before.message));
+  run.metrics_before = validate::WindowMetrics(setup, run.before.model);
+  run.metrics_after = validate::WindowMetrics(setup, run.after.model);
+
+  // The calibrated case: the original document with the keys set, data paths absolute.
+  ApplyCalibrationKeys(run.calibrated, keys, r.x);
+  validate::AbsolutizeDataPaths(run.calibrated, setup.case_path);
+  return run;
+}
+
 }  // namespace sprung::study
