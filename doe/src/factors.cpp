@@ -9,7 +9,7 @@
 #include <set>
 
 #include "sheet_reader.h"
-#include "sprung/doe/random.h"
+#include "sprung/random.h"
 #include "sprung/errors.h"
 #include "sprung/units.h"
 

@@ -6,7 +6,7 @@
 #include <limits>
 #include <string>
 
-#include "sprung/doe/random.h"
+#include "sprung/random.h"
 #include "sprung/errors.h"
 
 namespace sprung::doe {
@@ -155,13 +155,13 @@ std::vector<std::vector<std::size_t>> LatinHypercubeLevels(const LhsOptions& o) 
     }
     return rows;
   };
-  auto random_cols = [&](Xoshiro256& rng) {
+  auto random_cols = [&](Rng& rng) {
     std::vector<std::vector<std::size_t>> cols(d);
     for (auto& c : cols) c = rng.Permutation(n);
     return cols;
   };
   if (o.criterion == LhsOptions::Criterion::kRandom || n < 3) {
-    Xoshiro256 rng(Mix64(o.seed));
+    Rng rng(Mix64(o.seed));
     return to_rows(random_cols(rng));
   }
   std::size_t iterations = o.iterations;
@@ -172,7 +172,7 @@ std::vector<std::vector<std::size_t>> LatinHypercubeLevels(const LhsOptions& o) 
   double best_log_s = std::numeric_limits<double>::infinity();
   double best_min = -1;
   for (std::size_t chain = 0; chain < o.restarts; ++chain) {
-    Xoshiro256 rng(Mix64(o.seed ^ (0x1a7e5ULL + 0x9e3779b97f4a7c15ULL * chain)));
+    Rng rng(Mix64(o.seed ^ (0x1a7e5ULL + 0x9e3779b97f4a7c15ULL * chain)));
     MaximinChain m{n, d, o.p / 2.0, random_cols(rng), {}, 0};
     m.Init();
     const bool critical = n <= kCriticalMaxRuns;
@@ -244,7 +244,7 @@ std::vector<std::vector<std::size_t>> LatinHypercubeLevels(const LhsOptions& o) 
 
 UnitDesign LatinHypercube(const LhsOptions& o) {
   const auto levels = LatinHypercubeLevels(o);
-  Xoshiro256 jitter(Mix64(o.seed ^ 0x717e5ULL));
+  Rng jitter(Mix64(o.seed ^ 0x717e5ULL));
   UnitDesign out(o.runs, std::vector<double>(o.dims));
   const double n = static_cast<double>(o.runs);
   for (std::size_t i = 0; i < o.runs; ++i) {
@@ -372,7 +372,7 @@ UnitDesign Morris(const MorrisOptions& o) {
   const std::size_t d = o.dims, p = o.levels;
   const std::size_t step = p / 2;  // Delta = step / (p - 1) = p / (2 (p - 1))
   const double grid = 1.0 / static_cast<double>(p - 1);
-  Xoshiro256 rng(Mix64(o.seed ^ 0x30e1cULL));
+  Rng rng(Mix64(o.seed ^ 0x30e1cULL));
   UnitDesign out;
   out.reserve(o.trajectories * (d + 1));
   for (std::size_t t = 0; t < o.trajectories; ++t) {

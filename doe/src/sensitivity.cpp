@@ -6,7 +6,7 @@
 #include <numeric>
 #include <string>
 
-#include "sprung/doe/random.h"
+#include "sprung/random.h"
 #include "sprung/errors.h"
 
 namespace sprung::doe {
@@ -218,7 +218,7 @@ SobolIndices SobolIndicesFromSaltelli(std::size_t dims, const std::vector<double
   res.s1_low = res.s1_high = res.s1;
   res.st_low = res.st_high = res.st;
   if (options.bootstrap > 0) {
-    Xoshiro256 rng(Mix64(options.seed ^ 0xb0075ULL));
+    Rng rng(Mix64(options.seed ^ 0xb0075ULL));
     std::vector<std::vector<double>> s1s(dims), sts(dims);
     std::vector<std::size_t> idx(b.n);
     std::vector<double> s1, st;

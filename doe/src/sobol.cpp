@@ -4,7 +4,7 @@
 #include <sstream>
 #include <string>
 
-#include "sprung/doe/random.h"
+#include "sprung/random.h"
 #include "sprung/doe/samplers.h"
 #include "sprung/errors.h"
 
@@ -127,7 +127,7 @@ UnitDesign Sobol(const SobolOptions& o) {
   std::vector<std::array<std::uint32_t, 32>> v(t.v.begin(), t.v.begin() + o.dims);
   std::vector<std::uint32_t> x(o.dims, 0);
   if (o.scramble == SobolOptions::Scramble::kLinearMatrixShift) {
-    Xoshiro256 rng(Mix64(o.seed ^ 0x50b01ULL));
+    Rng rng(Mix64(o.seed ^ 0x50b01ULL));
     for (std::size_t j = 0; j < o.dims; ++j) {
       std::array<std::uint32_t, 32> rows{};
       for (int b = 0; b < 32; ++b) {

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "sprung/doe/factors.h"
-#include "sprung/doe/random.h"
+#include "sprung/random.h"
 #include "sprung/errors.h"
 
 namespace sprung::doe {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <vector>
 
-#include "sprung/doe/random.h"
+#include "sprung/random.h"
 #include "sprung/doe/samplers.h"
 #include "sprung/doe/sensitivity.h"
 #include "sprung/errors.h"
@@ -105,7 +105,7 @@ TEST(DoeRegression, SrcSquaresSumToR2ForIndependentInputsWithNoise) {
   o.dims = 2;
   o.criterion = LhsOptions::Criterion::kRandom;
   const auto x = LatinHypercube(o);
-  Xoshiro256 rng(3);
+  Rng rng(3);
   std::vector<double> y;
   for (const auto& r : x) y.push_back(2 * r[0] + r[1] + 0.1 * rng.Normal());
   const auto res = StandardizedRegression(x, y);
@@ -152,7 +152,7 @@ TEST(DoePrcc, NoisyAdditiveModelRanksFactors) {
   o.dims = 3;
   o.criterion = LhsOptions::Criterion::kRandom;
   const auto x = LatinHypercube(o);
-  Xoshiro256 rng(8);
+  Rng rng(8);
   std::vector<double> y;
   for (const auto& r : x) y.push_back(std::pow(r[0], 3) * 10 - 2 * r[1] + 0.3 * rng.Normal());
   const auto p = PartialRankCorrelation(x, y);

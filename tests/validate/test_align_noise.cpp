@@ -6,7 +6,7 @@
 
 #include "sprung/validate/align.h"
 #include "sprung/validate/noise.h"
-#include "sprung/validate/random.h"
+#include "sprung/random.h"
 #include "test_helpers.h"
 
 namespace sprung::validate {

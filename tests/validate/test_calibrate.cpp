@@ -8,7 +8,7 @@
 
 #include "sprung/errors.h"
 #include "sprung/validate/calibrate.h"
-#include "sprung/validate/random.h"
+#include "sprung/random.h"
 
 namespace sprung::validate {
 namespace {

@@ -6,7 +6,7 @@
 #include <numbers>
 #include <vector>
 
-#include "sprung/validate/random.h"
+#include "sprung/random.h"
 #include "sprung/validate/spectrum.h"
 
 namespace sprung::validate {
@@ -52,29 +52,6 @@ TEST(Fft, RoundTripDividedByN) {
     EXPECT_NEAR(y[i].real() / 1000.0, x[i].real(), 1e-12);
     EXPECT_NEAR(y[i].imag() / 1000.0, 0.0, 1e-12);
   }
-}
-
-TEST(Rng, DeterministicAndNormalMoments) {
-  Rng a(42), b(42), c(43);
-  for (int i = 0; i < 10; ++i) {
-    const auto va = a.Next();
-    EXPECT_EQ(va, b.Next());
-    EXPECT_NE(va, c.Next());
-  }
-  // SplitMix64 reference value for state 0 (Vigna's splitmix64.c): 0xE220A8397B1DCDAF.
-  std::uint64_t s = 0;
-  EXPECT_EQ(SplitMix64(&s), 0xE220A8397B1DCDAFULL);
-  Rng r(1);
-  const int n = 200000;
-  double sum = 0, sum2 = 0;
-  for (int i = 0; i < n; ++i) {
-    const double z = r.Normal();
-    sum += z;
-    sum2 += z * z;
-  }
-  // Mean sd 1/sqrt(n) = 0.0022, variance sd sqrt(2/n) = 0.0032: 5-sigma bounds.
-  EXPECT_NEAR(sum / n, 0.0, 0.011);
-  EXPECT_NEAR(sum2 / n, 1.0, 0.016);
 }
 
 }  // namespace

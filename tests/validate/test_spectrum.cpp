@@ -5,7 +5,7 @@
 #include <numbers>
 
 #include "sprung/errors.h"
-#include "sprung/validate/random.h"
+#include "sprung/random.h"
 #include "sprung/validate/spectrum.h"
 #include "test_helpers.h"
 

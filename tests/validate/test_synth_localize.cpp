@@ -10,7 +10,7 @@
 #include "sprung/validate/align.h"
 #include "sprung/validate/localize.h"
 #include "sprung/validate/noise.h"
-#include "sprung/validate/random.h"
+#include "sprung/random.h"
 #include "sprung/validate/signals.h"
 #include "sprung/validate/synth.h"
 #include "test_helpers.h"

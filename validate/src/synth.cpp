@@ -6,7 +6,7 @@
 
 #include "format.h"
 #include "sprung/errors.h"
-#include "sprung/validate/random.h"
+#include "sprung/random.h"
 #include "sprung/validate/signals.h"
 
 namespace sprung::validate {
@@ -137,7 +137,7 @@ Measurement EmulateBench(const std::vector<double>& t_model,
       throw InputError("EmulateBench: dropped_samples = " + std::to_string(options.dropped_samples) +
                        "; expected at most a quarter of the " + std::to_string(n) + " samples");
     }
-    while (drop.size() < options.dropped_samples) drop.insert(1 + rng.Below(n - 2));
+    while (drop.size() < options.dropped_samples) drop.insert(1 + rng.BelowByModulo(n - 2));
   }
   std::vector<std::string> names;
   for (const auto& [name, v] : m.channels_si) names.push_back(name);
@@ -148,9 +148,9 @@ Measurement EmulateBench(const std::vector<double>& t_model,
                        "; expected at most a quarter of the samples");
     }
     while (blank.size() < options.nan_cells) {
-      const std::size_t row = 1 + rng.Below(n - 2);
+      const std::size_t row = 1 + rng.BelowByModulo(n - 2);
       if (drop.count(row)) continue;
-      blank.insert({row, rng.Below(names.size())});
+      blank.insert({row, rng.BelowByModulo(names.size())});
     }
   }
   for (const auto& [row, col] : blank) m.channels_si[names[col]][row] = std::nan("");

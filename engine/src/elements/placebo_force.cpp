@@ -19,6 +19,7 @@
 #include "elements/element_util.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
+#include "sprung/random.h"
 
 namespace sprung {
 namespace {
@@ -26,16 +27,8 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr int kNumSines = 20;
 
-std::uint64_t NextSplitMix64(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-// Uniform in [0, 1) from the top 53 bits.
-double Uniform01(std::uint64_t& state) {
-  return static_cast<double>(NextSplitMix64(state) >> 11) * 0x1.0p-53;
-}
+// Uniform in [0, 1) from the top 53 bits of the SplitMix64 stream.
+double Uniform01(std::uint64_t& state) { return UnitInterval(SplitMix64(state)); }
 
 class PlaceboForce final : public ForceElement {
  public:

@@ -4,12 +4,12 @@
 #include <cmath>
 #include <vector>
 
-#include "sprung/doe/random.h"
+#include "sprung/random.h"
 
-namespace sprung::doe {
+namespace sprung {
 namespace {
 
-TEST(DoeRandom, SplitMix64ReferenceOutputs) {
+TEST(Random, SplitMix64ReferenceOutputs) {
   // Reference outputs of SplitMix64 from state 0 (Vigna's splitmix64.c).
   std::uint64_t s = 0;
   EXPECT_EQ(SplitMix64(s), 0xe220a8397b1dcdafULL);
@@ -20,8 +20,30 @@ TEST(DoeRandom, SplitMix64ReferenceOutputs) {
   EXPECT_EQ(Mix64(2 * 0x9e3779b97f4a7c15ULL), 0x6e789e6aa1b965f4ULL);
 }
 
-TEST(DoeRandom, SameSeedSameStreamDifferentSeedDifferent) {
-  Xoshiro256 a(42), b(42), c(43);
+// The streams every seeded result of sprung depends on (LHS designs,
+// bootstraps, synthetic bench files): numbers printed by the two generators
+// this one replaced (doe::Xoshiro256 and validate::Rng), seed 2026.
+TEST(Random, StreamsOfSeed2026AreFixed) {
+  {
+    Rng r(2026);
+    EXPECT_EQ(r.Next(), 0x92e011592e98ae15ULL);
+    EXPECT_EQ(r.Next(), 0x489f37946d6d18d8ULL);
+    EXPECT_DOUBLE_EQ(r.Uniform(), 0.8125094267576175);
+    for (std::uint64_t k : {915, 831, 807, 853, 848, 881}) EXPECT_EQ(r.Below(1000), k);
+    EXPECT_EQ(r.Permutation(8), (std::vector<std::size_t>{7, 4, 0, 6, 3, 5, 2, 1}));
+  }
+  {
+    Rng r(2026);
+    EXPECT_EQ(r.Next(), 0x92e011592e98ae15ULL);
+    EXPECT_DOUBLE_EQ(r.Normal(), 0.60755636447032202);
+    EXPECT_DOUBLE_EQ(r.Normal(), -1.466525125075087);
+    EXPECT_DOUBLE_EQ(r.Normal(), 0.18017302741111701);
+    for (std::uint64_t k : {336, 772, 239, 931, 133, 79}) EXPECT_EQ(r.BelowByModulo(1000), k);
+  }
+}
+
+TEST(Random, SameSeedSameStreamDifferentSeedDifferent) {
+  Rng a(42), b(42), c(43);
   int differ = 0;
   for (int i = 0; i < 100; ++i) {
     const auto x = a.Next();
@@ -31,8 +53,8 @@ TEST(DoeRandom, SameSeedSameStreamDifferentSeedDifferent) {
   EXPECT_GT(differ, 95);
 }
 
-TEST(DoeRandom, UniformMomentsAndRange) {
-  Xoshiro256 r(7);
+TEST(Random, UniformMomentsAndRange) {
+  Rng r(7);
   const int n = 200000;
   double m = 0, m2 = 0;
   for (int i = 0; i < n; ++i) {
@@ -49,8 +71,8 @@ TEST(DoeRandom, UniformMomentsAndRange) {
   EXPECT_NEAR(m2 - m * m, 1.0 / 12.0, 2e-3);
 }
 
-TEST(DoeRandom, BelowIsUnbiasedAndInRange) {
-  Xoshiro256 r(3);
+TEST(Random, BelowIsUnbiasedAndInRange) {
+  Rng r(3);
   std::vector<int> counts(7, 0);
   const int n = 70000;
   for (int i = 0; i < n; ++i) {
@@ -61,16 +83,24 @@ TEST(DoeRandom, BelowIsUnbiasedAndInRange) {
   // Each count ~ Binomial(n, 1/7): sd = 92.6; 5 sigma.
   for (int c : counts) EXPECT_NEAR(c, n / 7.0, 463);
   EXPECT_EQ(r.Below(1), 0u);
+  std::vector<int> by_modulo(7, 0);
+  for (int i = 0; i < n; ++i) {
+    const auto k = r.BelowByModulo(7);
+    ASSERT_LT(k, 7u);
+    ++by_modulo[k];
+  }
+  for (int c : by_modulo) EXPECT_NEAR(c, n / 7.0, 463);
+  EXPECT_EQ(r.BelowByModulo(1), 0u);
 }
 
-TEST(DoeRandom, PermutationIsAPermutation) {
-  Xoshiro256 r(5);
+TEST(Random, PermutationIsAPermutation) {
+  Rng r(5);
   auto p = r.Permutation(100);
   std::sort(p.begin(), p.end());
   for (std::size_t i = 0; i < p.size(); ++i) EXPECT_EQ(p[i], i);
 }
 
-TEST(DoeRandom, NormalQuantileAgainstTabulatedValues) {
+TEST(Random, NormalQuantileAgainstTabulatedValues) {
   // Phi^-1(0.975) = 1.959963984540054, Phi^-1(0.5) = 0, Phi^-1(1e-10) = -6.361340902404056.
   EXPECT_NEAR(NormalQuantile(0.975), 1.959963984540054, 1e-12);
   EXPECT_NEAR(NormalQuantile(0.5), 0.0, 1e-15);
@@ -83,8 +113,8 @@ TEST(DoeRandom, NormalQuantileAgainstTabulatedValues) {
   EXPECT_TRUE(std::isinf(NormalQuantile(1.0)));
 }
 
-TEST(DoeRandom, NormalMoments) {
-  Xoshiro256 r(11);
+TEST(Random, NormalMoments) {
+  Rng r(11);
   const int n = 100000;
   double m = 0, m2 = 0;
   for (int i = 0; i < n; ++i) {
@@ -98,5 +128,20 @@ TEST(DoeRandom, NormalMoments) {
   EXPECT_NEAR(m2 - m * m, 1.0, 0.023);  // 5 sqrt(2/n)
 }
 
+TEST(Random, NormalTailsFollowThePhiFunction) {
+  // Box-Muller pairs: P(|z| > 1.96) = 0.05 and P(z < -1) = Phi(-1) = 0.1587
+  // (binomial sd over n = 200000: 4.9e-4 and 8.2e-4; 5 sigma).
+  Rng r(12);
+  const int n = 200000;
+  int beyond = 0, below_minus_one = 0;
+  for (int i = 0; i < n; ++i) {
+    const double z = r.Normal();
+    beyond += std::abs(z) > 1.959963984540054;
+    below_minus_one += z < -1;
+  }
+  EXPECT_NEAR(static_cast<double>(beyond) / n, 0.05, 2.5e-3);
+  EXPECT_NEAR(static_cast<double>(below_minus_one) / n, NormalCdf(-1.0), 4.1e-3);
+}
+
 }  // namespace
-}  // namespace sprung::doe
+}  // namespace sprung
