@@ -6,6 +6,7 @@
 #include <fstream>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "sprung/case_file.h"
 #include "sprung/errors.h"
@@ -312,6 +313,40 @@ TEST(CaseFile, CopyKeepsLinesAndOverrides) {
   ReadAll(h);
   EXPECT_NO_THROW(h.Root().CheckAllKeysUsed());
   EXPECT_THROW(g.Root().CheckAllKeysUsed(), InputError);
+}
+
+TEST(CaseFile, CopyKeepsDocumentOrderAndUnknownKeyLines) {
+  // The copy keeps the file positions in its own table (toml++ does not copy
+  // them): keys come in document order (not toml++'s alphabetical order),
+  // unknown keys name their line, also in a copy of a copy and after a Set
+  // that replaced nodes of the copy.
+  const CaseFile f = CaseFile::Parse(std::string(kCase) + "typo_key = 1\n", "case.toml");
+  CaseFile g = f;
+  g.Set("spring[*].installed_compression", "\"2 mm\"");
+  g.Set("block.mass", "\"4 kg\"");
+  const CaseFile h = g;
+  EXPECT_EQ(h.Root().Keys(), f.Root().Keys());
+  EXPECT_EQ(h.Root().Keys().front(), "title");
+  EXPECT_EQ(h.Root().Table("motor").Keys(),
+            (std::vector<std::string>{"sync_speed", "line_frequency", "pole_pairs", "enabled",
+                                      "slip_ratio", "ramp", "typo_key"}));
+  const std::string text = h.ToToml();
+  EXPECT_LT(text.find("title"), text.find("gravity")) << text;
+  EXPECT_LT(text.find("[spring_law.axial]"), text.find("[motor]")) << text;
+  for (const CaseFile* c : std::vector<const CaseFile*>{&f, &g, &h}) {
+    ReadAll(*c);
+    const std::string e = ErrorOf([&] { c->Root().CheckAllKeysUsed(); });
+    EXPECT_TRUE(Contains(e, "case.toml:32")) << e;
+    EXPECT_TRUE(Contains(e, "unknown key 'typo_key' in [motor]")) << e;
+    const std::string k =
+        ErrorOf([&] { c->Root().Table("spring_law").Table("axial").Scalar("kind", "N"); });
+    EXPECT_TRUE(Contains(k, "case.toml:13: spring_law.axial.kind")) << k;
+  }
+  // The replaced values are no longer from the file: no line for them.
+  const std::string m = ErrorOf([&] { h.Root().Table("block").Scalar("mass", "N"); });
+  EXPECT_TRUE(Contains(m, "case.toml (value set by an override): block.mass")) << m;
+  const std::string m0 = ErrorOf([&] { f.Root().Table("block").Scalar("mass", "N"); });
+  EXPECT_TRUE(Contains(m0, "case.toml:6: block.mass")) << m0;
 }
 
 TEST(CaseFile, SetStringEqualsSetOfTheQuotedText) {

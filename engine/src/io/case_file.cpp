@@ -37,6 +37,24 @@ struct CaseFile::Impl {
   std::unordered_set<const toml::node*> used;
   std::unordered_map<const toml::node*, std::vector<std::string>> requested;
 
+  // toml++ does not copy a node's source region when it copies a node (and
+  // offers no setter), so a copied document keeps the positions of the nodes
+  // it copied from the file here, keyed by its own nodes (see the copy
+  // constructor). Empty for a parsed document, whose nodes carry their own.
+  std::unordered_map<const toml::node*, toml::source_position> copied_positions;
+
+  // Where `n` was read from the file (1-based line and column); line 0 for a
+  // node that was not (set by an override, or the root).
+  toml::source_position Position(const toml::node* n) const {
+    if (!copied_positions.empty()) {
+      const auto it = copied_positions.find(n);
+      if (it != copied_positions.end()) return it->second;
+    }
+    const toml::source_region& src = n->source();
+    if (src.begin.line > 0 && src.path && *src.path == path_string) return src.begin;
+    return {};
+  }
+
   void MarkUsed(const toml::node* n) {
     std::lock_guard lock(mutex);
     used.insert(n);
@@ -63,6 +81,7 @@ struct CaseFile::Impl {
   void ForgetLocked(const toml::node* n) {
     used.erase(n);
     requested.erase(n);
+    copied_positions.erase(n);  // a new node may reuse the address
     if (const auto* t = n->as_table()) {
       for (auto&& [k, v] : *t) ForgetLocked(&v);
     } else if (const auto* a = n->as_array()) {
@@ -76,43 +95,23 @@ namespace {
 using detail::FormatDouble;
 using detail::QuoteForMessage;
 
-// toml++ (3.3) does not copy a node's source region (file, line, column) when
-// it copies a node, and offers no setter: the parser, a friend, writes the
-// private member. NodeSource() is a pointer to that member, obtained through
-// an explicit template instantiation (where access checking does not apply,
-// [temp.spec.general]/6), so that a copied document can get the source
-// regions of the original (CopySources). A toml++ that renames the member
-// fails to compile here, it cannot go wrong silently.
-toml::source_region toml::node::*NodeSource();
-template <toml::source_region toml::node::*Member>
-struct NodeSourceAccess {
-  friend toml::source_region toml::node::*NodeSource() { return Member; }
-};
-template struct NodeSourceAccess<&toml::node::source_>;
-
-// Gives every node of `to`, a copy of `from` (same structure), the source
-// region of its original. Nodes read from the file share one path string per
-// document (`path`, of the copy, so that copies on other threads do not touch
-// the original's reference count); others (values set by an override) keep
-// their own.
-void CopySources(const toml::node& from, toml::node& to, const toml::source_path_ptr& from_path,
-                 const toml::source_path_ptr& path) {
-  static const auto member = NodeSource();
-  const toml::source_region& src = from.*member;
-  toml::source_region& dst = to.*member;
-  dst.begin = src.begin;
-  dst.end = src.end;
-  dst.path = src.path == from_path ? path : src.path;
+// Records in `positions` the file position of every node of `from` for the
+// same node of `to`, a copy of `from` (same structure).
+void CopyPositions(const CaseFile::Impl& from_impl, const toml::node& from, const toml::node& to,
+                   std::unordered_map<const toml::node*, toml::source_position>* positions) {
+  const toml::source_position pos = from_impl.Position(&from);
+  if (pos.line > 0) positions->emplace(&to, pos);
   if (const auto* t = from.as_table()) {
-    auto* u = to.as_table();
-    auto it = u->begin();
+    auto it = to.as_table()->begin();
     for (auto&& [k, v] : *t) {
-      CopySources(v, it->second, from_path, path);
+      CopyPositions(from_impl, v, it->second, positions);
       ++it;
     }
   } else if (const auto* a = from.as_array()) {
-    auto* b = to.as_array();
-    for (std::size_t i = 0; i < a->size(); ++i) CopySources(*a->get(i), *b->get(i), from_path, path);
+    const auto* b = to.as_array();
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      CopyPositions(from_impl, *a->get(i), *b->get(i), positions);
+    }
   }
 }
 
@@ -231,19 +230,27 @@ std::string RenderInline(const toml::node& n) {
 }
 
 // Keys of a table in document order (nodes without a source line last).
-std::vector<std::pair<std::string, const toml::node*>> OrderedEntries(const toml::table& t) {
-  std::vector<std::pair<std::string, const toml::node*>> e;
-  for (auto&& [key, value] : t) e.emplace_back(std::string(key.str()), &value);
-  std::stable_sort(e.begin(), e.end(), [](const auto& a, const auto& b) {
-    const auto la = a.second->source().begin.line, lb = b.second->source().begin.line;
+std::vector<std::pair<std::string, const toml::node*>> OrderedEntries(const CaseFile::Impl& impl,
+                                                                      const toml::table& t) {
+  struct Entry {
+    toml::source_position pos;
+    std::pair<std::string, const toml::node*> kv;
+  };
+  std::vector<Entry> e;
+  e.reserve(t.size());
+  for (auto&& [key, value] : t) e.push_back({impl.Position(&value), {std::string(key.str()), &value}});
+  std::stable_sort(e.begin(), e.end(), [](const Entry& a, const Entry& b) {
+    const auto la = a.pos.line, lb = b.pos.line;
     const auto ka = la == 0 ? std::numeric_limits<toml::source_index>::max() : la;
     const auto kb = lb == 0 ? std::numeric_limits<toml::source_index>::max() : lb;
     if (ka != kb) return ka < kb;
-    const auto ca = a.second->source().begin.column, cb = b.second->source().begin.column;
-    if (ca != cb) return ca < cb;
-    return a.first < b.first;
+    if (a.pos.column != b.pos.column) return a.pos.column < b.pos.column;
+    return a.kv.first < b.kv.first;
   });
-  return e;
+  std::vector<std::pair<std::string, const toml::node*>> out;
+  out.reserve(e.size());
+  for (auto& x : e) out.push_back(std::move(x.kv));
+  return out;
 }
 
 bool IsArrayOfTables(const toml::node& n) {
@@ -251,8 +258,9 @@ bool IsArrayOfTables(const toml::node& n) {
   return a && !a->empty() && a->is_array_of_tables();
 }
 
-void EmitTable(const toml::table& t, const std::string& prefix, std::string* out) {
-  const auto entries = OrderedEntries(t);
+void EmitTable(const CaseFile::Impl& impl, const toml::table& t, const std::string& prefix,
+               std::string* out) {
+  const auto entries = OrderedEntries(impl, t);
   for (const auto& [key, node] : entries) {
     if ((node->is_table() && !node->as_table()->is_inline()) || IsArrayOfTables(*node)) continue;
     *out += RenderKey(key) + " = " + RenderInline(*node) + "\n";
@@ -261,11 +269,11 @@ void EmitTable(const toml::table& t, const std::string& prefix, std::string* out
     const std::string path = prefix.empty() ? RenderKey(key) : prefix + "." + RenderKey(key);
     if (node->is_table() && !node->as_table()->is_inline()) {
       *out += "\n[" + path + "]\n";
-      EmitTable(*node->as_table(), path, out);
+      EmitTable(impl, *node->as_table(), path, out);
     } else if (IsArrayOfTables(*node)) {
       for (const auto& elem : *node->as_array()) {
         *out += "\n[[" + path + "]]\n";
-        EmitTable(*elem.as_table(), path, out);
+        EmitTable(impl, *elem.as_table(), path, out);
       }
     }
   }
@@ -480,9 +488,9 @@ struct Ctx {
     const auto& impl = file->impl();
     std::string s = impl.path_string;
     if (n) {
-      const auto& src = n->source();
-      if (src.begin.line > 0 && src.path && *src.path == impl.path_string) {
-        s += ":" + std::to_string(src.begin.line);
+      const toml::source_position pos = impl.Position(n);
+      if (pos.line > 0) {
+        s += ":" + std::to_string(pos.line);
       } else if (n != &impl.doc) {
         s += " (value set by an override)";
       }
@@ -504,7 +512,7 @@ struct Ctx {
     throw InputError(msg + ": " + std::string(what));
   }
   [[noreturn]] void FailMissing(std::string_view key, std::string_view what) const {
-    std::string msg = Where(table->source().begin.line > 0 && !path.empty() ? table : nullptr) +
+    std::string msg = Where(impl().Position(table).line > 0 && !path.empty() ? table : nullptr) +
                       "missing key '" + std::string(key) + "' " + TableName() + ": " +
                       std::string(what);
     std::vector<std::string> present;
@@ -626,7 +634,7 @@ bool CaseNode::IsList(std::string_view key) const {
 
 std::vector<std::string> CaseNode::Keys() const {
   std::vector<std::string> keys;
-  for (const auto& [k, n] : OrderedEntries(*AsTable(table_))) keys.push_back(k);
+  for (const auto& [k, n] : OrderedEntries(file_->impl(), *AsTable(table_))) keys.push_back(k);
   return keys;
 }
 
@@ -939,13 +947,13 @@ void CollectUnknown(const CaseFile* file, const toml::table* t, const std::strin
   auto& impl = file->impl();
   const Ctx c{file, t, path};
   const std::vector<std::string> requested = impl.Requested(t);
-  for (const auto& [key, node] : OrderedEntries(*t)) {
+  for (const auto& [key, node] : OrderedEntries(impl, *t)) {
     const std::string child = c.KeyPath(key);
     if (!impl.IsUsed(node)) {
       std::string text = "unknown key '" + key + "' " + c.TableName();
       const std::string near = detail::NearestWord(key, requested);
       if (!near.empty()) text += "; did you mean '" + near + "'?";
-      out->push_back({node->source().begin.line, text, c.Where(node)});
+      out->push_back({impl.Position(node).line, text, c.Where(node)});
       continue;
     }
     if (const auto* sub = node->as_table()) {
@@ -1017,16 +1025,14 @@ CaseFile::CaseFile(CaseFile&&) noexcept = default;
 CaseFile& CaseFile::operator=(CaseFile&&) noexcept = default;
 
 CaseFile::CaseFile(const CaseFile& other) : impl_(std::make_unique<Impl>()) {
-  // A deep copy of the parsed document (no re-parse), with the source regions
-  // of the original so that the copy's messages name the same lines; the
-  // copy's key-usage tracking starts empty.
+  // A deep copy of the parsed document (no re-parse), with the file positions
+  // of the original's nodes so that the copy's messages name the same lines;
+  // the copy's key-usage tracking starts empty.
   impl_->path = other.impl_->path;
   impl_->path_string = other.impl_->path_string;
   impl_->doc = other.impl_->doc;
-  const toml::source_path_ptr& from_path = other.impl_->doc.source().path;
-  const toml::source_path_ptr path =
-      from_path ? std::make_shared<const std::string>(*from_path) : nullptr;
-  CopySources(other.impl_->doc, impl_->doc, from_path, path);
+  impl_->copied_positions.reserve(other.impl_->copied_positions.size());
+  CopyPositions(*other.impl_, other.impl_->doc, impl_->doc, &impl_->copied_positions);
 }
 
 CaseFile& CaseFile::operator=(const CaseFile& other) {
@@ -1194,11 +1200,11 @@ bool CaseFile::Exists(std::string_view dotted_path) const {
 
 std::string CaseFile::Get(std::string_view dotted_path) const {
   const auto refs = ResolveAll(impl_->doc, dotted_path);
-  auto text = [](const toml::node* n) {
+  auto text = [this](const toml::node* n) {
     if (const auto* s = n->as_string()) return s->get();
     if (const auto* t = n->as_table(); t && !t->is_inline()) {
       std::string out;
-      EmitTable(*t, "", &out);
+      EmitTable(*impl_, *t, "", &out);
       return out;
     }
     return RenderInline(*n);
@@ -1219,7 +1225,7 @@ std::string CaseFile::Get(std::string_view dotted_path) const {
 
 std::string CaseFile::ToToml() const {
   std::string out;
-  EmitTable(impl_->doc, "", &out);
+  EmitTable(*impl_, impl_->doc, "", &out);
   // Drop the blank line before a leading table header.
   if (!out.empty() && out[0] == '\n') out.erase(0, 1);
   return out;
