@@ -15,6 +15,7 @@ option(SPRUNG_BUILD_BENCH "Build the benchmarks" ON)
 option(SPRUNG_WITH_MPI "Build MPI support for distributed sweeps" ON)
 option(SPRUNG_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(SPRUNG_FUZZ "Build the libFuzzer targets (clang only), see tests/fuzz/CMakeLists.txt" OFF)
+option(SPRUNG_WERROR "Treat compiler warnings in sprung's own code as errors (CI sets it)" OFF)
 
 if(SPRUNG_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -24,6 +25,11 @@ endif()
 # Common warnings for our own targets (not for third-party headers).
 add_library(sprung_warnings INTERFACE)
 target_compile_options(sprung_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+if(SPRUNG_WERROR)
+  # Third-party headers are SYSTEM includes (imported targets), so this only
+  # reaches sprung's own code.
+  target_compile_options(sprung_warnings INTERFACE -Werror)
+endif()
 
 # --- Third-party packages (Debian 12), see .ci/setup -------------------------
 find_package(Eigen3 3.4 REQUIRED CONFIG)   # CONFIG: CGAL's module would shadow it

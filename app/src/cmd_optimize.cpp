@@ -128,19 +128,30 @@ report::Table DesignTable(const OptimizeModel& m, const std::vector<DesignRow>& 
                                          "stopper_force_max_N", "spring_force_max_N"};
   for (const auto& r : resp) t.columns.push_back(r);
   for (const auto& row : rows) {
-    std::vector<report::Cell> c = {row.label};
+    // The row is sized once and filled in place: growing it (push_back of
+    // Cell temporaries) makes GCC 12 warn falsely (-Wmaybe-uninitialized on
+    // the string alternative moved by the reallocation).
+    std::vector<report::Cell> c(t.columns.size());
+    std::size_t k = 0;
+    c[k++] = row.label;
     if (pareto) {
-      c.push_back(row.eps);
-      c.push_back(std::string(optim::StatusName(row.result.status)));
-      c.push_back(std::string(row.label.find('*') != std::string::npos ? "yes" : "no"));
+      c[k++] = row.eps;
+      c[k++] = std::string(optim::StatusName(row.result.status));
+      c[k++] = std::string(row.label.find('*') != std::string::npos ? "yes" : "no");
     }
-    for (double v : row.x) c.push_back(v);
-    c.push_back(row.rep.ok ? report::Cell(row.rep.size) : report::Cell());
-    c.push_back(row.rep.ok ? report::Cell(MinGap(row.rep)) : report::Cell());
+    for (double v : row.x) c[k++] = v;
+    if (row.rep.ok) {
+      c[k++] = row.rep.size;
+      c[k++] = MinGap(row.rep);
+    } else {
+      k += 2;  // empty cells
+    }
     for (const auto& r : resp) {
       const double v = row.rep.ok ? row.rep.sim->Get(r) : kNan;
-      c.push_back(std::isnan(v) ? report::Cell() : report::Cell(v));
+      if (!std::isnan(v)) c[k] = v;
+      ++k;
     }
+    SPRUNG_ASSERT(k == c.size());
     t.rows.push_back(std::move(c));
   }
   return t;
@@ -697,7 +708,7 @@ int RunPareto(const ParetoArgs& args, const GlobalOptions& global) {
   for (std::size_t r : front) {
     std::vector<report::Cell> row;
     for (const auto& cell : t.cells[r]) {
-      double v;
+      double v = 0.0;
       if (!cell.empty() && doe::ParseNumber(cell, false, &v))
         row.push_back(v);
       else

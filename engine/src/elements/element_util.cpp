@@ -3,6 +3,9 @@
 #include "sprung/errors.h"
 #include "sprung/units.h"
 
+#include <string_view>
+#include <utility>
+
 namespace sprung::detail {
 
 namespace {
@@ -24,12 +27,19 @@ std::vector<double> ColumnInSi(const CsvTable& table, const std::string& base,
   for (std::size_t i = 0; i < table.columns.size(); ++i) {
     const std::string& c = table.columns[i];
     if (c.rfind(base + "_", 0) != 0) continue;
-    std::string unit = c.substr(base.size() + 1);
-    // Spellings of units in column names that differ from unit syntax.
-    if (unit == "Nm") unit = "N m";
-    else if (unit == "pa") unit = "Pa";
-    else if (unit == "rad_s") unit = "rad/s";
-    else if (unit == "percent") unit = "%";
+    // Spellings of units in column names that differ from unit syntax. (The
+    // unit is built once, not assigned a literal after the substr: GCC 12
+    // warns falsely, -Wrestrict, on that assignment, bug 105329.)
+    static constexpr std::pair<std::string_view, std::string_view> kSpellings[] = {
+        {"Nm", "N m"}, {"pa", "Pa"}, {"rad_s", "rad/s"}, {"percent", "%"}};
+    std::string_view suffix = std::string_view(c).substr(base.size() + 1);
+    for (const auto& [spelt, unit_syntax] : kSpellings) {
+      if (suffix == spelt) {
+        suffix = unit_syntax;
+        break;
+      }
+    }
+    const std::string unit(suffix);
     Unit u;
     try {
       u = ParseUnit(unit);
