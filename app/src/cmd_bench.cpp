@@ -176,18 +176,10 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
     throw InputError(args.measured.string() +
                      ": no channel in common with the model (crank_speed_rpm, crank_angle_deg, "
                      "cylinder_pressure_bar, acc_x_ms2, acc_y_ms2, acc_z_ms2)");
-  validate::Alignment al;
   std::vector<double> t_meas = meas.t;
-  {
-    const auto model_on_meas =
-        validate::ResampleLinear(mc.t, mc.si.at(align_channel), meas.t);
-    std::vector<double> a = model_on_meas, b = meas.Channel(align_channel);
-    for (std::size_t i = 0; i < a.size(); ++i)
-      if (!std::isfinite(a[i]) || !std::isfinite(b[i])) a[i] = b[i] = 0.0;
-    validate::AlignOptions ao;
-    al = validate::EstimateOffset(a, b, meas.sample_rate_hz, ao);
-    if (al.ok && !args.no_align) t_meas = validate::ShiftTime(meas.t, al.offset_s);
-  }
+  const validate::Alignment al = validate::AlignToModel(
+      mc.t, mc.si.at(align_channel), meas.t, meas.Channel(align_channel), meas.nominal_dt_s);
+  if (al.ok && !args.no_align) t_meas = validate::ShiftTime(meas.t, al.offset_s);
 
   const auto& sim_settings = model->simulation();
   const std::vector<validate::TimeWindow> windows = {
@@ -206,6 +198,36 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
                      {"aligned on", align_channel},
                      {"model revision", CaseRevision(file)}});
   for (const auto& n : meas.notes) html.AddNote(n);
+  // Holes of the record: listed, left out of every metric (never interpolated
+  // across), and shown as breaks in the plots.
+  const std::string file_name = meas.source.string();
+  std::vector<std::string> record_notes;  // also on stderr and in compare.json
+  const std::vector<validate::TimeGap> holes = meas.Holes();
+  nlohmann::json jholes = nlohmann::json::array();
+  for (const auto& h : holes) {
+    record_notes.push_back(file_name + ": hole of " + Fmt(h.duration_s(), 4) + " s after t = " +
+                           Fmt(h.t_before_s, 6) + " s (line " + std::to_string(h.line) + ", " +
+                           std::to_string(h.missing_samples) +
+                           " samples missing): left out of every metric");
+    jholes.push_back({{"t_before_s", h.t_before_s}, {"t_after_s", h.t_after_s},
+                      {"duration_s", h.duration_s()}, {"missing_samples", h.missing_samples},
+                      {"line", h.line}});
+  }
+  auto with_breaks = [&](const std::vector<double>& y) {
+    // A NaN point inside each hole, so that the plotted lines stop there.
+    report::Series s;
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      if (k < holes.size() && holes[k].index == i) {
+        s.x.push_back(0.5 * (t_meas[i - 1] + t_meas[i]));
+        s.y.push_back(NAN);
+        ++k;
+      }
+      s.x.push_back(t_meas[i]);
+      s.y.push_back(y[i]);
+    }
+    return s;
+  };
 
   std::vector<validate::ChannelMetrics> metrics;
   std::vector<validate::ResidualChannel> residuals;
@@ -234,8 +256,9 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
     p.title = name + ": model and measurement";
     p.x_label = "time (s)";
     p.y_label = name + " (" + unit + ")";
-    p.series.push_back(report::Series::Make("measured", t_meas, mes));
-    p.series.push_back(report::Series::Make("model", t_meas, mod));
+    const report::Series mes_s = with_breaks(mes), mod_s = with_breaks(mod);
+    p.series.push_back(report::Series::Make("measured", mes_s.x, mes_s.y));
+    p.series.push_back(report::Series::Make("model", mod_s.x, mod_s.y));
     p.vertical_markers = {{sim_settings.t_on, "motor on"}, {sim_settings.t_off, "motor off"}};
     html.AddFigure(report::RenderSvg(p), "Model (virtual sensor, same axes and high-pass) and "
                                          "measurement of " + name + ", SI units.");
@@ -243,8 +266,49 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
     pr.title = name + ": residual (model - measured)";
     pr.x_label = "time (s)";
     pr.y_label = "residual (" + unit + ")";
-    pr.series.push_back(report::Series::Make("residual", t_meas, rc.values));
+    const report::Series res_s = with_breaks(rc.values);
+    pr.series.push_back(report::Series::Make("residual", res_s.x, res_s.y));
     html.AddFigure(report::RenderSvg(pr), "Residual of " + name + ".");
+  }
+
+  // Windows the record covers: the metrics say per channel; a window is
+  // covered if any channel is, to the largest fraction any channel reaches.
+  nlohmann::json jwindows = nlohmann::json::array();
+  std::vector<validate::TimeWindow> covered_windows;
+  for (const auto& w : windows) {
+    bool covered = false;
+    double fraction = 0;
+    std::size_t n_holes = 0;
+    for (const auto& m : metrics) {
+      if (m.window != w.name) continue;
+      covered |= m.covered;
+      fraction = std::max(fraction, m.covered_fraction);
+      n_holes = std::max(n_holes, m.holes.size());
+    }
+    const std::string span = "window '" + w.name + "' [" + Fmt(w.t0_s) + ", " + Fmt(w.t1_s) +
+                             ") s";
+    const std::string record = "the record covers " + Fmt(t_meas.front()) + " to " +
+                               Fmt(t_meas.back()) + " s";
+    if (!covered) {
+      record_notes.push_back(file_name + ": " + span + " is not covered (" + record +
+                             "): no metrics for it");
+    } else {
+      covered_windows.push_back(w);
+      if (fraction < 0.99)
+        record_notes.push_back(file_name + ": " + span + " is only partly covered, " +
+                               Fmt(100 * fraction, 3) + " % (" + record +
+                               (n_holes ? ", with holes" : "") + "): metrics on that part");
+    }
+    jwindows.push_back({{"window", w.name}, {"t0_s", w.t0_s}, {"t1_s", w.t1_s},
+                        {"covered", covered}, {"covered_fraction", fraction}});
+  }
+  if (covered_windows.empty())
+    throw InputError(file_name + ": the record (" + Fmt(t_meas.front()) + " to " +
+                     Fmt(t_meas.back()) +
+                     " s after alignment) covers none of the windows start, steady, stop");
+  if (!record_notes.empty()) {
+    html.AddSection("Record coverage and holes");
+    for (const auto& n : record_notes) html.AddNote(n);
   }
 
   // Where it fails.
@@ -262,7 +326,7 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
   if (!residuals.empty()) {
     try {
       const validate::Localization loc =
-          validate::LocalizeResiduals(t_meas, residuals, windows, modes, theta);
+          validate::LocalizeResiduals(t_meas, residuals, covered_windows, modes, theta);
       std::string text;
       for (const auto& f : loc.findings) {
         jloc.push_back({{"channel", f.channel}, {"window", f.window},
@@ -278,15 +342,17 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
 
   // Metrics table and files.
   report::Table mt;
-  mt.columns = {"channel", "window", "nrmse_range", "peak_error_rel", "peak_time_error_s",
-                "dominant_model_Hz", "dominant_measured_Hz", "sprague_geers_M",
-                "sprague_geers_P", "sprague_geers_C", "iso18571_rating"};
+  mt.columns = {"channel", "window", "covered_fraction", "nrmse_range", "peak_error_rel",
+                "peak_time_error_s", "dominant_model_Hz", "dominant_measured_Hz",
+                "sprague_geers_M", "sprague_geers_P", "sprague_geers_C", "iso18571_rating"};
   nlohmann::json jm = nlohmann::json::array();
   for (const auto& m : metrics) {
-    mt.rows.push_back({m.channel, m.window, m.nrmse_range, m.peak_error_rel, m.peak_time_error_s,
+    mt.rows.push_back({m.channel, m.window, m.covered_fraction, m.nrmse_range, m.peak_error_rel,
+                       m.peak_time_error_s,
                        m.dominant_model_hz, m.dominant_measured_hz, m.sprague_geers.magnitude,
                        m.sprague_geers.phase, m.sprague_geers.combined, m.iso.overall});
-    jm.push_back({{"channel", m.channel}, {"window", m.window}, {"nrmse_range", m.nrmse_range},
+    jm.push_back({{"channel", m.channel}, {"window", m.window}, {"covered", m.covered},
+                  {"covered_fraction", m.covered_fraction}, {"nrmse_range", m.nrmse_range},
                   {"peak_error_rel", m.peak_error_rel}, {"peak_time_error_s", m.peak_time_error_s},
                   {"dominant_error_hz", m.dominant_error_hz},
                   {"sprague_geers_c", m.sprague_geers.combined}, {"iso_rating", m.iso.overall}});
@@ -352,8 +418,13 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
   j["findings"] = jloc;
   j["mean_nrmse_range"] = mean_nrmse;
   j["notes"] = meas.notes;
+  j["holes"] = jholes;
+  j["windows"] = jwindows;
+  j["record_notes"] = record_notes;
   report::WriteJson(out / "compare.json", j);
   html.Write(out / "report.html");
+  if (!global.quiet)
+    for (const auto& n : record_notes) std::cerr << "compare: " << n << "\n";
   if (!global.quiet)
     std::cerr << "compare: mean NRMSE " << Fmt(mean_nrmse, 3) << ", trigger offset "
               << (al.ok ? Fmt(al.offset_s * 1e3, 4) + " ms" : al.message) << "; wrote "

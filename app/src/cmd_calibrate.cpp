@@ -49,6 +49,8 @@ int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
   lo.max_evaluations = args.max_evaluations;
   lo.max_iterations = args.max_iterations;
   if (!global.quiet)
+    for (const auto& n : setup.record_notes) std::cerr << "calibrate: " << n << "\n";
+  if (!global.quiet)
     std::cerr << "calibrate: " << keys.size() << " keys, " << setup.n_train << " samples ("
               << setup.channels.size() << " channels), n_eff/n = " << Fmt(setup.n_eff_ratio, 3)
               << "; " << setup.alignment_note << "\n";
@@ -154,6 +156,7 @@ int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
   j["evaluations"] = r.evaluations;
   j["trigger_offset_s"] = setup.offset_s;
   j["channels"] = setup.channels;
+  j["notes"] = setup.notes;
   nlohmann::json jn;
   for (const auto& [c, ne] : setup.noise)
     jn[c] = {{"sd_si", ne.sd}, {"tau_int", ne.tau_int}, {"n", ne.n}};

@@ -103,6 +103,8 @@ int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global) {
     base.n_holdout = setup.n_holdout;
   }
   if (!global.quiet)
+    for (const auto& n : setup.record_notes) std::cerr << "diagnose: " << n << "\n";
+  if (!global.quiet)
     std::cerr << "diagnose: " << library.size() << " candidates, " << setup.n_train
               << " training + " << setup.n_holdout
               << " held-out samples, n_eff/n = " << Fmt(setup.n_eff_ratio, 3)

@@ -182,10 +182,8 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
         break;
       }
     if (!ch.empty()) {
-      std::vector<double> a = validate::ResampleLinear(mc.t, mc.si.at(ch), m.t), b = m.Channel(ch);
-      for (std::size_t i = 0; i < a.size(); ++i)
-        if (!std::isfinite(a[i]) || !std::isfinite(b[i])) a[i] = b[i] = 0.0;
-      const validate::Alignment al = validate::EstimateOffset(a, b, m.sample_rate_hz);
+      const validate::Alignment al =
+          validate::AlignToModel(mc.t, mc.si.at(ch), m.t, m.Channel(ch), m.nominal_dt_s);
       if (al.ok) {
         s.offset_s = al.offset_s;
         s.t = validate::ShiftTime(m.t, al.offset_s);
@@ -198,6 +196,39 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
   } else {
     s.alignment_note = "not aligned (--no-align)";
   }
+
+  // The windows the record covers (benches often record only the start, or
+  // stop early): the others are left out, with a note naming the file; holes
+  // are listed (no sample there can enter the fit, nothing is interpolated).
+  const std::string file = measured.string();
+  const std::string record = "the record covers " + Num(s.t.front(), 4) + " to " +
+                             Num(s.t.back(), 4) + " s";
+  for (const auto& h : m.Holes())
+    s.record_notes.push_back(file + ": hole of " + Num(h.duration_s(), 4) + " s after t = " +
+                      Num(h.t_before_s) + " s (line " + std::to_string(h.line) + ", " +
+                      std::to_string(h.missing_samples) +
+                      " samples missing): left out of the fit and every metric");
+  std::vector<validate::TimeWindow> covered;
+  for (const auto& w : s.windows) {
+    const auto [i0, i1] = validate::WindowIndices(s.t, w.t0_s, w.t1_s);
+    const std::string span =
+        "window '" + w.name + "' [" + Num(w.t0_s, 4) + ", " + Num(w.t1_s, 4) + ") s";
+    if (i1 < i0 + 10) {
+      s.record_notes.push_back(file + ": " + span + " is not covered (" + record + "): not fitted");
+      continue;
+    }
+    const double first = std::max(s.t[i0], w.t0_s), last = std::min(s.t[i1 - 1], w.t1_s);
+    if (last - first < 0.99 * (w.t1_s - w.t0_s) - 2 * m.nominal_dt_s)
+      s.record_notes.push_back(file + ": " + span + " is only partly covered (" + record +
+                        "): fitted on that part");
+    covered.push_back(w);
+  }
+  if (covered.empty())
+    throw InputError(file + ": " + record +
+                     " (after alignment): it covers none of the chosen windows; choose others "
+                     "with --windows or a longer record");
+  s.windows = std::move(covered);
+  s.notes.insert(s.notes.end(), s.record_notes.begin(), s.record_notes.end());
 
   // Training / held-out samples per channel.
   double n_over_tau = 0;

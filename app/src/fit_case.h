@@ -88,6 +88,9 @@ struct FitSetup {
   double model_rate_hz = 0;
   double rtol = 0;
   std::vector<std::string> notes;
+  /// Windows not (fully) covered by the record and its holes, each naming the
+  /// file (also in `notes`): for the command's summary.
+  std::vector<std::string> record_notes;
 };
 
 FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesystem::path& measured,

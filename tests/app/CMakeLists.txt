@@ -39,3 +39,10 @@ sprung_add_test(NAME hidden_effect_tests SOURCES test_hidden_effects.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS slow)
 target_compile_definitions(hidden_effect_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
 add_dependencies(hidden_effect_tests sprung)
+
+# Bench files as they come (partial records, holes) through compare,
+# calibrate and diagnose.
+sprung_add_test(NAME bench_record_tests SOURCES test_bench_records.cpp
+                LIBS nlohmann_json::nlohmann_json LABELS slow)
+target_compile_definitions(bench_record_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
+add_dependencies(bench_record_tests sprung)

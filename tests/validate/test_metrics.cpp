@@ -160,8 +160,55 @@ TEST(Metrics, NanPairsSkippedAndWindowed) {
   EXPECT_EQ(m.n_skipped_nan, 1u);
   EXPECT_DOUBLE_EQ(m.rmse, 0.0);
   EXPECT_FALSE(m.notes.empty());
-  EXPECT_THROW(CompareChannel("acc_z_ms2", t, c, e, {"late", 10.0, 11.0}), InputError);
+  EXPECT_DOUBLE_EQ(m.covered_fraction, 1.0);
+  EXPECT_TRUE(m.holes.empty());
+  // A window the record does not reach is a result that says so, not an error.
+  const auto late = CompareChannel("acc_z_ms2", t, c, e, {"late", 10.0, 11.0});
+  EXPECT_FALSE(late.covered);
+  EXPECT_EQ(late.n_used, 0u);
+  EXPECT_TRUE(std::isnan(late.nrmse_range));
+  EXPECT_TRUE(std::isnan(late.iso.overall));
+  ASSERT_FALSE(late.notes.empty());
+  EXPECT_NE(late.notes[0].find("not covered"), std::string::npos) << late.notes[0];
   EXPECT_THROW(CompareChannel("acc_z_ms2", t, std::vector<double>(5), e, kAll), InputError);
+}
+
+TEST(Metrics, PartlyCoveredWindowAndHoleLeftOut) {
+  // 100 Hz record from 0 to 3 s with a 0.4 s hole at [1.2, 1.6) s: the window
+  // [0, 4) s is covered 2.6 s / 4 s; the hole enters no metric (a model that
+  // is wrong only inside the hole scores perfectly), and the spectral parts
+  // run on the longest hole-free run (1.6 to 3 s).
+  std::vector<double> t;
+  for (int i = 0; i < 300; ++i) {
+    const double ti = i * 0.01;
+    if (ti >= 1.2 - 1e-9 && ti < 1.6 - 1e-9) continue;
+    t.push_back(ti);
+  }
+  const auto e = Tone(t, 5.0, 1.0, 0.0);
+  const auto m = CompareChannel("acc_z_ms2", t, e, e, {"all", 0.0, 4.0});
+  EXPECT_TRUE(m.covered);
+  EXPECT_EQ(m.n_used, 260u);
+  EXPECT_NEAR(m.covered_fraction, 2.6 / 4.0, 1e-9);
+  ASSERT_EQ(m.holes.size(), 1u);
+  EXPECT_NEAR(m.holes[0].first, 1.19, 1e-9);
+  EXPECT_NEAR(m.holes[0].second, 1.6, 1e-9);
+  EXPECT_DOUBLE_EQ(m.rmse, 0.0);
+  EXPECT_NEAR(m.dominant_measured_hz, 5.0, 1.0);
+  EXPECT_NEAR(m.iso.overall, 1.0, 1e-12);
+  bool noted_hole = false, noted_run = false;
+  for (const auto& n : m.notes) {
+    noted_hole |= n.find("hole of 0.41 s after t = 1.19 s") != std::string::npos;
+    noted_run |= n.find("longest hole-free run, 1.6 to 2.99 s") != std::string::npos;
+  }
+  EXPECT_TRUE(noted_hole && noted_run) << ::testing::PrintToString(m.notes);
+  // A window inside the hole is not covered.
+  EXPECT_FALSE(CompareChannel("acc_z_ms2", t, e, e, {"hole", 1.25, 1.55}).covered);
+  // Two dropped samples are not a hole: no split.
+  std::vector<double> t2;
+  for (int i = 0; i < 300; ++i)
+    if (i != 100 && i != 101) t2.push_back(i * 0.01);
+  const auto e2 = Tone(t2, 5.0, 1.0, 0.0);
+  EXPECT_TRUE(CompareChannel("acc_z_ms2", t2, e2, e2, {"all", 0.0, 3.0}).holes.empty());
 }
 
 }  // namespace

@@ -6,6 +6,8 @@
 
 #include "format.h"
 #include "sprung/errors.h"
+#include "sprung/validate/measurement.h"
+#include "sprung/validate/signals.h"
 
 namespace sprung::validate {
 namespace {
@@ -112,6 +114,38 @@ Alignment EstimateOffset(const std::vector<double>& reference, const std::vector
               " samples), correlation " + Fmt(best_rho, 4) +
               (r.at_search_limit ? "; peak at the search limit: widen max_shift_s" : "");
   return r;
+}
+
+Alignment AlignToModel(const std::vector<double>& model_t, const std::vector<double>& model_values,
+                       const std::vector<double>& t, const std::vector<double>& measured,
+                       double nominal_dt_s, const AlignOptions& options) {
+  if (t.size() != measured.size()) {
+    throw InputError("AlignToModel: " + std::to_string(t.size()) + " times but " +
+                     std::to_string(measured.size()) + " measured values");
+  }
+  if (!(nominal_dt_s > 0)) {
+    throw InputError("AlignToModel: nominal step " + Fmt(nominal_dt_s) + " s; expected > 0");
+  }
+  const auto runs = HoleFreeRuns(t, nominal_dt_s, 0, t.size());
+  std::pair<std::size_t, std::size_t> run{0, 0};
+  for (const auto& r : runs) {
+    if (r.second - r.first > run.second - run.first) run = r;
+  }
+  const std::vector<double> t_run(t.begin() + static_cast<std::ptrdiff_t>(run.first),
+                                  t.begin() + static_cast<std::ptrdiff_t>(run.second));
+  std::vector<double> a = ResampleLinear(model_t, model_values, t_run);
+  std::vector<double> b(measured.begin() + static_cast<std::ptrdiff_t>(run.first),
+                        measured.begin() + static_cast<std::ptrdiff_t>(run.second));
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (!std::isfinite(a[i]) || !std::isfinite(b[i])) a[i] = b[i] = 0.0;
+  }
+  Alignment al = EstimateOffset(a, b, 1.0 / nominal_dt_s, options);
+  if (runs.size() > 1) {
+    al.message += (al.message.empty() ? "" : "; ") + std::string("aligned on the longest ") +
+                  "hole-free part of the record, " + Fmt(t_run.front()) + " to " +
+                  Fmt(t_run.back()) + " s";
+  }
+  return al;
 }
 
 std::vector<double> ShiftTime(const std::vector<double>& t, double offset_s) {

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <tuple>
 
 #include "format.h"
 #include "sprung/errors.h"
+#include "sprung/validate/measurement.h"
 #include "sprung/validate/signals.h"
 
 namespace sprung::validate {
@@ -136,7 +138,21 @@ Localization LocalizeResiduals(const std::vector<double>& t,
       cell.t0_s = w.t0_s;
       cell.t1_s = w.t1_s;
       cell.peak_frequency_hz = kNaN;
-      const auto [b, e] = WindowIndices(t, w.t0_s, w.t1_s);
+      auto [b, e] = WindowIndices(t, w.t0_s, w.t1_s);
+      // A hole of the record (measurement.h) is never bridged: the spectra
+      // need a uniform grid, so the cell is the window's longest hole-free run.
+      if (const auto runs = HoleFreeRuns(t, dt, b, e); runs.size() > 1) {
+        auto best = runs.front();
+        for (const auto& r : runs) {
+          if (r.second - r.first > best.second - best.first) best = r;
+        }
+        result.notes.push_back(rc.name + " in window '" + w.name + "': the record has " +
+                               std::to_string(runs.size() - 1) +
+                               (runs.size() == 2 ? " hole" : " holes") +
+                               " there; split on the longest hole-free run, " +
+                               Fmt(t[best.first]) + " to " + Fmt(t[best.second - 1]) + " s");
+        std::tie(b, e) = best;
+      }
       cell.samples = e - b;
       if (cell.samples < 16) {
         result.notes.push_back("window '" + w.name + "' has " + std::to_string(cell.samples) +

@@ -295,6 +295,35 @@ const ColumnInfo* FindKnownColumn(std::string_view name) {
   return nullptr;
 }
 
+bool IsHoleStep(double step_s, double nominal_dt_s) {
+  return step_s >= (static_cast<double>(kHoleMinMissingSamples) + 0.5) * nominal_dt_s;
+}
+
+std::vector<std::pair<std::size_t, std::size_t>> HoleFreeRuns(const std::vector<double>& t,
+                                                              double nominal_dt_s,
+                                                              std::size_t begin, std::size_t end) {
+  std::vector<std::pair<std::size_t, std::size_t>> runs;
+  end = std::min(end, t.size());
+  if (begin >= end) return runs;
+  std::size_t start = begin;
+  for (std::size_t i = begin + 1; i < end; ++i) {
+    if (IsHoleStep(t[i] - t[i - 1], nominal_dt_s)) {
+      runs.emplace_back(start, i);
+      start = i;
+    }
+  }
+  runs.emplace_back(start, end);
+  return runs;
+}
+
+std::vector<TimeGap> Measurement::Holes() const {
+  std::vector<TimeGap> out;
+  for (const TimeGap& g : gaps) {
+    if (g.hole) out.push_back(g);
+  }
+  return out;
+}
+
 bool Measurement::Has(std::string_view name) const {
   return channels_si.count(std::string(name)) > 0;
 }
@@ -420,6 +449,8 @@ Measurement ParseMeasurement(std::string_view text, const std::filesystem::path&
           std::max(1.0, std::round(step / m.nominal_dt_s) - 1.0));
       gaps.emplace_back(i, missing);
       m.missing_samples += missing;
+      m.gaps.push_back({i, t[i - 1], t[i], missing, table.line_of_row[i - 1],
+                        missing >= kHoleMinMissingSamples});
       if (gaps.size() <= 10) {
         gap_list += (gap_list.empty() ? "" : "; ") + std::string("after t = ") +
                     Fmt(t[i - 1], 10) + " s (line " + std::to_string(table.line_of_row[i - 1]) +

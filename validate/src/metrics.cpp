@@ -8,6 +8,7 @@
 
 #include "format.h"
 #include "sprung/errors.h"
+#include "sprung/validate/measurement.h"
 #include "sprung/validate/signals.h"
 #include "sprung/validate/spectrum.h"
 
@@ -312,6 +313,29 @@ ChannelMetrics CompareChannel(const std::string& channel, const std::vector<doub
   r.t0_s = window.t0_s;
   r.t1_s = window.t1_s;
   const auto [b, e] = WindowIndices(t, window.t0_s, window.t1_s);
+  const std::string wname = "window '" + window.name + "' [" + Fmt(window.t0_s) + ", " +
+                            Fmt(window.t1_s) + ") s";
+  // Nominal step (median: holes do not move it), coverage and holes.
+  const double dt = t.size() >= 2 ? 1.0 / SampleRateFromTime(t) : 0.0;
+  const auto runs = dt > 0 ? HoleFreeRuns(t, dt, b, e)
+                           : std::vector<std::pair<std::size_t, std::size_t>>{{b, e}};
+  double covered_s = 0;
+  for (const auto& [rb, re] : runs) {
+    if (re > rb) {
+      covered_s += std::max(0.0, std::min(t[re - 1] + dt, window.t1_s) -
+                                     std::max(t[rb], window.t0_s));
+    }
+  }
+  const double width = window.t1_s - window.t0_s;
+  r.covered_fraction = width > 0 ? std::clamp(covered_s / width, 0.0, 1.0) : 0.0;
+  r.first_sample_s = e > b ? t[b] : kNaN;
+  r.last_sample_s = e > b ? t[e - 1] : kNaN;
+  for (std::size_t i = std::max<std::size_t>(b, 1); dt > 0 && i < std::min(e + 1, t.size()); ++i) {
+    if (IsHoleStep(t[i] - t[i - 1], dt) && t[i - 1] < window.t1_s && t[i] > window.t0_s) {
+      r.holes.emplace_back(t[i - 1], t[i]);
+    }
+  }
+
   std::vector<double> tw, cw, ew;
   double sq = 0, e_sq = 0, e_min = std::numeric_limits<double>::infinity(), e_max = -e_min;
   double c_peak = -1, e_peak = -1, t_c_peak = kNaN, t_e_peak = kNaN;
@@ -338,12 +362,32 @@ ChannelMetrics CompareChannel(const std::string& channel, const std::vector<doub
       t_e_peak = t[i];
     }
   }
+  r.dominant_model_hz = r.dominant_measured_hz = r.dominant_error_hz = r.dominant_error_rel = kNaN;
   if (r.n_used < 10) {
-    throw InputError("CompareChannel(" + channel + "): window '" + window.name + "' [" +
-                     Fmt(window.t0_s) + ", " + Fmt(window.t1_s) + ") s has " +
-                     std::to_string(r.n_used) +
-                     " valid sample pairs; expected at least 10 (check the window and the "
-                     "time axis)");
+    // Not covered by the record (it starts later or stops earlier): a result
+    // that says so, not an error (benches often record only the start).
+    r.covered = false;
+    r.rmse = r.measured_range = r.measured_rms = r.nrmse_range = r.nrmse_rms = kNaN;
+    r.peak_model = r.peak_measured = r.peak_error_rel = r.peak_time_error_s = kNaN;
+    r.sprague_geers.magnitude = r.sprague_geers.phase = r.sprague_geers.combined = kNaN;
+    r.iso.corridor = r.iso.phase = r.iso.magnitude = r.iso.slope = r.iso.overall = kNaN;
+    r.iso.correlation = r.iso.magnitude_error = r.iso.slope_error = kNaN;
+    r.notes.push_back(wname + " not covered by the record: " + std::to_string(r.n_used) +
+                      " valid sample pairs (at least 10 needed)" +
+                      (t.empty() ? std::string()
+                                 : "; the samples span " + Fmt(t.front()) + " to " +
+                                       Fmt(t.back()) + " s"));
+    return r;
+  }
+  if (r.covered_fraction < 0.99) {
+    r.notes.push_back(wname + " only partly covered: " + Fmt(100 * r.covered_fraction, 3) +
+                      " % (samples from " + Fmt(r.first_sample_s) + " to " +
+                      Fmt(r.last_sample_s) + " s" +
+                      (r.holes.empty() ? std::string() : ", holes left out") + ")");
+  }
+  for (const auto& [h0, h1] : r.holes) {
+    r.notes.push_back("hole of " + Fmt(h1 - h0, 4) + " s after t = " + Fmt(h0, 6) +
+                      " s left out of every metric (no interpolation across it)");
   }
   const double nu = static_cast<double>(r.n_used);
   r.rmse = std::sqrt(sq / nu);
@@ -360,8 +404,22 @@ ChannelMetrics CompareChannel(const std::string& channel, const std::vector<doub
     r.notes.push_back(std::to_string(r.n_skipped_nan) +
                       " sample pairs with NaN skipped for NRMSE, peaks and Sprague-Geers");
   }
-  r.dominant_model_hz = r.dominant_measured_hz = r.dominant_error_hz = r.dominant_error_rel = kNaN;
   if (options.dominant_frequency || options.iso_rating) {
+    if (runs.size() > 1) {
+      // The spectral parts need a uniform grid: the longest hole-free run.
+      std::pair<std::size_t, std::size_t> best{b, b};
+      for (const auto& run : runs) {
+        if (run.second - run.first > best.second - best.first) best = run;
+      }
+      const auto from = static_cast<std::ptrdiff_t>(best.first - b);
+      const auto to = static_cast<std::ptrdiff_t>(best.second - b);
+      tw.assign(tw.begin() + from, tw.begin() + to);
+      cw.assign(cw.begin() + from, cw.begin() + to);
+      ew.assign(ew.begin() + from, ew.begin() + to);
+      r.notes.push_back("dominant frequency and ISO rating on the longest hole-free run, " +
+                        Fmt(t[best.first]) + " to " + Fmt(t[best.second - 1]) + " s (" +
+                        std::to_string(tw.size()) + " samples)");
+    }
     std::size_t filled_c = 0, filled_e = 0;
     const auto cf = FillNanLinear(tw, cw, &filled_c);
     const auto ef = FillNanLinear(tw, ew, &filled_e);
@@ -386,8 +444,14 @@ ChannelMetrics CompareChannel(const std::string& channel, const std::vector<doub
       }
     }
     if (options.iso_rating) {
-      r.iso = ComputeIsoRating(cf, ef, options.iso);
-      if (!r.iso.note.empty()) r.notes.push_back("ISO rating: " + r.iso.note);
+      if (tw.size() >= 10) {
+        r.iso = ComputeIsoRating(cf, ef, options.iso);
+        if (!r.iso.note.empty()) r.notes.push_back("ISO rating: " + r.iso.note);
+      } else {
+        r.iso.overall = kNaN;
+        r.notes.push_back("ISO rating not available: " + std::to_string(tw.size()) +
+                          " samples in the longest hole-free run (at least 10 needed)");
+      }
     }
   }
   return r;

@@ -40,6 +40,19 @@ struct Alignment {
 Alignment EstimateOffset(const std::vector<double>& reference, const std::vector<double>& signal,
                          double fs_hz, const AlignOptions& options = {});
 
+/// EstimateOffset of a measured channel against the model's, for a record as
+/// benches write it (NaN cells, dropped samples, holes; measurement.h): the
+/// model is resampled linearly on the measurement times, pairs with a NaN
+/// count as zero, and only the longest hole-free run of the record enters
+/// (across a hole the sample lags would no longer be time lags). The message
+/// of the result says which part was used when the record has holes.
+/// @param model_t, model_values the model channel on its own grid (s; any unit)
+/// @param t, measured the measured channel on the measurement times (s; same unit)
+/// @param nominal_dt_s the record's nominal sample step, s
+Alignment AlignToModel(const std::vector<double>& model_t, const std::vector<double>& model_values,
+                       const std::vector<double>& t, const std::vector<double>& measured,
+                       double nominal_dt_s, const AlignOptions& options = {});
+
 /// Returns t - offset_s (a new time axis for the measurement).
 std::vector<double> ShiftTime(const std::vector<double>& t, double offset_s);
 

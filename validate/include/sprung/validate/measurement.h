@@ -19,6 +19,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace sprung::validate {
@@ -36,6 +37,34 @@ struct ColumnInfo {
 const std::vector<ColumnInfo>& KnownColumns();
 /// The known column of that name, or nullptr.
 const ColumnInfo* FindKnownColumn(std::string_view name);
+
+/// A time gap of at least this many missing samples is a hole: compare,
+/// calibrate and diagnose list it (where, how long) and leave it out of every
+/// metric, fit and alignment, never interpolating across it. Shorter gaps
+/// (a few dropped samples) are only noted.
+inline constexpr std::size_t kHoleMinMissingSamples = 4;
+
+/// True if a time step of `step_s` with nominal step `nominal_dt_s` (both s)
+/// leaves a hole: round(step / dt) - 1 >= kHoleMinMissingSamples samples missing.
+bool IsHoleStep(double step_s, double nominal_dt_s);
+
+/// Index ranges [begin, end) of `t` (s, increasing) between holes, restricted
+/// to [begin, end): the hole-free runs, in order.
+std::vector<std::pair<std::size_t, std::size_t>> HoleFreeRuns(const std::vector<double>& t,
+                                                              double nominal_dt_s,
+                                                              std::size_t begin, std::size_t end);
+
+/// A time gap of the record: consecutive samples further apart than
+/// MeasurementReadOptions::gap_factor x the nominal step.
+struct TimeGap {
+  std::size_t index = 0;            ///< sample index just after the gap
+  double t_before_s = 0;            ///< time of the last sample before the gap, s
+  double t_after_s = 0;             ///< time of the first sample after it, s
+  std::size_t missing_samples = 0;  ///< round(step / nominal dt) - 1 (at least 1)
+  int line = 0;                     ///< source line of the sample before the gap
+  bool hole = false;                ///< missing_samples >= kHoleMinMissingSamples
+  double duration_s() const { return t_after_s - t_before_s; }  ///< the step, s
+};
 
 /// A measurement in memory (SI units).
 struct Measurement {
@@ -59,10 +88,13 @@ struct Measurement {
   std::vector<int> line_of_sample;  ///< 1-based source line per sample, 0 if inserted
   std::vector<std::uint8_t> filled; ///< 1 where a sample was inserted by gap filling
   std::size_t missing_samples = 0;  ///< samples missing in time gaps (before any filling)
+  std::vector<TimeGap> gaps;        ///< every time gap, in order (before any filling)
   std::vector<std::string> notes;   ///< everything unusual, in reading order
 
   std::size_t size() const { return t.size(); }
   bool Has(std::string_view name) const;
+  /// The gaps that are holes (TimeGap::hole), in order.
+  std::vector<TimeGap> Holes() const;
   /// The SI values of a known channel; throws InputError naming the file and
   /// listing the channels present if it is absent.
   const std::vector<double>& Channel(std::string_view name) const;

@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace sprung::validate {
@@ -110,6 +111,17 @@ struct ChannelMetrics {
   double t0_s = 0, t1_s = 0;
   std::size_t n_used = 0;         ///< sample pairs with both values finite
   std::size_t n_skipped_nan = 0;  ///< pairs skipped because a value was NaN
+  /// false: the record has fewer than 10 valid sample pairs in the window (it
+  /// starts later or ends earlier); every metric is then NaN and a note says so.
+  bool covered = true;
+  /// Share of the window's duration the samples cover, 0..1: each hole-free
+  /// run of samples covers [first, last + dt) clipped to the window.
+  double covered_fraction = 0;
+  double first_sample_s = 0, last_sample_s = 0;  ///< times of the window's samples, s (NaN: none)
+  /// Holes (measurement.h: >= kHoleMinMissingSamples missing) inside the
+  /// window, as (time before, time after) in s: no sample there enters any
+  /// metric; the spectral parts use the longest hole-free run.
+  std::vector<std::pair<double, double>> holes;
   double rmse = 0;                ///< sqrt(mean (c - e)^2), channel unit
   double measured_range = 0;      ///< max e - min e, channel unit
   double measured_rms = 0;        ///< sqrt(mean e^2), channel unit
@@ -130,12 +142,19 @@ struct ChannelMetrics {
 
 /// Computes the metrics of one channel over one window.
 /// @param channel name for messages (e.g. "acc_y_ms2").
-/// @param t measurement times, s, increasing, uniform for the spectral and ISO parts.
+/// @param t measurement times, s, increasing, uniform (at its median step)
+///        apart from gaps.
 /// @param model, measured values on t, channel SI unit, equal lengths.
 /// NaN pairs are skipped for NRMSE, peaks and Sprague-Geers; for the
 /// dominant frequency and the ISO rating NaN are filled by linear
-/// interpolation in both signals, and a note says how many.
-/// Throws InputError for mismatched lengths or a window with < 10 valid samples.
+/// interpolation in both signals, and a note says how many. Holes in t
+/// (IsHoleStep) are never interpolated across: NRMSE, peaks and
+/// Sprague-Geers use the samples there are, the dominant frequency and the
+/// ISO rating (which need a uniform grid) the longest hole-free run, noted.
+/// A window with < 10 valid sample pairs (not covered by the record) gives
+/// `covered = false`, NaN metrics and a note; a partly covered window gives a
+/// note with the part covered.
+/// Throws InputError for mismatched lengths.
 ChannelMetrics CompareChannel(const std::string& channel, const std::vector<double>& t,
                               const std::vector<double>& model,
                               const std::vector<double>& measured, const TimeWindow& window,
