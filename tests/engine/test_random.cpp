@@ -73,24 +73,18 @@ TEST(Random, UniformMomentsAndRange) {
 
 TEST(Random, BelowIsUnbiasedAndInRange) {
   Rng r(3);
-  std::vector<int> counts(7, 0);
   const int n = 70000;
-  for (int i = 0; i < n; ++i) {
-    const auto k = r.Below(7);
-    ASSERT_LT(k, 7u);
-    ++counts[k];
+  for (auto below : {&Rng::Below, &Rng::BelowByModulo}) {
+    std::vector<int> counts(7, 0);
+    for (int i = 0; i < n; ++i) {
+      const auto k = (r.*below)(7);
+      ASSERT_LT(k, 7u);
+      ++counts[k];
+    }
+    // Each count ~ Binomial(n, 1/7): sd = 92.6; 5 sigma.
+    for (int c : counts) EXPECT_NEAR(c, n / 7.0, 463);
+    EXPECT_EQ((r.*below)(1), 0u);
   }
-  // Each count ~ Binomial(n, 1/7): sd = 92.6; 5 sigma.
-  for (int c : counts) EXPECT_NEAR(c, n / 7.0, 463);
-  EXPECT_EQ(r.Below(1), 0u);
-  std::vector<int> by_modulo(7, 0);
-  for (int i = 0; i < n; ++i) {
-    const auto k = r.BelowByModulo(7);
-    ASSERT_LT(k, 7u);
-    ++by_modulo[k];
-  }
-  for (int c : by_modulo) EXPECT_NEAR(c, n / 7.0, 463);
-  EXPECT_EQ(r.BelowByModulo(1), 0u);
 }
 
 TEST(Random, PermutationIsAPermutation) {
