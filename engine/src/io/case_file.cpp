@@ -41,17 +41,32 @@ struct CaseFile::Impl {
   // offers no setter), so a copied document keeps the positions of the nodes
   // it copied from the file here, keyed by its own nodes (see the copy
   // constructor). Empty for a parsed document, whose nodes carry their own.
-  std::unordered_map<const toml::node*, toml::source_position> copied_positions;
+  // A vector sorted by node address (one allocation per copy; a hash map
+  // allocated per node and made a DoE run's model building ~30 % slower).
+  using NodePosition = std::pair<const toml::node*, toml::source_position>;
+  std::vector<NodePosition> copied_positions;
+  std::size_t node_count = 0;  // nodes of the parsed document (to reserve copied_positions)
+
+  static bool ByNode(const NodePosition& a, const toml::node* n) { return a.first < n; }
+  std::vector<NodePosition>::const_iterator FindCopied(const toml::node* n) const {
+    const auto it =
+        std::lower_bound(copied_positions.begin(), copied_positions.end(), n, ByNode);
+    return it != copied_positions.end() && it->first == n ? it : copied_positions.end();
+  }
 
   // Where `n` was read from the file (1-based line and column); line 0 for a
   // node that was not (set by an override, or the root).
   toml::source_position Position(const toml::node* n) const {
     if (!copied_positions.empty()) {
-      const auto it = copied_positions.find(n);
+      const auto it = FindCopied(n);
       if (it != copied_positions.end()) return it->second;
     }
+    // The parser gives all nodes of a document one path: compare pointers first.
     const toml::source_region& src = n->source();
-    if (src.begin.line > 0 && src.path && *src.path == path_string) return src.begin;
+    if (src.begin.line > 0 && src.path &&
+        (src.path == doc.source().path || *src.path == path_string)) {
+      return src.begin;
+    }
     return {};
   }
 
@@ -81,7 +96,10 @@ struct CaseFile::Impl {
   void ForgetLocked(const toml::node* n) {
     used.erase(n);
     requested.erase(n);
-    copied_positions.erase(n);  // a new node may reuse the address
+    // A new node may reuse the address: it is no longer from the file.
+    if (const auto it = FindCopied(n); it != copied_positions.end()) {
+      copied_positions[static_cast<std::size_t>(it - copied_positions.begin())].second = {};
+    }
     if (const auto* t = n->as_table()) {
       for (auto&& [k, v] : *t) ForgetLocked(&v);
     } else if (const auto* a = n->as_array()) {
@@ -97,10 +115,11 @@ using detail::QuoteForMessage;
 
 // Records in `positions` the file position of every node of `from` for the
 // same node of `to`, a copy of `from` (same structure).
+// (Unsorted: the caller sorts.)
 void CopyPositions(const CaseFile::Impl& from_impl, const toml::node& from, const toml::node& to,
-                   std::unordered_map<const toml::node*, toml::source_position>* positions) {
+                   std::vector<CaseFile::Impl::NodePosition>* positions) {
   const toml::source_position pos = from_impl.Position(&from);
-  if (pos.line > 0) positions->emplace(&to, pos);
+  if (pos.line > 0) positions->emplace_back(&to, pos);
   if (const auto* t = from.as_table()) {
     auto it = to.as_table()->begin();
     for (auto&& [k, v] : *t) {
@@ -113,6 +132,16 @@ void CopyPositions(const CaseFile::Impl& from_impl, const toml::node& from, cons
       CopyPositions(from_impl, *a->get(i), *b->get(i), positions);
     }
   }
+}
+
+std::size_t CountNodes(const toml::node& n) {
+  std::size_t count = 1;
+  if (const auto* t = n.as_table()) {
+    for (auto&& [k, v] : *t) count += CountNodes(v);
+  } else if (const auto* a = n.as_array()) {
+    for (const auto& v : *a) count += CountNodes(v);
+  }
+  return count;
 }
 
 bool IsBareKey(std::string_view k) {
@@ -1031,8 +1060,14 @@ CaseFile::CaseFile(const CaseFile& other) : impl_(std::make_unique<Impl>()) {
   impl_->path = other.impl_->path;
   impl_->path_string = other.impl_->path_string;
   impl_->doc = other.impl_->doc;
-  impl_->copied_positions.reserve(other.impl_->copied_positions.size());
-  CopyPositions(*other.impl_, other.impl_->doc, impl_->doc, &impl_->copied_positions);
+  auto& positions = impl_->copied_positions;
+  positions.reserve(other.impl_->node_count);
+  CopyPositions(*other.impl_, other.impl_->doc, impl_->doc, &positions);
+  const auto by_node = [](const auto& a, const auto& b) { return a.first < b.first; };
+  if (!std::is_sorted(positions.begin(), positions.end(), by_node)) {
+    std::sort(positions.begin(), positions.end(), by_node);
+  }
+  impl_->node_count = other.impl_->node_count;
 }
 
 CaseFile& CaseFile::operator=(const CaseFile& other) {
@@ -1048,6 +1083,7 @@ CaseFile CaseFile::Parse(std::string_view text, const std::filesystem::path& vir
   f.impl_->path = virtual_path;
   f.impl_->path_string = virtual_path.string();
   f.impl_->doc = ParseDocument(text, f.impl_->path_string);
+  f.impl_->node_count = CountNodes(f.impl_->doc);
   return f;
 }
 
