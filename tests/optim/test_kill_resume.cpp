@@ -78,6 +78,10 @@ void KillAndResume(const std::string& solver) {
         if (fs::exists(cp) && static_cast<int>(ReadCheckpoint(cp).evaluations.size()) >= k) {
           kill(pid, SIGKILL);
           killed = Wait(pid) == -SIGKILL;
+          // Reaped either way: a run that finished just before the kill must
+          // not be polled on (waitpid no longer sees it: the loop would spin
+          // for its 20 s limit, which made this test take minutes under load).
+          break;
         }
       }
       if (killed) ++landed;
