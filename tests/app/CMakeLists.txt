@@ -43,3 +43,10 @@ sprung_add_test(NAME key_addressing_tests SOURCES test_key_addressing.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS slow)
 target_compile_definitions(key_addressing_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
 add_dependencies(key_addressing_tests sprung)
+
+# Bench files as they come (partial records, holes) through compare,
+# calibrate and diagnose.
+sprung_add_test(NAME bench_record_tests SOURCES test_bench_records.cpp
+                LIBS nlohmann_json::nlohmann_json LABELS slow)
+target_compile_definitions(bench_record_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
+add_dependencies(bench_record_tests sprung)
