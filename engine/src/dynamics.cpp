@@ -55,23 +55,40 @@ Eigen::Vector3d PointAcceleration(const Kinematics& k, const Vector7d& udot,
 
 DynamicsWorkspace::DynamicsWorkspace(const Model& model) : model_(model) {}
 
-void DynamicsWorkspace::MassMatrixAndBias(const Kinematics& k, Matrix7d& M, Vector7d& h) const {
-  // Same result as MassMatrixAndBiasReference, from the parts' mass moments:
-  // M_vv = m I, M_vw = -A [S]x, M_vO = A D, M_ww = sum m (|p|^2 I - p p^T) + J,
-  // M_wO = sum m p x dp + I_cp e_z, M_OO = sum m |dp|^2 + I_cp, with S = sum m p,
-  // D = sum m dp; h = (A sum m c, sum m p x c + gyro, sum m dp.c + gyro_z).
-  const Parts& parts = model_.parts();
+namespace {
+
+// Mass moments and velocity terms of the three parts at a state, all in B
+// axes; M and h (or the reduced system Rhs solves) are assembled from them:
+// M_vv = m I, M_vw = -A [S]x, M_vO = A D, M_ww = Jw, M_wO = mwO, M_OO = M66,
+// h = (A c, h_w, h_O).
+struct PartMoments {
+  double m = 0.0;       // m_b + m_c + m_r, kg
+  Eigen::Vector3d S;    // sum m p, kg m
+  Eigen::Vector3d D;    // sum m dp/dtheta, kg m/rad
+  Eigen::Matrix3d Jw;   // sum m (|p|^2 I - p p^T) + J_b + crank rotor, kg m^2
+  Eigen::Vector3d mwO;  // sum m p x dp + I_cp e_z, kg m^2
+  double M66 = 0.0;     // sum m |dp|^2 + I_cp, kg m^2
+  Eigen::Vector3d c;    // sum m c_k, N
+  Eigen::Vector3d h_w;  // sum m p x c + gyroscopic, N m
+  double h_O = 0.0;     // sum m dp.c + gyroscopic z, N m
+};
+
+void ComputeMoments(const Parts& parts, const Kinematics& k, PartMoments& pm) {
+  // The derivation is MassMatrixAndBiasReference's (sum of m J^T J and
+  // J^T c), regrouped by the parts' mass moments.
   const double mb = parts.block.mass, mc = parts.crank.mass, mr = parts.reciprocating_mass;
   const Eigen::Vector3d& pb = parts.block.cg;
   const Eigen::Vector3d& pc = k.p_crank;
   const Eigen::Vector3d& pr = k.p_piston;
   const Eigen::Vector3d& w = k.omega;
   const double W = k.Omega;
-  const Eigen::Vector3d S = mb * pb + mc * pc + mr * pr;
-  const Eigen::Vector3d D = mc * k.dp_crank + mr * k.dp_piston;
   const double It = parts.crank.inertia_transverse, Ip = parts.crank.inertia_polar;
+  pm.m = mb + mc + mr;
+  pm.S = mb * pb + mc * pc + mr * pr;
+  pm.D = mc * k.dp_crank + mr * k.dp_piston;
 
-  Eigen::Matrix3d Jw = parts.block.inertia;
+  Eigen::Matrix3d& Jw = pm.Jw;
+  Jw = parts.block.inertia;
   Jw(0, 0) += It;
   Jw(1, 1) += It;
   Jw(2, 2) += Ip;
@@ -85,31 +102,42 @@ void DynamicsWorkspace::MassMatrixAndBias(const Kinematics& k, Matrix7d& M, Vect
   add_second_moment(mb, pb);
   add_second_moment(mc, pc);
   add_second_moment(mr, pr);
-
-  M.topLeftCorner<3, 3>() = (mb + mc + mr) * Eigen::Matrix3d::Identity();
-  const Eigen::Matrix3d AS = -k.A * Skew(S);
-  M.block<3, 3>(0, 3) = AS;
-  M.block<3, 3>(3, 0) = AS.transpose();
-  const Eigen::Vector3d AD = k.A * D;
-  M.block<3, 1>(0, 6) = AD;
-  M.block<1, 3>(6, 0) = AD.transpose();
-  M.block<3, 3>(3, 3) = Jw;
-  Eigen::Vector3d mwO = mc * pc.cross(k.dp_crank) + mr * pr.cross(k.dp_piston);
-  mwO.z() += Ip;
-  M.block<3, 1>(3, 6) = mwO;
-  M.block<1, 3>(6, 3) = mwO.transpose();
-  M(6, 6) = mc * k.dp_crank.squaredNorm() + mr * k.dp_piston.squaredNorm() + Ip;
+  pm.mwO = mc * pc.cross(k.dp_crank) + mr * pr.cross(k.dp_piston);
+  pm.mwO.z() += Ip;
+  pm.M66 = mc * k.dp_crank.squaredNorm() + mr * k.dp_piston.squaredNorm() + Ip;
 
   // Velocity terms.
   const Eigen::Vector3d cb = w.cross(w.cross(pb));
   const Eigen::Vector3d cc = w.cross(w.cross(pc)) + 2.0 * W * w.cross(k.dp_crank) + W * W * k.ddp_crank;
   const Eigen::Vector3d cr = w.cross(w.cross(pr)) + 2.0 * W * w.cross(k.dp_piston) + W * W * k.ddp_piston;
-  h.head<3>() = k.A * (mb * cb + mc * cc + mr * cr);
+  pm.c = mb * cb + mc * cc + mr * cr;
   const Eigen::Vector3d wc(w.x(), w.y(), w.z() + W);
   const Eigen::Vector3d gyro = w.cross(Eigen::Vector3d(It * wc.x(), It * wc.y(), Ip * wc.z()));
-  h.segment<3>(3) = mb * pb.cross(cb) + mc * pc.cross(cc) + mr * pr.cross(cr) +
-                    w.cross(parts.block.inertia * w) + gyro;
-  h(6) = mc * k.dp_crank.dot(cc) + mr * k.dp_piston.dot(cr) + gyro.z();
+  pm.h_w = mb * pb.cross(cb) + mc * pc.cross(cc) + mr * pr.cross(cr) +
+           w.cross(parts.block.inertia * w) + gyro;
+  pm.h_O = mc * k.dp_crank.dot(cc) + mr * k.dp_piston.dot(cr) + gyro.z();
+}
+
+}  // namespace
+
+void DynamicsWorkspace::MassMatrixAndBias(const Kinematics& k, Matrix7d& M, Vector7d& h) const {
+  // Same result as MassMatrixAndBiasReference, from the parts' mass moments.
+  PartMoments pm;
+  ComputeMoments(model_.parts(), k, pm);
+  M.topLeftCorner<3, 3>() = pm.m * Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d AS = -k.A * Skew(pm.S);
+  M.block<3, 3>(0, 3) = AS;
+  M.block<3, 3>(3, 0) = AS.transpose();
+  const Eigen::Vector3d AD = k.A * pm.D;
+  M.block<3, 1>(0, 6) = AD;
+  M.block<1, 3>(6, 0) = AD.transpose();
+  M.block<3, 3>(3, 3) = pm.Jw;
+  M.block<3, 1>(3, 6) = pm.mwO;
+  M.block<1, 3>(6, 3) = pm.mwO.transpose();
+  M(6, 6) = pm.M66;
+  h.head<3>() = k.A * pm.c;
+  h.segment<3>(3) = pm.h_w;
+  h(6) = pm.h_O;
 }
 
 void MassMatrixAndBiasReference(const Model& model, const Kinematics& k, Matrix7d& M,
@@ -163,28 +191,56 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
   using namespace state;
   ++rhs_count_;
   ComputeKinematics(model_, t, y, k_);
-  MassMatrixAndBias(k_, M_, h_);
   const int n_extra = model_.NumStates() - kNumMechanical;
   GeneralisedForces(k_, y, forces_, n_extra > 0 ? ydot + kNumMechanical : nullptr);
+  const Vector7d& Q = forces_.Q();
   if (const PrescribedDrive* drive = model_.drive()) {
     // Prescribed crank: dOmega/dt = alpha(t) is given, the crank equation is
     // dropped and the block's six equations are solved with the coupling
     // M_b,theta alpha moved to the right-hand side:
     //   M_bb du_b/dt = Q_b - h_b - M_b,theta alpha.
+    MassMatrixAndBias(k_, M_, h_);
     const double alpha = drive->Eval(t).alpha;
-    const Eigen::Matrix<double, 6, 1> rhs =
-        forces_.Q().head<6>() - h_.head<6>() - M_.block<6, 1>(0, 6) * alpha;
+    const Eigen::Matrix<double, 6, 1> rhs = Q.head<6>() - h_.head<6>() - M_.block<6, 1>(0, 6) * alpha;
     llt6_.compute(M_.topLeftCorner<6, 6>());
     SPRUNG_ASSERT(llt6_.info() == Eigen::Success);
     udot_.head<6>() = llt6_.solve(rhs);
     udot_(6) = alpha;
     // The torque the drive must add on the crank (relative to the block) to
     // the elements' torques for this motion: the dropped crank equation's residual.
-    drive_torque_ = M_.row(6).dot(udot_) + h_(6) - forces_.Q()(6);
+    drive_torque_ = M_.row(6).dot(udot_) + h_(6) - Q(6);
   } else {
-    llt_.compute(M_);
-    SPRUNG_ASSERT(llt_.info() == Eigen::Success);
-    udot_ = llt_.solve(forces_.Q() - h_);
+    // M u' = Q - h with M = [m I, A B'; B'^T A^T, C], B' = [-[S]x, D] (B axes):
+    // eliminate dv/dt first. The Schur complement C - B'^T B' / m (the
+    // inertia about the system CG, with the crank terms) is SPD 4x4 and needs
+    // no rotation: [ Jw - (|S|^2 I - S S^T)/m, mwO - S x D/m; ., M66 - |D|^2/m ].
+    // This replaced forming M and a 7x7 Cholesky, about a third of the
+    // right-hand side before (bench_engine, bench/README.md).
+    PartMoments pm;
+    ComputeMoments(model_.parts(), k_, pm);
+    const double inv_m = 1.0 / pm.m;
+    const Eigen::Vector3d& S = pm.S;
+    const Eigen::Vector3d& D = pm.D;
+    const Eigen::Vector3d r1 = k_.A.transpose() * Q.head<3>() - pm.c;  // B axes
+    Eigen::Matrix4d schur;
+    schur.topLeftCorner<3, 3>() = pm.Jw + inv_m * (S * S.transpose());
+    const double ss = inv_m * S.squaredNorm();
+    schur(0, 0) -= ss;
+    schur(1, 1) -= ss;
+    schur(2, 2) -= ss;
+    const Eigen::Vector3d swo = pm.mwO - inv_m * S.cross(D);
+    schur.block<3, 1>(0, 3) = swo;
+    schur.block<1, 3>(3, 0) = swo.transpose();
+    schur(3, 3) = pm.M66 - inv_m * D.squaredNorm();
+    Eigen::Vector4d b2;
+    b2.head<3>() = Q.segment<3>(3) - pm.h_w - inv_m * S.cross(r1);
+    b2(3) = Q(6) - pm.h_O - inv_m * D.dot(r1);
+    // Eigen's closed-form 4x4 inverse: cheaper than its LLT on 4x4 (whose
+    // generic loops cost more than the arithmetic here).
+    const Eigen::Vector4d x = schur.inverse() * b2;
+    udot_.segment<3>(3) = x.head<3>();
+    udot_(6) = x(3);
+    udot_.head<3>() = k_.A * (inv_m * (r1 - (x.head<3>().cross(S) + D * x(3))));
   }
 
   // Kinematic equations.

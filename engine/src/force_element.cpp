@@ -12,27 +12,6 @@ void ForceAccumulator::Reset() {
   suspension_force_.setZero();
 }
 
-void ForceAccumulator::AddForceAtBlockPoint(const Kinematics& k, const Eigen::Vector3d& b,
-                                            const Eigen::Vector3d& force_S, bool to_shell) {
-  Q_.head<3>() += force_S;
-  Q_.segment<3>(3) += b.cross(k.A.transpose() * force_S);
-  if (to_shell) suspension_force_ += force_S;
-}
-
-void ForceAccumulator::AddForceAtCrankPoint(const Kinematics& k, const Eigen::Vector3d& p,
-                                            const Eigen::Vector3d& dp_dtheta,
-                                            const Eigen::Vector3d& force_S) {
-  const Eigen::Vector3d f_B = k.A.transpose() * force_S;
-  Q_.head<3>() += force_S;
-  Q_.segment<3>(3) += p.cross(f_B);
-  Q_(6) += dp_dtheta.dot(f_B);
-}
-
-void ForceAccumulator::AddBlockMoment(const Kinematics& k, const Eigen::Vector3d& moment_S,
-                                      bool /*to_shell*/) {
-  Q_.segment<3>(3) += k.A.transpose() * moment_S;
-}
-
 ForceElement::ForceElement(std::string type, std::string name, int num_states)
     : type_(std::move(type)), name_(std::move(name)), num_states_(num_states) {
   SPRUNG_ASSERT(num_states_ >= 0);
@@ -46,13 +25,6 @@ void ForceElement::InitialStates(const Model& model, std::span<double> x0) const
   SPRUNG_ASSERT(static_cast<int>(x0.size()) == num_states_);
   std::fill(x0.begin(), x0.end(), 0.0);
   DoInitialStates(model, x0);
-}
-
-void ForceElement::AddForces(const ElementContext& ctx, std::span<const double> x,
-                             ForceAccumulator& f, std::span<double> xdot) const {
-  SPRUNG_ASSERT(static_cast<int>(x.size()) == num_states_);
-  SPRUNG_ASSERT(xdot.empty() || static_cast<int>(xdot.size()) == num_states_);
-  DoAddForces(ctx, x, f, xdot);
 }
 
 void ForceElement::Outputs(const ElementContext& ctx, std::span<const double> x,

@@ -14,6 +14,7 @@
 #include <exception>
 #include <sstream>
 
+#include "integrator_internal.h"
 #include "sprung/errors.h"
 #include "sprung/ode.h"
 
@@ -34,15 +35,17 @@ void IntegratorOptions::Validate() const {
 IntegratorOptions::Method ParseIntegratorMethod(const std::string& name) {
   if (name == "adams") return IntegratorOptions::Method::kCvodeAdams;
   if (name == "bdf") return IntegratorOptions::Method::kCvodeBdf;
-  if (name == "dp5") return IntegratorOptions::Method::kArkodeDp5;
-  throw InputError("integrator method '" + name + "': expected one of adams, bdf, dp5");
+  if (name == "dp5") return IntegratorOptions::Method::kDp5;
+  if (name == "arkode") return IntegratorOptions::Method::kArkodeDp5;
+  throw InputError("integrator method '" + name + "': expected one of adams, bdf, dp5, arkode");
 }
 
 std::string ToString(IntegratorOptions::Method m) {
   switch (m) {
     case IntegratorOptions::Method::kCvodeAdams: return "adams";
     case IntegratorOptions::Method::kCvodeBdf: return "bdf";
-    case IntegratorOptions::Method::kArkodeDp5: return "dp5";
+    case IntegratorOptions::Method::kArkodeDp5: return "arkode";
+    case IntegratorOptions::Method::kDp5: return "dp5";
   }
   return "?";
 }
@@ -116,6 +119,15 @@ IntegrationResult Integrate(OdeSystem& system, double t0, double t_end, std::vec
   const int n = system.Size();
   SPRUNG_ASSERT(static_cast<int>(y.size()) == n);
   SPRUNG_ASSERT(t_end > t0);
+  // Segments between breakpoints.
+  std::vector<double> stops;
+  for (double b : breakpoints)
+    if (b > t0 && b < t_end) stops.push_back(b);
+  std::sort(stops.begin(), stops.end());
+  stops.push_back(t_end);
+  if (options.method == IntegratorOptions::Method::kDp5)
+    return detail::IntegrateDp5(system, t0, y, stops, options, on_step, output_times, on_output);
+
   IntegrationResult result;
   result.t_reached = t0;
   CallbackData data;
@@ -177,13 +189,6 @@ IntegrationResult Integrate(OdeSystem& system, double t0, double t_end, std::vec
       CVodeSetNonlinearSolver(s.cvode, s.NLS);
     }
   }
-
-  // Segments between breakpoints.
-  std::vector<double> stops;
-  for (double b : breakpoints)
-    if (b > t0 && b < t_end) stops.push_back(b);
-  std::sort(stops.begin(), stops.end());
-  stops.push_back(t_end);
 
   std::size_t next_out = 0;
   while (next_out < output_times.size() && output_times[next_out] < t0) ++next_out;

@@ -13,6 +13,15 @@ Eigen::Vector3d QuaternionToRotationVector(const Eigen::Quaterniond& q_in) {
   const Eigen::Vector3d v = q.vec();
   const double sn = v.norm();
   if (sn < 1e-12) return 2.0 * v;  // first order, exact to O(angle^3)
+  if (sn < 1e-2 * q.w()) {
+    // Small rotation (the suspension's mrad): angle / sn = 2 atan(x) / (x w)
+    // with x = sn / w <= 0.01, atan(x) / x by its series to x^8 (truncation
+    // < 1e-21); no atan2 call in the right-hand side of the discharge tube.
+    const double x2 = (sn / q.w()) * (sn / q.w());
+    const double atan_x_over_x =
+        1.0 + x2 * (-1.0 / 3.0 + x2 * (1.0 / 5.0 + x2 * (-1.0 / 7.0 + x2 * (1.0 / 9.0))));
+    return v * (2.0 * atan_x_over_x / q.w());
+  }
   const double angle = 2.0 * std::atan2(sn, q.w());
   return v * (angle / sn);
 }

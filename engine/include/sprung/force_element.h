@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "sprung/errors.h"
 #include "sprung/kinematics.h"
 
 namespace sprung {
@@ -52,14 +53,26 @@ class ForceAccumulator {
 
   /// Force F (in S, N) acting on the block at block point b (B, m).
   /// `to_shell`: the reaction acts on the shell (springs, tube, stoppers).
+  /// (Inline: called by every element in every right-hand side.)
   void AddForceAtBlockPoint(const Kinematics& k, const Eigen::Vector3d& b,
-                            const Eigen::Vector3d& force_S, bool to_shell);
+                            const Eigen::Vector3d& force_S, bool to_shell) {
+    Q_.head<3>() += force_S;
+    Q_.segment<3>(3) += b.cross(k.A.transpose() * force_S);
+    if (to_shell) suspension_force_ += force_S;
+  }
   /// Force F (S, N) at a point p(theta) (B, m) that moves with the crank angle,
   /// with dp/dtheta (B, m/rad): contributes to block coordinates and to theta.
   void AddForceAtCrankPoint(const Kinematics& k, const Eigen::Vector3d& p,
-                            const Eigen::Vector3d& dp_dtheta, const Eigen::Vector3d& force_S);
+                            const Eigen::Vector3d& dp_dtheta, const Eigen::Vector3d& force_S) {
+    const Eigen::Vector3d f_B = k.A.transpose() * force_S;
+    Q_.head<3>() += force_S;
+    Q_.segment<3>(3) += p.cross(f_B);
+    Q_(6) += dp_dtheta.dot(f_B);
+  }
   /// Moment M (in S, N m) acting on the block.
-  void AddBlockMoment(const Kinematics& k, const Eigen::Vector3d& moment_S, bool to_shell);
+  void AddBlockMoment(const Kinematics& k, const Eigen::Vector3d& moment_S, bool /*to_shell*/) {
+    Q_.segment<3>(3) += k.A.transpose() * moment_S;
+  }
   /// Internal torque on the crank relative to the block (motor, gas, friction), N m.
   void AddCrankTorque(double torque) { Q_(6) += torque; }
 
@@ -98,8 +111,13 @@ class ForceElement {
   /// Adds the element's generalised forces for the state `ctx.k`, given its
   /// own states `x` (size NumStates()); writes their time derivatives to
   /// `xdot` (size NumStates(); may be empty when NumStates() == 0).
+  /// (Inline: the hot loop of every right-hand side calls it once per element.)
   void AddForces(const ElementContext& ctx, std::span<const double> x, ForceAccumulator& f,
-                 std::span<double> xdot) const;
+                 std::span<double> xdot) const {
+    SPRUNG_ASSERT(static_cast<int>(x.size()) == num_states_);
+    SPRUNG_ASSERT(xdot.empty() || static_cast<int>(xdot.size()) == num_states_);
+    DoAddForces(ctx, x, f, xdot);
+  }
 
   /// Output channels, in the order Outputs() writes them.
   const std::vector<OutputInfo>& OutputChannels() const { return outputs_; }

@@ -25,13 +25,17 @@ struct IntegratorOptions {
   enum class Method {
     kCvodeAdams,  ///< CVODES variable-order Adams-Moulton, fixed-point iteration (non-stiff)
     kCvodeBdf,    ///< CVODES BDF with Newton and dense linear solver (stiff)
-    kArkodeDp5,   ///< ARKODE ERKStep Dormand-Prince 5(4) (non-stiff, explicit)
+    kArkodeDp5,   ///< ARKODE ERKStep Dormand-Prince 5(4) (non-stiff, explicit), "arkode"
+    kDp5,         ///< Dormand-Prince 5(4), Boost.Odeint stepper on plain arrays, "dp5"
   };
-  /// Default: Dormand-Prince 5(4). The start/stop problem is not stiff; on the
-  /// household case DP5 needs ~40 % fewer instructions than CVODES Adams at the
-  /// same accuracy (bench/README.md), and rtol = 1e-6 meets the convergence
-  /// criterion of model.md section 8.6 (peaks change < 0.1 % at 1e-7).
-  Method method = Method::kArkodeDp5;
+  /// Default: Dormand-Prince 5(4) (Boost.Odeint's stepper and dense output,
+  /// sprung's step control, see integrator.cpp). The start/stop problem is not
+  /// stiff; on the household case DP5 needs ~40 % fewer instructions than
+  /// CVODES Adams at the same accuracy (bench/README.md), and rtol = 1e-6 meets
+  /// the convergence criterion of model.md section 8.6 (peaks change < 0.1 % at
+  /// 1e-7). kArkodeDp5 is the same method through ARKODE's generic vectors
+  /// (same accuracy, about 2x the integrator cost).
+  Method method = Method::kDp5;
   double rtol = 1e-6;        ///< relative tolerance
   double atol_scale = 1e-6;  ///< absolute tolerance factor on OdeSystem::TypicalScale
   double max_step = 0.0;     ///< s, 0 = no limit
@@ -41,7 +45,7 @@ struct IntegratorOptions {
   void Validate() const;
 };
 
-/// Parses "adams", "bdf", "dp5" (throws InputError otherwise).
+/// Parses "adams", "bdf", "dp5", "arkode" (throws InputError otherwise).
 IntegratorOptions::Method ParseIntegratorMethod(const std::string& name);
 std::string ToString(IntegratorOptions::Method m);
 

@@ -9,7 +9,7 @@
 
 namespace sprung::detail {
 
-double ForceLaw::Force(double x) const {
+double ForceLaw::NonlinearForce(double x) const {
   switch (type) {
     case Type::kLinear: return k * x;
     case Type::kExponential: return k0 * std::pow(kB / k0, std::abs(x / xB)) * x;
@@ -18,8 +18,8 @@ double ForceLaw::Force(double x) const {
   return 0.0;
 }
 
-double ForceLaw::Damping(double x, double constant) const {
-  if (type == Type::kExponential && d0 > 0 && dB > 0)
+double ForceLaw::ExponentialDamping(double x, double constant) const {
+  if (d0 > 0 && dB > 0)
     return d0 * std::pow(dB / d0, std::abs(x / xB));
   return constant;
 }

@@ -19,12 +19,19 @@ struct ForceLaw {
   Table1D table;                  ///< force (N) against deflection (m)
 
   /// Force, N (odd in x for linear/exponential; the table as given).
-  double Force(double x) const;
+  /// The linear law inline (the common case, in every right-hand side).
+  double Force(double x) const { return type == Type::kLinear ? k * x : NonlinearForce(x); }
   /// Damping coefficient at deflection x, N s/m; `constant` if the law has none.
-  double Damping(double x, double constant) const;
+  double Damping(double x, double constant) const {
+    return type == Type::kExponential ? ExponentialDamping(x, constant) : constant;
+  }
   /// Stored energy integral of Force from 0 to x, J.
   double Energy(double x) const;
   std::string Describe() const;
+
+ private:
+  double NonlinearForce(double x) const;
+  double ExponentialDamping(double x, double constant) const;
 };
 
 /// Reads a law from an inline table { type = "linear", k = "5 N/mm" } etc.

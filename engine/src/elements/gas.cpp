@@ -15,6 +15,7 @@
 
 #include "elements/element_util.h"
 #include "elements/registry.h"
+#include "elements/uniform_table.h"
 #include "sprung/case_file.h"
 #include "sprung/csv.h"
 #include "sprung/errors.h"
@@ -46,7 +47,10 @@ class GasPressure final : public ForceElement {
     Table1D p_time;                 // Pa against time (s)
     SliderCrankGeometry sc;
   };
-  explicit GasPressure(Params p) : ForceElement("gas", "gas"), p_(std::move(p)) {
+  explicit GasPressure(Params p)
+      : ForceElement("gas", "gas"),
+        p_(std::move(p)),
+        map_(p_.p_map, detail::UniformTable::Mode::kPeriodic) {
     DeclareOutput("gas.p_cyl", "Pa", OutputRole::kCylinderPressure);
     DeclareOutput("gas.torque", "N m");
   }
@@ -58,7 +62,7 @@ class GasPressure final : public ForceElement {
     double pb;
     if (!p_.offset) {
       const double aphi = std::abs(WrapPi(k.theta));
-      pb = w * p_.p_map(-aphi) + (1.0 - w) * p_.p_map(aphi);
+      pb = w * map_(-aphi) + (1.0 - w) * map_(aphi);
     } else {
       pb = w * p_.p_comp(k.sc.s) + (1.0 - w) * p_.p_exp(k.sc.s);
     }
@@ -86,6 +90,7 @@ class GasPressure final : public ForceElement {
     return os.str();
   }
   Params p_;
+  detail::UniformTable map_;  // O(1) lookup in p_.p_map
 };
 
 // Branch tables of the map against piston position, for a pin offset.

@@ -1,0 +1,201 @@
+// Dormand-Prince 5(4) with dense output: Boost.Odeint's runge_kutta_dopri5
+// stepper (tableau, FSAL stage, embedded error, Hairer's 4th-order continuous
+// extension) on plain std::vector<double> states, driven by the step-size
+// control of Hairer's DOPRI5 (Hairer, Norsett, Wanner, Solving ODE I, II.4
+// and the dopri5.f code): RMS error norm with per-component absolute
+// tolerances, PI (Lund-stabilised) step-size controller, the initial-step
+// heuristic, restarts at the breakpoints (never stepping across one), and
+// output times interpolated from the accepted steps.
+//
+// Why our own controller around Odeint's stepper rather than Odeint's
+// controlled_runge_kutta / dense_output_runge_kutta: those take one scalar
+// absolute tolerance and the max norm, and the dense-output driver cannot stop
+// at a breakpoint (the motor switch-off would be stepped across). The stepper
+// itself, where the numerics are, is the library's.
+//
+// Why not ARKODE's ERKStep (kArkodeDp5): with a 15-component state every
+// N_Vector operation is a generic call with its own loop and fused-operation
+// bookkeeping; ARKODE spent about as much time in vector operations as in the
+// right-hand sides (bench/README.md). Here the stage combinations are inlined
+// loops over contiguous doubles.
+#include <algorithm>
+#include <boost/numeric/odeint/stepper/runge_kutta_dopri5.hpp>
+#include <cmath>
+#include <exception>
+#include <sstream>
+
+#include "integrator_internal.h"
+#include "sprung/errors.h"
+
+namespace sprung::detail {
+
+namespace {
+
+using State = std::vector<double>;
+using Stepper = boost::numeric::odeint::runge_kutta_dopri5<State>;
+
+// Step-size controller constants of dopri5.f.
+constexpr double kSafety = 0.9;
+constexpr double kMinShrink = 0.2;  // h_new >= 0.2 h
+constexpr double kMaxGrow = 10.0;   // h_new <= 10 h
+constexpr double kBeta = 0.04;      // Lund stabilisation
+constexpr double kExpo1 = 0.2 - kBeta * 0.75;
+// Error estimates are multiplied by 1.5 before the test, as ARKODE does by
+// default (its "bias"): the same rtol then gives ARKODE's accuracy, which
+// meets model.md 8.6 (peaks within 0.1 % when rtol is tightened tenfold);
+// without it the household stop-window peaks moved by 0.104 % at 1e-6.
+constexpr double kErrorBias = 1.5;
+
+}  // namespace
+
+IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>& y,
+                               const std::vector<double>& stops, const IntegratorOptions& options,
+                               const StepCallback& on_step, const std::vector<double>& output_times,
+                               const OutputCallback& on_output) {
+  const int n = system.Size();
+  IntegrationResult result;
+  result.t_reached = t0;
+  std::vector<double> atol(n, 1.0);
+  system.TypicalScale(atol.data());
+  for (double& a : atol) a *= options.atol_scale;
+  const double rtol = options.rtol;
+  const double h_max = options.max_step > 0 ? options.max_step : stops.back() - t0;
+
+  long rhs_evals = 0;
+  const auto rhs = [&system, &rhs_evals](const State& x, State& dxdt, double t) {
+    ++rhs_evals;
+    system.Rhs(t, x.data(), dxdt.data());
+  };
+
+  Stepper stepper;
+  State y0 = y, f0(n), y1(n), f1(n), err(n), yout(n);
+  std::size_t next_out = 0;
+  while (next_out < output_times.size() && output_times[next_out] < t0) ++next_out;
+  if (on_output && next_out < output_times.size() && output_times[next_out] == t0) {
+    on_output(t0, y0.data());
+    ++next_out;
+  }
+
+  auto finish = [&](bool ok, double t, std::string message) {
+    result.ok = ok;
+    result.t_reached = t;
+    result.message = std::move(message);
+    result.stats.rhs_evals = rhs_evals;
+    y = y0;
+    return result;
+  };
+  // Scaled RMS norm of v with weights 1 / (atol + rtol max(|a|, |b|)).
+  const auto norm = [&](const State& v, const State& a, const State& b) {
+    double s = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double w = atol[i] + rtol * std::max(std::abs(a[i]), std::abs(b[i]));
+      const double e = v[i] / w;
+      s += e * e;
+    }
+    return std::sqrt(s / n);
+  };
+
+  double t = t0;
+  try {
+    for (std::size_t seg = 0; seg < stops.size(); ++seg) {
+      const double t_stop = stops[seg];
+      if (t >= t_stop) continue;
+      if (seg > 0) ++result.stats.restarts;
+      // (Re)start: f at the new segment's left end, then the initial step
+      // (dopri5.f hinit) unless the caller gave one.
+      rhs(y0, f0, t);
+      double h = options.initial_step;
+      if (!(h > 0)) {
+        double dnf = 0.0, dny = 0.0;
+        for (int i = 0; i < n; ++i) {
+          const double sk = atol[i] + rtol * std::abs(y0[i]);
+          dnf += (f0[i] / sk) * (f0[i] / sk);
+          dny += (y0[i] / sk) * (y0[i] / sk);
+        }
+        h = (dnf <= 1e-10 || dny <= 1e-10) ? 1e-6 : 0.01 * std::sqrt(dny / dnf);
+        h = std::min({h, h_max, t_stop - t});
+        for (int i = 0; i < n; ++i) y1[i] = y0[i] + h * f0[i];
+        rhs(y1, f1, t + h);
+        double der2 = 0.0;
+        for (int i = 0; i < n; ++i) {
+          const double sk = atol[i] + rtol * std::abs(y0[i]);
+          der2 += ((f1[i] - f0[i]) / sk) * ((f1[i] - f0[i]) / sk);
+        }
+        der2 = std::sqrt(der2) / h;
+        const double der12 = std::max(der2, std::sqrt(dnf));
+        const double h1 =
+            der12 <= 1e-15 ? std::max(1e-6, h * 1e-3) : std::pow(0.01 / der12, 0.2);
+        h = std::min({100.0 * h, h1, h_max});
+      }
+      double fac_old = 1e-4;
+      bool rejected_last = false;
+      while (t < t_stop) {
+        const bool last = t + h >= t_stop - 1e-12 * std::abs(t_stop);
+        const double h_try = last ? t_stop - t : h;
+        if (!(h_try > 1e-14 * std::max(1.0, std::abs(t)))) {
+          std::ostringstream os;
+          os << "integration failed at t = " << t << " s: step size " << h_try
+             << " s too small (dp5)";
+          return finish(false, t, os.str());
+        }
+        stepper.do_step(rhs, y0, f0, t, y1, f1, h_try, err);
+        const double e = kErrorBias * norm(err, y0, y1);
+        if (!std::isfinite(e)) {
+          // A non-finite right-hand side inside the step: retry smaller.
+          ++result.stats.error_test_fails;
+          h = 0.25 * h_try;
+          rejected_last = true;
+          continue;
+        }
+        const double fac11 = std::pow(std::max(e, 1e-300), kExpo1);
+        if (e > 1.0) {
+          ++result.stats.error_test_fails;
+          h = h_try / std::min(1.0 / kMinShrink, fac11 / kSafety);
+          rejected_last = true;
+          continue;
+        }
+        // Accepted.
+        double fac = fac11 / std::pow(fac_old, kBeta);
+        fac = std::max(1.0 / kMaxGrow, std::min(1.0 / kMinShrink, fac / kSafety));
+        double h_new = std::min(h_try / fac, h_max);
+        if (rejected_last) h_new = std::min(h_new, h_try);
+        fac_old = std::max(e, 1e-4);
+        rejected_last = false;
+        const double t_new = last ? t_stop : t + h_try;
+        ++result.stats.steps;
+        if (result.stats.steps > options.max_num_steps) {
+          std::ostringstream os;
+          os << "integration failed at t = " << t << " s: more than " << options.max_num_steps
+             << " steps (dp5)";
+          return finish(false, t, os.str());
+        }
+        if (on_output) {
+          while (next_out < output_times.size() && output_times[next_out] <= t_new) {
+            const double to = output_times[next_out];
+            if (to == t_new) {
+              on_output(to, y1.data());
+            } else {
+              stepper.calc_state(to, yout, y0, f0, t, y1, f1, t_new);
+              on_output(to, yout.data());
+            }
+            ++next_out;
+          }
+        }
+        y0.swap(y1);
+        f0.swap(f1);
+        t = t_new;
+        // Keep the proposal for the next segment's first step bounded by the
+        // controller, not by the clipped last step of this one.
+        if (!last) h = h_new;
+        if (on_step && !on_step(t, y0.data())) return finish(true, t, "stopped by observer");
+      }
+    }
+  } catch (const std::exception& ex) {
+    std::ostringstream os;
+    os << "integration failed at t = " << t << " s: " << ex.what();
+    return finish(false, t, os.str());
+  }
+  return finish(true, t, "");
+}
+
+}  // namespace sprung::detail
