@@ -134,7 +134,7 @@ Peaks SprungPeaks(const sprung::SimulationResult& r) {
 
 sprung::SimulationOptions SprungOpts(double rtol, bool series, double rate) {
   sprung::SimulationOptions o;
-  o.integrator.method = sprung::IntegratorOptions::Method::kArkodeDp5;
+  o.integrator.method = sprung::IntegratorOptions::Method::kDp5;
   o.integrator.rtol = rtol;
   o.integrator.atol_scale = rtol;
   o.time_series = series;

@@ -53,7 +53,19 @@ Eigen::Vector3d PointAcceleration(const Kinematics& k, const Vector7d& udot,
   return udot.head<3>() + k.A * (dw.cross(b) + w.cross(w.cross(b)));
 }
 
-DynamicsWorkspace::DynamicsWorkspace(const Model& model) : model_(model) {}
+DynamicsWorkspace::DynamicsWorkspace(const Model& model) : model_(model) {
+  const Parts& parts = model.parts();
+  const Eigen::Vector3d& pb = parts.block.cg;
+  inertia_const_ = parts.block.inertia;
+  inertia_const_.diagonal() += Eigen::Vector3d(parts.crank.inertia_transverse,
+                                               parts.crank.inertia_transverse,
+                                               parts.crank.inertia_polar);
+  inertia_const_.noalias() -= parts.block.mass * pb * pb.transpose();
+  inertia_const_.diagonal().array() += parts.block.mass * pb.squaredNorm();
+  const auto& elements = model.elements();
+  for (std::size_t i = 0; i < elements.size(); ++i)
+    slots_.push_back({elements[i].get(), model.StateOffset(i), elements[i]->NumStates()});
+}
 
 namespace {
 
@@ -73,7 +85,8 @@ struct PartMoments {
   double h_O = 0.0;     // sum m dp.c + gyroscopic z, N m
 };
 
-void ComputeMoments(const Parts& parts, const Kinematics& k, PartMoments& pm) {
+void ComputeMoments(const Parts& parts, const Eigen::Matrix3d& inertia_const, const Kinematics& k,
+                    PartMoments& pm) {
   // The derivation is MassMatrixAndBiasReference's (sum of m J^T J and
   // J^T c), regrouped by the parts' mass moments.
   const double mb = parts.block.mass, mc = parts.crank.mass, mr = parts.reciprocating_mass;
@@ -88,10 +101,7 @@ void ComputeMoments(const Parts& parts, const Kinematics& k, PartMoments& pm) {
   pm.D = mc * k.dp_crank + mr * k.dp_piston;
 
   Eigen::Matrix3d& Jw = pm.Jw;
-  Jw = parts.block.inertia;
-  Jw(0, 0) += It;
-  Jw(1, 1) += It;
-  Jw(2, 2) += Ip;
+  Jw = inertia_const;  // J_b, the rotor and the block's second moment
   auto add_second_moment = [&](double m, const Eigen::Vector3d& p) {
     const double pp = p.squaredNorm();
     Jw.noalias() -= m * p * p.transpose();
@@ -99,7 +109,6 @@ void ComputeMoments(const Parts& parts, const Kinematics& k, PartMoments& pm) {
     Jw(1, 1) += m * pp;
     Jw(2, 2) += m * pp;
   };
-  add_second_moment(mb, pb);
   add_second_moment(mc, pc);
   add_second_moment(mr, pr);
   pm.mwO = mc * pc.cross(k.dp_crank) + mr * pr.cross(k.dp_piston);
@@ -123,7 +132,7 @@ void ComputeMoments(const Parts& parts, const Kinematics& k, PartMoments& pm) {
 void DynamicsWorkspace::MassMatrixAndBias(const Kinematics& k, Matrix7d& M, Vector7d& h) const {
   // Same result as MassMatrixAndBiasReference, from the parts' mass moments.
   PartMoments pm;
-  ComputeMoments(model_.parts(), k, pm);
+  ComputeMoments(model_.parts(), inertia_const_, k, pm);
   M.topLeftCorner<3, 3>() = pm.m * Eigen::Matrix3d::Identity();
   const Eigen::Matrix3d AS = -k.A * Skew(pm.S);
   M.block<3, 3>(0, 3) = AS;
@@ -174,16 +183,13 @@ void DynamicsWorkspace::GeneralisedForces(const Kinematics& k, const double* y,
                                           ForceAccumulator& f, double* xdot_elements) const {
   f.Reset();
   const ElementContext ctx{model_, k};
-  const auto& elements = model_.elements();
-  for (std::size_t i = 0; i < elements.size(); ++i) {
-    const int n = elements[i]->NumStates();
-    const int off = model_.StateOffset(i);
-    std::span<const double> x(y + off, static_cast<std::size_t>(n));
+  for (const ElementSlot& s : slots_) {
+    std::span<const double> x(y + s.offset, static_cast<std::size_t>(s.size));
     std::span<double> xdot;
-    if (xdot_elements != nullptr && n > 0)
-      xdot = std::span<double>(xdot_elements + (off - state::kNumMechanical),
-                               static_cast<std::size_t>(n));
-    elements[i]->AddForces(ctx, x, f, xdot);
+    if (xdot_elements != nullptr && s.size > 0)
+      xdot = std::span<double>(xdot_elements + (s.offset - state::kNumMechanical),
+                               static_cast<std::size_t>(s.size));
+    s.element->AddForces(ctx, x, f, xdot);
   }
 }
 
@@ -217,7 +223,7 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
     // This replaced forming M and a 7x7 Cholesky, about a third of the
     // right-hand side before (bench_engine, bench/README.md).
     PartMoments pm;
-    ComputeMoments(model_.parts(), k_, pm);
+    ComputeMoments(model_.parts(), inertia_const_, k_, pm);
     const double inv_m = 1.0 / pm.m;
     const Eigen::Vector3d& S = pm.S;
     const Eigen::Vector3d& D = pm.D;

@@ -1,6 +1,9 @@
 #include "sprung/kinematics.h"
 
 #include <cmath>
+#include <limits>
+
+#include "slider_crank_internal.h"
 
 #include "sprung/model.h"
 #include "sprung/state.h"
@@ -57,11 +60,21 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
 
   const Parts& parts = model.parts();
   const CrankPart& c = parts.crank;
-  k.sc = EvalSliderCrank(parts.slider_crank, k.theta);
+  // One sin/cos of theta for the slider-crank and the crank CG (angle
+  // theta + beta by the addition theorem; cos/sin of the constant beta kept
+  // per thread): a sincos is ~70 instructions, 4 % of a right-hand side.
+  const double sn = std::sin(k.theta), cs = std::cos(k.theta);
+  k.sc = detail::EvalSliderCrankSinCos(parts.slider_crank, sn, cs);
 
+  thread_local double cached_beta = std::numeric_limits<double>::quiet_NaN();
+  thread_local double cos_beta = 1.0, sin_beta = 0.0;
+  if (!(c.unbalance_angle == cached_beta)) {
+    cached_beta = c.unbalance_angle;
+    cos_beta = std::cos(cached_beta);
+    sin_beta = std::sin(cached_beta);
+  }
   const double ecc = c.mass > 0 ? c.unbalance / c.mass : 0.0;
-  const double ang = k.theta + c.unbalance_angle;
-  const double ca = std::cos(ang), sa = std::sin(ang);
+  const double ca = cs * cos_beta - sn * sin_beta, sa = sn * cos_beta + cs * sin_beta;
   k.p_crank = c.axis_point + Eigen::Vector3d(ecc * ca, ecc * sa, c.cg_height);
   k.dp_crank = Eigen::Vector3d(-ecc * sa, ecc * ca, 0.0);
   k.ddp_crank = Eigen::Vector3d(-ecc * ca, -ecc * sa, 0.0);

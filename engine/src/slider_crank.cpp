@@ -1,5 +1,7 @@
 #include "sprung/slider_crank.h"
 
+#include "slider_crank_internal.h"
+
 #include <cmath>
 #include <numbers>
 
@@ -10,8 +12,12 @@ double SliderCrankGeometry::PistonArea() const {
 }
 
 SliderCrankState EvalSliderCrank(const SliderCrankGeometry& g, double theta) {
+  return detail::EvalSliderCrankSinCos(g, std::sin(theta), std::cos(theta));
+}
+
+SliderCrankState detail::EvalSliderCrankSinCos(const SliderCrankGeometry& g, double sn,
+                                               double cs) {
   const double e = g.eccentricity;
-  const double sn = std::sin(theta), cs = std::cos(theta);
   const double w = e * sn - g.pin_offset;  // lateral offset of the crank pin from the pin line
   const double dw = e * cs;
   const double ddw = -e * sn;

@@ -57,12 +57,22 @@ class DynamicsWorkspace {
 
  private:
   const Model& model_;
+  // Built once per workspace (per run) from the model, for the hot loop: the
+  // state-independent part of the rotational inertia about the block origin
+  // (J_b, the crank rotor, the block's m_b (|c_b|^2 I - c_b c_b^T)), kg m^2,
+  // and each element with its state offset and size.
+  Eigen::Matrix3d inertia_const_;
+  struct ElementSlot {
+    const ForceElement* element;
+    int offset;  // in the state vector
+    int size;    // NumStates()
+  };
+  std::vector<ElementSlot> slots_;
   Kinematics k_;
   Matrix7d M_;
   Vector7d h_;
   Vector7d udot_;
   ForceAccumulator forces_;
-  Eigen::LLT<Matrix7d> llt_;
   Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt6_;
   double drive_torque_ = 0.0;
   long rhs_count_ = 0;

@@ -31,7 +31,11 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 
 double WrapPi(double theta) {
-  double phi = std::fmod(theta + kPi, 2.0 * kPi);
+  // floor rather than fmod: fmod's exact reduction costs ~100 instructions,
+  // 3 % of a right-hand side; the difference is rounding (1e-14 rad at 300 rad).
+  const double a = theta + kPi;
+  double phi = a - 2.0 * kPi * std::floor(a / (2.0 * kPi));
+  if (phi >= 2.0 * kPi) phi -= 2.0 * kPi;
   if (phi < 0) phi += 2.0 * kPi;
   return phi - kPi;
 }
