@@ -241,12 +241,16 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
     Eigen::Vector4d b2;
     b2.head<3>() = Q.segment<3>(3) - pm.h_w - inv_m * S.cross(r1);
     b2(3) = Q(6) - pm.h_O - inv_m * D.dot(r1);
-    // Eigen's closed-form 4x4 inverse: cheaper than its LLT on 4x4 (whose
-    // generic loops cost more than the arithmetic here).
-    const Eigen::Vector4d x = schur.inverse() * b2;
-    udot_.segment<3>(3) = x.head<3>();
-    udot_(6) = x(3);
-    udot_.head<3>() = k_.A * (inv_m * (r1 - (x.head<3>().cross(S) + D * x(3))));
+    // Then the crank row (a scalar pivot, M66 - |D|^2/m > 0) and the 3x3
+    // block by Eigen's closed-form inverse: cheaper than Eigen's LLT on 4x4,
+    // whose generic loops cost more than the arithmetic (callgrind, bench/README.md).
+    const double q = schur(3, 3);
+    const Eigen::Matrix3d J3 = schur.topLeftCorner<3, 3>() - (swo * swo.transpose()) / q;
+    const Eigen::Vector3d xw = J3.inverse() * (b2.head<3>() - swo * (b2(3) / q));
+    const double xO = (b2(3) - swo.dot(xw)) / q;
+    udot_.segment<3>(3) = xw;
+    udot_(6) = xO;
+    udot_.head<3>() = k_.A * (inv_m * (r1 - (xw.cross(S) + D * xO)));
   }
 
   // Kinematic equations.

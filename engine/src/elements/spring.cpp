@@ -50,7 +50,9 @@ class Spring final : public ForceElement {
     Eigen::Vector3d force;  // total on the block, S
   };
 
-  Eval Evaluate(const Kinematics& k) const {
+  // `outputs`: also the lateral force magnitude fl (else left 0 when the
+  // lateral law is linear, where f_l(|d_l|) d_l / |d_l| = k_l d_l needs no norm).
+  Eval Evaluate(const Kinematics& k, bool outputs) const {
     const Eigen::Vector3d d = k.PointDisplacement(p_.b);
     const Eigen::Vector3d dd = k.PointVelocity(p_.b);
     const double dn = p_.n.dot(d);
@@ -60,6 +62,10 @@ class Spring final : public ForceElement {
     Eigen::Vector3d force = (fa - ca * p_.n.dot(dd)) * p_.n;
     const Eigen::Vector3d dl = d - dn * p_.n;
     const Eigen::Vector3d ddl = dd - p_.n.dot(dd) * p_.n;
+    if (!outputs && p_.lateral.type == ForceLaw::Type::kLinear) {
+      force -= p_.lateral.k * dl + p_.c_lateral * ddl;  // Damping() of a linear law is c_lateral
+      return {c, fa, 0.0, force};
+    }
     const double xl = dl.norm();
     double fl = 0.0;
     if (xl > 0.0) {
@@ -72,13 +78,13 @@ class Spring final : public ForceElement {
 
   void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
                    std::span<double>) const override {
-    const Eval e = Evaluate(ctx.k);
+    const Eval e = Evaluate(ctx.k, false);
     f.AddForceAtBlockPoint(ctx.k, p_.b, e.force, true);
   }
 
   void DoOutputs(const ElementContext& ctx, std::span<const double>,
                  std::span<double> out) const override {
-    const Eval e = Evaluate(ctx.k);
+    const Eval e = Evaluate(ctx.k, true);
     out[0] = e.c;
     out[1] = e.fa_el;
     out[2] = e.fl_el;
