@@ -62,9 +62,14 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
   const double h_max = options.max_step > 0 ? options.max_step : stops.back() - t0;
 
   long rhs_evals = 0;
-  const auto rhs = [&system, &rhs_evals](const State& x, State& dxdt, double t) {
+  // Stages of the step that ends a segment sit at t_stop itself (c = 1); the
+  // right-hand side there is taken as its limit from the left (the time one
+  // ulp before t_stop), so that a force switched off at t_stop (motor t_off,
+  // "t >= t_off") does not leak into the segment before it.
+  double t_left = 0.0;  // largest time of the current segment
+  const auto rhs = [&system, &rhs_evals, &t_left](const State& x, State& dxdt, double t) {
     ++rhs_evals;
-    system.Rhs(t, x.data(), dxdt.data());
+    system.Rhs(t < t_left ? t : t_left, x.data(), dxdt.data());
   };
 
   Stepper stepper;
@@ -101,6 +106,7 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
       const double t_stop = stops[seg];
       if (t >= t_stop) continue;
       if (seg > 0) ++result.stats.restarts;
+      t_left = seg + 1 < stops.size() ? std::nextafter(t_stop, t) : t_stop;
       // (Re)start: f at the new segment's left end, then the initial step
       // (dopri5.f hinit) unless the caller gave one.
       rhs(y0, f0, t);

@@ -1,0 +1,162 @@
+// The integrators behind Integrate() (ode.h) on ODEs with closed-form
+// solutions: accuracy of steps and dense output, fifth order, breakpoints,
+// observers and failures, for dp5 (Boost.Odeint stepper) and the SUNDIALS ones.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+#include "sprung/ode.h"
+
+namespace sprung {
+namespace {
+
+using Method = IntegratorOptions::Method;
+
+// y'' = -w^2 y as (y, y'), y(0) = 1, y'(0) = 0: y = cos(w t). w in rad/s.
+class Oscillator final : public OdeSystem {
+ public:
+  explicit Oscillator(double w) : w_(w) {}
+  int Size() const override { return 2; }
+  void Rhs(double, const double* y, double* ydot) override {
+    ++calls;
+    ydot[0] = y[1];
+    ydot[1] = -w_ * w_ * y[0];
+  }
+  void TypicalScale(double* s) const override { s[0] = s[1] = 1.0; }
+  long calls = 0;
+
+ private:
+  double w_;
+};
+
+// y' = 1 for t < t_b, 0 from t_b on (a motor switched off): y(t) = min(t, t_b).
+class Switch final : public OdeSystem {
+ public:
+  explicit Switch(double t_b) : t_b_(t_b) {}
+  int Size() const override { return 1; }
+  void Rhs(double t, const double*, double* ydot) override { ydot[0] = t < t_b_ ? 1.0 : 0.0; }
+  void TypicalScale(double* s) const override { s[0] = 1.0; }
+
+ private:
+  double t_b_;
+};
+
+TEST(Integrator, Dp5OscillatorStepsAndDenseOutputAreAccurate) {
+  const double w = 2.0 * std::numbers::pi * 5.0;  // 5 Hz, 10 periods in 2 s
+  for (Method m : {Method::kDp5, Method::kArkodeDp5}) {
+    Oscillator osc(w);
+    IntegratorOptions o;
+    o.method = m;
+    o.rtol = 1e-9;
+    o.atol_scale = 1e-9;
+    std::vector<double> y = {1.0, 0.0};
+    double worst_step = 0.0, worst_out = 0.0;
+    long steps = 0;
+    std::vector<double> out_times;
+    for (int i = 0; i <= 2000; ++i) out_times.push_back(i / 1000.0);
+    long outputs = 0;
+    const auto r = Integrate(
+        osc, 0.0, 2.0, y, {}, o,
+        [&](double t, const double* yy) {
+          ++steps;
+          worst_step = std::max(worst_step, std::abs(yy[0] - std::cos(w * t)));
+          return true;
+        },
+        out_times,
+        [&](double t, const double* yy) {
+          ++outputs;
+          worst_out = std::max(worst_out, std::abs(yy[0] - std::cos(w * t)));
+        });
+    ASSERT_TRUE(r.ok) << r.message;
+    EXPECT_EQ(r.t_reached, 2.0);
+    EXPECT_EQ(outputs, 2001) << "every output time, including t0 and t_end";
+    EXPECT_EQ(r.stats.steps, steps);
+    EXPECT_LT(worst_step, 1e-7) << ToString(m);
+    // Dense output is 4th order: a few times the step error, far below rtol 1e-5.
+    EXPECT_LT(worst_out, 1e-6) << ToString(m);
+    EXPECT_NEAR(y[0], std::cos(w * 2.0), 1e-7);
+    EXPECT_NEAR(y[1], -w * std::sin(w * 2.0), 1e-7 * w);
+  }
+}
+
+TEST(Integrator, Dp5ErrorFallsWithTheFifthPowerOfTheStep) {
+  // Fixed steps through initial_step = max_step (the controller accepts
+  // them all at a loose tolerance): halving h divides the error by ~32.
+  const double w = 2.0 * std::numbers::pi;
+  double err[2];
+  for (int k = 0; k < 2; ++k) {
+    Oscillator osc(w);
+    IntegratorOptions o;
+    o.rtol = 1e-3;
+    o.atol_scale = 1e-3;
+    o.initial_step = o.max_step = 0.02 / (1 << k);
+    std::vector<double> y = {1.0, 0.0};
+    const auto r = Integrate(osc, 0.0, 1.0, y, {}, o, {});
+    ASSERT_TRUE(r.ok) << r.message;
+    EXPECT_EQ(r.stats.error_test_fails, 0);
+    EXPECT_EQ(r.stats.steps, 50 << k);
+    err[k] = std::abs(y[0] - 1.0);
+  }
+  const double order = std::log2(err[0] / err[1]);
+  EXPECT_GT(order, 4.6);
+  EXPECT_LT(order, 5.4);
+}
+
+TEST(Integrator, BreakpointsAreNeverSteppedAcross) {
+  for (Method m : {Method::kDp5, Method::kArkodeDp5, Method::kCvodeAdams}) {
+    Switch sw(0.37);
+    IntegratorOptions o;
+    o.method = m;
+    std::vector<double> y = {0.0};
+    bool hit = false;
+    const auto r = Integrate(sw, 0.0, 1.0, y, {0.37}, o, [&](double t, const double*) {
+      hit |= t == 0.37;
+      return true;
+    });
+    ASSERT_TRUE(r.ok) << r.message;
+    EXPECT_TRUE(hit) << ToString(m) << ": an accepted step ends exactly at the breakpoint";
+    EXPECT_EQ(r.stats.restarts, 1);
+    EXPECT_NEAR(y[0], 0.37, 1e-9) << ToString(m);
+  }
+}
+
+TEST(Integrator, ObserverStopsAndRhsExceptionIsAResult) {
+  Oscillator osc(10.0);
+  std::vector<double> y = {1.0, 0.0};
+  const auto stopped =
+      Integrate(osc, 0.0, 5.0, y, {}, IntegratorOptions{}, [](double t, const double*) {
+        return t < 0.5;
+      });
+  EXPECT_TRUE(stopped.ok);
+  EXPECT_EQ(stopped.message, "stopped by observer");
+  EXPECT_GE(stopped.t_reached, 0.5);
+  EXPECT_LT(stopped.t_reached, 5.0);
+
+  class Throws final : public OdeSystem {
+   public:
+    int Size() const override { return 1; }
+    void Rhs(double t, const double*, double* ydot) override {
+      if (t > 0.25) throw std::runtime_error("table lookup out of range");
+      ydot[0] = 1.0;
+    }
+    void TypicalScale(double* s) const override { s[0] = 1.0; }
+  } bad;
+  std::vector<double> z = {0.0};
+  const auto failed = Integrate(bad, 0.0, 1.0, z, {}, IntegratorOptions{}, {});
+  EXPECT_FALSE(failed.ok);
+  EXPECT_NE(failed.message.find("table lookup out of range"), std::string::npos) << failed.message;
+  EXPECT_LE(failed.t_reached, 0.25);
+  EXPECT_NEAR(z[0], failed.t_reached, 1e-9) << "the state at the last time reached";
+}
+
+TEST(Integrator, MethodNamesRoundTrip) {
+  for (Method m : {Method::kDp5, Method::kArkodeDp5, Method::kCvodeAdams, Method::kCvodeBdf})
+    EXPECT_EQ(ParseIntegratorMethod(ToString(m)), m);
+  EXPECT_EQ(IntegratorOptions{}.method, Method::kDp5);
+}
+
+}  // namespace
+}  // namespace sprung
