@@ -14,9 +14,16 @@ class Gravity final : public ForceElement {
                    std::span<double>) const override {
     const Parts& p = ctx.model.parts();
     const Kinematics& k = ctx.k;
-    f.AddForceAtBlockPoint(k, p.block.cg, p.block.mass * g_, false);
-    f.AddForceAtCrankPoint(k, k.p_crank, k.dp_crank, p.crank.mass * g_);
-    f.AddForceAtCrankPoint(k, k.p_piston, k.dp_piston, p.reciprocating_mass * g_);
+    // The three weights as one force m g at the system CG S/m, which moves
+    // with theta as D/m (S = sum m_i p_i, D = sum m_i dp_i/dtheta): the same
+    // generalised forces (sum m_i g, sum m_i p_i x A^T g, sum m_i dp_i . A^T g)
+    // with one rotation of g instead of three.
+    const double m = p.block.mass + p.crank.mass + p.reciprocating_mass;
+    if (!(m > 0)) return;
+    const Eigen::Vector3d S =
+        p.block.mass * p.block.cg + p.crank.mass * k.p_crank + p.reciprocating_mass * k.p_piston;
+    const Eigen::Vector3d D = p.crank.mass * k.dp_crank + p.reciprocating_mass * k.dp_piston;
+    f.AddForceAtCrankPoint(k, S / m, D / m, m * g_);
   }
   double DoPotentialEnergy(const ElementContext& ctx, std::span<const double>) const override {
     const Parts& p = ctx.model.parts();
