@@ -1,6 +1,6 @@
 // The integrator's view of a model: an ODE dy/dt = f(t, y) and nothing else.
-// The adapters (CVODES Adams/BDF, ARKODE explicit Dormand-Prince) know no
-// physics, as Chrono's ChIntegrable.
+// The integrators (dp5 on Boost.Odeint's stepper; SUNDIALS CVODES Adams/BDF,
+// ARKODE Dormand-Prince) know no physics, as Chrono's ChIntegrable.
 #pragma once
 
 #include <functional>
