@@ -95,10 +95,11 @@ void ComputeMoments(const Parts& parts, const Eigen::Matrix3d& inertia_const, co
   const Eigen::Vector3d& pr = k.p_piston;
   const Eigen::Vector3d& w = k.omega;
   const double W = k.Omega;
-  const double It = parts.crank.inertia_transverse, Ip = parts.crank.inertia_polar;
+  const double Ip = parts.crank.inertia_polar;
+  const Eigen::Vector3d mdc = mc * k.dp_crank, mdr = mr * k.dp_piston;  // kg m/rad
   pm.m = mb + mc + mr;
   pm.S = mb * pb + mc * pc + mr * pr;
-  pm.D = mc * k.dp_crank + mr * k.dp_piston;
+  pm.D = mdc + mdr;
 
   Eigen::Matrix3d& Jw = pm.Jw;
   Jw = inertia_const;  // J_b, the rotor and the block's second moment
@@ -111,20 +112,27 @@ void ComputeMoments(const Parts& parts, const Eigen::Matrix3d& inertia_const, co
   };
   add_second_moment(mc, pc);
   add_second_moment(mr, pr);
-  pm.mwO = mc * pc.cross(k.dp_crank) + mr * pr.cross(k.dp_piston);
+  pm.mwO = pc.cross(mdc) + pr.cross(mdr);
   pm.mwO.z() += Ip;
-  pm.M66 = mc * k.dp_crank.squaredNorm() + mr * k.dp_piston.squaredNorm() + Ip;
+  pm.M66 = mdc.dot(k.dp_crank) + mdr.dot(k.dp_piston) + Ip;
 
-  // Velocity terms.
-  const Eigen::Vector3d cb = w.cross(w.cross(pb));
-  const Eigen::Vector3d cc = w.cross(w.cross(pc)) + 2.0 * W * w.cross(k.dp_crank) + W * W * k.ddp_crank;
-  const Eigen::Vector3d cr = w.cross(w.cross(pr)) + 2.0 * W * w.cross(k.dp_piston) + W * W * k.ddp_piston;
-  pm.c = mb * cb + mc * cc + mr * cr;
-  const Eigen::Vector3d wc(w.x(), w.y(), w.z() + W);
-  const Eigen::Vector3d gyro = w.cross(Eigen::Vector3d(It * wc.x(), It * wc.y(), Ip * wc.z()));
-  pm.h_w = mb * pb.cross(cb) + mc * pc.cross(cc) + mr * pr.cross(cr) +
-           w.cross(parts.block.inertia * w) + gyro;
-  pm.h_O = mc * k.dp_crank.dot(cc) + mr * k.dp_piston.dot(cr) + gyro.z();
+  // Velocity terms, c_k = w x (w x p_k) + 2 W w x dp_k + W^2 ddp_k, summed by
+  // the identities that make them linear in the moments above (instead of
+  // per part; about a fifth of a right-hand side before, bench/README.md):
+  //   sum m c_k = w x (w x S) + 2 W w x D + W^2 sum m ddp_k;
+  //   sum m p x (w x (w x p)) + w x (J_b w) + w x (I_c w) = w x (Jw w) (Jacobi),
+  //   the crank's gyroscopic w x (I_c (w + W e_z)) adds W I_p w x e_z, no z part;
+  //   p x (w x dp) = w (p.dp) - dp (p.w);  dp.(w x dp) = 0;
+  //   dp.(w x (w x p)) = (dp.w)(w.p) - (dp.p)|w|^2.
+  const Eigen::Vector3d mddc = mc * k.ddp_crank, mddr = mr * k.ddp_piston;
+  pm.c = w.cross(w.cross(pm.S)) + 2.0 * W * w.cross(pm.D) + W * W * (mddc + mddr);
+  const double pc_w = pc.dot(w), pr_w = pr.dot(w), ww = w.squaredNorm();
+  const Eigen::Vector3d p_x_wdp =
+      w * (pc.dot(mdc) + pr.dot(mdr)) - mdc * pc_w - mdr * pr_w;  // sum m p x (w x dp)
+  pm.h_w = w.cross(Jw * w) + 2.0 * W * p_x_wdp + W * W * (pc.cross(mddc) + pr.cross(mddr)) +
+           Eigen::Vector3d(W * Ip * w.y(), -W * Ip * w.x(), 0.0);
+  pm.h_O = mdc.dot(w) * pc_w + mdr.dot(w) * pr_w - (mdc.dot(pc) + mdr.dot(pr)) * ww +
+           W * W * (mdc.dot(k.ddp_crank) + mdr.dot(k.ddp_piston));
 }
 
 }  // namespace
