@@ -59,13 +59,17 @@ class Spring final : public ForceElement {
     const double c = p_.c0 - dn;
     const double fa = p_.axial.Force(c);
     const double ca = p_.axial.Damping(c, p_.c_axial);
-    Eigen::Vector3d force = (fa - ca * p_.n.dot(dd)) * p_.n;
-    const Eigen::Vector3d dl = d - dn * p_.n;
-    const Eigen::Vector3d ddl = dd - p_.n.dot(dd) * p_.n;
+    const double ndd = p_.n.dot(dd);
     if (!outputs && p_.lateral.type == ForceLaw::Type::kLinear) {
-      force -= p_.lateral.k * dl + p_.c_lateral * ddl;  // Damping() of a linear law is c_lateral
+      // The lateral part -k_l d_l - c_l dd_l (Damping() of a linear law is
+      // c_lateral), d_l = d - (n.d) n, folded into the axial term's n.
+      const double kl = p_.lateral.k, cl = p_.c_lateral;
+      const Eigen::Vector3d force = (fa - ca * ndd + kl * dn + cl * ndd) * p_.n - kl * d - cl * dd;
       return {c, fa, 0.0, force};
     }
+    Eigen::Vector3d force = (fa - ca * ndd) * p_.n;
+    const Eigen::Vector3d dl = d - dn * p_.n;
+    const Eigen::Vector3d ddl = dd - ndd * p_.n;
     const double xl = dl.norm();
     double fl = 0.0;
     if (xl > 0.0) {
