@@ -15,6 +15,7 @@
 
 #include "elements/element_util.h"
 #include "elements/registry.h"
+#include "elements/uniform_table.h"
 #include "sprung/case_file.h"
 #include "sprung/csv.h"
 #include "sprung/errors.h"
@@ -30,7 +31,11 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 
 double WrapPi(double theta) {
-  double phi = std::fmod(theta + kPi, 2.0 * kPi);
+  // floor rather than fmod: fmod's exact reduction costs ~100 instructions,
+  // 3 % of a right-hand side; the difference is rounding (1e-14 rad at 300 rad).
+  const double a = theta + kPi;
+  double phi = a - 2.0 * kPi * std::floor(a / (2.0 * kPi));
+  if (phi >= 2.0 * kPi) phi -= 2.0 * kPi;
   if (phi < 0) phi += 2.0 * kPi;
   return phi - kPi;
 }
@@ -46,7 +51,10 @@ class GasPressure final : public ForceElement {
     Table1D p_time;                 // Pa against time (s)
     SliderCrankGeometry sc;
   };
-  explicit GasPressure(Params p) : ForceElement("gas", "gas"), p_(std::move(p)) {
+  explicit GasPressure(Params p)
+      : ForceElement("gas", "gas"),
+        p_(std::move(p)),
+        map_(p_.p_map, detail::UniformTable::Mode::kPeriodic) {
     DeclareOutput("gas.p_cyl", "Pa", OutputRole::kCylinderPressure);
     DeclareOutput("gas.torque", "N m");
   }
@@ -58,7 +66,7 @@ class GasPressure final : public ForceElement {
     double pb;
     if (!p_.offset) {
       const double aphi = std::abs(WrapPi(k.theta));
-      pb = w * p_.p_map(-aphi) + (1.0 - w) * p_.p_map(aphi);
+      pb = w * map_(-aphi) + (1.0 - w) * map_(aphi);
     } else {
       pb = w * p_.p_comp(k.sc.s) + (1.0 - w) * p_.p_exp(k.sc.s);
     }
@@ -86,6 +94,7 @@ class GasPressure final : public ForceElement {
     return os.str();
   }
   Params p_;
+  detail::UniformTable map_;  // O(1) lookup in p_.p_map
 };
 
 // Branch tables of the map against piston position, for a pin offset.
