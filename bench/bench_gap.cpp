@@ -17,6 +17,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -61,7 +62,7 @@ Meshes Make(double res_m, int n_az) {
 // The household event itself: simulate cases/household-r600a (recording the
 // poses) and compute the gap and the envelopes as `sprung gap` does, on the
 // case's own meshes.
-void HouseholdEvent(bool gap_only = false) {
+void HouseholdEvent(bool gap_only = false, bool study_only = false) {
   const std::filesystem::path dir = std::filesystem::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const sprung::CaseFile file = sprung::CaseFile::Load(dir / "case.toml");
   sprung::CaseSolverSettings solver;
@@ -76,6 +77,7 @@ void HouseholdEvent(bool gap_only = false) {
   std::printf("household event (cases/household-r600a, simulated): %zu poses, pump %zu tri, shell %zu tri\n",
               poses.size(), pump.faces.size(), shell.faces.size());
   for (double tol : {1e-6, 1e-5}) {
+    if (study_only) break;
     for (bool both : {true, false}) {
       sg::GapOptions o;
       o.tolerance_m = tol;
@@ -92,7 +94,7 @@ void HouseholdEvent(bool gap_only = false) {
     }
   }
   double study_c = 0.0;
-  {
+  if (!study_only) {
     // What a study run computes (CaseStudy::Run): pump side, 0.01 mm within
     // 3 mm of the minimum, 0.1 mm elsewhere, the global minimum exact.
     sg::GapOptions o;
@@ -107,6 +109,44 @@ void HouseholdEvent(bool gap_only = false) {
                 "%.3f s wall, %.3f s CPU, %lld queries, min gap %.4f mm\n",
                 Seconds(t0), CpuSeconds() - c0, r.distance_queries, r.min_gap_m * 1e3);
   }
+  {
+    // The same with a prebuilt context (built once per study) and the study
+    // mode (GapOptions::all_vertices = false): what CaseStudy::RunModel does.
+    double c0 = CpuSeconds();
+    const sg::GapContext ctx(pump, shell, /*shell_side=*/false);
+    std::printf("  gap context (built once per study): %.3f s CPU\n", CpuSeconds() - c0);
+    sg::GapOptions o;
+    o.shell_side = false;
+    o.tolerance_m = 1e-5;
+    o.all_vertices = false;
+    double best_c = 1e9;
+    sg::GapResult r;
+    for (int rep = 0; rep < (study_only ? 40 : 5); ++rep) {
+      c0 = CpuSeconds();
+      r = sg::ComputeGap(ctx, poses, o);
+      best_c = std::min(best_c, CpuSeconds() - c0);
+    }
+    int resolved = 0;
+    for (std::size_t i = 0; i < r.pump.pose.size(); ++i) resolved += r.pump.pose[i] >= 0 && r.pump.min_gap_m[i] > -1.0 && r.pump.min_gap_m[i] < 1e-2;
+    if (std::getenv("GAP_DIAG")) {
+      sg::GapOptions a;
+      a.shell_side = false;
+      a.tolerance_m = 1e-5;
+      const sg::GapResult full = sg::ComputeGap(ctx, poses, a);
+      int band = 0, band3 = 0, band5 = 0;
+      for (double g : full.pump.min_gap_m) {
+        band += g <= full.min_gap_m + 3e-3;
+        band3 += g <= full.min_gap_m + 4e-3;
+        band5 += g <= full.min_gap_m + 5e-3;
+      }
+      std::printf("  DIAG vertices within 3 / 4 / 5 mm of the minimum: %d / %d / %d\n", band, band3, band5);
+    }
+    std::printf("  gap, study mode with context (pump side, 0.01 mm within 3 mm of the minimum and at each part "
+                "minimum): %.4f s CPU (best of 5), %lld queries, %d of %zu vertices resolved, min gap %.4f mm "
+                "at t = %.4f s\n",
+                best_c, r.distance_queries, resolved, pump.vertices.size(), r.min_gap_m * 1e3, r.min_time_s);
+  }
+  if (study_only) return;
   {
     // Fast envelope (per-vertex extrusion), without and with the 3 mm margin,
     // as `sprung gap` computes them; then its containment of the sweep,
@@ -170,7 +210,7 @@ int main(int argc, char** argv) {
   const bool household = argc > 3 && std::string(argv[3]).rfind("household", 0) == 0;
   tbb::global_control ctl(tbb::global_control::max_allowed_parallelism, threads);
   if (household) {
-    HouseholdEvent(std::string(argv[3]) == "household-gap");
+    HouseholdEvent(std::string(argv[3]) == "household-gap", std::string(argv[3]) == "household-study");
     return 0;
   }
   const auto poses = sg::SyntheticEventPoses(n_poses, 1.0, 3e-3, 3e-3, 2026);

@@ -19,6 +19,7 @@
 #include <functional>
 #include <limits>
 #include <numeric>
+#include <optional>
 
 #include <Eigen/Geometry>
 
@@ -29,6 +30,102 @@
 #include "sprung/geometry/distance.h"
 
 namespace sprung::geometry {
+namespace gap_detail {
+
+// One side's query points (pump vertices in B, or shell vertices in S),
+// their parts and their leaf clusters: groups of at most kLeafSize nearby
+// vertices of one part, split at the median of the longest box axis.
+struct VertexSet {
+  static constexpr int kLeafSize = 8;
+  struct Leaf {
+    int begin = 0, end = 0;  // range in `order`
+    int rep = -1;            // vertex nearest the leaf's box centre
+    int part = 0;
+  };
+  std::vector<Eigen::Vector3d> pts;
+  std::vector<int> part;   // per vertex, in [0, parts)
+  int parts = 1;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // centroid of the points
+  std::vector<int> order;  // vertex indices, leaf after leaf
+  std::vector<Leaf> leaves;
+
+  explicit VertexSet(const TriMesh& mesh) : pts(mesh.vertices) {
+    const int n = static_cast<int>(pts.size());
+    part.assign(n, 0);
+    if (mesh.HasLabels()) {
+      // Part 0: unlabelled vertices; part l + 1: label l.
+      parts = static_cast<int>(mesh.label_names.size()) + 1;
+      for (int i = 0; i < n; ++i) {
+        const int l = i < static_cast<int>(mesh.vertex_labels.size()) ? mesh.vertex_labels[i] : -1;
+        part[i] = l >= 0 && l + 1 < parts ? l + 1 : 0;
+      }
+    }
+    for (const auto& v : pts) centre += v;
+    centre /= std::max(n, 1);
+    order.resize(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return part[a] < part[b]; });
+    int begin = 0;
+    while (begin < n) {
+      int end = begin;
+      while (end < n && part[order[end]] == part[order[begin]]) ++end;
+      Split(begin, end);
+      begin = end;
+    }
+  }
+
+ private:
+  void Split(int begin, int end) {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(kBig), hi = -lo;
+    for (int o = begin; o < end; ++o) {
+      lo = lo.cwiseMin(pts[order[o]]);
+      hi = hi.cwiseMax(pts[order[o]]);
+    }
+    if (end - begin <= kLeafSize) {
+      const Eigen::Vector3d mid = 0.5 * (lo + hi);
+      Leaf leaf;
+      leaf.begin = begin;
+      leaf.end = end;
+      leaf.part = part[order[begin]];
+      double best = kBig;
+      for (int o = begin; o < end; ++o) {
+        const double d = (pts[order[o]] - mid).squaredNorm();
+        if (d < best) {
+          best = d;
+          leaf.rep = order[o];
+        }
+      }
+      leaves.push_back(leaf);
+      return;
+    }
+    int axis = 0;
+    (hi - lo).maxCoeff(&axis);
+    const int mid = begin + (end - begin) / 2;
+    std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end, [&](int a, int b) {
+      return pts[a][axis] < pts[b][axis] || (pts[a][axis] == pts[b][axis] && a < b);
+    });
+    Split(begin, mid);
+    Split(mid, end);
+  }
+  static constexpr double kBig = 1e300;
+};
+
+}  // namespace gap_detail
+
+struct GapContext::Impl {
+  TriMesh pump, shell;
+  MeshDistance shell_dist;
+  MeshDistance pump_dist;  // empty unless shell_side
+  gap_detail::VertexSet pump_set;
+  std::optional<gap_detail::VertexSet> shell_set;
+  bool shell_side = false;
+  Impl(const TriMesh& p, const TriMesh& s, bool both)
+      : pump(p), shell(s), shell_dist(s), pump_dist(both ? MeshDistance(p) : MeshDistance()),
+        pump_set(p), shell_side(both) {
+    if (both) shell_set.emplace(s);
+  }
+};
+
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -214,8 +311,18 @@ double QuadraticMin(double s_lo, double s_hi, double b, double c) {
 // `face_hint` (in/out, may be null): a face near the vertex's root point,
 // e.g. the previous (neighbouring) vertex's nearest face; it speeds up the
 // root query and never changes a result.
+// `stop_above`: nodes whose bound is >= stop_above are pruned as well (the
+// caller only needs to know that the vertex stays above it): then
+// reported >= min(exact - tol, stop_above). kInf: resolve to tol.
+// `seed_pose` (>= 0): a pose where the vertex is probably near its minimum
+// (e.g. a neighbouring vertex's minimum pose), evaluated exactly first so
+// that the walk prunes against a tight best value from the start. It
+// changes how fast the bound closes, not the guarantee; callers pass seeds
+// that depend on the vertex order only (deterministic).
 VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction& g,
-                        const Eigen::Vector3d& x, double tol, int* face_hint = nullptr) {
+                        const Eigen::Vector3d& x, double tol, int* face_hint = nullptr,
+                        double stop_above = kInf, int seed_pose = -1,
+                        const double* known_root = nullptr) {
   const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
   const auto& nodes = tree.nodes();
@@ -224,15 +331,18 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   const PoseNode& root = nodes[0];
   int hint = face_hint ? *face_hint : -1;
   const Eigen::Vector3d p_root = m.Apply(root.ref, x);
-  const double g_root = g.Exact(p_root, &hint);
+  // `known_root`: the caller already has the exact value at the root pose.
+  const double g_root = known_root ? *known_root : g.Exact(p_root, &hint);
   if (face_hint) *face_hint = hint;
   ++r.queries;
   r.best = g_root;
   r.pose = root.ref;
+  // Prune below this: within tol of the best exact value, or above stop_above.
+  auto cut = [&r, tol, stop_above] { return std::min(r.best - tol, stop_above); };
   const double rho_root = root.a + root.b * radius;
   const bool certified = g_root > rho_root;  // never crosses the surface
   const double root_lb = g_root - rho_root;
-  if (root_lb >= r.best - tol) {
+  if (root_lb >= cut()) {
     r.lower = std::min(r.best, root_lb);
     return r;
   }
@@ -244,8 +354,16 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   thread_local std::vector<FaceDistance> near;
   thread_local std::vector<LocalFace> local;
   local.clear();
+  // With stop_above, faces farther than stop_above + rho_root from p_r are
+  // >= stop_above at every pose and need not be listed: every node bound is
+  // then also capped at `beyond`, a lower bound of every unlisted face.
+  double list_radius = g_root + 2.0 * rho_root;
+  // (1 nm above, so that `beyond` clears stop_above despite rounding.)
+  if (stop_above + 1e-9 < list_radius - rho_root) list_radius = stop_above + 1e-9 + rho_root;
+  const double beyond = (list_radius - rho_root) * (1.0 - 1e-12) - 1e-15;
+  list_radius = list_radius * (1.0 + 1e-12) + 1e-12;
   if (certified) {
-    g.dist->FacesWithin(p_root, (g_root + 2.0 * rho_root) * (1.0 + 1e-12) + 1e-12, &near);
+    g.dist->FacesWithin(p_root, list_radius, &near);
     std::sort(near.begin(), near.end(), [](const FaceDistance& a, const FaceDistance& b) {
       return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
     });
@@ -256,6 +374,31 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       f.alpha = near[i].distance - f.u.dot(p_root);
       f.d_root = near[i].distance;
       f.face = near[i].face;
+    }
+  }
+  if (seed_pose >= 0 && seed_pose != root.ref) {
+    const Eigen::Vector3d ps = m.Apply(seed_pose, x);
+    ++r.queries;
+    if (certified) {
+      // Through the local faces (each d_T >= the gap, the nearest one listed
+      // unless it is beyond stop_above): sorted by d_T(p_r), and d_T(ps) >=
+      // d_T(p_r) - |ps - p_r|.
+      const double dps = (ps - p_root).norm() * (1.0 + 1e-12) + 1e-15;
+      for (const LocalFace& f : local) {
+        if (f.d_root - dps >= r.best) break;
+        if (f.alpha + f.u.dot(ps) >= r.best) continue;
+        const double d = g.dist->DistanceToFace(ps, f.face).distance;
+        if (d < r.best) {
+          r.best = d;
+          r.pose = seed_pose;
+        }
+      }
+    } else {
+      const double v = g.Exact(ps, &hint);
+      if (v < r.best) {
+        r.best = v;
+        r.pose = seed_pose;
+      }
     }
   }
   // Best-first branch and bound: nodes keyed by a lower bound of their
@@ -278,7 +421,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
     std::pop_heap(heap.begin(), heap.end(), std::greater<Entry>());
     const Entry e = heap.back();
     heap.pop_back();
-    if (e.first >= r.best - tol) {
+    if (e.first >= cut()) {
       // Every remaining node has key >= e.first: all pruned with this bound.
       r.lower = std::min(r.lower, e.first);
       break;
@@ -303,7 +446,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       double lb = kInf;
       for (const LocalFace& f : local) {
         const double lip = f.d_root - delta - rho;  // d_T >= this over the node
-        if (lip >= r.best - tol) {
+        if (lip >= cut()) {
           // Sorted by d_root: every further face is >= best - tol too.
           lb = std::min(lb, lip);
           break;
@@ -319,7 +462,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         // |p_k - p_m| <= rho: the cheap bound first, the motion model only
         // when it does not already clear best - tol.
         const double cheap = std::max(lin - rho, lip);
-        if (cheap >= r.best - tol) {
+        if (cheap >= cut()) {
           lb = std::min(lb, cheap);
           continue;
         }
@@ -328,14 +471,15 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
                            f.u.y() * (f.u.y() >= 0 ? d_lo.y() : d_hi.y()) +
                            f.u.z() * (f.u.z() >= 0 ? d_lo.z() : d_hi.z());
         const double with_box = std::max(cheap, lin + box);
-        if (with_box >= r.best - tol) {
+        if (with_box >= cut()) {
           lb = std::min(lb, with_box);
           continue;
         }
         const double q = QuadraticMin(n.s_lo, n.s_hi, f.u.dot(v1), f.u.dot(v2));
         lb = std::min(lb, std::max(lin + q - eps, with_box));
       }
-      if (lb >= r.best - tol) {
+      lb = std::min(lb, beyond);
+      if (lb >= cut()) {
         r.lower = std::min(r.lower, lb);
         continue;
       }
@@ -349,7 +493,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       r.pose = n.ref;
     }
     const double lb = v - rho;
-    if (lb >= r.best - tol) {
+    if (lb >= cut()) {
       r.lower = std::min(r.lower, lb);
       continue;
     }
@@ -362,38 +506,148 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
 
 struct SideResult {
   std::vector<VertexResult> v;
+  long long extra_queries = 0;  // queries not attributed to a vertex (cluster first level)
 };
 
-// Re-runs FastVertex with tolerance `tol` for the vertices with lower < limit.
-void RefineSide(const Motion& m, const GapFunction& g, const std::vector<Eigen::Vector3d>& pts,
-                double limit, double tol, SideResult* side) {
-  const PoseTree tree(m);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, pts.size(), 64),
-                    [&](const tbb::blocked_range<size_t>& range) {
-                      int face_hint = -1;
-                      for (size_t i = range.begin(); i < range.end(); ++i) {
-                        VertexResult& v = side->v[i];
-                        if (!(v.lower < limit) || !(v.lower < v.best)) continue;
-                        const long long q = v.queries;
-                        v = FastVertex(m, tree, g, pts[i], tol, &face_hint);
-                        v.queries += q;
-                      }
-                    });
+// Vertices are processed in fixed chunks of kChunk, each chunk in order by
+// one task: the hints carried from a vertex to the next (nearest face, seed
+// pose) depend on the chunk only, so results are identical for any thread
+// count.
+constexpr std::size_t kChunk = 64;
+template <class F>
+void ForChunks(std::size_t n, std::size_t chunk, const F& f) {
+  const std::size_t chunks = (n + chunk - 1) / chunk;
+  tbb::parallel_for(std::size_t(0), chunks,
+                    [&](std::size_t c) { f(c * chunk, std::min(n, (c + 1) * chunk)); });
 }
 
-SideResult RunSide(const Motion& m, const GapFunction& g, const std::vector<Eigen::Vector3d>& pts,
-                   const GapOptions& opt) {
+// Re-runs FastVertex with tolerance `tol` for the vertices with lower < limit.
+void RefineSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
+                const std::vector<Eigen::Vector3d>& pts, double limit, double tol, SideResult* side) {
+  ForChunks(pts.size(), kChunk, [&](std::size_t begin, std::size_t end) {
+    int face_hint = -1;
+    for (std::size_t i = begin; i < end; ++i) {
+      VertexResult& v = side->v[i];
+      if (!(v.lower < limit) || !(v.lower < v.best)) continue;
+      const long long q = v.queries;
+      const int seed = v.pose;
+      v = FastVertex(m, tree, g, pts[i], tol, &face_hint, kInf, seed);
+      v.queries += q;
+    }
+  });
+}
+
+SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
+                   const std::vector<Eigen::Vector3d>& pts, const GapOptions& opt) {
   SideResult out;
   out.v.resize(pts.size());
-  const PoseTree tree(m);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, pts.size(), 64),
-                    [&](const tbb::blocked_range<size_t>& range) {
-                      int face_hint = -1;
-                      for (size_t i = range.begin(); i < range.end(); ++i) {
-                        out.v[i] = opt.fast ? FastVertex(m, tree, g, pts[i], opt.tolerance_m, &face_hint)
-                                            : BruteVertex(m, g, pts[i]);
-                      }
-                    });
+  ForChunks(pts.size(), kChunk, [&](std::size_t begin, std::size_t end) {
+    int face_hint = -1, seed = -1;
+    for (std::size_t i = begin; i < end; ++i) {
+      if (!opt.fast) {
+        out.v[i] = BruteVertex(m, g, pts[i]);
+        continue;
+      }
+      out.v[i] = FastVertex(m, tree, g, pts[i], opt.tolerance_m, &face_hint, kInf, seed);
+      seed = out.v[i].pose;
+    }
+  });
+  return out;
+}
+
+// Study mode (GapOptions::all_vertices = false) for one side.
+//  1. Cheap first level: the exact gap g_L of each leaf cluster's
+//     representative vertex x_L at the root pose m. For a vertex x of the
+//     leaf and any pose k, |p_k(x) - p_m(x_L)| <= |x - x_L| + rho_root(x)
+//     (rigid motion, then the root displacement bound), and the gap is
+//     1-Lipschitz, so  gap_k(x) >= g_L - |x - x_L| - rho_root(x) =: LB(x),
+//     a few nanoseconds per vertex.
+//  2. Upper bounds: the representative with the smallest g_L of each part is
+//     resolved in full (its best exact value bounds the part's minimum and
+//     the global minimum from above: up_P, g_up).
+//  3. T_P = max(up_P - tol, g_up + band). A vertex with LB >= T_P can be
+//     neither within the band of the global minimum nor its part's minimum
+//     (to within tol): it reports LB. Every other vertex is resolved with
+//     FastVertex(tol, stop_above = T_P): reported >= min(exact - tol, T_P).
+// The thresholds are fixed before step 3 (deterministic).
+SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction& g,
+                        const gap_detail::VertexSet& set, const GapOptions& opt, double g_up_other) {
+  const std::vector<Eigen::Vector3d>& pts = set.pts;
+  SideResult out;
+  out.v.resize(pts.size());
+  const double tol = opt.tolerance_m;
+  const PoseNode& root = tree.nodes()[0];
+  const std::size_t nl = set.leaves.size();
+  std::vector<double> g_leaf(nl);
+  std::vector<int> leaf_face(nl, -1);  // nearest face of the representative (query hint)
+  ForChunks(nl, kChunk / 8, [&](std::size_t begin, std::size_t end) {
+    int hint = -1;
+    for (std::size_t l = begin; l < end; ++l) {
+      g_leaf[l] = g.Exact(m.Apply(root.ref, pts[set.leaves[l].rep]), &hint);
+      leaf_face[l] = hint;
+    }
+  });
+  out.extra_queries += static_cast<long long>(nl);
+  // Leaf bound: the smallest LB over the leaf's vertices.
+  auto vertex_lb = [&](std::size_t l, int i) {
+    const Eigen::Vector3d& x = pts[i];
+    return g_leaf[l] - (x - pts[set.leaves[l].rep]).norm() * (1.0 + 1e-12) -
+           (root.a + root.b * (x - m.centre).norm()) * (1.0 + 1e-12) - 1e-15;
+  };
+  std::vector<double> leaf_lb(nl, kInf);
+  for (std::size_t l = 0; l < nl; ++l) {
+    const auto& leaf = set.leaves[l];
+    for (int o = leaf.begin; o < leaf.end; ++o) leaf_lb[l] = std::min(leaf_lb[l], vertex_lb(l, set.order[o]));
+  }
+  // Leaves in increasing order of their bound, one after the other (one
+  // thread: the thresholds fall as the running upper bounds do, and the order
+  // is fixed, so results do not depend on the thread count; a study runs its
+  // runs in parallel instead).
+  std::vector<int> leaf_order(nl);
+  std::iota(leaf_order.begin(), leaf_order.end(), 0);
+  std::sort(leaf_order.begin(), leaf_order.end(), [&](int a, int b) {
+    return leaf_lb[a] < leaf_lb[b] || (leaf_lb[a] == leaf_lb[b] && a < b);
+  });
+  std::vector<double> part_up(set.parts, kInf);
+  double g_up = g_up_other;
+  // Valid while the upper bounds only fall: a vertex pruned against the
+  // current threshold is above the final one too.
+  auto threshold = [&](int p) { return std::max(part_up[p] - tol, g_up + opt.far_band_m); };
+  int face_hint = -1, seed = -1;
+  for (const int l : leaf_order) {
+    const auto& leaf = set.leaves[l];
+    const int p = leaf.part;
+    const bool prune_leaf = leaf_lb[l] >= threshold(p);
+    face_hint = leaf_face[l];
+    for (int o = leaf.begin; o < leaf.end; ++o) {
+      const int i = set.order[o];
+      VertexResult& v = out.v[i];
+      const double lb = vertex_lb(l, i);
+      if (prune_leaf || lb >= threshold(p)) {
+        v.lower = lb;
+        v.best = kInf;
+        v.pose = -1;
+        continue;
+      }
+      // Second level: the vertex's own root value.
+      const Eigen::Vector3d& x = pts[i];
+      const double g_root = g.Exact(m.Apply(root.ref, x), &face_hint);
+      part_up[p] = std::min(part_up[p], g_root);
+      g_up = std::min(g_up, g_root);
+      const double lb2 = g_root - (root.a + root.b * (x - m.centre).norm()) * (1.0 + 1e-12) - 1e-15;
+      if (lb2 >= threshold(p)) {
+        v.lower = lb2;
+        v.best = g_root;
+        v.pose = root.ref;
+        v.queries = 1;
+        continue;
+      }
+      v = FastVertex(m, tree, g, x, tol, &face_hint, threshold(p), seed, &g_root);
+      if (v.pose >= 0) seed = v.pose;
+      part_up[p] = std::min(part_up[p], v.best);
+      g_up = std::min(g_up, v.best);
+    }
+  }
   return out;
 }
 
@@ -573,9 +827,9 @@ std::string LocationName(const Eigen::Vector3d& p, const Box3& box) {
   return buf;
 }
 
-GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vector<Pose>& poses,
-                     const GapOptions& options) {
-  options.Validate();
+namespace {
+
+void ValidatePoses(const std::vector<Pose>& poses) {
   if (poses.empty()) throw InputError("gap: the pose sequence is empty (need at least one pose)");
   for (size_t k = 0; k < poses.size(); ++k) {
     const auto& p = poses[k];
@@ -585,47 +839,82 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
                        " s) has a non-finite value or a rotation that is not orthonormal (1e-6)");
     }
   }
+}
+
+}  // namespace
+
+GapContext::GapContext(const TriMesh& pump, const TriMesh& shell, bool shell_side)
+    : impl_(std::make_shared<const Impl>(pump, shell, shell_side)) {}
+const TriMesh& GapContext::pump() const { return impl_->pump; }
+const TriMesh& GapContext::shell() const { return impl_->shell; }
+bool GapContext::has_shell_side() const { return impl_->shell_side; }
+
+GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vector<Pose>& poses,
+                     const GapOptions& options) {
+  options.Validate();
+  ValidatePoses(poses);
+  return ComputeGap(GapContext(pump, shell, options.shell_side), poses, options);
+}
+
+GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
+                     const GapOptions& options) {
+  options.Validate();
+  ValidatePoses(poses);
+  const GapContext::Impl& ctx = context.impl();
+  if (options.shell_side && !ctx.shell_side) {
+    throw InputError("gap: options.shell_side = true but the gap context was built without the shell side");
+  }
+  const TriMesh& pump = ctx.pump;
+  const TriMesh& shell = ctx.shell;
   GapResult res;
-  const MeshDistance shell_dist(shell);
-  // The pump hierarchy only serves the shell side.
-  const MeshDistance pump_dist = options.shell_side ? MeshDistance(pump) : MeshDistance();
+  const MeshDistance& shell_dist = ctx.shell_dist;
+  const MeshDistance& pump_dist = ctx.pump_dist;
   // Pump side: p_k = R_k x + t_k, centre = pump centroid (B).
   Motion pm;
-  pm.centre = Eigen::Vector3d::Zero();
-  for (const auto& v : pump.vertices) pm.centre += v;
-  pm.centre /= std::max<size_t>(pump.vertices.size(), 1);
+  pm.centre = ctx.pump_set.centre;
+  pm.rot.reserve(poses.size());
+  pm.trans.reserve(poses.size());
   for (const auto& p : poses) {
     pm.rot.push_back(p.rotation);
     pm.trans.push_back(p.rotation * pm.centre + p.translation);
   }
+  const PoseTree ptree(pm);
   const GapFunction pump_gap{&shell_dist, -1.0};
-  const bool two_tier = options.fast && options.far_tolerance_m > options.tolerance_m;
+  const bool study = options.fast && !options.all_vertices;
+  const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
   GapOptions first = options;
   if (two_tier) first.tolerance_m = options.far_tolerance_m;
-  SideResult ps = RunSide(pm, pump_gap, pump.vertices, first);
+  SideResult ps = study ? RunSideStudy(pm, ptree, pump_gap, ctx.pump_set, options, kInf)
+                        : RunSide(pm, ptree, pump_gap, pump.vertices, first);
   // Shell side: q_k = R_k^T (v - t_k), centre = shell centroid (S).
   Motion sm;
   SideResult ss;
+  std::optional<PoseTree> stree;
   const GapFunction shell_gap{&pump_dist, +1.0};
   if (options.shell_side) {
-    sm.centre = Eigen::Vector3d::Zero();
-    for (const auto& v : shell.vertices) sm.centre += v;
-    sm.centre /= std::max<size_t>(shell.vertices.size(), 1);
+    sm.centre = ctx.shell_set->centre;
     for (const auto& p : poses) {
       const Eigen::Matrix3d rt = p.rotation.transpose();
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
-    ss = RunSide(sm, shell_gap, shell.vertices, first);
+    stree.emplace(sm);
+    if (study) {
+      double g_up = kInf;
+      for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
+      ss = RunSideStudy(sm, *stree, shell_gap, *ctx.shell_set, options, g_up);
+    } else {
+      ss = RunSide(sm, *stree, shell_gap, shell.vertices, first);
+    }
   }
   if (two_tier) {
     // Every vertex whose exact minimum may lie within the band is refined.
     double g0 = kInf;
     for (const auto& r : ps.v) g0 = std::min(g0, r.best);
     for (const auto& r : ss.v) g0 = std::min(g0, r.best);
-    RefineSide(pm, pump_gap, pump.vertices, g0 + options.far_band_m, options.tolerance_m, &ps);
+    RefineSide(pm, ptree, pump_gap, pump.vertices, g0 + options.far_band_m, options.tolerance_m, &ps);
     if (options.shell_side) {
-      RefineSide(sm, shell_gap, shell.vertices, g0 + options.far_band_m, options.tolerance_m, &ss);
+      RefineSide(sm, *stree, shell_gap, shell.vertices, g0 + options.far_band_m, options.tolerance_m, &ss);
     }
   }
   // Global minimum: refine every vertex whose lower bound is below the best
@@ -634,20 +923,18 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
   for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
   for (const auto& r : ss.v) g_up = std::min(g_up, r.best);
   if (options.fast) {
-    const PoseTree ptree(pm);
     for (size_t i = 0; i < ps.v.size(); ++i) {
       if (ps.v[i].lower < g_up && ps.v[i].lower < ps.v[i].best) {
         long long q = ps.v[i].queries;
-        ps.v[i] = FastVertex(pm, ptree, pump_gap, pump.vertices[i], 0.0);
+        ps.v[i] = FastVertex(pm, ptree, pump_gap, pump.vertices[i], 0.0, nullptr, kInf, ps.v[i].pose);
         ps.v[i].queries += q;
       }
     }
     if (options.shell_side) {
-      const PoseTree stree(sm);
       for (size_t i = 0; i < ss.v.size(); ++i) {
         if (ss.v[i].lower < g_up && ss.v[i].lower < ss.v[i].best) {
           long long q = ss.v[i].queries;
-          ss.v[i] = FastVertex(sm, stree, shell_gap, shell.vertices[i], 0.0);
+          ss.v[i] = FastVertex(sm, *stree, shell_gap, shell.vertices[i], 0.0, nullptr, kInf, ss.v[i].pose);
           ss.v[i].queries += q;
         }
       }
@@ -655,6 +942,7 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
   }
   FillVertexGaps(ps, poses, &res.pump);
   if (options.shell_side) FillVertexGaps(ss, poses, &res.shell);
+  res.distance_queries = ps.extra_queries + ss.extra_queries;
   for (const auto& r : ps.v) res.distance_queries += r.queries;
   for (const auto& r : ss.v) res.distance_queries += r.queries;
   // Global minimum in a fixed order: pump vertices, then shell vertices.

@@ -10,6 +10,7 @@
 // surface in B, positive outside the pump unit, negative = penetration.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,19 @@ struct GapOptions {
   int max_regions = 10;
   /// Compute the shell-vertex side (distance of shell vertices to the pump).
   bool shell_side = true;
+  /// Fast path only. true: every vertex is resolved (to tolerance_m, or to
+  /// far_tolerance_m outside the band, see above). false ("study" mode:
+  /// what a sweep needs): only the vertices that can matter are resolved to
+  /// tolerance_m: those whose minimum can lie within far_band_m of the global
+  /// minimum and those that can be the minimum of their part (vertex label;
+  /// the whole mesh when unlabelled). Every other vertex is discarded by a
+  /// cheap bound and gets a certified lower bound instead (reported <= exact,
+  /// and reported >= min(exact - tolerance_m, T) with T >= global min +
+  /// far_band_m and T >= its part's minimum - tolerance_m; its pose is -1).
+  /// So: never optimistic, within tolerance_m for every vertex within
+  /// far_band_m of the minimum, every part minimum within tolerance_m, the
+  /// global minimum exact. far_tolerance_m is not used in this mode.
+  bool all_vertices = true;
   void Validate() const;
 };
 
@@ -81,6 +95,33 @@ struct GapResult {
   bool penetration = false;         ///< min_gap_m < 0
   long long distance_queries = 0;   ///< work done (for benchmarks)
 };
+
+/// What every gap computation of one case shares: the pump and shell meshes,
+/// the shell's (and optionally the pump's) distance hierarchy, the centroids
+/// and the clusters of nearby vertices used to discard vertices cheaply.
+/// Immutable once built and thread-safe: a study builds it ONCE and shares
+/// it read-only between its runs, which pass only their poses.
+class GapContext {
+ public:
+  /// `pump` in B (m), `shell` in S (m), both closed and outward oriented
+  /// (the meshes are copied). `shell_side`: also build the pump's hierarchy
+  /// (needed by GapOptions::shell_side = true).
+  GapContext(const TriMesh& pump, const TriMesh& shell, bool shell_side = true);
+  const TriMesh& pump() const;
+  const TriMesh& shell() const;
+  bool has_shell_side() const;
+
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  std::shared_ptr<const Impl> impl_;
+};
+
+/// ComputeGap with a prebuilt context (see the overload below); throws
+/// InputError if options.shell_side and the context was built without it.
+GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
+                     const GapOptions& options = {});
 
 /// Computes per-vertex and global minimum gaps over all poses.
 /// `pump` in B (m), `shell` in S (m), both closed and outward oriented.
