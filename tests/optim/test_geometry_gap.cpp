@@ -17,6 +17,7 @@
 #include "sprung/geometry/export.h"
 #include "sprung/geometry/gap.h"
 #include "sprung/geometry/meshgen.h"
+#include "gap_check.h"
 
 namespace sg = sprung::geometry;
 using Eigen::Vector3d;
@@ -224,6 +225,62 @@ TEST(GeometryGap, FastPathMatchesBruteForceOnHouseholdMeshes) {
   };
   check(tier.pump.min_gap_m, brute.pump.min_gap_m);
   check(tier.shell.min_gap_m, brute.shell.min_gap_m);
+}
+
+TEST(GeometryGap, StudyModeMatchesBruteForceOnTheSyntheticEvent) {
+  // The harsher synthetic event (3 mm / 3 mrad plus a random walk) on coarse
+  // generated household meshes (labelled parts), both sides and pump side
+  // only, one context shared by two events; the same result on 1 and 2 threads.
+  sg::PumpUnitParams pp;
+  pp.resolution_m = 0.008;
+  sg::ShellParams sp;
+  sp.n_azimuth = 72;
+  sp.n_lower = 18;
+  sp.n_upper = 18;
+  const sg::TriMesh pump = sg::GeneratePumpUnit(pp);
+  const sg::TriMesh shell = sg::GenerateShell(sp);
+  ASSERT_TRUE(pump.HasLabels());
+  const sg::GapContext ctx(pump, shell, /*shell_side=*/true);
+  for (unsigned long long seed : {2026ull, 7ull}) {
+    const std::vector<sg::Pose> poses = sg::SyntheticEventPoses(240, 1.0, 3e-3, 3e-3, seed);
+    sg::GapOptions bopt;
+    bopt.fast = false;
+    const sg::GapResult brute = sg::ComputeGap(pump, shell, poses, bopt);
+    for (bool both : {true, false}) {
+      sg::GapOptions sopt;
+      sopt.tolerance_m = 1e-5;
+      sopt.all_vertices = false;
+      sopt.shell_side = both;
+      sg::GapResult one, two;
+      {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+        one = sg::ComputeGap(ctx, poses, sopt);
+      }
+      {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+        two = sg::ComputeGap(ctx, poses, sopt);
+      }
+      EXPECT_EQ(one.pump.min_gap_m, two.pump.min_gap_m);
+      EXPECT_EQ(one.shell.min_gap_m, two.shell.min_gap_m);
+      EXPECT_EQ(one.distance_queries, two.distance_queries);
+      // Global minimum exact (pump side only: the pump-vertex minimum).
+      double expect = 1e9;
+      for (double g : brute.pump.min_gap_m) expect = std::min(expect, g);
+      if (both) {
+        for (double g : brute.shell.min_gap_m) expect = std::min(expect, g);
+        EXPECT_EQ(one.min_gap_m, brute.min_gap_m);
+        EXPECT_EQ(one.min_pose, brute.min_pose);
+      }
+      EXPECT_NEAR(one.min_gap_m, expect, 1e-15);
+      const int band = gap_check::ExpectStudyGuarantees(pump, one.pump, brute.pump, expect, 1e-5, 3e-3);
+      EXPECT_GT(band, 5);
+      if (both) gap_check::ExpectStudyGuarantees(shell, one.shell, brute.shell, expect, 1e-5, 3e-3);
+      EXPECT_LT(one.distance_queries, brute.distance_queries / 20);
+    }
+  }
+  // A context without the shell side refuses shell_side = true.
+  const sg::GapContext pump_only(pump, shell, /*shell_side=*/false);
+  EXPECT_THROW(sg::ComputeGap(pump_only, {sg::Pose{}}, sg::GapOptions{}), sprung::InputError);
 }
 
 TEST(GeometryMeshgen, CommittedCaseMeshesLoadAndAreValid) {

@@ -16,6 +16,7 @@
 #include "sprung/geometry/gap.h"
 #include "sprung/geometry/mesh.h"
 #include "sprung/simulation.h"
+#include "gap_check.h"
 
 namespace sg = sprung::geometry;
 
@@ -76,6 +77,33 @@ TEST(HouseholdGap, FastPathMatchesBruteForcePerVertex) {
   std::printf("household, %zu poses: min gap %.4f mm, fast %lld queries vs %lld, worst pessimism %.4f mm\n",
               h.poses.size(), fast.min_gap_m * 1e3, fast.distance_queries, brute.distance_queries,
               worst_low * 1e3);
+  // Study mode with a shared context, as a sweep runs it: pump side, 0.01 mm
+  // within 3 mm of the minimum and at every part minimum, global minimum exact.
+  const sg::GapContext ctx(h.pump, h.shell, /*shell_side=*/false);
+  sg::GapOptions sopt;
+  sopt.shell_side = false;
+  sopt.tolerance_m = 1e-5;
+  sopt.all_vertices = false;
+  const sg::GapResult study = sg::ComputeGap(ctx, h.poses, sopt);
+  EXPECT_EQ(study.min_gap_m, brute.min_gap_m);
+  EXPECT_EQ(study.min_pose, brute.min_pose);
+  EXPECT_TRUE(study.shell.min_gap_m.empty());
+  const int in_band = gap_check::ExpectStudyGuarantees(h.pump, study.pump, brute.pump, brute.min_gap_m, 1e-5, 3e-3);
+  EXPECT_GT(in_band, 20);  // the check covers a real band of vertices
+  // It discards most vertices without resolving them: far fewer queries.
+  EXPECT_LT(study.distance_queries, fast.distance_queries / 10);
+  // The same context serves another event (here: the other poses).
+  std::vector<sg::Pose> other;
+  for (std::size_t k = 1; k < h.poses.size(); k += 4) other.push_back(h.poses[k]);
+  sg::GapOptions bo;
+  bo.fast = false;
+  bo.shell_side = false;
+  const sg::GapResult brute2 = sg::ComputeGap(h.pump, h.shell, other, bo);
+  const sg::GapResult study2 = sg::ComputeGap(ctx, other, sopt);
+  EXPECT_EQ(study2.min_gap_m, brute2.min_gap_m);
+  gap_check::ExpectStudyGuarantees(h.pump, study2.pump, brute2.pump, brute2.min_gap_m, 1e-5, 3e-3);
+  std::printf("household study mode: %d vertices within 3 mm of the minimum, %lld queries (all-vertex fast "
+              "path %lld)\n", in_band, study.distance_queries, fast.distance_queries);
 }
 
 TEST(HouseholdGap, ExtrudedEnvelopeContainsEverySweptVertex) {

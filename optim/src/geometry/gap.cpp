@@ -32,24 +32,20 @@
 namespace sprung::geometry {
 namespace gap_detail {
 
-// One side's query points (pump vertices in B, or shell vertices in S),
-// their parts and their leaf clusters: groups of at most kLeafSize nearby
-// vertices of one part, split at the median of the longest box axis.
+// One side's query points (pump vertices in B, or shell vertices in S), their
+// parts and their exact gap in the reference configuration (identity pose),
+// computed once per context.
 struct VertexSet {
-  static constexpr int kLeafSize = 8;
-  struct Leaf {
-    int begin = 0, end = 0;  // range in `order`
-    int rep = -1;            // vertex nearest the leaf's box centre
-    int part = 0;
-  };
   std::vector<Eigen::Vector3d> pts;
   std::vector<int> part;   // per vertex, in [0, parts)
   int parts = 1;
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // centroid of the points
-  std::vector<int> order;  // vertex indices, leaf after leaf
-  std::vector<Leaf> leaves;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // centroid of the points, m
+  std::vector<double> g0;  // gap at the identity pose, m
+  std::vector<int> f0;     // nearest face there (query hint)
 
-  explicit VertexSet(const TriMesh& mesh) : pts(mesh.vertices) {
+  // `target`: the other mesh's hierarchy; `sign`: -1 for pump vertices
+  // (positive inside the shell), +1 for shell vertices (positive outside the pump).
+  VertexSet(const TriMesh& mesh, const MeshDistance& target, double sign) : pts(mesh.vertices) {
     const int n = static_cast<int>(pts.size());
     part.assign(n, 0);
     if (mesh.HasLabels()) {
@@ -62,52 +58,19 @@ struct VertexSet {
     }
     for (const auto& v : pts) centre += v;
     centre /= std::max(n, 1);
-    order.resize(n);
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return part[a] < part[b]; });
-    int begin = 0;
-    while (begin < n) {
-      int end = begin;
-      while (end < n && part[order[end]] == part[order[begin]]) ++end;
-      Split(begin, end);
-      begin = end;
-    }
-  }
-
- private:
-  void Split(int begin, int end) {
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(kBig), hi = -lo;
-    for (int o = begin; o < end; ++o) {
-      lo = lo.cwiseMin(pts[order[o]]);
-      hi = hi.cwiseMax(pts[order[o]]);
-    }
-    if (end - begin <= kLeafSize) {
-      const Eigen::Vector3d mid = 0.5 * (lo + hi);
-      Leaf leaf;
-      leaf.begin = begin;
-      leaf.end = end;
-      leaf.part = part[order[begin]];
-      double best = kBig;
-      for (int o = begin; o < end; ++o) {
-        const double d = (pts[order[o]] - mid).squaredNorm();
-        if (d < best) {
-          best = d;
-          leaf.rep = order[o];
-        }
+    g0.resize(n);
+    f0.resize(n);
+    const std::size_t chunks = (pts.size() + 63) / 64;
+    tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+      int hint = -1;
+      for (std::size_t i = 64 * c; i < std::min(pts.size(), 64 * (c + 1)); ++i) {
+        const ClosestPoint q = target.SignedHint(pts[i], hint);
+        hint = q.face;
+        g0[i] = sign * q.distance;
+        f0[i] = q.face;
       }
-      leaves.push_back(leaf);
-      return;
-    }
-    int axis = 0;
-    (hi - lo).maxCoeff(&axis);
-    const int mid = begin + (end - begin) / 2;
-    std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end, [&](int a, int b) {
-      return pts[a][axis] < pts[b][axis] || (pts[a][axis] == pts[b][axis] && a < b);
     });
-    Split(begin, mid);
-    Split(mid, end);
   }
-  static constexpr double kBig = 1e300;
 };
 
 }  // namespace gap_detail
@@ -121,8 +84,8 @@ struct GapContext::Impl {
   bool shell_side = false;
   Impl(const TriMesh& p, const TriMesh& s, bool both)
       : pump(p), shell(s), shell_dist(s), pump_dist(both ? MeshDistance(p) : MeshDistance()),
-        pump_set(p), shell_side(both) {
-    if (both) shell_set.emplace(s);
+        pump_set(p, shell_dist, -1.0), shell_side(both) {
+    if (both) shell_set.emplace(s, pump_dist, +1.0);
   }
 };
 
@@ -556,97 +519,74 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
 }
 
 // Study mode (GapOptions::all_vertices = false) for one side.
-//  1. Cheap first level: the exact gap g_L of each leaf cluster's
-//     representative vertex x_L at the root pose m. For a vertex x of the
-//     leaf and any pose k, |p_k(x) - p_m(x_L)| <= |x - x_L| + rho_root(x)
-//     (rigid motion, then the root displacement bound), and the gap is
-//     1-Lipschitz, so  gap_k(x) >= g_L - |x - x_L| - rho_root(x) =: LB(x),
-//     a few nanoseconds per vertex.
-//  2. Upper bounds: the representative with the smallest g_L of each part is
-//     resolved in full (its best exact value bounds the part's minimum and
-//     the global minimum from above: up_P, g_up).
-//  3. T_P = max(up_P - tol, g_up + band). A vertex with LB >= T_P can be
-//     neither within the band of the global minimum nor its part's minimum
-//     (to within tol): it reports LB. Every other vertex is resolved with
-//     FastVertex(tol, stop_above = T_P): reported >= min(exact - tol, T_P).
-// The thresholds are fixed before step 3 (deterministic).
+//  1. Cheap first level, no query: the context holds the exact gap g0(x) of
+//     every vertex in the reference configuration (identity pose). For any
+//     pose k, |p_k(x) - x| = |(R_k - I)(x - c) + (T_k - c)| <= A0 + B0 |x - c|
+//     =: rho0(x) (A0 = max_k |T_k - c|, B0 = max_k ||R_k - I||_2), and the gap
+//     is 1-Lipschitz, so gap_k(x) >= g0(x) - rho0(x) =: LB0(x).
+//  2. Second level, one query: gap_k(x) >= g(p_m(x)) - rho_root(x) (m: the
+//     root pose of the tree).
+//  3. Vertices are taken in increasing LB0, one after the other. Part P's
+//     threshold T_P = max(up_P - tol, g_up + band), where up_P and g_up are
+//     the best exact values found so far in P and anywhere (upper bounds of
+//     the part and global minima that only fall, so a vertex pruned against
+//     the current T_P is above the final one too). A vertex whose bound is
+//     >= T_P reports it; the others are resolved with FastVertex(tol,
+//     stop_above = T_P): reported >= min(exact - tol, T_P).
+// One thread, fixed order: the result does not depend on the thread count
+// (a study runs its runs in parallel instead).
 SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction& g,
                         const gap_detail::VertexSet& set, const GapOptions& opt, double g_up_other) {
   const std::vector<Eigen::Vector3d>& pts = set.pts;
+  const std::size_t n = pts.size();
   SideResult out;
-  out.v.resize(pts.size());
+  out.v.resize(n);
   const double tol = opt.tolerance_m;
   const PoseNode& root = tree.nodes()[0];
-  const std::size_t nl = set.leaves.size();
-  std::vector<double> g_leaf(nl);
-  std::vector<int> leaf_face(nl, -1);  // nearest face of the representative (query hint)
-  ForChunks(nl, kChunk / 8, [&](std::size_t begin, std::size_t end) {
-    int hint = -1;
-    for (std::size_t l = begin; l < end; ++l) {
-      g_leaf[l] = g.Exact(m.Apply(root.ref, pts[set.leaves[l].rep]), &hint);
-      leaf_face[l] = hint;
-    }
-  });
-  out.extra_queries += static_cast<long long>(nl);
-  // Leaf bound: the smallest LB over the leaf's vertices.
-  auto vertex_lb = [&](std::size_t l, int i) {
-    const Eigen::Vector3d& x = pts[i];
-    return g_leaf[l] - (x - pts[set.leaves[l].rep]).norm() * (1.0 + 1e-12) -
-           (root.a + root.b * (x - m.centre).norm()) * (1.0 + 1e-12) - 1e-15;
-  };
-  std::vector<double> leaf_lb(nl, kInf);
-  for (std::size_t l = 0; l < nl; ++l) {
-    const auto& leaf = set.leaves[l];
-    for (int o = leaf.begin; o < leaf.end; ++o) leaf_lb[l] = std::min(leaf_lb[l], vertex_lb(l, set.order[o]));
+  double a0 = 0.0, b0 = 0.0;
+  for (std::size_t k = 0; k < m.rot.size(); ++k) {
+    a0 = std::max(a0, (m.trans[k] - m.centre).norm());
+    b0 = std::max(b0, MatrixNormBound(m.rot[k] - Eigen::Matrix3d::Identity()));
   }
-  // Leaves in increasing order of their bound, one after the other (one
-  // thread: the thresholds fall as the running upper bounds do, and the order
-  // is fixed, so results do not depend on the thread count; a study runs its
-  // runs in parallel instead).
-  std::vector<int> leaf_order(nl);
-  std::iota(leaf_order.begin(), leaf_order.end(), 0);
-  std::sort(leaf_order.begin(), leaf_order.end(), [&](int a, int b) {
-    return leaf_lb[a] < leaf_lb[b] || (leaf_lb[a] == leaf_lb[b] && a < b);
-  });
+  a0 = a0 * (1.0 + 1e-12) + 1e-15;
+  b0 *= 1.0 + 1e-12;
+  std::vector<std::pair<double, int>> order(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = (pts[i] - m.centre).norm();
+    order[i] = {set.g0[i] - (a0 + b0 * r) * (1.0 + 1e-12) - 1e-15, static_cast<int>(i)};
+  }
+  std::sort(order.begin(), order.end());
   std::vector<double> part_up(set.parts, kInf);
   double g_up = g_up_other;
-  // Valid while the upper bounds only fall: a vertex pruned against the
-  // current threshold is above the final one too.
   auto threshold = [&](int p) { return std::max(part_up[p] - tol, g_up + opt.far_band_m); };
-  int face_hint = -1, seed = -1;
-  for (const int l : leaf_order) {
-    const auto& leaf = set.leaves[l];
-    const int p = leaf.part;
-    const bool prune_leaf = leaf_lb[l] >= threshold(p);
-    face_hint = leaf_face[l];
-    for (int o = leaf.begin; o < leaf.end; ++o) {
-      const int i = set.order[o];
-      VertexResult& v = out.v[i];
-      const double lb = vertex_lb(l, i);
-      if (prune_leaf || lb >= threshold(p)) {
-        v.lower = lb;
-        v.best = kInf;
-        v.pose = -1;
-        continue;
-      }
-      // Second level: the vertex's own root value.
-      const Eigen::Vector3d& x = pts[i];
-      const double g_root = g.Exact(m.Apply(root.ref, x), &face_hint);
-      part_up[p] = std::min(part_up[p], g_root);
-      g_up = std::min(g_up, g_root);
-      const double lb2 = g_root - (root.a + root.b * (x - m.centre).norm()) * (1.0 + 1e-12) - 1e-15;
-      if (lb2 >= threshold(p)) {
-        v.lower = lb2;
-        v.best = g_root;
-        v.pose = root.ref;
-        v.queries = 1;
-        continue;
-      }
-      v = FastVertex(m, tree, g, x, tol, &face_hint, threshold(p), seed, &g_root);
-      if (v.pose >= 0) seed = v.pose;
-      part_up[p] = std::min(part_up[p], v.best);
-      g_up = std::min(g_up, v.best);
+  int seed = -1;
+  for (const auto& [lb0, i] : order) {
+    const int p = set.part[i];
+    VertexResult& v = out.v[i];
+    if (lb0 >= threshold(p)) {
+      v.lower = lb0;
+      v.best = kInf;
+      v.pose = -1;
+      continue;
     }
+    const Eigen::Vector3d& x = pts[i];
+    const double r = (x - m.centre).norm();
+    int face_hint = set.f0[i];
+    const double g_root = g.Exact(m.Apply(root.ref, x), &face_hint);
+    part_up[p] = std::min(part_up[p], g_root);
+    g_up = std::min(g_up, g_root);
+    const double lb = g_root - (root.a + root.b * r) * (1.0 + 1e-12) - 1e-15;
+    if (lb >= threshold(p)) {
+      v.lower = std::max(lb, lb0);
+      v.best = g_root;
+      v.pose = root.ref;
+      v.queries = 1;
+      continue;
+    }
+    v = FastVertex(m, tree, g, x, tol, &face_hint, threshold(p), seed, &g_root);
+    if (v.pose >= 0) seed = v.pose;
+    part_up[p] = std::min(part_up[p], v.best);
+    g_up = std::min(g_up, v.best);
   }
   return out;
 }

@@ -97,8 +97,10 @@ struct GapResult {
 };
 
 /// What every gap computation of one case shares: the pump and shell meshes,
-/// the shell's (and optionally the pump's) distance hierarchy, the centroids
-/// and the clusters of nearby vertices used to discard vertices cheaply.
+/// the shell's (and optionally the pump's) distance hierarchy, the centroids,
+/// the vertex parts and the exact gap of every vertex in the reference
+/// configuration (identity pose), from which the study mode discards most
+/// vertices without a query. Building it costs about 20k distance queries.
 /// Immutable once built and thread-safe: a study builds it ONCE and shares
 /// it read-only between its runs, which pass only their poses.
 class GapContext {
