@@ -10,12 +10,14 @@
 //     bare Simulate() time of the same runs (measured inside each run)
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
-//                  [skip-micro | default-only | build-only | gap]
+//                  [skip-micro | default-only | build-only | gap | gap-ratio]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); build-only: only the split of
 //   the model building (10 passes over the design, for a profiler); gap: as
 //   default-only, each run also computing its gap responses (pump side,
-//   CaseStudy::RunModel), the "simulation" being Simulate() plus the gap.
+//   CaseStudy::RunModel), the "simulation" being Simulate() plus the gap;
+//   gap-ratio: the same sweep with the gap responses and with --no-gap
+//   (1 thread, best of two passes), setup included and not, and the ratio.
 #include <time.h>
 
 #include <algorithm>
@@ -215,11 +217,70 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
   std::fflush(stdout);
 }
 
+// Issue 15: the same household sweep (1 thread, default runner options) with
+// the gap responses and without (`sprung sweep` and `sprung sweep --no-gap`),
+// setup included (CaseStudy: case, meshes and their checks, gap context,
+// base run) and without; prints the two costs and their ratio.
+void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
+  namespace fs = std::filesystem;
+  const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
+  const std::vector<Factor> factors = ReadFactorSheet(case_dir / "factors.csv");
+  LhsOptions lo;
+  lo.runs = runs;
+  lo.dims = factors.size();
+  lo.seed = 1;
+  lo.criterion = LhsOptions::Criterion::kRandom;
+  const ValueDesign design = MapDesign(factors, LatinHypercube(lo));
+  double total[2] = {0, 0}, sweep[2] = {0, 0}, wall[2] = {0, 0};
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const bool with_gap : {false, true}) {
+      const double c0 = CpuSeconds();
+      const auto w0 = std::chrono::steady_clock::now();
+      const sprung::study::CaseStudy study(case_dir, with_gap);
+      const double c1 = CpuSeconds();
+      const EvaluateFn evaluate = [&](std::size_t, const std::vector<FactorValue>& values) {
+        RunResult rr;
+        const sprung::SimulationResult r = study.Run(ToKeyValues(design, values), study.options());
+        rr.status = r.ok ? "ok" : "failed";
+        rr.message = r.message;
+        rr.responses = study.ResponseValues(r);
+        return rr;
+      };
+      fs::remove_all(dir);
+      RunnerOptions o;
+      o.table_path = dir / "household.csv";
+      o.response_names = study.response_names();
+      o.threads = 1;
+      o.progress_to_stderr = false;
+      const RunSummary rs = RunSweep(design, evaluate, o);
+      const double c2 = CpuSeconds();
+      // Best of two passes (the machine is shared).
+      const double t = c2 - c0, sw = c2 - c1;
+      const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+      if (pass == 0 || t < total[with_gap]) total[with_gap] = t;
+      if (pass == 0 || sw < sweep[with_gap]) sweep[with_gap] = sw;
+      if (pass == 0 || w < wall[with_gap]) wall[with_gap] = w;
+      if (pass == 1)
+        std::printf("  %zu-run household sweep, 1 thread, %s: %.3f s CPU with setup (%.3f s wall), sweep alone "
+                    "%.3f s CPU = %.2f ms per run, %zu ok\n",
+                    runs, with_gap ? "with the gap responses" : "--no-gap", total[with_gap], wall[with_gap],
+                    sweep[with_gap], 1e3 * sweep[with_gap] / runs, rs.ok);
+    }
+  }
+  std::printf("  gap / no-gap: %.2fx with setup (%.2fx wall), %.2fx sweep alone (target <= 2)\n",
+              total[1] / total[0], wall[1] / wall[0], sweep[1] / sweep[0]);
+  std::fflush(stdout);
+}
+
 int main(int argc, char** argv) {
   const std::filesystem::path dir = argc > 1 ? argv[1] : "/tmp/sprung_doe_bench";
   const std::size_t household_runs = argc > 2 ? std::strtoul(argv[2], nullptr, 10) : 2000;
   const std::string mode = argc > 3 ? argv[3] : "";
   const bool micro = mode.empty();
+  if (mode == "gap-ratio") {
+    GapRatio(dir, household_runs);
+    return 0;
+  }
   if (household_runs > 0)
     HouseholdSweep(dir, household_runs, mode == "gap", mode == "build-only",
                    mode == "default-only" || mode == "gap");

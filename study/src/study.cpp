@@ -54,6 +54,9 @@ CaseStudy::CaseStudy(const std::filesystem::path& case_path, bool with_gap)
   case_name_ = model->name();
   options_.integrator = solver.integrator;
   if (with_gap) meshes_ = LoadCaseMeshes(base_);
+  if (meshes_)
+    gap_context_ = std::make_shared<const geometry::GapContext>(meshes_->pump, meshes_->shell,
+                                                                /*shell_side=*/false);
   baseline_ = Run({}, options_);
   if (!baseline_.ok)
     throw InputError(base_.path().string() + ": the base case itself fails to simulate: " +
@@ -94,12 +97,13 @@ SimulationResult CaseStudy::RunModel(const Model& model, const SimulationOptions
   if (r.ok) {
     geometry::GapOptions go;
     go.shell_side = false;  // the pump side gives the minimum gap and the per-part gaps
-    // Study accuracy: 0.01 mm near the global minimum, 0.1 mm elsewhere (both
-    // never optimistic); the global minimum itself is exact.
+    // Study accuracy (never optimistic): 0.01 mm for every vertex within 3 mm
+    // of the global minimum and at every part minimum, the global minimum
+    // exact; the other vertices only certified above those (study mode).
     go.tolerance_m = 1e-5;
-    go.far_tolerance_m = 1e-4;
+    go.all_vertices = false;
     const geometry::GapResult gap =
-        geometry::ComputeGap(meshes_->pump, meshes_->shell, geometry::ToGeometryPoses(r.poses), go);
+        geometry::ComputeGap(*gap_context_, geometry::ToGeometryPoses(r.poses), go);
     for (auto& resp : GapResponses(*meshes_, gap)) r.responses.push_back(std::move(resp));
   }
   if (!options.record_poses) r.poses.clear();

@@ -37,7 +37,7 @@ void ApplyKeyValue(CaseFile& file, const KeyValue& kv);
 class CaseStudy {
  public:
   /// Loads the base case (file or folder). `with_gap`: compute the gap
-  /// responses when the case has meshes (about 1 s per run for 20k triangles).
+  /// responses when the case has meshes (about 15 ms per run for 20k triangles).
   explicit CaseStudy(const std::filesystem::path& case_path, bool with_gap = true);
 
   const CaseFile& base() const { return base_; }
@@ -76,6 +76,8 @@ class CaseStudy {
   SimulationResult baseline_;
   SimulationOptions options_;
   std::optional<CaseMeshes> meshes_;
+  /// Built once from meshes_, shared read-only by every run (they pass only their poses).
+  std::shared_ptr<const geometry::GapContext> gap_context_;
 };
 
 }  // namespace sprung::study
