@@ -1,11 +1,13 @@
 // bench_gap: envelope + minimum gap for one start/stop event on the
 // household meshes. Plain program that prints its figures.
 //
-//   bench_gap [poses=8000] [threads=1] [quick|household|household-gap|full]
+//   bench_gap [poses=8000] [threads=1] [quick|household|household-gap|household-study|study-scaling|full]
 //
 // "quick" stops after the fast-path gap timings; "household" only runs the
 // simulated household event (cases/household-r600a, its meshes and poses),
-// "household-gap" only its fast-path gap timings;
+// "household-gap" only its fast-path gap timings, "household-study" only the
+// study mode (40 repeats, for a profiler), "study-scaling" only the study
+// mode on the synthetic event for 16.9k/65k-triangle pumps and 8000/32000 poses;
 // otherwise the household event is run last.
 //
 // Prints: mesh sizes, gap (fast path) time on the requested thread count,
@@ -57,6 +59,29 @@ Meshes Make(double res_m, int n_az) {
   sp.n_lower = n_az / 4;
   sp.n_upper = n_az / 4;
   return {sg::GeneratePumpUnit(pp), sg::GenerateShell(sp)};
+}
+
+// The gap as a study runs it (pump side, study mode, one context built
+// before): prints the context time and the best of three runs (CPU).
+void StudyMode(const sg::TriMesh& pump, const sg::TriMesh& shell, const std::vector<sg::Pose>& poses,
+               const char* indent) {
+  double c0 = CpuSeconds();
+  const sg::GapContext ctx(pump, shell, /*shell_side=*/false);
+  const double c_ctx = CpuSeconds() - c0;
+  sg::GapOptions o;
+  o.shell_side = false;
+  o.tolerance_m = 1e-5;
+  o.all_vertices = false;
+  double best = 1e9;
+  sg::GapResult r;
+  for (int rep = 0; rep < 3; ++rep) {
+    c0 = CpuSeconds();
+    r = sg::ComputeGap(ctx, poses, o);
+    best = std::min(best, CpuSeconds() - c0);
+  }
+  std::printf("%sstudy mode (pump side, context %.3f s CPU once): %.4f s CPU per event, %lld queries, "
+              "min gap %.4f mm\n",
+              indent, c_ctx, best, r.distance_queries, r.min_gap_m * 1e3);
 }
 
 // The household event itself: simulate cases/household-r600a (recording the
@@ -214,6 +239,20 @@ int main(int argc, char** argv) {
     return 0;
   }
   const auto poses = sg::SyntheticEventPoses(n_poses, 1.0, 3e-3, 3e-3, 2026);
+  if (argc > 3 && std::string(argv[3]) == "study-scaling") {
+    // Only the study-mode scaling (mesh size at n_poses, then pose count).
+    for (auto [res, naz] : {std::pair{0.004, 144}, std::pair{0.002, 288}}) {
+      const Meshes mm = Make(res, naz);
+      std::printf("pump %zu tri, shell %zu tri, %d poses:\n", mm.pump.faces.size(), mm.shell.faces.size(), n_poses);
+      StudyMode(mm.pump, mm.shell, poses, "  ");
+    }
+    const Meshes mm = Make(0.004, 144);
+    for (int n : {8000, 32000}) {
+      std::printf("%d poses:\n", n);
+      StudyMode(mm.pump, mm.shell, sg::SyntheticEventPoses(n, 1.0, 3e-3, 3e-3, 2026), "  ");
+    }
+    return 0;
+  }
   std::printf("bench_gap: %d poses (synthetic event, 3 mm / 3 mrad), %d thread(s)\n", n_poses, threads);
 
   const Meshes m = Make(0.004, 144);
@@ -322,6 +361,7 @@ int main(int argc, char** argv) {
                 mm.pump.faces.size(), mm.shell.faces.size(), w, c, r.distance_queries,
                 r.min_gap_m * 1e3, Seconds(t0), CpuSeconds() - c1);
     (void)rp;
+    StudyMode(mm.pump, mm.shell, poses, "    ");
   }
   std::printf("scaling with pose count (pump %zu tri, shell %zu tri):\n", m.pump.faces.size(), m.shell.faces.size());
   for (int n : {2000, 8000, 32000}) {
@@ -333,6 +373,7 @@ int main(int argc, char** argv) {
     sg::GapResult r = sg::ComputeGap(m.pump, m.shell, p, o);
     std::printf("  %6d poses: %.3f s wall / %.3f s CPU, %lld queries, min gap %.4f mm\n", n, Seconds(t0),
                 CpuSeconds() - c0, r.distance_queries, r.min_gap_m * 1e3);
+    StudyMode(m.pump, m.shell, p, "    ");
   }
   HouseholdEvent();
   return 0;

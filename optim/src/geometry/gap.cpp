@@ -100,6 +100,20 @@ double MatrixNormBound(const Eigen::Matrix3d& m) {
   return std::min(fro, std::sqrt(n1 * ninf));
 }
 
+// max_k ||M_k||_2 over a set of matrices, bounded by min(max_k ||M_k||_F,
+// max_k sqrt(||M_k||_1 ||M_k||_inf)) (each >= every ||M_k||_2): the same two
+// bounds as MatrixNormBound, without a square root per matrix (the pose
+// tree's build cost is this loop).
+struct MaxNormBound {
+  double fro2 = 0.0, nn = 0.0;
+  void Add(const Eigen::Matrix3d& m) {
+    fro2 = std::max(fro2, m.squaredNorm());
+    const Eigen::Matrix3d a = m.cwiseAbs();
+    nn = std::max(nn, a.colwise().sum().maxCoeff() * a.rowwise().sum().maxCoeff());
+  }
+  double Value() const { return std::sqrt(std::min(fro2, nn)); }
+};
+
 // Point motion p_k = R_k (x - c) + T_k.
 struct Motion {
   std::vector<Eigen::Matrix3d> rot;
@@ -133,6 +147,7 @@ struct PoseNode {
 class PoseTree {
  public:
   explicit PoseTree(const Motion& m) : m_(m) {
+    nodes_.reserve(m.rot.size());
     if (!m.rot.empty()) Build(0, static_cast<int>(m.rot.size()) - 1);
   }
   const std::vector<PoseNode>& nodes() const { return nodes_; }
@@ -142,32 +157,9 @@ class PoseTree {
     const int id = static_cast<int>(nodes_.size());
     nodes_.push_back({lo, hi, lo + (hi - lo) / 2, 0.0, 0.0});
     const int ref = nodes_[id].ref;
-    double a = 0.0, b = 0.0;
-    for (int k = lo; k <= hi; ++k) {
-      a = std::max(a, (m_.trans[k] - m_.trans[ref]).norm());
-      b = std::max(b, MatrixNormBound(m_.rot[k] - m_.rot[ref]));
-    }
-    // Safety factor for rounding in the bound itself.
-    nodes_[id].a = a * (1.0 + 1e-12) + 1e-15;
-    nodes_[id].b = b * (1.0 + 1e-12);
-    {
-      PoseNode& n = nodes_[id];
-      for (int k = lo; k <= hi; ++k) {
-        Eigen::Matrix<double, 12, 1> w;
-        w.head<3>() = m_.trans[k] - m_.trans[ref];
-        for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < 3; ++j) w[3 + 3 * i + j] = m_.rot[k](i, j) - m_.rot[ref](i, j);
-        n.w_lo = n.w_lo.cwiseMin(w);
-        n.w_hi = n.w_hi.cwiseMax(w);
-      }
-      // Rounding margin: the products below are evaluated in floating point.
-      const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
-      n.w_lo.array() -= pad;
-      n.w_hi.array() += pad;
-    }
+    PoseNode& n = nodes_[id];
     {
       // Quadratic through the end poses and the reference pose.
-      PoseNode& n = nodes_[id];
       n.s_lo = lo - ref;
       n.s_hi = hi - ref;
       const Eigen::Vector3d dt_lo = m_.trans[lo] - m_.trans[ref], dt_hi = m_.trans[hi] - m_.trans[ref];
@@ -185,15 +177,35 @@ class PoseTree {
         n.t1 = dt_lo / n.s_lo;
         n.r1 = dr_lo / n.s_lo;
       }
-      double et = 0.0, er = 0.0;
-      for (int k = lo; k <= hi; ++k) {
-        const double sk = k - ref, s2 = sk * sk;
-        et = std::max(et, (m_.trans[k] - m_.trans[ref] - sk * n.t1 - s2 * n.t2).norm());
-        er = std::max(er, MatrixNormBound(m_.rot[k] - m_.rot[ref] - sk * n.r1 - s2 * n.r2));
-      }
-      n.eps_t = et * (1.0 + 1e-12) + 1e-15;
-      n.eps_r = er * (1.0 + 1e-12) + 1e-15;
     }
+    // One pass over the node's poses: displacement bounds, box of the pose
+    // differences, residuals of the quadratic model.
+    double a2 = 0.0, et2 = 0.0;
+    MaxNormBound b, er;
+    for (int k = lo; k <= hi; ++k) {
+      const Eigen::Vector3d dt = m_.trans[k] - m_.trans[ref];
+      const Eigen::Matrix3d dr = m_.rot[k] - m_.rot[ref];
+      a2 = std::max(a2, dt.squaredNorm());
+      b.Add(dr);
+      Eigen::Matrix<double, 12, 1> w;
+      w.head<3>() = dt;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) w[3 + 3 * r + c] = dr(r, c);
+      n.w_lo = n.w_lo.cwiseMin(w);
+      n.w_hi = n.w_hi.cwiseMax(w);
+      const double sk = k - ref, s2 = sk * sk;
+      et2 = std::max(et2, (dt - sk * n.t1 - s2 * n.t2).squaredNorm());
+      er.Add(dr - sk * n.r1 - s2 * n.r2);
+    }
+    // Safety factors for rounding in the bounds themselves.
+    n.a = std::sqrt(a2) * (1.0 + 1e-12) + 1e-15;
+    n.b = b.Value() * (1.0 + 1e-12);
+    n.eps_t = std::sqrt(et2) * (1.0 + 1e-12) + 1e-15;
+    n.eps_r = er.Value() * (1.0 + 1e-12) + 1e-15;
+    // Rounding margin: the products below are evaluated in floating point.
+    const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
+    n.w_lo.array() -= pad;
+    n.w_hi.array() += pad;
     if (lo <= ref - 1) {
       int l = Build(lo, ref - 1);
       nodes_[id].left = l;
@@ -543,13 +555,14 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   out.v.resize(n);
   const double tol = opt.tolerance_m;
   const PoseNode& root = tree.nodes()[0];
-  double a0 = 0.0, b0 = 0.0;
+  double a0 = 0.0;
+  MaxNormBound b0_bound;
   for (std::size_t k = 0; k < m.rot.size(); ++k) {
-    a0 = std::max(a0, (m.trans[k] - m.centre).norm());
-    b0 = std::max(b0, MatrixNormBound(m.rot[k] - Eigen::Matrix3d::Identity()));
+    a0 = std::max(a0, (m.trans[k] - m.centre).squaredNorm());
+    b0_bound.Add(m.rot[k] - Eigen::Matrix3d::Identity());
   }
-  a0 = a0 * (1.0 + 1e-12) + 1e-15;
-  b0 *= 1.0 + 1e-12;
+  a0 = std::sqrt(a0) * (1.0 + 1e-12) + 1e-15;
+  const double b0 = b0_bound.Value() * (1.0 + 1e-12);
   std::vector<std::pair<double, int>> order(n);
   for (std::size_t i = 0; i < n; ++i) {
     const double r = (pts[i] - m.centre).norm();
