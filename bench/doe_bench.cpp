@@ -267,6 +267,19 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
                     sweep[with_gap], 1e3 * sweep[with_gap] / runs, rs.ok);
     }
   }
+  {
+    // Where the setup of the gap goes: the case's meshes (read, checked:
+    // closed, oriented, self-intersections, pump inside the shell) and the
+    // gap context.
+    const sprung::CaseFile file = sprung::CaseFile::Load(case_dir / "case.toml");
+    const double c0 = CpuSeconds();
+    const auto meshes = sprung::study::LoadCaseMeshes(file);
+    const double c1 = CpuSeconds();
+    const sprung::geometry::GapContext ctx(meshes->pump, meshes->shell, /*shell_side=*/false);
+    const double c2 = CpuSeconds();
+    std::printf("  setup of the gap: meshes read and checked %.3f s CPU, gap context %.3f s CPU\n", c1 - c0,
+                c2 - c1);
+  }
   std::printf("  gap / no-gap: %.2fx with setup (%.2fx wall), %.2fx sweep alone (target <= 2)\n",
               total[1] / total[0], wall[1] / wall[0], sweep[1] / sweep[0]);
   std::fflush(stdout);

@@ -297,7 +297,8 @@ double QuadraticMin(double s_lo, double s_hi, double b, double c) {
 VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction& g,
                         const Eigen::Vector3d& x, double tol, int* face_hint = nullptr,
                         double stop_above = kInf, int seed_pose = -1,
-                        const double* known_root = nullptr) {
+                        const double* known_root = nullptr,
+                        const std::vector<FaceDistance>* pre_near = nullptr, double pre_radius = 0.0) {
   const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
   const auto& nodes = tree.nodes();
@@ -338,7 +339,15 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   const double beyond = (list_radius - rho_root) * (1.0 - 1e-12) - 1e-15;
   list_radius = list_radius * (1.0 + 1e-12) + 1e-12;
   if (certified) {
-    g.dist->FacesWithin(p_root, list_radius, &near);
+    // `pre_near` (optional): every face within pre_radius of p_root, which
+    // the caller has already collected.
+    if (pre_near && list_radius <= pre_radius) {
+      near.clear();
+      for (const FaceDistance& f : *pre_near)
+        if (f.distance < list_radius) near.push_back(f);
+    } else {
+      g.dist->FacesWithin(p_root, list_radius, &near);
+    }
     std::sort(near.begin(), near.end(), [](const FaceDistance& a, const FaceDistance& b) {
       return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
     });
@@ -573,6 +582,7 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   double g_up = g_up_other;
   auto threshold = [&](int p) { return std::max(part_up[p] - tol, g_up + opt.far_band_m); };
   int seed = -1;
+  std::vector<FaceDistance> near;
   for (const auto& [lb0, i] : order) {
     const int p = set.part[i];
     VertexResult& v = out.v[i];
@@ -585,10 +595,43 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
     const Eigen::Vector3d& x = pts[i];
     const double r = (x - m.centre).norm();
     int face_hint = set.f0[i];
-    const double g_root = g.Exact(m.Apply(root.ref, x), &face_hint);
+    const Eigen::Vector3d p_root = m.Apply(root.ref, x);
+    const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
+    const double rho0 = (a0 + b0 * r) * (1.0 + 1e-12) + 1e-15;
+    double g_root;
+    bool have_near = false;
+    double near_radius = 0.0;
+    if (set.g0[i] > rho0) {
+      // The vertex never crosses the surface (gap >= g0 - rho0 > 0 at every
+      // pose): its gap is the unsigned distance. One hierarchy traversal
+      // collects the faces the walk needs, every face within
+      // near_radius = min(g0 + |p_root - x| + 2 rho_root, T + rho_root) of
+      // p_root; the nearest one (the gap at p_root, <= g0 + |p_root - x|) is
+      // among them unless it is beyond T + rho_root.
+      const double delta = (p_root - x).norm() * (1.0 + 1e-12) + 1e-15;
+      near_radius = std::min(set.g0[i] + delta + 2.0 * rho_root, threshold(p) + 1e-9 + rho_root);
+      near_radius = near_radius * (1.0 + 1e-12) + 1e-12;
+      g.dist->FacesWithin(p_root, near_radius, &near);
+      std::sort(near.begin(), near.end(), [](const FaceDistance& a, const FaceDistance& b) {
+        return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
+      });
+      if (near.empty()) {
+        // Every face is >= near_radius from p_root: >= T at every pose.
+        v.lower = std::max(lb0, (near_radius - rho_root) * (1.0 - 1e-12) - 1e-15);
+        v.best = kInf;
+        v.pose = -1;
+        v.queries = 1;
+        continue;
+      }
+      g_root = near.front().distance;
+      face_hint = near.front().face;
+      have_near = true;
+    } else {
+      g_root = g.Exact(p_root, &face_hint);
+    }
     part_up[p] = std::min(part_up[p], g_root);
     g_up = std::min(g_up, g_root);
-    const double lb = g_root - (root.a + root.b * r) * (1.0 + 1e-12) - 1e-15;
+    const double lb = g_root - rho_root;
     if (lb >= threshold(p)) {
       v.lower = std::max(lb, lb0);
       v.best = g_root;
@@ -596,7 +639,8 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
       v.queries = 1;
       continue;
     }
-    v = FastVertex(m, tree, g, x, tol, &face_hint, threshold(p), seed, &g_root);
+    v = FastVertex(m, tree, g, x, tol, &face_hint, threshold(p), seed, &g_root, have_near ? &near : nullptr,
+                   near_radius);
     if (v.pose >= 0) seed = v.pose;
     part_up[p] = std::min(part_up[p], v.best);
     g_up = std::min(g_up, v.best);
