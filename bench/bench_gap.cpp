@@ -64,7 +64,7 @@ Meshes Make(double res_m, int n_az) {
 // The gap as a study runs it (pump side, study mode, one context built
 // before): prints the context time and the best of three runs (CPU).
 void StudyMode(const sg::TriMesh& pump, const sg::TriMesh& shell, const std::vector<sg::Pose>& poses,
-               const char* indent) {
+               const char* indent, int repeats = 3) {
   double c0 = CpuSeconds();
   const sg::GapContext ctx(pump, shell, /*shell_side=*/false);
   const double c_ctx = CpuSeconds() - c0;
@@ -74,14 +74,15 @@ void StudyMode(const sg::TriMesh& pump, const sg::TriMesh& shell, const std::vec
   o.all_vertices = false;
   double best = 1e9;
   sg::GapResult r;
-  for (int rep = 0; rep < 3; ++rep) {
+  for (int rep = 0; rep < repeats; ++rep) {
     c0 = CpuSeconds();
     r = sg::ComputeGap(ctx, poses, o);
     best = std::min(best, CpuSeconds() - c0);
   }
-  std::printf("%sstudy mode (pump side, context %.3f s CPU once): %.4f s CPU per event, %lld queries, "
-              "min gap %.4f mm\n",
-              indent, c_ctx, best, r.distance_queries, r.min_gap_m * 1e3);
+  std::printf("%sgap, study mode (pump side, 0.01 mm within 3 mm of the minimum and at each part minimum; "
+              "context %.3f s CPU, built once per study): %.4f s CPU per event (best of %d), %lld queries, "
+              "min gap %.4f mm at t = %.4f s\n",
+              indent, c_ctx, best, repeats, r.distance_queries, r.min_gap_m * 1e3, r.min_time_s);
 }
 
 // The household event itself: simulate cases/household-r600a (recording the
@@ -134,43 +135,9 @@ void HouseholdEvent(bool gap_only = false, bool study_only = false) {
                 "%.3f s wall, %.3f s CPU, %lld queries, min gap %.4f mm\n",
                 Seconds(t0), CpuSeconds() - c0, r.distance_queries, r.min_gap_m * 1e3);
   }
-  {
-    // The same with a prebuilt context (built once per study) and the study
-    // mode (GapOptions::all_vertices = false): what CaseStudy::RunModel does.
-    double c0 = CpuSeconds();
-    const sg::GapContext ctx(pump, shell, /*shell_side=*/false);
-    std::printf("  gap context (built once per study): %.3f s CPU\n", CpuSeconds() - c0);
-    sg::GapOptions o;
-    o.shell_side = false;
-    o.tolerance_m = 1e-5;
-    o.all_vertices = false;
-    double best_c = 1e9;
-    sg::GapResult r;
-    for (int rep = 0; rep < (study_only ? 40 : 5); ++rep) {
-      c0 = CpuSeconds();
-      r = sg::ComputeGap(ctx, poses, o);
-      best_c = std::min(best_c, CpuSeconds() - c0);
-    }
-    int resolved = 0;
-    for (std::size_t i = 0; i < r.pump.pose.size(); ++i) resolved += r.pump.pose[i] >= 0 && r.pump.min_gap_m[i] > -1.0 && r.pump.min_gap_m[i] < 1e-2;
-    if (std::getenv("GAP_DIAG")) {
-      sg::GapOptions a;
-      a.shell_side = false;
-      a.tolerance_m = 1e-5;
-      const sg::GapResult full = sg::ComputeGap(ctx, poses, a);
-      int band = 0, band3 = 0, band5 = 0;
-      for (double g : full.pump.min_gap_m) {
-        band += g <= full.min_gap_m + 3e-3;
-        band3 += g <= full.min_gap_m + 4e-3;
-        band5 += g <= full.min_gap_m + 5e-3;
-      }
-      std::printf("  DIAG vertices within 3 / 4 / 5 mm of the minimum: %d / %d / %d\n", band, band3, band5);
-    }
-    std::printf("  gap, study mode with context (pump side, 0.01 mm within 3 mm of the minimum and at each part "
-                "minimum): %.4f s CPU (best of 5), %lld queries, %d of %zu vertices resolved, min gap %.4f mm "
-                "at t = %.4f s\n",
-                best_c, r.distance_queries, resolved, pump.vertices.size(), r.min_gap_m * 1e3, r.min_time_s);
-  }
+  // The same with a prebuilt context (built once per study) and the study
+  // mode (GapOptions::all_vertices = false): what CaseStudy::RunModel does.
+  StudyMode(pump, shell, poses, "  ", study_only ? 40 : 5);
   if (study_only) return;
   {
     // Fast envelope (per-vertex extrusion), without and with the 3 mm margin,
