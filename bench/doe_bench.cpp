@@ -277,8 +277,15 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
     const double c1 = CpuSeconds();
     const sprung::geometry::GapContext ctx(meshes->pump, meshes->shell, /*shell_side=*/false);
     const double c2 = CpuSeconds();
-    std::printf("  setup of the gap: meshes read and checked %.3f s CPU, gap context %.3f s CPU\n", c1 - c0,
-                c2 - c1);
+    const double c3 = CpuSeconds();
+    sprung::geometry::RequireValid(meshes->pump, "pump", /*allow_component_overlap=*/true);
+    sprung::geometry::RequireValid(meshes->shell, "shell");
+    const double c4 = CpuSeconds();
+    sprung::geometry::RequirePumpInsideShell(meshes->pump, "pump", meshes->shell, "shell");
+    const double c5 = CpuSeconds();
+    std::printf("  setup of the gap: meshes read and checked %.3f s CPU (of which, measured again: validity "
+                "checks %.3f s, pump inside the shell %.3f s), gap context %.3f s CPU\n",
+                c1 - c0, c4 - c3, c5 - c4, c2 - c1);
   }
   std::printf("  gap / no-gap: %.2fx with setup (%.2fx wall), %.2fx sweep alone (target <= 2)\n",
               total[1] / total[0], wall[1] / wall[0], sweep[1] / sweep[0]);
