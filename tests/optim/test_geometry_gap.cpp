@@ -173,6 +173,14 @@ TEST(GeometryGap, PenetrationGivesNegativeGap) {
     EXPECT_NEAR(r.min_gap_m, -0.002, 1e-12);
     EXPECT_EQ(r.min_pose, 100);
   }
+  // Study mode: vertices that cross the surface take the signed path.
+  sg::GapOptions sopt;
+  sopt.all_vertices = false;
+  sopt.shell_side = false;
+  const sg::GapResult s = sg::ComputeGap(pump, shell, poses, sopt);
+  EXPECT_TRUE(s.penetration);
+  EXPECT_NEAR(s.min_gap_m, -0.002, 1e-12);
+  EXPECT_EQ(s.min_pose, 100);
 }
 
 TEST(GeometryGap, FastPathMatchesBruteForceOnHouseholdMeshes) {
