@@ -505,6 +505,46 @@ void ForChunks(std::size_t n, std::size_t chunk, const F& f) {
                     [&](std::size_t c) { f(c * chunk, std::min(n, (c + 1) * chunk)); });
 }
 
+// Displacement from the reference configuration (identity pose):
+// |p_k(x) - x| = |(R_k - I)(x - c) + (T_k - c)| <= a + b |x - c| for every
+// pose k (a = max_k |T_k - c|, b = max_k ||R_k - I||_2 bound).
+struct ReferenceBound {
+  double a = 0.0, b = 0.0;
+  explicit ReferenceBound(const Motion& m) {
+    MaxNormBound nb;
+    for (std::size_t k = 0; k < m.rot.size(); ++k) {
+      a = std::max(a, (m.trans[k] - m.centre).squaredNorm());
+      nb.Add(m.rot[k] - Eigen::Matrix3d::Identity());
+    }
+    a = std::sqrt(a) * (1.0 + 1e-12) + 1e-15;
+    b = nb.Value() * (1.0 + 1e-12);
+  }
+  double At(double r) const { return (a + b * r) * (1.0 + 1e-12) + 1e-15; }
+};
+
+// Root step of a vertex x whose reference gap g0 exceeds its displacement
+// bound rho0 (it never crosses the surface, so its gap is the unsigned
+// distance): one hierarchy traversal collects every face within
+// radius = min(g0 + |p_root - x| + 2 rho_root, stop_above + rho_root) of
+// p_root, sorted. The nearest face (distance <= g0 + |p_root - x|) is among
+// them unless it is beyond stop_above + rho_root; `near` empty means every
+// face is >= radius from p_root, i.e. >= radius - rho_root at every pose.
+// Returns the exact gap at p_root (or radius when `near` is empty).
+double RootTraversal(const GapFunction& g, const Eigen::Vector3d& x, const Eigen::Vector3d& p_root,
+                     double g0, double rho_root, double stop_above, std::vector<FaceDistance>* near,
+                     double* radius) {
+  const double delta = (p_root - x).norm() * (1.0 + 1e-12) + 1e-15;
+  double r = g0 + delta + 2.0 * rho_root;
+  if (stop_above < kInf) r = std::min(r, stop_above + 1e-9 + rho_root);
+  r = r * (1.0 + 1e-12) + 1e-12;
+  *radius = r;
+  g.dist->FacesWithin(p_root, r, near);
+  std::sort(near->begin(), near->end(), [](const FaceDistance& a, const FaceDistance& b) {
+    return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
+  });
+  return near->empty() ? r : near->front().distance;
+}
+
 // Re-runs FastVertex with tolerance `tol` for the vertices with lower < limit.
 void RefineSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
                 const std::vector<Eigen::Vector3d>& pts, double limit, double tol, SideResult* side) {
@@ -522,17 +562,34 @@ void RefineSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
 }
 
 SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
-                   const std::vector<Eigen::Vector3d>& pts, const GapOptions& opt) {
+                   const gap_detail::VertexSet& set, const GapOptions& opt) {
+  const std::vector<Eigen::Vector3d>& pts = set.pts;
   SideResult out;
   out.v.resize(pts.size());
+  const ReferenceBound ref(m);
+  const PoseNode& root = tree.nodes()[0];
   ForChunks(pts.size(), kChunk, [&](std::size_t begin, std::size_t end) {
     int face_hint = -1, seed = -1;
+    std::vector<FaceDistance> near;
     for (std::size_t i = begin; i < end; ++i) {
+      const Eigen::Vector3d& x = pts[i];
       if (!opt.fast) {
-        out.v[i] = BruteVertex(m, g, pts[i]);
+        out.v[i] = BruteVertex(m, g, x);
         continue;
       }
-      out.v[i] = FastVertex(m, tree, g, pts[i], opt.tolerance_m, &face_hint, kInf, seed);
+      const double r = (x - m.centre).norm();
+      if (set.g0[i] > ref.At(r)) {
+        // One traversal for the root value and the walk's face list.
+        const Eigen::Vector3d p_root = m.Apply(root.ref, x);
+        const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
+        double radius = 0.0;
+        const double g_root = RootTraversal(g, x, p_root, set.g0[i], rho_root, kInf, &near, &radius);
+        SPRUNG_ASSERT(!near.empty());  // the nearest face is within radius
+        face_hint = near.front().face;
+        out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed, &g_root, &near, radius);
+      } else {
+        out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed);
+      }
       seed = out.v[i].pose;
     }
   });
@@ -564,18 +621,10 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   out.v.resize(n);
   const double tol = opt.tolerance_m;
   const PoseNode& root = tree.nodes()[0];
-  double a0 = 0.0;
-  MaxNormBound b0_bound;
-  for (std::size_t k = 0; k < m.rot.size(); ++k) {
-    a0 = std::max(a0, (m.trans[k] - m.centre).squaredNorm());
-    b0_bound.Add(m.rot[k] - Eigen::Matrix3d::Identity());
-  }
-  a0 = std::sqrt(a0) * (1.0 + 1e-12) + 1e-15;
-  const double b0 = b0_bound.Value() * (1.0 + 1e-12);
+  const ReferenceBound ref(m);
   std::vector<std::pair<double, int>> order(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const double r = (pts[i] - m.centre).norm();
-    order[i] = {set.g0[i] - (a0 + b0 * r) * (1.0 + 1e-12) - 1e-15, static_cast<int>(i)};
+    order[i] = {set.g0[i] - ref.At((pts[i] - m.centre).norm()), static_cast<int>(i)};
   }
   std::sort(order.begin(), order.end());
   std::vector<double> part_up(set.parts, kInf);
@@ -597,24 +646,13 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
     int face_hint = set.f0[i];
     const Eigen::Vector3d p_root = m.Apply(root.ref, x);
     const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
-    const double rho0 = (a0 + b0 * r) * (1.0 + 1e-12) + 1e-15;
     double g_root;
     bool have_near = false;
     double near_radius = 0.0;
-    if (set.g0[i] > rho0) {
-      // The vertex never crosses the surface (gap >= g0 - rho0 > 0 at every
-      // pose): its gap is the unsigned distance. One hierarchy traversal
-      // collects the faces the walk needs, every face within
-      // near_radius = min(g0 + |p_root - x| + 2 rho_root, T + rho_root) of
-      // p_root; the nearest one (the gap at p_root, <= g0 + |p_root - x|) is
-      // among them unless it is beyond T + rho_root.
-      const double delta = (p_root - x).norm() * (1.0 + 1e-12) + 1e-15;
-      near_radius = std::min(set.g0[i] + delta + 2.0 * rho_root, threshold(p) + 1e-9 + rho_root);
-      near_radius = near_radius * (1.0 + 1e-12) + 1e-12;
-      g.dist->FacesWithin(p_root, near_radius, &near);
-      std::sort(near.begin(), near.end(), [](const FaceDistance& a, const FaceDistance& b) {
-        return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
-      });
+    if (set.g0[i] > ref.At(r)) {
+      // Never crosses the surface: one traversal (RootTraversal) for the
+      // root value and the walk's face list.
+      g_root = RootTraversal(g, x, p_root, set.g0[i], rho_root, threshold(p), &near, &near_radius);
       if (near.empty()) {
         // Every face is >= near_radius from p_root: >= T at every pose.
         v.lower = std::max(lb0, (near_radius - rho_root) * (1.0 - 1e-12) - 1e-15);
@@ -623,7 +661,6 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
         v.queries = 1;
         continue;
       }
-      g_root = near.front().distance;
       face_hint = near.front().face;
       have_near = true;
     } else {
@@ -882,7 +919,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   GapOptions first = options;
   if (two_tier) first.tolerance_m = options.far_tolerance_m;
   SideResult ps = study ? RunSideStudy(pm, ptree, pump_gap, ctx.pump_set, options, kInf)
-                        : RunSide(pm, ptree, pump_gap, pump.vertices, first);
+                        : RunSide(pm, ptree, pump_gap, ctx.pump_set, first);
   // Shell side: q_k = R_k^T (v - t_k), centre = shell centroid (S).
   Motion sm;
   SideResult ss;
@@ -901,7 +938,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
       for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
       ss = RunSideStudy(sm, *stree, shell_gap, *ctx.shell_set, options, g_up);
     } else {
-      ss = RunSide(sm, *stree, shell_gap, shell.vertices, first);
+      ss = RunSide(sm, *stree, shell_gap, *ctx.shell_set, first);
     }
   }
   if (two_tier) {
