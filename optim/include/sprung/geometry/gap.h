@@ -56,7 +56,8 @@ struct GapOptions {
   /// the whole mesh when unlabelled). Every other vertex is discarded by a
   /// cheap bound and gets a certified lower bound instead (reported <= exact,
   /// and reported >= min(exact - tolerance_m, T) with T >= global min +
-  /// far_band_m and T >= its part's minimum - tolerance_m; its pose is -1).
+  /// far_band_m and T >= its part's minimum - tolerance_m; its pose is that of
+  /// its best exact evaluation, -1 if none).
   /// So: never optimistic, within tolerance_m for every vertex within
   /// far_band_m of the minimum, every part minimum within tolerance_m, the
   /// global minimum exact. far_tolerance_m is not used in this mode.
