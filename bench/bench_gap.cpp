@@ -1,11 +1,13 @@
 // bench_gap: envelope + minimum gap for one start/stop event on the
 // household meshes. Plain program that prints its figures.
 //
-//   bench_gap [poses=8000] [threads=1] [quick|household|household-gap|full]
+//   bench_gap [poses=8000] [threads=1] [quick|household|household-gap|household-study|study-scaling|full]
 //
 // "quick" stops after the fast-path gap timings; "household" only runs the
 // simulated household event (cases/household-r600a, its meshes and poses),
-// "household-gap" only its fast-path gap timings;
+// "household-gap" only its fast-path gap timings, "household-study" only the
+// study mode (40 repeats, for a profiler), "study-scaling" only the study
+// mode on the synthetic event for 16.9k/65k-triangle pumps and 8000/32000 poses;
 // otherwise the household event is run last.
 //
 // Prints: mesh sizes, gap (fast path) time on the requested thread count,
@@ -17,6 +19,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -58,10 +61,34 @@ Meshes Make(double res_m, int n_az) {
   return {sg::GeneratePumpUnit(pp), sg::GenerateShell(sp)};
 }
 
+// The gap as a study runs it (pump side, study mode, one context built
+// before): prints the context time and the best of three runs (CPU).
+void StudyMode(const sg::TriMesh& pump, const sg::TriMesh& shell, const std::vector<sg::Pose>& poses,
+               const char* indent, int repeats = 3) {
+  double c0 = CpuSeconds();
+  const sg::GapContext ctx(pump, shell, /*shell_side=*/false);
+  const double c_ctx = CpuSeconds() - c0;
+  sg::GapOptions o;
+  o.shell_side = false;
+  o.tolerance_m = 1e-5;
+  o.all_vertices = false;
+  double best = 1e9;
+  sg::GapResult r;
+  for (int rep = 0; rep < repeats; ++rep) {
+    c0 = CpuSeconds();
+    r = sg::ComputeGap(ctx, poses, o);
+    best = std::min(best, CpuSeconds() - c0);
+  }
+  std::printf("%sgap, study mode (pump side, 0.01 mm within 3 mm of the minimum and at each part minimum; "
+              "context %.3f s CPU, built once per study): %.4f s CPU per event (best of %d), %lld queries, "
+              "min gap %.4f mm at t = %.4f s\n",
+              indent, c_ctx, best, repeats, r.distance_queries, r.min_gap_m * 1e3, r.min_time_s);
+}
+
 // The household event itself: simulate cases/household-r600a (recording the
 // poses) and compute the gap and the envelopes as `sprung gap` does, on the
 // case's own meshes.
-void HouseholdEvent(bool gap_only = false) {
+void HouseholdEvent(bool gap_only = false, bool study_only = false) {
   const std::filesystem::path dir = std::filesystem::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const sprung::CaseFile file = sprung::CaseFile::Load(dir / "case.toml");
   sprung::CaseSolverSettings solver;
@@ -76,6 +103,7 @@ void HouseholdEvent(bool gap_only = false) {
   std::printf("household event (cases/household-r600a, simulated): %zu poses, pump %zu tri, shell %zu tri\n",
               poses.size(), pump.faces.size(), shell.faces.size());
   for (double tol : {1e-6, 1e-5}) {
+    if (study_only) break;
     for (bool both : {true, false}) {
       sg::GapOptions o;
       o.tolerance_m = tol;
@@ -92,7 +120,7 @@ void HouseholdEvent(bool gap_only = false) {
     }
   }
   double study_c = 0.0;
-  {
+  if (!study_only) {
     // What a study run computes (CaseStudy::Run): pump side, 0.01 mm within
     // 3 mm of the minimum, 0.1 mm elsewhere, the global minimum exact.
     sg::GapOptions o;
@@ -107,6 +135,10 @@ void HouseholdEvent(bool gap_only = false) {
                 "%.3f s wall, %.3f s CPU, %lld queries, min gap %.4f mm\n",
                 Seconds(t0), CpuSeconds() - c0, r.distance_queries, r.min_gap_m * 1e3);
   }
+  // The same with a prebuilt context (built once per study) and the study
+  // mode (GapOptions::all_vertices = false): what CaseStudy::RunModel does.
+  StudyMode(pump, shell, poses, "  ", study_only ? 40 : 5);
+  if (study_only) return;
   {
     // Fast envelope (per-vertex extrusion), without and with the 3 mm margin,
     // as `sprung gap` computes them; then its containment of the sweep,
@@ -170,10 +202,24 @@ int main(int argc, char** argv) {
   const bool household = argc > 3 && std::string(argv[3]).rfind("household", 0) == 0;
   tbb::global_control ctl(tbb::global_control::max_allowed_parallelism, threads);
   if (household) {
-    HouseholdEvent(std::string(argv[3]) == "household-gap");
+    HouseholdEvent(std::string(argv[3]) == "household-gap", std::string(argv[3]) == "household-study");
     return 0;
   }
   const auto poses = sg::SyntheticEventPoses(n_poses, 1.0, 3e-3, 3e-3, 2026);
+  if (argc > 3 && std::string(argv[3]) == "study-scaling") {
+    // Only the study-mode scaling (mesh size at n_poses, then pose count).
+    for (auto [res, naz] : {std::pair{0.004, 144}, std::pair{0.002, 288}}) {
+      const Meshes mm = Make(res, naz);
+      std::printf("pump %zu tri, shell %zu tri, %d poses:\n", mm.pump.faces.size(), mm.shell.faces.size(), n_poses);
+      StudyMode(mm.pump, mm.shell, poses, "  ");
+    }
+    const Meshes mm = Make(0.004, 144);
+    for (int n : {8000, 32000}) {
+      std::printf("%d poses:\n", n);
+      StudyMode(mm.pump, mm.shell, sg::SyntheticEventPoses(n, 1.0, 3e-3, 3e-3, 2026), "  ");
+    }
+    return 0;
+  }
   std::printf("bench_gap: %d poses (synthetic event, 3 mm / 3 mrad), %d thread(s)\n", n_poses, threads);
 
   const Meshes m = Make(0.004, 144);
@@ -282,6 +328,7 @@ int main(int argc, char** argv) {
                 mm.pump.faces.size(), mm.shell.faces.size(), w, c, r.distance_queries,
                 r.min_gap_m * 1e3, Seconds(t0), CpuSeconds() - c1);
     (void)rp;
+    StudyMode(mm.pump, mm.shell, poses, "    ");
   }
   std::printf("scaling with pose count (pump %zu tri, shell %zu tri):\n", m.pump.faces.size(), m.shell.faces.size());
   for (int n : {2000, 8000, 32000}) {
@@ -293,6 +340,7 @@ int main(int argc, char** argv) {
     sg::GapResult r = sg::ComputeGap(m.pump, m.shell, p, o);
     std::printf("  %6d poses: %.3f s wall / %.3f s CPU, %lld queries, min gap %.4f mm\n", n, Seconds(t0),
                 CpuSeconds() - c0, r.distance_queries, r.min_gap_m * 1e3);
+    StudyMode(m.pump, m.shell, p, "    ");
   }
   HouseholdEvent();
   return 0;

@@ -19,6 +19,7 @@
 #include <functional>
 #include <limits>
 #include <numeric>
+#include <optional>
 
 #include <Eigen/Geometry>
 
@@ -29,6 +30,65 @@
 #include "sprung/geometry/distance.h"
 
 namespace sprung::geometry {
+namespace gap_detail {
+
+// One side's query points (pump vertices in B, or shell vertices in S), their
+// parts and their exact gap in the reference configuration (identity pose),
+// computed once per context.
+struct VertexSet {
+  std::vector<Eigen::Vector3d> pts;
+  std::vector<int> part;   // per vertex, in [0, parts)
+  int parts = 1;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // centroid of the points, m
+  std::vector<double> g0;  // gap at the identity pose, m
+  std::vector<int> f0;     // nearest face there (query hint)
+
+  // `target`: the other mesh's hierarchy; `sign`: -1 for pump vertices
+  // (positive inside the shell), +1 for shell vertices (positive outside the pump).
+  VertexSet(const TriMesh& mesh, const MeshDistance& target, double sign) : pts(mesh.vertices) {
+    const int n = static_cast<int>(pts.size());
+    part.assign(n, 0);
+    if (mesh.HasLabels()) {
+      // Part 0: unlabelled vertices; part l + 1: label l.
+      parts = static_cast<int>(mesh.label_names.size()) + 1;
+      for (int i = 0; i < n; ++i) {
+        const int l = i < static_cast<int>(mesh.vertex_labels.size()) ? mesh.vertex_labels[i] : -1;
+        part[i] = l >= 0 && l + 1 < parts ? l + 1 : 0;
+      }
+    }
+    for (const auto& v : pts) centre += v;
+    centre /= std::max(n, 1);
+    g0.resize(n);
+    f0.resize(n);
+    const std::size_t chunks = (pts.size() + 63) / 64;
+    tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+      int hint = -1;
+      for (std::size_t i = 64 * c; i < std::min(pts.size(), 64 * (c + 1)); ++i) {
+        const ClosestPoint q = target.SignedHint(pts[i], hint);
+        hint = q.face;
+        g0[i] = sign * q.distance;
+        f0[i] = q.face;
+      }
+    });
+  }
+};
+
+}  // namespace gap_detail
+
+struct GapContext::Impl {
+  TriMesh pump, shell;
+  MeshDistance shell_dist;
+  MeshDistance pump_dist;  // empty unless shell_side
+  gap_detail::VertexSet pump_set;
+  std::optional<gap_detail::VertexSet> shell_set;
+  bool shell_side = false;
+  Impl(const TriMesh& p, const TriMesh& s, bool both)
+      : pump(p), shell(s), shell_dist(s), pump_dist(both ? MeshDistance(p) : MeshDistance()),
+        pump_set(p, shell_dist, -1.0), shell_side(both) {
+    if (both) shell_set.emplace(s, pump_dist, +1.0);
+  }
+};
+
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -39,6 +99,20 @@ double MatrixNormBound(const Eigen::Matrix3d& m) {
   const double ninf = m.cwiseAbs().rowwise().sum().maxCoeff();
   return std::min(fro, std::sqrt(n1 * ninf));
 }
+
+// max_k ||M_k||_2 over a set of matrices, bounded by min(max_k ||M_k||_F,
+// max_k sqrt(||M_k||_1 ||M_k||_inf)) (each >= every ||M_k||_2): the same two
+// bounds as MatrixNormBound, without a square root per matrix (the pose
+// tree's build cost is this loop).
+struct MaxNormBound {
+  double fro2 = 0.0, nn = 0.0;
+  void Add(const Eigen::Matrix3d& m) {
+    fro2 = std::max(fro2, m.squaredNorm());
+    const Eigen::Matrix3d a = m.cwiseAbs();
+    nn = std::max(nn, a.colwise().sum().maxCoeff() * a.rowwise().sum().maxCoeff());
+  }
+  double Value() const { return std::sqrt(std::min(fro2, nn)); }
+};
 
 // Point motion p_k = R_k (x - c) + T_k.
 struct Motion {
@@ -73,6 +147,7 @@ struct PoseNode {
 class PoseTree {
  public:
   explicit PoseTree(const Motion& m) : m_(m) {
+    nodes_.reserve(m.rot.size());
     if (!m.rot.empty()) Build(0, static_cast<int>(m.rot.size()) - 1);
   }
   const std::vector<PoseNode>& nodes() const { return nodes_; }
@@ -82,32 +157,9 @@ class PoseTree {
     const int id = static_cast<int>(nodes_.size());
     nodes_.push_back({lo, hi, lo + (hi - lo) / 2, 0.0, 0.0});
     const int ref = nodes_[id].ref;
-    double a = 0.0, b = 0.0;
-    for (int k = lo; k <= hi; ++k) {
-      a = std::max(a, (m_.trans[k] - m_.trans[ref]).norm());
-      b = std::max(b, MatrixNormBound(m_.rot[k] - m_.rot[ref]));
-    }
-    // Safety factor for rounding in the bound itself.
-    nodes_[id].a = a * (1.0 + 1e-12) + 1e-15;
-    nodes_[id].b = b * (1.0 + 1e-12);
-    {
-      PoseNode& n = nodes_[id];
-      for (int k = lo; k <= hi; ++k) {
-        Eigen::Matrix<double, 12, 1> w;
-        w.head<3>() = m_.trans[k] - m_.trans[ref];
-        for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < 3; ++j) w[3 + 3 * i + j] = m_.rot[k](i, j) - m_.rot[ref](i, j);
-        n.w_lo = n.w_lo.cwiseMin(w);
-        n.w_hi = n.w_hi.cwiseMax(w);
-      }
-      // Rounding margin: the products below are evaluated in floating point.
-      const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
-      n.w_lo.array() -= pad;
-      n.w_hi.array() += pad;
-    }
+    PoseNode& n = nodes_[id];
     {
       // Quadratic through the end poses and the reference pose.
-      PoseNode& n = nodes_[id];
       n.s_lo = lo - ref;
       n.s_hi = hi - ref;
       const Eigen::Vector3d dt_lo = m_.trans[lo] - m_.trans[ref], dt_hi = m_.trans[hi] - m_.trans[ref];
@@ -125,15 +177,35 @@ class PoseTree {
         n.t1 = dt_lo / n.s_lo;
         n.r1 = dr_lo / n.s_lo;
       }
-      double et = 0.0, er = 0.0;
-      for (int k = lo; k <= hi; ++k) {
-        const double sk = k - ref, s2 = sk * sk;
-        et = std::max(et, (m_.trans[k] - m_.trans[ref] - sk * n.t1 - s2 * n.t2).norm());
-        er = std::max(er, MatrixNormBound(m_.rot[k] - m_.rot[ref] - sk * n.r1 - s2 * n.r2));
-      }
-      n.eps_t = et * (1.0 + 1e-12) + 1e-15;
-      n.eps_r = er * (1.0 + 1e-12) + 1e-15;
     }
+    // One pass over the node's poses: displacement bounds, box of the pose
+    // differences, residuals of the quadratic model.
+    double a2 = 0.0, et2 = 0.0;
+    MaxNormBound b, er;
+    for (int k = lo; k <= hi; ++k) {
+      const Eigen::Vector3d dt = m_.trans[k] - m_.trans[ref];
+      const Eigen::Matrix3d dr = m_.rot[k] - m_.rot[ref];
+      a2 = std::max(a2, dt.squaredNorm());
+      b.Add(dr);
+      Eigen::Matrix<double, 12, 1> w;
+      w.head<3>() = dt;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) w[3 + 3 * r + c] = dr(r, c);
+      n.w_lo = n.w_lo.cwiseMin(w);
+      n.w_hi = n.w_hi.cwiseMax(w);
+      const double sk = k - ref, s2 = sk * sk;
+      et2 = std::max(et2, (dt - sk * n.t1 - s2 * n.t2).squaredNorm());
+      er.Add(dr - sk * n.r1 - s2 * n.r2);
+    }
+    // Safety factors for rounding in the bounds themselves.
+    n.a = std::sqrt(a2) * (1.0 + 1e-12) + 1e-15;
+    n.b = b.Value() * (1.0 + 1e-12);
+    n.eps_t = std::sqrt(et2) * (1.0 + 1e-12) + 1e-15;
+    n.eps_r = er.Value() * (1.0 + 1e-12) + 1e-15;
+    // Rounding margin: the products below are evaluated in floating point.
+    const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
+    n.w_lo.array() -= pad;
+    n.w_hi.array() += pad;
     if (lo <= ref - 1) {
       int l = Build(lo, ref - 1);
       nodes_[id].left = l;
@@ -214,8 +286,19 @@ double QuadraticMin(double s_lo, double s_hi, double b, double c) {
 // `face_hint` (in/out, may be null): a face near the vertex's root point,
 // e.g. the previous (neighbouring) vertex's nearest face; it speeds up the
 // root query and never changes a result.
+// `stop_above`: nodes whose bound is >= stop_above are pruned as well (the
+// caller only needs to know that the vertex stays above it): then
+// reported >= min(exact - tol, stop_above). kInf: resolve to tol.
+// `seed_pose` (>= 0): a pose where the vertex is probably near its minimum
+// (e.g. a neighbouring vertex's minimum pose), evaluated exactly first so
+// that the walk prunes against a tight best value from the start. It
+// changes how fast the bound closes, not the guarantee; callers pass seeds
+// that depend on the vertex order only (deterministic).
 VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction& g,
-                        const Eigen::Vector3d& x, double tol, int* face_hint = nullptr) {
+                        const Eigen::Vector3d& x, double tol, int* face_hint = nullptr,
+                        double stop_above = kInf, int seed_pose = -1,
+                        const double* known_root = nullptr,
+                        const std::vector<FaceDistance>* pre_near = nullptr, double pre_radius = 0.0) {
   const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
   const auto& nodes = tree.nodes();
@@ -224,15 +307,18 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   const PoseNode& root = nodes[0];
   int hint = face_hint ? *face_hint : -1;
   const Eigen::Vector3d p_root = m.Apply(root.ref, x);
-  const double g_root = g.Exact(p_root, &hint);
+  // `known_root`: the caller already has the exact value at the root pose.
+  const double g_root = known_root ? *known_root : g.Exact(p_root, &hint);
   if (face_hint) *face_hint = hint;
   ++r.queries;
   r.best = g_root;
   r.pose = root.ref;
+  // Prune below this: within tol of the best exact value, or above stop_above.
+  auto cut = [&r, tol, stop_above] { return std::min(r.best - tol, stop_above); };
   const double rho_root = root.a + root.b * radius;
   const bool certified = g_root > rho_root;  // never crosses the surface
   const double root_lb = g_root - rho_root;
-  if (root_lb >= r.best - tol) {
+  if (root_lb >= cut()) {
     r.lower = std::min(r.best, root_lb);
     return r;
   }
@@ -244,8 +330,24 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   thread_local std::vector<FaceDistance> near;
   thread_local std::vector<LocalFace> local;
   local.clear();
+  // With stop_above, faces farther than stop_above + rho_root from p_r are
+  // >= stop_above at every pose and need not be listed: every node bound is
+  // then also capped at `beyond`, a lower bound of every unlisted face.
+  double list_radius = g_root + 2.0 * rho_root;
+  // (1 nm above, so that `beyond` clears stop_above despite rounding.)
+  if (stop_above + 1e-9 < list_radius - rho_root) list_radius = stop_above + 1e-9 + rho_root;
+  const double beyond = (list_radius - rho_root) * (1.0 - 1e-12) - 1e-15;
+  list_radius = list_radius * (1.0 + 1e-12) + 1e-12;
   if (certified) {
-    g.dist->FacesWithin(p_root, (g_root + 2.0 * rho_root) * (1.0 + 1e-12) + 1e-12, &near);
+    // `pre_near` (optional): every face within pre_radius of p_root, which
+    // the caller has already collected.
+    if (pre_near && list_radius <= pre_radius) {
+      near.clear();
+      for (const FaceDistance& f : *pre_near)
+        if (f.distance < list_radius) near.push_back(f);
+    } else {
+      g.dist->FacesWithin(p_root, list_radius, &near);
+    }
     std::sort(near.begin(), near.end(), [](const FaceDistance& a, const FaceDistance& b) {
       return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
     });
@@ -256,6 +358,31 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       f.alpha = near[i].distance - f.u.dot(p_root);
       f.d_root = near[i].distance;
       f.face = near[i].face;
+    }
+  }
+  if (seed_pose >= 0 && seed_pose != root.ref) {
+    const Eigen::Vector3d ps = m.Apply(seed_pose, x);
+    ++r.queries;
+    if (certified) {
+      // Through the local faces (each d_T >= the gap, the nearest one listed
+      // unless it is beyond stop_above): sorted by d_T(p_r), and d_T(ps) >=
+      // d_T(p_r) - |ps - p_r|.
+      const double dps = (ps - p_root).norm() * (1.0 + 1e-12) + 1e-15;
+      for (const LocalFace& f : local) {
+        if (f.d_root - dps >= r.best) break;
+        if (f.alpha + f.u.dot(ps) >= r.best) continue;
+        const double d = g.dist->DistanceToFace(ps, f.face).distance;
+        if (d < r.best) {
+          r.best = d;
+          r.pose = seed_pose;
+        }
+      }
+    } else {
+      const double v = g.Exact(ps, &hint);
+      if (v < r.best) {
+        r.best = v;
+        r.pose = seed_pose;
+      }
     }
   }
   // Best-first branch and bound: nodes keyed by a lower bound of their
@@ -278,7 +405,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
     std::pop_heap(heap.begin(), heap.end(), std::greater<Entry>());
     const Entry e = heap.back();
     heap.pop_back();
-    if (e.first >= r.best - tol) {
+    if (e.first >= cut()) {
       // Every remaining node has key >= e.first: all pruned with this bound.
       r.lower = std::min(r.lower, e.first);
       break;
@@ -303,7 +430,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       double lb = kInf;
       for (const LocalFace& f : local) {
         const double lip = f.d_root - delta - rho;  // d_T >= this over the node
-        if (lip >= r.best - tol) {
+        if (lip >= cut()) {
           // Sorted by d_root: every further face is >= best - tol too.
           lb = std::min(lb, lip);
           break;
@@ -319,7 +446,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         // |p_k - p_m| <= rho: the cheap bound first, the motion model only
         // when it does not already clear best - tol.
         const double cheap = std::max(lin - rho, lip);
-        if (cheap >= r.best - tol) {
+        if (cheap >= cut()) {
           lb = std::min(lb, cheap);
           continue;
         }
@@ -328,14 +455,15 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
                            f.u.y() * (f.u.y() >= 0 ? d_lo.y() : d_hi.y()) +
                            f.u.z() * (f.u.z() >= 0 ? d_lo.z() : d_hi.z());
         const double with_box = std::max(cheap, lin + box);
-        if (with_box >= r.best - tol) {
+        if (with_box >= cut()) {
           lb = std::min(lb, with_box);
           continue;
         }
         const double q = QuadraticMin(n.s_lo, n.s_hi, f.u.dot(v1), f.u.dot(v2));
         lb = std::min(lb, std::max(lin + q - eps, with_box));
       }
-      if (lb >= r.best - tol) {
+      lb = std::min(lb, beyond);
+      if (lb >= cut()) {
         r.lower = std::min(r.lower, lb);
         continue;
       }
@@ -349,7 +477,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       r.pose = n.ref;
     }
     const double lb = v - rho;
-    if (lb >= r.best - tol) {
+    if (lb >= cut()) {
       r.lower = std::min(r.lower, lb);
       continue;
     }
@@ -362,38 +490,198 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
 
 struct SideResult {
   std::vector<VertexResult> v;
+  long long extra_queries = 0;  // queries not attributed to a vertex (cluster first level)
 };
 
-// Re-runs FastVertex with tolerance `tol` for the vertices with lower < limit.
-void RefineSide(const Motion& m, const GapFunction& g, const std::vector<Eigen::Vector3d>& pts,
-                double limit, double tol, SideResult* side) {
-  const PoseTree tree(m);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, pts.size(), 64),
-                    [&](const tbb::blocked_range<size_t>& range) {
-                      int face_hint = -1;
-                      for (size_t i = range.begin(); i < range.end(); ++i) {
-                        VertexResult& v = side->v[i];
-                        if (!(v.lower < limit) || !(v.lower < v.best)) continue;
-                        const long long q = v.queries;
-                        v = FastVertex(m, tree, g, pts[i], tol, &face_hint);
-                        v.queries += q;
-                      }
-                    });
+// Vertices are processed in fixed chunks of kChunk, each chunk in order by
+// one task: the hints carried from a vertex to the next (nearest face, seed
+// pose) depend on the chunk only, so results are identical for any thread
+// count.
+constexpr std::size_t kChunk = 64;
+template <class F>
+void ForChunks(std::size_t n, std::size_t chunk, const F& f) {
+  const std::size_t chunks = (n + chunk - 1) / chunk;
+  tbb::parallel_for(std::size_t(0), chunks,
+                    [&](std::size_t c) { f(c * chunk, std::min(n, (c + 1) * chunk)); });
 }
 
-SideResult RunSide(const Motion& m, const GapFunction& g, const std::vector<Eigen::Vector3d>& pts,
-                   const GapOptions& opt) {
+// Displacement from the reference configuration (identity pose):
+// |p_k(x) - x| = |(R_k - I)(x - c) + (T_k - c)| <= a + b |x - c| for every
+// pose k (a = max_k |T_k - c|, b = max_k ||R_k - I||_2 bound).
+struct ReferenceBound {
+  double a = 0.0, b = 0.0;
+  explicit ReferenceBound(const Motion& m) {
+    MaxNormBound nb;
+    for (std::size_t k = 0; k < m.rot.size(); ++k) {
+      a = std::max(a, (m.trans[k] - m.centre).squaredNorm());
+      nb.Add(m.rot[k] - Eigen::Matrix3d::Identity());
+    }
+    a = std::sqrt(a) * (1.0 + 1e-12) + 1e-15;
+    b = nb.Value() * (1.0 + 1e-12);
+  }
+  double At(double r) const { return (a + b * r) * (1.0 + 1e-12) + 1e-15; }
+};
+
+// Root step of a vertex x whose reference gap g0 exceeds its displacement
+// bound rho0 (it never crosses the surface, so its gap is the unsigned
+// distance): one hierarchy traversal collects every face within
+// radius = min(g0 + |p_root - x| + 2 rho_root, stop_above + rho_root) of
+// p_root, sorted. The nearest face (distance <= g0 + |p_root - x|) is among
+// them unless it is beyond stop_above + rho_root; `near` empty means every
+// face is >= radius from p_root, i.e. >= radius - rho_root at every pose.
+// Returns the exact gap at p_root (or radius when `near` is empty).
+double RootTraversal(const GapFunction& g, const Eigen::Vector3d& x, const Eigen::Vector3d& p_root,
+                     double g0, double rho_root, double stop_above, std::vector<FaceDistance>* near,
+                     double* radius) {
+  const double delta = (p_root - x).norm() * (1.0 + 1e-12) + 1e-15;
+  double r = g0 + delta + 2.0 * rho_root;
+  if (stop_above < kInf) r = std::min(r, stop_above + 1e-9 + rho_root);
+  r = r * (1.0 + 1e-12) + 1e-12;
+  *radius = r;
+  g.dist->FacesWithin(p_root, r, near);
+  std::sort(near->begin(), near->end(), [](const FaceDistance& a, const FaceDistance& b) {
+    return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
+  });
+  return near->empty() ? r : near->front().distance;
+}
+
+// Re-runs FastVertex with tolerance `tol` for the vertices with lower < limit.
+void RefineSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
+                const std::vector<Eigen::Vector3d>& pts, double limit, double tol, SideResult* side) {
+  ForChunks(pts.size(), kChunk, [&](std::size_t begin, std::size_t end) {
+    int face_hint = -1;
+    for (std::size_t i = begin; i < end; ++i) {
+      VertexResult& v = side->v[i];
+      if (!(v.lower < limit) || !(v.lower < v.best)) continue;
+      const long long q = v.queries;
+      const int seed = v.pose;
+      v = FastVertex(m, tree, g, pts[i], tol, &face_hint, kInf, seed);
+      v.queries += q;
+    }
+  });
+}
+
+SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
+                   const gap_detail::VertexSet& set, const GapOptions& opt) {
+  const std::vector<Eigen::Vector3d>& pts = set.pts;
   SideResult out;
   out.v.resize(pts.size());
-  const PoseTree tree(m);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, pts.size(), 64),
-                    [&](const tbb::blocked_range<size_t>& range) {
-                      int face_hint = -1;
-                      for (size_t i = range.begin(); i < range.end(); ++i) {
-                        out.v[i] = opt.fast ? FastVertex(m, tree, g, pts[i], opt.tolerance_m, &face_hint)
-                                            : BruteVertex(m, g, pts[i]);
-                      }
-                    });
+  const ReferenceBound ref(m);
+  const PoseNode& root = tree.nodes()[0];
+  ForChunks(pts.size(), kChunk, [&](std::size_t begin, std::size_t end) {
+    int face_hint = -1, seed = -1;
+    std::vector<FaceDistance> near;
+    for (std::size_t i = begin; i < end; ++i) {
+      const Eigen::Vector3d& x = pts[i];
+      if (!opt.fast) {
+        out.v[i] = BruteVertex(m, g, x);
+        continue;
+      }
+      const double r = (x - m.centre).norm();
+      if (set.g0[i] > ref.At(r)) {
+        // One traversal for the root value and the walk's face list.
+        const Eigen::Vector3d p_root = m.Apply(root.ref, x);
+        const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
+        double radius = 0.0;
+        const double g_root = RootTraversal(g, x, p_root, set.g0[i], rho_root, kInf, &near, &radius);
+        SPRUNG_ASSERT(!near.empty());  // the nearest face is within radius
+        face_hint = near.front().face;
+        out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed, &g_root, &near, radius);
+      } else {
+        out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed);
+      }
+      seed = out.v[i].pose;
+    }
+  });
+  return out;
+}
+
+// Study mode (GapOptions::all_vertices = false) for one side.
+//  1. Cheap first level, no query: the context holds the exact gap g0(x) of
+//     every vertex in the reference configuration (identity pose). For any
+//     pose k, |p_k(x) - x| = |(R_k - I)(x - c) + (T_k - c)| <= A0 + B0 |x - c|
+//     =: rho0(x) (A0 = max_k |T_k - c|, B0 = max_k ||R_k - I||_2), and the gap
+//     is 1-Lipschitz, so gap_k(x) >= g0(x) - rho0(x) =: LB0(x).
+//  2. Second level, one query: gap_k(x) >= g(p_m(x)) - rho_root(x) (m: the
+//     root pose of the tree).
+//  3. Vertices are taken in increasing LB0, one after the other. Part P's
+//     threshold T_P = max(up_P - tol, g_up + band), where up_P and g_up are
+//     the best exact values found so far in P and anywhere (upper bounds of
+//     the part and global minima that only fall, so a vertex pruned against
+//     the current T_P is above the final one too). A vertex whose bound is
+//     >= T_P reports it; the others are resolved with FastVertex(tol,
+//     stop_above = T_P): reported >= min(exact - tol, T_P).
+// One thread, fixed order: the result does not depend on the thread count
+// (a study runs its runs in parallel instead).
+SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction& g,
+                        const gap_detail::VertexSet& set, const GapOptions& opt, double g_up_other) {
+  const std::vector<Eigen::Vector3d>& pts = set.pts;
+  const std::size_t n = pts.size();
+  SideResult out;
+  out.v.resize(n);
+  const double tol = opt.tolerance_m;
+  const PoseNode& root = tree.nodes()[0];
+  const ReferenceBound ref(m);
+  std::vector<std::pair<double, int>> order(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    order[i] = {set.g0[i] - ref.At((pts[i] - m.centre).norm()), static_cast<int>(i)};
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<double> part_up(set.parts, kInf);
+  double g_up = g_up_other;
+  auto threshold = [&](int p) { return std::max(part_up[p] - tol, g_up + opt.far_band_m); };
+  int seed = -1;
+  std::vector<FaceDistance> near;
+  for (const auto& [lb0, i] : order) {
+    const int p = set.part[i];
+    VertexResult& v = out.v[i];
+    if (lb0 >= threshold(p)) {
+      v.lower = lb0;
+      v.best = kInf;
+      v.pose = -1;
+      continue;
+    }
+    const Eigen::Vector3d& x = pts[i];
+    const double r = (x - m.centre).norm();
+    int face_hint = set.f0[i];
+    const Eigen::Vector3d p_root = m.Apply(root.ref, x);
+    const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
+    double g_root;
+    bool have_near = false;
+    double near_radius = 0.0;
+    if (set.g0[i] > ref.At(r)) {
+      // Never crosses the surface: one traversal (RootTraversal) for the
+      // root value and the walk's face list.
+      g_root = RootTraversal(g, x, p_root, set.g0[i], rho_root, threshold(p), &near, &near_radius);
+      if (near.empty()) {
+        // Every face is >= near_radius from p_root: >= T at every pose.
+        v.lower = std::max(lb0, (near_radius - rho_root) * (1.0 - 1e-12) - 1e-15);
+        v.best = kInf;
+        v.pose = -1;
+        v.queries = 1;
+        continue;
+      }
+      face_hint = near.front().face;
+      have_near = true;
+    } else {
+      g_root = g.Exact(p_root, &face_hint);
+    }
+    part_up[p] = std::min(part_up[p], g_root);
+    g_up = std::min(g_up, g_root);
+    const double lb = g_root - rho_root;
+    if (lb >= threshold(p)) {
+      v.lower = std::max(lb, lb0);
+      v.best = g_root;
+      v.pose = root.ref;
+      v.queries = 1;
+      continue;
+    }
+    v = FastVertex(m, tree, g, x, tol, &face_hint, threshold(p), seed, &g_root, have_near ? &near : nullptr,
+                   near_radius);
+    if (v.pose >= 0) seed = v.pose;
+    part_up[p] = std::min(part_up[p], v.best);
+    g_up = std::min(g_up, v.best);
+  }
   return out;
 }
 
@@ -573,9 +861,9 @@ std::string LocationName(const Eigen::Vector3d& p, const Box3& box) {
   return buf;
 }
 
-GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vector<Pose>& poses,
-                     const GapOptions& options) {
-  options.Validate();
+namespace {
+
+void ValidatePoses(const std::vector<Pose>& poses) {
   if (poses.empty()) throw InputError("gap: the pose sequence is empty (need at least one pose)");
   for (size_t k = 0; k < poses.size(); ++k) {
     const auto& p = poses[k];
@@ -585,47 +873,82 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
                        " s) has a non-finite value or a rotation that is not orthonormal (1e-6)");
     }
   }
+}
+
+}  // namespace
+
+GapContext::GapContext(const TriMesh& pump, const TriMesh& shell, bool shell_side)
+    : impl_(std::make_shared<const Impl>(pump, shell, shell_side)) {}
+const TriMesh& GapContext::pump() const { return impl_->pump; }
+const TriMesh& GapContext::shell() const { return impl_->shell; }
+bool GapContext::has_shell_side() const { return impl_->shell_side; }
+
+GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vector<Pose>& poses,
+                     const GapOptions& options) {
+  options.Validate();
+  ValidatePoses(poses);
+  return ComputeGap(GapContext(pump, shell, options.shell_side), poses, options);
+}
+
+GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
+                     const GapOptions& options) {
+  options.Validate();
+  ValidatePoses(poses);
+  const GapContext::Impl& ctx = context.impl();
+  if (options.shell_side && !ctx.shell_side) {
+    throw InputError("gap: options.shell_side = true but the gap context was built without the shell side");
+  }
+  const TriMesh& pump = ctx.pump;
+  const TriMesh& shell = ctx.shell;
   GapResult res;
-  const MeshDistance shell_dist(shell);
-  // The pump hierarchy only serves the shell side.
-  const MeshDistance pump_dist = options.shell_side ? MeshDistance(pump) : MeshDistance();
+  const MeshDistance& shell_dist = ctx.shell_dist;
+  const MeshDistance& pump_dist = ctx.pump_dist;
   // Pump side: p_k = R_k x + t_k, centre = pump centroid (B).
   Motion pm;
-  pm.centre = Eigen::Vector3d::Zero();
-  for (const auto& v : pump.vertices) pm.centre += v;
-  pm.centre /= std::max<size_t>(pump.vertices.size(), 1);
+  pm.centre = ctx.pump_set.centre;
+  pm.rot.reserve(poses.size());
+  pm.trans.reserve(poses.size());
   for (const auto& p : poses) {
     pm.rot.push_back(p.rotation);
     pm.trans.push_back(p.rotation * pm.centre + p.translation);
   }
+  const PoseTree ptree(pm);
   const GapFunction pump_gap{&shell_dist, -1.0};
-  const bool two_tier = options.fast && options.far_tolerance_m > options.tolerance_m;
+  const bool study = options.fast && !options.all_vertices;
+  const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
   GapOptions first = options;
   if (two_tier) first.tolerance_m = options.far_tolerance_m;
-  SideResult ps = RunSide(pm, pump_gap, pump.vertices, first);
+  SideResult ps = study ? RunSideStudy(pm, ptree, pump_gap, ctx.pump_set, options, kInf)
+                        : RunSide(pm, ptree, pump_gap, ctx.pump_set, first);
   // Shell side: q_k = R_k^T (v - t_k), centre = shell centroid (S).
   Motion sm;
   SideResult ss;
+  std::optional<PoseTree> stree;
   const GapFunction shell_gap{&pump_dist, +1.0};
   if (options.shell_side) {
-    sm.centre = Eigen::Vector3d::Zero();
-    for (const auto& v : shell.vertices) sm.centre += v;
-    sm.centre /= std::max<size_t>(shell.vertices.size(), 1);
+    sm.centre = ctx.shell_set->centre;
     for (const auto& p : poses) {
       const Eigen::Matrix3d rt = p.rotation.transpose();
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
-    ss = RunSide(sm, shell_gap, shell.vertices, first);
+    stree.emplace(sm);
+    if (study) {
+      double g_up = kInf;
+      for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
+      ss = RunSideStudy(sm, *stree, shell_gap, *ctx.shell_set, options, g_up);
+    } else {
+      ss = RunSide(sm, *stree, shell_gap, *ctx.shell_set, first);
+    }
   }
   if (two_tier) {
     // Every vertex whose exact minimum may lie within the band is refined.
     double g0 = kInf;
     for (const auto& r : ps.v) g0 = std::min(g0, r.best);
     for (const auto& r : ss.v) g0 = std::min(g0, r.best);
-    RefineSide(pm, pump_gap, pump.vertices, g0 + options.far_band_m, options.tolerance_m, &ps);
+    RefineSide(pm, ptree, pump_gap, pump.vertices, g0 + options.far_band_m, options.tolerance_m, &ps);
     if (options.shell_side) {
-      RefineSide(sm, shell_gap, shell.vertices, g0 + options.far_band_m, options.tolerance_m, &ss);
+      RefineSide(sm, *stree, shell_gap, shell.vertices, g0 + options.far_band_m, options.tolerance_m, &ss);
     }
   }
   // Global minimum: refine every vertex whose lower bound is below the best
@@ -634,20 +957,18 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
   for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
   for (const auto& r : ss.v) g_up = std::min(g_up, r.best);
   if (options.fast) {
-    const PoseTree ptree(pm);
     for (size_t i = 0; i < ps.v.size(); ++i) {
       if (ps.v[i].lower < g_up && ps.v[i].lower < ps.v[i].best) {
         long long q = ps.v[i].queries;
-        ps.v[i] = FastVertex(pm, ptree, pump_gap, pump.vertices[i], 0.0);
+        ps.v[i] = FastVertex(pm, ptree, pump_gap, pump.vertices[i], 0.0, nullptr, kInf, ps.v[i].pose);
         ps.v[i].queries += q;
       }
     }
     if (options.shell_side) {
-      const PoseTree stree(sm);
       for (size_t i = 0; i < ss.v.size(); ++i) {
         if (ss.v[i].lower < g_up && ss.v[i].lower < ss.v[i].best) {
           long long q = ss.v[i].queries;
-          ss.v[i] = FastVertex(sm, stree, shell_gap, shell.vertices[i], 0.0);
+          ss.v[i] = FastVertex(sm, *stree, shell_gap, shell.vertices[i], 0.0, nullptr, kInf, ss.v[i].pose);
           ss.v[i].queries += q;
         }
       }
@@ -655,6 +976,7 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
   }
   FillVertexGaps(ps, poses, &res.pump);
   if (options.shell_side) FillVertexGaps(ss, poses, &res.shell);
+  res.distance_queries = ps.extra_queries + ss.extra_queries;
   for (const auto& r : ps.v) res.distance_queries += r.queries;
   for (const auto& r : ss.v) res.distance_queries += r.queries;
   // Global minimum in a fixed order: pump vertices, then shell vertices.
