@@ -112,5 +112,68 @@ TEST(Noise, TooFewSamplesIsAStatusNotAnException) {
   EXPECT_NE(n.message.find("finite samples"), std::string::npos);
 }
 
+TEST(Noise, DifferencesGiveTheNoiseUnderALargeSlowModelError) {
+  Rng rng(5);
+  const double fs = 5000, sigma = 0.3;
+  std::vector<double> x(8000);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    x[i] = 30 * sigma * std::sin(2 * std::numbers::pi * 50 * i / fs) + sigma * rng.Normal();
+  x[100] = 1e3;  // a spike (clipped sample, switch-on step) does not matter
+  const DifferenceNoise d = EstimateNoiseFromDifferences(x);
+  ASSERT_TRUE(d.ok) << d.message;
+  EXPECT_NEAR(d.sd, sigma, 0.03 * sigma);
+  EXPECT_DOUBLE_EQ(d.factor, 6.0);
+  EXPECT_EQ(d.n, x.size() - 2);
+  // (n - 3 spikes) / (1 + 2 ((4/6)^2 + (1/6)^2))
+  EXPECT_NEAR(d.n_eff, (d.n - 3) / (1 + 2 * (16.0 / 36 + 1.0 / 36)), 1e-9);
+  // First differences let the 50 Hz error through (2 sin(pi 50 / 5000) 9 = 0.57 > 0.42):
+  // the second order is the default for that reason.
+  const DifferenceNoise d1 = EstimateNoiseFromDifferences(x, {}, 1);
+  EXPECT_GT(d1.sd, 1.3 * sigma);
+}
+
+TEST(Noise, DifferencesOfColouredNoiseNeedItsAutocorrelation) {
+  Rng rng(6);
+  const double phi = 0.6, sigma = 1.0;
+  std::vector<double> x(20000);
+  double e = 0;
+  for (double& v : x) v = e = phi * e + sigma * std::sqrt(1 - phi * phi) * rng.Normal();
+  const DifferenceNoise with = EstimateNoiseFromDifferences(x, {phi, phi * phi});
+  EXPECT_NEAR(with.factor, 6 - 8 * phi + 2 * phi * phi, 1e-12);
+  EXPECT_NEAR(with.sd, sigma, 0.04);
+  const DifferenceNoise white = EstimateNoiseFromDifferences(x);
+  EXPECT_LT(white.sd, 0.65 * sigma);  // sqrt(1.92 / 6) = 0.57: white is the wrong assumption
+}
+
+TEST(Noise, EncoderSpeedNoiseModelMatchesAQuantisedEncoder) {
+  // A crank turning at about 47 rev/s with an 8 % speed ripple, an encoder of 1024
+  // counts per revolution sampled at 5 kHz, speed by differentiating over 1 ms.
+  const double fs = 5000, dt = 1 / fs, w0 = 2 * std::numbers::pi * 47.31;
+  const int counts = 1024;
+  const double q = 2 * std::numbers::pi / counts;
+  auto theta = [&](double t) { return w0 * t + 0.3 * std::sin(2 * std::numbers::pi * 13 * t); };
+  const EncoderSpeedNoise model = EncoderSpeedNoiseModel(counts, 1e-3, dt);
+  ASSERT_EQ(model.window_samples, 5);
+  EXPECT_NEAR(model.sd, q * std::sqrt(2.0 / 12) / 1e-3, 1e-12);
+  ASSERT_EQ(model.rho.size(), 5u);
+  EXPECT_DOUBLE_EQ(model.rho[4], -0.5);
+  const int n = 10000, h = 2;
+  std::vector<double> residual;
+  for (int k = h + 1; k + h + 1 < n; ++k) {
+    // (theta_{k+M/2} - theta_{k-M/2}) / (M dt) with M = 5: half-sample times.
+    const double ta = (k + 2.5) * dt, tb = (k - 2.5) * dt;
+    const double meas = (std::floor(theta(ta) / q) - std::floor(theta(tb) / q)) * q / (5 * dt);
+    const double truth = (theta(ta) - theta(tb)) / (5 * dt);
+    residual.push_back(meas - truth);
+  }
+  double ss = 0, mean = 0;
+  for (double v : residual) mean += v / residual.size();
+  for (double v : residual) ss += (v - mean) * (v - mean);
+  EXPECT_NEAR(std::sqrt(ss / residual.size()), model.sd, 0.05 * model.sd);
+  const DifferenceNoise d = EstimateNoiseFromDifferences(residual, model.rho);
+  ASSERT_TRUE(d.ok);
+  EXPECT_NEAR(d.sd, model.sd, 0.06 * model.sd);
+}
+
 }  // namespace
 }  // namespace sprung::validate

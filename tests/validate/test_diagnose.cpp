@@ -3,14 +3,19 @@
 // values reproduce the base model, plausibility checks.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <numbers>
+#include <set>
 
 #include "sprung/case_file.h"
 #include "sprung/case_loader.h"
 #include "sprung/errors.h"
 #include "sprung/validate/candidates.h"
 #include "sprung/validate/diagnose.h"
+#include "sprung/validate/random.h"
 
 #ifndef SPRUNG_SOURCE_DIR
 #define SPRUNG_SOURCE_DIR "."
@@ -61,16 +66,10 @@ TEST(DiagnoseScoring, RanksAndAcceptsAClearWinner) {
   EXPECT_FALSE(ranked[1].accepted);  // placebos are never accepted
   EXPECT_EQ(ranked[2].name, "weak");
   EXPECT_TRUE(ranked[2].accepted);
-  const ModelFitSummary& w = cands[1];
-  const auto v = DecideVerdict(base, ranked, &w, nullptr, o);
-  EXPECT_EQ(v.kind, VerdictKind::kOneFound);
-  ASSERT_EQ(v.found.size(), 1u);
-  EXPECT_EQ(v.found[0], "winner");
-  EXPECT_TRUE(v.residual_at_noise);  // 1.015 < 1 + 3 sqrt(2 / 2000) + 0.05
-  EXPECT_NE(v.sentence.find("One effect found: winner"), std::string::npos) << v.sentence;
+  EXPECT_NEAR(NoiseLevelLimit(10000, o), 1 + 3 * std::sqrt(2.0 / 2000) + 0.05, 1e-12);
 }
 
-TEST(DiagnoseScoring, ImplausibleOrHeldOutFailuresAreNotAccepted) {
+TEST(DiagnoseScoring, HeldOutFailuresAreNotAcceptedAndImplausibleValuesWarn) {
   DiagnoseOptions o;
   o.n_eff_ratio = 0.5;
   const auto base = Fit("", 0, 20000, 20000);
@@ -79,51 +78,192 @@ TEST(DiagnoseScoring, ImplausibleOrHeldOutFailuresAreNotAccepted) {
   implausible.plausibility_note = "c = 900 N s/m outside [0, 60]";
   const auto overfit = Fit("overfit", 3, 19000, 20100);  // training improves, held-out does not
   const auto ranked = ScoreCandidates(base, {implausible, overfit}, o);
-  for (const auto& s : ranked) EXPECT_FALSE(s.accepted) << s.name;
-  EXPECT_NE(ranked[0].reason.find("implausible"), std::string::npos) << ranked[0].reason;
+  // The best explanation is accepted; its out-of-range value is a warning.
+  EXPECT_TRUE(ranked[0].accepted);
+  EXPECT_NE(ranked[0].warning.find("c = 900 N s/m"), std::string::npos) << ranked[0].warning;
+  EXPECT_FALSE(ranked[1].accepted);
   EXPECT_NE(ranked[1].reason.find("held-out"), std::string::npos) << ranked[1].reason;
-  const auto v = DecideVerdict(base, ranked, nullptr, nullptr, o);
-  EXPECT_EQ(v.kind, VerdictKind::kUnexplained);  // chi2/n = 2 is far above the noise
+  // The old behaviour on request.
+  o.require_plausible = true;
+  const auto strict = ScoreCandidates(base, {implausible}, o);
+  EXPECT_FALSE(strict[0].accepted);
+  EXPECT_NE(strict[0].reason.find("implausible"), std::string::npos) << strict[0].reason;
 }
 
-TEST(DiagnoseScoring, NoiseOnlyGivesNoneFound) {
-  DiagnoseOptions o;
-  o.n_eff_ratio = 0.3;
-  const auto base = Fit("", 0, 10020, 10010);
-  const auto ranked =
-      ScoreCandidates(base, {Fit("a", 1, 10000, 10015), Fit("p", 1, 9990, 10030, true)}, o);
-  const auto v = DecideVerdict(base, ranked, nullptr, nullptr, o);
-  EXPECT_EQ(v.kind, VerdictKind::kNoneNoise);
-  EXPECT_TRUE(v.found.empty());
-  EXPECT_NEAR(v.noise_limit_per_n, 1 + 3 * std::sqrt(2.0 / 3000) + 0.05, 1e-12);
-}
-
-TEST(DiagnoseScoring, PlaceboCloseToTheWinnerMeansTooWeak) {
-  DiagnoseOptions o;
-  o.n_eff_ratio = 1.0;
-  const auto base = Fit("", 0, 12000, 12000);
-  const std::vector<ModelFitSummary> cands = {Fit("physical", 1, 11000, 11000),
-                                              Fit("placebo", 1, 11005, 11010, true)};
-  const auto ranked = ScoreCandidates(base, cands, o);
-  const auto v = DecideVerdict(base, ranked, &cands[0], nullptr, o);
-  EXPECT_EQ(v.kind, VerdictKind::kTooWeak);
-  EXPECT_NE(v.sentence.find("too weak"), std::string::npos);
-}
-
-TEST(DiagnoseScoring, SeveralNeedsTheCombinedFitToBeatTheWinner) {
+TEST(DiagnoseScoring, LikelihoodRatioPValues) {
+  // chi2 survival: P(chi2_1 >= 3.841) = 0.05, P(chi2_2 >= 5.991) = 0.05, P(chi2_2 >= x) = e^{-x/2}.
+  EXPECT_NEAR(ChiSquareSurvival(3.841458820694124, 1), 0.05, 1e-9);
+  EXPECT_NEAR(ChiSquareSurvival(5.991464547107979, 2), 0.05, 1e-9);
+  EXPECT_NEAR(ChiSquareSurvival(30.0, 2), std::exp(-15.0), 1e-15);
+  EXPECT_DOUBLE_EQ(ChiSquareSurvival(-1.0, 3), 1.0);
   DiagnoseOptions o;
   o.n_eff_ratio = 0.5;
-  const auto base = Fit("", 0, 40000, 40000);
-  const std::vector<ModelFitSummary> cands = {Fit("a", 1, 20000, 20000), Fit("b", 1, 30000, 30000)};
-  const auto ranked = ScoreCandidates(base, cands, o);
-  auto both = Fit("combined", 2, 10050, 10060);
-  const auto v = DecideVerdict(base, ranked, &cands[0], &both, o);
-  EXPECT_EQ(v.kind, VerdictKind::kSeveralFound);
-  EXPECT_EQ(v.found.size(), 2u);
-  auto no_gain = Fit("combined", 2, 19990, 19995);
-  const auto v1 = DecideVerdict(base, ranked, &cands[0], &no_gain, o);
-  EXPECT_EQ(v1.kind, VerdictKind::kOneFound);
-  EXPECT_FALSE(v1.residual_at_noise);  // 2.0 per sample remains
+  const auto base = Fit("", 1, 10100, 10100);
+  // Delta chi2_eff = 0.5 * 60 = 30 for one more parameter (k 1 -> 2).
+  const auto ranked = ScoreCandidates(base, {Fit("a", 2, 10040, 10040)}, o, 4);
+  EXPECT_NEAR(ranked[0].p_value, ChiSquareSurvival(30.0, 1), 1e-15);
+  EXPECT_NEAR(ranked[0].p_value_adjusted, 4 * ChiSquareSurvival(30.0, 1), 1e-15);
+}
+
+// A linear stand-in for the simulation: each candidate is a column of a design
+// matrix, the "fit" is least squares on the even samples, the held-out error is
+// taken on the odd ones. So the forward selection sees exactly the statistics a
+// real fit gives, with known truth.
+struct LinearProblem {
+  std::vector<std::string> names;
+  std::vector<Eigen::VectorXd> columns;
+  Eigen::VectorXd y;
+  std::set<std::string> implausible;
+
+  std::vector<ModelFitSummary> Fit(const std::vector<std::string>& accepted,
+                                   const std::vector<std::string>& trial) const {
+    std::vector<ModelFitSummary> out;
+    for (const auto& t : trial) {
+      std::vector<std::string> cols = accepted;
+      cols.push_back(t);
+      out.push_back(FitColumns(cols, t));
+    }
+    return out;
+  }
+  ModelFitSummary FitColumns(const std::vector<std::string>& cols, const std::string& name) const {
+    const Eigen::Index n = y.size() / 2;
+    Eigen::MatrixXd a_tr(n, static_cast<Eigen::Index>(cols.size()));
+    Eigen::MatrixXd a_ho(n, static_cast<Eigen::Index>(cols.size()));
+    for (std::size_t j = 0; j < cols.size(); ++j) {
+      const auto it = std::find(names.begin(), names.end(), cols[j]);
+      const Eigen::VectorXd& c = columns[static_cast<std::size_t>(it - names.begin())];
+      for (Eigen::Index i = 0; i < n; ++i) {
+        a_tr(i, static_cast<Eigen::Index>(j)) = c(2 * i);
+        a_ho(i, static_cast<Eigen::Index>(j)) = c(2 * i + 1);
+      }
+    }
+    Eigen::VectorXd y_tr(n), y_ho(n);
+    for (Eigen::Index i = 0; i < n; ++i) y_tr(i) = y(2 * i), y_ho(i) = y(2 * i + 1);
+    ModelFitSummary s;
+    s.name = name;
+    s.parameters = static_cast<int>(cols.size());
+    s.n_train = s.n_holdout = static_cast<std::size_t>(n);
+    const Eigen::VectorXd beta = a_tr.colPivHouseholderQr().solve(y_tr);
+    s.chi2_train = (y_tr - a_tr * beta).squaredNorm();
+    s.chi2_holdout = (y_ho - a_ho * beta).squaredNorm();
+    s.plausible = !implausible.count(name);
+    if (!s.plausible) s.plausibility_note = "value outside its physical range";
+    return s;
+  }
+  ModelFitSummary Base() const {
+    ModelFitSummary s;
+    const Eigen::Index n = y.size() / 2;
+    s.n_train = s.n_holdout = static_cast<std::size_t>(n);
+    for (Eigen::Index i = 0; i < n; ++i)
+      s.chi2_train += y(2 * i) * y(2 * i), s.chi2_holdout += y(2 * i + 1) * y(2 * i + 1);
+    return s;
+  }
+  StepFitter Fitter() const {
+    return [this](const std::vector<std::string>& a, const std::vector<std::string>& t) {
+      return Fit(a, t);
+    };
+  }
+};
+
+// Columns: a (3 Hz), b (mostly a, a little 7 Hz: it soaks up part of a's
+// signature), c (11 Hz), a_alt (an alternative form of a: a second group
+// member), p (a placebo: seeded noise). y = truth + unit white noise.
+LinearProblem MakeProblem(double amp_a, double amp_c, std::uint64_t seed) {
+  const int n = 4000;
+  LinearProblem lp;
+  lp.names = {"a", "b", "c", "a_alt", "p"};
+  lp.columns.assign(5, Eigen::VectorXd(n));
+  lp.y.resize(n);
+  Rng placebo(77), noise(seed);
+  for (int i = 0; i < n; ++i) {
+    const double t = i * 1e-3;
+    lp.columns[0](i) = std::sin(2 * std::numbers::pi * 3 * t);
+    lp.columns[1](i) = 0.9 * std::sin(2 * std::numbers::pi * 3 * t + 0.3) + 0.3 * std::cos(2 * std::numbers::pi * 7 * t);
+    lp.columns[2](i) = std::sin(2 * std::numbers::pi * 11 * t);
+    lp.columns[3](i) = std::sin(2 * std::numbers::pi * 3 * t) * (1 + 0.2 * t);
+    lp.columns[4](i) = placebo.Normal();
+    lp.y(i) = amp_a * lp.columns[0](i) + amp_c * lp.columns[2](i) + noise.Normal();
+  }
+  return lp;
+}
+
+std::vector<SelectionCandidate> Library() {
+  return {{"a", false, "A"}, {"b", false, ""}, {"c", false, ""}, {"a_alt", false, "A"},
+          {"p", true, ""}};
+}
+
+TEST(ForwardSelection, OneHiddenEffectGivesOneAnswerNotAList) {
+  const LinearProblem lp = MakeProblem(0.5, 0.0, 11);
+  const SelectionResult r = ForwardSelect(lp.Base(), Library(), lp.Fitter());
+  // Alone, b also passes (it holds most of a's signature) ...
+  ASSERT_GE(r.steps.size(), 2u);
+  bool b_passes_alone = false;
+  for (const auto& s : r.steps[0].ranked) b_passes_alone |= s.name == "b" && s.accepted;
+  EXPECT_TRUE(b_passes_alone);
+  // ... but on top of a it does not: one effect found.
+  ASSERT_EQ(r.accepted, std::vector<std::string>{"a"});
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound) << r.verdict.sentence;
+  EXPECT_TRUE(r.verdict.residual_at_noise) << r.verdict.sentence;
+  EXPECT_EQ(r.steps[0].added, "a");
+  EXPECT_TRUE(r.steps[1].added.empty());
+  // a_alt is an alternative form of a: not tried again once a is accepted.
+  EXPECT_EQ(std::count(r.steps[1].tried.begin(), r.steps[1].tried.end(), "a_alt"), 0);
+  EXPECT_EQ(std::count(r.steps[1].tried.begin(), r.steps[1].tried.end(), "p"), 1);
+  EXPECT_LT(r.steps[0].ranked[0].p_value_adjusted, 1e-10);
+  EXPECT_NE(r.verdict.sentence.find("One effect found: a"), std::string::npos) << r.verdict.sentence;
+}
+
+TEST(ForwardSelection, TwoHiddenEffectsAreAcceptedInTurn) {
+  const LinearProblem lp = MakeProblem(0.5, 0.3, 12);
+  const SelectionResult r = ForwardSelect(lp.Base(), Library(), lp.Fitter());
+  ASSERT_EQ(r.accepted, (std::vector<std::string>{"a", "c"}));
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kSeveralFound);
+  EXPECT_TRUE(r.verdict.residual_at_noise);
+  ASSERT_EQ(r.steps.size(), 3u);
+  // Each step's model is the one before the next: the error falls step by step.
+  EXPECT_DOUBLE_EQ(r.steps[1].before.chi2_train, r.steps[0].after.chi2_train);
+  EXPECT_LT(r.steps[1].after.chi2_holdout, r.steps[0].after.chi2_holdout);
+  EXPECT_LT(r.steps[0].after.chi2_holdout, r.steps[0].before.chi2_holdout);
+  EXPECT_EQ(r.final_model.parameters, 2);
+}
+
+TEST(ForwardSelection, NullDataAcceptsNothingOverTwentySeeds) {
+  int accepted = 0;
+  for (std::uint64_t seed = 100; seed < 120; ++seed) {
+    const LinearProblem lp = MakeProblem(0.0, 0.0, seed);
+    const SelectionResult r = ForwardSelect(lp.Base(), Library(), lp.Fitter());
+    accepted += r.accepted.empty() ? 0 : 1;
+    EXPECT_EQ(r.verdict.kind, VerdictKind::kNoneNoise) << seed << ": " << r.verdict.sentence;
+  }
+  EXPECT_EQ(accepted, 0);
+}
+
+TEST(ForwardSelection, AnOutOfRangeBestExplanationIsAcceptedWithAWarning) {
+  LinearProblem lp = MakeProblem(0.5, 0.0, 13);
+  lp.implausible = {"a"};
+  const SelectionResult r = ForwardSelect(lp.Base(), Library(), lp.Fitter());
+  ASSERT_EQ(r.accepted, std::vector<std::string>{"a"});
+  ASSERT_EQ(r.verdict.warnings.size(), 1u);
+  EXPECT_NE(r.verdict.sentence.find("Warning: a: value outside its physical range"),
+            std::string::npos)
+      << r.verdict.sentence;
+}
+
+TEST(ForwardSelection, APlaceboCloseToTheWinnerMeansTooWeak) {
+  LinearProblem lp = MakeProblem(0.0, 0.0, 14);
+  lp.y += 0.35 * lp.columns[4] + 0.42 * lp.columns[0];  // the placebo holds more
+  const SelectionResult r = ForwardSelect(lp.Base(), Library(), lp.Fitter());
+  EXPECT_TRUE(r.accepted.empty());
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kTooWeak) << r.verdict.sentence;
+  EXPECT_NE(r.verdict.sentence.find("placebo p"), std::string::npos) << r.verdict.sentence;
+}
+
+TEST(ForwardSelection, ResidualAboveTheNoiseWithNothingToExplainItIsUnexplained) {
+  LinearProblem lp = MakeProblem(0.0, 0.0, 15);
+  for (Eigen::Index i = 0; i < lp.y.size(); ++i) lp.y(i) += 0.8 * std::sin(2 * std::numbers::pi * 23e-3 * i);
+  const SelectionResult r = ForwardSelect(lp.Base(), Library(), lp.Fitter());
+  EXPECT_TRUE(r.accepted.empty());
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kUnexplained) << r.verdict.sentence;
 }
 
 TEST(DiagnoseScoring, MismatchedSamplesAreRefused) {

@@ -152,6 +152,23 @@ TEST(Measurement, BadHeaderValuesRefused) {
             std::string::npos);
 }
 
+TEST(Measurement, SpeedSourceHeaderKeysInEitherForm) {
+  const auto m = ParseMeasurement(
+      "# speed_source = encoder\n# encoder_counts_per_rev: 1024\n# speed_smoothing_s = 0.001\n"
+      "time_s,crank_speed_rpm\n0,0\n0.001,1\n",
+      "enc.csv");
+  EXPECT_EQ(m.speed_source.kind, "encoder");
+  EXPECT_EQ(m.speed_source.encoder_counts_per_rev, 1024);
+  EXPECT_DOUBLE_EQ(m.speed_source.smoothing_s, 0.001);
+  EXPECT_FALSE(AnyNoteContains(m, "is not used"));
+  const auto plain = ParseMeasurement("time_s,crank_speed_rpm\n0,0\n0.001,1\n", "p.csv");
+  EXPECT_EQ(plain.speed_source.kind, "");
+  EXPECT_NE(ErrorOf("# encoder_counts_per_rev: 10.5\ntime_s\n0\n1\n").find("whole number"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("# speed_smoothing_s = -1\ntime_s\n0\n1\n").find("0..1 in s"),
+            std::string::npos);
+}
+
 TEST(Measurement, WriterRoundTrips) {
   Measurement m;
   m.t = {-0.002, -0.001, 0.0, 0.001};

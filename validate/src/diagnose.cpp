@@ -1,7 +1,9 @@
 #include "sprung/validate/diagnose.h"
 
 #include <algorithm>
+#include <boost/math/special_functions/gamma.hpp>
 #include <cmath>
+#include <set>
 #include <sstream>
 
 #include "sprung/errors.h"
@@ -15,6 +17,8 @@ std::string Num(double v, int p = 3) {
   os << v;
   return os.str();
 }
+
+double PerN(double chi2, std::size_t n) { return n ? chi2 / static_cast<double>(n) : 0.0; }
 }  // namespace
 
 void DiagnoseOptions::Validate() const {
@@ -22,8 +26,11 @@ void DiagnoseOptions::Validate() const {
     throw InputError("diagnose: n_eff_ratio must be in (0, 1]");
   if (!(bic_threshold >= 0) || !(holdout_threshold >= 0) || !(placebo_margin >= 0))
     throw InputError("diagnose: thresholds must be >= 0");
+  if (!(p_threshold > 0 && p_threshold <= 1))
+    throw InputError("diagnose: p_threshold must be in (0, 1]");
   if (!(noise_sigmas > 0) || !(noise_slack >= 0) || !(noise_estimate_samples >= 0))
     throw InputError("diagnose: noise_sigmas must be > 0 and noise_slack >= 0");
+  if (max_steps < 1) throw InputError("diagnose: max_steps must be >= 1");
 }
 
 std::string VerdictName(VerdictKind kind) {
@@ -51,6 +58,13 @@ InformationCriteria ComputeInformationCriteria(double chi2, std::size_t n, int k
   return ic;
 }
 
+double ChiSquareSurvival(double x, double k) {
+  if (!(k > 0)) throw InputError("ChiSquareSurvival: degrees of freedom must be > 0");
+  if (!(x > 0)) return 1.0;
+  if (!std::isfinite(x)) return 0.0;
+  return boost::math::gamma_q(0.5 * k, 0.5 * x);
+}
+
 double NoiseLevelLimit(std::size_t n_holdout, const DiagnoseOptions& o) {
   const double ne = std::max(1.0, static_cast<double>(n_holdout) * o.n_eff_ratio);
   const double est = o.noise_estimate_samples > 0 ? 2.0 / o.noise_estimate_samples : 0.0;
@@ -59,8 +73,11 @@ double NoiseLevelLimit(std::size_t n_holdout, const DiagnoseOptions& o) {
 
 std::vector<CandidateScore> ScoreCandidates(const ModelFitSummary& base,
                                             const std::vector<ModelFitSummary>& candidates,
-                                            const DiagnoseOptions& o) {
+                                            const DiagnoseOptions& o, std::size_t tested) {
   o.Validate();
+  if (tested == 0)
+    for (const auto& c : candidates) tested += c.placebo ? 0 : 1;
+  tested = std::max<std::size_t>(tested, 1);
   const auto ib =
       ComputeInformationCriteria(base.chi2_train, base.n_train, base.parameters, o.n_eff_ratio);
   const double hb = base.chi2_holdout * o.n_eff_ratio;
@@ -72,6 +89,8 @@ std::vector<CandidateScore> ScoreCandidates(const ModelFitSummary& base,
     s.ok = c.ok;
     s.parameters = c.parameters;
     s.plausible = c.plausible;
+    if (!c.plausible && !c.placebo)
+      s.warning = c.name + ": " + c.plausibility_note + ": check the case";
     if (!c.ok) {
       s.delta_aic = s.delta_bic = HUGE_VAL;
       s.reason = "fit failed";
@@ -83,24 +102,30 @@ std::vector<CandidateScore> ScoreCandidates(const ModelFitSummary& base,
                        "' was scored on other samples than the base model");
     const auto ic =
         ComputeInformationCriteria(c.chi2_train, c.n_train, c.parameters, o.n_eff_ratio);
-    s.chi2_train_per_n = c.n_train ? c.chi2_train / static_cast<double>(c.n_train) : 0;
-    s.chi2_holdout_per_n = c.n_holdout ? c.chi2_holdout / static_cast<double>(c.n_holdout) : 0;
+    s.chi2_train_per_n = PerN(c.chi2_train, c.n_train);
+    s.chi2_holdout_per_n = PerN(c.chi2_holdout, c.n_holdout);
     s.delta_aic = ic.aic - ib.aic;
     s.delta_bic = ic.bic - ib.bic;
     s.holdout_drop_eff = hb - c.chi2_holdout * o.n_eff_ratio;
     s.holdout_drop_rel = base.chi2_holdout > 0 ? 1.0 - c.chi2_holdout / base.chi2_holdout : 0.0;
+    const int dk = std::max(1, c.parameters - base.parameters);
+    s.p_value = ChiSquareSurvival(ib.chi2_eff - ic.chi2_eff, dk);
+    s.p_value_adjusted = std::min(1.0, s.p_value * static_cast<double>(tested));
     const bool ic_ok = s.delta_bic <= -o.bic_threshold;
     const bool ho_ok = s.holdout_drop_eff >= o.holdout_threshold;
+    const bool p_ok = s.p_value_adjusted <= o.p_threshold;
     const bool pl_ok = !o.require_plausible || c.plausible;
-    s.accepted = ic_ok && ho_ok && pl_ok && !c.placebo;
+    s.accepted = ic_ok && ho_ok && p_ok && pl_ok && !c.placebo;
     if (s.accepted) {
       s.reason = "accepted: Delta BIC " + Num(s.delta_bic) + ", held-out chi2_eff falls by " +
-                 Num(s.holdout_drop_eff);
+                 Num(s.holdout_drop_eff) + ", p " + Num(s.p_value_adjusted, 2);
     } else if (!ic_ok) {
       s.reason = "Delta BIC " + Num(s.delta_bic) + " > -" + Num(o.bic_threshold) +
                  " (not enough improvement for its parameters)";
     } else if (!ho_ok) {
       s.reason = "held-out error does not fall (chi2_eff change " + Num(-s.holdout_drop_eff) + ")";
+    } else if (!p_ok) {
+      s.reason = "adjusted p-value " + Num(s.p_value_adjusted, 2) + " > " + Num(o.p_threshold, 2);
     } else if (!pl_ok) {
       s.reason = "implausible fitted values: " + c.plausibility_note;
     } else {
@@ -116,6 +141,158 @@ std::vector<CandidateScore> ScoreCandidates(const ModelFitSummary& base,
   return out;
 }
 
+SelectionResult ForwardSelect(const ModelFitSummary& base,
+                              const std::vector<SelectionCandidate>& library,
+                              const StepFitter& fit, const DiagnoseOptions& o) {
+  o.Validate();
+  SelectionResult res;
+  ModelFitSummary current = base;
+  std::set<std::string> used_groups, improvers;
+  bool too_weak = false;
+  std::string too_weak_text;
+  std::vector<const CandidateScore*> accepted_scores;
+  for (int step = 1; step <= o.max_steps; ++step) {
+    SelectionStep row;
+    row.step = step;
+    row.before = current;
+    std::size_t physical = 0;
+    for (const auto& c : library) {
+      const std::string g = c.group.empty() ? c.name : c.group;
+      if (!c.placebo && used_groups.count(g)) continue;
+      if (!c.placebo && step > 1 && !improvers.count(c.name)) continue;
+      row.tried.push_back(c.name);
+      physical += c.placebo ? 0 : 1;
+    }
+    if (physical == 0) {
+      if (step == 1) {
+        row.note = "no physical candidate to try";
+        res.steps.push_back(row);
+      }
+      break;
+    }
+    std::vector<ModelFitSummary> fits = fit(res.accepted, row.tried);
+    if (fits.size() != row.tried.size())
+      throw InputError("diagnose: the step fitter returned " + std::to_string(fits.size()) +
+                       " fits for " + std::to_string(row.tried.size()) + " candidates");
+    for (std::size_t i = 0; i < fits.size(); ++i)
+      for (const auto& c : library)
+        if (c.name == row.tried[i]) fits[i].placebo = c.placebo;
+    row.ranked = ScoreCandidates(current, fits, o, physical);
+    if (step == 1)
+      for (const auto& s : row.ranked)
+        if (!s.placebo && s.ok && s.delta_bic < 0) improvers.insert(s.name);
+    const CandidateScore* winner = nullptr;
+    const CandidateScore* placebo = nullptr;
+    for (const auto& s : row.ranked) {
+      if (s.accepted && !winner) winner = &s;
+      if (s.placebo && s.ok && !placebo) placebo = &s;
+    }
+    if (winner && placebo && placebo->delta_bic - winner->delta_bic < o.placebo_margin) {
+      row.note = "the best candidate " + winner->name + " (Delta BIC " + Num(winner->delta_bic) +
+                 ") is not clearly better than the placebo " + placebo->name + " (Delta BIC " +
+                 Num(placebo->delta_bic) + ")";
+      for (auto& s : row.ranked)
+        if (s.name == winner->name) {
+          s.accepted = false;
+          s.reason = "not accepted: a placebo comes within " + Num(o.placebo_margin) +
+                     " of its BIC";
+        }
+      if (step == 1) {
+        too_weak = true;
+        too_weak_text = row.note;
+      }
+      res.steps.push_back(row);
+      break;
+    }
+    if (!winner) {
+      const bool placebo_passes = placebo && placebo->delta_bic <= -o.bic_threshold &&
+                                  placebo->holdout_drop_eff >= o.holdout_threshold;
+      row.note = step == 1 ? "no candidate passes" : "no further candidate passes on top of the accepted ones";
+      if (step == 1 && placebo_passes &&
+          PerN(base.chi2_holdout, base.n_holdout) > NoiseLevelLimit(base.n_holdout, o)) {
+        too_weak = true;
+        too_weak_text = "no physical candidate is accepted, but the placebo " + placebo->name +
+                        " improves the fit (Delta BIC " + Num(placebo->delta_bic) + ")";
+      }
+      res.steps.push_back(row);
+      break;
+    }
+    // Accept the winner conditionally on the ones before it.
+    for (std::size_t i = 0; i < fits.size(); ++i)
+      if (fits[i].name == winner->name) row.after = fits[i];
+    row.added = winner->name;
+    res.accepted.push_back(winner->name);
+    for (const auto& c : library)
+      if (c.name == winner->name) used_groups.insert(c.group.empty() ? c.name : c.group);
+    current = row.after;
+    res.steps.push_back(row);
+    if (step == o.max_steps) res.steps.back().note = "max_steps reached";
+  }
+  res.final_model = current;
+  // The winners' scores, for the sentence (the rows are final now).
+  for (const auto& st : res.steps)
+    for (const auto& s : st.ranked)
+      if (s.name == st.added && !st.added.empty()) accepted_scores.push_back(&s);
+
+  DiagnoseVerdict& v = res.verdict;
+  v.noise_limit_per_n = NoiseLevelLimit(base.n_holdout, o);
+  const double base_ho = PerN(base.chi2_holdout, base.n_holdout);
+  std::ostringstream os;
+  if (res.accepted.empty()) {
+    v.residual_at_noise = base_ho <= v.noise_limit_per_n;
+    if (too_weak) {
+      v.kind = VerdictKind::kTooWeak;
+      os << "Evidence too weak: " << too_weak_text << ".";
+    } else if (v.residual_at_noise) {
+      v.kind = VerdictKind::kNoneNoise;
+      os << "No effect found: the residual is consistent with noise (held-out chi2/n "
+         << Num(base_ho) << " <= " << Num(v.noise_limit_per_n) << ") and no candidate passes.";
+    } else {
+      v.kind = VerdictKind::kUnexplained;
+      os << "Unexplained residual: held-out chi2/n " << Num(base_ho) << " is above the noise level "
+         << Num(v.noise_limit_per_n) << " and no candidate explains it.";
+    }
+    v.sentence = os.str();
+    return res;
+  }
+  v.found = res.accepted;
+  const double final_ho = PerN(current.chi2_holdout, current.n_holdout);
+  v.residual_at_noise = final_ho <= v.noise_limit_per_n;
+  if (res.accepted.size() == 1) {
+    const CandidateScore& w = *accepted_scores.front();
+    v.kind = VerdictKind::kOneFound;
+    os << "One effect found: " << w.name << " (Delta BIC " << Num(w.delta_bic) << ", p "
+       << Num(w.p_value_adjusted, 2) << ", held-out chi2/n " << Num(base_ho) << " -> "
+       << Num(final_ho) << ").";
+  } else {
+    v.kind = VerdictKind::kSeveralFound;
+    os << "Several effects found, each accepted on top of the ones before it: ";
+    for (std::size_t i = 0; i < accepted_scores.size(); ++i) {
+      const CandidateScore& w = *accepted_scores[i];
+      os << (i ? ", then " : "") << w.name << " (step " << i + 1 << ": Delta BIC "
+         << Num(w.delta_bic) << ", p " << Num(w.p_value_adjusted, 2) << ", held-out chi2/n -> "
+         << Num(w.chi2_holdout_per_n) << ")";
+    }
+    os << ".";
+  }
+  for (const auto* w : accepted_scores)
+    if (!w->warning.empty()) v.warnings.push_back(w->warning);
+  for (const auto& w : v.warnings) os << " Warning: " << w << ".";
+  if (v.residual_at_noise)
+    os << " With " << (res.accepted.size() == 1 ? "it" : "them")
+       << " the residual is at the noise level (limit " << Num(v.noise_limit_per_n) << ").";
+  else
+    os << " A residual above the noise level remains (limit " << Num(v.noise_limit_per_n)
+       << "): something else is still missing.";
+  const SelectionStep& last = res.steps.back();
+  if (last.added.empty() && !last.note.empty() && last.note.find("placebo") != std::string::npos)
+    os << " At step " << last.step << " " << last.note << ", so it is not added.";
+  v.sentence = os.str();
+  return res;
+}
+
+// Transitional: the single-stage verdict that `sprung diagnose` used before
+// ForwardSelect (removed when the command switches over).
 DiagnoseVerdict DecideVerdict(const ModelFitSummary& base,
                               const std::vector<CandidateScore>& ranked,
                               const ModelFitSummary* winner_fit, const ModelFitSummary* combined,

@@ -24,6 +24,9 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::string_view kKeyPosition = "accelerometer_position_mm";
 constexpr std::string_view kKeyHighpass = "accelerometer_highpass_hz";
 constexpr std::string_view kKeyRate = "sample_rate_hz";
+constexpr std::string_view kKeySpeedSource = "speed_source";
+constexpr std::string_view kKeyEncoderCounts = "encoder_counts_per_rev";
+constexpr std::string_view kKeySpeedSmoothing = "speed_smoothing_s";
 
 std::string Trim(std::string_view s) {
   std::size_t b = 0, e = s.size();
@@ -216,6 +219,23 @@ void ParseHeader(const std::map<std::string, std::string>& header, Measurement* 
                          "': expected a number > 0 in Hz");
       }
       m->header_sample_rate_hz = v;
+    } else if (key == kKeySpeedSource) {
+      m->speed_source.kind = value;
+    } else if (key == kKeyEncoderCounts) {
+      double v = 0;
+      if (!ParseNumber(value, &v) || !(v >= 1) || v != std::floor(v) || v > 1e9) {
+        throw InputError(file + ": header '# " + key + ": " + value +
+                         "': expected a whole number >= 1 (encoder counts per revolution)");
+      }
+      m->speed_source.encoder_counts_per_rev = static_cast<int>(v);
+    } else if (key == kKeySpeedSmoothing) {
+      double v = 0;
+      if (!ParseNumber(value, &v) || !(v >= 0) || v > 1) {
+        throw InputError(file + ": header '# " + key + ": " + value +
+                         "': expected a number 0..1 in s (window over which the encoder angle "
+                         "is differentiated)");
+      }
+      m->speed_source.smoothing_s = v;
     } else {
       m->notes.push_back("header key '" + key + "' (value '" + value + "') is not used");
     }

@@ -105,4 +105,103 @@ std::map<std::string, NoiseEstimate> EstimateNoiseAll(const Measurement& m,
   return out;
 }
 
+DifferenceNoise EstimateNoiseFromDifferences(const std::vector<double>& x,
+                                             const std::vector<double>& rho, int order,
+                                             std::size_t min_samples) {
+  if (order < 1 || order > 4)
+    throw InputError("EstimateNoiseFromDifferences: order " + std::to_string(order) +
+                     "; expected 1..4");
+  DifferenceNoise r;
+  // Coefficients of D^d: (-1)^k binomial(d, k).
+  std::vector<double> c(static_cast<std::size_t>(order) + 1, 1.0);
+  for (int k = 1; k <= order; ++k) c[k] = -c[k - 1] * (order - k + 1) / k;
+  const auto rho_at = [&](std::size_t lag) {
+    return lag == 0 ? 1.0 : lag <= rho.size() ? rho[lag - 1] : 0.0;
+  };
+  r.factor = 0;
+  for (std::size_t i = 0; i < c.size(); ++i)
+    for (std::size_t j = 0; j < c.size(); ++j)
+      r.factor += c[i] * c[j] * rho_at(i > j ? i - j : j - i);
+  if (!(r.factor > 1e-6)) {
+    r.message = "the noise autocorrelation leaves no variance in the differences";
+    return r;
+  }
+  std::vector<double> d;
+  d.reserve(x.size());
+  for (std::size_t i = 0; i + c.size() <= x.size(); ++i) {
+    double v = 0;
+    bool finite = true;
+    for (std::size_t k = 0; k < c.size(); ++k) {
+      finite = finite && std::isfinite(x[i + k]);
+      v += c[k] * x[i + k];
+    }
+    if (finite) d.push_back(v);
+  }
+  r.n = d.size();
+  if (r.n < min_samples) {
+    r.message = "only " + std::to_string(r.n) + " differences; expected at least " +
+                std::to_string(min_samples);
+    return r;
+  }
+  // Robust scale: 1.4826 MAD about the median; then the RMS of the
+  // differences within 5 of those scales (the few large differences at
+  // steps, such as switch-on or a clipped sample, are left out; Gaussian
+  // noise loses 6e-7 of its variance there). Quantised data (encoder speed)
+  // can put half the differences on one lattice value, so MAD = 0: then the
+  // scale is the RMS of the central 98 %.
+  std::vector<double> a = d;
+  auto median = [](std::vector<double>& v) {
+    const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    return *mid;
+  };
+  const double med = median(a);
+  for (double& v : a) v = std::abs(v - med);
+  double scale = 1.482602218505602 * median(a);
+  double ms_all = 0;
+  for (double v : a) ms_all += v * v / static_cast<double>(a.size());
+  if (!(scale > 0.2 * std::sqrt(ms_all))) {
+    std::sort(a.begin(), a.end());
+    const std::size_t keep = std::max<std::size_t>(1, a.size() * 98 / 100);
+    double ms = 0;
+    for (std::size_t i = 0; i < keep; ++i) ms += a[i] * a[i] / static_cast<double>(keep);
+    scale = std::sqrt(ms);
+  }
+  double ss = 0;
+  std::size_t used = 0;
+  for (double v : a)
+    if (v <= 5 * scale) ss += v * v, ++used;
+  r.sd = used ? std::sqrt(ss / static_cast<double>(used) / r.factor) : 0.0;
+  // Neighbouring differences share samples: for white input their
+  // correlation at lag k is sum_i c_i c_{i+k} / sum c_i^2, and a variance
+  // estimate from them is worth n / (1 + 2 sum_k rho_k^2) independent squares.
+  double c2 = 0, tau_sq = 1;
+  for (double v : c) c2 += v * v;
+  for (std::size_t k = 1; k < c.size(); ++k) {
+    double s = 0;
+    for (std::size_t i = 0; i + k < c.size(); ++i) s += c[i] * c[i + k];
+    tau_sq += 2 * (s / c2) * (s / c2);
+  }
+  r.n_eff = static_cast<double>(used) / tau_sq;
+  r.ok = true;
+  r.message = "sd " + internal::Fmt(r.sd, 4) + " from " + std::to_string(r.n) +
+              " differences of order " + std::to_string(order) + " (RMS within 5 robust scales)";
+  return r;
+}
+
+EncoderSpeedNoise EncoderSpeedNoiseModel(int counts_per_rev, double smoothing_s, double dt_s) {
+  if (counts_per_rev <= 0)
+    throw InputError("encoder_counts_per_rev = " + std::to_string(counts_per_rev) +
+                     "; expected > 0");
+  if (!(dt_s > 0) || !(smoothing_s >= 0))
+    throw InputError("encoder speed noise: expected dt > 0 s and smoothing >= 0 s");
+  EncoderSpeedNoise e;
+  e.window_samples = std::max(1, static_cast<int>(std::lround(smoothing_s / dt_s)));
+  const double q = 2.0 * std::acos(-1.0) / counts_per_rev;
+  e.sd = q * std::sqrt(2.0 / 12.0) / (e.window_samples * dt_s);
+  e.rho.assign(static_cast<std::size_t>(e.window_samples), 0.0);
+  e.rho.back() = -0.5;
+  return e;
+}
+
 }  // namespace sprung::validate

@@ -30,7 +30,7 @@ struct CsvTable {
   std::vector<std::string> columns;              ///< header names, trimmed
   std::vector<std::vector<double>> data;         ///< data[col][row]
   std::vector<int> line_of_row;                  ///< 1-based source line of each row
-  std::map<std::string, std::string> header;     ///< "# key: value" comment lines
+  std::map<std::string, std::string> header;     ///< "# key: value" (or "# key = value") comment lines
   std::size_t rows() const { return data.empty() ? 0 : data[0].size(); }
   /// Index of a column or -1.
   int Find(std::string_view name) const;

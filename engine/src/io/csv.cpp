@@ -225,7 +225,8 @@ CsvTable ParseCsv(std::string_view text, const std::filesystem::path& virtual_pa
     if (trimmed.empty()) continue;
     if (options.comment != 0 && trimmed.front() == options.comment) {
       std::string_view body = detail::Trim(trimmed.substr(1));
-      const std::size_t colon = body.find(':');
+      // "# key: value" or "# key = value", whichever separator comes first.
+      const std::size_t colon = body.find_first_of(":=");
       if (colon != std::string_view::npos) {
         const std::string_view key = detail::Trim(body.substr(0, colon));
         if (!key.empty()) {

@@ -1,5 +1,6 @@
-// Which effect is missing? Scores candidate effects fitted to a measurement
-// and states a verdict. This module only does the statistics: the caller
+// Which effect is missing? Scores candidate effects fitted to a measurement,
+// selects them by greedy forward selection with conditional acceptance, and
+// states a verdict. This module only does the statistics: the caller
 // (sprung diagnose) fits each candidate with FitLeastSquares on training
 // samples and evaluates the fitted model on held-out samples.
 //
@@ -9,28 +10,35 @@
 // n_eff are independent,
 //   -2 ln L ~ chi2_eff = chi2 n_eff / n   (up to a constant),
 //   AIC = chi2_eff + 2 k,   BIC = chi2_eff + k ln n_eff,
-// k the number of fitted parameters. Differences are taken against the base
-// model (the case as given, with the same calibration keys fitted).
+// k the number of fitted parameters. Differences are taken against the
+// current model of the selection step (the base at step 1, the base plus the
+// accepted effects later), with the same calibration keys fitted.
+//
+// p-value of a step: the likelihood-ratio statistic of the nested fits,
+// Delta chi2_eff (training) ~ chi2 with Delta k degrees of freedom under the
+// null hypothesis that the added effect is absent (Wilks); Bonferroni-adjusted
+// for the number of physical candidates tried at that step.
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
 namespace sprung::validate {
 
-/// Fit summary of one model (the base, or the base plus one candidate).
+/// Fit summary of one model (the base, or the base plus candidates).
 struct ModelFitSummary {
   std::string name;       ///< candidate name ("" = the base model)
   bool placebo = false;   ///< non-physical control candidate
   bool ok = true;         ///< the fit ran (false: scored as not accepted)
-  int parameters = 0;     ///< k, fitted parameters (calibration keys included)
+  int parameters = 0;     ///< k, fitted parameters (calibration keys and accepted effects included)
   double chi2_train = 0;  ///< sum r^2 on the training samples
   std::size_t n_train = 0;
   double chi2_holdout = 0;  ///< sum r^2 on the held-out samples, at the training optimum
   std::size_t n_holdout = 0;
-  bool plausible = true;          ///< fitted values within the candidate's plausible range
-  std::string plausibility_note;  ///< which value is implausible, and why
+  bool plausible = true;          ///< fitted values within the candidate's physical range
+  std::string plausibility_note;  ///< which value is outside its range, and why (a warning)
 };
 
 struct DiagnoseOptions {
@@ -40,18 +48,23 @@ struct DiagnoseOptions {
   double bic_threshold = 10.0;
   /// ... AND the held-out chi2_eff falls by at least this much (same scale) ...
   double holdout_threshold = 10.0;
-  /// ... AND its fitted values are plausible.
-  bool require_plausible = true;
+  /// ... AND its Bonferroni-adjusted likelihood-ratio p-value is at most this ...
+  double p_threshold = 1e-3;
+  /// ... AND (only if true) its fitted values are within their physical
+  /// ranges. Default false: an out-of-range value is a warning in the
+  /// verdict, never a silent rejection of the best explanation.
+  bool require_plausible = false;
   /// A placebo whose BIC is within this margin of the winner's (or better)
-  /// makes the evidence too weak.
+  /// at the same step makes the evidence too weak.
   double placebo_margin = 10.0;
   /// The residual is consistent with noise if the held-out chi2 / n is below
   /// 1 + noise_sigmas sqrt(2 / n_eff_holdout + 2 / noise_estimate_samples) + noise_slack.
   double noise_sigmas = 3.0;
   double noise_slack = 0.05;  ///< model/sampling error allowance (fraction of the noise variance)
-  /// Effective samples behind the noise sigmas (pre-start record; 0 = exact
-  /// sigmas): their relative variance 2 / m widens the noise limit.
+  /// Effective samples behind the noise sigmas (0 = exact sigmas): their
+  /// relative variance 2 / m widens the noise limit.
   double noise_estimate_samples = 0;
+  int max_steps = 4;  ///< forward-selection steps (effects accepted) at most, >= 1
   void Validate() const;  ///< throws InputError
 };
 
@@ -62,46 +75,101 @@ struct CandidateScore {
   int parameters = 0;
   double chi2_train_per_n = 0;    ///< chi2_train / n_train (1 = noise level)
   double chi2_holdout_per_n = 0;  ///< chi2_holdout / n_holdout
-  double delta_aic = 0;           ///< AIC(candidate) - AIC(base)
-  double delta_bic = 0;           ///< BIC(candidate) - BIC(base)
-  double holdout_drop_eff = 0;    ///< chi2_eff_holdout(base) - chi2_eff_holdout(candidate)
-  double holdout_drop_rel = 0;    ///< fraction of the base's held-out chi2 removed
+  double delta_aic = 0;           ///< AIC(candidate) - AIC(current model)
+  double delta_bic = 0;           ///< BIC(candidate) - BIC(current model)
+  double holdout_drop_eff = 0;    ///< chi2_eff_holdout(current) - chi2_eff_holdout(candidate)
+  double holdout_drop_rel = 0;    ///< fraction of the current held-out chi2 removed
+  /// Likelihood-ratio p-value P(chi2_{dk} >= Delta chi2_eff,train) and its
+  /// Bonferroni adjustment (times the physical candidates tried, at most 1).
+  double p_value = 1, p_value_adjusted = 1;
   bool plausible = true;
+  std::string warning;  ///< e.g. a fitted value outside its physical range ("" if none)
   bool accepted = false;
   std::string reason;  ///< why (not) accepted, one phrase
   int rank = 0;        ///< 1 = best (lowest Delta BIC)
 };
 
+/// Ranks the candidates (lowest Delta BIC first; failed fits last) against
+/// the current model `base` and decides acceptance (see DiagnoseOptions).
+/// `tested` = physical candidates tried at this step for the Bonferroni
+/// adjustment (0: the physical candidates among `candidates`).
+std::vector<CandidateScore> ScoreCandidates(const ModelFitSummary& base,
+                                            const std::vector<ModelFitSummary>& candidates,
+                                            const DiagnoseOptions& options = {},
+                                            std::size_t tested = 0);
+
+/// P(X >= x) for X ~ chi2 with k degrees of freedom (k > 0, x >= 0).
+double ChiSquareSurvival(double x, double k);
+
+/// The held-out chi2 / n below which a residual counts as noise (see DiagnoseOptions).
+double NoiseLevelLimit(std::size_t n_holdout, const DiagnoseOptions& options);
+
 enum class VerdictKind {
   kOneFound,      ///< one candidate accepted
-  kSeveralFound,  ///< several accepted and jointly needed (caller's second stage)
+  kSeveralFound,  ///< several, each accepted conditionally on the ones before it
   kNoneNoise,     ///< nothing accepted; the residual is consistent with noise
-  kUnexplained,   ///< nothing (or not enough) explains the residual
-  kTooWeak,       ///< a placebo competes with the winner
+  kUnexplained,   ///< nothing explains the residual
+  kTooWeak,       ///< a placebo competes with the winner (at step 1)
 };
 std::string VerdictName(VerdictKind kind);  ///< "one effect found", ...
 
 struct DiagnoseVerdict {
   VerdictKind kind = VerdictKind::kNoneNoise;
-  std::vector<std::string> found;  ///< accepted physical candidates, best first
-  bool residual_at_noise = false;  ///< held-out chi2 / n after the winner(s) at the noise level
+  std::vector<std::string> found;  ///< accepted physical candidates, in the order accepted
+  bool residual_at_noise = false;  ///< held-out chi2 / n after the accepted ones at the noise level
   double noise_limit_per_n = 1;    ///< the held-out chi2 / n limit used
+  std::vector<std::string> warnings;  ///< out-of-range fitted values of accepted effects
   std::string sentence;  ///< the verdict in words (caller appends where the residual sits)
 };
 
-/// Ranks the candidates (lowest Delta BIC first; failed fits last) and
-/// decides acceptance. @param base the base fit on the same samples.
-std::vector<CandidateScore> ScoreCandidates(const ModelFitSummary& base,
-                                            const std::vector<ModelFitSummary>& candidates,
-                                            const DiagnoseOptions& options = {});
+/// One candidate of the selection: its name, whether it is a placebo, and its
+/// group (alternative forms of one effect share a group: once one form is
+/// accepted the others are not tried again; "" = its own group).
+struct SelectionCandidate {
+  std::string name;
+  bool placebo = false;
+  std::string group;
+};
 
-/// The held-out chi2 / n below which a residual counts as noise (see DiagnoseOptions).
-double NoiseLevelLimit(std::size_t n_holdout, const DiagnoseOptions& options);
+/// Fits the base plus `accepted` (in that order, their values refitted) plus
+/// each candidate of `trial` in turn; returns one summary per trial name,
+/// named as the trial candidate, on the same samples as the base.
+using StepFitter = std::function<std::vector<ModelFitSummary>(
+    const std::vector<std::string>& accepted, const std::vector<std::string>& trial)>;
 
-/// Verdict from ranked scores. `base` is the base fit; `combined` (may be
-/// null) the fit of the base plus all accepted candidates when more than one
-/// was accepted (the caller's second stage): "several" needs it to beat the
-/// winner alone by the BIC threshold; `winner_fit` the winner's fit summary.
+/// One row of the forward selection.
+struct SelectionStep {
+  int step = 0;                        ///< 1-based
+  std::vector<std::string> tried;      ///< candidates fitted on top of the accepted ones
+  std::vector<CandidateScore> ranked;  ///< their scores against the model before the step
+  ModelFitSummary before;              ///< the model before the step
+  std::string added;                   ///< the candidate accepted ("" = none: selection stops)
+  ModelFitSummary after;               ///< the model after (= before if nothing was added)
+  std::string note;                    ///< why the selection stops here, or "" if it goes on
+};
+
+struct SelectionResult {
+  std::vector<SelectionStep> steps;
+  std::vector<std::string> accepted;  ///< in the order accepted
+  ModelFitSummary final_model;        ///< the base plus every accepted effect
+  DiagnoseVerdict verdict;
+};
+
+/// Greedy forward selection with conditional acceptance: at each step every
+/// remaining candidate (and every placebo) is refitted on top of the accepted
+/// ones and scored against the current model; the best is accepted only if it
+/// passes (ScoreCandidates) and no placebo comes within placebo_margin of its
+/// BIC; the selection stops when nothing passes or after max_steps. At steps
+/// after the first, only the physical candidates that lowered the BIC at step
+/// 1 (Delta BIC < 0) are tried again (they are the only ones that can pass
+/// conditionally unless effects mask each other; a candidate that did not fit
+/// at all is not retried). `base` is the base model's fit.
+SelectionResult ForwardSelect(const ModelFitSummary& base,
+                              const std::vector<SelectionCandidate>& library,
+                              const StepFitter& fit, const DiagnoseOptions& options = {});
+
+/// Transitional single-stage verdict (before ForwardSelect): `combined` the
+/// joint fit of the accepted candidates, `winner_fit` the winner's fit.
 DiagnoseVerdict DecideVerdict(const ModelFitSummary& base,
                               const std::vector<CandidateScore>& ranked,
                               const ModelFitSummary* winner_fit, const ModelFitSummary* combined,

@@ -1,7 +1,8 @@
 // Test-bench measurement files (docs: /work/shared/spec/model.md section 9):
-// CSV with '#' comment lines first ('# key: value' header keys
-// accelerometer_position_mm "x, y, z", accelerometer_highpass_hz (default
-// 0.5), sample_rate_hz), then a header line of column names in any order:
+// CSV with '#' comment lines first ('# key: value' or '# key = value' header
+// keys accelerometer_position_mm "x, y, z", accelerometer_highpass_hz (default
+// 0.5), sample_rate_hz, speed_source, encoder_counts_per_rev,
+// speed_smoothing_s), then a header line of column names in any order:
 // time_s (required), crank_angle_deg, crank_speed_rpm, cylinder_pressure_bar,
 // acc_x_ms2, acc_y_ms2, acc_z_ms2 (each optional).
 //
@@ -37,6 +38,16 @@ const std::vector<ColumnInfo>& KnownColumns();
 /// The known column of that name, or nullptr.
 const ColumnInfo* FindKnownColumn(std::string_view name);
 
+/// How crank_speed_rpm was obtained, from the header keys speed_source
+/// ("encoder", "tachometer"; anything else is kept as written),
+/// encoder_counts_per_rev and speed_smoothing_s (the differentiation window:
+/// omega_k = (theta_{k+M/2} - theta_{k-M/2}) / (M dt), M = smoothing / dt).
+struct SpeedSource {
+  std::string kind;                ///< "" if the header does not say
+  int encoder_counts_per_rev = 0;  ///< 0 if not given
+  double smoothing_s = 0;          ///< s, 0 if not given
+};
+
 /// A measurement in memory (SI units).
 struct Measurement {
   std::filesystem::path source;  ///< file it was read from (empty if synthetic)
@@ -52,6 +63,7 @@ struct Measurement {
   /// IEPE first-order high-pass corner, Hz (0 = DC coupled).
   double accelerometer_highpass_hz = 0.5;
   bool highpass_from_header = false;  ///< false: the default 0.5 Hz was used
+  SpeedSource speed_source;           ///< how the crank speed was measured
   std::optional<double> header_sample_rate_hz;  ///< sample_rate_hz key, Hz
   double sample_rate_hz = 0;  ///< from the time column: 1 / median(dt), Hz
   double nominal_dt_s = 0;    ///< median(dt), s
