@@ -164,6 +164,7 @@ std::shared_ptr<const Model> BuildModel(const CaseFile& file, CaseSolverSettings
     sensor.point = s->Vector3("point", "m");
     sensor.highpass_hz = s->ScalarInRange("highpass", "Hz", 0.0, 1e3, 0.5);
     sensor.sample_rate_hz = s->ScalarInRange("sample_rate", "Hz", 1.0, 1e7, 5000.0);
+    sensor.orientation = s->Vector3("orientation", "rad", Eigen::Vector3d::Zero());
     s->CheckAllKeysUsed();
   }
 

@@ -285,7 +285,7 @@ TEST(CandidateLibrary, EveryCandidateWritesACaseTheEngineAccepts) {
   for (const char* expected :
        {"tube_stiffness", "spring_lateral_stiffness", "spring_stiffening", "stoppers",
         "bearing_friction", "motor_pulsation", "motor_torque_lag", "crank_unbalance", "oil_damping",
-        "sensor_position", "placebo_force_y", "placebo_force_x", "placebo_drift"})
+        "sensor_position", "sensor_orientation", "motor_pulsation_absolute", "placebo_force_y", "placebo_force_x", "placebo_drift"})
     EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
   int placebos = 0;
   for (const auto& c : lib) {

@@ -85,7 +85,8 @@ std::vector<Candidate> BuiltinCandidates(const CaseFile& base, std::vector<std::
     Candidate c;
     c.name = "tube_stiffness";
     c.section = "discharge_tube";
-    c.description = "discharge tube translational stiffness k (isotropic) at the tube port";
+    c.description =
+        "discharge tube stiffness at the tube port: translational k (isotropic) and rotational k_r";
     const bool on = Enabled(base, "discharge_tube");
     std::vector<double> point = cg;
     if (base.Exists("discharge_tube.point")) point = GetSi(base, "discharge_tube.point", "m");
@@ -95,8 +96,17 @@ std::vector<Candidate> BuiltinCandidates(const CaseFile& base, std::vector<std::
       for (double v : k) k0 += v / static_cast<double>(k.size());
       c.refit = true;
     }
+    double kr0 = 0;
+    if (on && base.Exists("discharge_tube.k_rotational")) {
+      const auto k = GetSi(base, "discharge_tube.k_rotational", "N m/rad");
+      for (double v : k) kr0 += v / static_cast<double>(k.size());
+      c.refit = true;
+    }
+    // Ranges: a household tube is 1-3 kN/m and about 0.5 N m/rad (the
+    // household case); a case value widens them (3x bounds, 2x plausible).
     c.parameters = {
-        P("k_translational", "N/m", k0, 0, std::max(1e4, 3 * k0), 0, std::max(5e3, 2 * k0))};
+        P("k_translational", "N/m", k0, 0, std::max(1e4, 3 * k0), 0, std::max(5e3, 2 * k0)),
+        P("k_rotational", "N m/rad", kr0, 0, std::max(5.0, 3 * kr0), 0, std::max(2.0, 2 * kr0))};
     const bool had_section = base.Exists("discharge_tube");
     const bool had_enabled = base.Exists("discharge_tube.enabled");
     const bool had_point = base.Exists("discharge_tube.point");
@@ -104,12 +114,14 @@ std::vector<Candidate> BuiltinCandidates(const CaseFile& base, std::vector<std::
       if (had_enabled) f.Set("discharge_tube.enabled", "true");
       if (!had_point) f.Set("discharge_tube.point", Quoted(VectorText(point, "mm")), true);
       SetSi(f, "discharge_tube.k_translational", x[0], "N/m");
+      SetSi(f, "discharge_tube.k_rotational", x[1], "N m/rad");
     };
     c.snippet = [=](const std::vector<double>& x) {
       std::string s = "[discharge_tube]\n";
       if (had_section && had_enabled) s += "enabled = true\n";
       if (!had_point) s += "point = \"" + VectorText(point, "mm") + "\"\n";
-      return s + "k_translational = \"" + QuantityText(x[0], "N/m", 4) + "\"\n";
+      return s + "k_translational = \"" + QuantityText(x[0], "N/m", 4) + "\"\nk_rotational = \"" +
+             QuantityText(x[1], "N m/rad", 4) + "\"\n";
     };
     lib.push_back(c);
   }
@@ -272,7 +284,34 @@ std::vector<Candidate> BuiltinCandidates(const CaseFile& base, std::vector<std::
       return std::hypot(x[0], x[1]) > 0.4 ? std::string("amplitude above 0.4 of the curve torque")
                                           : std::string();
     };
+    c.group = "motor_pulsation";
     lib.push_back(c);
+    // The same pulsation with a constant amplitude A in N m while the motor
+    // is on (key torque_amplitude): the better-supported form wins.
+    Candidate a = c;
+    a.name = "motor_pulsation_absolute";
+    a.description =
+        "motor torque pulsation of constant amplitude A (N m) while the motor is on, A cos(4 pi "
+        "f_line t + phase); fitted as A cos, A sin";
+    a.parameters = {P("A_cos", "N m", 0, -0.5, 0.5, -0.3, 0.3),
+                    P("A_sin", "N m", 0, -0.5, 0.5, -0.3, 0.3)};
+    a.apply = [=](CaseFile& f, const std::vector<double>& x) {
+      if (had && f.Exists("motor_pulsation.enabled")) f.Set("motor_pulsation.enabled", "true");
+      f.Set("motor_pulsation.amplitude", "0", true);
+      SetSi(f, "motor_pulsation.torque_amplitude", std::hypot(x[0], x[1]), "N m");
+      f.Set("motor_pulsation.phase", Quoted(Num(std::atan2(x[1], x[0]), 12) + " rad"), true);
+    };
+    a.snippet = [](const std::vector<double>& x) {
+      return "[motor_pulsation]\ntorque_amplitude = \"" +
+             QuantityText(std::hypot(x[0], x[1]), "N m", 4) + "\"\nphase = \"" +
+             Num(std::atan2(x[1], x[0]) * 180 / kPi, 4) + " deg\"\n";
+    };
+    a.derived = [](const std::vector<double>& x) { return Polar(x, "torque_amplitude", "N m"); };
+    // A household motor's curve torque is 0.3-1 N m near its operating speed.
+    a.joint_plausibility = [](const std::vector<double>& x) {
+      return std::hypot(x[0], x[1]) > 0.3 ? std::string("amplitude above 0.3 N m") : std::string();
+    };
+    lib.push_back(a);
   } else {
     note("motor_pulsation left out: already on in the case");
   }
@@ -335,7 +374,8 @@ std::vector<Candidate> BuiltinCandidates(const CaseFile& base, std::vector<std::
     Candidate c;
     c.name = "oil_damping";
     c.section = "oil_damping";
-    c.description = "viscous damping of the block by the oil sump, -c v at the block CG";
+    c.description =
+        "viscous damping of the block by the oil sump: -c v at the block CG and -c_r omega";
     double c0 = 0;
     std::vector<double> point = cg;
     const bool on = Enabled(base, "oil_damping");
@@ -344,16 +384,25 @@ std::vector<Candidate> BuiltinCandidates(const CaseFile& base, std::vector<std::
       point = GetSi(base, "oil_damping.point", "m");
       c.refit = true;
     }
-    c.parameters = {P("c", "N s/m", c0, 0, std::max(100.0, 3 * c0), 0, std::max(60.0, 2 * c0))};
+    double cr0 = 0;
+    if (on && base.Exists("oil_damping.c_rotational"))
+      cr0 = GetSi(base, "oil_damping.c_rotational", "N m s/rad")[0];
+    // c = 20 N s/m acting 5 cm from the axes is 0.05 N m s/rad: the
+    // rotational range follows from the translational one and the block size.
+    c.parameters = {
+        P("c", "N s/m", c0, 0, std::max(100.0, 3 * c0), 0, std::max(60.0, 2 * c0)),
+        P("c_rotational", "N m s/rad", cr0, 0, std::max(0.5, 3 * cr0), 0, std::max(0.3, 2 * cr0))};
     const bool had_enabled = base.Exists("oil_damping.enabled");
     c.apply = [=](CaseFile& f, const std::vector<double>& x) {
       if (had_enabled) f.Set("oil_damping.enabled", "true");
       if (!on) f.Set("oil_damping.point", Quoted(VectorText(point, "mm")), true);
       SetSi(f, "oil_damping.c", x[0], "N s/m");
+      SetSi(f, "oil_damping.c_rotational", x[1], "N m s/rad");
     };
     c.snippet = [=](const std::vector<double>& x) {
       return "[oil_damping]\npoint = \"" + VectorText(point, "mm") + "\"\nc = \"" +
-             QuantityText(x[0], "N s/m", 4) + "\"\n";
+             QuantityText(x[0], "N s/m", 4) + "\"\nc_rotational = \"" +
+             QuantityText(x[1], "N m s/rad", 4) + "\"\n";
     };
     lib.push_back(c);
   }
@@ -376,6 +425,30 @@ std::vector<Candidate> BuiltinCandidates(const CaseFile& base, std::vector<std::
       const std::vector<double> p = {p0[0] + x[0], p0[1] + x[1], p0[2] + x[2]};
       return "[sensor]\npoint = \"" + VectorText(p, "mm") + "\"   # was " + VectorText(p0, "mm") +
              "\n";
+    };
+    lib.push_back(c);
+  }
+
+  // 11. Sensor orientation error: the accelerometer axes tilted against B.
+  {
+    Candidate c;
+    c.name = "sensor_orientation";
+    c.section = "sensor";
+    c.description =
+        "accelerometer mounting error: rotation (rx, ry, rz) of its axes against the block's";
+    const std::vector<double> o0 = base.Exists("sensor.orientation")
+                                       ? GetSi(base, "sensor.orientation", "rad")
+                                       : std::vector<double>{0, 0, 0};
+    c.refit = base.Exists("sensor.orientation");
+    // A sensor glued or screwed by hand sits within a few degrees.
+    for (std::size_t i = 0; i < 3; ++i)
+      c.parameters.push_back(P(std::string("r") + "xyz"[i], "deg", o0[i], o0[i] - 0.2,
+                               o0[i] + 0.2, o0[i] - 0.1, o0[i] + 0.1));
+    c.apply = [](CaseFile& f, const std::vector<double>& x) {
+      f.Set("sensor.orientation", Quoted(VectorText(x, "deg")), true);
+    };
+    c.snippet = [](const std::vector<double>& x) {
+      return "[sensor]\norientation = \"" + VectorText(x, "deg") + "\"\n";
     };
     lib.push_back(c);
   }

@@ -71,6 +71,10 @@ struct ResponseSettings {
 struct SensorSettings {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< B, m
   double highpass_hz = 0.5;       ///< first-order AC-coupling corner, Hz
+  /// Mounting error of the sensor axes: rotation vector (B, rad) from the
+  /// block axes to the sensor's; the sensor reads R(orientation)^T times the
+  /// specific force in B. Applied by the virtual bench (validate/fit.h).
+  Eigen::Vector3d orientation = Eigen::Vector3d::Zero();
   double sample_rate_hz = 5000.0; ///< Hz
 };
 

@@ -1,9 +1,11 @@
 // Effect [motor_pulsation]: double-line-frequency pulsating torque of a
 // single-phase induction motor (docs/thermo.md, "Motor effects").
-//   T_puls(t) = a T_m(t, Omega) cos(2 (2 pi f_line) t + phi)
+//   T_puls(t) = (a T_m(t, Omega) + A on(t)) cos(2 (2 pi f_line) t + phi)
 // T_m is the motor's curve torque (the channel with role kMotorTorque of the
-// [motor] element, zero while the motor is off), so the pulsation scales with
-// the load and vanishes at the stop. Internal torque crank/block, exactly as
+// [motor] element, zero while the motor is off), so the relative part `a`
+// (key amplitude) scales with the load and vanishes at the stop; the absolute
+// part A (key torque_amplitude, N m) is constant while the motor is on
+// (on(t) = 1 for t_on <= t < t_off). Internal torque crank/block, exactly as
 // the motor torque: Q_theta += T_puls (its reaction on the block is implied).
 #include <cmath>
 #include <numbers>
@@ -33,14 +35,22 @@ double MotorCurveTorque(const ElementContext& ctx) {
 
 class MotorPulsation final : public ForceElement {
  public:
-  MotorPulsation(double a, double f_line, double phase)
-      : ForceElement("motor_pulsation", "motor_pulsation"), a_(a), f_(f_line), phase_(phase) {
+  MotorPulsation(double a, double a_abs, double f_line, double phase, double t_on, double t_off)
+      : ForceElement("motor_pulsation", "motor_pulsation"),
+        a_(a),
+        a_abs_(a_abs),
+        f_(f_line),
+        phase_(phase),
+        t_on_(t_on),
+        t_off_(t_off) {
     DeclareOutput("motor_pulsation.torque", "N m");
   }
 
  private:
   double Torque(const ElementContext& ctx) const {
-    return a_ * MotorCurveTorque(ctx) * std::cos(2.0 * 2.0 * kPi * f_ * ctx.k.t + phase_);
+    const double on = ctx.k.t >= t_on_ && ctx.k.t < t_off_ ? 1.0 : 0.0;
+    const double amp = (a_ != 0 ? a_ * MotorCurveTorque(ctx) : 0.0) + a_abs_ * on;
+    return amp * std::cos(2.0 * 2.0 * kPi * f_ * ctx.k.t + phase_);
   }
   void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
                    std::span<double>) const override {
@@ -52,16 +62,17 @@ class MotorPulsation final : public ForceElement {
   }
   std::string DoDescribe() const override {
     std::ostringstream os;
-    os << "pulsating motor torque " << a_ << " x T_m at " << 2 * f_ << " Hz, phase "
-       << phase_ * 180 / kPi << " deg";
+    os << "pulsating motor torque (" << a_ << " x T_m + " << a_abs_ << " N m) at " << 2 * f_
+       << " Hz, phase " << phase_ * 180 / kPi << " deg";
     return os.str();
   }
-  double a_, f_, phase_;
+  double a_, a_abs_, f_, phase_, t_on_, t_off_;
 };
 
 std::unique_ptr<ForceElement> MakeMotorPulsation(const CaseNode& node, int,
                                                  const ElementBuildContext& ctx) {
-  const double a = node.ScalarInRange("amplitude", "1", 0.0, 10.0);
+  const double a = node.ScalarInRange("amplitude", "1", 0.0, 10.0, 0.0);
+  const double a_abs = node.ScalarInRange("torque_amplitude", "N m", 0.0, 1e3, 0.0);
   double f_line;
   if (node.Has("line_frequency")) {
     f_line = node.ScalarInRange("line_frequency", "Hz", 1.0, 1000.0);
@@ -72,7 +83,8 @@ std::unique_ptr<ForceElement> MakeMotorPulsation(const CaseNode& node, int,
   }
   const double phase = node.Scalar("phase", "rad", 0.0);
   node.CheckAllKeysUsed();
-  return std::make_unique<MotorPulsation>(a, f_line, phase);
+  return std::make_unique<MotorPulsation>(a, a_abs, f_line, phase, ctx.simulation.t_on,
+                                          ctx.simulation.t_off);
 }
 
 }  // namespace

@@ -31,6 +31,10 @@ struct Candidate {
   std::string section;      ///< case section it writes
   bool placebo = false;     ///< non-physical control
   bool refit = false;       ///< the section is already on in the case: its keys are re-fitted
+  /// Alternative forms of one effect share a group (motor_pulsation and
+  /// motor_pulsation_absolute): once one is accepted the others are not
+  /// tried again. "" = its own group.
+  std::string group;
   std::vector<CandidateParameter> parameters;
   /// Writes the candidate with parameter values x (SI, one per parameter) into `file`.
   std::function<void(CaseFile& file, const std::vector<double>& x)> apply;
@@ -45,11 +49,13 @@ struct Candidate {
   std::function<std::string(const std::vector<double>& x)> joint_plausibility;
 };
 
-/// The built-in library for a case: discharge tube stiffness, spring lateral
-/// stiffness, spring stiffening (exponential axial law), stoppers, bearing
-/// friction (viscous + Coulomb), motor double-line-frequency pulsation, motor
-/// torque lag, crank unbalance, oil damping of the block, sensor position
-/// error, and three placebos. Candidates whose effect is already on in the
+/// The built-in library for a case: discharge tube stiffness (translational
+/// and rotational), spring lateral stiffness, spring stiffening (exponential
+/// axial law), stoppers, bearing friction (viscous + Coulomb), motor
+/// double-line-frequency pulsation relative to the curve torque and absolute
+/// in N m (one group), motor torque lag, crank unbalance, oil damping of the
+/// block (translational and rotational), sensor position error, sensor
+/// orientation error, and three placebos. Candidates whose effect is already on in the
 /// case are re-fits of its keys (refit = true) or left out; `notes` (may be
 /// null) says which and why. `base` must already carry the sensor position
 /// the measurement was taken at.
