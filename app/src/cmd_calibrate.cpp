@@ -168,10 +168,7 @@ int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
   j["evaluations"] = r.evaluations;
   j["trigger_offset_s"] = setup.offset_s;
   j["channels"] = setup.channels;
-  nlohmann::json jn;
-  for (const auto& [c, ne] : setup.noise)
-    jn[c] = {{"sd_si", ne.sd}, {"tau_int", ne.tau_int}, {"n", ne.n}};
-  j["noise"] = jn;
+  j["noise"] = NoiseJson(setup);
   j["calibrated_case"] = case_out.string();
   j["seconds"] = secs;
   report::WriteJson(out / "calibrate.json", j);
@@ -196,8 +193,8 @@ int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
                      {"wall time (s)", secs},
                      {"calibrated case", case_out.string()}});
   html.AddParagraph(
-      "Weighted least squares: residuals (model - measured) / sigma, sigma per channel from the "
-      "samples before motor-on. Standard errors from the Jacobian at the optimum: "
+      "Weighted least squares: residuals (model - measured) / sigma, sigma per channel and "
+      "window (table below). Standard errors from the Jacobian at the optimum: "
       "cov = s^2 (n / n_eff) (J^T J)^-1, s^2 = chi2 / (n - p n / n_eff); n_eff from the noise "
       "autocorrelation (integrated autocorrelation time). Intervals: Student t with n_eff - p "
       "degrees of freedom, 95 %.");
@@ -207,6 +204,10 @@ int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
   html.AddTable(pt, pf);
   html.AddSubsection("Parameter correlation");
   html.AddTable(ct);
+  html.AddSubsection("Noise per channel and window");
+  html.AddTable(NoiseTable(setup),
+                "sigma used (SI unit of the channel): the larger of the pre-start sigma and the "
+                "sigma where the motion is (second differences of the base residual)");
   html.AddSubsection("Error before and after (NRMSE by the measured range)");
   html.AddTable(et);
   html.AddSection("Overlays");

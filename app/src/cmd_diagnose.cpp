@@ -122,16 +122,17 @@ int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global) {
               << " held-out samples, n_eff/n = " << Fmt(setup.n_eff_ratio, 3)
               << ", base chi2/n = " << Fmt(base.chi2_train / setup.n_train, 4) << "\n";
 
-  // Each candidate, fitted jointly with the calibration keys.
-  auto candidate_params = [&](const validate::Candidate& c) {
-    std::vector<validate::FitParameter> ps = kp;
-    for (int i = 0; i < nk; ++i)
-      ps[static_cast<std::size_t>(i)].initial = x_calib[static_cast<std::size_t>(i)];
-    for (const auto& p : c.parameters)
-      ps.push_back({c.name + "." + p.name, p.unit, p.start, p.lower, p.upper});
-    return ps;
+  // Forward selection: at each step every remaining candidate is fitted on
+  // top of the accepted ones (their values and the calibration keys refitted
+  // from where the previous step left them), all candidates of a step in
+  // parallel (TBB); deterministic (each fit is independent).
+  auto by_name = [&](const std::string& name) -> const validate::Candidate& {
+    for (const auto& c : library)
+      if (c.name == name) return c;
+    SPRUNG_ASSERT(false);
+    return library.front();
   };
-  auto candidate_edit = [&](const std::vector<const validate::Candidate*>& cs) {
+  auto edit_of = [&](std::vector<const validate::Candidate*> cs) -> validate::CaseEdit {
     return [&, cs](CaseFile& f, const std::vector<double>& x) {
       calib_edit(f, x);
       std::size_t off = static_cast<std::size_t>(nk);
@@ -143,172 +144,157 @@ int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global) {
       }
     };
   };
-  std::vector<CandidateRun> runs(library.size());
-  tbb::parallel_for(std::size_t{0}, library.size(), [&](std::size_t i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    CandidateRun& run = runs[i];
-    run.candidate = &library[i];
-    run.summary.name = library[i].name;
-    run.summary.placebo = library[i].placebo;
-    run.summary.parameters = nk + static_cast<int>(library[i].parameters.size());
-    run.summary.n_train = setup.n_train;
-    run.summary.n_holdout = setup.n_holdout;
-    try {
-      run.outcome = FitCase(setup, candidate_params(library[i]), candidate_edit({&library[i]}), lo);
-      const auto& fr = run.outcome.fit;
-      run.summary.ok = !fr.x.empty() && fr.status != "failed";
-      run.summary.chi2_train = fr.chi2;
-      run.summary.chi2_holdout = run.outcome.chi2_holdout;
-      const std::vector<double> xc(fr.x.begin() + nk, fr.x.end());
-      run.plausibility = validate::CheckPlausibility(library[i], xc);
-      run.summary.plausible = run.plausibility.empty();
-      run.summary.plausibility_note = run.plausibility;
-    } catch (const std::exception& e) {
-      run.summary.ok = false;
-      run.outcome.message = e.what();
+  std::vector<std::vector<CandidateRun>> step_runs;
+  std::vector<double> x_current = x_calib;  // calibration keys, then the accepted effects
+  const validate::StepFitter fitter = [&](const std::vector<std::string>& accepted,
+                                          const std::vector<std::string>& trial) {
+    // x_current holds the values of the accepted effects from the last step.
+    if (!step_runs.empty() && !accepted.empty()) {
+      for (const auto& r : step_runs.back())
+        if (r.candidate->name == accepted.back()) x_current = r.outcome.fit.x;
     }
-    run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  });
-  if (!global.quiet)
-    for (const auto& r : runs)
-      std::cerr << "diagnose: " << std::left << std::setw(26) << r.summary.name << " chi2/n "
-                << Fmt(r.summary.chi2_train / setup.n_train, 4) << " (" << r.outcome.fit.evaluations
-                << " runs, " << Fmt(r.seconds, 3) << " s)\n";
+    std::vector<const validate::Candidate*> acc;
+    std::vector<validate::FitParameter> ps = kp;
+    for (std::size_t i = 0; i < ps.size(); ++i) ps[i].initial = x_current[i];
+    std::size_t off = static_cast<std::size_t>(nk);
+    for (const auto& a : accepted) {
+      acc.push_back(&by_name(a));
+      for (const auto& p : acc.back()->parameters)
+        ps.push_back({a + "." + p.name, p.unit, std::clamp(x_current[off++], p.lower, p.upper),
+                      p.lower, p.upper});
+    }
+    std::vector<CandidateRun> runs(trial.size());
+    tbb::parallel_for(std::size_t{0}, trial.size(), [&](std::size_t i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      CandidateRun& run = runs[i];
+      run.candidate = &by_name(trial[i]);
+      std::vector<validate::FitParameter> pi = ps;
+      for (const auto& p : run.candidate->parameters)
+        pi.push_back({trial[i] + "." + p.name, p.unit, p.start, p.lower, p.upper});
+      std::vector<const validate::Candidate*> cs = acc;
+      cs.push_back(run.candidate);
+      run.summary.name = trial[i];
+      run.summary.placebo = run.candidate->placebo;
+      run.summary.parameters = static_cast<int>(pi.size());
+      run.summary.n_train = setup.n_train;
+      run.summary.n_holdout = setup.n_holdout;
+      try {
+        run.outcome = FitCase(setup, pi, edit_of(cs), lo);
+        const auto& fr = run.outcome.fit;
+        run.summary.ok = !fr.x.empty() && fr.status != "failed";
+        run.summary.chi2_train = fr.chi2;
+        run.summary.chi2_holdout = run.outcome.chi2_holdout;
+        if (run.summary.ok) {
+          const std::vector<double> xc(
+              fr.x.end() - static_cast<long>(run.candidate->parameters.size()), fr.x.end());
+          run.plausibility = validate::CheckPlausibility(*run.candidate, xc);
+        }
+        run.summary.plausible = run.plausibility.empty();
+        run.summary.plausibility_note = run.plausibility;
+      } catch (const std::exception& e) {
+        run.summary.ok = false;
+        run.outcome.message = e.what();
+      }
+      run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    });
+    if (!global.quiet)
+      for (const auto& r : runs)
+        std::cerr << "diagnose: step " << step_runs.size() + 1 << " " << std::left
+                  << std::setw(26) << r.summary.name << " chi2/n "
+                  << Fmt(r.summary.chi2_train / static_cast<double>(setup.n_train), 4) << " ("
+                  << r.outcome.fit.evaluations << " runs, " << Fmt(r.seconds, 3) << " s)\n";
+    std::vector<validate::ModelFitSummary> sums;
+    for (const auto& r : runs) sums.push_back(r.summary);
+    step_runs.push_back(std::move(runs));
+    return sums;
+  };
 
   validate::DiagnoseOptions dopt;
   dopt.n_eff_ratio = setup.n_eff_ratio;
-  // The sigmas come from the pre-start record: the smallest effective count.
-  dopt.noise_estimate_samples = 1e300;
-  for (const auto& [c, ne] : setup.noise)
-    dopt.noise_estimate_samples = std::min(dopt.noise_estimate_samples, ne.n_eff_tau);
-  std::vector<validate::ModelFitSummary> sums;
-  for (const auto& r : runs) sums.push_back(r.summary);
-  const std::vector<validate::CandidateScore> ranked = validate::ScoreCandidates(base, sums, dopt);
-  auto run_of = [&](const std::string& name) -> const CandidateRun& {
-    for (const auto& r : runs)
-      if (r.summary.name == name) return r;
+  dopt.noise_estimate_samples = setup.noise_estimate_samples;
+  std::vector<validate::SelectionCandidate> sel_lib;
+  for (const auto& c : library) sel_lib.push_back({c.name, c.placebo, c.group});
+  const validate::SelectionResult sel = validate::ForwardSelect(base, sel_lib, fitter, dopt);
+  const validate::DiagnoseVerdict& verdict = sel.verdict;
+  auto run_at = [&](std::size_t step, const std::string& name) -> const CandidateRun& {
+    for (const auto& r : step_runs[step])
+      if (r.candidate->name == name) return r;
     SPRUNG_ASSERT(false);
-    return runs.front();
+    return step_runs[step].front();
   };
-
-  // Second stage: the accepted candidates together.
+  // The final model: the base plus every accepted effect, at the last accepted step's fit.
   std::vector<const validate::Candidate*> accepted;
-  for (const auto& s : ranked)
-    if (s.accepted) accepted.push_back(run_of(s.name).candidate);
-  validate::ModelFitSummary combined;
-  FitOutcome combined_fit;
-  bool have_combined = false;
-  // Only when the winner alone leaves a residual above the noise: the top
-  // accepted candidates (at most three) fitted together.
-  const auto& first = ranked.front();
-  const bool winner_at_noise =
-      !accepted.empty() && first.accepted &&
-      first.chi2_holdout_per_n <= validate::NoiseLevelLimit(setup.n_holdout, dopt);
-  if (accepted.size() > 3) accepted.resize(3);
-  if (accepted.size() > 1 && !winner_at_noise) {
-    std::vector<validate::FitParameter> ps = kp;
-    for (int i = 0; i < nk; ++i)
-      ps[static_cast<std::size_t>(i)].initial = x_calib[static_cast<std::size_t>(i)];
-    for (const auto* c : accepted) {
-      const auto& fx = run_of(c->name).outcome.fit.x;
-      for (std::size_t j = 0; j < c->parameters.size(); ++j) {
-        const auto& p = c->parameters[j];
-        ps.push_back({c->name + "." + p.name, p.unit, fx[static_cast<std::size_t>(nk) + j], p.lower,
-                      p.upper});
-      }
-    }
-    validate::LeastSquaresOptions lc = lo;
-    lc.max_evaluations = lo.max_evaluations * 2;
-    combined_fit = FitCase(setup, ps, candidate_edit(accepted), lc);
-    combined.name = "combined";
-    combined.parameters = static_cast<int>(ps.size());
-    combined.chi2_train = combined_fit.fit.chi2;
-    combined.chi2_holdout = combined_fit.chi2_holdout;
-    combined.n_train = setup.n_train;
-    combined.n_holdout = setup.n_holdout;
-    combined.ok = combined_fit.fit.ok;
-    have_combined = true;
-  }
-  const validate::ModelFitSummary* winner_sum = nullptr;
-  for (const auto& s : ranked)
-    if (s.accepted) {
-      winner_sum = &run_of(s.name).summary;
-      break;
-    }
-  validate::DiagnoseVerdict verdict =
-      validate::DecideVerdict(base, ranked, winner_sum, have_combined ? &combined : nullptr, dopt);
+  for (const auto& a : sel.accepted) accepted.push_back(&by_name(a));
+  const CandidateRun* final_run = nullptr;
+  for (std::size_t i = 0; i < sel.steps.size(); ++i)
+    if (!sel.steps[i].added.empty()) final_run = &run_at(i, sel.steps[i].added);
+  CaseFile final_case = setup.base;
+  if (final_run)
+    edit_of(accepted)(final_case, final_run->outcome.fit.x);
+  else if (nk)
+    calib_edit(final_case, x_calib);
 
-  // Where the remaining residual sits (after the winner, or of the base model).
+  // Where the remaining residual sits (after the accepted effects, or of the base model).
   std::string where;
-  {
-    CaseFile f = setup.base;
-    if (winner_sum && verdict.kind != validate::VerdictKind::kTooWeak) {
-      const auto& wr = run_of(winner_sum->name);
-      candidate_edit({wr.candidate})(f, wr.outcome.fit.x);
-    } else if (nk) {
-      calib_edit(f, x_calib);
+  const Residuals final_res = EvaluateResiduals(setup, final_case, true);
+  const Residuals base_res = EvaluateResiduals(setup, setup.base, true);
+  if (final_res.ok && !verdict.residual_at_noise) {
+    std::vector<validate::ResidualChannel> rc;
+    for (const auto& c : setup.channels) {
+      validate::ResidualChannel ch;
+      ch.name = c;
+      const auto mod = validate::InterpolateLinear(final_res.model.t, final_res.model.si.at(c), setup.t);
+      const auto& y = setup.measurement.Channel(c);
+      ch.values.resize(y.size());
+      for (std::size_t i = 0; i < y.size(); ++i) ch.values[i] = mod[i] - y[i];
+      ch.scale = setup.sigma_max.at(c);  // in noise units: channels rank by chi2 share
+      rc.push_back(std::move(ch));
     }
-    const Residuals r = EvaluateResiduals(setup, f, true);
-    if (r.ok && !verdict.residual_at_noise) {
-      std::vector<validate::ResidualChannel> rc;
-      for (const auto& c : setup.channels) {
-        validate::ResidualChannel ch;
-        ch.name = c;
-        const auto mod = validate::InterpolateLinear(r.model.t, r.model.si.at(c), setup.t);
-        const auto& y = setup.measurement.Channel(c);
-        ch.values.resize(y.size());
-        for (std::size_t i = 0; i < y.size(); ++i) ch.values[i] = mod[i] - y[i];
-        ch.scale = setup.noise.at(c).sd;  // in noise units: channels rank by chi2 share
-        rc.push_back(std::move(ch));
-      }
-      try {
-        const std::vector<double> theta =
-            validate::InterpolateLinear(r.model.t, r.model.si.at("crank_angle_deg"), setup.t);
-        const auto loc = validate::LocalizeResiduals(setup.t, rc, setup.windows, {}, &theta);
-        if (!loc.findings.empty()) where = loc.findings.front().sentence;
-      } catch (const std::exception& e) {
-        where = std::string("(localisation not available: ") + e.what() + ")";
-      }
+    try {
+      const std::vector<double> theta = validate::InterpolateLinear(
+          final_res.model.t, final_res.model.si.at("crank_angle_deg"), setup.t);
+      const auto loc = validate::LocalizeResiduals(setup.t, rc, setup.windows, {}, &theta);
+      if (!loc.findings.empty()) where = loc.findings.front().sentence;
+    } catch (const std::exception& e) {
+      where = std::string("(localisation not available: ") + e.what() + ")";
     }
   }
   std::string sentence = verdict.sentence;
-  if (!where.empty()) sentence += " Where the residual sits: " + where + ".";
+  if (!where.empty()) {
+    if (!sel.accepted.empty())
+      sentence += " " + sel.accepted.back() +
+                  " is accepted, but its form may differ from the bench's (or another effect is "
+                  "missing): residual left " + where + ".";
+    else
+      sentence += " Where the residual sits: " + where + ".";
+  }
 
-  // The "add it" path.
-  std::string add_text, add_case;
-  if (winner_sum && (verdict.kind == validate::VerdictKind::kOneFound ||
-                     verdict.kind == validate::VerdictKind::kSeveralFound)) {
+  // The "add it" path: the case with every accepted effect.
+  std::string add_text, add_case, effects_label;
+  if (final_run) {
     CaseFile f = setup.original;
-    std::vector<const validate::Candidate*> cs;
-    std::vector<double> x;
-    if (verdict.kind == validate::VerdictKind::kSeveralFound) {
-      cs = accepted;
-      x = combined_fit.fit.x;
-    } else {
-      const auto& wr = run_of(winner_sum->name);
-      cs = {wr.candidate};
-      x = wr.outcome.fit.x;
-    }
-    candidate_edit(cs)(f, x);
+    const auto& x = final_run->outcome.fit.x;
+    edit_of(accepted)(f, x);
     std::size_t off = static_cast<std::size_t>(nk);
-    for (const auto* c : cs) {
+    for (const auto* c : accepted) {
       add_text += c->snippet(
           std::vector<double>(x.begin() + static_cast<long>(off),
                               x.begin() + static_cast<long>(off + c->parameters.size())));
       off += c->parameters.size();
+      effects_label += (effects_label.empty() ? "" : "+") + c->name;
     }
     AbsolutizeDataPaths(f, setup.case_path);
-    const auto p = out / (setup.case_name + "-with-" + cs.front()->name + ".toml");
-    WriteFileAtomic(
-        p, "# sprung diagnose: the case with " + cs.front()->name + " added\n" + f.ToToml());
+    const auto p = out / (setup.case_name + "-with-" + effects_label + ".toml");
+    WriteFileAtomic(p, "# sprung diagnose: the case with " + effects_label + " added\n" + f.ToToml());
     add_case = p.string();
   }
   const double secs =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
-  // Ranked table.
+  // Ranked tables: every step, every column (diagnose.csv); step 1 is `candidates` in the JSON.
   report::Table t;
-  t.columns = {"rank",
+  t.columns = {"step",
+               "rank",
                "candidate",
                "placebo",
                "parameters",
@@ -316,28 +302,37 @@ int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global) {
                "chi2_per_n_holdout",
                "delta_aic",
                "delta_bic",
+               "p_value",
+               "p_value_adjusted",
                "holdout_drop_rel",
                "mean_nrmse_before",
                "mean_nrmse_after",
                "plausible",
                "accepted",
                "fitted",
+               "warning",
                "reason",
                "evaluations",
                "seconds"};
-  nlohmann::json jr = nlohmann::json::array();
-  for (const auto& s : ranked) {
-    const CandidateRun& r = run_of(s.name);
+  report::Table brief;  // fits the page
+  brief.columns = {"rank", "candidate", "delta_bic", "chi2_per_n_holdout", "p_value_adjusted",
+                   "accepted", "fitted"};
+  auto fitted_of = [&](const CandidateRun& r, std::string* text) {
     const auto& fr = r.outcome.fit;
-    std::string fitted;
     nlohmann::json jpar = nlohmann::json::array();
+    const std::size_t np = r.candidate->parameters.size();
+    // The candidate's own parameters are the last np of x (after the keys and the accepted ones).
     for (std::size_t j = 0; j < fr.x.size() && j < fr.standard_error.size(); ++j) {
       const bool is_key = static_cast<int>(j) < nk;
-      const std::string name = is_key ? keys[j].key : r.candidate->parameters[j - nk].name;
-      const std::string unit = is_key ? keys[j].unit : r.candidate->parameters[j - nk].unit;
-      fitted += (fitted.empty() ? "" : "; ") + name + " = " + Fmt(InUnit(fr.x[j], unit), 4) +
-                " +- " + Fmt(InUnit(fr.standard_error[j], unit), 2) +
-                (unit.empty() || unit == "1" ? "" : " " + unit);
+      const bool own = j + np >= fr.x.size();
+      if (!is_key && !own) continue;
+      const std::string name =
+          is_key ? keys[j].key : r.candidate->parameters[j + np - fr.x.size()].name;
+      const std::string unit =
+          is_key ? keys[j].unit : r.candidate->parameters[j + np - fr.x.size()].unit;
+      *text += (text->empty() ? "" : "; ") + name + " = " + Fmt(InUnit(fr.x[j], unit), 4) +
+               " +- " + Fmt(InUnit(fr.standard_error[j], unit), 2) +
+               (unit.empty() || unit == "1" ? "" : " " + unit);
       jpar.push_back({{"name", name},
                       {"unit", unit},
                       {"value", InUnit(fr.x[j], unit)},
@@ -348,45 +343,91 @@ int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global) {
                       {"at_bound", static_cast<bool>(fr.at_bound[j])},
                       {"calibration_key", is_key}});
     }
-    nlohmann::json jder = nlohmann::json::object();
-    if (r.candidate->derived &&
-        fr.x.size() >= static_cast<std::size_t>(nk) + r.candidate->parameters.size()) {
-      for (const auto& [k, v] :
-           r.candidate->derived(std::vector<double>(fr.x.begin() + nk, fr.x.end()))) {
-        fitted += "; " + k + " = " + v;
-        jder[k] = v;
+    return jpar;
+  };
+  nlohmann::json jr = nlohmann::json::array(), jsteps = nlohmann::json::array();
+  for (std::size_t si = 0; si < sel.steps.size(); ++si) {
+    const auto& st = sel.steps[si];
+    nlohmann::json jrows = nlohmann::json::array();
+    for (const auto& s : st.ranked) {
+      const CandidateRun& r = run_at(si, s.name);
+      const auto& fr = r.outcome.fit;
+      std::string fitted;
+      nlohmann::json jpar = fitted_of(r, &fitted);
+      nlohmann::json jder = nlohmann::json::object();
+      const std::size_t np = r.candidate->parameters.size();
+      if (r.candidate->derived && fr.x.size() >= np && r.summary.ok) {
+        for (const auto& [k, v] :
+             r.candidate->derived(std::vector<double>(fr.x.end() - static_cast<long>(np), fr.x.end()))) {
+          fitted += "; " + k + " = " + v;
+          jder[k] = v;
+        }
       }
+      t.rows.push_back({static_cast<long long>(st.step), static_cast<long long>(s.rank), s.name,
+                        s.placebo ? "yes" : "no", static_cast<long long>(s.parameters),
+                        s.chi2_train_per_n, s.chi2_holdout_per_n, s.delta_aic, s.delta_bic,
+                        s.p_value, s.p_value_adjusted, s.holdout_drop_rel,
+                        r.outcome.mean_nrmse_initial, r.outcome.mean_nrmse,
+                        s.plausible ? "yes" : "no", s.accepted ? "yes" : "no", fitted, s.warning,
+                        s.reason, static_cast<long long>(fr.evaluations), r.seconds});
+      if (si == 0)
+        brief.rows.push_back({static_cast<long long>(s.rank), s.name, s.delta_bic,
+                              s.chi2_holdout_per_n, s.p_value_adjusted,
+                              s.accepted ? "yes" : "no", fitted});
+      jrows.push_back({{"rank", s.rank},
+                       {"name", s.name},
+                       {"placebo", s.placebo},
+                       {"refit", r.candidate->refit},
+                       {"section", r.candidate->section},
+                       {"group", r.candidate->group},
+                       {"parameters", s.parameters},
+                       {"chi2_per_n_train", s.chi2_train_per_n},
+                       {"chi2_per_n_holdout", s.chi2_holdout_per_n},
+                       {"delta_aic", s.delta_aic},
+                       {"delta_bic", s.delta_bic},
+                       {"p_value", s.p_value},
+                       {"p_value_adjusted", s.p_value_adjusted},
+                       {"holdout_drop_eff", s.holdout_drop_eff},
+                       {"holdout_drop_rel", s.holdout_drop_rel},
+                       {"mean_nrmse_before", r.outcome.mean_nrmse_initial},
+                       {"mean_nrmse_after", r.outcome.mean_nrmse},
+                       {"plausible", s.plausible},
+                       {"plausibility", r.plausibility},
+                       {"warning", s.warning},
+                       {"accepted", s.accepted},
+                       {"reason", s.reason},
+                       {"fit_status", fr.status},
+                       {"fit_message", r.outcome.message},
+                       {"evaluations", fr.evaluations},
+                       {"seconds", r.seconds},
+                       {"fitted", jpar},
+                       {"derived", jder}});
     }
-    t.rows.push_back({static_cast<long long>(s.rank), s.name, s.placebo ? "yes" : "no",
-                      static_cast<long long>(s.parameters), s.chi2_train_per_n,
-                      s.chi2_holdout_per_n, s.delta_aic, s.delta_bic, s.holdout_drop_rel,
-                      r.outcome.mean_nrmse_initial, r.outcome.mean_nrmse,
-                      s.plausible ? "yes" : "no", s.accepted ? "yes" : "no", fitted, s.reason,
-                      static_cast<long long>(fr.evaluations), r.seconds});
-    jr.push_back({{"rank", s.rank},
-                  {"name", s.name},
-                  {"placebo", s.placebo},
-                  {"refit", r.candidate->refit},
-                  {"section", r.candidate->section},
-                  {"parameters", s.parameters},
-                  {"chi2_per_n_train", s.chi2_train_per_n},
-                  {"chi2_per_n_holdout", s.chi2_holdout_per_n},
-                  {"delta_aic", s.delta_aic},
-                  {"delta_bic", s.delta_bic},
-                  {"holdout_drop_eff", s.holdout_drop_eff},
-                  {"holdout_drop_rel", s.holdout_drop_rel},
-                  {"mean_nrmse_before", r.outcome.mean_nrmse_initial},
-                  {"mean_nrmse_after", r.outcome.mean_nrmse},
-                  {"plausible", s.plausible},
-                  {"plausibility", r.plausibility},
-                  {"accepted", s.accepted},
-                  {"reason", s.reason},
-                  {"fit_status", fr.status},
-                  {"fit_message", r.outcome.message},
-                  {"evaluations", fr.evaluations},
-                  {"seconds", r.seconds},
-                  {"fitted", jpar},
-                  {"derived", jder}});
+    if (si == 0) jr = jrows;
+    const auto per_n = [](double c2, std::size_t n) { return n ? c2 / static_cast<double>(n) : 0.0; };
+    nlohmann::json js = {{"step", st.step},
+                         {"added", st.added},
+                         {"tried", st.tried},
+                         {"note", st.note},
+                         {"chi2_per_n_train_before", per_n(st.before.chi2_train, st.before.n_train)},
+                         {"chi2_per_n_holdout_before", per_n(st.before.chi2_holdout, st.before.n_holdout)},
+                         {"chi2_per_n_train_after", per_n(st.after.chi2_train, st.after.n_train)},
+                         {"chi2_per_n_holdout_after", per_n(st.after.chi2_holdout, st.after.n_holdout)},
+                         {"ranked", jrows}};
+    if (!st.added.empty()) {
+      const CandidateRun& r = run_at(si, st.added);
+      std::string fitted;
+      js["fitted"] = fitted_of(r, &fitted);
+      js["fitted_text"] = fitted;
+      js["mean_nrmse_after"] = r.outcome.mean_nrmse;
+      for (const auto& s : st.ranked)
+        if (s.name == st.added) {
+          js["delta_bic"] = s.delta_bic;
+          js["p_value_adjusted"] = s.p_value_adjusted;
+          js["warning"] = s.warning;
+        }
+    }
+    jsteps.push_back(js);
   }
   report::WriteCsv(out / "diagnose.csv", t);
 
@@ -396,6 +437,7 @@ int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global) {
   j["verdict"] = validate::VerdictName(verdict.kind);
   j["verdict_sentence"] = sentence;
   j["found"] = verdict.found;
+  j["warnings"] = verdict.warnings;
   j["residual_at_noise"] = verdict.residual_at_noise;
   j["noise_limit_chi2_per_n"] = verdict.noise_limit_per_n;
   j["base"] = {{"chi2_per_n_train", base.chi2_train / static_cast<double>(setup.n_train)},
@@ -412,42 +454,122 @@ int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global) {
                     {"standard_error", InUnit(base_fit.fit.standard_error[i], keys[i].unit)}});
     j["base"]["calibration"] = jk;
   }
+  j["final"] = {{"chi2_per_n_train", sel.final_model.chi2_train / static_cast<double>(setup.n_train)},
+                {"chi2_per_n_holdout", setup.n_holdout ? sel.final_model.chi2_holdout /
+                                                             static_cast<double>(setup.n_holdout)
+                                                       : 0.0},
+                {"parameters", sel.final_model.parameters}};
   j["n_train"] = setup.n_train;
   j["n_holdout"] = setup.n_holdout;
   j["n_eff_ratio"] = setup.n_eff_ratio;
+  j["noise"] = NoiseJson(setup);
   j["holdout"] = args.holdout;
   j["trigger_offset_s"] = setup.offset_s;
   j["alignment"] = setup.alignment_note;
   j["channels"] = setup.channels;
-  j["candidates"] = jr;
+  j["candidates"] = jr;  // step 1: every candidate against the base
+  j["steps"] = jsteps;
   j["add_to_case"] = add_text;
   j["case_with_effect"] = add_case;
   j["notes"] = notes;
   j["seconds"] = secs;
   j["rtol"] = setup.rtol;
-  if (have_combined)
-    j["combined"] = {
-        {"chi2_per_n_train", combined.chi2_train / static_cast<double>(setup.n_train)},
-        {"chi2_per_n_holdout",
-         combined.chi2_holdout / static_cast<double>(std::max<std::size_t>(1, setup.n_holdout))}};
+  j["thresholds"] = {{"delta_bic", -dopt.bic_threshold},
+                     {"holdout_drop_eff", dopt.holdout_threshold},
+                     {"p_value_adjusted", dopt.p_threshold},
+                     {"placebo_margin", dopt.placebo_margin}};
   report::WriteJson(out / "diagnose.json", j);
 
   report::HtmlReport html("sprung diagnose: " + setup.case_name);
   html.SetProgramVersion("sprung " + Version());
   html.AddSection("Verdict");
   html.AddParagraph(sentence);
+  {
+    // The error falling over the forward-selection steps.
+    report::Plot p;
+    p.title = "Held-out chi2/n over the forward-selection steps";
+    p.x_label = "step (0 = the case as given)";
+    p.y_label = "held-out chi2/n (-)";
+    std::vector<double> xs = {0}, ys = {base.n_holdout ? base.chi2_holdout / base.n_holdout : 0.0};
+    for (const auto& st : sel.steps)
+      if (!st.added.empty()) {
+        xs.push_back(st.step);
+        ys.push_back(st.after.chi2_holdout / static_cast<double>(std::max<std::size_t>(1, st.after.n_holdout)));
+      }
+    p.series.push_back(report::Series::Make("accepted effects", xs, ys, report::Series::kLinesPoints));
+    p.horizontal_markers = {{verdict.noise_limit_per_n, "noise level"}};
+    p.log_y = true;
+    p.height_px = 300;
+    std::string cap = "step 0: the case";
+    for (const auto& st : sel.steps)
+      if (!st.added.empty()) cap += "; step " + std::to_string(st.step) + ": + " + st.added;
+    html.AddFigure(report::RenderSvg(p), cap + ".");
+  }
+  if (base_res.ok && final_res.ok) {
+    // Measured against modelled where the base residual is largest.
+    double best = -1;
+    std::size_t bc = 0;
+    const validate::TimeWindow* bw = &setup.windows.front();
+    for (std::size_t k = 0; k < setup.channels.size(); ++k) {
+      const auto mod = validate::InterpolateLinear(base_res.model.t,
+                                                   base_res.model.si.at(setup.channels[k]), setup.t);
+      const auto& y = setup.measurement.Channel(setup.channels[k]);
+      for (const auto& w : setup.windows) {
+        const auto [i0, i1] = validate::WindowIndices(setup.t, w.t0_s, w.t1_s);
+        double e = 0;
+        for (std::size_t i = i0; i < i1; ++i)
+          if (std::isfinite(mod[i] - y[i])) e += std::pow((mod[i] - y[i]) / setup.sigma_max.at(setup.channels[k]), 2);
+        if (e > best) best = e, bc = k, bw = &w;
+      }
+    }
+    const std::string& c = setup.channels[bc];
+    const auto [i0, i1] = validate::WindowIndices(setup.t, bw->t0_s, std::min(bw->t1_s, bw->t0_s + 0.2));
+    std::vector<double> tt(setup.t.begin() + static_cast<long>(i0), setup.t.begin() + static_cast<long>(i1));
+    auto cut = [&](const std::vector<double>& v) {
+      return std::vector<double>(v.begin() + static_cast<long>(i0), v.begin() + static_cast<long>(i1));
+    };
+    const std::string unit(validate::Measurement::SiUnit(c));
+    report::Plot p;
+    p.title = c + " in the " + bw->name + " window (where the base residual is largest)";
+    p.x_label = "time (s)";
+    p.y_label = c + " (" + unit + ", SI)";
+    p.series.push_back(report::Series::Make("measured", tt, cut(setup.measurement.Channel(c))));
+    p.series.push_back(report::Series::Make(
+        "case as given", tt, cut(validate::InterpolateLinear(base_res.model.t, base_res.model.si.at(c), setup.t))));
+    if (final_run)
+      p.series.push_back(report::Series::Make(
+          "with " + effects_label, tt,
+          cut(validate::InterpolateLinear(final_res.model.t, final_res.model.si.at(c), setup.t))));
+    html.AddFigure(report::RenderSvg(p), "Measured against modelled, before and after the accepted effects "
+                                         "(the first 0.2 s of the window).");
+  }
   if (!add_text.empty()) {
     html.AddSubsection("Add it and watch the error fall");
     html.AddParagraph(
         "Add these lines to the case (or use " + add_case +
-        ", the case with the effect added), then run sprung compare on it with the same "
+        ", the case with the effects added), then run sprung compare on it with the same "
         "measurement: its history.csv and the History plot of the compare report show "
         "the error over the model revisions.");
     html.AddPreformatted(add_text);
     html.AddPreformatted("sprung compare " + add_case + " --measured " +
                          setup.measurement.source.string());
   }
-  html.AddSection("Ranked candidates");
+  html.AddSection("Forward selection");
+  {
+    report::Table ts;
+    ts.columns = {"step", "added", "delta_bic", "p_value_adjusted", "chi2_per_n_holdout_before",
+                  "chi2_per_n_holdout_after", "fitted", "note"};
+    for (const auto& js : jsteps)
+      ts.rows.push_back({js["step"].get<long long>(), js["added"].get<std::string>(),
+                         js.value("delta_bic", NAN), js.value("p_value_adjusted", NAN),
+                         js["chi2_per_n_holdout_before"].get<double>(),
+                         js["chi2_per_n_holdout_after"].get<double>(),
+                         js.value("fitted_text", std::string()), js["note"].get<std::string>()});
+    html.AddTable(ts, "each step refits every remaining candidate on top of the accepted ones; "
+                      "the best is added only if it passes again (Delta BIC, held-out drop, "
+                      "p-value, placebos)");
+  }
+  html.AddSection("Ranked candidates (step 1, against the case as given)");
   html.AddKeyValues(
       {{"measurement", setup.measurement.source.string()},
        {"training samples", static_cast<long long>(setup.n_train)},
@@ -460,21 +582,27 @@ int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global) {
        {"integrator rtol", setup.rtol},
        {"wall time (s)", secs}});
   html.AddParagraph(
-      "chi2 = sum ((model - measured) / sigma)^2, sigma per channel from the samples before "
-      "motor-on. Information criteria with the effective sample size: chi2_eff = chi2 n_eff / n, "
-      "AIC = chi2_eff + 2k, BIC = chi2_eff + k ln n_eff; Delta against the base case. A candidate "
-      "is accepted if Delta BIC <= -10, the held-out chi2_eff falls by >= 10 and its fitted values "
-      "are plausible. Placebos are non-physical controls: if one comes within 10 of the winner the "
-      "evidence is too weak.");
-  html.AddTable(t);
+      "chi2 = sum ((model - measured) / sigma)^2, sigma per channel and window (table below). "
+      "Information criteria with the effective sample size: chi2_eff = chi2 n_eff / n, "
+      "AIC = chi2_eff + 2k, BIC = chi2_eff + k ln n_eff; Delta against the model before the step. "
+      "A candidate is accepted if Delta BIC <= -" + Fmt(dopt.bic_threshold) +
+      ", the held-out chi2_eff falls by >= " + Fmt(dopt.holdout_threshold) +
+      ", its likelihood-ratio p-value (Bonferroni over the candidates of the step) is <= " +
+      Fmt(dopt.p_threshold) + " and no placebo comes within " + Fmt(dopt.placebo_margin) +
+      " of its BIC. Out-of-range fitted values are warnings. Every column is in diagnose.csv.");
+  html.AddTable(brief);
+  html.AddSubsection("Noise per channel and window");
+  html.AddTable(NoiseTable(setup),
+                "sigma used (SI unit of the channel): the larger of the pre-start sigma and the "
+                "sigma where the motion is (second differences of the base residual)");
   for (const auto& n : notes) html.AddNote(n);
   {
     report::Plot p;
-    p.title = "Delta BIC per candidate (lower is better)";
+    p.title = "Delta BIC per candidate at step 1 (lower is better)";
     p.x_label = "rank";
     p.y_label = "Delta BIC (-)";
     std::vector<double> xr, yr, xp, yp;
-    for (const auto& s : ranked) {
+    for (const auto& s : sel.steps.front().ranked) {
       if (!std::isfinite(s.delta_bic)) continue;
       (s.placebo ? xp : xr).push_back(s.rank);
       (s.placebo ? yp : yr).push_back(s.delta_bic);

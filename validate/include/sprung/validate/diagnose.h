@@ -168,13 +168,6 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
                               const std::vector<SelectionCandidate>& library,
                               const StepFitter& fit, const DiagnoseOptions& options = {});
 
-/// Transitional single-stage verdict (before ForwardSelect): `combined` the
-/// joint fit of the accepted candidates, `winner_fit` the winner's fit.
-DiagnoseVerdict DecideVerdict(const ModelFitSummary& base,
-                              const std::vector<CandidateScore>& ranked,
-                              const ModelFitSummary* winner_fit, const ModelFitSummary* combined,
-                              const DiagnoseOptions& options = {});
-
 /// Information criteria of one fit: chi2_eff = chi2 ratio, AIC, BIC (see file comment).
 struct InformationCriteria {
   double chi2_eff = 0, aic = 0, bic = 0, n_eff = 0;

@@ -1,6 +1,7 @@
 // The virtual bench and the fits of `sprung calibrate` and `sprung diagnose`: a case and a
 // measurement turned into weighted residual vectors (model minus measured,
-// divided by each channel's noise sigma from the pre-start samples), through
+// divided by each channel's noise sigma per window: pre-start samples and the
+// residual where the motion is, see NoiseCell), through
 // the virtual sensor exactly as `sprung compare` does, split into training
 // and held-out samples; case keys to fit; the fit itself (validate's
 // Levenberg-Marquardt with the Jacobian columns simulated in parallel).
@@ -58,6 +59,24 @@ struct FitSetupOptions {
   void Validate() const;           ///< throws InputError
 };
 
+/// The noise sigma used for one channel in one window, and where it came from.
+struct NoiseCell {
+  std::string channel, window;
+  double sigma = 0;           ///< used, channel SI unit
+  double sigma_prestart = 0;  ///< from the samples before motor-on (0: none, e.g. an encoder at rest)
+  double sigma_motion = 0;    ///< from the second differences of the base residual in the window
+  std::string source;         ///< "pre-start" or "motion (second differences)"
+  std::size_t n = 0;          ///< fitted samples (training + held out) in the window
+  double n_eff = 0;           ///< effective samples of the residual there (n / tau)
+  double n_sigma = 0;         ///< effective samples behind `sigma` (its relative variance 2 / n_sigma)
+};
+
+/// Centred moving average of a uniformly sampled signal over `window_s`
+/// (the encoder speed of the bench: the angle differentiated over the window
+/// is the mean speed over it). The ends use the part of the window inside.
+std::vector<double> MovingAverageCentred(const std::vector<double>& t, const std::vector<double>& x,
+                                         double window_s);
+
 /// Everything a fit needs, prepared once.
 struct FitSetup {
   /// Loads the case twice (original and base).
@@ -76,7 +95,19 @@ struct FitSetup {
   std::vector<validate::TimeWindow> all_windows;  ///< start, steady, stop of the case
   std::vector<validate::TimeWindow> windows;      ///< the chosen ones
   std::vector<std::string> channels;
-  std::map<std::string, validate::NoiseEstimate> noise;  ///< per chosen channel
+  std::map<std::string, validate::NoiseEstimate> noise;  ///< pre-start noise per chosen channel
+  /// Noise per channel and window (PrepareFit: the larger of the pre-start
+  /// sigma and the sigma where the motion is, from the second differences of
+  /// the base model's residual, corrected for the noise autocorrelation).
+  std::vector<NoiseCell> noise_cells;
+  /// Per chosen channel: the sigma of each training / held-out sample (SI).
+  std::vector<std::vector<double>> sigma_train, sigma_holdout;
+  std::map<std::string, double> sigma_max;  ///< largest sigma per channel (for ranking residuals)
+  /// Smallest effective sample count behind a sigma used (DiagnoseOptions::noise_estimate_samples).
+  double noise_estimate_samples = 0;
+  /// Encoder speed: the model's crank speed is averaged over this window like
+  /// the bench's (s; 0 = not an encoder or no smoothing stated).
+  double speed_smoothing_s = 0;
   /// Per chosen channel: sample indices used for training / held out (finite measured values).
   std::vector<std::vector<std::size_t>> train, holdout;
   std::size_t n_train = 0, n_holdout = 0;
