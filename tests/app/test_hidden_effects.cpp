@@ -79,6 +79,9 @@ struct Hidden {
   /// Empty: every parameter within two standard errors of the truth. Else an
   /// absolute tolerance per parameter (SI), for an ill-conditioned pair.
   std::vector<double> abs_tol = {};
+  /// sensor_position: the header line of the true position (replaced by the nominal one).
+  std::string true_position_header = "# accelerometer_position_mm: 48, 38, 21.5";
+  std::string expected_warning = "";  ///< a phrase the verdict's warnings must contain ("" = none)
 };
 
 // The data have no trigger offset, and aligning them on the crank speed of
@@ -118,8 +121,7 @@ void RunHidden(const Hidden& h) {
   if (h.candidate == "sensor_position") {
     // The bench file states the NOMINAL position; the sensor was elsewhere.
     std::string m = Read(meas);
-    Replace(m, "# accelerometer_position_mm: 48, 38, 21.5",
-            "# accelerometer_position_mm: 45, 40, 20");
+    Replace(m, h.true_position_header, "# accelerometer_position_mm: 45, 40, 20");
     Write(meas, m);
   }
   const nlohmann::json j =
@@ -149,6 +151,16 @@ void RunHidden(const Hidden& h) {
             j["noise_limit_chi2_per_n"].get<double>());
   EXPECT_FALSE(j["add_to_case"].get<std::string>().empty());
   EXPECT_TRUE(fs::exists(j["case_with_effect"].get<std::string>()));
+  // One answer, not a list: the forward selection stops after the hidden effect.
+  EXPECT_EQ(j["found"].size(), 1u) << j["verdict_sentence"];
+  ASSERT_GE(j["steps"].size(), 1u);
+  EXPECT_EQ(j["steps"][0]["added"], h.candidate);
+  std::string warnings;
+  for (const auto& w : j["warnings"]) warnings += w.get<std::string>() + "\n";
+  if (h.expected_warning.empty())
+    EXPECT_TRUE(warnings.empty()) << warnings;
+  else
+    EXPECT_NE(warnings.find(h.expected_warning), std::string::npos) << warnings;
   fs::remove_all(dir);
 }
 
@@ -161,7 +173,7 @@ TEST(HiddenEffect, DischargeTubeStiffness) {
                Replace(s, "enabled = false", "enabled = true");
                Replace(s, "k_translational = \"0 N/m\"", "k_translational = \"1500 N/m\"");
              },
-             {1500.0},
+             {1500.0, 0.0},  // k_translational, k_rotational (the tube's general form)
              "oil_damping,sensor_position,placebo_force_y,placebo_drift",
              4});
 }
@@ -192,7 +204,7 @@ TEST(HiddenEffect, OilDamping) {
              [](std::string& s) {
                s += "\n[oil_damping]\npoint = \"[8, 0, -45] mm\"\nc = \"20 N s/m\"\n";
              },
-             {20.0},
+             {20.0, 0.0},  // c, c_rotational (the damping's general form)
              "tube_stiffness,bearing_friction,placebo_force_y,placebo_drift",
              6});
 }
@@ -222,6 +234,117 @@ TEST(HiddenEffect, SensorPositionError) {
              {0.003, -0.002, 0.0015},
              "tube_stiffness,oil_damping,placebo_force_y,placebo_drift",
              10});
+}
+
+// Form mismatch: the bench's pulsation has a constant amplitude in N m, not a
+// share of the curve torque. Both forms are offered; the absolute one is the
+// better supported and is named, the relative one is not added on top.
+TEST(HiddenEffect, PulsationInNewtonMetresIsNamedInItsForm) {
+  const double a = 0.06, ph = 30.0 * M_PI / 180;
+  RunHidden({"motor_pulsation_absolute",
+             [](std::string& s) {
+               s += "\n[motor_pulsation]\ntorque_amplitude = \"0.06 N m\"\nphase = \"30 deg\"\n";
+             },
+             {a * std::cos(ph), a * std::sin(ph)},
+             "motor_pulsation,crank_unbalance,placebo_force_x,placebo_drift",
+             5});
+}
+
+// A sensor far from its stated point (9.5 mm, beyond the 5 mm physical range):
+// the best explanation is accepted, the out-of-range value is a warning.
+TEST(HiddenEffect, LargeSensorOffsetIsAcceptedWithAWarning) {
+  RunHidden({"sensor_position",
+             [](std::string& s) {
+               Replace(s, "point = \"[45, 40, 20] mm\"", "point = \"[53, 35, 22] mm\"");
+             },
+             {0.008, -0.005, 0.002},
+             "tube_stiffness,oil_damping,placebo_force_y,placebo_drift",
+             12,
+             "",
+             {},
+             "# accelerometer_position_mm: 53, 35, 22",
+             "sensor_position: dx = "});
+}
+
+// Null data whose crank speed comes from a quantised encoder (1024 counts per
+// revolution, differentiated over 1 ms): no noise before motor-on, noise while
+// the crank turns. Diagnosed as a user would (alignment on), with the whole
+// physical library: nothing may be accepted.
+TEST(HiddenEffect, NullWithEncoderSpeedAcceptsNothing) {
+  const fs::path dir = Tmp("encoder");
+  Write(dir / "case.toml", CaseText());
+  ASSERT_EQ(Sprung("synth " + (dir / "case.toml").string() + " --seed 3 -o " +
+                   (dir / "noisy.csv").string()),
+            0);
+  ASSERT_EQ(Sprung("synth " + (dir / "case.toml").string() + " --seed 3 --noise-scale 0 -o " +
+                   (dir / "clean.csv").string()),
+            0);
+  // Encoder chain: quantise the clean angle, differentiate over M = 2 samples (centred).
+  const int counts = 1024;
+  const double q = 360.0 / counts;
+  auto rows = [](const std::string& text, std::vector<std::string>* header,
+                 std::vector<std::vector<double>>* data) {
+    std::stringstream ss(text);
+    std::string line;
+    while (std::getline(ss, line)) {
+      if (line.empty()) continue;
+      if (line[0] == '#' || line.rfind("time_s", 0) == 0) {
+        header->push_back(line);
+        continue;
+      }
+      std::vector<double> r;
+      std::stringstream ls(line);
+      std::string cell;
+      while (std::getline(ls, cell, ',')) r.push_back(std::atof(cell.c_str()));
+      data->push_back(r);
+    }
+  };
+  std::vector<std::string> hn, hc;
+  std::vector<std::vector<double>> noisy, clean;
+  rows(Read(dir / "noisy.csv"), &hn, &noisy);
+  rows(Read(dir / "clean.csv"), &hc, &clean);
+  ASSERT_EQ(noisy.size(), clean.size());
+  ASSERT_EQ(hn.back(), "time_s,crank_angle_deg,crank_speed_rpm,cylinder_pressure_bar,acc_x_ms2,"
+                       "acc_y_ms2,acc_z_ms2");
+  const double dt = clean[1][0] - clean[0][0];
+  std::vector<double> theta(clean.size());
+  for (std::size_t k = 0; k < clean.size(); ++k) theta[k] = std::floor(clean[k][1] / q) * q;
+  std::ostringstream out;
+  out.precision(10);
+  for (std::size_t i = 0; i + 1 < hn.size(); ++i) out << hn[i] << "\n";
+  out << "# speed_source = encoder\n# encoder_counts_per_rev = " << counts
+      << "\n# speed_smoothing_s = " << 2 * dt << "\n"
+      << hn.back() << "\n";
+  for (std::size_t k = 0; k < clean.size(); ++k) {
+    const std::size_t a = std::min(clean.size() - 1, k + 1), b = k == 0 ? 0 : k - 1;
+    std::vector<double> r = noisy[k];
+    r[1] = theta[k];
+    r[2] = (theta[a] - theta[b]) / (static_cast<double>(a - b) * dt) / 6.0;  // deg/s -> rpm
+    for (std::size_t c = 0; c < r.size(); ++c) out << (c ? "," : "") << r[c];
+    out << "\n";
+  }
+  const fs::path meas = dir / "encoder.csv";
+  Write(meas, out.str());
+  const fs::path o = dir / "diag";
+  ASSERT_EQ(Sprung("diagnose " + kCaseOff.string() + " --measured " + meas.string() +
+                   " --candidates " + kOthers +
+                   ",motor_torque_lag,motor_pulsation_absolute,placebo_force_y,placebo_drift -o " +
+                   o.string()),
+            0);
+  std::ifstream in(o / "diagnose.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  Print("null, encoder speed", j);
+  EXPECT_EQ(j["verdict"], "none found (residual consistent with noise)") << j["verdict_sentence"];
+  // The speed's sigma comes from where the motion is (none before motor-on).
+  bool motion = false;
+  for (const auto& c : j["noise"])
+    if (c["channel"] == "crank_speed_rpm") {
+      EXPECT_EQ(c["sigma_prestart_si"].get<double>(), 0.0);
+      EXPECT_GT(c["sigma_si"].get<double>(), 0.0);
+      motion = c["source"] == "motion (second differences)";
+    }
+  EXPECT_TRUE(motion);
+  fs::remove_all(dir);
 }
 
 // Null case: data from the case itself. Nothing may be accepted; the
