@@ -201,14 +201,14 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
   s.t = m.t;
   const BenchChannels mc = SimulateBenchChannels(s.base, s.model_rate_hz, true, s.rtol);
   if (o.align) {
-    // An encoder measures the angle; its differentiated speed is late by a
-    // fraction of a count at the start-up (measured: 5 us on the hidden case,
-    // enough for motor_torque_lag to pass on null data): align on the angle.
+    // Align on the angle when there is one: the speed is the angle
+    // differentiated (and, from an encoder, late by a fraction of a count at
+    // the start-up), and its noise biases the correlation peak (measured:
+    // 5 us on the hidden case with encoder speed and on the household null
+    // file; at switch-on that is enough for motor_torque_lag or
+    // motor_pulsation to pass on null data).
     std::string ch;
-    const std::vector<const char*> order =
-        encoder ? std::vector<const char*>{"crank_angle_deg", "crank_speed_rpm"}
-                : std::vector<const char*>{"crank_speed_rpm", "crank_angle_deg"};
-    for (const char* c : order)
+    for (const char* c : {"crank_angle_deg", "crank_speed_rpm"})
       if (m.Has(c)) {
         ch = c;
         break;
