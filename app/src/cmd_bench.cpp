@@ -94,11 +94,45 @@ int RunSynth(const SynthArgs& args, const GlobalOptions& global) {
   CaseFile file = CaseFile::Load(ResolveCasePath(args.case_path));
   const auto probe = BuildModel(file);
   const double fs = args.sample_rate_hz > 0 ? args.sample_rate_hz : probe->sensor().sample_rate_hz;
+  // The measurement chain: the preset's values, then each option given.
+  const bool ideal = args.chain == "ideal";
+  const double k = args.clean ? 0.0 : args.noise_scale;
+  validate::BenchOptions bo;
+  bo.speed.source = validate::ParseSpeedSource(
+      args.speed_source.value_or(ideal ? std::string("direct") : std::string("encoder")));
+  bo.speed.encoder_counts_per_rev = args.encoder_counts_per_rev.value_or(4096);
+  bo.speed.smoothing_s = args.speed_smoothing_s.value_or(2e-3);
+  bo.speed.tacho_pulses_per_rev = args.tacho_pulses_per_rev.value_or(1);
+  bo.speed.write_header = !args.no_chain_header;
+  // --clean keeps the encoder's differentiation but not its quantisation.
+  if (args.clean) bo.speed.encoder_counts_per_rev = 1 << 24;
+  const bool speed_direct = bo.speed.source == validate::SpeedSource::kDirect;
+  // Direct speed: 0.5 rad/s (~4.8 rpm) white noise; an encoder's noise is its quantisation.
+  const double speed_noise_si =
+      args.speed_noise_rpm ? *args.speed_noise_rpm * kPi / 30 : (speed_direct ? 0.5 : 0.0);
+  const double acc_noise = args.acc_noise_ms2.value_or(0.05);
+  const double acc_pink = args.acc_pink_ms2.value_or(ideal ? 0.0 : 0.02);
+  const int acc_bits = args.clean ? 0 : args.acc_bits.value_or(16);
+  const double acc_range = args.acc_range_ms2.value_or(50.0);
+  if (!(acc_range > 0) || speed_noise_si < 0 || acc_noise < 0 || acc_pink < 0)
+    throw InputError("synth: --acc-range must be > 0 and --speed-noise, --acc-noise, --acc-pink >= 0");
+  // The true sensor: the stated point plus --sensor-offset (the header states the point).
+  const Eigen::Vector3d sp = probe->sensor().point;
+  if (!args.sensor_offset_mm.empty()) {
+    const Eigen::Vector3d truth =
+        sp + 1e-3 * Eigen::Vector3d(args.sensor_offset_mm[0], args.sensor_offset_mm[1],
+                                    args.sensor_offset_mm[2]);
+    std::ostringstream os;
+    os.precision(17);
+    os << "\"[" << truth.x() * 1e3 << ", " << truth.y() * 1e3 << ", " << truth.z() * 1e3 << "] mm\"";
+    file.Set("sensor.point", os.str(), true);
+  }
+  for (std::size_t i = 0; i < args.sensor_tilt_deg.size() && i < 3; ++i)
+    bo.accelerometer_tilt_rad[i] = args.sensor_tilt_deg[i] * kPi / 180;
   // Fine model grid: 4x the bench rate (the emulator samples it). The raw
   // specific force goes in: EmulateBench applies the sensor high-pass itself
   // (high-passing here too would filter twice).
   const BenchChannels mc = SimulateBenchChannels(file, 4 * fs, /*sensor_highpass=*/false);
-  validate::BenchOptions bo;
   bo.sample_rate_hz = fs;
   // File times t_file = t_true + offset; the file starts 0.1 s before the
   // motor is switched on (pre-start samples at rest, for the noise estimate).
@@ -107,35 +141,38 @@ int RunSynth(const SynthArgs& args, const GlobalOptions& global) {
   bo.trigger_offset_s = args.trigger_offset_s;
   bo.dropped_samples = args.dropped_samples;
   bo.nan_cells = args.nan_cells;
+  bo.holes = args.holes;
+  bo.hole_length_s = args.hole_length_s;
   bo.seed = args.seed;
-  bo.accelerometer_highpass_hz = probe->sensor().highpass_hz;
-  const Eigen::Vector3d sp = probe->sensor().point;
+  bo.accelerometer_highpass_hz = args.acc_highpass_hz.value_or(probe->sensor().highpass_hz);
   bo.accelerometer_position_m = std::array<double, 3>{sp.x(), sp.y(), sp.z()};
   std::vector<validate::BenchChannel> ch;
   auto add = [&](const std::string& name, double noise, double lo, double hi, int bits,
-                 double drift) {
+                 double drift, double pink = 0.0) {
     validate::BenchChannel c;
     c.name = name;
     c.values_si = mc.si.at(name);
-    c.noise_sd_si = noise * args.noise_scale;
-    c.adc_bits = bits;
+    c.noise_sd_si = noise * k;
+    c.adc_bits = args.clean ? 0 : bits;
     c.adc_min_si = lo;
     c.adc_max_si = hi;
-    c.drift_rate_si_per_s = drift * args.noise_scale;
+    c.drift_rate_si_per_s = drift * k;
+    c.pink_sd_si = pink * k;
     ch.push_back(c);
   };
-  add("crank_angle_deg", 0.001, -1e6, 1e6, 0, 0.0);       // encoder: ~0.06 deg
-  add("crank_speed_rpm", 0.5, -1e4, 1e4, 0, 0.0);          // ~5 rpm
+  add("crank_angle_deg", speed_direct ? 0.001 : 0.0, -1e6, 1e6, 0, 0.0);  // direct: ~0.06 deg
+  add("crank_speed_rpm", speed_noise_si, -1e4, 1e4, 0, 0.0);
   if (mc.si.count("cylinder_pressure_bar")) add("cylinder_pressure_bar", 2000.0, 0, 2e6, 16, 50.0);
   for (char ax : {'x', 'y', 'z'})  // IEPE accelerometer, 16-bit ADC over +-50 m/s^2
-    add(std::string("acc_") + ax + "_ms2", 0.05, -50, 50, 16, 0.0);
+    add(std::string("acc_") + ax + "_ms2", acc_noise, -acc_range, acc_range, acc_bits, 0.0,
+        acc_pink);
   const validate::Measurement m = validate::EmulateBench(mc.t, ch, bo);
   const auto out = args.out.empty() ? DefaultOutDir(probe->name()) / "synthetic_bench.csv" : args.out;
   validate::WriteMeasurement(out, m);
   if (!global.quiet) {
     std::cerr << "synth: wrote " << out.string() << " (" << m.size() << " samples at " << fs
               << " Hz, seed " << args.seed << ", trigger offset " << args.trigger_offset_s
-              << " s)\n";
+              << " s, chain " << args.chain << (args.clean ? ", clean" : "") << ")\n";
     for (const auto& n : m.notes) std::cerr << "synth: note: " << n << "\n";
   }
   return kExitOk;

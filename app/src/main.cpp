@@ -135,8 +135,9 @@ int main(int argc, char** argv) {
 
   SynthArgs sy;
   auto* synth = cli.add_subcommand(
-      "synth", "Write a test-bench file (model.md section 9) from the model: virtual sensor, noise, "
-               "quantisation, drift, trigger offset, dropped samples (seeded)");
+      "synth", "Write a test-bench file (model.md section 9) from the model through a measurement "
+               "chain: encoder or tachometer speed, sensor AC coupling, tilt and offset, noise, 1/f "
+               "drift, quantisation, trigger offset, dropped samples, holes (seeded)");
   synth->add_option("case", sy.case_path, "Case file or folder")->required();
   synth->add_option("-o,--out", sy.out, "Output CSV (default results/<case>/synthetic_bench.csv)");
   synth->add_option("--rate", sy.sample_rate_hz, "Sample rate, Hz (default: the case's sensor)");
@@ -145,6 +146,34 @@ int main(int argc, char** argv) {
   synth->add_option("--nan", sy.nan_cells, "Number of blank cells");
   synth->add_option("--noise-scale", sy.noise_scale, "Factor on the default noise levels");
   synth->add_option("--seed", sy.seed, "Seed");
+  synth->add_option("--chain", sy.chain,
+                    "Measurement-chain preset: typical (encoder speed, 1/f drift; default) or ideal "
+                    "(model speed plus white noise)")
+      ->check(CLI::IsMember({"typical", "ideal"}));
+  synth->add_option("--speed-source", sy.speed_source, "Crank speed from: direct, encoder, tachometer")
+      ->check(CLI::IsMember({"direct", "encoder", "tachometer"}));
+  synth->add_option("--encoder-counts", sy.encoder_counts_per_rev, "Encoder counts per revolution");
+  synth->add_option("--speed-smoothing", sy.speed_smoothing_s, "Encoder differentiation window, s");
+  synth->add_option("--tacho-pulses", sy.tacho_pulses_per_rev, "Tachometer pulses per revolution");
+  synth->add_flag("--no-chain-header", sy.no_chain_header,
+                  "Do not state the speed chain in the file header (a bench that does not say)");
+  synth->add_option("--speed-noise", sy.speed_noise_rpm, "White noise sd on a direct speed, rpm");
+  synth->add_option("--acc-noise", sy.acc_noise_ms2, "White accelerometer noise sd, m/s^2");
+  synth->add_option("--acc-pink", sy.acc_pink_ms2, "1/f accelerometer drift RMS, m/s^2");
+  synth->add_option("--acc-bits", sy.acc_bits, "Accelerometer ADC bits (0: none)");
+  synth->add_option("--acc-range", sy.acc_range_ms2, "Accelerometer ADC range +-, m/s^2");
+  synth->add_option("--acc-highpass", sy.acc_highpass_hz,
+                    "Accelerometer AC-coupling corner, Hz (default: the case's [sensor] highpass)");
+  synth->add_option("--sensor-offset", sy.sensor_offset_mm,
+                    "dx,dy,dz mm: the sensor sits there from the point the header states")
+      ->delimiter(',')->expected(3);
+  synth->add_option("--sensor-tilt", sy.sensor_tilt_deg,
+                    "rx,ry,rz deg: sensor tilt (rotation vector in block axes)")
+      ->delimiter(',')->expected(3);
+  synth->add_option("--holes", sy.holes, "Number of holes in the record");
+  synth->add_option("--hole-length", sy.hole_length_s, "Length of each hole, s");
+  synth->add_flag("--clean", sy.clean,
+                  "No noise, drift or quantisation (the chain's filters, offset and gaps only)");
 
   CompareArgs cp;
   auto* compare = cli.add_subcommand(

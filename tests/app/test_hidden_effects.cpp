@@ -112,7 +112,7 @@ void RunHidden(const Hidden& h) {
   h.switch_on(on);
   Write(dir / "case_on.toml", on);
   const fs::path meas = dir / "bench.csv";
-  ASSERT_EQ(Sprung("synth " + (dir / "case_on.toml").string() + " --seed " +
+  ASSERT_EQ(Sprung("synth " + (dir / "case_on.toml").string() + " --chain ideal --seed " +
                    std::to_string(h.seed) + " -o " + meas.string()),
             0);
   if (h.candidate == "sensor_position") {
@@ -232,7 +232,7 @@ TEST(HiddenEffect, NullCaseAcceptsNothingOverFiveSeeds) {
     const fs::path dir = Tmp("null" + std::to_string(seed));
     Write(dir / "case.toml", CaseText());
     const fs::path meas = dir / "bench.csv";
-    ASSERT_EQ(Sprung("synth " + (dir / "case.toml").string() + " --seed " + std::to_string(seed) +
+    ASSERT_EQ(Sprung("synth " + (dir / "case.toml").string() + " --chain ideal --seed " + std::to_string(seed) +
                      " -o " + meas.string()),
               0);
     const nlohmann::json j =
@@ -263,7 +263,7 @@ TEST(HiddenEffect, AddingTheFoundEffectLowersTheCompareError) {
   Replace(on, "k_translational = \"0 N/m\"", "k_translational = \"1500 N/m\"");
   Write(dir / "case_on.toml", on);
   const fs::path meas = dir / "bench.csv";
-  ASSERT_EQ(Sprung("synth " + (dir / "case_on.toml").string() + " --seed 9 -o " + meas.string()),
+  ASSERT_EQ(Sprung("synth " + (dir / "case_on.toml").string() + " --chain ideal --seed 9 -o " + meas.string()),
             0);
   const nlohmann::json j =
       Diagnose(dir, meas.string(), "tube_stiffness,oil_damping,placebo_force_y");
@@ -312,7 +312,7 @@ TEST(Calibrate, RecoversSpringStiffnessesWithIntervals) {
           "lateral = { type = \"linear\", k = \"3000 N/m\" }");
   Write(dir / "off.toml", off);
   const fs::path meas = dir / "bench.csv";
-  ASSERT_EQ(Sprung("synth " + (dir / "truth.toml").string() + " --seed 21 -o " + meas.string()), 0);
+  ASSERT_EQ(Sprung("synth " + (dir / "truth.toml").string() + " --chain ideal --seed 21 -o " + meas.string()), 0);
   const fs::path out = dir / "cal";
   ASSERT_EQ(Sprung("calibrate " + (dir / "off.toml").string() + " --measured " + meas.string() +
                    " --keys spring_law.axial.k,spring_law.lateral.k --no-align -o " + out.string()),

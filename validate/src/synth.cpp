@@ -1,17 +1,135 @@
 #include "sprung/validate/synth.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <numbers>
+#include <map>
 #include <set>
 
 #include "format.h"
 #include "sprung/errors.h"
 #include "sprung/validate/random.h"
 #include "sprung/validate/signals.h"
+#include "sprung/validate/spectrum.h"
 
 namespace sprung::validate {
 
 using internal::Fmt;
+
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+// Encoder angle at the bench samples: floor(theta / q) q, q = 2 pi / counts.
+std::vector<double> EncoderAngle(const std::vector<double>& theta, int counts) {
+  const double q = kTwoPi / counts;
+  std::vector<double> out(theta.size());
+  for (std::size_t i = 0; i < theta.size(); ++i) out[i] = std::floor(theta[i] / q) * q;
+  return out;
+}
+
+// Centred difference over h samples either side (one-sided at the ends).
+std::vector<double> CentredDifference(const std::vector<double>& t, const std::vector<double>& x,
+                                      std::size_t h) {
+  const std::size_t n = x.size();
+  std::vector<double> v(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t a = i >= h ? i - h : 0, b = std::min(n - 1, i + h);
+    if (b > a) v[i] = (x[b] - x[a]) / (t[b] - t[a]);
+  }
+  return v;
+}
+
+// Tachometer speed at times t_true from the angle on the model grid.
+std::vector<double> TachometerSpeed(const std::vector<double>& t_model,
+                                    const std::vector<double>& theta, const SpeedChain& chain,
+                                    const std::vector<double>& t_true) {
+  const double step = kTwoPi / chain.tacho_pulses_per_rev;
+  std::vector<double> pulses;
+  double next = (std::floor(theta.front() / step) + 1.0) * step;
+  for (std::size_t i = 1; i < theta.size(); ++i) {
+    while (theta[i] >= next) {  // crossings of the next multiple (monotone: reversals ignored)
+      const double u = (next - theta[i - 1]) / (theta[i] - theta[i - 1]);
+      pulses.push_back(t_model[i - 1] + u * (t_model[i] - t_model[i - 1]));
+      next += step;
+    }
+  }
+  std::vector<double> v(t_true.size(), 0.0);
+  std::size_t k = 0;  // pulses[0..k) are at or before t
+  for (std::size_t i = 0; i < t_true.size(); ++i) {
+    while (k < pulses.size() && pulses[k] <= t_true[i]) ++k;
+    if (k >= 2 && t_true[i] - pulses[k - 1] <= chain.tacho_timeout_s)
+      v[i] = step / (pulses[k - 1] - pulses[k - 2]);
+  }
+  return v;
+}
+
+}  // namespace
+
+std::string SpeedSourceName(SpeedSource source) {
+  switch (source) {
+    case SpeedSource::kDirect:
+      return "direct";
+    case SpeedSource::kEncoder:
+      return "encoder";
+    case SpeedSource::kTachometer:
+      return "tachometer";
+  }
+  return "?";
+}
+
+SpeedSource ParseSpeedSource(const std::string& name) {
+  for (SpeedSource s : {SpeedSource::kDirect, SpeedSource::kEncoder, SpeedSource::kTachometer})
+    if (SpeedSourceName(s) == name) return s;
+  throw InputError("speed source '" + name + "'; expected direct, encoder or tachometer");
+}
+
+void SpeedChain::Validate() const {
+  if (encoder_counts_per_rev < 4 || encoder_counts_per_rev > (1 << 24)) {
+    throw InputError("SpeedChain.encoder_counts_per_rev = " +
+                     std::to_string(encoder_counts_per_rev) + "; expected 4..16777216");
+  }
+  if (!(smoothing_s >= 0) || !std::isfinite(smoothing_s) || smoothing_s > 1.0) {
+    throw InputError("SpeedChain.smoothing_s = " + Fmt(smoothing_s) + "; expected 0..1 s");
+  }
+  if (tacho_pulses_per_rev < 1 || tacho_pulses_per_rev > 100000) {
+    throw InputError("SpeedChain.tacho_pulses_per_rev = " + std::to_string(tacho_pulses_per_rev) +
+                     "; expected 1..100000");
+  }
+  if (!(tacho_timeout_s > 0) || !std::isfinite(tacho_timeout_s)) {
+    throw InputError("SpeedChain.tacho_timeout_s = " + Fmt(tacho_timeout_s) +
+                     "; expected a finite value > 0 s");
+  }
+}
+
+std::vector<double> PinkNoise(std::size_t n, double fs_hz, double rms_si, Rng& rng) {
+  if (n < 4 || !(fs_hz > 0)) {
+    throw InputError("PinkNoise: n = " + std::to_string(n) + ", fs = " + Fmt(fs_hz) +
+                     " Hz; expected n >= 4 and fs > 0");
+  }
+  // Shape white noise by f^-1/2 in the frequency domain (Hermitian spectrum:
+  // the result is real). Bin k holds f_k = k fs / n; DC is set to zero.
+  std::vector<std::complex<double>> spec(n, 0.0);
+  for (std::size_t k = 1; k <= n / 2; ++k) {
+    const double g = 1.0 / std::sqrt(static_cast<double>(k));
+    const double re = rng.Normal(), im = rng.Normal();
+    spec[k] = {g * re, g * im};
+    if (k == n - k) spec[k] = g * re;  // Nyquist bin of an even n is real
+    else spec[n - k] = std::conj(spec[k]);
+  }
+  const auto x = Fft(std::move(spec), /*inverse=*/true);
+  std::vector<double> out(n);
+  double ss = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    out[i] = x[i].real();
+    ss += out[i] * out[i];
+  }
+  const double scale = ss > 0 ? rms_si / std::sqrt(ss / static_cast<double>(n)) : 0.0;
+  for (double& v : out) v *= scale;
+  return out;
+}
 
 void BenchOptions::Validate() const {
   if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) {
@@ -29,6 +147,17 @@ void BenchOptions::Validate() const {
     throw InputError("BenchOptions.accelerometer_highpass_hz = " +
                      Fmt(accelerometer_highpass_hz) + "; expected 0 <= fc < fs/2");
   }
+  for (double a : accelerometer_tilt_rad) {
+    if (!std::isfinite(a) || std::abs(a) > std::numbers::pi) {
+      throw InputError("BenchOptions.accelerometer_tilt_rad has " + Fmt(a) +
+                       "; expected finite components within +-pi rad");
+    }
+  }
+  if (holes > 0 && (!(hole_length_s > 0) || !std::isfinite(hole_length_s))) {
+    throw InputError("BenchOptions.hole_length_s = " + Fmt(hole_length_s) +
+                     "; expected a finite value > 0 s");
+  }
+  speed.Validate();
 }
 
 Measurement EmulateBench(const std::vector<double>& t_model,
@@ -64,6 +193,59 @@ Measurement EmulateBench(const std::vector<double>& t_model,
   m.notes.push_back("synthetic: " + std::to_string(n) + " samples at " +
                     Fmt(options.sample_rate_hz) + " Hz, trigger offset " +
                     Fmt(options.trigger_offset_s) + " s, seed " + std::to_string(options.seed));
+  // Sensor tilt: the three acc channels rotated together on the fine grid.
+  std::map<std::string, std::vector<double>> tilted;
+  const Eigen::Vector3d tilt(options.accelerometer_tilt_rad[0], options.accelerometer_tilt_rad[1],
+                             options.accelerometer_tilt_rad[2]);
+  if (tilt.norm() > 0) {
+    const std::vector<double>* acc[3] = {nullptr, nullptr, nullptr};
+    for (const BenchChannel& ch : channels)
+      for (int a = 0; a < 3; ++a)
+        if (ch.name == std::string("acc_") + "xyz"[a] + "_ms2") acc[a] = &ch.values_si;
+    for (int a = 0; a < 3; ++a) {
+      if (!acc[a] || acc[a]->size() != t_model.size()) {
+        throw InputError("EmulateBench: a sensor tilt needs all three channels acc_x_ms2, "
+                         "acc_y_ms2, acc_z_ms2 on the model grid");
+      }
+    }
+    const Eigen::Matrix3d rt =
+        Eigen::AngleAxisd(tilt.norm(), tilt.normalized()).toRotationMatrix().transpose();
+    for (int a = 0; a < 3; ++a) tilted[std::string("acc_") + "xyz"[a] + "_ms2"].resize(t_model.size());
+    for (std::size_t i = 0; i < t_model.size(); ++i) {
+      const Eigen::Vector3d f((*acc[0])[i], (*acc[1])[i], (*acc[2])[i]);
+      const Eigen::Vector3d r = rt * f;
+      for (int a = 0; a < 3; ++a) tilted[std::string("acc_") + "xyz"[a] + "_ms2"][i] = r[a];
+    }
+    m.notes.push_back("accelerometer tilted by " + Fmt(tilt.norm() * 180 / std::numbers::pi) +
+                      " deg about (" + Fmt(tilt.x() / tilt.norm(), 3) + ", " +
+                      Fmt(tilt.y() / tilt.norm(), 3) + ", " + Fmt(tilt.z() / tilt.norm(), 3) +
+                      ") in B");
+  }
+  // Speed chain: encoder angle at the bench samples, or tachometer speed.
+  const SpeedChain& sc = options.speed;
+  std::vector<double> encoder_angle;
+  if (sc.source != SpeedSource::kDirect) {
+    const BenchChannel* angle = nullptr;
+    for (const BenchChannel& ch : channels)
+      if (ch.name == "crank_angle_deg") angle = &ch;
+    if (!angle || angle->values_si.size() != t_model.size()) {
+      throw InputError("EmulateBench: speed source " + SpeedSourceName(sc.source) +
+                       " needs the channel crank_angle_deg (true crank angle, rad) on the model "
+                       "grid");
+    }
+    if (sc.source == SpeedSource::kEncoder) {
+      encoder_angle = EncoderAngle(InterpolateLinear(t_model, angle->values_si, t_true),
+                                   sc.encoder_counts_per_rev);
+      if (sc.write_header) {
+        m.header["speed_source"] = "encoder";
+        m.header["encoder_counts_per_rev"] = std::to_string(sc.encoder_counts_per_rev);
+        m.header["speed_smoothing_s"] = Fmt(sc.smoothing_s, 10);
+      }
+    } else if (sc.write_header) {
+      m.header["speed_source"] = "tachometer";
+      m.header["tacho_pulses_per_rev"] = std::to_string(sc.tacho_pulses_per_rev);
+    }
+  }
   for (std::size_t c = 0; c < channels.size(); ++c) {
     const BenchChannel& ch = channels[c];
     if (!FindKnownColumn(ch.name) || ch.name == "time_s") {
@@ -81,11 +263,11 @@ Measurement EmulateBench(const std::vector<double>& t_model,
                        std::to_string(ch.adc_bits) + ", range [" + Fmt(ch.adc_min_si) + ", " +
                        Fmt(ch.adc_max_si) + "]; expected 2..32 bits and min < max");
     }
-    if (ch.noise_sd_si < 0 || ch.drift_walk_sd_si_per_sqrt_s < 0) {
+    if (ch.noise_sd_si < 0 || ch.drift_walk_sd_si_per_sqrt_s < 0 || !(ch.pink_sd_si >= 0)) {
       throw InputError("EmulateBench: channel '" + ch.name + "': negative noise or drift sd");
     }
-    std::vector<double> clean = ch.values_si;
     const bool is_acc = ch.name.rfind("acc_", 0) == 0;
+    std::vector<double> clean = tilted.count(ch.name) ? tilted.at(ch.name) : ch.values_si;
     std::string what;
     if (is_acc && options.accelerometer_highpass_hz > 0) {
       // The sensor filters the continuous signal; the model grid is dense.
@@ -93,7 +275,33 @@ Measurement EmulateBench(const std::vector<double>& t_model,
                                    FilterInit::kSteadyState);
       what += "IEPE high-pass " + Fmt(options.accelerometer_highpass_hz) + " Hz; ";
     }
-    std::vector<double> x = InterpolateLinear(t_model, clean, t_true);
+    std::vector<double> x;
+    if (sc.source == SpeedSource::kEncoder && ch.name == "crank_angle_deg") {
+      x = encoder_angle;
+      what += "encoder " + std::to_string(sc.encoder_counts_per_rev) + " counts/rev; ";
+    } else if (sc.source == SpeedSource::kEncoder && ch.name == "crank_speed_rpm") {
+      const auto h = static_cast<std::size_t>(
+          std::max(1.0, std::round(0.5 * sc.smoothing_s * options.sample_rate_hz)));
+      x = CentredDifference(t_true, encoder_angle, h);
+      what += "from the encoder angle (" + std::to_string(sc.encoder_counts_per_rev) +
+              " counts/rev), centred difference over " + Fmt(2.0 * h * dt) + " s" +
+              (sc.write_header ? "" : " (not stated in the header)") + "; ";
+    } else if (sc.source == SpeedSource::kTachometer && ch.name == "crank_speed_rpm") {
+      const BenchChannel* angle = nullptr;
+      for (const BenchChannel& a : channels)
+        if (a.name == "crank_angle_deg") angle = &a;
+      x = TachometerSpeed(t_model, angle->values_si, sc, t_true);
+      what += "tachometer " + std::to_string(sc.tacho_pulses_per_rev) + " pulses/rev" +
+              (sc.write_header ? "" : " (not stated in the header)") + "; ";
+    } else {
+      x = InterpolateLinear(t_model, clean, t_true);
+    }
+    if (ch.pink_sd_si > 0) {
+      Rng pink_rng(options.seed ^ (0xBF58476D1CE4E5B9ULL * (c + 1)));
+      const std::vector<double> pink = PinkNoise(n, options.sample_rate_hz, ch.pink_sd_si, pink_rng);
+      for (std::size_t i = 0; i < n; ++i) x[i] += pink[i];
+      what += "1/f drift RMS " + Fmt(ch.pink_sd_si) + "; ";
+    }
     Rng rng(options.seed ^ (0x9E3779B97F4A7C15ULL * (c + 1)));
     double walk = 0;
     std::size_t clipped = 0;
@@ -139,6 +347,28 @@ Measurement EmulateBench(const std::vector<double>& t_model,
     }
     while (drop.size() < options.dropped_samples) drop.insert(1 + rng.Below(n - 2));
   }
+  const std::set<std::size_t> single_drops = drop;
+  std::vector<std::pair<std::size_t, std::size_t>> hole_rows;  // [first, last] rows removed
+  if (options.holes > 0) {
+    const auto len = static_cast<std::size_t>(std::max(1.0, std::round(options.hole_length_s / dt)));
+    if (options.holes * (len + 2) > n / 2) {
+      throw InputError("EmulateBench: " + std::to_string(options.holes) + " holes of " +
+                       Fmt(options.hole_length_s) + " s; expected them to cover at most half of "
+                       "the " + std::to_string(n) + " samples");
+    }
+    Rng hole_rng(options.seed ^ 0x94D049BB133111EBULL);
+    while (hole_rows.size() < options.holes) {
+      const std::size_t first = 1 + hole_rng.Below(n - len - 1);
+      const std::size_t last = first + len - 1;
+      bool clash = false;  // keep at least one sample between holes and single drops
+      for (const auto& [a, b] : hole_rows) clash = clash || (first <= b + 1 && last + 1 >= a);
+      for (std::size_t d : single_drops) clash = clash || (d + 1 >= first && d <= last + 1);
+      if (clash) continue;
+      hole_rows.emplace_back(first, last);
+    }
+    for (const auto& [a, b] : hole_rows)
+      for (std::size_t i = a; i <= b; ++i) drop.insert(i);
+  }
   std::vector<std::string> names;
   for (const auto& [name, v] : m.channels_si) names.push_back(name);
   std::set<std::pair<std::size_t, std::size_t>> blank;
@@ -169,10 +399,14 @@ Measurement EmulateBench(const std::vector<double>& t_model,
   m.filled.assign(m.t.size(), 0);
   m.line_of_sample.assign(m.t.size(), 0);
   m.missing_samples = drop.size();
-  if (!drop.empty()) {
+  for (const auto& [a, b] : hole_rows) {
+    m.notes.push_back("hole: " + std::to_string(b - a + 1) + " samples missing from file time " +
+                      Fmt(t_file[a], 10) + " s to " + Fmt(t_file[b], 10) + " s");
+  }
+  if (!single_drops.empty()) {
     std::string rows;
-    for (std::size_t i : drop) rows += (rows.empty() ? "" : ", ") + Fmt(t_file[i], 10);
-    m.notes.push_back("dropped " + std::to_string(drop.size()) + " samples at file times " +
+    for (std::size_t i : single_drops) rows += (rows.empty() ? "" : ", ") + Fmt(t_file[i], 10);
+    m.notes.push_back("dropped " + std::to_string(single_drops.size()) + " samples at file times " +
                       rows + " s");
   }
   if (!blank.empty()) {
