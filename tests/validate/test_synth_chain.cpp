@@ -90,6 +90,7 @@ TEST(SpeedChain, EncoderWithoutHeaderAndRoundTripThroughTheFile) {
   const Crank c = MakeCrank(250.0);
   BenchOptions o = Options(2000);
   o.speed.source = SpeedSource::kEncoder;
+  o.speed.smoothing_s = 2.2e-3;  // h = round(2.2) = 2 samples either side: a 2 ms window
   const std::vector<BenchChannel> ch = {{.name = "crank_angle_deg", .values_si = c.theta},
                                         {.name = "crank_speed_rpm", .values_si = c.speed}};
   const auto with = EmulateBench(c.t, ch, o);
@@ -97,6 +98,7 @@ TEST(SpeedChain, EncoderWithoutHeaderAndRoundTripThroughTheFile) {
   const auto r = ParseMeasurement(FormatMeasurement(with), "bench.csv");
   EXPECT_EQ(r.header.at("speed_source"), "encoder");
   EXPECT_EQ(r.header.at("encoder_counts_per_rev"), "4096");
+  EXPECT_EQ(std::stod(r.header.at("speed_smoothing_s")), 2e-3);  // the window used
   o.speed.write_header = false;  // a bench that does not say
   const auto without = EmulateBench(c.t, ch, o);
   EXPECT_EQ(without.header.count("speed_source"), 0u);

@@ -239,7 +239,11 @@ Measurement EmulateBench(const std::vector<double>& t_model,
       if (sc.write_header) {
         m.header["speed_source"] = "encoder";
         m.header["encoder_counts_per_rev"] = std::to_string(sc.encoder_counts_per_rev);
-        m.header["speed_smoothing_s"] = Fmt(sc.smoothing_s, 10);
+        // The window actually used (2h samples), which may differ from the
+        // requested one by rounding.
+        const auto h = static_cast<std::size_t>(
+            std::max(1.0, std::round(0.5 * sc.smoothing_s * options.sample_rate_hz)));
+        m.header["speed_smoothing_s"] = Fmt(2.0 * static_cast<double>(h) * dt, 10);
       }
     } else if (sc.write_header) {
       m.header["speed_source"] = "tachometer";

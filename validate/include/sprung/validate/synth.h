@@ -63,7 +63,8 @@ struct SpeedChain {
   int tacho_pulses_per_rev = 1;       ///< tachometer pulses per revolution
   double tacho_timeout_s = 0.1;       ///< tachometer: speed 0 after this without a pulse, s
   /// Write the chain into the file header (speed_source, encoder_counts_per_rev,
-  /// speed_smoothing_s or tacho_pulses_per_rev). false: a bench that does not say.
+  /// speed_smoothing_s = the window used, 2h / fs; or tacho_pulses_per_rev).
+  /// false: a bench that does not say.
   bool write_header = true;
   void Validate() const;  ///< throws InputError
 };
