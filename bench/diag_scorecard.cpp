@@ -50,13 +50,13 @@
 #include "sprung/atomic_file.h"
 #include "sprung/case_file.h"
 #include "sprung/validate/measurement.h"
-#include "sprung/validate/random.h"
+#include "sprung/random.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using sprung::CaseFile;
-using sprung::validate::Rng;
+using sprung::Rng;
 constexpr double kPi = std::numbers::pi;
 
 std::string Num(double v, int digits = 6) {

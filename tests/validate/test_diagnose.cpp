@@ -15,7 +15,7 @@
 #include "sprung/errors.h"
 #include "sprung/validate/candidates.h"
 #include "sprung/validate/diagnose.h"
-#include "sprung/validate/random.h"
+#include "sprung/random.h"
 
 #ifndef SPRUNG_SOURCE_DIR
 #define SPRUNG_SOURCE_DIR "."

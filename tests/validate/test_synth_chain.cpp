@@ -9,7 +9,7 @@
 
 #include "sprung/errors.h"
 #include "sprung/validate/measurement.h"
-#include "sprung/validate/random.h"
+#include "sprung/random.h"
 #include "sprung/validate/spectrum.h"
 #include "sprung/validate/synth.h"
 #include "test_helpers.h"

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "sprung/validate/measurement.h"
-#include "sprung/validate/random.h"
+#include "sprung/random.h"
 
 namespace sprung::validate {
 
