@@ -259,7 +259,7 @@ struct Chain {
 Chain RandomChain(Rng& rng) {
   Chain c;
   auto pick = [&](std::initializer_list<double> v) {
-    return *(v.begin() + static_cast<long>(rng.Below(v.size())));
+    return *(v.begin() + static_cast<long>(rng.BelowByModulo(v.size())));
   };
   const double u = rng.Uniform();
   if (u < 0.35) {
@@ -301,7 +301,7 @@ Chain RandomChain(Rng& rng) {
     c.trigger_offset_s = 5e-3 * rng.Uniform();
     a("--trigger-offset", Num(c.trigger_offset_s, 6));
   }
-  a("--drop", Num(static_cast<double>(rng.Below(11))));
+  a("--drop", Num(static_cast<double>(rng.BelowByModulo(11))));
   if (rng.Uniform() < 0.2) {
     a("--holes", "1");
     a("--hole-length", Num(0.02 + 0.06 * rng.Uniform(), 4));
@@ -520,7 +520,7 @@ int main(int argc, char** argv) {
         // Per-file stream: the class index and seed (not the thread).
         std::uint64_t st = 0x5C0FECA4D0000000ULL ^ (static_cast<std::uint64_t>(job.seed) << 20);
         for (char ch : job.cls->name) st = st * 1099511628211ULL + static_cast<unsigned char>(ch);
-        Rng rng(sprung::validate::SplitMix64(&st));
+        Rng rng(sprung::SplitMix64(st));
         // Magnitude: log-uniform within the job's stratum of [lo, hi].
         const double u = (job.stratum + rng.Uniform()) / job.strata;
         const double m = job.cls->lo * std::exp(u * std::log(job.cls->hi / job.cls->lo));

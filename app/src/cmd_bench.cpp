@@ -101,7 +101,7 @@ int RunSynth(const SynthArgs& args, const GlobalOptions& global) {
   const bool ideal = args.chain == "ideal";
   const double k = args.clean ? 0.0 : args.noise_scale;
   validate::BenchOptions bo;
-  bo.speed.source = validate::ParseSpeedSource(
+  bo.speed.source = validate::ParseSpeedSensor(
       args.speed_source.value_or(ideal ? std::string("direct") : std::string("encoder")));
   bo.speed.encoder_counts_per_rev = args.encoder_counts_per_rev.value_or(4096);
   bo.speed.smoothing_s = args.speed_smoothing_s.value_or(2e-3);
@@ -109,7 +109,7 @@ int RunSynth(const SynthArgs& args, const GlobalOptions& global) {
   bo.speed.write_header = !args.no_chain_header;
   // --clean keeps the encoder's differentiation but not its quantisation.
   if (args.clean) bo.speed.encoder_counts_per_rev = 1 << 24;
-  const bool speed_direct = bo.speed.source == validate::SpeedSource::kDirect;
+  const bool speed_direct = bo.speed.source == validate::SpeedSensor::kDirect;
   // Direct speed: 0.5 rad/s (~4.8 rpm) white noise; an encoder's noise is its quantisation.
   const double speed_noise_si =
       args.speed_noise_rpm ? *args.speed_noise_rpm * kPi / 30 : (speed_direct ? 0.5 : 0.0);

@@ -48,7 +48,7 @@ TEST(SpeedChain, EncoderSpeedComesInStepsOfOneCountPerWindowAndIsZeroAtRest) {
   const double omega = 301.7;  // rad/s, not a round number of counts per sample
   const Crank c = MakeCrank(omega);
   BenchOptions o = Options(5000);
-  o.speed.source = SpeedSource::kEncoder;
+  o.speed.source = SpeedSensor::kEncoder;
   o.speed.encoder_counts_per_rev = 1024;
   o.speed.smoothing_s = 2e-3;  // h = 5 samples either side, window 2 ms
   const auto m = EmulateBench(
@@ -89,7 +89,7 @@ TEST(SpeedChain, EncoderSpeedComesInStepsOfOneCountPerWindowAndIsZeroAtRest) {
 TEST(SpeedChain, EncoderWithoutHeaderAndRoundTripThroughTheFile) {
   const Crank c = MakeCrank(250.0);
   BenchOptions o = Options(2000);
-  o.speed.source = SpeedSource::kEncoder;
+  o.speed.source = SpeedSensor::kEncoder;
   o.speed.smoothing_s = 2.2e-3;  // h = round(2.2) = 2 samples either side: a 2 ms window
   const std::vector<BenchChannel> ch = {{.name = "crank_angle_deg", .values_si = c.theta},
                                         {.name = "crank_speed_rpm", .values_si = c.speed}};
@@ -111,7 +111,7 @@ TEST(SpeedChain, TachometerHoldsPulsePeriodAndTimesOut) {
   const double omega = 2 * kPi * 40;  // 40 rev/s
   const Crank c = MakeCrank(omega, /*t_stop=*/0.5);
   BenchOptions o = Options(5000);
-  o.speed.source = SpeedSource::kTachometer;
+  o.speed.source = SpeedSensor::kTachometer;
   o.speed.tacho_pulses_per_rev = 2;
   o.speed.tacho_timeout_s = 0.05;
   const auto m = EmulateBench(

@@ -68,21 +68,21 @@ std::vector<double> TachometerSpeed(const std::vector<double>& t_model,
 
 }  // namespace
 
-std::string SpeedSourceName(SpeedSource source) {
+std::string SpeedSensorName(SpeedSensor source) {
   switch (source) {
-    case SpeedSource::kDirect:
+    case SpeedSensor::kDirect:
       return "direct";
-    case SpeedSource::kEncoder:
+    case SpeedSensor::kEncoder:
       return "encoder";
-    case SpeedSource::kTachometer:
+    case SpeedSensor::kTachometer:
       return "tachometer";
   }
   return "?";
 }
 
-SpeedSource ParseSpeedSource(const std::string& name) {
-  for (SpeedSource s : {SpeedSource::kDirect, SpeedSource::kEncoder, SpeedSource::kTachometer})
-    if (SpeedSourceName(s) == name) return s;
+SpeedSensor ParseSpeedSensor(const std::string& name) {
+  for (SpeedSensor s : {SpeedSensor::kDirect, SpeedSensor::kEncoder, SpeedSensor::kTachometer})
+    if (SpeedSensorName(s) == name) return s;
   throw InputError("speed source '" + name + "'; expected direct, encoder or tachometer");
 }
 
@@ -224,16 +224,16 @@ Measurement EmulateBench(const std::vector<double>& t_model,
   // Speed chain: encoder angle at the bench samples, or tachometer speed.
   const SpeedChain& sc = options.speed;
   std::vector<double> encoder_angle;
-  if (sc.source != SpeedSource::kDirect) {
+  if (sc.source != SpeedSensor::kDirect) {
     const BenchChannel* angle = nullptr;
     for (const BenchChannel& ch : channels)
       if (ch.name == "crank_angle_deg") angle = &ch;
     if (!angle || angle->values_si.size() != t_model.size()) {
-      throw InputError("EmulateBench: speed source " + SpeedSourceName(sc.source) +
+      throw InputError("EmulateBench: speed source " + SpeedSensorName(sc.source) +
                        " needs the channel crank_angle_deg (true crank angle, rad) on the model "
                        "grid");
     }
-    if (sc.source == SpeedSource::kEncoder) {
+    if (sc.source == SpeedSensor::kEncoder) {
       encoder_angle = EncoderAngle(InterpolateLinear(t_model, angle->values_si, t_true),
                                    sc.encoder_counts_per_rev);
       if (sc.write_header) {
@@ -280,17 +280,17 @@ Measurement EmulateBench(const std::vector<double>& t_model,
       what += "IEPE high-pass " + Fmt(options.accelerometer_highpass_hz) + " Hz; ";
     }
     std::vector<double> x;
-    if (sc.source == SpeedSource::kEncoder && ch.name == "crank_angle_deg") {
+    if (sc.source == SpeedSensor::kEncoder && ch.name == "crank_angle_deg") {
       x = encoder_angle;
       what += "encoder " + std::to_string(sc.encoder_counts_per_rev) + " counts/rev; ";
-    } else if (sc.source == SpeedSource::kEncoder && ch.name == "crank_speed_rpm") {
+    } else if (sc.source == SpeedSensor::kEncoder && ch.name == "crank_speed_rpm") {
       const auto h = static_cast<std::size_t>(
           std::max(1.0, std::round(0.5 * sc.smoothing_s * options.sample_rate_hz)));
       x = CentredDifference(t_true, encoder_angle, h);
       what += "from the encoder angle (" + std::to_string(sc.encoder_counts_per_rev) +
               " counts/rev), centred difference over " + Fmt(2.0 * h * dt) + " s" +
               (sc.write_header ? "" : " (not stated in the header)") + "; ";
-    } else if (sc.source == SpeedSource::kTachometer && ch.name == "crank_speed_rpm") {
+    } else if (sc.source == SpeedSensor::kTachometer && ch.name == "crank_speed_rpm") {
       const BenchChannel* angle = nullptr;
       for (const BenchChannel& a : channels)
         if (a.name == "crank_angle_deg") angle = &a;
@@ -362,7 +362,7 @@ Measurement EmulateBench(const std::vector<double>& t_model,
     }
     Rng hole_rng(options.seed ^ 0x94D049BB133111EBULL);
     while (hole_rows.size() < options.holes) {
-      const std::size_t first = 1 + hole_rng.Below(n - len - 1);
+      const std::size_t first = 1 + hole_rng.BelowByModulo(n - len - 1);
       const std::size_t last = first + len - 1;
       bool clash = false;  // keep at least one sample between holes and single drops
       for (const auto& [a, b] : hole_rows) clash = clash || (first <= b + 1 && last + 1 >= a);

@@ -34,7 +34,7 @@ struct BenchChannel {
 };
 
 /// Where crank_speed_rpm comes from.
-enum class SpeedSource {
+enum class SpeedSensor {
   kDirect,      ///< the model speed plus the channel's noise (an ideal sensor)
   kEncoder,     ///< differentiated quantised encoder angle (see SpeedChain)
   kTachometer,  ///< pulses per revolution, speed = pulse spacing / period
@@ -57,7 +57,7 @@ enum class SpeedSource {
 /// tacho_timeout_s. The channels' own noise, drift and ADC fields still apply
 /// on top (set them to 0 for a pure encoder).
 struct SpeedChain {
-  SpeedSource source = SpeedSource::kDirect;
+  SpeedSensor source = SpeedSensor::kDirect;
   int encoder_counts_per_rev = 4096;  ///< counts per revolution (lines x 4 in quadrature)
   double smoothing_s = 2e-3;          ///< encoder differentiation window, s
   int tacho_pulses_per_rev = 1;       ///< tachometer pulses per revolution
@@ -70,9 +70,9 @@ struct SpeedChain {
 };
 
 /// Names of the speed sources for the CLI and headers: "direct", "encoder", "tachometer".
-std::string SpeedSourceName(SpeedSource source);
-/// Inverse of SpeedSourceName; InputError listing the names otherwise.
-SpeedSource ParseSpeedSource(const std::string& name);
+std::string SpeedSensorName(SpeedSensor source);
+/// Inverse of SpeedSensorName; InputError listing the names otherwise.
+SpeedSensor ParseSpeedSensor(const std::string& name);
 
 struct BenchOptions {
   double sample_rate_hz = 1000;   ///< bench sample rate, Hz
