@@ -114,6 +114,10 @@ struct DiagnoseArgs : FitArgs {
   std::string candidates;           ///< comma list of library names; default all
 };
 int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global);
+/// `sprung effects [CASE]`: the registry's sections; with a case, also every
+/// diagnose candidate for it (parameters with units, start, fit bounds and
+/// physical range, and the TOML lines that switch it on).
+int RunEffects(const std::string& case_path, const GlobalOptions& global);
 
 struct MergeArgs {
   std::vector<std::filesystem::path> parts;

@@ -225,6 +225,10 @@ int main(int argc, char** argv) {
   pareto->add_option("-o,--out", pa.out_dir, "Output folder (default <table folder>/pareto)");
 
   auto* effects = cli.add_subcommand("effects", "List the force elements and effects a case can use");
+  std::string effects_case;
+  effects->add_option("case", effects_case,
+                      "Case: also list the diagnose candidates for it (parameters, units, bounds, "
+                      "physical ranges, the TOML lines to switch each on)");
 
   try {
     cli.parse(argc, argv);
@@ -244,11 +248,7 @@ int main(int argc, char** argv) {
     if (*compare) return RunCompare(cp, global);
     if (*calibrate) return RunCalibrate(cb, global);
     if (*diagnose) return RunDiagnose(dg, global);
-    if (*effects) {
-      for (const auto& e : sprung::ElementRegistry::Builtin().entries())
-        std::cout << e.section << ": " << e.description << "\n";
-      return kExitOk;
-    }
+    if (*effects) return RunEffects(effects_case, global);
   } catch (const sprung::SolverError& e) {
     std::cerr << "sprung: " << e.what() << "\n";
     if (global.verbose) PrintErrorDetail(e, argc, argv, kExitRunFailed);

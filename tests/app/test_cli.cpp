@@ -71,6 +71,32 @@ TEST(Cli, VerboseAddsDetailAfterTheOneLineError) {
   EXPECT_THAT(loud.err, HasSubstr("exit code 2 (bad input"));
 }
 
+// `sprung effects CASE`: the registry's sections, then every diagnose
+// candidate for the case with its parameters (units, fit bounds, physical
+// range) and the TOML lines that switch it on.
+TEST(Cli, EffectsListsTheDiagnoseCandidatesOfACase) {
+  const fs::path dir = Tmp("effects");
+  fs::create_directories(dir);
+  const fs::path out = dir / "effects.txt";
+  auto run = [&](const std::string& args) {
+    const int st = std::system((std::string(SPRUNG_CLI) + " " + args + " > " + out.string() +
+                                " 2> /dev/null")
+                                   .c_str());
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  };
+  ASSERT_EQ(run("effects " + kSrc + "/tests/data/validate/hidden/case.toml"), 0);
+  const std::string text = Read(out);
+  EXPECT_THAT(text, HasSubstr("oil_damping: "));
+  EXPECT_THAT(text, HasSubstr("motor_pulsation_absolute [group motor_pulsation]"));
+  EXPECT_THAT(text, HasSubstr("c_rotational (N m s/rad): start 0 N m s/rad, fit 0 N m s/rad .. "
+                              "0.5 N m s/rad, physical 0 N m s/rad .. 0.3 N m s/rad"));
+  EXPECT_THAT(text, HasSubstr("    torque_amplitude = \"0 N m\""));
+  ASSERT_EQ(run("effects"), 0);
+  EXPECT_THAT(Read(out), HasSubstr("oil_damping: "));
+  EXPECT_THAT(Read(out), ::testing::Not(HasSubstr("diagnose candidates")));
+  fs::remove_all(dir);
+}
+
 TEST(Cli, SimulateWritesResultsAndExitsZero) {
   const fs::path out = Tmp("simulate");
   const CliRun r = Sprung("simulate " + kSrc + "/cases/compact-3spring -q -o " + out.string());
