@@ -73,6 +73,9 @@ class ForceAccumulator {
   void AddBlockMoment(const Kinematics& k, const Eigen::Vector3d& moment_S, bool /*to_shell*/) {
     Q_.segment<3>(3) += k.A.transpose() * moment_S;
   }
+  /// Moment M (in B axes, N m) acting on the block: AddBlockMoment without
+  /// the rotation, for an element that has its moment in block axes.
+  void AddBlockMomentInBlockAxes(const Eigen::Vector3d& moment_B) { Q_.segment<3>(3) += moment_B; }
   /// Internal torque on the crank relative to the block (motor, gas, friction), N m.
   void AddCrankTorque(double torque) { Q_(6) += torque; }
 

@@ -20,6 +20,8 @@ class DischargeTube final : public ForceElement {
     DeclareOutput("tube.force_x", "N", OutputRole::kTubeForce);
     DeclareOutput("tube.force_y", "N", OutputRole::kTubeForce);
     DeclareOutput("tube.force_z", "N", OutputRole::kTubeForce);
+    isotropic_rot_ = p_.kr.x() == p_.kr.y() && p_.kr.x() == p_.kr.z() &&
+                     p_.cr.x() == p_.cr.y() && p_.cr.x() == p_.cr.z();
   }
 
  private:
@@ -33,6 +35,12 @@ class DischargeTube final : public ForceElement {
     const Kinematics& k = ctx.k;
     f.AddForceAtBlockPoint(k, p_.b, Force(k), true);
     const Eigen::Vector3d phi = k.RotationVector();
+    if (isotropic_rot_) {
+      // A^T phi = phi (phi is A's axis times its angle) and A^T omega_S =
+      // omega: the moment in B axes without the two rotations.
+      f.AddBlockMomentInBlockAxes(-(p_.kr.x() * phi + p_.cr.x() * k.omega));
+      return;
+    }
     const Eigen::Vector3d m = -(p_.kr.cwiseProduct(phi) + p_.cr.cwiseProduct(k.OmegaInShell()));
     f.AddBlockMoment(k, m, true);
   }
@@ -55,6 +63,7 @@ class DischargeTube final : public ForceElement {
     return os.str();
   }
   Params p_;
+  bool isotropic_rot_ = false;  // K_r and C_r multiples of the identity
 };
 
 // A diagonal given as "[kx, ky, kz] N/m" or as one isotropic value "1500 N/m".
