@@ -270,22 +270,33 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
   {
     // Where the setup of the gap goes: the case's meshes (read, checked:
     // closed, oriented, self-intersections, pump inside the shell) and the
-    // gap context.
+    // gap context, as CaseStudy builds them (the inside check from the
+    // context), and the inside check on its own (mesh.h, own distance
+    // structure and CGAL's surface test) for comparison.
     const sprung::CaseFile file = sprung::CaseFile::Load(case_dir / "case.toml");
     const double c0 = CpuSeconds();
-    const auto meshes = sprung::study::LoadCaseMeshes(file);
+    std::shared_ptr<const sprung::geometry::GapContext> ctx;
+    const auto meshes = sprung::study::LoadCaseMeshes(file, &ctx);
     const double c1 = CpuSeconds();
-    const sprung::geometry::GapContext ctx(meshes->pump, meshes->shell, /*shell_side=*/false);
+    const auto m0 = sprung::geometry::ReadMesh(meshes->pump_path, 1e-3);
+    const auto m1 = sprung::geometry::ReadMesh(meshes->shell_path, 1e-3);
     const double c2 = CpuSeconds();
-    const double c3 = CpuSeconds();
     sprung::geometry::RequireValid(meshes->pump, "pump", /*allow_component_overlap=*/true);
     sprung::geometry::RequireValid(meshes->shell, "shell");
+    const double c3 = CpuSeconds();
+    const sprung::geometry::GapContext ctx2(meshes->pump, meshes->shell, /*shell_side=*/false);
     const double c4 = CpuSeconds();
-    sprung::geometry::RequirePumpInsideShell(meshes->pump, "pump", meshes->shell, "shell");
+    sprung::geometry::RequirePumpInsideShell(ctx2, "pump", "shell");
     const double c5 = CpuSeconds();
-    std::printf("  setup of the gap: meshes read and checked %.3f s CPU (of which, measured again: validity "
-                "checks %.3f s, pump inside the shell %.3f s), gap context %.3f s CPU\n",
-                c1 - c0, c4 - c3, c5 - c4, c2 - c1);
+    sprung::geometry::RequirePumpInsideShell(meshes->pump, "pump", meshes->shell, "shell");
+    const double c6 = CpuSeconds();
+    std::printf("  setup of the gap: meshes read, checked, context %.3f s CPU (of which, measured again: "
+                "reading %.3f s, validity checks %.3f s, gap context %.3f s, pump inside the shell from the "
+                "context %.4f s; inside check on its own %.3f s)\n",
+                c1 - c0, c2 - c1, c3 - c2, c4 - c3, c5 - c4, c6 - c5);
+    std::fflush(stdout);
+    (void)m0;
+    (void)m1;
   }
   std::printf("  gap / no-gap: %.2fx with setup (%.2fx wall), %.2fx sweep alone (target <= 2)\n",
               total[1] / total[0], wall[1] / wall[0], sweep[1] / sweep[0]);

@@ -16,7 +16,8 @@ std::string Slug(const std::string& s) {
 }
 }  // namespace
 
-std::optional<CaseMeshes> LoadCaseMeshes(const CaseFile& file) {
+std::optional<CaseMeshes> LoadCaseMeshes(const CaseFile& file,
+                                         std::shared_ptr<const geometry::GapContext>* pump_side_context) {
   const auto node = file.Root().OptionalTable("meshes");
   if (!node) return std::nullopt;
   CaseMeshes m;
@@ -29,7 +30,13 @@ std::optional<CaseMeshes> LoadCaseMeshes(const CaseFile& file) {
   m.shell = geometry::ReadMesh(m.shell_path, scale);
   geometry::RequireValid(m.pump, m.pump_path.string(), /*allow_component_overlap=*/true);
   geometry::RequireValid(m.shell, m.shell_path.string());
-  geometry::RequirePumpInsideShell(m.pump, m.pump_path.string(), m.shell, m.shell_path.string());
+  if (pump_side_context) {
+    auto ctx = std::make_shared<const geometry::GapContext>(m.pump, m.shell, /*shell_side=*/false);
+    geometry::RequirePumpInsideShell(*ctx, m.pump_path.string(), m.shell_path.string());
+    *pump_side_context = std::move(ctx);
+  } else {
+    geometry::RequirePumpInsideShell(m.pump, m.pump_path.string(), m.shell, m.shell_path.string());
+  }
   return m;
 }
 

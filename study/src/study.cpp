@@ -53,10 +53,7 @@ CaseStudy::CaseStudy(const std::filesystem::path& case_path, bool with_gap)
   const auto model = BuildModel(base_, &solver);
   case_name_ = model->name();
   options_.integrator = solver.integrator;
-  if (with_gap) meshes_ = LoadCaseMeshes(base_);
-  if (meshes_)
-    gap_context_ = std::make_shared<const geometry::GapContext>(meshes_->pump, meshes_->shell,
-                                                                /*shell_side=*/false);
+  if (with_gap) meshes_ = LoadCaseMeshes(base_, &gap_context_);
   baseline_ = Run({}, options_);
   if (!baseline_.ok)
     throw InputError(base_.path().string() + ": the base case itself fails to simulate: " +

@@ -12,6 +12,7 @@
 
 #include "sprung/errors.h"
 #include "sprung/geometry/distance.h"
+#include "sprung/geometry/gap.h"
 #include "sprung/geometry/mesh.h"
 #include "sprung/geometry/meshgen.h"
 
@@ -168,6 +169,30 @@ TEST(GeometryMesh, PumpOutsideShellIsReported) {
   if (sg::SignedVolume(bar) < 0) for (auto& f : bar.faces) std::swap(f[1], f[2]);
   msg = ThrownMessage([&] { sg::RequirePumpInsideShell(bar, "bar", l_shell, "l"); });
   EXPECT_NE(msg.find("surfaces intersect"), std::string::npos) << msg;
+  // The check from a gap context (what a study runs): the same message for
+  // each case, word for word.
+  auto from_context = [](const sg::TriMesh& pump, const std::string& pn, const sg::TriMesh& shell,
+                         const std::string& sn) {
+    return ThrownMessage([&] {
+      sg::RequirePumpInsideShell(sg::GapContext(pump, shell, /*shell_side=*/false), pn, sn);
+    });
+  };
+  EXPECT_EQ(from_context(inside, "pump.off", shell, "shell.off"), "");
+  EXPECT_EQ(from_context(outside, "pump.off", shell, "shell.off"),
+            ThrownMessage([&] { sg::RequirePumpInsideShell(outside, "pump.off", shell, "shell.off"); }));
+  EXPECT_EQ(from_context(bar, "bar", l_shell, "l"), msg);
+  // Large faces 10 mm from the walls of the re-entrant shell: neither the
+  // vertex gaps nor the centroid query certify them (edges of 0.18 m), so
+  // CGAL's exact test decides: clear.
+  const sg::TriMesh near_wall = sg::MakeBox(Vector3d(0.01, 0.01, 0.01), Vector3d(0.19, 0.09, 0.09), 0.5);
+  EXPECT_NO_THROW(sg::RequirePumpInsideShell(near_wall, "w", l_shell, "l"));
+  EXPECT_EQ(from_context(near_wall, "w", l_shell, "l"), "");
+  // The tetrahedron moved 5 mm up: its vertices still inside, its faces
+  // still across the re-entrant corner.
+  sg::TriMesh crossing = bar;
+  for (auto& v : crossing.vertices) v += Vector3d(0.0, 0.0, 0.005);
+  EXPECT_EQ(from_context(crossing, "c", l_shell, "l"),
+            ThrownMessage([&] { sg::RequirePumpInsideShell(crossing, "c", l_shell, "l"); }));
 }
 
 TEST(GeometryDistance, ExactOnBoxAndFacetedSphere) {

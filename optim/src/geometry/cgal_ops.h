@@ -3,6 +3,8 @@
 #pragma once
 
 #include <array>
+#include <functional>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -18,6 +20,19 @@ int CountSelfIntersections(const TriMesh& mesh);
 
 /// True if the two surfaces intersect (exact predicates). -1 if not buildable.
 int SurfacesIntersect(const TriMesh& a, const TriMesh& b);
+
+/// The faces `faces` of `mesh` (indices) with the vertices they use,
+/// renumbered in order of first use (labels dropped).
+TriMesh FaceSubset(const TriMesh& mesh, const std::vector<int>& faces);
+
+/// The pump-inside-shell check of RequirePumpInsideShell (mesh_check.cpp)
+/// with its two parts given: `outside_distance(i)` the signed distance of
+/// pump vertex i to the shell (m, >= 0 outside), `surfaces_intersect()` the
+/// exact surface test (run only if every vertex is inside). Throws
+/// InputError naming both meshes, the count and the worst vertex.
+void RequireInside(const TriMesh& pump, const std::string& pump_name, const std::string& shell_name,
+                   const std::function<double(std::size_t)>& outside_distance,
+                   const std::function<bool()>& surfaces_intersect);
 
 /// Boolean union of two closed meshes with CGAL corefinement.
 bool CgalUnion(const TriMesh& a, const TriMesh& b, TriMesh* out);

@@ -29,6 +29,8 @@
 #include "sprung/errors.h"
 #include "sprung/geometry/distance.h"
 
+#include "cgal_ops.h"
+
 namespace sprung::geometry {
 namespace gap_detail {
 
@@ -882,6 +884,50 @@ GapContext::GapContext(const TriMesh& pump, const TriMesh& shell, bool shell_sid
 const TriMesh& GapContext::pump() const { return impl_->pump; }
 const TriMesh& GapContext::shell() const { return impl_->shell; }
 bool GapContext::has_shell_side() const { return impl_->shell_side; }
+
+void RequirePumpInsideShell(const GapContext& context, const std::string& pump_name,
+                            const std::string& shell_name) {
+  const GapContext::Impl& ctx = context.impl();
+  const TriMesh& pump = ctx.pump;
+  const std::vector<double>& g0 = ctx.pump_set.g0;  // > 0 inside the shell
+  // The surface test without CGAL for the faces it can certify: the distance
+  // to the shell's surface is 1-Lipschitz, so a face every point of which is
+  // within r of a point at distance d > r from the surface cannot reach it.
+  // First with the vertex gaps the context already has (r: the vertex's
+  // longest edge in the face), then with one query at the centroid (r: the
+  // farthest vertex); only the faces left go to CGAL's exact test. The
+  // margin (1 nm per metre of mesh) covers the rounding of the distances.
+  const Box3 box = BoundingBox(pump);
+  const double eps = 1e-9 * std::max(1.0, (box.max - box.min).norm());
+  std::vector<int> left;
+  for (std::size_t i = 0; i < pump.faces.size(); ++i) {
+    const auto& f = pump.faces[i];
+    bool clear = false;
+    for (int k = 0; k < 3 && !clear; ++k) {
+      const Eigen::Vector3d& v = pump.vertices[f[k]];
+      const double r = std::max((pump.vertices[f[(k + 1) % 3]] - v).norm(),
+                                (pump.vertices[f[(k + 2) % 3]] - v).norm());
+      clear = g0[f[k]] > r + eps;
+    }
+    if (!clear) {
+      const Eigen::Vector3d c =
+          (pump.vertices[f[0]] + pump.vertices[f[1]] + pump.vertices[f[2]]) / 3.0;
+      double r = 0.0;
+      for (int k = 0; k < 3; ++k) r = std::max(r, (pump.vertices[f[k]] - c).norm());
+      clear = std::abs(ctx.shell_dist.Signed(c).distance) > r + eps;
+    }
+    if (!clear) left.push_back(static_cast<int>(i));
+  }
+  internal::RequireInside(
+      pump, pump_name, shell_name, [&](std::size_t i) { return -g0[i]; },
+      [&] {
+        if (left.empty()) return false;
+        const int r = internal::SurfacesIntersect(internal::FaceSubset(pump, left), ctx.shell);
+        // A subset of faces CGAL cannot build (a vertex joining two fans):
+        // the whole pump, as RequirePumpInsideShell does.
+        return (r < 0 ? internal::SurfacesIntersect(pump, ctx.shell) : r) == 1;
+      });
+}
 
 GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vector<Pose>& poses,
                      const GapOptions& options) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <numeric>
 #include <unordered_map>
@@ -130,23 +131,10 @@ MeshCheck CheckMeshImpl(const TriMesh& mesh, const std::string& name, bool per_c
       int n = 0;
       std::vector<int> comp = FaceComponents(mesh, &n);
       c.self_intersections = 0;
+      std::vector<std::vector<int>> faces(n);
+      for (size_t i = 0; i < mesh.faces.size(); ++i) faces[comp[i]].push_back(static_cast<int>(i));
       for (int k = 0; k < n; ++k) {
-        TriMesh part;
-        std::vector<int> map(nv, -1);
-        for (size_t i = 0; i < mesh.faces.size(); ++i) {
-          if (comp[i] != k) continue;
-          std::array<int, 3> f{};
-          for (int j = 0; j < 3; ++j) {
-            int& m = map[mesh.faces[i][j]];
-            if (m < 0) {
-              m = static_cast<int>(part.vertices.size());
-              part.vertices.push_back(mesh.vertices[mesh.faces[i][j]]);
-            }
-            f[j] = m;
-          }
-          part.faces.push_back(f);
-        }
-        int s = internal::CountSelfIntersections(part);
+        int s = internal::CountSelfIntersections(internal::FaceSubset(mesh, faces[k]));
         if (s < 0) { c.self_intersections = -1; break; }
         c.self_intersections += s;
       }
@@ -187,14 +175,34 @@ void RequireValid(const TriMesh& mesh, const std::string& name, bool allow_compo
   throw InputError(msg);
 }
 
-void RequirePumpInsideShell(const TriMesh& pump, const std::string& pump_name,
-                            const TriMesh& shell, const std::string& shell_name) {
-  MeshDistance dist(shell);
+namespace internal {
+
+TriMesh FaceSubset(const TriMesh& mesh, const std::vector<int>& faces) {
+  TriMesh part;
+  std::vector<int> map(mesh.vertices.size(), -1);
+  for (int i : faces) {
+    std::array<int, 3> f{};
+    for (int j = 0; j < 3; ++j) {
+      int& m = map[mesh.faces[i][j]];
+      if (m < 0) {
+        m = static_cast<int>(part.vertices.size());
+        part.vertices.push_back(mesh.vertices[mesh.faces[i][j]]);
+      }
+      f[j] = m;
+    }
+    part.faces.push_back(f);
+  }
+  return part;
+}
+
+void RequireInside(const TriMesh& pump, const std::string& pump_name, const std::string& shell_name,
+                   const std::function<double(std::size_t)>& outside_distance,
+                   const std::function<bool()>& surfaces_intersect) {
   int outside = 0;
   double worst = -1e300;
   int worst_i = -1;
   for (size_t i = 0; i < pump.vertices.size(); ++i) {
-    double d = dist.Signed(pump.vertices[i]).distance;
+    const double d = outside_distance(i);
     if (d >= 0.0) ++outside;
     if (d > worst) {
       worst = d;
@@ -213,9 +221,19 @@ void RequirePumpInsideShell(const TriMesh& pump, const std::string& pump_name,
                   worst * 1e3);
     throw InputError(head + buf);
   }
-  if (internal::SurfacesIntersect(pump, shell) == 1) {
+  if (surfaces_intersect()) {
     throw InputError(head + "the surfaces intersect (every pump vertex is inside, but faces cross the shell)");
   }
+}
+
+}  // namespace internal
+
+void RequirePumpInsideShell(const TriMesh& pump, const std::string& pump_name,
+                            const TriMesh& shell, const std::string& shell_name) {
+  const MeshDistance dist(shell);
+  internal::RequireInside(
+      pump, pump_name, shell_name, [&](std::size_t i) { return dist.Signed(pump.vertices[i]).distance; },
+      [&] { return internal::SurfacesIntersect(pump, shell) == 1; });
 }
 
 }  // namespace sprung::geometry

@@ -121,6 +121,14 @@ class GapContext {
   std::shared_ptr<const Impl> impl_;
 };
 
+/// RequirePumpInsideShell (mesh.h) from a context: the same checks, the
+/// same InputError, with the context's reference-configuration gaps for the
+/// vertices and CGAL's exact surface test only for the pump faces that the
+/// gaps (1-Lipschitz bounds) and one query per face cannot certify clear of
+/// the shell (none on the shipped household meshes).
+void RequirePumpInsideShell(const GapContext& context, const std::string& pump_name,
+                            const std::string& shell_name);
+
 /// ComputeGap with a prebuilt context (see the overload below); throws
 /// InputError if options.shell_side and the context was built without it.
 GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
