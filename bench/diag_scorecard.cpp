@@ -49,6 +49,7 @@
 
 #include "sprung/atomic_file.h"
 #include "sprung/case_file.h"
+#include "sprung/case_loader.h"
 #include "sprung/validate/measurement.h"
 #include "sprung/validate/random.h"
 
@@ -99,6 +100,9 @@ struct EffectClass {
   double lo = 1, hi = 1;
   std::string unit;
   std::function<void(CaseFile& c, double m, Rng& rng, const fs::path& dir, Scenario& s)> apply;
+  /// A case key (dotted path, TOML value) the engine must know for this
+  /// class; empty: none. Classes whose key the engine refuses are left out.
+  std::pair<std::string, std::string> needs_key;
 };
 
 std::vector<EffectClass> Classes() {
@@ -106,7 +110,7 @@ std::vector<EffectClass> Classes() {
   auto add = [&](std::string name, std::string expected, std::string form, double lo, double hi,
                  std::string unit, auto apply) {
     v.push_back({std::move(name), std::move(expected), std::move(form), lo, hi, std::move(unit),
-                 apply});
+                 apply, {}});
   };
   const double sign_p = 0.5;
   add("null", "", "none", 1, 1, "-", [](CaseFile&, double, Rng&, const fs::path&, Scenario& s) {
@@ -234,6 +238,16 @@ std::vector<EffectClass> Classes() {
                                 "[spring_law]\naxial = { k = \"5000 N/m\", type = \"linear\" }\n"});
         s.truth = "spring 1 lateral k " + Num(k, 5) + " N/m (others 3500)";
       });
+  add("motor_pulsation(absolute)", "motor_pulsation",
+      "torque pulsation A cos(4 pi f t + phase) in N m (library: share of the curve torque)",
+      0.001, 0.15, "A, N m", [](CaseFile& c, double m, Rng& rng, const fs::path&, Scenario& s) {
+        const double ph = 2 * kPi * rng.Uniform();
+        c.Set("motor_pulsation.torque_amplitude", Quoted(Num(m, 8) + " N m"), true);
+        c.Set("motor_pulsation.phase", Quoted(Num(ph, 8) + " rad"), true);
+        s.truth = "pulsation " + Num(m, 4) + " N m absolute, phase " + Num(ph * 180 / kPi, 4) +
+                  " deg";
+      });
+  v.back().needs_key = {"motor_pulsation.torque_amplitude", "\"0.01 N m\""};
   add("sensor_position+tilt", "sensor_position", "sensor offset and tilt (library: offset only)",
       0.1, 8, "offset mm", [](CaseFile&, double m, Rng& rng, const fs::path&, Scenario& s) {
         const auto d = RandomDirection(rng), a = RandomDirection(rng);
@@ -466,7 +480,29 @@ int main(int argc, char** argv) {
   app.add_option("-o,--out", out, "Results folder (default results/diag_scorecard)");
   CLI11_PARSE(app, argc, argv);
 
-  const std::vector<EffectClass> classes = Classes();
+  std::vector<EffectClass> classes = Classes();
+  {
+    // Leave out the classes whose keys this engine does not have (e.g. a
+    // pulsation absolute in N m before the engine offers it).
+    const CaseFile base = CaseFile::Load(case_dir / "case.toml");
+    std::vector<EffectClass> kept;
+    for (auto& c : classes) {
+      if (!c.needs_key.first.empty()) {
+        CaseFile probe = base;
+        probe.Set("gas.map", Quoted((case_dir / "pmap_household.csv").string()));
+        try {
+          probe.Set(c.needs_key.first, c.needs_key.second, true);
+          (void)sprung::BuildModel(probe);
+        } catch (const std::exception& e) {
+          std::cout << "diag_scorecard: class " << c.name << " left out: the engine refuses "
+                    << c.needs_key.first << " (" << e.what() << ")\n";
+          continue;
+        }
+      }
+      kept.push_back(std::move(c));
+    }
+    classes = std::move(kept);
+  }
   std::set<std::string> only;
   {
     std::stringstream ss(effects);
@@ -511,9 +547,20 @@ int main(int argc, char** argv) {
       const Job& job = list[k];
       const fs::path score_path = job.dir / "score.json";
       try {
-        if (fs::exists(score_path) && !no_diagnose) {  // resume
+        if (fs::exists(score_path) && !no_diagnose) {  // resume: score again from diagnose.json
           std::ifstream in(score_path);
-          scores[k] = nlohmann::json::parse(in);
+          nlohmann::json s = nlohmann::json::parse(in);
+          nlohmann::json dj;
+          std::ifstream din(job.dir / "diagnose" / "diagnose.json");
+          if (s.value("diagnose_exit_code", -1) == 0 && din) dj = nlohmann::json::parse(din, nullptr, false);
+          if (dj.is_discarded()) dj = nlohmann::json();
+          if (!s.contains("effective_expected"))
+            s["effective_expected"] =
+                s.value("ratio", 0.0) > 0 ? s.value("expected", std::string()) : std::string();
+          std::string detail;
+          s["category"] = Categorise(s["effective_expected"].get<std::string>(),
+                                     s.value("diagnose_exit_code", -1), dj, &detail);
+          scores[k] = s;
           continue;
         }
         fs::create_directories(job.dir);
@@ -578,6 +625,9 @@ int main(int argc, char** argv) {
         const Ratio ratio = SignatureRatio(bench, job.dir / "clean_with.csv",
                                            job.dir / "clean_without.csv", chain.trigger_offset_s);
         s["ratio"] = job.cls->expected.empty() ? 0.0 : ratio.max_ratio;
+        // An effect that leaves no trace at all (stoppers never touched) makes
+        // a null file: the right answer is then "none found".
+        s["effective_expected"] = ratio.max_ratio > 0 ? job.cls->expected : std::string();
         s["ratio_channel"] = ratio.channel;
         s["signature_rms_si"] = ratio.signature;
         s["noise_rms_si"] = ratio.noise;
@@ -599,7 +649,7 @@ int main(int argc, char** argv) {
           if (dj.is_discarded()) dj = nlohmann::json();
         }
         std::string detail;
-        s["category"] = Categorise(job.cls->expected, drc, dj, &detail);
+        s["category"] = Categorise(s["effective_expected"].get<std::string>(), drc, dj, &detail);
         s["outcome"] = detail;
         s["diagnose_exit_code"] = drc;
         s["seconds"] = secs;
@@ -657,7 +707,8 @@ int main(int argc, char** argv) {
   for (const auto& s : scores) {
     if (s.is_null() || !s.contains("category")) continue;
     all.push_back(s);
-    const std::string cat = s["category"], cls = s["class"], exp = s["expected"];
+    const std::string cat = s["category"], cls = s["class"],
+                      exp = s.value("effective_expected", s["expected"].get<std::string>());
     const double r = s["ratio"];
     overall["all files"].Add(cat);
     per_class[cls].Add(cat);
