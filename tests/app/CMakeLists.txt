@@ -39,3 +39,10 @@ sprung_add_test(NAME hidden_effect_tests SOURCES test_hidden_effects.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS slow)
 target_compile_definitions(hidden_effect_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
 add_dependencies(hidden_effect_tests sprung)
+
+# The diagnosis scorecard's hardest cases (bench/diag_scorecard): null data
+# with encoder speed, a form mismatch, a large sensor offset; default options.
+sprung_add_test(NAME scorecard_case_tests SOURCES test_scorecard_cases.cpp
+                LIBS nlohmann_json::nlohmann_json LABELS slow)
+target_compile_definitions(scorecard_case_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
+add_dependencies(scorecard_case_tests sprung)

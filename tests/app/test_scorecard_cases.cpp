@@ -1,0 +1,146 @@
+// The diagnosis scorecard's hardest cases as regression tests (issue 14):
+// bench data from `sprung synth` with a non-ideal measurement chain or an
+// effect form the library does not have, `sprung diagnose` with DEFAULT
+// options (the whole library, alignment on), as a user would run it. The
+// short household case (tests/data/validate/hidden) keeps them quick.
+//   - null data with the speed from an encoder (header states it, and not):
+//     nothing may be found, the verdict is "none found";
+//   - a form mismatch: oil damping that also damps the block's rotation:
+//     the verdict names oil damping (alone);
+//   - a large sensor offset (8.4 mm, beyond the library's plausible 5 mm):
+//     the verdict names the sensor position, fitted near the truth.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kSrc = SPRUNG_SOURCE_DIR;
+const fs::path kCase = fs::path(kSrc) / "tests/data/validate/hidden/case.toml";
+
+std::string Read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int Sprung(const std::string& args, const fs::path& log) {
+  const std::string cmd = std::string(SPRUNG_CLI) + " " + args + " -q > " + log.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+fs::path Tmp(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("sprung_score_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+// The case with its data path absolute and `extra` appended, in dir.
+fs::path WriteCase(const fs::path& dir, const std::string& extra) {
+  std::string s = Read(kCase);
+  const std::string rel = "../../../../cases/household-r600a/pmap_household.csv";
+  const auto at = s.find(rel);
+  EXPECT_NE(at, std::string::npos);
+  if (at != std::string::npos) s.replace(at, rel.size(), kSrc + "/cases/household-r600a/pmap_household.csv");
+  const fs::path p = dir / "truth.toml";
+  std::ofstream(p) << s << extra;
+  return p;
+}
+
+// synth (truth case, chain arguments) then diagnose (the case without the
+// effect, default options); returns diagnose.json.
+nlohmann::json SynthAndDiagnose(const std::string& name, const std::string& extra_case,
+                                const std::string& synth_args) {
+  const fs::path dir = Tmp(name);
+  const fs::path truth = WriteCase(dir, extra_case), bench = dir / "bench.csv";
+  EXPECT_EQ(Sprung("synth " + truth.string() + " " + synth_args + " -o " + bench.string(),
+                   dir / "synth.log"),
+            0)
+      << Read(dir / "synth.log");
+  const int rc = Sprung("diagnose " + kCase.string() + " --measured " + bench.string() + " -o " +
+                            (dir / "diag").string(),
+                        dir / "diagnose.log");
+  EXPECT_EQ(rc, 0) << "diagnose refused the file: " << Read(dir / "diagnose.log");
+  std::ifstream in(dir / "diag" / "diagnose.json");
+  if (!in) return {};
+  const nlohmann::json j = nlohmann::json::parse(in);
+  std::cout << "[ score ] " << name << ": " << j.value("verdict", "?") << " -- "
+            << j.value("verdict_sentence", "") << "\n";
+  return j;
+}
+
+std::vector<std::string> Found(const nlohmann::json& j) {
+  std::vector<std::string> f;
+  if (j.contains("found"))
+    for (const auto& x : j["found"]) f.push_back(x.get<std::string>());
+  return f;
+}
+
+TEST(ScorecardCase, NullWithEncoderSpeedFindsNothing) {
+  // The typical chain: speed from a 4096-count encoder, 2 ms smoothing,
+  // stated in the header; 1/f drift on the accelerometer.
+  const nlohmann::json j = SynthAndDiagnose("null_encoder", "", "--chain typical --seed 31");
+  ASSERT_FALSE(j.is_null());
+  EXPECT_EQ(j["verdict"], "none found (residual consistent with noise)") << j["verdict_sentence"];
+  EXPECT_TRUE(Found(j).empty());
+}
+
+TEST(ScorecardCase, NullWithEncoderSpeedNotInTheHeaderFindsNothing) {
+  // The same bench without the header lines: diagnose must cope.
+  const nlohmann::json j = SynthAndDiagnose(
+      "null_encoder_noheader", "",
+      "--chain typical --encoder-counts 1024 --speed-smoothing 0.001 --no-chain-header --seed 32");
+  ASSERT_FALSE(j.is_null());
+  EXPECT_EQ(j["verdict"], "none found (residual consistent with noise)") << j["verdict_sentence"];
+  EXPECT_TRUE(Found(j).empty());
+}
+
+TEST(ScorecardCase, OilDampingThatAlsoDampsRotationIsNamedOilDamping) {
+  // A form the library's oil_damping (translation only) lacks: the moment
+  // -c_r omega as well. The ideal chain keeps the test on the form alone.
+  const nlohmann::json j = SynthAndDiagnose(
+      "oil_rotation",
+      "\n[oil_damping]\npoint = \"[8, 0, -45] mm\"\nc = \"20 N s/m\"\nc_rotational = \"0.05 N m s/rad\"\n",
+      "--chain ideal --seed 33");
+  ASSERT_FALSE(j.is_null());
+  EXPECT_EQ(j["verdict"], "one effect found") << j["verdict_sentence"];
+  const auto f = Found(j);
+  ASSERT_EQ(f.size(), 1u) << j["verdict_sentence"];
+  EXPECT_EQ(f[0].rfind("oil_damping", 0), 0u) << f[0];
+}
+
+TEST(ScorecardCase, LargeSensorOffsetIsNamedAndFittedNearTheTruth) {
+  // The sensor sits 8.4 mm from the point the header states (the library's
+  // plausible range is 5 mm per axis): the best explanation must still win.
+  const nlohmann::json j =
+      SynthAndDiagnose("sensor_offset", "", "--chain ideal --sensor-offset 6,-5,3 --seed 34");
+  ASSERT_FALSE(j.is_null());
+  EXPECT_EQ(j["verdict"], "one effect found") << j["verdict_sentence"];
+  const auto f = Found(j);
+  ASSERT_EQ(f.size(), 1u) << j["verdict_sentence"];
+  EXPECT_EQ(f[0].rfind("sensor_position", 0), 0u) << f[0];
+  for (const auto& c : j["candidates"]) {
+    if (c["name"] != f[0]) continue;
+    const double truth[3] = {6e-3, -5e-3, 3e-3};
+    for (int i = 0; i < 3 && i < static_cast<int>(c["fitted"].size()); ++i)
+      EXPECT_NEAR(c["fitted"][i]["value_si"].get<double>(), truth[i], 0.5e-3)
+          << c["fitted"][i]["name"];
+  }
+}
+
+}  // namespace
