@@ -50,3 +50,10 @@ sprung_add_test(NAME bench_record_tests SOURCES test_bench_records.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS slow)
 target_compile_definitions(bench_record_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
 add_dependencies(bench_record_tests sprung)
+
+# The diagnosis scorecard's hardest cases (bench/diag_scorecard): null data
+# with encoder speed, a form mismatch, a large sensor offset; default options.
+sprung_add_test(NAME scorecard_case_tests SOURCES test_scorecard_cases.cpp
+                LIBS nlohmann_json::nlohmann_json LABELS slow)
+target_compile_definitions(scorecard_case_tests PRIVATE SPRUNG_CLI="$<TARGET_FILE:sprung>")
+add_dependencies(scorecard_case_tests sprung)
