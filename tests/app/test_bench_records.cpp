@@ -213,7 +213,7 @@ TEST_F(BenchRecords, CalibrateFitsTheWindowsAPartialRecordCovers) {
 TEST_F(BenchRecords, DiagnoseListsTheHoleAndFitsAroundIt) {
   const CliRun r = Sprung("diagnose " + (dir_ / "truth.toml").string() + " --measured " +
                               (dir_ / "holed.csv").string() +
-                              " --candidates placebo_force_y --no-align -o " +
+                              " --candidates oil_damping,placebo_force_y --no-align -o " +
                               (dir_ / "diag").string(),
                           dir_);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -223,9 +223,13 @@ TEST_F(BenchRecords, DiagnoseListsTheHoleAndFitsAroundIt) {
   bool noted = false;
   for (const auto& n : j["notes"]) noted |= n.get<std::string>().find(file + ": hole of") == 0;
   EXPECT_TRUE(noted) << j["notes"];
-  // Data from the case itself: nothing to add.
+  // Data from the case itself: nothing to add. (Forward selection ranks the
+  // physical candidates, with the placebo as their yardstick: a library of
+  // placebos alone has no step, hence one physical candidate here.)
   ASSERT_FALSE(j["candidates"].empty());
-  EXPECT_FALSE(j["candidates"][0]["accepted"].get<bool>());
+  for (const auto& c : j["candidates"]) EXPECT_FALSE(c["accepted"].get<bool>()) << c["name"];
+  EXPECT_TRUE(j["found"].empty()) << j["found"];
+  EXPECT_LT(j["base"]["chi2_per_n_holdout"].get<double>(), 1.5);
 }
 
 }  // namespace
