@@ -7,18 +7,15 @@
 #include "sprung/errors.h"
 #include "sprung/units.h"
 
+#include "format.h"
+
 namespace sprung::validate {
 
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::string Num(double v, int digits = 10) {
-  std::ostringstream os;
-  os.precision(digits);
-  os << v;
-  return os.str();
-}
+std::string Num(double v, int digits = 10) { return internal::Fmt(v, digits); }
 
 std::string Quoted(const std::string& s) { return "\"" + s + "\""; }
 

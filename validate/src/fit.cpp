@@ -14,18 +14,15 @@
 #include "sprung/validate/align.h"
 #include "sprung/validate/signals.h"
 
+#include "format.h"
+
 namespace sprung::validate {
 
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::string Num(double v, int p = 6) {
-  std::ostringstream os;
-  os.precision(p);
-  os << v;
-  return os.str();
-}
+std::string Num(double v, int digits = 6) { return internal::Fmt(v, digits); }
 
 std::string VecMm(const std::array<double, 3>& p) {
   std::ostringstream os;
