@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -106,6 +107,79 @@ TEST(GeometryMesh, ReadErrorsNameTheFileAndProblem) {
   { std::ofstream(dir / "x.xyz") << "1 2 3\n"; }
   EXPECT_NE(ThrownMessage([&] { sg::ReadMesh(dir / "x.xyz", 1.0); }).find("unknown mesh format"), std::string::npos);
   EXPECT_NE(ThrownMessage([&] { sg::ReadMesh(dir / "bad.off", -1.0); }).find("scale"), std::string::npos);
+}
+
+// RequireValid's validated-mesh cache: only meshes that passed are recorded,
+// under their exact content and mode; anything else gets the full checks.
+TEST(GeometryMesh, ValidatedMeshCacheSkipsOnlyIdenticalMeshesThatPassed) {
+  const char* old_env = std::getenv("SPRUNG_CACHE_DIR");
+  const std::string saved = old_env ? old_env : "";
+  const auto cache = TmpDir() / "cache";
+  std::filesystem::remove_all(cache);
+  ::setenv("SPRUNG_CACHE_DIR", cache.c_str(), 1);
+  const auto dir = sg::MeshCheckCacheDir();
+  EXPECT_EQ(dir, cache / "mesh-checks");
+  auto first_line = [](const std::filesystem::path& f) {
+    std::ifstream in(f);
+    std::string l;
+    std::getline(in, l);
+    return l;
+  };
+  auto records = [&] {
+    int n = 0;
+    if (std::filesystem::exists(dir))
+      for (const auto& e : std::filesystem::directory_iterator(dir)) n += e.path().extension() == ".ok";
+    return n;
+  };
+  const sg::TriMesh box = UnitBox();
+  EXPECT_NO_THROW(sg::RequireValid(box, "box"));
+  ASSERT_EQ(records(), 1);
+  EXPECT_NO_THROW(sg::RequireValid(box, "box"));  // from the record
+  EXPECT_EQ(records(), 1);
+  const auto record = std::filesystem::directory_iterator(dir)->path();
+  std::string line = first_line(record);
+  EXPECT_EQ(line.rfind("sprung mesh check 1: passed, " + std::to_string(box.vertices.size()) +
+                           " vertices, " + std::to_string(box.faces.size()) + " faces,",
+                       0),
+            0u)
+      << line;
+
+  // A changed mesh is a new content: checked in full, its problem reported.
+  sg::TriMesh flipped = box;
+  std::swap(flipped.faces[5][1], flipped.faces[5][2]);
+  for (int pass = 0; pass < 2; ++pass)
+    EXPECT_NE(ThrownMessage([&] { sg::RequireValid(flipped, "flipped"); }).find("flipped faces"),
+              std::string::npos);
+  sg::TriMesh moved = box;
+  moved.vertices[0].x() += 1e-12;  // one coordinate by 1e-12 m: not the recorded content
+  EXPECT_NO_THROW(sg::RequireValid(moved, "moved"));
+  EXPECT_EQ(records(), 2);
+
+  // The mode is part of the content: a pass with component overlap allowed
+  // does not let the same mesh pass without it.
+  sg::TriMesh two = box;
+  two.Append(sg::MakeBox(Vector3d(0.05, 0.05, 0.05), Vector3d(0.2, 0.3, 0.4), 0.05));
+  EXPECT_NO_THROW(sg::RequireValid(two, "two", /*allow_component_overlap=*/true));
+  EXPECT_EQ(records(), 3);
+  for (int pass = 0; pass < 2; ++pass)
+    EXPECT_NE(ThrownMessage([&] { sg::RequireValid(two, "two"); }).find("self-intersecting"),
+              std::string::npos);
+  EXPECT_EQ(records(), 3);
+
+  // A damaged record is not trusted: the mesh is checked again and the
+  // record rewritten.
+  { std::ofstream(record) << "garbage\n"; }
+  EXPECT_NO_THROW(sg::RequireValid(box, "box"));
+  line = first_line(record);
+  EXPECT_EQ(line.rfind("sprung mesh check 1: passed", 0), 0u) << line;
+
+  ::setenv("SPRUNG_CACHE_DIR", "off", 1);
+  EXPECT_TRUE(sg::MeshCheckCacheDir().empty());
+  if (old_env)
+    ::setenv("SPRUNG_CACHE_DIR", saved.c_str(), 1);
+  else
+    ::unsetenv("SPRUNG_CACHE_DIR");
+  std::filesystem::remove_all(cache);
 }
 
 TEST(GeometryMesh, ChecksCatchOpenFlippedSelfIntersectingNonManifold) {

@@ -1,14 +1,18 @@
 // Mesh validity checks.
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <boost/uuid/detail/sha1.hpp>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <numeric>
 #include <unordered_map>
 
 #include "cgal_ops.h"
+#include "sprung/atomic_file.h"
 #include "sprung/errors.h"
 #include "sprung/geometry/distance.h"
 #include "sprung/geometry/mesh.h"
@@ -27,7 +31,58 @@ std::string Fmt(const char* fmt, double a) {
   return buf;
 }
 
+// Validated-mesh cache (RequireValid): a record per mesh content that
+// passed every check. Bump kCheckVersion whenever CheckMesh changes what it
+// accepts, so that older records no longer match.
+constexpr int kCheckVersion = 1;
+
+std::string ContentKey(const TriMesh& mesh, bool per_component) {
+  // SHA-1 of the exact numbers the checks see (coordinates in m as stored,
+  // face indices) and of the check's mode; Boost's header implementation
+  // (about 4 ms for the household meshes against 0.05-0.07 s for their checks).
+  boost::uuids::detail::sha1 h;
+  const long long head[4] = {kCheckVersion, per_component ? 1 : 0,
+                             static_cast<long long>(mesh.vertices.size()),
+                             static_cast<long long>(mesh.faces.size())};
+  h.process_bytes(head, sizeof head);
+  for (const auto& v : mesh.vertices) {
+    const double xyz[3] = {v.x(), v.y(), v.z()};
+    h.process_bytes(xyz, sizeof xyz);
+  }
+  if (!mesh.faces.empty())
+    h.process_bytes(mesh.faces.data(), mesh.faces.size() * sizeof(mesh.faces[0]));
+  boost::uuids::detail::sha1::digest_type d;
+  h.get_digest(d);
+  std::string hex;
+  char buf[9];
+  for (unsigned w : d) {
+    std::snprintf(buf, sizeof buf, "%08x", w);
+    hex += buf;
+  }
+  return hex;
+}
+
+std::string RecordText(const TriMesh& mesh, const MeshCheck& c) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "sprung mesh check %d: passed, %zu vertices, %zu faces, volume %.9g m^3\n",
+                kCheckVersion, mesh.vertices.size(), mesh.faces.size(), c.volume_m3);
+  return buf;
+}
+
 }  // namespace
+
+std::filesystem::path MeshCheckCacheDir() {
+  if (const char* env = std::getenv("SPRUNG_CACHE_DIR")) {
+    const std::string v = env;
+    if (v.empty() || v == "off") return {};
+    return std::filesystem::path(v) / "mesh-checks";
+  }
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg)
+    return std::filesystem::path(xdg) / "sprung" / "mesh-checks";
+  if (const char* home = std::getenv("HOME"); home && *home)
+    return std::filesystem::path(home) / ".cache" / "sprung" / "mesh-checks";
+  return {};
+}
 
 std::vector<int> FaceComponents(const TriMesh& mesh, int* count) {
   const int nv = static_cast<int>(mesh.vertices.size());
@@ -166,8 +221,32 @@ MeshCheck CheckMesh(const TriMesh& mesh, const std::string& name) {
 }
 
 void RequireValid(const TriMesh& mesh, const std::string& name, bool allow_component_overlap) {
+  // A mesh whose exact content passed before (same numbers, same mode) is
+  // valid again: skip the checks (the CGAL self-intersection test is most
+  // of a study's setup). Only passes are recorded, so a bad mesh is always
+  // checked in full; the cache never makes a check fail.
+  const std::filesystem::path dir = MeshCheckCacheDir();
+  std::filesystem::path record;
+  if (!dir.empty()) {
+    record = dir / (ContentKey(mesh, allow_component_overlap) + ".ok");
+    std::ifstream in(record);
+    std::string line;
+    const std::string expect = "sprung mesh check " + std::to_string(kCheckVersion) + ": passed, " +
+                               std::to_string(mesh.vertices.size()) + " vertices, " +
+                               std::to_string(mesh.faces.size()) + " faces,";
+    if (in && std::getline(in, line) && line.compare(0, expect.size(), expect) == 0) return;
+  }
   MeshCheck c = CheckMeshImpl(mesh, name, allow_component_overlap);
-  if (c.ok()) return;
+  if (c.ok()) {
+    if (!record.empty()) {
+      try {
+        WriteFileAtomic(record, RecordText(mesh, c));
+      } catch (const std::exception&) {
+        // A cache that cannot be written (read-only home) only costs time.
+      }
+    }
+    return;
+  }
   std::string msg = c.problems.front();
   for (size_t i = 1; i < c.problems.size(); ++i) {
     msg += "; " + c.problems[i].substr(c.problems[i].find(": ") + 2);

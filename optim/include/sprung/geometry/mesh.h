@@ -79,8 +79,20 @@ MeshCheck CheckMesh(const TriMesh& mesh, const std::string& name);
 /// components (see meshgen.h) are checked as a whole: pass
 /// `allow_component_overlap` to check self-intersection per connected
 /// component only.
+/// Validated-mesh cache: a mesh that passes is recorded in
+/// MeshCheckCacheDir() under the SHA-1 of its content (every coordinate and
+/// face index, the mode and a check version); the same content passes
+/// again without the checks, in this process or a later one. Only passes
+/// are recorded: a mesh never checked before (any change of a coordinate)
+/// is checked in full and a bad mesh always gets its message.
 void RequireValid(const TriMesh& mesh, const std::string& name,
                   bool allow_component_overlap = false);
+
+/// Folder of the validated-mesh records: $SPRUNG_CACHE_DIR/mesh-checks
+/// (SPRUNG_CACHE_DIR empty or "off": no cache, every call checks), else
+/// $XDG_CACHE_HOME/sprung/mesh-checks, else $HOME/.cache/sprung/mesh-checks;
+/// empty path = no cache. Unwritable folders only cost the time.
+std::filesystem::path MeshCheckCacheDir();
 
 /// Throws InputError when the pump unit (block frame, reference pose = shell
 /// frame) is not inside the shell: names the number of pump vertices outside
