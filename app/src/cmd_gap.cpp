@@ -39,7 +39,11 @@ int RunGap(const GapArgs& args, const GlobalOptions& global) {
   const CaseFile file = CaseFile::Load(ResolveCasePath(args.case_path));
   CaseSolverSettings solver;
   const auto model = BuildModel(file, &solver);
-  const auto meshes = LoadCaseMeshes(file);
+  // One gap context of both sides: the inside check and the gap use it.
+  std::shared_ptr<const geometry::GapContext> context;
+  const auto t_m0 = Clock::now();
+  const auto meshes = LoadCaseMeshes(file, &context, /*shell_side=*/true);
+  const double t_meshes = Since(t_m0);
   if (!meshes)
     throw InputError(file.path().string() +
                      ": no [meshes] table: give pump_unit, shell, unit and safety_margin "
@@ -60,7 +64,7 @@ int RunGap(const GapArgs& args, const GlobalOptions& global) {
   auto t0 = Clock::now();
   geometry::GapOptions go;
   go.fast = !args.brute_force;
-  const geometry::GapResult gap = geometry::ComputeGap(meshes->pump, meshes->shell, poses, go);
+  const geometry::GapResult gap = geometry::ComputeGap(*context, poses, go);
   const double t_gap = Since(t0);
   t0 = Clock::now();
   geometry::EnvelopeOptions eo;
@@ -99,7 +103,8 @@ int RunGap(const GapArgs& args, const GlobalOptions& global) {
   for (const auto& r : gap.pump.regions)
     j["regions"].push_back({{"name", r.name}, {"min_gap_mm", r.min_gap_m * 1e3},
                             {"time_s", r.time_s}, {"vertices", r.vertex_count}});
-  j["timing_s"] = {{"gap", t_gap}, {"envelopes", t_env}, {"simulation", sim.wall_time_s}};
+  j["timing_s"] = {{"meshes", t_meshes}, {"gap", t_gap}, {"envelopes", t_env},
+                   {"simulation", sim.wall_time_s}};
   j["envelope"] = {{"method", args.envelope},
                    {"representative_poses", env.representatives.size()},
                    {"pose_tolerance_mm", env.pose_tolerance_m * 1e3},
@@ -119,6 +124,7 @@ int RunGap(const GapArgs& args, const GlobalOptions& global) {
                      {"shell mesh", meshes->shell_path.string() + " (" +
                                         std::to_string(meshes->shell.faces.size()) + " triangles)"},
                      {"poses", static_cast<long long>(poses.size())},
+                     {"meshes: read, checks, gap context (s)", t_meshes},
                      {"gap computation (s)", t_gap},
                      {"envelopes (s)", t_env}});
   if (gap.penetration)

@@ -17,7 +17,8 @@ std::string Slug(const std::string& s) {
 }  // namespace
 
 std::optional<CaseMeshes> LoadCaseMeshes(const CaseFile& file,
-                                         std::shared_ptr<const geometry::GapContext>* pump_side_context) {
+                                         std::shared_ptr<const geometry::GapContext>* pump_side_context,
+                                         bool shell_side) {
   const auto node = file.Root().OptionalTable("meshes");
   if (!node) return std::nullopt;
   CaseMeshes m;
@@ -31,7 +32,7 @@ std::optional<CaseMeshes> LoadCaseMeshes(const CaseFile& file,
   geometry::RequireValid(m.pump, m.pump_path.string(), /*allow_component_overlap=*/true);
   geometry::RequireValid(m.shell, m.shell_path.string());
   if (pump_side_context) {
-    auto ctx = std::make_shared<const geometry::GapContext>(m.pump, m.shell, /*shell_side=*/false);
+    auto ctx = std::make_shared<const geometry::GapContext>(m.pump, m.shell, shell_side);
     geometry::RequirePumpInsideShell(*ctx, m.pump_path.string(), m.shell_path.string());
     *pump_side_context = std::move(ctx);
   } else {

@@ -29,9 +29,12 @@ struct CaseMeshes {
 /// meshes (GapContext(pump, shell, false)) into it and runs the inside check
 /// from it (geometry::RequirePumpInsideShell(context, ...): the same checks,
 /// from the distances the context computes anyway, about 0.08 -> 0.002 s on
-/// the household meshes).
+/// the household meshes). `shell_side`: build the context of both sides
+/// instead (GapContext(pump, shell, true), what `sprung gap` needs for its
+/// shell gap map), the same inside check from it.
 std::optional<CaseMeshes> LoadCaseMeshes(
-    const CaseFile& file, std::shared_ptr<const geometry::GapContext>* pump_side_context = nullptr);
+    const CaseFile& file, std::shared_ptr<const geometry::GapContext>* pump_side_context = nullptr,
+    bool shell_side = false);
 
 /// Scalar gap responses: gap_min_mm, gap_margin_mm (= min gap - safety
 /// margin), gap_min_time_s and gap_<part>_mm for every labelled pump part.
