@@ -10,14 +10,16 @@
 //     bare Simulate() time of the same runs (measured inside each run)
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
-//                  [skip-micro | default-only | build-only | gap | gap-ratio]
+//                  [skip-micro | default-only | build-only | gap | gap-ratio | optimize-fd]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); build-only: only the split of
 //   the model building (10 passes over the design, for a profiler); gap: as
 //   default-only, each run also computing its gap responses (pump side,
 //   CaseStudy::RunModel), the "simulation" being Simulate() plus the gap;
 //   gap-ratio: the same sweep with the gap responses and with --no-gap
-//   (1 thread, best of two passes), setup included and not, and the ratio.
+//   (1 thread, best of two passes), setup included and not, and the ratio;
+//   optimize-fd: the optimiser's finite-difference gradients (the second
+//   argument = number of gradients) on 1 and 2 threads, parallel efficiency.
 #include <time.h>
 
 #include <algorithm>
@@ -28,7 +30,10 @@
 #include <filesystem>
 #include <mutex>
 #include <string>
+#include <thread>
 
+#include "sprung/optim/evaluator.h"
+#include "sprung/study/optimize_problem.h"
 #include "sprung/study/study.h"
 
 #include "sprung/case_loader.h"
@@ -232,7 +237,16 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
   lo.criterion = LhsOptions::Criterion::kRandom;
   const ValueDesign design = MapDesign(factors, LatinHypercube(lo));
   double total[2] = {0, 0}, sweep[2] = {0, 0}, wall[2] = {0, 0};
-  for (int pass = 0; pass < 2; ++pass) {
+  // The validated-mesh cache (RequireValid) in a folder of this benchmark,
+  // empty at the start: pass 0 is a first run of these meshes (cold: the
+  // checks run and are recorded), passes 1-2 a later run (warm: the
+  // records are found). The cold pass is printed on its own; the best of
+  // the warm passes enters the figures.
+  const fs::path cache = dir.string() + ".mesh-cache";
+  fs::remove_all(cache);
+  ::setenv("SPRUNG_CACHE_DIR", cache.c_str(), 1);
+  double cold_total = 0.0;
+  for (int pass = 0; pass < 3; ++pass) {
     for (const bool with_gap : {false, true}) {
       const double c0 = CpuSeconds();
       const auto w0 = std::chrono::steady_clock::now();
@@ -254,13 +268,22 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
       o.progress_to_stderr = false;
       const RunSummary rs = RunSweep(design, evaluate, o);
       const double c2 = CpuSeconds();
-      // Best of two passes (the machine is shared).
+      // Best of the passes (the machine is shared); with the gap, the warm
+      // passes only (the cold one is printed apart).
       const double t = c2 - c0, sw = c2 - c1;
       const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-      if (pass == 0 || t < total[with_gap]) total[with_gap] = t;
-      if (pass == 0 || sw < sweep[with_gap]) sweep[with_gap] = sw;
-      if (pass == 0 || w < wall[with_gap]) wall[with_gap] = w;
-      if (pass == 1)
+      if (with_gap && pass == 0) {
+        cold_total = t;
+        std::printf("  %zu-run household sweep, 1 thread, with the gap responses, first run of the meshes "
+                    "(mesh checks not cached): %.3f s CPU with setup (setup %.3f s)\n",
+                    runs, t, c1 - c0);
+        continue;
+      }
+      const bool first = with_gap ? pass == 1 : pass == 0;
+      if (first || t < total[with_gap]) total[with_gap] = t;
+      if (first || sw < sweep[with_gap]) sweep[with_gap] = sw;
+      if (first || w < wall[with_gap]) wall[with_gap] = w;
+      if (pass == 2)
         std::printf("  %zu-run household sweep, 1 thread, %s: %.3f s CPU with setup (%.3f s wall), sweep alone "
                     "%.3f s CPU = %.2f ms per run, %zu ok\n",
                     runs, with_gap ? "with the gap responses" : "--no-gap", total[with_gap], wall[with_gap],
@@ -283,6 +306,11 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
     const double c2 = CpuSeconds();
     sprung::geometry::RequireValid(meshes->pump, "pump", /*allow_component_overlap=*/true);
     sprung::geometry::RequireValid(meshes->shell, "shell");
+    const double c2b = CpuSeconds();
+    ::setenv("SPRUNG_CACHE_DIR", "off", 1);  // the checks themselves
+    sprung::geometry::RequireValid(meshes->pump, "pump", /*allow_component_overlap=*/true);
+    sprung::geometry::RequireValid(meshes->shell, "shell");
+    ::setenv("SPRUNG_CACHE_DIR", cache.c_str(), 1);
     const double c3 = CpuSeconds();
     const sprung::geometry::GapContext ctx2(meshes->pump, meshes->shell, /*shell_side=*/false);
     const double c4 = CpuSeconds();
@@ -291,15 +319,81 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
     sprung::geometry::RequirePumpInsideShell(meshes->pump, "pump", meshes->shell, "shell");
     const double c6 = CpuSeconds();
     std::printf("  setup of the gap: meshes read, checked, context %.3f s CPU (of which, measured again: "
-                "reading %.3f s, validity checks %.3f s, gap context %.3f s, pump inside the shell from the "
-                "context %.4f s; inside check on its own %.3f s)\n",
-                c1 - c0, c2 - c1, c3 - c2, c4 - c3, c5 - c4, c6 - c5);
+                "reading %.3f s, validity checks %.4f s from the cache (%.3f s without it), gap context "
+                "%.3f s, pump inside the shell from the context %.4f s; inside check on its own %.3f s)\n",
+                c1 - c0, c2 - c1, c2b - c2, c3 - c2b, c4 - c3, c5 - c4, c6 - c5);
     std::fflush(stdout);
     (void)m0;
     (void)m1;
   }
-  std::printf("  gap / no-gap: %.2fx with setup (%.2fx wall), %.2fx sweep alone (target <= 2)\n",
-              total[1] / total[0], wall[1] / wall[0], sweep[1] / sweep[0]);
+  std::printf("  gap / no-gap: %.2fx with setup (%.2fx wall), %.2fx sweep alone; first run of the meshes "
+              "%.2fx with setup (target <= 2)\n",
+              total[1] / total[0], wall[1] / wall[0], sweep[1] / sweep[0], cold_total / total[0]);
+  std::fflush(stdout);
+}
+
+// The optimiser's finite-difference batches through the sweeps' runner
+// (doe::ParallelFor, `sprung optimize -j`): central-difference gradients of
+// the `sprung optimize` problem (cases/household-r600a-optim, 6 variables:
+// 4 shell, 2 suspension, i.e. 12 points, 4 of them new simulations) at
+// `points` designs, on 1 and 2 threads, each on a fresh OptimizeModel (its
+// simulation cache empty); wall time (the efficiency is about wall time),
+// best of `repeat`; checks that both thread counts give the same gradients.
+void OptimizeFd(int points, int repeat) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(SPRUNG_SOURCE_DIR) / "cases" / "household-r600a-optim";
+  // [1], [2]: the runner on 1 and 2 threads; [0]: the Evaluator's own TBB
+  // parallel_for over the batch (the path before the runner; all cores).
+  double best[3] = {1e30, 1e30, 1e30}, busy[3] = {0, 0, 0};  // busy: process CPU / wall
+  std::vector<double> ref_grad;
+  bool same = true;
+  const int tbb_cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  int sims = 0;
+  for (int rep = 0; rep < repeat; ++rep) {
+    for (const std::size_t threads : {std::size_t{1}, std::size_t{2}, std::size_t{0}}) {
+      sprung::study::OptimizeSettings st;
+      st.threads = threads;
+      const sprung::study::OptimizeModel model(dir / "case.toml", {}, dir / "variables.csv", st);
+      sprung::optim::Problem problem = model.MakeProblem();
+      if (threads == 0) {
+        sprung::optim::FiniteDifferenceOptions fd = problem.finite_difference();
+        fd.runner = nullptr;
+        problem.SetFiniteDifference(fd);
+      }
+      sprung::optim::Evaluator ev(problem);
+      std::vector<double> x = problem.InitialPoint(), gf, jg, all;
+      const double c0 = CpuSeconds();
+      const auto w0 = std::chrono::steady_clock::now();
+      for (int k = 0; k < points; ++k) {
+        // Designs along a line inside the box (variable units).
+        for (std::size_t i = 0; i < x.size(); ++i) {
+          const auto& v = problem.variables()[i];
+          x[i] = v.lower + (0.35 + 0.1 * k) * (v.upper - v.lower);
+        }
+        std::string msg;
+        if (!ev.Gradient(x, gf, jg, &msg)) std::printf("  gradient failed: %s\n", msg.c_str());
+        all.insert(all.end(), gf.begin(), gf.end());
+        all.insert(all.end(), jg.begin(), jg.end());
+      }
+      const double w = Seconds(w0);
+      if (w < best[threads]) {
+        best[threads] = w;
+        busy[threads] = (CpuSeconds() - c0) / w;
+      }
+      if (ref_grad.empty()) ref_grad = all;
+      same = same && all == ref_grad;
+      sims = model.simulations();
+    }
+  }
+  std::printf("  optimiser finite differences (household-r600a-optim, 6 variables, central, %d gradients "
+              "= %d points, %d simulations): 1 thread %.3f s, 2 threads %.3f s wall (best of %d): "
+              "speed-up %.2fx, parallel efficiency on 2 threads %.0f %% (the Evaluator's own TBB "
+              "parallel_for, all %d cores: %.3f s, %.0f %%); gradients identical: %s\n"
+              "    CPU / wall (threads busy on average; the machine's load caps it): 1 thread %.2f, "
+              "2 threads %.2f, TBB %.2f\n",
+              points, 12 * points, sims, best[1], best[2], repeat, best[1] / best[2],
+              100.0 * best[1] / (2.0 * best[2]), tbb_cores, best[0],
+              100.0 * best[1] / (tbb_cores * best[0]), same ? "yes" : "NO", busy[1], busy[2], busy[0]);
   std::fflush(stdout);
 }
 
@@ -308,6 +402,10 @@ int main(int argc, char** argv) {
   const std::size_t household_runs = argc > 2 ? std::strtoul(argv[2], nullptr, 10) : 2000;
   const std::string mode = argc > 3 ? argv[3] : "";
   const bool micro = mode.empty();
+  if (mode == "optimize-fd") {
+    OptimizeFd(static_cast<int>(std::max<std::size_t>(household_runs, 1)), 3);
+    return 0;
+  }
   if (mode == "gap-ratio") {
     GapRatio(dir, household_runs);
     return 0;

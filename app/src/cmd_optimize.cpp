@@ -324,6 +324,7 @@ int RunOptimize(const OptimizeArgs& args, const GlobalOptions& global) {
   st.gap_aggregate = args.gap_aggregate;
   st.fd_relative_step = args.fd_step;
   st.sim_rtol = args.sim_rtol;
+  st.threads = args.threads;
   if (!args.pareto.empty() && args.pareto != "gap" && args.pareto != "force")
     throw InputError("optimize: --pareto '" + args.pareto + "': expected gap or force");
   if (args.pareto == "force" && std::isnan(st.max_force_n))

@@ -172,6 +172,7 @@ struct OptimizeArgs {
   std::string pareto_range;            ///< "lo:hi" (mm for gap, N for force)
   int select = 0;                      ///< design shown with its gap map (1-based; 0: middle of the front)
   bool no_report = false;
+  std::size_t threads = 0;             ///< finite-difference batch threads (0: all cores)
 };
 int RunOptimize(const OptimizeArgs& args, const GlobalOptions& global);
 

@@ -245,6 +245,8 @@ int main(int argc, char** argv) {
   optimize->add_option("--select", op.select, "Sweep design shown with its gap map (1-based)");
   optimize->add_option("-o,--out", op.out_dir, "Output folder (default results/<case>/optimize)");
   optimize->add_flag("--no-report", op.no_report, "Skip the HTML report");
+  optimize->add_option("-j,--threads", op.threads,
+                       "Threads of the finite-difference batches, as in sweep (default: all cores)");
 
   ParetoArgs pa;
   auto* pareto = cli.add_subcommand("pareto", "Non-dominated set of a DoE results table");

@@ -1,7 +1,7 @@
 // Thread-parallel sweep runner (TBB).
-#include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -13,6 +13,35 @@
 namespace sprung::doe {
 
 using namespace internal;
+
+void ParallelFor(std::size_t count, std::size_t threads,
+                 const std::function<void(std::size_t)>& body) {
+  if (count == 0) return;
+  // More threads than cores were asked for explicitly: lift TBB's global
+  // worker limit for the duration of the call (else TBB caps and warns).
+  std::unique_ptr<tbb::global_control> lift;
+  if (threads > static_cast<std::size_t>(tbb::info::default_concurrency())) {
+    lift = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                 threads);
+  }
+  tbb::task_arena arena(threads == 0 ? tbb::task_arena::automatic : static_cast<int>(threads));
+  // One task per index (simple partitioner, grain 1), as the sweeps always
+  // ran: work stealing spreads the slow items (runs, the optimiser's points
+  // that need a new simulation) over the threads. (A fixed set of workers
+  // pulling indices in order was tried: the thread that starts them can,
+  // while it waits inside a nested parallel_for of its body, steal the
+  // other worker's task and run the batch alone; doe_bench optimize-fd gave
+  // 51-52 % efficiency on 2 threads against 59-67 % for this in two runs of
+  // the loaded machine.)
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, count, 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t k = range.begin(); k != range.end(); ++k) body(k);
+        },
+        tbb::simple_partitioner());
+  });
+}
 
 RunSummary RunSweep(const ValueDesign& design, const EvaluateFn& evaluate,
                     const RunnerOptions& options) {
@@ -39,25 +68,7 @@ RunSummary RunSweep(const ValueDesign& design, const EvaluateFn& evaluate,
     table.Append(id, line, failed);
     progress.RunDone(failed);
   };
-  if (!todo.empty()) {
-    // More threads than cores were asked for explicitly: lift TBB's global
-    // worker limit for the duration of the sweep (else TBB caps and warns).
-    std::unique_ptr<tbb::global_control> lift;
-    if (options.threads > static_cast<std::size_t>(tbb::info::default_concurrency())) {
-      lift = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                   options.threads);
-    }
-    tbb::task_arena arena(options.threads == 0 ? tbb::task_arena::automatic
-                                               : static_cast<int>(options.threads));
-    arena.execute([&] {
-      tbb::parallel_for(
-          tbb::blocked_range<std::size_t>(0, todo.size(), 1),
-          [&](const tbb::blocked_range<std::size_t>& range) {
-            for (std::size_t k = range.begin(); k != range.end(); ++k) run_one(k);
-          },
-          tbb::simple_partitioner());
-    });
-  }
+  if (!todo.empty()) ParallelFor(todo.size(), options.threads, run_one);
   summary.evaluated = todo.size();
   table.WriteFinal(options.table_path, &summary.ok, &summary.failed);
   progress.Finish();

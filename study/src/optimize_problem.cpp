@@ -7,6 +7,7 @@
 #include "sprung/atomic_file.h"
 #include "sprung/case_key.h"
 #include "sprung/doe/factors.h"
+#include "sprung/doe/runner.h"
 #include "sprung/equilibrium.h"
 #include "sprung/errors.h"
 #include "sprung/units.h"
@@ -362,6 +363,13 @@ optim::Problem OptimizeModel::MakeProblem() const {
                      : has_suspension_              ? 3e-3
                                                     : 1e-6;
   fd.parallel = true;
+  // The sweeps' runner: one thread-count option (-j) for sweeps and the
+  // optimiser's finite-difference batches (optim cannot include doe; the
+  // study layer joins them).
+  fd.runner = [threads = settings_.threads](std::size_t count,
+                                            const std::function<void(std::size_t)>& body) {
+    doe::ParallelFor(count, threads, body);
+  };
   p.SetFiniteDifference(fd);
   p.SetEvaluate([this](const std::vector<double>& x) {
     optim::Evaluation e;

@@ -19,6 +19,7 @@
 #include "sprung/study/optimize_problem.h"
 #include "sprung/geometry/gap.h"
 #include "sprung/geometry/meshgen.h"
+#include "sprung/optim/evaluator.h"
 #include "sprung/optim/solver.h"
 
 namespace fs = std::filesystem;
@@ -142,6 +143,32 @@ TEST(Optimize, FailedEvaluationIsAResultNotACrash) {
   const optim::Result r = optim::Solve(q, so);
   EXPECT_EQ(r.status, optim::Status::kEvaluationFailed) << r.message;
   EXPECT_GE(r.n_failed_evaluations, 1);
+  fs::remove_all(dir);
+}
+
+// The finite-difference batch through the sweeps' runner (-j): one shell and
+// one suspension variable (its two points are new simulations), the same
+// gradient bit for bit on 1 and 2 threads.
+TEST(Optimize, FiniteDifferencesAreIdenticalOnOneAndTwoThreads) {
+  const fs::path dir = TempDir("threads");
+  {
+    std::ofstream v(dir / "vars.csv");
+    v << "name,key,low,high,unit\na,shell.a,75,100,mm\nk_axial,spring_law.axial.k,3.5,8,N/mm\n";
+  }
+  std::vector<double> grad[2], jac[2];
+  for (int t = 0; t < 2; ++t) {
+    OptimizeSettings st;
+    st.threads = static_cast<std::size_t>(t + 1);
+    const OptimizeModel m(kCase, "", dir / "vars.csv", st);
+    const optim::Problem p = m.MakeProblem();
+    optim::Evaluator ev(p);
+    std::string msg;
+    ASSERT_TRUE(ev.Gradient({90.0, 5.0}, grad[t], jac[t], &msg)) << msg;
+    EXPECT_EQ(ev.entries().size(), 4u);  // central differences, 2 variables
+  }
+  EXPECT_EQ(grad[0], grad[1]);
+  EXPECT_EQ(jac[0], jac[1]);
+  EXPECT_GT(grad[0][0], 0.0);  // a larger semi-axis: a larger shell
   fs::remove_all(dir);
 }
 

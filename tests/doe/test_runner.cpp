@@ -3,11 +3,15 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "sprung/doe/factors.h"
 #include "sprung/doe/runner.h"
@@ -92,6 +96,48 @@ RunnerOptions Options(const fs::path& dir, const std::string& name, std::size_t 
   o.progress_to_stderr = false;
   o.sync = false;  // tmpfs in tests; the code path with fdatasync is the same
   return o;
+}
+
+// The runner's thread pool on its own (sweeps and the optimiser's
+// finite-difference batches): every index exactly once, at most `threads`
+// bodies at a time, all of them concurrently when they can, exceptions
+// propagated.
+TEST(DoeRunner, ParallelForRunsEveryIndexOnceWithAtMostThreadsAtATime) {
+  for (const std::size_t threads : {std::size_t{1}, std::size_t{2}, std::size_t{3}, std::size_t{0}}) {
+    for (const std::size_t count : {std::size_t{0}, std::size_t{1}, std::size_t{7}, std::size_t{100}}) {
+      std::vector<std::atomic<int>> hits(count);
+      std::atomic<int> running{0}, peak{0};
+      ParallelFor(count, threads, [&](std::size_t i) {
+        const int now = ++running;
+        int p = peak.load();
+        while (now > p && !peak.compare_exchange_weak(p, now)) {
+        }
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+        ++hits[i];
+        --running;
+      });
+      for (std::size_t i = 0; i < count; ++i) EXPECT_EQ(hits[i].load(), 1) << threads << " " << count;
+      if (threads > 0) {
+        EXPECT_LE(peak.load(), static_cast<int>(threads));
+      }
+    }
+  }
+  // Two bodies that wait for each other finish only if both run at once:
+  // 3 threads are 3 workers even on a machine with fewer cores.
+  std::atomic<int> arrived{0};
+  ParallelFor(3, 3, [&](std::size_t) {
+    ++arrived;
+    const auto t0 = std::chrono::steady_clock::now();
+    while (arrived.load() < 3 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20)) {
+      std::this_thread::yield();
+    }
+  });
+  EXPECT_EQ(arrived.load(), 3);
+  EXPECT_THROW(ParallelFor(50, 2,
+                           [](std::size_t i) {
+                             if (i == 17) throw std::runtime_error("run 17");
+                           }),
+               std::runtime_error);
 }
 
 TEST(DoeRunner, ColumnNamesAndHeader) {

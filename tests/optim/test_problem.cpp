@@ -3,6 +3,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <stdexcept>
 
@@ -138,24 +139,47 @@ TEST(Evaluator, StepsInwardAtBounds) {
   for (int k = 0; k < 8; ++k) EXPECT_NEAR(j2[k], j1[k], 1e-5 * (1 + std::abs(j1[k]))) << k;
 }
 
+// Gradients of two set-ups of the same problem at one point: bitwise equal,
+// the cache holding the points in the same order.
+void ExpectSameDifferences(const Problem& a, const Problem& b) {
+  const std::vector<double> x = {1.1, 4.7, 3.8, 1.4};
+  Evaluator ea(a), eb(b);
+  std::vector<double> g1, j1, g2, j2;
+  ASSERT_TRUE(ea.Gradient(x, g1, j1));
+  ASSERT_TRUE(eb.Gradient(x, g2, j2));
+  EXPECT_EQ(g1, g2);
+  EXPECT_EQ(j1, j2);
+  ASSERT_EQ(ea.entries().size(), eb.entries().size());
+  for (std::size_t k = 0; k < ea.entries().size(); ++k) EXPECT_EQ(ea.entries()[k].x, eb.entries()[k].x);
+}
+
 TEST(Evaluator, ParallelDifferencesAreBitwiseEqualToSerial) {
   Problem par = Hs071Problem(false);
   Problem ser = Hs071Problem(false);
   FiniteDifferenceOptions o;
   o.parallel = false;
   ser.SetFiniteDifference(o);
-  const std::vector<double> x = {1.1, 4.7, 3.8, 1.4};
-  Evaluator ep(par), es(ser);
-  std::vector<double> g1, j1, g2, j2;
-  ASSERT_TRUE(ep.Gradient(x, g1, j1));
-  ASSERT_TRUE(es.Gradient(x, g2, j2));
-  EXPECT_EQ(g1, g2);
-  EXPECT_EQ(j1, j2);
-  // The cache holds the points in the same order.
-  ASSERT_EQ(ep.entries().size(), es.entries().size());
-  for (std::size_t k = 0; k < ep.entries().size(); ++k) {
-    EXPECT_EQ(ep.entries()[k].x, es.entries()[k].x);
-  }
+  ExpectSameDifferences(par, ser);
+}
+
+// FiniteDifferenceOptions::runner (the study layer passes the sweeps'
+// runner): the batch goes through it, with the same gradients as the
+// default.
+TEST(Evaluator, DifferencesThroughAGivenBatchRunnerAreBitwiseEqual) {
+  Problem def = Hs071Problem(false);
+  Problem own = Hs071Problem(false);
+  std::atomic<int> batches{0};
+  std::atomic<std::size_t> points{0};
+  FiniteDifferenceOptions o;
+  o.runner = [&](std::size_t count, const std::function<void(std::size_t)>& body) {
+    ++batches;
+    points += count;
+    for (std::size_t i = count; i-- > 0;) body(i);  // any order: results go by index
+  };
+  own.SetFiniteDifference(o);
+  ExpectSameDifferences(def, own);
+  EXPECT_EQ(batches.load(), 1);
+  EXPECT_EQ(points.load(), 8u);  // central differences, 4 variables
 }
 
 TEST(Evaluator, FailedGradientPointIsReported) {

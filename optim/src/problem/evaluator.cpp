@@ -282,9 +282,11 @@ bool Evaluator::Gradient(const std::vector<double>& x, std::vector<double>& grad
   }
   if (!todo.empty()) {
     std::vector<Evaluation> computed(todo.size());
-    if (fd.parallel && todo.size() > 1) {
-      tbb::parallel_for(std::size_t{0}, todo.size(),
-                        [&](std::size_t t) { computed[t] = CallModel(points[todo[t]]); });
+    const auto body = [&](std::size_t t) { computed[t] = CallModel(points[todo[t]]); };
+    if (fd.parallel && todo.size() > 1 && fd.runner) {
+      fd.runner(todo.size(), body);
+    } else if (fd.parallel && todo.size() > 1) {
+      tbb::parallel_for(std::size_t{0}, todo.size(), body);
     } else {
       for (std::size_t t = 0; t < todo.size(); ++t) computed[t] = CallModel(points[todo[t]]);
     }

@@ -100,6 +100,18 @@ std::string ColumnName(std::string_view name, std::string_view unit);
 std::vector<std::string> TableHeader(const ValueDesign& design,
                                      const std::vector<std::string>& response_names);
 
+/// The thread pool of the sweeps, for any batch of independent evaluations
+/// (a sweep's runs, the optimiser's finite-difference points): calls
+/// body(i) for every i in [0, count), at most `threads` at a time (0 = all
+/// hardware threads; more than the cores lifts TBB's limit for the call):
+/// one TBB task per index in a task arena of that many threads (work
+/// stealing spreads the slow items; nested TBB work inside a body stays in
+/// the arena), and returns when all are done. Deterministic when each body(i) writes only its own result (the
+/// caller reduces in index order): the thread count changes the timing only.
+/// An exception from a body propagates after the others stop.
+void ParallelFor(std::size_t count, std::size_t threads,
+                 const std::function<void(std::size_t)>& body);
+
 /// Runs the sweep with TBB threads. Throws InputError for bad options, a
 /// design without rows, a streaming file whose header differs (naming the
 /// column) or whose rows disagree with the design, or an I/O failure.

@@ -64,6 +64,13 @@ using EvaluateFn = std::function<Evaluation(const std::vector<double>& x)>;
 using GradientFn = std::function<bool(const std::vector<double>& x, std::vector<double>& grad_f,
                                       std::vector<double>& jac_g)>;
 
+/// Runs body(i) for every i in [0, count), possibly concurrently, and
+/// returns when all are done (each body writes only its own result). The
+/// study layer passes the sweeps' runner (doe::ParallelFor with `-j`
+/// threads), so sweeps and optimisations share one thread pool option.
+using BatchRunner =
+    std::function<void(std::size_t count, const std::function<void(std::size_t)>& body)>;
+
 /// Finite-difference gradient settings (used when no GradientFn is set).
 struct FiniteDifferenceOptions {
   enum class Scheme { kForward, kCentral };
@@ -76,6 +83,9 @@ struct FiniteDifferenceOptions {
   /// Evaluate the perturbed points in parallel (TBB). The callback must then
   /// be thread-safe. The result does not depend on the thread count.
   bool parallel = true;
+  /// With `parallel`: how the batch of perturbed points runs. Empty: TBB's
+  /// parallel_for in the calling thread's arena (all cores).
+  BatchRunner runner;
 
   /// Throws InputError for out-of-range values.
   void Validate() const;

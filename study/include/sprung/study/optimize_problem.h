@@ -44,6 +44,10 @@ struct OptimizeSettings {
   /// the case's, tightened to 1e-8 when suspension variables are present
   /// (smoother responses for the finite differences).
   double sim_rtol = 0.0;
+  /// Threads of the finite-difference batches (the sweeps' runner,
+  /// doe::ParallelFor, `sprung optimize -j`); 0 = all cores. The result does
+  /// not depend on it.
+  std::size_t threads = 0;
   geometry::EnvelopePointOptions points;
   geometry::SmoothGapOptions smooth;
   void Validate() const;
