@@ -39,7 +39,8 @@ constexpr int kCheckVersion = 1;
 std::string ContentKey(const TriMesh& mesh, bool per_component) {
   // SHA-1 of the exact numbers the checks see (coordinates in m as stored,
   // face indices) and of the check's mode; Boost's header implementation
-  // (about 4 ms for the household meshes against 0.05-0.07 s for their checks).
+  // (hash and record lookup of both household meshes 0.0055 s against
+  // 0.12 s for their checks, doe_bench gap-ratio).
   boost::uuids::detail::sha1 h;
   const long long head[4] = {kCheckVersion, per_component ? 1 : 0,
                              static_cast<long long>(mesh.vertices.size()),
