@@ -1,7 +1,8 @@
 // Mesh validity checks.
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <boost/uuid/detail/sha1.hpp>
+#include <boost/uuid/name_generator_sha1.hpp>
+#include <boost/uuid/uuid_io.hpp>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -10,6 +11,7 @@
 #include <map>
 #include <numeric>
 #include <unordered_map>
+#include <vector>
 
 #include "cgal_ops.h"
 #include "sprung/atomic_file.h"
@@ -37,30 +39,29 @@ std::string Fmt(const char* fmt, double a) {
 constexpr int kCheckVersion = 1;
 
 std::string ContentKey(const TriMesh& mesh, bool per_component) {
-  // SHA-1 of the exact numbers the checks see (coordinates in m as stored,
-  // face indices) and of the check's mode; Boost's header implementation
+  // SHA-1 (through Boost.Uuid's public name-based generator, RFC 4122
+  // version 5: 122 bits of the digest) of the exact numbers the checks see
+  // (coordinates in m as stored, face indices) and of the check's mode
   // (hash and record lookup of both household meshes 0.0055 s against
   // 0.12 s for their checks, doe_bench gap-ratio).
-  boost::uuids::detail::sha1 h;
+  std::vector<unsigned char> bytes;
+  const auto append = [&bytes](const void* p, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    bytes.insert(bytes.end(), b, b + n);
+  };
   const long long head[4] = {kCheckVersion, per_component ? 1 : 0,
                              static_cast<long long>(mesh.vertices.size()),
                              static_cast<long long>(mesh.faces.size())};
-  h.process_bytes(head, sizeof head);
+  bytes.reserve(sizeof head + mesh.vertices.size() * 3 * sizeof(double) +
+                mesh.faces.size() * sizeof(mesh.faces[0]));
+  append(head, sizeof head);
   for (const auto& v : mesh.vertices) {
     const double xyz[3] = {v.x(), v.y(), v.z()};
-    h.process_bytes(xyz, sizeof xyz);
+    append(xyz, sizeof xyz);
   }
-  if (!mesh.faces.empty())
-    h.process_bytes(mesh.faces.data(), mesh.faces.size() * sizeof(mesh.faces[0]));
-  boost::uuids::detail::sha1::digest_type d;
-  h.get_digest(d);
-  std::string hex;
-  char buf[9];
-  for (unsigned w : d) {
-    std::snprintf(buf, sizeof buf, "%08x", w);
-    hex += buf;
-  }
-  return hex;
+  if (!mesh.faces.empty()) append(mesh.faces.data(), mesh.faces.size() * sizeof(mesh.faces[0]));
+  const boost::uuids::name_generator_sha1 generate(boost::uuids::ns::oid());
+  return boost::uuids::to_string(generate(bytes.data(), bytes.size()));
 }
 
 std::string RecordText(const TriMesh& mesh, const MeshCheck& c) {
