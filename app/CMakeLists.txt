@@ -7,6 +7,7 @@ add_executable(sprung
   src/cmd_sweep.cpp
   src/cmd_gap.cpp
   src/cmd_bench.cpp
+  src/report_compare.cpp
   src/cmd_calibrate.cpp
   src/cmd_diagnose.cpp
   src/cmd_optimize.cpp)

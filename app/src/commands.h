@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "sprung/validate/synth_case.h"
+
 namespace sprung::app {
 
 inline constexpr int kExitOk = 0;
@@ -60,35 +62,11 @@ struct GapArgs {
 };
 int RunGap(const GapArgs& args, const GlobalOptions& global);
 
-struct SynthArgs {
+/// `sprung synth`: the case, the output file and the measurement chain
+/// (validate::SynthCaseOptions; docs/measurements.md, "Measurement chains").
+struct SynthArgs : validate::SynthCaseOptions {
   std::filesystem::path case_path;
   std::filesystem::path out;        ///< default results/<case>/synthetic_bench.csv
-  double sample_rate_hz = 0.0;      ///< default: the case's sensor rate
-  double trigger_offset_s = 0.0;
-  std::size_t dropped_samples = 0;
-  std::size_t nan_cells = 0;
-  double noise_scale = 1.0;         ///< multiplies the default noise levels
-  std::uint64_t seed = 1;
-  // Measurement chain (docs/measurements.md, "Measurement chains"). Unset
-  // values take the preset's: "typical" (a typical bench, default) or "ideal"
-  // (the model's sensor plus white noise, the chain of sprung before 2026-12).
-  std::string chain = "typical";
-  std::optional<std::string> speed_source;  ///< direct, encoder or tachometer
-  std::optional<int> encoder_counts_per_rev;
-  std::optional<double> speed_smoothing_s;   ///< s
-  std::optional<int> tacho_pulses_per_rev;
-  bool no_chain_header = false;              ///< the header does not say how speed was measured
-  std::optional<double> speed_noise_rpm;     ///< white noise on a direct speed, rpm
-  std::optional<double> acc_noise_ms2;       ///< white accelerometer noise sd, m/s^2
-  std::optional<double> acc_pink_ms2;        ///< 1/f accelerometer drift RMS, m/s^2
-  std::optional<int> acc_bits;               ///< accelerometer ADC bits (0 = none)
-  std::optional<double> acc_range_ms2;       ///< ADC range +-, m/s^2
-  std::optional<double> acc_highpass_hz;     ///< AC-coupling corner, Hz (default: the case's)
-  std::vector<double> sensor_offset_mm;      ///< true sensor = stated point + offset, mm (B)
-  std::vector<double> sensor_tilt_deg;       ///< sensor tilt, rotation vector, deg (B)
-  std::size_t holes = 0;                     ///< record holes
-  double hole_length_s = 0.05;               ///< s
-  bool clean = false;  ///< no noise, drift, quantisation: the chain's deterministic part only
 };
 int RunSynth(const SynthArgs& args, const GlobalOptions& global);
 

@@ -401,8 +401,9 @@ TEST(HiddenEffect, AddingTheFoundEffectLowersTheCompareError) {
   std::string line;
   std::getline(in, line);
   std::vector<double> err;
-  std::vector<std::string> rev;
+  std::vector<std::string> rev, rows;
   while (std::getline(in, line)) {
+    rows.push_back(line);
     std::stringstream ss(line);
     std::string f[4];
     for (auto& x : f) std::getline(ss, x, ',');
@@ -411,6 +412,10 @@ TEST(HiddenEffect, AddingTheFoundEffectLowersTheCompareError) {
   }
   ASSERT_EQ(err.size(), 2u);
   EXPECT_NE(rev[0], rev[1]);  // two model revisions
+  // Each revision labelled by what changed: the effect diagnose added, and its keys.
+  EXPECT_NE(rows[0].find("first revision"), std::string::npos) << rows[0];
+  EXPECT_NE(rows[1].find("added tube_stiffness"), std::string::npos) << rows[1];
+  EXPECT_NE(rows[1].find("discharge_tube.enabled: false -> true"), std::string::npos) << rows[1];
   std::cout << "[ hidden ] compare mean NRMSE before / after adding tube_stiffness: " << err[0]
             << " / " << err[1] << "\n";
   EXPECT_LT(err[1], 0.5 * err[0]);
