@@ -6,6 +6,7 @@ add_executable(sprung
   src/cmd_simulate.cpp
   src/cmd_sweep.cpp
   src/cmd_gap.cpp
+  src/report_gap.cpp
   src/cmd_bench.cpp
   src/report_compare.cpp
   src/cmd_calibrate.cpp

@@ -1,172 +1,30 @@
 // `sprung gap CASE`: simulate the start/stop event, then the movement envelope
-// of the pump unit and its minimum gap to the shell, with VTK files for
-// ParaView, a gap map and the critical regions.
-#include <chrono>
-#include <iomanip>
+// of the pump unit and its minimum gap to the shell (study::ComputeCaseGap),
+// with VTK files for ParaView, a gap map and the critical regions
+// (report_gap.h).
 #include <iostream>
-#include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "commands.h"
-#include "sprung/study/gap_eval.h"
+#include "report_gap.h"
+#include "sprung/case_file.h"
 #include "sprung/case_loader.h"
-#include "sprung/errors.h"
-#include "sprung/geometry/envelope.h"
-#include "sprung/geometry/export.h"
-#include "sprung/report/html_report.h"
-#include "sprung/report/json_output.h"
-#include "sprung/report/plot.h"
-#include "sprung/report/table.h"
+#include "sprung/study/case_gap.h"
 
 namespace sprung::app {
 
-using study::GapResponses;
-using study::LoadCaseMeshes;
-
-namespace {
-std::string Fmt(double v, int p = 4) {
-  std::ostringstream os;
-  os << std::setprecision(p) << v;
-  return os.str();
-}
-using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-}  // namespace
-
 int RunGap(const GapArgs& args, const GlobalOptions& global) {
   const CaseFile file = CaseFile::Load(ResolveCasePath(args.case_path));
-  CaseSolverSettings solver;
-  const auto model = BuildModel(file, &solver);
-  const auto meshes = LoadCaseMeshes(file);
-  if (!meshes)
-    throw InputError(file.path().string() +
-                     ": no [meshes] table: give pump_unit, shell, unit and safety_margin "
-                     "(see docs/case-file.md)");
-  const auto out = args.out_dir.empty() ? DefaultOutDir(model->name()) / "gap" : args.out_dir;
-
-  SimulationOptions opt;
-  opt.integrator = solver.integrator;
-  opt.record_poses = true;
-  if (!global.quiet) std::cerr << "gap: simulating " << model->name() << "...\n";
-  const SimulationResult sim = Simulate(*model, opt);
-  if (!sim.ok) {
-    std::cerr << "sprung: simulation failed: " << sim.message << "\n";
+  study::CaseGapOptions o;
+  o.brute_force = args.brute_force;
+  o.envelope = args.envelope;
+  if (!global.quiet) o.progress = [](std::string_view s) { std::cerr << "gap: " << s << "\n"; };
+  const study::CaseGapResult r = study::ComputeCaseGap(file, o);
+  if (!r.ok) {
+    std::cerr << "sprung: simulation failed: " << r.message << "\n";
     return kExitRunFailed;
   }
-  const auto poses = geometry::ToGeometryPoses(sim.poses);
-
-  auto t0 = Clock::now();
-  geometry::GapOptions go;
-  go.fast = !args.brute_force;
-  const geometry::GapResult gap = geometry::ComputeGap(meshes->pump, meshes->shell, poses, go);
-  const double t_gap = Since(t0);
-  t0 = Clock::now();
-  geometry::EnvelopeOptions eo;
-  eo.method = args.envelope == "wrap" ? geometry::EnvelopeMethod::kAlphaWrap
-                                      : geometry::EnvelopeMethod::kExtrude;
-  const geometry::EnvelopeResult env = geometry::ComputeEnvelope(meshes->pump, poses, eo);
-  eo.margin_m = meshes->safety_margin_m;
-  const geometry::EnvelopeResult env_off =
-      meshes->safety_margin_m > 0 ? geometry::ComputeEnvelope(meshes->pump, poses, eo) : env;
-  const double t_env = Since(t0);
-
-  // Exports for ParaView.
-  geometry::WriteGapVtk(out / "shell_gap.vtk", meshes->shell, gap.shell);
-  geometry::WriteGapVtk(out / "pump_gap.vtk", meshes->pump, gap.pump);
-  geometry::WriteVtkPolyData(out / "envelope.vtk", env.mesh, {});
-  geometry::WriteVtkPolyData(out / "envelope_offset.vtk", env_off.mesh, {});
-  const geometry::GapMap map = geometry::ShellGapMap(meshes->shell, gap.shell.min_gap_m, 144, 60);
-  geometry::WriteGapMapCsv(out / "gap_map.csv", map);
-
-  const std::vector<Response> responses = GapResponses(*meshes, gap);
-  nlohmann::json j;
-  j["case"] = model->name();
-  j["poses"] = poses.size();
-  j["fast_path"] = go.fast;
-  j["min_gap_mm"] = gap.min_gap_m * 1e3;
-  j["min_time_s"] = gap.min_time_s;
-  j["safety_margin_mm"] = meshes->safety_margin_m * 1e3;
-  j["penetration"] = gap.penetration;
-  j["min_point_shell_mm"] = {gap.min_point_shell.x() * 1e3, gap.min_point_shell.y() * 1e3,
-                             gap.min_point_shell.z() * 1e3};
-  j["min_point_pump_block_frame_mm"] = {gap.min_point_pump_b.x() * 1e3,
-                                        gap.min_point_pump_b.y() * 1e3,
-                                        gap.min_point_pump_b.z() * 1e3};
-  for (const auto& r : responses) j["responses"][r.name] = r.value;
-  j["regions"] = nlohmann::json::array();
-  for (const auto& r : gap.pump.regions)
-    j["regions"].push_back({{"name", r.name}, {"min_gap_mm", r.min_gap_m * 1e3},
-                            {"time_s", r.time_s}, {"vertices", r.vertex_count}});
-  j["timing_s"] = {{"gap", t_gap}, {"envelopes", t_env}, {"simulation", sim.wall_time_s}};
-  j["envelope"] = {{"method", args.envelope},
-                   {"representative_poses", env.representatives.size()},
-                   {"pose_tolerance_mm", env.pose_tolerance_m * 1e3},
-                   {"offset_mm", env.offset_m * 1e3}};
-  report::WriteJson(out / "gap.json", j);
-
-  // Report.
-  report::HtmlReport html("sprung gap: " + model->name());
-  html.SetProgramVersion("sprung " + Version());
-  html.AddSection("Summary");
-  html.AddKeyValues({{"minimum gap (mm)", gap.min_gap_m * 1e3},
-                     {"at time (s)", gap.min_time_s},
-                     {"safety margin (mm)", meshes->safety_margin_m * 1e3},
-                     {"margin left (mm)", (gap.min_gap_m - meshes->safety_margin_m) * 1e3},
-                     {"pump-unit mesh", meshes->pump_path.string() + " (" +
-                                            std::to_string(meshes->pump.faces.size()) + " triangles)"},
-                     {"shell mesh", meshes->shell_path.string() + " (" +
-                                        std::to_string(meshes->shell.faces.size()) + " triangles)"},
-                     {"poses", static_cast<long long>(poses.size())},
-                     {"gap computation (s)", t_gap},
-                     {"envelopes (s)", t_env}});
-  if (gap.penetration)
-    html.AddWarning("The pump unit penetrates the shell: the minimum gap is negative.");
-  else if (gap.min_gap_m < meshes->safety_margin_m)
-    html.AddWarning("The safety margin is violated: minimum gap " + Fmt(gap.min_gap_m * 1e3) +
-                    " mm < margin " + Fmt(meshes->safety_margin_m * 1e3) + " mm.");
-  html.AddSection("Critical regions");
-  report::Table rt;
-  rt.columns = {"rank", "region (pump unit)", "min_gap_mm", "time_s", "vertices"};
-  int rank = 0;
-  for (const auto& r : gap.pump.regions)
-    rt.rows.push_back({static_cast<long long>(++rank), r.name, r.min_gap_m * 1e3, r.time_s,
-                       static_cast<long long>(r.vertex_count)});
-  html.AddTable(rt, "Regions of small gap on the pump unit, smallest first");
-  report::Table rs;
-  rs.columns = {"rank", "region (shell)", "min_gap_mm", "time_s", "vertices"};
-  rank = 0;
-  for (const auto& r : gap.shell.regions)
-    rs.rows.push_back({static_cast<long long>(++rank), r.name, r.min_gap_m * 1e3, r.time_s,
-                       static_cast<long long>(r.vertex_count)});
-  html.AddTable(rs, "Regions of small gap on the shell, smallest first");
-  report::Table pt;
-  pt.columns = {"response", "value"};
-  for (const auto& r : responses) pt.rows.push_back({r.name, r.value});
-  html.AddTable(pt, "Gap responses");
-
-  html.AddSection("Gap map of the shell");
-  report::HeatMap hm;
-  hm.title = "Minimum gap over the event";
-  hm.x_label = "shell azimuth (deg)";
-  hm.y_label = "height z (mm)";
-  hm.cb_label = "gap (mm)";
-  hm.x = map.azimuth_deg;
-  hm.y = map.height_mm;
-  hm.z = map.gap_mm;
-  html.AddFigure(report::RenderSvg(hm),
-                 "Minimum gap of every shell point to the moving pump unit, against azimuth "
-                 "(atan2(y, x), 0 = +x, the cylinder head side) and height.");
-  html.AddParagraph("Open shell_gap.vtk, pump_gap.vtk, envelope.vtk and envelope_offset.vtk in "
-                    "ParaView (point data min_gap_mm and time_of_min_gap_s).");
-  html.Write(out / "report.html");
-
-  if (!global.quiet)
-    std::cerr << "gap: minimum gap " << Fmt(gap.min_gap_m * 1e3) << " mm at t = "
-              << Fmt(gap.min_time_s) << " s (margin " << Fmt(meshes->safety_margin_m * 1e3)
-              << " mm); gap " << Fmt(t_gap, 3) << " s, envelopes " << Fmt(t_env, 3)
-              << " s; wrote " << out.string() << "\n";
+  const auto out = args.out_dir.empty() ? DefaultOutDir(r.case_name) / "gap" : args.out_dir;
+  WriteGapReport(r, o, out, global.quiet);
   return kExitOk;
 }
 

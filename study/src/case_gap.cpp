@@ -1,0 +1,72 @@
+// `sprung gap` as a library call (case_gap.h).
+#include "sprung/study/case_gap.h"
+
+#include <chrono>
+
+#include "sprung/case_loader.h"
+#include "sprung/errors.h"
+
+namespace sprung::study {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+}  // namespace
+
+void CaseGapOptions::Validate() const {
+  if (envelope != "extrude" && envelope != "wrap")
+    throw InputError("gap: --envelope '" + envelope + "': expected extrude or wrap");
+  if (map_azimuth_bins < 2 || map_height_bins < 2)
+    throw InputError("gap: the gap map needs at least 2 x 2 cells");
+}
+
+CaseGapResult ComputeCaseGap(const CaseFile& file, const CaseGapOptions& options) {
+  options.Validate();
+  CaseSolverSettings solver;
+  const auto model = BuildModel(file, &solver);
+  auto meshes = LoadCaseMeshes(file);
+  if (!meshes)
+    throw InputError(file.path().string() +
+                     ": no [meshes] table: give pump_unit, shell, unit and safety_margin "
+                     "(see docs/case-file.md)");
+  CaseGapResult r;
+  r.case_name = model->name();
+  r.meshes = std::move(*meshes);
+  SimulationOptions opt;
+  opt.integrator = solver.integrator;
+  opt.record_poses = true;
+  if (options.progress) options.progress("simulating " + model->name() + "...");
+  const SimulationResult sim = Simulate(*model, opt);
+  r.simulation_s = sim.wall_time_s;
+  if (!sim.ok) {
+    r.message = sim.message;
+    return r;
+  }
+  const auto poses = geometry::ToGeometryPoses(sim.poses);
+  r.poses = poses.size();
+
+  auto t0 = Clock::now();
+  geometry::GapOptions go;
+  go.fast = !options.brute_force;
+  r.gap = geometry::ComputeGap(r.meshes.pump, r.meshes.shell, poses, go);
+  r.gap_s = Since(t0);
+  t0 = Clock::now();
+  geometry::EnvelopeOptions eo;
+  eo.method = options.envelope == "wrap" ? geometry::EnvelopeMethod::kAlphaWrap
+                                         : geometry::EnvelopeMethod::kExtrude;
+  r.envelope = geometry::ComputeEnvelope(r.meshes.pump, poses, eo);
+  eo.margin_m = r.meshes.safety_margin_m;
+  r.envelope_offset = r.meshes.safety_margin_m > 0
+                          ? geometry::ComputeEnvelope(r.meshes.pump, poses, eo)
+                          : r.envelope;
+  r.envelopes_s = Since(t0);
+  r.map = geometry::ShellGapMap(r.meshes.shell, r.gap.shell.min_gap_m, options.map_azimuth_bins,
+                                options.map_height_bins);
+  r.responses = GapResponses(r.meshes, r.gap);
+  r.ok = true;
+  return r;
+}
+
+}  // namespace sprung::study
