@@ -7,6 +7,7 @@ add_library(sprung_doe STATIC
   src/factors.cpp
   src/sobol.cpp
   src/samplers.cpp
+  src/design.cpp
   src/sensitivity.cpp
   src/results_table.cpp
   src/runner.cpp

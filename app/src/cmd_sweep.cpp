@@ -15,7 +15,7 @@
 
 #include "commands.h"
 #include "sprung/study/study.h"
-#include "sprung/case_key.h"
+#include "sprung/study/sweep_design.h"
 #include "sprung/csv.h"
 #include "sprung/doe/factors.h"
 #include "sprung/doe/runner.h"
@@ -31,8 +31,6 @@
 namespace sprung::app {
 
 using study::CaseStudy;
-using study::KeyValue;
-using study::ToKeyValues;
 
 namespace {
 
@@ -52,60 +50,6 @@ bool UnderMpi() {
     if (s && std::atoi(s) > 1) return true;
   }
   return false;
-}
-
-doe::UnitDesign MakeUnitDesign(const SweepArgs& a, std::size_t dims) {
-  const std::string& s = a.sampler;
-  const std::size_t n = a.runs;
-  auto need_runs = [&] {
-    if (n == 0) throw InputError("--runs is required for sampler '" + s + "'");
-  };
-  if (s == "lhs" || s == "maximin") {
-    need_runs();
-    doe::LhsOptions o;
-    o.runs = n;
-    o.dims = dims;
-    o.seed = a.seed;
-    o.criterion = s == "lhs" ? doe::LhsOptions::Criterion::kRandom
-                             : doe::LhsOptions::Criterion::kMaximin;
-    if (o.criterion == doe::LhsOptions::Criterion::kMaximin && n > o.max_runs_maximin)
-      o.criterion = doe::LhsOptions::Criterion::kRandom;
-    return doe::LatinHypercube(o);
-  }
-  if (s == "sobol") {
-    need_runs();
-    doe::SobolOptions o;
-    o.runs = n;
-    o.dims = dims;
-    o.seed = a.seed;
-    o.scramble = doe::SobolOptions::Scramble::kLinearMatrixShift;
-    return doe::Sobol(o);
-  }
-  if (s == "factorial") return doe::FullFactorial(std::vector<std::size_t>(dims, a.levels));
-  if (s == "ccd") {
-    doe::CcdOptions o;
-    o.dims = dims;
-    return doe::CentralComposite(o);
-  }
-  if (s == "saltelli") {
-    need_runs();
-    doe::SaltelliOptions o;
-    o.dims = dims;
-    o.base_runs = n;
-    o.seed = a.seed;
-    return doe::Saltelli(o);
-  }
-  if (s == "morris") {
-    need_runs();
-    doe::MorrisOptions o;
-    o.dims = dims;
-    o.trajectories = n;
-    o.levels = a.levels % 2 == 0 ? a.levels : 4;
-    o.seed = a.seed;
-    return doe::Morris(o);
-  }
-  throw InputError("--sampler '" + s +
-                   "': expected one of lhs, maximin, sobol, factorial, ccd, saltelli, morris");
 }
 
 std::string Fmt(double v, int p = 4) {
@@ -321,58 +265,16 @@ int RunSweep(const SweepArgs& args, const GlobalOptions& global) {
     throw InputError("sweep: give exactly one of --factors SHEET or --design SHEET");
   const CaseStudy study(args.case_path, !args.no_gap);
   const auto out = args.out_dir.empty() ? DefaultOutDir(study.case_name()) / "sweep" : args.out_dir;
-
-  doe::SheetOptions so;
-  so.sheet = args.sheet;
-  so.validate_unit = [](std::string_view u) { ParseUnit(u); };
-  so.validate_factor = [&](const doe::Factor& f) {
-    // The key must exist (in a form of sprung/case_key.h) and take the
-    // factor's unit, and both ends of the range must give a valid model.
-    const CaseKey key = ResolveCaseKey(study.base(), f.key);
-    if (f.distribution != doe::Distribution::kDiscrete || !f.unit.empty())
-      CheckCaseKeyUnit(key, f.unit);
-    for (double v : {f.low, f.high}) {
-      if (f.distribution == doe::Distribution::kDiscrete) break;
-      study.BuildWith({KeyValue{f.key, v, f.unit, ""}});
-    }
-    if (f.distribution == doe::Distribution::kDiscrete)
-      for (const auto& level : f.levels) {
-        double num;
-        KeyValue kv{f.key, 0.0, f.unit, ""};
-        if (doe::ParseNumber(level, false, &num)) kv.value = num;
-        else kv.text = level;
-        study.BuildWith({kv});
-      }
-  };
-
-  doe::ValueDesign design;
-  doe::UnitDesign unit_design;
-  std::vector<doe::Factor> factors;
-  if (!args.factors.empty()) {
-    factors = doe::ReadFactorSheet(args.factors, so);
-    unit_design = MakeUnitDesign(args, factors.size());
-    design = doe::MapDesign(factors, unit_design);
-  } else {
-    design = doe::ReadDesignSheet(args.design, so);
-  }
-
-  const SimulationOptions sim_options = study.options();
-  const doe::EvaluateFn evaluate = [&](std::size_t, const std::vector<doe::FactorValue>& values) {
-    doe::RunResult rr;
-    SimulationResult r;
-    try {
-      r = study.Run(ToKeyValues(design, values), sim_options);
-    } catch (const InputError& e) {
-      rr.status = "failed";
-      rr.message = std::string("invalid combination: ") + e.what();
-      for (const auto& n : study.response_names()) rr.responses.push_back({n, NAN});
-      return rr;
-    }
-    rr.status = r.ok ? "ok" : "failed";
-    rr.message = r.message;
-    rr.responses = study.ResponseValues(r);
-    return rr;
-  };
+  doe::DesignOptions sampling;
+  sampling.sampler = args.sampler;
+  sampling.runs = args.runs;
+  sampling.levels = args.levels;
+  sampling.seed = args.seed;
+  const study::SweepDesign sd =
+      study::MakeSweepDesign(study, args.factors, args.design, args.sheet, sampling);
+  const doe::ValueDesign& design = sd.design;
+  const doe::UnitDesign& unit_design = sd.unit_design;
+  const doe::EvaluateFn evaluate = study::SweepEvaluator(study, design);
 
   doe::RunnerOptions ro;
   ro.table_path = out / "results.csv";

@@ -1,7 +1,7 @@
 # Tests of sprung_doe. The XLSX reader tests write workbooks with libxlsxwriter.
 sprung_add_test(NAME doe_tests
   SOURCES test_factors.cpp test_samplers.cpp test_sensitivity.cpp
-          test_runner.cpp
+          test_runner.cpp test_design.cpp
   LIBS sprung_doe PkgConfig::XLSXWRITER
   LABELS fast)
 

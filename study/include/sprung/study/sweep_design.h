@@ -1,0 +1,42 @@
+// The design of `sprung sweep` over a case: a factor sheet whose keys are
+// checked against the case (each key resolved in a form of sprung/case_key.h,
+// its unit checked, the model built at both ends of its range and at every
+// level) and sampled (doe/design.h), or an explicit design sheet; and the
+// evaluation of one design point as a study run (CaseStudy::Run) for the
+// doe runner.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "sprung/doe/design.h"
+#include "sprung/doe/factors.h"
+#include "sprung/doe/runner.h"
+#include "sprung/study/study.h"
+
+namespace sprung::study {
+
+/// Sheet reading options for `study`: units parsed (sprung/units.h), every
+/// factor checked as above (InputError naming the key otherwise). `sheet`:
+/// the XLSX worksheet ("" = the first).
+doe::SheetOptions SweepSheetOptions(const CaseStudy& study, const std::string& sheet = "");
+
+struct SweepDesign {
+  std::vector<doe::Factor> factors;  ///< empty for a design sheet
+  doe::UnitDesign unit_design;       ///< empty for a design sheet
+  doe::ValueDesign design;
+};
+
+/// Exactly one of `factor_sheet` (sampled with `sampling`) and `design_sheet`
+/// must be given (InputError otherwise).
+SweepDesign MakeSweepDesign(const CaseStudy& study, const std::filesystem::path& factor_sheet,
+                            const std::filesystem::path& design_sheet, const std::string& sheet,
+                            const doe::DesignOptions& sampling);
+
+/// One design point as a study run: status "ok" or "failed" (an invalid
+/// combination of values is a failed run with NaN responses, not an error).
+/// Keeps references to `study` and `design`.
+doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& design);
+
+}  // namespace sprung::study

@@ -1,0 +1,74 @@
+// The design and the run evaluation of `sprung sweep` (sweep_design.h).
+#include "sprung/study/sweep_design.h"
+
+#include <cmath>
+
+#include "sprung/case_key.h"
+#include "sprung/errors.h"
+#include "sprung/units.h"
+
+namespace sprung::study {
+
+doe::SheetOptions SweepSheetOptions(const CaseStudy& study, const std::string& sheet) {
+  doe::SheetOptions so;
+  so.sheet = sheet;
+  so.validate_unit = [](std::string_view u) { ParseUnit(u); };
+  so.validate_factor = [&study](const doe::Factor& f) {
+    // The key must exist (in a form of sprung/case_key.h) and take the
+    // factor's unit, and both ends of the range must give a valid model.
+    const CaseKey key = ResolveCaseKey(study.base(), f.key);
+    if (f.distribution != doe::Distribution::kDiscrete || !f.unit.empty())
+      CheckCaseKeyUnit(key, f.unit);
+    for (double v : {f.low, f.high}) {
+      if (f.distribution == doe::Distribution::kDiscrete) break;
+      study.BuildWith({KeyValue{f.key, v, f.unit, ""}});
+    }
+    if (f.distribution == doe::Distribution::kDiscrete)
+      for (const auto& level : f.levels) {
+        double num;
+        KeyValue kv{f.key, 0.0, f.unit, ""};
+        if (doe::ParseNumber(level, false, &num)) kv.value = num;
+        else kv.text = level;
+        study.BuildWith({kv});
+      }
+  };
+  return so;
+}
+
+SweepDesign MakeSweepDesign(const CaseStudy& study, const std::filesystem::path& factor_sheet,
+                            const std::filesystem::path& design_sheet, const std::string& sheet,
+                            const doe::DesignOptions& sampling) {
+  if (factor_sheet.empty() == design_sheet.empty())
+    throw InputError("sweep: give exactly one of --factors SHEET or --design SHEET");
+  const doe::SheetOptions so = SweepSheetOptions(study, sheet);
+  SweepDesign d;
+  if (!factor_sheet.empty()) {
+    d.factors = doe::ReadFactorSheet(factor_sheet, so);
+    d.unit_design = doe::MakeUnitDesign(sampling, d.factors.size());
+    d.design = doe::MapDesign(d.factors, d.unit_design);
+  } else {
+    d.design = doe::ReadDesignSheet(design_sheet, so);
+  }
+  return d;
+}
+
+doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& design) {
+  return [&study, &design](std::size_t, const std::vector<doe::FactorValue>& values) {
+    doe::RunResult rr;
+    SimulationResult r;
+    try {
+      r = study.Run(ToKeyValues(design, values), study.options());
+    } catch (const InputError& e) {
+      rr.status = "failed";
+      rr.message = std::string("invalid combination: ") + e.what();
+      for (const auto& n : study.response_names()) rr.responses.push_back({n, NAN});
+      return rr;
+    }
+    rr.status = r.ok ? "ok" : "failed";
+    rr.message = r.message;
+    rr.responses = study.ResponseValues(r);
+    return rr;
+  };
+}
+
+}  // namespace sprung::study
