@@ -11,7 +11,8 @@ add_library(sprung_study STATIC
   src/optimize_problem.cpp
   src/calibration_keys.cpp
   src/case_gap.cpp
-  src/sweep_design.cpp)
+  src/sweep_design.cpp
+  src/optimize_run.cpp)
 target_include_directories(sprung_study PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                         PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 # Public headers use doe (factors.h), geometry (meshes, shell), optim (Problem)

@@ -14,6 +14,7 @@
 
 #include "commands.h"
 #include "sprung/study/optimize_problem.h"
+#include "sprung/study/optimize_run.h"
 #include "sprung/atomic_file.h"
 #include "sprung/doe/runner.h"
 #include "sprung/errors.h"
@@ -29,10 +30,12 @@
 
 namespace sprung::app {
 
-using study::ApplyKeyValue;
 using study::DesignReport;
 using study::OptimizeModel;
 using study::OptimizeSettings;
+using study::ComputeExactGap;
+using study::ExactGap;
+using study::MinGap;
 using study::WriteShellFile;
 
 namespace {
@@ -104,22 +107,10 @@ optim::SolverOptions MakeSolverOptions(const OptimizeArgs& args) {
   return so;
 }
 
-struct DesignRow {
-  std::string label;
-  std::vector<double> x;
-  DesignReport rep;
-  optim::Result result;
-  double eps = kNan;
-};
+using DesignRow = study::ParetoDesign;
 
 std::string SizeLabel(const OptimizeModel& m) {
   return m.objective_name() + " (" + m.objective_unit() + ")";
-}
-
-double MinGap(const DesignReport& d) {
-  double g = kNan;
-  for (double v : d.cluster_gap_mm) g = std::isnan(g) ? v : std::min(g, v);
-  return g;
 }
 
 // Table of designs: variables, size, smooth gap, responses.
@@ -163,32 +154,6 @@ report::Table DesignTable(const OptimizeModel& m, const std::vector<DesignRow>& 
   return t;
 }
 
-// Exact gap of a design: simulate with poses, mesh the shell, ComputeGap.
-struct ExactGap {
-  bool ok = false;
-  std::string message;
-  geometry::TriMesh shell;
-  geometry::GapResult gap;
-};
-ExactGap ComputeExactGap(const OptimizeModel& m, const std::vector<double>& x) {
-  ExactGap e;
-  const auto sim = m.Simulate(x, true);
-  if (!sim->ok) {
-    e.message = sim->message;
-    return e;
-  }
-  e.shell = geometry::GenerateShell(m.ShellAt(x));
-  geometry::GapOptions go;
-  go.shell_side = true;
-  // Report accuracy: 0.01 mm near the minimum, 0.2 mm elsewhere (never
-  // optimistic); the global minimum itself is exact.
-  go.tolerance_m = 1e-5;
-  go.far_tolerance_m = 2e-4;
-  e.gap = geometry::ComputeGap(m.meshes().pump, e.shell, sim->poses, go);
-  e.ok = true;
-  return e;
-}
-
 void AddGapMap(report::HtmlReport& html, const ExactGap& e, const std::string& what,
                const geometry::ShellParams& s) {
   const geometry::GapMap map = geometry::ShellGapMap(
@@ -210,29 +175,10 @@ void AddGapMap(report::HtmlReport& html, const ExactGap& e, const std::string& w
                      " s.");
 }
 
-// The optimised case: design keys set, relative paths made absolute, the
-// shell mesh replaced by the optimal one.
+// The optimised case (study::OptimisedCase) with a header line.
 void WriteOptimisedCase(const OptimizeModel& m, const std::vector<double>& x,
                         const std::filesystem::path& path, const std::string& shell_mesh_name) {
-  CaseFile c = m.study().base();
-  for (const auto& kv : m.KeysAt(x)) ApplyKeyValue(c, kv);
-  const auto dir = std::filesystem::absolute(m.study().base().path()).parent_path();
-  for (const char* key : {"gas.map", "meshes.pump_unit", "motor.curve", "motor.map"}) {
-    if (!c.Exists(key)) continue;
-    std::string v;
-    try {
-      v = c.Get(key);
-    } catch (const InputError&) {
-      continue;
-    }
-    if (v.empty() || std::filesystem::path(v).is_absolute()) continue;
-    if (std::filesystem::exists(dir / v))
-      c.SetString(key, std::filesystem::weakly_canonical(dir / v).string());
-  }
-  if (c.Exists("meshes.shell")) {
-    c.SetString("meshes.shell", shell_mesh_name);
-    c.SetString("meshes.unit", "1 mm");
-  }
+  const CaseFile c = study::OptimisedCase(m, x, shell_mesh_name);
   std::string text = "# Optimised by sprung optimize " + Version() + " from " +
                      m.study().base().path().string() + "\n" + c.ToToml();
   WriteFileAtomic(path, text);
@@ -324,12 +270,15 @@ int RunOptimize(const OptimizeArgs& args, const GlobalOptions& global) {
   st.gap_aggregate = args.gap_aggregate;
   st.fd_relative_step = args.fd_step;
   st.sim_rtol = args.sim_rtol;
-  if (!args.pareto.empty() && args.pareto != "gap" && args.pareto != "force")
-    throw InputError("optimize: --pareto '" + args.pareto + "': expected gap or force");
+  study::ParetoOptions pareto;
+  if (!args.pareto.empty()) {
+    pareto.kind = args.pareto;
+    pareto.points = args.pareto_points;
+    if (!args.pareto_range.empty()) pareto.range = ParseRange("--pareto-range", args.pareto_range);
+    pareto.Validate();
+  }
   if (args.pareto == "force" && std::isnan(st.max_force_n))
     st.max_force_n = 1e9;  // inactive, swept later
-  if (args.pareto_points < 2 || args.pareto_points > 50)
-    throw InputError("optimize: --points must be in [2, 50]");
   optim::SolverOptions so = MakeSolverOptions(args);  // validates the solver name early
 
   if (!global.quiet)
@@ -358,29 +307,9 @@ int RunOptimize(const OptimizeArgs& args, const GlobalOptions& global) {
   }
 
   optim::Result res = optim::Solve(problem, so);
-  if (res.active.empty() && !res.g.empty()) {
-    // Not converged (time budget, iteration limit): no multipliers, but say
-    // which constraints hold the design.
-    for (std::size_t c = 0; c < problem.m() && c < res.g.size(); ++c) {
-      const auto& con = problem.constraints()[c];
-      for (int side = 0; side < 2; ++side) {
-        const double bound = side == 0 ? con.lower : con.upper;
-        if (!std::isfinite(bound) || std::abs(res.g[c] - bound) > 1e-2 * (1 + std::abs(bound)))
-          continue;
-        optim::ActiveConstraint a;
-        a.index = c;
-        a.name = con.name;
-        a.at_lower = side == 0;
-        a.value = res.g[c];
-        a.bound = bound;
-        a.sentence = "constraint '" + con.name + "' is at its " + (side == 0 ? "lower" : "upper") +
-                     " bound (g = " + Fmt(res.g[c], 5) + " " + con.unit + ", bound " +
-                     Fmt(bound, 5) + " " + con.unit +
-                     "); the run did not converge, so no multiplier is given";
-        res.active.push_back(a);
-      }
-    }
-  }
+  // Not converged (time budget, iteration limit): no multipliers, but say
+  // which constraints hold the design.
+  study::AddConstraintsAtBounds(problem, &res);
   const DesignReport best = model.Evaluate(res.x);
   if (!global.quiet)
     std::cerr << "optimize: " << optim::StatusName(res.status) << ": " << res.message << "\n";
@@ -412,64 +341,14 @@ int RunOptimize(const OptimizeArgs& args, const GlobalOptions& global) {
   std::vector<std::size_t> front;
   double pareto_lo = 0, pareto_hi = 0;
   if (!args.pareto.empty()) {
-    const bool gap = args.pareto == "gap";
-    const int force_j = model.ConstraintIndex("shell_force_rms_N");
-    if (!args.pareto_range.empty()) {
-      std::tie(pareto_lo, pareto_hi) = ParseRange("--pareto-range", args.pareto_range);
-    } else if (gap) {
-      pareto_lo = 0.5 * model.margin_m() * 1e3;
-      pareto_hi = 2.0 * model.margin_m() * 1e3 + (model.margin_m() > 0 ? 0.0 : 4.0);
-    } else {
-      const double f = best.ok ? best.sim->Get("shell_force_rms_N") : kNan;
-      if (!std::isfinite(f))
-        throw InputError("optimize: --pareto force needs the shell_force_rms_N response");
-      pareto_lo = 0.7 * f;
-      pareto_hi = f;
-    }
-    std::vector<double> eps;
-    for (int k = 0; k < args.pareto_points; ++k)
-      eps.push_back(pareto_lo + (pareto_hi - pareto_lo) * k / (args.pareto_points - 1));
-    if (!gap) std::reverse(eps.begin(), eps.end());  // from the loose limit down: warm starts
-    optim::Problem p = problem;
-    std::vector<double> start = res.x;
-    std::vector<std::vector<double>> objectives;
-    for (std::size_t k = 0; k < eps.size(); ++k) {
-      if (gap) {
-        for (std::size_t j = 0; j < model.gap_constraint_names().size(); ++j)
-          p.SetConstraintBounds(j, eps[k], optim::kInf);
-      } else {
-        p.SetConstraintBounds(static_cast<std::size_t>(force_j), -optim::kInf, eps[k]);
-      }
-      p.SetInitial(start);
-      optim::SolverOptions sk = so;
-      sk.checkpoint_path = so.checkpoint_path.string() + ".pareto" + std::to_string(k);
-      if (!args.resume && std::filesystem::exists(sk.checkpoint_path))
-        std::filesystem::remove(sk.checkpoint_path);
-      if (!global.quiet)
-        std::cerr << "optimize: Pareto point " << k + 1 << "/" << eps.size() << ": "
-                  << (gap ? "gap margin >= " : "transmitted force <= ") << Fmt(eps[k], 4)
-                  << (gap ? " mm" : " N") << "\n";
-      DesignRow row;
-      row.eps = eps[k];
-      row.result = optim::Solve(p, sk);
-      row.x = row.result.x;
-      row.rep = model.Evaluate(row.x);
-      if (row.result.feasible && row.rep.ok) start = row.x;
-      const bool good = row.rep.ok && row.result.feasible &&
-                        (optim::Converged(row.result.status) || row.result.x_is_best_feasible);
-      const double second = !good ? kNan
-                            : gap ? MinGap(row.rep)
-                                  : row.rep.sim->Get("shell_force_rms_N");
-      objectives.push_back({good ? row.rep.size : kNan, second});
-      sweep.push_back(std::move(row));
-    }
-    front = optim::NonDominated(
-        objectives,
-        {optim::Sense::kMinimize, gap ? optim::Sense::kMaximize : optim::Sense::kMinimize});
-    for (std::size_t k = 0; k < sweep.size(); ++k) {
-      const bool on = std::find(front.begin(), front.end(), k) != front.end();
-      sweep[k].label = "P" + std::to_string(k + 1) + (on ? "*" : "");
-    }
+    pareto.resume = args.resume;
+    if (!global.quiet)
+      pareto.progress = [](const std::string& line) { std::cerr << "optimize: " << line << "\n"; };
+    study::ParetoSweep ps = study::RunParetoSweep(model, problem, so, res, best, pareto);
+    sweep = std::move(ps.designs);
+    front = std::move(ps.front);
+    pareto_lo = ps.eps_low;
+    pareto_hi = ps.eps_high;
   }
 
   // optimum.json
