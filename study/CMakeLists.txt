@@ -12,12 +12,13 @@ add_library(sprung_study STATIC
   src/calibration_keys.cpp
   src/case_gap.cpp
   src/sweep_design.cpp
-  src/optimize_run.cpp)
+  src/optimize_run.cpp
+  src/diagnose_run.cpp)
 target_include_directories(sprung_study PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                         PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 # Public headers use doe (factors.h), geometry (meshes, shell), optim (Problem)
 # and validate (the fit of a calibration).
 target_link_libraries(sprung_study
   PUBLIC sprung_engine sprung_doe sprung_optim sprung_geometry sprung_validate
-  PRIVATE sprung_warnings)
+  PRIVATE TBB::tbb sprung_warnings)
 set_target_properties(sprung_study PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -5,8 +5,6 @@
 // size of the noise, checked for plausibility, and compared with placebos.
 // Candidates run in parallel (TBB); the result does not depend on the thread
 // count (each fit is independent and deterministic).
-#include <tbb/parallel_for.h>
-
 #include <chrono>
 #include <cmath>
 #include <iomanip>
@@ -16,7 +14,7 @@
 
 #include "commands.h"
 #include "fit_args.h"
-#include "sprung/study/calibration_keys.h"
+#include "sprung/study/diagnose_run.h"
 #include "sprung/validate/fit.h"
 #include "sprung/atomic_file.h"
 #include "sprung/errors.h"
@@ -34,17 +32,10 @@
 
 namespace sprung::app {
 
-using study::ApplyCalibrationKeys;
-using study::CalibrationKey;
-using study::ParseCalibrationKeys;
-using validate::AbsolutizeDataPaths;
-using validate::EvaluateResiduals;
-using validate::FitCase;
 using validate::FitOutcome;
 using validate::FitSetup;
 using validate::PrepareFit;
 using validate::Residuals;
-using validate::WindowMetrics;
 
 namespace {
 
@@ -60,13 +51,7 @@ double InUnit(double si, const std::string& unit) {
   return unit.empty() || unit == "1" ? si : FromSi(si, unit);
 }
 
-struct CandidateRun {
-  const validate::Candidate* candidate = nullptr;
-  FitOutcome outcome;
-  validate::ModelFitSummary summary;
-  std::string plausibility;
-  double seconds = 0;
-};
+using study::CandidateRun;
 
 }  // namespace
 
@@ -109,220 +94,41 @@ int RunDiagnose(const DiagnoseArgs& args, const GlobalOptions& global) {
   const auto out =
       args.out_dir.empty() ? DefaultOutDir(setup.case_name) / "diagnose" : args.out_dir;
   std::filesystem::create_directories(out);
-  std::vector<CalibrationKey> keys;
-  if (!args.calibrate.empty()) keys = ParseCalibrationKeys(args.calibrate, setup.base);
-  std::vector<std::string> notes = setup.notes;
-  const std::vector<validate::Candidate> library = validate::SelectCandidates(
-      validate::BuiltinCandidates(setup.base, &notes), SplitCommaList(args.candidates));
-
-  validate::LeastSquaresOptions lo;
-  lo.max_evaluations = args.max_evaluations;
-  lo.max_iterations = args.max_iterations;
-  const int nk = static_cast<int>(keys.size());
-  auto calib_edit = [&](CaseFile& f, const std::vector<double>& x) {
-    if (nk) ApplyCalibrationKeys(f, keys, std::vector<double>(x.begin(), x.begin() + nk));
-  };
-
-  // The base model (calibration keys fitted, no candidate).
-  std::vector<validate::FitParameter> kp;
-  for (const auto& k : keys) kp.push_back({k.key, k.unit, k.initial, k.lower, k.upper});
-  validate::ModelFitSummary base;
-  base.name = "";
-  base.parameters = nk;
-  std::vector<double> x_calib;
-  FitOutcome base_fit;
-  {
-    if (nk) {
-      base_fit = FitCase(setup, kp, calib_edit, lo);
-      x_calib = base_fit.fit.x;
-      base.chi2_train = base_fit.fit.chi2;
-      base.chi2_holdout = base_fit.chi2_holdout;
-      base.ok = base_fit.fit.ok;
-    } else {
-      const Residuals r = EvaluateResiduals(setup, setup.base, true);
-      if (!r.ok) throw SolverError("diagnose: the base case cannot be evaluated: " + r.message);
-      for (double v : r.train) base.chi2_train += v * v;
-      for (double v : r.holdout) base.chi2_holdout += v * v;
-      int n = 0;
-      for (const auto& m : WindowMetrics(setup, r.model))
-        if (std::isfinite(m.nrmse_range)) base_fit.mean_nrmse += m.nrmse_range, ++n;
-      if (n) base_fit.mean_nrmse /= n;
-    }
-    base.n_train = setup.n_train;
-    base.n_holdout = setup.n_holdout;
-  }
   if (!global.quiet)
     for (const auto& n : setup.record_notes) std::cerr << "diagnose: " << n << "\n";
+  study::DiagnoseRunOptions ro;
+  ro.calibrate = args.calibrate;
+  ro.candidates = SplitCommaList(args.candidates);
+  ro.max_evaluations = args.max_evaluations;
+  ro.max_iterations = args.max_iterations;
   if (!global.quiet)
-    std::cerr << "diagnose: " << library.size() << " candidates, " << setup.n_train
-              << " training + " << setup.n_holdout
-              << " held-out samples, n_eff/n = " << Fmt(setup.n_eff_ratio, 3)
-              << ", base chi2/n = " << Fmt(base.chi2_train / setup.n_train, 4) << "\n";
-
-  // Forward selection: at each step every remaining candidate is fitted on
-  // top of the accepted ones (their values and the calibration keys refitted
-  // from where the previous step left them), all candidates of a step in
-  // parallel (TBB); deterministic (each fit is independent).
-  auto by_name = [&](const std::string& name) -> const validate::Candidate& {
-    for (const auto& c : library)
-      if (c.name == name) return c;
-    SPRUNG_ASSERT(false);
-    return library.front();
-  };
-  auto edit_of = [&](std::vector<const validate::Candidate*> cs) -> validate::CaseEdit {
-    return [&, cs](CaseFile& f, const std::vector<double>& x) {
-      calib_edit(f, x);
-      std::size_t off = static_cast<std::size_t>(nk);
-      for (const auto* c : cs) {
-        const std::vector<double> xc(x.begin() + static_cast<long>(off),
-                                     x.begin() + static_cast<long>(off + c->parameters.size()));
-        c->apply(f, xc);
-        off += c->parameters.size();
-      }
-    };
-  };
-  std::vector<std::vector<CandidateRun>> step_runs;
-  std::vector<double> x_current = x_calib;  // calibration keys, then the accepted effects
-  const validate::StepFitter fitter = [&](const std::vector<std::string>& accepted,
-                                          const std::vector<std::string>& trial) {
-    // x_current holds the values of the accepted effects from the last step.
-    if (!step_runs.empty() && !accepted.empty()) {
-      for (const auto& r : step_runs.back())
-        if (r.candidate->name == accepted.back()) x_current = r.outcome.fit.x;
-    }
-    std::vector<const validate::Candidate*> acc;
-    std::vector<validate::FitParameter> ps = kp;
-    for (std::size_t i = 0; i < ps.size(); ++i) ps[i].initial = x_current[i];
-    std::size_t off = static_cast<std::size_t>(nk);
-    for (const auto& a : accepted) {
-      acc.push_back(&by_name(a));
-      for (const auto& p : acc.back()->parameters)
-        ps.push_back({a + "." + p.name, p.unit, std::clamp(x_current[off++], p.lower, p.upper),
-                      p.lower, p.upper});
-    }
-    std::vector<CandidateRun> runs(trial.size());
-    tbb::parallel_for(std::size_t{0}, trial.size(), [&](std::size_t i) {
-      const auto t0 = std::chrono::steady_clock::now();
-      CandidateRun& run = runs[i];
-      run.candidate = &by_name(trial[i]);
-      std::vector<validate::FitParameter> pi = ps;
-      for (const auto& p : run.candidate->parameters)
-        pi.push_back({trial[i] + "." + p.name, p.unit, p.start, p.lower, p.upper});
-      std::vector<const validate::Candidate*> cs = acc;
-      cs.push_back(run.candidate);
-      run.summary.name = trial[i];
-      run.summary.placebo = run.candidate->placebo;
-      run.summary.parameters = static_cast<int>(pi.size());
-      run.summary.n_train = setup.n_train;
-      run.summary.n_holdout = setup.n_holdout;
-      try {
-        run.outcome = FitCase(setup, pi, edit_of(cs), lo);
-        const auto& fr = run.outcome.fit;
-        run.summary.ok = !fr.x.empty() && fr.status != "failed";
-        run.summary.chi2_train = fr.chi2;
-        run.summary.chi2_holdout = run.outcome.chi2_holdout;
-        if (run.summary.ok) {
-          const std::vector<double> xc(
-              fr.x.end() - static_cast<long>(run.candidate->parameters.size()), fr.x.end());
-          run.plausibility = validate::CheckPlausibility(*run.candidate, xc);
-        }
-        run.summary.plausible = run.plausibility.empty();
-        run.summary.plausibility_note = run.plausibility;
-      } catch (const std::exception& e) {
-        run.summary.ok = false;
-        run.outcome.message = e.what();
-      }
-      run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    });
-    if (!global.quiet)
-      for (const auto& r : runs)
-        std::cerr << "diagnose: step " << step_runs.size() + 1 << " " << std::left
-                  << std::setw(26) << r.summary.name << " chi2/n "
-                  << Fmt(r.summary.chi2_train / static_cast<double>(setup.n_train), 4) << " ("
-                  << r.outcome.fit.evaluations << " runs, " << Fmt(r.seconds, 3) << " s)\n";
-    std::vector<validate::ModelFitSummary> sums;
-    for (const auto& r : runs) sums.push_back(r.summary);
-    step_runs.push_back(std::move(runs));
-    return sums;
-  };
-
-  validate::DiagnoseOptions dopt;
-  dopt.n_eff_ratio = setup.n_eff_ratio;
-  dopt.noise_estimate_samples = setup.noise_estimate_samples;
-  std::vector<validate::SelectionCandidate> sel_lib;
-  for (const auto& c : library) sel_lib.push_back({c.name, c.placebo, c.group});
-  const validate::SelectionResult sel = validate::ForwardSelect(base, sel_lib, fitter, dopt);
+    ro.progress = [](const std::string& line) { std::cerr << "diagnose: " << line << "\n"; };
+  const study::DiagnoseRun d = study::RunDiagnosis(setup, ro);
+  // The report below reads the run under its former local names.
+  const auto& keys = d.keys;
+  const auto& notes = d.notes;
+  const int nk = static_cast<int>(keys.size());
+  const validate::ModelFitSummary& base = d.base;
+  const FitOutcome& base_fit = d.base_fit;
+  const validate::DiagnoseOptions& dopt = d.options;
+  const validate::SelectionResult& sel = d.selection;
   const validate::DiagnoseVerdict& verdict = sel.verdict;
+  const Residuals& final_res = d.final_residuals;
+  const Residuals& base_res = d.base_residuals;
+  const std::string& sentence = d.sentence;
+  const std::string& add_text = d.add_text;
+  const std::string& effects_label = d.effects_label;
+  const CandidateRun* final_run = d.final_run;
   auto run_at = [&](std::size_t step, const std::string& name) -> const CandidateRun& {
-    for (const auto& r : step_runs[step])
-      if (r.candidate->name == name) return r;
-    SPRUNG_ASSERT(false);
-    return step_runs[step].front();
+    return d.RunAt(step, name);
   };
-  // The final model: the base plus every accepted effect, at the last accepted step's fit.
-  std::vector<const validate::Candidate*> accepted;
-  for (const auto& a : sel.accepted) accepted.push_back(&by_name(a));
-  const CandidateRun* final_run = nullptr;
-  for (std::size_t i = 0; i < sel.steps.size(); ++i)
-    if (!sel.steps[i].added.empty()) final_run = &run_at(i, sel.steps[i].added);
-  CaseFile final_case = setup.base;
-  if (final_run)
-    edit_of(accepted)(final_case, final_run->outcome.fit.x);
-  else if (nk)
-    calib_edit(final_case, x_calib);
-
-  // Where the remaining residual sits (after the accepted effects, or of the base model).
-  std::string where;
-  const Residuals final_res = EvaluateResiduals(setup, final_case, true);
-  const Residuals base_res = EvaluateResiduals(setup, setup.base, true);
-  if (final_res.ok && !verdict.residual_at_noise) {
-    std::vector<validate::ResidualChannel> rc;
-    for (const auto& c : setup.channels) {
-      validate::ResidualChannel ch;
-      ch.name = c;
-      const auto mod = validate::InterpolateLinear(final_res.model.t, final_res.model.si.at(c), setup.t);
-      const auto& y = setup.measurement.Channel(c);
-      ch.values.resize(y.size());
-      for (std::size_t i = 0; i < y.size(); ++i) ch.values[i] = mod[i] - y[i];
-      ch.scale = setup.sigma_max.at(c);  // in noise units: channels rank by chi2 share
-      rc.push_back(std::move(ch));
-    }
-    try {
-      const std::vector<double> theta = validate::InterpolateLinear(
-          final_res.model.t, final_res.model.si.at("crank_angle_deg"), setup.t);
-      const auto loc = validate::LocalizeResiduals(setup.t, rc, setup.windows, {}, &theta);
-      if (!loc.findings.empty()) where = loc.findings.front().sentence;
-    } catch (const std::exception& e) {
-      where = std::string("(localisation not available: ") + e.what() + ")";
-    }
-  }
-  std::string sentence = verdict.sentence;
-  if (!where.empty()) {
-    if (!sel.accepted.empty())
-      sentence += " " + sel.accepted.back() +
-                  " is accepted, but its form may differ from the bench's (or another effect is "
-                  "missing): residual left " + where + ".";
-    else
-      sentence += " Where the residual sits: " + where + ".";
-  }
 
   // The "add it" path: the case with every accepted effect.
-  std::string add_text, add_case, effects_label;
-  if (final_run) {
-    CaseFile f = setup.original;
-    const auto& x = final_run->outcome.fit.x;
-    edit_of(accepted)(f, x);
-    std::size_t off = static_cast<std::size_t>(nk);
-    for (const auto* c : accepted) {
-      add_text += c->snippet(
-          std::vector<double>(x.begin() + static_cast<long>(off),
-                              x.begin() + static_cast<long>(off + c->parameters.size())));
-      off += c->parameters.size();
-      effects_label += (effects_label.empty() ? "" : "+") + c->name;
-    }
-    AbsolutizeDataPaths(f, setup.case_path);
-    const auto p = out / (setup.case_name + "-with-" + effects_label + ".toml");
-    WriteFileAtomic(p, "# sprung diagnose: the case with " + effects_label + " added\n" + f.ToToml());
+  std::string add_case;
+  if (d.case_with_effects) {
+    const auto p = out / (setup.case_name + "-with-" + d.effects_label + ".toml");
+    WriteFileAtomic(p, "# sprung diagnose: the case with " + d.effects_label + " added\n" +
+                           d.case_with_effects->ToToml());
     add_case = p.string();
   }
   const double secs =
