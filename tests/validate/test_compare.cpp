@@ -63,6 +63,14 @@ TEST(CaseDiff, NamesEffectsAddedAndKeysWithOldAndNewValues) {
   EXPECT_EQ(c.ShortLabel(), "+crank_unbalance");
   EXPECT_EQ(c.Label(1),
             "added crank_unbalance; crank_unbalance.mass_radius: (none) -> 3e-4 kg m; and 2 more");
+  // A section added by hand (no -with- name) is named by its section.
+  const CaseChange by_hand = DiffCases(before, after, "case.toml", "case-2.toml");
+  ASSERT_EQ(by_hand.effects_added.size(), 1u);
+  EXPECT_EQ(by_hand.effects_added[0], "crank_unbalance");
+  // An effect whose section has another name: the file's name only.
+  const CaseChange lag = DiffCases(before, after, "case.toml", "case-with-motor_torque_lag.toml");
+  ASSERT_EQ(lag.effects_added.size(), 1u);
+  EXPECT_EQ(lag.effects_added[0], "motor_torque_lag");
   // Backwards: the section's keys are removed, no effect is added.
   const CaseChange back = DiffCases(after, before);
   EXPECT_TRUE(back.effects_added.empty());

@@ -101,14 +101,15 @@ CaseChange DiffCases(const CaseFile& before, const CaseFile& after,
   for (const auto& [p, v] : b) sections_before.insert(Section(p));
   for (const auto& [p, v] : a)
     if (!sections_before.count(Section(p))) sections_new.insert(Section(p));
-  // Effects named by the file, then the new sections they do not already name.
+  // The effects diagnose named in the file name; without such a name, the
+  // new sections. (An effect's section may differ from its name:
+  // motor_torque_lag writes [motor_buildup]; its keys are listed below.)
   const auto named_before = NamedEffects(before_file_name);
   for (const auto& e : NamedEffects(after_file_name))
     if (std::find(named_before.begin(), named_before.end(), e) == named_before.end())
       c.effects_added.push_back(e);
-  for (const auto& s : sections_new)
-    if (std::find(c.effects_added.begin(), c.effects_added.end(), s) == c.effects_added.end())
-      c.effects_added.push_back(s);
+  if (NamedEffects(after_file_name).empty())
+    c.effects_added.assign(sections_new.begin(), sections_new.end());
   // Values in document order of `after`, then those removed (order of `before`).
   for (const auto& p : after.ValuePaths()) {
     const auto it = b.find(p);

@@ -30,9 +30,10 @@ struct CaseChange {
 };
 
 /// Diffs two case documents value by value (CaseFile::ValuePaths; values as
-/// CaseFile::Get renders them). Sections present only in `after` are
-/// effects added; so are the effects named in the stem of `after_file_name`
-/// after "-with-" (joined by '+') that `before_file_name` did not name.
+/// CaseFile::Get renders them). Effects added: those named in the stem of
+/// `after_file_name` after "-with-" (joined by '+', as diagnose writes it)
+/// that `before_file_name` did not name; if the file names none, the
+/// sections present only in `after`.
 CaseChange DiffCases(const CaseFile& before, const CaseFile& after,
                      const std::string& before_file_name = "",
                      const std::string& after_file_name = "");
