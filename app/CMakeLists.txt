@@ -5,6 +5,7 @@ add_executable(sprung
   src/main.cpp
   src/cmd_simulate.cpp
   src/cmd_sweep.cpp
+  src/report_sweep.cpp
   src/cmd_gap.cpp
   src/report_gap.cpp
   src/cmd_bench.cpp
