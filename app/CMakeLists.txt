@@ -12,7 +12,8 @@ add_executable(sprung
   src/report_compare.cpp
   src/cmd_calibrate.cpp
   src/cmd_diagnose.cpp
-  src/cmd_optimize.cpp)
+  src/cmd_optimize.cpp
+  src/report_optimize.cpp)
 target_include_directories(sprung PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(sprung PRIVATE sprung_engine sprung_doe sprung_optim sprung_geometry sprung_validate sprung_study sprung_report CLI11::CLI11
                       nlohmann_json::nlohmann_json TBB::tbb sprung_warnings)
