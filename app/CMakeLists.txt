@@ -12,6 +12,7 @@ add_executable(sprung
   src/report_compare.cpp
   src/cmd_calibrate.cpp
   src/cmd_diagnose.cpp
+  src/report_diagnose.cpp
   src/cmd_optimize.cpp
   src/report_optimize.cpp)
 target_include_directories(sprung PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
