@@ -71,35 +71,12 @@ struct CandidateRun {
 }  // namespace
 
 int RunEffects(const std::string& case_path, const GlobalOptions& /*global*/) {
-  for (const auto& e : ElementRegistry::Builtin().entries())
-    std::cout << e.section << ": " << e.description << "\n";
-  if (case_path.empty()) return kExitOk;
-  const CaseFile base = CaseFile::Load(ResolveCasePath(case_path));
-  std::vector<std::string> notes;
-  const auto library = validate::BuiltinCandidates(base, &notes);
-  std::cout << "\ndiagnose candidates for " << base.path().string() << ":\n";
-  for (const auto& c : library) {
-    std::cout << "\n" << c.name << (c.placebo ? " (placebo)" : "")
-              << (c.group.empty() ? "" : " [group " + c.group + "]")
-              << (c.refit ? " (re-fit of the case's values)" : "") << ": " << c.description
-              << "\n  section [" << c.section << "]\n";
-    std::vector<double> x;
-    for (const auto& p : c.parameters) {
-      std::cout << "  " << p.name << " (" << (p.unit.empty() ? "1" : p.unit)
-                << "): start " << validate::FormatInUnit(p.start, p.unit) << ", fit "
-                << validate::FormatInUnit(p.lower, p.unit) << " .. "
-                << validate::FormatInUnit(p.upper, p.unit) << ", physical "
-                << validate::FormatInUnit(p.plausible_low, p.unit) << " .. "
-                << validate::FormatInUnit(p.plausible_high, p.unit) << "\n";
-      x.push_back(0.5 * (p.plausible_low + p.plausible_high));
-    }
-    if (!c.placebo) {
-      std::cout << "  to switch it on (values mid-range):\n";
-      std::istringstream lines(c.snippet(x));
-      for (std::string l; std::getline(lines, l);) std::cout << "    " << l << "\n";
-    }
+  if (case_path.empty()) {
+    std::cout << validate::FormatEffectListing(nullptr);
+    return kExitOk;
   }
-  for (const auto& n : notes) std::cout << "note: " << n << "\n";
+  const CaseFile base = CaseFile::Load(ResolveCasePath(case_path));
+  std::cout << validate::FormatEffectListing(&base);
   return kExitOk;
 }
 

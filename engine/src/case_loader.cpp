@@ -5,6 +5,7 @@
 #include <numbers>
 #include <set>
 
+#include "sprung/effect_form.h"
 #include "sprung/errors.h"
 
 namespace sprung {
@@ -91,7 +92,54 @@ Parts ReadParts(const CaseNode& root) {
   return parts;
 }
 
+// Declaration of the [crank_unbalance] effect read in ReadParts (sprung/effect_form.h).
+std::string AdaptCrankUnbalance(const CaseFile& base, EffectForm&) {
+  return effect_form::Enabled(base, "crank_unbalance")
+             ? "crank_unbalance left out: already on in the case"
+             : "";
+}
+
+std::vector<CaseAssignment> AssignCrankUnbalance(const CaseFile&, std::span<const double> x,
+                                                 bool display) {
+  const double me = std::hypot(x[0], x[1]), phase = std::atan2(x[1], x[0]);
+  if (display)
+    return {{"crank_unbalance.mass_radius", effect_form::QuotedQuantity(me, "g mm", 4)},
+            {"crank_unbalance.phase", effect_form::QuotedQuantity(phase, "deg", 4)}};
+  return {{"crank_unbalance.mass_radius", effect_form::QuotedQuantity(me, "kg m")},
+          {"crank_unbalance.phase", effect_form::Quoted(effect_form::Quantity(phase, "1", 12) + " rad")}};
+}
+
+EffectDeclaration DeclareCrankUnbalance() {
+  EffectDeclaration d;
+  d.section = "crank_unbalance";
+  d.models =
+      "effect: extra static unbalance m e on the crank at angle phase from the pin (a mass "
+      "redistribution: the crank CG moves by m e / m_c)";
+  d.keys = {{"mass_radius", "kg m", "", "\"150 g mm\"", "static unbalance m e"},
+            {"phase", "rad", "\"0 rad\"", "\"60 deg\"", "angle from the crank pin"}};
+  EffectForm f;
+  f.name = "crank_unbalance";
+  f.description =
+      "extra static unbalance m e on the crank at angle phase from the pin; fitted as m e cos, m "
+      "e sin";
+  f.order = 80;
+  // A balancing error of a household crank: below 500 g mm (a 5 g mass at 10 cm).
+  f.parameters = {{"me_cos", "kg m", 0, -1e-3, 1e-3, -5e-4, 5e-4, "crank balancing, |m e| <= 500 g mm"},
+                  {"me_sin", "kg m", 0, -1e-3, 1e-3, -5e-4, 5e-4, "crank balancing, |m e| <= 500 g mm"}};
+  f.polar = true;
+  f.pair = {"mass_radius", "g mm", 5e-4, "m e above 500 g mm"};
+  f.adapt = &AdaptCrankUnbalance;
+  f.assign = &AssignCrankUnbalance;
+  d.forms = {f};
+  return d;
+}
+
 }  // namespace
+
+const std::vector<EffectDeclaration>& CoreEffectDeclarations() {
+  static const std::vector<EffectDeclaration> declarations = {DeclareCrankUnbalance()};
+  return declarations;
+}
 
 std::filesystem::path ResolveCasePath(const std::filesystem::path& path) {
   std::error_code ec;

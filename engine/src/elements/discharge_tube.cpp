@@ -94,6 +94,69 @@ std::unique_ptr<ForceElement> MakeTube(const CaseNode& node, int, const ElementB
   return std::make_unique<DischargeTube>(p);
 }
 
+// Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
+// Mean of a vector key (the isotropic value the fit starts from), 0 if absent.
+double MeanOfKey(const CaseFile& base, const std::string& key, const std::string& unit) {
+  if (!base.Exists(key)) return 0;
+  const auto v = effect_form::Values(base, key, unit);
+  double m = 0;
+  for (double x : v) m += x / static_cast<double>(v.size());
+  return m;
+}
+
+std::string AdaptTube(const CaseFile& base, EffectForm& form) {
+  if (!effect_form::Enabled(base, "discharge_tube")) return "";
+  for (int i = 0; i < 2; ++i) {
+    const std::string key = "discharge_tube." + form.parameters[i].name;
+    if (!base.Exists(key)) continue;
+    effect_form::StartFromCase(form.parameters[i], MeanOfKey(base, key, form.parameters[i].unit));
+    form.refit = true;
+  }
+  return "";
+}
+
+std::vector<CaseAssignment> AssignTube(const CaseFile& base, std::span<const double> x,
+                                       bool display) {
+  const int digits = display ? 4 : 10;
+  std::vector<CaseAssignment> a;
+  // A tube without a port in the case is placed at the block CG.
+  if (!base.Exists("discharge_tube.point"))
+    a.push_back({"discharge_tube.point",
+                 effect_form::Quoted(effect_form::VectorText(effect_form::BlockCg(base), "mm"))});
+  a.push_back({"discharge_tube.k_translational", effect_form::QuotedQuantity(x[0], "N/m", digits)});
+  a.push_back({"discharge_tube.k_rotational", effect_form::QuotedQuantity(x[1], "N m/rad", digits)});
+  return a;
+}
+
+EffectDeclaration DeclareTube() {
+  EffectDeclaration d;
+  d.section = "discharge_tube";
+  d.models = "discharge tube: translational and rotational stiffness and damping at a block port";
+  d.keys = {{"point", "m", "", "\"[-20, 50, 0] mm\"", "tube port on the block (B)"},
+            {"k_translational", "N/m", "\"0 N/m\"", "\"1500 N/m\"",
+             "translational stiffness: one value (isotropic) or the diagonal [kx, ky, kz]"},
+            {"c_translational", "N s/m", "\"0 N s/m\"", "", "translational damping, same forms"},
+            {"k_rotational", "N m/rad", "\"0 N m/rad\"", "\"0.5 N m/rad\"",
+             "rotational stiffness, same forms"},
+            {"c_rotational", "N m s/rad", "\"0 N m s/rad\"", "", "rotational damping, same forms"}};
+  EffectForm f;
+  f.name = "tube_stiffness";
+  f.description =
+      "discharge tube stiffness at the tube port: translational k (isotropic) and rotational k_r";
+  f.order = 10;
+  // A household tube is 1-3 kN/m and about 0.5 N m/rad (the household case);
+  // a case value widens the ranges (3x bounds, 2x plausible).
+  f.parameters = {{"k_translational", "N/m", 0, 0, 1e4, 0, 5e3,
+                   "household tubes 1-3 kN/m, or 2x the case's value"},
+                  {"k_rotational", "N m/rad", 0, 0, 5.0, 0, 2.0,
+                   "household tubes about 0.5 N m/rad, or 2x the case's value"}};
+  f.adapt = &AdaptTube;
+  f.assign = &AssignTube;
+  d.forms = {f};
+  return d;
+}
+
 }  // namespace
 SPRUNG_ELEMENT_FACTORY(discharge_tube, MakeTube)
+SPRUNG_ELEMENT_DECLARATION(discharge_tube, DeclareTube)
 }  // namespace sprung

@@ -43,6 +43,53 @@ std::unique_ptr<ForceElement> MakeFriction(const CaseNode& node, int, const Elem
   return std::make_unique<BearingFriction>(cv, tc, eps);
 }
 
+// Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
+std::string AdaptFriction(const CaseFile& base, EffectForm& form) {
+  if (effect_form::Enabled(base, "friction")) {
+    double cv = 0, tc = 0;
+    if (base.Exists("friction.viscous")) cv = effect_form::Values(base, "friction.viscous", "N m s/rad")[0];
+    if (base.Exists("friction.coulomb")) tc = effect_form::Values(base, "friction.coulomb", "N m")[0];
+    effect_form::StartFromCase(form.parameters[0], cv);
+    effect_form::StartFromCase(form.parameters[1], tc);
+    form.refit = cv > 0 || tc > 0;
+  }
+  return "";
+}
+
+std::vector<CaseAssignment> AssignFriction(const CaseFile&, std::span<const double> x,
+                                           bool display) {
+  const int digits = display ? 4 : 10;
+  return {{"friction.viscous", effect_form::QuotedQuantity(x[0], "N m s/rad", digits)},
+          {"friction.coulomb", effect_form::QuotedQuantity(x[1], "N m", digits)}};
+}
+
+EffectDeclaration DeclareFriction() {
+  EffectDeclaration d;
+  d.section = "friction";
+  d.models = "bearing friction: viscous and regularised Coulomb torque on the crank";
+  d.keys = {{"viscous", "N m s/rad", "\"0 N m s/rad\"", "\"0.0002 N m s/rad\"",
+             "viscous torque coefficient c_v: T = -c_v Omega"},
+            {"coulomb", "N m", "\"0 N m\"", "\"0.01 N m\"",
+             "Coulomb torque T_c: T = -T_c tanh(Omega / omega_eps)"},
+            {"omega_eps", "rad/s", "\"1 rad/s\"", "", "regularisation speed of the Coulomb term"}};
+  EffectForm f;
+  f.name = "bearing_friction";
+  f.description = "bearing friction on the crank: viscous c_v and Coulomb T_c";
+  f.order = 50;
+  // A household crank turns freely by hand: c_v below 1.5e-3 N m s/rad, T_c
+  // below 0.04 N m (0.5 % and 8 % of the breakdown torque); a case value
+  // widens the range (StartFromCase).
+  f.parameters = {{"viscous", "N m s/rad", 0, 0, 2e-3, 0, 1.5e-3,
+                   "household bearings, or 2x the case's value"},
+                  {"coulomb", "N m", 0, 0, 0.05, 0, 0.04,
+                   "household bearings, or 2x the case's value"}};
+  f.adapt = &AdaptFriction;
+  f.assign = &AssignFriction;
+  d.forms = {f};
+  return d;
+}
+
 }  // namespace
 SPRUNG_ELEMENT_FACTORY(friction, MakeFriction)
+SPRUNG_ELEMENT_DECLARATION(friction, DeclareFriction)
 }  // namespace sprung

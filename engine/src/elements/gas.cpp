@@ -222,6 +222,25 @@ std::unique_ptr<ForceElement> MakeGas(const CaseNode& node, int, const ElementBu
   return std::make_unique<GasPressure>(std::move(p));
 }
 
+// Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
+EffectDeclaration DeclareGas() {
+  EffectDeclaration d;
+  d.section = "gas";
+  d.models =
+      "cylinder pressure on the piston: prescribed time series, indicator-diagram map, or thermo "
+      "(ideal-gas cylinder, valves, plenum)";
+  d.keys = {{"mode", "", "", "\"map\"", "map, prescribed, thermo or measured"},
+            {"p_case", "Pa", "", "\"0.63 bar\"", "shell (crankcase) pressure behind the piston"},
+            {"map", "", "", "\"pmap_household.csv\"",
+             "map mode: CSV of crank angle and cylinder pressure (relative to the case file)"},
+            {"n_ramp", "1", "0", "5", "map mode: revolutions over which the pressure ramps in"},
+            {"file", "", "", "", "prescribed/measured mode: time series of cylinder pressure"},
+            {"time_offset", "s", "\"0 s\"", "", "prescribed mode: time shift of the series"},
+            {"refrigerant", "", "\"R600a\"", "", "thermo mode: the gas (docs/thermo.md for the rest)"}};
+  return d;
+}
+
 }  // namespace
 SPRUNG_ELEMENT_FACTORY(gas, MakeGas)
+SPRUNG_ELEMENT_DECLARATION(gas, DeclareGas)
 }  // namespace sprung

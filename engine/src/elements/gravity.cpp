@@ -46,6 +46,17 @@ std::unique_ptr<ForceElement> MakeGravity(const CaseNode& node, int, const Eleme
   return std::make_unique<Gravity>(g);
 }
 
+// Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
+EffectDeclaration DeclareGravity() {
+  EffectDeclaration d;
+  d.section = "gravity";
+  d.models = "gravity on the three parts; g vector (default 9.81 m/s^2 down)";
+  d.keys = {{"g", "m/s^2", "\"[0, 0, -9.81] m/s^2\"", "\"[0, 0, -9.81] m/s^2\"",
+             "gravitational acceleration in the shell frame S"}};
+  return d;
+}
+
 }  // namespace
 SPRUNG_ELEMENT_FACTORY(gravity, MakeGravity)
+SPRUNG_ELEMENT_DECLARATION(gravity, DeclareGravity)
 }  // namespace sprung

@@ -211,6 +211,28 @@ std::unique_ptr<ForceElement> MakeMotor(const CaseNode& node, int, const Element
   return std::make_unique<Motor>(std::move(p));
 }
 
+// Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
+EffectDeclaration DeclareMotor() {
+  EffectDeclaration d;
+  d.section = "motor";
+  d.models =
+      "induction motor: Kloss or tabulated torque-speed curve, on/off times, scale factors";
+  d.keys = {{"type", "", "", "\"kloss\"", "curve: kloss (breakdown torque and slip) or table (file)"},
+            {"line_frequency", "Hz", "", "\"50 Hz\"", "line frequency"},
+            {"pole_pairs", "1", "", "1", "pole pairs (synchronous speed 2 pi f / p)"},
+            {"breakdown_torque", "N m", "", "\"1.0 N m\"", "Kloss breakdown torque T_b"},
+            {"breakdown_slip", "1", "", "0.3", "Kloss breakdown slip s_b"},
+            {"file", "", "", "", "table curve: CSV of speed and torque"},
+            {"t_on", "s", "\"0 s\"", "\"0 s\"", "switch-on time"},
+            {"t_off", "s", "\"0 s\" (never)", "", "switch-off time"},
+            {"torque_scale", "1", "1", "", "factor on the curve torque"},
+            {"speed_scale", "1", "1", "", "factor on the curve speed"},
+            {"curve", "", "", "", "name of a curve in [motor.curves.<name>] instead of inline keys"},
+            {"start_curve", "", "", "", "start winding curve (single-phase start), with switch = time | speed"}};
+  return d;
+}
+
 }  // namespace
 SPRUNG_ELEMENT_FACTORY(motor, MakeMotor)
+SPRUNG_ELEMENT_DECLARATION(motor, DeclareMotor)
 }  // namespace sprung

@@ -5,6 +5,7 @@
 // crank (no extra state). T_m is the motor's curve torque (see
 // motor_effects_pulsation.cpp); the motor's own channel motor.torque stays the
 // curve value, motor_buildup.torque is the (negative) correction.
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -52,6 +53,44 @@ std::unique_ptr<ForceElement> MakeMotorBuildup(const CaseNode& node, int,
   return std::make_unique<MotorBuildup>(tau, ctx.simulation.t_on);
 }
 
+// Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
+std::string AdaptBuildup(const CaseFile& base, EffectForm& form) {
+  double tau = 1e-6;
+  if (effect_form::Enabled(base, "motor_buildup") && base.Exists("motor_buildup.time_constant")) {
+    tau = effect_form::Values(base, "motor_buildup.time_constant", "s")[0];
+    form.refit = true;
+  }
+  form.parameters[0].start = std::clamp(tau, 1e-6, 0.1);
+  return "";
+}
+
+std::vector<CaseAssignment> AssignBuildup(const CaseFile&, std::span<const double> x,
+                                          bool display) {
+  return {{"motor_buildup.time_constant", display ? effect_form::QuotedQuantity(x[0], "ms", 4)
+                                                  : effect_form::QuotedQuantity(x[0], "s")}};
+}
+
+EffectDeclaration DeclareBuildup() {
+  EffectDeclaration d;
+  d.section = "motor_buildup";
+  d.models =
+      "effect: electrical torque build-up at switch-on, T_m (1 - exp(-(t - t_on)/tau))";
+  d.keys = {{"time_constant", "s", "", "\"5 ms\"", "time constant tau of the build-up"}};
+  EffectForm f;
+  f.name = "motor_torque_lag";
+  f.description = "electrical torque build-up at switch-on, time constant tau";
+  f.order = 70;
+  // The electrical time constant L/R of a small single-phase motor is a few
+  // ms; 50 ms is the slowest plausible.
+  f.parameters = {{"time_constant", "s", 1e-6, 1e-6, 0.1, 1e-6, 0.05,
+                   "electrical time constant of a small motor, below 50 ms"}};
+  f.adapt = &AdaptBuildup;
+  f.assign = &AssignBuildup;
+  d.forms = {f};
+  return d;
+}
+
 }  // namespace
 SPRUNG_ELEMENT_FACTORY(motor_buildup, MakeMotorBuildup)
+SPRUNG_ELEMENT_DECLARATION(motor_buildup, DeclareBuildup)
 }  // namespace sprung

@@ -87,9 +87,83 @@ std::unique_ptr<ForceElement> MakeMotorPulsation(const CaseNode& node, int,
                                           ctx.simulation.t_off);
 }
 
+// Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
+std::string AdaptPulsation(const CaseFile& base, EffectForm&) {
+  return effect_form::Enabled(base, "motor_pulsation")
+             ? "motor_pulsation left out: already on in the case"
+             : "";
+}
+
+// Relative form: amplitude a (share of the curve torque) and phase.
+std::vector<CaseAssignment> AssignPulsation(const CaseFile&, std::span<const double> x,
+                                            bool display) {
+  const double a = std::hypot(x[0], x[1]), phase = std::atan2(x[1], x[0]);
+  if (display)
+    return {{"motor_pulsation.amplitude", effect_form::Quantity(a, "1", 4)},
+            {"motor_pulsation.phase", effect_form::QuotedQuantity(phase, "deg", 4)}};
+  return {{"motor_pulsation.amplitude", effect_form::Quantity(a, "1", 12)},
+          {"motor_pulsation.phase", effect_form::Quoted(effect_form::Quantity(phase, "1", 12) + " rad")}};
+}
+
+// Absolute form: torque_amplitude A (N m) while the motor is on, and phase.
+std::vector<CaseAssignment> AssignPulsationAbsolute(const CaseFile&, std::span<const double> x,
+                                                    bool display) {
+  const double a = std::hypot(x[0], x[1]), phase = std::atan2(x[1], x[0]);
+  if (display)
+    return {{"motor_pulsation.torque_amplitude", effect_form::QuotedQuantity(a, "N m", 4)},
+            {"motor_pulsation.phase", effect_form::QuotedQuantity(phase, "deg", 4)}};
+  return {{"motor_pulsation.amplitude", "0"},
+          {"motor_pulsation.torque_amplitude", effect_form::QuotedQuantity(a, "N m")},
+          {"motor_pulsation.phase", effect_form::Quoted(effect_form::Quantity(phase, "1", 12) + " rad")}};
+}
+
+EffectDeclaration DeclarePulsation() {
+  EffectDeclaration d;
+  d.section = "motor_pulsation";
+  d.models =
+      "effect: double-line-frequency pulsating torque of a single-phase motor, (a T_m + A) "
+      "cos(4 pi f_line t + phase)";
+  d.keys = {{"amplitude", "1", "0", "0.15", "relative amplitude a (share of the curve torque T_m)"},
+            {"torque_amplitude", "N m", "\"0 N m\"", "",
+             "absolute amplitude A while the motor is on"},
+            {"phase", "rad", "\"0 rad\"", "\"30 deg\"", "phase at t = 0"},
+            {"line_frequency", "Hz", "[motor] line_frequency", "", "line frequency f_line"}};
+  EffectForm f;
+  f.name = "motor_pulsation";
+  f.description =
+      "single-phase motor torque pulsation a T_m cos(4 pi f_line t + phase); fitted as a cos, a "
+      "sin";
+  f.group = "motor_pulsation";
+  f.order = 60;
+  // The pulsating torque of a single-phase motor with a run capacitor is a
+  // fraction of its mean torque: at most 0.4 T_m.
+  f.parameters = {{"a_cos", "1", 0, -0.5, 0.5, -0.4, 0.4, "capacitor-run motors, |a| <= 0.4"},
+                  {"a_sin", "1", 0, -0.5, 0.5, -0.4, 0.4, "capacitor-run motors, |a| <= 0.4"}};
+  f.polar = true;
+  f.pair = {"amplitude", "1", 0.4, "amplitude above 0.4 of the curve torque"};
+  f.adapt = &AdaptPulsation;
+  f.assign = &AssignPulsation;
+  // The same pulsation with a constant amplitude A in N m while the motor is
+  // on: the better-supported form wins. A household motor's curve torque is
+  // 0.3-1 N m near its operating speed.
+  EffectForm a = f;
+  a.name = "motor_pulsation_absolute";
+  a.description =
+      "motor torque pulsation of constant amplitude A (N m) while the motor is on, A cos(4 pi "
+      "f_line t + phase); fitted as A cos, A sin";
+  a.order = 61;
+  a.parameters = {{"A_cos", "N m", 0, -0.5, 0.5, -0.3, 0.3, "household curve torque 0.3-1 N m"},
+                  {"A_sin", "N m", 0, -0.5, 0.5, -0.3, 0.3, "household curve torque 0.3-1 N m"}};
+  a.pair = {"torque_amplitude", "N m", 0.3, "amplitude above 0.3 N m"};
+  a.assign = &AssignPulsationAbsolute;
+  d.forms = {f, a};
+  return d;
+}
+
 }  // namespace
 
 double MotorCurveTorqueForEffects(const ElementContext& ctx) { return MotorCurveTorque(ctx); }
 
 SPRUNG_ELEMENT_FACTORY(motor_pulsation, MakeMotorPulsation)
+SPRUNG_ELEMENT_DECLARATION(motor_pulsation, DeclarePulsation)
 }  // namespace sprung

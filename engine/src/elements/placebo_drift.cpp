@@ -48,6 +48,33 @@ std::unique_ptr<ForceElement> MakePlaceboDrift(const CaseNode& node, int,
   return std::make_unique<PlaceboDrift>(a, n);
 }
 
+// Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
+std::vector<CaseAssignment> AssignPlaceboDrift(const CaseFile&, std::span<const double> x, bool) {
+  return {{"placebo_drift.amplitude", effect_form::QuotedQuantity(x[0], "N/s")},
+          {"placebo_drift.direction", "[0, 0, 1]"}};
+}
+
+EffectDeclaration DeclarePlaceboDrift() {
+  EffectDeclaration d;
+  d.section = "placebo_drift";
+  d.models =
+      "placebo (non-physical, for diagnose): force a t on the block CG growing linearly in time "
+      "along a fixed direction";
+  d.keys = {{"amplitude", "N/s", "", "\"1 N/s\"", "growth rate a of the force"},
+            {"direction", "1", "[0, 1, 0]", "[0, 0, 1]", "direction in S (normalised)"}};
+  EffectForm f;
+  f.name = "placebo_drift";
+  f.description = "PLACEBO: force on the block growing linearly in time along z";
+  f.placebo = true;
+  f.order = 202;
+  f.parameters = {{"amplitude", "N/s", 0, -20, 20, -20, 20, "a control: any amplitude"}};
+  f.assign = &AssignPlaceboDrift;
+  f.snippet = &effect_form::PlaceboSnippet;
+  d.forms = {f};
+  return d;
+}
+
 }  // namespace
 SPRUNG_ELEMENT_FACTORY(placebo_drift, MakePlaceboDrift)
+SPRUNG_ELEMENT_DECLARATION(placebo_drift, DeclarePlaceboDrift)
 }  // namespace sprung

@@ -81,6 +81,43 @@ std::unique_ptr<ForceElement> MakePlaceboForce(const CaseNode& node, int,
   return std::make_unique<PlaceboForce>(a, n, seed);
 }
 
+// Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
+// The two placebo forms differ in direction and seed only.
+template <int kAxis>
+std::vector<CaseAssignment> AssignPlaceboForce(const CaseFile&, std::span<const double> x, bool) {
+  return {{"placebo_force.amplitude", effect_form::QuotedQuantity(x[0], "N")},
+          {"placebo_force.direction", kAxis == 1 ? "[0, 1, 0]" : "[1, 0, 0]"},
+          {"placebo_force.seed", kAxis == 1 ? "1" : "7"}};
+}
+
+EffectDeclaration DeclarePlaceboForce() {
+  EffectDeclaration d;
+  d.section = "placebo_force";
+  d.models =
+      "placebo (non-physical, for diagnose): seeded band-limited random force a s(t) on the "
+      "block CG along a fixed direction";
+  d.keys = {{"amplitude", "N", "", "\"1 N\"", "amplitude a of the force"},
+            {"direction", "1", "[0, 1, 0]", "[0, 1, 0]", "direction in S (normalised)"},
+            {"seed", "1", "1", "", "seed of the random signal s(t)"}};
+  EffectForm f;
+  f.section = "placebo_force";
+  f.placebo = true;
+  f.parameters = {{"amplitude", "N", 0, -20, 20, -20, 20, "a control: any amplitude"}};
+  f.snippet = &effect_form::PlaceboSnippet;
+  f.name = "placebo_force_y";
+  f.description = "PLACEBO: seeded band-limited random force on the block along [0, 1, 0]";
+  f.order = 200;
+  f.assign = &AssignPlaceboForce<1>;
+  EffectForm x = f;
+  x.name = "placebo_force_x";
+  x.description = "PLACEBO: seeded band-limited random force on the block along [1, 0, 0]";
+  x.order = 201;
+  x.assign = &AssignPlaceboForce<0>;
+  d.forms = {f, x};
+  return d;
+}
+
 }  // namespace
 SPRUNG_ELEMENT_FACTORY(placebo_force, MakePlaceboForce)
+SPRUNG_ELEMENT_DECLARATION(placebo_force, DeclarePlaceboForce)
 }  // namespace sprung

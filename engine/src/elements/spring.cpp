@@ -160,8 +160,96 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
   return std::make_unique<Spring>(name, std::move(p));
 }
 
+// Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
+// Fit forms of the shared [spring_law] (the laws every [[spring]] without its
+// own takes): the lateral stiffness of a linear law, and progressive springs
+// as an exponential axial law k(x) = k0 (kB/k0)^|x/xB| (force_law.cpp).
+std::string AdaptLateral(const CaseFile& base, EffectForm& form) {
+  if (!base.Exists("spring_law.lateral.type")) return "";
+  if (base.Get("spring_law.lateral.type") != "linear")
+    return "spring_lateral_stiffness left out: the lateral law is not linear";
+  if (base.Exists("spring_law.lateral.k"))
+    effect_form::StartFromCase(form.parameters[0],
+                               effect_form::Values(base, "spring_law.lateral.k", "N/m")[0]);
+  form.refit = true;
+  return "";
+}
+
+std::vector<CaseAssignment> AssignLateral(const CaseFile& base, std::span<const double> x,
+                                          bool display) {
+  if (!display && base.Exists("spring_law.lateral"))
+    return {{"spring_law.lateral.k", effect_form::QuotedQuantity(x[0], "N/m")}};
+  return {{"spring_law.lateral", "{ type = \"linear\", k = " +
+                                     effect_form::QuotedQuantity(x[0], "N/m", display ? 4 : 10) +
+                                     " }"}};
+}
+
+std::string AdaptStiffening(const CaseFile& base, EffectForm&) {
+  if (base.Exists("spring_law.axial.type") && base.Get("spring_law.axial.type") == "linear" &&
+      base.Exists("spring_law.axial.k"))
+    return "";
+  return "spring_stiffening left out: the axial spring law is not a linear [spring_law] axial law";
+}
+
+// Ratio 1 is the linear law: the case is left as it is.
+std::vector<CaseAssignment> AssignStiffening(const CaseFile& base, std::span<const double> x,
+                                             bool display) {
+  if (!display && !(x[0] > 1.0 + 1e-12)) return {};
+  const double k0 = effect_form::Values(base, "spring_law.axial.k", "N/m")[0];
+  return {{"spring_law.axial", "{ type = \"exponential\", k0 = " +
+                                   effect_form::QuotedQuantity(k0, "N/m") +
+                                   ", kB = " + effect_form::QuotedQuantity(k0 * x[0], "N/m") +
+                                   ", xB = \"5 mm\" }"}};
+}
+
+EffectDeclaration DeclareSpring() {
+  EffectDeclaration d;
+  d.section = "spring";
+  d.array = true;
+  d.models =
+      "helical suspension spring [[spring]]: axial and lateral laws (linear, exponential, table), "
+      "damping, stress";
+  d.keys = {
+      {"point", "m", "", "\"[60, 55, -85] mm\"", "block end of the spring (B)"},
+      {"axis", "1", "[0, 0, 1]", "[0, 0, 1]", "spring axis (B, normalised)"},
+      {"name", "", "\"spring<i>\"", "", "instance name"},
+      {"installed_compression", "m", "\"0 m\"", "", "compression at the reference pose"},
+      {"axial", "", "[spring_law] axial", "{ type = \"linear\", k = \"5000 N/m\" }",
+       "axial force law: linear k, exponential k0 kB xB, or table file"},
+      {"lateral", "", "[spring_law] lateral", "{ type = \"linear\", k = \"3500 N/m\" }",
+       "lateral (shear) law, same forms"},
+      {"axial_damping", "N s/m", "[spring_law] or 0", "", "axial damping"},
+      {"lateral_damping", "N s/m", "[spring_law] or 0", "", "lateral damping"},
+      {"wire_diameter", "m", "[spring_law] or none", "", "wire diameter (for the stress)"},
+      {"coil_diameter", "m", "[spring_law] or none", "", "mean coil diameter (for the stress)"}};
+  EffectForm lateral;
+  lateral.name = "spring_lateral_stiffness";
+  lateral.section = "spring_law";
+  lateral.description =
+      "lateral (shear) stiffness of the helical springs, linear law in [spring_law]";
+  lateral.order = 20;
+  // Household suspension springs: lateral k a few kN/m (below 15 kN/m).
+  lateral.parameters = {{"k", "N/m", 0, 0, 2e4, 0, 1.5e4,
+                         "household springs below 15 kN/m, or 2x the case's value"}};
+  lateral.adapt = &AdaptLateral;
+  lateral.assign = &AssignLateral;
+  EffectForm stiff;
+  stiff.name = "spring_stiffening";
+  stiff.section = "spring_law";
+  stiff.description =
+      "progressive springs: exponential axial law, stiffness ratio kB/k0 at xB = 5 mm";
+  stiff.order = 30;
+  stiff.parameters = {{"kB_over_k0", "1", 1.0, 1.0, 10.0, 1.0, 5.0,
+                       "progressive coil springs stiffen at most 5x over 5 mm"}};
+  stiff.adapt = &AdaptStiffening;
+  stiff.assign = &AssignStiffening;
+  d.forms = {lateral, stiff};
+  return d;
+}
+
 }  // namespace
 
 SPRUNG_ELEMENT_FACTORY(spring, MakeSpring)
+SPRUNG_ELEMENT_DECLARATION(spring, DeclareSpring)
 
 }  // namespace sprung

@@ -4,6 +4,7 @@
 //   planar: bumper facing the shell along normal n (S): consumed = n.d; force -n.
 // Penetration x = consumed - g; force k_h x^1.5 (1 + 1.5 alpha_h dx/dt) for
 // x > 0 (Hunt-Crossley), clamped at 0 (a contact can only push).
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -130,6 +131,88 @@ std::unique_ptr<ForceElement> MakeStopper(const CaseNode& node, int index,
   return std::make_unique<Stopper>(name, p);
 }
 
+// Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
+// Fit form: radial stoppers (pins in the spring coils) of a fitted clearance,
+// at the [[spring]] points when the case has none, else the case's stoppers.
+std::vector<std::vector<double>> SpringPoints(const CaseFile& base) {
+  std::vector<std::vector<double>> points;
+  for (int i = 0; i < 16 && base.Exists("spring[" + std::to_string(i) + "].point"); ++i)
+    points.push_back(effect_form::Values(base, "spring[" + std::to_string(i) + "].point", "m"));
+  return points;
+}
+
+std::string AdaptStoppers(const CaseFile& base, EffectForm& form) {
+  const bool exists = base.Exists("stopper[*].clearance");
+  form.refit = exists;
+  const double c0 =
+      exists ? effect_form::Values(base, "stopper[0].clearance", "m")[0] : 2.5e-3;
+  EffectParameter& p = form.parameters[0];
+  p.start = std::clamp(c0, p.lower, p.upper);
+  if (!exists && SpringPoints(base).empty())
+    return "stoppers left out: no [[spring]] points to place them at";
+  return "";
+}
+
+std::string StopperTable(const std::vector<double>& point, double clearance, int digits,
+                         bool inline_table) {
+  const std::string kv[] = {"type = \"radial\"",
+                            "point = \"" + effect_form::VectorText(point, "mm") + "\"",
+                            "axis = [0, 0, 1]",
+                            "clearance = " + effect_form::QuotedQuantity(clearance, "mm", digits),
+                            "stiffness = \"2e7 N/m^1.5\""};
+  std::string s;
+  for (const auto& x : kv) s += inline_table ? (s.empty() ? "{ " : ", ") + x : x + "\n";
+  return inline_table ? s + " }" : "[[stopper]]\n" + s;
+}
+
+std::vector<CaseAssignment> AssignStoppers(const CaseFile& base, std::span<const double> x,
+                                           bool display) {
+  if (base.Exists("stopper[*].clearance"))
+    return {{"stopper[*].clearance", effect_form::QuotedQuantity(x[0], "mm", display ? 4 : 10),
+             /*create=*/false}};
+  std::string table = "[";
+  for (const auto& p : SpringPoints(base))
+    table += (table.size() > 1 ? ", " : "") + StopperTable(p, x[0], 10, true);
+  return {{"stopper", table + "]"}};
+}
+
+std::string StopperSnippet(const CaseFile& base, std::span<const double> x) {
+  if (base.Exists("stopper[*].clearance"))
+    return "[[stopper]] (every one)\nclearance = " + effect_form::QuotedQuantity(x[0], "mm", 4) +
+           "\n";
+  std::string s;
+  for (const auto& p : SpringPoints(base)) s += StopperTable(p, x[0], 4, false);
+  return s;
+}
+
+EffectDeclaration DeclareStopper() {
+  EffectDeclaration d;
+  d.section = "stopper";
+  d.array = true;
+  d.models = "stopper [[stopper]]: radial or planar clearance, Hunt-Crossley contact";
+  d.keys = {{"type", "", "", "\"radial\"", "radial (pin in a coil) or planar"},
+            {"point", "m", "", "\"[60, 55, -85] mm\"", "stopper point on the block (B)"},
+            {"axis", "1", "[0, 0, 1]", "[0, 0, 1]", "pin axis of a radial stopper (B)"},
+            {"normal", "1", "[0, 0, 1]", "", "contact normal of a planar stopper (B)"},
+            {"clearance", "m", "", "\"2.5 mm\"", "gap before contact"},
+            {"stiffness", "N/m^1.5", "", "\"2e7 N/m^1.5\"", "Hunt-Crossley contact stiffness"},
+            {"hunt_crossley_alpha", "s/m", "\"0 s/m\"", "", "Hunt-Crossley damping factor"},
+            {"name", "", "\"stopper<i>\"", "", "instance name"}};
+  EffectForm f;
+  f.name = "stoppers";
+  f.description =
+      "radial stoppers (pins in the spring coils), Hunt-Crossley 2e7 N/m^1.5; clearance fitted";
+  f.order = 40;
+  f.parameters = {{"clearance", "mm", 2.5e-3, 2e-4, 5e-3, 3e-4, 5e-3,
+                   "pins in household spring coils: 0.3-5 mm"}};
+  f.adapt = &AdaptStoppers;
+  f.assign = &AssignStoppers;
+  f.snippet = &StopperSnippet;
+  d.forms = {f};
+  return d;
+}
+
 }  // namespace
 SPRUNG_ELEMENT_FACTORY(stopper, MakeStopper)
+SPRUNG_ELEMENT_DECLARATION(stopper, DeclareStopper)
 }  // namespace sprung

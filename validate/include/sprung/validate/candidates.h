@@ -1,8 +1,14 @@
 // The library of candidate effects for `sprung diagnose`: each one is a case
 // section (or a key of an existing section) with one to three parameters,
 // bounds, a plausible range and the value that means "off", and it knows how
-// to write itself into a case document (CaseFile::Set). Placebos are
-// deliberately non-physical controls ([placebo_force], [placebo_drift]).
+// to write itself into a case document. Placebos are deliberately
+// non-physical controls ([placebo_force], [placebo_drift]).
+//
+// The library is not written here: every effect declares its fit forms next
+// to its physics (sprung/effect_form.h: the engine's elements and case
+// sections, and the [sensor] of this module), and BuiltinCandidates turns
+// the declarations into candidates for one case. A new effect with a
+// declaration is a candidate at once (docs/adding-an-effect.md).
 //
 // All parameter values are SI. Key names: docs/case-file.md.
 #pragma once
@@ -13,6 +19,7 @@
 #include <vector>
 
 #include "sprung/case_file.h"
+#include "sprung/effect_form.h"
 
 namespace sprung::validate {
 
@@ -23,6 +30,7 @@ struct CandidateParameter {
   double start = 0;             ///< fit start value, SI ("off" where that is inside the bounds)
   double lower = 0, upper = 1;  ///< fit bounds, SI
   double plausible_low = 0, plausible_high = 1;  ///< physically plausible range, SI
+  std::string range_source;  ///< where the plausible range comes from (one phrase)
 };
 
 struct Candidate {
@@ -49,7 +57,12 @@ struct Candidate {
   std::function<std::string(const std::vector<double>& x)> joint_plausibility;
 };
 
-/// The built-in library for a case: discharge tube stiffness (translational
+/// Every declaration the library draws on, in order: the registered engine
+/// elements (registry order), the case loader's effect sections, [sensor].
+std::vector<const EffectDeclaration*> EffectDeclarations();
+
+/// The built-in library for a case, one candidate per declared fit form that
+/// the case admits, ordered by EffectForm::order. Today: discharge tube stiffness (translational
 /// and rotational), spring lateral stiffness, spring stiffening (exponential
 /// axial law), stoppers, bearing friction (viscous + Coulomb), motor
 /// double-line-frequency pulsation relative to the curve torque and absolute
@@ -72,5 +85,15 @@ std::string CheckPlausibility(const Candidate& candidate, const std::vector<doub
 
 /// Formats an SI value in `unit` with its unit ("12.5 N s/m").
 std::string FormatInUnit(double value_si, const std::string& unit, int digits = 4);
+
+/// The TOML lines that switch a declared effect on: its section header and
+/// every key with an example value.
+std::string EffectSnippet(const EffectDeclaration& declaration);
+
+/// The listing of `sprung effects`: per declaration what it models, its keys
+/// (unit, default, meaning), its diagnose candidates and the TOML lines to
+/// switch it on; with `base` (may be null) also the candidate library for
+/// that case (start, fit bounds, physical range and its source, TOML lines).
+std::string FormatEffectListing(const CaseFile* base);
 
 }  // namespace sprung::validate
