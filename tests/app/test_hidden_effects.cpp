@@ -226,6 +226,22 @@ TEST(HiddenEffect, BearingFriction) {
              {2e-6, 1e-3}});
 }
 
+// The worked example of docs/adding-an-effect.md: [friction_ripple] is one
+// engine file and one registration line, and diagnose finds it from its
+// declaration. The ripple follows the crank angle (its frequency rises with
+// the speed through the start), unlike the motor's pulsation at twice the line
+// frequency, which is offered beside it with the mean bearing friction.
+TEST(HiddenEffect, FrictionRipple) {
+  const double t2 = 0.02, ph = 45.0 * M_PI / 180;
+  RunHidden({"friction_ripple",
+             [](std::string& s) {
+               s += "\n[friction_ripple]\ntorque_amplitude = \"0.02 N m\"\nphase = \"45 deg\"\n";
+             },
+             {t2 * std::cos(ph), t2 * std::sin(ph)},
+             "motor_pulsation,bearing_friction,placebo_force_y,placebo_drift",
+             8});
+}
+
 TEST(HiddenEffect, SensorPositionError) {
   RunHidden({"sensor_position",
              [](std::string& s) {

@@ -101,6 +101,32 @@ TEST(Elements, BearingFriction) {
   }
 }
 
+// [friction_ripple] (docs/adding-an-effect.md): the second-order Coulomb
+// ripple -T_2 cos(2 theta + phase) tanh(Omega / omega_eps) on the crank, with
+// period pi in the crank angle and the sign of the crank speed.
+TEST(Elements, FrictionRippleSecondOrder) {
+  Probe p = MakeProbe("[friction_ripple]\ntorque_amplitude = \"0.02 N m\"\nphase = \"30 deg\"\n"
+                      "omega_eps = \"2 rad/s\"\n");
+  const double phase = kPi / 6;
+  for (double theta : {0.0, 0.4, 2.0, -1.3}) {
+    for (double w : {-300.0, 0.5, 250.0}) {
+      p.y[state::kTheta] = theta;
+      p.y[state::kOmegaCrank] = w;
+      const double q = p.Q()(6);
+      EXPECT_NEAR(q, -0.02 * std::cos(2 * theta + phase) * std::tanh(w / 2), 1e-15);
+      p.y[state::kTheta] = theta + kPi;  // second order: period pi
+      EXPECT_NEAR(p.Q()(6), q, 1e-15);
+    }
+  }
+  // At theta = -phase / 2 the ripple is the full amplitude, opposing the motion.
+  p.y[state::kTheta] = -phase / 2;
+  p.y[state::kOmegaCrank] = 300.0;
+  EXPECT_NEAR(p.Q()(6), -0.02 * std::tanh(150.0), 1e-15);
+  // No other generalised force: the block coordinates see only the reaction
+  // implied by the internal torque.
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(p.Q()(i), 0.0);
+}
+
 TEST(Elements, MapPressureForwardBackwardAndRamp) {
   Probe p = MakeProbe("[gas]\nmode = \"map\"\np_case = \"0.63 bar\"\nmap = \"" + MapPath() +
                       "\"\nn_ramp = 5\n");

@@ -2,7 +2,9 @@
 // listing of `sprung effects` generated from them (issue 17, issue 18): every
 // registered element has a declaration and appears in the listing, every
 // TOML snippet the listing prints loads as a case (its keys are real keys of
-// the section), and every declared fit form is a candidate of the library.
+// the section), every declared fit form is a candidate of the library, and
+// the worked-example effect [friction_ripple] is a candidate whose snippet
+// switches it on.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -51,7 +53,7 @@ std::string WithoutSection(const std::string& text, const std::string& name) {
 TEST(EffectDeclarations, EveryRegisteredElementIsDeclaredAndListed) {
   const std::string listing = FormatEffectListing(nullptr);
   const auto& entries = ElementRegistry::Builtin().entries();
-  ASSERT_GE(entries.size(), 12u);
+  ASSERT_GE(entries.size(), 13u);
   const auto engine = EngineEffectDeclarations();
   for (const auto& e : entries) {
     const auto it = std::find_if(engine.begin(), engine.end(),
@@ -69,7 +71,8 @@ TEST(EffectDeclarations, EveryRegisteredElementIsDeclaredAndListed) {
   EXPECT_NE(listing.find("\n[sensor]: "), std::string::npos);
   EXPECT_NE(listing.find("\n[crank_unbalance]: "), std::string::npos);
   // The lines to switch an effect on, from its keys' examples.
-  EXPECT_NE(listing.find("    [oil_damping]\n    point = \"[8, 0, -45] mm\"\n    c = \"15 N s/m\"\n"),
+  EXPECT_NE(listing.find("    [friction_ripple]\n    torque_amplitude = \"0.02 N m\"\n    phase = "
+                         "\"45 deg\"\n"),
             std::string::npos)
       << listing;
 }
@@ -117,8 +120,33 @@ TEST(EffectDeclarations, EveryFormIsACandidateOfTheLibrary) {
            lib.begin();
   };
   EXPECT_LT(at("tube_stiffness"), at("bearing_friction"));
-  EXPECT_LT(at("bearing_friction"), at("motor_pulsation"));
+  EXPECT_LT(at("bearing_friction"), at("friction_ripple"));
+  EXPECT_LT(at("friction_ripple"), at("motor_pulsation"));
   EXPECT_LT(at("sensor_orientation"), at("placebo_force_y"));
+}
+
+TEST(EffectDeclarations, FrictionRippleCandidateSwitchesTheEffectOn) {
+  const CaseFile base = CaseFile::Load(std::filesystem::path(SPRUNG_SOURCE_DIR) /
+                                       "tests/data/validate/hidden/case.toml");
+  const auto lib = SelectCandidates(BuiltinCandidates(base, nullptr), {"friction_ripple"});
+  ASSERT_EQ(lib.size(), 1u);
+  const Candidate& c = lib[0];
+  ASSERT_EQ(c.parameters.size(), 2u);
+  // (T_2 cos, T_2 sin) = 0.02 N m at 45 degrees.
+  const double t = 0.02 / std::sqrt(2.0);
+  CaseFile f = base;
+  c.apply(f, {t, t});
+  const auto model = BuildModel(f);
+  const ForceElement* e = model->FindElementByType("friction_ripple");
+  ASSERT_NE(e, nullptr);
+  EXPECT_NE(e->Describe().find("T_2 = 0.02 N m"), std::string::npos) << e->Describe();
+  EXPECT_NE(e->Describe().find("phase 45 deg"), std::string::npos) << e->Describe();
+  EXPECT_EQ(c.snippet({t, t}),
+            "[friction_ripple]\ntorque_amplitude = \"0.02 N m\"\nphase = \"45 deg\"\n");
+  ASSERT_TRUE(c.derived);
+  EXPECT_EQ(c.derived({t, t})[0].second, "0.02 N m");
+  EXPECT_EQ(CheckPlausibility(c, {t, t}), "");
+  EXPECT_NE(CheckPlausibility(c, {0.035, 0.035}), "");  // |T_2| = 0.049 N m > 0.04 N m
 }
 
 }  // namespace

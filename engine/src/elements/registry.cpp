@@ -15,6 +15,7 @@ namespace sprung {
   X(stopper, "stopper") \
   X(motor, "motor") \
   X(friction, "friction") \
+  X(friction_ripple, "friction_ripple") \
   X(gas, "gas") \
   X(motor_pulsation, "motor_pulsation") \
   X(motor_buildup, "motor_buildup") \
