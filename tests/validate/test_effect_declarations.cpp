@@ -62,14 +62,13 @@ TEST(EffectDeclarations, EveryRegisteredElementIsDeclaredAndListed) {
     const EffectDeclaration& d = **it;
     EXPECT_EQ(e.description, d.models);
     EXPECT_FALSE(d.keys.empty()) << e.section;
-    const std::string header = (d.array ? "[[" + e.section + "]]" : "[" + e.section + "]") + ": ";
-    EXPECT_NE(listing.find("\n" + header + d.models), std::string::npos) << e.section;
+    EXPECT_NE(listing.find("\n" + e.section + ": " + d.models), std::string::npos) << e.section;
     for (const auto& k : d.keys)
       EXPECT_NE(listing.find("  " + k.name + " ("), std::string::npos) << e.section << "." << k.name;
   }
   // The measurement-side and case-loader effects too.
-  EXPECT_NE(listing.find("\n[sensor]: "), std::string::npos);
-  EXPECT_NE(listing.find("\n[crank_unbalance]: "), std::string::npos);
+  EXPECT_NE(listing.find("\nsensor: "), std::string::npos);
+  EXPECT_NE(listing.find("\ncrank_unbalance: "), std::string::npos);
   // The lines to switch an effect on, from its keys' examples.
   EXPECT_NE(listing.find("    [friction_ripple]\n    torque_amplitude = \"0.02 N m\"\n    phase = "
                          "\"45 deg\"\n"),

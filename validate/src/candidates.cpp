@@ -175,10 +175,9 @@ std::string EffectSnippet(const EffectDeclaration& d) {
 
 std::string FormatEffectListing(const CaseFile* base) {
   std::ostringstream os;
-  os << "Effects a case can switch on (section, what it models, keys: unit, default):\n";
+  os << "Effects a case can switch on (section: what it models; keys: unit, default):\n";
   for (const EffectDeclaration* d : EffectDeclarations()) {
-    os << "\n" << (d->array ? "[[" + d->section + "]]" : "[" + d->section + "]") << ": "
-       << d->models << "\n";
+    os << "\n" << d->section << ": " << d->models << "\n";
     for (const auto& k : d->keys)
       os << "  " << k.name << " (" << (k.unit.empty() ? "text" : k.unit) << ", "
          << (k.default_value.empty() ? "required" : "default " + k.default_value)
@@ -186,7 +185,7 @@ std::string FormatEffectListing(const CaseFile* base) {
     std::vector<std::string> forms;
     for (const auto& f : d->forms) forms.push_back(f.name);
     if (!forms.empty()) {
-      os << "  diagnose candidates:";
+      os << "  fit forms for diagnose:";
       for (const auto& f : forms) os << " " << f;
       os << "\n";
     }
