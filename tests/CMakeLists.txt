@@ -32,8 +32,12 @@ function(sprung_add_test)
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main sprung_warnings)
   # The shared precompiled header needs Eigen's include path: test targets
-  # that link a sprung library (all but the CLI-driving ones) reuse it.
-  if(SPRUNG_TEST_PCH AND T_LIBS MATCHES "sprung_")
+  # that link a sprung library and have several files reuse it (43 of the 54
+  # test files). Not the one-file targets: they gain the least, and through
+  # the PCH GCC 12 no longer silences its false -Warray-bounds inside
+  # std::string's operator+ (test_optimize.cpp), which -Werror would stop.
+  list(LENGTH T_SOURCES _n_sources)
+  if(SPRUNG_TEST_PCH AND _n_sources GREATER 1 AND T_LIBS MATCHES "sprung_")
     target_precompile_headers(${T_NAME} REUSE_FROM sprung_test_pch)
     if(SPRUNG_TEST_PCH_LAUNCHER)
       set_target_properties(${T_NAME} PROPERTIES CXX_COMPILER_LAUNCHER "${SPRUNG_TEST_PCH_LAUNCHER}")
