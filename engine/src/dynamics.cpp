@@ -13,8 +13,19 @@
 //      h = sum m_k J_k^T c_k + J_wk^T (omega x I_k omega_k).
 #include "sprung/dynamics.h"
 
+// GCC's SLP vectoriser packs this file's 3-vector arithmetic into SSE2 pairs
+// with more shuffles and stores than the arithmetic it saves (the baseline
+// x86-64 target has no FMA or AVX): ComputeMoments compiles to 593
+// instructions with it and 410 without, Rhs to 744 and 640 (objdump of this
+// file at -O3; callgrind per right-hand side in bench/README.md). Off for the
+// functions of this file only.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("no-tree-slp-vectorize")
+#endif
+
 #include <cmath>
 
+#include "elements/linear_forces.h"
 #include "sprung/errors.h"
 #include "sprung/state.h"
 
@@ -63,8 +74,116 @@ DynamicsWorkspace::DynamicsWorkspace(const Model& model) : model_(model) {
   inertia_const_.noalias() -= parts.block.mass * pb * pb.transpose();
   inertia_const_.diagonal().array() += parts.block.mass * pb.squaredNorm();
   const auto& elements = model.elements();
-  for (std::size_t i = 0; i < elements.size(); ++i)
+  std::vector<detail::LinearSpring> springs;
+  for (std::size_t i = 0; i < elements.size(); ++i) {
+    if (elements[i]->NumStates() == 0 && detail::LinearSpringOf(*elements[i], springs)) continue;
     slots_.push_back({elements[i].get(), model.StateOffset(i), elements[i]->NumStates()});
+  }
+  // Group by axis (in model order within a group).
+  std::vector<bool> done(springs.size(), false);
+  for (std::size_t i = 0; i < springs.size(); ++i) {
+    if (done[i]) continue;
+    SpringGroup g{};
+    const Eigen::Vector3d n = springs[i].n;
+    for (int a = 0; a < 3; ++a) g.n[a] = n(a);
+    g.first = spring_rows_.size();
+    Eigen::Matrix3d P = Eigen::Matrix3d::Zero(), Jc = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d bk = Eigen::Vector3d::Zero(), bc = Eigen::Vector3d::Zero();
+    for (std::size_t j = i; j < springs.size(); ++j) {
+      const detail::LinearSpring& sp = springs[j];
+      if (done[j] || sp.n != n) continue;
+      done[j] = true;
+      const Eigen::Vector3d& b = sp.b;
+      const double dk = sp.k_axial - sp.k_lateral;
+      spring_rows_.push_back(
+          {{b.x(), b.y(), b.z()}, sp.k_axial * sp.c0 + dk * n.dot(b), dk, sp.c_axial - sp.c_lateral});
+      g.KL += sp.k_lateral;
+      g.CL += sp.c_lateral;
+      bk += sp.k_lateral * b;
+      bc += sp.c_lateral * b;
+      P += sp.k_lateral * b * b.transpose();
+      Jc += sp.c_lateral * (b.squaredNorm() * Eigen::Matrix3d::Identity() - b * b.transpose());
+    }
+    g.last = spring_rows_.size();
+    for (int a = 0; a < 3; ++a) {
+      g.bk[a] = bk(a);
+      g.bc[a] = bc(a);
+      for (int c = 0; c < 3; ++c) {
+        g.P[3 * a + c] = P(a, c);
+        g.Jc[3 * a + c] = Jc(a, c);
+      }
+    }
+    spring_groups_.push_back(g);
+  }
+}
+
+// The linear springs of one axis n together (elements/linear_forces.h). With
+// m = A^T n, u = m x omega, per spring n.d = n.r + m.b - n.b and
+// n.dd = n.v + u.b give its axial factor
+//   a = k_a c0 - dk n.d - dc n.dd  (F = a n - k_l d - c_l dd),
+// and the sums are exact in closed form:
+//   F   = (sum a) n - KL r - CL v + bk - A (bk + omega x bc)              (S)
+//   M_B = (sum a b) x m - bk x A^T r + vee(P A) - bc x A^T v - Jc omega  (B)
+// with vee(X) = (X_12 - X_21, X_20 - X_02, X_01 - X_10), from
+// sum k_l b x A^T b = vee(P A) and sum c_l b x (omega x b) = Jc omega.
+// Per spring this leaves two dot products and a scale; through the elements
+// (Eigen 3-vectors, one virtual call and two rotations per spring) the four
+// household springs cost about 610 instructions per right-hand side, a flat
+// per-spring loop of F = f0 + K d + C dd about 670 (callgrind, bench/README.md).
+void DynamicsWorkspace::AddLinearForces(const Kinematics& k, ForceAccumulator& f) const {
+  if (spring_groups_.empty()) return;
+  const Eigen::Matrix3d& A = k.A;
+  const double wx = k.omega.x(), wy = k.omega.y(), wz = k.omega.z();
+  const double rx = k.r.x(), ry = k.r.y(), rz = k.r.z();
+  const double vx = k.v.x(), vy = k.v.y(), vz = k.v.z();
+  // A^T r, A^T v (B axes)
+  const double rbx = A(0, 0) * rx + A(1, 0) * ry + A(2, 0) * rz;
+  const double rby = A(0, 1) * rx + A(1, 1) * ry + A(2, 1) * rz;
+  const double rbz = A(0, 2) * rx + A(1, 2) * ry + A(2, 2) * rz;
+  const double vbx = A(0, 0) * vx + A(1, 0) * vy + A(2, 0) * vz;
+  const double vby = A(0, 1) * vx + A(1, 1) * vy + A(2, 1) * vz;
+  const double vbz = A(0, 2) * vx + A(1, 2) * vy + A(2, 2) * vz;
+  double fx = 0, fy = 0, fz = 0, mx = 0, my = 0, mz = 0;
+  for (const SpringGroup& g : spring_groups_) {
+    const double nx = g.n[0], ny = g.n[1], nz = g.n[2];
+    const double mnx = A(0, 0) * nx + A(1, 0) * ny + A(2, 0) * nz;  // m = A^T n
+    const double mny = A(0, 1) * nx + A(1, 1) * ny + A(2, 1) * nz;
+    const double mnz = A(0, 2) * nx + A(1, 2) * ny + A(2, 2) * nz;
+    const double ux = mny * wz - mnz * wy, uy = mnz * wx - mnx * wz, uz = mnx * wy - mny * wx;
+    const double nr = nx * rx + ny * ry + nz * rz, nv = nx * vx + ny * vy + nz * vz;
+    double sa = 0, sbx = 0, sby = 0, sbz = 0;  // sum a, sum a b
+    for (std::size_t i = g.first; i < g.last; ++i) {
+      const LinearSpringRow& s = spring_rows_[i];
+      const double md = mnx * s.b[0] + mny * s.b[1] + mnz * s.b[2];
+      const double ud = ux * s.b[0] + uy * s.b[1] + uz * s.b[2];
+      const double a = s.alpha - s.dk * (nr + md) - s.dc * (nv + ud);
+      sa += a;
+      sbx += a * s.b[0];
+      sby += a * s.b[1];
+      sbz += a * s.b[2];
+    }
+    // q = bk + omega x bc, rotated: A q
+    const double qx = g.bk[0] + wy * g.bc[2] - wz * g.bc[1];
+    const double qy = g.bk[1] + wz * g.bc[0] - wx * g.bc[2];
+    const double qz = g.bk[2] + wx * g.bc[1] - wy * g.bc[0];
+    fx += sa * nx - g.KL * rx - g.CL * vx + g.bk[0] - (A(0, 0) * qx + A(0, 1) * qy + A(0, 2) * qz);
+    fy += sa * ny - g.KL * ry - g.CL * vy + g.bk[1] - (A(1, 0) * qx + A(1, 1) * qy + A(1, 2) * qz);
+    fz += sa * nz - g.KL * rz - g.CL * vz + g.bk[2] - (A(2, 0) * qx + A(2, 1) * qy + A(2, 2) * qz);
+    // (P A)_bc = sum_d P_bd A_dc, the six off-diagonal entries
+    const double* P = g.P;
+    const auto pa = [&](int b, int c) {
+      return P[3 * b] * A(0, c) + P[3 * b + 1] * A(1, c) + P[3 * b + 2] * A(2, c);
+    };
+    const double* J = g.Jc;
+    mx += sby * mnz - sbz * mny - (g.bk[1] * rbz - g.bk[2] * rby) + (pa(1, 2) - pa(2, 1)) -
+          (g.bc[1] * vbz - g.bc[2] * vby) - (J[0] * wx + J[1] * wy + J[2] * wz);
+    my += sbz * mnx - sbx * mnz - (g.bk[2] * rbx - g.bk[0] * rbz) + (pa(2, 0) - pa(0, 2)) -
+          (g.bc[2] * vbx - g.bc[0] * vbz) - (J[3] * wx + J[4] * wy + J[5] * wz);
+    mz += sbx * mny - sby * mnx - (g.bk[0] * rby - g.bk[1] * rbx) + (pa(0, 1) - pa(1, 0)) -
+          (g.bc[0] * vby - g.bc[1] * vbx) - (J[6] * wx + J[7] * wy + J[8] * wz);
+  }
+  f.AddForceAtBlockPoint(k, Eigen::Vector3d::Zero(), Eigen::Vector3d(fx, fy, fz), true);
+  f.AddBlockMomentInBlockAxes(Eigen::Vector3d(mx, my, mz));
 }
 
 namespace {
@@ -88,33 +207,42 @@ struct PartMoments {
 void ComputeMoments(const Parts& parts, const Eigen::Matrix3d& inertia_const, const Kinematics& k,
                     PartMoments& pm) {
   // The derivation is MassMatrixAndBiasReference's (sum of m J^T J and
-  // J^T c), regrouped by the parts' mass moments.
+  // J^T c), regrouped by the parts' mass moments. Plain scalars, with the
+  // zeros of the kinematics spelled out (kinematics.cpp: the crank CG's
+  // derivatives dp_c, ddp_c lie in the x_B y_B plane, the piston's dp_r,
+  // ddp_r along x_B): Eigen 3-vectors here went through memory and multiplied
+  // those zeros (about 600 instructions per call before, bench/README.md).
+  // FastMassMatrixEqualsReferenceDerivation (test_dynamics) checks it.
   const double mb = parts.block.mass, mc = parts.crank.mass, mr = parts.reciprocating_mass;
-  const Eigen::Vector3d& pb = parts.block.cg;
-  const Eigen::Vector3d& pc = k.p_crank;
-  const Eigen::Vector3d& pr = k.p_piston;
-  const Eigen::Vector3d& w = k.omega;
-  const double W = k.Omega;
   const double Ip = parts.crank.inertia_polar;
-  const Eigen::Vector3d mdc = mc * k.dp_crank, mdr = mr * k.dp_piston;  // kg m/rad
+  const Eigen::Vector3d& pb = parts.block.cg;
+  const double pcx = k.p_crank.x(), pcy = k.p_crank.y(), pcz = k.p_crank.z();
+  const double prx = k.p_piston.x(), pry = k.p_piston.y(), prz = k.p_piston.z();
+  const double wx = k.omega.x(), wy = k.omega.y(), wz = k.omega.z();
+  const double W = k.Omega;
+  const double dcx = mc * k.dp_crank.x(), dcy = mc * k.dp_crank.y();    // m_c dp_c, kg m/rad
+  const double ecx = mc * k.ddp_crank.x(), ecy = mc * k.ddp_crank.y();  // m_c ddp_c
+  const double drx = mr * k.dp_piston.x();                              // m_r dp_r
+  const double erx = mr * k.ddp_piston.x();                             // m_r ddp_r
   pm.m = mb + mc + mr;
-  pm.S = mb * pb + mc * pc + mr * pr;
-  pm.D = mdc + mdr;
+  const double Sx = mb * pb.x() + mc * pcx + mr * prx;
+  const double Sy = mb * pb.y() + mc * pcy + mr * pry;
+  const double Sz = mb * pb.z() + mc * pcz + mr * prz;
+  pm.S = Eigen::Vector3d(Sx, Sy, Sz);
+  const double Dx = dcx + drx, Dy = dcy;
+  pm.D = Eigen::Vector3d(Dx, Dy, 0.0);
 
-  Eigen::Matrix3d& Jw = pm.Jw;
-  Jw = inertia_const;  // J_b, the rotor and the block's second moment
-  auto add_second_moment = [&](double m, const Eigen::Vector3d& p) {
-    const double pp = p.squaredNorm();
-    Jw.noalias() -= m * p * p.transpose();
-    Jw(0, 0) += m * pp;
-    Jw(1, 1) += m * pp;
-    Jw(2, 2) += m * pp;
-  };
-  add_second_moment(mc, pc);
-  add_second_moment(mr, pr);
-  pm.mwO = pc.cross(mdc) + pr.cross(mdr);
-  pm.mwO.z() += Ip;
-  pm.M66 = mdc.dot(k.dp_crank) + mdr.dot(k.dp_piston) + Ip;
+  // Jw = inertia_const + sum m (|p|^2 I - p p^T), symmetric.
+  const double j00 = inertia_const(0, 0) + mc * (pcy * pcy + pcz * pcz) + mr * (pry * pry + prz * prz);
+  const double j11 = inertia_const(1, 1) + mc * (pcx * pcx + pcz * pcz) + mr * (prx * prx + prz * prz);
+  const double j22 = inertia_const(2, 2) + mc * (pcx * pcx + pcy * pcy) + mr * (prx * prx + pry * pry);
+  const double j01 = inertia_const(0, 1) - mc * pcx * pcy - mr * prx * pry;
+  const double j02 = inertia_const(0, 2) - mc * pcx * pcz - mr * prx * prz;
+  const double j12 = inertia_const(1, 2) - mc * pcy * pcz - mr * pry * prz;
+  pm.Jw << j00, j01, j02, j01, j11, j12, j02, j12, j22;
+  // mwO = p_c x m_c dp_c + p_r x m_r dp_r + I_p e_z.
+  pm.mwO = Eigen::Vector3d(-pcz * dcy, pcz * dcx + prz * drx, pcx * dcy - pcy * dcx - pry * drx + Ip);
+  pm.M66 = dcx * k.dp_crank.x() + dcy * k.dp_crank.y() + drx * k.dp_piston.x() + Ip;
 
   // Velocity terms, c_k = w x (w x p_k) + 2 W w x dp_k + W^2 ddp_k, summed by
   // the identities that make them linear in the moments above (instead of
@@ -124,15 +252,26 @@ void ComputeMoments(const Parts& parts, const Eigen::Matrix3d& inertia_const, co
   //   the crank's gyroscopic w x (I_c (w + W e_z)) adds W I_p w x e_z, no z part;
   //   p x (w x dp) = w (p.dp) - dp (p.w);  dp.(w x dp) = 0;
   //   dp.(w x (w x p)) = (dp.w)(w.p) - (dp.p)|w|^2.
-  const Eigen::Vector3d mddc = mc * k.ddp_crank, mddr = mr * k.ddp_piston;
-  pm.c = w.cross(w.cross(pm.S)) + 2.0 * W * w.cross(pm.D) + W * W * (mddc + mddr);
-  const double pc_w = pc.dot(w), pr_w = pr.dot(w), ww = w.squaredNorm();
-  const Eigen::Vector3d p_x_wdp =
-      w * (pc.dot(mdc) + pr.dot(mdr)) - mdc * pc_w - mdr * pr_w;  // sum m p x (w x dp)
-  pm.h_w = w.cross(Jw * w) + 2.0 * W * p_x_wdp + W * W * (pc.cross(mddc) + pr.cross(mddr)) +
-           Eigen::Vector3d(W * Ip * w.y(), -W * Ip * w.x(), 0.0);
-  pm.h_O = mdc.dot(w) * pc_w + mdr.dot(w) * pr_w - (mdc.dot(pc) + mdr.dot(pr)) * ww +
-           W * W * (mdc.dot(k.ddp_crank) + mdr.dot(k.ddp_piston));
+  const double W2 = W * W, W2x = 2.0 * W;
+  const double ax = wy * Sz - wz * Sy, ay = wz * Sx - wx * Sz, az = wx * Sy - wy * Sx;  // w x S
+  pm.c = Eigen::Vector3d(wy * az - wz * ay - W2x * wz * Dy + W2 * (ecx + erx),
+                         wz * ax - wx * az + W2x * wz * Dx + W2 * ecy,
+                         wx * ay - wy * ax + W2x * (wx * Dy - wy * Dx));
+  const double jwx = j00 * wx + j01 * wy + j02 * wz;  // Jw w
+  const double jwy = j01 * wx + j11 * wy + j12 * wz;
+  const double jwz = j02 * wx + j12 * wy + j22 * wz;
+  const double pc_w = pcx * wx + pcy * wy + pcz * wz, pr_w = prx * wx + pry * wy + prz * wz;
+  const double p_dp = pcx * dcx + pcy * dcy + prx * drx;  // sum m p.dp
+  // sum m p x (w x dp) = w (p.dp) - m dp_c (p_c.w) - m dp_r (p_r.w)
+  const double qx = wx * p_dp - dcx * pc_w - drx * pr_w, qy = wy * p_dp - dcy * pc_w,
+               qz = wz * p_dp;
+  pm.h_w = Eigen::Vector3d(
+      wy * jwz - wz * jwy + W2x * qx + W2 * (-pcz * ecy) + W * Ip * wy,
+      wz * jwx - wx * jwz + W2x * qy + W2 * (pcz * ecx + prz * erx) - W * Ip * wx,
+      wx * jwy - wy * jwx + W2x * qz + W2 * (pcx * ecy - pcy * ecx - pry * erx));
+  const double ww = wx * wx + wy * wy + wz * wz;
+  pm.h_O = (dcx * wx + dcy * wy) * pc_w + drx * wx * pr_w - p_dp * ww +
+           W2 * (dcx * k.ddp_crank.x() + dcy * k.ddp_crank.y() + drx * k.ddp_piston.x());
 }
 
 }  // namespace
@@ -190,6 +329,7 @@ void MassMatrixAndBiasReference(const Model& model, const Kinematics& k, Matrix7
 void DynamicsWorkspace::GeneralisedForces(const Kinematics& k, const double* y,
                                           ForceAccumulator& f, double* xdot_elements) const {
   f.Reset();
+  AddLinearForces(k, f);
   const ElementContext ctx{model_, k};
   for (const ElementSlot& s : slots_) {
     std::span<const double> x(y + s.offset, static_cast<std::size_t>(s.size));
@@ -232,33 +372,61 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
     // right-hand side before (bench_engine, bench/README.md).
     PartMoments pm;
     ComputeMoments(model_.parts(), inertia_const_, k_, pm);
+    // In plain scalars on the symmetric blocks (D_z = 0, as in ComputeMoments);
+    // the 3x3 block by its cofactors (Cramer), for Eigen's closed-form
+    // inverse with its 9 cofactors and a matrix product cost more (callgrind,
+    // bench/README.md).
     const double inv_m = 1.0 / pm.m;
-    const Eigen::Vector3d& S = pm.S;
-    const Eigen::Vector3d& D = pm.D;
-    const Eigen::Vector3d r1 = k_.A.transpose() * Q.head<3>() - pm.c;  // B axes
-    Eigen::Matrix4d schur;
-    schur.topLeftCorner<3, 3>() = pm.Jw + inv_m * (S * S.transpose());
-    const double ss = inv_m * S.squaredNorm();
-    schur(0, 0) -= ss;
-    schur(1, 1) -= ss;
-    schur(2, 2) -= ss;
-    const Eigen::Vector3d swo = pm.mwO - inv_m * S.cross(D);
-    schur.block<3, 1>(0, 3) = swo;
-    schur.block<1, 3>(3, 0) = swo.transpose();
-    schur(3, 3) = pm.M66 - inv_m * D.squaredNorm();
-    Eigen::Vector4d b2;
-    b2.head<3>() = Q.segment<3>(3) - pm.h_w - inv_m * S.cross(r1);
-    b2(3) = Q(6) - pm.h_O - inv_m * D.dot(r1);
-    // Then the crank row (a scalar pivot, M66 - |D|^2/m > 0) and the 3x3
-    // block by Eigen's closed-form inverse: cheaper than Eigen's LLT on 4x4,
-    // whose generic loops cost more than the arithmetic (callgrind, bench/README.md).
-    const double q = schur(3, 3);
-    const Eigen::Matrix3d J3 = schur.topLeftCorner<3, 3>() - (swo * swo.transpose()) / q;
-    const Eigen::Vector3d xw = J3.inverse() * (b2.head<3>() - swo * (b2(3) / q));
-    const double xO = (b2(3) - swo.dot(xw)) / q;
-    udot_.segment<3>(3) = xw;
+    const double Sx = pm.S.x(), Sy = pm.S.y(), Sz = pm.S.z();
+    const double Dx = pm.D.x(), Dy = pm.D.y();
+    const Eigen::Matrix3d& A = k_.A;
+    const double Q0 = Q(0), Q1 = Q(1), Q2 = Q(2);
+    // r1 = A^T Q_v - c (B axes)
+    const double r1x = A(0, 0) * Q0 + A(1, 0) * Q1 + A(2, 0) * Q2 - pm.c.x();
+    const double r1y = A(0, 1) * Q0 + A(1, 1) * Q1 + A(2, 1) * Q2 - pm.c.y();
+    const double r1z = A(0, 2) * Q0 + A(1, 2) * Q1 + A(2, 2) * Q2 - pm.c.z();
+    // Schur block Jw + (S S^T - |S|^2 I) / m, coupling swo = mwO - S x D / m,
+    // pivot q = M66 - |D|^2 / m.
+    const double ssx = inv_m * Sx, ssy = inv_m * Sy, ssz = inv_m * Sz;
+    const double s00 = pm.Jw(0, 0) - ssy * Sy - ssz * Sz;
+    const double s11 = pm.Jw(1, 1) - ssx * Sx - ssz * Sz;
+    const double s22 = pm.Jw(2, 2) - ssx * Sx - ssy * Sy;
+    const double s01 = pm.Jw(0, 1) + ssx * Sy, s02 = pm.Jw(0, 2) + ssx * Sz,
+                 s12 = pm.Jw(1, 2) + ssy * Sz;
+    const double ox = pm.mwO.x() + ssz * Dy, oy = pm.mwO.y() - ssz * Dx,
+                 oz = pm.mwO.z() - (ssx * Dy - ssy * Dx);
+    const double q = pm.M66 - inv_m * (Dx * Dx + Dy * Dy);
+    // b2 = (Q_w - h_w - S x r1 / m, Q_O - h_O - D.r1 / m)
+    const double bx = Q(3) - pm.h_w.x() - (ssy * r1z - ssz * r1y);
+    const double by = Q(4) - pm.h_w.y() - (ssz * r1x - ssx * r1z);
+    const double bz = Q(5) - pm.h_w.z() - (ssx * r1y - ssy * r1x);
+    const double bO = Q(6) - pm.h_O - inv_m * (Dx * r1x + Dy * r1y);
+    // Crank row by the scalar pivot q > 0, then J3 = Schur - swo swo^T / q.
+    const double inv_q = 1.0 / q;
+    const double tx = ox * inv_q, ty = oy * inv_q, tz = oz * inv_q;
+    const double j00 = s00 - tx * ox, j11 = s11 - ty * oy, j22 = s22 - tz * oz;
+    const double j01 = s01 - tx * oy, j02 = s02 - tx * oz, j12 = s12 - ty * oz;
+    const double cx = bx - tx * bO, cy = by - ty * bO, cz = bz - tz * bO;
+    const double c00 = j11 * j22 - j12 * j12, c01 = j02 * j12 - j01 * j22,
+                 c02 = j01 * j12 - j02 * j11;
+    const double c11 = j00 * j22 - j02 * j02, c12 = j01 * j02 - j00 * j12,
+                 c22 = j00 * j11 - j01 * j01;
+    const double inv_det = 1.0 / (j00 * c00 + j01 * c01 + j02 * c02);
+    const double xwx = (c00 * cx + c01 * cy + c02 * cz) * inv_det;
+    const double xwy = (c01 * cx + c11 * cy + c12 * cz) * inv_det;
+    const double xwz = (c02 * cx + c12 * cy + c22 * cz) * inv_det;
+    const double xO = (bO - (ox * xwx + oy * xwy + oz * xwz)) * inv_q;
+    udot_(3) = xwx;
+    udot_(4) = xwy;
+    udot_(5) = xwz;
     udot_(6) = xO;
-    udot_.head<3>() = k_.A * (inv_m * (r1 - (xw.cross(S) + D * xO)));
+    // dv/dt = A (r1 - (xw x S + D xO)) / m
+    const double ex = inv_m * (r1x - (xwy * Sz - xwz * Sy + Dx * xO));
+    const double ey = inv_m * (r1y - (xwz * Sx - xwx * Sz + Dy * xO));
+    const double ez = inv_m * (r1z - (xwx * Sy - xwy * Sx));
+    udot_(0) = A(0, 0) * ex + A(0, 1) * ey + A(0, 2) * ez;
+    udot_(1) = A(1, 0) * ex + A(1, 1) * ey + A(1, 2) * ez;
+    udot_(2) = A(2, 0) * ex + A(2, 1) * ey + A(2, 2) * ez;
   }
 
   // Kinematic equations.

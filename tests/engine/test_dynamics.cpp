@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "elements/linear_forces.h"
 #include "rig.h"
 #include "sprung/dynamics.h"
 #include "sprung/equilibrium.h"
@@ -58,6 +59,72 @@ TEST(Dynamics, FastMassMatrixEqualsReferenceDerivation) {
       EXPECT_LT((M1 - M1.transpose()).cwiseAbs().maxCoeff(), 1e-15);
       Eigen::SelfAdjointEigenSolver<Matrix7d> es(M1);
       EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
+    }
+  }
+}
+
+// The right-hand side evaluates the linear springs in closed form from sums
+// built once per workspace (elements/linear_forces.h, grouped by axis), not
+// through the elements: its generalised forces and suspension force equal the
+// elements' own AddForces at random states, for two axes (one tilted), an
+// installed compression, damping and a nonlinear spring beside them (which
+// stays an element).
+TEST(Dynamics, LinearSpringTableEqualsElementForces) {
+  RigOptions o;
+  o.springs = false;
+  o.unbalance = 2e-4;
+  o.extra = R"(
+[[spring]]
+point = "[60, 55, -85] mm"
+axis = [0.2, -0.1, 1]
+installed_compression = "3 mm"
+axial = { type = "linear", k = "5000 N/m" }
+lateral = { type = "linear", k = "3500 N/m" }
+axial_damping = "5 N s/m"
+lateral_damping = "4 N s/m"
+[[spring]]
+point = "[-60, 55, -85] mm"
+axis = [1, 0, 0]
+installed_compression = "-1 mm"
+axial = { type = "linear", k = "2000 N/m" }
+lateral = { type = "linear", k = "7000 N/m" }
+axial_damping = "1 N s/m"
+[[spring]]
+point = "[0, -55, -85] mm"
+axis = [0, 0, 1]
+installed_compression = "2 mm"
+axial = { type = "exponential", k0 = "4000 N/m", kB = "8000 N/m", xB = "5 mm" }
+lateral = { type = "linear", k = "3500 N/m" }
+)";
+  const auto model = ModelFromToml(RigToml(o));
+  const auto household = LoadModel(test::HouseholdCase());
+  std::mt19937 rng(7);
+  for (const Model* m : {model.get(), household.get()}) {
+    int n_linear = 0;
+    std::vector<detail::LinearSpring> springs;
+    for (const auto& e : m->elements())
+      if (detail::LinearSpringOf(*e, springs)) ++n_linear;
+    EXPECT_EQ(n_linear, m == model.get() ? 2 : 4);
+    DynamicsWorkspace ws(*m);
+    for (int trial = 0; trial < 20; ++trial) {
+      const std::vector<double> y = RandomState(*m, rng);
+      Kinematics k;
+      ComputeKinematics(*m, 0.5, y.data(), k);
+      ForceAccumulator table, direct;
+      ws.GeneralisedForces(k, y.data(), table, nullptr);
+      direct.Reset();
+      const ElementContext ctx{*m, k};
+      for (std::size_t i = 0; i < m->elements().size(); ++i) {
+        const auto& e = m->elements()[i];
+        std::vector<double> xdot(e->NumStates());
+        e->AddForces(ctx, std::span<const double>(y.data() + m->StateOffset(i), e->NumStates()),
+                     direct, xdot);
+      }
+      const double scale = 1.0 + direct.Q().cwiseAbs().maxCoeff();
+      EXPECT_LT((table.Q() - direct.Q()).cwiseAbs().maxCoeff(), 1e-12 * scale);
+      EXPECT_LT((table.SuspensionForce() - direct.SuspensionForce()).cwiseAbs().maxCoeff(),
+                1e-12 * scale);
+      EXPECT_GT(direct.SuspensionForce().norm(), 1.0);  // the springs are loaded
     }
   }
 }

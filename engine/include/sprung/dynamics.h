@@ -67,7 +67,22 @@ class DynamicsWorkspace {
     int offset;  // in the state vector
     int size;    // NumStates()
   };
-  std::vector<ElementSlot> slots_;
+  std::vector<ElementSlot> slots_;  // the elements not in spring_groups_
+  // The linear springs (elements/linear_forces.h), grouped by their common
+  // axis n, with the sums their total force and moment need (dynamics.cpp):
+  // per spring b, alpha = k_a c0 + (k_a - k_l) n.b, dk = k_a - k_l, dc = c_a - c_l;
+  // per group KL = sum k_l, CL = sum c_l, bk = sum k_l b, bc = sum c_l b,
+  // P = sum k_l b b^T, Jc = sum c_l (|b|^2 I - b b^T) (row-major).
+  struct LinearSpringRow {
+    double b[3], alpha, dk, dc;
+  };
+  struct SpringGroup {
+    double n[3], KL, CL, bk[3], bc[3], P[9], Jc[9];
+    std::size_t first, last;  // rows [first, last) of spring_rows_
+  };
+  std::vector<LinearSpringRow> spring_rows_;
+  std::vector<SpringGroup> spring_groups_;
+  void AddLinearForces(const Kinematics& k, ForceAccumulator& f) const;
   Kinematics k_;
   Matrix7d M_;
   Vector7d h_;

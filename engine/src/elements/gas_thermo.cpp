@@ -53,6 +53,8 @@ class GasThermo final : public ForceElement {
     m_ref_ = p_.p_s * p_.v_swept / (p_.R * p_.T_s);
     const double g = p_.gamma;
     pr_crit_ = std::pow(2.0 / (g + 1.0), g / (g - 1.0));
+    inv_gamma_ = 1.0 / g;
+    psi_factor_ = 2.0 * g / (g - 1.0);
     DeclareOutput("gas.p_cyl", "Pa", OutputRole::kCylinderPressure);
     DeclareOutput("gas.torque", "N m");
     DeclareOutput("gas.T_cyl", "K");
@@ -73,9 +75,12 @@ class GasThermo final : public ForceElement {
   // Isentropic nozzle from (p_up, T_up) to p_down through area a, kg/s (>= 0).
   double Nozzle(double a, double p_up, double T_up, double p_down, double dp_open) const {
     if (a <= 0.0 || !(p_up > p_down)) return 0.0;
-    const double g = p_.gamma;
     const double pr = std::max(p_down / p_up, pr_crit_);
-    const double psi2 = 2.0 * g / (g - 1.0) * (std::pow(pr, 2.0 / g) - std::pow(pr, (g + 1.0) / g));
+    // pr^(2/g) - pr^((g+1)/g) = pr^(2/g) (1 - pr^((g-1)/g)) with
+    // pr^((g-1)/g) = pr / pr^(1/g): one pow instead of two (a pow is about a
+    // third of the thermo element's cost per right-hand side, bench/README.md).
+    const double pr_1g = std::pow(pr, inv_gamma_);
+    const double psi2 = psi_factor_ * pr_1g * pr_1g * (1.0 - pr / pr_1g);
     return a * p_up / std::sqrt(p_.R * T_up) * std::sqrt(std::max(0.0, psi2)) *
            Opening(p_up - p_down, dp_open);
   }
@@ -145,6 +150,7 @@ class GasThermo final : public ForceElement {
  private:
   Params p_;
   double m_ref_ = 0.0, pr_crit_ = 0.5;
+  double inv_gamma_ = 1.0, psi_factor_ = 1.0;  // 1/gamma, 2 gamma / (gamma - 1)
 };
 
 }  // namespace

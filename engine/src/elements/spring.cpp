@@ -13,6 +13,7 @@
 
 #include "elements/element_util.h"
 #include "elements/force_law.h"
+#include "elements/linear_forces.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
 #include "sprung/model.h"
@@ -42,6 +43,15 @@ class Spring final : public ForceElement {
       const double C = p_.coil_d / p_.wire_d;
       wahl_ = (4 * C - 1) / (4 * C - 4) + 0.615 / C;
     }
+  }
+
+  // Both laws linear (the axial and lateral parts of Evaluate with constant
+  // damping): the parameters for the right-hand side's spring table.
+  bool AsLinear(std::vector<detail::LinearSpring>& springs) const {
+    if (p_.axial.type != ForceLaw::Type::kLinear || p_.lateral.type != ForceLaw::Type::kLinear)
+      return false;
+    springs.push_back({p_.b, p_.n, p_.c0, p_.axial.k, p_.lateral.k, p_.c_axial, p_.c_lateral});
+    return true;
   }
 
  private:
@@ -161,6 +171,12 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
 }
 
 }  // namespace
+
+bool detail::LinearSpringOf(const ForceElement& element,
+                            std::vector<detail::LinearSpring>& springs) {
+  const auto* spring = dynamic_cast<const Spring*>(&element);
+  return spring != nullptr && spring->AsLinear(springs);
+}
 
 SPRUNG_ELEMENT_FACTORY(spring, MakeSpring)
 
