@@ -126,10 +126,10 @@ DynamicsWorkspace::DynamicsWorkspace(const Model& model) : model_(model) {
 //   M_B = (sum a b) x m - bk x A^T r + vee(P A) - bc x A^T v - Jc omega  (B)
 // with vee(X) = (X_12 - X_21, X_20 - X_02, X_01 - X_10), from
 // sum k_l b x A^T b = vee(P A) and sum c_l b x (omega x b) = Jc omega.
-// Per spring this leaves two dot products and a scale; through the elements
-// (Eigen 3-vectors, one virtual call and two rotations per spring) the four
-// household springs cost about 610 instructions per right-hand side, a flat
-// per-spring loop of F = f0 + K d + C dd about 670 (callgrind, bench/README.md).
+// Per spring this leaves two dot products and a scale. The four household
+// springs: 916 instructions per right-hand side through the elements (Eigen
+// 3-vectors, a virtual call and two rotations each), 667 as a flat
+// per-spring loop of F = f0 + K d + C dd, 639 so (callgrind, bench/README.md).
 void DynamicsWorkspace::AddLinearForces(const Kinematics& k, ForceAccumulator& f) const {
   if (spring_groups_.empty()) return;
   const Eigen::Matrix3d& A = k.A;

@@ -77,8 +77,8 @@ class GasThermo final : public ForceElement {
     if (a <= 0.0 || !(p_up > p_down)) return 0.0;
     const double pr = std::max(p_down / p_up, pr_crit_);
     // pr^(2/g) - pr^((g+1)/g) = pr^(2/g) (1 - pr^((g-1)/g)) with
-    // pr^((g-1)/g) = pr / pr^(1/g): one pow instead of two (a pow is about a
-    // third of the thermo element's cost per right-hand side, bench/README.md).
+    // pr^((g-1)/g) = pr / pr^(1/g): one pow instead of two, in every
+    // right-hand side with a valve open.
     const double pr_1g = std::pow(pr, inv_gamma_);
     const double psi2 = psi_factor_ * pr_1g * pr_1g * (1.0 - pr / pr_1g);
     return a * p_up / std::sqrt(p_.R * T_up) * std::sqrt(std::max(0.0, psi2)) *
