@@ -128,6 +128,16 @@ class Spring final : public ForceElement {
   double wahl_ = 1.0;
 };
 
+}  // namespace
+
+bool detail::LinearSpringOf(const ForceElement& element,
+                            std::vector<detail::LinearSpring>& springs) {
+  const auto* spring = dynamic_cast<const Spring*>(&element);
+  return spring != nullptr && spring->AsLinear(springs);
+}
+
+namespace {
+
 // Reads `key` from the spring's own table, else from [spring_law].
 const CaseNode* Pick(const CaseNode& own, const std::optional<CaseNode>& defaults,
                      const std::string& key) {
@@ -171,12 +181,6 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
 }
 
 }  // namespace
-
-bool detail::LinearSpringOf(const ForceElement& element,
-                            std::vector<detail::LinearSpring>& springs) {
-  const auto* spring = dynamic_cast<const Spring*>(&element);
-  return spring != nullptr && spring->AsLinear(springs);
-}
 
 SPRUNG_ELEMENT_FACTORY(spring, MakeSpring)
 
