@@ -13,6 +13,7 @@
 #include "sprung/simulation.h"
 #include "sprung/validate/align.h"
 #include "sprung/validate/signals.h"
+#include "sprung/validate/speed_chain.h"
 
 #include "format.h"
 
@@ -43,6 +44,9 @@ void FitSetupOptions::Validate() const {
   if (!(block_s > 0)) throw InputError("holdout block length must be > 0 s");
   if (!(rtol >= 0 && rtol < 1e-2)) throw InputError("--rtol: expected 0 (case) or 1e-13..1e-2");
   if (!(model_rate_factor >= 1)) throw InputError("model rate factor must be >= 1");
+  if (!(tacho_sigma_relative > 0 && tacho_sigma_relative < 0.1))
+    throw InputError("tacho_sigma_relative = " + Num(tacho_sigma_relative) +
+                     "; expected a fraction of the speed in (0, 0.1)");
 }
 
 BenchChannels SimulateBenchChannels(const CaseFile& file, double rate_hz, bool sensor_highpass,
@@ -129,6 +133,26 @@ std::vector<double> MovingAverageCentred(const std::vector<double>& t, const std
   return out;
 }
 
+std::vector<double> ChainSpeedOnModelGrid(const FitSetup& s, const BenchChannels& mc) {
+  const std::vector<double>& speed = mc.si.at("crank_speed_rpm");
+  if (s.speed_chain.kind == "tachometer")
+    return TachometerSpeed(mc.t, mc.si.at("crank_angle_deg"), s.speed_chain.tacho_pulses_per_rev,
+                           s.speed_chain.tacho_timeout_s, mc.t);
+  if (s.speed_smoothing_s > 0) return MovingAverageCentred(mc.t, speed, s.speed_smoothing_s);
+  return speed;
+}
+
+std::vector<double> ModelAtSamples(const FitSetup& s, const BenchChannels& mc,
+                                   const std::string& channel) {
+  // The tachometer's held value is evaluated at the sample times themselves:
+  // interpolating it between model samples would blend two pulse intervals.
+  if (channel == "crank_speed_rpm" && s.speed_chain.kind == "tachometer")
+    return TachometerSpeed(mc.t, mc.si.at("crank_angle_deg"), s.speed_chain.tacho_pulses_per_rev,
+                           s.speed_chain.tacho_timeout_s, s.t);
+  if (channel == "crank_speed_rpm") return InterpolateLinear(mc.t, ChainSpeedOnModelGrid(s, mc), s.t);
+  return InterpolateLinear(mc.t, mc.si.at(channel), s.t);
+}
+
 FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesystem::path& measured,
                     const FitSetupOptions& o) {
   o.Validate();
@@ -178,6 +202,36 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
                      ": none of acc_x_ms2, acc_y_ms2, acc_z_ms2, crank_speed_rpm "
                      "is present; choose channels with --channels");
 
+  // The speed chain: from the header, else detected from the data; the
+  // model's speed goes through the same chain (ModelAtSamples).
+  s.speed_chain = m.speed_source;
+  if (std::find(s.channels.begin(), s.channels.end(), "crank_speed_rpm") != s.channels.end() &&
+      s.speed_chain.kind.empty()) {
+    const DetectedSpeedChain det = DetectSpeedChain(m);
+    s.speed_chain_detected = true;
+    s.speed_chain.kind = det.kind;
+    s.speed_chain.encoder_counts_per_rev = det.encoder_counts_per_rev;
+    s.speed_chain.smoothing_s = det.smoothing_s;
+    s.speed_chain.tacho_pulses_per_rev = det.tacho_pulses_per_rev;
+    s.speed_chain.tacho_timeout_s = det.tacho_timeout_s;
+    s.speed_chain_note = "no speed_source in the header; detected from the data: " + det.note;
+    if (det.kind.empty()) {
+      if (o.channels.empty()) {
+        // Modelled wrongly it would raise an alarm that only says the chain is unknown.
+        s.channels.erase(std::find(s.channels.begin(), s.channels.end(), "crank_speed_rpm"));
+        s.speed_chain_note += "; crank_speed_rpm is left out of the fit (choose it with "
+                              "--channels to fit it as a direct, white-noise speed)";
+      } else {
+        s.speed_chain_note += "; crank_speed_rpm is fitted as a direct speed, as asked";
+      }
+    }
+    s.record_notes.push_back(measured.string() + ": " + s.speed_chain_note);
+    if (s.channels.empty())
+      throw InputError(measured.string() + ": " + s.speed_chain_note +
+                       "; no other channel to fit: choose channels with --channels");
+  } else if (!s.speed_chain.kind.empty()) {
+    s.speed_chain_note = "crank_speed_rpm from " + s.speed_chain.kind + " (header)";
+  }
   // Noise from the pre-start samples (t < 0); an encoder at rest reads a
   // constant (sd 0): its noise exists only while the crank turns and comes
   // from the residual where the motion is (below).
@@ -186,12 +240,32 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
     const auto it = noise.find(c);
     if (it != noise.end()) s.noise[c] = it->second;
   }
-  const SpeedSource& ss = m.speed_source;
+  const SpeedSource& ss = s.speed_chain;
   const bool encoder = ss.kind == "encoder";
+  const bool tacho = ss.kind == "tachometer";
   if (encoder) {
     s.speed_smoothing_s = ss.smoothing_s;
-    s.notes.push_back("crank_speed_rpm from an encoder (header): the model speed is averaged over " +
+    s.notes.push_back("crank_speed_rpm from an encoder: the model speed is averaged over " +
                       Num(ss.smoothing_s * 1e3, 4) + " ms like the bench's");
+  }
+  if (tacho) {
+    if (ss.tacho_pulses_per_rev < 1) {
+      const DetectedSpeedChain det = DetectSpeedChain(m);
+      if (det.kind != "tachometer")
+        throw InputError(measured.string() + ": speed_source tachometer without "
+                         "tacho_pulses_per_rev in the header, and the data do not show them (" +
+                         det.note + "); expected e.g. '# tacho_pulses_per_rev: 1'");
+      s.speed_chain.tacho_pulses_per_rev = det.tacho_pulses_per_rev;
+      if (!(ss.tacho_timeout_s > 0)) s.speed_chain.tacho_timeout_s = det.tacho_timeout_s;
+      s.speed_chain_note += "; pulses per revolution from the data: " + det.note;
+      s.record_notes.push_back(measured.string() + ": " + s.speed_chain_note);
+    }
+    s.speed_chain.tacho_timeout_s =
+        ss.tacho_timeout_s > 0 ? ss.tacho_timeout_s : kDefaultTachoTimeoutS;
+    s.notes.push_back("crank_speed_rpm from a tachometer: the model speed is its pulse-interval "
+                      "speed, " + std::to_string(ss.tacho_pulses_per_rev) +
+                      " pulses/rev from the model's crank angle, held between pulses, 0 after " +
+                      Num(s.speed_chain.tacho_timeout_s, 4) + " s without a pulse");
   }
 
   // Trigger offset on crank speed against the base model.
@@ -211,11 +285,9 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
         break;
       }
     if (!ch.empty()) {
-      // Like with like: an encoder's speed is averaged over its window.
+      // Like with like: the model's speed through the bench's chain.
       const std::vector<double> mod_ch =
-          ch == "crank_speed_rpm" && s.speed_smoothing_s > 0
-              ? MovingAverageCentred(mc.t, mc.si.at(ch), s.speed_smoothing_s)
-              : mc.si.at(ch);
+          ch == "crank_speed_rpm" ? ChainSpeedOnModelGrid(s, mc) : mc.si.at(ch);
       const validate::Alignment al =
           validate::AlignToModel(mc.t, mod_ch, m.t, m.Channel(ch), m.nominal_dt_s);
       if (al.ok) {
@@ -277,6 +349,12 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
                   (en.window_samples * m.nominal_dt_s);
   }
   std::size_t n_crawl = 0;
+  // Tachometer: a sample next to a pulse whose held value jumps by more than
+  // the speed's sigma floor flips between the two values when the model's
+  // pulse is a few microseconds off the bench's (measured: on null data such
+  // samples alone gave chi2/n of order 1e6); they are not fitted.
+  const double tacho_jump = 3.0 * o.tacho_sigma_relative;
+  std::size_t n_tacho_edge = 0;
 
   // Training / held-out samples per channel.
   double n_over_tau = 0;
@@ -298,6 +376,17 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
         if (crawl_check && std::abs(y[i]) < crawl_speed) {
           ++n_crawl;
           continue;
+        }
+        if (tacho && c == "crank_speed_rpm") {
+          auto jumps = [&](std::size_t j) {  // between samples j - 1 and j
+            return j > 0 && j < y.size() && std::isfinite(y[j - 1]) && y[j] != y[j - 1] &&
+                   std::abs(y[j] - y[j - 1]) >
+                       tacho_jump * std::max(std::abs(y[j]), std::abs(y[j - 1]));
+          };
+          if (jumps(i) || jumps(i + 1)) {
+            ++n_tacho_edge;
+            continue;
+          }
         }
         bool hold = false;
         if (o.holdout == "blocks")
@@ -323,10 +412,6 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
   // motion is, from the second differences of the base model's residual
   // (a slow model error hardly shows there), corrected for the noise
   // autocorrelation (pre-start, or the encoder's); the larger one is used.
-  const std::vector<double> mod_speed =
-      s.speed_smoothing_s > 0 && mc.si.count("crank_speed_rpm")
-          ? MovingAverageCentred(mc.t, mc.si.at("crank_speed_rpm"), s.speed_smoothing_s)
-          : std::vector<double>{};
   s.noise_estimate_samples = 1e300;
   for (std::size_t k = 0; k < s.channels.size(); ++k) {
     const std::string& c = s.channels[k];
@@ -345,6 +430,10 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
                         " counts/rev, window " + std::to_string(en.window_samples) +
                         " samples: sd " + Num(en.sd * 30 / kPi, 4) +
                         " rpm if the quantisation errors are independent");
+    } else if (speed && tacho) {
+      // The held pulse-interval speed has no noise of its own in the chain;
+      // what differs from the model's is taken as white where the motion is.
+      s.notes.push_back("tachometer speed: its noise is estimated where the motion is");
     } else if (pre_ok) {
       rho = {nit->second.rho1, nit->second.rho1 * nit->second.rho1};  // AR(1) at lag 2
       tau = std::max(1.0, nit->second.tau_int);
@@ -353,8 +442,7 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
                         "header: its noise is taken as white where the motion is");
     }
     const std::vector<double>& y = m.Channel(c);
-    const std::vector<double> mod = InterpolateLinear(
-        mc.t, speed && !mod_speed.empty() ? mod_speed : mc.si.at(c), s.t);
+    const std::vector<double> mod = ModelAtSamples(s, mc, c);
     std::vector<char> used(y.size(), 0);
     for (std::size_t i : s.train[k]) used[i] = 1;
     for (std::size_t i : s.holdout[k]) used[i] = 1;
@@ -379,6 +467,24 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
         cell.sigma = cell.sigma_prestart;
         cell.source = "pre-start";
         cell.n_sigma = nit->second.n_eff_tau;
+      } else if (speed && tacho) {
+        // A pulse-interval speed has no noise of its own; its sigma is at
+        // least the floor of a pulse timed to tacho_sigma_relative of its interval.
+        std::vector<double> speeds;
+        for (std::size_t i = i0; i < i1; ++i)
+          if (used[i]) speeds.push_back(std::abs(y[i]));
+        const double floor = o.tacho_sigma_relative * FiniteMedian(speeds);
+        const bool motion = d.ok && d.sd > floor;
+        cell.sigma = motion ? d.sd : floor;
+        cell.source = motion ? "motion (second differences)"
+                             : "tachometer floor (" + Num(100 * o.tacho_sigma_relative, 3) +
+                                   " % of the median speed)";
+        cell.n_sigma = motion ? d.n_eff : 1e300;  // a floor is not an estimate
+        if (!(cell.sigma > 0)) {
+          if (n == 0) continue;
+          throw InputError(measured.string() + ": cannot set the noise of the tachometer speed in "
+                           "the " + w.name + " window: the crank does not turn there");
+        }
       } else if (d.ok && d.sd > 0) {
         cell.sigma = d.sd;
         cell.source = "motion (second differences)";
@@ -404,6 +510,11 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
     s.sigma_holdout.push_back(std::move(sh));
     n_over_tau += static_cast<double>(s.train[k].size()) / tau;
   }
+  if (n_tacho_edge)
+    s.notes.push_back(std::to_string(n_tacho_edge) +
+                      " crank_speed_rpm samples next to a tachometer pulse whose held value jumps "
+                      "by more than " + Num(100 * tacho_jump, 3) +
+                      " % are not fitted (a model pulse microseconds off flips them)");
   if (n_crawl)
     s.notes.push_back(std::to_string(n_crawl) + " crank_speed_rpm samples below " +
                       Num(crawl_speed * 30 / kPi, 4) + " rpm (fewer than " + Num(kMinCounts) +
@@ -430,9 +541,7 @@ Residuals EvaluateResiduals(const FitSetup& s, const CaseFile& file, bool keep_m
         r.message = "the model has no channel " + c;
         return r;
       }
-      if (c == "crank_speed_rpm" && s.speed_smoothing_s > 0)
-        it->second = MovingAverageCentred(mc.t, it->second, s.speed_smoothing_s);
-      const std::vector<double> mod = validate::InterpolateLinear(mc.t, it->second, s.t);
+      const std::vector<double> mod = ModelAtSamples(s, mc, c);
       const std::vector<double>& y = s.measurement.Channel(c);
       for (int part = 0; part < 2; ++part) {
         const auto& idx = part == 0 ? s.train[k] : s.holdout[k];
@@ -449,7 +558,10 @@ Residuals EvaluateResiduals(const FitSetup& s, const CaseFile& file, bool keep_m
         }
       }
     }
-    if (keep_model) r.model = std::move(mc);
+    if (keep_model) {
+      if (mc.si.count("crank_speed_rpm")) mc.si["crank_speed_rpm"] = ChainSpeedOnModelGrid(s, mc);
+      r.model = std::move(mc);
+    }
     r.ok = true;
   } catch (const std::exception& e) {
     r.message = e.what();

@@ -27,6 +27,8 @@ constexpr std::string_view kKeyRate = "sample_rate_hz";
 constexpr std::string_view kKeySpeedSource = "speed_source";
 constexpr std::string_view kKeyEncoderCounts = "encoder_counts_per_rev";
 constexpr std::string_view kKeySpeedSmoothing = "speed_smoothing_s";
+constexpr std::string_view kKeyTachoPulses = "tacho_pulses_per_rev";
+constexpr std::string_view kKeyTachoTimeout = "tacho_timeout_s";
 
 std::string Trim(std::string_view s) {
   std::size_t b = 0, e = s.size();
@@ -236,6 +238,21 @@ void ParseHeader(const std::map<std::string, std::string>& header, Measurement* 
                          "is differentiated)");
       }
       m->speed_source.smoothing_s = v;
+    } else if (key == kKeyTachoPulses) {
+      double v = 0;
+      if (!ParseNumber(value, &v) || !(v >= 1) || v != std::floor(v) || v > 1e5) {
+        throw InputError(file + ": header '# " + key + ": " + value +
+                         "': expected a whole number 1..100000 (tachometer pulses per revolution)");
+      }
+      m->speed_source.tacho_pulses_per_rev = static_cast<int>(v);
+    } else if (key == kKeyTachoTimeout) {
+      double v = 0;
+      if (!ParseNumber(value, &v) || !(v > 0) || v > 100) {
+        throw InputError(file + ": header '# " + key + ": " + value +
+                         "': expected a number > 0 in s (the tachometer reads 0 when the last "
+                         "pulse is older)");
+      }
+      m->speed_source.tacho_timeout_s = v;
     } else {
       m->notes.push_back("header key '" + key + "' (value '" + value + "') is not used");
     }

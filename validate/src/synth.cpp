@@ -13,60 +13,11 @@
 #include "sprung/random.h"
 #include "sprung/validate/signals.h"
 #include "sprung/validate/spectrum.h"
+#include "sprung/validate/speed_chain.h"
 
 namespace sprung::validate {
 
 using internal::Fmt;
-
-namespace {
-
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
-
-// Encoder angle at the bench samples: floor(theta / q) q, q = 2 pi / counts.
-std::vector<double> EncoderAngle(const std::vector<double>& theta, int counts) {
-  const double q = kTwoPi / counts;
-  std::vector<double> out(theta.size());
-  for (std::size_t i = 0; i < theta.size(); ++i) out[i] = std::floor(theta[i] / q) * q;
-  return out;
-}
-
-// Centred difference over h samples either side (one-sided at the ends).
-std::vector<double> CentredDifference(const std::vector<double>& t, const std::vector<double>& x,
-                                      std::size_t h) {
-  const std::size_t n = x.size();
-  std::vector<double> v(n, 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t a = i >= h ? i - h : 0, b = std::min(n - 1, i + h);
-    if (b > a) v[i] = (x[b] - x[a]) / (t[b] - t[a]);
-  }
-  return v;
-}
-
-// Tachometer speed at times t_true from the angle on the model grid.
-std::vector<double> TachometerSpeed(const std::vector<double>& t_model,
-                                    const std::vector<double>& theta, const SpeedChain& chain,
-                                    const std::vector<double>& t_true) {
-  const double step = kTwoPi / chain.tacho_pulses_per_rev;
-  std::vector<double> pulses;
-  double next = (std::floor(theta.front() / step) + 1.0) * step;
-  for (std::size_t i = 1; i < theta.size(); ++i) {
-    while (theta[i] >= next) {  // crossings of the next multiple (monotone: reversals ignored)
-      const double u = (next - theta[i - 1]) / (theta[i] - theta[i - 1]);
-      pulses.push_back(t_model[i - 1] + u * (t_model[i] - t_model[i - 1]));
-      next += step;
-    }
-  }
-  std::vector<double> v(t_true.size(), 0.0);
-  std::size_t k = 0;  // pulses[0..k) are at or before t
-  for (std::size_t i = 0; i < t_true.size(); ++i) {
-    while (k < pulses.size() && pulses[k] <= t_true[i]) ++k;
-    if (k >= 2 && t_true[i] - pulses[k - 1] <= chain.tacho_timeout_s)
-      v[i] = step / (pulses[k - 1] - pulses[k - 2]);
-  }
-  return v;
-}
-
-}  // namespace
 
 std::string SpeedSensorName(SpeedSensor source) {
   switch (source) {
@@ -248,6 +199,7 @@ Measurement EmulateBench(const std::vector<double>& t_model,
     } else if (sc.write_header) {
       m.header["speed_source"] = "tachometer";
       m.header["tacho_pulses_per_rev"] = std::to_string(sc.tacho_pulses_per_rev);
+      m.header["tacho_timeout_s"] = Fmt(sc.tacho_timeout_s, 10);
     }
   }
   for (std::size_t c = 0; c < channels.size(); ++c) {
@@ -294,7 +246,8 @@ Measurement EmulateBench(const std::vector<double>& t_model,
       const BenchChannel* angle = nullptr;
       for (const BenchChannel& a : channels)
         if (a.name == "crank_angle_deg") angle = &a;
-      x = TachometerSpeed(t_model, angle->values_si, sc, t_true);
+      x = TachometerSpeed(t_model, angle->values_si, sc.tacho_pulses_per_rev, sc.tacho_timeout_s,
+                          t_true);
       what += "tachometer " + std::to_string(sc.tacho_pulses_per_rev) + " pulses/rev" +
               (sc.write_header ? "" : " (not stated in the header)") + "; ";
     } else {

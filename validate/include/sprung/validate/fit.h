@@ -56,6 +56,10 @@ struct FitSetupOptions {
   double rtol = 1e-5;     ///< integrator rtol for the fits (0: the case's)
   bool align = true;      ///< shift the measurement by the trigger offset found on crank speed
   double model_rate_factor = 4.0;  ///< model output rate / measurement rate
+  /// Tachometer speed: sigma floor per window as a fraction of the median
+  /// speed there (a pulse timed to this fraction of its interval); samples
+  /// next to a pulse whose held value jumps by more than 3x it are not fitted.
+  double tacho_sigma_relative = 1e-3;
   void Validate() const;           ///< throws InputError
 };
 
@@ -108,6 +112,11 @@ struct FitSetup {
   /// Encoder speed: the model's crank speed is averaged over this window like
   /// the bench's (s; 0 = not an encoder or no smoothing stated).
   double speed_smoothing_s = 0;
+  /// The speed chain the model's crank speed goes through: the header's, or
+  /// (speed_chain_detected) the one DetectSpeedChain found in the data.
+  SpeedSource speed_chain;
+  bool speed_chain_detected = false;
+  std::string speed_chain_note;  ///< where the chain comes from, for the command's output
   /// Per chosen channel: sample indices used for training / held out (finite measured values).
   std::vector<std::vector<std::size_t>> train, holdout;
   std::size_t n_train = 0, n_holdout = 0;
@@ -115,13 +124,25 @@ struct FitSetup {
   double model_rate_hz = 0;
   double rtol = 0;
   std::vector<std::string> notes;
-  /// Windows not (fully) covered by the record and its holes, each naming the
-  /// file (also in `notes`): for the command's summary.
+  /// Windows not (fully) covered by the record and its holes, and the speed
+  /// chain detected from the data of a file that does not state it, each
+  /// naming the file (also in `notes`): for the command's summary.
   std::vector<std::string> record_notes;
 };
 
 FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesystem::path& measured,
                     const FitSetupOptions& options);
+
+/// The model's crank speed (rad/s) on its own grid through the setup's speed
+/// chain: an encoder's moving average, a tachometer's held pulse-interval
+/// speed (TachometerSpeed from the model's crank angle), or unchanged.
+std::vector<double> ChainSpeedOnModelGrid(const FitSetup& setup, const BenchChannels& model);
+
+/// A model channel (SI) at the measurement times setup.t as the bench records
+/// it (the speed through the setup's chain, a tachometer's evaluated at the
+/// sample times themselves), the others interpolated linearly.
+std::vector<double> ModelAtSamples(const FitSetup& setup, const BenchChannels& model,
+                                   const std::string& channel);
 
 /// Weighted residuals of a case document (after the setup's base edits).
 struct Residuals {

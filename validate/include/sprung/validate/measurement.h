@@ -2,7 +2,7 @@
 // CSV with '#' comment lines first ('# key: value' or '# key = value' header
 // keys accelerometer_position_mm "x, y, z", accelerometer_highpass_hz (default
 // 0.5), sample_rate_hz, speed_source, encoder_counts_per_rev,
-// speed_smoothing_s), then a header line of column names in any order:
+// speed_smoothing_s, tacho_pulses_per_rev, tacho_timeout_s), then a header line of column names in any order:
 // time_s (required), crank_angle_deg, crank_speed_rpm, cylinder_pressure_bar,
 // acc_x_ms2, acc_y_ms2, acc_z_ms2 (each optional).
 //
@@ -70,11 +70,16 @@ struct TimeGap {
 /// How crank_speed_rpm was obtained, from the header keys speed_source
 /// ("encoder", "tachometer"; anything else is kept as written),
 /// encoder_counts_per_rev and speed_smoothing_s (the differentiation window:
-/// omega_k = (theta_{k+M/2} - theta_{k-M/2}) / (M dt), M = smoothing / dt).
+/// omega_k = (theta_{k+M/2} - theta_{k-M/2}) / (M dt), M = smoothing / dt),
+/// tacho_pulses_per_rev and tacho_timeout_s (speed_chain.h: TachometerSpeed).
+/// A file that does not say is detected from its data by the fits
+/// (DetectSpeedChain, speed_chain.h).
 struct SpeedSource {
   std::string kind;                ///< "" if the header does not say
   int encoder_counts_per_rev = 0;  ///< 0 if not given
   double smoothing_s = 0;          ///< s, 0 if not given
+  int tacho_pulses_per_rev = 0;    ///< 0 if not given
+  double tacho_timeout_s = 0;      ///< s, 0 if not given
 };
 
 /// A measurement in memory (SI units).
