@@ -347,6 +347,38 @@ TEST(HiddenEffect, NullWithEncoderSpeedAcceptsNothing) {
   fs::remove_all(dir);
 }
 
+// Null data whose speed comes from a tachometer that the file does not state:
+// diagnose detects the chain (pulses per revolution from the held values and
+// the crank angle), says so, puts the model's speed through it and finds nothing.
+TEST(HiddenEffect, NullWithTachometerSpeedWithoutHeaderAcceptsNothing) {
+  const fs::path dir = Tmp("tacho");
+  Write(dir / "case.toml", CaseText());
+  const fs::path meas = dir / "tacho.csv";
+  ASSERT_EQ(Sprung("synth " + (dir / "case.toml").string() +
+                   " --speed-source tachometer --tacho-pulses 2 --no-chain-header --seed 5 -o " +
+                   meas.string()),
+            0);
+  EXPECT_EQ(Read(meas).find("speed_source"), std::string::npos);
+  const fs::path o = dir / "diag";
+  ASSERT_EQ(Sprung("diagnose " + kCaseOff.string() + " --measured " + meas.string() +
+                   " --candidates " + kOthers + ",motor_torque_lag,placebo_force_y,placebo_drift -o " +
+                   o.string()),
+            0);
+  std::ifstream in(o / "diagnose.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  Print("null, tachometer speed without header", j);
+  EXPECT_EQ(j["verdict"], "none found (residual consistent with noise)") << j["verdict_sentence"];
+  bool detected = false;
+  for (const auto& n : j["notes"])
+    detected = detected || n.get<std::string>().find("detected from the data: tachometer with 2 "
+                                                     "pulses/rev") != std::string::npos;
+  EXPECT_TRUE(detected);
+  bool speed_fitted = false;
+  for (const auto& c : j["channels"]) speed_fitted = speed_fitted || c == "crank_speed_rpm";
+  EXPECT_TRUE(speed_fitted);
+  fs::remove_all(dir);
+}
+
 // Null case: data from the case itself. Nothing may be accepted; the
 // false-positive rate over the seeds is printed and must be 0.
 TEST(HiddenEffect, NullCaseAcceptsNothingOverFiveSeeds) {
