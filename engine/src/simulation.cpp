@@ -444,6 +444,7 @@ SimulationResult Simulate(const Model& model, const SimulationOptions& options) 
     const long n = static_cast<long>(std::floor(t_end * rate + 1e-9));
     for (long i = 0; i <= n; ++i) out_times.push_back(i / rate);
     series = std::make_unique<SeriesRecorder>(model, result.series);
+    for (auto& column : result.series.columns) column.reserve(out_times.size());
   }
   auto last_report = wall0;
   responses.OnStep(0.0, y.data());

@@ -92,6 +92,42 @@ TEST(Calibrate, FailedStartIsAResultNotAnException) {
   EXPECT_EQ(r.status, "failed");
 }
 
+// y = a + b t with white noise: Gauss-Newton converges in one step, so the
+// fit ends where its last Jacobian was taken and reuses it for the
+// statistics (no extra batch of p simulations); the standard errors are the
+// analytic ones of linear regression, sigma_hat sqrt(diag((X^T X)^-1)).
+TEST(Calibrate, StatisticsReuseTheLastJacobianWhereTheFitEnds) {
+  const std::size_t n = 300;
+  const double sigma = 0.1;
+  Rng rng(5);
+  std::vector<double> t, y;
+  for (std::size_t i = 0; i < n; ++i) {
+    t.push_back(static_cast<double>(i) / n);
+    y.push_back(0.7 - 1.9 * t.back() + sigma * rng.Normal());
+  }
+  std::vector<std::size_t> batches;
+  BatchResiduals res = [&](const std::vector<std::vector<double>>& xs,
+                           std::vector<std::vector<double>>* rs, std::vector<char>* ok) {
+    batches.push_back(xs.size());
+    for (std::size_t j = 0; j < xs.size(); ++j) {
+      (*rs)[j].resize(n);
+      for (std::size_t i = 0; i < n; ++i) (*rs)[j][i] = (xs[j][0] + xs[j][1] * t[i] - y[i]) / sigma;
+      (*ok)[j] = 1;
+    }
+  };
+  const auto r = FitLeastSquares({{"a", "1", 0.0, -5.0, 5.0}, {"b", "1", 0.0, -5.0, 5.0}}, res, {});
+  ASSERT_TRUE(r.ok) << r.message;
+  ASSERT_FALSE(batches.empty());
+  EXPECT_EQ(batches.back(), 1u) << "a final Jacobian batch was evaluated";
+  // Analytic: (X^T X)^-1 of [1, t], scaled by the residual variance.
+  double st = 0, stt = 0;
+  for (double v : t) st += v, stt += v * v;
+  const double det = n * stt - st * st;
+  const double s2 = r.chi2 / (n - 2.0) * sigma * sigma;
+  EXPECT_NEAR(r.standard_error[0], std::sqrt(s2 * stt / det), 1e-6 * std::sqrt(s2 * stt / det));
+  EXPECT_NEAR(r.standard_error[1], std::sqrt(s2 * n / det), 1e-6 * std::sqrt(s2 * n / det));
+}
+
 // Coverage of the 95 % intervals over many noise realisations.
 double Coverage(double phi, double n_eff_ratio, int reps, double* mean_se_b) {
   int covered = 0, total = 0;

@@ -164,6 +164,8 @@ LeastSquaresResult FitLeastSquares(const std::vector<FitParameter>& params,
 
   double lambda = options.lambda_initial;
   Eigen::MatrixXd jac;
+  Eigen::VectorXd jac_u;  // where `jac` was evaluated
+  bool jac_ok = false;
   bool converged = false;
   res.status = "max_iterations";
   const int reserve = static_cast<int>(p);  // final Jacobian for the statistics
@@ -173,7 +175,8 @@ LeastSquaresResult FitLeastSquares(const std::vector<FitParameter>& params,
       break;
     }
     ++res.iterations;
-    jacobian_at(u, r, &jac);
+    jac_ok = jacobian_at(u, r, &jac);
+    jac_u = u;
     const Eigen::Map<const Eigen::VectorXd> rv(r.data(), static_cast<Eigen::Index>(n));
     const Eigen::VectorXd g = jac.transpose() * rv;
     const Eigen::MatrixXd a = jac.transpose() * jac;
@@ -261,9 +264,16 @@ LeastSquaresResult FitLeastSquares(const std::vector<FitParameter>& params,
     const Eigen::Index jj = static_cast<Eigen::Index>(j);
     res.at_bound[j] = u[jj] <= 1e-9 || u[jj] >= 1 - 1e-9;
   }
-  // Statistics from the Jacobian at the optimum.
+  // Statistics from the Jacobian at the optimum: the last iteration's if it
+  // was taken there or within a tenth of the difference step of it (its
+  // forward-difference error, O(fd_step), is larger than the change over such
+  // a move; p simulations saved per fit), else a new one.
   Eigen::MatrixXd jf;
-  const bool jac_ok = jacobian_at(u, r, &jf);
+  if (jac_u.size() == u.size() && (u - jac_u).cwiseAbs().maxCoeff() <= 0.1 * h) {
+    jf = jac;
+  } else {
+    jac_ok = jacobian_at(u, r, &jf);
+  }
   Eigen::MatrixXd jsi = jf;
   for (std::size_t j = 0; j < p; ++j)
     jsi.col(static_cast<Eigen::Index>(j)) /= (params[j].upper - params[j].lower);

@@ -569,10 +569,39 @@ Residuals EvaluateResiduals(const FitSetup& s, const CaseFile& file, bool keep_m
   return r;
 }
 
+namespace {
+
+// Held-out chi2 and mean NRMSE (by the measured range, over the fitted
+// channels and all windows) of an evaluated model; HUGE_VAL / NaN if it failed.
+void EndFigures(const FitSetup& s, const Residuals& r, double* chi2_holdout, double* nrmse) {
+  double c2 = 0, sum = 0;
+  int n = 0;
+  for (double v : r.holdout) c2 += v * v;
+  if (r.ok)
+    for (const auto& m : WindowMetrics(s, r.model))
+      if (std::isfinite(m.nrmse_range)) sum += m.nrmse_range, ++n;
+  *chi2_holdout = r.ok ? c2 : HUGE_VAL;
+  *nrmse = r.ok ? (n ? sum / n : 0.0) : NAN;
+}
+
+}  // namespace
+
 FitOutcome FitCase(const FitSetup& s, const std::vector<validate::FitParameter>& params,
                    const CaseEdit& edit, const validate::LeastSquaresOptions& options) {
   FitOutcome out;
   std::vector<std::string> failures;
+  // The held-out error and NRMSE are wanted at the start point and at the
+  // optimum, both of which the fit has simulated already: the first
+  // evaluation and the lowest training chi2 so far keep their model (two
+  // simulations per fit saved; the optimum is an evaluated point, so unless a
+  // Jacobian point had a lower chi2 than the accepted steps it is the one kept).
+  struct Kept {
+    std::vector<double> x;
+    double chi2 = HUGE_VAL;
+    Residuals r;
+  };
+  Kept first, best;
+  bool have_first = false;
   validate::BatchResiduals batch = [&](const std::vector<std::vector<double>>& xs,
                                        std::vector<std::vector<double>>* rs,
                                        std::vector<char>* oks) {
@@ -581,7 +610,7 @@ FitOutcome FitCase(const FitSetup& s, const std::vector<validate::FitParameter>&
       try {
         CaseFile f = s.base;
         edit(f, xs[j]);
-        res[j] = EvaluateResiduals(s, f);
+        res[j] = EvaluateResiduals(s, f, /*keep_model=*/true);
       } catch (const std::exception& e) {
         res[j].ok = false;
         res[j].message = e.what();
@@ -589,38 +618,42 @@ FitOutcome FitCase(const FitSetup& s, const std::vector<validate::FitParameter>&
     });
     for (std::size_t j = 0; j < xs.size(); ++j) {
       (*oks)[j] = res[j].ok;
-      (*rs)[j] = std::move(res[j].train);
+      (*rs)[j] = res[j].train;
       if (!res[j].ok && failures.size() < 3) failures.push_back(res[j].message);
+      double c2 = 0;
+      for (double v : res[j].train) c2 += v * v;
+      if (!have_first) {
+        have_first = true;
+        first = {xs[j], c2, res[j]};
+      }
+      if (res[j].ok && c2 < best.chi2) best = {xs[j], c2, std::move(res[j])};
     }
   };
   validate::LeastSquaresOptions lo = options;
   lo.n_eff_ratio = s.n_eff_ratio;
   out.fit = validate::FitLeastSquares(params, batch, lo);
-  // Held-out error and NRMSE at the start and at the optimum.
+  // Held-out error and NRMSE at the start and at the optimum (simulated again
+  // only if the fit did not keep that point).
+  const std::vector<double>* ends_x[2] = {&out.fit.x_initial, &out.fit.x};
+  const Residuals* kept[2] = {nullptr, nullptr};
+  for (int k = 0; k < 2; ++k) {
+    if (have_first && first.x == *ends_x[k]) kept[k] = &first.r;
+    if (best.r.ok && best.x == *ends_x[k]) kept[k] = &best.r;
+  }
   Residuals ends[2];
   tbb::parallel_for(0, 2, [&](int k) {
+    if (kept[k]) return;
     try {
       CaseFile f = s.base;
-      edit(f, k == 0 ? out.fit.x_initial : out.fit.x);
+      edit(f, *ends_x[k]);
       ends[k] = EvaluateResiduals(s, f, true);
     } catch (const std::exception& e) {
       ends[k].ok = false;
       ends[k].message = e.what();
     }
   });
-  for (int k = 0; k < 2; ++k) {
-    const Residuals& r = ends[k];
-    double c2 = 0, nrmse = 0;
-    for (double v : r.holdout) c2 += v * v;
-    if (r.ok) {
-      int n = 0;
-      for (const auto& m : WindowMetrics(s, r.model))
-        if (std::isfinite(m.nrmse_range)) nrmse += m.nrmse_range, ++n;
-      if (n) nrmse /= n;
-    }
-    (k == 0 ? out.chi2_holdout_initial : out.chi2_holdout) = r.ok ? c2 : HUGE_VAL;
-    (k == 0 ? out.mean_nrmse_initial : out.mean_nrmse) = r.ok ? nrmse : NAN;
-  }
+  EndFigures(s, kept[0] ? *kept[0] : ends[0], &out.chi2_holdout_initial, &out.mean_nrmse_initial);
+  EndFigures(s, kept[1] ? *kept[1] : ends[1], &out.chi2_holdout, &out.mean_nrmse);
   out.message = out.fit.message;
   for (const auto& f : failures) out.message += "; failed evaluation: " + f;
   return out;
@@ -653,6 +686,9 @@ std::vector<validate::ChannelMetrics> WindowMetrics(const FitSetup& s, const Ben
   std::vector<validate::ChannelMetrics> out;
   validate::MetricOptions mo;
   mo.iso_rating = false;  // the O(N^2) phase search is not needed here
+  // Nor the spectra of the dominant frequency: callers read NRMSE and RMSE
+  // (measured: the FFTs were 5 % of diagnose's CPU time).
+  mo.dominant_frequency = false;
   for (const auto& c : s.channels) {
     const auto mod = validate::InterpolateLinear(model.t, model.si.at(c), s.t);
     auto ms =

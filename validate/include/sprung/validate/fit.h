@@ -174,7 +174,9 @@ FitOutcome FitCase(const FitSetup& setup, const std::vector<validate::FitParamet
 /// Makes data-file paths of a case absolute (so a copy written elsewhere still finds them).
 void AbsolutizeDataPaths(CaseFile& file, const std::filesystem::path& case_file);
 
-/// NRMSE per channel and window of a case against the measurement (all windows).
+/// NRMSE and RMSE per channel and window of a case against the measurement
+/// (all windows; the spectral metrics, dominant frequency and ISO rating, are
+/// not computed).
 std::vector<validate::ChannelMetrics> WindowMetrics(const FitSetup& setup,
                                                     const BenchChannels& model);
 
