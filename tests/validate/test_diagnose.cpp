@@ -227,6 +227,92 @@ TEST(ForwardSelection, TwoHiddenEffectsAreAcceptedInTurn) {
   EXPECT_EQ(r.final_model.parameters, 2);
 }
 
+// The issue-14 failure "lists instead of answers" at large signatures: the
+// hidden effect is a (3 Hz) plus a structure d (17 Hz) that no candidate has
+// (its form differs from the library's); q holds a quarter of d's power
+// besides its own 29 Hz part. After a is accepted, q passes the
+// likelihood-ratio test by far (held-out chi2 falls by ~250 for one
+// parameter) but removes only about a third of the excess left above the
+// noise level: it is not named.
+TEST(ForwardSelection, ACandidateSoakingUpAFormMismatchIsNotASecondEffect) {
+  const int n = 4000;
+  LinearProblem lp;
+  lp.names = {"a", "q", "p"};
+  lp.columns.assign(3, Eigen::VectorXd(n));
+  lp.y.resize(n);
+  Rng placebo(78), noise(21);
+  for (int i = 0; i < n; ++i) {
+    const double t = i * 1e-3, w = 2 * std::numbers::pi;
+    lp.columns[0](i) = std::sin(w * 3 * t);
+    lp.columns[1](i) = 0.5 * std::sin(w * 17 * t) + 0.866 * std::cos(w * 29 * t);
+    lp.columns[2](i) = placebo.Normal();
+    lp.y(i) = 1.5 * lp.columns[0](i) + 1.0 * std::sin(w * 17 * t) + noise.Normal();
+  }
+  const std::vector<SelectionCandidate> lib = {{"a", false, ""}, {"q", false, ""}, {"p", true, ""}};
+  const SelectionResult r = ForwardSelect(lp.Base(), lib, lp.Fitter());
+  ASSERT_EQ(r.accepted, std::vector<std::string>{"a"}) << r.verdict.sentence;
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound) << r.verdict.sentence;
+  EXPECT_FALSE(r.verdict.residual_at_noise) << r.verdict.sentence;  // d is left
+  ASSERT_EQ(r.steps.size(), 2u);
+  ASSERT_GE(r.steps[1].ranked.size(), 1u);
+  const CandidateScore& q = r.steps[1].ranked[0];
+  EXPECT_EQ(q.name, "q");
+  // The likelihood-ratio test alone would name q as a second effect ...
+  EXPECT_LT(q.delta_bic, -100);
+  EXPECT_LT(q.p_value_adjusted, 1e-20);
+  EXPECT_GT(q.holdout_drop_eff, 100);
+  // ... it removes about a third of the excess left above the noise level
+  // (0.125 of 1.5 - 1.145 per sample).
+  const auto& before = r.steps[1].before;
+  const double excess =
+      before.chi2_holdout - static_cast<double>(before.n_holdout) * NoiseLevelLimit(before.n_holdout, {});
+  EXPECT_NEAR(q.holdout_drop_eff / excess, 0.35, 0.1);
+  EXPECT_FALSE(q.accepted);
+  EXPECT_NE(q.reason.find("too small for a later step"), std::string::npos) << q.reason;
+  EXPECT_NE(r.verdict.form_note.find("q passes the likelihood-ratio test on top of a"),
+            std::string::npos)
+      << r.verdict.form_note;
+  EXPECT_NE(r.verdict.sentence.find("more likely the form of a"), std::string::npos)
+      << r.verdict.sentence;
+  // With the effect-size condition off, q is named: the condition is what stops it.
+  DiagnoseOptions old;
+  old.later_step_fraction = old.later_excess_fraction = 0;
+  EXPECT_EQ(ForwardSelect(lp.Base(), lib, lp.Fitter(), old).accepted,
+            (std::vector<std::string>{"a", "q"}));
+}
+
+// The same stand-in with the case's base chi2 dominated by something no
+// candidate holds (wrong noise weights, e.g. an unmodelled speed chain): the
+// best candidate passes every significance test but removes only a small
+// share of the excess, so it is not named: "evidence too weak".
+TEST(ForwardSelection, ABestCandidateExplainingLittleOfTheExcessIsTooWeak) {
+  const int n = 4000;
+  LinearProblem lp;
+  lp.names = {"a", "p"};
+  lp.columns.assign(2, Eigen::VectorXd(n));
+  lp.y.resize(n);
+  Rng placebo(79), noise(22);
+  for (int i = 0; i < n; ++i) {
+    const double t = i * 1e-3, w = 2 * std::numbers::pi;
+    lp.columns[0](i) = std::sin(w * 3 * t);
+    lp.columns[1](i) = placebo.Normal();
+    lp.y(i) = 0.6 * lp.columns[0](i) + 1.5 * std::sin(w * 17 * t) + noise.Normal();
+  }
+  const std::vector<SelectionCandidate> lib = {{"a", false, ""}, {"p", true, ""}};
+  const SelectionResult r = ForwardSelect(lp.Base(), lib, lp.Fitter());
+  EXPECT_TRUE(r.accepted.empty()) << r.verdict.sentence;
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kTooWeak) << r.verdict.sentence;
+  ASSERT_EQ(r.steps.size(), 1u);
+  const CandidateScore& a = r.steps[0].ranked[0];
+  EXPECT_EQ(a.name, "a");
+  EXPECT_LT(a.p_value_adjusted, 1e-20);  // significant, but a small share (0.18 of 1.2)
+  EXPECT_NE(r.verdict.sentence.find("the best candidate a removes only"), std::string::npos)
+      << r.verdict.sentence;
+  DiagnoseOptions old;
+  old.first_excess_fraction = 0;
+  EXPECT_EQ(ForwardSelect(lp.Base(), lib, lp.Fitter(), old).accepted, std::vector<std::string>{"a"});
+}
+
 TEST(ForwardSelection, NullDataAcceptsNothingOverTwentySeeds) {
   int accepted = 0;
   for (std::uint64_t seed = 100; seed < 120; ++seed) {

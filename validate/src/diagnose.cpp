@@ -19,6 +19,13 @@ std::string Num(double v, int p = 3) {
 }
 
 double PerN(double chi2, std::size_t n) { return n ? chi2 / static_cast<double>(n) : 0.0; }
+
+// The held-out chi2_eff of a model above the noise level limit (the chi2 / n
+// below which the residual counts as noise, NoiseLevelLimit), >= 0.
+double HeldOutExcess(const ModelFitSummary& m, const DiagnoseOptions& o) {
+  const double n = static_cast<double>(m.n_holdout);
+  return std::max(0.0, (m.chi2_holdout - n * NoiseLevelLimit(m.n_holdout, o)) * o.n_eff_ratio);
+}
 }  // namespace
 
 void DiagnoseOptions::Validate() const {
@@ -30,6 +37,12 @@ void DiagnoseOptions::Validate() const {
     throw InputError("diagnose: p_threshold must be in (0, 1]");
   if (!(noise_sigmas > 0) || !(noise_slack >= 0) || !(noise_estimate_samples >= 0))
     throw InputError("diagnose: noise_sigmas must be > 0 and noise_slack >= 0");
+  if (!(first_excess_fraction >= 0 && first_excess_fraction <= 1) ||
+      !(later_step_fraction >= 0 && later_step_fraction <= 1) ||
+      !(later_excess_fraction >= 0 && later_excess_fraction <= 1))
+    throw InputError(
+        "diagnose: first_excess_fraction, later_step_fraction and later_excess_fraction must be in "
+        "[0, 1]");
   if (max_steps < 1) throw InputError("diagnose: max_steps must be >= 1");
 }
 
@@ -44,7 +57,7 @@ std::string VerdictName(VerdictKind kind) {
     case VerdictKind::kUnexplained:
       return "unexplained residual";
     case VerdictKind::kTooWeak:
-      return "evidence too weak (a placebo competes)";
+      return "evidence too weak";
   }
   return "?";
 }
@@ -151,6 +164,7 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
   bool too_weak = false;
   std::string too_weak_text;
   std::vector<const CandidateScore*> accepted_scores;
+  double first_drop = 0;  // held-out chi2_eff fall of the step-1 winner
   for (int step = 1; step <= o.max_steps; ++step) {
     SelectionStep row;
     row.step = step;
@@ -216,6 +230,57 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
       }
       res.steps.push_back(row);
       break;
+    }
+    if (step == 1) {
+      first_drop = winner->holdout_drop_eff;
+      const double excess = HeldOutExcess(current, o);
+      const double of_excess = excess > 0 ? first_drop / excess : 1.0;
+      if (of_excess < o.first_excess_fraction) {
+        row.note = "the best candidate " + winner->name + " removes only " +
+                   Num(100 * of_excess, 2) + " % of the held-out excess over the noise (needs " +
+                   Num(100 * o.first_excess_fraction, 2) +
+                   " %): what is missing is mostly not in the library, or the noise weights do "
+                   "not fit the measurement chain";
+        for (auto& s : row.ranked)
+          if (s.name == winner->name) {
+            s.accepted = false;
+            s.reason = "not accepted: explains only " + Num(100 * of_excess, 2) +
+                       " % of the excess over the noise";
+          }
+        too_weak = true;
+        too_weak_text = row.note;
+        res.steps.push_back(row);
+        break;
+      }
+    } else {
+      // Effect size of a later step (DiagnoseOptions::later_step_fraction,
+      // later_excess_fraction): the residual left after the first step is
+      // structured, so the likelihood-ratio test alone would attribute any
+      // part of it to whichever candidate absorbs that part.
+      const double excess = HeldOutExcess(current, o);
+      const double of_first = first_drop > 0 ? winner->holdout_drop_eff / first_drop : 0.0;
+      const double of_excess = excess > 0 ? winner->holdout_drop_eff / excess : 1.0;
+      if (of_first < o.later_step_fraction || of_excess < o.later_excess_fraction) {
+        std::ostringstream why;
+        why << winner->name << " passes the likelihood-ratio test on top of "
+            << res.accepted.back() << " but is too small to be a second effect: its held-out "
+            << "chi2_eff fall " << Num(winner->holdout_drop_eff) << " is "
+            << Num(100 * of_first, 2) << " % of the first step's (needs "
+            << Num(100 * o.later_step_fraction, 2) << " %) and " << Num(100 * of_excess, 2)
+            << " % of the excess left above the noise (needs "
+            << Num(100 * o.later_excess_fraction, 2) << " %)";
+        row.note = why.str();
+        for (auto& s : row.ranked)
+          if (s.name == winner->name) {
+            s.accepted = false;
+            s.reason = "not accepted: effect too small for a later step (" +
+                       Num(100 * of_first, 2) + " % of the first step's fall, " +
+                       Num(100 * of_excess, 2) + " % of the excess left)";
+          }
+        res.verdict.form_note = row.note;
+        res.steps.push_back(row);
+        break;
+      }
     }
     // Accept the winner conditionally on the ones before it.
     for (std::size_t i = 0; i < fits.size(); ++i)
@@ -287,6 +352,11 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
   const SelectionStep& last = res.steps.back();
   if (last.added.empty() && !last.note.empty() && last.note.find("placebo") != std::string::npos)
     os << " At step " << last.step << " " << last.note << ", so it is not added.";
+  if (!v.form_note.empty())
+    os << " At step " << last.step << " " << v.form_note
+       << ": what is left is more likely the form of "
+       << (res.accepted.size() == 1 ? res.accepted.front() : "the accepted effects")
+       << " or the measurement chain than another effect.";
   v.sentence = os.str();
   return res;
 }

@@ -64,6 +64,30 @@ struct DiagnoseOptions {
   /// Effective samples behind the noise sigmas (0 = exact sigmas): their
   /// relative variance 2 / m widens the noise limit.
   double noise_estimate_samples = 0;
+  /// Effect size of the first step: the step-1 winner must remove at least
+  /// this fraction of the case's held-out excess over the noise,
+  /// (chi2_holdout - n_holdout) n_eff / n. A best candidate that removes
+  /// less explains only a part of what is missing (or the noise weights are
+  /// wrong, e.g. a speed channel whose chain is not modelled): naming it
+  /// would be a confident verdict on weak grounds, so the verdict is
+  /// "evidence too weak" (the candidate and its share are stated).
+  double first_excess_fraction = 0.5;
+  /// Effect size of the steps after the first. At n ~ 30 000 samples the
+  /// residual left by an accepted effect whose form differs a little from
+  /// the bench's (or by the measurement chain) is still many sigma, and some
+  /// other candidate always absorbs a part of it with a tiny likelihood-ratio
+  /// p-value: the test is right that the residual is not noise, not that the
+  /// candidate is its cause. So a candidate at step k >= 2 is accepted only
+  /// if, besides the tests above, its held-out chi2_eff fall is at least
+  /// later_step_fraction of the first step's fall ...
+  double later_step_fraction = 0.1;
+  /// ... and at least later_excess_fraction of the held-out excess over the
+  /// noise left before the step, (chi2_holdout - n_holdout) n_eff / n: a
+  /// second effect explains most of what is left, a candidate soaking up a
+  /// form mismatch only a part. Failing either stops the selection with a
+  /// note ("effect X, but its form differs": the residual is reported, not
+  /// attributed to a second effect).
+  double later_excess_fraction = 0.5;
   int max_steps = 4;  ///< forward-selection steps (effects accepted) at most, >= 1
   void Validate() const;  ///< throws InputError
 };
@@ -109,7 +133,7 @@ enum class VerdictKind {
   kSeveralFound,  ///< several, each accepted conditionally on the ones before it
   kNoneNoise,     ///< nothing accepted; the residual is consistent with noise
   kUnexplained,   ///< nothing explains the residual
-  kTooWeak,       ///< a placebo competes with the winner (at step 1)
+  kTooWeak,       ///< a placebo competes with the winner, or the winner explains too little (step 1)
 };
 std::string VerdictName(VerdictKind kind);  ///< "one effect found", ...
 
@@ -119,6 +143,11 @@ struct DiagnoseVerdict {
   bool residual_at_noise = false;  ///< held-out chi2 / n after the accepted ones at the noise level
   double noise_limit_per_n = 1;    ///< the held-out chi2 / n limit used
   std::vector<std::string> warnings;  ///< out-of-range fitted values of accepted effects
+  /// Set when a later step's best candidate passed the likelihood-ratio test
+  /// but not the effect-size condition (DiagnoseOptions::later_step_fraction):
+  /// why it is not named ("" otherwise). The residual is then the form of
+  /// the accepted effect(s) or the chain, not a second effect.
+  std::string form_note;
   std::string sentence;  ///< the verdict in words (caller appends where the residual sits)
 };
 
@@ -158,8 +187,11 @@ struct SelectionResult {
 /// Greedy forward selection with conditional acceptance: at each step every
 /// remaining candidate (and every placebo) is refitted on top of the accepted
 /// ones and scored against the current model; the best is accepted only if it
-/// passes (ScoreCandidates) and no placebo comes within placebo_margin of its
-/// BIC; the selection stops when nothing passes or after max_steps. At steps
+/// passes (ScoreCandidates), no placebo comes within placebo_margin of its
+/// BIC and it is large enough (first_excess_fraction at step 1: else the
+/// verdict is too weak; later_step_fraction and later_excess_fraction after:
+/// else the selection stops with verdict.form_note); the selection stops
+/// when nothing passes or after max_steps. At steps
 /// after the first, only the physical candidates that lowered the BIC at step
 /// 1 (Delta BIC < 0) are tried again (they are the only ones that can pass
 /// conditionally unless effects mask each other; a candidate that did not fit
