@@ -1,0 +1,155 @@
+#!/usr/bin/env python3
+"""Replays the forward-selection decision of `sprung diagnose` on the
+diagnose.json files of a scorecard run, with other acceptance rules, without
+refitting anything (a development aid for issue 14; the decision itself lives
+in validate/src/diagnose.cpp).
+
+    bench/diag_replay.py results/diag_s5_tuning/tuning [--later-frac F] [--later-excess E] ...
+
+Exact for every rule that only stops the selection earlier than the run did
+(the fits of the steps it keeps are in the file); a step the run did not fit
+counts as "nothing more passes".
+"""
+import argparse, json, math, os, sys
+from collections import Counter
+
+
+def load(d):
+    out = []
+    for name in sorted(os.listdir(d)):
+        sp = os.path.join(d, name, "score.json")
+        dp = os.path.join(d, name, "diagnose", "diagnose.json")
+        if not os.path.exists(sp):
+            continue
+        s = json.load(open(sp))
+        j = json.load(open(dp)) if os.path.exists(dp) else None
+        out.append((name, s, j))
+    return out
+
+
+def categorise(expected, verdict, found):
+    if verdict is None:
+        return "failed"
+    if verdict.startswith("evidence too weak"):
+        return "too_weak"
+    if not expected:
+        return "right" if verdict.startswith("none found") else "false_alarm"
+    if not (verdict.startswith("one effect") or verdict.startswith("several")):
+        return "missed"
+    if len(found) == 1 and found[0].startswith(expected):
+        return "right"
+    if any(f.startswith(expected) for f in found):
+        return "wrong_list"
+    return "confident_wrong"
+
+
+def decide(j, a):
+    """Returns (verdict, found, detail)."""
+    n_ho = j["n_holdout"]
+    r = j["n_eff_ratio"]
+    lim = j["noise_limit_chi2_per_n"]
+    steps = j["steps"]
+    found = []
+    first_drop = None
+    detail = []
+    base_ho = j["base"]["chi2_per_n_holdout"]
+    for k, st in enumerate(steps):
+        ranked = [x for x in st["ranked"] if x.get("fit_status") != "failed" and math.isfinite(x["delta_bic"])]
+        before_ho = st["chi2_per_n_holdout_before"]
+        phys = [x for x in ranked if not x["placebo"]]
+        plac = [x for x in ranked if x["placebo"]]
+        ntried = max(1, len(phys))
+        winner = None
+        for x in sorted(phys, key=lambda x: x["delta_bic"]):
+            dk = 1
+            p_adj = min(1.0, x["p_value"] * ntried)
+            ok = (x["delta_bic"] <= -a.bic and x["holdout_drop_eff"] >= a.holdout and p_adj <= a.p)
+            if not ok:
+                continue
+            winner = x
+            break
+        if winner is None:
+            if k == 0:  # nothing passes at step 1: the run's own verdict
+                return j["verdict"], [], "orig"
+            break
+        # placebo competition
+        bp = min((x["delta_bic"] for x in plac), default=math.inf)
+        if bp - winner["delta_bic"] < a.placebo_margin:
+            if k == 0:
+                return "evidence too weak", [], "placebo"
+            break
+        drop = winner["holdout_drop_eff"]
+        excess_eff = max(0.0, (before_ho - lim) * n_ho * r)
+        after_ho = winner["chi2_per_n_holdout"]
+        if k == 0 and a.ambiguity > 0:
+            others = [x for x in phys if x is not winner and x.get("group", "") != winner.get("group", "") or (x is not winner and not x.get("group"))]
+            others = [x for x in others if x["name"] != winner["name"]]
+            if others:
+                ru = max(others, key=lambda x: x["holdout_drop_eff"])
+                if ru["holdout_drop_eff"] >= a.ambiguity * drop:
+                    return "evidence too weak", [], "ambiguous %s vs %s" % (winner["name"], ru["name"])
+        if k == 0:
+            first_drop = drop
+            frac_excess = drop / excess_eff if excess_eff > 0 else 1.0
+            detail.append("%s drop %.3g exc %.3g (%.2f) ho %.3g->%.3g" % (winner["name"], drop, excess_eff, frac_excess, before_ho, after_ho))
+            if frac_excess < a.first_excess:
+                return "evidence too weak", [], "first step explains %.2f of the excess" % frac_excess
+        else:
+            rel1 = drop / first_drop
+            frac_excess = drop / excess_eff if excess_eff > 0 else 1.0
+            detail.append("%s drop %.3g rel1 %.3g exc %.2f ho %.3g->%.3g" % (winner["name"], drop, rel1, frac_excess, before_ho, after_ho))
+            if rel1 < a.later_frac or frac_excess < a.later_excess:
+                break
+        found.append(winner["name"])
+        if st.get("added") != winner["name"]:
+            break  # the run took another path: its later steps are not ours
+        if len(found) >= a.max_steps:
+            break
+    if not found:
+        return ("none found" if base_ho <= lim else "unexplained residual"), [], ""
+    return ("one effect found" if len(found) == 1 else "several effects found"), found, "; ".join(detail)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("dirs", nargs="+")
+    ap.add_argument("--bic", type=float, default=10)
+    ap.add_argument("--holdout", type=float, default=10)
+    ap.add_argument("--p", type=float, default=1e-3)
+    ap.add_argument("--placebo-margin", type=float, default=10)
+    ap.add_argument("--later-frac", type=float, default=0)
+    ap.add_argument("--later-excess", type=float, default=0)
+    ap.add_argument("--first-excess", type=float, default=0)
+    ap.add_argument("--ambiguity", type=float, default=0)
+    ap.add_argument("--max-steps", type=int, default=4)
+    ap.add_argument("-v", action="store_true")
+    a = ap.parse_args()
+    cats = Counter()
+    strong = strong_right = 0
+    nulls = alarms = 0
+    for d in a.dirs:
+        for name, s, j in load(d):
+            exp = s.get("effective_expected", s.get("expected", ""))
+            if j is None:
+                cat, v, f, det = "failed", None, [], ""
+            else:
+                v, f, det = decide(j, a)
+                cat = categorise(exp, v, f)
+            cats[cat] += 1
+            ratio = s.get("ratio", 0)
+            if exp and ratio >= 3:
+                strong += 1
+                strong_right += cat == "right"
+            if not exp:
+                nulls += 1
+                alarms += cat == "false_alarm"
+            if a.v:
+                orig = s.get("category")
+                print("%-32s %-8.3g %-16s %-16s %s | %s" % (name, ratio, orig, cat, ",".join(f), det))
+    print(dict(cats))
+    print("right where ratio>=3: %d/%d; confident-wrong incl lists: %d; false alarms %d/%d" % (
+        strong_right, strong, cats["wrong_list"] + cats["confident_wrong"], alarms, nulls))
+
+
+if __name__ == "__main__":
+    main()
