@@ -264,8 +264,8 @@ TEST(ForwardSelection, ACandidateSoakingUpAFormMismatchIsNotASecondEffect) {
   // ... it removes about a third of the excess left above the noise level
   // (0.125 of 1.5 - 1.145 per sample).
   const auto& before = r.steps[1].before;
-  const double excess =
-      before.chi2_holdout - static_cast<double>(before.n_holdout) * NoiseLevelLimit(before.n_holdout, {});
+  const double excess = before.chi2_holdout - static_cast<double>(before.n_holdout) *
+                                                  NoiseLevelLimit(before.n_holdout, {});
   EXPECT_NEAR(q.holdout_drop_eff / excess, 0.35, 0.1);
   EXPECT_FALSE(q.accepted);
   EXPECT_NE(q.reason.find("too small for a later step"), std::string::npos) << q.reason;
@@ -310,7 +310,98 @@ TEST(ForwardSelection, ABestCandidateExplainingLittleOfTheExcessIsTooWeak) {
       << r.verdict.sentence;
   DiagnoseOptions old;
   old.first_excess_fraction = 0;
-  EXPECT_EQ(ForwardSelect(lp.Base(), lib, lp.Fitter(), old).accepted, std::vector<std::string>{"a"});
+  EXPECT_EQ(ForwardSelect(lp.Base(), lib, lp.Fitter(), old).accepted,
+            std::vector<std::string>{"a"});
+}
+
+// A recorded scorecard file (tuning range, stoppers-s1: encoder speed,
+// signature/noise 13.7, contact at 0.72 mm that the stoppers candidate never
+// reached from its 2.5 mm start): the fits of steps 1 and 2 as diagnose
+// recorded them (chi2/n on 12872 training and 12731 held-out samples, n_eff/n
+// 0.4446). Before the effect-size conditions the verdict named oil_damping,
+// tube_stiffness and two more (confident-wrong); the best candidate removes
+// only 22 % of the excess over the noise, so now the evidence is too weak.
+TEST(ForwardSelection, RecordedStopperFileIsTooWeakNotAWrongList) {
+  struct Row {
+    const char* name;
+    bool placebo;
+    int k;
+    double train_per_n, holdout_per_n;
+  };
+  const std::size_t n_train = 12872, n_holdout = 12731;
+  const std::vector<std::vector<Row>> steps = {
+      {
+          {"oil_damping", false, 2, 74.89334414, 96.2064728},
+          {"spring_stiffening", false, 1, 92.8677259, 115.9068739},
+          {"tube_stiffness", false, 2, 100.3730598, 115.4037411},
+          {"placebo_force_y", true, 1, 104.0510614, 122.8636093},
+          {"sensor_position", false, 3, 104.4351913, 122.3383508},
+          {"motor_pulsation", false, 2, 105.2895269, 123.9585549},
+          {"placebo_drift", true, 1, 105.4794527, 122.952735},
+          {"crank_unbalance", false, 2, 105.5587656, 123.2385157},
+          {"motor_pulsation_absolute", false, 2, 105.5926718, 123.5424724},
+          {"bearing_friction", false, 2, 105.698579, 123.6026975},
+          {"sensor_orientation", false, 3, 105.7357532, 123.3985481},
+          {"placebo_force_x", true, 1, 105.7933729, 123.318525},
+          {"spring_lateral_stiffness", false, 1, 105.8113102, 123.3198925},
+          {"stoppers", false, 1, 105.8124542, 123.3121202},
+          {"motor_torque_lag", false, 1, 105.8214971, 123.3127988},
+      },
+      {
+          {"tube_stiffness", false, 4, 70.42133368, 89.21758324},
+          {"sensor_position", false, 5, 71.30336203, 92.74974362},
+          {"placebo_force_y", true, 3, 72.84496676, 97.08626553},
+          {"motor_pulsation", false, 4, 73.68254483, 95.74986145},
+          {"motor_pulsation_absolute", false, 4, 74.01329335, 95.5243542},
+          {"sensor_orientation", false, 5, 74.27475016, 96.12753666},
+          {"placebo_force_x", true, 3, 74.71491202, 96.17641256},
+          {"crank_unbalance", false, 4, 74.72916143, 95.82744523},
+          {"spring_stiffening", false, 3, 74.88192978, 96.35087427},
+          {"placebo_drift", true, 3, 74.88947342, 96.30016855},
+          {"bearing_friction", false, 4, 74.89334414, 96.2064728},
+      }};
+  auto summary = [&](const Row& r) {
+    ModelFitSummary s;
+    s.name = r.name;
+    s.placebo = r.placebo;
+    s.parameters = r.k;
+    s.n_train = n_train;
+    s.n_holdout = n_holdout;
+    s.chi2_train = r.train_per_n * static_cast<double>(n_train);
+    s.chi2_holdout = r.holdout_per_n * static_cast<double>(n_holdout);
+    return s;
+  };
+  const StepFitter fitter = [&](const std::vector<std::string>& accepted,
+                                const std::vector<std::string>& trial) {
+    std::vector<ModelFitSummary> out;
+    for (const auto& t : trial) {
+      ModelFitSummary s;
+      s.name = t;
+      s.ok = false;  // a step the run did not record
+      if (accepted.size() < steps.size())
+        for (const auto& r : steps[accepted.size()])
+          if (t == r.name) s = summary(r);
+      s.n_train = n_train;
+      s.n_holdout = n_holdout;
+      out.push_back(s);
+    }
+    return out;
+  };
+  std::vector<SelectionCandidate> lib;
+  for (const auto& r : steps[0]) lib.push_back({r.name, r.placebo, ""});
+  const Row base_row{"", false, 0, 105.8124542, 123.3121202};
+  DiagnoseOptions o;
+  o.n_eff_ratio = 0.444585561;
+  const SelectionResult r = ForwardSelect(summary(base_row), lib, fitter, o);
+  EXPECT_TRUE(r.accepted.empty()) << r.verdict.sentence;
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kTooWeak) << r.verdict.sentence;
+  EXPECT_NE(r.verdict.sentence.find("the best candidate oil_damping removes only 22 %"),
+            std::string::npos)
+      << r.verdict.sentence;
+  // The conditions of session 4 (significance only) name two wrong effects.
+  o.first_excess_fraction = o.later_step_fraction = o.later_excess_fraction = 0;
+  EXPECT_EQ(ForwardSelect(summary(base_row), lib, fitter, o).accepted,
+            (std::vector<std::string>{"oil_damping", "tube_stiffness"}));
 }
 
 TEST(ForwardSelection, NullDataAcceptsNothingOverTwentySeeds) {

@@ -262,12 +262,11 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
       const double of_excess = excess > 0 ? winner->holdout_drop_eff / excess : 1.0;
       if (of_first < o.later_step_fraction || of_excess < o.later_excess_fraction) {
         std::ostringstream why;
-        why << winner->name << " passes the likelihood-ratio test on top of "
-            << res.accepted.back() << " but is too small to be a second effect: its held-out "
-            << "chi2_eff fall " << Num(winner->holdout_drop_eff) << " is "
-            << Num(100 * of_first, 2) << " % of the first step's (needs "
-            << Num(100 * o.later_step_fraction, 2) << " %) and " << Num(100 * of_excess, 2)
-            << " % of the excess left above the noise (needs "
+        why << winner->name << " passes the likelihood-ratio test on top of " << res.accepted.back()
+            << " but is too small to be a second effect: its held-out "
+            << "chi2_eff fall " << Num(winner->holdout_drop_eff) << " is " << Num(100 * of_first, 2)
+            << " % of the first step's (needs " << Num(100 * o.later_step_fraction, 2) << " %) and "
+            << Num(100 * of_excess, 2) << " % of the excess left above the noise (needs "
             << Num(100 * o.later_excess_fraction, 2) << " %)";
         row.note = why.str();
         for (auto& s : row.ranked)

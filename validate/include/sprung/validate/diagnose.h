@@ -133,7 +133,7 @@ enum class VerdictKind {
   kSeveralFound,  ///< several, each accepted conditionally on the ones before it
   kNoneNoise,     ///< nothing accepted; the residual is consistent with noise
   kUnexplained,   ///< nothing explains the residual
-  kTooWeak,       ///< a placebo competes with the winner, or the winner explains too little (step 1)
+  kTooWeak,  ///< a placebo competes with the winner, or the winner explains too little (step 1)
 };
 std::string VerdictName(VerdictKind kind);  ///< "one effect found", ...
 
