@@ -145,18 +145,22 @@ ModalResult ModalAnalysis(const Model& model, const Equilibrium& eq) {
     out.C.col(j) = -(forces(Vector6d::Zero(), e) - forces(Vector6d::Zero(), -e)) / (2 * h);
   }
   // Undamped: eigenvalues of M^-1 K.
+  // Both eigenproblems on Eigen::MatrixXd: one instantiation of the solver
+  // instead of a fixed-size one per size (6 and 12), which was the heaviest
+  // compile of the engine (release 38 s; sanitized -O2 -g 116 s, CI ninja
+  // logs) for no measurable run-time gain (once per case).
   const Matrix6d MinvK = out.M.ldlt().solve(out.K);
-  Eigen::EigenSolver<Matrix6d> es(MinvK);
+  Eigen::EigenSolver<Eigen::MatrixXd> es(Eigen::MatrixXd{MinvK});
   if (es.info() != Eigen::Success) {
     out.message = "eigenvalue solver failed";
     return out;
   }
   // Damped: state-space eigenvalues.
-  Eigen::Matrix<double, 12, 12> S = Eigen::Matrix<double, 12, 12>::Zero();
-  S.topRightCorner<6, 6>().setIdentity();
-  S.bottomLeftCorner<6, 6>() = -MinvK;
-  S.bottomRightCorner<6, 6>() = -out.M.ldlt().solve(out.C);
-  Eigen::EigenSolver<Eigen::Matrix<double, 12, 12>> ess(S, false);
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(12, 12);
+  S.topRightCorner(6, 6).setIdentity();
+  S.bottomLeftCorner(6, 6) = -MinvK;
+  S.bottomRightCorner(6, 6) = -out.M.ldlt().solve(out.C);
+  Eigen::EigenSolver<Eigen::MatrixXd> ess(S, false);
   std::vector<std::complex<double>> damped;
   for (int i = 0; i < 12; ++i)
     if (ess.eigenvalues()(i).imag() > 0) damped.push_back(ess.eigenvalues()(i));
