@@ -208,6 +208,7 @@ void WriteDiagnoseReport(const DiagnoseArgs& args, const validate::FitSetup& set
   j["verdict_sentence"] = sentence;
   j["found"] = verdict.found;
   j["warnings"] = verdict.warnings;
+  j["form_note"] = verdict.form_note;  // why the selection stopped at a residual left
   j["residual_at_noise"] = verdict.residual_at_noise;
   j["noise_limit_chi2_per_n"] = verdict.noise_limit_per_n;
   j["base"] = {{"chi2_per_n_train", base.chi2_train / static_cast<double>(setup.n_train)},
@@ -247,7 +248,10 @@ void WriteDiagnoseReport(const DiagnoseArgs& args, const validate::FitSetup& set
   j["thresholds"] = {{"delta_bic", -dopt.bic_threshold},
                      {"holdout_drop_eff", dopt.holdout_threshold},
                      {"p_value_adjusted", dopt.p_threshold},
-                     {"placebo_margin", dopt.placebo_margin}};
+                     {"placebo_margin", dopt.placebo_margin},
+                     {"first_excess_fraction", dopt.first_excess_fraction},
+                     {"later_step_fraction", dopt.later_step_fraction},
+                     {"later_excess_fraction", dopt.later_excess_fraction}};
   report::WriteJson(out / "diagnose.json", j);
 
   report::HtmlReport html("sprung diagnose: " + setup.case_name);
