@@ -7,6 +7,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "format.h"
 #include "commands.h"
 #include "report_compare.h"
 #include "sprung/case_loader.h"
@@ -19,11 +20,7 @@ namespace sprung::app {
 
 namespace {
 
-std::string Fmt(double v, int p = 4) {
-  std::ostringstream os;
-  os << std::setprecision(p) << v;
-  return os.str();
-}
+std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 
 std::string NowUtc() {
   const std::time_t t = std::time(nullptr);

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "format.h"
 #include "commands.h"
 #include "fit_args.h"
 #include "sprung/study/calibration_keys.h"
@@ -36,11 +37,7 @@ using report::Cell;
 
 double InUnit(double si, const std::string& unit) { return unit.empty() ? si : FromSi(si, unit); }
 
-std::string Fmt(double v, int p = 4) {
-  std::ostringstream os;
-  os << std::setprecision(p) << v;
-  return os.str();
-}
+std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 
 }  // namespace
 

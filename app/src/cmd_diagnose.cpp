@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "format.h"
 #include "commands.h"
 #include "report_diagnose.h"
 #include "fit_args.h"
@@ -42,11 +43,7 @@ namespace {
 
 using report::Cell;
 
-std::string Fmt(double v, int p = 4) {
-  std::ostringstream os;
-  os << std::setprecision(p) << v;
-  return os.str();
-}
+std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 
 using study::CandidateRun;
 

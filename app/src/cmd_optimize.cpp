@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "format.h"
 #include "commands.h"
 #include "report_optimize.h"
 #include "sprung/study/optimize_problem.h"
@@ -43,11 +44,7 @@ namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
-std::string Fmt(double v, int p = 5) {
-  std::ostringstream os;
-  os << std::setprecision(p) << v;
-  return os.str();
-}
+std::string Fmt(double v, int p = 5) { return FormatSignificant(v, p); }
 
 // "3mm" -> "3 mm" (ParseQuantity wants a blank between number and unit).
 std::string SpaceUnit(std::string s) {

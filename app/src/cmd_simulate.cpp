@@ -8,6 +8,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "format.h"
 #include "commands.h"
 #include "sprung/case_loader.h"
 #include "sprung/equilibrium.h"
@@ -33,11 +34,7 @@ std::string Now() {
   return os.str();
 }
 
-std::string Fmt(double v, int prec = 4) {
-  std::ostringstream os;
-  os << std::setprecision(prec) << v;
-  return os.str();
-}
+std::string Fmt(double v, int prec = 4) { return FormatSignificant(v, prec); }
 
 nlohmann::json ModesJson(const ModalResult& modal) {
   nlohmann::json modes = nlohmann::json::array();

@@ -13,6 +13,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "format.h"
 #include "commands.h"
 #include "report_sweep.h"
 #include "sprung/study/study.h"
@@ -53,11 +54,7 @@ bool UnderMpi() {
   return false;
 }
 
-std::string Fmt(double v, int p = 4) {
-  std::ostringstream os;
-  os << std::setprecision(p) << v;
-  return os.str();
-}
+std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 
 }  // namespace
 

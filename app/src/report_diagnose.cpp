@@ -1,5 +1,6 @@
 // The files of `sprung diagnose` (report_diagnose.h): moved unchanged from
 // cmd_diagnose.cpp.
+#include "format.h"
 #include "report_diagnose.h"
 
 #include <algorithm>
@@ -27,11 +28,7 @@ namespace {
 
 using report::Cell;
 
-std::string Fmt(double v, int p = 4) {
-  std::ostringstream os;
-  os << std::setprecision(p) << v;
-  return os.str();
-}
+std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 
 double InUnit(double si, const std::string& unit) {
   return unit.empty() || unit == "1" ? si : FromSi(si, unit);

@@ -1,4 +1,5 @@
 // The files of `sprung gap` (report_gap.h).
+#include "format.h"
 #include "report_gap.h"
 
 #include <iomanip>
@@ -16,11 +17,7 @@
 namespace sprung::app {
 
 namespace {
-std::string Fmt(double v, int p = 4) {
-  std::ostringstream os;
-  os << std::setprecision(p) << v;
-  return os.str();
-}
+std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 }  // namespace
 
 void WriteGapReport(const study::CaseGapResult& r, const study::CaseGapOptions& options,

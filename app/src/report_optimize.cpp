@@ -1,4 +1,5 @@
 // The files of `sprung optimize` (report_optimize.h).
+#include "format.h"
 #include "report_optimize.h"
 
 #include <algorithm>
@@ -28,11 +29,7 @@ namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
-std::string Fmt(double v, int p = 5) {
-  std::ostringstream os;
-  os << std::setprecision(p) << v;
-  return os.str();
-}
+std::string Fmt(double v, int p = 5) { return FormatSignificant(v, p); }
 
 
 using DesignRow = study::ParetoDesign;

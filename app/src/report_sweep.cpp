@@ -1,4 +1,5 @@
 // The report of `sprung sweep` (report_sweep.h).
+#include "format.h"
 #include "report_sweep.h"
 
 #include <algorithm>
@@ -22,11 +23,7 @@ namespace {
 
 using report::Cell;
 
-std::string Fmt(double v, int p = 4) {
-  std::ostringstream os;
-  os << std::setprecision(p) << v;
-  return os.str();
-}
+std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 
 }  // namespace
 
