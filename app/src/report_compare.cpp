@@ -11,6 +11,7 @@
 #include "sprung/report/html_report.h"
 #include "sprung/report/json_output.h"
 #include "sprung/report/plot.h"
+#include "sprung/validate/measurement.h"
 #include "sprung/report/table.h"
 
 namespace sprung::app {
@@ -78,20 +79,10 @@ void WriteCompareReport(const validate::CompareResult& r,
     jholes.push_back({{"t_before_s", h.t_before_s}, {"t_after_s", h.t_after_s},
                       {"duration_s", h.duration_s()}, {"missing_samples", h.missing_samples},
                       {"line", h.line}});
-  const std::vector<double>& t = r.t;
-  auto with_breaks = [&](const std::vector<double>& y) {
-    report::Series s;
-    std::size_t k = 0;
-    for (std::size_t i = 0; i < y.size(); ++i) {
-      if (k < r.holes.size() && r.holes[k].index == i) {
-        s.x.push_back(0.5 * (t[i - 1] + t[i]));
-        s.y.push_back(NAN);
-        ++k;
-      }
-      s.x.push_back(t[i]);
-      s.y.push_back(y[i]);
-    }
-    return s;
+  // A line never crosses a hole (the same steps as the record's holes).
+  const double break_step = validate::HoleMinStep(meas.nominal_dt_s);
+  auto with_breaks = [&](const char* label, const std::vector<double>& y) {
+    return report::Series::MakeBroken(label, r.t, y, break_step);
   };
 
   html.AddSection("Overlays and residuals");
@@ -101,9 +92,8 @@ void WriteCompareReport(const validate::CompareResult& r,
     p.title = c.name + ": model and measurement";
     p.x_label = "time (s)";
     p.y_label = c.name + " (" + unit + ")";
-    const report::Series mes_s = with_breaks(c.measured), mod_s = with_breaks(c.model);
-    p.series.push_back(report::Series::Make("measured", mes_s.x, mes_s.y));
-    p.series.push_back(report::Series::Make("model", mod_s.x, mod_s.y));
+    p.series.push_back(with_breaks("measured", c.measured));
+    p.series.push_back(with_breaks("model", c.model));
     p.vertical_markers = {{r.t_on_s, "motor on"}, {r.t_off_s, "motor off"}};
     html.AddFigure(report::RenderSvg(p), "Model (virtual sensor, same axes and high-pass) and "
                                          "measurement of " + c.name + ", SI units.");
@@ -111,8 +101,7 @@ void WriteCompareReport(const validate::CompareResult& r,
     pr.title = c.name + ": residual (model - measured)";
     pr.x_label = "time (s)";
     pr.y_label = "residual (" + unit + ")";
-    const report::Series res_s = with_breaks(c.residual);
-    pr.series.push_back(report::Series::Make("residual", res_s.x, res_s.y));
+    pr.series.push_back(with_breaks("residual", c.residual));
     html.AddFigure(report::RenderSvg(pr), "Residual of " + c.name + ".");
   }
 

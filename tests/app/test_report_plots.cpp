@@ -98,6 +98,26 @@ TEST(Decimate, KeepsPeaksAndOrder) {
   EXPECT_EQ(yd, sy);
 }
 
+TEST(Series, MakeBrokenBreaksTheLineOnlyAtLongSteps) {
+  // 5 kHz samples with a 0.4 s hole after t = 0.0008 s, and a 2-sample drop
+  // (shorter than the break step) after t = 0.4016 s.
+  const double dt = 2e-4;
+  const std::vector<double> x = {0, dt, 2 * dt, 3 * dt, 4 * dt, 0.4 + 4 * dt, 0.4 + 5 * dt,
+                                 0.4 + 8 * dt};
+  const std::vector<double> y = {1, 2, 3, 4, 5, 6, 7, 8};
+  const Series s = Series::MakeBroken("measured", x, y, 4.5 * dt);
+  ASSERT_EQ(s.x.size(), x.size() + 1);  // one break: the hole, not the 2-sample drop
+  EXPECT_EQ(s.label, "measured");
+  EXPECT_TRUE(std::isnan(s.y[5]));
+  EXPECT_DOUBLE_EQ(s.x[5], 0.5 * (x[4] + x[5]));  // inside the hole
+  EXPECT_EQ(s.y[6], 6);
+  EXPECT_EQ(s.y.back(), 8);
+  // No break step: the same as Make.
+  const Series u = Series::MakeBroken("m", x, y, 0);
+  EXPECT_EQ(u.x, x);
+  EXPECT_EQ(u.y, y);
+}
+
 TEST(Plot, LinePlotHasTitleLabelsAndLegend) {
   REQUIRE_GNUPLOT();
   RenderInfo info;

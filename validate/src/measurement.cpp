@@ -14,12 +14,13 @@
 #include "sprung/csv.h"
 #include "sprung/errors.h"
 #include "sprung/validate/signals.h"
+#include "sprung/constants.h"
 
 namespace sprung::validate {
 namespace {
 
 using internal::Fmt;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using sprung::kNaN;
 
 constexpr std::string_view kKeyPosition = "accelerometer_position_mm";
 constexpr std::string_view kKeyHighpass = "accelerometer_highpass_hz";
@@ -333,7 +334,7 @@ const ColumnInfo* FindKnownColumn(std::string_view name) {
 }
 
 bool IsHoleStep(double step_s, double nominal_dt_s) {
-  return step_s >= (static_cast<double>(kHoleMinMissingSamples) + 0.5) * nominal_dt_s;
+  return step_s >= HoleMinStep(nominal_dt_s);
 }
 
 std::vector<std::pair<std::size_t, std::size_t>> HoleFreeRuns(const std::vector<double>& t,

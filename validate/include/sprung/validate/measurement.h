@@ -48,6 +48,11 @@ inline constexpr std::size_t kHoleMinMissingSamples = 4;
 /// True if a time step of `step_s` with nominal step `nominal_dt_s` (both s)
 /// leaves a hole: round(step / dt) - 1 >= kHoleMinMissingSamples samples missing.
 bool IsHoleStep(double step_s, double nominal_dt_s);
+/// The smallest time step that IsHoleStep calls a hole, s: plots break their
+/// lines at steps this long (report::Series::MakeBroken).
+inline double HoleMinStep(double nominal_dt_s) {
+  return (static_cast<double>(kHoleMinMissingSamples) + 0.5) * nominal_dt_s;
+}
 
 /// Index ranges [begin, end) of `t` (s, increasing) between holes, restricted
 /// to [begin, end): the hole-free runs, in order.

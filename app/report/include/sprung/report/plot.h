@@ -13,7 +13,10 @@
 // "time (s)", "displacement (mm)".
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -42,6 +45,29 @@ struct Series {
     s.y = std::move(y);
     s.style = style;
     s.axis = axis;
+    return s;
+  }
+
+  /// As Make, but the line is broken (a NaN point between the two samples)
+  /// wherever consecutive abscissae are at least `min_break_step` apart, e.g.
+  /// a hole in a bench record: a plot never draws a line across missing data.
+  /// min_break_step <= 0 or not finite: no breaks (same as Make).
+  static Series MakeBroken(std::string label, const std::vector<double>& x,
+                           const std::vector<double>& y, double min_break_step,
+                           Style style = kLines, int axis = 1) {
+    Series s = Make(std::move(label), {}, {}, style, axis);
+    const std::size_t n = std::min(x.size(), y.size());
+    s.x.reserve(n + 8);
+    s.y.reserve(n + 8);
+    const bool breaks = min_break_step > 0 && std::isfinite(min_break_step);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (breaks && i > 0 && x[i] - x[i - 1] >= min_break_step) {
+        s.x.push_back(0.5 * (x[i - 1] + x[i]));
+        s.y.push_back(std::numeric_limits<double>::quiet_NaN());
+      }
+      s.x.push_back(x[i]);
+      s.y.push_back(y[i]);
+    }
     return s;
   }
 };
