@@ -52,13 +52,14 @@
 #include "sprung/case_loader.h"
 #include "sprung/validate/measurement.h"
 #include "sprung/random.h"
+#include "sprung/constants.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using sprung::CaseFile;
 using sprung::Rng;
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 std::string Num(double v, int digits = 6) {
   std::ostringstream os;

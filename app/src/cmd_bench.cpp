@@ -20,7 +20,6 @@ namespace sprung::app {
 
 namespace {
 
-std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 
 std::string NowUtc() {
   const std::time_t t = std::time(nullptr);

@@ -14,6 +14,7 @@
 #include "fit_args.h"
 #include "sprung/study/calibration_keys.h"
 #include "sprung/validate/fit.h"
+#include "sprung/validate/measurement.h"
 #include "sprung/atomic_file.h"
 #include "sprung/errors.h"
 #include "sprung/report/html_report.h"
@@ -35,9 +36,7 @@ namespace {
 
 using report::Cell;
 
-double InUnit(double si, const std::string& unit) { return unit.empty() ? si : FromSi(si, unit); }
 
-std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 
 }  // namespace
 
@@ -197,7 +196,10 @@ int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
     p.title = c + ": measured, before and after calibration";
     p.x_label = "time (s)";
     p.y_label = c + " (" + std::string(validate::Measurement::SiUnit(c)) + ")";
-    p.series.push_back(report::Series::Make("measured", setup.t, setup.measurement.Channel(c)));
+    // The measured line breaks at the record's holes; the model is continuous.
+    p.series.push_back(report::Series::MakeBroken(
+        "measured", setup.t, setup.measurement.Channel(c),
+        validate::HoleMinStep(setup.measurement.nominal_dt_s)));
     p.series.push_back(report::Series::Make("before", rb.model.t, rb.model.si.at(c)));
     p.series.push_back(report::Series::Make("after", ra.model.t, ra.model.si.at(c)));
     html.AddFigure(report::RenderSvg(p),

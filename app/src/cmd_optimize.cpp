@@ -29,6 +29,7 @@
 #include "sprung/report/plot.h"
 #include "sprung/report/table.h"
 #include "sprung/units.h"
+#include "sprung/constants.h"
 
 namespace sprung::app {
 
@@ -42,9 +43,8 @@ using study::WriteShellFile;
 
 namespace {
 
-constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+using sprung::kNaN;
 
-std::string Fmt(double v, int p = 5) { return FormatSignificant(v, p); }
 
 // "3mm" -> "3 mm" (ParseQuantity wants a blank between number and unit).
 std::string SpaceUnit(std::string s) {
@@ -163,9 +163,9 @@ int RunOptimize(const OptimizeArgs& args, const GlobalOptions& global) {
   if (!global.quiet) {
     std::cerr << "optimize: " << model.variables().size() << " variables, " << problem.m()
               << " constraints; base design " << SizeLabel(model) << " = "
-              << (base.ok ? Fmt(base.size) : std::string("failed: " + base.message))
-              << ", smooth gap " << (base.ok ? Fmt(MinGap(base), 4) : "-") << " mm, margin "
-              << Fmt(model.margin_m() * 1e3, 4) << " mm\n";
+              << (base.ok ? Fmt5(base.size) : std::string("failed: " + base.message))
+              << ", smooth gap " << (base.ok ? Fmt5(MinGap(base), 4) : "-") << " mm, margin "
+              << Fmt5(model.margin_m() * 1e3, 4) << " mm\n";
   }
 
   optim::Result res = optim::Solve(problem, so);
@@ -223,11 +223,11 @@ int RunOptimize(const OptimizeArgs& args, const GlobalOptions& global) {
   report::WriteJson(out / "optimum.json", j);
 
   if (!global.quiet)
-    std::cerr << "optimize: " << SizeLabel(model) << " " << (base.ok ? Fmt(base.size) : "-")
-              << " -> " << (best.ok ? Fmt(best.size) : "-") << ", exact gap "
-              << (exact.ok ? Fmt(exact.gap.min_gap_m * 1e3, 4) : "-") << " mm, " << res.n_iterations
+    std::cerr << "optimize: " << SizeLabel(model) << " " << (base.ok ? Fmt5(base.size) : "-")
+              << " -> " << (best.ok ? Fmt5(best.size) : "-") << ", exact gap "
+              << (exact.ok ? Fmt5(exact.gap.min_gap_m * 1e3, 4) : "-") << " mm, " << res.n_iterations
               << " iterations, " << res.n_evaluations << " evaluations, " << model.simulations()
-              << " simulations, " << Fmt(res.elapsed_s, 3) << " s; wrote " << out.string() << "\n";
+              << " simulations, " << Fmt5(res.elapsed_s, 3) << " s; wrote " << out.string() << "\n";
   // 0: converged (or stopped by the time budget) with a feasible design.
   const bool ok = res.feasible && best.ok &&
                   (optim::Converged(res.status) || res.status == optim::Status::kTimeBudgetReached);
@@ -258,7 +258,7 @@ int RunPareto(const ParetoArgs& args, const GlobalOptions& global) {
   const auto ok = t.Ok();
   std::vector<std::vector<double>> pts(t.cells.size(), std::vector<double>(names.size()));
   for (std::size_t r = 0; r < pts.size(); ++r)
-    for (std::size_t c = 0; c < names.size(); ++c) pts[r][c] = ok[r] ? cols[c][r] : kNan;
+    for (std::size_t c = 0; c < names.size(); ++c) pts[r][c] = ok[r] ? cols[c][r] : kNaN;
   const auto front = optim::NonDominated(pts, senses);
   const auto out = args.out_dir.empty() ? args.table.parent_path() / "pareto" : args.out_dir;
 

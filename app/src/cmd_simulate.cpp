@@ -34,7 +34,6 @@ std::string Now() {
   return os.str();
 }
 
-std::string Fmt(double v, int prec = 4) { return FormatSignificant(v, prec); }
 
 nlohmann::json ModesJson(const ModalResult& modal) {
   nlohmann::json modes = nlohmann::json::array();

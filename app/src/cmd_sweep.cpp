@@ -54,7 +54,6 @@ bool UnderMpi() {
   return false;
 }
 
-std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 
 }  // namespace
 

@@ -5,6 +5,8 @@
 #include <sstream>
 #include <string>
 
+#include "sprung/units.h"
+
 namespace sprung::app {
 
 /// v with `digits` significant digits (std::setprecision), e.g. 8.216 mm.
@@ -12,6 +14,16 @@ inline std::string FormatSignificant(double v, int digits) {
   std::ostringstream os;
   os << std::setprecision(digits) << v;
   return os.str();
+}
+
+/// The reports' default: 4 significant digits.
+inline std::string Fmt(double v, int digits = 4) { return FormatSignificant(v, digits); }
+/// The optimisation reports' default: 5 significant digits.
+inline std::string Fmt5(double v, int digits = 5) { return FormatSignificant(v, digits); }
+
+/// An SI value in `unit` (a case key's unit; "" or "1": dimensionless, unchanged).
+inline double InUnit(double si, const std::string& unit) {
+  return unit.empty() || unit == "1" ? si : FromSi(si, unit);
 }
 
 }  // namespace sprung::app

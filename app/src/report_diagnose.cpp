@@ -16,6 +16,7 @@
 #include "sprung/report/table.h"
 #include "sprung/units.h"
 #include "sprung/validate/localize.h"
+#include "sprung/validate/measurement.h"
 #include "sprung/validate/signals.h"
 
 namespace sprung::app {
@@ -28,11 +29,7 @@ namespace {
 
 using report::Cell;
 
-std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 
-double InUnit(double si, const std::string& unit) {
-  return unit.empty() || unit == "1" ? si : FromSi(si, unit);
-}
 
 }  // namespace
 
@@ -304,13 +301,16 @@ void WriteDiagnoseReport(const DiagnoseArgs& args, const validate::FitSetup& set
     p.title = c + " in the " + bw->name + " window (where the base residual is largest)";
     p.x_label = "time (s)";
     p.y_label = c + " (" + unit + ", SI)";
-    p.series.push_back(report::Series::Make("measured", tt, cut(setup.measurement.Channel(c))));
-    p.series.push_back(report::Series::Make(
-        "case as given", tt, cut(validate::InterpolateLinear(base_res.model.t, base_res.model.si.at(c), setup.t))));
+    // All three on the record's times: every line breaks at its holes.
+    const double break_step = validate::HoleMinStep(setup.measurement.nominal_dt_s);
+    p.series.push_back(report::Series::MakeBroken("measured", tt, cut(setup.measurement.Channel(c)), break_step));
+    p.series.push_back(report::Series::MakeBroken(
+        "case as given", tt, cut(validate::InterpolateLinear(base_res.model.t, base_res.model.si.at(c), setup.t)),
+        break_step));
     if (final_run)
-      p.series.push_back(report::Series::Make(
+      p.series.push_back(report::Series::MakeBroken(
           "with " + effects_label, tt,
-          cut(validate::InterpolateLinear(final_res.model.t, final_res.model.si.at(c), setup.t))));
+          cut(validate::InterpolateLinear(final_res.model.t, final_res.model.si.at(c), setup.t)), break_step));
     html.AddFigure(report::RenderSvg(p), "Measured against modelled, before and after the accepted effects "
                                          "(the first 0.2 s of the window).");
   }

@@ -17,7 +17,6 @@
 namespace sprung::app {
 
 namespace {
-std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 }  // namespace
 
 void WriteGapReport(const study::CaseGapResult& r, const study::CaseGapOptions& options,

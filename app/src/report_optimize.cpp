@@ -17,6 +17,7 @@
 #include "sprung/report/json_output.h"
 #include "sprung/report/plot.h"
 #include "sprung/report/table.h"
+#include "sprung/constants.h"
 
 namespace sprung::app {
 
@@ -27,9 +28,8 @@ using study::OptimizeModel;
 
 namespace {
 
-constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+using sprung::kNaN;
 
-std::string Fmt(double v, int p = 5) { return FormatSignificant(v, p); }
 
 
 using DesignRow = study::ParetoDesign;
@@ -66,7 +66,7 @@ report::Table DesignTable(const OptimizeModel& m, const std::vector<DesignRow>& 
       k += 2;  // empty cells
     }
     for (const auto& r : resp) {
-      const double v = row.rep.ok ? row.rep.sim->Get(r) : kNan;
+      const double v = row.rep.ok ? row.rep.sim->Get(r) : kNaN;
       if (!std::isnan(v)) c[k] = v;
       ++k;
     }
@@ -93,7 +93,7 @@ void AddGapMap(report::HtmlReport& html, const ExactGap& e, const std::string& w
                  "Exact minimum gap (mesh distance, all poses) of every point of the " + what +
                      " to the moving pump unit, against azimuth (0 = +x, cylinder head side) and "
                      "height. Minimum " +
-                     Fmt(e.gap.min_gap_m * 1e3, 4) + " mm at t = " + Fmt(e.gap.min_time_s, 4) +
+                     Fmt5(e.gap.min_gap_m * 1e3, 4) + " mm at t = " + Fmt5(e.gap.min_time_s, 4) +
                      " s.");
 }
 
@@ -115,7 +115,7 @@ nlohmann::json DesignJson(const OptimizeModel& m, const std::vector<double>& x,
   j["ok"] = d.ok;
   if (!d.ok) j["message"] = d.message;
   j["size"] = {
-      {"name", m.objective_name()}, {"unit", m.objective_unit()}, {"value", d.ok ? d.size : kNan}};
+      {"name", m.objective_name()}, {"unit", m.objective_unit()}, {"value", d.ok ? d.size : kNaN}};
   j["shell_mm"] = {
       {"centre",
        {d.shell.centre_m.x() * 1e3, d.shell.centre_m.y() * 1e3, d.shell.centre_m.z() * 1e3}},
@@ -202,7 +202,7 @@ nlohmann::json OptimumJson(const OptimizeArgs& args, const OptimizeOutcome& o) {
   for (std::size_t c = 0; c < problem.m(); ++c) {
     const auto& con = problem.constraints()[c];
     nlohmann::json cj = {
-        {"name", con.name}, {"unit", con.unit}, {"value", c < res.g.size() ? res.g[c] : kNan}};
+        {"name", con.name}, {"unit", con.unit}, {"value", c < res.g.size() ? res.g[c] : kNaN}};
     if (std::isfinite(con.lower)) cj["lower"] = con.lower;
     if (std::isfinite(con.upper)) cj["upper"] = con.upper;
     if (c < res.lambda.size()) cj["multiplier"] = res.lambda[c];
@@ -220,7 +220,7 @@ nlohmann::json OptimumJson(const OptimizeArgs& args, const OptimizeOutcome& o) {
   j["elapsed_s"] = res.elapsed_s;
   j["wall_time_s"] = o.wall_time_s;
   j["size_change_percent"] =
-      base.ok && best.ok ? 100.0 * (best.size - base.size) / base.size : kNan;
+      base.ok && best.ok ? 100.0 * (best.size - base.size) / base.size : kNaN;
   if (exact.ok) {
     j["exact_gap"] = {{"min_gap_mm", exact.gap.min_gap_m * 1e3},
                       {"time_s", exact.gap.min_time_s},
@@ -301,7 +301,7 @@ void WriteOptimizeReport(const OptimizeArgs& args, const OptimizeOutcome& o,
          {"elapsed (s)", res.elapsed_s}});
     if (!res.feasible) html.AddWarning("The design returned is not feasible: " + res.message);
     if (exact.ok && exact.gap.min_gap_m < model.margin_m() - 0.05e-3)
-      html.AddWarning("The exact mesh gap " + Fmt(exact.gap.min_gap_m * 1e3, 4) +
+      html.AddWarning("The exact mesh gap " + Fmt5(exact.gap.min_gap_m * 1e3, 4) +
                       " mm is below the margin by more than 0.05 mm: the smooth gap estimate is "
                       "optimistic for this shell (refine the envelope point bins).");
     html.AddSubsection("Active constraints");

@@ -23,7 +23,6 @@ namespace {
 
 using report::Cell;
 
-std::string Fmt(double v, int p = 4) { return FormatSignificant(v, p); }
 
 }  // namespace
 

@@ -7,12 +7,13 @@
 
 #include "sprung/effect_form.h"
 #include "sprung/errors.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 // Sections handled by the loader itself (everything else must be an element).
 const std::set<std::string> kCoreSections = {"case",      "block",    "crank",  "slider_crank",

@@ -9,12 +9,13 @@
 #include "sprung/errors.h"
 #include "sprung/hermite.h"
 #include "sprung/state.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 struct MinMax {
   double lo = std::numeric_limits<double>::infinity();

@@ -11,12 +11,13 @@
 #include "sprung/equilibrium.h"
 #include "sprung/errors.h"
 #include "sprung/units.h"
+#include "sprung/constants.h"
 
 namespace sprung::study {
 
 namespace {
 
-constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+using sprung::kNaN;
 
 // Current value of a case key (any form of sprung/case_key.h) in the sheet's
 // `unit` ("" plain number or SI): a vector addressed as a whole gives its
@@ -55,7 +56,7 @@ void OptimizeSettings::Validate() const {
 double SuspensionData::Get(const std::string& name) const {
   for (const auto& r : responses)
     if (r.name == name) return r.value;
-  return kNan;
+  return kNaN;
 }
 
 void ReadShellFile(const std::filesystem::path& path, geometry::ShellParams* shell,

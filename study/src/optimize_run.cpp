@@ -10,14 +10,15 @@
 #include "sprung/errors.h"
 #include "sprung/geometry/meshgen.h"
 #include "sprung/optim/pareto.h"
+#include "sprung/constants.h"
 
 namespace sprung::study {
 
 namespace {
 
-constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+using sprung::kNaN;
 
-std::string Fmt(double v, int p = 5) {
+std::string Fmt5(double v, int p = 5) {
   std::ostringstream os;
   os << std::setprecision(p) << v;
   return os.str();
@@ -45,7 +46,7 @@ ExactGap ComputeExactGap(const OptimizeModel& m, const std::vector<double>& x) {
 }
 
 double MinGap(const DesignReport& d) {
-  double g = kNan;
+  double g = kNaN;
   for (double v : d.cluster_gap_mm) g = std::isnan(g) ? v : std::min(g, v);
   return g;
 }
@@ -89,8 +90,8 @@ void AddConstraintsAtBounds(const optim::Problem& problem, optim::Result* res) {
       a.value = res->g[c];
       a.bound = bound;
       a.sentence = "constraint '" + con.name + "' is at its " + (side == 0 ? "lower" : "upper") +
-                   " bound (g = " + Fmt(res->g[c], 5) + " " + con.unit + ", bound " +
-                   Fmt(bound, 5) + " " + con.unit +
+                   " bound (g = " + Fmt5(res->g[c], 5) + " " + con.unit + ", bound " +
+                   Fmt5(bound, 5) + " " + con.unit +
                    "); the run did not converge, so no multiplier is given";
       res->active.push_back(a);
     }
@@ -118,7 +119,7 @@ ParetoSweep RunParetoSweep(const OptimizeModel& model, const optim::Problem& pro
     out.eps_low = 0.5 * model.margin_m() * 1e3;
     out.eps_high = 2.0 * model.margin_m() * 1e3 + (model.margin_m() > 0 ? 0.0 : 4.0);
   } else {
-    const double f = best.ok ? best.sim->Get("shell_force_rms_N") : kNan;
+    const double f = best.ok ? best.sim->Get("shell_force_rms_N") : kNaN;
     if (!std::isfinite(f))
       throw InputError("optimize: --pareto force needs the shell_force_rms_N response");
     out.eps_low = 0.7 * f;
@@ -146,7 +147,7 @@ ParetoSweep RunParetoSweep(const OptimizeModel& model, const optim::Problem& pro
     if (options.progress) {
       std::ostringstream os;
       os << "Pareto point " << k + 1 << "/" << eps.size() << ": "
-         << (gap ? "gap margin >= " : "transmitted force <= ") << Fmt(eps[k], 4)
+         << (gap ? "gap margin >= " : "transmitted force <= ") << Fmt5(eps[k], 4)
          << (gap ? " mm" : " N");
       options.progress(os.str());
     }
@@ -158,10 +159,10 @@ ParetoSweep RunParetoSweep(const OptimizeModel& model, const optim::Problem& pro
     if (row.result.feasible && row.rep.ok) start = row.x;
     const bool good = row.rep.ok && row.result.feasible &&
                       (optim::Converged(row.result.status) || row.result.x_is_best_feasible);
-    const double second = !good ? kNan
+    const double second = !good ? kNaN
                           : gap ? MinGap(row.rep)
                                 : row.rep.sim->Get("shell_force_rms_N");
-    objectives.push_back({good ? row.rep.size : kNan, second});
+    objectives.push_back({good ? row.rep.size : kNaN, second});
     out.designs.push_back(std::move(row));
   }
   out.front = optim::NonDominated(

@@ -17,7 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 const fs::path kData = fs::path(SPRUNG_TEST_DATA_DIR) / "doe";
 
-fs::path TempDir(const std::string& name) {
+fs::path SheetTempDir(const std::string& name) {
   const fs::path p =
       fs::path(::testing::TempDir()) / ("sprung_doe_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
@@ -145,7 +145,7 @@ TEST(DoeFactorSheet, CsvSemicolonDecimalCommaBomCrlf) {
 }
 
 TEST(DoeFactorSheet, ErrorsNameFileRowAndColumn) {
-  const fs::path dir = TempDir("sheet_errors");
+  const fs::path dir = SheetTempDir("sheet_errors");
   ExpectInputError([&] { ReadFactorSheet(kData / "factors_bad_distribution.csv"); },
                    {"factors_bad_distribution.csv:3", "column 'distribution' (C)", "weibull",
                     "expected uniform, loguniform, normal or discrete"});
@@ -248,7 +248,7 @@ void WriteXlsx(const fs::path& path, bool constant_memory) {
 }
 
 TEST(DoeFactorSheet, XlsxSharedAndInlineStringsNamedSheet) {
-  const fs::path dir = TempDir("xlsx");
+  const fs::path dir = SheetTempDir("xlsx");
   for (bool cm : {false, true}) {
     const fs::path p = dir / (cm ? "inline.xlsx" : "shared.xlsx");
     WriteXlsx(p, cm);
@@ -266,7 +266,7 @@ TEST(DoeFactorSheet, XlsxSharedAndInlineStringsNamedSheet) {
 }
 
 TEST(DoeFactorSheet, XlsxValuesReadExactly) {
-  const fs::path dir = TempDir("xlsx_values");
+  const fs::path dir = SheetTempDir("xlsx_values");
   const fs::path p = dir / "f.xlsx";
   lxw_workbook* wb = workbook_new(p.c_str());
   lxw_worksheet* ws = workbook_add_worksheet(wb, nullptr);
@@ -323,7 +323,7 @@ TEST(DoeDesignSheet, UnitRowAndDecimalComma) {
 }
 
 TEST(DoeDesignSheet, Errors) {
-  const fs::path dir = TempDir("design_errors");
+  const fs::path dir = SheetTempDir("design_errors");
   ExpectInputError([&] { ReadDesignSheet(WriteText(dir, "dupid.csv", "run_id,a.k\n1,2\n1,3\n")); },
                    {"dupid.csv:3", "duplicate run_id 1"});
   ExpectInputError([&] { ReadDesignSheet(WriteText(dir, "badid.csv", "run_id,a.k\n1.5,2\n")); },

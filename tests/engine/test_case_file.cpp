@@ -8,13 +8,18 @@
 #include <string>
 #include <vector>
 
+#include "expect_error.h"
 #include "sprung/case_file.h"
 #include "sprung/errors.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using test::ErrorOf;
+using test::Contains;
+
+using sprung::kPi;
 
 // Line numbers matter: the tests below name them.
 constexpr const char* kCase = R"(# A small case file
@@ -50,18 +55,7 @@ slip_ratio = 0.05
 ramp = 5
 )";
 
-std::string ErrorOf(const auto& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
-bool Contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
 
 // Reads the whole case the way a model builder would.
 void ReadAll(const CaseFile& f) {

@@ -14,7 +14,7 @@
 namespace sprung {
 namespace {
 
-constexpr const char* kCase = R"(
+constexpr const char* kKeyCaseText = R"(
 [block]
 mass = "3.8 kg"
 cg = ["8 mm", "0 mm", "-45 mm"]
@@ -50,7 +50,7 @@ torque_scale = 1.0
 slip = "0.3"
 )";
 
-CaseFile Doc() { return CaseFile::Parse(kCase, "case.toml"); }
+CaseFile Doc() { return CaseFile::Parse(kKeyCaseText, "case.toml"); }
 
 std::string Message(const std::function<void()>& f) {
   try {

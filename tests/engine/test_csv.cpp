@@ -7,24 +7,17 @@
 #include <fstream>
 #include <string>
 
+#include "expect_error.h"
 #include "sprung/csv.h"
 #include "sprung/errors.h"
 
 namespace sprung {
 namespace {
 
-std::string ErrorOf(const auto& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using test::ErrorOf;
+using test::Contains;
 
-bool Contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
+
 
 TEST(Csv, CommaSeparated) {
   const CsvTable t = ParseCsv("time_s,pressure_pa\n0,1e5\n0.5,1.5e5\n", "p.csv");

@@ -13,11 +13,12 @@
 #include "sprung/errors.h"
 #include "sprung/simulation.h"
 #include "sprung/state.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 using test::ModelFromToml;
 using test::RigOptions;
 using test::RigToml;

@@ -10,11 +10,12 @@
 #include "rig.h"
 #include "sprung/dynamics.h"
 #include "sprung/state.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 struct Probe {
   std::shared_ptr<const Model> model;

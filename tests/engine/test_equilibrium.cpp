@@ -7,6 +7,7 @@
 
 #include "rig.h"
 #include "sprung/equilibrium.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
@@ -14,7 +15,7 @@ namespace {
 using test::ModelFromToml;
 using test::RigOptions;
 using test::RigToml;
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 constexpr double kMass = 3.8 + 0.75 + 0.055;
 
 TEST(Equilibrium, LinearSpringSagEqualsClosedForm) {

@@ -8,11 +8,12 @@
 #include "rig.h"
 #include "sprung/simulation.h"
 #include "sprung/state.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 TEST(Household, StartRunStop) {
   const auto model = LoadModel(test::HouseholdCase());

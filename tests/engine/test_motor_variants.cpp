@@ -12,11 +12,12 @@
 #include "rig.h"
 #include "sprung/errors.h"
 #include "sprung/simulation.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 // A rig with a constant load torque: Coulomb friction with a tiny Omega_eps is
 // T_c at any forward speed.

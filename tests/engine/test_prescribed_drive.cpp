@@ -15,11 +15,12 @@
 #include "sprung/errors.h"
 #include "sprung/prescribed_drive.h"
 #include "sprung/simulation.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 // Per-process names: other build trees may run this test at the same time.
 std::string TempPath(const std::string& name) {

@@ -6,11 +6,12 @@
 #include <numbers>
 
 #include "sprung/slider_crank.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 SliderCrankGeometry Geometry(double delta) {
   SliderCrankGeometry g;

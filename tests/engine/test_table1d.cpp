@@ -4,25 +4,20 @@
 #include <cmath>
 #include <string>
 
+#include "expect_error.h"
 #include "sprung/errors.h"
 #include "sprung/table1d.h"
 
 namespace sprung {
 namespace {
 
+using test::ErrorOf;
+
 using Ex = Table1D::Extrapolation;
 
 // y = force in N against deflection in m: 0 -> 0, 0.01 -> 50, 0.02 -> 150.
 Table1D ForceLaw(Ex e) { return Table1D({0.0, 0.01, 0.02}, {0.0, 50.0, 150.0}, e, "law"); }
 
-std::string ErrorOf(const auto& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 TEST(Table1D, InterpolatesAndHitsKnots) {
   const Table1D t = ForceLaw(Ex::kLinear);

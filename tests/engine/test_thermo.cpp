@@ -14,11 +14,12 @@
 #include "sprung/errors.h"
 #include "sprung/simulation.h"
 #include "sprung/state.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 std::string ThermoCaseDir() { return std::string(SPRUNG_SOURCE_DIR) + "/cases/household-r600a-thermo"; }
 

@@ -5,27 +5,23 @@
 #include <numbers>
 #include <string>
 
+#include "expect_error.h"
 #include "sprung/errors.h"
 #include "sprung/units.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using test::ErrorOf;
+
+using sprung::kPi;
 
 // Relative comparison for conversion factors (they are exact up to rounding).
 void ExpectRel(double actual, double expected, double rel = 1e-12) {
   EXPECT_NEAR(actual, expected, rel * std::abs(expected)) << "expected " << expected;
 }
 
-std::string ErrorOf(const auto& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 TEST(Units, SimpleConversions) {
   ExpectRel(ToSi(6, "N/mm"), 6000.0);

@@ -9,12 +9,13 @@
 #include "sprung/errors.h"
 #include "sprung/optim/reference_problems.h"
 #include "sprung/optim/solver.h"
+#include "hs071.h"
 
 namespace sprung::optim {
 namespace {
 
-constexpr double kHsF = 17.014017289;  // more digits than the usual 17.0140173
-const double kHsX[4] = {1.0, 4.7429996, 3.8211499, 1.3794082};
+using test::kHs71F;
+using test::kHs71X;
 
 SolverOptions IpoptOptions() {
   SolverOptions o;
@@ -27,8 +28,8 @@ SolverOptions IpoptOptions() {
 TEST(Ipopt, Hs071ExactGradients) {
   Result r = Solve(Hs071Problem(true), IpoptOptions());
   ASSERT_EQ(r.status, Status::kSuccess) << r.message;
-  EXPECT_NEAR(r.f, kHsF, 1e-6 * kHsF);
-  for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.x[i], kHsX[i], 1e-6 * kHsX[i]) << i;
+  EXPECT_NEAR(r.f, kHs71F, 1e-6 * kHs71F);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.x[i], kHs71X[i], 1e-6 * kHs71X[i]) << i;
   EXPECT_TRUE(r.feasible);
   EXPECT_LT(r.violation, 1e-8);
   // Multipliers of HS071 (Ipopt convention): lambda = (-0.552294, 0.161469).
@@ -57,8 +58,8 @@ TEST(Ipopt, Hs071ExactGradients) {
 TEST(Ipopt, Hs071FiniteDifferenceGradients) {
   Result r = Solve(Hs071Problem(false), IpoptOptions());
   ASSERT_TRUE(Converged(r.status)) << r.message;
-  EXPECT_NEAR(r.f, kHsF, 1e-5 * kHsF);
-  for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.x[i], kHsX[i], 1e-5 * kHsX[i]) << i;
+  EXPECT_NEAR(r.f, kHs71F, 1e-5 * kHs71F);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.x[i], kHs71X[i], 1e-5 * kHs71X[i]) << i;
 }
 
 TEST(Ipopt, ScaledVariablesGiveTheSameAnswer) {
@@ -85,8 +86,8 @@ TEST(Ipopt, ScaledVariablesGiveTheSameAnswer) {
   });
   Result r = Solve(p, IpoptOptions());
   ASSERT_EQ(r.status, Status::kSuccess) << r.message;
-  EXPECT_NEAR(r.f, kHsF, 1e-6 * kHsF);
-  for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.x[i] * 1e3, kHsX[i], 1e-6 * kHsX[i]) << i;
+  EXPECT_NEAR(r.f, kHs71F, 1e-6 * kHs71F);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.x[i] * 1e3, kHs71X[i], 1e-6 * kHs71X[i]) << i;
   EXPECT_NEAR(r.z_lower[0], 1.08787121e3, 1e-2);  // per km
 }
 

@@ -7,12 +7,13 @@
 #include "sprung/errors.h"
 #include "sprung/optim/reference_problems.h"
 #include "sprung/optim/solver.h"
+#include "hs071.h"
 
 namespace sprung::optim {
 namespace {
 
-constexpr double kHsF = 17.014017289;
-const double kHsX[4] = {1.0, 4.7429996, 3.8211499, 1.3794082};
+using test::kHs71F;
+using test::kHs71X;
 
 SolverOptions NloptOptions(const std::string& algorithm) {
   SolverOptions o;
@@ -27,8 +28,8 @@ SolverOptions NloptOptions(const std::string& algorithm) {
 TEST(Nlopt, Hs071SlsqpExactGradients) {
   Result r = Solve(Hs071Problem(true), NloptOptions("LD_SLSQP"));
   ASSERT_EQ(r.status, Status::kSuccess) << r.message;
-  EXPECT_NEAR(r.f, kHsF, 1e-6 * kHsF);
-  for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.x[i], kHsX[i], 1e-6 * kHsX[i]) << i;
+  EXPECT_NEAR(r.f, kHs71F, 1e-6 * kHs71F);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.x[i], kHs71X[i], 1e-6 * kHs71X[i]) << i;
   EXPECT_TRUE(r.feasible);
   EXPECT_EQ(r.solver, "nlopt:LD_SLSQP");
   // Least-squares multiplier estimate agrees with Ipopt's values.
@@ -69,7 +70,7 @@ TEST(Nlopt, AuglagWithLocalOptimizer) {
   Result r = Solve(Hs071Problem(true), o);
   ASSERT_TRUE(Converged(r.status)) << r.message;
   EXPECT_EQ(r.solver, "nlopt:AUGLAG+LD_LBFGS");
-  EXPECT_NEAR(r.f, kHsF, 1e-5 * kHsF);
+  EXPECT_NEAR(r.f, kHs71F, 1e-5 * kHs71F);
 }
 
 TEST(Nlopt, BoundOnlyAlgorithm) {

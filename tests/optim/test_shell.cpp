@@ -9,11 +9,12 @@
 #include "sprung/geometry/mesh.h"
 #include "sprung/geometry/meshgen.h"
 #include "sprung/geometry/shell_model.h"
+#include "sprung/constants.h"
 
 namespace sprung::geometry {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using sprung::kPi;
 
 ShellParams Ellipsoid(double a, double b, double cl, double cu) {
   ShellParams s;

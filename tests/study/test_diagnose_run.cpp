@@ -21,10 +21,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kCase = fs::path(SPRUNG_SOURCE_DIR) / "tests/data/validate/hidden/case.toml";
+const fs::path kHiddenCase = fs::path(SPRUNG_SOURCE_DIR) / "tests/data/validate/hidden/case.toml";
 
 TEST(DiagnoseRun, HiddenOilDampingIsTheOneEffectFound) {
-  std::ifstream in(kCase);
+  std::ifstream in(kHiddenCase);
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string truth =
@@ -33,11 +33,11 @@ TEST(DiagnoseRun, HiddenOilDampingIsTheOneEffectFound) {
   so.seed = 3;
   const fs::path bench =
       fs::temp_directory_path() / ("sprung_diagnose_run_" + std::to_string(getpid()) + ".csv");
-  validate::WriteMeasurement(bench, validate::SynthesizeCase(CaseFile::Parse(truth, kCase), so));
+  validate::WriteMeasurement(bench, validate::SynthesizeCase(CaseFile::Parse(truth, kHiddenCase), so));
 
   validate::FitSetupOptions fo;
   fo.rtol = 1e-7;  // as sprung diagnose
-  const validate::FitSetup setup = validate::PrepareFit(kCase, bench, fo);
+  const validate::FitSetup setup = validate::PrepareFit(kHiddenCase, bench, fo);
   DiagnoseRunOptions o;
   o.candidates = {"oil_damping", "tube_stiffness", "placebo_force_y"};
   int lines = 0;
@@ -77,8 +77,8 @@ TEST(DiagnoseRun, UnknownCandidateIsRefused) {
   so.seed = 4;
   const fs::path bench =
       fs::temp_directory_path() / ("sprung_diagnose_run_bad_" + std::to_string(getpid()) + ".csv");
-  validate::WriteMeasurement(bench, validate::SynthesizeCase(CaseFile::Load(kCase), so));
-  const validate::FitSetup setup = validate::PrepareFit(kCase, bench, {});
+  validate::WriteMeasurement(bench, validate::SynthesizeCase(CaseFile::Load(kHiddenCase), so));
+  const validate::FitSetup setup = validate::PrepareFit(kHiddenCase, bench, {});
   DiagnoseRunOptions o;
   o.candidates = {"oil_dampin"};
   EXPECT_THROW(RunDiagnosis(setup, o), InputError);

@@ -26,12 +26,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kCase = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
+const fs::path kHouseholdCase = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
 const fs::path kOptimCase = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a-optim";
 
 // The household study without the gap responses (one baseline simulation).
-const CaseStudy& Study() {
-  static const CaseStudy study(kCase, /*with_gap=*/false);
+const CaseStudy& KeyFormsStudy() {
+  static const CaseStudy study(kHouseholdCase, /*with_gap=*/false);
   return study;
 }
 
@@ -77,7 +77,7 @@ void ExpectForms(const CaseFile& f, double tube_x, double tube_yz, double spring
 }
 
 TEST(KeyForms, StudyRunSetsEveryForm) {
-  const CaseStudy& study = Study();
+  const CaseStudy& study = KeyFormsStudy();
   const std::vector<KeyValue> kv = {
       {"discharge_tube.k_translational", 2.0, "N/mm", ""},  // isotropic, another unit
       {"discharge_tube.k_translational.x", 1800.0, "N/m", ""},  // one component
@@ -98,7 +98,7 @@ TEST(KeyForms, StudyRunSetsEveryForm) {
 }
 
 TEST(KeyForms, FactorSheetAndDesignSheet) {
-  const CaseStudy& study = Study();
+  const CaseStudy& study = KeyFormsStudy();
   // A factor sheet: one design point at the middle of every range.
   const fs::path factors = TempFile("factors.csv",
                                     "name,key,low,high,unit\n"
@@ -147,7 +147,7 @@ TEST(KeyForms, OptimizeVariables) {
 }
 
 TEST(KeyForms, CalibrationKeys) {
-  const CaseFile& base = Study().base();
+  const CaseFile& base = KeyFormsStudy().base();
   const auto keys = ParseCalibrationKeys(
       "discharge_tube.k_translational:500:6000, discharge_tube.k_translational[0]:0.5 N/mm:6 N/mm,"
       "spring[*].point.z, spring[2].installed_compression:0:3 mm",
@@ -178,7 +178,7 @@ TEST(KeyForms, CalibrationKeys) {
 }
 
 TEST(KeyForms, SameMessagesInEveryFrontEnd) {
-  const CaseStudy& study = Study();
+  const CaseStudy& study = KeyFormsStudy();
   const std::string missing = "key 'discharge_tube.k_translationl' does not exist in the case; "
                               "nearest existing keys: discharge_tube.k_translational";
   const std::string form =

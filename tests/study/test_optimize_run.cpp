@@ -17,10 +17,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kCase = fs::path(SPRUNG_SOURCE_DIR) / "cases" / "household-r600a-optim";
+const fs::path kOptimizeRunCase = fs::path(SPRUNG_SOURCE_DIR) / "cases" / "household-r600a-optim";
 
 const OptimizeModel& QuickModel() {
-  static const OptimizeModel model(kCase, "", kCase / "variables_quick.csv", OptimizeSettings{});
+  static const OptimizeModel model(kOptimizeRunCase, "", kOptimizeRunCase / "variables_quick.csv", OptimizeSettings{});
   return model;
 }
 

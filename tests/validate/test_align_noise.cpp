@@ -15,7 +15,7 @@ namespace {
 using testing::Grid;
 
 // A crank-speed-like run-up: smooth, non-periodic.
-double RunUp(double t) { return 300.0 * (1.0 + std::tanh((t - 0.6) / 0.15)) + 20.0 * std::sin(9.0 * t); }
+double RunUpSpeed(double t) { return 300.0 * (1.0 + std::tanh((t - 0.6) / 0.15)) + 20.0 * std::sin(9.0 * t); }
 
 TEST(Align, RecoversKnownFractionalShift) {
   const double fs = 1000.0;
@@ -24,8 +24,8 @@ TEST(Align, RecoversKnownFractionalShift) {
     const double d = shift_samples / fs;
     std::vector<double> ref(t.size()), sig(t.size());
     for (std::size_t i = 0; i < t.size(); ++i) {
-      ref[i] = RunUp(t[i]);
-      sig[i] = RunUp(t[i] - d);  // the signal is late by d
+      ref[i] = RunUpSpeed(t[i]);
+      sig[i] = RunUpSpeed(t[i] - d);  // the signal is late by d
     }
     const auto a = EstimateOffset(ref, sig, fs, {.max_shift_s = 0.1});
     ASSERT_TRUE(a.ok) << a.message;
@@ -42,8 +42,8 @@ TEST(Align, NoisyAndWithNanStillWithinTenthOfSample) {
   Rng rng(11);
   std::vector<double> ref(t.size()), sig(t.size());
   for (std::size_t i = 0; i < t.size(); ++i) {
-    ref[i] = RunUp(t[i]);
-    sig[i] = RunUp(t[i] - d) + 0.5 * rng.Normal();
+    ref[i] = RunUpSpeed(t[i]);
+    sig[i] = RunUpSpeed(t[i] - d) + 0.5 * rng.Normal();
   }
   sig[500] = sig[900] = std::nan("");
   const auto a = EstimateOffset(ref, sig, fs, {.max_shift_s = 0.2});
@@ -58,8 +58,8 @@ TEST(Align, SearchLimitFlaggedAndConstantRefused) {
   const auto t = Grid(0.0, fs, 2000);
   std::vector<double> ref(t.size()), sig(t.size());
   for (std::size_t i = 0; i < t.size(); ++i) {
-    ref[i] = RunUp(t[i]);
-    sig[i] = RunUp(t[i] - 0.05);
+    ref[i] = RunUpSpeed(t[i]);
+    sig[i] = RunUpSpeed(t[i] - 0.05);
   }
   const auto a = EstimateOffset(ref, sig, fs, {.max_shift_s = 0.01});
   EXPECT_TRUE(a.ok);

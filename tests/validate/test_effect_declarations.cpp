@@ -28,7 +28,7 @@ namespace {
 const std::filesystem::path kHousehold =
     std::filesystem::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a/case.toml";
 
-std::string Read(const std::filesystem::path& p) {
+std::string ReadText(const std::filesystem::path& p) {
   std::ifstream in(p);
   std::stringstream ss;
   ss << in.rdbuf();
@@ -77,7 +77,7 @@ TEST(EffectDeclarations, EveryRegisteredElementIsDeclaredAndListed) {
 }
 
 TEST(EffectDeclarations, EverySnippetLoadsAsACase) {
-  const std::string base = Read(kHousehold);
+  const std::string base = ReadText(kHousehold);
   for (const EffectDeclaration* d : EffectDeclarations()) {
     const std::string snippet = EffectSnippet(*d);
     // The effect's section from the snippet replaces the case's own (an array

@@ -8,11 +8,12 @@
 
 #include "sprung/errors.h"
 #include "sprung/validate/measurement.h"
+#include "sprung/constants.h"
 
 namespace sprung::validate {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 bool AnyNoteContains(const Measurement& m, const std::string& text) {
   for (const auto& n : m.notes) {

@@ -6,13 +6,14 @@
 
 #include "sprung/errors.h"
 #include "sprung/validate/metrics.h"
+#include "sprung/constants.h"
 #include "test_helpers.h"
 
 namespace sprung::validate {
 namespace {
 
 using testing::Grid;
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 std::vector<double> Pulse(const std::vector<double>& t, double t0, double width, double shift = 0) {
   std::vector<double> x(t.size());

@@ -7,6 +7,7 @@
 
 #include "sprung/errors.h"
 #include "sprung/validate/signals.h"
+#include "sprung/constants.h"
 #include "test_helpers.h"
 
 namespace sprung::validate {
@@ -14,7 +15,7 @@ namespace {
 
 using testing::FitTone;
 using testing::Grid;
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 std::complex<double> Response(const std::vector<Biquad>& sections, double f, double fs) {
   const std::complex<double> z1 = std::polar(1.0, -2.0 * kPi * f / fs);  // z^-1

@@ -7,13 +7,14 @@
 #include "sprung/errors.h"
 #include "sprung/random.h"
 #include "sprung/validate/spectrum.h"
+#include "sprung/constants.h"
 #include "test_helpers.h"
 
 namespace sprung::validate {
 namespace {
 
 using testing::Grid;
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 TEST(AmplitudeSpectrum, ToneOnBinHasItsAmplitude) {
   const double fs = 1000.0;

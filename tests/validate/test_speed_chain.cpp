@@ -11,23 +11,24 @@
 #include "sprung/validate/measurement.h"
 #include "sprung/validate/speed_chain.h"
 #include "sprung/validate/synth.h"
+#include "sprung/constants.h"
 #include "test_helpers.h"
 
 namespace sprung::validate {
 namespace {
 
 using testing::Grid;
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 // A crank at rest until t = 0, running up as 300 (1 - exp(-t / 0.1)) rad/s,
 // decelerating linearly to rest between 0.6 and 0.7 s, at rest after: the
 // pulse intervals and the encoder's count steps change all the time.
-struct Crank {
+struct SpeedChainCrank {
   std::vector<double> t, theta, speed;
 };
 
-Crank RunUp() {
-  Crank c;
+SpeedChainCrank RunUp() {
+  SpeedChainCrank c;
   c.t = Grid(-0.5, 20000.0, 30001);  // -0.5 .. 1.0 s at 20 kHz
   const double w_max = 300.0, tau = 0.1;
   const double w_off = w_max * (1 - std::exp(-0.6 / tau));
@@ -47,7 +48,7 @@ Crank RunUp() {
 // The emulated bench file, written and read back.
 Measurement BenchFile(const SpeedChain& chain, bool header, double speed_noise_si = 0,
                       std::size_t dropped = 0) {
-  const Crank c = RunUp();
+  const SpeedChainCrank c = RunUp();
   BenchOptions o;
   o.sample_rate_hz = 5000;
   o.t_start_s = -0.2;
@@ -118,7 +119,7 @@ TEST(SpeedChainDetection, TachometerPulsesAndTimeoutAreFoundWithoutTheHeader) {
 TEST(SpeedChainDetection, TachometerOfTheModelAngleReproducesTheBenchSpeed) {
   // One implementation for the bench and the fit: the tachometer applied to
   // the true angle at the bench's sample times is the file's speed.
-  const Crank c = RunUp();
+  const SpeedChainCrank c = RunUp();
   const Measurement m = BenchFile(Tachometer(4, 0.05), true);
   const std::vector<double> v = TachometerSpeed(c.t, c.theta, 4, 0.05, m.t);
   const auto& y = m.Channel("crank_speed_rpm");

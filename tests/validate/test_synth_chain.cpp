@@ -12,21 +12,22 @@
 #include "sprung/random.h"
 #include "sprung/validate/spectrum.h"
 #include "sprung/validate/synth.h"
+#include "sprung/constants.h"
 #include "test_helpers.h"
 
 namespace sprung::validate {
 namespace {
 
 using testing::Grid;
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 // A crank at rest until t = 0, then turning at omega (rad/s) until t_stop, then at rest.
-struct Crank {
+struct SynthCrank {
   std::vector<double> t, theta, speed;
 };
 
-Crank MakeCrank(double omega, double t_stop = 10.0) {
-  Crank c;
+SynthCrank MakeCrank(double omega, double t_stop = 10.0) {
+  SynthCrank c;
   c.t = Grid(-0.5, 20000.0, 30001);  // -0.5 .. 1.0 s at 20 kHz
   for (double t : c.t) {
     const double run = std::clamp(t, 0.0, t_stop);
@@ -46,7 +47,7 @@ BenchOptions Options(double fs) {
 
 TEST(SpeedChain, EncoderSpeedComesInStepsOfOneCountPerWindowAndIsZeroAtRest) {
   const double omega = 301.7;  // rad/s, not a round number of counts per sample
-  const Crank c = MakeCrank(omega);
+  const SynthCrank c = MakeCrank(omega);
   BenchOptions o = Options(5000);
   o.speed.source = SpeedSensor::kEncoder;
   o.speed.encoder_counts_per_rev = 1024;
@@ -87,7 +88,7 @@ TEST(SpeedChain, EncoderSpeedComesInStepsOfOneCountPerWindowAndIsZeroAtRest) {
 }
 
 TEST(SpeedChain, EncoderWithoutHeaderAndRoundTripThroughTheFile) {
-  const Crank c = MakeCrank(250.0);
+  const SynthCrank c = MakeCrank(250.0);
   BenchOptions o = Options(2000);
   o.speed.source = SpeedSensor::kEncoder;
   o.speed.smoothing_s = 2.2e-3;  // h = round(2.2) = 2 samples either side: a 2 ms window
@@ -109,7 +110,7 @@ TEST(SpeedChain, EncoderWithoutHeaderAndRoundTripThroughTheFile) {
 
 TEST(SpeedChain, TachometerHoldsPulsePeriodAndTimesOut) {
   const double omega = 2 * kPi * 40;  // 40 rev/s
-  const Crank c = MakeCrank(omega, /*t_stop=*/0.5);
+  const SynthCrank c = MakeCrank(omega, /*t_stop=*/0.5);
   BenchOptions o = Options(5000);
   o.speed.source = SpeedSensor::kTachometer;
   o.speed.tacho_pulses_per_rev = 2;
@@ -172,7 +173,7 @@ TEST(PinkNoise, SpectrumFallsAsOneOverFAndRmsIsAsAsked) {
 }
 
 TEST(PinkNoise, EmulatedChannelCarriesTheDriftOnItsOwnStream) {
-  const Crank c = MakeCrank(100.0);
+  const SynthCrank c = MakeCrank(100.0);
   std::vector<double> zero(c.t.size(), 0.0);
   BenchOptions o = Options(5000);
   o.accelerometer_highpass_hz = 0;
@@ -190,7 +191,7 @@ TEST(PinkNoise, EmulatedChannelCarriesTheDriftOnItsOwnStream) {
 }
 
 TEST(SensorTilt, RotatesTheRestGravityReadingByTheTiltAngle) {
-  const Crank c = MakeCrank(100.0);
+  const SynthCrank c = MakeCrank(100.0);
   const std::size_t n = c.t.size();
   // At rest the sensor reads the specific force -g = (0, 0, +9.81) m/s^2 in B.
   const std::vector<double> fx(n, 0.0), fy(n, 0.0), fz(n, 9.81);
@@ -219,7 +220,7 @@ TEST(SensorTilt, RotatesTheRestGravityReadingByTheTiltAngle) {
 }
 
 TEST(Holes, RemovedRunsAreReportedAsGapsByTheReader) {
-  const Crank c = MakeCrank(100.0);
+  const SynthCrank c = MakeCrank(100.0);
   BenchOptions o = Options(1000);
   o.holes = 2;
   o.hole_length_s = 0.05;

@@ -13,13 +13,14 @@
 #include "sprung/random.h"
 #include "sprung/validate/signals.h"
 #include "sprung/validate/synth.h"
+#include "sprung/constants.h"
 #include "test_helpers.h"
 
 namespace sprung::validate {
 namespace {
 
 using testing::Grid;
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 double Speed(double t) { return t < 0 ? 0.0 : 314.0 * std::tanh(t / 0.3); }  // rad/s
 

@@ -16,6 +16,7 @@
 #include "sprung/case_key.h"
 #include "sprung/errors.h"
 #include "sprung/units.h"
+#include "sprung/constants.h"
 
 #include "format.h"
 #include "sensor_effect.h"
@@ -24,7 +25,7 @@ namespace sprung::validate {
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 std::string SectionOf(const std::string& key) { return key.substr(0, key.find_first_of(".[")); }
 

@@ -14,6 +14,7 @@
 #include "sprung/validate/align.h"
 #include "sprung/validate/signals.h"
 #include "sprung/validate/speed_chain.h"
+#include "sprung/constants.h"
 
 #include "format.h"
 
@@ -21,9 +22,9 @@ namespace sprung::validate {
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
-std::string Num(double v, int digits = 6) { return internal::Fmt(v, digits); }
+std::string Num6(double v, int digits = 6) { return internal::Fmt(v, digits); }
 
 std::string VecMm(const std::array<double, 3>& p) {
   std::ostringstream os;
@@ -45,7 +46,7 @@ void FitSetupOptions::Validate() const {
   if (!(rtol >= 0 && rtol < 1e-2)) throw InputError("--rtol: expected 0 (case) or 1e-13..1e-2");
   if (!(model_rate_factor >= 1)) throw InputError("model rate factor must be >= 1");
   if (!(tacho_sigma_relative > 0 && tacho_sigma_relative < 0.1))
-    throw InputError("tacho_sigma_relative = " + Num(tacho_sigma_relative) +
+    throw InputError("tacho_sigma_relative = " + Num6(tacho_sigma_relative) +
                      "; expected a fraction of the speed in (0, 0.1)");
 }
 
@@ -246,7 +247,7 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
   if (encoder) {
     s.speed_smoothing_s = ss.smoothing_s;
     s.notes.push_back("crank_speed_rpm from an encoder: the model speed is averaged over " +
-                      Num(ss.smoothing_s * 1e3, 4) + " ms like the bench's");
+                      Num6(ss.smoothing_s * 1e3, 4) + " ms like the bench's");
   }
   if (tacho) {
     if (ss.tacho_pulses_per_rev < 1) {
@@ -265,7 +266,7 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
     s.notes.push_back("crank_speed_rpm from a tachometer: the model speed is its pulse-interval "
                       "speed, " + std::to_string(ss.tacho_pulses_per_rev) +
                       " pulses/rev from the model's crank angle, held between pulses, 0 after " +
-                      Num(s.speed_chain.tacho_timeout_s, 4) + " s without a pulse");
+                      Num6(s.speed_chain.tacho_timeout_s, 4) + " s without a pulse");
   }
 
   // Trigger offset on crank speed against the base model.
@@ -293,7 +294,7 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
       if (al.ok) {
         s.offset_s = al.offset_s;
         s.t = validate::ShiftTime(m.t, al.offset_s);
-        s.alignment_note = "trigger offset " + Num(al.offset_s * 1e3, 4) + " ms found on " + ch +
+        s.alignment_note = "trigger offset " + Num6(al.offset_s * 1e3, 4) + " ms found on " + ch +
                            " (base model) and removed";
       } else {
         s.alignment_note = "no trigger offset applied: " + al.message;
@@ -307,18 +308,18 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
   // stop early): the others are left out, with a note naming the file; holes
   // are listed (no sample there can enter the fit, nothing is interpolated).
   const std::string file = measured.string();
-  const std::string record = "the record covers " + Num(s.t.front(), 4) + " to " +
-                             Num(s.t.back(), 4) + " s";
+  const std::string record = "the record covers " + Num6(s.t.front(), 4) + " to " +
+                             Num6(s.t.back(), 4) + " s";
   for (const auto& h : m.Holes())
-    s.record_notes.push_back(file + ": hole of " + Num(h.duration_s(), 4) + " s after t = " +
-                      Num(h.t_before_s) + " s (line " + std::to_string(h.line) + ", " +
+    s.record_notes.push_back(file + ": hole of " + Num6(h.duration_s(), 4) + " s after t = " +
+                      Num6(h.t_before_s) + " s (line " + std::to_string(h.line) + ", " +
                       std::to_string(h.missing_samples) +
                       " samples missing): left out of the fit and every metric");
   std::vector<validate::TimeWindow> covered;
   for (const auto& w : s.windows) {
     const auto [i0, i1] = validate::WindowIndices(s.t, w.t0_s, w.t1_s);
     const std::string span =
-        "window '" + w.name + "' [" + Num(w.t0_s, 4) + ", " + Num(w.t1_s, 4) + ") s";
+        "window '" + w.name + "' [" + Num6(w.t0_s, 4) + ", " + Num6(w.t1_s, 4) + ") s";
     if (i1 < i0 + 10) {
       s.record_notes.push_back(file + ": " + span + " is not covered (" + record + "): not fitted");
       continue;
@@ -428,7 +429,7 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
       rho = en.rho;
       s.notes.push_back("encoder speed noise model: " + std::to_string(ss.encoder_counts_per_rev) +
                         " counts/rev, window " + std::to_string(en.window_samples) +
-                        " samples: sd " + Num(en.sd * 30 / kPi, 4) +
+                        " samples: sd " + Num6(en.sd * 30 / kPi, 4) +
                         " rpm if the quantisation errors are independent");
     } else if (speed && tacho) {
       // The held pulse-interval speed has no noise of its own in the chain;
@@ -477,7 +478,7 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
         const bool motion = d.ok && d.sd > floor;
         cell.sigma = motion ? d.sd : floor;
         cell.source = motion ? "motion (second differences)"
-                             : "tachometer floor (" + Num(100 * o.tacho_sigma_relative, 3) +
+                             : "tachometer floor (" + Num6(100 * o.tacho_sigma_relative, 3) +
                                    " % of the median speed)";
         cell.n_sigma = motion ? d.n_eff : 1e300;  // a floor is not an estimate
         if (!(cell.sigma > 0)) {
@@ -513,11 +514,11 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
   if (n_tacho_edge)
     s.notes.push_back(std::to_string(n_tacho_edge) +
                       " crank_speed_rpm samples next to a tachometer pulse whose held value jumps "
-                      "by more than " + Num(100 * tacho_jump, 3) +
+                      "by more than " + Num6(100 * tacho_jump, 3) +
                       " % are not fitted (a model pulse microseconds off flips them)");
   if (n_crawl)
     s.notes.push_back(std::to_string(n_crawl) + " crank_speed_rpm samples below " +
-                      Num(crawl_speed * 30 / kPi, 4) + " rpm (fewer than " + Num(kMinCounts) +
+                      Num6(crawl_speed * 30 / kPi, 4) + " rpm (fewer than " + Num6(kMinCounts) +
                       " encoder counts over the differentiation window) are not fitted");
   if (s.n_train < 10)
     throw InputError(measured.string() +
@@ -551,7 +552,7 @@ Residuals EvaluateResiduals(const FitSetup& s, const CaseFile& file, bool keep_m
           const std::size_t i = idx[j];
           const double v = (mod[i] - y[i]) / sig[j];
           if (!std::isfinite(v)) {
-            r.message = "the model does not cover t = " + Num(s.t[i]) + " s of " + c;
+            r.message = "the model does not cover t = " + Num6(s.t[i]) + " s of " + c;
             return r;
           }
           out.push_back(v);

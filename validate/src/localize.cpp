@@ -10,13 +10,14 @@
 #include "sprung/errors.h"
 #include "sprung/validate/measurement.h"
 #include "sprung/validate/signals.h"
+#include "sprung/constants.h"
 
 namespace sprung::validate {
 namespace {
 
 using internal::Fixed;
 using internal::Fmt;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using sprung::kNaN;
 
 std::string Percent(double share) { return Fixed(100.0 * share, 0) + " %"; }
 

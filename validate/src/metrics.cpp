@@ -11,12 +11,13 @@
 #include "sprung/validate/measurement.h"
 #include "sprung/validate/signals.h"
 #include "sprung/validate/spectrum.h"
+#include "sprung/constants.h"
 
 namespace sprung::validate {
 namespace {
 
 using internal::Fmt;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using sprung::kNaN;
 
 void CheckLengths(const std::vector<double>& a, const std::vector<double>& b, const char* what) {
   if (a.size() != b.size()) {

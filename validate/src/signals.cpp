@@ -8,6 +8,7 @@
 
 #include "format.h"
 #include "sprung/errors.h"
+#include "sprung/constants.h"
 
 namespace sprung::validate {
 namespace {
@@ -15,7 +16,7 @@ namespace {
 using internal::Fmt;
 using internal::Ordinal;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using sprung::kNaN;
 
 void RequireNoNan(const std::vector<double>& x, const char* function) {
   std::size_t count = 0, first = 0;

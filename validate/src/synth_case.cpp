@@ -13,11 +13,12 @@
 #include "sprung/errors.h"
 #include "sprung/validate/fit.h"
 #include "sprung/validate/synth.h"
+#include "sprung/constants.h"
 
 namespace sprung::validate {
 
 namespace {
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 }  // namespace
 
 void SynthCaseOptions::Validate() const {

@@ -21,11 +21,12 @@
 
 #include "elements/registry.h"
 #include "sprung/case_file.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 class FrictionRipple final : public ForceElement {
  public:

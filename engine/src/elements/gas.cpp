@@ -20,6 +20,7 @@
 #include "sprung/csv.h"
 #include "sprung/errors.h"
 #include "sprung/table1d.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 
@@ -28,7 +29,7 @@ std::unique_ptr<ForceElement> MakeGasThermo(const CaseNode& node, const ElementB
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 double WrapPi(double theta) {
   // floor rather than fmod: fmod's exact reduction costs ~100 instructions,

@@ -14,11 +14,12 @@
 
 #include "elements/registry.h"
 #include "sprung/case_file.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 /// Torque of the model's motor curve at this state (0 if there is no motor), N m.
 double MotorCurveTorque(const ElementContext& ctx) {

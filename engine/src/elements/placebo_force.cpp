@@ -20,11 +20,12 @@
 #include "elements/registry.h"
 #include "sprung/case_file.h"
 #include "sprung/random.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 constexpr int kNumSines = 20;
 
 // Uniform in [0, 1) from the top 53 bits of the SplitMix64 stream.

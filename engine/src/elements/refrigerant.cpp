@@ -1,6 +1,8 @@
 // Refrigerant data for the thermo mode. See refrigerant.h and docs/thermo.md.
 #include "elements/refrigerant.h"
 
+#include "io/io_internal.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -36,11 +38,6 @@ const std::vector<Fluid>& Table() {
   return fluids;
 }
 
-std::string Lower(std::string_view s) {
-  std::string r(s);
-  for (char& c : r) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return r;
-}
 
 }  // namespace
 
@@ -64,9 +61,9 @@ double Fluid::SaturationTemperature(double p) const {
 }
 
 const Fluid* Find(std::string_view name) {
-  const std::string key = Lower(name);
+  const std::string key = detail::LowerAscii(name);
   for (const auto& f : Table()) {
-    if (Lower(f.name) == key) return &f;
+    if (detail::LowerAscii(f.name) == key) return &f;
     std::stringstream ss(f.aliases);
     std::string a;
     while (std::getline(ss, a, ','))

@@ -29,12 +29,6 @@ struct ElementValue {
   std::vector<std::string> tokens;
 };
 
-std::string Lower(std::string_view s) {
-  std::string r(s);
-  for (char& c : r)
-    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
-  return r;
-}
 
 // The unit text of a quantity string: what follows the closing bracket of a
 // list, or the leading number of a scalar. Returns false if the text does not
@@ -171,10 +165,10 @@ std::vector<std::string> NearestKeys(const CaseFile& file, std::string_view addr
     }
     add(star);
   }
-  const std::string a = Lower(address);
+  const std::string a = detail::LowerAscii(address);
   std::vector<std::pair<int, std::size_t>> d;
   for (std::size_t i = 0; i < candidates.size(); ++i)
-    d.emplace_back(detail::EditDistance(a, Lower(candidates[i])), i);
+    d.emplace_back(detail::EditDistance(a, detail::LowerAscii(candidates[i])), i);
   std::stable_sort(d.begin(), d.end(), [](auto x, auto y) { return x.first < y.first; });
   std::vector<std::string> out;
   for (std::size_t i = 0; i < d.size() && out.size() < n; ++i)
@@ -238,7 +232,6 @@ void Expand(const CaseFile& file, const std::string& path, std::vector<std::stri
   }
 }
 
-std::string Num(double v) { return detail::FormatDouble(v); }
 
 // "[a, b, c]" / "[[a, b], [c, d]]" of numbers written out.
 std::string ListText(const std::vector<std::string>& v, int rank, int cols) {
@@ -435,9 +428,9 @@ void SetVector(CaseFile& file, const CaseKey& k, double value, const std::string
     if (k.component >= 0) {
       // One component, in the case's unit: the others stay as written.
       const double x = unit == v.unit || unit.empty() ? value : FromSi(ToSi(value, unit), v.unit);
-      numbers[static_cast<std::size_t>(k.component)] = Num(x);
+      numbers[static_cast<std::size_t>(k.component)] = detail::FormatDouble(x);
     } else {
-      std::fill(numbers.begin(), numbers.end(), Num(value));
+      std::fill(numbers.begin(), numbers.end(), detail::FormatDouble(value));
     }
     writes.emplace_back(std::move(v), std::move(numbers));
   }
@@ -450,12 +443,12 @@ void SetVector(CaseFile& file, const CaseKey& k, double value, const std::string
 
 void SetCaseKey(CaseFile& file, const CaseKey& k, double value, std::string_view unit) {
   if (k.kind == Kind::kText || k.kind == Kind::kBool)
-    FailForm(k, "give a text level, not the number " + Num(value));
+    FailForm(k, "give a text level, not the number " + detail::FormatDouble(value));
   if (!std::isfinite(value)) throw InputError(k.file + ": " + k.address + ": value is not finite");
   CheckCaseKeyUnit(k, unit);
   if (k.rank == 0) {
     // A scalar: written as given ("5.5 N/mm", or the plain number).
-    if (unit.empty()) file.Set(k.path, Num(value));
+    if (unit.empty()) file.Set(k.path, detail::FormatDouble(value));
     else file.SetQuantity(k.path, value, unit);
     return;
   }

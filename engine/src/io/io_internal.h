@@ -40,6 +40,9 @@ std::string_view Trim(std::string_view text);
 /// Optimal string alignment distance (edits incl. transpositions), capped.
 int EditDistance(std::string_view a, std::string_view b);
 
+/// s with the ASCII letters A-Z lowered (names of keys, fluids, methods).
+std::string LowerAscii(std::string_view s);
+
 /// The candidate closest to `word` if close enough to be a likely typo, else "".
 std::string NearestWord(std::string_view word, const std::vector<std::string>& candidates);
 

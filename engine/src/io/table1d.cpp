@@ -12,7 +12,6 @@
 namespace sprung {
 
 namespace {
-std::string Num(double v) { return detail::FormatDouble(v); }
 }  // namespace
 
 Table1D::Table1D(std::vector<double> x, std::vector<double> y, Extrapolation extrapolation,
@@ -28,23 +27,23 @@ Table1D::Table1D(std::vector<double> x, std::vector<double> y, Extrapolation ext
   }
   for (std::size_t i = 0; i < x_.size(); ++i) {
     if (!std::isfinite(x_[i])) {
-      throw InputError(name + ": x[" + std::to_string(i) + "] = " + Num(x_[i]) +
+      throw InputError(name + ": x[" + std::to_string(i) + "] = " + detail::FormatDouble(x_[i]) +
                        " is not a finite number");
     }
     if (!std::isfinite(y_[i])) {
-      throw InputError(name + ": y[" + std::to_string(i) + "] = " + Num(y_[i]) +
-                       " (at x = " + Num(x_[i]) + ") is not a finite number");
+      throw InputError(name + ": y[" + std::to_string(i) + "] = " + detail::FormatDouble(y_[i]) +
+                       " (at x = " + detail::FormatDouble(x_[i]) + ") is not a finite number");
     }
   }
   for (std::size_t i = 1; i < x_.size(); ++i) {
     if (!(x_[i] > x_[i - 1])) {
       throw InputError(name + ": x must be strictly increasing, but x[" + std::to_string(i) +
-                       "] = " + Num(x_[i]) + " <= x[" + std::to_string(i - 1) +
-                       "] = " + Num(x_[i - 1]));
+                       "] = " + detail::FormatDouble(x_[i]) + " <= x[" + std::to_string(i - 1) +
+                       "] = " + detail::FormatDouble(x_[i - 1]));
     }
   }
   if (!std::isfinite(x_.back() - x_.front())) {
-    throw InputError(name + ": x range from " + Num(x_.front()) + " to " + Num(x_.back()) +
+    throw InputError(name + ": x range from " + detail::FormatDouble(x_.front()) + " to " + detail::FormatDouble(x_.back()) +
                      " is too large");
   }
   if (extrapolation_ == Extrapolation::kPeriodic) {
@@ -55,10 +54,10 @@ Table1D::Table1D(std::vector<double> x, std::vector<double> y, Extrapolation ext
       throw InputError(name +
                        ": a periodic table must end with its first value one period on, "
                        "but y[0] = " +
-                       Num(y_.front()) + " at x = " + Num(x_.front()) + " and y[" +
-                       std::to_string(y_.size() - 1) + "] = " + Num(y_.back()) +
-                       " at x = " + Num(x_.back()) + "; append the point (" + Num(x_.back()) +
-                       ", " + Num(y_.front()) + ") or fix the last value");
+                       detail::FormatDouble(y_.front()) + " at x = " + detail::FormatDouble(x_.front()) + " and y[" +
+                       std::to_string(y_.size() - 1) + "] = " + detail::FormatDouble(y_.back()) +
+                       " at x = " + detail::FormatDouble(x_.back()) + "; append the point (" + detail::FormatDouble(x_.back()) +
+                       ", " + detail::FormatDouble(y_.front()) + ") or fix the last value");
     }
   }
   cumulative_.assign(x_.size(), 0.0);

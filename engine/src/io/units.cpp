@@ -27,6 +27,7 @@
 
 #include "io/io_internal.h"
 #include "sprung/errors.h"
+#include "sprung/constants.h"
 
 namespace sprung {
 namespace detail {
@@ -205,6 +206,13 @@ bool ParseStrictNumber(std::string_view text, double* value, std::string* why) {
   return true;
 }
 
+std::string LowerAscii(std::string_view s) {
+  std::string r(s);
+  for (char& c : r)
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  return r;
+}
+
 std::string FormatDouble(double value) {
   std::array<char, 64> buf{};
   const auto [ptr, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), value);
@@ -214,7 +222,7 @@ std::string FormatDouble(double value) {
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using sprung::kPi;
 
 struct NamedUnit {
   std::string_view name;

@@ -14,7 +14,7 @@
 namespace sprung::geometry {
 namespace {
 
-std::string Num(double v) {
+std::string VtkNum(double v) {
   if (!std::isfinite(v)) return "nan";
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.9g", v);
@@ -34,10 +34,10 @@ void WriteVtkPolyData(const std::filesystem::path& path, const TriMesh& mesh,
   }
   WriteFileAtomic(path, [&](std::ostream& os) {
     os << "# vtk DataFile Version 3.0\nsprung geometry (coordinates in "
-       << (scale == 1e3 ? "mm" : Num(1.0 / scale) + " m") << ")\nASCII\nDATASET POLYDATA\nPOINTS "
+       << (scale == 1e3 ? "mm" : VtkNum(1.0 / scale) + " m") << ")\nASCII\nDATASET POLYDATA\nPOINTS "
        << mesh.vertices.size() << " double\n";
     for (const auto& v : mesh.vertices) {
-      os << Num(v.x() * scale) << ' ' << Num(v.y() * scale) << ' ' << Num(v.z() * scale) << '\n';
+      os << VtkNum(v.x() * scale) << ' ' << VtkNum(v.y() * scale) << ' ' << VtkNum(v.z() * scale) << '\n';
     }
     os << "POLYGONS " << mesh.faces.size() << ' ' << 4 * mesh.faces.size() << '\n';
     for (const auto& f : mesh.faces) os << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
@@ -46,7 +46,7 @@ void WriteVtkPolyData(const std::filesystem::path& path, const TriMesh& mesh,
     os << "POINT_DATA " << mesh.vertices.size() << '\n';
     for (const auto& a : arrays) {
       os << "SCALARS " << a.name << " double 1\nLOOKUP_TABLE default\n";
-      for (double v : a.values) os << Num(v) << '\n';
+      for (double v : a.values) os << VtkNum(v) << '\n';
     }
     if (labels) {
       os << "SCALARS part_label int 1\nLOOKUP_TABLE default\n";
@@ -148,8 +148,8 @@ void WriteGapMapCsv(const std::filesystem::path& path, const GapMap& map) {
     os << "azimuth_deg,height_mm,gap_mm\n";
     for (size_t j = 0; j < map.height_mm.size(); ++j) {
       for (size_t i = 0; i < map.azimuth_deg.size(); ++i) {
-        os << Num(map.azimuth_deg[i]) << ',' << Num(map.height_mm[j]) << ','
-           << Num(map.gap_mm[j * map.azimuth_deg.size() + i]) << '\n';
+        os << VtkNum(map.azimuth_deg[i]) << ',' << VtkNum(map.height_mm[j]) << ','
+           << VtkNum(map.gap_mm[j * map.azimuth_deg.size() + i]) << '\n';
       }
     }
   });

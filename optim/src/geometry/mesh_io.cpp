@@ -390,7 +390,7 @@ TriMesh ReadPly(const std::filesystem::path& path, const std::string& data, doub
   return mesh;
 }
 
-std::string Num(double v) {
+std::string Num9(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.9g", v);
   return buf;
@@ -400,7 +400,7 @@ std::string Num(double v) {
 
 TriMesh ReadMesh(const std::filesystem::path& path, double scale) {
   if (!(scale > 0.0) || !std::isfinite(scale)) {
-    Fail(path, "scale " + Num(scale) + " must be a positive number (metres per file unit, 1e-3 for mm)");
+    Fail(path, "scale " + Num9(scale) + " must be a positive number (metres per file unit, 1e-3 for mm)");
   }
   if (!std::filesystem::exists(path)) Fail(path, "file does not exist");
   const std::string ext = Lower(path.extension().string());
@@ -448,14 +448,14 @@ void WriteMesh(const std::filesystem::path& path, const TriMesh& mesh, double sc
   WriteFileAtomic(path, [&](std::ostream& os) {
     if (ext == ".off") {
       os << "OFF\n" << mesh.vertices.size() << ' ' << mesh.faces.size() << " 0\n";
-      for (const auto& v : mesh.vertices) os << Num(v.x() * scale) << ' ' << Num(v.y() * scale) << ' ' << Num(v.z() * scale) << '\n';
+      for (const auto& v : mesh.vertices) os << Num9(v.x() * scale) << ' ' << Num9(v.y() * scale) << ' ' << Num9(v.z() * scale) << '\n';
       for (const auto& f : mesh.faces) os << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
     } else if (ext == ".obj") {
-      for (const auto& v : mesh.vertices) os << "v " << Num(v.x() * scale) << ' ' << Num(v.y() * scale) << ' ' << Num(v.z() * scale) << '\n';
+      for (const auto& v : mesh.vertices) os << "v " << Num9(v.x() * scale) << ' ' << Num9(v.y() * scale) << ' ' << Num9(v.z() * scale) << '\n';
       for (const auto& f : mesh.faces) os << "f " << f[0] + 1 << ' ' << f[1] + 1 << ' ' << f[2] + 1 << '\n';
     } else if (ext == ".ply") {
       const bool labelled = mesh.HasLabels();
-      os << "ply\nformat ascii 1.0\ncomment sprung mesh, units: " << Num(1.0 / scale) << " m per unit\n";
+      os << "ply\nformat ascii 1.0\ncomment sprung mesh, units: " << Num9(1.0 / scale) << " m per unit\n";
       if (labelled) {
         for (size_t i = 0; i < mesh.label_names.size(); ++i) os << "comment label " << i << ' ' << mesh.label_names[i] << '\n';
       }
@@ -464,14 +464,14 @@ void WriteMesh(const std::filesystem::path& path, const TriMesh& mesh, double sc
       os << "element face " << mesh.faces.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
       for (size_t i = 0; i < mesh.vertices.size(); ++i) {
         const auto& v = mesh.vertices[i];
-        os << Num(v.x() * scale) << ' ' << Num(v.y() * scale) << ' ' << Num(v.z() * scale);
+        os << Num9(v.x() * scale) << ' ' << Num9(v.y() * scale) << ' ' << Num9(v.z() * scale);
         if (labelled) os << ' ' << mesh.vertex_labels[i];
         os << '\n';
       }
       for (const auto& f : mesh.faces) os << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
     } else if (ext == ".vtk") {
       os << "# vtk DataFile Version 3.0\nsprung mesh\nASCII\nDATASET POLYDATA\nPOINTS " << mesh.vertices.size() << " double\n";
-      for (const auto& v : mesh.vertices) os << Num(v.x() * scale) << ' ' << Num(v.y() * scale) << ' ' << Num(v.z() * scale) << '\n';
+      for (const auto& v : mesh.vertices) os << Num9(v.x() * scale) << ' ' << Num9(v.y() * scale) << ' ' << Num9(v.z() * scale) << '\n';
       os << "POLYGONS " << mesh.faces.size() << ' ' << 4 * mesh.faces.size() << '\n';
       for (const auto& f : mesh.faces) os << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
     } else {

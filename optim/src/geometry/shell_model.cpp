@@ -10,12 +10,13 @@
 #include <numeric>
 
 #include "sprung/errors.h"
+#include "sprung/constants.h"
 
 namespace sprung::geometry {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using sprung::kPi;
 
 struct ParamInfo {
   ShellParam p;

@@ -13,7 +13,7 @@ namespace {
 
 using nlohmann::json;
 
-json Num(double v) {
+json JsonNum(double v) {
   if (std::isnan(v)) return "nan";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   return v;
@@ -21,7 +21,7 @@ json Num(double v) {
 
 json Vec(const std::vector<double>& v) {
   json a = json::array();
-  for (double d : v) a.push_back(Num(d));
+  for (double d : v) a.push_back(JsonNum(d));
   return a;
 }
 
@@ -83,7 +83,7 @@ struct Reader {
 
 json EvaluationJson(const CachedEvaluation& e) {
   return json{{"x", Vec(e.x)},
-              {"f", Num(e.evaluation.f)},
+              {"f", JsonNum(e.evaluation.f)},
               {"g", Vec(e.evaluation.g)},
               {"ok", e.evaluation.ok},
               {"message", e.evaluation.message}};
@@ -112,14 +112,14 @@ std::string CheckpointToJson(const Checkpoint& cp) {
   json vars = json::array();
   for (const auto& v : cp.variables) {
     vars.push_back({{"name", v.name},
-                    {"lower", Num(v.lower)},
-                    {"upper", Num(v.upper)},
-                    {"initial", Num(v.initial)},
-                    {"scale", Num(v.scale)}});
+                    {"lower", JsonNum(v.lower)},
+                    {"upper", JsonNum(v.upper)},
+                    {"initial", JsonNum(v.initial)},
+                    {"scale", JsonNum(v.scale)}});
   }
   json cons = json::array();
   for (const auto& c : cp.constraints) {
-    cons.push_back({{"name", c.name}, {"lower", Num(c.lower)}, {"upper", Num(c.upper)}});
+    cons.push_back({{"name", c.name}, {"lower", JsonNum(c.lower)}, {"upper", JsonNum(c.upper)}});
   }
   json evals = json::array();
   for (const auto& e : cp.evaluations) evals.push_back(EvaluationJson(e));
@@ -135,14 +135,14 @@ std::string CheckpointToJson(const Checkpoint& cp) {
   for (const auto& h : cp.history) {
     hist.push_back({{"iteration", h.iteration},
                     {"n_evaluations", h.n_evaluations},
-                    {"f", Num(h.f)},
-                    {"violation", Num(h.violation)},
-                    {"elapsed_s", Num(h.elapsed_s)}});
+                    {"f", JsonNum(h.f)},
+                    {"violation", JsonNum(h.violation)},
+                    {"elapsed_s", JsonNum(h.elapsed_s)}});
   }
   json best = nullptr;
   if (cp.has_best_feasible) {
     best = {{"x", Vec(cp.best_feasible.x)},
-            {"f", Num(cp.best_feasible.evaluation.f)},
+            {"f", JsonNum(cp.best_feasible.evaluation.f)},
             {"g", Vec(cp.best_feasible.evaluation.g)}};
   }
   json j = {{"format", "sprung.optim.checkpoint"},
@@ -154,9 +154,9 @@ std::string CheckpointToJson(const Checkpoint& cp) {
               {"constraints", cons}}},
             {"iteration", cp.iteration},
             {"x", Vec(cp.x)},
-            {"f", Num(cp.f)},
-            {"violation", Num(cp.violation)},
-            {"elapsed_s", Num(cp.elapsed_s)},
+            {"f", JsonNum(cp.f)},
+            {"violation", JsonNum(cp.violation)},
+            {"elapsed_s", JsonNum(cp.elapsed_s)},
             {"n_evaluations", cp.n_evaluations},
             {"best_feasible", best},
             {"evaluations", evals},

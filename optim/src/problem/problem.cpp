@@ -9,7 +9,7 @@
 namespace sprung::optim {
 namespace {
 
-std::string Num(double v) {
+std::string Num10(double v) {
   std::ostringstream s;
   s.precision(10);
   s << v;
@@ -24,15 +24,15 @@ void CheckConstraintBounds(const std::string& problem, const std::string& name, 
   }
   if (lower > upper) {
     throw InputError("problem '" + problem + "', constraint '" + name + "': lower bound " +
-                     Num(lower) + " > upper bound " + Num(upper) + "; expected lower <= upper");
+                     Num10(lower) + " > upper bound " + Num10(upper) + "; expected lower <= upper");
   }
   if (lower == -kInf && upper == kInf) {
     throw InputError("problem '" + problem + "', constraint '" + name +
                      "': both bounds are infinite; give at least one finite bound");
   }
   if (lower == kInf || upper == -kInf) {
-    throw InputError("problem '" + problem + "', constraint '" + name + "': bounds [" + Num(lower) +
-                     ", " + Num(upper) + "] cannot be satisfied");
+    throw InputError("problem '" + problem + "', constraint '" + name + "': bounds [" + Num10(lower) +
+                     ", " + Num10(upper) + "] cannot be satisfied");
   }
 }
 
@@ -40,11 +40,11 @@ void CheckConstraintBounds(const std::string& problem, const std::string& name, 
 
 void FiniteDifferenceOptions::Validate() const {
   if (!(relative_step > 0.0 && relative_step < 0.1)) {
-    throw InputError("finite-difference relative_step = " + Num(relative_step) +
+    throw InputError("finite-difference relative_step = " + Num10(relative_step) +
                      "; expected 0 < relative_step < 0.1 (e.g. 6e-6 central, 1.5e-8 forward)");
   }
   if (!(min_step > 0.0) || !std::isfinite(min_step)) {
-    throw InputError("finite-difference min_step = " + Num(min_step) +
+    throw InputError("finite-difference min_step = " + Num10(min_step) +
                      "; expected a positive finite step in the variable's unit");
   }
 }
@@ -59,16 +59,16 @@ std::size_t Problem::AddVariable(const Variable& v) {
                      "' is used twice; variable names must be unique");
   }
   if (std::isnan(v.lower) || std::isnan(v.upper) || v.lower > v.upper) {
-    throw InputError("problem '" + name_ + "', variable '" + v.name + "': bounds [" + Num(v.lower) +
-                     ", " + Num(v.upper) + "] " + v.unit + " are invalid; expected lower <= upper");
+    throw InputError("problem '" + name_ + "', variable '" + v.name + "': bounds [" + Num10(v.lower) +
+                     ", " + Num10(v.upper) + "] " + v.unit + " are invalid; expected lower <= upper");
   }
   if (!std::isfinite(v.initial) || v.initial < v.lower || v.initial > v.upper) {
     throw InputError("problem '" + name_ + "', variable '" + v.name + "': initial value " +
-                     Num(v.initial) + " " + v.unit + " is outside its bounds [" + Num(v.lower) +
-                     ", " + Num(v.upper) + "]");
+                     Num10(v.initial) + " " + v.unit + " is outside its bounds [" + Num10(v.lower) +
+                     ", " + Num10(v.upper) + "]");
   }
   if (!(v.scale > 0.0) || !std::isfinite(v.scale)) {
-    throw InputError("problem '" + name_ + "', variable '" + v.name + "': scale " + Num(v.scale) +
+    throw InputError("problem '" + name_ + "', variable '" + v.name + "': scale " + Num10(v.scale) +
                      " must be a positive finite typical magnitude");
   }
   variables_.push_back(v);
@@ -108,7 +108,7 @@ void Problem::SetInitial(const std::vector<double>& x) {
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!std::isfinite(x[i])) {
       throw InputError("problem '" + name_ + "', variable '" + variables_[i].name +
-                       "': initial value " + Num(x[i]) + " is not finite");
+                       "': initial value " + Num10(x[i]) + " is not finite");
     }
     variables_[i].initial = std::clamp(x[i], variables_[i].lower, variables_[i].upper);
   }
