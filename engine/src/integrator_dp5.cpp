@@ -136,8 +136,16 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
       double fac_old = 1e-4;
       bool rejected_last = false;
       while (t < t_stop) {
-        const bool last = t + h >= t_stop - 1e-12 * std::abs(t_stop);
-        const double h_try = last ? t_stop - t : h;
+        bool last = t + h >= t_stop - 1e-12 * std::abs(t_stop);
+        double h_try = last ? t_stop - t : h;
+        // A soft breakpoint (a corner of f in the state, OdeSystem::LimitStep)
+        // ends the step on it.
+        const double h_soft = system.LimitStep(t, y0.data(), f0.data(), h_try);
+        const bool clipped = h_soft < h_try;
+        if (clipped) {
+          h_try = h_soft;
+          last = false;
+        }
         if (!(h_try > 1e-14 * std::max(1.0, std::abs(t)))) {
           std::ostringstream os;
           os << "integration failed at t = " << t << " s: step size " << h_try
@@ -165,7 +173,9 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
         fac = std::max(1.0 / kMaxGrow, std::min(1.0 / kMinShrink, fac / kSafety));
         double h_new = std::min(h_try / fac, h_max);
         if (rejected_last) h_new = std::min(h_new, h_try);
-        fac_old = std::max(e, 1e-4);
+        // A step clipped onto a corner is shorter than the controller asked
+        // for: its (small) error does not enter the PI history.
+        if (!clipped) fac_old = std::max(e, 1e-4);
         rejected_last = false;
         const double t_new = last ? t_stop : t + h_try;
         ++result.stats.steps;
@@ -191,8 +201,12 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
         f0.swap(f1);
         t = t_new;
         // Keep the proposal for the next segment's first step bounded by the
-        // controller, not by the clipped last step of this one.
-        if (!last) h = h_new;
+        // controller, not by the clipped last step of this one. A step
+        // clipped onto a corner keeps the proposal it was clipped from (the
+        // solution beyond the corner is as smooth as before it), unless its
+        // own error asks for a smaller one.
+        if (clipped) h = h_new < h_try ? h_new : std::max(h_new, h);
+        else if (!last) h = h_new;
         if (on_step && !on_step(t, y0.data())) return finish(true, t, "stopped by observer");
       }
     }

@@ -1,6 +1,8 @@
 #include "sprung/model.h"
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
 
 #include "sprung/state.h"
 
@@ -55,6 +57,23 @@ std::vector<double> Model::DiscontinuityTimes() const {
                           [](double a, double b) { return std::abs(a - b) < 1e-12; }),
               times.end());
   return times;
+}
+
+std::vector<double> Model::CrankAngleKinks() const {
+  std::vector<double> angles;
+  for (const auto& e : elements_)
+    for (double a : e->CrankAngleKinks()) {
+      // Into [-pi, pi) (the elements already report so; kept robust).
+      double w = a - 2.0 * std::numbers::pi * std::floor((a + std::numbers::pi) /
+                                                         (2.0 * std::numbers::pi));
+      if (!(w < std::numbers::pi)) w -= 2.0 * std::numbers::pi;
+      angles.push_back(w);
+    }
+  std::sort(angles.begin(), angles.end());
+  angles.erase(std::unique(angles.begin(), angles.end(),
+                           [](double a, double b) { return std::abs(a - b) < 1e-12; }),
+               angles.end());
+  return angles;
 }
 
 }  // namespace sprung

@@ -393,6 +393,48 @@ void ModelOde::TypicalScale(double* s) const {
   s[kOmegaCrank] = 10.0;
 }
 
+// A corner closer to the step's start than this fraction of the step's
+// predicted crank travel is left inside the step (it was just landed on, up to
+// the prediction's error; a corner that near an end costs little accuracy),
+// rather than ending a sliver of a step on it.
+constexpr double kKinkStartMargin = 0.01;
+
+double ModelOde::LimitStep(double, const double* y, const double* f, double h) const {
+  using namespace state;
+  if (kinks_.empty() || model_.drive() != nullptr || !(h > 0)) return h;
+  // theta(t + s) = theta + Omega s + alpha s^2 / 2 over the step.
+  const double W = y[kOmegaCrank], alpha = f[kOmegaCrank];
+  const double travel = W * h + 0.5 * alpha * h * h;  // rad
+  const double reach = std::abs(travel);
+  if (!(reach > 0)) return h;
+  const double dir = travel > 0 ? 1.0 : -1.0;
+  const double two_pi = 2.0 * kPi;
+  const double margin = kKinkStartMargin * reach;
+  double d = std::numeric_limits<double>::infinity();  // rad to the next corner ahead
+  for (double kink : kinks_) {
+    double dk = dir * (kink - y[kTheta]);
+    dk -= two_pi * std::floor(dk / two_pi);  // [0, 2 pi)
+    if (dk <= margin) dk += two_pi;
+    d = std::min(d, dk);
+  }
+  if (!(d < reach)) return h;
+  // Smallest root in (0, h] of alpha/2 s^2 + Omega s - dir d (stable form).
+  const double a = 0.5 * alpha, b = W, c = -dir * d;
+  double s = h;
+  if (a == 0.0) {
+    s = -c / b;
+  } else {
+    const double disc = b * b - 4.0 * a * c;
+    if (disc < 0.0) return h;
+    const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
+    const double r1 = q / a, r2 = q != 0.0 ? c / q : -1.0;
+    s = std::numeric_limits<double>::infinity();
+    for (double r : {r1, r2})
+      if (r > 0.0 && r < s) s = r;
+  }
+  return s > 0.0 && s < h ? s : h;
+}
+
 void SimulationOptions::Validate() const {
   integrator.Validate();
   if (output_rate_hz < 0) throw InputError("output_rate_hz must be >= 0 Hz");

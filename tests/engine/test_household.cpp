@@ -4,8 +4,11 @@
 
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "rig.h"
+#include "sprung/dynamics.h"
+#include "sprung/equilibrium.h"
 #include "sprung/simulation.h"
 #include "sprung/state.h"
 
@@ -40,6 +43,66 @@ TEST(Household, StartRunStop) {
   // Peak displacements of a household unit: below a few mm.
   EXPECT_GT(r.Get("sensor_start_pp_y_mm"), 0.1);
   EXPECT_LT(r.Get("sensor_start_pp_y_mm"), 5.0);
+}
+
+// The pressure map's corners (model.md section 6 map, linear between knots
+// every 0.5 deg) are found from the map itself and become soft breakpoints of
+// the dp5 integrator: steps end on them and fewer are rejected.
+class WithoutCorners final : public OdeSystem {
+ public:
+  explicit WithoutCorners(OdeSystem& ode) : ode_(ode) {}
+  int Size() const override { return ode_.Size(); }
+  void Rhs(double t, const double* y, double* ydot) override { ode_.Rhs(t, y, ydot); }
+  void TypicalScale(double* s) const override { ode_.TypicalScale(s); }
+
+ private:
+  OdeSystem& ode_;
+};
+
+TEST(Household, PressureMapCornersAreSoftBreakpoints) {
+  const auto model = LoadModel(test::HouseholdCase());
+  // Discharge valve opens between the knots -30.5 and -30 deg, the flat
+  // discharge ends at TDC (0, 0.5 deg: re-expansion), the suction valve opens
+  // between 50.5 and 51 deg.
+  const std::vector<double> kinks = model->CrankAngleKinks();
+  const std::vector<double> expected_deg = {-30.5, -30.0, 0.0, 0.5, 50.5, 51.0};
+  ASSERT_EQ(kinks.size(), expected_deg.size());
+  for (std::size_t i = 0; i < kinks.size(); ++i)
+    EXPECT_NEAR(kinks[i] * 180.0 / kPi, expected_deg[i], 1e-9);
+
+  const Equilibrium eq = SolveEquilibrium(*model);
+  ASSERT_TRUE(eq.ok) << eq.message;
+  DynamicsWorkspace ws(*model);
+  ModelOde ode(*model, ws);
+  WithoutCorners plain(ode);
+  IntegrationResult r[2];
+  int ends_on_corner = 0, crossings = 0;
+  double theta_prev = eq.y[state::kTheta];
+  for (int soft = 0; soft < 2; ++soft) {
+    std::vector<double> y = eq.y;
+    OdeSystem& sys = soft ? static_cast<OdeSystem&>(ode) : plain;
+    r[soft] = Integrate(sys, 0.0, 0.5, y, {}, IntegratorOptions{}, [&](double, const double* yy) {
+      if (soft == 0) return true;
+      const double th = yy[state::kTheta];
+      for (double k : kinks) {
+        // Corners in (theta_prev, theta] (crossed by this step), and steps
+        // ending on one (within 0.05 deg: the landing is predicted from Omega
+        // and dOmega/dt at the step's start).
+        crossings += static_cast<int>(std::floor((th - k) / (2 * kPi)) -
+                                      std::floor((theta_prev - k) / (2 * kPi)));
+        const double d = th - k - 2 * kPi * std::round((th - k) / (2 * kPi));
+        ends_on_corner += std::abs(d) < 0.05 * kPi / 180;
+      }
+      theta_prev = th;
+      return true;
+    });
+    ASSERT_TRUE(r[soft].ok) << r[soft].message;
+  }
+  EXPECT_GT(crossings, 100);
+  EXPECT_GT(ends_on_corner, 0.9 * crossings) << ends_on_corner << " of " << crossings;
+  // Without them a step across a corner is rejected several times in a row.
+  EXPECT_LT(r[1].stats.error_test_fails, 0.6 * r[0].stats.error_test_fails);
+  EXPECT_LT(r[1].stats.rhs_evals, 0.95 * r[0].stats.rhs_evals);
 }
 
 // A stop ends at rest: given time after the motor is switched off, the crank

@@ -123,6 +123,73 @@ TEST(Integrator, BreakpointsAreNeverSteppedAcross) {
   }
 }
 
+// A forced oscillator whose forcing has corners in a state, as the crank
+// angle of a pressure map: phi' = W (rad/s), x'' = -w^2 x + |wrap(phi)| (a
+// triangle wave in phi, corners at phi = 0 and pi). With `soft` the corners
+// are soft breakpoints (LimitStep ends a step on the next one).
+class CornerForcing final : public OdeSystem {
+ public:
+  explicit CornerForcing(bool soft) : soft_(soft) {}
+  static constexpr double kW = 40.0, kOmega = 25.0;  // rad/s
+  int Size() const override { return 3; }
+  void Rhs(double, const double* y, double* ydot) override {
+    const double p = y[0] + std::numbers::pi;
+    const double wrapped = p - 2.0 * std::numbers::pi * std::floor(p / (2.0 * std::numbers::pi)) -
+                           std::numbers::pi;
+    ydot[0] = kW;
+    ydot[1] = y[2];
+    ydot[2] = -kOmega * kOmega * y[1] + std::abs(wrapped);
+  }
+  void TypicalScale(double* s) const override { s[0] = s[1] = s[2] = 1.0; }
+  double LimitStep(double, const double* y, const double* f, double h) const override {
+    if (!soft_) return h;
+    // Next multiple of pi beyond phi (phi rises at f[0]).
+    const double next = std::numbers::pi * (std::floor(y[0] / std::numbers::pi + 1e-9) + 1.0);
+    const double s = (next - y[0]) / f[0];
+    return s < h ? s : h;
+  }
+
+ private:
+  bool soft_;
+};
+
+TEST(Integrator, Dp5EndsStepsOnSoftBreakpoints) {
+  IntegratorOptions o;
+  o.rtol = 1e-6;
+  o.atol_scale = 1e-6;
+  const double t_end = 2.0;  // 80 rad of phi: 25 corners
+  IntegrationResult r[2];
+  std::vector<double> y_end[2];
+  for (int soft = 0; soft < 2; ++soft) {
+    CornerForcing sys(soft == 1);
+    std::vector<double> y = {0.1, 0.0, 0.0};
+    int on_corner = 0;
+    r[soft] = Integrate(sys, 0.0, t_end, y, {}, o, [&](double, const double* yy) {
+      const double k = yy[0] / std::numbers::pi;
+      on_corner += std::abs(k - std::round(k)) < 1e-9;
+      return true;
+    });
+    ASSERT_TRUE(r[soft].ok) << r[soft].message;
+    y_end[soft] = y;
+    if (soft == 1) {
+      EXPECT_EQ(on_corner, 25) << "a step ends on every corner";
+    }
+  }
+  // Reference: tight tolerance, corners soft.
+  CornerForcing ref_sys(true);
+  IntegratorOptions tight = o;
+  tight.rtol = tight.atol_scale = 1e-11;
+  std::vector<double> y_ref = {0.1, 0.0, 0.0};
+  ASSERT_TRUE(Integrate(ref_sys, 0.0, t_end, y_ref, {}, tight, {}).ok);
+  for (int soft = 0; soft < 2; ++soft) {
+    EXPECT_NEAR(y_end[soft][1], y_ref[1], 1e-6);
+  }
+  // Across a corner the error estimate is of low order: without the soft
+  // breakpoints most of the rejected steps are there.
+  EXPECT_LT(2 * r[1].stats.error_test_fails, r[0].stats.error_test_fails);
+  EXPECT_LT(r[1].stats.rhs_evals, r[0].stats.rhs_evals);
+}
+
 TEST(Integrator, ObserverStopsAndRhsExceptionIsAResult) {
   Oscillator osc(10.0);
   std::vector<double> y = {1.0, 0.0};

@@ -135,6 +135,14 @@ class ForceElement {
   /// (motor switch on/off): the integrator restarts there.
   std::vector<double> DiscontinuityTimes() const { return DoDiscontinuityTimes(); }
 
+  /// Crank angles (rad, in [-pi, pi), repeating every revolution) at which the
+  /// element's forces have a corner in theta: a jump in slope, such as the
+  /// valve corners of a linearly interpolated pressure map. The dp5 integrator
+  /// ends its steps there (soft breakpoints in the state, ModelOde::LimitStep):
+  /// a step across a corner gets a low-order error estimate and is rejected
+  /// several times. Optional; default none.
+  std::vector<double> CrankAngleKinks() const { return DoCrankAngleKinks(); }
+
   /// Short human description with its parameters (units), for reports.
   std::string Describe() const { return DoDescribe(); }
 
@@ -151,6 +159,7 @@ class ForceElement {
                          std::span<double> out) const;
   virtual double DoPotentialEnergy(const ElementContext& ctx, std::span<const double> x) const;
   virtual std::vector<double> DoDiscontinuityTimes() const { return {}; }
+  virtual std::vector<double> DoCrankAngleKinks() const { return {}; }
   virtual std::string DoDescribe() const { return type_ + " '" + name_ + "'"; }
 
   std::string type_;

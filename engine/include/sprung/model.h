@@ -119,6 +119,9 @@ class Model {
   /// Sorted times in (0, t_end) where some element (or the prescribed drive's
   /// held ends) is discontinuous in time, s.
   std::vector<double> DiscontinuityTimes() const;
+  /// Sorted crank angles in [-pi, pi) (rad, every revolution) where some
+  /// element's forces have a corner in theta (ForceElement::CrankAngleKinks).
+  std::vector<double> CrankAngleKinks() const;
 
  private:
   std::string name_;

@@ -19,6 +19,18 @@ class OdeSystem {
   /// Typical magnitude of each component (> 0): absolute tolerance of
   /// component i is options.atol_scale * scale[i].
   virtual void TypicalScale(double* scale) const = 0;
+  /// Soft breakpoints in the state (corners of f in a state component, such
+  /// as a pressure map's corners in the crank angle): the step from (t, y),
+  /// with f = dy/dt there, that ends on the next corner the solution is
+  /// predicted to reach within h (s), or h itself when it reaches none. The
+  /// dp5 integrator takes min(h, LimitStep(...)) so that no step straddles a
+  /// corner. Optional; the default has none. Units of h: s.
+  virtual double LimitStep(double t, const double* y, const double* f, double h) const {
+    (void)t;
+    (void)y;
+    (void)f;
+    return h;
+  }
 };
 
 struct IntegratorOptions {

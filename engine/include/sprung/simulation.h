@@ -72,14 +72,20 @@ class DynamicsWorkspace;
 /// integrate from a state of their own). Typical scales: mm, mrad, rad, ...
 class ModelOde final : public OdeSystem {
  public:
-  ModelOde(const Model& model, DynamicsWorkspace& ws) : model_(model), ws_(ws) {}
+  ModelOde(const Model& model, DynamicsWorkspace& ws)
+      : model_(model), ws_(ws), kinks_(model.CrankAngleKinks()) {}
   int Size() const override;
   void Rhs(double t, const double* y, double* ydot) override;
   void TypicalScale(double* s) const override;
+  /// Ends a step on the next crank-angle corner of the model
+  /// (Model::CrankAngleKinks), with theta over the step predicted from theta,
+  /// Omega and dOmega/dt at its start (free crank; none in prescribed mode).
+  double LimitStep(double t, const double* y, const double* f, double h) const override;
 
  private:
   const Model& model_;
   DynamicsWorkspace& ws_;
+  std::vector<double> kinks_;  // rad in [-pi, pi), sorted
 };
 
 /// Runs the start/stop event of the model. Never throws for numerical

@@ -9,9 +9,11 @@
 //        the head). With a pin offset (delta != 0) the branches are taken at the same
 //        cylinder volume: p_b = w P_c(s) + (1 - w) P_e(s), P_c / P_e the map on the
 //        compression (s rising) and expansion (s falling) half-revolutions.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <vector>
 
 #include "elements/element_util.h"
 #include "elements/registry.h"
@@ -40,6 +42,39 @@ double WrapPi(double theta) {
   return phi - kPi;
 }
 
+// Corners of a periodic, linearly interpolated map p(theta) (knots in rad over
+// [-pi, pi], last = first): knots where the slope jumps by more than the mean
+// of the two neighbouring knots' jumps plus kGasMapCornerFraction of the map's
+// largest slope, i.e. a corner rather than the curvature of a smooth stretch
+// (whose jumps vary smoothly from knot to knot). Of two neighbouring corner
+// knots (a valve event between two knots) the stronger is kept. Household map
+// (0.5 deg knots): -30.5 deg (discharge valve opens), +0.5 deg (the re-expansion
+// starts after the flat discharge), +51 deg (suction valve opens).
+constexpr double kGasMapCornerFraction = 0.01;
+
+std::vector<double> GasMapCornerAngles(const Table1D& map) {
+  const std::vector<double>& x = map.x();
+  const std::vector<double>& y = map.y();
+  const int m = static_cast<int>(x.size()) - 1;  // intervals; knot m == knot 0
+  std::vector<double> corners;
+  if (m < 3) return corners;
+  std::vector<double> slope(m), jump(m);
+  double max_slope = 0.0;
+  for (int i = 0; i < m; ++i) {
+    slope[i] = (y[i + 1] - y[i]) / (x[i + 1] - x[i]);
+    max_slope = std::max(max_slope, std::abs(slope[i]));
+  }
+  for (int i = 0; i < m; ++i) jump[i] = std::abs(slope[i] - slope[(i + m - 1) % m]);
+  std::vector<double> excess(m);
+  for (int i = 0; i < m; ++i)
+    excess[i] = jump[i] - std::min(jump[(i + m - 1) % m], jump[(i + 1) % m]);
+  const double threshold = kGasMapCornerFraction * max_slope;
+  for (int i = 0; i < m; ++i) {
+    if (excess[i] > threshold) corners.push_back(x[i]);
+  }
+  return corners;
+}
+
 class GasPressure final : public ForceElement {
  public:
   struct Params {
@@ -55,6 +90,9 @@ class GasPressure final : public ForceElement {
       : ForceElement("gas", "gas"),
         p_(std::move(p)),
         map_(p_.p_map, detail::UniformTable::Mode::kPeriodic) {
+    // The map's corners are corners of p(theta) (each half-revolution reads
+    // its own branch); not with a pin offset (branches against s).
+    if (p_.map && !p_.offset) kinks_ = GasMapCornerAngles(p_.p_map);
     DeclareOutput("gas.p_cyl", "Pa", OutputRole::kCylinderPressure);
     DeclareOutput("gas.torque", "N m");
   }
@@ -86,6 +124,7 @@ class GasPressure final : public ForceElement {
     out[0] = p;
     out[1] = -(p - p_.p_case) * p_.area * ctx.k.sc.ds;
   }
+  std::vector<double> DoCrankAngleKinks() const override { return kinks_; }
   std::string DoDescribe() const override {
     std::ostringstream os;
     os << "cylinder pressure, " << (p_.map ? "map" : "time series") << " mode, p_case = "
@@ -95,6 +134,7 @@ class GasPressure final : public ForceElement {
   }
   Params p_;
   detail::UniformTable map_;  // O(1) lookup in p_.p_map
+  std::vector<double> kinks_;  // rad, the map's corners (GasMapCornerAngles)
 };
 
 // Branch tables of the map against piston position, for a pin offset.
