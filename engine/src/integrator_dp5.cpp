@@ -205,8 +205,10 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
         // clipped onto a corner keeps the proposal it was clipped from (the
         // solution beyond the corner is as smooth as before it), unless its
         // own error asks for a smaller one.
-        if (clipped) h = h_new < h_try ? h_new : std::max(h_new, h);
-        else if (!last) h = h_new;
+        if (clipped)
+          h = h_new < h_try ? h_new : std::max(h_new, h);
+        else if (!last)
+          h = h_new;
         if (on_step && !on_step(t, y0.data())) return finish(true, t, "stopped by observer");
       }
     }

@@ -64,8 +64,8 @@ std::vector<double> Model::CrankAngleKinks() const {
   for (const auto& e : elements_)
     for (double a : e->CrankAngleKinks()) {
       // Into [-pi, pi) (the elements already report so; kept robust).
-      double w = a - 2.0 * std::numbers::pi * std::floor((a + std::numbers::pi) /
-                                                         (2.0 * std::numbers::pi));
+      double w = a - 2.0 * std::numbers::pi *
+                         std::floor((a + std::numbers::pi) / (2.0 * std::numbers::pi));
       if (!(w < std::numbers::pi)) w -= 2.0 * std::numbers::pi;
       angles.push_back(w);
     }

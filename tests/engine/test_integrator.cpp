@@ -134,8 +134,8 @@ class CornerForcing final : public OdeSystem {
   int Size() const override { return 3; }
   void Rhs(double, const double* y, double* ydot) override {
     const double p = y[0] + std::numbers::pi;
-    const double wrapped = p - 2.0 * std::numbers::pi * std::floor(p / (2.0 * std::numbers::pi)) -
-                           std::numbers::pi;
+    const double wrapped =
+        p - 2.0 * std::numbers::pi * std::floor(p / (2.0 * std::numbers::pi)) - std::numbers::pi;
     ydot[0] = kW;
     ydot[1] = y[2];
     ydot[2] = -kOmega * kOmega * y[1] + std::abs(wrapped);

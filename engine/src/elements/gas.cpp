@@ -107,9 +107,12 @@ class GasPressure final : public ForceElement {
       // Away from TDC and BDC (|u| > 0.19 m/s) tanh is exactly +-1 and the
       // other branch's weight exactly 0: skip its lookup (same value, bit for
       // bit, since the map is finite).
-      if (w == 1.0) pb = map_(-aphi);
-      else if (w == 0.0) pb = map_(aphi);
-      else pb = w * map_(-aphi) + (1.0 - w) * map_(aphi);
+      if (w == 1.0)
+        pb = map_(-aphi);
+      else if (w == 0.0)
+        pb = map_(aphi);
+      else
+        pb = w * map_(-aphi) + (1.0 - w) * map_(aphi);
     } else {
       pb = w * p_.p_comp(k.sc.s) + (1.0 - w) * p_.p_exp(k.sc.s);
     }
