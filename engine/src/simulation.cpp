@@ -394,9 +394,9 @@ void ModelOde::TypicalScale(double* s) const {
 }
 
 // A corner closer to the step's start than this fraction of the step's
-// predicted crank travel is left inside the step (it was just landed on, up to
-// the prediction's error; a corner that near an end costs little accuracy),
-// rather than ending a sliver of a step on it.
+// predicted crank travel is taken as the one just landed on (the quadratic
+// prediction lands within ~0.3 % of a step's travel) and left inside the
+// step, rather than ending a sliver of a step on it.
 constexpr double kKinkStartMargin = 0.01;
 
 double ModelOde::LimitStep(double, const double* y, const double* f, double h) const {

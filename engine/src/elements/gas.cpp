@@ -43,13 +43,15 @@ double WrapPi(double theta) {
 }
 
 // Corners of a periodic, linearly interpolated map p(theta) (knots in rad over
-// [-pi, pi], last = first): knots where the slope jumps by more than the mean
-// of the two neighbouring knots' jumps plus kGasMapCornerFraction of the map's
+// [-pi, pi], last = first): knots whose slope jump exceeds the smaller of the
+// two neighbouring knots' jumps by more than kGasMapCornerFraction of the map's
 // largest slope, i.e. a corner rather than the curvature of a smooth stretch
-// (whose jumps vary smoothly from knot to knot). Of two neighbouring corner
-// knots (a valve event between two knots) the stronger is kept. Household map
-// (0.5 deg knots): -30.5 deg (discharge valve opens), +0.5 deg (the re-expansion
-// starts after the flat discharge), +51 deg (suction valve opens).
+// (whose jumps vary smoothly from knot to knot). Both knots of a valve event
+// that falls between two knots are kept: a step ending on one and straddling
+// the other 0.5 deg further was still rejected several times in a row
+// (bench/README.md). Household map (0.5 deg knots): -30.5, -30 deg (discharge
+// valve opens), 0, 0.5 deg (the flat discharge ends, re-expansion), 50.5,
+// 51 deg (suction valve opens).
 constexpr double kGasMapCornerFraction = 0.01;
 
 std::vector<double> GasMapCornerAngles(const Table1D& map) {
@@ -69,9 +71,8 @@ std::vector<double> GasMapCornerAngles(const Table1D& map) {
   for (int i = 0; i < m; ++i)
     excess[i] = jump[i] - std::min(jump[(i + m - 1) % m], jump[(i + 1) % m]);
   const double threshold = kGasMapCornerFraction * max_slope;
-  for (int i = 0; i < m; ++i) {
+  for (int i = 0; i < m; ++i)
     if (excess[i] > threshold) corners.push_back(x[i]);
-  }
   return corners;
 }
 
