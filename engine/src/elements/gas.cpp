@@ -9,9 +9,11 @@
 //        the head). With a pin offset (delta != 0) the branches are taken at the same
 //        cylinder volume: p_b = w P_c(s) + (1 - w) P_e(s), P_c / P_e the map on the
 //        compression (s rising) and expansion (s falling) half-revolutions.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <vector>
 
 #include "elements/element_util.h"
 #include "elements/registry.h"
@@ -41,6 +43,40 @@ double WrapPi(double theta) {
   return phi - kPi;
 }
 
+// Corners of a periodic, linearly interpolated map p(theta) (knots in rad over
+// [-pi, pi], last = first): knots whose slope jump exceeds the smaller of the
+// two neighbouring knots' jumps by more than kGasMapCornerFraction of the map's
+// largest slope, i.e. a corner rather than the curvature of a smooth stretch
+// (whose jumps vary smoothly from knot to knot). Both knots of a valve event
+// that falls between two knots are kept: a step ending on one and straddling
+// the other 0.5 deg further was still rejected several times in a row
+// (bench/README.md). Household map (0.5 deg knots): -30.5, -30 deg (discharge
+// valve opens), 0, 0.5 deg (the flat discharge ends, re-expansion), 50.5,
+// 51 deg (suction valve opens).
+constexpr double kGasMapCornerFraction = 0.01;
+
+std::vector<double> GasMapCornerAngles(const Table1D& map) {
+  const std::vector<double>& x = map.x();
+  const std::vector<double>& y = map.y();
+  const int m = static_cast<int>(x.size()) - 1;  // intervals; knot m == knot 0
+  std::vector<double> corners;
+  if (m < 3) return corners;
+  std::vector<double> slope(m), jump(m);
+  double max_slope = 0.0;
+  for (int i = 0; i < m; ++i) {
+    slope[i] = (y[i + 1] - y[i]) / (x[i + 1] - x[i]);
+    max_slope = std::max(max_slope, std::abs(slope[i]));
+  }
+  for (int i = 0; i < m; ++i) jump[i] = std::abs(slope[i] - slope[(i + m - 1) % m]);
+  std::vector<double> excess(m);
+  for (int i = 0; i < m; ++i)
+    excess[i] = jump[i] - std::min(jump[(i + m - 1) % m], jump[(i + 1) % m]);
+  const double threshold = kGasMapCornerFraction * max_slope;
+  for (int i = 0; i < m; ++i)
+    if (excess[i] > threshold) corners.push_back(x[i]);
+  return corners;
+}
+
 class GasPressure final : public ForceElement {
  public:
   struct Params {
@@ -56,6 +92,9 @@ class GasPressure final : public ForceElement {
       : ForceElement("gas", "gas"),
         p_(std::move(p)),
         map_(p_.p_map, detail::UniformTable::Mode::kPeriodic) {
+    // The map's corners are corners of p(theta) (each half-revolution reads
+    // its own branch); not with a pin offset (branches against s).
+    if (p_.map && !p_.offset) kinks_ = GasMapCornerAngles(p_.p_map);
     DeclareOutput("gas.p_cyl", "Pa", OutputRole::kCylinderPressure);
     DeclareOutput("gas.torque", "N m");
   }
@@ -67,7 +106,15 @@ class GasPressure final : public ForceElement {
     double pb;
     if (!p_.offset) {
       const double aphi = std::abs(WrapPi(k.theta));
-      pb = w * map_(-aphi) + (1.0 - w) * map_(aphi);
+      // Away from TDC and BDC (|u| > 0.19 m/s) tanh is exactly +-1 and the
+      // other branch's weight exactly 0: skip its lookup (same value, bit for
+      // bit, since the map is finite).
+      if (w == 1.0)
+        pb = map_(-aphi);
+      else if (w == 0.0)
+        pb = map_(aphi);
+      else
+        pb = w * map_(-aphi) + (1.0 - w) * map_(aphi);
     } else {
       pb = w * p_.p_comp(k.sc.s) + (1.0 - w) * p_.p_exp(k.sc.s);
     }
@@ -87,6 +134,7 @@ class GasPressure final : public ForceElement {
     out[0] = p;
     out[1] = -(p - p_.p_case) * p_.area * ctx.k.sc.ds;
   }
+  std::vector<double> DoCrankAngleKinks() const override { return kinks_; }
   std::string DoDescribe() const override {
     std::ostringstream os;
     os << "cylinder pressure, " << (p_.map ? "map" : "time series") << " mode, p_case = "
@@ -96,6 +144,7 @@ class GasPressure final : public ForceElement {
   }
   Params p_;
   detail::UniformTable map_;  // O(1) lookup in p_.p_map
+  std::vector<double> kinks_;  // rad, the map's corners (GasMapCornerAngles)
 };
 
 // Branch tables of the map against piston position, for a pin offset.
