@@ -96,9 +96,9 @@ int main(int argc, char** argv) {
   std::printf("reference: dp5 at rtol 1e-9, %ld steps, sensor_start_pp_y_mm %.6f\n\n",
               ref.stats.steps, ref.Get("sensor_start_pp_y_mm"));
 
-  std::printf("%-7s %-6s %9s %9s %7s %7s %6s %6s %7s %7s %9s %s\n", "method", "rtol", "events/s",
+  std::printf("%-7s %-6s %9s %9s %7s %7s %6s %6s %7s %7s %9s %s %s\n", "method", "rtol", "events/s",
               "ms/event", "steps", "rhs", "etf", "rhs %", "integ %", "rest %", "pp dev %",
-              "sensor_start_pp_y_mm");
+              "sensor_start_pp_y_mm", "stiff_rhs");
   for (const auto method : methods) {
     for (double rtol : {1e-5, 1e-6, 1e-7}) {
       SimulationOptions opt;
@@ -129,11 +129,11 @@ int main(int argc, char** argv) {
       const double bare_s = Seconds(b0) / repeats;
       const double rhs_s = r.rhs_evals_total * rhs_us * 1e-6;
       const double integ_s = std::max(0.0, bare_s - bare_rhs * rhs_us * 1e-6);
-      std::printf("%-7s %-6.0e %9.1f %9.3f %7ld %7ld %6ld %5.0f%% %6.0f%% %6.0f%% %9.4f %.6f\n",
+      std::printf("%-7s %-6.0e %9.1f %9.3f %7ld %7ld %6ld %5.0f%% %6.0f%% %6.0f%% %9.4f %.6f %ld\n",
                   ToString(method).c_str(), rtol, 1.0 / s, 1e3 * s, r.stats.steps,
                   r.rhs_evals_total, r.stats.error_test_fails, 100 * rhs_s / s,
                   100 * integ_s / s, 100 * (s - rhs_s - integ_s) / s, MaxPpDeviation(r, ref),
-                  r.Get("sensor_start_pp_y_mm"));
+                  r.Get("sensor_start_pp_y_mm"), r.stats.stiff_rhs_evals);
     }
   }
   std::printf(

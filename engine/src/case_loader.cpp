@@ -240,7 +240,7 @@ std::shared_ptr<const Model> BuildModel(const CaseFile& file, CaseSolverSettings
 
   if (solver) {
     if (auto s = root.OptionalTable("solver")) {
-      solver->integrator.method = ParseIntegratorMethod(s->Choice("method", {"adams", "bdf", "dp5"}, ToString(solver->integrator.method)));
+      solver->integrator.method = ParseIntegratorMethod(s->Choice("method", {"adams", "bdf", "dp5", "imex"}, ToString(solver->integrator.method)));
       solver->integrator.rtol = s->ScalarInRange("rtol", "1", 1e-13, 1e-2, solver->integrator.rtol);
       solver->integrator.atol_scale =
           s->ScalarInRange("atol_scale", "1", 1e-15, 1e-2, solver->integrator.atol_scale);
@@ -248,7 +248,7 @@ std::shared_ptr<const Model> BuildModel(const CaseFile& file, CaseSolverSettings
       s->CheckAllKeysUsed();
     }
   } else if (auto s = root.OptionalTable("solver")) {
-    s->Choice("method", {"adams", "bdf", "dp5"}, "adams");
+    s->Choice("method", {"adams", "bdf", "dp5", "imex"}, "adams");
     s->Scalar("rtol", "1", 0.0);
     s->Scalar("atol_scale", "1", 0.0);
     s->Scalar("max_step", "s", 0.0);

@@ -37,7 +37,9 @@ IntegratorOptions::Method ParseIntegratorMethod(const std::string& name) {
   if (name == "bdf") return IntegratorOptions::Method::kCvodeBdf;
   if (name == "dp5") return IntegratorOptions::Method::kDp5;
   if (name == "arkode") return IntegratorOptions::Method::kArkodeDp5;
-  throw InputError("integrator method '" + name + "': expected one of adams, bdf, dp5, arkode");
+  if (name == "imex") return IntegratorOptions::Method::kImex;
+  throw InputError("integrator method '" + name +
+                   "': expected one of adams, bdf, dp5, arkode, imex");
 }
 
 std::string ToString(IntegratorOptions::Method m) {
@@ -46,8 +48,16 @@ std::string ToString(IntegratorOptions::Method m) {
     case IntegratorOptions::Method::kCvodeBdf: return "bdf";
     case IntegratorOptions::Method::kArkodeDp5: return "arkode";
     case IntegratorOptions::Method::kDp5: return "dp5";
+    case IntegratorOptions::Method::kImex: return "imex";
   }
   return "?";
+}
+
+void OdeSystem::StiffRhs(double t, const double* y, double* ydot_stiff, bool /*same_nonstiff*/) {
+  std::vector<double> full(Size());
+  Rhs(t, y, full.data());
+  const std::vector<int> stiff = StiffComponents();
+  for (std::size_t i = 0; i < stiff.size(); ++i) ydot_stiff[i] = full[stiff[i]];
 }
 
 namespace {
@@ -127,6 +137,8 @@ IntegrationResult Integrate(OdeSystem& system, double t0, double t_end, std::vec
   stops.push_back(t_end);
   if (options.method == IntegratorOptions::Method::kDp5)
     return detail::IntegrateDp5(system, t0, y, stops, options, on_step, output_times, on_output);
+  if (options.method == IntegratorOptions::Method::kImex)
+    return detail::IntegrateImex(system, t0, y, stops, options, on_step, output_times, on_output);
 
   IntegrationResult result;
   result.t_reached = t0;

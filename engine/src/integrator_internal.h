@@ -15,4 +15,13 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
                                const StepCallback& on_step, const std::vector<double>& output_times,
                                const OutputCallback& on_output);
 
+/// IMEX additive Runge-Kutta ARK5(4)8L[2]SA (integrator_imex.cpp): explicit on
+/// the non-stiff components, ESDIRK with a Newton iteration on
+/// system.StiffComponents() only. Same contract as IntegrateDp5().
+IntegrationResult IntegrateImex(OdeSystem& system, double t0, std::vector<double>& y,
+                                const std::vector<double>& stops,
+                                const IntegratorOptions& options, const StepCallback& on_step,
+                                const std::vector<double>& output_times,
+                                const OutputCallback& on_output);
+
 }  // namespace sprung::detail

@@ -393,6 +393,32 @@ void ModelOde::TypicalScale(double* s) const {
   s[kOmegaCrank] = 10.0;
 }
 
+ModelOde::ModelOde(const Model& model, DynamicsWorkspace& ws) : model_(model), ws_(ws) {
+  const auto& elements = model.elements();
+  for (std::size_t i = 0; i < elements.size(); ++i)
+    if (elements[i]->HasStiffStates() && elements[i]->NumStates() > 0)
+      stiff_.push_back({elements[i].get(), model.StateOffset(i), elements[i]->NumStates()});
+}
+
+std::vector<int> ModelOde::StiffComponents() const {
+  std::vector<int> idx;
+  for (const StiffSlot& s : stiff_)
+    for (int j = 0; j < s.size; ++j) idx.push_back(s.offset + j);
+  return idx;
+}
+
+void ModelOde::StiffRhs(double t, const double* y, double* ydot_stiff, bool same_nonstiff) {
+  if (!same_nonstiff) ComputeKinematics(model_, t, y, stiff_k_);
+  const ElementContext ctx{model_, stiff_k_};
+  ForceAccumulator unused;  // the generalised forces are the explicit part's
+  for (const StiffSlot& s : stiff_) {
+    const auto n = static_cast<std::size_t>(s.size);
+    s.element->AddForces(ctx, std::span<const double>(y + s.offset, n), unused,
+                         std::span<double>(ydot_stiff, n));
+    ydot_stiff += n;
+  }
+}
+
 void SimulationOptions::Validate() const {
   integrator.Validate();
   if (output_rate_hz < 0) throw InputError("output_rate_hz must be >= 0 Hz");

@@ -122,6 +122,11 @@ class ForceElement {
     DoAddForces(ctx, x, f, xdot);
   }
 
+  /// True when the element's states relax fast (stiff: the thermo cylinder's
+  /// gas behind an open valve) and their derivatives depend on the kinematics
+  /// and these states only: the IMEX integrator ("imex") treats them implicitly.
+  bool HasStiffStates() const { return DoHasStiffStates(); }
+
   /// Output channels, in the order Outputs() writes them.
   const std::vector<OutputInfo>& OutputChannels() const { return outputs_; }
   /// Evaluates the output channels (SI) for a state; `out` has OutputChannels().size().
@@ -151,6 +156,7 @@ class ForceElement {
                          std::span<double> out) const;
   virtual double DoPotentialEnergy(const ElementContext& ctx, std::span<const double> x) const;
   virtual std::vector<double> DoDiscontinuityTimes() const { return {}; }
+  virtual bool DoHasStiffStates() const { return false; }
   virtual std::string DoDescribe() const { return type_ + " '" + name_ + "'"; }
 
   std::string type_;

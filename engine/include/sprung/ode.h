@@ -19,6 +19,16 @@ class OdeSystem {
   /// Typical magnitude of each component (> 0): absolute tolerance of
   /// component i is options.atol_scale * scale[i].
   virtual void TypicalScale(double* scale) const = 0;
+  /// Components whose own dynamics is stiff (e.g. the gas states of a cylinder
+  /// behind an open valve), sorted: the IMEX integrator (Method::kImex) treats
+  /// their derivatives implicitly and the others explicitly. The derivatives of
+  /// the other components must not be stiff in them. Default: none.
+  virtual std::vector<int> StiffComponents() const { return {}; }
+  /// Derivatives of the stiff components only (in the order of
+  /// StiffComponents()) at (t, y). `same_nonstiff`: t and the non-stiff
+  /// components of y are those of the previous call, so what depends on them
+  /// only may be reused. Default: one full Rhs.
+  virtual void StiffRhs(double t, const double* y, double* ydot_stiff, bool same_nonstiff);
 };
 
 struct IntegratorOptions {
@@ -27,6 +37,8 @@ struct IntegratorOptions {
     kCvodeBdf,    ///< CVODES BDF with Newton and dense linear solver (stiff)
     kArkodeDp5,   ///< ARKODE ERKStep Dormand-Prince 5(4) (non-stiff, explicit), "arkode"
     kDp5,         ///< Dormand-Prince 5(4), Boost.Odeint stepper on plain arrays, "dp5"
+    kImex,        ///< IMEX ARK5(4)8L[2]SA: explicit on the mechanics, ESDIRK on
+                  ///< OdeSystem::StiffComponents() (the thermo gas states), "imex"
   };
   /// Default: Dormand-Prince 5(4) (Boost.Odeint's stepper and dense output,
   /// sprung's step control, see integrator.cpp). The start/stop problem is not
@@ -45,7 +57,7 @@ struct IntegratorOptions {
   void Validate() const;
 };
 
-/// Parses "adams", "bdf", "dp5", "arkode" (throws InputError otherwise).
+/// Parses "adams", "bdf", "dp5", "arkode", "imex" (throws InputError otherwise).
 IntegratorOptions::Method ParseIntegratorMethod(const std::string& name);
 std::string ToString(IntegratorOptions::Method m);
 
@@ -55,6 +67,7 @@ struct IntegrationStats {
   long error_test_fails = 0;
   long nonlinear_fails = 0;
   long restarts = 0;         ///< restarts at discontinuities
+  long stiff_rhs_evals = 0;  ///< OdeSystem::StiffRhs calls (imex: Newton and its Jacobian)
 };
 
 struct IntegrationResult {

@@ -72,14 +72,26 @@ class DynamicsWorkspace;
 /// integrate from a state of their own). Typical scales: mm, mrad, rad, ...
 class ModelOde final : public OdeSystem {
  public:
-  ModelOde(const Model& model, DynamicsWorkspace& ws) : model_(model), ws_(ws) {}
+  ModelOde(const Model& model, DynamicsWorkspace& ws);
   int Size() const override;
   void Rhs(double t, const double* y, double* ydot) override;
   void TypicalScale(double* s) const override;
+  /// The states of the elements with ForceElement::HasStiffStates().
+  std::vector<int> StiffComponents() const override;
+  /// Their derivatives from those elements alone, on the kinematics of (t, y)
+  /// (kept while same_nonstiff).
+  void StiffRhs(double t, const double* y, double* ydot_stiff, bool same_nonstiff) override;
 
  private:
   const Model& model_;
   DynamicsWorkspace& ws_;
+  // The elements with stiff states: index and state offset.
+  struct StiffSlot {
+    const ForceElement* element;
+    int offset, size;
+  };
+  std::vector<StiffSlot> stiff_;
+  Kinematics stiff_k_;  // kinematics of the last StiffRhs with same_nonstiff == false
 };
 
 /// Runs the start/stop event of the model. Never throws for numerical

@@ -123,6 +123,10 @@ class GasThermo final : public ForceElement {
     xdot[2] = p_.v_pl > 0 ? p_.R * p_.T_pl / p_.v_pl * (e.mdot_d - e.mdot_line) / p_.p_d : 0.0;
   }
 
+  // With a valve open the cylinder pressure relaxes towards the upstream one
+  // in V / (R T dmdot/dp), tens of microseconds (docs/thermo.md section 3).
+  bool DoHasStiffStates() const override { return true; }
+
   void DoOutputs(const ElementContext& ctx, std::span<const double> x,
                  std::span<double> out) const override {
     const Eval e = Evaluate(ctx.k, x);
