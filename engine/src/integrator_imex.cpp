@@ -249,6 +249,7 @@ IntegrationResult IntegrateImex(OdeSystem& system, double t0, std::vector<double
 
   double t = t0;
   double h = options.initial_step > 0 ? options.initial_step : 1e-6;
+  bool failed_last = false;  // the last attempt failed (Newton or error test)
   try {
     for (std::size_t seg = 0; seg < stops.size(); ++seg) {
       const double t_stop = stops[seg];
@@ -323,6 +324,7 @@ IntegrationResult IntegrateImex(OdeSystem& system, double t0, std::vector<double
         if (!converged) {
           ++result.stats.nonlinear_fails;
           h = 0.5 * h_try;
+          failed_last = true;
           continue;
         }
         double es = 0.0;
@@ -358,11 +360,17 @@ IntegrationResult IntegrateImex(OdeSystem& system, double t0, std::vector<double
           ++result.stats.error_test_fails;
           h = std::isfinite(e) ? h_try * std::max(kImexMinShrink, kImexSafety * std::pow(e, -0.2))
                                : 0.25 * h_try;
+          failed_last = true;
           continue;
         }
-        const double h_new =
+        double h_new =
             std::min(h_max, h_try * std::min(kImexMaxGrow,
                                               kImexSafety * std::pow(std::max(e, 1e-10), -0.2)));
+        // No growth right after a failed attempt (as dp5 after a rejection):
+        // thermo case, rtol 1e-6: 1642 -> 918 Newton failures, 652 -> 463
+        // error-test failures, 116 -> 98 thousand StiffRhs calls.
+        if (failed_last) h_new = std::min(h_new, h_try);
+        failed_last = false;
         const double t_new = last ? t_stop : t + h_try;
         ++result.stats.steps;
         if (result.stats.steps > options.max_num_steps) {
