@@ -6,8 +6,10 @@
 // a tight-tolerance reference, for each integrator. Prints a table;
 // single-threaded.
 //
-//   bench_engine [case] [repeats] [methods]     methods: comma list, default dp5,arkode,adams,bdf;
-//                                               "rhs": only the cost of one right-hand side
+//   bench_engine [case] [repeats] [methods] [rtols]
+//       methods: comma list, default dp5,arkode,adams,bdf ("imex" for the thermo case);
+//                "rhs": only the cost of one right-hand side
+//       rtols: comma list of rtol = atol_scale values, default 1e-5,1e-6,1e-7
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -55,6 +57,12 @@ int main(int argc, char** argv) {
     std::stringstream ss(method_list);
     for (std::string m; std::getline(ss, m, ',');) methods.push_back(ParseIntegratorMethod(m));
   }
+  std::vector<double> rtols = {1e-5, 1e-6, 1e-7};
+  if (argc > 4) {
+    rtols.clear();
+    std::stringstream ss(argv[4]);
+    for (std::string v; std::getline(ss, v, ',');) rtols.push_back(std::stod(v));
+  }
   const auto model = LoadModel(path);
   std::printf("case %s: %d states, %zu elements, t_end %.2f s\n", model->name().c_str(),
               model->NumStates(), model->elements().size(), model->simulation().t_end);
@@ -100,7 +108,7 @@ int main(int argc, char** argv) {
               "ms/event", "steps", "rhs", "etf", "rhs %", "integ %", "rest %", "pp dev %",
               "sensor_start_pp_y_mm", "stiff_rhs");
   for (const auto method : methods) {
-    for (double rtol : {1e-5, 1e-6, 1e-7}) {
+    for (double rtol : rtols) {
       SimulationOptions opt;
       opt.integrator.method = method;
       opt.integrator.rtol = rtol;
@@ -141,6 +149,7 @@ int main(int argc, char** argv) {
       "right-hand sides (count x the per-call cost above), 'integ' the integrator's own work "
       "(bare integration minus its right-hand sides), 'rest' equilibrium, response recording "
       "and result building. 'pp dev' is the largest relative deviation of any peak-to-peak "
-      "response from the dp5 rtol 1e-9 reference.\n");
+      "response from the dp5 rtol 1e-9 reference. 'stiff_rhs': imex's evaluations of the stiff "
+      "(gas) states alone for its Newton iterations and Jacobians, inside 'integ'.\n");
   return 0;
 }

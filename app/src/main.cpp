@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
   simulate->add_option("case", sim.case_path, "Case file (.toml) or folder with case.toml")
       ->required();
   simulate->add_option("-o,--out", sim.out_dir, "Output folder (default results/<case>)");
-  simulate->add_option("--method", sim.method, "Integrator: dp5 (default), arkode, adams, bdf");
+  simulate->add_option("--method", sim.method, "Integrator: dp5 (default), arkode, adams, bdf, imex");
   simulate->add_option("--rtol", sim.rtol, "Relative tolerance (default 1e-6)");
   simulate->add_option("--output-rate", sim.output_rate_hz, "Time-series sample rate, Hz");
   simulate->add_flag("--no-report", sim.no_report, "Skip the HTML report");
