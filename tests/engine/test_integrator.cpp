@@ -46,7 +46,7 @@ class Switch final : public OdeSystem {
 
 TEST(Integrator, Dp5OscillatorStepsAndDenseOutputAreAccurate) {
   const double w = 2.0 * std::numbers::pi * 5.0;  // 5 Hz, 10 periods in 2 s
-  for (Method m : {Method::kDp5, Method::kArkodeDp5}) {
+  for (Method m : {Method::kDp5, Method::kArkodeDp5, Method::kImex}) {
     Oscillator osc(w);
     IntegratorOptions o;
     o.method = m;
@@ -106,7 +106,7 @@ TEST(Integrator, Dp5ErrorFallsWithTheFifthPowerOfTheStep) {
 }
 
 TEST(Integrator, BreakpointsAreNeverSteppedAcross) {
-  for (Method m : {Method::kDp5, Method::kArkodeDp5, Method::kCvodeAdams}) {
+  for (Method m : {Method::kDp5, Method::kArkodeDp5, Method::kCvodeAdams, Method::kImex}) {
     Switch sw(0.37);
     IntegratorOptions o;
     o.method = m;
