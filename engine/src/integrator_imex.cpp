@@ -28,7 +28,8 @@
 // Step control: the embedded 4th-order solution's error, RMS norm with
 // per-component weights atol_i + rtol |y_i| (as dp5, with the same 1.5 bias on
 // the estimate), an elementary controller h_new = h (0.9 / err)^(1/5) bounded
-// to [0.2 h, 5 h]. Dense output (output_times) is the cubic Hermite
+// to [0.2 h, 5 h], no growth right after a failed attempt; a Newton failure
+// halves the step. Dense output (output_times) is the cubic Hermite
 // interpolant of the step's end values and derivatives.
 // arkode_butcher.h uses FILE without including <cstdio>.
 #include <cstdio>
