@@ -6,8 +6,10 @@
 // a tight-tolerance reference, for each integrator. Prints a table;
 // single-threaded.
 //
-//   bench_engine [case] [repeats] [methods]     methods: comma list, default dp5,arkode,adams,bdf;
-//                                               "rhs": only the cost of one right-hand side
+//   bench_engine [case] [repeats] [methods] [rtols]
+//       methods: comma list, default dp5,arkode,adams,bdf ("imex" for the thermo case);
+//                "rhs": only the cost of one right-hand side
+//       rtols: comma list of rtol = atol_scale values, default 1e-5,1e-6,1e-7
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -55,6 +57,12 @@ int main(int argc, char** argv) {
     std::stringstream ss(method_list);
     for (std::string m; std::getline(ss, m, ',');) methods.push_back(ParseIntegratorMethod(m));
   }
+  std::vector<double> rtols = {1e-5, 1e-6, 1e-7};
+  if (argc > 4) {
+    rtols.clear();
+    std::stringstream ss(argv[4]);
+    for (std::string v; std::getline(ss, v, ',');) rtols.push_back(std::stod(v));
+  }
   const auto model = LoadModel(path);
   std::printf("case %s: %d states, %zu elements, t_end %.2f s\n", model->name().c_str(),
               model->NumStates(), model->elements().size(), model->simulation().t_end);
@@ -96,11 +104,11 @@ int main(int argc, char** argv) {
   std::printf("reference: dp5 at rtol 1e-9, %ld steps, sensor_start_pp_y_mm %.6f\n\n",
               ref.stats.steps, ref.Get("sensor_start_pp_y_mm"));
 
-  std::printf("%-7s %-6s %9s %9s %7s %7s %6s %6s %7s %7s %9s %s\n", "method", "rtol", "events/s",
+  std::printf("%-7s %-6s %9s %9s %7s %7s %6s %6s %7s %7s %9s %s %s\n", "method", "rtol", "events/s",
               "ms/event", "steps", "rhs", "etf", "rhs %", "integ %", "rest %", "pp dev %",
-              "sensor_start_pp_y_mm");
+              "sensor_start_pp_y_mm", "stiff_rhs");
   for (const auto method : methods) {
-    for (double rtol : {1e-5, 1e-6, 1e-7}) {
+    for (double rtol : rtols) {
       SimulationOptions opt;
       opt.integrator.method = method;
       opt.integrator.rtol = rtol;
@@ -129,11 +137,11 @@ int main(int argc, char** argv) {
       const double bare_s = Seconds(b0) / repeats;
       const double rhs_s = r.rhs_evals_total * rhs_us * 1e-6;
       const double integ_s = std::max(0.0, bare_s - bare_rhs * rhs_us * 1e-6);
-      std::printf("%-7s %-6.0e %9.1f %9.3f %7ld %7ld %6ld %5.0f%% %6.0f%% %6.0f%% %9.4f %.6f\n",
+      std::printf("%-7s %-6.0e %9.1f %9.3f %7ld %7ld %6ld %5.0f%% %6.0f%% %6.0f%% %9.4f %.6f %ld\n",
                   ToString(method).c_str(), rtol, 1.0 / s, 1e3 * s, r.stats.steps,
                   r.rhs_evals_total, r.stats.error_test_fails, 100 * rhs_s / s,
                   100 * integ_s / s, 100 * (s - rhs_s - integ_s) / s, MaxPpDeviation(r, ref),
-                  r.Get("sensor_start_pp_y_mm"));
+                  r.Get("sensor_start_pp_y_mm"), r.stats.stiff_rhs_evals);
     }
   }
   std::printf(
@@ -141,6 +149,7 @@ int main(int argc, char** argv) {
       "right-hand sides (count x the per-call cost above), 'integ' the integrator's own work "
       "(bare integration minus its right-hand sides), 'rest' equilibrium, response recording "
       "and result building. 'pp dev' is the largest relative deviation of any peak-to-peak "
-      "response from the dp5 rtol 1e-9 reference.\n");
+      "response from the dp5 rtol 1e-9 reference. 'stiff_rhs': imex's evaluations of the stiff "
+      "(gas) states alone for its Newton iterations and Jacobians, inside 'integ'.\n");
   return 0;
 }

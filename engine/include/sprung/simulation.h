@@ -72,8 +72,7 @@ class DynamicsWorkspace;
 /// integrate from a state of their own). Typical scales: mm, mrad, rad, ...
 class ModelOde final : public OdeSystem {
  public:
-  ModelOde(const Model& model, DynamicsWorkspace& ws)
-      : model_(model), ws_(ws), kinks_(model.CrankAngleKinks()) {}
+  ModelOde(const Model& model, DynamicsWorkspace& ws);
   int Size() const override;
   void Rhs(double t, const double* y, double* ydot) override;
   void TypicalScale(double* s) const override;
@@ -81,11 +80,23 @@ class ModelOde final : public OdeSystem {
   /// (Model::CrankAngleKinks), with theta over the step predicted from theta,
   /// Omega and dOmega/dt at its start (free crank; none in prescribed mode).
   double LimitStep(double t, const double* y, const double* f, double h) const override;
+  /// The states of the elements with ForceElement::HasStiffStates().
+  std::vector<int> StiffComponents() const override;
+  /// Their derivatives from those elements alone, on the kinematics of (t, y)
+  /// (kept while same_nonstiff).
+  void StiffRhs(double t, const double* y, double* ydot_stiff, bool same_nonstiff) override;
 
  private:
   const Model& model_;
   DynamicsWorkspace& ws_;
   std::vector<double> kinks_;  // rad in [-pi, pi), sorted
+  // The elements with stiff states: index and state offset.
+  struct StiffSlot {
+    const ForceElement* element;
+    int offset, size;
+  };
+  std::vector<StiffSlot> stiff_;
+  Kinematics stiff_k_;  // kinematics of the last StiffRhs with same_nonstiff == false
 };
 
 /// Runs the start/stop event of the model. Never throws for numerical
