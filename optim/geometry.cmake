@@ -8,6 +8,7 @@ set(SPRUNG_GEOMETRY_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/mesh_io.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/mesh_check.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/distance.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/distance_field.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/gap.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/envelope.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/export.cpp

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -11,9 +12,11 @@
 
 #include <Eigen/Geometry>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
 #include "sprung/errors.h"
 #include "sprung/geometry/distance.h"
+#include "sprung/geometry/distance_field.h"
 #include "sprung/geometry/export.h"
 #include "sprung/geometry/gap.h"
 #include "sprung/geometry/meshgen.h"
@@ -342,6 +345,70 @@ TEST(GeometryGap, DisplacementBoundIsConservative) {
     const double r = (x - c).norm();
     const double actual = ((a.rotation * x + a.translation) - (b.rotation * x + b.translation)).norm();
     ASSERT_LE(actual, sg::PoseDisplacementBound(a, b, c, r) + 1e-15);
+  }
+}
+
+// The sampled field never exceeds the exact unsigned distance (squared
+// distance is semiconcave for any closed set: the convex shell and the
+// non-convex pump unit of overlapping parts), is within the Lipschitz worst
+// case h sqrt(3) of it below the cap, much closer where the surface is
+// locally flat, and its values do not depend on which thread samples a brick.
+TEST(GeometryDistance, SampledFieldIsAConservativeLowerBound) {
+  sg::ShellParams sp;
+  sp.n_azimuth = 72;
+  sp.n_lower = 18;
+  sp.n_upper = 18;
+  sg::PumpUnitParams pp;
+  pp.resolution_m = 0.008;
+  const double h = 4e-3, cap = 30e-3;
+  for (const sg::TriMesh& mesh : {sg::GenerateShell(sp), sg::GeneratePumpUnit(pp)}) {
+    const sg::MeshDistance dist(mesh);
+    const sg::Box3 box = sg::BoundingBox(mesh);
+    const sg::LowerDistanceField field(&dist, box, h, cap);
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    int near = 0, worst_count = 0;
+    double worst = 0.0, sum = 0.0;
+    for (int k = 0; k < 12000; ++k) {
+      Vector3d p;
+      for (int a = 0; a < 3; ++a) p[a] = box.min[a] - 2 * h + (box.max[a] - box.min[a] + 4 * h) * u(rng);
+      if (k % 2 == 0) {
+        // Cell centres: the interpolation's worst point (t = 1/2 on every axis).
+        for (int a = 0; a < 3; ++a) p[a] = box.min[a] - h + h * (std::floor((p[a] - box.min[a] + h) / h) + 0.5);
+      }
+      const double d = std::abs(dist.Signed(p).distance);
+      const double l = field.LowerBound(p);
+      ASSERT_LE(l, d) << "at " << p.transpose();
+      ASSERT_LE(l, cap);
+      // (Outside the grid, box + one cell, the field is 0.)
+      const bool in_box = (p.array() >= box.min.array()).all() && (p.array() <= box.max.array()).all();
+      if (in_box && d > 2 * h && d < cap - 2 * h) {
+        EXPECT_GE(l, d - std::sqrt(3.0) * h) << "at " << p.transpose();
+        worst = std::max(worst, d - l);
+        sum += d - l;
+        ++near;
+        if (d - l > 0.5e-3) ++worst_count;
+      }
+    }
+    ASSERT_GT(near, 500);
+    // Mostly the curvature term 3 h^2 / (8 d) (0.6 mm at 10 mm for 4 mm cells),
+    // far below the nearest-node Lipschitz bound h sqrt(3) / 2 = 3.5 mm.
+    EXPECT_LT(sum / near, 0.5e-3);
+    std::printf("field: %d points within (2h, cap - 2h): mean error %.3f mm, worst %.3f mm, %.1f %% above 0.5 mm; "
+                "%lld bricks sampled, %lld stored, %lld bytes\n",
+                near, 1e3 * sum / near, 1e3 * worst, 100.0 * worst_count / near, field.sampled_bricks(),
+                field.stored_bricks(), field.memory_bytes());
+    // The same values whatever the thread count and order of the sampling.
+    const sg::LowerDistanceField parallel(&dist, box, h, cap);
+    std::vector<Vector3d> pts(4000);
+    for (auto& p : pts)
+      for (int a = 0; a < 3; ++a) p[a] = box.min[a] + (box.max[a] - box.min[a]) * u(rng);
+    std::vector<double> par(pts.size());
+    {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+      tbb::parallel_for(std::size_t(0), pts.size(), [&](std::size_t i) { par[pts.size() - 1 - i] = parallel.LowerBound(pts[pts.size() - 1 - i]); });
+    }
+    for (std::size_t i = 0; i < pts.size(); ++i) ASSERT_EQ(par[i], field.LowerBound(pts[i]));
   }
 }
 

@@ -30,6 +30,7 @@
 #include "sprung/geometry/distance.h"
 
 #include "cgal_ops.h"
+#include "sprung/geometry/distance_field.h"
 
 namespace sprung::geometry {
 namespace gap_detail {
@@ -84,10 +85,30 @@ struct GapContext::Impl {
   gap_detail::VertexSet pump_set;
   std::optional<gap_detail::VertexSet> shell_set;
   bool shell_side = false;
+  // Conservative sampled distance field of the shell (distance_field.h),
+  // sampled lazily where the study mode's pump points go: cell = 1/150 of
+  // the shell's bounding-box diagonal (2 mm for the household shell), values
+  // clamped at kFieldCapAbove above the largest part minimum of the
+  // reference gaps (a study compares each part's vertices with its minimum;
+  // beyond that the field is not needed).
+  static constexpr double kFieldCapAbove = 15e-3;  // m
+  std::unique_ptr<LowerDistanceField> shell_field;
   Impl(const TriMesh& p, const TriMesh& s, bool both)
       : pump(p), shell(s), shell_dist(s), pump_dist(both ? MeshDistance(p) : MeshDistance()),
         pump_set(p, shell_dist, -1.0), shell_side(both) {
     if (both) shell_set.emplace(s, pump_dist, +1.0);
+    const Box3 box = BoundingBox(s);
+    const double diag = (box.max - box.min).norm();
+    std::vector<double> part_min(pump_set.parts, std::numeric_limits<double>::infinity());
+    for (std::size_t i = 0; i < pump_set.g0.size(); ++i)
+      part_min[pump_set.part[i]] = std::min(part_min[pump_set.part[i]], pump_set.g0[i]);
+    double g_max = 0.0;
+    for (double g : part_min)
+      if (g < std::numeric_limits<double>::infinity()) g_max = std::max(g_max, g);
+    if (diag > 0.0) {
+      shell_field = std::make_unique<LowerDistanceField>(&shell_dist, box, diag / 150.0,
+                                                         g_max + kFieldCapAbove);
+    }
   }
 };
 
@@ -490,6 +511,62 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   return r;
 }
 
+// Study mode's cheap certificate for a vertex x that never crosses the
+// surface (its gap is the unsigned distance): a depth-first walk of the pose
+// tree with the shell's conservative field F (F <= gap): node n's poses are
+// all >= F(p_ref) - rho_n (1-Lipschitz). True when every node is shown to be
+// >= `stop`; then *lower (>= stop) is a lower bound of the vertex's gap over
+// every pose. False as soon as one pose's field value is below `stop` (the
+// field cannot certify it: the exact path decides) or after `max_visits`
+// nodes. A node costs one pose transform and one field lookup (a few ns).
+bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceField& field,
+                    const Eigen::Vector3d& x, double stop, int max_visits, double* lower) {
+  const auto& nodes = tree.nodes();
+  const Eigen::Vector3d y = x - m.centre;
+  const double radius = y.norm();
+  thread_local std::vector<int> stack;
+  stack.clear();
+  stack.push_back(0);
+  double lo = kInf;
+  int visits = 0;
+  while (!stack.empty()) {
+    const PoseNode& n = nodes[stack.back()];
+    stack.pop_back();
+    if (++visits > max_visits) return false;
+    const double l = field.LowerBound(m.Apply(n.ref, x));
+    if (l < stop) return false;
+    // |p_k - p_ref| over the node: the isotropic bound rho = a + b |y| and
+    // the corner of the interval box of p_k - p_ref (dT + dR y over the
+    // node's box of pose differences, see PoseNode), whichever is smaller
+    // (the box only when rho does not settle the node).
+    const double rho = (n.a + n.b * radius) * (1.0 + 1e-12) + 1e-15;
+    if (l - rho >= stop) {
+      lo = std::min(lo, l - rho);
+      continue;
+    }
+    double box2 = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      double lo_i = n.w_lo[i], hi_i = n.w_hi[i];
+      for (int j = 0; j < 3; ++j) {
+        const double a = y[j] * n.w_lo[3 + 3 * i + j], c = y[j] * n.w_hi[3 + 3 * i + j];
+        lo_i += std::min(a, c);
+        hi_i += std::max(a, c);
+      }
+      box2 += std::max(lo_i * lo_i, hi_i * hi_i);
+    }
+    const double b = l - (std::sqrt(box2) * (1.0 + 1e-12) + 1e-15);
+    if (b >= stop) {
+      lo = std::min(lo, b);
+      continue;
+    }
+    lo = std::min(lo, l);  // the node's own pose; its children cover the rest
+    if (n.left >= 0) stack.push_back(n.left);
+    if (n.right >= 0) stack.push_back(n.right);
+  }
+  *lower = lo;
+  return true;
+}
+
 struct SideResult {
   std::vector<VertexResult> v;
   long long extra_queries = 0;  // queries not attributed to a vertex (cluster first level)
@@ -613,10 +690,14 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
 //     the current T_P is above the final one too). A vertex whose bound is
 //     >= T_P reports it; the others are resolved with FastVertex(tol,
 //     stop_above = T_P): reported >= min(exact - tol, T_P).
+// Before 2, a vertex that never crosses the surface tries FieldCertifies
+// (nanoseconds per node, no query) against T_P.
 // One thread, fixed order: the result does not depend on the thread count
 // (a study runs its runs in parallel instead).
+constexpr int kFieldVisits = 512;  // node budget of FieldCertifies per vertex
 SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction& g,
-                        const gap_detail::VertexSet& set, const GapOptions& opt, double g_up_other) {
+                        const gap_detail::VertexSet& set, const GapOptions& opt, double g_up_other,
+                        const LowerDistanceField* field) {
   const std::vector<Eigen::Vector3d>& pts = set.pts;
   const std::size_t n = pts.size();
   SideResult out;
@@ -645,6 +726,14 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
     }
     const Eigen::Vector3d& x = pts[i];
     const double r = (x - m.centre).norm();
+    double field_lower = 0.0;
+    if (field && set.g0[i] > ref.At(r) &&
+        FieldCertifies(m, tree, *field, x, threshold(p), kFieldVisits, &field_lower)) {
+      v.lower = std::max(lb0, field_lower);
+      v.best = kInf;
+      v.pose = -1;
+      continue;
+    }
     int face_hint = set.f0[i];
     const Eigen::Vector3d p_root = m.Apply(root.ref, x);
     const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
@@ -964,7 +1053,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
   GapOptions first = options;
   if (two_tier) first.tolerance_m = options.far_tolerance_m;
-  SideResult ps = study ? RunSideStudy(pm, ptree, pump_gap, ctx.pump_set, options, kInf)
+  SideResult ps = study ? RunSideStudy(pm, ptree, pump_gap, ctx.pump_set, options, kInf, ctx.shell_field.get())
                         : RunSide(pm, ptree, pump_gap, ctx.pump_set, first);
   // Shell side: q_k = R_k^T (v - t_k), centre = shell centroid (S).
   Motion sm;
@@ -982,7 +1071,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
     if (study) {
       double g_up = kInf;
       for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
-      ss = RunSideStudy(sm, *stree, shell_gap, *ctx.shell_set, options, g_up);
+      ss = RunSideStudy(sm, *stree, shell_gap, *ctx.shell_set, options, g_up, nullptr);
     } else {
       ss = RunSide(sm, *stree, shell_gap, *ctx.shell_set, first);
     }

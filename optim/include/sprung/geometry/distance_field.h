@@ -1,0 +1,83 @@
+// A conservative sampled distance field of a mesh: a lower bound of the
+// unsigned point-mesh distance that costs a few nanoseconds per query (the
+// gap's study mode uses one of the shell, held by its GapContext).
+//
+// Why hand-written: CGAL has AABB trees (exact queries, what MeshDistance
+// does) but no sampled distance field, and the grid generators found
+// (SDFGen / Bridson's fast sweeping, CubbyFlow's TriangleMeshToSDF,
+// OpenVDB's level sets, not packaged here) approximate the distance without a
+// bound on their error. This one is certified: it never exceeds the true
+// distance.
+//
+// The bound: the squared distance d^2 to ANY closed set S is semiconcave,
+// d^2(x) - |x|^2 = min_{s in S} (|s|^2 - 2 x.s) is a minimum of affine
+// functions, hence concave. Trilinear interpolation I of a concave function
+// at p is <= its value at p (Jensen: the weights w_i are >= 0, sum to 1 and
+// sum_i w_i c_i = p), and I[|x|^2](p) - |p|^2 = sum_i w_i |c_i - p|^2 =
+// h^2 sum_a t_a (1 - t_a) (t_a: p's fractional cell coordinates, h the cell
+// size). Hence, for node values v_i <= d^2(c_i),
+//     d(p)^2 >= sum_i w_i v_i - h^2 sum_a t_a (1 - t_a),
+// whatever the shape of the mesh (no smoothness, no convexity). The error is
+// at most 3 h^2 / 4 in d^2, i.e. about 3 h^2 / (8 d) in d: 0.14 mm at
+// d = 11 mm for h = 2 mm, small where it matters (far from the surface, where
+// a 1-Lipschitz bound from the nearest node loses h sqrt(3) / 2 = 1.7 mm).
+//
+// Storage: bricks of 8^3 cells (9^3 float nodes, 2.9 kB), sampled on first
+// use (thread-safe, std::call_once; the values do not depend on who samples
+// them, so results are deterministic), each node by one exact query clamped at
+// `cap` (min(d, cap)^2 <= d^2 keeps the bound valid and is cheap far from the
+// surface). A brick whose centre is >= cap + its half diagonal from the mesh
+// is uniform (every node >= cap, no storage, one query). Points outside the
+// grid get 0 (a valid lower bound).
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sprung/geometry/distance.h"
+#include "sprung/geometry/mesh.h"
+
+namespace sprung::geometry {
+
+class LowerDistanceField {
+ public:
+  /// `dist`: the mesh's exact distance structure (must outlive the field).
+  /// The grid covers `box` (m) plus one cell; `cell_m` > 0 the cell size,
+  /// `cap_m` > 0 the clamp of the stored distances (m).
+  LowerDistanceField(const MeshDistance* dist, const Box3& box, double cell_m, double cap_m);
+  LowerDistanceField(const LowerDistanceField&) = delete;
+  LowerDistanceField& operator=(const LowerDistanceField&) = delete;
+
+  /// Certified lower bound of the unsigned distance from `p` (m) to the
+  /// mesh, m: never above it, at most cap_m. Samples p's brick on first use.
+  double LowerBound(const Eigen::Vector3d& p) const;
+
+  double cell_m() const { return h_; }
+  double cap_m() const { return cap_; }
+  /// Bricks sampled so far (with node values, uniform ones), bytes of the
+  /// node values held, exact queries spent on the sampling.
+  long long sampled_bricks() const { return sampled_.load(); }
+  long long stored_bricks() const { return stored_.load(); }
+  long long memory_bytes() const;
+  long long sampling_queries() const { return queries_.load(); }
+
+ private:
+  static constexpr int kCells = 8;              // cells per brick edge
+  static constexpr int kNodes = kCells + 1;     // nodes per brick edge
+  void Sample(int brick, int bi, int bj, int bk) const;
+
+  const MeshDistance* dist_;
+  Eigen::Vector3d origin_;
+  double h_, inv_h_, cap_;
+  int cells_[3];   // cells per axis
+  int bricks_[3];  // bricks per axis
+  std::unique_ptr<std::once_flag[]> once_;
+  mutable std::vector<std::unique_ptr<float[]>> values_;  // null: uniform cap^2
+  mutable std::atomic<long long> sampled_{0}, stored_{0}, queries_{0};
+};
+
+}  // namespace sprung::geometry
