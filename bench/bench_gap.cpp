@@ -72,17 +72,25 @@ void StudyMode(const sg::TriMesh& pump, const sg::TriMesh& shell, const std::vec
   o.shell_side = false;
   o.tolerance_m = 1e-5;
   o.all_vertices = false;
-  double best = 1e9;
+  double best = 1e9, first = 0.0;
   sg::GapResult r;
   for (int rep = 0; rep < repeats; ++rep) {
     c0 = CpuSeconds();
     r = sg::ComputeGap(ctx, poses, o);
-    best = std::min(best, CpuSeconds() - c0);
+    const double c = CpuSeconds() - c0;
+    if (rep == 0) first = c;
+    best = std::min(best, c);
   }
+  const sg::GapContext::FieldStats f = ctx.field_stats();
   std::printf("%sgap, study mode (pump side, 0.01 mm within 3 mm of the minimum and at each part minimum; "
               "context %.3f s CPU, built once per study): %.4f s CPU per event (best of %d), %lld queries, "
               "min gap %.4f mm at t = %.4f s\n",
               indent, c_ctx, best, repeats, r.distance_queries, r.min_gap_m * 1e3, r.min_time_s);
+  // The first event also samples the shell's distance field where it is
+  // needed (once per study: the later events of the study reuse it).
+  std::printf("%s  first event %.4f s CPU (samples the shell's distance field where needed, once per study: "
+              "%lld exact queries; %.1f mm cells, cap %.1f mm, %lld bricks of 8^3 cells, %.2f MB)\n",
+              indent, first, f.queries, f.cell_m * 1e3, f.cap_m * 1e3, f.bricks, f.bytes / 1048576.0);
 }
 
 // The household event itself: simulate cases/household-r600a (recording the

@@ -395,9 +395,9 @@ TEST(GeometryDistance, SampledFieldIsAConservativeLowerBound) {
     // far below the nearest-node Lipschitz bound h sqrt(3) / 2 = 3.5 mm.
     EXPECT_LT(sum / near, 0.5e-3);
     std::printf("field: %d points within (2h, cap - 2h): mean error %.3f mm, worst %.3f mm, %.1f %% above 0.5 mm; "
-                "%lld bricks sampled, %lld stored, %lld bytes\n",
-                near, 1e3 * sum / near, 1e3 * worst, 100.0 * worst_count / near, field.sampled_bricks(),
-                field.stored_bricks(), field.memory_bytes());
+                "%lld exact queries, %lld bricks, %lld bytes\n",
+                near, 1e3 * sum / near, 1e3 * worst, 100.0 * worst_count / near, field.sampling_queries(),
+                field.bricks(), field.memory_bytes());
     // The same values whatever the thread count and order of the sampling.
     const sg::LowerDistanceField parallel(&dist, box, h, cap);
     std::vector<Vector3d> pts(4000);

@@ -21,43 +21,22 @@ LowerDistanceField::LowerDistanceField(const MeshDistance* dist, const Box3& box
     total *= bricks_[a];
   }
   once_ = std::make_unique<std::once_flag[]>(static_cast<std::size_t>(total));
-  values_.resize(static_cast<std::size_t>(total));
+  nodes_.resize(static_cast<std::size_t>(total));
 }
 
 long long LowerDistanceField::memory_bytes() const {
-  return stored_.load() * kNodes * kNodes * kNodes * static_cast<long long>(sizeof(float)) +
-         static_cast<long long>(values_.size() * (sizeof(std::once_flag) + sizeof(values_[0])));
+  return bricks_used_.load() * kNodes * kNodes * kNodes * static_cast<long long>(sizeof(float)) +
+         static_cast<long long>(nodes_.size() * (sizeof(std::once_flag) + sizeof(nodes_[0])));
 }
 
-void LowerDistanceField::Sample(int brick, int bi, int bj, int bk) const {
-  sampled_.fetch_add(1);
-  const Eigen::Vector3d corner =
-      origin_ + h_ * Eigen::Vector3d(bi * kCells, bj * kCells, bk * kCells);
-  // Uniform brick: its centre is >= cap + half diagonal from the mesh, so
-  // every point of it is >= cap (1-Lipschitz).
-  const double half_diag = 0.5 * std::sqrt(3.0) * kCells * h_;
-  const double far = (cap_ + half_diag) * (1.0 + 1e-9);
-  const ClosestPoint c = dist_->UnsignedWithin(corner + Eigen::Vector3d::Constant(0.5 * kCells * h_), far);
-  queries_.fetch_add(1);
-  if (c.face < 0) return;  // values_[brick] stays null: uniform cap^2
-  auto v = std::make_unique<float[]>(kNodes * kNodes * kNodes);
-  int hint = c.face;
-  for (int k = 0; k < kNodes; ++k)
-    for (int j = 0; j < kNodes; ++j)
-      for (int i = 0; i < kNodes; ++i) {
-        const Eigen::Vector3d p = corner + h_ * Eigen::Vector3d(i, j, k);
-        const ClosestPoint q = dist_->UnsignedWithinHint(p, cap_, hint);
-        if (q.face >= 0) hint = q.face;
-        const double d = std::min(q.distance, cap_);
-        const double d2 = d * d;
-        // Round down to float: the stored value must not exceed d^2.
-        float f = static_cast<float>(d2);
-        if (static_cast<double>(f) > d2) f = std::nextafter(f, 0.0f);
-        v[(k * kNodes + j) * kNodes + i] = f;
-      }
-  queries_.fetch_add(kNodes * kNodes * kNodes);
-  stored_.fetch_add(1);
-  values_[brick] = std::move(v);
+std::atomic<float>* LowerDistanceField::Brick(int brick) const {
+  std::call_once(once_[brick], [&] {
+    auto v = std::make_unique<std::atomic<float>[]>(kNodes * kNodes * kNodes);
+    for (int i = 0; i < kNodes * kNodes * kNodes; ++i) v[i].store(-1.0f, std::memory_order_relaxed);
+    nodes_[brick] = std::move(v);
+    bricks_used_.fetch_add(1, std::memory_order_relaxed);
+  });
+  return nodes_[brick].get();
 }
 
 double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
@@ -71,17 +50,35 @@ double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
     t[a] = u[a] - f;
   }
   const int bi = c[0] / kCells, bj = c[1] / kCells, bk = c[2] / kCells;
-  const int brick = (bk * bricks_[1] + bj) * bricks_[0] + bi;
-  std::call_once(once_[brick], [&] { Sample(brick, bi, bj, bk); });
-  const float* v = values_[brick].get();
-  if (v == nullptr) return cap_ * (1.0 - 1e-9);
-  const int li = c[0] - bi * kCells, lj = c[1] - bj * kCells, lk = c[2] - bk * kCells;
-  const float* n = v + (lk * kNodes + lj) * kNodes + li;
+  std::atomic<float>* brick = Brick((bk * bricks_[1] + bj) * bricks_[0] + bi);
   constexpr int sj = kNodes, sk = kNodes * kNodes;
-  const double x0 = 1.0 - t[0], x1 = t[0];
-  const double e00 = x0 * n[0] + x1 * n[1], e10 = x0 * n[sj] + x1 * n[sj + 1];
-  const double e01 = x0 * n[sk] + x1 * n[sk + 1], e11 = x0 * n[sk + sj] + x1 * n[sk + sj + 1];
-  const double y0 = 1.0 - t[1], y1 = t[1];
+  const int li = c[0] - bi * kCells, lj = c[1] - bj * kCells, lk = c[2] - bk * kCells;
+  std::atomic<float>* cell = brick + lk * sk + lj * sj + li;
+  float n[8];
+  for (int k = 0; k < 8; ++k) {
+    const int i = k & 1, j = (k >> 1) & 1, l = k >> 2;
+    std::atomic<float>& node = cell[l * sk + j * sj + i];
+    float v = node.load(std::memory_order_relaxed);
+    if (v < 0.0f) {
+      // First use: one exact query (the previous node's face, per thread,
+      // as the hint; the value does not depend on it).
+      thread_local int hint = -1;
+      const Eigen::Vector3d q = origin_ + h_ * Eigen::Vector3d(c[0] + i, c[1] + j, c[2] + l);
+      const ClosestPoint cp = dist_->UnsignedWithinHint(q, cap_, hint);
+      if (cp.face >= 0) hint = cp.face;
+      queries_.fetch_add(1, std::memory_order_relaxed);
+      const double d = std::min(cp.distance, cap_);
+      const double d2 = d * d;
+      // Round down to float: the stored value must not exceed d^2.
+      v = static_cast<float>(d2);
+      if (static_cast<double>(v) > d2) v = std::nextafter(v, 0.0f);
+      node.store(v, std::memory_order_relaxed);
+    }
+    n[k] = v;
+  }
+  const double x0 = 1.0 - t[0], x1 = t[0], y0 = 1.0 - t[1], y1 = t[1];
+  const double e00 = x0 * n[0] + x1 * n[1], e10 = x0 * n[2] + x1 * n[3];
+  const double e01 = x0 * n[4] + x1 * n[5], e11 = x0 * n[6] + x1 * n[7];
   const double interp = (1.0 - t[2]) * (y0 * e00 + y1 * e10) + t[2] * (y0 * e01 + y1 * e11);
   const double curv = h_ * h_ * (t[0] * x0 + t[1] * y0 + t[2] * (1.0 - t[2]));
   const double s = interp - curv;

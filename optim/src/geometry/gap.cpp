@@ -86,12 +86,12 @@ struct GapContext::Impl {
   std::optional<gap_detail::VertexSet> shell_set;
   bool shell_side = false;
   // Conservative sampled distance field of the shell (distance_field.h),
-  // sampled lazily where the study mode's pump points go: cell = 1/150 of
-  // the shell's bounding-box diagonal (2 mm for the household shell), values
-  // clamped at kFieldCapAbove above the largest part minimum of the
-  // reference gaps (a study compares each part's vertices with its minimum;
-  // beyond that the field is not needed).
-  static constexpr double kFieldCapAbove = 15e-3;  // m
+  // sampled lazily where the study mode's pump points go (once per study):
+  // cell = 1/kFieldCells of the shell's bounding-box diagonal (2 mm for the
+  // household shell), values clamped at kFieldCapAbove above the largest part
+  // minimum of the reference gaps (a study compares each part's vertices
+  // with that part's minimum; beyond that the field is not needed).
+  static constexpr double kFieldCells = 150.0, kFieldCapAbove = 15e-3;  // -, m
   std::unique_ptr<LowerDistanceField> shell_field;
   Impl(const TriMesh& p, const TriMesh& s, bool both)
       : pump(p), shell(s), shell_dist(s), pump_dist(both ? MeshDistance(p) : MeshDistance()),
@@ -106,7 +106,7 @@ struct GapContext::Impl {
     for (double g : part_min)
       if (g < std::numeric_limits<double>::infinity()) g_max = std::max(g_max, g);
     if (diag > 0.0) {
-      shell_field = std::make_unique<LowerDistanceField>(&shell_dist, box, diag / 150.0,
+      shell_field = std::make_unique<LowerDistanceField>(&shell_dist, box, diag / kFieldCells,
                                                          g_max + kFieldCapAbove);
     }
   }
@@ -973,6 +973,17 @@ GapContext::GapContext(const TriMesh& pump, const TriMesh& shell, bool shell_sid
 const TriMesh& GapContext::pump() const { return impl_->pump; }
 const TriMesh& GapContext::shell() const { return impl_->shell; }
 bool GapContext::has_shell_side() const { return impl_->shell_side; }
+GapContext::FieldStats GapContext::field_stats() const {
+  FieldStats s;
+  if (const LowerDistanceField* f = impl_->shell_field.get()) {
+    s.bricks = f->bricks();
+    s.bytes = f->memory_bytes();
+    s.queries = f->sampling_queries();
+    s.cell_m = f->cell_m();
+    s.cap_m = f->cap_m();
+  }
+  return s;
+}
 
 void RequirePumpInsideShell(const GapContext& context, const std::string& pump_name,
                             const std::string& shell_name) {

@@ -22,13 +22,16 @@
 // d = 11 mm for h = 2 mm, small where it matters (far from the surface, where
 // a 1-Lipschitz bound from the nearest node loses h sqrt(3) / 2 = 1.7 mm).
 //
-// Storage: bricks of 8^3 cells (9^3 float nodes, 2.9 kB), sampled on first
-// use (thread-safe, std::call_once; the values do not depend on who samples
-// them, so results are deterministic), each node by one exact query clamped at
-// `cap` (min(d, cap)^2 <= d^2 keeps the bound valid and is cheap far from the
-// surface). A brick whose centre is >= cap + its half diagonal from the mesh
-// is uniform (every node >= cap, no storage, one query). Points outside the
-// grid get 0 (a valid lower bound).
+// Storage: bricks of 8^3 cells (9^3 float nodes, 2.9 kB, allocated on
+// first use: neighbouring nodes share cache lines), each node the squared
+// distance rounded down, computed on first use by one exact query clamped at
+// `cap` (min(d, cap)^2 <= d^2 keeps the bound valid and is cheaper far from
+// the surface). Only the nodes of the cells actually queried are computed
+// (the gap's study mode touches a thin layer around the pump's points near
+// the shell). Nodes are atomics: two threads may compute the same node and
+// store the same value, so the values, and every bound, do not depend on
+// the thread count or the order of the queries. Points outside the grid get
+// 0 (a valid lower bound).
 #pragma once
 
 #include <atomic>
@@ -53,22 +56,22 @@ class LowerDistanceField {
   LowerDistanceField& operator=(const LowerDistanceField&) = delete;
 
   /// Certified lower bound of the unsigned distance from `p` (m) to the
-  /// mesh, m: never above it, at most cap_m. Samples p's brick on first use.
+  /// mesh, m: never above it, at most cap_m. Computes the nodes of p's cell
+  /// on first use (thread-safe).
   double LowerBound(const Eigen::Vector3d& p) const;
 
   double cell_m() const { return h_; }
   double cap_m() const { return cap_; }
-  /// Bricks sampled so far (with node values, uniform ones), bytes of the
-  /// node values held, exact queries spent on the sampling.
-  long long sampled_bricks() const { return sampled_.load(); }
-  long long stored_bricks() const { return stored_.load(); }
+  /// Bricks allocated so far, bytes held, exact queries spent on the
+  /// sampling so far (one per computed node).
+  long long bricks() const { return bricks_used_.load(); }
   long long memory_bytes() const;
   long long sampling_queries() const { return queries_.load(); }
 
  private:
-  static constexpr int kCells = 8;              // cells per brick edge
-  static constexpr int kNodes = kCells + 1;     // nodes per brick edge
-  void Sample(int brick, int bi, int bj, int bk) const;
+  static constexpr int kCells = 8;           // cells per brick edge
+  static constexpr int kNodes = kCells + 1;  // nodes per brick edge
+  std::atomic<float>* Brick(int brick) const;
 
   const MeshDistance* dist_;
   Eigen::Vector3d origin_;
@@ -76,8 +79,9 @@ class LowerDistanceField {
   int cells_[3];   // cells per axis
   int bricks_[3];  // bricks per axis
   std::unique_ptr<std::once_flag[]> once_;
-  mutable std::vector<std::unique_ptr<float[]>> values_;  // null: uniform cap^2
-  mutable std::atomic<long long> sampled_{0}, stored_{0}, queries_{0};
+  // Per brick kNodes^3 squared distances (m^2), < 0: not computed yet.
+  mutable std::vector<std::unique_ptr<std::atomic<float>[]>> nodes_;
+  mutable std::atomic<long long> bricks_used_{0}, queries_{0};
 };
 
 }  // namespace sprung::geometry

@@ -113,6 +113,15 @@ class GapContext {
   const TriMesh& pump() const;
   const TriMesh& shell() const;
   bool has_shell_side() const;
+  /// The shell's sampled distance field (distance_field.h), sampled lazily
+  /// by the study mode: bricks of 8^3 cells allocated and bytes held, exact
+  /// queries spent on the sampling so far (one per computed node), cell and
+  /// cap, m.
+  struct FieldStats {
+    long long bricks = 0, bytes = 0, queries = 0;
+    double cell_m = 0.0, cap_m = 0.0;
+  };
+  FieldStats field_stats() const;
 
   struct Impl;
   const Impl& impl() const { return *impl_; }
