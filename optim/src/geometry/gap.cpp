@@ -151,6 +151,7 @@ struct PoseNode {
   int lo, hi, ref;
   double a, b;
   int left = -1, right = -1;
+  bool open = false;  // children built (PoseTree::Open)
   // Quadratic motion model over the node (index parameter s = k - ref in
   // [s_lo, s_hi]): T_k - T_ref = s t1 + s^2 t2 + e_k, R_k - R_ref = s r1 +
   // s^2 r2 + E_k, |e_k| <= eps_t, ||E_k||_2 <= eps_r (exact maxima over the
@@ -165,18 +166,71 @@ struct PoseNode {
   // (exact, anisotropic: small where the node's motion is across u).
   Eigen::Matrix<double, 12, 1> w_lo = Eigen::Matrix<double, 12, 1>::Zero();
   Eigen::Matrix<double, 12, 1> w_hi = Eigen::Matrix<double, 12, 1>::Zero();
+  // Interval box [lo, hi] of p_k - p_ref = dT + dR y over the node's poses
+  // for a point y = x - c (interval arithmetic on the box of w_k).
+  void DisplacementBox(const Eigen::Vector3d& y, Eigen::Vector3d* lo, Eigen::Vector3d* hi) const {
+    *lo = w_lo.head<3>();
+    *hi = w_hi.head<3>();
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const double a = y[j] * w_lo[3 + 3 * i + j], b = y[j] * w_hi[3 + 3 * i + j];
+        (*lo)[i] += std::min(a, b);
+        (*hi)[i] += std::max(a, b);
+      }
+  }
 };
 
+// `lazy`: a node's children are built when Open() first asks for them (a
+// study-mode walk opens a small part of the deep levels; every level costs
+// one pass over the poses). A lazy tree is for single-threaded use only;
+// the eager one (every node built, ids in preorder) is read-only and
+// thread-safe. Nodes never move: there are exactly as many nodes as poses
+// (each pose is the reference of one node) and the storage is reserved.
 class PoseTree {
  public:
-  explicit PoseTree(const Motion& m) : m_(m) {
+  PoseTree(const Motion& m, bool lazy) : m_(m), lazy_(lazy) {
     nodes_.reserve(m.rot.size());
-    if (!m.rot.empty()) Build(0, static_cast<int>(m.rot.size()) - 1);
+    if (m.rot.empty()) return;
+    if (lazy) {
+      Make(0, static_cast<int>(m.rot.size()) - 1);
+    } else {
+      BuildAll(0, static_cast<int>(m.rot.size()) - 1);
+    }
   }
-  const std::vector<PoseNode>& nodes() const { return nodes_; }
+  const PoseNode& Node(int id) const { return nodes_[id]; }
+  /// Node `id` with its children built.
+  const PoseNode& Open(int id) const {
+    if (!nodes_[id].open) {
+      SPRUNG_ASSERT(lazy_);
+      const PoseNode& n = nodes_[id];
+      const int lo = n.lo, hi = n.hi, ref = n.ref;
+      const int l = lo <= ref - 1 ? Make(lo, ref - 1) : -1;
+      const int r = ref + 1 <= hi ? Make(ref + 1, hi) : -1;
+      nodes_[id].left = l;
+      nodes_[id].right = r;
+      nodes_[id].open = true;
+    }
+    return nodes_[id];
+  }
 
  private:
-  int Build(int lo, int hi) {
+  int BuildAll(int lo, int hi) const {
+    const int id = Make(lo, hi);
+    const int ref = nodes_[id].ref;
+    if (lo <= ref - 1) {
+      const int l = BuildAll(lo, ref - 1);
+      nodes_[id].left = l;
+    }
+    if (ref + 1 <= hi) {
+      const int r = BuildAll(ref + 1, hi);
+      nodes_[id].right = r;
+    }
+    nodes_[id].open = true;
+    return id;
+  }
+  // One node without its children.
+  int Make(int lo, int hi) const {
+    SPRUNG_ASSERT(nodes_.size() < nodes_.capacity());  // nodes never move
     const int id = static_cast<int>(nodes_.size());
     nodes_.push_back({lo, hi, lo + (hi - lo) / 2, 0.0, 0.0});
     const int ref = nodes_[id].ref;
@@ -229,18 +283,11 @@ class PoseTree {
     const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
     n.w_lo.array() -= pad;
     n.w_hi.array() += pad;
-    if (lo <= ref - 1) {
-      int l = Build(lo, ref - 1);
-      nodes_[id].left = l;
-    }
-    if (ref + 1 <= hi) {
-      int r = Build(ref + 1, hi);
-      nodes_[id].right = r;
-    }
     return id;
   }
   const Motion& m_;
-  std::vector<PoseNode> nodes_;
+  bool lazy_;
+  mutable std::vector<PoseNode> nodes_;
 };
 
 struct VertexResult {
@@ -324,10 +371,9 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
                         const std::vector<FaceDistance>* pre_near = nullptr, double pre_radius = 0.0) {
   const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
-  const auto& nodes = tree.nodes();
   const double radius = (x - m.centre).norm();
   // Root: exact signed evaluation decides whether the sign can ever change.
-  const PoseNode& root = nodes[0];
+  const PoseNode& root = tree.Node(0);
   int hint = face_hint ? *face_hint : -1;
   const Eigen::Vector3d p_root = m.Apply(root.ref, x);
   // `known_root`: the caller already has the exact value at the root pose.
@@ -421,6 +467,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   if (certified) {
     push(root_lb, 0);
   } else {
+    tree.Open(0);
     push(root_lb, root.left);
     push(root_lb, root.right);
   }
@@ -433,7 +480,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       r.lower = std::min(r.lower, e.first);
       break;
     }
-    const PoseNode& n = nodes[e.second];
+    const PoseNode& n = tree.Node(e.second);
     const double rho = n.a + n.b * radius;
     const Eigen::Vector3d p = m.Apply(n.ref, x);
     ++r.queries;
@@ -443,13 +490,8 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       const double eps = n.eps_t + n.eps_r * radius;
       // Interval box of p_k - p_ref over the node for this vertex:
       // dT + dR y with dT, dR in the node's box (interval arithmetic).
-      Eigen::Vector3d d_lo = n.w_lo.head<3>(), d_hi = n.w_hi.head<3>();
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) {
-          const double a = y[j] * n.w_lo[3 + 3 * i + j], b = y[j] * n.w_hi[3 + 3 * i + j];
-          d_lo[i] += std::min(a, b);
-          d_hi[i] += std::max(a, b);
-        }
+      Eigen::Vector3d d_lo, d_hi;
+      n.DisplacementBox(y, &d_lo, &d_hi);
       double lb = kInf;
       for (const LocalFace& f : local) {
         const double lip = f.d_root - delta - rho;  // d_T >= this over the node
@@ -490,6 +532,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         r.lower = std::min(r.lower, lb);
         continue;
       }
+      tree.Open(e.second);
       push(lb, n.left);
       push(lb, n.right);
       continue;
@@ -504,6 +547,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       r.lower = std::min(r.lower, lb);
       continue;
     }
+    tree.Open(e.second);
     push(lb, n.left);
     push(lb, n.right);
   }
@@ -521,7 +565,6 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
 // nodes. A node costs one pose transform and one field lookup (a few ns).
 bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceField& field,
                     const Eigen::Vector3d& x, double stop, int max_visits, double* lower) {
-  const auto& nodes = tree.nodes();
   const Eigen::Vector3d y = x - m.centre;
   const double radius = y.norm();
   thread_local std::vector<int> stack;
@@ -530,7 +573,8 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
   double lo = kInf;
   int visits = 0;
   while (!stack.empty()) {
-    const PoseNode& n = nodes[stack.back()];
+    const int id = stack.back();
+    const PoseNode& n = tree.Node(id);
     stack.pop_back();
     if (++visits > max_visits) return false;
     const double l = field.LowerBound(m.Apply(n.ref, x));
@@ -544,22 +588,16 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
       lo = std::min(lo, l - rho);
       continue;
     }
-    double box2 = 0.0;
-    for (int i = 0; i < 3; ++i) {
-      double lo_i = n.w_lo[i], hi_i = n.w_hi[i];
-      for (int j = 0; j < 3; ++j) {
-        const double a = y[j] * n.w_lo[3 + 3 * i + j], c = y[j] * n.w_hi[3 + 3 * i + j];
-        lo_i += std::min(a, c);
-        hi_i += std::max(a, c);
-      }
-      box2 += std::max(lo_i * lo_i, hi_i * hi_i);
-    }
-    const double b = l - (std::sqrt(box2) * (1.0 + 1e-12) + 1e-15);
+    Eigen::Vector3d d_lo, d_hi;
+    n.DisplacementBox(y, &d_lo, &d_hi);
+    const double box = std::sqrt(d_lo.cwiseAbs2().cwiseMax(d_hi.cwiseAbs2()).sum());
+    const double b = l - (box * (1.0 + 1e-12) + 1e-15);
     if (b >= stop) {
       lo = std::min(lo, b);
       continue;
     }
     lo = std::min(lo, l);  // the node's own pose; its children cover the rest
+    tree.Open(id);
     if (n.left >= 0) stack.push_back(n.left);
     if (n.right >= 0) stack.push_back(n.right);
   }
@@ -646,7 +684,7 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
   SideResult out;
   out.v.resize(pts.size());
   const ReferenceBound ref(m);
-  const PoseNode& root = tree.nodes()[0];
+  const PoseNode& root = tree.Node(0);
   ForChunks(pts.size(), kChunk, [&](std::size_t begin, std::size_t end) {
     int face_hint = -1, seed = -1;
     std::vector<FaceDistance> near;
@@ -703,7 +741,7 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   SideResult out;
   out.v.resize(n);
   const double tol = opt.tolerance_m;
-  const PoseNode& root = tree.nodes()[0];
+  const PoseNode& root = tree.Node(0);
   const ReferenceBound ref(m);
   std::vector<std::pair<double, int>> order(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -1058,9 +1096,11 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
     pm.rot.push_back(p.rotation);
     pm.trans.push_back(p.rotation * pm.centre + p.translation);
   }
-  const PoseTree ptree(pm);
-  const GapFunction pump_gap{&shell_dist, -1.0};
+  // The study mode walks one vertex after the other (one thread): lazy
+  // trees, only the nodes the walks open are built.
   const bool study = options.fast && !options.all_vertices;
+  const PoseTree ptree(pm, study);
+  const GapFunction pump_gap{&shell_dist, -1.0};
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
   GapOptions first = options;
   if (two_tier) first.tolerance_m = options.far_tolerance_m;
@@ -1078,7 +1118,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
-    stree.emplace(sm);
+    stree.emplace(sm, study);
     if (study) {
       double g_up = kInf;
       for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
