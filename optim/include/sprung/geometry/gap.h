@@ -103,7 +103,10 @@ struct GapResult {
 /// configuration (identity pose), from which the study mode discards most
 /// vertices without a query. Building it costs about 20k distance queries.
 /// Immutable once built and thread-safe: a study builds it ONCE and shares
-/// it read-only between its runs, which pass only their poses.
+/// it read-only between its runs, which pass only their poses. (It also
+/// holds a conservative sampled distance field of the shell that the study
+/// mode fills on first use, thread-safe and with values independent of who
+/// computes them: results do not depend on the order or thread count.)
 class GapContext {
  public:
   /// `pump` in B (m), `shell` in S (m), both closed and outward oriented
