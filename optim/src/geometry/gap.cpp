@@ -30,6 +30,7 @@
 #include "sprung/geometry/distance.h"
 
 #include "cgal_ops.h"
+#include "sprung/geometry/distance_field.h"
 
 namespace sprung::geometry {
 namespace gap_detail {
@@ -84,10 +85,30 @@ struct GapContext::Impl {
   gap_detail::VertexSet pump_set;
   std::optional<gap_detail::VertexSet> shell_set;
   bool shell_side = false;
+  // Conservative sampled distance field of the shell (distance_field.h),
+  // sampled lazily where the study mode's pump points go (once per study):
+  // cell = 1/kFieldCells of the shell's bounding-box diagonal (2 mm for the
+  // household shell), values clamped at kFieldCapAbove above the largest part
+  // minimum of the reference gaps (a study compares each part's vertices
+  // with that part's minimum; beyond that the field is not needed).
+  static constexpr double kFieldCells = 150.0, kFieldCapAbove = 15e-3;  // -, m
+  std::unique_ptr<LowerDistanceField> shell_field;
   Impl(const TriMesh& p, const TriMesh& s, bool both)
       : pump(p), shell(s), shell_dist(s), pump_dist(both ? MeshDistance(p) : MeshDistance()),
         pump_set(p, shell_dist, -1.0), shell_side(both) {
     if (both) shell_set.emplace(s, pump_dist, +1.0);
+    const Box3 box = BoundingBox(s);
+    const double diag = (box.max - box.min).norm();
+    std::vector<double> part_min(pump_set.parts, std::numeric_limits<double>::infinity());
+    for (std::size_t i = 0; i < pump_set.g0.size(); ++i)
+      part_min[pump_set.part[i]] = std::min(part_min[pump_set.part[i]], pump_set.g0[i]);
+    double g_max = 0.0;
+    for (double g : part_min)
+      if (g < std::numeric_limits<double>::infinity()) g_max = std::max(g_max, g);
+    if (diag > 0.0) {
+      shell_field = std::make_unique<LowerDistanceField>(&shell_dist, box, diag / kFieldCells,
+                                                         g_max + kFieldCapAbove);
+    }
   }
 };
 
@@ -130,6 +151,7 @@ struct PoseNode {
   int lo, hi, ref;
   double a, b;
   int left = -1, right = -1;
+  bool open = false;  // children built (PoseTree::Open)
   // Quadratic motion model over the node (index parameter s = k - ref in
   // [s_lo, s_hi]): T_k - T_ref = s t1 + s^2 t2 + e_k, R_k - R_ref = s r1 +
   // s^2 r2 + E_k, |e_k| <= eps_t, ||E_k||_2 <= eps_r (exact maxima over the
@@ -144,18 +166,71 @@ struct PoseNode {
   // (exact, anisotropic: small where the node's motion is across u).
   Eigen::Matrix<double, 12, 1> w_lo = Eigen::Matrix<double, 12, 1>::Zero();
   Eigen::Matrix<double, 12, 1> w_hi = Eigen::Matrix<double, 12, 1>::Zero();
+  // Interval box [lo, hi] of p_k - p_ref = dT + dR y over the node's poses
+  // for a point y = x - c (interval arithmetic on the box of w_k).
+  void DisplacementBox(const Eigen::Vector3d& y, Eigen::Vector3d* lo, Eigen::Vector3d* hi) const {
+    *lo = w_lo.head<3>();
+    *hi = w_hi.head<3>();
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const double a = y[j] * w_lo[3 + 3 * i + j], b = y[j] * w_hi[3 + 3 * i + j];
+        (*lo)[i] += std::min(a, b);
+        (*hi)[i] += std::max(a, b);
+      }
+  }
 };
 
+// `lazy`: a node's children are built when Open() first asks for them (a
+// study-mode walk opens a small part of the deep levels; every level costs
+// one pass over the poses). A lazy tree is for single-threaded use only;
+// the eager one (every node built, ids in preorder) is read-only and
+// thread-safe. Nodes never move: there are exactly as many nodes as poses
+// (each pose is the reference of one node) and the storage is reserved.
 class PoseTree {
  public:
-  explicit PoseTree(const Motion& m) : m_(m) {
+  PoseTree(const Motion& m, bool lazy) : m_(m), lazy_(lazy) {
     nodes_.reserve(m.rot.size());
-    if (!m.rot.empty()) Build(0, static_cast<int>(m.rot.size()) - 1);
+    if (m.rot.empty()) return;
+    if (lazy) {
+      Make(0, static_cast<int>(m.rot.size()) - 1);
+    } else {
+      BuildAll(0, static_cast<int>(m.rot.size()) - 1);
+    }
   }
-  const std::vector<PoseNode>& nodes() const { return nodes_; }
+  const PoseNode& Node(int id) const { return nodes_[id]; }
+  /// Node `id` with its children built.
+  const PoseNode& Open(int id) const {
+    if (!nodes_[id].open) {
+      SPRUNG_ASSERT(lazy_);
+      const PoseNode& n = nodes_[id];
+      const int lo = n.lo, hi = n.hi, ref = n.ref;
+      const int l = lo <= ref - 1 ? Make(lo, ref - 1) : -1;
+      const int r = ref + 1 <= hi ? Make(ref + 1, hi) : -1;
+      nodes_[id].left = l;
+      nodes_[id].right = r;
+      nodes_[id].open = true;
+    }
+    return nodes_[id];
+  }
 
  private:
-  int Build(int lo, int hi) {
+  int BuildAll(int lo, int hi) const {
+    const int id = Make(lo, hi);
+    const int ref = nodes_[id].ref;
+    if (lo <= ref - 1) {
+      const int l = BuildAll(lo, ref - 1);
+      nodes_[id].left = l;
+    }
+    if (ref + 1 <= hi) {
+      const int r = BuildAll(ref + 1, hi);
+      nodes_[id].right = r;
+    }
+    nodes_[id].open = true;
+    return id;
+  }
+  // One node without its children.
+  int Make(int lo, int hi) const {
+    SPRUNG_ASSERT(nodes_.size() < nodes_.capacity());  // nodes never move
     const int id = static_cast<int>(nodes_.size());
     nodes_.push_back({lo, hi, lo + (hi - lo) / 2, 0.0, 0.0});
     const int ref = nodes_[id].ref;
@@ -208,18 +283,11 @@ class PoseTree {
     const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
     n.w_lo.array() -= pad;
     n.w_hi.array() += pad;
-    if (lo <= ref - 1) {
-      int l = Build(lo, ref - 1);
-      nodes_[id].left = l;
-    }
-    if (ref + 1 <= hi) {
-      int r = Build(ref + 1, hi);
-      nodes_[id].right = r;
-    }
     return id;
   }
   const Motion& m_;
-  std::vector<PoseNode> nodes_;
+  bool lazy_;
+  mutable std::vector<PoseNode> nodes_;
 };
 
 struct VertexResult {
@@ -303,10 +371,9 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
                         const std::vector<FaceDistance>* pre_near = nullptr, double pre_radius = 0.0) {
   const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
-  const auto& nodes = tree.nodes();
   const double radius = (x - m.centre).norm();
   // Root: exact signed evaluation decides whether the sign can ever change.
-  const PoseNode& root = nodes[0];
+  const PoseNode& root = tree.Node(0);
   int hint = face_hint ? *face_hint : -1;
   const Eigen::Vector3d p_root = m.Apply(root.ref, x);
   // `known_root`: the caller already has the exact value at the root pose.
@@ -400,6 +467,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   if (certified) {
     push(root_lb, 0);
   } else {
+    tree.Open(0);
     push(root_lb, root.left);
     push(root_lb, root.right);
   }
@@ -412,7 +480,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       r.lower = std::min(r.lower, e.first);
       break;
     }
-    const PoseNode& n = nodes[e.second];
+    const PoseNode& n = tree.Node(e.second);
     const double rho = n.a + n.b * radius;
     const Eigen::Vector3d p = m.Apply(n.ref, x);
     ++r.queries;
@@ -422,13 +490,8 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       const double eps = n.eps_t + n.eps_r * radius;
       // Interval box of p_k - p_ref over the node for this vertex:
       // dT + dR y with dT, dR in the node's box (interval arithmetic).
-      Eigen::Vector3d d_lo = n.w_lo.head<3>(), d_hi = n.w_hi.head<3>();
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) {
-          const double a = y[j] * n.w_lo[3 + 3 * i + j], b = y[j] * n.w_hi[3 + 3 * i + j];
-          d_lo[i] += std::min(a, b);
-          d_hi[i] += std::max(a, b);
-        }
+      Eigen::Vector3d d_lo, d_hi;
+      n.DisplacementBox(y, &d_lo, &d_hi);
       double lb = kInf;
       for (const LocalFace& f : local) {
         const double lip = f.d_root - delta - rho;  // d_T >= this over the node
@@ -469,6 +532,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         r.lower = std::min(r.lower, lb);
         continue;
       }
+      tree.Open(e.second);
       push(lb, n.left);
       push(lb, n.right);
       continue;
@@ -483,11 +547,62 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       r.lower = std::min(r.lower, lb);
       continue;
     }
+    tree.Open(e.second);
     push(lb, n.left);
     push(lb, n.right);
   }
   r.lower = std::min(r.lower, r.best);
   return r;
+}
+
+// Study mode's cheap certificate for a vertex x that never crosses the
+// surface (its gap is the unsigned distance): a depth-first walk of the pose
+// tree with the shell's conservative field F (F <= gap): node n's poses are
+// all >= F(p_ref) - rho_n (1-Lipschitz). True when every node is shown to be
+// >= `stop`; then *lower (>= stop) is a lower bound of the vertex's gap over
+// every pose. False as soon as one pose's field value is below `stop` (the
+// field cannot certify it: the exact path decides) or after `max_visits`
+// nodes. A node costs one pose transform and one field lookup (a few ns).
+bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceField& field,
+                    const Eigen::Vector3d& x, double stop, int max_visits, double* lower) {
+  const Eigen::Vector3d y = x - m.centre;
+  const double radius = y.norm();
+  thread_local std::vector<int> stack;
+  stack.clear();
+  stack.push_back(0);
+  double lo = kInf;
+  int visits = 0;
+  while (!stack.empty()) {
+    const int id = stack.back();
+    const PoseNode& n = tree.Node(id);
+    stack.pop_back();
+    if (++visits > max_visits) return false;
+    const double l = field.LowerBound(m.Apply(n.ref, x));
+    if (l < stop) return false;
+    // |p_k - p_ref| over the node: the isotropic bound rho = a + b |y| and
+    // the corner of the interval box of p_k - p_ref (dT + dR y over the
+    // node's box of pose differences, see PoseNode), whichever is smaller
+    // (the box only when rho does not settle the node).
+    const double rho = (n.a + n.b * radius) * (1.0 + 1e-12) + 1e-15;
+    if (l - rho >= stop) {
+      lo = std::min(lo, l - rho);
+      continue;
+    }
+    Eigen::Vector3d d_lo, d_hi;
+    n.DisplacementBox(y, &d_lo, &d_hi);
+    const double box = std::sqrt(d_lo.cwiseAbs2().cwiseMax(d_hi.cwiseAbs2()).sum());
+    const double b = l - (box * (1.0 + 1e-12) + 1e-15);
+    if (b >= stop) {
+      lo = std::min(lo, b);
+      continue;
+    }
+    lo = std::min(lo, l);  // the node's own pose; its children cover the rest
+    tree.Open(id);
+    if (n.left >= 0) stack.push_back(n.left);
+    if (n.right >= 0) stack.push_back(n.right);
+  }
+  *lower = lo;
+  return true;
 }
 
 struct SideResult {
@@ -569,7 +684,7 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
   SideResult out;
   out.v.resize(pts.size());
   const ReferenceBound ref(m);
-  const PoseNode& root = tree.nodes()[0];
+  const PoseNode& root = tree.Node(0);
   ForChunks(pts.size(), kChunk, [&](std::size_t begin, std::size_t end) {
     int face_hint = -1, seed = -1;
     std::vector<FaceDistance> near;
@@ -613,16 +728,20 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
 //     the current T_P is above the final one too). A vertex whose bound is
 //     >= T_P reports it; the others are resolved with FastVertex(tol,
 //     stop_above = T_P): reported >= min(exact - tol, T_P).
+// Before 2, a vertex that never crosses the surface tries FieldCertifies
+// (nanoseconds per node, no query) against T_P.
 // One thread, fixed order: the result does not depend on the thread count
 // (a study runs its runs in parallel instead).
+constexpr int kFieldVisits = 512;  // node budget of FieldCertifies per vertex
 SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction& g,
-                        const gap_detail::VertexSet& set, const GapOptions& opt, double g_up_other) {
+                        const gap_detail::VertexSet& set, const GapOptions& opt, double g_up_other,
+                        const LowerDistanceField* field) {
   const std::vector<Eigen::Vector3d>& pts = set.pts;
   const std::size_t n = pts.size();
   SideResult out;
   out.v.resize(n);
   const double tol = opt.tolerance_m;
-  const PoseNode& root = tree.nodes()[0];
+  const PoseNode& root = tree.Node(0);
   const ReferenceBound ref(m);
   std::vector<std::pair<double, int>> order(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -645,6 +764,14 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
     }
     const Eigen::Vector3d& x = pts[i];
     const double r = (x - m.centre).norm();
+    double field_lower = 0.0;
+    if (field && set.g0[i] > ref.At(r) &&
+        FieldCertifies(m, tree, *field, x, threshold(p), kFieldVisits, &field_lower)) {
+      v.lower = std::max(lb0, field_lower);
+      v.best = kInf;
+      v.pose = -1;
+      continue;
+    }
     int face_hint = set.f0[i];
     const Eigen::Vector3d p_root = m.Apply(root.ref, x);
     const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
@@ -884,6 +1011,17 @@ GapContext::GapContext(const TriMesh& pump, const TriMesh& shell, bool shell_sid
 const TriMesh& GapContext::pump() const { return impl_->pump; }
 const TriMesh& GapContext::shell() const { return impl_->shell; }
 bool GapContext::has_shell_side() const { return impl_->shell_side; }
+GapContext::FieldStats GapContext::field_stats() const {
+  FieldStats s;
+  if (const LowerDistanceField* f = impl_->shell_field.get()) {
+    s.bricks = f->bricks();
+    s.bytes = f->memory_bytes();
+    s.queries = f->sampling_queries();
+    s.cell_m = f->cell_m();
+    s.cap_m = f->cap_m();
+  }
+  return s;
+}
 
 void RequirePumpInsideShell(const GapContext& context, const std::string& pump_name,
                             const std::string& shell_name) {
@@ -958,13 +1096,15 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
     pm.rot.push_back(p.rotation);
     pm.trans.push_back(p.rotation * pm.centre + p.translation);
   }
-  const PoseTree ptree(pm);
-  const GapFunction pump_gap{&shell_dist, -1.0};
+  // The study mode walks one vertex after the other (one thread): lazy
+  // trees, only the nodes the walks open are built.
   const bool study = options.fast && !options.all_vertices;
+  const PoseTree ptree(pm, study);
+  const GapFunction pump_gap{&shell_dist, -1.0};
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
   GapOptions first = options;
   if (two_tier) first.tolerance_m = options.far_tolerance_m;
-  SideResult ps = study ? RunSideStudy(pm, ptree, pump_gap, ctx.pump_set, options, kInf)
+  SideResult ps = study ? RunSideStudy(pm, ptree, pump_gap, ctx.pump_set, options, kInf, ctx.shell_field.get())
                         : RunSide(pm, ptree, pump_gap, ctx.pump_set, first);
   // Shell side: q_k = R_k^T (v - t_k), centre = shell centroid (S).
   Motion sm;
@@ -978,11 +1118,11 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
-    stree.emplace(sm);
+    stree.emplace(sm, study);
     if (study) {
       double g_up = kInf;
       for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
-      ss = RunSideStudy(sm, *stree, shell_gap, *ctx.shell_set, options, g_up);
+      ss = RunSideStudy(sm, *stree, shell_gap, *ctx.shell_set, options, g_up, nullptr);
     } else {
       ss = RunSide(sm, *stree, shell_gap, *ctx.shell_set, first);
     }

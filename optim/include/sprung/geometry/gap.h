@@ -103,7 +103,10 @@ struct GapResult {
 /// configuration (identity pose), from which the study mode discards most
 /// vertices without a query. Building it costs about 20k distance queries.
 /// Immutable once built and thread-safe: a study builds it ONCE and shares
-/// it read-only between its runs, which pass only their poses.
+/// it read-only between its runs, which pass only their poses. (It also
+/// holds a conservative sampled distance field of the shell that the study
+/// mode fills on first use, thread-safe and with values independent of who
+/// computes them: results do not depend on the order or thread count.)
 class GapContext {
  public:
   /// `pump` in B (m), `shell` in S (m), both closed and outward oriented
@@ -113,6 +116,15 @@ class GapContext {
   const TriMesh& pump() const;
   const TriMesh& shell() const;
   bool has_shell_side() const;
+  /// The shell's sampled distance field (distance_field.h), sampled lazily
+  /// by the study mode: bricks of 8^3 cells allocated and bytes held, exact
+  /// queries spent on the sampling so far (one per computed node), cell and
+  /// cap, m.
+  struct FieldStats {
+    long long bricks = 0, bytes = 0, queries = 0;
+    double cell_m = 0.0, cap_m = 0.0;
+  };
+  FieldStats field_stats() const;
 
   struct Impl;
   const Impl& impl() const { return *impl_; }
