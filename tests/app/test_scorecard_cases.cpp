@@ -3,8 +3,9 @@
 // effect form the library does not have, `sprung diagnose` with DEFAULT
 // options (the whole library, alignment on), as a user would run it. The
 // short household case (tests/data/validate/hidden) keeps them quick.
-//   - null data with the speed from an encoder (header states it, and not):
-//     nothing may be found, the verdict is "none found";
+//   - null data with the speed from an encoder (header states it, and not),
+//     and with a 12 ms trigger offset: nothing may be found, the verdict is
+//     "none found";
 //   - a form mismatch: oil damping that also damps the block's rotation:
 //     the verdict names oil damping (alone);
 //   - a large sensor offset (8.4 mm, beyond the library's plausible 5 mm):
@@ -106,6 +107,20 @@ TEST(ScorecardCase, NullWithEncoderSpeedNotInTheHeaderFindsNothing) {
       "null_encoder_noheader", "",
       "--chain typical --encoder-counts 1024 --speed-smoothing 0.001 --no-chain-header --seed 32");
   ASSERT_FALSE(j.is_null());
+  EXPECT_EQ(j["verdict"], "none found (residual consistent with noise)") << j["verdict_sentence"];
+  EXPECT_TRUE(Found(j).empty());
+}
+
+TEST(ScorecardCase, NullWithATwelveMillisecondTriggerOffsetFindsNothing) {
+  // The bench trigger 12 ms late (the typical chain otherwise). The last
+  // sample lies just past the model grid; paired as (0, 0) it pinned the
+  // crank-angle correlation at lag 0 (0.0065 ms found, base chi2/n ~3500:
+  // "evidence too weak"). The offset must be found and removed.
+  const nlohmann::json j =
+      SynthAndDiagnose("null_trigger", "", "--chain typical --trigger-offset 0.012 --seed 3");
+  ASSERT_FALSE(j.is_null());
+  EXPECT_NEAR(j["trigger_offset_s"].get<double>(), 0.012, 0.05e-3) << j["alignment"];
+  EXPECT_LT(j["base"]["chi2_per_n_holdout"].get<double>(), j["noise_limit_chi2_per_n"].get<double>());
   EXPECT_EQ(j["verdict"], "none found (residual consistent with noise)") << j["verdict_sentence"];
   EXPECT_TRUE(Found(j).empty());
 }

@@ -53,6 +53,28 @@ TEST(Align, NoisyAndWithNanStillWithinTenthOfSample) {
   EXPECT_NEAR(shifted[0], 1.0 - a.offset_s, 1e-15);
 }
 
+// A ramp-like channel (the crank angle) whose last measured sample lies just
+// past the model grid's end: that sample must be left out, not paired as
+// (0, 0), which pinned the correlation peak at lag 0 (a 12 ms trigger offset
+// of a household-like run-up was found as 0.0065 ms).
+TEST(Align, SampleOutsideTheModelGridDoesNotPinTheLag) {
+  const double fs = 2000.0, d = 0.012;
+  const auto t = Grid(-0.088, fs, 1777);  // -0.088 .. 0.8 s
+  auto angle = [](double x) {             // at rest, then a run-up to a ramp, rad
+    return x <= 0 ? -3.14159 : -3.14159 + 300.0 * (x - 0.08 * (1.0 - std::exp(-x / 0.08)));
+  };
+  std::vector<double> model_t, model_v, meas(t.size());
+  for (double x = -0.2; x < 0.79995; x += 1.0 / 8000.0) {
+    model_t.push_back(x);
+    model_v.push_back(angle(x));
+  }
+  for (std::size_t i = 0; i < t.size(); ++i) meas[i] = angle(t[i] - d);
+  ASSERT_GT(t.back(), model_t.back());  // the last sample is not covered by the model
+  const auto a = AlignToModel(model_t, model_v, t, meas, 1.0 / fs);
+  ASSERT_TRUE(a.ok) << a.message;
+  EXPECT_NEAR(a.offset_s, d, 0.1 / fs) << a.message;
+}
+
 TEST(Align, SearchLimitFlaggedAndConstantRefused) {
   const double fs = 1000.0;
   const auto t = Grid(0.0, fs, 2000);

@@ -136,8 +136,14 @@ Alignment AlignToModel(const std::vector<double>& model_t, const std::vector<dou
   std::vector<double> a = ResampleLinear(model_t, model_values, t_run);
   std::vector<double> b(measured.begin() + static_cast<std::ptrdiff_t>(run.first),
                         measured.begin() + static_cast<std::ptrdiff_t>(run.second));
+  // Samples the model grid does not cover (e.g. the last sample just past the
+  // model's last output) or missing values are left out of the correlation
+  // (NaN: Correlation skips them). Zeroing them instead put a (0, 0) pair far
+  // from the mean of a ramp-like channel (the crank angle) at one lag only and
+  // pinned the peak at lag 0: a 12 ms trigger offset was found as 0.0065 ms.
   for (std::size_t i = 0; i < a.size(); ++i) {
-    if (!std::isfinite(a[i]) || !std::isfinite(b[i])) a[i] = b[i] = 0.0;
+    if (!std::isfinite(a[i]) || !std::isfinite(b[i]))
+      a[i] = b[i] = std::numeric_limits<double>::quiet_NaN();
   }
   Alignment al = EstimateOffset(a, b, 1.0 / nominal_dt_s, options);
   if (runs.size() > 1) {

@@ -43,7 +43,7 @@ Alignment EstimateOffset(const std::vector<double>& reference, const std::vector
 /// EstimateOffset of a measured channel against the model's, for a record as
 /// benches write it (NaN cells, dropped samples, holes; measurement.h): the
 /// model is resampled linearly on the measurement times, pairs with a NaN
-/// count as zero, and only the longest hole-free run of the record enters
+/// (or a sample outside the model grid) are left out of the correlation, and only the longest hole-free run of the record enters
 /// (across a hole the sample lags would no longer be time lags). The message
 /// of the result says which part was used when the record has holes.
 /// @param model_t, model_values the model channel on its own grid (s; any unit)
