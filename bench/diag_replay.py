@@ -53,7 +53,10 @@ def decide(j, a):
     first_drop = None
     detail = []
     base_ho = j["base"]["chi2_per_n_holdout"]
+    cur_ho = base_ho
     for k, st in enumerate(steps):
+        if k > 0 and a.noise_stop and cur_ho <= lim:
+            break  # the accepted model fits to the noise: no later step
         ranked = [x for x in st["ranked"] if x.get("fit_status") != "failed" and math.isfinite(x["delta_bic"])]
         before_ho = st["chi2_per_n_holdout_before"]
         phys = [x for x in ranked if not x["placebo"]]
@@ -76,24 +79,32 @@ def decide(j, a):
         bp = min((x["delta_bic"] for x in plac), default=math.inf)
         if bp - winner["delta_bic"] < a.placebo_margin:
             if k == 0:
+                if a.placebo_at_noise and base_ho <= lim:
+                    return "none found", [], "placebo, base at the noise level"
                 return "evidence too weak", [], "placebo"
             break
         drop = winner["holdout_drop_eff"]
         excess_eff = max(0.0, (before_ho - lim) * n_ho * r)
         after_ho = winner["chi2_per_n_holdout"]
-        if k == 0 and a.ambiguity > 0:
-            others = [x for x in phys if x is not winner and x.get("group", "") != winner.get("group", "") or (x is not winner and not x.get("group"))]
-            others = [x for x in others if x["name"] != winner["name"]]
-            if others:
-                ru = max(others, key=lambda x: x["holdout_drop_eff"])
-                if ru["holdout_drop_eff"] >= a.ambiguity * drop:
-                    return "evidence too weak", [], "ambiguous %s vs %s" % (winner["name"], ru["name"])
         if k == 0:
             first_drop = drop
             frac_excess = drop / excess_eff if excess_eff > 0 else 1.0
             detail.append("%s drop %.3g exc %.3g (%.2f) ho %.3g->%.3g" % (winner["name"], drop, excess_eff, frac_excess, before_ho, after_ho))
             if frac_excess < a.first_excess:
                 return "evidence too weak", [], "first step explains %.2f of the excess" % frac_excess
+            # Ambiguity (DiagnoseOptions::ambiguity_fraction): a passing
+            # candidate of another group removing nearly as much.
+            def grp(x):
+                return x.get("group") or x["name"]
+            rivals = [x for x in phys if x["name"] != winner["name"] and grp(x) != grp(winner)
+                      and x["delta_bic"] <= -a.bic and x["holdout_drop_eff"] >= a.holdout
+                      and min(1.0, x["p_value"] * ntried) <= a.p]
+            if rivals:
+                ru = max(rivals, key=lambda x: x["holdout_drop_eff"])
+                share = ru["holdout_drop_eff"] / drop if drop > 0 else 1.0
+                detail.append("rival %s %.2f" % (ru["name"], share))
+                if a.ambiguity > 0 and share >= a.ambiguity:
+                    return "evidence too weak", [], "ambiguous %s or %s (%.2f)" % (winner["name"], ru["name"], share)
         else:
             rel1 = drop / first_drop
             frac_excess = drop / excess_eff if excess_eff > 0 else 1.0
@@ -101,6 +112,7 @@ def decide(j, a):
             if rel1 < a.later_frac or frac_excess < a.later_excess:
                 break
         found.append(winner["name"])
+        cur_ho = after_ho
         if st.get("added") != winner["name"]:
             break  # the run took another path: its later steps are not ours
         if len(found) >= a.max_steps:
@@ -122,8 +134,22 @@ def main():
     ap.add_argument("--first-excess", type=float, default=0)
     ap.add_argument("--ambiguity", type=float, default=0)
     ap.add_argument("--max-steps", type=int, default=4)
+    ap.add_argument("--noise-stop", type=int, default=0,
+                    help="1: no later step once the residual is at the noise level (later_step_needs_excess)")
+    ap.add_argument("--placebo-at-noise", type=int, default=0,
+                    help="1: a placebo-competitive winner on a base at the noise level is 'none found'")
+    ap.add_argument("--defaults", action="store_true",
+                    help="today's diagnose defaults (first 0.5, later 0.1 / 0.5, noise stop, "
+                         "placebo at noise, ambiguity 0.9) unless given")
     ap.add_argument("-v", action="store_true")
     a = ap.parse_args()
+    if a.defaults:
+        given = set(x.split("=")[0] for x in sys.argv[1:] if x.startswith("--"))
+        for opt, attr, val in [("--first-excess", "first_excess", 0.5), ("--later-frac", "later_frac", 0.1),
+                               ("--later-excess", "later_excess", 0.5), ("--noise-stop", "noise_stop", 1),
+                               ("--placebo-at-noise", "placebo_at_noise", 1), ("--ambiguity", "ambiguity", 0.9)]:
+            if opt not in given:
+                setattr(a, attr, val)
     cats = Counter()
     strong = strong_right = 0
     nulls = alarms = 0

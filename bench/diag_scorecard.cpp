@@ -21,7 +21,7 @@
 //
 // Seed ranges: --range tuning (seeds 1..) is for developing diagnosis;
 // --range report (seeds 1001..) is the blind one: do not look at it while
-// tuning. Files go under OUT/<range>/<class>-s<seed>/ (atomic writes); a file
+// tuning (--first-seed starts a fresh blind sample past seeds already read). Files go under OUT/<range>/<class>-s<seed>/ (atomic writes); a file
 // whose score.json exists is not redone (resume).
 #include <sys/wait.h>
 
@@ -458,6 +458,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Blind scorecard of `sprung diagnose` on synthetic household bench files"};
   std::string range = "tuning";
   int seeds = 5;
+  int first_seed = 0;  // 0: the range's first (1 or 1001)
   std::string effects;
   std::size_t max_files = 0;
   int jobs = 2;
@@ -470,6 +471,10 @@ int main(int argc, char** argv) {
                  "it while tuning)")
       ->check(CLI::IsMember({"tuning", "report"}));
   app.add_option("--seeds", seeds, "Seeds per effect class (default 5)")->check(CLI::Range(1, 1000));
+  app.add_option("--first-seed", first_seed,
+                 "First seed (default: 1 for tuning, 1001 for report; report seeds are >= 1001): "
+                 "a fresh blind sample after earlier report seeds have been read")
+      ->check(CLI::Range(1, 1000000));
   app.add_option("--effects", effects, "Only these classes (comma list; default all)");
   app.add_option("--files", max_files, "Only the first N files (interleaved over the classes)");
   app.add_option("-j,--jobs", jobs, "Parallel diagnose processes (1 or 2)")->check(CLI::Range(1, 2));
@@ -521,7 +526,12 @@ int main(int argc, char** argv) {
       }
     }
   }
-  const int seed0 = range == "report" ? 1001 : 1;
+  const int seed0 = first_seed > 0 ? first_seed : range == "report" ? 1001 : 1;
+  if ((range == "report") != (seed0 >= 1001) || (range == "tuning" && seed0 + seeds - 1 > 1000)) {
+    std::cerr << "diag_scorecard: --first-seed " << seed0 << " is outside the " << range
+              << " range (tuning: seeds 1..1000, report: 1001..)\n";
+    return 2;
+  }
   const fs::path root = out / range;
   std::vector<Job> list;
   for (int s = 0; s < seeds; ++s)  // interleaved: the first N files cover many classes

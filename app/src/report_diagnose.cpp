@@ -205,6 +205,7 @@ void WriteDiagnoseReport(const DiagnoseArgs& args, const validate::FitSetup& set
   j["verdict_sentence"] = sentence;
   j["found"] = verdict.found;
   j["warnings"] = verdict.warnings;
+  j["ambiguous_with"] = verdict.ambiguous_with;  // the rival of "ambiguous: X or Y" ("" if none)
   j["form_note"] = verdict.form_note;  // why the selection stopped at a residual left
   j["residual_at_noise"] = verdict.residual_at_noise;
   j["noise_limit_chi2_per_n"] = verdict.noise_limit_per_n;
@@ -248,7 +249,9 @@ void WriteDiagnoseReport(const DiagnoseArgs& args, const validate::FitSetup& set
                      {"placebo_margin", dopt.placebo_margin},
                      {"first_excess_fraction", dopt.first_excess_fraction},
                      {"later_step_fraction", dopt.later_step_fraction},
-                     {"later_excess_fraction", dopt.later_excess_fraction}};
+                     {"later_excess_fraction", dopt.later_excess_fraction},
+                     {"later_step_needs_excess", dopt.later_step_needs_excess},
+                     {"ambiguity_fraction", dopt.ambiguity_fraction}};
   report::WriteJson(out / "diagnose.json", j);
 
   report::HtmlReport html("sprung diagnose: " + setup.case_name);

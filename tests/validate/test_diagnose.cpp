@@ -16,6 +16,7 @@
 #include "sprung/validate/candidates.h"
 #include "sprung/validate/diagnose.h"
 #include "sprung/random.h"
+#include "sprung/simulation.h"
 
 #ifndef SPRUNG_SOURCE_DIR
 #define SPRUNG_SOURCE_DIR "."
@@ -194,7 +195,16 @@ std::vector<SelectionCandidate> Library() {
 
 TEST(ForwardSelection, OneHiddenEffectGivesOneAnswerNotAList) {
   const LinearProblem lp = MakeProblem(0.5, 0.0, 11);
-  const SelectionResult r = ForwardSelect(lp.Base(), Library(), lp.Fitter());
+  // With a the residual is at the noise level, so by default no step 2 is
+  // tried (later_step_needs_excess) ...
+  const SelectionResult r0 = ForwardSelect(lp.Base(), Library(), lp.Fitter());
+  ASSERT_EQ(r0.accepted, std::vector<std::string>{"a"});
+  EXPECT_EQ(r0.steps.size(), 1u);
+  // ... and with step 2 forced (the conditional test alone, restated in
+  // session 6), b does not pass on top of a.
+  DiagnoseOptions forced;
+  forced.later_step_needs_excess = false;
+  const SelectionResult r = ForwardSelect(lp.Base(), Library(), lp.Fitter(), forced);
   // Alone, b also passes (it holds most of a's signature) ...
   ASSERT_GE(r.steps.size(), 2u);
   bool b_passes_alone = false;
@@ -213,13 +223,16 @@ TEST(ForwardSelection, OneHiddenEffectGivesOneAnswerNotAList) {
   EXPECT_NE(r.verdict.sentence.find("One effect found: a"), std::string::npos) << r.verdict.sentence;
 }
 
+// (Restated in session 6: c was 0.3, which leaves a held-out chi2/n of about
+// 1.045 after a, below the noise limit 1.145: a later step is now tried only
+// while the residual is above the noise, DiagnoseOptions::later_step_needs_excess.)
 TEST(ForwardSelection, TwoHiddenEffectsAreAcceptedInTurn) {
-  const LinearProblem lp = MakeProblem(0.5, 0.3, 12);
+  const LinearProblem lp = MakeProblem(1.0, 0.7, 12);
   const SelectionResult r = ForwardSelect(lp.Base(), Library(), lp.Fitter());
   ASSERT_EQ(r.accepted, (std::vector<std::string>{"a", "c"}));
   EXPECT_EQ(r.verdict.kind, VerdictKind::kSeveralFound);
   EXPECT_TRUE(r.verdict.residual_at_noise);
-  ASSERT_EQ(r.steps.size(), 3u);
+  ASSERT_EQ(r.steps.size(), 2u);  // at the noise level after c: no third step is tried
   // Each step's model is the one before the next: the error falls step by step.
   EXPECT_DOUBLE_EQ(r.steps[1].before.chi2_train, r.steps[0].after.chi2_train);
   EXPECT_LT(r.steps[1].after.chi2_holdout, r.steps[0].after.chi2_holdout);
@@ -404,6 +417,64 @@ TEST(ForwardSelection, RecordedStopperFileIsTooWeakNotAWrongList) {
             (std::vector<std::string>{"oil_damping", "tube_stiffness"}));
 }
 
+// After a, the residual is at the noise level (c = 0.25 leaves chi2/n ~1.03,
+// below the limit 1.145), yet c passes the likelihood-ratio test and the
+// effect-size conditions (a quarter of a's fall; the excess left is zero):
+// the session-5 two-step lists. The accepted model already fits to the
+// noise, so no later step is tried.
+TEST(ForwardSelection, NoLaterStepOnceTheResidualIsAtTheNoiseLevel) {
+  const LinearProblem lp = MakeProblem(0.5, 0.25, 16);
+  const SelectionResult r = ForwardSelect(lp.Base(), Library(), lp.Fitter());
+  ASSERT_EQ(r.accepted, std::vector<std::string>{"a"}) << r.verdict.sentence;
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound);
+  EXPECT_TRUE(r.verdict.residual_at_noise);
+  EXPECT_EQ(r.steps.size(), 1u);  // step 2 is not even fitted
+  DiagnoseOptions old;
+  old.later_step_needs_excess = false;
+  EXPECT_EQ(ForwardSelect(lp.Base(), Library(), lp.Fitter(), old).accepted,
+            (std::vector<std::string>{"a", "c"}));
+}
+
+// Two candidates of different effects that explain nearly the same (b2 is a
+// 3 Hz sine 0.1 rad off a's: 99 % of a's signature): the data do not tell
+// them apart, so neither is named: "evidence too weak: ambiguous: a or b2".
+// a_alt (another form of a, group A) is never a rival.
+TEST(ForwardSelection, TwoEffectsExplainingTheSameAreAmbiguousNotANamedOne) {
+  LinearProblem lp = MakeProblem(0.5, 0.0, 17);
+  const Eigen::Index n = lp.y.size();
+  Eigen::VectorXd b2(n);
+  for (Eigen::Index i = 0; i < n; ++i) b2(i) = std::sin(2 * std::numbers::pi * 3 * i * 1e-3 + 0.1);
+  lp.names.push_back("b2");
+  lp.columns.push_back(b2);
+  auto lib = Library();
+  lib.push_back({"b2", false, "B2"});
+  const SelectionResult r = ForwardSelect(lp.Base(), lib, lp.Fitter());
+  EXPECT_TRUE(r.accepted.empty()) << r.verdict.sentence;
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kTooWeak) << r.verdict.sentence;
+  EXPECT_NE(r.verdict.sentence.find("ambiguous: "), std::string::npos) << r.verdict.sentence;
+  const std::string winner = r.steps[0].ranked[0].name;
+  EXPECT_TRUE(winner == "a" || winner == "b2") << winner;
+  EXPECT_EQ(r.verdict.ambiguous_with, winner == "a" ? "b2" : "a");
+  // Without b2 the same data give a alone (a_alt, of a's group, is no rival).
+  EXPECT_EQ(ForwardSelect(lp.Base(), Library(), lp.Fitter()).accepted,
+            std::vector<std::string>{"a"});
+  DiagnoseOptions off;
+  off.ambiguity_fraction = 0;
+  EXPECT_EQ(ForwardSelect(lp.Base(), lib, lp.Fitter(), off).accepted.size(), 1u);
+}
+
+// A winner no better than a placebo on a base already at the noise level
+// (held-out chi2/n ~1.06 < 1.145): nothing to explain, so "none found" (the
+// placebo named in the sentence), not "evidence too weak".
+TEST(ForwardSelection, APlaceboCloseToTheWinnerOnNoiseLevelDataIsNoneFound) {
+  LinearProblem lp = MakeProblem(0.0, 0.0, 18);
+  lp.y += 0.2 * lp.columns[4] + 0.2 * lp.columns[0];
+  const SelectionResult r = ForwardSelect(lp.Base(), Library(), lp.Fitter());
+  EXPECT_TRUE(r.accepted.empty());
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kNoneNoise) << r.verdict.sentence;
+  EXPECT_NE(r.verdict.sentence.find("placebo p"), std::string::npos) << r.verdict.sentence;
+}
+
 TEST(ForwardSelection, NullDataAcceptsNothingOverTwentySeeds) {
   int accepted = 0;
   for (std::uint64_t seed = 100; seed < 120; ++seed) {
@@ -500,6 +571,32 @@ TEST(CandidateLibrary, ExistingEffectsAreRefitsFromTheCaseValues) {
       EXPECT_DOUBLE_EQ(c.parameters[1].start, 0.01);
     }
   }
+}
+
+// The stoppers candidate starts in contact (a clearance below the largest
+// lateral excursion of the case's event at the springs): from a clearance the
+// block never reaches the fit has no gradient and stays there (session 5:
+// start 2.5 mm, bench contact from 0.72 mm, the candidate never found it).
+TEST(CandidateLibrary, StoppersStartInContact) {
+  const CaseFile base = CaseFile::Load(kHidden);
+  const auto lib = BuiltinCandidates(base, nullptr);
+  const auto sel = SelectCandidates(lib, {"stoppers"});
+  ASSERT_EQ(sel.size(), 1u);
+  const auto& p = sel[0].parameters[0];
+  EXPECT_LT(p.start, 2.5e-3);
+  EXPECT_GE(p.start, p.lower);
+  EXPECT_NE(p.range_source.find("largest lateral excursion"), std::string::npos) << p.range_source;
+  CaseFile f = base;
+  sel[0].apply(f, {p.start});
+  SimulationOptions o;
+  o.time_series = true;
+  const SimulationResult r = Simulate(*BuildModel(f), o);
+  ASSERT_TRUE(r.ok) << r.message;
+  double penetration = 0;
+  for (std::size_t i = 0; i < r.series.names.size(); ++i)
+    if (r.series.names[i].find(".penetration") != std::string::npos)
+      for (double v : r.series.columns[i]) penetration = std::max(penetration, v);
+  EXPECT_GT(penetration, 0.0) << "no contact at the start clearance " << p.start;
 }
 
 TEST(CandidateLibrary, PlausibilityAndSelection) {

@@ -43,6 +43,7 @@ void DiagnoseOptions::Validate() const {
     throw InputError(
         "diagnose: first_excess_fraction, later_step_fraction and later_excess_fraction must be in "
         "[0, 1]");
+  if (!(ambiguity_fraction >= 0)) throw InputError("diagnose: ambiguity_fraction must be >= 0");
   if (max_steps < 1) throw InputError("diagnose: max_steps must be >= 1");
 }
 
@@ -166,6 +167,9 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
   std::vector<const CandidateScore*> accepted_scores;
   double first_drop = 0;  // held-out chi2_eff fall of the step-1 winner
   for (int step = 1; step <= o.max_steps; ++step) {
+    if (step > 1 && o.later_step_needs_excess &&
+        PerN(current.chi2_holdout, current.n_holdout) <= NoiseLevelLimit(current.n_holdout, o))
+      break;  // the accepted model fits to the noise: nothing left to attribute
     SelectionStep row;
     row.step = step;
     row.before = current;
@@ -211,7 +215,11 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
           s.reason = "not accepted: a placebo comes within " + Num(o.placebo_margin) +
                      " of its BIC";
         }
-      if (step == 1) {
+      // At step 1 with the base already at the noise level there is nothing
+      // to explain: a physical candidate that does no better than a placebo
+      // is noise fitted, and the verdict is "none found", not "too weak"
+      // (tachometer null files: a placebo at Delta BIC -39 on the accelerometers).
+      if (step == 1 && PerN(base.chi2_holdout, base.n_holdout) > NoiseLevelLimit(base.n_holdout, o)) {
         too_weak = true;
         too_weak_text = row.note;
       }
@@ -249,6 +257,40 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
           }
         too_weak = true;
         too_weak_text = row.note;
+        res.steps.push_back(row);
+        break;
+      }
+      const CandidateScore* rival = nullptr;
+      if (o.ambiguity_fraction > 0) {
+        std::string wg = winner->name;
+        for (const auto& c : library)
+          if (c.name == winner->name && !c.group.empty()) wg = c.group;
+        for (const auto& s : row.ranked) {
+          if (s.placebo || !s.ok || &s == winner || !s.accepted) continue;
+          std::string g = s.name;
+          for (const auto& c : library)
+            if (c.name == s.name && !c.group.empty()) g = c.group;
+          if (g == wg) continue;  // another form of the same effect names the same thing
+          if (!rival || s.holdout_drop_eff > rival->holdout_drop_eff) rival = &s;
+        }
+      }
+      if (rival && rival->holdout_drop_eff >= o.ambiguity_fraction * first_drop) {
+        const double share = first_drop > 0 ? rival->holdout_drop_eff / first_drop : 1.0;
+        row.note = "ambiguous: " + winner->name + " or " + rival->name + ": " + rival->name +
+                   " removes " + Num(100 * share, 3) + " % of what " + winner->name +
+                   " removes from the held-out error (Delta BIC " + Num(rival->delta_bic) +
+                   " against " + Num(winner->delta_bic) + "; ambiguous from " +
+                   Num(100 * o.ambiguity_fraction, 2) +
+                   " %): the data do not tell these effects apart; fit each with --candidates "
+                   "and check which form the bench can have";
+        for (auto& s : row.ranked)
+          if (s.name == winner->name) {
+            s.accepted = false;
+            s.reason = "not accepted: ambiguous with " + rival->name;
+          }
+        too_weak = true;
+        too_weak_text = row.note;
+        res.verdict.ambiguous_with = rival->name;
         res.steps.push_back(row);
         break;
       }
@@ -310,7 +352,10 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
     } else if (v.residual_at_noise) {
       v.kind = VerdictKind::kNoneNoise;
       os << "No effect found: the residual is consistent with noise (held-out chi2/n "
-         << Num(base_ho) << " <= " << Num(v.noise_limit_per_n) << ") and no candidate passes.";
+         << Num(base_ho) << " <= " << Num(v.noise_limit_per_n) << ") and no candidate passes";
+      if (!res.steps.empty() && res.steps.front().note.find("placebo") != std::string::npos)
+        os << " clearly (" << res.steps.front().note << ")";
+      os << ".";
     } else {
       v.kind = VerdictKind::kUnexplained;
       os << "Unexplained residual: held-out chi2/n " << Num(base_ho) << " is above the noise level "

@@ -11,6 +11,8 @@
 #include "elements/element_util.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
+#include "sprung/case_loader.h"
+#include "sprung/simulation.h"
 #include "sprung/errors.h"
 #include "sprung/units.h"
 
@@ -141,15 +143,59 @@ std::vector<std::vector<double>> SpringPoints(const CaseFile& base) {
   return points;
 }
 
+// Largest lateral (x, y of S) excursion of the points over the case's event
+// without stoppers, m (small-angle pose: d = r + phi x b; 0 if it cannot be
+// simulated). The fit needs a start in contact: from a clearance the block
+// never reaches, the residual does not depend on it (no gradient) and the fit
+// stays there, so a stopper the data show was never found (scorecard,
+// session 5: start 2.5 mm, contact from 0.72 mm).
+double StopperMaxLateralExcursion(const CaseFile& base,
+                                  const std::vector<std::vector<double>>& points) {
+  try {
+    CaseSolverSettings solver;
+    const auto model = BuildModel(base, &solver);
+    SimulationOptions opt;
+    opt.integrator = solver.integrator;
+    opt.integrator.rtol = std::max(opt.integrator.rtol, 1e-5);  // a start value, not a result
+    opt.time_series = true;
+    opt.output_rate_hz = 1000.0;
+    const SimulationResult r = Simulate(*model, opt);
+    if (!r.ok) return 0.0;
+    const TimeSeries& ts = r.series;
+    const std::vector<double>&rx = ts["r_x_mm"], &ry = ts["r_y_mm"], &ph_x = ts["rot_roll_mrad"],
+                          &ph_y = ts["rot_pitch_mrad"], &ph_z = ts["rot_yaw_mrad"];
+    double best = 0.0;
+    for (std::size_t i = 0; i < ts.size(); ++i)
+      for (const auto& b : points) {
+        // (phi x b)_x = phi_y b_z - phi_z b_y, (phi x b)_y = phi_z b_x - phi_x b_z.
+        const double dx = rx[i] * 1e-3 + (ph_y[i] * b[2] - ph_z[i] * b[1]) * 1e-3;
+        const double dy = ry[i] * 1e-3 + (ph_z[i] * b[0] - ph_x[i] * b[2]) * 1e-3;
+        best = std::max(best, std::hypot(dx, dy));
+      }
+    return best;
+  } catch (const std::exception&) {
+    return 0.0;
+  }
+}
+
 std::string AdaptStoppers(const CaseFile& base, EffectForm& form) {
   const bool exists = base.Exists("stopper[*].clearance");
   form.refit = exists;
-  const double c0 =
-      exists ? effect_form::Values(base, "stopper[0].clearance", "m")[0] : 2.5e-3;
   EffectParameter& p = form.parameters[0];
+  const auto points = SpringPoints(base);
+  if (!exists && points.empty()) return "stoppers left out: no [[spring]] points to place them at";
+  double c0 = exists ? effect_form::Values(base, "stopper[0].clearance", "m")[0] : 2.5e-3;
+  if (!exists) {
+    // Start in contact: at 70 % of the largest lateral excursion the case's
+    // event reaches at the spring points (0.3 of it in contact at the peak).
+    const double e = StopperMaxLateralExcursion(base, points);
+    if (e > 0) {
+      c0 = 0.7 * e;
+      p.range_source += "; fit start 70 % of the case's largest lateral excursion at the "
+                        "springs, " + effect_form::Quantity(e, "mm", 3);
+    }
+  }
   p.start = std::clamp(c0, p.lower, p.upper);
-  if (!exists && SpringPoints(base).empty())
-    return "stoppers left out: no [[spring]] points to place them at";
   return "";
 }
 

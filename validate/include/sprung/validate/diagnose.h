@@ -88,6 +88,20 @@ struct DiagnoseOptions {
   /// note ("effect X, but its form differs": the residual is reported, not
   /// attributed to a second effect).
   double later_excess_fraction = 0.5;
+  /// A later step is tried only while the residual is above the noise: if the
+  /// held-out chi2 / n of the accepted effects is at or below NoiseLevelLimit
+  /// (the same limit as "none found", 3 sigma of the held-out chi2 under the
+  /// noise), the accepted model already fits to the noise and the selection
+  /// stops (a goodness-of-fit test before each later step). Without it, a
+  /// candidate soaking up a few sigma of the residual's small structure was
+  /// named as a second effect (session-5 scorecard: two-step lists).
+  bool later_step_needs_excess = true;
+  /// Ambiguity at step 1: if a physical candidate of another group also
+  /// passes and removes at least this fraction of the winner's held-out
+  /// chi2_eff fall, the data do not tell the two apart: the verdict is
+  /// "evidence too weak: ambiguous: X or Y" (both named, with their shares),
+  /// not a confident name (0 = off; > 1 never ambiguous).
+  double ambiguity_fraction = 0.9;
   int max_steps = 4;  ///< forward-selection steps (effects accepted) at most, >= 1
   void Validate() const;  ///< throws InputError
 };
@@ -133,7 +147,8 @@ enum class VerdictKind {
   kSeveralFound,  ///< several, each accepted conditionally on the ones before it
   kNoneNoise,     ///< nothing accepted; the residual is consistent with noise
   kUnexplained,   ///< nothing explains the residual
-  kTooWeak,  ///< a placebo competes with the winner, or the winner explains too little (step 1)
+  kTooWeak,  ///< a placebo competes with the winner, the winner explains too little, or two
+             ///< candidates of different effects explain nearly the same (step 1: "ambiguous")
 };
 std::string VerdictName(VerdictKind kind);  ///< "one effect found", ...
 
@@ -148,6 +163,9 @@ struct DiagnoseVerdict {
   /// why it is not named ("" otherwise). The residual is then the form of
   /// the accepted effect(s) or the chain, not a second effect.
   std::string form_note;
+  /// The runner-up of another effect when the verdict is "ambiguous: X or Y"
+  /// (DiagnoseOptions::ambiguity_fraction; "" otherwise).
+  std::string ambiguous_with;
   std::string sentence;  ///< the verdict in words (caller appends where the residual sits)
 };
 
