@@ -285,9 +285,18 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
         break;
       }
     if (!ch.empty()) {
-      // Like with like: the model's speed through the bench's chain.
+      // Like with like: the model's speed through the bench's chain, and the
+      // model's angle quantised like an encoder's when the speed comes from
+      // one (the bench angle is then its staircase, late by half a count on
+      // average: against the smooth angle the peak moved by 6 us on the
+      // short case's null file with 1024 counts, enough for a switch-on
+      // candidate to pass on null data).
+      const bool enc_angle = ch == "crank_angle_deg" && s.speed_chain.kind == "encoder" &&
+                             s.speed_chain.encoder_counts_per_rev > 0;
       const std::vector<double> mod_ch =
-          ch == "crank_speed_rpm" ? ChainSpeedOnModelGrid(s, mc) : mc.si.at(ch);
+          ch == "crank_speed_rpm" ? ChainSpeedOnModelGrid(s, mc)
+          : enc_angle ? EncoderAngle(mc.si.at(ch), s.speed_chain.encoder_counts_per_rev)
+                      : mc.si.at(ch);
       const validate::Alignment al =
           validate::AlignToModel(mc.t, mod_ch, m.t, m.Channel(ch), m.nominal_dt_s);
       if (al.ok) {
