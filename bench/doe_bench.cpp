@@ -29,6 +29,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -70,36 +71,61 @@ double ThreadCpuSeconds() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-// The split of CaseStudy::BuildWith over `design`'s runs (1 thread): CaseFile
-// copy, key assignments, BuildModel; ms per run, CPU time (the wall time of
-// each part scaled by the pass's CPU / wall ratio, so that time slices lost
-// to other processes do not count), the fastest of `repeat` passes.
+// The split of CaseStudy::BuildWith over `design`'s runs (1 thread), CPU
+// time (the wall time of each part scaled by the pass's CPU / wall ratio, so
+// that time slices lost to other processes do not count), the fastest of
+// `repeat` passes, ms per run: the full rebuild (CaseFile copy, key
+// assignments resolving each key, BuildModel) and the study's plan (copy,
+// key assignments with the keys resolved once into a working copy reused from
+// run to run, ModelTemplate::Rebuild of the elements the factors feed), as
+// CaseStudy::BuildWith(plan, values) does.
 void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design, int repeat) {
-  double best[4] = {1e30, 1e30, 1e30, 1e30};
-  for (int pass = 0; pass < repeat; ++pass) {
-    double copy_s = 0, apply_s = 0, build_s = 0;
-    const double c0 = ThreadCpuSeconds();
-    const auto p0 = std::chrono::steady_clock::now();
-    for (const auto& values : design.rows) {
-      const auto t0 = std::chrono::steady_clock::now();
-      sprung::CaseFile copy = study.base();
-      const auto t1 = std::chrono::steady_clock::now();
-      for (const auto& kv : ToKeyValues(design, values)) sprung::study::ApplyKeyValue(copy, kv);
-      const auto t2 = std::chrono::steady_clock::now();
-      const auto model = sprung::BuildModel(copy);
-      const auto t3 = std::chrono::steady_clock::now();
-      copy_s += std::chrono::duration<double>(t1 - t0).count();
-      apply_s += std::chrono::duration<double>(t2 - t1).count();
-      build_s += std::chrono::duration<double>(t3 - t2).count();
+  const sprung::study::BuildPlan plan = study.PlanBuild(design.keys);
+  for (const bool planned : {false, true}) {
+    double best[4] = {1e30, 1e30, 1e30, 1e30};
+    for (int pass = 0; pass < repeat; ++pass) {
+      double copy_s = 0, apply_s = 0, build_s = 0;
+      const double c0 = ThreadCpuSeconds();
+      const auto p0 = std::chrono::steady_clock::now();
+      sprung::CaseFile reused = study.base();  // the plan's pooled working copy
+      for (const auto& values : design.rows) {
+        const auto t0 = std::chrono::steady_clock::now();
+        std::optional<sprung::CaseFile> fresh;
+        if (!planned) fresh.emplace(study.base());
+        sprung::CaseFile& copy = planned ? reused : *fresh;
+        const auto t1 = std::chrono::steady_clock::now();
+        const auto kv = ToKeyValues(design, values);
+        if (planned) {
+          for (std::size_t i = 0; i < kv.size(); ++i)
+            sprung::SetCaseKey(copy, plan.keys[i], kv[i].value, kv[i].unit);
+        } else {
+          for (const auto& v : kv) sprung::study::ApplyKeyValue(copy, v);
+        }
+        const auto t2 = std::chrono::steady_clock::now();
+        const auto model = planned && !plan.rebuild_all ? study.model_template().Rebuild(copy, plan.elements)
+                                                        : sprung::BuildModel(copy);
+        const auto t3 = std::chrono::steady_clock::now();
+        copy_s += std::chrono::duration<double>(t1 - t0).count();
+        apply_s += std::chrono::duration<double>(t2 - t1).count();
+        build_s += std::chrono::duration<double>(t3 - t2).count();
+      }
+      const double wall = Seconds(p0), cpu = ThreadCpuSeconds() - c0;
+      const double k = 1e3 / static_cast<double>(design.size()) * std::min(1.0, cpu / wall);
+      const double parts[4] = {k * copy_s, k * apply_s, k * build_s, k * (copy_s + apply_s + build_s)};
+      if (parts[3] < best[3]) std::copy(parts, parts + 4, best);
     }
-    const double wall = Seconds(p0), cpu = ThreadCpuSeconds() - c0;
-    const double k = 1e3 / static_cast<double>(design.size()) * std::min(1.0, cpu / wall);
-    const double parts[4] = {k * copy_s, k * apply_s, k * build_s, k * (copy_s + apply_s + build_s)};
-    if (parts[3] < best[3]) std::copy(parts, parts + 4, best);
+    if (!planned)
+      std::printf("  model building per run (1 thread, CPU, best of %d passes over the design), full rebuild: "
+                  "CaseFile copy %.4f ms, key assignments %.4f ms, BuildModel %.4f ms, total %.4f ms\n",
+                  repeat, best[0], best[1], best[2], best[3]);
+    else
+      std::printf("    with the study's plan (%s): CaseFile copy %.4f ms (a pooled copy reused), key "
+                  "assignments (resolved once) %.4f ms, %s %.4f ms, total %.4f ms\n",
+                  plan.rebuild_all ? "full rebuild" : (std::to_string(plan.elements.size()) +
+                                                       " elements rebuilt").c_str(),
+                  best[0], best[1], plan.rebuild_all ? "BuildModel" : "ModelTemplate::Rebuild", best[2],
+                  best[3]);
   }
-  std::printf("  model building per run (1 thread, CPU, best of %d passes over the design): "
-              "CaseFile copy %.4f ms, key assignments %.4f ms, BuildModel %.4f ms, total %.4f ms\n",
-              repeat, best[0], best[1], best[2], best[3]);
 }
 
 // The household sweep benchmark (issue 5): same evaluation as `sprung sweep`.
@@ -142,6 +168,8 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
   };
   Acc acc;
+  // As study::SweepEvaluator: the factors' plan found once for the design.
+  const sprung::study::BuildPlan plan = study.PlanBuild(design.keys);
   const EvaluateFn evaluate = [&](std::size_t, const std::vector<FactorValue>& values) {
     RunResult rr;
     std::chrono::steady_clock::time_point w0, w1, w2;
@@ -149,7 +177,7 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
     {
       w0 = std::chrono::steady_clock::now();
       c0 = thread_cpu();
-      const auto model = study.BuildWith(ToKeyValues(design, values));
+      const auto model = study.BuildWith(plan, ToKeyValues(design, values));
       w1 = std::chrono::steady_clock::now();
       c1 = thread_cpu();
       const sprung::SimulationResult r = study.RunModel(*model, sim);

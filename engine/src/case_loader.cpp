@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <algorithm>
 #include <numbers>
 #include <set>
 
@@ -154,7 +155,26 @@ std::filesystem::path ResolveCasePath(const std::filesystem::path& path) {
   return path;
 }
 
-std::shared_ptr<const Model> BuildModel(const CaseFile& file, CaseSolverSettings* solver) {
+// What a recorded build (ModelTemplate) keeps: for each element, its registry
+// entry and table index and the values its factory read; the values the rest
+// of the build read (parts, settings, responses, which elements exist).
+struct ModelBuildRecord {
+  struct Element {
+    std::size_t entry = 0;  // index in ElementRegistry::Builtin().entries()
+    int index = 0;          // table index within the section
+    std::vector<const void*> reads;
+  };
+  std::vector<Element> elements;  // in model order
+  std::vector<const void*> core;
+};
+
+namespace {
+
+// BuildModel, recording what was read where when `record` is given (the
+// recording switches the document's read log around every element factory).
+std::shared_ptr<const Model> BuildModelRecorded(const CaseFile& file, CaseSolverSettings* solver,
+                                                ModelBuildRecord* record) {
+  if (record) file.RecordReads(&record->core);
   const CaseNode root = file.Root();
   std::string name = file.path().parent_path().filename().string();
   if (name.empty()) name = file.path().stem().string();
@@ -271,14 +291,20 @@ std::shared_ptr<const Model> BuildModel(const CaseFile& file, CaseSolverSettings
   bool have_gravity = false;
   std::vector<std::string> keys = root.Keys();
   // Build in registry order so that element order does not depend on the file.
-  for (const auto& entry : registry.entries()) {
+  for (std::size_t entry_index = 0; entry_index < registry.entries().size(); ++entry_index) {
+    const auto& entry = registry.entries()[entry_index];
     if (!root.Has(entry.section)) continue;
     const std::vector<CaseNode> nodes = root.Tables(entry.section);
     for (std::size_t i = 0; i < nodes.size(); ++i) {
       if (!nodes[i].Bool("enabled", true)) {
         continue;
       }
+      if (record) {
+        record->elements.push_back({entry_index, static_cast<int>(i), {}});
+        file.RecordReads(&record->elements.back().reads);
+      }
       elements.push_back(entry.factory(nodes[i], static_cast<int>(i), ctx));
+      if (record) file.RecordReads(&record->core);
     }
     if (entry.section == "gravity") have_gravity = true;
   }
@@ -294,14 +320,87 @@ std::shared_ptr<const Model> BuildModel(const CaseFile& file, CaseSolverSettings
     const auto* g = registry.Find("gravity");
     const CaseFile empty = CaseFile::Parse("", file.path());
     elements.insert(elements.begin(), g->factory(empty.Root(), 0, ctx));
+    // Built from nothing in the case: no read of it, never rebuilt.
+    if (record)
+      record->elements.insert(record->elements.begin(),
+                              {static_cast<std::size_t>(g - registry.entries().data()), 0, {}});
   }
   // Unused keys anywhere under the visited tables.
   for (const char* core : {"block", "crank", "slider_crank", "simulation"})
     if (auto t = root.OptionalTable(core)) t->CheckAllKeysUsed();
 
+  if (record) file.RecordReads(nullptr);
   return std::make_shared<const Model>(name, file.path(), std::move(parts), sim,
                                        std::move(responses), sensor, std::move(elements),
                                        std::move(drive));
+}
+
+}  // namespace
+
+std::shared_ptr<const Model> BuildModel(const CaseFile& file, CaseSolverSettings* solver) {
+  return BuildModelRecorded(file, solver, nullptr);
+}
+
+ModelTemplate::ModelTemplate(const CaseFile& file)
+    : file_(std::make_unique<CaseFile>(file)), record_(std::make_unique<ModelBuildRecord>()) {
+  try {
+    model_ = BuildModelRecorded(*file_, nullptr, record_.get());
+  } catch (...) {
+    file_->RecordReads(nullptr);
+    throw;
+  }
+}
+
+ModelTemplate::~ModelTemplate() = default;
+
+std::optional<std::vector<std::size_t>> ModelTemplate::ElementsReading(
+    const std::vector<std::string>& paths, std::string* why) const {
+  std::vector<const void*> ids;
+  for (const auto& p : paths)
+    for (const void* id : file_->ValueIds(p)) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  const auto read = [&ids](const std::vector<const void*>& reads) {
+    for (const void* r : reads)
+      if (std::binary_search(ids.begin(), ids.end(), r)) return true;
+    return false;
+  };
+  if (read(record_->core)) {
+    if (why) *why = "a key the model's parts, settings, responses or element list read";
+    return std::nullopt;
+  }
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < record_->elements.size(); ++i)
+    if (read(record_->elements[i].reads)) out.push_back(i);
+  return out;
+}
+
+std::shared_ptr<const Model> ModelTemplate::Rebuild(const CaseFile& file,
+                                                    const std::vector<std::size_t>& elements) const {
+  if (elements.empty()) return model_;
+  const Model& base = *model_;
+  const ElementRegistry& registry = ElementRegistry::Builtin();
+  const CaseNode root = file.Root();
+  const ElementBuildContext ctx{base.parts(), base.simulation(), root};
+  std::vector<std::shared_ptr<const ForceElement>> out = base.elements();
+  std::vector<CaseNode> nodes;  // the tables of the section of the previous element
+  std::size_t nodes_entry = registry.entries().size();
+  for (std::size_t i : elements) {
+    SPRUNG_ASSERT(i < out.size());
+    const ModelBuildRecord::Element& rec = record_->elements[i];
+    const auto& entry = registry.entries()[rec.entry];
+    if (rec.entry != nodes_entry) {
+      nodes = root.Tables(entry.section);
+      nodes_entry = rec.entry;
+    }
+    SPRUNG_ASSERT(static_cast<std::size_t>(rec.index) < nodes.size());
+    // As BuildModel reads it before the factory (the factory's check of
+    // unused keys then sees it read).
+    nodes[static_cast<std::size_t>(rec.index)].Bool("enabled", true);
+    out[i] = entry.factory(nodes[static_cast<std::size_t>(rec.index)], rec.index, ctx);
+  }
+  return std::make_shared<const Model>(base.name(), base.source(), base.parts(), base.simulation(),
+                                       base.responses(), base.sensor(), std::move(out),
+                                       base.shared_drive());
 }
 
 std::shared_ptr<const Model> LoadModel(const std::filesystem::path& path,

@@ -6,9 +6,26 @@
 
 namespace sprung {
 
+namespace {
+std::vector<std::shared_ptr<const ForceElement>> ToSharedModelElements(
+    std::vector<std::unique_ptr<ForceElement>> elements) {
+  std::vector<std::shared_ptr<const ForceElement>> shared;
+  shared.reserve(elements.size());
+  for (auto& e : elements) shared.push_back(std::move(e));
+  return shared;
+}
+}  // namespace
+
 Model::Model(std::string name, std::filesystem::path source, Parts parts, SimulationSettings sim,
              ResponseSettings responses, SensorSettings sensor,
              std::vector<std::unique_ptr<ForceElement>> elements,
+             std::shared_ptr<const PrescribedDrive> drive)
+    : Model(std::move(name), std::move(source), std::move(parts), sim, std::move(responses), sensor,
+            ToSharedModelElements(std::move(elements)), std::move(drive)) {}
+
+Model::Model(std::string name, std::filesystem::path source, Parts parts, SimulationSettings sim,
+             ResponseSettings responses, SensorSettings sensor,
+             std::vector<std::shared_ptr<const ForceElement>> elements,
              std::shared_ptr<const PrescribedDrive> drive)
     : name_(std::move(name)),
       source_(std::move(source)),

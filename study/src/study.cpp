@@ -1,5 +1,7 @@
 #include "sprung/study/study.h"
 
+#include <mutex>
+
 #include "sprung/case_key.h"
 #include "sprung/case_loader.h"
 #include "sprung/errors.h"
@@ -30,6 +32,7 @@ CaseStudy::CaseStudy(const std::filesystem::path& case_path, bool with_gap)
     : base_(CaseFile::Load(ResolveCasePath(case_path))) {
   CaseSolverSettings solver;
   const auto model = BuildModel(base_, &solver);
+  template_ = std::make_unique<const ModelTemplate>(base_);
   case_name_ = model->name();
   options_.integrator = solver.integrator;
   if (with_gap) meshes_ = LoadCaseMeshes(base_, &gap_context_);
@@ -41,9 +44,106 @@ CaseStudy::CaseStudy(const std::filesystem::path& case_path, bool with_gap)
 }
 
 std::shared_ptr<const Model> CaseStudy::BuildWith(const std::vector<KeyValue>& values) const {
-  CaseFile copy = base_;
-  for (const auto& kv : values) ApplyKeyValue(copy, kv);
-  return BuildModel(copy);
+  std::vector<std::string> keys;
+  keys.reserve(values.size());
+  for (const auto& kv : values) keys.push_back(kv.key);
+  return BuildWith(PlanBuild(keys), values);
+}
+
+struct BuildPlan::DocumentPool {
+  std::mutex mutex;
+  std::vector<std::unique_ptr<CaseFile>> free;
+};
+
+namespace {
+
+// A working copy of the base case from a plan's pool, returned to it after the build.
+class PooledCaseDocument {
+ public:
+  PooledCaseDocument(BuildPlan::DocumentPool& pool, const CaseFile& base) : pool_(pool) {
+    {
+      std::lock_guard<std::mutex> lock(pool_.mutex);
+      if (!pool_.free.empty()) {
+        doc_ = std::move(pool_.free.back());
+        pool_.free.pop_back();
+      }
+    }
+    if (!doc_) {
+      // A new working copy, read once by a whole build as every later run's
+      // copy will have been (so that an element's check of unused keys sees
+      // the keys the loader itself reads, e.g. the motor's t_on and t_off).
+      doc_ = std::make_unique<CaseFile>(base);
+      BuildModel(*doc_);
+    }
+  }
+  ~PooledCaseDocument() {
+    std::lock_guard<std::mutex> lock(pool_.mutex);
+    pool_.free.push_back(std::move(doc_));
+  }
+  PooledCaseDocument(const PooledCaseDocument&) = delete;
+  PooledCaseDocument& operator=(const PooledCaseDocument&) = delete;
+  CaseFile& doc() { return *doc_; }
+
+ private:
+  BuildPlan::DocumentPool& pool_;
+  std::unique_ptr<CaseFile> doc_;
+};
+
+}  // namespace
+
+BuildPlan CaseStudy::PlanBuild(const std::vector<std::string>& keys) const {
+  BuildPlan plan;
+  plan.addresses = keys;
+  plan.documents = std::make_shared<BuildPlan::DocumentPool>();
+  std::vector<std::string> paths;
+  try {
+    for (const auto& k : keys) {
+      plan.keys.push_back(ResolveCaseKey(base_, k));
+      paths.insert(paths.end(), plan.keys.back().elements.begin(), plan.keys.back().elements.end());
+    }
+    if (auto elements = template_->ElementsReading(paths, &plan.why)) {
+      plan.rebuild_all = false;
+      plan.elements = std::move(*elements);
+    }
+  } catch (const InputError& e) {
+    plan.keys.clear();
+    plan.rebuild_all = true;
+    plan.why = e.what();
+  }
+  return plan;
+}
+
+std::shared_ptr<const Model> CaseStudy::BuildWith(const BuildPlan& plan,
+                                                  const std::vector<KeyValue>& values) const {
+  SPRUNG_ASSERT(values.size() == plan.addresses.size());
+  if (plan.keys.empty() && !values.empty()) {
+    CaseFile copy = base_;
+    for (const auto& kv : values) ApplyKeyValue(copy, kv);  // throws for the unresolved key
+    return BuildModel(copy);
+  }
+  const auto build = [&](CaseFile& doc) {
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      SPRUNG_ASSERT(values[i].key == plan.addresses[i]);
+      if (!values[i].text.empty()) SetCaseKeyText(doc, plan.keys[i], values[i].text);
+      else SetCaseKey(doc, plan.keys[i], values[i].value, values[i].unit);
+    }
+    if (plan.rebuild_all) return BuildModel(doc);
+    try {
+      return template_->Rebuild(doc, plan.elements);
+    } catch (const InputError&) {
+      // An invalid value (or a check across elements): the full build gives
+      // the model or the error it always gave.
+      return BuildModel(doc);
+    }
+  };
+  bool numbers = plan.documents != nullptr;
+  for (const auto& kv : values) numbers = numbers && kv.text.empty();
+  if (!numbers) {  // a text level may change a value's form: a fresh copy
+    CaseFile copy = base_;
+    return build(copy);
+  }
+  PooledCaseDocument doc(*plan.documents, base_);
+  return build(doc.doc());
 }
 
 std::vector<std::pair<std::string, double>> CaseStudy::ResponseValues(

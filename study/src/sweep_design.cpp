@@ -53,11 +53,13 @@ SweepDesign MakeSweepDesign(const CaseStudy& study, const std::filesystem::path&
 }
 
 doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& design) {
-  return [&study, &design](std::size_t, const std::vector<doe::FactorValue>& values) {
+  // Which elements the factors feed, found once for the design.
+  auto plan = std::make_shared<const BuildPlan>(study.PlanBuild(design.keys));
+  return [&study, &design, plan](std::size_t, const std::vector<doe::FactorValue>& values) {
     doe::RunResult rr;
     SimulationResult r;
     try {
-      r = study.Run(ToKeyValues(design, values), study.options());
+      r = study.RunModel(*study.BuildWith(*plan, ToKeyValues(design, values)), study.options());
     } catch (const InputError& e) {
       rr.status = "failed";
       rr.message = std::string("invalid combination: ") + e.what();

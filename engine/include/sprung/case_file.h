@@ -149,6 +149,16 @@ class CaseFile {
   /// arrays of tables indexed ("spring[2].point"), other arrays as one value.
   std::vector<std::string> ValuePaths() const;
 
+  /// Identities of the values at a dotted path (with [*]: of every match),
+  /// opaque and valid while this document is not changed there: what
+  /// RecordReads logs. Throws InputError as Get does.
+  std::vector<const void*> ValueIds(std::string_view dotted_path) const;
+  /// Dependency tracking of a model build (ModelTemplate, case_loader.h):
+  /// while `log` is set, the identity of every value a CaseNode getter looks
+  /// up in this document (Has, IsList and every getter) is appended to it;
+  /// nullptr stops. Not thread-safe: only for a document no other thread reads.
+  void RecordReads(std::vector<const void*>* log) const;
+
   /// The document as TOML text (for writing a calibrated case): keys in
   /// document order, floats in shortest round-trip form; comments are lost.
   /// Parse(ToToml()) gives the same values.

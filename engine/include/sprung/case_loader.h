@@ -4,6 +4,9 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "sprung/case_file.h"
 #include "sprung/model.h"
@@ -22,6 +25,49 @@ struct CaseSolverSettings {
 /// zero-length axes, non-monotonic tables, a rod shorter than the crank radius).
 std::shared_ptr<const Model> BuildModel(const CaseFile& file,
                                         CaseSolverSettings* solver = nullptr);
+
+struct ModelBuildRecord;
+
+/// A case's model built once, with a record of which values of the case
+/// each part of the build read, so that models of documents differing from
+/// it in a few values can be derived by rebuilding only the force elements
+/// that read those values (a DoE run, study/study.h). One code path: the
+/// rebuilt elements come from their own factories reading the changed
+/// document, exactly as BuildModel builds them; the rest is shared (the
+/// elements, immutable) or copied (parts, settings) from the base model.
+class ModelTemplate {
+ public:
+  /// Builds the model of `file` (a copy is kept) recording its reads.
+  /// Throws InputError as BuildModel.
+  explicit ModelTemplate(const CaseFile& file);
+  ~ModelTemplate();
+  ModelTemplate(const ModelTemplate&) = delete;
+  ModelTemplate& operator=(const ModelTemplate&) = delete;
+
+  /// The model of the document it was built from.
+  const std::shared_ptr<const Model>& model() const { return model_; }
+  /// Indices (in model().elements()) of the elements whose factory read a
+  /// value at one of `paths` (CaseFile paths, [*] allowed, components not:
+  /// "spring_law.axial.k", "spring[*].point"). nullopt when something else
+  /// of the build read one (block, crank, [simulation], the motor's t_on,
+  /// an element's `enabled`...): only BuildModel then gives the model, with
+  /// `why` saying so. Throws InputError for a path that does not exist.
+  std::optional<std::vector<std::size_t>> ElementsReading(const std::vector<std::string>& paths,
+                                                          std::string* why = nullptr) const;
+  /// The model of `file`, a document that differs from the template's only
+  /// in values that ElementsReading found read by `elements` alone: those
+  /// elements are rebuilt by their factories from `file`, the others shared
+  /// with model(). Equal to BuildModel(file) (same elements, same numbers).
+  /// Throws InputError as the factories do (an out-of-range value; a check
+  /// across elements can also refuse: then use BuildModel).
+  std::shared_ptr<const Model> Rebuild(const CaseFile& file,
+                                       const std::vector<std::size_t>& elements) const;
+
+ private:
+  std::unique_ptr<CaseFile> file_;
+  std::unique_ptr<ModelBuildRecord> record_;
+  std::shared_ptr<const Model> model_;
+};
 
 /// Loads `path` (a case .toml, or a folder holding case.toml) and builds the model.
 std::shared_ptr<const Model> LoadModel(const std::filesystem::path& path,

@@ -91,6 +91,13 @@ class Model {
         ResponseSettings responses, SensorSettings sensor,
         std::vector<std::unique_ptr<ForceElement>> elements,
         std::shared_ptr<const PrescribedDrive> drive = nullptr);
+  /// Same with elements that may be shared with other models (elements are
+  /// immutable: a DoE run's model shares those no factor changes with the
+  /// study's base model, ModelTemplate in case_loader.h).
+  Model(std::string name, std::filesystem::path source, Parts parts, SimulationSettings sim,
+        ResponseSettings responses, SensorSettings sensor,
+        std::vector<std::shared_ptr<const ForceElement>> elements,
+        std::shared_ptr<const PrescribedDrive> drive = nullptr);
 
   const std::string& name() const { return name_; }
   /// Case file the model was built from (empty if built in code).
@@ -100,7 +107,9 @@ class Model {
   const ResponseSettings& responses() const { return responses_; }
   const SensorSettings& sensor() const { return sensor_; }
 
-  const std::vector<std::unique_ptr<ForceElement>>& elements() const { return elements_; }
+  const std::vector<std::shared_ptr<const ForceElement>>& elements() const { return elements_; }
+  /// The prescribed drive as shared (nullptr when the crank is free).
+  const std::shared_ptr<const PrescribedDrive>& shared_drive() const { return drive_; }
   /// The prescribed crank motion ([drive] mode = "prescribed"), or nullptr
   /// when the crank is free (driven by the motor and the other torques).
   const PrescribedDrive* drive() const { return drive_.get(); }
@@ -127,7 +136,7 @@ class Model {
   SimulationSettings simulation_;
   ResponseSettings responses_;
   SensorSettings sensor_;
-  std::vector<std::unique_ptr<ForceElement>> elements_;
+  std::vector<std::shared_ptr<const ForceElement>> elements_;
   std::shared_ptr<const PrescribedDrive> drive_;
   std::vector<int> state_offsets_;
   int num_states_ = 0;

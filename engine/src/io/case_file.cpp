@@ -45,7 +45,11 @@ struct CaseFile::Impl {
   // allocated per node and made a DoE run's model building ~30 % slower).
   using NodePosition = std::pair<const toml::node*, toml::source_position>;
   std::vector<NodePosition> copied_positions;
-  std::size_t node_count = 0;  // nodes of the parsed document (to reserve copied_positions)
+  std::size_t node_count = 0;
+
+  // While set (RecordReads), every value a CaseNode getter looks up is
+  // appended here (single-threaded use only: the model builder's own copy).
+  std::vector<const void*>* read_log = nullptr;  // nodes of the parsed document (to reserve copied_positions)
 
   static bool ByNode(const NodePosition& a, const toml::node* n) { return a.first < n; }
   std::vector<NodePosition>::const_iterator FindCopied(const toml::node* n) const {
@@ -528,7 +532,9 @@ struct Ctx {
   }
   const toml::node* Lookup(std::string_view key) const {
     impl().Request(table, key);
-    return table->get(key);
+    const toml::node* n = table->get(key);
+    if (n && impl().read_log) impl().read_log->push_back(n);
+    return n;
   }
   const toml::node* Use(std::string_view key) const {
     const toml::node* n = Lookup(key);
@@ -1304,6 +1310,14 @@ void CollectValuePaths(const toml::table& t, const std::string& prefix,
 }
 
 }  // namespace
+
+std::vector<const void*> CaseFile::ValueIds(std::string_view dotted_path) const {
+  std::vector<const void*> ids;
+  for (const auto& r : ResolveAll(impl_->doc, dotted_path)) ids.push_back(r.node);
+  return ids;
+}
+
+void CaseFile::RecordReads(std::vector<const void*>* log) const { impl_->read_log = log; }
 
 std::vector<std::string> CaseFile::ValuePaths() const {
   std::vector<std::string> out;

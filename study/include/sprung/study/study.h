@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "sprung/case_file.h"
+#include "sprung/case_key.h"
+#include "sprung/case_loader.h"
 #include "sprung/doe/factors.h"
 #include "sprung/study/gap_eval.h"
 #include "sprung/simulation.h"
@@ -37,6 +39,26 @@ std::vector<KeyValue> ToKeyValues(const doe::ValueDesign& design,
 /// keys; a form or unit that does not fit the key).
 void ApplyKeyValue(CaseFile& file, const KeyValue& kv);
 
+/// How the models of runs that set the same keys are built
+/// (CaseStudy::PlanBuild), found once per design: the keys resolved once, and
+/// whether they feed only some force elements (then a run rebuilds those
+/// elements from its document and shares the rest of the base model,
+/// ModelTemplate) or anything else (parts, settings, which elements exist: a
+/// full BuildModel per run). Both give the same model.
+struct BuildPlan {
+  std::vector<std::string> addresses;  ///< the keys, as given
+  std::vector<CaseKey> keys;           ///< resolved in the base case (empty if one is not)
+  bool rebuild_all = true;             ///< a full BuildModel per run
+  std::vector<std::size_t> elements;   ///< else the elements rebuilt per run (model order)
+  std::string why;                     ///< why rebuild_all (for reports and tests)
+  /// Working copies of the base case for runs with numbers only (every run
+  /// sets the same keys, so a copy reused by the next run holds the base
+  /// case plus that run's values: no copy of the case per run). Shared by
+  /// the copies of the plan, thread-safe.
+  struct DocumentPool;
+  std::shared_ptr<DocumentPool> documents;
+};
+
 class CaseStudy {
  public:
   /// Loads the base case (file or folder). `with_gap`: compute the gap
@@ -44,6 +66,8 @@ class CaseStudy {
   explicit CaseStudy(const std::filesystem::path& case_path, bool with_gap = true);
 
   const CaseFile& base() const { return base_; }
+  /// The base case's model with the record of what each element read.
+  const ModelTemplate& model_template() const { return *template_; }
   const std::string& case_name() const { return case_name_; }
   /// Names of the scalar responses a run returns (from the base run).
   const std::vector<std::string>& response_names() const { return response_names_; }
@@ -51,7 +75,18 @@ class CaseStudy {
   const SimulationResult& baseline() const { return baseline_; }
 
   /// Builds the model with the assignments applied. Throws InputError.
+  /// (BuildWith(PlanBuild(keys of values), values).)
   std::shared_ptr<const Model> BuildWith(const std::vector<KeyValue>& values) const;
+
+  /// The plan for runs that set `keys` (addresses of sprung/case_key.h), in
+  /// this order. Never throws: a key that does not resolve gives a plan that
+  /// resolves per run (and fails there, naming the key).
+  BuildPlan PlanBuild(const std::vector<std::string>& keys) const;
+  /// Builds the model with the assignments applied, `values[i]` setting
+  /// `plan.addresses[i]` (asserted): the same model as BuildWith(values).
+  /// Throws InputError.
+  std::shared_ptr<const Model> BuildWith(const BuildPlan& plan,
+                                         const std::vector<KeyValue>& values) const;
 
   /// Runs one event; never throws for numerical failure (status in the result),
   /// throws InputError for an invalid combination of values.
@@ -74,6 +109,8 @@ class CaseStudy {
 
  private:
   CaseFile base_;
+  /// The base model with the record of what each element read (PlanBuild).
+  std::unique_ptr<const ModelTemplate> template_;
   std::string case_name_;
   std::vector<std::string> response_names_;
   SimulationResult baseline_;

@@ -1,0 +1,167 @@
+// CaseStudy::PlanBuild / BuildWith(plan, values) (study.h) over
+// ModelTemplate (case_loader.h): a DoE run's model derived from the study's
+// base model by rebuilding only the force elements its factors feed equals
+// the model BuildModel makes from the same document, down to the last bit of
+// every response, for each factor kind of the household sweep
+// (cases/household-r600a/factors.csv: a [spring_law] law key shared by the
+// four springs, a vector quantity set as one value, a plain number); the
+// elements no factor touches are shared; a key that feeds the parts,
+// settings or element list rebuilds the whole model.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cstdint>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "sprung/case_loader.h"
+#include "sprung/errors.h"
+#include "sprung/study/study.h"
+
+namespace sprung::study {
+namespace {
+
+namespace fs = std::filesystem;
+
+const CaseStudy& HouseholdStudy() {
+  static const CaseStudy s(fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a", false);
+  return s;
+}
+
+// The model of the old path: copy of the case, keys set, BuildModel.
+std::shared_ptr<const Model> FullRebuild(const CaseStudy& study, const std::vector<KeyValue>& kv) {
+  CaseFile copy = study.base();
+  for (const auto& v : kv) ApplyKeyValue(copy, v);
+  return BuildModel(copy);
+}
+
+std::vector<std::string> Keys(const std::vector<KeyValue>& kv) {
+  std::vector<std::string> keys;
+  for (const auto& v : kv) keys.push_back(v.key);
+  return keys;
+}
+
+std::set<std::string> ElementNames(const Model& m, const std::vector<std::size_t>& idx) {
+  std::set<std::string> names;
+  for (std::size_t i : idx) names.insert(m.elements()[i]->name());
+  return names;
+}
+
+// Simulates both models and requires every response to be the same double
+// bit for bit; returns the patched run's responses.
+std::vector<double> ExpectSameResponses(const CaseStudy& study, const Model& patched,
+                                        const Model& full) {
+  const SimulationResult a = Simulate(patched, study.options());
+  const SimulationResult b = Simulate(full, study.options());
+  EXPECT_TRUE(a.ok) << a.message;
+  EXPECT_TRUE(b.ok) << b.message;
+  EXPECT_EQ(a.rhs_evals_total, b.rhs_evals_total);
+  std::vector<double> values;
+  EXPECT_EQ(a.responses.size(), b.responses.size());
+  for (std::size_t i = 0; i < a.responses.size() && i < b.responses.size(); ++i) {
+    EXPECT_EQ(a.responses[i].name, b.responses[i].name);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(a.responses[i].value),
+              std::bit_cast<std::uint64_t>(b.responses[i].value))
+        << a.responses[i].name << ": " << a.responses[i].value << " vs " << b.responses[i].value;
+    values.push_back(a.responses[i].value);
+  }
+  return values;
+}
+
+struct FactorCase {
+  KeyValue kv;
+  std::set<std::string> rebuilt;  // names of the elements the key feeds
+};
+
+TEST(BuildPlan, PatchedModelEqualsRebuiltForEachHouseholdFactorKind) {
+  const CaseStudy& study = HouseholdStudy();
+  const std::set<std::string> springs = {"spring1", "spring2", "spring3", "spring4"};
+  const std::vector<FactorCase> cases = {
+      {{"spring_law.axial.k", 6.1, "N/mm", ""}, springs},
+      {{"spring_law.lateral.k", 2.7, "N/mm", ""}, springs},
+      {{"discharge_tube.k_translational", 2.05, "N/mm", ""}, {"discharge_tube"}},
+      {{"motor.torque_scale", 0.85, "", ""}, {"motor"}},
+  };
+  std::vector<double> base;
+  for (const auto& r : study.baseline().responses) base.push_back(r.value);
+  for (const FactorCase& c : cases) {
+    SCOPED_TRACE(c.kv.key);
+    const BuildPlan plan = study.PlanBuild({c.kv.key});
+    ASSERT_FALSE(plan.rebuild_all) << plan.why;
+    const auto patched = study.BuildWith(plan, {c.kv});
+    const auto full = FullRebuild(study, {c.kv});
+    EXPECT_EQ(ElementNames(*patched, plan.elements), c.rebuilt);
+    ASSERT_EQ(patched->elements().size(), full->elements().size());
+    for (std::size_t i = 0; i < full->elements().size(); ++i) {
+      EXPECT_EQ(patched->elements()[i]->name(), full->elements()[i]->name());
+      EXPECT_EQ(patched->elements()[i]->Describe(), full->elements()[i]->Describe());
+    }
+    // The value reached the simulation (a test that can fail): the
+    // responses moved away from the base case's.
+    const std::vector<double> v = ExpectSameResponses(study, *patched, *full);
+    EXPECT_NE(v, base);
+    // The elements no factor feeds are the base model's, shared.
+    const auto again = study.BuildWith(plan, {c.kv});
+    for (std::size_t i = 0; i < again->elements().size(); ++i) {
+      const bool rebuilt = c.rebuilt.count(again->elements()[i]->name()) > 0;
+      EXPECT_EQ(again->elements()[i].get() == patched->elements()[i].get(), !rebuilt)
+          << again->elements()[i]->name();
+    }
+  }
+}
+
+TEST(BuildPlan, AllFourFactorsOfTheSweepAtOnce) {
+  const CaseStudy& study = HouseholdStudy();
+  const auto point = [](double ka, double kl, double kt, double ts) {
+    return std::vector<KeyValue>{{"spring_law.axial.k", ka, "N/mm", ""},
+                                 {"spring_law.lateral.k", kl, "N/mm", ""},
+                                 {"discharge_tube.k_translational", kt, "N/mm", ""},
+                                 {"motor.torque_scale", ts, "", ""}};
+  };
+  const std::vector<KeyValue> a = point(3.9, 4.3, 0.95, 1.17), b = point(6.4, 2.6, 2.1, 0.83);
+  const BuildPlan plan = study.PlanBuild(Keys(a));
+  ASSERT_FALSE(plan.rebuild_all) << plan.why;
+  EXPECT_EQ(plan.elements.size(), 6u);
+  // Run after run on the plan's reused working copy: each run's model is
+  // that of its own values only.
+  std::vector<std::vector<double>> seen;
+  for (const auto* kv : {&a, &b, &a}) {
+    seen.push_back(ExpectSameResponses(study, *study.BuildWith(plan, *kv), *FullRebuild(study, *kv)));
+  }
+  EXPECT_NE(seen[0], seen[1]);
+  EXPECT_EQ(seen[0], seen[2]);
+  // The plain BuildWith(values) takes the same path.
+  ExpectSameResponses(study, *study.BuildWith(b), *FullRebuild(study, b));
+}
+
+TEST(BuildPlan, KeysThatShapeTheModelRebuildItWhole) {
+  const CaseStudy& study = HouseholdStudy();
+  // Read by the loader itself: parts, the motor's switch-off time (into the
+  // simulation settings), whether an element exists.
+  for (const std::string key : {"block.mass", "motor.t_off", "discharge_tube.enabled"}) {
+    SCOPED_TRACE(key);
+    const BuildPlan plan = study.PlanBuild({key});
+    EXPECT_TRUE(plan.rebuild_all);
+    EXPECT_FALSE(plan.why.empty());
+  }
+  // Still the same model as before.
+  const std::vector<KeyValue> kv = {{"block.mass", 4.1, "kg", ""},
+                                    {"motor.torque_scale", 1.1, "", ""}};
+  const BuildPlan plan = study.PlanBuild(Keys(kv));
+  ASSERT_TRUE(plan.rebuild_all);
+  ExpectSameResponses(study, *study.BuildWith(plan, kv), *FullRebuild(study, kv));
+  // A key that does not exist fails per run, naming it, as before.
+  const BuildPlan bad = study.PlanBuild({"spring_law.axial.kk"});
+  EXPECT_TRUE(bad.rebuild_all);
+  EXPECT_THROW(study.BuildWith(bad, {{"spring_law.axial.kk", 5.0, "N/mm", ""}}), InputError);
+  // An out-of-range value on the fast path gives the full build's error.
+  const BuildPlan tube = study.PlanBuild({"discharge_tube.k_translational"});
+  ASSERT_FALSE(tube.rebuild_all);
+  EXPECT_THROW(study.BuildWith(tube, {{"discharge_tube.k_translational", -1.0, "N/mm", ""}}),
+               InputError);
+}
+
+}  // namespace
+}  // namespace sprung::study
