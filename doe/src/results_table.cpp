@@ -442,21 +442,22 @@ void StreamTable::Sync() {
   }
 }
 
-void StreamTable::Append(std::size_t run_id, const std::string& line, bool failed) {
-  std::string buf = line + "\n";
+void StreamTable::Append(std::size_t run_id, std::string line, bool failed) {
   bool due = false;
+  line += '\n';  // written with its newline, kept without (no copy of the row)
   {
     std::lock_guard<std::mutex> lock(mutex_);
     std::size_t off = 0;
-    while (off < buf.size()) {
-      const ssize_t n = ::write(fd_, buf.data() + off, buf.size() - off);
+    while (off < line.size()) {
+      const ssize_t n = ::write(fd_, line.data() + off, line.size() - off);
       if (n < 0) {
         if (errno == EINTR) continue;
         throw InputError(path_.string() + ": write failed: " + std::strerror(errno));
       }
       off += static_cast<std::size_t>(n);
     }
-    rows_[run_id] = line;
+    line.pop_back();
+    rows_[run_id] = std::move(line);
     ++appended_;
     failed_ += failed ? 1 : 0;
     ++unsynced_;

@@ -64,8 +64,8 @@ RunSummary RunSweep(const ValueDesign& design, const EvaluateFn& evaluate,
     const std::size_t id = design.run_ids[p];
     const RunResult r = SafeEvaluate(evaluate, id, design.rows[p]);
     bool failed = false;
-    const std::string line = FormatRow(id, design.rows[p], r, options.response_names, &failed);
-    table.Append(id, line, failed);
+    std::string line = FormatRow(id, design.rows[p], r, options.response_names, &failed);
+    table.Append(id, std::move(line), failed);
     progress.RunDone(failed);
   };
   if (!todo.empty()) ParallelFor(todo.size(), options.threads, run_one);

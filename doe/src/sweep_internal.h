@@ -67,7 +67,7 @@ class StreamTable {
   std::size_t resumed() const { return rows_.size() - appended_; }
   std::size_t failed() const { return failed_; }
   /// Appends a finished row (thread-safe).
-  void Append(std::size_t run_id, const std::string& line, bool failed);
+  void Append(std::size_t run_id, std::string line, bool failed);
   /// fdatasync of the rows written so far (if sync is on and any are pending).
   void Sync();
   /// Writes the sorted final table atomically; returns (ok, failed) counts.
