@@ -47,7 +47,9 @@ std::shared_ptr<const Model> CaseStudy::BuildWith(const std::vector<KeyValue>& v
   std::vector<std::string> keys;
   keys.reserve(values.size());
   for (const auto& kv : values) keys.push_back(kv.key);
-  return BuildWith(PlanBuild(keys), values);
+  BuildPlan plan = PlanBuild(keys);
+  plan.documents.reset();  // one run: a fresh copy (a pooled one is read once by a whole build)
+  return BuildWith(plan, values);
 }
 
 struct BuildPlan::DocumentPool {

@@ -9,6 +9,7 @@
 // settings or element list rebuilds the whole model.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <filesystem>
@@ -132,8 +133,15 @@ TEST(BuildPlan, AllFourFactorsOfTheSweepAtOnce) {
   }
   EXPECT_NE(seen[0], seen[1]);
   EXPECT_EQ(seen[0], seen[2]);
-  // The plain BuildWith(values) takes the same path.
-  ExpectSameResponses(study, *study.BuildWith(b), *FullRebuild(study, b));
+  // The plain BuildWith(values) takes the same path, on a fresh copy.
+  const auto f1 = study.BuildWith(b), f2 = study.BuildWith(b);
+  ExpectSameResponses(study, *f1, *FullRebuild(study, b));
+  for (std::size_t i = 0; i < f1->elements().size(); ++i) {
+    const bool rebuilt =
+        std::find(plan.elements.begin(), plan.elements.end(), i) != plan.elements.end();
+    EXPECT_EQ(f1->elements()[i].get() == f2->elements()[i].get(), !rebuilt)
+        << f1->elements()[i]->name();
+  }
 }
 
 TEST(BuildPlan, KeysThatShapeTheModelRebuildItWhole) {

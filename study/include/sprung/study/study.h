@@ -54,7 +54,7 @@ struct BuildPlan {
   /// Working copies of the base case for runs with numbers only (every run
   /// sets the same keys, so a copy reused by the next run holds the base
   /// case plus that run's values: no copy of the case per run). Shared by
-  /// the copies of the plan, thread-safe.
+  /// the copies of the plan, thread-safe; nullptr = a fresh copy per run.
   struct DocumentPool;
   std::shared_ptr<DocumentPool> documents;
 };
@@ -75,7 +75,8 @@ class CaseStudy {
   const SimulationResult& baseline() const { return baseline_; }
 
   /// Builds the model with the assignments applied. Throws InputError.
-  /// (BuildWith(PlanBuild(keys of values), values).)
+  /// (BuildWith(PlanBuild(keys of values), values), on a fresh copy of the
+  /// case: for many runs with the same keys, plan once.)
   std::shared_ptr<const Model> BuildWith(const std::vector<KeyValue>& values) const;
 
   /// The plan for runs that set `keys` (addresses of sprung/case_key.h), in
