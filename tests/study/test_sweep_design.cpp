@@ -20,7 +20,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const CaseStudy& HouseholdStudy() {
+const CaseStudy& SweepDesignStudy() {
   static const CaseStudy s(fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a", false);
   return s;
 }
@@ -45,7 +45,7 @@ TEST(SweepDesign, FactorSheetSampledIntoItsRangesAndRun) {
                                "name,key,distribution,low,high,unit\n"
                                "k_axial,spring_law.axial.k,uniform,3.5,6.5,N/mm\n"
                                "torque_scale,motor.torque_scale,uniform,0.8,1.2,\n");
-  const SweepDesign d = MakeSweepDesign(HouseholdStudy(), sheet, "", "", Maximin(5));
+  const SweepDesign d = MakeSweepDesign(SweepDesignStudy(), sheet, "", "", Maximin(5));
   ASSERT_EQ(d.factors.size(), 2u);
   ASSERT_EQ(d.unit_design.size(), 5u);
   ASSERT_EQ(d.design.size(), 5u);
@@ -55,10 +55,10 @@ TEST(SweepDesign, FactorSheetSampledIntoItsRangesAndRun) {
     EXPECT_NEAR(k_axial, 3.5 + 3.0 * d.unit_design[k][0], 1e-9);
     EXPECT_NEAR(scale, 0.8 + 0.4 * d.unit_design[k][1], 1e-9);
   }
-  const doe::EvaluateFn run = SweepEvaluator(HouseholdStudy(), d.design);
+  const doe::EvaluateFn run = SweepEvaluator(SweepDesignStudy(), d.design);
   const doe::RunResult r = run(d.design.run_ids[0], d.design.rows[0]);
   EXPECT_EQ(r.status, "ok") << r.message;
-  ASSERT_EQ(r.responses.size(), HouseholdStudy().response_names().size());
+  ASSERT_EQ(r.responses.size(), SweepDesignStudy().response_names().size());
   for (const auto& [name, value] : r.responses)
     if (name == "spring_stress_max_MPa") {
       EXPECT_GT(value, 0.0);
@@ -69,7 +69,7 @@ TEST(SweepDesign, FactorSheetSampledIntoItsRangesAndRun) {
 TEST(SweepDesign, BadKeysRangesAndSheetChoiceAreRefused) {
   auto message = [](const fs::path& sheet) {
     try {
-      MakeSweepDesign(HouseholdStudy(), sheet, "", "", Maximin(4));
+      MakeSweepDesign(SweepDesignStudy(), sheet, "", "", Maximin(4));
     } catch (const InputError& e) {
       return std::string(e.what());
     }
@@ -82,8 +82,8 @@ TEST(SweepDesign, BadKeysRangesAndSheetChoiceAreRefused) {
   const fs::path range = Sheet("range", "name,key,distribution,low,high,unit\n"
                                         "k,spring_law.axial.k,uniform,-1,6.5,N/mm\n");
   EXPECT_NE(message(range), "no exception");
-  EXPECT_THROW(MakeSweepDesign(HouseholdStudy(), "", "", "", Maximin(4)), InputError);
-  EXPECT_THROW(MakeSweepDesign(HouseholdStudy(), typo, range, "", Maximin(4)), InputError);
+  EXPECT_THROW(MakeSweepDesign(SweepDesignStudy(), "", "", "", Maximin(4)), InputError);
+  EXPECT_THROW(MakeSweepDesign(SweepDesignStudy(), typo, range, "", Maximin(4)), InputError);
   fs::remove(typo);
   fs::remove(range);
 }
