@@ -51,7 +51,7 @@ const Household& Event() {
 
 TEST(HouseholdGap, FastPathMatchesBruteForcePerVertex) {
   const Household& h = Event();
-  ASSERT_GT(h.poses.size(), 500u);
+  ASSERT_GT(h.poses.size(), 400u);  // every third pose of the ~1480 accepted steps
   ASSERT_GT(h.pump.faces.size(), 15000u);
   sg::GapOptions bopt;
   bopt.fast = false;
