@@ -48,6 +48,7 @@ class ResponseRecorder {
       edges_.push_back(w.first);
       edges_.push_back(w.second);
     }
+    step_edges_.reserve(edges_.size());
     Kinematics k;
     ComputeKinematics(model, 0.0, eq.y.data(), k);
     for (const auto& p : points_) d_eq_.push_back(k.PointDisplacement(p.b));
@@ -56,9 +57,11 @@ class ResponseRecorder {
     // Element output channels with roles.
     const auto& el = model.elements();
     for (std::size_t i = 0; i < el.size(); ++i) {
-      bool any = false;
-      for (const auto& o : el[i]->OutputChannels()) any |= o.role != OutputRole::kNone;
-      if (any) with_roles_.push_back(i);
+      const auto& ch = el[i]->OutputChannels();
+      RoleOutputs ro{i, ch.size(), {}};
+      for (std::size_t c = 0; c < ch.size(); ++c)
+        if (ch[c].role != OutputRole::kNone) ro.channels.push_back({c, ch[c].role});
+      if (!ro.channels.empty()) with_roles_.push_back(std::move(ro));
     }
   }
 
@@ -78,6 +81,12 @@ class ResponseRecorder {
     // d(phi)/dt = J_l^-1(phi) omega_S, to second order in |phi| (mrad here).
     const Eigen::Vector3d wS = k.OmegaInShell();
     const Eigen::Vector3d phi_rate = wS - 0.5 * phi.cross(wS) + phi.cross(phi.cross(wS)) / 12.0;
+    // The window edges inside this step, found once for all points and axes
+    // (at most a few steps of an event have any).
+    step_edges_.clear();
+    if (have_prev_)
+      for (double tb : edges_)
+        if (tb > t_prev_ && tb < t) step_edges_.push_back(tb);
     const std::size_t np = points_.size();
     cur_d_.resize(np);
     cur_v_.resize(np);
@@ -90,12 +99,11 @@ class ResponseRecorder {
           if (HermiteExtremum(t_prev_, t, prev_d_[p](a), cur_d_[p](a), prev_v_[p](a),
                               cur_v_[p](a), &xe, &te))
             AddSample(te, static_cast<int>(p), a, xe, d_eq_[p](a));
-          for (double tb : edges_)
-            if (tb > t_prev_ && tb < t)
-              AddSample(tb, static_cast<int>(p), a,
+          for (double tb : step_edges_)
+            AddSample(tb, static_cast<int>(p), a,
                         HermiteValue(t_prev_, t, prev_d_[p](a), cur_d_[p](a), prev_v_[p](a),
-                                cur_v_[p](a), tb),
-                        d_eq_[p](a));
+                                           cur_v_[p](a), tb),
+                      d_eq_[p](a));
         }
         AddSample(t, static_cast<int>(p), a, cur_d_[p](a), d_eq_[p](a));
       }
@@ -106,11 +114,10 @@ class ResponseRecorder {
         if (HermiteExtremum(t_prev_, t, prev_phi_(a), phi(a), prev_phi_rate_(a), phi_rate(a), &xe,
                             &te))
           AddSample(te, -1, a, xe, phi_eq_(a));
-        for (double tb : edges_)
-          if (tb > t_prev_ && tb < t)
-            AddSample(tb, -1, a,
-                      HermiteValue(t_prev_, t, prev_phi_(a), phi(a), prev_phi_rate_(a), phi_rate(a), tb),
-                      phi_eq_(a));
+        for (double tb : step_edges_)
+          AddSample(tb, -1, a,
+                    HermiteValue(t_prev_, t, prev_phi_(a), phi(a), prev_phi_rate_(a), phi_rate(a), tb),
+                    phi_eq_(a));
       }
       AddSample(t, -1, a, phi(a), phi_eq_(a));
     }
@@ -123,14 +130,14 @@ class ResponseRecorder {
     // Element outputs with roles.
     const ElementContext ctx{model_, k};
     const auto& el = model_.elements();
-    for (std::size_t i : with_roles_) {
-      const auto& ch = el[i]->OutputChannels();
-      out_.resize(ch.size());
+    for (const RoleOutputs& ro : with_roles_) {
+      const std::size_t i = ro.element;
+      out_.resize(ro.num_channels);
       std::span<const double> x(y + model_.StateOffset(i), el[i]->NumStates());
       el[i]->Outputs(ctx, x, out_);
-      for (std::size_t c = 0; c < ch.size(); ++c) {
+      for (const auto& [c, role] : ro.channels) {
         const double v = out_[c];
-        switch (ch[c].role) {
+        switch (role) {
           case OutputRole::kSpringForce: spring_force_ = std::max(spring_force_, v); break;
           case OutputRole::kSpringStress: spring_stress_ = std::max(spring_stress_, v); have_stress_ = true; break;
           case OutputRole::kStopperForce: stopper_force_ = std::max(stopper_force_, v); break;
@@ -267,6 +274,7 @@ class ResponseRecorder {
   std::vector<NamedPoint> points_;
   std::pair<double, double> win_[3];
   std::vector<double> edges_;
+  std::vector<double> step_edges_;  // edges_ inside the current step (t_prev_, t)
   std::vector<Eigen::Vector3d> d_eq_;
   Eigen::Vector3d phi_eq_;
   std::vector<std::array<std::array<MinMax, 3>, 3>> disp_;  // [point][window][axis]
@@ -276,7 +284,13 @@ class ResponseRecorder {
   double t_prev_ = 0.0;
   std::vector<Eigen::Vector3d> prev_d_, prev_v_, cur_d_, cur_v_;
   Eigen::Vector3d prev_phi_, prev_phi_rate_;
-  std::vector<std::size_t> with_roles_;
+  // The elements with output channels that have roles, and those channels
+  // (found once, not per step).
+  struct RoleOutputs {
+    std::size_t element, num_channels;
+    std::vector<std::pair<std::size_t, OutputRole>> channels;
+  };
+  std::vector<RoleOutputs> with_roles_;
   std::vector<double> out_;
   double spring_force_ = 0, spring_stress_ = 0, stopper_force_ = 0, p_max_ = 0, torque_max_ = 0;
   bool have_stress_ = false;
