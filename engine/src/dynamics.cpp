@@ -182,7 +182,7 @@ void DynamicsWorkspace::AddLinearForces(const Kinematics& k, ForceAccumulator& f
     mz += sbx * mny - sby * mnx - (g.bk[0] * rby - g.bk[1] * rbx) + (pa(0, 1) - pa(1, 0)) -
           (g.bc[0] * vby - g.bc[1] * vbx) - (J[6] * wx + J[7] * wy + J[8] * wz);
   }
-  f.AddForceAtBlockPoint(k, Eigen::Vector3d::Zero(), Eigen::Vector3d(fx, fy, fz), true);
+  f.AddForceAtBlockOrigin(Eigen::Vector3d(fx, fy, fz), true);
   f.AddBlockMomentInBlockAxes(Eigen::Vector3d(mx, my, mz));
 }
 

@@ -60,6 +60,13 @@ class ForceAccumulator {
     Q_.segment<3>(3) += b.cross(k.A.transpose() * force_S);
     if (to_shell) suspension_force_ += force_S;
   }
+  /// Force F (in S, N) acting at the block origin (b = 0): no moment about
+  /// it, so the rotation to B and the zero cross product of
+  /// AddForceAtBlockPoint are skipped (the linear springs' summed force).
+  void AddForceAtBlockOrigin(const Eigen::Vector3d& force_S, bool to_shell) {
+    Q_.head<3>() += force_S;
+    if (to_shell) suspension_force_ += force_S;
+  }
   /// Force F (S, N) at a point p(theta) (B, m) that moves with the crank angle,
   /// with dp/dtheta (B, m/rad): contributes to block coordinates and to theta.
   void AddForceAtCrankPoint(const Kinematics& k, const Eigen::Vector3d& p,
