@@ -74,12 +74,7 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
 
   Stepper stepper;
   State y0 = y, f0(n), y1(n), f1(n), err(n), yout(n);
-  std::size_t next_out = 0;
-  while (next_out < output_times.size() && output_times[next_out] < t0) ++next_out;
-  if (on_output && next_out < output_times.size() && output_times[next_out] == t0) {
-    on_output(t0, y0.data());
-    ++next_out;
-  }
+  std::size_t next_out = FirstOutput(output_times, t0, y0.data(), on_output);
 
   auto finish = [&](bool ok, double t, std::string message) {
     result.ok = ok;
@@ -185,18 +180,8 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
              << " steps (dp5)";
           return finish(false, t, os.str());
         }
-        if (on_output) {
-          while (next_out < output_times.size() && output_times[next_out] <= t_new) {
-            const double to = output_times[next_out];
-            if (to == t_new) {
-              on_output(to, y1.data());
-            } else {
-              stepper.calc_state(to, yout, y0, f0, t, y1, f1, t_new);
-              on_output(to, yout.data());
-            }
-            ++next_out;
-          }
-        }
+        EmitOutputs(output_times, next_out, t_new, y1.data(), yout.data(), on_output,
+                    [&](double to, double*) { stepper.calc_state(to, yout, y0, f0, t, y1, f1, t_new); });
         y0.swap(y1);
         f0.swap(f1);
         t = t_new;

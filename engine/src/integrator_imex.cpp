@@ -155,12 +155,7 @@ IntegrationResult IntegrateImex(OdeSystem& system, double t0, std::vector<double
   std::vector<double> rv(ns);
   int jacobian_stage = -1;          // stage of this step at which J was evaluated
 
-  std::size_t next_out = 0;
-  while (next_out < output_times.size() && output_times[next_out] < t0) ++next_out;
-  if (on_output && next_out < output_times.size() && output_times[next_out] == t0) {
-    on_output(t0, y0.data());
-    ++next_out;
-  }
+  std::size_t next_out = FirstOutput(output_times, t0, y0.data(), on_output);
   auto finish = [&](bool ok, double t, std::string message) {
     result.ok = ok;
     result.t_reached = t;
@@ -383,15 +378,11 @@ IntegrationResult IntegrateImex(OdeSystem& system, double t0, std::vector<double
         // f at the new point: the next step's first stage and the end rate of
         // the dense output.
         rhs(y1.data(), f1.data(), t_new);
-        if (on_output) {
-          while (next_out < output_times.size() && output_times[next_out] <= t_new) {
-            const double to = output_times[next_out];
-            for (int k = 0; k < n; ++k)
-              yout[k] = HermiteValue(t, t_new, y0[k], y1[k], f0[k], f1[k], to);
-            on_output(to, to == t_new ? y1.data() : yout.data());
-            ++next_out;
-          }
-        }
+        EmitOutputs(output_times, next_out, t_new, y1.data(), yout.data(), on_output,
+                    [&](double to, double* out) {
+                      for (int k = 0; k < n; ++k)
+                        out[k] = HermiteValue(t, t_new, y0[k], y1[k], f0[k], f1[k], to);
+                    });
         y0.swap(y1);
         f0.swap(f1);
         t = t_new;
