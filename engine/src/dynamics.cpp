@@ -23,6 +23,7 @@
 #pragma GCC optimize("no-tree-slp-vectorize")
 #endif
 
+#include <algorithm>
 #include <cmath>
 
 #include "elements/linear_forces.h"
@@ -64,7 +65,9 @@ Eigen::Vector3d PointAcceleration(const Kinematics& k, const Vector7d& udot,
   return udot.head<3>() + k.A * (dw.cross(b) + w.cross(w.cross(b)));
 }
 
-DynamicsWorkspace::DynamicsWorkspace(const Model& model) : model_(model) {
+DynamicsWorkspace::DynamicsWorkspace(const Model& model)
+    : model_(model),
+      rhs_element_states_(static_cast<std::size_t>(model.NumStates() - state::kNumMechanical)) {
   const Parts& parts = model.parts();
   const Eigen::Vector3d& pb = parts.block.cg;
   inertia_const_ = parts.block.inertia;
@@ -341,11 +344,29 @@ void DynamicsWorkspace::GeneralisedForces(const Kinematics& k, const double* y,
   }
 }
 
+bool DynamicsWorkspace::HoldsState(double t, const double* y) const {
+  using namespace state;
+  if (!holds_rhs_state_ || t != rhs_t_) return false;
+  for (int i = 0; i < 3; ++i)
+    if (y[kR + i] != k_.r(i) || y[kV + i] != k_.v(i) || y[kOmegaBlock + i] != k_.omega(i))
+      return false;
+  for (int i = 0; i < 4; ++i)
+    if (y[kQuat + i] != rhs_quat_theta_omega_[i]) return false;
+  return y[kTheta] == rhs_quat_theta_omega_[4] && y[kOmegaCrank] == rhs_quat_theta_omega_[5] &&
+         std::equal(rhs_element_states_.begin(), rhs_element_states_.end(), y + kNumMechanical);
+}
+
 void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
   using namespace state;
   ++rhs_count_;
   ComputeKinematics(model_, t, y, k_);
   const int n_extra = model_.NumStates() - kNumMechanical;
+  for (int i = 0; i < 4; ++i) rhs_quat_theta_omega_[i] = y[kQuat + i];
+  rhs_quat_theta_omega_[4] = y[kTheta];
+  rhs_quat_theta_omega_[5] = y[kOmegaCrank];
+  if (n_extra > 0) std::copy_n(y + kNumMechanical, n_extra, rhs_element_states_.data());
+  rhs_t_ = t;
+  holds_rhs_state_ = true;
   GeneralisedForces(k_, y, forces_, n_extra > 0 ? ydot + kNumMechanical : nullptr);
   const Vector7d& Q = forces_.Q();
   if (const PrescribedDrive* drive = model_.drive()) {
@@ -448,6 +469,7 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
 }
 
 double DynamicsWorkspace::KineticEnergy(double t, const double* y) {
+  holds_rhs_state_ = false;
   ComputeKinematics(model_, t, y, k_);
   MassMatrixAndBias(k_, M_, h_);
   Vector7d u;
@@ -456,6 +478,7 @@ double DynamicsWorkspace::KineticEnergy(double t, const double* y) {
 }
 
 double DynamicsWorkspace::PotentialEnergy(double t, const double* y) {
+  holds_rhs_state_ = false;
   ComputeKinematics(model_, t, y, k_);
   const ElementContext ctx{model_, k_};
   double e = 0.0;
@@ -469,6 +492,7 @@ double DynamicsWorkspace::PotentialEnergy(double t, const double* y) {
 }
 
 Eigen::Vector3d DynamicsWorkspace::SystemCg(double t, const double* y) {
+  holds_rhs_state_ = false;
   ComputeKinematics(model_, t, y, k_);
   const Parts& p = model_.parts();
   const Eigen::Vector3d c = p.block.mass * k_.PointPosition(p.block.cg) +

@@ -19,10 +19,12 @@
 // right-hand sides (bench/README.md). Here the stage combinations are inlined
 // loops over contiguous doubles.
 #include <algorithm>
+#include <array>
 #include <boost/numeric/odeint/stepper/runge_kutta_dopri5.hpp>
 #include <cmath>
 #include <exception>
 #include <sstream>
+#include <type_traits>
 
 #include "integrator_internal.h"
 #include "sprung/errors.h"
@@ -30,9 +32,6 @@
 namespace sprung::detail {
 
 namespace {
-
-using State = std::vector<double>;
-using Stepper = boost::numeric::odeint::runge_kutta_dopri5<State>;
 
 // Step-size controller constants of dopri5.f.
 constexpr double kSafety = 0.9;
@@ -46,13 +45,34 @@ constexpr double kExpo1 = 0.2 - kBeta * 0.75;
 // without it the household stop-window peaks moved by 0.104 % at 1e-6.
 constexpr double kErrorBias = 1.5;
 
-}  // namespace
+// The mechanical state of every case without element states has this size
+// (state.h): it gets a fixed-size state, the others std::vector.
+constexpr std::size_t kFixedSize = 15;
 
-IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>& y,
-                               const std::vector<double>& stops, const IntegratorOptions& options,
-                               const StepCallback& on_step, const std::vector<double>& output_times,
-                               const OutputCallback& on_output) {
-  const int n = system.Size();
+// A state of n components (n == N for a fixed-size std::array<double, N>).
+template <class State>
+State MakeDp5State(int n) {
+  if constexpr (std::is_same_v<State, std::vector<double>>)
+    return State(static_cast<std::size_t>(n));
+  else
+    return State{};
+}
+
+// The integration on states of type State: std::vector<double> (any size) or
+// std::array<double, N> (size N). On a fixed-size array Odeint's stepper uses
+// its array_algebra, whose loops over the state the compiler unrolls and
+// vectorises with the size known; the arithmetic, and so the results, are
+// those of the std::vector version bit for bit (bench/README.md, sixth pass).
+template <class State>
+IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<double>& y,
+                                 const std::vector<double>& stops,
+                                 const IntegratorOptions& options, const StepCallback& on_step,
+                                 const std::vector<double>& output_times,
+                                 const OutputCallback& on_output) {
+  using Stepper = boost::numeric::odeint::runge_kutta_dopri5<State>;
+  // The loops below over the components: of a known count on a fixed-size state.
+  int n = system.Size();
+  if constexpr (!std::is_same_v<State, std::vector<double>>) n = static_cast<int>(std::tuple_size_v<State>);
   IntegrationResult result;
   result.t_reached = t0;
   std::vector<double> atol(n, 1.0);
@@ -73,7 +93,8 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
   };
 
   Stepper stepper;
-  State y0 = y, f0(n), y1(n), f1(n), err(n), yout(n);
+  State y0 = MakeDp5State<State>(n), f0 = y0, y1 = y0, f1 = y0, err = y0, yout = y0;
+  std::copy(y.begin(), y.end(), y0.begin());
   std::size_t next_out = FirstOutput(output_times, t0, y0.data(), on_output);
 
   auto finish = [&](bool ok, double t, std::string message) {
@@ -81,7 +102,7 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
     result.t_reached = t;
     result.message = std::move(message);
     result.stats.rhs_evals = rhs_evals;
-    y = y0;
+    std::copy(y0.begin(), y0.end(), y.begin());
     return result;
   };
   // Scaled RMS norm of v with weights 1 / (atol + rtol max(|a|, |b|)).
@@ -203,6 +224,19 @@ IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>
     return finish(false, t, os.str());
   }
   return finish(true, t, "");
+}
+
+}  // namespace
+
+IntegrationResult IntegrateDp5(OdeSystem& system, double t0, std::vector<double>& y,
+                               const std::vector<double>& stops, const IntegratorOptions& options,
+                               const StepCallback& on_step, const std::vector<double>& output_times,
+                               const OutputCallback& on_output) {
+  if (system.Size() == static_cast<int>(kFixedSize))
+    return IntegrateDp5On<std::array<double, kFixedSize>>(system, t0, y, stops, options, on_step,
+                                                          output_times, on_output);
+  return IntegrateDp5On<std::vector<double>>(system, t0, y, stops, options, on_step,
+                                             output_times, on_output);
 }
 
 }  // namespace sprung::detail

@@ -31,13 +31,29 @@ struct MinMax {
 };
 
 enum Window { kStart = 0, kSteady = 1, kStop = 2 };
+
+// The output roles ResponseRecorder turns into responses (its OnStep switch).
+bool IsRecordedRole(OutputRole role) {
+  switch (role) {
+    case OutputRole::kSpringForce:
+    case OutputRole::kSpringStress:
+    case OutputRole::kStopperForce:
+    case OutputRole::kCylinderPressure:
+    case OutputRole::kMotorTorque: return true;
+    default: return false;
+  }
+}
 constexpr const char* kWindowNames[3] = {"start", "steady", "stop"};
 
 // Scalar responses of model.md section 7, accumulated at accepted steps.
 class ResponseRecorder {
  public:
-  ResponseRecorder(const Model& model, const Equilibrium& eq)
-      : model_(model), ws_(model), points_(model.responses().points) {
+  // `shared`: the workspace whose right-hand sides the integrator evaluates;
+  // where its last one was at the accepted step's (t, y) (dp5 is FSAL: the
+  // last stage is f at the step's end), its kinematics and forces are used
+  // instead of being recomputed (DynamicsWorkspace::HoldsState).
+  ResponseRecorder(const Model& model, const Equilibrium& eq, const DynamicsWorkspace* shared)
+      : model_(model), ws_(model), shared_(shared), points_(model.responses().points) {
     const auto& sim = model.simulation();
     win_[kStart] = {sim.t_on, std::min(sim.t_off, sim.t_on + model.responses().start_window)};
     win_[kSteady] = {sim.t_off - model.responses().steady_window, sim.t_off};
@@ -51,80 +67,85 @@ class ResponseRecorder {
     step_edges_.reserve(edges_.size());
     Kinematics k;
     ComputeKinematics(model, 0.0, eq.y.data(), k);
-    for (const auto& p : points_) d_eq_.push_back(k.PointDisplacement(p.b));
-    phi_eq_ = k.RotationVector();
-    disp_.resize(points_.size());
-    // Element output channels with roles.
+    // Signals: the points' displacements (3 per point), then the rotation
+    // vector (3), each with its equilibrium value.
+    for (const auto& p : points_) {
+      const Eigen::Vector3d d = k.PointDisplacement(p.b);
+      for (int a = 0; a < 3; ++a) ref_.push_back(d(a));
+    }
+    const Eigen::Vector3d phi_eq = k.RotationVector();
+    for (int a = 0; a < 3; ++a) ref_.push_back(phi_eq(a));
+    const std::size_t ns = ref_.size();
+    x_.resize(ns);
+    v_.resize(ns);
+    px_.resize(ns);
+    pv_.resize(ns);
+    mm_.resize(3 * ns);
+    // Element output channels with the roles the responses take (not the
+    // tube's force or a stopper's penetration: no response of theirs, so
+    // their elements' outputs are not evaluated per step).
     const auto& el = model.elements();
     for (std::size_t i = 0; i < el.size(); ++i) {
       const auto& ch = el[i]->OutputChannels();
       RoleOutputs ro{i, ch.size(), {}};
       for (std::size_t c = 0; c < ch.size(); ++c)
-        if (ch[c].role != OutputRole::kNone) ro.channels.push_back({c, ch[c].role});
+        if (IsRecordedRole(ch[c].role)) ro.channels.push_back({c, ch[c].role});
       if (!ro.channels.empty()) with_roles_.push_back(std::move(ro));
     }
   }
 
-  void AddSample(double t, int p, int a, double x, double ref) {
+  // Sample x of signal s at time ts (an extremum or a window edge inside a step).
+  void AddSample(double ts, std::size_t s, double x) {
     for (int w = 0; w < 3; ++w)
-      if (t >= win_[w].first && t <= win_[w].second) {
-        if (p >= 0) disp_[p][w][a].Add(x, ref);
-        else rot_[w][a].Add(x, ref);
-      }
-    if (p < 0) rot_all_[a].Add(x, ref);
+      if (ts >= win_[w].first && ts <= win_[w].second) mm_[3 * s + w].Add(x, ref_[s]);
+    if (s >= rot0()) rot_all_[s - rot0()].Add(x, ref_[s]);
   }
 
   void OnStep(double t, const double* y) {
-    Kinematics& k = k_;
-    ComputeKinematics(model_, t, y, k);
+    const bool reuse = shared_ != nullptr && shared_->HoldsState(t, y);
+    if (!reuse) ComputeKinematics(model_, t, y, k_);
+    const Kinematics& k = reuse ? shared_->kinematics() : k_;
+    // Values and rates of the signals at t.
+    std::size_t s = 0;
+    for (const NamedPoint& p : points_) {
+      const Eigen::Vector3d d = k.PointDisplacement(p.b), v = k.PointVelocity(p.b);
+      for (int a = 0; a < 3; ++a, ++s) {
+        x_[s] = d(a);
+        v_[s] = v(a);
+      }
+    }
     const Eigen::Vector3d phi = k.RotationVector();
     // d(phi)/dt = J_l^-1(phi) omega_S, to second order in |phi| (mrad here).
     const Eigen::Vector3d wS = k.OmegaInShell();
     const Eigen::Vector3d phi_rate = wS - 0.5 * phi.cross(wS) + phi.cross(phi.cross(wS)) / 12.0;
-    // The window edges inside this step, found once for all points and axes
-    // (at most a few steps of an event have any).
-    step_edges_.clear();
-    if (have_prev_)
+    for (int a = 0; a < 3; ++a, ++s) {
+      x_[s] = phi(a);
+      v_[s] = phi_rate(a);
+    }
+    const std::size_t ns = s;
+    if (have_prev_) {
+      // The window edges inside this step, found once for all signals (at
+      // most a few steps of an event have any), and the extrema of the
+      // cubic Hermite interpolants inside it.
+      step_edges_.clear();
       for (double tb : edges_)
         if (tb > t_prev_ && tb < t) step_edges_.push_back(tb);
-    const std::size_t np = points_.size();
-    cur_d_.resize(np);
-    cur_v_.resize(np);
-    for (std::size_t p = 0; p < np; ++p) {
-      cur_d_[p] = k.PointDisplacement(points_[p].b);
-      cur_v_[p] = k.PointVelocity(points_[p].b);
-      for (int a = 0; a < 3; ++a) {
+      for (std::size_t i = 0; i < ns; ++i) {
         double xe, te;
-        if (have_prev_) {
-          if (HermiteExtremum(t_prev_, t, prev_d_[p](a), cur_d_[p](a), prev_v_[p](a),
-                              cur_v_[p](a), &xe, &te))
-            AddSample(te, static_cast<int>(p), a, xe, d_eq_[p](a));
-          for (double tb : step_edges_)
-            AddSample(tb, static_cast<int>(p), a,
-                        HermiteValue(t_prev_, t, prev_d_[p](a), cur_d_[p](a), prev_v_[p](a),
-                                           cur_v_[p](a), tb),
-                      d_eq_[p](a));
-        }
-        AddSample(t, static_cast<int>(p), a, cur_d_[p](a), d_eq_[p](a));
-      }
-    }
-    for (int a = 0; a < 3; ++a) {
-      double xe, te;
-      if (have_prev_) {
-        if (HermiteExtremum(t_prev_, t, prev_phi_(a), phi(a), prev_phi_rate_(a), phi_rate(a), &xe,
-                            &te))
-          AddSample(te, -1, a, xe, phi_eq_(a));
+        if (HermiteExtremum(t_prev_, t, px_[i], x_[i], pv_[i], v_[i], &xe, &te))
+          AddSample(te, i, xe);
         for (double tb : step_edges_)
-          AddSample(tb, -1, a,
-                    HermiteValue(t_prev_, t, prev_phi_(a), phi(a), prev_phi_rate_(a), phi_rate(a), tb),
-                    phi_eq_(a));
+          AddSample(tb, i, HermiteValue(t_prev_, t, px_[i], x_[i], pv_[i], v_[i], tb));
       }
-      AddSample(t, -1, a, phi(a), phi_eq_(a));
     }
-    prev_d_.swap(cur_d_);
-    prev_v_.swap(cur_v_);
-    prev_phi_ = phi;
-    prev_phi_rate_ = phi_rate;
+    // The samples at t itself: the windows that hold t, found once.
+    for (int w = 0; w < 3; ++w) {
+      if (!(t >= win_[w].first && t <= win_[w].second)) continue;
+      for (std::size_t i = 0; i < ns; ++i) mm_[3 * i + w].Add(x_[i], ref_[i]);
+    }
+    for (int a = 0; a < 3; ++a) rot_all_[a].Add(x_[rot0() + a], ref_[rot0() + a]);
+    px_.swap(x_);
+    pv_.swap(v_);
     t_prev_ = t;
     have_prev_ = true;
     // Element outputs with roles.
@@ -151,11 +172,15 @@ class ResponseRecorder {
     crank_w_.push_back(k.Omega);
     crank_th_.push_back(k.theta);
     if (t >= win_[kSteady].first && t <= win_[kSteady].second) {
-      ForceAccumulator f;
-      ws_.GeneralisedForces(k, y, f, nullptr);
       steady_t_.push_back(t);
       steady_th_.push_back(k.theta);
-      steady_f_.push_back(f.SuspensionForce());
+      if (reuse) {
+        steady_f_.push_back(shared_->forces().SuspensionForce());
+      } else {
+        ForceAccumulator f;
+        ws_.GeneralisedForces(k, y, f, nullptr);
+        steady_f_.push_back(f.SuspensionForce());
+      }
     }
     if (t >= win_[kStop].first) min_speed_after_stop_ = std::min(min_speed_after_stop_, k.Omega);
   }
@@ -170,24 +195,24 @@ class ResponseRecorder {
       const std::string& pn = points_[p].name;
       for (int w = 0; w < 3; ++w)
         for (int a = 0; a < 3; ++a) {
-          add(pn + "_" + kWindowNames[w] + "_pp_" + axes[a] + "_mm", disp_[p][w][a].pp() * 1e3,
+          add(pn + "_" + kWindowNames[w] + "_pp_" + axes[a] + "_mm", mm_[3 * (3 * p + a) + w].pp() * 1e3,
               "peak-to-peak displacement of " + pn + " along " + axes[a] + " in the " +
                   kWindowNames[w] + " window, mm");
           add(pn + "_" + kWindowNames[w] + "_max_" + axes[a] + "_mm",
-              disp_[p][w][a].dev() * 1e3,
+              mm_[3 * (3 * p + a) + w].dev() * 1e3,
               "maximum |displacement from static equilibrium| of " + pn + " along " + axes[a] +
                   " in the " + kWindowNames[w] + " window, mm");
         }
       for (int a = 0; a < 3; ++a)
         add(pn + "_start_steady_ratio_" + axes[a],
-            disp_[p][kStart][a].pp() / disp_[p][kSteady][a].pp(),
+            mm_[3 * (3 * p + a) + kStart].pp() / mm_[3 * (3 * p + a) + kSteady].pp(),
             "start/steady peak-to-peak amplitude ratio of " + pn + " along " + axes[a]);
     }
     const char* rn[3] = {"roll", "pitch", "yaw"};
     for (int w = 0; w < 3; ++w)
       for (int a = 0; a < 3; ++a)
         add(std::string("rot_") + kWindowNames[w] + "_pp_" + rn[a] + "_mrad",
-            rot_[w][a].pp() * 1e3,
+            mm_[3 * (rot0() + a) + w].pp() * 1e3,
             std::string("peak-to-peak ") + rn[a] + " rotation in the " + kWindowNames[w] +
                 " window, mrad");
     for (int a = 0; a < 3; ++a)
@@ -268,22 +293,24 @@ class ResponseRecorder {
   }
 
  private:
+  std::size_t rot0() const { return 3 * points_.size(); }  // first rotation signal
+
   const Model& model_;
   DynamicsWorkspace ws_;
+  const DynamicsWorkspace* shared_;
   Kinematics k_;
   std::vector<NamedPoint> points_;
   std::pair<double, double> win_[3];
   std::vector<double> edges_;
   std::vector<double> step_edges_;  // edges_ inside the current step (t_prev_, t)
-  std::vector<Eigen::Vector3d> d_eq_;
-  Eigen::Vector3d phi_eq_;
-  std::vector<std::array<std::array<MinMax, 3>, 3>> disp_;  // [point][window][axis]
-  MinMax rot_[3][3];
+  // Per signal (3 per point, then 3 rotations): equilibrium value, value and
+  // rate at t and at the previous step, and its extremes per window
+  // (mm_[3 s + window]).
+  std::vector<double> ref_, x_, v_, px_, pv_;
+  std::vector<MinMax> mm_;
   MinMax rot_all_[3];
   bool have_prev_ = false;
   double t_prev_ = 0.0;
-  std::vector<Eigen::Vector3d> prev_d_, prev_v_, cur_d_, cur_v_;
-  Eigen::Vector3d prev_phi_, prev_phi_rate_;
   // The elements with output channels that have roles, and those channels
   // (found once, not per step).
   struct RoleOutputs {
@@ -517,7 +544,7 @@ SimulationResult Simulate(const Model& model, const SimulationOptions& options) 
   DynamicsWorkspace ws(model);
   ModelOde ode(model, ws);
   std::vector<double> y = result.equilibrium.y;
-  ResponseRecorder responses(model, result.equilibrium);
+  ResponseRecorder responses(model, result.equilibrium, &ws);
   const double t_end = model.simulation().t_end;
 
   std::vector<double> out_times;

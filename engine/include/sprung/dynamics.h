@@ -55,6 +55,13 @@ class DynamicsWorkspace {
   /// Number of Rhs() calls so far.
   long rhs_count() const { return rhs_count_; }
 
+  /// True when kinematics() and forces() are those of the state y (size
+  /// NumStates()) at time t (s): the last Rhs() was evaluated at exactly this
+  /// (t, y) and no other member has overwritten them since. An observer of
+  /// the accepted steps of an FSAL integrator (dp5 evaluates f at each step's
+  /// end) reuses them instead of recomputing (the response recorder).
+  bool HoldsState(double t, const double* y) const;
+
  private:
   const Model& model_;
   // Built once per workspace (per run) from the model, for the hot loop: the
@@ -91,6 +98,14 @@ class DynamicsWorkspace {
   Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt6_;
   double drive_torque_ = 0.0;
   long rhs_count_ = 0;
+  // (t, y) of the last Rhs(), for HoldsState(): the parts of y that k_ does
+  // not hold as they are (the quaternion before normalising, theta and Omega,
+  // which a prescribed drive replaces, the elements' states);
+  // holds_rhs_state_ is cleared by the members that overwrite k_ otherwise.
+  double rhs_quat_theta_omega_[6] = {};
+  std::vector<double> rhs_element_states_;
+  double rhs_t_ = 0.0;
+  bool holds_rhs_state_ = false;
 };
 
 /// Straightforward sum over the parts of m J^T J and J^T c (the derivation in
