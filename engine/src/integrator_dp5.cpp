@@ -23,6 +23,7 @@
 #include <boost/numeric/odeint/stepper/runge_kutta_dopri5.hpp>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <sstream>
 #include <type_traits>
 
@@ -39,11 +40,13 @@ constexpr double kMinShrink = 0.2;  // h_new >= 0.2 h
 constexpr double kMaxGrow = 10.0;   // h_new <= 10 h
 constexpr double kBeta = 0.04;      // Lund stabilisation
 constexpr double kExpo1 = 0.2 - kBeta * 0.75;
-// Error estimates are multiplied by 1.5 before the test, as ARKODE does by
-// default (its "bias"): the same rtol then gives ARKODE's accuracy, which
-// meets model.md 8.6 (peaks within 0.1 % when rtol is tightened tenfold);
-// without it the household stop-window peaks moved by 0.104 % at 1e-6.
-constexpr double kErrorBias = 1.5;
+// Factor on the error estimate before the test. It was 1.5 (ARKODE's
+// default "bias") while steps straddled the pressure map's corners: without
+// it the household stop-window peaks moved by 0.104 % at rtol 1e-6. Since
+// steps end on the corners (OdeSystem::LimitStep) the household peaks are
+// within 0.02 % of rtol 1e-9 without it (model.md 8.6 asks 0.1 %), for 7 %
+// fewer right-hand sides (bench/README.md, sixth pass).
+constexpr double kErrorBias = 1.0;
 
 // The mechanical state of every case without element states has this size
 // (state.h): it gets a fixed-size state, the others std::vector.
@@ -116,6 +119,16 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
     return std::sqrt(s / n);
   };
 
+  // The step the controller proposed after the first accepted step past each
+  // soft corner (by the corner's number from LimitStep; infinite = not seen).
+  // Past a corner the solution's curvature changes (the pressure map's
+  // re-expansion after TDC is much stronger than the flat discharge before
+  // it), so the proposal carried over the corner was rejected two or three
+  // times per revolution; the next revolution starts at the step that the
+  // last one ended up taking there (bench/README.md, sixth pass).
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<double> corner_step;
+  int after_corner = -1;  // the corner the current step starts on, -1 none
   double t = t0;
   try {
     for (std::size_t seg = 0; seg < stops.size(); ++seg) {
@@ -151,12 +164,20 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
       }
       double fac_old = 1e-4;
       bool rejected_last = false;
+      after_corner = -1;
       while (t < t_stop) {
         bool last = t + h >= t_stop - 1e-12 * std::abs(t_stop);
         double h_try = last ? t_stop - t : h;
+        // The first step after a corner: no longer than the one the solution
+        // took after it the last time (see corner_step).
+        if (after_corner >= 0 && corner_step[after_corner] < h_try) {
+          h_try = corner_step[after_corner];
+          last = false;
+        }
         // A soft breakpoint (a corner of f in the state, OdeSystem::LimitStep)
         // ends the step on it.
-        const double h_soft = system.LimitStep(t, y0.data(), f0.data(), h_try);
+        int corner = -1;
+        const double h_soft = system.LimitStep(t, y0.data(), f0.data(), h_try, &corner);
         const bool clipped = h_soft < h_try;
         if (clipped) {
           h_try = h_soft;
@@ -193,6 +214,15 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
         // for: its (small) error does not enter the PI history.
         if (!clipped) fac_old = std::max(e, 1e-4);
         rejected_last = false;
+        if (after_corner >= 0) {
+          corner_step[after_corner] = h_new;
+          after_corner = -1;
+        }
+        if (clipped && corner >= 0) {
+          if (static_cast<std::size_t>(corner) >= corner_step.size())
+            corner_step.resize(static_cast<std::size_t>(corner) + 1, kInf);
+          after_corner = corner;
+        }
         const double t_new = last ? t_stop : t + h_try;
         ++result.stats.steps;
         if (result.stats.steps > options.max_num_steps) {

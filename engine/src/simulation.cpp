@@ -441,8 +441,10 @@ void ModelOde::TypicalScale(double* s) const {
 // step, rather than ending a sliver of a step on it.
 constexpr double kKinkStartMargin = 0.01;
 
-double ModelOde::LimitStep(double, const double* y, const double* f, double h) const {
+double ModelOde::LimitStep(double, const double* y, const double* f, double h,
+                           int* corner) const {
   using namespace state;
+  *corner = -1;
   if (kinks_.empty() || model_.drive() != nullptr || !(h > 0)) return h;
   // theta(t + s) = theta + Omega s + alpha s^2 / 2 over the step.
   const double W = y[kOmegaCrank], alpha = f[kOmegaCrank];
@@ -453,11 +455,15 @@ double ModelOde::LimitStep(double, const double* y, const double* f, double h) c
   const double two_pi = 2.0 * kPi;
   const double margin = kKinkStartMargin * reach;
   double d = std::numeric_limits<double>::infinity();  // rad to the next corner ahead
-  for (double kink : kinks_) {
-    double dk = dir * (kink - y[kTheta]);
+  int next = -1;
+  for (std::size_t i = 0; i < kinks_.size(); ++i) {
+    double dk = dir * (kinks_[i] - y[kTheta]);
     dk -= two_pi * std::floor(dk / two_pi);  // [0, 2 pi)
     if (dk <= margin) dk += two_pi;
-    d = std::min(d, dk);
+    if (dk < d) {
+      d = dk;
+      next = static_cast<int>(i);
+    }
   }
   if (!(d < reach)) return h;
   // Smallest root in (0, h] of alpha/2 s^2 + Omega s - dir d (stable form).
@@ -474,7 +480,11 @@ double ModelOde::LimitStep(double, const double* y, const double* f, double h) c
     for (double r : {r1, r2})
       if (r > 0.0 && r < s) s = r;
   }
-  return s > 0.0 && s < h ? s : h;
+  if (!(s > 0.0 && s < h)) return h;
+  // The corner and the direction the crank passes it in (it rocks back
+  // after the stop): what follows a corner differs with the direction.
+  *corner = 2 * next + (dir > 0 ? 0 : 1);
+  return s;
 }
 
 ModelOde::ModelOde(const Model& model, DynamicsWorkspace& ws)

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <stdexcept>
 #include <vector>
@@ -129,7 +130,9 @@ TEST(Integrator, BreakpointsAreNeverSteppedAcross) {
 // are soft breakpoints (LimitStep ends a step on the next one).
 class CornerForcing final : public OdeSystem {
  public:
-  explicit CornerForcing(bool soft) : soft_(soft) {}
+  // `named`: LimitStep names the corner it ends a step on (dp5 then starts
+  // the step after it at the step taken there the last time).
+  explicit CornerForcing(bool soft, bool named = true) : soft_(soft), named_(named) {}
   static constexpr double kW = 40.0, kOmega = 25.0;  // rad/s
   int Size() const override { return 3; }
   void Rhs(double, const double* y, double* ydot) override {
@@ -141,16 +144,21 @@ class CornerForcing final : public OdeSystem {
     ydot[2] = -kOmega * kOmega * y[1] + std::abs(wrapped);
   }
   void TypicalScale(double* s) const override { s[0] = s[1] = s[2] = 1.0; }
-  double LimitStep(double, const double* y, const double* f, double h) const override {
+  double LimitStep(double, const double* y, const double* f, double h,
+                   int* corner) const override {
+    *corner = -1;
     if (!soft_) return h;
-    // Next multiple of pi beyond phi (phi rises at f[0]).
-    const double next = std::numbers::pi * (std::floor(y[0] / std::numbers::pi + 1e-9) + 1.0);
-    const double s = (next - y[0]) / f[0];
-    return s < h ? s : h;
+    // Next multiple of pi beyond phi (phi rises at f[0]): corner 0 at even
+    // multiples, 1 at odd ones.
+    const double n = std::floor(y[0] / std::numbers::pi + 1e-9) + 1.0;
+    const double s = (std::numbers::pi * n - y[0]) / f[0];
+    if (!(s < h)) return h;
+    if (named_) *corner = std::fmod(n, 2.0) == 0.0 ? 0 : 1;
+    return s;
   }
 
  private:
-  bool soft_;
+  bool soft_, named_;
 };
 
 TEST(Integrator, Dp5EndsStepsOnSoftBreakpoints) {
@@ -181,13 +189,53 @@ TEST(Integrator, Dp5EndsStepsOnSoftBreakpoints) {
   tight.rtol = tight.atol_scale = 1e-11;
   std::vector<double> y_ref = {0.1, 0.0, 0.0};
   ASSERT_TRUE(Integrate(ref_sys, 0.0, t_end, y_ref, {}, tight, {}).ok);
-  for (int soft = 0; soft < 2; ++soft) {
-    EXPECT_NEAR(y_end[soft][1], y_ref[1], 1e-6);
-  }
+  std::printf("corner forcing, rtol 1e-6: |x error| at t_end %.3g (corners hard) %.3g (soft); "
+              "%ld / %ld rhs, %ld / %ld error-test failures\n",
+              std::abs(y_end[0][1] - y_ref[1]), std::abs(y_end[1][1] - y_ref[1]),
+              r[0].stats.rhs_evals, r[1].stats.rhs_evals, r[0].stats.error_test_fails,
+              r[1].stats.error_test_fails);
+  // Soft corners: within the tolerance (measured 1.4e-7). Steps across the
+  // corners (hard): a global error of a few tolerances (measured 2.0e-6 with
+  // dp5's error bias 1, 1.5 before the sixth pass of issue 16, when it was
+  // within 1e-6); the soft corners are the more accurate, and the cheaper.
+  EXPECT_NEAR(y_end[1][1], y_ref[1], 1e-6);
+  EXPECT_NEAR(y_end[0][1], y_ref[1], 3e-6);
+  EXPECT_LT(std::abs(y_end[1][1] - y_ref[1]), std::abs(y_end[0][1] - y_ref[1]));
   // Across a corner the error estimate is of low order: without the soft
   // breakpoints most of the rejected steps are there.
   EXPECT_LT(2 * r[1].stats.error_test_fails, r[0].stats.error_test_fails);
   EXPECT_LT(r[1].stats.rhs_evals, r[0].stats.rhs_evals);
+}
+
+// The step after a named corner starts at the step the solution took after
+// it the last time: fewer rejections than the same soft corners unnamed (the
+// proposal carried over the corner), at the same accuracy.
+TEST(Integrator, Dp5RemembersTheStepAfterEachCorner) {
+  IntegratorOptions o;
+  o.rtol = 1e-6;
+  o.atol_scale = 1e-6;
+  const double t_end = 2.0;
+  IntegrationResult r[2];
+  double x_end[2];
+  for (int named = 0; named < 2; ++named) {
+    CornerForcing sys(true, named == 1);
+    std::vector<double> y = {0.1, 0.0, 0.0};
+    r[named] = Integrate(sys, 0.0, t_end, y, {}, o, {});
+    ASSERT_TRUE(r[named].ok) << r[named].message;
+    x_end[named] = y[1];
+  }
+  CornerForcing ref_sys(true);
+  IntegratorOptions tight = o;
+  tight.rtol = tight.atol_scale = 1e-11;
+  std::vector<double> y_ref = {0.1, 0.0, 0.0};
+  ASSERT_TRUE(Integrate(ref_sys, 0.0, t_end, y_ref, {}, tight, {}).ok);
+  std::printf("corner forcing, soft corners unnamed / named: %ld / %ld error-test failures, "
+              "%ld / %ld rhs, |x error| %.3g / %.3g\n",
+              r[0].stats.error_test_fails, r[1].stats.error_test_fails, r[0].stats.rhs_evals,
+              r[1].stats.rhs_evals, std::abs(x_end[0] - y_ref[1]), std::abs(x_end[1] - y_ref[1]));
+  EXPECT_LT(r[1].stats.error_test_fails, r[0].stats.error_test_fails);
+  EXPECT_LE(r[1].stats.rhs_evals, r[0].stats.rhs_evals);
+  for (int named = 0; named < 2; ++named) EXPECT_NEAR(x_end[named], y_ref[1], 1e-6);
 }
 
 TEST(Integrator, ObserverStopsAndRhsExceptionIsAResult) {

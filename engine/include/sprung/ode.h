@@ -24,11 +24,18 @@ class OdeSystem {
   /// with f = dy/dt there, that ends on the next corner the solution is
   /// predicted to reach within h (s), or h itself when it reaches none. The
   /// dp5 integrator takes min(h, LimitStep(...)) so that no step straddles a
-  /// corner. Optional; the default has none. Units of h: s.
-  virtual double LimitStep(double t, const double* y, const double* f, double h) const {
+  /// corner. `corner` (not null): set to a small non-negative number naming
+  /// the corner the returned step ends on (the same for the same corner each
+  /// time it comes back, e.g. each revolution), or -1 when it ends on none;
+  /// dp5 remembers the step that the solution took just after each corner
+  /// and starts there with no more than that the next time. Optional; the
+  /// default has none. Units of h: s.
+  virtual double LimitStep(double t, const double* y, const double* f, double h,
+                           int* corner) const {
     (void)t;
     (void)y;
     (void)f;
+    *corner = -1;
     return h;
   }
   /// Components whose own dynamics is stiff (e.g. the gas states of a cylinder

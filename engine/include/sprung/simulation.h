@@ -79,7 +79,8 @@ class ModelOde final : public OdeSystem {
   /// Ends a step on the next crank-angle corner of the model
   /// (Model::CrankAngleKinks), with theta over the step predicted from theta,
   /// Omega and dOmega/dt at its start (free crank; none in prescribed mode).
-  double LimitStep(double t, const double* y, const double* f, double h) const override;
+  double LimitStep(double t, const double* y, const double* f, double h,
+                   int* corner) const override;
   /// The states of the elements with ForceElement::HasStiffStates().
   std::vector<int> StiffComponents() const override;
   /// Their derivatives from those elements alone, on the kinematics of (t, y)
