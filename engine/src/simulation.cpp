@@ -454,11 +454,15 @@ double ModelOde::LimitStep(double, const double* y, const double* f, double h,
   const double dir = travel > 0 ? 1.0 : -1.0;
   const double two_pi = 2.0 * kPi;
   const double margin = kKinkStartMargin * reach;
+  // theta reduced to [0, 2 pi) once, then each corner's distance ahead in
+  // (-2 pi, 2 pi) brought into [0, 2 pi) by one comparison (a floor per
+  // corner before: about 250 instructions per call on the household's six).
+  const double th = y[kTheta] - two_pi * std::floor(y[kTheta] / two_pi);
   double d = std::numeric_limits<double>::infinity();  // rad to the next corner ahead
   int next = -1;
   for (std::size_t i = 0; i < kinks_.size(); ++i) {
-    double dk = dir * (kinks_[i] - y[kTheta]);
-    dk -= two_pi * std::floor(dk / two_pi);  // [0, 2 pi)
+    double dk = dir * (kinks_[i] - th);
+    if (dk < 0.0) dk += two_pi;
     if (dk <= margin) dk += two_pi;
     if (dk < d) {
       d = dk;
@@ -489,6 +493,8 @@ double ModelOde::LimitStep(double, const double* y, const double* f, double h,
 
 ModelOde::ModelOde(const Model& model, DynamicsWorkspace& ws)
     : model_(model), ws_(ws), kinks_(model.CrankAngleKinks()) {
+  for (double& kink : kinks_)
+    if (kink < 0.0) kink += 2.0 * kPi;
   const auto& elements = model.elements();
   for (std::size_t i = 0; i < elements.size(); ++i)
     if (elements[i]->HasStiffStates() && elements[i]->NumStates() > 0)

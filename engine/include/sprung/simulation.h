@@ -90,7 +90,7 @@ class ModelOde final : public OdeSystem {
  private:
   const Model& model_;
   DynamicsWorkspace& ws_;
-  std::vector<double> kinks_;  // rad in [-pi, pi), sorted
+  std::vector<double> kinks_;  // rad in [0, 2 pi), in the order of Model::CrankAngleKinks()
   // The elements with stiff states: index and state offset.
   struct StiffSlot {
     const ForceElement* element;
