@@ -26,6 +26,7 @@
 #include <limits>
 #include <sstream>
 #include <type_traits>
+#include <utility>
 
 #include "integrator_internal.h"
 #include "sprung/errors.h"
@@ -96,16 +97,17 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
   };
 
   Stepper stepper;
-  State y0 = MakeDp5State<State>(n), f0 = y0, y1 = y0, f1 = y0, err = y0, yout = y0;
-  std::copy(y.begin(), y.end(), y0.begin());
-  std::size_t next_out = FirstOutput(output_times, t0, y0.data(), on_output);
+    State err = MakeDp5State<State>(n), yout = err, ya = err, yb = err, fa = err, fb = err;
+  State *y0 = &ya, *y1 = &yb, *f0 = &fa, *f1 = &fb;  // step start and end
+  std::copy(y.begin(), y.end(), y0->begin());
+  std::size_t next_out = FirstOutput(output_times, t0, y0->data(), on_output);
 
   auto finish = [&](bool ok, double t, std::string message) {
     result.ok = ok;
     result.t_reached = t;
     result.message = std::move(message);
     result.stats.rhs_evals = rhs_evals;
-    std::copy(y0.begin(), y0.end(), y.begin());
+    std::copy(y0->begin(), y0->end(), y.begin());
     return result;
   };
   // Scaled RMS norm of v with weights 1 / (atol + rtol max(|a|, |b|)).
@@ -138,23 +140,23 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
       t_left = seg + 1 < stops.size() ? std::nextafter(t_stop, t) : t_stop;
       // (Re)start: f at the new segment's left end, then the initial step
       // (dopri5.f hinit) unless the caller gave one.
-      rhs(y0, f0, t);
+      rhs(*y0, *f0, t);
       double h = options.initial_step;
       if (!(h > 0)) {
         double dnf = 0.0, dny = 0.0;
         for (int i = 0; i < n; ++i) {
-          const double sk = atol[i] + rtol * std::abs(y0[i]);
-          dnf += (f0[i] / sk) * (f0[i] / sk);
-          dny += (y0[i] / sk) * (y0[i] / sk);
+          const double sk = atol[i] + rtol * std::abs((*y0)[i]);
+          dnf += ((*f0)[i] / sk) * ((*f0)[i] / sk);
+          dny += ((*y0)[i] / sk) * ((*y0)[i] / sk);
         }
         h = (dnf <= 1e-10 || dny <= 1e-10) ? 1e-6 : 0.01 * std::sqrt(dny / dnf);
         h = std::min({h, h_max, t_stop - t});
-        for (int i = 0; i < n; ++i) y1[i] = y0[i] + h * f0[i];
-        rhs(y1, f1, t + h);
+        for (int i = 0; i < n; ++i) (*y1)[i] = (*y0)[i] + h * (*f0)[i];
+        rhs(*y1, *f1, t + h);
         double der2 = 0.0;
         for (int i = 0; i < n; ++i) {
-          const double sk = atol[i] + rtol * std::abs(y0[i]);
-          der2 += ((f1[i] - f0[i]) / sk) * ((f1[i] - f0[i]) / sk);
+          const double sk = atol[i] + rtol * std::abs((*y0)[i]);
+          der2 += (((*f1)[i] - (*f0)[i]) / sk) * (((*f1)[i] - (*f0)[i]) / sk);
         }
         der2 = std::sqrt(der2) / h;
         const double der12 = std::max(der2, std::sqrt(dnf));
@@ -177,7 +179,7 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
         // A soft breakpoint (a corner of f in the state, OdeSystem::LimitStep)
         // ends the step on it.
         int corner = -1;
-        const double h_soft = system.LimitStep(t, y0.data(), f0.data(), h_try, &corner);
+        const double h_soft = system.LimitStep(t, y0->data(), f0->data(), h_try, &corner);
         const bool clipped = h_soft < h_try;
         if (clipped) {
           h_try = h_soft;
@@ -189,8 +191,8 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
              << " s too small (dp5)";
           return finish(false, t, os.str());
         }
-        stepper.do_step(rhs, y0, f0, t, y1, f1, h_try, err);
-        const double e = kErrorBias * norm(err, y0, y1);
+        stepper.do_step(rhs, *y0, *f0, t, *y1, *f1, h_try, err);
+        const double e = kErrorBias * norm(err, *y0, *y1);
         if (!std::isfinite(e)) {
           // A non-finite right-hand side inside the step: retry smaller.
           ++result.stats.error_test_fails;
@@ -231,10 +233,12 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
              << " steps (dp5)";
           return finish(false, t, os.str());
         }
-        EmitOutputs(output_times, next_out, t_new, y1.data(), yout.data(), on_output,
-                    [&](double to, double*) { stepper.calc_state(to, yout, y0, f0, t, y1, f1, t_new); });
-        y0.swap(y1);
-        f0.swap(f1);
+        EmitOutputs(output_times, next_out, t_new, y1->data(), yout.data(), on_output,
+                    [&](double to, double*) { stepper.calc_state(to, yout, *y0, *f0, t, *y1, *f1, t_new); });
+                // The step's end becomes the next step's start: the buffers are
+        // exchanged by pointer (a fixed-size state would be copied by swap).
+        std::swap(y0, y1);
+        std::swap(f0, f1);
         t = t_new;
         // Keep the proposal for the next segment's first step bounded by the
         // controller, not by the clipped last step of this one. A step
@@ -245,7 +249,7 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
           h = h_new < h_try ? h_new : std::max(h_new, h);
         else if (!last)
           h = h_new;
-        if (on_step && !on_step(t, y0.data())) return finish(true, t, "stopped by observer");
+        if (on_step && !on_step(t, y0->data())) return finish(true, t, "stopped by observer");
       }
     }
   } catch (const std::exception& ex) {
