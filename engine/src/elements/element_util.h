@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <filesystem>
 #include <string>
 
@@ -19,6 +20,16 @@ std::vector<double> ColumnInSi(const CsvTable& table, const std::string& base,
 
 /// True if the table has a column `<base>_<something>`.
 bool HasColumnBase(const CsvTable& table, const std::string& base);
+
+/// std::tanh(x), bit for bit, without the library call where it is +-1:
+/// glibc returns +-(1 - tiny), i.e. exactly +-1, for |x| >= 22 (the smooth
+/// sign functions of the gas branches and the Coulomb friction are there
+/// almost always in a right-hand side).
+inline double SaturatingTanh(double x) {
+  if (x >= 22.0) return 1.0;
+  if (x <= -22.0) return -1.0;
+  return std::tanh(x);
+}
 
 /// Unit direction from a case key; throws if its length is ~0.
 Eigen::Vector3d UnitAxis(const CaseNode& node, const std::string& key,

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "elements/element_util.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
 
@@ -17,7 +18,9 @@ class BearingFriction final : public ForceElement {
   }
 
  private:
-  double Torque(double Omega) const { return -(cv_ * Omega + tc_ * std::tanh(Omega / eps_)); }
+  double Torque(double Omega) const {
+    return -(cv_ * Omega + tc_ * detail::SaturatingTanh(Omega / eps_));
+  }
   void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
                    std::span<double>) const override {
     f.AddCrankTorque(Torque(ctx.k.Omega));

@@ -19,6 +19,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "elements/element_util.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
 #include "sprung/constants.h"
@@ -37,7 +38,7 @@ class FrictionRipple final : public ForceElement {
 
  private:
   double Torque(const Kinematics& k) const {
-    return -t2_ * std::cos(2.0 * k.theta + phase_) * std::tanh(k.Omega / eps_);
+    return -t2_ * std::cos(2.0 * k.theta + phase_) * detail::SaturatingTanh(k.Omega / eps_);
   }
   void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
                    std::span<double>) const override {

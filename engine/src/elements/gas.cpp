@@ -102,7 +102,7 @@ class GasPressure final : public ForceElement {
   double Pressure(const Kinematics& k) const {
     if (!p_.map) return p_.p_time(k.t);
     const double u = k.sc.ds * k.Omega;
-    const double w = 0.5 * (1.0 + std::tanh(u / 0.01));
+    const double w = 0.5 * (1.0 + detail::SaturatingTanh(u / 0.01));
     double pb;
     if (!p_.offset) {
       const double aphi = std::abs(WrapPi(k.theta));

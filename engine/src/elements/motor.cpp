@@ -71,7 +71,8 @@ class Motor final : public ForceElement {
         T = t < p_.t_on + p_.switch_time ? CurveTorque(p_.start, Omega) : CurveTorque(p_.run, Omega);
         break;
       case Switch::kSpeed: {
-        const double w = 0.5 * (1.0 + std::tanh((Omega - p_.switch_speed) / p_.switch_band));
+        const double w =
+            0.5 * (1.0 + detail::SaturatingTanh((Omega - p_.switch_speed) / p_.switch_band));
         T = (1.0 - w) * CurveTorque(p_.start, Omega) + w * CurveTorque(p_.run, Omega);
         break;
       }
