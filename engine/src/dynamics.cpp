@@ -108,6 +108,8 @@ DynamicsWorkspace::DynamicsWorkspace(const Model& model)
       Jc += sp.c_lateral * (b.squaredNorm() * Eigen::Matrix3d::Identity() - b * b.transpose());
     }
     g.last = spring_rows_.size();
+    for (int a = 0; a < 3; ++a)
+      if (n(a) == 1.0 && n((a + 1) % 3) == 0.0 && n((a + 2) % 3) == 0.0) g.axis = a;
     for (int a = 0; a < 3; ++a) {
       g.bk[a] = bk(a);
       g.bc[a] = bc(a);
@@ -149,11 +151,24 @@ void DynamicsWorkspace::AddLinearForces(const Kinematics& k, ForceAccumulator& f
   double fx = 0, fy = 0, fz = 0, mx = 0, my = 0, mz = 0;
   for (const SpringGroup& g : spring_groups_) {
     const double nx = g.n[0], ny = g.n[1], nz = g.n[2];
-    const double mnx = A(0, 0) * nx + A(1, 0) * ny + A(2, 0) * nz;  // m = A^T n
-    const double mny = A(0, 1) * nx + A(1, 1) * ny + A(2, 1) * nz;
-    const double mnz = A(0, 2) * nx + A(1, 2) * ny + A(2, 2) * nz;
+    double mnx, mny, mnz, nr, nv;  // m = A^T n, n.r, n.v
+    if (g.axis >= 0) {
+      // n a coordinate axis (the usual vertical springs): the same values
+      // without the products with its zeros.
+      const int j = g.axis;
+      mnx = A(j, 0);
+      mny = A(j, 1);
+      mnz = A(j, 2);
+      nr = k.r(j);
+      nv = k.v(j);
+    } else {
+      mnx = A(0, 0) * nx + A(1, 0) * ny + A(2, 0) * nz;
+      mny = A(0, 1) * nx + A(1, 1) * ny + A(2, 1) * nz;
+      mnz = A(0, 2) * nx + A(1, 2) * ny + A(2, 2) * nz;
+      nr = nx * rx + ny * ry + nz * rz;
+      nv = nx * vx + ny * vy + nz * vz;
+    }
     const double ux = mny * wz - mnz * wy, uy = mnz * wx - mnx * wz, uz = mnx * wy - mny * wx;
-    const double nr = nx * rx + ny * ry + nz * rz, nv = nx * vx + ny * vy + nz * vz;
     double sa = 0, sbx = 0, sby = 0, sbz = 0;  // sum a, sum a b
     for (std::size_t i = g.first; i < g.last; ++i) {
       const LinearSpringRow& s = spring_rows_[i];

@@ -85,6 +85,7 @@ class DynamicsWorkspace {
   };
   struct SpringGroup {
     double n[3], KL, CL, bk[3], bc[3], P[9], Jc[9];
+    int axis = -1;  // 0, 1, 2 when n is that coordinate axis (+1), else -1
     std::size_t first, last;  // rows [first, last) of spring_rows_
   };
   std::vector<LinearSpringRow> spring_rows_;
