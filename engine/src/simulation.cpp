@@ -170,7 +170,6 @@ class ResponseRecorder {
     }
     crank_t_.push_back(t);
     crank_w_.push_back(k.Omega);
-    crank_th_.push_back(k.theta);
     if (t >= win_[kSteady].first && t <= win_[kSteady].second) {
       steady_t_.push_back(t);
       steady_th_.push_back(k.theta);
@@ -322,7 +321,7 @@ class ResponseRecorder {
   double spring_force_ = 0, spring_stress_ = 0, stopper_force_ = 0, p_max_ = 0, torque_max_ = 0;
   bool have_stress_ = false;
   double min_speed_after_stop_ = std::numeric_limits<double>::infinity();
-  std::vector<double> crank_t_, crank_w_, crank_th_;
+  std::vector<double> crank_t_, crank_w_;
   std::vector<double> steady_t_, steady_th_;
   std::vector<Eigen::Vector3d> steady_f_;
 };

@@ -2,11 +2,26 @@
 // that already have them (the right-hand side computes one sincos per call).
 #pragma once
 
+#include <cmath>
+
 #include "sprung/slider_crank.h"
 
 namespace sprung::detail {
 
-/// EvalSliderCrank(g, theta) given sin(theta) and cos(theta).
-SliderCrankState EvalSliderCrankSinCos(const SliderCrankGeometry& g, double sn, double cs);
+/// EvalSliderCrank(g, theta) given sin(theta) and cos(theta). (Inline: once
+/// in every right-hand side's kinematics.)
+inline SliderCrankState EvalSliderCrankSinCos(const SliderCrankGeometry& g, double sn,
+                                              double cs) {
+  const double e = g.eccentricity;
+  const double w = e * sn - g.pin_offset;  // lateral offset of the crank pin from the pin line
+  const double dw = e * cs;
+  const double ddw = -e * sn;
+  const double root = std::sqrt(g.rod_length * g.rod_length - w * w);
+  SliderCrankState out;
+  out.s = e * cs + root;
+  out.ds = -e * sn - w * dw / root;
+  out.dds = -e * cs - (dw * dw + w * ddw) / root - (w * dw) * (w * dw) / (root * root * root);
+  return out;
+}
 
 }  // namespace sprung::detail
