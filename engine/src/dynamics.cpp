@@ -67,6 +67,8 @@ Eigen::Vector3d PointAcceleration(const Kinematics& k, const Vector7d& udot,
 
 DynamicsWorkspace::DynamicsWorkspace(const Model& model)
     : model_(model),
+      inv_mass_(1.0 / (model.parts().block.mass + model.parts().crank.mass +
+                       model.parts().reciprocating_mass)),
       rhs_element_states_(static_cast<std::size_t>(model.NumStates() - state::kNumMechanical)) {
   const Parts& parts = model.parts();
   const Eigen::Vector3d& pb = parts.block.cg;
@@ -412,7 +414,7 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
     // the 3x3 block by its cofactors (Cramer), for Eigen's closed-form
     // inverse with its 9 cofactors and a matrix product cost more (callgrind,
     // bench/README.md).
-    const double inv_m = 1.0 / pm.m;
+    const double inv_m = inv_mass_;  // 1 / pm.m, the same division done once
     const double Sx = pm.S.x(), Sy = pm.S.y(), Sz = pm.S.z();
     const double Dx = pm.D.x(), Dy = pm.D.y();
     const Eigen::Matrix3d& A = k_.A;

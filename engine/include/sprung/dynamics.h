@@ -69,6 +69,7 @@ class DynamicsWorkspace {
   // (J_b, the crank rotor, the block's m_b (|c_b|^2 I - c_b c_b^T)), kg m^2,
   // and each element with its state offset and size.
   Eigen::Matrix3d inertia_const_;
+  double inv_mass_;  // 1 / (m_b + m_c + m_r), 1/kg (PartMoments::m is the same sum)
   struct ElementSlot {
     const ForceElement* element;
     int offset;  // in the state vector
