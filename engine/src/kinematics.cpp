@@ -20,11 +20,13 @@ Eigen::Vector3d QuaternionToRotationVector(const Eigen::Quaterniond& q_in) {
   if (sn < 1e-2 * q.w()) {
     // Small rotation (the suspension's mrad): angle / sn = 2 atan(x) / (x w)
     // with x = sn / w <= 0.01, atan(x) / x by its series to x^8 (truncation
-    // < 1e-21); no atan2 call in the right-hand side of the discharge tube.
-    const double x2 = (sn / q.w()) * (sn / q.w());
+    // < 1e-21); no atan2 call in the right-hand side of the discharge tube,
+    // and one division.
+    const double inv_w = 1.0 / q.w();
+    const double x2 = (sn * inv_w) * (sn * inv_w);
     const double atan_x_over_x =
         1.0 + x2 * (-1.0 / 3.0 + x2 * (1.0 / 5.0 + x2 * (-1.0 / 7.0 + x2 * (1.0 / 9.0))));
-    return v * (2.0 * atan_x_over_x / q.w());
+    return v * (2.0 * atan_x_over_x * inv_w);
   }
   const double angle = 2.0 * std::atan2(sn, q.w());
   return v * (angle / sn);
@@ -45,8 +47,13 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
   using namespace state;
   k.t = t;
   k.r = Eigen::Vector3d(y[kR], y[kR + 1], y[kR + 2]);
-  k.q = Eigen::Quaterniond(y[kQuat], y[kQuat + 1], y[kQuat + 2], y[kQuat + 3]);
-  k.q.normalize();
+  // Normalised by one division and four products (Eigen's normalize()
+  // divides each coefficient: latency on the right-hand side's critical path).
+  const double inv_norm =
+      1.0 / std::sqrt(y[kQuat] * y[kQuat] + y[kQuat + 1] * y[kQuat + 1] +
+                      y[kQuat + 2] * y[kQuat + 2] + y[kQuat + 3] * y[kQuat + 3]);
+  k.q = Eigen::Quaterniond(y[kQuat] * inv_norm, y[kQuat + 1] * inv_norm, y[kQuat + 2] * inv_norm,
+                           y[kQuat + 3] * inv_norm);
   k.A = k.q.toRotationMatrix();
   k.theta = y[kTheta];
   k.v = Eigen::Vector3d(y[kV], y[kV + 1], y[kV + 2]);

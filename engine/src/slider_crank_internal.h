@@ -17,10 +17,14 @@ inline SliderCrankState EvalSliderCrankSinCos(const SliderCrankGeometry& g, doub
   const double dw = e * cs;
   const double ddw = -e * sn;
   const double root = std::sqrt(g.rod_length * g.rod_length - w * w);
+  // One division instead of three: on the right-hand side's critical path
+  // (the sqrt's and the divisions' latency, bench/README.md sixth pass).
+  const double inv_root = 1.0 / root;
   SliderCrankState out;
   out.s = e * cs + root;
-  out.ds = -e * sn - w * dw / root;
-  out.dds = -e * cs - (dw * dw + w * ddw) / root - (w * dw) * (w * dw) / (root * root * root);
+  out.ds = -e * sn - w * dw * inv_root;
+  out.dds = -e * cs - (dw * dw + w * ddw) * inv_root -
+            (w * dw) * (w * dw) * (inv_root * inv_root * inv_root);
   return out;
 }
 
