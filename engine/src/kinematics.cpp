@@ -15,19 +15,20 @@ Eigen::Vector3d QuaternionToRotationVector(const Eigen::Quaterniond& q_in) {
   Eigen::Quaterniond q = q_in;
   if (q.w() < 0) q.coeffs() = -q.coeffs();  // shortest rotation
   const Eigen::Vector3d v = q.vec();
-  const double sn = v.norm();
-  if (sn < 1e-12) return 2.0 * v;  // first order, exact to O(angle^3)
-  if (sn < 1e-2 * q.w()) {
+  const double sn2 = v.squaredNorm();
+  if (sn2 < 1e-24) return 2.0 * v;  // |v| < 1e-12: first order, exact to O(angle^3)
+  if (sn2 < 1e-4 * q.w() * q.w()) {
     // Small rotation (the suspension's mrad): angle / sn = 2 atan(x) / (x w)
-    // with x = sn / w <= 0.01, atan(x) / x by its series to x^8 (truncation
-    // < 1e-21); no atan2 call in the right-hand side of the discharge tube,
-    // and one division.
+    // with x = sn / w <= 0.01, atan(x) / x by its series in x^2 to x^8
+    // (truncation < 1e-21): no atan2 call in the right-hand side of the
+    // discharge tube, no square root (x^2 = |v|^2 / w^2), one division.
     const double inv_w = 1.0 / q.w();
-    const double x2 = (sn * inv_w) * (sn * inv_w);
+    const double x2 = sn2 * (inv_w * inv_w);
     const double atan_x_over_x =
         1.0 + x2 * (-1.0 / 3.0 + x2 * (1.0 / 5.0 + x2 * (-1.0 / 7.0 + x2 * (1.0 / 9.0))));
     return v * (2.0 * atan_x_over_x * inv_w);
   }
+  const double sn = std::sqrt(sn2);
   const double angle = 2.0 * std::atan2(sn, q.w());
   return v * (angle / sn);
 }
