@@ -76,7 +76,8 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
   using Stepper = boost::numeric::odeint::runge_kutta_dopri5<State>;
   // The loops below over the components: of a known count on a fixed-size state.
   int n = system.Size();
-  if constexpr (!std::is_same_v<State, std::vector<double>>) n = static_cast<int>(std::tuple_size_v<State>);
+  if constexpr (!std::is_same_v<State, std::vector<double>>)
+    n = static_cast<int>(std::tuple_size_v<State>);
   IntegrationResult result;
   result.t_reached = t0;
   std::vector<double> atol(n, 1.0);
@@ -97,7 +98,7 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
   };
 
   Stepper stepper;
-    State err = MakeDp5State<State>(n), yout = err, ya = err, yb = err, fa = err, fb = err;
+  State err = MakeDp5State<State>(n), yout = err, ya = err, yb = err, fa = err, fb = err;
   State *y0 = &ya, *y1 = &yb, *f0 = &fa, *f1 = &fb;  // step start and end
   std::copy(y.begin(), y.end(), y0->begin());
   std::size_t next_out = FirstOutput(output_times, t0, y0->data(), on_output);
@@ -234,8 +235,10 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
           return finish(false, t, os.str());
         }
         EmitOutputs(output_times, next_out, t_new, y1->data(), yout.data(), on_output,
-                    [&](double to, double*) { stepper.calc_state(to, yout, *y0, *f0, t, *y1, *f1, t_new); });
-                // The step's end becomes the next step's start: the buffers are
+                    [&](double to, double*) {
+                      stepper.calc_state(to, yout, *y0, *f0, t, *y1, *f1, t_new);
+                    });
+        // The step's end becomes the next step's start: the buffers are
         // exchanged by pointer (a fixed-size state would be copied by swap).
         std::swap(y0, y1);
         std::swap(f0, f1);

@@ -194,7 +194,8 @@ class ResponseRecorder {
       const std::string& pn = points_[p].name;
       for (int w = 0; w < 3; ++w)
         for (int a = 0; a < 3; ++a) {
-          add(pn + "_" + kWindowNames[w] + "_pp_" + axes[a] + "_mm", mm_[3 * (3 * p + a) + w].pp() * 1e3,
+          add(pn + "_" + kWindowNames[w] + "_pp_" + axes[a] + "_mm",
+              mm_[3 * (3 * p + a) + w].pp() * 1e3,
               "peak-to-peak displacement of " + pn + " along " + axes[a] + " in the " +
                   kWindowNames[w] + " window, mm");
           add(pn + "_" + kWindowNames[w] + "_max_" + axes[a] + "_mm",
