@@ -3,7 +3,6 @@
 #include <cmath>
 #include <limits>
 
-#include "sincos_internal.h"
 #include "slider_crank_internal.h"
 
 #include "sprung/model.h"
@@ -71,10 +70,8 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
   const CrankPart& c = parts.crank;
   // One sin/cos of theta for the slider-crank and the crank CG (angle
   // theta + beta by the addition theorem; cos/sin of the constant beta kept
-  // per thread), fdlibm's kernels inline (sincos_internal.h: ~45
-  // instructions against glibc's ~113, 4 % of a right-hand side).
-  double sn, cs;
-  detail::CrankSinCos(k.theta, &sn, &cs);
+  // per thread): a sincos is ~70 instructions, 4 % of a right-hand side.
+  const double sn = std::sin(k.theta), cs = std::cos(k.theta);
   k.sc = detail::EvalSliderCrankSinCos(parts.slider_crank, sn, cs);
 
   thread_local double cached_beta = std::numeric_limits<double>::quiet_NaN();

@@ -3,10 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <numbers>
 
-#include "sincos_internal.h"
 #include "sprung/slider_crank.h"
 #include "sprung/constants.h"
 
@@ -69,41 +67,6 @@ TEST(SliderCrank, PinOffsetShiftsDeadCentres) {
   EXPECT_NEAR(smax, std::sqrt((L + e) * (L + e) - delta * delta), 1e-9);
   EXPECT_NEAR(smin, std::sqrt((L - e) * (L - e) - delta * delta), 1e-9);
   EXPECT_NEAR(g.PistonArea(), kPi * 0.025 * 0.025 / 4, 1e-18);
-}
-
-// The right-hand side's inline sin/cos of the crank angle (fdlibm's kernels)
-// against the C library's, over the crank angles of long runs in both
-// directions, on the quadrant edges and beyond its range.
-TEST(SliderCrank, CrankSinCosMatchesTheLibrary) {
-  double worst_s = 0.0, worst_c = 0.0, worst_unit = 0.0;
-  int bit_equal = 0, n = 0;
-  auto check = [&](double x) {
-    double s, c;
-    detail::CrankSinCos(x, &s, &c);
-    worst_s = std::max(worst_s, std::abs(s - std::sin(x)));
-    worst_c = std::max(worst_c, std::abs(c - std::cos(x)));
-    worst_unit = std::max(worst_unit, std::abs(s * s + c * c - 1.0));
-    bit_equal += s == std::sin(x) && c == std::cos(x);
-    ++n;
-  };
-  for (int i = -400000; i <= 400000; ++i) check(i * 2.5e-3 + 1e-7 * (i % 7));  // +-1000 rad
-  for (int q = -2000; q <= 2000; ++q)
-    for (double dx : {-1e-9, 0.0, 1e-9}) check(q * kPi / 4 + dx);  // quadrant edges, zeros
-  for (double x : {0.0, -0.0, 1e-300, -1e-20, 1e6, -1.5e6, 2e6, -3e7}) check(x);
-  std::printf("CrankSinCos on %d angles: |sin err| %.3g, |cos err| %.3g, |s^2 + c^2 - 1| %.3g, "
-              "%.1f %% bit-equal to the library\n",
-              n, worst_s, worst_c, worst_unit, 100.0 * bit_equal / n);
-  // 1 ulp of 1 is 2.2e-16: within about an ulp of a correctly rounded result.
-  EXPECT_LE(worst_s, 2.3e-16);
-  EXPECT_LE(worst_c, 2.3e-16);
-  EXPECT_LE(worst_unit, 4.5e-16);
-  // Near a zero the accuracy is absolute (pi/2 is carried to about 86 bits
-  // in the reduction, fdlibm's medium case without its third part): cos of
-  // the double nearest pi/2 is 6.1232339957e-17, here within 1e-26 of it.
-  double s, c;
-  detail::CrankSinCos(kPi / 2, &s, &c);
-  EXPECT_EQ(s, 1.0);
-  EXPECT_NEAR(c, 6.123233995736766e-17, 1e-26);
 }
 
 }  // namespace
