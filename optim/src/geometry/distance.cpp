@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
+#include <cstdint>
 #include <numeric>
 
 namespace sprung::geometry {
@@ -209,7 +209,11 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
   impl->face_normal.resize(nf);
   impl->vertex_normal.assign(V.size(), Eigen::Vector3d::Zero());
   impl->edge_normal.resize(nf);
-  std::map<std::pair<int, int>, Eigen::Vector3d> edge_sum;
+  // Edge pseudo-normals: the sum of the normals of the faces sharing the
+  // edge. The (edge, face corner) pairs sorted by edge, then by corner, so
+  // each edge's normals are summed in face order (the order of the map this
+  // replaces: identical values, without a tree node per edge).
+  std::vector<std::pair<std::uint64_t, int>> corner_edge(3 * static_cast<std::size_t>(nf));
   std::vector<Eigen::Vector3d> centroid(nf);
   for (int i = 0; i < nf; ++i) {
     const auto& f = F[i];
@@ -223,18 +227,18 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
       double c = e1.dot(e2) / std::max(e1.norm() * e2.norm(), 1e-300);
       double angle = std::acos(std::clamp(c, -1.0, 1.0));
       impl->vertex_normal[f[k]] += angle * n;
-      int a = f[k], b = f[(k + 1) % 3];
-      auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      auto [it, inserted] = edge_sum.emplace(key, n);
-      if (!inserted) it->second += n;
+      const auto a = static_cast<std::uint32_t>(std::min(f[k], f[(k + 1) % 3]));
+      const auto b = static_cast<std::uint32_t>(std::max(f[k], f[(k + 1) % 3]));
+      corner_edge[3 * i + k] = {(static_cast<std::uint64_t>(a) << 32) | b, 3 * i + k};
     }
   }
-  for (int i = 0; i < nf; ++i) {
-    const auto& f = F[i];
-    for (int k = 0; k < 3; ++k) {
-      int a = f[k], b = f[(k + 1) % 3];
-      impl->edge_normal[i][k] = edge_sum[std::make_pair(std::min(a, b), std::max(a, b))];
-    }
+  std::sort(corner_edge.begin(), corner_edge.end());
+  for (std::size_t j = 0; j < corner_edge.size();) {
+    std::size_t e = j;
+    Eigen::Vector3d sum = impl->face_normal[corner_edge[j].second / 3];
+    while (++e < corner_edge.size() && corner_edge[e].first == corner_edge[j].first)
+      sum += impl->face_normal[corner_edge[e].second / 3];
+    for (; j < e; ++j) impl->edge_normal[corner_edge[j].second / 3][corner_edge[j].second % 3] = sum;
   }
   if (nf > 0) {
     std::vector<int> idx(nf);

@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <charconv>
+#include <cctype>
+#include <limits>
+#include <string_view>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -124,34 +128,94 @@ class LineReader {
   int line_no_ = 0;
 };
 
+// Fast ascii number scanning for the large sections of OFF and ascii PLY
+// files (std::from_chars: several times faster than istream extraction,
+// which was most of a study's mesh reading). Same acceptance as `is >> v`
+// for the numbers these files hold: leading whitespace skipped, an optional
+// '+', no inf / nan.
+bool ScanNumber(std::string_view* s, double* v) {
+  std::size_t i = 0;
+  while (i < s->size() && std::isspace(static_cast<unsigned char>((*s)[i]))) ++i;
+  if (i < s->size() && (*s)[i] == '+') ++i;
+  const char* b = s->data() + i;
+  const char* e = s->data() + s->size();
+  const auto r = std::from_chars(b, e, *v);
+  if (r.ec != std::errc() || !std::isfinite(*v)) return false;
+  s->remove_prefix(static_cast<std::size_t>(r.ptr - s->data()));
+  return true;
+}
+bool ScanInt(std::string_view* s, long* v) {
+  std::size_t i = 0;
+  while (i < s->size() && std::isspace(static_cast<unsigned char>((*s)[i]))) ++i;
+  if (i < s->size() && (*s)[i] == '+') ++i;
+  const auto r = std::from_chars(s->data() + i, s->data() + s->size(), *v);
+  if (r.ec != std::errc()) return false;
+  s->remove_prefix(static_cast<std::size_t>(r.ptr - s->data()));
+  return true;
+}
+
+// LineReader's lines (comments after '#' cut, blank lines skipped) as views.
+class FastLineReader {
+ public:
+  explicit FastLineReader(std::string_view text) : rest_(text) {}
+  bool Next(std::string_view* out) {
+    while (!rest_.empty()) {
+      const std::size_t nl = rest_.find('\n');
+      std::string_view line = rest_.substr(0, nl);
+      rest_.remove_prefix(nl == std::string_view::npos ? rest_.size() : nl + 1);
+      ++line_no_;
+      const std::size_t hash = line.find('#');
+      if (hash != std::string_view::npos) line = line.substr(0, hash);
+      if (line.find_first_not_of(" \t\r\n") == std::string_view::npos) continue;
+      *out = line;
+      return true;
+    }
+    return false;
+  }
+  int line() const { return line_no_; }
+
+ private:
+  std::string_view rest_;
+  int line_no_ = 0;
+};
+
 TriMesh ReadOff(const std::filesystem::path& path, const std::string& text, double scale) {
-  LineReader reader(text);
-  std::istringstream ls;
+  FastLineReader reader(text);
+  std::string_view ls;
   if (!reader.Next(&ls)) Fail(path, "empty file");
-  std::string magic;
-  ls >> magic;
+  const std::size_t m0 = ls.find_first_not_of(" \t\r\n\v\f");
+  const std::size_t m1 = std::min(ls.size(), ls.find_first_of(" \t\r\n\v\f", m0));
+  const std::string magic(ls.substr(m0, m1 - m0));
+  ls.remove_prefix(m1);
   if (magic != "OFF") Fail(path, "line " + std::to_string(reader.line()) + ": expected 'OFF', got '" + magic + "'");
   long nv = -1, nf = -1;
-  if (!(ls >> nv)) {
+  if (!ScanInt(&ls, &nv)) {
     if (!reader.Next(&ls)) Fail(path, "missing counts line");
-    ls >> nv;
+    ScanInt(&ls, &nv);
   }
-  if (!(ls >> nf) || nv < 0 || nf < 0) Fail(path, "line " + std::to_string(reader.line()) + ": expected 'nv nf ne' counts");
+  if (!ScanInt(&ls, &nf) || nv < 0 || nf < 0) Fail(path, "line " + std::to_string(reader.line()) + ": expected 'nv nf ne' counts");
   TriMesh mesh;
   mesh.vertices.reserve(nv);
   for (long i = 0; i < nv; ++i) {
     if (!reader.Next(&ls)) Fail(path, "file ends after " + std::to_string(i) + " of " + std::to_string(nv) + " vertices");
     double x, y, z;
-    if (!(ls >> x >> y >> z)) Fail(path, "line " + std::to_string(reader.line()) + ": expected 3 vertex coordinates");
+    if (!ScanNumber(&ls, &x) || !ScanNumber(&ls, &y) || !ScanNumber(&ls, &z))
+      Fail(path, "line " + std::to_string(reader.line()) + ": expected 3 vertex coordinates");
     mesh.vertices.emplace_back(x * scale, y * scale, z * scale);
   }
+  mesh.faces.reserve(nf);
+  std::vector<int> poly;
   for (long i = 0; i < nf; ++i) {
     if (!reader.Next(&ls)) Fail(path, "file ends after " + std::to_string(i) + " of " + std::to_string(nf) + " faces");
-    int n = 0;
-    if (!(ls >> n) || n < 3) Fail(path, "line " + std::to_string(reader.line()) + ": expected a face 'n i j k ...' with n >= 3");
-    std::vector<int> poly(n);
-    for (int k = 0; k < n; ++k) {
-      if (!(ls >> poly[k])) Fail(path, "line " + std::to_string(reader.line()) + ": face has fewer than " + std::to_string(n) + " indices");
+    long n = 0;
+    if (!ScanInt(&ls, &n) || n < 3) Fail(path, "line " + std::to_string(reader.line()) + ": expected a face 'n i j k ...' with n >= 3");
+    // (Each index takes at least two characters: a larger count cannot fit.)
+    poly.resize(static_cast<std::size_t>(std::min<long>(n, static_cast<long>(ls.size()))));
+    for (long k = 0; k < n; ++k) {
+      long idx = 0;
+      if (!ScanInt(&ls, &idx) || idx < std::numeric_limits<int>::min() || idx > std::numeric_limits<int>::max())
+        Fail(path, "line " + std::to_string(reader.line()) + ": face has fewer than " + std::to_string(n) + " indices");
+      poly[static_cast<std::size_t>(k)] = static_cast<int>(idx);
     }
     AddPolygon(path, reader.line(), poly, &mesh);
   }
@@ -332,12 +396,13 @@ TriMesh ReadPly(const std::filesystem::path& path, const std::string& data, doub
   }
   TriMesh mesh;
   bool labelled = false;
-  std::istringstream ascii(format == "ascii" ? data.substr(body) : std::string());
+  const bool is_ascii = format == "ascii";
+  std::string_view ascii = is_ascii ? std::string_view(data).substr(body) : std::string_view();
   PlyBinary bin(path, data, body, format == "binary_big_endian");
   auto read = [&](const std::string& type) -> double {
-    if (format != "ascii") return bin.Read(type);
+    if (!is_ascii) return bin.Read(type);
     double v;
-    if (!(ascii >> v)) Fail(path, "ascii PLY data ends early or has a non-number");
+    if (!ScanNumber(&ascii, &v)) Fail(path, "ascii PLY data ends early or has a non-number");
     return v;
   };
   for (const auto& e : elements) {
