@@ -21,22 +21,51 @@ LowerDistanceField::LowerDistanceField(const MeshDistance* dist, const Box3& box
     total *= bricks_[a];
   }
   once_ = std::make_unique<std::once_flag[]>(static_cast<std::size_t>(total));
+  ready_ = std::make_unique<std::atomic<std::atomic<float>*>[]>(static_cast<std::size_t>(total));
+  for (long long b = 0; b < total; ++b) ready_[b].store(nullptr, std::memory_order_relaxed);
   nodes_.resize(static_cast<std::size_t>(total));
 }
 
 long long LowerDistanceField::memory_bytes() const {
   return bricks_used_.load() * kNodes * kNodes * kNodes * static_cast<long long>(sizeof(float)) +
-         static_cast<long long>(nodes_.size() * (sizeof(std::once_flag) + sizeof(nodes_[0])));
+         static_cast<long long>(nodes_.size() * (sizeof(std::once_flag) + sizeof(nodes_[0]) +
+                                                 sizeof(std::atomic<std::atomic<float>*>)));
 }
 
 std::atomic<float>* LowerDistanceField::Brick(int brick) const {
+  // Fast path: the brick exists (an acquire load, no call_once per lookup).
+  std::atomic<float>* b = ready_[brick].load(std::memory_order_acquire);
+  if (b != nullptr) return b;
   std::call_once(once_[brick], [&] {
     auto v = std::make_unique<std::atomic<float>[]>(kNodes * kNodes * kNodes);
     for (int i = 0; i < kNodes * kNodes * kNodes; ++i) v[i].store(-1.0f, std::memory_order_relaxed);
     nodes_[brick] = std::move(v);
     bricks_used_.fetch_add(1, std::memory_order_relaxed);
+    ready_[brick].store(nodes_[brick].get(), std::memory_order_release);
   });
   return nodes_[brick].get();
+}
+
+void LowerDistanceField::ComputeNodes(std::atomic<float>* cell, const int* c, float* n) const {
+  constexpr int sj = kNodes, sk = kNodes * kNodes;
+  for (int k = 0; k < 8; ++k) {
+    if (n[k] >= 0.0f) continue;
+    const int i = k & 1, j = (k >> 1) & 1, l = k >> 2;
+    // One exact query (the previous node's face, per thread, as the hint;
+    // the value does not depend on it).
+    thread_local int hint = -1;
+    const Eigen::Vector3d q = origin_ + h_ * Eigen::Vector3d(c[0] + i, c[1] + j, c[2] + l);
+    const ClosestPoint cp = dist_->UnsignedWithinHint(q, cap_, hint);
+    if (cp.face >= 0) hint = cp.face;
+    queries_.fetch_add(1, std::memory_order_relaxed);
+    const double d = std::min(cp.distance, cap_);
+    const double d2 = d * d;
+    // Round down to float: the stored value must not exceed d^2.
+    float v = static_cast<float>(d2);
+    if (static_cast<double>(v) > d2) v = std::nextafter(v, 0.0f);
+    cell[l * sk + j * sj + i].store(v, std::memory_order_relaxed);
+    n[k] = v;
+  }
 }
 
 double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
@@ -44,38 +73,26 @@ double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
   int c[3];
   double t[3];
   for (int a = 0; a < 3; ++a) {
-    const double f = std::floor(u[a]);
-    if (!(f >= 0.0) || f >= cells_[a]) return 0.0;  // outside the grid (or NaN)
-    c[a] = static_cast<int>(f);
-    t[a] = u[a] - f;
+    // u >= 0: truncation is the floor (outside the grid, or NaN: 0).
+    if (!(u[a] >= 0.0) || u[a] >= cells_[a]) return 0.0;
+    c[a] = static_cast<int>(u[a]);
+    t[a] = u[a] - c[a];
   }
-  const int bi = c[0] / kCells, bj = c[1] / kCells, bk = c[2] / kCells;
+  static_assert(kCells == 8, "brick coordinates below are shifts by 3");
+  const int bi = c[0] >> 3, bj = c[1] >> 3, bk = c[2] >> 3;
   std::atomic<float>* brick = Brick((bk * bricks_[1] + bj) * bricks_[0] + bi);
   constexpr int sj = kNodes, sk = kNodes * kNodes;
-  const int li = c[0] - bi * kCells, lj = c[1] - bj * kCells, lk = c[2] - bk * kCells;
+  const int li = c[0] & 7, lj = c[1] & 7, lk = c[2] & 7;
   std::atomic<float>* cell = brick + lk * sk + lj * sj + li;
+  // The cell's corners k = i + 2 j + 4 l at offsets i + j sj + l sk.
+  static constexpr int kCorner[8] = {0, 1, sj, sj + 1, sk, sk + 1, sk + sj, sk + sj + 1};
   float n[8];
+  float lowest = 0.0f;  // < 0: a node not computed yet
   for (int k = 0; k < 8; ++k) {
-    const int i = k & 1, j = (k >> 1) & 1, l = k >> 2;
-    std::atomic<float>& node = cell[l * sk + j * sj + i];
-    float v = node.load(std::memory_order_relaxed);
-    if (v < 0.0f) {
-      // First use: one exact query (the previous node's face, per thread,
-      // as the hint; the value does not depend on it).
-      thread_local int hint = -1;
-      const Eigen::Vector3d q = origin_ + h_ * Eigen::Vector3d(c[0] + i, c[1] + j, c[2] + l);
-      const ClosestPoint cp = dist_->UnsignedWithinHint(q, cap_, hint);
-      if (cp.face >= 0) hint = cp.face;
-      queries_.fetch_add(1, std::memory_order_relaxed);
-      const double d = std::min(cp.distance, cap_);
-      const double d2 = d * d;
-      // Round down to float: the stored value must not exceed d^2.
-      v = static_cast<float>(d2);
-      if (static_cast<double>(v) > d2) v = std::nextafter(v, 0.0f);
-      node.store(v, std::memory_order_relaxed);
-    }
-    n[k] = v;
+    n[k] = cell[kCorner[k]].load(std::memory_order_relaxed);
+    lowest = std::min(lowest, n[k]);
   }
+  if (lowest < 0.0f) ComputeNodes(cell, c, n);  // first use of some of the cell's nodes  // first use of some of the cell's nodes
   const double x0 = 1.0 - t[0], x1 = t[0], y0 = 1.0 - t[1], y1 = t[1];
   const double e00 = x0 * n[0] + x1 * n[1], e10 = x0 * n[2] + x1 * n[3];
   const double e01 = x0 * n[4] + x1 * n[5], e11 = x0 * n[6] + x1 * n[7];

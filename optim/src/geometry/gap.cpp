@@ -337,20 +337,21 @@ VertexResult BruteVertex(const Motion& m, const GapFunction& g, const Eigen::Vec
 // (Lipschitz from the root). Evaluating a node costs a few dot products per
 // nearby face; the exact distance at the node's reference pose is computed
 // only for the faces whose hyperplane value is below the best value so far.
-// The local faces of a certified vertex as a structure of arrays (the node
-// bounds below run over them in one branch-free, vectorisable loop).
-struct LocalFaces {
-  std::vector<double> ux, uy, uz;  // unit gradient u_T of d_T at p_r
-  std::vector<double> alpha;       // l_T(p) = alpha + u . p
-  std::vector<double> d_root;      // d_T(p_r), m
-  std::vector<double> lin;         // scratch: l_T at the node's reference point
-  std::vector<int> face;
-  std::size_t size() const { return face.size(); }
-  void Resize(std::size_t n) {
-    for (auto* v : {&ux, &uy, &uz, &alpha, &d_root, &lin}) v->resize(n);
-    face.resize(n);
-  }
+struct LocalFace {
+  Eigen::Vector3d u;   // unit gradient of d_T at p_r
+  double alpha = 0.0;  // l_T(p) = alpha + u . p
+  double d_root = 0.0; // d_T(p_r), m
+  int face = -1;
 };
+
+double QuadraticMin(double s_lo, double s_hi, double b, double c) {
+  double q = std::min(s_lo * (b + s_lo * c), s_hi * (b + s_hi * c));
+  if (c > 0.0) {
+    const double s_star = -b / (2.0 * c);
+    if (s_star > s_lo && s_star < s_hi) q = std::min(q, -b * b / (4.0 * c));
+  }
+  return q;
+}
 
 // `face_hint` (in/out, may be null): a face near the vertex's root point,
 // e.g. the previous (neighbouring) vertex's nearest face; it speeds up the
@@ -396,8 +397,8 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   // rho_root) is in the list, and a face outside it is >= g_root + rho_root
   // >= best at every pose.
   thread_local std::vector<FaceDistance> near;
-  thread_local LocalFaces local;
-  local.Resize(0);
+  thread_local std::vector<LocalFace> local;
+  local.clear();
   // With stop_above, faces farther than stop_above + rho_root from p_r are
   // >= stop_above at every pose and need not be listed: every node bound is
   // then also capped at `beyond`, a lower bound of every unlisted face.
@@ -419,15 +420,13 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
     std::sort(near.begin(), near.end(), [](const FaceDistance& a, const FaceDistance& b) {
       return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
     });
-    local.Resize(near.size());
+    local.resize(near.size());
     for (std::size_t i = 0; i < near.size(); ++i) {
-      const Eigen::Vector3d u = (p_root - near[i].point) / near[i].distance;
-      local.ux[i] = u.x();
-      local.uy[i] = u.y();
-      local.uz[i] = u.z();
-      local.alpha[i] = near[i].distance - u.dot(p_root);
-      local.d_root[i] = near[i].distance;
-      local.face[i] = near[i].face;
+      LocalFace& f = local[i];
+      f.u = (p_root - near[i].point) / near[i].distance;
+      f.alpha = near[i].distance - f.u.dot(p_root);
+      f.d_root = near[i].distance;
+      f.face = near[i].face;
     }
   }
   if (seed_pose >= 0 && seed_pose != root.ref) {
@@ -438,10 +437,10 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       // unless it is beyond stop_above): sorted by d_T(p_r), and d_T(ps) >=
       // d_T(p_r) - |ps - p_r|.
       const double dps = (ps - p_root).norm() * (1.0 + 1e-12) + 1e-15;
-      for (std::size_t j = 0; j < local.size(); ++j) {
-        if (local.d_root[j] - dps >= r.best) break;
-        if (local.alpha[j] + local.ux[j] * ps.x() + local.uy[j] * ps.y() + local.uz[j] * ps.z() >= r.best) continue;
-        const double d = g.dist->DistanceToFace(ps, local.face[j]).distance;
+      for (const LocalFace& f : local) {
+        if (f.d_root - dps >= r.best) break;
+        if (f.alpha + f.u.dot(ps) >= r.best) continue;
+        const double d = g.dist->DistanceToFace(ps, f.face).distance;
         if (d < r.best) {
           r.best = d;
           r.pose = seed_pose;
@@ -494,68 +493,54 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       Eigen::Vector3d d_lo, d_hi;
       n.DisplacementBox(y, &d_lo, &d_hi);
       double lb = kInf;
-      // Pass 1, in the faces' order (sorted by d_T(p_r)): the hyperplane
-      // value l_T(p_m) <= d_T(p_m), and the exact d_T(p_m) where l_T is
-      // below the best value (it may update it); the scan ends at the first
-      // face whose Lipschitz bound from the root, d_T(p_r) - |p_m - p_r| -
-      // rho, clears best - tol: every further face is >= it (sorted).
-      const double lip_off = delta + rho;
-      std::size_t end = local.size();
-      for (std::size_t j = 0; j < local.size(); ++j) {
-        const double lip = local.d_root[j] - lip_off;  // d_T >= this over the node
+      // The node's own pose p_m, for the faces the scan below does not
+      // evaluate (after its end: d_T(p_m) >= d_T(p_r) - |p_m - p_r|; the
+      // unlisted ones: >= beyond): once the node is opened, its children do
+      // not cover p_m, so this bound enters the reported value (the faces
+      // scanned are covered by best: evaluated exactly, or >= their
+      // hyperplane value >= best).
+      double ref_rest = beyond;
+      for (const LocalFace& f : local) {
+        const double lip = f.d_root - delta - rho;  // d_T >= this over the node
         if (lip >= cut()) {
-          lb = lip;
-          end = j;
+          // Sorted by d_root: every further face is >= best - tol too.
+          lb = std::min(lb, lip);
+          ref_rest = std::min(ref_rest, f.d_root - delta);
           break;
         }
-        const double lin = local.alpha[j] + local.ux[j] * p.x() + local.uy[j] * p.y() + local.uz[j] * p.z();
-        local.lin[j] = lin;
+        const double lin = f.alpha + f.u.dot(p);  // <= d_T(p)
         if (lin < r.best) {
-          const FaceDistance d = g.dist->DistanceToFace(p, local.face[j]);
+          const FaceDistance d = g.dist->DistanceToFace(p, f.face);
           if (d.distance < r.best) {
             r.best = d.distance;
             r.pose = n.ref;
           }
         }
-      }
-      // Pass 2, branch-free over the faces scanned: each face's bound over
-      // the node's poses is the largest of four lower bounds of d_T(p_k):
-      // Lipschitz from the root, l_T(p_m) - rho (|p_k - p_m| <= rho), the
-      // interval box of p_k - p_m (u . d >= sum_i min(u_i d_lo,i, u_i
-      // d_hi,i), exact over the node's poses and anisotropic) and the
-      // quadratic motion model (closed-form minimum of s u.v1 + s^2 u.v2 on
-      // [s_lo, s_hi], minus the residual eps).
-      const double s_lo = n.s_lo, s_hi = n.s_hi;
-      const double* ux = local.ux.data();
-      const double* uy = local.uy.data();
-      const double* uz = local.uz.data();
-      const double* dr = local.d_root.data();
-      const double* ln = local.lin.data();
-      double lb2 = kInf;
-      const double cut_now = cut();
-      for (std::size_t j = 0; j < end; ++j) {
-        const double lin = ln[j];
-        const double box = std::min(ux[j] * d_lo.x(), ux[j] * d_hi.x()) +
-                           std::min(uy[j] * d_lo.y(), uy[j] * d_hi.y()) +
-                           std::min(uz[j] * d_lo.z(), uz[j] * d_hi.z());
-        double f = std::max(std::max(dr[j] - lip_off, lin - rho), lin + box);
-        if (f < cut_now) {
-          const double bq = ux[j] * v1.x() + uy[j] * v1.y() + uz[j] * v1.z();
-          const double cq = ux[j] * v2.x() + uy[j] * v2.y() + uz[j] * v2.z();
-          // min over s in [s_lo, s_hi] of s (bq + s cq): the ends, and the
-          // vertex -bq / (2 cq) when it is a minimum inside (cq > 0).
-          double q = std::min(s_lo * (bq + s_lo * cq), s_hi * (bq + s_hi * cq));
-          if (cq > 0.0 && -bq > 2.0 * cq * s_lo && -bq < 2.0 * cq * s_hi) q = std::min(q, -bq * bq / (4.0 * cq));
-          f = std::max(f, lin + q - eps);
+        // |p_k - p_m| <= rho: the cheap bound first, the motion model only
+        // when it does not already clear best - tol.
+        const double cheap = std::max(lin - rho, lip);
+        if (cheap >= cut()) {
+          lb = std::min(lb, cheap);
+          continue;
         }
-        lb2 = std::min(lb2, f);
+        // Box bound (exact over the node's poses, anisotropic).
+        const double box = f.u.x() * (f.u.x() >= 0 ? d_lo.x() : d_hi.x()) +
+                           f.u.y() * (f.u.y() >= 0 ? d_lo.y() : d_hi.y()) +
+                           f.u.z() * (f.u.z() >= 0 ? d_lo.z() : d_hi.z());
+        const double with_box = std::max(cheap, lin + box);
+        if (with_box >= cut()) {
+          lb = std::min(lb, with_box);
+          continue;
+        }
+        const double q = QuadraticMin(n.s_lo, n.s_hi, f.u.dot(v1), f.u.dot(v2));
+        lb = std::min(lb, std::max(lin + q - eps, with_box));
       }
-      lb = std::min(lb, lb2);
       lb = std::min(lb, beyond);
       if (lb >= cut()) {
         r.lower = std::min(r.lower, lb);
         continue;
       }
+      r.lower = std::min(r.lower, ref_rest);
       tree.Open(e.second);
       push(lb, n.left);
       push(lb, n.right);

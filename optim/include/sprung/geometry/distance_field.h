@@ -72,6 +72,9 @@ class LowerDistanceField {
   static constexpr int kCells = 8;           // cells per brick edge
   static constexpr int kNodes = kCells + 1;  // nodes per brick edge
   std::atomic<float>* Brick(int brick) const;
+  // Computes the cell's nodes not computed yet (n[k] < 0), stores them and
+  // sets n[k]; `c`: the cell's integer coordinates.
+  void ComputeNodes(std::atomic<float>* cell, const int* c, float* n) const;
 
   const MeshDistance* dist_;
   Eigen::Vector3d origin_;
@@ -79,6 +82,9 @@ class LowerDistanceField {
   int cells_[3];   // cells per axis
   int bricks_[3];  // bricks per axis
   std::unique_ptr<std::once_flag[]> once_;
+  // Per brick its node array once allocated (published after call_once), so
+  // that a lookup of an existing brick is one acquire load.
+  std::unique_ptr<std::atomic<std::atomic<float>*>[]> ready_;
   // Per brick kNodes^3 squared distances (m^2), < 0: not computed yet.
   mutable std::vector<std::unique_ptr<std::atomic<float>[]>> nodes_;
   mutable std::atomic<long long> bricks_used_{0}, queries_{0};
