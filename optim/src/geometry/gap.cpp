@@ -151,7 +151,8 @@ struct PoseNode {
   int lo, hi, ref;
   double a, b;
   int left = -1, right = -1;
-  bool open = false;  // children built (PoseTree::Open)
+  bool open = false;   // children built (PoseTree::Open)
+  bool model = false;  // quadratic model and its residuals computed (PoseTree::Model)
   // Quadratic motion model over the node (index parameter s = k - ref in
   // [s_lo, s_hi]): T_k - T_ref = s t1 + s^2 t2 + e_k, R_k - R_ref = s r1 +
   // s^2 r2 + E_k, |e_k| <= eps_t, ||E_k||_2 <= eps_r (exact maxima over the
@@ -198,6 +199,16 @@ class PoseTree {
     }
   }
   const PoseNode& Node(int id) const { return nodes_[id]; }
+  /// Node `id` with its quadratic motion model (s_lo .. eps_r) computed: a
+  /// lazy tree computes it on first use (only the exact walks of certified
+  /// vertices use it).
+  const PoseNode& Model(int id) const {
+    if (!nodes_[id].model) {
+      SPRUNG_ASSERT(lazy_);
+      ComputeModel(&nodes_[id]);
+    }
+    return nodes_[id];
+  }
   /// Node `id` with its children built.
   const PoseNode& Open(int id) const {
     if (!nodes_[id].open) {
@@ -216,6 +227,7 @@ class PoseTree {
  private:
   int BuildAll(int lo, int hi) const {
     const int id = Make(lo, hi);
+    ComputeModel(&nodes_[id]);
     const int ref = nodes_[id].ref;
     if (lo <= ref - 1) {
       const int l = BuildAll(lo, ref - 1);
@@ -235,6 +247,37 @@ class PoseTree {
     nodes_.push_back({lo, hi, lo + (hi - lo) / 2, 0.0, 0.0});
     const int ref = nodes_[id].ref;
     PoseNode& n = nodes_[id];
+    // One pass over the node's poses: displacement bounds and the box of
+    // the pose differences.
+    double a2 = 0.0;
+    MaxNormBound b;
+    for (int k = lo; k <= hi; ++k) {
+      const Eigen::Vector3d dt = m_.trans[k] - m_.trans[ref];
+      const Eigen::Matrix3d dr = m_.rot[k] - m_.rot[ref];
+      a2 = std::max(a2, dt.squaredNorm());
+      b.Add(dr);
+      Eigen::Matrix<double, 12, 1> w;
+      w.head<3>() = dt;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) w[3 + 3 * r + c] = dr(r, c);
+      n.w_lo = n.w_lo.cwiseMin(w);
+      n.w_hi = n.w_hi.cwiseMax(w);
+    }
+    // Safety factors for rounding in the bounds themselves.
+    n.a = std::sqrt(a2) * (1.0 + 1e-12) + 1e-15;
+    n.b = b.Value() * (1.0 + 1e-12);
+    // Rounding margin: the products below are evaluated in floating point.
+    const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
+    n.w_lo.array() -= pad;
+    n.w_hi.array() += pad;
+    return id;
+  }
+  // The node's quadratic motion model through its end and reference poses
+  // and the exact maxima of its residuals over the node's poses (a second
+  // pass over them, made when an exact walk first needs it).
+  void ComputeModel(PoseNode* node) const {
+    PoseNode& n = *node;
+    const int lo = n.lo, hi = n.hi, ref = n.ref;
     {
       // Quadratic through the end poses and the reference pose.
       n.s_lo = lo - ref;
@@ -255,35 +298,18 @@ class PoseTree {
         n.r1 = dr_lo / n.s_lo;
       }
     }
-    // One pass over the node's poses: displacement bounds, box of the pose
-    // differences, residuals of the quadratic model.
-    double a2 = 0.0, et2 = 0.0;
-    MaxNormBound b, er;
+    double et2 = 0.0;
+    MaxNormBound er;
     for (int k = lo; k <= hi; ++k) {
       const Eigen::Vector3d dt = m_.trans[k] - m_.trans[ref];
       const Eigen::Matrix3d dr = m_.rot[k] - m_.rot[ref];
-      a2 = std::max(a2, dt.squaredNorm());
-      b.Add(dr);
-      Eigen::Matrix<double, 12, 1> w;
-      w.head<3>() = dt;
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) w[3 + 3 * r + c] = dr(r, c);
-      n.w_lo = n.w_lo.cwiseMin(w);
-      n.w_hi = n.w_hi.cwiseMax(w);
       const double sk = k - ref, s2 = sk * sk;
       et2 = std::max(et2, (dt - sk * n.t1 - s2 * n.t2).squaredNorm());
       er.Add(dr - sk * n.r1 - s2 * n.r2);
     }
-    // Safety factors for rounding in the bounds themselves.
-    n.a = std::sqrt(a2) * (1.0 + 1e-12) + 1e-15;
-    n.b = b.Value() * (1.0 + 1e-12);
     n.eps_t = std::sqrt(et2) * (1.0 + 1e-12) + 1e-15;
     n.eps_r = er.Value() * (1.0 + 1e-12) + 1e-15;
-    // Rounding margin: the products below are evaluated in floating point.
-    const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
-    n.w_lo.array() -= pad;
-    n.w_hi.array() += pad;
-    return id;
+    n.model = true;
   }
   const Motion& m_;
   bool lazy_;
@@ -480,7 +506,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       r.lower = std::min(r.lower, e.first);
       break;
     }
-    const PoseNode& n = tree.Node(e.second);
+    const PoseNode& n = certified ? tree.Model(e.second) : tree.Node(e.second);
     const double rho = n.a + n.b * radius;
     const Eigen::Vector3d p = m.Apply(n.ref, x);
     ++r.queries;
