@@ -96,6 +96,62 @@ TEST(GeometryMesh, ReadsBinaryPlyBigEndianAndAsciiStl) {
   EXPECT_EQ(sg::CheckMesh(tri, "tri").border_edges, 3);
 }
 
+// OFF and ascii PLY are read with std::from_chars (mesh_io.cpp): the same
+// numbers and messages as the istream reading they replace: comments,
+// blank lines, CRLF, counts on the magic line, '+' signs and exponents;
+// "nan" and truncated lines rejected with their line.
+TEST(GeometryMesh, AsciiReadersAcceptCommentsSignsExponentsAndCrlf) {
+  const auto dir = TmpDir();
+  {
+    std::ofstream(dir / "tet.off", std::ios::binary)
+        << "# a tetrahedron\nOFF 4 4 0\r\n+0 0 0 # origin\r\n1e1 0 0\n\n0 10.0 -0\n0 0 +1E+1\n"
+           "3 0 2 1\n3 0 1 3\r\n3 0 3 2\n3 1 2 3\n";
+  }
+  const sg::TriMesh tet = sg::ReadMesh(dir / "tet.off", 1e-3);
+  ASSERT_EQ(tet.vertices.size(), 4u);
+  ASSERT_EQ(tet.faces.size(), 4u);
+  EXPECT_EQ(tet.vertices[1], Eigen::Vector3d(1e-2, 0, 0));
+  EXPECT_EQ(tet.vertices[3], Eigen::Vector3d(0, 0, 1e-2));
+  EXPECT_NEAR(sg::SignedVolume(tet), 1e-6 / 6.0, 1e-20);
+  EXPECT_TRUE(sg::CheckMesh(tet, "tet").ok());
+  const auto message = [&](const std::string& name, const std::string& text) {
+    { std::ofstream(dir / name, std::ios::binary) << text; }
+    return ThrownMessage([&] { sg::ReadMesh(dir / name, 1.0); });
+  };
+  std::string msg = message("short.off", "OFF\n3 1 0\n0 0 0\n1 0\n0 1 0\n3 0 1 2\n");
+  EXPECT_NE(msg.find("line 4: expected 3 vertex coordinates"), std::string::npos) << msg;
+  msg = message("nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n");
+  EXPECT_NE(msg.find("line 4: expected 3 vertex coordinates"), std::string::npos) << msg;
+  msg = message("face.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n");
+  EXPECT_NE(msg.find("line 6: face has fewer than 3 indices"), std::string::npos) << msg;
+  // Ascii PLY with labels: the same numbers, and a non-number named.
+  const std::string header =
+      "ply\nformat ascii 1.0\ncomment label 0 body\nelement vertex 4\nproperty double x\n"
+      "property double y\nproperty double z\nproperty int label\nelement face 4\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  {
+    std::ofstream(dir / "tet.ply", std::ios::binary)
+        << header << "0 0 0 0\n1e1 0 0 0\r\n0 +10 0 0\n0 0 10.000 0\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  }
+  const sg::TriMesh ply = sg::ReadMesh(dir / "tet.ply", 1e-3);
+  EXPECT_EQ(ply.vertices, tet.vertices);
+  EXPECT_EQ(ply.faces, tet.faces);
+  ASSERT_EQ(ply.label_names.size(), 1u);
+  EXPECT_EQ(ply.label_names[0], "body");
+  EXPECT_EQ(ply.vertex_labels, std::vector<int>(4, 0));
+  msg = message("bad.ply", header + "0 0 0 0\n1 0 0 0\n0 x 0 0\n");
+  EXPECT_NE(msg.find("ascii PLY data ends early or has a non-number"), std::string::npos) << msg;
+  // The shipped household pump unit: its OFF and its labelled PLY are the
+  // same mesh.
+  const auto meshes = std::filesystem::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a/meshes";
+  const sg::TriMesh off = sg::ReadMesh(meshes / "pump_unit.off", 1e-3);
+  const sg::TriMesh labelled = sg::ReadMesh(meshes / "pump_unit.ply", 1e-3);
+  EXPECT_EQ(off.vertices.size(), 8478u);
+  EXPECT_EQ(off.faces.size(), 16904u);
+  EXPECT_EQ(off.vertices, labelled.vertices);
+  EXPECT_EQ(off.faces, labelled.faces);
+}
+
 TEST(GeometryMesh, ReadErrorsNameTheFileAndProblem) {
   const auto dir = TmpDir();
   EXPECT_NE(ThrownMessage([&] { sg::ReadMesh(dir / "missing.off", 1e-3); }).find("missing.off': file does not exist"),

@@ -7,6 +7,7 @@
 #include <cctype>
 #include <limits>
 #include <string_view>
+#include <type_traits>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -104,57 +105,7 @@ void AddPolygon(const std::filesystem::path& path, int line, const std::vector<i
   for (size_t k = 1; k + 1 < poly.size(); ++k) mesh->faces.push_back({poly[0], poly[k], poly[k + 1]});
 }
 
-// Line-by-line tokenizer that skips comments and blank lines.
-class LineReader {
- public:
-  explicit LineReader(const std::string& text) : in_(text) {}
-  bool Next(std::istringstream* out) {
-    std::string line;
-    while (std::getline(in_, line)) {
-      ++line_no_;
-      auto hash = line.find('#');
-      if (hash != std::string::npos) line.resize(hash);
-      if (line.find_first_not_of(" \t\r\n") == std::string::npos) continue;
-      out->clear();
-      out->str(line);
-      return true;
-    }
-    return false;
-  }
-  int line() const { return line_no_; }
-
- private:
-  std::istringstream in_;
-  int line_no_ = 0;
-};
-
-// Fast ascii number scanning for the large sections of OFF and ascii PLY
-// files (std::from_chars: several times faster than istream extraction,
-// which was most of a study's mesh reading). Same acceptance as `is >> v`
-// for the numbers these files hold: leading whitespace skipped, an optional
-// '+', no inf / nan.
-bool ScanNumber(std::string_view* s, double* v) {
-  std::size_t i = 0;
-  while (i < s->size() && std::isspace(static_cast<unsigned char>((*s)[i]))) ++i;
-  if (i < s->size() && (*s)[i] == '+') ++i;
-  const char* b = s->data() + i;
-  const char* e = s->data() + s->size();
-  const auto r = std::from_chars(b, e, *v);
-  if (r.ec != std::errc() || !std::isfinite(*v)) return false;
-  s->remove_prefix(static_cast<std::size_t>(r.ptr - s->data()));
-  return true;
-}
-bool ScanInt(std::string_view* s, long* v) {
-  std::size_t i = 0;
-  while (i < s->size() && std::isspace(static_cast<unsigned char>((*s)[i]))) ++i;
-  if (i < s->size() && (*s)[i] == '+') ++i;
-  const auto r = std::from_chars(s->data() + i, s->data() + s->size(), *v);
-  if (r.ec != std::errc()) return false;
-  s->remove_prefix(static_cast<std::size_t>(r.ptr - s->data()));
-  return true;
-}
-
-// LineReader's lines (comments after '#' cut, blank lines skipped) as views.
+// Lines of a text (comments after '#' cut, blank lines skipped) as views.
 class FastLineReader {
  public:
   explicit FastLineReader(std::string_view text) : rest_(text) {}
@@ -178,6 +129,44 @@ class FastLineReader {
   std::string_view rest_;
   int line_no_ = 0;
 };
+
+// The same lines as a stream, for the token-wise readers (OBJ, ascii STL).
+class LineReader {
+ public:
+  explicit LineReader(const std::string& text) : lines_(text) {}
+  bool Next(std::istringstream* out) {
+    std::string_view line;
+    if (!lines_.Next(&line)) return false;
+    out->clear();
+    out->str(std::string(line));
+    return true;
+  }
+  int line() const { return lines_.line(); }
+
+ private:
+  FastLineReader lines_;
+};
+
+// Fast ascii number scanning for the large sections of OFF and ascii PLY
+// files (std::from_chars: several times faster than istream extraction,
+// which was most of a study's mesh reading). Same acceptance as `is >> v`
+// for the numbers these files hold: leading whitespace skipped, an optional
+// '+', no inf / nan.
+template <class T>
+bool ScanValue(std::string_view* s, T* v) {
+  std::size_t i = 0;
+  while (i < s->size() && std::isspace(static_cast<unsigned char>((*s)[i]))) ++i;
+  if (i < s->size() && (*s)[i] == '+') ++i;
+  const auto r = std::from_chars(s->data() + i, s->data() + s->size(), *v);
+  if (r.ec != std::errc()) return false;
+  if constexpr (std::is_floating_point_v<T>) {
+    if (!std::isfinite(*v)) return false;
+  }
+  s->remove_prefix(static_cast<std::size_t>(r.ptr - s->data()));
+  return true;
+}
+bool ScanNumber(std::string_view* s, double* v) { return ScanValue(s, v); }
+bool ScanInt(std::string_view* s, long* v) { return ScanValue(s, v); }
 
 TriMesh ReadOff(const std::filesystem::path& path, const std::string& text, double scale) {
   FastLineReader reader(text);
