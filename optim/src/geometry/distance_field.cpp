@@ -33,9 +33,8 @@ long long LowerDistanceField::memory_bytes() const {
 }
 
 std::atomic<float>* LowerDistanceField::Brick(int brick) const {
-  // Fast path: the brick exists (an acquire load, no call_once per lookup).
-  std::atomic<float>* b = ready_[brick].load(std::memory_order_acquire);
-  if (b != nullptr) return b;
+  // Allocates the brick once (a lookup of an existing brick does not get
+  // here: LowerBound reads ready_ first).
   std::call_once(once_[brick], [&] {
     auto v = std::make_unique<std::atomic<float>[]>(kNodes * kNodes * kNodes);
     for (int i = 0; i < kNodes * kNodes * kNodes; ++i) v[i].store(-1.0f, std::memory_order_relaxed);
@@ -80,18 +79,21 @@ double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
   }
   static_assert(kCells == 8, "brick coordinates below are shifts by 3");
   const int bi = c[0] >> 3, bj = c[1] >> 3, bk = c[2] >> 3;
-  std::atomic<float>* brick = Brick((bk * bricks_[1] + bj) * bricks_[0] + bi);
+  const int brick_id = (bk * bricks_[1] + bj) * bricks_[0] + bi;
+  // The brick exists (after its first use): one acquire load.
+  std::atomic<float>* brick = ready_[brick_id].load(std::memory_order_acquire);
+  if (brick == nullptr) brick = Brick(brick_id);
   constexpr int sj = kNodes, sk = kNodes * kNodes;
   const int li = c[0] & 7, lj = c[1] & 7, lk = c[2] & 7;
   std::atomic<float>* cell = brick + lk * sk + lj * sj + li;
-  // The cell's corners k = i + 2 j + 4 l at offsets i + j sj + l sk.
-  static constexpr int kCorner[8] = {0, 1, sj, sj + 1, sk, sk + 1, sk + sj, sk + sj + 1};
-  float n[8];
-  float lowest = 0.0f;  // < 0: a node not computed yet
-  for (int k = 0; k < 8; ++k) {
-    n[k] = cell[kCorner[k]].load(std::memory_order_relaxed);
-    lowest = std::min(lowest, n[k]);
-  }
+  // The cell's corners k = i + 2 j + 4 l at offsets i + j sj + l sk
+  // (written out: a loop here was not unrolled).
+  const auto load = [cell](int offset) { return cell[offset].load(std::memory_order_relaxed); };
+  float n[8] = {load(0),  load(1),      load(sj),      load(sj + 1),
+                load(sk), load(sk + 1), load(sk + sj), load(sk + sj + 1)};
+  // < 0: a node not computed yet.
+  const float lowest = std::min(std::min(std::min(n[0], n[1]), std::min(n[2], n[3])),
+                                std::min(std::min(n[4], n[5]), std::min(n[6], n[7])));
   if (lowest < 0.0f) ComputeNodes(cell, c, n);  // first use of some of the cell's nodes  // first use of some of the cell's nodes
   const double x0 = 1.0 - t[0], x1 = t[0], y0 = 1.0 - t[1], y1 = t[1];
   const double e00 = x0 * n[0] + x1 * n[1], e10 = x0 * n[2] + x1 * n[3];
