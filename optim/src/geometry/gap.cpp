@@ -526,9 +526,10 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       // scanned are covered by best: evaluated exactly, or >= their
       // hyperplane value >= best).
       double ref_rest = beyond;
+      double cut_now = cut();  // changes only with best (below)
       for (const LocalFace& f : local) {
         const double lip = f.d_root - delta - rho;  // d_T >= this over the node
-        if (lip >= cut()) {
+        if (lip >= cut_now) {
           // Sorted by d_root: every further face is >= best - tol too.
           lb = std::min(lb, lip);
           ref_rest = std::min(ref_rest, f.d_root - delta);
@@ -540,12 +541,13 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
           if (d.distance < r.best) {
             r.best = d.distance;
             r.pose = n.ref;
+            cut_now = cut();
           }
         }
         // |p_k - p_m| <= rho: the cheap bound first, the motion model only
         // when it does not already clear best - tol.
         const double cheap = std::max(lin - rho, lip);
-        if (cheap >= cut()) {
+        if (cheap >= cut_now) {
           lb = std::min(lb, cheap);
           continue;
         }
@@ -554,7 +556,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
                            f.u.y() * (f.u.y() >= 0 ? d_lo.y() : d_hi.y()) +
                            f.u.z() * (f.u.z() >= 0 ? d_lo.z() : d_hi.z());
         const double with_box = std::max(cheap, lin + box);
-        if (with_box >= cut()) {
+        if (with_box >= cut_now) {
           lb = std::min(lb, with_box);
           continue;
         }
