@@ -124,6 +124,9 @@ TEST(GeometryMesh, AsciiReadersAcceptCommentsSignsExponentsAndCrlf) {
   EXPECT_NE(msg.find("line 4: expected 3 vertex coordinates"), std::string::npos) << msg;
   msg = message("face.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n");
   EXPECT_NE(msg.find("line 6: face has fewer than 3 indices"), std::string::npos) << msg;
+  // An absurd count is a message, not an allocation failure.
+  msg = message("counts.off", "OFF\n999999999999 999999999999 0\n0 0 0\n");
+  EXPECT_NE(msg.find("file ends after 1 of 999999999999 vertices"), std::string::npos) << msg;
   // Ascii PLY with labels: the same numbers, and a non-number named.
   const std::string header =
       "ply\nformat ascii 1.0\ncomment label 0 body\nelement vertex 4\nproperty double x\n"

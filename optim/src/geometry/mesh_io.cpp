@@ -184,7 +184,10 @@ TriMesh ReadOff(const std::filesystem::path& path, const std::string& text, doub
   }
   if (!ScanInt(&ls, &nf) || nv < 0 || nf < 0) Fail(path, "line " + std::to_string(reader.line()) + ": expected 'nv nf ne' counts");
   TriMesh mesh;
-  mesh.vertices.reserve(nv);
+  // (Capped by what the text can hold: a bad count gets its message below,
+  // not an allocation failure.)
+  const long most = static_cast<long>(text.size() / 4);
+  mesh.vertices.reserve(static_cast<std::size_t>(std::min(nv, most)));
   for (long i = 0; i < nv; ++i) {
     if (!reader.Next(&ls)) Fail(path, "file ends after " + std::to_string(i) + " of " + std::to_string(nv) + " vertices");
     double x, y, z;
@@ -192,7 +195,7 @@ TriMesh ReadOff(const std::filesystem::path& path, const std::string& text, doub
       Fail(path, "line " + std::to_string(reader.line()) + ": expected 3 vertex coordinates");
     mesh.vertices.emplace_back(x * scale, y * scale, z * scale);
   }
-  mesh.faces.reserve(nf);
+  mesh.faces.reserve(static_cast<std::size_t>(std::min(nf, most)));
   std::vector<int> poly;
   for (long i = 0; i < nf; ++i) {
     if (!reader.Next(&ls)) Fail(path, "file ends after " + std::to_string(i) + " of " + std::to_string(nf) + " faces");
