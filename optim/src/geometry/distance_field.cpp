@@ -94,7 +94,7 @@ double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
   // < 0: a node not computed yet.
   const float lowest = std::min(std::min(std::min(n[0], n[1]), std::min(n[2], n[3])),
                                 std::min(std::min(n[4], n[5]), std::min(n[6], n[7])));
-  if (lowest < 0.0f) ComputeNodes(cell, c, n);  // first use of some of the cell's nodes  // first use of some of the cell's nodes
+  if (lowest < 0.0f) ComputeNodes(cell, c, n);  // first use of some of the cell's nodes
   const double x0 = 1.0 - t[0], x1 = t[0], y0 = 1.0 - t[1], y1 = t[1];
   const double e00 = x0 * n[0] + x1 * n[1], e10 = x0 * n[2] + x1 * n[3];
   const double e01 = x0 * n[4] + x1 * n[5], e11 = x0 * n[6] + x1 * n[7];
