@@ -151,7 +151,8 @@ struct PoseNode {
   int lo, hi, ref;
   double a, b;
   int left = -1, right = -1;
-  bool open = false;  // children built (PoseTree::Open)
+  bool open = false;   // children built (PoseTree::Open)
+  bool model = false;  // quadratic model and its residuals computed (PoseTree::Model)
   // Quadratic motion model over the node (index parameter s = k - ref in
   // [s_lo, s_hi]): T_k - T_ref = s t1 + s^2 t2 + e_k, R_k - R_ref = s r1 +
   // s^2 r2 + E_k, |e_k| <= eps_t, ||E_k||_2 <= eps_r (exact maxima over the
@@ -198,6 +199,16 @@ class PoseTree {
     }
   }
   const PoseNode& Node(int id) const { return nodes_[id]; }
+  /// Node `id` with its quadratic motion model (s_lo .. eps_r) computed: a
+  /// lazy tree computes it on first use (only the exact walks of certified
+  /// vertices use it).
+  const PoseNode& Model(int id) const {
+    if (!nodes_[id].model) {
+      SPRUNG_ASSERT(lazy_);
+      ComputeModel(&nodes_[id]);
+    }
+    return nodes_[id];
+  }
   /// Node `id` with its children built.
   const PoseNode& Open(int id) const {
     if (!nodes_[id].open) {
@@ -216,6 +227,7 @@ class PoseTree {
  private:
   int BuildAll(int lo, int hi) const {
     const int id = Make(lo, hi);
+    ComputeModel(&nodes_[id]);
     const int ref = nodes_[id].ref;
     if (lo <= ref - 1) {
       const int l = BuildAll(lo, ref - 1);
@@ -235,6 +247,37 @@ class PoseTree {
     nodes_.push_back({lo, hi, lo + (hi - lo) / 2, 0.0, 0.0});
     const int ref = nodes_[id].ref;
     PoseNode& n = nodes_[id];
+    // One pass over the node's poses: displacement bounds and the box of
+    // the pose differences.
+    double a2 = 0.0;
+    MaxNormBound b;
+    for (int k = lo; k <= hi; ++k) {
+      const Eigen::Vector3d dt = m_.trans[k] - m_.trans[ref];
+      const Eigen::Matrix3d dr = m_.rot[k] - m_.rot[ref];
+      a2 = std::max(a2, dt.squaredNorm());
+      b.Add(dr);
+      Eigen::Matrix<double, 12, 1> w;
+      w.head<3>() = dt;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) w[3 + 3 * r + c] = dr(r, c);
+      n.w_lo = n.w_lo.cwiseMin(w);
+      n.w_hi = n.w_hi.cwiseMax(w);
+    }
+    // Safety factors for rounding in the bounds themselves.
+    n.a = std::sqrt(a2) * (1.0 + 1e-12) + 1e-15;
+    n.b = b.Value() * (1.0 + 1e-12);
+    // Rounding margin: the products below are evaluated in floating point.
+    const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
+    n.w_lo.array() -= pad;
+    n.w_hi.array() += pad;
+    return id;
+  }
+  // The node's quadratic motion model through its end and reference poses
+  // and the exact maxima of its residuals over the node's poses (a second
+  // pass over them, made when an exact walk first needs it).
+  void ComputeModel(PoseNode* node) const {
+    PoseNode& n = *node;
+    const int lo = n.lo, hi = n.hi, ref = n.ref;
     {
       // Quadratic through the end poses and the reference pose.
       n.s_lo = lo - ref;
@@ -255,35 +298,18 @@ class PoseTree {
         n.r1 = dr_lo / n.s_lo;
       }
     }
-    // One pass over the node's poses: displacement bounds, box of the pose
-    // differences, residuals of the quadratic model.
-    double a2 = 0.0, et2 = 0.0;
-    MaxNormBound b, er;
+    double et2 = 0.0;
+    MaxNormBound er;
     for (int k = lo; k <= hi; ++k) {
       const Eigen::Vector3d dt = m_.trans[k] - m_.trans[ref];
       const Eigen::Matrix3d dr = m_.rot[k] - m_.rot[ref];
-      a2 = std::max(a2, dt.squaredNorm());
-      b.Add(dr);
-      Eigen::Matrix<double, 12, 1> w;
-      w.head<3>() = dt;
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) w[3 + 3 * r + c] = dr(r, c);
-      n.w_lo = n.w_lo.cwiseMin(w);
-      n.w_hi = n.w_hi.cwiseMax(w);
       const double sk = k - ref, s2 = sk * sk;
       et2 = std::max(et2, (dt - sk * n.t1 - s2 * n.t2).squaredNorm());
       er.Add(dr - sk * n.r1 - s2 * n.r2);
     }
-    // Safety factors for rounding in the bounds themselves.
-    n.a = std::sqrt(a2) * (1.0 + 1e-12) + 1e-15;
-    n.b = b.Value() * (1.0 + 1e-12);
     n.eps_t = std::sqrt(et2) * (1.0 + 1e-12) + 1e-15;
     n.eps_r = er.Value() * (1.0 + 1e-12) + 1e-15;
-    // Rounding margin: the products below are evaluated in floating point.
-    const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
-    n.w_lo.array() -= pad;
-    n.w_hi.array() += pad;
-    return id;
+    n.model = true;
   }
   const Motion& m_;
   bool lazy_;
@@ -480,7 +506,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       r.lower = std::min(r.lower, e.first);
       break;
     }
-    const PoseNode& n = tree.Node(e.second);
+    const PoseNode& n = certified ? tree.Model(e.second) : tree.Node(e.second);
     const double rho = n.a + n.b * radius;
     const Eigen::Vector3d p = m.Apply(n.ref, x);
     ++r.queries;
@@ -493,11 +519,20 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       Eigen::Vector3d d_lo, d_hi;
       n.DisplacementBox(y, &d_lo, &d_hi);
       double lb = kInf;
+      // The node's own pose p_m, for the faces the scan below does not
+      // evaluate (after its end: d_T(p_m) >= d_T(p_r) - |p_m - p_r|; the
+      // unlisted ones: >= beyond): once the node is opened, its children do
+      // not cover p_m, so this bound enters the reported value (the faces
+      // scanned are covered by best: evaluated exactly, or >= their
+      // hyperplane value >= best).
+      double ref_rest = beyond;
+      double cut_now = cut();  // changes only with best (below)
       for (const LocalFace& f : local) {
         const double lip = f.d_root - delta - rho;  // d_T >= this over the node
-        if (lip >= cut()) {
+        if (lip >= cut_now) {
           // Sorted by d_root: every further face is >= best - tol too.
           lb = std::min(lb, lip);
+          ref_rest = std::min(ref_rest, f.d_root - delta);
           break;
         }
         const double lin = f.alpha + f.u.dot(p);  // <= d_T(p)
@@ -506,12 +541,13 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
           if (d.distance < r.best) {
             r.best = d.distance;
             r.pose = n.ref;
+            cut_now = cut();
           }
         }
         // |p_k - p_m| <= rho: the cheap bound first, the motion model only
         // when it does not already clear best - tol.
         const double cheap = std::max(lin - rho, lip);
-        if (cheap >= cut()) {
+        if (cheap >= cut_now) {
           lb = std::min(lb, cheap);
           continue;
         }
@@ -520,7 +556,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
                            f.u.y() * (f.u.y() >= 0 ? d_lo.y() : d_hi.y()) +
                            f.u.z() * (f.u.z() >= 0 ? d_lo.z() : d_hi.z());
         const double with_box = std::max(cheap, lin + box);
-        if (with_box >= cut()) {
+        if (with_box >= cut_now) {
           lb = std::min(lb, with_box);
           continue;
         }
@@ -532,6 +568,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         r.lower = std::min(r.lower, lb);
         continue;
       }
+      r.lower = std::min(r.lower, ref_rest);
       tree.Open(e.second);
       push(lb, n.left);
       push(lb, n.right);
@@ -747,69 +784,101 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   for (std::size_t i = 0; i < n; ++i) {
     order[i] = {set.g0[i] - ref.At((pts[i] - m.centre).norm()), static_cast<int>(i)};
   }
-  std::sort(order.begin(), order.end());
   std::vector<double> part_up(set.parts, kInf);
   double g_up = g_up_other;
   auto threshold = [&](int p) { return std::max(part_up[p] - tol, g_up + opt.far_band_m); };
   int seed = -1;
   std::vector<FaceDistance> near;
-  for (const auto& [lb0, i] : order) {
-    const int p = set.part[i];
-    VertexResult& v = out.v[i];
-    if (lb0 >= threshold(p)) {
-      v.lower = lb0;
-      v.best = kInf;
-      v.pose = -1;
-      continue;
-    }
-    const Eigen::Vector3d& x = pts[i];
-    const double r = (x - m.centre).norm();
-    double field_lower = 0.0;
-    if (field && set.g0[i] > ref.At(r) &&
-        FieldCertifies(m, tree, *field, x, threshold(p), kFieldVisits, &field_lower)) {
-      v.lower = std::max(lb0, field_lower);
-      v.best = kInf;
-      v.pose = -1;
-      continue;
-    }
-    int face_hint = set.f0[i];
-    const Eigen::Vector3d p_root = m.Apply(root.ref, x);
-    const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
-    double g_root;
-    bool have_near = false;
-    double near_radius = 0.0;
-    if (set.g0[i] > ref.At(r)) {
-      // Never crosses the surface: one traversal (RootTraversal) for the
-      // root value and the walk's face list.
-      g_root = RootTraversal(g, x, p_root, set.g0[i], rho_root, threshold(p), &near, &near_radius);
-      if (near.empty()) {
-        // Every face is >= near_radius from p_root: >= T at every pose.
-        v.lower = std::max(lb0, (near_radius - rho_root) * (1.0 - 1e-12) - 1e-15);
+  // The vertices in increasing LB0, sorted a block at a time: after each
+  // block, if every vertex left is at or above its part's threshold (which
+  // only falls), all of them are pruned with their LB0, exactly as the
+  // processing in sorted order would prune them one by one (pruning changes
+  // no threshold), so the rest need no sorting. (A full sort of the 8.5k
+  // household vertices was 3 % of an event; typically one block of n / 4
+  // holds every vertex that gets past step 1.)
+  const std::size_t block = std::max<std::size_t>(256, n / 4);
+  std::vector<double> rest_min(set.parts);
+  for (std::size_t begin = 0; begin < n;) {
+    const std::size_t end = std::min(n, begin + block);
+    if (end < n) std::nth_element(order.begin() + begin, order.begin() + end, order.end());
+    std::sort(order.begin() + begin, order.begin() + end);
+    for (std::size_t o = begin; o < end; ++o) {
+      const auto [lb0, i] = order[o];
+      const int p = set.part[i];
+      VertexResult& v = out.v[i];
+      if (lb0 >= threshold(p)) {
+        v.lower = lb0;
         v.best = kInf;
         v.pose = -1;
+        continue;
+      }
+      const Eigen::Vector3d& x = pts[i];
+      const double r = (x - m.centre).norm();
+      double field_lower = 0.0;
+      if (field && set.g0[i] > ref.At(r) &&
+          FieldCertifies(m, tree, *field, x, threshold(p), kFieldVisits, &field_lower)) {
+        v.lower = std::max(lb0, field_lower);
+        v.best = kInf;
+        v.pose = -1;
+        continue;
+      }
+      int face_hint = set.f0[i];
+      const Eigen::Vector3d p_root = m.Apply(root.ref, x);
+      const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
+      double g_root;
+      bool have_near = false;
+      double near_radius = 0.0;
+      if (set.g0[i] > ref.At(r)) {
+        // Never crosses the surface: one traversal (RootTraversal) for the
+        // root value and the walk's face list.
+        g_root = RootTraversal(g, x, p_root, set.g0[i], rho_root, threshold(p), &near, &near_radius);
+        if (near.empty()) {
+          // Every face is >= near_radius from p_root: >= T at every pose.
+          v.lower = std::max(lb0, (near_radius - rho_root) * (1.0 - 1e-12) - 1e-15);
+          v.best = kInf;
+          v.pose = -1;
+          v.queries = 1;
+          continue;
+        }
+        face_hint = near.front().face;
+        have_near = true;
+      } else {
+        g_root = g.Exact(p_root, &face_hint);
+      }
+      part_up[p] = std::min(part_up[p], g_root);
+      g_up = std::min(g_up, g_root);
+      const double lb = g_root - rho_root;
+      if (lb >= threshold(p)) {
+        v.lower = std::max(lb, lb0);
+        v.best = g_root;
+        v.pose = root.ref;
         v.queries = 1;
         continue;
       }
-      face_hint = near.front().face;
-      have_near = true;
-    } else {
-      g_root = g.Exact(p_root, &face_hint);
+      v = FastVertex(m, tree, g, x, tol, &face_hint, threshold(p), seed, &g_root, have_near ? &near : nullptr,
+                     near_radius);
+      if (v.pose >= 0) seed = v.pose;
+      part_up[p] = std::min(part_up[p], v.best);
+      g_up = std::min(g_up, v.best);
     }
-    part_up[p] = std::min(part_up[p], g_root);
-    g_up = std::min(g_up, g_root);
-    const double lb = g_root - rho_root;
-    if (lb >= threshold(p)) {
-      v.lower = std::max(lb, lb0);
-      v.best = g_root;
-      v.pose = root.ref;
-      v.queries = 1;
-      continue;
+    begin = end;
+    if (begin == n) break;
+    std::fill(rest_min.begin(), rest_min.end(), kInf);
+    for (std::size_t o = begin; o < n; ++o) {
+      double& r = rest_min[set.part[order[o].second]];
+      r = std::min(r, order[o].first);
     }
-    v = FastVertex(m, tree, g, x, tol, &face_hint, threshold(p), seed, &g_root, have_near ? &near : nullptr,
-                   near_radius);
-    if (v.pose >= 0) seed = v.pose;
-    part_up[p] = std::min(part_up[p], v.best);
-    g_up = std::min(g_up, v.best);
+    bool all_pruned = true;
+    for (int p = 0; p < set.parts && all_pruned; ++p) all_pruned = !(rest_min[p] < threshold(p));
+    if (all_pruned) {
+      for (std::size_t o = begin; o < n; ++o) {
+        VertexResult& v = out.v[order[o].second];
+        v.lower = order[o].first;
+        v.best = kInf;
+        v.pose = -1;
+      }
+      break;
+    }
   }
   return out;
 }
