@@ -77,7 +77,7 @@ double ThreadCpuSeconds() {
 // `repeat` passes, ms per run: the full rebuild (CaseFile copy, key
 // assignments resolving each key, BuildModel) and the study's plan (copy,
 // key assignments with the keys resolved once into a working copy reused from
-// run to run, ModelTemplate::Rebuild of the elements the factors feed), as
+// run to run, ModelTemplate::Replay of the elements the factors feed), as
 // CaseStudy::BuildWith(plan, values) does.
 void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design, int repeat) {
   const sprung::study::BuildPlan plan = study.PlanBuild(design.keys);
@@ -102,8 +102,14 @@ void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design
           for (const auto& v : kv) sprung::study::ApplyKeyValue(copy, v);
         }
         const auto t2 = std::chrono::steady_clock::now();
-        const auto model = planned && !plan.rebuild_all ? study.model_template().Rebuild(copy, plan.elements)
-                                                        : sprung::BuildModel(copy);
+        std::shared_ptr<const sprung::Model> model;
+        if (planned && !plan.rebuild_all) {
+          // As CaseStudy::BuildWith: the factories replayed, else rebuilt from the document.
+          model = study.model_template().Replay(copy, plan.elements, plan.reads);
+          if (!model) model = study.model_template().Rebuild(copy, plan.elements);
+        } else {
+          model = sprung::BuildModel(copy);
+        }
         const auto t3 = std::chrono::steady_clock::now();
         copy_s += std::chrono::duration<double>(t1 - t0).count();
         apply_s += std::chrono::duration<double>(t2 - t1).count();
@@ -123,7 +129,7 @@ void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design
                   "assignments (resolved once) %.4f ms, %s %.4f ms, total %.4f ms\n",
                   plan.rebuild_all ? "full rebuild" : (std::to_string(plan.elements.size()) +
                                                        " elements rebuilt").c_str(),
-                  best[0], best[1], plan.rebuild_all ? "BuildModel" : "ModelTemplate::Rebuild", best[2],
+                  best[0], best[1], plan.rebuild_all ? "BuildModel" : "ModelTemplate::Replay", best[2],
                   best[3]);
   }
 }

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -204,9 +205,15 @@ std::string FormatRow(std::size_t run_id, const std::vector<FactorValue>& values
     if (!ok) status = "failed";
   }
   // JoinLine of {run id, values, responses, status, message}, appended in
-  // place (a row per run, ~100 fields: no vector of field strings).
-  std::string line = std::to_string(run_id);
-  line.reserve(16 * (values.size() + response_names.size()) + message.size() + 16);
+  // place (a row per run, ~100 fields: no vector of field strings, no
+  // string per number). Numbers as FormatNumber writes them (shortest
+  // round trip, std::to_chars), straight into the row.
+  std::string line;
+  std::size_t size = 24 + message.size() + status.size() + 25 * response_names.size();
+  for (const auto& v : values) size += v.text.size() + 1;
+  line.reserve(size);
+  char buf[32];
+  line.append(buf, std::to_chars(buf, buf + sizeof(buf), run_id).ptr);
   const auto field = [&line](std::string_view s) {
     line += ',';
     if (s.find_first_of(",\"") == std::string_view::npos) {
@@ -217,8 +224,14 @@ std::string FormatRow(std::size_t run_id, const std::vector<FactorValue>& values
   };
   for (const auto& v : values) field(v.text);
   for (std::size_t i = 0; i < response_names.size(); ++i) {
-    if (ok) field(FormatNumber(result.responses[i].second));
-    else line += ',';
+    line += ',';
+    if (!ok) continue;
+    const double x = result.responses[i].second;
+    if (std::isfinite(x)) {
+      line.append(buf, std::to_chars(buf, buf + sizeof(buf), x).ptr);
+    } else {
+      line += FormatNumber(x);  // nan, inf, -inf
+    }
   }
   field(status);
   field(OneLine(message));

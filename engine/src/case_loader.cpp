@@ -164,6 +164,8 @@ struct ModelBuildRecord {
     std::size_t entry = 0;  // index in ElementRegistry::Builtin().entries()
     int index = 0;          // table index within the section
     std::vector<const void*> reads;
+    std::optional<CaseNode> node;  // the table its factory was given
+    CaseReadTape tape;             // the factory's reads, with their results
   };
   std::vector<Element> elements;  // in model order
   std::vector<const void*> core;
@@ -301,11 +303,15 @@ std::shared_ptr<const Model> BuildModelRecorded(const CaseFile& file, CaseSolver
         continue;
       }
       if (record) {
-        record->elements.push_back({entry_index, static_cast<int>(i), {}});
-        file.RecordReads(&record->elements.back().reads);
+        record->elements.push_back({entry_index, static_cast<int>(i), {}, nodes[i], {}});
+        ModelBuildRecord::Element& rec = record->elements.back();
+        file.RecordReads(&rec.reads);
+        rec.tape.Record(
+            [&] { elements.push_back(entry.factory(nodes[i], static_cast<int>(i), ctx)); });
+        file.RecordReads(&record->core);
+      } else {
+        elements.push_back(entry.factory(nodes[i], static_cast<int>(i), ctx));
       }
-      elements.push_back(entry.factory(nodes[i], static_cast<int>(i), ctx));
-      if (record) file.RecordReads(&record->core);
     }
     if (entry.section == "gravity") have_gravity = true;
   }
@@ -324,7 +330,8 @@ std::shared_ptr<const Model> BuildModelRecorded(const CaseFile& file, CaseSolver
     // Built from nothing in the case: no read of it, never rebuilt.
     if (record)
       record->elements.insert(record->elements.begin(),
-                              {static_cast<std::size_t>(g - registry.entries().data()), 0, {}});
+                              {static_cast<std::size_t>(g - registry.entries().data()), 0, {},
+                               std::nullopt, {}});
   }
   // Unused keys anywhere under the visited tables.
   for (const char* core : {"block", "crank", "slider_crank", "simulation"})
@@ -398,6 +405,49 @@ std::shared_ptr<const Model> ModelTemplate::Rebuild(const CaseFile& file,
     // unused keys then sees it read).
     nodes[static_cast<std::size_t>(rec.index)].Bool("enabled", true);
     out[i] = entry.factory(nodes[static_cast<std::size_t>(rec.index)], rec.index, ctx);
+  }
+  return std::make_shared<const Model>(base.name(), base.source(), base.parts(), base.simulation(),
+                                       base.responses(), base.sensor(), std::move(out),
+                                       base.shared_drive());
+}
+
+std::vector<std::vector<std::size_t>> ModelTemplate::ReadsOf(
+    const std::vector<std::size_t>& elements, const std::vector<std::string>& paths) const {
+  std::vector<const void*> ids;
+  for (const auto& p : paths)
+    for (const void* id : file_->ValueIds(p)) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  std::vector<std::vector<std::size_t>> out;
+  out.reserve(elements.size());
+  for (std::size_t i : elements) {
+    SPRUNG_ASSERT(i < record_->elements.size());
+    out.push_back(record_->elements[i].tape.EntriesReading(ids));
+  }
+  return out;
+}
+
+std::shared_ptr<const Model> ModelTemplate::Replay(
+    const CaseFile& file, const std::vector<std::size_t>& elements,
+    const std::vector<std::vector<std::size_t>>& reads) const {
+  SPRUNG_ASSERT(reads.size() == elements.size());
+  if (elements.empty()) return model_;
+  const Model& base = *model_;
+  const ElementRegistry& registry = ElementRegistry::Builtin();
+  // The template's own document: the recorded calls name its tables (the
+  // replay reads none of it; the live calls read `file`).
+  const CaseNode root = file_->Root();
+  const ElementBuildContext ctx{base.parts(), base.simulation(), root};
+  std::vector<std::shared_ptr<const ForceElement>> out = base.elements();
+  for (std::size_t k = 0; k < elements.size(); ++k) {
+    const std::size_t i = elements[k];
+    SPRUNG_ASSERT(i < out.size());
+    const ModelBuildRecord::Element& rec = record_->elements[i];
+    if (!rec.node) return nullptr;  // built from nothing in the case (default gravity)
+    std::unique_ptr<ForceElement> built;
+    const auto& entry = registry.entries()[rec.entry];
+    if (!rec.tape.Replay(reads[k], file, [&] { built = entry.factory(*rec.node, rec.index, ctx); }))
+      return nullptr;
+    out[i] = std::move(built);
   }
   return std::make_shared<const Model>(base.name(), base.source(), base.parts(), base.simulation(),
                                        base.responses(), base.sensor(), std::move(out),

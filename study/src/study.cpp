@@ -106,6 +106,7 @@ BuildPlan CaseStudy::PlanBuild(const std::vector<std::string>& keys) const {
     if (auto elements = template_->ElementsReading(paths, &plan.why)) {
       plan.rebuild_all = false;
       plan.elements = std::move(*elements);
+      plan.reads = template_->ReadsOf(plan.elements, paths);
     }
   } catch (const InputError& e) {
     plan.keys.clear();
@@ -130,6 +131,15 @@ std::shared_ptr<const Model> CaseStudy::BuildWith(const BuildPlan& plan,
       else SetCaseKey(doc, plan.keys[i], values[i].value, values[i].unit);
     }
     if (plan.rebuild_all) return BuildModel(doc);
+    if (plan.reads.size() == plan.elements.size()) {
+      // The factories replayed on the template's values, the plan's values
+      // read from `doc`: no document lookups but those.
+      try {
+        if (auto model = template_->Replay(doc, plan.elements, plan.reads)) return model;
+      } catch (const InputError&) {
+        // An invalid value: the paths below give the model or the error as always.
+      }
+    }
     try {
       return template_->Rebuild(doc, plan.elements);
     } catch (const InputError&) {

@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
+#include <cstdint>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -216,6 +219,43 @@ TEST(DoeRunner, TablesIdenticalForAnyThreadCount) {
     }
   }
   EXPECT_THROW(rt.Numbers("nope"), InputError);
+}
+
+// The row's numbers are written straight into the row in shortest
+// round-trip form (std::to_chars, as FormatNumber): read back, every
+// response is the same double bit for bit, extremes and signs included.
+TEST(DoeRunner, ResponsesReadBackBitForBit) {
+  const fs::path dir = TempDir("bits");
+  const std::vector<double> tricky = {0.1 + 0.2,
+                                      1.0 / 3.0,
+                                      -0.0,
+                                      -2.5e-7,
+                                      std::numeric_limits<double>::denorm_min(),
+                                      std::numeric_limits<double>::min(),
+                                      std::numeric_limits<double>::max(),
+                                      -std::numeric_limits<double>::max(),
+                                      123456789012345678.0,
+                                      std::numeric_limits<double>::infinity(),
+                                      -std::numeric_limits<double>::infinity()};
+  const ValueDesign d = Design(static_cast<std::size_t>(tricky.size()));
+  const auto evaluate = [&](std::size_t id, const std::vector<FactorValue>&) {
+    RunResult r;
+    const double x = tricky[id % tricky.size()];
+    r.responses = {{"max_disp_mm", x}, {"energy_J", std::nextafter(x, 0.0) * (id % 2 ? -1 : 1)}};
+    return r;
+  };
+  const auto s = RunSweep(d, evaluate, Options(dir, "bits", 2));
+  EXPECT_EQ(s.ok, tricky.size());
+  const ResultsTable rt = ReadResultsTable(s.table_path);
+  const auto a = rt.Numbers("max_disp_mm"), b = rt.Numbers("energy_J");
+  ASSERT_EQ(a.size(), tricky.size());
+  const auto bits = [](double v) { return std::bit_cast<std::uint64_t>(v); };
+  for (std::size_t i = 0; i < rt.run_ids.size(); ++i) {
+    const std::size_t id = rt.run_ids[i];
+    const double x = tricky[id % tricky.size()];
+    EXPECT_EQ(bits(a[i]), bits(x)) << id << ": " << a[i];
+    EXPECT_EQ(bits(b[i]), bits(std::nextafter(x, 0.0) * (id % 2 ? -1 : 1))) << id << ": " << b[i];
+  }
 }
 
 TEST(DoeRunner, FailuresAreRecordedAndTheSweepGoesOn) {

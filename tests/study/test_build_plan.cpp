@@ -144,6 +144,47 @@ TEST(BuildPlan, AllFourFactorsOfTheSweepAtOnce) {
   }
 }
 
+// The factories replayed on the template's recorded reads (CaseReadTape),
+// only the factors' values read from the run's document, give the model the
+// document gives; a value that takes the factory down another branch stops
+// the replay (nullptr) and the plan still gives the full build's model.
+TEST(BuildPlan, ReplayedFactoriesGiveTheRebuiltModel) {
+  const CaseStudy& study = HouseholdStudy();
+  const std::vector<KeyValue> kv = {{"spring_law.axial.k", 6.3, "N/mm", ""},
+                                    {"spring_law.lateral.k", 2.9, "N/mm", ""},
+                                    {"discharge_tube.k_translational", 1.7, "N/mm", ""},
+                                    {"motor.torque_scale", 1.13, "", ""}};
+  const BuildPlan plan = study.PlanBuild(Keys(kv));
+  ASSERT_FALSE(plan.rebuild_all) << plan.why;
+  ASSERT_EQ(plan.reads.size(), plan.elements.size());
+  // The reads of the factors' values: each spring the two laws' k, the tube
+  // its stiffness three times (Has, IsList, Vector3), the motor its scale.
+  for (std::size_t k = 0; k < plan.reads.size(); ++k) {
+    const std::string& name = study.model_template().model()->elements()[plan.elements[k]]->name();
+    const std::size_t expected = name.rfind("spring", 0) == 0 ? 2u : name == "discharge_tube" ? 3u : 1u;
+    EXPECT_EQ(plan.reads[k].size(), expected) << name;
+  }
+  CaseFile doc = study.base();
+  for (std::size_t i = 0; i < kv.size(); ++i) SetCaseKey(doc, plan.keys[i], kv[i].value, kv[i].unit);
+  const auto replayed = study.model_template().Replay(doc, plan.elements, plan.reads);
+  ASSERT_NE(replayed, nullptr);
+  const auto full = FullRebuild(study, kv);
+  for (std::size_t i = 0; i < full->elements().size(); ++i)
+    EXPECT_EQ(replayed->elements()[i]->Describe(), full->elements()[i]->Describe());
+  std::vector<double> base;
+  for (const auto& r : study.baseline().responses) base.push_back(r.value);
+  EXPECT_NE(ExpectSameResponses(study, *replayed, *full), base);
+
+  // Another branch: an exponential axial law reads k0, kB, xB, not k.
+  const BuildPlan law = study.PlanBuild({"spring_law.axial.type"});
+  ASSERT_FALSE(law.rebuild_all) << law.why;
+  CaseFile expo = study.base();
+  expo.Set("spring_law.axial", "{ type = \"exponential\", k0 = \"5 N/mm\", kB = \"9 N/mm\", xB = \"5 mm\" }");
+  EXPECT_EQ(study.model_template().Replay(expo, law.elements, law.reads), nullptr);
+  const KeyValue level{"spring_law.axial.type", 0.0, "", "table"};
+  EXPECT_THROW(study.BuildWith(law, {level}), InputError);  // as the full build: no file key
+}
+
 TEST(BuildPlan, KeysThatShapeTheModelRebuildItWhole) {
   const CaseStudy& study = HouseholdStudy();
   // Read by the loader itself: parts, the motor's switch-off time (into the

@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -87,6 +88,7 @@ class CaseNode {
 
  private:
   friend class CaseFile;
+  friend struct CaseNodeTape;  // the read tape (CaseReadTape), case_file.cpp
   CaseNode(const CaseFile* file, const void* table, std::string path)
       : file_(file), table_(table), path_(std::move(path)) {}
   const CaseFile* file_ = nullptr;
@@ -170,6 +172,48 @@ class CaseFile {
 
  private:
   CaseFile();
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The CaseNode reads of one piece of code (an element factory: ModelTemplate,
+/// case_loader.h), recorded with what each getter returned, so that the code
+/// can run again on the same values without looking anything up in a
+/// document, except the reads of values that changed, which are asked of the
+/// changed document. The code stays the one reader of its keys: a replay
+/// answers exactly the getter calls it made, in the same order, with the
+/// same arguments, and gives up on the first call that differs.
+class CaseReadTape {
+ public:
+  CaseReadTape();
+  ~CaseReadTape();
+  CaseReadTape(CaseReadTape&&) noexcept;
+  CaseReadTape& operator=(CaseReadTape&&) noexcept;
+
+  /// Runs `code`, recording every CaseNode getter it calls on this thread
+  /// (the outermost call of each: a getter calling another counts once),
+  /// its arguments, its result and the identities of the values it looked
+  /// up (as CaseFile::RecordReads logs them). Replaces an earlier record.
+  void Record(const std::function<void()>& code);
+  /// Number of recorded getter calls.
+  std::size_t size() const;
+  /// Positions (ascending) of the recorded calls that looked up one of
+  /// `sorted_ids` (CaseFile::ValueIds of the recorded document, sorted).
+  std::vector<std::size_t> EntriesReading(const std::vector<const void*>& sorted_ids) const;
+  /// Runs `code` again on this thread, every CaseNode getter it calls
+  /// answered from the record (no document read), except the calls at the
+  /// positions `live` (ascending), which are made again on the table of the
+  /// same path in `doc` (a document with the recorded one's tables: a copy
+  /// with values changed). Returns false, after `code` was stopped by an
+  /// exception it must not catch, when `code` calls anything else than the
+  /// record holds (a changed value took another branch), or fewer calls:
+  /// discard what it built. Throws what the live calls throw (InputError).
+  /// Thread-safe for concurrent replays of one tape.
+  bool Replay(const std::vector<std::size_t>& live, const CaseFile& doc,
+              const std::function<void()>& code) const;
+
+  struct Impl;
+
+ private:
   std::unique_ptr<Impl> impl_;
 };
 

@@ -63,6 +63,25 @@ class ModelTemplate {
   std::shared_ptr<const Model> Rebuild(const CaseFile& file,
                                        const std::vector<std::size_t>& elements) const;
 
+  /// The reads (CaseReadTape positions) of each of `elements`' factories
+  /// that look up a value at one of `paths` (as for ElementsReading): what
+  /// Replay asks of a run's document. Throws InputError for a path that does
+  /// not exist.
+  std::vector<std::vector<std::size_t>> ReadsOf(const std::vector<std::size_t>& elements,
+                                                const std::vector<std::string>& paths) const;
+  /// Rebuild without going through the document: each of `elements` is
+  /// built by its factory replayed on the values it read when the template
+  /// was built (CaseReadTape), only its reads `reads[k]` (ReadsOf) asked
+  /// again of `file`, the run's document (the template's document with
+  /// those values changed). The same model as Rebuild(file, elements): the
+  /// factory is the one reader of its keys. nullptr when a factory asked for
+  /// something else than it did then (a changed value took another branch):
+  /// use Rebuild. Throws InputError as the live reads do (an out-of-range
+  /// value; the message may then differ from BuildModel's: use Rebuild or
+  /// BuildModel for it).
+  std::shared_ptr<const Model> Replay(const CaseFile& file, const std::vector<std::size_t>& elements,
+                                      const std::vector<std::vector<std::size_t>>& reads) const;
+
  private:
   std::unique_ptr<CaseFile> file_;
   std::unique_ptr<ModelBuildRecord> record_;

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -21,6 +22,7 @@
 #include <unordered_map>
 #include <unordered_set>
 #include <utility>
+#include <variant>
 
 #include "io/io_internal.h"
 #include "sprung/errors.h"
@@ -493,6 +495,207 @@ toml::table ParseDocument(std::string_view text, const std::string& source) {
 }  // namespace
 
 // ---------------------------------------------------------------------------
+// The read tape (CaseReadTape): each public CaseNode getter starts with
+//   if (TapeOn()) return Taped<T>(*this, op, key, texts, numbers, body);
+// where `body` calls the same getter on a node (the tape is then off for
+// the nested calls: depth > 0).
+
+enum class TapeOp : std::uint8_t {
+  kHas, kIsList, kKeys, kScalar, kScalarDefault, kScalarInRange, kScalarInRangeDefault,
+  kVector3, kVector3Default, kMatrix3, kVector, kInteger, kIntegerDefault, kBool, kBoolDefault,
+  kString, kStringDefault, kChoice, kChoiceDefault, kPath, kTable, kOptionalTable, kTables,
+  kCheckAllKeysUsed,
+};
+
+using TapeValue =
+    std::variant<std::monostate, bool, long, double, Eigen::Vector3d, Eigen::Matrix3d,
+                 std::vector<double>, std::string, std::filesystem::path,
+                 std::vector<std::string>, CaseNode, std::optional<CaseNode>,
+                 std::vector<CaseNode>>;
+
+struct CaseReadTape::Impl {
+  struct Entry {
+    TapeOp op;
+    const void* table;                // the table asked (its identity)
+    std::string path;                 // and its path (for a live call on another document)
+    std::string key;
+    std::vector<std::string> texts;   // the other arguments as given
+    std::vector<double> numbers;
+    TapeValue value;                  // what the getter returned
+    std::vector<const void*> ids;     // the values it looked up
+  };
+  std::vector<Entry> entries;
+};
+
+namespace {
+
+// This thread's tape (recording or replaying), if any.
+struct TapeThread {
+  CaseReadTape::Impl* recording = nullptr;
+  const CaseReadTape::Impl* replay = nullptr;
+  std::size_t next = 0;                          // replay: next entry
+  const std::vector<std::size_t>* live = nullptr;
+  std::size_t next_live = 0;
+  const CaseFile* doc = nullptr;                 // replay: the document of the live calls
+  int depth = 0;                                 // > 0 inside a taped getter
+  std::vector<const void*>* ids = nullptr;       // recording: ids of the current call
+};
+thread_local TapeThread tl_tape;
+
+// Thrown through the replayed code when it asks something the tape does not hold.
+struct TapeMismatch {};
+
+bool TapeOn() {
+  const TapeThread& t = tl_tape;
+  return t.depth == 0 && (t.recording != nullptr || t.replay != nullptr);
+}
+
+// The table at a CaseNode path ("", "a.b", "spring[2].axial") in `doc`, or nullptr.
+const toml::table* TableAtNodePath(const toml::table& root, std::string_view path) {
+  const toml::table* t = &root;
+  while (!path.empty()) {
+    const std::size_t dot = path.find('.');
+    std::string_view seg = path.substr(0, dot);
+    path = dot == std::string_view::npos ? std::string_view() : path.substr(dot + 1);
+    long index = -1;
+    if (const std::size_t br = seg.find('['); br != std::string_view::npos) {
+      if (seg.back() != ']') return nullptr;
+      index = 0;
+      for (char c : seg.substr(br + 1, seg.size() - br - 2)) {
+        if (c < '0' || c > '9') return nullptr;
+        index = index * 10 + (c - '0');
+      }
+      seg = seg.substr(0, br);
+    }
+    const toml::node* n = t->get(seg);
+    if (!n) return nullptr;
+    if (index >= 0) {
+      if (const auto* a = n->as_array()) {
+        if (static_cast<std::size_t>(index) >= a->size()) return nullptr;
+        n = a->get(static_cast<std::size_t>(index));
+      } else if (index != 0) {
+        return nullptr;
+      }
+    }
+    t = n->as_table();
+    if (!t) return nullptr;
+  }
+  return t;
+}
+
+}  // namespace
+
+struct CaseNodeTape {
+  // Leaves the getter's nesting level on every way out.
+  struct Depth {
+    Depth() { ++tl_tape.depth; }
+    ~Depth() { --tl_tape.depth; }
+  };
+
+  template <class T, class Body>
+  static T Taped(const CaseNode& self, TapeOp op, std::string_view key,
+                 std::initializer_list<std::string_view> texts,
+                 std::initializer_list<double> numbers, Body&& body,
+                 const std::vector<std::string>* list = nullptr) {
+    const std::size_t list_size = list ? list->size() : 0;
+    TapeThread& t = tl_tape;
+    if (t.recording) {
+      CaseReadTape::Impl::Entry e{op, self.table_, self.path_, std::string(key), {}, {}, {}, {}};
+      for (std::string_view s : texts) e.texts.emplace_back(s);
+      if (list) e.texts.insert(e.texts.end(), list->begin(), list->end());
+      e.numbers.assign(numbers.begin(), numbers.end());
+      std::vector<const void*>* outer = t.ids;
+      t.ids = &e.ids;
+      struct Restore {
+        TapeThread& t;
+        std::vector<const void*>* outer;
+        ~Restore() { t.ids = outer; }
+      } restore{t, outer};
+      Depth depth;
+      T v = body(self);
+      e.value = v;
+      t.recording->entries.push_back(std::move(e));
+      return v;
+    }
+    // Replay: the same call as recorded, or the code went another way.
+    if (t.next >= t.replay->entries.size()) throw TapeMismatch{};
+    const CaseReadTape::Impl::Entry& e = t.replay->entries[t.next];
+    if (e.op != op || e.table != self.table_ || e.key != key ||
+        e.texts.size() != texts.size() + list_size || e.numbers.size() != numbers.size())
+      throw TapeMismatch{};
+    std::size_t i = 0;
+    for (std::string_view s : texts)
+      if (e.texts[i++] != s) throw TapeMismatch{};
+    for (std::size_t j = 0; j < list_size; ++j)
+      if (e.texts[i++] != (*list)[j]) throw TapeMismatch{};
+    i = 0;
+    for (double x : numbers) {
+      const double y = e.numbers[i++];
+      if (!(x == y || (std::isnan(x) && std::isnan(y)))) throw TapeMismatch{};
+    }
+    const std::size_t position = t.next++;
+    if (t.next_live < t.live->size() && (*t.live)[t.next_live] == position) {
+      ++t.next_live;
+      const toml::table* table = TableAtNodePath(t.doc->impl().doc, e.path);
+      if (!table) throw TapeMismatch{};
+      const CaseNode there(t.doc, table, e.path);
+      Depth depth;
+      return body(there);
+    }
+    return std::get<T>(e.value);
+  }
+};
+
+CaseReadTape::CaseReadTape() : impl_(std::make_unique<Impl>()) {}
+CaseReadTape::~CaseReadTape() = default;
+CaseReadTape::CaseReadTape(CaseReadTape&&) noexcept = default;
+CaseReadTape& CaseReadTape::operator=(CaseReadTape&&) noexcept = default;
+
+std::size_t CaseReadTape::size() const { return impl_->entries.size(); }
+
+void CaseReadTape::Record(const std::function<void()>& code) {
+  SPRUNG_ASSERT(!tl_tape.recording && !tl_tape.replay && tl_tape.depth == 0);
+  impl_->entries.clear();
+  tl_tape.recording = impl_.get();
+  struct Stop {
+    ~Stop() { tl_tape = TapeThread{}; }
+  } stop;
+  code();
+}
+
+std::vector<std::size_t> CaseReadTape::EntriesReading(
+    const std::vector<const void*>& sorted_ids) const {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < impl_->entries.size(); ++i)
+    for (const void* id : impl_->entries[i].ids)
+      if (std::binary_search(sorted_ids.begin(), sorted_ids.end(), id)) {
+        out.push_back(i);
+        break;
+      }
+  return out;
+}
+
+bool CaseReadTape::Replay(const std::vector<std::size_t>& live, const CaseFile& doc,
+                          const std::function<void()>& code) const {
+  SPRUNG_ASSERT(!tl_tape.recording && !tl_tape.replay && tl_tape.depth == 0);
+  TapeThread& t = tl_tape;
+  t.replay = impl_.get();
+  t.next = 0;
+  t.live = &live;
+  t.next_live = 0;
+  t.doc = &doc;
+  struct Stop {
+    ~Stop() { tl_tape = TapeThread{}; }
+  } stop;
+  try {
+    code();
+  } catch (const TapeMismatch&) {
+    return false;
+  }
+  return t.next == impl_->entries.size();
+}
+
+// ---------------------------------------------------------------------------
 // CaseNode
 
 namespace {
@@ -534,6 +737,7 @@ struct Ctx {
     impl().Request(table, key);
     const toml::node* n = table->get(key);
     if (n && impl().read_log) impl().read_log->push_back(n);
+    if (n && tl_tape.ids) tl_tape.ids->push_back(n);
     return n;
   }
   const toml::node* Use(std::string_view key) const {
@@ -652,11 +856,13 @@ const toml::table* AsTable(const void* p) { return static_cast<const toml::table
 }  // namespace
 
 bool CaseNode::Has(std::string_view key) const {
+  if (TapeOn()) return CaseNodeTape::Taped<bool>(*this, TapeOp::kHas, key, {}, {}, [&](const CaseNode& n) { return n.Has(key); });
   Ctx c{file_, AsTable(table_), path_};
   return c.Lookup(key) != nullptr;
 }
 
 bool CaseNode::IsList(std::string_view key) const {
+  if (TapeOn()) return CaseNodeTape::Taped<bool>(*this, TapeOp::kIsList, key, {}, {}, [&](const CaseNode& n) { return n.IsList(key); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Lookup(key);
   if (!n) return false;
@@ -668,12 +874,14 @@ bool CaseNode::IsList(std::string_view key) const {
 }
 
 std::vector<std::string> CaseNode::Keys() const {
+  if (TapeOn()) return CaseNodeTape::Taped<std::vector<std::string>>(*this, TapeOp::kKeys, "", {}, {}, [&](const CaseNode& n) { return n.Keys(); });
   std::vector<std::string> keys;
   for (const auto& [k, n] : OrderedEntries(file_->impl(), *AsTable(table_))) keys.push_back(k);
   return keys;
 }
 
 double CaseNode::Scalar(std::string_view key, std::string_view unit) const {
+  if (TapeOn()) return CaseNodeTape::Taped<double>(*this, TapeOp::kScalar, key, {unit}, {}, [&](const CaseNode& n) { return n.Scalar(key, unit); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   if (!n) {
@@ -684,6 +892,7 @@ double CaseNode::Scalar(std::string_view key, std::string_view unit) const {
 }
 
 double CaseNode::Scalar(std::string_view key, std::string_view unit, double default_si) const {
+  if (TapeOn()) return CaseNodeTape::Taped<double>(*this, TapeOp::kScalarDefault, key, {unit}, {default_si}, [&](const CaseNode& n) { return n.Scalar(key, unit, default_si); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   return n ? ScalarOf(c, key, n, unit) : default_si;
@@ -711,6 +920,7 @@ void CheckRange(const Ctx& c, std::string_view key, const toml::node* n, std::st
 
 double CaseNode::ScalarInRange(std::string_view key, std::string_view unit, double min_si,
                                double max_si) const {
+  if (TapeOn()) return CaseNodeTape::Taped<double>(*this, TapeOp::kScalarInRange, key, {unit}, {min_si, max_si}, [&](const CaseNode& n) { return n.ScalarInRange(key, unit, min_si, max_si); });
   const double v = Scalar(key, unit);
   Ctx c{file_, AsTable(table_), path_};
   CheckRange(c, key, AsTable(table_)->get(key), unit, v, min_si, max_si);
@@ -719,6 +929,7 @@ double CaseNode::ScalarInRange(std::string_view key, std::string_view unit, doub
 
 double CaseNode::ScalarInRange(std::string_view key, std::string_view unit, double min_si,
                                double max_si, double default_si) const {
+  if (TapeOn()) return CaseNodeTape::Taped<double>(*this, TapeOp::kScalarInRangeDefault, key, {unit}, {min_si, max_si, default_si}, [&](const CaseNode& n) { return n.ScalarInRange(key, unit, min_si, max_si, default_si); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   if (!n) return default_si;
@@ -728,6 +939,7 @@ double CaseNode::ScalarInRange(std::string_view key, std::string_view unit, doub
 }
 
 Eigen::Vector3d CaseNode::Vector3(std::string_view key, std::string_view unit) const {
+  if (TapeOn()) return CaseNodeTape::Taped<Eigen::Vector3d>(*this, TapeOp::kVector3, key, {unit}, {}, [&](const CaseNode& n) { return n.Vector3(key, unit); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   if (!n) {
@@ -743,6 +955,7 @@ Eigen::Vector3d CaseNode::Vector3(std::string_view key, std::string_view unit) c
 
 Eigen::Vector3d CaseNode::Vector3(std::string_view key, std::string_view unit,
                                   const Eigen::Vector3d& default_si) const {
+  if (TapeOn()) return CaseNodeTape::Taped<Eigen::Vector3d>(*this, TapeOp::kVector3Default, key, {unit}, {default_si.x(), default_si.y(), default_si.z()}, [&](const CaseNode& n) { return n.Vector3(key, unit, default_si); });
   if (!AsTable(table_)->contains(key)) {
     Ctx c{file_, AsTable(table_), path_};
     c.Lookup(key);
@@ -752,6 +965,7 @@ Eigen::Vector3d CaseNode::Vector3(std::string_view key, std::string_view unit,
 }
 
 Eigen::Matrix3d CaseNode::Matrix3(std::string_view key, std::string_view unit) const {
+  if (TapeOn()) return CaseNodeTape::Taped<Eigen::Matrix3d>(*this, TapeOp::kMatrix3, key, {unit}, {}, [&](const CaseNode& n) { return n.Matrix3(key, unit); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   const std::string example = "\"[[a, b, c], [d, e, f], [g, h, i]] " + UnitLabel(unit) + "\"";
@@ -796,6 +1010,7 @@ Eigen::Matrix3d CaseNode::Matrix3(std::string_view key, std::string_view unit) c
 }
 
 std::vector<double> CaseNode::Vector(std::string_view key, std::string_view unit) const {
+  if (TapeOn()) return CaseNodeTape::Taped<std::vector<double>>(*this, TapeOp::kVector, key, {unit}, {}, [&](const CaseNode& n) { return n.Vector(key, unit); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   if (!n) {
@@ -806,6 +1021,7 @@ std::vector<double> CaseNode::Vector(std::string_view key, std::string_view unit
 }
 
 long CaseNode::Integer(std::string_view key, long min, long max) const {
+  if (TapeOn()) return CaseNodeTape::Taped<long>(*this, TapeOp::kInteger, key, {}, {static_cast<double>(min), static_cast<double>(max)}, [&](const CaseNode& n) { return n.Integer(key, min, max); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   const std::string range = "an integer from " + std::to_string(min) + " to " + std::to_string(max);
@@ -818,6 +1034,7 @@ long CaseNode::Integer(std::string_view key, long min, long max) const {
 }
 
 long CaseNode::Integer(std::string_view key, long min, long max, long default_value) const {
+  if (TapeOn()) return CaseNodeTape::Taped<long>(*this, TapeOp::kIntegerDefault, key, {}, {static_cast<double>(min), static_cast<double>(max), static_cast<double>(default_value)}, [&](const CaseNode& n) { return n.Integer(key, min, max, default_value); });
   if (!AsTable(table_)->contains(key)) {
     Ctx c{file_, AsTable(table_), path_};
     c.Lookup(key);
@@ -827,6 +1044,7 @@ long CaseNode::Integer(std::string_view key, long min, long max, long default_va
 }
 
 bool CaseNode::Bool(std::string_view key) const {
+  if (TapeOn()) return CaseNodeTape::Taped<bool>(*this, TapeOp::kBool, key, {}, {}, [&](const CaseNode& n) { return n.Bool(key); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   if (!n) c.FailMissing(key, "expected true or false");
@@ -836,6 +1054,7 @@ bool CaseNode::Bool(std::string_view key) const {
 }
 
 bool CaseNode::Bool(std::string_view key, bool default_value) const {
+  if (TapeOn()) return CaseNodeTape::Taped<bool>(*this, TapeOp::kBoolDefault, key, {}, {default_value ? 1.0 : 0.0}, [&](const CaseNode& n) { return n.Bool(key, default_value); });
   if (!AsTable(table_)->contains(key)) {
     Ctx c{file_, AsTable(table_), path_};
     c.Lookup(key);
@@ -845,6 +1064,7 @@ bool CaseNode::Bool(std::string_view key, bool default_value) const {
 }
 
 std::string CaseNode::String(std::string_view key) const {
+  if (TapeOn()) return CaseNodeTape::Taped<std::string>(*this, TapeOp::kString, key, {}, {}, [&](const CaseNode& n) { return n.String(key); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   if (!n) c.FailMissing(key, "expected a string");
@@ -854,6 +1074,7 @@ std::string CaseNode::String(std::string_view key) const {
 }
 
 std::string CaseNode::String(std::string_view key, const std::string& default_value) const {
+  if (TapeOn()) return CaseNodeTape::Taped<std::string>(*this, TapeOp::kStringDefault, key, {default_value}, {}, [&](const CaseNode& n) { return n.String(key, default_value); });
   if (!AsTable(table_)->contains(key)) {
     Ctx c{file_, AsTable(table_), path_};
     c.Lookup(key);
@@ -873,6 +1094,7 @@ std::string ChoiceList(const std::vector<std::string>& choices) {
 }  // namespace
 
 std::string CaseNode::Choice(std::string_view key, const std::vector<std::string>& choices) const {
+  if (TapeOn()) return CaseNodeTape::Taped<std::string>(*this, TapeOp::kChoice, key, {}, {}, [&](const CaseNode& n) { return n.Choice(key, choices); }, &choices);
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   if (!n) c.FailMissing(key, "expected one of " + ChoiceList(choices));
@@ -890,6 +1112,7 @@ std::string CaseNode::Choice(std::string_view key, const std::vector<std::string
 
 std::string CaseNode::Choice(std::string_view key, const std::vector<std::string>& choices,
                              const std::string& default_value) const {
+  if (TapeOn()) return CaseNodeTape::Taped<std::string>(*this, TapeOp::kChoiceDefault, key, {default_value}, {}, [&](const CaseNode& n) { return n.Choice(key, choices, default_value); }, &choices);
   if (!AsTable(table_)->contains(key)) {
     Ctx c{file_, AsTable(table_), path_};
     c.Lookup(key);
@@ -899,6 +1122,7 @@ std::string CaseNode::Choice(std::string_view key, const std::vector<std::string
 }
 
 std::filesystem::path CaseNode::Path(std::string_view key) const {
+  if (TapeOn()) return CaseNodeTape::Taped<std::filesystem::path>(*this, TapeOp::kPath, key, {}, {}, [&](const CaseNode& n) { return n.Path(key); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   if (!n) c.FailMissing(key, "expected a file path (relative to the case file's folder)");
@@ -920,6 +1144,7 @@ std::filesystem::path CaseNode::Path(std::string_view key) const {
 }
 
 CaseNode CaseNode::Table(std::string_view key) const {
+  if (TapeOn()) return CaseNodeTape::Taped<CaseNode>(*this, TapeOp::kTable, key, {}, {}, [&](const CaseNode& n) { return n.Table(key); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   if (!n) c.FailMissing(key, "expected a table [" + c.KeyPath(key) + "]");
@@ -929,6 +1154,7 @@ CaseNode CaseNode::Table(std::string_view key) const {
 }
 
 std::optional<CaseNode> CaseNode::OptionalTable(std::string_view key) const {
+  if (TapeOn()) return CaseNodeTape::Taped<std::optional<CaseNode>>(*this, TapeOp::kOptionalTable, key, {}, {}, [&](const CaseNode& n) { return n.OptionalTable(key); });
   if (!AsTable(table_)->contains(key)) {
     Ctx c{file_, AsTable(table_), path_};
     c.Lookup(key);
@@ -938,6 +1164,7 @@ std::optional<CaseNode> CaseNode::OptionalTable(std::string_view key) const {
 }
 
 std::vector<CaseNode> CaseNode::Tables(std::string_view key) const {
+  if (TapeOn()) return CaseNodeTape::Taped<std::vector<CaseNode>>(*this, TapeOp::kTables, key, {}, {}, [&](const CaseNode& n) { return n.Tables(key); });
   Ctx c{file_, AsTable(table_), path_};
   const toml::node* n = c.Use(key);
   std::vector<CaseNode> out;
@@ -1024,6 +1251,13 @@ bool AllUsedLocked(const CaseFile::Impl& impl, const toml::table* t) {
 }  // namespace
 
 void CaseNode::CheckAllKeysUsed() const {
+  if (TapeOn()) {
+    CaseNodeTape::Taped<std::monostate>(*this, TapeOp::kCheckAllKeysUsed, "", {}, {}, [&](const CaseNode& n) {
+      n.CheckAllKeysUsed();
+      return std::monostate{};
+    });
+    return;
+  }
   {
     auto& impl = file_->impl();
     std::lock_guard lock(impl.mutex);
@@ -1189,8 +1423,64 @@ void SetValue(CaseFile::Impl& impl, const std::vector<Segment>& segs, std::strin
 
 }  // namespace
 
+namespace {
+
+// A plain decimal number literal as std::to_chars writes one ("3", "-12":
+// an integer; "0.25", "-2.5e-07", "1e+20": a float), read as the TOML
+// parser reads it (integers exactly, floats correctly rounded, as
+// from_chars does). 0 for anything else (then the parser decides), 1 for
+// an integer in *i, 2 for a float in *f.
+int PlainNumberLiteral(std::string_view t, std::int64_t* i, double* f) {
+  const auto digit = [&t](std::size_t p) { return p < t.size() && t[p] >= '0' && t[p] <= '9'; };
+  std::size_t p = 0;
+  if (p < t.size() && t[p] == '-') ++p;
+  const std::size_t d0 = p;
+  while (digit(p)) ++p;
+  if (p == d0 || (t[d0] == '0' && p - d0 > 1)) return 0;  // no digits; a leading zero
+  bool is_float = false;
+  if (p < t.size() && t[p] == '.') {
+    const std::size_t f0 = ++p;
+    while (digit(p)) ++p;
+    if (p == f0) return 0;
+    is_float = true;
+  }
+  if (p < t.size() && (t[p] == 'e' || t[p] == 'E')) {
+    ++p;
+    if (p < t.size() && (t[p] == '+' || t[p] == '-')) ++p;
+    const std::size_t e0 = p;
+    while (digit(p)) ++p;
+    if (p == e0) return 0;
+    is_float = true;
+  }
+  if (p != t.size()) return 0;
+  const char* b = t.data();
+  const char* e = t.data() + t.size();
+  if (is_float) {
+    const auto r = std::from_chars(b, e, *f);
+    return r.ec == std::errc() && r.ptr == e && std::isfinite(*f) ? 2 : 0;
+  }
+  const auto r = std::from_chars(b, e, *i);
+  return r.ec == std::errc() && r.ptr == e ? 1 : 0;
+}
+
+}  // namespace
+
 void CaseFile::Set(std::string_view dotted_path, std::string_view toml_value, bool create) {
   const auto segs = ParsePath(dotted_path);
+  // A plain number (SetCaseKey of a plain number, every run of a sweep):
+  // the node the parser would make, made without it.
+  std::int64_t integer = 0;
+  double floating = 0.0;
+  switch (PlainNumberLiteral(detail::Trim(toml_value), &integer, &floating)) {
+    case 1:
+      SetValue(*impl_, segs, dotted_path, toml::value<std::int64_t>(integer), create);
+      return;
+    case 2:
+      SetValue(*impl_, segs, dotted_path, toml::value<double>(floating), create);
+      return;
+    default:
+      break;
+  }
   // Parse the literal as the value of a one-key document.
   toml::table lit;
   try {

@@ -50,6 +50,10 @@ struct BuildPlan {
   std::vector<CaseKey> keys;           ///< resolved in the base case (empty if one is not)
   bool rebuild_all = true;             ///< a full BuildModel per run
   std::vector<std::size_t> elements;   ///< else the elements rebuilt per run (model order)
+  /// Per element of `elements`, the reads of its factory that look up one of
+  /// the keys' values (ModelTemplate::ReadsOf): a run replays the factory on
+  /// the base case's values and asks its own document only these.
+  std::vector<std::vector<std::size_t>> reads;
   std::string why;                     ///< why rebuild_all (for reports and tests)
   /// Working copies of the base case for runs with numbers only (every run
   /// sets the same keys, so a copy reused by the next run holds the base
