@@ -173,6 +173,20 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
   };
+  // What the instrumentation itself costs per run (four thread-CPU clock
+  // reads, a system call on some VMs, and four steady-clock reads), measured
+  // warm in a loop: it lands in the runner's share below, and `sprung sweep`
+  // does not pay it.
+  double clocks_cpu_ms = 0.0;
+  {
+    const int n = 4000;
+    const double t0 = CpuSeconds();
+    double sink = 0.0;
+    for (int i = 0; i < n; ++i)
+      sink += thread_cpu() + static_cast<double>(std::chrono::steady_clock::now().time_since_epoch().count());
+    clocks_cpu_ms = 4.0 * 1e3 * (CpuSeconds() - t0) / n;
+    if (sink == 0.0) std::printf(" ");
+  }
   Acc acc;
   // As study::SweepEvaluator: the factors' plan found once for the design.
   const sprung::study::BuildPlan plan = study.PlanBuild(design.keys);
@@ -249,10 +263,41 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
                   "runner (scheduling, row formatting and writing, progress, final table) %.3f / %.3f ms\n",
                   build_wall, build_cpu, post_wall, post_cpu,
                   run_wall - sim_wall - build_wall - post_wall, run_cpu - sim_cpu - build_cpu - post_cpu);
+      std::printf("      the benchmark's own clock reads (4 thread-CPU + 4 steady-clock per run, warm loop) "
+                  "%.4f ms CPU of the runner's share; without them the overhead is %.3f ms CPU = %.2f %%\n",
+                  clocks_cpu_ms, run_cpu - sim_cpu - clocks_cpu_ms,
+                  100.0 * (run_cpu - sim_cpu - clocks_cpu_ms) / sim_cpu);
     }
   }
   std::printf("  parallel efficiency on 2 threads: %.1f %% (rate(2) / (2 rate(1)))\n",
               100.0 * rate[2] / (2.0 * rate[1]));
+  if (default_only && !with_gap) {
+    // The runner alone (warm, no simulation between rows): a callback that
+    // returns the base run's 87 responses, as the sweep's rows carry them,
+    // over a design 10x as long; CPU per row, with the default durability
+    // (one write() per row, fdatasync every 1 s) and without fdatasync.
+    const RunResult canned{"ok", "", study.ResponseValues(study.baseline())};
+    LhsOptions lo10 = lo;
+    lo10.runs = 10 * runs;
+    const ValueDesign long_design = MapDesign(factors, LatinHypercube(lo10));
+    for (const bool sync : {true, false}) {
+      fs::remove_all(dir);
+      RunnerOptions o;
+      o.table_path = dir / "household.csv";
+      o.response_names = study.response_names();
+      o.threads = 1;
+      o.sync = sync;
+      o.progress_to_stderr = false;
+      const double c0 = CpuSeconds();
+      const RunSummary s = RunSweep(
+          long_design, [&](std::size_t, const std::vector<FactorValue>&) { return canned; }, o);
+      const double cpu = CpuSeconds() - c0;
+      std::printf("  runner alone (canned results, %zu rows, 1 thread, %s): %.4f ms CPU per row (%.4f ms wall)\n",
+                  long_design.size(), sync ? "default: write() per row, fdatasync every 1 s" : "sync off",
+                  1e3 * cpu / static_cast<double>(long_design.size()),
+                  1e3 * s.elapsed_s / static_cast<double>(long_design.size()));
+    }
+  }
   std::fflush(stdout);
 }
 

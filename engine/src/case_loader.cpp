@@ -438,6 +438,7 @@ std::shared_ptr<const Model> ModelTemplate::Replay(
   const CaseNode root = file_->Root();
   const ElementBuildContext ctx{base.parts(), base.simulation(), root};
   std::vector<std::shared_ptr<const ForceElement>> out = base.elements();
+  CaseReadTape::Memo memo;  // the springs read the one [spring_law] value once
   for (std::size_t k = 0; k < elements.size(); ++k) {
     const std::size_t i = elements[k];
     SPRUNG_ASSERT(i < out.size());
@@ -445,7 +446,8 @@ std::shared_ptr<const Model> ModelTemplate::Replay(
     if (!rec.node) return nullptr;  // built from nothing in the case (default gravity)
     std::unique_ptr<ForceElement> built;
     const auto& entry = registry.entries()[rec.entry];
-    if (!rec.tape.Replay(reads[k], file, [&] { built = entry.factory(*rec.node, rec.index, ctx); }))
+    if (!rec.tape.Replay(reads[k], file, [&] { built = entry.factory(*rec.node, rec.index, ctx); },
+                         &memo))
       return nullptr;
     out[i] = std::move(built);
   }

@@ -208,10 +208,30 @@ class CaseReadTape {
   /// record holds (a changed value took another branch), or fewer calls:
   /// discard what it built. Throws what the live calls throw (InputError).
   /// Thread-safe for concurrent replays of one tape.
+  /// `memo` (optional, one per state of `doc`, e.g. one model build) keeps
+  /// the answers of the live calls: a live call equal to one made before
+  /// with the same memo (same table path, getter, key and arguments; the
+  /// tapes of one recorded document) takes its answer without reading
+  /// `doc` again (the four springs reading the one [spring_law] value).
+  class Memo;
   bool Replay(const std::vector<std::size_t>& live, const CaseFile& doc,
-              const std::function<void()>& code) const;
+              const std::function<void()>& code, Memo* memo = nullptr) const;
 
   struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Answers of live calls shared by several replays (CaseReadTape::Replay).
+class CaseReadTape::Memo {
+ public:
+  Memo();
+  ~Memo();
+  Memo(const Memo&) = delete;
+  Memo& operator=(const Memo&) = delete;
+  struct Impl;
+  Impl& impl() { return *impl_; }
 
  private:
   std::unique_ptr<Impl> impl_;

@@ -525,7 +525,22 @@ struct CaseReadTape::Impl {
     std::vector<const void*> ids;     // the values it looked up
   };
   std::vector<Entry> entries;
+  // Same call: same table, getter, key and arguments.
+  static bool SameCall(const Entry& a, const Entry& b) {
+    return a.table == b.table && a.op == b.op && a.key == b.key && a.texts == b.texts &&
+           a.numbers.size() == b.numbers.size() &&
+           std::equal(a.numbers.begin(), a.numbers.end(), b.numbers.begin(), [](double x, double y) {
+             return x == y || (std::isnan(x) && std::isnan(y));
+           });
+  }
 };
+
+struct CaseReadTape::Memo::Impl {
+  std::vector<std::pair<const CaseReadTape::Impl::Entry*, TapeValue>> answers;
+};
+
+CaseReadTape::Memo::Memo() : impl_(std::make_unique<Impl>()) {}
+CaseReadTape::Memo::~Memo() = default;
 
 namespace {
 
@@ -537,6 +552,7 @@ struct TapeThread {
   const std::vector<std::size_t>* live = nullptr;
   std::size_t next_live = 0;
   const CaseFile* doc = nullptr;                 // replay: the document of the live calls
+  CaseReadTape::Memo::Impl* memo = nullptr;      // replay: earlier answers of live calls
   int depth = 0;                                 // > 0 inside a taped getter
   std::vector<const void*>* ids = nullptr;       // recording: ids of the current call
 };
@@ -636,11 +652,16 @@ struct CaseNodeTape {
     const std::size_t position = t.next++;
     if (t.next_live < t.live->size() && (*t.live)[t.next_live] == position) {
       ++t.next_live;
+      if (t.memo)
+        for (const auto& [asked, answer] : t.memo->answers)
+          if (CaseReadTape::Impl::SameCall(*asked, e)) return std::get<T>(answer);
       const toml::table* table = TableAtNodePath(t.doc->impl().doc, e.path);
       if (!table) throw TapeMismatch{};
       const CaseNode there(t.doc, table, e.path);
       Depth depth;
-      return body(there);
+      T v = body(there);
+      if (t.memo) t.memo->answers.emplace_back(&e, v);
+      return v;
     }
     return std::get<T>(e.value);
   }
@@ -676,7 +697,7 @@ std::vector<std::size_t> CaseReadTape::EntriesReading(
 }
 
 bool CaseReadTape::Replay(const std::vector<std::size_t>& live, const CaseFile& doc,
-                          const std::function<void()>& code) const {
+                          const std::function<void()>& code, Memo* memo) const {
   SPRUNG_ASSERT(!tl_tape.recording && !tl_tape.replay && tl_tape.depth == 0);
   TapeThread& t = tl_tape;
   t.replay = impl_.get();
@@ -684,6 +705,7 @@ bool CaseReadTape::Replay(const std::vector<std::size_t>& live, const CaseFile& 
   t.live = &live;
   t.next_live = 0;
   t.doc = &doc;
+  t.memo = memo ? &memo->impl() : nullptr;
   struct Stop {
     ~Stop() { tl_tape = TapeThread{}; }
   } stop;
