@@ -134,6 +134,19 @@ void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design
   }
 }
 
+// The runner's options of the household sweeps here: the table in `dir`,
+// the study's responses, no progress lines.
+RunnerOptions HouseholdRunnerOptions(const std::filesystem::path& dir,
+                                     const sprung::study::CaseStudy& study, std::size_t threads) {
+  std::filesystem::remove_all(dir);
+  RunnerOptions o;
+  o.table_path = dir / "household.csv";
+  o.response_names = study.response_names();
+  o.threads = threads;
+  o.progress_to_stderr = false;
+  return o;
+}
+
 // The household sweep benchmark (issue 5): same evaluation as `sprung sweep`.
 // `build_only`: only the model-building split, repeated (for a profiler).
 // `default_only`: only the runner with the default options (1 and 2 threads).
@@ -230,13 +243,8 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
                           Config{1, 1.0, "fdatasync every 1 s (default)"},
                           Config{2, 1.0, "fdatasync every 1 s (default)"}}) {
     if (default_only && c.sync_interval_s == 0) continue;
-    fs::remove_all(dir);
-    RunnerOptions o;
-    o.table_path = dir / "household.csv";
-    o.response_names = study.response_names();
-    o.threads = c.threads;
+    RunnerOptions o = HouseholdRunnerOptions(dir, study, c.threads);
     o.sync_interval_s = c.sync_interval_s;
-    o.progress_to_stderr = false;
     acc.sim_wall = acc.sim_cpu = acc.build_wall = acc.build_cpu = acc.post_wall = acc.post_cpu = 0;
     const double c0 = CpuSeconds();
     const RunSummary s = RunSweep(design, evaluate, o);
@@ -281,13 +289,8 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
     lo10.runs = 10 * runs;
     const ValueDesign long_design = MapDesign(factors, LatinHypercube(lo10));
     for (const bool sync : {true, false}) {
-      fs::remove_all(dir);
-      RunnerOptions o;
-      o.table_path = dir / "household.csv";
-      o.response_names = study.response_names();
-      o.threads = 1;
+      RunnerOptions o = HouseholdRunnerOptions(dir, study, 1);
       o.sync = sync;
-      o.progress_to_stderr = false;
       const double c0 = CpuSeconds();
       const RunSummary s = RunSweep(
           long_design, [&](std::size_t, const std::vector<FactorValue>&) { return canned; }, o);
@@ -339,13 +342,7 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
         rr.responses = study.ResponseValues(r);
         return rr;
       };
-      fs::remove_all(dir);
-      RunnerOptions o;
-      o.table_path = dir / "household.csv";
-      o.response_names = study.response_names();
-      o.threads = 1;
-      o.progress_to_stderr = false;
-      const RunSummary rs = RunSweep(design, evaluate, o);
+      const RunSummary rs = RunSweep(design, evaluate, HouseholdRunnerOptions(dir, study, 1));
       const double c2 = CpuSeconds();
       // Best of the passes (the machine is shared); with the gap, the warm
       // passes only (the cold one is printed apart).
