@@ -10,10 +10,12 @@
 //     bare Simulate() time of the same runs (measured inside each run)
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
-//                  [skip-micro | default-only | build-only | gap | gap-ratio | optimize-fd]
+//                  [skip-micro | default-only | build-only | runner-only | gap | gap-ratio |
+//                   optimize-fd]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); build-only: only the split of
-//   the model building (10 passes over the design, for a profiler); gap: as
+//   the model building (10 passes over the design, for a profiler);
+//   runner-only: only the runner on canned results (10x the runs); gap: as
 //   default-only, each run also computing its gap responses (pump side,
 //   CaseStudy::RunModel), the "simulation" being Simulate() plus the gap;
 //   gap-ratio: the same sweep with the gap responses and with --no-gap
@@ -147,11 +149,35 @@ RunnerOptions HouseholdRunnerOptions(const std::filesystem::path& dir,
   return o;
 }
 
+// The runner alone (`runner-only`; warm, no simulation between rows): a
+// callback that returns the base run's 87 responses, as the sweep's rows
+// carry them, over a design 10x as long; CPU per row, with the default
+// durability (one write() per row, fdatasync every 1 s) and without fdatasync.
+void RunnerAlone(const std::filesystem::path& dir, const sprung::study::CaseStudy& study,
+                 const std::vector<Factor>& factors, const LhsOptions& lo, std::size_t runs) {
+  const RunResult canned{"ok", "", study.ResponseValues(study.baseline())};
+  LhsOptions lo10 = lo;
+  lo10.runs = 10 * runs;
+  const ValueDesign long_design = MapDesign(factors, LatinHypercube(lo10));
+  for (const bool sync : {true, false}) {
+    RunnerOptions o = HouseholdRunnerOptions(dir, study, 1);
+    o.sync = sync;
+    const double c0 = CpuSeconds();
+    const RunSummary s = RunSweep(
+        long_design, [&](std::size_t, const std::vector<FactorValue>&) { return canned; }, o);
+    const double cpu = CpuSeconds() - c0;
+    std::printf("  runner alone (canned results, %zu rows, 1 thread, %s): %.4f ms CPU per row (%.4f ms wall)\n",
+                long_design.size(), sync ? "default: write() per row, fdatasync every 1 s" : "sync off",
+                1e3 * cpu / static_cast<double>(long_design.size()),
+                1e3 * s.elapsed_s / static_cast<double>(long_design.size()));
+  }
+}
+
 // The household sweep benchmark (issue 5): same evaluation as `sprung sweep`.
 // `build_only`: only the model-building split, repeated (for a profiler).
 // `default_only`: only the runner with the default options (1 and 2 threads).
 void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool with_gap, bool build_only,
-                    bool default_only) {
+                    bool default_only, bool runner_only = false) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const sprung::study::CaseStudy study(case_dir, with_gap);
@@ -168,6 +194,10 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
                        : "no gap");
   if (build_only) {
     BuildSplit(study, design, 10);
+    return;
+  }
+  if (runner_only) {
+    RunnerAlone(dir, study, factors, lo, runs);
     return;
   }
   BuildSplit(study, design, 3);
@@ -279,28 +309,6 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
   }
   std::printf("  parallel efficiency on 2 threads: %.1f %% (rate(2) / (2 rate(1)))\n",
               100.0 * rate[2] / (2.0 * rate[1]));
-  if (default_only && !with_gap) {
-    // The runner alone (warm, no simulation between rows): a callback that
-    // returns the base run's 87 responses, as the sweep's rows carry them,
-    // over a design 10x as long; CPU per row, with the default durability
-    // (one write() per row, fdatasync every 1 s) and without fdatasync.
-    const RunResult canned{"ok", "", study.ResponseValues(study.baseline())};
-    LhsOptions lo10 = lo;
-    lo10.runs = 10 * runs;
-    const ValueDesign long_design = MapDesign(factors, LatinHypercube(lo10));
-    for (const bool sync : {true, false}) {
-      RunnerOptions o = HouseholdRunnerOptions(dir, study, 1);
-      o.sync = sync;
-      const double c0 = CpuSeconds();
-      const RunSummary s = RunSweep(
-          long_design, [&](std::size_t, const std::vector<FactorValue>&) { return canned; }, o);
-      const double cpu = CpuSeconds() - c0;
-      std::printf("  runner alone (canned results, %zu rows, 1 thread, %s): %.4f ms CPU per row (%.4f ms wall)\n",
-                  long_design.size(), sync ? "default: write() per row, fdatasync every 1 s" : "sync off",
-                  1e3 * cpu / static_cast<double>(long_design.size()),
-                  1e3 * s.elapsed_s / static_cast<double>(long_design.size()));
-    }
-  }
   std::fflush(stdout);
 }
 
@@ -488,7 +496,7 @@ int main(int argc, char** argv) {
   }
   if (household_runs > 0)
     HouseholdSweep(dir, household_runs, mode == "gap", mode == "build-only",
-                   mode == "default-only" || mode == "gap");
+                   mode == "default-only" || mode == "gap", mode == "runner-only");
   if (!micro) return 0;
   for (auto [n, d] :
        {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {
