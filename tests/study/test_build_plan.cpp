@@ -13,13 +13,19 @@
 #include <bit>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "sprung/case_loader.h"
+#include "sprung/doe/factors.h"
+#include "sprung/doe/runner.h"
+#include "sprung/doe/samplers.h"
 #include "sprung/errors.h"
 #include "sprung/study/study.h"
+#include "sprung/study/sweep_design.h"
 
 namespace sprung::study {
 namespace {
@@ -183,6 +189,48 @@ TEST(BuildPlan, ReplayedFactoriesGiveTheRebuiltModel) {
   EXPECT_EQ(study.model_template().Replay(expo, law.elements, law.reads), nullptr);
   const KeyValue level{"spring_law.axial.type", 0.0, "", "table"};
   EXPECT_THROW(study.BuildWith(law, {level}), InputError);  // as the full build: no file key
+}
+
+// The sweep's rows (study::SweepEvaluator: the plan's replayed factories)
+// are those of full rebuilds (a copy of the case, the keys set, BuildModel)
+// byte for byte, on 1 and 2 threads.
+TEST(BuildPlan, SweepTableEqualsFullRebuildsOnOneAndTwoThreads) {
+  const CaseStudy& study = HouseholdStudy();
+  const fs::path dir = fs::path(::testing::TempDir()) / "sprung_build_plan_sweep";
+  fs::remove_all(dir);
+  const std::vector<doe::Factor> factors =
+      doe::ReadFactorSheet(fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a/factors.csv");
+  doe::LhsOptions lo;
+  lo.runs = 4;
+  lo.dims = factors.size();
+  lo.seed = 7;
+  lo.criterion = doe::LhsOptions::Criterion::kRandom;
+  const doe::ValueDesign design = doe::MapDesign(factors, doe::LatinHypercube(lo));
+  const doe::EvaluateFn full = [&](std::size_t, const std::vector<doe::FactorValue>& values) {
+    const SimulationResult r = Simulate(*FullRebuild(study, ToKeyValues(design, values)), study.options());
+    doe::RunResult rr;
+    rr.status = r.ok ? "ok" : "failed";
+    rr.message = r.message;
+    rr.responses = study.ResponseValues(r);
+    return rr;
+  };
+  const auto table = [&](const doe::EvaluateFn& evaluate, std::size_t threads, const std::string& name) {
+    doe::RunnerOptions o;
+    o.table_path = dir / (name + ".csv");
+    o.response_names = study.response_names();
+    o.threads = threads;
+    o.sync = false;
+    o.progress_to_stderr = false;
+    const doe::RunSummary s = doe::RunSweep(design, evaluate, o);
+    EXPECT_EQ(s.ok, design.size());
+    std::ifstream in(s.table_path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string reference = table(full, 1, "full");
+  const doe::EvaluateFn sweep = SweepEvaluator(study, design);
+  EXPECT_EQ(table(sweep, 1, "sweep1"), reference);
+  EXPECT_EQ(table(sweep, 2, "sweep2"), reference);
+  fs::remove_all(dir);
 }
 
 TEST(BuildPlan, KeysThatShapeTheModelRebuildItWhole) {
