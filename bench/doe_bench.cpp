@@ -10,10 +10,12 @@
 //     bare Simulate() time of the same runs (measured inside each run)
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
-//                  [skip-micro | default-only | build-only | gap | gap-ratio | optimize-fd]
+//                  [skip-micro | default-only | build-only | runner-only | gap | gap-ratio |
+//                   optimize-fd]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); build-only: only the split of
-//   the model building (10 passes over the design, for a profiler); gap: as
+//   the model building (10 passes over the design, for a profiler);
+//   runner-only: only the runner on canned results (10x the runs); gap: as
 //   default-only, each run also computing its gap responses (pump side,
 //   CaseStudy::RunModel), the "simulation" being Simulate() plus the gap;
 //   gap-ratio: the same sweep with the gap responses and with --no-gap
@@ -77,7 +79,7 @@ double ThreadCpuSeconds() {
 // `repeat` passes, ms per run: the full rebuild (CaseFile copy, key
 // assignments resolving each key, BuildModel) and the study's plan (copy,
 // key assignments with the keys resolved once into a working copy reused from
-// run to run, ModelTemplate::Rebuild of the elements the factors feed), as
+// run to run, ModelTemplate::Replay of the elements the factors feed), as
 // CaseStudy::BuildWith(plan, values) does.
 void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design, int repeat) {
   const sprung::study::BuildPlan plan = study.PlanBuild(design.keys);
@@ -102,8 +104,14 @@ void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design
           for (const auto& v : kv) sprung::study::ApplyKeyValue(copy, v);
         }
         const auto t2 = std::chrono::steady_clock::now();
-        const auto model = planned && !plan.rebuild_all ? study.model_template().Rebuild(copy, plan.elements)
-                                                        : sprung::BuildModel(copy);
+        std::shared_ptr<const sprung::Model> model;
+        if (planned && !plan.rebuild_all) {
+          // As CaseStudy::BuildWith: the factories replayed, else rebuilt from the document.
+          model = study.model_template().Replay(copy, plan.elements, plan.reads);
+          if (!model) model = study.model_template().Rebuild(copy, plan.elements);
+        } else {
+          model = sprung::BuildModel(copy);
+        }
         const auto t3 = std::chrono::steady_clock::now();
         copy_s += std::chrono::duration<double>(t1 - t0).count();
         apply_s += std::chrono::duration<double>(t2 - t1).count();
@@ -123,8 +131,45 @@ void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design
                   "assignments (resolved once) %.4f ms, %s %.4f ms, total %.4f ms\n",
                   plan.rebuild_all ? "full rebuild" : (std::to_string(plan.elements.size()) +
                                                        " elements rebuilt").c_str(),
-                  best[0], best[1], plan.rebuild_all ? "BuildModel" : "ModelTemplate::Rebuild", best[2],
+                  best[0], best[1], plan.rebuild_all ? "BuildModel" : "ModelTemplate::Replay", best[2],
                   best[3]);
+  }
+}
+
+// The runner's options of the household sweeps here: the table in `dir`,
+// the study's responses, no progress lines.
+RunnerOptions HouseholdRunnerOptions(const std::filesystem::path& dir,
+                                     const sprung::study::CaseStudy& study, std::size_t threads) {
+  std::filesystem::remove_all(dir);
+  RunnerOptions o;
+  o.table_path = dir / "household.csv";
+  o.response_names = study.response_names();
+  o.threads = threads;
+  o.progress_to_stderr = false;
+  return o;
+}
+
+// The runner alone (`runner-only`; warm, no simulation between rows): a
+// callback that returns the base run's 87 responses, as the sweep's rows
+// carry them, over a design 10x as long; CPU per row, with the default
+// durability (one write() per row, fdatasync every 1 s) and without fdatasync.
+void RunnerAlone(const std::filesystem::path& dir, const sprung::study::CaseStudy& study,
+                 const std::vector<Factor>& factors, const LhsOptions& lo, std::size_t runs) {
+  const RunResult canned{"ok", "", study.ResponseValues(study.baseline())};
+  LhsOptions lo10 = lo;
+  lo10.runs = 10 * runs;
+  const ValueDesign long_design = MapDesign(factors, LatinHypercube(lo10));
+  for (const bool sync : {true, false}) {
+    RunnerOptions o = HouseholdRunnerOptions(dir, study, 1);
+    o.sync = sync;
+    const double c0 = CpuSeconds();
+    const RunSummary s = RunSweep(
+        long_design, [&](std::size_t, const std::vector<FactorValue>&) { return canned; }, o);
+    const double cpu = CpuSeconds() - c0;
+    std::printf("  runner alone (canned results, %zu rows, 1 thread, %s): %.4f ms CPU per row (%.4f ms wall)\n",
+                long_design.size(), sync ? "default: write() per row, fdatasync every 1 s" : "sync off",
+                1e3 * cpu / static_cast<double>(long_design.size()),
+                1e3 * s.elapsed_s / static_cast<double>(long_design.size()));
   }
 }
 
@@ -132,7 +177,7 @@ void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design
 // `build_only`: only the model-building split, repeated (for a profiler).
 // `default_only`: only the runner with the default options (1 and 2 threads).
 void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool with_gap, bool build_only,
-                    bool default_only) {
+                    bool default_only, bool runner_only = false) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const sprung::study::CaseStudy study(case_dir, with_gap);
@@ -151,6 +196,10 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
     BuildSplit(study, design, 10);
     return;
   }
+  if (runner_only) {
+    RunnerAlone(dir, study, factors, lo, runs);
+    return;
+  }
   BuildSplit(study, design, 3);
 
   // The evaluation of `sprung sweep` (CaseStudy::Run without gap = BuildWith
@@ -167,6 +216,20 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
   };
+  // What the instrumentation itself costs per run (four thread-CPU clock
+  // reads, a system call on some VMs, and four steady-clock reads), measured
+  // warm in a loop: it lands in the runner's share below, and `sprung sweep`
+  // does not pay it.
+  double clocks_cpu_ms = 0.0;
+  {
+    const int n = 4000;
+    const double t0 = CpuSeconds();
+    double sink = 0.0;
+    for (int i = 0; i < n; ++i)
+      sink += thread_cpu() + static_cast<double>(std::chrono::steady_clock::now().time_since_epoch().count());
+    clocks_cpu_ms = 4.0 * 1e3 * (CpuSeconds() - t0) / n;
+    if (sink == 0.0) std::printf(" ");
+  }
   Acc acc;
   // As study::SweepEvaluator: the factors' plan found once for the design.
   const sprung::study::BuildPlan plan = study.PlanBuild(design.keys);
@@ -210,13 +273,8 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
                           Config{1, 1.0, "fdatasync every 1 s (default)"},
                           Config{2, 1.0, "fdatasync every 1 s (default)"}}) {
     if (default_only && c.sync_interval_s == 0) continue;
-    fs::remove_all(dir);
-    RunnerOptions o;
-    o.table_path = dir / "household.csv";
-    o.response_names = study.response_names();
-    o.threads = c.threads;
+    RunnerOptions o = HouseholdRunnerOptions(dir, study, c.threads);
     o.sync_interval_s = c.sync_interval_s;
-    o.progress_to_stderr = false;
     acc.sim_wall = acc.sim_cpu = acc.build_wall = acc.build_cpu = acc.post_wall = acc.post_cpu = 0;
     const double c0 = CpuSeconds();
     const RunSummary s = RunSweep(design, evaluate, o);
@@ -243,6 +301,10 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
                   "runner (scheduling, row formatting and writing, progress, final table) %.3f / %.3f ms\n",
                   build_wall, build_cpu, post_wall, post_cpu,
                   run_wall - sim_wall - build_wall - post_wall, run_cpu - sim_cpu - build_cpu - post_cpu);
+      std::printf("      the benchmark's own clock reads (4 thread-CPU + 4 steady-clock per run, warm loop) "
+                  "%.4f ms CPU of the runner's share; without them the overhead is %.3f ms CPU = %.2f %%\n",
+                  clocks_cpu_ms, run_cpu - sim_cpu - clocks_cpu_ms,
+                  100.0 * (run_cpu - sim_cpu - clocks_cpu_ms) / sim_cpu);
     }
   }
   std::printf("  parallel efficiency on 2 threads: %.1f %% (rate(2) / (2 rate(1)))\n",
@@ -288,13 +350,7 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
         rr.responses = study.ResponseValues(r);
         return rr;
       };
-      fs::remove_all(dir);
-      RunnerOptions o;
-      o.table_path = dir / "household.csv";
-      o.response_names = study.response_names();
-      o.threads = 1;
-      o.progress_to_stderr = false;
-      const RunSummary rs = RunSweep(design, evaluate, o);
+      const RunSummary rs = RunSweep(design, evaluate, HouseholdRunnerOptions(dir, study, 1));
       const double c2 = CpuSeconds();
       // Best of the passes (the machine is shared); with the gap, the warm
       // passes only (the cold one is printed apart).
@@ -440,7 +496,7 @@ int main(int argc, char** argv) {
   }
   if (household_runs > 0)
     HouseholdSweep(dir, household_runs, mode == "gap", mode == "build-only",
-                   mode == "default-only" || mode == "gap");
+                   mode == "default-only" || mode == "gap", mode == "runner-only");
   if (!micro) return 0;
   for (auto [n, d] :
        {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {

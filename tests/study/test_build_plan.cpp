@@ -13,13 +13,19 @@
 #include <bit>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "sprung/case_loader.h"
+#include "sprung/doe/factors.h"
+#include "sprung/doe/runner.h"
+#include "sprung/doe/samplers.h"
 #include "sprung/errors.h"
 #include "sprung/study/study.h"
+#include "sprung/study/sweep_design.h"
 
 namespace sprung::study {
 namespace {
@@ -142,6 +148,89 @@ TEST(BuildPlan, AllFourFactorsOfTheSweepAtOnce) {
     EXPECT_EQ(f1->elements()[i].get() == f2->elements()[i].get(), !rebuilt)
         << f1->elements()[i]->name();
   }
+}
+
+// The factories replayed on the template's recorded reads (CaseReadTape),
+// only the factors' values read from the run's document, give the model the
+// document gives; a value that takes the factory down another branch stops
+// the replay (nullptr) and the plan still gives the full build's model.
+TEST(BuildPlan, ReplayedFactoriesGiveTheRebuiltModel) {
+  const CaseStudy& study = HouseholdStudy();
+  const std::vector<KeyValue> kv = {{"spring_law.axial.k", 6.3, "N/mm", ""},
+                                    {"spring_law.lateral.k", 2.9, "N/mm", ""},
+                                    {"discharge_tube.k_translational", 1.7, "N/mm", ""},
+                                    {"motor.torque_scale", 1.13, "", ""}};
+  const BuildPlan plan = study.PlanBuild(Keys(kv));
+  ASSERT_FALSE(plan.rebuild_all) << plan.why;
+  ASSERT_EQ(plan.reads.size(), plan.elements.size());
+  // The reads of the factors' values: each spring the two laws' k, the tube
+  // its stiffness three times (Has, IsList, Vector3), the motor its scale.
+  for (std::size_t k = 0; k < plan.reads.size(); ++k) {
+    const std::string& name = study.model_template().model()->elements()[plan.elements[k]]->name();
+    const std::size_t expected = name.rfind("spring", 0) == 0 ? 2u : name == "discharge_tube" ? 3u : 1u;
+    EXPECT_EQ(plan.reads[k].size(), expected) << name;
+  }
+  CaseFile doc = study.base();
+  for (std::size_t i = 0; i < kv.size(); ++i) SetCaseKey(doc, plan.keys[i], kv[i].value, kv[i].unit);
+  const auto replayed = study.model_template().Replay(doc, plan.elements, plan.reads);
+  ASSERT_NE(replayed, nullptr);
+  const auto full = FullRebuild(study, kv);
+  for (std::size_t i = 0; i < full->elements().size(); ++i)
+    EXPECT_EQ(replayed->elements()[i]->Describe(), full->elements()[i]->Describe());
+  std::vector<double> base;
+  for (const auto& r : study.baseline().responses) base.push_back(r.value);
+  EXPECT_NE(ExpectSameResponses(study, *replayed, *full), base);
+
+  // Another branch: an exponential axial law reads k0, kB, xB, not k.
+  const BuildPlan law = study.PlanBuild({"spring_law.axial.type"});
+  ASSERT_FALSE(law.rebuild_all) << law.why;
+  CaseFile expo = study.base();
+  expo.Set("spring_law.axial", "{ type = \"exponential\", k0 = \"5 N/mm\", kB = \"9 N/mm\", xB = \"5 mm\" }");
+  EXPECT_EQ(study.model_template().Replay(expo, law.elements, law.reads), nullptr);
+  const KeyValue level{"spring_law.axial.type", 0.0, "", "table"};
+  EXPECT_THROW(study.BuildWith(law, {level}), InputError);  // as the full build: no file key
+}
+
+// The sweep's rows (study::SweepEvaluator: the plan's replayed factories)
+// are those of full rebuilds (a copy of the case, the keys set, BuildModel)
+// byte for byte, on 1 and 2 threads.
+TEST(BuildPlan, SweepTableEqualsFullRebuildsOnOneAndTwoThreads) {
+  const CaseStudy& study = HouseholdStudy();
+  const fs::path dir = fs::path(::testing::TempDir()) / "sprung_build_plan_sweep";
+  fs::remove_all(dir);
+  const std::vector<doe::Factor> factors =
+      doe::ReadFactorSheet(fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a/factors.csv");
+  doe::LhsOptions lo;
+  lo.runs = 4;
+  lo.dims = factors.size();
+  lo.seed = 7;
+  lo.criterion = doe::LhsOptions::Criterion::kRandom;
+  const doe::ValueDesign design = doe::MapDesign(factors, doe::LatinHypercube(lo));
+  const doe::EvaluateFn full = [&](std::size_t, const std::vector<doe::FactorValue>& values) {
+    const SimulationResult r = Simulate(*FullRebuild(study, ToKeyValues(design, values)), study.options());
+    doe::RunResult rr;
+    rr.status = r.ok ? "ok" : "failed";
+    rr.message = r.message;
+    rr.responses = study.ResponseValues(r);
+    return rr;
+  };
+  const auto table = [&](const doe::EvaluateFn& evaluate, std::size_t threads, const std::string& name) {
+    doe::RunnerOptions o;
+    o.table_path = dir / (name + ".csv");
+    o.response_names = study.response_names();
+    o.threads = threads;
+    o.sync = false;
+    o.progress_to_stderr = false;
+    const doe::RunSummary s = doe::RunSweep(design, evaluate, o);
+    EXPECT_EQ(s.ok, design.size());
+    std::ifstream in(s.table_path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string reference = table(full, 1, "full");
+  const doe::EvaluateFn sweep = SweepEvaluator(study, design);
+  EXPECT_EQ(table(sweep, 1, "sweep1"), reference);
+  EXPECT_EQ(table(sweep, 2, "sweep2"), reference);
+  fs::remove_all(dir);
 }
 
 TEST(BuildPlan, KeysThatShapeTheModelRebuildItWhole) {
