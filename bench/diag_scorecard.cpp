@@ -104,6 +104,10 @@ struct EffectClass {
   /// A case key (dotted path, TOML value) the engine must know for this
   /// class; empty: none. Classes whose key the engine refuses are left out.
   std::pair<std::string, std::string> needs_key;
+  /// Other library effects the file holds besides `expected` (a sensor
+  /// offset and a tilt: sensor_position and sensor_orientation). A verdict
+  /// that names only held effects is right (rule since session 7).
+  std::vector<std::string> also_holds;
 };
 
 std::vector<EffectClass> Classes() {
@@ -111,7 +115,7 @@ std::vector<EffectClass> Classes() {
   auto add = [&](std::string name, std::string expected, std::string form, double lo, double hi,
                  std::string unit, auto apply) {
     v.push_back({std::move(name), std::move(expected), std::move(form), lo, hi, std::move(unit),
-                 apply, {}});
+                 apply, {}, {}});
   };
   const double sign_p = 0.5;
   add("null", "", "none", 1, 1, "-", [](CaseFile&, double, Rng&, const fs::path&, Scenario& s) {
@@ -260,6 +264,7 @@ std::vector<EffectClass> Classes() {
         s.truth = "sensor " + Vec(o, "mm") + " from the stated point, tilted " + Num(tilt, 3) +
                   " deg";
       });
+  v.back().also_holds = {"sensor_orientation"};
   return v;
 }
 
@@ -385,8 +390,8 @@ Ratio SignatureRatio(const fs::path& bench, const fs::path& with, const fs::path
 }
 
 // The outcome category of a diagnose result against the truth.
-std::string Categorise(const std::string& expected, int exit_code, const nlohmann::json& j,
-                       std::string* detail) {
+std::string Categorise(const std::string& expected, const std::vector<std::string>& also_holds,
+                       int exit_code, const nlohmann::json& j, std::string* detail) {
   if (exit_code != 0 || j.is_null()) {
     *detail = "diagnose exit code " + std::to_string(exit_code);
     return "failed";
@@ -404,10 +409,18 @@ std::string Categorise(const std::string& expected, int exit_code, const nlohman
   }
   if (!accepted) return "missed";  // none found / unexplained residual
   // Right: exactly one effect, the expected candidate (or a form of it, e.g.
-  // a name that starts with it: "motor_pulsation_absolute").
-  if (found.size() == 1 && found[0].rfind(expected, 0) == 0) return "right";
-  for (const auto& f : found)
-    if (f.rfind(expected, 0) == 0) return "wrong_list";  // among others
+  // a name that starts with it: "motor_pulsation_absolute"), or only effects
+  // the file holds (also_holds: an offset and a tilt, in either order).
+  auto held = [&](const std::string& f) {
+    if (f.rfind(expected, 0) == 0) return true;
+    for (const auto& h : also_holds)
+      if (f.rfind(h, 0) == 0) return true;
+    return false;
+  };
+  std::size_t n_held = 0;
+  for (const auto& f : found) n_held += held(f);
+  if (n_held == found.size() && (found.size() == 1 || !also_holds.empty())) return "right";
+  if (n_held > 0) return "wrong_list";  // among others
   return "confident_wrong";
 }
 
@@ -570,7 +583,8 @@ int main(int argc, char** argv) {
                 s.value("ratio", 0.0) > 0 ? s.value("expected", std::string()) : std::string();
           std::string detail;
           s["category"] = Categorise(s["effective_expected"].get<std::string>(),
-                                     s.value("diagnose_exit_code", -1), dj, &detail);
+                                     job.cls->also_holds, s.value("diagnose_exit_code", -1), dj,
+                                     &detail);
           scores[k] = s;
           continue;
         }
@@ -623,6 +637,7 @@ int main(int argc, char** argv) {
         nlohmann::json s;
         s["class"] = job.cls->name;
         s["expected"] = job.cls->expected;
+        s["also_holds"] = job.cls->also_holds;
         s["form"] = job.cls->form;
         s["seed"] = job.seed;
         s["magnitude"] = m;
@@ -660,7 +675,8 @@ int main(int argc, char** argv) {
           if (dj.is_discarded()) dj = nlohmann::json();
         }
         std::string detail;
-        s["category"] = Categorise(s["effective_expected"].get<std::string>(), drc, dj, &detail);
+        s["category"] = Categorise(s["effective_expected"].get<std::string>(),
+                                   job.cls->also_holds, drc, dj, &detail);
         s["outcome"] = detail;
         s["diagnose_exit_code"] = drc;
         s["seconds"] = secs;
@@ -740,7 +756,9 @@ int main(int argc, char** argv) {
   }
   sprung::WriteFileAtomic(root / "scorecard.csv", csv);
   sprung::WriteFileAtomic(root / "scorecard.json", all.dump(1));
-  std::cout << "\nCategories: right = exactly the hidden effect (or none on a null file); "
+  std::cout << "\nCategories: right = exactly the hidden effect (or none on a null file; or only "
+               "effects the file holds: sensor_position and/or sensor_orientation on "
+               "sensor_position+tilt); "
                "too_weak = \"evidence too weak\"; missed = none found / unexplained residual on "
                "a file with an effect; wrong_list = the hidden effect among others; "
                "confident_wrong = other effects only; false_alarm = anything but none found / too "
