@@ -27,7 +27,14 @@ def load(d):
     return out
 
 
-def categorise(expected, verdict, found):
+# Other library effects a class's files hold (diag_scorecard's
+# EffectClass::also_holds; for score.json files written before it existed).
+ALSO_HOLDS = {"sensor_position+tilt": ["sensor_orientation"]}
+
+
+def categorise(expected, verdict, found, holds=()):
+    """holds: other effects the file holds; a verdict naming only held
+    effects is right (the scorecard's rule since session 7; () = the old rule)."""
     if verdict is None:
         return "failed"
     if verdict.startswith("evidence too weak"):
@@ -36,9 +43,12 @@ def categorise(expected, verdict, found):
         return "right" if verdict.startswith("none found") else "false_alarm"
     if not (verdict.startswith("one effect") or verdict.startswith("several")):
         return "missed"
-    if len(found) == 1 and found[0].startswith(expected):
+    def held(f):
+        return f.startswith(expected) or any(f.startswith(h) for h in holds)
+    n_held = sum(1 for f in found if held(f))
+    if n_held == len(found) and (len(found) == 1 or holds):
         return "right"
-    if any(f.startswith(expected) for f in found):
+    if n_held:
         return "wrong_list"
     return "confident_wrong"
 
@@ -98,11 +108,13 @@ def decide(j, a):
                 return x.get("group") or x["name"]
             rivals = [x for x in phys if x["name"] != winner["name"] and grp(x) != grp(winner)
                       and x["delta_bic"] <= -a.bic and x["holdout_drop_eff"] >= a.holdout
-                      and min(1.0, x["p_value"] * ntried) <= a.p]
+                      and min(1.0, x["p_value"] * ntried) <= a.p
+                      and x["delta_bic"] <= a.ambiguity_bic * winner["delta_bic"]]
             if rivals:
                 ru = max(rivals, key=lambda x: x["holdout_drop_eff"])
                 share = ru["holdout_drop_eff"] / drop if drop > 0 else 1.0
-                detail.append("rival %s %.2f" % (ru["name"], share))
+                bic_share = ru["delta_bic"] / winner["delta_bic"] if winner["delta_bic"] < 0 else 1.0
+                detail.append("rival %s %.2f (BIC %.2f)" % (ru["name"], share, bic_share))
                 if a.ambiguity > 0 and share >= a.ambiguity:
                     return "evidence too weak", [], "ambiguous %s or %s (%.2f)" % (winner["name"], ru["name"], share)
         else:
@@ -133,6 +145,8 @@ def main():
     ap.add_argument("--later-excess", type=float, default=0)
     ap.add_argument("--first-excess", type=float, default=0)
     ap.add_argument("--ambiguity", type=float, default=0)
+    ap.add_argument("--ambiguity-bic", type=float, default=0,
+                    help="ambiguity also needs the rival's Delta BIC >= this share of the winner's")
     ap.add_argument("--max-steps", type=int, default=4)
     ap.add_argument("--noise-stop", type=int, default=0,
                     help="1: no later step once the residual is at the noise level (later_step_needs_excess)")
@@ -140,14 +154,18 @@ def main():
                     help="1: a placebo-competitive winner on a base at the noise level is 'none found'")
     ap.add_argument("--defaults", action="store_true",
                     help="today's diagnose defaults (first 0.5, later 0.1 / 0.5, noise stop, "
-                         "placebo at noise, ambiguity 0.9) unless given")
+                         "placebo at noise, ambiguity 0.9, ambiguity BIC share 0.75) unless given")
+    ap.add_argument("--strict-names", action="store_true",
+                    help="the scorecard's rule before session 7: only the expected name is right "
+                         "(sensor_position+tilt: sensor_orientation counts as wrong)")
     ap.add_argument("-v", action="store_true")
     a = ap.parse_args()
     if a.defaults:
         given = set(x.split("=")[0] for x in sys.argv[1:] if x.startswith("--"))
         for opt, attr, val in [("--first-excess", "first_excess", 0.5), ("--later-frac", "later_frac", 0.1),
                                ("--later-excess", "later_excess", 0.5), ("--noise-stop", "noise_stop", 1),
-                               ("--placebo-at-noise", "placebo_at_noise", 1), ("--ambiguity", "ambiguity", 0.9)]:
+                               ("--placebo-at-noise", "placebo_at_noise", 1), ("--ambiguity", "ambiguity", 0.9),
+                               ("--ambiguity-bic", "ambiguity_bic", 0.75)]:
             if opt not in given:
                 setattr(a, attr, val)
     cats = Counter()
@@ -160,7 +178,8 @@ def main():
                 cat, v, f, det = "failed", None, [], ""
             else:
                 v, f, det = decide(j, a)
-                cat = categorise(exp, v, f)
+                holds = () if a.strict_names else s.get("also_holds", ALSO_HOLDS.get(s.get("class"), ()))
+                cat = categorise(exp, v, f, holds)
             cats[cat] += 1
             ratio = s.get("ratio", 0)
             if exp and ratio >= 3:
