@@ -131,7 +131,7 @@ DiagnoseRun RunDiagnosis(const validate::FitSetup& setup, const DiagnoseRunOptio
       acc.push_back(&by_name(a));
       for (const auto& p : acc.back()->parameters)
         ps.push_back({a + "." + p.name, p.unit, std::clamp(x_current[off++], p.lower, p.upper),
-                      p.lower, p.upper});
+                      p.lower, p.upper, p.log_scale});
     }
     std::vector<CandidateRun> runs(trial.size());
     tbb::parallel_for(std::size_t{0}, trial.size(), [&](std::size_t i) {
@@ -140,7 +140,18 @@ DiagnoseRun RunDiagnosis(const validate::FitSetup& setup, const DiagnoseRunOptio
       run.candidate = &by_name(trial[i]);
       std::vector<validate::FitParameter> pi = ps;
       for (const auto& p : run.candidate->parameters)
-        pi.push_back({trial[i] + "." + p.name, p.unit, p.start, p.lower, p.upper});
+        pi.push_back({trial[i] + "." + p.name, p.unit, p.start, p.lower, p.upper, p.log_scale});
+      // The candidate's other starts (Candidate::start_grid), the accepted
+      // values and calibration keys where they are; one simulation each, on
+      // top of the evaluation budget.
+      validate::LeastSquaresOptions lo_i = lo;
+      for (const auto& g : run.candidate->start_grid) {
+        std::vector<double> x0;
+        for (const auto& q : ps) x0.push_back(q.initial);
+        x0.insert(x0.end(), g.begin(), g.end());
+        lo_i.other_starts.push_back(std::move(x0));
+      }
+      lo_i.max_evaluations += static_cast<int>(lo_i.other_starts.size());
       std::vector<const validate::Candidate*> cs = acc;
       cs.push_back(run.candidate);
       run.summary.name = trial[i];
@@ -149,7 +160,7 @@ DiagnoseRun RunDiagnosis(const validate::FitSetup& setup, const DiagnoseRunOptio
       run.summary.n_train = setup.n_train;
       run.summary.n_holdout = setup.n_holdout;
       try {
-        run.outcome = FitCase(setup, pi, edit_of(cs), lo);
+        run.outcome = FitCase(setup, pi, edit_of(cs), lo_i);
         const auto& fr = run.outcome.fit;
         run.summary.ok = !fr.x.empty() && fr.status != "failed";
         run.summary.chi2_train = fr.chi2;

@@ -9,7 +9,9 @@
 //   - a form mismatch: oil damping that also damps the block's rotation:
 //     the verdict names oil damping (alone);
 //   - a large sensor offset (8.4 mm, beyond the library's plausible 5 mm):
-//     the verdict names the sensor position, fitted near the truth.
+//     the verdict names the sensor position, fitted near the truth;
+//   - a torque build-up behind a trigger offset: the lag is fitted near the
+//     truth (the offset refined per model, not absorbing the lag).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -156,6 +158,39 @@ TEST(ScorecardCase, LargeSensorOffsetIsNamedAndFittedNearTheTruth) {
       EXPECT_NEAR(c["fitted"][i]["value_si"].get<double>(), truth[i], 0.5e-3)
           << c["fitted"][i]["name"];
   }
+}
+
+TEST(ScorecardCase, TorqueLagBehindATriggerOffsetIsFittedNearTheTruth) {
+  // A 1 ms torque build-up and a 4 ms trigger offset (the typical chain).
+  // The offset is found against the base model, which has no lag: 4.72 ms
+  // comes back, the lag absorbed into it, and a model with the lag fitted
+  // against that fixed offset ended at tau 0.35 ms, held-out chi2/n 54 ->
+  // 9.0 (limit 1.49). With the offset refined per model (FitSetupOptions::
+  // refine_offset) the fit reaches the lag and the noise level. On this
+  // short case the whole library reads "ambiguous: motor_torque_lag or
+  // bearing_friction" (both delay the short run-up), so the fit is tested
+  // with the one candidate.
+  const fs::path dir = Tmp("torque_lag");
+  const fs::path truth = WriteCase(dir, "\n[motor_buildup]\ntime_constant = \"1 ms\"\n");
+  const fs::path bench = dir / "bench.csv";
+  ASSERT_EQ(Sprung("synth " + truth.string() + " --chain typical --trigger-offset 0.004 --seed 35 -o " +
+                       bench.string(),
+                   dir / "synth.log"),
+            0)
+      << Read(dir / "synth.log");
+  ASSERT_EQ(Sprung("diagnose " + kCase.string() + " --measured " + bench.string() +
+                       " --candidates motor_torque_lag -o " + (dir / "diag").string(),
+                   dir / "diagnose.log"),
+            0)
+      << Read(dir / "diagnose.log");
+  std::ifstream in(dir / "diag" / "diagnose.json");
+  ASSERT_TRUE(in);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["verdict"], "one effect found") << j["verdict_sentence"];
+  const auto& c = j["steps"][0]["ranked"][0];
+  ASSERT_EQ(c["name"], "motor_torque_lag");
+  EXPECT_NEAR(c["fitted"][0]["value_si"].get<double>(), 1e-3, 0.1e-3) << c["fit_message"];
+  EXPECT_LT(c["chi2_per_n_holdout"].get<double>(), j["noise_limit_chi2_per_n"].get<double>());
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "sprung/errors.h"
@@ -90,6 +91,63 @@ TEST(Calibrate, FailedStartIsAResultNotAnException) {
   const auto r = FitLeastSquares({{"a", "", 0.5, 0.0, 1.0}}, bad, {});
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.status, "failed");
+}
+
+// A first-order lag y = 1 - exp(-t / tau) sampled at 5 kHz over 20 ms,
+// tau = 0.15 ms, fitted within [1 us, 0.1 s] from the 1 us "off" start (the
+// motor_torque_lag candidate's bounds): on log(tau), with a start per decade
+// evaluated once each, the fit starts from the best of them (0.1 ms) and
+// reaches the truth; the statistics stay on the SI scale.
+struct LagProblem {
+  static constexpr double kTau = 1.5e-4;
+  BatchResiduals Residuals(int* calls) const {
+    return [calls](const std::vector<std::vector<double>>& xs,
+                   std::vector<std::vector<double>>* rs, std::vector<char>* ok) {
+      for (std::size_t j = 0; j < xs.size(); ++j) {
+        if (calls) ++*calls;
+        (*rs)[j].clear();
+        for (int i = 0; i < 100; ++i) {
+          const double t = i / 5000.0;
+          (*rs)[j].push_back(((1 - std::exp(-t / xs[j][0])) - (1 - std::exp(-t / kTau))) / 0.01);
+        }
+        (*ok)[j] = 1;
+      }
+    };
+  }
+};
+
+TEST(Calibrate, LogScaleAndOtherStartsFitATimeConstantFromFarBelow) {
+  const LagProblem lag;
+  const std::vector<FitParameter> logp = {{"tau", "s", 1e-6, 1e-6, 0.1, /*log_scale=*/true}};
+  LeastSquaresOptions o;
+  o.other_starts = {{1e-5}, {1e-4}, {1e-3}, {1e-2}};
+  o.max_evaluations += 4;
+  int calls = 0;
+  const auto r = FitLeastSquares(logp, lag.Residuals(&calls), o);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_NEAR(r.x[0], LagProblem::kTau, 1e-3 * LagProblem::kTau) << r.message;
+  EXPECT_DOUBLE_EQ(r.x_initial[0], 1e-6);  // the given start stays the reported start
+  EXPECT_GT(r.chi2_initial, 500.0);
+  EXPECT_NE(r.message.find("started from start 2 of 5"), std::string::npos) << r.message;
+  EXPECT_LT(r.chi2, 1e-6);
+  EXPECT_EQ(calls, r.evaluations);
+  // The standard error is on the SI scale (dr/dtau, not dr/dlog(tau)):
+  // sqrt(s2 / sum (dr_i/dtau)^2), to the accuracy of the 12 % forward
+  // difference step in tau.
+  double jj = 0;
+  for (int i = 0; i < 100; ++i) {
+    const double t = i / 5000.0, tau = r.x[0];
+    const double d = -(t / (tau * tau)) * std::exp(-t / tau) / 0.01;
+    jj += d * d;
+  }
+  EXPECT_NEAR(r.standard_error[0], std::sqrt(r.residual_variance / jj),
+              0.25 * std::sqrt(r.residual_variance / jj));
+  // A start point of the wrong size, a log scale through zero: input errors.
+  o.other_starts = {{1e-5, 1.0}};
+  EXPECT_THROW(FitLeastSquares(logp, lag.Residuals(nullptr), o), InputError);
+  EXPECT_THROW(FitLeastSquares({{"c", "", 0.5, 0.0, 1.0, /*log_scale=*/true}},
+                               lag.Residuals(nullptr), {}),
+               InputError);
 }
 
 // y = a + b t with white noise: Gauss-Newton converges in one step, so the

@@ -91,19 +91,39 @@ LeastSquaresResult FitLeastSquares(const std::vector<FitParameter>& params,
                        "' needs finite bounds lower < upper");
     if (!(q.initial >= q.lower && q.initial <= q.upper))
       throw InputError("least squares: parameter '" + q.name + "' starts outside its bounds");
+    if (q.log_scale && !(q.lower > 0))
+      throw InputError("least squares: parameter '" + q.name + "' on a log scale needs lower > 0");
   }
+  for (const auto& s : options.other_starts)
+    if (s.size() != p)
+      throw InputError("least squares: a start point has " + std::to_string(s.size()) +
+                       " values for " + std::to_string(p) + " parameters");
+  // Normalised variables u in [0, 1]: linear in the range, or in log(x).
   auto to_x = [&](const Eigen::VectorXd& u) {
     std::vector<double> x(p);
-    for (std::size_t j = 0; j < p; ++j)
-      x[j] =
-          params[j].lower + u[static_cast<Eigen::Index>(j)] * (params[j].upper - params[j].lower);
+    for (std::size_t j = 0; j < p; ++j) {
+      const double uj = u[static_cast<Eigen::Index>(j)];
+      const FitParameter& q = params[j];
+      x[j] = q.log_scale ? q.lower * std::exp(uj * std::log(q.upper / q.lower))
+                         : q.lower + uj * (q.upper - q.lower);
+    }
     return x;
   };
+  auto to_u = [&](const std::vector<double>& x) {
+    Eigen::VectorXd v(static_cast<Eigen::Index>(p));
+    for (std::size_t j = 0; j < p; ++j) {
+      const FitParameter& q = params[j];
+      const double xj = std::clamp(x[j], q.lower, q.upper);
+      v[static_cast<Eigen::Index>(j)] =
+          q.log_scale ? std::log(xj / q.lower) / std::log(q.upper / q.lower)
+                      : (xj - q.lower) / (q.upper - q.lower);
+    }
+    return v;
+  };
   LeastSquaresResult res;
-  Eigen::VectorXd u(static_cast<Eigen::Index>(p));
-  for (std::size_t j = 0; j < p; ++j)
-    u[static_cast<Eigen::Index>(j)] =
-        (params[j].initial - params[j].lower) / (params[j].upper - params[j].lower);
+  std::vector<double> x0(p);
+  for (std::size_t j = 0; j < p; ++j) x0[j] = params[j].initial;
+  Eigen::VectorXd u = to_u(x0);
   res.x_initial = to_x(u);
 
   auto eval = [&](const std::vector<Eigen::VectorXd>& us, std::vector<std::vector<double>>* rs,
@@ -118,7 +138,11 @@ LeastSquaresResult FitLeastSquares(const std::vector<FitParameter>& params,
 
   std::vector<std::vector<double>> rs;
   std::vector<char> oks;
-  eval({u}, &rs, &oks);
+  // The start point first, then the other starts, in one batch (one
+  // simulation each); the fit goes on from the lowest chi2.
+  std::vector<Eigen::VectorXd> starts = {u};
+  for (const auto& s : options.other_starts) starts.push_back(to_u(s));
+  eval(starts, &rs, &oks);
   if (!oks[0] || rs[0].empty()) {
     res.status = "failed";
     res.message = "the model cannot be evaluated at the start point";
@@ -131,6 +155,12 @@ LeastSquaresResult FitLeastSquares(const std::vector<FitParameter>& params,
   res.n_eff = std::max(1.0, static_cast<double>(n) * options.n_eff_ratio);
   double chi2 = SumSquares(r);
   res.chi2_initial = chi2;
+  std::size_t best_start = 0;
+  for (std::size_t k = 1; k < starts.size(); ++k) {
+    if (!oks[k] || rs[k].size() != n) continue;
+    const double c2 = SumSquares(rs[k]);
+    if (c2 < chi2) chi2 = c2, r = rs[k], u = starts[k], best_start = k;
+  }
   const double h = options.fd_step;
 
   auto jacobian_at = [&](const Eigen::VectorXd& uc, const std::vector<double>& rc,
@@ -274,15 +304,21 @@ LeastSquaresResult FitLeastSquares(const std::vector<FitParameter>& params,
   } else {
     jac_ok = jacobian_at(u, r, &jf);
   }
-  Eigen::MatrixXd jsi = jf;
-  for (std::size_t j = 0; j < p; ++j)
-    jsi.col(static_cast<Eigen::Index>(j)) /= (params[j].upper - params[j].lower);
+  Eigen::MatrixXd jsi = jf;  // dr/dx = dr/du / (dx/du)
+  for (std::size_t j = 0; j < p; ++j) {
+    const FitParameter& q = params[j];
+    jsi.col(static_cast<Eigen::Index>(j)) /=
+        q.log_scale ? res.x[j] * std::log(q.upper / q.lower) : q.upper - q.lower;
+  }
   FillFitStatistics(jsi, options, &res);
   res.ok = converged || res.status == "max_evaluations" || res.status == "max_iterations";
   std::ostringstream os;
   os << res.status << " after " << res.iterations << " iterations, " << res.evaluations
      << " evaluations; chi2 " << res.chi2_initial << " -> " << res.chi2 << " (n = " << n
      << ", n_eff = " << res.n_eff << ")";
+  if (starts.size() > 1)
+    os << "; started from " << (best_start ? "start " + std::to_string(best_start) : "the given start")
+       << " of " << starts.size();
   if (!jac_ok) os << "; some Jacobian columns could not be evaluated (set to 0)";
   if (!res.message.empty()) os << "; " << res.message;
   res.message = os.str();

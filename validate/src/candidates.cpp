@@ -74,7 +74,8 @@ Candidate MakeCandidate(const EffectDeclaration& d, const EffectForm& form,
   for (const auto& p : form.parameters)
     c.parameters.push_back(
         {p.name, p.unit, p.start, p.lower, p.upper, p.plausible_low, p.plausible_high,
-         p.range_source});
+         p.range_source, p.log_scale});
+  c.start_grid = form.start_grid;
   const std::string section = c.section;
   const bool array = form.section.empty() && d.array;
   c.apply = [form, base, section](CaseFile& f, const std::vector<double>& x) {

@@ -44,6 +44,8 @@ void DiagnoseOptions::Validate() const {
         "diagnose: first_excess_fraction, later_step_fraction and later_excess_fraction must be in "
         "[0, 1]");
   if (!(ambiguity_fraction >= 0)) throw InputError("diagnose: ambiguity_fraction must be >= 0");
+  if (!(ambiguity_bic_fraction >= 0 && ambiguity_bic_fraction <= 1))
+    throw InputError("diagnose: ambiguity_bic_fraction must be in [0, 1]");
   if (max_steps < 1) throw InputError("diagnose: max_steps must be >= 1");
 }
 
@@ -271,6 +273,9 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
           for (const auto& c : library)
             if (c.name == s.name && !c.group.empty()) g = c.group;
           if (g == wg) continue;  // another form of the same effect names the same thing
+          // A rival comes close on the training data too (a candidate that
+          // barely passes with a lucky held-out fall is no rival).
+          if (s.delta_bic > o.ambiguity_bic_fraction * winner->delta_bic) continue;
           if (!rival || s.holdout_drop_eff > rival->holdout_drop_eff) rival = &s;
         }
       }

@@ -48,6 +48,9 @@ void FitSetupOptions::Validate() const {
   if (!(tacho_sigma_relative > 0 && tacho_sigma_relative < 0.1))
     throw InputError("tacho_sigma_relative = " + Num6(tacho_sigma_relative) +
                      "; expected a fraction of the speed in (0, 0.1)");
+  if (!(refine_offset_max_s >= 0 && refine_offset_max_s < 1))
+    throw InputError("refine_offset_max_s = " + Num6(refine_offset_max_s) +
+                     " s; expected 0 <= value < 1 s");
 }
 
 BenchChannels SimulateBenchChannels(const CaseFile& file, double rate_hz, bool sensor_highpass,
@@ -303,6 +306,7 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
       if (al.ok) {
         s.offset_s = al.offset_s;
         s.t = validate::ShiftTime(m.t, al.offset_s);
+        if (o.refine_offset) s.refine_offset_max_s = o.refine_offset_max_s;
         s.alignment_note = "trigger offset " + Num6(al.offset_s * 1e3, 4) + " ms found on " + ch +
                            " (base model) and removed";
       } else {
@@ -540,10 +544,67 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
   return s;
 }
 
+namespace {
+
+// The time shift of the model that minimises its training chi2, one
+// Gauss-Newton step from 0 (FitSetupOptions::refine_offset): with the model's
+// times moved by d, r_i(d) ~ r_i(0) + d g_i, g_i the central difference over
+// +-1 model sample, so d = -sum r g / sum g^2 (clamped to +-max_s). The
+// trigger offset is then a nuisance parameter profiled out of every model,
+// not fixed by the base model alone. Hand-written: a one-parameter linear
+// least-squares step on residuals we already hold.
+double ProfiledTimeShift(const FitSetup& s, const BenchChannels& mc) {
+  const double h = 1.0 / s.model_rate_hz;
+  BenchChannels plus = mc, minus = mc;
+  for (auto& t : plus.t) t += h;
+  for (auto& t : minus.t) t -= h;
+  double rg = 0, gg = 0;
+  for (std::size_t k = 0; k < s.channels.size(); ++k) {
+    const std::string& c = s.channels[k];
+    if (!mc.si.count(c)) return 0.0;
+    const std::vector<double> m0 = ModelAtSamples(s, mc, c), mp = ModelAtSamples(s, plus, c),
+                              mm = ModelAtSamples(s, minus, c);
+    const std::vector<double>& y = s.measurement.Channel(c);
+    const auto& idx = s.train[k];
+    for (std::size_t j = 0; j < idx.size(); ++j) {
+      const std::size_t i = idx[j];
+      const double sig = s.sigma_train[k][j];
+      const double r = (m0[i] - y[i]) / sig, g = (mp[i] - mm[i]) / (2 * h * sig);
+      if (!std::isfinite(r) || !std::isfinite(g)) continue;
+      rg += r * g;
+      gg += g * g;
+    }
+  }
+  if (!(gg > 0)) return 0.0;
+  return std::clamp(-rg / gg, -s.refine_offset_max_s, s.refine_offset_max_s);
+}
+
+}  // namespace
+
 Residuals EvaluateResiduals(const FitSetup& s, const CaseFile& file, bool keep_model) {
   Residuals r;
   try {
     BenchChannels mc = SimulateBenchChannels(file, s.model_rate_hz, true, s.rtol);
+    if (s.refine_offset_max_s > 0 && mc.t.size() > 1) {
+      // Held end values over the largest shift (at the model's step, which
+      // the moving average of an encoder speed assumes), so that a shifted
+      // model still covers every sample.
+      const double dt = (mc.t.back() - mc.t.front()) / static_cast<double>(mc.t.size() - 1);
+      const std::size_t pad = static_cast<std::size_t>(std::ceil(s.refine_offset_max_s / dt)) + 2;
+      BenchChannels padded;
+      for (std::size_t i = pad; i > 0; --i) padded.t.push_back(mc.t.front() - static_cast<double>(i) * dt);
+      padded.t.insert(padded.t.end(), mc.t.begin(), mc.t.end());
+      for (std::size_t i = 1; i <= pad; ++i) padded.t.push_back(mc.t.back() + static_cast<double>(i) * dt);
+      for (auto& [name, v] : mc.si) {
+        std::vector<double> w(pad, v.front());
+        w.insert(w.end(), v.begin(), v.end());
+        w.insert(w.end(), pad, v.back());
+        padded.si[name] = std::move(w);
+      }
+      mc = std::move(padded);
+      r.time_shift_s = ProfiledTimeShift(s, mc);
+      for (auto& t : mc.t) t += r.time_shift_s;
+    }
     for (std::size_t k = 0; k < s.channels.size(); ++k) {
       const std::string& c = s.channels[k];
       const auto it = mc.si.find(c);

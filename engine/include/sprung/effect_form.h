@@ -43,6 +43,10 @@ struct EffectParameter {
   double lower = 0, upper = 1;                   ///< fit bounds
   double plausible_low = 0, plausible_high = 1;  ///< physically plausible range
   std::string range_source;  ///< where the range comes from (one phrase)
+  /// The fit works on log(value) (lower > 0): for a value whose effect spans
+  /// decades (a time constant from 1 us to 0.1 s), where a step of a fixed
+  /// share of the range overshoots the small values.
+  bool log_scale = false;
 };
 
 /// One key assignment of a form, `key = value` in the case document.
@@ -80,6 +84,12 @@ struct EffectForm {
   bool polar = false;                       ///< parameters 0 and 1 are a PolarPair
   PolarPair pair;
   bool refit = false;  ///< set by `adapt`: the effect is on and its keys are re-fitted
+  /// Other start points (SI, one value per parameter), for a form whose fit
+  /// objective is flat or multi-modal at `start` (a time constant far below
+  /// the bench's, a stopper clearance not reached, a refit whose run-up
+  /// timing makes chi2 ripple): diagnose simulates each once, with the start,
+  /// and refines the best (set by `adapt` or the declaration; empty = none).
+  std::vector<std::vector<double>> start_grid;
 
   /// Derives the form from the loaded case `base` (which carries the sensor
   /// at the measured point): start values and ranges from the case's values

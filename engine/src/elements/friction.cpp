@@ -52,6 +52,16 @@ std::string AdaptFriction(const CaseFile& base, EffectForm& form) {
     effect_form::StartFromCase(form.parameters[0], cv);
     effect_form::StartFromCase(form.parameters[1], tc);
     form.refit = cv > 0 || tc > 0;
+    // A refit starts from the case's values, but chi2 is multi-modal a few
+    // per cent away: the friction sets the run-up's timing, and a shifted
+    // run-up moves the phase of the block's oscillation (scorecard session 6,
+    // bearing_friction s1004, truth 1.087x the case: from the case's values
+    // the fit stopped at 0.98x, chi2/n 229 against 1.2 at the truth). So the
+    // fit also tries both values scaled together by 0.85-1.15 (one simulation
+    // each) and refines the best.
+    if (form.refit)
+      for (const double s : {0.85, 0.9, 0.95, 0.975, 1.025, 1.05, 1.1, 1.15})
+        form.start_grid.push_back({s * cv, s * tc});
   }
   return "";
 }

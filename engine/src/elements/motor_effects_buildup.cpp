@@ -61,6 +61,13 @@ std::string AdaptBuildup(const CaseFile& base, EffectForm& form) {
     form.refit = true;
   }
   form.parameters[0].start = std::clamp(tau, 1e-6, 0.1);
+  // From the 1 us "off" start the residual hardly depends on tau (a 1 us
+  // lag is invisible at 5 kHz): the fit stayed there (scorecard session 6,
+  // motor_torque_lag s1004, tau 0.144 ms). Other starts one per decade of
+  // the physical range, one simulation each; the fit refines the best on
+  // log(tau) (EffectParameter::log_scale).
+  for (const double t : {1e-5, 1e-4, 1e-3, 1e-2})
+    if (std::abs(std::log10(t / form.parameters[0].start)) > 0.5) form.start_grid.push_back({t});
   return "";
 }
 
@@ -83,7 +90,7 @@ EffectDeclaration DeclareBuildup() {
   // The electrical time constant L/R of a small single-phase motor is a few
   // ms; 50 ms is the slowest plausible.
   f.parameters = {{"time_constant", "s", 1e-6, 1e-6, 0.1, 1e-6, 0.05,
-                   "electrical time constant of a small motor, below 50 ms"}};
+                   "electrical time constant of a small motor, below 50 ms", /*log_scale=*/true}};
   f.adapt = &AdaptBuildup;
   f.assign = &AssignBuildup;
   d.forms = {f};

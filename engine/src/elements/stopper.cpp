@@ -193,6 +193,12 @@ std::string AdaptStoppers(const CaseFile& base, EffectForm& form) {
       c0 = 0.7 * e;
       p.range_source += "; fit start 70 % of the case's largest lateral excursion at the "
                         "springs, " + effect_form::Quantity(e, "mm", 3);
+      // Deeper and shallower contact as other starts (one simulation each):
+      // from 70 % a clearance just under the excursion ended in a local
+      // minimum inside contact (scorecard session 6, stoppers s1004: truth
+      // 1.114 mm of 1.17 mm, fit 0.848 mm, chi2/n 84.7 against the base's 2.33).
+      for (const double s : {0.5, 0.85, 0.95})
+        form.start_grid.push_back({std::clamp(s * e, p.lower, p.upper)});
     }
   }
   p.start = std::clamp(c0, p.lower, p.upper);

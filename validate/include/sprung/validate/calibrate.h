@@ -27,6 +27,10 @@ struct FitParameter {
   double initial = 0;  ///< start value, SI, within [lower, upper]
   double lower = 0;    ///< bound, SI
   double upper = 1;    ///< bound, SI (> lower)
+  /// Fitted on log(value) (needs lower > 0): the normalised variable is
+  /// log(x / lower) / log(upper / lower), so the difference step and the
+  /// damping act on ratios (a value spanning decades).
+  bool log_scale = false;
 };
 
 /// Evaluates the weighted residual vectors at several parameter points
@@ -53,6 +57,12 @@ struct LeastSquaresOptions {
   /// (0, 1]: the covariance is inflated by n / n_eff and the dof use n_eff.
   double n_eff_ratio = 1.0;
   double confidence = 0.95;  ///< two-sided level of the intervals, (0, 1)
+  /// Other start points (SI, one value per parameter, clamped to the
+  /// bounds): evaluated in one batch with the start point, and the fit
+  /// starts from the lowest chi2 of them (a grid for an objective that is
+  /// flat or multi-modal at the start). x_initial and chi2_initial stay
+  /// those of the parameters' `initial`.
+  std::vector<std::vector<double>> other_starts;
   void Validate() const;     ///< throws InputError
 };
 

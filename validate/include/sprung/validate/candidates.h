@@ -31,6 +31,7 @@ struct CandidateParameter {
   double lower = 0, upper = 1;  ///< fit bounds, SI
   double plausible_low = 0, plausible_high = 1;  ///< physically plausible range, SI
   std::string range_source;  ///< where the plausible range comes from (one phrase)
+  bool log_scale = false;    ///< fitted on log(value) (EffectParameter::log_scale)
 };
 
 struct Candidate {
@@ -44,6 +45,9 @@ struct Candidate {
   /// tried again. "" = its own group.
   std::string group;
   std::vector<CandidateParameter> parameters;
+  /// Other start points, SI (EffectForm::start_grid): simulated once each
+  /// with the start, the fit refines the best.
+  std::vector<std::vector<double>> start_grid;
   /// Writes the candidate with parameter values x (SI, one per parameter) into `file`.
   std::function<void(CaseFile& file, const std::vector<double>& x)> apply;
   /// The TOML lines to add to the case to switch the effect on with values x.

@@ -102,6 +102,12 @@ struct DiagnoseOptions {
   /// "evidence too weak: ambiguous: X or Y" (both named, with their shares),
   /// not a confident name (0 = off; > 1 never ambiguous).
   double ambiguity_fraction = 0.9;
+  /// ... and whose Delta BIC is at least this fraction of the winner's (both
+  /// negative): at a few sigma the held-out fall of a candidate that only
+  /// just passes can match the winner's by chance (scorecard, ratio 0.11 and
+  /// 0.21: Delta BIC 0.59 and 0.42 of the winner's, held-out 1.30 and 0.96;
+  /// every rival of a wrong or false-alarm verdict measured came within 0.91).
+  double ambiguity_bic_fraction = 0.75;
   int max_steps = 4;  ///< forward-selection steps (effects accepted) at most, >= 1
   void Validate() const;  ///< throws InputError
 };

@@ -55,6 +55,14 @@ struct FitSetupOptions {
   double block_s = 0.05;  ///< block length for "blocks", s
   double rtol = 1e-5;     ///< integrator rtol for the fits (0: the case's)
   bool align = true;      ///< shift the measurement by the trigger offset found on crank speed
+  /// With `align`: every evaluated model also gets the time shift that
+  /// minimises its training chi2 (one Gauss-Newton step from the alignment,
+  /// at most refine_offset_max_s), applied to its held-out samples too. The
+  /// alignment is found against the base model, and an effect that delays
+  /// or hastens the run-up (a torque build-up, friction) is otherwise
+  /// absorbed into the trigger offset: the fitted model could not use it.
+  bool refine_offset = true;
+  double refine_offset_max_s = 2e-3;  ///< largest refinement of the trigger offset, s
   double model_rate_factor = 4.0;  ///< model output rate / measurement rate
   /// Tachometer speed: sigma floor per window as a fraction of the median
   /// speed there (a pulse timed to this fraction of its interval); samples
@@ -95,6 +103,8 @@ struct FitSetup {
   validate::Measurement measurement;
   std::vector<double> t;  ///< measurement times after alignment, s
   double offset_s = 0;    ///< trigger offset applied (s), 0 if not aligned
+  /// Largest per-model refinement of the offset (FitSetupOptions::refine_offset; 0 = off), s.
+  double refine_offset_max_s = 0;
   std::string alignment_note;
   std::vector<validate::TimeWindow> all_windows;  ///< start, steady, stop of the case
   std::vector<validate::TimeWindow> windows;      ///< the chosen ones
@@ -149,6 +159,9 @@ struct Residuals {
   bool ok = false;
   std::string message;
   std::vector<double> train, holdout;  ///< (model - measured) / sigma, channel-major
+  /// The model's times moved by this refinement of the trigger offset
+  /// (FitSetupOptions::refine_offset; `model` holds the moved times), s.
+  double time_shift_s = 0;
   BenchChannels model;                 ///< kept only if asked
 };
 Residuals EvaluateResiduals(const FitSetup& setup, const CaseFile& file, bool keep_model = false);
