@@ -109,7 +109,9 @@ def decide(j, a):
             rivals = [x for x in phys if x["name"] != winner["name"] and grp(x) != grp(winner)
                       and x["delta_bic"] <= -a.bic and x["holdout_drop_eff"] >= a.holdout
                       and min(1.0, x["p_value"] * ntried) <= a.p
-                      and x["delta_bic"] <= a.ambiguity_bic * winner["delta_bic"]]
+                      and x["delta_bic"] <= a.ambiguity_bic * winner["delta_bic"]
+                      and not (a.ambiguity_fit and winner["chi2_per_n_holdout"] <= lim
+                               and x["chi2_per_n_holdout"] > lim)]
             if rivals:
                 ru = max(rivals, key=lambda x: x["holdout_drop_eff"])
                 share = ru["holdout_drop_eff"] / drop if drop > 0 else 1.0
@@ -147,6 +149,9 @@ def main():
     ap.add_argument("--ambiguity", type=float, default=0)
     ap.add_argument("--ambiguity-bic", type=float, default=0,
                     help="ambiguity also needs the rival's Delta BIC >= this share of the winner's")
+    ap.add_argument("--ambiguity-fit", type=int, default=0,
+                    help="1: no rival if the winner reaches the noise level and it does not "
+                         "(ambiguity_fit_separates)")
     ap.add_argument("--max-steps", type=int, default=4)
     ap.add_argument("--noise-stop", type=int, default=0,
                     help="1: no later step once the residual is at the noise level (later_step_needs_excess)")
@@ -154,7 +159,7 @@ def main():
                     help="1: a placebo-competitive winner on a base at the noise level is 'none found'")
     ap.add_argument("--defaults", action="store_true",
                     help="today's diagnose defaults (first 0.5, later 0.1 / 0.5, noise stop, "
-                         "placebo at noise, ambiguity 0.9, ambiguity BIC share 0.75) unless given")
+                         "placebo at noise, ambiguity 0.9, ambiguity BIC share 0.75, ambiguity fit 1) unless given")
     ap.add_argument("--strict-names", action="store_true",
                     help="the scorecard's rule before session 7: only the expected name is right "
                          "(sensor_position+tilt: sensor_orientation counts as wrong)")
@@ -165,7 +170,8 @@ def main():
         for opt, attr, val in [("--first-excess", "first_excess", 0.5), ("--later-frac", "later_frac", 0.1),
                                ("--later-excess", "later_excess", 0.5), ("--noise-stop", "noise_stop", 1),
                                ("--placebo-at-noise", "placebo_at_noise", 1), ("--ambiguity", "ambiguity", 0.9),
-                               ("--ambiguity-bic", "ambiguity_bic", 0.75)]:
+                               ("--ambiguity-bic", "ambiguity_bic", 0.75),
+                               ("--ambiguity-fit", "ambiguity_fit", 1)]:
             if opt not in given:
                 setattr(a, attr, val)
     cats = Counter()

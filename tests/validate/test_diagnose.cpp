@@ -463,6 +463,79 @@ TEST(ForwardSelection, TwoEffectsExplainingTheSameAreAmbiguousNotANamedOne) {
   EXPECT_EQ(ForwardSelect(lp.Base(), lib, lp.Fitter(), off).accepted.size(), 1u);
 }
 
+// Step 1 of a recorded household file (session-7 blind report,
+// spring_lateral_stiffness s1006: lateral k 3809 N/m against the case's
+// 3500, ratio 6.9): spring_lateral_stiffness takes the held-out chi2/n from
+// 25.5 to 0.93 (limit 1.24), tube_stiffness to 3.31, a 90.3 % share of the
+// fall: "ambiguous" by the share alone, but only the winner reaches the
+// noise level, so the fit tells them apart (ambiguity_fit_separates).
+TEST(ForwardSelection, AWinnerAtTheNoiseLevelIsNotAmbiguousWithARivalAboveIt) {
+  struct Row {
+    const char* name;
+    bool placebo;
+    int k;
+    double train_per_n, holdout_per_n;
+  };
+  const std::size_t n_train = 12980, n_holdout = 12988;
+  const std::vector<Row> rows = {
+      {"spring_lateral_stiffness", false, 1, 0.9156502481, 0.931816132},
+      {"tube_stiffness", false, 2, 3.063068287, 3.311782983},
+      {"spring_stiffening", false, 1, 20.00209737, 18.16027565},
+      {"oil_damping", false, 2, 24.41344959, 22.42923544},
+      {"sensor_position", false, 3, 26.35229462, 25.14548551},
+      {"placebo_drift", true, 1, 26.78058888, 24.82327026},
+      {"friction_ripple", false, 2, 27.17298236, 25.9018677},
+      {"placebo_force_x", true, 1, 27.29013341, 26.17810603},
+      {"motor_torque_lag", false, 1, 27.29026291, 25.70043995},
+      {"motor_pulsation", false, 2, 27.41628779, 25.72775306},
+      {"motor_pulsation_absolute", false, 2, 27.42836737, 25.66342638},
+      {"bearing_friction", false, 2, 27.5164437, 26.06769992},
+      {"placebo_force_y", true, 1, 27.5427676, 25.33172318},
+  };
+  auto summary = [&](const std::string& name, bool placebo, int k, double tr, double ho) {
+    ModelFitSummary s;
+    s.name = name;
+    s.placebo = placebo;
+    s.parameters = k;
+    s.n_train = n_train;
+    s.n_holdout = n_holdout;
+    s.chi2_train = tr * static_cast<double>(n_train);
+    s.chi2_holdout = ho * static_cast<double>(n_holdout);
+    return s;
+  };
+  const StepFitter fitter = [&](const std::vector<std::string>& accepted,
+                                const std::vector<std::string>& trial) {
+    std::vector<ModelFitSummary> out;
+    for (const auto& t : trial) {
+      ModelFitSummary s = summary(t, false, 0, 0, 0);
+      s.ok = false;  // a step the run did not record
+      if (accepted.empty())
+        for (const auto& r : rows)
+          if (t == r.name) s = summary(r.name, r.placebo, r.k, r.train_per_n, r.holdout_per_n);
+      out.push_back(s);
+    }
+    return out;
+  };
+  std::vector<SelectionCandidate> lib;
+  for (const auto& r : rows)
+    lib.push_back({r.name, r.placebo,
+                   std::string(r.name).rfind("motor_pulsation", 0) == 0 ? "motor_pulsation" : ""});
+  DiagnoseOptions o;
+  o.n_eff_ratio = 1.0;
+  o.noise_estimate_samples = 500;  // the file's noise limit, 1.243
+  const ModelFitSummary base = summary("", false, 0, 27.60862993, 25.50982006);
+  ASSERT_NEAR(NoiseLevelLimit(n_holdout, o), 1.2434, 0.001);
+  const SelectionResult r = ForwardSelect(base, lib, fitter, o);
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound) << r.verdict.sentence;
+  EXPECT_EQ(r.accepted, std::vector<std::string>{"spring_lateral_stiffness"});
+  EXPECT_TRUE(r.verdict.residual_at_noise);
+  // By the share alone (the rule of session 6) the verdict was "ambiguous".
+  o.ambiguity_fit_separates = false;
+  const SelectionResult r0 = ForwardSelect(base, lib, fitter, o);
+  EXPECT_EQ(r0.verdict.kind, VerdictKind::kTooWeak) << r0.verdict.sentence;
+  EXPECT_EQ(r0.verdict.ambiguous_with, "tube_stiffness");
+}
+
 // A winner no better than a placebo on a base already at the noise level
 // (held-out chi2/n ~1.06 < 1.145): nothing to explain, so "none found" (the
 // placebo named in the sentence), not "evidence too weak".

@@ -263,6 +263,7 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
         break;
       }
       const CandidateScore* rival = nullptr;
+      const double noise_limit = NoiseLevelLimit(base.n_holdout, o);
       if (o.ambiguity_fraction > 0) {
         std::string wg = winner->name;
         for (const auto& c : library)
@@ -276,6 +277,11 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
           // A rival comes close on the training data too (a candidate that
           // barely passes with a lucky held-out fall is no rival).
           if (s.delta_bic > o.ambiguity_bic_fraction * winner->delta_bic) continue;
+          // The fit tells them apart: the winner takes the held-out residual
+          // to the noise level, the rival leaves it above.
+          if (o.ambiguity_fit_separates && winner->chi2_holdout_per_n <= noise_limit &&
+              s.chi2_holdout_per_n > noise_limit)
+            continue;
           if (!rival || s.holdout_drop_eff > rival->holdout_drop_eff) rival = &s;
         }
       }

@@ -108,6 +108,13 @@ struct DiagnoseOptions {
   /// 0.21: Delta BIC 0.59 and 0.42 of the winner's, held-out 1.30 and 0.96;
   /// every rival of a wrong or false-alarm verdict measured came within 0.91).
   double ambiguity_bic_fraction = 0.75;
+  /// ... and (if true) a candidate is no rival when the winner takes the
+  /// held-out chi2 / n to the noise level (NoiseLevelLimit) and it does not:
+  /// the goodness of fit tells them apart even when both remove nearly the
+  /// same share of a large residual (session-7 blind files, ratio 5.6-26:
+  /// the right winner at 0.93-1.36 against a rival at 1.88-3.72, limit
+  /// 1.24-1.54, "ambiguous" at a 90-97 % share).
+  bool ambiguity_fit_separates = true;
   int max_steps = 4;  ///< forward-selection steps (effects accepted) at most, >= 1
   void Validate() const;  ///< throws InputError
 };
