@@ -210,8 +210,18 @@ std::string FormatEffectListing(const CaseFile* base) {
          << FormatInUnit(p.start, p.unit) << ", fit " << FormatInUnit(p.lower, p.unit) << " .. "
          << FormatInUnit(p.upper, p.unit) << ", physical " << FormatInUnit(p.plausible_low, p.unit)
          << " .. " << FormatInUnit(p.plausible_high, p.unit)
-         << (p.range_source.empty() ? "" : " (" + p.range_source + ")") << "\n";
+         << (p.range_source.empty() ? "" : " (" + p.range_source + ")")
+         << (p.log_scale ? ", fitted on a log scale" : "") << "\n";
       x.push_back(0.5 * (p.plausible_low + p.plausible_high));
+    }
+    if (!c.start_grid.empty()) {
+      os << "  other starts (one simulation each, the best refined):";
+      for (std::size_t k = 0; k < c.start_grid.size(); ++k) {
+        os << (k ? "; " : " ");
+        for (std::size_t i = 0; i < c.start_grid[k].size() && i < c.parameters.size(); ++i)
+          os << (i ? ", " : "") << FormatInUnit(c.start_grid[k][i], c.parameters[i].unit, 4);
+      }
+      os << "\n";
     }
     if (!c.placebo) {
       os << "  to switch it on (values mid-range):\n";
