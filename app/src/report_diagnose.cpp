@@ -231,6 +231,8 @@ void WriteDiagnoseReport(const DiagnoseArgs& args, const validate::FitSetup& set
   j["noise"] = NoiseJson(setup);
   j["holdout"] = args.holdout;
   j["trigger_offset_s"] = setup.offset_s;
+  // The final model's own refinement of it (FitSetupOptions::refine_offset), s.
+  j["trigger_offset_refined_s"] = final_res.time_shift_s;
   j["alignment"] = setup.alignment_note;
   j["channels"] = setup.channels;
   j["candidates"] = jr;  // step 1: every candidate against the base
@@ -353,6 +355,7 @@ void WriteDiagnoseReport(const DiagnoseArgs& args, const validate::FitSetup& set
        {"base chi2/n (training)", base.chi2_train / static_cast<double>(setup.n_train)},
        {"noise level limit (held-out chi2/n)", verdict.noise_limit_per_n},
        {"alignment", setup.alignment_note},
+       {"trigger offset refined for the final model (s)", final_res.time_shift_s},
        {"integrator rtol", setup.rtol},
        {"wall time (s)", secs}});
   html.AddParagraph(
