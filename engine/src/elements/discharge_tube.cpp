@@ -145,10 +145,15 @@ EffectDeclaration DeclareTube() {
       "discharge tube stiffness at the tube port: translational k (isotropic) and rotational k_r";
   f.order = 10;
   // A household tube is 1-3 kN/m and about 0.5 N m/rad (the household case);
-  // a case value widens the ranges (3x bounds, 2x plausible).
+  // a case value widens the ranges (3x bounds, 2x plausible). The fit bounds
+  // are for the optimiser, not physics: they sit far outside the plausible
+  // range, which only warns (issue 14). k_rotational's bound was 5 N m/rad,
+  // below tubes of 12-25 N m/rad that the blind scorecard writes: the right
+  // form could not reach the data and spring_lateral_stiffness won
+  // (bench/README.md, session 7 blind run).
   f.parameters = {{"k_translational", "N/m", 0, 0, 1e4, 0, 5e3,
                    "household tubes 1-3 kN/m, or 2x the case's value"},
-                  {"k_rotational", "N m/rad", 0, 0, 5.0, 0, 2.0,
+                  {"k_rotational", "N m/rad", 0, 0, 50.0, 0, 2.0,
                    "household tubes about 0.5 N m/rad, or 2x the case's value"}};
   f.adapt = &AdaptTube;
   f.assign = &AssignTube;
