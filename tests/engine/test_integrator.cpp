@@ -161,6 +161,16 @@ class CornerForcing final : public OdeSystem {
   bool soft_, named_;
 };
 
+// The state at t_end of CornerForcing (corners soft) at rtol 1e-11, from
+// the tests' start state: the reference of the corner tests (tight: rtol 1e-11).
+void CornerForcingReference(const IntegratorOptions& o, double t_end, std::vector<double>* y_ref) {
+  CornerForcing ref_sys(true);
+  IntegratorOptions tight = o;
+  tight.rtol = tight.atol_scale = 1e-11;
+  *y_ref = {0.1, 0.0, 0.0};
+  ASSERT_TRUE(Integrate(ref_sys, 0.0, t_end, *y_ref, {}, tight, {}).ok);
+}
+
 TEST(Integrator, Dp5EndsStepsOnSoftBreakpoints) {
   IntegratorOptions o;
   o.rtol = 1e-6;
@@ -183,12 +193,8 @@ TEST(Integrator, Dp5EndsStepsOnSoftBreakpoints) {
       EXPECT_EQ(on_corner, 25) << "a step ends on every corner";
     }
   }
-  // Reference: tight tolerance, corners soft.
-  CornerForcing ref_sys(true);
-  IntegratorOptions tight = o;
-  tight.rtol = tight.atol_scale = 1e-11;
-  std::vector<double> y_ref = {0.1, 0.0, 0.0};
-  ASSERT_TRUE(Integrate(ref_sys, 0.0, t_end, y_ref, {}, tight, {}).ok);
+  std::vector<double> y_ref;
+  ASSERT_NO_FATAL_FAILURE(CornerForcingReference(o, t_end, &y_ref));
   std::printf("corner forcing, rtol 1e-6: |x error| at t_end %.3g (corners hard) %.3g (soft); "
               "%ld / %ld rhs, %ld / %ld error-test failures\n",
               std::abs(y_end[0][1] - y_ref[1]), std::abs(y_end[1][1] - y_ref[1]),
@@ -224,11 +230,8 @@ TEST(Integrator, Dp5RemembersTheStepAfterEachCorner) {
     ASSERT_TRUE(r[named].ok) << r[named].message;
     x_end[named] = y[1];
   }
-  CornerForcing ref_sys(true);
-  IntegratorOptions tight = o;
-  tight.rtol = tight.atol_scale = 1e-11;
-  std::vector<double> y_ref = {0.1, 0.0, 0.0};
-  ASSERT_TRUE(Integrate(ref_sys, 0.0, t_end, y_ref, {}, tight, {}).ok);
+  std::vector<double> y_ref;
+  ASSERT_NO_FATAL_FAILURE(CornerForcingReference(o, t_end, &y_ref));
   std::printf("corner forcing, soft corners unnamed / named: %ld / %ld error-test failures, "
               "%ld / %ld rhs, |x error| %.3g / %.3g\n",
               r[0].stats.error_test_fails, r[1].stats.error_test_fails, r[0].stats.rhs_evals,

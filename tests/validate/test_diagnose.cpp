@@ -327,6 +327,49 @@ TEST(ForwardSelection, ABestCandidateExplainingLittleOfTheExcessIsTooWeak) {
             std::vector<std::string>{"a"});
 }
 
+// Fits that diagnose recorded on a real file, step by step: each row is one
+// candidate's chi2/n on the training and held-out samples, replayed as the
+// StepFitter of ForwardSelect (a step or candidate not recorded is a failed
+// fit, scored as not accepted).
+struct RecordedStepFit {
+  const char* name;
+  bool placebo;
+  int k;
+  double train_per_n, holdout_per_n;
+};
+
+struct RecordedSteps {
+  std::size_t n_train, n_holdout;
+  std::vector<std::vector<RecordedStepFit>> steps;
+
+  ModelFitSummary Summary(const RecordedStepFit& r) const {
+    ModelFitSummary s;
+    s.name = r.name;
+    s.placebo = r.placebo;
+    s.parameters = r.k;
+    s.n_train = n_train;
+    s.n_holdout = n_holdout;
+    s.chi2_train = r.train_per_n * static_cast<double>(n_train);
+    s.chi2_holdout = r.holdout_per_n * static_cast<double>(n_holdout);
+    return s;
+  }
+  StepFitter Fitter() const {
+    return [this](const std::vector<std::string>& accepted, const std::vector<std::string>& trial) {
+      std::vector<ModelFitSummary> out;
+      for (const auto& t : trial) {
+        ModelFitSummary s = Summary({"", false, 0, 0, 0});
+        s.name = t;
+        s.ok = false;  // a step the run did not record
+        if (accepted.size() < steps.size())
+          for (const auto& r : steps[accepted.size()])
+            if (t == r.name) s = Summary(r);
+        out.push_back(s);
+      }
+      return out;
+    };
+  }
+};
+
 // A recorded scorecard file (tuning range, stoppers-s1: encoder speed,
 // signature/noise 13.7, contact at 0.72 mm that the stoppers candidate never
 // reached from its 2.5 mm start): the fits of steps 1 and 2 as diagnose
@@ -335,14 +378,7 @@ TEST(ForwardSelection, ABestCandidateExplainingLittleOfTheExcessIsTooWeak) {
 // tube_stiffness and two more (confident-wrong); the best candidate removes
 // only 22 % of the excess over the noise, so now the evidence is too weak.
 TEST(ForwardSelection, RecordedStopperFileIsTooWeakNotAWrongList) {
-  struct Row {
-    const char* name;
-    bool placebo;
-    int k;
-    double train_per_n, holdout_per_n;
-  };
-  const std::size_t n_train = 12872, n_holdout = 12731;
-  const std::vector<std::vector<Row>> steps = {
+  const RecordedSteps recorded{12872, 12731, {
       {
           {"oil_damping", false, 2, 74.89334414, 96.2064728},
           {"spring_stiffening", false, 1, 92.8677259, 115.9068739},
@@ -372,40 +408,15 @@ TEST(ForwardSelection, RecordedStopperFileIsTooWeakNotAWrongList) {
           {"spring_stiffening", false, 3, 74.88192978, 96.35087427},
           {"placebo_drift", true, 3, 74.88947342, 96.30016855},
           {"bearing_friction", false, 4, 74.89334414, 96.2064728},
-      }};
-  auto summary = [&](const Row& r) {
-    ModelFitSummary s;
-    s.name = r.name;
-    s.placebo = r.placebo;
-    s.parameters = r.k;
-    s.n_train = n_train;
-    s.n_holdout = n_holdout;
-    s.chi2_train = r.train_per_n * static_cast<double>(n_train);
-    s.chi2_holdout = r.holdout_per_n * static_cast<double>(n_holdout);
-    return s;
-  };
-  const StepFitter fitter = [&](const std::vector<std::string>& accepted,
-                                const std::vector<std::string>& trial) {
-    std::vector<ModelFitSummary> out;
-    for (const auto& t : trial) {
-      ModelFitSummary s;
-      s.name = t;
-      s.ok = false;  // a step the run did not record
-      if (accepted.size() < steps.size())
-        for (const auto& r : steps[accepted.size()])
-          if (t == r.name) s = summary(r);
-      s.n_train = n_train;
-      s.n_holdout = n_holdout;
-      out.push_back(s);
-    }
-    return out;
-  };
+      }}};
+  const auto& steps = recorded.steps;
+  const StepFitter fitter = recorded.Fitter();
   std::vector<SelectionCandidate> lib;
   for (const auto& r : steps[0]) lib.push_back({r.name, r.placebo, ""});
-  const Row base_row{"", false, 0, 105.8124542, 123.3121202};
+  const RecordedStepFit base_row{"", false, 0, 105.8124542, 123.3121202};
   DiagnoseOptions o;
   o.n_eff_ratio = 0.444585561;
-  const SelectionResult r = ForwardSelect(summary(base_row), lib, fitter, o);
+  const SelectionResult r = ForwardSelect(recorded.Summary(base_row), lib, fitter, o);
   EXPECT_TRUE(r.accepted.empty()) << r.verdict.sentence;
   EXPECT_EQ(r.verdict.kind, VerdictKind::kTooWeak) << r.verdict.sentence;
   EXPECT_NE(r.verdict.sentence.find("the best candidate oil_damping removes only 22 %"),
@@ -413,7 +424,7 @@ TEST(ForwardSelection, RecordedStopperFileIsTooWeakNotAWrongList) {
       << r.verdict.sentence;
   // The conditions of session 4 (significance only) name two wrong effects.
   o.first_excess_fraction = o.later_step_fraction = o.later_excess_fraction = 0;
-  EXPECT_EQ(ForwardSelect(summary(base_row), lib, fitter, o).accepted,
+  EXPECT_EQ(ForwardSelect(recorded.Summary(base_row), lib, fitter, o).accepted,
             (std::vector<std::string>{"oil_damping", "tube_stiffness"}));
 }
 
@@ -470,14 +481,8 @@ TEST(ForwardSelection, TwoEffectsExplainingTheSameAreAmbiguousNotANamedOne) {
 // fall: "ambiguous" by the share alone, but only the winner reaches the
 // noise level, so the fit tells them apart (ambiguity_fit_separates).
 TEST(ForwardSelection, AWinnerAtTheNoiseLevelIsNotAmbiguousWithARivalAboveIt) {
-  struct Row {
-    const char* name;
-    bool placebo;
-    int k;
-    double train_per_n, holdout_per_n;
-  };
-  const std::size_t n_train = 12980, n_holdout = 12988;
-  const std::vector<Row> rows = {
+  const std::size_t n_holdout = 12988;
+  const RecordedSteps recorded{12980, n_holdout, {{
       {"spring_lateral_stiffness", false, 1, 0.9156502481, 0.931816132},
       {"tube_stiffness", false, 2, 3.063068287, 3.311782983},
       {"spring_stiffening", false, 1, 20.00209737, 18.16027565},
@@ -491,31 +496,9 @@ TEST(ForwardSelection, AWinnerAtTheNoiseLevelIsNotAmbiguousWithARivalAboveIt) {
       {"motor_pulsation_absolute", false, 2, 27.42836737, 25.66342638},
       {"bearing_friction", false, 2, 27.5164437, 26.06769992},
       {"placebo_force_y", true, 1, 27.5427676, 25.33172318},
-  };
-  auto summary = [&](const std::string& name, bool placebo, int k, double tr, double ho) {
-    ModelFitSummary s;
-    s.name = name;
-    s.placebo = placebo;
-    s.parameters = k;
-    s.n_train = n_train;
-    s.n_holdout = n_holdout;
-    s.chi2_train = tr * static_cast<double>(n_train);
-    s.chi2_holdout = ho * static_cast<double>(n_holdout);
-    return s;
-  };
-  const StepFitter fitter = [&](const std::vector<std::string>& accepted,
-                                const std::vector<std::string>& trial) {
-    std::vector<ModelFitSummary> out;
-    for (const auto& t : trial) {
-      ModelFitSummary s = summary(t, false, 0, 0, 0);
-      s.ok = false;  // a step the run did not record
-      if (accepted.empty())
-        for (const auto& r : rows)
-          if (t == r.name) s = summary(r.name, r.placebo, r.k, r.train_per_n, r.holdout_per_n);
-      out.push_back(s);
-    }
-    return out;
-  };
+  }}};
+  const auto& rows = recorded.steps[0];
+  const StepFitter fitter = recorded.Fitter();
   std::vector<SelectionCandidate> lib;
   for (const auto& r : rows)
     lib.push_back({r.name, r.placebo,
@@ -523,7 +506,7 @@ TEST(ForwardSelection, AWinnerAtTheNoiseLevelIsNotAmbiguousWithARivalAboveIt) {
   DiagnoseOptions o;
   o.n_eff_ratio = 1.0;
   o.noise_estimate_samples = 500;  // the file's noise limit, 1.243
-  const ModelFitSummary base = summary("", false, 0, 27.60862993, 25.50982006);
+  const ModelFitSummary base = recorded.Summary({"", false, 0, 27.60862993, 25.50982006});
   ASSERT_NEAR(NoiseLevelLimit(n_holdout, o), 1.2434, 0.001);
   const SelectionResult r = ForwardSelect(base, lib, fitter, o);
   EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound) << r.verdict.sentence;
