@@ -31,12 +31,21 @@ std::string_view DistributionName(Distribution d) {
   return "?";
 }
 
+void AppendNumber(std::string* out, double value) {
+  if (std::isnan(value)) {
+    *out += "nan";
+  } else if (std::isinf(value)) {
+    *out += value > 0 ? "inf" : "-inf";
+  } else {
+    char buf[64];
+    out->append(buf, std::to_chars(buf, buf + sizeof(buf), value).ptr);
+  }
+}
+
 std::string FormatNumber(double value) {
-  if (std::isnan(value)) return "nan";
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof(buf), value);
-  return std::string(buf, res.ptr);
+  std::string s;
+  AppendNumber(&s, value);
+  return s;
 }
 
 bool ParseNumber(std::string_view text, bool allow_decimal_comma, double* out) {

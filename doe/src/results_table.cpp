@@ -206,8 +206,8 @@ std::string FormatRow(std::size_t run_id, const std::vector<FactorValue>& values
   }
   // JoinLine of {run id, values, responses, status, message}, appended in
   // place (a row per run, ~100 fields: no vector of field strings, no
-  // string per number). Numbers as FormatNumber writes them (shortest
-  // round trip, std::to_chars), straight into the row.
+  // string per number). Numbers as FormatNumber writes them (AppendNumber:
+  // shortest round trip, std::to_chars), straight into the row.
   std::string line;
   std::size_t size = 24 + message.size() + status.size() + 25 * response_names.size();
   for (const auto& v : values) size += v.text.size() + 1;
@@ -226,12 +226,7 @@ std::string FormatRow(std::size_t run_id, const std::vector<FactorValue>& values
   for (std::size_t i = 0; i < response_names.size(); ++i) {
     line += ',';
     if (!ok) continue;
-    const double x = result.responses[i].second;
-    if (std::isfinite(x)) {
-      line.append(buf, std::to_chars(buf, buf + sizeof(buf), x).ptr);
-    } else {
-      line += FormatNumber(x);  // nan, inf, -inf
-    }
+    AppendNumber(&line, result.responses[i].second);
   }
   field(status);
   field(OneLine(message));

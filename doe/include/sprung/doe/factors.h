@@ -65,6 +65,8 @@ FactorValue MapUnit(const Factor& factor, double u);
 /// Shortest decimal text that reads back to the same double ("0.1", "1e-05",
 /// "nan", "inf"). Used for all tables so that output is byte-reproducible.
 std::string FormatNumber(double value);
+/// FormatNumber(value) appended to `out` (a results row: no string per number).
+void AppendNumber(std::string* out, double value);
 
 /// Parses a number written with a decimal point ("1.5", "-2e-3") or, if
 /// `allow_decimal_comma`, with a decimal comma ("1,5"). Leading/trailing
