@@ -4,7 +4,9 @@
 #include <cmath>
 #include <numbers>
 
+#include "sprung/errors.h"
 #include "sprung/validate/align.h"
+#include "sprung/validate/fit.h"
 #include "sprung/validate/noise.h"
 #include "sprung/random.h"
 #include "test_helpers.h"
@@ -16,6 +18,27 @@ using testing::Grid;
 
 // A crank-speed-like run-up: smooth, non-periodic.
 double RunUpSpeed(double t) { return 300.0 * (1.0 + std::tanh((t - 0.6) / 0.15)) + 20.0 * std::sin(9.0 * t); }
+
+// The per-model refinement of the trigger offset (FitSetupOptions::
+// refine_offset_max_s, s): negative or a second and more is refused with the
+// key, the value and what is expected; the default and 0 (off) are accepted.
+TEST(Align, RefineOffsetLimitIsChecked) {
+  FitSetupOptions o;
+  EXPECT_NO_THROW(o.Validate());
+  o.refine_offset_max_s = 0;
+  EXPECT_NO_THROW(o.Validate());
+  for (double bad : {-1e-3, 1.0, 5.0}) {
+    o.refine_offset_max_s = bad;
+    try {
+      o.Validate();
+      ADD_FAILURE() << "accepted refine_offset_max_s = " << bad;
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("refine_offset_max_s"), std::string::npos) << what;
+      EXPECT_NE(what.find("expected 0 <= value < 1 s"), std::string::npos) << what;
+    }
+  }
+}
 
 TEST(Align, RecoversKnownFractionalShift) {
   const double fs = 1000.0;
