@@ -2,6 +2,7 @@
 # sweep runner (threads, resumable streaming table, shards, MPI).
 # Generic over the simulator: the runner takes an evaluation callback.
 add_library(sprung_doe STATIC
+  src/delimited_line.cpp
   src/sheet_reader.cpp
   src/xlsx_reader.cpp
   src/factors.cpp

@@ -15,6 +15,7 @@
 
 #include "sprung/atomic_file.h"
 #include "sprung/errors.h"
+#include "delimited_line.h"
 #include "sweep_internal.h"
 
 namespace sprung::doe {
@@ -138,33 +139,7 @@ std::string JoinLine(const std::vector<std::string>& fields) {
 }
 
 std::vector<std::string> SplitTableLine(std::string_view line) {
-  std::vector<std::string> out;
-  std::string cur;
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"') {
-        if (i + 1 < line.size() && line[i + 1] == '"') {
-          cur += '"';
-          ++i;
-        } else {
-          quoted = false;
-        }
-      } else {
-        cur += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.push_back(std::move(cur));
-      cur.clear();
-    } else if (c != '\r') {
-      cur += c;
-    }
-  }
-  out.push_back(std::move(cur));
-  return out;
+  return SplitDelimitedLine(line, ',', /*trim_unquoted=*/false);
 }
 
 namespace {

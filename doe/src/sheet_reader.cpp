@@ -5,51 +5,11 @@
 
 #include "sprung/doe/factors.h"
 #include "sprung/errors.h"
+#include "delimited_line.h"
 
 namespace sprung::doe::internal {
 
 namespace {
-
-std::string Trim(std::string_view s) {
-  std::size_t b = 0, e = s.size();
-  while (b < e && (s[b] == ' ' || s[b] == '\t' || s[b] == '\r' || s[b] == '\n')) ++b;
-  while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r' || s[e - 1] == '\n'))
-    --e;
-  return std::string(s.substr(b, e - b));
-}
-
-// Splits one line; double quotes protect separators, "" is a literal quote.
-std::vector<std::string> SplitLine(std::string_view line, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  bool quoted = false, was_quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"') {
-        if (i + 1 < line.size() && line[i + 1] == '"') {
-          cur += '"';
-          ++i;
-        } else {
-          quoted = false;
-        }
-      } else {
-        cur += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-      was_quoted = true;
-    } else if (c == sep) {
-      out.push_back(was_quoted ? cur : Trim(cur));
-      cur.clear();
-      was_quoted = false;
-    } else {
-      cur += c;
-    }
-  }
-  out.push_back(was_quoted ? cur : Trim(cur));
-  return out;
-}
 
 char DetectSeparator(std::string_view header) {
   std::size_t n_comma = 0, n_semi = 0, n_tab = 0;
@@ -146,7 +106,7 @@ SheetTable ParseCsvSheet(std::string_view text, const std::filesystem::path& pat
     ++line_no;
     pos = end + 1;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    const std::string trimmed = Trim(line);
+    const std::string trimmed = TrimBlanks(line);
     if (trimmed.empty() || trimmed[0] == '#') {
       if (end == text.size()) break;
       continue;
@@ -155,7 +115,7 @@ SheetTable ParseCsvSheet(std::string_view text, const std::filesystem::path& pat
       sep = DetectSeparator(line);
       t.decimal_comma = (sep != ',');
     }
-    std::vector<std::string> fields = SplitLine(line, sep);
+    std::vector<std::string> fields = SplitDelimitedLine(line, sep, /*trim_unquoted=*/true);
     bool all_empty = true;
     for (const auto& f : fields) all_empty = all_empty && f.empty();
     if (!all_empty) {

@@ -8,6 +8,7 @@
 #include <map>
 #include <pugixml.hpp>
 
+#include "delimited_line.h"
 #include "sheet_reader.h"
 #include "sprung/errors.h"
 
@@ -222,13 +223,7 @@ SheetTable ReadXlsxSheet(const std::filesystem::path& path, const std::string& s
           }
         }
       }
-      // Trim text cells.
-      std::string& s = cell.text;
-      std::size_t b = 0, e = s.size();
-      while (b < e && (s[b] == ' ' || s[b] == '\t' || s[b] == '\r' || s[b] == '\n')) ++b;
-      while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r' || s[e - 1] == '\n'))
-        --e;
-      s = s.substr(b, e - b);
+      cell.text = TrimBlanks(cell.text);
       if (cells.size() <= col) cells.resize(col + 1);
       cells[col] = std::move(cell);
     }

@@ -144,6 +144,24 @@ TEST(DoeFactorSheet, CsvSemicolonDecimalCommaBomCrlf) {
   EXPECT_EQ(f[1].unit, "kg");
 }
 
+// Unquoted fields are trimmed, quoted ones keep their separators (CRLF lines).
+TEST(DoeFactorSheet, QuotedFieldsBlanksAndCrlf) {
+  const fs::path dir = SheetTempDir("quoted_crlf");
+  const fs::path p = WriteText(dir, "f.csv",
+                               "name,key,distribution,low,high,unit\r\n"
+                               " k_axial ,spring[*].axial.k,uniform, 4 ,8,\"N/mm\"\r\n"
+                               "\"curve, hot\",motor.curve,discrete,,,\"\"\r\n");
+  ExpectInputError([&] { ReadFactorSheet(p); }, {"curve, hot"});  // a discrete factor without levels
+  const fs::path q = WriteText(dir, "g.csv",
+                               "name,key,distribution,low,high,unit\r\n"
+                               " k_axial ,spring[*].axial.k,uniform, 4 ,8,\"N/mm\"\r\n");
+  const auto f = ReadFactorSheet(q);
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0].name, "k_axial");
+  EXPECT_EQ(f[0].low, 4.0);
+  EXPECT_EQ(f[0].unit, "N/mm");
+}
+
 TEST(DoeFactorSheet, ErrorsNameFileRowAndColumn) {
   const fs::path dir = SheetTempDir("sheet_errors");
   ExpectInputError([&] { ReadFactorSheet(kData / "factors_bad_distribution.csv"); },

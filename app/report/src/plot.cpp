@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "sprung/errors.h"
+#include "sprung/report/html_report.h"
 
 extern char** environ;
 
@@ -52,32 +53,6 @@ std::string AutoColor(const std::string& color, std::size_t index) {
   return color.empty() ? kColors[index % kNumColors] : color;
 }
 
-std::string XmlEscape(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '&':
-        out += "&amp;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&#39;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
 
 // A gnuplot string expression for literal text: single-quoted pieces (no
 // escapes, no backquote substitution) joined by "\n" for line breaks.
@@ -469,11 +444,11 @@ std::string ErrorSvg(const std::string& title, const std::string& message, int w
     << "\" fill=\"#fff8f0\" stroke=\"#d08030\" stroke-width=\"2\"/>\n";
   s << "<text x=\"12\" y=\"26\" font-family=\"Arial,sans-serif\" font-size=\"15\" "
        "font-weight=\"bold\" fill=\"#803000\">"
-    << XmlEscape("Plot not drawn" + (title.empty() ? std::string() : ": " + title)) << "</text>\n";
+    << HtmlEscape("Plot not drawn" + (title.empty() ? std::string() : ": " + title)) << "</text>\n";
   int y = 50;
   for (const auto& line : lines) {
     s << "<text x=\"12\" y=\"" << y
-      << "\" font-family=\"Arial,sans-serif\" font-size=\"12\" fill=\"#402000\">" << XmlEscape(line)
+      << "\" font-family=\"Arial,sans-serif\" font-size=\"12\" fill=\"#402000\">" << HtmlEscape(line)
       << "</text>\n";
     y += 16;
   }

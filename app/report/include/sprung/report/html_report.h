@@ -90,7 +90,7 @@ class HtmlReport {
   std::size_t tables_ = 0;
 };
 
-/// Escapes text for HTML (& < > " ').
+/// Escapes text for HTML and SVG/XML (& < > " ').
 std::string HtmlEscape(const std::string& text);
 
 /// Prepares SVG text for inline use in HTML: drops everything before "<svg"
