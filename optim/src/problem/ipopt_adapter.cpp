@@ -257,19 +257,7 @@ Status MapStatus(Ipopt::ApplicationReturnStatus s, std::string* message) {
 Result SolveIpopt(const Problem& problem, const SolverOptions& options) {
   RunContext ctx(problem, options, "ipopt");
   const std::vector<double> x0 = problem.InitialPoint();
-  Evaluation e0;
-  try {
-    e0 = ctx.evaluator().Evaluate(x0);
-  } catch (...) {
-    ctx.StoreException(std::current_exception());
-  }
-  if (!e0.ok || ctx.stopping()) {
-    Result r =
-        ctx.Finish(Status::kEvaluationFailed,
-                   "the evaluation at the initial point failed: " + e0.message, x0, {}, {}, {});
-    ctx.RethrowIfAny();
-    return r;
-  }
+  if (std::optional<Result> failed = ctx.EvaluateInitialPoint(x0)) return std::move(*failed);
 
   Ipopt::SmartPtr<SprungTnlp> tnlp = new SprungTnlp(ctx);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();

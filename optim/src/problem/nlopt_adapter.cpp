@@ -267,19 +267,7 @@ Result SolveNlopt(const Problem& problem, const SolverOptions& options) {
   nlopt_srand(options.seed);
 
   const std::vector<double> x0 = problem.InitialPoint();
-  Evaluation e0;
-  try {
-    e0 = ctx.evaluator().Evaluate(x0);
-  } catch (...) {
-    ctx.StoreException(std::current_exception());
-  }
-  if (!e0.ok || ctx.stopping()) {
-    Result r =
-        ctx.Finish(Status::kEvaluationFailed,
-                   "the evaluation at the initial point failed: " + e0.message, x0, {}, {}, {});
-    ctx.RethrowIfAny();
-    return r;
-  }
+  if (std::optional<Result> failed = ctx.EvaluateInitialPoint(x0)) return std::move(*failed);
 
   ctx.ToSolver(x0, y.data());
   double fmin = 0.0;

@@ -173,6 +173,20 @@ bool RunContext::OnIteration(int iteration, const std::vector<double>& x, double
   return !stopping();
 }
 
+std::optional<Result> RunContext::EvaluateInitialPoint(const std::vector<double>& x0) {
+  Evaluation e0;
+  try {
+    e0 = evaluator_.Evaluate(x0);
+  } catch (...) {
+    StoreException(std::current_exception());
+  }
+  if (e0.ok && !stopping()) return std::nullopt;
+  Result r = Finish(Status::kEvaluationFailed,
+                    "the evaluation at the initial point failed: " + e0.message, x0, {}, {}, {});
+  RethrowIfAny();
+  return r;
+}
+
 Result RunContext::Finish(Status status, std::string message, const std::vector<double>& x,
                           std::vector<double> lambda, std::vector<double> z_lower,
                           std::vector<double> z_upper) {

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <exception>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,11 @@ class RunContext {
   /// Returns false when the run must stop.
   bool OnIteration(int iteration, const std::vector<double>& x, double f, double violation);
   int iterations() const { return iterations_; }
+
+  /// Evaluates the initial point `x0` (exceptions stored for rethrow). When it
+  /// failed or a stop was requested, returns the final Result (status
+  /// kEvaluationFailed; rethrows a stored exception); otherwise nothing.
+  std::optional<Result> EvaluateInitialPoint(const std::vector<double>& x0);
 
   /// Builds the Result. `x` is the solver's final design (user units);
   /// `lambda`, `z_lower`, `z_upper` empty when the solver has none.
