@@ -20,16 +20,19 @@ void FsyncPath(const std::filesystem::path& p) {
 }
 }  // namespace
 
+void CreateParentFolders(const std::filesystem::path& path) {
+  if (!path.has_parent_path()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(path.parent_path(), ec);
+  if (ec) {
+    throw InputError("cannot create folder '" + path.parent_path().string() + "': " + ec.message());
+  }
+}
+
 void WriteFileAtomic(const std::filesystem::path& path,
                      const std::function<void(std::ostream&)>& writer) {
+  CreateParentFolders(path);
   std::error_code ec;
-  if (path.has_parent_path()) {
-    std::filesystem::create_directories(path.parent_path(), ec);
-    if (ec) {
-      throw InputError("cannot create folder '" + path.parent_path().string() +
-                       "': " + ec.message());
-    }
-  }
   std::filesystem::path tmp = path;
   tmp += ".tmp." + std::to_string(::getpid());
   {

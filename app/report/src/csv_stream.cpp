@@ -10,6 +10,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "sprung/atomic_file.h"
 #include "sprung/errors.h"
 
 namespace sprung::report {
@@ -163,13 +164,7 @@ CsvStreamWriter::CsvStreamWriter(const std::filesystem::path& path,
       existing_rows_ = std::move(rec.rows);
     }
   }
-  if (path_.has_parent_path()) {
-    std::filesystem::create_directories(path_.parent_path(), ec);
-    if (ec) {
-      throw InputError("cannot create folder '" + path_.parent_path().string() +
-                       "': " + ec.message());
-    }
-  }
+  CreateParentFolders(path_);
   fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   if (fd_ < 0) {
     throw InputError("cannot open results file '" + path_.string() + "': " + ErrnoText(errno));

@@ -222,14 +222,8 @@ void WriteXlsx(const std::filesystem::path& path, const std::vector<NamedTable>&
                        "write CSV instead");
     }
   }
+  CreateParentFolders(path);
   std::error_code ec;
-  if (path.has_parent_path()) {
-    std::filesystem::create_directories(path.parent_path(), ec);
-    if (ec) {
-      throw InputError("cannot create folder '" + path.parent_path().string() +
-                       "': " + ec.message());
-    }
-  }
   static std::atomic<unsigned> counter{0};
   std::filesystem::path tmp = path;
   tmp += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);

@@ -8,6 +8,10 @@
 
 namespace sprung {
 
+/// Creates the folders above `path` (nothing if it has none). Throws
+/// InputError naming the folder when one cannot be created.
+void CreateParentFolders(const std::filesystem::path& path);
+
 /// Writes `content` to `path` atomically: the data goes to `path.tmp.<pid>`,
 /// is flushed and fsync'ed, then renamed over `path`. Creates parent folders.
 /// Throws InputError if the folder cannot be created or the file written.
