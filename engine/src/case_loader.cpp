@@ -3,9 +3,12 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <algorithm>
+#include <array>
 #include <numbers>
 #include <set>
 
+#include "elements/element_patch.h"
+#include "sprung/case_key.h"
 #include "sprung/effect_form.h"
 #include "sprung/errors.h"
 #include "sprung/constants.h"
@@ -450,6 +453,89 @@ std::shared_ptr<const Model> ModelTemplate::Replay(
                          &memo))
       return nullptr;
     out[i] = std::move(built);
+  }
+  return std::make_shared<const Model>(base.name(), base.source(), base.parts(), base.simulation(),
+                                       base.responses(), base.sensor(), std::move(out),
+                                       base.shared_drive());
+}
+
+std::unique_ptr<ForceElement> detail::PatchedElement(const ForceElement& element,
+                                                     std::span<const ElementPatch> patches) {
+  const std::string& type = element.type();
+  if (type == "spring") return PatchedSpring(element, patches);
+  if (type == "discharge_tube") return PatchedDischargeTube(element, patches);
+  if (type == "motor") return PatchedMotor(element, patches);
+  return nullptr;
+}
+
+std::optional<ModelPatchPlan> ModelTemplate::PlanPatch(const std::vector<CaseKey>& keys,
+                                                       std::string* why) const {
+  ModelPatchPlan plan;
+  const auto refuse = [why](const std::string& reason) -> std::optional<ModelPatchPlan> {
+    if (why) *why = reason;
+    return std::nullopt;
+  };
+  for (std::size_t j = 0; j < keys.size(); ++j) {
+    const CaseKey& key = keys[j];
+    if (key.kind != CaseKey::Kind::kNumber && key.kind != CaseKey::Kind::kQuantity)
+      return refuse(key.address + ": not a number or quantity");
+    if (!(key.rank == 0 || (key.rank == 1 && key.component < 0)))
+      return refuse(key.address + ": not a scalar or a whole vector");
+    const std::size_t dot = key.path.find('.');
+    if (dot == std::string::npos) return refuse(key.address + ": not a key of a table");
+    const std::string relative = key.path.substr(dot + 1);
+    std::string reading_why;
+    const auto elements = ElementsReading(key.elements, &reading_why);
+    if (!elements) return refuse(key.address + ": " + reading_why);
+    if (elements->empty()) return refuse(key.address + ": read by no element");
+    // Each element must take the key (a dry run with the case's own value).
+    double current = 0.0;
+    try {
+      current = CaseKeyValue(*file_, key);
+    } catch (const InputError& e) {
+      return refuse(key.address + ": " + e.what());
+    }
+    for (std::size_t i : *elements) {
+      const detail::ElementPatch dry{relative, current};
+      if (!detail::PatchedElement(*model_->elements()[i], {&dry, 1}))
+        return refuse(key.address + ": element '" + model_->elements()[i]->name() +
+                      "' takes no typed patch of " + relative);
+      plan.parameters.push_back({i, relative, j});
+    }
+  }
+  std::stable_sort(plan.parameters.begin(), plan.parameters.end(),
+                   [](const auto& a, const auto& b) { return a.element < b.element; });
+  return plan;
+}
+
+std::shared_ptr<const Model> ModelTemplate::Patch(const ModelPatchPlan& plan,
+                                                  std::span<const double> values_si) const {
+  if (plan.parameters.empty()) return model_;
+  const Model& base = *model_;
+  std::vector<std::shared_ptr<const ForceElement>> out = base.elements();
+  // The patches of one element (a few: no allocation up to 16).
+  std::array<detail::ElementPatch, 16> buffer;
+  std::vector<detail::ElementPatch> more;
+  for (std::size_t k = 0; k < plan.parameters.size();) {
+    const std::size_t e = plan.parameters[k].element;
+    std::size_t n = 0;
+    more.clear();
+    for (; k < plan.parameters.size() && plan.parameters[k].element == e; ++k) {
+      const ModelPatchPlan::Parameter& p = plan.parameters[k];
+      SPRUNG_ASSERT(p.value < values_si.size() && e < out.size());
+      const detail::ElementPatch patch{p.key, values_si[p.value]};
+      if (n < buffer.size()) buffer[n] = patch;
+      else more.push_back(patch);
+      ++n;
+    }
+    std::span<const detail::ElementPatch> patches(buffer.data(), std::min(n, buffer.size()));
+    if (n > buffer.size()) {
+      more.insert(more.begin(), buffer.begin(), buffer.end());
+      patches = more;
+    }
+    std::unique_ptr<ForceElement> built = detail::PatchedElement(*out[e], patches);
+    if (!built) return nullptr;
+    out[e] = std::move(built);
   }
   return std::make_shared<const Model>(base.name(), base.source(), base.parts(), base.simulation(),
                                        base.responses(), base.sensor(), std::move(out),

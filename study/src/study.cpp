@@ -1,10 +1,13 @@
 #include "sprung/study/study.h"
 
+#include <array>
+#include <cmath>
 #include <mutex>
 
 #include "sprung/case_key.h"
 #include "sprung/case_loader.h"
 #include "sprung/errors.h"
+#include "sprung/units.h"
 
 namespace sprung::study {
 
@@ -93,7 +96,8 @@ class PooledCaseDocument {
 
 }  // namespace
 
-BuildPlan CaseStudy::PlanBuild(const std::vector<std::string>& keys) const {
+BuildPlan CaseStudy::PlanBuild(const std::vector<std::string>& keys,
+                               const std::vector<std::string>& units) const {
   BuildPlan plan;
   plan.addresses = keys;
   plan.documents = std::make_shared<BuildPlan::DocumentPool>();
@@ -113,12 +117,65 @@ BuildPlan CaseStudy::PlanBuild(const std::vector<std::string>& keys) const {
     plan.rebuild_all = true;
     plan.why = e.what();
   }
+  if (plan.rebuild_all) {
+    plan.patch_why = "the model is rebuilt whole: " + plan.why;
+  } else if (units.size() != keys.size()) {
+    plan.patch_why = "no units given";
+  } else {
+    try {
+      for (std::size_t i = 0; i < keys.size(); ++i) {
+        CheckCaseKeyUnit(plan.keys[i], units[i]);
+        const Unit u = ParseUnit(units[i]);
+        plan.to_si.emplace_back(u.factor, u.offset);
+      }
+      plan.units = units;
+      plan.patch = template_->PlanPatch(plan.keys, &plan.patch_why);
+    } catch (const InputError& e) {
+      plan.patch_why = e.what();
+    }
+    if (!plan.patch) {
+      plan.units.clear();
+      plan.to_si.clear();
+    }
+  }
   return plan;
+}
+
+std::shared_ptr<const Model> CaseStudy::PatchWith(const BuildPlan& plan,
+                                                  std::span<const double> values) const {
+  if (!plan.patch) return nullptr;
+  SPRUNG_ASSERT(values.size() == plan.to_si.size());
+  // SI as the case's quantity parser converts a value written in the unit
+  // (units.cpp ParseQuantity: factor * value + offset; a plain number as it is).
+  std::array<double, 16> buffer;
+  std::vector<double> more;
+  double* si = buffer.data();
+  if (values.size() > buffer.size()) {
+    more.resize(values.size());
+    si = more.data();
+  }
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const auto [factor, offset] = plan.to_si[i];
+    si[i] = factor * values[i] + offset;
+    if (!std::isfinite(values[i]) || !std::isfinite(si[i])) return nullptr;
+  }
+  return template_->Patch(*plan.patch, {si, values.size()});
 }
 
 std::shared_ptr<const Model> CaseStudy::BuildWith(const BuildPlan& plan,
                                                   const std::vector<KeyValue>& values) const {
   SPRUNG_ASSERT(values.size() == plan.addresses.size());
+  if (plan.patch && values.size() <= 16) {
+    // Numbers in the plan's units: the typed patch (else the document, below).
+    std::array<double, 16> numbers;
+    bool same_form = true;
+    for (std::size_t i = 0; i < values.size() && same_form; ++i) {
+      same_form = values[i].text.empty() && values[i].unit == plan.units[i];
+      numbers[i] = values[i].value;
+    }
+    if (same_form)
+      if (auto model = PatchWith(plan, {numbers.data(), values.size()})) return model;
+  }
   if (plan.keys.empty() && !values.empty()) {
     CaseFile copy = base_;
     for (const auto& kv : values) ApplyKeyValue(copy, kv);  // throws for the unresolved key
@@ -168,6 +225,17 @@ std::vector<std::pair<std::string, double>> CaseStudy::ResponseValues(
     const std::string& n = response_names_[i];
     const bool same = i < r.responses.size() && r.responses[i].name == n;
     out.emplace_back(n, same ? r.responses[i].value : r.Get(n));
+  }
+  return out;
+}
+
+std::vector<double> CaseStudy::ResponseNumbers(const SimulationResult& r) const {
+  std::vector<double> out(response_names_.size());
+  for (std::size_t i = 0; i < response_names_.size(); ++i) {
+    // By position, by name only if not (as ResponseValues).
+    const std::string& n = response_names_[i];
+    const bool same = i < r.responses.size() && r.responses[i].name == n;
+    out[i] = same ? r.responses[i].value : r.Get(n);
   }
   return out;
 }

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -191,7 +192,7 @@ TEST(BuildPlan, ReplayedFactoriesGiveTheRebuiltModel) {
   EXPECT_THROW(study.BuildWith(law, {level}), InputError);  // as the full build: no file key
 }
 
-// The sweep's rows (study::SweepEvaluator: the plan's replayed factories)
+// The sweep's rows (study::SweepEvaluator: the plan's typed patch)
 // are those of full rebuilds (a copy of the case, the keys set, BuildModel)
 // byte for byte, on 1 and 2 threads.
 TEST(BuildPlan, SweepTableEqualsFullRebuildsOnOneAndTwoThreads) {
@@ -227,10 +228,95 @@ TEST(BuildPlan, SweepTableEqualsFullRebuildsOnOneAndTwoThreads) {
     return std::string(std::istreambuf_iterator<char>(in), {});
   };
   const std::string reference = table(full, 1, "full");
+  // The sweep's runs take the typed patch (a test of it, not of the document path).
+  ASSERT_TRUE(study.PlanBuild(design.keys, design.units).patch);
   const doe::EvaluateFn sweep = SweepEvaluator(study, design);
   EXPECT_EQ(table(sweep, 1, "sweep1"), reference);
   EXPECT_EQ(table(sweep, 2, "sweep2"), reference);
   fs::remove_all(dir);
+}
+
+// The typed patch (BuildPlan::patch, ModelTemplate::Patch): the factors'
+// values set straight into copies of the elements they feed give the model
+// the document gives (the elements describe themselves alike, every
+// response bit for bit, the same right-hand sides), for each kind of key
+// the patchable elements take; the other elements are the base model's.
+TEST(BuildPlan, TypedPatchGivesTheRebuiltModel) {
+  const CaseStudy& study = HouseholdStudy();
+  const std::vector<FactorCase> cases = {
+      {{"spring_law.axial.k", 6.1, "N/mm", ""}, {"spring1", "spring2", "spring3", "spring4"}},
+      {{"spring_law.lateral.k", 2.7, "N/mm", ""}, {"spring1", "spring2", "spring3", "spring4"}},
+      {{"spring_law.axial_damping", 11.0, "N s/m", ""}, {"spring1", "spring2", "spring3", "spring4"}},
+      {{"spring[1].installed_compression", 0.4, "mm", ""}, {"spring2"}},
+      {{"discharge_tube.k_translational", 2.05, "N/mm", ""}, {"discharge_tube"}},
+      {{"discharge_tube.c_translational", 3.0, "N s/m", ""}, {"discharge_tube"}},
+      {{"motor.torque_scale", 0.85, "", ""}, {"motor"}},
+  };
+  std::vector<double> base;
+  for (const auto& r : study.baseline().responses) base.push_back(r.value);
+  const Model& templ = *study.model_template().model();
+  for (const FactorCase& c : cases) {
+    SCOPED_TRACE(c.kv.key);
+    const BuildPlan plan = study.PlanBuild({c.kv.key}, {c.kv.unit});
+    ASSERT_TRUE(plan.patch) << plan.patch_why;
+    std::set<std::string> patched_names;
+    for (const auto& p : plan.patch->parameters) patched_names.insert(templ.elements()[p.element]->name());
+    EXPECT_EQ(patched_names, c.rebuilt);
+    const double value = c.kv.value;
+    const auto patched = study.PatchWith(plan, {&value, 1});
+    ASSERT_NE(patched, nullptr);
+    const auto full = FullRebuild(study, {c.kv});
+    ASSERT_EQ(patched->elements().size(), full->elements().size());
+    for (std::size_t i = 0; i < full->elements().size(); ++i) {
+      EXPECT_EQ(patched->elements()[i]->Describe(), full->elements()[i]->Describe());
+      const bool rebuilt = c.rebuilt.count(full->elements()[i]->name()) > 0;
+      EXPECT_EQ(patched->elements()[i].get() == templ.elements()[i].get(), !rebuilt)
+          << full->elements()[i]->name();
+    }
+    EXPECT_NE(ExpectSameResponses(study, *patched, *full), base);
+    // BuildWith(plan, values) in the plan's units takes the same patch.
+    const auto via = study.BuildWith(plan, {c.kv});
+    for (std::size_t i = 0; i < via->elements().size(); ++i)
+      EXPECT_EQ(via->elements()[i]->Describe(), patched->elements()[i]->Describe());
+  }
+}
+
+// What the typed patch does not take goes through the document, with its
+// messages: an out-of-range value (the element refuses it, the factory's
+// error follows), a key of an element without a patch, a unit other than
+// the plan's.
+TEST(BuildPlan, TypedPatchRefusalsGoThroughTheDocument) {
+  const CaseStudy& study = HouseholdStudy();
+  const BuildPlan tube = study.PlanBuild({"discharge_tube.k_translational"}, {"N/mm"});
+  ASSERT_TRUE(tube.patch) << tube.patch_why;
+  const double negative = -1.0;
+  EXPECT_EQ(study.PatchWith(tube, {&negative, 1}), nullptr);
+  EXPECT_THROW(study.BuildWith(tube, {{"discharge_tube.k_translational", -1.0, "N/mm", ""}}),
+               InputError);
+  const BuildPlan motor = study.PlanBuild({"motor.torque_scale"}, {""});
+  ASSERT_TRUE(motor.patch) << motor.patch_why;
+  const double huge = 5e3;
+  EXPECT_EQ(study.PatchWith(motor, {&huge, 1}), nullptr);
+  EXPECT_THROW(study.BuildWith(motor, {{"motor.torque_scale", 5e3, "", ""}}), InputError);
+  const double nan = std::nan("");
+  EXPECT_EQ(study.PatchWith(motor, {&nan, 1}), nullptr);
+  // The gas and friction elements take no typed patch: the plan says why
+  // and the runs go through the document as before.
+  for (const KeyValue& kv : {KeyValue{"gas.n_ramp", 4.0, "", ""},
+                             KeyValue{"friction.coulomb", 0.02, "N m", ""}}) {
+    SCOPED_TRACE(kv.key);
+    const BuildPlan plan = study.PlanBuild({kv.key}, {kv.unit});
+    EXPECT_FALSE(plan.rebuild_all);
+    EXPECT_FALSE(plan.patch);
+    EXPECT_NE(plan.patch_why.find("takes no typed patch"), std::string::npos) << plan.patch_why;
+    ExpectSameResponses(study, *study.BuildWith(plan, {kv}), *FullRebuild(study, {kv}));
+  }
+  // A value in another unit than the plan's: the document converts it.
+  const KeyValue in_n_per_m{"discharge_tube.k_translational", 1800.0, "N/m", ""};
+  ExpectSameResponses(study, *study.BuildWith(tube, {in_n_per_m}), *FullRebuild(study, {in_n_per_m}));
+  // No units given, or a key that shapes the model: no patch.
+  EXPECT_FALSE(study.PlanBuild({"motor.torque_scale"}).patch);
+  EXPECT_FALSE(study.PlanBuild({"block.mass"}, {"kg"}).patch);
 }
 
 TEST(BuildPlan, KeysThatShapeTheModelRebuildItWhole) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,19 @@ std::shared_ptr<const Model> BuildModel(const CaseFile& file,
                                         CaseSolverSettings* solver = nullptr);
 
 struct ModelBuildRecord;
+struct CaseKey;
+
+/// A typed patch of the force elements (ModelTemplate::PlanPatch, Patch): for
+/// runs that set some keys to numbers, which elements take which value.
+struct ModelPatchPlan {
+  struct Parameter {
+    std::size_t element = 0;  ///< index in the template's model().elements()
+    std::string key;          ///< relative to the element's table: "axial.k", "torque_scale"
+    std::size_t value = 0;    ///< the run's value (position in Patch's values_si) it takes
+  };
+  /// Grouped by element, in model order.
+  std::vector<Parameter> parameters;
+};
 
 /// A case's model built once, with a record of which values of the case
 /// each part of the build read, so that models of documents differing from
@@ -81,6 +95,26 @@ class ModelTemplate {
   /// BuildModel for it).
   std::shared_ptr<const Model> Replay(const CaseFile& file, const std::vector<std::size_t>& elements,
                                       const std::vector<std::vector<std::size_t>>& reads) const;
+
+  /// The typed patch for runs that set `keys` (resolved in the template's
+  /// document, sprung/case_key.h), value i setting key i: for each key, the
+  /// elements whose factory read it (ElementsReading) and the key relative
+  /// to their table. nullopt, with `why`, when a key is not a number or
+  /// quantity (a scalar or a whole vector: one value for every component),
+  /// is read by something else than elements, or is read by an element that
+  /// does not take it (the elements and keys that do:
+  /// engine/src/elements/element_patch.h).
+  std::optional<ModelPatchPlan> PlanPatch(const std::vector<CaseKey>& keys,
+                                          std::string* why = nullptr) const;
+  /// The model with the values `values_si` (SI, as the factories' getters
+  /// return them: value j for every parameter with value == j) set into
+  /// copies of the elements of `plan`, the other elements shared with
+  /// model(): equal to BuildModel of the template's document with those keys
+  /// set (same elements, same numbers), without the document or the
+  /// factories. nullptr when an element refuses a value as its factory would
+  /// (out of range): the document paths then give the factory's message.
+  std::shared_ptr<const Model> Patch(const ModelPatchPlan& plan,
+                                     std::span<const double> values_si) const;
 
  private:
   std::unique_ptr<CaseFile> file_;

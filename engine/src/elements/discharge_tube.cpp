@@ -4,6 +4,7 @@
 // The rotational potential 1/2 phi^T K_r phi is exact for isotropic K_r.
 #include <sstream>
 
+#include "elements/element_patch.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
 #include "sprung/errors.h"
@@ -23,6 +24,7 @@ class DischargeTube final : public ForceElement {
     isotropic_rot_ = p_.kr.x() == p_.kr.y() && p_.kr.x() == p_.kr.z() &&
                      p_.cr.x() == p_.cr.y() && p_.cr.x() == p_.cr.z();
   }
+  const Params& params() const { return p_; }
 
  private:
   Eigen::Vector3d Force(const Kinematics& k) const {
@@ -162,6 +164,27 @@ EffectDeclaration DeclareTube() {
 }
 
 }  // namespace
+
+// The keys of a built tube a run may set (element_patch.h): the four
+// diagonals, one value for all three entries, non-negative as MakeTube's
+// NonNegative reads them; the copy is made by the constructor MakeTube calls.
+std::unique_ptr<ForceElement> detail::PatchedDischargeTube(const ForceElement& element,
+                                                           std::span<const ElementPatch> patches) {
+  const auto* tube = dynamic_cast<const DischargeTube*>(&element);
+  if (tube == nullptr) return nullptr;
+  DischargeTube::Params p = tube->params();
+  for (const ElementPatch& patch : patches) {
+    Eigen::Vector3d* v = patch.key == "k_translational"   ? &p.kt
+                         : patch.key == "c_translational" ? &p.ct
+                         : patch.key == "k_rotational"    ? &p.kr
+                         : patch.key == "c_rotational"    ? &p.cr
+                                                          : nullptr;
+    if (v == nullptr || !(patch.si >= 0.0)) return nullptr;
+    v->setConstant(patch.si);
+  }
+  return std::make_unique<DischargeTube>(p);
+}
+
 SPRUNG_ELEMENT_FACTORY(discharge_tube, MakeTube)
 SPRUNG_ELEMENT_DECLARATION(discharge_tube, DeclareTube)
 }  // namespace sprung

@@ -50,12 +50,19 @@ std::string ForceLaw::Describe() const {
   return os.str();
 }
 
+bool SetLinearStiffness(ForceLaw& law, double k) {
+  if (law.type != ForceLaw::Type::kLinear || !(k >= kLinearStiffnessMin && k <= kLinearStiffnessMax))
+    return false;
+  law.k = k;
+  return true;
+}
+
 ForceLaw ReadForceLaw(const CaseNode& node) {
   ForceLaw law;
   const std::string type = node.Choice("type", {"linear", "exponential", "table"});
   if (type == "linear") {
     law.type = ForceLaw::Type::kLinear;
-    law.k = node.ScalarInRange("k", "N/m", 0.0, 1e9);
+    law.k = node.ScalarInRange("k", "N/m", kLinearStiffnessMin, kLinearStiffnessMax);
   } else if (type == "exponential") {
     law.type = ForceLaw::Type::kExponential;
     law.k0 = node.ScalarInRange("k0", "N/m", 1e-9, 1e9);

@@ -34,7 +34,15 @@ struct ForceLaw {
   double ExponentialDamping(double x, double constant) const;
 };
 
+/// Range of a linear law's stiffness k, N/m (ReadForceLaw, SetLinearStiffness).
+inline constexpr double kLinearStiffnessMin = 0.0, kLinearStiffnessMax = 1e9;
+
 /// Reads a law from an inline table { type = "linear", k = "5 N/mm" } etc.
 ForceLaw ReadForceLaw(const CaseNode& node);
+
+/// The key "k" of a linear law set to `k` (N/m) as ReadForceLaw reads it
+/// (a run's patch, element_patch.h): false, law unchanged, when the law is
+/// not linear or k is out of range.
+bool SetLinearStiffness(ForceLaw& law, double k);
 
 }  // namespace sprung::detail

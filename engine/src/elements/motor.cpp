@@ -18,6 +18,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "elements/element_patch.h"
 #include "elements/element_util.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
@@ -52,6 +53,7 @@ class Motor final : public ForceElement {
     DeclareOutput("motor.torque", "N m", OutputRole::kMotorTorque);
     DeclareOutput("motor.slip", "1");
   }
+  const Params& params() const { return p_; }
 
   double Slip(double Omega) const { return 1.0 - Omega / (p_.speed_scale * p_.omega_sync); }
   double CurveTorque(const Curve& c, double Omega) const {
@@ -152,6 +154,9 @@ void ReadCurve(const CaseNode& node, Motor::Curve& c) {
   }
 }
 
+// Range of torque_scale, as MakeMotor reads it and a run's patch sets it.
+constexpr double kTorqueScaleMin = 1e-3, kTorqueScaleMax = 1e3;
+
 std::unique_ptr<ForceElement> MakeMotor(const CaseNode& node, int, const ElementBuildContext& ctx) {
   Motor::Params p;
   const double f_line = node.ScalarInRange("line_frequency", "Hz", 1.0, 1000.0);
@@ -161,7 +166,7 @@ std::unique_ptr<ForceElement> MakeMotor(const CaseNode& node, int, const Element
   p.t_off = ctx.simulation.t_off;
   node.Scalar("t_on", "s", 0.0);   // read by the case loader; marked as used here
   node.Scalar("t_off", "s", 0.0);
-  p.torque_scale = node.ScalarInRange("torque_scale", "1", 1e-3, 1e3, 1.0);
+  p.torque_scale = node.ScalarInRange("torque_scale", "1", kTorqueScaleMin, kTorqueScaleMax, 1.0);
   p.speed_scale = node.ScalarInRange("speed_scale", "1", 1e-3, 1e3, 1.0);
 
   // Named curves: every one is read (and checked), the selected ones are used.
@@ -234,6 +239,23 @@ EffectDeclaration DeclareMotor() {
 }
 
 }  // namespace
+
+// The key of a built motor a run may set (element_patch.h): torque_scale,
+// with MakeMotor's range (speed_scale is not: the switch speed's range
+// depends on it); the copy is made by the constructor MakeMotor calls.
+std::unique_ptr<ForceElement> detail::PatchedMotor(const ForceElement& element,
+                                                   std::span<const ElementPatch> patches) {
+  const auto* motor = dynamic_cast<const Motor*>(&element);
+  if (motor == nullptr) return nullptr;
+  Motor::Params p = motor->params();
+  for (const ElementPatch& patch : patches) {
+    if (patch.key != "torque_scale" || !(patch.si >= kTorqueScaleMin && patch.si <= kTorqueScaleMax))
+      return nullptr;
+    p.torque_scale = patch.si;
+  }
+  return std::make_unique<Motor>(std::move(p));
+}
+
 SPRUNG_ELEMENT_FACTORY(motor, MakeMotor)
 SPRUNG_ELEMENT_DECLARATION(motor, DeclareMotor)
 }  // namespace sprung

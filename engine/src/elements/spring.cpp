@@ -11,6 +11,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "elements/element_patch.h"
 #include "elements/element_util.h"
 #include "elements/force_law.h"
 #include "elements/linear_forces.h"
@@ -22,6 +23,11 @@ namespace sprung {
 namespace {
 
 using detail::ForceLaw;
+
+// Ranges of the spring's scalar keys (SI), as MakeSpring reads them and a
+// run's patch (PatchedSpring) sets them.
+constexpr double kInstalledCompressionMin = -1.0, kInstalledCompressionMax = 1.0;  // m
+constexpr double kSpringDampingMin = 0.0, kSpringDampingMax = 1e6;                 // N s/m
 
 class Spring final : public ForceElement {
  public:
@@ -53,6 +59,8 @@ class Spring final : public ForceElement {
     springs.push_back({p_.b, p_.n, p_.c0, p_.axial.k, p_.lateral.k, p_.c_axial, p_.c_lateral});
     return true;
   }
+
+  const Params& params() const { return p_; }
 
  private:
   struct Eval {
@@ -153,7 +161,8 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
   const std::string name = node.String("name", "spring" + std::to_string(index + 1));
   p.b = node.Vector3("point", "m");
   p.n = detail::UnitAxis(node, "axis", Eigen::Vector3d::UnitZ());
-  p.c0 = node.ScalarInRange("installed_compression", "m", -1.0, 1.0, 0.0);
+  p.c0 = node.ScalarInRange("installed_compression", "m", kInstalledCompressionMin,
+                            kInstalledCompressionMax, 0.0);
 
   auto law = [&](const std::string& key) {
     const CaseNode* src = Pick(node, defaults, key);
@@ -167,8 +176,8 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
     const CaseNode* src = Pick(node, defaults, key);
     return src ? src->ScalarInRange(key, unit, lo, hi) : def;
   };
-  p.c_axial = scalar("axial_damping", "N s/m", 0.0, 1e6, 0.0);
-  p.c_lateral = scalar("lateral_damping", "N s/m", 0.0, 1e6, 0.0);
+  p.c_axial = scalar("axial_damping", "N s/m", kSpringDampingMin, kSpringDampingMax, 0.0);
+  p.c_lateral = scalar("lateral_damping", "N s/m", kSpringDampingMin, kSpringDampingMax, 0.0);
   p.wire_d = scalar("wire_diameter", "m", 1e-5, 0.1, 0.0);
   p.coil_d = scalar("coil_diameter", "m", 1e-4, 1.0, 0.0);
   if ((p.wire_d > 0) != (p.coil_d > 0))
@@ -179,6 +188,41 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
   if (defaults) defaults->CheckAllKeysUsed();
   return std::make_unique<Spring>(name, std::move(p));
 }
+
+}  // namespace
+
+// The keys of a built spring a run may set (element_patch.h): the linear
+// laws' k, the installed compression and the dampings, each with the range
+// MakeSpring reads it with; the copy is made by the constructor MakeSpring
+// calls.
+std::unique_ptr<ForceElement> detail::PatchedSpring(const ForceElement& element,
+                                                    std::span<const ElementPatch> patches) {
+  const auto* spring = dynamic_cast<const Spring*>(&element);
+  if (spring == nullptr) return nullptr;
+  Spring::Params p = spring->params();
+  const auto in = [](double v, double lo, double hi) { return v >= lo && v <= hi; };
+  for (const ElementPatch& patch : patches) {
+    bool ok = false;
+    if (patch.key == "axial.k") {
+      ok = detail::SetLinearStiffness(p.axial, patch.si);
+    } else if (patch.key == "lateral.k") {
+      ok = detail::SetLinearStiffness(p.lateral, patch.si);
+    } else if (patch.key == "installed_compression") {
+      ok = in(patch.si, kInstalledCompressionMin, kInstalledCompressionMax);
+      p.c0 = patch.si;
+    } else if (patch.key == "axial_damping") {
+      ok = in(patch.si, kSpringDampingMin, kSpringDampingMax);
+      p.c_axial = patch.si;
+    } else if (patch.key == "lateral_damping") {
+      ok = in(patch.si, kSpringDampingMin, kSpringDampingMax);
+      p.c_lateral = patch.si;
+    }
+    if (!ok) return nullptr;
+  }
+  return std::make_unique<Spring>(spring->name(), std::move(p));
+}
+
+namespace {
 
 // Declaration: what it models, its keys, its fit forms (sprung/effect_form.h).
 // Fit forms of the shared [spring_law] (the laws every [[spring]] without its

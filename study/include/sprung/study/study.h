@@ -6,6 +6,8 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -55,6 +57,16 @@ struct BuildPlan {
   /// the base case's values and asks its own document only these.
   std::vector<std::vector<std::size_t>> reads;
   std::string why;                     ///< why rebuild_all (for reports and tests)
+  /// The typed patch of the elements (ModelTemplate::PlanPatch), when
+  /// PlanBuild was given the units of the values and every key allows it:
+  /// a run with numbers in these units sets its values (in SI) straight into
+  /// copies of the elements they feed (CaseStudy::PatchWith): no document,
+  /// no factory. nullopt: the run goes through the document (`patch_why`).
+  std::optional<ModelPatchPlan> patch;
+  std::string patch_why;
+  std::vector<std::string> units;  ///< the units the patch takes the values in ("" plain number)
+  /// Per value: SI = factor * value + offset (the unit's, as the case's parser converts).
+  std::vector<std::pair<double, double>> to_si;
   /// Working copies of the base case for runs with numbers only (every run
   /// sets the same keys, so a copy reused by the next run holds the base
   /// case plus that run's values: no copy of the case per run). Shared by
@@ -85,8 +97,18 @@ class CaseStudy {
 
   /// The plan for runs that set `keys` (addresses of sprung/case_key.h), in
   /// this order. Never throws: a key that does not resolve gives a plan that
-  /// resolves per run (and fails there, naming the key).
-  BuildPlan PlanBuild(const std::vector<std::string>& keys) const;
+  /// resolves per run (and fails there, naming the key). With `units` (one
+  /// per key, "" = plain number: the units the runs' numbers come in, a
+  /// design's units), also the typed patch (BuildPlan::patch) where the keys
+  /// allow it.
+  BuildPlan PlanBuild(const std::vector<std::string>& keys,
+                      const std::vector<std::string>& units = {}) const;
+  /// The run's model by the plan's typed patch, `values[i]` (in
+  /// plan.units[i]) setting plan.addresses[i]: the same model as
+  /// BuildWith(plan, values) without the document. nullptr when the plan has
+  /// no patch, or a value is not finite or refused by its element (out of
+  /// range): BuildWith then gives the model or the error.
+  std::shared_ptr<const Model> PatchWith(const BuildPlan& plan, std::span<const double> values) const;
   /// Builds the model with the assignments applied, `values[i]` setting
   /// `plan.addresses[i]` (asserted): the same model as BuildWith(values).
   /// Throws InputError.
@@ -108,6 +130,9 @@ class CaseStudy {
   /// The values of response_names() in a run's result, in that order (NaN
   /// for a response the run does not have), as a sweep row wants them.
   std::vector<std::pair<std::string, double>> ResponseValues(const SimulationResult& r) const;
+  /// The same values without their names (a sweep row: the names are the
+  /// study's response_names()).
+  std::vector<double> ResponseNumbers(const SimulationResult& r) const;
 
   /// Solver options of the case ([solver] table).
   const SimulationOptions& options() const { return options_; }
