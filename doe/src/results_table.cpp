@@ -12,6 +12,7 @@
 #include <iostream>
 #include <set>
 #include <sstream>
+#include <ctime>
 
 #include "sprung/atomic_file.h"
 #include "sprung/errors.h"
@@ -54,6 +55,10 @@ void RunnerOptions::Validate() const {
   if (table_path.empty()) throw InputError("runner: table_path is empty");
   if (!(sync_interval_s >= 0.0) || !std::isfinite(sync_interval_s)) {
     throw InputError("runner: sync_interval_s = " + std::to_string(sync_interval_s) +
+                     " s; expected a finite number >= 0");
+  }
+  if (!(write_interval_s >= 0.0) || !std::isfinite(write_interval_s)) {
+    throw InputError("runner: write_interval_s = " + std::to_string(write_interval_s) +
                      " s; expected a finite number >= 0");
   }
   if (response_names.empty()) {
@@ -176,28 +181,35 @@ std::string OneLine(std::string s) {
 }
 }  // namespace
 
-std::string FormatRow(std::size_t run_id, const std::vector<FactorValue>& values,
-                      const RunResult& result, const std::vector<std::string>& response_names,
-                      bool* failed) {
-  std::string status = result.status;
-  std::string message = result.message;
+bool FormatRow(std::string* out, std::size_t run_id, const std::vector<FactorValue>& values,
+               const RunResult& result, const std::vector<std::string>& response_names) {
+  std::string_view status = result.status;
+  std::string message_buf;  // only for a bad result
+  std::string_view message = result.message;
   bool ok = status == "ok";
   if (!ok && status != "failed") {
-    message = "callback returned unknown status '" + status + "' (expected ok or failed)" +
-              (message.empty() ? "" : ": " + message);
+    message_buf = "callback returned unknown status '" + result.status + "' (expected ok or failed)" +
+                  (result.message.empty() ? "" : ": " + result.message);
+    message = message_buf;
     status = "failed";
   }
+  // The responses by name (checked) or by position alone (RunResult::values).
+  const bool by_name = !result.responses.empty() || result.values.empty();
   if (ok) {
-    if (result.responses.size() != response_names.size()) {
+    const std::size_t given = by_name ? result.responses.size() : result.values.size();
+    if (given != response_names.size()) {
       ok = false;
-      message = "callback returned " + std::to_string(result.responses.size()) +
-                " responses, expected " + std::to_string(response_names.size());
-    } else {
+      message_buf = "callback returned " + std::to_string(given) + " responses, expected " +
+                    std::to_string(response_names.size());
+      message = message_buf;
+    } else if (by_name) {
       for (std::size_t i = 0; i < response_names.size(); ++i) {
         if (result.responses[i].first != response_names[i]) {
           ok = false;
-          message = "callback returned response '" + result.responses[i].first + "' at position " +
-                    std::to_string(i) + ", expected '" + response_names[i] + "'";
+          message_buf = "callback returned response '" + result.responses[i].first +
+                        "' at position " + std::to_string(i) + ", expected '" + response_names[i] +
+                        "'";
+          message = message_buf;
           break;
         }
       }
@@ -208,7 +220,8 @@ std::string FormatRow(std::size_t run_id, const std::vector<FactorValue>& values
   // place (a row per run, ~100 fields: no vector of field strings, no
   // string per number). Numbers as FormatNumber writes them (AppendNumber:
   // shortest round trip, std::to_chars), straight into the row.
-  std::string line;
+  std::string& line = *out;
+  line.clear();
   std::size_t size = 24 + message.size() + status.size() + 25 * response_names.size();
   for (const auto& v : values) size += v.text.size() + 1;
   line.reserve(size);
@@ -226,12 +239,15 @@ std::string FormatRow(std::size_t run_id, const std::vector<FactorValue>& values
   for (std::size_t i = 0; i < response_names.size(); ++i) {
     line += ',';
     if (!ok) continue;
-    AppendNumber(&line, result.responses[i].second);
+    AppendNumber(&line, by_name ? result.responses[i].second : result.values[i]);
   }
   field(status);
-  field(OneLine(message));
-  *failed = !ok;
-  return line;
+  if (message.find_first_of("\n\r\t") == std::string_view::npos) {
+    field(message);
+  } else {
+    field(OneLine(std::string(message)));
+  }
+  return !ok;
 }
 
 RunResult SafeEvaluate(const EvaluateFn& evaluate, std::size_t run_id,
@@ -363,7 +379,9 @@ StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& d
     : path_(path),
       sync_(options.sync),
       sync_interval_s_(options.sync_interval_s),
-      last_sync_(std::chrono::steady_clock::now()) {
+      write_interval_s_(options.write_interval_s),
+      last_sync_(CoarseSeconds()),
+      last_write_(last_sync_) {
   const std::vector<std::string> header = TableHeader(design, options.response_names);
   header_line_ = JoinLine(header);
   std::map<std::size_t, std::size_t> pos_of;  // run id -> position, selected only
@@ -371,7 +389,7 @@ StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& d
 
   TableText text = ReadTableText(path);
   bool rewrite = !text.exists || text.lines.empty() || text.partial_dropped;
-  std::vector<std::string> kept;
+  std::set<std::size_t> kept_ids;
   if (!text.lines.empty()) {
     CheckHeader(SplitTableLine(text.lines[0]), header, path);
     for (std::size_t l = 1; l < text.lines.size(); ++l) {
@@ -402,83 +420,94 @@ StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& d
                            " in the design; the design changed (use another results file)");
         }
       }
-      if (rows_.count(id) != 0) {  // duplicate: keep the first
+      if (!kept_ids.insert(id).second) {  // duplicate: keep the first
         rewrite = true;
         continue;
       }
       const bool failed = RowFailed(f);
       if (failed && options.retry_failed) {
+        kept_ids.erase(id);
         rewrite = true;
         continue;
       }
       failed_ += failed ? 1 : 0;
-      rows_[id] = line;
-      kept.push_back(line);
+      rows_.push_back({id, text_.size(), line.size()});
+      text_ += line;
+      text_ += '\n';
     }
   }
-  if (rewrite) {
-    std::string content = header_line_ + "\n";
-    for (const auto& line : kept) content += line + "\n";
-    WriteFileAtomic(path, content);
-  }
+  if (rewrite) WriteFileAtomic(path, header_line_ + "\n" + text_);
+  written_ = text_.size();
   fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd_ < 0) {
     throw InputError(path.string() + ": cannot open for appending: " + std::strerror(errno));
   }
   for (std::size_t p : selected) {
-    if (rows_.count(design.run_ids[p]) == 0) todo_.push_back(p);
+    if (kept_ids.count(design.run_ids[p]) == 0) todo_.push_back(p);
   }
+  rows_.reserve(rows_.size() + todo_.size());
 }
 
 StreamTable::~StreamTable() {
   if (fd_ >= 0) {
-    if (sync_ && unsynced_ > 0) ::fdatasync(fd_);  // best effort (no throw here)
+    try {
+      WritePending();
+    } catch (const InputError&) {
+      // best effort (no throw here): the rows stay in the final table only
+    }
+    if (sync_ && unsynced_ > 0) ::fdatasync(fd_);  // best effort
     ::close(fd_);
   }
+}
+
+void StreamTable::WritePending() {
+  while (written_ < text_.size()) {
+    const ssize_t n = ::write(fd_, text_.data() + written_, text_.size() - written_);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw InputError(path_.string() + ": write failed: " + std::strerror(errno));
+    }
+    written_ += static_cast<std::size_t>(n);
+  }
+  last_write_ = CoarseSeconds();
 }
 
 void StreamTable::Sync() {
   std::size_t pending;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    WritePending();
     pending = unsynced_;
     unsynced_ = 0;
-    last_sync_ = std::chrono::steady_clock::now();
+    last_sync_ = CoarseSeconds();
   }
   if (sync_ && pending > 0 && ::fdatasync(fd_) != 0) {
     throw InputError(path_.string() + ": fdatasync failed: " + std::strerror(errno));
   }
 }
 
-void StreamTable::Append(std::size_t run_id, std::string line, bool failed) {
+void StreamTable::Append(std::size_t run_id, std::string_view line, bool failed,
+                         ProgressReporter* progress) {
   bool due = false;
-  line += '\n';  // written with its newline, kept without (no copy of the row)
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    std::size_t off = 0;
-    while (off < line.size()) {
-      const ssize_t n = ::write(fd_, line.data() + off, line.size() - off);
-      if (n < 0) {
-        if (errno == EINTR) continue;
-        throw InputError(path_.string() + ": write failed: " + std::strerror(errno));
-      }
-      off += static_cast<std::size_t>(n);
-    }
-    line.pop_back();
-    rows_[run_id] = std::move(line);
+    rows_.push_back({run_id, text_.size(), line.size()});
+    text_ += line;
+    text_ += '\n';
     ++appended_;
     failed_ += failed ? 1 : 0;
     ++unsynced_;
-    if (sync_) {
-      const auto now = std::chrono::steady_clock::now();
-      if (std::chrono::duration<double>(now - last_sync_).count() >= sync_interval_s_) {
-        due = true;
-        unsynced_ = 0;
-        last_sync_ = now;
-      }
+    // One clock read per row, a coarse one (no system call).
+    const double now = CoarseSeconds();
+    due = sync_ && now - last_sync_ >= sync_interval_s_;
+    if (due || now - last_write_ >= write_interval_s_) WritePending();
+    if (due) {
+      unsynced_ = 0;
+      last_sync_ = now;
     }
+    if (progress) progress->RunDone(failed, now);
   }
-  // Outside the lock: the write() above already made the row visible to a
+  // Outside the lock: the write() above already made the rows visible to a
   // resumed sweep after a process kill; the interval fdatasync bounds what a
   // power loss can take.
   if (due && ::fdatasync(fd_) != 0) {
@@ -491,10 +520,20 @@ void StreamTable::WriteFinal(const std::filesystem::path& path, std::size_t* ok,
   Sync();
   *ok = rows_.size() - failed_;
   *failed = failed_;
+  std::vector<RowRef> sorted = rows_;
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [](const RowRef& a, const RowRef& b) { return a.id < b.id; });
   WriteFileAtomic(path, [&](std::ostream& out) {
     out << header_line_ << '\n';
-    for (const auto& [id, line] : rows_) out << line << '\n';
+    // Each row with its newline, as stored.
+    for (const RowRef& r : sorted) out.write(text_.data() + r.offset, static_cast<std::streamsize>(r.size + 1));
   });
+}
+
+double CoarseSeconds() {
+  timespec ts;
+  ::clock_gettime(CLOCK_MONOTONIC_COARSE, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 ProgressReporter::ProgressReporter(const RunnerOptions& options, std::size_t total,
@@ -504,28 +543,24 @@ ProgressReporter::ProgressReporter(const RunnerOptions& options, std::size_t tot
   p_.done = resumed;
   p_.resumed = resumed;
   p_.failed = resumed_failed;
-  start_ = last_ = std::chrono::steady_clock::now();
+  start_ = std::chrono::steady_clock::now();
+  last_ = CoarseSeconds();
 }
 
 double ProgressReporter::Elapsed() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
-void ProgressReporter::RunDone(bool failed) {
-  std::lock_guard<std::mutex> lock(mutex_);
+void ProgressReporter::RunDone(bool failed, double now_s) {
   ++p_.done;
   p_.failed += failed ? 1 : 0;
-  const auto now = std::chrono::steady_clock::now();
-  if (std::chrono::duration<double>(now - last_).count() >= options_.progress_interval_s) {
-    last_ = now;
+  if (now_s - last_ >= options_.progress_interval_s) {
+    last_ = now_s;
     Emit(false);
   }
 }
 
-void ProgressReporter::Finish() {
-  std::lock_guard<std::mutex> lock(mutex_);
-  Emit(true);
-}
+void ProgressReporter::Finish() { Emit(true); }
 
 void ProgressReporter::Emit(bool final) {
   p_.elapsed_s = Elapsed();

@@ -63,10 +63,11 @@ RunSummary RunSweep(const ValueDesign& design, const EvaluateFn& evaluate,
     const std::size_t p = todo[k];
     const std::size_t id = design.run_ids[p];
     const RunResult r = SafeEvaluate(evaluate, id, design.rows[p]);
-    bool failed = false;
-    std::string line = FormatRow(id, design.rows[p], r, options.response_names, &failed);
-    table.Append(id, std::move(line), failed);
-    progress.RunDone(failed);
+    // The row in this thread's buffer (its capacity kept from run to run),
+    // copied into the table's batch; progress counted under the table's lock.
+    thread_local std::string row;
+    const bool failed = FormatRow(&row, id, design.rows[p], r, options.response_names);
+    table.Append(id, row, failed, &progress);
   };
   if (!todo.empty()) ParallelFor(todo.size(), options.threads, run_one);
   summary.evaluated = todo.size();

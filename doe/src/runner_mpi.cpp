@@ -120,7 +120,8 @@ RunSummary RunMpi(const ValueDesign& design, const EvaluateFn& evaluate,
         const std::size_t id = design.run_ids[p];
         const RunResult r = SafeEvaluate(evaluate, id, design.rows[p]);
         bool failed = false;
-        const std::string line = FormatRow(id, design.rows[p], r, options.response_names, &failed);
+        std::string line;
+        failed = FormatRow(&line, id, design.rows[p], r, options.response_names);
         AppendRecord(&payload, id, failed, line);
         ++summary.evaluated;
       }
@@ -159,8 +160,7 @@ RunSummary RunMpi(const ValueDesign& design, const EvaluateFn& evaluate,
         head >> id >> failed >> len;
         const std::string line = payload.substr(nl + 1, len);
         pos = nl + 1 + len;
-        table->Append(id, line, failed != 0);
-        progress.RunDone(failed != 0);
+        table->Append(id, line, failed != 0, &progress);
         ++summary.evaluated;
       }
       if (next < todo.size()) {

@@ -21,12 +21,12 @@ std::string JoinLine(const std::vector<std::string>& fields);
 /// Splits a line written by JoinLine.
 std::vector<std::string> SplitTableLine(std::string_view line);
 
-/// Formats one table row (no newline) and says whether it is a failure.
-/// Checks the result (status, response names and count) and turns a bad
-/// result into a failed row with an explaining message.
-std::string FormatRow(std::size_t run_id, const std::vector<FactorValue>& values,
-                      const RunResult& result, const std::vector<std::string>& response_names,
-                      bool* failed);
+/// Formats one table row (no newline) into `line` (cleared first; a
+/// caller's buffer reused from run to run keeps its capacity) and returns
+/// whether it is a failure. Checks the result (status, response names and
+/// count) and turns a bad result into a failed row with an explaining message.
+bool FormatRow(std::string* line, std::size_t run_id, const std::vector<FactorValue>& values,
+               const RunResult& result, const std::vector<std::string>& response_names);
 
 /// Calls `evaluate`, catching exceptions into a failed result.
 RunResult SafeEvaluate(const EvaluateFn& evaluate, std::size_t run_id,
@@ -48,9 +48,16 @@ void CheckHeader(const std::vector<std::string>& got, const std::vector<std::str
 /// True if the status field (second last) of a row is not "ok".
 bool RowFailed(const std::vector<std::string>& fields);
 
-/// The streaming table of a sweep: recovered on construction, appended with
-/// one write() per row, fdatasync'ed at most every sync_interval_s and on
-/// destruction / WriteFinal.
+class ProgressReporter;
+
+/// Monotonic clock of the runner's intervals (write, fdatasync, progress),
+/// s: CLOCK_MONOTONIC_COARSE (a few ms of resolution; read without a system
+/// call or a hardware counter, so that the per-row checks cost nothing).
+double CoarseSeconds();
+
+/// The streaming table of a sweep: recovered on construction, appended in
+/// batches of rows (one write() per write_interval_s), fdatasync'ed at most
+/// every sync_interval_s and on destruction / WriteFinal.
 class StreamTable {
  public:
   /// Recovers or creates `path` for `design` restricted to `selected`
@@ -66,23 +73,36 @@ class StreamTable {
   const std::vector<std::size_t>& todo() const { return todo_; }
   std::size_t resumed() const { return rows_.size() - appended_; }
   std::size_t failed() const { return failed_; }
-  /// Appends a finished row (thread-safe).
-  void Append(std::size_t run_id, std::string line, bool failed);
-  /// fdatasync of the rows written so far (if sync is on and any are pending).
+  /// Appends a finished row (thread-safe; `line` without newline, copied),
+  /// and counts it in `progress` (if given) under the same lock.
+  void Append(std::size_t run_id, std::string_view line, bool failed,
+              ProgressReporter* progress = nullptr);
+  /// Writes the pending rows and fdatasyncs (if sync is on and any are unsynced).
   void Sync();
   /// Writes the sorted final table atomically; returns (ok, failed) counts.
   void WriteFinal(const std::filesystem::path& path, std::size_t* ok, std::size_t* failed);
 
  private:
+  // Writes text_[written_, end) to the file (under mutex_). Throws InputError.
+  void WritePending();
+
   std::filesystem::path path_;
   std::string header_line_;
   bool sync_ = true;
   double sync_interval_s_ = 1.0;
-  std::chrono::steady_clock::time_point last_sync_;
-  std::size_t unsynced_ = 0;  // rows written since the last fdatasync (under mutex_)
+  double write_interval_s_ = 0.1;
+  double last_sync_ = 0.0, last_write_ = 0.0;  // CoarseSeconds()
+  std::size_t unsynced_ = 0;  // rows appended since the last fdatasync (under mutex_)
   int fd_ = -1;
   std::mutex mutex_;
-  std::map<std::size_t, std::string> rows_;  // run id -> line
+  // Every row of the table (recovered and appended), each with its newline,
+  // one after the other (no string per row), and where each one is.
+  struct RowRef {
+    std::size_t id, offset, size;  // size without the newline
+  };
+  std::string text_;
+  std::vector<RowRef> rows_;
+  std::size_t written_ = 0;  // bytes of text_ in the file
   std::vector<std::size_t> todo_;
   std::size_t appended_ = 0;
   std::size_t failed_ = 0;
@@ -93,16 +113,18 @@ class ProgressReporter {
  public:
   ProgressReporter(const RunnerOptions& options, std::size_t total, std::size_t resumed,
                    std::size_t resumed_failed);
-  void RunDone(bool failed);
+  /// A run finished at `now_s` (CoarseSeconds()). Not thread-safe: the
+  /// caller serialises (StreamTable::Append calls it under its lock).
+  void RunDone(bool failed, double now_s);
   void Finish();
   double Elapsed() const;
 
  private:
   void Emit(bool final);
   const RunnerOptions& options_;
-  std::mutex mutex_;
   Progress p_;
-  std::chrono::steady_clock::time_point start_, last_;
+  std::chrono::steady_clock::time_point start_;
+  double last_ = 0.0;  // CoarseSeconds() of the last report
 };
 
 std::filesystem::path StreamPath(const RunnerOptions& options);

@@ -1,6 +1,7 @@
 // The design and the run evaluation of `sprung sweep` (sweep_design.h).
 #include "sprung/study/sweep_design.h"
 
+#include <array>
 #include <cmath>
 
 #include "sprung/case_key.h"
@@ -53,22 +54,39 @@ SweepDesign MakeSweepDesign(const CaseStudy& study, const std::filesystem::path&
 }
 
 doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& design) {
-  // Which elements the factors feed, found once for the design.
-  auto plan = std::make_shared<const BuildPlan>(study.PlanBuild(design.keys));
+  // Which elements the factors feed, found once for the design, with the
+  // typed patch for runs of numbers in the design's units.
+  std::vector<std::string> units(design.keys.size());
+  for (std::size_t i = 0; i < units.size() && i < design.units.size(); ++i) units[i] = design.units[i];
+  auto plan = std::make_shared<const BuildPlan>(study.PlanBuild(design.keys, units));
   return [&study, &design, plan](std::size_t, const std::vector<doe::FactorValue>& values) {
     doe::RunResult rr;
     SimulationResult r;
     try {
-      r = study.RunModel(*study.BuildWith(*plan, ToKeyValues(design, values)), study.options());
+      std::shared_ptr<const Model> model;
+      if (plan->patch && values.size() <= 16) {
+        // Numbers straight into the elements they feed (no document).
+        std::array<double, 16> numbers;
+        bool all_numbers = true;
+        for (std::size_t i = 0; i < values.size() && all_numbers; ++i) {
+          all_numbers = !values[i].is_text();
+          numbers[i] = values[i].value;
+        }
+        if (all_numbers) model = study.PatchWith(*plan, {numbers.data(), values.size()});
+      }
+      if (!model) model = study.BuildWith(*plan, ToKeyValues(design, values));
+      r = study.RunModel(*model, study.options());
     } catch (const InputError& e) {
       rr.status = "failed";
       rr.message = std::string("invalid combination: ") + e.what();
-      for (const auto& n : study.response_names()) rr.responses.push_back({n, NAN});
+      rr.values.assign(study.response_names().size(), NAN);
       return rr;
     }
     rr.status = r.ok ? "ok" : "failed";
-    rr.message = r.message;
-    rr.responses = study.ResponseValues(r);
+    rr.message = std::move(r.message);
+    // The values alone, in the order of the study's response names (the
+    // sweep's column names): no name per response per run.
+    rr.values = study.ResponseNumbers(r);
     return rr;
   };
 }

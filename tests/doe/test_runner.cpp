@@ -153,14 +153,15 @@ TEST(DoeRunner, ColumnNamesAndHeader) {
 }
 
 TEST(DoeRunner, RowsReachTheStreamingFileAsTheyCompleteWithIntervalSync) {
-  // With sync on and a long sync interval, every finished row must still be
-  // in the streaming file (one write() per row) before the next run starts:
-  // a killed process loses only the runs in flight.
+  // With sync on, a long sync interval and write_interval_s = 0, every
+  // finished row must still be in the streaming file (one write() per row)
+  // before the next run starts: a killed process loses only the runs in flight.
   const fs::path dir = TempDir("interval_sync");
   const ValueDesign d = Design(12);
   RunnerOptions o = Options(dir, "s", 1);
   o.sync = true;
   o.sync_interval_s = 1e6;
+  o.write_interval_s = 0.0;
   const fs::path stream = dir / "s.partial.csv";
   std::vector<std::size_t> lines_seen;
   const auto s = RunSweep(
@@ -180,6 +181,71 @@ TEST(DoeRunner, RowsReachTheStreamingFileAsTheyCompleteWithIntervalSync) {
   RunnerOptions bad = Options(dir, "bad", 1);
   bad.sync_interval_s = -1.0;
   EXPECT_THROW(bad.Validate(), InputError);
+  bad.sync_interval_s = 1.0;
+  bad.write_interval_s = -1.0;
+  EXPECT_THROW(bad.Validate(), InputError);
+  bad.write_interval_s = std::nan("");
+  EXPECT_THROW(bad.Validate(), InputError);
+}
+
+TEST(DoeRunner, RowsAreWrittenInBatchesWithinTheWriteInterval) {
+  // With a write interval longer than the sweep, the rows stay in memory
+  // until the end (the streaming file holds only its header while the runs
+  // go on), and then reach both files whole: the same tables as with one
+  // write() per row. An fdatasync due writes the pending rows first.
+  const fs::path dir = TempDir("batched");
+  const ValueDesign d = Design(30);
+  const fs::path stream = dir / "b.partial.csv";
+  std::vector<std::size_t> lines_seen;
+  const EvaluateFn watch = [&](std::size_t id, const std::vector<FactorValue>& v) {
+    const std::string text = Slurp(stream);
+    lines_seen.push_back(static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')));
+    return Evaluate(id, v);
+  };
+  RunnerOptions o = Options(dir, "b", 1);
+  o.write_interval_s = 1e6;
+  const auto batched = RunSweep(d, watch, o);
+  ASSERT_EQ(lines_seen.size(), 30u);
+  for (std::size_t k = 0; k < lines_seen.size(); ++k) EXPECT_EQ(lines_seen[k], 1u) << k;
+  RunnerOptions each = Options(dir, "e", 1);
+  each.write_interval_s = 0.0;
+  const auto per_row = RunSweep(d, Evaluate, each);
+  EXPECT_EQ(Slurp(batched.table_path), Slurp(per_row.table_path));
+  EXPECT_EQ(Slurp(stream), Slurp(dir / "e.partial.csv"));
+  // An fdatasync after every row also writes every row as it completes.
+  lines_seen.clear();
+  RunnerOptions synced = Options(dir, "b", 1);
+  synced.sync = true;
+  synced.sync_interval_s = 0.0;
+  synced.write_interval_s = 1e6;
+  fs::remove(stream);
+  RunSweep(d, watch, synced);
+  ASSERT_EQ(lines_seen.size(), 30u);
+  for (std::size_t k = 0; k < lines_seen.size(); ++k) EXPECT_EQ(lines_seen[k], k + 1) << k;
+}
+
+TEST(DoeRunner, ResponsesByPositionEqualResponsesByName) {
+  // RunResult::values (the names are the sweep's) writes the same table as
+  // the named responses; a wrong count is a failed row with a message.
+  const fs::path dir = TempDir("by_position");
+  const ValueDesign d = Design(20);
+  const EvaluateFn by_position = [](std::size_t id, const std::vector<FactorValue>& v) {
+    RunResult r = Evaluate(id, v);
+    for (const auto& [name, value] : r.responses) r.values.push_back(value);
+    r.responses.clear();
+    return r;
+  };
+  const auto named = RunSweep(d, Evaluate, Options(dir, "named", 2));
+  const auto positional = RunSweep(d, by_position, Options(dir, "positional", 2));
+  EXPECT_EQ(Slurp(named.table_path), Slurp(positional.table_path));
+  const auto short_result = [](std::size_t, const std::vector<FactorValue>&) {
+    RunResult r;
+    r.values = {1.0};
+    return r;
+  };
+  const auto w = RunSweep(d, short_result, Options(dir, "short", 1));
+  EXPECT_EQ(w.failed, 20u);
+  EXPECT_NE(Slurp(w.table_path).find("callback returned 1 responses, expected 2"), std::string::npos);
 }
 
 TEST(DoeRunner, TablesIdenticalForAnyThreadCount) {

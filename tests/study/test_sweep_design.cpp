@@ -5,6 +5,8 @@
 // point runs to the study's responses, an invalid combination is a failed
 // run with NaN responses.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <unistd.h>
 
 #include <cmath>
@@ -58,11 +60,13 @@ TEST(SweepDesign, FactorSheetSampledIntoItsRangesAndRun) {
   const doe::EvaluateFn run = SweepEvaluator(SweepDesignStudy(), d.design);
   const doe::RunResult r = run(d.design.run_ids[0], d.design.rows[0]);
   EXPECT_EQ(r.status, "ok") << r.message;
-  ASSERT_EQ(r.responses.size(), SweepDesignStudy().response_names().size());
-  for (const auto& [name, value] : r.responses)
-    if (name == "spring_stress_max_MPa") {
-      EXPECT_GT(value, 0.0);
-    }
+  // The values alone, in the order of the study's response names.
+  const std::vector<std::string>& names = SweepDesignStudy().response_names();
+  EXPECT_TRUE(r.responses.empty());
+  ASSERT_EQ(r.values.size(), names.size());
+  const auto stress = std::find(names.begin(), names.end(), "spring_stress_max_MPa");
+  ASSERT_NE(stress, names.end());
+  EXPECT_GT(r.values[static_cast<std::size_t>(stress - names.begin())], 0.0);
   fs::remove(sheet);
 }
 

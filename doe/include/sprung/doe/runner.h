@@ -22,6 +22,11 @@ struct RunResult {
   /// Responses in the fixed order of RunnerOptions::response_names, names
   /// with their unit suffix (e.g. "max_disp_mm"). May be empty if failed.
   std::vector<std::pair<std::string, double>> responses;
+  /// The responses by position alone, in the order of
+  /// RunnerOptions::response_names (the names are the sweep's, not the
+  /// run's: nothing per name per run; study::SweepEvaluator returns these).
+  /// Used when `responses` is empty; then one value per name.
+  std::vector<double> values;
 };
 
 /// Evaluates run `run_id` with the factor values of its design row (values
@@ -60,14 +65,22 @@ struct RunnerOptions {
   std::vector<std::size_t> run_ids;
   /// Re-run runs recorded as failed in the streaming file.
   bool retry_failed = false;
-  /// Durability of the streaming table. Every finished row is written with
-  /// one write() as it completes, so a killed process (kill -9, crash) loses
-  /// only the runs in flight. With `sync`, the file is also fdatasync'ed at
-  /// most every `sync_interval_s` and at the end, so a power loss or kernel
-  /// crash loses at most the rows of the last interval (0 = fdatasync after
-  /// every row). `sync = false` only for scratch runs.
+  /// Durability of the streaming table. Finished rows are written with one
+  /// write() per batch (`write_interval_s`), so a killed process (kill -9,
+  /// crash) loses only the runs in flight and the rows of the last write
+  /// interval. With `sync`, the file is also fdatasync'ed at most every
+  /// `sync_interval_s` and at the end, so a power loss or kernel crash loses
+  /// at most the rows of the last interval (0 = fdatasync after every row).
+  /// `sync = false` only for scratch runs.
   bool sync = true;
   double sync_interval_s = 1.0;  ///< s, >= 0
+  /// Rows are written in batches: a finished row is kept in memory and
+  /// written, with the rows before it, by one write() when it completes at
+  /// least `write_interval_s` after the previous write (and at every
+  /// fdatasync and at the end). A killed process then loses the runs in
+  /// flight and the rows finished in about the last interval. 0 = one
+  /// write() per row as it completes (s, >= 0).
+  double write_interval_s = 0.1;
   /// Progress: at most one report per interval (and one at the end).
   double progress_interval_s = 1.0;
   /// If no callback is given, print progress lines to stderr when true.

@@ -36,6 +36,10 @@ SweepDesign MakeSweepDesign(const CaseStudy& study, const std::filesystem::path&
 
 /// One design point as a study run: status "ok" or "failed" (an invalid
 /// combination of values is a failed run with NaN responses, not an error).
+/// The responses come as RunResult::values, in the order of
+/// study.response_names(). A run of numbers whose keys feed only elements
+/// that take a typed patch (BuildPlan::patch) gets its model by the patch,
+/// else through the case document (CaseStudy::BuildWith); the same model.
 /// Keeps references to `study` and `design`.
 doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& design);
 
