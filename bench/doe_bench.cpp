@@ -83,6 +83,28 @@ double ThreadCpuSeconds() {
 // CaseStudy::BuildWith(plan, values) does.
 void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design, int repeat) {
   const sprung::study::BuildPlan plan = study.PlanBuild(design.keys);
+  const sprung::study::BuildPlan typed = study.PlanBuild(design.keys, design.units);
+  if (typed.patch) {
+    // The typed patch (CaseStudy::PatchWith, as study::SweepEvaluator): no
+    // document, no factory.
+    double best = 1e30;
+    for (int pass = 0; pass < repeat; ++pass) {
+      const double c0 = ThreadCpuSeconds();
+      const auto p0 = std::chrono::steady_clock::now();
+      std::size_t built = 0;
+      for (const auto& values : design.rows) {
+        double numbers[16];
+        for (std::size_t i = 0; i < values.size(); ++i) numbers[i] = values[i].value;
+        built += study.PatchWith(typed, {numbers, values.size()}) != nullptr;
+      }
+      const double wall = Seconds(p0), cpu = ThreadCpuSeconds() - c0;
+      if (built != design.size()) std::printf("  typed patch refused %zu runs\n", design.size() - built);
+      best = std::min(best, 1e3 * std::min(wall, cpu) / static_cast<double>(design.size()));
+    }
+    std::printf("  model building per run (1 thread, CPU, best of %d passes over the design), typed patch "
+                "(%zu element parameters): %.4f ms\n",
+                repeat, typed.patch->parameters.size(), best);
+  }
   for (const bool planned : {false, true}) {
     double best[4] = {1e30, 1e30, 1e30, 1e30};
     for (int pass = 0; pass < repeat; ++pass) {
@@ -150,12 +172,12 @@ RunnerOptions HouseholdRunnerOptions(const std::filesystem::path& dir,
 }
 
 // The runner alone (`runner-only`; warm, no simulation between rows): a
-// callback that returns the base run's 87 responses, as the sweep's rows
-// carry them, over a design 10x as long; CPU per row, with the default
+// callback that returns the base run's 87 response values, as the sweep's
+// rows carry them (RunResult::values), over a design 10x as long; CPU per row, with the default
 // durability (one write() per row, fdatasync every 1 s) and without fdatasync.
 void RunnerAlone(const std::filesystem::path& dir, const sprung::study::CaseStudy& study,
                  const std::vector<Factor>& factors, const LhsOptions& lo, std::size_t runs) {
-  const RunResult canned{"ok", "", study.ResponseValues(study.baseline())};
+  const RunResult canned{"ok", "", {}, study.ResponseNumbers(study.baseline())};
   LhsOptions lo10 = lo;
   lo10.runs = 10 * runs;
   const ValueDesign long_design = MapDesign(factors, LatinHypercube(lo10));
@@ -231,8 +253,12 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
     if (sink == 0.0) std::printf(" ");
   }
   Acc acc;
-  // As study::SweepEvaluator: the factors' plan found once for the design.
-  const sprung::study::BuildPlan plan = study.PlanBuild(design.keys);
+  // As study::SweepEvaluator: the factors' plan found once for the design
+  // (with the typed patch for the design's units).
+  const sprung::study::BuildPlan plan = study.PlanBuild(design.keys, design.units);
+  std::printf("  run models: %s\n",
+              plan.patch ? "typed patch of the elements (BuildPlan::patch)"
+                         : ("through the document (" + plan.patch_why + ")").c_str());
   const EvaluateFn evaluate = [&](std::size_t, const std::vector<FactorValue>& values) {
     RunResult rr;
     std::chrono::steady_clock::time_point w0, w1, w2;
@@ -240,7 +266,13 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
     {
       w0 = std::chrono::steady_clock::now();
       c0 = thread_cpu();
-      const auto model = study.BuildWith(plan, ToKeyValues(design, values));
+      std::shared_ptr<const sprung::Model> model;
+      if (plan.patch) {
+        double numbers[16];
+        for (std::size_t i = 0; i < values.size(); ++i) numbers[i] = values[i].value;
+        model = study.PatchWith(plan, {numbers, values.size()});
+      }
+      if (!model) model = study.BuildWith(plan, ToKeyValues(design, values));
       w1 = std::chrono::steady_clock::now();
       c1 = thread_cpu();
       const sprung::SimulationResult r = study.RunModel(*model, sim);
@@ -248,7 +280,7 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
       w2 = std::chrono::steady_clock::now();
       rr.status = r.ok ? "ok" : "failed";
       rr.message = r.message;
-      rr.responses = study.ResponseValues(r);
+      rr.values = study.ResponseNumbers(r);
     }  // the result and the model are freed here (counted as "post")
     const double c3 = thread_cpu();
     const auto w3 = std::chrono::steady_clock::now();
