@@ -520,13 +520,22 @@ void StreamTable::WriteFinal(const std::filesystem::path& path, std::size_t* ok,
   Sync();
   *ok = rows_.size() - failed_;
   *failed = failed_;
-  std::vector<RowRef> sorted = rows_;
-  std::stable_sort(sorted.begin(), sorted.end(),
-                   [](const RowRef& a, const RowRef& b) { return a.id < b.id; });
+  const auto by_id = [](const RowRef& a, const RowRef& b) { return a.id < b.id; };
+  // The rows with their newlines in one piece, so that the stream writes it
+  // with one system call (a write per row costs more than the copy): as
+  // stored when they are in run-id order (one thread, no resume), else sorted.
+  std::string sorted_text;
+  const std::string* rows_text = &text_;
+  if (!std::is_sorted(rows_.begin(), rows_.end(), by_id)) {
+    std::vector<RowRef> sorted = rows_;
+    std::stable_sort(sorted.begin(), sorted.end(), by_id);
+    sorted_text.reserve(text_.size());
+    for (const RowRef& r : sorted) sorted_text.append(text_, r.offset, r.size + 1);
+    rows_text = &sorted_text;
+  }
   WriteFileAtomic(path, [&](std::ostream& out) {
     out << header_line_ << '\n';
-    // Each row with its newline, as stored.
-    for (const RowRef& r : sorted) out.write(text_.data() + r.offset, static_cast<std::streamsize>(r.size + 1));
+    out.write(rows_text->data(), static_cast<std::streamsize>(rows_text->size()));
   });
 }
 
