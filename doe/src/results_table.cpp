@@ -491,6 +491,14 @@ void StreamTable::Append(std::size_t run_id, std::string_view line, bool failed,
   bool due = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (text_.capacity() - text_.size() < line.size() + 1) {
+      // Room for the rows still to come, as long as this one (and 1/8 more):
+      // growing by doubling would copy the table into fresh pages again
+      // and again (page faults cost more than the rows' formatting here).
+      const std::size_t to_come = todo_.size() > appended_ ? todo_.size() - appended_ : 1;
+      text_.reserve(std::max(2 * text_.capacity(),
+                             text_.size() + to_come * (line.size() + 1) / 8 * 9 + 64));
+    }
     rows_.push_back({run_id, text_.size(), line.size()});
     text_ += line;
     text_ += '\n';
