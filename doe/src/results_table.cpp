@@ -390,8 +390,10 @@ StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& d
   TableText text = ReadTableText(path);
   bool rewrite = !text.exists || text.lines.empty() || text.partial_dropped;
   std::set<std::size_t> kept_ids;
+  std::string kept;  // the kept rows, each with its newline
   if (!text.lines.empty()) {
     CheckHeader(SplitTableLine(text.lines[0]), header, path);
+    if (text.lines[0] != header_line_) rewrite = true;  // same fields, other bytes
     for (std::size_t l = 1; l < text.lines.size(); ++l) {
       const std::string& line = text.lines[l];
       const std::string place = path.string() + ":" + std::to_string(l + 1);
@@ -431,13 +433,17 @@ StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& d
         continue;
       }
       failed_ += failed ? 1 : 0;
-      rows_.push_back({id, text_.size(), line.size()});
-      text_ += line;
-      text_ += '\n';
+      rows_.push_back({id, header_line_.size() + 1 + kept.size(), line.size()});
+      kept += line;
+      kept += '\n';
     }
   }
-  if (rewrite) WriteFileAtomic(path, header_line_ + "\n" + text_);
-  written_ = text_.size();
+  file_size_ = header_line_.size() + 1 + kept.size();
+  // The rows' offsets hold for the file as it is only if it is exactly the
+  // header and the kept lines (no '\r' dropped, nothing else): else rewritten.
+  std::error_code size_error;
+  if (!rewrite && std::filesystem::file_size(path, size_error) != file_size_) rewrite = true;
+  if (rewrite) WriteFileAtomic(path, header_line_ + "\n" + kept);
   fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd_ < 0) {
     throw InputError(path.string() + ": cannot open for appending: " + std::strerror(errno));
@@ -461,14 +467,19 @@ StreamTable::~StreamTable() {
 }
 
 void StreamTable::WritePending() {
-  while (written_ < text_.size()) {
-    const ssize_t n = ::write(fd_, text_.data() + written_, text_.size() - written_);
+  std::size_t off = 0;
+  while (off < pending_.size()) {
+    const ssize_t n = ::write(fd_, pending_.data() + off, pending_.size() - off);
     if (n < 0) {
       if (errno == EINTR) continue;
+      pending_.erase(0, off);
+      file_size_ += off;
       throw InputError(path_.string() + ": write failed: " + std::strerror(errno));
     }
-    written_ += static_cast<std::size_t>(n);
+    off += static_cast<std::size_t>(n);
   }
+  file_size_ += off;
+  pending_.clear();  // the capacity stays: the next batch fills the same pages
   last_write_ = CoarseSeconds();
 }
 
@@ -491,17 +502,9 @@ void StreamTable::Append(std::size_t run_id, std::string_view line, bool failed,
   bool due = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (text_.capacity() - text_.size() < line.size() + 1) {
-      // Room for the rows still to come, as long as this one (and 1/8 more):
-      // growing by doubling would copy the table into fresh pages again
-      // and again (page faults cost more than the rows' formatting here).
-      const std::size_t to_come = todo_.size() > appended_ ? todo_.size() - appended_ : 1;
-      text_.reserve(std::max(2 * text_.capacity(),
-                             text_.size() + to_come * (line.size() + 1) / 8 * 9 + 64));
-    }
-    rows_.push_back({run_id, text_.size(), line.size()});
-    text_ += line;
-    text_ += '\n';
+    rows_.push_back({run_id, file_size_ + pending_.size(), line.size()});
+    pending_ += line;
+    pending_ += '\n';
     ++appended_;
     failed_ += failed ? 1 : 0;
     ++unsynced_;
@@ -529,21 +532,53 @@ void StreamTable::WriteFinal(const std::filesystem::path& path, std::size_t* ok,
   *ok = rows_.size() - failed_;
   *failed = failed_;
   const auto by_id = [](const RowRef& a, const RowRef& b) { return a.id < b.id; };
-  // The rows with their newlines in one piece, so that the stream writes it
-  // with one system call (a write per row costs more than the copy): as
-  // stored when they are in run-id order (one thread, no resume), else sorted.
-  std::string sorted_text;
-  const std::string* rows_text = &text_;
-  if (!std::is_sorted(rows_.begin(), rows_.end(), by_id)) {
-    std::vector<RowRef> sorted = rows_;
-    std::stable_sort(sorted.begin(), sorted.end(), by_id);
-    sorted_text.reserve(text_.size());
-    for (const RowRef& r : sorted) sorted_text.append(text_, r.offset, r.size + 1);
-    rows_text = &sorted_text;
+  std::error_code size_error;
+  if (std::filesystem::file_size(path_, size_error) != file_size_)
+    throw InputError(path_.string() + ": changed during the sweep (size " +
+                     std::to_string(std::filesystem::file_size(path_, size_error)) + " bytes, " +
+                     std::to_string(file_size_) + " written); the final table is not written");
+  if (std::is_sorted(rows_.begin(), rows_.end(), by_id)) {
+    // In run-id order (one thread, no resume): the final table is the
+    // streaming file as it is (header, rows), copied through the streams' buffers.
+    WriteFileAtomic(path, [&](std::ostream& out) {
+      std::ifstream in(path_, std::ios::binary);
+      if (!in) throw InputError(path_.string() + ": cannot read back the streaming table");
+      out << in.rdbuf();
+    });
+    return;
   }
+  std::vector<RowRef> sorted = rows_;
+  std::stable_sort(sorted.begin(), sorted.end(), by_id);
+  const int in = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
+  if (in < 0) throw InputError(path_.string() + ": cannot read back the streaming table");
+  struct Close {
+    int fd;
+    ~Close() { ::close(fd); }
+  } close_in{in};
   WriteFileAtomic(path, [&](std::ostream& out) {
     out << header_line_ << '\n';
-    out.write(rows_text->data(), static_cast<std::streamsize>(rows_text->size()));
+    // Each row with its newline, read back from where it was written; rows
+    // next to each other in the file in one read (up to 256 KB).
+    std::string buffer;
+    for (std::size_t k = 0; k < sorted.size();) {
+      std::size_t end = k + 1, bytes = sorted[k].size + 1;
+      while (end < sorted.size() && sorted[end].offset == sorted[end - 1].offset + sorted[end - 1].size + 1 &&
+             bytes + sorted[end].size + 1 <= (256u << 10)) {
+        bytes += sorted[end].size + 1;
+        ++end;
+      }
+      buffer.resize(bytes);
+      std::size_t got = 0;
+      while (got < bytes) {
+        const ssize_t n = ::pread(in, buffer.data() + got, bytes - got,
+                                  static_cast<off_t>(sorted[k].offset + got));
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) throw InputError(path_.string() + ": cannot read back the streaming table");
+        got += static_cast<std::size_t>(n);
+      }
+      out.write(buffer.data(), static_cast<std::streamsize>(bytes));
+      k = end;
+    }
   });
 }
 

@@ -83,7 +83,7 @@ class StreamTable {
   void WriteFinal(const std::filesystem::path& path, std::size_t* ok, std::size_t* failed);
 
  private:
-  // Writes text_[written_, end) to the file (under mutex_). Throws InputError.
+  // Writes pending_ to the file (under mutex_). Throws InputError.
   void WritePending();
 
   std::filesystem::path path_;
@@ -95,14 +95,17 @@ class StreamTable {
   std::size_t unsynced_ = 0;  // rows appended since the last fdatasync (under mutex_)
   int fd_ = -1;
   std::mutex mutex_;
-  // Every row of the table (recovered and appended), each with its newline,
-  // one after the other (no string per row), and where each one is.
+  // Where each row of the table (recovered and appended) is in the file,
+  // for the final table (read back from the file: rows kept in memory
+  // would touch fresh pages run after run, and a page fault costs 10+ us
+  // on this VM); the rows not yet written in one buffer reused batch after
+  // batch.
   struct RowRef {
-    std::size_t id, offset, size;  // size without the newline
+    std::size_t id, offset, size;  // offset in the file; size without the newline
   };
-  std::string text_;
   std::vector<RowRef> rows_;
-  std::size_t written_ = 0;  // bytes of text_ in the file
+  std::string pending_;        // rows since the last write, each with its newline
+  std::size_t file_size_ = 0;  // bytes in the file (without pending_)
   std::vector<std::size_t> todo_;
   std::size_t appended_ = 0;
   std::size_t failed_ = 0;
