@@ -405,6 +405,37 @@ TEST(DoeRunner, ResumeAfterCrashMidLineEqualsUninterrupted) {
   EXPECT_EQ(Slurp(o.table_path), reference);
 }
 
+TEST(DoeRunner, FinalTableReadBackFromTheStreamEqualsUninterrupted) {
+  // The final table is read back from the streaming file: as a copy when
+  // the rows are in run-id order (one thread, nothing resumed), else row by
+  // row from their offsets. A resumed file with CRLF line ends (edited on
+  // another system) is rewritten first, so that the offsets hold: the same
+  // table either way, and the stream ends up as the runner writes it.
+  const fs::path dir = TempDir("read_back");
+  const ValueDesign d = Design(40);
+  const auto one = RunSweep(d, Evaluate, Options(dir, "one", 1));
+  const std::string reference = Slurp(one.table_path);
+  EXPECT_EQ(Slurp(dir / "one.partial.csv"), reference);  // in order: the same bytes
+  EXPECT_EQ(Slurp(RunSweep(d, Evaluate, Options(dir, "three", 3)).table_path), reference);
+
+  RunnerOptions o = Options(dir, "crlf", 2);
+  std::string head;
+  std::size_t pos = 0;
+  for (int l = 0; l < 16; ++l) {  // the header and 15 rows, with CRLF
+    const std::size_t nl = reference.find('\n', pos);
+    head += reference.substr(pos, nl - pos) + "\r\n";
+    pos = nl + 1;
+  }
+  std::ofstream(dir / "crlf.partial.csv", std::ios::binary | std::ios::trunc) << head;
+  const auto s = RunSweep(d, Evaluate, o);
+  EXPECT_EQ(s.resumed, 15u);
+  EXPECT_EQ(s.evaluated, 25u);
+  EXPECT_EQ(Slurp(o.table_path), reference);
+  const std::string stream = Slurp(dir / "crlf.partial.csv");
+  EXPECT_EQ(stream.find('\r'), std::string::npos);
+  EXPECT_EQ(std::count(stream.begin(), stream.end(), '\n'), 41);
+}
+
 TEST(DoeRunner, HeaderMismatchAndChangedDesignAreInputErrors) {
   const fs::path dir = TempDir("mismatch");
   const ValueDesign d = Design(10);
