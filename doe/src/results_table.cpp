@@ -459,7 +459,7 @@ StreamTable::~StreamTable() {
     try {
       WritePending();
     } catch (const InputError&) {
-      // best effort (no throw here): the rows stay in the final table only
+      // best effort (no throw here; the sweep is failing already)
     }
     if (sync_ && unsynced_ > 0) ::fdatasync(fd_);  // best effort
     ::close(fd_);
