@@ -11,7 +11,7 @@
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
 //                  [skip-micro | default-only | build-only | runner-only | gap | gap-ratio |
-//                   optimize-fd]
+//                   gap-runs | optimize-fd]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); build-only: only the split of
 //   the model building (10 passes over the design, for a profiler);
@@ -20,6 +20,8 @@
 //   CaseStudy::RunModel), the "simulation" being Simulate() plus the gap;
 //   gap-ratio: the same sweep with the gap responses and with --no-gap
 //   (1 thread, best of two passes), setup included and not, and the ratio;
+//   gap-runs: the runs of gap-ratio's sweep one by one, each split into its
+//   simulation, recorded poses, ComputeGap (queries, field nodes sampled), responses;
 //   optimize-fd: the optimiser's finite-difference gradients (the second
 //   argument = number of gradients) on 1 and 2 threads, parallel efficiency.
 #include <time.h>
@@ -37,7 +39,10 @@
 
 #include "sprung/optim/evaluator.h"
 #include "sprung/study/optimize_problem.h"
+#include "sprung/study/gap_eval.h"
 #include "sprung/study/study.h"
+
+#include "sprung/geometry/gap.h"
 
 #include "sprung/case_loader.h"
 
@@ -173,6 +178,17 @@ void RunnerAlone(const std::filesystem::path& dir, const sprung::study::CaseStud
   }
 }
 
+// The LHS of the household sweeps (HouseholdSweep, gap-ratio, gap-runs):
+// random, seed 1, `runs` runs over `dims` factors.
+LhsOptions HouseholdLhs(std::size_t dims, std::size_t runs) {
+  LhsOptions lo;
+  lo.runs = runs;
+  lo.dims = dims;
+  lo.seed = 1;
+  lo.criterion = LhsOptions::Criterion::kRandom;
+  return lo;
+}
+
 // The household sweep benchmark (issue 5): same evaluation as `sprung sweep`.
 // `build_only`: only the model-building split, repeated (for a profiler).
 // `default_only`: only the runner with the default options (1 and 2 threads).
@@ -182,11 +198,7 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const sprung::study::CaseStudy study(case_dir, with_gap);
   const std::vector<Factor> factors = ReadFactorSheet(case_dir / "factors.csv");
-  LhsOptions lo;
-  lo.runs = runs;
-  lo.dims = factors.size();
-  lo.seed = 1;
-  lo.criterion = LhsOptions::Criterion::kRandom;
+  const LhsOptions lo = HouseholdLhs(factors.size(), runs);
   const ValueDesign design = MapDesign(factors, LatinHypercube(lo));
   const sprung::SimulationOptions sim = study.options();
   std::printf("household-r600a LHS, %zu runs, %zu factors, %s:\n", runs, factors.size(),
@@ -320,12 +332,7 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const std::vector<Factor> factors = ReadFactorSheet(case_dir / "factors.csv");
-  LhsOptions lo;
-  lo.runs = runs;
-  lo.dims = factors.size();
-  lo.seed = 1;
-  lo.criterion = LhsOptions::Criterion::kRandom;
-  const ValueDesign design = MapDesign(factors, LatinHypercube(lo));
+  const ValueDesign design = MapDesign(factors, LatinHypercube(HouseholdLhs(factors.size(), runs)));
   double total[2] = {0, 0}, sweep[2] = {0, 0}, wall[2] = {0, 0};
   // The validated-mesh cache (RequireValid) in a folder of this benchmark,
   // empty at the start: pass 0 is a first run of these meshes (cold: the
@@ -416,6 +423,61 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
   std::fflush(stdout);
 }
 
+// Issue 15: where the gap of a sweep run goes. The runs of the 16-run
+// household sweep of gap-ratio, one after the other on one thread, each
+// split as CaseStudy::RunModel spends it: the simulation without and with
+// the recorded poses, the pose conversion, ComputeGap (study mode, from a
+// context of the study's meshes whose field the base run sampled) with its
+// exact queries and the field nodes it sampled, and the responses.
+void GapRuns(std::size_t runs) {
+  namespace fs = std::filesystem;
+  namespace geo = sprung::geometry;
+  const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
+  const std::vector<Factor> factors = ReadFactorSheet(case_dir / "factors.csv");
+  const ValueDesign design = MapDesign(factors, LatinHypercube(HouseholdLhs(factors.size(), runs)));
+  const sprung::study::CaseStudy study(case_dir, /*with_gap=*/false);
+  const sprung::CaseFile file = sprung::CaseFile::Load(case_dir / "case.toml");
+  std::shared_ptr<const geo::GapContext> ctx;
+  const auto meshes = sprung::study::LoadCaseMeshes(file, &ctx);
+  geo::GapOptions go;
+  go.shell_side = false;
+  go.tolerance_m = 1e-5;
+  go.all_vertices = false;
+  double sum[6] = {0, 0, 0, 0, 0, 0};
+  for (std::size_t run = 0; run <= runs; ++run) {  // run 0: the base case (as CaseStudy's base run)
+    const auto model = run == 0 ? study.BuildWith({}) : study.BuildWith(ToKeyValues(design, design.rows[run - 1]));
+    sprung::SimulationOptions o = study.options();
+    const double c0 = ThreadCpuSeconds();
+    const sprung::SimulationResult bare = sprung::Simulate(*model, o);
+    const double c1 = ThreadCpuSeconds();
+    o.record_poses = true;
+    const sprung::SimulationResult r = sprung::Simulate(*model, o);
+    const double c2 = ThreadCpuSeconds();
+    const std::vector<geo::Pose> poses = geo::ToGeometryPoses(r.poses);
+    const double c3 = ThreadCpuSeconds();
+    const long long f0 = ctx->field_stats().queries;
+    const geo::GapResult gap = geo::ComputeGap(*ctx, poses, go);
+    const double c4 = ThreadCpuSeconds();
+    const auto resp = sprung::study::GapResponses(*meshes, gap);
+    const double c5 = ThreadCpuSeconds();
+    const double t[6] = {c1 - c0, c2 - c1, c3 - c2, c4 - c3, c5 - c4,
+                         static_cast<double>(ctx->field_stats().queries - f0)};
+    if (run > 0)
+      for (int k = 0; k < 6; ++k) sum[k] += t[k];
+    std::printf("  run %2zu%s: simulate %.2f ms, with poses %.2f ms, pose conversion %.3f ms, ComputeGap %.2f ms "
+                "(%lld queries, of which %.0f field nodes sampled), responses %.3f ms; %zu poses, min gap %.4f mm%s\n",
+                run, run == 0 ? " (base)" : "", 1e3 * t[0], 1e3 * t[1], 1e3 * t[2], 1e3 * t[3],
+                gap.distance_queries, t[5], 1e3 * t[4], poses.size(), 1e3 * gap.min_gap_m,
+                bare.ok == r.ok ? "" : " (ok differs)");
+  }
+  const double n = static_cast<double>(std::max<std::size_t>(runs, 1));
+  std::printf("  mean of the %zu runs (base run excluded): simulate %.2f ms, with poses %.2f ms, pose conversion "
+              "%.3f ms, ComputeGap %.2f ms (%.0f field nodes sampled), responses %.3f ms\n",
+              runs, 1e3 * sum[0] / n, 1e3 * sum[1] / n, 1e3 * sum[2] / n, 1e3 * sum[3] / n, sum[5] / n,
+              1e3 * sum[4] / n);
+  std::fflush(stdout);
+}
+
 // The optimiser's finite-difference batches through the sweeps' runner
 // (doe::ParallelFor, `sprung optimize -j`): central-difference gradients of
 // the `sprung optimize` problem (cases/household-r600a-optim, 6 variables:
@@ -492,6 +554,10 @@ int main(int argc, char** argv) {
   }
   if (mode == "gap-ratio") {
     GapRatio(dir, household_runs);
+    return 0;
+  }
+  if (mode == "gap-runs") {
+    GapRuns(household_runs);
     return 0;
   }
   if (household_runs > 0)

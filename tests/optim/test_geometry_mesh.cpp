@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <functional>
 #include <unistd.h>
 
@@ -348,6 +349,51 @@ TEST(GeometryDistance, ExactOnBoxAndFacetedSphere) {
       planes = std::min(planes, n.dot(ico.vertices[f[0]] - p));
     }
     EXPECT_NEAR(ds.Signed(p).distance, -planes, 1e-15);
+  }
+}
+
+// The hierarchy's nearest-face search (leaves of up to 8 triangles, each
+// skipped when its plane is already farther than the best face) against a
+// scan of every face: the same distance bit for bit, on the generated shell
+// for points near it (on faces, on vertices, just off the surface) and
+// far from it inside and outside, with and without a hint and a cutoff.
+TEST(GeometryDistance, NearestEqualsAScanOfEveryFace) {
+  const sg::TriMesh shell = sg::GenerateShell(sg::ShellParams{});
+  const sg::MeshDistance d(shell);
+  const sg::Box3 box = sg::BoundingBox(shell);
+  std::srand(7);
+  auto uniform = [] { return static_cast<double>(std::rand()) / RAND_MAX; };
+  std::vector<Vector3d> points;
+  for (int i = 0; i < 150; ++i) {
+    const Vector3d u(uniform(), uniform(), uniform());
+    points.push_back(box.min - Vector3d::Constant(0.02) +
+                     u.cwiseProduct(box.max - box.min + Vector3d::Constant(0.04)));
+  }
+  for (int i = 0; i < 100; ++i) {
+    const auto& f = shell.faces[(i * 977) % shell.faces.size()];
+    const Vector3d& a = shell.vertices[f[0]];
+    const Vector3d& b = shell.vertices[f[1]];
+    const Vector3d& c = shell.vertices[f[2]];
+    const Vector3d n = (b - a).cross(c - a).normalized();
+    const Vector3d on = (a + b + c) / 3.0;
+    points.push_back(on);                      // on the face
+    points.push_back(a);                       // on a vertex
+    points.push_back(on + 1e-9 * n);           // just outside
+    points.push_back(on - 3e-3 * n);           // 3 mm inside
+    points.push_back(0.5 * (a + b) - 1e-6 * n);  // near an edge
+  }
+  for (const Vector3d& p : points) {
+    double scan = std::numeric_limits<double>::infinity();
+    for (std::size_t f = 0; f < shell.faces.size(); ++f)
+      scan = std::min(scan, d.DistanceToFace(p, static_cast<int>(f)).distance);
+    const sg::ClosestPoint s = d.Signed(p);
+    ASSERT_EQ(std::abs(s.distance), scan);
+    EXPECT_EQ(d.DistanceToFace(p, s.face).distance, scan);
+    EXPECT_EQ(std::abs(d.SignedHint(p, 123).distance), scan);
+    EXPECT_EQ(d.UnsignedWithinHint(p, 1.0, 5).distance, scan);
+    const sg::ClosestPoint w = d.UnsignedWithin(p, 0.5 * scan);
+    EXPECT_EQ(w.face, -1);  // nothing within half the distance
+    EXPECT_EQ(w.distance, 0.5 * scan);
   }
 }
 

@@ -19,6 +19,8 @@ struct MeshDistance::Impl {
   struct Tri {
     Eigen::Vector3d a, b, c;
     int face;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();  // unit normal (zero if degenerate)
+    double nd = 0.0;                              // n . a: the plane is n . x = nd
   };
   TriMesh mesh;
   std::vector<Node> nodes;
@@ -28,6 +30,7 @@ struct MeshDistance::Impl {
   std::vector<Eigen::Vector3d> vertex_normal;   // angle weighted
   std::vector<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
 
+  static constexpr int kLeafTris = 8;  // triangles per leaf at most
   void Build(std::vector<int>& idx, const std::vector<Eigen::Vector3d>& centroid, int begin,
              int end, int node) {
     Node& n = nodes[node];
@@ -46,7 +49,7 @@ struct MeshDistance::Impl {
       n.lo[k] = lo[k];
       n.hi[k] = hi[k];
     }
-    if (end - begin <= 4) {
+    if (end - begin <= kLeafTris) {
       n.first = begin;
       n.count = end - begin;
       return;
@@ -68,7 +71,7 @@ struct MeshDistance::Impl {
   static double BoxDist2(const Node& n, const Eigen::Vector3d& p) {
     double d2 = 0.0;
     for (int k = 0; k < 3; ++k) {
-      double e = std::max({n.lo[k] - p[k], 0.0, p[k] - n.hi[k]});
+      const double e = std::max(std::max(n.lo[k] - p[k], p[k] - n.hi[k]), 0.0);
       d2 += e * e;
     }
     return d2;
@@ -108,18 +111,36 @@ struct MeshDistance::Impl {
     return a + ab * (vb * denom) + ac * (vc * denom);
   }
 
+  // The distance to a triangle's plane is <= the distance to the triangle:
+  // true when the plane is already beyond d2 (squared), i.e. the triangle is
+  // farther. The margins (1e-12 m relative to the plane offset, 1e-9
+  // relative in d^2) are far above the rounding of both computations, so no
+  // triangle that the exact test would keep is skipped: results are the same
+  // as without the test. (About 10 instructions instead of ClosestOnTriangle's
+  // 40-60; most triangles of a leaf near a far query point are skipped.)
+  static bool PlaneBeyond(const Tri& t, const Eigen::Vector3d& p, double d2) {
+    const double h = std::abs(t.n.dot(p) - t.nd) - 1e-12 * (1.0 + std::abs(t.nd));
+    return h > 0.0 && h * h > d2 * (1.0 + 1e-9);
+  }
+
   // Nearest triangle with squared distance < best2; returns false if none.
   bool Nearest(const Eigen::Vector3d& p, double best2, Eigen::Vector3d* q, int* tri,
                int* region, int hint_face = -1) const {
     if (nodes.empty()) return false;
-    int stack[128];
+    // The stack holds each node with its box distance (computed once, when
+    // its parent is opened).
+    struct Pending {
+      double d2;
+      int node;
+    };
+    Pending stack[128];
     int top = 0;
-    stack[top++] = 0;
     bool found = false;
-    if (hint_face >= 0 && hint_face < static_cast<int>(face_to_tri.size())) {
-      const int i = face_to_tri[hint_face];
+    auto test = [&](int i) {
       int r;
-      Eigen::Vector3d c = ClosestOnTriangle(p, tris[i].a, tris[i].b, tris[i].c, &r);
+      const Tri& t = tris[i];
+      if (PlaneBeyond(t, p, best2)) return;
+      const Eigen::Vector3d c = ClosestOnTriangle(p, t.a, t.b, t.c, &r);
       const double d2 = (c - p).squaredNorm();
       if (d2 < best2) {
         best2 = d2;
@@ -128,34 +149,27 @@ struct MeshDistance::Impl {
         *region = r;
         found = true;
       }
-    }
+    };
+    if (hint_face >= 0 && hint_face < static_cast<int>(face_to_tri.size())) test(face_to_tri[hint_face]);
+    const double d_root = BoxDist2(nodes[0], p);
+    if (d_root < best2) stack[top++] = {d_root, 0};
     while (top > 0) {
-      const Node& n = nodes[stack[--top]];
-      if (BoxDist2(n, p) >= best2) continue;
+      const Pending e = stack[--top];
+      if (e.d2 >= best2) continue;
+      const Node& n = nodes[e.node];
       if (n.count > 0) {
-        for (int i = n.first; i < n.first + n.count; ++i) {
-          int r;
-          Eigen::Vector3d c = ClosestOnTriangle(p, tris[i].a, tris[i].b, tris[i].c, &r);
-          double d2 = (c - p).squaredNorm();
-          if (d2 < best2) {
-            best2 = d2;
-            *q = c;
-            *tri = i;
-            *region = r;
-            found = true;
-          }
-        }
+        for (int i = n.first; i < n.first + n.count; ++i) test(i);
         continue;
       }
       const int l = n.first, r = n.first + 1;
       const double dl = BoxDist2(nodes[l], p), dr = BoxDist2(nodes[r], p);
       // Push the farther child first so the nearer one is processed first.
       if (dl < dr) {
-        if (dr < best2) stack[top++] = r;
-        if (dl < best2) stack[top++] = l;
+        if (dr < best2) stack[top++] = {dr, r};
+        if (dl < best2) stack[top++] = {dl, l};
       } else {
-        if (dl < best2) stack[top++] = l;
-        if (dr < best2) stack[top++] = r;
+        if (dl < best2) stack[top++] = {dl, l};
+        if (dr < best2) stack[top++] = {dr, r};
       }
     }
     return found;
@@ -250,7 +264,8 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     impl->face_to_tri.resize(nf);
     for (int i = 0; i < nf; ++i) {
       const auto& f = F[idx[i]];
-      impl->tris[i] = {V[f[0]], V[f[1]], V[f[2]], idx[i]};
+      impl->tris[i] = {V[f[0]], V[f[1]], V[f[2]], idx[i], impl->face_normal[idx[i]],
+                       impl->face_normal[idx[i]].dot(V[f[0]])};
       impl->face_to_tri[idx[i]] = i;
     }
   }
