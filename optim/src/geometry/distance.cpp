@@ -31,17 +31,90 @@ struct MeshDistance::Impl {
   std::vector<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
 
   static constexpr int kLeafTris = 8;  // triangles per leaf at most
+  std::vector<Eigen::Vector3d> face_lo, face_hi;  // per face its box (while building)
+  static constexpr int kSahBins = 16, kSahMaxDepth = 40;
+  // Surface-area split (binned SAH over the three axes of the centroids'
+  // box): tighter boxes than the median split for a thin shell surface, so
+  // a query far from the surface opens fewer of them (the distances found
+  // are the same, only the search is shorter). Below kSahMaxDepth, or when
+  // no split separates the centroids, the median of the longest axis.
+  // Returns the split position in [begin, end) (idx partitioned).
+  int SplitSah(std::vector<int>& idx, const std::vector<Eigen::Vector3d>& centroid, int begin, int end,
+               const Eigen::Vector3d& clo, const Eigen::Vector3d& chi, int depth) const {
+    struct Bin {
+      Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = Eigen::Vector3d::Constant(-1e300);
+      int count = 0;
+    };
+    auto area = [](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+      const Eigen::Vector3d e = (hi - lo).cwiseMax(0.0);
+      return e.x() * e.y() + e.y() * e.z() + e.z() * e.x();
+    };
+    double best_cost = std::numeric_limits<double>::infinity();
+    int best_axis = -1, best_bin = -1;
+    if (depth < kSahMaxDepth) {
+      int longest = 0;
+      (chi - clo).maxCoeff(&longest);
+      for (int axis = longest; axis == longest; ++axis) {
+        const double extent = chi[axis] - clo[axis];
+        if (!(extent > 0.0)) continue;
+        Bin bins[kSahBins];
+        const double scale = kSahBins / extent;
+        for (int i = begin; i < end; ++i) {
+          const int b = std::min(kSahBins - 1, static_cast<int>(scale * (centroid[idx[i]][axis] - clo[axis])));
+          bins[b].lo = bins[b].lo.cwiseMin(face_lo[idx[i]]);
+          bins[b].hi = bins[b].hi.cwiseMax(face_hi[idx[i]]);
+          ++bins[b].count;
+        }
+        // Cost of splitting after bin b: area(left) * count(left) + area(right) * count(right).
+        double right_area[kSahBins];
+        int right_count[kSahBins];
+        Bin acc;
+        for (int b = kSahBins - 1; b > 0; --b) {
+          acc.lo = acc.lo.cwiseMin(bins[b].lo);
+          acc.hi = acc.hi.cwiseMax(bins[b].hi);
+          acc.count += bins[b].count;
+          right_area[b] = area(acc.lo, acc.hi);
+          right_count[b] = acc.count;
+        }
+        Bin left;
+        for (int b = 0; b + 1 < kSahBins; ++b) {
+          left.lo = left.lo.cwiseMin(bins[b].lo);
+          left.hi = left.hi.cwiseMax(bins[b].hi);
+          left.count += bins[b].count;
+          if (left.count == 0 || right_count[b + 1] == 0) continue;
+          const double cost = area(left.lo, left.hi) * left.count + right_area[b + 1] * right_count[b + 1];
+          if (cost < best_cost) {
+            best_cost = cost;
+            best_axis = axis;
+            best_bin = b;
+          }
+        }
+      }
+    }
+    if (best_axis >= 0) {
+      const double scale = kSahBins / (chi[best_axis] - clo[best_axis]);
+      const auto it = std::partition(idx.begin() + begin, idx.begin() + end, [&](int t) {
+        return std::min(kSahBins - 1, static_cast<int>(scale * (centroid[t][best_axis] - clo[best_axis]))) <= best_bin;
+      });
+      const int mid = static_cast<int>(it - idx.begin());
+      if (mid > begin && mid < end) return mid;
+    }
+    int axis = 0;
+    (chi - clo).maxCoeff(&axis);
+    const int mid = (begin + end) / 2;
+    std::nth_element(idx.begin() + begin, idx.begin() + mid, idx.begin() + end,
+                     [&](int a, int b) { return centroid[a][axis] < centroid[b][axis]; });
+    return mid;
+  }
+
   void Build(std::vector<int>& idx, const std::vector<Eigen::Vector3d>& centroid, int begin,
-             int end, int node) {
+             int end, int node, int depth = 0) {
     Node& n = nodes[node];
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
     Eigen::Vector3d clo = lo, chi = hi;
     for (int i = begin; i < end; ++i) {
-      const auto& f = mesh.faces[idx[i]];
-      for (int k = 0; k < 3; ++k) {
-        lo = lo.cwiseMin(mesh.vertices[f[k]]);
-        hi = hi.cwiseMax(mesh.vertices[f[k]]);
-      }
+      lo = lo.cwiseMin(face_lo[idx[i]]);
+      hi = hi.cwiseMax(face_hi[idx[i]]);
       clo = clo.cwiseMin(centroid[idx[i]]);
       chi = chi.cwiseMax(centroid[idx[i]]);
     }
@@ -54,18 +127,14 @@ struct MeshDistance::Impl {
       n.count = end - begin;
       return;
     }
-    int axis = 0;
-    (chi - clo).maxCoeff(&axis);
-    int mid = (begin + end) / 2;
-    std::nth_element(idx.begin() + begin, idx.begin() + mid, idx.begin() + end,
-                     [&](int a, int b) { return centroid[a][axis] < centroid[b][axis]; });
+    const int mid = SplitSah(idx, centroid, begin, end, clo, chi, depth);
     int left = static_cast<int>(nodes.size());
     nodes.emplace_back();
     nodes.emplace_back();
     nodes[node].first = left;
     nodes[node].count = 0;
-    Build(idx, centroid, begin, mid, left);
-    Build(idx, centroid, mid, end, left + 1);
+    Build(idx, centroid, begin, mid, left, depth + 1);
+    Build(idx, centroid, mid, end, left + 1, depth + 1);
   }
 
   static double BoxDist2(const Node& n, const Eigen::Vector3d& p) {
@@ -259,7 +328,16 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     std::iota(idx.begin(), idx.end(), 0);
     impl->nodes.reserve(2 * nf);
     impl->nodes.emplace_back();
+    impl->face_lo.resize(nf);
+    impl->face_hi.resize(nf);
+    for (int i = 0; i < nf; ++i) {
+      const auto& f = F[i];
+      impl->face_lo[i] = V[f[0]].cwiseMin(V[f[1]]).cwiseMin(V[f[2]]);
+      impl->face_hi[i] = V[f[0]].cwiseMax(V[f[1]]).cwiseMax(V[f[2]]);
+    }
     impl->Build(idx, centroid, 0, nf, 0);
+    impl->face_lo = {};
+    impl->face_hi = {};
     impl->tris.resize(nf);
     impl->face_to_tri.resize(nf);
     for (int i = 0; i < nf; ++i) {
