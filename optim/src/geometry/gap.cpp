@@ -482,31 +482,46 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   }
   // Best-first branch and bound: nodes keyed by a lower bound of their
   // subtree (the parent's value minus the parent's displacement bound).
-  using Entry = std::pair<double, int>;
+  // A certified walk's entry also carries the faces its parent left open:
+  // `faces[first, first + count)` (indices into `local`, in its order) and
+  // `cleared`, a lower bound over the node's poses of every other listed
+  // face (each was shown >= the cut of its time over an ancestor's poses,
+  // which contain this node's; the cut only falls, so those faces need not
+  // be scanned again below it).
+  struct Entry {
+    double key;
+    int node;
+    int first = 0, count = 0;
+    double cleared = kInf;
+    bool operator>(const Entry& o) const { return key > o.key || (key == o.key && node > o.node); }
+  };
   thread_local std::vector<Entry> heap;
+  thread_local std::vector<int> faces;
   heap.clear();
-  auto push = [&](double key, int node) {
-    if (node < 0) return;
-    heap.emplace_back(key, node);
+  faces.clear();
+  auto push = [&](const Entry& e) {
+    if (e.node < 0) return;
+    heap.push_back(e);
     std::push_heap(heap.begin(), heap.end(), std::greater<Entry>());
   };
   if (certified) {
-    push(root_lb, 0);
+    for (int i = 0; i < static_cast<int>(local.size()); ++i) faces.push_back(i);
+    push({root_lb, 0, 0, static_cast<int>(local.size()), kInf});
   } else {
     tree.Open(0);
-    push(root_lb, root.left);
-    push(root_lb, root.right);
+    push({root_lb, root.left});
+    push({root_lb, root.right});
   }
   while (!heap.empty()) {
     std::pop_heap(heap.begin(), heap.end(), std::greater<Entry>());
     const Entry e = heap.back();
     heap.pop_back();
-    if (e.first >= cut()) {
-      // Every remaining node has key >= e.first: all pruned with this bound.
-      r.lower = std::min(r.lower, e.first);
+    if (e.key >= cut()) {
+      // Every remaining node has key >= e.key: all pruned with this bound.
+      r.lower = std::min(r.lower, e.key);
       break;
     }
-    const PoseNode& n = certified ? tree.Model(e.second) : tree.Node(e.second);
+    const PoseNode& n = certified ? tree.Model(e.node) : tree.Node(e.node);
     const double rho = n.a + n.b * radius;
     const Eigen::Vector3d p = m.Apply(n.ref, x);
     ++r.queries;
@@ -518,20 +533,28 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       // dT + dR y with dT, dR in the node's box (interval arithmetic).
       Eigen::Vector3d d_lo, d_hi;
       n.DisplacementBox(y, &d_lo, &d_hi);
-      double lb = kInf;
+      // The faces cleared above this node: >= e.cleared over its poses.
+      double lb = e.cleared;
       // The node's own pose p_m, for the faces the scan below does not
       // evaluate (after its end: d_T(p_m) >= d_T(p_r) - |p_m - p_r|; the
-      // unlisted ones: >= beyond): once the node is opened, its children do
-      // not cover p_m, so this bound enters the reported value (the faces
-      // scanned are covered by best: evaluated exactly, or >= their
-      // hyperplane value >= best).
-      double ref_rest = beyond;
+      // cleared ones: >= e.cleared; the unlisted ones: >= beyond): once the
+      // node is opened, its children do not cover p_m, so this bound enters
+      // the reported value (the faces scanned are covered by best: evaluated
+      // exactly, or >= their hyperplane value >= best).
+      double ref_rest = std::min(beyond, e.cleared);
       double cut_now = cut();  // changes only with best (below)
-      for (const LocalFace& f : local) {
+      // The faces left open here (their bound below the cut) are those the
+      // children scan; the others enter `cleared` with their bound.
+      const int open_first = static_cast<int>(faces.size());
+      double cleared = e.cleared;
+      for (int fi = e.first; fi < e.first + e.count; ++fi) {
+        const int face_index = faces[fi];
+        const LocalFace& f = local[face_index];
         const double lip = f.d_root - delta - rho;  // d_T >= this over the node
         if (lip >= cut_now) {
           // Sorted by d_root: every further face is >= best - tol too.
           lb = std::min(lb, lip);
+          cleared = std::min(cleared, lip);
           ref_rest = std::min(ref_rest, f.d_root - delta);
           break;
         }
@@ -549,6 +572,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         const double cheap = std::max(lin - rho, lip);
         if (cheap >= cut_now) {
           lb = std::min(lb, cheap);
+          cleared = std::min(cleared, cheap);
           continue;
         }
         // Box bound (exact over the node's poses, anisotropic).
@@ -558,20 +582,29 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         const double with_box = std::max(cheap, lin + box);
         if (with_box >= cut_now) {
           lb = std::min(lb, with_box);
+          cleared = std::min(cleared, with_box);
           continue;
         }
         const double q = QuadraticMin(n.s_lo, n.s_hi, f.u.dot(v1), f.u.dot(v2));
-        lb = std::min(lb, std::max(lin + q - eps, with_box));
+        const double bound = std::max(lin + q - eps, with_box);
+        lb = std::min(lb, bound);
+        if (bound >= cut_now) {
+          cleared = std::min(cleared, bound);
+        } else {
+          faces.push_back(face_index);
+        }
       }
       lb = std::min(lb, beyond);
       if (lb >= cut()) {
         r.lower = std::min(r.lower, lb);
+        faces.resize(open_first);  // nothing below this node
         continue;
       }
       r.lower = std::min(r.lower, ref_rest);
-      tree.Open(e.second);
-      push(lb, n.left);
-      push(lb, n.right);
+      tree.Open(e.node);
+      const int open_count = static_cast<int>(faces.size()) - open_first;
+      push({lb, n.left, open_first, open_count, cleared});
+      push({lb, n.right, open_first, open_count, cleared});
       continue;
     }
     const double v = g.Exact(p, &hint);  // may cross the surface: signed query
@@ -584,9 +617,9 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       r.lower = std::min(r.lower, lb);
       continue;
     }
-    tree.Open(e.second);
-    push(lb, n.left);
-    push(lb, n.right);
+    tree.Open(e.node);
+    push({lb, n.left});
+    push({lb, n.right});
   }
   r.lower = std::min(r.lower, r.best);
   return r;
