@@ -647,7 +647,8 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
     const PoseNode& n = tree.Node(id);
     stack.pop_back();
     if (++visits > max_visits) return false;
-    const double l = field.LowerBound(m.Apply(n.ref, x));
+    const Eigen::Vector3d p_ref = m.Apply(n.ref, x);
+    const double l = field.LowerBound(p_ref);
     if (l < stop) return false;
     // |p_k - p_ref| over the node: the isotropic bound rho = a + b |y| and
     // the corner of the interval box of p_k - p_ref (dT + dR y over the
@@ -665,6 +666,33 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
     if (b >= stop) {
       lo = std::min(lo, b);
       continue;
+    }
+    {
+      // Semiconcavity over the box B = p_ref + [d_lo, d_hi], which holds
+      // every p_k of the node: d^2(p) - |p - o|^2 is concave (o: B's
+      // centre), so its minimum over B is at a corner c, where |c - o| = r
+      // (B's half diagonal): d^2(p) >= min_c F(c)^2 - r^2. It loses about
+      // r^2 / (2 d) instead of the Lipschitz bound's r.
+      const Eigen::Vector3d o = p_ref + 0.5 * (d_lo + d_hi);
+      const Eigen::Vector3d half = 0.5 * (d_hi - d_lo);
+      const double r2 = half.squaredNorm() * (1.0 + 1e-9) + 1e-24;
+      const double need = stop * stop + r2;  // every corner's F^2 must reach it
+      double fmin2 = kInf;
+      bool ok = stop > 0.0;
+      for (int k = 0; k < 8 && ok; ++k) {
+        const Eigen::Vector3d c(o.x() + ((k & 1) ? half.x() : -half.x()), o.y() + ((k & 2) ? half.y() : -half.y()),
+                                o.z() + ((k & 4) ? half.z() : -half.z()));
+        const double f = field.LowerBound(c);
+        fmin2 = std::min(fmin2, f * f);
+        ok = fmin2 >= need;
+      }
+      if (ok) {
+        const double cb = std::sqrt(fmin2 - r2) * (1.0 - 1e-9);
+        if (cb >= stop) {
+          lo = std::min(lo, cb);
+          continue;
+        }
+      }
     }
     lo = std::min(lo, l);  // the node's own pose; its children cover the rest
     tree.Open(id);
