@@ -1,13 +1,14 @@
 // bench_gap: envelope + minimum gap for one start/stop event on the
 // household meshes. Plain program that prints its figures.
 //
-//   bench_gap [poses=8000] [threads=1] [quick|household|household-gap|household-study|study-scaling|full]
+//   bench_gap [poses=8000] [threads=1] [quick|household|household-gap|household-study|study-scaling|study-poses|full]
 //
 // "quick" stops after the fast-path gap timings; "household" only runs the
 // simulated household event (cases/household-r600a, its meshes and poses),
 // "household-gap" only its fast-path gap timings, "household-study" only the
 // study mode (40 repeats, for a profiler), "study-scaling" only the study
-// mode on the synthetic event for 16.9k/65k-triangle pumps and 8000/32000 poses;
+// mode on the synthetic event for 16.9k/65k-triangle pumps and 8000/32000 poses
+// (and the two ratios), "study-poses" only its 16.9k-triangle case at `poses`;
 // otherwise the household event is run last.
 //
 // Prints: mesh sizes, gap (fast path) time on the requested thread count,
@@ -63,8 +64,9 @@ Meshes Make(double res_m, int n_az) {
 
 // The gap as a study runs it (pump side, study mode, one context built
 // before): prints the context time and the best of three runs (CPU).
-void StudyMode(const sg::TriMesh& pump, const sg::TriMesh& shell, const std::vector<sg::Pose>& poses,
-               const char* indent, int repeats = 3) {
+// Returns the best CPU time per event, s.
+double StudyMode(const sg::TriMesh& pump, const sg::TriMesh& shell, const std::vector<sg::Pose>& poses,
+                 const char* indent, int repeats = 3) {
   double c0 = CpuSeconds();
   const sg::GapContext ctx(pump, shell, /*shell_side=*/false);
   const double c_ctx = CpuSeconds() - c0;
@@ -91,6 +93,7 @@ void StudyMode(const sg::TriMesh& pump, const sg::TriMesh& shell, const std::vec
   std::printf("%s  first event %.4f s CPU (samples the shell's distance field where needed, once per study: "
               "%lld exact queries; %.1f mm cells, cap %.1f mm, %lld bricks of 8^3 cells, %.2f MB)\n",
               indent, first, f.queries, f.cell_m * 1e3, f.cap_m * 1e3, f.bricks, f.bytes / 1048576.0);
+  return best;
 }
 
 // The household event itself: simulate cases/household-r600a (recording the
@@ -216,16 +219,29 @@ int main(int argc, char** argv) {
   const auto poses = sg::SyntheticEventPoses(n_poses, 1.0, 3e-3, 3e-3, 2026);
   if (argc > 3 && std::string(argv[3]) == "study-scaling") {
     // Only the study-mode scaling (mesh size at n_poses, then pose count).
+    double by_mesh[2] = {0.0, 0.0}, by_poses[2] = {0.0, 0.0};
+    int i = 0;
     for (auto [res, naz] : {std::pair{0.004, 144}, std::pair{0.002, 288}}) {
       const Meshes mm = Make(res, naz);
       std::printf("pump %zu tri, shell %zu tri, %d poses:\n", mm.pump.faces.size(), mm.shell.faces.size(), n_poses);
-      StudyMode(mm.pump, mm.shell, poses, "  ");
+      by_mesh[i++] = StudyMode(mm.pump, mm.shell, poses, "  ");
     }
     const Meshes mm = Make(0.004, 144);
+    i = 0;
     for (int n : {8000, 32000}) {
       std::printf("%d poses:\n", n);
-      StudyMode(mm.pump, mm.shell, sg::SyntheticEventPoses(n, 1.0, 3e-3, 3e-3, 2026), "  ");
+      by_poses[i++] = StudyMode(mm.pump, mm.shell, sg::SyntheticEventPoses(n, 1.0, 3e-3, 3e-3, 2026), "  ");
     }
+    std::printf("study-mode scaling: 65k + 82k triangles / 16.9k + 20.4k: %.2fx (target <= 4); "
+                "32000 poses / 8000: %.2fx (target <= 2)\n",
+                by_mesh[1] / by_mesh[0], by_poses[1] / by_poses[0]);
+    return 0;
+  }
+  if (argc > 3 && std::string(argv[3]) == "study-poses") {
+    // One pose count of study-scaling (16.9k-triangle pump), for a profiler.
+    const Meshes mm = Make(0.004, 144);
+    std::printf("%d poses:\n", n_poses);
+    StudyMode(mm.pump, mm.shell, poses, "  ");
     return 0;
   }
   std::printf("bench_gap: %d poses (synthetic event, 3 mm / 3 mrad), %d thread(s)\n", n_poses, threads);
