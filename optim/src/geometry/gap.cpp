@@ -191,6 +191,14 @@ class PoseTree {
  public:
   PoseTree(const Motion& m, bool lazy) : m_(m), lazy_(lazy) {
     nodes_.reserve(m.rot.size());
+    // Column k: w_k = (T_k, R_k row-major), PoseNode's box layout.
+    w_.resize(12, static_cast<Eigen::Index>(m.rot.size()));
+    for (std::size_t k = 0; k < m.rot.size(); ++k) {
+      const auto kk = static_cast<Eigen::Index>(k);
+      w_.col(kk).head<3>() = m.trans[k];
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) w_(3 + 3 * r + c, kk) = m.rot[k](r, c);
+    }
     if (m.rot.empty()) return;
     if (lazy) {
       Make(0, static_cast<int>(m.rot.size()) - 1);
@@ -247,25 +255,27 @@ class PoseTree {
     nodes_.push_back({lo, hi, lo + (hi - lo) / 2, 0.0, 0.0});
     const int ref = nodes_[id].ref;
     PoseNode& n = nodes_[id];
-    // One pass over the node's poses: displacement bounds and the box of
-    // the pose differences.
-    double a2 = 0.0;
-    MaxNormBound b;
-    for (int k = lo; k <= hi; ++k) {
-      const Eigen::Vector3d dt = m_.trans[k] - m_.trans[ref];
-      const Eigen::Matrix3d dr = m_.rot[k] - m_.rot[ref];
-      a2 = std::max(a2, dt.squaredNorm());
-      b.Add(dr);
-      Eigen::Matrix<double, 12, 1> w;
-      w.head<3>() = dt;
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) w[3 + 3 * r + c] = dr(r, c);
-      n.w_lo = n.w_lo.cwiseMin(w);
-      n.w_hi = n.w_hi.cwiseMax(w);
-    }
+    // One pass over the node's poses: the box of the pose differences,
+    // min_k (w_k - w_ref) = min_k w_k - w_ref exactly (rounding is monotone;
+    // k = ref gives 0), a column-wise min / max that Eigen vectorises (this
+    // pass is most of the tree's cost at 32 000 poses).
+    const auto block = w_.middleCols(lo, hi - lo + 1);
+    const Eigen::Matrix<double, 12, 1> wr = w_.col(ref);
+    n.w_lo = block.rowwise().minCoeff() - wr;
+    n.w_hi = block.rowwise().maxCoeff() - wr;
+    // The displacement bounds from the box: every |dT_k,i| and |dR_k,ij| is
+    // at most its entry of m = max(|w_lo|, |w_hi|), so |dT_k| <= |m_T| and
+    // ||dR_k||_2 <= MatrixNormBound(M_R) (Frobenius, and the 1- and inf-norms
+    // are monotone in the absolute entries). Nearly as tight as the maxima
+    // over the poses for a node's short, nearly straight piece of motion;
+    // no per-pose norm.
+    const Eigen::Matrix<double, 12, 1> mag = n.w_lo.cwiseAbs().cwiseMax(n.w_hi.cwiseAbs());
+    Eigen::Matrix3d mr;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) mr(r, c) = mag[3 + 3 * r + c];
     // Safety factors for rounding in the bounds themselves.
-    n.a = std::sqrt(a2) * (1.0 + 1e-12) + 1e-15;
-    n.b = b.Value() * (1.0 + 1e-12);
+    n.a = mag.head<3>().norm() * (1.0 + 1e-12) + 1e-15;
+    n.b = MatrixNormBound(mr) * (1.0 + 1e-12);
     // Rounding margin: the products below are evaluated in floating point.
     const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
     n.w_lo.array() -= pad;
@@ -298,21 +308,37 @@ class PoseTree {
         n.r1 = dr_lo / n.s_lo;
       }
     }
-    double et2 = 0.0;
-    MaxNormBound er;
+    // The residuals e_k = (w_k - w_ref) - s m1 - s^2 m2 (m1, m2: the
+    // model's coefficients in the 12-double layout of w), their box, and
+    // from it (as in Make) |e_T| <= eps_t, ||E_R||_2 <= eps_r: fixed-size
+    // vector operations per pose, no per-pose norm.
+    Eigen::Matrix<double, 12, 1> m1, m2;
+    m1.head<3>() = n.t1;
+    m2.head<3>() = n.t2;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        m1[3 + 3 * r + c] = n.r1(r, c);
+        m2[3 + 3 * r + c] = n.r2(r, c);
+      }
+    const Eigen::Matrix<double, 12, 1> wr = w_.col(ref);
+    Eigen::Matrix<double, 12, 1> e_lo = Eigen::Matrix<double, 12, 1>::Zero(), e_hi = e_lo;
     for (int k = lo; k <= hi; ++k) {
-      const Eigen::Vector3d dt = m_.trans[k] - m_.trans[ref];
-      const Eigen::Matrix3d dr = m_.rot[k] - m_.rot[ref];
       const double sk = k - ref, s2 = sk * sk;
-      et2 = std::max(et2, (dt - sk * n.t1 - s2 * n.t2).squaredNorm());
-      er.Add(dr - sk * n.r1 - s2 * n.r2);
+      const Eigen::Matrix<double, 12, 1> e = (w_.col(k) - wr) - sk * m1 - s2 * m2;
+      e_lo = e_lo.cwiseMin(e);
+      e_hi = e_hi.cwiseMax(e);
     }
-    n.eps_t = std::sqrt(et2) * (1.0 + 1e-12) + 1e-15;
-    n.eps_r = er.Value() * (1.0 + 1e-12) + 1e-15;
+    const Eigen::Matrix<double, 12, 1> mag = e_lo.cwiseAbs().cwiseMax(e_hi.cwiseAbs());
+    Eigen::Matrix3d mr;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) mr(r, c) = mag[3 + 3 * r + c];
+    n.eps_t = mag.head<3>().norm() * (1.0 + 1e-12) + 1e-15;
+    n.eps_r = MatrixNormBound(mr) * (1.0 + 1e-12) + 1e-15;
     n.model = true;
   }
   const Motion& m_;
   bool lazy_;
+  Eigen::Matrix<double, 12, Eigen::Dynamic> w_;  // column k: T_k, R_k row-major
   mutable std::vector<PoseNode> nodes_;
 };
 
