@@ -191,14 +191,6 @@ class PoseTree {
  public:
   PoseTree(const Motion& m, bool lazy) : m_(m), lazy_(lazy) {
     nodes_.reserve(m.rot.size());
-    // Column k: w_k = (T_k, R_k row-major), PoseNode's box layout.
-    w_.resize(12, static_cast<Eigen::Index>(m.rot.size()));
-    for (std::size_t k = 0; k < m.rot.size(); ++k) {
-      const auto kk = static_cast<Eigen::Index>(k);
-      w_.col(kk).head<3>() = m.trans[k];
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) w_(3 + 3 * r + c, kk) = m.rot[k](r, c);
-    }
     if (m.rot.empty()) return;
     if (lazy) {
       Make(0, static_cast<int>(m.rot.size()) - 1);
@@ -257,12 +249,23 @@ class PoseTree {
     PoseNode& n = nodes_[id];
     // One pass over the node's poses: the box of the pose differences,
     // min_k (w_k - w_ref) = min_k w_k - w_ref exactly (rounding is monotone;
-    // k = ref gives 0), a column-wise min / max that Eigen vectorises (this
-    // pass is most of the tree's cost at 32 000 poses).
-    const auto block = w_.middleCols(lo, hi - lo + 1);
-    const Eigen::Matrix<double, 12, 1> wr = w_.col(ref);
-    n.w_lo = block.rowwise().minCoeff() - wr;
-    n.w_hi = block.rowwise().maxCoeff() - wr;
+    // k = ref gives 0): fixed-size min / max per pose (this pass is most of
+    // the tree's cost at 32 000 poses).
+    Eigen::Vector3d t_lo = m_.trans[ref], t_hi = t_lo;
+    Eigen::Matrix3d r_lo = m_.rot[ref], r_hi = r_lo;
+    for (int k = lo; k <= hi; ++k) {
+      t_lo = t_lo.cwiseMin(m_.trans[k]);
+      t_hi = t_hi.cwiseMax(m_.trans[k]);
+      r_lo = r_lo.cwiseMin(m_.rot[k]);
+      r_hi = r_hi.cwiseMax(m_.rot[k]);
+    }
+    n.w_lo.head<3>() = t_lo - m_.trans[ref];
+    n.w_hi.head<3>() = t_hi - m_.trans[ref];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        n.w_lo[3 + 3 * r + c] = r_lo(r, c) - m_.rot[ref](r, c);
+        n.w_hi[3 + 3 * r + c] = r_hi(r, c) - m_.rot[ref](r, c);
+      }
     // The displacement bounds from the box: every |dT_k,i| and |dR_k,ij| is
     // at most its entry of m = max(|w_lo|, |w_hi|), so |dT_k| <= |m_T| and
     // ||dR_k||_2 <= MatrixNormBound(M_R) (Frobenius, and the 1- and inf-norms
@@ -308,37 +311,29 @@ class PoseTree {
         n.r1 = dr_lo / n.s_lo;
       }
     }
-    // The residuals e_k = (w_k - w_ref) - s m1 - s^2 m2 (m1, m2: the
-    // model's coefficients in the 12-double layout of w), their box, and
-    // from it (as in Make) |e_T| <= eps_t, ||E_R||_2 <= eps_r: fixed-size
-    // vector operations per pose, no per-pose norm.
-    Eigen::Matrix<double, 12, 1> m1, m2;
-    m1.head<3>() = n.t1;
-    m2.head<3>() = n.t2;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) {
-        m1[3 + 3 * r + c] = n.r1(r, c);
-        m2[3 + 3 * r + c] = n.r2(r, c);
-      }
-    const Eigen::Matrix<double, 12, 1> wr = w_.col(ref);
-    Eigen::Matrix<double, 12, 1> e_lo = Eigen::Matrix<double, 12, 1>::Zero(), e_hi = e_lo;
+    // The residuals e_k = (T_k - T_ref) - s t1 - s^2 t2 and E_k = (R_k -
+    // R_ref) - s r1 - s^2 r2, their boxes, and from them (as in Make)
+    // |e_k| <= eps_t, ||E_k||_2 <= eps_r: fixed-size operations per pose, no
+    // per-pose norm.
+    const Eigen::Vector3d& t_ref = m_.trans[ref];
+    const Eigen::Matrix3d& r_ref = m_.rot[ref];
+    Eigen::Vector3d et_lo = Eigen::Vector3d::Zero(), et_hi = et_lo;
+    Eigen::Matrix3d er_lo = Eigen::Matrix3d::Zero(), er_hi = er_lo;
     for (int k = lo; k <= hi; ++k) {
       const double sk = k - ref, s2 = sk * sk;
-      const Eigen::Matrix<double, 12, 1> e = (w_.col(k) - wr) - sk * m1 - s2 * m2;
-      e_lo = e_lo.cwiseMin(e);
-      e_hi = e_hi.cwiseMax(e);
+      const Eigen::Vector3d et = (m_.trans[k] - t_ref) - sk * n.t1 - s2 * n.t2;
+      const Eigen::Matrix3d er = (m_.rot[k] - r_ref) - sk * n.r1 - s2 * n.r2;
+      et_lo = et_lo.cwiseMin(et);
+      et_hi = et_hi.cwiseMax(et);
+      er_lo = er_lo.cwiseMin(er);
+      er_hi = er_hi.cwiseMax(er);
     }
-    const Eigen::Matrix<double, 12, 1> mag = e_lo.cwiseAbs().cwiseMax(e_hi.cwiseAbs());
-    Eigen::Matrix3d mr;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) mr(r, c) = mag[3 + 3 * r + c];
-    n.eps_t = mag.head<3>().norm() * (1.0 + 1e-12) + 1e-15;
-    n.eps_r = MatrixNormBound(mr) * (1.0 + 1e-12) + 1e-15;
+    n.eps_t = et_lo.cwiseAbs().cwiseMax(et_hi.cwiseAbs()).norm() * (1.0 + 1e-12) + 1e-15;
+    n.eps_r = MatrixNormBound(er_lo.cwiseAbs().cwiseMax(er_hi.cwiseAbs())) * (1.0 + 1e-12) + 1e-15;
     n.model = true;
   }
   const Motion& m_;
   bool lazy_;
-  Eigen::Matrix<double, 12, Eigen::Dynamic> w_;  // column k: T_k, R_k row-major
   mutable std::vector<PoseNode> nodes_;
 };
 
