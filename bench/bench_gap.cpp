@@ -8,7 +8,8 @@
 // "household-gap" only its fast-path gap timings, "household-study" only the
 // study mode (40 repeats, for a profiler), "study-scaling" only the study
 // mode on the synthetic event for 16.9k/65k-triangle pumps and 8000/32000 poses
-// (and the two ratios), "study-poses" only its 16.9k-triangle case at `poses`;
+// (and the two ratios), "study-poses" only its 16.9k-triangle case at `poses`
+// (the 65k one with a 5th argument "fine");
 // otherwise the household event is run last.
 //
 // Prints: mesh sizes, gap (fast path) time on the requested thread count,
@@ -238,8 +239,10 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (argc > 3 && std::string(argv[3]) == "study-poses") {
-    // One pose count of study-scaling (16.9k-triangle pump), for a profiler.
-    const Meshes mm = Make(0.004, 144);
+    // One case of study-scaling, for a profiler: the 16.9k-triangle pump at
+    // `poses`, or with a 5th argument "fine" the 65k-triangle one.
+    const bool fine = argc > 4 && std::string(argv[4]) == "fine";
+    const Meshes mm = fine ? Make(0.002, 288) : Make(0.004, 144);
     std::printf("%d poses:\n", n_poses);
     StudyMode(mm.pump, mm.shell, poses, "  ");
     return 0;
