@@ -19,6 +19,8 @@ struct MeshDistance::Impl {
   struct Tri {
     Eigen::Vector3d a, b, c;
     int face;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();  // unit normal (zero if degenerate)
+    double nd = 0.0;                              // n . a: the plane is n . x = nd
   };
   TriMesh mesh;
   std::vector<Node> nodes;
@@ -28,17 +30,91 @@ struct MeshDistance::Impl {
   std::vector<Eigen::Vector3d> vertex_normal;   // angle weighted
   std::vector<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
 
+  static constexpr int kLeafTris = 8;  // triangles per leaf at most
+  std::vector<Eigen::Vector3d> face_lo, face_hi;  // per face its box (while building)
+  static constexpr int kSahBins = 16, kSahMaxDepth = 40;
+  // Surface-area split (binned SAH over the three axes of the centroids'
+  // box): tighter boxes than the median split for a thin shell surface, so
+  // a query far from the surface opens fewer of them (the distances found
+  // are the same, only the search is shorter). Below kSahMaxDepth, or when
+  // no split separates the centroids, the median of the longest axis.
+  // Returns the split position in [begin, end) (idx partitioned).
+  int SplitSah(std::vector<int>& idx, const std::vector<Eigen::Vector3d>& centroid, int begin, int end,
+               const Eigen::Vector3d& clo, const Eigen::Vector3d& chi, int depth) const {
+    struct Bin {
+      Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = Eigen::Vector3d::Constant(-1e300);
+      int count = 0;
+    };
+    auto area = [](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+      const Eigen::Vector3d e = (hi - lo).cwiseMax(0.0);
+      return e.x() * e.y() + e.y() * e.z() + e.z() * e.x();
+    };
+    double best_cost = std::numeric_limits<double>::infinity();
+    int best_axis = -1, best_bin = -1;
+    if (depth < kSahMaxDepth) {
+      int longest = 0;
+      (chi - clo).maxCoeff(&longest);
+      for (int axis = longest; axis == longest; ++axis) {
+        const double extent = chi[axis] - clo[axis];
+        if (!(extent > 0.0)) continue;
+        Bin bins[kSahBins];
+        const double scale = kSahBins / extent;
+        for (int i = begin; i < end; ++i) {
+          const int b = std::min(kSahBins - 1, static_cast<int>(scale * (centroid[idx[i]][axis] - clo[axis])));
+          bins[b].lo = bins[b].lo.cwiseMin(face_lo[idx[i]]);
+          bins[b].hi = bins[b].hi.cwiseMax(face_hi[idx[i]]);
+          ++bins[b].count;
+        }
+        // Cost of splitting after bin b: area(left) * count(left) + area(right) * count(right).
+        double right_area[kSahBins];
+        int right_count[kSahBins];
+        Bin acc;
+        for (int b = kSahBins - 1; b > 0; --b) {
+          acc.lo = acc.lo.cwiseMin(bins[b].lo);
+          acc.hi = acc.hi.cwiseMax(bins[b].hi);
+          acc.count += bins[b].count;
+          right_area[b] = area(acc.lo, acc.hi);
+          right_count[b] = acc.count;
+        }
+        Bin left;
+        for (int b = 0; b + 1 < kSahBins; ++b) {
+          left.lo = left.lo.cwiseMin(bins[b].lo);
+          left.hi = left.hi.cwiseMax(bins[b].hi);
+          left.count += bins[b].count;
+          if (left.count == 0 || right_count[b + 1] == 0) continue;
+          const double cost = area(left.lo, left.hi) * left.count + right_area[b + 1] * right_count[b + 1];
+          if (cost < best_cost) {
+            best_cost = cost;
+            best_axis = axis;
+            best_bin = b;
+          }
+        }
+      }
+    }
+    if (best_axis >= 0) {
+      const double scale = kSahBins / (chi[best_axis] - clo[best_axis]);
+      const auto it = std::partition(idx.begin() + begin, idx.begin() + end, [&](int t) {
+        return std::min(kSahBins - 1, static_cast<int>(scale * (centroid[t][best_axis] - clo[best_axis]))) <= best_bin;
+      });
+      const int mid = static_cast<int>(it - idx.begin());
+      if (mid > begin && mid < end) return mid;
+    }
+    int axis = 0;
+    (chi - clo).maxCoeff(&axis);
+    const int mid = (begin + end) / 2;
+    std::nth_element(idx.begin() + begin, idx.begin() + mid, idx.begin() + end,
+                     [&](int a, int b) { return centroid[a][axis] < centroid[b][axis]; });
+    return mid;
+  }
+
   void Build(std::vector<int>& idx, const std::vector<Eigen::Vector3d>& centroid, int begin,
-             int end, int node) {
+             int end, int node, int depth = 0) {
     Node& n = nodes[node];
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
     Eigen::Vector3d clo = lo, chi = hi;
     for (int i = begin; i < end; ++i) {
-      const auto& f = mesh.faces[idx[i]];
-      for (int k = 0; k < 3; ++k) {
-        lo = lo.cwiseMin(mesh.vertices[f[k]]);
-        hi = hi.cwiseMax(mesh.vertices[f[k]]);
-      }
+      lo = lo.cwiseMin(face_lo[idx[i]]);
+      hi = hi.cwiseMax(face_hi[idx[i]]);
       clo = clo.cwiseMin(centroid[idx[i]]);
       chi = chi.cwiseMax(centroid[idx[i]]);
     }
@@ -46,29 +122,25 @@ struct MeshDistance::Impl {
       n.lo[k] = lo[k];
       n.hi[k] = hi[k];
     }
-    if (end - begin <= 4) {
+    if (end - begin <= kLeafTris) {
       n.first = begin;
       n.count = end - begin;
       return;
     }
-    int axis = 0;
-    (chi - clo).maxCoeff(&axis);
-    int mid = (begin + end) / 2;
-    std::nth_element(idx.begin() + begin, idx.begin() + mid, idx.begin() + end,
-                     [&](int a, int b) { return centroid[a][axis] < centroid[b][axis]; });
+    const int mid = SplitSah(idx, centroid, begin, end, clo, chi, depth);
     int left = static_cast<int>(nodes.size());
     nodes.emplace_back();
     nodes.emplace_back();
     nodes[node].first = left;
     nodes[node].count = 0;
-    Build(idx, centroid, begin, mid, left);
-    Build(idx, centroid, mid, end, left + 1);
+    Build(idx, centroid, begin, mid, left, depth + 1);
+    Build(idx, centroid, mid, end, left + 1, depth + 1);
   }
 
   static double BoxDist2(const Node& n, const Eigen::Vector3d& p) {
     double d2 = 0.0;
     for (int k = 0; k < 3; ++k) {
-      double e = std::max({n.lo[k] - p[k], 0.0, p[k] - n.hi[k]});
+      const double e = std::max(std::max(n.lo[k] - p[k], p[k] - n.hi[k]), 0.0);
       d2 += e * e;
     }
     return d2;
@@ -108,18 +180,36 @@ struct MeshDistance::Impl {
     return a + ab * (vb * denom) + ac * (vc * denom);
   }
 
+  // The distance to a triangle's plane is <= the distance to the triangle:
+  // true when the plane is already beyond d2 (squared), i.e. the triangle is
+  // farther. The margins (1e-12 m relative to the plane offset, 1e-9
+  // relative in d^2) are far above the rounding of both computations, so no
+  // triangle that the exact test would keep is skipped: results are the same
+  // as without the test. (About 10 instructions instead of ClosestOnTriangle's
+  // 40-60; most triangles of a leaf near a far query point are skipped.)
+  static bool PlaneBeyond(const Tri& t, const Eigen::Vector3d& p, double d2) {
+    const double h = std::abs(t.n.dot(p) - t.nd) - 1e-12 * (1.0 + std::abs(t.nd));
+    return h > 0.0 && h * h > d2 * (1.0 + 1e-9);
+  }
+
   // Nearest triangle with squared distance < best2; returns false if none.
   bool Nearest(const Eigen::Vector3d& p, double best2, Eigen::Vector3d* q, int* tri,
                int* region, int hint_face = -1) const {
     if (nodes.empty()) return false;
-    int stack[128];
+    // The stack holds each node with its box distance (computed once, when
+    // its parent is opened).
+    struct Pending {
+      double d2;
+      int node;
+    };
+    Pending stack[128];
     int top = 0;
-    stack[top++] = 0;
     bool found = false;
-    if (hint_face >= 0 && hint_face < static_cast<int>(face_to_tri.size())) {
-      const int i = face_to_tri[hint_face];
+    auto test = [&](int i) {
       int r;
-      Eigen::Vector3d c = ClosestOnTriangle(p, tris[i].a, tris[i].b, tris[i].c, &r);
+      const Tri& t = tris[i];
+      if (PlaneBeyond(t, p, best2)) return;
+      const Eigen::Vector3d c = ClosestOnTriangle(p, t.a, t.b, t.c, &r);
       const double d2 = (c - p).squaredNorm();
       if (d2 < best2) {
         best2 = d2;
@@ -128,34 +218,27 @@ struct MeshDistance::Impl {
         *region = r;
         found = true;
       }
-    }
+    };
+    if (hint_face >= 0 && hint_face < static_cast<int>(face_to_tri.size())) test(face_to_tri[hint_face]);
+    const double d_root = BoxDist2(nodes[0], p);
+    if (d_root < best2) stack[top++] = {d_root, 0};
     while (top > 0) {
-      const Node& n = nodes[stack[--top]];
-      if (BoxDist2(n, p) >= best2) continue;
+      const Pending e = stack[--top];
+      if (e.d2 >= best2) continue;
+      const Node& n = nodes[e.node];
       if (n.count > 0) {
-        for (int i = n.first; i < n.first + n.count; ++i) {
-          int r;
-          Eigen::Vector3d c = ClosestOnTriangle(p, tris[i].a, tris[i].b, tris[i].c, &r);
-          double d2 = (c - p).squaredNorm();
-          if (d2 < best2) {
-            best2 = d2;
-            *q = c;
-            *tri = i;
-            *region = r;
-            found = true;
-          }
-        }
+        for (int i = n.first; i < n.first + n.count; ++i) test(i);
         continue;
       }
       const int l = n.first, r = n.first + 1;
       const double dl = BoxDist2(nodes[l], p), dr = BoxDist2(nodes[r], p);
       // Push the farther child first so the nearer one is processed first.
       if (dl < dr) {
-        if (dr < best2) stack[top++] = r;
-        if (dl < best2) stack[top++] = l;
+        if (dr < best2) stack[top++] = {dr, r};
+        if (dl < best2) stack[top++] = {dl, l};
       } else {
-        if (dl < best2) stack[top++] = l;
-        if (dr < best2) stack[top++] = r;
+        if (dl < best2) stack[top++] = {dl, l};
+        if (dr < best2) stack[top++] = {dr, r};
       }
     }
     return found;
@@ -245,12 +328,22 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     std::iota(idx.begin(), idx.end(), 0);
     impl->nodes.reserve(2 * nf);
     impl->nodes.emplace_back();
+    impl->face_lo.resize(nf);
+    impl->face_hi.resize(nf);
+    for (int i = 0; i < nf; ++i) {
+      const auto& f = F[i];
+      impl->face_lo[i] = V[f[0]].cwiseMin(V[f[1]]).cwiseMin(V[f[2]]);
+      impl->face_hi[i] = V[f[0]].cwiseMax(V[f[1]]).cwiseMax(V[f[2]]);
+    }
     impl->Build(idx, centroid, 0, nf, 0);
+    impl->face_lo = {};
+    impl->face_hi = {};
     impl->tris.resize(nf);
     impl->face_to_tri.resize(nf);
     for (int i = 0; i < nf; ++i) {
       const auto& f = F[idx[i]];
-      impl->tris[i] = {V[f[0]], V[f[1]], V[f[2]], idx[i]};
+      impl->tris[i] = {V[f[0]], V[f[1]], V[f[2]], idx[i], impl->face_normal[idx[i]],
+                       impl->face_normal[idx[i]].dot(V[f[0]])};
       impl->face_to_tri[idx[i]] = i;
     }
   }

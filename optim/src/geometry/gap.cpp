@@ -247,25 +247,38 @@ class PoseTree {
     nodes_.push_back({lo, hi, lo + (hi - lo) / 2, 0.0, 0.0});
     const int ref = nodes_[id].ref;
     PoseNode& n = nodes_[id];
-    // One pass over the node's poses: displacement bounds and the box of
-    // the pose differences.
-    double a2 = 0.0;
-    MaxNormBound b;
+    // One pass over the node's poses: the box of the pose differences,
+    // min_k (w_k - w_ref) = min_k w_k - w_ref exactly (rounding is monotone;
+    // k = ref gives 0): fixed-size min / max per pose (this pass is most of
+    // the tree's cost at 32 000 poses).
+    Eigen::Vector3d t_lo = m_.trans[ref], t_hi = t_lo;
+    Eigen::Matrix3d r_lo = m_.rot[ref], r_hi = r_lo;
     for (int k = lo; k <= hi; ++k) {
-      const Eigen::Vector3d dt = m_.trans[k] - m_.trans[ref];
-      const Eigen::Matrix3d dr = m_.rot[k] - m_.rot[ref];
-      a2 = std::max(a2, dt.squaredNorm());
-      b.Add(dr);
-      Eigen::Matrix<double, 12, 1> w;
-      w.head<3>() = dt;
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) w[3 + 3 * r + c] = dr(r, c);
-      n.w_lo = n.w_lo.cwiseMin(w);
-      n.w_hi = n.w_hi.cwiseMax(w);
+      t_lo = t_lo.cwiseMin(m_.trans[k]);
+      t_hi = t_hi.cwiseMax(m_.trans[k]);
+      r_lo = r_lo.cwiseMin(m_.rot[k]);
+      r_hi = r_hi.cwiseMax(m_.rot[k]);
     }
+    n.w_lo.head<3>() = t_lo - m_.trans[ref];
+    n.w_hi.head<3>() = t_hi - m_.trans[ref];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        n.w_lo[3 + 3 * r + c] = r_lo(r, c) - m_.rot[ref](r, c);
+        n.w_hi[3 + 3 * r + c] = r_hi(r, c) - m_.rot[ref](r, c);
+      }
+    // The displacement bounds from the box: every |dT_k,i| and |dR_k,ij| is
+    // at most its entry of m = max(|w_lo|, |w_hi|), so |dT_k| <= |m_T| and
+    // ||dR_k||_2 <= MatrixNormBound(M_R) (Frobenius, and the 1- and inf-norms
+    // are monotone in the absolute entries). Nearly as tight as the maxima
+    // over the poses for a node's short, nearly straight piece of motion;
+    // no per-pose norm.
+    const Eigen::Matrix<double, 12, 1> mag = n.w_lo.cwiseAbs().cwiseMax(n.w_hi.cwiseAbs());
+    Eigen::Matrix3d mr;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) mr(r, c) = mag[3 + 3 * r + c];
     // Safety factors for rounding in the bounds themselves.
-    n.a = std::sqrt(a2) * (1.0 + 1e-12) + 1e-15;
-    n.b = b.Value() * (1.0 + 1e-12);
+    n.a = mag.head<3>().norm() * (1.0 + 1e-12) + 1e-15;
+    n.b = MatrixNormBound(mr) * (1.0 + 1e-12);
     // Rounding margin: the products below are evaluated in floating point.
     const double pad = 1e-12 * std::max(n.w_hi.cwiseAbs().maxCoeff(), n.w_lo.cwiseAbs().maxCoeff()) + 1e-18;
     n.w_lo.array() -= pad;
@@ -298,17 +311,25 @@ class PoseTree {
         n.r1 = dr_lo / n.s_lo;
       }
     }
-    double et2 = 0.0;
-    MaxNormBound er;
+    // The residuals e_k = (T_k - T_ref) - s t1 - s^2 t2 and E_k = (R_k -
+    // R_ref) - s r1 - s^2 r2, their boxes, and from them (as in Make)
+    // |e_k| <= eps_t, ||E_k||_2 <= eps_r: fixed-size operations per pose, no
+    // per-pose norm.
+    const Eigen::Vector3d& t_ref = m_.trans[ref];
+    const Eigen::Matrix3d& r_ref = m_.rot[ref];
+    Eigen::Vector3d et_lo = Eigen::Vector3d::Zero(), et_hi = et_lo;
+    Eigen::Matrix3d er_lo = Eigen::Matrix3d::Zero(), er_hi = er_lo;
     for (int k = lo; k <= hi; ++k) {
-      const Eigen::Vector3d dt = m_.trans[k] - m_.trans[ref];
-      const Eigen::Matrix3d dr = m_.rot[k] - m_.rot[ref];
       const double sk = k - ref, s2 = sk * sk;
-      et2 = std::max(et2, (dt - sk * n.t1 - s2 * n.t2).squaredNorm());
-      er.Add(dr - sk * n.r1 - s2 * n.r2);
+      const Eigen::Vector3d et = (m_.trans[k] - t_ref) - sk * n.t1 - s2 * n.t2;
+      const Eigen::Matrix3d er = (m_.rot[k] - r_ref) - sk * n.r1 - s2 * n.r2;
+      et_lo = et_lo.cwiseMin(et);
+      et_hi = et_hi.cwiseMax(et);
+      er_lo = er_lo.cwiseMin(er);
+      er_hi = er_hi.cwiseMax(er);
     }
-    n.eps_t = std::sqrt(et2) * (1.0 + 1e-12) + 1e-15;
-    n.eps_r = er.Value() * (1.0 + 1e-12) + 1e-15;
+    n.eps_t = et_lo.cwiseAbs().cwiseMax(et_hi.cwiseAbs()).norm() * (1.0 + 1e-12) + 1e-15;
+    n.eps_r = MatrixNormBound(er_lo.cwiseAbs().cwiseMax(er_hi.cwiseAbs())) * (1.0 + 1e-12) + 1e-15;
     n.model = true;
   }
   const Motion& m_;
@@ -482,31 +503,46 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   }
   // Best-first branch and bound: nodes keyed by a lower bound of their
   // subtree (the parent's value minus the parent's displacement bound).
-  using Entry = std::pair<double, int>;
+  // A certified walk's entry also carries the faces its parent left open:
+  // `faces[first, first + count)` (indices into `local`, in its order) and
+  // `cleared`, a lower bound over the node's poses of every other listed
+  // face (each was shown >= the cut of its time over an ancestor's poses,
+  // which contain this node's; the cut only falls, so those faces need not
+  // be scanned again below it).
+  struct Entry {
+    double key;
+    int node;
+    int first = 0, count = 0;
+    double cleared = kInf;
+    bool operator>(const Entry& o) const { return key > o.key || (key == o.key && node > o.node); }
+  };
   thread_local std::vector<Entry> heap;
+  thread_local std::vector<int> faces;
   heap.clear();
-  auto push = [&](double key, int node) {
-    if (node < 0) return;
-    heap.emplace_back(key, node);
+  faces.clear();
+  auto push = [&](const Entry& e) {
+    if (e.node < 0) return;
+    heap.push_back(e);
     std::push_heap(heap.begin(), heap.end(), std::greater<Entry>());
   };
   if (certified) {
-    push(root_lb, 0);
+    for (int i = 0; i < static_cast<int>(local.size()); ++i) faces.push_back(i);
+    push({root_lb, 0, 0, static_cast<int>(local.size()), kInf});
   } else {
     tree.Open(0);
-    push(root_lb, root.left);
-    push(root_lb, root.right);
+    push({root_lb, root.left});
+    push({root_lb, root.right});
   }
   while (!heap.empty()) {
     std::pop_heap(heap.begin(), heap.end(), std::greater<Entry>());
     const Entry e = heap.back();
     heap.pop_back();
-    if (e.first >= cut()) {
-      // Every remaining node has key >= e.first: all pruned with this bound.
-      r.lower = std::min(r.lower, e.first);
+    if (e.key >= cut()) {
+      // Every remaining node has key >= e.key: all pruned with this bound.
+      r.lower = std::min(r.lower, e.key);
       break;
     }
-    const PoseNode& n = certified ? tree.Model(e.second) : tree.Node(e.second);
+    const PoseNode& n = certified ? tree.Model(e.node) : tree.Node(e.node);
     const double rho = n.a + n.b * radius;
     const Eigen::Vector3d p = m.Apply(n.ref, x);
     ++r.queries;
@@ -518,20 +554,28 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       // dT + dR y with dT, dR in the node's box (interval arithmetic).
       Eigen::Vector3d d_lo, d_hi;
       n.DisplacementBox(y, &d_lo, &d_hi);
-      double lb = kInf;
+      // The faces cleared above this node: >= e.cleared over its poses.
+      double lb = e.cleared;
       // The node's own pose p_m, for the faces the scan below does not
       // evaluate (after its end: d_T(p_m) >= d_T(p_r) - |p_m - p_r|; the
-      // unlisted ones: >= beyond): once the node is opened, its children do
-      // not cover p_m, so this bound enters the reported value (the faces
-      // scanned are covered by best: evaluated exactly, or >= their
-      // hyperplane value >= best).
-      double ref_rest = beyond;
+      // cleared ones: >= e.cleared; the unlisted ones: >= beyond): once the
+      // node is opened, its children do not cover p_m, so this bound enters
+      // the reported value (the faces scanned are covered by best: evaluated
+      // exactly, or >= their hyperplane value >= best).
+      double ref_rest = std::min(beyond, e.cleared);
       double cut_now = cut();  // changes only with best (below)
-      for (const LocalFace& f : local) {
+      // The faces left open here (their bound below the cut) are those the
+      // children scan; the others enter `cleared` with their bound.
+      const int open_first = static_cast<int>(faces.size());
+      double cleared = e.cleared;
+      for (int fi = e.first; fi < e.first + e.count; ++fi) {
+        const int face_index = faces[fi];
+        const LocalFace& f = local[face_index];
         const double lip = f.d_root - delta - rho;  // d_T >= this over the node
         if (lip >= cut_now) {
           // Sorted by d_root: every further face is >= best - tol too.
           lb = std::min(lb, lip);
+          cleared = std::min(cleared, lip);
           ref_rest = std::min(ref_rest, f.d_root - delta);
           break;
         }
@@ -549,6 +593,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         const double cheap = std::max(lin - rho, lip);
         if (cheap >= cut_now) {
           lb = std::min(lb, cheap);
+          cleared = std::min(cleared, cheap);
           continue;
         }
         // Box bound (exact over the node's poses, anisotropic).
@@ -558,20 +603,29 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         const double with_box = std::max(cheap, lin + box);
         if (with_box >= cut_now) {
           lb = std::min(lb, with_box);
+          cleared = std::min(cleared, with_box);
           continue;
         }
         const double q = QuadraticMin(n.s_lo, n.s_hi, f.u.dot(v1), f.u.dot(v2));
-        lb = std::min(lb, std::max(lin + q - eps, with_box));
+        const double bound = std::max(lin + q - eps, with_box);
+        lb = std::min(lb, bound);
+        if (bound >= cut_now) {
+          cleared = std::min(cleared, bound);
+        } else {
+          faces.push_back(face_index);
+        }
       }
       lb = std::min(lb, beyond);
       if (lb >= cut()) {
         r.lower = std::min(r.lower, lb);
+        faces.resize(open_first);  // nothing below this node
         continue;
       }
       r.lower = std::min(r.lower, ref_rest);
-      tree.Open(e.second);
-      push(lb, n.left);
-      push(lb, n.right);
+      tree.Open(e.node);
+      const int open_count = static_cast<int>(faces.size()) - open_first;
+      push({lb, n.left, open_first, open_count, cleared});
+      push({lb, n.right, open_first, open_count, cleared});
       continue;
     }
     const double v = g.Exact(p, &hint);  // may cross the surface: signed query
@@ -584,9 +638,9 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       r.lower = std::min(r.lower, lb);
       continue;
     }
-    tree.Open(e.second);
-    push(lb, n.left);
-    push(lb, n.right);
+    tree.Open(e.node);
+    push({lb, n.left});
+    push({lb, n.right});
   }
   r.lower = std::min(r.lower, r.best);
   return r;
@@ -614,7 +668,8 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
     const PoseNode& n = tree.Node(id);
     stack.pop_back();
     if (++visits > max_visits) return false;
-    const double l = field.LowerBound(m.Apply(n.ref, x));
+    const Eigen::Vector3d p_ref = m.Apply(n.ref, x);
+    const double l = field.LowerBound(p_ref);
     if (l < stop) return false;
     // |p_k - p_ref| over the node: the isotropic bound rho = a + b |y| and
     // the corner of the interval box of p_k - p_ref (dT + dR y over the
@@ -632,6 +687,33 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
     if (b >= stop) {
       lo = std::min(lo, b);
       continue;
+    }
+    {
+      // Semiconcavity over the box B = p_ref + [d_lo, d_hi], which holds
+      // every p_k of the node: d^2(p) - |p - o|^2 is concave (o: B's
+      // centre), so its minimum over B is at a corner c, where |c - o| = r
+      // (B's half diagonal): d^2(p) >= min_c F(c)^2 - r^2. It loses about
+      // r^2 / (2 d) instead of the Lipschitz bound's r.
+      const Eigen::Vector3d o = p_ref + 0.5 * (d_lo + d_hi);
+      const Eigen::Vector3d half = 0.5 * (d_hi - d_lo);
+      const double r2 = half.squaredNorm() * (1.0 + 1e-9) + 1e-24;
+      const double need = stop * stop + r2;  // every corner's F^2 must reach it
+      double fmin2 = kInf;
+      bool ok = stop > 0.0;
+      for (int k = 0; k < 8 && ok; ++k) {
+        const Eigen::Vector3d c(o.x() + ((k & 1) ? half.x() : -half.x()), o.y() + ((k & 2) ? half.y() : -half.y()),
+                                o.z() + ((k & 4) ? half.z() : -half.z()));
+        const double f = field.LowerBound(c);
+        fmin2 = std::min(fmin2, f * f);
+        ok = fmin2 >= need;
+      }
+      if (ok) {
+        const double cb = std::sqrt(fmin2 - r2) * (1.0 - 1e-9);
+        if (cb >= stop) {
+          lo = std::min(lo, cb);
+          continue;
+        }
+      }
     }
     lo = std::min(lo, l);  // the node's own pose; its children cover the rest
     tree.Open(id);
