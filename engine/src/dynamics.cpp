@@ -81,9 +81,19 @@ DynamicsWorkspace::DynamicsWorkspace(const Model& model)
   const auto& elements = model.elements();
   std::vector<detail::LinearSpring> springs;
   for (std::size_t i = 0; i < elements.size(); ++i) {
-    if (elements[i]->NumStates() == 0 && detail::LinearSpringOf(*elements[i], springs)) continue;
+    if (elements[i]->NumStates() == 0 &&
+        (detail::LinearSpringOf(*elements[i], springs) ||
+         detail::LinearTubeOf(*elements[i], springs, tube_k_rot_, tube_c_rot_))) {
+      continue;
+    }
+    if (elements[i]->NumStates() == 0 && detail::GravityOf(*elements[i], gravity_)) {
+      has_gravity_ = true;
+      continue;
+    }
     slots_.push_back({elements[i].get(), model.StateOffset(i), elements[i]->NumStates()});
   }
+  has_tube_rot_ = tube_k_rot_ != 0.0 || tube_c_rot_ != 0.0;
+  weight_ = model.TotalMass() * gravity_;
   // Group by axis (in model order within a group).
   std::vector<bool> done(springs.size(), false);
   for (std::size_t i = 0; i < springs.size(); ++i) {
@@ -91,17 +101,26 @@ DynamicsWorkspace::DynamicsWorkspace(const Model& model)
     SpringGroup g{};
     const Eigen::Vector3d n = springs[i].n;
     for (int a = 0; a < 3; ++a) g.n[a] = n(a);
-    g.first = spring_rows_.size();
     Eigen::Matrix3d P = Eigen::Matrix3d::Zero(), Jc = Eigen::Matrix3d::Zero();
+    Eigen::Matrix3d Gk = Eigen::Matrix3d::Zero(), Gc = Eigen::Matrix3d::Zero();
     Eigen::Vector3d bk = Eigen::Vector3d::Zero(), bc = Eigen::Vector3d::Zero();
+    Eigen::Vector3d ab = Eigen::Vector3d::Zero(), Bk = Eigen::Vector3d::Zero(),
+                    Bc = Eigen::Vector3d::Zero();
     for (std::size_t j = i; j < springs.size(); ++j) {
       const detail::LinearSpring& sp = springs[j];
       if (done[j] || sp.n != n) continue;
       done[j] = true;
       const Eigen::Vector3d& b = sp.b;
-      const double dk = sp.k_axial - sp.k_lateral;
-      spring_rows_.push_back(
-          {{b.x(), b.y(), b.z()}, sp.k_axial * sp.c0 + dk * n.dot(b), dk, sp.c_axial - sp.c_lateral});
+      const double dk = sp.k_axial - sp.k_lateral, dc = sp.c_axial - sp.c_lateral;
+      const double alpha = sp.k_axial * sp.c0 + dk * n.dot(b);
+      g.sa0 += alpha;
+      g.sdk += dk;
+      g.sdc += dc;
+      ab += alpha * b;
+      Bk += dk * b;
+      Bc += dc * b;
+      Gk += dk * b * b.transpose();
+      Gc += dc * b * b.transpose();
       g.KL += sp.k_lateral;
       g.CL += sp.c_lateral;
       bk += sp.k_lateral * b;
@@ -109,7 +128,16 @@ DynamicsWorkspace::DynamicsWorkspace(const Model& model)
       P += sp.k_lateral * b * b.transpose();
       Jc += sp.c_lateral * (b.squaredNorm() * Eigen::Matrix3d::Identity() - b * b.transpose());
     }
-    g.last = spring_rows_.size();
+    const int sym[6][2] = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}};
+    for (int e = 0; e < 6; ++e) {
+      g.Gk[e] = Gk(sym[e][0], sym[e][1]);
+      g.Gc[e] = Gc(sym[e][0], sym[e][1]);
+    }
+    for (int a = 0; a < 3; ++a) {
+      g.ab[a] = ab(a);
+      g.Bk[a] = Bk(a);
+      g.Bc[a] = Bc(a);
+    }
     for (int a = 0; a < 3; ++a)
       if (n(a) == 1.0 && n((a + 1) % 3) == 0.0 && n((a + 2) % 3) == 0.0) g.axis = a;
     for (int a = 0; a < 3; ++a) {
@@ -133,10 +161,12 @@ DynamicsWorkspace::DynamicsWorkspace(const Model& model)
 //   M_B = (sum a b) x m - bk x A^T r + vee(P A) - bc x A^T v - Jc omega  (B)
 // with vee(X) = (X_12 - X_21, X_20 - X_02, X_01 - X_10), from
 // sum k_l b x A^T b = vee(P A) and sum c_l b x (omega x b) = Jc omega.
-// Per spring this leaves two dot products and a scale. The four household
-// springs: 916 instructions per right-hand side through the elements (Eigen
-// 3-vectors, a virtual call and two rotations each), 667 as a flat
-// per-spring loop of F = f0 + K d + C dd, 639 so (callgrind, bench/README.md).
+// The sums of a over the springs are linear in m and u (below): nothing per
+// spring is left. The four household springs: 916 instructions per
+// right-hand side through the elements (Eigen 3-vectors, a virtual call and
+// two rotations each), 667 as a flat per-spring loop of F = f0 + K d + C dd,
+// 639 with a loop of two dot products per spring, 584 after the fifth pass
+// (callgrind, bench/README.md).
 void DynamicsWorkspace::AddLinearForces(const Kinematics& k, ForceAccumulator& f) const {
   if (spring_groups_.empty()) return;
   const Eigen::Matrix3d& A = k.A;
@@ -171,17 +201,20 @@ void DynamicsWorkspace::AddLinearForces(const Kinematics& k, ForceAccumulator& f
       nv = nx * vx + ny * vy + nz * vz;
     }
     const double ux = mny * wz - mnz * wy, uy = mnz * wx - mnx * wz, uz = mnx * wy - mny * wx;
-    double sa = 0, sbx = 0, sby = 0, sbz = 0;  // sum a, sum a b
-    for (std::size_t i = g.first; i < g.last; ++i) {
-      const LinearSpringRow& s = spring_rows_[i];
-      const double md = mnx * s.b[0] + mny * s.b[1] + mnz * s.b[2];
-      const double ud = ux * s.b[0] + uy * s.b[1] + uz * s.b[2];
-      const double a = s.alpha - s.dk * (nr + md) - s.dc * (nv + ud);
-      sa += a;
-      sbx += a * s.b[0];
-      sby += a * s.b[1];
-      sbz += a * s.b[2];
-    }
+    // sum a = sa0 - sdk n.r - Bk.m - sdc n.v - Bc.u and
+    // sum a b = ab - n.r Bk - Gk m - n.v Bc - Gc u: the per-spring dot
+    // products summed once at build (64 against 92 flops for the four
+    // household springs, and the same for any number of springs).
+    const double* Gk = g.Gk;
+    const double* Gc = g.Gc;
+    const double sa = g.sa0 - g.sdk * nr - (g.Bk[0] * mnx + g.Bk[1] * mny + g.Bk[2] * mnz) -
+                      g.sdc * nv - (g.Bc[0] * ux + g.Bc[1] * uy + g.Bc[2] * uz);
+    const double sbx = g.ab[0] - nr * g.Bk[0] - (Gk[0] * mnx + Gk[3] * mny + Gk[4] * mnz) -
+                       nv * g.Bc[0] - (Gc[0] * ux + Gc[3] * uy + Gc[4] * uz);
+    const double sby = g.ab[1] - nr * g.Bk[1] - (Gk[3] * mnx + Gk[1] * mny + Gk[5] * mnz) -
+                       nv * g.Bc[1] - (Gc[3] * ux + Gc[1] * uy + Gc[5] * uz);
+    const double sbz = g.ab[2] - nr * g.Bk[2] - (Gk[4] * mnx + Gk[5] * mny + Gk[2] * mnz) -
+                       nv * g.Bc[2] - (Gc[4] * ux + Gc[5] * uy + Gc[2] * uz);
     // q = bk + omega x bc, rotated: A q
     const double qx = g.bk[0] + wy * g.bc[2] - wz * g.bc[1];
     const double qy = g.bk[1] + wz * g.bc[0] - wx * g.bc[2];
@@ -346,10 +379,45 @@ void MassMatrixAndBiasReference(const Model& model, const Kinematics& k, Matrix7
   h(6) += gyro.z();
 }
 
+void DynamicsWorkspace::AddGravity(const Kinematics& k, double Sx, double Sy, double Sz,
+                                   double Dx, double Dy, ForceAccumulator& f) const {
+  // The three weights as one force m g at the system CG S/m, which moves with
+  // theta as D/m: Q = (m g, S x A^T g, D . A^T g), as the gravity element
+  // (gravity.cpp) computes it, from the moments the right-hand side has.
+  const Eigen::Matrix3d& A = k.A;
+  const double gx = gravity_.x(), gy = gravity_.y(), gz = gravity_.z();
+  const double ax = A(0, 0) * gx + A(1, 0) * gy + A(2, 0) * gz;  // A^T g
+  const double ay = A(0, 1) * gx + A(1, 1) * gy + A(2, 1) * gz;
+  const double az = A(0, 2) * gx + A(1, 2) * gy + A(2, 2) * gz;
+  f.AddForceAtBlockOrigin(weight_, false);
+  f.AddBlockMomentInBlockAxes(Eigen::Vector3d(Sy * az - Sz * ay, Sz * ax - Sx * az, Sx * ay - Sy * ax));
+  f.AddCrankTorque(Dx * ax + Dy * ay);
+}
+
 void DynamicsWorkspace::GeneralisedForces(const Kinematics& k, const double* y,
                                           ForceAccumulator& f, double* xdot_elements) const {
+  ForcesWithoutGravity(k, y, f, xdot_elements);
+  if (has_gravity_) {
+    const Parts& p = model_.parts();
+    const double mb = p.block.mass, mc = p.crank.mass, mr = p.reciprocating_mass;
+    const Eigen::Vector3d& cb = p.block.cg;
+    AddGravity(k, mb * cb.x() + mc * k.p_crank.x() + mr * k.p_piston.x(),
+               mb * cb.y() + mc * k.p_crank.y() + mr * k.p_piston.y(),
+               mb * cb.z() + mc * k.p_crank.z() + mr * k.p_piston.z(),
+               mc * k.dp_crank.x() + mr * k.dp_piston.x(), mc * k.dp_crank.y(), f);
+  }
+}
+
+void DynamicsWorkspace::ForcesWithoutGravity(const Kinematics& k, const double* y,
+                                             ForceAccumulator& f, double* xdot_elements) const {
   f.Reset();
   AddLinearForces(k, f);
+  if (has_tube_rot_) {
+    // The compiled tubes' moment -k_r phi - c_r omega (B axes; A^T phi = phi
+    // and A^T omega_S = omega), as DischargeTube::DoAddForces.
+    const Eigen::Vector3d phi = k.RotationVector();
+    f.AddBlockMomentInBlockAxes(-(tube_k_rot_ * phi + tube_c_rot_ * k.omega));
+  }
   const ElementContext ctx{model_, k};
   for (const ElementSlot& s : slots_) {
     std::span<const double> x(y + s.offset, static_cast<std::size_t>(s.size));
@@ -384,9 +452,15 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
   if (n_extra > 0) std::copy_n(y + kNumMechanical, n_extra, rhs_element_states_.data());
   rhs_t_ = t;
   holds_rhs_state_ = true;
-  GeneralisedForces(k_, y, forces_, n_extra > 0 ? ydot + kNumMechanical : nullptr);
+  const PrescribedDrive* drive = model_.drive();
+  double* xdot_elements = n_extra > 0 ? ydot + kNumMechanical : nullptr;
+  // Free crank: gravity is added from the mass moments below.
+  if (drive != nullptr)
+    GeneralisedForces(k_, y, forces_, xdot_elements);
+  else
+    ForcesWithoutGravity(k_, y, forces_, xdot_elements);
   const Vector7d& Q = forces_.Q();
-  if (const PrescribedDrive* drive = model_.drive()) {
+  if (drive != nullptr) {
     // Prescribed crank: dOmega/dt = alpha(t) is given, the crank equation is
     // dropped and the block's six equations are solved with the coupling
     // M_b,theta alpha moved to the right-hand side:
@@ -410,6 +484,7 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
     // right-hand side before (bench_engine, bench/README.md).
     PartMoments pm;
     ComputeMoments(model_.parts(), inertia_const_, k_, pm);
+    if (has_gravity_) AddGravity(k_, pm.S.x(), pm.S.y(), pm.S.z(), pm.D.x(), pm.D.y(), forces_);
     // In plain scalars on the symmetric blocks (D_z = 0, as in ComputeMoments);
     // the 3x3 block by its cofactors (Cramer), for Eigen's closed-form
     // inverse with its 9 cofactors and a matrix product cost more (callgrind,

@@ -68,7 +68,8 @@ TEST(Dynamics, FastMassMatrixEqualsReferenceDerivation) {
 // through the elements: its generalised forces and suspension force equal the
 // elements' own AddForces at random states, for two axes (one tilted), an
 // installed compression, damping and a nonlinear spring beside them (which
-// stays an element).
+// stays an element); the household's isotropic discharge tube is compiled
+// with them (an anisotropic one stays an element).
 TEST(Dynamics, LinearSpringTableEqualsElementForces) {
   RigOptions o;
   o.springs = false;
@@ -95,16 +96,33 @@ axis = [0, 0, 1]
 installed_compression = "2 mm"
 axial = { type = "exponential", k0 = "4000 N/m", kB = "8000 N/m", xB = "5 mm" }
 lateral = { type = "linear", k = "3500 N/m" }
+[discharge_tube]
+point = "[-20, 50, 0] mm"
+k_translational = "[1500, 1200, 1800] N/m"
+c_translational = "1 N s/m"
+k_rotational = "0.5 N m/rad"
+c_rotational = "0.001 N m s/rad"
 )";
   const auto model = ModelFromToml(RigToml(o));
   const auto household = LoadModel(test::HouseholdCase());
   std::mt19937 rng(7);
   for (const Model* m : {model.get(), household.get()}) {
-    int n_linear = 0;
+    int n_linear = 0, n_tube = 0;
     std::vector<detail::LinearSpring> springs;
-    for (const auto& e : m->elements())
+    double k_rot = 0.0, c_rot = 0.0;
+    for (const auto& e : m->elements()) {
       if (detail::LinearSpringOf(*e, springs)) ++n_linear;
+      if (detail::LinearTubeOf(*e, springs, k_rot, c_rot)) ++n_tube;
+    }
     EXPECT_EQ(n_linear, m == model.get() ? 2 : 4);
+    // The household's isotropic discharge tube is compiled with the springs
+    // (its translational part as a spring with k_axial = k_lateral, its
+    // rotational part beside them); the rig's anisotropic one stays an element.
+    EXPECT_EQ(n_tube, m == model.get() ? 0 : 1);
+    if (m == household.get()) {
+      EXPECT_EQ(k_rot, 0.5);    // N m/rad, the case's k_rotational
+      EXPECT_EQ(c_rot, 0.001);  // N m s/rad
+    }
     DynamicsWorkspace ws(*m);
     for (int trial = 0; trial < 20; ++trial) {
       const std::vector<double> y = RandomState(*m, rng);

@@ -80,18 +80,32 @@ class DynamicsWorkspace {
   // axis n, with the sums their total force and moment need (dynamics.cpp):
   // per spring b, alpha = k_a c0 + (k_a - k_l) n.b, dk = k_a - k_l, dc = c_a - c_l;
   // per group KL = sum k_l, CL = sum c_l, bk = sum k_l b, bc = sum c_l b,
-  // P = sum k_l b b^T, Jc = sum c_l (|b|^2 I - b b^T) (row-major).
-  struct LinearSpringRow {
-    double b[3], alpha, dk, dc;
-  };
+  // P = sum k_l b b^T, Jc = sum c_l (|b|^2 I - b b^T) (row-major), and for the
+  // axial factors sa0 = sum alpha, sdk = sum dk, sdc = sum dc, ab = sum alpha b,
+  // Bk = sum dk b, Bc = sum dc b, Gk = sum dk b b^T, Gc = sum dc b b^T
+  // (symmetric: xx, yy, zz, xy, xz, yz).
   struct SpringGroup {
     double n[3], KL, CL, bk[3], bc[3], P[9], Jc[9];
+    double sa0, sdk, sdc, ab[3], Bk[3], Bc[3], Gk[6], Gc[6];
     int axis = -1;  // 0, 1, 2 when n is that coordinate axis (+1), else -1
-    std::size_t first, last;  // rows [first, last) of spring_rows_
   };
-  std::vector<LinearSpringRow> spring_rows_;
   std::vector<SpringGroup> spring_groups_;
+  // Isotropic rotational stiffness (N m/rad) and damping (N m s/rad) of the
+  // discharge tubes compiled with the linear springs (their translational
+  // part is in spring_groups_): moment -k_r phi - c_r omega (B).
+  double tube_k_rot_ = 0.0, tube_c_rot_ = 0.0;
+  bool has_tube_rot_ = false;
   void AddLinearForces(const Kinematics& k, ForceAccumulator& f) const;
+  // Gravity (detail::GravityOf), compiled: the weights from the parts' mass
+  // moments S = sum m p and D = sum m dp/dtheta (B, kg m and kg m/rad; D_z = 0).
+  bool has_gravity_ = false;
+  Eigen::Vector3d gravity_ = Eigen::Vector3d::Zero();  // m/s^2, S
+  Eigen::Vector3d weight_ = Eigen::Vector3d::Zero();   // (m_b + m_c + m_r) g, N, S
+  void AddGravity(const Kinematics& k, double Sx, double Sy, double Sz, double Dx, double Dy,
+                  ForceAccumulator& f) const;
+  // GeneralisedForces without the compiled gravity.
+  void ForcesWithoutGravity(const Kinematics& k, const double* y, ForceAccumulator& f,
+                            double* xdot_elements) const;
   Kinematics k_;
   Matrix7d M_;
   Vector7d h_;

@@ -4,6 +4,7 @@
 // The rotational potential 1/2 phi^T K_r phi is exact for isotropic K_r.
 #include <sstream>
 
+#include "elements/linear_forces.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
 #include "sprung/errors.h"
@@ -22,6 +23,20 @@ class DischargeTube final : public ForceElement {
     DeclareOutput("tube.force_z", "N", OutputRole::kTubeForce);
     isotropic_rot_ = p_.kr.x() == p_.kr.y() && p_.kr.x() == p_.kr.z() &&
                      p_.cr.x() == p_.cr.y() && p_.cr.x() == p_.cr.z();
+  }
+
+  // Isotropic translational and rotational laws (the household tube): the
+  // parameters for the right-hand side's compiled linear forces
+  // (detail::LinearTubeOf).
+  bool AsLinear(std::vector<detail::LinearSpring>& springs, double& k_rot, double& c_rot) const {
+    const bool isotropic_trans = p_.kt.x() == p_.kt.y() && p_.kt.x() == p_.kt.z() &&
+                                 p_.ct.x() == p_.ct.y() && p_.ct.x() == p_.ct.z();
+    if (!isotropic_trans || !isotropic_rot_) return false;
+    springs.push_back({p_.b, Eigen::Vector3d::UnitZ(), 0.0, p_.kt.x(), p_.kt.x(), p_.ct.x(),
+                       p_.ct.x()});
+    k_rot += p_.kr.x();
+    c_rot += p_.cr.x();
+    return true;
   }
 
  private:
@@ -65,6 +80,16 @@ class DischargeTube final : public ForceElement {
   Params p_;
   bool isotropic_rot_ = false;  // K_r and C_r multiples of the identity
 };
+
+}  // namespace
+
+bool detail::LinearTubeOf(const ForceElement& element, std::vector<detail::LinearSpring>& springs,
+                          double& k_rot, double& c_rot) {
+  const auto* tube = dynamic_cast<const DischargeTube*>(&element);
+  return tube != nullptr && tube->AsLinear(springs, k_rot, c_rot);
+}
+
+namespace {
 
 // A diagonal given as "[kx, ky, kz] N/m" or as one isotropic value "1500 N/m".
 Eigen::Vector3d NonNegative(const CaseNode& node, const char* key, const char* unit) {

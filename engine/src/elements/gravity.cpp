@@ -1,4 +1,7 @@
-// Gravity on the block, the crank assembly and the reciprocating mass.
+// Gravity on the block, the crank assembly and the reciprocating mass. The
+// right-hand side of a free crank adds the same generalised forces from the
+// mass moments it has (DynamicsWorkspace::AddGravity, detail::GravityOf).
+#include "elements/linear_forces.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
 
@@ -8,6 +11,7 @@ namespace {
 class Gravity final : public ForceElement {
  public:
   explicit Gravity(const Eigen::Vector3d& g) : ForceElement("gravity", "gravity"), g_(g) {}
+  const Eigen::Vector3d& g() const { return g_; }  ///< m/s^2, S
 
  private:
   void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
@@ -38,6 +42,17 @@ class Gravity final : public ForceElement {
   }
   Eigen::Vector3d g_;
 };
+
+}  // namespace
+
+bool detail::GravityOf(const ForceElement& element, Eigen::Vector3d& g) {
+  const auto* gravity = dynamic_cast<const Gravity*>(&element);
+  if (gravity == nullptr) return false;
+  g += gravity->g();
+  return true;
+}
+
+namespace {
 
 std::unique_ptr<ForceElement> MakeGravity(const CaseNode& node, int, const ElementBuildContext&) {
   const Eigen::Vector3d g = node.Vector3("g", "m/s^2", Eigen::Vector3d(0, 0, -9.81));

@@ -1,6 +1,8 @@
 // The model compiled for the hot loop (engine-internal): linear springs,
-// evaluated together by DynamicsWorkspace from constants built once per
-// workspace instead of through one virtual call each.
+// isotropic discharge tubes and gravity, evaluated together by
+// DynamicsWorkspace from constants built once per workspace instead of
+// through one virtual call each (their elements still give the outputs and
+// the potential energy).
 #pragma once
 
 #include <Eigen/Core>
@@ -28,5 +30,21 @@ struct LinearSpring {
 /// the right-hand side (its outputs and energy still are). Today: the springs
 /// of spring.cpp with linear axial and lateral laws.
 bool LinearSpringOf(const ForceElement& element, std::vector<LinearSpring>& springs);
+
+/// When `element` is a discharge tube (discharge_tube.cpp) with isotropic
+/// translational and rotational stiffness and damping, appends its
+/// translational part to `springs` (a LinearSpring with k_axial = k_lateral,
+/// c_axial = c_lateral: F = -k_t d - c_t dd at its port, reacting on the
+/// shell), adds its rotational stiffness (N m/rad) and damping (N m s/rad) to
+/// `k_rot` and `c_rot` (moment -k_r phi - c_r omega in B axes) and returns
+/// true; its AddForces is then not called in the right-hand side.
+bool LinearTubeOf(const ForceElement& element, std::vector<LinearSpring>& springs, double& k_rot,
+                  double& c_rot);
+
+/// When `element` is gravity (gravity.cpp), adds its acceleration g (S, m/s^2)
+/// to `g` and returns true: the right-hand side adds the weights from the
+/// parts' mass moments it already has (m g, S x A^T g, D . A^T g) instead of
+/// calling the element.
+bool GravityOf(const ForceElement& element, Eigen::Vector3d& g);
 
 }  // namespace sprung::detail
