@@ -8,28 +8,37 @@
 #include "sprung/model.h"
 #include "sprung/state.h"
 
+// GCC's SLP vectoriser packs this file's 3-vector scalars into SSE2 pairs with
+// more shuffles than the arithmetic they save (baseline x86-64: no FMA, no
+// AVX), as in dynamics.cpp (bench/README.md, seventh pass). Off for this file.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("no-tree-slp-vectorize")
+#endif
+
 namespace sprung {
 
 Eigen::Vector3d QuaternionToRotationVector(const Eigen::Quaterniond& q_in) {
-  Eigen::Quaterniond q = q_in;
-  if (q.w() < 0) q.coeffs() = -q.coeffs();  // shortest rotation
-  const Eigen::Vector3d v = q.vec();
-  const double sn2 = v.squaredNorm();
-  if (sn2 < 1e-24) return 2.0 * v;  // |v| < 1e-12: first order, exact to O(angle^3)
-  if (sn2 < 1e-4 * q.w() * q.w()) {
+  // Plain scalars (once per right-hand side for the discharge tube): the
+  // Eigen quaternion copy and sign flip cost more than the series below.
+  const double sg = q_in.w() < 0 ? -1.0 : 1.0;  // shortest rotation
+  const double w = sg * q_in.w(), vx = sg * q_in.x(), vy = sg * q_in.y(), vz = sg * q_in.z();
+  const double sn2 = vx * vx + vy * vy + vz * vz;
+  if (sn2 < 1e-24) return Eigen::Vector3d(2.0 * vx, 2.0 * vy, 2.0 * vz);  // |v| < 1e-12: first order, exact to O(angle^3)
+  if (sn2 < 1e-4 * w * w) {
     // Small rotation (the suspension's mrad): angle / sn = 2 atan(x) / (x w)
     // with x = sn / w <= 0.01, atan(x) / x by its series in x^2 to x^8
     // (truncation < 1e-21): no atan2 call in the right-hand side of the
     // discharge tube, no square root (x^2 = |v|^2 / w^2), one division.
-    const double inv_w = 1.0 / q.w();
+    const double inv_w = 1.0 / w;
     const double x2 = sn2 * (inv_w * inv_w);
     const double atan_x_over_x =
         1.0 + x2 * (-1.0 / 3.0 + x2 * (1.0 / 5.0 + x2 * (-1.0 / 7.0 + x2 * (1.0 / 9.0))));
-    return v * (2.0 * atan_x_over_x * inv_w);
+    const double s = 2.0 * atan_x_over_x * inv_w;
+    return Eigen::Vector3d(vx * s, vy * s, vz * s);
   }
   const double sn = std::sqrt(sn2);
-  const double angle = 2.0 * std::atan2(sn, q.w());
-  return v * (angle / sn);
+  const double s = 2.0 * std::atan2(sn, w) / sn;
+  return Eigen::Vector3d(vx * s, vy * s, vz * s);
 }
 
 Eigen::Quaterniond RotationVectorToQuaternion(const Eigen::Vector3d& phi) {
@@ -74,18 +83,26 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
   const double sn = std::sin(k.theta), cs = std::cos(k.theta);
   k.sc = detail::EvalSliderCrankSinCos(parts.slider_crank, sn, cs);
 
+  // The crank CG's offset e (cos beta, sin beta), e = unbalance / mass, kept
+  // per thread for the crank it was computed for (no division and no cos/sin
+  // of beta per call: latency on the right-hand side's critical path).
   thread_local double cached_beta = std::numeric_limits<double>::quiet_NaN();
-  thread_local double cos_beta = 1.0, sin_beta = 0.0;
-  if (!(c.unbalance_angle == cached_beta)) {
+  thread_local double cached_unbalance = 0.0, cached_mass = 0.0;
+  thread_local double ecc_cos = 0.0, ecc_sin = 0.0;  // m
+  if (!(c.unbalance_angle == cached_beta && c.unbalance == cached_unbalance &&
+        c.mass == cached_mass)) {
     cached_beta = c.unbalance_angle;
-    cos_beta = std::cos(cached_beta);
-    sin_beta = std::sin(cached_beta);
+    cached_unbalance = c.unbalance;
+    cached_mass = c.mass;
+    const double ecc = c.mass > 0 ? c.unbalance / c.mass : 0.0;
+    ecc_cos = ecc * std::cos(cached_beta);
+    ecc_sin = ecc * std::sin(cached_beta);
   }
-  const double ecc = c.mass > 0 ? c.unbalance / c.mass : 0.0;
-  const double ca = cs * cos_beta - sn * sin_beta, sa = sn * cos_beta + cs * sin_beta;
-  k.p_crank = c.axis_point + Eigen::Vector3d(ecc * ca, ecc * sa, c.cg_height);
-  k.dp_crank = Eigen::Vector3d(-ecc * sa, ecc * ca, 0.0);
-  k.ddp_crank = Eigen::Vector3d(-ecc * ca, -ecc * sa, 0.0);
+  // e (cos, sin)(theta + beta) by the addition theorem.
+  const double ex = cs * ecc_cos - sn * ecc_sin, ey = sn * ecc_cos + cs * ecc_sin;
+  k.p_crank = c.axis_point + Eigen::Vector3d(ex, ey, c.cg_height);
+  k.dp_crank = Eigen::Vector3d(-ey, ex, 0.0);
+  k.ddp_crank = Eigen::Vector3d(-ex, -ey, 0.0);
 
   const SliderCrankGeometry& g = parts.slider_crank;
   k.p_piston = c.axis_point + Eigen::Vector3d(k.sc.s, g.pin_offset, g.pin_height);

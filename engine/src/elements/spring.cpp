@@ -18,6 +18,13 @@
 #include "sprung/case_file.h"
 #include "sprung/model.h"
 
+// GCC's SLP vectoriser packs this file's 3-vector scalars into SSE2 pairs with
+// more shuffles than the arithmetic they save (baseline x86-64: no FMA, no
+// AVX), as in dynamics.cpp (bench/README.md, seventh pass). Off for this file.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("no-tree-slp-vectorize")
+#endif
+
 namespace sprung {
 namespace {
 
@@ -42,6 +49,8 @@ class Spring final : public ForceElement {
     if (p_.wire_d > 0) {
       const double C = p_.coil_d / p_.wire_d;
       wahl_ = (4 * C - 1) / (4 * C - 4) + 0.615 / C;
+      stress_per_force_ =
+          8.0 * p_.coil_d * wahl_ / (std::numbers::pi * p_.wire_d * p_.wire_d * p_.wire_d);
     }
   }
 
@@ -62,31 +71,49 @@ class Spring final : public ForceElement {
 
   // `outputs`: also the lateral force magnitude fl (else left 0 when the
   // lateral law is linear, where f_l(|d_l|) d_l / |d_l| = k_l d_l needs no norm).
+  // Plain scalars: the response recorder evaluates every spring's outputs at
+  // every accepted step, and Eigen's 3-vector expressions here cost about
+  // 175 instructions per call (bench/README.md, seventh pass).
   Eval Evaluate(const Kinematics& k, bool outputs) const {
-    const Eigen::Vector3d d = k.PointDisplacement(p_.b);
-    const Eigen::Vector3d dd = k.PointVelocity(p_.b);
-    const double dn = p_.n.dot(d);
+    const Eigen::Matrix3d& A = k.A;
+    const double bx = p_.b.x(), by = p_.b.y(), bz = p_.b.z();
+    const double wx = k.omega.x(), wy = k.omega.y(), wz = k.omega.z();
+    const double ux = wy * bz - wz * by, uy = wz * bx - wx * bz, uz = wx * by - wy * bx;  // omega x b
+    double d[3], dd[3];  // r + A b - b, v + A (omega x b) (S)
+    for (int i = 0; i < 3; ++i) {
+      d[i] = k.r(i) + (A(i, 0) * bx + A(i, 1) * by + A(i, 2) * bz) - p_.b(i);
+      dd[i] = k.v(i) + (A(i, 0) * ux + A(i, 1) * uy + A(i, 2) * uz);
+    }
+    const double nx = p_.n.x(), ny = p_.n.y(), nz = p_.n.z();
+    const double dn = nx * d[0] + ny * d[1] + nz * d[2];
     const double c = p_.c0 - dn;
     const double fa = p_.axial.Force(c);
     const double ca = p_.axial.Damping(c, p_.c_axial);
-    const double ndd = p_.n.dot(dd);
+    const double ndd = nx * dd[0] + ny * dd[1] + nz * dd[2];
+    const double n[3] = {nx, ny, nz};
+    Eigen::Vector3d force;
     if (!outputs && p_.lateral.type == ForceLaw::Type::kLinear) {
       // The lateral part -k_l d_l - c_l dd_l (Damping() of a linear law is
       // c_lateral), d_l = d - (n.d) n, folded into the axial term's n.
       const double kl = p_.lateral.k, cl = p_.c_lateral;
-      const Eigen::Vector3d force = (fa - ca * ndd + kl * dn + cl * ndd) * p_.n - kl * d - cl * dd;
+      const double an = fa - ca * ndd + kl * dn + cl * ndd;
+      for (int i = 0; i < 3; ++i) force(i) = an * n[i] - kl * d[i] - cl * dd[i];
       return {c, fa, 0.0, force};
     }
-    Eigen::Vector3d force = (fa - ca * ndd) * p_.n;
-    const Eigen::Vector3d dl = d - dn * p_.n;
-    const Eigen::Vector3d ddl = dd - ndd * p_.n;
-    const double xl = dl.norm();
-    double fl = 0.0;
+    double dl[3], ddl[3];
+    for (int i = 0; i < 3; ++i) {
+      dl[i] = d[i] - dn * n[i];
+      ddl[i] = dd[i] - ndd * n[i];
+    }
+    const double xl = std::sqrt(dl[0] * dl[0] + dl[1] * dl[1] + dl[2] * dl[2]);
+    double fl = 0.0, fl_over_xl = 0.0;
     if (xl > 0.0) {
       fl = p_.lateral.Force(xl);
-      force -= (fl / xl) * dl;
+      fl_over_xl = fl / xl;
     }
-    force -= p_.lateral.Damping(xl, p_.c_lateral) * ddl;
+    const double cl = p_.lateral.Damping(xl, p_.c_lateral);
+    const double an = fa - ca * ndd;
+    for (int i = 0; i < 3; ++i) force(i) = an * n[i] - fl_over_xl * dl[i] - cl * ddl[i];
     return {c, fa, fl, force};
   }
 
@@ -103,10 +130,7 @@ class Spring final : public ForceElement {
     out[1] = e.fa_el;
     out[2] = e.fl_el;
     out[3] = e.force.norm();
-    if (p_.wire_d > 0) {
-      out[4] = 8.0 * std::abs(e.fa_el) * p_.coil_d * wahl_ /
-               (std::numbers::pi * p_.wire_d * p_.wire_d * p_.wire_d);
-    }
+    if (p_.wire_d > 0) out[4] = std::abs(e.fa_el) * stress_per_force_;
   }
 
   double DoPotentialEnergy(const ElementContext& ctx, std::span<const double>) const override {
@@ -126,6 +150,7 @@ class Spring final : public ForceElement {
 
   Params p_;
   double wahl_ = 1.0;
+  double stress_per_force_ = 0.0;  // 8 D K_W / (pi d^3), 1/m^2: tau = |F| this
 };
 
 }  // namespace
