@@ -36,8 +36,10 @@ using sprung::kPi;
 double WrapPi(double theta) {
   // floor rather than fmod: fmod's exact reduction costs ~100 instructions,
   // 3 % of a right-hand side; the difference is rounding (1e-14 rad at 300 rad).
+  // A product with 1 / (2 pi) rather than a division (latency; rounding).
+  constexpr double kInvTwoPi = 1.0 / (2.0 * kPi);
   const double a = theta + kPi;
-  double phi = a - 2.0 * kPi * std::floor(a / (2.0 * kPi));
+  double phi = a - 2.0 * kPi * std::floor(a * kInvTwoPi);
   if (phi >= 2.0 * kPi) phi -= 2.0 * kPi;
   if (phi < 0) phi += 2.0 * kPi;
   return phi - kPi;
@@ -91,7 +93,8 @@ class GasPressure final : public ForceElement {
   explicit GasPressure(Params p)
       : ForceElement("gas", "gas"),
         p_(std::move(p)),
-        map_(p_.p_map, detail::UniformTable::Mode::kPeriodic) {
+        map_(p_.p_map, detail::UniformTable::Mode::kPeriodic),
+        inv_ramp_angle_(p_.n_ramp > 0 ? 1.0 / (2.0 * kPi * p_.n_ramp) : 0.0) {
     // The map's corners are corners of p(theta) (each half-revolution reads
     // its own branch); not with a pin offset (branches against s).
     if (p_.map && !p_.offset) kinks_ = GasMapCornerAngles(p_.p_map);
@@ -102,7 +105,7 @@ class GasPressure final : public ForceElement {
   double Pressure(const Kinematics& k) const {
     if (!p_.map) return p_.p_time(k.t);
     const double u = k.sc.ds * k.Omega;
-    const double w = 0.5 * (1.0 + detail::SaturatingTanh(u / 0.01));
+    const double w = 0.5 * (1.0 + detail::SaturatingTanh(u * 100.0));  // u / (0.01 m/s)
     double pb;
     if (!p_.offset) {
       const double aphi = std::abs(WrapPi(k.theta));
@@ -118,8 +121,10 @@ class GasPressure final : public ForceElement {
     } else {
       pb = w * p_.p_comp(k.sc.s) + (1.0 - w) * p_.p_exp(k.sc.s);
     }
-    const double N = std::max(0.0, k.theta - p_.theta0) / (2.0 * kPi);
-    const double ramp = p_.n_ramp > 0 ? std::min(1.0, N / p_.n_ramp) : 1.0;
+    // N / n_ramp = max(0, theta - theta0) / (2 pi n_ramp), by a product with
+    // the reciprocal built once (two divisions per right-hand side before).
+    const double ramp =
+        p_.n_ramp > 0 ? std::min(1.0, std::max(0.0, k.theta - p_.theta0) * inv_ramp_angle_) : 1.0;
     return p_.p_case + (pb - p_.p_case) * ramp;
   }
 
@@ -144,6 +149,7 @@ class GasPressure final : public ForceElement {
   }
   Params p_;
   detail::UniformTable map_;  // O(1) lookup in p_.p_map
+  double inv_ramp_angle_;      // 1 / (2 pi n_ramp), 1/rad (0 without a ramp)
   std::vector<double> kinks_;  // rad, the map's corners (GasMapCornerAngles)
 };
 
