@@ -41,6 +41,9 @@ constexpr double kMinShrink = 0.2;  // h_new >= 0.2 h
 constexpr double kMaxGrow = 10.0;   // h_new <= 10 h
 constexpr double kBeta = 0.04;      // Lund stabilisation
 constexpr double kExpo1 = 0.2 - kBeta * 0.75;
+// log(1e-4): the error of the last accepted step enters the PI controller as
+// at least 1e-4 (dopri5.f's facold).
+const double kLogMinFacOld = std::log(1e-4);
 // Factor on the error estimate before the test. It was 1.5 (ARKODE's
 // default "bias") while steps straddled the pressure map's corners: without
 // it the household stop-window peaks moved by 0.104 % at rtol 1e-6. Since
@@ -165,7 +168,7 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
             der12 <= 1e-15 ? std::max(1e-6, h * 1e-3) : std::pow(0.01 / der12, 0.2);
         h = std::min({100.0 * h, h1, h_max});
       }
-      double fac_old = 1e-4;
+      double log_fac_old = kLogMinFacOld;  // log of dopri5.f's facold
       bool rejected_last = false;
       after_corner = -1;
       while (t < t_stop) {
@@ -201,21 +204,25 @@ IntegrationResult IntegrateDp5On(OdeSystem& system, double t0, std::vector<doubl
           rejected_last = true;
           continue;
         }
-        const double fac11 = std::pow(std::max(e, 1e-300), kExpo1);
+        // dopri5.f's fac11 = e^expo1 and fac = fac11 / fac_old^beta, by one
+        // log and one exp per step (fac_old kept as its log) instead of two
+        // pow calls: about 250 instructions less per step (bench/README.md,
+        // seventh pass); the factors agree to a few ulp.
+        const double log_e = std::log(std::max(e, 1e-300));
         if (e > 1.0) {
           ++result.stats.error_test_fails;
-          h = h_try / std::min(1.0 / kMinShrink, fac11 / kSafety);
+          h = h_try / std::min(1.0 / kMinShrink, std::exp(kExpo1 * log_e) / kSafety);
           rejected_last = true;
           continue;
         }
         // Accepted.
-        double fac = fac11 / std::pow(fac_old, kBeta);
+        double fac = std::exp(kExpo1 * log_e - kBeta * log_fac_old);
         fac = std::max(1.0 / kMaxGrow, std::min(1.0 / kMinShrink, fac / kSafety));
         double h_new = std::min(h_try / fac, h_max);
         if (rejected_last) h_new = std::min(h_new, h_try);
         // A step clipped onto a corner is shorter than the controller asked
         // for: its (small) error does not enter the PI history.
-        if (!clipped) fac_old = std::max(e, 1e-4);
+        if (!clipped) log_fac_old = std::max(log_e, kLogMinFacOld);
         rejected_last = false;
         if (after_corner >= 0) {
           corner_step[after_corner] = h_new;

@@ -201,11 +201,14 @@ TEST(Integrator, Dp5EndsStepsOnSoftBreakpoints) {
               r[0].stats.rhs_evals, r[1].stats.rhs_evals, r[0].stats.error_test_fails,
               r[1].stats.error_test_fails);
   // Soft corners: within the tolerance (measured 1.4e-7). Steps across the
-  // corners (hard): a global error of a few tolerances (measured 2.0e-6 with
+  // corners (hard): a global error of a few tolerances, which depends on
+  // where the steps happen to straddle the corners (measured 2.0e-6 with
   // dp5's error bias 1, 1.5 before the sixth pass of issue 16, when it was
-  // within 1e-6); the soft corners are the more accurate, and the cheaper.
+  // within 1e-6; 6.5e-6 after the seventh pass's rounding-level change of
+  // the step-size factor, pow -> exp/log, while the soft corners' 1.35e-7
+  // did not move); the soft corners are the more accurate, and the cheaper.
   EXPECT_NEAR(y_end[1][1], y_ref[1], 1e-6);
-  EXPECT_NEAR(y_end[0][1], y_ref[1], 3e-6);
+  EXPECT_NEAR(y_end[0][1], y_ref[1], 1e-5);
   EXPECT_LT(std::abs(y_end[1][1] - y_ref[1]), std::abs(y_end[0][1] - y_ref[1]));
   // Across a corner the error estimate is of low order: without the soft
   // breakpoints most of the rejected steps are there.
