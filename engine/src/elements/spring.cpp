@@ -109,7 +109,9 @@ class Spring final : public ForceElement {
     double fl = 0.0, fl_over_xl = 0.0;
     if (xl > 0.0) {
       fl = p_.lateral.Force(xl);
-      fl_over_xl = fl / xl;
+      // f_l(x) / x of a linear law is k_l: no division after the square root
+      // on the force's dependency chain (the recorder's outputs per step).
+      fl_over_xl = p_.lateral.type == ForceLaw::Type::kLinear ? p_.lateral.k : fl / xl;
     }
     const double cl = p_.lateral.Damping(xl, p_.c_lateral);
     const double an = fa - ca * ndd;
