@@ -8,7 +8,7 @@
 //
 //   bench_engine [case] [repeats] [methods] [rtols]
 //       methods: comma list, default dp5,arkode,adams,bdf ("imex" for the thermo case);
-//                "rhs": only the cost of one right-hand side
+//                "rhs": only the cost of one right-hand side (one state, repeated)
 //       rtols: comma list of rtol = atol_scale values, default 1e-5,1e-6,1e-7
 #include <algorithm>
 #include <chrono>
@@ -90,6 +90,38 @@ int main(int argc, char** argv) {
   std::printf("one right-hand side: %.3f us (%d evaluations; checksum %.3g)\n", rhs_us, n_rhs,
               sink);
   if (rhs_only) return 0;  // e.g. for callgrind: instructions per right-hand side
+
+  // The same cost as an event sees it: the states of the event's accepted
+  // steps in turn (its mix of motor on and off, ramp, branches of the gas
+  // map), each call's input depending on the last call's output (y + 0 f:
+  // the same state, but the calls cannot overlap, as the stages of a step
+  // cannot). The loop above repeats one state with independent calls.
+  {
+    std::vector<double> ts;
+    std::vector<double> states;
+    std::vector<double> y = eq.y;
+    DynamicsWorkspace ews(*model);
+    ModelOde eode(*model, ews);
+    Integrate(eode, 0.0, model->simulation().t_end, y, model->DiscontinuityTimes(),
+              IntegratorOptions{}, [&](double t, const double* yy) {
+                ts.push_back(t);
+                states.insert(states.end(), yy, yy + model->NumStates());
+                return true;
+              });
+    const std::size_t n_states = ts.size(), n = static_cast<std::size_t>(model->NumStates());
+    std::vector<double> yy(n), f(n, 0.0);
+    const auto c0 = Clock::now();
+    double chain_sink = 0;
+    for (int i = 0; i < n_rhs; ++i) {
+      const std::size_t j = static_cast<std::size_t>(i) % n_states;
+      for (std::size_t c = 0; c < n; ++c) yy[c] = states[j * n + c] + 0.0 * f[c];
+      ws.Rhs(ts[j], yy.data(), f.data());
+      chain_sink += f[14];
+    }
+    std::printf("one right-hand side over the event's %zu step states, dependent calls: %.3f us "
+                "(checksum %.3g)\n",
+                n_states, Seconds(c0) * 1e6 / n_rhs, chain_sink);
+  }
 
   // Reference: dp5 at rtol = atol_scale = 1e-9.
   SimulationOptions ref_opt;
