@@ -100,12 +100,15 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
   }
   // e (cos, sin)(theta + beta) by the addition theorem.
   const double ex = cs * ecc_cos - sn * ecc_sin, ey = sn * ecc_cos + cs * ecc_sin;
-  k.p_crank = c.axis_point + Eigen::Vector3d(ex, ey, c.cg_height);
+  // Per component (an Eigen packet addition of a vector built from scalars
+  // stalls on store forwarding, see ForceAccumulator).
+  const Eigen::Vector3d& o = c.axis_point;
+  k.p_crank = Eigen::Vector3d(o.x() + ex, o.y() + ey, o.z() + c.cg_height);
   k.dp_crank = Eigen::Vector3d(-ey, ex, 0.0);
   k.ddp_crank = Eigen::Vector3d(-ex, -ey, 0.0);
 
   const SliderCrankGeometry& g = parts.slider_crank;
-  k.p_piston = c.axis_point + Eigen::Vector3d(k.sc.s, g.pin_offset, g.pin_height);
+  k.p_piston = Eigen::Vector3d(o.x() + k.sc.s, o.y() + g.pin_offset, o.z() + g.pin_height);
   k.dp_piston = Eigen::Vector3d(k.sc.ds, 0.0, 0.0);
   k.ddp_piston = Eigen::Vector3d(k.sc.dds, 0.0, 0.0);
 }

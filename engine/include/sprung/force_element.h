@@ -51,38 +51,46 @@ class ForceAccumulator {
   ForceAccumulator() { Reset(); }
   void Reset();
 
+  // The additions below are per component: an Eigen packet addition of a
+  // vector the caller has just built from scalars reads it back from the
+  // stack as one 16-byte load over two 8-byte stores, a store-forwarding
+  // stall of about a dozen cycles each (perf annotate, bench/README.md
+  // seventh pass); per component the values stay in registers. Same sums.
+
   /// Force F (in S, N) acting on the block at block point b (B, m).
   /// `to_shell`: the reaction acts on the shell (springs, tube, stoppers).
   /// (Inline: called by every element in every right-hand side.)
   void AddForceAtBlockPoint(const Kinematics& k, const Eigen::Vector3d& b,
                             const Eigen::Vector3d& force_S, bool to_shell) {
-    Q_.head<3>() += force_S;
-    Q_.segment<3>(3) += b.cross(k.A.transpose() * force_S);
-    if (to_shell) suspension_force_ += force_S;
+    AddForceAtBlockOrigin(force_S, to_shell);
+    AddBlockMomentInBlockAxes(b.cross(k.A.transpose() * force_S));
   }
   /// Force F (in S, N) acting at the block origin (b = 0): no moment about
   /// it, so the rotation to B and the zero cross product of
   /// AddForceAtBlockPoint are skipped (the linear springs' summed force).
   void AddForceAtBlockOrigin(const Eigen::Vector3d& force_S, bool to_shell) {
-    Q_.head<3>() += force_S;
-    if (to_shell) suspension_force_ += force_S;
+    for (int i = 0; i < 3; ++i) Q_(i) += force_S(i);
+    if (to_shell)
+      for (int i = 0; i < 3; ++i) suspension_force_(i) += force_S(i);
   }
   /// Force F (S, N) at a point p(theta) (B, m) that moves with the crank angle,
   /// with dp/dtheta (B, m/rad): contributes to block coordinates and to theta.
   void AddForceAtCrankPoint(const Kinematics& k, const Eigen::Vector3d& p,
                             const Eigen::Vector3d& dp_dtheta, const Eigen::Vector3d& force_S) {
     const Eigen::Vector3d f_B = k.A.transpose() * force_S;
-    Q_.head<3>() += force_S;
-    Q_.segment<3>(3) += p.cross(f_B);
+    AddForceAtBlockOrigin(force_S, false);
+    AddBlockMomentInBlockAxes(p.cross(f_B));
     Q_(6) += dp_dtheta.dot(f_B);
   }
   /// Moment M (in S, N m) acting on the block.
   void AddBlockMoment(const Kinematics& k, const Eigen::Vector3d& moment_S, bool /*to_shell*/) {
-    Q_.segment<3>(3) += k.A.transpose() * moment_S;
+    AddBlockMomentInBlockAxes(k.A.transpose() * moment_S);
   }
   /// Moment M (in B axes, N m) acting on the block: AddBlockMoment without
   /// the rotation, for an element that has its moment in block axes.
-  void AddBlockMomentInBlockAxes(const Eigen::Vector3d& moment_B) { Q_.segment<3>(3) += moment_B; }
+  void AddBlockMomentInBlockAxes(const Eigen::Vector3d& moment_B) {
+    for (int i = 0; i < 3; ++i) Q_(3 + i) += moment_B(i);
+  }
   /// Internal torque on the crank relative to the block (motor, gas, friction), N m.
   void AddCrankTorque(double torque) { Q_(6) += torque; }
 

@@ -131,7 +131,8 @@ class Spring final : public ForceElement {
     out[0] = e.c;
     out[1] = e.fa_el;
     out[2] = e.fl_el;
-    out[3] = e.force.norm();
+    const Eigen::Vector3d& F = e.force;
+    out[3] = std::sqrt(F.x() * F.x() + F.y() * F.y() + F.z() * F.z());  // |F|, per component
     if (p_.wire_d > 0) out[4] = std::abs(e.fa_el) * stress_per_force_;
   }
 
