@@ -235,8 +235,8 @@ void DynamicsWorkspace::AddLinearForces(const Kinematics& k, ForceAccumulator& f
     mz += sbx * mny - sby * mnx - (g.bk[0] * rby - g.bk[1] * rbx) + (pa(0, 1) - pa(1, 0)) -
           (g.bc[0] * vby - g.bc[1] * vbx) - (J[6] * wx + J[7] * wy + J[8] * wz);
   }
-  f.AddForceAtBlockOrigin(Eigen::Vector3d(fx, fy, fz), true);
-  f.AddBlockMomentInBlockAxes(Eigen::Vector3d(mx, my, mz));
+  f.AddForceAtBlockOrigin(fx, fy, fz, true);
+  f.AddBlockMomentInBlockAxes(mx, my, mz);
 }
 
 namespace {
@@ -390,7 +390,7 @@ void DynamicsWorkspace::AddGravity(const Kinematics& k, double Sx, double Sy, do
   const double ay = A(0, 1) * gx + A(1, 1) * gy + A(2, 1) * gz;
   const double az = A(0, 2) * gx + A(1, 2) * gy + A(2, 2) * gz;
   f.AddForceAtBlockOrigin(weight_, false);
-  f.AddBlockMomentInBlockAxes(Eigen::Vector3d(Sy * az - Sz * ay, Sz * ax - Sx * az, Sx * ay - Sy * ax));
+  f.AddBlockMomentInBlockAxes(Sy * az - Sz * ay, Sz * ax - Sx * az, Sx * ay - Sy * ax);
   f.AddCrankTorque(Dx * ax + Dy * ay);
 }
 
@@ -416,7 +416,9 @@ void DynamicsWorkspace::ForcesWithoutGravity(const Kinematics& k, const double* 
     // The compiled tubes' moment -k_r phi - c_r omega (B axes; A^T phi = phi
     // and A^T omega_S = omega), as DischargeTube::DoAddForces.
     const Eigen::Vector3d phi = k.RotationVector();
-    f.AddBlockMomentInBlockAxes(-(tube_k_rot_ * phi + tube_c_rot_ * k.omega));
+    f.AddBlockMomentInBlockAxes(-(tube_k_rot_ * phi.x() + tube_c_rot_ * k.omega.x()),
+                                -(tube_k_rot_ * phi.y() + tube_c_rot_ * k.omega.y()),
+                                -(tube_k_rot_ * phi.z() + tube_c_rot_ * k.omega.z()));
   }
   const ElementContext ctx{model_, k};
   for (const ElementSlot& s : slots_) {

@@ -69,9 +69,19 @@ class ForceAccumulator {
   /// it, so the rotation to B and the zero cross product of
   /// AddForceAtBlockPoint are skipped (the linear springs' summed force).
   void AddForceAtBlockOrigin(const Eigen::Vector3d& force_S, bool to_shell) {
-    for (int i = 0; i < 3; ++i) Q_(i) += force_S(i);
-    if (to_shell)
-      for (int i = 0; i < 3; ++i) suspension_force_(i) += force_S(i);
+    AddForceAtBlockOrigin(force_S.x(), force_S.y(), force_S.z(), to_shell);
+  }
+  /// The same from its components (S, N): for a caller that has them in
+  /// scalars (a Vector3d built from them would go through the stack).
+  void AddForceAtBlockOrigin(double fx, double fy, double fz, bool to_shell) {
+    Q_(0) += fx;
+    Q_(1) += fy;
+    Q_(2) += fz;
+    if (to_shell) {
+      suspension_force_(0) += fx;
+      suspension_force_(1) += fy;
+      suspension_force_(2) += fz;
+    }
   }
   /// Force F (S, N) at a point p(theta) (B, m) that moves with the crank angle,
   /// with dp/dtheta (B, m/rad): contributes to block coordinates and to theta.
@@ -89,7 +99,13 @@ class ForceAccumulator {
   /// Moment M (in B axes, N m) acting on the block: AddBlockMoment without
   /// the rotation, for an element that has its moment in block axes.
   void AddBlockMomentInBlockAxes(const Eigen::Vector3d& moment_B) {
-    for (int i = 0; i < 3; ++i) Q_(3 + i) += moment_B(i);
+    AddBlockMomentInBlockAxes(moment_B.x(), moment_B.y(), moment_B.z());
+  }
+  /// The same from its components (B, N m).
+  void AddBlockMomentInBlockAxes(double mx, double my, double mz) {
+    Q_(3) += mx;
+    Q_(4) += my;
+    Q_(5) += mz;
   }
   /// Internal torque on the crank relative to the block (motor, gas, friction), N m.
   void AddCrankTorque(double torque) { Q_(6) += torque; }
