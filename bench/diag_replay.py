@@ -111,7 +111,10 @@ def decide(j, a):
                       and min(1.0, x["p_value"] * ntried) <= a.p
                       and x["delta_bic"] <= a.ambiguity_bic * winner["delta_bic"]
                       and not (a.ambiguity_fit and winner["chi2_per_n_holdout"] <= lim
-                               and x["chi2_per_n_holdout"] > lim)]
+                               and x["chi2_per_n_holdout"] > lim)
+                      and not (a.ambiguity_excess > 0 and x["chi2_per_n_holdout"] > lim
+                               and winner["chi2_per_n_holdout"] <= a.ambiguity_near * lim
+                               and x["chi2_per_n_holdout"] - 1 >= a.ambiguity_excess * (winner["chi2_per_n_holdout"] - 1))]
             if rivals:
                 ru = max(rivals, key=lambda x: x["holdout_drop_eff"])
                 share = ru["holdout_drop_eff"] / drop if drop > 0 else 1.0
@@ -152,6 +155,11 @@ def main():
     ap.add_argument("--ambiguity-fit", type=int, default=0,
                     help="1: no rival if the winner reaches the noise level and it does not "
                          "(ambiguity_fit_separates)")
+    ap.add_argument("--ambiguity-excess", type=float, default=0,
+                    help="F > 0: no rival if it leaves F times the winner's held-out excess over "
+                         "chi2/n = 1 and the winner is near the noise level (ambiguity_excess_ratio)")
+    ap.add_argument("--ambiguity-near", type=float, default=1.5,
+                    help="'near the noise level' for --ambiguity-excess: winner's held-out chi2/n <= this x the limit")
     ap.add_argument("--max-steps", type=int, default=4)
     ap.add_argument("--noise-stop", type=int, default=0,
                     help="1: no later step once the residual is at the noise level (later_step_needs_excess)")

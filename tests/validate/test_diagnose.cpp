@@ -514,9 +514,63 @@ TEST(ForwardSelection, AWinnerAtTheNoiseLevelIsNotAmbiguousWithARivalAboveIt) {
   EXPECT_TRUE(r.verdict.residual_at_noise);
   // By the share alone (the rule of session 6) the verdict was "ambiguous".
   o.ambiguity_fit_separates = false;
+  o.ambiguity_excess_ratio = 0;
   const SelectionResult r0 = ForwardSelect(base, lib, fitter, o);
   EXPECT_EQ(r0.verdict.kind, VerdictKind::kTooWeak) << r0.verdict.sentence;
   EXPECT_EQ(r0.verdict.ambiguous_with, "tube_stiffness");
+}
+
+// Step 1 of a recorded household file (session-7 blind report,
+// bearing_friction s1010: c_v 0.203 mN m s/rad and T_c 10.15 mN m against
+// the case's 0.2 and 10, direct speed, ratio 12): bearing_friction takes the
+// held-out chi2/n from 79.0 to 1.50, just above the limit 1.25;
+// motor_torque_lag to 6.92, a 93 % share of the fall. Neither reaches the
+// noise level, so ambiguity_fit_separates does not apply; the rival leaves
+// 5.92 / 0.50 = 12 times the winner's excess over chi2/n = 1, so the fit
+// tells them apart (ambiguity_excess_ratio 5, winner within 1.5 x the limit).
+TEST(ForwardSelection, AWinnerNearTheNoiseLevelIsNotAmbiguousWithARivalFarAboveIt) {
+  const std::size_t n_holdout = 12992;
+  const RecordedSteps recorded{12992, n_holdout, {{
+      {"bearing_friction", false, 2, 1.487391445, 1.498040477},
+      {"motor_torque_lag", false, 1, 6.634398749, 6.916151687},
+      {"friction_ripple", false, 2, 11.31100553, 11.88048768},
+      {"motor_pulsation", false, 2, 51.3974137, 59.17756727},
+      {"motor_pulsation_absolute", false, 2, 64.80431683, 51.81209526},
+      {"sensor_position", false, 3, 92.51442755, 81.44669176},
+      {"spring_stiffening", false, 1, 93.04956164, 73.83078713},
+      {"tube_stiffness", false, 2, 94.98304918, 80.81461293},
+      {"oil_damping", false, 2, 95.01205874, 74.32294853},
+      {"spring_lateral_stiffness", false, 1, 95.01477736, 82.73384859},
+      {"placebo_drift", true, 1, 95.58724029, 78.22812354},
+      {"placebo_force_x", true, 1, 96.06458283, 78.51523592},
+      {"crank_unbalance", false, 2, 96.07054176, 78.94561312},
+      {"placebo_force_y", true, 1, 96.12650945, 78.71798581},
+      {"sensor_orientation", false, 3, 96.15652691, 79.11600902},
+      {"stoppers", false, 1, 96.33893988, 78.96896294},
+  }}};
+  std::vector<SelectionCandidate> lib;
+  for (const auto& r : recorded.steps[0])
+    lib.push_back({r.name, r.placebo,
+                   std::string(r.name).rfind("motor_pulsation", 0) == 0 ? "motor_pulsation" : ""});
+  DiagnoseOptions o;
+  o.n_eff_ratio = 0.34364125548682173;
+  o.noise_estimate_samples = 500;  // the file's noise limit, 1.2501
+  const ModelFitSummary base = recorded.Summary({"", false, 0, 96.33893988, 78.96896294});
+  ASSERT_NEAR(NoiseLevelLimit(n_holdout, o), 1.2501, 0.0005);
+  const SelectionResult r = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound) << r.verdict.sentence;
+  EXPECT_EQ(r.accepted, std::vector<std::string>{"bearing_friction"});
+  EXPECT_FALSE(r.verdict.residual_at_noise);
+  // Without the rule: "ambiguous: bearing_friction or motor_torque_lag"
+  // (the published verdict of that run).
+  o.ambiguity_excess_ratio = 0;
+  const SelectionResult r0 = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_EQ(r0.verdict.kind, VerdictKind::kTooWeak) << r0.verdict.sentence;
+  EXPECT_EQ(r0.verdict.ambiguous_with, "motor_torque_lag");
+  // With "near" at the limit itself (the rule of session 7) it stays so.
+  o.ambiguity_excess_ratio = 5;
+  o.ambiguity_near_noise = 1.0;
+  EXPECT_EQ(ForwardSelect(base, lib, recorded.Fitter(), o).verdict.kind, VerdictKind::kTooWeak);
 }
 
 // A winner no better than a placebo on a base already at the noise level

@@ -46,6 +46,9 @@ void DiagnoseOptions::Validate() const {
   if (!(ambiguity_fraction >= 0)) throw InputError("diagnose: ambiguity_fraction must be >= 0");
   if (!(ambiguity_bic_fraction >= 0 && ambiguity_bic_fraction <= 1))
     throw InputError("diagnose: ambiguity_bic_fraction must be in [0, 1]");
+  if (!(ambiguity_excess_ratio >= 0) || !(ambiguity_near_noise >= 1))
+    throw InputError(
+        "diagnose: ambiguity_excess_ratio must be >= 0 and ambiguity_near_noise >= 1");
   if (max_steps < 1) throw InputError("diagnose: max_steps must be >= 1");
 }
 
@@ -281,6 +284,13 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
           // to the noise level, the rival leaves it above.
           if (o.ambiguity_fit_separates && winner->chi2_holdout_per_n <= noise_limit &&
               s.chi2_holdout_per_n > noise_limit)
+            continue;
+          // ... or the winner comes near it and the rival leaves several
+          // times its excess (DiagnoseOptions::ambiguity_excess_ratio).
+          if (o.ambiguity_excess_ratio > 0 && s.chi2_holdout_per_n > noise_limit &&
+              winner->chi2_holdout_per_n <= o.ambiguity_near_noise * noise_limit &&
+              s.chi2_holdout_per_n - 1 >=
+                  o.ambiguity_excess_ratio * (winner->chi2_holdout_per_n - 1))
             continue;
           if (!rival || s.holdout_drop_eff > rival->holdout_drop_eff) rival = &s;
         }
