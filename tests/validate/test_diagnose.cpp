@@ -557,10 +557,21 @@ TEST(ForwardSelection, AWinnerNearTheNoiseLevelIsNotAmbiguousWithARivalFarAboveI
   o.noise_estimate_samples = 500;  // the file's noise limit, 1.2501
   const ModelFitSummary base = recorded.Summary({"", false, 0, 96.33893988, 78.96896294});
   ASSERT_NEAR(NoiseLevelLimit(n_holdout, o), 1.2501, 0.0005);
-  const SelectionResult r = ForwardSelect(base, lib, recorded.Fitter(), o);
+  int fitted_steps = 0;
+  const StepFitter counting = [&](const std::vector<std::string>& accepted,
+                                  const std::vector<std::string>& trial) {
+    ++fitted_steps;
+    return recorded.Fitter()(accepted, trial);
+  };
+  const SelectionResult r = ForwardSelect(base, lib, counting, o);
   EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound) << r.verdict.sentence;
   EXPECT_EQ(r.accepted, std::vector<std::string>{"bearing_friction"});
   EXPECT_FALSE(r.verdict.residual_at_noise);
+  // Step 2 is not fitted: the held-out chi2_eff left (1.50 n_eff) is below
+  // 10 % of the first step's fall (77.5 n_eff), so nothing could pass it.
+  EXPECT_EQ(fitted_steps, 1);
+  EXPECT_NE(r.verdict.form_note.find("no further effect can pass"), std::string::npos)
+      << r.verdict.form_note;
   // Without the rule: "ambiguous: bearing_friction or motor_torque_lag"
   // (the published verdict of that run).
   o.ambiguity_excess_ratio = 0;
@@ -707,6 +718,27 @@ TEST(CandidateLibrary, StoppersStartInContact) {
     if (r.series.names[i].find(".penetration") != std::string::npos)
       for (double v : r.series.columns[i]) penetration = std::max(penetration, v);
   EXPECT_GT(penetration, 0.0) << "no contact at the start clearance " << p.start;
+}
+
+// Deep in contact the clearance's chi2 minimum is a narrow well (session-7
+// blind stoppers s1007, truth 0.658 mm = 0.56 of the excursion: reached from
+// 0.60-0.66 mm, not from 0.70 mm), so the other starts lie at most 5 % apart
+// from about 40 % to 95 % of the excursion (the 70 % start among them).
+TEST(CandidateLibrary, StopperStartsCoverDeepContactInFivePercentSteps) {
+  const CaseFile base = CaseFile::Load(kHidden);
+  const auto sel = SelectCandidates(BuiltinCandidates(base, nullptr), {"stoppers"});
+  ASSERT_EQ(sel.size(), 1u);
+  std::vector<double> starts = {sel[0].parameters[0].start};
+  for (const auto& g : sel[0].start_grid) {
+    ASSERT_EQ(g.size(), 1u);
+    starts.push_back(g[0]);
+  }
+  std::sort(starts.begin(), starts.end());
+  const double excursion = sel[0].parameters[0].start / 0.7;
+  EXPECT_LE(starts.front(), 0.45 * excursion);
+  EXPECT_GE(starts.back(), 0.9 * excursion);
+  for (std::size_t i = 1; i < starts.size(); ++i)
+    EXPECT_LE(starts[i] / starts[i - 1], 1.0501) << starts[i - 1] << " -> " << starts[i];
 }
 
 TEST(CandidateLibrary, PlausibilityAndSelection) {

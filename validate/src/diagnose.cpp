@@ -175,6 +175,20 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
     if (step > 1 && o.later_step_needs_excess &&
         PerN(current.chi2_holdout, current.n_holdout) <= NoiseLevelLimit(current.n_holdout, o))
       break;  // the accepted model fits to the noise: nothing left to attribute
+    // A later step must remove at least later_step_fraction of the first
+    // step's held-out fall; a fit cannot remove more than the whole held-out
+    // chi2_eff that is left (held-out samples are not fitted, chi2 >= 0). If
+    // that is less, no candidate can pass and the step is not fitted (it
+    // cost most of a file's time: a step with contact in every simulation,
+    // session-8 stoppers s1007, 126 s, the first step 1814 -> 1.39).
+    if (step > 1 && current.chi2_holdout * o.n_eff_ratio < o.later_step_fraction * first_drop) {
+      res.verdict.form_note =
+          "the held-out chi2_eff left, " + Num(current.chi2_holdout * o.n_eff_ratio) +
+          ", is below " + Num(100 * o.later_step_fraction, 2) + " % of the first step's fall " +
+          Num(first_drop) + ", so no further effect can pass (step " + std::to_string(step) +
+          " not fitted)";
+      break;
+    }
     SelectionStep row;
     row.step = step;
     row.before = current;

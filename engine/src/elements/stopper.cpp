@@ -197,8 +197,15 @@ std::string AdaptStoppers(const CaseFile& base, EffectForm& form) {
       // from 70 % a clearance just under the excursion ended in a local
       // minimum inside contact (scorecard session 6, stoppers s1004: truth
       // 1.114 mm of 1.17 mm, fit 0.848 mm, chi2/n 84.7 against the base's 2.33).
-      for (const double s : {0.5, 0.85, 0.95})
-        form.start_grid.push_back({std::clamp(s * e, p.lower, p.upper)});
+      // Deep in contact the minimum is a narrow well: scorecard session 7,
+      // stoppers s1007 (truth 0.658 mm = 0.56 of the excursion), the fit
+      // reaches it from 0.60-0.66 mm and not from 0.70 mm (chi2/n 1852, 485,
+      // 9.8, 1213 at 0.60, 0.64, 0.66, 0.70 mm), so the starts are 5 % apart
+      // 5 % apart from 41 % to 94 % of the excursion (0.7 x 1.05^k, k = -11..6;
+      // 17 besides the 70 % start).
+      for (int k = -11; k <= 6; ++k)
+        if (k != 0)
+          form.start_grid.push_back({std::clamp(0.7 * std::pow(1.05, k) * e, p.lower, p.upper)});
     }
   }
   p.start = std::clamp(c0, p.lower, p.upper);
