@@ -559,9 +559,14 @@ double ProfiledTimeShift(const FitSetup& s, const BenchChannels& mc) {
   for (auto& t : plus.t) t += h;
   for (auto& t : minus.t) t -= h;
   double rg = 0, gg = 0;
+  // A tachometer's held pulse-interval speed is a staircase: its difference
+  // over +-1 model sample is a spike at every pulse, not a slope, so it does
+  // not enter the time shift (the accelerometers set it).
+  const bool tacho = s.speed_chain.kind == "tachometer";
   for (std::size_t k = 0; k < s.channels.size(); ++k) {
     const std::string& c = s.channels[k];
     if (!mc.si.count(c)) return 0.0;
+    if (tacho && c == "crank_speed_rpm") continue;
     const std::vector<double> m0 = ModelAtSamples(s, mc, c), mp = ModelAtSamples(s, plus, c),
                               mm = ModelAtSamples(s, minus, c);
     const std::vector<double>& y = s.measurement.Channel(c);
@@ -602,8 +607,20 @@ Residuals EvaluateResiduals(const FitSetup& s, const CaseFile& file, bool keep_m
         padded.si[name] = std::move(w);
       }
       mc = std::move(padded);
-      r.time_shift_s = ProfiledTimeShift(s, mc);
-      for (auto& t : mc.t) t += r.time_shift_s;
+      // Gauss-Newton iterated (at most kShiftIterations steps, until a step
+      // is below 1 us): one step from the base model's alignment fell short
+      // where the effect moves the signal's timing (session-7 blind
+      // motor_pulsation(absolute) s1011: the base model aligned at 2.602 ms,
+      // the true model at 2.752 ms; from one step the pulsation's fit ended
+      // in a local minimum, training chi2/n 31 against 0.80 at the truth).
+      constexpr int kShiftIterations = 4;
+      for (int it = 0; it < kShiftIterations; ++it) {
+        const double d = std::clamp(ProfiledTimeShift(s, mc), -s.refine_offset_max_s - r.time_shift_s,
+                                    s.refine_offset_max_s - r.time_shift_s);
+        for (auto& t : mc.t) t += d;
+        r.time_shift_s += d;
+        if (std::abs(d) < 1e-6) break;
+      }
     }
     for (std::size_t k = 0; k < s.channels.size(); ++k) {
       const std::string& c = s.channels[k];
