@@ -112,9 +112,13 @@ def decide(j, a):
                       and x["delta_bic"] <= a.ambiguity_bic * winner["delta_bic"]
                       and not (a.ambiguity_fit and winner["chi2_per_n_holdout"] <= lim
                                and x["chi2_per_n_holdout"] > lim)
-                      and not (a.ambiguity_excess > 0 and x["chi2_per_n_holdout"] > lim
+                      and not (a.ambiguity_excess > 0
+                               and (x["chi2_per_n_holdout"] > lim if a.ambiguity_floor == 0 else
+                                    x["chi2_per_n_holdout"] > winner["chi2_per_n_holdout"])
                                and winner["chi2_per_n_holdout"] <= a.ambiguity_near * lim
-                               and x["chi2_per_n_holdout"] - 1 >= a.ambiguity_excess * (winner["chi2_per_n_holdout"] - 1))]
+                               and x["chi2_per_n_holdout"] - 1 >= a.ambiguity_excess * max(
+                                   winner["chi2_per_n_holdout"] - 1,
+                                   a.ambiguity_floor * math.sqrt(2.0 / max(1.0, n_ho * r))))]
             if rivals:
                 ru = max(rivals, key=lambda x: x["holdout_drop_eff"])
                 share = ru["holdout_drop_eff"] / drop if drop > 0 else 1.0
@@ -160,6 +164,9 @@ def main():
                          "chi2/n = 1 and the winner is near the noise level (ambiguity_excess_ratio)")
     ap.add_argument("--ambiguity-near", type=float, default=1.5,
                     help="'near the noise level' for --ambiguity-excess: winner's held-out chi2/n <= this x the limit")
+    ap.add_argument("--ambiguity-floor", type=float, default=0,
+                    help="S > 0: --ambiguity-excess measures the winner's excess as at least S sigma of "
+                         "the held-out chi2/n (sqrt(2 / n_eff)), and the rival need only be worse than the winner")
     ap.add_argument("--max-steps", type=int, default=4)
     ap.add_argument("--noise-stop", type=int, default=0,
                     help="1: no later step once the residual is at the noise level (later_step_needs_excess)")
@@ -167,7 +174,8 @@ def main():
                     help="1: a placebo-competitive winner on a base at the noise level is 'none found'")
     ap.add_argument("--defaults", action="store_true",
                     help="today's diagnose defaults (first 0.5, later 0.1 / 0.5, noise stop, "
-                         "placebo at noise, ambiguity 0.9, ambiguity BIC share 0.75, ambiguity fit 1) unless given")
+                         "placebo at noise, ambiguity 0.9, ambiguity BIC share 0.75, ambiguity fit 1, "
+                         "ambiguity excess 5 with a 3-sigma floor) unless given")
     ap.add_argument("--strict-names", action="store_true",
                     help="the scorecard's rule before session 7: only the expected name is right "
                          "(sensor_position+tilt: sensor_orientation counts as wrong)")
@@ -179,7 +187,9 @@ def main():
                                ("--later-excess", "later_excess", 0.5), ("--noise-stop", "noise_stop", 1),
                                ("--placebo-at-noise", "placebo_at_noise", 1), ("--ambiguity", "ambiguity", 0.9),
                                ("--ambiguity-bic", "ambiguity_bic", 0.75),
-                               ("--ambiguity-fit", "ambiguity_fit", 1)]:
+                               ("--ambiguity-fit", "ambiguity_fit", 1),
+                               ("--ambiguity-excess", "ambiguity_excess", 5.0),
+                               ("--ambiguity-floor", "ambiguity_floor", 3.0)]:
             if opt not in given:
                 setattr(a, attr, val)
     cats = Counter()

@@ -584,6 +584,54 @@ TEST(ForwardSelection, AWinnerNearTheNoiseLevelIsNotAmbiguousWithARivalFarAboveI
   EXPECT_EQ(ForwardSelect(base, lib, recorded.Fitter(), o).verdict.kind, VerdictKind::kTooWeak);
 }
 
+// The same rule for a rival just under the limit (session-8 rerun of the
+// session-7 blind bearing_friction s1009, ratio 4.6, tachometer speed):
+// bearing_friction takes the held-out chi2/n from 35.5 to 0.90,
+// motor_torque_lag to 1.29 (limit 1.42), a 98.9 % share of the fall. Both
+// are at the noise level, so ambiguity_fit_separates does not apply; the
+// winner's excess counts as 3 sigma of the held-out chi2/n (0.048 at n_eff
+// 7422) and the rival's, 0.29, is 6 times that.
+TEST(ForwardSelection, ARivalJustUnderTheLimitIsNoRivalOfAWinnerFarBelowIt) {
+  const std::size_t n_holdout = 11822;
+  const RecordedSteps recorded{12689, n_holdout, {{
+      {"bearing_friction", false, 2, 0.8466320885, 0.9031434688},
+      {"motor_torque_lag", false, 1, 1.223844705, 1.292633813},
+      {"friction_ripple", false, 2, 2.935433336, 2.921138402},
+      {"motor_pulsation", false, 2, 71.75371472, 13.67327615},
+      {"motor_pulsation_absolute", false, 2, 182.4555075, 27.52837326},
+      {"oil_damping", false, 2, 207.3436986, 34.54462313},
+      {"spring_stiffening", false, 1, 207.5034346, 35.2143275},
+      {"placebo_force_x", true, 1, 207.6512085, 35.21777356},
+      {"tube_stiffness", false, 2, 207.6911123, 35.34218811},
+      {"crank_unbalance", false, 2, 207.7484531, 35.34363746},
+      {"spring_lateral_stiffness", false, 1, 207.8532576, 35.74934779},
+      {"sensor_orientation", false, 3, 207.8919604, 35.55535528},
+      {"placebo_drift", true, 1, 225.7203101, 35.28932793},
+      {"sensor_position", false, 3, 225.7383047, 35.78113581},
+      {"placebo_force_y", true, 1, 225.8339185, 35.35121327},
+      {"stoppers", false, 1, 225.9299238, 35.45519799},
+  }}};
+  std::vector<SelectionCandidate> lib;
+  for (const auto& r : recorded.steps[0])
+    lib.push_back({r.name, r.placebo,
+                   std::string(r.name).rfind("motor_pulsation", 0) == 0 ? "motor_pulsation" : ""});
+  DiagnoseOptions o;
+  o.n_eff_ratio = 0.6277969471324449;
+  o.noise_estimate_samples = 132.0229;  // the file's noise limit, 1.4225
+  const ModelFitSummary base = recorded.Summary({"", false, 0, 225.9299238, 35.45519799});
+  ASSERT_NEAR(NoiseLevelLimit(n_holdout, o), 1.4225, 0.0005);
+  const SelectionResult r = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound) << r.verdict.sentence;
+  EXPECT_EQ(r.accepted, std::vector<std::string>{"bearing_friction"});
+  EXPECT_TRUE(r.verdict.residual_at_noise);
+  // With a floor of 10 sigma (0.16: the rival's excess is 1.8 times it) the
+  // two are ambiguous, as they were without the rule.
+  o.ambiguity_excess_floor_sigmas = 10;
+  const SelectionResult r10 = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_EQ(r10.verdict.kind, VerdictKind::kTooWeak) << r10.verdict.sentence;
+  EXPECT_EQ(r10.verdict.ambiguous_with, "motor_torque_lag");
+}
+
 // A winner no better than a placebo on a base already at the noise level
 // (held-out chi2/n ~1.06 < 1.145): nothing to explain, so "none found" (the
 // placebo named in the sentence), not "evidence too weak".

@@ -46,9 +46,11 @@ void DiagnoseOptions::Validate() const {
   if (!(ambiguity_fraction >= 0)) throw InputError("diagnose: ambiguity_fraction must be >= 0");
   if (!(ambiguity_bic_fraction >= 0 && ambiguity_bic_fraction <= 1))
     throw InputError("diagnose: ambiguity_bic_fraction must be in [0, 1]");
-  if (!(ambiguity_excess_ratio >= 0) || !(ambiguity_near_noise >= 1))
+  if (!(ambiguity_excess_ratio >= 0) || !(ambiguity_near_noise >= 1) ||
+      !(ambiguity_excess_floor_sigmas >= 0))
     throw InputError(
-        "diagnose: ambiguity_excess_ratio must be >= 0 and ambiguity_near_noise >= 1");
+        "diagnose: ambiguity_excess_ratio and ambiguity_excess_floor_sigmas must be >= 0 and "
+        "ambiguity_near_noise >= 1");
   if (max_steps < 1) throw InputError("diagnose: max_steps must be >= 1");
 }
 
@@ -301,10 +303,16 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
             continue;
           // ... or the winner comes near it and the rival leaves several
           // times its excess (DiagnoseOptions::ambiguity_excess_ratio).
-          if (o.ambiguity_excess_ratio > 0 && s.chi2_holdout_per_n > noise_limit &&
+          // The winner's excess counts as at least ambiguity_excess_floor_sigmas
+          // sigma of the held-out chi2 / n, sqrt(2 / n_eff).
+          const double excess_floor =
+              o.ambiguity_excess_floor_sigmas *
+              std::sqrt(2.0 / std::max(1.0, static_cast<double>(base.n_holdout) * o.n_eff_ratio));
+          if (o.ambiguity_excess_ratio > 0 && s.chi2_holdout_per_n > winner->chi2_holdout_per_n &&
               winner->chi2_holdout_per_n <= o.ambiguity_near_noise * noise_limit &&
               s.chi2_holdout_per_n - 1 >=
-                  o.ambiguity_excess_ratio * (winner->chi2_holdout_per_n - 1))
+                  o.ambiguity_excess_ratio *
+                      std::max(winner->chi2_holdout_per_n - 1, excess_floor))
             continue;
           if (!rival || s.holdout_drop_eff > rival->holdout_drop_eff) rival = &s;
         }

@@ -117,15 +117,19 @@ struct DiagnoseOptions {
   bool ambiguity_fit_separates = true;
   /// ... and (if > 0) a candidate is no rival when the winner comes near the
   /// noise level (held-out chi2 / n at most ambiguity_near_noise times
-  /// NoiseLevelLimit), the rival stays above the limit, and the rival's
-  /// held-out excess over chi2 / n = 1 is at least this many times the
-  /// winner's: the rule above for a winner just over the limit (session-7
-  /// blind bearing_friction s1010, ratio 12: winner 1.50 against a rival at
-  /// 6.92, limit 1.25, 93 % share). On every stored scorecard run of sessions
-  /// 5-7 (322 diagnosed files, 27 of them null) it changes that one verdict for any factor from
-  /// 3 to 10 and any "near" from 1.5 to 3 (bench/README.md, session 8).
+  /// NoiseLevelLimit) and the rival's held-out excess over chi2 / n = 1 is
+  /// at least this many times the winner's (the winner's counted as at
+  /// least ambiguity_excess_floor_sigmas sigma of the held-out chi2 / n,
+  /// sqrt(2 / n_eff)): the rule above for a winner just over the limit, or
+  /// a rival just under it. Session-7 blind bearing_friction s1010 (ratio
+  /// 12): winner 1.50 against a rival at 6.92, limit 1.25, 93 % share;
+  /// session-8 rerun of bearing_friction s1009 (4.6, tachometer): 0.90
+  /// against 1.29, limit 1.42, 98.9 %. On every stored scorecard run of
+  /// sessions 5-8 (322 files of sessions 5-7, 27 of them null, and the
+  /// session-8 reruns) it changes only these two verdicts (bench/README.md, session 8).
   double ambiguity_excess_ratio = 5.0;
-  double ambiguity_near_noise = 1.5;  ///< see ambiguity_excess_ratio, >= 1
+  double ambiguity_near_noise = 1.5;           ///< see ambiguity_excess_ratio, >= 1
+  double ambiguity_excess_floor_sigmas = 3.0;  ///< see ambiguity_excess_ratio, >= 0
   int max_steps = 4;  ///< forward-selection steps (effects accepted) at most, >= 1
   void Validate() const;  ///< throws InputError
 };
