@@ -514,9 +514,122 @@ TEST(ForwardSelection, AWinnerAtTheNoiseLevelIsNotAmbiguousWithARivalAboveIt) {
   EXPECT_TRUE(r.verdict.residual_at_noise);
   // By the share alone (the rule of session 6) the verdict was "ambiguous".
   o.ambiguity_fit_separates = false;
+  o.ambiguity_excess_ratio = 0;
   const SelectionResult r0 = ForwardSelect(base, lib, fitter, o);
   EXPECT_EQ(r0.verdict.kind, VerdictKind::kTooWeak) << r0.verdict.sentence;
   EXPECT_EQ(r0.verdict.ambiguous_with, "tube_stiffness");
+}
+
+// Step 1 of a recorded household file (session-7 blind report,
+// bearing_friction s1010: c_v 0.203 mN m s/rad and T_c 10.15 mN m against
+// the case's 0.2 and 10, direct speed, ratio 12): bearing_friction takes the
+// held-out chi2/n from 79.0 to 1.50, just above the limit 1.25;
+// motor_torque_lag to 6.92, a 93 % share of the fall. Neither reaches the
+// noise level, so ambiguity_fit_separates does not apply; the rival leaves
+// 5.92 / 0.50 = 12 times the winner's excess over chi2/n = 1, so the fit
+// tells them apart (ambiguity_excess_ratio 5, winner within 1.5 x the limit).
+TEST(ForwardSelection, AWinnerNearTheNoiseLevelIsNotAmbiguousWithARivalFarAboveIt) {
+  const std::size_t n_holdout = 12992;
+  const RecordedSteps recorded{12992, n_holdout, {{
+      {"bearing_friction", false, 2, 1.487391445, 1.498040477},
+      {"motor_torque_lag", false, 1, 6.634398749, 6.916151687},
+      {"friction_ripple", false, 2, 11.31100553, 11.88048768},
+      {"motor_pulsation", false, 2, 51.3974137, 59.17756727},
+      {"motor_pulsation_absolute", false, 2, 64.80431683, 51.81209526},
+      {"sensor_position", false, 3, 92.51442755, 81.44669176},
+      {"spring_stiffening", false, 1, 93.04956164, 73.83078713},
+      {"tube_stiffness", false, 2, 94.98304918, 80.81461293},
+      {"oil_damping", false, 2, 95.01205874, 74.32294853},
+      {"spring_lateral_stiffness", false, 1, 95.01477736, 82.73384859},
+      {"placebo_drift", true, 1, 95.58724029, 78.22812354},
+      {"placebo_force_x", true, 1, 96.06458283, 78.51523592},
+      {"crank_unbalance", false, 2, 96.07054176, 78.94561312},
+      {"placebo_force_y", true, 1, 96.12650945, 78.71798581},
+      {"sensor_orientation", false, 3, 96.15652691, 79.11600902},
+      {"stoppers", false, 1, 96.33893988, 78.96896294},
+  }}};
+  std::vector<SelectionCandidate> lib;
+  for (const auto& r : recorded.steps[0])
+    lib.push_back({r.name, r.placebo,
+                   std::string(r.name).rfind("motor_pulsation", 0) == 0 ? "motor_pulsation" : ""});
+  DiagnoseOptions o;
+  o.n_eff_ratio = 0.34364125548682173;
+  o.noise_estimate_samples = 500;  // the file's noise limit, 1.2501
+  const ModelFitSummary base = recorded.Summary({"", false, 0, 96.33893988, 78.96896294});
+  ASSERT_NEAR(NoiseLevelLimit(n_holdout, o), 1.2501, 0.0005);
+  int fitted_steps = 0;
+  const StepFitter counting = [&](const std::vector<std::string>& accepted,
+                                  const std::vector<std::string>& trial) {
+    ++fitted_steps;
+    return recorded.Fitter()(accepted, trial);
+  };
+  const SelectionResult r = ForwardSelect(base, lib, counting, o);
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound) << r.verdict.sentence;
+  EXPECT_EQ(r.accepted, std::vector<std::string>{"bearing_friction"});
+  EXPECT_FALSE(r.verdict.residual_at_noise);
+  // Step 2 is not fitted: the held-out chi2_eff left (1.50 n_eff) is below
+  // 10 % of the first step's fall (77.5 n_eff), so nothing could pass it.
+  EXPECT_EQ(fitted_steps, 1);
+  EXPECT_NE(r.verdict.form_note.find("no further effect can pass"), std::string::npos)
+      << r.verdict.form_note;
+  // Without the rule: "ambiguous: bearing_friction or motor_torque_lag"
+  // (the published verdict of that run).
+  o.ambiguity_excess_ratio = 0;
+  const SelectionResult r0 = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_EQ(r0.verdict.kind, VerdictKind::kTooWeak) << r0.verdict.sentence;
+  EXPECT_EQ(r0.verdict.ambiguous_with, "motor_torque_lag");
+  // With "near" at the limit itself (the rule of session 7) it stays so.
+  o.ambiguity_excess_ratio = 5;
+  o.ambiguity_near_noise = 1.0;
+  EXPECT_EQ(ForwardSelect(base, lib, recorded.Fitter(), o).verdict.kind, VerdictKind::kTooWeak);
+}
+
+// The same rule for a rival just under the limit (session-8 rerun of the
+// session-7 blind bearing_friction s1009, ratio 4.6, tachometer speed):
+// bearing_friction takes the held-out chi2/n from 35.5 to 0.90,
+// motor_torque_lag to 1.29 (limit 1.42), a 98.9 % share of the fall. Both
+// are at the noise level, so ambiguity_fit_separates does not apply; the
+// winner's excess counts as 3 sigma of the held-out chi2/n (0.048 at n_eff
+// 7422) and the rival's, 0.29, is 6 times that.
+TEST(ForwardSelection, ARivalJustUnderTheLimitIsNoRivalOfAWinnerFarBelowIt) {
+  const std::size_t n_holdout = 11822;
+  const RecordedSteps recorded{12689, n_holdout, {{
+      {"bearing_friction", false, 2, 0.8466320885, 0.9031434688},
+      {"motor_torque_lag", false, 1, 1.223844705, 1.292633813},
+      {"friction_ripple", false, 2, 2.935433336, 2.921138402},
+      {"motor_pulsation", false, 2, 71.75371472, 13.67327615},
+      {"motor_pulsation_absolute", false, 2, 182.4555075, 27.52837326},
+      {"oil_damping", false, 2, 207.3436986, 34.54462313},
+      {"spring_stiffening", false, 1, 207.5034346, 35.2143275},
+      {"placebo_force_x", true, 1, 207.6512085, 35.21777356},
+      {"tube_stiffness", false, 2, 207.6911123, 35.34218811},
+      {"crank_unbalance", false, 2, 207.7484531, 35.34363746},
+      {"spring_lateral_stiffness", false, 1, 207.8532576, 35.74934779},
+      {"sensor_orientation", false, 3, 207.8919604, 35.55535528},
+      {"placebo_drift", true, 1, 225.7203101, 35.28932793},
+      {"sensor_position", false, 3, 225.7383047, 35.78113581},
+      {"placebo_force_y", true, 1, 225.8339185, 35.35121327},
+      {"stoppers", false, 1, 225.9299238, 35.45519799},
+  }}};
+  std::vector<SelectionCandidate> lib;
+  for (const auto& r : recorded.steps[0])
+    lib.push_back({r.name, r.placebo,
+                   std::string(r.name).rfind("motor_pulsation", 0) == 0 ? "motor_pulsation" : ""});
+  DiagnoseOptions o;
+  o.n_eff_ratio = 0.6277969471324449;
+  o.noise_estimate_samples = 132.0229;  // the file's noise limit, 1.4225
+  const ModelFitSummary base = recorded.Summary({"", false, 0, 225.9299238, 35.45519799});
+  ASSERT_NEAR(NoiseLevelLimit(n_holdout, o), 1.4225, 0.0005);
+  const SelectionResult r = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound) << r.verdict.sentence;
+  EXPECT_EQ(r.accepted, std::vector<std::string>{"bearing_friction"});
+  EXPECT_TRUE(r.verdict.residual_at_noise);
+  // With a floor of 10 sigma (0.16: the rival's excess is 1.8 times it) the
+  // two are ambiguous, as they were without the rule.
+  o.ambiguity_excess_floor_sigmas = 10;
+  const SelectionResult r10 = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_EQ(r10.verdict.kind, VerdictKind::kTooWeak) << r10.verdict.sentence;
+  EXPECT_EQ(r10.verdict.ambiguous_with, "motor_torque_lag");
 }
 
 // A winner no better than a placebo on a base already at the noise level
@@ -653,6 +766,27 @@ TEST(CandidateLibrary, StoppersStartInContact) {
     if (r.series.names[i].find(".penetration") != std::string::npos)
       for (double v : r.series.columns[i]) penetration = std::max(penetration, v);
   EXPECT_GT(penetration, 0.0) << "no contact at the start clearance " << p.start;
+}
+
+// Deep in contact the clearance's chi2 minimum is a narrow well (session-7
+// blind stoppers s1007, truth 0.658 mm = 0.56 of the excursion: reached from
+// 0.60-0.66 mm, not from 0.70 mm), so the other starts lie at most 5 % apart
+// from about 40 % to 95 % of the excursion (the 70 % start among them).
+TEST(CandidateLibrary, StopperStartsCoverDeepContactInFivePercentSteps) {
+  const CaseFile base = CaseFile::Load(kHidden);
+  const auto sel = SelectCandidates(BuiltinCandidates(base, nullptr), {"stoppers"});
+  ASSERT_EQ(sel.size(), 1u);
+  std::vector<double> starts = {sel[0].parameters[0].start};
+  for (const auto& g : sel[0].start_grid) {
+    ASSERT_EQ(g.size(), 1u);
+    starts.push_back(g[0]);
+  }
+  std::sort(starts.begin(), starts.end());
+  const double excursion = sel[0].parameters[0].start / 0.7;
+  EXPECT_LE(starts.front(), 0.45 * excursion);
+  EXPECT_GE(starts.back(), 0.9 * excursion);
+  for (std::size_t i = 1; i < starts.size(); ++i)
+    EXPECT_LE(starts[i] / starts[i - 1], 1.0501) << starts[i - 1] << " -> " << starts[i];
 }
 
 TEST(CandidateLibrary, PlausibilityAndSelection) {

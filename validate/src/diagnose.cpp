@@ -46,6 +46,11 @@ void DiagnoseOptions::Validate() const {
   if (!(ambiguity_fraction >= 0)) throw InputError("diagnose: ambiguity_fraction must be >= 0");
   if (!(ambiguity_bic_fraction >= 0 && ambiguity_bic_fraction <= 1))
     throw InputError("diagnose: ambiguity_bic_fraction must be in [0, 1]");
+  if (!(ambiguity_excess_ratio >= 0) || !(ambiguity_near_noise >= 1) ||
+      !(ambiguity_excess_floor_sigmas >= 0))
+    throw InputError(
+        "diagnose: ambiguity_excess_ratio and ambiguity_excess_floor_sigmas must be >= 0 and "
+        "ambiguity_near_noise >= 1");
   if (max_steps < 1) throw InputError("diagnose: max_steps must be >= 1");
 }
 
@@ -172,6 +177,20 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
     if (step > 1 && o.later_step_needs_excess &&
         PerN(current.chi2_holdout, current.n_holdout) <= NoiseLevelLimit(current.n_holdout, o))
       break;  // the accepted model fits to the noise: nothing left to attribute
+    // A later step must remove at least later_step_fraction of the first
+    // step's held-out fall; a fit cannot remove more than the whole held-out
+    // chi2_eff that is left (held-out samples are not fitted, chi2 >= 0). If
+    // that is less, no candidate can pass and the step is not fitted (it
+    // cost most of a file's time: a step with contact in every simulation,
+    // session-8 stoppers s1007, 126 s, the first step 1814 -> 1.39).
+    if (step > 1 && current.chi2_holdout * o.n_eff_ratio < o.later_step_fraction * first_drop) {
+      res.verdict.form_note =
+          "the held-out chi2_eff left, " + Num(current.chi2_holdout * o.n_eff_ratio) +
+          ", is below " + Num(100 * o.later_step_fraction, 2) + " % of the first step's fall " +
+          Num(first_drop) + ", so no further effect can pass (step " + std::to_string(step) +
+          " not fitted)";
+      break;
+    }
     SelectionStep row;
     row.step = step;
     row.before = current;
@@ -281,6 +300,19 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
           // to the noise level, the rival leaves it above.
           if (o.ambiguity_fit_separates && winner->chi2_holdout_per_n <= noise_limit &&
               s.chi2_holdout_per_n > noise_limit)
+            continue;
+          // ... or the winner comes near it and the rival leaves several
+          // times its excess (DiagnoseOptions::ambiguity_excess_ratio).
+          // The winner's excess counts as at least ambiguity_excess_floor_sigmas
+          // sigma of the held-out chi2 / n, sqrt(2 / n_eff).
+          const double excess_floor =
+              o.ambiguity_excess_floor_sigmas *
+              std::sqrt(2.0 / std::max(1.0, static_cast<double>(base.n_holdout) * o.n_eff_ratio));
+          if (o.ambiguity_excess_ratio > 0 && s.chi2_holdout_per_n > winner->chi2_holdout_per_n &&
+              winner->chi2_holdout_per_n <= o.ambiguity_near_noise * noise_limit &&
+              s.chi2_holdout_per_n - 1 >=
+                  o.ambiguity_excess_ratio *
+                      std::max(winner->chi2_holdout_per_n - 1, excess_floor))
             continue;
           if (!rival || s.holdout_drop_eff > rival->holdout_drop_eff) rival = &s;
         }
