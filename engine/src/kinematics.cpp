@@ -1,7 +1,6 @@
 #include "sprung/kinematics.h"
 
 #include <cmath>
-#include <limits>
 
 #include "slider_crank_internal.h"
 
@@ -78,26 +77,15 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
   const Parts& parts = model.parts();
   const CrankPart& c = parts.crank;
   // One sin/cos of theta for the slider-crank and the crank CG (angle
-  // theta + beta by the addition theorem; cos/sin of the constant beta kept
-  // per thread): a sincos is ~70 instructions, 4 % of a right-hand side.
+  // theta + beta by the addition theorem; cos/sin of the constant beta from
+  // the model): a sincos is ~70 instructions, 4 % of a right-hand side.
   const double sn = std::sin(k.theta), cs = std::cos(k.theta);
   k.sc = detail::EvalSliderCrankSinCos(parts.slider_crank, sn, cs);
 
-  // The crank CG's offset e (cos beta, sin beta), e = unbalance / mass, kept
-  // per thread for the crank it was computed for (no division and no cos/sin
-  // of beta per call: latency on the right-hand side's critical path).
-  thread_local double cached_beta = std::numeric_limits<double>::quiet_NaN();
-  thread_local double cached_unbalance = 0.0, cached_mass = 0.0;
-  thread_local double ecc_cos = 0.0, ecc_sin = 0.0;  // m
-  if (!(c.unbalance_angle == cached_beta && c.unbalance == cached_unbalance &&
-        c.mass == cached_mass)) {
-    cached_beta = c.unbalance_angle;
-    cached_unbalance = c.unbalance;
-    cached_mass = c.mass;
-    const double ecc = c.mass > 0 ? c.unbalance / c.mass : 0.0;
-    ecc_cos = ecc * std::cos(cached_beta);
-    ecc_sin = ecc * std::sin(cached_beta);
-  }
+  // The crank CG's offset e (cos beta, sin beta), e = unbalance / mass, from
+  // the model (computed when it was built: no division and no cos/sin of
+  // beta per call, latency on the right-hand side's critical path).
+  const double ecc_cos = model.crank_cg_cos_m(), ecc_sin = model.crank_cg_sin_m();
   // e (cos, sin)(theta + beta) by the addition theorem.
   const double ex = cs * ecc_cos - sn * ecc_sin, ey = sn * ecc_cos + cs * ecc_sin;
   // Per component (an Eigen packet addition of a vector built from scalars

@@ -43,6 +43,10 @@ Model::Model(std::string name, std::filesystem::path source, Parts parts, Simula
     offset += e->NumStates();
   }
   num_states_ = offset;
+  const CrankPart& c = parts_.crank;
+  const double ecc = c.mass > 0 ? c.unbalance / c.mass : 0.0;
+  crank_cg_cos_m_ = ecc * std::cos(c.unbalance_angle);
+  crank_cg_sin_m_ = ecc * std::sin(c.unbalance_angle);
 }
 
 const ForceElement* Model::FindElementByType(std::string_view type) const {

@@ -103,6 +103,11 @@ class Model {
   /// Case file the model was built from (empty if built in code).
   const std::filesystem::path& source() const { return source_; }
   const Parts& parts() const { return parts_; }
+  /// The crank CG's offset from the crank axis at theta = 0, e (cos beta,
+  /// sin beta) with e = unbalance / mass (0 for a massless crank), m; derived
+  /// from parts().crank when the model is built.
+  double crank_cg_cos_m() const { return crank_cg_cos_m_; }
+  double crank_cg_sin_m() const { return crank_cg_sin_m_; }
   const SimulationSettings& simulation() const { return simulation_; }
   const ResponseSettings& responses() const { return responses_; }
   const SensorSettings& sensor() const { return sensor_; }
@@ -143,6 +148,7 @@ class Model {
   std::shared_ptr<const PrescribedDrive> drive_;
   std::vector<int> state_offsets_;
   int num_states_ = 0;
+  double crank_cg_cos_m_ = 0.0, crank_cg_sin_m_ = 0.0;
 };
 
 }  // namespace sprung
