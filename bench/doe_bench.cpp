@@ -366,52 +366,97 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
   const std::vector<Factor> factors = ReadFactorSheet(case_dir / "factors.csv");
   const ValueDesign design = MapDesign(factors, LatinHypercube(HouseholdLhs(factors.size(), runs)));
   double total[2] = {0, 0}, sweep[2] = {0, 0}, wall[2] = {0, 0};
-  // The validated-mesh cache (RequireValid) in a folder of this benchmark,
-  // empty at the start: pass 0 is a first run of these meshes (cold: the
-  // checks run and are recorded), passes 1-2 a later run (warm: the
-  // records are found). The cold pass is printed on its own; the best of
-  // the warm passes enters the figures.
+  // The disk caches (the validated-mesh records of RequireValid and the gap
+  // context's products, gap.h) in a folder of this benchmark, empty at the
+  // start: pass 0 is a first run of these meshes (cold: the checks run, the
+  // context computes its reference gaps and samples its field, and both are
+  // recorded), passes 1-2 a repeated sweep (warm: the records are found, the
+  // field holds every node this design's runs need). The cold pass is
+  // printed on its own; the best of the warm passes enters the figures.
+  // After them: the checks cached but the context not (its folder emptied:
+  // what a repeated sweep cost before the context's cache), and a new design
+  // on the same meshes (the context cached by another design's sweep).
   const fs::path cache = dir.string() + ".mesh-cache";
   fs::remove_all(cache);
   ::setenv("SPRUNG_CACHE_DIR", cache.c_str(), 1);
+  struct Cost {
+    double total = 0.0, setup = 0.0, sweep = 0.0, end = 0.0, wall = 0.0;  // s; end: the study's destruction
+    std::size_t ok = 0;
+  };
+  const auto run_sweep = [&](bool with_gap, const ValueDesign& d) {
+    Cost c;
+    const double c0 = CpuSeconds();
+    const auto w0 = std::chrono::steady_clock::now();
+    auto study = std::make_unique<const sprung::study::CaseStudy>(case_dir, with_gap);
+    const double c1 = CpuSeconds();
+    const EvaluateFn evaluate = [&](std::size_t, const std::vector<FactorValue>& values) {
+      RunResult rr;
+      const sprung::SimulationResult r = study->Run(ToKeyValues(d, values), study->options());
+      rr.status = r.ok ? "ok" : "failed";
+      rr.message = r.message;
+      rr.responses = study->ResponseValues(r);
+      return rr;
+    };
+    const RunSummary rs = RunSweep(d, evaluate, HouseholdRunnerOptions(dir, *study, 1));
+    const double c2 = CpuSeconds();
+    study.reset();  // with the gap, the context writes its field's new nodes to the cache
+    const double c3 = CpuSeconds();
+    c.total = c3 - c0;
+    c.setup = c1 - c0;
+    c.sweep = c2 - c1;
+    c.end = c3 - c2;
+    c.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    c.ok = rs.ok;
+    return c;
+  };
   double cold_total = 0.0;
   for (int pass = 0; pass < 3; ++pass) {
     for (const bool with_gap : {false, true}) {
-      const double c0 = CpuSeconds();
-      const auto w0 = std::chrono::steady_clock::now();
-      const sprung::study::CaseStudy study(case_dir, with_gap);
-      const double c1 = CpuSeconds();
-      const EvaluateFn evaluate = [&](std::size_t, const std::vector<FactorValue>& values) {
-        RunResult rr;
-        const sprung::SimulationResult r = study.Run(ToKeyValues(design, values), study.options());
-        rr.status = r.ok ? "ok" : "failed";
-        rr.message = r.message;
-        rr.responses = study.ResponseValues(r);
-        return rr;
-      };
-      const RunSummary rs = RunSweep(design, evaluate, HouseholdRunnerOptions(dir, study, 1));
-      const double c2 = CpuSeconds();
+      const Cost c = run_sweep(with_gap, design);
       // Best of the passes (the machine is shared); with the gap, the warm
       // passes only (the cold one is printed apart).
-      const double t = c2 - c0, sw = c2 - c1;
-      const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
       if (with_gap && pass == 0) {
-        cold_total = t;
+        cold_total = c.total;
         std::printf("  %zu-run household sweep, 1 thread, with the gap responses, first run of the meshes "
-                    "(mesh checks not cached): %.3f s CPU with setup (setup %.3f s)\n",
-                    runs, t, c1 - c0);
+                    "(nothing cached: mesh checks, gap context): %.3f s CPU with setup (setup %.3f s, end "
+                    "%.4f s), sweep alone %.3f s = %.2f ms per run\n",
+                    runs, c.total, c.setup, c.end, c.sweep, 1e3 * c.sweep / runs);
         continue;
       }
       const bool first = with_gap ? pass == 1 : pass == 0;
-      if (first || t < total[with_gap]) total[with_gap] = t;
-      if (first || sw < sweep[with_gap]) sweep[with_gap] = sw;
-      if (first || w < wall[with_gap]) wall[with_gap] = w;
+      if (first || c.total < total[with_gap]) total[with_gap] = c.total;
+      if (first || c.sweep < sweep[with_gap]) sweep[with_gap] = c.sweep;
+      if (first || c.wall < wall[with_gap]) wall[with_gap] = c.wall;
       if (pass == 2)
         std::printf("  %zu-run household sweep, 1 thread, %s: %.3f s CPU with setup (%.3f s wall), sweep alone "
                     "%.3f s CPU = %.2f ms per run, %zu ok\n",
-                    runs, with_gap ? "with the gap responses" : "--no-gap", total[with_gap], wall[with_gap],
-                    sweep[with_gap], 1e3 * sweep[with_gap] / runs, rs.ok);
+                    runs, with_gap ? "with the gap responses, repeated (checks and context cached)" : "--no-gap",
+                    total[with_gap], wall[with_gap], sweep[with_gap], 1e3 * sweep[with_gap] / runs, c.ok);
     }
+  }
+  double ctx_cold_total = 0.0, other_total = 0.0;
+  {
+    fs::remove_all(cache / "gap-context");
+    const Cost c = run_sweep(true, design);
+    ctx_cold_total = c.total;
+    std::printf("  %zu-run household sweep, 1 thread, with the gap responses, mesh checks cached, gap context "
+                "NOT cached (its folder emptied; as a repeated sweep before session 9): %.3f s CPU with setup "
+                "(setup %.3f s), sweep alone %.2f ms per run\n",
+                runs, c.total, c.setup, 1e3 * c.sweep / runs);
+  }
+  {
+    // A new design on the same meshes: the context's cache written by the
+    // sweep of another LHS (seed 2) of the same factors.
+    fs::remove_all(cache / "gap-context");
+    LhsOptions lo = HouseholdLhs(factors.size(), runs);
+    lo.seed = 2;
+    run_sweep(true, MapDesign(factors, LatinHypercube(lo)));
+    const Cost c = run_sweep(true, design);
+    other_total = c.total;
+    std::printf("  %zu-run household sweep, 1 thread, with the gap responses, checks cached, gap context "
+                "cached by the sweep of another design (LHS seed 2): %.3f s CPU with setup (setup %.3f s, "
+                "end %.4f s), sweep alone %.2f ms per run\n",
+                runs, c.total, c.setup, c.end, 1e3 * c.sweep / runs);
   }
   {
     // Where the setup of the gap goes: the case's meshes (read, checked:
@@ -441,17 +486,29 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
     const double c5 = CpuSeconds();
     sprung::geometry::RequirePumpInsideShell(meshes->pump, "pump", meshes->shell, "shell");
     const double c6 = CpuSeconds();
+    double c7 = 0.0;
+    long long restored = 0;
+    {
+      const double c6b = CpuSeconds();
+      const sprung::geometry::GapContext ctx3(meshes->pump, meshes->shell, /*shell_side=*/false,
+                                              sprung::geometry::GapCacheDir());
+      c7 = CpuSeconds() - c6b;
+      restored = ctx3.field_stats().restored;
+    }
     std::printf("  setup of the gap: meshes read, checked, context %.3f s CPU (of which, measured again: "
                 "reading %.3f s, validity checks %.4f s from the cache (%.3f s without it), gap context "
-                "%.3f s, pump inside the shell from the context %.4f s; inside check on its own %.3f s)\n",
-                c1 - c0, c2 - c1, c2b - c2, c3 - c2b, c4 - c3, c5 - c4, c6 - c5);
+                "%.3f s (%.3f s from its cache: reference gaps and %lld field nodes read), pump inside the "
+                "shell from the context %.4f s; inside check on its own %.3f s)\n",
+                c1 - c0, c2 - c1, c2b - c2, c3 - c2b, c4 - c3, c7, restored, c5 - c4, c6 - c5);
     std::fflush(stdout);
     (void)m0;
     (void)m1;
   }
-  std::printf("  gap / no-gap: %.2fx with setup (%.2fx wall), %.2fx sweep alone; first run of the meshes "
-              "%.2fx with setup (target <= 2)\n",
-              total[1] / total[0], wall[1] / wall[0], sweep[1] / sweep[0], cold_total / total[0]);
+  std::printf("  gap / no-gap: repeated sweep %.2fx with setup (%.2fx wall), %.2fx sweep alone; first run of "
+              "the meshes (nothing cached) %.2fx; checks cached, context not %.2fx; context cached by another "
+              "design %.2fx (with setup; target <= 2)\n",
+              total[1] / total[0], wall[1] / wall[0], sweep[1] / sweep[0], cold_total / total[0],
+              ctx_cold_total / total[0], other_total / total[0]);
   std::fflush(stdout);
 }
 
@@ -475,6 +532,11 @@ void GapRuns(std::size_t runs) {
   go.shell_side = false;
   go.tolerance_m = 1e-5;
   go.all_vertices = false;
+  // The context as a study builds it, with the disk cache of
+  // SPRUNG_CACHE_DIR (gap.h; `SPRUNG_CACHE_DIR=off` for a cold context).
+  std::printf("  gap context: reference gaps %s, %lld field nodes read from the cache (%s)\n",
+              ctx->cache_stats().pump_reference ? "read from the cache" : "computed", ctx->field_stats().restored,
+              geo::GapCacheDir().empty() ? "no cache" : geo::GapCacheDir().c_str());
   double sum[6] = {0, 0, 0, 0, 0, 0};
   for (std::size_t run = 0; run <= runs; ++run) {  // run 0: the base case (as CaseStudy's base run)
     const auto model = run == 0 ? study.BuildWith({}) : study.BuildWith(ToKeyValues(design, design.rows[run - 1]));

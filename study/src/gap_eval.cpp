@@ -32,7 +32,10 @@ std::optional<CaseMeshes> LoadCaseMeshes(const CaseFile& file,
   geometry::RequireValid(m.pump, m.pump_path.string(), /*allow_component_overlap=*/true);
   geometry::RequireValid(m.shell, m.shell_path.string());
   if (pump_side_context) {
-    auto ctx = std::make_shared<const geometry::GapContext>(m.pump, m.shell, shell_side);
+    // With the disk cache of the context's per-mesh products (gap.h: the
+    // vertices' reference gaps, the shell field's nodes of earlier studies
+    // of these meshes; identical results, only the time differs).
+    auto ctx = std::make_shared<const geometry::GapContext>(m.pump, m.shell, shell_side, geometry::GapCacheDir());
     geometry::RequirePumpInsideShell(*ctx, m.pump_path.string(), m.shell_path.string());
     *pump_side_context = std::move(ctx);
   } else {

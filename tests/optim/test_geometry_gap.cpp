@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -410,6 +411,151 @@ TEST(GeometryDistance, SampledFieldIsAConservativeLowerBound) {
     }
     for (std::size_t i = 0; i < pts.size(); ++i) ASSERT_EQ(par[i], field.LowerBound(pts[i]));
   }
+}
+
+TEST(GeometryDistance, SampledFieldRestoresOnlyItsOwnNodes) {
+  // Serialize / Restore (the gap context's disk cache): the same field's
+  // bytes restore to the same bounds with no new query; a field of another
+  // mesh on the same grid, another grid, or damaged bytes are refused.
+  sg::ShellParams sp;
+  sp.n_azimuth = 48;
+  const sg::TriMesh mesh = sg::GenerateShell(sp);
+  sg::TriMesh other = mesh;
+  const sg::Box3 box = sg::BoundingBox(mesh);
+  const Vector3d c = 0.5 * (box.min + box.max);
+  for (auto& v : other.vertices) v = c + 0.97 * (v - c);  // inside the same grid
+  const sg::MeshDistance dist(mesh), other_dist(other);
+  const double h = 4e-3, cap = 30e-3;
+  const sg::LowerDistanceField field(&dist, box, h, cap);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Vector3d> pts(3000);
+  for (auto& p : pts)
+    for (int a = 0; a < 3; ++a) p[a] = box.min[a] + (box.max[a] - box.min[a]) * u(rng);
+  std::vector<double> values;
+  for (const auto& p : pts) values.push_back(field.LowerBound(p));
+  const std::string bytes = field.Serialize();
+  ASSERT_GT(field.sampling_queries(), 100);
+  sg::LowerDistanceField same(&dist, box, h, cap);
+  ASSERT_TRUE(same.Restore(bytes, 64));
+  EXPECT_GT(same.restored_nodes(), 100);
+  for (std::size_t i = 0; i < pts.size(); ++i) ASSERT_EQ(same.LowerBound(pts[i]), values[i]);
+  EXPECT_EQ(same.sampling_queries(), 0);  // every node the points need was restored
+  sg::LowerDistanceField wrong_mesh(&other_dist, box, h, cap);
+  EXPECT_FALSE(wrong_mesh.Restore(bytes, 16));
+  EXPECT_EQ(wrong_mesh.restored_nodes(), 0);
+  EXPECT_EQ(wrong_mesh.bricks(), 0);
+  sg::LowerDistanceField wrong_cell(&dist, box, 0.5 * h, cap), wrong_cap(&dist, box, h, 0.5 * cap);
+  EXPECT_FALSE(wrong_cell.Restore(bytes, 16));
+  EXPECT_FALSE(wrong_cap.Restore(bytes, 16));
+  sg::LowerDistanceField cut(&dist, box, h, cap), bad_value(&dist, box, h, cap);
+  EXPECT_FALSE(cut.Restore(std::string_view(bytes).substr(0, bytes.size() - 3), 16));
+  std::string damaged = bytes;
+  const float too_far = 2.0f * static_cast<float>(cap * cap);  // not a clamped squared distance
+  std::memcpy(damaged.data() + damaged.size() - sizeof(float), &too_far, sizeof too_far);
+  EXPECT_FALSE(bad_value.Restore(damaged, 16));
+}
+
+TEST(GeometryGap, ContextDiskCacheGivesIdenticalResults) {
+  // The context's disk cache (reference gaps, the shell field's nodes): the
+  // same results cold, warm and with damaged or foreign files; a changed
+  // mesh is a new key; an unwritable folder only costs the time.
+  sg::PumpUnitParams pp;
+  pp.resolution_m = 0.01;
+  sg::ShellParams sp;
+  sp.n_azimuth = 60;
+  const sg::TriMesh pump = sg::GeneratePumpUnit(pp);
+  const sg::TriMesh shell = sg::GenerateShell(sp);
+  const auto poses = sg::SyntheticEventPoses(240, 1.0, 3e-3, 3e-3, 11);
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("sprung-gap-cache-test-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  for (const bool both : {false, true}) {
+    sg::GapOptions o;
+    o.tolerance_m = 1e-5;
+    o.all_vertices = false;
+    o.shell_side = both;
+    const auto same = [&](const sg::GapResult& a, const sg::GapResult& b) {
+      EXPECT_EQ(a.pump.min_gap_m, b.pump.min_gap_m);
+      EXPECT_EQ(a.pump.pose, b.pump.pose);
+      EXPECT_EQ(a.shell.min_gap_m, b.shell.min_gap_m);
+      EXPECT_EQ(a.min_gap_m, b.min_gap_m);
+      EXPECT_EQ(a.min_pose, b.min_pose);
+      EXPECT_EQ(a.distance_queries, b.distance_queries);
+    };
+    sg::GapResult ref;
+    long long fresh_nodes = 0;
+    {
+      const sg::GapContext ctx(pump, shell, both);
+      ref = sg::ComputeGap(ctx, poses, o);
+      fresh_nodes = ctx.field_stats().queries;
+    }
+    ASSERT_GT(fresh_nodes, 0);
+    {
+      const sg::GapContext cold(pump, shell, both, dir);  // writes the reference gaps
+      EXPECT_EQ(cold.cache_stats().pump_reference, both);  // the pump side's exists after the first pass
+      EXPECT_FALSE(cold.cache_stats().shell_reference);
+      same(sg::ComputeGap(cold, poses, o), ref);
+    }  // writes the field's nodes
+    {
+      const sg::GapContext warm(pump, shell, both, dir);
+      EXPECT_TRUE(warm.cache_stats().pump_reference);
+      EXPECT_EQ(warm.cache_stats().shell_reference, both);
+      EXPECT_GE(warm.field_stats().restored, fresh_nodes);
+      same(sg::ComputeGap(warm, poses, o), ref);
+      EXPECT_EQ(warm.field_stats().queries, 0);  // the same poses: every node restored
+      // A second event (other poses) from the warm context: still the same
+      // as without the cache.
+      const auto other = sg::SyntheticEventPoses(200, 1.0, 3e-3, 3e-3, 12);
+      const sg::GapContext plain(pump, shell, both);
+      same(sg::ComputeGap(warm, other, o), sg::ComputeGap(plain, other, o));
+    }
+  }
+  // Damaged files: one byte of every file's data flipped: ignored (and
+  // rewritten), the results unchanged.
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    ++files;
+    std::fstream f(e.path(), std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(-5, std::ios::end);
+    const char byte = static_cast<char>(f.get() ^ 0x10);
+    f.seekp(-5, std::ios::end);
+    f.put(byte);
+  }
+  EXPECT_EQ(files, 3);  // pump-ref, shell-ref, field
+  sg::GapOptions o;
+  o.tolerance_m = 1e-5;
+  o.all_vertices = false;
+  o.shell_side = false;
+  const sg::GapResult ref = sg::ComputeGap(sg::GapContext(pump, shell, false), poses, o);
+  {
+    const sg::GapContext damaged(pump, shell, false, dir);
+    EXPECT_FALSE(damaged.cache_stats().pump_reference);
+    EXPECT_EQ(damaged.field_stats().restored, 0);
+    EXPECT_EQ(sg::ComputeGap(damaged, poses, o).pump.min_gap_m, ref.pump.min_gap_m);
+  }
+  {
+    const sg::GapContext rewritten(pump, shell, false, dir);
+    EXPECT_TRUE(rewritten.cache_stats().pump_reference);
+    EXPECT_GT(rewritten.field_stats().restored, 0);
+  }
+  // A mesh changed by 1e-12 m in one coordinate: another key, nothing read.
+  sg::TriMesh moved = shell;
+  moved.vertices[7].x() += 1e-12;
+  {
+    const sg::GapContext changed(pump, moved, false, dir);
+    EXPECT_FALSE(changed.cache_stats().pump_reference);
+    EXPECT_EQ(changed.field_stats().restored, 0);
+  }
+  // An unwritable folder (a regular file in its place): only the time.
+  const std::filesystem::path blocked = dir / "not-a-folder";
+  std::ofstream(blocked) << "x";
+  {
+    const sg::GapContext nowhere(pump, shell, false, blocked);
+    EXPECT_FALSE(nowhere.cache_stats().pump_reference);
+    EXPECT_EQ(sg::ComputeGap(nowhere, poses, o).pump.min_gap_m, ref.pump.min_gap_m);
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(GeometryGap, InvalidInputThrows) {

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "sprung/errors.h"
 
@@ -105,6 +107,111 @@ double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
   // Margin for the rounding of the interpolation (relative 1e-9, far above
   // double rounding, far below any tolerance).
   return std::sqrt(s) * (1.0 - 1e-9) - 1e-12;
+}
+
+namespace {
+
+// Native-endian fields of the field's bytes (a cache of this host; the
+// container that stores them checks the byte order).
+template <class T>
+void FieldBytesPut(std::string* s, const T& v) {
+  s->append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+template <class T>
+bool FieldBytesGet(std::string_view* s, T* v) {
+  if (s->size() < sizeof *v) return false;
+  std::memcpy(v, s->data(), sizeof *v);
+  s->remove_prefix(sizeof *v);
+  return true;
+}
+
+}  // namespace
+
+std::string LowerDistanceField::Serialize() const {
+  std::string out;
+  for (int a = 0; a < 3; ++a) FieldBytesPut(&out, origin_[a]);
+  FieldBytesPut(&out, h_);
+  FieldBytesPut(&out, cap_);
+  for (int a = 0; a < 3; ++a) FieldBytesPut(&out, static_cast<std::int32_t>(cells_[a]));
+  const std::int64_t total = static_cast<std::int64_t>(nodes_.size());
+  std::vector<std::int32_t> used;
+  for (std::int64_t b = 0; b < total; ++b)
+    if (ready_[b].load(std::memory_order_acquire) != nullptr) used.push_back(static_cast<std::int32_t>(b));
+  FieldBytesPut(&out, static_cast<std::int64_t>(used.size()));
+  constexpr int n3 = kNodes * kNodes * kNodes;
+  out.reserve(out.size() + used.size() * (sizeof(std::int32_t) + n3 * sizeof(float)));
+  for (const std::int32_t b : used) {
+    FieldBytesPut(&out, b);
+    const std::atomic<float>* v = ready_[b].load(std::memory_order_acquire);
+    for (int i = 0; i < n3; ++i) FieldBytesPut(&out, v[i].load(std::memory_order_relaxed));
+  }
+  return out;
+}
+
+bool LowerDistanceField::Restore(std::string_view bytes, int verify) {
+  double o[3], h, cap;
+  std::int32_t cells[3];
+  for (int a = 0; a < 3; ++a)
+    if (!FieldBytesGet(&bytes, &o[a])) return false;
+  if (!FieldBytesGet(&bytes, &h) || !FieldBytesGet(&bytes, &cap)) return false;
+  for (int a = 0; a < 3; ++a)
+    if (!FieldBytesGet(&bytes, &cells[a])) return false;
+  // The same grid, compared exactly (a field of other parameters has other nodes).
+  for (int a = 0; a < 3; ++a)
+    if (!(o[a] == origin_[a]) || cells[a] != cells_[a]) return false;
+  if (!(h == h_) || !(cap == cap_)) return false;
+  std::int64_t count = 0;
+  const std::int64_t total = static_cast<std::int64_t>(nodes_.size());
+  if (!FieldBytesGet(&bytes, &count) || count < 0 || count > total) return false;
+  constexpr int n3 = kNodes * kNodes * kNodes;
+  constexpr std::size_t per_brick = sizeof(std::int32_t) + n3 * sizeof(float);
+  if (bytes.size() != static_cast<std::size_t>(count) * per_brick) return false;
+  std::vector<std::int32_t> ids(static_cast<std::size_t>(count));
+  std::vector<float> values(static_cast<std::size_t>(count) * n3);
+  std::vector<std::size_t> computed;  // indices into values
+  const double cap2 = cap_ * cap_;
+  for (std::int64_t k = 0; k < count; ++k) {
+    std::int32_t id = 0;
+    FieldBytesGet(&bytes, &id);
+    // Bricks in increasing order, each once, in range.
+    if (id < 0 || id >= total || (k > 0 && id <= ids[k - 1])) return false;
+    ids[k] = id;
+    for (int i = 0; i < n3; ++i) {
+      float v = 0.0f;
+      FieldBytesGet(&bytes, &v);
+      if (v == -1.0f) {
+        // not computed
+      } else if (v >= 0.0f && static_cast<double>(v) <= cap2) {
+        computed.push_back(static_cast<std::size_t>(k) * n3 + i);
+      } else {
+        return false;
+      }
+      values[static_cast<std::size_t>(k) * n3 + i] = v;
+    }
+  }
+  // Spot checks: nodes taken evenly through the data, recomputed as
+  // ComputeNodes computes them (the hint changes no distance; 1e-12 relative
+  // slack for a tie between faces broken otherwise, 1e-6 below for the
+  // rounding down to float).
+  const std::size_t checks = std::min<std::size_t>(computed.size(), static_cast<std::size_t>(std::max(verify, 0)));
+  for (std::size_t j = 0; j < checks; ++j) {
+    const std::size_t at = computed[(j * computed.size()) / checks];
+    const int id = ids[at / n3], local = static_cast<int>(at % n3);
+    const int bi = id % bricks_[0], bj = (id / bricks_[0]) % bricks_[1], bk = id / (bricks_[0] * bricks_[1]);
+    const int li = local % kNodes, lj = (local / kNodes) % kNodes, lk = local / (kNodes * kNodes);
+    const Eigen::Vector3d q =
+        origin_ + h_ * Eigen::Vector3d(kCells * bi + li, kCells * bj + lj, kCells * bk + lk);
+    const double d = std::min(dist_->UnsignedWithinHint(q, cap_, -1).distance, cap_);
+    const double d2 = d * d, v = values[at];
+    if (!(v <= d2 * (1.0 + 1e-12)) || !(v >= d2 * (1.0 - 1e-6))) return false;
+  }
+  for (std::int64_t k = 0; k < count; ++k) {
+    std::atomic<float>* brick = Brick(ids[k]);
+    for (int i = 0; i < n3; ++i)
+      brick[i].store(values[static_cast<std::size_t>(k) * n3 + i], std::memory_order_relaxed);
+  }
+  restored_ += static_cast<long long>(computed.size());
+  return true;
 }
 
 }  // namespace sprung::geometry

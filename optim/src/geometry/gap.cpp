@@ -15,7 +15,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <functional>
 #include <limits>
 #include <numeric>
@@ -26,6 +29,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "sprung/atomic_file.h"
 #include "sprung/errors.h"
 #include "sprung/geometry/distance.h"
 
@@ -37,7 +41,7 @@ namespace gap_detail {
 
 // One side's query points (pump vertices in B, or shell vertices in S), their
 // parts and their exact gap in the reference configuration (identity pose),
-// computed once per context.
+// computed once per context (or read from the context's disk cache).
 struct VertexSet {
   std::vector<Eigen::Vector3d> pts;
   std::vector<int> part;   // per vertex, in [0, parts)
@@ -45,10 +49,14 @@ struct VertexSet {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // centroid of the points, m
   std::vector<double> g0;  // gap at the identity pose, m
   std::vector<int> f0;     // nearest face there (query hint)
+  double sign = -1.0;      // -1: pump vertices (positive inside the shell), +1: shell vertices
+  bool from_cache = false;  // g0, f0 read from the disk cache
 
   // `target`: the other mesh's hierarchy; `sign`: -1 for pump vertices
   // (positive inside the shell), +1 for shell vertices (positive outside the pump).
-  VertexSet(const TriMesh& mesh, const MeshDistance& target, double sign) : pts(mesh.vertices) {
+  // `cached`: the bytes of a disk-cache record of g0, f0 (Bytes()), or null.
+  VertexSet(const TriMesh& mesh, const MeshDistance& target, double side_sign, const std::string* cached)
+      : pts(mesh.vertices), sign(side_sign) {
     const int n = static_cast<int>(pts.size());
     part.assign(n, 0);
     if (mesh.HasLabels()) {
@@ -61,12 +69,16 @@ struct VertexSet {
     }
     for (const auto& v : pts) centre += v;
     centre /= std::max(n, 1);
+    if (cached && Restore(*cached, target)) {
+      from_cache = true;
+      return;
+    }
     g0.resize(n);
     f0.resize(n);
-    const std::size_t chunks = (pts.size() + 63) / 64;
+    const std::size_t chunks = (pts.size() + kRefChunk - 1) / kRefChunk;
     tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
       int hint = -1;
-      for (std::size_t i = 64 * c; i < std::min(pts.size(), 64 * (c + 1)); ++i) {
+      for (std::size_t i = kRefChunk * c; i < std::min(pts.size(), kRefChunk * (c + 1)); ++i) {
         const ClosestPoint q = target.SignedHint(pts[i], hint);
         hint = q.face;
         g0[i] = sign * q.distance;
@@ -74,7 +86,170 @@ struct VertexSet {
       }
     });
   }
+  // The record of g0, f0 for the disk cache: the count, then the values.
+  std::string Bytes() const {
+    std::string out;
+    const std::uint64_t n = g0.size();
+    out.append(reinterpret_cast<const char*>(&n), sizeof n);
+    out.append(reinterpret_cast<const char*>(g0.data()), n * sizeof(double));
+    for (const int f : f0) {
+      const std::int32_t v = f;
+      out.append(reinterpret_cast<const char*>(&v), sizeof v);
+    }
+    return out;
+  }
+
+ private:
+  static constexpr std::size_t kRefChunk = 64;  // the hint is carried within a chunk
+  // Reads a record of Bytes(); false (nothing kept) unless its count is the
+  // vertex count, every face index is in range, and 8 vertices taken evenly
+  // give the same value and face when queried again exactly as above (same
+  // hint: bit for bit).
+  bool Restore(const std::string& bytes, const MeshDistance& target) {
+    const std::size_t n = pts.size();
+    std::uint64_t count = 0;
+    if (bytes.size() != sizeof count + n * (sizeof(double) + sizeof(std::int32_t))) return false;
+    std::memcpy(&count, bytes.data(), sizeof count);
+    if (count != n) return false;
+    g0.resize(n);
+    f0.resize(n);
+    const char* at = bytes.data() + sizeof count;
+    std::memcpy(g0.data(), at, n * sizeof(double));
+    at += n * sizeof(double);
+    const int faces = static_cast<int>(target.mesh().faces.size());
+    bool ok = true;
+    for (std::size_t i = 0; i < n && ok; ++i) {
+      std::int32_t v = 0;
+      std::memcpy(&v, at + i * sizeof v, sizeof v);
+      f0[i] = v;
+      ok = v >= -1 && v < faces && std::isfinite(g0[i]);
+    }
+    for (std::size_t j = 0; j < 8 && ok && n > 0; ++j) {
+      const std::size_t i = (j * n) / 8;
+      const int hint = i % kRefChunk == 0 ? -1 : f0[i - 1];
+      const ClosestPoint q = target.SignedHint(pts[i], hint);
+      ok = sign * q.distance == g0[i] && q.face == f0[i];
+    }
+    if (!ok) {
+      g0.clear();
+      f0.clear();
+    }
+    return ok;
+  }
 };
+
+// The context's disk cache (GapContext(..., cache_dir)): one file per
+// product, `<key>.<kind>`, key = a 128-bit hash of both meshes' content.
+// A file is the header (magic, byte order, version, kind, key, data size,
+// a 128-bit checksum of the data) and the data; any difference and the
+// file is ignored (and rewritten). Bump kGapCacheVersion whenever what a
+// product holds or how it is computed changes.
+constexpr std::uint32_t kGapCacheVersion = 1;
+constexpr char kGapCacheMagic[16] = {'s', 'p', 'r', 'u', 'n', 'g', ' ', 'g', 'a', 'p', ' ', 'c', 't', 'x', '\n', '\0'};
+
+// A 128-bit hash of 64-bit words (two lanes of splitmix64-mixed words): a
+// content key and a checksum against accidental change, not a cryptographic
+// digest (SHA-1 of the household meshes costs 5 ms; this about 0.2 ms).
+struct GapCacheHash {
+  std::uint64_t a = 0x243F6A8885A308D3ull, b = 0x13198A2E03707344ull, n = 0;
+  static std::uint64_t Mix(std::uint64_t z) {
+    z += 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  void Word(std::uint64_t w) {
+    a = Mix(a ^ w);
+    b = Mix(b + (w ^ 0xA4093822299F31D0ull) + ++n);
+  }
+  void Bytes(const void* data, std::size_t size) {
+    const auto* c = static_cast<const unsigned char*>(data);
+    std::size_t i = 0;
+    for (; i + 8 <= size; i += 8) {
+      std::uint64_t w;
+      std::memcpy(&w, c + i, 8);
+      Word(w);
+    }
+    std::uint64_t tail = 0;
+    std::memcpy(&tail, c + i, size - i);
+    Word(tail ^ (static_cast<std::uint64_t>(size) << 56));
+  }
+  void Mesh(const TriMesh& m) {
+    Word(m.vertices.size());
+    for (const auto& v : m.vertices) Bytes(v.data(), 3 * sizeof(double));
+    Word(m.faces.size());
+    if (!m.faces.empty()) Bytes(m.faces.data(), m.faces.size() * sizeof(m.faces[0]));
+    Word(m.vertex_labels.size());
+    if (!m.vertex_labels.empty()) Bytes(m.vertex_labels.data(), m.vertex_labels.size() * sizeof(int));
+    Word(m.label_names.size());
+  }
+  std::string Hex() const {
+    char buf[33];
+    std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(Mix(a ^ n)),
+                  static_cast<unsigned long long>(Mix(b ^ a)));
+    return buf;
+  }
+};
+
+struct GapCacheHeader {
+  char magic[16];
+  std::uint32_t byte_order, version;
+  char kind[16];
+  char key[32];
+  std::uint64_t size;
+  char checksum[32];
+};
+
+std::string GapCacheFile(const std::string& key, const char* kind, const std::string& data) {
+  GapCacheHeader h{};
+  std::memcpy(h.magic, kGapCacheMagic, sizeof h.magic);
+  h.byte_order = 0x01020304u;
+  h.version = kGapCacheVersion;
+  std::snprintf(h.kind, sizeof h.kind, "%s", kind);
+  std::memcpy(h.key, key.data(), std::min(key.size(), sizeof h.key));
+  h.size = data.size();
+  GapCacheHash c;
+  c.Bytes(data.data(), data.size());
+  const std::string sum = c.Hex();
+  std::memcpy(h.checksum, sum.data(), sizeof h.checksum);
+  std::string out(reinterpret_cast<const char*>(&h), sizeof h);
+  out += data;
+  return out;
+}
+
+// The data of `path` if its header is that of (key, kind) and the checksum
+// matches; nullopt otherwise (missing, older version, damaged, other meshes).
+std::optional<std::string> ReadGapCacheFile(const std::filesystem::path& path, const std::string& key,
+                                            const char* kind) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  GapCacheHeader h{};
+  if (!in.read(reinterpret_cast<char*>(&h), sizeof h)) return std::nullopt;
+  char want_kind[16] = {};
+  std::snprintf(want_kind, sizeof want_kind, "%s", kind);
+  if (std::memcmp(h.magic, kGapCacheMagic, sizeof h.magic) != 0 || h.byte_order != 0x01020304u ||
+      h.version != kGapCacheVersion || std::memcmp(h.kind, want_kind, sizeof h.kind) != 0 ||
+      key.size() != sizeof h.key || std::memcmp(h.key, key.data(), sizeof h.key) != 0 ||
+      h.size > (std::uint64_t{1} << 32)) {
+    return std::nullopt;
+  }
+  std::string data(static_cast<std::size_t>(h.size), '\0');
+  if (!in.read(data.data(), static_cast<std::streamsize>(data.size())) || in.peek() != EOF) return std::nullopt;
+  GapCacheHash c;
+  c.Bytes(data.data(), data.size());
+  if (c.Hex().compare(0, sizeof h.checksum, h.checksum, sizeof h.checksum) != 0) return std::nullopt;
+  return data;
+}
+
+// Writes a cache file atomically; a folder that cannot be written only
+// costs the time.
+void WriteGapCacheFile(const std::filesystem::path& path, const std::string& key, const char* kind,
+                       const std::string& data) {
+  try {
+    WriteFileAtomic(path, GapCacheFile(key, kind, data));
+  } catch (const std::exception&) {
+  }
+}
 
 }  // namespace gap_detail
 
@@ -82,6 +257,8 @@ struct GapContext::Impl {
   TriMesh pump, shell;
   MeshDistance shell_dist;
   MeshDistance pump_dist;  // empty unless shell_side
+  std::filesystem::path cache_dir;  // empty: no disk cache
+  std::string cache_key;            // the meshes' content key (with cache_dir)
   gap_detail::VertexSet pump_set;
   std::optional<gap_detail::VertexSet> shell_set;
   bool shell_side = false;
@@ -92,11 +269,34 @@ struct GapContext::Impl {
   // minimum of the reference gaps (a study compares each part's vertices
   // with that part's minimum; beyond that the field is not needed).
   static constexpr double kFieldCells = 150.0, kFieldCapAbove = 15e-3;  // -, m
+  static constexpr int kFieldVerify = 16;  // nodes of a cached field recomputed on reading
   std::unique_ptr<LowerDistanceField> shell_field;
-  Impl(const TriMesh& p, const TriMesh& s, bool both)
+
+  static std::string Key(const TriMesh& p, const TriMesh& s) {
+    gap_detail::GapCacheHash h;
+    h.Word(gap_detail::kGapCacheVersion);
+    h.Mesh(p);
+    h.Mesh(s);
+    return h.Hex();
+  }
+  std::optional<std::string> Cached(const char* kind) const {
+    if (cache_dir.empty()) return std::nullopt;
+    return gap_detail::ReadGapCacheFile(cache_dir / (cache_key + "." + kind), cache_key, kind);
+  }
+  void Store(const char* kind, const std::string& data) const {
+    if (!cache_dir.empty()) gap_detail::WriteGapCacheFile(cache_dir / (cache_key + "." + kind), cache_key, kind, data);
+  }
+  static const std::string* Ptr(const std::optional<std::string>& s) { return s ? &*s : nullptr; }
+
+  Impl(const TriMesh& p, const TriMesh& s, bool both, const std::filesystem::path& dir)
       : pump(p), shell(s), shell_dist(s), pump_dist(both ? MeshDistance(p) : MeshDistance()),
-        pump_set(p, shell_dist, -1.0), shell_side(both) {
-    if (both) shell_set.emplace(s, pump_dist, +1.0);
+        cache_dir(dir), cache_key(dir.empty() ? std::string() : Key(p, s)),
+        pump_set(p, shell_dist, -1.0, Ptr(Cached("pump-ref"))), shell_side(both) {
+    if (!pump_set.from_cache) Store("pump-ref", pump_set.Bytes());
+    if (both) {
+      shell_set.emplace(s, pump_dist, +1.0, Ptr(Cached("shell-ref")));
+      if (!shell_set->from_cache) Store("shell-ref", shell_set->Bytes());
+    }
     const Box3 box = BoundingBox(s);
     const double diag = (box.max - box.min).norm();
     std::vector<double> part_min(pump_set.parts, std::numeric_limits<double>::infinity());
@@ -108,8 +308,19 @@ struct GapContext::Impl {
     if (diag > 0.0) {
       shell_field = std::make_unique<LowerDistanceField>(&shell_dist, box, diag / kFieldCells,
                                                          g_max + kFieldCapAbove);
+      if (const auto bytes = Cached("field")) shell_field->Restore(*bytes, kFieldVerify);
     }
   }
+  // The field's nodes for later studies of these meshes, if the runs
+  // computed new ones (no exception leaves: the cache only saves time).
+  ~Impl() {
+    try {
+      if (shell_field && shell_field->sampling_queries() > 0) Store("field", shell_field->Serialize());
+    } catch (...) {
+    }
+  }
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
 };
 
 namespace {
@@ -1158,7 +1369,16 @@ void ValidatePoses(const std::vector<Pose>& poses) {
 }  // namespace
 
 GapContext::GapContext(const TriMesh& pump, const TriMesh& shell, bool shell_side)
-    : impl_(std::make_shared<const Impl>(pump, shell, shell_side)) {}
+    : impl_(std::make_shared<const Impl>(pump, shell, shell_side, std::filesystem::path())) {}
+GapContext::GapContext(const TriMesh& pump, const TriMesh& shell, bool shell_side,
+                       const std::filesystem::path& cache_dir)
+    : impl_(std::make_shared<const Impl>(pump, shell, shell_side, cache_dir)) {}
+GapContext::CacheStats GapContext::cache_stats() const {
+  CacheStats s;
+  s.pump_reference = impl_->pump_set.from_cache;
+  s.shell_reference = impl_->shell_set && impl_->shell_set->from_cache;
+  return s;
+}
 const TriMesh& GapContext::pump() const { return impl_->pump; }
 const TriMesh& GapContext::shell() const { return impl_->shell; }
 bool GapContext::has_shell_side() const { return impl_->shell_side; }
@@ -1170,6 +1390,7 @@ GapContext::FieldStats GapContext::field_stats() const {
     s.queries = f->sampling_queries();
     s.cell_m = f->cell_m();
     s.cap_m = f->cap_m();
+    s.restored = f->restored_nodes();
   }
   return s;
 }

@@ -17,6 +17,7 @@
 #include "sprung/atomic_file.h"
 #include "sprung/errors.h"
 #include "sprung/geometry/distance.h"
+#include "sprung/geometry/gap.h"
 #include "sprung/geometry/mesh.h"
 
 namespace sprung::geometry {
@@ -73,18 +74,29 @@ std::string RecordText(const TriMesh& mesh, const MeshCheck& c) {
 
 }  // namespace
 
-std::filesystem::path MeshCheckCacheDir() {
+namespace {
+
+// $SPRUNG_CACHE_DIR/<leaf> ("off" or empty: none), else
+// $XDG_CACHE_HOME/sprung/<leaf>, else $HOME/.cache/sprung/<leaf>.
+std::filesystem::path SprungCacheFolder(const char* leaf) {
   if (const char* env = std::getenv("SPRUNG_CACHE_DIR")) {
     const std::string v = env;
     if (v.empty() || v == "off") return {};
-    return std::filesystem::path(v) / "mesh-checks";
+    return std::filesystem::path(v) / leaf;
   }
   if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg)
-    return std::filesystem::path(xdg) / "sprung" / "mesh-checks";
+    return std::filesystem::path(xdg) / "sprung" / leaf;
   if (const char* home = std::getenv("HOME"); home && *home)
-    return std::filesystem::path(home) / ".cache" / "sprung" / "mesh-checks";
+    return std::filesystem::path(home) / ".cache" / "sprung" / leaf;
   return {};
 }
+
+}  // namespace
+
+std::filesystem::path MeshCheckCacheDir() { return SprungCacheFolder("mesh-checks"); }
+
+// Declared in gap.h (the gap context's cache lives beside the checks').
+std::filesystem::path GapCacheDir() { return SprungCacheFolder("gap-context"); }
 
 std::vector<int> FaceComponents(const TriMesh& mesh, int* count) {
   const int nv = static_cast<int>(mesh.vertices.size());

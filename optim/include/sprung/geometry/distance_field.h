@@ -37,6 +37,8 @@
 #include <atomic>
 #include <memory>
 #include <mutex>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -68,6 +70,24 @@ class LowerDistanceField {
   long long memory_bytes() const;
   long long sampling_queries() const { return queries_.load(); }
 
+  /// The nodes computed so far with the grid's parameters, as bytes (a
+  /// disk cache of a study's products, GapContext): every allocated brick.
+  /// Call while no other thread computes nodes.
+  std::string Serialize() const;
+  /// Restores the nodes of Serialize()'s bytes. Only before the field's
+  /// first use. Returns false and changes nothing when the bytes are not
+  /// those of a field with the same grid (origin, cell, cap, cells per
+  /// axis: compared exactly) or are malformed (a brick out of range, a
+  /// value that is not a squared distance up to cap^2 or "not computed"),
+  /// or when one of `verify` computed nodes taken evenly through the data,
+  /// recomputed by an exact query, differs from its stored value by more
+  /// than the float rounding (a stored value above the exact squared
+  /// distance is never accepted). Restored values are what the field would
+  /// compute (the same query, rounded down), so every bound is the same.
+  bool Restore(std::string_view bytes, int verify);
+  /// Nodes restored by Restore (computed ones among them).
+  long long restored_nodes() const { return restored_; }
+
  private:
   static constexpr int kCells = 8;           // cells per brick edge
   static constexpr int kNodes = kCells + 1;  // nodes per brick edge
@@ -88,6 +108,7 @@ class LowerDistanceField {
   // Per brick kNodes^3 squared distances (m^2), < 0: not computed yet.
   mutable std::vector<std::unique_ptr<std::atomic<float>[]>> nodes_;
   mutable std::atomic<long long> bricks_used_{0}, queries_{0};
+  long long restored_ = 0;
 };
 
 }  // namespace sprung::geometry

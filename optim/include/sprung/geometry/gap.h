@@ -10,6 +10,7 @@
 // surface in B, positive outside the pump unit, negative = penetration.
 #pragma once
 
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -113,6 +114,23 @@ class GapContext {
   /// (the meshes are copied). `shell_side`: also build the pump's hierarchy
   /// (needed by GapOptions::shell_side = true).
   GapContext(const TriMesh& pump, const TriMesh& shell, bool shell_side = true);
+  /// The same context with a disk cache of its per-mesh products in
+  /// `cache_dir` (GapCacheDir(); empty: none, as above). The products are
+  /// the exact reference gaps of the vertices (one query each: most of the
+  /// context's build) and the nodes of the shell's sampled field that
+  /// earlier studies of the same meshes computed; files
+  /// `<key>.pump-ref`, `<key>.shell-ref`, `<key>.field` under a key of the
+  /// meshes' content (every coordinate, face index and vertex label of
+  /// both). Each file is versioned, written atomically, checked on reading
+  /// (version, key, size, checksum of its data, and a few of its values
+  /// recomputed by exact queries) and ignored when anything differs; the
+  /// field's file is rewritten when the context is destroyed if its runs
+  /// computed new nodes. The values read are those the context would
+  /// compute, so every result is identical with or without the cache (and
+  /// whatever it holds); only the time differs. An unwritable folder only
+  /// costs the time.
+  GapContext(const TriMesh& pump, const TriMesh& shell, bool shell_side,
+             const std::filesystem::path& cache_dir);
   const TriMesh& pump() const;
   const TriMesh& shell() const;
   bool has_shell_side() const;
@@ -123,8 +141,15 @@ class GapContext {
   struct FieldStats {
     long long bricks = 0, bytes = 0, queries = 0;
     double cell_m = 0.0, cap_m = 0.0;
+    long long restored = 0;  ///< nodes read from the disk cache
   };
   FieldStats field_stats() const;
+  /// What the disk cache gave this context: the vertices' reference gaps
+  /// read (pump side; shell side when built with it) instead of computed.
+  struct CacheStats {
+    bool pump_reference = false, shell_reference = false;
+  };
+  CacheStats cache_stats() const;
 
   struct Impl;
   const Impl& impl() const { return *impl_; }
@@ -132,6 +157,12 @@ class GapContext {
  private:
   std::shared_ptr<const Impl> impl_;
 };
+
+/// Folder of the gap contexts' disk cache: $SPRUNG_CACHE_DIR/gap-context
+/// (SPRUNG_CACHE_DIR empty or "off": none), else
+/// $XDG_CACHE_HOME/sprung/gap-context, else $HOME/.cache/sprung/gap-context;
+/// empty path = no cache (as MeshCheckCacheDir, mesh.h).
+std::filesystem::path GapCacheDir();
 
 /// RequirePumpInsideShell (mesh.h) from a context: the same checks, the
 /// same InputError, with the context's reference-configuration gaps for the

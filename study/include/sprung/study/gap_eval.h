@@ -31,7 +31,11 @@ struct CaseMeshes {
 /// from the distances the context computes anyway, about 0.08 -> 0.002 s on
 /// the household meshes). `shell_side`: build the context of both sides
 /// instead (GapContext(pump, shell, true), what `sprung gap` needs for its
-/// shell gap map), the same inside check from it.
+/// shell gap map), the same inside check from it. The context uses the
+/// disk cache of its per-mesh products in geometry::GapCacheDir() (gap.h;
+/// SPRUNG_CACHE_DIR=off: none): identical results, a later study of the
+/// same meshes builds it without the reference queries and reuses the
+/// shell field's nodes.
 std::optional<CaseMeshes> LoadCaseMeshes(
     const CaseFile& file, std::shared_ptr<const geometry::GapContext>* pump_side_context = nullptr,
     bool shell_side = false);
