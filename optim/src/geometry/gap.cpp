@@ -34,6 +34,7 @@
 #include "sprung/geometry/distance.h"
 
 #include "cgal_ops.h"
+#include "content_hash.h"
 #include "sprung/geometry/distance_field.h"
 
 namespace sprung::geometry {
@@ -147,49 +148,7 @@ struct VertexSet {
 constexpr std::uint32_t kGapCacheVersion = 1;
 constexpr char kGapCacheMagic[16] = {'s', 'p', 'r', 'u', 'n', 'g', ' ', 'g', 'a', 'p', ' ', 'c', 't', 'x', '\n', '\0'};
 
-// A 128-bit hash of 64-bit words (two lanes of splitmix64-mixed words): a
-// content key and a checksum against accidental change, not a cryptographic
-// digest (SHA-1 of the household meshes costs 5 ms; this about 0.2 ms).
-struct GapCacheHash {
-  std::uint64_t a = 0x243F6A8885A308D3ull, b = 0x13198A2E03707344ull, n = 0;
-  static std::uint64_t Mix(std::uint64_t z) {
-    z += 0x9E3779B97F4A7C15ull;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  void Word(std::uint64_t w) {
-    a = Mix(a ^ w);
-    b = Mix(b + (w ^ 0xA4093822299F31D0ull) + ++n);
-  }
-  void Bytes(const void* data, std::size_t size) {
-    const auto* c = static_cast<const unsigned char*>(data);
-    std::size_t i = 0;
-    for (; i + 8 <= size; i += 8) {
-      std::uint64_t w;
-      std::memcpy(&w, c + i, 8);
-      Word(w);
-    }
-    std::uint64_t tail = 0;
-    std::memcpy(&tail, c + i, size - i);
-    Word(tail ^ (static_cast<std::uint64_t>(size) << 56));
-  }
-  void Mesh(const TriMesh& m) {
-    Word(m.vertices.size());
-    for (const auto& v : m.vertices) Bytes(v.data(), 3 * sizeof(double));
-    Word(m.faces.size());
-    if (!m.faces.empty()) Bytes(m.faces.data(), m.faces.size() * sizeof(m.faces[0]));
-    Word(m.vertex_labels.size());
-    if (!m.vertex_labels.empty()) Bytes(m.vertex_labels.data(), m.vertex_labels.size() * sizeof(int));
-    Word(m.label_names.size());
-  }
-  std::string Hex() const {
-    char buf[33];
-    std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(Mix(a ^ n)),
-                  static_cast<unsigned long long>(Mix(b ^ a)));
-    return buf;
-  }
-};
+using GapCacheHash = internal::ContentHash;  // content_hash.h
 
 struct GapCacheHeader {
   char magic[16];
@@ -275,8 +234,8 @@ struct GapContext::Impl {
   static std::string Key(const TriMesh& p, const TriMesh& s) {
     gap_detail::GapCacheHash h;
     h.Word(gap_detail::kGapCacheVersion);
-    h.Mesh(p);
-    h.Mesh(s);
+    h.Mesh(p, /*labels=*/true);
+    h.Mesh(s, /*labels=*/true);
     return h.Hex();
   }
   std::optional<std::string> Cached(const char* kind) const {

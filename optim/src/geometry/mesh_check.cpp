@@ -1,8 +1,6 @@
 // Mesh validity checks.
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <boost/uuid/name_generator_sha1.hpp>
-#include <boost/uuid/uuid_io.hpp>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -14,6 +12,7 @@
 #include <vector>
 
 #include "cgal_ops.h"
+#include "content_hash.h"
 #include "sprung/atomic_file.h"
 #include "sprung/errors.h"
 #include "sprung/geometry/distance.h"
@@ -40,29 +39,15 @@ std::string Fmt(const char* fmt, double a) {
 constexpr int kCheckVersion = 1;
 
 std::string ContentKey(const TriMesh& mesh, bool per_component) {
-  // SHA-1 (through Boost.Uuid's public name-based generator, RFC 4122
-  // version 5: 122 bits of the digest) of the exact numbers the checks see
-  // (coordinates in m as stored, face indices) and of the check's mode
-  // (hash and record lookup of both household meshes 0.0055 s against
-  // 0.12 s for their checks, doe_bench gap-ratio).
-  std::vector<unsigned char> bytes;
-  const auto append = [&bytes](const void* p, std::size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    bytes.insert(bytes.end(), b, b + n);
-  };
-  const long long head[4] = {kCheckVersion, per_component ? 1 : 0,
-                             static_cast<long long>(mesh.vertices.size()),
-                             static_cast<long long>(mesh.faces.size())};
-  bytes.reserve(sizeof head + mesh.vertices.size() * 3 * sizeof(double) +
-                mesh.faces.size() * sizeof(mesh.faces[0]));
-  append(head, sizeof head);
-  for (const auto& v : mesh.vertices) {
-    const double xyz[3] = {v.x(), v.y(), v.z()};
-    append(xyz, sizeof xyz);
-  }
-  if (!mesh.faces.empty()) append(mesh.faces.data(), mesh.faces.size() * sizeof(mesh.faces[0]));
-  const boost::uuids::name_generator_sha1 generate(boost::uuids::ns::oid());
-  return boost::uuids::to_string(generate(bytes.data(), bytes.size()));
+  // A 128-bit hash (content_hash.h) of the exact numbers the checks see
+  // (coordinates in m as stored, face indices), of the check's mode and of
+  // the check version (until session 9 the SHA-1 of the same numbers:
+  // 45 M instructions, 5 ms for the household meshes; this 0.3 ms).
+  internal::ContentHash h;
+  h.Word(kCheckVersion);
+  h.Word(per_component ? 1 : 0);
+  h.Mesh(mesh, /*labels=*/false);
+  return h.Hex();
 }
 
 std::string RecordText(const TriMesh& mesh, const MeshCheck& c) {
