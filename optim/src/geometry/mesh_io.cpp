@@ -397,31 +397,58 @@ TriMesh ReadPly(const std::filesystem::path& path, const std::string& data, doub
     if (!ScanNumber(&ascii, &v)) Fail(path, "ascii PLY data ends early or has a non-number");
     return v;
   };
+  // What each property of an element is, decided once per element (not per
+  // value: the name comparisons and two vectors per face were half of the
+  // household pump's reading, issue 15 session 9).
+  enum class PlyRole { kOther, kX, kY, kZ, kLabel, kIndices };
+  std::vector<PlyRole> roles;
+  std::vector<int> idx, poly;
   for (const auto& e : elements) {
+    const bool vertex = e.name == "vertex", face = e.name == "face";
+    roles.clear();
+    for (const auto& prop : e.props) {
+      PlyRole r = PlyRole::kOther;
+      if (!prop.count_type.empty()) {
+        if (face && (prop.name == "vertex_indices" || prop.name == "vertex_index")) r = PlyRole::kIndices;
+      } else if (vertex) {
+        if (prop.name == "x") r = PlyRole::kX;
+        else if (prop.name == "y") r = PlyRole::kY;
+        else if (prop.name == "z") r = PlyRole::kZ;
+        else if (prop.name == "label") r = PlyRole::kLabel;
+      }
+      roles.push_back(r);
+    }
+    if (vertex) {
+      mesh.vertices.reserve(mesh.vertices.size() + static_cast<std::size_t>(std::max(0L, std::min(e.count, static_cast<long>(data.size() / 4)))));
+    } else if (face) {
+      mesh.faces.reserve(mesh.faces.size() + static_cast<std::size_t>(std::max(0L, std::min(e.count, static_cast<long>(data.size() / 4)))));
+    }
     for (long i = 0; i < e.count; ++i) {
       Eigen::Vector3d p = Eigen::Vector3d::Zero();
       int label = -1;
-      std::vector<int> poly;
-      for (const auto& prop : e.props) {
+      poly.clear();
+      for (std::size_t j = 0; j < e.props.size(); ++j) {
+        const auto& prop = e.props[j];
         if (!prop.count_type.empty()) {
           int n = static_cast<int>(read(prop.count_type));
-          std::vector<int> idx(std::max(n, 0));
+          idx.assign(static_cast<std::size_t>(std::max(n, 0)), 0);
           for (int k = 0; k < n; ++k) idx[k] = static_cast<int>(read(prop.type));
-          if (e.name == "face" && (prop.name == "vertex_indices" || prop.name == "vertex_index")) poly = idx;
+          if (roles[j] == PlyRole::kIndices) poly = idx;
         } else {
           double v = read(prop.type);
-          if (e.name == "vertex") {
-            if (prop.name == "x") p.x() = v;
-            else if (prop.name == "y") p.y() = v;
-            else if (prop.name == "z") p.z() = v;
-            else if (prop.name == "label") { label = static_cast<int>(v); labelled = true; }
+          switch (roles[j]) {
+            case PlyRole::kX: p.x() = v; break;
+            case PlyRole::kY: p.y() = v; break;
+            case PlyRole::kZ: p.z() = v; break;
+            case PlyRole::kLabel: label = static_cast<int>(v); labelled = true; break;
+            default: break;
           }
         }
       }
-      if (e.name == "vertex") {
+      if (vertex) {
         mesh.vertices.push_back(p * scale);
         mesh.vertex_labels.push_back(label);
-      } else if (e.name == "face") {
+      } else if (face) {
         AddPolygon(path, static_cast<int>(i), poly, &mesh);
       }
     }
