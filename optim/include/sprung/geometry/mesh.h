@@ -80,7 +80,7 @@ MeshCheck CheckMesh(const TriMesh& mesh, const std::string& name);
 /// `allow_component_overlap` to check self-intersection per connected
 /// component only.
 /// Validated-mesh cache: a mesh that passes is recorded in
-/// MeshCheckCacheDir() under the SHA-1 of its content (every coordinate and
+/// MeshCheckCacheDir() under a 128-bit hash of its content (every coordinate and
 /// face index, the mode and a check version); the same content passes
 /// again without the checks, in this process or a later one. Only passes
 /// are recorded: a mesh never checked before (any change of a coordinate)
