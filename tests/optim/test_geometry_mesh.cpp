@@ -179,6 +179,7 @@ TEST(GeometryMesh, ValidatedMeshCacheSkipsOnlyIdenticalMeshesThatPassed) {
   ::setenv("SPRUNG_CACHE_DIR", cache.c_str(), 1);
   const auto dir = sg::MeshCheckCacheDir();
   EXPECT_EQ(dir, cache / "mesh-checks");
+  EXPECT_EQ(sg::GapCacheDir(), cache / "gap-context");  // the gap context's cache beside it
   auto first_line = [](const std::filesystem::path& f) {
     std::ifstream in(f);
     std::string l;
@@ -235,6 +236,7 @@ TEST(GeometryMesh, ValidatedMeshCacheSkipsOnlyIdenticalMeshesThatPassed) {
 
   ::setenv("SPRUNG_CACHE_DIR", "off", 1);
   EXPECT_TRUE(sg::MeshCheckCacheDir().empty());
+  EXPECT_TRUE(sg::GapCacheDir().empty());
   if (old_env)
     ::setenv("SPRUNG_CACHE_DIR", saved.c_str(), 1);
   else
