@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "fast_sincos.h"
 #include "slider_crank_internal.h"
 
 #include "sprung/model.h"
@@ -78,8 +79,10 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
   const CrankPart& c = parts.crank;
   // One sin/cos of theta for the slider-crank and the crank CG (angle
   // theta + beta by the addition theorem; cos/sin of the constant beta from
-  // the model): a sincos is ~70 instructions, 4 % of a right-hand side.
-  const double sn = std::sin(k.theta), cs = std::cos(k.theta);
+  // the model), by detail::CrankSinCos (fast_sincos.h: ~45 instructions
+  // against glibc's ~140 at an event's crank angles).
+  double sn, cs;
+  detail::CrankSinCos(k.theta, sn, cs);
   k.sc = detail::EvalSliderCrankSinCos(parts.slider_crank, sn, cs);
 
   // The crank CG's offset e (cos beta, sin beta), e = unbalance / mass, from

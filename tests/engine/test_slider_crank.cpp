@@ -2,11 +2,15 @@
 // the closed forms at top and bottom dead centre.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <random>
 
-#include "sprung/slider_crank.h"
+#include "fast_sincos.h"
 #include "sprung/constants.h"
+#include "sprung/slider_crank.h"
 
 namespace sprung {
 namespace {
@@ -67,6 +71,48 @@ TEST(SliderCrank, PinOffsetShiftsDeadCentres) {
   EXPECT_NEAR(smax, std::sqrt((L + e) * (L + e) - delta * delta), 1e-9);
   EXPECT_NEAR(smin, std::sqrt((L - e) * (L - e) - delta * delta), 1e-9);
   EXPECT_NEAR(g.PistonArea(), kPi * 0.025 * 0.025 / 4, 1e-18);
+}
+
+// The right-hand side's sin/cos of the crank angle (fast_sincos.h) against the
+// library's: within about one ulp of 1 in absolute terms everywhere (near the
+// zeros the reduction's absolute error, < 1e-22 rad, is what is left) and
+// within 2 ulp of the value away from the zeros, over the crank angles of long
+// events (|theta| up to 1e4 rad), at the quadrant boundaries, and through the
+// library beyond 1e5 rad and for NaN.
+TEST(SliderCrank, CrankSinCosMatchesLibrary) {
+  double worst_abs = 0.0, worst_ulp = 0.0;
+  const auto check = [&](double x) {
+    double s, c;
+    detail::CrankSinCos(x, s, c);
+    const double rs = std::sin(x), rc = std::cos(x);
+    worst_abs = std::max({worst_abs, std::abs(s - rs), std::abs(c - rc)});
+    for (const auto& [v, r] : {std::pair{s, rs}, std::pair{c, rc}}) {
+      if (std::abs(r) < 1e-3) continue;
+      const double ulp = std::nextafter(std::abs(r), 2.0) - std::abs(r);
+      worst_ulp = std::max(worst_ulp, std::abs(v - r) / ulp);
+    }
+  };
+  for (double x = -1000.0; x <= 1000.0; x += 0.0137) check(x);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1e4, 1e4);
+  for (int i = 0; i < 200000; ++i) check(u(rng));
+  for (int k = -4000; k <= 4000; ++k) {
+    const double x = k * (kPi / 4);
+    check(x);
+    check(std::nextafter(x, 1e9));
+    check(std::nextafter(x, -1e9));
+  }
+  EXPECT_LT(worst_abs, 2.5e-16);
+  EXPECT_LE(worst_ulp, 2.0);
+  for (double x : {2e5, -3.3e6, 1e300}) {
+    double s, c;
+    detail::CrankSinCos(x, s, c);
+    EXPECT_EQ(s, std::sin(x));
+    EXPECT_EQ(c, std::cos(x));
+  }
+  double s, c;
+  detail::CrankSinCos(std::numeric_limits<double>::quiet_NaN(), s, c);
+  EXPECT_TRUE(std::isnan(s) && std::isnan(c));
 }
 
 }  // namespace
