@@ -94,6 +94,60 @@ DynamicsWorkspace::DynamicsWorkspace(const Model& model)
   }
   has_tube_rot_ = tube_k_rot_ != 0.0 || tube_c_rot_ != 0.0;
   weight_ = model.TotalMass() * gravity_;
+  {
+    // The reduced free-crank equations' constants (CgInertia in dynamics.h).
+    const double mb = parts.block.mass, mc = parts.crank.mass, mr = parts.reciprocating_mass;
+    const double m = mb + mc + mr;
+    const Eigen::Vector3d& o = parts.crank.axis_point;
+    const Eigen::Vector3d Pc(o.x(), o.y(), o.z() + parts.crank.cg_height);
+    const Eigen::Vector3d Pr(o.x(), o.y() + parts.slider_crank.pin_offset,
+                             o.z() + parts.slider_crank.pin_height);
+    const Eigen::Vector3d c0 = (mb * pb + mc * Pc + mr * Pr) / m;
+    const Eigen::Vector3d a = Pc - c0, b = Pr - c0;
+    const auto G = [](const Eigen::Vector3d& d) -> Eigen::Matrix3d {
+      return d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose();
+    };
+    Eigen::Matrix3d K0 = parts.block.inertia + mb * G(pb - c0) + mc * G(a) + mr * G(b);
+    K0.diagonal() += Eigen::Vector3d(parts.crank.inertia_transverse,
+                                     parts.crank.inertia_transverse, parts.crank.inertia_polar);
+    const double e2 = model.crank_cg_cos_m() * model.crank_cg_cos_m() +
+                      model.crank_cg_sin_m() * model.crank_cg_sin_m();
+    CgInertia& g = cg_;
+    g.mu_c = mc / m;
+    g.mu_r = mr / m;
+    g.m_c = mc;
+    g.m_r = mr;
+    for (int i = 0; i < 3; ++i) {
+      g.c0[i] = c0(i);
+      g.a[i] = a(i);
+      g.b[i] = b(i);
+    }
+    g.kc = mc * (mb + mr) / m;
+    g.kr = mr * (mb + mc) / m;
+    g.kcr = mc * mr / m;
+    g.kcr2 = 2.0 * g.kcr;
+    g.kxx0 = K0(0, 0);
+    g.kxx_ey = 2.0 * mc * a.y();
+    g.kyy0 = K0(1, 1);
+    g.kyy_ex = 2.0 * mc * a.x();
+    g.kyy_s = 2.0 * mr * b.x();
+    g.kzz_minus_yy = K0(2, 2) - K0(1, 1);
+    g.kxy0 = K0(0, 1);
+    g.kxy_ey = -mc * a.x();
+    g.kxy_ex = -mc * a.y();
+    g.kxy_s = -mr * b.y();
+    g.kxz0 = K0(0, 2);
+    g.kxz_ex = -mc * a.z();
+    g.kxz_s = -mr * b.z();
+    g.kyz0 = K0(1, 2);
+    g.oy_ds = mr * b.z();
+    g.ip = parts.crank.inertia_polar;
+    g.q0 = g.ip + g.kc * e2;
+    g.oz0 = g.q0;
+    g.oz_ex = mc * a.x();
+    g.oz_ey = mc * a.y();
+    g.oz_ds = -mr * b.y();
+  }
   // Group by axis (in model order within a group).
   std::vector<bool> done(springs.size(), false);
   for (std::size_t i = 0; i < springs.size(); ++i) {
@@ -443,6 +497,118 @@ bool DynamicsWorkspace::HoldsState(double t, const double* y) const {
          std::equal(rhs_element_states_.begin(), rhs_element_states_.end(), y + kNumMechanical);
 }
 
+// Free crank: M u' = Q - h (M = [m I, A B'; B'^T A^T, C], B' = [-[S]x, D] in
+// B axes) with dv/dt eliminated first, i.e. the equations about the system
+// CG c = S / m: the inertia about the CG and the crank coupling (the 4x4
+// Schur complement K = C - B'^T B' / m, SPD) from the polynomials of
+// CgInertia, the velocity terms relative to the CG, then
+//   K (domega/dt, dOmega/dt) = (Q_w - c x A^T Q_v - H_w, Q_O - D/m . A^T Q_v - H_O),
+//   A^T dv/dt = A^T Q_v / m - (domega/dt x c + D/m dOmega/dt + a_c) + A^T g,
+// with H_w, H_O the velocity terms about the CG and a_c the CG's. Gravity
+// drops out of the moment equations about the CG (its moment S x A^T g and
+// crank torque D . A^T g equal c x and D/m . the weight): it is the g added to
+// dv/dt, not a generalised force. Derivation: the sums of MassMatrixAndBias
+// (ComputeMoments) about c with sum m_k (p_k - c) = 0, and for the
+// 3x3 Schur block the parallel-axis expansion of CgInertia; the solve by the
+// 3x3 cofactors of J' = q Kww - o o^T (one division on the critical path, the
+// pivot's 1/q beside it) instead of eliminating with 1/q first. Against the
+// sums about the block origin (ComputeMoments, a 4x4 Schur complement and
+// gravity as an element-like force): 2 106 -> 1 940 instructions per
+// right-hand side (bench/README.md, eighth pass); Eigen's fixed-size LDLT
+// or inverse of the 4x4 needs the matrix formed first and more operations.
+// RhsMatchesReferenceEquations (test_dynamics) checks it against the
+// reference mass matrix, velocity terms and element forces.
+void DynamicsWorkspace::SolveFreeCrank(const Vector7d& Q) {
+  const CgInertia& g = cg_;
+  const Kinematics& k = k_;
+  const Eigen::Matrix3d& A = k.A;
+  // delta_c = (ex, ey, 0) from dp_c = (-ey, ex, 0); delta_r = (s, 0, 0).
+  const double ex = k.dp_crank.y(), ey = -k.dp_crank.x();
+  const double s = k.sc.s, ds = k.sc.ds, dds = k.sc.dds;
+  const double wx = k.omega.x(), wy = k.omega.y(), wz = k.omega.z();
+  const double W = k.Omega;
+  // System CG (B, m) and the crank's and piston's CGs relative to it.
+  const double shx = g.mu_c * ex + g.mu_r * s, shy = g.mu_c * ey;
+  const double cx = g.c0[0] + shx, cy = g.c0[1] + shy, cz = g.c0[2];
+  const double rcx = g.a[0] + ex - shx, rcy = g.a[1] + ey - shy, rcz = g.a[2];
+  const double rrx = g.b[0] + s - shx, rry = g.b[1] - shy, rrz = g.b[2];
+  // Inertia about the CG (kg m^2), crank coupling o and pivot q.
+  const double dxx = ey * (g.kxx_ey + g.kc * ey);
+  const double exs = ex * s;
+  const double Kxx = g.kxx0 + dxx;
+  const double Kyy = g.kyy0 + ex * (g.kyy_ex + g.kc * ex) + s * (g.kyy_s + g.kr * s) - g.kcr2 * exs;
+  const double Kzz = Kyy + dxx + g.kzz_minus_yy;
+  const double Kxy =
+      g.kxy0 + g.kxy_ey * ey + g.kxy_ex * ex + g.kxy_s * s + ey * (g.kcr * s - g.kc * ex);
+  const double Kxz = g.kxz0 + g.kxz_ex * ex + g.kxz_s * s;
+  const double Kyz = g.kyz0 + g.kxz_ex * ey;
+  const double ox = g.kxz_ex * ex, oy = g.kxz_ex * ey + g.oy_ds * ds;
+  const double oz = g.oz0 + g.oz_ex * ex + g.oz_ey * ey + g.oz_ds * ds - g.kcr * (exs - ey * ds);
+  const double q = g.q0 + ds * (g.kr * ds + g.kcr2 * ey);
+  // Velocity terms about the CG: m dp/dtheta of crank and piston (kg m/rad),
+  // alpha = sum m (p - c).dp, gamma = sum m (p - c) x ddp, beta = sum m (dp - D/m).ddp.
+  const double dcx = -g.m_c * ey, dcy = g.m_c * ex, drx = g.m_r * ds;
+  const double pcw = rcx * wx + rcy * wy + rcz * wz, prw = rrx * wx + rry * wy + rrz * wz;
+  const double alpha_c = dcx * rcx + dcy * rcy;
+  const double alpha = alpha_c + drx * rrx;
+  const double gx = -g.kxz_ex * ey, gy = g.kxz_ex * ex + g.oy_ds * dds,
+               gz = alpha_c - g.m_r * rry * dds;
+  const double beta = g.kr * ds * dds + g.kcr * (ey * dds + ex * ds);
+  const double kwx = Kxx * wx + Kxy * wy + Kxz * wz;
+  const double kwy = Kxy * wx + Kyy * wy + Kyz * wz;
+  const double kwz = Kxz * wx + Kyz * wy + Kzz * wz;
+  const double W2x = 2.0 * W, W2 = W * W, WIp = W * g.ip;
+  const double Hwx = wy * kwz - wz * kwy + W2x * (wx * alpha - dcx * pcw - drx * prw) + W2 * gx +
+                     WIp * wy;
+  const double Hwy = wz * kwx - wx * kwz + W2x * (wy * alpha - dcy * pcw) + W2 * gy - WIp * wx;
+  const double Hwz = wx * kwy - wy * kwx + W2x * (wz * alpha) + W2 * gz;
+  const double ww = wx * wx + wy * wy + wz * wz;
+  const double HO = (dcx * wx + dcy * wy) * pcw + drx * wx * prw - alpha * ww + W2 * beta;
+  // A^T Q_v (B, N), D / m (m/rad) and the right-hand side about the CG.
+  const double Q0 = Q(0), Q1 = Q(1), Q2 = Q(2);
+  const double fbx = A(0, 0) * Q0 + A(1, 0) * Q1 + A(2, 0) * Q2;
+  const double fby = A(0, 1) * Q0 + A(1, 1) * Q1 + A(2, 1) * Q2;
+  const double fbz = A(0, 2) * Q0 + A(1, 2) * Q1 + A(2, 2) * Q2;
+  const double Dbx = g.mu_r * ds - g.mu_c * ey, Dby = g.mu_c * ex;
+  const double bx = Q(3) - (cy * fbz - cz * fby) - Hwx;
+  const double by = Q(4) - (cz * fbx - cx * fbz) - Hwy;
+  const double bz = Q(5) - (cx * fby - cy * fbx) - Hwz;
+  const double bO = Q(6) - (Dbx * fbx + Dby * fby) - HO;
+  // K x = b: x_w = J'^-1 (q b_w - o b_O) with J' = q Kww - o o^T (the 3x3
+  // Schur complement of q, times q), then x_O = (b_O - o.x_w) / q.
+  const double inv_q = 1.0 / q;
+  const double j00 = q * Kxx - ox * ox, j11 = q * Kyy - oy * oy, j22 = q * Kzz - oz * oz;
+  const double j01 = q * Kxy - ox * oy, j02 = q * Kxz - ox * oz, j12 = q * Kyz - oy * oz;
+  const double ux = q * bx - ox * bO, uy = q * by - oy * bO, uz = q * bz - oz * bO;
+  const double c00 = j11 * j22 - j12 * j12, c01 = j02 * j12 - j01 * j22,
+               c02 = j01 * j12 - j02 * j11;
+  const double c11 = j00 * j22 - j02 * j02, c12 = j01 * j02 - j00 * j12,
+               c22 = j00 * j11 - j01 * j01;
+  const double inv_det = 1.0 / (j00 * c00 + j01 * c01 + j02 * c02);
+  const double xwx = (c00 * ux + c01 * uy + c02 * uz) * inv_det;
+  const double xwy = (c01 * ux + c11 * uy + c12 * uz) * inv_det;
+  const double xwz = (c02 * ux + c12 * uy + c22 * uz) * inv_det;
+  const double xO = (bO - (ox * xwx + oy * xwy + oz * xwz)) * inv_q;
+  udot_(3) = xwx;
+  udot_(4) = xwy;
+  udot_(5) = xwz;
+  udot_(6) = xO;
+  // The CG's acceleration, B axes: omega x (omega x c) + 2 W omega x D/m +
+  // W^2 sum m ddp / m (a_c), plus domega/dt x c + D/m dOmega/dt.
+  const double vx = wy * cz - wz * cy, vy = wz * cx - wx * cz, vz = wx * cy - wy * cx;
+  const double Ebx = g.mu_r * dds - g.mu_c * ex, Eby = -g.mu_c * ey;
+  const double inv_m = inv_mass_;
+  const double ax = fbx * inv_m - (wy * vz - wz * vy - W2x * wz * Dby + W2 * Ebx) -
+                    (xwy * cz - xwz * cy) - Dbx * xO;
+  const double ay = fby * inv_m - (wz * vx - wx * vz + W2x * wz * Dbx + W2 * Eby) -
+                    (xwz * cx - xwx * cz) - Dby * xO;
+  const double az = fbz * inv_m - (wx * vy - wy * vx + W2x * (wx * Dby - wy * Dbx)) -
+                    (xwx * cy - xwy * cx);
+  udot_(0) = A(0, 0) * ax + A(0, 1) * ay + A(0, 2) * az + gravity_.x();
+  udot_(1) = A(1, 0) * ax + A(1, 1) * ay + A(1, 2) * az + gravity_.y();
+  udot_(2) = A(2, 0) * ax + A(2, 1) * ay + A(2, 2) * az + gravity_.z();
+}
+
 void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
   using namespace state;
   ++rhs_count_;
@@ -456,7 +622,7 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
   holds_rhs_state_ = true;
   const PrescribedDrive* drive = model_.drive();
   double* xdot_elements = n_extra > 0 ? ydot + kNumMechanical : nullptr;
-  // Free crank: gravity is added from the mass moments below.
+  // Free crank: gravity enters SolveFreeCrank as the CG's acceleration g.
   if (drive != nullptr)
     GeneralisedForces(k_, y, forces_, xdot_elements);
   else
@@ -478,70 +644,7 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
     // the elements' torques for this motion: the dropped crank equation's residual.
     drive_torque_ = M_.row(6).dot(udot_) + h_(6) - Q(6);
   } else {
-    // M u' = Q - h with M = [m I, A B'; B'^T A^T, C], B' = [-[S]x, D] (B axes):
-    // eliminate dv/dt first. The Schur complement C - B'^T B' / m (the
-    // inertia about the system CG, with the crank terms) is SPD 4x4 and needs
-    // no rotation: [ Jw - (|S|^2 I - S S^T)/m, mwO - S x D/m; ., M66 - |D|^2/m ].
-    // This replaced forming M and a 7x7 Cholesky, about a third of the
-    // right-hand side before (bench_engine, bench/README.md).
-    PartMoments pm;
-    ComputeMoments(model_.parts(), inertia_const_, k_, pm);
-    if (has_gravity_) AddGravity(k_, pm.S.x(), pm.S.y(), pm.S.z(), pm.D.x(), pm.D.y(), forces_);
-    // In plain scalars on the symmetric blocks (D_z = 0, as in ComputeMoments);
-    // the 3x3 block by its cofactors (Cramer), for Eigen's closed-form
-    // inverse with its 9 cofactors and a matrix product cost more (callgrind,
-    // bench/README.md).
-    const double inv_m = inv_mass_;  // 1 / pm.m, the same division done once
-    const double Sx = pm.S.x(), Sy = pm.S.y(), Sz = pm.S.z();
-    const double Dx = pm.D.x(), Dy = pm.D.y();
-    const Eigen::Matrix3d& A = k_.A;
-    const double Q0 = Q(0), Q1 = Q(1), Q2 = Q(2);
-    // r1 = A^T Q_v - c (B axes)
-    const double r1x = A(0, 0) * Q0 + A(1, 0) * Q1 + A(2, 0) * Q2 - pm.c.x();
-    const double r1y = A(0, 1) * Q0 + A(1, 1) * Q1 + A(2, 1) * Q2 - pm.c.y();
-    const double r1z = A(0, 2) * Q0 + A(1, 2) * Q1 + A(2, 2) * Q2 - pm.c.z();
-    // Schur block Jw + (S S^T - |S|^2 I) / m, coupling swo = mwO - S x D / m,
-    // pivot q = M66 - |D|^2 / m.
-    const double ssx = inv_m * Sx, ssy = inv_m * Sy, ssz = inv_m * Sz;
-    const double s00 = pm.Jw(0, 0) - ssy * Sy - ssz * Sz;
-    const double s11 = pm.Jw(1, 1) - ssx * Sx - ssz * Sz;
-    const double s22 = pm.Jw(2, 2) - ssx * Sx - ssy * Sy;
-    const double s01 = pm.Jw(0, 1) + ssx * Sy, s02 = pm.Jw(0, 2) + ssx * Sz,
-                 s12 = pm.Jw(1, 2) + ssy * Sz;
-    const double ox = pm.mwO.x() + ssz * Dy, oy = pm.mwO.y() - ssz * Dx,
-                 oz = pm.mwO.z() - (ssx * Dy - ssy * Dx);
-    const double q = pm.M66 - inv_m * (Dx * Dx + Dy * Dy);
-    // b2 = (Q_w - h_w - S x r1 / m, Q_O - h_O - D.r1 / m)
-    const double bx = Q(3) - pm.h_w.x() - (ssy * r1z - ssz * r1y);
-    const double by = Q(4) - pm.h_w.y() - (ssz * r1x - ssx * r1z);
-    const double bz = Q(5) - pm.h_w.z() - (ssx * r1y - ssy * r1x);
-    const double bO = Q(6) - pm.h_O - inv_m * (Dx * r1x + Dy * r1y);
-    // Crank row by the scalar pivot q > 0, then J3 = Schur - swo swo^T / q.
-    const double inv_q = 1.0 / q;
-    const double tx = ox * inv_q, ty = oy * inv_q, tz = oz * inv_q;
-    const double j00 = s00 - tx * ox, j11 = s11 - ty * oy, j22 = s22 - tz * oz;
-    const double j01 = s01 - tx * oy, j02 = s02 - tx * oz, j12 = s12 - ty * oz;
-    const double cx = bx - tx * bO, cy = by - ty * bO, cz = bz - tz * bO;
-    const double c00 = j11 * j22 - j12 * j12, c01 = j02 * j12 - j01 * j22,
-                 c02 = j01 * j12 - j02 * j11;
-    const double c11 = j00 * j22 - j02 * j02, c12 = j01 * j02 - j00 * j12,
-                 c22 = j00 * j11 - j01 * j01;
-    const double inv_det = 1.0 / (j00 * c00 + j01 * c01 + j02 * c02);
-    const double xwx = (c00 * cx + c01 * cy + c02 * cz) * inv_det;
-    const double xwy = (c01 * cx + c11 * cy + c12 * cz) * inv_det;
-    const double xwz = (c02 * cx + c12 * cy + c22 * cz) * inv_det;
-    const double xO = (bO - (ox * xwx + oy * xwy + oz * xwz)) * inv_q;
-    udot_(3) = xwx;
-    udot_(4) = xwy;
-    udot_(5) = xwz;
-    udot_(6) = xO;
-    // dv/dt = A (r1 - (xw x S + D xO)) / m
-    const double ex = inv_m * (r1x - (xwy * Sz - xwz * Sy + Dx * xO));
-    const double ey = inv_m * (r1y - (xwz * Sx - xwx * Sz + Dy * xO));
-    const double ez = inv_m * (r1z - (xwx * Sy - xwy * Sx));
-    udot_(0) = A(0, 0) * ex + A(0, 1) * ey + A(0, 2) * ez;
-    udot_(1) = A(1, 0) * ex + A(1, 1) * ey + A(1, 2) * ez;
-    udot_(2) = A(2, 0) * ex + A(2, 1) * ey + A(2, 2) * ez;
+    SolveFreeCrank(Q);
   }
 
   // Kinematic equations.

@@ -63,6 +63,64 @@ TEST(Dynamics, FastMassMatrixEqualsReferenceDerivation) {
   }
 }
 
+// The free-crank right-hand side solves the equations reduced to the system
+// CG (dynamics.cpp SolveFreeCrank: the inertia about the CG from constants of
+// the model, gravity as the CG's acceleration): its accelerations equal the
+// reference mass matrix' solve M^-1 (Q - h) with the elements' forces and
+// gravity, at random states of the household case, of a rig with every
+// offset the reduction folds (block CG and products of inertia, crank axis
+// point, CG height and unbalance angle, pin offset and height, motor and
+// friction torques), and of that rig without gravity.
+TEST(Dynamics, RhsMatchesReferenceEquations) {
+  RigOptions o;
+  o.unbalance = 3e-4;
+  o.pin_offset = 0.002;
+  o.motor = true;
+  o.friction = true;
+  o.tube = true;
+  std::string toml = RigToml(o);
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = toml.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    toml.replace(at, from.size(), to);
+  };
+  replace("cg = \"[0, 0, 0] m\"", "cg = \"[0.012, -0.004, -0.045] m\"");
+  replace("[[0.011, 0, 0], [0, 0.013, 0], [0, 0, 0.010]]",
+          "[[0.011, 0.0003, 0.0005], [0.0003, 0.013, -0.0002], [0.0005, -0.0002, 0.010]]");
+  replace("cg_height = \"0 m\"", "cg_height = \"-0.04 m\"\naxis_point = \"[0.004, -0.003, 0.01] m\"");
+  replace("unbalance_angle = \"180 deg\"", "unbalance_angle = \"150 deg\"");
+  replace("bore = ", "pin_height = \"0.003 m\"\nbore = ");
+  const auto rig = ModelFromToml(toml);
+  o.gravity = false;
+  std::string toml_no_g = toml;
+  toml_no_g.replace(toml_no_g.find("enabled = true"), 14, "enabled = false");
+  const auto rig_no_g = ModelFromToml(toml_no_g);
+  const auto household = LoadModel(test::HouseholdCase());
+  std::mt19937 rng(11);
+  for (const Model* m : {household.get(), rig.get(), rig_no_g.get()}) {
+    DynamicsWorkspace ws(*m), ref_ws(*m);
+    for (int trial = 0; trial < 40; ++trial) {
+      const std::vector<double> y = RandomState(*m, rng);
+      const double t = 0.3;
+      std::vector<double> ydot(m->NumStates());
+      ws.Rhs(t, y.data(), ydot.data());
+      Kinematics k;
+      ComputeKinematics(*m, t, y.data(), k);
+      Matrix7d M;
+      Vector7d h;
+      MassMatrixAndBiasReference(*m, k, M, h);
+      ForceAccumulator f;
+      ref_ws.GeneralisedForces(k, y.data(), f, nullptr);
+      const Vector7d udot = M.ldlt().solve(f.Q() - h);
+      const double scale = udot.cwiseAbs().maxCoeff();
+      ASSERT_GT(scale, 1.0);
+      for (int i = 0; i < state::kNumSpeeds; ++i)
+        EXPECT_NEAR(ydot[state::kV + i], udot(i), 1e-11 * scale) << "trial " << trial << " i " << i;
+      EXPECT_LT((ws.accelerations() - udot).cwiseAbs().maxCoeff(), 1e-11 * scale);
+    }
+  }
+}
+
 // The right-hand side evaluates the linear springs in closed form from sums
 // built once per workspace (elements/linear_forces.h, grouped by axis), not
 // through the elements: its generalised forces and suspension force equal the

@@ -45,6 +45,9 @@ class DynamicsWorkspace {
   /// Last kinematics and generalised accelerations du/dt computed by Rhs().
   const Kinematics& kinematics() const { return k_; }
   const Vector7d& accelerations() const { return udot_; }
+  /// The generalised forces of the last Rhs(); with a free crank without the
+  /// compiled gravity (detail::GravityOf), which the equations reduced to the
+  /// system CG take as the CG's acceleration g directly (SolveFreeCrank).
   const ForceAccumulator& forces() const { return forces_; }
 
   /// Prescribed drive mode: torque on the crank relative to the block (N m)
@@ -70,6 +73,38 @@ class DynamicsWorkspace {
   // and each element with its state offset and size.
   Eigen::Matrix3d inertia_const_;
   double inv_mass_;  // 1 / (m_b + m_c + m_r), 1/kg (PartMoments::m is the same sum)
+  // The free-crank equations reduced to the system CG (dynamics.cpp,
+  // SolveFreeCrank), with everything that depends on the model only folded
+  // here. With delta_c = (ex, ey, 0) the crank CG's offset from its place at
+  // ex = ey = 0 and delta_r = (s, 0, 0) the piston's, P_c, P_r those places,
+  // c0 = (m_b c_b + m_c P_c + m_r P_r) / m, a = P_c - c0, b = P_r - c0,
+  // kc = m_c (1 - m_c/m), kr = m_r (1 - m_r/m), kcr = m_c m_r / m, the
+  // inertia about the system CG (4x4: the Schur complement of the mass
+  // matrix' translational block) is
+  //   Kww = K0 + m_c L(a, delta_c) + m_r L(b, delta_r) + kc G(delta_c)
+  //         + kr G(delta_r) - kcr L(delta_c, delta_r),
+  //   G(d) = |d|^2 I - d d^T, L(p, d) = 2 (p.d) I - p d^T - d p^T,
+  // its crank coupling and pivot polynomials in ex, ey, s, ds of the same
+  // kind; the coefficients below (kg, m; kg m^2 for K0, o_z0, q0).
+  struct CgInertia {
+    double mu_c = 0, mu_r = 0;          // m_c / m, m_r / m
+    double m_c = 0, m_r = 0;            // kg
+    double c0[3] = {};                  // m, B
+    double a[3] = {}, b[3] = {};        // m, B
+    double kc = 0, kr = 0, kcr = 0, kcr2 = 0;  // kg (kcr2 = 2 kcr)
+    double kxx0 = 0, kxx_ey = 0;        // K_xx = kxx0 + ey (kxx_ey + kc ey)
+    double kyy0 = 0, kyy_ex = 0, kyy_s = 0;
+    double kzz_minus_yy = 0;            // K_zz - K_yy - (K_xx - kxx0), constant
+    double kxy0 = 0, kxy_ey = 0, kxy_ex = 0, kxy_s = 0;
+    double kxz0 = 0, kxz_ex = 0, kxz_s = 0;  // kxz_ex = -m_c a_z, also K_yz's ey coefficient
+    double kyz0 = 0;
+    double oy_ds = 0;                   // m_r b_z
+    double oz0 = 0, oz_ex = 0, oz_ey = 0, oz_ds = 0;
+    double q0 = 0;                      // I_cp + kc e^2, kg m^2
+    double ip = 0;                      // I_cp, kg m^2
+  };
+  CgInertia cg_;
+  void SolveFreeCrank(const Vector7d& Q);
   struct ElementSlot {
     const ForceElement* element;
     int offset;  // in the state vector
