@@ -58,12 +58,29 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
   k.r = Eigen::Vector3d(y[kR], y[kR + 1], y[kR + 2]);
   // Normalised by one division and four products (Eigen's normalize()
   // divides each coefficient: latency on the right-hand side's critical path).
-  const double inv_norm =
-      1.0 / std::sqrt(y[kQuat] * y[kQuat] + y[kQuat + 1] * y[kQuat + 1] +
-                      y[kQuat + 2] * y[kQuat + 2] + y[kQuat + 3] * y[kQuat + 3]);
-  k.q = Eigen::Quaterniond(y[kQuat] * inv_norm, y[kQuat + 1] * inv_norm, y[kQuat + 2] * inv_norm,
-                           y[kQuat + 3] * inv_norm);
-  k.A = k.q.toRotationMatrix();
+  const double qw = y[kQuat], qx = y[kQuat + 1], qy = y[kQuat + 2], qz = y[kQuat + 3];
+  const double n2 = qw * qw + qx * qx + qy * qy + qz * qz;
+  const double inv_norm = 1.0 / std::sqrt(n2);
+  k.q = Eigen::Quaterniond(qw * inv_norm, qx * inv_norm, qy * inv_norm, qz * inv_norm);
+  // A from the stored components with 2 / |q|^2 (the rotation matrix of a
+  // quaternion of any norm), not from k.q: no square root on the way to A,
+  // which every force and the solve need first (latency; the same matrix to
+  // rounding as k.q.toRotationMatrix()).
+  {
+    const double s2 = 2.0 / n2;
+    const double xx = qx * qx, yy = qy * qy, zz = qz * qz;
+    const double xy = qx * qy, xz = qx * qz, yz = qy * qz;
+    const double wx = qw * qx, wy = qw * qy, wz = qw * qz;
+    k.A(0, 0) = 1.0 - s2 * (yy + zz);
+    k.A(0, 1) = s2 * (xy - wz);
+    k.A(0, 2) = s2 * (xz + wy);
+    k.A(1, 0) = s2 * (xy + wz);
+    k.A(1, 1) = 1.0 - s2 * (xx + zz);
+    k.A(1, 2) = s2 * (yz - wx);
+    k.A(2, 0) = s2 * (xz - wy);
+    k.A(2, 1) = s2 * (yz + wx);
+    k.A(2, 2) = 1.0 - s2 * (xx + yy);
+  }
   k.theta = y[kTheta];
   k.v = Eigen::Vector3d(y[kV], y[kV + 1], y[kV + 2]);
   k.omega = Eigen::Vector3d(y[kOmegaBlock], y[kOmegaBlock + 1], y[kOmegaBlock + 2]);

@@ -16,10 +16,12 @@ inline SliderCrankState EvalSliderCrankSinCos(const SliderCrankGeometry& g, doub
   const double w = e * sn - g.pin_offset;  // lateral offset of the crank pin from the pin line
   const double dw = e * cs;
   const double ddw = -e * sn;
-  const double root = std::sqrt(g.rod_length * g.rod_length - w * w);
-  // One division instead of three: on the right-hand side's critical path
-  // (the sqrt's and the divisions' latency, bench/README.md sixth pass).
-  const double inv_root = 1.0 / root;
+  const double X = g.rod_length * g.rod_length - w * w;
+  const double root = std::sqrt(X);
+  // One division instead of three, and that one beside the square root
+  // rather than after it (1 / root = root / X): both on the right-hand side's
+  // critical path (latency, bench/README.md sixth and eighth passes).
+  const double inv_root = root * (1.0 / X);
   SliderCrankState out;
   out.s = e * cs + root;
   out.ds = -e * sn - w * dw * inv_root;

@@ -13,13 +13,14 @@ namespace {
 class BearingFriction final : public ForceElement {
  public:
   BearingFriction(double cv, double tc, double eps)
-      : ForceElement("friction", "friction"), cv_(cv), tc_(tc), eps_(eps) {
+      : ForceElement("friction", "friction"), cv_(cv), tc_(tc), eps_(eps), inv_eps_(1.0 / eps) {
     DeclareOutput("friction.torque", "N m");
   }
 
  private:
   double Torque(double Omega) const {
-    return -(cv_ * Omega + tc_ * detail::SaturatingTanh(Omega / eps_));
+    // Omega / eps by a product with the reciprocal (latency, as the motor's slip).
+    return -(cv_ * Omega + tc_ * detail::SaturatingTanh(Omega * inv_eps_));
   }
   void DoAddForces(const ElementContext& ctx, std::span<const double>, ForceAccumulator& f,
                    std::span<double>) const override {
@@ -36,6 +37,7 @@ class BearingFriction final : public ForceElement {
     return os.str();
   }
   double cv_, tc_, eps_;
+  double inv_eps_;  // 1 / eps, s/rad
 };
 
 std::unique_ptr<ForceElement> MakeFriction(const CaseNode& node, int, const ElementBuildContext&) {

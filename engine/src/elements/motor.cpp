@@ -49,13 +49,18 @@ class Motor final : public ForceElement {
     double torque_scale = 1.0, speed_scale = 1.0;
     double t_on = 0.0, t_off = 1.0;
   };
-  explicit Motor(Params p) : ForceElement("motor", "motor"), p_(std::move(p)) {
+  explicit Motor(Params p)
+      : ForceElement("motor", "motor"),
+        p_(std::move(p)),
+        inv_sync_(1.0 / (p_.speed_scale * p_.omega_sync)) {
     DeclareOutput("motor.torque", "N m", OutputRole::kMotorTorque);
     DeclareOutput("motor.slip", "1");
   }
   const Params& params() const { return p_; }
 
-  double Slip(double Omega) const { return 1.0 - Omega / (p_.speed_scale * p_.omega_sync); }
+  // By a product with the reciprocal built once: a division per right-hand
+  // side on the crank torque's path to the solve (latency).
+  double Slip(double Omega) const { return 1.0 - Omega * inv_sync_; }
   double CurveTorque(const Curve& c, double Omega) const {
     if (c.kloss) {
       const double s = Slip(Omega);
@@ -119,6 +124,7 @@ class Motor final : public ForceElement {
     return os.str();
   }
   Params p_;
+  double inv_sync_;  // 1 / (speed_scale omega_sync), s/rad
 };
 
 // Reads one torque-speed curve from `node` ([motor] itself or [motor.curves.<name>]).
