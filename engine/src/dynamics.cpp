@@ -26,6 +26,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "elements/element_util.h"
 #include "elements/linear_forces.h"
 #include "sprung/errors.h"
 #include "sprung/state.h"
@@ -88,6 +89,19 @@ DynamicsWorkspace::DynamicsWorkspace(const Model& model)
     }
     if (elements[i]->NumStates() == 0 && detail::GravityOf(*elements[i], gravity_)) {
       has_gravity_ = true;
+      continue;
+    }
+    detail::KlossMotorLaw motor;
+    if (!has_motor_ && elements[i]->NumStates() == 0 && detail::KlossMotorOf(*elements[i], motor)) {
+      motor_ = {motor.t_on, motor.t_off, motor.inv_sync, motor.t_b, motor.s_b, motor.torque_scale};
+      has_motor_ = true;
+      continue;
+    }
+    detail::BearingFrictionLaw friction;
+    if (!has_friction_ && elements[i]->NumStates() == 0 &&
+        detail::BearingFrictionOf(*elements[i], friction)) {
+      friction_ = {friction.c_v, friction.t_c, friction.inv_eps};
+      has_friction_ = true;
       continue;
     }
     slots_.push_back({elements[i].get(), model.StateOffset(i), elements[i]->NumStates()});
@@ -474,6 +488,16 @@ void DynamicsWorkspace::ForcesWithoutGravity(const Kinematics& k, const double* 
                                 -(tube_k_rot_ * phi.y() + tube_c_rot_ * k.omega.y()),
                                 -(tube_k_rot_ * phi.z() + tube_c_rot_ * k.omega.z()));
   }
+  // The compiled motor and friction, the same expressions as their elements
+  // (Motor::TorqueAt, BearingFriction::Torque).
+  if (has_motor_ && !(k.t < motor_.t_on || k.t >= motor_.t_off)) {
+    const double s = 1.0 - k.Omega * motor_.inv_sync;
+    f.AddCrankTorque(motor_.torque_scale *
+                     (2.0 * motor_.t_b * s * motor_.s_b / (s * s + motor_.s_b * motor_.s_b)));
+  }
+  if (has_friction_)
+    f.AddCrankTorque(-(friction_.c_v * k.Omega +
+                       friction_.t_c * detail::SaturatingTanh(k.Omega * friction_.inv_eps)));
   const ElementContext ctx{model_, k};
   for (const ElementSlot& s : slots_) {
     std::span<const double> x(y + s.offset, static_cast<std::size_t>(s.size));

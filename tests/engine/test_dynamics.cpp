@@ -180,6 +180,24 @@ c_rotational = "0.001 N m s/rad"
     if (m == household.get()) {
       EXPECT_EQ(k_rot, 0.5);    // N m/rad, the case's k_rotational
       EXPECT_EQ(c_rot, 0.001);  // N m s/rad
+      // Its Kloss motor and bearing friction are compiled too (their torques
+      // are in the comparison below: the motor is on at t = 0.5 s).
+      int n_motor = 0, n_friction = 0;
+      for (const auto& e : m->elements()) {
+        detail::KlossMotorLaw motor;
+        detail::BearingFrictionLaw friction;
+        if (detail::KlossMotorOf(*e, motor)) {
+          ++n_motor;
+          EXPECT_EQ(motor.t_b, 1.0);  // N m, the case's breakdown_torque
+          EXPECT_EQ(motor.s_b, 0.3);
+        }
+        if (detail::BearingFrictionOf(*e, friction)) {
+          ++n_friction;
+          EXPECT_EQ(friction.t_c, 0.01);  // N m, the case's coulomb
+        }
+      }
+      EXPECT_EQ(n_motor, 1);
+      EXPECT_EQ(n_friction, 1);
     }
     DynamicsWorkspace ws(*m);
     for (int trial = 0; trial < 20; ++trial) {

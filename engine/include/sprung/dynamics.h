@@ -130,6 +130,17 @@ class DynamicsWorkspace {
   // part is in spring_groups_): moment -k_r phi - c_r omega (B).
   double tube_k_rot_ = 0.0, tube_c_rot_ = 0.0;
   bool has_tube_rot_ = false;
+  // A Kloss motor and the bearing friction, compiled (detail::KlossMotorOf,
+  // detail::BearingFrictionOf): their crank torques without a virtual call.
+  struct CompiledMotor {
+    double t_on, t_off, inv_sync, t_b, s_b, torque_scale;
+  };
+  struct CompiledFriction {
+    double c_v, t_c, inv_eps;
+  };
+  CompiledMotor motor_{};
+  CompiledFriction friction_{};
+  bool has_motor_ = false, has_friction_ = false;
   void AddLinearForces(const Kinematics& k, ForceAccumulator& f) const;
   // Gravity (detail::GravityOf), compiled: the weights from the parts' mass
   // moments S = sum m p and D = sum m dp/dtheta (B, kg m and kg m/rad; D_z = 0).

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "elements/element_util.h"
+#include "elements/linear_forces.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
 
@@ -16,6 +17,7 @@ class BearingFriction final : public ForceElement {
       : ForceElement("friction", "friction"), cv_(cv), tc_(tc), eps_(eps), inv_eps_(1.0 / eps) {
     DeclareOutput("friction.torque", "N m");
   }
+  detail::BearingFrictionLaw Law() const { return {cv_, tc_, inv_eps_}; }
 
  private:
   double Torque(double Omega) const {
@@ -105,6 +107,14 @@ EffectDeclaration DeclareFriction() {
 }
 
 }  // namespace
+
+bool detail::BearingFrictionOf(const ForceElement& element, BearingFrictionLaw& law) {
+  const auto* friction = dynamic_cast<const BearingFriction*>(&element);
+  if (friction == nullptr) return false;
+  law = friction->Law();
+  return true;
+}
+
 SPRUNG_ELEMENT_FACTORY(friction, MakeFriction)
 SPRUNG_ELEMENT_DECLARATION(friction, DeclareFriction)
 }  // namespace sprung

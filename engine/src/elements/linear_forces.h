@@ -1,5 +1,6 @@
 // The model compiled for the hot loop (engine-internal): linear springs,
-// isotropic discharge tubes and gravity, evaluated together by
+// isotropic discharge tubes, gravity, a Kloss motor and the bearing friction,
+// evaluated together by
 // DynamicsWorkspace from constants built once per workspace instead of
 // through one virtual call each (their elements still give the outputs and
 // the potential energy).
@@ -42,9 +43,33 @@ bool LinearTubeOf(const ForceElement& element, std::vector<LinearSpring>& spring
                   double& c_rot);
 
 /// When `element` is gravity (gravity.cpp), adds its acceleration g (S, m/s^2)
-/// to `g` and returns true: the right-hand side adds the weights from the
-/// parts' mass moments it already has (m g, S x A^T g, D . A^T g) instead of
-/// calling the element.
+/// to `g` and returns true: instead of calling the element, the free-crank
+/// right-hand side adds g to the system CG's acceleration (its moment about
+/// the CG is zero), the prescribed-crank one the weights from the parts' mass
+/// moments it has (m g, S x A^T g, D . A^T g).
 bool GravityOf(const ForceElement& element, Eigen::Vector3d& g);
+
+/// The motor (motor.cpp) with one Kloss curve and no start winding: torque on
+/// the crank T = torque_scale 2 T_b s s_b / (s^2 + s_b^2), s = 1 - Omega
+/// inv_sync, powered for t_on <= t < t_off (as the element computes it).
+struct KlossMotorLaw {
+  double t_on = 0.0, t_off = 0.0;  ///< s
+  double inv_sync = 0.0;           ///< 1 / (speed_scale omega_sync), s/rad
+  double t_b = 0.0, s_b = 0.0;     ///< breakdown torque N m, breakdown slip
+  double torque_scale = 1.0;
+};
+/// When `element` is such a motor, fills `law` and returns true: the
+/// right-hand side then computes its torque without calling the element.
+bool KlossMotorOf(const ForceElement& element, KlossMotorLaw& law);
+
+/// The bearing friction (friction.cpp): torque -(c_v Omega + T_c
+/// tanh(Omega inv_eps)) on the crank.
+struct BearingFrictionLaw {
+  double c_v = 0.0;      ///< N m s/rad
+  double t_c = 0.0;      ///< N m
+  double inv_eps = 0.0;  ///< 1 / Omega_eps, s/rad
+};
+/// When `element` is the bearing friction, fills `law` and returns true.
+bool BearingFrictionOf(const ForceElement& element, BearingFrictionLaw& law);
 
 }  // namespace sprung::detail

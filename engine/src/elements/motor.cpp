@@ -20,6 +20,7 @@
 
 #include "elements/element_patch.h"
 #include "elements/element_util.h"
+#include "elements/linear_forces.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
 #include "sprung/csv.h"
@@ -260,6 +261,20 @@ std::unique_ptr<ForceElement> detail::PatchedMotor(const ForceElement& element,
     p.torque_scale = patch.si;
   }
   return std::make_unique<Motor>(std::move(p));
+}
+
+bool detail::KlossMotorOf(const ForceElement& element, KlossMotorLaw& law) {
+  const auto* motor = dynamic_cast<const Motor*>(&element);
+  if (motor == nullptr) return false;
+  const Motor::Params& p = motor->params();
+  if (p.sw != Motor::Switch::kNone || !p.run.kloss) return false;
+  law.t_on = p.t_on;
+  law.t_off = p.t_off;
+  law.inv_sync = 1.0 / (p.speed_scale * p.omega_sync);  // as Motor::inv_sync_
+  law.t_b = p.run.t_b;
+  law.s_b = p.run.s_b;
+  law.torque_scale = p.torque_scale;
+  return true;
 }
 
 SPRUNG_ELEMENT_FACTORY(motor, MakeMotor)
