@@ -483,7 +483,7 @@ void DynamicsWorkspace::ForcesWithoutGravity(const Kinematics& k, const double* 
   if (has_tube_rot_) {
     // The compiled tubes' moment -k_r phi - c_r omega (B axes; A^T phi = phi
     // and A^T omega_S = omega), as DischargeTube::DoAddForces.
-    const Eigen::Vector3d phi = k.RotationVector();
+    const Eigen::Vector3d phi = QuaternionToRotationVector(k.q);
     f.AddBlockMomentInBlockAxes(-(tube_k_rot_ * phi.x() + tube_c_rot_ * k.omega.x()),
                                 -(tube_k_rot_ * phi.y() + tube_c_rot_ * k.omega.y()),
                                 -(tube_k_rot_ * phi.z() + tube_c_rot_ * k.omega.z()));
@@ -542,7 +542,7 @@ bool DynamicsWorkspace::HoldsState(double t, const double* y) const {
 // or inverse of the 4x4 needs the matrix formed first and more operations.
 // RhsMatchesReferenceEquations (test_dynamics) checks it against the
 // reference mass matrix, velocity terms and element forces.
-void DynamicsWorkspace::SolveFreeCrank(const Vector7d& Q) {
+void DynamicsWorkspace::SolveFreeCrank(const Vector7d& Q, double* ydot_speeds) {
   const CgInertia& g = cg_;
   const Kinematics& k = k_;
   const Eigen::Matrix3d& A = k.A;
@@ -619,18 +619,20 @@ void DynamicsWorkspace::SolveFreeCrank(const Vector7d& Q) {
   udot_(6) = xO;
   // The CG's acceleration, B axes: omega x (omega x c) + 2 W omega x D/m +
   // W^2 sum m ddp / m (a_c), plus domega/dt x c + D/m dOmega/dt.
-  const double vx = wy * cz - wz * cy, vy = wz * cx - wx * cz, vz = wx * cy - wy * cx;
+  // omega x (omega x c) = omega (omega.c) - c |omega|^2.
+  const double wc = wx * cx + wy * cy + wz * cz;
   const double Ebx = g.mu_r * dds - g.mu_c * ex, Eby = -g.mu_c * ey;
   const double inv_m = inv_mass_;
-  const double ax = fbx * inv_m - (wy * vz - wz * vy - W2x * wz * Dby + W2 * Ebx) -
+  const double ax = fbx * inv_m - (wx * wc - cx * ww - W2x * wz * Dby + W2 * Ebx) -
                     (xwy * cz - xwz * cy) - Dbx * xO;
-  const double ay = fby * inv_m - (wz * vx - wx * vz + W2x * wz * Dbx + W2 * Eby) -
+  const double ay = fby * inv_m - (wy * wc - cy * ww + W2x * wz * Dbx + W2 * Eby) -
                     (xwz * cx - xwx * cz) - Dby * xO;
-  const double az = fbz * inv_m - (wx * vy - wy * vx + W2x * (wx * Dby - wy * Dbx)) -
+  const double az = fbz * inv_m - (wz * wc - cz * ww + W2x * (wx * Dby - wy * Dbx)) -
                     (xwx * cy - xwy * cx);
   udot_(0) = A(0, 0) * ax + A(0, 1) * ay + A(0, 2) * az + gravity_.x();
   udot_(1) = A(1, 0) * ax + A(1, 1) * ay + A(1, 2) * az + gravity_.y();
   udot_(2) = A(2, 0) * ax + A(2, 1) * ay + A(2, 2) * az + gravity_.z();
+  for (int i = 0; i < state::kNumSpeeds; ++i) ydot_speeds[i] = udot_(i);
 }
 
 void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
@@ -668,7 +670,7 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
     // the elements' torques for this motion: the dropped crank equation's residual.
     drive_torque_ = M_.row(6).dot(udot_) + h_(6) - Q(6);
   } else {
-    SolveFreeCrank(Q);
+    SolveFreeCrank(Q, ydot + kV);
   }
 
   // Kinematic equations.
@@ -686,7 +688,8 @@ void DynamicsWorkspace::Rhs(double t, const double* y, double* ydot) {
   // In prescribed mode k_.Omega is the given speed (ComputeKinematics), so the
   // state's theta and Omega follow the prescribed functions.
   ydot[kTheta] = k_.Omega;
-  for (int i = 0; i < kNumSpeeds; ++i) ydot[kV + i] = udot_(i);
+  if (drive != nullptr)
+    for (int i = 0; i < kNumSpeeds; ++i) ydot[kV + i] = udot_(i);
 }
 
 double DynamicsWorkspace::KineticEnergy(double t, const double* y) {

@@ -104,7 +104,8 @@ class DynamicsWorkspace {
     double ip = 0;                      // I_cp, kg m^2
   };
   CgInertia cg_;
-  void SolveFreeCrank(const Vector7d& Q);
+  // Writes du/dt to udot_ and to ydot_speeds (ydot + state::kV).
+  void SolveFreeCrank(const Vector7d& Q, double* ydot_speeds);
   struct ElementSlot {
     const ForceElement* element;
     int offset;  // in the state vector
