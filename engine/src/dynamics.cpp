@@ -538,8 +538,11 @@ bool DynamicsWorkspace::HoldsState(double t, const double* y) const {
 // pivot's 1/q beside it) instead of eliminating with 1/q first. Against the
 // sums about the block origin (ComputeMoments, a 4x4 Schur complement and
 // gravity as an element-like force): 2 106 -> 1 940 instructions per
-// right-hand side (bench/README.md, eighth pass); Eigen's fixed-size LDLT
-// or inverse of the 4x4 needs the matrix formed first and more operations.
+// right-hand side (bench/README.md, eighth pass). Eigen's fixed-size solvers
+// on the same 4x4 K (formed as a Matrix4d): ldlt().solve() 2 620 instead of
+// 1 873 Ir per right-hand side and 2.0x the probe's time (its pivoting and
+// sequential divisions), inverse() * b (closed-form cofactors) 1 995 Ir and
+// 1.2-1.5x the time (bench_engine "" 1 rhs, interleaved, eighth pass).
 // RhsMatchesReferenceEquations (test_dynamics) checks it against the
 // reference mass matrix, velocity terms and element forces.
 void DynamicsWorkspace::SolveFreeCrank(const Vector7d& Q, double* ydot_speeds) {
