@@ -8,10 +8,16 @@
 // bench/README.md "Issue 16, eighth pass"). Eigen 3.4.0 has a vectorised sin
 // for float only, and no SLEEF is installed. Here: the Cody-Waite reduction
 // by pi/2 in two parts and the fdlibm kernels (FreeBSD k_sin.c / k_cos.c, the
-// same minimax polynomials on [-pi/4, pi/4], without their tail term), ~45
+// same minimax polynomials on [-pi/4, pi/4], without their tail term), ~60
 // instructions. Error within a couple of ulp of the correctly rounded values
 // for |x| < 1e5 rad (tested against std::sin / std::cos in test_slider_crank);
 // beyond that, and for NaN, it falls back to the library.
+//
+// The polynomial coefficients and the reduction constants are fdlibm's:
+// Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+// Developed at SunPro, a Sun Microsystems, Inc. business. Permission to use,
+// copy, modify, and distribute this software is freely granted, provided
+// that this notice is preserved.
 #pragma once
 
 #include <cmath>

@@ -96,7 +96,7 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
   const CrankPart& c = parts.crank;
   // One sin/cos of theta for the slider-crank and the crank CG (angle
   // theta + beta by the addition theorem; cos/sin of the constant beta from
-  // the model), by detail::CrankSinCos (fast_sincos.h: ~45 instructions
+  // the model), by detail::CrankSinCos (fast_sincos.h: ~60 instructions inline
   // against glibc's ~140 at an event's crank angles).
   double sn, cs;
   detail::CrankSinCos(k.theta, sn, cs);
