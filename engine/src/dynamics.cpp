@@ -208,6 +208,8 @@ DynamicsWorkspace::DynamicsWorkspace(const Model& model)
     }
     for (int a = 0; a < 3; ++a)
       if (n(a) == 1.0 && n((a + 1) % 3) == 0.0 && n((a + 2) % 3) == 0.0) g.axis = a;
+    g.diagonal = g.Gk[3] == 0.0 && g.Gk[4] == 0.0 && g.Gk[5] == 0.0 && g.Gc[3] == 0.0 &&
+                 g.Gc[4] == 0.0 && g.Gc[5] == 0.0;
     for (int a = 0; a < 3; ++a) {
       g.bk[a] = bk(a);
       g.bc[a] = bc(a);
@@ -277,12 +279,22 @@ void DynamicsWorkspace::AddLinearForces(const Kinematics& k, ForceAccumulator& f
     const double* Gc = g.Gc;
     const double sa = g.sa0 - g.sdk * nr - (g.Bk[0] * mnx + g.Bk[1] * mny + g.Bk[2] * mnz) -
                       g.sdc * nv - (g.Bc[0] * ux + g.Bc[1] * uy + g.Bc[2] * uz);
-    const double sbx = g.ab[0] - nr * g.Bk[0] - (Gk[0] * mnx + Gk[3] * mny + Gk[4] * mnz) -
-                       nv * g.Bc[0] - (Gc[0] * ux + Gc[3] * uy + Gc[4] * uz);
-    const double sby = g.ab[1] - nr * g.Bk[1] - (Gk[3] * mnx + Gk[1] * mny + Gk[5] * mnz) -
-                       nv * g.Bc[1] - (Gc[3] * ux + Gc[1] * uy + Gc[5] * uz);
-    const double sbz = g.ab[2] - nr * g.Bk[2] - (Gk[4] * mnx + Gk[5] * mny + Gk[2] * mnz) -
-                       nv * g.Bc[2] - (Gc[4] * ux + Gc[5] * uy + Gc[2] * uz);
+    double sbx, sby, sbz;
+    if (g.diagonal) {
+      // Gk and Gc diagonal (springs placed symmetrically about their axis
+      // with equal laws, as the household's four): the same sums without
+      // the products with their zero off-diagonal entries (bit-identical).
+      sbx = g.ab[0] - nr * g.Bk[0] - Gk[0] * mnx - nv * g.Bc[0] - Gc[0] * ux;
+      sby = g.ab[1] - nr * g.Bk[1] - Gk[1] * mny - nv * g.Bc[1] - Gc[1] * uy;
+      sbz = g.ab[2] - nr * g.Bk[2] - Gk[2] * mnz - nv * g.Bc[2] - Gc[2] * uz;
+    } else {
+      sbx = g.ab[0] - nr * g.Bk[0] - (Gk[0] * mnx + Gk[3] * mny + Gk[4] * mnz) - nv * g.Bc[0] -
+            (Gc[0] * ux + Gc[3] * uy + Gc[4] * uz);
+      sby = g.ab[1] - nr * g.Bk[1] - (Gk[3] * mnx + Gk[1] * mny + Gk[5] * mnz) - nv * g.Bc[1] -
+            (Gc[3] * ux + Gc[1] * uy + Gc[5] * uz);
+      sbz = g.ab[2] - nr * g.Bk[2] - (Gk[4] * mnx + Gk[5] * mny + Gk[2] * mnz) - nv * g.Bc[2] -
+            (Gc[4] * ux + Gc[5] * uy + Gc[2] * uz);
+    }
     // q = bk + omega x bc, rotated: A q
     const double qx = g.bk[0] + wy * g.bc[2] - wz * g.bc[1];
     const double qy = g.bk[1] + wz * g.bc[0] - wx * g.bc[2];

@@ -124,6 +124,7 @@ class DynamicsWorkspace {
     double n[3], KL, CL, bk[3], bc[3], P[9], Jc[9];
     double sa0, sdk, sdc, ab[3], Bk[3], Bc[3], Gk[6], Gc[6];
     int axis = -1;  // 0, 1, 2 when n is that coordinate axis (+1), else -1
+    bool diagonal = false;  // Gk and Gc diagonal (their off-diagonal sums exactly 0)
   };
   std::vector<SpringGroup> spring_groups_;
   // Isotropic rotational stiffness (N m/rad) and damping (N m s/rad) of the
