@@ -28,6 +28,7 @@
 
 #include "elements/element_util.h"
 #include "elements/linear_forces.h"
+#include "rotation_vector_internal.h"
 #include "sprung/errors.h"
 #include "sprung/state.h"
 
@@ -495,10 +496,11 @@ void DynamicsWorkspace::ForcesWithoutGravity(const Kinematics& k, const double* 
   if (has_tube_rot_) {
     // The compiled tubes' moment -k_r phi - c_r omega (B axes; A^T phi = phi
     // and A^T omega_S = omega), as DischargeTube::DoAddForces.
-    const Eigen::Vector3d phi = QuaternionToRotationVector(k.q);
-    f.AddBlockMomentInBlockAxes(-(tube_k_rot_ * phi.x() + tube_c_rot_ * k.omega.x()),
-                                -(tube_k_rot_ * phi.y() + tube_c_rot_ * k.omega.y()),
-                                -(tube_k_rot_ * phi.z() + tube_c_rot_ * k.omega.z()));
+    double px, py, pz;
+    detail::RotationVectorOfQuaternion(k.q.w(), k.q.x(), k.q.y(), k.q.z(), px, py, pz);
+    f.AddBlockMomentInBlockAxes(-(tube_k_rot_ * px + tube_c_rot_ * k.omega.x()),
+                                -(tube_k_rot_ * py + tube_c_rot_ * k.omega.y()),
+                                -(tube_k_rot_ * pz + tube_c_rot_ * k.omega.z()));
   }
   // The compiled motor and friction, the same expressions as their elements
   // (Motor::TorqueAt, BearingFriction::Torque).

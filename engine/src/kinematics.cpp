@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "fast_sincos.h"
+#include "rotation_vector_internal.h"
 #include "slider_crank_internal.h"
 
 #include "sprung/model.h"
@@ -18,27 +19,10 @@
 namespace sprung {
 
 Eigen::Vector3d QuaternionToRotationVector(const Eigen::Quaterniond& q_in) {
-  // Plain scalars (once per right-hand side for the discharge tube): the
-  // Eigen quaternion copy and sign flip cost more than the series below.
-  const double sg = q_in.w() < 0 ? -1.0 : 1.0;  // shortest rotation
-  const double w = sg * q_in.w(), vx = sg * q_in.x(), vy = sg * q_in.y(), vz = sg * q_in.z();
-  const double sn2 = vx * vx + vy * vy + vz * vz;
-  if (sn2 < 1e-24) return Eigen::Vector3d(2.0 * vx, 2.0 * vy, 2.0 * vz);  // |v| < 1e-12: first order, exact to O(angle^3)
-  if (sn2 < 1e-4 * w * w) {
-    // Small rotation (the suspension's mrad): angle / sn = 2 atan(x) / (x w)
-    // with x = sn / w <= 0.01, atan(x) / x by its series in x^2 to x^8
-    // (truncation < 1e-21): no atan2 call in the right-hand side of the
-    // discharge tube, no square root (x^2 = |v|^2 / w^2), one division.
-    const double inv_w = 1.0 / w;
-    const double x2 = sn2 * (inv_w * inv_w);
-    const double atan_x_over_x =
-        1.0 + x2 * (-1.0 / 3.0 + x2 * (1.0 / 5.0 + x2 * (-1.0 / 7.0 + x2 * (1.0 / 9.0))));
-    const double s = 2.0 * atan_x_over_x * inv_w;
-    return Eigen::Vector3d(vx * s, vy * s, vz * s);
-  }
-  const double sn = std::sqrt(sn2);
-  const double s = 2.0 * std::atan2(sn, w) / sn;
-  return Eigen::Vector3d(vx * s, vy * s, vz * s);
+  Eigen::Vector3d phi;
+  detail::RotationVectorOfQuaternion(q_in.w(), q_in.x(), q_in.y(), q_in.z(), phi.x(), phi.y(),
+                                     phi.z());
+  return phi;
 }
 
 Eigen::Quaterniond RotationVectorToQuaternion(const Eigen::Vector3d& phi) {
