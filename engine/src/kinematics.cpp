@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "fast_sincos.h"
+#include "rotation_vector_internal.h"
 #include "slider_crank_internal.h"
 
 #include "sprung/model.h"
@@ -17,27 +19,10 @@
 namespace sprung {
 
 Eigen::Vector3d QuaternionToRotationVector(const Eigen::Quaterniond& q_in) {
-  // Plain scalars (once per right-hand side for the discharge tube): the
-  // Eigen quaternion copy and sign flip cost more than the series below.
-  const double sg = q_in.w() < 0 ? -1.0 : 1.0;  // shortest rotation
-  const double w = sg * q_in.w(), vx = sg * q_in.x(), vy = sg * q_in.y(), vz = sg * q_in.z();
-  const double sn2 = vx * vx + vy * vy + vz * vz;
-  if (sn2 < 1e-24) return Eigen::Vector3d(2.0 * vx, 2.0 * vy, 2.0 * vz);  // |v| < 1e-12: first order, exact to O(angle^3)
-  if (sn2 < 1e-4 * w * w) {
-    // Small rotation (the suspension's mrad): angle / sn = 2 atan(x) / (x w)
-    // with x = sn / w <= 0.01, atan(x) / x by its series in x^2 to x^8
-    // (truncation < 1e-21): no atan2 call in the right-hand side of the
-    // discharge tube, no square root (x^2 = |v|^2 / w^2), one division.
-    const double inv_w = 1.0 / w;
-    const double x2 = sn2 * (inv_w * inv_w);
-    const double atan_x_over_x =
-        1.0 + x2 * (-1.0 / 3.0 + x2 * (1.0 / 5.0 + x2 * (-1.0 / 7.0 + x2 * (1.0 / 9.0))));
-    const double s = 2.0 * atan_x_over_x * inv_w;
-    return Eigen::Vector3d(vx * s, vy * s, vz * s);
-  }
-  const double sn = std::sqrt(sn2);
-  const double s = 2.0 * std::atan2(sn, w) / sn;
-  return Eigen::Vector3d(vx * s, vy * s, vz * s);
+  Eigen::Vector3d phi;
+  detail::RotationVectorOfQuaternion(q_in.w(), q_in.x(), q_in.y(), q_in.z(), phi.x(), phi.y(),
+                                     phi.z());
+  return phi;
 }
 
 Eigen::Quaterniond RotationVectorToQuaternion(const Eigen::Vector3d& phi) {
@@ -57,12 +42,29 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
   k.r = Eigen::Vector3d(y[kR], y[kR + 1], y[kR + 2]);
   // Normalised by one division and four products (Eigen's normalize()
   // divides each coefficient: latency on the right-hand side's critical path).
-  const double inv_norm =
-      1.0 / std::sqrt(y[kQuat] * y[kQuat] + y[kQuat + 1] * y[kQuat + 1] +
-                      y[kQuat + 2] * y[kQuat + 2] + y[kQuat + 3] * y[kQuat + 3]);
-  k.q = Eigen::Quaterniond(y[kQuat] * inv_norm, y[kQuat + 1] * inv_norm, y[kQuat + 2] * inv_norm,
-                           y[kQuat + 3] * inv_norm);
-  k.A = k.q.toRotationMatrix();
+  const double qw = y[kQuat], qx = y[kQuat + 1], qy = y[kQuat + 2], qz = y[kQuat + 3];
+  const double n2 = qw * qw + qx * qx + qy * qy + qz * qz;
+  const double inv_norm = 1.0 / std::sqrt(n2);
+  k.q = Eigen::Quaterniond(qw * inv_norm, qx * inv_norm, qy * inv_norm, qz * inv_norm);
+  // A from the stored components with 2 / |q|^2 (the rotation matrix of a
+  // quaternion of any norm), not from k.q: no square root on the way to A,
+  // which every force and the solve need first (latency; the same matrix to
+  // rounding as k.q.toRotationMatrix()).
+  {
+    const double s2 = 2.0 / n2;
+    const double xx = qx * qx, yy = qy * qy, zz = qz * qz;
+    const double xy = qx * qy, xz = qx * qz, yz = qy * qz;
+    const double wx = qw * qx, wy = qw * qy, wz = qw * qz;
+    k.A(0, 0) = 1.0 - s2 * (yy + zz);
+    k.A(0, 1) = s2 * (xy - wz);
+    k.A(0, 2) = s2 * (xz + wy);
+    k.A(1, 0) = s2 * (xy + wz);
+    k.A(1, 1) = 1.0 - s2 * (xx + zz);
+    k.A(1, 2) = s2 * (yz - wx);
+    k.A(2, 0) = s2 * (xz - wy);
+    k.A(2, 1) = s2 * (yz + wx);
+    k.A(2, 2) = 1.0 - s2 * (xx + yy);
+  }
   k.theta = y[kTheta];
   k.v = Eigen::Vector3d(y[kV], y[kV + 1], y[kV + 2]);
   k.omega = Eigen::Vector3d(y[kOmegaBlock], y[kOmegaBlock + 1], y[kOmegaBlock + 2]);
@@ -78,8 +80,10 @@ void ComputeKinematics(const Model& model, double t, const double* y, Kinematics
   const CrankPart& c = parts.crank;
   // One sin/cos of theta for the slider-crank and the crank CG (angle
   // theta + beta by the addition theorem; cos/sin of the constant beta from
-  // the model): a sincos is ~70 instructions, 4 % of a right-hand side.
-  const double sn = std::sin(k.theta), cs = std::cos(k.theta);
+  // the model), by detail::CrankSinCos (fast_sincos.h: ~60 instructions inline
+  // against glibc's ~140 at an event's crank angles).
+  double sn, cs;
+  detail::CrankSinCos(k.theta, sn, cs);
   k.sc = detail::EvalSliderCrankSinCos(parts.slider_crank, sn, cs);
 
   // The crank CG's offset e (cos beta, sin beta), e = unbalance / mass, from

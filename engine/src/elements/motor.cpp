@@ -20,6 +20,7 @@
 
 #include "elements/element_patch.h"
 #include "elements/element_util.h"
+#include "elements/linear_forces.h"
 #include "elements/registry.h"
 #include "sprung/case_file.h"
 #include "sprung/csv.h"
@@ -49,13 +50,18 @@ class Motor final : public ForceElement {
     double torque_scale = 1.0, speed_scale = 1.0;
     double t_on = 0.0, t_off = 1.0;
   };
-  explicit Motor(Params p) : ForceElement("motor", "motor"), p_(std::move(p)) {
+  explicit Motor(Params p)
+      : ForceElement("motor", "motor"),
+        p_(std::move(p)),
+        inv_sync_(1.0 / (p_.speed_scale * p_.omega_sync)) {
     DeclareOutput("motor.torque", "N m", OutputRole::kMotorTorque);
     DeclareOutput("motor.slip", "1");
   }
   const Params& params() const { return p_; }
 
-  double Slip(double Omega) const { return 1.0 - Omega / (p_.speed_scale * p_.omega_sync); }
+  // By a product with the reciprocal built once: a division per right-hand
+  // side on the crank torque's path to the solve (latency).
+  double Slip(double Omega) const { return 1.0 - Omega * inv_sync_; }
   double CurveTorque(const Curve& c, double Omega) const {
     if (c.kloss) {
       const double s = Slip(Omega);
@@ -119,6 +125,7 @@ class Motor final : public ForceElement {
     return os.str();
   }
   Params p_;
+  double inv_sync_;  // 1 / (speed_scale omega_sync), s/rad
 };
 
 // Reads one torque-speed curve from `node` ([motor] itself or [motor.curves.<name>]).
@@ -254,6 +261,20 @@ std::unique_ptr<ForceElement> detail::PatchedMotor(const ForceElement& element,
     p.torque_scale = patch.si;
   }
   return std::make_unique<Motor>(std::move(p));
+}
+
+bool detail::KlossMotorOf(const ForceElement& element, KlossMotorLaw& law) {
+  const auto* motor = dynamic_cast<const Motor*>(&element);
+  if (motor == nullptr) return false;
+  const Motor::Params& p = motor->params();
+  if (p.sw != Motor::Switch::kNone || !p.run.kloss) return false;
+  law.t_on = p.t_on;
+  law.t_off = p.t_off;
+  law.inv_sync = 1.0 / (p.speed_scale * p.omega_sync);  // as Motor::inv_sync_
+  law.t_b = p.run.t_b;
+  law.s_b = p.run.s_b;
+  law.torque_scale = p.torque_scale;
+  return true;
 }
 
 SPRUNG_ELEMENT_FACTORY(motor, MakeMotor)
