@@ -570,6 +570,21 @@ double QuadraticMin(double s_lo, double s_hi, double b, double c) {
   return q;
 }
 
+// Certified walks: a node of at most kDirectPoses poses that its bounds do
+// not settle is not split further: its other poses are evaluated one by one
+// with the hyperplanes l_T of the faces it left open (exact at each pose, no
+// motion bound: as tight as the walk down to single poses) and the exact
+// face distance d_T(p_k) where l_T(p_k) is below the cut; each value
+// (l_T >= the cut, or d_T) bounds that face at that pose, and the faces the
+// node cleared and the unlisted ones keep their bounds (`cleared`,
+// `beyond`). Most exact-walk visits are near a band vertex's minimum, where
+// the bounds close only within a few poses of it: one pass over a node's
+// poses (an Eigen packet min per face) replaces the subtree's visits, each a
+// heap push and pop, a motion model and a scan of the open faces
+// (issue 15, session 9: household event 5.0 -> 3.2 ms, bench/README.md).
+constexpr int kDirectPoses = 128;
+using DirectPoints = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::ColMajor, kDirectPoses, 3>;
+
 // `face_hint` (in/out, may be null): a face near the vertex's root point,
 // e.g. the previous (neighbouring) vertex's nearest face; it speeds up the
 // root query and never changes a result.
@@ -792,6 +807,50 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         continue;
       }
       r.lower = std::min(r.lower, ref_rest);
+      if (n.hi - n.lo < kDirectPoses) {
+        // A small node its bounds do not settle: its other poses one by one
+        // (kDirectPoses) with the faces it left open; every other listed
+        // face is >= `cleared` over its poses, every unlisted one >= beyond.
+        const int open_count = static_cast<int>(faces.size()) - open_first;
+        double node_lower = std::min(cleared, beyond);
+        DirectPoints pts(n.hi - n.lo, 3);
+        int np = 0;
+        for (int k = n.lo; k <= n.hi; ++k) {
+          if (k != n.ref) pts.row(np++) = (m.rot[k] * y + m.trans[k]).transpose();
+        }
+        for (int fi = open_first; np > 0 && fi < open_first + open_count; ++fi) {
+          const LocalFace& f = local[faces[fi]];
+          const double round = 1e-15 * (1.0 + std::abs(f.alpha));  // the sums' rounding
+          // The hyperplane's minimum over the poses (Eigen's packet min, two
+          // poses per instruction); only below the cut a second pass with
+          // the exact face distance at the poses below it.
+          const double lin_min = (f.alpha + f.u.x() * pts.col(0).array() + f.u.y() * pts.col(1).array() +
+                                  f.u.z() * pts.col(2).array()).minCoeff() - round;
+          if (lin_min >= cut_now) {
+            node_lower = std::min(node_lower, lin_min);
+            continue;
+          }
+          for (int j = 0; j < np; ++j) {
+            const Eigen::Vector3d pk = pts.row(j).transpose();
+            const double lin = f.alpha + f.u.dot(pk) - round;  // <= d_T(p_k)
+            if (lin >= cut_now) {
+              node_lower = std::min(node_lower, lin);
+              continue;
+            }
+            const double d = g.dist->DistanceToFace(pk, f.face).distance;
+            ++r.queries;  // (the hyperplane values are not counted)
+            if (d < r.best) {
+              r.best = d;
+              r.pose = n.lo + j >= n.ref ? n.lo + j + 1 : n.lo + j;
+              cut_now = cut();
+            }
+            node_lower = std::min(node_lower, d);
+          }
+        }
+        r.lower = std::min(r.lower, node_lower);
+        faces.resize(open_first);
+        continue;
+      }
       tree.Open(e.node);
       const int open_count = static_cast<int>(faces.size()) - open_first;
       push({lb, n.left, open_first, open_count, cleared});
