@@ -95,7 +95,7 @@ struct GapResult {
   Eigen::Vector3d min_point_pump = Eigen::Vector3d::Zero();   ///< on the moved pump, S frame, m
   Eigen::Vector3d min_point_pump_b = Eigen::Vector3d::Zero(); ///< same point in B, m
   bool penetration = false;         ///< min_gap_m < 0
-  long long distance_queries = 0;   ///< work done (for benchmarks)
+  long long distance_queries = 0;   ///< work (benchmarks): node visits + direct face distances
 };
 
 /// What every gap computation of one case shares: the pump and shell meshes,
