@@ -356,7 +356,9 @@ StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& d
       sync_interval_s_(options.sync_interval_s),
       write_interval_s_(options.write_interval_s),
       last_sync_(CoarseSeconds()),
-      last_write_(last_sync_) {
+      last_write_(last_sync_),
+      design_(design),
+      response_names_(options.response_names) {
   const std::vector<std::string> header = TableHeader(design, options.response_names);
   header_line_ = JoinLine(header);
   std::map<std::size_t, std::size_t> pos_of;  // run id -> position, selected only
@@ -427,6 +429,7 @@ StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& d
     if (kept_ids.count(design.run_ids[p]) == 0) todo_.push_back(p);
   }
   rows_.reserve(rows_.size() + todo_.size());
+  pending_results_.reserve(64);
 }
 
 StreamTable::~StreamTable() {
@@ -441,7 +444,21 @@ StreamTable::~StreamTable() {
   }
 }
 
+void StreamTable::FormatPending(double now_s) {
+  for (PendingResult& pr : pending_results_) {
+    const std::size_t id = design_.run_ids[pr.position];
+    const bool failed = FormatRow(&row_, id, design_.rows[pr.position], pr.result, response_names_);
+    rows_.push_back({id, file_size_ + pending_.size(), row_.size()});
+    pending_ += row_;
+    pending_ += '\n';
+    failed_ += failed ? 1 : 0;
+    if (pending_progress_) pending_progress_->RunDone(failed, now_s);
+  }
+  pending_results_.clear();
+}
+
 void StreamTable::WritePending() {
+  if (!pending_results_.empty()) FormatPending(CoarseSeconds());
   std::size_t off = 0;
   while (off < pending_.size()) {
     const ssize_t n = ::write(fd_, pending_.data() + off, pending_.size() - off);
@@ -477,21 +494,13 @@ void StreamTable::Append(std::size_t run_id, std::string_view line, bool failed,
   bool due = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (!pending_results_.empty()) FormatPending(CoarseSeconds());  // the rows before it first
     rows_.push_back({run_id, file_size_ + pending_.size(), line.size()});
     pending_ += line;
     pending_ += '\n';
-    ++appended_;
     failed_ += failed ? 1 : 0;
-    ++unsynced_;
-    // One clock read per row, a coarse one (no system call).
-    const double now = CoarseSeconds();
-    due = sync_ && now - last_sync_ >= sync_interval_s_;
-    if (due || now - last_write_ >= write_interval_s_) WritePending();
-    if (due) {
-      unsynced_ = 0;
-      last_sync_ = now;
-    }
-    if (progress) progress->RunDone(failed, now);
+    if (progress) progress->RunDone(failed, CoarseSeconds());
+    due = Commit();
   }
   // Outside the lock: the write() above already made the rows visible to a
   // resumed sweep after a process kill; the interval fdatasync bounds what a
@@ -499,6 +508,34 @@ void StreamTable::Append(std::size_t run_id, std::string_view line, bool failed,
   if (due && ::fdatasync(fd_) != 0) {
     throw InputError(path_.string() + ": fdatasync failed: " + std::strerror(errno));
   }
+}
+
+void StreamTable::AppendResult(std::size_t position, RunResult&& result, ProgressReporter* progress) {
+  bool due = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pending_results_.push_back({position, std::move(result)});
+    pending_progress_ = progress;
+    due = Commit();
+  }
+  // As Append.
+  if (due && ::fdatasync(fd_) != 0) {
+    throw InputError(path_.string() + ": fdatasync failed: " + std::strerror(errno));
+  }
+}
+
+bool StreamTable::Commit() {
+  ++appended_;
+  ++unsynced_;
+  // One clock read per row, a coarse one (no system call).
+  const double now = CoarseSeconds();
+  const bool due = sync_ && now - last_sync_ >= sync_interval_s_;
+  if (due || now - last_write_ >= write_interval_s_) WritePending();
+  if (due) {
+    unsynced_ = 0;
+    last_sync_ = now;
+  }
+  return due;
 }
 
 void StreamTable::WriteFinal(const std::filesystem::path& path, std::size_t* ok,

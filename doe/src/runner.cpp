@@ -61,13 +61,9 @@ RunSummary RunSweep(const ValueDesign& design, const EvaluateFn& evaluate,
 
   auto run_one = [&](std::size_t k) {
     const std::size_t p = todo[k];
-    const std::size_t id = design.run_ids[p];
-    const RunResult r = SafeEvaluate(evaluate, id, design.rows[p]);
-    // The row in this thread's buffer (its capacity kept from run to run),
-    // copied into the table's batch; progress counted under the table's lock.
-    thread_local std::string row;
-    const bool failed = FormatRow(&row, id, design.rows[p], r, options.response_names);
-    table.Append(id, row, failed, &progress);
+    // The result into the table's batch, formatted into its row when the
+    // batch is written; progress counted under the table's lock.
+    table.AppendResult(p, SafeEvaluate(evaluate, design.run_ids[p], design.rows[p]), &progress);
   };
   if (!todo.empty()) ParallelFor(todo.size(), options.threads, run_one);
   summary.evaluated = todo.size();

@@ -77,14 +77,27 @@ class StreamTable {
   /// and counts it in `progress` (if given) under the same lock.
   void Append(std::size_t run_id, std::string_view line, bool failed,
               ProgressReporter* progress = nullptr);
+  /// Appends the result of the run at `position` in the design
+  /// (thread-safe; moved in). It is kept as it is and formatted into its
+  /// row (FormatRow) when its batch is written, after the rows before it,
+  /// and counted in `progress` (if given) then: the formatting code and
+  /// its tables (87 shortest round-trip numbers a household row) run warm,
+  /// a batch at a time, instead of cold after every simulation.
+  void AppendResult(std::size_t position, RunResult&& result, ProgressReporter* progress = nullptr);
   /// Writes the pending rows and fdatasyncs (if sync is on and any are unsynced).
   void Sync();
   /// Writes the sorted final table atomically; returns (ok, failed) counts.
   void WriteFinal(const std::filesystem::path& path, std::size_t* ok, std::size_t* failed);
 
  private:
-  // Writes pending_ to the file (under mutex_). Throws InputError.
+  // Writes the pending results (formatted first) and pending_ to the file
+  // (under mutex_). Throws InputError.
   void WritePending();
+  // Formats the pending results into pending_ (under mutex_).
+  void FormatPending(double now_s);
+  // Counts a row just appended and writes the batch when due (under
+  // mutex_); returns whether an fdatasync is due.
+  bool Commit();
 
   std::filesystem::path path_;
   std::string header_line_;
@@ -105,6 +118,18 @@ class StreamTable {
   };
   std::vector<RowRef> rows_;
   std::string pending_;        // rows since the last write, each with its newline
+  // Results appended since the last write, not formatted yet (AppendResult),
+  // with the design and options they are formatted with, the reporter they
+  // are counted in and the buffer of one row.
+  struct PendingResult {
+    std::size_t position;
+    RunResult result;
+  };
+  std::vector<PendingResult> pending_results_;
+  const ValueDesign& design_;
+  const std::vector<std::string>& response_names_;
+  ProgressReporter* pending_progress_ = nullptr;
+  std::string row_;
   std::size_t file_size_ = 0;  // bytes in the file (without pending_)
   std::vector<std::size_t> todo_;
   std::size_t appended_ = 0;

@@ -85,7 +85,9 @@ struct RunnerOptions {
   double progress_interval_s = 1.0;
   /// If no callback is given, print progress lines to stderr when true.
   bool progress_to_stderr = true;
-  /// Optional progress callback (called from worker threads, serialised).
+  /// Optional progress callback (called from worker threads, serialised;
+  /// a run is counted when its row is formatted, with its batch: at most
+  /// about `write_interval_s` after it finished).
   std::function<void(const Progress&)> progress;
   /// MPI: run ids handed to a worker per request.
   std::size_t mpi_chunk = 4;
