@@ -184,46 +184,68 @@ class ResponseRecorder {
     if (t >= win_[kStop].first) min_speed_after_stop_ = std::min(min_speed_after_stop_, k.Omega);
   }
 
+  // The responses with their names and descriptions.
   std::vector<Response> Finish() const {
     std::vector<Response> r;
-    auto add = [&](std::string name, double v, std::string desc) {
-      r.push_back({std::move(name), v, std::move(desc)});
-    };
+    r.reserve(kResponsesPerPoint * points_.size() + kOtherResponses);
+    Emit([&r](double v, auto&& name, auto&& desc) { r.push_back({name(), v, desc()}); });
+    return r;
+  }
+  // Their values alone, in the same order (a sweep names them once: no
+  // string per response per run).
+  std::vector<double> FinishValues() const {
+    std::vector<double> r;
+    r.reserve(kResponsesPerPoint * points_.size() + kOtherResponses);
+    Emit([&r](double v, auto&&, auto&&) { r.push_back(v); });
+    return r;
+  }
+
+ private:
+  static constexpr std::size_t kResponsesPerPoint = 3 * 3 * 2 + 3, kOtherResponses = 9 + 3 + 5 + 3 + 4;
+
+  // The responses of model.md section 7 in their fixed order:
+  // add(value, name, description), the name and the description as
+  // callables that build the strings (Finish calls them, FinishValues not).
+// One response of Emit: the name and the description built only when asked for.
+#define SPRUNG_ADD_RESPONSE(name, value, desc) \
+  add_response((value), [&] { return std::string(name); }, [&] { return std::string(desc); })
+  template <class Add>
+  void Emit(Add&& add_response) const {
     const char axes[3] = {'x', 'y', 'z'};
     for (std::size_t p = 0; p < points_.size(); ++p) {
       const std::string& pn = points_[p].name;
       for (int w = 0; w < 3; ++w)
         for (int a = 0; a < 3; ++a) {
-          add(pn + "_" + kWindowNames[w] + "_pp_" + axes[a] + "_mm",
+          SPRUNG_ADD_RESPONSE(pn + "_" + kWindowNames[w] + "_pp_" + axes[a] + "_mm",
               mm_[3 * (3 * p + a) + w].pp() * 1e3,
               "peak-to-peak displacement of " + pn + " along " + axes[a] + " in the " +
                   kWindowNames[w] + " window, mm");
-          add(pn + "_" + kWindowNames[w] + "_max_" + axes[a] + "_mm",
+          SPRUNG_ADD_RESPONSE(pn + "_" + kWindowNames[w] + "_max_" + axes[a] + "_mm",
               mm_[3 * (3 * p + a) + w].dev() * 1e3,
               "maximum |displacement from static equilibrium| of " + pn + " along " + axes[a] +
                   " in the " + kWindowNames[w] + " window, mm");
         }
       for (int a = 0; a < 3; ++a)
-        add(pn + "_start_steady_ratio_" + axes[a],
+        SPRUNG_ADD_RESPONSE(pn + "_start_steady_ratio_" + axes[a],
             mm_[3 * (3 * p + a) + kStart].pp() / mm_[3 * (3 * p + a) + kSteady].pp(),
             "start/steady peak-to-peak amplitude ratio of " + pn + " along " + axes[a]);
     }
     const char* rn[3] = {"roll", "pitch", "yaw"};
     for (int w = 0; w < 3; ++w)
       for (int a = 0; a < 3; ++a)
-        add(std::string("rot_") + kWindowNames[w] + "_pp_" + rn[a] + "_mrad",
+        SPRUNG_ADD_RESPONSE(std::string("rot_") + kWindowNames[w] + "_pp_" + rn[a] + "_mrad",
             mm_[3 * (rot0() + a) + w].pp() * 1e3,
             std::string("peak-to-peak ") + rn[a] + " rotation in the " + kWindowNames[w] +
                 " window, mrad");
     for (int a = 0; a < 3; ++a)
-      add(std::string("rot_max_") + rn[a] + "_mrad", rot_all_[a].dev() * 1e3,
+      SPRUNG_ADD_RESPONSE(std::string("rot_max_") + rn[a] + "_mrad", rot_all_[a].dev() * 1e3,
           std::string("peak |") + rn[a] + " rotation from equilibrium| over the event, mrad");
-    add("spring_force_max_N", spring_force_, "peak spring force over all springs, N");
-    add("spring_stress_max_MPa", have_stress_ ? spring_stress_ * 1e-6 : std::nan(""),
+    SPRUNG_ADD_RESPONSE("spring_force_max_N", spring_force_, "peak spring force over all springs, N");
+    SPRUNG_ADD_RESPONSE("spring_stress_max_MPa", have_stress_ ? spring_stress_ * 1e-6 : std::nan(""),
         "peak spring shear stress (Wahl), MPa");
-    add("stopper_force_max_N", stopper_force_, "peak stopper contact force, N");
-    add("p_cyl_max_bar", p_max_ * 1e-5, "peak cylinder pressure, bar");
-    add("motor_torque_max_Nm", torque_max_, "peak motor torque, N m");
+    SPRUNG_ADD_RESPONSE("stopper_force_max_N", stopper_force_, "peak stopper contact force, N");
+    SPRUNG_ADD_RESPONSE("p_cyl_max_bar", p_max_ * 1e-5, "peak cylinder pressure, bar");
+    SPRUNG_ADD_RESPONSE("motor_torque_max_Nm", torque_max_, "peak motor torque, N m");
 
     // Crank speed: steady mean, time to 95 %, backward rocking.
     double steady_speed = std::nan("");
@@ -247,9 +269,9 @@ class ResponseRecorder {
         }
         break;
       }
-    add("crank_speed_steady_rpm", steady_speed * 30 / kPi, "mean crank speed in the steady window, rpm");
-    add("t95_s", t95, "time from motor on to 95 % of the steady crank speed, s");
-    add("crank_speed_min_after_stop_rpm",
+    SPRUNG_ADD_RESPONSE("crank_speed_steady_rpm", steady_speed * 30 / kPi, "mean crank speed in the steady window, rpm");
+    SPRUNG_ADD_RESPONSE("t95_s", t95, "time from motor on to 95 % of the steady crank speed, s");
+    SPRUNG_ADD_RESPONSE("crank_speed_min_after_stop_rpm",
         std::isfinite(min_speed_after_stop_) ? min_speed_after_stop_ * 30 / kPi : std::nan(""),
         "lowest crank speed after the stop (negative: the crank rocks backwards), rpm");
 
@@ -284,15 +306,14 @@ class ResponseRecorder {
         rms_total = std::sqrt((acc / T).sum());
       }
     }
-    add("shell_force_rms_N", rms_total,
+    SPRUNG_ADD_RESPONSE("shell_force_rms_N", rms_total,
         "RMS of the fluctuating force transmitted to the shell, last whole revolutions before the stop, N");
-    add("shell_force_rms_x_N", rms.x(), "same, x component, N");
-    add("shell_force_rms_y_N", rms.y(), "same, y component, N");
-    add("shell_force_rms_z_N", rms.z(), "same, z component, N");
-    return r;
+    SPRUNG_ADD_RESPONSE("shell_force_rms_x_N", rms.x(), "same, x component, N");
+    SPRUNG_ADD_RESPONSE("shell_force_rms_y_N", rms.y(), "same, y component, N");
+    SPRUNG_ADD_RESPONSE("shell_force_rms_z_N", rms.z(), "same, z component, N");
   }
+#undef SPRUNG_ADD_RESPONSE
 
- private:
   std::size_t rot0() const { return 3 * points_.size(); }  // first rotation signal
 
   const Model& model_;
@@ -610,7 +631,8 @@ SimulationResult Simulate(const Model& model, const SimulationOptions& options) 
   } else {
     result.ok = true;
     result.status = "ok";
-    result.responses = responses.Finish();
+    if (options.name_responses) result.responses = responses.Finish();
+    else result.response_values = responses.FinishValues();
   }
   result.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

@@ -44,6 +44,8 @@ CaseStudy::CaseStudy(const std::filesystem::path& case_path, bool with_gap)
     throw InputError(base_.path().string() + ": the base case itself fails to simulate: " +
                      baseline_.message);
   for (const auto& r : baseline_.responses) response_names_.push_back(r.name);
+  sweep_options_ = options_;
+  sweep_options_.name_responses = false;
 }
 
 std::shared_ptr<const Model> CaseStudy::BuildWith(const std::vector<KeyValue>& values) const {
@@ -230,6 +232,7 @@ std::vector<std::pair<std::string, double>> CaseStudy::ResponseValues(
 }
 
 std::vector<double> CaseStudy::ResponseNumbers(const SimulationResult& r) const {
+  if (r.responses.empty() && r.response_values.size() == response_names_.size()) return r.response_values;
   std::vector<double> out(response_names_.size());
   for (std::size_t i = 0; i < response_names_.size(); ++i) {
     // By position, by name only if not (as ResponseValues).
@@ -238,6 +241,21 @@ std::vector<double> CaseStudy::ResponseNumbers(const SimulationResult& r) const 
     out[i] = same ? r.responses[i].value : r.Get(n);
   }
   return out;
+}
+
+SimulationResult CaseStudy::RunValues(const Model& model) const {
+  // The responses' order depends only on the response points (and on the
+  // gap's meshes, the study's): the same points as the base case's, the
+  // values by position in the order of response_names().
+  const auto& points = model.responses().points;
+  const auto& base_points = template_->model()->responses().points;
+  bool same = points.size() == base_points.size();
+  for (std::size_t i = 0; i < points.size() && same; ++i) same = points[i].name == base_points[i].name;
+  if (same) return RunModel(model, sweep_options_);
+  SimulationResult r = RunModel(model, options_);
+  if (r.ok) r.response_values = ResponseNumbers(r);
+  r.responses.clear();
+  return r;
 }
 
 SimulationResult CaseStudy::Run(const std::vector<KeyValue>& values,
@@ -260,7 +278,10 @@ SimulationResult CaseStudy::RunModel(const Model& model, const SimulationOptions
     go.all_vertices = false;
     const geometry::GapResult gap =
         geometry::ComputeGap(*gap_context_, geometry::ToGeometryPoses(r.poses), go);
-    for (auto& resp : GapResponses(*meshes_, gap)) r.responses.push_back(std::move(resp));
+    for (auto& resp : GapResponses(*meshes_, gap)) {
+      if (options.name_responses) r.responses.push_back(std::move(resp));
+      else r.response_values.push_back(resp.value);
+    }
   }
   if (!options.record_poses) r.poses.clear();
   return r;

@@ -75,7 +75,7 @@ doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& d
         if (all_numbers) model = study.PatchWith(*plan, {numbers.data(), values.size()});
       }
       if (!model) model = study.BuildWith(*plan, ToKeyValues(design, values));
-      r = study.RunModel(*model, study.options());
+      r = study.RunValues(*model);
     } catch (const InputError& e) {
       rr.status = "failed";
       rr.message = std::string("invalid combination: ") + e.what();
@@ -86,7 +86,7 @@ doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& d
     rr.message = std::move(r.message);
     // The values alone, in the order of the study's response names (the
     // sweep's column names): no name per response per run.
-    rr.values = study.ResponseNumbers(r);
+    rr.values = std::move(r.response_values);
     return rr;
   };
 }

@@ -46,6 +46,30 @@ TEST(Household, StartRunStop) {
   EXPECT_LT(r.Get("sensor_start_pp_y_mm"), 5.0);
 }
 
+// A sweep's run takes the responses as values alone
+// (SimulationOptions::name_responses = false): the named run's values in its
+// order, bit for bit, and no names.
+TEST(Household, ResponseValuesAloneAreTheNamedResponsesInOrder) {
+  const auto model = LoadModel(test::HouseholdCase());
+  const SimulationResult named = Simulate(*model, SimulationOptions{});
+  SimulationOptions values_only;
+  values_only.name_responses = false;
+  const SimulationResult r = Simulate(*model, values_only);
+  ASSERT_TRUE(named.ok && r.ok) << named.message << r.message;
+  EXPECT_TRUE(named.response_values.empty());
+  EXPECT_TRUE(r.responses.empty());
+  ASSERT_EQ(named.responses.size(), 87u);  // 21 per point (sensor and two listed), 24 more
+  ASSERT_EQ(r.response_values.size(), named.responses.size());
+  for (std::size_t i = 0; i < r.response_values.size(); ++i) {
+    const double a = named.responses[i].value, b = r.response_values[i];
+    EXPECT_TRUE(a == b || (std::isnan(a) && std::isnan(b))) << named.responses[i].name << ": " << a << " vs " << b;
+    EXPECT_FALSE(named.responses[i].description.empty()) << named.responses[i].name;
+  }
+  EXPECT_EQ(r.stats.steps, named.stats.steps);
+  EXPECT_TRUE(named.responses[0].name.ends_with("_start_pp_x_mm")) << named.responses[0].name;
+  EXPECT_EQ(named.responses.back().name, "shell_force_rms_z_N");
+}
+
 // The pressure map's corners (model.md section 6 map, linear between knots
 // every 0.5 deg) are found from the map itself and become soft breakpoints of
 // the dp5 integrator: steps end on them and fewer are rejected.

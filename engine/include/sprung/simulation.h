@@ -22,6 +22,12 @@ struct SimulationOptions {
   bool record_poses = false;
   /// Called about every 0.5 s of wall time with the simulated time (s) and t_end.
   std::function<void(double t, double t_end)> progress;
+  /// The scalar responses with their names and descriptions
+  /// (SimulationResult::responses). false: their values alone
+  /// (SimulationResult::response_values), in the same order, which depends
+  /// only on the model's response points (ResponseSettings::points): for
+  /// sweeps, which name them once per study and not per run.
+  bool name_responses = true;
   void Validate() const;
 };
 
@@ -55,7 +61,10 @@ struct SimulationResult {
   std::string status = "failed";     ///< "ok" or "failed"
   std::string message;               ///< why it failed
   Equilibrium equilibrium;
-  std::vector<Response> responses;   ///< empty if !ok
+  std::vector<Response> responses;   ///< empty if !ok or !options.name_responses
+  /// With !options.name_responses, the values of `responses` alone, in their
+  /// order (empty if !ok).
+  std::vector<double> response_values;
   TimeSeries series;                 ///< when options.time_series
   std::vector<Pose> poses;           ///< when options.record_poses
   std::vector<double> final_state;  ///< state vector at the last time reached

@@ -123,6 +123,18 @@ class CaseStudy {
   /// responses when the case has meshes (Run = RunModel(*BuildWith(values))).
   SimulationResult RunModel(const Model& model, const SimulationOptions& options = {}) const;
 
+  /// The event of a model built by BuildWith or PatchWith for a sweep row:
+  /// RunModel with the responses as values alone
+  /// (SimulationResult::response_values, in the order of response_names();
+  /// empty if the run failed), not named per run when the model has the
+  /// base case's response points (SimulationOptions::name_responses = false,
+  /// as sweep_options()); otherwise named and taken by name as
+  /// ResponseNumbers does (NaN where absent), `responses` then cleared.
+  SimulationResult RunValues(const Model& model) const;
+  /// The simulation options of RunValues for a model with the base case's
+  /// response points: options() with the responses as values alone.
+  const SimulationOptions& sweep_options() const { return sweep_options_; }
+
   /// The case's meshes, if it has a [meshes] table: every run then also
   /// returns the gap responses (gap_min_mm, gap_margin_mm, per part).
   const std::optional<CaseMeshes>& meshes() const { return meshes_; }
@@ -131,7 +143,7 @@ class CaseStudy {
   /// for a response the run does not have), as a sweep row wants them.
   std::vector<std::pair<std::string, double>> ResponseValues(const SimulationResult& r) const;
   /// The same values without their names (a sweep row: the names are the
-  /// study's response_names()).
+  /// study's response_names()); a result of RunValues: its response_values.
   std::vector<double> ResponseNumbers(const SimulationResult& r) const;
 
   /// Solver options of the case ([solver] table).
@@ -145,6 +157,7 @@ class CaseStudy {
   std::vector<std::string> response_names_;
   SimulationResult baseline_;
   SimulationOptions options_;
+  SimulationOptions sweep_options_;  // options_ with name_responses = false
   std::optional<CaseMeshes> meshes_;
   /// Built once from meshes_, shared read-only by every run (they pass only their poses).
   std::shared_ptr<const geometry::GapContext> gap_context_;
