@@ -409,9 +409,7 @@ std::shared_ptr<const Model> ModelTemplate::Rebuild(const CaseFile& file,
     nodes[static_cast<std::size_t>(rec.index)].Bool("enabled", true);
     out[i] = entry.factory(nodes[static_cast<std::size_t>(rec.index)], rec.index, ctx);
   }
-  return std::make_shared<const Model>(base.name(), base.source(), base.parts(), base.simulation(),
-                                       base.responses(), base.sensor(), std::move(out),
-                                       base.shared_drive());
+  return base.WithElements(std::move(out));
 }
 
 std::vector<std::vector<std::size_t>> ModelTemplate::ReadsOf(
@@ -454,9 +452,7 @@ std::shared_ptr<const Model> ModelTemplate::Replay(
       return nullptr;
     out[i] = std::move(built);
   }
-  return std::make_shared<const Model>(base.name(), base.source(), base.parts(), base.simulation(),
-                                       base.responses(), base.sensor(), std::move(out),
-                                       base.shared_drive());
+  return base.WithElements(std::move(out));
 }
 
 std::unique_ptr<ForceElement> detail::PatchedElement(const ForceElement& element,
@@ -537,9 +533,7 @@ std::shared_ptr<const Model> ModelTemplate::Patch(const ModelPatchPlan& plan,
     if (!built) return nullptr;
     out[e] = std::move(built);
   }
-  return std::make_shared<const Model>(base.name(), base.source(), base.parts(), base.simulation(),
-                                       base.responses(), base.sensor(), std::move(out),
-                                       base.shared_drive());
+  return base.WithElements(std::move(out));
 }
 
 std::shared_ptr<const Model> LoadModel(const std::filesystem::path& path,

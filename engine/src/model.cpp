@@ -30,7 +30,7 @@ Model::Model(std::string name, std::filesystem::path source, Parts parts, Simula
              std::vector<std::shared_ptr<const ForceElement>> elements,
              std::shared_ptr<const PrescribedDrive> drive)
     : name_(std::move(name)),
-      source_(std::move(source)),
+      source_(std::make_shared<const std::filesystem::path>(std::move(source))),
       parts_(std::move(parts)),
       simulation_(sim),
       responses_(std::move(responses)),
@@ -47,6 +47,22 @@ Model::Model(std::string name, std::filesystem::path source, Parts parts, Simula
   const double ecc = c.mass > 0 ? c.unbalance / c.mass : 0.0;
   crank_cg_cos_m_ = ecc * std::cos(c.unbalance_angle);
   crank_cg_sin_m_ = ecc * std::sin(c.unbalance_angle);
+}
+
+std::shared_ptr<const Model> Model::WithElements(
+    std::vector<std::shared_ptr<const ForceElement>> elements) const {
+  // A copy (every member as it is, the derived ones such as the crank CG
+  // offset included; the path shared), then the elements and their state offsets.
+  auto m = std::make_shared<Model>(*this);
+  m->elements_ = std::move(elements);
+  m->state_offsets_.resize(m->elements_.size());
+  int offset = state::kNumMechanical;
+  for (std::size_t i = 0; i < m->elements_.size(); ++i) {
+    m->state_offsets_[i] = offset;
+    offset += m->elements_[i]->NumStates();
+  }
+  m->num_states_ = offset;
+  return m;
 }
 
 const ForceElement* Model::FindElementByType(std::string_view type) const {

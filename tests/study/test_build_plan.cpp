@@ -267,7 +267,16 @@ TEST(BuildPlan, TypedPatchGivesTheRebuiltModel) {
     ASSERT_NE(patched, nullptr);
     const auto full = FullRebuild(study, {c.kv});
     ASSERT_EQ(patched->elements().size(), full->elements().size());
+    // The base model's parts and settings (Model::WithElements), the state
+    // layout of the full build.
+    EXPECT_EQ(patched->source(), full->source());
+    EXPECT_EQ(&patched->source(), &templ.source());  // shared, not copied
+    EXPECT_EQ(patched->name(), full->name());
+    EXPECT_EQ(patched->NumStates(), full->NumStates());
+    EXPECT_EQ(patched->crank_cg_cos_m(), full->crank_cg_cos_m());
+    EXPECT_EQ(patched->responses().points.size(), full->responses().points.size());
     for (std::size_t i = 0; i < full->elements().size(); ++i) {
+      EXPECT_EQ(patched->StateOffset(i), full->StateOffset(i));
       EXPECT_EQ(patched->elements()[i]->Describe(), full->elements()[i]->Describe());
       const bool rebuilt = c.rebuilt.count(full->elements()[i]->name()) > 0;
       EXPECT_EQ(patched->elements()[i].get() == templ.elements()[i].get(), !rebuilt)

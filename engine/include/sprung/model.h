@@ -99,9 +99,14 @@ class Model {
         std::vector<std::shared_ptr<const ForceElement>> elements,
         std::shared_ptr<const PrescribedDrive> drive = nullptr);
 
+  /// This model with other elements (a DoE run's: ModelTemplate in
+  /// case_loader.h), sharing its parts, settings and case path without
+  /// copying them element by element (the path's components are not copied).
+  std::shared_ptr<const Model> WithElements(std::vector<std::shared_ptr<const ForceElement>> elements) const;
+
   const std::string& name() const { return name_; }
   /// Case file the model was built from (empty if built in code).
-  const std::filesystem::path& source() const { return source_; }
+  const std::filesystem::path& source() const { return *source_; }
   const Parts& parts() const { return parts_; }
   /// The crank CG's offset from the crank axis at theta = 0, e (cos beta,
   /// sin beta) with e = unbalance / mass (0 for a massless crank), m; derived
@@ -139,7 +144,7 @@ class Model {
 
  private:
   std::string name_;
-  std::filesystem::path source_;
+  std::shared_ptr<const std::filesystem::path> source_;  // never null; shared by WithElements
   Parts parts_;
   SimulationSettings simulation_;
   ResponseSettings responses_;
