@@ -11,7 +11,7 @@
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
 //                  [skip-micro | default-only | build-only | runner-only | gap | gap-ratio |
-//                   gap-runs | optimize-fd] [goal pairs, default 5; 0 = none]
+//                   gap-runs | optimize-fd] [goal passes, default 3; 0 = none]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); build-only: only the split of
 //   the model building (10 passes over the design, for a profiler);
@@ -26,7 +26,7 @@
 //   argument = number of gradients) on 1 and 2 threads, parallel efficiency.
 //   Without the gap, the household sweep ends with the goal's figure of
 //   issue 16 (GoalOverhead: the sweep against the bare simulations, no
-//   clock read per run), in that many interleaved pairs.
+//   clock read per run), in that many passes.
 #include <time.h>
 
 #include <algorithm>
@@ -218,16 +218,19 @@ LhsOptions HouseholdLhs(std::size_t dims, std::size_t runs) {
 // The goal's figure of issue 16 (the runner's overhead per run at most 1 %
 // of the bare simulation), with no clock read per run: the sweep exactly as
 // `sprung sweep --no-gap` runs it (study::SweepEvaluator into RunSweep, 1
-// thread, default runner options, its setup and final table included)
-// against a loop of bare Simulate() calls on the same runs' models (built
-// beforehand, outside the timing, as the evaluator builds them; the same
-// SimulationOptions as the evaluator's: CaseStudy::sweep_options(); each
-// result freed as the loop goes), each pass timed whole by the process's CPU
-// clock. `pairs` pairs, alternating which pass comes first (so that a drift
-// of the host's speed does not favour one side); overhead per run =
-// (sweep - bare) / runs of a pair; median and range over the pairs.
+// thread, default runner options, its setup and final table included), and
+// interleaved with it, every kChunk runs, the bare Simulate() calls of the
+// next kChunk runs' models (built beforehand, outside the timing, as the
+// evaluator builds them; the same SimulationOptions as the evaluator's,
+// CaseStudy::sweep_options(); each result freed as the loop goes), timed by
+// two reads of the process's CPU clock per chunk. The sweep's CPU time is
+// the whole RunSweep call's minus those bare chunks, so that the host's
+// speed drifting over seconds does not tilt one side (the two alternate
+// every ~0.1 s). overhead per run = (sweep - bare) / runs of a pass;
+// `passes` passes, median and range.
 void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStudy& study,
-                  const ValueDesign& design, int pairs) {
+                  const ValueDesign& design, int passes) {
+  constexpr std::size_t kChunk = 20;
   const EvaluateFn sweep = sprung::study::SweepEvaluator(study, design);
   const sprung::study::BuildPlan plan = study.PlanBuild(design.keys, design.units);
   std::vector<std::shared_ptr<const sprung::Model>> models;
@@ -246,29 +249,28 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
   std::vector<double> overhead_ms, percent;
   double bare_min = 1e30, bare_max = 0.0;
   std::size_t ok = 0, bare_failed = 0;
-  for (int k = 0; k < pairs; ++k) {
-    double sweep_s = 0.0, bare_s = 0.0;
-    for (int half = 0; half < 2; ++half) {
-      const bool runner_pass = (half == 0) == (k % 2 == 0);
-      if (runner_pass) {
-        const RunnerOptions o = HouseholdRunnerOptions(dir, study, 1);
+  for (int k = 0; k < passes; ++k) {
+    double bare_s = 0.0;
+    std::size_t calls = 0, next = 0;
+    const EvaluateFn interleaved = [&](std::size_t id, const std::vector<FactorValue>& values) {
+      if (calls++ % kChunk == 0) {
         const double c0 = CpuSeconds();
-        ok = RunSweep(design, sweep, o).ok;
-        sweep_s = CpuSeconds() - c0;
-      } else {
-        const double c0 = CpuSeconds();
-        for (const auto& m : models) bare_failed += sprung::Simulate(*m, sim).ok ? 0 : 1;
-        bare_s = CpuSeconds() - c0;
+        for (const std::size_t end = std::min(next + kChunk, models.size()); next < end; ++next)
+          bare_failed += sprung::Simulate(*models[next], sim).ok ? 0 : 1;
+        bare_s += CpuSeconds() - c0;
       }
-    }
+      return sweep(id, values);
+    };
+    const RunnerOptions o = HouseholdRunnerOptions(dir, study, 1);
+    const double c0 = CpuSeconds();
+    ok = RunSweep(design, interleaved, o).ok;
+    const double sweep_s = CpuSeconds() - c0 - bare_s;
     overhead_ms.push_back(1e3 * (sweep_s - bare_s) / n);
     percent.push_back(100.0 * (sweep_s - bare_s) / bare_s);
     bare_min = std::min(bare_min, 1e3 * bare_s / n);
     bare_max = std::max(bare_max, 1e3 * bare_s / n);
-    std::printf("    pair %d (%s first): sweep %.4f ms CPU per run, bare Simulate() %.4f ms, overhead %.4f ms = "
-                "%.2f %%\n",
-                k + 1, k % 2 == 0 ? "sweep" : "bare", 1e3 * sweep_s / n, 1e3 * bare_s / n, overhead_ms.back(),
-                percent.back());
+    std::printf("    pass %d: sweep %.4f ms CPU per run, bare Simulate() %.4f ms, overhead %.4f ms = %.2f %%\n",
+                k + 1, 1e3 * sweep_s / n, 1e3 * bare_s / n, overhead_ms.back(), percent.back());
     std::fflush(stdout);
   }
   const auto median = [](std::vector<double> v) {
@@ -278,11 +280,11 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
   };
   std::printf("  GOAL (issue 16: runner overhead <= 1 %% of the bare simulation): %zu-run sweep through "
               "study::SweepEvaluator and RunSweep (1 thread, default options, %zu ok) against the bare "
-              "Simulate() of the same models (%zu failed), %d interleaved pairs, no clock read per run: overhead per run "
-              "%.4f ms CPU = %.2f %% of the bare simulation (%.3f-%.3f ms) (median; range %.4f to %.4f ms = "
-              "%.2f to %.2f %%)\n",
-              design.size(), ok, bare_failed, pairs, median(overhead_ms), median(percent), bare_min, bare_max,
-              *std::min_element(overhead_ms.begin(), overhead_ms.end()),
+              "Simulate() of the same models (%zu failed), interleaved every %zu runs, no clock read per run, "
+              "%d passes: overhead per run %.4f ms CPU = %.2f %% of the bare simulation (%.3f-%.3f ms) "
+              "(median; range %.4f to %.4f ms = %.2f to %.2f %%)\n",
+              design.size(), ok, bare_failed, kChunk, passes, median(overhead_ms), median(percent), bare_min,
+              bare_max, *std::min_element(overhead_ms.begin(), overhead_ms.end()),
               *std::max_element(overhead_ms.begin(), overhead_ms.end()),
               *std::min_element(percent.begin(), percent.end()),
               *std::max_element(percent.begin(), percent.end()));
@@ -293,7 +295,7 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
 // `build_only`: only the model-building split, repeated (for a profiler).
 // `default_only`: only the runner with the default options (1 and 2 threads).
 void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool with_gap, bool build_only,
-                    bool default_only, bool runner_only = false, int goal_pairs = 5) {
+                    bool default_only, bool runner_only = false, int goal_passes = 3) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const sprung::study::CaseStudy study(case_dir, with_gap);
@@ -431,7 +433,7 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
   std::printf("  parallel efficiency on 2 threads: %.1f %% (rate(2) / (2 rate(1)))\n",
               100.0 * rate[2] / (2.0 * rate[1]));
   std::fflush(stdout);
-  if (!with_gap && goal_pairs > 0) GoalOverhead(dir, study, design, goal_pairs);
+  if (!with_gap && goal_passes > 0) GoalOverhead(dir, study, design, goal_passes);
 }
 
 // Issue 15: the same household sweep (1 thread, default runner options) with
@@ -673,7 +675,7 @@ int main(int argc, char** argv) {
   if (household_runs > 0)
     HouseholdSweep(dir, household_runs, mode == "gap", mode == "build-only",
                    mode == "default-only" || mode == "gap", mode == "runner-only",
-                   argc > 4 ? std::atoi(argv[4]) : 5);
+                   argc > 4 ? std::atoi(argv[4]) : 3);
   if (!micro) return 0;
   for (auto [n, d] :
        {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {
