@@ -434,6 +434,9 @@ StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& d
 
 StreamTable::~StreamTable() {
   if (fd_ >= 0) {
+    // The reporter may be gone (RunSweep's, destroyed first when a sweep
+    // fails): the rows still pending are written, not counted.
+    pending_progress_ = nullptr;
     try {
       WritePending();
     } catch (const InputError&) {
@@ -445,6 +448,7 @@ StreamTable::~StreamTable() {
 }
 
 void StreamTable::FormatPending(double now_s) {
+  formatted_failed_.clear();
   for (PendingResult& pr : pending_results_) {
     const std::size_t id = design_.run_ids[pr.position];
     const bool failed = FormatRow(&row_, id, design_.rows[pr.position], pr.result, response_names_);
@@ -452,9 +456,12 @@ void StreamTable::FormatPending(double now_s) {
     pending_ += row_;
     pending_ += '\n';
     failed_ += failed ? 1 : 0;
-    if (pending_progress_) pending_progress_->RunDone(failed, now_s);
+    formatted_failed_.push_back(failed);
   }
   pending_results_.clear();
+  // The progress (a caller's callback, which may throw) once the rows are in pending_.
+  if (pending_progress_)
+    for (const bool failed : formatted_failed_) pending_progress_->RunDone(failed, now_s);
 }
 
 void StreamTable::WritePending() {

@@ -130,6 +130,7 @@ class StreamTable {
   const std::vector<std::string>& response_names_;
   ProgressReporter* pending_progress_ = nullptr;
   std::string row_;
+  std::vector<bool> formatted_failed_;  // of the rows FormatPending just formatted
   std::size_t file_size_ = 0;  // bytes in the file (without pending_)
   std::vector<std::size_t> todo_;
   std::size_t appended_ = 0;

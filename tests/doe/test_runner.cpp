@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -222,6 +223,39 @@ TEST(DoeRunner, RowsAreWrittenInBatchesWithinTheWriteInterval) {
   RunSweep(d, watch, synced);
   ASSERT_EQ(lines_seen.size(), 30u);
   for (std::size_t k = 0; k < lines_seen.size(); ++k) EXPECT_EQ(lines_seen[k], k + 1) << k;
+}
+
+TEST(DoeRunner, ASweepStoppedByItsProgressCallbackKeepsEveryFormattedRowOnce) {
+  // The rows of a batch are formatted when it is written and counted in the
+  // progress then; a progress callback that throws stops the sweep, and the
+  // streaming file keeps each finished row exactly once (the batch the
+  // callback stopped in included), so that a resume completes the same
+  // table as an uninterrupted sweep.
+  const fs::path dir = TempDir("progress_throws");
+  const ValueDesign d = Design(30);
+  RunnerOptions o = Options(dir, "t", 1);
+  o.write_interval_s = 1e6;  // one batch until the end...
+  o.sync = true;
+  o.sync_interval_s = 0.0;   // ...but an fdatasync, hence a write, after every row
+  o.progress_interval_s = 0;
+  int calls = 0;
+  o.progress = [&](const Progress&) {
+    if (++calls == 12) throw std::runtime_error("stop");
+  };
+  EXPECT_THROW(RunSweep(d, Evaluate, o), std::runtime_error);
+  const std::string partial = Slurp(dir / "t.partial.csv");
+  std::vector<std::string> lines;
+  for (std::size_t b = 0, e; (e = partial.find('\n', b)) != std::string::npos; b = e + 1)
+    lines.push_back(partial.substr(b, e - b));
+  ASSERT_EQ(lines.size(), 1u + 12u);  // header and the 12 rows formatted before the stop
+  std::set<std::string> ids;
+  for (std::size_t l = 1; l < lines.size(); ++l) ids.insert(lines[l].substr(0, lines[l].find(',')));
+  EXPECT_EQ(ids.size(), 12u);
+  o.progress = nullptr;
+  const auto resumed = RunSweep(d, Evaluate, o);
+  EXPECT_EQ(resumed.resumed, 12u);
+  const auto whole = RunSweep(d, Evaluate, Options(dir, "w", 1));
+  EXPECT_EQ(Slurp(resumed.table_path), Slurp(whole.table_path));
 }
 
 TEST(DoeRunner, ResponsesByPositionEqualResponsesByName) {
