@@ -11,7 +11,7 @@
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
 //                  [skip-micro | default-only | build-only | runner-only | gap | gap-ratio |
-//                   gap-runs | optimize-fd] [goal passes, default 3; 0 = none]
+//                   gap-runs | optimize-fd] [goal passes, default 5; 0 = none]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); build-only: only the split of
 //   the model building (10 passes over the design, for a profiler);
@@ -295,7 +295,7 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
 // `build_only`: only the model-building split, repeated (for a profiler).
 // `default_only`: only the runner with the default options (1 and 2 threads).
 void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool with_gap, bool build_only,
-                    bool default_only, bool runner_only = false, int goal_passes = 3) {
+                    bool default_only, bool runner_only = false, int goal_passes = 5) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const sprung::study::CaseStudy study(case_dir, with_gap);
@@ -675,7 +675,7 @@ int main(int argc, char** argv) {
   if (household_runs > 0)
     HouseholdSweep(dir, household_runs, mode == "gap", mode == "build-only",
                    mode == "default-only" || mode == "gap", mode == "runner-only",
-                   argc > 4 ? std::atoi(argv[4]) : 3);
+                   argc > 4 ? std::atoi(argv[4]) : 5);
   if (!micro) return 0;
   for (auto [n, d] :
        {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {
