@@ -45,14 +45,35 @@ SpeedChainCrank RunUp() {
   return c;
 }
 
+// The household event's crank: up to 300 rad/s within 0.1 s, on for 1 s,
+// coasting to rest by 1.5 s; the file runs to 1.6 s, so the angle reaches
+// about 20 000 deg and its ~10 significant digits in the file are 1e-5 deg.
+SpeedChainCrank HouseholdRun() {
+  SpeedChainCrank c;
+  c.t = Grid(-0.2, 20000.0, 36001);  // -0.2 .. 1.6 s at 20 kHz
+  const double w_max = 300.0, tau = 0.03;
+  const double w_off = w_max * (1 - std::exp(-1.0 / tau));
+  double theta = -kPi;
+  for (std::size_t i = 0; i < c.t.size(); ++i) {
+    const double t = c.t[i];
+    double w = 0;
+    if (t > 0 && t <= 1.0) w = w_max * (1 - std::exp(-t / tau));
+    if (t > 1.0 && t < 1.5) w = w_off * (1.5 - t) / 0.5;
+    if (i > 0) theta += 0.5 * (w + c.speed.back()) * (t - c.t[i - 1]);
+    c.theta.push_back(theta);
+    c.speed.push_back(w);
+  }
+  return c;
+}
+
 // The emulated bench file, written and read back.
 Measurement BenchFile(const SpeedChain& chain, bool header, double speed_noise_si = 0,
-                      std::size_t dropped = 0) {
-  const SpeedChainCrank c = RunUp();
+                      std::size_t dropped = 0, bool household = false) {
+  const SpeedChainCrank c = household ? HouseholdRun() : RunUp();
   BenchOptions o;
   o.sample_rate_hz = 5000;
-  o.t_start_s = -0.2;
-  o.t_end_s = 0.9;
+  o.t_start_s = household ? -0.1 : -0.2;
+  o.t_end_s = household ? 1.6 : 0.9;
   o.speed = chain;
   o.speed.write_header = header;
   o.dropped_samples = dropped;
@@ -97,6 +118,24 @@ TEST(SpeedChainDetection, EncoderCountsAndWindowAreFoundWithoutTheHeader) {
     EXPECT_EQ(d.encoder_counts_per_rev, counts) << d.note;
     EXPECT_NEAR(d.smoothing_s, with.speed_source.smoothing_s, 1e-12) << d.note;
     EXPECT_NE(d.note.find(std::to_string(counts) + " counts/rev"), std::string::npos) << d.note;
+  }
+}
+
+// Session-8 blind files (null s1021, motor_torque_lag s1021): on the
+// household event the file's rounding of a large angle moves the angle's
+// centred difference by ~3e-4 rpm, beyond 1e-6 of a low speed; the window
+// went unseen on 11 % of the samples, the model speed was left unsmoothed
+// against the bench's 3-5 ms window, and a null file gave a false alarm.
+TEST(SpeedChainDetection, EncoderWindowIsFoundOnTheWholeHouseholdEvent) {
+  for (const auto& [counts, smoothing] : {std::pair{8192, 5e-3}, std::pair{1024, 3e-3},
+                                          std::pair{4096, 1e-3}}) {
+    const Measurement with = BenchFile(Encoder(counts, smoothing), true, 0.0, 0, true);
+    const Measurement m = BenchFile(Encoder(counts, smoothing), false, 0.0, 3, true);
+    const DetectedSpeedChain d = DetectSpeedChain(m);
+    ASSERT_EQ(d.kind, "encoder") << d.note;
+    EXPECT_EQ(d.encoder_counts_per_rev, counts) << d.note;
+    EXPECT_NEAR(d.smoothing_s, with.speed_source.smoothing_s, 1e-12) << d.note;
+    EXPECT_NE(d.note.find("differentiated over"), std::string::npos) << d.note;
   }
 }
 

@@ -13,6 +13,9 @@ using internal::Fmt;
 namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
+// Share of one encoder count's speed within which the speed column matches
+// the angle's centred difference (DetectSpeedChain).
+constexpr double kEncoderMatchCounts = 0.01;
 
 double Share(std::size_t part, std::size_t total) {
   return total ? static_cast<double>(part) / static_cast<double>(total) : 0.0;
@@ -107,7 +110,16 @@ DetectedSpeedChain DetectSpeedChain(const Measurement& m) {
     if (counts > 0) {
       d.kind = "encoder";
       d.encoder_counts_per_rev = counts;
-      // The window: the h for which the speed column is the angle's centred difference.
+      // The window: the h for which the speed column is the angle's centred
+      // difference. A sample matches within 1 % of the speed of one count
+      // over the window, q / (t[i+h] - t[i-h]), besides 1e-6 relative: the
+      // file's angle column carries ~10 significant digits, so at 30 000 deg
+      // its rounding (1e-5 deg) moves the difference by 3e-4 rpm, which a
+      // purely relative test missed at low speed (session-8 blind files: 11 %
+      // of the samples off at the right h, the smoothing never found, the
+      // model speed left unsmoothed: a false alarm on null data). At a wrong
+      // h the difference is of the order of one count's speed.
+      const double q_rad = kTwoPi / counts;
       std::size_t best_h = 0;
       double best = 0;
       for (std::size_t h = 1; h <= 100 && 2 * h < n; ++h) {
@@ -116,7 +128,9 @@ DetectedSpeedChain DetectSpeedChain(const Measurement& m) {
         for (std::size_t i = h; i + h < n; ++i) {
           if (gap[i - h] != gap[i + h] || !std::isfinite(v[i]) || !std::isfinite(vh[i])) continue;
           ++total;
-          match += std::abs(vh[i] - v[i]) <= 1e-6 * std::max(std::abs(v[i]), 1.0) ? 1 : 0;
+          const double tol = std::max(1e-6 * std::max(std::abs(v[i]), 1.0),
+                                      kEncoderMatchCounts * q_rad / (t[i + h] - t[i - h]));
+          match += std::abs(vh[i] - v[i]) <= tol ? 1 : 0;
         }
         const double f = Share(match, total);
         if (f > best) best = f, best_h = h;
