@@ -53,6 +53,15 @@ def categorise(expected, verdict, found, holds=()):
     return "confident_wrong"
 
 
+def sep_sigmas(w, x):
+    """Sigmas of the held-out difference between the falls of the winner w
+    and a rival x (DiagnoseOptions::ambiguity_separation_sigmas): D =
+    drop_w - drop_x in chi2_eff at the winner's noise level (divided by its
+    held-out chi2/n when above 1), sd 2 sqrt(D) if the winner is the truth."""
+    d = w["holdout_drop_eff"] - x["holdout_drop_eff"]
+    return math.sqrt(max(d, 0.0) / max(w["chi2_per_n_holdout"], 1.0)) / 2.0
+
+
 def decide(j, a):
     """Returns (verdict, found, detail)."""
     n_ho = j["n_holdout"]
@@ -118,13 +127,16 @@ def decide(j, a):
                                and winner["chi2_per_n_holdout"] <= a.ambiguity_near * lim
                                and x["chi2_per_n_holdout"] - 1 >= a.ambiguity_excess * max(
                                    winner["chi2_per_n_holdout"] - 1,
-                                   a.ambiguity_floor * math.sqrt(2.0 / max(1.0, n_ho * r))))]
+                                   a.ambiguity_floor * math.sqrt(2.0 / max(1.0, n_ho * r))))
+                      and not (a.ambiguity_sep > 0 and winner["chi2_per_n_holdout"] <= lim
+                               and sep_sigmas(winner, x) >= a.ambiguity_sep)]
             if rivals:
                 ru = max(rivals, key=lambda x: x["holdout_drop_eff"])
                 share = ru["holdout_drop_eff"] / drop if drop > 0 else 1.0
                 bic_share = ru["delta_bic"] / winner["delta_bic"] if winner["delta_bic"] < 0 else 1.0
-                detail.append("rival %s %.2f (BIC %.2f)" % (ru["name"], share, bic_share))
-                if a.ambiguity > 0 and share >= a.ambiguity:
+                zr = sep_sigmas(winner, ru)
+                detail.append("rival %s %.2f (BIC %.2f, %.2f sigma)" % (ru["name"], share, bic_share, zr))
+                if a.ambiguity > 0 and (share >= a.ambiguity or zr < a.ambiguity_min_z):
                     return "evidence too weak", [], "ambiguous %s or %s (%.2f)" % (winner["name"], ru["name"], share)
         else:
             rel1 = drop / first_drop
@@ -167,6 +179,12 @@ def main():
     ap.add_argument("--ambiguity-floor", type=float, default=0,
                     help="S > 0: --ambiguity-excess measures the winner's excess as at least S sigma of "
                          "the held-out chi2/n (sqrt(2 / n_eff)), and the rival need only be worse than the winner")
+    ap.add_argument("--ambiguity-sep", type=float, default=0,
+                    help="Z > 0: no rival if the winner reaches the noise level and the rival's held-out "
+                         "fall is Z sigma of the difference below the winner's (ambiguity_separation_sigmas)")
+    ap.add_argument("--ambiguity-min-z", type=float, default=0,
+                    help="Z > 0: a rival whose held-out fall is within Z sigma of the winner's makes "
+                         "the verdict ambiguous whatever its share (ambiguity_min_sigmas)")
     ap.add_argument("--max-steps", type=int, default=4)
     ap.add_argument("--noise-stop", type=int, default=0,
                     help="1: no later step once the residual is at the noise level (later_step_needs_excess)")
@@ -175,7 +193,8 @@ def main():
     ap.add_argument("--defaults", action="store_true",
                     help="today's diagnose defaults (first 0.5, later 0.1 / 0.5, noise stop, "
                          "placebo at noise, ambiguity 0.9, ambiguity BIC share 0.75, ambiguity fit 1, "
-                         "ambiguity excess 5 with a 3-sigma floor) unless given")
+                         "ambiguity excess 5 with a 3-sigma floor, separation 5.5 sigma, "
+                         "minimum 2 sigma) unless given")
     ap.add_argument("--strict-names", action="store_true",
                     help="the scorecard's rule before session 7: only the expected name is right "
                          "(sensor_position+tilt: sensor_orientation counts as wrong)")
@@ -189,7 +208,9 @@ def main():
                                ("--ambiguity-bic", "ambiguity_bic", 0.75),
                                ("--ambiguity-fit", "ambiguity_fit", 1),
                                ("--ambiguity-excess", "ambiguity_excess", 5.0),
-                               ("--ambiguity-floor", "ambiguity_floor", 3.0)]:
+                               ("--ambiguity-floor", "ambiguity_floor", 3.0),
+                               ("--ambiguity-sep", "ambiguity_sep", 5.5),
+                               ("--ambiguity-min-z", "ambiguity_min_z", 2.0)]:
             if opt not in given:
                 setattr(a, attr, val)
     cats = Counter()

@@ -515,6 +515,7 @@ TEST(ForwardSelection, AWinnerAtTheNoiseLevelIsNotAmbiguousWithARivalAboveIt) {
   // By the share alone (the rule of session 6) the verdict was "ambiguous".
   o.ambiguity_fit_separates = false;
   o.ambiguity_excess_ratio = 0;
+  o.ambiguity_separation_sigmas = 0;
   const SelectionResult r0 = ForwardSelect(base, lib, fitter, o);
   EXPECT_EQ(r0.verdict.kind, VerdictKind::kTooWeak) << r0.verdict.sentence;
   EXPECT_EQ(r0.verdict.ambiguous_with, "tube_stiffness");
@@ -625,11 +626,108 @@ TEST(ForwardSelection, ARivalJustUnderTheLimitIsNoRivalOfAWinnerFarBelowIt) {
   EXPECT_EQ(r.accepted, std::vector<std::string>{"bearing_friction"});
   EXPECT_TRUE(r.verdict.residual_at_noise);
   // With a floor of 10 sigma (0.16: the rival's excess is 1.8 times it) the
-  // two are ambiguous, as they were without the rule.
+  // two are ambiguous, as they were without the rule (and without the
+  // separation rule of session 9, which also tells them apart: both at the
+  // noise level, falls 27 sigma apart).
   o.ambiguity_excess_floor_sigmas = 10;
+  o.ambiguity_separation_sigmas = 0;
   const SelectionResult r10 = ForwardSelect(base, lib, recorded.Fitter(), o);
   EXPECT_EQ(r10.verdict.kind, VerdictKind::kTooWeak) << r10.verdict.sentence;
   EXPECT_EQ(r10.verdict.ambiguous_with, "motor_torque_lag");
+}
+
+// Session-8 merged blind motor_torque_lag s1020 (tau 0.106 ms, ratio 3.3,
+// tachometer 60 pulses/rev): motor_torque_lag takes the held-out chi2/n
+// from 16.4 to 0.770, bearing_friction to 0.908, both under the limit 1.337,
+// a 99.1 % share of the fall, so the old rule said "ambiguous". The falls
+// differ by D = 0.138 x 12465 x 0.745 = 1284 chi2_eff, z = sqrt(D) / 2 = 17.9
+// sigma of that difference: the data do tell them apart
+// (ambiguity_separation_sigmas 5.5).
+TEST(ForwardSelection, BothAtTheNoiseLevelButTheRivalSignificantlyWorseIsNoRival) {
+  const std::size_t n_holdout = 12465;
+  const RecordedSteps recorded{12021, n_holdout, {{
+      {"motor_torque_lag", false, 1, 0.7633389659, 0.7696088873},
+      {"bearing_friction", false, 2, 0.9389354721, 0.9078527011},
+      {"friction_ripple", false, 2, 1.237025856, 1.170496833},
+      {"motor_pulsation", false, 2, 1.819179891, 2.078476759},
+      {"motor_pulsation_absolute", false, 2, 238.0381231, 12.90998952},
+      {"oil_damping", false, 2, 238.4248251, 13.22886141},
+      {"tube_stiffness", false, 2, 240.6838727, 16.15735027},
+      {"spring_stiffening", false, 1, 240.687738, 16.26887464},
+      {"placebo_force_y", true, 1, 240.7394451, 16.35741903},
+      {"placebo_force_x", true, 1, 240.7624738, 16.40503179},
+      {"sensor_orientation", false, 3, 240.7787819, 16.44825617},
+      {"sensor_position", false, 3, 240.7795603, 16.44454497},
+      {"crank_unbalance", false, 2, 240.7863507, 16.45098129},
+      {"spring_lateral_stiffness", false, 1, 240.7886005, 16.44106105},
+      {"stoppers", false, 1, 240.7886005, 16.44106105},
+      {"placebo_drift", true, 1, 240.7886005, 16.44106105},
+  }}};
+  std::vector<SelectionCandidate> lib;
+  for (const auto& r : recorded.steps[0])
+    lib.push_back({r.name, r.placebo,
+                   std::string(r.name).rfind("motor_pulsation", 0) == 0 ? "motor_pulsation" : ""});
+  DiagnoseOptions o;
+  o.n_eff_ratio = 0.7451288251951081;
+  o.noise_estimate_samples = 223.98740814;  // the file's noise limit, 1.3369
+  const ModelFitSummary base = recorded.Summary({"", false, 0, 240.7886005, 16.44106105});
+  ASSERT_NEAR(NoiseLevelLimit(n_holdout, o), 1.3369, 0.0005);
+  const SelectionResult r = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound) << r.verdict.sentence;
+  EXPECT_EQ(r.accepted, std::vector<std::string>{"motor_torque_lag"});
+  EXPECT_TRUE(r.verdict.residual_at_noise);
+  // Without the rule: the published "ambiguous" verdict of that run.
+  o.ambiguity_separation_sigmas = 0;
+  const SelectionResult r0 = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_EQ(r0.verdict.kind, VerdictKind::kTooWeak) << r0.verdict.sentence;
+  EXPECT_EQ(r0.verdict.ambiguous_with, "bearing_friction");
+}
+
+// Session-8 merged blind tube(rotational) s1017 (ratio 0.15, below the
+// detection limit), the one confident-wrong verdict of that run: on a base
+// already at the noise level (0.995, limit 1.464) spring_lateral_stiffness
+// removes 38.6 chi2_eff of the held-out error and tube_stiffness 31.3 (81 %,
+// under the 90 % share). The falls differ by 7.3, z = 1.35 sigma: not told
+// apart, so "evidence too weak: ambiguous" (ambiguity_min_sigmas 2).
+TEST(ForwardSelection, RivalsWhoseFallsDifferByLessThanTwoSigmaAreAmbiguous) {
+  const std::size_t n_holdout = 12936;
+  const RecordedSteps recorded{12992, n_holdout, {{
+      {"spring_lateral_stiffness", false, 1, 0.9952834993, 0.9891757606},
+      {"tube_stiffness", false, 2, 0.9947963238, 0.9902470392},
+      {"spring_stiffening", false, 1, 1.007456152, 0.9944838178},
+      {"placebo_force_x", true, 1, 1.009781815, 0.9959081967},
+      {"placebo_force_y", true, 1, 1.010616172, 0.9940715334},
+      {"placebo_drift", true, 1, 1.010931594, 0.9938489424},
+      {"stoppers", false, 1, 1.011175136, 0.994874839},
+      {"motor_torque_lag", false, 1, 1.011307139, 0.9951179862},
+      {"motor_pulsation", false, 2, 1.01084842, 0.9950030435},
+      {"motor_pulsation_absolute", false, 2, 1.01085726, 0.9945579162},
+      {"crank_unbalance", false, 2, 1.010866099, 0.9962943168},
+      {"friction_ripple", false, 2, 1.011054995, 0.9948597918},
+      {"bearing_friction", false, 2, 1.011143336, 0.9946989346},
+      {"oil_damping", false, 2, 1.011153219, 0.994752803},
+      {"sensor_orientation", false, 3, 1.010876962, 0.9958099378},
+      {"sensor_position", false, 3, 1.011076722, 0.9943385202},
+  }}};
+  std::vector<SelectionCandidate> lib;
+  for (const auto& r : recorded.steps[0])
+    lib.push_back({r.name, r.placebo,
+                   std::string(r.name).rfind("motor_pulsation", 0) == 0 ? "motor_pulsation" : ""});
+  DiagnoseOptions o;
+  o.n_eff_ratio = 0.5236264756454347;
+  o.noise_estimate_samples = 106.70774784;  // the file's noise limit, 1.4639
+  const ModelFitSummary base = recorded.Summary({"", false, 0, 1.011175136, 0.994874839});
+  ASSERT_NEAR(NoiseLevelLimit(n_holdout, o), 1.4639, 0.0005);
+  const SelectionResult r = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_TRUE(r.accepted.empty());
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kTooWeak) << r.verdict.sentence;
+  EXPECT_EQ(r.verdict.ambiguous_with, "tube_stiffness");
+  EXPECT_NE(r.verdict.sentence.find("sigma, ambiguous below 2"), std::string::npos)
+      << r.verdict.sentence;
+  // Without the rule: the published confident-wrong verdict.
+  o.ambiguity_min_sigmas = 0;
+  const SelectionResult r0 = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_EQ(r0.accepted, std::vector<std::string>{"spring_lateral_stiffness"});
 }
 
 // A winner no better than a placebo on a base already at the noise level

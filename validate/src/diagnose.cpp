@@ -26,6 +26,14 @@ double HeldOutExcess(const ModelFitSummary& m, const DiagnoseOptions& o) {
   const double n = static_cast<double>(m.n_holdout);
   return std::max(0.0, (m.chi2_holdout - n * NoiseLevelLimit(m.n_holdout, o)) * o.n_eff_ratio);
 }
+
+// Sigmas between the held-out falls of the step-1 winner and a rival
+// (DiagnoseOptions::ambiguity_separation_sigmas): sqrt(D) / 2 with D the
+// difference of the falls at the winner's noise level, 0 if the rival falls more.
+double FallSeparationSigmas(const CandidateScore& winner, const CandidateScore& rival) {
+  const double d = winner.holdout_drop_eff - rival.holdout_drop_eff;
+  return 0.5 * std::sqrt(std::max(0.0, d) / std::max(1.0, winner.chi2_holdout_per_n));
+}
 }  // namespace
 
 void DiagnoseOptions::Validate() const {
@@ -51,6 +59,9 @@ void DiagnoseOptions::Validate() const {
     throw InputError(
         "diagnose: ambiguity_excess_ratio and ambiguity_excess_floor_sigmas must be >= 0 and "
         "ambiguity_near_noise >= 1");
+  if (!(ambiguity_separation_sigmas >= 0) || !(ambiguity_min_sigmas >= 0))
+    throw InputError(
+        "diagnose: ambiguity_separation_sigmas and ambiguity_min_sigmas must be >= 0");
   if (max_steps < 1) throw InputError("diagnose: max_steps must be >= 1");
 }
 
@@ -314,17 +325,27 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
                   o.ambiguity_excess_ratio *
                       std::max(winner->chi2_holdout_per_n - 1, excess_floor))
             continue;
+          // ... or both reach the noise level and the rival's held-out error
+          // is significantly worse (DiagnoseOptions::ambiguity_separation_sigmas).
+          if (o.ambiguity_separation_sigmas > 0 && winner->chi2_holdout_per_n <= noise_limit &&
+              FallSeparationSigmas(*winner, s) >= o.ambiguity_separation_sigmas)
+            continue;
           if (!rival || s.holdout_drop_eff > rival->holdout_drop_eff) rival = &s;
         }
       }
-      if (rival && rival->holdout_drop_eff >= o.ambiguity_fraction * first_drop) {
+      const double rival_sigmas = rival ? FallSeparationSigmas(*winner, *rival) : 0.0;
+      const bool by_share = rival && rival->holdout_drop_eff >= o.ambiguity_fraction * first_drop;
+      const bool by_sigmas = rival && rival_sigmas < o.ambiguity_min_sigmas;
+      if (by_share || by_sigmas) {
         const double share = first_drop > 0 ? rival->holdout_drop_eff / first_drop : 1.0;
         row.note = "ambiguous: " + winner->name + " or " + rival->name + ": " + rival->name +
                    " removes " + Num(100 * share, 3) + " % of what " + winner->name +
                    " removes from the held-out error (Delta BIC " + Num(rival->delta_bic) +
-                   " against " + Num(winner->delta_bic) + "; ambiguous from " +
-                   Num(100 * o.ambiguity_fraction, 2) +
-                   " %): the data do not tell these effects apart; fit each with --candidates "
+                   " against " + Num(winner->delta_bic) + "; " +
+                   (by_share ? "ambiguous from " + Num(100 * o.ambiguity_fraction, 2) + " %"
+                             : "the falls differ by " + Num(rival_sigmas, 2) +
+                                   " sigma, ambiguous below " + Num(o.ambiguity_min_sigmas, 2)) +
+                   "): the data do not tell these effects apart; fit each with --candidates "
                    "and check which form the bench can have";
         for (auto& s : row.ranked)
           if (s.name == winner->name) {
