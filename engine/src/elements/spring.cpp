@@ -10,6 +10,7 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <utility>
 
 #include "elements/element_patch.h"
 #include "elements/element_util.h"
@@ -192,9 +193,16 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
   p.c0 = node.ScalarInRange("installed_compression", "m", kInstalledCompressionMin,
                             kInstalledCompressionMax, 0.0);
 
+  // A spring whose own key shadows one of [spring_law] does not check the
+  // shared table for unused keys: the springs that take it do (the used
+  // keys are the document's, so a spring with its own lateral law ahead of
+  // the others was refused for the [spring_law] lateral law they read after
+  // it: the one-spring lateral forms of diagnose, spring_lateral_stiffness_spring<i>).
+  bool shadows = false;
   auto law = [&](const std::string& key) {
     const CaseNode* src = Pick(node, defaults, key);
     if (!src) node.Fail(key, "a force law table, here or in [spring_law]");
+    shadows = shadows || (src == &node && defaults && defaults->Has(key));
     return detail::ReadForceLaw(src->Table(key));
   };
   p.axial = law("axial");
@@ -202,6 +210,7 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
   auto scalar = [&](const std::string& key, const std::string& unit, double lo, double hi,
                     double def) {
     const CaseNode* src = Pick(node, defaults, key);
+    shadows = shadows || (src == &node && defaults && defaults->Has(key));
     return src ? src->ScalarInRange(key, unit, lo, hi) : def;
   };
   p.c_axial = scalar("axial_damping", "N s/m", kSpringDampingMin, kSpringDampingMax, 0.0);
@@ -213,7 +222,7 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
   if (p.wire_d > 0 && p.coil_d <= p.wire_d)
     node.Fail("coil_diameter", "a mean coil diameter larger than the wire diameter");
   node.CheckAllKeysUsed();
-  if (defaults) defaults->CheckAllKeysUsed();
+  if (defaults && !shadows) defaults->CheckAllKeysUsed();
   return std::make_unique<Spring>(name, std::move(p));
 }
 
@@ -276,6 +285,70 @@ std::vector<CaseAssignment> AssignLateral(const CaseFile& base, std::span<const 
                                      " }"}};
 }
 
+// One spring's own lateral stiffness (spring_lateral_stiffness_spring<I+1>):
+// a worn, mis-seated or different spring among the others, the general form
+// of the lateral stiffness with the springs switched on one at a time. The
+// spring takes its own linear lateral law (the others keep theirs); offered
+// for springs 1..kLateralOneSprings of the case whose lateral law (own, else
+// [spring_law]) is linear. Same group as spring_lateral_stiffness: the
+// better-supported form of the one effect is accepted and named.
+constexpr int kLateralOneSprings = 4;  // household suspensions have 3 or 4 springs
+
+template <int I>
+std::string AdaptLateralOne(const CaseFile& base, EffectForm& form) {
+  const std::string own = "spring[" + std::to_string(I) + "]";
+  if (!base.Exists(own))
+    return "spring_lateral_stiffness_spring<i>: one form per [[spring]] of the case";
+  const std::string law = base.Exists(own + ".lateral") ? own + ".lateral" : "spring_law.lateral";
+  if (!base.Exists(law + ".type") || base.Get(law + ".type") != "linear" ||
+      !base.Exists(law + ".k"))
+    return form.name + " left out: the spring's lateral law is not linear";
+  effect_form::StartFromCase(form.parameters[0], effect_form::Values(base, law + ".k", "N/m")[0]);
+  form.refit = true;
+  return "";
+}
+
+template <int I>
+std::vector<CaseAssignment> AssignLateralOne(const CaseFile&, std::span<const double> x,
+                                             bool display) {
+  return {{"spring[" + std::to_string(I) + "].lateral",
+           "{ type = \"linear\", k = " +
+               effect_form::QuotedQuantity(x[0], "N/m", display ? 4 : 10) + " }"}};
+}
+
+// The TOML lines: the key goes into that spring's own [[spring]] table.
+template <int I>
+std::string SnippetLateralOne(const CaseFile& base, std::span<const double> x) {
+  std::string s = "# in [[spring]] number " + std::to_string(I + 1);
+  const std::string point = "spring[" + std::to_string(I) + "].point";
+  if (base.Exists(point)) s += " (point = " + base.Get(point) + ")";
+  s += ", add:\n";
+  for (const auto& a : AssignLateralOne<I>(base, x, /*display=*/true))
+    s += a.key.substr(a.key.rfind('.') + 1) + " = " + a.value + "\n";
+  return s;
+}
+
+template <int I>
+EffectForm LateralOneForm(const EffectForm& all) {
+  EffectForm f = all;
+  f.name = "spring_lateral_stiffness_spring" + std::to_string(I + 1);
+  f.section = "spring";
+  f.group = "spring_lateral_stiffness";
+  f.description = "lateral stiffness of spring " + std::to_string(I + 1) +
+                  " alone (its own linear lateral law; the other springs unchanged)";
+  f.order = all.order + 1;
+  f.adapt = &AdaptLateralOne<I>;
+  f.assign = &AssignLateralOne<I>;
+  f.snippet = &SnippetLateralOne<I>;
+  return f;
+}
+
+template <int... I>
+void AddLateralOneForms(std::vector<EffectForm>& forms, const EffectForm& all,
+                        std::integer_sequence<int, I...>) {
+  (forms.push_back(LateralOneForm<I>(all)), ...);
+}
+
 std::string AdaptStiffening(const CaseFile& base, EffectForm&) {
   if (base.Exists("spring_law.axial.type") && base.Get("spring_law.axial.type") == "linear" &&
       base.Exists("spring_law.axial.k"))
@@ -335,7 +408,9 @@ EffectDeclaration DeclareSpring() {
                        "progressive coil springs stiffen at most 5x over 5 mm"}};
   stiff.adapt = &AdaptStiffening;
   stiff.assign = &AssignStiffening;
-  d.forms = {lateral, stiff};
+  d.forms = {lateral};
+  AddLateralOneForms(d.forms, lateral, std::make_integer_sequence<int, kLateralOneSprings>{});
+  d.forms.push_back(stiff);
   return d;
 }
 
