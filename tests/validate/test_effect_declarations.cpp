@@ -148,5 +148,45 @@ TEST(EffectDeclarations, FrictionRippleCandidateSwitchesTheEffectOn) {
   EXPECT_NE(CheckPlausibility(c, {0.035, 0.035}), "");  // |T_2| = 0.049 N m > 0.04 N m
 }
 
+// One spring's own lateral law (session 9: the scorecard's
+// spring_lateral(one spring) class was right 0 of 5 with only the all-spring
+// form): spring 2 takes k, the others keep the [spring_law] law. The engine
+// refused this case before (spring 1 checked [spring_law] for unused keys
+// before spring 2 had its own law read) - every form is built by
+// CandidateLibrary.EveryCandidateWritesACaseTheEngineAccepts too.
+TEST(EffectDeclarations, OneSpringLateralFormChangesThatSpringOnly) {
+  const CaseFile base = CaseFile::Load(std::filesystem::path(SPRUNG_SOURCE_DIR) /
+                                       "tests/data/validate/hidden/case.toml");
+  const auto lib =
+      SelectCandidates(BuiltinCandidates(base, nullptr), {"spring_lateral_stiffness_spring2"});
+  ASSERT_EQ(lib.size(), 1u);
+  const Candidate& c = lib[0];
+  EXPECT_EQ(c.group, "spring_lateral_stiffness");
+  EXPECT_TRUE(c.refit);
+  EXPECT_DOUBLE_EQ(c.parameters[0].start, 3500.0);  // the spring's current lateral k, N/m
+  for (int first : {0, 1}) {  // spring 2 alone, or with spring 1 (its form applied on top)
+    CaseFile f = base;
+    if (first) SelectCandidates(BuiltinCandidates(base, nullptr),
+                                {"spring_lateral_stiffness_spring1"})[0].apply(f, {4000.0});
+    c.apply(f, {5200.0});
+    const auto model = BuildModel(f);
+    int springs = 0;
+    for (const auto& e : model->elements()) {
+      const std::string d = e->Describe();
+      if (d.rfind("spring '", 0) != 0) continue;
+      const bool own = springs == 1 || (first && springs == 0);
+      const std::string k = springs == 1 ? "5200" : springs == 0 && first ? "4000" : "3500";
+      EXPECT_NE(d.find("lateral linear k = " + k), std::string::npos) << own << ": " << d;
+      ++springs;
+    }
+    EXPECT_EQ(springs, 4);
+  }
+  EXPECT_NE(c.snippet({5200.0}).find("# in [[spring]] number 2"), std::string::npos)
+      << c.snippet({5200.0});
+  EXPECT_NE(c.snippet({5200.0}).find("lateral = { type = \"linear\", k = \"5200 N/m\" }"),
+            std::string::npos)
+      << c.snippet({5200.0});
+}
+
 }  // namespace
 }  // namespace sprung::validate
