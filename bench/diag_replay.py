@@ -130,6 +130,14 @@ def decide(j, a):
                                    a.ambiguity_floor * math.sqrt(2.0 / max(1.0, n_ho * r))))
                       and not (a.ambiguity_sep > 0 and winner["chi2_per_n_holdout"] <= lim
                                and sep_sigmas(winner, x) >= a.ambiguity_sep)]
+            if a.min_z_any_bic and a.ambiguity > 0:
+                close = [x for x in phys if x["name"] != winner["name"] and grp(x) != grp(winner)
+                         and x["delta_bic"] <= -a.bic and x["holdout_drop_eff"] >= a.holdout
+                         and min(1.0, x["p_value"] * ntried) <= a.p
+                         and sep_sigmas(winner, x) < a.ambiguity_min_z]
+                if close:
+                    return "evidence too weak", [], "ambiguous %s or %s (%.2f sigma, any BIC share)" % (
+                        winner["name"], close[0]["name"], sep_sigmas(winner, close[0]))
             if rivals:
                 ru = max(rivals, key=lambda x: x["holdout_drop_eff"])
                 share = ru["holdout_drop_eff"] / drop if drop > 0 else 1.0
@@ -185,6 +193,10 @@ def main():
     ap.add_argument("--ambiguity-min-z", type=float, default=0,
                     help="Z > 0: a rival whose held-out fall is within Z sigma of the winner's makes "
                          "the verdict ambiguous whatever its share (ambiguity_min_sigmas)")
+    ap.add_argument("--min-z-any-bic", type=int, default=0,
+                    help="1: the --ambiguity-min-z rule applies to every passing candidate of another "
+                         "group, whatever its Delta BIC share (diagnose's rule since after the "
+                         "session-9 blind run; --defaults sets it)")
     ap.add_argument("--max-steps", type=int, default=4)
     ap.add_argument("--noise-stop", type=int, default=0,
                     help="1: no later step once the residual is at the noise level (later_step_needs_excess)")
@@ -210,7 +222,8 @@ def main():
                                ("--ambiguity-excess", "ambiguity_excess", 5.0),
                                ("--ambiguity-floor", "ambiguity_floor", 3.0),
                                ("--ambiguity-sep", "ambiguity_sep", 5.5),
-                               ("--ambiguity-min-z", "ambiguity_min_z", 2.0)]:
+                               ("--ambiguity-min-z", "ambiguity_min_z", 2.0),
+                               ("--min-z-any-bic", "min_z_any_bic", 1)]:
             if opt not in given:
                 setattr(a, attr, val)
     cats = Counter()

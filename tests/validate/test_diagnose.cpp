@@ -730,6 +730,45 @@ TEST(ForwardSelection, RivalsWhoseFallsDifferByLessThanTwoSigmaAreAmbiguous) {
   EXPECT_EQ(r0.accepted, std::vector<std::string>{"spring_lateral_stiffness"});
 }
 
+// Session-9 blind motor_torque_lag s1022 (ratio 0.54, base at the noise
+// level), its one confident-wrong verdict: friction_ripple removes 76.6
+// chi2_eff, bearing_friction 70.6 (1.2 sigma behind) but at a Delta BIC
+// share of 0.69, under ambiguity_bic_fraction, so it was no rival. Within
+// ambiguity_min_sigmas any passing candidate of another group is one.
+TEST(ForwardSelection, ACandidateWithinTwoSigmaIsARivalWhateverItsBicShare) {
+  const std::size_t n_holdout = 12465;
+  const RecordedSteps recorded{12675, n_holdout, {{
+      {"friction_ripple", false, 2, 1.053738672, 1.028014835},
+      {"bearing_friction", false, 2, 1.054956048, 1.028617184},
+      {"placebo_force_x", true, 1, 1.056611107, 1.03820055},
+      {"motor_torque_lag", false, 1, 1.057738381, 1.033676246},
+      {"motor_pulsation_absolute", false, 2, 1.057438384, 1.03396536},
+      {"motor_pulsation", false, 2, 1.057867049, 1.032647947},
+      {"placebo_drift", true, 1, 1.058859633, 1.035848958},
+      {"spring_lateral_stiffness", false, 1, 1.058866972, 1.035062496},
+      {"tube_stiffness", false, 2, 1.058178456, 1.039407364},
+      {"placebo_force_y", true, 1, 1.059407515, 1.035611073},
+      {"spring_stiffening", false, 1, 1.059437757, 1.035684966},
+      {"sensor_position", false, 3, 1.058963205, 1.036195719},
+  }}};
+  std::vector<SelectionCandidate> lib;
+  for (const auto& r : recorded.steps[0])
+    lib.push_back({r.name, r.placebo,
+                   std::string(r.name).rfind("motor_pulsation", 0) == 0 ? "motor_pulsation" : ""});
+  DiagnoseOptions o;
+  o.n_eff_ratio = 0.8010235783655898;
+  o.noise_estimate_samples = 430.32337135;  // the file's noise limit, 1.2589
+  const ModelFitSummary base = recorded.Summary({"", false, 0, 1.059437757, 1.035684966});
+  ASSERT_NEAR(NoiseLevelLimit(n_holdout, o), 1.2589, 0.0005);
+  const SelectionResult r = ForwardSelect(base, lib, recorded.Fitter(), o);
+  EXPECT_TRUE(r.accepted.empty()) << r.verdict.sentence;
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kTooWeak) << r.verdict.sentence;
+  EXPECT_EQ(r.verdict.ambiguous_with, "bearing_friction");
+  o.ambiguity_min_sigmas = 0;  // the blind run's verdict
+  EXPECT_EQ(ForwardSelect(base, lib, recorded.Fitter(), o).accepted,
+            std::vector<std::string>{"friction_ripple"});
+}
+
 // A winner no better than a placebo on a base already at the noise level
 // (held-out chi2/n ~1.06 < 1.145): nothing to explain, so "none found" (the
 // placebo named in the sentence), not "evidence too weak".

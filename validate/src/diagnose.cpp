@@ -294,16 +294,20 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
       }
       const CandidateScore* rival = nullptr;
       const double noise_limit = NoiseLevelLimit(base.n_holdout, o);
-      if (o.ambiguity_fraction > 0) {
-        std::string wg = winner->name;
+      // A passing physical candidate of another group than the winner's
+      // (another form of the same effect names the same thing).
+      auto group_of = [&](const std::string& n) {
         for (const auto& c : library)
-          if (c.name == winner->name && !c.group.empty()) wg = c.group;
+          if (c.name == n && !c.group.empty()) return c.group;
+        return n;
+      };
+      const std::string winner_group = group_of(winner->name);
+      auto other_passing = [&](const CandidateScore& s) {
+        return !s.placebo && s.ok && &s != winner && s.accepted && group_of(s.name) != winner_group;
+      };
+      if (o.ambiguity_fraction > 0) {
         for (const auto& s : row.ranked) {
-          if (s.placebo || !s.ok || &s == winner || !s.accepted) continue;
-          std::string g = s.name;
-          for (const auto& c : library)
-            if (c.name == s.name && !c.group.empty()) g = c.group;
-          if (g == wg) continue;  // another form of the same effect names the same thing
+          if (!other_passing(s)) continue;
           // A rival comes close on the training data too (a candidate that
           // barely passes with a lucky held-out fall is no rival).
           if (s.delta_bic > o.ambiguity_bic_fraction * winner->delta_bic) continue;
@@ -333,9 +337,22 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
           if (!rival || s.holdout_drop_eff > rival->holdout_drop_eff) rival = &s;
         }
       }
+      bool by_share = rival && rival->holdout_drop_eff >= o.ambiguity_fraction * first_drop;
+      // Within ambiguity_min_sigmas of the winner's fall, any passing
+      // candidate of another group is a rival, whatever its shares (its
+      // training BIC included: session-9 blind motor_torque_lag s1022,
+      // friction_ripple named with bearing_friction 1.2 sigma behind at a
+      // BIC share of 0.69).
+      bool by_sigmas = false;
+      if (!by_share && o.ambiguity_fraction > 0 && o.ambiguity_min_sigmas > 0) {
+        for (const auto& s : row.ranked) {
+          if (!other_passing(s) || FallSeparationSigmas(*winner, s) >= o.ambiguity_min_sigmas)
+            continue;
+          if (!by_sigmas || s.holdout_drop_eff > rival->holdout_drop_eff) rival = &s;
+          by_sigmas = true;
+        }
+      }
       const double rival_sigmas = rival ? FallSeparationSigmas(*winner, *rival) : 0.0;
-      const bool by_share = rival && rival->holdout_drop_eff >= o.ambiguity_fraction * first_drop;
-      const bool by_sigmas = rival && rival_sigmas < o.ambiguity_min_sigmas;
       if (by_share || by_sigmas) {
         const double share = first_drop > 0 ? rival->holdout_drop_eff / first_drop : 1.0;
         row.note = "ambiguous: " + winner->name + " or " + rival->name + ": " + rival->name +

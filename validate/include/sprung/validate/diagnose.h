@@ -155,7 +155,12 @@ struct DiagnoseOptions {
   /// named with tube_stiffness at 81 % of its fall, D = 7.3, z 1.35: the one
   /// confident-wrong verdict of that run). On every stored run of sessions
   /// 5-8 it changes only that verdict (at 3 it would also turn three right
-  /// verdicts at z 2.2-2.96 too weak).
+  /// verdicts at z 2.2-2.96 too weak). It applies to every passing
+  /// candidate of another group, whatever its Delta BIC share and the rules
+  /// above (after the session-9 blind run: motor_torque_lag s1022, ratio
+  /// 0.54, friction_ripple named with bearing_friction 1.2 sigma behind at
+  /// a BIC share of 0.69; replayed on every stored run of sessions 5-9 this
+  /// also turns three right verdicts at ratio 0.11-0.21 too weak, none wrong).
   double ambiguity_min_sigmas = 2.0;
   int max_steps = 4;  ///< forward-selection steps (effects accepted) at most, >= 1
   void Validate() const;  ///< throws InputError
