@@ -101,10 +101,10 @@ void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design
       const double c0 = ThreadCpuSeconds();
       const auto p0 = std::chrono::steady_clock::now();
       std::size_t built = 0;
+      std::vector<double> numbers(design.keys.size());
       for (const auto& values : design.rows) {
-        double numbers[16];
         for (std::size_t i = 0; i < values.size(); ++i) numbers[i] = values[i].value;
-        built += study.PatchWith(typed, {numbers, values.size()}) != nullptr;
+        built += study.PatchWith(typed, {numbers.data(), values.size()}) != nullptr;
       }
       const double wall = Seconds(p0), cpu = ThreadCpuSeconds() - c0;
       if (built != design.size()) std::printf("  typed patch refused %zu runs\n", design.size() - built);
@@ -232,18 +232,10 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
                   const ValueDesign& design, int passes) {
   constexpr std::size_t kChunk = 20;
   const EvaluateFn sweep = sprung::study::SweepEvaluator(study, design);
-  const sprung::study::BuildPlan plan = study.PlanBuild(design.keys, design.units);
+  const sprung::study::BuildPlan plan = sprung::study::PlanDesign(study, design);
   std::vector<std::shared_ptr<const sprung::Model>> models;
-  for (const auto& values : design.rows) {
-    std::shared_ptr<const sprung::Model> model;
-    if (plan.patch) {
-      double numbers[16];
-      for (std::size_t i = 0; i < values.size(); ++i) numbers[i] = values[i].value;
-      model = study.PatchWith(plan, {numbers, values.size()});
-    }
-    if (!model) model = study.BuildWith(plan, ToKeyValues(design, values));
-    models.push_back(std::move(model));
-  }
+  for (const auto& values : design.rows)
+    models.push_back(sprung::study::BuildRunModel(study, plan, design, values));
   const sprung::SimulationOptions& sim = study.sweep_options();
   const double n = static_cast<double>(design.size());
   std::vector<double> overhead_ms, percent;
@@ -346,7 +338,7 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
   Acc acc;
   // As study::SweepEvaluator: the factors' plan found once for the design
   // (with the typed patch for the design's units).
-  const sprung::study::BuildPlan plan = study.PlanBuild(design.keys, design.units);
+  const sprung::study::BuildPlan plan = sprung::study::PlanDesign(study, design);
   std::printf("  run models: %s\n",
               plan.patch ? "typed patch of the elements (BuildPlan::patch)"
                          : ("through the document (" + plan.patch_why + ")").c_str());
@@ -357,13 +349,8 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
     {
       w0 = std::chrono::steady_clock::now();
       c0 = thread_cpu();
-      std::shared_ptr<const sprung::Model> model;
-      if (plan.patch) {
-        double numbers[16];
-        for (std::size_t i = 0; i < values.size(); ++i) numbers[i] = values[i].value;
-        model = study.PatchWith(plan, {numbers, values.size()});
-      }
-      if (!model) model = study.BuildWith(plan, ToKeyValues(design, values));
+      const std::shared_ptr<const sprung::Model> model =
+          sprung::study::BuildRunModel(study, plan, design, values);
       w1 = std::chrono::steady_clock::now();
       c1 = thread_cpu();
       sprung::SimulationResult r = study.RunValues(*model);  // as study::SweepEvaluator

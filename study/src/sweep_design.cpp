@@ -53,28 +53,40 @@ SweepDesign MakeSweepDesign(const CaseStudy& study, const std::filesystem::path&
   return d;
 }
 
+BuildPlan PlanDesign(const CaseStudy& study, const doe::ValueDesign& design) {
+  std::vector<std::string> units(design.keys.size());
+  for (std::size_t i = 0; i < units.size() && i < design.units.size(); ++i) units[i] = design.units[i];
+  return study.PlanBuild(design.keys, units);
+}
+
+std::shared_ptr<const Model> BuildRunModel(const CaseStudy& study, const BuildPlan& plan,
+                                           const doe::ValueDesign& design,
+                                           const std::vector<doe::FactorValue>& values) {
+  constexpr std::size_t kMaxPatched = 16;  // factors of a typed patch, on the stack
+  if (plan.patch && values.size() <= kMaxPatched) {
+    // Numbers straight into the elements they feed (no document).
+    std::array<double, kMaxPatched> numbers;
+    bool all_numbers = true;
+    for (std::size_t i = 0; i < values.size() && all_numbers; ++i) {
+      all_numbers = !values[i].is_text();
+      numbers[i] = values[i].value;
+    }
+    if (all_numbers) {
+      if (auto model = study.PatchWith(plan, {numbers.data(), values.size()})) return model;
+    }
+  }
+  return study.BuildWith(plan, ToKeyValues(design, values));
+}
+
 doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& design) {
   // Which elements the factors feed, found once for the design, with the
   // typed patch for runs of numbers in the design's units.
-  std::vector<std::string> units(design.keys.size());
-  for (std::size_t i = 0; i < units.size() && i < design.units.size(); ++i) units[i] = design.units[i];
-  auto plan = std::make_shared<const BuildPlan>(study.PlanBuild(design.keys, units));
+  auto plan = std::make_shared<const BuildPlan>(PlanDesign(study, design));
   return [&study, &design, plan](std::size_t, const std::vector<doe::FactorValue>& values) {
     doe::RunResult rr;
     SimulationResult r;
     try {
-      std::shared_ptr<const Model> model;
-      if (plan->patch && values.size() <= 16) {
-        // Numbers straight into the elements they feed (no document).
-        std::array<double, 16> numbers;
-        bool all_numbers = true;
-        for (std::size_t i = 0; i < values.size() && all_numbers; ++i) {
-          all_numbers = !values[i].is_text();
-          numbers[i] = values[i].value;
-        }
-        if (all_numbers) model = study.PatchWith(*plan, {numbers.data(), values.size()});
-      }
-      if (!model) model = study.BuildWith(*plan, ToKeyValues(design, values));
+      const std::shared_ptr<const Model> model = BuildRunModel(study, *plan, design, values);
       r = study.RunValues(*model);
     } catch (const InputError& e) {
       rr.status = "failed";

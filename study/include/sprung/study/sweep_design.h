@@ -7,6 +7,7 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,18 @@ struct SweepDesign {
 SweepDesign MakeSweepDesign(const CaseStudy& study, const std::filesystem::path& factor_sheet,
                             const std::filesystem::path& design_sheet, const std::string& sheet,
                             const doe::DesignOptions& sampling);
+
+/// The build plan of `design`'s factors: CaseStudy::PlanBuild with the
+/// design's units (a key without a unit: the case's).
+BuildPlan PlanDesign(const CaseStudy& study, const doe::ValueDesign& design);
+
+/// The model of one design point (`values`, in the design's units): by the
+/// plan's typed patch when every value is a number (BuildPlan::patch), else
+/// through the case document (CaseStudy::BuildWith); the same model either
+/// way. Throws InputError for a combination the case refuses.
+std::shared_ptr<const Model> BuildRunModel(const CaseStudy& study, const BuildPlan& plan,
+                                           const doe::ValueDesign& design,
+                                           const std::vector<doe::FactorValue>& values);
 
 /// One design point as a study run: status "ok" or "failed" (an invalid
 /// combination of values is a failed run with NaN responses, not an error).
