@@ -53,5 +53,23 @@ TEST(AtomicFile, FolderThatCannotBeCreatedIsNamed) {
   EXPECT_NO_THROW(CreateParentFolders("no_parent_here.txt"));
 }
 
+TEST(AtomicFile, CopyReplacesTheTargetAndNamesAMissingSource) {
+  const fs::path dir = AtomicTempDir("copy");
+  std::string big;
+  for (int i = 0; i < 20000; ++i) big += "row " + std::to_string(i) + ",1.25e-3,ok\n";  // ~0.4 MB
+  WriteFileAtomic(dir / "src.csv", big);
+  WriteFileAtomic(dir / "out" / "dst.csv", "old content\n");
+  CopyFileAtomic(dir / "src.csv", dir / "out" / "dst.csv");
+  EXPECT_EQ(ReadAll(dir / "out" / "dst.csv"), big);
+  EXPECT_EQ(ReadAll(dir / "src.csv"), big);  // the source is left as it was
+  std::size_t n = 0;
+  for (const auto& e : fs::directory_iterator(dir / "out")) n += e.is_regular_file();
+  EXPECT_EQ(n, 1u);  // no temporary file left behind
+  const std::string e = ErrorOf([&] { CopyFileAtomic(dir / "missing.csv", dir / "out" / "x.csv"); });
+  EXPECT_TRUE(Contains(e, "cannot read file")) << e;
+  EXPECT_TRUE(Contains(e, (dir / "missing.csv").string())) << e;
+  EXPECT_FALSE(fs::exists(dir / "out" / "x.csv"));
+}
+
 }  // namespace
 }  // namespace sprung

@@ -21,4 +21,9 @@ void WriteFileAtomic(const std::filesystem::path& path, std::string_view content
 void WriteFileAtomic(const std::filesystem::path& path,
                      const std::function<void(std::ostream&)>& writer);
 
+/// Copies the file `from` to `to` atomically, as WriteFileAtomic (the copy
+/// is made by the kernel: std::filesystem::copy_file). Throws InputError
+/// naming `from` if it cannot be read, `to` if it cannot be written.
+void CopyFileAtomic(const std::filesystem::path& from, const std::filesystem::path& to);
+
 }  // namespace sprung
