@@ -295,12 +295,14 @@ std::shared_ptr<const Model> BuildModelRecorded(const CaseFile& file, CaseSolver
   std::vector<std::unique_ptr<ForceElement>> elements;
   const ElementBuildContext ctx{parts, sim, root};
   bool have_gravity = false;
+  bool have_spring = false;  // an enabled [[spring]] was built: it read [spring_law]
   std::vector<std::string> keys = root.Keys();
   // Build in registry order so that element order does not depend on the file.
   for (std::size_t entry_index = 0; entry_index < registry.entries().size(); ++entry_index) {
     const auto& entry = registry.entries()[entry_index];
     if (!root.Has(entry.section)) continue;
     const std::vector<CaseNode> nodes = root.Tables(entry.section);
+    const std::size_t built_before = elements.size();
     for (std::size_t i = 0; i < nodes.size(); ++i) {
       if (!nodes[i].Bool("enabled", true)) {
         continue;
@@ -317,6 +319,7 @@ std::shared_ptr<const Model> BuildModelRecorded(const CaseFile& file, CaseSolver
       }
     }
     if (entry.section == "gravity") have_gravity = true;
+    if (entry.section == "spring" && elements.size() > built_before) have_spring = true;
   }
   for (const auto& key : keys) {
     if (kCoreSections.count(key) || registry.Find(key)) continue;
@@ -339,6 +342,10 @@ std::shared_ptr<const Model> BuildModelRecorded(const CaseFile& file, CaseSolver
   // Unused keys anywhere under the visited tables.
   for (const char* core : {"block", "crank", "slider_crank", "simulation"})
     if (auto t = root.OptionalTable(core)) t->CheckAllKeysUsed();
+  // [spring_law] is read by the springs that do not set a key themselves:
+  // checked once all of them are built (a key no spring reads is refused).
+  if (have_spring)
+    if (auto t = root.OptionalTable("spring_law")) t->CheckAllKeysUsed();
 
   if (record) file.RecordReads(nullptr);
   return std::make_shared<const Model>(name, file.path(), std::move(parts), sim,

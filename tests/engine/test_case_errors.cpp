@@ -72,6 +72,31 @@ TEST(CaseErrors, WrongUnitIsNamedWithTheExpectedDimension) {
   EXPECT_THAT(msg, HasSubstr("N/m"));
 }
 
+// [spring_law] is shared: a spring may set a law itself (the others still
+// read the shared one), but a shared key that no spring reads is refused,
+// checked once every spring is built, whatever order the springs come in.
+TEST(CaseErrors, SpringLawKeyNoSpringReadsIsRefused) {
+  const std::string own = "installed_compression = \"0 mm\"\nlateral = { type = \"linear\", "
+                          "k = \"3000 N/m\" }\n";
+  std::string one = HouseholdText();
+  one = Replace(one, "installed_compression = \"0 mm\"\n", own);  // the first spring only
+  EXPECT_EQ(ErrorOf(one), "");
+  std::string all = HouseholdText();
+  for (int i = 0; i < 4; ++i) all = Replace(all, "installed_compression = \"0 mm\"\n\n", "@@\n");
+  for (int i = 0; i < 4; ++i) all = Replace(all, "@@\n", own + "\n");
+  const std::string msg = ErrorOf(all);
+  EXPECT_THAT(msg, HasSubstr("bad_case.toml"));
+  EXPECT_THAT(msg, HasSubstr("lateral"));
+  EXPECT_THAT(msg, HasSubstr("spring_law"));
+  // No [[spring]] enabled: the shared law is not checked (nothing reads it
+  // because the springs are switched off, not because a key is misspelt).
+  std::string off = HouseholdText();
+  for (int i = 0; i < 4; ++i) off = Replace(off, "installed_compression = \"0 mm\"\n\n", "@@\n");
+  for (int i = 0; i < 4; ++i)
+    off = Replace(off, "@@\n", "installed_compression = \"0 mm\"\nenabled = false\n\n");
+  EXPECT_EQ(ErrorOf(off), "");
+}
+
 TEST(CaseErrors, NumberWithoutUnitIsRefused) {
   const std::string msg = ErrorOf(Replace(HouseholdText(), "mass = \"3.8 kg\"", "mass = 3.8"));
   EXPECT_THAT(msg, HasSubstr("mass"));

@@ -193,16 +193,12 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
   p.c0 = node.ScalarInRange("installed_compression", "m", kInstalledCompressionMin,
                             kInstalledCompressionMax, 0.0);
 
-  // A spring whose own key shadows one of [spring_law] does not check the
-  // shared table for unused keys: the springs that take it do (the used
-  // keys are the document's, so a spring with its own lateral law ahead of
-  // the others was refused for the [spring_law] lateral law they read after
-  // it: the one-spring lateral forms of diagnose, spring_lateral_stiffness_spring<i>).
-  bool shadows = false;
+  // [spring_law]'s unused keys are checked once, after every spring is built
+  // (case_loader.cpp): a spring may shadow a key the others read after it
+  // (the one-spring lateral forms of diagnose, spring_lateral_stiffness_spring<i>).
   auto law = [&](const std::string& key) {
     const CaseNode* src = Pick(node, defaults, key);
     if (!src) node.Fail(key, "a force law table, here or in [spring_law]");
-    shadows = shadows || (src == &node && defaults && defaults->Has(key));
     return detail::ReadForceLaw(src->Table(key));
   };
   p.axial = law("axial");
@@ -210,7 +206,6 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
   auto scalar = [&](const std::string& key, const std::string& unit, double lo, double hi,
                     double def) {
     const CaseNode* src = Pick(node, defaults, key);
-    shadows = shadows || (src == &node && defaults && defaults->Has(key));
     return src ? src->ScalarInRange(key, unit, lo, hi) : def;
   };
   p.c_axial = scalar("axial_damping", "N s/m", kSpringDampingMin, kSpringDampingMax, 0.0);
@@ -222,7 +217,6 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
   if (p.wire_d > 0 && p.coil_d <= p.wire_d)
     node.Fail("coil_diameter", "a mean coil diameter larger than the wire diameter");
   node.CheckAllKeysUsed();
-  if (defaults && !shadows) defaults->CheckAllKeysUsed();
   return std::make_unique<Spring>(name, std::move(p));
 }
 
