@@ -495,12 +495,16 @@ TEST(GeometryGap, ContextDiskCacheGivesIdenticalResults) {
       const sg::GapContext cold(pump, shell, both, dir);  // writes the reference gaps
       EXPECT_EQ(cold.cache_stats().pump_reference, both);  // the pump side's exists after the first pass
       EXPECT_FALSE(cold.cache_stats().shell_reference);
+      EXPECT_EQ(cold.cache_stats().shell_hierarchy, both);  // stored by the first pass
+      EXPECT_FALSE(cold.cache_stats().pump_hierarchy);
       same(sg::ComputeGap(cold, poses, o), ref);
     }  // writes the field's nodes
     {
       const sg::GapContext warm(pump, shell, both, dir);
       EXPECT_TRUE(warm.cache_stats().pump_reference);
       EXPECT_EQ(warm.cache_stats().shell_reference, both);
+      EXPECT_TRUE(warm.cache_stats().shell_hierarchy);
+      EXPECT_EQ(warm.cache_stats().pump_hierarchy, both);
       EXPECT_GE(warm.field_stats().restored, fresh_nodes);
       same(sg::ComputeGap(warm, poses, o), ref);
       EXPECT_EQ(warm.field_stats().queries, 0);  // the same poses: every node restored
@@ -522,7 +526,7 @@ TEST(GeometryGap, ContextDiskCacheGivesIdenticalResults) {
     f.seekp(-5, std::ios::end);
     f.put(byte);
   }
-  EXPECT_EQ(files, 3);  // pump-ref, shell-ref, field
+  EXPECT_EQ(files, 5);  // pump-ref, shell-ref, field, shell-bvh, pump-bvh
   sg::GapOptions o;
   o.tolerance_m = 1e-5;
   o.all_vertices = false;
@@ -531,12 +535,15 @@ TEST(GeometryGap, ContextDiskCacheGivesIdenticalResults) {
   {
     const sg::GapContext damaged(pump, shell, false, dir);
     EXPECT_FALSE(damaged.cache_stats().pump_reference);
+    EXPECT_FALSE(damaged.cache_stats().shell_hierarchy);
     EXPECT_EQ(damaged.field_stats().restored, 0);
     EXPECT_EQ(sg::ComputeGap(damaged, poses, o).pump.min_gap_m, ref.pump.min_gap_m);
   }
   {
     const sg::GapContext rewritten(pump, shell, false, dir);
     EXPECT_TRUE(rewritten.cache_stats().pump_reference);
+    EXPECT_TRUE(rewritten.cache_stats().shell_hierarchy);
+    EXPECT_EQ(sg::ComputeGap(rewritten, poses, o).pump.min_gap_m, ref.pump.min_gap_m);
     EXPECT_GT(rewritten.field_stats().restored, 0);
   }
   // A mesh changed by 1e-12 m in one coordinate: another key, nothing read.
@@ -545,6 +552,7 @@ TEST(GeometryGap, ContextDiskCacheGivesIdenticalResults) {
   {
     const sg::GapContext changed(pump, moved, false, dir);
     EXPECT_FALSE(changed.cache_stats().pump_reference);
+    EXPECT_FALSE(changed.cache_stats().shell_hierarchy);
     EXPECT_EQ(changed.field_stats().restored, 0);
   }
   // An unwritable folder (a regular file in its place): only the time.

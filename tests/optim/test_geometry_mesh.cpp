@@ -399,6 +399,86 @@ TEST(GeometryDistance, NearestEqualsAScanOfEveryFace) {
   }
 }
 
+TEST(GeometryDistance, RestoredHierarchyGivesIdenticalQueries) {
+  // Serialize / Restore (the gap context's disk cache of the hierarchies):
+  // the restored structure answers every query with the same bits as the
+  // one built (value, face, point, the sign from the pseudo-normals, the
+  // faces within a radius); bytes of another mesh, of a damaged tree, box or
+  // pseudo-normal, or cut short are refused.
+  sg::PumpUnitParams pp;
+  pp.resolution_m = 0.01;
+  for (const sg::TriMesh& mesh : {sg::GenerateShell(sg::ShellParams{}), sg::GeneratePumpUnit(pp)}) {
+    const sg::MeshDistance built(mesh);
+    const std::string bytes = built.Serialize();
+    const auto restored = sg::MeshDistance::Restore(mesh, bytes);
+    ASSERT_TRUE(restored.has_value());
+    EXPECT_EQ(restored->Serialize(), bytes);
+    const sg::Box3 box = sg::BoundingBox(mesh);
+    std::srand(11);
+    auto uniform = [] { return static_cast<double>(std::rand()) / RAND_MAX; };
+    std::vector<sg::FaceDistance> a, b;
+    int inside = 0;
+    for (int i = 0; i < 600; ++i) {
+      const Vector3d u(uniform(), uniform(), uniform());
+      Vector3d p = box.min - Vector3d::Constant(0.01) + u.cwiseProduct(box.max - box.min + Vector3d::Constant(0.02));
+      if (i % 3 == 0) p = mesh.vertices[(i * 131) % mesh.vertices.size()] + 1e-4 * (u - Vector3d::Constant(0.5));
+      const sg::ClosestPoint s0 = built.Signed(p), s1 = restored->Signed(p);
+      ASSERT_EQ(s0.distance, s1.distance);
+      ASSERT_EQ(s0.face, s1.face);
+      ASSERT_EQ(s0.point, s1.point);
+      inside += s0.distance < 0.0;
+      const sg::ClosestPoint h0 = built.SignedHint(p, i % 97), h1 = restored->SignedHint(p, i % 97);
+      ASSERT_EQ(h0.distance, h1.distance);
+      ASSERT_EQ(h0.face, h1.face);
+      const sg::ClosestPoint w0 = built.UnsignedWithin(p, 5e-3), w1 = restored->UnsignedWithin(p, 5e-3);
+      ASSERT_EQ(w0.distance, w1.distance);
+      ASSERT_EQ(w0.face, w1.face);
+      built.FacesWithin(p, 8e-3, &a);
+      restored->FacesWithin(p, 8e-3, &b);
+      ASSERT_EQ(a.size(), b.size());
+      for (std::size_t k = 0; k < a.size(); ++k) {
+        ASSERT_EQ(a[k].face, b[k].face);
+        ASSERT_EQ(a[k].distance, b[k].distance);
+      }
+    }
+    EXPECT_GT(inside, 20);  // both signs were compared
+    // Damaged bytes (layout: 4 words of header, the nodes, the face order,
+    // the vertex and the edge pseudo-normals).
+    const std::size_t nf = mesh.faces.size(), nv = mesh.vertices.size();
+    std::uint64_t nn = 0;
+    std::memcpy(&nn, bytes.data() + 24, sizeof nn);
+    constexpr std::size_t kNode = 56, kHead = 32;
+    const auto refused = [&](std::size_t at, const auto& change) {
+      std::string d = bytes;
+      change(d.data() + at);
+      return !sg::MeshDistance::Restore(mesh, d).has_value();
+    };
+    const auto next_double = [](char* at) {
+      double v;
+      std::memcpy(&v, at, sizeof v);
+      v = std::nextafter(v, 1e300);
+      std::memcpy(at, &v, sizeof v);
+    };
+    EXPECT_TRUE(refused(kHead, next_double));  // the root box's lo.x one ulp up
+    EXPECT_TRUE(refused(kHead + kNode * (nn - 1) + 24, next_double));  // the last node's hi.x
+    EXPECT_TRUE(refused(kHead + 48, [](char* at) { std::memset(at, 0, 4); }));  // root's child: itself
+    EXPECT_TRUE(refused(kHead + kNode * nn, [&](char* at) {  // two faces of different leaves swapped
+      std::swap_ranges(at, at + 4, at + 4 * (nf - 1));
+    }));
+    const std::size_t normals = kHead + kNode * nn + 4 * nf;
+    EXPECT_TRUE(refused(normals, next_double));            // vertex 0's pseudo-normal (checked)
+    EXPECT_TRUE(refused(normals + 24 * nv, next_double));  // face 0's first edge pseudo-normal (checked)
+    EXPECT_FALSE(sg::MeshDistance::Restore(mesh, std::string_view(bytes).substr(0, bytes.size() - 8)));
+    EXPECT_FALSE(sg::MeshDistance::Restore(mesh, bytes + "x"));
+    sg::TriMesh more = mesh;
+    more.vertices.push_back(Vector3d::Zero());  // another vertex count
+    EXPECT_FALSE(sg::MeshDistance::Restore(more, bytes));
+    sg::TriMesh fewer = mesh;
+    fewer.faces.pop_back();
+    EXPECT_FALSE(sg::MeshDistance::Restore(fewer, bytes));
+  }
+}
+
 TEST(GeometryMeshgen, HouseholdMeshesAreValidWithTypicalGaps) {
   sg::PumpUnitParams pp;
   const sg::TriMesh pump = sg::GeneratePumpUnit(pp);

@@ -7,6 +7,9 @@
 #include <limits>
 #include <cstdint>
 #include <numeric>
+#include <cstring>
+#include <string>
+#include <string_view>
 
 namespace sprung::geometry {
 
@@ -29,6 +32,27 @@ struct MeshDistance::Impl {
   std::vector<Eigen::Vector3d> face_normal;     // unit
   std::vector<Eigen::Vector3d> vertex_normal;   // angle weighted
   std::vector<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
+
+  // The corner angle of face f at corner k (the weight of its normal in
+  // the vertex pseudo-normal) and the key of the edge (f[k], f[k+1]).
+  static double CornerAngle(const std::vector<Eigen::Vector3d>& V, const std::array<int, 3>& f, int k) {
+    const Eigen::Vector3d e1 = V[f[(k + 1) % 3]] - V[f[k]], e2 = V[f[(k + 2) % 3]] - V[f[k]];
+    const double c = e1.dot(e2) / std::max(e1.norm() * e2.norm(), 1e-300);
+    return std::acos(std::clamp(c, -1.0, 1.0));
+  }
+  static std::uint64_t EdgeKey(const std::array<int, 3>& f, int k) {
+    const auto a = static_cast<std::uint32_t>(std::min(f[k], f[(k + 1) % 3]));
+    const auto b = static_cast<std::uint32_t>(std::max(f[k], f[(k + 1) % 3]));
+    return (static_cast<std::uint64_t>(a) << 32) | b;
+  }
+  void FaceNormals();
+  void Triangles(const std::vector<int>& order);
+  // Version of the hierarchy's bytes (Serialize / Restore): the layout (1;
+  // bump it when the bytes or the build's algorithm change) and every
+  // parameter of the build, so that the bytes of another build are refused
+  // rather than restored as a different (still exact, but differently
+  // ordered) tree.
+  static std::uint64_t BytesVersion();
 
   static constexpr int kLeafTris = 8;  // triangles per leaf at most
   std::vector<Eigen::Vector3d> face_lo, face_hi;  // per face its box (while building)
@@ -283,13 +307,61 @@ struct MeshDistance::Impl {
   }
 };
 
+namespace {
+
+template <class T>
+void HierarchyPut(std::string* s, const T* v, std::size_t n) {
+  s->append(reinterpret_cast<const char*>(v), n * sizeof(T));
+}
+template <class T>
+bool HierarchyGet(std::string_view* s, T* v, std::size_t n) {
+  if (s->size() < n * sizeof(T)) return false;
+  if (n > 0) std::memcpy(static_cast<void*>(v), s->data(), n * sizeof(T));
+  s->remove_prefix(n * sizeof(T));
+  return true;
+}
+
+}  // namespace
+
+std::uint64_t MeshDistance::Impl::BytesVersion() {
+  return 1u | static_cast<std::uint64_t>(kLeafTris) << 16 | static_cast<std::uint64_t>(kSahBins) << 32 |
+         static_cast<std::uint64_t>(kSahMaxDepth) << 48;
+}
+
+// The unit face normals (zero if degenerate), as the constructor computes them.
+void MeshDistance::Impl::FaceNormals() {
+  const auto& V = mesh.vertices;
+  const auto& F = mesh.faces;
+  face_normal.resize(F.size());
+  for (std::size_t i = 0; i < F.size(); ++i) {
+    const auto& f = F[i];
+    Eigen::Vector3d n = (V[f[1]] - V[f[0]]).cross(V[f[2]] - V[f[0]]);
+    const double len = n.norm();
+    face_normal[i] = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+  }
+}
+
+// The triangles in the hierarchy's order (`order[i]`: the face of triangle i).
+void MeshDistance::Impl::Triangles(const std::vector<int>& order) {
+  const auto& V = mesh.vertices;
+  const auto& F = mesh.faces;
+  const int nf = static_cast<int>(order.size());
+  tris.resize(nf);
+  face_to_tri.resize(nf);
+  for (int i = 0; i < nf; ++i) {
+    const auto& f = F[order[i]];
+    tris[i] = {V[f[0]], V[f[1]], V[f[2]], order[i], face_normal[order[i]], face_normal[order[i]].dot(V[f[0]])};
+    face_to_tri[order[i]] = i;
+  }
+}
+
 MeshDistance::MeshDistance(const TriMesh& mesh) {
   auto impl = std::make_shared<Impl>();
   impl->mesh = mesh;
   const auto& V = impl->mesh.vertices;
   const auto& F = impl->mesh.faces;
   const int nf = static_cast<int>(F.size());
-  impl->face_normal.resize(nf);
+  impl->FaceNormals();
   impl->vertex_normal.assign(V.size(), Eigen::Vector3d::Zero());
   impl->edge_normal.resize(nf);
   // Edge pseudo-normals: the sum of the normals of the faces sharing the
@@ -300,19 +372,11 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
   std::vector<Eigen::Vector3d> centroid(nf);
   for (int i = 0; i < nf; ++i) {
     const auto& f = F[i];
-    Eigen::Vector3d n = (V[f[1]] - V[f[0]]).cross(V[f[2]] - V[f[0]]);
-    double len = n.norm();
-    n = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
-    impl->face_normal[i] = n;
+    const Eigen::Vector3d& n = impl->face_normal[i];
     centroid[i] = (V[f[0]] + V[f[1]] + V[f[2]]) / 3.0;
     for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3d e1 = V[f[(k + 1) % 3]] - V[f[k]], e2 = V[f[(k + 2) % 3]] - V[f[k]];
-      double c = e1.dot(e2) / std::max(e1.norm() * e2.norm(), 1e-300);
-      double angle = std::acos(std::clamp(c, -1.0, 1.0));
-      impl->vertex_normal[f[k]] += angle * n;
-      const auto a = static_cast<std::uint32_t>(std::min(f[k], f[(k + 1) % 3]));
-      const auto b = static_cast<std::uint32_t>(std::max(f[k], f[(k + 1) % 3]));
-      corner_edge[3 * i + k] = {(static_cast<std::uint64_t>(a) << 32) | b, 3 * i + k};
+      impl->vertex_normal[f[k]] += Impl::CornerAngle(V, f, k) * n;
+      corner_edge[3 * i + k] = {Impl::EdgeKey(f, k), 3 * i + k};
     }
   }
   std::sort(corner_edge.begin(), corner_edge.end());
@@ -338,16 +402,149 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     impl->Build(idx, centroid, 0, nf, 0);
     impl->face_lo = {};
     impl->face_hi = {};
-    impl->tris.resize(nf);
-    impl->face_to_tri.resize(nf);
-    for (int i = 0; i < nf; ++i) {
-      const auto& f = F[idx[i]];
-      impl->tris[i] = {V[f[0]], V[f[1]], V[f[2]], idx[i], impl->face_normal[idx[i]],
-                       impl->face_normal[idx[i]].dot(V[f[0]])};
-      impl->face_to_tri[idx[i]] = i;
-    }
+    impl->Triangles(idx);
   }
   impl_ = impl;
+}
+
+std::string MeshDistance::Serialize() const {
+  std::string out;
+  if (!impl_) return out;
+  const Impl& m = *impl_;
+  const std::uint64_t head[4] = {Impl::BytesVersion(), m.mesh.vertices.size(), m.mesh.faces.size(), m.nodes.size()};
+  out.reserve(sizeof head + m.nodes.size() * sizeof(Impl::Node) + m.tris.size() * sizeof(std::int32_t) +
+              (m.vertex_normal.size() + 3 * m.edge_normal.size()) * sizeof(Eigen::Vector3d));
+  HierarchyPut(&out, head, 4);
+  HierarchyPut(&out, m.nodes.data(), m.nodes.size());
+  for (const auto& t : m.tris) {
+    const std::int32_t f = t.face;
+    HierarchyPut(&out, &f, 1);
+  }
+  HierarchyPut(&out, m.vertex_normal.data(), m.vertex_normal.size());
+  HierarchyPut(&out, m.edge_normal.data(), m.edge_normal.size());
+  return out;
+}
+
+std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::string_view bytes) {
+  static_assert(sizeof(Impl::Node) == 6 * sizeof(double) + 2 * sizeof(int), "nodes are packed");
+  static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "vectors are packed triples");
+  std::uint64_t head[4];
+  if (!HierarchyGet(&bytes, head, 4) || head[0] != Impl::BytesVersion()) return std::nullopt;
+  const std::size_t nv = mesh.vertices.size(), nf = mesh.faces.size();
+  if (head[1] != nv || head[2] != nf || nf == 0 || head[3] < 1 || head[3] > 2 * nf) return std::nullopt;
+  const std::size_t nn = static_cast<std::size_t>(head[3]);
+  if (bytes.size() != nn * sizeof(Impl::Node) + nf * sizeof(std::int32_t) +
+                          (nv + 3 * nf) * sizeof(Eigen::Vector3d))
+    return std::nullopt;
+  auto impl = std::make_shared<Impl>();
+  impl->mesh = mesh;
+  const auto& V = impl->mesh.vertices;
+  const auto& F = impl->mesh.faces;
+  for (const auto& f : F)
+    for (const int v : f)
+      if (v < 0 || static_cast<std::size_t>(v) >= nv) return std::nullopt;
+  impl->nodes.resize(nn);
+  std::vector<int> order(nf);
+  impl->vertex_normal.resize(nv);
+  impl->edge_normal.resize(nf);
+  HierarchyGet(&bytes, impl->nodes.data(), nn);
+  std::vector<std::int32_t> order32(nf);
+  HierarchyGet(&bytes, order32.data(), nf);
+  HierarchyGet(&bytes, impl->vertex_normal.data(), nv);
+  HierarchyGet(&bytes, impl->edge_normal.data(), nf);
+  // The order: a permutation of the faces.
+  std::vector<char> seen(std::max(nf, nn), 0);
+  for (std::size_t i = 0; i < nf; ++i) {
+    const std::int32_t f = order32[i];
+    if (f < 0 || static_cast<std::size_t>(f) >= nf || seen[f]) return std::nullopt;
+    seen[f] = 1;
+    order[i] = f;
+  }
+  // The tree: every node reached once from the root, children after their
+  // parent (as Build appends them), leaves of 1..kLeafTris triangles
+  // covering the triangles in order.
+  std::fill(seen.begin(), seen.end(), 0);
+  std::vector<int> stack = {0};
+  std::size_t next_tri = 0, reached = 0;
+  while (!stack.empty()) {
+    const int i = stack.back();
+    stack.pop_back();
+    if (seen[i]) return std::nullopt;
+    seen[i] = 1;
+    ++reached;
+    const Impl::Node& n = impl->nodes[i];
+    if (n.count > 0) {
+      if (n.count > Impl::kLeafTris || n.first < 0 || static_cast<std::size_t>(n.first) != next_tri) return std::nullopt;
+      next_tri += static_cast<std::size_t>(n.count);
+      if (next_tri > nf) return std::nullopt;
+    } else {
+      if (n.count != 0 || n.first <= i || static_cast<std::size_t>(n.first) + 1 >= nn) return std::nullopt;
+      stack.push_back(n.first + 1);  // the left child first, as Build lays out the triangles
+      stack.push_back(n.first);
+    }
+  }
+  if (reached != nn || next_tri != nf) return std::nullopt;
+  impl->FaceNormals();
+  impl->Triangles(order);
+  // Every box exactly the box of its triangles (children come after their
+  // parent: from the last node back): so every query is exact whatever the
+  // bytes held, and the same as the build's.
+  std::vector<Eigen::Vector3d> lo(nn), hi(nn);
+  for (std::size_t j = nn; j-- > 0;) {
+    const Impl::Node& n = impl->nodes[j];
+    Eigen::Vector3d l = Eigen::Vector3d::Constant(1e300), h = -l;
+    if (n.count > 0) {
+      for (int t = n.first; t < n.first + n.count; ++t) {
+        const auto& tr = impl->tris[t];
+        l = l.cwiseMin(tr.a.cwiseMin(tr.b).cwiseMin(tr.c));
+        h = h.cwiseMax(tr.a.cwiseMax(tr.b).cwiseMax(tr.c));
+      }
+    } else {
+      l = lo[n.first].cwiseMin(lo[n.first + 1]);
+      h = hi[n.first].cwiseMax(hi[n.first + 1]);
+    }
+    for (int k = 0; k < 3; ++k)
+      if (!(n.lo[k] == l[k]) || !(n.hi[k] == h[k])) return std::nullopt;
+    lo[j] = l;
+    hi[j] = h;
+  }
+  // Spot checks of the pseudo-normals (they set the sign): 8 vertices and
+  // 8 face corners taken evenly, recomputed in one pass over the faces
+  // exactly as the constructor sums them (face order): bit for bit.
+  constexpr int kChecks = 8;
+  int check_v[kChecks];
+  std::uint64_t check_e[kChecks];
+  Eigen::Vector3d sum_v[kChecks], sum_e[kChecks];
+  bool started_e[kChecks];
+  for (int j = 0; j < kChecks; ++j) {
+    check_v[j] = static_cast<int>((j * nv) / kChecks);
+    const std::size_t corner = (j * 3 * nf) / kChecks;
+    check_e[j] = Impl::EdgeKey(F[corner / 3], static_cast<int>(corner % 3));
+    sum_v[j] = sum_e[j] = Eigen::Vector3d::Zero();
+    started_e[j] = false;
+  }
+  for (std::size_t i = 0; i < nf; ++i) {
+    const auto& f = F[i];
+    for (int k = 0; k < 3; ++k) {
+      for (int j = 0; j < kChecks; ++j)
+        if (f[k] == check_v[j]) sum_v[j] += Impl::CornerAngle(V, f, k) * impl->face_normal[i];
+      const std::uint64_t key = Impl::EdgeKey(f, k);
+      for (int j = 0; j < kChecks; ++j) {
+        if (key != check_e[j]) continue;
+        if (started_e[j]) sum_e[j] += impl->face_normal[i];
+        else sum_e[j] = impl->face_normal[i];
+        started_e[j] = true;
+      }
+    }
+  }
+  for (int j = 0; j < kChecks; ++j) {
+    const std::size_t corner = (j * 3 * nf) / kChecks;
+    if (nv > 0 && impl->vertex_normal[check_v[j]] != sum_v[j]) return std::nullopt;
+    if (impl->edge_normal[corner / 3][corner % 3] != sum_e[j]) return std::nullopt;
+  }
+  MeshDistance out;
+  out.impl_ = impl;
+  return out;
 }
 
 ClosestPoint MeshDistance::Signed(const Eigen::Vector3d& p) const {

@@ -214,10 +214,11 @@ void WriteGapCacheFile(const std::filesystem::path& path, const std::string& key
 
 struct GapContext::Impl {
   TriMesh pump, shell;
-  MeshDistance shell_dist;
-  MeshDistance pump_dist;  // empty unless shell_side
   std::filesystem::path cache_dir;  // empty: no disk cache
   std::string cache_key;            // the meshes' content key (with cache_dir)
+  bool shell_hierarchy_cached = false, pump_hierarchy_cached = false;  // read from the disk cache
+  MeshDistance shell_dist;
+  MeshDistance pump_dist;  // empty unless shell_side
   gap_detail::VertexSet pump_set;
   std::optional<gap_detail::VertexSet> shell_set;
   bool shell_side = false;
@@ -246,10 +247,26 @@ struct GapContext::Impl {
     if (!cache_dir.empty()) gap_detail::WriteGapCacheFile(cache_dir / (cache_key + "." + kind), cache_key, kind, data);
   }
   static const std::string* Ptr(const std::optional<std::string>& s) { return s ? &*s : nullptr; }
+  // A mesh's distance hierarchy, from the disk cache when it holds a valid
+  // one (MeshDistance::Restore: the same queries, bit for bit; the shell's
+  // build was most of a warm study's setup: 60 M instructions), else built
+  // and stored.
+  MeshDistance Hierarchy(const TriMesh& m, const char* kind, bool* from_cache) const {
+    if (const auto bytes = Cached(kind)) {
+      if (auto restored = MeshDistance::Restore(m, *bytes)) {
+        *from_cache = true;
+        return std::move(*restored);
+      }
+    }
+    MeshDistance built(m);
+    if (!cache_dir.empty()) Store(kind, built.Serialize());
+    return built;
+  }
 
   Impl(const TriMesh& p, const TriMesh& s, bool both, const std::filesystem::path& dir)
-      : pump(p), shell(s), shell_dist(s), pump_dist(both ? MeshDistance(p) : MeshDistance()),
-        cache_dir(dir), cache_key(dir.empty() ? std::string() : Key(p, s)),
+      : pump(p), shell(s), cache_dir(dir), cache_key(dir.empty() ? std::string() : Key(p, s)),
+        shell_dist(Hierarchy(s, "shell-bvh", &shell_hierarchy_cached)),
+        pump_dist(both ? Hierarchy(p, "pump-bvh", &pump_hierarchy_cached) : MeshDistance()),
         pump_set(p, shell_dist, -1.0, Ptr(Cached("pump-ref"))), shell_side(both) {
     if (!pump_set.from_cache) Store("pump-ref", pump_set.Bytes());
     if (both) {
@@ -1395,6 +1412,8 @@ GapContext::CacheStats GapContext::cache_stats() const {
   CacheStats s;
   s.pump_reference = impl_->pump_set.from_cache;
   s.shell_reference = impl_->shell_set && impl_->shell_set->from_cache;
+  s.shell_hierarchy = impl_->shell_hierarchy_cached;
+  s.pump_hierarchy = impl_->pump_hierarchy_cached;
   return s;
 }
 const TriMesh& GapContext::pump() const { return impl_->pump; }

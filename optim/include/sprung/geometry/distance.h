@@ -4,6 +4,9 @@
 #pragma once
 
 #include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -53,6 +56,26 @@ class MeshDistance {
 
   /// Unsigned distance from `p` to face `face` (m) and the closest point.
   FaceDistance DistanceToFace(const Eigen::Vector3d& p, int face) const;
+
+  /// The hierarchy and the vertex and edge pseudo-normals as bytes (native
+  /// endian; a disk cache of the gap context stores them with a key of the
+  /// mesh and a checksum): what the constructor computes beyond the mesh.
+  /// About 2.3 MB for the household shell (20.4k faces). Empty if empty().
+  std::string Serialize() const;
+  /// The MeshDistance of `mesh` from the bytes Serialize() gave for the same
+  /// mesh: every query then gives the same values, faces and points as a
+  /// newly built one, at a fraction of the build's cost (no sort, no
+  /// surface-area splits, no angles). nullopt when the bytes are not those
+  /// of a hierarchy of this version and build parameters with the mesh's
+  /// vertex and face counts, when the tree is malformed (a node reached
+  /// twice or never, a child before its parent, leaves not covering the
+  /// triangles in order, a face order that is not a permutation), when a
+  /// node's box is not exactly the box of its triangles (checked for every
+  /// node: the queries are exact whatever the bytes held), or when one of 8
+  /// vertex and 8 edge pseudo-normals taken evenly, recomputed as the
+  /// constructor computes them, differs in a bit. The face normals are
+  /// recomputed, not read.
+  static std::optional<MeshDistance> Restore(const TriMesh& mesh, std::string_view bytes);
 
   const TriMesh& mesh() const;
   bool empty() const { return impl_ == nullptr; }

@@ -117,13 +117,16 @@ class GapContext {
   /// The same context with a disk cache of its per-mesh products in
   /// `cache_dir` (GapCacheDir(); empty: none, as above). The products are
   /// the exact reference gaps of the vertices (one query each: most of the
-  /// context's build) and the nodes of the shell's sampled field that
+  /// context's build), the meshes' distance hierarchies (MeshDistance::
+  /// Serialize) and the nodes of the shell's sampled field that
   /// earlier studies of the same meshes computed; files
-  /// `<key>.pump-ref`, `<key>.shell-ref`, `<key>.field` under a key of the
+  /// `<key>.pump-ref`, `<key>.shell-ref`, `<key>.shell-bvh`, `<key>.pump-bvh`,
+  /// `<key>.field` under a key of the
   /// meshes' content (every coordinate, face index and vertex label of
   /// both). Each file is versioned, written atomically, checked on reading
   /// (version, key, size, checksum of its data, and a few of its values
-  /// recomputed by exact queries) and ignored when anything differs; the
+  /// recomputed by exact queries; for a hierarchy every node's box and a
+  /// few pseudo-normals) and ignored when anything differs; the
   /// field's file is rewritten when the context is destroyed if its runs
   /// computed new nodes. The values read are those the context would
   /// compute, so every result is identical with or without the cache (and
@@ -145,9 +148,12 @@ class GapContext {
   };
   FieldStats field_stats() const;
   /// What the disk cache gave this context: the vertices' reference gaps
-  /// read (pump side; shell side when built with it) instead of computed.
+  /// read (pump side; shell side when built with it) instead of computed,
+  /// and the distance hierarchies (MeshDistance::Restore) of the shell and
+  /// (when built with the shell side) of the pump instead of built.
   struct CacheStats {
     bool pump_reference = false, shell_reference = false;
+    bool shell_hierarchy = false, pump_hierarchy = false;
   };
   CacheStats cache_stats() const;
 
