@@ -27,8 +27,11 @@ std::optional<CaseMeshes> LoadCaseMeshes(const CaseFile& file,
   const double scale = node->Scalar("unit", "m", 1e-3);  // metres per file unit
   m.safety_margin_m = node->ScalarInRange("safety_margin", "m", 0.0, 0.1, 0.0);
   node->CheckAllKeysUsed();
-  m.pump = geometry::ReadMesh(m.pump_path, scale);
-  m.shell = geometry::ReadMesh(m.shell_path, scale);
+  // The parsed meshes from their disk cache when it holds these files'
+  // bytes (mesh.h: the same meshes, bit for bit, without parsing).
+  const std::filesystem::path mesh_cache = geometry::MeshReadCacheDir();
+  m.pump = geometry::ReadMeshCached(m.pump_path, scale, mesh_cache);
+  m.shell = geometry::ReadMeshCached(m.shell_path, scale, mesh_cache);
   geometry::RequireValid(m.pump, m.pump_path.string(), /*allow_component_overlap=*/true);
   geometry::RequireValid(m.shell, m.shell_path.string());
   if (pump_side_context) {

@@ -169,6 +169,72 @@ TEST(GeometryMesh, ReadErrorsNameTheFileAndProblem) {
   EXPECT_NE(ThrownMessage([&] { sg::ReadMesh(dir / "bad.off", -1.0); }).find("scale"), std::string::npos);
 }
 
+// ReadMeshCached: the parsed mesh from its record is ReadMesh's, bit for
+// bit; a damaged record, a changed file or another scale is parsed again;
+// errors are ReadMesh's.
+TEST(GeometryMesh, ParsedMeshCacheGivesReadMeshsMesh) {
+  const auto cache = TmpDir() / "parsed-cache";
+  std::filesystem::remove_all(cache);
+  const auto meshes = std::filesystem::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a/meshes";
+  const auto same = [](const sg::TriMesh& a, const sg::TriMesh& b) {
+    ASSERT_EQ(a.vertices.size(), b.vertices.size());
+    EXPECT_EQ(0, std::memcmp(a.vertices.data(), b.vertices.data(), a.vertices.size() * sizeof(a.vertices[0])));
+    EXPECT_EQ(a.faces, b.faces);
+    EXPECT_EQ(a.vertex_labels, b.vertex_labels);
+    EXPECT_EQ(a.label_names, b.label_names);
+  };
+  for (const char* name : {"pump_unit.ply", "shell.off"}) {
+    const sg::TriMesh ref = sg::ReadMesh(meshes / name, 1e-3);
+    bool hit = true;
+    same(sg::ReadMeshCached(meshes / name, 1e-3, cache, &hit), ref);
+    EXPECT_FALSE(hit);  // parsed, recorded
+    same(sg::ReadMeshCached(meshes / name, 1e-3, cache, &hit), ref);
+    EXPECT_TRUE(hit);
+    same(sg::ReadMeshCached(meshes / name, 1e-3, std::filesystem::path(), &hit), ref);  // no cache
+    EXPECT_FALSE(hit);
+    const sg::TriMesh metres = sg::ReadMesh(meshes / name, 1.0);
+    same(sg::ReadMeshCached(meshes / name, 1.0, cache, &hit), metres);  // another scale: another record
+    EXPECT_FALSE(hit);
+  }
+  EXPECT_TRUE(sg::ReadMeshCached(meshes / "pump_unit.ply", 1e-3, cache).HasLabels());
+  // One byte of every record's data changed: refused (checksum), parsed
+  // again, rewritten.
+  int records = 0;
+  for (const auto& e : std::filesystem::directory_iterator(cache)) {
+    ++records;
+    std::fstream f(e.path(), std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(-9, std::ios::end);
+    const char byte = static_cast<char>(f.get() ^ 0x01);
+    f.seekp(-9, std::ios::end);
+    f.put(byte);
+  }
+  EXPECT_EQ(records, 4);
+  bool hit = true;
+  same(sg::ReadMeshCached(meshes / "shell.off", 1e-3, cache, &hit), sg::ReadMesh(meshes / "shell.off", 1e-3));
+  EXPECT_FALSE(hit);
+  sg::ReadMeshCached(meshes / "shell.off", 1e-3, cache, &hit);
+  EXPECT_TRUE(hit);
+  // A file changed in one digit: another key, parsed.
+  const auto dir = TmpDir();
+  const std::string off = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  { std::ofstream(dir / "tet.off") << off; }
+  const sg::TriMesh tet = sg::ReadMeshCached(dir / "tet.off", 1e-3, cache, &hit);
+  EXPECT_FALSE(hit);
+  { std::ofstream(dir / "tet.off") << std::string(off).replace(off.find("0 0 1"), 5, "0 0 2"); }
+  const sg::TriMesh taller = sg::ReadMeshCached(dir / "tet.off", 1e-3, cache, &hit);
+  EXPECT_FALSE(hit);
+  EXPECT_EQ(taller.vertices[3].z(), 2e-3);
+  EXPECT_EQ(tet.vertices[3].z(), 1e-3);
+  // Errors: ReadMesh's, and a bad file is never recorded.
+  { std::ofstream(dir / "bad.off") << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"; }
+  for (int pass = 0; pass < 2; ++pass)
+    EXPECT_NE(ThrownMessage([&] { sg::ReadMeshCached(dir / "bad.off", 1e-3, cache); }).find("line 6: vertex index 7 out of range"),
+              std::string::npos);
+  EXPECT_NE(ThrownMessage([&] { sg::ReadMeshCached(dir / "missing.off", 1e-3, cache); }).find("file does not exist"),
+            std::string::npos);
+  std::filesystem::remove_all(cache);
+}
+
 // RequireValid's validated-mesh cache: only meshes that passed are recorded,
 // under their exact content and mode; anything else gets the full checks.
 TEST(GeometryMesh, ValidatedMeshCacheSkipsOnlyIdenticalMeshesThatPassed) {
@@ -180,6 +246,7 @@ TEST(GeometryMesh, ValidatedMeshCacheSkipsOnlyIdenticalMeshesThatPassed) {
   const auto dir = sg::MeshCheckCacheDir();
   EXPECT_EQ(dir, cache / "mesh-checks");
   EXPECT_EQ(sg::GapCacheDir(), cache / "gap-context");  // the gap context's cache beside it
+  EXPECT_EQ(sg::MeshReadCacheDir(), cache / "meshes");   // and the parsed meshes'
   auto first_line = [](const std::filesystem::path& f) {
     std::ifstream in(f);
     std::string l;
@@ -237,6 +304,7 @@ TEST(GeometryMesh, ValidatedMeshCacheSkipsOnlyIdenticalMeshesThatPassed) {
   ::setenv("SPRUNG_CACHE_DIR", "off", 1);
   EXPECT_TRUE(sg::MeshCheckCacheDir().empty());
   EXPECT_TRUE(sg::GapCacheDir().empty());
+  EXPECT_TRUE(sg::MeshReadCacheDir().empty());
   if (old_env)
     ::setenv("SPRUNG_CACHE_DIR", saved.c_str(), 1);
   else

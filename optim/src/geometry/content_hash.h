@@ -8,11 +8,18 @@
 // gap-runs, issue 15 session 9).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <optional>
 #include <string>
+#include <string_view>
 
+#include "sprung/atomic_file.h"
 #include "sprung/geometry/mesh.h"
 
 namespace sprung::geometry::internal {
@@ -64,5 +71,74 @@ struct ContentHash {
     return buf;
   }
 };
+
+// A disk-cache record (the gap context's products, the parsed meshes): a
+// header (a 16-byte magic of the cache, byte order, the cache's version,
+// the record's kind, its 32-digit key, the data size, a 128-bit checksum of
+// the data) and the data. Readers accept a record only when every field of
+// the header is the one expected and the checksum matches.
+struct CacheRecordHeader {
+  char magic[16];
+  std::uint32_t byte_order, version;
+  char kind[16];
+  char key[32];
+  std::uint64_t size;
+  char checksum[32];
+};
+
+inline std::string CacheRecord(const char (&magic)[16], std::uint32_t version, const std::string& key,
+                               const char* kind, std::string_view data) {
+  CacheRecordHeader h{};
+  std::memcpy(h.magic, magic, sizeof h.magic);
+  h.byte_order = 0x01020304u;
+  h.version = version;
+  std::snprintf(h.kind, sizeof h.kind, "%s", kind);
+  std::memcpy(h.key, key.data(), std::min(key.size(), sizeof h.key));
+  h.size = data.size();
+  ContentHash c;
+  c.Bytes(data.data(), data.size());
+  const std::string sum = c.Hex();
+  std::memcpy(h.checksum, sum.data(), sizeof h.checksum);
+  std::string out;
+  out.reserve(sizeof h + data.size());
+  out.append(reinterpret_cast<const char*>(&h), sizeof h);
+  out.append(data);
+  return out;
+}
+
+// The data of the record at `path` if its header is that of (magic,
+// version, key, kind) and the checksum matches; nullopt otherwise
+// (missing, older version, damaged, another key).
+inline std::optional<std::string> ReadCacheRecord(const std::filesystem::path& path, const char (&magic)[16],
+                                                  std::uint32_t version, const std::string& key,
+                                                  const char* kind) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  CacheRecordHeader h{};
+  if (!in.read(reinterpret_cast<char*>(&h), sizeof h)) return std::nullopt;
+  char want_kind[16] = {};
+  std::snprintf(want_kind, sizeof want_kind, "%s", kind);
+  if (std::memcmp(h.magic, magic, sizeof h.magic) != 0 || h.byte_order != 0x01020304u || h.version != version ||
+      std::memcmp(h.kind, want_kind, sizeof h.kind) != 0 || key.size() != sizeof h.key ||
+      std::memcmp(h.key, key.data(), sizeof h.key) != 0 || h.size > (std::uint64_t{1} << 32)) {
+    return std::nullopt;
+  }
+  std::string data(static_cast<std::size_t>(h.size), '\0');
+  if (!in.read(data.data(), static_cast<std::streamsize>(data.size())) || in.peek() != EOF) return std::nullopt;
+  ContentHash c;
+  c.Bytes(data.data(), data.size());
+  if (c.Hex().compare(0, sizeof h.checksum, h.checksum, sizeof h.checksum) != 0) return std::nullopt;
+  return data;
+}
+
+// Writes a record atomically; a folder that cannot be written only costs
+// the time.
+inline void WriteCacheRecord(const std::filesystem::path& path, const char (&magic)[16], std::uint32_t version,
+                             const std::string& key, const char* kind, std::string_view data) {
+  try {
+    WriteFileAtomic(path, CacheRecord(magic, version, key, kind, data));
+  } catch (const std::exception&) {
+  }
+}
 
 }  // namespace sprung::geometry::internal

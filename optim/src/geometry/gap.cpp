@@ -150,64 +150,18 @@ constexpr char kGapCacheMagic[16] = {'s', 'p', 'r', 'u', 'n', 'g', ' ', 'g', 'a'
 
 using GapCacheHash = internal::ContentHash;  // content_hash.h
 
-struct GapCacheHeader {
-  char magic[16];
-  std::uint32_t byte_order, version;
-  char kind[16];
-  char key[32];
-  std::uint64_t size;
-  char checksum[32];
-};
-
-std::string GapCacheFile(const std::string& key, const char* kind, const std::string& data) {
-  GapCacheHeader h{};
-  std::memcpy(h.magic, kGapCacheMagic, sizeof h.magic);
-  h.byte_order = 0x01020304u;
-  h.version = kGapCacheVersion;
-  std::snprintf(h.kind, sizeof h.kind, "%s", kind);
-  std::memcpy(h.key, key.data(), std::min(key.size(), sizeof h.key));
-  h.size = data.size();
-  GapCacheHash c;
-  c.Bytes(data.data(), data.size());
-  const std::string sum = c.Hex();
-  std::memcpy(h.checksum, sum.data(), sizeof h.checksum);
-  std::string out(reinterpret_cast<const char*>(&h), sizeof h);
-  out += data;
-  return out;
-}
-
-// The data of `path` if its header is that of (key, kind) and the checksum
-// matches; nullopt otherwise (missing, older version, damaged, other meshes).
+// The data of `path` if it is a record of (key, kind) of this cache
+// (content_hash.h: header, version, checksum); nullopt otherwise.
 std::optional<std::string> ReadGapCacheFile(const std::filesystem::path& path, const std::string& key,
                                             const char* kind) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  GapCacheHeader h{};
-  if (!in.read(reinterpret_cast<char*>(&h), sizeof h)) return std::nullopt;
-  char want_kind[16] = {};
-  std::snprintf(want_kind, sizeof want_kind, "%s", kind);
-  if (std::memcmp(h.magic, kGapCacheMagic, sizeof h.magic) != 0 || h.byte_order != 0x01020304u ||
-      h.version != kGapCacheVersion || std::memcmp(h.kind, want_kind, sizeof h.kind) != 0 ||
-      key.size() != sizeof h.key || std::memcmp(h.key, key.data(), sizeof h.key) != 0 ||
-      h.size > (std::uint64_t{1} << 32)) {
-    return std::nullopt;
-  }
-  std::string data(static_cast<std::size_t>(h.size), '\0');
-  if (!in.read(data.data(), static_cast<std::streamsize>(data.size())) || in.peek() != EOF) return std::nullopt;
-  GapCacheHash c;
-  c.Bytes(data.data(), data.size());
-  if (c.Hex().compare(0, sizeof h.checksum, h.checksum, sizeof h.checksum) != 0) return std::nullopt;
-  return data;
+  return internal::ReadCacheRecord(path, kGapCacheMagic, kGapCacheVersion, key, kind);
 }
 
 // Writes a cache file atomically; a folder that cannot be written only
 // costs the time.
 void WriteGapCacheFile(const std::filesystem::path& path, const std::string& key, const char* kind,
                        const std::string& data) {
-  try {
-    WriteFileAtomic(path, GapCacheFile(key, kind, data));
-  } catch (const std::exception&) {
-  }
+  internal::WriteCacheRecord(path, kGapCacheMagic, kGapCacheVersion, key, kind, data);
 }
 
 }  // namespace gap_detail

@@ -79,6 +79,7 @@ std::filesystem::path SprungCacheFolder(const char* leaf) {
 }  // namespace
 
 std::filesystem::path MeshCheckCacheDir() { return SprungCacheFolder("mesh-checks"); }
+std::filesystem::path MeshReadCacheDir() { return SprungCacheFolder("meshes"); }
 
 // Declared in gap.h (the gap context's cache lives beside the checks').
 std::filesystem::path GapCacheDir() { return SprungCacheFolder("gap-context"); }

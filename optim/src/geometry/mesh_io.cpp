@@ -13,12 +13,15 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 
 #include "sprung/atomic_file.h"
 #include "sprung/errors.h"
 #include "sprung/geometry/mesh.h"
+
+#include "content_hash.h"
 
 namespace sprung::geometry {
 
@@ -86,8 +89,19 @@ std::string Lower(std::string s) {
 }
 
 std::string ReadAll(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) Fail(path, "cannot open file");
+  // One read of the file's size (a stream copy through a stringbuf cost
+  // 2.8 M instructions for the household meshes); a stream without a size
+  // (a pipe) the stream way.
+  const std::streamoff size = in.tellg();
+  if (size >= 0) {
+    std::string data(static_cast<std::size_t>(size), '\0');
+    in.seekg(0);
+    if (in.read(data.data(), size) && in.peek() == std::char_traits<char>::eof()) return data;
+    in.clear();
+  }
+  in.seekg(0);
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
@@ -482,13 +496,20 @@ std::string Num9(double v) {
 
 }  // namespace
 
-TriMesh ReadMesh(const std::filesystem::path& path, double scale) {
+namespace {
+
+// The checks of ReadMesh's arguments, its file's extension (lower case) and bytes.
+std::string ReadMeshText(const std::filesystem::path& path, double scale, std::string* ext) {
   if (!(scale > 0.0) || !std::isfinite(scale)) {
     Fail(path, "scale " + Num9(scale) + " must be a positive number (metres per file unit, 1e-3 for mm)");
   }
   if (!std::filesystem::exists(path)) Fail(path, "file does not exist");
-  const std::string ext = Lower(path.extension().string());
-  const std::string data = ReadAll(path);
+  *ext = Lower(path.extension().string());
+  return ReadAll(path);
+}
+
+TriMesh ParseMeshText(const std::filesystem::path& path, const std::string& ext, const std::string& data,
+                      double scale) {
   TriMesh mesh;
   if (ext == ".stl") mesh = ReadStl(path, data, scale);
   else if (ext == ".off") mesh = ReadOff(path, data, scale);
@@ -499,6 +520,110 @@ TriMesh ReadMesh(const std::filesystem::path& path, double scale) {
   for (const auto& v : mesh.vertices) {
     if (!v.allFinite()) Fail(path, "non-finite vertex coordinate");
   }
+  return mesh;
+}
+
+// The parsed-mesh cache (ReadMeshCached): records of content_hash.h under
+// a key of the file's bytes, its extension, the scale and
+// kParsedMeshVersion. Bump kParsedMeshVersion whenever a reader above can
+// give another mesh for the same bytes (a fix, another triangulation,
+// another rounding), so that the records of the older readers no longer
+// match.
+constexpr std::uint32_t kParsedMeshVersion = 1;
+constexpr char kParsedMeshMagic[16] = {'s', 'p', 'r', 'u', 'n', 'g', ' ', 'm', 'e', 's', 'h', ' ', 'r', 'e', 'c', '\n'};
+
+template <class T>
+void ParsedMeshPut(std::string* s, const T* v, std::size_t n) {
+  s->append(reinterpret_cast<const char*>(v), n * sizeof(T));
+}
+template <class T>
+bool ParsedMeshGet(std::string_view* s, T* v, std::size_t n) {
+  if (s->size() < n * sizeof(T)) return false;
+  if (n > 0) std::memcpy(static_cast<void*>(v), s->data(), n * sizeof(T));
+  s->remove_prefix(n * sizeof(T));
+  return true;
+}
+
+// The mesh as bytes: the counts, then vertices (m), faces, labels and the
+// label names (length, characters), native endian (the record checks the
+// byte order).
+std::string ParsedMeshBytes(const TriMesh& m) {
+  static_assert(sizeof(m.vertices[0]) == 3 * sizeof(double) && sizeof(m.faces[0]) == 3 * sizeof(int));
+  std::string out;
+  const std::uint64_t head[4] = {m.vertices.size(), m.faces.size(), m.vertex_labels.size(), m.label_names.size()};
+  ParsedMeshPut(&out, head, 4);
+  ParsedMeshPut(&out, m.vertices.data(), m.vertices.size());
+  ParsedMeshPut(&out, m.faces.data(), m.faces.size());
+  ParsedMeshPut(&out, m.vertex_labels.data(), m.vertex_labels.size());
+  for (const auto& name : m.label_names) {
+    const std::uint64_t n = name.size();
+    ParsedMeshPut(&out, &n, 1);
+    ParsedMeshPut(&out, name.data(), name.size());
+  }
+  return out;
+}
+
+// ParsedMeshBytes' mesh, or nullopt unless the bytes are exactly that and
+// the mesh is one ReadMesh can return (faces, every index in range, every
+// coordinate finite, no labels or one per vertex).
+std::optional<TriMesh> ParsedMeshFromBytes(std::string_view b) {
+  std::uint64_t head[4];
+  if (!ParsedMeshGet(&b, head, 4)) return std::nullopt;
+  const std::uint64_t nv = head[0], nf = head[1], nl = head[2], nn = head[3];
+  if (nf == 0 || nv > b.size() / 24 || nf > b.size() / 12 || (nl != 0 && nl != nv) || nn > b.size() / 8) return std::nullopt;
+  if (b.size() < nv * 24 + nf * 12 + nl * sizeof(int) + nn * 8) return std::nullopt;
+  TriMesh m;
+  m.vertices.resize(nv);
+  m.faces.resize(nf);
+  m.vertex_labels.resize(nl);
+  ParsedMeshGet(&b, m.vertices.data(), nv);
+  ParsedMeshGet(&b, m.faces.data(), nf);
+  ParsedMeshGet(&b, m.vertex_labels.data(), nl);
+  m.label_names.resize(nn);
+  for (auto& name : m.label_names) {
+    std::uint64_t n = 0;
+    if (!ParsedMeshGet(&b, &n, 1) || n > b.size()) return std::nullopt;
+    name.assign(b.data(), n);
+    b.remove_prefix(n);
+  }
+  if (!b.empty()) return std::nullopt;
+  for (const auto& f : m.faces)
+    for (const int v : f)
+      if (v < 0 || static_cast<std::uint64_t>(v) >= nv) return std::nullopt;
+  for (const auto& v : m.vertices)
+    if (!v.allFinite()) return std::nullopt;
+  return m;
+}
+
+}  // namespace
+
+TriMesh ReadMesh(const std::filesystem::path& path, double scale) {
+  std::string ext;
+  const std::string data = ReadMeshText(path, scale, &ext);
+  return ParseMeshText(path, ext, data, scale);
+}
+
+TriMesh ReadMeshCached(const std::filesystem::path& path, double scale, const std::filesystem::path& cache_dir,
+                       bool* from_cache) {
+  if (from_cache) *from_cache = false;
+  if (cache_dir.empty()) return ReadMesh(path, scale);
+  std::string ext;
+  const std::string data = ReadMeshText(path, scale, &ext);
+  internal::ContentHash h;
+  h.Word(kParsedMeshVersion);
+  h.Word(std::bit_cast<std::uint64_t>(scale));
+  h.Bytes(ext.data(), ext.size());
+  h.Bytes(data.data(), data.size());
+  const std::string key = h.Hex();
+  const std::filesystem::path record = cache_dir / (key + ".mesh");
+  if (const auto bytes = internal::ReadCacheRecord(record, kParsedMeshMagic, kParsedMeshVersion, key, "mesh")) {
+    if (auto mesh = ParsedMeshFromBytes(*bytes)) {
+      if (from_cache) *from_cache = true;
+      return std::move(*mesh);
+    }
+  }
+  TriMesh mesh = ParseMeshText(path, ext, data, scale);  // only a mesh that parses is recorded
+  internal::WriteCacheRecord(record, kParsedMeshMagic, kParsedMeshVersion, key, "mesh", ParsedMeshBytes(mesh));
   return mesh;
 }
 

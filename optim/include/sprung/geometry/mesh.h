@@ -48,6 +48,26 @@ double SurfaceArea(const TriMesh& mesh);
 /// Throws InputError naming the file and the place for unreadable content.
 TriMesh ReadMesh(const std::filesystem::path& path, double scale);
 
+/// ReadMesh with a disk cache of the parsed mesh in `cache_dir`
+/// (MeshReadCacheDir(); empty: ReadMesh itself): the file's bytes are read
+/// and hashed (a 128-bit hash of the bytes, the extension, the scale and a
+/// reader version), and a record of the same key gives the mesh without
+/// parsing a number (0.5 ms instead of 5 ms for the household meshes).
+/// A record is accepted only when its header (magic, byte order, version,
+/// key) and the checksum of its data match and the mesh it holds is one
+/// ReadMesh can return (faces, indices in range, finite coordinates, a
+/// label per vertex or none); otherwise the file is parsed and the record
+/// rewritten. Only meshes that parse are recorded, so the errors are
+/// ReadMesh's. The mesh returned is the one ReadMesh returns, bit for bit.
+/// `from_cache` (optional): set to whether the record gave it.
+TriMesh ReadMeshCached(const std::filesystem::path& path, double scale, const std::filesystem::path& cache_dir,
+                       bool* from_cache = nullptr);
+
+/// Folder of the parsed-mesh records: $SPRUNG_CACHE_DIR/meshes
+/// (SPRUNG_CACHE_DIR empty or "off": none), else $XDG_CACHE_HOME/sprung/meshes,
+/// else $HOME/.cache/sprung/meshes; empty path = no cache.
+std::filesystem::path MeshReadCacheDir();
+
 /// Writes a mesh, format by extension: .stl (binary), .off, .obj, .ply
 /// (ascii, with "label" property if labelled), .vtk (legacy PolyData ascii).
 /// @param scale file units per metre (1e3 writes mm)
