@@ -599,6 +599,7 @@ void GapRuns(std::size_t runs) {
   go.shell_side = false;
   go.tolerance_m = 1e-5;
   go.all_vertices = false;
+  go.regions = false;  // as CaseStudy::RunModel
   // The context as a study builds it, with the disk cache of
   // SPRUNG_CACHE_DIR (gap.h; `SPRUNG_CACHE_DIR=off` for a cold context).
   std::printf("  gap context: reference gaps %s, %lld field nodes read from the cache (%s)\n",

@@ -61,11 +61,18 @@ std::vector<Response> GapResponses(const CaseMeshes& meshes, const geometry::Gap
                "minimum gap minus the safety margin (negative: margin violated), mm"});
   r.push_back({"gap_min_time_s", gap.min_time_s, "time of the minimum gap, s"});
   const auto& pump = meshes.pump;
+  // Every part's minimum in one pass over the vertices (the same values as
+  // a pass per part: each part's minimum over its vertices in vertex order).
+  std::vector<double> part_min(pump.label_names.size(), std::numeric_limits<double>::quiet_NaN());
+  const std::size_t labelled = std::min(pump.vertex_labels.size(), gap.pump.min_gap_m.size());
+  for (std::size_t v = 0; v < labelled; ++v) {
+    const int l = pump.vertex_labels[v];
+    if (l < 0 || static_cast<std::size_t>(l) >= part_min.size()) continue;
+    double& g = part_min[l];
+    g = std::isnan(g) ? gap.pump.min_gap_m[v] : std::min(g, gap.pump.min_gap_m[v]);
+  }
   for (std::size_t l = 0; l < pump.label_names.size(); ++l) {
-    double g = std::numeric_limits<double>::quiet_NaN();
-    for (std::size_t v = 0; v < pump.vertex_labels.size() && v < gap.pump.min_gap_m.size(); ++v)
-      if (pump.vertex_labels[v] == static_cast<int>(l))
-        g = std::isnan(g) ? gap.pump.min_gap_m[v] : std::min(g, gap.pump.min_gap_m[v]);
+    const double g = part_min[l];
     r.push_back({"gap_" + Slug(pump.label_names[l]) + "_mm", g * 1e3,
                  "minimum gap of the pump part '" + pump.label_names[l] + "' to the shell, mm"});
   }

@@ -276,6 +276,7 @@ SimulationResult CaseStudy::RunModel(const Model& model, const SimulationOptions
     // exact; the other vertices only certified above those (study mode).
     go.tolerance_m = 1e-5;
     go.all_vertices = false;
+    go.regions = false;  // the responses are the minima: no critical regions
     const geometry::GapResult gap =
         geometry::ComputeGap(*gap_context_, geometry::ToGeometryPoses(r.poses), go);
     for (auto& resp : GapResponses(*meshes_, gap)) {

@@ -72,10 +72,53 @@ struct ContentHash {
   }
 };
 
+// A 128-bit hash of large byte arrays (the cache records' checksums, the
+// key of a mesh file's bytes): four independent lanes, each word
+// xor-ed in, multiplied by an odd constant and xor-shifted (each step a
+// bijection of the lane: a single changed word always changes the result),
+// folded with ContentHash::Mix and the length at the end. About 0.6
+// instructions per byte against ContentHash's 3 (two splitmix64 rounds per
+// word): the records of a household study are 4 MB (the shell's hierarchy
+// 2.2 MB). Written here for the same reason as ContentHash: a checksum
+// against accidental change, not a cryptographic digest.
+struct BulkHash {
+  std::uint64_t lane[4] = {0x452821E638D01377ull, 0xBE5466CF34E90C6Cull, 0xC0AC29B7C97C50DDull,
+                           0x3F84D5B5B5470917ull};
+  std::uint64_t size = 0;
+  static constexpr std::uint64_t kMul[4] = {0x9E3779B97F4A7C15ull, 0xC2B2AE3D27D4EB4Full, 0x165667B19E3779F9ull,
+                                            0xD6E8FEB86659FD93ull};
+  static void Round(std::uint64_t& x, std::uint64_t w, std::uint64_t mul) {
+    x = (x ^ w) * mul;
+    x ^= x >> 29;
+  }
+  void Bytes(const void* data, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(data);
+    std::size_t i = 0;
+    for (; i + 32 <= n; i += 32) {
+      std::uint64_t w[4];
+      std::memcpy(w, c + i, 32);
+      for (int k = 0; k < 4; ++k) Round(lane[k], w[k], kMul[k]);
+    }
+    std::uint64_t w[4] = {0, 0, 0, 0};
+    if (n > i) std::memcpy(w, c + i, n - i);
+    for (int k = 0; k < 4; ++k) Round(lane[k], w[k], kMul[k]);
+    size += n;
+    Round(lane[0], size, kMul[0]);
+  }
+  std::string Hex() const {
+    const std::uint64_t a = ContentHash::Mix(lane[0] ^ ContentHash::Mix(lane[2] ^ size));
+    const std::uint64_t b = ContentHash::Mix(lane[1] ^ ContentHash::Mix(lane[3] + a));
+    char buf[33];
+    std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(a),
+                  static_cast<unsigned long long>(b));
+    return buf;
+  }
+};
+
 // A disk-cache record (the gap context's products, the parsed meshes): a
 // header (a 16-byte magic of the cache, byte order, the cache's version,
 // the record's kind, its 32-digit key, the data size, a 128-bit checksum of
-// the data) and the data. Readers accept a record only when every field of
+// the data: BulkHash) and the data. Readers accept a record only when every field of
 // the header is the one expected and the checksum matches.
 struct CacheRecordHeader {
   char magic[16];
@@ -95,7 +138,7 @@ inline std::string CacheRecord(const char (&magic)[16], std::uint32_t version, c
   std::snprintf(h.kind, sizeof h.kind, "%s", kind);
   std::memcpy(h.key, key.data(), std::min(key.size(), sizeof h.key));
   h.size = data.size();
-  ContentHash c;
+  BulkHash c;
   c.Bytes(data.data(), data.size());
   const std::string sum = c.Hex();
   std::memcpy(h.checksum, sum.data(), sizeof h.checksum);
@@ -125,7 +168,7 @@ inline std::optional<std::string> ReadCacheRecord(const std::filesystem::path& p
   }
   std::string data(static_cast<std::size_t>(h.size), '\0');
   if (!in.read(data.data(), static_cast<std::streamsize>(data.size())) || in.peek() != EOF) return std::nullopt;
-  ContentHash c;
+  BulkHash c;
   c.Bytes(data.data(), data.size());
   if (c.Hex().compare(0, sizeof h.checksum, h.checksum, sizeof h.checksum) != 0) return std::nullopt;
   return data;

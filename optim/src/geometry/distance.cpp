@@ -510,24 +510,32 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   }
   // Spot checks of the pseudo-normals (they set the sign): 8 vertices and
   // 8 face corners taken evenly, recomputed in one pass over the faces
-  // exactly as the constructor sums them (face order): bit for bit.
+  // exactly as the constructor sums them (face order): bit for bit. A mark
+  // per vertex (checked vertex j: bit j; lowest vertex of a checked edge j:
+  // bit j of the second byte) keeps the pass at a load and a test per corner.
   constexpr int kChecks = 8;
   int check_v[kChecks];
   std::uint64_t check_e[kChecks];
   Eigen::Vector3d sum_v[kChecks], sum_e[kChecks];
   bool started_e[kChecks];
+  std::vector<std::uint16_t> mark(nv, 0);
   for (int j = 0; j < kChecks; ++j) {
     check_v[j] = static_cast<int>((j * nv) / kChecks);
     const std::size_t corner = (j * 3 * nf) / kChecks;
     check_e[j] = Impl::EdgeKey(F[corner / 3], static_cast<int>(corner % 3));
     sum_v[j] = sum_e[j] = Eigen::Vector3d::Zero();
     started_e[j] = false;
+    mark[check_v[j]] |= static_cast<std::uint16_t>(1u << j);
+    mark[check_e[j] >> 32] |= static_cast<std::uint16_t>(0x100u << j);
   }
   for (std::size_t i = 0; i < nf; ++i) {
     const auto& f = F[i];
     for (int k = 0; k < 3; ++k) {
+      const unsigned m = mark[f[k]] & 0xFFu, me = mark[std::min(f[k], f[(k + 1) % 3])] >> 8;
+      if (m == 0 && me == 0) continue;
       for (int j = 0; j < kChecks; ++j)
-        if (f[k] == check_v[j]) sum_v[j] += Impl::CornerAngle(V, f, k) * impl->face_normal[i];
+        if ((m >> j) & 1u) sum_v[j] += Impl::CornerAngle(V, f, k) * impl->face_normal[i];
+      if (me == 0) continue;
       const std::uint64_t key = Impl::EdgeKey(f, k);
       for (int j = 0; j < kChecks; ++j) {
         if (key != check_e[j]) continue;

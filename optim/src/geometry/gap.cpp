@@ -145,7 +145,7 @@ struct VertexSet {
 // a 128-bit checksum of the data) and the data; any difference and the
 // file is ignored (and rewritten). Bump kGapCacheVersion whenever what a
 // product holds or how it is computed changes.
-constexpr std::uint32_t kGapCacheVersion = 1;
+constexpr std::uint32_t kGapCacheVersion = 2;  // 2: the records' checksum is BulkHash (session 10)
 constexpr char kGapCacheMagic[16] = {'s', 'p', 'r', 'u', 'n', 'g', ' ', 'g', 'a', 'p', ' ', 'c', 't', 'x', '\n', '\0'};
 
 using GapCacheHash = internal::ContentHash;  // content_hash.h
@@ -1557,8 +1557,10 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
     res.min_time_s = poses[res.min_pose].time_s;
   }
   const double threshold = res.min_gap_m + options.region_margin_m;
-  FindRegions(pump, &res.pump, poses, threshold, options.max_regions);
-  if (options.shell_side) FindRegions(shell, &res.shell, poses, threshold, options.max_regions);
+  if (options.regions) {
+    FindRegions(pump, &res.pump, poses, threshold, options.max_regions);
+    if (options.shell_side) FindRegions(shell, &res.shell, poses, threshold, options.max_regions);
+  }
   return res;
 }
 

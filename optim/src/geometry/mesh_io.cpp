@@ -609,9 +609,9 @@ TriMesh ReadMeshCached(const std::filesystem::path& path, double scale, const st
   if (cache_dir.empty()) return ReadMesh(path, scale);
   std::string ext;
   const std::string data = ReadMeshText(path, scale, &ext);
-  internal::ContentHash h;
-  h.Word(kParsedMeshVersion);
-  h.Word(std::bit_cast<std::uint64_t>(scale));
+  internal::BulkHash h;
+  const std::uint64_t head[2] = {kParsedMeshVersion, std::bit_cast<std::uint64_t>(scale)};
+  h.Bytes(head, sizeof head);
   h.Bytes(ext.data(), ext.size());
   h.Bytes(data.data(), data.size());
   const std::string key = h.Hex();

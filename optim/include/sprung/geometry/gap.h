@@ -47,6 +47,11 @@ struct GapOptions {
   double region_margin_m = 1e-3;
   /// Maximum number of critical regions returned per mesh.
   int max_regions = 10;
+  /// Find the critical regions (VertexGaps::regions); false: none (what a
+  /// study needs: it reads the minima only; the regions' connected
+  /// components cost about 1.3 M instructions per household event, 5 % of a
+  /// study-mode event).
+  bool regions = true;
   /// Compute the shell-vertex side (distance of shell vertices to the pump).
   bool shell_side = true;
   /// Fast path only. true: every vertex is resolved (to tolerance_m, or to
