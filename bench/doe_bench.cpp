@@ -433,8 +433,9 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
   const std::vector<Factor> factors = ReadFactorSheet(case_dir / "factors.csv");
   const ValueDesign design = MapDesign(factors, LatinHypercube(HouseholdLhs(factors.size(), runs)));
   double total[2] = {0, 0}, sweep[2] = {0, 0}, wall[2] = {0, 0};
-  // The disk caches (the validated-mesh records of RequireValid and the gap
-  // context's products, gap.h) in a folder of this benchmark, empty at the
+  // The disk caches (the parsed meshes of ReadMeshCached, the validated-mesh
+  // records of RequireValid and the gap context's products, gap.h) in a
+  // folder of this benchmark, empty at the
   // start: pass 0 is a first run of these meshes (cold: the checks run, the
   // context computes its reference gaps and samples its field, and both are
   // recorded), passes 1-2 a repeated sweep (warm: the records are found, the
@@ -485,7 +486,7 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
       if (with_gap && pass == 0) {
         cold_total = c.total;
         std::printf("  %zu-run household sweep, 1 thread, with the gap responses, first run of the meshes "
-                    "(nothing cached: mesh checks, gap context): %.3f s CPU with setup (setup %.3f s, end "
+                    "(nothing cached: parsed meshes, mesh checks, gap context): %.3f s CPU with setup (setup %.3f s, end "
                     "%.4f s), sweep alone %.3f s = %.2f ms per run\n",
                     runs, c.total, c.setup, c.end, c.sweep, 1e3 * c.sweep / runs);
         continue;
@@ -506,8 +507,9 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
     fs::remove_all(cache / "gap-context");
     const Cost c = run_sweep(true, design);
     ctx_cold_total = c.total;
-    std::printf("  %zu-run household sweep, 1 thread, with the gap responses, mesh checks cached, gap context "
-                "NOT cached (its folder emptied; as a repeated sweep before session 9): %.3f s CPU with setup "
+    std::printf("  %zu-run household sweep, 1 thread, with the gap responses, mesh checks (and since session 10 "
+                "the parsed meshes) cached, gap context NOT cached (its folder emptied; as a repeated sweep before "
+                "session 9): %.3f s CPU with setup "
                 "(setup %.3f s), sweep alone %.2f ms per run\n",
                 runs, c.total, c.setup, 1e3 * c.sweep / runs);
   }
@@ -538,6 +540,10 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
     const double c1 = CpuSeconds();
     const auto m0 = sprung::geometry::ReadMesh(meshes->pump_path, 1e-3);
     const auto m1 = sprung::geometry::ReadMesh(meshes->shell_path, 1e-3);
+    const double c2a = CpuSeconds();
+    bool hit0 = false, hit1 = false;
+    const auto r0 = sprung::geometry::ReadMeshCached(meshes->pump_path, 1e-3, sprung::geometry::MeshReadCacheDir(), &hit0);
+    const auto r1 = sprung::geometry::ReadMeshCached(meshes->shell_path, 1e-3, sprung::geometry::MeshReadCacheDir(), &hit1);
     const double c2 = CpuSeconds();
     sprung::geometry::RequireValid(meshes->pump, "pump", /*allow_component_overlap=*/true);
     sprung::geometry::RequireValid(meshes->shell, "shell");
@@ -555,21 +561,27 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
     const double c6 = CpuSeconds();
     double c7 = 0.0;
     long long restored = 0;
+    bool hierarchy = false;
     {
       const double c6b = CpuSeconds();
       const sprung::geometry::GapContext ctx3(meshes->pump, meshes->shell, /*shell_side=*/false,
                                               sprung::geometry::GapCacheDir());
       c7 = CpuSeconds() - c6b;
       restored = ctx3.field_stats().restored;
+      hierarchy = ctx3.cache_stats().shell_hierarchy;
     }
     std::printf("  setup of the gap: meshes read, checked, context %.3f s CPU (of which, measured again: "
-                "reading %.3f s, validity checks %.4f s from the cache (%.3f s without it), gap context "
-                "%.3f s (%.3f s from its cache: reference gaps and %lld field nodes read), pump inside the "
-                "shell from the context %.4f s; inside check on its own %.3f s)\n",
-                c1 - c0, c2 - c1, c2b - c2, c3 - c2b, c4 - c3, c7, restored, c5 - c4, c6 - c5);
+                "reading %.4f s (%.4f s from the parsed-mesh cache%s), validity checks %.4f s from the cache "
+                "(%.3f s without it), gap context %.3f s (%.4f s from its cache: reference gaps, %s and %lld "
+                "field nodes read), pump inside the shell from the context %.4f s; inside check on its own "
+                "%.3f s)\n",
+                c1 - c0, c2a - c1, c2 - c2a, hit0 && hit1 ? "" : ", NOT found", c2b - c2, c3 - c2b, c4 - c3, c7,
+                hierarchy ? "the shell's hierarchy" : "hierarchy NOT", restored, c5 - c4, c6 - c5);
     std::fflush(stdout);
     (void)m0;
     (void)m1;
+    (void)r0;
+    (void)r1;
   }
   std::printf("  gap / no-gap: repeated sweep %.2fx with setup (%.2fx wall), %.2fx sweep alone; first run of "
               "the meshes (nothing cached) %.2fx; checks cached, context not %.2fx; context cached by another "
@@ -602,10 +614,12 @@ void GapRuns(std::size_t runs) {
   go.regions = false;  // as CaseStudy::RunModel
   // The context as a study builds it, with the disk cache of
   // SPRUNG_CACHE_DIR (gap.h; `SPRUNG_CACHE_DIR=off` for a cold context).
-  std::printf("  gap context: reference gaps %s, %lld field nodes read from the cache (%s)\n",
-              ctx->cache_stats().pump_reference ? "read from the cache" : "computed", ctx->field_stats().restored,
+  std::printf("  gap context: reference gaps %s, shell hierarchy %s, %lld field nodes read from the cache (%s)\n",
+              ctx->cache_stats().pump_reference ? "read from the cache" : "computed",
+              ctx->cache_stats().shell_hierarchy ? "read from the cache" : "built", ctx->field_stats().restored,
               geo::GapCacheDir().empty() ? "no cache" : geo::GapCacheDir().c_str());
   double sum[6] = {0, 0, 0, 0, 0, 0};
+  std::vector<geo::Pose> base_poses;
   for (std::size_t run = 0; run <= runs; ++run) {  // run 0: the base case (as CaseStudy's base run)
     const auto model = run == 0 ? study.BuildWith({}) : study.BuildWith(ToKeyValues(design, design.rows[run - 1]));
     sprung::SimulationOptions o = study.options();
@@ -620,6 +634,7 @@ void GapRuns(std::size_t runs) {
     const long long f0 = ctx->field_stats().queries;
     const geo::GapResult gap = geo::ComputeGap(*ctx, poses, go);
     const double c4 = ThreadCpuSeconds();
+    if (run == 0) base_poses = poses;
     const auto resp = sprung::study::GapResponses(*meshes, gap);
     const double c5 = ThreadCpuSeconds();
     const double t[6] = {c1 - c0, c2 - c1, c3 - c2, c4 - c3, c5 - c4,
@@ -631,6 +646,15 @@ void GapRuns(std::size_t runs) {
                 run, run == 0 ? " (base)" : "", 1e3 * t[0], 1e3 * t[1], 1e3 * t[2], 1e3 * t[3],
                 gap.distance_queries, t[5], 1e3 * t[4], poses.size(), 1e3 * gap.min_gap_m,
                 bare.ok == r.ok ? "" : " (ok differs)");
+  }
+  {
+    // The base run's event again, after the runs: what the first event of
+    // a study pays beyond its own work (first use of the context's memory,
+    // of the walks' buffers) is the difference.
+    const double c0 = ThreadCpuSeconds();
+    const geo::GapResult gap = geo::ComputeGap(*ctx, base_poses, go);
+    std::printf("  the base run's event again after the runs: ComputeGap %.2f ms, min gap %.4f mm\n",
+                1e3 * (ThreadCpuSeconds() - c0), 1e3 * gap.min_gap_m);
   }
   const double n = static_cast<double>(std::max<std::size_t>(runs, 1));
   std::printf("  mean of the %zu runs (base run excluded): simulate %.2f ms, with poses %.2f ms, pose conversion "

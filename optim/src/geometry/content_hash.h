@@ -1,11 +1,16 @@
 // A 128-bit hash of 64-bit words for the geometry's disk caches (the
-// validated-mesh records of RequireValid, the gap context's products): a
-// key of a mesh's content and a checksum against accidental change (two
-// lanes of splitmix64-mixed words), not a cryptographic digest. Written
-// out because it is what the caches need at ~0.1 ns per byte: Boost's
-// SHA-1 (Boost.Uuid's name generator, byte at a time) cost 5 ms for the
-// household meshes, 45 M instructions per study (callgrind, doe_bench
-// gap-runs, issue 15 session 9).
+// validated-mesh records of RequireValid, the gap context's products, the
+// parsed meshes): a key of a mesh's or a file's content and a checksum of
+// the records against accidental change, not a cryptographic digest. Four
+// independent lanes, each word xor-ed into one, multiplied by an odd
+// constant and xor-shifted (each step a bijection of the lane, so a single
+// changed word always changes the result), folded with splitmix64 at the
+// end: about 0.6 instructions per byte (session 10; the two splitmix64
+// rounds per word of session 9 cost 3, and the records of a household
+// study are 4 MB, the keys hash 2 MB more). Written out because it is what
+// the caches need: Boost's SHA-1 (Boost.Uuid's name generator, byte at a
+// time) cost 5 ms for the household meshes, 45 M instructions per study
+// (callgrind, doe_bench gap-runs, issue 15 session 9).
 #pragma once
 
 #include <algorithm>
@@ -14,7 +19,6 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
-#include <fstream>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -22,28 +26,48 @@
 #include "sprung/atomic_file.h"
 #include "sprung/geometry/mesh.h"
 
+#include "populated_alloc.h"
+
 namespace sprung::geometry::internal {
 
 struct ContentHash {
-  std::uint64_t a = 0x243F6A8885A308D3ull, b = 0x13198A2E03707344ull, n = 0;
+  std::uint64_t lane[4] = {0x243F6A8885A308D3ull, 0x13198A2E03707344ull, 0x452821E638D01377ull,
+                           0xBE5466CF34E90C6Cull};
+  std::uint64_t n = 0;  // words so far
+  static constexpr std::uint64_t kMul[4] = {0x9E3779B97F4A7C15ull, 0xC2B2AE3D27D4EB4Full, 0x165667B19E3779F9ull,
+                                            0xD6E8FEB86659FD93ull};
   static std::uint64_t Mix(std::uint64_t z) {
     z += 0x9E3779B97F4A7C15ull;
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     return z ^ (z >> 31);
   }
-  void Word(std::uint64_t w) {
-    a = Mix(a ^ w);
-    b = Mix(b + (w ^ 0xA4093822299F31D0ull) + ++n);
+  static void Round(std::uint64_t& x, std::uint64_t w, std::uint64_t mul) {
+    x = (x ^ w) * mul;
+    x ^= x >> 29;
   }
-  // The bytes as 64-bit words; the last partial word with the length.
+  void Word(std::uint64_t w) {
+    Round(lane[n & 3], w, kMul[n & 3]);
+    ++n;
+  }
+  // The bytes as 64-bit words (the lanes in turn, four at a time); the
+  // last partial word with the length.
   void Bytes(const void* data, std::size_t size) {
     const auto* c = static_cast<const unsigned char*>(data);
     std::size_t i = 0;
+    std::uint64_t w[4];
+    for (; (n & 3) != 0 && i + 8 <= size; i += 8) {
+      std::memcpy(w, c + i, 8);
+      Word(w[0]);
+    }
+    for (; i + 32 <= size; i += 32) {
+      std::memcpy(w, c + i, 32);
+      for (int k = 0; k < 4; ++k) Round(lane[k], w[k], kMul[k]);
+      n += 4;
+    }
     for (; i + 8 <= size; i += 8) {
-      std::uint64_t w;
-      std::memcpy(&w, c + i, 8);
-      Word(w);
+      std::memcpy(w, c + i, 8);
+      Word(w[0]);
     }
     std::uint64_t tail = 0;
     if (size > i) std::memcpy(&tail, c + i, size - i);
@@ -65,49 +89,8 @@ struct ContentHash {
   }
   // 32 hex digits.
   std::string Hex() const {
-    char buf[33];
-    std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(Mix(a ^ n)),
-                  static_cast<unsigned long long>(Mix(b ^ a)));
-    return buf;
-  }
-};
-
-// A 128-bit hash of large byte arrays (the cache records' checksums, the
-// key of a mesh file's bytes): four independent lanes, each word
-// xor-ed in, multiplied by an odd constant and xor-shifted (each step a
-// bijection of the lane: a single changed word always changes the result),
-// folded with ContentHash::Mix and the length at the end. About 0.6
-// instructions per byte against ContentHash's 3 (two splitmix64 rounds per
-// word): the records of a household study are 4 MB (the shell's hierarchy
-// 2.2 MB). Written here for the same reason as ContentHash: a checksum
-// against accidental change, not a cryptographic digest.
-struct BulkHash {
-  std::uint64_t lane[4] = {0x452821E638D01377ull, 0xBE5466CF34E90C6Cull, 0xC0AC29B7C97C50DDull,
-                           0x3F84D5B5B5470917ull};
-  std::uint64_t size = 0;
-  static constexpr std::uint64_t kMul[4] = {0x9E3779B97F4A7C15ull, 0xC2B2AE3D27D4EB4Full, 0x165667B19E3779F9ull,
-                                            0xD6E8FEB86659FD93ull};
-  static void Round(std::uint64_t& x, std::uint64_t w, std::uint64_t mul) {
-    x = (x ^ w) * mul;
-    x ^= x >> 29;
-  }
-  void Bytes(const void* data, std::size_t n) {
-    const auto* c = static_cast<const unsigned char*>(data);
-    std::size_t i = 0;
-    for (; i + 32 <= n; i += 32) {
-      std::uint64_t w[4];
-      std::memcpy(w, c + i, 32);
-      for (int k = 0; k < 4; ++k) Round(lane[k], w[k], kMul[k]);
-    }
-    std::uint64_t w[4] = {0, 0, 0, 0};
-    if (n > i) std::memcpy(w, c + i, n - i);
-    for (int k = 0; k < 4; ++k) Round(lane[k], w[k], kMul[k]);
-    size += n;
-    Round(lane[0], size, kMul[0]);
-  }
-  std::string Hex() const {
-    const std::uint64_t a = ContentHash::Mix(lane[0] ^ ContentHash::Mix(lane[2] ^ size));
-    const std::uint64_t b = ContentHash::Mix(lane[1] ^ ContentHash::Mix(lane[3] + a));
+    const std::uint64_t a = Mix(lane[0] ^ Mix(lane[2] ^ n));
+    const std::uint64_t b = Mix(lane[1] ^ Mix(lane[3] + a));
     char buf[33];
     std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(a),
                   static_cast<unsigned long long>(b));
@@ -118,7 +101,7 @@ struct BulkHash {
 // A disk-cache record (the gap context's products, the parsed meshes): a
 // header (a 16-byte magic of the cache, byte order, the cache's version,
 // the record's kind, its 32-digit key, the data size, a 128-bit checksum of
-// the data: BulkHash) and the data. Readers accept a record only when every field of
+// the data: ContentHash) and the data. Readers accept a record only when every field of
 // the header is the one expected and the checksum matches.
 struct CacheRecordHeader {
   char magic[16];
@@ -138,7 +121,7 @@ inline std::string CacheRecord(const char (&magic)[16], std::uint32_t version, c
   std::snprintf(h.kind, sizeof h.kind, "%s", kind);
   std::memcpy(h.key, key.data(), std::min(key.size(), sizeof h.key));
   h.size = data.size();
-  BulkHash c;
+  ContentHash c;
   c.Bytes(data.data(), data.size());
   const std::string sum = c.Hex();
   std::memcpy(h.checksum, sum.data(), sizeof h.checksum);
@@ -149,29 +132,36 @@ inline std::string CacheRecord(const char (&magic)[16], std::uint32_t version, c
   return out;
 }
 
+// A record read: its file mapped (populated_alloc.h: no copy) and its data.
+struct CacheRecordData {
+  MappedFile file;
+  std::string_view data;
+};
+
 // The data of the record at `path` if its header is that of (magic,
 // version, key, kind) and the checksum matches; nullopt otherwise
 // (missing, older version, damaged, another key).
-inline std::optional<std::string> ReadCacheRecord(const std::filesystem::path& path, const char (&magic)[16],
-                                                  std::uint32_t version, const std::string& key,
-                                                  const char* kind) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
+inline std::optional<CacheRecordData> ReadCacheRecord(const std::filesystem::path& path, const char (&magic)[16],
+                                                      std::uint32_t version, const std::string& key,
+                                                      const char* kind) {
+  MappedFile file(path);
+  if (!file.ok()) return std::nullopt;
+  const std::string_view all = file.view();
   CacheRecordHeader h{};
-  if (!in.read(reinterpret_cast<char*>(&h), sizeof h)) return std::nullopt;
+  if (all.size() < sizeof h) return std::nullopt;
+  std::memcpy(&h, all.data(), sizeof h);
   char want_kind[16] = {};
   std::snprintf(want_kind, sizeof want_kind, "%s", kind);
   if (std::memcmp(h.magic, magic, sizeof h.magic) != 0 || h.byte_order != 0x01020304u || h.version != version ||
       std::memcmp(h.kind, want_kind, sizeof h.kind) != 0 || key.size() != sizeof h.key ||
-      std::memcmp(h.key, key.data(), sizeof h.key) != 0 || h.size > (std::uint64_t{1} << 32)) {
+      std::memcmp(h.key, key.data(), sizeof h.key) != 0 || h.size != all.size() - sizeof h) {
     return std::nullopt;
   }
-  std::string data(static_cast<std::size_t>(h.size), '\0');
-  if (!in.read(data.data(), static_cast<std::streamsize>(data.size())) || in.peek() != EOF) return std::nullopt;
-  BulkHash c;
+  const std::string_view data = all.substr(sizeof h);
+  ContentHash c;
   c.Bytes(data.data(), data.size());
   if (c.Hex().compare(0, sizeof h.checksum, h.checksum, sizeof h.checksum) != 0) return std::nullopt;
-  return data;
+  return CacheRecordData{std::move(file), data};
 }
 
 // Writes a record atomically; a folder that cannot be written only costs

@@ -1,6 +1,8 @@
 // Bounding volume hierarchy for exact point-to-triangle-mesh distance.
 #include "sprung/geometry/distance.h"
 
+#include "populated_alloc.h"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -25,13 +27,18 @@ struct MeshDistance::Impl {
     Eigen::Vector3d n = Eigen::Vector3d::Zero();  // unit normal (zero if degenerate)
     double nd = 0.0;                              // n . a: the plane is n . x = nd
   };
+  // The large arrays (5 MB for the household shell) arrive with their
+  // pages mapped (populated_alloc.h: a page fault costs ~10 us on a
+  // virtual machine, 1 300 of them were half of the shell's build).
+  template <class T>
+  using Array = std::vector<T, internal::PopulatedAllocator<T>>;
   TriMesh mesh;
-  std::vector<Node> nodes;
-  std::vector<Tri> tris;
-  std::vector<int> face_to_tri;
-  std::vector<Eigen::Vector3d> face_normal;     // unit
-  std::vector<Eigen::Vector3d> vertex_normal;   // angle weighted
-  std::vector<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
+  Array<Node> nodes;
+  Array<Tri> tris;
+  Array<int> face_to_tri;
+  Array<Eigen::Vector3d> face_normal;     // unit
+  Array<Eigen::Vector3d> vertex_normal;   // angle weighted
+  Array<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
 
   // The corner angle of face f at corner k (the weight of its normal in
   // the vertex pseudo-normal) and the key of the edge (f[k], f[k+1]).
@@ -444,21 +451,20 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
     for (const int v : f)
       if (v < 0 || static_cast<std::size_t>(v) >= nv) return std::nullopt;
   impl->nodes.resize(nn);
+  static_assert(sizeof(int) == sizeof(std::int32_t));
   std::vector<int> order(nf);
   impl->vertex_normal.resize(nv);
   impl->edge_normal.resize(nf);
   HierarchyGet(&bytes, impl->nodes.data(), nn);
-  std::vector<std::int32_t> order32(nf);
-  HierarchyGet(&bytes, order32.data(), nf);
+  HierarchyGet(&bytes, order.data(), nf);
   HierarchyGet(&bytes, impl->vertex_normal.data(), nv);
   HierarchyGet(&bytes, impl->edge_normal.data(), nf);
   // The order: a permutation of the faces.
   std::vector<char> seen(std::max(nf, nn), 0);
   for (std::size_t i = 0; i < nf; ++i) {
-    const std::int32_t f = order32[i];
+    const int f = order[i];
     if (f < 0 || static_cast<std::size_t>(f) >= nf || seen[f]) return std::nullopt;
     seen[f] = 1;
-    order[i] = f;
   }
   // The tree: every node reached once from the root, children after their
   // parent (as Build appends them), leaves of 1..kLeafTris triangles
@@ -486,27 +492,34 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   if (reached != nn || next_tri != nf) return std::nullopt;
   impl->FaceNormals();
   impl->Triangles(order);
-  // Every box exactly the box of its triangles (children come after their
-  // parent: from the last node back): so every query is exact whatever the
-  // bytes held, and the same as the build's.
-  std::vector<Eigen::Vector3d> lo(nn), hi(nn);
-  for (std::size_t j = nn; j-- > 0;) {
+  // Every box exactly the box of its triangles: a leaf's computed from its
+  // triangles, an inner node's the union of its children's stored boxes (so,
+  // by induction from the leaves, the box of all its triangles; no array of
+  // computed boxes). So every query is exact whatever the bytes held, and
+  // the same as the build's.
+  for (std::size_t j = 0; j < nn; ++j) {
     const Impl::Node& n = impl->nodes[j];
-    Eigen::Vector3d l = Eigen::Vector3d::Constant(1e300), h = -l;
+    double l[3], h[3];
     if (n.count > 0) {
+      Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
       for (int t = n.first; t < n.first + n.count; ++t) {
         const auto& tr = impl->tris[t];
-        l = l.cwiseMin(tr.a.cwiseMin(tr.b).cwiseMin(tr.c));
-        h = h.cwiseMax(tr.a.cwiseMax(tr.b).cwiseMax(tr.c));
+        lo = lo.cwiseMin(tr.a.cwiseMin(tr.b).cwiseMin(tr.c));
+        hi = hi.cwiseMax(tr.a.cwiseMax(tr.b).cwiseMax(tr.c));
+      }
+      for (int k = 0; k < 3; ++k) {
+        l[k] = lo[k];
+        h[k] = hi[k];
       }
     } else {
-      l = lo[n.first].cwiseMin(lo[n.first + 1]);
-      h = hi[n.first].cwiseMax(hi[n.first + 1]);
+      const Impl::Node &a = impl->nodes[n.first], &b = impl->nodes[n.first + 1];
+      for (int k = 0; k < 3; ++k) {
+        l[k] = std::min(a.lo[k], b.lo[k]);
+        h[k] = std::max(a.hi[k], b.hi[k]);
+      }
     }
     for (int k = 0; k < 3; ++k)
       if (!(n.lo[k] == l[k]) || !(n.hi[k] == h[k])) return std::nullopt;
-    lo[j] = l;
-    hi[j] = h;
   }
   // Spot checks of the pseudo-normals (they set the sign): 8 vertices and
   // 8 face corners taken evenly, recomputed in one pass over the faces

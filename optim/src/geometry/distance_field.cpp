@@ -5,8 +5,12 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <new>
+#include <type_traits>
 
 #include "sprung/errors.h"
+
+#include "populated_alloc.h"
 
 namespace sprung::geometry {
 
@@ -44,7 +48,13 @@ std::atomic<float>* LowerDistanceField::Brick(int brick) const {
     bricks_used_.fetch_add(1, std::memory_order_relaxed);
     ready_[brick].store(nodes_[brick].get(), std::memory_order_release);
   });
-  return nodes_[brick].get();
+  return ready_[brick].load(std::memory_order_acquire);  // (a restored brick is not in nodes_)
+}
+
+void FieldBlockFree::operator()(std::atomic<float>* p) const {
+  // std::atomic<float> is trivially destructible: the block is only freed.
+  static_assert(std::is_trivially_destructible_v<std::atomic<float>>);
+  internal::PopulatedAllocator<std::atomic<float>>().deallocate(p, count);
 }
 
 void LowerDistanceField::ComputeNodes(std::atomic<float>* cell, const int* c, float* n) const {
@@ -166,51 +176,72 @@ bool LowerDistanceField::Restore(std::string_view bytes, int verify) {
   constexpr int n3 = kNodes * kNodes * kNodes;
   constexpr std::size_t per_brick = sizeof(std::int32_t) + n3 * sizeof(float);
   if (bytes.size() != static_cast<std::size_t>(count) * per_brick) return false;
-  std::vector<std::int32_t> ids(static_cast<std::size_t>(count));
-  std::vector<float> values(static_cast<std::size_t>(count) * n3);
-  std::vector<std::size_t> computed;  // indices into values
-  const double cap2 = cap_ * cap_;
-  for (std::int64_t k = 0; k < count; ++k) {
+  // Checked in place (no copy of the values): brick ids, every value, then
+  // the spot checks; only then are the bricks filled, in one block of
+  // populated memory (populated_alloc.h) instead of a fresh allocation per
+  // brick.
+  const auto brick_id = [&](std::int64_t k) {
     std::int32_t id = 0;
-    FieldBytesGet(&bytes, &id);
+    std::memcpy(&id, bytes.data() + static_cast<std::size_t>(k) * per_brick, sizeof id);
+    return id;
+  };
+  const auto value = [&](std::int64_t k, int i) {
+    float v = 0.0f;
+    std::memcpy(&v, bytes.data() + static_cast<std::size_t>(k) * per_brick + sizeof(std::int32_t) + i * sizeof(float),
+                sizeof v);
+    return v;
+  };
+  const double cap2 = cap_ * cap_;
+  std::size_t computed = 0;
+  for (std::int64_t k = 0; k < count; ++k) {
+    const std::int32_t id = brick_id(k);
     // Bricks in increasing order, each once, in range.
-    if (id < 0 || id >= total || (k > 0 && id <= ids[k - 1])) return false;
-    ids[k] = id;
+    if (id < 0 || id >= total || (k > 0 && id <= brick_id(k - 1))) return false;
     for (int i = 0; i < n3; ++i) {
-      float v = 0.0f;
-      FieldBytesGet(&bytes, &v);
-      if (v == -1.0f) {
-        // not computed
-      } else if (v >= 0.0f && static_cast<double>(v) <= cap2) {
-        computed.push_back(static_cast<std::size_t>(k) * n3 + i);
-      } else {
-        return false;
-      }
-      values[static_cast<std::size_t>(k) * n3 + i] = v;
+      const float v = value(k, i);
+      if (v == -1.0f) continue;  // not computed
+      if (!(v >= 0.0f && static_cast<double>(v) <= cap2)) return false;
+      ++computed;
     }
   }
-  // Spot checks: nodes taken evenly through the data, recomputed as
-  // ComputeNodes computes them (the hint changes no distance; 1e-12 relative
-  // slack for a tie between faces broken otherwise, 1e-6 below for the
-  // rounding down to float).
-  const std::size_t checks = std::min<std::size_t>(computed.size(), static_cast<std::size_t>(std::max(verify, 0)));
-  for (std::size_t j = 0; j < checks; ++j) {
-    const std::size_t at = computed[(j * computed.size()) / checks];
-    const int id = ids[at / n3], local = static_cast<int>(at % n3);
-    const int bi = id % bricks_[0], bj = (id / bricks_[0]) % bricks_[1], bk = id / (bricks_[0] * bricks_[1]);
-    const int li = local % kNodes, lj = (local / kNodes) % kNodes, lk = local / (kNodes * kNodes);
-    const Eigen::Vector3d q =
-        origin_ + h_ * Eigen::Vector3d(kCells * bi + li, kCells * bj + lj, kCells * bk + lk);
-    const double d = std::min(dist_->UnsignedWithinHint(q, cap_, -1).distance, cap_);
-    const double d2 = d * d, v = values[at];
-    if (!(v <= d2 * (1.0 + 1e-12)) || !(v >= d2 * (1.0 - 1e-6))) return false;
+  // Spot checks: nodes taken evenly through the computed ones, recomputed
+  // as ComputeNodes computes them (the hint changes no distance; 1e-12
+  // relative slack for a tie between faces broken otherwise, 1e-6 below for
+  // the rounding down to float).
+  const std::size_t checks = std::min<std::size_t>(computed, static_cast<std::size_t>(std::max(verify, 0)));
+  std::size_t seen = 0, next_check = 0;
+  for (std::int64_t k = 0; k < count && next_check < checks; ++k) {
+    for (int local = 0; local < n3 && next_check < checks; ++local) {
+      const float v = value(k, local);
+      if (v == -1.0f) continue;
+      if (seen++ != (next_check * computed) / checks) continue;
+      ++next_check;
+      const int id = brick_id(k);
+      const int bi = id % bricks_[0], bj = (id / bricks_[0]) % bricks_[1], bk = id / (bricks_[0] * bricks_[1]);
+      const int li = local % kNodes, lj = (local / kNodes) % kNodes, lk = local / (kNodes * kNodes);
+      const Eigen::Vector3d q =
+          origin_ + h_ * Eigen::Vector3d(kCells * bi + li, kCells * bj + lj, kCells * bk + lk);
+      const double d = std::min(dist_->UnsignedWithinHint(q, cap_, -1).distance, cap_);
+      const double d2 = d * d;
+      if (!(v <= d2 * (1.0 + 1e-12)) || !(v >= d2 * (1.0 - 1e-6))) return false;
+    }
   }
+  if (count == 0) return true;
+  const std::size_t nodes = static_cast<std::size_t>(count) * n3;
+  restored_block_ = std::unique_ptr<std::atomic<float>[], FieldBlockFree>(
+      internal::PopulatedAllocator<std::atomic<float>>().allocate(nodes), FieldBlockFree{nodes});
   for (std::int64_t k = 0; k < count; ++k) {
-    std::atomic<float>* brick = Brick(ids[k]);
-    for (int i = 0; i < n3; ++i)
-      brick[i].store(values[static_cast<std::size_t>(k) * n3 + i], std::memory_order_relaxed);
+    const std::int32_t id = brick_id(k);
+    std::atomic<float>* brick = restored_block_.get() + static_cast<std::size_t>(k) * n3;
+    for (int i = 0; i < n3; ++i) new (brick + i) std::atomic<float>(value(k, i));
+    // A restored brick is published as an allocated one (its call_once
+    // never runs: Brick() is only reached for a brick not published).
+    std::call_once(once_[id], [&] {
+      bricks_used_.fetch_add(1, std::memory_order_relaxed);
+      ready_[id].store(brick, std::memory_order_release);
+    });
   }
-  restored_ += static_cast<long long>(computed.size());
+  restored_ += static_cast<long long>(computed);
   return true;
 }
 

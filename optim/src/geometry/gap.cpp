@@ -56,7 +56,7 @@ struct VertexSet {
   // `target`: the other mesh's hierarchy; `sign`: -1 for pump vertices
   // (positive inside the shell), +1 for shell vertices (positive outside the pump).
   // `cached`: the bytes of a disk-cache record of g0, f0 (Bytes()), or null.
-  VertexSet(const TriMesh& mesh, const MeshDistance& target, double side_sign, const std::string* cached)
+  VertexSet(const TriMesh& mesh, const MeshDistance& target, double side_sign, const std::string_view* cached)
       : pts(mesh.vertices), sign(side_sign) {
     const int n = static_cast<int>(pts.size());
     part.assign(n, 0);
@@ -106,7 +106,7 @@ struct VertexSet {
   // vertex count, every face index is in range, and 8 vertices taken evenly
   // give the same value and face when queried again exactly as above (same
   // hint: bit for bit).
-  bool Restore(const std::string& bytes, const MeshDistance& target) {
+  bool Restore(std::string_view bytes, const MeshDistance& target) {
     const std::size_t n = pts.size();
     std::uint64_t count = 0;
     if (bytes.size() != sizeof count + n * (sizeof(double) + sizeof(std::int32_t))) return false;
@@ -145,15 +145,15 @@ struct VertexSet {
 // a 128-bit checksum of the data) and the data; any difference and the
 // file is ignored (and rewritten). Bump kGapCacheVersion whenever what a
 // product holds or how it is computed changes.
-constexpr std::uint32_t kGapCacheVersion = 2;  // 2: the records' checksum is BulkHash (session 10)
+constexpr std::uint32_t kGapCacheVersion = 2;  // 2: the keys and checksums of ContentHash's four lanes (session 10)
 constexpr char kGapCacheMagic[16] = {'s', 'p', 'r', 'u', 'n', 'g', ' ', 'g', 'a', 'p', ' ', 'c', 't', 'x', '\n', '\0'};
 
 using GapCacheHash = internal::ContentHash;  // content_hash.h
 
 // The data of `path` if it is a record of (key, kind) of this cache
 // (content_hash.h: header, version, checksum); nullopt otherwise.
-std::optional<std::string> ReadGapCacheFile(const std::filesystem::path& path, const std::string& key,
-                                            const char* kind) {
+std::optional<internal::CacheRecordData> ReadGapCacheFile(const std::filesystem::path& path,
+                                                          const std::string& key, const char* kind) {
   return internal::ReadCacheRecord(path, kGapCacheMagic, kGapCacheVersion, key, kind);
 }
 
@@ -167,11 +167,12 @@ void WriteGapCacheFile(const std::filesystem::path& path, const std::string& key
 }  // namespace gap_detail
 
 struct GapContext::Impl {
-  TriMesh pump, shell;
+  TriMesh pump;
   std::filesystem::path cache_dir;  // empty: no disk cache
   std::string cache_key;            // the meshes' content key (with cache_dir)
   bool shell_hierarchy_cached = false, pump_hierarchy_cached = false;  // read from the disk cache
   MeshDistance shell_dist;
+  const TriMesh& shell;    // shell_dist's copy (one copy: 0.5 MB of fresh pages less per study)
   MeshDistance pump_dist;  // empty unless shell_side
   gap_detail::VertexSet pump_set;
   std::optional<gap_detail::VertexSet> shell_set;
@@ -193,21 +194,23 @@ struct GapContext::Impl {
     h.Mesh(s, /*labels=*/true);
     return h.Hex();
   }
-  std::optional<std::string> Cached(const char* kind) const {
+  std::optional<internal::CacheRecordData> Cached(const char* kind) const {
     if (cache_dir.empty()) return std::nullopt;
     return gap_detail::ReadGapCacheFile(cache_dir / (cache_key + "." + kind), cache_key, kind);
   }
   void Store(const char* kind, const std::string& data) const {
     if (!cache_dir.empty()) gap_detail::WriteGapCacheFile(cache_dir / (cache_key + "." + kind), cache_key, kind, data);
   }
-  static const std::string* Ptr(const std::optional<std::string>& s) { return s ? &*s : nullptr; }
+  static const std::string_view* Ptr(const std::optional<internal::CacheRecordData>& s) {
+    return s ? &s->data : nullptr;
+  }
   // A mesh's distance hierarchy, from the disk cache when it holds a valid
   // one (MeshDistance::Restore: the same queries, bit for bit; the shell's
   // build was most of a warm study's setup: 60 M instructions), else built
   // and stored.
   MeshDistance Hierarchy(const TriMesh& m, const char* kind, bool* from_cache) const {
     if (const auto bytes = Cached(kind)) {
-      if (auto restored = MeshDistance::Restore(m, *bytes)) {
+      if (auto restored = MeshDistance::Restore(m, bytes->data)) {
         *from_cache = true;
         return std::move(*restored);
       }
@@ -218,8 +221,8 @@ struct GapContext::Impl {
   }
 
   Impl(const TriMesh& p, const TriMesh& s, bool both, const std::filesystem::path& dir)
-      : pump(p), shell(s), cache_dir(dir), cache_key(dir.empty() ? std::string() : Key(p, s)),
-        shell_dist(Hierarchy(s, "shell-bvh", &shell_hierarchy_cached)),
+      : pump(p), cache_dir(dir), cache_key(dir.empty() ? std::string() : Key(p, s)),
+        shell_dist(Hierarchy(s, "shell-bvh", &shell_hierarchy_cached)), shell(shell_dist.mesh()),
         pump_dist(both ? Hierarchy(p, "pump-bvh", &pump_hierarchy_cached) : MeshDistance()),
         pump_set(p, shell_dist, -1.0, Ptr(Cached("pump-ref"))), shell_side(both) {
     if (!pump_set.from_cache) Store("pump-ref", pump_set.Bytes());
@@ -238,7 +241,7 @@ struct GapContext::Impl {
     if (diag > 0.0) {
       shell_field = std::make_unique<LowerDistanceField>(&shell_dist, box, diag / kFieldCells,
                                                          g_max + kFieldCapAbove);
-      if (const auto bytes = Cached("field")) shell_field->Restore(*bytes, kFieldVerify);
+      if (const auto bytes = Cached("field")) shell_field->Restore(bytes->data, kFieldVerify);
     }
   }
   // The field's nodes for later studies of these meshes, if the runs

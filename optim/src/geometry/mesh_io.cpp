@@ -609,15 +609,15 @@ TriMesh ReadMeshCached(const std::filesystem::path& path, double scale, const st
   if (cache_dir.empty()) return ReadMesh(path, scale);
   std::string ext;
   const std::string data = ReadMeshText(path, scale, &ext);
-  internal::BulkHash h;
-  const std::uint64_t head[2] = {kParsedMeshVersion, std::bit_cast<std::uint64_t>(scale)};
-  h.Bytes(head, sizeof head);
+  internal::ContentHash h;
+  h.Word(kParsedMeshVersion);
+  h.Word(std::bit_cast<std::uint64_t>(scale));
   h.Bytes(ext.data(), ext.size());
   h.Bytes(data.data(), data.size());
   const std::string key = h.Hex();
   const std::filesystem::path record = cache_dir / (key + ".mesh");
   if (const auto bytes = internal::ReadCacheRecord(record, kParsedMeshMagic, kParsedMeshVersion, key, "mesh")) {
-    if (auto mesh = ParsedMeshFromBytes(*bytes)) {
+    if (auto mesh = ParsedMeshFromBytes(bytes->data)) {
       if (from_cache) *from_cache = true;
       return std::move(*mesh);
     }

@@ -48,6 +48,12 @@
 
 namespace sprung::geometry {
 
+/// Frees a block of restored field nodes (LowerDistanceField's own use).
+struct FieldBlockFree {
+  std::size_t count = 0;
+  void operator()(std::atomic<float>* p) const;
+};
+
 class LowerDistanceField {
  public:
   /// `dist`: the mesh's exact distance structure (must outlive the field).
@@ -107,6 +113,9 @@ class LowerDistanceField {
   std::unique_ptr<std::atomic<std::atomic<float>*>[]> ready_;
   // Per brick kNodes^3 squared distances (m^2), < 0: not computed yet.
   mutable std::vector<std::unique_ptr<std::atomic<float>[]>> nodes_;
+  // The bricks Restore filled: one block of count x kNodes^3 nodes
+  // (populated memory), published in ready_ like the allocated ones.
+  std::unique_ptr<std::atomic<float>[], FieldBlockFree> restored_block_;
   mutable std::atomic<long long> bricks_used_{0}, queries_{0};
   long long restored_ = 0;
 };
