@@ -397,7 +397,10 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
   if (nf > 0) {
     std::vector<int> idx(nf);
     std::iota(idx.begin(), idx.end(), 0);
-    impl->nodes.reserve(2 * nf);
+    // (Build keeps no reference across the appends. About 0.4 nf nodes for
+    // leaves of 5 triangles on average: a quarter of the 2 nf a reserve for
+    // the worst case would populate.)
+    impl->nodes.reserve(nf / 2 + 1);
     impl->nodes.emplace_back();
     impl->face_lo.resize(nf);
     impl->face_hi.resize(nf);
