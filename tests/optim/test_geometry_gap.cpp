@@ -439,6 +439,7 @@ TEST(GeometryDistance, SampledFieldRestoresOnlyItsOwnNodes) {
   sg::LowerDistanceField same(&dist, box, h, cap);
   ASSERT_TRUE(same.Restore(bytes, 64));
   EXPECT_GT(same.restored_nodes(), 100);
+  EXPECT_FALSE(same.Restore(bytes, 0));  // once
   for (std::size_t i = 0; i < pts.size(); ++i) ASSERT_EQ(same.LowerBound(pts[i]), values[i]);
   EXPECT_EQ(same.sampling_queries(), 0);  // every node the points need was restored
   sg::LowerDistanceField wrong_mesh(&other_dist, box, h, cap);

@@ -159,6 +159,7 @@ std::string LowerDistanceField::Serialize() const {
 }
 
 bool LowerDistanceField::Restore(std::string_view bytes, int verify) {
+  if (restored_block_) return false;  // once (its block is what ready_ points into)
   double o[3], h, cap;
   std::int32_t cells[3];
   for (int a = 0; a < 3; ++a)

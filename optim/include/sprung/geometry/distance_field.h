@@ -81,7 +81,7 @@ class LowerDistanceField {
   /// Call while no other thread computes nodes.
   std::string Serialize() const;
   /// Restores the nodes of Serialize()'s bytes. Only before the field's
-  /// first use. Returns false and changes nothing when the bytes are not
+  /// first use, and once (a second call returns false). Returns false and changes nothing when the bytes are not
   /// those of a field with the same grid (origin, cell, cap, cells per
   /// axis: compared exactly) or are malformed (a brick out of range, a
   /// value that is not a squared distance up to cap^2 or "not computed"),
