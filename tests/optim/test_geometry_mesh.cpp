@@ -169,6 +169,72 @@ TEST(GeometryMesh, ReadErrorsNameTheFileAndProblem) {
   EXPECT_NE(ThrownMessage([&] { sg::ReadMesh(dir / "bad.off", -1.0); }).find("scale"), std::string::npos);
 }
 
+// ReadMeshCached: the parsed mesh from its record is ReadMesh's, bit for
+// bit; a damaged record, a changed file or another scale is parsed again;
+// errors are ReadMesh's.
+TEST(GeometryMesh, ParsedMeshCacheGivesReadMeshsMesh) {
+  const auto cache = TmpDir() / "parsed-cache";
+  std::filesystem::remove_all(cache);
+  const auto meshes = std::filesystem::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a/meshes";
+  const auto same = [](const sg::TriMesh& a, const sg::TriMesh& b) {
+    ASSERT_EQ(a.vertices.size(), b.vertices.size());
+    EXPECT_EQ(0, std::memcmp(a.vertices.data(), b.vertices.data(), a.vertices.size() * sizeof(a.vertices[0])));
+    EXPECT_EQ(a.faces, b.faces);
+    EXPECT_EQ(a.vertex_labels, b.vertex_labels);
+    EXPECT_EQ(a.label_names, b.label_names);
+  };
+  for (const char* name : {"pump_unit.ply", "shell.off"}) {
+    const sg::TriMesh ref = sg::ReadMesh(meshes / name, 1e-3);
+    bool hit = true;
+    same(sg::ReadMeshCached(meshes / name, 1e-3, cache, &hit), ref);
+    EXPECT_FALSE(hit);  // parsed, recorded
+    same(sg::ReadMeshCached(meshes / name, 1e-3, cache, &hit), ref);
+    EXPECT_TRUE(hit);
+    same(sg::ReadMeshCached(meshes / name, 1e-3, std::filesystem::path(), &hit), ref);  // no cache
+    EXPECT_FALSE(hit);
+    const sg::TriMesh metres = sg::ReadMesh(meshes / name, 1.0);
+    same(sg::ReadMeshCached(meshes / name, 1.0, cache, &hit), metres);  // another scale: another record
+    EXPECT_FALSE(hit);
+  }
+  EXPECT_TRUE(sg::ReadMeshCached(meshes / "pump_unit.ply", 1e-3, cache).HasLabels());
+  // One byte of every record's data changed: refused (checksum), parsed
+  // again, rewritten.
+  int records = 0;
+  for (const auto& e : std::filesystem::directory_iterator(cache)) {
+    ++records;
+    std::fstream f(e.path(), std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(-9, std::ios::end);
+    const char byte = static_cast<char>(f.get() ^ 0x01);
+    f.seekp(-9, std::ios::end);
+    f.put(byte);
+  }
+  EXPECT_EQ(records, 4);
+  bool hit = true;
+  same(sg::ReadMeshCached(meshes / "shell.off", 1e-3, cache, &hit), sg::ReadMesh(meshes / "shell.off", 1e-3));
+  EXPECT_FALSE(hit);
+  sg::ReadMeshCached(meshes / "shell.off", 1e-3, cache, &hit);
+  EXPECT_TRUE(hit);
+  // A file changed in one digit: another key, parsed.
+  const auto dir = TmpDir();
+  const std::string off = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  { std::ofstream(dir / "tet.off") << off; }
+  const sg::TriMesh tet = sg::ReadMeshCached(dir / "tet.off", 1e-3, cache, &hit);
+  EXPECT_FALSE(hit);
+  { std::ofstream(dir / "tet.off") << std::string(off).replace(off.find("0 0 1"), 5, "0 0 2"); }
+  const sg::TriMesh taller = sg::ReadMeshCached(dir / "tet.off", 1e-3, cache, &hit);
+  EXPECT_FALSE(hit);
+  EXPECT_EQ(taller.vertices[3].z(), 2e-3);
+  EXPECT_EQ(tet.vertices[3].z(), 1e-3);
+  // Errors: ReadMesh's, and a bad file is never recorded.
+  { std::ofstream(dir / "bad.off") << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"; }
+  for (int pass = 0; pass < 2; ++pass)
+    EXPECT_NE(ThrownMessage([&] { sg::ReadMeshCached(dir / "bad.off", 1e-3, cache); }).find("line 6: vertex index 7 out of range"),
+              std::string::npos);
+  EXPECT_NE(ThrownMessage([&] { sg::ReadMeshCached(dir / "missing.off", 1e-3, cache); }).find("file does not exist"),
+            std::string::npos);
+  std::filesystem::remove_all(cache);
+}
+
 // RequireValid's validated-mesh cache: only meshes that passed are recorded,
 // under their exact content and mode; anything else gets the full checks.
 TEST(GeometryMesh, ValidatedMeshCacheSkipsOnlyIdenticalMeshesThatPassed) {
@@ -180,6 +246,7 @@ TEST(GeometryMesh, ValidatedMeshCacheSkipsOnlyIdenticalMeshesThatPassed) {
   const auto dir = sg::MeshCheckCacheDir();
   EXPECT_EQ(dir, cache / "mesh-checks");
   EXPECT_EQ(sg::GapCacheDir(), cache / "gap-context");  // the gap context's cache beside it
+  EXPECT_EQ(sg::MeshReadCacheDir(), cache / "meshes");   // and the parsed meshes'
   auto first_line = [](const std::filesystem::path& f) {
     std::ifstream in(f);
     std::string l;
@@ -237,6 +304,7 @@ TEST(GeometryMesh, ValidatedMeshCacheSkipsOnlyIdenticalMeshesThatPassed) {
   ::setenv("SPRUNG_CACHE_DIR", "off", 1);
   EXPECT_TRUE(sg::MeshCheckCacheDir().empty());
   EXPECT_TRUE(sg::GapCacheDir().empty());
+  EXPECT_TRUE(sg::MeshReadCacheDir().empty());
   if (old_env)
     ::setenv("SPRUNG_CACHE_DIR", saved.c_str(), 1);
   else
@@ -396,6 +464,86 @@ TEST(GeometryDistance, NearestEqualsAScanOfEveryFace) {
     const sg::ClosestPoint w = d.UnsignedWithin(p, 0.5 * scan);
     EXPECT_EQ(w.face, -1);  // nothing within half the distance
     EXPECT_EQ(w.distance, 0.5 * scan);
+  }
+}
+
+TEST(GeometryDistance, RestoredHierarchyGivesIdenticalQueries) {
+  // Serialize / Restore (the gap context's disk cache of the hierarchies):
+  // the restored structure answers every query with the same bits as the
+  // one built (value, face, point, the sign from the pseudo-normals, the
+  // faces within a radius); bytes of another mesh, of a damaged tree, box or
+  // pseudo-normal, or cut short are refused.
+  sg::PumpUnitParams pp;
+  pp.resolution_m = 0.01;
+  for (const sg::TriMesh& mesh : {sg::GenerateShell(sg::ShellParams{}), sg::GeneratePumpUnit(pp)}) {
+    const sg::MeshDistance built(mesh);
+    const std::string bytes = built.Serialize();
+    const auto restored = sg::MeshDistance::Restore(mesh, bytes);
+    ASSERT_TRUE(restored.has_value());
+    EXPECT_EQ(restored->Serialize(), bytes);
+    const sg::Box3 box = sg::BoundingBox(mesh);
+    std::srand(11);
+    auto uniform = [] { return static_cast<double>(std::rand()) / RAND_MAX; };
+    std::vector<sg::FaceDistance> a, b;
+    int inside = 0;
+    for (int i = 0; i < 600; ++i) {
+      const Vector3d u(uniform(), uniform(), uniform());
+      Vector3d p = box.min - Vector3d::Constant(0.01) + u.cwiseProduct(box.max - box.min + Vector3d::Constant(0.02));
+      if (i % 3 == 0) p = mesh.vertices[(i * 131) % mesh.vertices.size()] + 1e-4 * (u - Vector3d::Constant(0.5));
+      const sg::ClosestPoint s0 = built.Signed(p), s1 = restored->Signed(p);
+      ASSERT_EQ(s0.distance, s1.distance);
+      ASSERT_EQ(s0.face, s1.face);
+      ASSERT_EQ(s0.point, s1.point);
+      inside += s0.distance < 0.0;
+      const sg::ClosestPoint h0 = built.SignedHint(p, i % 97), h1 = restored->SignedHint(p, i % 97);
+      ASSERT_EQ(h0.distance, h1.distance);
+      ASSERT_EQ(h0.face, h1.face);
+      const sg::ClosestPoint w0 = built.UnsignedWithin(p, 5e-3), w1 = restored->UnsignedWithin(p, 5e-3);
+      ASSERT_EQ(w0.distance, w1.distance);
+      ASSERT_EQ(w0.face, w1.face);
+      built.FacesWithin(p, 8e-3, &a);
+      restored->FacesWithin(p, 8e-3, &b);
+      ASSERT_EQ(a.size(), b.size());
+      for (std::size_t k = 0; k < a.size(); ++k) {
+        ASSERT_EQ(a[k].face, b[k].face);
+        ASSERT_EQ(a[k].distance, b[k].distance);
+      }
+    }
+    EXPECT_GT(inside, 20);  // both signs were compared
+    // Damaged bytes (layout: 4 words of header, the nodes, the face order,
+    // the vertex and the edge pseudo-normals).
+    const std::size_t nf = mesh.faces.size(), nv = mesh.vertices.size();
+    std::uint64_t nn = 0;
+    std::memcpy(&nn, bytes.data() + 24, sizeof nn);
+    constexpr std::size_t kNode = 56, kHead = 32;
+    const auto refused = [&](std::size_t at, const auto& change) {
+      std::string d = bytes;
+      change(d.data() + at);
+      return !sg::MeshDistance::Restore(mesh, d).has_value();
+    };
+    const auto next_double = [](char* at) {
+      double v;
+      std::memcpy(&v, at, sizeof v);
+      v = std::nextafter(v, 1e300);
+      std::memcpy(at, &v, sizeof v);
+    };
+    EXPECT_TRUE(refused(kHead, next_double));  // the root box's lo.x one ulp up
+    EXPECT_TRUE(refused(kHead + kNode * (nn - 1) + 24, next_double));  // the last node's hi.x
+    EXPECT_TRUE(refused(kHead + 48, [](char* at) { std::memset(at, 0, 4); }));  // root's child: itself
+    EXPECT_TRUE(refused(kHead + kNode * nn, [&](char* at) {  // two faces of different leaves swapped
+      std::swap_ranges(at, at + 4, at + 4 * (nf - 1));
+    }));
+    const std::size_t normals = kHead + kNode * nn + 4 * nf;
+    EXPECT_TRUE(refused(normals, next_double));            // vertex 0's pseudo-normal (checked)
+    EXPECT_TRUE(refused(normals + 24 * nv, next_double));  // face 0's first edge pseudo-normal (checked)
+    EXPECT_FALSE(sg::MeshDistance::Restore(mesh, std::string_view(bytes).substr(0, bytes.size() - 8)));
+    EXPECT_FALSE(sg::MeshDistance::Restore(mesh, bytes + "x"));
+    sg::TriMesh more = mesh;
+    more.vertices.push_back(Vector3d::Zero());  // another vertex count
+    EXPECT_FALSE(sg::MeshDistance::Restore(more, bytes));
+    sg::TriMesh fewer = mesh;
+    fewer.faces.pop_back();
+    EXPECT_FALSE(sg::MeshDistance::Restore(fewer, bytes));
   }
 }
 
