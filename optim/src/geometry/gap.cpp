@@ -312,8 +312,25 @@ struct Motion {
   std::vector<Eigen::Matrix3d> rot;
   std::vector<Eigen::Vector3d> trans;  // T_k
   Eigen::Vector3d centre;
+  // The same poses as arrays (structure of arrays, for the direct passes'
+  // loops over poses): r[3 i + j][k] = R_k(i, j), t[i][k] = T_k(i).
+  std::vector<double> r[9], t[3];
+  double max_translation = 0.0;  // max_k |T_k|_inf, m
   Eigen::Vector3d Apply(int k, const Eigen::Vector3d& x) const {
     return rot[k] * (x - centre) + trans[k];
+  }
+  // Fills r and t from rot and trans.
+  void Pack() {
+    const std::size_t n = rot.size();
+    for (int a = 0; a < 9; ++a) r[a].resize(n);
+    for (int a = 0; a < 3; ++a) t[a].resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) r[3 * i + j][k] = rot[k](i, j);
+        t[i][k] = trans[k][i];
+        max_translation = std::max(max_translation, std::abs(trans[k][i]));
+      }
+    }
   }
 };
 
@@ -571,19 +588,99 @@ double QuadraticMin(double s_lo, double s_hi, double b, double c) {
 }
 
 // Certified walks: a node of at most kDirectPoses poses that its bounds do
-// not settle is not split further: its other poses are evaluated one by one
+// not settle is not split further: its poses are evaluated one by one
 // with the hyperplanes l_T of the faces it left open (exact at each pose, no
 // motion bound: as tight as the walk down to single poses) and the exact
 // face distance d_T(p_k) where l_T(p_k) is below the cut; each value
 // (l_T >= the cut, or d_T) bounds that face at that pose, and the faces the
 // node cleared and the unlisted ones keep their bounds (`cleared`,
-// `beyond`). Most exact-walk visits are near a band vertex's minimum, where
-// the bounds close only within a few poses of it: one pass over a node's
-// poses (an Eigen packet min per face) replaces the subtree's visits, each a
-// heap push and pop, a motion model and a scan of the open faces
-// (issue 15, session 9: household event 5.0 -> 3.2 ms, bench/README.md).
-constexpr int kDirectPoses = 128;
-using DirectPoints = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::ColMajor, kDirectPoses, 3>;
+// `beyond`). The hyperplane of a face is first bounded over boxes of the
+// node's points (the whole node, blocks of kDirectCoarse poses, blocks of
+// kDirectBlock poses: its minimum over a box is at the corner its normal
+// selects), so a face is evaluated pose by pose only in the blocks of
+// kDirectBlock poses whose box it does not clear (issue 15, session 10:
+// household event, 94 % of the (face, 8-pose block) pairs are cleared by
+// their box). Most exact-walk visits were near a band vertex's minimum,
+// where the bounds close only within a few poses of it (issue 15, session
+// 9: direct nodes of 128 poses, 5.0 -> 3.2 ms per household event); with
+// the boxes, a direct pass costs a few instructions per pose and open face
+// block, and the household walks go direct at their root.
+constexpr int kDirectPoses = 4096, kDirectBlock = 8, kDirectCoarse = 64;
+constexpr int kDirectBlocks = kDirectPoses / kDirectBlock, kDirectCoarseBlocks = kDirectPoses / kDirectCoarse;
+struct DirectPoints {
+  // The points p_k = R_k y + T_k of poses lo + j (m), from Motion's arrays
+  // (the same products and sums as Motion::Apply, perhaps in another order:
+  // the bounds carry a margin for it, and every exact distance is taken at
+  // Motion::Apply's point).
+  alignas(64) double x[kDirectPoses], y[kDirectPoses], z[kDirectPoses];
+  // Boxes of the points: [a][b] = coordinate a's minimum (a < 3) or maximum
+  // (a >= 3, of coordinate a - 3) over block b (m).
+  alignas(64) double fine[6][kDirectBlocks];
+  alignas(64) double coarse[6][kDirectCoarseBlocks];
+  double whole[6];
+  int count = 0;
+  void Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi);
+};
+
+// DirectPoints's loops, written for the compiler's vectoriser (no aliasing,
+// one operation per lane) and Eigen's packet reductions (min / max, exact
+// whatever the packet width).
+void DirectPointsOfPoses(const Motion& m, int lo, int count, double v0, double v1, double v2,
+                         double* __restrict x, double* __restrict y, double* __restrict z) {
+  const double *__restrict r0 = m.r[0].data() + lo, *__restrict r1 = m.r[1].data() + lo,
+                           *__restrict r2 = m.r[2].data() + lo, *__restrict r3 = m.r[3].data() + lo,
+                           *__restrict r4 = m.r[4].data() + lo, *__restrict r5 = m.r[5].data() + lo,
+                           *__restrict r6 = m.r[6].data() + lo, *__restrict r7 = m.r[7].data() + lo,
+                           *__restrict r8 = m.r[8].data() + lo, *__restrict t0 = m.t[0].data() + lo,
+                           *__restrict t1 = m.t[1].data() + lo, *__restrict t2 = m.t[2].data() + lo;
+  for (int j = 0; j < count; ++j) {
+    x[j] = r0[j] * v0 + r1[j] * v1 + r2[j] * v2 + t0[j];
+    y[j] = r3[j] * v0 + r4[j] * v1 + r5[j] * v2 + t1[j];
+    z[j] = r6[j] * v0 + r7[j] * v1 + r8[j] * v2 + t2[j];
+  }
+}
+
+// lo[b], hi[b]: the minimum and maximum of c over [b * per, (b + 1) * per)
+// (the last block up to count).
+template <int per>
+void DirectBlockBounds(const double* c, int count, double* lo, double* hi) {
+  using Block = Eigen::Map<const Eigen::Array<double, per, 1>>;
+  const int full = count / per;
+  for (int b = 0; b < full; ++b) {
+    const Block v(c + b * per);
+    lo[b] = v.minCoeff();
+    hi[b] = v.maxCoeff();
+  }
+  if (full * per < count) {
+    const Eigen::Map<const Eigen::ArrayXd> v(c + full * per, count - full * per);
+    lo[full] = v.minCoeff();
+    hi[full] = v.maxCoeff();
+  }
+}
+
+void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
+  count = hi - lo + 1;
+  DirectPointsOfPoses(m, lo, count, v.x(), v.y(), v.z(), x, y, z);
+  const int blocks = (count + kDirectBlock - 1) / kDirectBlock;
+  constexpr int per = kDirectCoarse / kDirectBlock;
+  const int coarse_blocks = (blocks + per - 1) / per;
+  const double* c[3] = {x, y, z};
+  for (int a = 0; a < 3; ++a) {
+    DirectBlockBounds<kDirectBlock>(c[a], count, fine[a], fine[3 + a]);
+    // The coarse boxes from the fine ones (min of mins, max of maxes).
+    const int full = blocks / per;
+    for (int cb = 0; cb < full; ++cb) {
+      coarse[a][cb] = Eigen::Map<const Eigen::Array<double, per, 1>>(fine[a] + cb * per).minCoeff();
+      coarse[3 + a][cb] = Eigen::Map<const Eigen::Array<double, per, 1>>(fine[3 + a] + cb * per).maxCoeff();
+    }
+    if (full < coarse_blocks) {
+      coarse[a][full] = Eigen::Map<const Eigen::ArrayXd>(fine[a] + full * per, blocks - full * per).minCoeff();
+      coarse[3 + a][full] = Eigen::Map<const Eigen::ArrayXd>(fine[3 + a] + full * per, blocks - full * per).maxCoeff();
+    }
+    whole[a] = Eigen::Map<const Eigen::ArrayXd>(coarse[a], coarse_blocks).minCoeff();
+    whole[3 + a] = Eigen::Map<const Eigen::ArrayXd>(coarse[3 + a], coarse_blocks).maxCoeff();
+  }
+}
 
 // `face_hint` (in/out, may be null): a face near the vertex's root point,
 // e.g. the previous (neighbouring) vertex's nearest face; it speeds up the
@@ -604,6 +701,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
   const double radius = (x - m.centre).norm();
+  const double max_translation = m.max_translation;
   // Root: exact signed evaluation decides whether the sign can ever change.
   const PoseNode& root = tree.Node(0);
   int hint = face_hint ? *face_hint : -1;
@@ -703,6 +801,11 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   };
   thread_local std::vector<Entry> heap;
   thread_local std::vector<int> faces;
+  thread_local DirectPoints direct_points;
+  // DirectPoints::Fill's points against Motion::Apply's: each coordinate is
+  // a sum of three products and a translation, |R_ij| <= 1, so both are
+  // within a few ulps of (|y|_1 + |T_k|_inf); 1e-14 of it covers both.
+  const double point_round = 1e-14 * (1.0 + y.cwiseAbs().sum() + max_translation);
   heap.clear();
   faces.clear();
   auto push = [&](const Entry& e) {
@@ -808,43 +911,62 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       }
       r.lower = std::min(r.lower, ref_rest);
       if (n.hi - n.lo < kDirectPoses) {
-        // A small node its bounds do not settle: its other poses one by one
-        // (kDirectPoses) with the faces it left open; every other listed
-        // face is >= `cleared` over its poses, every unlisted one >= beyond.
+        // A node of at most kDirectPoses its bounds do not settle: its poses
+        // one by one (its own pose too: one more valid bound) with the faces
+        // it left open; every other listed face is >= `cleared` over its
+        // poses, every unlisted one >= beyond.
         const int open_count = static_cast<int>(faces.size()) - open_first;
         double node_lower = std::min(cleared, beyond);
-        DirectPoints pts(n.hi - n.lo, 3);
-        int np = 0;
-        for (int k = n.lo; k <= n.hi; ++k) {
-          if (k != n.ref) pts.row(np++) = (m.rot[k] * y + m.trans[k]).transpose();
-        }
-        for (int fi = open_first; np > 0 && fi < open_first + open_count; ++fi) {
+        DirectPoints& pts = direct_points;
+        pts.Fill(m, y, n.lo, n.hi);
+        const int np = pts.count, blocks = (np + kDirectBlock - 1) / kDirectBlock;
+        const int coarse_blocks = (np + kDirectCoarse - 1) / kDirectCoarse;
+        for (int fi = open_first; fi < open_first + open_count; ++fi) {
           const LocalFace& f = local[faces[fi]];
-          const double round = 1e-15 * (1.0 + std::abs(f.alpha));  // the sums' rounding
-          // The hyperplane's minimum over the poses (Eigen's packet min, two
-          // poses per instruction); only below the cut a second pass with
-          // the exact face distance at the poses below it.
-          const double lin_min = (f.alpha + f.u.x() * pts.col(0).array() + f.u.y() * pts.col(1).array() +
-                                  f.u.z() * pts.col(2).array()).minCoeff() - round;
-          if (lin_min >= cut_now) {
-            node_lower = std::min(node_lower, lin_min);
+          // The sums' rounding, and the points' (Fill's order of the sums
+          // against Motion::Apply's: a few ulps of the coordinates).
+          const double round = 1e-15 * (1.0 + std::abs(f.alpha)) + point_round;
+          const double ux = f.u.x(), uy = f.u.y(), uz = f.u.z();
+          // The corner of a box that minimises u . p: the minima where u_a >= 0.
+          const int cx = ux >= 0.0 ? 0 : 3, cy = uy >= 0.0 ? 1 : 4, cz = uz >= 0.0 ? 2 : 5;
+          const double whole = f.alpha + ux * pts.whole[cx] + uy * pts.whole[cy] + uz * pts.whole[cz] - round;
+          if (whole >= cut_now) {
+            node_lower = std::min(node_lower, whole);
             continue;
           }
-          for (int j = 0; j < np; ++j) {
-            const Eigen::Vector3d pk = pts.row(j).transpose();
-            const double lin = f.alpha + f.u.dot(pk) - round;  // <= d_T(p_k)
-            if (lin >= cut_now) {
-              node_lower = std::min(node_lower, lin);
+          for (int cb = 0; cb < coarse_blocks; ++cb) {
+            const double over_coarse = f.alpha + ux * pts.coarse[cx][cb] + uy * pts.coarse[cy][cb] +
+                                       uz * pts.coarse[cz][cb] - round;
+            if (over_coarse >= cut_now) {
+              node_lower = std::min(node_lower, over_coarse);
               continue;
             }
-            const double d = g.dist->DistanceToFace(pk, f.face).distance;
-            ++r.queries;  // (the hyperplane values are not counted)
-            if (d < r.best) {
-              r.best = d;
-              r.pose = n.lo + j >= n.ref ? n.lo + j + 1 : n.lo + j;
-              cut_now = cut();
+            const int b1 = std::min(blocks, (cb + 1) * (kDirectCoarse / kDirectBlock));
+            for (int b = cb * (kDirectCoarse / kDirectBlock); b < b1; ++b) {
+              const double over =
+                  f.alpha + ux * pts.fine[cx][b] + uy * pts.fine[cy][b] + uz * pts.fine[cz][b] - round;
+              if (over >= cut_now) {
+                node_lower = std::min(node_lower, over);
+                continue;
+              }
+              const int j1 = std::min(np, (b + 1) * kDirectBlock);
+              for (int j = b * kDirectBlock; j < j1; ++j) {
+                const double lin = f.alpha + ux * pts.x[j] + uy * pts.y[j] + uz * pts.z[j] - round;  // <= d_T(p_k)
+                if (lin >= cut_now) {
+                  node_lower = std::min(node_lower, lin);
+                  continue;
+                }
+                const int k = n.lo + j;
+                const double d = g.dist->DistanceToFace(m.Apply(k, x), f.face).distance;
+                ++r.queries;  // (the hyperplane values are not counted)
+                if (d < r.best) {
+                  r.best = d;
+                  r.pose = k;
+                  cut_now = cut();
+                }
+                node_lower = std::min(node_lower, d);
+              }
             }
-            node_lower = std::min(node_lower, d);
           }
         }
         r.lower = std::min(r.lower, node_lower);
@@ -1489,6 +1611,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   // The study mode walks one vertex after the other (one thread): lazy
   // trees, only the nodes the walks open are built.
   const bool study = options.fast && !options.all_vertices;
+  pm.Pack();
   const PoseTree ptree(pm, study);
   const GapFunction pump_gap{&shell_dist, -1.0};
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
@@ -1508,6 +1631,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
+    sm.Pack();
     stree.emplace(sm, study);
     if (study) {
       double g_up = kInf;
