@@ -139,6 +139,24 @@ struct VertexSet {
   }
 };
 
+// Each vertex's faces (compressed rows: faces[first[v] .. first[v + 1])),
+// and the mesh's bounding box: what FindRegions needs of a mesh, built once
+// per context so that an event's regions cost in proportion to the
+// vertices it selects (a study selects a few dozen of 8.5k).
+struct MeshRegionsIndex {
+  std::vector<int> first, faces;
+  Box3 box;
+  explicit MeshRegionsIndex(const TriMesh& mesh) : first(mesh.vertices.size() + 1, 0), box(BoundingBox(mesh)) {
+    for (const auto& f : mesh.faces)
+      for (int k = 0; k < 3; ++k) ++first[f[k] + 1];
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) first[v + 1] += first[v];
+    faces.resize(first.back());
+    std::vector<int> at(first.begin(), first.end() - 1);
+    for (std::size_t i = 0; i < mesh.faces.size(); ++i)
+      for (int k = 0; k < 3; ++k) faces[at[mesh.faces[i][k]]++] = static_cast<int>(i);
+  }
+};
+
 // The context's disk cache (GapContext(..., cache_dir)): one file per
 // product, `<key>.<kind>`, key = a 128-bit hash of both meshes' content.
 // A file is the header (magic, byte order, version, kind, key, data size,
@@ -220,6 +238,8 @@ struct GapContext::Impl {
   std::string cache_key;            // the meshes' content key (with cache_dir)
   gap_detail::VertexSet pump_set;
   std::optional<gap_detail::VertexSet> shell_set;
+  gap_detail::MeshRegionsIndex pump_regions;
+  std::optional<gap_detail::MeshRegionsIndex> shell_regions;
   bool shell_side = false;
   // Conservative sampled distance field of the shell (distance_field.h),
   // sampled lazily where the study mode's pump points go (once per study):
@@ -250,10 +270,11 @@ struct GapContext::Impl {
   Impl(const TriMesh& p, const TriMesh& s, bool both, const std::filesystem::path& dir)
       : pump(p), shell(s), shell_dist(s), pump_dist(both ? MeshDistance(p) : MeshDistance()),
         cache_dir(dir), cache_key(dir.empty() ? std::string() : Key(p, s)),
-        pump_set(p, shell_dist, -1.0, Ptr(Cached("pump-ref"))), shell_side(both) {
+        pump_set(p, shell_dist, -1.0, Ptr(Cached("pump-ref"))), pump_regions(p), shell_side(both) {
     if (!pump_set.from_cache) Store("pump-ref", pump_set.Bytes());
     if (both) {
       shell_set.emplace(s, pump_dist, +1.0, Ptr(Cached("shell-ref")));
+      shell_regions.emplace(s);
       if (!shell_set->from_cache) Store("shell-ref", shell_set->Bytes());
     }
     const Box3 box = BoundingBox(s);
@@ -624,8 +645,12 @@ struct DirectPoints {
 
 // DirectPoints's loops, written for the compiler's vectoriser (no aliasing,
 // one operation per lane) and Eigen's packet reductions (min / max, exact
-// whatever the packet width).
-void DirectPointsOfPoses(const Motion& m, int lo, int count, double v0, double v1, double v2,
+// whatever the packet width). The points' loop is compiled twice, for AVX2
+// (4 lanes) and for the build's baseline (SSE2, 2 lanes), the CPU picks at
+// load time (GCC's function multiversioning): the same products and sums in
+// the same order per lane, no FMA in either (AVX2 does not imply it), so the
+// points are bit for bit the same on both paths.
+__attribute__((target_clones("avx2", "default"))) void DirectPointsOfPoses(const Motion& m, int lo, int count, double v0, double v1, double v2,
                          double* __restrict x, double* __restrict y, double* __restrict z) {
   const double *__restrict r0 = m.r[0].data() + lo, *__restrict r1 = m.r[1].data() + lo,
                            *__restrict r2 = m.r[2].data() + lo, *__restrict r3 = m.r[3].data() + lo,
@@ -1328,12 +1353,51 @@ void FillVertexGaps(const SideResult& s, const std::vector<Pose>& poses, VertexG
   }
 }
 
-void FindRegions(const TriMesh& mesh, VertexGaps* gaps, const std::vector<Pose>& poses,
-                 double threshold, int max_regions) {
+// ConnectedVertexRegions of the selected vertices through the faces of
+// each (index.faces): the same edges (those whose two ends are selected),
+// the same union-find roots (the smallest vertex of a region) and so the
+// same ids, without a pass over every face.
+std::vector<int> SelectedVertexRegions(const TriMesh& mesh, const gap_detail::MeshRegionsIndex& index,
+                                       const std::vector<char>& selected, int* count) {
+  const int n = static_cast<int>(mesh.vertices.size());
+  std::vector<int> parent(n, -1), picked;
+  for (int i = 0; i < n; ++i)
+    if (selected[i]) {
+      parent[i] = i;
+      picked.push_back(i);
+    }
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const int v : picked) {
+    for (int j = index.first[v]; j < index.first[v + 1]; ++j) {
+      const auto& f = mesh.faces[index.faces[j]];
+      for (int k = 0; k < 3; ++k) {
+        const int w = f[k];
+        if (w == v || !selected[w]) continue;
+        const int ra = find(v), rb = find(w);
+        if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+      }
+    }
+  }
+  std::vector<int> id(n, -1), root_id(n, -1);
+  int c = 0;
+  for (const int i : picked) {
+    const int r = find(i);
+    if (root_id[r] < 0) root_id[r] = c++;
+    id[i] = root_id[r];
+  }
+  if (count) *count = c;
+  return id;
+}
+
+void FindRegions(const TriMesh& mesh, const gap_detail::MeshRegionsIndex& index, VertexGaps* gaps,
+                 const std::vector<Pose>& poses, double threshold, int max_regions) {
   std::vector<char> sel(mesh.vertices.size());
   for (size_t i = 0; i < sel.size(); ++i) sel[i] = gaps->min_gap_m[i] <= threshold;
   int count = 0;
-  std::vector<int> id = ConnectedVertexRegions(mesh, sel, &count);
+  std::vector<int> id = SelectedVertexRegions(mesh, index, sel, &count);
   std::vector<GapRegion> regions(count);
   std::vector<std::vector<int>> label_votes(count, std::vector<int>(mesh.label_names.size(), 0));
   for (size_t i = 0; i < id.size(); ++i) {
@@ -1350,7 +1414,7 @@ void FindRegions(const TriMesh& mesh, VertexGaps* gaps, const std::vector<Pose>&
       ++label_votes[id[i]][mesh.vertex_labels[i]];
     }
   }
-  const Box3 box = BoundingBox(mesh);
+  const Box3& box = index.box;
   for (int k = 0; k < count; ++k) {
     GapRegion& r = regions[k];
     r.centroid /= std::max(r.vertex_count, 1);
@@ -1708,8 +1772,8 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
     res.min_time_s = poses[res.min_pose].time_s;
   }
   const double threshold = res.min_gap_m + options.region_margin_m;
-  FindRegions(pump, &res.pump, poses, threshold, options.max_regions);
-  if (options.shell_side) FindRegions(shell, &res.shell, poses, threshold, options.max_regions);
+  FindRegions(pump, ctx.pump_regions, &res.pump, poses, threshold, options.max_regions);
+  if (options.shell_side) FindRegions(shell, *ctx.shell_regions, &res.shell, poses, threshold, options.max_regions);
   return res;
 }
 
