@@ -334,21 +334,37 @@ struct Motion {
   std::vector<Eigen::Vector3d> trans;  // T_k
   Eigen::Vector3d centre;
   // The same poses as arrays (structure of arrays, for the direct passes'
-  // loops over poses): r[3 i + j][k] = R_k(i, j), t[i][k] = T_k(i).
-  std::vector<double> r[9], t[3];
+  // loops over poses): r[3 i + j][k] = R_k(i, j), t[i][k] = T_k(i), in a
+  // buffer of the thread kept from one event to the next (`slot`: one per
+  // side): a fresh 12 x N allocation per event costs its page faults and
+  // zeroing (3 MB at 32 000 poses, issue 15 session 8), a reused one none.
+  const double* r[9] = {};
+  const double* t[3] = {};
   double max_translation = 0.0;  // max_k |T_k|_inf, m
   Eigen::Vector3d Apply(int k, const Eigen::Vector3d& x) const {
     return rot[k] * (x - centre) + trans[k];
   }
   // Fills r and t from rot and trans.
-  void Pack() {
+  void Pack(int slot) {
+    struct Buffer {
+      std::unique_ptr<double[]> data;
+      std::size_t size = 0;
+    };
+    thread_local Buffer buffers[2];
+    Buffer& b = buffers[slot];
     const std::size_t n = rot.size();
-    for (int a = 0; a < 9; ++a) r[a].resize(n);
-    for (int a = 0; a < 3; ++a) t[a].resize(n);
+    if (b.size < 12 * n) {
+      b.data.reset(new double[12 * n]);  // not value-initialised: every entry is written below
+      b.size = 12 * n;
+    }
+    double* out = b.data.get();
+    for (int a = 0; a < 9; ++a) r[a] = out + a * n;
+    for (int a = 0; a < 3; ++a) t[a] = out + (9 + a) * n;
+    max_translation = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
       for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) r[3 * i + j][k] = rot[k](i, j);
-        t[i][k] = trans[k][i];
+        for (int j = 0; j < 3; ++j) out[(3 * i + j) * n + k] = rot[k](i, j);
+        out[(9 + i) * n + k] = trans[k][i];
         max_translation = std::max(max_translation, std::abs(trans[k][i]));
       }
     }
@@ -626,7 +642,8 @@ double QuadraticMin(double s_lo, double s_hi, double b, double c) {
 // 9: direct nodes of 128 poses, 5.0 -> 3.2 ms per household event); with
 // the boxes, a direct pass costs a few instructions per pose and open face
 // block, and the household walks go direct at their root.
-constexpr int kDirectPoses = 4096, kDirectBlock = 8, kDirectCoarse = 64;
+constexpr int kDirectPoses = 2048, kDirectMinPoses = 128, kDirectBlock = 8, kDirectCoarse = 64;
+constexpr std::size_t kDirectSquare = std::size_t{kDirectPoses} * kDirectPoses;
 constexpr int kDirectBlocks = kDirectPoses / kDirectBlock, kDirectCoarseBlocks = kDirectPoses / kDirectCoarse;
 struct DirectPoints {
   // The points p_k = R_k y + T_k of poses lo + j (m), from Motion's arrays
@@ -652,12 +669,12 @@ struct DirectPoints {
 // points are bit for bit the same on both paths.
 __attribute__((target_clones("avx2", "default"))) void DirectPointsOfPoses(const Motion& m, int lo, int count, double v0, double v1, double v2,
                          double* __restrict x, double* __restrict y, double* __restrict z) {
-  const double *__restrict r0 = m.r[0].data() + lo, *__restrict r1 = m.r[1].data() + lo,
-                           *__restrict r2 = m.r[2].data() + lo, *__restrict r3 = m.r[3].data() + lo,
-                           *__restrict r4 = m.r[4].data() + lo, *__restrict r5 = m.r[5].data() + lo,
-                           *__restrict r6 = m.r[6].data() + lo, *__restrict r7 = m.r[7].data() + lo,
-                           *__restrict r8 = m.r[8].data() + lo, *__restrict t0 = m.t[0].data() + lo,
-                           *__restrict t1 = m.t[1].data() + lo, *__restrict t2 = m.t[2].data() + lo;
+  const double *__restrict r0 = m.r[0] + lo, *__restrict r1 = m.r[1] + lo,
+                           *__restrict r2 = m.r[2] + lo, *__restrict r3 = m.r[3] + lo,
+                           *__restrict r4 = m.r[4] + lo, *__restrict r5 = m.r[5] + lo,
+                           *__restrict r6 = m.r[6] + lo, *__restrict r7 = m.r[7] + lo,
+                           *__restrict r8 = m.r[8] + lo, *__restrict t0 = m.t[0] + lo,
+                           *__restrict t1 = m.t[1] + lo, *__restrict t2 = m.t[2] + lo;
   for (int j = 0; j < count; ++j) {
     x[j] = r0[j] * v0 + r1[j] * v1 + r2[j] * v2 + t0[j];
     y[j] = r3[j] * v0 + r4[j] * v1 + r5[j] * v2 + t1[j];
@@ -665,42 +682,34 @@ __attribute__((target_clones("avx2", "default"))) void DirectPointsOfPoses(const
   }
 }
 
-// lo[b], hi[b]: the minimum and maximum of c over [b * per, (b + 1) * per)
-// (the last block up to count).
-template <int per>
-void DirectBlockBounds(const double* c, int count, double* lo, double* hi) {
-  using Block = Eigen::Map<const Eigen::Array<double, per, 1>>;
-  const int full = count / per;
-  for (int b = 0; b < full; ++b) {
-    const Block v(c + b * per);
-    lo[b] = v.minCoeff();
-    hi[b] = v.maxCoeff();
-  }
-  if (full * per < count) {
-    const Eigen::Map<const Eigen::ArrayXd> v(c + full * per, count - full * per);
-    lo[full] = v.minCoeff();
-    hi[full] = v.maxCoeff();
-  }
-}
-
 void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
   count = hi - lo + 1;
   DirectPointsOfPoses(m, lo, count, v.x(), v.y(), v.z(), x, y, z);
-  const int blocks = (count + kDirectBlock - 1) / kDirectBlock;
+  // Padded to whole blocks with the last point (and below, to whole coarse
+  // blocks with the last block's box): the boxes and the minima over
+  // fixed-size blocks are those of the poses themselves.
   constexpr int per = kDirectCoarse / kDirectBlock;
-  const int coarse_blocks = (blocks + per - 1) / per;
+  const int blocks = (count + kDirectBlock - 1) / kDirectBlock, coarse_blocks = (blocks + per - 1) / per;
+  for (int j = count; j < blocks * kDirectBlock; ++j) {
+    x[j] = x[count - 1];
+    y[j] = y[count - 1];
+    z[j] = z[count - 1];
+  }
   const double* c[3] = {x, y, z};
   for (int a = 0; a < 3; ++a) {
-    DirectBlockBounds<kDirectBlock>(c[a], count, fine[a], fine[3 + a]);
+    for (int b = 0; b < blocks; ++b) {
+      const Eigen::Map<const Eigen::Array<double, kDirectBlock, 1>> block(c[a] + b * kDirectBlock);
+      fine[a][b] = block.minCoeff();
+      fine[3 + a][b] = block.maxCoeff();
+    }
+    for (int b = blocks; b < coarse_blocks * per; ++b) {
+      fine[a][b] = fine[a][blocks - 1];
+      fine[3 + a][b] = fine[3 + a][blocks - 1];
+    }
     // The coarse boxes from the fine ones (min of mins, max of maxes).
-    const int full = blocks / per;
-    for (int cb = 0; cb < full; ++cb) {
+    for (int cb = 0; cb < coarse_blocks; ++cb) {
       coarse[a][cb] = Eigen::Map<const Eigen::Array<double, per, 1>>(fine[a] + cb * per).minCoeff();
       coarse[3 + a][cb] = Eigen::Map<const Eigen::Array<double, per, 1>>(fine[3 + a] + cb * per).maxCoeff();
-    }
-    if (full < coarse_blocks) {
-      coarse[a][full] = Eigen::Map<const Eigen::ArrayXd>(fine[a] + full * per, blocks - full * per).minCoeff();
-      coarse[3 + a][full] = Eigen::Map<const Eigen::ArrayXd>(fine[3 + a] + full * per, blocks - full * per).maxCoeff();
     }
     whole[a] = Eigen::Map<const Eigen::ArrayXd>(coarse[a], coarse_blocks).minCoeff();
     whole[3 + a] = Eigen::Map<const Eigen::ArrayXd>(coarse[3 + a], coarse_blocks).maxCoeff();
@@ -727,6 +736,12 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   VertexResult r;
   const double radius = (x - m.centre).norm();
   const double max_translation = m.max_translation;
+  // A direct pass costs in proportion to its poses, the walk above it about
+  // the log: the larger the event (denser poses over the same motion), the
+  // smaller the direct nodes (household, 1.4k poses: the whole event;
+  // 8 000: 524; 32 000: 131; kDirectPoses >= kDirectSquare / kDirectPoses).
+  const int direct_poses = std::clamp(static_cast<int>(kDirectSquare / std::max<std::size_t>(m.rot.size(), 1)),
+                                      kDirectMinPoses, kDirectPoses);
   // Root: exact signed evaluation decides whether the sign can ever change.
   const PoseNode& root = tree.Node(0);
   int hint = face_hint ? *face_hint : -1;
@@ -935,7 +950,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         continue;
       }
       r.lower = std::min(r.lower, ref_rest);
-      if (n.hi - n.lo < kDirectPoses) {
+      if (n.hi - n.lo < direct_poses) {
         // A node of at most kDirectPoses its bounds do not settle: its poses
         // one by one (its own pose too: one more valid bound) with the faces
         // it left open; every other listed face is >= `cleared` over its
@@ -959,26 +974,50 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
             node_lower = std::min(node_lower, whole);
             continue;
           }
-          for (int cb = 0; cb < coarse_blocks; ++cb) {
+          // Then the coarse blocks, the blocks of the coarse blocks it does
+          // not clear, the poses of the blocks it does not clear: each level
+          // a packet expression over 8 boxes or poses (the padding repeats
+          // real boxes and points), each value a lower bound of l_T >= the
+          // cut or descended into.
+          using Eight = Eigen::Array<double, 8, 1>;
+          using EightMap = Eigen::Map<const Eight>;
+          static_assert(kDirectBlock == 8 && kDirectCoarse / kDirectBlock == 8, "packets of eight");
+          // The coarse block where the hyperplane is lowest first (the first
+          // face's is near the vertex's minimum: best falls there before
+          // the others are scanned in time order).
+          const Eigen::Map<const Eigen::ArrayXd> qx(pts.coarse[cx], coarse_blocks), qy(pts.coarse[cy], coarse_blocks),
+              qz(pts.coarse[cz], coarse_blocks);
+          Eigen::Index first_block = 0;
+          (ux * qx + uy * qy + uz * qz).minCoeff(&first_block);
+          for (int step = -1; step < coarse_blocks; ++step) {
+            if (step == first_block) continue;
+            const int cb = step < 0 ? static_cast<int>(first_block) : step;
             const double over_coarse = f.alpha + ux * pts.coarse[cx][cb] + uy * pts.coarse[cy][cb] +
                                        uz * pts.coarse[cz][cb] - round;
             if (over_coarse >= cut_now) {
               node_lower = std::min(node_lower, over_coarse);
               continue;
             }
-            const int b1 = std::min(blocks, (cb + 1) * (kDirectCoarse / kDirectBlock));
-            for (int b = cb * (kDirectCoarse / kDirectBlock); b < b1; ++b) {
-              const double over =
-                  f.alpha + ux * pts.fine[cx][b] + uy * pts.fine[cy][b] + uz * pts.fine[cz][b] - round;
-              if (over >= cut_now) {
-                node_lower = std::min(node_lower, over);
+            const int b0 = cb * 8;
+            const Eight over = f.alpha + ux * EightMap(pts.fine[cx] + b0) + uy * EightMap(pts.fine[cy] + b0) +
+                               uz * EightMap(pts.fine[cz] + b0) - round;
+            const int b1 = std::min(blocks, b0 + 8);
+            for (int b = b0; b < b1; ++b) {
+              if (over[b - b0] >= cut_now) {
+                node_lower = std::min(node_lower, over[b - b0]);
                 continue;
               }
-              const int j1 = std::min(np, (b + 1) * kDirectBlock);
-              for (int j = b * kDirectBlock; j < j1; ++j) {
-                const double lin = f.alpha + ux * pts.x[j] + uy * pts.y[j] + uz * pts.z[j] - round;  // <= d_T(p_k)
-                if (lin >= cut_now) {
-                  node_lower = std::min(node_lower, lin);
+              const int j0 = b * 8;
+              const Eight lin = f.alpha + ux * EightMap(pts.x + j0) + uy * EightMap(pts.y + j0) +
+                                uz * EightMap(pts.z + j0) - round;  // <= d_T(p_k)
+              const double lin_min = lin.minCoeff();
+              if (lin_min >= cut_now) {
+                node_lower = std::min(node_lower, lin_min);
+                continue;
+              }
+              for (int j = j0; j < std::min(np, j0 + 8); ++j) {
+                if (lin[j - j0] >= cut_now) {
+                  node_lower = std::min(node_lower, lin[j - j0]);
                   continue;
                 }
                 const int k = n.lo + j;
@@ -1675,7 +1714,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   // The study mode walks one vertex after the other (one thread): lazy
   // trees, only the nodes the walks open are built.
   const bool study = options.fast && !options.all_vertices;
-  pm.Pack();
+  pm.Pack(0);
   const PoseTree ptree(pm, study);
   const GapFunction pump_gap{&shell_dist, -1.0};
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
@@ -1695,7 +1734,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
-    sm.Pack();
+    sm.Pack(1);
     stree.emplace(sm, study);
     if (study) {
       double g_up = kInf;
