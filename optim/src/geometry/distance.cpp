@@ -253,9 +253,6 @@ struct MeshDistance::Impl {
       const Node& n = nodes[stack[--top]];
       if (n.count > 0) {
         for (int i = n.first; i < n.first + n.count; ++i) {
-          // A triangle whose plane is beyond the radius is too (PlaneBeyond's
-          // margins: the same faces and distances as without the test).
-          if (PlaneBeyond(tris[i], p, r2)) continue;
           int r;
           const Eigen::Vector3d c = ClosestOnTriangle(p, tris[i].a, tris[i].b, tris[i].c, &r);
           const double d2 = (c - p).squaredNorm();
