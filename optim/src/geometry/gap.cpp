@@ -334,30 +334,24 @@ struct Motion {
   std::vector<Eigen::Vector3d> trans;  // T_k
   Eigen::Vector3d centre;
   // The same poses as arrays (structure of arrays, for the direct passes'
-  // loops over poses): r[3 i + j][k] = R_k(i, j), t[i][k] = T_k(i), in a
-  // buffer of the thread kept from one event to the next (`slot`: one per
-  // side): a fresh 12 x N allocation per event costs its page faults and
-  // zeroing (3 MB at 32 000 poses, issue 15 session 8), a reused one none.
+  // loops over poses): r[3 i + j][k] = R_k(i, j), t[i][k] = T_k(i). Owned
+  // by the motion (one ComputeGap call: its all-vertex modes read it from
+  // TBB's threads, and a thread waiting in them may run another call's
+  // task, so no buffer of the thread), allocated without value
+  // initialisation (every entry is written: no zeroing pass; a 12 x N
+  // std::vector per event zeroed 3 MB at 32 000 poses).
   const double* r[9] = {};
   const double* t[3] = {};
+  std::unique_ptr<double[]> packed;
   double max_translation = 0.0;  // max_k |T_k|_inf, m
   Eigen::Vector3d Apply(int k, const Eigen::Vector3d& x) const {
     return rot[k] * (x - centre) + trans[k];
   }
   // Fills r and t from rot and trans.
-  void Pack(int slot) {
-    struct Buffer {
-      std::unique_ptr<double[]> data;
-      std::size_t size = 0;
-    };
-    thread_local Buffer buffers[2];
-    Buffer& b = buffers[slot];
+  void Pack() {
     const std::size_t n = rot.size();
-    if (b.size < 12 * n) {
-      b.data.reset(new double[12 * n]);  // not value-initialised: every entry is written below
-      b.size = 12 * n;
-    }
-    double* out = b.data.get();
+    packed.reset(new double[12 * n]);
+    double* out = packed.get();
     for (int a = 0; a < 9; ++a) r[a] = out + a * n;
     for (int a = 0; a < 3; ++a) t[a] = out + (9 + a) * n;
     max_translation = 0.0;
@@ -665,10 +659,13 @@ struct DirectPoints {
 // whatever the packet width). The points' loop is compiled twice, for AVX2
 // (4 lanes) and for the build's baseline (SSE2, 2 lanes), the CPU picks at
 // load time (GCC's function multiversioning): the same products and sums in
-// the same order per lane, no FMA in either (AVX2 does not imply it), so the
-// points are bit for bit the same on both paths.
-__attribute__((target_clones("avx2", "default"))) void DirectPointsOfPoses(const Motion& m, int lo, int count, double v0, double v1, double v2,
-                         double* __restrict x, double* __restrict y, double* __restrict z) {
+// the same order per lane, no FMA in either (AVX2 does not imply it; checked
+// in the disassembly), so both paths give the same points (the household
+// event's points agree with Motion::Apply's in the same 84 % on both, and
+// its results are the same); the bounds' margin covers any order anyway.
+__attribute__((target_clones("avx2", "default"))) void DirectPointsOfPoses(
+    const Motion& m, int lo, int count, double v0, double v1, double v2, double* __restrict x,
+    double* __restrict y, double* __restrict z) {
   const double *__restrict r0 = m.r[0] + lo, *__restrict r1 = m.r[1] + lo,
                            *__restrict r2 = m.r[2] + lo, *__restrict r3 = m.r[3] + lo,
                            *__restrict r4 = m.r[4] + lo, *__restrict r5 = m.r[5] + lo,
@@ -951,7 +948,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
       }
       r.lower = std::min(r.lower, ref_rest);
       if (n.hi - n.lo < direct_poses) {
-        // A node of at most kDirectPoses its bounds do not settle: its poses
+        // A node of at most direct_poses its bounds do not settle: its poses
         // one by one (its own pose too: one more valid bound) with the faces
         // it left open; every other listed face is >= `cleared` over its
         // poses, every unlisted one >= beyond.
@@ -982,16 +979,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
           using Eight = Eigen::Array<double, 8, 1>;
           using EightMap = Eigen::Map<const Eight>;
           static_assert(kDirectBlock == 8 && kDirectCoarse / kDirectBlock == 8, "packets of eight");
-          // The coarse block where the hyperplane is lowest first (the first
-          // face's is near the vertex's minimum: best falls there before
-          // the others are scanned in time order).
-          const Eigen::Map<const Eigen::ArrayXd> qx(pts.coarse[cx], coarse_blocks), qy(pts.coarse[cy], coarse_blocks),
-              qz(pts.coarse[cz], coarse_blocks);
-          Eigen::Index first_block = 0;
-          (ux * qx + uy * qy + uz * qz).minCoeff(&first_block);
-          for (int step = -1; step < coarse_blocks; ++step) {
-            if (step == first_block) continue;
-            const int cb = step < 0 ? static_cast<int>(first_block) : step;
+          for (int cb = 0; cb < coarse_blocks; ++cb) {
             const double over_coarse = f.alpha + ux * pts.coarse[cx][cb] + uy * pts.coarse[cy][cb] +
                                        uz * pts.coarse[cz][cb] - round;
             if (over_coarse >= cut_now) {
@@ -1714,7 +1702,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   // The study mode walks one vertex after the other (one thread): lazy
   // trees, only the nodes the walks open are built.
   const bool study = options.fast && !options.all_vertices;
-  pm.Pack(0);
+  pm.Pack();
   const PoseTree ptree(pm, study);
   const GapFunction pump_gap{&shell_dist, -1.0};
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
@@ -1734,7 +1722,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
-    sm.Pack(1);
+    sm.Pack();
     stree.emplace(sm, study);
     if (study) {
       double g_up = kInf;
