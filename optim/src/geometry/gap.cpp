@@ -347,22 +347,47 @@ struct Motion {
   Eigen::Vector3d Apply(int k, const Eigen::Vector3d& x) const {
     return rot[k] * (x - centre) + trans[k];
   }
-  // Fills r and t from rot and trans.
-  void Pack() {
+  // Allocates r and t and fills them from rot and trans: all of them, or
+  // with `lazy` (the study mode: one thread walks the vertices) chunks of
+  // kPackChunk poses when a direct pass first needs them (EnsurePacked), so
+  // a dense event packs only the stretches its direct passes visit.
+  static constexpr int kPackChunk = 64;
+  void Pack(bool lazy) {
     const std::size_t n = rot.size();
     packed.reset(new double[12 * n]);
     double* out = packed.get();
     for (int a = 0; a < 9; ++a) r[a] = out + a * n;
     for (int a = 0; a < 3; ++a) t[a] = out + (9 + a) * n;
     max_translation = 0.0;
-    for (std::size_t k = 0; k < n; ++k) {
+    for (const Eigen::Vector3d& tk : trans) max_translation = std::max(max_translation, tk.cwiseAbs().maxCoeff());
+    lazy_ = lazy;
+    chunk_packed_.assign(lazy ? (n + kPackChunk - 1) / kPackChunk : 0, 0);
+    if (!lazy) PackRange(0, n);
+  }
+  // The poses lo..hi packed (a lazy motion: one thread only).
+  void EnsurePacked(int lo, int hi) const {
+    if (!lazy_) return;
+    for (int c = lo / kPackChunk; c <= hi / kPackChunk; ++c) {
+      if (chunk_packed_[c]) continue;
+      PackRange(static_cast<std::size_t>(c) * kPackChunk,
+                std::min(rot.size(), static_cast<std::size_t>(c + 1) * kPackChunk));
+      chunk_packed_[c] = 1;
+    }
+  }
+
+ private:
+  void PackRange(std::size_t k0, std::size_t k1) const {
+    const std::size_t n = rot.size();
+    double* out = packed.get();
+    for (std::size_t k = k0; k < k1; ++k) {
       for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) out[(3 * i + j) * n + k] = rot[k](i, j);
         out[(9 + i) * n + k] = trans[k][i];
-        max_translation = std::max(max_translation, std::abs(trans[k][i]));
       }
     }
   }
+  bool lazy_ = false;
+  mutable std::vector<char> chunk_packed_;
 };
 
 struct PoseNode {
@@ -681,6 +706,7 @@ __attribute__((target_clones("avx2", "default"))) void DirectPointsOfPoses(
 
 void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
   count = hi - lo + 1;
+  m.EnsurePacked(lo, hi);
   DirectPointsOfPoses(m, lo, count, v.x(), v.y(), v.z(), x, y, z);
   // Padded to whole blocks with the last point (and below, to whole coarse
   // blocks with the last block's box): the boxes and the minima over
@@ -1702,7 +1728,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   // The study mode walks one vertex after the other (one thread): lazy
   // trees, only the nodes the walks open are built.
   const bool study = options.fast && !options.all_vertices;
-  pm.Pack();
+  pm.Pack(study);
   const PoseTree ptree(pm, study);
   const GapFunction pump_gap{&shell_dist, -1.0};
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
@@ -1722,7 +1748,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
-    sm.Pack();
+    sm.Pack(study);
     stree.emplace(sm, study);
     if (study) {
       double g_up = kInf;
