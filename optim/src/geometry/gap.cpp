@@ -139,6 +139,24 @@ struct VertexSet {
   }
 };
 
+// Each vertex's faces (compressed rows: faces[first[v] .. first[v + 1])),
+// and the mesh's bounding box: what FindRegions needs of a mesh, built once
+// per context so that an event's regions cost in proportion to the
+// vertices it selects (a study selects a few dozen of 8.5k).
+struct MeshRegionsIndex {
+  std::vector<int> first, faces;
+  Box3 box;
+  explicit MeshRegionsIndex(const TriMesh& mesh) : first(mesh.vertices.size() + 1, 0), box(BoundingBox(mesh)) {
+    for (const auto& f : mesh.faces)
+      for (int k = 0; k < 3; ++k) ++first[f[k] + 1];
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) first[v + 1] += first[v];
+    faces.resize(first.back());
+    std::vector<int> at(first.begin(), first.end() - 1);
+    for (std::size_t i = 0; i < mesh.faces.size(); ++i)
+      for (int k = 0; k < 3; ++k) faces[at[mesh.faces[i][k]]++] = static_cast<int>(i);
+  }
+};
+
 // The context's disk cache (GapContext(..., cache_dir)): one file per
 // product, `<key>.<kind>`, key = a 128-bit hash of both meshes' content.
 // A file is the header (magic, byte order, version, kind, key, data size,
@@ -176,6 +194,8 @@ struct GapContext::Impl {
   MeshDistance pump_dist;  // empty unless shell_side
   gap_detail::VertexSet pump_set;
   std::optional<gap_detail::VertexSet> shell_set;
+  gap_detail::MeshRegionsIndex pump_regions;
+  std::optional<gap_detail::MeshRegionsIndex> shell_regions;
   bool shell_side = false;
   // Conservative sampled distance field of the shell (distance_field.h),
   // sampled lazily where the study mode's pump points go (once per study):
@@ -224,10 +244,11 @@ struct GapContext::Impl {
       : pump(p), cache_dir(dir), cache_key(dir.empty() ? std::string() : Key(p, s)),
         shell_dist(Hierarchy(s, "shell-bvh", &shell_hierarchy_cached)), shell(shell_dist.mesh()),
         pump_dist(both ? Hierarchy(p, "pump-bvh", &pump_hierarchy_cached) : MeshDistance()),
-        pump_set(p, shell_dist, -1.0, Ptr(Cached("pump-ref"))), shell_side(both) {
+        pump_set(p, shell_dist, -1.0, Ptr(Cached("pump-ref"))), pump_regions(p), shell_side(both) {
     if (!pump_set.from_cache) Store("pump-ref", pump_set.Bytes());
     if (both) {
       shell_set.emplace(s, pump_dist, +1.0, Ptr(Cached("shell-ref")));
+      shell_regions.emplace(s);
       if (!shell_set->from_cache) Store("shell-ref", shell_set->Bytes());
     }
     const Box3 box = BoundingBox(s);
@@ -286,9 +307,61 @@ struct Motion {
   std::vector<Eigen::Matrix3d> rot;
   std::vector<Eigen::Vector3d> trans;  // T_k
   Eigen::Vector3d centre;
+  // The same poses as arrays (structure of arrays, for the direct passes'
+  // loops over poses): r[3 i + j][k] = R_k(i, j), t[i][k] = T_k(i). Owned
+  // by the motion (one ComputeGap call: its all-vertex modes read it from
+  // TBB's threads, and a thread waiting in them may run another call's
+  // task, so no buffer of the thread), allocated without value
+  // initialisation (every entry is written: no zeroing pass; a 12 x N
+  // std::vector per event zeroed 3 MB at 32 000 poses).
+  const double* r[9] = {};
+  const double* t[3] = {};
+  std::unique_ptr<double[]> packed;
+  double max_translation = 0.0;  // max_k |T_k|_inf, m
   Eigen::Vector3d Apply(int k, const Eigen::Vector3d& x) const {
     return rot[k] * (x - centre) + trans[k];
   }
+  // Allocates r and t and fills them from rot and trans: all of them, or
+  // with `lazy` (the study mode: one thread walks the vertices) chunks of
+  // kPackChunk poses when a direct pass first needs them (EnsurePacked), so
+  // a dense event packs only the stretches its direct passes visit.
+  static constexpr int kPackChunk = 64;
+  void Pack(bool lazy) {
+    const std::size_t n = rot.size();
+    packed.reset(new double[12 * n]);
+    double* out = packed.get();
+    for (int a = 0; a < 9; ++a) r[a] = out + a * n;
+    for (int a = 0; a < 3; ++a) t[a] = out + (9 + a) * n;
+    max_translation = 0.0;
+    for (const Eigen::Vector3d& tk : trans) max_translation = std::max(max_translation, tk.cwiseAbs().maxCoeff());
+    lazy_ = lazy;
+    chunk_packed_.assign(lazy ? (n + kPackChunk - 1) / kPackChunk : 0, 0);
+    if (!lazy) PackRange(0, n);
+  }
+  // The poses lo..hi packed (a lazy motion: one thread only).
+  void EnsurePacked(int lo, int hi) const {
+    if (!lazy_) return;
+    for (int c = lo / kPackChunk; c <= hi / kPackChunk; ++c) {
+      if (chunk_packed_[c]) continue;
+      PackRange(static_cast<std::size_t>(c) * kPackChunk,
+                std::min(rot.size(), static_cast<std::size_t>(c + 1) * kPackChunk));
+      chunk_packed_[c] = 1;
+    }
+  }
+
+ private:
+  void PackRange(std::size_t k0, std::size_t k1) const {
+    const std::size_t n = rot.size();
+    double* out = packed.get();
+    for (std::size_t k = k0; k < k1; ++k) {
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) out[(3 * i + j) * n + k] = rot[k](i, j);
+        out[(9 + i) * n + k] = trans[k][i];
+      }
+    }
+  }
+  bool lazy_ = false;
+  mutable std::vector<char> chunk_packed_;
 };
 
 struct PoseNode {
@@ -545,19 +618,100 @@ double QuadraticMin(double s_lo, double s_hi, double b, double c) {
 }
 
 // Certified walks: a node of at most kDirectPoses poses that its bounds do
-// not settle is not split further: its other poses are evaluated one by one
+// not settle is not split further: its poses are evaluated one by one
 // with the hyperplanes l_T of the faces it left open (exact at each pose, no
 // motion bound: as tight as the walk down to single poses) and the exact
 // face distance d_T(p_k) where l_T(p_k) is below the cut; each value
 // (l_T >= the cut, or d_T) bounds that face at that pose, and the faces the
 // node cleared and the unlisted ones keep their bounds (`cleared`,
-// `beyond`). Most exact-walk visits are near a band vertex's minimum, where
-// the bounds close only within a few poses of it: one pass over a node's
-// poses (an Eigen packet min per face) replaces the subtree's visits, each a
-// heap push and pop, a motion model and a scan of the open faces
-// (issue 15, session 9: household event 5.0 -> 3.2 ms, bench/README.md).
-constexpr int kDirectPoses = 128;
-using DirectPoints = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::ColMajor, kDirectPoses, 3>;
+// `beyond`). The hyperplane of a face is first bounded over boxes of the
+// node's points (the whole node, blocks of kDirectCoarse poses, blocks of
+// kDirectBlock poses: its minimum over a box is at the corner its normal
+// selects), so a face is evaluated pose by pose only in the blocks of
+// kDirectBlock poses whose box it does not clear (issue 15, session 10:
+// household event, 94 % of the (face, 8-pose block) pairs are cleared by
+// their box). Most exact-walk visits were near a band vertex's minimum,
+// where the bounds close only within a few poses of it (issue 15, session
+// 9: direct nodes of 128 poses, 5.0 -> 3.2 ms per household event); with
+// the boxes, a direct pass costs a few instructions per pose and open face
+// block, and the household walks go direct at their root.
+constexpr int kDirectPoses = 2048, kDirectMinPoses = 128, kDirectBlock = 8, kDirectCoarse = 64;
+constexpr std::size_t kDirectSquare = std::size_t{kDirectPoses} * kDirectPoses;
+constexpr int kDirectBlocks = kDirectPoses / kDirectBlock, kDirectCoarseBlocks = kDirectPoses / kDirectCoarse;
+struct DirectPoints {
+  // The points p_k = R_k y + T_k of poses lo + j (m), from Motion's arrays
+  // (the same products and sums as Motion::Apply, perhaps in another order:
+  // the bounds carry a margin for it, and every exact distance is taken at
+  // Motion::Apply's point).
+  alignas(64) double x[kDirectPoses], y[kDirectPoses], z[kDirectPoses];
+  // Boxes of the points: [a][b] = coordinate a's minimum (a < 3) or maximum
+  // (a >= 3, of coordinate a - 3) over block b (m).
+  alignas(64) double fine[6][kDirectBlocks];
+  alignas(64) double coarse[6][kDirectCoarseBlocks];
+  double whole[6];
+  int count = 0;
+  void Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi);
+};
+
+// DirectPoints's loops, written for the compiler's vectoriser (no aliasing,
+// one operation per lane) and Eigen's packet reductions (min / max, exact
+// whatever the packet width). The points' loop is compiled twice, for AVX2
+// (4 lanes) and for the build's baseline (SSE2, 2 lanes), the CPU picks at
+// load time (GCC's function multiversioning): the same products and sums in
+// the same order per lane, no FMA in either (AVX2 does not imply it; checked
+// in the disassembly), so both paths give the same points (the household
+// event's points agree with Motion::Apply's in the same 84 % on both, and
+// its results are the same); the bounds' margin covers any order anyway.
+__attribute__((target_clones("avx2", "default"))) void DirectPointsOfPoses(
+    const Motion& m, int lo, int count, double v0, double v1, double v2, double* __restrict x,
+    double* __restrict y, double* __restrict z) {
+  const double *__restrict r0 = m.r[0] + lo, *__restrict r1 = m.r[1] + lo,
+                           *__restrict r2 = m.r[2] + lo, *__restrict r3 = m.r[3] + lo,
+                           *__restrict r4 = m.r[4] + lo, *__restrict r5 = m.r[5] + lo,
+                           *__restrict r6 = m.r[6] + lo, *__restrict r7 = m.r[7] + lo,
+                           *__restrict r8 = m.r[8] + lo, *__restrict t0 = m.t[0] + lo,
+                           *__restrict t1 = m.t[1] + lo, *__restrict t2 = m.t[2] + lo;
+  for (int j = 0; j < count; ++j) {
+    x[j] = r0[j] * v0 + r1[j] * v1 + r2[j] * v2 + t0[j];
+    y[j] = r3[j] * v0 + r4[j] * v1 + r5[j] * v2 + t1[j];
+    z[j] = r6[j] * v0 + r7[j] * v1 + r8[j] * v2 + t2[j];
+  }
+}
+
+void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
+  count = hi - lo + 1;
+  m.EnsurePacked(lo, hi);
+  DirectPointsOfPoses(m, lo, count, v.x(), v.y(), v.z(), x, y, z);
+  // Padded to whole blocks with the last point (and below, to whole coarse
+  // blocks with the last block's box): the boxes and the minima over
+  // fixed-size blocks are those of the poses themselves.
+  constexpr int per = kDirectCoarse / kDirectBlock;
+  const int blocks = (count + kDirectBlock - 1) / kDirectBlock, coarse_blocks = (blocks + per - 1) / per;
+  for (int j = count; j < blocks * kDirectBlock; ++j) {
+    x[j] = x[count - 1];
+    y[j] = y[count - 1];
+    z[j] = z[count - 1];
+  }
+  const double* c[3] = {x, y, z};
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < blocks; ++b) {
+      const Eigen::Map<const Eigen::Array<double, kDirectBlock, 1>> block(c[a] + b * kDirectBlock);
+      fine[a][b] = block.minCoeff();
+      fine[3 + a][b] = block.maxCoeff();
+    }
+    for (int b = blocks; b < coarse_blocks * per; ++b) {
+      fine[a][b] = fine[a][blocks - 1];
+      fine[3 + a][b] = fine[3 + a][blocks - 1];
+    }
+    // The coarse boxes from the fine ones (min of mins, max of maxes).
+    for (int cb = 0; cb < coarse_blocks; ++cb) {
+      coarse[a][cb] = Eigen::Map<const Eigen::Array<double, per, 1>>(fine[a] + cb * per).minCoeff();
+      coarse[3 + a][cb] = Eigen::Map<const Eigen::Array<double, per, 1>>(fine[3 + a] + cb * per).maxCoeff();
+    }
+    whole[a] = Eigen::Map<const Eigen::ArrayXd>(coarse[a], coarse_blocks).minCoeff();
+    whole[3 + a] = Eigen::Map<const Eigen::ArrayXd>(coarse[3 + a], coarse_blocks).maxCoeff();
+  }
+}
 
 // `face_hint` (in/out, may be null): a face near the vertex's root point,
 // e.g. the previous (neighbouring) vertex's nearest face; it speeds up the
@@ -578,6 +732,13 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
   const double radius = (x - m.centre).norm();
+  const double max_translation = m.max_translation;
+  // A direct pass costs in proportion to its poses, the walk above it about
+  // the log: the larger the event (denser poses over the same motion), the
+  // smaller the direct nodes (household, 1.4k poses: the whole event;
+  // 8 000: 524; 32 000: 131; kDirectPoses >= kDirectSquare / kDirectPoses).
+  const int direct_poses = std::clamp(static_cast<int>(kDirectSquare / std::max<std::size_t>(m.rot.size(), 1)),
+                                      kDirectMinPoses, kDirectPoses);
   // Root: exact signed evaluation decides whether the sign can ever change.
   const PoseNode& root = tree.Node(0);
   int hint = face_hint ? *face_hint : -1;
@@ -677,6 +838,11 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
   };
   thread_local std::vector<Entry> heap;
   thread_local std::vector<int> faces;
+  thread_local DirectPoints direct_points;
+  // DirectPoints::Fill's points against Motion::Apply's: each coordinate is
+  // a sum of three products and a translation, |R_ij| <= 1, so both are
+  // within a few ulps of (|y|_1 + |T_k|_inf); 1e-14 of it covers both.
+  const double point_round = 1e-14 * (1.0 + y.cwiseAbs().sum() + max_translation);
   heap.clear();
   faces.clear();
   auto push = [&](const Entry& e) {
@@ -781,44 +947,78 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         continue;
       }
       r.lower = std::min(r.lower, ref_rest);
-      if (n.hi - n.lo < kDirectPoses) {
-        // A small node its bounds do not settle: its other poses one by one
-        // (kDirectPoses) with the faces it left open; every other listed
-        // face is >= `cleared` over its poses, every unlisted one >= beyond.
+      if (n.hi - n.lo < direct_poses) {
+        // A node of at most direct_poses its bounds do not settle: its poses
+        // one by one (its own pose too: one more valid bound) with the faces
+        // it left open; every other listed face is >= `cleared` over its
+        // poses, every unlisted one >= beyond.
         const int open_count = static_cast<int>(faces.size()) - open_first;
         double node_lower = std::min(cleared, beyond);
-        DirectPoints pts(n.hi - n.lo, 3);
-        int np = 0;
-        for (int k = n.lo; k <= n.hi; ++k) {
-          if (k != n.ref) pts.row(np++) = (m.rot[k] * y + m.trans[k]).transpose();
-        }
-        for (int fi = open_first; np > 0 && fi < open_first + open_count; ++fi) {
+        DirectPoints& pts = direct_points;
+        pts.Fill(m, y, n.lo, n.hi);
+        const int np = pts.count, blocks = (np + kDirectBlock - 1) / kDirectBlock;
+        const int coarse_blocks = (np + kDirectCoarse - 1) / kDirectCoarse;
+        for (int fi = open_first; fi < open_first + open_count; ++fi) {
           const LocalFace& f = local[faces[fi]];
-          const double round = 1e-15 * (1.0 + std::abs(f.alpha));  // the sums' rounding
-          // The hyperplane's minimum over the poses (Eigen's packet min, two
-          // poses per instruction); only below the cut a second pass with
-          // the exact face distance at the poses below it.
-          const double lin_min = (f.alpha + f.u.x() * pts.col(0).array() + f.u.y() * pts.col(1).array() +
-                                  f.u.z() * pts.col(2).array()).minCoeff() - round;
-          if (lin_min >= cut_now) {
-            node_lower = std::min(node_lower, lin_min);
+          // The sums' rounding, and the points' (Fill's order of the sums
+          // against Motion::Apply's: a few ulps of the coordinates).
+          const double round = 1e-15 * (1.0 + std::abs(f.alpha)) + point_round;
+          const double ux = f.u.x(), uy = f.u.y(), uz = f.u.z();
+          // The corner of a box that minimises u . p: the minima where u_a >= 0.
+          const int cx = ux >= 0.0 ? 0 : 3, cy = uy >= 0.0 ? 1 : 4, cz = uz >= 0.0 ? 2 : 5;
+          const double whole = f.alpha + ux * pts.whole[cx] + uy * pts.whole[cy] + uz * pts.whole[cz] - round;
+          if (whole >= cut_now) {
+            node_lower = std::min(node_lower, whole);
             continue;
           }
-          for (int j = 0; j < np; ++j) {
-            const Eigen::Vector3d pk = pts.row(j).transpose();
-            const double lin = f.alpha + f.u.dot(pk) - round;  // <= d_T(p_k)
-            if (lin >= cut_now) {
-              node_lower = std::min(node_lower, lin);
+          // Then the coarse blocks, the blocks of the coarse blocks it does
+          // not clear, the poses of the blocks it does not clear: each level
+          // a packet expression over 8 boxes or poses (the padding repeats
+          // real boxes and points), each value a lower bound of l_T >= the
+          // cut or descended into.
+          using Eight = Eigen::Array<double, 8, 1>;
+          using EightMap = Eigen::Map<const Eight>;
+          static_assert(kDirectBlock == 8 && kDirectCoarse / kDirectBlock == 8, "packets of eight");
+          for (int cb = 0; cb < coarse_blocks; ++cb) {
+            const double over_coarse = f.alpha + ux * pts.coarse[cx][cb] + uy * pts.coarse[cy][cb] +
+                                       uz * pts.coarse[cz][cb] - round;
+            if (over_coarse >= cut_now) {
+              node_lower = std::min(node_lower, over_coarse);
               continue;
             }
-            const double d = g.dist->DistanceToFace(pk, f.face).distance;
-            ++r.queries;  // (the hyperplane values are not counted)
-            if (d < r.best) {
-              r.best = d;
-              r.pose = n.lo + j >= n.ref ? n.lo + j + 1 : n.lo + j;
-              cut_now = cut();
+            const int b0 = cb * 8;
+            const Eight over = f.alpha + ux * EightMap(pts.fine[cx] + b0) + uy * EightMap(pts.fine[cy] + b0) +
+                               uz * EightMap(pts.fine[cz] + b0) - round;
+            const int b1 = std::min(blocks, b0 + 8);
+            for (int b = b0; b < b1; ++b) {
+              if (over[b - b0] >= cut_now) {
+                node_lower = std::min(node_lower, over[b - b0]);
+                continue;
+              }
+              const int j0 = b * 8;
+              const Eight lin = f.alpha + ux * EightMap(pts.x + j0) + uy * EightMap(pts.y + j0) +
+                                uz * EightMap(pts.z + j0) - round;  // <= d_T(p_k)
+              const double lin_min = lin.minCoeff();
+              if (lin_min >= cut_now) {
+                node_lower = std::min(node_lower, lin_min);
+                continue;
+              }
+              for (int j = j0; j < std::min(np, j0 + 8); ++j) {
+                if (lin[j - j0] >= cut_now) {
+                  node_lower = std::min(node_lower, lin[j - j0]);
+                  continue;
+                }
+                const int k = n.lo + j;
+                const double d = g.dist->DistanceToFace(m.Apply(k, x), f.face).distance;
+                ++r.queries;  // (the hyperplane values are not counted)
+                if (d < r.best) {
+                  r.best = d;
+                  r.pose = k;
+                  cut_now = cut();
+                }
+                node_lower = std::min(node_lower, d);
+              }
             }
-            node_lower = std::min(node_lower, d);
           }
         }
         r.lower = std::min(r.lower, node_lower);
@@ -1180,12 +1380,51 @@ void FillVertexGaps(const SideResult& s, const std::vector<Pose>& poses, VertexG
   }
 }
 
-void FindRegions(const TriMesh& mesh, VertexGaps* gaps, const std::vector<Pose>& poses,
-                 double threshold, int max_regions) {
+// ConnectedVertexRegions of the selected vertices through the faces of
+// each (index.faces): the same edges (those whose two ends are selected),
+// the same union-find roots (the smallest vertex of a region) and so the
+// same ids, without a pass over every face.
+std::vector<int> SelectedVertexRegions(const TriMesh& mesh, const gap_detail::MeshRegionsIndex& index,
+                                       const std::vector<char>& selected, int* count) {
+  const int n = static_cast<int>(mesh.vertices.size());
+  std::vector<int> parent(n, -1), picked;
+  for (int i = 0; i < n; ++i)
+    if (selected[i]) {
+      parent[i] = i;
+      picked.push_back(i);
+    }
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const int v : picked) {
+    for (int j = index.first[v]; j < index.first[v + 1]; ++j) {
+      const auto& f = mesh.faces[index.faces[j]];
+      for (int k = 0; k < 3; ++k) {
+        const int w = f[k];
+        if (w == v || !selected[w]) continue;
+        const int ra = find(v), rb = find(w);
+        if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+      }
+    }
+  }
+  std::vector<int> id(n, -1), root_id(n, -1);
+  int c = 0;
+  for (const int i : picked) {
+    const int r = find(i);
+    if (root_id[r] < 0) root_id[r] = c++;
+    id[i] = root_id[r];
+  }
+  if (count) *count = c;
+  return id;
+}
+
+void FindRegions(const TriMesh& mesh, const gap_detail::MeshRegionsIndex& index, VertexGaps* gaps,
+                 const std::vector<Pose>& poses, double threshold, int max_regions) {
   std::vector<char> sel(mesh.vertices.size());
   for (size_t i = 0; i < sel.size(); ++i) sel[i] = gaps->min_gap_m[i] <= threshold;
   int count = 0;
-  std::vector<int> id = ConnectedVertexRegions(mesh, sel, &count);
+  std::vector<int> id = SelectedVertexRegions(mesh, index, sel, &count);
   std::vector<GapRegion> regions(count);
   std::vector<std::vector<int>> label_votes(count, std::vector<int>(mesh.label_names.size(), 0));
   for (size_t i = 0; i < id.size(); ++i) {
@@ -1202,7 +1441,7 @@ void FindRegions(const TriMesh& mesh, VertexGaps* gaps, const std::vector<Pose>&
       ++label_votes[id[i]][mesh.vertex_labels[i]];
     }
   }
-  const Box3 box = BoundingBox(mesh);
+  const Box3& box = index.box;
   for (int k = 0; k < count; ++k) {
     GapRegion& r = regions[k];
     r.centroid /= std::max(r.vertex_count, 1);
@@ -1465,6 +1704,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   // The study mode walks one vertex after the other (one thread): lazy
   // trees, only the nodes the walks open are built.
   const bool study = options.fast && !options.all_vertices;
+  pm.Pack(study);
   const PoseTree ptree(pm, study);
   const GapFunction pump_gap{&shell_dist, -1.0};
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
@@ -1484,6 +1724,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
+    sm.Pack(study);
     stree.emplace(sm, study);
     if (study) {
       double g_up = kInf;
@@ -1561,8 +1802,9 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   }
   const double threshold = res.min_gap_m + options.region_margin_m;
   if (options.regions) {
-    FindRegions(pump, &res.pump, poses, threshold, options.max_regions);
-    if (options.shell_side) FindRegions(shell, &res.shell, poses, threshold, options.max_regions);
+    FindRegions(pump, ctx.pump_regions, &res.pump, poses, threshold, options.max_regions);
+    if (options.shell_side)
+      FindRegions(shell, *ctx.shell_regions, &res.shell, poses, threshold, options.max_regions);
   }
   return res;
 }
