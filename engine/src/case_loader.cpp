@@ -455,8 +455,8 @@ std::shared_ptr<const Model> ModelTemplate::Replay(
   return base.WithElements(std::move(out));
 }
 
-std::unique_ptr<ForceElement> detail::PatchedElement(const ForceElement& element,
-                                                     std::span<const ElementPatch> patches) {
+std::shared_ptr<const ForceElement> detail::PatchedElement(const ForceElement& element,
+                                                           std::span<const ElementPatch> patches) {
   const std::string& type = element.type();
   if (type == "spring") return PatchedSpring(element, patches);
   if (type == "discharge_tube") return PatchedDischargeTube(element, patches);
@@ -529,7 +529,7 @@ std::shared_ptr<const Model> ModelTemplate::Patch(const ModelPatchPlan& plan,
       more.insert(more.begin(), buffer.begin(), buffer.end());
       patches = more;
     }
-    std::unique_ptr<ForceElement> built = detail::PatchedElement(*out[e], patches);
+    std::shared_ptr<const ForceElement> built = detail::PatchedElement(*out[e], patches);
     if (!built) return nullptr;
     out[e] = std::move(built);
   }

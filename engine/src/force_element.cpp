@@ -13,12 +13,22 @@ void ForceAccumulator::Reset() {
 }
 
 ForceElement::ForceElement(std::string type, std::string name, int num_states)
-    : type_(std::move(type)), name_(std::move(name)), num_states_(num_states) {
+    : type_(std::move(type)),
+      name_(std::move(name)),
+      num_states_(num_states),
+      outputs_(std::make_shared<std::vector<OutputInfo>>()) {
   SPRUNG_ASSERT(num_states_ >= 0);
 }
 
+ForceElement::ForceElement(SameIdentityAs of)
+    : type_(of.element.type_),
+      name_(of.element.name_),
+      num_states_(of.element.num_states_),
+      outputs_(of.element.outputs_) {}
+
 void ForceElement::DeclareOutput(std::string name, std::string unit, OutputRole role) {
-  outputs_.push_back({std::move(name), std::move(unit), role});
+  SPRUNG_ASSERT(outputs_.use_count() == 1);  // from the constructor of the element that owns them
+  outputs_->push_back({std::move(name), std::move(unit), role});
 }
 
 void ForceElement::InitialStates(const Model& model, std::span<double> x0) const {
@@ -29,7 +39,7 @@ void ForceElement::InitialStates(const Model& model, std::span<double> x0) const
 
 void ForceElement::Outputs(const ElementContext& ctx, std::span<const double> x,
                            std::span<double> out) const {
-  SPRUNG_ASSERT(out.size() == outputs_.size());
+  SPRUNG_ASSERT(out.size() == outputs_->size());
   DoOutputs(ctx, x, out);
 }
 

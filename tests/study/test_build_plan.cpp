@@ -281,6 +281,19 @@ TEST(BuildPlan, TypedPatchGivesTheRebuiltModel) {
       const bool rebuilt = c.rebuilt.count(full->elements()[i]->name()) > 0;
       EXPECT_EQ(patched->elements()[i].get() == templ.elements()[i].get(), !rebuilt)
           << full->elements()[i]->name();
+      // The output channels of the full build, those of the base model's
+      // element shared (ForceElement::SameIdentityAs), not declared again.
+      const auto& channels = patched->elements()[i]->OutputChannels();
+      const auto& full_channels = full->elements()[i]->OutputChannels();
+      ASSERT_EQ(channels.size(), full_channels.size());
+      for (std::size_t o = 0; o < channels.size(); ++o) {
+        EXPECT_EQ(channels[o].name, full_channels[o].name);
+        EXPECT_EQ(channels[o].unit, full_channels[o].unit);
+        EXPECT_EQ(channels[o].role, full_channels[o].role);
+      }
+      EXPECT_EQ(&channels, &templ.elements()[i]->OutputChannels()) << full->elements()[i]->name();
+      EXPECT_EQ(patched->elements()[i]->type(), full->elements()[i]->type());
+      EXPECT_EQ(patched->elements()[i]->NumStates(), full->elements()[i]->NumStates());
     }
     EXPECT_NE(ExpectSameResponses(study, *patched, *full), base);
     // BuildWith(plan, values) in the plan's units takes the same patch.

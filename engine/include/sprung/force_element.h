@@ -159,7 +159,7 @@ class ForceElement {
   bool HasStiffStates() const { return DoHasStiffStates(); }
 
   /// Output channels, in the order Outputs() writes them.
-  const std::vector<OutputInfo>& OutputChannels() const { return outputs_; }
+  const std::vector<OutputInfo>& OutputChannels() const { return *outputs_; }
   /// Evaluates the output channels (SI) for a state; `out` has OutputChannels().size().
   void Outputs(const ElementContext& ctx, std::span<const double> x, std::span<double> out) const;
 
@@ -184,6 +184,15 @@ class ForceElement {
 
  protected:
   ForceElement(std::string type, std::string name, int num_states = 0);
+  /// The identity of an element made from `element` with other parameters
+  /// that change neither its states nor its output channels (a DoE run's
+  /// patched copy, engine/src/elements/element_patch.h): the same type,
+  /// name and number of states, and the output channels of `element`
+  /// shared with it, not declared again (the copy calls no DeclareOutput).
+  struct SameIdentityAs {
+    const ForceElement& element;
+  };
+  explicit ForceElement(SameIdentityAs of);
   /// Declares an output channel (call from the constructor).
   void DeclareOutput(std::string name, std::string unit, OutputRole role = OutputRole::kNone);
 
@@ -202,7 +211,9 @@ class ForceElement {
   std::string type_;
   std::string name_;
   int num_states_ = 0;
-  std::vector<OutputInfo> outputs_;
+  // Never null; shared by the copies made with SameIdentityAs (filled by
+  // DeclareOutput in the constructor of the one that declared them).
+  std::shared_ptr<std::vector<OutputInfo>> outputs_;
 };
 
 /// Builds an element from its case-file table. `node` is the table; `model`

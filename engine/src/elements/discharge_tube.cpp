@@ -22,8 +22,12 @@ class DischargeTube final : public ForceElement {
     DeclareOutput("tube.force_x", "N", OutputRole::kTubeForce);
     DeclareOutput("tube.force_y", "N", OutputRole::kTubeForce);
     DeclareOutput("tube.force_z", "N", OutputRole::kTubeForce);
-    isotropic_rot_ = p_.kr.x() == p_.kr.y() && p_.kr.x() == p_.kr.z() &&
-                     p_.cr.x() == p_.cr.y() && p_.cr.x() == p_.cr.z();
+    Derive();
+  }
+  // A copy of `base` with other parameters (a run's patch,
+  // PatchedDischargeTube): the same outputs, shared with `base`.
+  DischargeTube(const DischargeTube& base, Params p) : ForceElement(SameIdentityAs{base}), p_(p) {
+    Derive();
   }
   const Params& params() const { return p_; }
 
@@ -42,6 +46,10 @@ class DischargeTube final : public ForceElement {
   }
 
  private:
+  void Derive() {
+    isotropic_rot_ = p_.kr.x() == p_.kr.y() && p_.kr.x() == p_.kr.z() &&
+                     p_.cr.x() == p_.cr.y() && p_.cr.x() == p_.cr.z();
+  }
   Eigen::Vector3d Force(const Kinematics& k) const {
     const Eigen::Vector3d d = k.PointDisplacement(p_.b);
     const Eigen::Vector3d dd = k.PointVelocity(p_.b);
@@ -193,8 +201,8 @@ EffectDeclaration DeclareTube() {
 // The keys of a built tube a run may set (element_patch.h): the four
 // diagonals, one value for all three entries, non-negative as MakeTube's
 // NonNegative reads them; the copy is made by the constructor MakeTube calls.
-std::unique_ptr<ForceElement> detail::PatchedDischargeTube(const ForceElement& element,
-                                                           std::span<const ElementPatch> patches) {
+std::shared_ptr<const ForceElement> detail::PatchedDischargeTube(const ForceElement& element,
+                                                                 std::span<const ElementPatch> patches) {
   const auto* tube = dynamic_cast<const DischargeTube*>(&element);
   if (tube == nullptr) return nullptr;
   DischargeTube::Params p = tube->params();
@@ -207,7 +215,7 @@ std::unique_ptr<ForceElement> detail::PatchedDischargeTube(const ForceElement& e
     if (v == nullptr || !(patch.si >= 0.0)) return nullptr;
     v->setConstant(patch.si);
   }
-  return std::make_unique<DischargeTube>(p);
+  return std::make_shared<DischargeTube>(*tube, p);
 }
 
 SPRUNG_ELEMENT_FACTORY(discharge_tube, MakeTube)

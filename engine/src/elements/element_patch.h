@@ -31,17 +31,18 @@ struct ElementPatch {
   double si = 0.0;
 };
 
-/// A copy of `element` with `patches` applied, or nullptr (see above). The
+/// A copy of `element` with `patches` applied (made shared: a run's model
+/// holds it so), or nullptr (see above). The
 /// elements that take patches: springs (spring.cpp), the discharge tube
 /// (discharge_tube.cpp), the motor (motor.cpp).
-std::unique_ptr<ForceElement> PatchedElement(const ForceElement& element,
-                                             std::span<const ElementPatch> patches);
-
-std::unique_ptr<ForceElement> PatchedSpring(const ForceElement& element,
-                                            std::span<const ElementPatch> patches);
-std::unique_ptr<ForceElement> PatchedDischargeTube(const ForceElement& element,
+std::shared_ptr<const ForceElement> PatchedElement(const ForceElement& element,
                                                    std::span<const ElementPatch> patches);
-std::unique_ptr<ForceElement> PatchedMotor(const ForceElement& element,
-                                           std::span<const ElementPatch> patches);
+
+std::shared_ptr<const ForceElement> PatchedSpring(const ForceElement& element,
+                                                  std::span<const ElementPatch> patches);
+std::shared_ptr<const ForceElement> PatchedDischargeTube(const ForceElement& element,
+                                                         std::span<const ElementPatch> patches);
+std::shared_ptr<const ForceElement> PatchedMotor(const ForceElement& element,
+                                                 std::span<const ElementPatch> patches);
 
 }  // namespace sprung::detail

@@ -57,6 +57,12 @@ class Motor final : public ForceElement {
     DeclareOutput("motor.torque", "N m", OutputRole::kMotorTorque);
     DeclareOutput("motor.slip", "1");
   }
+  // A copy of `base` with other parameters (a run's patch, PatchedMotor):
+  // the same outputs, shared with `base`.
+  Motor(const Motor& base, Params p)
+      : ForceElement(SameIdentityAs{base}),
+        p_(std::move(p)),
+        inv_sync_(1.0 / (p_.speed_scale * p_.omega_sync)) {}
   const Params& params() const { return p_; }
 
   // By a product with the reciprocal built once: a division per right-hand
@@ -250,8 +256,8 @@ EffectDeclaration DeclareMotor() {
 // The key of a built motor a run may set (element_patch.h): torque_scale,
 // with MakeMotor's range (speed_scale is not: the switch speed's range
 // depends on it); the copy is made by the constructor MakeMotor calls.
-std::unique_ptr<ForceElement> detail::PatchedMotor(const ForceElement& element,
-                                                   std::span<const ElementPatch> patches) {
+std::shared_ptr<const ForceElement> detail::PatchedMotor(const ForceElement& element,
+                                                         std::span<const ElementPatch> patches) {
   const auto* motor = dynamic_cast<const Motor*>(&element);
   if (motor == nullptr) return nullptr;
   Motor::Params p = motor->params();
@@ -260,7 +266,7 @@ std::unique_ptr<ForceElement> detail::PatchedMotor(const ForceElement& element,
       return nullptr;
     p.torque_scale = patch.si;
   }
-  return std::make_unique<Motor>(std::move(p));
+  return std::make_shared<Motor>(*motor, std::move(p));
 }
 
 bool detail::KlossMotorOf(const ForceElement& element, KlossMotorLaw& law) {

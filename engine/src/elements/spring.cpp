@@ -53,12 +53,14 @@ class Spring final : public ForceElement {
     DeclareOutput(this->name() + ".force_lateral", "N");
     DeclareOutput(this->name() + ".force", "N", OutputRole::kSpringForce);
     if (p_.wire_d > 0) DeclareOutput(this->name() + ".stress", "Pa", OutputRole::kSpringStress);
-    if (p_.wire_d > 0) {
-      const double C = p_.coil_d / p_.wire_d;
-      wahl_ = (4 * C - 1) / (4 * C - 4) + 0.615 / C;
-      stress_per_force_ =
-          8.0 * p_.coil_d * wahl_ / (std::numbers::pi * p_.wire_d * p_.wire_d * p_.wire_d);
-    }
+    Derive();
+  }
+  // A copy of `base` with other parameters (a run's patch, PatchedSpring):
+  // the same outputs (the stress output only with a wire diameter, which no
+  // patch changes), shared with `base`.
+  Spring(const Spring& base, Params p) : ForceElement(SameIdentityAs{base}), p_(std::move(p)) {
+    SPRUNG_ASSERT(p_.wire_d == base.p_.wire_d && p_.coil_d == base.p_.coil_d);
+    Derive();
   }
 
   // Both laws linear (the axial and lateral parts of Evaluate with constant
@@ -73,6 +75,15 @@ class Spring final : public ForceElement {
   const Params& params() const { return p_; }
 
  private:
+  void Derive() {
+    if (p_.wire_d > 0) {
+      const double C = p_.coil_d / p_.wire_d;
+      wahl_ = (4 * C - 1) / (4 * C - 4) + 0.615 / C;
+      stress_per_force_ =
+          8.0 * p_.coil_d * wahl_ / (std::numbers::pi * p_.wire_d * p_.wire_d * p_.wire_d);
+    }
+  }
+
   struct Eval {
     double c, fa_el, fl_el;
     Eigen::Vector3d force;  // total on the block, S
@@ -232,8 +243,8 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
 // laws' k, the installed compression and the dampings, each with the range
 // MakeSpring reads it with; the copy is made by the constructor MakeSpring
 // calls.
-std::unique_ptr<ForceElement> detail::PatchedSpring(const ForceElement& element,
-                                                    std::span<const ElementPatch> patches) {
+std::shared_ptr<const ForceElement> detail::PatchedSpring(const ForceElement& element,
+                                                          std::span<const ElementPatch> patches) {
   const auto* spring = dynamic_cast<const Spring*>(&element);
   if (spring == nullptr) return nullptr;
   Spring::Params p = spring->params();
@@ -256,7 +267,7 @@ std::unique_ptr<ForceElement> detail::PatchedSpring(const ForceElement& element,
     }
     if (!ok) return nullptr;
   }
-  return std::make_unique<Spring>(spring->name(), std::move(p));
+  return std::make_shared<Spring>(*spring, std::move(p));
 }
 
 namespace {
