@@ -33,6 +33,16 @@ void ParallelFor(std::size_t count, std::size_t threads,
   // other worker's task and run the batch alone; doe_bench optimize-fd gave
   // 51-52 % efficiency on 2 threads against 59-67 % for this in two runs of
   // the loaded machine.)
+  if (threads == 1) {
+    // One thread: the indices in order on the calling thread, in the arena
+    // (nested TBB work inside a body stays on one thread as before), without
+    // a task per index (the same order as the one-thread parallel_for, so
+    // the same results).
+    arena.execute([&] {
+      for (std::size_t k = 0; k < count; ++k) body(k);
+    });
+    return;
+  }
   arena.execute([&] {
     tbb::parallel_for(
         tbb::blocked_range<std::size_t>(0, count, 1),

@@ -121,7 +121,8 @@ std::vector<std::string> TableHeader(const ValueDesign& design,
 /// hardware threads; more than the cores lifts TBB's limit for the call):
 /// one TBB task per index in a task arena of that many threads (work
 /// stealing spreads the slow items; nested TBB work inside a body stays in
-/// the arena), and returns when all are done. Deterministic when each body(i) writes only its own result (the
+/// the arena; with threads = 1, the indices in order on the calling thread
+/// inside a one-thread arena, no task per index), and returns when all are done. Deterministic when each body(i) writes only its own result (the
 /// caller reduces in index order): the thread count changes the timing only.
 /// An exception from a body propagates after the others stop.
 void ParallelFor(std::size_t count, std::size_t threads,
