@@ -6,6 +6,7 @@ add_library(sprung_doe STATIC
   src/sheet_reader.cpp
   src/xlsx_reader.cpp
   src/factors.cpp
+  src/shortest_number.cpp
   src/sobol.cpp
   src/samplers.cpp
   src/design.cpp

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "sheet_reader.h"
+#include "shortest_number.h"
 #include "sprung/random.h"
 #include "sprung/errors.h"
 #include "sprung/units.h"
@@ -37,8 +38,9 @@ void AppendNumber(std::string* out, double value) {
   } else if (std::isinf(value)) {
     *out += value > 0 ? "inf" : "-inf";
   } else {
+    // std::to_chars's characters, faster (shortest_number.h).
     char buf[64];
-    out->append(buf, std::to_chars(buf, buf + sizeof(buf), value).ptr);
+    out->append(buf, internal::WriteShortestNumber(buf, value));
   }
 }
 

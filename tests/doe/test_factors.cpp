@@ -2,7 +2,10 @@
 #include <unistd.h>
 #include <xlsxwriter.h>
 
+#include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -112,6 +115,66 @@ TEST(DoeFormatNumber, ShortestRoundTrip) {
   EXPECT_FALSE(ParseNumber("1.5 mm", false, &back));
   EXPECT_TRUE(ParseNumber("+3", false, &back));
   EXPECT_EQ(back, 3.0);
+}
+
+// FormatNumber writes numbers with its own shortest formatter
+// (doe/src/shortest_number.cpp): the characters must be std::to_chars's,
+// for every binary exponent (each significand's edge values: the irregular
+// spacing at 2^52, the largest, and their neighbours), random bit patterns,
+// short decimals and their neighbours (interval ends exactly on a
+// decimal), values exactly halfway between two shortest decimals (ties to
+// even), integers, both notations and the change between them.
+TEST(DoeFormatNumber, SameCharactersAsToChars) {
+  std::size_t checked = 0, differ = 0;
+  std::string first_difference;
+  const auto check = [&](double v) {
+    char buf[64];
+    const std::string expected(buf, std::to_chars(buf, buf + sizeof(buf), v).ptr);
+    const std::string got = FormatNumber(v);
+    ++checked;
+    if (got != expected && differ++ == 0) first_difference = expected + " written as " + got;
+  };
+  Rng rng(16);
+  for (std::uint64_t biased = 0; biased < 2047; ++biased) {
+    for (const std::uint64_t fraction : {std::uint64_t{0}, std::uint64_t{1}, std::uint64_t{2},
+                                         (std::uint64_t{1} << 51), (std::uint64_t{1} << 52) - 1}) {
+      const std::uint64_t bits = biased << 52 | fraction;
+      double v;
+      std::memcpy(&v, &bits, sizeof(v));
+      for (const double w : {v, -v, std::nextafter(v, 0.0), std::nextafter(v, 1e308)}) check(w);
+    }
+    for (int i = 0; i < 40; ++i) {
+      const std::uint64_t bits = biased << 52 | (rng.Next() & ((std::uint64_t{1} << 52) - 1));
+      double v;
+      std::memcpy(&v, &bits, sizeof(v));
+      check(v);
+    }
+  }
+  for (int i = 0; i < 200000; ++i) {
+    const std::uint64_t bits = rng.Next();
+    double v;
+    std::memcpy(&v, &bits, sizeof(v));
+    if (std::isfinite(v)) check(v);
+  }
+  for (int e = -25; e <= 25; ++e)
+    for (int k = 1; k < 400; k += 3) {
+      const double v = k * std::pow(10.0, e);
+      for (const double w : {v, -v, std::nextafter(v, 0.0), std::nextafter(v, 1e308)}) check(w);
+    }
+  for (long k = 1; k < 200000; k += 7) {
+    check(static_cast<double>(k));
+    check(k / 1000.0);
+    check(std::ldexp(static_cast<double>(4 * k + 1), 46 - 2));  // halfway: ...x.25, ...x.75 at 2^50
+    check(k * 1e14);
+  }
+  EXPECT_EQ(FormatNumber(1316436775194682.25), "1316436775194682.2");  // tie: the even digit
+  EXPECT_EQ(FormatNumber(4.75e21), "4.75e+21");  // the decimal on the interval's (even) end
+  EXPECT_EQ(FormatNumber(1e-5), "1e-05");
+  EXPECT_EQ(FormatNumber(0.0001), "1e-04");  // shorter than 0.0001
+  EXPECT_EQ(FormatNumber(0.001), "0.001");   // as long as 1e-03: fixed
+  EXPECT_EQ(FormatNumber(123456789012345680.0), "123456789012345680");  // std::to_chars's fixed integer
+  EXPECT_GT(checked, 400000u);
+  EXPECT_EQ(differ, 0u) << "of " << checked << " numbers; the first: " << first_difference;
 }
 
 TEST(DoeFactorSheet, CsvCommaDecimalPoint) {
