@@ -10,10 +10,12 @@
 //     bare Simulate() time of the same runs (measured inside each run)
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
-//                  [skip-micro | default-only | build-only | runner-only | gap | gap-ratio |
-//                   gap-runs | optimize-fd] [goal passes, default 5; 0 = none]
+//                  [skip-micro | default-only | goal-only | build-only | runner-only | gap |
+//                   gap-ratio | gap-runs | optimize-fd] [goal passes, default 5; 0 = none]
 //   skip-micro: no micro benchmarks; default-only: also only the default
-//   runner options (no fdatasync-per-row pass); build-only: only the split of
+//   runner options (no fdatasync-per-row pass); goal-only: only the goal's
+//   figure (GoalOverhead, one thread: also the callgrind measure of the
+//   runner's instructions per run); build-only: only the split of
 //   the model building (10 passes over the design, for a profiler);
 //   runner-only: only the runner on canned results (10x the runs); gap: as
 //   default-only, each run also computing its gap responses (pump side,
@@ -27,6 +29,7 @@
 //   Without the gap, the household sweep ends with the goal's figure of
 //   issue 16 (GoalOverhead: the sweep against the bare simulations, no
 //   clock read per run), in that many passes.
+#include <sys/resource.h>
 #include <time.h>
 
 #include <algorithm>
@@ -241,6 +244,14 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
   std::vector<double> overhead_ms, percent;
   double bare_min = 1e30, bare_max = 0.0;
   std::size_t ok = 0, bare_failed = 0;
+  // System (kernel) CPU time of a pass (getrusage: the sweep's write(),
+  // fdatasync, the final table's copy and fsync, page faults; the bare
+  // simulations make no system calls but the two clock reads a chunk).
+  const auto system_s = [] {
+    rusage u;
+    getrusage(RUSAGE_SELF, &u);
+    return static_cast<double>(u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_stime.tv_usec);
+  };
   for (int k = 0; k < passes; ++k) {
     double bare_s = 0.0;
     std::size_t calls = 0, next = 0;
@@ -254,15 +265,19 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
       return sweep(id, values);
     };
     const RunnerOptions o = HouseholdRunnerOptions(dir, study, 1);
+    const double s0 = system_s();
     const double c0 = CpuSeconds();
     ok = RunSweep(design, interleaved, o).ok;
     const double sweep_s = CpuSeconds() - c0 - bare_s;
+    const double sys_s = system_s() - s0;
     overhead_ms.push_back(1e3 * (sweep_s - bare_s) / n);
     percent.push_back(100.0 * (sweep_s - bare_s) / bare_s);
     bare_min = std::min(bare_min, 1e3 * bare_s / n);
     bare_max = std::max(bare_max, 1e3 * bare_s / n);
-    std::printf("    pass %d: sweep %.4f ms CPU per run, bare Simulate() %.4f ms, overhead %.4f ms = %.2f %%\n",
-                k + 1, 1e3 * sweep_s / n, 1e3 * bare_s / n, overhead_ms.back(), percent.back());
+    std::printf("    pass %d: sweep %.4f ms CPU per run, bare Simulate() %.4f ms, overhead %.4f ms = %.2f %% "
+                "(system time of the pass %.4f ms per run)\n",
+                k + 1, 1e3 * sweep_s / n, 1e3 * bare_s / n, overhead_ms.back(), percent.back(),
+                1e3 * sys_s / n);
     std::fflush(stdout);
   }
   const auto median = [](std::vector<double> v) {
@@ -270,16 +285,26 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
     const std::size_t m = v.size() / 2;
     return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
   };
+  // The mean of the passes without the lowest and the highest (with 3 or
+  // more passes): a second robust figure next to the median.
+  const auto trimmed_mean = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t cut = v.size() >= 3 ? 1 : 0;
+    double sum = 0.0;
+    for (std::size_t i = cut; i + cut < v.size(); ++i) sum += v[i];
+    return sum / static_cast<double>(v.size() - 2 * cut);
+  };
   std::printf("  GOAL (issue 16: runner overhead <= 1 %% of the bare simulation): %zu-run sweep through "
               "study::SweepEvaluator and RunSweep (1 thread, default options, %zu ok) against the bare "
               "Simulate() of the same models (%zu failed), interleaved every %zu runs, no clock read per run, "
               "%d passes: overhead per run %.4f ms CPU = %.2f %% of the bare simulation (%.3f-%.3f ms) "
-              "(median; range %.4f to %.4f ms = %.2f to %.2f %%)\n",
+              "(median; range %.4f to %.4f ms = %.2f to %.2f %%; mean without the lowest and highest pass "
+              "%.2f %%)\n",
               design.size(), ok, bare_failed, kChunk, passes, median(overhead_ms), median(percent), bare_min,
               bare_max, *std::min_element(overhead_ms.begin(), overhead_ms.end()),
               *std::max_element(overhead_ms.begin(), overhead_ms.end()),
               *std::min_element(percent.begin(), percent.end()),
-              *std::max_element(percent.begin(), percent.end()));
+              *std::max_element(percent.begin(), percent.end()), trimmed_mean(percent));
   std::fflush(stdout);
 }
 
@@ -287,7 +312,8 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
 // `build_only`: only the model-building split, repeated (for a profiler).
 // `default_only`: only the runner with the default options (1 and 2 threads).
 void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool with_gap, bool build_only,
-                    bool default_only, bool runner_only = false, int goal_passes = 5) {
+                    bool default_only, bool runner_only = false, int goal_passes = 5,
+                    bool goal_only = false) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const sprung::study::CaseStudy study(case_dir, with_gap);
@@ -303,6 +329,10 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
   }
   if (runner_only) {
     RunnerAlone(dir, study, factors, lo, runs);
+    return;
+  }
+  if (goal_only) {
+    GoalOverhead(dir, study, design, std::max(goal_passes, 1));
     return;
   }
   BuildSplit(study, design, 3);
@@ -724,7 +754,7 @@ int main(int argc, char** argv) {
   if (household_runs > 0)
     HouseholdSweep(dir, household_runs, mode == "gap", mode == "build-only",
                    mode == "default-only" || mode == "gap", mode == "runner-only",
-                   argc > 4 ? std::atoi(argv[4]) : 5);
+                   argc > 4 ? std::atoi(argv[4]) : 5, mode == "goal-only");
   if (!micro) return 0;
   for (auto [n, d] :
        {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {
