@@ -11,7 +11,7 @@
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
 //                  [skip-micro | default-only | goal-only | build-only | runner-only | gap |
-//                   gap-ratio | gap-runs | optimize-fd] [goal passes, default 5; 0 = none]
+//                   gap-ratio | gap-runs | optimize-fd] [goal passes, default 7; 0 = none]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); goal-only: only the goal's
 //   figure (GoalOverhead, one thread: also the callgrind measure of the
@@ -312,7 +312,7 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
 // `build_only`: only the model-building split, repeated (for a profiler).
 // `default_only`: only the runner with the default options (1 and 2 threads).
 void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool with_gap, bool build_only,
-                    bool default_only, bool runner_only = false, int goal_passes = 5,
+                    bool default_only, bool runner_only = false, int goal_passes = 7,
                     bool goal_only = false) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
@@ -754,7 +754,7 @@ int main(int argc, char** argv) {
   if (household_runs > 0)
     HouseholdSweep(dir, household_runs, mode == "gap", mode == "build-only",
                    mode == "default-only" || mode == "gap", mode == "runner-only",
-                   argc > 4 ? std::atoi(argv[4]) : 5, mode == "goal-only");
+                   argc > 4 ? std::atoi(argv[4]) : 7, mode == "goal-only");
   if (!micro) return 0;
   for (auto [n, d] :
        {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {
