@@ -200,7 +200,8 @@ EffectDeclaration DeclareTube() {
 
 // The keys of a built tube a run may set (element_patch.h): the four
 // diagonals, one value for all three entries, non-negative as MakeTube's
-// NonNegative reads them; the copy is made by the constructor MakeTube calls.
+// NonNegative reads them; the copy derives its constants as the
+// constructor MakeTube calls does (Derive).
 std::shared_ptr<const ForceElement> detail::PatchedDischargeTube(const ForceElement& element,
                                                                  std::span<const ElementPatch> patches) {
   const auto* tube = dynamic_cast<const DischargeTube*>(&element);

@@ -5,8 +5,10 @@
 //
 // What a key means stays with the element: each patchable element sets a
 // key through the same constants (unit, range) its factory reads it with,
-// and builds the copy with the constructor the factory calls (derived
-// constants recomputed there). A key, form or value the element does not
+// and builds the copy with a constructor from the base element and the new
+// parameters that recomputes the derived constants as the factory's
+// constructor does and shares the base element's identity and output
+// channels (ForceElement::SameIdentityAs). A key, form or value the element does not
 // take as its factory would (another law type, out of range, a key it
 // does not patch) gives nullptr: the caller then takes the factory's path,
 // which also gives the factory's message.

@@ -255,7 +255,8 @@ EffectDeclaration DeclareMotor() {
 
 // The key of a built motor a run may set (element_patch.h): torque_scale,
 // with MakeMotor's range (speed_scale is not: the switch speed's range
-// depends on it); the copy is made by the constructor MakeMotor calls.
+// depends on it); the copy derives its constants as the constructor
+// MakeMotor calls does.
 std::shared_ptr<const ForceElement> detail::PatchedMotor(const ForceElement& element,
                                                          std::span<const ElementPatch> patches) {
   const auto* motor = dynamic_cast<const Motor*>(&element);

@@ -241,8 +241,8 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
 
 // The keys of a built spring a run may set (element_patch.h): the linear
 // laws' k, the installed compression and the dampings, each with the range
-// MakeSpring reads it with; the copy is made by the constructor MakeSpring
-// calls.
+// MakeSpring reads it with; the copy derives its constants as the
+// constructor MakeSpring calls does (Derive) and shares the spring's outputs.
 std::shared_ptr<const ForceElement> detail::PatchedSpring(const ForceElement& element,
                                                           std::span<const ElementPatch> patches) {
   const auto* spring = dynamic_cast<const Spring*>(&element);
