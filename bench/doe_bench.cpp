@@ -247,9 +247,12 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
   // System (kernel) CPU time of a pass (getrusage: the sweep's write(),
   // fdatasync, the final table's copy and fsync, page faults; the bare
   // simulations make no system calls but the two clock reads a chunk).
-  const auto system_s = [] {
+  const auto usage = [] {
     rusage u;
     getrusage(RUSAGE_SELF, &u);
+    return u;
+  };
+  const auto system_s = [](const rusage& u) {
     return static_cast<double>(u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_stime.tv_usec);
   };
   for (int k = 0; k < passes; ++k) {
@@ -265,19 +268,22 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
       return sweep(id, values);
     };
     const RunnerOptions o = HouseholdRunnerOptions(dir, study, 1);
-    const double s0 = system_s();
+    const rusage u0 = usage();
     const double c0 = CpuSeconds();
     ok = RunSweep(design, interleaved, o).ok;
     const double sweep_s = CpuSeconds() - c0 - bare_s;
-    const double sys_s = system_s() - s0;
+    const rusage u1 = usage();
+    const double sys_s = system_s(u1) - system_s(u0);
     overhead_ms.push_back(1e3 * (sweep_s - bare_s) / n);
     percent.push_back(100.0 * (sweep_s - bare_s) / bare_s);
     bare_min = std::min(bare_min, 1e3 * bare_s / n);
     bare_max = std::max(bare_max, 1e3 * bare_s / n);
     std::printf("    pass %d: sweep %.4f ms CPU per run, bare Simulate() %.4f ms, overhead %.4f ms = %.2f %% "
-                "(system time of the pass %.4f ms per run)\n",
+                "(the pass, sweep and bare: system time %.4f ms per run, %ld page faults, %ld waits, "
+                "%ld preemptions)\n",
                 k + 1, 1e3 * sweep_s / n, 1e3 * bare_s / n, overhead_ms.back(), percent.back(),
-                1e3 * sys_s / n);
+                1e3 * sys_s / n, u1.ru_minflt - u0.ru_minflt + u1.ru_majflt - u0.ru_majflt,
+                u1.ru_nvcsw - u0.ru_nvcsw, u1.ru_nivcsw - u0.ru_nivcsw);
     std::fflush(stdout);
   }
   const auto median = [](std::vector<double> v) {
