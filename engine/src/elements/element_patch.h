@@ -5,8 +5,10 @@
 //
 // What a key means stays with the element: each patchable element sets a
 // key through the same constants (unit, range) its factory reads it with,
-// and builds the copy with the constructor the factory calls (derived
-// constants recomputed there). A key, form or value the element does not
+// and builds the copy with a constructor from the base element and the new
+// parameters that recomputes the derived constants as the factory's
+// constructor does and shares the base element's identity and output
+// channels (ForceElement::SameIdentityAs). A key, form or value the element does not
 // take as its factory would (another law type, out of range, a key it
 // does not patch) gives nullptr: the caller then takes the factory's path,
 // which also gives the factory's message.
@@ -31,17 +33,18 @@ struct ElementPatch {
   double si = 0.0;
 };
 
-/// A copy of `element` with `patches` applied, or nullptr (see above). The
+/// A copy of `element` with `patches` applied (made shared: a run's model
+/// holds it so), or nullptr (see above). The
 /// elements that take patches: springs (spring.cpp), the discharge tube
 /// (discharge_tube.cpp), the motor (motor.cpp).
-std::unique_ptr<ForceElement> PatchedElement(const ForceElement& element,
-                                             std::span<const ElementPatch> patches);
-
-std::unique_ptr<ForceElement> PatchedSpring(const ForceElement& element,
-                                            std::span<const ElementPatch> patches);
-std::unique_ptr<ForceElement> PatchedDischargeTube(const ForceElement& element,
+std::shared_ptr<const ForceElement> PatchedElement(const ForceElement& element,
                                                    std::span<const ElementPatch> patches);
-std::unique_ptr<ForceElement> PatchedMotor(const ForceElement& element,
-                                           std::span<const ElementPatch> patches);
+
+std::shared_ptr<const ForceElement> PatchedSpring(const ForceElement& element,
+                                                  std::span<const ElementPatch> patches);
+std::shared_ptr<const ForceElement> PatchedDischargeTube(const ForceElement& element,
+                                                         std::span<const ElementPatch> patches);
+std::shared_ptr<const ForceElement> PatchedMotor(const ForceElement& element,
+                                                 std::span<const ElementPatch> patches);
 
 }  // namespace sprung::detail
