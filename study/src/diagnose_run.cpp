@@ -59,6 +59,12 @@ DiagnoseRun RunDiagnosis(const validate::FitSetup& setup, const DiagnoseRunOptio
   // The base model (calibration keys fitted, no candidate).
   std::vector<validate::FitParameter> kp;
   for (const auto& k : keys) kp.push_back({k.key, k.unit, k.initial, k.lower, k.upper});
+  // A model whose own trigger-offset refinement ends at its limit
+  // (validate::ModelFitSummary::time_shift_at_limit; 1 ns short of it counts).
+  auto shift_at_limit = [&](double shift_s) {
+    return setup.refine_offset_max_s > 0 &&
+           std::abs(shift_s) >= setup.refine_offset_max_s - 1e-9;
+  };
   validate::ModelFitSummary base;
   base.name = "";
   base.parameters = nk;
@@ -71,11 +77,13 @@ DiagnoseRun RunDiagnosis(const validate::FitSetup& setup, const DiagnoseRunOptio
       base.chi2_train = base_fit.fit.chi2;
       base.chi2_holdout = base_fit.chi2_holdout;
       base.ok = base_fit.fit.ok;
+      base.time_shift_at_limit = shift_at_limit(base_fit.time_shift_s);
     } else {
       const Residuals r = EvaluateResiduals(setup, setup.base, true);
       if (!r.ok) throw SolverError("diagnose: the base case cannot be evaluated: " + r.message);
       for (double v : r.train) base.chi2_train += v * v;
       for (double v : r.holdout) base.chi2_holdout += v * v;
+      base.time_shift_at_limit = shift_at_limit(r.time_shift_s);
       int n = 0;
       for (const auto& m : WindowMetrics(setup, r.model))
         if (std::isfinite(m.nrmse_range)) base_fit.mean_nrmse += m.nrmse_range, ++n;
@@ -165,6 +173,7 @@ DiagnoseRun RunDiagnosis(const validate::FitSetup& setup, const DiagnoseRunOptio
         run.summary.ok = !fr.x.empty() && fr.status != "failed";
         run.summary.chi2_train = fr.chi2;
         run.summary.chi2_holdout = run.outcome.chi2_holdout;
+        run.summary.time_shift_at_limit = shift_at_limit(run.outcome.time_shift_s);
         if (run.summary.ok) {
           const std::vector<double> xc(
               fr.x.end() - static_cast<long>(run.candidate->parameters.size()), fr.x.end());

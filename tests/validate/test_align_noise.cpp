@@ -98,6 +98,42 @@ TEST(Align, SampleOutsideTheModelGridDoesNotPinTheLag) {
   EXPECT_NEAR(a.offset_s, d, 0.1 / fs) << a.message;
 }
 
+// A hole before the middle of the record (session-9 blind bearing_friction
+// s1026: hole 0.669-0.733 s of a 1.6 s record): aligning on the longest
+// hole-free run alone kept the part after the hole, which has no run-up and
+// whose slow-down is what an effect changes (there: friction, the offset
+// found 6.1 ms against 2.84 ms). Here the model's speed runs up at 0.15 s and
+// holds; the bench's is 5 ms late and slows down after 0.45 s (an effect the
+// model lacks); the record has a 50 ms hole at 0.40 s and two dropped samples
+// before the run-up. On the grid the whole record enters (the dropped samples
+// and the hole left out, the index lags still time lags): 4.82 ms. The part
+// after the hole alone gives -0.25 ms.
+TEST(Align, AHoleBeforeTheMiddleDoesNotLoseTheRunUp) {
+  const double fs = 1000.0, d = 0.005;
+  auto model = [](double x) { return 300.0 * (1.0 + std::tanh((x - 0.15) / 0.03)); };
+  std::vector<double> t, meas, model_t, model_v;
+  for (int i = 0; i <= 1000; ++i) {
+    const double ti = i / fs;
+    if ((ti >= 0.40 - 1e-9 && ti < 0.45 - 1e-9) || i == 50 || i == 60) continue;
+    t.push_back(ti);
+    const double x = ti - d;
+    meas.push_back(model(x) - (x > 0.45 ? 30.0 * (x - 0.45) * (x - 0.45) : 0.0));
+  }
+  for (double x = -0.1; x < 1.1; x += 1.0 / 8000.0) {
+    model_t.push_back(x);
+    model_v.push_back(model(x));
+  }
+  const auto a = AlignToModel(model_t, model_v, t, meas, 1.0 / fs);
+  ASSERT_TRUE(a.ok) << a.message;
+  EXPECT_NEAR(a.offset_s, d, 0.3 / fs) << a.message;
+  EXPECT_NE(a.message.find("52 samples of the nominal grid missing"), std::string::npos)
+      << a.message;
+  // The times must be mostly uniform: a record spanning far more nominal
+  // steps than it has samples is refused with the numbers.
+  EXPECT_THROW(AlignToModel(model_t, model_v, {0.0, 0.5, 1.0}, {1.0, 2.0, 3.0}, 1.0 / fs),
+               InputError);
+}
+
 TEST(Align, SearchLimitFlaggedAndConstantRefused) {
   const double fs = 1000.0;
   const auto t = Grid(0.0, fs, 2000);

@@ -240,6 +240,39 @@ TEST(ForwardSelection, TwoHiddenEffectsAreAcceptedInTurn) {
   EXPECT_EQ(r.final_model.parameters, 2);
 }
 
+// The session-9 blind wrong list bearing_friction s1026 ("bearing_friction,
+// motor_pulsation"): the first effect's model had its trigger-offset
+// refinement at the limit of its range (the alignment 3.3 ms off, the
+// refinement stopped at -2 ms), so the residual left was a timing error that
+// motor_pulsation soaked up at step 2. A model at the limit gets no later step
+// (DiagnoseOptions::later_step_needs_free_offset): a and c of the two-effect
+// problem, with every model holding a marked at the limit, give a alone and
+// the note; with the offset inside its range (or the option off) c follows.
+TEST(ForwardSelection, NoLaterStepWhileTheTriggerOffsetIsAtItsRefinementLimit) {
+  const LinearProblem lp = MakeProblem(1.0, 0.7, 12);
+  const StepFitter pinned = [&](const std::vector<std::string>& accepted,
+                                const std::vector<std::string>& tried) {
+    std::vector<ModelFitSummary> fits = lp.Fit(accepted, tried);
+    for (std::size_t i = 0; i < fits.size(); ++i)
+      fits[i].time_shift_at_limit =
+          tried[i] == "a" || std::find(accepted.begin(), accepted.end(), "a") != accepted.end();
+    return fits;
+  };
+  const SelectionResult r = ForwardSelect(lp.Base(), Library(), pinned);
+  ASSERT_EQ(r.accepted, std::vector<std::string>{"a"}) << r.verdict.sentence;
+  EXPECT_EQ(r.verdict.kind, VerdictKind::kOneFound);
+  EXPECT_FALSE(r.verdict.residual_at_noise);  // c's signature is left: 0.7 of a unit noise
+  EXPECT_EQ(r.steps.size(), 1u);               // step 2 is not fitted
+  EXPECT_NE(r.verdict.form_note.find("trigger offset"), std::string::npos) << r.verdict.form_note;
+  EXPECT_NE(r.verdict.sentence.find("timing error"), std::string::npos) << r.verdict.sentence;
+  DiagnoseOptions off;
+  off.later_step_needs_free_offset = false;
+  EXPECT_EQ(ForwardSelect(lp.Base(), Library(), pinned, off).accepted,
+            (std::vector<std::string>{"a", "c"}));
+  EXPECT_EQ(ForwardSelect(lp.Base(), Library(), lp.Fitter()).accepted,
+            (std::vector<std::string>{"a", "c"}));
+}
+
 // The issue-14 failure "lists instead of answers" at large signatures: the
 // hidden effect is a (3 Hz) plus a structure d (17 Hz) that no candidate has
 // (its form differs from the library's); q holds a quarter of d's power

@@ -126,30 +126,57 @@ Alignment AlignToModel(const std::vector<double>& model_t, const std::vector<dou
   if (!(nominal_dt_s > 0)) {
     throw InputError("AlignToModel: nominal step " + Fmt(nominal_dt_s) + " s; expected > 0");
   }
-  const auto runs = HoleFreeRuns(t, nominal_dt_s, 0, t.size());
-  std::pair<std::size_t, std::size_t> run{0, 0};
-  for (const auto& r : runs) {
-    if (r.second - r.first > run.second - run.first) run = r;
+  if (t.empty()) {
+    Alignment none;
+    none.message = "no usable correlation: the record is empty";
+    return none;
   }
-  const std::vector<double> t_run(t.begin() + static_cast<std::ptrdiff_t>(run.first),
-                                  t.begin() + static_cast<std::ptrdiff_t>(run.second));
-  std::vector<double> a = ResampleLinear(model_t, model_values, t_run);
-  std::vector<double> b(measured.begin() + static_cast<std::ptrdiff_t>(run.first),
-                        measured.begin() + static_cast<std::ptrdiff_t>(run.second));
-  // Samples the model grid does not cover (e.g. the last sample just past the
-  // model's last output) or missing values are left out of the correlation
-  // (NaN: Correlation skips them). Zeroing them instead put a (0, 0) pair far
-  // from the mean of a ramp-like channel (the crank angle) at one lag only and
-  // pinned the peak at lag 0: a 12 ms trigger offset was found as 0.0065 ms.
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (!std::isfinite(a[i]) || !std::isfinite(b[i]))
-      a[i] = b[i] = std::numeric_limits<double>::quiet_NaN();
+  // The whole record on its nominal grid: sample i at index round((t_i - t_0)
+  // / dt), the cells of holes and dropped samples NaN (left out of every
+  // lag's sum), so an index lag is a time lag across them. Aligning on the
+  // longest hole-free run alone lost the run-up where a hole fell before the
+  // middle of the record: on the session-9 blind bearing_friction s1026
+  // (hole 0.669-0.733 s) only the end of the steady run and the coast-down
+  // were left, whose shape is what friction changes, and the offset came out
+  // 6.11 ms against the true 2.84 ms, beyond the 2 ms the per-model
+  // refinement takes (over the whole record: 3.62 ms, refined to 2.84 ms).
+  const double t0 = t.front();
+  std::vector<long> cell(t.size(), -1);
+  long last = -1;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (!std::isfinite(t[i])) continue;
+    const long k = std::lround((t[i] - t0) / nominal_dt_s);
+    if (k <= last) continue;  // out of order or within half a step of the previous sample
+    cell[i] = last = k;
+  }
+  const std::size_t n_grid = static_cast<std::size_t>(last + 1);
+  if (n_grid > 4 * t.size() + 16) {
+    throw InputError("AlignToModel: the record spans " + std::to_string(n_grid) +
+                     " nominal steps of " + Fmt(nominal_dt_s) + " s for " +
+                     std::to_string(t.size()) + " samples; expected mostly uniform times");
+  }
+  const std::vector<double> model_at_t = ResampleLinear(model_t, model_values, t);
+  std::vector<double> a(n_grid, std::numeric_limits<double>::quiet_NaN()), b = a;
+  std::size_t missing = n_grid;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (cell[i] < 0) continue;
+    const std::size_t k = static_cast<std::size_t>(cell[i]);
+    --missing;
+    // Samples the model grid does not cover (e.g. the last sample just past
+    // the model's last output) or missing values are left out of the
+    // correlation (NaN: Correlation skips them). Zeroing them instead put a
+    // (0, 0) pair far from the mean of a ramp-like channel (the crank angle)
+    // at one lag only and pinned the peak at lag 0: a 12 ms trigger offset
+    // was found as 0.0065 ms.
+    if (!std::isfinite(model_at_t[i]) || !std::isfinite(measured[i])) continue;
+    a[k] = model_at_t[i];
+    b[k] = measured[i];
   }
   Alignment al = EstimateOffset(a, b, 1.0 / nominal_dt_s, options);
-  if (runs.size() > 1) {
-    al.message += (al.message.empty() ? "" : "; ") + std::string("aligned on the longest ") +
-                  "hole-free part of the record, " + Fmt(t_run.front()) + " to " +
-                  Fmt(t_run.back()) + " s";
+  if (missing > 0) {
+    al.message += (al.message.empty() ? "" : "; ") + std::to_string(missing) +
+                  " samples of the nominal grid missing (holes, dropped samples): left out of "
+                  "the correlation, the rest of the record on either side used";
   }
   return al;
 }

@@ -188,6 +188,13 @@ SelectionResult ForwardSelect(const ModelFitSummary& base,
     if (step > 1 && o.later_step_needs_excess &&
         PerN(current.chi2_holdout, current.n_holdout) <= NoiseLevelLimit(current.n_holdout, o))
       break;  // the accepted model fits to the noise: nothing left to attribute
+    if (step > 1 && o.later_step_needs_free_offset && current.time_shift_at_limit) {
+      res.verdict.form_note =
+          "the trigger offset of the model with " + res.accepted.back() +
+          " is refined to the limit of its range, so the residual left holds a timing error "
+          "(step " + std::to_string(step) + " not fitted: a candidate would soak it up)";
+      break;
+    }
     // A later step must remove at least later_step_fraction of the first
     // step's held-out fall; a fit cannot remove more than the whole held-out
     // chi2_eff that is left (held-out samples are not fitted, chi2 >= 0). If

@@ -742,6 +742,7 @@ FitOutcome FitCase(const FitSetup& s, const std::vector<validate::FitParameter>&
   });
   EndFigures(s, kept[0] ? *kept[0] : ends[0], &out.chi2_holdout_initial, &out.mean_nrmse_initial);
   EndFigures(s, kept[1] ? *kept[1] : ends[1], &out.chi2_holdout, &out.mean_nrmse);
+  out.time_shift_s = (kept[1] ? *kept[1] : ends[1]).time_shift_s;
   out.message = out.fit.message;
   for (const auto& f : failures) out.message += "; failed evaluation: " + f;
   return out;

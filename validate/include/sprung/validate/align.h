@@ -43,9 +43,12 @@ Alignment EstimateOffset(const std::vector<double>& reference, const std::vector
 /// EstimateOffset of a measured channel against the model's, for a record as
 /// benches write it (NaN cells, dropped samples, holes; measurement.h): the
 /// model is resampled linearly on the measurement times, pairs with a NaN
-/// (or a sample outside the model grid) are left out of the correlation, and only the longest hole-free run of the record enters
-/// (across a hole the sample lags would no longer be time lags). The message
-/// of the result says which part was used when the record has holes.
+/// (or a sample outside the model grid) are left out of the correlation. The
+/// record is put on its nominal grid (sample i at round((t_i - t_0) / dt)),
+/// holes and dropped samples as NaN cells, so the whole record enters and a
+/// lag in samples is a lag in time across the gaps; the message says how many
+/// cells were missing. Throws InputError if the times span more than 4 nominal
+/// steps per sample (not a sampled record).
 /// @param model_t, model_values the model channel on its own grid (s; any unit)
 /// @param t, measured the measured channel on the measurement times (s; same unit)
 /// @param nominal_dt_s the record's nominal sample step, s

@@ -39,6 +39,11 @@ struct ModelFitSummary {
   std::size_t n_holdout = 0;
   bool plausible = true;          ///< fitted values within the candidate's physical range
   std::string plausibility_note;  ///< which value is outside its range, and why (a warning)
+  /// The model's own refinement of the trigger offset ended at its limit
+  /// (FitSetupOptions::refine_offset_max_s): the alignment is off by more
+  /// than the refinement can take, so the residual left holds a timing error
+  /// (ForwardSelect then attributes nothing more to a later step).
+  bool time_shift_at_limit = false;
 };
 
 struct DiagnoseOptions {
@@ -96,6 +101,13 @@ struct DiagnoseOptions {
   /// candidate soaking up a few sigma of the residual's small structure was
   /// named as a second effect (session-5 scorecard: two-step lists).
   bool later_step_needs_excess = true;
+  /// A later step needs the accepted model's trigger offset inside its
+  /// refinement range (ModelFitSummary::time_shift_at_limit false): if the
+  /// refinement ended at its limit, the residual left holds a timing error
+  /// that a second candidate would soak up (session-9 blind bearing_friction
+  /// s1026: alignment 3.3 ms off, refinement at -2 ms, motor_pulsation
+  /// accepted at step 2 on the timing residual), so selection stops there.
+  bool later_step_needs_free_offset = true;
   /// Ambiguity at step 1: if a physical candidate of another group also
   /// passes and removes at least this fraction of the winner's held-out
   /// chi2_eff fall, the data do not tell the two apart: the verdict is

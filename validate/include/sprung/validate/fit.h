@@ -176,6 +176,8 @@ struct FitOutcome {
   /// Mean NRMSE (by the measured range) over the fitted channels and all
   /// windows, at the start point and at the optimum.
   double mean_nrmse_initial = 0, mean_nrmse = 0;
+  /// Refinement of the trigger offset at the optimum (Residuals::time_shift_s), s.
+  double time_shift_s = 0;
   std::string message;
 };
 
