@@ -11,7 +11,11 @@
 //   - a large sensor offset (8.4 mm, beyond the library's plausible 5 mm):
 //     the verdict names the sensor position, fitted near the truth;
 //   - a torque build-up behind a trigger offset: the lag is fitted near the
-//     truth (the offset refined per model, not absorbing the lag).
+//     truth (the offset refined per model, not absorbing the lag);
+//   - more bearing friction behind a trigger offset, a headerless 60-pulse
+//     tachometer and a hole before the middle of the record (session-9 blind
+//     bearing_friction s1026): the offset is found on the whole record, and
+//     bearing friction alone is named.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -191,6 +195,48 @@ TEST(ScorecardCase, TorqueLagBehindATriggerOffsetIsFittedNearTheTruth) {
   ASSERT_EQ(c["name"], "motor_torque_lag");
   EXPECT_NEAR(c["fitted"][0]["value_si"].get<double>(), 1e-3, 0.1e-3) << c["fit_message"];
   EXPECT_LT(c["chi2_per_n_holdout"].get<double>(), j["noise_limit_chi2_per_n"].get<double>());
+}
+
+TEST(ScorecardCase, FrictionBehindAHoleBeforeTheMiddleIsAlignedAndNamedAlone) {
+  // The session-9 blind wrong list bearing_friction s1026 on the short case:
+  // 8 % more bearing friction than the case (which has [friction]), a 2.8 ms
+  // trigger offset, a 60-pulse tachometer without the header lines, one 50 ms
+  // hole at 0.303-0.354 s (seed 4), so the longest hole-free run is the part
+  // after it, without the run-up. Aligned on that part alone the offset came
+  // out -0.47 ms (3.3 ms off: the coast-down is what friction changes), the
+  // per-model refinement stopped at its 2 ms limit and the verdict was
+  // "evidence too weak" (base held-out chi2/n 691 left as it was). On the
+  // whole record: 2.10 ms, refined to 2.83 ms, bearing_friction 317 -> 0.60
+  // (limit 1.51).
+  const std::string friction = "\n[friction]\ncoulomb = \"0.01 N m\"\nviscous = \"0.0002 N m s/rad\"\n";
+  const fs::path dir = Tmp("friction_hole"), base_dir = Tmp("friction_hole_base");
+  const fs::path base = WriteCase(base_dir, friction);
+  const fs::path truth = WriteCase(
+      dir, "\n[friction]\ncoulomb = \"0.0108 N m\"\nviscous = \"0.000216 N m s/rad\"\n");
+  const fs::path bench = dir / "bench.csv";
+  ASSERT_EQ(Sprung("synth " + truth.string() +
+                       " --speed-source tachometer --tacho-pulses 60 --no-chain-header --holes 1 "
+                       "--hole-length 0.05 --trigger-offset 0.0028 --seed 4 -o " + bench.string(),
+                   dir / "synth.log"),
+            0)
+      << Read(dir / "synth.log");
+  ASSERT_EQ(Sprung("diagnose " + base.string() + " --measured " + bench.string() + " -o " +
+                       (dir / "diag").string(),
+                   dir / "diagnose.log"),
+            0)
+      << Read(dir / "diagnose.log");
+  std::ifstream in(dir / "diag" / "diagnose.json");
+  ASSERT_TRUE(in);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  std::cout << "[ score ] friction_hole: " << j.value("verdict_sentence", "") << "\n";
+  const double found = j["trigger_offset_s"].get<double>();
+  const double refined = j["trigger_offset_refined_s"].get<double>();
+  EXPECT_NEAR(found, 2.8e-3, 1.5e-3) << j["alignment"];
+  EXPECT_LT(std::abs(refined), 2e-3 - 1e-6) << "refinement at its limit";
+  EXPECT_NEAR(found + refined, 2.8e-3, 0.1e-3);
+  EXPECT_EQ(j["verdict"], "one effect found") << j["verdict_sentence"];
+  EXPECT_EQ(Found(j), std::vector<std::string>{"bearing_friction"}) << j["verdict_sentence"];
+  EXPECT_LT(j["final"]["chi2_per_n_holdout"].get<double>(), j["noise_limit_chi2_per_n"].get<double>());
 }
 
 }  // namespace
