@@ -128,7 +128,8 @@ def decide(j, a):
                                and x["chi2_per_n_holdout"] - 1 >= a.ambiguity_excess * max(
                                    winner["chi2_per_n_holdout"] - 1,
                                    a.ambiguity_floor * math.sqrt(2.0 / max(1.0, n_ho * r))))
-                      and not (a.ambiguity_sep > 0 and winner["chi2_per_n_holdout"] <= lim
+                      and not (a.ambiguity_sep > 0
+                               and winner["chi2_per_n_holdout"] <= a.ambiguity_sep_near * lim
                                and sep_sigmas(winner, x) >= a.ambiguity_sep)]
             if a.min_z_any_bic and a.ambiguity > 0:
                 close = [x for x in phys if x["name"] != winner["name"] and grp(x) != grp(winner)
@@ -190,6 +191,9 @@ def main():
     ap.add_argument("--ambiguity-sep", type=float, default=0,
                     help="Z > 0: no rival if the winner reaches the noise level and the rival's held-out "
                          "fall is Z sigma of the difference below the winner's (ambiguity_separation_sigmas)")
+    ap.add_argument("--ambiguity-sep-near", type=float, default=1.0,
+                    help="F >= 1: --ambiguity-sep applies while the winner's held-out chi2/n is <= F x "
+                         "the limit (1: at the noise level, diagnose's rule)")
     ap.add_argument("--ambiguity-min-z", type=float, default=0,
                     help="Z > 0: a rival whose held-out fall is within Z sigma of the winner's makes "
                          "the verdict ambiguous whatever its share (ambiguity_min_sigmas)")
