@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <new>
 #include <type_traits>
 
@@ -79,16 +80,7 @@ void LowerDistanceField::ComputeNodes(std::atomic<float>* cell, const int* c, fl
   }
 }
 
-double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
-  const Eigen::Vector3d u = (p - origin_) * inv_h_;
-  int c[3];
-  double t[3];
-  for (int a = 0; a < 3; ++a) {
-    // u >= 0: truncation is the floor (outside the grid, or NaN: 0).
-    if (!(u[a] >= 0.0) || u[a] >= cells_[a]) return 0.0;
-    c[a] = static_cast<int>(u[a]);
-    t[a] = u[a] - c[a];
-  }
+void LowerDistanceField::LoadCell(const int* c, float* n) const {
   static_assert(kCells == 8, "brick coordinates below are shifts by 3");
   const int bi = c[0] >> 3, bj = c[1] >> 3, bk = c[2] >> 3;
   const int brick_id = (bk * bricks_[1] + bj) * bricks_[0] + bi;
@@ -101,12 +93,21 @@ double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
   // The cell's corners k = i + 2 j + 4 l at offsets i + j sj + l sk
   // (written out: a loop here was not unrolled).
   const auto load = [cell](int offset) { return cell[offset].load(std::memory_order_relaxed); };
-  float n[8] = {load(0),  load(1),      load(sj),      load(sj + 1),
-                load(sk), load(sk + 1), load(sk + sj), load(sk + sj + 1)};
+  n[0] = load(0);
+  n[1] = load(1);
+  n[2] = load(sj);
+  n[3] = load(sj + 1);
+  n[4] = load(sk);
+  n[5] = load(sk + 1);
+  n[6] = load(sk + sj);
+  n[7] = load(sk + sj + 1);
   // < 0: a node not computed yet.
   const float lowest = std::min(std::min(std::min(n[0], n[1]), std::min(n[2], n[3])),
                                 std::min(std::min(n[4], n[5]), std::min(n[6], n[7])));
   if (lowest < 0.0f) ComputeNodes(cell, c, n);  // first use of some of the cell's nodes
+}
+
+double LowerDistanceField::CellBound(const float* n, const double* t) const {
   const double x0 = 1.0 - t[0], x1 = t[0], y0 = 1.0 - t[1], y1 = t[1];
   const double e00 = x0 * n[0] + x1 * n[1], e10 = x0 * n[2] + x1 * n[3];
   const double e01 = x0 * n[4] + x1 * n[5], e11 = x0 * n[6] + x1 * n[7];
@@ -117,6 +118,56 @@ double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
   // Margin for the rounding of the interpolation (relative 1e-9, far above
   // double rounding, far below any tolerance).
   return std::sqrt(s) * (1.0 - 1e-9) - 1e-12;
+}
+
+double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d u = (p - origin_) * inv_h_;
+  int c[3];
+  double t[3];
+  for (int a = 0; a < 3; ++a) {
+    // u >= 0: truncation is the floor (outside the grid, or NaN: 0).
+    if (!(u[a] >= 0.0) || u[a] >= cells_[a]) return 0.0;
+    c[a] = static_cast<int>(u[a]);
+    t[a] = u[a] - c[a];
+  }
+  float n[8];
+  LoadCell(c, n);
+  return CellBound(n, t);
+}
+
+double LowerDistanceField::MinSquaredAtCorners(const Eigen::Vector3d& o, const Eigen::Vector3d& half,
+                                               double need) const {
+  // Per axis the two coordinates (s = 0: o - half, 1: o + half), their
+  // cells and fractions, as LowerBound computes them for each corner.
+  int c[2][3];
+  double t[2][3];
+  int split = 0;  // bit a: the two coordinates on axis a in different cells
+  for (int a = 0; a < 3; ++a) {
+    for (int s = 0; s < 2; ++s) {
+      const double x = o[a] + (s ? half[a] : -half[a]);
+      const double u = (x - origin_[a]) * inv_h_;
+      if (!(u >= 0.0) || u >= cells_[a]) return 0.0;  // LowerBound there is 0
+      c[s][a] = static_cast<int>(u);
+      t[s][a] = u - c[s][a];
+    }
+    if (c[0][a] != c[1][a]) split |= 1 << a;
+  }
+  // Corner k (bits: x, y, z at +half) lies in the cell of corner k & split,
+  // loaded at the first corner in it (k & split <= k).
+  float n[8][8];
+  double fmin2 = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 8; ++k) {
+    const int i = k & 1, j = (k >> 1) & 1, l = k >> 2;
+    if ((k & split) == k) {
+      const int cell[3] = {c[i][0], c[j][1], c[l][2]};
+      LoadCell(cell, n[k]);
+    }
+    const double tk[3] = {t[i][0], t[j][1], t[l][2]};
+    const double f = CellBound(n[k & split], tk);
+    fmin2 = std::min(fmin2, f * f);
+    if (!(fmin2 >= need)) break;
+  }
+  return fmin2;
 }
 
 namespace {

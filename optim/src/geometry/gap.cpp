@@ -279,6 +279,12 @@ struct GapContext::Impl {
 
 namespace {
 
+// The order of candidate face lists: by distance, ties by face id (a strict
+// total order: the faces of a list are distinct).
+bool GapFaceNearer(const FaceDistance& a, const FaceDistance& b) {
+  return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
+}
+
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 double MatrixNormBound(const Eigen::Matrix3d& m) {
@@ -784,9 +790,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
     } else {
       g.dist->FacesWithin(p_root, list_radius, &near);
     }
-    std::sort(near.begin(), near.end(), [](const FaceDistance& a, const FaceDistance& b) {
-      return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
-    });
+    std::sort(near.begin(), near.end(), GapFaceNearer);
     local.resize(near.size());
     for (std::size_t i = 0; i < near.size(); ++i) {
       LocalFace& f = local[i];
@@ -1101,15 +1105,11 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
       const Eigen::Vector3d half = 0.5 * (d_hi - d_lo);
       const double r2 = half.squaredNorm() * (1.0 + 1e-9) + 1e-24;
       const double need = stop * stop + r2;  // every corner's F^2 must reach it
-      double fmin2 = kInf;
-      bool ok = stop > 0.0;
-      for (int k = 0; k < 8 && ok; ++k) {
-        const Eigen::Vector3d c(o.x() + ((k & 1) ? half.x() : -half.x()), o.y() + ((k & 2) ? half.y() : -half.y()),
-                                o.z() + ((k & 4) ? half.z() : -half.z()));
-        const double f = field.LowerBound(c);
-        fmin2 = std::min(fmin2, f * f);
-        ok = fmin2 >= need;
-      }
+      // (One call for the 8 corners: MinSquaredAtCorners shares their
+      // per-axis coordinates and cells' loads; the same values as 8
+      // LowerBound calls, the same early exit.)
+      const double fmin2 = stop > 0.0 ? field.MinSquaredAtCorners(o, half, need) : 0.0;
+      const bool ok = stop > 0.0 && fmin2 >= need;
       if (ok) {
         const double cb = std::sqrt(fmin2 - r2) * (1.0 - 1e-9);
         if (cb >= stop) {
@@ -1165,7 +1165,8 @@ struct ReferenceBound {
 // bound rho0 (it never crosses the surface, so its gap is the unsigned
 // distance): one hierarchy traversal collects every face within
 // radius = min(g0 + |p_root - x| + 2 rho_root, stop_above + rho_root) of
-// p_root, sorted. The nearest face (distance <= g0 + |p_root - x|) is among
+// p_root, the nearest one first (the rest in no order). The nearest face
+// (distance <= g0 + |p_root - x|) is among
 // them unless it is beyond stop_above + rho_root; `near` empty means every
 // face is >= radius from p_root, i.e. >= radius - rho_root at every pose.
 // Returns the exact gap at p_root (or radius when `near` is empty).
@@ -1178,10 +1179,13 @@ double RootTraversal(const GapFunction& g, const Eigen::Vector3d& x, const Eigen
   r = r * (1.0 + 1e-12) + 1e-12;
   *radius = r;
   g.dist->FacesWithin(p_root, r, near);
-  std::sort(near->begin(), near->end(), [](const FaceDistance& a, const FaceDistance& b) {
-    return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
-  });
-  return near->empty() ? r : near->front().distance;
+  // Only the nearest face is needed in front (FastVertex sorts the faces it
+  // keeps of the list: its order does not depend on this one's), with the
+  // same tie rule.
+  if (near->empty()) return r;
+  const auto nearest = std::min_element(near->begin(), near->end(), GapFaceNearer);
+  std::iter_swap(near->begin(), nearest);
+  return near->front().distance;
 }
 
 // Re-runs FastVertex with tolerance `tol` for the vertices with lower < limit.

@@ -67,6 +67,14 @@ class LowerDistanceField {
   /// mesh, m: never above it, at most cap_m. Computes the nodes of p's cell
   /// on first use (thread-safe).
   double LowerBound(const Eigen::Vector3d& p) const;
+  /// The smallest LowerBound(c)^2 (m^2) over the 8 corners c of the box
+  /// o +- half (m), corners in the order k = i + 2 j + 4 l (bit set: at
+  /// +half on x, y, z), each value exactly LowerBound(c) squared; stops at
+  /// the first corner that takes the minimum below `need` (m^2; the value
+  /// returned is then < need, possibly 0). Cheaper than 8 LowerBound calls:
+  /// the corners' coordinates are computed per axis, corners in one cell
+  /// share its node loads.
+  double MinSquaredAtCorners(const Eigen::Vector3d& o, const Eigen::Vector3d& half, double need) const;
 
   double cell_m() const { return h_; }
   double cap_m() const { return cap_; }
@@ -101,6 +109,11 @@ class LowerDistanceField {
   // Computes the cell's nodes not computed yet (n[k] < 0), stores them and
   // sets n[k]; `c`: the cell's integer coordinates.
   void ComputeNodes(std::atomic<float>* cell, const int* c, float* n) const;
+  // The node values n[8] of cell `c` (integer coordinates), computing
+  // those not computed yet.
+  void LoadCell(const int* c, float* n) const;
+  // The bound at fractional coordinates t of a cell of node values n.
+  double CellBound(const float* n, const double* t) const;
 
   const MeshDistance* dist_;
   Eigen::Vector3d origin_;
