@@ -80,7 +80,9 @@ void LowerDistanceField::ComputeNodes(std::atomic<float>* cell, const int* c, fl
   }
 }
 
-void LowerDistanceField::LoadCell(const int* c, float* n) const {
+// (Both helpers forced inline: called out of line they cost LowerBound
+// and MinSquaredAtCorners more than the loads they share saved, callgrind.)
+[[gnu::always_inline]] inline void LowerDistanceField::LoadCell(const int* c, float* n) const {
   static_assert(kCells == 8, "brick coordinates below are shifts by 3");
   const int bi = c[0] >> 3, bj = c[1] >> 3, bk = c[2] >> 3;
   const int brick_id = (bk * bricks_[1] + bj) * bricks_[0] + bi;
@@ -107,7 +109,7 @@ void LowerDistanceField::LoadCell(const int* c, float* n) const {
   if (lowest < 0.0f) ComputeNodes(cell, c, n);  // first use of some of the cell's nodes
 }
 
-double LowerDistanceField::CellBound(const float* n, const double* t) const {
+[[gnu::always_inline]] inline double LowerDistanceField::CellBound(const float* n, const double* t) const {
   const double x0 = 1.0 - t[0], x1 = t[0], y0 = 1.0 - t[1], y1 = t[1];
   const double e00 = x0 * n[0] + x1 * n[1], e10 = x0 * n[2] + x1 * n[3];
   const double e01 = x0 * n[4] + x1 * n[5], e11 = x0 * n[6] + x1 * n[7];

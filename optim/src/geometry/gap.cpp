@@ -790,14 +790,26 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
     } else {
       g.dist->FacesWithin(p_root, list_radius, &near);
     }
-    std::sort(near.begin(), near.end(), GapFaceNearer);
+    // Sorted through 16-byte keys (distance, face, position), then
+    // gathered: the GapFaceNearer order without moving 40-byte entries.
+    struct SortKey {
+      double distance;
+      int face, pos;
+    };
+    thread_local std::vector<SortKey> keys;
+    keys.resize(near.size());
+    for (std::size_t i = 0; i < near.size(); ++i) keys[i] = {near[i].distance, near[i].face, static_cast<int>(i)};
+    std::sort(keys.begin(), keys.end(), [](const SortKey& a, const SortKey& b) {
+      return a.distance < b.distance || (a.distance == b.distance && a.face < b.face);
+    });
     local.resize(near.size());
     for (std::size_t i = 0; i < near.size(); ++i) {
+      const FaceDistance& nf = near[keys[i].pos];
       LocalFace& f = local[i];
-      f.u = (p_root - near[i].point) / near[i].distance;
-      f.alpha = near[i].distance - f.u.dot(p_root);
-      f.d_root = near[i].distance;
-      f.face = near[i].face;
+      f.u = (p_root - nf.point) / nf.distance;
+      f.alpha = nf.distance - f.u.dot(p_root);
+      f.d_root = nf.distance;
+      f.face = nf.face;
     }
   }
   if (seed_pose >= 0 && seed_pose != root.ref) {
