@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <unistd.h>
@@ -411,6 +412,54 @@ TEST(GeometryDistance, SampledFieldIsAConservativeLowerBound) {
     }
     for (std::size_t i = 0; i < pts.size(); ++i) ASSERT_EQ(par[i], field.LowerBound(pts[i]));
   }
+}
+
+// The field walks' corner bound: MinSquaredAtCorners is the minimum of
+// LowerBound(c)^2 over the box's 8 corners bit for bit (boxes inside one
+// cell, across cells and bricks, partly outside the grid), and stops below
+// `need` exactly where a corner-by-corner loop would (its value < need).
+TEST(GeometryDistance, SampledFieldCornerMinimumIsTheCornersLowerBounds) {
+  sg::ShellParams sp;
+  sp.n_azimuth = 48;
+  const sg::TriMesh mesh = sg::GenerateShell(sp);
+  const sg::MeshDistance dist(mesh);
+  const sg::Box3 box = sg::BoundingBox(mesh);
+  const double h = 4e-3, cap = 30e-3;
+  const sg::LowerDistanceField field(&dist, box, h, cap), fresh(&dist, box, h, cap);
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int stopped = 0, full = 0, zero = 0;
+  for (int k = 0; k < 6000; ++k) {
+    Vector3d o, half;
+    for (int a = 0; a < 3; ++a) {
+      o[a] = box.min[a] - 2 * h + (box.max[a] - box.min[a] + 4 * h) * u(rng);
+      // Half extents from 0.01 to 20 mm (inside one 4 mm cell up to 10 cells).
+      half[a] = 1e-5 * std::pow(2000.0, u(rng));
+    }
+    double fmin2 = std::numeric_limits<double>::infinity();
+    for (int c = 0; c < 8; ++c) {
+      const Vector3d q(o.x() + ((c & 1) ? half.x() : -half.x()), o.y() + ((c & 2) ? half.y() : -half.y()),
+                       o.z() + ((c & 4) ? half.z() : -half.z()));
+      const double f = field.LowerBound(q);
+      fmin2 = std::min(fmin2, f * f);
+    }
+    // No early stop: the exact minimum (from a field that has not seen the
+    // corners: the node values are the same).
+    ASSERT_EQ(fresh.MinSquaredAtCorners(o, half, 0.0), fmin2) << k;
+    zero += fmin2 == 0.0;
+    // A `need` above the minimum: a value below it (and never above the
+    // minimum's corner-by-corner prefix, >= the true minimum).
+    const double need = fmin2 * (1.0 + 0.5 * u(rng)) + 1e-9;
+    const double got = field.MinSquaredAtCorners(o, half, need);
+    ASSERT_LT(got, need);
+    ASSERT_GE(got, fmin2);
+    // A `need` at or below the minimum: the minimum itself.
+    ASSERT_EQ(field.MinSquaredAtCorners(o, half, fmin2), fmin2);
+    (got > fmin2 ? stopped : full) += 1;
+  }
+  EXPECT_GT(zero, 100);      // corners outside the grid
+  EXPECT_GT(stopped, 100);   // stopped before the minimum's corner
+  EXPECT_GT(full, 1000);
 }
 
 TEST(GeometryDistance, SampledFieldRestoresOnlyItsOwnNodes) {
