@@ -2,6 +2,7 @@
 #include "sprung/geometry/distance.h"
 
 #include "populated_alloc.h"
+#include "record_bytes.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -314,22 +315,6 @@ struct MeshDistance::Impl {
   }
 };
 
-namespace {
-
-template <class T>
-void HierarchyPut(std::string* s, const T* v, std::size_t n) {
-  s->append(reinterpret_cast<const char*>(v), n * sizeof(T));
-}
-template <class T>
-bool HierarchyGet(std::string_view* s, T* v, std::size_t n) {
-  if (s->size() < n * sizeof(T)) return false;
-  if (n > 0) std::memcpy(static_cast<void*>(v), s->data(), n * sizeof(T));
-  s->remove_prefix(n * sizeof(T));
-  return true;
-}
-
-}  // namespace
-
 std::uint64_t MeshDistance::Impl::BytesVersion() {
   return 1u | static_cast<std::uint64_t>(kLeafTris) << 16 | static_cast<std::uint64_t>(kSahBins) << 32 |
          static_cast<std::uint64_t>(kSahMaxDepth) << 48;
@@ -424,14 +409,14 @@ std::string MeshDistance::Serialize() const {
   const std::uint64_t head[4] = {Impl::BytesVersion(), m.mesh.vertices.size(), m.mesh.faces.size(), m.nodes.size()};
   out.reserve(sizeof head + m.nodes.size() * sizeof(Impl::Node) + m.tris.size() * sizeof(std::int32_t) +
               (m.vertex_normal.size() + 3 * m.edge_normal.size()) * sizeof(Eigen::Vector3d));
-  HierarchyPut(&out, head, 4);
-  HierarchyPut(&out, m.nodes.data(), m.nodes.size());
+  internal::AppendRecordValues(&out, head, 4);
+  internal::AppendRecordValues(&out, m.nodes.data(), m.nodes.size());
   for (const auto& t : m.tris) {
     const std::int32_t f = t.face;
-    HierarchyPut(&out, &f, 1);
+    internal::AppendRecordValues(&out, &f, 1);
   }
-  HierarchyPut(&out, m.vertex_normal.data(), m.vertex_normal.size());
-  HierarchyPut(&out, m.edge_normal.data(), m.edge_normal.size());
+  internal::AppendRecordValues(&out, m.vertex_normal.data(), m.vertex_normal.size());
+  internal::AppendRecordValues(&out, m.edge_normal.data(), m.edge_normal.size());
   return out;
 }
 
@@ -439,7 +424,7 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   static_assert(sizeof(Impl::Node) == 6 * sizeof(double) + 2 * sizeof(int), "nodes are packed");
   static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "vectors are packed triples");
   std::uint64_t head[4];
-  if (!HierarchyGet(&bytes, head, 4) || head[0] != Impl::BytesVersion()) return std::nullopt;
+  if (!internal::TakeRecordValues(&bytes, head, 4) || head[0] != Impl::BytesVersion()) return std::nullopt;
   const std::size_t nv = mesh.vertices.size(), nf = mesh.faces.size();
   if (head[1] != nv || head[2] != nf || nf == 0 || head[3] < 1 || head[3] > 2 * nf) return std::nullopt;
   const std::size_t nn = static_cast<std::size_t>(head[3]);
@@ -458,10 +443,10 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   std::vector<int> order(nf);
   impl->vertex_normal.resize(nv);
   impl->edge_normal.resize(nf);
-  HierarchyGet(&bytes, impl->nodes.data(), nn);
-  HierarchyGet(&bytes, order.data(), nf);
-  HierarchyGet(&bytes, impl->vertex_normal.data(), nv);
-  HierarchyGet(&bytes, impl->edge_normal.data(), nf);
+  internal::TakeRecordValues(&bytes, impl->nodes.data(), nn);
+  internal::TakeRecordValues(&bytes, order.data(), nf);
+  internal::TakeRecordValues(&bytes, impl->vertex_normal.data(), nv);
+  internal::TakeRecordValues(&bytes, impl->edge_normal.data(), nf);
   // The order: a permutation of the faces.
   std::vector<char> seen(std::max(nf, nn), 0);
   for (std::size_t i = 0; i < nf; ++i) {

@@ -12,6 +12,7 @@
 #include "sprung/errors.h"
 
 #include "populated_alloc.h"
+#include "record_bytes.h"
 
 namespace sprung::geometry {
 
@@ -172,41 +173,24 @@ double LowerDistanceField::MinSquaredAtCorners(const Eigen::Vector3d& o, const E
   return fmin2;
 }
 
-namespace {
-
-// Native-endian fields of the field's bytes (a cache of this host; the
-// container that stores them checks the byte order).
-template <class T>
-void FieldBytesPut(std::string* s, const T& v) {
-  s->append(reinterpret_cast<const char*>(&v), sizeof v);
-}
-template <class T>
-bool FieldBytesGet(std::string_view* s, T* v) {
-  if (s->size() < sizeof *v) return false;
-  std::memcpy(v, s->data(), sizeof *v);
-  s->remove_prefix(sizeof *v);
-  return true;
-}
-
-}  // namespace
 
 std::string LowerDistanceField::Serialize() const {
   std::string out;
-  for (int a = 0; a < 3; ++a) FieldBytesPut(&out, origin_[a]);
-  FieldBytesPut(&out, h_);
-  FieldBytesPut(&out, cap_);
-  for (int a = 0; a < 3; ++a) FieldBytesPut(&out, static_cast<std::int32_t>(cells_[a]));
+  for (int a = 0; a < 3; ++a) internal::AppendRecordValue(&out, origin_[a]);
+  internal::AppendRecordValue(&out, h_);
+  internal::AppendRecordValue(&out, cap_);
+  for (int a = 0; a < 3; ++a) internal::AppendRecordValue(&out, static_cast<std::int32_t>(cells_[a]));
   const std::int64_t total = static_cast<std::int64_t>(nodes_.size());
   std::vector<std::int32_t> used;
   for (std::int64_t b = 0; b < total; ++b)
     if (ready_[b].load(std::memory_order_acquire) != nullptr) used.push_back(static_cast<std::int32_t>(b));
-  FieldBytesPut(&out, static_cast<std::int64_t>(used.size()));
+  internal::AppendRecordValue(&out, static_cast<std::int64_t>(used.size()));
   constexpr int n3 = kNodes * kNodes * kNodes;
   out.reserve(out.size() + used.size() * (sizeof(std::int32_t) + n3 * sizeof(float)));
   for (const std::int32_t b : used) {
-    FieldBytesPut(&out, b);
+    internal::AppendRecordValue(&out, b);
     const std::atomic<float>* v = ready_[b].load(std::memory_order_acquire);
-    for (int i = 0; i < n3; ++i) FieldBytesPut(&out, v[i].load(std::memory_order_relaxed));
+    for (int i = 0; i < n3; ++i) internal::AppendRecordValue(&out, v[i].load(std::memory_order_relaxed));
   }
   return out;
 }
@@ -216,17 +200,17 @@ bool LowerDistanceField::Restore(std::string_view bytes, int verify) {
   double o[3], h, cap;
   std::int32_t cells[3];
   for (int a = 0; a < 3; ++a)
-    if (!FieldBytesGet(&bytes, &o[a])) return false;
-  if (!FieldBytesGet(&bytes, &h) || !FieldBytesGet(&bytes, &cap)) return false;
+    if (!internal::TakeRecordValues(&bytes, &o[a])) return false;
+  if (!internal::TakeRecordValues(&bytes, &h) || !internal::TakeRecordValues(&bytes, &cap)) return false;
   for (int a = 0; a < 3; ++a)
-    if (!FieldBytesGet(&bytes, &cells[a])) return false;
+    if (!internal::TakeRecordValues(&bytes, &cells[a])) return false;
   // The same grid, compared exactly (a field of other parameters has other nodes).
   for (int a = 0; a < 3; ++a)
     if (!(o[a] == origin_[a]) || cells[a] != cells_[a]) return false;
   if (!(h == h_) || !(cap == cap_)) return false;
   std::int64_t count = 0;
   const std::int64_t total = static_cast<std::int64_t>(nodes_.size());
-  if (!FieldBytesGet(&bytes, &count) || count < 0 || count > total) return false;
+  if (!internal::TakeRecordValues(&bytes, &count) || count < 0 || count > total) return false;
   constexpr int n3 = kNodes * kNodes * kNodes;
   constexpr std::size_t per_brick = sizeof(std::int32_t) + n3 * sizeof(float);
   if (bytes.size() != static_cast<std::size_t>(count) * per_brick) return false;

@@ -22,6 +22,7 @@
 #include "sprung/geometry/mesh.h"
 
 #include "content_hash.h"
+#include "record_bytes.h"
 
 namespace sprung::geometry {
 
@@ -532,17 +533,6 @@ TriMesh ParseMeshText(const std::filesystem::path& path, const std::string& ext,
 constexpr std::uint32_t kParsedMeshVersion = 1;
 constexpr char kParsedMeshMagic[16] = {'s', 'p', 'r', 'u', 'n', 'g', ' ', 'm', 'e', 's', 'h', ' ', 'r', 'e', 'c', '\n'};
 
-template <class T>
-void ParsedMeshPut(std::string* s, const T* v, std::size_t n) {
-  s->append(reinterpret_cast<const char*>(v), n * sizeof(T));
-}
-template <class T>
-bool ParsedMeshGet(std::string_view* s, T* v, std::size_t n) {
-  if (s->size() < n * sizeof(T)) return false;
-  if (n > 0) std::memcpy(static_cast<void*>(v), s->data(), n * sizeof(T));
-  s->remove_prefix(n * sizeof(T));
-  return true;
-}
 
 // The mesh as bytes: the counts, then vertices (m), faces, labels and the
 // label names (length, characters), native endian (the record checks the
@@ -551,14 +541,14 @@ std::string ParsedMeshBytes(const TriMesh& m) {
   static_assert(sizeof(m.vertices[0]) == 3 * sizeof(double) && sizeof(m.faces[0]) == 3 * sizeof(int));
   std::string out;
   const std::uint64_t head[4] = {m.vertices.size(), m.faces.size(), m.vertex_labels.size(), m.label_names.size()};
-  ParsedMeshPut(&out, head, 4);
-  ParsedMeshPut(&out, m.vertices.data(), m.vertices.size());
-  ParsedMeshPut(&out, m.faces.data(), m.faces.size());
-  ParsedMeshPut(&out, m.vertex_labels.data(), m.vertex_labels.size());
+  internal::AppendRecordValues(&out, head, 4);
+  internal::AppendRecordValues(&out, m.vertices.data(), m.vertices.size());
+  internal::AppendRecordValues(&out, m.faces.data(), m.faces.size());
+  internal::AppendRecordValues(&out, m.vertex_labels.data(), m.vertex_labels.size());
   for (const auto& name : m.label_names) {
     const std::uint64_t n = name.size();
-    ParsedMeshPut(&out, &n, 1);
-    ParsedMeshPut(&out, name.data(), name.size());
+    internal::AppendRecordValues(&out, &n, 1);
+    internal::AppendRecordValues(&out, name.data(), name.size());
   }
   return out;
 }
@@ -568,7 +558,7 @@ std::string ParsedMeshBytes(const TriMesh& m) {
 // coordinate finite, no labels or one per vertex).
 std::optional<TriMesh> ParsedMeshFromBytes(std::string_view b) {
   std::uint64_t head[4];
-  if (!ParsedMeshGet(&b, head, 4)) return std::nullopt;
+  if (!internal::TakeRecordValues(&b, head, 4)) return std::nullopt;
   const std::uint64_t nv = head[0], nf = head[1], nl = head[2], nn = head[3];
   if (nf == 0 || nv > b.size() / 24 || nf > b.size() / 12 || (nl != 0 && nl != nv) || nn > b.size() / 8) return std::nullopt;
   if (b.size() < nv * 24 + nf * 12 + nl * sizeof(int) + nn * 8) return std::nullopt;
@@ -576,13 +566,13 @@ std::optional<TriMesh> ParsedMeshFromBytes(std::string_view b) {
   m.vertices.resize(nv);
   m.faces.resize(nf);
   m.vertex_labels.resize(nl);
-  ParsedMeshGet(&b, m.vertices.data(), nv);
-  ParsedMeshGet(&b, m.faces.data(), nf);
-  ParsedMeshGet(&b, m.vertex_labels.data(), nl);
+  internal::TakeRecordValues(&b, m.vertices.data(), nv);
+  internal::TakeRecordValues(&b, m.faces.data(), nf);
+  internal::TakeRecordValues(&b, m.vertex_labels.data(), nl);
   m.label_names.resize(nn);
   for (auto& name : m.label_names) {
     std::uint64_t n = 0;
-    if (!ParsedMeshGet(&b, &n, 1) || n > b.size()) return std::nullopt;
+    if (!internal::TakeRecordValues(&b, &n, 1) || n > b.size()) return std::nullopt;
     name.assign(b.data(), n);
     b.remove_prefix(n);
   }
