@@ -44,10 +44,11 @@ inline validate::FitSetupOptions FitSetupOptionsFrom(const FitArgs& args) {
 inline report::Table NoiseTable(const validate::FitSetup& setup) {
   report::Table t;
   t.columns = {"channel", "window", "sigma_si",  "sigma_prestart_si", "sigma_motion_si",
-               "source",  "n",      "n_eff", "n_behind_sigma"};
+               "source",  "n",      "n_record", "n_eff", "n_behind_sigma"};
   for (const auto& c : setup.noise_cells)
     t.rows.push_back({c.channel, c.window, c.sigma, c.sigma_prestart, c.sigma_motion, c.source,
-                      static_cast<long long>(c.n), c.n_eff, c.n_sigma});
+                      static_cast<long long>(c.n), static_cast<long long>(c.n_record), c.n_eff,
+                      c.n_sigma});
   return t;
 }
 
@@ -62,6 +63,7 @@ inline nlohmann::json NoiseJson(const validate::FitSetup& setup) {
                  {"sigma_motion_si", c.sigma_motion},
                  {"source", c.source},
                  {"n", c.n},
+                 {"n_record", c.n_record},
                  {"n_eff", c.n_eff},
                  {"n_behind_sigma", c.n_sigma}});
   return j;

@@ -117,6 +117,34 @@ BenchChannels SimulateBenchChannels(const CaseFile& file, double rate_hz, bool s
   return c;
 }
 
+std::vector<std::size_t> OneSamplePerHeldValue(const std::vector<double>& y,
+                                               const std::vector<std::size_t>& candidates) {
+  std::vector<std::size_t> out;
+  std::size_t j = 0;
+  while (j < candidates.size()) {
+    const std::size_t i = candidates[j];
+    if (i >= y.size() || !std::isfinite(y[i])) {  // not a held value: kept as it is
+      out.push_back(i);
+      ++j;
+      continue;
+    }
+    // The run of identical values around sample i: [a, b].
+    std::size_t a = i, b = i;
+    while (a > 0 && y[a - 1] == y[i]) --a;
+    while (b + 1 < y.size() && y[b + 1] == y[i]) ++b;
+    // Twice the distance to the middle (a + b) / 2, in whole samples.
+    const auto off = [&](std::size_t k) {
+      const long long d = 2 * static_cast<long long>(k) - static_cast<long long>(a + b);
+      return d < 0 ? -d : d;
+    };
+    std::size_t best = i;
+    for (; j < candidates.size() && candidates[j] <= b; ++j)
+      if (off(candidates[j]) < off(best)) best = candidates[j];
+    out.push_back(best);
+  }
+  return out;
+}
+
 std::vector<double> MovingAverageCentred(const std::vector<double>& t, const std::vector<double>& x,
                                          double window_s) {
   if (t.size() != x.size()) throw InputError("MovingAverageCentred: t and x differ in length");
@@ -369,6 +397,10 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
   // samples alone gave chi2/n of order 1e6); they are not fitted.
   const double tacho_jump = 3.0 * o.tacho_sigma_relative;
   std::size_t n_tacho_edge = 0;
+  // Tachometer: record samples that passed the rules above, the held values
+  // fitted of them (one per run, OneSamplePerHeldValue), and which samples they were.
+  std::size_t n_tacho_record = 0, n_tacho_values = 0;
+  std::vector<char> held_record;
 
   // Training / held-out samples per channel.
   double n_over_tau = 0;
@@ -417,6 +449,25 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
     }
     std::vector<std::size_t> ho2;
     std::set_difference(ho.begin(), ho.end(), tr.begin(), tr.end(), std::back_inserter(ho2));
+    if (tacho && c == "crank_speed_rpm") {
+      // One sample per held value (OneSamplePerHeldValue): a run that spans
+      // training and held-out samples keeps its middle one in its own set.
+      std::vector<std::size_t> all;
+      std::merge(tr.begin(), tr.end(), ho2.begin(), ho2.end(), std::back_inserter(all));
+      const std::vector<std::size_t> keep = OneSamplePerHeldValue(y, all);
+      n_tacho_record += all.size();
+      n_tacho_values += keep.size();
+      const auto kept = [&](const std::vector<std::size_t>& v) {
+        std::vector<std::size_t> o2;
+        std::set_intersection(v.begin(), v.end(), keep.begin(), keep.end(),
+                              std::back_inserter(o2));
+        return o2;
+      };
+      tr = kept(tr);
+      ho2 = kept(ho2);
+      held_record.assign(y.size(), 0);
+      for (std::size_t i : all) held_record[i] = 1;
+    }
     s.n_train += tr.size();
     s.n_holdout += ho2.size();
     s.train.push_back(std::move(tr));
@@ -473,6 +524,11 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
       cell.channel = c;
       cell.window = w.name;
       cell.n = n;
+      cell.n_record = n;
+      if (speed && tacho && !held_record.empty()) {
+        cell.n_record = 0;
+        for (std::size_t i = i0; i < i1; ++i) cell.n_record += held_record[i];
+      }
       cell.n_eff = static_cast<double>(n) / tau;
       const DifferenceNoise d = EstimateNoiseFromDifferences(r, rho);
       if (d.ok) cell.sigma_motion = d.sd;
@@ -529,6 +585,13 @@ FitSetup PrepareFit(const std::filesystem::path& case_path, const std::filesyste
                       " crank_speed_rpm samples next to a tachometer pulse whose held value jumps "
                       "by more than " + Num6(100 * tacho_jump, 3) +
                       " % are not fitted (a model pulse microseconds off flips them)");
+  if (n_tacho_values)
+    s.notes.push_back("tachometer speed: " + std::to_string(n_tacho_values) +
+                      " held values fitted, one sample each (the one nearest the middle of its "
+                      "run of identical values), in place of the " +
+                      std::to_string(n_tacho_record) +
+                      " record samples that repeat them: chi2, n and every test count the pulse "
+                      "intervals, not the samples");
   if (n_crawl)
     s.notes.push_back(std::to_string(n_crawl) + " crank_speed_rpm samples below " +
                       Num6(crawl_speed * 30 / kPi, 4) + " rpm (fewer than " + Num6(kMinCounts) +

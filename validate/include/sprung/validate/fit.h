@@ -79,9 +79,22 @@ struct NoiseCell {
   double sigma_motion = 0;    ///< from the second differences of the base residual in the window
   std::string source;         ///< "pre-start" or "motion (second differences)"
   std::size_t n = 0;          ///< fitted samples (training + held out) in the window
+  /// Record samples behind the fitted ones: more than n for a held speed
+  /// (a tachometer), whose n counts one sample per held value.
+  std::size_t n_record = 0;
   double n_eff = 0;           ///< effective samples of the residual there (n / tau)
   double n_sigma = 0;         ///< effective samples behind `sigma` (its relative variance 2 / n_sigma)
 };
+
+/// The samples of a held channel (a tachometer's speed: one value per pulse
+/// interval) that carry independent measurements: of `candidates` (sorted
+/// sample indices into y), the one nearest the middle of each run of
+/// identical finite values of y; a run without a candidate gives none.
+/// Samples between two pulses repeat one measurement, so fitting them all
+/// would weigh a held value by its length (tens of samples per value at 2
+/// pulses/rev) in the chi2, the fit and every test.
+std::vector<std::size_t> OneSamplePerHeldValue(const std::vector<double>& y,
+                                               const std::vector<std::size_t>& candidates);
 
 /// Centred moving average of a uniformly sampled signal over `window_s`
 /// (the encoder speed of the bench: the angle differentiated over the window
