@@ -9,12 +9,16 @@
 #include <filesystem>
 #include <numbers>
 #include <set>
+#include <unistd.h>
 
 #include "sprung/case_file.h"
 #include "sprung/case_loader.h"
 #include "sprung/errors.h"
 #include "sprung/validate/candidates.h"
 #include "sprung/validate/diagnose.h"
+#include "sprung/validate/fit.h"
+#include "sprung/validate/signals.h"
+#include "sprung/validate/synth_case.h"
 #include "sprung/random.h"
 #include "sprung/simulation.h"
 
@@ -862,6 +866,71 @@ TEST(DiagnoseScoring, MismatchedSamplesAreRefused) {
 
 const std::filesystem::path kHidden =
     std::filesystem::path(SPRUNG_SOURCE_DIR) / "tests/data/validate/hidden/case.toml";
+
+// A held channel (a tachometer's speed) carries one measurement per run of
+// identical values: the sample nearest the run's middle is kept, a run
+// without candidates gives none.
+TEST(HeldSpeed, OneSampleNearestTheMiddleOfEachRunIsKept) {
+  //                            0  1  2  3  4  5  6  7  8  9 10 11 12 13 14
+  const std::vector<double> y = {5, 5, 5, 6, 6, 6, 6, 6, 7, 8, 8, 8, 8, 9, 9};
+  EXPECT_EQ(OneSamplePerHeldValue(y, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14}),
+            (std::vector<std::size_t>{1, 5, 8, 10, 13}));  // ties: the earlier sample
+  // The middles left out (next to a pulse, held out elsewhere): the nearest
+  // candidate of each run; runs 6 and 9 have none.
+  EXPECT_EQ(OneSamplePerHeldValue(y, {0, 2, 9, 10}), (std::vector<std::size_t>{0, 10}));
+  EXPECT_TRUE(OneSamplePerHeldValue(y, {}).empty());
+}
+
+// A 2-pulse tachometer on the short household case (2 kHz, about 100 pulses
+// per second in the steady run): its speed is fitted at one sample per pulse
+// interval, so each window's n and n_eff count the held values (at most the
+// value changes there, about 20x fewer than the record's samples), not the
+// samples that repeat them (session-10 blind motor_torque_lag s1032: 2419
+// held samples of the start window counted as 2419 independent ones, and the
+// speed outweighed the accelerometers).
+TEST(HeldSpeed, TachometerSpeedCountsItsHeldValuesNotItsSamples) {
+  validate::SynthCaseOptions so;
+  so.seed = 11;
+  so.speed_source = "tachometer";
+  so.tacho_pulses_per_rev = 2;
+  const auto bench = std::filesystem::temp_directory_path() /
+                     ("sprung_held_speed_" + std::to_string(::getpid()) + ".csv");
+  validate::WriteMeasurement(bench, validate::SynthesizeCase(CaseFile::Load(kHidden), so));
+  validate::FitSetupOptions fo;
+  fo.rtol = 1e-7;
+  const validate::FitSetup s = validate::PrepareFit(kHidden, bench, fo);
+  std::filesystem::remove(bench);
+  const auto& y = s.measurement.Channel("crank_speed_rpm");
+  const auto k = static_cast<std::size_t>(
+      std::find(s.channels.begin(), s.channels.end(), "crank_speed_rpm") - s.channels.begin());
+  ASSERT_LT(k, s.channels.size());
+  std::vector<std::size_t> fitted = s.train[k];
+  fitted.insert(fitted.end(), s.holdout[k].begin(), s.holdout[k].end());
+  std::sort(fitted.begin(), fitted.end());
+  ASSERT_GE(fitted.size(), 20u);
+  for (std::size_t j = 1; j < fitted.size(); ++j) {  // never two samples of one held value
+    bool change = false;
+    for (std::size_t i = fitted[j - 1]; i < fitted[j]; ++i) change = change || y[i + 1] != y[i];
+    EXPECT_TRUE(change) << "samples " << fitted[j - 1] << " and " << fitted[j] << " hold "
+                        << y[fitted[j]] << " rad/s";
+  }
+  int cells = 0;
+  for (const auto& c : s.noise_cells) {
+    if (c.channel != "crank_speed_rpm") continue;
+    ++cells;
+    const auto w = std::find_if(s.windows.begin(), s.windows.end(),
+                                [&](const auto& x) { return x.name == c.window; });
+    ASSERT_NE(w, s.windows.end());
+    const auto [i0, i1] = validate::WindowIndices(s.t, w->t0_s, w->t1_s);
+    std::size_t changes = 0;
+    for (std::size_t i = i0 + 1; i < i1; ++i) changes += y[i] != y[i - 1];
+    EXPECT_GE(c.n, 3u) << c.window;
+    EXPECT_LE(c.n, changes + 1) << c.window;
+    EXPECT_DOUBLE_EQ(c.n_eff, static_cast<double>(c.n)) << c.window;
+    EXPECT_GE(c.n_record, 10 * c.n) << c.window << ": " << c.n_record << " record samples";
+  }
+  EXPECT_EQ(cells, static_cast<int>(s.windows.size()));
+}
 
 TEST(CandidateLibrary, EveryCandidateWritesACaseTheEngineAccepts) {
   const CaseFile base = CaseFile::Load(kHidden);
