@@ -187,7 +187,9 @@ int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
   html.AddSubsection("Noise per channel and window");
   html.AddTable(NoiseTable(setup),
                 "sigma used (SI unit of the channel): the larger of the pre-start sigma and the "
-                "sigma where the motion is (second differences of the base residual)");
+                "sigma where the motion is (second differences of the base residual); n the fitted "
+                "samples (a tachometer's speed: one per held value), n_record the record samples "
+                "behind them, n_eff the independent ones");
   html.AddSubsection("Error before and after (NRMSE by the measured range)");
   html.AddTable(et);
   html.AddSection("Overlays");

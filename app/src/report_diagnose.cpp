@@ -371,7 +371,9 @@ void WriteDiagnoseReport(const DiagnoseArgs& args, const validate::FitSetup& set
   html.AddSubsection("Noise per channel and window");
   html.AddTable(NoiseTable(setup),
                 "sigma used (SI unit of the channel): the larger of the pre-start sigma and the "
-                "sigma where the motion is (second differences of the base residual)");
+                "sigma where the motion is (second differences of the base residual); n the fitted "
+                "samples (a tachometer's speed: one per held value), n_record the record samples "
+                "behind them, n_eff the independent ones");
   for (const auto& n : notes) html.AddNote(n);
   {
     report::Plot p;
