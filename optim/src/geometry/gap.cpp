@@ -22,6 +22,7 @@
 #include <functional>
 #include <limits>
 #include <numeric>
+#include <mutex>
 #include <optional>
 
 #include <Eigen/Geometry>
@@ -35,6 +36,7 @@
 
 #include "cgal_ops.h"
 #include "content_hash.h"
+#include "record_bytes.h"
 #include "sprung/geometry/distance_field.h"
 
 namespace sprung::geometry {
@@ -91,12 +93,9 @@ struct VertexSet {
   std::string Bytes() const {
     std::string out;
     const std::uint64_t n = g0.size();
-    out.append(reinterpret_cast<const char*>(&n), sizeof n);
-    out.append(reinterpret_cast<const char*>(g0.data()), n * sizeof(double));
-    for (const int f : f0) {
-      const std::int32_t v = f;
-      out.append(reinterpret_cast<const char*>(&v), sizeof v);
-    }
+    internal::AppendRecordValue(&out, n);
+    internal::AppendRecordValues(&out, g0.data(), n);
+    for (const int f : f0) internal::AppendRecordValue(&out, static_cast<std::int32_t>(f));
     return out;
   }
 
@@ -110,18 +109,16 @@ struct VertexSet {
     const std::size_t n = pts.size();
     std::uint64_t count = 0;
     if (bytes.size() != sizeof count + n * (sizeof(double) + sizeof(std::int32_t))) return false;
-    std::memcpy(&count, bytes.data(), sizeof count);
+    internal::TakeRecordValues(&bytes, &count);
     if (count != n) return false;
     g0.resize(n);
     f0.resize(n);
-    const char* at = bytes.data() + sizeof count;
-    std::memcpy(g0.data(), at, n * sizeof(double));
-    at += n * sizeof(double);
+    internal::TakeRecordValues(&bytes, g0.data(), n);
     const int faces = static_cast<int>(target.mesh().faces.size());
     bool ok = true;
     for (std::size_t i = 0; i < n && ok; ++i) {
       std::int32_t v = 0;
-      std::memcpy(&v, at + i * sizeof v, sizeof v);
+      internal::TakeRecordValues(&bytes, &v);
       f0[i] = v;
       ok = v >= -1 && v < faces && std::isfinite(g0[i]);
     }
@@ -194,8 +191,10 @@ struct GapContext::Impl {
   MeshDistance pump_dist;  // empty unless shell_side
   gap_detail::VertexSet pump_set;
   std::optional<gap_detail::VertexSet> shell_set;
-  gap_detail::MeshRegionsIndex pump_regions;
-  std::optional<gap_detail::MeshRegionsIndex> shell_regions;
+  // The critical regions' vertex -> faces indexes, built by the first
+  // computation that asks for regions (study runs never do: GapOptions::regions).
+  mutable std::once_flag regions_once;
+  mutable std::optional<gap_detail::MeshRegionsIndex> pump_regions, shell_regions;
   bool shell_side = false;
   // Conservative sampled distance field of the shell (distance_field.h),
   // sampled lazily where the study mode's pump points go (once per study):
@@ -240,15 +239,21 @@ struct GapContext::Impl {
     return built;
   }
 
+  void EnsureRegions() const {
+    std::call_once(regions_once, [this] {
+      pump_regions.emplace(pump);
+      if (shell_side) shell_regions.emplace(shell);
+    });
+  }
+
   Impl(const TriMesh& p, const TriMesh& s, bool both, const std::filesystem::path& dir)
       : pump(p), cache_dir(dir), cache_key(dir.empty() ? std::string() : Key(p, s)),
         shell_dist(Hierarchy(s, "shell-bvh", &shell_hierarchy_cached)), shell(shell_dist.mesh()),
         pump_dist(both ? Hierarchy(p, "pump-bvh", &pump_hierarchy_cached) : MeshDistance()),
-        pump_set(p, shell_dist, -1.0, Ptr(Cached("pump-ref"))), pump_regions(p), shell_side(both) {
+        pump_set(p, shell_dist, -1.0, Ptr(Cached("pump-ref"))), shell_side(both) {
     if (!pump_set.from_cache) Store("pump-ref", pump_set.Bytes());
     if (both) {
       shell_set.emplace(s, pump_dist, +1.0, Ptr(Cached("shell-ref")));
-      shell_regions.emplace(s);
       if (!shell_set->from_cache) Store("shell-ref", shell_set->Bytes());
     }
     const Box3 box = BoundingBox(s);
@@ -1818,7 +1823,8 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   }
   const double threshold = res.min_gap_m + options.region_margin_m;
   if (options.regions) {
-    FindRegions(pump, ctx.pump_regions, &res.pump, poses, threshold, options.max_regions);
+    ctx.EnsureRegions();
+    FindRegions(pump, *ctx.pump_regions, &res.pump, poses, threshold, options.max_regions);
     if (options.shell_side)
       FindRegions(shell, *ctx.shell_regions, &res.shell, poses, threshold, options.max_regions);
   }
