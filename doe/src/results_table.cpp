@@ -15,8 +15,8 @@
 #include <ctime>
 
 #include "sprung/atomic_file.h"
+#include "sprung/csv.h"
 #include "sprung/errors.h"
-#include "delimited_line.h"
 #include "sweep_internal.h"
 
 namespace sprung::doe {
@@ -143,8 +143,13 @@ std::string JoinLine(const std::vector<std::string>& fields) {
   return line;
 }
 
-std::vector<std::string> SplitTableLine(std::string_view line) {
-  return SplitDelimitedLine(line, ',', /*trim_unquoted=*/false);
+std::vector<std::string> SplitTableLine(std::string_view line, const std::string& place) {
+  try {
+    return SplitCsvLine(line, ',');
+  } catch (const InputError& e) {
+    throw InputError(place + ": corrupt row (" + e.what() +
+                     "); the file was edited by hand? remove the line or the file");
+  }
 }
 
 namespace {
@@ -369,7 +374,7 @@ StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& d
   std::set<std::size_t> kept_ids;
   std::string kept;  // the kept rows, each with its newline
   if (!text.lines.empty()) {
-    CheckHeader(SplitTableLine(text.lines[0]), header, path);
+    CheckHeader(SplitTableLine(text.lines[0], path.string() + ":1"), header, path);
     if (text.lines[0] != header_line_) rewrite = true;  // same fields, other bytes
     for (std::size_t l = 1; l < text.lines.size(); ++l) {
       const std::string& line = text.lines[l];
@@ -378,7 +383,7 @@ StreamTable::StreamTable(const std::filesystem::path& path, const ValueDesign& d
         rewrite = true;
         continue;
       }
-      const std::vector<std::string> f = SplitTableLine(line);
+      const std::vector<std::string> f = SplitTableLine(line, place);
       std::size_t id = 0;
       if (f.size() != header.size() || !ParseRunId(f[0], &id)) {
         throw InputError(place + ": corrupt row (" + std::to_string(f.size()) + " fields, " +
@@ -670,7 +675,7 @@ MergeReport MergeTables(const std::vector<std::filesystem::path>& parts,
     if (!t.exists) throw InputError(part.string() + ": cannot open the part file");
     if (t.lines.empty()) throw InputError(part.string() + ": no header line");
     rep.partial_lines_dropped += t.partial_dropped ? 1 : 0;
-    const std::vector<std::string> h = SplitTableLine(t.lines[0]);
+    const std::vector<std::string> h = SplitTableLine(t.lines[0], part.string() + ":1");
     if (header.empty()) {
       header = h;
       header_line = t.lines[0];
@@ -690,7 +695,8 @@ MergeReport MergeTables(const std::vector<std::filesystem::path>& parts,
     for (std::size_t l = 1; l < t.lines.size(); ++l) {
       const std::string& line = t.lines[l];
       if (line.empty()) continue;
-      const std::vector<std::string> f = SplitTableLine(line);
+      const std::vector<std::string> f =
+          SplitTableLine(line, part.string() + ":" + std::to_string(l + 1));
       std::size_t id = 0;
       bool good = f.size() == header.size() && !f[0].empty();
       if (good) {
@@ -762,7 +768,7 @@ ResultsTable ReadResultsTable(const std::filesystem::path& path) {
   if (t.lines.empty()) throw InputError(path.string() + ": empty results table");
   ResultsTable r;
   r.path = path;
-  r.columns = SplitTableLine(t.lines[0]);
+  r.columns = SplitTableLine(t.lines[0], path.string() + ":1");
   if (r.columns.size() < 3 || r.columns[0] != "run_id" ||
       r.columns[r.columns.size() - 2] != "status" || r.columns.back() != "message") {
     throw InputError(path.string() +
@@ -770,7 +776,8 @@ ResultsTable ReadResultsTable(const std::filesystem::path& path) {
   }
   for (std::size_t l = 1; l < t.lines.size(); ++l) {
     if (t.lines[l].empty()) continue;
-    std::vector<std::string> f = SplitTableLine(t.lines[l]);
+    std::vector<std::string> f =
+        SplitTableLine(t.lines[l], path.string() + ":" + std::to_string(l + 1));
     double id = -1;
     if (f.size() != r.columns.size() || !ParseNumber(f[0], false, &id) || id < 0) {
       throw InputError(path.string() + ":" + std::to_string(l + 1) + ": corrupt row");

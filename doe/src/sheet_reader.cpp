@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "sprung/doe/factors.h"
+#include "sprung/csv.h"
 #include "sprung/errors.h"
 #include "delimited_line.h"
 
@@ -115,7 +116,12 @@ SheetTable ParseCsvSheet(std::string_view text, const std::filesystem::path& pat
       sep = DetectSeparator(line);
       t.decimal_comma = (sep != ',');
     }
-    std::vector<std::string> fields = SplitDelimitedLine(line, sep, /*trim_unquoted=*/true);
+    std::vector<std::string> fields;
+    try {
+      fields = SplitCsvLine(line, sep, /*trim_unquoted=*/true);
+    } catch (const InputError& e) {
+      throw InputError(path.string() + ":" + std::to_string(line_no) + ": " + e.what());
+    }
     bool all_empty = true;
     for (const auto& f : fields) all_empty = all_empty && f.empty();
     if (!all_empty) {

@@ -18,8 +18,9 @@ namespace sprung::doe::internal {
 std::string CsvField(std::string_view s);
 /// Joins fields with ',' (quoted as needed), no newline.
 std::string JoinLine(const std::vector<std::string>& fields);
-/// Splits a line written by JoinLine.
-std::vector<std::string> SplitTableLine(std::string_view line);
+/// Splits a line written by JoinLine; `place` (file:line) names it in the
+/// error for a line that is not CSV.
+std::vector<std::string> SplitTableLine(std::string_view line, const std::string& place);
 
 /// Formats one table row (no newline) into `line` (cleared first; a
 /// caller's buffer reused from run to run keeps its capacity) and returns

@@ -242,6 +242,12 @@ TEST(DoeFactorSheet, ErrorsNameFileRowAndColumn) {
         ReadFactorSheet(WriteText(dir, "miss.csv", "name,key,distribution,low\nk,a.k,uniform,1\n"));
       },
       {"miss.csv:2", "missing column 'high'", "name, key, distribution, low"});
+  ExpectInputError(
+      [&] { ReadFactorSheet(WriteText(dir, "quote.csv", head + "k,a.k,uniform,1,2,\"N/mm\n")); },
+      {"quote.csv:2", "unterminated quote in cell 6"});
+  ExpectInputError(
+      [&] { ReadFactorSheet(WriteText(dir, "after.csv", head + "\"k\"x,a.k,uniform,1,2,\n")); },
+      {"after.csv:2", "text after the closing quote in cell 1"});
   ExpectInputError([&] { ReadFactorSheet(WriteText(dir, "nokey.csv", "name,low,high\nk,1,2\n")); },
                    {"nokey.csv", "missing column 'key'"});
   ExpectInputError(

@@ -497,6 +497,22 @@ TEST(DoeRunner, HeaderMismatchAndChangedDesignAreInputErrors) {
     EXPECT_NE(m.find("run 4 column 'k_axial_N_per_mm'"), std::string::npos) << m;
     EXPECT_NE(m.find("design changed"), std::string::npos) << m;
   }
+  // A row edited by hand into something that is not CSV (an opening quote
+  // never closed) is named by its file and line, not silently re-split.
+  const fs::path stream = dir / "m.partial.csv";
+  ASSERT_TRUE(fs::exists(stream));
+  std::string text = Slurp(stream);
+  std::size_t pos = 0;
+  for (int l = 0; l < 2; ++l) pos = text.find('\n', pos) + 1;  // the start of line 3
+  text.insert(pos, "\"");
+  std::ofstream(stream, std::ios::binary | std::ios::trunc) << text;
+  try {
+    RunSweep(d, Evaluate, o);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("m.partial.csv:3: corrupt row (unterminated quote"), std::string::npos) << m;
+  }
   RunnerOptions bad = o;
   bad.response_names = {"a", "a"};
   EXPECT_THROW(RunSweep(d, Evaluate, bad), InputError);

@@ -98,6 +98,24 @@ TEST(Csv, SplitCsvLine) {
   EXPECT_THROW(SplitCsvLine("\"a\"b,1", ','), InputError);
 }
 
+// The factor sheets' form: unquoted cells trimmed, quoted ones kept inside
+// their quotes; a tab separator is not a blank.
+TEST(Csv, SplitCsvLineTrimsUnquotedCellsOnly) {
+  const auto c = SplitCsvLine(" k_axial ,\t4 , \" N/mm \" ,,x", ',', /*trim_unquoted=*/true);
+  ASSERT_EQ(c.size(), 5u);
+  EXPECT_EQ(c[0], "k_axial");
+  EXPECT_EQ(c[1], "4");
+  EXPECT_EQ(c[2], " N/mm ");
+  EXPECT_EQ(c[3], "");
+  EXPECT_EQ(c[4], "x");
+  const auto t = SplitCsvLine(" a \t\t b\t", '\t', /*trim_unquoted=*/true);
+  ASSERT_EQ(t.size(), 4u);
+  EXPECT_EQ(t[0], "a");
+  EXPECT_EQ(t[1], "");
+  EXPECT_EQ(t[2], "b");
+  EXPECT_EQ(t[3], "");
+}
+
 TEST(Csv, MissingValues) {
   CsvReadOptions opt;
   opt.allow_missing = true;

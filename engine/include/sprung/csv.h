@@ -54,11 +54,15 @@ CsvTable ReadCsv(const std::filesystem::path& path, const CsvReadOptions& option
 CsvTable ParseCsv(std::string_view text, const std::filesystem::path& virtual_path,
                   const CsvReadOptions& options = {});
 
-/// Splits one CSV line (handles double quotes) -- used by other readers.
-/// Unquoted cells are returned as written (not trimmed); quoted cells are
-/// unquoted ("" -> ") with blanks around the quotes dropped. Throws
-/// InputError (without file context) for an unterminated quote or text after
-/// a closing quote. An empty line gives one empty cell.
-std::vector<std::string> SplitCsvLine(std::string_view line, char separator);
+/// Splits one CSV line (handles double quotes): the one splitter of every
+/// reader (bench files, compare history, factor sheets, results tables).
+/// Unquoted cells are returned as written, or without their leading and
+/// trailing blanks (space, tab) with `trim_unquoted`; quoted cells are
+/// unquoted ("" -> ") with blanks around the quotes dropped and blanks inside
+/// kept. Throws InputError (without file context: the caller adds it) for an
+/// unterminated quote or text after a closing quote. An empty line gives one
+/// empty cell. The caller strips the line's end ('\n', a CRLF file's '\r').
+std::vector<std::string> SplitCsvLine(std::string_view line, char separator,
+                                      bool trim_unquoted = false);
 
 }  // namespace sprung

@@ -126,7 +126,8 @@ const std::vector<double>& CsvTable::Column(std::string_view name) const {
   return data[static_cast<std::size_t>(i)];
 }
 
-std::vector<std::string> SplitCsvLine(std::string_view line, char separator) {
+std::vector<std::string> SplitCsvLine(std::string_view line, char separator, bool trim_unquoted) {
+  const auto blank = [separator](char c) { return (c == ' ' || c == '\t') && c != separator; };
   std::vector<std::string> cells;
   std::string cell;
   std::size_t i = 0;
@@ -135,7 +136,7 @@ std::vector<std::string> SplitCsvLine(std::string_view line, char separator) {
     cell.clear();
     // Leading blanks before an opening quote are dropped.
     std::size_t j = i;
-    while (j < n && (line[j] == ' ' || line[j] == '\t') && line[j] != separator) ++j;
+    while (j < n && blank(line[j])) ++j;
     if (j < n && line[j] == '"') {
       std::size_t k = j + 1;
       bool closed = false;
@@ -156,7 +157,7 @@ std::vector<std::string> SplitCsvLine(std::string_view line, char separator) {
         throw InputError("unterminated quote in cell " + std::to_string(cells.size() + 1));
       }
       // Only blanks may follow the closing quote before the separator.
-      while (k < n && line[k] != separator && (line[k] == ' ' || line[k] == '\t')) ++k;
+      while (k < n && blank(line[k])) ++k;
       if (k < n && line[k] != separator) {
         throw InputError("unexpected text after the closing quote in cell " +
                          std::to_string(cells.size() + 1));
@@ -167,7 +168,12 @@ std::vector<std::string> SplitCsvLine(std::string_view line, char separator) {
     } else {
       std::size_t k = i;
       while (k < n && line[k] != separator) ++k;
-      cells.emplace_back(line.substr(i, k - i));
+      std::size_t b = i, e = k;
+      if (trim_unquoted) {
+        while (b < e && blank(line[b])) ++b;
+        while (e > b && blank(line[e - 1])) --e;
+      }
+      cells.emplace_back(line.substr(b, e - b));
       if (k >= n) break;
       i = k + 1;
     }
