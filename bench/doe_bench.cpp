@@ -11,7 +11,7 @@
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
 //                  [skip-micro | default-only | goal-only | build-only | runner-only | gap |
-//                   gap-ratio | gap-runs | optimize-fd] [goal passes, default 7; 0 = none]
+//                   gap-ratio | gap-runs | gap-setup | optimize-fd] [goal passes, default 7; 0 = none]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); goal-only: only the goal's
 //   figure (GoalOverhead, one thread: also the callgrind measure of the
@@ -24,6 +24,9 @@
 //   (1 thread, best of two passes), setup included and not, and the ratio;
 //   gap-runs: the runs of gap-ratio's sweep one by one, each split into its
 //   simulation, recorded poses, ComputeGap (queries, field nodes sampled), responses;
+//   gap-setup: the warm setup of the gap (meshes read, checked, context from
+//   its disk cache) split by phase, user / system CPU and page faults, the
+//   second argument = repetitions;
 //   optimize-fd: the optimiser's finite-difference gradients (the second
 //   argument = number of gradients) on 1 and 2 threads, parallel efficiency.
 //   Without the gap, the household sweep ends with the goal's figure of
@@ -83,6 +86,14 @@ double ThreadCpuSeconds() {
   timespec ts;
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+// Minor page faults of the process so far (a first touch of a fresh page:
+// about 10 us each on the virtual machines this runs on).
+long MinorFaults() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_minflt;
 }
 
 // The split of CaseStudy::BuildWith over `design`'s runs (1 thread), CPU
@@ -486,13 +497,16 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
   struct Cost {
     double total = 0.0, setup = 0.0, sweep = 0.0, end = 0.0, wall = 0.0;  // s; end: the study's destruction
     std::size_t ok = 0;
+    long setup_faults = 0, sweep_faults = 0;  // minor page faults
   };
   const auto run_sweep = [&](bool with_gap, const ValueDesign& d) {
     Cost c;
     const double c0 = CpuSeconds();
+    const long pf0 = MinorFaults();
     const auto w0 = std::chrono::steady_clock::now();
     auto study = std::make_unique<const sprung::study::CaseStudy>(case_dir, with_gap);
     const double c1 = CpuSeconds();
+    const long pf1 = MinorFaults();
     const EvaluateFn evaluate = [&](std::size_t, const std::vector<FactorValue>& values) {
       RunResult rr;
       const sprung::SimulationResult r = study->Run(ToKeyValues(d, values), study->options());
@@ -503,6 +517,8 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
     };
     const RunSummary rs = RunSweep(d, evaluate, HouseholdRunnerOptions(dir, *study, 1));
     const double c2 = CpuSeconds();
+    c.setup_faults = pf1 - pf0;
+    c.sweep_faults = MinorFaults() - pf1;
     study.reset();  // with the gap, the context writes its field's new nodes to the cache
     const double c3 = CpuSeconds();
     c.total = c3 - c0;
@@ -533,9 +549,10 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
       if (first || c.wall < wall[with_gap]) wall[with_gap] = c.wall;
       if (pass == 2)
         std::printf("  %zu-run household sweep, 1 thread, %s: %.3f s CPU with setup (%.3f s wall), sweep alone "
-                    "%.3f s CPU = %.2f ms per run, %zu ok\n",
+                    "%.3f s CPU = %.2f ms per run, %zu ok (this pass: %ld page faults in the setup, %.0f per run)\n",
                     runs, with_gap ? "with the gap responses, repeated (checks and context cached)" : "--no-gap",
-                    total[with_gap], wall[with_gap], sweep[with_gap], 1e3 * sweep[with_gap] / runs, c.ok);
+                    total[with_gap], wall[with_gap], sweep[with_gap], 1e3 * sweep[with_gap] / runs, c.ok,
+                    c.setup_faults, static_cast<double>(c.sweep_faults) / static_cast<double>(runs));
     }
   }
   double ctx_cold_total = 0.0, other_total = 0.0;
@@ -655,6 +672,7 @@ void GapRuns(std::size_t runs) {
               ctx->cache_stats().shell_hierarchy ? "read from the cache" : "built", ctx->field_stats().restored,
               geo::GapCacheDir().empty() ? "no cache" : geo::GapCacheDir().c_str());
   double sum[6] = {0, 0, 0, 0, 0, 0};
+  long faults = 0;  // minor page faults in ComputeGap, later runs
   std::vector<geo::Pose> base_poses;
   for (std::size_t run = 0; run <= runs; ++run) {  // run 0: the base case (as CaseStudy's base run)
     const auto model = run == 0 ? study.BuildWith({}) : study.BuildWith(ToKeyValues(design, design.rows[run - 1]));
@@ -668,8 +686,11 @@ void GapRuns(std::size_t runs) {
     const std::vector<geo::Pose> poses = geo::ToGeometryPoses(r.poses);
     const double c3 = ThreadCpuSeconds();
     const long long f0 = ctx->field_stats().queries;
+    const long pf0 = MinorFaults();
     const geo::GapResult gap = geo::ComputeGap(*ctx, poses, go);
     const double c4 = ThreadCpuSeconds();
+    const long pf = MinorFaults() - pf0;
+    faults += run > 0 ? pf : 0;
     if (run == 0) base_poses = poses;
     const auto resp = sprung::study::GapResponses(*meshes, gap);
     const double c5 = ThreadCpuSeconds();
@@ -678,9 +699,9 @@ void GapRuns(std::size_t runs) {
     if (run > 0)
       for (int k = 0; k < 6; ++k) sum[k] += t[k];
     std::printf("  run %2zu%s: simulate %.2f ms, with poses %.2f ms, pose conversion %.3f ms, ComputeGap %.2f ms "
-                "(%lld queries, of which %.0f field nodes sampled), responses %.3f ms; %zu poses, min gap %.4f mm%s\n",
+                "(%lld queries, of which %.0f field nodes sampled; %ld page faults), responses %.3f ms; %zu poses, min gap %.4f mm%s\n",
                 run, run == 0 ? " (base)" : "", 1e3 * t[0], 1e3 * t[1], 1e3 * t[2], 1e3 * t[3],
-                gap.distance_queries, t[5], 1e3 * t[4], poses.size(), 1e3 * gap.min_gap_m,
+                gap.distance_queries, t[5], pf, 1e3 * t[4], poses.size(), 1e3 * gap.min_gap_m,
                 bare.ok == r.ok ? "" : " (ok differs)");
   }
   {
@@ -694,9 +715,91 @@ void GapRuns(std::size_t runs) {
   }
   const double n = static_cast<double>(std::max<std::size_t>(runs, 1));
   std::printf("  mean of the %zu runs (base run excluded): simulate %.2f ms, with poses %.2f ms, pose conversion "
-              "%.3f ms, ComputeGap %.2f ms (%.0f field nodes sampled), responses %.3f ms\n",
+              "%.3f ms, ComputeGap %.2f ms (%.0f field nodes sampled, %.0f page faults), responses %.3f ms\n",
               runs, 1e3 * sum[0] / n, 1e3 * sum[1] / n, 1e3 * sum[2] / n, 1e3 * sum[3] / n, sum[5] / n,
-              1e3 * sum[4] / n);
+              faults / n, 1e3 * sum[4] / n);
+  std::fflush(stdout);
+}
+
+// Issue 15: where a study's warm setup of the gap goes, `reps` times in one
+// process (the first is a fresh process's, the others reuse freed memory):
+// the meshes from the parsed-mesh cache, their checks from the validated-mesh
+// records, the gap context from its disk cache, the inside check from the
+// context, as LoadCaseMeshes does them (SPRUNG_CACHE_DIR as set: run
+// gap-runs or gap-ratio first to fill it). Per phase: user and system CPU
+// (getrusage: a page fault's cost is system time) and minor page faults.
+void GapSetup(std::size_t reps) {
+  namespace fs = std::filesystem;
+  namespace geo = sprung::geometry;
+  const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
+  const sprung::CaseFile file = sprung::CaseFile::Load(case_dir / "case.toml");
+  const auto meshes0 = sprung::study::LoadCaseMeshes(file, nullptr);  // the paths; checks recorded
+  struct Usage {
+    double user = 0.0, sys = 0.0;
+    long faults = 0;
+  };
+  const auto now = [] {
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    return Usage{ru.ru_utime.tv_sec + 1e-6 * ru.ru_utime.tv_usec, ru.ru_stime.tv_sec + 1e-6 * ru.ru_stime.tv_usec,
+                 ru.ru_minflt};
+  };
+  constexpr int kPhases = 5;
+  const char* names[kPhases] = {"read (parsed-mesh cache)", "checks (records)", "gap context (disk cache)",
+                                "inside check (context)", "LoadCaseMeshes whole"};
+  std::vector<std::array<Usage, kPhases>> all;
+  bool hits = true, ctx_cached = true;
+  for (std::size_t r = 0; r < std::max<std::size_t>(reps, 1); ++r) {
+    std::array<Usage, kPhases> u{};
+    const auto diff = [&](const Usage& a, const Usage& b) { return Usage{b.user - a.user, b.sys - a.sys, b.faults - a.faults}; };
+    {
+      const Usage t0 = now();
+      bool h0 = false, h1 = false;
+      const geo::TriMesh pump = geo::ReadMeshCached(meshes0->pump_path, 1e-3, geo::MeshReadCacheDir(), &h0);
+      const geo::TriMesh shell = geo::ReadMeshCached(meshes0->shell_path, 1e-3, geo::MeshReadCacheDir(), &h1);
+      const Usage t1 = now();
+      geo::RequireValid(pump, "pump", /*allow_component_overlap=*/true);
+      geo::RequireValid(shell, "shell");
+      const Usage t2 = now();
+      const auto ctx = std::make_shared<const geo::GapContext>(pump, shell, false, geo::GapCacheDir());
+      const Usage t3 = now();
+      geo::RequirePumpInsideShell(*ctx, "pump", "shell");
+      const Usage t4 = now();
+      u[0] = diff(t0, t1);
+      u[1] = diff(t1, t2);
+      u[2] = diff(t2, t3);
+      u[3] = diff(t3, t4);
+      hits = hits && h0 && h1;
+      ctx_cached = ctx_cached && ctx->cache_stats().pump_reference && ctx->cache_stats().shell_hierarchy;
+    }
+    {
+      const Usage t0 = now();
+      std::shared_ptr<const geo::GapContext> ctx;
+      const auto m = sprung::study::LoadCaseMeshes(file, &ctx);
+      u[4] = diff(t0, now());
+    }
+    all.push_back(u);
+  }
+  std::printf("  warm setup of the gap (%zu repetitions; meshes %s, context %s): user + system CPU ms, page "
+              "faults; first repetition, then the median of the others\n",
+              all.size(), hits ? "from their records" : "NOT all from their records",
+              ctx_cached ? "from its cache" : "NOT from its cache");
+  for (int k = 0; k < kPhases; ++k) {
+    std::vector<double> user, sys, faults;
+    for (std::size_t r = 1; r < all.size(); ++r) {
+      user.push_back(all[r][k].user);
+      sys.push_back(all[r][k].sys);
+      faults.push_back(static_cast<double>(all[r][k].faults));
+    }
+    const auto median = [](std::vector<double> v) {
+      if (v.empty()) return 0.0;
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    std::printf("    %-26s first %6.2f + %5.2f ms, %5ld faults; median %6.2f + %5.2f ms, %5.0f faults\n", names[k],
+                1e3 * all[0][k].user, 1e3 * all[0][k].sys, all[0][k].faults, 1e3 * median(user), 1e3 * median(sys),
+                median(faults));
+  }
   std::fflush(stdout);
 }
 
@@ -780,6 +883,10 @@ int main(int argc, char** argv) {
   }
   if (mode == "gap-runs") {
     GapRuns(household_runs);
+    return 0;
+  }
+  if (mode == "gap-setup") {
+    GapSetup(household_runs);
     return 0;
   }
   if (household_runs > 0)

@@ -478,7 +478,16 @@ TEST(GeometryDistance, RestoredHierarchyGivesIdenticalQueries) {
   for (const sg::TriMesh& mesh : {sg::GenerateShell(sg::ShellParams{}), sg::GeneratePumpUnit(pp)}) {
     const sg::MeshDistance built(mesh);
     const std::string bytes = built.Serialize();
-    const auto restored = sg::MeshDistance::Restore(mesh, bytes);
+    // Copied (no backing) and read in place from bytes kept alive by the
+    // restored structure (as the gap context's mapped records).
+    const auto copied = sg::MeshDistance::Restore(mesh, bytes);
+    ASSERT_TRUE(copied.has_value());
+    EXPECT_EQ(copied->Serialize(), bytes);
+    std::optional<sg::MeshDistance> restored;
+    {
+      auto kept = std::make_shared<const std::string>(bytes);
+      restored = sg::MeshDistance::Restore(mesh, *kept, kept);
+    }  // the bytes now live only in the restored structure
     ASSERT_TRUE(restored.has_value());
     EXPECT_EQ(restored->Serialize(), bytes);
     const sg::Box3 box = sg::BoundingBox(mesh);
@@ -490,7 +499,9 @@ TEST(GeometryDistance, RestoredHierarchyGivesIdenticalQueries) {
       const Vector3d u(uniform(), uniform(), uniform());
       Vector3d p = box.min - Vector3d::Constant(0.01) + u.cwiseProduct(box.max - box.min + Vector3d::Constant(0.02));
       if (i % 3 == 0) p = mesh.vertices[(i * 131) % mesh.vertices.size()] + 1e-4 * (u - Vector3d::Constant(0.5));
-      const sg::ClosestPoint s0 = built.Signed(p), s1 = restored->Signed(p);
+      const sg::ClosestPoint s0 = built.Signed(p), s1 = restored->Signed(p), s2 = copied->Signed(p);
+      ASSERT_EQ(s0.distance, s2.distance);
+      ASSERT_EQ(s0.face, s2.face);
       ASSERT_EQ(s0.distance, s1.distance);
       ASSERT_EQ(s0.face, s1.face);
       ASSERT_EQ(s0.point, s1.point);
@@ -510,16 +521,18 @@ TEST(GeometryDistance, RestoredHierarchyGivesIdenticalQueries) {
       }
     }
     EXPECT_GT(inside, 20);  // both signs were compared
-    // Damaged bytes (layout: 4 words of header, the nodes, the face order,
-    // the vertex and the edge pseudo-normals).
+    // Damaged bytes (layout: 4 words of header, the nodes, the face order
+    // padded to 8 bytes, the vertex and the edge pseudo-normals).
     const std::size_t nf = mesh.faces.size(), nv = mesh.vertices.size();
     std::uint64_t nn = 0;
     std::memcpy(&nn, bytes.data() + 24, sizeof nn);
     constexpr std::size_t kNode = 56, kHead = 32;
+    // Refused copied and read in place (with a backing: the nodes and
+    // normals not copied) alike.
     const auto refused = [&](std::size_t at, const auto& change) {
-      std::string d = bytes;
-      change(d.data() + at);
-      return !sg::MeshDistance::Restore(mesh, d).has_value();
+      auto d = std::make_shared<std::string>(bytes);
+      change(d->data() + at);
+      return !sg::MeshDistance::Restore(mesh, *d).has_value() && !sg::MeshDistance::Restore(mesh, *d, d).has_value();
     };
     const auto next_double = [](char* at) {
       double v;
@@ -533,7 +546,7 @@ TEST(GeometryDistance, RestoredHierarchyGivesIdenticalQueries) {
     EXPECT_TRUE(refused(kHead + kNode * nn, [&](char* at) {  // two faces of different leaves swapped
       std::swap_ranges(at, at + 4, at + 4 * (nf - 1));
     }));
-    const std::size_t normals = kHead + kNode * nn + 4 * nf;
+    const std::size_t normals = kHead + kNode * nn + 4 * (nf + nf % 2);
     EXPECT_TRUE(refused(normals, next_double));            // vertex 0's pseudo-normal (checked)
     EXPECT_TRUE(refused(normals + 24 * nv, next_double));  // face 0's first edge pseudo-normal (checked)
     EXPECT_FALSE(sg::MeshDistance::Restore(mesh, std::string_view(bytes).substr(0, bytes.size() - 8)));

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 namespace sprung::geometry {
 
@@ -33,13 +34,38 @@ struct MeshDistance::Impl {
   // virtual machine, 1 300 of them were half of the shell's build).
   template <class T>
   using Array = std::vector<T, internal::PopulatedAllocator<T>>;
+  // The arrays a restored hierarchy reads in place from its disk-cache
+  // record (Restore with a backing: the record's mapping, kept alive by
+  // `backing`, instead of a copy into fresh pages; issue 15, session 11),
+  // or from the Impl's own storage (built, or a record not aligned).
+  template <class T>
+  struct View {
+    const T* ptr = nullptr;
+    std::size_t n = 0;
+    void Set(const T* p, std::size_t count) {
+      ptr = p;
+      n = count;
+    }
+    template <class V>
+    void Set(const V& v) {
+      Set(v.data(), v.size());
+    }
+    const T& operator[](std::size_t i) const { return ptr[i]; }
+    std::size_t size() const { return n; }
+    bool empty() const { return n == 0; }
+    const T* data() const { return ptr; }
+  };
   TriMesh mesh;
-  Array<Node> nodes;
+  std::shared_ptr<const void> backing;  // what keeps a restored record's bytes mapped
+  Array<Node> node_store;
+  View<Node> nodes;
   Array<Tri> tris;
   Array<int> face_to_tri;
   Array<Eigen::Vector3d> face_normal;     // unit
-  Array<Eigen::Vector3d> vertex_normal;   // angle weighted
-  Array<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
+  Array<Eigen::Vector3d> vertex_normal_store;
+  View<Eigen::Vector3d> vertex_normal;    // angle weighted
+  Array<std::array<Eigen::Vector3d, 3>> edge_normal_store;
+  View<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
 
   // The corner angle of face f at corner k (the weight of its normal in
   // the vertex pseudo-normal) and the key of the edge (f[k], f[k+1]).
@@ -55,8 +81,9 @@ struct MeshDistance::Impl {
   }
   void FaceNormals();
   void Triangles(const std::vector<int>& order);
-  // Version of the hierarchy's bytes (Serialize / Restore): the layout (1;
-  // bump it when the bytes or the build's algorithm change) and every
+  // Version of the hierarchy's bytes (Serialize / Restore): the layout (2
+  // since session 11: the face order padded to 8 bytes; bump it when the
+  // bytes or the build's algorithm change) and every
   // parameter of the build, so that the bytes of another build are refused
   // rather than restored as a different (still exact, but differently
   // ordered) tree.
@@ -141,7 +168,7 @@ struct MeshDistance::Impl {
 
   void Build(std::vector<int>& idx, const std::vector<Eigen::Vector3d>& centroid, int begin,
              int end, int node, int depth = 0) {
-    Node& n = nodes[node];
+    Node& n = node_store[node];
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
     Eigen::Vector3d clo = lo, chi = hi;
     for (int i = begin; i < end; ++i) {
@@ -160,11 +187,11 @@ struct MeshDistance::Impl {
       return;
     }
     const int mid = SplitSah(idx, centroid, begin, end, clo, chi, depth);
-    int left = static_cast<int>(nodes.size());
-    nodes.emplace_back();
-    nodes.emplace_back();
-    nodes[node].first = left;
-    nodes[node].count = 0;
+    int left = static_cast<int>(node_store.size());
+    node_store.emplace_back();
+    node_store.emplace_back();
+    node_store[node].first = left;
+    node_store[node].count = 0;
     Build(idx, centroid, begin, mid, left, depth + 1);
     Build(idx, centroid, mid, end, left + 1, depth + 1);
   }
@@ -316,7 +343,7 @@ struct MeshDistance::Impl {
 };
 
 std::uint64_t MeshDistance::Impl::BytesVersion() {
-  return 1u | static_cast<std::uint64_t>(kLeafTris) << 16 | static_cast<std::uint64_t>(kSahBins) << 32 |
+  return 2u | static_cast<std::uint64_t>(kLeafTris) << 16 | static_cast<std::uint64_t>(kSahBins) << 32 |
          static_cast<std::uint64_t>(kSahMaxDepth) << 48;
 }
 
@@ -354,8 +381,8 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
   const auto& F = impl->mesh.faces;
   const int nf = static_cast<int>(F.size());
   impl->FaceNormals();
-  impl->vertex_normal.assign(V.size(), Eigen::Vector3d::Zero());
-  impl->edge_normal.resize(nf);
+  impl->vertex_normal_store.assign(V.size(), Eigen::Vector3d::Zero());
+  impl->edge_normal_store.resize(nf);
   // Edge pseudo-normals: the sum of the normals of the faces sharing the
   // edge. The (edge, face corner) pairs sorted by edge, then by corner, so
   // each edge's normals are summed in face order (the order of the map this
@@ -367,7 +394,7 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     const Eigen::Vector3d& n = impl->face_normal[i];
     centroid[i] = (V[f[0]] + V[f[1]] + V[f[2]]) / 3.0;
     for (int k = 0; k < 3; ++k) {
-      impl->vertex_normal[f[k]] += Impl::CornerAngle(V, f, k) * n;
+      impl->vertex_normal_store[f[k]] += Impl::CornerAngle(V, f, k) * n;
       corner_edge[3 * i + k] = {Impl::EdgeKey(f, k), 3 * i + k};
     }
   }
@@ -377,7 +404,7 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     Eigen::Vector3d sum = impl->face_normal[corner_edge[j].second / 3];
     while (++e < corner_edge.size() && corner_edge[e].first == corner_edge[j].first)
       sum += impl->face_normal[corner_edge[e].second / 3];
-    for (; j < e; ++j) impl->edge_normal[corner_edge[j].second / 3][corner_edge[j].second % 3] = sum;
+    for (; j < e; ++j) impl->edge_normal_store[corner_edge[j].second / 3][corner_edge[j].second % 3] = sum;
   }
   if (nf > 0) {
     std::vector<int> idx(nf);
@@ -385,8 +412,8 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     // (Build keeps no reference across the appends. About 0.4 nf nodes for
     // leaves of 5 triangles on average: a quarter of the 2 nf a reserve for
     // the worst case would populate.)
-    impl->nodes.reserve(nf / 2 + 1);
-    impl->nodes.emplace_back();
+    impl->node_store.reserve(nf / 2 + 1);
+    impl->node_store.emplace_back();
     impl->face_lo.resize(nf);
     impl->face_hi.resize(nf);
     for (int i = 0; i < nf; ++i) {
@@ -399,6 +426,9 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     impl->face_hi = {};
     impl->Triangles(idx);
   }
+  impl->nodes.Set(impl->node_store);
+  impl->vertex_normal.Set(impl->vertex_normal_store);
+  impl->edge_normal.Set(impl->edge_normal_store);
   impl_ = impl;
 }
 
@@ -415,12 +445,14 @@ std::string MeshDistance::Serialize() const {
     const std::int32_t f = t.face;
     internal::AppendRecordValues(&out, &f, 1);
   }
+  if (m.tris.size() % 2 != 0) internal::AppendRecordValue(&out, std::int32_t{0});  // the normals 8-byte aligned
   internal::AppendRecordValues(&out, m.vertex_normal.data(), m.vertex_normal.size());
   internal::AppendRecordValues(&out, m.edge_normal.data(), m.edge_normal.size());
   return out;
 }
 
-std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::string_view bytes) {
+std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::string_view bytes,
+                                                  std::shared_ptr<const void> backing) {
   static_assert(sizeof(Impl::Node) == 6 * sizeof(double) + 2 * sizeof(int), "nodes are packed");
   static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "vectors are packed triples");
   std::uint64_t head[4];
@@ -428,7 +460,8 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   const std::size_t nv = mesh.vertices.size(), nf = mesh.faces.size();
   if (head[1] != nv || head[2] != nf || nf == 0 || head[3] < 1 || head[3] > 2 * nf) return std::nullopt;
   const std::size_t nn = static_cast<std::size_t>(head[3]);
-  if (bytes.size() != nn * sizeof(Impl::Node) + nf * sizeof(std::int32_t) +
+  const std::size_t pad = nf % 2;  // the face order padded to whole 8 bytes
+  if (bytes.size() != nn * sizeof(Impl::Node) + (nf + pad) * sizeof(std::int32_t) +
                           (nv + 3 * nf) * sizeof(Eigen::Vector3d))
     return std::nullopt;
   auto impl = std::make_shared<Impl>();
@@ -438,15 +471,28 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   for (const auto& f : F)
     for (const int v : f)
       if (v < 0 || static_cast<std::size_t>(v) >= nv) return std::nullopt;
-  impl->nodes.resize(nn);
   static_assert(sizeof(int) == sizeof(std::int32_t));
+  // The nodes and the pseudo-normals: in place when the caller keeps the
+  // bytes (`backing`) and they are aligned (a record's data start 8-byte
+  // aligned, every array a multiple of 8 bytes), else copied.
+  const auto place = [&](auto& view, auto& store, std::size_t count) {
+    using T = std::remove_cv_t<std::remove_reference_t<decltype(view[0])>>;
+    if (backing && reinterpret_cast<std::uintptr_t>(bytes.data()) % alignof(T) == 0) {
+      view.Set(reinterpret_cast<const T*>(bytes.data()), count);
+      bytes.remove_prefix(count * sizeof(T));
+    } else {
+      store.resize(count);
+      internal::TakeRecordValues(&bytes, store.data(), count);
+      view.Set(store);
+    }
+  };
   std::vector<int> order(nf);
-  impl->vertex_normal.resize(nv);
-  impl->edge_normal.resize(nf);
-  internal::TakeRecordValues(&bytes, impl->nodes.data(), nn);
+  place(impl->nodes, impl->node_store, nn);
   internal::TakeRecordValues(&bytes, order.data(), nf);
-  internal::TakeRecordValues(&bytes, impl->vertex_normal.data(), nv);
-  internal::TakeRecordValues(&bytes, impl->edge_normal.data(), nf);
+  bytes.remove_prefix(pad * sizeof(std::int32_t));
+  place(impl->vertex_normal, impl->vertex_normal_store, nv);
+  place(impl->edge_normal, impl->edge_normal_store, nf);
+  impl->backing = std::move(backing);
   // The order: a permutation of the faces.
   std::vector<char> seen(std::max(nf, nn), 0);
   for (std::size_t i = 0; i < nf; ++i) {

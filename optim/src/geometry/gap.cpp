@@ -226,10 +226,12 @@ struct GapContext::Impl {
   // A mesh's distance hierarchy, from the disk cache when it holds a valid
   // one (MeshDistance::Restore: the same queries, bit for bit; the shell's
   // build was most of a warm study's setup: 60 M instructions), else built
-  // and stored.
+  // and stored. A restored hierarchy keeps the record mapped and reads its
+  // nodes and pseudo-normals there (no copy: 2.2 MB of fresh pages less).
   MeshDistance Hierarchy(const TriMesh& m, const char* kind, bool* from_cache) const {
-    if (const auto bytes = Cached(kind)) {
-      if (auto restored = MeshDistance::Restore(m, bytes->data)) {
+    if (auto bytes = Cached(kind)) {
+      auto record = std::make_shared<const internal::CacheRecordData>(std::move(*bytes));
+      if (auto restored = MeshDistance::Restore(m, record->data, record)) {
         *from_cache = true;
         return std::move(*restored);
       }

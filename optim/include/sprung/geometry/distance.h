@@ -74,8 +74,13 @@ class MeshDistance {
   /// node: the queries are exact whatever the bytes held), or when one of 8
   /// vertex and 8 edge pseudo-normals taken evenly, recomputed as the
   /// constructor computes them, differs in a bit. The face normals are
-  /// recomputed, not read.
-  static std::optional<MeshDistance> Restore(const TriMesh& mesh, std::string_view bytes);
+  /// recomputed, not read. With `backing` (an owner of the memory `bytes`
+  /// views, e.g. a disk-cache record's mapping), the nodes and the
+  /// pseudo-normals are read in place from `bytes` for as long as the
+  /// MeshDistance lives (it keeps `backing`; no copy into fresh pages), so
+  /// `bytes` must not change while `backing` lives; without it, copied.
+  static std::optional<MeshDistance> Restore(const TriMesh& mesh, std::string_view bytes,
+                                             std::shared_ptr<const void> backing = nullptr);
 
   const TriMesh& mesh() const;
   bool empty() const { return impl_ == nullptr; }
