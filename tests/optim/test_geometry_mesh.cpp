@@ -549,6 +549,15 @@ TEST(GeometryDistance, RestoredHierarchyGivesIdenticalQueries) {
     const std::size_t normals = kHead + kNode * nn + 4 * (nf + nf % 2);
     EXPECT_TRUE(refused(normals, next_double));            // vertex 0's pseudo-normal (checked)
     EXPECT_TRUE(refused(normals + 24 * nv, next_double));  // face 0's first edge pseudo-normal (checked)
+    // Then the face normals, the triangles and the face -> triangle index
+    // (each checked against the mesh, bit for bit).
+    const std::size_t face_normals = normals + 24 * nv + 72 * nf, tris = face_normals + 24 * nf;
+    const std::size_t index = bytes.size() - 4 * (nf + nf % 2), tri = (index - tris) / nf;
+    ASSERT_EQ(tri * nf, index - tris);
+    EXPECT_TRUE(refused(face_normals + 24 * (nf / 2) + 8, next_double));  // a face normal's y
+    EXPECT_TRUE(refused(tris + tri * (nf / 3), next_double));             // a triangle's corner a.x
+    EXPECT_TRUE(refused(tris + tri * (nf - 1) + tri - 8, next_double));   // the last one's plane offset
+    EXPECT_TRUE(refused(index + 4, [](char* at) { std::memset(at, 0, 4); }));  // face 1 -> triangle 0
     EXPECT_FALSE(sg::MeshDistance::Restore(mesh, std::string_view(bytes).substr(0, bytes.size() - 8)));
     EXPECT_FALSE(sg::MeshDistance::Restore(mesh, bytes + "x"));
     sg::TriMesh more = mesh;

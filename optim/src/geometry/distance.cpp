@@ -54,14 +54,19 @@ struct MeshDistance::Impl {
     std::size_t size() const { return n; }
     bool empty() const { return n == 0; }
     const T* data() const { return ptr; }
+    const T* begin() const { return ptr; }
+    const T* end() const { return ptr + n; }
   };
   TriMesh mesh;
   std::shared_ptr<const void> backing;  // what keeps a restored record's bytes mapped
   Array<Node> node_store;
   View<Node> nodes;
-  Array<Tri> tris;
-  Array<int> face_to_tri;
-  Array<Eigen::Vector3d> face_normal;     // unit
+  Array<Tri> tri_store;
+  View<Tri> tris;
+  Array<int> face_to_tri_store;
+  View<int> face_to_tri;
+  Array<Eigen::Vector3d> face_normal_store;
+  View<Eigen::Vector3d> face_normal;      // unit
   Array<Eigen::Vector3d> vertex_normal_store;
   View<Eigen::Vector3d> vertex_normal;    // angle weighted
   Array<std::array<Eigen::Vector3d, 3>> edge_normal_store;
@@ -79,11 +84,40 @@ struct MeshDistance::Impl {
     const auto b = static_cast<std::uint32_t>(std::max(f[k], f[(k + 1) % 3]));
     return (static_cast<std::uint64_t>(a) << 32) | b;
   }
+  // The unit normal of face f (zero if degenerate).
+  static Eigen::Vector3d FaceNormal(const std::vector<Eigen::Vector3d>& V, const std::array<int, 3>& f) {
+    const Eigen::Vector3d n = (V[f[1]] - V[f[0]]).cross(V[f[2]] - V[f[0]]);
+    const double len = n.norm();
+    return len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+  }
+  // Triangle `face` (vertices f) with its unit normal n.
+  static Tri TriOf(const std::vector<Eigen::Vector3d>& V, const std::array<int, 3>& f, int face,
+                   const Eigen::Vector3d& n) {
+    return {V[f[0]], V[f[1]], V[f[2]], face, n, n.dot(V[f[0]])};
+  }
   void FaceNormals();
   void Triangles(const std::vector<int>& order);
-  // Version of the hierarchy's bytes (Serialize / Restore): the layout (2
-  // since session 11: the face order padded to 8 bytes; bump it when the
-  // bytes or the build's algorithm change) and every
+  // A triangle's bytes as the record holds them: its members at their
+  // offsets in Tri, the padding zero (so that a record's bytes are defined
+  // and the same for the same hierarchy).
+  static void AppendTriBytes(std::string* out, const Tri& t) {
+    char b[sizeof(Tri)] = {};
+    const char* base = reinterpret_cast<const char*>(&t);
+    const auto put = [&](const auto& member) {
+      std::memcpy(b + (reinterpret_cast<const char*>(&member) - base), &member, sizeof member);
+    };
+    put(t.a);
+    put(t.b);
+    put(t.c);
+    put(t.face);
+    put(t.n);
+    put(t.nd);
+    out->append(b, sizeof b);
+  }
+  // Version of the hierarchy's bytes (Serialize / Restore): the layout (3
+  // since session 11: the face order padded to 8 bytes, then the face
+  // normals, the triangles as Tri and the face -> triangle index; bump it
+  // when the bytes or the build's algorithm change), the size of a Tri and every
   // parameter of the build, so that the bytes of another build are refused
   // rather than restored as a different (still exact, but differently
   // ordered) tree.
@@ -343,7 +377,7 @@ struct MeshDistance::Impl {
 };
 
 std::uint64_t MeshDistance::Impl::BytesVersion() {
-  return 2u | static_cast<std::uint64_t>(kLeafTris) << 16 | static_cast<std::uint64_t>(kSahBins) << 32 |
+  return 3u | static_cast<std::uint64_t>(sizeof(Tri)) << 8 | static_cast<std::uint64_t>(kLeafTris) << 16 | static_cast<std::uint64_t>(kSahBins) << 32 |
          static_cast<std::uint64_t>(kSahMaxDepth) << 48;
 }
 
@@ -351,13 +385,9 @@ std::uint64_t MeshDistance::Impl::BytesVersion() {
 void MeshDistance::Impl::FaceNormals() {
   const auto& V = mesh.vertices;
   const auto& F = mesh.faces;
-  face_normal.resize(F.size());
-  for (std::size_t i = 0; i < F.size(); ++i) {
-    const auto& f = F[i];
-    Eigen::Vector3d n = (V[f[1]] - V[f[0]]).cross(V[f[2]] - V[f[0]]);
-    const double len = n.norm();
-    face_normal[i] = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
-  }
+  face_normal_store.resize(F.size());
+  for (std::size_t i = 0; i < F.size(); ++i) face_normal_store[i] = FaceNormal(V, F[i]);
+  face_normal.Set(face_normal_store);
 }
 
 // The triangles in the hierarchy's order (`order[i]`: the face of triangle i).
@@ -365,13 +395,15 @@ void MeshDistance::Impl::Triangles(const std::vector<int>& order) {
   const auto& V = mesh.vertices;
   const auto& F = mesh.faces;
   const int nf = static_cast<int>(order.size());
-  tris.resize(nf);
-  face_to_tri.resize(nf);
+  tri_store.resize(nf);
+  face_to_tri_store.resize(nf);
   for (int i = 0; i < nf; ++i) {
     const auto& f = F[order[i]];
-    tris[i] = {V[f[0]], V[f[1]], V[f[2]], order[i], face_normal[order[i]], face_normal[order[i]].dot(V[f[0]])};
-    face_to_tri[order[i]] = i;
+    tri_store[i] = TriOf(V, f, order[i], face_normal[order[i]]);
+    face_to_tri_store[order[i]] = i;
   }
+  tris.Set(tri_store);
+  face_to_tri.Set(face_to_tri_store);
 }
 
 MeshDistance::MeshDistance(const TriMesh& mesh) {
@@ -437,8 +469,9 @@ std::string MeshDistance::Serialize() const {
   if (!impl_) return out;
   const Impl& m = *impl_;
   const std::uint64_t head[4] = {Impl::BytesVersion(), m.mesh.vertices.size(), m.mesh.faces.size(), m.nodes.size()};
-  out.reserve(sizeof head + m.nodes.size() * sizeof(Impl::Node) + m.tris.size() * sizeof(std::int32_t) +
-              (m.vertex_normal.size() + 3 * m.edge_normal.size()) * sizeof(Eigen::Vector3d));
+  const std::size_t nf = m.tris.size();
+  out.reserve(sizeof head + m.nodes.size() * sizeof(Impl::Node) + 2 * (nf + 1) * sizeof(std::int32_t) +
+              (m.vertex_normal.size() + 4 * nf) * sizeof(Eigen::Vector3d) + nf * sizeof(Impl::Tri));
   internal::AppendRecordValues(&out, head, 4);
   internal::AppendRecordValues(&out, m.nodes.data(), m.nodes.size());
   for (const auto& t : m.tris) {
@@ -448,6 +481,13 @@ std::string MeshDistance::Serialize() const {
   if (m.tris.size() % 2 != 0) internal::AppendRecordValue(&out, std::int32_t{0});  // the normals 8-byte aligned
   internal::AppendRecordValues(&out, m.vertex_normal.data(), m.vertex_normal.size());
   internal::AppendRecordValues(&out, m.edge_normal.data(), m.edge_normal.size());
+  // What the build computes from the mesh and the order, stored so that a
+  // restored hierarchy reads it in place too (Restore checks it, bit for
+  // bit, against the same computation).
+  internal::AppendRecordValues(&out, m.face_normal.data(), m.face_normal.size());
+  for (std::size_t i = 0; i < nf; ++i) Impl::AppendTriBytes(&out, m.tris[i]);
+  internal::AppendRecordValues(&out, m.face_to_tri.data(), m.face_to_tri.size());
+  if (nf % 2 != 0) internal::AppendRecordValue(&out, std::int32_t{0});
   return out;
 }
 
@@ -461,8 +501,8 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   if (head[1] != nv || head[2] != nf || nf == 0 || head[3] < 1 || head[3] > 2 * nf) return std::nullopt;
   const std::size_t nn = static_cast<std::size_t>(head[3]);
   const std::size_t pad = nf % 2;  // the face order padded to whole 8 bytes
-  if (bytes.size() != nn * sizeof(Impl::Node) + (nf + pad) * sizeof(std::int32_t) +
-                          (nv + 3 * nf) * sizeof(Eigen::Vector3d))
+  if (bytes.size() != nn * sizeof(Impl::Node) + 2 * (nf + pad) * sizeof(std::int32_t) +
+                          (nv + 4 * nf) * sizeof(Eigen::Vector3d) + nf * sizeof(Impl::Tri))
     return std::nullopt;
   auto impl = std::make_shared<Impl>();
   impl->mesh = mesh;
@@ -492,6 +532,9 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   bytes.remove_prefix(pad * sizeof(std::int32_t));
   place(impl->vertex_normal, impl->vertex_normal_store, nv);
   place(impl->edge_normal, impl->edge_normal_store, nf);
+  place(impl->face_normal, impl->face_normal_store, nf);
+  place(impl->tris, impl->tri_store, nf);
+  place(impl->face_to_tri, impl->face_to_tri_store, nf);
   impl->backing = std::move(backing);
   // The order: a permutation of the faces.
   std::vector<char> seen(std::max(nf, nn), 0);
@@ -524,8 +567,20 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
     }
   }
   if (reached != nn || next_tri != nf) return std::nullopt;
-  impl->FaceNormals();
-  impl->Triangles(order);
+  // The face normals, the triangles and the face -> triangle index: bit for
+  // bit what FaceNormals and Triangles compute from the mesh and the order
+  // (recomputed here, compared in place: no fresh memory).
+  const auto same_bits = [](const auto& a, const auto& b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  for (std::size_t f = 0; f < nf; ++f)
+    if (!same_bits(impl->face_normal[f], Impl::FaceNormal(V, F[f]))) return std::nullopt;
+  for (std::size_t i = 0; i < nf; ++i) {
+    const int f = order[i];
+    const Impl::Tri& t = impl->tris[i];
+    const Impl::Tri want = Impl::TriOf(V, F[f], f, impl->face_normal[f]);
+    if (!same_bits(t.a, want.a) || !same_bits(t.b, want.b) || !same_bits(t.c, want.c) || t.face != want.face ||
+        !same_bits(t.n, want.n) || !same_bits(t.nd, want.nd) || impl->face_to_tri[f] != static_cast<int>(i))
+      return std::nullopt;
+  }
   // Every box exactly the box of its triangles: a leaf's computed from its
   // triangles, an inner node's the union of its children's stored boxes (so,
   // by induction from the leaves, the box of all its triangles; no array of

@@ -59,8 +59,9 @@ class MeshDistance {
 
   /// The hierarchy and the vertex and edge pseudo-normals as bytes (native
   /// endian; a disk cache of the gap context stores them with a key of the
-  /// mesh and a checksum): what the constructor computes beyond the mesh.
-  /// About 2.3 MB for the household shell (20.4k faces). Empty if empty().
+  /// mesh and a checksum): what the constructor computes beyond the mesh,
+  /// the face normals and triangles included. About 5.1 MB for the
+  /// household shell (20.4k faces). Empty if empty().
   std::string Serialize() const;
   /// The MeshDistance of `mesh` from the bytes Serialize() gave for the same
   /// mesh: every query then gives the same values, faces and points as a
@@ -73,12 +74,15 @@ class MeshDistance {
   /// node's box is not exactly the box of its triangles (checked for every
   /// node: the queries are exact whatever the bytes held), or when one of 8
   /// vertex and 8 edge pseudo-normals taken evenly, recomputed as the
-  /// constructor computes them, differs in a bit. The face normals are
-  /// recomputed, not read. With `backing` (an owner of the memory `bytes`
-  /// views, e.g. a disk-cache record's mapping), the nodes and the
-  /// pseudo-normals are read in place from `bytes` for as long as the
-  /// MeshDistance lives (it keeps `backing`; no copy into fresh pages), so
-  /// `bytes` must not change while `backing` lives; without it, copied.
+  /// constructor computes them, differs in a bit, or when a face normal, a
+  /// triangle (its corners, face, normal and plane offset) or the face ->
+  /// triangle index is not bit for bit what the constructor computes from
+  /// the mesh and the face order (every one checked). With `backing` (an
+  /// owner of the memory `bytes` views, e.g. a disk-cache record's
+  /// mapping), every array is read in place from `bytes` for as long as the
+  /// MeshDistance lives (it keeps `backing`; no copy into fresh pages: 5 MB
+  /// for the household shell), so `bytes` must not change while `backing`
+  /// lives; without it, copied.
   static std::optional<MeshDistance> Restore(const TriMesh& mesh, std::string_view bytes,
                                              std::shared_ptr<const void> backing = nullptr);
 
