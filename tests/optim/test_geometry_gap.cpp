@@ -491,6 +491,26 @@ TEST(GeometryDistance, SampledFieldRestoresOnlyItsOwnNodes) {
   EXPECT_FALSE(same.Restore(bytes, 0));  // once
   for (std::size_t i = 0; i < pts.size(); ++i) ASSERT_EQ(same.LowerBound(pts[i]), values[i]);
   EXPECT_EQ(same.sampling_queries(), 0);  // every node the points need was restored
+  {
+    // In place (the bricks in writable memory the field keeps, as the gap
+    // context's copy-on-write mapping of the record): the same bounds; a
+    // field restored from half the points' nodes computes the others, in
+    // its restored bricks too, to the values of a field sampled from scratch.
+    auto kept = std::make_shared<std::string>(bytes);
+    sg::LowerDistanceField here(&dist, box, h, cap);
+    ASSERT_TRUE(here.Restore(*kept, 64, kept));
+    EXPECT_EQ(here.restored_nodes(), same.restored_nodes());
+    for (std::size_t i = 0; i < pts.size(); ++i) ASSERT_EQ(here.LowerBound(pts[i]), values[i]);
+    sg::LowerDistanceField half(&dist, box, h, cap);
+    for (std::size_t i = 0; i < pts.size() / 2; ++i) half.LowerBound(pts[i]);
+    auto half_bytes = std::make_shared<std::string>(half.Serialize());
+    sg::LowerDistanceField rest(&dist, box, h, cap);
+    ASSERT_TRUE(rest.Restore(*half_bytes, 16, half_bytes));
+    half_bytes.reset();  // the field keeps its memory
+    for (std::size_t i = 0; i < pts.size(); ++i) ASSERT_EQ(rest.LowerBound(pts[i]), values[i]);
+    EXPECT_GT(rest.sampling_queries(), 0);
+    EXPECT_LT(rest.sampling_queries(), field.sampling_queries());
+  }
   sg::LowerDistanceField wrong_mesh(&other_dist, box, h, cap);
   EXPECT_FALSE(wrong_mesh.Restore(bytes, 16));
   EXPECT_EQ(wrong_mesh.restored_nodes(), 0);

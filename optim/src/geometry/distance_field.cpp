@@ -195,8 +195,8 @@ std::string LowerDistanceField::Serialize() const {
   return out;
 }
 
-bool LowerDistanceField::Restore(std::string_view bytes, int verify) {
-  if (restored_block_) return false;  // once (its block is what ready_ points into)
+bool LowerDistanceField::Restore(std::string_view bytes, int verify, std::shared_ptr<void> in_place) {
+  if (restored_block_ || restored_in_place_) return false;  // once (its block is what ready_ points into)
   double o[3], h, cap;
   std::int32_t cells[3];
   for (int a = 0; a < 3; ++a)
@@ -265,13 +265,28 @@ bool LowerDistanceField::Restore(std::string_view bytes, int verify) {
     }
   }
   if (count == 0) return true;
+  // In place: the bricks' values where the record holds them (a float has
+  // the representation of a lock-free std::atomic<float>), when aligned.
+  static_assert(sizeof(std::atomic<float>) == sizeof(float) && std::atomic<float>::is_always_lock_free);
+  char* const first_value = const_cast<char*>(bytes.data()) + sizeof(std::int32_t);
+  const bool here = in_place && reinterpret_cast<std::uintptr_t>(first_value) % alignof(std::atomic<float>) == 0 &&
+                    per_brick % alignof(std::atomic<float>) == 0;
   const std::size_t nodes = static_cast<std::size_t>(count) * n3;
-  restored_block_ = std::unique_ptr<std::atomic<float>[], FieldBlockFree>(
-      internal::PopulatedAllocator<std::atomic<float>>().allocate(nodes), FieldBlockFree{nodes});
+  if (here) {
+    restored_in_place_ = std::move(in_place);
+  } else {
+    restored_block_ = std::unique_ptr<std::atomic<float>[], FieldBlockFree>(
+        internal::PopulatedAllocator<std::atomic<float>>().allocate(nodes), FieldBlockFree{nodes});
+  }
   for (std::int64_t k = 0; k < count; ++k) {
     const std::int32_t id = brick_id(k);
-    std::atomic<float>* brick = restored_block_.get() + static_cast<std::size_t>(k) * n3;
-    for (int i = 0; i < n3; ++i) new (brick + i) std::atomic<float>(value(k, i));
+    std::atomic<float>* brick;
+    if (here) {
+      brick = reinterpret_cast<std::atomic<float>*>(first_value + static_cast<std::size_t>(k) * per_brick);
+    } else {
+      brick = restored_block_.get() + static_cast<std::size_t>(k) * n3;
+      for (int i = 0; i < n3; ++i) new (brick + i) std::atomic<float>(value(k, i));
+    }
     // A restored brick is published as an allocated one (its call_once
     // never runs: Brick() is only reached for a brick not published).
     std::call_once(once_[id], [&] {

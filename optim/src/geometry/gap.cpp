@@ -269,7 +269,13 @@ struct GapContext::Impl {
     if (diag > 0.0) {
       shell_field = std::make_unique<LowerDistanceField>(&shell_dist, box, diag / kFieldCells,
                                                          g_max + kFieldCapAbove);
-      if (const auto bytes = Cached("field")) shell_field->Restore(bytes->data, kFieldVerify);
+      if (auto bytes = Cached("field")) {
+        // The bricks in place in the record's mapping made copy on write
+        // (no copy into 0.5 MB of fresh pages; distance_field.h).
+        auto record = std::make_shared<internal::CacheRecordData>(std::move(*bytes));
+        if (record->file.MakeCopyOnWrite()) shell_field->Restore(record->data, kFieldVerify, record);
+        else shell_field->Restore(record->data, kFieldVerify);
+      }
     }
   }
   // The field's nodes for later studies of these meshes, if the runs

@@ -74,6 +74,12 @@ class MappedFile {
   MappedFile& operator=(MappedFile&&) = delete;
   bool ok() const { return data_ != nullptr; }
   std::string_view view() const { return {data_, size_}; }
+  // Makes the mapping writable, copy on write (a private mapping: a page
+  // written is copied for this process, the file never changes); false if
+  // the system refuses.
+  bool MakeCopyOnWrite() {
+    return data_ && ::mprotect(const_cast<char*>(data_), size_, PROT_READ | PROT_WRITE) == 0;
+  }
 
  private:
   const char* data_ = nullptr;

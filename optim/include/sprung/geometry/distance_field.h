@@ -98,7 +98,12 @@ class LowerDistanceField {
   /// than the float rounding (a stored value above the exact squared
   /// distance is never accepted). Restored values are what the field would
   /// compute (the same query, rounded down), so every bound is the same.
-  bool Restore(std::string_view bytes, int verify);
+  /// With `in_place` (the owner of WRITABLE memory that `bytes` views, e.g.
+  /// a copy-on-write mapping of the record, kept by the field), the
+  /// restored bricks are that memory: no copy into fresh pages (0.5 MB for
+  /// a household sweep's field); a node computed later in a restored brick
+  /// is written there (the system copies that page for this process).
+  bool Restore(std::string_view bytes, int verify, std::shared_ptr<void> in_place = nullptr);
   /// Nodes restored by Restore (computed ones among them).
   long long restored_nodes() const { return restored_; }
 
@@ -129,6 +134,7 @@ class LowerDistanceField {
   // The bricks Restore filled: one block of count x kNodes^3 nodes
   // (populated memory), published in ready_ like the allocated ones.
   std::unique_ptr<std::atomic<float>[], FieldBlockFree> restored_block_;
+  std::shared_ptr<void> restored_in_place_;  // or the memory restored in place
   mutable std::atomic<long long> bricks_used_{0}, queries_{0};
   long long restored_ = 0;
 };
