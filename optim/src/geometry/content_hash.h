@@ -20,6 +20,7 @@
 #include <exception>
 #include <filesystem>
 #include <optional>
+#include <ostream>
 #include <string>
 #include <string_view>
 
@@ -112,8 +113,8 @@ struct CacheRecordHeader {
   char checksum[32];
 };
 
-inline std::string CacheRecord(const char (&magic)[16], std::uint32_t version, const std::string& key,
-                               const char* kind, std::string_view data) {
+inline CacheRecordHeader CacheRecordHeaderOf(const char (&magic)[16], std::uint32_t version, const std::string& key,
+                                             const char* kind, std::string_view data) {
   CacheRecordHeader h{};
   std::memcpy(h.magic, magic, sizeof h.magic);
   h.byte_order = 0x01020304u;
@@ -125,11 +126,7 @@ inline std::string CacheRecord(const char (&magic)[16], std::uint32_t version, c
   c.Bytes(data.data(), data.size());
   const std::string sum = c.Hex();
   std::memcpy(h.checksum, sum.data(), sizeof h.checksum);
-  std::string out;
-  out.reserve(sizeof h + data.size());
-  out.append(reinterpret_cast<const char*>(&h), sizeof h);
-  out.append(data);
-  return out;
+  return h;
 }
 
 // A record read: its file mapped (populated_alloc.h: no copy) and its data.
@@ -169,7 +166,13 @@ inline std::optional<CacheRecordData> ReadCacheRecord(const std::filesystem::pat
 inline void WriteCacheRecord(const std::filesystem::path& path, const char (&magic)[16], std::uint32_t version,
                              const std::string& key, const char* kind, std::string_view data) {
   try {
-    WriteFileAtomic(path, CacheRecord(magic, version, key, kind, data));
+    // The header, then the data where it is (not a copy of both into one
+    // string: 5 MB of fresh pages for the household shell's hierarchy).
+    const CacheRecordHeader h = CacheRecordHeaderOf(magic, version, key, kind, data);
+    WriteFileAtomic(path, [&](std::ostream& os) {
+      os.write(reinterpret_cast<const char*>(&h), sizeof h);
+      os.write(data.data(), static_cast<std::streamsize>(data.size()));
+    });
   } catch (const std::exception&) {
   }
 }
