@@ -101,6 +101,11 @@ struct MeshDistance::Impl {
   // offsets in Tri, the padding zero (so that a record's bytes are defined
   // and the same for the same hierarchy).
   static void AppendTriBytes(std::string* out, const Tri& t) {
+    // Every member of Tri is written here and checked by Restore: a new
+    // member must be added to both (and BytesVersion bumped), or a
+    // restored hierarchy would read it as zero unchecked.
+    static_assert(sizeof(Tri) == 3 * sizeof(Eigen::Vector3d) + 2 * sizeof(int) + sizeof(Eigen::Vector3d) + sizeof(double),
+                  "Tri's members: a, b, c, face (+ padding), n, nd");
     char b[sizeof(Tri)] = {};
     const char* base = reinterpret_cast<const char*>(&t);
     const auto put = [&](const auto& member) {
