@@ -575,7 +575,18 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   // The face normals, the triangles and the face -> triangle index: bit for
   // bit what FaceNormals and Triangles compute from the mesh and the order
   // (recomputed here, compared in place: no fresh memory).
-  const auto same_bits = [](const auto& a, const auto& b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  // Bit for bit, word by word (std::memcmp was a call per comparison: 1.9 M
+  // instructions for the household shell).
+  const auto same_bits = [](const auto& a, const auto& b) __attribute__((always_inline)) {
+    static_assert(sizeof a % sizeof(std::uint64_t) == 0 && sizeof a == sizeof b);
+    constexpr std::size_t kWords = sizeof a / sizeof(std::uint64_t);
+    std::uint64_t x[kWords], y[kWords];
+    std::memcpy(x, &a, sizeof x);
+    std::memcpy(y, &b, sizeof y);
+    std::uint64_t diff = 0;
+    for (std::size_t w = 0; w < kWords; ++w) diff |= x[w] ^ y[w];
+    return diff == 0;
+  };
   for (std::size_t f = 0; f < nf; ++f)
     if (!same_bits(impl->face_normal[f], Impl::FaceNormal(V, F[f]))) return std::nullopt;
   for (std::size_t i = 0; i < nf; ++i) {
