@@ -46,7 +46,7 @@ namespace gap_detail {
 // parts and their exact gap in the reference configuration (identity pose),
 // computed once per context (or read from the context's disk cache).
 struct VertexSet {
-  std::vector<Eigen::Vector3d> pts;
+  const std::vector<Eigen::Vector3d>& pts;  // the context's mesh's vertices (not a copy)
   std::vector<int> part;   // per vertex, in [0, parts)
   int parts = 1;
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // centroid of the points, m
@@ -58,6 +58,8 @@ struct VertexSet {
   // `target`: the other mesh's hierarchy; `sign`: -1 for pump vertices
   // (positive inside the shell), +1 for shell vertices (positive outside the pump).
   // `cached`: the bytes of a disk-cache record of g0, f0 (Bytes()), or null.
+  // `mesh` must outlive the set (the context's own copy: its vertices are
+  // not copied again, 0.2 MB of fresh pages for the household pump).
   VertexSet(const TriMesh& mesh, const MeshDistance& target, double side_sign, const std::string_view* cached)
       : pts(mesh.vertices), sign(side_sign) {
     const int n = static_cast<int>(pts.size());
@@ -252,10 +254,10 @@ struct GapContext::Impl {
       : pump(p), cache_dir(dir), cache_key(dir.empty() ? std::string() : Key(p, s)),
         shell_dist(Hierarchy(s, "shell-bvh", &shell_hierarchy_cached)), shell(shell_dist.mesh()),
         pump_dist(both ? Hierarchy(p, "pump-bvh", &pump_hierarchy_cached) : MeshDistance()),
-        pump_set(p, shell_dist, -1.0, Ptr(Cached("pump-ref"))), shell_side(both) {
+        pump_set(pump, shell_dist, -1.0, Ptr(Cached("pump-ref"))), shell_side(both) {
     if (!pump_set.from_cache) Store("pump-ref", pump_set.Bytes());
     if (both) {
-      shell_set.emplace(s, pump_dist, +1.0, Ptr(Cached("shell-ref")));
+      shell_set.emplace(shell, pump_dist, +1.0, Ptr(Cached("shell-ref")));
       if (!shell_set->from_cache) Store("shell-ref", shell_set->Bytes());
     }
     const Box3 box = BoundingBox(s);
