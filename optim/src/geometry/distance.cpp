@@ -13,6 +13,7 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 namespace sprung::geometry {
 
@@ -33,13 +34,43 @@ struct MeshDistance::Impl {
   // virtual machine, 1 300 of them were half of the shell's build).
   template <class T>
   using Array = std::vector<T, internal::PopulatedAllocator<T>>;
+  // The arrays a restored hierarchy reads in place from its disk-cache
+  // record (Restore with a backing: the record's mapping, kept alive by
+  // `backing`, instead of a copy into fresh pages; issue 15, session 11),
+  // or from the Impl's own storage (built, or a record not aligned).
+  template <class T>
+  struct View {
+    const T* ptr = nullptr;
+    std::size_t n = 0;
+    void Set(const T* p, std::size_t count) {
+      ptr = p;
+      n = count;
+    }
+    template <class V>
+    void Set(const V& v) {
+      Set(v.data(), v.size());
+    }
+    const T& operator[](std::size_t i) const { return ptr[i]; }
+    std::size_t size() const { return n; }
+    bool empty() const { return n == 0; }
+    const T* data() const { return ptr; }
+    const T* begin() const { return ptr; }
+    const T* end() const { return ptr + n; }
+  };
   TriMesh mesh;
-  Array<Node> nodes;
-  Array<Tri> tris;
-  Array<int> face_to_tri;
-  Array<Eigen::Vector3d> face_normal;     // unit
-  Array<Eigen::Vector3d> vertex_normal;   // angle weighted
-  Array<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
+  std::shared_ptr<const void> backing;  // what keeps a restored record's bytes mapped
+  Array<Node> node_store;
+  View<Node> nodes;
+  Array<Tri> tri_store;
+  View<Tri> tris;
+  Array<int> face_to_tri_store;
+  View<int> face_to_tri;
+  Array<Eigen::Vector3d> face_normal_store;
+  View<Eigen::Vector3d> face_normal;      // unit
+  Array<Eigen::Vector3d> vertex_normal_store;
+  View<Eigen::Vector3d> vertex_normal;    // angle weighted
+  Array<std::array<Eigen::Vector3d, 3>> edge_normal_store;
+  View<std::array<Eigen::Vector3d, 3>> edge_normal;  // edge k = (f[k], f[k+1])
 
   // The corner angle of face f at corner k (the weight of its normal in
   // the vertex pseudo-normal) and the key of the edge (f[k], f[k+1]).
@@ -53,10 +84,45 @@ struct MeshDistance::Impl {
     const auto b = static_cast<std::uint32_t>(std::max(f[k], f[(k + 1) % 3]));
     return (static_cast<std::uint64_t>(a) << 32) | b;
   }
+  // The unit normal of face f (zero if degenerate).
+  static Eigen::Vector3d FaceNormal(const std::vector<Eigen::Vector3d>& V, const std::array<int, 3>& f) {
+    const Eigen::Vector3d n = (V[f[1]] - V[f[0]]).cross(V[f[2]] - V[f[0]]);
+    const double len = n.norm();
+    return len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+  }
+  // Triangle `face` (vertices f) with its unit normal n.
+  static Tri TriOf(const std::vector<Eigen::Vector3d>& V, const std::array<int, 3>& f, int face,
+                   const Eigen::Vector3d& n) {
+    return {V[f[0]], V[f[1]], V[f[2]], face, n, n.dot(V[f[0]])};
+  }
   void FaceNormals();
   void Triangles(const std::vector<int>& order);
-  // Version of the hierarchy's bytes (Serialize / Restore): the layout (1;
-  // bump it when the bytes or the build's algorithm change) and every
+  // A triangle's bytes as the record holds them: its members at their
+  // offsets in Tri, the padding zero (so that a record's bytes are defined
+  // and the same for the same hierarchy).
+  static void AppendTriBytes(std::string* out, const Tri& t) {
+    // Every member of Tri is written here and checked by Restore: a new
+    // member must be added to both (and BytesVersion bumped), or a
+    // restored hierarchy would read it as zero unchecked.
+    static_assert(sizeof(Tri) == 3 * sizeof(Eigen::Vector3d) + 2 * sizeof(int) + sizeof(Eigen::Vector3d) + sizeof(double),
+                  "Tri's members: a, b, c, face (+ padding), n, nd");
+    char b[sizeof(Tri)] = {};
+    const char* base = reinterpret_cast<const char*>(&t);
+    const auto put = [&](const auto& member) {
+      std::memcpy(b + (reinterpret_cast<const char*>(&member) - base), &member, sizeof member);
+    };
+    put(t.a);
+    put(t.b);
+    put(t.c);
+    put(t.face);
+    put(t.n);
+    put(t.nd);
+    out->append(b, sizeof b);
+  }
+  // Version of the hierarchy's bytes (Serialize / Restore): the layout (3
+  // since session 11: the face order padded to 8 bytes, then the face
+  // normals, the triangles as Tri and the face -> triangle index; bump it
+  // when the bytes or the build's algorithm change), the size of a Tri and every
   // parameter of the build, so that the bytes of another build are refused
   // rather than restored as a different (still exact, but differently
   // ordered) tree.
@@ -141,7 +207,7 @@ struct MeshDistance::Impl {
 
   void Build(std::vector<int>& idx, const std::vector<Eigen::Vector3d>& centroid, int begin,
              int end, int node, int depth = 0) {
-    Node& n = nodes[node];
+    Node& n = node_store[node];
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
     Eigen::Vector3d clo = lo, chi = hi;
     for (int i = begin; i < end; ++i) {
@@ -160,11 +226,11 @@ struct MeshDistance::Impl {
       return;
     }
     const int mid = SplitSah(idx, centroid, begin, end, clo, chi, depth);
-    int left = static_cast<int>(nodes.size());
-    nodes.emplace_back();
-    nodes.emplace_back();
-    nodes[node].first = left;
-    nodes[node].count = 0;
+    int left = static_cast<int>(node_store.size());
+    node_store.emplace_back();
+    node_store.emplace_back();
+    node_store[node].first = left;
+    node_store[node].count = 0;
     Build(idx, centroid, begin, mid, left, depth + 1);
     Build(idx, centroid, mid, end, left + 1, depth + 1);
   }
@@ -316,7 +382,7 @@ struct MeshDistance::Impl {
 };
 
 std::uint64_t MeshDistance::Impl::BytesVersion() {
-  return 1u | static_cast<std::uint64_t>(kLeafTris) << 16 | static_cast<std::uint64_t>(kSahBins) << 32 |
+  return 3u | static_cast<std::uint64_t>(sizeof(Tri)) << 8 | static_cast<std::uint64_t>(kLeafTris) << 16 | static_cast<std::uint64_t>(kSahBins) << 32 |
          static_cast<std::uint64_t>(kSahMaxDepth) << 48;
 }
 
@@ -324,13 +390,9 @@ std::uint64_t MeshDistance::Impl::BytesVersion() {
 void MeshDistance::Impl::FaceNormals() {
   const auto& V = mesh.vertices;
   const auto& F = mesh.faces;
-  face_normal.resize(F.size());
-  for (std::size_t i = 0; i < F.size(); ++i) {
-    const auto& f = F[i];
-    Eigen::Vector3d n = (V[f[1]] - V[f[0]]).cross(V[f[2]] - V[f[0]]);
-    const double len = n.norm();
-    face_normal[i] = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
-  }
+  face_normal_store.resize(F.size());
+  for (std::size_t i = 0; i < F.size(); ++i) face_normal_store[i] = FaceNormal(V, F[i]);
+  face_normal.Set(face_normal_store);
 }
 
 // The triangles in the hierarchy's order (`order[i]`: the face of triangle i).
@@ -338,13 +400,15 @@ void MeshDistance::Impl::Triangles(const std::vector<int>& order) {
   const auto& V = mesh.vertices;
   const auto& F = mesh.faces;
   const int nf = static_cast<int>(order.size());
-  tris.resize(nf);
-  face_to_tri.resize(nf);
+  tri_store.resize(nf);
+  face_to_tri_store.resize(nf);
   for (int i = 0; i < nf; ++i) {
     const auto& f = F[order[i]];
-    tris[i] = {V[f[0]], V[f[1]], V[f[2]], order[i], face_normal[order[i]], face_normal[order[i]].dot(V[f[0]])};
-    face_to_tri[order[i]] = i;
+    tri_store[i] = TriOf(V, f, order[i], face_normal[order[i]]);
+    face_to_tri_store[order[i]] = i;
   }
+  tris.Set(tri_store);
+  face_to_tri.Set(face_to_tri_store);
 }
 
 MeshDistance::MeshDistance(const TriMesh& mesh) {
@@ -354,8 +418,8 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
   const auto& F = impl->mesh.faces;
   const int nf = static_cast<int>(F.size());
   impl->FaceNormals();
-  impl->vertex_normal.assign(V.size(), Eigen::Vector3d::Zero());
-  impl->edge_normal.resize(nf);
+  impl->vertex_normal_store.assign(V.size(), Eigen::Vector3d::Zero());
+  impl->edge_normal_store.resize(nf);
   // Edge pseudo-normals: the sum of the normals of the faces sharing the
   // edge. The (edge, face corner) pairs sorted by edge, then by corner, so
   // each edge's normals are summed in face order (the order of the map this
@@ -367,7 +431,7 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     const Eigen::Vector3d& n = impl->face_normal[i];
     centroid[i] = (V[f[0]] + V[f[1]] + V[f[2]]) / 3.0;
     for (int k = 0; k < 3; ++k) {
-      impl->vertex_normal[f[k]] += Impl::CornerAngle(V, f, k) * n;
+      impl->vertex_normal_store[f[k]] += Impl::CornerAngle(V, f, k) * n;
       corner_edge[3 * i + k] = {Impl::EdgeKey(f, k), 3 * i + k};
     }
   }
@@ -377,7 +441,7 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     Eigen::Vector3d sum = impl->face_normal[corner_edge[j].second / 3];
     while (++e < corner_edge.size() && corner_edge[e].first == corner_edge[j].first)
       sum += impl->face_normal[corner_edge[e].second / 3];
-    for (; j < e; ++j) impl->edge_normal[corner_edge[j].second / 3][corner_edge[j].second % 3] = sum;
+    for (; j < e; ++j) impl->edge_normal_store[corner_edge[j].second / 3][corner_edge[j].second % 3] = sum;
   }
   if (nf > 0) {
     std::vector<int> idx(nf);
@@ -385,8 +449,8 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     // (Build keeps no reference across the appends. About 0.4 nf nodes for
     // leaves of 5 triangles on average: a quarter of the 2 nf a reserve for
     // the worst case would populate.)
-    impl->nodes.reserve(nf / 2 + 1);
-    impl->nodes.emplace_back();
+    impl->node_store.reserve(nf / 2 + 1);
+    impl->node_store.emplace_back();
     impl->face_lo.resize(nf);
     impl->face_hi.resize(nf);
     for (int i = 0; i < nf; ++i) {
@@ -399,6 +463,9 @@ MeshDistance::MeshDistance(const TriMesh& mesh) {
     impl->face_hi = {};
     impl->Triangles(idx);
   }
+  impl->nodes.Set(impl->node_store);
+  impl->vertex_normal.Set(impl->vertex_normal_store);
+  impl->edge_normal.Set(impl->edge_normal_store);
   impl_ = impl;
 }
 
@@ -407,20 +474,30 @@ std::string MeshDistance::Serialize() const {
   if (!impl_) return out;
   const Impl& m = *impl_;
   const std::uint64_t head[4] = {Impl::BytesVersion(), m.mesh.vertices.size(), m.mesh.faces.size(), m.nodes.size()};
-  out.reserve(sizeof head + m.nodes.size() * sizeof(Impl::Node) + m.tris.size() * sizeof(std::int32_t) +
-              (m.vertex_normal.size() + 3 * m.edge_normal.size()) * sizeof(Eigen::Vector3d));
+  const std::size_t nf = m.tris.size();
+  out.reserve(sizeof head + m.nodes.size() * sizeof(Impl::Node) + 2 * (nf + 1) * sizeof(std::int32_t) +
+              (m.vertex_normal.size() + 4 * nf) * sizeof(Eigen::Vector3d) + nf * sizeof(Impl::Tri));
   internal::AppendRecordValues(&out, head, 4);
   internal::AppendRecordValues(&out, m.nodes.data(), m.nodes.size());
   for (const auto& t : m.tris) {
     const std::int32_t f = t.face;
     internal::AppendRecordValues(&out, &f, 1);
   }
+  if (m.tris.size() % 2 != 0) internal::AppendRecordValue(&out, std::int32_t{0});  // the normals 8-byte aligned
   internal::AppendRecordValues(&out, m.vertex_normal.data(), m.vertex_normal.size());
   internal::AppendRecordValues(&out, m.edge_normal.data(), m.edge_normal.size());
+  // What the build computes from the mesh and the order, stored so that a
+  // restored hierarchy reads it in place too (Restore checks it, bit for
+  // bit, against the same computation).
+  internal::AppendRecordValues(&out, m.face_normal.data(), m.face_normal.size());
+  for (std::size_t i = 0; i < nf; ++i) Impl::AppendTriBytes(&out, m.tris[i]);
+  internal::AppendRecordValues(&out, m.face_to_tri.data(), m.face_to_tri.size());
+  if (nf % 2 != 0) internal::AppendRecordValue(&out, std::int32_t{0});
   return out;
 }
 
-std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::string_view bytes) {
+std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::string_view bytes,
+                                                  std::shared_ptr<const void> backing) {
   static_assert(sizeof(Impl::Node) == 6 * sizeof(double) + 2 * sizeof(int), "nodes are packed");
   static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "vectors are packed triples");
   std::uint64_t head[4];
@@ -428,8 +505,9 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   const std::size_t nv = mesh.vertices.size(), nf = mesh.faces.size();
   if (head[1] != nv || head[2] != nf || nf == 0 || head[3] < 1 || head[3] > 2 * nf) return std::nullopt;
   const std::size_t nn = static_cast<std::size_t>(head[3]);
-  if (bytes.size() != nn * sizeof(Impl::Node) + nf * sizeof(std::int32_t) +
-                          (nv + 3 * nf) * sizeof(Eigen::Vector3d))
+  const std::size_t pad = nf % 2;  // the face order padded to whole 8 bytes
+  if (bytes.size() != nn * sizeof(Impl::Node) + 2 * (nf + pad) * sizeof(std::int32_t) +
+                          (nv + 4 * nf) * sizeof(Eigen::Vector3d) + nf * sizeof(Impl::Tri))
     return std::nullopt;
   auto impl = std::make_shared<Impl>();
   impl->mesh = mesh;
@@ -438,15 +516,31 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   for (const auto& f : F)
     for (const int v : f)
       if (v < 0 || static_cast<std::size_t>(v) >= nv) return std::nullopt;
-  impl->nodes.resize(nn);
   static_assert(sizeof(int) == sizeof(std::int32_t));
+  // The nodes and the pseudo-normals: in place when the caller keeps the
+  // bytes (`backing`) and they are aligned (a record's data start 8-byte
+  // aligned, every array a multiple of 8 bytes), else copied.
+  const auto place = [&](auto& view, auto& store, std::size_t count) {
+    using T = std::remove_cv_t<std::remove_reference_t<decltype(view[0])>>;
+    if (backing && reinterpret_cast<std::uintptr_t>(bytes.data()) % alignof(T) == 0) {
+      view.Set(reinterpret_cast<const T*>(bytes.data()), count);
+      bytes.remove_prefix(count * sizeof(T));
+    } else {
+      store.resize(count);
+      internal::TakeRecordValues(&bytes, store.data(), count);
+      view.Set(store);
+    }
+  };
   std::vector<int> order(nf);
-  impl->vertex_normal.resize(nv);
-  impl->edge_normal.resize(nf);
-  internal::TakeRecordValues(&bytes, impl->nodes.data(), nn);
+  place(impl->nodes, impl->node_store, nn);
   internal::TakeRecordValues(&bytes, order.data(), nf);
-  internal::TakeRecordValues(&bytes, impl->vertex_normal.data(), nv);
-  internal::TakeRecordValues(&bytes, impl->edge_normal.data(), nf);
+  bytes.remove_prefix(pad * sizeof(std::int32_t));
+  place(impl->vertex_normal, impl->vertex_normal_store, nv);
+  place(impl->edge_normal, impl->edge_normal_store, nf);
+  place(impl->face_normal, impl->face_normal_store, nf);
+  place(impl->tris, impl->tri_store, nf);
+  place(impl->face_to_tri, impl->face_to_tri_store, nf);
+  impl->backing = std::move(backing);
   // The order: a permutation of the faces.
   std::vector<char> seen(std::max(nf, nn), 0);
   for (std::size_t i = 0; i < nf; ++i) {
@@ -478,8 +572,31 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
     }
   }
   if (reached != nn || next_tri != nf) return std::nullopt;
-  impl->FaceNormals();
-  impl->Triangles(order);
+  // The face normals, the triangles and the face -> triangle index: bit for
+  // bit what FaceNormals and Triangles compute from the mesh and the order
+  // (recomputed here, compared in place: no fresh memory).
+  // Bit for bit, word by word (std::memcmp was a call per comparison: 1.9 M
+  // instructions for the household shell).
+  const auto same_bits = [](const auto& a, const auto& b) __attribute__((always_inline)) {
+    static_assert(sizeof a % sizeof(std::uint64_t) == 0 && sizeof a == sizeof b);
+    constexpr std::size_t kWords = sizeof a / sizeof(std::uint64_t);
+    std::uint64_t x[kWords], y[kWords];
+    std::memcpy(x, &a, sizeof x);
+    std::memcpy(y, &b, sizeof y);
+    std::uint64_t diff = 0;
+    for (std::size_t w = 0; w < kWords; ++w) diff |= x[w] ^ y[w];
+    return diff == 0;
+  };
+  for (std::size_t f = 0; f < nf; ++f)
+    if (!same_bits(impl->face_normal[f], Impl::FaceNormal(V, F[f]))) return std::nullopt;
+  for (std::size_t i = 0; i < nf; ++i) {
+    const int f = order[i];
+    const Impl::Tri& t = impl->tris[i];
+    const Impl::Tri want = Impl::TriOf(V, F[f], f, impl->face_normal[f]);
+    if (!same_bits(t.a, want.a) || !same_bits(t.b, want.b) || !same_bits(t.c, want.c) || t.face != want.face ||
+        !same_bits(t.n, want.n) || !same_bits(t.nd, want.nd) || impl->face_to_tri[f] != static_cast<int>(i))
+      return std::nullopt;
+  }
   // Every box exactly the box of its triangles: a leaf's computed from its
   // triangles, an inner node's the union of its children's stored boxes (so,
   // by induction from the leaves, the box of all its triangles; no array of

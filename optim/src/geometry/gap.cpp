@@ -46,7 +46,7 @@ namespace gap_detail {
 // parts and their exact gap in the reference configuration (identity pose),
 // computed once per context (or read from the context's disk cache).
 struct VertexSet {
-  std::vector<Eigen::Vector3d> pts;
+  const std::vector<Eigen::Vector3d>& pts;  // the context's mesh's vertices (not a copy)
   std::vector<int> part;   // per vertex, in [0, parts)
   int parts = 1;
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // centroid of the points, m
@@ -58,6 +58,8 @@ struct VertexSet {
   // `target`: the other mesh's hierarchy; `sign`: -1 for pump vertices
   // (positive inside the shell), +1 for shell vertices (positive outside the pump).
   // `cached`: the bytes of a disk-cache record of g0, f0 (Bytes()), or null.
+  // `mesh` must outlive the set (the context's own copy: its vertices are
+  // not copied again, 0.2 MB of fresh pages for the household pump).
   VertexSet(const TriMesh& mesh, const MeshDistance& target, double side_sign, const std::string_view* cached)
       : pts(mesh.vertices), sign(side_sign) {
     const int n = static_cast<int>(pts.size());
@@ -226,10 +228,12 @@ struct GapContext::Impl {
   // A mesh's distance hierarchy, from the disk cache when it holds a valid
   // one (MeshDistance::Restore: the same queries, bit for bit; the shell's
   // build was most of a warm study's setup: 60 M instructions), else built
-  // and stored.
+  // and stored. A restored hierarchy keeps the record mapped and reads its
+  // nodes and pseudo-normals there (no copy: 2.2 MB of fresh pages less).
   MeshDistance Hierarchy(const TriMesh& m, const char* kind, bool* from_cache) const {
-    if (const auto bytes = Cached(kind)) {
-      if (auto restored = MeshDistance::Restore(m, bytes->data)) {
+    if (auto bytes = Cached(kind)) {
+      auto record = std::make_shared<const internal::CacheRecordData>(std::move(*bytes));
+      if (auto restored = MeshDistance::Restore(m, record->data, record)) {
         *from_cache = true;
         return std::move(*restored);
       }
@@ -250,10 +254,10 @@ struct GapContext::Impl {
       : pump(p), cache_dir(dir), cache_key(dir.empty() ? std::string() : Key(p, s)),
         shell_dist(Hierarchy(s, "shell-bvh", &shell_hierarchy_cached)), shell(shell_dist.mesh()),
         pump_dist(both ? Hierarchy(p, "pump-bvh", &pump_hierarchy_cached) : MeshDistance()),
-        pump_set(p, shell_dist, -1.0, Ptr(Cached("pump-ref"))), shell_side(both) {
+        pump_set(pump, shell_dist, -1.0, Ptr(Cached("pump-ref"))), shell_side(both) {
     if (!pump_set.from_cache) Store("pump-ref", pump_set.Bytes());
     if (both) {
-      shell_set.emplace(s, pump_dist, +1.0, Ptr(Cached("shell-ref")));
+      shell_set.emplace(shell, pump_dist, +1.0, Ptr(Cached("shell-ref")));
       if (!shell_set->from_cache) Store("shell-ref", shell_set->Bytes());
     }
     const Box3 box = BoundingBox(s);
@@ -267,7 +271,13 @@ struct GapContext::Impl {
     if (diag > 0.0) {
       shell_field = std::make_unique<LowerDistanceField>(&shell_dist, box, diag / kFieldCells,
                                                          g_max + kFieldCapAbove);
-      if (const auto bytes = Cached("field")) shell_field->Restore(bytes->data, kFieldVerify);
+      if (auto bytes = Cached("field")) {
+        // The bricks in place in the record's mapping made copy on write
+        // (no copy into 0.5 MB of fresh pages; distance_field.h).
+        auto record = std::make_shared<internal::CacheRecordData>(std::move(*bytes));
+        if (record->file.MakeCopyOnWrite()) shell_field->Restore(record->data, kFieldVerify, record);
+        else shell_field->Restore(record->data, kFieldVerify);
+      }
     }
   }
   // The field's nodes for later studies of these meshes, if the runs
