@@ -565,6 +565,19 @@ class PoseTree {
   mutable std::vector<PoseNode> nodes_;
 };
 
+// The reach of a vertex from its root point over every pose of the event:
+// max_k |p_k - p_root| <= the smaller of rho (the isotropic a + b |y|,
+// with its margin) and the corner of the root's interval box of p_k -
+// p_root (PoseNode::DisplacementBox: anisotropic, smaller when the motion is
+// mostly along a few directions). The root face lists use it as their
+// radius beyond the root value (issue 15, session 11).
+double RootReach(const PoseNode& root, const Eigen::Vector3d& y, double rho) {
+  Eigen::Vector3d d_lo, d_hi;
+  root.DisplacementBox(y, &d_lo, &d_hi);
+  const double box = std::sqrt(d_lo.cwiseAbs2().cwiseMax(d_hi.cwiseAbs2()).sum()) * (1.0 + 1e-12) + 1e-15;
+  return std::min(rho, box);
+}
+
 struct VertexResult {
   double lower = kInf;  // reported (certified lower bound)
   double best = kInf;   // best exact evaluated value
@@ -657,11 +670,32 @@ struct DirectPoints {
   alignas(64) double x[kDirectPoses], y[kDirectPoses], z[kDirectPoses];
   // Boxes of the points: [a][b] = coordinate a's minimum (a < 3) or maximum
   // (a >= 3, of coordinate a - 3) over block b (m).
+  // The fine boxes of a coarse block are computed when a face first
+  // descends into it (FineBoxes; issue 15, session 11: household band
+  // vertices descend into 8 of 22 coarse blocks), the coarse ones straight
+  // from the points (the same values: a minimum does not depend on the
+  // grouping).
   alignas(64) double fine[6][kDirectBlocks];
   alignas(64) double coarse[6][kDirectCoarseBlocks];
   double whole[6];
   int count = 0;
+  bool fine_ready[kDirectCoarseBlocks] = {};
+  static constexpr int kCoarsePacket = 4;
+  static int CoarsePadded(int coarse_blocks) { return (coarse_blocks + kCoarsePacket - 1) / kCoarsePacket * kCoarsePacket; }
   void Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi);
+  // The boxes of the 8 fine blocks of coarse block cb (once per Fill).
+  void FineBoxes(int cb) {
+    if (fine_ready[cb]) return;
+    fine_ready[cb] = true;
+    const double* c[3] = {x, y, z};
+    for (int a = 0; a < 3; ++a) {
+      for (int b = cb * 8; b < cb * 8 + 8; ++b) {
+        const Eigen::Map<const Eigen::Array<double, kDirectBlock, 1>> block(c[a] + b * kDirectBlock);
+        fine[a][b] = block.minCoeff();
+        fine[3 + a][b] = block.maxCoeff();
+      }
+    }
+  }
 };
 
 // DirectPoints's loops, written for the compiler's vectoriser (no aliasing,
@@ -693,34 +727,32 @@ void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int h
   count = hi - lo + 1;
   m.EnsurePacked(lo, hi);
   DirectPointsOfPoses(m, lo, count, v.x(), v.y(), v.z(), x, y, z);
-  // Padded to whole blocks with the last point (and below, to whole coarse
-  // blocks with the last block's box): the boxes and the minima over
-  // fixed-size blocks are those of the poses themselves.
-  constexpr int per = kDirectCoarse / kDirectBlock;
-  const int blocks = (count + kDirectBlock - 1) / kDirectBlock, coarse_blocks = (blocks + per - 1) / per;
-  for (int j = count; j < blocks * kDirectBlock; ++j) {
+  // Padded to whole coarse blocks with the last point: the boxes and the
+  // minima over fixed-size blocks are those of the poses themselves (a
+  // padded fine block's box, that of the last point, is never read: the
+  // scan stops at the last real block).
+  const int coarse_blocks = (count + kDirectCoarse - 1) / kDirectCoarse;
+  for (int j = count; j < coarse_blocks * kDirectCoarse; ++j) {
     x[j] = x[count - 1];
     y[j] = y[count - 1];
     z[j] = z[count - 1];
   }
+  std::fill(fine_ready, fine_ready + coarse_blocks, false);
   const double* c[3] = {x, y, z};
   for (int a = 0; a < 3; ++a) {
-    for (int b = 0; b < blocks; ++b) {
-      const Eigen::Map<const Eigen::Array<double, kDirectBlock, 1>> block(c[a] + b * kDirectBlock);
-      fine[a][b] = block.minCoeff();
-      fine[3 + a][b] = block.maxCoeff();
-    }
-    for (int b = blocks; b < coarse_blocks * per; ++b) {
-      fine[a][b] = fine[a][blocks - 1];
-      fine[3 + a][b] = fine[3 + a][blocks - 1];
-    }
-    // The coarse boxes from the fine ones (min of mins, max of maxes).
     for (int cb = 0; cb < coarse_blocks; ++cb) {
-      coarse[a][cb] = Eigen::Map<const Eigen::Array<double, per, 1>>(fine[a] + cb * per).minCoeff();
-      coarse[3 + a][cb] = Eigen::Map<const Eigen::Array<double, per, 1>>(fine[3 + a] + cb * per).maxCoeff();
+      const Eigen::Map<const Eigen::Array<double, kDirectCoarse, 1>> block(c[a] + cb * kDirectCoarse);
+      coarse[a][cb] = block.minCoeff();
+      coarse[3 + a][cb] = block.maxCoeff();
     }
     whole[a] = Eigen::Map<const Eigen::ArrayXd>(coarse[a], coarse_blocks).minCoeff();
     whole[3 + a] = Eigen::Map<const Eigen::ArrayXd>(coarse[3 + a], coarse_blocks).maxCoeff();
+    // Padded to a whole number of packets (kCoarsePacket) with the last
+    // coarse box (values read by the packet bounds, never used).
+    for (int cb = coarse_blocks; cb < CoarsePadded(coarse_blocks); ++cb) {
+      coarse[a][cb] = coarse[a][coarse_blocks - 1];
+      coarse[3 + a][cb] = coarse[3 + a][coarse_blocks - 1];
+    }
   }
 }
 
@@ -770,20 +802,27 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
     return r;
   }
   // Local candidate faces of a certified vertex: every face within
-  // g_root + 2 rho_root of p_r, sorted by d_T(p_r). At any pose k,
-  // |p_k - p_r| <= rho_root, so the nearest face at p_k (distance <= g_root +
-  // rho_root) is in the list, and a face outside it is >= g_root + rho_root
-  // >= best at every pose.
+  // g_root + reach (+ 1 nm) of p_r, sorted by d_T(p_r). At any pose k,
+  // |p_k - p_r| <= reach <= rho_root, so a face outside the list is > g_root >= best
+  // at every pose: it can neither lower best nor a bound below the cut, and
+  // `beyond` (> g_root) covers it wherever a bound is taken. (Until session
+  // 11 the radius was g_root + 2 rho_root, so that the nearest face of
+  // every pose was listed; a face between the two radii only ever gave
+  // values above g_root, which enter neither best nor the reported bound:
+  // household band vertices list fewer faces for the same minima, poses
+  // and queries: bench/README.md, "Issue 15, session 11, part B".)
   thread_local std::vector<FaceDistance> near;
   thread_local std::vector<LocalFace> local;
   local.clear();
-  // With stop_above, faces farther than stop_above + rho_root from p_r are
+  // With stop_above, faces farther than stop_above + reach from p_r are
   // >= stop_above at every pose and need not be listed: every node bound is
   // then also capped at `beyond`, a lower bound of every unlisted face.
-  double list_radius = g_root + 2.0 * rho_root;
+  // (reach: every pose's point is within it of p_r, RootReach.)
+  const double reach = RootReach(root, y, rho_root * (1.0 + 1e-12) + 1e-15);
+  double list_radius = g_root + 1e-9 + reach;
   // (1 nm above, so that `beyond` clears stop_above despite rounding.)
-  if (stop_above + 1e-9 < list_radius - rho_root) list_radius = stop_above + 1e-9 + rho_root;
-  const double beyond = (list_radius - rho_root) * (1.0 - 1e-12) - 1e-15;
+  if (stop_above + 1e-9 < list_radius - reach) list_radius = stop_above + 1e-9 + reach;
+  const double beyond = (list_radius - reach) * (1.0 - 1e-12) - 1e-15;
   list_radius = list_radius * (1.0 + 1e-12) + 1e-12;
   if (certified) {
     // `pre_near` (optional): every face within pre_radius of p_root, which
@@ -1000,14 +1039,27 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
           using Eight = Eigen::Array<double, 8, 1>;
           using EightMap = Eigen::Map<const Eight>;
           static_assert(kDirectBlock == 8 && kDirectCoarse / kDirectBlock == 8, "packets of eight");
+          // The bound over every coarse box at once (one packet expression:
+          // the same operations in the same order per block as a scalar
+          // loop, so the same values; the loop below compares them with the
+          // cut of its time). Session 11: the scalar loop was ~25
+          // instructions per (face, coarse block), 19 M per 17 events.
+          alignas(64) double over_coarse_all[kDirectCoarseBlocks];
+          {
+            using CoarseMap = Eigen::Map<const Eigen::ArrayXd, Eigen::Aligned16>;
+            const int padded = DirectPoints::CoarsePadded(coarse_blocks);
+            Eigen::Map<Eigen::ArrayXd, Eigen::Aligned16>(over_coarse_all, padded) =
+                f.alpha + ux * CoarseMap(pts.coarse[cx], padded) + uy * CoarseMap(pts.coarse[cy], padded) +
+                uz * CoarseMap(pts.coarse[cz], padded) - round;
+          }
           for (int cb = 0; cb < coarse_blocks; ++cb) {
-            const double over_coarse = f.alpha + ux * pts.coarse[cx][cb] + uy * pts.coarse[cy][cb] +
-                                       uz * pts.coarse[cz][cb] - round;
+            const double over_coarse = over_coarse_all[cb];
             if (over_coarse >= cut_now) {
               node_lower = std::min(node_lower, over_coarse);
               continue;
             }
             const int b0 = cb * 8;
+            pts.FineBoxes(cb);
             const Eight over = f.alpha + ux * EightMap(pts.fine[cx] + b0) + uy * EightMap(pts.fine[cy] + b0) +
                                uz * EightMap(pts.fine[cz] + b0) - round;
             const int b1 = std::min(blocks, b0 + 8);
@@ -1181,18 +1233,19 @@ struct ReferenceBound {
 // Root step of a vertex x whose reference gap g0 exceeds its displacement
 // bound rho0 (it never crosses the surface, so its gap is the unsigned
 // distance): one hierarchy traversal collects every face within
-// radius = min(g0 + |p_root - x| + 2 rho_root, stop_above + rho_root) of
-// p_root, the nearest one first (the rest in no order). The nearest face
-// (distance <= g0 + |p_root - x|) is among
-// them unless it is beyond stop_above + rho_root; `near` empty means every
-// face is >= radius from p_root, i.e. >= radius - rho_root at every pose.
+// radius = min(g0 + |p_root - x|, stop_above) + 1 nm + reach of p_root
+// (reach: RootReach, >= |p_k - p_root| at every pose; FastVertex's list
+// radius: g_root <= g0 + |p_root - x|), the nearest one first (the rest in
+// no order). The nearest face (distance <= g0 + |p_root - x|) is among
+// them unless it is beyond stop_above + reach; `near` empty means every
+// face is >= radius from p_root, i.e. >= radius - reach at every pose.
 // Returns the exact gap at p_root (or radius when `near` is empty).
 double RootTraversal(const GapFunction& g, const Eigen::Vector3d& x, const Eigen::Vector3d& p_root,
-                     double g0, double rho_root, double stop_above, std::vector<FaceDistance>* near,
+                     double g0, double reach, double stop_above, std::vector<FaceDistance>* near,
                      double* radius) {
   const double delta = (p_root - x).norm() * (1.0 + 1e-12) + 1e-15;
-  double r = g0 + delta + 2.0 * rho_root;
-  if (stop_above < kInf) r = std::min(r, stop_above + 1e-9 + rho_root);
+  double r = g0 + delta + 1e-9 + reach;
+  if (stop_above < kInf) r = std::min(r, stop_above + 1e-9 + reach);
   r = r * (1.0 + 1e-12) + 1e-12;
   *radius = r;
   g.dist->FacesWithin(p_root, r, near);
@@ -1243,7 +1296,8 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
         const Eigen::Vector3d p_root = m.Apply(root.ref, x);
         const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
         double radius = 0.0;
-        const double g_root = RootTraversal(g, x, p_root, set.g0[i], rho_root, kInf, &near, &radius);
+        const double g_root =
+            RootTraversal(g, x, p_root, set.g0[i], RootReach(root, x - m.centre, rho_root), kInf, &near, &radius);
         SPRUNG_ASSERT(!near.empty());  // the nearest face is within radius
         face_hint = near.front().face;
         out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed, &g_root, &near, radius);
@@ -1337,10 +1391,11 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
       if (set.g0[i] > ref.At(r)) {
         // Never crosses the surface: one traversal (RootTraversal) for the
         // root value and the walk's face list.
-        g_root = RootTraversal(g, x, p_root, set.g0[i], rho_root, threshold(p), &near, &near_radius);
+        const double reach = RootReach(root, x - m.centre, rho_root);
+        g_root = RootTraversal(g, x, p_root, set.g0[i], reach, threshold(p), &near, &near_radius);
         if (near.empty()) {
           // Every face is >= near_radius from p_root: >= T at every pose.
-          v.lower = std::max(lb0, (near_radius - rho_root) * (1.0 - 1e-12) - 1e-15);
+          v.lower = std::max(lb0, (near_radius - reach) * (1.0 - 1e-12) - 1e-15);
           v.best = kInf;
           v.pose = -1;
           v.queries = 1;
