@@ -417,7 +417,8 @@ TEST(GeometryDistance, SampledFieldIsAConservativeLowerBound) {
 // The field walks' corner bound: MinSquaredAtCorners is the minimum of
 // LowerBound(c)^2 over the box's 8 corners bit for bit (boxes inside one
 // cell, across cells and bricks, partly outside the grid), and stops below
-// `need` exactly where a corner-by-corner loop would (its value < need).
+// `need` exactly where a corner-by-corner loop would (its value < need);
+// with any first corner, the same minimum and a value below `need`.
 TEST(GeometryDistance, SampledFieldCornerMinimumIsTheCornersLowerBounds) {
   sg::ShellParams sp;
   sp.n_azimuth = 48;
@@ -456,6 +457,14 @@ TEST(GeometryDistance, SampledFieldCornerMinimumIsTheCornersLowerBounds) {
     // A `need` at or below the minimum: the minimum itself.
     ASSERT_EQ(field.MinSquaredAtCorners(o, half, fmin2), fmin2);
     (got > fmin2 ? stopped : full) += 1;
+    // Another first corner (the field walks put the one toward the
+    // surface first): the same minimum, and below `need` when it is.
+    const int first = k % 8;
+    ASSERT_EQ(fresh.MinSquaredAtCorners(o, half, 0.0, first), fmin2) << k;
+    ASSERT_EQ(field.MinSquaredAtCorners(o, half, fmin2, first), fmin2) << k;
+    const double got_first = field.MinSquaredAtCorners(o, half, need, first);
+    ASSERT_LT(got_first, need);
+    ASSERT_GE(got_first, fmin2);
   }
   EXPECT_GT(zero, 100);      // corners outside the grid
   EXPECT_GT(stopped, 100);   // stopped before the minimum's corner

@@ -139,7 +139,7 @@ double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
 }
 
 double LowerDistanceField::MinSquaredAtCorners(const Eigen::Vector3d& o, const Eigen::Vector3d& half,
-                                               double need) const {
+                                               double need, int first) const {
   // Per axis the two coordinates (s = 0: o - half, 1: o + half), their
   // cells and fractions, as LowerBound computes them for each corner.
   int c[2][3];
@@ -155,18 +155,24 @@ double LowerDistanceField::MinSquaredAtCorners(const Eigen::Vector3d& o, const E
     }
     if (c[0][a] != c[1][a]) split |= 1 << a;
   }
-  // Corner k (bits: x, y, z at +half) lies in the cell of corner k & split,
-  // loaded at the first corner in it (k & split <= k).
+  // Corner k (bits: x, y, z at +half) lies in the cell of corner k & split
+  // (its low corner among the box's), loaded when a corner in it is first
+  // evaluated. Order: `first`, then the others in increasing k.
   float n[8][8];
+  unsigned loaded = 0;  // bit m: the cell of corners with k & split == m
   double fmin2 = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < 8; ++k) {
+  first &= 7;
+  for (int step = 0; step < 8; ++step) {
+    const int k = step == 0 ? first : (step <= first ? step - 1 : step);
     const int i = k & 1, j = (k >> 1) & 1, l = k >> 2;
-    if ((k & split) == k) {
-      const int cell[3] = {c[i][0], c[j][1], c[l][2]};
-      LoadCell(cell, n[k]);
+    const int m = k & split;
+    if (!(loaded & (1u << m))) {
+      loaded |= 1u << m;
+      const int cell[3] = {c[m & 1][0], c[(m >> 1) & 1][1], c[m >> 2][2]};
+      LoadCell(cell, n[m]);
     }
     const double tk[3] = {t[i][0], t[j][1], t[l][2]};
-    const double f = CellBound(n[k & split], tk);
+    const double f = CellBound(n[m], tk);
     fmin2 = std::min(fmin2, f * f);
     if (!(fmin2 >= need)) break;
   }

@@ -1130,8 +1130,11 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
 // every pose. False as soon as one pose's field value is below `stop` (the
 // field cannot certify it: the exact path decides) or after `max_visits`
 // nodes. A node costs one pose transform and one field lookup (a few ns).
+// `first_corner`: the corner of a node's box tried first by the corner
+// bound (MinSquaredAtCorners: the order changes only where a failing box
+// stops, never a value), e.g. the one toward the surface.
 bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceField& field,
-                    const Eigen::Vector3d& x, double stop, int max_visits, double* lower) {
+                    const Eigen::Vector3d& x, double stop, int max_visits, double* lower, int first_corner = 0) {
   const Eigen::Vector3d y = x - m.centre;
   const double radius = y.norm();
   thread_local std::vector<int> stack;
@@ -1177,7 +1180,7 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
       // (One call for the 8 corners: MinSquaredAtCorners shares their
       // per-axis coordinates and cells' loads; the same values as 8
       // LowerBound calls, the same early exit.)
-      const double fmin2 = stop > 0.0 ? field.MinSquaredAtCorners(o, half, need) : 0.0;
+      const double fmin2 = stop > 0.0 ? field.MinSquaredAtCorners(o, half, need, first_corner) : 0.0;
       const bool ok = stop > 0.0 && fmin2 >= need;
       if (ok) {
         const double cb = std::sqrt(fmin2 - r2) * (1.0 - 1e-9);
@@ -1310,6 +1313,20 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
   return out;
 }
 
+// The corner of a box (bits x, y, z: at +half) in the direction of the
+// outward normal of `face` of the (shell) mesh: for a pump vertex whose
+// nearest shell face at the reference is `face`, the corner of its
+// displacement box nearest the surface, where a failing corner bound
+// fails first (issue 15, session 11: the failing corner bounds were most
+// of the field walks' corner values). A heuristic of the order only.
+int TowardSurfaceCorner(const TriMesh& mesh, int face) {
+  if (face < 0 || face >= static_cast<int>(mesh.faces.size())) return 0;
+  const auto& f = mesh.faces[face];
+  const Eigen::Vector3d& a = mesh.vertices[f[0]];
+  const Eigen::Vector3d n = (mesh.vertices[f[1]] - a).cross(mesh.vertices[f[2]] - a);
+  return (n.x() > 0.0 ? 1 : 0) | (n.y() > 0.0 ? 2 : 0) | (n.z() > 0.0 ? 4 : 0);
+}
+
 // Study mode (GapOptions::all_vertices = false) for one side.
 //  1. Cheap first level, no query: the context holds the exact gap g0(x) of
 //     every vertex in the reference configuration (identity pose). For any
@@ -1350,17 +1367,19 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   int seed = -1;
   std::vector<FaceDistance> near;
   // The vertices in increasing LB0, sorted a block at a time: after each
-  // block, if every vertex left is at or above its part's threshold (which
-  // only falls), all of them are pruned with their LB0, exactly as the
-  // processing in sorted order would prune them one by one (pruning changes
-  // no threshold), so the rest need no sorting. (A full sort of the 8.5k
-  // household vertices was 3 % of an event; typically one block of n / 4
-  // holds every vertex that gets past step 1.)
-  const std::size_t block = std::max<std::size_t>(256, n / 4);
-  std::vector<double> rest_min(set.parts);
-  for (std::size_t begin = 0; begin < n;) {
-    const std::size_t end = std::min(n, begin + block);
-    if (end < n) std::nth_element(order.begin() + begin, order.begin() + end, order.end());
+  // block, every vertex left that is at or above its part's threshold
+  // (which only falls) is pruned with its LB0 at once, exactly as the
+  // processing in sorted order would prune it when reached (pruning changes
+  // no threshold), and only the others stay for the next blocks: the
+  // vertices processed, their order and every result are those of a full
+  // sort. (A full sort of the 8.5k household vertices was 3 % of an event;
+  // until session 11, blocks of n / 4 and the rest pruned only when all of
+  // it could be: three blocks, 6.4k vertices sorted per household event.)
+  const std::size_t block = 512;
+  std::size_t live = n;  // order[begin, live): neither processed nor pruned yet
+  for (std::size_t begin = 0; begin < live;) {
+    const std::size_t end = std::min(live, begin + block);
+    if (end < live) std::nth_element(order.begin() + begin, order.begin() + end, order.begin() + live);
     std::sort(order.begin() + begin, order.begin() + end);
     for (std::size_t o = begin; o < end; ++o) {
       const auto [lb0, i] = order[o];
@@ -1376,7 +1395,8 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
       const double r = (x - m.centre).norm();
       double field_lower = 0.0;
       if (field && set.g0[i] > ref.At(r) &&
-          FieldCertifies(m, tree, *field, x, threshold(p), kFieldVisits, &field_lower)) {
+          FieldCertifies(m, tree, *field, x, threshold(p), kFieldVisits, &field_lower,
+                         TowardSurfaceCorner(g.dist->mesh(), set.f0[i]))) {
         v.lower = std::max(lb0, field_lower);
         v.best = kInf;
         v.pose = -1;
@@ -1423,23 +1443,19 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
       g_up = std::min(g_up, v.best);
     }
     begin = end;
-    if (begin == n) break;
-    std::fill(rest_min.begin(), rest_min.end(), kInf);
-    for (std::size_t o = begin; o < n; ++o) {
-      double& r = rest_min[set.part[order[o].second]];
-      r = std::min(r, order[o].first);
-    }
-    bool all_pruned = true;
-    for (int p = 0; p < set.parts && all_pruned; ++p) all_pruned = !(rest_min[p] < threshold(p));
-    if (all_pruned) {
-      for (std::size_t o = begin; o < n; ++o) {
-        VertexResult& v = out.v[order[o].second];
-        v.lower = order[o].first;
+    std::size_t keep = begin;
+    for (std::size_t o = begin; o < live; ++o) {
+      const auto [lb0, i] = order[o];
+      if (lb0 >= threshold(set.part[i])) {
+        VertexResult& v = out.v[i];
+        v.lower = lb0;
         v.best = kInf;
         v.pose = -1;
+      } else {
+        order[keep++] = order[o];
       }
-      break;
     }
+    live = keep;
   }
   return out;
 }

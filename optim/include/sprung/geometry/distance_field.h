@@ -68,13 +68,17 @@ class LowerDistanceField {
   /// on first use (thread-safe).
   double LowerBound(const Eigen::Vector3d& p) const;
   /// The smallest LowerBound(c)^2 (m^2) over the 8 corners c of the box
-  /// o +- half (m), corners in the order k = i + 2 j + 4 l (bit set: at
-  /// +half on x, y, z), each value exactly LowerBound(c) squared; stops at
-  /// the first corner that takes the minimum below `need` (m^2; the value
-  /// returned is then < need, possibly 0). Cheaper than 8 LowerBound calls:
-  /// the corners' coordinates are computed per axis, corners in one cell
-  /// share its node loads.
-  double MinSquaredAtCorners(const Eigen::Vector3d& o, const Eigen::Vector3d& half, double need) const;
+  /// o +- half (m), corners k = i + 2 j + 4 l (bit set: at +half on x, y,
+  /// z) in the order `first` (0..7), then the others in increasing k, each
+  /// value exactly LowerBound(c) squared; stops at the first corner that
+  /// takes the minimum below `need` (m^2; the value returned is then < need,
+  /// possibly 0). So the result is the minimum whenever it is >= need,
+  /// whatever `first` (a caller that expects the box to fail puts the
+  /// corner nearest the surface first). Cheaper than 8 LowerBound calls: the
+  /// corners' coordinates are computed per axis, corners in one cell share
+  /// its node loads.
+  double MinSquaredAtCorners(const Eigen::Vector3d& o, const Eigen::Vector3d& half, double need,
+                             int first = 0) const;
 
   double cell_m() const { return h_; }
   double cap_m() const { return cap_; }
