@@ -723,6 +723,41 @@ __attribute__((target_clones("avx2", "default"))) void DirectPointsOfPoses(
   }
 }
 
+// The boxes of `blocks` whole blocks of kDirectCoarse values of a
+// coordinate (min into lo[b], max into hi[b]), with GCC's vector extensions
+// (4 doubles: one AVX register in the AVX2 clone, two SSE2 ones in the
+// baseline) and the same clones as the points' loop: a minimum is exact in
+// any order, so the values are those of Eigen's reductions, which stayed
+// at the SSE2 baseline (issue 15, session 11: 11 k -> ~4 k instructions per
+// direct pass of 1.4k poses).
+__attribute__((target_clones("avx2", "default"))) void DirectCoarseBoxes(const double* __restrict c, int blocks,
+                                                                        double* __restrict lo,
+                                                                        double* __restrict hi) {
+  typedef double V4 __attribute__((vector_size(32)));
+  static_assert(kDirectCoarse % 16 == 0, "four vectors of four per step");
+  for (int b = 0; b < blocks; ++b) {
+    const double* p = c + b * kDirectCoarse;
+    V4 l[4], h[4];
+    for (int q = 0; q < 4; ++q) {
+      std::memcpy(&l[q], p + 4 * q, sizeof(V4));
+      h[q] = l[q];
+    }
+    for (int j = 16; j < kDirectCoarse; j += 16) {
+      for (int q = 0; q < 4; ++q) {
+        V4 v;
+        std::memcpy(&v, p + j + 4 * q, sizeof(V4));
+        l[q] = v < l[q] ? v : l[q];
+        h[q] = v > h[q] ? v : h[q];
+      }
+    }
+    const V4 l01 = l[0] < l[1] ? l[0] : l[1], l23 = l[2] < l[3] ? l[2] : l[3];
+    const V4 h01 = h[0] > h[1] ? h[0] : h[1], h23 = h[2] > h[3] ? h[2] : h[3];
+    const V4 lm = l01 < l23 ? l01 : l23, hm = h01 > h23 ? h01 : h23;
+    lo[b] = std::min(std::min(lm[0], lm[1]), std::min(lm[2], lm[3]));
+    hi[b] = std::max(std::max(hm[0], hm[1]), std::max(hm[2], hm[3]));
+  }
+}
+
 void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
   count = hi - lo + 1;
   m.EnsurePacked(lo, hi);
@@ -740,11 +775,7 @@ void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int h
   std::fill(fine_ready, fine_ready + coarse_blocks, false);
   const double* c[3] = {x, y, z};
   for (int a = 0; a < 3; ++a) {
-    for (int cb = 0; cb < coarse_blocks; ++cb) {
-      const Eigen::Map<const Eigen::Array<double, kDirectCoarse, 1>> block(c[a] + cb * kDirectCoarse);
-      coarse[a][cb] = block.minCoeff();
-      coarse[3 + a][cb] = block.maxCoeff();
-    }
+    DirectCoarseBoxes(c[a], coarse_blocks, coarse[a], coarse[3 + a]);
     whole[a] = Eigen::Map<const Eigen::ArrayXd>(coarse[a], coarse_blocks).minCoeff();
     whole[3 + a] = Eigen::Map<const Eigen::ArrayXd>(coarse[3 + a], coarse_blocks).maxCoeff();
     // Padded to a whole number of packets (kCoarsePacket) with the last
