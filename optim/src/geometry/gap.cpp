@@ -728,8 +728,9 @@ __attribute__((target_clones("avx2", "default"))) void DirectPointsOfPoses(
 // (4 doubles: one AVX register in the AVX2 clone, two SSE2 ones in the
 // baseline) and the same clones as the points' loop: a minimum is exact in
 // any order, so the values are those of Eigen's reductions, which stayed
-// at the SSE2 baseline (issue 15, session 11: 11 k -> ~4 k instructions per
-// direct pass of 1.4k poses).
+// at the SSE2 baseline (issue 15, session 11: 7.3 k instructions per
+// direct pass of 1.4k poses in the AVX2 clone; ComputeGap -2.2 M per 18
+// sweep events, 0.7 %).
 __attribute__((target_clones("avx2", "default"))) void DirectCoarseBoxes(const double* __restrict c, int blocks,
                                                                         double* __restrict lo,
                                                                         double* __restrict hi) {
