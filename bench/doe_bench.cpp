@@ -10,12 +10,13 @@
 //     bare Simulate() time of the same runs (measured inside each run)
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
-//                  [skip-micro | default-only | goal-only | build-only | runner-only | gap |
+//                  [skip-micro | default-only | goal-only | goal-split | build-only | runner-only | gap |
 //                   gap-ratio | gap-runs | optimize-fd] [goal passes, default 7; 0 = none]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); goal-only: only the goal's
 //   figure (GoalOverhead, one thread: also the callgrind measure of the
-//   runner's instructions per run); build-only: only the split of
+//   runner's instructions per run); goal-split: the GOAL's sweep timed part
+//   by part (GoalSplit: where its overhead goes); build-only: only the split of
 //   the model building (10 passes over the design, for a profiler);
 //   runner-only: only the runner on canned results (10x the runs); gap: as
 //   default-only, each run also computing its gap responses (pump side,
@@ -31,11 +32,15 @@
 //   clock read per run), in that many passes.
 #include <sys/resource.h>
 #include <time.h>
+#if defined(__x86_64__) || defined(__i386__)
+#include <x86intrin.h>
+#endif
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
@@ -314,12 +319,121 @@ void GoalOverhead(const std::filesystem::path& dir, const sprung::study::CaseStu
   std::fflush(stdout);
 }
 
+// The time-stamp counter (x86: rdtsc, ~25 cycles, no system call; else
+// the steady clock), for GoalSplit's per-run spans.
+std::uint64_t GoalSplitTicks() {
+#if defined(__x86_64__) || defined(__i386__)
+  return __rdtsc();
+#else
+  return static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+#endif
+}
+
+// Where the GOAL line's overhead goes (`goal-split`): the GOAL's interleaved
+// sweep (1 thread, default runner options, bare chunks of the same models
+// every kChunk runs), but with its own copy of study::SweepEvaluator
+// (BuildRunModel + RunValues, the same calls) timed part by part with the
+// time-stamp counter (GoalSplitTicks: no system call; a thread-CPU clock
+// read is one, 1-15 us on this VM, cold after a simulation, too coarse per
+// run). Time stamps are wall time (a preemption lands in the span it falls
+// in), so the figures are medians over the runs: the bare Simulate(), the
+// same model's Simulate() inside the sweep and the median of each run's
+// difference (is the simulation itself slower inside the runner, its
+// caches evicted by the runner's work?), the model's build, the freeing
+// of the result and the model, and the runner's own span between two
+// evaluations (its median: the per-run part; the spans over 20x the
+// median, the batches formatted and written every ~0.1 s and the
+// fdatasyncs every ~1 s, counted apart with their wall time, waits
+// included).
+void GoalSplit(const std::filesystem::path& dir, const sprung::study::CaseStudy& study,
+               const ValueDesign& design, int passes) {
+  constexpr std::size_t kChunk = 20;
+  const sprung::study::BuildPlan plan = sprung::study::PlanDesign(study, design);
+  std::vector<std::shared_ptr<const sprung::Model>> models;
+  for (const auto& values : design.rows)
+    models.push_back(sprung::study::BuildRunModel(study, plan, design, values));
+  const sprung::SimulationOptions& sim = study.sweep_options();
+  const std::size_t n = design.size();
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t m = v.size() / 2;
+    return v.empty() ? 0.0 : v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+  };
+  for (int k = 0; k < passes; ++k) {
+    // Ticks per position in the design: bare Simulate, the sweep's build,
+    // its Simulate, freeing result and model; per gap between two
+    // evaluations.
+    std::vector<double> bare(n, 0.0), build(n, 0.0), simulate(n, 0.0), freeing(n, 0.0), between;
+    between.reserve(n);
+    std::size_t calls = 0, next = 0, bare_failed = 0;
+    std::uint64_t last_return = 0;
+    const EvaluateFn evaluate = [&](std::size_t, const std::vector<FactorValue>& values) {
+      const std::uint64_t entry = GoalSplitTicks();
+      if (last_return != 0) between.push_back(static_cast<double>(entry - last_return));
+      if (calls++ % kChunk == 0) {
+        for (const std::size_t end = std::min(next + kChunk, models.size()); next < end; ++next) {
+          const std::uint64_t t0 = GoalSplitTicks();
+          bare_failed += sprung::Simulate(*models[next], sim).ok ? 0 : 1;
+          bare[next] = static_cast<double>(GoalSplitTicks() - t0);
+        }
+      }
+      const std::size_t p = calls - 1;  // one thread: the design's order
+      RunResult rr;
+      std::uint64_t t0, t1, t2;
+      {
+        t0 = GoalSplitTicks();
+        const std::shared_ptr<const sprung::Model> model =
+            sprung::study::BuildRunModel(study, plan, design, values);
+        t1 = GoalSplitTicks();
+        sprung::SimulationResult r = study.RunValues(*model);
+        t2 = GoalSplitTicks();
+        rr.status = r.ok ? "ok" : "failed";
+        rr.message = std::move(r.message);
+        rr.values = std::move(r.response_values);
+      }
+      const std::uint64_t t3 = GoalSplitTicks();
+      build[p] = static_cast<double>(t1 - t0);
+      simulate[p] = static_cast<double>(t2 - t1);
+      freeing[p] = static_cast<double>(t3 - t2);
+      last_return = GoalSplitTicks();
+      return rr;
+    };
+    const RunnerOptions o = HouseholdRunnerOptions(dir, study, 1);
+    const auto w0 = std::chrono::steady_clock::now();
+    const std::uint64_t s0 = GoalSplitTicks();
+    const RunSummary summary = RunSweep(design, evaluate, o);
+    const double us_per_tick = 1e6 * Seconds(w0) / static_cast<double>(GoalSplitTicks() - s0);
+    std::vector<double> diff(n);
+    for (std::size_t i = 0; i < n; ++i) diff[i] = simulate[i] - bare[i];
+    const double between_med = median(between);
+    double long_sum = 0.0;
+    std::size_t long_spans = 0;
+    for (double b : between)
+      if (b > 20.0 * between_med) {
+        long_sum += b;
+        ++long_spans;
+      }
+    const double bare_med = median(bare);
+    std::printf("    split pass %d (%zu ok, %zu bare failed), us per run, medians of wall time: bare "
+                "Simulate() %.1f, in the sweep %.1f, the same model's difference %+.2f = %+.3f %%; build "
+                "%.2f, freeing %.2f, runner between two runs %.2f; per-run parts together %.2f = %.3f %%; "
+                "%zu spans over 20x the median (batches, fdatasyncs): %.2f per run (wall, waits included)\n",
+                k + 1, summary.ok, bare_failed, us_per_tick * bare_med, us_per_tick * median(simulate),
+                us_per_tick * median(diff), 100.0 * median(diff) / bare_med, us_per_tick * median(build),
+                us_per_tick * median(freeing), us_per_tick * between_med,
+                us_per_tick * (median(build) + median(freeing) + between_med),
+                100.0 * (median(build) + median(freeing) + between_med) / bare_med, long_spans,
+                us_per_tick * long_sum / static_cast<double>(n));
+    std::fflush(stdout);
+  }
+}
+
 // The household sweep benchmark (issue 5): same evaluation as `sprung sweep`.
 // `build_only`: only the model-building split, repeated (for a profiler).
 // `default_only`: only the runner with the default options (1 and 2 threads).
 void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool with_gap, bool build_only,
                     bool default_only, bool runner_only = false, int goal_passes = 7,
-                    bool goal_only = false) {
+                    bool goal_only = false, bool goal_split = false) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const sprung::study::CaseStudy study(case_dir, with_gap);
@@ -339,6 +453,10 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
   }
   if (goal_only) {
     GoalOverhead(dir, study, design, std::max(goal_passes, 1));
+    return;
+  }
+  if (goal_split) {
+    GoalSplit(dir, study, design, std::max(goal_passes, 1));
     return;
   }
   BuildSplit(study, design, 3);
@@ -785,7 +903,7 @@ int main(int argc, char** argv) {
   if (household_runs > 0)
     HouseholdSweep(dir, household_runs, mode == "gap", mode == "build-only",
                    mode == "default-only" || mode == "gap", mode == "runner-only",
-                   argc > 4 ? std::atoi(argv[4]) : 7, mode == "goal-only");
+                   argc > 4 ? std::atoi(argv[4]) : 7, mode == "goal-only", mode == "goal-split");
   if (!micro) return 0;
   for (auto [n, d] :
        {std::pair<std::size_t, std::size_t>{20, 3}, {100, 5}, {200, 10}, {1000, 10}}) {

@@ -3,6 +3,7 @@
 //
 //   bench_simbody --check [case_dir]   cross-check (exit code 1 on failure)
 //   bench_simbody [case_dir]           speed at matched accuracy (prints a table)
+//   bench_simbody --sprung [case_dir]  the same, sprung's tolerances only (no Simbody ladder)
 //
 // Simbody model (model.md sections 1-7, household parameters of
 // cases/household-r600a/case.toml, SI):
@@ -208,7 +209,7 @@ int Check(const Params& p, const sprung::Model& model) {
   return pass ? 0 : 1;
 }
 
-int Bench(const Params& p, const sprung::Model& model) {
+int Bench(const Params& p, const sprung::Model& model, bool sprung_only) {
   // Reference solutions.
   const auto rs_ref = sprung::Simulate(model, SprungOpts(1e-11, false, 0));
   const auto& y_eq = rs_ref.equilibrium.y;
@@ -226,44 +227,68 @@ int Bench(const Params& p, const sprung::Model& model) {
 
   struct Row {
     std::string code, method;
-    double tol, events_s, err_own, err_other;
-    long steps;
+    double tol, events_s, events_s_median, err_own, err_other;
+    long steps, runs;
+  };
+  // Time per event of each code: every run timed alone on the wall clock
+  // (Simbody's RunSimbody times itself so, building its system included),
+  // the fastest run taken (the one the other processes on the core
+  // disturbed least), the median printed next to it. sprung's event takes
+  // 1-3 ms: it is repeated until kSprungSeconds of runs and at least
+  // kSprungRuns runs (three runs of it, 5 ms on the clock, one mean, as
+  // before session 11, were one figure at the mercy of a time slice);
+  // Simbody's, 0.2-4 s, three times.
+  constexpr double kSprungSeconds = 0.3;
+  constexpr int kSprungRuns = 10, kSimbodyRuns = 3;
+  const auto fastest_and_median = [](std::vector<double> t) {
+    std::sort(t.begin(), t.end());
+    const std::size_t m = t.size() / 2;
+    return std::pair<double, double>{t.front(), t.size() % 2 ? t[m] : 0.5 * (t[m - 1] + t[m])};
   };
   std::vector<Row> rows;
-  const int repeats = 3;
   for (double rtol : {1e-4, 1e-5, 1e-6, 1e-7, 1e-8}) {
     sprung::SimulationResult r;
-    const auto t0 = Clock::now();
-    for (int i = 0; i < repeats; ++i) r = sprung::Simulate(model, SprungOpts(rtol, false, 0));
-    const double s = std::chrono::duration<double>(Clock::now() - t0).count() / repeats;
+    std::vector<double> times;
+    double total = 0.0;
+    while (static_cast<int>(times.size()) < kSprungRuns || total < kSprungSeconds) {
+      const auto t0 = Clock::now();
+      r = sprung::Simulate(model, SprungOpts(rtol, false, 0));
+      times.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+      total += times.back();
+      if (!r.ok) break;
+    }
     if (!r.ok) continue;
+    const auto [fast, med] = fastest_and_median(times);
     const Peaks pk = SprungPeaks(r);
-    rows.push_back({"sprung", "dp5", rtol, 1.0 / s, MaxRelDiff(pk, P_sp), MaxRelDiff(pk, P_sb),
-                    r.stats.steps});
+    rows.push_back({"sprung", "dp5", rtol, 1.0 / fast, 1.0 / med, MaxRelDiff(pk, P_sp),
+                    MaxRelDiff(pk, P_sb), r.stats.steps, static_cast<long>(times.size())});
   }
   for (SbMethod m : {SbMethod::kRKM, SbMethod::kRKF, SbMethod::kRK3}) {
+    if (sprung_only) break;
     for (double acc : {1e-3, 1e-4, 1e-5, 1e-6, 1e-7}) {
       if (m == SbMethod::kRK3 && acc < 1e-6) continue;
       SbRun r;
-      double s = 0;
-      for (int i = 0; i < repeats; ++i) {
+      std::vector<double> times;
+      for (int i = 0; i < kSimbodyRuns; ++i) {
         r = RunSimbody(p.map_csv, y_eq, m, acc, 0.0);  // step mode: peaks as sprung finds them
-        s += r.wall_s / repeats;
+        times.push_back(r.wall_s);
       }
       if (!r.ok) continue;
+      const auto [fast, med] = fastest_and_median(times);
       const Peaks pk = PeaksOf(r.trace, p);
-      rows.push_back({"simbody", Name(m), acc, 1.0 / s, MaxRelDiff(pk, P_sb),
-                      MaxRelDiff(pk, P_sp), r.steps});
+      rows.push_back({"simbody", Name(m), acc, 1.0 / fast, 1.0 / med, MaxRelDiff(pk, P_sb),
+                      MaxRelDiff(pk, P_sp), r.steps, kSimbodyRuns});
     }
   }
-  std::printf("%-8s %-10s %8s %10s %8s %12s %12s\n", "code", "method", "tol", "events/s", "steps",
-              "err own ref", "err other");
+  std::printf("%-8s %-10s %8s %10s %10s %5s %8s %12s %12s\n", "code", "method", "tol", "events/s",
+              "median", "runs", "steps", "err own ref", "err other");
   for (const auto& r : rows)
-    std::printf("%-8s %-10s %8.0e %10.2f %8ld %11.4f%% %11.4f%%\n", r.code.c_str(),
-                r.method.c_str(), r.tol, r.events_s, r.steps, 100 * r.err_own,
-                100 * r.err_other);
-  std::printf("\nerr = max over the 9 sensor peak-to-peak values (3 windows x 3 axes) of the "
-              "relative difference to the reference.\n");
+    std::printf("%-8s %-10s %8.0e %10.2f %10.2f %5ld %8ld %11.4f%% %11.4f%%\n", r.code.c_str(),
+                r.method.c_str(), r.tol, r.events_s, r.events_s_median, r.runs, r.steps,
+                100 * r.err_own, 100 * r.err_other);
+  std::printf("\nevents/s = 1 / the fastest run's wall time (median: 1 / the median run's). err = max "
+              "over the 9 sensor peak-to-peak values (3 windows x 3 axes) of the relative difference "
+              "to the reference.\n");
   // Matched accuracy: fastest run of each code within the error level (own reference).
   for (double level : {1e-2, 1e-3, 1e-4}) {
     double best_sp = 0, best_sb = 0;
@@ -290,17 +315,18 @@ int Bench(const Params& p, const sprung::Model& model) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool check = false;
+  bool check = false, sprung_only = false;
   std::string dir = std::string(SPRUNG_SOURCE_DIR) + "/cases/household-r600a";
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--check") == 0) check = true;
+    else if (std::strcmp(argv[i], "--sprung") == 0) sprung_only = true;
     else dir = argv[i];
   }
   try {
     Params p;
     p.map_csv = dir + "/pmap_household.csv";
     const auto model = sprung::LoadModel(dir);
-    return check ? Check(p, *model) : Bench(p, *model);
+    return check ? Check(p, *model) : Bench(p, *model, sprung_only);
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "bench_simbody: %s\n", ex.what());
     return 2;
