@@ -246,7 +246,12 @@ struct MeshDistance::Impl {
 
   // Ericson, Real-Time Collision Detection 5.1.5. region: 0 interior,
   // 1,2,3 vertex a,b,c; 4 edge ab, 5 edge bc, 6 edge ca.
-  static Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+  // Always inlined (issue 15, session 11): the same arithmetic (no FMA
+  // contraction: ISO C++, baseline x86-64), but no call, no region store
+  // where it is unused (Within, DistanceToFace) and the point kept in
+  // registers: FacesWithin and DistanceToFace's instructions in bench/README.md,
+  // "Issue 15, session 11, part C".
+  [[gnu::always_inline]] static Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
                                            const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                                            int* region) {
     const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
