@@ -249,7 +249,7 @@ struct MeshDistance::Impl {
   // Always inlined (issue 15, session 11): the same arithmetic (no FMA
   // contraction: ISO C++, baseline x86-64), but no call, no region store
   // where it is unused (Within, DistanceToFace) and the point kept in
-  // registers: FacesWithin and DistanceToFace's instructions in bench/README.md,
+  // registers (Nearest calls it through ClosestOnTriangleCall): FacesWithin and DistanceToFace's instructions in bench/README.md,
   // "Issue 15, session 11, part C".
   [[gnu::always_inline]] static Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
                                            const Eigen::Vector3d& b, const Eigen::Vector3d& c,
@@ -283,6 +283,15 @@ struct MeshDistance::Impl {
     return a + ab * (vb * denom) + ac * (vc * denom);
   }
 
+  // The same kernel as a call, for Nearest: inlined there, its branches
+  // made the walk 5 % more instructions (bench_gap household-study, the
+  // field's sampling: Nearest 83.9 -> 88.4 M).
+  [[gnu::noinline]] static Eigen::Vector3d ClosestOnTriangleCall(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                                                 const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                                                                 int* region) {
+    return ClosestOnTriangle(p, a, b, c, region);
+  }
+
   // The distance to a triangle's plane is <= the distance to the triangle:
   // true when the plane is already beyond d2 (squared), i.e. the triangle is
   // farther. The margins (1e-12 m relative to the plane offset, 1e-9
@@ -312,7 +321,7 @@ struct MeshDistance::Impl {
       int r;
       const Tri& t = tris[i];
       if (PlaneBeyond(t, p, best2)) return;
-      const Eigen::Vector3d c = ClosestOnTriangle(p, t.a, t.b, t.c, &r);
+      const Eigen::Vector3d c = ClosestOnTriangleCall(p, t.a, t.b, t.c, &r);
       const double d2 = (c - p).squaredNorm();
       if (d2 < best2) {
         best2 = d2;
