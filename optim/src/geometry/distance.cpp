@@ -356,25 +356,33 @@ struct MeshDistance::Impl {
     return found;
   }
 
-  void Within(const Eigen::Vector3d& p, double r2, std::vector<FaceDistance>* out) const {
+  // The point, the arrays and the leaf's range in locals: the results'
+  // stores (push_back) may alias them for the compiler, which otherwise
+  // reloads them for every triangle (issue 15, session 11).
+  void Within(const Eigen::Vector3d& p_in, double r2, std::vector<FaceDistance>* out) const {
     if (nodes.empty()) return;
+    const Eigen::Vector3d p = p_in;
+    const Node* const node = nodes.data();
+    const Tri* const tri = tris.data();
     int stack[128];
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
-      const Node& n = nodes[stack[--top]];
+      const Node& n = node[stack[--top]];
       if (n.count > 0) {
-        for (int i = n.first; i < n.first + n.count; ++i) {
+        const int begin = n.first, end = n.first + n.count;
+        for (int i = begin; i < end; ++i) {
           int r;
-          const Eigen::Vector3d c = ClosestOnTriangle(p, tris[i].a, tris[i].b, tris[i].c, &r);
+          const Tri& t = tri[i];
+          const Eigen::Vector3d c = ClosestOnTriangle(p, t.a, t.b, t.c, &r);
           const double d2 = (c - p).squaredNorm();
-          if (d2 < r2) out->push_back({std::sqrt(d2), c, tris[i].face});
+          if (d2 < r2) out->push_back({std::sqrt(d2), c, t.face});
         }
         continue;
       }
       const int l = n.first;
-      if (BoxDist2(nodes[l], p) < r2) stack[top++] = l;
-      if (BoxDist2(nodes[l + 1], p) < r2) stack[top++] = l + 1;
+      if (BoxDist2(node[l], p) < r2) stack[top++] = l;
+      if (BoxDist2(node[l + 1], p) < r2) stack[top++] = l + 1;
     }
   }
 
