@@ -11,6 +11,9 @@
 #include <cstdint>
 #include <numeric>
 #include <cstring>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -235,13 +238,30 @@ struct MeshDistance::Impl {
     Build(idx, centroid, mid, end, left + 1, depth + 1);
   }
 
+  // The squared distance from p to the box (0 inside):
+  // sum_k max(lo_k - p_k, p_k - hi_k, 0)^2, summed in the order x, y, z.
+  // With SSE2 (every x86-64) x and y in one register: the same values bit
+  // for bit (_mm_max_pd(b, a) is b > a ? b : a, exactly std::max(a, b)
+  // = a < b ? b : a, NaN and signed zeros included; 0 + e_x^2 = e_x^2), so
+  // the same boxes are opened in the same order, without the compare and
+  // branch GCC emits per axis for std::max(e, 0.0) (issue 15, session 11:
+  // ~33 -> ~17 instructions per box; bench/README.md, part C).
   static double BoxDist2(const Node& n, const Eigen::Vector3d& p) {
+#if defined(__SSE2__)
+    const __m128d pxy = _mm_loadu_pd(p.data());
+    const __m128d below = _mm_sub_pd(_mm_loadu_pd(n.lo), pxy), above = _mm_sub_pd(pxy, _mm_loadu_pd(n.hi));
+    const __m128d e = _mm_max_pd(_mm_setzero_pd(), _mm_max_pd(above, below));
+    const __m128d e2 = _mm_mul_pd(e, e);
+    const double ez = std::max(std::max(n.lo[2] - p[2], p[2] - n.hi[2]), 0.0);
+    return (_mm_cvtsd_f64(e2) + _mm_cvtsd_f64(_mm_unpackhi_pd(e2, e2))) + ez * ez;
+#else
     double d2 = 0.0;
     for (int k = 0; k < 3; ++k) {
       const double e = std::max(std::max(n.lo[k] - p[k], p[k] - n.hi[k]), 0.0);
       d2 += e * e;
     }
     return d2;
+#endif
   }
 
   // Ericson, Real-Time Collision Detection 5.1.5. region: 0 interior,
