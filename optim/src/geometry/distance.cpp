@@ -11,6 +11,9 @@
 #include <cstdint>
 #include <numeric>
 #include <cstring>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -235,18 +238,40 @@ struct MeshDistance::Impl {
     Build(idx, centroid, mid, end, left + 1, depth + 1);
   }
 
+  // The squared distance from p to the box (0 inside):
+  // sum_k max(lo_k - p_k, p_k - hi_k, 0)^2, summed in the order x, y, z.
+  // With SSE2 (every x86-64) x and y in one register: the same values bit
+  // for bit (_mm_max_pd(b, a) is b > a ? b : a, exactly std::max(a, b)
+  // = a < b ? b : a, NaN and signed zeros included; 0 + e_x^2 = e_x^2), so
+  // the same boxes are opened in the same order, without the compare and
+  // branch GCC emits per axis for std::max(e, 0.0) (issue 15, session 11:
+  // ~33 -> ~17 instructions per box; bench/README.md, part C).
   static double BoxDist2(const Node& n, const Eigen::Vector3d& p) {
+#if defined(__SSE2__)
+    const __m128d pxy = _mm_loadu_pd(p.data());
+    const __m128d below = _mm_sub_pd(_mm_loadu_pd(n.lo), pxy), above = _mm_sub_pd(pxy, _mm_loadu_pd(n.hi));
+    const __m128d e = _mm_max_pd(_mm_setzero_pd(), _mm_max_pd(above, below));
+    const __m128d e2 = _mm_mul_pd(e, e);
+    const double ez = std::max(std::max(n.lo[2] - p[2], p[2] - n.hi[2]), 0.0);
+    return (_mm_cvtsd_f64(e2) + _mm_cvtsd_f64(_mm_unpackhi_pd(e2, e2))) + ez * ez;
+#else
     double d2 = 0.0;
     for (int k = 0; k < 3; ++k) {
       const double e = std::max(std::max(n.lo[k] - p[k], p[k] - n.hi[k]), 0.0);
       d2 += e * e;
     }
     return d2;
+#endif
   }
 
   // Ericson, Real-Time Collision Detection 5.1.5. region: 0 interior,
   // 1,2,3 vertex a,b,c; 4 edge ab, 5 edge bc, 6 edge ca.
-  static Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+  // Always inlined (issue 15, session 11): the same arithmetic (no FMA
+  // contraction: ISO C++, baseline x86-64), but no call, no region store
+  // where it is unused (Within, DistanceToFace) and the point kept in
+  // registers (Nearest calls it through ClosestOnTriangleCall): FacesWithin and DistanceToFace's instructions in bench/README.md,
+  // "Issue 15, session 11, part C".
+  [[gnu::always_inline]] static Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
                                            const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                                            int* region) {
     const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
@@ -278,6 +303,15 @@ struct MeshDistance::Impl {
     return a + ab * (vb * denom) + ac * (vc * denom);
   }
 
+  // The same kernel as a call, for Nearest: inlined there, its branches
+  // made the walk 5 % more instructions (bench_gap household-study, the
+  // field's sampling: Nearest 83.9 -> 88.4 M).
+  [[gnu::noinline]] static Eigen::Vector3d ClosestOnTriangleCall(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                                                 const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                                                                 int* region) {
+    return ClosestOnTriangle(p, a, b, c, region);
+  }
+
   // The distance to a triangle's plane is <= the distance to the triangle:
   // true when the plane is already beyond d2 (squared), i.e. the triangle is
   // farther. The margins (1e-12 m relative to the plane offset, 1e-9
@@ -307,7 +341,7 @@ struct MeshDistance::Impl {
       int r;
       const Tri& t = tris[i];
       if (PlaneBeyond(t, p, best2)) return;
-      const Eigen::Vector3d c = ClosestOnTriangle(p, t.a, t.b, t.c, &r);
+      const Eigen::Vector3d c = ClosestOnTriangleCall(p, t.a, t.b, t.c, &r);
       const double d2 = (c - p).squaredNorm();
       if (d2 < best2) {
         best2 = d2;
@@ -342,25 +376,33 @@ struct MeshDistance::Impl {
     return found;
   }
 
-  void Within(const Eigen::Vector3d& p, double r2, std::vector<FaceDistance>* out) const {
+  // The point, the arrays and the leaf's range in locals: the results'
+  // stores (push_back) may alias them for the compiler, which otherwise
+  // reloads them for every triangle (issue 15, session 11).
+  void Within(const Eigen::Vector3d& p_in, double r2, std::vector<FaceDistance>* out) const {
     if (nodes.empty()) return;
+    const Eigen::Vector3d p = p_in;
+    const Node* const node = nodes.data();
+    const Tri* const tri = tris.data();
     int stack[128];
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
-      const Node& n = nodes[stack[--top]];
+      const Node& n = node[stack[--top]];
       if (n.count > 0) {
-        for (int i = n.first; i < n.first + n.count; ++i) {
+        const int begin = n.first, end = n.first + n.count;
+        for (int i = begin; i < end; ++i) {
           int r;
-          const Eigen::Vector3d c = ClosestOnTriangle(p, tris[i].a, tris[i].b, tris[i].c, &r);
+          const Tri& t = tri[i];
+          const Eigen::Vector3d c = ClosestOnTriangle(p, t.a, t.b, t.c, &r);
           const double d2 = (c - p).squaredNorm();
-          if (d2 < r2) out->push_back({std::sqrt(d2), c, tris[i].face});
+          if (d2 < r2) out->push_back({std::sqrt(d2), c, t.face});
         }
         continue;
       }
       const int l = n.first;
-      if (BoxDist2(nodes[l], p) < r2) stack[top++] = l;
-      if (BoxDist2(nodes[l + 1], p) < r2) stack[top++] = l + 1;
+      if (BoxDist2(node[l], p) < r2) stack[top++] = l;
+      if (BoxDist2(node[l + 1], p) < r2) stack[top++] = l + 1;
     }
   }
 
