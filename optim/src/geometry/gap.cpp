@@ -332,47 +332,53 @@ struct Motion {
   Eigen::Vector3d Apply(int k, const Eigen::Vector3d& x) const {
     return rot[k] * (x - centre) + trans[k];
   }
-  // Allocates r and t and fills them from rot and trans: all of them, or
-  // with `lazy` (the study mode: one thread walks the vertices) chunks of
-  // kPackChunk poses when a direct pass first needs them (EnsurePacked), so
-  // a dense event packs only the stretches its direct passes visit.
+  // Allocates r and t and fills them from rot and trans, with the boxes of
+  // the poses of every chunk of kPackChunk poses (ChunkBox). Every pose:
+  // the pose tree's node boxes and motion models read these arrays (until
+  // session 11 a study-mode motion packed the chunks its direct passes
+  // visited, and the tree made a pass over the AoS poses per node level).
   static constexpr int kPackChunk = 64;
-  void Pack(bool lazy) {
+  void Pack() {
     const std::size_t n = rot.size();
     packed.reset(new double[12 * n]);
     double* out = packed.get();
     for (int a = 0; a < 9; ++a) r[a] = out + a * n;
     for (int a = 0; a < 3; ++a) t[a] = out + (9 + a) * n;
-    max_translation = 0.0;
-    for (const Eigen::Vector3d& tk : trans) max_translation = std::max(max_translation, tk.cwiseAbs().maxCoeff());
-    lazy_ = lazy;
-    chunk_packed_.assign(lazy ? (n + kPackChunk - 1) / kPackChunk : 0, 0);
-    if (!lazy) PackRange(0, n);
-  }
-  // The poses lo..hi packed (a lazy motion: one thread only).
-  void EnsurePacked(int lo, int hi) const {
-    if (!lazy_) return;
-    for (int c = lo / kPackChunk; c <= hi / kPackChunk; ++c) {
-      if (chunk_packed_[c]) continue;
-      PackRange(static_cast<std::size_t>(c) * kPackChunk,
-                std::min(rot.size(), static_cast<std::size_t>(c + 1) * kPackChunk));
-      chunk_packed_[c] = 1;
-    }
-  }
-
- private:
-  void PackRange(std::size_t k0, std::size_t k1) const {
-    const std::size_t n = rot.size();
-    double* out = packed.get();
-    for (std::size_t k = k0; k < k1; ++k) {
+    double* __restrict o[12];
+    for (int a = 0; a < 12; ++a) o[a] = out + a * n;
+    for (std::size_t k = 0; k < n; ++k) {
+      const Eigen::Matrix3d rk = rot[k];
+      const Eigen::Vector3d tk = trans[k];
       for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) out[(3 * i + j) * n + k] = rot[k](i, j);
-        out[(9 + i) * n + k] = trans[k][i];
+        for (int j = 0; j < 3; ++j) o[3 * i + j][k] = rk(i, j);
+        o[9 + i][k] = tk[i];
       }
     }
+    const std::size_t chunks = (n + kPackChunk - 1) / kPackChunk;
+    chunk_box_.reset(new double[24 * chunks]);
+    max_translation = 0.0;
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const std::size_t k0 = c * kPackChunk, k1 = std::min(n, k0 + kPackChunk);
+      double* box = chunk_box_.get() + 24 * c;
+      for (int a = 0; a < 12; ++a) {
+        const Eigen::Map<const Eigen::ArrayXd> v(o[a] + k0, static_cast<Eigen::Index>(k1 - k0));
+        box[a] = v.minCoeff();
+        box[12 + a] = v.maxCoeff();
+      }
+      // max_k |T_k|_inf: the largest of |min| and |max| of each T_i.
+      for (int a = 9; a < 12; ++a)
+        max_translation = std::max(max_translation, std::max(std::abs(box[a]), std::abs(box[12 + a])));
+    }
   }
-  bool lazy_ = false;
-  mutable std::vector<char> chunk_packed_;
+  // The box of the poses of pack chunk c (poses c kPackChunk .. (c + 1)
+  // kPackChunk - 1): [0, 12) the minima of R(0, 0), R(0, 1), .., R(2, 2),
+  // T(0), T(1), T(2) over the chunk, [12, 24) the maxima.
+  const double* ChunkBox(int c) const { return chunk_box_.get() + 24 * c; }
+  // Array a of the packed poses: R(a / 3, a % 3) for a < 9, T(a - 9) else.
+  const double* Packed(int a) const { return packed.get() + a * rot.size(); }
+
+ private:
+  std::unique_ptr<double[]> chunk_box_;
 };
 
 struct PoseNode {
@@ -408,6 +414,42 @@ struct PoseNode {
       }
   }
 };
+
+// The smallest and largest residual (v_k - v_ref) - s c1 - s^2 c2, s = k -
+// ref, over poses lo .. hi (and 0, the residual at ref) of one packed pose
+// array: PoseTree::ComputeModel's loop, one array at a time in GCC's vector
+// extensions (4 poses per step; the AVX2 clone and the SSE2 baseline, no
+// FMA in either, as DirectPointsOfPoses), the same operations in the same
+// order per pose as Eigen's expression on the AoS poses (s and s^2 are
+// exact integers), so the same values: a minimum does not depend on the
+// order (issue 15, session 11, second pass: the models were the walks'
+// largest per-pose cost at 32 000 poses).
+__attribute__((target_clones("avx2", "default"))) void ResidualRange(const double* __restrict v, int lo, int hi,
+                                                                    int ref, double v_ref, double c1, double c2,
+                                                                    double* e_lo, double* e_hi) {
+  typedef double V4 __attribute__((vector_size(32)));
+  V4 l = {0.0, 0.0, 0.0, 0.0}, h = l;
+  int k = lo;
+  const V4 step = {0.0, 1.0, 2.0, 3.0};
+  for (; k + 3 <= hi; k += 4) {
+    V4 x;
+    std::memcpy(&x, v + k, sizeof(V4));
+    const V4 s = static_cast<double>(k - ref) + step, s2 = s * s;
+    const V4 e = ((x - v_ref) - s * c1) - s2 * c2;
+    l = e < l ? e : l;
+    h = e > h ? e : h;
+  }
+  double lo_v = std::min(std::min(l[0], l[1]), std::min(l[2], l[3]));
+  double hi_v = std::max(std::max(h[0], h[1]), std::max(h[2], h[3]));
+  for (; k <= hi; ++k) {
+    const double s = k - ref, s2 = s * s;
+    const double e = ((v[k] - v_ref) - s * c1) - s2 * c2;
+    lo_v = std::min(lo_v, e);
+    hi_v = std::max(hi_v, e);
+  }
+  *e_lo = lo_v;
+  *e_hi = hi_v;
+}
 
 // `lazy`: a node's children are built when Open() first asks for them (a
 // study-mode walk opens a small part of the deep levels; every level costs
@@ -475,25 +517,21 @@ class PoseTree {
     nodes_.push_back({lo, hi, lo + (hi - lo) / 2, 0.0, 0.0});
     const int ref = nodes_[id].ref;
     PoseNode& n = nodes_[id];
-    // One pass over the node's poses: the box of the pose differences,
-    // min_k (w_k - w_ref) = min_k w_k - w_ref exactly (rounding is monotone;
-    // k = ref gives 0): fixed-size min / max per pose (this pass is most of
-    // the tree's cost at 32 000 poses).
-    Eigen::Vector3d t_lo = m_.trans[ref], t_hi = t_lo;
-    Eigen::Matrix3d r_lo = m_.rot[ref], r_hi = r_lo;
-    for (int k = lo; k <= hi; ++k) {
-      t_lo = t_lo.cwiseMin(m_.trans[k]);
-      t_hi = t_hi.cwiseMax(m_.trans[k]);
-      r_lo = r_lo.cwiseMin(m_.rot[k]);
-      r_hi = r_hi.cwiseMax(m_.rot[k]);
+    // The box of the pose differences, min_k (w_k - w_ref) = min_k w_k -
+    // w_ref exactly (rounding is monotone; k = ref gives 0), with the minima
+    // and maxima of the packed poses from Motion's chunk boxes for the
+    // whole chunks inside lo .. hi and the poses at both ends (a minimum
+    // does not depend on the grouping: the same values as one pass over the
+    // poses, which was most of the tree's cost at 32 000 poses: every node
+    // level is a pass over them; issue 15, session 11, second pass).
+    double w_min[12], w_max[12];
+    RangeBox(lo, hi, w_min, w_max);
+    for (int a = 0; a < 12; ++a) {
+      const double v_ref = m_.Packed(a)[ref];
+      const int w = a < 9 ? 3 + a : a - 9;  // w: T first, then R row-major
+      n.w_lo[w] = w_min[a] - v_ref;
+      n.w_hi[w] = w_max[a] - v_ref;
     }
-    n.w_lo.head<3>() = t_lo - m_.trans[ref];
-    n.w_hi.head<3>() = t_hi - m_.trans[ref];
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) {
-        n.w_lo[3 + 3 * r + c] = r_lo(r, c) - m_.rot[ref](r, c);
-        n.w_hi[3 + 3 * r + c] = r_hi(r, c) - m_.rot[ref](r, c);
-      }
     // The displacement bounds from the box: every |dT_k,i| and |dR_k,ij| is
     // at most its entry of m = max(|w_lo|, |w_hi|), so |dT_k| <= |m_T| and
     // ||dR_k||_2 <= MatrixNormBound(M_R) (Frobenius, and the 1- and inf-norms
@@ -512,6 +550,36 @@ class PoseTree {
     n.w_lo.array() -= pad;
     n.w_hi.array() += pad;
     return id;
+  }
+  // Minima and maxima of the 12 packed pose arrays over poses lo .. hi.
+  void RangeBox(int lo, int hi, double* mn, double* mx) const {
+    constexpr int C = Motion::kPackChunk;
+    for (int a = 0; a < 12; ++a) {
+      mn[a] = kInf;
+      mx[a] = -kInf;
+    }
+    const auto scan = [&](int k0, int k1) {
+      if (k0 > k1) return;
+      for (int a = 0; a < 12; ++a) {
+        const Eigen::Map<const Eigen::ArrayXd> v(m_.Packed(a) + k0, k1 - k0 + 1);
+        mn[a] = std::min(mn[a], v.minCoeff());
+        mx[a] = std::max(mx[a], v.maxCoeff());
+      }
+    };
+    const int first = (lo + C - 1) / C, last = (hi + 1) / C - 1;  // the whole chunks
+    if (first > last) {
+      scan(lo, hi);
+      return;
+    }
+    scan(lo, first * C - 1);
+    for (int c = first; c <= last; ++c) {
+      const double* box = m_.ChunkBox(c);
+      for (int a = 0; a < 12; ++a) {
+        mn[a] = std::min(mn[a], box[a]);
+        mx[a] = std::max(mx[a], box[12 + a]);
+      }
+    }
+    scan((last + 1) * C, hi);
   }
   // The node's quadratic motion model through its end and reference poses
   // and the exact maxima of its residuals over the node's poses (a second
@@ -543,18 +611,28 @@ class PoseTree {
     // R_ref) - s r1 - s^2 r2, their boxes, and from them (as in Make)
     // |e_k| <= eps_t, ||E_k||_2 <= eps_r: fixed-size operations per pose, no
     // per-pose norm.
-    const Eigen::Vector3d& t_ref = m_.trans[ref];
-    const Eigen::Matrix3d& r_ref = m_.rot[ref];
-    Eigen::Vector3d et_lo = Eigen::Vector3d::Zero(), et_hi = et_lo;
-    Eigen::Matrix3d er_lo = Eigen::Matrix3d::Zero(), er_hi = er_lo;
-    for (int k = lo; k <= hi; ++k) {
-      const double sk = k - ref, s2 = sk * sk;
-      const Eigen::Vector3d et = (m_.trans[k] - t_ref) - sk * n.t1 - s2 * n.t2;
-      const Eigen::Matrix3d er = (m_.rot[k] - r_ref) - sk * n.r1 - s2 * n.r2;
-      et_lo = et_lo.cwiseMin(et);
-      et_hi = et_hi.cwiseMax(et);
-      er_lo = er_lo.cwiseMin(er);
-      er_hi = er_hi.cwiseMax(er);
+    // One loop per packed array (ResidualRange: the same operations in the
+    // same order as Eigen's expression per pose, so the same values).
+    Eigen::Vector3d et_lo, et_hi;
+    Eigen::Matrix3d er_lo, er_hi;
+    for (int a = 0; a < 12; ++a) {
+      const double* v = m_.Packed(a);
+      double c1, c2, e_lo, e_hi;
+      if (a < 9) {
+        c1 = n.r1(a / 3, a % 3);
+        c2 = n.r2(a / 3, a % 3);
+      } else {
+        c1 = n.t1[a - 9];
+        c2 = n.t2[a - 9];
+      }
+      ResidualRange(v, lo, hi, ref, v[ref], c1, c2, &e_lo, &e_hi);
+      if (a < 9) {
+        er_lo(a / 3, a % 3) = e_lo;
+        er_hi(a / 3, a % 3) = e_hi;
+      } else {
+        et_lo[a - 9] = e_lo;
+        et_hi[a - 9] = e_hi;
+      }
     }
     n.eps_t = et_lo.cwiseAbs().cwiseMax(et_hi.cwiseAbs()).norm() * (1.0 + 1e-12) + 1e-15;
     n.eps_r = MatrixNormBound(er_lo.cwiseAbs().cwiseMax(er_hi.cwiseAbs())) * (1.0 + 1e-12) + 1e-15;
@@ -761,7 +839,6 @@ __attribute__((target_clones("avx2", "default"))) void DirectCoarseBoxes(const d
 
 void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
   count = hi - lo + 1;
-  m.EnsurePacked(lo, hi);
   DirectPointsOfPoses(m, lo, count, v.x(), v.y(), v.z(), x, y, z);
   // Padded to whole coarse blocks with the last point: the boxes and the
   // minima over fixed-size blocks are those of the poses themselves (a
@@ -1828,7 +1905,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   // The study mode walks one vertex after the other (one thread): lazy
   // trees, only the nodes the walks open are built.
   const bool study = options.fast && !options.all_vertices;
-  pm.Pack(study);
+  pm.Pack();
   const PoseTree ptree(pm, study);
   const GapFunction pump_gap{&shell_dist, -1.0};
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
@@ -1848,7 +1925,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
-    sm.Pack(study);
+    sm.Pack();
     stree.emplace(sm, study);
     if (study) {
       double g_up = kInf;
