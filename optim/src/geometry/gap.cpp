@@ -452,8 +452,9 @@ __attribute__((target_clones("avx2", "default"))) void ResidualRange(const doubl
 }
 
 // `lazy`: a node's children are built when Open() first asks for them (a
-// study-mode walk opens a small part of the deep levels; every level costs
-// one pass over the poses). A lazy tree is for single-threaded use only;
+// study-mode walk opens a small part of the deep levels; a level's boxes
+// cost its nodes' ends and chunk boxes, its models a pass over the packed
+// poses). A lazy tree is for single-threaded use only;
 // the eager one (every node built, ids in preorder) is read-only and
 // thread-safe. Nodes never move: there are exactly as many nodes as poses
 // (each pose is the reference of one node) and the storage is reserved.
@@ -552,6 +553,7 @@ class PoseTree {
     return id;
   }
   // Minima and maxima of the 12 packed pose arrays over poses lo .. hi.
+  static constexpr int kRangeBoxShort = 48;
   void RangeBox(int lo, int hi, double* mn, double* mx) const {
     constexpr int C = Motion::kPackChunk;
     for (int a = 0; a < 12; ++a) {
@@ -560,6 +562,27 @@ class PoseTree {
     }
     const auto scan = [&](int k0, int k1) {
       if (k0 > k1) return;
+      if (k1 - k0 < kRangeBoxShort) {
+        // A short range: fixed-size min / max per pose over the AoS poses
+        // (24 reductions of a packed array cost more below ~48 poses).
+        Eigen::Vector3d t_lo = m_.trans[k0], t_hi = t_lo;
+        Eigen::Matrix3d r_lo = m_.rot[k0], r_hi = r_lo;
+        for (int k = k0 + 1; k <= k1; ++k) {
+          t_lo = t_lo.cwiseMin(m_.trans[k]);
+          t_hi = t_hi.cwiseMax(m_.trans[k]);
+          r_lo = r_lo.cwiseMin(m_.rot[k]);
+          r_hi = r_hi.cwiseMax(m_.rot[k]);
+        }
+        for (int i = 0; i < 3; ++i) {
+          for (int j = 0; j < 3; ++j) {
+            mn[3 * i + j] = std::min(mn[3 * i + j], r_lo(i, j));
+            mx[3 * i + j] = std::max(mx[3 * i + j], r_hi(i, j));
+          }
+          mn[9 + i] = std::min(mn[9 + i], t_lo[i]);
+          mx[9 + i] = std::max(mx[9 + i], t_hi[i]);
+        }
+        return;
+      }
       for (int a = 0; a < 12; ++a) {
         const Eigen::Map<const Eigen::ArrayXd> v(m_.Packed(a) + k0, k1 - k0 + 1);
         mn[a] = std::min(mn[a], v.minCoeff());
