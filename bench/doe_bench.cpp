@@ -48,6 +48,8 @@
 #include <string>
 #include <thread>
 
+#include <tbb/enumerable_thread_specific.h>
+
 #include "sprung/optim/evaluator.h"
 #include "sprung/study/optimize_problem.h"
 #include "sprung/study/gap_eval.h"
@@ -121,6 +123,26 @@ void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design
     std::printf("  model building per run (1 thread, CPU, best of %d passes over the design), typed patch "
                 "(%zu element parameters): %.4f ms\n",
                 repeat, typed.patch->parameters.size(), best);
+    // The same into one thread's run model (CaseStudy::PatchInto, as
+    // study::SweepEvaluator since session 11): the copies written in place.
+    double best_into = 1e30;
+    sprung::PatchedModel run;
+    for (int pass = 0; pass < repeat; ++pass) {
+      const double c0 = ThreadCpuSeconds();
+      const auto p0 = std::chrono::steady_clock::now();
+      std::size_t built = 0;
+      std::vector<double> numbers(design.keys.size());
+      for (const auto& values : design.rows) {
+        for (std::size_t i = 0; i < values.size(); ++i) numbers[i] = values[i].value;
+        built += study.PatchInto(typed, {numbers.data(), values.size()}, run) != nullptr;
+      }
+      const double wall = Seconds(p0), cpu = ThreadCpuSeconds() - c0;
+      if (built != design.size()) std::printf("  typed patch refused %zu runs\n", design.size() - built);
+      best_into = std::min(best_into, 1e3 * std::min(wall, cpu) / static_cast<double>(design.size()));
+    }
+    std::printf("  the same into a thread's run model (CaseStudy::PatchInto, reused run after run): "
+                "%.4f ms\n",
+                best_into);
   }
   for (const bool planned : {false, true}) {
     double best[4] = {1e30, 1e30, 1e30, 1e30};
@@ -367,6 +389,7 @@ void GoalSplit(const std::filesystem::path& dir, const sprung::study::CaseStudy&
     between.reserve(n);
     std::size_t calls = 0, next = 0, bare_failed = 0;
     std::uint64_t last_return = 0;
+    sprung::study::RunModelSlot slot;  // the thread's run model, as study::SweepEvaluator's
     const EvaluateFn evaluate = [&](std::size_t, const std::vector<FactorValue>& values) {
       const std::uint64_t entry = GoalSplitTicks();
       if (last_return != 0) between.push_back(static_cast<double>(entry - last_return));
@@ -382,10 +405,9 @@ void GoalSplit(const std::filesystem::path& dir, const sprung::study::CaseStudy&
       std::uint64_t t0, t1, t2;
       {
         t0 = GoalSplitTicks();
-        const std::shared_ptr<const sprung::Model> model =
-            sprung::study::BuildRunModel(study, plan, design, values);
+        const sprung::Model& model = sprung::study::BuildRunModel(study, plan, design, values, slot);
         t1 = GoalSplitTicks();
-        sprung::SimulationResult r = study.RunValues(*model);
+        sprung::SimulationResult r = study.RunValues(model);
         t2 = GoalSplitTicks();
         rr.status = r.ok ? "ok" : "failed";
         rr.message = std::move(r.message);
@@ -496,6 +518,8 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
   std::printf("  run models: %s\n",
               plan.patch ? "typed patch of the elements (BuildPlan::patch)"
                          : ("through the document (" + plan.patch_why + ")").c_str());
+  // Each thread's run model, as study::SweepEvaluator keeps it.
+  tbb::enumerable_thread_specific<sprung::study::RunModelSlot> slots;
   const EvaluateFn evaluate = [&](std::size_t, const std::vector<FactorValue>& values) {
     RunResult rr;
     std::chrono::steady_clock::time_point w0, w1, w2;
@@ -503,11 +527,11 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
     {
       w0 = std::chrono::steady_clock::now();
       c0 = thread_cpu();
-      const std::shared_ptr<const sprung::Model> model =
-          sprung::study::BuildRunModel(study, plan, design, values);
+      const sprung::Model& model =
+          sprung::study::BuildRunModel(study, plan, design, values, slots.local());
       w1 = std::chrono::steady_clock::now();
       c1 = thread_cpu();
-      sprung::SimulationResult r = study.RunValues(*model);  // as study::SweepEvaluator
+      sprung::SimulationResult r = study.RunValues(model);  // as study::SweepEvaluator
       c2 = thread_cpu();
       w2 = std::chrono::steady_clock::now();
       rr.status = r.ok ? "ok" : "failed";

@@ -462,13 +462,13 @@ std::shared_ptr<const Model> ModelTemplate::Replay(
   return base.WithElements(std::move(out));
 }
 
-std::shared_ptr<const ForceElement> detail::PatchedElement(const ForceElement& element,
-                                                           std::span<const ElementPatch> patches) {
+bool detail::PatchElement(const ForceElement& element, std::span<const ElementPatch> patches,
+                          std::shared_ptr<ForceElement>& copy) {
   const std::string& type = element.type();
-  if (type == "spring") return PatchedSpring(element, patches);
-  if (type == "discharge_tube") return PatchedDischargeTube(element, patches);
-  if (type == "motor") return PatchedMotor(element, patches);
-  return nullptr;
+  if (type == "spring") return PatchSpring(element, patches, copy);
+  if (type == "discharge_tube") return PatchDischargeTube(element, patches, copy);
+  if (type == "motor") return PatchMotor(element, patches, copy);
+  return false;
 }
 
 std::optional<ModelPatchPlan> ModelTemplate::PlanPatch(const std::vector<CaseKey>& keys,
@@ -500,7 +500,8 @@ std::optional<ModelPatchPlan> ModelTemplate::PlanPatch(const std::vector<CaseKey
     }
     for (std::size_t i : *elements) {
       const detail::ElementPatch dry{relative, current};
-      if (!detail::PatchedElement(*model_->elements()[i], {&dry, 1}))
+      std::shared_ptr<ForceElement> dry_copy;
+      if (!detail::PatchElement(*model_->elements()[i], {&dry, 1}, dry_copy))
         return refuse(key.address + ": element '" + model_->elements()[i]->name() +
                       "' takes no typed patch of " + relative);
       plan.parameters.push_back({i, relative, j});
@@ -511,21 +512,47 @@ std::optional<ModelPatchPlan> ModelTemplate::PlanPatch(const std::vector<CaseKey
   return plan;
 }
 
+PatchedModel::PatchedModel() = default;
+PatchedModel::~PatchedModel() = default;
+
 std::shared_ptr<const Model> ModelTemplate::Patch(const ModelPatchPlan& plan,
                                                   std::span<const double> values_si) const {
   if (plan.parameters.empty()) return model_;
+  PatchedModel run;
+  if (!PatchInto(plan, values_si, run)) return nullptr;
+  return run.model_;
+}
+
+const Model* ModelTemplate::PatchInto(const ModelPatchPlan& plan, std::span<const double> values_si,
+                                      PatchedModel& run) const {
+  if (plan.parameters.empty()) return model_.get();
   const Model& base = *model_;
-  std::vector<std::shared_ptr<const ForceElement>> out = base.elements();
+  // run's copies serve this plan when they are of this template's elements
+  // in the plan's order (one per run of equal `element`s).
+  bool reuse = run.template_ == this && run.model_ != nullptr;
+  std::size_t groups = 0;
+  for (std::size_t k = 0; k < plan.parameters.size() && reuse; ++groups) {
+    const std::size_t e = plan.parameters[k].element;
+    reuse = groups < run.elements_.size() && run.elements_[groups] == e;
+    while (k < plan.parameters.size() && plan.parameters[k].element == e) ++k;
+  }
+  reuse = reuse && groups == run.elements_.size();
+  if (!reuse) {
+    run.template_ = this;
+    run.elements_.clear();
+    run.copies_.clear();
+    run.model_.reset();
+  }
   // The patches of one element (a few: no allocation up to 16).
   std::array<detail::ElementPatch, 16> buffer;
   std::vector<detail::ElementPatch> more;
-  for (std::size_t k = 0; k < plan.parameters.size();) {
+  for (std::size_t k = 0, g = 0; k < plan.parameters.size(); ++g) {
     const std::size_t e = plan.parameters[k].element;
     std::size_t n = 0;
     more.clear();
     for (; k < plan.parameters.size() && plan.parameters[k].element == e; ++k) {
       const ModelPatchPlan::Parameter& p = plan.parameters[k];
-      SPRUNG_ASSERT(p.value < values_si.size() && e < out.size());
+      SPRUNG_ASSERT(p.value < values_si.size() && e < base.elements().size());
       const detail::ElementPatch patch{p.key, values_si[p.value]};
       if (n < buffer.size()) buffer[n] = patch;
       else more.push_back(patch);
@@ -536,11 +563,18 @@ std::shared_ptr<const Model> ModelTemplate::Patch(const ModelPatchPlan& plan,
       more.insert(more.begin(), buffer.begin(), buffer.end());
       patches = more;
     }
-    std::shared_ptr<const ForceElement> built = detail::PatchedElement(*out[e], patches);
-    if (!built) return nullptr;
-    out[e] = std::move(built);
+    if (!reuse) {
+      run.elements_.push_back(e);
+      run.copies_.emplace_back();
+    }
+    if (!detail::PatchElement(*base.elements()[e], patches, run.copies_[g])) return nullptr;
   }
-  return base.WithElements(std::move(out));
+  if (!reuse) {
+    std::vector<std::shared_ptr<const ForceElement>> out = base.elements();
+    for (std::size_t g = 0; g < run.elements_.size(); ++g) out[run.elements_[g]] = run.copies_[g];
+    run.model_ = base.WithElements(std::move(out));
+  }
+  return run.model_.get();
 }
 
 std::shared_ptr<const Model> LoadModel(const std::filesystem::path& path,

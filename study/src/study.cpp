@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <mutex>
+#include <optional>
 
 #include "sprung/case_key.h"
 #include "sprung/case_loader.h"
@@ -143,14 +144,17 @@ BuildPlan CaseStudy::PlanBuild(const std::vector<std::string>& keys,
   return plan;
 }
 
-std::shared_ptr<const Model> CaseStudy::PatchWith(const BuildPlan& plan,
-                                                  std::span<const double> values) const {
-  if (!plan.patch) return nullptr;
+namespace {
+
+// The values of a typed patch (in the plan's units) in SI, as the case's
+// quantity parser converts a value written in the unit (units.cpp
+// ParseQuantity: factor * value + offset; a plain number as it is), into
+// `buffer` (or `more` beyond its 16). Empty when one is not finite.
+std::optional<std::span<const double>> PatchValuesSi(const BuildPlan& plan,
+                                                     std::span<const double> values,
+                                                     std::array<double, 16>& buffer,
+                                                     std::vector<double>& more) {
   SPRUNG_ASSERT(values.size() == plan.to_si.size());
-  // SI as the case's quantity parser converts a value written in the unit
-  // (units.cpp ParseQuantity: factor * value + offset; a plain number as it is).
-  std::array<double, 16> buffer;
-  std::vector<double> more;
   double* si = buffer.data();
   if (values.size() > buffer.size()) {
     more.resize(values.size());
@@ -159,9 +163,29 @@ std::shared_ptr<const Model> CaseStudy::PatchWith(const BuildPlan& plan,
   for (std::size_t i = 0; i < values.size(); ++i) {
     const auto [factor, offset] = plan.to_si[i];
     si[i] = factor * values[i] + offset;
-    if (!std::isfinite(values[i]) || !std::isfinite(si[i])) return nullptr;
+    if (!std::isfinite(values[i]) || !std::isfinite(si[i])) return std::nullopt;
   }
-  return template_->Patch(*plan.patch, {si, values.size()});
+  return std::span<const double>(si, values.size());
+}
+
+}  // namespace
+
+std::shared_ptr<const Model> CaseStudy::PatchWith(const BuildPlan& plan,
+                                                  std::span<const double> values) const {
+  if (!plan.patch) return nullptr;
+  std::array<double, 16> buffer;
+  std::vector<double> more;
+  const auto si = PatchValuesSi(plan, values, buffer, more);
+  return si ? template_->Patch(*plan.patch, *si) : nullptr;
+}
+
+const Model* CaseStudy::PatchInto(const BuildPlan& plan, std::span<const double> values,
+                                  PatchedModel& run) const {
+  if (!plan.patch) return nullptr;
+  std::array<double, 16> buffer;
+  std::vector<double> more;
+  const auto si = PatchValuesSi(plan, values, buffer, more);
+  return si ? template_->PatchInto(*plan.patch, *si, run) : nullptr;
 }
 
 std::shared_ptr<const Model> CaseStudy::BuildWith(const BuildPlan& plan,

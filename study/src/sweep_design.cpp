@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 
+#include <tbb/enumerable_thread_specific.h>
+
 #include "sprung/case_key.h"
 #include "sprung/errors.h"
 #include "sprung/units.h"
@@ -59,35 +61,73 @@ BuildPlan PlanDesign(const CaseStudy& study, const doe::ValueDesign& design) {
   return study.PlanBuild(design.keys, units);
 }
 
+namespace {
+
+constexpr std::size_t kSweepMaxPatched = 16;  // factors of a typed patch, on the stack
+
+// The run's values for the plan's typed patch (every value a number), or false.
+bool SweepPatchNumbers(const BuildPlan& plan, const std::vector<doe::FactorValue>& values,
+                       std::array<double, kSweepMaxPatched>& numbers) {
+  if (!plan.patch || values.size() > kSweepMaxPatched) return false;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (values[i].is_text()) return false;
+    numbers[i] = values[i].value;
+  }
+  return true;
+}
+
+// A worker thread's run model, and whether a run of that thread uses it (a
+// run started on the same thread while one is in use, as a nested task
+// could, takes its own).
+struct SweepThreadSlot {
+  RunModelSlot model;
+  bool busy = false;
+};
+
+}  // namespace
+
 std::shared_ptr<const Model> BuildRunModel(const CaseStudy& study, const BuildPlan& plan,
                                            const doe::ValueDesign& design,
                                            const std::vector<doe::FactorValue>& values) {
-  constexpr std::size_t kMaxPatched = 16;  // factors of a typed patch, on the stack
-  if (plan.patch && values.size() <= kMaxPatched) {
-    // Numbers straight into the elements they feed (no document).
-    std::array<double, kMaxPatched> numbers;
-    bool all_numbers = true;
-    for (std::size_t i = 0; i < values.size() && all_numbers; ++i) {
-      all_numbers = !values[i].is_text();
-      numbers[i] = values[i].value;
-    }
-    if (all_numbers) {
-      if (auto model = study.PatchWith(plan, {numbers.data(), values.size()})) return model;
-    }
-  }
+  // Numbers straight into the elements they feed (no document).
+  std::array<double, kSweepMaxPatched> numbers;
+  if (SweepPatchNumbers(plan, values, numbers))
+    if (auto model = study.PatchWith(plan, {numbers.data(), values.size()})) return model;
   return study.BuildWith(plan, ToKeyValues(design, values));
+}
+
+const Model& BuildRunModel(const CaseStudy& study, const BuildPlan& plan,
+                           const doe::ValueDesign& design,
+                           const std::vector<doe::FactorValue>& values, RunModelSlot& slot) {
+  slot.built.reset();
+  std::array<double, kSweepMaxPatched> numbers;
+  if (SweepPatchNumbers(plan, values, numbers))
+    if (const Model* model = study.PatchInto(plan, {numbers.data(), values.size()}, slot.patched))
+      return *model;
+  slot.built = study.BuildWith(plan, ToKeyValues(design, values));
+  return *slot.built;
 }
 
 doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& design) {
   // Which elements the factors feed, found once for the design, with the
   // typed patch for runs of numbers in the design's units.
   auto plan = std::make_shared<const BuildPlan>(PlanDesign(study, design));
-  return [&study, &design, plan](std::size_t, const std::vector<doe::FactorValue>& values) {
+  // Each worker thread's run model, reused run after run (the values of a
+  // run are written into its own copies; the study's model is shared).
+  auto slots = std::make_shared<tbb::enumerable_thread_specific<SweepThreadSlot>>();
+  return [&study, &design, plan, slots](std::size_t, const std::vector<doe::FactorValue>& values) {
     doe::RunResult rr;
     SimulationResult r;
+    SweepThreadSlot& mine = slots->local();
+    SweepThreadSlot nested;
+    SweepThreadSlot& slot = mine.busy ? nested : mine;
+    slot.busy = true;
+    struct Release {
+      bool& busy;
+      ~Release() { busy = false; }
+    } release{slot.busy};
     try {
-      const std::shared_ptr<const Model> model = BuildRunModel(study, *plan, design, values);
-      r = study.RunValues(*model);
+      r = study.RunValues(BuildRunModel(study, *plan, design, values, slot.model));
     } catch (const InputError& e) {
       rr.status = "failed";
       rr.message = std::string("invalid combination: ") + e.what();

@@ -303,6 +303,59 @@ TEST(BuildPlan, TypedPatchGivesTheRebuiltModel) {
   }
 }
 
+// A thread's run model reused run after run (CaseStudy::PatchInto): the
+// values of each run set in place into the same copies (the same model
+// object, no new element), giving each run the model PatchWith (a fresh
+// copy) and the full rebuild give, whatever ran before it on that run model
+// (another run's values, a refused run); the base model is not written.
+TEST(BuildPlan, TypedPatchIntoAReusedRunModelGivesEachRunsModel) {
+  const CaseStudy& study = HouseholdStudy();
+  const std::vector<std::string> keys = {"spring_law.axial.k", "spring[1].installed_compression",
+                                         "discharge_tube.k_translational", "motor.torque_scale"};
+  const std::vector<std::string> units = {"N/mm", "mm", "N/mm", ""};
+  const BuildPlan plan = study.PlanBuild(keys, units);
+  ASSERT_TRUE(plan.patch) << plan.patch_why;
+  const Model& templ = *study.model_template().model();
+  std::vector<std::string> base_described;
+  for (const auto& e : templ.elements()) base_described.push_back(e->Describe());
+  const std::vector<std::vector<double>> runs = {
+      {6.1, 0.4, 2.05, 0.85},  // the first run: makes the run model
+      {3.7, -1.5, 0.9, 1.15},
+      {6.1, 0.4, -1.0, 0.85},  // refused (negative tube stiffness)
+      {6.1, 0.4, 2.05, 0.85},  // the first run's values again
+  };
+  PatchedModel run;
+  const Model* first = nullptr;
+  std::vector<std::vector<double>> responses;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    SCOPED_TRACE(r);
+    const Model* into = study.PatchInto(plan, runs[r], run);
+    const auto fresh = study.PatchWith(plan, runs[r]);
+    if (r == 2) {
+      EXPECT_EQ(into, nullptr);
+      EXPECT_EQ(fresh, nullptr);
+      continue;
+    }
+    ASSERT_NE(into, nullptr);
+    ASSERT_NE(fresh, nullptr);
+    if (first == nullptr) first = into;
+    EXPECT_EQ(into, first);  // the same run model, patched in place
+    ASSERT_EQ(into->elements().size(), fresh->elements().size());
+    for (std::size_t i = 0; i < into->elements().size(); ++i) {
+      EXPECT_EQ(into->elements()[i]->Describe(), fresh->elements()[i]->Describe());
+      EXPECT_EQ(&into->elements()[i]->OutputChannels(), &templ.elements()[i]->OutputChannels());
+    }
+    std::vector<KeyValue> kv;
+    for (std::size_t k = 0; k < keys.size(); ++k) kv.push_back({keys[k], runs[r][k], units[k], ""});
+    responses.push_back(ExpectSameResponses(study, *into, *FullRebuild(study, kv)));
+  }
+  ASSERT_EQ(responses.size(), 3u);
+  EXPECT_NE(responses[0], responses[1]);
+  EXPECT_EQ(responses[0], responses[2]);
+  for (std::size_t i = 0; i < templ.elements().size(); ++i)
+    EXPECT_EQ(templ.elements()[i]->Describe(), base_described[i]);
+}
+
 // What the typed patch does not take goes through the document, with its
 // messages: an out-of-range value (the element refuses it, the factory's
 // error follows), a key of an element without a patch, a unit other than

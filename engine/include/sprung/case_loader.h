@@ -42,6 +42,31 @@ struct ModelPatchPlan {
   std::vector<Parameter> parameters;
 };
 
+class ModelTemplate;
+
+/// A run's model of a typed patch kept for the next run (ModelTemplate::
+/// PatchInto): its own copies of the patched elements, the other elements
+/// shared with the template's model. Who owns what: the template's model is
+/// never written; this object owns its model and the copies, and PatchInto
+/// overwrites the copies' parameters in place, so one PatchedModel serves one
+/// thread, one run at a time (never shared while it is patched, never
+/// patched while its model is simulated). The model PatchInto returns is
+/// valid until the next PatchInto on this object or its destruction.
+class PatchedModel {
+ public:
+  PatchedModel();
+  ~PatchedModel();
+  PatchedModel(const PatchedModel&) = delete;
+  PatchedModel& operator=(const PatchedModel&) = delete;
+
+ private:
+  friend class ModelTemplate;
+  const ModelTemplate* template_ = nullptr;  // the template the copies are of
+  std::vector<std::size_t> elements_;        // the copies' indices in the model, in plan order
+  std::vector<std::shared_ptr<ForceElement>> copies_;  // one per elements_ entry
+  std::shared_ptr<const Model> model_;       // null until a whole patch succeeded
+};
+
 /// A case's model built once, with a record of which values of the case
 /// each part of the build read, so that models of documents differing from
 /// it in a few values can be derived by rebuilding only the force elements
@@ -115,6 +140,15 @@ class ModelTemplate {
   /// (out of range): the document paths then give the factory's message.
   std::shared_ptr<const Model> Patch(const ModelPatchPlan& plan,
                                      std::span<const double> values_si) const;
+  /// Patch into `run`, a thread's run model reused run after run: the first
+  /// call (or one with a plan patching other elements) makes run's model and
+  /// copies of the plan's elements as Patch; the next ones set the values
+  /// into those copies in place (ForceElement parameters assigned, derived
+  /// constants recomputed: no allocation, the same numbers as Patch). The
+  /// returned model is run's (or model() for an empty plan), valid as long
+  /// as run is not patched again (PatchedModel); nullptr as Patch.
+  const Model* PatchInto(const ModelPatchPlan& plan, std::span<const double> values_si,
+                         PatchedModel& run) const;
 
  private:
   std::unique_ptr<CaseFile> file_;

@@ -24,10 +24,28 @@ class DischargeTube final : public ForceElement {
     DeclareOutput("tube.force_z", "N", OutputRole::kTubeForce);
     Derive();
   }
-  // A copy of `base` with other parameters (a run's patch,
-  // PatchedDischargeTube): the same outputs, shared with `base`.
-  DischargeTube(const DischargeTube& base, Params p) : ForceElement(SameIdentityAs{base}), p_(p) {
+  // A copy of `base` for a run's patch (PatchDischargeTube, then Repatch):
+  // the same outputs, shared with `base`.
+  DischargeTube(const DischargeTube& base, int /*patch copy*/)
+      : ForceElement(SameIdentityAs{base}), p_(base.p_) {
     Derive();
+  }
+  // This copy's parameters set to `base`'s with `patches` in place: the
+  // four diagonals, one value for all three entries, non-negative as
+  // MakeTube's NonNegative reads them. false for another key or value.
+  bool Repatch(const DischargeTube& base, std::span<const detail::ElementPatch> patches) {
+    p_ = base.p_;
+    for (const detail::ElementPatch& patch : patches) {
+      Eigen::Vector3d* v = patch.key == "k_translational"   ? &p_.kt
+                           : patch.key == "c_translational" ? &p_.ct
+                           : patch.key == "k_rotational"    ? &p_.kr
+                           : patch.key == "c_rotational"    ? &p_.cr
+                                                            : nullptr;
+      if (v == nullptr || !(patch.si >= 0.0)) return false;
+      v->setConstant(patch.si);
+    }
+    Derive();
+    return true;
   }
   const Params& params() const { return p_; }
 
@@ -198,25 +216,16 @@ EffectDeclaration DeclareTube() {
 
 }  // namespace
 
-// The keys of a built tube a run may set (element_patch.h): the four
-// diagonals, one value for all three entries, non-negative as MakeTube's
-// NonNegative reads them; the copy derives its constants as the
-// constructor MakeTube calls does (Derive).
-std::shared_ptr<const ForceElement> detail::PatchedDischargeTube(const ForceElement& element,
-                                                                 std::span<const ElementPatch> patches) {
+// The keys of a built tube a run may set (element_patch.h,
+// DischargeTube::Repatch).
+bool detail::PatchDischargeTube(const ForceElement& element, std::span<const ElementPatch> patches,
+                                std::shared_ptr<ForceElement>& copy) {
   const auto* tube = dynamic_cast<const DischargeTube*>(&element);
-  if (tube == nullptr) return nullptr;
-  DischargeTube::Params p = tube->params();
-  for (const ElementPatch& patch : patches) {
-    Eigen::Vector3d* v = patch.key == "k_translational"   ? &p.kt
-                         : patch.key == "c_translational" ? &p.ct
-                         : patch.key == "k_rotational"    ? &p.kr
-                         : patch.key == "c_rotational"    ? &p.cr
-                                                          : nullptr;
-    if (v == nullptr || !(patch.si >= 0.0)) return nullptr;
-    v->setConstant(patch.si);
-  }
-  return std::make_shared<DischargeTube>(*tube, p);
+  if (tube == nullptr) return false;
+  if (!copy) copy = std::make_shared<DischargeTube>(*tube, 0);
+  auto* out = dynamic_cast<DischargeTube*>(copy.get());
+  SPRUNG_ASSERT(out != nullptr);  // a copy PatchDischargeTube made of `element`
+  return out->Repatch(*tube, patches);
 }
 
 SPRUNG_ELEMENT_FACTORY(discharge_tube, MakeTube)

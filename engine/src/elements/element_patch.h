@@ -1,14 +1,14 @@
 // Typed parameter patches of built elements (engine-internal): a DoE run's
 // model derived from the study's base model by setting the factors' values
-// straight into copies of the elements they feed (ModelTemplate::Patch,
-// sprung/case_loader.h), without the case document or the factory.
+// straight into copies of the elements they feed (ModelTemplate::Patch and
+// PatchInto, sprung/case_loader.h), without the case document or the factory.
 //
 // What a key means stays with the element: each patchable element sets a
 // key through the same constants (unit, range) its factory reads it with,
-// and builds the copy with a constructor from the base element and the new
-// parameters that recomputes the derived constants as the factory's
-// constructor does and shares the base element's identity and output
-// channels (ForceElement::SameIdentityAs). A key, form or value the element does not
+// and builds the copy with a constructor from the base element that shares
+// the base element's identity and output channels
+// (ForceElement::SameIdentityAs), then sets the parameters into it and
+// recomputes the derived constants as the factory's constructor does. A key, form or value the element does not
 // take as its factory would (another law type, out of range, a key it
 // does not patch) gives nullptr: the caller then takes the factory's path,
 // which also gives the factory's message.
@@ -33,18 +33,24 @@ struct ElementPatch {
   double si = 0.0;
 };
 
-/// A copy of `element` with `patches` applied (made shared: a run's model
-/// holds it so), or nullptr (see above). The
-/// elements that take patches: springs (spring.cpp), the discharge tube
-/// (discharge_tube.cpp), the motor (motor.cpp).
-std::shared_ptr<const ForceElement> PatchedElement(const ForceElement& element,
-                                                   std::span<const ElementPatch> patches);
+/// Writes `patches` into `copy`, a copy of `element` (a run's model holds
+/// it shared): a new copy when `copy` is empty; else a copy this function
+/// made of `element` before (a thread's run model reused run after run,
+/// ModelTemplate::PatchInto), whose parameters are then set in place to
+/// `element`'s with `patches` applied and its derived constants recomputed
+/// as the constructor does, without allocation: the same numbers as a new
+/// copy. `element` (a base model's) is only read. false when refused (see
+/// above); `copy` then holds unspecified parameters until patched again.
+/// The elements that take patches: springs (spring.cpp), the discharge
+/// tube (discharge_tube.cpp), the motor (motor.cpp).
+bool PatchElement(const ForceElement& element, std::span<const ElementPatch> patches,
+                  std::shared_ptr<ForceElement>& copy);
 
-std::shared_ptr<const ForceElement> PatchedSpring(const ForceElement& element,
-                                                  std::span<const ElementPatch> patches);
-std::shared_ptr<const ForceElement> PatchedDischargeTube(const ForceElement& element,
-                                                         std::span<const ElementPatch> patches);
-std::shared_ptr<const ForceElement> PatchedMotor(const ForceElement& element,
-                                                 std::span<const ElementPatch> patches);
+bool PatchSpring(const ForceElement& element, std::span<const ElementPatch> patches,
+                 std::shared_ptr<ForceElement>& copy);
+bool PatchDischargeTube(const ForceElement& element, std::span<const ElementPatch> patches,
+                        std::shared_ptr<ForceElement>& copy);
+bool PatchMotor(const ForceElement& element, std::span<const ElementPatch> patches,
+                std::shared_ptr<ForceElement>& copy);
 
 }  // namespace sprung::detail

@@ -30,6 +30,9 @@
 namespace sprung {
 namespace {
 
+// Range of torque_scale, as MakeMotor reads it and a run's patch sets it.
+constexpr double kTorqueScaleMin = 1e-3, kTorqueScaleMax = 1e3;
+
 class Motor final : public ForceElement {
  public:
   struct Curve {
@@ -57,12 +60,25 @@ class Motor final : public ForceElement {
     DeclareOutput("motor.torque", "N m", OutputRole::kMotorTorque);
     DeclareOutput("motor.slip", "1");
   }
-  // A copy of `base` with other parameters (a run's patch, PatchedMotor):
-  // the same outputs, shared with `base`.
-  Motor(const Motor& base, Params p)
-      : ForceElement(SameIdentityAs{base}),
-        p_(std::move(p)),
-        inv_sync_(1.0 / (p_.speed_scale * p_.omega_sync)) {}
+  // A copy of `base` for a run's patch (PatchMotor, then Repatch): the
+  // same outputs, shared with `base`.
+  Motor(const Motor& base, int /*patch copy*/)
+      : ForceElement(SameIdentityAs{base}), p_(base.p_), inv_sync_(base.inv_sync_) {}
+  // This copy's parameters set to `base`'s with `patches` in place (the
+  // curves' tables assigned into their own storage: no allocation after the
+  // first run): torque_scale, with MakeMotor's range (speed_scale is not:
+  // the switch speed's range depends on it). false for another key or value.
+  bool Repatch(const Motor& base, std::span<const detail::ElementPatch> patches) {
+    p_ = base.p_;
+    for (const detail::ElementPatch& patch : patches) {
+      if (patch.key != "torque_scale" ||
+          !(patch.si >= kTorqueScaleMin && patch.si <= kTorqueScaleMax))
+        return false;
+      p_.torque_scale = patch.si;
+    }
+    inv_sync_ = 1.0 / (p_.speed_scale * p_.omega_sync);  // as the constructor
+    return true;
+  }
   const Params& params() const { return p_; }
 
   // By a product with the reciprocal built once: a division per right-hand
@@ -167,9 +183,6 @@ void ReadCurve(const CaseNode& node, Motor::Curve& c) {
   }
 }
 
-// Range of torque_scale, as MakeMotor reads it and a run's patch sets it.
-constexpr double kTorqueScaleMin = 1e-3, kTorqueScaleMax = 1e3;
-
 std::unique_ptr<ForceElement> MakeMotor(const CaseNode& node, int, const ElementBuildContext& ctx) {
   Motor::Params p;
   const double f_line = node.ScalarInRange("line_frequency", "Hz", 1.0, 1000.0);
@@ -253,21 +266,15 @@ EffectDeclaration DeclareMotor() {
 
 }  // namespace
 
-// The key of a built motor a run may set (element_patch.h): torque_scale,
-// with MakeMotor's range (speed_scale is not: the switch speed's range
-// depends on it); the copy derives its constants as the constructor
-// MakeMotor calls does.
-std::shared_ptr<const ForceElement> detail::PatchedMotor(const ForceElement& element,
-                                                         std::span<const ElementPatch> patches) {
+// The key of a built motor a run may set (element_patch.h, Motor::Repatch).
+bool detail::PatchMotor(const ForceElement& element, std::span<const ElementPatch> patches,
+                        std::shared_ptr<ForceElement>& copy) {
   const auto* motor = dynamic_cast<const Motor*>(&element);
-  if (motor == nullptr) return nullptr;
-  Motor::Params p = motor->params();
-  for (const ElementPatch& patch : patches) {
-    if (patch.key != "torque_scale" || !(patch.si >= kTorqueScaleMin && patch.si <= kTorqueScaleMax))
-      return nullptr;
-    p.torque_scale = patch.si;
-  }
-  return std::make_shared<Motor>(*motor, std::move(p));
+  if (motor == nullptr) return false;
+  if (!copy) copy = std::make_shared<Motor>(*motor, 0);
+  auto* out = dynamic_cast<Motor*>(copy.get());
+  SPRUNG_ASSERT(out != nullptr);  // a copy PatchMotor made of `element`
+  return out->Repatch(*motor, patches);
 }
 
 bool detail::KlossMotorOf(const ForceElement& element, KlossMotorLaw& law) {

@@ -33,7 +33,7 @@ namespace {
 using detail::ForceLaw;
 
 // Ranges of the spring's scalar keys (SI), as MakeSpring reads them and a
-// run's patch (PatchedSpring) sets them.
+// run's patch (PatchSpring) sets them.
 constexpr double kInstalledCompressionMin = -1.0, kInstalledCompressionMax = 1.0;  // m
 constexpr double kSpringDampingMin = 0.0, kSpringDampingMax = 1e6;                 // N s/m
 
@@ -55,12 +55,41 @@ class Spring final : public ForceElement {
     if (p_.wire_d > 0) DeclareOutput(this->name() + ".stress", "Pa", OutputRole::kSpringStress);
     Derive();
   }
-  // A copy of `base` with other parameters (a run's patch, PatchedSpring):
-  // the same outputs (the stress output only with a wire diameter, which no
+  // A copy of `base` for a run's patch (PatchSpring, then Repatch): the
+  // same outputs (the stress output only with a wire diameter, which no
   // patch changes), shared with `base`.
-  Spring(const Spring& base, Params p) : ForceElement(SameIdentityAs{base}), p_(std::move(p)) {
+  explicit Spring(const Spring& base, int /*patch copy*/)
+      : ForceElement(SameIdentityAs{base}), p_(base.p_) {
+    Derive();
+  }
+  // This copy's parameters set to `base`'s with `patches` (its patch keys,
+  // each with the range MakeSpring reads it with), in place: assignments
+  // into the existing members, no allocation. false for a key or value
+  // MakeSpring would not take.
+  bool Repatch(const Spring& base, std::span<const detail::ElementPatch> patches) {
+    p_ = base.p_;
+    const auto in = [](double v, double lo, double hi) { return v >= lo && v <= hi; };
+    for (const detail::ElementPatch& patch : patches) {
+      bool ok = false;
+      if (patch.key == "axial.k") {
+        ok = detail::SetLinearStiffness(p_.axial, patch.si);
+      } else if (patch.key == "lateral.k") {
+        ok = detail::SetLinearStiffness(p_.lateral, patch.si);
+      } else if (patch.key == "installed_compression") {
+        ok = in(patch.si, kInstalledCompressionMin, kInstalledCompressionMax);
+        p_.c0 = patch.si;
+      } else if (patch.key == "axial_damping") {
+        ok = in(patch.si, kSpringDampingMin, kSpringDampingMax);
+        p_.c_axial = patch.si;
+      } else if (patch.key == "lateral_damping") {
+        ok = in(patch.si, kSpringDampingMin, kSpringDampingMax);
+        p_.c_lateral = patch.si;
+      }
+      if (!ok) return false;
+    }
     SPRUNG_ASSERT(p_.wire_d == base.p_.wire_d && p_.coil_d == base.p_.coil_d);
     Derive();
+    return true;
   }
 
   // Both laws linear (the axial and lateral parts of Evaluate with constant
@@ -234,34 +263,15 @@ std::unique_ptr<ForceElement> MakeSpring(const CaseNode& node, int index,
 }  // namespace
 
 // The keys of a built spring a run may set (element_patch.h): the linear
-// laws' k, the installed compression and the dampings, each with the range
-// MakeSpring reads it with; the copy derives its constants as the
-// constructor MakeSpring calls does (Derive) and shares the spring's outputs.
-std::shared_ptr<const ForceElement> detail::PatchedSpring(const ForceElement& element,
-                                                          std::span<const ElementPatch> patches) {
+// laws' k, the installed compression and the dampings (Spring::Repatch).
+bool detail::PatchSpring(const ForceElement& element, std::span<const ElementPatch> patches,
+                         std::shared_ptr<ForceElement>& copy) {
   const auto* spring = dynamic_cast<const Spring*>(&element);
-  if (spring == nullptr) return nullptr;
-  Spring::Params p = spring->params();
-  const auto in = [](double v, double lo, double hi) { return v >= lo && v <= hi; };
-  for (const ElementPatch& patch : patches) {
-    bool ok = false;
-    if (patch.key == "axial.k") {
-      ok = detail::SetLinearStiffness(p.axial, patch.si);
-    } else if (patch.key == "lateral.k") {
-      ok = detail::SetLinearStiffness(p.lateral, patch.si);
-    } else if (patch.key == "installed_compression") {
-      ok = in(patch.si, kInstalledCompressionMin, kInstalledCompressionMax);
-      p.c0 = patch.si;
-    } else if (patch.key == "axial_damping") {
-      ok = in(patch.si, kSpringDampingMin, kSpringDampingMax);
-      p.c_axial = patch.si;
-    } else if (patch.key == "lateral_damping") {
-      ok = in(patch.si, kSpringDampingMin, kSpringDampingMax);
-      p.c_lateral = patch.si;
-    }
-    if (!ok) return nullptr;
-  }
-  return std::make_shared<Spring>(*spring, std::move(p));
+  if (spring == nullptr) return false;
+  if (!copy) copy = std::make_shared<Spring>(*spring, 0);
+  auto* out = dynamic_cast<Spring*>(copy.get());
+  SPRUNG_ASSERT(out != nullptr);  // a copy PatchSpring made of `element`
+  return out->Repatch(*spring, patches);
 }
 
 namespace {

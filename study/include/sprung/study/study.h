@@ -109,6 +109,11 @@ class CaseStudy {
   /// no patch, or a value is not finite or refused by its element (out of
   /// range): BuildWith then gives the model or the error.
   std::shared_ptr<const Model> PatchWith(const BuildPlan& plan, std::span<const double> values) const;
+  /// PatchWith into `run`, a thread's run model reused run after run
+  /// (ModelTemplate::PatchInto: no allocation after its first run; the
+  /// model is run's, valid until run is patched again). nullptr as PatchWith.
+  const Model* PatchInto(const BuildPlan& plan, std::span<const double> values,
+                         PatchedModel& run) const;
   /// Builds the model with the assignments applied, `values[i]` setting
   /// `plan.addresses[i]` (asserted): the same model as BuildWith(values).
   /// Throws InputError.

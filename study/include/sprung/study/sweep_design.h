@@ -47,12 +47,29 @@ std::shared_ptr<const Model> BuildRunModel(const CaseStudy& study, const BuildPl
                                            const doe::ValueDesign& design,
                                            const std::vector<doe::FactorValue>& values);
 
+/// A thread's run model for BuildRunModel, kept for its next run: the
+/// typed patch's (CaseStudy::PatchInto: the patched elements' copies
+/// written in place, no allocation after the thread's first run), else the
+/// run's model built through the document. The slot owns both; one run at a
+/// time uses it (the model BuildRunModel returns is valid until the slot's
+/// next BuildRunModel).
+struct RunModelSlot {
+  PatchedModel patched;
+  std::shared_ptr<const Model> built;
+};
+
+/// BuildRunModel into `slot` (the same model).
+const Model& BuildRunModel(const CaseStudy& study, const BuildPlan& plan,
+                           const doe::ValueDesign& design,
+                           const std::vector<doe::FactorValue>& values, RunModelSlot& slot);
+
 /// One design point as a study run: status "ok" or "failed" (an invalid
 /// combination of values is a failed run with NaN responses, not an error).
 /// The responses come as RunResult::values, in the order of
 /// study.response_names(). A run of numbers whose keys feed only elements
 /// that take a typed patch (BuildPlan::patch) gets its model by the patch,
 /// else through the case document (CaseStudy::BuildWith); the same model.
+/// Each worker thread keeps its run model (RunModelSlot) for its next run.
 /// Keeps references to `study` and `design`.
 doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& design);
 
