@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cmath>
+#include <optional>
 
 #include <tbb/enumerable_thread_specific.h>
 
@@ -119,8 +120,8 @@ doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& d
     doe::RunResult rr;
     SimulationResult r;
     SweepThreadSlot& mine = slots->local();
-    SweepThreadSlot nested;
-    SweepThreadSlot& slot = mine.busy ? nested : mine;
+    std::optional<SweepThreadSlot> nested;  // only for a run inside a run of this thread
+    SweepThreadSlot& slot = mine.busy ? nested.emplace() : mine;
     slot.busy = true;
     struct Release {
       bool& busy;
