@@ -527,9 +527,9 @@ const Model* ModelTemplate::PatchInto(const ModelPatchPlan& plan, std::span<cons
                                       PatchedModel& run) const {
   if (plan.parameters.empty()) return model_.get();
   const Model& base = *model_;
-  // run's copies serve this plan when they are of this template's elements
-  // in the plan's order (one per run of equal `element`s).
-  bool reuse = run.template_ == this && run.model_ != nullptr;
+  // run's copies serve this plan when they are of this template's model's
+  // elements in the plan's order (one per run of equal `element`s).
+  bool reuse = run.base_ == model_ && run.model_ != nullptr;
   std::size_t groups = 0;
   for (std::size_t k = 0; k < plan.parameters.size() && reuse; ++groups) {
     const std::size_t e = plan.parameters[k].element;
@@ -538,7 +538,7 @@ const Model* ModelTemplate::PatchInto(const ModelPatchPlan& plan, std::span<cons
   }
   reuse = reuse && groups == run.elements_.size();
   if (!reuse) {
-    run.template_ = this;
+    run.base_ = model_;
     run.elements_.clear();
     run.copies_.clear();
     run.model_.reset();

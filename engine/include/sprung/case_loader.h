@@ -51,7 +51,9 @@ class ModelTemplate;
 /// overwrites the copies' parameters in place, so one PatchedModel serves one
 /// thread, one run at a time (never shared while it is patched, never
 /// patched while its model is simulated). The model PatchInto returns is
-/// valid until the next PatchInto on this object or its destruction.
+/// valid until the next PatchInto on this object or its destruction. This
+/// is the one Model whose elements change after it is built (model.h): between
+/// the runs of its thread, never during one.
 class PatchedModel {
  public:
   PatchedModel();
@@ -61,7 +63,9 @@ class PatchedModel {
 
  private:
   friend class ModelTemplate;
-  const ModelTemplate* template_ = nullptr;  // the template the copies are of
+  // The template's model the copies are of (held: no other model can take
+  // its address while the copies are kept).
+  std::shared_ptr<const Model> base_;
   std::vector<std::size_t> elements_;        // the copies' indices in the model, in plan order
   std::vector<std::shared_ptr<ForceElement>> copies_;  // one per elements_ entry
   std::shared_ptr<const Model> model_;       // null until a whole patch succeeded
