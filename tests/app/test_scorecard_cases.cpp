@@ -15,7 +15,10 @@
 //   - more bearing friction behind a trigger offset, a headerless 60-pulse
 //     tachometer and a hole before the middle of the record (session-9 blind
 //     bearing_friction s1026): the offset is found on the whole record, and
-//     bearing friction alone is named.
+//     bearing friction alone is named;
+//   - soft stoppers (a tenth of the library's former fixed contact
+//     stiffness; session-10 blind stoppers(soft) s1030): the stopper form
+//     fits the contact stiffness with the clearance.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -70,17 +73,18 @@ fs::path WriteCase(const fs::path& dir, const std::string& extra) {
 }
 
 // synth (truth case, chain arguments) then diagnose (the case without the
-// effect, default options); returns diagnose.json.
+// effect, default options plus `diagnose_args`); returns diagnose.json.
 nlohmann::json SynthAndDiagnose(const std::string& name, const std::string& extra_case,
-                                const std::string& synth_args) {
+                                const std::string& synth_args,
+                                const std::string& diagnose_args = "") {
   const fs::path dir = Tmp(name);
   const fs::path truth = WriteCase(dir, extra_case), bench = dir / "bench.csv";
   EXPECT_EQ(Sprung("synth " + truth.string() + " " + synth_args + " -o " + bench.string(),
                    dir / "synth.log"),
             0)
       << Read(dir / "synth.log");
-  const int rc = Sprung("diagnose " + kCase.string() + " --measured " + bench.string() + " -o " +
-                            (dir / "diag").string(),
+  const int rc = Sprung("diagnose " + kCase.string() + " --measured " + bench.string() + " " +
+                            diagnose_args + " -o " + (dir / "diag").string(),
                         dir / "diagnose.log");
   EXPECT_EQ(rc, 0) << "diagnose refused the file: " << Read(dir / "diagnose.log");
   std::ifstream in(dir / "diag" / "diagnose.json");
@@ -174,22 +178,10 @@ TEST(ScorecardCase, TorqueLagBehindATriggerOffsetIsFittedNearTheTruth) {
   // short case the whole library reads "ambiguous: motor_torque_lag or
   // bearing_friction" (both delay the short run-up), so the fit is tested
   // with the one candidate.
-  const fs::path dir = Tmp("torque_lag");
-  const fs::path truth = WriteCase(dir, "\n[motor_buildup]\ntime_constant = \"1 ms\"\n");
-  const fs::path bench = dir / "bench.csv";
-  ASSERT_EQ(Sprung("synth " + truth.string() + " --chain typical --trigger-offset 0.004 --seed 35 -o " +
-                       bench.string(),
-                   dir / "synth.log"),
-            0)
-      << Read(dir / "synth.log");
-  ASSERT_EQ(Sprung("diagnose " + kCase.string() + " --measured " + bench.string() +
-                       " --candidates motor_torque_lag -o " + (dir / "diag").string(),
-                   dir / "diagnose.log"),
-            0)
-      << Read(dir / "diagnose.log");
-  std::ifstream in(dir / "diag" / "diagnose.json");
-  ASSERT_TRUE(in);
-  const nlohmann::json j = nlohmann::json::parse(in);
+  const nlohmann::json j = SynthAndDiagnose(
+      "torque_lag", "\n[motor_buildup]\ntime_constant = \"1 ms\"\n",
+      "--chain typical --trigger-offset 0.004 --seed 35", "--candidates motor_torque_lag");
+  ASSERT_FALSE(j.is_null());
   EXPECT_EQ(j["verdict"], "one effect found") << j["verdict_sentence"];
   const auto& c = j["steps"][0]["ranked"][0];
   ASSERT_EQ(c["name"], "motor_torque_lag");
@@ -237,6 +229,32 @@ TEST(ScorecardCase, FrictionBehindAHoleBeforeTheMiddleIsAlignedAndNamedAlone) {
   EXPECT_EQ(j["verdict"], "one effect found") << j["verdict_sentence"];
   EXPECT_EQ(Found(j), std::vector<std::string>{"bearing_friction"}) << j["verdict_sentence"];
   EXPECT_LT(j["final"]["chi2_per_n_holdout"].get<double>(), j["noise_limit_chi2_per_n"].get<double>());
+}
+
+TEST(ScorecardCase, SoftStoppersAreFittedWithTheirContactStiffness) {
+  // Pins in the four spring coils at 1.0 mm (the short case's largest
+  // lateral excursion at the springs is 1.22 mm), Hunt-Crossley 2e6 N/m^1.5
+  // where the library's form had 2e7 fixed: at 2e7 the clearance went to
+  // 1.11 mm and a residual was left for a lateral spring form to take
+  // (blind s1030: "stoppers, spring_lateral_stiffness_spring1"). The typical
+  // chain; the stopper form alone (the whole library is the blind run's).
+  std::string stoppers;
+  for (const char* p : {"[60, 55, -85] mm", "[-60, 55, -85] mm", "[-60, -55, -85] mm",
+                        "[60, -55, -85] mm"})
+    stoppers += std::string("\n[[stopper]]\ntype = \"radial\"\npoint = \"") + p +
+                "\"\naxis = [0, 0, 1]\nclearance = \"1.0 mm\"\nstiffness = \"2e6 N/m^1.5\"\n";
+  const nlohmann::json j = SynthAndDiagnose("soft_stoppers", stoppers, "--chain typical --seed 36",
+                                            "--candidates stoppers");
+  ASSERT_FALSE(j.is_null());
+  EXPECT_EQ(j["verdict"], "one effect found") << j["verdict_sentence"];
+  const auto& c = j["steps"][0]["ranked"][0];
+  ASSERT_EQ(c["name"], "stoppers");
+  ASSERT_EQ(c["fitted"].size(), 2u);
+  EXPECT_NEAR(c["fitted"][0]["value_si"].get<double>(), 1.0e-3, 0.03e-3) << c["fit_message"];
+  const double k = c["fitted"][1]["value_si"].get<double>();
+  EXPECT_GT(k, 2e6 / 1.5) << c["fit_message"];
+  EXPECT_LT(k, 2e6 * 1.5) << c["fit_message"];
+  EXPECT_LT(c["chi2_per_n_holdout"].get<double>(), j["noise_limit_chi2_per_n"].get<double>());
 }
 
 }  // namespace

@@ -178,10 +178,34 @@ double StopperMaxLateralExcursion(const CaseFile& base,
   }
 }
 
+// The Hunt-Crossley contact stiffness of the fit form's stoppers: fitted
+// (parameter 1), N/m^1.5; the library's value before session 11 was fixed.
+constexpr double kStopperFormStiffness = 2e7;
+
+// The contact stiffness of a case's first stopper, N/m^1.5 (the text
+// "2e7 N/m^1.5" or "630 N/mm^1.5"; kStopperFormStiffness if unreadable).
+double CaseStopperStiffness(const CaseFile& base) {
+  try {
+    std::string text = base.Get("stopper[0].stiffness");
+    if (text.size() >= 2 && text.front() == '"' && text.back() == '"')
+      text = text.substr(1, text.size() - 2);
+    const auto sp = text.find_first_of(" \t");
+    if (sp == std::string::npos) return kStopperFormStiffness;
+    const double v = std::stod(text.substr(0, sp));
+    const std::string unit = text.substr(sp + 1);
+    if (unit == "N/m^1.5") return v;
+    if (unit == "N/mm^1.5") return v * std::pow(1e3, 1.5);
+  } catch (const std::exception&) {
+  }
+  return kStopperFormStiffness;
+}
+
 std::string AdaptStoppers(const CaseFile& base, EffectForm& form) {
   const bool exists = base.Exists("stopper[*].clearance");
   form.refit = exists;
   EffectParameter& p = form.parameters[0];
+  EffectParameter& pk = form.parameters[1];
+  if (exists) pk.start = std::clamp(CaseStopperStiffness(base), pk.lower, pk.upper);
   const auto points = SpringPoints(base);
   if (!exists && points.empty()) return "stoppers left out: no [[spring]] points to place them at";
   double c0 = exists ? effect_form::Values(base, "stopper[0].clearance", "m")[0] : 2.5e-3;
@@ -205,20 +229,37 @@ std::string AdaptStoppers(const CaseFile& base, EffectForm& form) {
       // 17 besides the 70 % start).
       for (int k = -11; k <= 6; ++k)
         if (k != 0)
-          form.start_grid.push_back({std::clamp(0.7 * std::pow(1.05, k) * e, p.lower, p.upper)});
+          form.start_grid.push_back(
+              {std::clamp(0.7 * std::pow(1.05, k) * e, p.lower, p.upper), pk.start});
+      // Soft contact (a tenth of the stiffness) as other starts on the same
+      // clearances. From the stiff starts alone the fit stays near 2e7:
+      // scorecard session 10, stoppers(soft) s1030 (truth 0.977 mm at 2e6
+      // N/m^1.5) sat at 1.11 mm with 2e7 fixed, and s1028 (truth 0.609 mm =
+      // 0.52 of the excursion, 2e6) ended at 0.739 mm, 1.72e7 with the
+      // stiffness fitted from 2e7 (held-out chi2/n 181 -> 35.7). A soft
+      // contact's well is narrow too: with soft starts 10 % apart the short
+      // household case at 0.82 of its excursion, 2e6, started from a grazing
+      // stiff contact and ended at 1.15 mm, 3.6e7 (held-out 26.5 -> 8.5).
+      for (int k = -11; k <= 6; ++k)
+        form.start_grid.push_back({std::clamp(0.7 * std::pow(1.05, k) * e, p.lower, p.upper),
+                                   std::max(pk.lower, 0.1 * pk.start)});
     }
   }
   p.start = std::clamp(c0, p.lower, p.upper);
   return "";
 }
 
-std::string StopperTable(const std::vector<double>& point, double clearance, int digits,
-                         bool inline_table) {
+std::string StopperStiffnessText(double k, int digits) {
+  return effect_form::QuotedQuantity(k, "N/m^1.5", digits);
+}
+
+std::string StopperTable(const std::vector<double>& point, double clearance, double stiffness,
+                         int digits, bool inline_table) {
   const std::string kv[] = {"type = \"radial\"",
                             "point = \"" + effect_form::VectorText(point, "mm") + "\"",
                             "axis = [0, 0, 1]",
                             "clearance = " + effect_form::QuotedQuantity(clearance, "mm", digits),
-                            "stiffness = \"2e7 N/m^1.5\""};
+                            "stiffness = " + StopperStiffnessText(stiffness, digits)};
   std::string s;
   for (const auto& x : kv) s += inline_table ? (s.empty() ? "{ " : ", ") + x : x + "\n";
   return inline_table ? s + " }" : "[[stopper]]\n" + s;
@@ -228,19 +269,21 @@ std::vector<CaseAssignment> AssignStoppers(const CaseFile& base, std::span<const
                                            bool display) {
   if (base.Exists("stopper[*].clearance"))
     return {{"stopper[*].clearance", effect_form::QuotedQuantity(x[0], "mm", display ? 4 : 10),
+             /*create=*/false},
+            {"stopper[*].stiffness", StopperStiffnessText(x[1], display ? 4 : 10),
              /*create=*/false}};
   std::string table = "[";
   for (const auto& p : SpringPoints(base))
-    table += (table.size() > 1 ? ", " : "") + StopperTable(p, x[0], 10, true);
+    table += (table.size() > 1 ? ", " : "") + StopperTable(p, x[0], x[1], 10, true);
   return {{"stopper", table + "]"}};
 }
 
 std::string StopperSnippet(const CaseFile& base, std::span<const double> x) {
   if (base.Exists("stopper[*].clearance"))
     return "[[stopper]] (every one)\nclearance = " + effect_form::QuotedQuantity(x[0], "mm", 4) +
-           "\n";
+           "\nstiffness = " + StopperStiffnessText(x[1], 4) + "\n";
   std::string s;
-  for (const auto& p : SpringPoints(base)) s += StopperTable(p, x[0], 4, false);
+  for (const auto& p : SpringPoints(base)) s += StopperTable(p, x[0], x[1], 4, false);
   return s;
 }
 
@@ -260,10 +303,15 @@ EffectDeclaration DeclareStopper() {
   EffectForm f;
   f.name = "stoppers";
   f.description =
-      "radial stoppers (pins in the spring coils), Hunt-Crossley 2e7 N/m^1.5; clearance fitted";
+      "radial stoppers (pins in the spring coils), Hunt-Crossley contact; clearance and contact "
+      "stiffness fitted";
   f.order = 40;
   f.parameters = {{"clearance", "mm", 2.5e-3, 2e-4, 5e-3, 3e-4, 5e-3,
-                   "pins in household spring coils: 0.3-5 mm"}};
+                   "pins in household spring coils: 0.3-5 mm"},
+                  {"stiffness", "N/m^1.5", kStopperFormStiffness, 3e5, 3e8, 1e6, 1e8,
+                   "Hunt-Crossley contact of a pin in a coil: about 1e6 N/m^1.5 (polymer sleeve) "
+                   "to 1e8 N/m^1.5 (bare steel), 2e7 typical",
+                   /*log_scale=*/true}};
   f.adapt = &AdaptStoppers;
   f.assign = &AssignStoppers;
   f.snippet = &StopperSnippet;
