@@ -18,7 +18,7 @@
 //     bearing friction alone is named;
 //   - soft stoppers (a tenth of the library's former fixed contact
 //     stiffness; session-10 blind stoppers(soft) s1030): the stopper form
-//     fits the contact stiffness with the clearance.
+//     that fits the contact stiffness with the clearance is named.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -237,18 +237,19 @@ TEST(ScorecardCase, SoftStoppersAreFittedWithTheirContactStiffness) {
   // where the library's form had 2e7 fixed: at 2e7 the clearance went to
   // 1.11 mm and a residual was left for a lateral spring form to take
   // (blind s1030: "stoppers, spring_lateral_stiffness_spring1"). The typical
-  // chain; the stopper form alone (the whole library is the blind run's).
+  // chain; the two stopper forms alone (the whole library is the blind run's).
   std::string stoppers;
   for (const char* p : {"[60, 55, -85] mm", "[-60, 55, -85] mm", "[-60, -55, -85] mm",
                         "[60, -55, -85] mm"})
     stoppers += std::string("\n[[stopper]]\ntype = \"radial\"\npoint = \"") + p +
                 "\"\naxis = [0, 0, 1]\nclearance = \"1.0 mm\"\nstiffness = \"2e6 N/m^1.5\"\n";
   const nlohmann::json j = SynthAndDiagnose("soft_stoppers", stoppers, "--chain typical --seed 36",
-                                            "--candidates stoppers");
+                                            "--candidates stoppers,stoppers_stiffness");
   ASSERT_FALSE(j.is_null());
   EXPECT_EQ(j["verdict"], "one effect found") << j["verdict_sentence"];
+  EXPECT_EQ(Found(j), std::vector<std::string>{"stoppers_stiffness"}) << j["verdict_sentence"];
   const auto& c = j["steps"][0]["ranked"][0];
-  ASSERT_EQ(c["name"], "stoppers");
+  ASSERT_EQ(c["name"], "stoppers_stiffness");
   ASSERT_EQ(c["fitted"].size(), 2u);
   EXPECT_NEAR(c["fitted"][0]["value_si"].get<double>(), 1.0e-3, 0.03e-3) << c["fit_message"];
   const double k = c["fitted"][1]["value_si"].get<double>();

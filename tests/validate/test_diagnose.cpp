@@ -995,8 +995,7 @@ TEST(CandidateLibrary, StoppersStartInContact) {
   EXPECT_GE(p.start, p.lower);
   EXPECT_NE(p.range_source.find("largest lateral excursion"), std::string::npos) << p.range_source;
   CaseFile f = base;
-  ASSERT_EQ(sel[0].parameters.size(), 2u);  // clearance, contact stiffness
-  sel[0].apply(f, {p.start, sel[0].parameters[1].start});
+  sel[0].apply(f, {p.start});
   SimulationOptions o;
   o.time_series = true;
   const SimulationResult r = Simulate(*BuildModel(f), o);
@@ -1017,10 +1016,9 @@ TEST(CandidateLibrary, StopperStartsCoverDeepContactInFivePercentSteps) {
   const auto sel = SelectCandidates(BuiltinCandidates(base, nullptr), {"stoppers"});
   ASSERT_EQ(sel.size(), 1u);
   std::vector<double> starts = {sel[0].parameters[0].start};
-  const double k0 = sel[0].parameters[1].start;  // the stiff starts (the soft ones aside)
   for (const auto& g : sel[0].start_grid) {
-    ASSERT_EQ(g.size(), 2u);
-    if (g[1] == k0) starts.push_back(g[0]);
+    ASSERT_EQ(g.size(), 1u);
+    starts.push_back(g[0]);
   }
   std::sort(starts.begin(), starts.end());
   const double excursion = sel[0].parameters[0].start / 0.7;

@@ -204,8 +204,21 @@ std::string AdaptStoppers(const CaseFile& base, EffectForm& form) {
   const bool exists = base.Exists("stopper[*].clearance");
   form.refit = exists;
   EffectParameter& p = form.parameters[0];
-  EffectParameter& pk = form.parameters[1];
-  if (exists) pk.start = std::clamp(CaseStopperStiffness(base), pk.lower, pk.upper);
+  // The form with the contact stiffness fitted (stoppers_stiffness) starts
+  // soft (2e6) or at the case's value; the clearance-only form (stoppers)
+  // keeps 2e7.
+  const bool fitted_k = form.parameters.size() > 1;
+  double k_start = kStopperFormStiffness;
+  if (fitted_k) {
+    EffectParameter& pk = form.parameters[1];
+    if (exists) pk.start = std::clamp(CaseStopperStiffness(base), pk.lower, pk.upper);
+    k_start = pk.start;
+  }
+  auto start_at = [&](double c) {
+    std::vector<double> v = {std::clamp(c, p.lower, p.upper)};
+    if (fitted_k) v.push_back(k_start);
+    return v;
+  };
   const auto points = SpringPoints(base);
   if (!exists && points.empty()) return "stoppers left out: no [[spring]] points to place them at";
   double c0 = exists ? effect_form::Values(base, "stopper[0].clearance", "m")[0] : 2.5e-3;
@@ -227,22 +240,12 @@ std::string AdaptStoppers(const CaseFile& base, EffectForm& form) {
       // 9.8, 1213 at 0.60, 0.64, 0.66, 0.70 mm), so the starts are 5 % apart
       // 5 % apart from 41 % to 94 % of the excursion (0.7 x 1.05^k, k = -11..6;
       // 17 besides the 70 % start).
+      // The same clearances for the stiffness-fitted form, at its soft start
+      // (a soft contact's well is narrow too: with soft starts 10 % apart
+      // the short household case at 0.82 of its excursion, 2e6, went from a
+      // grazing contact to 1.15 mm, 3.6e7, held-out 26.5 -> 8.5).
       for (int k = -11; k <= 6; ++k)
-        if (k != 0)
-          form.start_grid.push_back(
-              {std::clamp(0.7 * std::pow(1.05, k) * e, p.lower, p.upper), pk.start});
-      // Soft contact (a tenth of the stiffness) as other starts on the same
-      // clearances. From the stiff starts alone the fit stays near 2e7:
-      // scorecard session 10, stoppers(soft) s1030 (truth 0.977 mm at 2e6
-      // N/m^1.5) sat at 1.11 mm with 2e7 fixed, and s1028 (truth 0.609 mm =
-      // 0.52 of the excursion, 2e6) ended at 0.739 mm, 1.72e7 with the
-      // stiffness fitted from 2e7 (held-out chi2/n 181 -> 35.7). A soft
-      // contact's well is narrow too: with soft starts 10 % apart the short
-      // household case at 0.82 of its excursion, 2e6, started from a grazing
-      // stiff contact and ended at 1.15 mm, 3.6e7 (held-out 26.5 -> 8.5).
-      for (int k = -11; k <= 6; ++k)
-        form.start_grid.push_back({std::clamp(0.7 * std::pow(1.05, k) * e, p.lower, p.upper),
-                                   std::max(pk.lower, 0.1 * pk.start)});
+        if (k != 0) form.start_grid.push_back(start_at(0.7 * std::pow(1.05, k) * e));
     }
   }
   p.start = std::clamp(c0, p.lower, p.upper);
@@ -267,23 +270,29 @@ std::string StopperTable(const std::vector<double>& point, double clearance, dou
 
 std::vector<CaseAssignment> AssignStoppers(const CaseFile& base, std::span<const double> x,
                                            bool display) {
-  if (base.Exists("stopper[*].clearance"))
-    return {{"stopper[*].clearance", effect_form::QuotedQuantity(x[0], "mm", display ? 4 : 10),
-             /*create=*/false},
-            {"stopper[*].stiffness", StopperStiffnessText(x[1], display ? 4 : 10),
-             /*create=*/false}};
+  if (base.Exists("stopper[*].clearance")) {
+    std::vector<CaseAssignment> a = {
+        {"stopper[*].clearance", effect_form::QuotedQuantity(x[0], "mm", display ? 4 : 10),
+         /*create=*/false}};
+    if (x.size() > 1)
+      a.push_back({"stopper[*].stiffness", StopperStiffnessText(x[1], display ? 4 : 10),
+                   /*create=*/false});
+    return a;
+  }
+  const double k = x.size() > 1 ? x[1] : kStopperFormStiffness;
   std::string table = "[";
   for (const auto& p : SpringPoints(base))
-    table += (table.size() > 1 ? ", " : "") + StopperTable(p, x[0], x[1], 10, true);
+    table += (table.size() > 1 ? ", " : "") + StopperTable(p, x[0], k, 10, true);
   return {{"stopper", table + "]"}};
 }
 
 std::string StopperSnippet(const CaseFile& base, std::span<const double> x) {
   if (base.Exists("stopper[*].clearance"))
     return "[[stopper]] (every one)\nclearance = " + effect_form::QuotedQuantity(x[0], "mm", 4) +
-           "\nstiffness = " + StopperStiffnessText(x[1], 4) + "\n";
+           "\n" + (x.size() > 1 ? "stiffness = " + StopperStiffnessText(x[1], 4) + "\n" : "");
+  const double k = x.size() > 1 ? x[1] : kStopperFormStiffness;
   std::string s;
-  for (const auto& p : SpringPoints(base)) s += StopperTable(p, x[0], x[1], 4, false);
+  for (const auto& p : SpringPoints(base)) s += StopperTable(p, x[0], k, 4, false);
   return s;
 }
 
@@ -302,20 +311,35 @@ EffectDeclaration DeclareStopper() {
             {"name", "", "\"stopper<i>\"", "", "instance name"}};
   EffectForm f;
   f.name = "stoppers";
+  f.group = "stoppers";
   f.description =
-      "radial stoppers (pins in the spring coils), Hunt-Crossley contact; clearance and contact "
-      "stiffness fitted";
+      "radial stoppers (pins in the spring coils), Hunt-Crossley 2e7 N/m^1.5; clearance fitted";
   f.order = 40;
   f.parameters = {{"clearance", "mm", 2.5e-3, 2e-4, 5e-3, 3e-4, 5e-3,
-                   "pins in household spring coils: 0.3-5 mm"},
-                  {"stiffness", "N/m^1.5", kStopperFormStiffness, 3e5, 3e8, 1e6, 1e8,
-                   "Hunt-Crossley contact of a pin in a coil: about 1e6 N/m^1.5 (polymer sleeve) "
-                   "to 1e8 N/m^1.5 (bare steel), 2e7 typical",
-                   /*log_scale=*/true}};
+                   "pins in household spring coils: 0.3-5 mm"}};
   f.adapt = &AdaptStoppers;
   f.assign = &AssignStoppers;
   f.snippet = &StopperSnippet;
-  d.forms = {f};
+  // The general form: the contact stiffness fitted too (log scale), started
+  // soft. One form with both parameters started stiff did not replace the
+  // clearance-only one: from the stiff starts it stayed near 2e7 on soft pins
+  // (scorecard session 10, stoppers(soft) s1028: truth 0.609 mm at 2e6
+  // N/m^1.5, fitted 0.739 mm, 1.72e7, held-out chi2/n 181 -> 35.7), and on
+  // stiff ones its two-parameter Levenberg-Marquardt stopped in the curved
+  // clearance-stiffness valley above the one-parameter minimum (stoppers
+  // s1028: 640 -> 2.51 against 640 -> 1.09). Both forms are offered, one
+  // group: the better-supported is accepted and named.
+  EffectForm g = f;
+  g.name = "stoppers_stiffness";
+  g.description =
+      "radial stoppers (pins in the spring coils), Hunt-Crossley contact; clearance and contact "
+      "stiffness fitted (soft pins)";
+  g.parameters.push_back({"stiffness", "N/m^1.5", 0.1 * kStopperFormStiffness, 3e5, 3e8, 1e6,
+                          1e8,
+                          "Hunt-Crossley contact of a pin in a coil: about 1e6 N/m^1.5 (polymer "
+                          "sleeve) to 1e8 N/m^1.5 (bare steel), 2e7 typical",
+                          /*log_scale=*/true});
+  d.forms = {f, g};
   return d;
 }
 
