@@ -250,7 +250,20 @@ void WriteDiagnoseReport(const DiagnoseArgs& args, const validate::FitSetup& set
                      {"later_step_fraction", dopt.later_step_fraction},
                      {"later_excess_fraction", dopt.later_excess_fraction},
                      {"later_step_needs_excess", dopt.later_step_needs_excess},
-                     {"ambiguity_fraction", dopt.ambiguity_fraction}};
+                     {"later_step_needs_free_offset", dopt.later_step_needs_free_offset},
+                     {"require_plausible", dopt.require_plausible},
+                     {"noise_sigmas", dopt.noise_sigmas},
+                     {"noise_slack", dopt.noise_slack},
+                     {"noise_estimate_samples", dopt.noise_estimate_samples},
+                     {"ambiguity_fraction", dopt.ambiguity_fraction},
+                     {"ambiguity_bic_fraction", dopt.ambiguity_bic_fraction},
+                     {"ambiguity_fit_separates", dopt.ambiguity_fit_separates},
+                     {"ambiguity_excess_ratio", dopt.ambiguity_excess_ratio},
+                     {"ambiguity_near_noise", dopt.ambiguity_near_noise},
+                     {"ambiguity_excess_floor_sigmas", dopt.ambiguity_excess_floor_sigmas},
+                     {"ambiguity_separation_sigmas", dopt.ambiguity_separation_sigmas},
+                     {"ambiguity_min_sigmas", dopt.ambiguity_min_sigmas},
+                     {"max_steps", dopt.max_steps}};
   report::WriteJson(out / "diagnose.json", j);
 
   report::HtmlReport html("sprung diagnose: " + setup.case_name);

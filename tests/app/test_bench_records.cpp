@@ -230,6 +230,13 @@ TEST_F(BenchRecords, DiagnoseListsTheHoleAndFitsAroundIt) {
   for (const auto& c : j["candidates"]) EXPECT_FALSE(c["accepted"].get<bool>()) << c["name"];
   EXPECT_TRUE(j["found"].empty()) << j["found"];
   EXPECT_LT(j["base"]["chi2_per_n_holdout"].get<double>(), 1.5);
+  // Every decision option of the run is in the file (defaults here), so that
+  // the verdict can be reproduced from it.
+  const auto& t = j["thresholds"];
+  EXPECT_TRUE(t["later_step_needs_free_offset"].get<bool>()) << t;
+  EXPECT_EQ(t["max_steps"].get<int>(), 4) << t;
+  EXPECT_EQ(t["noise_sigmas"].get<double>(), 3.0) << t;
+  EXPECT_EQ(t["ambiguity_min_sigmas"].get<double>(), 2.0) << t;
 }
 
 }  // namespace
