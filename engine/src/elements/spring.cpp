@@ -421,6 +421,11 @@ EffectDeclaration DeclareSpring() {
   stiff.order = 30;
   stiff.parameters = {{"kB_over_k0", "1", 1.0, 1.0, 10.0, 1.0, 5.0,
                        "progressive coil springs stiffen at most 5x over 5 mm"}};
+  // Other starts (one simulation each, the best refined): from the linear
+  // law alone (ratio 1, the lower bound) the fit of a strongly progressive
+  // spring stopped in a local minimum (session-11 blind file s1039: 1.14x
+  // fitted against 4.34x, "evidence too weak" at a signature 13.5x the noise).
+  stiff.start_grid = {{1.5}, {2.0}, {3.0}, {5.0}, {8.0}};
   stiff.adapt = &AdaptStiffening;
   stiff.assign = &AssignStiffening;
   d.forms = {lateral};
