@@ -49,6 +49,7 @@
 #include <filesystem>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <thread>
 
@@ -116,42 +117,35 @@ void BuildSplit(const sprung::study::CaseStudy& study, const ValueDesign& design
   const sprung::study::BuildPlan plan = study.PlanBuild(design.keys);
   const sprung::study::BuildPlan typed = study.PlanBuild(design.keys, design.units);
   if (typed.patch) {
-    // The typed patch (CaseStudy::PatchWith, as study::SweepEvaluator): no
-    // document, no factory.
-    double best = 1e30;
-    for (int pass = 0; pass < repeat; ++pass) {
-      const double c0 = ThreadCpuSeconds();
-      const auto p0 = std::chrono::steady_clock::now();
-      std::size_t built = 0;
+    // Best CPU (or wall, if smaller) ms per run over `repeat` passes of the
+    // design through `patch` (values -> model or nullptr).
+    const auto time_patch = [&](const auto& patch) {
+      double best = 1e30;
       std::vector<double> numbers(design.keys.size());
-      for (const auto& values : design.rows) {
-        for (std::size_t i = 0; i < values.size(); ++i) numbers[i] = values[i].value;
-        built += study.PatchWith(typed, {numbers.data(), values.size()}) != nullptr;
+      for (int pass = 0; pass < repeat; ++pass) {
+        const double c0 = ThreadCpuSeconds();
+        const auto p0 = std::chrono::steady_clock::now();
+        std::size_t built = 0;
+        for (const auto& values : design.rows) {
+          for (std::size_t i = 0; i < values.size(); ++i) numbers[i] = values[i].value;
+          built += patch(std::span<const double>{numbers.data(), values.size()}) != nullptr;
+        }
+        const double wall = Seconds(p0), cpu = ThreadCpuSeconds() - c0;
+        if (built != design.size()) std::printf("  typed patch refused %zu runs\n", design.size() - built);
+        best = std::min(best, 1e3 * std::min(wall, cpu) / static_cast<double>(design.size()));
       }
-      const double wall = Seconds(p0), cpu = ThreadCpuSeconds() - c0;
-      if (built != design.size()) std::printf("  typed patch refused %zu runs\n", design.size() - built);
-      best = std::min(best, 1e3 * std::min(wall, cpu) / static_cast<double>(design.size()));
-    }
+      return best;
+    };
+    // The typed patch (CaseStudy::PatchWith): no document, no factory.
+    const double best = time_patch([&](std::span<const double> v) { return study.PatchWith(typed, v); });
     std::printf("  model building per run (1 thread, CPU, best of %d passes over the design), typed patch "
                 "(%zu element parameters): %.4f ms\n",
                 repeat, typed.patch->parameters.size(), best);
     // The same into one thread's run model (CaseStudy::PatchInto, as
     // study::SweepEvaluator since session 11): the copies written in place.
-    double best_into = 1e30;
     sprung::PatchedModel run;
-    for (int pass = 0; pass < repeat; ++pass) {
-      const double c0 = ThreadCpuSeconds();
-      const auto p0 = std::chrono::steady_clock::now();
-      std::size_t built = 0;
-      std::vector<double> numbers(design.keys.size());
-      for (const auto& values : design.rows) {
-        for (std::size_t i = 0; i < values.size(); ++i) numbers[i] = values[i].value;
-        built += study.PatchInto(typed, {numbers.data(), values.size()}, run) != nullptr;
-      }
-      const double wall = Seconds(p0), cpu = ThreadCpuSeconds() - c0;
-      if (built != design.size()) std::printf("  typed patch refused %zu runs\n", design.size() - built);
-      best_into = std::min(best_into, 1e3 * std::min(wall, cpu) / static_cast<double>(design.size()));
-    }
+    const double best_into =
+        time_patch([&](std::span<const double> v) { return study.PatchInto(typed, v, run); });
     std::printf("  the same into a thread's run model (CaseStudy::PatchInto, reused run after run): "
                 "%.4f ms\n",
                 best_into);
