@@ -97,6 +97,20 @@ TEST(CaseErrors, SpringLawKeyNoSpringReadsIsRefused) {
   EXPECT_EQ(ErrorOf(off), "");
 }
 
+// A stopper's Hunt-Crossley stiffness has a half-power unit: a value in
+// another unit is refused with the key and the form expected; one in
+// N/mm^1.5 is taken.
+TEST(CaseErrors, StopperStiffnessNeedsAHalfPowerUnit) {
+  const std::string stopper = "\n[[stopper]]\ntype = \"radial\"\npoint = \"[60, 55, -85] mm\"\n"
+                              "axis = [0, 0, 1]\nclearance = \"1 mm\"\nstiffness = ";
+  EXPECT_EQ(ErrorOf(HouseholdText() + stopper + "\"630 N/mm^1.5\"\n"), "");
+  for (const char* bad : {"\"2e7 N/m\"", "\"2e7 kg/m^1.5\"", "\"x N/m^1.5\""}) {
+    const std::string msg = ErrorOf(HouseholdText() + stopper + bad + "\n");
+    EXPECT_THAT(msg, HasSubstr("stiffness")) << bad;
+    EXPECT_THAT(msg, HasSubstr("a Hunt-Crossley stiffness such as")) << bad;
+  }
+}
+
 TEST(CaseErrors, NumberWithoutUnitIsRefused) {
   const std::string msg = ErrorOf(Replace(HouseholdText(), "mass = \"3.8 kg\"", "mass = 3.8"));
   EXPECT_THAT(msg, HasSubstr("mass"));

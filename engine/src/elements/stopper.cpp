@@ -6,6 +6,7 @@
 // x > 0 (Hunt-Crossley), clamped at 0 (a contact can only push).
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "elements/element_util.h"
@@ -87,36 +88,40 @@ class Stopper final : public ForceElement {
 };
 
 // Hunt-Crossley stiffness "<value> <force unit>/<length unit>^1.5" (a unit with
-// a half-integer power, which the general unit parser does not take).
-double ReadHuntCrossleyStiffness(const CaseNode& node, const char* key) {
-  const std::string text = node.String(key);
-  const auto bad = [&]() -> double {
-    node.Fail(key, "a Hunt-Crossley stiffness such as \"2e7 N/m^1.5\" or \"630 N/mm^1.5\"");
-  };
+// a half-integer power, which the general unit parser does not take), in
+// N/m^1.5; nullopt if the text is not one.
+std::optional<double> ParseHuntCrossleyStiffness(const std::string& text) {
   const auto sp = text.find_first_of(" \t");
   const auto slash = text.find('/');
   const auto pw = text.find("^1.5");
   if (sp == std::string::npos || slash == std::string::npos || pw == std::string::npos ||
       pw + 4 != text.size() || slash < sp)
-    return bad();
+    return std::nullopt;
   double value;
   try {
     std::size_t used = 0;
     value = std::stod(text.substr(0, sp), &used);
-    if (used != sp) return bad();
+    if (used != sp) return std::nullopt;
   } catch (...) {
-    return bad();
+    return std::nullopt;
   }
   try {
     const Unit force = ParseUnit(text.substr(sp + 1, slash - sp - 1));
     const Unit length = ParseUnit(text.substr(slash + 1, pw - slash - 1));
-    if (!(force.dim == ParseUnit("N").dim) || !(length.dim == ParseUnit("m").dim)) return bad();
+    if (!(force.dim == ParseUnit("N").dim) || !(length.dim == ParseUnit("m").dim))
+      return std::nullopt;
     const double si = value * force.factor / std::pow(length.factor, 1.5);
-    if (!(si >= 0 && std::isfinite(si))) return bad();
+    if (!(si >= 0 && std::isfinite(si))) return std::nullopt;
     return si;
   } catch (const InputError&) {
-    return bad();
+    return std::nullopt;
   }
+}
+
+double ReadHuntCrossleyStiffness(const CaseNode& node, const char* key) {
+  const std::optional<double> k = ParseHuntCrossleyStiffness(node.String(key));
+  if (!k) node.Fail(key, "a Hunt-Crossley stiffness such as \"2e7 N/m^1.5\" or \"630 N/mm^1.5\"");
+  return *k;
 }
 
 std::unique_ptr<ForceElement> MakeStopper(const CaseNode& node, int index,
@@ -182,22 +187,17 @@ double StopperMaxLateralExcursion(const CaseFile& base,
 // (parameter 1), N/m^1.5; the library's value before session 11 was fixed.
 constexpr double kStopperFormStiffness = 2e7;
 
-// The contact stiffness of a case's first stopper, N/m^1.5 (the text
-// "2e7 N/m^1.5" or "630 N/mm^1.5"; kStopperFormStiffness if unreadable).
+// The contact stiffness of a case's first stopper, N/m^1.5 (read as the
+// stopper's factory reads it; kStopperFormStiffness if it is not readable).
 double CaseStopperStiffness(const CaseFile& base) {
   try {
     std::string text = base.Get("stopper[0].stiffness");
     if (text.size() >= 2 && text.front() == '"' && text.back() == '"')
       text = text.substr(1, text.size() - 2);
-    const auto sp = text.find_first_of(" \t");
-    if (sp == std::string::npos) return kStopperFormStiffness;
-    const double v = std::stod(text.substr(0, sp));
-    const std::string unit = text.substr(sp + 1);
-    if (unit == "N/m^1.5") return v;
-    if (unit == "N/mm^1.5") return v * std::pow(1e3, 1.5);
-  } catch (const std::exception&) {
+    return ParseHuntCrossleyStiffness(text).value_or(kStopperFormStiffness);
+  } catch (const InputError&) {
+    return kStopperFormStiffness;
   }
-  return kStopperFormStiffness;
 }
 
 std::string AdaptStoppers(const CaseFile& base, EffectForm& form) {
