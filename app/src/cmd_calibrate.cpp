@@ -71,8 +71,7 @@ int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
   toml << "# Calibrated by sprung calibrate against " << setup.measurement.source.string()
        << "\n# keys:";
   for (std::size_t i = 0; i < keys.size(); ++i)
-    toml << " " << keys[i].key << " = " << Fmt(InUnit(r.x[i], keys[i].unit), 6) << " "
-         << keys[i].unit << " (+- " << Fmt(InUnit(r.standard_error[i], keys[i].unit), 3) << ")";
+    toml << " " << keys[i].key << " = " << ValueWithError(r.x[i], r.standard_error[i], keys[i].unit, 6, 3);
   toml << "\n" << calibrated.ToToml();
   WriteFileAtomic(case_out, toml.str());
 
@@ -211,8 +210,7 @@ int RunCalibrate(const CalibrateArgs& args, const GlobalOptions& global) {
   if (!global.quiet) {
     std::cerr << "calibrate: " << r.message << "\n";
     for (std::size_t i = 0; i < keys.size(); ++i)
-      std::cerr << "  " << keys[i].key << " = " << Fmt(InUnit(r.x[i], keys[i].unit), 6) << " "
-                << keys[i].unit << " +- " << Fmt(InUnit(r.standard_error[i], keys[i].unit), 3)
+      std::cerr << "  " << keys[i].key << " = " << ValueWithError(r.x[i], r.standard_error[i], keys[i].unit, 6, 3)
                 << " (95 %: " << Fmt(InUnit(r.ci_low[i], keys[i].unit), 5) << " .. "
                 << Fmt(InUnit(r.ci_high[i], keys[i].unit), 5) << ")\n";
     std::cerr << "calibrate: wrote " << out.string() << " (" << Fmt(secs, 3) << " s)\n";

@@ -1,6 +1,7 @@
 // Number formatting shared by the commands and their reports.
 #pragma once
 
+#include <cmath>
 #include <iomanip>
 #include <sstream>
 #include <string>
@@ -28,6 +29,17 @@ inline double InUnit(double si, const std::string& unit) {
   return unit.empty() || unit == "1" || unit.find("^1.5") != std::string::npos
              ? si
              : FromSi(si, unit);
+}
+
+/// "1.044 +- 0.0049 mm": a fitted value and its standard error, both SI,
+/// written in `unit` (InUnit); a standard error that is not finite (the data
+/// do not determine the parameter, FillFitStatistics) is said in words, not
+/// printed as "+- inf".
+inline std::string ValueWithError(double x_si, double se_si, const std::string& unit, int value_digits = 4,
+                                  int error_digits = 2) {
+  const std::string u = unit.empty() || unit == "1" ? "" : " " + unit;
+  if (!std::isfinite(se_si)) return Fmt(InUnit(x_si, unit), value_digits) + u + " (not determined by the data)";
+  return Fmt(InUnit(x_si, unit), value_digits) + " +- " + Fmt(InUnit(se_si, unit), error_digits) + u;
 }
 
 }  // namespace sprung::app

@@ -94,15 +94,14 @@ void WriteDiagnoseReport(const DiagnoseArgs& args, const validate::FitSetup& set
           is_key ? keys[j].key : r.candidate->parameters[j + np - fr.x.size()].name;
       const std::string unit =
           is_key ? keys[j].unit : r.candidate->parameters[j + np - fr.x.size()].unit;
-      *text += (text->empty() ? "" : "; ") + name + " = " + Fmt(InUnit(fr.x[j], unit), 4) +
-               " +- " + Fmt(InUnit(fr.standard_error[j], unit), 2) +
-               (unit.empty() || unit == "1" ? "" : " " + unit);
+      *text += (text->empty() ? "" : "; ") + name + " = " + ValueWithError(fr.x[j], fr.standard_error[j], unit);
       jpar.push_back({{"name", name},
                       {"unit", unit},
                       {"value", InUnit(fr.x[j], unit)},
                       {"standard_error", InUnit(fr.standard_error[j], unit)},
                       {"value_si", fr.x[j]},
                       {"standard_error_si", fr.standard_error[j]},
+                      {"determined", static_cast<bool>(std::isfinite(fr.standard_error[j]))},
                       {"ci95_si", {fr.ci_low[j], fr.ci_high[j]}},
                       {"at_bound", static_cast<bool>(fr.at_bound[j])},
                       {"calibration_key", is_key}});

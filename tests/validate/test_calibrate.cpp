@@ -231,6 +231,68 @@ TEST(Calibrate, EffectiveSampleSizeRestoresCoverageWithCorrelatedNoise) {
   EXPECT_NEAR(se_corr / se_naive, 3.0 * std::sqrt(197.0 / 173.0), 1e-3);
 }
 
+// The standard errors do not depend on the parameters' units: a clearance
+// of ~1 mm beside a contact stiffness of ~1e6 N/m^1.5 makes J^T J's
+// eigenvalues differ by ~1e-14, and a rank cut on J^T J itself gave the
+// stiffness a standard error of ~1e-16 (session 11: "2.2e6 +- 1.5e-16").
+// Closed form of linear regression: se = sqrt(s2 diag((X^T X)^-1)), the
+// same with the second column scaled by 1e-7 and its se by 1e7. A column
+// without information gives an infinite error and zero correlations, and
+// leaves the other parameter's error that of the one-parameter regression.
+TEST(Calibrate, StandardErrorsDoNotDependOnTheParametersUnits) {
+  const Eigen::Index n = 200;
+  Eigen::MatrixXd x(n, 2);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / n;
+    x(i, 0) = 1.0 + t;
+    x(i, 1) = t * t - 0.3 * t;
+  }
+  LeastSquaresResult base;
+  base.x = {1e-3, 2.0};
+  base.chi2 = 180.0;
+  base.n = static_cast<std::size_t>(n);
+  base.n_eff = static_cast<double>(n);
+  const double s2 = base.chi2 / (n - 2.0);
+  const Eigen::Matrix2d cov = s2 * (x.transpose() * x).inverse();
+  LeastSquaresResult plain = base;
+  FillFitStatistics(x, {}, &plain);
+  EXPECT_NEAR(plain.standard_error[0], std::sqrt(cov(0, 0)), 1e-9 * std::sqrt(cov(0, 0)));
+  EXPECT_NEAR(plain.standard_error[1], std::sqrt(cov(1, 1)), 1e-9 * std::sqrt(cov(1, 1)));
+  const double rho = cov(0, 1) / std::sqrt(cov(0, 0) * cov(1, 1));
+  EXPECT_NEAR(plain.correlation(0, 1), rho, 1e-9);
+
+  // The second parameter in units 1e7 times smaller (its SI value 1e7 times
+  // larger, dr/dx 1e7 times smaller): its error 1e7 times larger.
+  Eigen::MatrixXd xs = x;
+  xs.col(1) *= 1e-7;
+  LeastSquaresResult scaled = base;
+  scaled.x[1] = 2e7;
+  FillFitStatistics(xs, {}, &scaled);
+  EXPECT_NEAR(scaled.standard_error[0], std::sqrt(cov(0, 0)), 1e-9 * std::sqrt(cov(0, 0)));
+  EXPECT_NEAR(scaled.standard_error[1], 1e7 * std::sqrt(cov(1, 1)), 1e-9 * 1e7 * std::sqrt(cov(1, 1)));
+  EXPECT_NEAR(scaled.correlation(0, 1), rho, 1e-9);
+
+  // No information on the second parameter: infinite error, no correlation,
+  // an unbounded interval; the first is the one-parameter regression's.
+  Eigen::MatrixXd xz = x;
+  xz.col(1).setZero();
+  LeastSquaresResult none = base;
+  FillFitStatistics(xz, {}, &none);
+  EXPECT_TRUE(std::isinf(none.standard_error[1]));
+  EXPECT_TRUE(std::isinf(none.ci_high[1]) && std::isinf(none.ci_low[1]));
+  EXPECT_EQ(none.correlation(0, 1), 0.0);
+  const double se0 = std::sqrt(s2 / x.col(0).squaredNorm());
+  EXPECT_NEAR(none.standard_error[0], se0, 1e-9 * se0);
+
+  // Two columns that are the same up to a factor: neither is determined.
+  Eigen::MatrixXd xc = x;
+  xc.col(1) = 3e-6 * x.col(0);
+  LeastSquaresResult same = base;
+  FillFitStatistics(xc, {}, &same);
+  EXPECT_TRUE(std::isinf(same.standard_error[0]));
+  EXPECT_TRUE(std::isinf(same.standard_error[1]));
+}
+
 TEST(Calibrate, CorrelationMatrixIsSymmetricUnitDiagonal) {
   DecayProblem p(kTruth, 300, 5, 0.0);
   const auto r = FitLeastSquares(Params(), p.Residuals(nullptr), {});

@@ -51,23 +51,59 @@ void FillFitStatistics(const Eigen::MatrixXd& jacobian, const LeastSquaresOption
   const double dof = std::max(1.0, n - static_cast<double>(p) / options.n_eff_ratio);
   res->residual_variance = res->chi2 / dof;
   const Eigen::MatrixXd h = jacobian.transpose() * jacobian;
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(h);
+  // The rank is judged on h scaled to a unit diagonal (Jacobi scaling), not
+  // on h itself: the parameters' SI scales differ by many orders of
+  // magnitude (a clearance in m beside a contact stiffness of ~1e6 N/m^1.5),
+  // so h's eigenvalues differ by as much for well-determined parameters, and
+  // a cut relative to h's largest eigenvalue dropped the direction of the
+  // parameter with the large SI value: its variance came out as zero
+  // instead of large ("stiffness = 2.2e6 +- 1.5e-16 N/m^1.5", session 11's
+  // blind run). In the scaled matrix a small eigenvalue means a combination
+  // of parameters the data do not determine (a correlation of nearly +-1, or
+  // a column without information), whatever the units.
+  Eigen::VectorXd scale(p);
+  for (Eigen::Index i = 0; i < p; ++i)
+    scale[i] = h(i, i) > 0 && std::isfinite(h(i, i)) ? 1.0 / std::sqrt(h(i, i)) : 1.0;
+  const Eigen::MatrixXd hs = scale.asDiagonal() * h * scale.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(hs);
   const Eigen::VectorXd ev = es.eigenvalues();
+  const Eigen::MatrixXd& vec = es.eigenvectors();
   const double emax = ev.size() ? std::max(ev.maxCoeff(), 0.0) : 0.0;
+  // Condition number 1e10 of the scaled matrix: the parameters' standard
+  // errors would be ~1e5 times those of independent parameters.
+  constexpr double kRankTolerance = 1e-10;
   Eigen::VectorXd inv(ev.size());
-  for (Eigen::Index i = 0; i < ev.size(); ++i)
-    inv[i] = ev[i] > 1e-12 * emax && ev[i] > 0 ? 1.0 / ev[i] : 0.0;
-  const Eigen::MatrixXd hinv = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+  std::vector<char> undetermined(static_cast<std::size_t>(p), 0);
+  for (Eigen::Index k = 0; k < ev.size(); ++k) {
+    const bool informative = ev[k] > kRankTolerance * emax && ev[k] > 0;
+    inv[k] = informative ? 1.0 / ev[k] : 0.0;
+    if (!informative)
+      for (Eigen::Index i = 0; i < p; ++i)
+        if (std::abs(vec(i, k)) > 1e-6) undetermined[static_cast<std::size_t>(i)] = 1;
+  }
+  for (Eigen::Index i = 0; i < p; ++i)
+    if (!(h(i, i) > 0 && std::isfinite(h(i, i)))) undetermined[static_cast<std::size_t>(i)] = 1;
+  const Eigen::MatrixXd hinv =
+      scale.asDiagonal() * (vec * inv.asDiagonal() * vec.transpose()) * scale.asDiagonal();
   res->covariance = res->residual_variance * (n / std::max(1.0, n_eff)) * hinv;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < p; ++i) {
+    if (!undetermined[static_cast<std::size_t>(i)]) continue;
+    // A parameter in a direction without information has an unbounded
+    // error, and no correlation with the others can be stated.
+    res->covariance.row(i).setZero();
+    res->covariance.col(i).setZero();
+    res->covariance(i, i) = kInf;
+  }
   res->standard_error.assign(static_cast<std::size_t>(p), 0.0);
   res->ci_low.assign(static_cast<std::size_t>(p), 0.0);
   res->ci_high.assign(static_cast<std::size_t>(p), 0.0);
   const double t = StudentTQuantile(0.5 + options.confidence / 2, std::max(1.0, n_eff - p));
   res->correlation = Eigen::MatrixXd::Identity(p, p);
   for (Eigen::Index i = 0; i < p; ++i) {
-    // A direction with no information (zero eigenvalue) has an unbounded error.
-    double se = std::sqrt(std::max(0.0, res->covariance(i, i)));
-    if (h(i, i) <= 0 || res->covariance(i, i) <= 0) se = std::numeric_limits<double>::infinity();
+    const double se = undetermined[static_cast<std::size_t>(i)]
+                          ? kInf
+                          : std::sqrt(std::max(0.0, res->covariance(i, i)));
     res->standard_error[i] = se;
     res->ci_low[i] = res->x[i] - t * se;
     res->ci_high[i] = res->x[i] + t * se;
@@ -75,7 +111,7 @@ void FillFitStatistics(const Eigen::MatrixXd& jacobian, const LeastSquaresOption
   for (Eigen::Index i = 0; i < p; ++i)
     for (Eigen::Index j = 0; j < p; ++j) {
       const double d = std::sqrt(res->covariance(i, i) * res->covariance(j, j));
-      res->correlation(i, j) = i == j ? 1.0 : (d > 0 ? res->covariance(i, j) / d : 0.0);
+      res->correlation(i, j) = i == j ? 1.0 : (d > 0 && std::isfinite(d) ? res->covariance(i, j) / d : 0.0);
     }
 }
 

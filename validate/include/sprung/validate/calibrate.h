@@ -83,9 +83,13 @@ struct LeastSquaresResult {
   /// s2 = chi2 / (n - p n / n_eff) (1 if the weights are right and the model fits).
   double residual_variance = 0;
   /// Covariance of x (SI^2): s2 (n / n_eff) (J^T J)^-1, J the weighted
-  /// Jacobian at x (forward differences); pseudo-inverse if singular.
+  /// Jacobian at x (forward differences). The rank is judged on J^T J scaled
+  /// to a unit diagonal (independent of the parameters' units): a parameter
+  /// in a direction the data do not determine (condition number above 1e10
+  /// there, or a zero column) gets an infinite variance, zero covariances and
+  /// zero correlations; the others get the pseudo-inverse's.
   Eigen::MatrixXd covariance;
-  std::vector<double> standard_error;   ///< sqrt(diag(covariance)), SI
+  std::vector<double> standard_error;   ///< sqrt(diag(covariance)), SI; +inf: not determined
   std::vector<double> ci_low, ci_high;  ///< x -+ t_{(1+confidence)/2, n_eff - p} se, SI
   Eigen::MatrixXd correlation;          ///< covariance normalised by the standard errors
   std::vector<char> at_bound;     ///< 1 if x sits on a bound (intervals then one-sided in truth)
