@@ -47,6 +47,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <iterator>
 #include <mutex>
 #include <optional>
 #include <span>
@@ -1010,6 +1011,18 @@ int main(int argc, char** argv) {
   const std::size_t household_runs = argc > 2 ? std::strtoul(argv[2], nullptr, 10) : 2000;
   const std::string mode = argc > 3 ? argv[3] : "";
   const bool micro = mode.empty();
+  {
+    // A misspelt mode ran the default sweep without saying so.
+    static const char* const kModes[] = {"skip-micro", "default-only", "goal-only", "goal-split",
+                                         "build-only", "runner-only", "gap", "gap-ratio",
+                                         "gap-runs", "gap-setup", "optimize-fd"};
+    if (!micro && std::none_of(std::begin(kModes), std::end(kModes), [&](const char* k) { return mode == k; })) {
+      std::fprintf(stderr, "doe_bench: unknown mode '%s'; one of:", mode.c_str());
+      for (const char* k : kModes) std::fprintf(stderr, " %s", k);
+      std::fprintf(stderr, " (or none)\n");
+      return 2;
+    }
+  }
   if (mode == "optimize-fd") {
     OptimizeFd(static_cast<int>(std::max<std::size_t>(household_runs, 1)), 3);
     return 0;
