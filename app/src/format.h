@@ -22,13 +22,9 @@ inline std::string Fmt(double v, int digits = 4) { return FormatSignificant(v, d
 /// The optimisation reports' default: 5 significant digits.
 inline std::string Fmt5(double v, int digits = 5) { return FormatSignificant(v, digits); }
 
-/// An SI value in `unit` (a case key's unit; "" or "1": dimensionless, unchanged;
-/// a half power such as a Hunt-Crossley stiffness's "N/m^1.5", outside the unit
-/// grammar, is SI: unchanged).
+/// An SI value in `unit` (a case key's unit; "" or "1": dimensionless, unchanged).
 inline double InUnit(double si, const std::string& unit) {
-  return unit.empty() || unit == "1" || unit.find("^1.5") != std::string::npos
-             ? si
-             : FromSi(si, unit);
+  return unit.empty() || unit == "1" ? si : FromSi(si, unit);
 }
 
 /// "1.044 +- 0.0049 mm": a fitted value and its standard error, both SI,

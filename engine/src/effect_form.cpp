@@ -24,9 +24,6 @@ std::string Num(double v, int digits) {
 
 std::string Quantity(double si, const std::string& unit, int digits) {
   if (unit.empty() || unit == "1") return Num(si, digits);
-  // A unit with a half power (a Hunt-Crossley stiffness, "N/m^1.5") is not in
-  // the unit grammar (integer powers): such a value is written in SI as it is.
-  if (unit.find("^1.5") != std::string::npos) return Num(si, digits) + " " + unit;
   return Num(FromSi(si, unit), digits) + " " + unit;
 }
 

@@ -92,6 +92,28 @@ TEST(Units, CompoundExpressions) {
   EXPECT_EQ(ParseUnit("rpm").dim, ParseUnit("rad/s").dim);
 }
 
+// Half powers: a Hunt-Crossley contact stiffness (force / length^1.5) and
+// a noise density (per square root of a frequency). 1 N/mm^1.5 =
+// 1 N / (1e-3 m)^1.5 = 1e4.5 N/m^1.5 = 31 622.776... N/m^1.5.
+TEST(Units, HalfPowers) {
+  const Unit hc = ParseUnit("N/mm^1.5");
+  ExpectRel(hc.factor, std::pow(10.0, 4.5));
+  EXPECT_EQ(hc.dim, (Dimension{-0.5, 1, -2, 0, 0}));
+  EXPECT_EQ(ParseUnit("N/m^1.5").dim, ParseUnit("kg m^-0.5 s^-2").dim);
+  EXPECT_EQ(ParseUnit("N/m^(1.5)").dim, hc.dim);
+  EXPECT_EQ(ParseUnit("N/m**1.5").dim, hc.dim);
+  EXPECT_EQ(ParseUnit("(m^3)^0.5").dim, ParseUnit("m^1.5").dim);
+  EXPECT_EQ(ParseUnit("(m^1.5)^2").dim, ParseUnit("m^3").dim);
+  const Unit nd = ParseUnit("m/s^2/Hz^0.5");
+  EXPECT_EQ(nd.dim, (Dimension{1, 0, -1.5, 0, 0}));
+  ExpectRel(ParseUnit("Hz^-0.5").factor, 1.0);
+  EXPECT_EQ(FormatDimension(hc.dim), "kg m^-0.5 s^-2");
+  EXPECT_EQ(FormatDimension(ParseUnit("m^1.5").dim), "m^1.5");
+  ExpectRel(ParseQuantity("630 N/mm^1.5", "N/m^1.5").si_values[0], 630 * std::pow(10.0, 4.5));
+  ExpectRel(FromSi(2e7, "N/mm^1.5"), 2e7 / std::pow(10.0, 4.5));
+  EXPECT_THROW(ParseQuantity("630 N/mm", "N/m^1.5"), InputError);  // not a stiffness of this law
+}
+
 TEST(Units, FormatDimension) {
   EXPECT_EQ(FormatDimension(ParseUnit("N/m").dim), "kg s^-2");
   EXPECT_EQ(FormatDimension(ParseUnit("N").dim), "kg m s^-2");
@@ -131,7 +153,11 @@ TEST(Units, Errors) {
   const std::string typo = ErrorOf([] { ParseUnit("Kg"); });
   EXPECT_NE(typo.find("did you mean 'kg'"), std::string::npos) << typo;
   EXPECT_THROW(ParseUnit("m^"), InputError);
-  EXPECT_THROW(ParseUnit("m^0.5"), InputError);
+  EXPECT_THROW(ParseUnit("m^0.25"), InputError);  // whole or half powers only
+  EXPECT_THROW(ParseUnit("m^0.55"), InputError);
+  EXPECT_THROW(ParseUnit("m0.5"), InputError);    // a half power needs '^' or '**'
+  EXPECT_THROW(ParseUnit("(m^1.5)^1.5"), InputError);
+  EXPECT_NE(ErrorOf([] { ParseUnit("m^0.25"); }).find("half-integer such as 1.5"), std::string::npos);
   EXPECT_THROW(ParseUnit("m^99999999999"), InputError);
   EXPECT_THROW(ParseUnit("(m"), InputError);
   EXPECT_THROW(ParseUnit("m)"), InputError);

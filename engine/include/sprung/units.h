@@ -7,13 +7,15 @@
 
 namespace sprung {
 
-/// Exponents of the SI base dimensions. Angles are dimensionless (rad = 1).
+/// Exponents of the SI base dimensions: whole or half-integers (a
+/// Hunt-Crossley stiffness N/m^1.5 is kg m^-0.5 s^-2), exact in a double.
+/// Angles are dimensionless (rad = 1).
 struct Dimension {
-  int m = 0;   ///< length
-  int kg = 0;  ///< mass
-  int s = 0;   ///< time
-  int K = 0;   ///< temperature
-  int A = 0;   ///< electric current
+  double m = 0;   ///< length
+  double kg = 0;  ///< mass
+  double s = 0;   ///< time
+  double K = 0;   ///< temperature
+  double A = 0;   ///< electric current
   bool operator==(const Dimension&) const = default;
 };
 
@@ -25,13 +27,16 @@ struct Unit {
 };
 
 /// Parses a unit expression: products and quotients of units with SI prefixes
-/// and integer powers, e.g. "N/mm", "kg m^2", "kg*m^2", "N m s/rad", "1/s",
-/// "bar", "rpm", "deg", "cm3", "g mm", "m/s^2", "degC", "%".
+/// and integer or half-integer powers, e.g. "N/mm", "kg m^2", "kg*m^2",
+/// "N m s/rad", "1/s", "bar", "rpm", "deg", "cm3", "g mm", "m/s^2", "degC",
+/// "%", "N/mm^1.5", "Hz^-0.5".
 /// An empty string or "1" is dimensionless with factor 1.
 /// Rules: juxtaposition (space), '*', '·' or '.' multiply and bind tighter than
 /// '/'; every '/' divides by the product after it, so "N m s/rad" =
 /// (N m s)/rad, "W/m K" = W/(m K), "kg/m/s" = kg/(m s); parentheses group.
-/// Powers: "m^2", "s^-1", "s^(-1)", "m**2", "cm3", "s-1", "m²", "s⁻¹".
+/// Powers: "m^2", "s^-1", "s^(-1)", "m**2", "cm3", "s-1", "m²", "s⁻¹"; a
+/// half-integer only after '^' or '**' ("m^1.5", "Hz^(-0.5)"), and not of a
+/// unit that already has a half power ("(m^1.5)^1.5" is refused).
 /// Prefixes p n u µ m c d h k M G on m g s Hz N Pa bar J W A V Ohm K rad L.
 /// Other units: t min h rpm psi degC degF deg ° rev cc % ppm in ft lbf lb.
 /// Units are case-sensitive. degC/degF only alone (never in a compound unit).

@@ -87,30 +87,14 @@ class Stopper final : public ForceElement {
   Params p_;
 };
 
-// Hunt-Crossley stiffness "<value> <force unit>/<length unit>^1.5" (a unit with
-// a half-integer power, which the general unit parser does not take), in
-// N/m^1.5; nullopt if the text is not one.
+// Hunt-Crossley stiffness, a quantity in N/m^1.5 ("2e7 N/m^1.5", "630
+// N/mm^1.5": the unit grammar takes half powers), >= 0, in SI; nullopt if
+// the text is not one.
 std::optional<double> ParseHuntCrossleyStiffness(const std::string& text) {
-  const auto sp = text.find_first_of(" \t");
-  const auto slash = text.find('/');
-  const auto pw = text.find("^1.5");
-  if (sp == std::string::npos || slash == std::string::npos || pw == std::string::npos ||
-      pw + 4 != text.size() || slash < sp)
-    return std::nullopt;
-  double value;
   try {
-    std::size_t used = 0;
-    value = std::stod(text.substr(0, sp), &used);
-    if (used != sp) return std::nullopt;
-  } catch (...) {
-    return std::nullopt;
-  }
-  try {
-    const Unit force = ParseUnit(text.substr(sp + 1, slash - sp - 1));
-    const Unit length = ParseUnit(text.substr(slash + 1, pw - slash - 1));
-    if (!(force.dim == ParseUnit("N").dim) || !(length.dim == ParseUnit("m").dim))
-      return std::nullopt;
-    const double si = value * force.factor / std::pow(length.factor, 1.5);
+    const Quantity q = ParseQuantity(text, "N/m^1.5");
+    if (q.rank != 0 || q.si_values.size() != 1) return std::nullopt;
+    const double si = q.si_values[0];
     if (!(si >= 0 && std::isfinite(si))) return std::nullopt;
     return si;
   } catch (const InputError&) {

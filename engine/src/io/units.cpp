@@ -7,8 +7,10 @@
 //                                                '/': "W/m K" = W/(m K),
 //                                                "N m s/rad" = (N m s)/rad
 //   factor  := ( '(' expr ')' | unit | '1' ) [power]
-//   power   := '^' int | '**' int | int written right after the unit ("cm3",
+//   power   := '^' num | '**' num | int written right after the unit ("cm3",
 //              "s-1") | superscripts ("m²", "s⁻¹");   int := [+-] digits | '(' [+-] digits ')'
+//              num := int, or a half-integer [+-] digits '.5' (also in parentheses):
+//              "N/m^1.5" (a Hunt-Crossley stiffness), "Hz^-0.5" (a noise density)
 //   unit    := [prefix] name   (prefix only on names that take SI prefixes)
 #include "sprung/units.h"
 
@@ -17,6 +19,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <numbers>
 #include <string>
@@ -405,7 +408,7 @@ std::size_t SpaceLength(std::string_view t, std::size_t i) {
 
 struct Acc {
   double factor = 1.0;
-  long long dim[5] = {0, 0, 0, 0, 0};
+  long long dim[5] = {0, 0, 0, 0, 0};  // twice the exponents (half powers: "N/m^1.5")
   bool angle = false;
   bool offset_unit = false;
   bool hertz = false;
@@ -436,9 +439,9 @@ class UnitParser {
     }
     info.unit.factor = acc.factor;
     info.unit.offset = acc.offset_unit ? acc.offset : 0.0;
-    info.unit.dim = Dimension{static_cast<int>(acc.dim[0]), static_cast<int>(acc.dim[1]),
-                              static_cast<int>(acc.dim[2]), static_cast<int>(acc.dim[3]),
-                              static_cast<int>(acc.dim[4])};
+    info.unit.dim = Dimension{0.5 * static_cast<double>(acc.dim[0]), 0.5 * static_cast<double>(acc.dim[1]),
+                              0.5 * static_cast<double>(acc.dim[2]), 0.5 * static_cast<double>(acc.dim[3]),
+                              0.5 * static_cast<double>(acc.dim[4])};
     info.has_angle = acc.angle;
     info.is_offset = acc.offset_unit;
     info.has_hertz = acc.hertz;
@@ -480,7 +483,7 @@ class UnitParser {
     r.factor = sign > 0 ? a.factor * b.factor : a.factor / b.factor;
     for (int k = 0; k < 5; ++k) {
       r.dim[k] = a.dim[k] + sign * b.dim[k];
-      if (r.dim[k] > kMaxExponent || r.dim[k] < -kMaxExponent) Fail("power too large");
+      if (r.dim[k] > 2 * kMaxExponent || r.dim[k] < -2 * kMaxExponent) Fail("power too large");
     }
     r.angle = a.angle || b.angle;
     r.hertz = a.hertz || b.hertz;
@@ -537,7 +540,8 @@ class UnitParser {
     }
   }
 
-  // Reads an optional power after a factor; returns 1 if none.
+  // Reads an optional power after a factor; returns TWICE the power (2 if
+  // none): half-integers ("^1.5") only after '^' or '**'.
   long long Power() {
     // Digits or sign+digit immediately after the unit: "cm3", "s-1".
     auto read_int = [&](bool allow_paren) -> long long {
@@ -558,15 +562,22 @@ class UnitParser {
         if (v > kMaxExponent) Fail("power too large");
         ++i_;
       }
+      long long v2 = 2 * v;
+      if (allow_paren && i_ + 1 < t_.size() && t_[i_] == '.' && t_[i_ + 1] == '5' &&
+          !(i_ + 2 < t_.size() && t_[i_ + 2] >= '0' && t_[i_ + 2] <= '9')) {
+        v2 += 1;  // a half-integer power: "m^1.5"
+        i_ += 2;
+      }
       if (i_ < t_.size() && (t_[i_] == '.' || t_[i_] == '/') && i_ + 1 < t_.size() &&
           t_[i_ + 1] >= '0' && t_[i_ + 1] <= '9') {
-        Fail("a power must be an integer");
+        Fail(allow_paren ? "a power must be an integer or a half-integer such as 1.5"
+                         : "a power must be an integer");
       }
       if (paren) {
         if (!(i_ < t_.size() && t_[i_] == ')')) Fail("missing ')' after the power");
         ++i_;
       }
-      return neg ? -v : v;
+      return neg ? -v2 : v2;
     };
     if (i_ < t_.size()) {
       const char c = t_[i_];
@@ -593,7 +604,7 @@ class UnitParser {
         i_ += len;
       }
       if (!any) Fail("a power must be an integer");
-      return neg ? -v : v;
+      return neg ? -2 * v : 2 * v;
     }
     const std::size_t save = i_;
     SkipSpaces();
@@ -608,16 +619,19 @@ class UnitParser {
       return read_int(true);
     }
     i_ = save;
-    return 1;
+    return 2;
   }
 
-  Acc ApplyPower(Acc a, long long p) const {
-    if (p == 1) return a;
+  // a^(p2 / 2); the exponents stay whole or half-integers.
+  Acc ApplyPower(Acc a, long long p2) const {
+    if (p2 == 2) return a;
     if (a.offset_unit) Fail("degC/degF cannot be raised to a power; use K");
-    a.factor = std::pow(a.factor, static_cast<double>(p));
+    a.factor = std::pow(a.factor, 0.5 * static_cast<double>(p2));
     for (auto& d : a.dim) {
-      d *= p;
-      if (d > kMaxExponent || d < -kMaxExponent) Fail("power too large");
+      d *= p2;  // four times the new exponent
+      if (d % 2 != 0) Fail("a half power of a half power is not a unit (exponents are whole or half-integers)");
+      d /= 2;
+      if (d > 2 * kMaxExponent || d < -2 * kMaxExponent) Fail("power too large");
     }
     return a;
   }
@@ -646,11 +660,11 @@ class UnitParser {
       if (!Resolve(token, &u, &prefix)) UnknownToken(token);
       i_ += len;
       acc.factor = prefix * u->factor;
-      acc.dim[0] = u->dim.m;
-      acc.dim[1] = u->dim.kg;
-      acc.dim[2] = u->dim.s;
-      acc.dim[3] = u->dim.K;
-      acc.dim[4] = u->dim.A;
+      acc.dim[0] = static_cast<long long>(2 * u->dim.m);
+      acc.dim[1] = static_cast<long long>(2 * u->dim.kg);
+      acc.dim[2] = static_cast<long long>(2 * u->dim.s);
+      acc.dim[3] = static_cast<long long>(2 * u->dim.K);
+      acc.dim[4] = static_cast<long long>(2 * u->dim.A);
       acc.angle = u->angle;
       acc.hertz = u->dim == kFrequency && !u->angle;
       acc.offset_unit = u->is_offset;
@@ -876,11 +890,19 @@ Unit ParseUnit(std::string_view text) { return detail::ParseUnitInfo(text).unit;
 
 std::string FormatDimension(const Dimension& d) {
   std::string out;
-  auto add = [&](const char* name, int e) {
+  auto add = [&](const char* name, double e) {
     if (e == 0) return;
     if (!out.empty()) out += ' ';
     out += name;
-    if (e != 1) out += '^' + std::to_string(e);
+    if (e == 1) return;
+    const long long twice = std::llround(2 * e);
+    if (twice % 2 == 0) {
+      out += '^' + std::to_string(twice / 2);
+    } else {  // a half-integer: "m^-0.5", "m^1.5"
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "^%.1f", 0.5 * static_cast<double>(twice));
+      out += buf;
+    }
   };
   add("kg", d.kg);
   add("m", d.m);
