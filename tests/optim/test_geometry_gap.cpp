@@ -98,6 +98,43 @@ TEST(GeometryGap, BoxTranslatingInsideBoxIsExact) {
   }
 }
 
+TEST(GeometryGap, StudyModeIsTightOnAxisAlignedWallsOfASlidingRockingBox) {
+  // A finely meshed box (5 mm edges: neighbouring band vertices are a few
+  // mm apart, so the study mode's direct passes derive their coarse boxes
+  // from a neighbour's, FastVertex's anchors) sliding along x and rocking
+  // about z inside a box shell. For the shell's axis-aligned walls the
+  // hyperplane bound over a box of points is the exact minimum over its
+  // poses (the box's x extent is the points' own), so the per-vertex
+  // values of the +x face sit at the bounds themselves: a bound made
+  // optimistic by 0.001 mm shows as an optimistic vertex (checked once
+  // with the anchored boxes shifted by 1e-6 m, issue 15, session 12).
+  const sg::TriMesh pump = sg::MakeBox(Vector3d(-0.1, -0.05, -0.05), Vector3d(0.1, 0.05, 0.05), 0.005);
+  const sg::TriMesh shell = sg::MakeBox(Vector3d(-0.2, -0.2, -0.2), Vector3d(0.2, 0.2, 0.2), 0.05);
+  std::vector<sg::Pose> poses;
+  const int n = 400;
+  for (int k = 0; k < n; ++k) {
+    const double s = 2.0 * M_PI * k / n;
+    poses.push_back(MakePose(1e-3 * k, Vector3d(0.05 * std::sin(1.3 * s + 0.4), 0.01 * std::sin(3.0 * s), 0.0),
+                             Vector3d(0.0, 0.0, 2e-3 * std::sin(2.0 * s + 1.0))));
+  }
+  sg::GapOptions bopt;
+  bopt.fast = false;
+  bopt.shell_side = false;
+  const sg::GapResult brute = sg::ComputeGap(pump, shell, poses, bopt);
+  const sg::GapContext ctx(pump, shell, /*shell_side=*/false);
+  for (double tol : {0.0, 1e-6, 1e-5}) {
+    sg::GapOptions sopt;
+    sopt.shell_side = false;
+    sopt.tolerance_m = tol;
+    sopt.all_vertices = false;
+    const sg::GapResult study = sg::ComputeGap(ctx, poses, sopt);
+    EXPECT_EQ(study.min_gap_m, brute.min_gap_m);
+    EXPECT_EQ(study.min_pose, brute.min_pose);
+    const int band = gap_check::ExpectStudyGuarantees(pump, study.pump, brute.pump, brute.min_gap_m, tol, 3e-3);
+    EXPECT_GT(band, 30) << tol;  // the +x face's vertices, most of them within the band
+  }
+}
+
 TEST(GeometryGap, RotatingBoxInsideFacetedCylinderMatchesClosedForm) {
   // Cylinder: 64-gon prism, apothem R cos(pi/64); box rotating about z.
   const double R = 0.1, hx = 0.06, hy = 0.03;

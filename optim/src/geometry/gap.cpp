@@ -773,6 +773,7 @@ double QuadraticMin(double s_lo, double s_hi, double b, double c) {
 constexpr int kDirectPoses = 2048, kDirectMinPoses = 128, kDirectBlock = 8, kDirectCoarse = 64;
 constexpr std::size_t kDirectSquare = std::size_t{kDirectPoses} * kDirectPoses;
 constexpr int kDirectBlocks = kDirectPoses / kDirectBlock, kDirectCoarseBlocks = kDirectPoses / kDirectCoarse;
+struct DirectAnchor;
 struct DirectPoints {
   // The points p_k = R_k y + T_k of poses lo + j (m), from Motion's arrays
   // (the same products and sums as Motion::Apply, perhaps in another order:
@@ -791,22 +792,32 @@ struct DirectPoints {
   double whole[6];
   int count = 0;
   bool fine_ready[kDirectCoarseBlocks] = {};
+  // The points of coarse block cb computed (all of them after Fill; after
+  // FillFromAnchor, when a face first descends into the block).
+  bool points_ready[kDirectCoarseBlocks] = {};
+  const Motion* motion = nullptr;
+  Eigen::Vector3d vertex = Eigen::Vector3d::Zero();  // y = x - c of the points
+  int first = 0;                                     // pose of point 0
   static constexpr int kCoarsePacket = 4;
   static int CoarsePadded(int coarse_blocks) { return (coarse_blocks + kCoarsePacket - 1) / kCoarsePacket * kCoarsePacket; }
   void Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi);
-  // The boxes of the 8 fine blocks of coarse block cb (once per Fill).
+  // The coarse and whole boxes of the poses lo .. hi of point y = v from an
+  // anchor's boxes of the same poses (DirectAnchor); the points
+  // themselves are computed per coarse block when needed (Points).
+  void FillFromAnchor(const Motion& m, const Eigen::Vector3d& v, int lo, int hi, const DirectAnchor& a,
+                      double max_translation);
+  void FinishBoxes(int coarse_blocks);
+  // The points of coarse block cb (once per Fill).
+  void Points(int cb);
+  // The boxes of the 8 fine blocks of coarse block cb (once per Fill), and
+  // its points if they are not there yet.
   void FineBoxes(int cb) {
-    if (fine_ready[cb]) return;
-    fine_ready[cb] = true;
-    const double* c[3] = {x, y, z};
-    for (int a = 0; a < 3; ++a) {
-      for (int b = cb * 8; b < cb * 8 + 8; ++b) {
-        const Eigen::Map<const Eigen::Array<double, kDirectBlock, 1>> block(c[a] + b * kDirectBlock);
-        fine[a][b] = block.minCoeff();
-        fine[3 + a][b] = block.maxCoeff();
-      }
-    }
+    if (!fine_ready[cb]) ComputeFineBoxes(cb);
   }
+  // Not inlined: inlined in the direct pass's coarse scan, its body made
+  // GCC keep that loop's values on the stack (the loop's instructions
+  // doubled).
+  [[gnu::noinline]] void ComputeFineBoxes(int cb);
 };
 
 // DirectPoints's loops, written for the compiler's vectoriser (no aliasing,
@@ -870,8 +881,51 @@ __attribute__((target_clones("avx2", "default"))) void DirectCoarseBoxes(const d
   }
 }
 
+// The boxes of the 8 blocks of kDirectBlock values in one coarse block of a
+// coordinate (min into lo[b], max into hi[b]): DirectCoarseBoxes's vector
+// extensions and clones on blocks of 8 (the same values as Eigen's
+// reductions, which were ~18 instructions per block and coordinate: 11 M
+// of 282 M per 18 household sweep events; issue 15, session 12).
+__attribute__((target_clones("avx2", "default"))) void DirectFineBoxes(const double* __restrict c,
+                                                                      double* __restrict lo,
+                                                                      double* __restrict hi) {
+  typedef double V4 __attribute__((vector_size(32)));
+  static_assert(kDirectBlock == 8 && kDirectCoarse == 64, "eight blocks of two vectors of four");
+  // Four blocks at a time: each block's 8 values folded to one vector of
+  // four, the four vectors' horizontal minima (maxima) by two transposing
+  // steps of shuffles (no helper returning a vector: its ABI would differ
+  // between the clones).
+#define SPRUNG_FOLD4(a, b, c, d, OP, out)                                                        \
+  do {                                                                                          \
+    const V4 ab0 = __builtin_shufflevector(a, b, 0, 4, 2, 6), ab1 = __builtin_shufflevector(a, b, 1, 5, 3, 7); \
+    const V4 cd0 = __builtin_shufflevector(c, d, 0, 4, 2, 6), cd1 = __builtin_shufflevector(c, d, 1, 5, 3, 7); \
+    const V4 ab = ab0 OP ab1 ? ab0 : ab1, cd = cd0 OP cd1 ? cd0 : cd1;                          \
+    const V4 e0 = __builtin_shufflevector(ab, cd, 0, 1, 4, 5), e1 = __builtin_shufflevector(ab, cd, 2, 3, 6, 7); \
+    out = e0 OP e1 ? e0 : e1;                                                                   \
+  } while (false)
+  for (int b = 0; b < 8; b += 4) {
+    V4 l[4], h[4];
+    for (int q = 0; q < 4; ++q) {
+      V4 u, v;
+      std::memcpy(&u, c + 8 * (b + q), sizeof(V4));
+      std::memcpy(&v, c + 8 * (b + q) + 4, sizeof(V4));
+      l[q] = u < v ? u : v;
+      h[q] = u > v ? u : v;
+    }
+    V4 mn, mx;
+    SPRUNG_FOLD4(l[0], l[1], l[2], l[3], <, mn);
+    SPRUNG_FOLD4(h[0], h[1], h[2], h[3], >, mx);
+    std::memcpy(lo + b, &mn, sizeof(V4));
+    std::memcpy(hi + b, &mx, sizeof(V4));
+  }
+#undef SPRUNG_FOLD4
+}
+
 void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
   count = hi - lo + 1;
+  motion = &m;
+  vertex = v;
+  first = lo;
   DirectPointsOfPoses(m, lo, count, v.x(), v.y(), v.z(), x, y, z);
   // Padded to whole coarse blocks with the last point: the boxes and the
   // minima over fixed-size blocks are those of the poses themselves (a
@@ -884,18 +938,138 @@ void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int h
     z[j] = z[count - 1];
   }
   std::fill(fine_ready, fine_ready + coarse_blocks, false);
+  std::fill(points_ready, points_ready + coarse_blocks, true);
   const double* c[3] = {x, y, z};
+  for (int a = 0; a < 3; ++a) DirectCoarseBoxes(c[a], coarse_blocks, coarse[a], coarse[3 + a]);
+  FinishBoxes(coarse_blocks);
+}
+
+// The whole box from the coarse ones, and the coarse ones padded to a
+// whole number of packets (kCoarsePacket) with the last coarse box (values
+// read by the packet bounds, never used).
+void DirectPoints::FinishBoxes(int coarse_blocks) {
   for (int a = 0; a < 3; ++a) {
-    DirectCoarseBoxes(c[a], coarse_blocks, coarse[a], coarse[3 + a]);
     whole[a] = Eigen::Map<const Eigen::ArrayXd>(coarse[a], coarse_blocks).minCoeff();
     whole[3 + a] = Eigen::Map<const Eigen::ArrayXd>(coarse[3 + a], coarse_blocks).maxCoeff();
-    // Padded to a whole number of packets (kCoarsePacket) with the last
-    // coarse box (values read by the packet bounds, never used).
     for (int cb = coarse_blocks; cb < CoarsePadded(coarse_blocks); ++cb) {
       coarse[a][cb] = coarse[a][coarse_blocks - 1];
       coarse[3 + a][cb] = coarse[3 + a][coarse_blocks - 1];
     }
   }
+}
+
+void DirectPoints::ComputeFineBoxes(int cb) {
+  fine_ready[cb] = true;
+  if (!points_ready[cb]) Points(cb);
+  const double* c[3] = {x, y, z};
+  for (int a = 0; a < 3; ++a)
+    DirectFineBoxes(c[a] + cb * kDirectCoarse, fine[a] + cb * (kDirectCoarse / kDirectBlock),
+                    fine[3 + a] + cb * (kDirectCoarse / kDirectBlock));
+}
+
+void DirectPoints::Points(int cb) {
+  points_ready[cb] = true;
+  const int j0 = cb * kDirectCoarse, j1 = std::min(count, j0 + kDirectCoarse);
+  DirectPointsOfPoses(*motion, first + j0, j1 - j0, vertex.x(), vertex.y(), vertex.z(), x + j0, y + j0, z + j0);
+  for (int j = j1; j < j0 + kDirectCoarse; ++j) {  // the last block: padded as in Fill
+    x[j] = x[j1 - 1];
+    y[j] = y[j1 - 1];
+    z[j] = z[j1 - 1];
+  }
+}
+
+// An anchor of the direct passes (issue 15, session 12): a vertex y_a whose
+// direct pass over poses lo .. hi computed every point, with the coarse
+// boxes of its points. For another vertex y of the same walk order, p_k(y)
+// = p_k(y_a) + R_k d (d = y - y_a, exactly, a pose being affine), so over
+// coarse block b its points are in box_b(y_a) + [R]_b d, [R]_b the box of
+// the rotation entries over the block's poses (Motion's chunk boxes: lo is
+// a multiple of their 64 poses): interval arithmetic on the small offset d
+// only, where the interval boxes [R]_b y + [T]_b of the whole point (gap11d,
+// session 11, dropped: most coarse blocks were descended into anyway) pay
+// the rotation spread times |y| ~ 0.1 m. A neighbouring band vertex a few
+// mm away gets its coarse boxes from about 40 values instead of its 1.4k
+// points and their reductions, and computes the points of only the coarse
+// blocks a face descends into.
+struct DirectAnchor {
+  int lo = -1, hi = -1;
+  Eigen::Vector3d y = Eigen::Vector3d::Zero();
+  double round = 0.0;  // |computed - exact| of its points' coordinates, m
+  double coarse[6][kDirectCoarseBlocks];
+};
+// The anchors of one single-threaded sequence of walks (RunSideStudy's
+// vertex order: the results depend on that order only), the oldest
+// replaced first. A vertex takes the nearest anchor of the same direct
+// node within kDirectAnchorReach (|d|_1, m): the boxes grow by about |d|
+// times the rotation's spread over a block. Household sweep (callgrind,
+// `doe_bench DIR 16 gap-runs`, ComputeGap per 18 events): 5 mm 277.2 M, 10
+// mm 275.3 M, 20 mm 274.3 M, 50 mm 275.1 M (more passes anchored, more
+// coarse blocks descended into); 8 slots.
+constexpr double kDirectAnchorReach = 0.02;
+struct DirectAnchors {
+  static constexpr int kSlots = 8;
+  DirectAnchor slot[kSlots];
+  int used = 0, next = 0;
+  // The anchor of poses lo .. hi nearest to y (|d|_1 at most `limit`), or null.
+  const DirectAnchor* Find(int lo, int hi, const Eigen::Vector3d& y, double limit) const {
+    const DirectAnchor* best = nullptr;
+    double best_d = limit;
+    for (int i = 0; i < used; ++i) {
+      const DirectAnchor& a = slot[i];
+      if (a.lo != lo || a.hi != hi) continue;
+      const double d = (y - a.y).cwiseAbs().sum();
+      if (d <= best_d) {
+        best_d = d;
+        best = &a;
+      }
+    }
+    return best;
+  }
+  void Add(const DirectPoints& pts, int lo, int hi, const Eigen::Vector3d& y, double round) {
+    DirectAnchor& a = slot[next];
+    next = (next + 1) % kSlots;
+    used = std::max(used, next == 0 ? kSlots : next);
+    a.lo = lo;
+    a.hi = hi;
+    a.y = y;
+    a.round = round;
+    const int coarse_blocks = (hi - lo + 1 + kDirectCoarse - 1) / kDirectCoarse;
+    for (int c = 0; c < 6; ++c) std::copy(pts.coarse[c], pts.coarse[c] + coarse_blocks, a.coarse[c]);
+  }
+};
+
+void DirectPoints::FillFromAnchor(const Motion& m, const Eigen::Vector3d& v, int lo, int hi, const DirectAnchor& a,
+                                  double max_translation) {
+  count = hi - lo + 1;
+  motion = &m;
+  vertex = v;
+  first = lo;
+  const int coarse_blocks = (count + kDirectCoarse - 1) / kDirectCoarse;
+  std::fill(fine_ready, fine_ready + coarse_blocks, false);
+  std::fill(points_ready, points_ready + coarse_blocks, false);
+  // d = v - y_a is rounded (relative 2^-53), the products and the four sums
+  // too: with |p_k(y_a)| <= |y_a|_1 + max |T| and |R_ij| <= 1, 1e-14 of
+  // (1 + |y_a|_1 + max |T| + |d|_1) covers them; a.round covers the
+  // anchor's points against the exact ones.
+  const Eigen::Vector3d d = v - a.y;
+  const double margin =
+      a.round + 1e-14 * (1.0 + a.y.cwiseAbs().sum() + max_translation + d.cwiseAbs().sum());
+  const int chunk0 = lo / Motion::kPackChunk;
+  static_assert(Motion::kPackChunk == kDirectCoarse, "coarse blocks are the motion's chunks");
+  for (int cb = 0; cb < coarse_blocks; ++cb) {
+    const double* box = m.ChunkBox(chunk0 + cb);  // R(i, j): [3 i + j] min, [12 + 3 i + j] max
+    for (int i = 0; i < 3; ++i) {
+      double lo_i = a.coarse[i][cb], hi_i = a.coarse[3 + i][cb];
+      for (int j = 0; j < 3; ++j) {
+        const double p = box[3 * i + j] * d[j], q = box[12 + 3 * i + j] * d[j];
+        lo_i += std::min(p, q);
+        hi_i += std::max(p, q);
+      }
+      coarse[i][cb] = lo_i - margin;
+      coarse[3 + i][cb] = hi_i + margin;
+    }
+  }
+  FinishBoxes(coarse_blocks);
 }
 
 // `face_hint` (in/out, may be null): a face near the vertex's root point,
@@ -904,6 +1078,10 @@ void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int h
 // `stop_above`: nodes whose bound is >= stop_above are pruned as well (the
 // caller only needs to know that the vertex stays above it): then
 // reported >= min(exact - tol, stop_above). kInf: resolve to tol.
+// `anchors` (may be null): the direct passes' anchors of the caller's
+// sequence of walks (DirectAnchors: one thread, a fixed order), read and
+// added to; a pass of a node that starts at a multiple of the motion's
+// chunks takes its coarse boxes from a nearby anchor's.
 // `seed_pose` (>= 0): a pose where the vertex is probably near its minimum
 // (e.g. a neighbouring vertex's minimum pose), evaluated exactly first so
 // that the walk prunes against a tight best value from the start. It
@@ -913,7 +1091,8 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
                         const Eigen::Vector3d& x, double tol, int* face_hint = nullptr,
                         double stop_above = kInf, int seed_pose = -1,
                         const double* known_root = nullptr,
-                        const std::vector<FaceDistance>* pre_near = nullptr, double pre_radius = 0.0) {
+                        const std::vector<FaceDistance>* pre_near = nullptr, double pre_radius = 0.0,
+                        DirectAnchors* anchors = nullptr) {
   const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
   const double radius = (x - m.centre).norm();
@@ -1157,7 +1336,14 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         const int open_count = static_cast<int>(faces.size()) - open_first;
         double node_lower = std::min(cleared, beyond);
         DirectPoints& pts = direct_points;
-        pts.Fill(m, y, n.lo, n.hi);
+        const bool anchorable = anchors && n.lo % kDirectCoarse == 0;
+        const DirectAnchor* anchor = anchorable ? anchors->Find(n.lo, n.hi, y, kDirectAnchorReach) : nullptr;
+        if (anchor) {
+          pts.FillFromAnchor(m, y, n.lo, n.hi, *anchor, max_translation);
+        } else {
+          pts.Fill(m, y, n.lo, n.hi);
+          if (anchorable) anchors->Add(pts, n.lo, n.hi, y, point_round);
+        }
         const int np = pts.count, blocks = (np + kDirectBlock - 1) / kDirectBlock;
         const int coarse_blocks = (np + kDirectCoarse - 1) / kDirectCoarse;
         for (int fi = open_first; fi < open_first + open_count; ++fi) {
@@ -1508,6 +1694,9 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   auto threshold = [&](int p) { return std::max(part_up[p] - tol, g_up + opt.far_band_m); };
   int seed = -1;
   std::vector<FaceDistance> near;
+  // The direct passes' anchors of this sequence of walks (FastVertex).
+  thread_local DirectAnchors anchors;
+  anchors.used = anchors.next = 0;
   // The vertices in increasing LB0, sorted a block at a time: after each
   // block, every vertex left that is at or above its part's threshold
   // (which only falls) is pruned with its LB0 at once, exactly as the
@@ -1579,7 +1768,7 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
         continue;
       }
       v = FastVertex(m, tree, g, x, tol, &face_hint, threshold(p), seed, &g_root, have_near ? &near : nullptr,
-                     near_radius);
+                     near_radius, &anchors);
       if (v.pose >= 0) seed = v.pose;
       part_up[p] = std::min(part_up[p], v.best);
       g_up = std::min(g_up, v.best);
