@@ -921,6 +921,16 @@ __attribute__((target_clones("avx2", "default"))) void DirectFineBoxes(const dou
 #undef SPRUNG_FOLD4
 }
 
+// out[b] = alpha + ux cx[b] + uy cy[b] + uz cz[b] - round, b < n: the
+// direct passes' coarse bounds of a face, in the AVX2 / baseline clones
+// (no FMA in either), the same operations in the same order per value as
+// the Eigen packet expression it replaces (SSE2 only), so the same values.
+__attribute__((target_clones("avx2", "default"))) void DirectPlaneBounds(
+    const double* __restrict cx, const double* __restrict cy, const double* __restrict cz, int n, double alpha,
+    double ux, double uy, double uz, double round, double* __restrict out) {
+  for (int b = 0; b < n; ++b) out[b] = (((alpha + ux * cx[b]) + uy * cy[b]) + uz * cz[b]) - round;
+}
+
 void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
   count = hi - lo + 1;
   motion = &m;
@@ -1373,13 +1383,8 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
           // cut of its time). Session 11: the scalar loop was ~25
           // instructions per (face, coarse block), 19 M per 17 events.
           alignas(64) double over_coarse_all[kDirectCoarseBlocks];
-          {
-            using CoarseMap = Eigen::Map<const Eigen::ArrayXd, Eigen::Aligned16>;
-            const int padded = DirectPoints::CoarsePadded(coarse_blocks);
-            Eigen::Map<Eigen::ArrayXd, Eigen::Aligned16>(over_coarse_all, padded) =
-                f.alpha + ux * CoarseMap(pts.coarse[cx], padded) + uy * CoarseMap(pts.coarse[cy], padded) +
-                uz * CoarseMap(pts.coarse[cz], padded) - round;
-          }
+          DirectPlaneBounds(pts.coarse[cx], pts.coarse[cy], pts.coarse[cz], DirectPoints::CoarsePadded(coarse_blocks),
+                            f.alpha, ux, uy, uz, round, over_coarse_all);
           for (int cb = 0; cb < coarse_blocks; ++cb) {
             const double over_coarse = over_coarse_all[cb];
             if (over_coarse >= cut_now) {
