@@ -810,7 +810,7 @@ void GapRuns(std::size_t runs) {
               geo::GapCacheDir().empty() ? "no cache" : geo::GapCacheDir().c_str());
   double sum[6] = {0, 0, 0, 0, 0, 0};
   long faults = 0;  // minor page faults in ComputeGap, later runs
-  std::vector<geo::Pose> base_poses;
+  std::vector<geo::Pose> base_poses, poses;
   for (std::size_t run = 0; run <= runs; ++run) {  // run 0: the base case (as CaseStudy's base run)
     const auto model = run == 0 ? study.BuildWith({}) : study.BuildWith(ToKeyValues(design, design.rows[run - 1]));
     sprung::SimulationOptions o = study.options();
@@ -820,7 +820,7 @@ void GapRuns(std::size_t runs) {
     o.record_poses = true;
     const sprung::SimulationResult r = sprung::Simulate(*model, o);
     const double c2 = ThreadCpuSeconds();
-    const std::vector<geo::Pose> poses = geo::ToGeometryPoses(r.poses);
+    geo::ToGeometryPoses(r.poses, &poses);  // into one vector kept from run to run, as CaseStudy::RunModel
     const double c3 = ThreadCpuSeconds();
     const long long f0 = ctx->field_stats().queries;
     const long pf0 = MinorFaults();

@@ -301,8 +301,25 @@ SimulationResult CaseStudy::RunModel(const Model& model, const SimulationOptions
     go.tolerance_m = 1e-5;
     go.all_vertices = false;
     go.regions = false;  // the responses are the minima: no critical regions
-    const geometry::GapResult gap =
-        geometry::ComputeGap(*gap_context_, geometry::ToGeometryPoses(r.poses), go);
+    // The poses converted into a vector of this thread kept from run to run
+    // (one block instead of a fresh one per run, which glibc maps anew above
+    // its mmap threshold: 35-42 page faults, 0.35-0.4 ms per run on a
+    // virtual machine); a run nested in a run of this thread (none today)
+    // takes its own.
+    struct PoseBuffer {
+      std::vector<geometry::Pose> poses;
+      bool busy = false;
+    };
+    thread_local PoseBuffer thread_poses;
+    std::optional<PoseBuffer> nested;
+    PoseBuffer& buffer = thread_poses.busy ? nested.emplace() : thread_poses;
+    buffer.busy = true;
+    struct Release {
+      bool& busy;
+      ~Release() { busy = false; }
+    } release{buffer.busy};
+    geometry::ToGeometryPoses(r.poses, &buffer.poses);
+    const geometry::GapResult gap = geometry::ComputeGap(*gap_context_, buffer.poses, go);
     for (auto& resp : GapResponses(*meshes_, gap)) {
       if (options.name_responses) r.responses.push_back(std::move(resp));
       else r.response_values.push_back(resp.value);

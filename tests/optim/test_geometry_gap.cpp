@@ -10,6 +10,7 @@
 #include <limits>
 #include <random>
 #include <sstream>
+#include <thread>
 #include <unistd.h>
 
 #include <Eigen/Geometry>
@@ -334,6 +335,60 @@ TEST(GeometryGap, DeterministicForAnyThreadCount) {
   EXPECT_EQ(a.pump.pose, b.pump.pose);
   EXPECT_EQ(a.min_gap_m, b.min_gap_m);
   EXPECT_EQ(a.distance_queries, b.distance_queries);
+}
+
+// ComputeGap keeps its per-event arrays in buffers of the calling thread
+// (motions, pose-tree nodes, per-vertex results, the study mode's order):
+// an event computed after others on the same thread (a longer one, then a
+// shorter one, so the buffers hold stale values beyond and within the new
+// sizes) gives bit for bit the results of the same event on a fresh thread.
+// Every event on a context of its own, so that only the thread's buffers
+// are shared (the contexts' sampled fields are not).
+TEST(GeometryGap, ThreadBuffersDoNotChangeResults) {
+  sg::PumpUnitParams pp;
+  pp.resolution_m = 0.01;
+  const sg::TriMesh pump = sg::GeneratePumpUnit(pp);
+  sg::ShellParams sp;
+  sp.n_azimuth = 60;
+  const sg::TriMesh shell = sg::GenerateShell(sp);
+  const auto event = sg::SyntheticEventPoses(300, 1.0, 3e-3, 3e-3, 21);
+  const auto longer = sg::SyntheticEventPoses(420, 1.0, 4e-3, 2e-3, 22);
+  const auto shorter = sg::SyntheticEventPoses(150, 1.0, 2e-3, 4e-3, 23);
+  sg::GapOptions study;
+  study.tolerance_m = 1e-5;
+  study.all_vertices = false;
+  study.regions = false;
+  sg::GapOptions maps;  // all vertices, both sides (sprung gap)
+  maps.shell_side = true;
+  maps.tolerance_m = 1e-5;
+  const auto compute = [&](const std::vector<const std::vector<sg::Pose>*>& before, const sg::GapOptions& o) {
+    sg::GapResult r;
+    std::thread t([&] {
+      tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+      for (const auto* poses : before) {
+        const sg::GapContext other(pump, shell, /*shell_side=*/true);
+        (void)sg::ComputeGap(other, *poses, study);
+        (void)sg::ComputeGap(other, *poses, maps);
+      }
+      const sg::GapContext ctx(pump, shell, /*shell_side=*/true);
+      r = sg::ComputeGap(ctx, event, o);
+    });
+    t.join();
+    return r;
+  };
+  for (const sg::GapOptions* o : {&study, &maps}) {
+    const sg::GapResult fresh = compute({}, *o);
+    const sg::GapResult after = compute({&longer, &shorter}, *o);
+    ASSERT_EQ(fresh.pump.min_gap_m.size(), pump.vertices.size());
+    EXPECT_EQ(fresh.pump.min_gap_m, after.pump.min_gap_m);
+    EXPECT_EQ(fresh.pump.pose, after.pump.pose);
+    EXPECT_EQ(fresh.pump.time_s, after.pump.time_s);
+    EXPECT_EQ(fresh.shell.min_gap_m, after.shell.min_gap_m);
+    EXPECT_EQ(fresh.shell.pose, after.shell.pose);
+    EXPECT_EQ(fresh.min_gap_m, after.min_gap_m);
+    EXPECT_EQ(fresh.min_pose, after.min_pose);
+    EXPECT_EQ(fresh.distance_queries, after.distance_queries);
+  }
 }
 
 TEST(GeometryGap, DisplacementBoundIsConservative) {

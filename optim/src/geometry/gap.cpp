@@ -302,6 +302,17 @@ bool GapFaceNearer(const FaceDistance& a, const FaceDistance& b) {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// Capacity for n elements in a buffer kept from event to event
+// (GapCallBuffers): grown with a quarter more when too small, so that the
+// next events of a study, a few per cent longer or shorter (household runs
+// 1 341-1 443 poses), find it large enough (a larger block is fresh memory:
+// the sweep's later runs faulted 16-35 pages each where one event was
+// longer than all before it).
+template <class V>
+void GapReserveWithRoom(V& v, std::size_t n) {
+  if (v.capacity() < n) v.reserve(n + n / 4);
+}
+
 double MatrixNormBound(const Eigen::Matrix3d& m) {
   const double fro = m.norm();
   const double n1 = m.cwiseAbs().colwise().sum().maxCoeff();
@@ -330,9 +341,10 @@ struct Motion {
   Eigen::Vector3d centre;
   // The same poses as arrays (structure of arrays, for the direct passes'
   // loops over poses): r[3 i + j][k] = R_k(i, j), t[i][k] = T_k(i). Owned
-  // by the motion (one ComputeGap call: its all-vertex modes read it from
-  // TBB's threads, and a thread waiting in them may run another call's
-  // task, so no buffer of the thread), allocated without value
+  // by the motion (since session 12 the motion of the calling thread's
+  // GapCallBuffers, marked busy for the whole call: its all-vertex modes
+  // read it from TBB's threads, and a thread waiting in them may run
+  // another call's task, which then takes buffers of its own), allocated without value
   // initialisation (every entry is written: no zeroing pass; a 12 x N
   // std::vector per event zeroed 3 MB at 32 000 poses).
   const double* r[9] = {};
@@ -350,7 +362,13 @@ struct Motion {
   static constexpr int kPackChunk = 64;
   void Pack() {
     const std::size_t n = rot.size();
-    packed.reset(new double[12 * n]);
+    // A motion of a thread's ComputeGap buffers (GapCallBuffers) keeps its
+    // arrays for the next event: reallocated only when they are too small
+    // (every entry below is written, so what they held never matters).
+    if (packed_capacity_ < 12 * n) {  // with room, as GapReserveWithRoom
+      packed_capacity_ = 12 * (n + n / 4);
+      packed.reset(new double[packed_capacity_]);
+    }
     double* out = packed.get();
     for (int a = 0; a < 9; ++a) r[a] = out + a * n;
     for (int a = 0; a < 3; ++a) t[a] = out + (9 + a) * n;
@@ -365,7 +383,10 @@ struct Motion {
       }
     }
     const std::size_t chunks = (n + kPackChunk - 1) / kPackChunk;
-    chunk_box_.reset(new double[24 * chunks]);
+    if (chunk_capacity_ < 24 * chunks) {
+      chunk_capacity_ = 24 * (chunks + chunks / 4);
+      chunk_box_.reset(new double[chunk_capacity_]);
+    }
     max_translation = 0.0;
     for (std::size_t c = 0; c < chunks; ++c) {
       const std::size_t k0 = c * kPackChunk, k1 = std::min(n, k0 + kPackChunk);
@@ -387,8 +408,16 @@ struct Motion {
   // Array a of the packed poses: R(a / 3, a % 3) for a < 9, T(a - 9) else.
   const double* Packed(int a) const { return packed.get() + a * rot.size(); }
 
+  // Clears the poses for a new event (the capacity of every array kept).
+  void Reset(const Eigen::Vector3d& c) {
+    rot.clear();
+    trans.clear();
+    centre = c;
+  }
+
  private:
   std::unique_ptr<double[]> chunk_box_;
+  std::size_t packed_capacity_ = 0, chunk_capacity_ = 0;  // doubles allocated in packed, chunk_box_
 };
 
 struct PoseNode {
@@ -470,7 +499,17 @@ __attribute__((target_clones("avx2", "default"))) void ResidualRange(const doubl
 // (each pose is the reference of one node) and the storage is reserved.
 class PoseTree {
  public:
-  PoseTree(const Motion& m, bool lazy) : m_(m), lazy_(lazy) {
+  // `storage` (may be null): a thread's node array (GapCallBuffers), taken
+  // for this tree's nodes and given back, with its capacity and its pages,
+  // when the tree ends (the nodes are cleared first: none is read before
+  // it is made).
+  PoseTree(const Motion& m, bool lazy, std::vector<PoseNode>* storage = nullptr)
+      : m_(m), lazy_(lazy), storage_(storage) {
+    if (storage_) {
+      nodes_.swap(*storage_);
+      nodes_.clear();
+      GapReserveWithRoom(nodes_, m.rot.size());
+    }
     nodes_.reserve(m.rot.size());
     if (m.rot.empty()) return;
     if (lazy) {
@@ -479,6 +518,11 @@ class PoseTree {
       BuildAll(0, static_cast<int>(m.rot.size()) - 1);
     }
   }
+  ~PoseTree() {
+    if (storage_) storage_->swap(nodes_);
+  }
+  PoseTree(const PoseTree&) = delete;
+  PoseTree& operator=(const PoseTree&) = delete;
   const PoseNode& Node(int id) const { return nodes_[id]; }
   /// Node `id` with its quadratic motion model (s_lo .. eps_r) computed: a
   /// lazy tree computes it on first use (only the exact walks of certified
@@ -673,6 +717,7 @@ class PoseTree {
   }
   const Motion& m_;
   bool lazy_;
+  std::vector<PoseNode>* storage_ = nullptr;
   mutable std::vector<PoseNode> nodes_;
 };
 
@@ -1346,6 +1391,15 @@ struct SideResult {
   long long extra_queries = 0;  // queries not attributed to a vertex (cluster first level)
 };
 
+// A side's per-vertex arrays of the study mode, kept by a thread's
+// GapCallBuffers for its next event (capacity and pages; every entry is
+// written before it is read, so what they held never matters).
+struct GapSideBuffers {
+  std::vector<VertexResult> v;             // SideResult::v, given back by ComputeGap
+  std::vector<std::pair<double, int>> order;  // (LB0, vertex)
+  std::vector<FaceDistance> near;          // the root traversals' face lists
+};
+
 // Vertices are processed in fixed chunks of kChunk, each chunk in order by
 // one task: the hints carried from a vertex to the next (nearest face, seed
 // pose) depend on the chunk only, so results are identical for any thread
@@ -1491,15 +1545,19 @@ int TowardSurfaceCorner(const TriMesh& mesh, int face) {
 constexpr int kFieldVisits = 512;  // node budget of FieldCertifies per vertex
 SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction& g,
                         const gap_detail::VertexSet& set, const GapOptions& opt, double g_up_other,
-                        const LowerDistanceField* field) {
+                        const LowerDistanceField* field, GapSideBuffers* buffers = nullptr) {
   const std::vector<Eigen::Vector3d>& pts = set.pts;
   const std::size_t n = pts.size();
+  GapSideBuffers own;
+  GapSideBuffers& buf = buffers ? *buffers : own;
   SideResult out;
-  out.v.resize(n);
+  out.v.swap(buf.v);
+  out.v.assign(n, VertexResult{});
   const double tol = opt.tolerance_m;
   const PoseNode& root = tree.Node(0);
   const ReferenceBound ref(m);
-  std::vector<std::pair<double, int>> order(n);
+  std::vector<std::pair<double, int>>& order = buf.order;
+  order.resize(n);  // every entry written here
   for (std::size_t i = 0; i < n; ++i) {
     order[i] = {set.g0[i] - ref.At((pts[i] - m.centre).norm()), static_cast<int>(i)};
   }
@@ -1507,7 +1565,7 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   double g_up = g_up_other;
   auto threshold = [&](int p) { return std::max(part_up[p] - tol, g_up + opt.far_band_m); };
   int seed = -1;
-  std::vector<FaceDistance> near;
+  std::vector<FaceDistance>& near = buf.near;  // FacesWithin clears it
   // The vertices in increasing LB0, sorted a block at a time: after each
   // block, every vertex left that is at or above its part's threshold
   // (which only falls) is pruned with its LB0 at once, exactly as the
@@ -1720,15 +1778,20 @@ void GapOptions::Validate() const {
 
 std::vector<Pose> ToGeometryPoses(const std::vector<::sprung::Pose>& poses) {
   std::vector<Pose> out;
-  out.reserve(poses.size());
+  ToGeometryPoses(poses, &out);
+  return out;
+}
+
+void ToGeometryPoses(const std::vector<::sprung::Pose>& poses, std::vector<Pose>* out) {
+  out->clear();
+  GapReserveWithRoom(*out, poses.size());
   for (const auto& p : poses) {
     Pose g;
     g.time_s = p.t;
     g.rotation = p.R;
     g.translation = p.r;
-    out.push_back(g);
+    out->push_back(g);
   }
-  return out;
 }
 
 double PoseDisplacementBound(const Pose& a, const Pose& b, const Eigen::Vector3d& centre,
@@ -1831,6 +1894,29 @@ void ValidatePoses(const std::vector<Pose>& poses) {
   }
 }
 
+// What ComputeGap allocates per event, kept by the thread that ran it for
+// its next call (issue 15, session 12): the motions (poses, packed arrays,
+// chunk boxes), the pose trees' nodes and the study mode's per-vertex
+// arrays, with their capacity and their pages. A first write to a fresh
+// page costs ~10 us on the virtual machines this runs on, and glibc gives
+// freed blocks of this size back (mmap, heap trim), so that a study's
+// first events faulted 120-220 pages each (~2 ms of a 2 ms event). Every
+// buffer is overwritten before it is read (Motion::Pack, the trees' nodes
+// made from the poses, `assign` of the per-vertex results), so a result
+// never depends on an earlier event (test
+// GeometryGap.ThreadBuffersDoNotChangeResults). A call that finds its
+// thread's buffers in use (a nested call: a thread waiting in TBB inside an
+// all-vertex ComputeGap may run a task that calls ComputeGap) takes its
+// own. Held until the thread ends: as much as the largest event the
+// thread computed (household study event ~1.5 MB, a 32 000-pose event's
+// node array 15 MB reserved, what its walks touched mapped).
+struct GapCallBuffers {
+  bool busy = false;
+  Motion pump_motion, shell_motion;
+  std::vector<PoseNode> pump_nodes, shell_nodes;
+  GapSideBuffers pump_side, shell_side;
+};
+
 }  // namespace
 
 GapContext::GapContext(const TriMesh& pump, const TriMesh& shell, bool shell_side)
@@ -1926,11 +2012,21 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   GapResult res;
   const MeshDistance& shell_dist = ctx.shell_dist;
   const MeshDistance& pump_dist = ctx.pump_dist;
+  // The thread's buffers (GapCallBuffers), or this call's own when they are
+  // in use by a call further up this thread's stack.
+  thread_local GapCallBuffers thread_buffers;
+  std::optional<GapCallBuffers> nested;
+  GapCallBuffers& buf = thread_buffers.busy ? nested.emplace() : thread_buffers;
+  buf.busy = true;
+  struct ReleaseBuffers {
+    bool& busy;
+    ~ReleaseBuffers() { busy = false; }
+  } release_buffers{buf.busy};
   // Pump side: p_k = R_k x + t_k, centre = pump centroid (B).
-  Motion pm;
-  pm.centre = ctx.pump_set.centre;
-  pm.rot.reserve(poses.size());
-  pm.trans.reserve(poses.size());
+  Motion& pm = buf.pump_motion;
+  pm.Reset(ctx.pump_set.centre);
+  GapReserveWithRoom(pm.rot, poses.size());
+  GapReserveWithRoom(pm.trans, poses.size());
   for (const auto& p : poses) {
     pm.rot.push_back(p.rotation);
     pm.trans.push_back(p.rotation * pm.centre + p.translation);
@@ -1939,31 +2035,34 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   // trees, only the nodes the walks open are built.
   const bool study = options.fast && !options.all_vertices;
   pm.Pack();
-  const PoseTree ptree(pm, study);
+  const PoseTree ptree(pm, study, &buf.pump_nodes);
   const GapFunction pump_gap{&shell_dist, -1.0};
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
   GapOptions first = options;
   if (two_tier) first.tolerance_m = options.far_tolerance_m;
-  SideResult ps = study ? RunSideStudy(pm, ptree, pump_gap, ctx.pump_set, options, kInf, ctx.shell_field.get())
+  SideResult ps = study ? RunSideStudy(pm, ptree, pump_gap, ctx.pump_set, options, kInf, ctx.shell_field.get(),
+                                       &buf.pump_side)
                         : RunSide(pm, ptree, pump_gap, ctx.pump_set, first);
   // Shell side: q_k = R_k^T (v - t_k), centre = shell centroid (S).
-  Motion sm;
+  Motion& sm = buf.shell_motion;
   SideResult ss;
   std::optional<PoseTree> stree;
   const GapFunction shell_gap{&pump_dist, +1.0};
   if (options.shell_side) {
-    sm.centre = ctx.shell_set->centre;
+    sm.Reset(ctx.shell_set->centre);
+    GapReserveWithRoom(sm.rot, poses.size());
+    GapReserveWithRoom(sm.trans, poses.size());
     for (const auto& p : poses) {
       const Eigen::Matrix3d rt = p.rotation.transpose();
       sm.rot.push_back(rt);
       sm.trans.push_back(rt * (sm.centre - p.translation));
     }
     sm.Pack();
-    stree.emplace(sm, study);
+    stree.emplace(sm, study, &buf.shell_nodes);
     if (study) {
       double g_up = kInf;
       for (const auto& r : ps.v) g_up = std::min(g_up, r.best);
-      ss = RunSideStudy(sm, *stree, shell_gap, *ctx.shell_set, options, g_up, nullptr);
+      ss = RunSideStudy(sm, *stree, shell_gap, *ctx.shell_set, options, g_up, nullptr, &buf.shell_side);
     } else {
       ss = RunSide(sm, *stree, shell_gap, *ctx.shell_set, first);
     }
@@ -2040,6 +2139,12 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
     FindRegions(pump, *ctx.pump_regions, &res.pump, poses, threshold, options.max_regions);
     if (options.shell_side)
       FindRegions(shell, *ctx.shell_regions, &res.shell, poses, threshold, options.max_regions);
+  }
+  // The per-vertex arrays back to the thread's buffers (the study mode's;
+  // RunSide's are its own).
+  if (study) {
+    buf.pump_side.v.swap(ps.v);
+    if (options.shell_side) buf.shell_side.v.swap(ss.v);
   }
   return res;
 }

@@ -198,6 +198,10 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell,
 /// Block poses of a simulation (SimulationOptions::record_poses) as geometry
 /// poses: x_S = R x_B + r, time kept.
 std::vector<Pose> ToGeometryPoses(const std::vector<::sprung::Pose>& poses);
+/// The same into `out` (its elements replaced, its capacity kept: a caller
+/// that converts every run's poses keeps one vector instead of a fresh
+/// block per run).
+void ToGeometryPoses(const std::vector<::sprung::Pose>& poses, std::vector<Pose>* out);
 
 /// Bound on the displacement of any point at distance <= radius (m) from
 /// `centre` (B frame) between poses a and b: |dT| + ||Ra - Rb||_2 * radius.
