@@ -850,6 +850,40 @@ void GapRuns(std::size_t runs) {
     std::printf("  the base run's event again after the runs: ComputeGap %.2f ms, min gap %.4f mm\n",
                 1e3 * (ThreadCpuSeconds() - c0), 1e3 * gap.min_gap_m);
   }
+  {
+    // Why a sweep's event costs more than the same event repeated (bench_gap
+    // household-study): the base event 9 times right after a simulation of
+    // the base model (the sweep's order: its caches hold the simulation's
+    // data), interleaved with 9 times right after itself (back to back, as
+    // bench_gap repeats it), and back to back on a context built in memory
+    // (no disk cache, as bench_gap builds it: its hierarchy in anonymous
+    // memory instead of the record's mapping; its field sampled by one
+    // computation of the event first); medians.
+    const auto model = study.BuildWith({});
+    const sprung::SimulationOptions o = study.options();
+    const geo::GapContext built(meshes->pump, meshes->shell, /*shell_side=*/false);
+    (void)geo::ComputeGap(built, base_poses, go);
+    std::vector<double> after_sim, back_to_back, in_memory;
+    for (int k = 0; k < 9; ++k) {
+      (void)sprung::Simulate(*model, o);
+      double c0 = ThreadCpuSeconds();
+      (void)geo::ComputeGap(*ctx, base_poses, go);
+      after_sim.push_back(ThreadCpuSeconds() - c0);
+      c0 = ThreadCpuSeconds();
+      (void)geo::ComputeGap(*ctx, base_poses, go);
+      back_to_back.push_back(ThreadCpuSeconds() - c0);
+      (void)geo::ComputeGap(built, base_poses, go);
+      c0 = ThreadCpuSeconds();
+      (void)geo::ComputeGap(built, base_poses, go);
+      in_memory.push_back(ThreadCpuSeconds() - c0);
+    }
+    std::sort(after_sim.begin(), after_sim.end());
+    std::sort(back_to_back.begin(), back_to_back.end());
+    std::sort(in_memory.begin(), in_memory.end());
+    std::printf("  the base run's event, median of 9: right after a simulation %.2f ms, right after itself %.2f ms "
+                "(ratio %.2f); on a context built in memory, right after itself %.2f ms\n",
+                1e3 * after_sim[4], 1e3 * back_to_back[4], after_sim[4] / back_to_back[4], 1e3 * in_memory[4]);
+  }
   const double n = static_cast<double>(std::max<std::size_t>(runs, 1));
   std::printf("  mean of the %zu runs (base run excluded): simulate %.2f ms, with poses %.2f ms, pose conversion "
               "%.3f ms, ComputeGap %.2f ms (%.0f field nodes sampled, %.0f page faults), responses %.3f ms\n",

@@ -588,6 +588,22 @@ TEST(GeometryDistance, SampledFieldRestoresOnlyItsOwnNodes) {
   const float too_far = 2.0f * static_cast<float>(cap * cap);  // not a clamped squared distance
   std::memcpy(damaged.data() + damaged.size() - sizeof(float), &too_far, sizeof too_far);
   EXPECT_FALSE(bad_value.Restore(damaged, 16));
+  // A value that is no clamped squared distance anywhere in a brick (the
+  // check takes four values at a time: first, inner and last lanes) is refused.
+  {
+    constexpr std::size_t per_brick = sizeof(std::int32_t) + 9 * 9 * 9 * sizeof(float);
+    const std::size_t head = bytes.size() % per_brick;  // the grid's header before the bricks
+    ASSERT_GE(bytes.size(), head + per_brick);
+    const float above_cap = std::nextafter(static_cast<float>(cap * cap) * (1.0f + 1e-6f), 1.0f);
+    for (const float bad : {std::numeric_limits<float>::quiet_NaN(), -1e-9f, -2.0f, above_cap}) {
+      for (const int at : {0, 5, 363, 727}) {
+        std::string d = bytes;
+        std::memcpy(d.data() + head + sizeof(std::int32_t) + at * sizeof(float), &bad, sizeof bad);
+        sg::LowerDistanceField f(&dist, box, h, cap);
+        EXPECT_FALSE(f.Restore(d, 16)) << "value " << bad << " at " << at;
+      }
+    }
+  }
 }
 
 TEST(GeometryGap, ContextDiskCacheGivesIdenticalResults) {

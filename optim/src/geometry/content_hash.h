@@ -61,11 +61,28 @@ struct ContentHash {
       std::memcpy(w, c + i, 8);
       Word(w[0]);
     }
-    for (; i + 32 <= size; i += 32) {
-      std::memcpy(w, c + i, 32);
-      for (int k = 0; k < 4; ++k) Round(lane[k], w[k], kMul[k]);
-      n += 4;
+    // The lanes in locals for the main loop: the bytes are read through an
+    // unsigned char pointer, which may alias the members, so with the lanes
+    // in `lane` every round stored them back and loaded them again (the
+    // same values).
+    std::uint64_t l0 = lane[0], l1 = lane[1], l2 = lane[2], l3 = lane[3];
+    const std::size_t blocks = (size - i) / 32, blocks_end = i + 32 * blocks;
+    for (; i < blocks_end; i += 32) {
+      std::uint64_t w0, w1, w2, w3;  // four loads (one 32-byte copy went through the stack)
+      std::memcpy(&w0, c + i, 8);
+      std::memcpy(&w1, c + i + 8, 8);
+      std::memcpy(&w2, c + i + 16, 8);
+      std::memcpy(&w3, c + i + 24, 8);
+      Round(l0, w0, kMul[0]);
+      Round(l1, w1, kMul[1]);
+      Round(l2, w2, kMul[2]);
+      Round(l3, w3, kMul[3]);
     }
+    n += 4 * blocks;
+    lane[0] = l0;
+    lane[1] = l1;
+    lane[2] = l2;
+    lane[3] = l3;
     for (; i + 8 <= size; i += 8) {
       std::memcpy(w, c + i, 8);
       Word(w[0]);

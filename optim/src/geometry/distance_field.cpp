@@ -236,17 +236,49 @@ bool LowerDistanceField::Restore(std::string_view bytes, int verify, std::shared
     return v;
   };
   const double cap2 = cap_ * cap_;
+  // Every value is -1 (not computed) or in [0, cap^2] (not NaN). Compared
+  // in float with the largest float <= cap^2 (for a float v, v <= cap2f
+  // exactly when double(v) <= cap^2: the same acceptance as comparing in
+  // double), four at a time (issue 15, session 12: the scalar loop was
+  // ~2 M of a warm household context's 21 M instructions).
+  float cap2f = static_cast<float>(cap2);
+  if (static_cast<double>(cap2f) > cap2) cap2f = std::nextafter(cap2f, -std::numeric_limits<float>::infinity());
+  std::vector<std::uint32_t> brick_computed(static_cast<std::size_t>(count));  // computed values per brick
   std::size_t computed = 0;
   for (std::int64_t k = 0; k < count; ++k) {
     const std::int32_t id = brick_id(k);
     // Bricks in increasing order, each once, in range.
     if (id < 0 || id >= total || (k > 0 && id <= brick_id(k - 1))) return false;
-    for (int i = 0; i < n3; ++i) {
-      const float v = value(k, i);
-      if (v == -1.0f) continue;  // not computed
-      if (!(v >= 0.0f && static_cast<double>(v) <= cap2)) return false;
-      ++computed;
+    const char* values = bytes.data() + static_cast<std::size_t>(k) * per_brick + sizeof(std::int32_t);
+    // Four values per step in GCC's vector extensions (comparisons give
+    // lane masks of -1 / 0; SSE2, the build's baseline: GCC did not
+    // vectorise the scalar loop).
+    typedef float F4 __attribute__((vector_size(16)));
+    typedef std::int32_t I4 __attribute__((vector_size(16)));
+    const F4 minus_one = {-1.0f, -1.0f, -1.0f, -1.0f}, zero = {0.0f, 0.0f, 0.0f, 0.0f},
+             top = {cap2f, cap2f, cap2f, cap2f};
+    I4 bad4 = {0, 0, 0, 0}, absent4 = {0, 0, 0, 0};
+    int i = 0;
+    for (; i + 4 <= n3; i += 4) {
+      F4 v;
+      std::memcpy(&v, values + i * sizeof(float), sizeof v);
+      const I4 absent = v == minus_one;
+      bad4 |= ~(absent | ((v >= zero) & (v <= top)));  // NaN: every comparison false
+      absent4 += absent;                                // -1 per absent value
     }
+    bool bad = (bad4[0] | bad4[1] | bad4[2] | bad4[3]) != 0;
+    int absent_count = -(absent4[0] + absent4[1] + absent4[2] + absent4[3]);
+    for (; i < n3; ++i) {
+      float v;
+      std::memcpy(&v, values + i * sizeof(float), sizeof v);
+      const bool absent = v == -1.0f;
+      absent_count += absent ? 1 : 0;
+      bad = bad || !(absent || (v >= 0.0f && v <= cap2f));
+    }
+    if (bad) return false;
+    const auto here_computed = static_cast<std::uint32_t>(n3 - absent_count);
+    brick_computed[static_cast<std::size_t>(k)] = here_computed;
+    computed += here_computed;
   }
   // Spot checks: nodes taken evenly through the computed ones, recomputed
   // as ComputeNodes computes them (the hint changes no distance; 1e-12
@@ -255,6 +287,12 @@ bool LowerDistanceField::Restore(std::string_view bytes, int verify, std::shared
   const std::size_t checks = std::min<std::size_t>(computed, static_cast<std::size_t>(std::max(verify, 0)));
   std::size_t seen = 0, next_check = 0;
   for (std::int64_t k = 0; k < count && next_check < checks; ++k) {
+    // A brick whose computed values all come before the next check's is
+    // passed whole (the same nodes checked as a scan of every value).
+    if (seen + brick_computed[static_cast<std::size_t>(k)] <= (next_check * computed) / checks) {
+      seen += brick_computed[static_cast<std::size_t>(k)];
+      continue;
+    }
     for (int local = 0; local < n3 && next_check < checks; ++local) {
       const float v = value(k, local);
       if (v == -1.0f) continue;
