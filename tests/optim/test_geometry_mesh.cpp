@@ -522,7 +522,8 @@ TEST(GeometryDistance, RestoredHierarchyGivesIdenticalQueries) {
     }
     EXPECT_GT(inside, 20);  // both signs were compared
     // Damaged bytes (layout: 4 words of header, the nodes, the face order
-    // padded to 8 bytes, the vertex and the edge pseudo-normals).
+    // padded to 8 bytes, the vertex and the edge pseudo-normals, ..., and a
+    // 16-byte digest of the pseudo-normals at the end).
     const std::size_t nf = mesh.faces.size(), nv = mesh.vertices.size();
     std::uint64_t nn = 0;
     std::memcpy(&nn, bytes.data() + 24, sizeof nn);
@@ -549,11 +550,17 @@ TEST(GeometryDistance, RestoredHierarchyGivesIdenticalQueries) {
     const std::size_t normals = kHead + kNode * nn + 4 * (nf + nf % 2);
     EXPECT_TRUE(refused(normals, next_double));            // vertex 0's pseudo-normal (checked)
     EXPECT_TRUE(refused(normals + 24 * nv, next_double));  // face 0's first edge pseudo-normal (checked)
+    // Since session 12 every pseudo-normal (their digest), not only the 8 + 8
+    // recomputed: the record is read without the header's checksum.
+    EXPECT_TRUE(refused(normals + 24 * (nv / 3) + 16, next_double));          // a vertex's z, not recomputed
+    EXPECT_TRUE(refused(normals + 24 * nv + 72 * (nf / 5) + 40, next_double));  // an edge's, not recomputed
+    EXPECT_TRUE(refused(bytes.size() - 3, [](char* at) { *at ^= 1; }));       // the digest itself
     // Then the face normals, the triangles and the face -> triangle index
     // (each checked against the mesh, bit for bit).
     const std::size_t face_normals = normals + 24 * nv + 72 * nf, tris = face_normals + 24 * nf;
-    const std::size_t index = bytes.size() - 4 * (nf + nf % 2), tri = (index - tris) / nf;
+    const std::size_t index = bytes.size() - 16 - 4 * (nf + nf % 2), tri = (index - tris) / nf;
     ASSERT_EQ(tri * nf, index - tris);
+    EXPECT_TRUE(refused(tris + tri * (nf / 2) + 76, [](char* at) { *at = 1; }));  // a triangle's padding
     EXPECT_TRUE(refused(face_normals + 24 * (nf / 2) + 8, next_double));  // a face normal's y
     EXPECT_TRUE(refused(tris + tri * (nf / 3), next_double));             // a triangle's corner a.x
     EXPECT_TRUE(refused(tris + tri * (nf - 1) + tri - 8, next_double));   // the last one's plane offset

@@ -105,10 +105,16 @@ struct ContentHash {
     if (!m.vertex_labels.empty()) Bytes(m.vertex_labels.data(), m.vertex_labels.size() * sizeof(int));
     Word(m.label_names.size());
   }
+  // The 128-bit result as two words (those Hex() prints).
+  void Digest(std::uint64_t out[2]) const {
+    out[0] = Mix(lane[0] ^ Mix(lane[2] ^ n));
+    out[1] = Mix(lane[1] ^ Mix(lane[3] + out[0]));
+  }
   // 32 hex digits.
   std::string Hex() const {
-    const std::uint64_t a = Mix(lane[0] ^ Mix(lane[2] ^ n));
-    const std::uint64_t b = Mix(lane[1] ^ Mix(lane[3] + a));
+    std::uint64_t d[2];
+    Digest(d);
+    const std::uint64_t a = d[0], b = d[1];
     char buf[33];
     std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(a),
                   static_cast<unsigned long long>(b));
@@ -154,10 +160,15 @@ struct CacheRecordData {
 
 // The data of the record at `path` if its header is that of (magic,
 // version, key, kind) and the checksum matches; nullopt otherwise
-// (missing, older version, damaged, another key).
+// (missing, older version, damaged, another key). `verify_checksum` false:
+// the header's checksum is not computed, for a kind whose reader checks
+// every byte of the data itself (MeshDistance::Restore: each value against
+// its computation from the mesh, zero padding, and a checksum of its own
+// over the values it cannot recompute cheaply); every other field of the
+// header is checked as always.
 inline std::optional<CacheRecordData> ReadCacheRecord(const std::filesystem::path& path, const char (&magic)[16],
                                                       std::uint32_t version, const std::string& key,
-                                                      const char* kind) {
+                                                      const char* kind, bool verify_checksum = true) {
   MappedFile file(path);
   if (!file.ok()) return std::nullopt;
   const std::string_view all = file.view();
@@ -172,9 +183,11 @@ inline std::optional<CacheRecordData> ReadCacheRecord(const std::filesystem::pat
     return std::nullopt;
   }
   const std::string_view data = all.substr(sizeof h);
-  ContentHash c;
-  c.Bytes(data.data(), data.size());
-  if (c.Hex().compare(0, sizeof h.checksum, h.checksum, sizeof h.checksum) != 0) return std::nullopt;
+  if (verify_checksum) {
+    ContentHash c;
+    c.Bytes(data.data(), data.size());
+    if (c.Hex().compare(0, sizeof h.checksum, h.checksum, sizeof h.checksum) != 0) return std::nullopt;
+  }
   return CacheRecordData{std::move(file), data};
 }
 

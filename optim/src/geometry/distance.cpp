@@ -1,6 +1,7 @@
 // Bounding volume hierarchy for exact point-to-triangle-mesh distance.
 #include "sprung/geometry/distance.h"
 
+#include "content_hash.h"
 #include "populated_alloc.h"
 #include "record_bytes.h"
 
@@ -124,12 +125,25 @@ struct MeshDistance::Impl {
   }
   // Version of the hierarchy's bytes (Serialize / Restore): the layout (3
   // since session 11: the face order padded to 8 bytes, then the face
-  // normals, the triangles as Tri and the face -> triangle index; bump it
+  // normals, the triangles as Tri and the face -> triangle index; 4 since
+  // session 12: then a 128-bit ContentHash of the vertex and edge
+  // pseudo-normals, PseudoNormalDigest; bump it
   // when the bytes or the build's algorithm change), the size of a Tri and every
   // parameter of the build, so that the bytes of another build are refused
   // rather than restored as a different (still exact, but differently
   // ordered) tree.
   static std::uint64_t BytesVersion();
+  // ContentHash of the vertex and edge pseudo-normals' bytes (the values
+  // Restore does not recompute: the angle-weighted sums cost most of a
+  // build), stored after the arrays so that a restored hierarchy's every
+  // byte is checked without a checksum of the whole record.
+  static void PseudoNormalDigest(const View<Eigen::Vector3d>& vertex, const View<std::array<Eigen::Vector3d, 3>>& edge,
+                                 std::uint64_t out[2]) {
+    internal::ContentHash c;
+    c.Bytes(vertex.data(), vertex.size() * sizeof(Eigen::Vector3d));
+    c.Bytes(edge.data(), edge.size() * sizeof(edge[0]));
+    c.Digest(out);
+  }
 
   static constexpr int kLeafTris = 8;  // triangles per leaf at most
   std::vector<Eigen::Vector3d> face_lo, face_hi;  // per face its box (while building)
@@ -424,7 +438,7 @@ struct MeshDistance::Impl {
 };
 
 std::uint64_t MeshDistance::Impl::BytesVersion() {
-  return 3u | static_cast<std::uint64_t>(sizeof(Tri)) << 8 | static_cast<std::uint64_t>(kLeafTris) << 16 | static_cast<std::uint64_t>(kSahBins) << 32 |
+  return 4u | static_cast<std::uint64_t>(sizeof(Tri)) << 8 | static_cast<std::uint64_t>(kLeafTris) << 16 | static_cast<std::uint64_t>(kSahBins) << 32 |
          static_cast<std::uint64_t>(kSahMaxDepth) << 48;
 }
 
@@ -535,6 +549,9 @@ std::string MeshDistance::Serialize() const {
   for (std::size_t i = 0; i < nf; ++i) Impl::AppendTriBytes(&out, m.tris[i]);
   internal::AppendRecordValues(&out, m.face_to_tri.data(), m.face_to_tri.size());
   if (nf % 2 != 0) internal::AppendRecordValue(&out, std::int32_t{0});
+  std::uint64_t digest[2];
+  Impl::PseudoNormalDigest(m.vertex_normal, m.edge_normal, digest);
+  internal::AppendRecordValues(&out, digest, 2);
   return out;
 }
 
@@ -548,9 +565,22 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   if (head[1] != nv || head[2] != nf || nf == 0 || head[3] < 1 || head[3] > 2 * nf) return std::nullopt;
   const std::size_t nn = static_cast<std::size_t>(head[3]);
   const std::size_t pad = nf % 2;  // the face order padded to whole 8 bytes
+  constexpr std::size_t kDigest = 2 * sizeof(std::uint64_t);
   if (bytes.size() != nn * sizeof(Impl::Node) + 2 * (nf + pad) * sizeof(std::int32_t) +
-                          (nv + 4 * nf) * sizeof(Eigen::Vector3d) + nf * sizeof(Impl::Tri))
+                          (nv + 4 * nf) * sizeof(Eigen::Vector3d) + nf * sizeof(Impl::Tri) + kDigest)
     return std::nullopt;
+  // Padding: zero, as Serialize writes it (every byte of the record is
+  // checked: the values against the mesh, the padding, the pseudo-normals
+  // against their digest; the gap context reads these records without the
+  // header's checksum of the whole record).
+  const auto zero_pad = [&](std::size_t count) {
+    std::int32_t z = 0;
+    for (std::size_t k = 0; k < count; ++k) {
+      std::memcpy(&z, bytes.data() + k * sizeof z, sizeof z);
+      if (z != 0) return false;
+    }
+    return true;
+  };
   auto impl = std::make_shared<Impl>();
   impl->mesh = mesh;
   const auto& V = impl->mesh.vertices;
@@ -576,12 +606,21 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   std::vector<int> order(nf);
   place(impl->nodes, impl->node_store, nn);
   internal::TakeRecordValues(&bytes, order.data(), nf);
+  if (!zero_pad(pad)) return std::nullopt;
   bytes.remove_prefix(pad * sizeof(std::int32_t));
   place(impl->vertex_normal, impl->vertex_normal_store, nv);
   place(impl->edge_normal, impl->edge_normal_store, nf);
   place(impl->face_normal, impl->face_normal_store, nf);
   place(impl->tris, impl->tri_store, nf);
   place(impl->face_to_tri, impl->face_to_tri_store, nf);
+  if (!zero_pad(pad)) return std::nullopt;
+  bytes.remove_prefix(pad * sizeof(std::int32_t));
+  {
+    std::uint64_t stored[2], digest[2];
+    internal::TakeRecordValues(&bytes, stored, 2);
+    Impl::PseudoNormalDigest(impl->vertex_normal, impl->edge_normal, digest);
+    if (stored[0] != digest[0] || stored[1] != digest[1]) return std::nullopt;
+  }
   impl->backing = std::move(backing);
   // The order: a permutation of the faces.
   std::vector<char> seen(std::max(nf, nn), 0);
@@ -631,12 +670,22 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   };
   for (std::size_t f = 0; f < nf; ++f)
     if (!same_bits(impl->face_normal[f], Impl::FaceNormal(V, F[f]))) return std::nullopt;
+  // The padding of a Tri (after `face`, zero in Serialize's bytes).
+  static_assert(sizeof(Impl::Tri) == 3 * sizeof(Eigen::Vector3d) + 2 * sizeof(int) + sizeof(Eigen::Vector3d) +
+                                         sizeof(double));
+  const Impl::Tri layout{};
+  const std::size_t tri_pad =
+      static_cast<std::size_t>(reinterpret_cast<const char*>(&layout.face) - reinterpret_cast<const char*>(&layout)) +
+      sizeof(layout.face);
   for (std::size_t i = 0; i < nf; ++i) {
     const int f = order[i];
     const Impl::Tri& t = impl->tris[i];
     const Impl::Tri want = Impl::TriOf(V, F[f], f, impl->face_normal[f]);
+    std::int32_t padding = 0;
+    std::memcpy(&padding, reinterpret_cast<const char*>(&t) + tri_pad, sizeof padding);
     if (!same_bits(t.a, want.a) || !same_bits(t.b, want.b) || !same_bits(t.c, want.c) || t.face != want.face ||
-        !same_bits(t.n, want.n) || !same_bits(t.nd, want.nd) || impl->face_to_tri[f] != static_cast<int>(i))
+        !same_bits(t.n, want.n) || !same_bits(t.nd, want.nd) || impl->face_to_tri[f] != static_cast<int>(i) ||
+        padding != 0)
       return std::nullopt;
   }
   // Every box exactly the box of its triangles: a leaf's computed from its
@@ -690,6 +739,11 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   }
   for (std::size_t i = 0; i < nf; ++i) {
     const auto& f = F[i];
+    // Every mark a corner of this face reads is on one of its vertices: a
+    // face with none is passed with three loads (the corner loop below, a
+    // division by 3 per corner, was 1.5 M instructions for the household
+    // shell; issue 15, session 12).
+    if ((mark[f[0]] | mark[f[1]] | mark[f[2]]) == 0) continue;
     for (int k = 0; k < 3; ++k) {
       const unsigned m = mark[f[k]] & 0xFFu, me = mark[std::min(f[k], f[(k + 1) % 3])] >> 8;
       if (m == 0 && me == 0) continue;

@@ -162,7 +162,11 @@ struct MeshRegionsIndex {
 // a 128-bit checksum of the data) and the data; any difference and the
 // file is ignored (and rewritten). Bump kGapCacheVersion whenever what a
 // product holds or how it is computed changes.
-constexpr std::uint32_t kGapCacheVersion = 2;  // 2: the keys and checksums of ContentHash's four lanes (session 10)
+// 2: the keys and checksums of ContentHash's four lanes (session 10); 3: the
+// hierarchies' records (bytes version 4) checked by Restore alone (session
+// 12; a new key, so that binaries before and after never rewrite each
+// other's records).
+constexpr std::uint32_t kGapCacheVersion = 3;
 constexpr char kGapCacheMagic[16] = {'s', 'p', 'r', 'u', 'n', 'g', ' ', 'g', 'a', 'p', ' ', 'c', 't', 'x', '\n', '\0'};
 
 using GapCacheHash = internal::ContentHash;  // content_hash.h
@@ -170,8 +174,9 @@ using GapCacheHash = internal::ContentHash;  // content_hash.h
 // The data of `path` if it is a record of (key, kind) of this cache
 // (content_hash.h: header, version, checksum); nullopt otherwise.
 std::optional<internal::CacheRecordData> ReadGapCacheFile(const std::filesystem::path& path,
-                                                          const std::string& key, const char* kind) {
-  return internal::ReadCacheRecord(path, kGapCacheMagic, kGapCacheVersion, key, kind);
+                                                          const std::string& key, const char* kind,
+                                                          bool verify_checksum = true) {
+  return internal::ReadCacheRecord(path, kGapCacheMagic, kGapCacheVersion, key, kind, verify_checksum);
 }
 
 // Writes a cache file atomically; a folder that cannot be written only
@@ -215,9 +220,9 @@ struct GapContext::Impl {
     h.Mesh(s, /*labels=*/true);
     return h.Hex();
   }
-  std::optional<internal::CacheRecordData> Cached(const char* kind) const {
+  std::optional<internal::CacheRecordData> Cached(const char* kind, bool verify_checksum = true) const {
     if (cache_dir.empty()) return std::nullopt;
-    return gap_detail::ReadGapCacheFile(cache_dir / (cache_key + "." + kind), cache_key, kind);
+    return gap_detail::ReadGapCacheFile(cache_dir / (cache_key + "." + kind), cache_key, kind, verify_checksum);
   }
   void Store(const char* kind, const std::string& data) const {
     if (!cache_dir.empty()) gap_detail::WriteGapCacheFile(cache_dir / (cache_key + "." + kind), cache_key, kind, data);
@@ -230,8 +235,12 @@ struct GapContext::Impl {
   // build was most of a warm study's setup: 60 M instructions), else built
   // and stored. A restored hierarchy keeps the record mapped and reads its
   // nodes and pseudo-normals there (no copy: 2.2 MB of fresh pages less).
+  // The record's header checksum is not computed (5.1 MB for the household
+  // shell, a quarter of a warm context's instructions): Restore checks
+  // every byte of the data itself (MeshDistance::Restore; issue 15,
+  // session 12).
   MeshDistance Hierarchy(const TriMesh& m, const char* kind, bool* from_cache) const {
-    if (auto bytes = Cached(kind)) {
+    if (auto bytes = Cached(kind, /*verify_checksum=*/false)) {
       auto record = std::make_shared<const internal::CacheRecordData>(std::move(*bytes));
       if (auto restored = MeshDistance::Restore(m, record->data, record)) {
         *from_cache = true;
