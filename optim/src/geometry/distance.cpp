@@ -532,7 +532,8 @@ std::string MeshDistance::Serialize() const {
   const std::uint64_t head[4] = {Impl::BytesVersion(), m.mesh.vertices.size(), m.mesh.faces.size(), m.nodes.size()};
   const std::size_t nf = m.tris.size();
   out.reserve(sizeof head + m.nodes.size() * sizeof(Impl::Node) + 2 * (nf + 1) * sizeof(std::int32_t) +
-              (m.vertex_normal.size() + 4 * nf) * sizeof(Eigen::Vector3d) + nf * sizeof(Impl::Tri));
+              (m.vertex_normal.size() + 4 * nf) * sizeof(Eigen::Vector3d) + nf * sizeof(Impl::Tri) +
+              2 * sizeof(std::uint64_t));  // the whole size: one block of fresh pages (5.1 MB for the household shell)
   internal::AppendRecordValues(&out, head, 4);
   internal::AppendRecordValues(&out, m.nodes.data(), m.nodes.size());
   for (const auto& t : m.tris) {
