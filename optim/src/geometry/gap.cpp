@@ -25,6 +25,8 @@
 #include <mutex>
 #include <optional>
 
+#include <sys/mman.h>
+
 #include <Eigen/Geometry>
 
 #include <tbb/blocked_range.h>
@@ -311,15 +313,36 @@ bool GapFaceNearer(const FaceDistance& a, const FaceDistance& b) {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// A new buffer's pages mapped in one system call (MADV_POPULATE_WRITE,
+// Linux 5.14; ignored where refused): the whole pages of [p, p + bytes).
+// A first write to a fresh page costs ~10 us on the virtual machines this
+// runs on, a populated page a fraction of that (populated_alloc.h), so a
+// study's first event, which writes its buffers for the first time (250
+// pages for the household event), costs less: 5.5-5.8 -> 4.8 ms (doe_bench
+// gap-runs, loaded host).
+void GapPopulate(const void* p, std::size_t bytes) {
+  constexpr std::uintptr_t kPage = 4096;
+  const std::uintptr_t a = (reinterpret_cast<std::uintptr_t>(p) + kPage - 1) & ~(kPage - 1);
+  const std::uintptr_t b = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(kPage - 1);
+  if (b > a) ::madvise(reinterpret_cast<void*>(a), b - a, MADV_POPULATE_WRITE);
+}
 // Capacity for n elements in a buffer kept from event to event
 // (GapCallBuffers): grown with a quarter more when too small, so that the
 // next events of a study, a few per cent longer or shorter (household runs
 // 1 341-1 443 poses), find it large enough (a larger block is fresh memory:
 // the sweep's later runs faulted 16-35 pages each where one event was
-// longer than all before it).
+// longer than all before it); the first `populate` elements of a new block
+// (at most 1 MB) populated (GapPopulate).
+template <class V>
+void GapReserveWithRoom(V& v, std::size_t n, std::size_t populate) {
+  if (v.capacity() < n) {
+    v.reserve(n + n / 4);
+    GapPopulate(v.data(), std::min(std::min(populate, v.capacity()) * sizeof(v[0]), std::size_t{1} << 20));
+  }
+}
 template <class V>
 void GapReserveWithRoom(V& v, std::size_t n) {
-  if (v.capacity() < n) v.reserve(n + n / 4);
+  GapReserveWithRoom(v, n, n);
 }
 
 double MatrixNormBound(const Eigen::Matrix3d& m) {
@@ -377,6 +400,7 @@ struct Motion {
     if (packed_capacity_ < 12 * n) {  // with room, as GapReserveWithRoom
       packed_capacity_ = 12 * (n + n / 4);
       packed.reset(new double[packed_capacity_]);
+      GapPopulate(packed.get(), 12 * n * sizeof(double));
     }
     double* out = packed.get();
     for (int a = 0; a < 9; ++a) r[a] = out + a * n;
@@ -517,7 +541,9 @@ class PoseTree {
     if (storage_) {
       nodes_.swap(*storage_);
       nodes_.clear();
-      GapReserveWithRoom(nodes_, m.rot.size());
+      // Populated for half the poses: a study's walks make a fraction of
+      // the nodes (household events 130-480 of 1.4k).
+      GapReserveWithRoom(nodes_, m.rot.size(), m.rot.size() / 2);
     }
     nodes_.reserve(m.rot.size());
     if (m.rot.empty()) return;
@@ -1561,11 +1587,13 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   GapSideBuffers& buf = buffers ? *buffers : own;
   SideResult out;
   out.v.swap(buf.v);
+  GapReserveWithRoom(out.v, n);
   out.v.assign(n, VertexResult{});
   const double tol = opt.tolerance_m;
   const PoseNode& root = tree.Node(0);
   const ReferenceBound ref(m);
   std::vector<std::pair<double, int>>& order = buf.order;
+  GapReserveWithRoom(order, n);
   order.resize(n);  // every entry written here
   for (std::size_t i = 0; i < n; ++i) {
     order[i] = {set.g0[i] - ref.At((pts[i] - m.centre).norm()), static_cast<int>(i)};
