@@ -686,10 +686,11 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
       if (first || c.wall < wall[with_gap]) wall[with_gap] = c.wall;
       if (pass == 2)
         std::printf("  %zu-run household sweep, 1 thread, %s: %.3f s CPU with setup (%.3f s wall), sweep alone "
-                    "%.3f s CPU = %.2f ms per run, %zu ok (this pass: %ld page faults in the setup, %.0f per run)\n",
+                    "%.3f s CPU = %.2f ms per run, %zu ok (this pass: setup %.4f s with %ld page faults, %.0f "
+                    "faults per run, end %.4f s)\n",
                     runs, with_gap ? "with the gap responses, repeated (checks and context cached)" : "--no-gap",
-                    total[with_gap], wall[with_gap], sweep[with_gap], 1e3 * sweep[with_gap] / runs, c.ok,
-                    c.setup_faults, static_cast<double>(c.sweep_faults) / static_cast<double>(runs));
+                    total[with_gap], wall[with_gap], sweep[with_gap], 1e3 * sweep[with_gap] / runs, c.ok, c.setup,
+                    c.setup_faults, static_cast<double>(c.sweep_faults) / static_cast<double>(runs), c.end);
     }
   }
   double ctx_cold_total = 0.0, other_total = 0.0;
