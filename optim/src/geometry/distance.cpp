@@ -681,12 +681,15 @@ std::optional<MeshDistance> MeshDistance::Restore(const TriMesh& mesh, std::stri
   for (std::size_t i = 0; i < nf; ++i) {
     const int f = order[i];
     const Impl::Tri& t = impl->tris[i];
-    const Impl::Tri want = Impl::TriOf(V, F[f], f, impl->face_normal[f]);
+    // TriOf's members compared one by one where they are (no Tri built on
+    // the stack: the same values, the plane offset by the same expression).
+    const auto& fv = F[f];
+    const Eigen::Vector3d& n = impl->face_normal[f];
+    const double nd = n.dot(V[fv[0]]);
     std::int32_t padding = 0;
     std::memcpy(&padding, reinterpret_cast<const char*>(&t) + tri_pad, sizeof padding);
-    if (!same_bits(t.a, want.a) || !same_bits(t.b, want.b) || !same_bits(t.c, want.c) || t.face != want.face ||
-        !same_bits(t.n, want.n) || !same_bits(t.nd, want.nd) || impl->face_to_tri[f] != static_cast<int>(i) ||
-        padding != 0)
+    if (!same_bits(t.a, V[fv[0]]) || !same_bits(t.b, V[fv[1]]) || !same_bits(t.c, V[fv[2]]) || t.face != f ||
+        !same_bits(t.n, n) || !same_bits(t.nd, nd) || impl->face_to_tri[f] != static_cast<int>(i) || padding != 0)
       return std::nullopt;
   }
   // Every box exactly the box of its triangles: a leaf's computed from its
