@@ -40,11 +40,21 @@ CaseStudy::CaseStudy(const std::filesystem::path& case_path, bool with_gap)
   case_name_ = model->name();
   options_.integrator = solver.integrator;
   if (with_gap) meshes_ = LoadCaseMeshes(base_, &gap_context_);
-  baseline_ = Run({}, options_);
+  // The base run is simulated here (it must succeed; its responses name a
+  // run's); with meshes its poses are recorded and its gap responses,
+  // whose names do not depend on the event (GapResponseNames), are
+  // computed by baseline() when first asked (a sweep never asks: issue 15,
+  // session 12, the base event's ComputeGap was ~2 ms of a warm study's
+  // setup). The same responses in the same order as RunModel's.
+  SimulationOptions base_options = options_;
+  base_options.record_poses = options_.record_poses || meshes_.has_value();
+  baseline_ = Simulate(*BuildWith({}), base_options);
   if (!baseline_.ok)
     throw InputError(base_.path().string() + ": the base case itself fails to simulate: " +
                      baseline_.message);
   for (const auto& r : baseline_.responses) response_names_.push_back(r.name);
+  if (meshes_)
+    for (auto& name : GapResponseNames(*meshes_)) response_names_.push_back(std::move(name));
   sweep_options_ = options_;
   sweep_options_.name_responses = false;
 }
@@ -287,11 +297,26 @@ SimulationResult CaseStudy::Run(const std::vector<KeyValue>& values,
   return RunModel(*BuildWith(values), options);
 }
 
+const SimulationResult& CaseStudy::baseline() const {
+  std::call_once(*baseline_gap_, [this] {
+    if (!meshes_) return;
+    AddGapResponses(baseline_, options_);
+    if (!options_.record_poses) baseline_.poses.clear();
+  });
+  return baseline_;
+}
+
 SimulationResult CaseStudy::RunModel(const Model& model, const SimulationOptions& options) const {
   if (!meshes_) return Simulate(model, options);
   SimulationOptions o = options;
   o.record_poses = true;
   SimulationResult r = Simulate(model, o);
+  AddGapResponses(r, options);
+  if (!options.record_poses) r.poses.clear();
+  return r;
+}
+
+void CaseStudy::AddGapResponses(SimulationResult& r, const SimulationOptions& options) const {
   if (r.ok) {
     geometry::GapOptions go;
     go.shell_side = false;  // the pump side gives the minimum gap and the per-part gaps
@@ -325,8 +350,6 @@ SimulationResult CaseStudy::RunModel(const Model& model, const SimulationOptions
       else r.response_values.push_back(resp.value);
     }
   }
-  if (!options.record_poses) r.poses.clear();
-  return r;
 }
 
 }  // namespace sprung::study

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
 #include <string>
@@ -87,8 +88,11 @@ class CaseStudy {
   const std::string& case_name() const { return case_name_; }
   /// Names of the scalar responses a run returns (from the base run).
   const std::vector<std::string>& response_names() const { return response_names_; }
-  /// The base case's own result (computed once at construction).
-  const SimulationResult& baseline() const { return baseline_; }
+  /// The base case's own result (simulated once at construction; with
+  /// meshes, its gap responses are computed when baseline() is first asked
+  /// for: a sweep needs only their names, response_names(), and the study's
+  /// setup no longer pays the base event's gap). Thread-safe.
+  const SimulationResult& baseline() const;
 
   /// Builds the model with the assignments applied. Throws InputError.
   /// (BuildWith(PlanBuild(keys of values), values), on a fresh copy of the
@@ -160,7 +164,13 @@ class CaseStudy {
   std::unique_ptr<const ModelTemplate> template_;
   std::string case_name_;
   std::vector<std::string> response_names_;
-  SimulationResult baseline_;
+  /// The base run; with meshes its poses are kept until baseline() adds
+  /// the gap responses (once: baseline_gap_).
+  mutable SimulationResult baseline_;
+  std::unique_ptr<std::once_flag> baseline_gap_ = std::make_unique<std::once_flag>();
+  /// Appends the gap responses of r's recorded poses to r (named or as
+  /// values, as `options` asks).
+  void AddGapResponses(SimulationResult& r, const SimulationOptions& options) const;
   SimulationOptions options_;
   SimulationOptions sweep_options_;  // options_ with name_responses = false
   std::optional<CaseMeshes> meshes_;
