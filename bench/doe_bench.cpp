@@ -687,10 +687,11 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
       if (first || c.wall < wall[with_gap]) wall[with_gap] = c.wall;
       if (pass == 2)
         std::printf("  %zu-run household sweep, 1 thread, %s: %.3f s CPU with setup (%.3f s wall), sweep alone "
-                    "%.3f s CPU = %.2f ms per run, %zu ok (this pass: %ld page faults in the setup, %.0f per run)\n",
+                    "%.3f s CPU = %.2f ms per run, %zu ok (this pass: setup %.4f s with %ld page faults, %.0f "
+                    "faults per run, end %.4f s)\n",
                     runs, with_gap ? "with the gap responses, repeated (checks and context cached)" : "--no-gap",
-                    total[with_gap], wall[with_gap], sweep[with_gap], 1e3 * sweep[with_gap] / runs, c.ok,
-                    c.setup_faults, static_cast<double>(c.sweep_faults) / static_cast<double>(runs));
+                    total[with_gap], wall[with_gap], sweep[with_gap], 1e3 * sweep[with_gap] / runs, c.ok, c.setup,
+                    c.setup_faults, static_cast<double>(c.sweep_faults) / static_cast<double>(runs), c.end);
     }
   }
   double ctx_cold_total = 0.0, other_total = 0.0;
@@ -811,7 +812,7 @@ void GapRuns(std::size_t runs) {
               geo::GapCacheDir().empty() ? "no cache" : geo::GapCacheDir().c_str());
   double sum[6] = {0, 0, 0, 0, 0, 0};
   long faults = 0;  // minor page faults in ComputeGap, later runs
-  std::vector<geo::Pose> base_poses;
+  std::vector<geo::Pose> base_poses, poses;
   for (std::size_t run = 0; run <= runs; ++run) {  // run 0: the base case (as CaseStudy's base run)
     const auto model = run == 0 ? study.BuildWith({}) : study.BuildWith(ToKeyValues(design, design.rows[run - 1]));
     sprung::SimulationOptions o = study.options();
@@ -821,7 +822,7 @@ void GapRuns(std::size_t runs) {
     o.record_poses = true;
     const sprung::SimulationResult r = sprung::Simulate(*model, o);
     const double c2 = ThreadCpuSeconds();
-    const std::vector<geo::Pose> poses = geo::ToGeometryPoses(r.poses);
+    geo::ToGeometryPoses(r.poses, &poses);  // into one vector kept from run to run, as CaseStudy::RunModel
     const double c3 = ThreadCpuSeconds();
     const long long f0 = ctx->field_stats().queries;
     const long pf0 = MinorFaults();
@@ -850,6 +851,40 @@ void GapRuns(std::size_t runs) {
     const geo::GapResult gap = geo::ComputeGap(*ctx, base_poses, go);
     std::printf("  the base run's event again after the runs: ComputeGap %.2f ms, min gap %.4f mm\n",
                 1e3 * (ThreadCpuSeconds() - c0), 1e3 * gap.min_gap_m);
+  }
+  {
+    // Why a sweep's event costs more than the same event repeated (bench_gap
+    // household-study): the base event 9 times right after a simulation of
+    // the base model (the sweep's order: its caches hold the simulation's
+    // data), interleaved with 9 times right after itself (back to back, as
+    // bench_gap repeats it), and back to back on a context built in memory
+    // (no disk cache, as bench_gap builds it: its hierarchy in anonymous
+    // memory instead of the record's mapping; its field sampled by one
+    // computation of the event first); medians.
+    const auto model = study.BuildWith({});
+    const sprung::SimulationOptions o = study.options();
+    const geo::GapContext built(meshes->pump, meshes->shell, /*shell_side=*/false);
+    (void)geo::ComputeGap(built, base_poses, go);
+    std::vector<double> after_sim, back_to_back, in_memory;
+    for (int k = 0; k < 9; ++k) {
+      (void)sprung::Simulate(*model, o);
+      double c0 = ThreadCpuSeconds();
+      (void)geo::ComputeGap(*ctx, base_poses, go);
+      after_sim.push_back(ThreadCpuSeconds() - c0);
+      c0 = ThreadCpuSeconds();
+      (void)geo::ComputeGap(*ctx, base_poses, go);
+      back_to_back.push_back(ThreadCpuSeconds() - c0);
+      (void)geo::ComputeGap(built, base_poses, go);
+      c0 = ThreadCpuSeconds();
+      (void)geo::ComputeGap(built, base_poses, go);
+      in_memory.push_back(ThreadCpuSeconds() - c0);
+    }
+    std::sort(after_sim.begin(), after_sim.end());
+    std::sort(back_to_back.begin(), back_to_back.end());
+    std::sort(in_memory.begin(), in_memory.end());
+    std::printf("  the base run's event, median of 9: right after a simulation %.2f ms, right after itself %.2f ms "
+                "(ratio %.2f); on a context built in memory, right after itself %.2f ms\n",
+                1e3 * after_sim[4], 1e3 * back_to_back[4], after_sim[4] / back_to_back[4], 1e3 * in_memory[4]);
   }
   const double n = static_cast<double>(std::max<std::size_t>(runs, 1));
   std::printf("  mean of the %zu runs (base run excluded): simulate %.2f ms, with poses %.2f ms, pose conversion "

@@ -10,6 +10,7 @@
 #include <limits>
 #include <random>
 #include <sstream>
+#include <thread>
 #include <unistd.h>
 
 #include <Eigen/Geometry>
@@ -373,6 +374,60 @@ TEST(GeometryGap, DeterministicForAnyThreadCount) {
   EXPECT_EQ(a.distance_queries, b.distance_queries);
 }
 
+// ComputeGap keeps its per-event arrays in buffers of the calling thread
+// (motions, pose-tree nodes, per-vertex results, the study mode's order):
+// an event computed after others on the same thread (a longer one, then a
+// shorter one, so the buffers hold stale values beyond and within the new
+// sizes) gives bit for bit the results of the same event on a fresh thread.
+// Every event on a context of its own, so that only the thread's buffers
+// are shared (the contexts' sampled fields are not).
+TEST(GeometryGap, ThreadBuffersDoNotChangeResults) {
+  sg::PumpUnitParams pp;
+  pp.resolution_m = 0.01;
+  const sg::TriMesh pump = sg::GeneratePumpUnit(pp);
+  sg::ShellParams sp;
+  sp.n_azimuth = 60;
+  const sg::TriMesh shell = sg::GenerateShell(sp);
+  const auto event = sg::SyntheticEventPoses(300, 1.0, 3e-3, 3e-3, 21);
+  const auto longer = sg::SyntheticEventPoses(420, 1.0, 4e-3, 2e-3, 22);
+  const auto shorter = sg::SyntheticEventPoses(150, 1.0, 2e-3, 4e-3, 23);
+  sg::GapOptions study;
+  study.tolerance_m = 1e-5;
+  study.all_vertices = false;
+  study.regions = false;
+  sg::GapOptions maps;  // all vertices, both sides (sprung gap)
+  maps.shell_side = true;
+  maps.tolerance_m = 1e-5;
+  const auto compute = [&](const std::vector<const std::vector<sg::Pose>*>& before, const sg::GapOptions& o) {
+    sg::GapResult r;
+    std::thread t([&] {
+      tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+      for (const auto* poses : before) {
+        const sg::GapContext other(pump, shell, /*shell_side=*/true);
+        (void)sg::ComputeGap(other, *poses, study);
+        (void)sg::ComputeGap(other, *poses, maps);
+      }
+      const sg::GapContext ctx(pump, shell, /*shell_side=*/true);
+      r = sg::ComputeGap(ctx, event, o);
+    });
+    t.join();
+    return r;
+  };
+  for (const sg::GapOptions* o : {&study, &maps}) {
+    const sg::GapResult fresh = compute({}, *o);
+    const sg::GapResult after = compute({&longer, &shorter}, *o);
+    ASSERT_EQ(fresh.pump.min_gap_m.size(), pump.vertices.size());
+    EXPECT_EQ(fresh.pump.min_gap_m, after.pump.min_gap_m);
+    EXPECT_EQ(fresh.pump.pose, after.pump.pose);
+    EXPECT_EQ(fresh.pump.time_s, after.pump.time_s);
+    EXPECT_EQ(fresh.shell.min_gap_m, after.shell.min_gap_m);
+    EXPECT_EQ(fresh.shell.pose, after.shell.pose);
+    EXPECT_EQ(fresh.min_gap_m, after.min_gap_m);
+    EXPECT_EQ(fresh.min_pose, after.min_pose);
+    EXPECT_EQ(fresh.distance_queries, after.distance_queries);
+  }
+}
+
 TEST(GeometryGap, DisplacementBoundIsConservative) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -570,6 +625,22 @@ TEST(GeometryDistance, SampledFieldRestoresOnlyItsOwnNodes) {
   const float too_far = 2.0f * static_cast<float>(cap * cap);  // not a clamped squared distance
   std::memcpy(damaged.data() + damaged.size() - sizeof(float), &too_far, sizeof too_far);
   EXPECT_FALSE(bad_value.Restore(damaged, 16));
+  // A value that is no clamped squared distance anywhere in a brick (the
+  // check takes four values at a time: first, inner and last lanes) is refused.
+  {
+    constexpr std::size_t per_brick = sizeof(std::int32_t) + 9 * 9 * 9 * sizeof(float);
+    const std::size_t head = bytes.size() % per_brick;  // the grid's header before the bricks
+    ASSERT_GE(bytes.size(), head + per_brick);
+    const float above_cap = std::nextafter(static_cast<float>(cap * cap) * (1.0f + 1e-6f), 1.0f);
+    for (const float bad : {std::numeric_limits<float>::quiet_NaN(), -1e-9f, -2.0f, above_cap}) {
+      for (const int at : {0, 5, 363, 727}) {
+        std::string d = bytes;
+        std::memcpy(d.data() + head + sizeof(std::int32_t) + at * sizeof(float), &bad, sizeof bad);
+        sg::LowerDistanceField f(&dist, box, h, cap);
+        EXPECT_FALSE(f.Restore(d, 16)) << "value " << bad << " at " << at;
+      }
+    }
+  }
 }
 
 TEST(GeometryGap, ContextDiskCacheGivesIdenticalResults) {

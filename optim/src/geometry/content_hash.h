@@ -61,11 +61,28 @@ struct ContentHash {
       std::memcpy(w, c + i, 8);
       Word(w[0]);
     }
-    for (; i + 32 <= size; i += 32) {
-      std::memcpy(w, c + i, 32);
-      for (int k = 0; k < 4; ++k) Round(lane[k], w[k], kMul[k]);
-      n += 4;
+    // The lanes in locals for the main loop: the bytes are read through an
+    // unsigned char pointer, which may alias the members, so with the lanes
+    // in `lane` every round stored them back and loaded them again (the
+    // same values).
+    std::uint64_t l0 = lane[0], l1 = lane[1], l2 = lane[2], l3 = lane[3];
+    const std::size_t blocks = (size - i) / 32, blocks_end = i + 32 * blocks;
+    for (; i < blocks_end; i += 32) {
+      std::uint64_t w0, w1, w2, w3;  // four loads (one 32-byte copy went through the stack)
+      std::memcpy(&w0, c + i, 8);
+      std::memcpy(&w1, c + i + 8, 8);
+      std::memcpy(&w2, c + i + 16, 8);
+      std::memcpy(&w3, c + i + 24, 8);
+      Round(l0, w0, kMul[0]);
+      Round(l1, w1, kMul[1]);
+      Round(l2, w2, kMul[2]);
+      Round(l3, w3, kMul[3]);
     }
+    n += 4 * blocks;
+    lane[0] = l0;
+    lane[1] = l1;
+    lane[2] = l2;
+    lane[3] = l3;
     for (; i + 8 <= size; i += 8) {
       std::memcpy(w, c + i, 8);
       Word(w[0]);
@@ -88,10 +105,16 @@ struct ContentHash {
     if (!m.vertex_labels.empty()) Bytes(m.vertex_labels.data(), m.vertex_labels.size() * sizeof(int));
     Word(m.label_names.size());
   }
+  // The 128-bit result as two words (those Hex() prints).
+  void Digest(std::uint64_t out[2]) const {
+    out[0] = Mix(lane[0] ^ Mix(lane[2] ^ n));
+    out[1] = Mix(lane[1] ^ Mix(lane[3] + out[0]));
+  }
   // 32 hex digits.
   std::string Hex() const {
-    const std::uint64_t a = Mix(lane[0] ^ Mix(lane[2] ^ n));
-    const std::uint64_t b = Mix(lane[1] ^ Mix(lane[3] + a));
+    std::uint64_t d[2];
+    Digest(d);
+    const std::uint64_t a = d[0], b = d[1];
     char buf[33];
     std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(a),
                   static_cast<unsigned long long>(b));
@@ -137,10 +160,15 @@ struct CacheRecordData {
 
 // The data of the record at `path` if its header is that of (magic,
 // version, key, kind) and the checksum matches; nullopt otherwise
-// (missing, older version, damaged, another key).
+// (missing, older version, damaged, another key). `verify_checksum` false:
+// the header's checksum is not computed, for a kind whose reader checks
+// every byte of the data itself (MeshDistance::Restore: each value against
+// its computation from the mesh, zero padding, and a checksum of its own
+// over the values it cannot recompute cheaply); every other field of the
+// header is checked as always.
 inline std::optional<CacheRecordData> ReadCacheRecord(const std::filesystem::path& path, const char (&magic)[16],
                                                       std::uint32_t version, const std::string& key,
-                                                      const char* kind) {
+                                                      const char* kind, bool verify_checksum = true) {
   MappedFile file(path);
   if (!file.ok()) return std::nullopt;
   const std::string_view all = file.view();
@@ -155,9 +183,11 @@ inline std::optional<CacheRecordData> ReadCacheRecord(const std::filesystem::pat
     return std::nullopt;
   }
   const std::string_view data = all.substr(sizeof h);
-  ContentHash c;
-  c.Bytes(data.data(), data.size());
-  if (c.Hex().compare(0, sizeof h.checksum, h.checksum, sizeof h.checksum) != 0) return std::nullopt;
+  if (verify_checksum) {
+    ContentHash c;
+    c.Bytes(data.data(), data.size());
+    if (c.Hex().compare(0, sizeof h.checksum, h.checksum, sizeof h.checksum) != 0) return std::nullopt;
+  }
   return CacheRecordData{std::move(file), data};
 }
 
