@@ -62,11 +62,16 @@ CaseGapResult ComputeCaseGap(const CaseFile& file, const CaseGapOptions& options
   geometry::EnvelopeOptions eo;
   eo.method = options.envelope == "wrap" ? geometry::EnvelopeMethod::kAlphaWrap
                                          : geometry::EnvelopeMethod::kExtrude;
-  r.envelope = geometry::ComputeEnvelope(r.meshes.pump, poses, eo);
-  eo.margin_m = r.meshes.safety_margin_m;
-  r.envelope_offset = r.meshes.safety_margin_m > 0
-                          ? geometry::ComputeEnvelope(r.meshes.pump, poses, eo)
-                          : r.envelope;
+  // Without and with the safety margin: one pose reduction and one pass
+  // over the vertices' excursions for both (ComputeEnvelopes).
+  if (r.meshes.safety_margin_m > 0) {
+    auto both = geometry::ComputeEnvelopes(r.meshes.pump, poses, eo, {0.0, r.meshes.safety_margin_m});
+    r.envelope = std::move(both[0]);
+    r.envelope_offset = std::move(both[1]);
+  } else {
+    r.envelope = geometry::ComputeEnvelope(r.meshes.pump, poses, eo);
+    r.envelope_offset = r.envelope;
+  }
   r.envelopes_s = Since(t0);
   r.map = geometry::ShellGapMap(r.meshes.shell, r.gap.shell.min_gap_m, options.map_azimuth_bins,
                                 options.map_height_bins);

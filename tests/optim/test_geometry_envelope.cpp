@@ -2,6 +2,7 @@
 // their containment of the sweep and their gap.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -191,4 +192,71 @@ TEST(GeometryEnvelope, InvalidOptionsThrow) {
     EXPECT_NE(std::string(e.what()).find("connectivity"), std::string::npos) << e.what();
   }
   EXPECT_THROW(sg::MaxSweptVertexExcursion(pump, pump, TranslatingPoses(), 0), sprung::InputError);
+}
+
+// ReducePoses skips, without the matrix norm, the representatives whose
+// centre points are already farther apart than the tolerance (issue 15,
+// session 12): the same representatives and achieved bound as the plain
+// greedy scan (newest representative first, stop at the first within the
+// tolerance, the tolerance x1.5 until the cap fits).
+TEST(GeometryEnvelope, PoseReductionEqualsThePlainGreedyScan) {
+  const auto poses = sg::SyntheticEventPoses(3000, 1.0, 3e-3, 3e-3, 5);
+  const Vector3d c(0.01, -0.02, -0.03);
+  const double radius = 0.12;
+  for (int cap : {2000, 300, 40}) {
+    double tol = 0.02e-3, achieved = 0.0;
+    std::vector<int> expect;
+    for (;;) {
+      expect.clear();
+      achieved = 0.0;
+      bool capped = false;
+      for (int k = 0; k < static_cast<int>(poses.size()) && !capped; ++k) {
+        double best = 1e300;
+        for (int j = static_cast<int>(expect.size()) - 1; j >= 0; --j) {
+          best = std::min(best, sg::PoseDisplacementBound(poses[k], poses[expect[j]], c, radius));
+          if (best <= tol) break;
+        }
+        if (best <= tol) {
+          achieved = std::max(achieved, best);
+        } else {
+          expect.push_back(k);
+          capped = static_cast<int>(expect.size()) > cap;
+        }
+      }
+      if (!capped) break;
+      tol *= 1.5;
+    }
+    double got_achieved = -1.0;
+    const std::vector<int> got = sg::ReducePoses(poses, c, radius, 0.02e-3, cap, &got_achieved);
+    EXPECT_EQ(got, expect) << cap;
+    EXPECT_EQ(got_achieved, achieved) << cap;
+  }
+}
+
+// ComputeEnvelopes (one pose reduction and excursion pass for several
+// margins, what `sprung gap` computes) gives ComputeEnvelope's envelope for
+// each margin bit for bit.
+TEST(GeometryEnvelope, SeveralMarginsAtOnceEqualOneAtATime) {
+  const sg::TriMesh pump = sg::MakeCylinder(Vector3d(0, 0, -0.03), 2, 0.04, 0.06, 48, 0.008);
+  const auto poses = sg::SyntheticEventPoses(1500, 1.0, 3e-3, 3e-3, 7);
+  sg::EnvelopeOptions opt;
+  const std::vector<double> margins = {0.0, 3e-3, 1e-3};
+  const std::vector<sg::EnvelopeResult> all = sg::ComputeEnvelopes(pump, poses, opt, margins);
+  ASSERT_EQ(all.size(), margins.size());
+  for (std::size_t i = 0; i < margins.size(); ++i) {
+    opt.margin_m = margins[i];
+    const sg::EnvelopeResult one = sg::ComputeEnvelope(pump, poses, opt);
+    EXPECT_EQ(all[i].representatives, one.representatives);
+    EXPECT_EQ(all[i].pose_tolerance_m, one.pose_tolerance_m);
+    EXPECT_EQ(all[i].offset_m, one.offset_m);
+    EXPECT_EQ(all[i].min_vertex_offset_m, one.min_vertex_offset_m);
+    EXPECT_EQ(all[i].max_vertex_offset_m, one.max_vertex_offset_m);
+    ASSERT_EQ(all[i].mesh.vertices.size(), one.mesh.vertices.size());
+    for (std::size_t v = 0; v < one.mesh.vertices.size(); ++v)
+      ASSERT_TRUE(all[i].mesh.vertices[v] == one.mesh.vertices[v]) << i << ' ' << v;
+    EXPECT_EQ(all[i].mesh.faces, one.mesh.faces);
+  }
+  // The margin moves every vertex outward (the excursions are shared).
+  EXPECT_GT(all[1].min_vertex_offset_m, all[0].min_vertex_offset_m + 2.9e-3);
+  EXPECT_THROW(sg::ComputeEnvelopes(pump, poses, opt, {-1e-3}), sprung::InputError);
 }

@@ -686,3 +686,52 @@ TEST(GeometryExport, VtkAndGapMap) {
   EXPECT_NE(text.find("SCALARS time_of_min_gap_s double 1"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir / "gap_map.csv"));
 }
+
+// The VTK and CSV writers format numbers with std::to_chars (issue 15,
+// session 12): the same bytes as the snprintf("%.9g") they replaced, for
+// the awkward cases (exponents, -0, subnormals, rounding at the 9th digit,
+// non-finite values written as "nan").
+TEST(GeometryExport, NumbersAreThoseOfPrintf) {
+  const std::vector<double> values = {0.0, -0.0, 1.0, -1.5, 0.1, 1.0 / 3.0, 2.0 / 3.0, 1e-5, -1.25e-7,
+                                      123456789.5, 999999999.5, 1e9, 1.23456789e10, 5e-324, 2.2250738585072014e-308,
+                                      1.7976931348623157e308, 8.215985217096303, -74.60146213930113,
+                                      0.000123456785, std::nan(""), std::numeric_limits<double>::infinity()};
+  sg::TriMesh mesh;
+  for (std::size_t i = 0; i < values.size(); ++i)
+    mesh.vertices.emplace_back(values[i], values[values.size() - 1 - i], values[(i * 7) % values.size()]);
+  for (int i = 0; i + 2 < static_cast<int>(values.size()); ++i) mesh.faces.push_back({i, i + 1, i + 2});
+  auto num = [](double v) {
+    if (!std::isfinite(v)) return std::string("nan");
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", v);
+    return std::string(buf);
+  };
+  std::string expect = "# vtk DataFile Version 3.0\nsprung geometry (coordinates in " + num(1.0 / 2.5) +
+                       " m)\nASCII\nDATASET POLYDATA\nPOINTS " + std::to_string(mesh.vertices.size()) +
+                       " double\n";
+  for (const auto& v : mesh.vertices)
+    expect += num(v.x() * 2.5) + ' ' + num(v.y() * 2.5) + ' ' + num(v.z() * 2.5) + '\n';
+  expect += "POLYGONS " + std::to_string(mesh.faces.size()) + ' ' + std::to_string(4 * mesh.faces.size()) + '\n';
+  for (const auto& f : mesh.faces)
+    expect += "3 " + std::to_string(f[0]) + ' ' + std::to_string(f[1]) + ' ' + std::to_string(f[2]) + '\n';
+  expect += "POINT_DATA " + std::to_string(mesh.vertices.size()) + "\nSCALARS v_mm double 1\nLOOKUP_TABLE default\n";
+  for (double v : values) expect += num(v) + '\n';
+  const auto dir = std::filesystem::temp_directory_path() / ("sprung_geometry_num_" + std::to_string(::getpid()));
+  sg::WriteVtkPolyData(dir / "n.vtk", mesh, {{"v_mm", values}}, 2.5);
+  std::stringstream ss;
+  ss << std::ifstream(dir / "n.vtk").rdbuf();
+  EXPECT_EQ(ss.str(), expect);
+  sg::GapMap map;
+  map.azimuth_deg = {values[4], values[5]};
+  map.height_mm = {values[7], values[9], values[19]};
+  for (int k = 0; k < 6; ++k) map.gap_mm.push_back(values[k + 10]);
+  sg::WriteGapMapCsv(dir / "m.csv", map);
+  std::string csv = "azimuth_deg,height_mm,gap_mm\n";
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 2; ++i)
+      csv += num(map.azimuth_deg[i]) + ',' + num(map.height_mm[j]) + ',' + num(map.gap_mm[j * 2 + i]) + '\n';
+  std::stringstream cs;
+  cs << std::ifstream(dir / "m.csv").rdbuf();
+  EXPECT_EQ(cs.str(), csv);
+  std::filesystem::remove_all(dir);
+}

@@ -3,10 +3,12 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <ostream>
+#include <string>
 
 #include "sprung/atomic_file.h"
 #include "sprung/errors.h"
@@ -14,11 +16,43 @@
 namespace sprung::geometry {
 namespace {
 
+// Text of the VTK and CSV files: `%.9g` ("nan" for a non-finite value).
+// std::to_chars with chars_format::general and precision 9 is specified as
+// printf's conversion with that precision in the "C" locale, so the files
+// are the same bytes as with snprintf (test
+// GeometryExport.NumbersAreThoseOfPrintf); it is 10-20x cheaper (issue 15,
+// session 12: snprintf was 0.57 G of the 2.75 G instructions of `sprung
+// gap cases/household-r600a`), and the file is built in one string and
+// written once instead of through an ostream per number.
+class ExportText {
+ public:
+  void Num(double v) {
+    if (!std::isfinite(v)) {
+      s_ += "nan";
+      return;
+    }
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 9);
+    s_.append(buf, r.ptr);
+  }
+  void Int(long long v) {
+    char buf[24];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);
+    s_.append(buf, r.ptr);
+  }
+  void Char(char c) { s_ += c; }
+  void Str(std::string_view t) { s_ += t; }
+  void Reserve(std::size_t n) { s_.reserve(n); }
+  const std::string& text() const { return s_; }
+
+ private:
+  std::string s_;
+};
+
 std::string VtkNum(double v) {
-  if (!std::isfinite(v)) return "nan";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
+  ExportText t;
+  t.Num(v);
+  return t.text();
 }
 
 }  // namespace
@@ -32,27 +66,58 @@ void WriteVtkPolyData(const std::filesystem::path& path, const TriMesh& mesh,
                        std::to_string(mesh.vertices.size()) + " vertices");
     }
   }
-  WriteFileAtomic(path, [&](std::ostream& os) {
-    os << "# vtk DataFile Version 3.0\nsprung geometry (coordinates in "
-       << (scale == 1e3 ? "mm" : VtkNum(1.0 / scale) + " m") << ")\nASCII\nDATASET POLYDATA\nPOINTS "
-       << mesh.vertices.size() << " double\n";
-    for (const auto& v : mesh.vertices) {
-      os << VtkNum(v.x() * scale) << ' ' << VtkNum(v.y() * scale) << ' ' << VtkNum(v.z() * scale) << '\n';
-    }
-    os << "POLYGONS " << mesh.faces.size() << ' ' << 4 * mesh.faces.size() << '\n';
-    for (const auto& f : mesh.faces) os << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
-    const bool labels = mesh.HasLabels() && mesh.vertex_labels.size() == mesh.vertices.size();
-    if (arrays.empty() && !labels) return;
-    os << "POINT_DATA " << mesh.vertices.size() << '\n';
+  ExportText t;
+  t.Reserve(mesh.vertices.size() * (48 + 16 * arrays.size()) + mesh.faces.size() * 24 + 256);
+  t.Str("# vtk DataFile Version 3.0\nsprung geometry (coordinates in ");
+  t.Str(scale == 1e3 ? "mm" : VtkNum(1.0 / scale) + " m");
+  t.Str(")\nASCII\nDATASET POLYDATA\nPOINTS ");
+  t.Int(static_cast<long long>(mesh.vertices.size()));
+  t.Str(" double\n");
+  for (const auto& v : mesh.vertices) {
+    t.Num(v.x() * scale);
+    t.Char(' ');
+    t.Num(v.y() * scale);
+    t.Char(' ');
+    t.Num(v.z() * scale);
+    t.Char('\n');
+  }
+  t.Str("POLYGONS ");
+  t.Int(static_cast<long long>(mesh.faces.size()));
+  t.Char(' ');
+  t.Int(4 * static_cast<long long>(mesh.faces.size()));
+  t.Char('\n');
+  for (const auto& f : mesh.faces) {
+    t.Str("3 ");
+    t.Int(f[0]);
+    t.Char(' ');
+    t.Int(f[1]);
+    t.Char(' ');
+    t.Int(f[2]);
+    t.Char('\n');
+  }
+  const bool labels = mesh.HasLabels() && mesh.vertex_labels.size() == mesh.vertices.size();
+  if (!arrays.empty() || labels) {
+    t.Str("POINT_DATA ");
+    t.Int(static_cast<long long>(mesh.vertices.size()));
+    t.Char('\n');
     for (const auto& a : arrays) {
-      os << "SCALARS " << a.name << " double 1\nLOOKUP_TABLE default\n";
-      for (double v : a.values) os << VtkNum(v) << '\n';
+      t.Str("SCALARS ");
+      t.Str(a.name);
+      t.Str(" double 1\nLOOKUP_TABLE default\n");
+      for (double v : a.values) {
+        t.Num(v);
+        t.Char('\n');
+      }
     }
     if (labels) {
-      os << "SCALARS part_label int 1\nLOOKUP_TABLE default\n";
-      for (int l : mesh.vertex_labels) os << l << '\n';
+      t.Str("SCALARS part_label int 1\nLOOKUP_TABLE default\n");
+      for (int l : mesh.vertex_labels) {
+        t.Int(l);
+        t.Char('\n');
+      }
     }
-  });
+  }
+  WriteFileAtomic(path, t.text());
 }
 
 void WriteGapVtk(const std::filesystem::path& path, const TriMesh& mesh, const VertexGaps& gaps) {
@@ -144,15 +209,20 @@ GapMap ShellGapMap(const TriMesh& shell, const std::vector<double>& gap_m, int n
 }
 
 void WriteGapMapCsv(const std::filesystem::path& path, const GapMap& map) {
-  WriteFileAtomic(path, [&](std::ostream& os) {
-    os << "azimuth_deg,height_mm,gap_mm\n";
-    for (size_t j = 0; j < map.height_mm.size(); ++j) {
-      for (size_t i = 0; i < map.azimuth_deg.size(); ++i) {
-        os << VtkNum(map.azimuth_deg[i]) << ',' << VtkNum(map.height_mm[j]) << ','
-           << VtkNum(map.gap_mm[j * map.azimuth_deg.size() + i]) << '\n';
-      }
+  ExportText t;
+  t.Reserve(map.gap_mm.size() * 32 + 64);
+  t.Str("azimuth_deg,height_mm,gap_mm\n");
+  for (size_t j = 0; j < map.height_mm.size(); ++j) {
+    for (size_t i = 0; i < map.azimuth_deg.size(); ++i) {
+      t.Num(map.azimuth_deg[i]);
+      t.Char(',');
+      t.Num(map.height_mm[j]);
+      t.Char(',');
+      t.Num(map.gap_mm[j * map.azimuth_deg.size() + i]);
+      t.Char('\n');
     }
-  });
+  }
+  WriteFileAtomic(path, t.text());
 }
 
 }  // namespace sprung::geometry

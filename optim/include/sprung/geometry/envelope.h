@@ -101,6 +101,16 @@ std::vector<int> ReducePoses(const std::vector<Pose>& poses, const Eigen::Vector
 EnvelopeResult ComputeEnvelope(const TriMesh& pump, const std::vector<Pose>& poses,
                                const EnvelopeOptions& options = {});
 
+/// The envelopes of `pump` over `poses` for several margins (m, each >= 0):
+/// element i is ComputeEnvelope with options.margin_m = margins_m[i], bit for
+/// bit. kExtrude shares what does not depend on the margin (the pose
+/// reduction and every vertex's excursion maxima: `sprung gap` computes
+/// the envelope without and with the safety margin); kAlphaWrap computes
+/// each on its own.
+std::vector<EnvelopeResult> ComputeEnvelopes(const TriMesh& pump, const std::vector<Pose>& poses,
+                                             const EnvelopeOptions& options,
+                                             const std::vector<double>& margins_m);
+
 /// Containment check of an envelope with the pump mesh's connectivity
 /// (EnvelopeMethod::kExtrude): the largest signed distance (m; > 0 outside,
 /// < 0 inside) of a moved pump vertex, over every `pose_stride`-th pose, to
