@@ -1385,11 +1385,13 @@ struct ReferenceBound {
 // them unless it is beyond stop_above + reach; `near` empty means every
 // face is >= radius from p_root, i.e. >= radius - reach at every pose.
 // Returns the exact gap at p_root (or radius when `near` is empty).
+// `upper` (optional): an upper bound of the exact gap at p_root (e.g. the
+// distance to one face), used instead of g0 + |p_root - x| when smaller.
 double RootTraversal(const GapFunction& g, const Eigen::Vector3d& x, const Eigen::Vector3d& p_root,
                      double g0, double reach, double stop_above, std::vector<FaceDistance>* near,
-                     double* radius) {
+                     double* radius, double upper = kInf) {
   const double delta = (p_root - x).norm() * (1.0 + 1e-12) + 1e-15;
-  double r = g0 + delta + 1e-9 + reach;
+  double r = std::min(g0 + delta, upper) + 1e-9 + reach;
   if (stop_above < kInf) r = std::min(r, stop_above + 1e-9 + reach);
   r = r * (1.0 + 1e-12) + 1e-12;
   *radius = r;
@@ -1437,12 +1439,24 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
       }
       const double r = (x - m.centre).norm();
       if (set.g0[i] > ref.At(r)) {
-        // One traversal for the root value and the walk's face list.
+        // One traversal for the root value and the walk's face list, within
+        // the list's radius g_root + reach (FastVertex keeps the faces
+        // within it) from an upper bound of g_root: the distance at p_root to
+        // the vertex's reference nearest face and to the previous vertex's
+        // nearest face (usually the nearest at p_root, or next to it; a
+        // margin of 1e-12 relative for the two distance computations'
+        // rounding). The list FastVertex keeps is the same; the traversal
+        // returned 2.2x as many faces with g0 + |p_root - x| (household,
+        // issue 15, session 12).
         const Eigen::Vector3d p_root = m.Apply(root.ref, x);
         const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
         double radius = 0.0;
-        const double g_root =
-            RootTraversal(g, x, p_root, set.g0[i], RootReach(root, x - m.centre, rho_root), kInf, &near, &radius);
+        double upper = g.dist->DistanceToFace(p_root, set.f0[i]).distance;
+        if (face_hint >= 0 && face_hint != set.f0[i])
+          upper = std::min(upper, g.dist->DistanceToFace(p_root, face_hint).distance);
+        upper = upper * (1.0 + 1e-12) + 1e-15;
+        const double g_root = RootTraversal(g, x, p_root, set.g0[i], RootReach(root, x - m.centre, rho_root),
+                                            kInf, &near, &radius, upper);
         SPRUNG_ASSERT(!near.empty());  // the nearest face is within radius
         face_hint = near.front().face;
         out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed, &g_root, &near, radius);
