@@ -773,6 +773,7 @@ double QuadraticMin(double s_lo, double s_hi, double b, double c) {
 constexpr int kDirectPoses = 2048, kDirectMinPoses = 128, kDirectBlock = 8, kDirectCoarse = 64;
 constexpr std::size_t kDirectSquare = std::size_t{kDirectPoses} * kDirectPoses;
 constexpr int kDirectBlocks = kDirectPoses / kDirectBlock, kDirectCoarseBlocks = kDirectPoses / kDirectCoarse;
+struct DirectAnchor;
 struct DirectPoints {
   // The points p_k = R_k y + T_k of poses lo + j (m), from Motion's arrays
   // (the same products and sums as Motion::Apply, perhaps in another order:
@@ -791,9 +792,19 @@ struct DirectPoints {
   double whole[6];
   int count = 0;
   bool fine_ready[kDirectCoarseBlocks] = {};
+  // The points of coarse block cb are computed (always after Fill; after
+  // FillDerived only when EnsurePoints(cb) asked for them).
+  bool points_ready[kDirectCoarseBlocks] = {};
+  const Motion* motion = nullptr;
+  int first_pose = 0;
+  double v0 = 0.0, v1 = 0.0, v2 = 0.0;
   static constexpr int kCoarsePacket = 4;
   static int CoarsePadded(int coarse_blocks) { return (coarse_blocks + kCoarsePacket - 1) / kCoarsePacket * kCoarsePacket; }
   void Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi);
+  // The boxes from a neighbouring vertex's (DirectAnchor), the points
+  // computed later, per coarse block, by EnsurePoints.
+  bool FillDerived(const Motion& m, const Eigen::Vector3d& v, int lo, int hi, const DirectAnchor& anchor);
+  void EnsurePoints(int cb);
   // The boxes of the 8 fine blocks of coarse block cb (once per Fill).
   void FineBoxes(int cb) {
     if (fine_ready[cb]) return;
@@ -884,6 +895,7 @@ void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int h
     z[j] = z[count - 1];
   }
   std::fill(fine_ready, fine_ready + coarse_blocks, false);
+  std::fill(points_ready, points_ready + coarse_blocks, true);
   const double* c[3] = {x, y, z};
   for (int a = 0; a < 3; ++a) {
     DirectCoarseBoxes(c[a], coarse_blocks, coarse[a], coarse[3 + a]);
@@ -895,6 +907,101 @@ void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int h
       coarse[a][cb] = coarse[a][coarse_blocks - 1];
       coarse[3 + a][cb] = coarse[3 + a][coarse_blocks - 1];
     }
+  }
+}
+
+// All-vertex walks (issue 15, session 12): the boxes of a vertex's direct
+// pass from a neighbouring vertex's. p_k(x) = p_k(a) + R_k e (e = y - y_a),
+// and R_k is in its pack chunk's box (Motion::ChunkBox), so over coarse
+// block cb (one pack chunk when the pass starts on a chunk boundary) every
+// p_k(x) is in a's exact box of the block plus the interval product
+// [R_chunk] e, with a margin for the rounding of a's points, of the
+// interval sums and of Motion::Apply's points (1e-13 (1 + |y|_1 + |y_a|_1 +
+// max |T|) m, orders above it). Such a box is larger than x's own by about
+// the chunk's rotation spread times |e| (household: a few to ~40 um), so a
+// few more (face, coarse block) pairs descend, and the points are computed
+// only for the coarse blocks that are descended into (household: ~5 of 22
+// per vertex) instead of all of them. Every bound taken over a box is
+// still a lower bound of the hyperplane at every pose of it: the guarantee
+// is unchanged (values entered may be lower, never below the cut).
+struct DirectAnchor {
+  bool valid = false;
+  int lo = 0, hi = -1;
+  Eigen::Vector3d y = Eigen::Vector3d::Zero();
+  double coarse[6][kDirectCoarseBlocks];
+  // The rotation part of the pack chunks' boxes as arrays over the coarse
+  // blocks (r_lo[3 i + j][cb]: the minimum of R(i, j) over block cb's
+  // chunk, r_hi the maximum), for FillDerived's loops over the blocks.
+  double r_lo[9][kDirectCoarseBlocks], r_hi[9][kDirectCoarseBlocks];
+  // Refreshed when x is farther than this from the anchor (m): the boxes
+  // grow with |e|.
+  static constexpr double kRadius = 10e-3;
+  bool Usable(const Eigen::Vector3d& v, int lo_, int hi_) const {
+    return valid && lo_ == lo && hi_ == hi && (v - y).squaredNorm() <= kRadius * kRadius;
+  }
+  void Take(const Motion& m, const DirectPoints& p, const Eigen::Vector3d& v, int lo_, int hi_) {
+    valid = true;
+    lo = lo_;
+    hi = hi_;
+    y = v;
+    const int blocks = (p.count + kDirectCoarse - 1) / kDirectCoarse;
+    for (int a = 0; a < 6; ++a) std::copy(p.coarse[a], p.coarse[a] + blocks, coarse[a]);
+    for (int cb = 0; cb < blocks; ++cb) {
+      const double* box = m.ChunkBox(lo / Motion::kPackChunk + cb);
+      for (int a = 0; a < 9; ++a) {
+        r_lo[a][cb] = box[a];
+        r_hi[a][cb] = box[12 + a];
+      }
+    }
+  }
+};
+
+bool DirectPoints::FillDerived(const Motion& m, const Eigen::Vector3d& v, int lo, int hi, const DirectAnchor& anchor) {
+  if (lo % Motion::kPackChunk != 0 || !anchor.Usable(v, lo, hi)) return false;
+  static_assert(kDirectCoarse == Motion::kPackChunk, "a coarse block is a pack chunk");
+  count = hi - lo + 1;
+  motion = &m;
+  first_pose = lo;
+  v0 = v.x();
+  v1 = v.y();
+  v2 = v.z();
+  const int coarse_blocks = (count + kDirectCoarse - 1) / kDirectCoarse;
+  std::fill(fine_ready, fine_ready + coarse_blocks, false);
+  std::fill(points_ready, points_ready + coarse_blocks, false);
+  const Eigen::Vector3d e = v - anchor.y;
+  const double margin = 1e-13 * (1.0 + v.cwiseAbs().sum() + anchor.y.cwiseAbs().sum() + m.max_translation);
+  for (int i = 0; i < 3; ++i) {
+    // min_k (R_k e)_i over a chunk >= sum_j (e_j >= 0 ? min R_ij : max R_ij) e_j.
+    const double *__restrict l0 = e[0] >= 0.0 ? anchor.r_lo[3 * i] : anchor.r_hi[3 * i],
+                             *__restrict l1 = e[1] >= 0.0 ? anchor.r_lo[3 * i + 1] : anchor.r_hi[3 * i + 1],
+                             *__restrict l2 = e[2] >= 0.0 ? anchor.r_lo[3 * i + 2] : anchor.r_hi[3 * i + 2],
+                             *__restrict h0 = e[0] >= 0.0 ? anchor.r_hi[3 * i] : anchor.r_lo[3 * i],
+                             *__restrict h1 = e[1] >= 0.0 ? anchor.r_hi[3 * i + 1] : anchor.r_lo[3 * i + 1],
+                             *__restrict h2 = e[2] >= 0.0 ? anchor.r_hi[3 * i + 2] : anchor.r_lo[3 * i + 2];
+    const double *__restrict alo = anchor.coarse[i], *__restrict ahi = anchor.coarse[3 + i];
+    double *__restrict clo = coarse[i], *__restrict chi = coarse[3 + i];
+    for (int cb = 0; cb < coarse_blocks; ++cb) {
+      clo[cb] = alo[cb] + (l0[cb] * e[0] + l1[cb] * e[1] + l2[cb] * e[2]) - margin;
+      chi[cb] = ahi[cb] + (h0[cb] * e[0] + h1[cb] * e[1] + h2[cb] * e[2]) + margin;
+    }
+    whole[i] = Eigen::Map<const Eigen::ArrayXd>(clo, coarse_blocks).minCoeff();
+    whole[3 + i] = Eigen::Map<const Eigen::ArrayXd>(chi, coarse_blocks).maxCoeff();
+  }
+  for (int a = 0; a < 6; ++a)
+    for (int cb = coarse_blocks; cb < CoarsePadded(coarse_blocks); ++cb) coarse[a][cb] = coarse[a][coarse_blocks - 1];
+  return true;
+}
+
+void DirectPoints::EnsurePoints(int cb) {
+  if (points_ready[cb]) return;
+  points_ready[cb] = true;
+  const int j0 = cb * kDirectCoarse, n = std::min(count - j0, kDirectCoarse);
+  // The same loop as Fill's over these poses: the same points.
+  DirectPointsOfPoses(*motion, first_pose + j0, n, v0, v1, v2, x + j0, y + j0, z + j0);
+  for (int j = j0 + n; j < j0 + kDirectCoarse; ++j) {
+    x[j] = x[j0 + n - 1];
+    y[j] = y[j0 + n - 1];
+    z[j] = z[j0 + n - 1];
   }
 }
 
@@ -913,7 +1020,8 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
                         const Eigen::Vector3d& x, double tol, int* face_hint = nullptr,
                         double stop_above = kInf, int seed_pose = -1,
                         const double* known_root = nullptr,
-                        const std::vector<FaceDistance>* pre_near = nullptr, double pre_radius = 0.0) {
+                        const std::vector<FaceDistance>* pre_near = nullptr, double pre_radius = 0.0,
+                        DirectAnchor* anchor = nullptr) {
   const Eigen::Vector3d y = x - m.centre;
   VertexResult r;
   const double radius = (x - m.centre).norm();
@@ -1157,7 +1265,13 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
         const int open_count = static_cast<int>(faces.size()) - open_first;
         double node_lower = std::min(cleared, beyond);
         DirectPoints& pts = direct_points;
-        pts.Fill(m, y, n.lo, n.hi);
+        // `anchor` (all-vertex walks): the boxes from a neighbouring
+        // vertex's when it is near, else this vertex's own, kept for the
+        // next ones (DirectAnchor).
+        if (!anchor || !pts.FillDerived(m, y, n.lo, n.hi, *anchor)) {
+          pts.Fill(m, y, n.lo, n.hi);
+          if (anchor && n.lo % Motion::kPackChunk == 0) anchor->Take(m, pts, y, n.lo, n.hi);
+        }
         const int np = pts.count, blocks = (np + kDirectBlock - 1) / kDirectBlock;
         const int coarse_blocks = (np + kDirectCoarse - 1) / kDirectCoarse;
         for (int fi = open_first; fi < open_first + open_count; ++fi) {
@@ -1201,6 +1315,7 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
               continue;
             }
             const int b0 = cb * 8;
+            pts.EnsurePoints(cb);
             pts.FineBoxes(cb);
             const Eight over = f.alpha + ux * EightMap(pts.fine[cx] + b0) + uy * EightMap(pts.fine[cy] + b0) +
                                uz * EightMap(pts.fine[cz] + b0) - round;
@@ -1431,6 +1546,8 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
   ForChunks(pts.size(), kChunk, [&](std::size_t begin, std::size_t end) {
     int face_hint = -1, seed = -1;
     std::vector<FaceDistance> near;
+    // Per chunk (the results do not depend on the thread count).
+    DirectAnchor anchor;
     for (std::size_t i = begin; i < end; ++i) {
       const Eigen::Vector3d& x = pts[i];
       if (!opt.fast) {
@@ -1459,7 +1576,8 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
                                             kInf, &near, &radius, upper);
         SPRUNG_ASSERT(!near.empty());  // the nearest face is within radius
         face_hint = near.front().face;
-        out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed, &g_root, &near, radius);
+        out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed, &g_root, &near, radius,
+                              &anchor);
       } else {
         out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed);
       }
