@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -73,10 +74,14 @@ std::string Quote(const std::string& s) {
   return out;
 }
 
+// `%.10g`: std::to_chars with chars_format::general and precision 10 is
+// specified as printf's conversion in the "C" locale (inf, nan and their
+// signs too), so the same text, at a fraction of snprintf's cost (issue 15,
+// session 12: the gap map's 8 640 cells of `sprung gap`, 86 M instructions).
 std::string Num(double v) {
   char buf[40];
-  std::snprintf(buf, sizeof(buf), "%.10g", v);
-  return buf;
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 10);
+  return std::string(buf, r.ptr);
 }
 
 bool Finite(double v) { return std::isfinite(v); }
