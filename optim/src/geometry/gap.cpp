@@ -1572,11 +1572,27 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
         if (face_hint >= 0 && face_hint != set.f0[i])
           upper = std::min(upper, g.dist->DistanceToFace(p_root, face_hint).distance);
         upper = upper * (1.0 + 1e-12) + 1e-15;
+        // An upper bound of the vertex's minimum: its distance at the seed
+        // pose (the previous vertex's minimum pose, which FastVertex
+        // evaluates first) to the same two faces. FastVertex's stop_above:
+        // faces farther than it + reach from p_root are >= it at every pose
+        // and are not listed; the cut is min(best - tol, stop) = best - tol
+        // once the seed is evaluated (best <= this bound: the faces that
+        // give it are listed), so the guarantee is that of stop = kInf:
+        // reported >= min(exact - tol, stop) = exact - tol, as exact <= stop.
+        double stop = kInf;
+        if (seed >= 0 && seed != root.ref) {
+          const Eigen::Vector3d p_seed = m.Apply(seed, x);
+          double u = g.dist->DistanceToFace(p_seed, set.f0[i]).distance;
+          if (face_hint >= 0 && face_hint != set.f0[i])
+            u = std::min(u, g.dist->DistanceToFace(p_seed, face_hint).distance);
+          stop = u * (1.0 + 1e-12) + 1e-15;
+        }
         const double g_root = RootTraversal(g, x, p_root, set.g0[i], RootReach(root, x - m.centre, rho_root),
-                                            kInf, &near, &radius, upper);
+                                            stop, &near, &radius, upper);
         SPRUNG_ASSERT(!near.empty());  // the nearest face is within radius
         face_hint = near.front().face;
-        out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed, &g_root, &near, radius,
+        out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, stop, seed, &g_root, &near, radius,
                               &anchor);
       } else {
         out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed);
