@@ -17,6 +17,7 @@ int RunGap(const GapArgs& args, const GlobalOptions& global) {
   study::CaseGapOptions o;
   o.brute_force = args.brute_force;
   o.envelope = args.envelope;
+  o.threads = args.threads;
   if (!global.quiet) o.progress = [](std::string_view s) { std::cerr << "gap: " << s << "\n"; };
   const study::CaseGapResult r = study::ComputeCaseGap(file, o);
   if (!r.ok) {

@@ -59,6 +59,7 @@ struct GapArgs {
   std::filesystem::path out_dir;  ///< default results/<case>/gap
   bool brute_force = false;       ///< every pose and vertex (reference), not the fast path
   std::string envelope = "extrude";  ///< envelope method: "extrude" or "wrap" (CGAL alpha wrap)
+  std::size_t threads = 0;           ///< threads of the gap and the envelopes (0: all cores)
 };
 int RunGap(const GapArgs& args, const GlobalOptions& global);
 

@@ -128,6 +128,7 @@ int main(int argc, char** argv) {
   gap->add_option("case", gp.case_path, "Case file or folder")->required();
   gap->add_option("-o,--out", gp.out_dir, "Output folder (default results/<case>/gap)");
   gap->add_flag("--brute-force", gp.brute_force, "Evaluate every pose and vertex (reference)");
+  gap->add_option("-j,--threads", gp.threads, "Threads (default: all cores; the results do not depend on it)");
   gap->add_option("--envelope", gp.envelope,
                   "Envelope method: extrude (per-vertex excursion, milliseconds) or wrap (CGAL "
                   "alpha wrap of the moved meshes, seconds)")

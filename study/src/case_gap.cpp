@@ -4,6 +4,8 @@
 #include <chrono>
 #include <memory>
 
+#include <tbb/task_arena.h>
+
 #include "sprung/case_loader.h"
 #include "sprung/errors.h"
 
@@ -23,8 +25,9 @@ void CaseGapOptions::Validate() const {
     throw InputError("gap: the gap map needs at least 2 x 2 cells");
 }
 
-CaseGapResult ComputeCaseGap(const CaseFile& file, const CaseGapOptions& options) {
-  options.Validate();
+namespace {
+
+CaseGapResult ComputeCaseGapIn(const CaseFile& file, const CaseGapOptions& options) {
   CaseSolverSettings solver;
   const auto model = BuildModel(file, &solver);
   // One gap context of both sides: the inside check and the gap use it.
@@ -78,6 +81,16 @@ CaseGapResult ComputeCaseGap(const CaseFile& file, const CaseGapOptions& options
   r.responses = GapResponses(r.meshes, r.gap);
   r.ok = true;
   return r;
+}
+
+}  // namespace
+
+CaseGapResult ComputeCaseGap(const CaseFile& file, const CaseGapOptions& options) {
+  options.Validate();
+  // Every parallel step (the context, the gap, the envelopes) in one TBB
+  // arena of options.threads (the results do not depend on it).
+  tbb::task_arena arena(options.threads > 0 ? static_cast<int>(options.threads) : tbb::task_arena::automatic);
+  return arena.execute([&] { return ComputeCaseGapIn(file, options); });
 }
 
 }  // namespace sprung::study

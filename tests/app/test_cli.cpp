@@ -125,6 +125,12 @@ TEST(Cli, GapWritesMinimumGapEnvelopesAndReport) {
   const double min_gap = std::stod(j.substr(at + 13));
   EXPECT_NEAR(min_gap, 8.2162, 1e-3);
   EXPECT_THAT(Read(out / "pump_gap.vtk"), HasSubstr("min_gap_mm"));
+  // -j 1: the same files (the all-vertex walks are deterministic for any
+  // thread count).
+  const fs::path one = Tmp("gap-j1");
+  ASSERT_EQ(Sprung("gap " + kSrc + "/cases/household-r600a -q -j 1 -o " + one.string()).code, 0);
+  for (const char* f : {"shell_gap.vtk", "pump_gap.vtk", "envelope.vtk", "envelope_offset.vtk", "gap_map.csv"})
+    EXPECT_EQ(Read(one / f), Read(out / f)) << f;
   EXPECT_EQ(Sprung("gap " + kSrc + "/cases/household-r600a -q --envelope hull -o " + out.string()).code, 2);
 }
 

@@ -25,6 +25,10 @@ struct CaseGapOptions {
   std::string envelope = "extrude";  ///< "extrude" or "wrap" (CGAL alpha wrap)
   int map_azimuth_bins = 144;        ///< gap map cells around the shell
   int map_height_bins = 60;          ///< gap map cells along z
+  /// Threads of the gap and the envelopes (a TBB arena; 0: all cores). The
+  /// results do not depend on it (geometry::ComputeGap is deterministic for
+  /// any thread count).
+  std::size_t threads = 0;
   /// Progress lines ("simulating <case>..."); may be empty.
   std::function<void(std::string_view)> progress;
   void Validate() const;  ///< throws InputError
