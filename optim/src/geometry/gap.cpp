@@ -805,6 +805,9 @@ struct DirectPoints {
   // computed later, per coarse block, by EnsurePoints.
   bool FillDerived(const Motion& m, const Eigen::Vector3d& v, int lo, int hi, const DirectAnchor& anchor);
   void EnsurePoints(int cb);
+  // (EnsurePoints's computation, out of line: the direct passes' loops,
+  // where EnsurePoints is called, keep their registers.)
+  __attribute__((noinline, cold)) void BlockPoints(int cb);
   // The boxes of the 8 fine blocks of coarse block cb (once per Fill).
   void FineBoxes(int cb) {
     if (fine_ready[cb]) return;
@@ -992,8 +995,13 @@ bool DirectPoints::FillDerived(const Motion& m, const Eigen::Vector3d& v, int lo
   return true;
 }
 
-void DirectPoints::EnsurePoints(int cb) {
-  if (points_ready[cb]) return;
+inline void DirectPoints::EnsurePoints(int cb) {
+  if (points_ready[cb]) [[likely]]
+    return;
+  BlockPoints(cb);
+}
+
+void DirectPoints::BlockPoints(int cb) {
   points_ready[cb] = true;
   const int j0 = cb * kDirectCoarse, n = std::min(count - j0, kDirectCoarse);
   // The same loop as Fill's over these poses: the same points.
