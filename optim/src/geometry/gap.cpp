@@ -921,10 +921,10 @@ void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int h
 // [R_chunk] e, with a margin for the rounding of a's points, of the
 // interval sums and of Motion::Apply's points (1e-13 (1 + |y|_1 + |y_a|_1 +
 // max |T|) m, orders above it). Such a box is larger than x's own by about
-// the chunk's rotation spread times |e| (household: a few to ~40 um), so a
-// few more (face, coarse block) pairs descend, and the points are computed
-// only for the coarse blocks that are descended into (household: ~5 of 22
-// per vertex) instead of all of them. Every bound taken over a box is
+// the chunk's rotation spread times |e| (up to tens of um at the 10 mm
+// refresh radius), so a few more (face, coarse block) pairs descend, and
+// the points are computed only for the coarse blocks that are descended
+// into (household: ~5 of 22 per vertex) instead of all of them. Every bound taken over a box is
 // still a lower bound of the hyperplane at every pose of it: the guarantee
 // is unchanged (values entered may be lower, never below the cut).
 struct DirectAnchor {
