@@ -34,21 +34,39 @@ void EnvelopeOptions::Validate() const {
 
 namespace {
 
+constexpr int kSolveMaxRows = 16;
+
+// The minimum-norm least-squares D of m_c . D = e_c (complete orthogonal
+// decomposition), on matrices of type A and vectors of type B.
+template <class A, class B>
+Eigen::Vector3d LeastSquaresDisplacement(const std::vector<Eigen::Vector3d>& dirs, const std::vector<double>& e) {
+  const int n = static_cast<int>(dirs.size());
+  A a(n, 3);
+  B b(n);
+  for (int c = 0; c < n; ++c) {
+    a.row(c) = dirs[c].transpose();
+    b[c] = e[c];
+  }
+  return a.completeOrthogonalDecomposition().solve(b);
+}
+
 // Displacement D of one vertex with m_c . D = e_c for its normal directions
 // (least squares, minimum norm), then raised until every condition holds.
 Eigen::Vector3d SolveDisplacement(const std::vector<Eigen::Vector3d>& dirs,
                                   const std::vector<double>& e) {
   const int n = static_cast<int>(dirs.size());
   if (n == 1) return e[0] * dirs[0];
-  Eigen::MatrixXd a(n, 3);
-  Eigen::VectorXd b(n);
   double emax = 0.0;
-  for (int c = 0; c < n; ++c) {
-    a.row(c) = dirs[c].transpose();
-    b[c] = e[c];
-    emax = std::max(emax, std::abs(e[c]));
+  for (int c = 0; c < n; ++c) emax = std::max(emax, std::abs(e[c]));
+  Eigen::Vector3d d;
+  if (n <= kSolveMaxRows) {
+    // At most kSolveMaxRows directions (every household vertex): the same
+    // decomposition on storage of a fixed maximum size, no heap allocation.
+    d = LeastSquaresDisplacement<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::ColMajor, kSolveMaxRows, 3>,
+                                 Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kSolveMaxRows, 1>>(dirs, e);
+  } else {
+    d = LeastSquaresDisplacement<Eigen::MatrixXd, Eigen::VectorXd>(dirs, e);
   }
-  Eigen::Vector3d d = a.completeOrthogonalDecomposition().solve(b);
   for (int it = 0; it < 8; ++it) {
     bool ok = true;
     for (int c = 0; c < n; ++c) {
