@@ -4,6 +4,8 @@
 #include <chrono>
 #include <memory>
 
+#include <tbb/task_arena.h>
+
 #include "sprung/case_loader.h"
 #include "sprung/errors.h"
 
@@ -23,8 +25,9 @@ void CaseGapOptions::Validate() const {
     throw InputError("gap: the gap map needs at least 2 x 2 cells");
 }
 
-CaseGapResult ComputeCaseGap(const CaseFile& file, const CaseGapOptions& options) {
-  options.Validate();
+namespace {
+
+CaseGapResult ComputeCaseGapIn(const CaseFile& file, const CaseGapOptions& options) {
   CaseSolverSettings solver;
   const auto model = BuildModel(file, &solver);
   // One gap context of both sides: the inside check and the gap use it.
@@ -62,17 +65,32 @@ CaseGapResult ComputeCaseGap(const CaseFile& file, const CaseGapOptions& options
   geometry::EnvelopeOptions eo;
   eo.method = options.envelope == "wrap" ? geometry::EnvelopeMethod::kAlphaWrap
                                          : geometry::EnvelopeMethod::kExtrude;
-  r.envelope = geometry::ComputeEnvelope(r.meshes.pump, poses, eo);
-  eo.margin_m = r.meshes.safety_margin_m;
-  r.envelope_offset = r.meshes.safety_margin_m > 0
-                          ? geometry::ComputeEnvelope(r.meshes.pump, poses, eo)
-                          : r.envelope;
+  // Without and with the safety margin: one pose reduction and one pass
+  // over the vertices' excursions for both (ComputeEnvelopes).
+  if (r.meshes.safety_margin_m > 0) {
+    auto both = geometry::ComputeEnvelopes(r.meshes.pump, poses, eo, {0.0, r.meshes.safety_margin_m});
+    r.envelope = std::move(both[0]);
+    r.envelope_offset = std::move(both[1]);
+  } else {
+    r.envelope = geometry::ComputeEnvelope(r.meshes.pump, poses, eo);
+    r.envelope_offset = r.envelope;
+  }
   r.envelopes_s = Since(t0);
   r.map = geometry::ShellGapMap(r.meshes.shell, r.gap.shell.min_gap_m, options.map_azimuth_bins,
                                 options.map_height_bins);
   r.responses = GapResponses(r.meshes, r.gap);
   r.ok = true;
   return r;
+}
+
+}  // namespace
+
+CaseGapResult ComputeCaseGap(const CaseFile& file, const CaseGapOptions& options) {
+  options.Validate();
+  // Every parallel step (the context, the gap, the envelopes) in one TBB
+  // arena of options.threads (the results do not depend on it).
+  tbb::task_arena arena(options.threads > 0 ? static_cast<int>(options.threads) : tbb::task_arena::automatic);
+  return arena.execute([&] { return ComputeCaseGapIn(file, options); });
 }
 
 }  // namespace sprung::study

@@ -1088,7 +1088,8 @@ struct DirectAnchor {
   double coarse[6][kDirectCoarseBlocks];
 };
 // The anchors of one single-threaded sequence of walks (RunSideStudy's
-// vertex order: the results depend on that order only), the oldest
+// vertex order, or one chunk of the all-vertex walks in RunSide: the
+// results depend on that order only), the oldest
 // replaced first. A vertex takes the nearest anchor of the same direct
 // node within kDirectAnchorReach (|d|_1, m): the boxes grow by about |d|
 // times the rotation's spread over a block. Household sweep (callgrind,
@@ -1666,11 +1667,13 @@ struct ReferenceBound {
 // them unless it is beyond stop_above + reach; `near` empty means every
 // face is >= radius from p_root, i.e. >= radius - reach at every pose.
 // Returns the exact gap at p_root (or radius when `near` is empty).
+// `upper` (optional): an upper bound of the exact gap at p_root (e.g. the
+// distance to one face), used instead of g0 + |p_root - x| when smaller.
 double RootTraversal(const GapFunction& g, const Eigen::Vector3d& x, const Eigen::Vector3d& p_root,
                      double g0, double reach, double stop_above, std::vector<FaceDistance>* near,
-                     double* radius) {
+                     double* radius, double upper = kInf) {
   const double delta = (p_root - x).norm() * (1.0 + 1e-12) + 1e-15;
-  double r = g0 + delta + 1e-9 + reach;
+  double r = std::min(g0 + delta, upper) + 1e-9 + reach;
   if (stop_above < kInf) r = std::min(r, stop_above + 1e-9 + reach);
   r = r * (1.0 + 1e-12) + 1e-12;
   *radius = r;
@@ -1710,6 +1713,9 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
   ForChunks(pts.size(), kChunk, [&](std::size_t begin, std::size_t end) {
     int face_hint = -1, seed = -1;
     std::vector<FaceDistance> near;
+    // The direct passes' anchors, per chunk (the results do not depend on
+    // the thread count).
+    DirectAnchors anchors;
     for (std::size_t i = begin; i < end; ++i) {
       const Eigen::Vector3d& x = pts[i];
       if (!opt.fast) {
@@ -1718,15 +1724,44 @@ SideResult RunSide(const Motion& m, const PoseTree& tree, const GapFunction& g,
       }
       const double r = (x - m.centre).norm();
       if (set.g0[i] > ref.At(r)) {
-        // One traversal for the root value and the walk's face list.
+        // One traversal for the root value and the walk's face list, within
+        // the list's radius g_root + reach (FastVertex keeps the faces
+        // within it) from an upper bound of g_root: the distance at p_root to
+        // the vertex's reference nearest face and to the previous vertex's
+        // nearest face (usually the nearest at p_root, or next to it; a
+        // margin of 1e-12 relative for the two distance computations'
+        // rounding). The list FastVertex keeps is the same; the traversal
+        // returned 2.2x as many faces with g0 + |p_root - x| (household,
+        // issue 15, session 12).
         const Eigen::Vector3d p_root = m.Apply(root.ref, x);
         const double rho_root = (root.a + root.b * r) * (1.0 + 1e-12) + 1e-15;
         double radius = 0.0;
-        const double g_root =
-            RootTraversal(g, x, p_root, set.g0[i], RootReach(root, x - m.centre, rho_root), kInf, &near, &radius);
+        double upper = g.dist->DistanceToFace(p_root, set.f0[i]).distance;
+        if (face_hint >= 0 && face_hint != set.f0[i])
+          upper = std::min(upper, g.dist->DistanceToFace(p_root, face_hint).distance);
+        upper = upper * (1.0 + 1e-12) + 1e-15;
+        // An upper bound of the vertex's minimum: its distance at the seed
+        // pose (the previous vertex's minimum pose, which FastVertex
+        // evaluates first) to the same two faces. FastVertex's stop_above:
+        // faces farther than it + reach from p_root are >= it at every pose
+        // and are not listed; the cut is min(best - tol, stop) = best - tol
+        // once the seed is evaluated (best <= this bound: the faces that
+        // give it are listed), so the guarantee is that of stop = kInf:
+        // reported >= min(exact - tol, stop) = exact - tol, as exact <= stop.
+        double stop = kInf;
+        if (seed >= 0 && seed != root.ref) {
+          const Eigen::Vector3d p_seed = m.Apply(seed, x);
+          double u = g.dist->DistanceToFace(p_seed, set.f0[i]).distance;
+          if (face_hint >= 0 && face_hint != set.f0[i])
+            u = std::min(u, g.dist->DistanceToFace(p_seed, face_hint).distance);
+          stop = u * (1.0 + 1e-12) + 1e-15;
+        }
+        const double g_root = RootTraversal(g, x, p_root, set.g0[i], RootReach(root, x - m.centre, rho_root),
+                                            stop, &near, &radius, upper);
         SPRUNG_ASSERT(!near.empty());  // the nearest face is within radius
         face_hint = near.front().face;
-        out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed, &g_root, &near, radius);
+        out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, stop, seed, &g_root, &near, radius,
+                              &anchors);
       } else {
         out.v[i] = FastVertex(m, tree, g, x, opt.tolerance_m, &face_hint, kInf, seed);
       }
