@@ -138,6 +138,44 @@ double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
   return CellBound(n, t);
 }
 
+namespace {
+
+// The smallest s = interpolation - curvature (CellBound's squared bound
+// before its square root) over a box's 8 corners, k = i + 2 j + 4 l in the
+// lanes of two 4-double vectors (GCC vector extensions; the AVX2 clone and
+// the SSE2 baseline, no FMA in either, as gap.cpp's DirectPointsOfPoses):
+// corner k's node values are cells[k & split], its fractions t[i][0],
+// t[j][1], t[l][2]; per lane the same operations in the same order as
+// CellBound, so each lane is CellBound's s bit for bit (issue 15, session
+// 12: the 8 corners one after the other cost ~140 instructions each, most
+// of it per-corner bookkeeping, not arithmetic).
+__attribute__((target_clones("avx2", "default"))) double FieldCornerMinS(const float (*cells)[8], int split,
+                                                                         const double (*t)[3], double hh) {
+  typedef double V4 __attribute__((vector_size(32)));
+  double lowest = std::numeric_limits<double>::infinity();
+  for (int l = 0; l < 2; ++l) {
+    const float* c0 = cells[(4 * l + 0) & split];
+    const float* c1 = cells[(4 * l + 1) & split];
+    const float* c2 = cells[(4 * l + 2) & split];
+    const float* c3 = cells[(4 * l + 3) & split];
+    V4 node[8];  // node q of each lane's cell
+    for (int q = 0; q < 8; ++q) node[q] = V4{c0[q], c1[q], c2[q], c3[q]};
+    const V4 t0 = {t[0][0], t[1][0], t[0][0], t[1][0]};
+    const V4 t1 = {t[0][1], t[0][1], t[1][1], t[1][1]};
+    const double tz = t[l][2];
+    const V4 x0 = 1.0 - t0, x1 = t0, y0 = 1.0 - t1, y1 = t1;
+    const V4 e00 = x0 * node[0] + x1 * node[1], e10 = x0 * node[2] + x1 * node[3];
+    const V4 e01 = x0 * node[4] + x1 * node[5], e11 = x0 * node[6] + x1 * node[7];
+    const V4 interp = (1.0 - tz) * (y0 * e00 + y1 * e10) + tz * (y0 * e01 + y1 * e11);
+    const V4 curv = hh * (t0 * x0 + t1 * y0 + tz * (1.0 - tz));
+    const V4 s = interp - curv;
+    lowest = std::min(lowest, std::min(std::min(s[0], s[1]), std::min(s[2], s[3])));
+  }
+  return lowest;
+}
+
+}  // namespace
+
 double LowerDistanceField::MinSquaredAtCorners(const Eigen::Vector3d& o, const Eigen::Vector3d& half,
                                                double need, int first) const {
   // Per axis the two coordinates (s = 0: o - half, 1: o + half), their
@@ -156,25 +194,43 @@ double LowerDistanceField::MinSquaredAtCorners(const Eigen::Vector3d& o, const E
     if (c[0][a] != c[1][a]) split |= 1 << a;
   }
   // Corner k (bits: x, y, z at +half) lies in the cell of corner k & split
-  // (its low corner among the box's), loaded when a corner in it is first
-  // evaluated. Order: `first`, then the others in increasing k.
+  // (its low corner among the box's). The corner `first` alone, as
+  // LowerBound computes it: a box it fails costs one cell (a caller that
+  // expects the box to fail puts the corner nearest the surface first).
   float n[8][8];
-  unsigned loaded = 0;  // bit m: the cell of corners with k & split == m
-  double fmin2 = std::numeric_limits<double>::infinity();
   first &= 7;
-  for (int step = 0; step < 8; ++step) {
-    const int k = step == 0 ? first : (step <= first ? step - 1 : step);
-    const int i = k & 1, j = (k >> 1) & 1, l = k >> 2;
-    const int m = k & split;
-    if (!(loaded & (1u << m))) {
-      loaded |= 1u << m;
-      const int cell[3] = {c[m & 1][0], c[(m >> 1) & 1][1], c[m >> 2][2]};
-      LoadCell(cell, n[m]);
-    }
-    const double tk[3] = {t[i][0], t[j][1], t[l][2]};
-    const double f = CellBound(n[m], tk);
+  const auto load = [&](int m) {
+    const int cell[3] = {c[m & 1][0], c[(m >> 1) & 1][1], c[m >> 2][2]};
+    LoadCell(cell, n[m]);
+  };
+  const int m_first = first & split;
+  load(m_first);
+  {
+    const double tk[3] = {t[first & 1][0], t[(first >> 1) & 1][1], t[first >> 2][2]};
+    const double f = CellBound(n[m_first], tk);
+    if (!(f * f >= need)) return f * f;
+  }
+  // Then every corner at once: the other cells (the submasks of split),
+  // the smallest s over the 8 corners (FieldCornerMinS, each lane
+  // CellBound's s), and CellBound's square root of it: the value is
+  // increasing in s where it is >= 0 (a correctly rounded square root, a
+  // product by a positive constant, a difference, a square), so it is the
+  // smallest of the 8 corners' LowerBound squared, bit for bit; below
+  // s = 1e-20 (f < 0 possible, not monotone) the corners one by one.
+  for (int m = split;; m = (m - 1) & split) {
+    if (m != m_first) load(m);
+    if (m == 0) break;
+  }
+  const double s_min = FieldCornerMinS(n, split, t, h_ * h_);
+  if (s_min >= 1e-20) {
+    const double f = std::sqrt(s_min) * (1.0 - 1e-9) - 1e-12;
+    return f * f;
+  }
+  double fmin2 = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 8; ++k) {
+    const double tk[3] = {t[k & 1][0], t[(k >> 1) & 1][1], t[k >> 2][2]};
+    const double f = CellBound(n[k & split], tk);
     fmin2 = std::min(fmin2, f * f);
-    if (!(fmin2 >= need)) break;
   }
   return fmin2;
 }

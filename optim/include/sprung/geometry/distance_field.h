@@ -69,14 +69,15 @@ class LowerDistanceField {
   double LowerBound(const Eigen::Vector3d& p) const;
   /// The smallest LowerBound(c)^2 (m^2) over the 8 corners c of the box
   /// o +- half (m), corners k = i + 2 j + 4 l (bit set: at +half on x, y,
-  /// z) in the order `first` (0..7), then the others in increasing k, each
-  /// value exactly LowerBound(c) squared; stops at the first corner that
-  /// takes the minimum below `need` (m^2; the value returned is then < need,
-  /// possibly 0). So the result is the minimum whenever it is >= need,
-  /// whatever `first` (a caller that expects the box to fail puts the
-  /// corner nearest the surface first). Cheaper than 8 LowerBound calls: the
-  /// corners' coordinates are computed per axis, corners in one cell share
-  /// its node loads.
+  /// z), each value exactly LowerBound(c) squared. The corner `first`
+  /// (0..7) is evaluated alone first: when its value is below `need` (m^2)
+  /// it is returned (< need, possibly 0; only its cell is loaded), else the
+  /// minimum over all 8. So the result is the minimum whenever it is >=
+  /// need, whatever `first` (a caller that expects the box to fail puts the
+  /// corner nearest the surface first), and < need otherwise. Cheaper than
+  /// 8 LowerBound calls: the corners' coordinates are computed per axis,
+  /// corners in one cell share its node loads, the 8 corners' values are
+  /// computed in vector lanes.
   double MinSquaredAtCorners(const Eigen::Vector3d& o, const Eigen::Vector3d& half, double need,
                              int first = 0) const;
 
