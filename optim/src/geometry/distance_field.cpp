@@ -81,63 +81,6 @@ void LowerDistanceField::ComputeNodes(std::atomic<float>* cell, const int* c, fl
   }
 }
 
-// (Both helpers forced inline: called out of line they cost LowerBound
-// and MinSquaredAtCorners more than the loads they share saved, callgrind.)
-[[gnu::always_inline]] inline void LowerDistanceField::LoadCell(const int* c, float* n) const {
-  static_assert(kCells == 8, "brick coordinates below are shifts by 3");
-  const int bi = c[0] >> 3, bj = c[1] >> 3, bk = c[2] >> 3;
-  const int brick_id = (bk * bricks_[1] + bj) * bricks_[0] + bi;
-  // The brick exists (after its first use): one acquire load.
-  std::atomic<float>* brick = ready_[brick_id].load(std::memory_order_acquire);
-  if (brick == nullptr) brick = Brick(brick_id);
-  constexpr int sj = kNodes, sk = kNodes * kNodes;
-  const int li = c[0] & 7, lj = c[1] & 7, lk = c[2] & 7;
-  std::atomic<float>* cell = brick + lk * sk + lj * sj + li;
-  // The cell's corners k = i + 2 j + 4 l at offsets i + j sj + l sk
-  // (written out: a loop here was not unrolled).
-  const auto load = [cell](int offset) { return cell[offset].load(std::memory_order_relaxed); };
-  n[0] = load(0);
-  n[1] = load(1);
-  n[2] = load(sj);
-  n[3] = load(sj + 1);
-  n[4] = load(sk);
-  n[5] = load(sk + 1);
-  n[6] = load(sk + sj);
-  n[7] = load(sk + sj + 1);
-  // < 0: a node not computed yet.
-  const float lowest = std::min(std::min(std::min(n[0], n[1]), std::min(n[2], n[3])),
-                                std::min(std::min(n[4], n[5]), std::min(n[6], n[7])));
-  if (lowest < 0.0f) ComputeNodes(cell, c, n);  // first use of some of the cell's nodes
-}
-
-[[gnu::always_inline]] inline double LowerDistanceField::CellBound(const float* n, const double* t) const {
-  const double x0 = 1.0 - t[0], x1 = t[0], y0 = 1.0 - t[1], y1 = t[1];
-  const double e00 = x0 * n[0] + x1 * n[1], e10 = x0 * n[2] + x1 * n[3];
-  const double e01 = x0 * n[4] + x1 * n[5], e11 = x0 * n[6] + x1 * n[7];
-  const double interp = (1.0 - t[2]) * (y0 * e00 + y1 * e10) + t[2] * (y0 * e01 + y1 * e11);
-  const double curv = h_ * h_ * (t[0] * x0 + t[1] * y0 + t[2] * (1.0 - t[2]));
-  const double s = interp - curv;
-  if (!(s > 0.0)) return 0.0;
-  // Margin for the rounding of the interpolation (relative 1e-9, far above
-  // double rounding, far below any tolerance).
-  return std::sqrt(s) * (1.0 - 1e-9) - 1e-12;
-}
-
-double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
-  const Eigen::Vector3d u = (p - origin_) * inv_h_;
-  int c[3];
-  double t[3];
-  for (int a = 0; a < 3; ++a) {
-    // u >= 0: truncation is the floor (outside the grid, or NaN: 0).
-    if (!(u[a] >= 0.0) || u[a] >= cells_[a]) return 0.0;
-    c[a] = static_cast<int>(u[a]);
-    t[a] = u[a] - c[a];
-  }
-  float n[8];
-  LoadCell(c, n);
-  return CellBound(n, t);
-}
-
 namespace {
 
 // The smallest s = interpolation - curvature (CellBound's squared bound
@@ -179,37 +122,47 @@ __attribute__((target_clones("avx2", "default"))) double FieldCornerMinS(const f
 double LowerDistanceField::MinSquaredAtCorners(const Eigen::Vector3d& o, const Eigen::Vector3d& half,
                                                double need, int first) const {
   // Per axis the two coordinates (s = 0: o - half, 1: o + half), their
-  // cells and fractions, as LowerBound computes them for each corner.
+  // cells and fractions, as LowerBound computes them for each corner: those
+  // of the corner `first` first (a box it fails costs only them), then the
+  // others. Outside the grid LowerBound is 0.
   int c[2][3];
   double t[2][3];
+  first &= 7;
+  const auto coordinate = [&](int a, int s) {
+    const double x = o[a] + (s ? half[a] : -half[a]);
+    const double u = (x - origin_[a]) * inv_h_;
+    if (!(u >= 0.0) || u >= cells_[a]) return false;
+    c[s][a] = static_cast<int>(u);
+    t[s][a] = u - c[s][a];
+    return true;
+  };
+  const int sf[3] = {first & 1, (first >> 1) & 1, first >> 2};
+  for (int a = 0; a < 3; ++a)
+    if (!coordinate(a, sf[a])) return 0.0;
+  // The corner `first` alone, as LowerBound computes it: a box it fails
+  // costs one cell (a caller that expects the box to fail puts the corner
+  // nearest the surface first).
+  float n[8][8];
+  {
+    const int cell[3] = {c[sf[0]][0], c[sf[1]][1], c[sf[2]][2]};
+    LoadCell(cell, n[0]);
+    const double tk[3] = {t[sf[0]][0], t[sf[1]][1], t[sf[2]][2]};
+    const double f = CellBound(n[0], tk);
+    if (!(f * f >= need)) return f * f;
+  }
   int split = 0;  // bit a: the two coordinates on axis a in different cells
   for (int a = 0; a < 3; ++a) {
-    for (int s = 0; s < 2; ++s) {
-      const double x = o[a] + (s ? half[a] : -half[a]);
-      const double u = (x - origin_[a]) * inv_h_;
-      if (!(u >= 0.0) || u >= cells_[a]) return 0.0;  // LowerBound there is 0
-      c[s][a] = static_cast<int>(u);
-      t[s][a] = u - c[s][a];
-    }
+    if (!coordinate(a, 1 - sf[a])) return 0.0;
     if (c[0][a] != c[1][a]) split |= 1 << a;
   }
   // Corner k (bits: x, y, z at +half) lies in the cell of corner k & split
-  // (its low corner among the box's). The corner `first` alone, as
-  // LowerBound computes it: a box it fails costs one cell (a caller that
-  // expects the box to fail puts the corner nearest the surface first).
-  float n[8][8];
-  first &= 7;
+  // (its low corner among the box's).
   const auto load = [&](int m) {
     const int cell[3] = {c[m & 1][0], c[(m >> 1) & 1][1], c[m >> 2][2]};
     LoadCell(cell, n[m]);
   };
   const int m_first = first & split;
-  load(m_first);
-  {
-    const double tk[3] = {t[first & 1][0], t[(first >> 1) & 1][1], t[first >> 2][2]};
-    const double f = CellBound(n[m_first], tk);
-    if (!(f * f >= need)) return f * f;
-  }
+  if (m_first != 0) std::memcpy(n[m_first], n[0], sizeof n[0]);
   // Then every corner at once: the other cells (the submasks of split),
   // the smallest s over the 8 corners (FieldCornerMinS, each lane
   // CellBound's s), and CellBound's square root of it: the value is

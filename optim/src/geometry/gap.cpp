@@ -1279,15 +1279,19 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
                     const Eigen::Vector3d& x, double stop, int max_visits, double* lower, int first_corner = 0) {
   const Eigen::Vector3d y = x - m.centre;
   const double radius = y.norm();
-  thread_local std::vector<int> stack;
-  stack.clear();
-  stack.push_back(0);
+  // The depth-first stack in a local array (a thread_local vector cost
+  // a thread-local address and a capacity check per node): a node of n
+  // poses has children of at most n / 2, so the depth is at most 31 for
+  // any int pose count and the stack holds at most one pending sibling per
+  // level.
+  int stack[64];
+  int top = 0;
+  stack[top++] = 0;
   double lo = kInf;
   int visits = 0;
-  while (!stack.empty()) {
-    const int id = stack.back();
+  while (top > 0) {
+    const int id = stack[--top];
     const PoseNode& n = tree.Node(id);
-    stack.pop_back();
     if (++visits > max_visits) return false;
     const Eigen::Vector3d p_ref = m.Apply(n.ref, x);
     const double l = field.LowerBound(p_ref);
@@ -1334,8 +1338,9 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
     }
     lo = std::min(lo, l);  // the node's own pose; its children cover the rest
     tree.Open(id);
-    if (n.left >= 0) stack.push_back(n.left);
-    if (n.right >= 0) stack.push_back(n.right);
+    SPRUNG_ASSERT(top + 2 <= 64);
+    if (n.left >= 0) stack[top++] = n.left;
+    if (n.right >= 0) stack[top++] = n.right;
   }
   *lower = lo;
   return true;

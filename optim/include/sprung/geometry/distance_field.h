@@ -34,7 +34,9 @@
 // 0 (a valid lower bound).
 #pragma once
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -143,5 +145,64 @@ class LowerDistanceField {
   mutable std::atomic<long long> bricks_used_{0}, queries_{0};
   long long restored_ = 0;
 };
+
+// (Both helpers forced inline: called out of line they cost LowerBound
+// and MinSquaredAtCorners more than the loads they share saved, callgrind.)
+[[gnu::always_inline]] inline void LowerDistanceField::LoadCell(const int* c, float* n) const {
+  static_assert(kCells == 8, "brick coordinates below are shifts by 3");
+  const int bi = c[0] >> 3, bj = c[1] >> 3, bk = c[2] >> 3;
+  const int brick_id = (bk * bricks_[1] + bj) * bricks_[0] + bi;
+  // The brick exists (after its first use): one acquire load.
+  std::atomic<float>* brick = ready_[brick_id].load(std::memory_order_acquire);
+  if (brick == nullptr) brick = Brick(brick_id);
+  constexpr int sj = kNodes, sk = kNodes * kNodes;
+  const int li = c[0] & 7, lj = c[1] & 7, lk = c[2] & 7;
+  std::atomic<float>* cell = brick + lk * sk + lj * sj + li;
+  // The cell's corners k = i + 2 j + 4 l at offsets i + j sj + l sk
+  // (written out: a loop here was not unrolled).
+  const auto load = [cell](int offset) { return cell[offset].load(std::memory_order_relaxed); };
+  n[0] = load(0);
+  n[1] = load(1);
+  n[2] = load(sj);
+  n[3] = load(sj + 1);
+  n[4] = load(sk);
+  n[5] = load(sk + 1);
+  n[6] = load(sk + sj);
+  n[7] = load(sk + sj + 1);
+  // < 0: a node not computed yet.
+  const float lowest = std::min(std::min(std::min(n[0], n[1]), std::min(n[2], n[3])),
+                                std::min(std::min(n[4], n[5]), std::min(n[6], n[7])));
+  if (lowest < 0.0f) ComputeNodes(cell, c, n);  // first use of some of the cell's nodes
+}
+
+[[gnu::always_inline]] inline double LowerDistanceField::CellBound(const float* n, const double* t) const {
+  const double x0 = 1.0 - t[0], x1 = t[0], y0 = 1.0 - t[1], y1 = t[1];
+  const double e00 = x0 * n[0] + x1 * n[1], e10 = x0 * n[2] + x1 * n[3];
+  const double e01 = x0 * n[4] + x1 * n[5], e11 = x0 * n[6] + x1 * n[7];
+  const double interp = (1.0 - t[2]) * (y0 * e00 + y1 * e10) + t[2] * (y0 * e01 + y1 * e11);
+  const double curv = h_ * h_ * (t[0] * x0 + t[1] * y0 + t[2] * (1.0 - t[2]));
+  const double s = interp - curv;
+  if (!(s > 0.0)) return 0.0;
+  // Margin for the rounding of the interpolation (relative 1e-9, far above
+  // double rounding, far below any tolerance).
+  return std::sqrt(s) * (1.0 - 1e-9) - 1e-12;
+}
+
+// Inline (issue 15, session 12): the field walks make ~6k lookups per
+// household event, a call and its register saves were ~15 % of one.
+[[gnu::always_inline]] inline double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d u = (p - origin_) * inv_h_;
+  int c[3];
+  double t[3];
+  for (int a = 0; a < 3; ++a) {
+    // u >= 0: truncation is the floor (outside the grid, or NaN: 0).
+    if (!(u[a] >= 0.0) || u[a] >= cells_[a]) return 0.0;
+    c[a] = static_cast<int>(u[a]);
+    t[a] = u[a] - c[a];
+  }
+  float n[8];
+  LoadCell(c, n);
+  return CellBound(n, t);
+}
 
 }  // namespace sprung::geometry
