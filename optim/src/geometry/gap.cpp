@@ -1279,6 +1279,7 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
                     const Eigen::Vector3d& x, double stop, int max_visits, double* lower, int first_corner = 0) {
   const Eigen::Vector3d y = x - m.centre;
   const double radius = y.norm();
+  const bool y_neg[3] = {y[0] < 0.0, y[1] < 0.0, y[2] < 0.0};
   // The depth-first stack in a local array (a thread_local vector cost
   // a thread-local address and a capacity check per node): a node of n
   // poses has children of at most n / 2, so the depth is at most 31 for
@@ -1305,8 +1306,22 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
       lo = std::min(lo, l - rho);
       continue;
     }
-    Eigen::Vector3d d_lo, d_hi;
-    n.DisplacementBox(y, &d_lo, &d_hi);
+    // PoseNode::DisplacementBox without its min / max: y_j w_lo <= y_j
+    // w_hi for y_j >= 0 and the reverse below (rounding is monotone), so
+    // the entry each sign selects is the product min / max takes: the same
+    // values, in the same order.
+    Eigen::Vector3d d_lo = n.w_lo.head<3>(), d_hi = n.w_hi.head<3>();
+    {
+      const double* wl = n.w_lo.data() + 3;
+      const double* wh = n.w_hi.data() + 3;
+      const double* lo_of[3] = {y_neg[0] ? wh : wl, y_neg[1] ? wh : wl, y_neg[2] ? wh : wl};
+      const double* hi_of[3] = {y_neg[0] ? wl : wh, y_neg[1] ? wl : wh, y_neg[2] ? wl : wh};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          d_lo[i] += y[j] * lo_of[j][3 * i + j];
+          d_hi[i] += y[j] * hi_of[j][3 * i + j];
+        }
+    }
     const double box = std::sqrt(d_lo.cwiseAbs2().cwiseMax(d_hi.cwiseAbs2()).sum());
     const double b = l - (box * (1.0 + 1e-12) + 1e-15);
     if (b >= stop) {

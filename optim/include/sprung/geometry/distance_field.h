@@ -36,7 +36,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -160,7 +162,16 @@ class LowerDistanceField {
   std::atomic<float>* cell = brick + lk * sk + lj * sj + li;
   // The cell's corners k = i + 2 j + 4 l at offsets i + j sj + l sk
   // (written out: a loop here was not unrolled).
-  const auto load = [cell](int offset) { return cell[offset].load(std::memory_order_relaxed); };
+  // A node not computed yet holds -1: the sign bits of the 8 values OR-ed
+  // (a computed value is >= +0; a -0 restored from a file only costs a
+  // ComputeNodes call that computes nothing: it skips values >= 0), in the
+  // integer registers the atomic loads use, instead of a float minimum.
+  std::uint32_t sign = 0;
+  const auto load = [cell, &sign](int offset) {
+    const float v = cell[offset].load(std::memory_order_relaxed);
+    sign |= std::bit_cast<std::uint32_t>(v);
+    return v;
+  };
   n[0] = load(0);
   n[1] = load(1);
   n[2] = load(sj);
@@ -169,10 +180,7 @@ class LowerDistanceField {
   n[5] = load(sk + 1);
   n[6] = load(sk + sj);
   n[7] = load(sk + sj + 1);
-  // < 0: a node not computed yet.
-  const float lowest = std::min(std::min(std::min(n[0], n[1]), std::min(n[2], n[3])),
-                                std::min(std::min(n[4], n[5]), std::min(n[6], n[7])));
-  if (lowest < 0.0f) ComputeNodes(cell, c, n);  // first use of some of the cell's nodes
+  if (sign >> 31) ComputeNodes(cell, c, n);  // first use of some of the cell's nodes
 }
 
 [[gnu::always_inline]] inline double LowerDistanceField::CellBound(const float* n, const double* t) const {
