@@ -1272,9 +1272,10 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
 // every pose. False as soon as one pose's field value is below `stop` (the
 // field cannot certify it: the exact path decides) or after `max_visits`
 // nodes. A node costs one pose transform and one field lookup (a few ns).
-// `first_corner`: the corner of a node's box tried first by the corner
-// bound (MinSquaredAtCorners: the order changes only where a failing box
-// stops, never a value), e.g. the one toward the surface.
+// `first_corner`: the corner of a node's box tried alone first by the
+// corner bound (MinSquaredAtCorners: a box it fails costs one cell; which
+// boxes pass, and their minimum, do not depend on it), e.g. the one
+// toward the surface.
 bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceField& field,
                     const Eigen::Vector3d& x, double stop, int max_visits, double* lower, int first_corner = 0) {
   const Eigen::Vector3d y = x - m.centre;
@@ -1339,8 +1340,9 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
       const double r2 = half.squaredNorm() * (1.0 + 1e-9) + 1e-24;
       const double need = stop * stop + r2;  // every corner's F^2 must reach it
       // (One call for the 8 corners: MinSquaredAtCorners shares their
-      // per-axis coordinates and cells' loads; the same values as 8
-      // LowerBound calls, the same early exit.)
+      // per-axis coordinates and cells' loads, evaluates them in vector
+      // lanes after the first one alone; the same values as 8 LowerBound
+      // calls.)
       const double fmin2 = stop > 0.0 ? field.MinSquaredAtCorners(o, half, need, first_corner) : 0.0;
       const bool ok = stop > 0.0 && fmin2 >= need;
       if (ok) {
