@@ -469,6 +469,25 @@ TEST(GeometryDistance, SampledFieldCornerMinimumIsTheCornersLowerBounds) {
   EXPECT_GT(zero, 100);      // corners outside the grid
   EXPECT_GT(stopped, 100);   // stopped before the minimum's corner
   EXPECT_GT(full, 1000);
+  // Boxes around the surface's own vertices: corners whose bound is 0 or
+  // below 1e-10 m (MinSquaredAtCorners takes them one by one there, not by
+  // the square root of the smallest interpolated value), and the same
+  // minimum bit for bit.
+  int tiny = 0;
+  for (std::size_t v = 0; v < mesh.vertices.size(); v += 7) {
+    const Vector3d o = mesh.vertices[v] + Vector3d(1e-5, -2e-5, 3e-5) * u(rng);
+    const Vector3d half = Vector3d::Constant(1e-6 + 4e-4 * u(rng));
+    double fmin2 = std::numeric_limits<double>::infinity();
+    for (int c = 0; c < 8; ++c) {
+      const Vector3d q(o.x() + ((c & 1) ? half.x() : -half.x()), o.y() + ((c & 2) ? half.y() : -half.y()),
+                       o.z() + ((c & 4) ? half.z() : -half.z()));
+      const double f = field.LowerBound(q);
+      fmin2 = std::min(fmin2, f * f);
+    }
+    ASSERT_EQ(field.MinSquaredAtCorners(o, half, 0.0, static_cast<int>(v % 8)), fmin2) << v;
+    tiny += fmin2 < 1e-20;
+  }
+  EXPECT_GT(tiny, 20);
 }
 
 TEST(GeometryDistance, SampledFieldRestoresOnlyItsOwnNodes) {
