@@ -197,7 +197,8 @@ class LowerDistanceField {
 }
 
 // Inline (issue 15, session 12): the field walks make ~6k lookups per
-// household event, a call and its register saves were ~15 % of one.
+// household event; the call and its register saves were ~8 % of a lookup's
+// ~170 instructions.
 [[gnu::always_inline]] inline double LowerDistanceField::LowerBound(const Eigen::Vector3d& p) const {
   const Eigen::Vector3d u = (p - origin_) * inv_h_;
   int c[3];
