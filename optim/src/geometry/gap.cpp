@@ -1544,22 +1544,28 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
 // every pose. False as soon as one pose's field value is below `stop` (the
 // field cannot certify it: the exact path decides) or after `max_visits`
 // nodes. A node costs one pose transform and one field lookup (a few ns).
-// `first_corner`: the corner of a node's box tried first by the corner
-// bound (MinSquaredAtCorners: the order changes only where a failing box
-// stops, never a value), e.g. the one toward the surface.
+// `first_corner`: the corner of a node's box tried alone first by the
+// corner bound (MinSquaredAtCorners: a box it fails costs one cell; which
+// boxes pass, and their minimum, do not depend on it), e.g. the one
+// toward the surface.
 bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceField& field,
                     const Eigen::Vector3d& x, double stop, int max_visits, double* lower, int first_corner = 0) {
   const Eigen::Vector3d y = x - m.centre;
   const double radius = y.norm();
-  thread_local std::vector<int> stack;
-  stack.clear();
-  stack.push_back(0);
+  const bool y_neg[3] = {y[0] < 0.0, y[1] < 0.0, y[2] < 0.0};
+  // The depth-first stack in a local array (a thread_local vector cost
+  // a thread-local address and a capacity check per node): a node of n
+  // poses has children of at most n / 2, so the depth is at most 31 for
+  // any int pose count and the stack holds at most one pending sibling per
+  // level.
+  int stack[64];
+  int top = 0;
+  stack[top++] = 0;
   double lo = kInf;
   int visits = 0;
-  while (!stack.empty()) {
-    const int id = stack.back();
+  while (top > 0) {
+    const int id = stack[--top];
     const PoseNode& n = tree.Node(id);
-    stack.pop_back();
     if (++visits > max_visits) return false;
     const Eigen::Vector3d p_ref = m.Apply(n.ref, x);
     const double l = field.LowerBound(p_ref);
@@ -1573,8 +1579,22 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
       lo = std::min(lo, l - rho);
       continue;
     }
-    Eigen::Vector3d d_lo, d_hi;
-    n.DisplacementBox(y, &d_lo, &d_hi);
+    // PoseNode::DisplacementBox without its min / max: y_j w_lo <= y_j
+    // w_hi for y_j >= 0 and the reverse below (rounding is monotone), so
+    // the entry each sign selects is the product min / max takes: the same
+    // values, in the same order.
+    Eigen::Vector3d d_lo = n.w_lo.head<3>(), d_hi = n.w_hi.head<3>();
+    {
+      const double* wl = n.w_lo.data() + 3;
+      const double* wh = n.w_hi.data() + 3;
+      const double* lo_of[3] = {y_neg[0] ? wh : wl, y_neg[1] ? wh : wl, y_neg[2] ? wh : wl};
+      const double* hi_of[3] = {y_neg[0] ? wl : wh, y_neg[1] ? wl : wh, y_neg[2] ? wl : wh};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          d_lo[i] += y[j] * lo_of[j][3 * i + j];
+          d_hi[i] += y[j] * hi_of[j][3 * i + j];
+        }
+    }
     const double box = std::sqrt(d_lo.cwiseAbs2().cwiseMax(d_hi.cwiseAbs2()).sum());
     const double b = l - (box * (1.0 + 1e-12) + 1e-15);
     if (b >= stop) {
@@ -1592,8 +1612,9 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
       const double r2 = half.squaredNorm() * (1.0 + 1e-9) + 1e-24;
       const double need = stop * stop + r2;  // every corner's F^2 must reach it
       // (One call for the 8 corners: MinSquaredAtCorners shares their
-      // per-axis coordinates and cells' loads; the same values as 8
-      // LowerBound calls, the same early exit.)
+      // per-axis coordinates and cells' loads, evaluates them in vector
+      // lanes after the first one alone; the same values as 8 LowerBound
+      // calls.)
       const double fmin2 = stop > 0.0 ? field.MinSquaredAtCorners(o, half, need, first_corner) : 0.0;
       const bool ok = stop > 0.0 && fmin2 >= need;
       if (ok) {
@@ -1606,8 +1627,9 @@ bool FieldCertifies(const Motion& m, const PoseTree& tree, const LowerDistanceFi
     }
     lo = std::min(lo, l);  // the node's own pose; its children cover the rest
     tree.Open(id);
-    if (n.left >= 0) stack.push_back(n.left);
-    if (n.right >= 0) stack.push_back(n.right);
+    SPRUNG_ASSERT(top + 2 <= 64);
+    if (n.left >= 0) stack[top++] = n.left;
+    if (n.right >= 0) stack[top++] = n.right;
   }
   *lower = lo;
   return true;
