@@ -8,7 +8,7 @@
 // "household-gap" only its fast-path gap timings, "household-study" only the
 // study mode (40 repeats, for a profiler), "study-scaling" only the study
 // mode on the synthetic event for 16.9k/65k-triangle pumps and 8000/32000 poses
-// (and the two ratios), "study-poses" only its 16.9k-triangle case at `poses`
+// (and the two ratios; a 4th argument: the rounds, default 15), "study-poses" only its 16.9k-triangle case at `poses`
 // (the 65k one with a 5th argument "fine");
 // otherwise the household event is run last.
 //
@@ -24,6 +24,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include <tbb/global_control.h>
@@ -64,37 +65,91 @@ Meshes Make(double res_m, int n_az) {
 }
 
 // The gap as a study runs it (pump side, study mode, one context built
-// before): prints the context time and the best of three runs (CPU).
-// Returns the best CPU time per event, s.
-double StudyMode(const sg::TriMesh& pump, const sg::TriMesh& shell, const std::vector<sg::Pose>& poses,
-                 const char* indent, int repeats = 3) {
-  double c0 = CpuSeconds();
-  const sg::GapContext ctx(pump, shell, /*shell_side=*/false);
-  const double c_ctx = CpuSeconds() - c0;
+// before). Returns the best CPU time per event, s.
+struct StudyCase {
+  StudyCase(const sg::TriMesh& p, const sg::TriMesh& s, std::vector<sg::Pose> ps)
+      : pump(&p), shell(&s), poses(std::move(ps)) {}
+  const sg::TriMesh* pump;
+  const sg::TriMesh* shell;
+  std::vector<sg::Pose> poses;
+  std::unique_ptr<sg::GapContext> ctx;
+  double context_s = 0.0, first_s = 0.0, best_s = 1e9;
+  int events = 0;
+  sg::GapResult result;
+};
+
+sg::GapOptions StudyOptions() {
   sg::GapOptions o;
   o.shell_side = false;
   o.tolerance_m = 1e-5;
   o.all_vertices = false;
-  double best = 1e9, first = 0.0;
-  sg::GapResult r;
-  for (int rep = 0; rep < repeats; ++rep) {
-    c0 = CpuSeconds();
-    r = sg::ComputeGap(ctx, poses, o);
-    const double c = CpuSeconds() - c0;
-    if (rep == 0) first = c;
-    best = std::min(best, c);
+  return o;
+}
+
+void StudyContext(StudyCase* c) {
+  const double c0 = CpuSeconds();
+  c->ctx = std::make_unique<sg::GapContext>(*c->pump, *c->shell, /*shell_side=*/false);
+  c->context_s = CpuSeconds() - c0;
+}
+
+// One event of the case, timed (CPU); the first one is kept apart (it
+// samples the shell's field), the later ones enter the best.
+void StudyEvent(StudyCase* c) {
+  const double c0 = CpuSeconds();
+  c->result = sg::ComputeGap(*c->ctx, c->poses, StudyOptions());
+  const double t = CpuSeconds() - c0;
+  if (c->events++ == 0) {
+    c->first_s = t;
+  } else {
+    c->best_s = std::min(c->best_s, t);
   }
-  const sg::GapContext::FieldStats f = ctx.field_stats();
+}
+
+void PrintStudy(const StudyCase& c, const char* indent) {
+  const sg::GapContext::FieldStats f = c.ctx->field_stats();
   std::printf("%sgap, study mode (pump side, 0.01 mm within 3 mm of the minimum and at each part minimum; "
-              "context %.3f s CPU, built once per study): %.4f s CPU per event (best of %d), %lld queries, "
-              "min gap %.4f mm at t = %.4f s\n",
-              indent, c_ctx, best, repeats, r.distance_queries, r.min_gap_m * 1e3, r.min_time_s);
+              "context %.3f s CPU, built once per study): %.4f s CPU per event (best of %d after the first), "
+              "%lld queries, min gap %.4f mm at t = %.4f s\n",
+              indent, c.context_s, c.best_s, c.events - 1, c.result.distance_queries, c.result.min_gap_m * 1e3,
+              c.result.min_time_s);
   // The first event also samples the shell's distance field where it is
   // needed (once per study: the later events of the study reuse it).
   std::printf("%s  first event %.4f s CPU (samples the shell's distance field where needed, once per study: "
               "%lld exact queries; %.1f mm cells, cap %.1f mm, %lld bricks of 8^3 cells, %.2f MB)\n",
-              indent, first, f.queries, f.cell_m * 1e3, f.cap_m * 1e3, f.bricks, f.bytes / 1048576.0);
-  return best;
+              indent, c.first_s, f.queries, f.cell_m * 1e3, f.cap_m * 1e3, f.bricks, f.bytes / 1048576.0);
+}
+
+// One case: its context, then `repeats` events (the first samples the
+// field and is not in the best). Returns the best CPU time per event, s.
+double StudyMode(const sg::TriMesh& pump, const sg::TriMesh& shell, const std::vector<sg::Pose>& poses,
+                 const char* indent, int repeats = 3) {
+  StudyCase c(pump, shell, poses);
+  StudyContext(&c);
+  for (int rep = 0; rep < repeats; ++rep) StudyEvent(&c);
+  PrintStudy(c, indent);
+  return c.best_s;
+}
+
+// The two cases of a scaling ratio measured together: both contexts, both
+// first events, then `rounds` rounds of one event of each, alternating, so
+// that a change of the host's speed (load, frequency) reaches both cases
+// alike; the ratio of the two best times. (Until session 12 the cases ran
+// one after the other, each the best of the 2 events after its first: the
+// printed ratios moved by +-15 % under load.)
+double StudyRatio(StudyCase* a, StudyCase* b, int rounds, const char* label_a, const char* label_b) {
+  StudyContext(a);
+  StudyContext(b);
+  StudyEvent(a);
+  StudyEvent(b);
+  for (int i = 0; i < rounds; ++i) {
+    StudyEvent(a);
+    StudyEvent(b);
+  }
+  std::printf("%s:\n", label_a);
+  PrintStudy(*a, "  ");
+  std::printf("%s:\n", label_b);
+  PrintStudy(*b, "  ");
+  return b->best_s / a->best_s;
 }
 
 // The household event itself: simulate cases/household-r600a (recording the
@@ -219,23 +274,23 @@ int main(int argc, char** argv) {
   }
   const auto poses = sg::SyntheticEventPoses(n_poses, 1.0, 3e-3, 3e-3, 2026);
   if (argc > 3 && std::string(argv[3]) == "study-scaling") {
-    // Only the study-mode scaling (mesh size at n_poses, then pose count).
-    double by_mesh[2] = {0.0, 0.0}, by_poses[2] = {0.0, 0.0};
-    int i = 0;
-    for (auto [res, naz] : {std::pair{0.004, 144}, std::pair{0.002, 288}}) {
-      const Meshes mm = Make(res, naz);
-      std::printf("pump %zu tri, shell %zu tri, %d poses:\n", mm.pump.faces.size(), mm.shell.faces.size(), n_poses);
-      by_mesh[i++] = StudyMode(mm.pump, mm.shell, poses, "  ");
-    }
-    const Meshes mm = Make(0.004, 144);
-    i = 0;
-    for (int n : {8000, 32000}) {
-      std::printf("%d poses:\n", n);
-      by_poses[i++] = StudyMode(mm.pump, mm.shell, sg::SyntheticEventPoses(n, 1.0, 3e-3, 3e-3, 2026), "  ");
-    }
-    std::printf("study-mode scaling: 65k + 82k triangles / 16.9k + 20.4k: %.2fx (target <= 4); "
-                "32000 poses / 8000: %.2fx (target <= 2)\n",
-                by_mesh[1] / by_mesh[0], by_poses[1] / by_poses[0]);
+    // Only the study-mode scaling (mesh size at n_poses, then pose count),
+    // each ratio from its two cases in alternating rounds (StudyRatio).
+    const int rounds = argc > 4 ? std::atoi(argv[4]) : 15;
+    const Meshes small = Make(0.004, 144), large = Make(0.002, 288);
+    char la[160], lb[160];
+    StudyCase a(small.pump, small.shell, poses), b(large.pump, large.shell, poses);
+    std::snprintf(la, sizeof la, "pump %zu tri, shell %zu tri, %d poses", small.pump.faces.size(),
+                  small.shell.faces.size(), n_poses);
+    std::snprintf(lb, sizeof lb, "pump %zu tri, shell %zu tri, %d poses", large.pump.faces.size(),
+                  large.shell.faces.size(), n_poses);
+    const double by_mesh = StudyRatio(&a, &b, rounds, la, lb);
+    StudyCase c(small.pump, small.shell, sg::SyntheticEventPoses(8000, 1.0, 3e-3, 3e-3, 2026));
+    StudyCase d(small.pump, small.shell, sg::SyntheticEventPoses(32000, 1.0, 3e-3, 3e-3, 2026));
+    const double by_poses = StudyRatio(&c, &d, rounds, "8000 poses", "32000 poses");
+    std::printf("study-mode scaling (best of %d alternating rounds): 65k + 82k triangles / 16.9k + 20.4k: %.2fx "
+                "(target <= 4); 32000 poses / 8000: %.2fx (target <= 2)\n",
+                rounds, by_mesh, by_poses);
     return 0;
   }
   if (argc > 3 && std::string(argv[3]) == "study-poses") {
