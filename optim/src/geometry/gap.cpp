@@ -1378,18 +1378,21 @@ struct ReferenceBound {
 // Root step of a vertex x whose reference gap g0 exceeds its displacement
 // bound rho0 (it never crosses the surface, so its gap is the unsigned
 // distance): one hierarchy traversal collects every face within
-// radius = min(g0 + |p_root - x|, stop_above) + 1 nm + reach of p_root
-// (reach: RootReach, >= |p_k - p_root| at every pose; FastVertex's list
-// radius: g_root <= g0 + |p_root - x|), the nearest one first (the rest in
-// no order). The nearest face (distance <= g0 + |p_root - x|) is among
-// them unless it is beyond stop_above + reach; `near` empty means every
-// face is >= radius from p_root, i.e. >= radius - reach at every pose.
-// Returns the exact gap at p_root (or radius when `near` is empty).
+// radius = min(g0 + |p_root - x|, upper, stop_above) + 1 nm + reach of
+// p_root (reach: RootReach, >= |p_k - p_root| at every pose; FastVertex's
+// list radius: g_root <= g0 + |p_root - x|; `upper`: any other upper bound
+// of g_root, e.g. the distance from p_root to the vertex's reference
+// nearest face), the nearest one first (the rest in no order). The nearest
+// face (distance <= g0 + |p_root - x| and <= upper) is among them unless it
+// is beyond stop_above + reach; `near` empty means every face is >= radius
+// from p_root, i.e. >= radius - reach at every pose. Returns the exact gap
+// at p_root (or radius when `near` is empty).
 double RootTraversal(const GapFunction& g, const Eigen::Vector3d& x, const Eigen::Vector3d& p_root,
                      double g0, double reach, double stop_above, std::vector<FaceDistance>* near,
-                     double* radius) {
+                     double* radius, double upper = kInf) {
   const double delta = (p_root - x).norm() * (1.0 + 1e-12) + 1e-15;
   double r = g0 + delta + 1e-9 + reach;
+  if (upper < g0 + delta) r = upper + 1e-9 + reach;
   if (stop_above < kInf) r = std::min(r, stop_above + 1e-9 + reach);
   r = r * (1.0 + 1e-12) + 1e-12;
   *radius = r;
@@ -1554,7 +1557,14 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
         // Never crosses the surface: one traversal (RootTraversal) for the
         // root value and the walk's face list.
         const double reach = RootReach(root, x - m.centre, rho_root);
-        g_root = RootTraversal(g, x, p_root, set.g0[i], reach, threshold(p), &near, &near_radius);
+        // The distance from p_root to the reference nearest face is >= the
+        // gap there (the gap is the distance to the nearest face) and
+        // usually much below g0 + |p_root - x|: a smaller traversal, the
+        // same root value and the same list for FastVertex (every face
+        // within min(g_root, T) + reach). Household events: 46 -> ~36
+        // faces per traversal (issue 15, session 12).
+        const double upper = set.f0[i] >= 0 ? g.dist->DistanceToFace(p_root, set.f0[i]).distance : kInf;
+        g_root = RootTraversal(g, x, p_root, set.g0[i], reach, threshold(p), &near, &near_radius, upper);
         if (near.empty()) {
           // Every face is >= near_radius from p_root: >= T at every pose.
           v.lower = std::max(lb0, (near_radius - reach) * (1.0 - 1e-12) - 1e-15);
