@@ -1510,6 +1510,8 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   double g_up = g_up_other;
   auto threshold = [&](int p) { return std::max(part_up[p] - tol, g_up + opt.far_band_m); };
   int seed = -1;
+  std::vector<Eigen::Vector3d> seed_points;  // the vertices walked exactly, and their minimum poses
+  std::vector<int> seed_poses;
   std::vector<FaceDistance> near;
   // The vertices in increasing LB0, sorted a block at a time: after each
   // block, every vertex left that is at or above its part's threshold
@@ -1588,9 +1590,27 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
         v.queries = 1;
         continue;
       }
+      if (!seed_points.empty()) {
+        // The minimum pose of the nearest vertex walked so far (nearby
+        // vertices reach their minima at nearby poses): a tight best from
+        // the start (issue 15, session 12: was the previous walked
+        // vertex's pose, in LB0 order often another part of the mesh).
+        double d2_best = kInf;
+        for (std::size_t w = 0; w < seed_points.size(); ++w) {
+          const double d2 = (seed_points[w] - x).squaredNorm();
+          if (d2 < d2_best) {
+            d2_best = d2;
+            seed = seed_poses[w];
+          }
+        }
+      }
       v = FastVertex(m, tree, g, x, tol, &face_hint, threshold(p), seed, &g_root, have_near ? &near : nullptr,
                      near_radius);
-      if (v.pose >= 0) seed = v.pose;
+      if (v.pose >= 0) {
+        seed = v.pose;
+        seed_points.push_back(x);
+        seed_poses.push_back(v.pose);
+      }
       part_up[p] = std::min(part_up[p], v.best);
       g_up = std::min(g_up, v.best);
     }
