@@ -656,6 +656,70 @@ TEST(GeometryGap, InvalidInputThrows) {
   EXPECT_THROW(opt.Validate(), sprung::InputError);
 }
 
+// The pose check of both ComputeGap paths (the context path checks each
+// pose in the pass that copies and packs the poses, Motion::Fill): a
+// rotation off orthonormal by more than 1e-6 in the Frobenius norm of
+// R^T R - I, or a non-finite value, is refused with the pose's index; one
+// within it is accepted.
+TEST(GeometryGap, PoseCheckRefusesNonOrthonormalAndNonFinitePoses) {
+  const sg::TriMesh shell = sg::MakeBox(Vector3d(-0.1, -0.1, -0.1), Vector3d(0.1, 0.1, 0.1), 0.1);
+  const sg::TriMesh pump = sg::MakeBox(Vector3d(-0.02, -0.02, -0.02), Vector3d(0.02, 0.02, 0.02), 0.02);
+  const sg::GapContext ctx(pump, shell, /*shell_side=*/true);
+  std::vector<sg::Pose> poses(4);
+  for (int k = 0; k < 4; ++k) {
+    poses[k].rotation = Eigen::AngleAxisd(0.1 * k, Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+    poses[k].translation = Vector3d(0.001 * k, 0.0, 0.0);
+    poses[k].time_s = 0.01 * k;
+  }
+  const auto refused = [&](const std::vector<sg::Pose>& p) {
+    int n = 0;
+    for (const bool shell_side : {false, true}) {
+      sg::GapOptions o;
+      o.shell_side = shell_side;
+      o.all_vertices = !shell_side;
+      try {
+        sg::ComputeGap(ctx, p, o);
+      } catch (const sprung::InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("pose 2 "), std::string::npos) << e.what();
+        ++n;
+      }
+    }
+    try {
+      sg::ComputeGap(pump, shell, p);
+    } catch (const sprung::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("pose 2 "), std::string::npos) << e.what();
+      ++n;
+    }
+    return n;  // of 3 calls
+  };
+  EXPECT_EQ(refused(poses), 0);
+  // (1 + e) R: ||R^T R - I||_F = sqrt(3) (2 e + e^2).
+  std::vector<sg::Pose> p = poses;
+  p[2].rotation *= 1.0 + 1e-6;  // 3.5e-6
+  EXPECT_EQ(refused(p), 3);
+  p = poses;
+  p[2].rotation *= 1.0 + 2e-7;  // 6.9e-7
+  EXPECT_EQ(refused(p), 0);
+  // A shear of one entry by s: about sqrt(2) s off the diagonal.
+  p = poses;
+  p[2].rotation(0, 1) += 2e-6;
+  EXPECT_EQ(refused(p), 3);
+  p = poses;
+  p[2].rotation(0, 1) += 3e-7;
+  EXPECT_EQ(refused(p), 0);
+  for (const double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    for (int entry = 0; entry < 12; ++entry) {
+      p = poses;
+      if (entry < 9) {
+        p[2].rotation(entry / 3, entry % 3) = bad;
+      } else {
+        p[2].translation[entry - 9] = bad;
+      }
+      EXPECT_EQ(refused(p), 3) << "entry " << entry << " = " << bad;
+    }
+  }
+}
+
 TEST(GeometryExport, VtkAndGapMap) {
   // Cylinder shell with gap = vertex height: the map must reproduce z in mm.
   const sg::TriMesh shell = sg::MakeCylinder(Vector3d(0, 0, -0.05), 2, 0.08, 0.1, 72, 0.01);

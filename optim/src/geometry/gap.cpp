@@ -323,6 +323,25 @@ struct MaxNormBound {
   double Value() const { return std::sqrt(std::min(fro2, nn)); }
 };
 
+// The pose check of ComputeGap: finite, and a rotation orthonormal within
+// 1e-6 (Frobenius norm of R^T R - I). ||R^T R - I||_F^2 from the columns'
+// dot products (R^T R is symmetric: the three off-diagonal products count
+// twice), about 40 instructions where Eigen's product, norm and allFinite
+// took ~125 per pose (issue 15, session 12); the sum is NaN or infinite
+// when an entry of R is (each entry is in its column's squared norm).
+bool PoseIsValid(const Pose& p) {
+  const Eigen::Matrix3d& r = p.rotation;
+  const Eigen::Vector3d c0 = r.col(0), c1 = r.col(1), c2 = r.col(2);
+  const double d0 = c0.squaredNorm() - 1.0, d1 = c1.squaredNorm() - 1.0, d2 = c2.squaredNorm() - 1.0;
+  const double o01 = c0.dot(c1), o02 = c0.dot(c2), o12 = c1.dot(c2);
+  const double e2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (o01 * o01 + o02 * o02 + o12 * o12);
+  return e2 <= 1e-12 && p.translation.allFinite();
+}
+[[noreturn]] void ThrowInvalidPose(std::size_t k, const Pose& p) {
+  throw InputError("gap: pose " + std::to_string(k) + " (t = " + std::to_string(p.time_s) +
+                   " s) has a non-finite value or a rotation that is not orthonormal (1e-6)");
+}
+
 // Point motion p_k = R_k (x - c) + T_k.
 struct Motion {
   std::vector<Eigen::Matrix3d> rot;
@@ -342,28 +361,53 @@ struct Motion {
   Eigen::Vector3d Apply(int k, const Eigen::Vector3d& x) const {
     return rot[k] * (x - centre) + trans[k];
   }
-  // Allocates r and t and fills them from rot and trans, with the boxes of
-  // the poses of every chunk of kPackChunk poses (ChunkBox). Every pose:
-  // the pose tree's node boxes and motion models read these arrays (until
-  // session 11 a study-mode motion packed the chunks its direct passes
-  // visited, and the tree made a pass over the AoS poses per node level).
+  // rot and trans from the poses (inverse = false, the pump side: R_k and
+  // R_k c + t_k; true, the shell side: R_k^T and R_k^T (c - t_k), c =
+  // centre, set before), the packed arrays r and t with the boxes of the
+  // poses of every chunk of kPackChunk poses (ChunkBox), and the reference
+  // displacement bound's maxima (ReferenceBound), in one pass over the
+  // poses that also checks each as ValidatePoses does (issue 15, session 12:
+  // the check, the copy, the packing and the reference bound were four
+  // passes). Every pose: the pose tree's node boxes and motion models read
+  // these arrays (until session 11 a study-mode motion packed the chunks its
+  // direct passes visited, and the tree made a pass over the AoS poses per
+  // node level).
   static constexpr int kPackChunk = 64;
-  void Pack() {
-    const std::size_t n = rot.size();
+  void Fill(const std::vector<Pose>& poses, bool inverse) {
+    const std::size_t n = poses.size();
+    rot.resize(n);
+    trans.resize(n);
     packed.reset(new double[12 * n]);
     double* out = packed.get();
     for (int a = 0; a < 9; ++a) r[a] = out + a * n;
     for (int a = 0; a < 3; ++a) t[a] = out + (9 + a) * n;
     double* __restrict o[12];
     for (int a = 0; a < 12; ++a) o[a] = out + a * n;
+    double ref_a2 = 0.0;
+    MaxNormBound ref_nb;
     for (std::size_t k = 0; k < n; ++k) {
-      const Eigen::Matrix3d rk = rot[k];
-      const Eigen::Vector3d tk = trans[k];
+      const Pose& p = poses[k];
+      if (!PoseIsValid(p)) ThrowInvalidPose(k, p);
+      Eigen::Matrix3d rk;
+      Eigen::Vector3d tk;
+      if (inverse) {
+        rk = p.rotation.transpose();
+        tk = rk * (centre - p.translation);
+      } else {
+        rk = p.rotation;
+        tk = p.rotation * centre + p.translation;
+      }
+      rot[k] = rk;
+      trans[k] = tk;
       for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) o[3 * i + j][k] = rk(i, j);
         o[9 + i][k] = tk[i];
       }
+      ref_a2 = std::max(ref_a2, (tk - centre).squaredNorm());
+      ref_nb.Add(rk - Eigen::Matrix3d::Identity());
     }
+    ref_a = std::sqrt(ref_a2) * (1.0 + 1e-12) + 1e-15;
+    ref_b = ref_nb.Value() * (1.0 + 1e-12);
     const std::size_t chunks = (n + kPackChunk - 1) / kPackChunk;
     chunk_box_.reset(new double[24 * chunks]);
     max_translation = 0.0;
@@ -380,6 +424,9 @@ struct Motion {
         max_translation = std::max(max_translation, std::max(std::abs(box[a]), std::abs(box[12 + a])));
     }
   }
+  // ReferenceBound's a and b (Fill): a >= max_k |T_k - c|, b >= max_k
+  // ||R_k - I||_2 (MaxNormBound), with their rounding margins.
+  double ref_a = 0.0, ref_b = 0.0;
   // The box of the poses of pack chunk c (poses c kPackChunk .. (c + 1)
   // kPackChunk - 1): [0, 12) the minima of R(0, 0), R(0, 1), .., R(2, 2),
   // T(0), T(1), T(2) over the chunk, [12, 24) the maxima.
@@ -1363,15 +1410,9 @@ void ForChunks(std::size_t n, std::size_t chunk, const F& f) {
 // pose k (a = max_k |T_k - c|, b = max_k ||R_k - I||_2 bound).
 struct ReferenceBound {
   double a = 0.0, b = 0.0;
-  explicit ReferenceBound(const Motion& m) {
-    MaxNormBound nb;
-    for (std::size_t k = 0; k < m.rot.size(); ++k) {
-      a = std::max(a, (m.trans[k] - m.centre).squaredNorm());
-      nb.Add(m.rot[k] - Eigen::Matrix3d::Identity());
-    }
-    a = std::sqrt(a) * (1.0 + 1e-12) + 1e-15;
-    b = nb.Value() * (1.0 + 1e-12);
-  }
+  // (a = max_k |T_k - c|, b = the MaxNormBound of R_k - I over the poses,
+  // with their margins: computed by Motion::Fill in its pass.)
+  explicit ReferenceBound(const Motion& m) : a(m.ref_a), b(m.ref_b) {}
   double At(double r) const { return (a + b * r) * (1.0 + 1e-12) + 1e-15; }
 };
 
@@ -1849,15 +1890,14 @@ std::string LocationName(const Eigen::Vector3d& p, const Box3& box) {
 
 namespace {
 
-void ValidatePoses(const std::vector<Pose>& poses) {
+void RequirePoses(const std::vector<Pose>& poses) {
   if (poses.empty()) throw InputError("gap: the pose sequence is empty (need at least one pose)");
+}
+
+void ValidatePoses(const std::vector<Pose>& poses) {
+  RequirePoses(poses);
   for (size_t k = 0; k < poses.size(); ++k) {
-    const auto& p = poses[k];
-    if (!p.rotation.allFinite() || !p.translation.allFinite() ||
-        (p.rotation.transpose() * p.rotation - Eigen::Matrix3d::Identity()).norm() > 1e-6) {
-      throw InputError("gap: pose " + std::to_string(k) + " (t = " + std::to_string(p.time_s) +
-                       " s) has a non-finite value or a rotation that is not orthonormal (1e-6)");
-    }
+    if (!PoseIsValid(poses[k])) ThrowInvalidPose(k, poses[k]);
   }
 }
 
@@ -1946,7 +1986,7 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
 GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
                      const GapOptions& options) {
   options.Validate();
-  ValidatePoses(poses);
+  RequirePoses(poses);  // each pose is checked by Motion::Fill
   const GapContext::Impl& ctx = context.impl();
   if (options.shell_side && !ctx.shell_side) {
     throw InputError("gap: options.shell_side = true but the gap context was built without the shell side");
@@ -1959,16 +1999,10 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   // Pump side: p_k = R_k x + t_k, centre = pump centroid (B).
   Motion pm;
   pm.centre = ctx.pump_set.centre;
-  pm.rot.reserve(poses.size());
-  pm.trans.reserve(poses.size());
-  for (const auto& p : poses) {
-    pm.rot.push_back(p.rotation);
-    pm.trans.push_back(p.rotation * pm.centre + p.translation);
-  }
+  pm.Fill(poses, /*inverse=*/false);
   // The study mode walks one vertex after the other (one thread): lazy
   // trees, only the nodes the walks open are built.
   const bool study = options.fast && !options.all_vertices;
-  pm.Pack();
   const PoseTree ptree(pm, study);
   const GapFunction pump_gap{&shell_dist, -1.0};
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
@@ -1983,12 +2017,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   const GapFunction shell_gap{&pump_dist, +1.0};
   if (options.shell_side) {
     sm.centre = ctx.shell_set->centre;
-    for (const auto& p : poses) {
-      const Eigen::Matrix3d rt = p.rotation.transpose();
-      sm.rot.push_back(rt);
-      sm.trans.push_back(rt * (sm.centre - p.translation));
-    }
-    sm.Pack();
+    sm.Fill(poses, /*inverse=*/true);
     stree.emplace(sm, study);
     if (study) {
       double g_up = kInf;
