@@ -296,6 +296,48 @@ TEST(GeometryGap, StudyModeMatchesBruteForceOnTheSyntheticEvent) {
   EXPECT_THROW(sg::ComputeGap(pump_only, {sg::Pose{}}, sg::GapOptions{}), sprung::InputError);
 }
 
+// The study mode's first level prunes with LB0 = g0 - (the anisotropic
+// reference reach), |p_k(x) - x| bounded by the interval box of (R_k - I,
+// T_k - c) over the event. Here it is nearly exact: the pump box rises by
+// 3 mm while turning about the vertical axis by 1 mrad, so a top vertex's
+// gap to the shell's top wall falls by exactly 3 mm while the reach is
+// 3 mm + ~0.1 um (the isotropic a + b |y| is ~3.03 mm). With the band set
+// so that the threshold lies between the two, the top vertices are pruned
+// by the box with a bound within 0.5 um of their exact minimum: never
+// above it (a bound 0.001 mm optimistic fails here).
+TEST(GeometryGap, StudyModeReferenceReachIsNeverOptimistic) {
+  const sg::TriMesh pump = sg::MakeBox(Vector3d(-0.02, -0.02, -0.02), Vector3d(0.02, 0.02, 0.02), 0.005);
+  const sg::TriMesh shell = sg::MakeBox(Vector3d(-0.07, -0.07, -0.07), Vector3d(0.025, 0.07, 0.04), 0.01);
+  std::vector<sg::Pose> poses(200);
+  for (int k = 0; k < 200; ++k) {
+    const double s = k / 199.0;
+    poses[k].rotation = Eigen::AngleAxisd(1e-3 * std::sin(6.0 * M_PI * s), Vector3d::UnitZ()).toRotationMatrix();
+    poses[k].translation = Vector3d(0.0, 0.0, 3e-3 * s);
+    poses[k].time_s = 0.01 * k;
+  }
+  sg::GapOptions bopt;
+  bopt.fast = false;
+  bopt.shell_side = false;
+  const sg::GapResult brute = sg::ComputeGap(pump, shell, poses, bopt);
+  ASSERT_NEAR(brute.min_gap_m, 5e-3, 3e-5);  // the +x wall
+  const double threshold = 16.99e-3;         // between the top vertices' isotropic and box LB0
+  const sg::GapContext ctx(pump, shell, /*shell_side=*/false);
+  sg::GapOptions sopt;
+  sopt.shell_side = false;
+  sopt.all_vertices = false;
+  sopt.tolerance_m = 1e-5;
+  sopt.far_band_m = threshold - brute.min_gap_m;
+  const sg::GapResult study = sg::ComputeGap(ctx, poses, sopt);
+  EXPECT_EQ(study.min_gap_m, brute.min_gap_m);
+  int tight = 0;
+  for (std::size_t i = 0; i < pump.vertices.size(); ++i) {
+    const double exact = brute.pump.min_gap_m[i], reported = study.pump.min_gap_m[i];
+    ASSERT_LE(reported, exact + 1e-12) << "optimistic at pump vertex " << i;
+    if (reported >= threshold && exact - reported < 5e-7) ++tight;
+  }
+  EXPECT_GT(tight, 10);  // top vertices pruned by a bound within 0.5 um of the exact value
+}
+
 TEST(GeometryMeshgen, CommittedCaseMeshesLoadAndAreValid) {
   const std::filesystem::path dir = std::filesystem::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a/meshes";
   const sg::TriMesh pump = sg::ReadMesh(dir / "pump_unit.off", 1e-3);

@@ -1416,6 +1416,56 @@ struct ReferenceBound {
   double At(double r) const { return (a + b * r) * (1.0 + 1e-12) + 1e-15; }
 };
 
+// The same displacement from the reference configuration, anisotropic:
+// p_k(x) - x = (R_k - I) y + (T_k - c), y = x - c, lies in the interval box
+// of (R_k - I, T_k - c) over every pose (the union of Motion's chunk
+// boxes) applied to y, so |p_k(x) - x| <= the box's farthest corner (the
+// rounding margins of PoseTree::Make and RootReach). Smaller than
+// ReferenceBound's a + b |y| when the motion is mostly along a few
+// directions (issue 15, session 12: the LB0 of the study mode).
+struct ReferenceReachBox {
+  double lo[12], hi[12];  // [0, 9): R - I row-major, [9, 12): T - c
+  explicit ReferenceReachBox(const Motion& m) {
+    for (int a = 0; a < 12; ++a) {
+      lo[a] = kInf;
+      hi[a] = -kInf;
+    }
+    const int chunks = static_cast<int>((m.rot.size() + Motion::kPackChunk - 1) / Motion::kPackChunk);
+    for (int c = 0; c < chunks; ++c) {
+      const double* box = m.ChunkBox(c);
+      for (int a = 0; a < 12; ++a) {
+        lo[a] = std::min(lo[a], box[a]);
+        hi[a] = std::max(hi[a], box[12 + a]);
+      }
+    }
+    double big = 0.0;
+    for (int a = 0; a < 12; ++a) {
+      const double ref = a < 9 ? (a % 4 == 0 ? 1.0 : 0.0) : m.centre[a - 9];
+      lo[a] -= ref;
+      hi[a] -= ref;
+      big = std::max(big, std::max(std::abs(lo[a]), std::abs(hi[a])));
+    }
+    const double pad = 1e-12 * big + 1e-18;
+    for (int a = 0; a < 12; ++a) {
+      lo[a] -= pad;
+      hi[a] += pad;
+    }
+  }
+  double Reach(const Eigen::Vector3d& y) const {
+    double sum = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      double l = lo[9 + i], h = hi[9 + i];
+      for (int j = 0; j < 3; ++j) {
+        const double u = y[j] * lo[3 * i + j], v = y[j] * hi[3 * i + j];
+        l += std::min(u, v);
+        h += std::max(u, v);
+      }
+      sum += std::max(l * l, h * h);
+    }
+    return std::sqrt(sum) * (1.0 + 1e-12) + 1e-15;
+  }
+};
+
 // Root step of a vertex x whose reference gap g0 exceeds its displacement
 // bound rho0 (it never crosses the surface, so its gap is the unsigned
 // distance): one hierarchy traversal collects every face within
@@ -1543,6 +1593,7 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   const double tol = opt.tolerance_m;
   const PoseNode& root = tree.Node(0);
   const ReferenceBound ref(m);
+  const ReferenceReachBox ref_box(m);
   std::vector<std::pair<double, int>> order(n);
   for (std::size_t i = 0; i < n; ++i) {
     order[i] = {set.g0[i] - ref.At((pts[i] - m.centre).norm()), static_cast<int>(i)};
@@ -1570,16 +1621,27 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
     if (end < live) std::nth_element(order.begin() + begin, order.begin() + end, order.begin() + live);
     std::sort(order.begin() + begin, order.begin() + end);
     for (std::size_t o = begin; o < end; ++o) {
-      const auto [lb0, i] = order[o];
+      const auto [lb0_iso, i] = order[o];
       const int p = set.part[i];
       VertexResult& v = out.v[i];
+      if (lb0_iso >= threshold(p)) {
+        v.lower = lb0_iso;
+        v.best = kInf;
+        v.pose = -1;
+        continue;
+      }
+      const Eigen::Vector3d& x = pts[i];
+      // The anisotropic reference reach (ReferenceReachBox) for the
+      // vertices the isotropic LB0 does not prune (the order stays by the
+      // isotropic one; ~50 instructions a vertex, so not for all of them):
+      // household events prune ~20 % of the field walks with it.
+      const double lb0 = std::max(lb0_iso, set.g0[i] - ref_box.Reach(x - m.centre));
       if (lb0 >= threshold(p)) {
         v.lower = lb0;
         v.best = kInf;
         v.pose = -1;
         continue;
       }
-      const Eigen::Vector3d& x = pts[i];
       const double r = (x - m.centre).norm();
       double field_lower = 0.0;
       if (field && set.g0[i] > ref.At(r) &&
