@@ -366,6 +366,25 @@ struct MaxNormBound {
   double Value() const { return std::sqrt(std::min(fro2, nn)); }
 };
 
+// The pose check of ComputeGap: finite, and a rotation orthonormal within
+// 1e-6 (Frobenius norm of R^T R - I). ||R^T R - I||_F^2 from the columns'
+// dot products (R^T R is symmetric: the three off-diagonal products count
+// twice), about 40 instructions where Eigen's product, norm and allFinite
+// took ~125 per pose (issue 15, session 12); the sum is NaN or infinite
+// when an entry of R is (each entry is in its column's squared norm).
+bool PoseIsValid(const Pose& p) {
+  const Eigen::Matrix3d& r = p.rotation;
+  const Eigen::Vector3d c0 = r.col(0), c1 = r.col(1), c2 = r.col(2);
+  const double d0 = c0.squaredNorm() - 1.0, d1 = c1.squaredNorm() - 1.0, d2 = c2.squaredNorm() - 1.0;
+  const double o01 = c0.dot(c1), o02 = c0.dot(c2), o12 = c1.dot(c2);
+  const double e2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (o01 * o01 + o02 * o02 + o12 * o12);
+  return e2 <= 1e-12 && p.translation.allFinite();
+}
+[[noreturn]] void ThrowInvalidPose(std::size_t k, const Pose& p) {
+  throw InputError("gap: pose " + std::to_string(k) + " (t = " + std::to_string(p.time_s) +
+                   " s) has a non-finite value or a rotation that is not orthonormal (1e-6)");
+}
+
 // Point motion p_k = R_k (x - c) + T_k.
 struct Motion {
   std::vector<Eigen::Matrix3d> rot;
@@ -386,17 +405,27 @@ struct Motion {
   Eigen::Vector3d Apply(int k, const Eigen::Vector3d& x) const {
     return rot[k] * (x - centre) + trans[k];
   }
-  // Allocates r and t and fills them from rot and trans, with the boxes of
-  // the poses of every chunk of kPackChunk poses (ChunkBox). Every pose:
-  // the pose tree's node boxes and motion models read these arrays (until
-  // session 11 a study-mode motion packed the chunks its direct passes
-  // visited, and the tree made a pass over the AoS poses per node level).
+  // rot and trans from the poses (inverse = false, the pump side: R_k and
+  // R_k c + t_k; true, the shell side: R_k^T and R_k^T (c - t_k), c =
+  // centre, set before), the packed arrays r and t with the boxes of the
+  // poses of every chunk of kPackChunk poses (ChunkBox), and the reference
+  // displacement bound's maxima (ReferenceBound), in one pass over the
+  // poses that also checks each as ValidatePoses does (issue 15, session 12:
+  // the check, the copy, the packing and the reference bound were four
+  // passes). Every pose: the pose tree's node boxes and motion models read
+  // these arrays (until session 11 a study-mode motion packed the chunks its
+  // direct passes visited, and the tree made a pass over the AoS poses per
+  // node level).
   static constexpr int kPackChunk = 64;
-  void Pack() {
-    const std::size_t n = rot.size();
+  void Fill(const std::vector<Pose>& poses, bool inverse) {
+    const std::size_t n = poses.size();
     // A motion of a thread's ComputeGap buffers (GapCallBuffers) keeps its
     // arrays for the next event: reallocated only when they are too small
     // (every entry below is written, so what they held never matters).
+    GapReserveWithRoom(rot, n);
+    GapReserveWithRoom(trans, n);
+    rot.resize(n);
+    trans.resize(n);
     if (packed_capacity_ < 12 * n) {  // with room, as GapReserveWithRoom
       packed_capacity_ = 12 * (n + n / 4);
       packed.reset(new double[packed_capacity_]);
@@ -407,14 +436,31 @@ struct Motion {
     for (int a = 0; a < 3; ++a) t[a] = out + (9 + a) * n;
     double* __restrict o[12];
     for (int a = 0; a < 12; ++a) o[a] = out + a * n;
+    double ref_a2 = 0.0;
+    MaxNormBound ref_nb;
     for (std::size_t k = 0; k < n; ++k) {
-      const Eigen::Matrix3d rk = rot[k];
-      const Eigen::Vector3d tk = trans[k];
+      const Pose& p = poses[k];
+      if (!PoseIsValid(p)) ThrowInvalidPose(k, p);
+      Eigen::Matrix3d rk;
+      Eigen::Vector3d tk;
+      if (inverse) {
+        rk = p.rotation.transpose();
+        tk = rk * (centre - p.translation);
+      } else {
+        rk = p.rotation;
+        tk = p.rotation * centre + p.translation;
+      }
+      rot[k] = rk;
+      trans[k] = tk;
       for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) o[3 * i + j][k] = rk(i, j);
         o[9 + i][k] = tk[i];
       }
+      ref_a2 = std::max(ref_a2, (tk - centre).squaredNorm());
+      ref_nb.Add(rk - Eigen::Matrix3d::Identity());
     }
+    ref_a = std::sqrt(ref_a2) * (1.0 + 1e-12) + 1e-15;
+    ref_b = ref_nb.Value() * (1.0 + 1e-12);
     const std::size_t chunks = (n + kPackChunk - 1) / kPackChunk;
     if (chunk_capacity_ < 24 * chunks) {
       chunk_capacity_ = 24 * (chunks + chunks / 4);
@@ -434,6 +480,9 @@ struct Motion {
         max_translation = std::max(max_translation, std::max(std::abs(box[a]), std::abs(box[12 + a])));
     }
   }
+  // ReferenceBound's a and b (Fill): a >= max_k |T_k - c|, b >= max_k
+  // ||R_k - I||_2 (MaxNormBound), with their rounding margins.
+  double ref_a = 0.0, ref_b = 0.0;
   // The box of the poses of pack chunk c (poses c kPackChunk .. (c + 1)
   // kPackChunk - 1): [0, 12) the minima of R(0, 0), R(0, 1), .., R(2, 2),
   // T(0), T(1), T(2) over the chunk, [12, 24) the maxima.
@@ -1667,30 +1716,74 @@ void ForChunks(std::size_t n, std::size_t chunk, const F& f) {
 // pose k (a = max_k |T_k - c|, b = max_k ||R_k - I||_2 bound).
 struct ReferenceBound {
   double a = 0.0, b = 0.0;
-  explicit ReferenceBound(const Motion& m) {
-    MaxNormBound nb;
-    for (std::size_t k = 0; k < m.rot.size(); ++k) {
-      a = std::max(a, (m.trans[k] - m.centre).squaredNorm());
-      nb.Add(m.rot[k] - Eigen::Matrix3d::Identity());
-    }
-    a = std::sqrt(a) * (1.0 + 1e-12) + 1e-15;
-    b = nb.Value() * (1.0 + 1e-12);
-  }
+  // (a = max_k |T_k - c|, b = the MaxNormBound of R_k - I over the poses,
+  // with their margins: computed by Motion::Fill in its pass.)
+  explicit ReferenceBound(const Motion& m) : a(m.ref_a), b(m.ref_b) {}
   double At(double r) const { return (a + b * r) * (1.0 + 1e-12) + 1e-15; }
+};
+
+// The same displacement from the reference configuration, anisotropic:
+// p_k(x) - x = (R_k - I) y + (T_k - c), y = x - c, lies in the interval box
+// of (R_k - I, T_k - c) over every pose (the union of Motion's chunk
+// boxes) applied to y, so |p_k(x) - x| <= the box's farthest corner (the
+// rounding margins of PoseTree::Make and RootReach). Smaller than
+// ReferenceBound's a + b |y| when the motion is mostly along a few
+// directions (issue 15, session 12: the LB0 of the study mode).
+struct ReferenceReachBox {
+  double lo[12], hi[12];  // [0, 9): R - I row-major, [9, 12): T - c
+  explicit ReferenceReachBox(const Motion& m) {
+    for (int a = 0; a < 12; ++a) {
+      lo[a] = kInf;
+      hi[a] = -kInf;
+    }
+    const int chunks = static_cast<int>((m.rot.size() + Motion::kPackChunk - 1) / Motion::kPackChunk);
+    for (int c = 0; c < chunks; ++c) {
+      const double* box = m.ChunkBox(c);
+      for (int a = 0; a < 12; ++a) {
+        lo[a] = std::min(lo[a], box[a]);
+        hi[a] = std::max(hi[a], box[12 + a]);
+      }
+    }
+    double big = 0.0;
+    for (int a = 0; a < 12; ++a) {
+      const double ref = a < 9 ? (a % 4 == 0 ? 1.0 : 0.0) : m.centre[a - 9];
+      lo[a] -= ref;
+      hi[a] -= ref;
+      big = std::max(big, std::max(std::abs(lo[a]), std::abs(hi[a])));
+    }
+    const double pad = 1e-12 * big + 1e-18;
+    for (int a = 0; a < 12; ++a) {
+      lo[a] -= pad;
+      hi[a] += pad;
+    }
+  }
+  double Reach(const Eigen::Vector3d& y) const {
+    double sum = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      double l = lo[9 + i], h = hi[9 + i];
+      for (int j = 0; j < 3; ++j) {
+        const double u = y[j] * lo[3 * i + j], v = y[j] * hi[3 * i + j];
+        l += std::min(u, v);
+        h += std::max(u, v);
+      }
+      sum += std::max(l * l, h * h);
+    }
+    return std::sqrt(sum) * (1.0 + 1e-12) + 1e-15;
+  }
 };
 
 // Root step of a vertex x whose reference gap g0 exceeds its displacement
 // bound rho0 (it never crosses the surface, so its gap is the unsigned
 // distance): one hierarchy traversal collects every face within
-// radius = min(g0 + |p_root - x|, stop_above) + 1 nm + reach of p_root
-// (reach: RootReach, >= |p_k - p_root| at every pose; FastVertex's list
-// radius: g_root <= g0 + |p_root - x|), the nearest one first (the rest in
-// no order). The nearest face (distance <= g0 + |p_root - x|) is among
-// them unless it is beyond stop_above + reach; `near` empty means every
-// face is >= radius from p_root, i.e. >= radius - reach at every pose.
-// Returns the exact gap at p_root (or radius when `near` is empty).
-// `upper` (optional): an upper bound of the exact gap at p_root (e.g. the
-// distance to one face), used instead of g0 + |p_root - x| when smaller.
+// radius = min(g0 + |p_root - x|, upper, stop_above) + 1 nm + reach of
+// p_root (reach: RootReach, >= |p_k - p_root| at every pose; FastVertex's
+// list radius: g_root <= g0 + |p_root - x|; `upper`: any other upper bound
+// of g_root, e.g. the distance from p_root to the vertex's reference
+// nearest face), the nearest one first (the rest in no order). The nearest
+// face (distance <= g0 + |p_root - x| and <= upper) is among them unless it
+// is beyond stop_above + reach; `near` empty means every face is >= radius
+// from p_root, i.e. >= radius - reach at every pose. Returns the exact gap
+// at p_root (or radius when `near` is empty).
 double RootTraversal(const GapFunction& g, const Eigen::Vector3d& x, const Eigen::Vector3d& p_root,
                      double g0, double reach, double stop_above, std::vector<FaceDistance>* near,
                      double* radius, double upper = kInf) {
@@ -1841,6 +1934,7 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   const double tol = opt.tolerance_m;
   const PoseNode& root = tree.Node(0);
   const ReferenceBound ref(m);
+  const ReferenceReachBox ref_box(m);
   std::vector<std::pair<double, int>>& order = buf.order;
   GapReserveWithRoom(order, n);
   order.resize(n);  // every entry written here
@@ -1851,6 +1945,8 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
   double g_up = g_up_other;
   auto threshold = [&](int p) { return std::max(part_up[p] - tol, g_up + opt.far_band_m); };
   int seed = -1;
+  std::vector<Eigen::Vector3d> seed_points;  // the vertices walked exactly, and their minimum poses
+  std::vector<int> seed_poses;
   std::vector<FaceDistance>& near = buf.near;  // FacesWithin clears it
   // The direct passes' anchors of this sequence of walks (FastVertex).
   DirectAnchors& anchors = buf.anchors;
@@ -1871,16 +1967,27 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
     if (end < live) std::nth_element(order.begin() + begin, order.begin() + end, order.begin() + live);
     std::sort(order.begin() + begin, order.begin() + end);
     for (std::size_t o = begin; o < end; ++o) {
-      const auto [lb0, i] = order[o];
+      const auto [lb0_iso, i] = order[o];
       const int p = set.part[i];
       VertexResult& v = out.v[i];
+      if (lb0_iso >= threshold(p)) {
+        v.lower = lb0_iso;
+        v.best = kInf;
+        v.pose = -1;
+        continue;
+      }
+      const Eigen::Vector3d& x = pts[i];
+      // The anisotropic reference reach (ReferenceReachBox) for the
+      // vertices the isotropic LB0 does not prune (the order stays by the
+      // isotropic one; ~50 instructions a vertex, so not for all of them):
+      // household events prune ~20 % of the field walks with it.
+      const double lb0 = std::max(lb0_iso, set.g0[i] - ref_box.Reach(x - m.centre));
       if (lb0 >= threshold(p)) {
         v.lower = lb0;
         v.best = kInf;
         v.pose = -1;
         continue;
       }
-      const Eigen::Vector3d& x = pts[i];
       const double r = (x - m.centre).norm();
       double field_lower = 0.0;
       if (field && set.g0[i] > ref.At(r) &&
@@ -1901,7 +2008,14 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
         // Never crosses the surface: one traversal (RootTraversal) for the
         // root value and the walk's face list.
         const double reach = RootReach(root, x - m.centre, rho_root);
-        g_root = RootTraversal(g, x, p_root, set.g0[i], reach, threshold(p), &near, &near_radius);
+        // The distance from p_root to the reference nearest face is >= the
+        // gap there (the gap is the distance to the nearest face) and
+        // usually much below g0 + |p_root - x|: a smaller traversal, the
+        // same root value and the same list for FastVertex (every face
+        // within min(g_root, T) + reach). Household events: 46 -> ~36
+        // faces per traversal (issue 15, session 12).
+        const double upper = set.f0[i] >= 0 ? g.dist->DistanceToFace(p_root, set.f0[i]).distance : kInf;
+        g_root = RootTraversal(g, x, p_root, set.g0[i], reach, threshold(p), &near, &near_radius, upper);
         if (near.empty()) {
           // Every face is >= near_radius from p_root: >= T at every pose.
           v.lower = std::max(lb0, (near_radius - reach) * (1.0 - 1e-12) - 1e-15);
@@ -1925,9 +2039,27 @@ SideResult RunSideStudy(const Motion& m, const PoseTree& tree, const GapFunction
         v.queries = 1;
         continue;
       }
+      if (!seed_points.empty()) {
+        // The minimum pose of the nearest vertex walked so far (nearby
+        // vertices reach their minima at nearby poses): a tight best from
+        // the start (issue 15, session 12: was the previous walked
+        // vertex's pose, in LB0 order often another part of the mesh).
+        double d2_best = kInf;
+        for (std::size_t w = 0; w < seed_points.size(); ++w) {
+          const double d2 = (seed_points[w] - x).squaredNorm();
+          if (d2 < d2_best) {
+            d2_best = d2;
+            seed = seed_poses[w];
+          }
+        }
+      }
       v = FastVertex(m, tree, g, x, tol, &face_hint, threshold(p), seed, &g_root, have_near ? &near : nullptr,
                      near_radius, &anchors);
-      if (v.pose >= 0) seed = v.pose;
+      if (v.pose >= 0) {
+        seed = v.pose;
+        seed_points.push_back(x);
+        seed_poses.push_back(v.pose);
+      }
       part_up[p] = std::min(part_up[p], v.best);
       g_up = std::min(g_up, v.best);
     }
@@ -2171,15 +2303,14 @@ std::string LocationName(const Eigen::Vector3d& p, const Box3& box) {
 
 namespace {
 
-void ValidatePoses(const std::vector<Pose>& poses) {
+void RequirePoses(const std::vector<Pose>& poses) {
   if (poses.empty()) throw InputError("gap: the pose sequence is empty (need at least one pose)");
+}
+
+void ValidatePoses(const std::vector<Pose>& poses) {
+  RequirePoses(poses);
   for (size_t k = 0; k < poses.size(); ++k) {
-    const auto& p = poses[k];
-    if (!p.rotation.allFinite() || !p.translation.allFinite() ||
-        (p.rotation.transpose() * p.rotation - Eigen::Matrix3d::Identity()).norm() > 1e-6) {
-      throw InputError("gap: pose " + std::to_string(k) + " (t = " + std::to_string(p.time_s) +
-                       " s) has a non-finite value or a rotation that is not orthonormal (1e-6)");
-    }
+    if (!PoseIsValid(poses[k])) ThrowInvalidPose(k, poses[k]);
   }
 }
 
@@ -2291,7 +2422,7 @@ GapResult ComputeGap(const TriMesh& pump, const TriMesh& shell, const std::vecto
 GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
                      const GapOptions& options) {
   options.Validate();
-  ValidatePoses(poses);
+  RequirePoses(poses);  // each pose is checked by Motion::Fill
   const GapContext::Impl& ctx = context.impl();
   if (options.shell_side && !ctx.shell_side) {
     throw InputError("gap: options.shell_side = true but the gap context was built without the shell side");
@@ -2314,16 +2445,10 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   // Pump side: p_k = R_k x + t_k, centre = pump centroid (B).
   Motion& pm = buf.pump_motion;
   pm.Reset(ctx.pump_set.centre);
-  GapReserveWithRoom(pm.rot, poses.size());
-  GapReserveWithRoom(pm.trans, poses.size());
-  for (const auto& p : poses) {
-    pm.rot.push_back(p.rotation);
-    pm.trans.push_back(p.rotation * pm.centre + p.translation);
-  }
+  pm.Fill(poses, /*inverse=*/false);
   // The study mode walks one vertex after the other (one thread): lazy
   // trees, only the nodes the walks open are built.
   const bool study = options.fast && !options.all_vertices;
-  pm.Pack();
   const PoseTree ptree(pm, study, &buf.pump_nodes);
   const GapFunction pump_gap{&shell_dist, -1.0};
   const bool two_tier = options.fast && !study && options.far_tolerance_m > options.tolerance_m;
@@ -2339,14 +2464,7 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   const GapFunction shell_gap{&pump_dist, +1.0};
   if (options.shell_side) {
     sm.Reset(ctx.shell_set->centre);
-    GapReserveWithRoom(sm.rot, poses.size());
-    GapReserveWithRoom(sm.trans, poses.size());
-    for (const auto& p : poses) {
-      const Eigen::Matrix3d rt = p.rotation.transpose();
-      sm.rot.push_back(rt);
-      sm.trans.push_back(rt * (sm.centre - p.translation));
-    }
-    sm.Pack();
+    sm.Fill(poses, /*inverse=*/true);
     stree.emplace(sm, study, &buf.shell_nodes);
     if (study) {
       double g_up = kInf;
