@@ -925,10 +925,38 @@ __attribute__((target_clones("avx2", "default"))) void DirectFineBoxes(const dou
 // direct passes' coarse bounds of a face, in the AVX2 / baseline clones
 // (no FMA in either), the same operations in the same order per value as
 // the Eigen packet expression it replaces (SSE2 only), so the same values.
-__attribute__((target_clones("avx2", "default"))) void DirectPlaneBounds(
+// Returns the bits b (n <= 64, a multiple of 4) with out[b] < cut, and
+// *cleared_min = the minimum of the other values (+inf if none): the
+// direct pass then visits only the blocks below the cut of the scan's
+// start (issue 15, session 12, part F: the scalar scan of every coarse
+// value was ~12 instructions per (face, coarse block), ~10 M of
+// FastVertex's 103 M per 18 household sweep events; the same values, the
+// same visits in the same order, so the same results).
+__attribute__((target_clones("avx2", "default"))) std::uint64_t DirectPlaneBounds(
     const double* __restrict cx, const double* __restrict cy, const double* __restrict cz, int n, double alpha,
-    double ux, double uy, double uz, double round, double* __restrict out) {
-  for (int b = 0; b < n; ++b) out[b] = (((alpha + ux * cx[b]) + uy * cy[b]) + uz * cz[b]) - round;
+    double ux, double uy, double uz, double round, double cut, double* __restrict out,
+    double* __restrict cleared_min) {
+  typedef double V4 __attribute__((vector_size(32)));
+  typedef long long M4 __attribute__((vector_size(32)));
+  const V4 cut4 = {cut, cut, cut, cut}, alpha4 = {alpha, alpha, alpha, alpha}, ux4 = {ux, ux, ux, ux},
+           uy4 = {uy, uy, uy, uy}, uz4 = {uz, uz, uz, uz}, round4 = {round, round, round, round};
+  V4 mn = {kInf, kInf, kInf, kInf};
+  M4 weight = {1, 2, 4, 8}, bits = {0, 0, 0, 0};
+  for (int b = 0; b < n; b += 4) {
+    V4 vx, vy, vz;
+    std::memcpy(&vx, cx + b, sizeof(V4));
+    std::memcpy(&vy, cy + b, sizeof(V4));
+    std::memcpy(&vz, cz + b, sizeof(V4));
+    const V4 v = (((alpha4 + ux4 * vx) + uy4 * vy) + uz4 * vz) - round4;
+    std::memcpy(out + b, &v, sizeof(V4));
+    const M4 below = v < cut4;  // all ones where below
+    const V4 kept = below ? mn : v;
+    mn = kept < mn ? kept : mn;
+    bits |= below & weight;
+    weight <<= 4;
+  }
+  *cleared_min = std::min(std::min(mn[0], mn[1]), std::min(mn[2], mn[3]));
+  return static_cast<std::uint64_t>(bits[0] | bits[1] | bits[2] | bits[3]);
 }
 
 void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
@@ -1383,9 +1411,20 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
           // cut of its time). Session 11: the scalar loop was ~25
           // instructions per (face, coarse block), 19 M per 17 events.
           alignas(64) double over_coarse_all[kDirectCoarseBlocks];
-          DirectPlaneBounds(pts.coarse[cx], pts.coarse[cy], pts.coarse[cz], DirectPoints::CoarsePadded(coarse_blocks),
-                            f.alpha, ux, uy, uz, round, over_coarse_all);
-          for (int cb = 0; cb < coarse_blocks; ++cb) {
+          double over_cleared;
+          static_assert(kDirectCoarseBlocks <= 32, "a coarse block's bit in 64 bits, padding included");
+          // The values below the cut of this scan's start, in increasing
+          // block order (the others are >= every later cut: the cut only
+          // falls). The padding's values (FinishBoxes: copies of the last
+          // block's box, so copies of its value) do not change the minimum
+          // of the others; their bits are dropped.
+          std::uint64_t open_blocks =
+              DirectPlaneBounds(pts.coarse[cx], pts.coarse[cy], pts.coarse[cz], DirectPoints::CoarsePadded(coarse_blocks),
+                                f.alpha, ux, uy, uz, round, cut_now, over_coarse_all, &over_cleared) &
+              ((std::uint64_t{1} << coarse_blocks) - 1);
+          node_lower = std::min(node_lower, over_cleared);
+          for (; open_blocks != 0; open_blocks &= open_blocks - 1) {
+            const int cb = __builtin_ctzll(open_blocks);
             const double over_coarse = over_coarse_all[cb];
             if (over_coarse >= cut_now) {
               node_lower = std::min(node_lower, over_coarse);
