@@ -959,6 +959,30 @@ __attribute__((target_clones("avx2", "default"))) std::uint64_t DirectPlaneBound
   return static_cast<std::uint64_t>(bits[0] | bits[1] | bits[2] | bits[3]);
 }
 
+// The bits b < 8 with v[b] < cut, and *cleared_min = the minimum of the
+// other v[b] (+inf if none): DirectPlaneBounds's scan for the 8 fine
+// blocks of a coarse block, inlined at the build's baseline (two lanes;
+// a call to an AVX2 clone cost more than its lanes save on 8 values).
+[[gnu::always_inline]] inline std::uint64_t DirectBelowCut8(const double* __restrict v, double cut,
+                                                           double* __restrict cleared_min) {
+  typedef double V2 __attribute__((vector_size(16)));
+  typedef long long M2 __attribute__((vector_size(16)));
+  const V2 cut2 = {cut, cut};
+  V2 mn = {kInf, kInf};
+  M2 weight = {1, 2}, bits = {0, 0};
+  for (int b = 0; b < 8; b += 2) {
+    V2 x;
+    std::memcpy(&x, v + b, sizeof(V2));
+    const M2 below = x < cut2;  // all ones where below
+    const V2 kept = below ? mn : x;
+    mn = kept < mn ? kept : mn;
+    bits |= below & weight;
+    weight <<= 2;
+  }
+  *cleared_min = std::min(mn[0], mn[1]);
+  return static_cast<std::uint64_t>(bits[0] | bits[1]);
+}
+
 void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
   count = hi - lo + 1;
   motion = &m;
@@ -1432,10 +1456,20 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
             }
             const int b0 = cb * 8;
             pts.FineBoxes(cb);
-            const Eight over = f.alpha + ux * EightMap(pts.fine[cx] + b0) + uy * EightMap(pts.fine[cy] + b0) +
-                               uz * EightMap(pts.fine[cz] + b0) - round;
+            alignas(16) double over[8];
+            Eigen::Map<Eight, Eigen::Aligned16> over_map(over);
+            over_map = f.alpha + ux * EightMap(pts.fine[cx] + b0) + uy * EightMap(pts.fine[cy] + b0) +
+                       uz * EightMap(pts.fine[cz] + b0) - round;
             const int b1 = std::min(blocks, b0 + 8);
-            for (int b = b0; b < b1; ++b) {
+            // The padding blocks (the last coarse block's) out of the scan.
+            for (int b = b1 - b0; b < 8; ++b) over[b] = kInf;
+            // The fine blocks below the cut of this scan's start, in order
+            // (the others into node_lower at once), as the coarse ones.
+            double over_fine_cleared;
+            std::uint64_t open_fine = DirectBelowCut8(over, cut_now, &over_fine_cleared);
+            node_lower = std::min(node_lower, over_fine_cleared);
+            for (; open_fine != 0; open_fine &= open_fine - 1) {
+              const int b = b0 + __builtin_ctzll(open_fine);
               if (over[b - b0] >= cut_now) {
                 node_lower = std::min(node_lower, over[b - b0]);
                 continue;
