@@ -921,6 +921,22 @@ __attribute__((target_clones("avx2", "default"))) void DirectFineBoxes(const dou
 #undef SPRUNG_FOLD4
 }
 
+// out[b, b + lanes of V) = ((alpha + ux cx + uy cy) + uz cz) - round (the
+// operations and order of the Eigen packet expressions of the direct pass,
+// no FMA), for DirectPlaneBounds (4 lanes) and DirectPlaneBelowCut8 (2).
+template <typename V>
+[[gnu::always_inline]] inline void DirectPlaneValues(const double* __restrict cx, const double* __restrict cy,
+                                                     const double* __restrict cz, int b, const V& alpha,
+                                                     const V& ux, const V& uy, const V& uz, const V& round,
+                                                     double* __restrict out) {
+  V vx, vy, vz;
+  std::memcpy(&vx, cx + b, sizeof(V));
+  std::memcpy(&vy, cy + b, sizeof(V));
+  std::memcpy(&vz, cz + b, sizeof(V));
+  const V v = (((alpha + ux * vx) + uy * vy) + uz * vz) - round;
+  std::memcpy(out + b, &v, sizeof(V));
+}
+
 // out[b] = alpha + ux cx[b] + uy cy[b] + uz cz[b] - round, b < n: the
 // direct passes' coarse bounds of a face, in the AVX2 / baseline clones
 // (no FMA in either), the same operations in the same order per value as
@@ -943,12 +959,9 @@ __attribute__((target_clones("avx2", "default"))) std::uint64_t DirectPlaneBound
   V4 mn = {kInf, kInf, kInf, kInf};
   M4 weight = {1, 2, 4, 8}, bits = {0, 0, 0, 0};
   for (int b = 0; b < n; b += 4) {
-    V4 vx, vy, vz;
-    std::memcpy(&vx, cx + b, sizeof(V4));
-    std::memcpy(&vy, cy + b, sizeof(V4));
-    std::memcpy(&vz, cz + b, sizeof(V4));
-    const V4 v = (((alpha4 + ux4 * vx) + uy4 * vy) + uz4 * vz) - round4;
-    std::memcpy(out + b, &v, sizeof(V4));
+    DirectPlaneValues(cx, cy, cz, b, alpha4, ux4, uy4, uz4, round4, out);
+    V4 v;
+    std::memcpy(&v, out + b, sizeof(V4));
     const M4 below = v < cut4;  // all ones where below
     const V4 kept = below ? mn : v;
     mn = kept < mn ? kept : mn;
@@ -981,6 +994,21 @@ __attribute__((target_clones("avx2", "default"))) std::uint64_t DirectPlaneBound
   }
   *cleared_min = std::min(mn[0], mn[1]);
   return static_cast<std::uint64_t>(bits[0] | bits[1]);
+}
+
+// The same for the values out[b] = alpha + ux cx[b] + uy cy[b] + uz cz[b]
+// - round of 8 boxes, computed here (DirectPlaneValues: the values of the
+// Eigen packet expression they replace).
+[[gnu::always_inline]] inline std::uint64_t DirectPlaneBelowCut8(const double* __restrict cx,
+                                                                const double* __restrict cy,
+                                                                const double* __restrict cz, double alpha, double ux,
+                                                                double uy, double uz, double round, double cut,
+                                                                double* __restrict out,
+                                                                double* __restrict cleared_min) {
+  typedef double V2 __attribute__((vector_size(16)));
+  const V2 alpha2 = {alpha, alpha}, ux2 = {ux, ux}, uy2 = {uy, uy}, uz2 = {uz, uz}, round2 = {round, round};
+  for (int b = 0; b < 8; b += 2) DirectPlaneValues(cx, cy, cz, b, alpha2, ux2, uy2, uz2, round2, out);
+  return DirectBelowCut8(out, cut, cleared_min);
 }
 
 void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
@@ -1456,17 +1484,19 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
             }
             const int b0 = cb * 8;
             pts.FineBoxes(cb);
-            alignas(16) double over[8];
-            Eigen::Map<Eight, Eigen::Aligned16> over_map(over);
-            over_map = f.alpha + ux * EightMap(pts.fine[cx] + b0) + uy * EightMap(pts.fine[cy] + b0) +
-                       uz * EightMap(pts.fine[cz] + b0) - round;
-            const int b1 = std::min(blocks, b0 + 8);
-            // The padding blocks (the last coarse block's) out of the scan.
-            for (int b = b1 - b0; b < 8; ++b) over[b] = kInf;
             // The fine blocks below the cut of this scan's start, in order
             // (the others into node_lower at once), as the coarse ones.
+            alignas(16) double over[8];
             double over_fine_cleared;
-            std::uint64_t open_fine = DirectBelowCut8(over, cut_now, &over_fine_cleared);
+            std::uint64_t open_fine = DirectPlaneBelowCut8(pts.fine[cx] + b0, pts.fine[cy] + b0, pts.fine[cz] + b0,
+                                                           f.alpha, ux, uy, uz, round, cut_now, over,
+                                                           &over_fine_cleared);
+            const int b1 = std::min(blocks, b0 + 8);
+            if (b1 - b0 < 8) {
+              // The padding blocks (the last coarse block's) out of the scan.
+              std::fill(over + (b1 - b0), over + 8, kInf);
+              open_fine = DirectBelowCut8(over, cut_now, &over_fine_cleared);
+            }
             node_lower = std::min(node_lower, over_fine_cleared);
             for (; open_fine != 0; open_fine &= open_fine - 1) {
               const int b = b0 + __builtin_ctzll(open_fine);
