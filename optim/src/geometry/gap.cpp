@@ -1050,14 +1050,94 @@ __attribute__((target_clones("avx2", "default"))) void DirectFineBoxes(const dou
 #undef SPRUNG_FOLD4
 }
 
+// out[b, b + lanes of V) = ((alpha + ux cx + uy cy) + uz cz) - round (the
+// operations and order of the Eigen packet expressions of the direct pass,
+// no FMA), for DirectPlaneBounds (4 lanes) and DirectPlaneBelowCut8 (2).
+template <typename V>
+[[gnu::always_inline]] inline void DirectPlaneValues(const double* __restrict cx, const double* __restrict cy,
+                                                     const double* __restrict cz, int b, const V& alpha,
+                                                     const V& ux, const V& uy, const V& uz, const V& round,
+                                                     double* __restrict out) {
+  V vx, vy, vz;
+  std::memcpy(&vx, cx + b, sizeof(V));
+  std::memcpy(&vy, cy + b, sizeof(V));
+  std::memcpy(&vz, cz + b, sizeof(V));
+  const V v = (((alpha + ux * vx) + uy * vy) + uz * vz) - round;
+  std::memcpy(out + b, &v, sizeof(V));
+}
+
 // out[b] = alpha + ux cx[b] + uy cy[b] + uz cz[b] - round, b < n: the
 // direct passes' coarse bounds of a face, in the AVX2 / baseline clones
 // (no FMA in either), the same operations in the same order per value as
 // the Eigen packet expression it replaces (SSE2 only), so the same values.
-__attribute__((target_clones("avx2", "default"))) void DirectPlaneBounds(
+// Returns the bits b (n <= 64, a multiple of 4) with out[b] < cut, and
+// *cleared_min = the minimum of the other values (+inf if none): the
+// direct pass then visits only the blocks below the cut of the scan's
+// start (issue 15, session 12, part F: the scalar scan of every coarse
+// value was ~12 instructions per (face, coarse block), ~10 M of
+// FastVertex's 103 M per 18 household sweep events; the same values, the
+// same visits in the same order, so the same results).
+__attribute__((target_clones("avx2", "default"))) std::uint64_t DirectPlaneBounds(
     const double* __restrict cx, const double* __restrict cy, const double* __restrict cz, int n, double alpha,
-    double ux, double uy, double uz, double round, double* __restrict out) {
-  for (int b = 0; b < n; ++b) out[b] = (((alpha + ux * cx[b]) + uy * cy[b]) + uz * cz[b]) - round;
+    double ux, double uy, double uz, double round, double cut, double* __restrict out,
+    double* __restrict cleared_min) {
+  typedef double V4 __attribute__((vector_size(32)));
+  typedef long long M4 __attribute__((vector_size(32)));
+  const V4 cut4 = {cut, cut, cut, cut}, alpha4 = {alpha, alpha, alpha, alpha}, ux4 = {ux, ux, ux, ux},
+           uy4 = {uy, uy, uy, uy}, uz4 = {uz, uz, uz, uz}, round4 = {round, round, round, round};
+  V4 mn = {kInf, kInf, kInf, kInf};
+  M4 weight = {1, 2, 4, 8}, bits = {0, 0, 0, 0};
+  for (int b = 0; b < n; b += 4) {
+    DirectPlaneValues(cx, cy, cz, b, alpha4, ux4, uy4, uz4, round4, out);
+    V4 v;
+    std::memcpy(&v, out + b, sizeof(V4));
+    const M4 below = v < cut4;  // all ones where below
+    const V4 kept = below ? mn : v;
+    mn = kept < mn ? kept : mn;
+    bits |= below & weight;
+    weight <<= 4;
+  }
+  *cleared_min = std::min(std::min(mn[0], mn[1]), std::min(mn[2], mn[3]));
+  return static_cast<std::uint64_t>(bits[0] | bits[1] | bits[2] | bits[3]);
+}
+
+// The bits b < 8 with v[b] < cut, and *cleared_min = the minimum of the
+// other v[b] (+inf if none): DirectPlaneBounds's scan for the 8 fine
+// blocks of a coarse block, inlined at the build's baseline (two lanes;
+// a call to an AVX2 clone cost more than its lanes save on 8 values).
+[[gnu::always_inline]] inline std::uint64_t DirectBelowCut8(const double* __restrict v, double cut,
+                                                           double* __restrict cleared_min) {
+  typedef double V2 __attribute__((vector_size(16)));
+  typedef long long M2 __attribute__((vector_size(16)));
+  const V2 cut2 = {cut, cut};
+  V2 mn = {kInf, kInf};
+  M2 weight = {1, 2}, bits = {0, 0};
+  for (int b = 0; b < 8; b += 2) {
+    V2 x;
+    std::memcpy(&x, v + b, sizeof(V2));
+    const M2 below = x < cut2;  // all ones where below
+    const V2 kept = below ? mn : x;
+    mn = kept < mn ? kept : mn;
+    bits |= below & weight;
+    weight <<= 2;
+  }
+  *cleared_min = std::min(mn[0], mn[1]);
+  return static_cast<std::uint64_t>(bits[0] | bits[1]);
+}
+
+// The same for the values out[b] = alpha + ux cx[b] + uy cy[b] + uz cz[b]
+// - round of 8 boxes, computed here (DirectPlaneValues: the values of the
+// Eigen packet expression they replace).
+[[gnu::always_inline]] inline std::uint64_t DirectPlaneBelowCut8(const double* __restrict cx,
+                                                                const double* __restrict cy,
+                                                                const double* __restrict cz, double alpha, double ux,
+                                                                double uy, double uz, double round, double cut,
+                                                                double* __restrict out,
+                                                                double* __restrict cleared_min) {
+  typedef double V2 __attribute__((vector_size(16)));
+  const V2 alpha2 = {alpha, alpha}, ux2 = {ux, ux}, uy2 = {uy, uy}, uz2 = {uz, uz}, round2 = {round, round};
+  for (int b = 0; b < 8; b += 2) DirectPlaneValues(cx, cy, cz, b, alpha2, ux2, uy2, uz2, round2, out);
+  return DirectBelowCut8(out, cut, cleared_min);
 }
 
 void DirectPoints::Fill(const Motion& m, const Eigen::Vector3d& v, int lo, int hi) {
@@ -1513,9 +1593,20 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
           // cut of its time). Session 11: the scalar loop was ~25
           // instructions per (face, coarse block), 19 M per 17 events.
           alignas(64) double over_coarse_all[kDirectCoarseBlocks];
-          DirectPlaneBounds(pts.coarse[cx], pts.coarse[cy], pts.coarse[cz], DirectPoints::CoarsePadded(coarse_blocks),
-                            f.alpha, ux, uy, uz, round, over_coarse_all);
-          for (int cb = 0; cb < coarse_blocks; ++cb) {
+          double over_cleared;
+          static_assert(kDirectCoarseBlocks <= 32, "a coarse block's bit in 64 bits, padding included");
+          // The values below the cut of this scan's start, in increasing
+          // block order (the others are >= every later cut: the cut only
+          // falls). The padding's values (FinishBoxes: copies of the last
+          // block's box, so copies of its value) do not change the minimum
+          // of the others; their bits are dropped.
+          std::uint64_t open_blocks =
+              DirectPlaneBounds(pts.coarse[cx], pts.coarse[cy], pts.coarse[cz], DirectPoints::CoarsePadded(coarse_blocks),
+                                f.alpha, ux, uy, uz, round, cut_now, over_coarse_all, &over_cleared) &
+              ((std::uint64_t{1} << coarse_blocks) - 1);
+          node_lower = std::min(node_lower, over_cleared);
+          for (; open_blocks != 0; open_blocks &= open_blocks - 1) {
+            const int cb = __builtin_ctzll(open_blocks);
             const double over_coarse = over_coarse_all[cb];
             if (over_coarse >= cut_now) {
               node_lower = std::min(node_lower, over_coarse);
@@ -1523,10 +1614,22 @@ VertexResult FastVertex(const Motion& m, const PoseTree& tree, const GapFunction
             }
             const int b0 = cb * 8;
             pts.FineBoxes(cb);
-            const Eight over = f.alpha + ux * EightMap(pts.fine[cx] + b0) + uy * EightMap(pts.fine[cy] + b0) +
-                               uz * EightMap(pts.fine[cz] + b0) - round;
+            // The fine blocks below the cut of this scan's start, in order
+            // (the others into node_lower at once), as the coarse ones.
+            alignas(16) double over[8];
+            double over_fine_cleared;
+            std::uint64_t open_fine = DirectPlaneBelowCut8(pts.fine[cx] + b0, pts.fine[cy] + b0, pts.fine[cz] + b0,
+                                                           f.alpha, ux, uy, uz, round, cut_now, over,
+                                                           &over_fine_cleared);
             const int b1 = std::min(blocks, b0 + 8);
-            for (int b = b0; b < b1; ++b) {
+            if (b1 - b0 < 8) {
+              // The padding blocks (the last coarse block's) out of the scan.
+              std::fill(over + (b1 - b0), over + 8, kInf);
+              open_fine = DirectBelowCut8(over, cut_now, &over_fine_cleared);
+            }
+            node_lower = std::min(node_lower, over_fine_cleared);
+            for (; open_fine != 0; open_fine &= open_fine - 1) {
+              const int b = b0 + __builtin_ctzll(open_fine);
               if (over[b - b0] >= cut_now) {
                 node_lower = std::min(node_lower, over[b - b0]);
                 continue;
