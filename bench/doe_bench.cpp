@@ -11,7 +11,7 @@
 // Usage: doe_bench [output folder, default /tmp/sprung_doe_bench]
 //                  [household runs, default 2000; 0 = skip]
 //                  [skip-micro | default-only | goal-only | goal-split | build-only | runner-only |
-//                   gap | gap-ratio | gap-runs | gap-setup | optimize-fd] [goal passes, default 7;
+//                   gap | gap-ratio | gap-runs | gap-setup | optimize-fd] [goal passes, default 7 (gap-ratio: passes, default 3);
 //                   0 = none]
 //   skip-micro: no micro benchmarks; default-only: also only the default
 //   runner options (no fdatasync-per-row pass); goal-only: only the goal's
@@ -23,7 +23,8 @@
 //   default-only, each run also computing its gap responses (pump side,
 //   CaseStudy::RunModel), the "simulation" being Simulate() plus the gap;
 //   gap-ratio: the same sweep with the gap responses and with --no-gap
-//   (1 thread, best of two passes), setup included and not, and the ratio;
+//   (1 thread, best of the warm passes: the 4th argument passes, default 3,
+//   i.e. two warm passes with the gap), setup included and not, and the ratio;
 //   gap-runs: the runs of gap-ratio's sweep one by one, each split into its
 //   simulation, recorded poses, ComputeGap (queries, field nodes sampled), responses;
 //   gap-setup: the warm setup of the gap (meshes read, checked, context from
@@ -612,7 +613,7 @@ void HouseholdSweep(const std::filesystem::path& dir, std::size_t runs, bool wit
 // the gap responses and without (`sprung sweep` and `sprung sweep --no-gap`),
 // setup included (CaseStudy: case, meshes and their checks, gap context,
 // base run) and without; prints the two costs and their ratio.
-void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
+void GapRatio(const std::filesystem::path& dir, std::size_t runs, int passes) {
   namespace fs = std::filesystem;
   const fs::path case_dir = fs::path(SPRUNG_SOURCE_DIR) / "cases/household-r600a";
   const std::vector<Factor> factors = ReadFactorSheet(case_dir / "factors.csv");
@@ -623,9 +624,14 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
   // folder of this benchmark, empty at the
   // start: pass 0 is a first run of these meshes (cold: the checks run, the
   // context computes its reference gaps and samples its field, and both are
-  // recorded), passes 1-2 a repeated sweep (warm: the records are found, the
-  // field holds every node this design's runs need). The cold pass is
-  // printed on its own; the best of the warm passes enters the figures.
+  // recorded), passes 1 .. passes - 1 a repeated sweep (warm: the records are
+  // found, the field holds every node this design's runs need). The cold
+  // pass is printed on its own; the best of the warm passes enters the
+  // figures. The host switches between a fast and a slow state within
+  // seconds (session 12: the bare simulation 1.8 or 2.5 ms, in the same
+  // process), so with the default 3 passes the two sweeps of a ratio can be
+  // timed in different states; more passes make both bests the fast
+  // state's.
   // After them: the checks cached but the context not (its folder emptied:
   // what a repeated sweep cost before the context's cache), and a new design
   // on the same meshes (the context cached by another design's sweep).
@@ -668,7 +674,7 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
     return c;
   };
   double cold_total = 0.0;
-  for (int pass = 0; pass < 3; ++pass) {
+  for (int pass = 0; pass < passes; ++pass) {
     for (const bool with_gap : {false, true}) {
       const Cost c = run_sweep(with_gap, design);
       // Best of the passes (the machine is shared); with the gap, the warm
@@ -685,7 +691,7 @@ void GapRatio(const std::filesystem::path& dir, std::size_t runs) {
       if (first || c.total < total[with_gap]) total[with_gap] = c.total;
       if (first || c.sweep < sweep[with_gap]) sweep[with_gap] = c.sweep;
       if (first || c.wall < wall[with_gap]) wall[with_gap] = c.wall;
-      if (pass == 2)
+      if (pass == passes - 1)
         std::printf("  %zu-run household sweep, 1 thread, %s: %.3f s CPU with setup (%.3f s wall), sweep alone "
                     "%.3f s CPU = %.2f ms per run, %zu ok (this pass: setup %.4f s with %ld page faults, %.0f "
                     "faults per run, end %.4f s)\n",
@@ -1063,7 +1069,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (mode == "gap-ratio") {
-    GapRatio(dir, household_runs);
+    GapRatio(dir, household_runs, argc > 4 ? std::max(3, std::atoi(argv[4])) : 3);
     return 0;
   }
   if (mode == "gap-runs") {
