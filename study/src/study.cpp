@@ -8,6 +8,7 @@
 #include "sprung/case_key.h"
 #include "sprung/case_loader.h"
 #include "sprung/errors.h"
+#include "sprung/reused_slot.h"
 #include "sprung/units.h"
 
 namespace sprung::study {
@@ -331,20 +332,10 @@ void CaseStudy::AddGapResponses(SimulationResult& r, const SimulationOptions& op
     // its mmap threshold: 35-42 page faults, 0.35-0.4 ms per run on a
     // virtual machine); a run nested in a run of this thread (none today)
     // takes its own.
-    struct PoseBuffer {
-      std::vector<geometry::Pose> poses;
-      bool busy = false;
-    };
-    thread_local PoseBuffer thread_poses;
-    std::optional<PoseBuffer> nested;
-    PoseBuffer& buffer = thread_poses.busy ? nested.emplace() : thread_poses;
-    buffer.busy = true;
-    struct Release {
-      bool& busy;
-      ~Release() { busy = false; }
-    } release{buffer.busy};
-    geometry::ToGeometryPoses(r.poses, &buffer.poses);
-    const geometry::GapResult gap = geometry::ComputeGap(*gap_context_, buffer.poses, go);
+    thread_local ReusedSlot<std::vector<geometry::Pose>> thread_poses;
+    ReusedSlotLease<std::vector<geometry::Pose>> poses(thread_poses);
+    geometry::ToGeometryPoses(r.poses, &*poses);
+    const geometry::GapResult gap = geometry::ComputeGap(*gap_context_, *poses, go);
     for (auto& resp : GapResponses(*meshes_, gap)) {
       if (options.name_responses) r.responses.push_back(std::move(resp));
       else r.response_values.push_back(resp.value);

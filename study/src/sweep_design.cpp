@@ -9,6 +9,7 @@
 
 #include "sprung/case_key.h"
 #include "sprung/errors.h"
+#include "sprung/reused_slot.h"
 #include "sprung/units.h"
 
 namespace sprung::study {
@@ -77,13 +78,9 @@ bool SweepPatchNumbers(const BuildPlan& plan, const std::vector<doe::FactorValue
   return true;
 }
 
-// A worker thread's run model, and whether a run of that thread uses it (a
-// run started on the same thread while one is in use, as a nested task
-// could, takes its own).
-struct SweepThreadSlot {
-  RunModelSlot model;
-  bool busy = false;
-};
+// A worker thread's run model (ReusedSlot: a run started on the same thread
+// while one is in use, as a nested task could, takes its own).
+using SweepThreadSlot = ReusedSlot<RunModelSlot>;
 
 }  // namespace
 
@@ -119,16 +116,9 @@ doe::EvaluateFn SweepEvaluator(const CaseStudy& study, const doe::ValueDesign& d
   return [&study, &design, plan, slots](std::size_t, const std::vector<doe::FactorValue>& values) {
     doe::RunResult rr;
     SimulationResult r;
-    SweepThreadSlot& mine = slots->local();
-    std::optional<SweepThreadSlot> nested;  // only for a run inside a run of this thread
-    SweepThreadSlot& slot = mine.busy ? nested.emplace() : mine;
-    slot.busy = true;
-    struct Release {
-      bool& busy;
-      ~Release() { busy = false; }
-    } release{slot.busy};
+    ReusedSlotLease<RunModelSlot> slot(slots->local());
     try {
-      r = study.RunValues(BuildRunModel(study, *plan, design, values, slot.model));
+      r = study.RunValues(BuildRunModel(study, *plan, design, values, *slot));
     } catch (const InputError& e) {
       rr.status = "failed";
       rr.message = std::string("invalid combination: ") + e.what();

@@ -34,6 +34,7 @@
 
 #include "sprung/atomic_file.h"
 #include "sprung/errors.h"
+#include "sprung/reused_slot.h"
 #include "sprung/geometry/distance.h"
 
 #include "cgal_ops.h"
@@ -2434,7 +2435,6 @@ void ValidatePoses(const std::vector<Pose>& poses) {
 // thread computed (household study event ~1.5 MB, a 32 000-pose event's
 // node array 15 MB reserved, what its walks touched mapped).
 struct GapCallBuffers {
-  bool busy = false;
   Motion pump_motion, shell_motion;
   std::vector<PoseNode> pump_nodes, shell_nodes;
   GapSideBuffers pump_side, shell_side;
@@ -2537,14 +2537,9 @@ GapResult ComputeGap(const GapContext& context, const std::vector<Pose>& poses,
   const MeshDistance& pump_dist = ctx.pump_dist;
   // The thread's buffers (GapCallBuffers), or this call's own when they are
   // in use by a call further up this thread's stack.
-  thread_local GapCallBuffers thread_buffers;
-  std::optional<GapCallBuffers> nested;
-  GapCallBuffers& buf = thread_buffers.busy ? nested.emplace() : thread_buffers;
-  buf.busy = true;
-  struct ReleaseBuffers {
-    bool& busy;
-    ~ReleaseBuffers() { busy = false; }
-  } release_buffers{buf.busy};
+  thread_local ReusedSlot<GapCallBuffers> thread_buffers;
+  ReusedSlotLease<GapCallBuffers> lease(thread_buffers);
+  GapCallBuffers& buf = *lease;
   // Pump side: p_k = R_k x + t_k, centre = pump centroid (B).
   Motion& pm = buf.pump_motion;
   pm.Reset(ctx.pump_set.centre);
